@@ -1,0 +1,34 @@
+# pfsph: the README's commands. Each target installs what is missing, builds and runs.
+BUILD ?= build
+JOBS ?= $(shell getconf _NPROCESSORS_ONLN)
+STUDY ?=
+
+.PHONY: all deps build demo test validate bench clean
+
+all: build
+
+deps:
+	@bash scripts/install-deps.sh
+
+build: deps
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release >/dev/null
+	@cmake --build $(BUILD) -j $(JOBS)
+
+# The built-in default case: a water droplet settling on a flat hydrophobic surface.
+demo: build
+	@$(BUILD)/pfsph run cases/droplet-flat.toml --out out/demo --force
+	@echo "demo: output in out/demo (open out/demo/snapshots.pvd in ParaView; series in out/demo/series.csv)"
+
+test: build
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# Physics validation studies (long; see docs/validation.md). STUDY=<name> runs one.
+validate: build
+	@python3 validation/validate.py --pfsph $(BUILD)/pfsph $(if $(STUDY),--study $(STUDY),)
+
+bench: build
+	@bash scripts/install-deps.sh bench
+	@bash bench/run_bench.sh
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,372 @@
+#include "analysis/contact_angle.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <unordered_map>
+
+namespace pfsph {
+
+namespace {
+
+// Solves the 3x3 system A x = b by Gaussian elimination with partial pivoting.
+// Returns false when a pivot is negligible relative to the matrix scale.
+bool solve3(std::array<std::array<double, 3>, 3> A, std::array<double, 3> b,
+            std::array<double, 3>& x) {
+  double scale = 0;
+  for (const auto& row : A)
+    for (double v : row) scale = std::max(scale, std::abs(v));
+  if (!(scale > 0)) return false;
+  for (int c = 0; c < 3; ++c) {
+    int p = c;
+    for (int r = c + 1; r < 3; ++r)
+      if (std::abs(A[r][c]) > std::abs(A[p][c])) p = r;
+    if (std::abs(A[p][c]) <= 1e-14 * scale) return false;
+    std::swap(A[p], A[c]);
+    std::swap(b[p], b[c]);
+    for (int r = c + 1; r < 3; ++r) {
+      const double f = A[r][c] / A[c][c];
+      for (int k = c; k < 3; ++k) A[r][k] -= f * A[c][k];
+      b[r] -= f * b[c];
+    }
+  }
+  for (int c = 2; c >= 0; --c) {
+    double s = b[c];
+    for (int k = c + 1; k < 3; ++k) s -= A[c][k] * x[k];
+    x[c] = s / A[c][c];
+  }
+  return true;
+}
+
+// Sum of squared geometric residuals of circle (a, b, r) over scaled points.
+double circle_cost(const std::vector<std::array<double, 2>>& q, double a, double b, double r) {
+  double s = 0;
+  for (const auto& p : q) {
+    const double d = std::hypot(p[0] - a, p[1] - b) - r;
+    s += d * d;
+  }
+  return s;
+}
+
+// ---- droplet cluster -------------------------------------------------------------------------
+
+struct UnionFind {
+  std::vector<std::uint32_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) {
+    for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::uint32_t>(i);
+  }
+  std::uint32_t find(std::uint32_t i) {
+    while (parent[i] != i) {
+      parent[i] = parent[parent[i]];
+      i = parent[i];
+    }
+    return i;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+std::int64_t cell_key(std::int64_t i, std::int64_t j, std::int64_t k) {
+  constexpr std::int64_t off = std::int64_t{1} << 20;  // 21 bits per axis
+  constexpr std::int64_t mask = (std::int64_t{1} << 21) - 1;
+  return ((i + off) & mask) << 42 | ((j + off) & mask) << 21 | ((k + off) & mask);
+}
+
+// Indices of the largest cluster of points linked by distance <= link.
+std::vector<std::size_t> largest_cluster(const std::vector<Vec3>& pts, double link) {
+  const std::size_t n = pts.size();
+  Vec3 lo = pts[0];
+  for (const auto& p : pts)
+    for (int d = 0; d < 3; ++d) lo[d] = std::min(lo[d], p[d]);
+  auto cell_of = [&](const Vec3& p, int d) {
+    return static_cast<std::int64_t>(std::floor((p[d] - lo[d]) / link));
+  };
+  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> cells;
+  cells.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    cells[cell_key(cell_of(pts[i], 0), cell_of(pts[i], 1), cell_of(pts[i], 2))].push_back(
+        static_cast<std::uint32_t>(i));
+
+  UnionFind uf(n);
+  const double link2 = link * link;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t ci = cell_of(pts[i], 0), cj = cell_of(pts[i], 1), ck = cell_of(pts[i], 2);
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int dk = -1; dk <= 1; ++dk) {
+          const auto it = cells.find(cell_key(ci + di, cj + dj, ck + dk));
+          if (it == cells.end()) continue;
+          for (std::uint32_t j : it->second) {
+            if (j <= i) continue;
+            const Vec3 r = pts[i] - pts[j];
+            if (dot(r, r) <= link2) uf.unite(static_cast<std::uint32_t>(i), j);
+          }
+        }
+  }
+  std::vector<std::uint32_t> size(n, 0);
+  std::uint32_t best = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t r = uf.find(static_cast<std::uint32_t>(i));
+    if (++size[r] > size[best]) best = r;
+  }
+  std::vector<std::size_t> out;
+  out.reserve(size[best]);
+  for (std::size_t i = 0; i < n; ++i)
+    if (uf.find(static_cast<std::uint32_t>(i)) == best) out.push_back(i);
+  return out;
+}
+
+// ---- outline of one slice ----------------------------------------------------------------------
+
+// Outline particles of a 2-D blob given as (horizontal s, up u) points, all with u >= u0:
+// the leftmost and rightmost point of every row of height dx, and the topmost point of every
+// column of width dx. Each such point is an extreme of the blob along some axis, hence on its
+// outline; rows sample the steep flanks (including overhangs for angles above 90 deg), columns
+// the flat top. The surface below is never sampled (no column bottoms).
+std::vector<std::array<double, 2>> slice_outline(const std::vector<std::array<double, 2>>& q,
+                                                 double u0, double s0, double dx) {
+  struct Ext {
+    std::size_t lo, hi;
+  };
+  std::unordered_map<std::int64_t, Ext> rows;
+  std::unordered_map<std::int64_t, std::size_t> cols;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const auto r = static_cast<std::int64_t>(std::floor((q[i][1] - u0) / dx));
+    auto [it, fresh] = rows.try_emplace(r, Ext{i, i});
+    if (!fresh) {
+      if (q[i][0] < q[it->second.lo][0]) it->second.lo = i;
+      if (q[i][0] > q[it->second.hi][0]) it->second.hi = i;
+    }
+    const auto c = static_cast<std::int64_t>(std::floor((q[i][0] - s0) / dx + 0.5));
+    auto [jt, fresh_c] = cols.try_emplace(c, i);
+    if (!fresh_c && q[i][1] > q[jt->second][1]) jt->second = i;
+  }
+  std::vector<char> take(q.size(), 0);
+  for (const auto& [r, e] : rows) take[e.lo] = take[e.hi] = 1;
+  for (const auto& [c, i] : cols) take[i] = 1;
+  std::vector<std::array<double, 2>> out;
+  for (std::size_t i = 0; i < q.size(); ++i)
+    if (take[i]) out.push_back(q[i]);
+  return out;
+}
+
+constexpr std::size_t kMinOutline = 6;
+
+struct PlaneResult {
+  CircleFit fit;
+  double theta_deg = 0, base_radius = 0;
+  std::size_t n = 0;
+};
+
+// One vertical plane: horizontal axis `ah`, slicing axis `as`, up axis `au`.
+PlaneResult measure_plane(const std::vector<Vec3>& pts, const std::vector<std::size_t>& drop,
+                          int ah, int as, int au, double ch, double cs,
+                          const ContactAngleOptions& opt, double half_width, double min_h,
+                          double offset, const char* plane_name) {
+  const double u0 = opt.surface_y + min_h;
+  std::vector<std::array<double, 2>> q;
+  for (std::size_t i : drop) {
+    const Vec3& p = pts[i];
+    if (std::abs(p[as] - cs) <= half_width && p[au] >= u0) q.push_back({p[ah], p[au]});
+  }
+  auto outline = slice_outline(q, u0, ch, opt.dx);
+  auto too_few = [&](std::size_t n) {
+    return std::runtime_error(
+        "measure_contact_angle: only " + std::to_string(n) + " surface particles in the " +
+        plane_name + " slice (need at least " + std::to_string(kMinOutline) + "; " +
+        std::to_string(q.size()) + " slice particles above surface_y + min_height)");
+  };
+  if (outline.size() < kMinOutline) throw too_few(outline.size());
+
+  CircleFit fit;
+  try {
+    fit = fit_circle(outline);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("measure_contact_angle: ") + plane_name +
+                             " outline cannot be fitted: " + e.what());
+  }
+  // One pass of outlier rejection (e.g. an interior particle exposed by disorder).
+  const double tol = std::max(3.0 * fit.rms, opt.dx);
+  std::vector<std::array<double, 2>> kept;
+  for (const auto& p : outline)
+    if (std::abs(std::hypot(p[0] - fit.cx, p[1] - fit.cy) - fit.R) <= tol) kept.push_back(p);
+  if (kept.size() < outline.size() && kept.size() >= kMinOutline) {
+    try {
+      fit = fit_circle(kept);
+      outline.swap(kept);
+    } catch (const std::invalid_argument&) {
+      // keep the first fit
+    }
+  }
+
+  PlaneResult res;
+  res.fit = fit;
+  res.n = outline.size();
+  const double l = fit.cy - opt.surface_y;  // signed: > 0 when the centre is above the surface
+  const double rs = fit.R + offset;         // radius of the free surface
+  const double s = std::clamp(l / rs, -1.0, 1.0);
+  res.theta_deg = 90.0 + std::asin(s) * 180.0 / std::numbers::pi;
+  res.base_radius = std::abs(l) < rs ? std::sqrt(rs * rs - l * l) : 0.0;
+  return res;
+}
+
+}  // namespace
+
+CircleFit fit_circle(const std::vector<std::array<double, 2>>& pts) {
+  const std::size_t n = pts.size();
+  if (n < 3)
+    throw std::invalid_argument("fit_circle: need at least 3 points, got " + std::to_string(n));
+  double mx = 0, my = 0;
+  for (const auto& p : pts) {
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]))
+      throw std::invalid_argument("fit_circle: non-finite point");
+    mx += p[0];
+    my += p[1];
+  }
+  mx /= static_cast<double>(n);
+  my /= static_cast<double>(n);
+  double s2 = 0;
+  for (const auto& p : pts) s2 += (p[0] - mx) * (p[0] - mx) + (p[1] - my) * (p[1] - my);
+  const double scale = std::sqrt(s2 / static_cast<double>(n));
+  if (!(scale > 0)) throw std::invalid_argument("fit_circle: all points coincide");
+
+  // Centred, scaled coordinates: mean 0, mean squared radius 1.
+  std::vector<std::array<double, 2>> q(n);
+  for (std::size_t i = 0; i < n; ++i) q[i] = {(pts[i][0] - mx) / scale, (pts[i][1] - my) / scale};
+
+  // Kasa: u^2 + v^2 = 2a u + 2b v + c in least squares. With centred data the normal equations
+  // decouple into a 2x2 system for (a, b), and c = mean(u^2 + v^2) = 1.
+  double suu = 0, svv = 0, suv = 0, suz = 0, svz = 0;
+  for (const auto& p : q) {
+    const double z = p[0] * p[0] + p[1] * p[1];
+    suu += p[0] * p[0];
+    svv += p[1] * p[1];
+    suv += p[0] * p[1];
+    suz += p[0] * z;
+    svz += p[1] * z;
+  }
+  const double nn = static_cast<double>(n);
+  const double det = suu * svv - suv * suv;
+  // suu + svv = n, so det / n^2 is a scale-free measure of spread across the best-fit line.
+  if (det <= 1e-12 * nn * nn) throw std::invalid_argument("fit_circle: points are collinear");
+  double a = 0.5 * (suz * svv - svz * suv) / det;
+  double b = 0.5 * (svz * suu - suz * suv) / det;
+  double r = std::sqrt(1.0 + a * a + b * b);
+
+  // Gauss-Newton on the geometric residuals d_i = |q_i - c| - r, with step halving.
+  double cost = circle_cost(q, a, b, r);
+  for (int it = 0; it < 50 && cost > 0; ++it) {
+    std::array<std::array<double, 3>, 3> JtJ{};
+    std::array<double, 3> Jtd{};
+    for (const auto& p : q) {
+      const double ex = p[0] - a, ey = p[1] - b;
+      const double d = std::hypot(ex, ey);
+      if (d == 0) continue;
+      const std::array<double, 3> J = {-ex / d, -ey / d, -1.0};
+      const double res = d - r;
+      for (int k = 0; k < 3; ++k) {
+        Jtd[k] += J[k] * res;
+        for (int m = 0; m < 3; ++m) JtJ[k][m] += J[k] * J[m];
+      }
+    }
+    std::array<double, 3> step{};
+    if (!solve3(JtJ, {-Jtd[0], -Jtd[1], -Jtd[2]}, step)) break;
+    double t = 1.0;
+    bool improved = false;
+    for (int k = 0; k < 30; ++k, t *= 0.5) {
+      const double c2 = circle_cost(q, a + t * step[0], b + t * step[1], r + t * step[2]);
+      if (c2 <= cost) {
+        a += t * step[0];
+        b += t * step[1];
+        r += t * step[2];
+        improved = c2 < cost;
+        cost = c2;
+        break;
+      }
+    }
+    const double stepn = t * std::sqrt(step[0] * step[0] + step[1] * step[1] + step[2] * step[2]);
+    if (!improved || stepn < 1e-13 * (1.0 + r)) break;
+  }
+
+  CircleFit f;
+  f.cx = mx + scale * a;
+  f.cy = my + scale * b;
+  f.R = scale * std::abs(r);
+  f.rms = scale * std::sqrt(cost / nn);
+  f.n = n;
+  return f;
+}
+
+ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
+                                   const ContactAngleOptions& opt) {
+  if (!(opt.dx > 0) || !std::isfinite(opt.dx))
+    throw std::invalid_argument("measure_contact_angle: dx must be positive");
+  if (!std::isfinite(opt.surface_y))
+    throw std::invalid_argument("measure_contact_angle: surface_y must be finite");
+  if (!std::isfinite(opt.outline_offset))
+    throw std::invalid_argument("measure_contact_angle: outline_offset must be finite");
+  if (opt.slice_half_width < 0 || opt.min_height_above_surface < 0)
+    throw std::invalid_argument(
+        "measure_contact_angle: slice_half_width and min_height_above_surface must be >= 0");
+  int au;
+  if (opt.up_axis == "x")
+    au = 0;
+  else if (opt.up_axis == "y")
+    au = 1;
+  else if (opt.up_axis == "z")
+    au = 2;
+  else
+    throw std::invalid_argument(
+        "measure_contact_angle: up_axis must be \"x\", \"y\" or \"z\", got \"" + opt.up_axis +
+        "\"");
+  // The two horizontal axes in the order x, y, z: the first plays "x", the second "z".
+  const int h1 = au == 0 ? 1 : 0;
+  const int h2 = au == 2 ? 1 : 2;
+
+  if (fluid.empty()) throw std::runtime_error("measure_contact_angle: no fluid particles");
+  for (const auto& p : fluid)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      throw std::invalid_argument("measure_contact_angle: non-finite fluid position");
+
+  const auto drop = largest_cluster(fluid, 1.5 * opt.dx);
+  Vec3 c{};
+  double top = -std::numeric_limits<double>::infinity();
+  for (std::size_t i : drop) {
+    c = c + fluid[i];
+    top = std::max(top, fluid[i][au]);
+  }
+  c = (1.0 / static_cast<double>(drop.size())) * c;
+
+  const double hw = opt.slice_half_width > 0 ? opt.slice_half_width : opt.dx;
+  const double mh = opt.min_height_above_surface > 0 ? opt.min_height_above_surface : opt.dx;
+  const double off = opt.outline_offset < 0 ? 0.5 * opt.dx : opt.outline_offset;
+  const char* name_x = au == 0 ? "yx-plane" : (au == 1 ? "xy-plane" : "xz-plane");
+  const char* name_z = au == 0 ? "zx-plane" : (au == 1 ? "zy-plane" : "yz-plane");
+  const PlaneResult px =
+      measure_plane(fluid, drop, h1, h2, au, c[h1], c[h2], opt, hw, mh, off, name_x);
+  const PlaneResult pz =
+      measure_plane(fluid, drop, h2, h1, au, c[h2], c[h1], opt, hw, mh, off, name_z);
+
+  ContactAngle out;
+  out.theta_x_deg = px.theta_deg;
+  out.theta_z_deg = pz.theta_deg;
+  out.theta_mean_deg = 0.5 * (px.theta_deg + pz.theta_deg);
+  out.epsilon_deg = std::abs(px.theta_deg - pz.theta_deg);
+  out.fit_x = px.fit;
+  out.fit_z = pz.fit;
+  out.base_radius_x = px.base_radius;
+  out.base_radius_z = pz.base_radius;
+  out.height = top - opt.surface_y + off;
+  out.n_surface_x = px.n;
+  out.n_surface_z = pz.n;
+  return out;
+}
+
+}  // namespace pfsph

@@ -1,0 +1,78 @@
+#pragma once
+// Static contact angle of a sessile droplet (dissertation §4.3.2, Eq. 4.16 and 4.18; Fig. 4.2).
+//
+// Pure geometry on plain positions, no I/O. The droplet is the largest connected cluster of the
+// given fluid positions (linking distance 1.5 dx). Two vertical slices through its centroid, one
+// per horizontal axis, are cut; in each slice the outline particles are fitted with a circle and
+//   theta = 90 deg + asin(l / R),
+// where l is the signed distance from the circle centre to the surface plane (positive when the
+// centre lies above it). This single formula is Eq. 4.16 with "+" for angles above 90 deg and
+// "-" below. R is the fitted radius plus outline_offset (default dx/2, see below): without it
+// the circle through the outline particle centres is about dx/2 short, which biases the angle
+// by ~+3.5 deg at 150 deg for R = 16 dx (~+1 deg at 122.7 deg).
+//
+// Outline of a slice: among its particles at least min_height_above_surface above the surface,
+// the leftmost and rightmost of every row of height dx and the topmost of every column of width
+// dx (each is an extreme of the slice, hence on its outline); one pass drops fit outliers
+// (residual > max(3 rms, dx)) and refits.
+//
+// surface_y is the solid surface itself (fluid particles sit at least ~dx/2 above it), not the
+// centre line of the top wall-particle layer. For rough surfaces (§4.5) pass the nominal
+// surface on top of the blocks: the effective angle is measured relative to it; fluid in the
+// depressions below it belongs to the droplet but is not part of any outline.
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "core/vec3.hpp"
+
+namespace pfsph {
+
+struct CircleFit {
+  double cx = 0, cy = 0, R = 0;  // centre and radius
+  double rms = 0;                // root mean square of the geometric residuals |p - c| - R
+  std::size_t n = 0;             // number of points fitted
+};
+
+// Least-squares circle through 2-D points: the algebraic (Kasa) fit as the starting guess,
+// refined by Gauss-Newton iterations on the geometric distance. Throws std::invalid_argument
+// for fewer than 3 points or degenerate input (coincident or collinear points).
+CircleFit fit_circle(const std::vector<std::array<double, 2>>& pts);
+
+struct ContactAngleOptions {
+  double surface_y = 0;  // height of the (nominal) solid surface along up_axis, m
+  double dx = 0;         // initial particle spacing, m (must be > 0)
+  double h = 0;          // smoothing length, m (informational; not used by the measurement)
+  double slice_half_width = 0;          // slice |z - z_c| <= this; 0 => dx
+  double min_height_above_surface = 0;  // ignore outline particles closer than this to the
+                                        // surface (distorted contact-line region); 0 => dx
+  std::string up_axis = "y";            // "x", "y" or "z": the surface normal
+  // Distance from the outermost particle centres out to the free surface, added to the fitted
+  // radius (and to the apex) before Eq. 4.16: a particle stands for a cell of size dx, so the
+  // liquid ends about dx/2 beyond the outline centres. < 0 => dx/2; 0 => the raw circle through
+  // the particle centres (as in the dissertation). The circle centre is not changed.
+  double outline_offset = -1;
+};
+
+// With up_axis = "y" the "x" quantities come from the xy-plane slice and the "z" quantities from
+// the zy-plane slice. For another up axis the two horizontal axes in the order x, y, z take the
+// roles of x and z (up "z": x then y; up "x": y then z).
+struct ContactAngle {
+  double theta_x_deg = 0, theta_z_deg = 0;  // Eq. 4.16 in each plane
+  double theta_mean_deg = 0;                // arithmetic mean
+  double epsilon_deg = 0;                   // |theta_x - theta_z| (Eq. 4.18)
+  CircleFit fit_x, fit_z;  // raw fits through the outline particle centres, in (horizontal, up)
+                           // coordinates of each plane (R without outline_offset)
+  // Base radius sqrt(Rs^2 - l^2) with Rs = R + outline_offset (0 if the circle misses the plane).
+  double base_radius_x = 0, base_radius_z = 0;
+  double height = 0;  // apex: highest droplet particle above surface_y plus outline_offset, m
+  std::size_t n_surface_x = 0, n_surface_z = 0;  // outline particles used in each fit
+};
+
+// Throws std::invalid_argument for bad options (dx <= 0, unknown up_axis, negative widths) and
+// std::runtime_error when the droplet is empty or a slice has too few outline particles.
+ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
+                                   const ContactAngleOptions& opt);
+
+}  // namespace pfsph

@@ -1,0 +1,100 @@
+#include "analysis/droplet_pressure.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "core/cell_grid.hpp"
+#include "core/halo.hpp"
+#include "core/neighbours.hpp"
+#include "physics/density.hpp"
+#include "physics/eos.hpp"
+#include "physics/pairwise_force.hpp"
+
+namespace pfsph {
+
+DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfig& cfg,
+                                         const DropletPressureOptions& opt) {
+  Particles p = input;
+  p.drop_ghosts();
+  Domain dom;
+  for (int a = 0; a < 3; ++a) { dom.lo[a] = cfg.lo[a]; dom.hi[a] = cfg.hi[a]; dom.periodic[a] = cfg.periodic[a]; }
+  CellGrid grid;
+  grid.define(dom, cfg.h, 2);
+  sort_locals_by_cell(p, grid);
+  PeriodicHalo halo;
+  halo.build(p, dom, grid);
+
+  const double m = cfg.rho0 * cfg.dx * cfg.dx * cfg.dx;
+  const WendlandC2 W = WendlandC2::make(cfg.h);
+  const DensitySummation dens{W, m};
+  const TaitEOS eos = TaitEOS::make(cfg.rho0, cfg.c, cfg.gamma);
+  const PairwiseForce pf = PairwiseForce::make(cfg.h);
+  const std::size_t n = p.n_local;
+  for_each_particle_with_neighbours(p, grid, cfg.h, Partners::all, [](std::size_t) { return true; },
+                                    [&](std::size_t i, const Neighbours& nb) {
+                                      p.rho[i] = dens.eval(nb, p.kind.data(), p.kind[i] == Kind::fluid).rho;
+                                      p.p[i] = eos.pressure(p.rho[i]);
+                                    });
+  PeriodicHalo::update(p, p.rho);
+  PeriodicHalo::update(p, p.p);
+
+  DropletPressure out;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p.kind[i] != Kind::fluid) continue;
+    out.centre[0] += p.x[i]; out.centre[1] += p.y[i]; out.centre[2] += p.z[i];
+    ++out.n_fluid;
+  }
+  if (out.n_fluid < 10) throw std::runtime_error("droplet-pressure: fewer than 10 fluid particles");
+  for (double& c : out.centre) c /= double(out.n_fluid);
+  double r2sum = 0, rhosum = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p.kind[i] != Kind::fluid) continue;
+    const double dx = p.x[i] - out.centre[0], dy = p.y[i] - out.centre[1], dz = p.z[i] - out.centre[2];
+    r2sum += dx * dx + dy * dy + dz * dz;
+    rhosum += p.rho[i];
+  }
+  out.R_gyration = std::sqrt(5.0 / 3.0 * r2sum / double(out.n_fluid));
+  const double rho_mean = rhosum / double(out.n_fluid);
+  out.R_volume = std::cbrt(3.0 * double(out.n_fluid) * m / (4.0 * kPi * rho_mean));
+  out.R_eq = out.R_gyration;
+  out.r_v = opt.core_radius > 0 ? opt.core_radius : opt.core_fraction * out.R_eq;
+
+  // Virial sum: each i in the core sphere, all its partners j (fluid and solid).
+  double virial = 0, peos = 0, rho_core = 0;
+  std::size_t ncore = 0;
+  Neighbours nb;
+  nb.reserve(max_candidates(grid));
+  const double rv2 = out.r_v * out.r_v;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p.kind[i] != Kind::fluid) continue;
+    const double dx = p.x[i] - out.centre[0], dy = p.y[i] - out.centre[1], dz = p.z[i] - out.centre[2];
+    if (dx * dx + dy * dy + dz * dz > rv2) continue;
+    ++ncore;
+    peos += p.p[i];
+    rho_core += p.rho[i];
+    gather_neighbours(p, grid, i, cfg.h, Partners::all, nb);
+    const double pri = p.p[i] / (p.rho[i] * p.rho[i]);
+    for (std::size_t k = 0; k < nb.n; ++k) {
+      const std::uint32_t j = nb.j[k];
+      const double r = nb.r[k];
+      const double prj = p.p[j] / (p.rho[j] * p.rho[j]);
+      // r_ij . f_ij with f_ij = m_i * (pair acceleration) along e_ij.
+      double f_radial = -m * m * (pri + prj) * W.dWdr(float(r));
+      if (cfg.pairwise_force) {
+        const double s = p.kind[j] == Kind::fluid ? cfg.s_ff : cfg.materials.at(p.material[j]).s_sf;
+        f_radial += s * pf.shape(float(r));
+      }
+      virial += r * f_radial;
+    }
+  }
+  out.n_core = ncore;
+  if (ncore == 0) throw std::runtime_error("droplet-pressure: no particle inside the virial sphere");
+  const double Vr = 4.0 / 3.0 * kPi * out.r_v * out.r_v * out.r_v;
+  out.P_virial = virial / (2.0 * 3.0 * Vr);
+  out.P_eos_mean = peos / double(ncore);
+  out.rho_mean_core = rho_core / double(ncore);
+  out.sigma_estimate = 0.5 * out.R_eq * out.P_virial;
+  return out;
+}
+
+}  // namespace pfsph

@@ -1,0 +1,40 @@
+#pragma once
+// Pressure inside a droplet from the virial (Eq. 4.15, spec §3):
+//   P_T = 1/(2 d V_r) sum_i sum_j r_ij . f_ij,   d = 3,  V_r = 4/3 pi r_v^3
+// over particles i within r_v of the droplet centre, f_ij the pair forces of the pressure
+// and pairwise-force terms (viscosity vanishes at rest). The transcript prints
+// 1/(8 r_v^3); 2 d V_r = 8 pi r_v^3 — the pi is lost in the transcript.
+// The EOS pressure alone is no measure of the Laplace pressure in this model (spec §3,
+// "What to expect"), so both are reported.
+#include <vector>
+
+#include "core/particles.hpp"
+#include "io/case_config.hpp"
+
+namespace pfsph {
+
+struct DropletPressureOptions {
+  double core_fraction = 0.5;  // r_v = core_fraction * R_eq (the spec's advice: well inside the skin)
+  double core_radius = 0;      // if > 0: r_v in m, overrides core_fraction
+};
+
+struct DropletPressure {
+  double centre[3] = {0, 0, 0};
+  std::size_t n_fluid = 0;
+  double R_gyration = 0;      // sqrt(5/3 <|r-c|^2>): the radius of a uniform sphere, m
+  double R_volume = 0;        // (3 N m / (4 pi rho_mean))^(1/3), m
+  double R_eq = 0;            // the radius used: R_gyration
+  double r_v = 0;             // virial sphere radius, m
+  std::size_t n_core = 0;     // particles inside r_v
+  double P_virial = 0;        // Pa
+  double P_eos_mean = 0;      // mean EOS pressure inside r_v, Pa
+  double rho_mean_core = 0;   // kg/m^3
+  double sigma_estimate = 0;  // R_eq P_virial / 2 (Young–Laplace, Eq. 4.14), N/m
+};
+
+// `p` holds local particles only (e.g. read from a snapshot); densities are recomputed
+// from the positions.
+DropletPressure measure_droplet_pressure(const Particles& p, const CaseConfig& cfg,
+                                         const DropletPressureOptions& opt = {});
+
+}  // namespace pfsph

@@ -1,0 +1,43 @@
+#include "core/cell_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pfsph {
+
+void CellGrid::define(const Domain& d, double cut_radius, int reach_cells) {
+  cut = cut_radius;
+  reach = reach_cells;
+  const double min_size = cut / reach;
+  cell_size = min_size;
+  for (int a = 0; a < 3; ++a) {
+    origin[a] = d.lo[a] - cut;
+    const double extent = d.length(a) + 2 * cut;
+    nc[a] = std::max(1, int(std::floor(extent / min_size)));
+  }
+  // One cell size for all axes keeps the stencil simple: take the largest that still gives
+  // each axis its count (>= min_size on every axis).
+  double cs = 1e300;
+  for (int a = 0; a < 3; ++a) cs = std::min(cs, (d.length(a) + 2 * cut) / nc[a]);
+  cell_size = std::max(cs, min_size);
+  for (int a = 0; a < 3; ++a)
+    nc[a] = std::max(1, int(std::ceil((d.length(a) + 2 * cut) / cell_size)));
+}
+
+std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid) {
+  const std::size_t n = p.n_local, nc = grid.n_cells();
+  std::vector<std::uint32_t> key(n);
+  for (std::size_t i = 0; i < n; ++i)
+    key[i] = grid.cell_of(p.x[i], p.y[i], p.z[i]) * 2u + std::uint32_t(p.kind[i]);
+  std::vector<std::uint32_t> count(2 * nc + 1, 0);
+  for (auto k : key) ++count[k + 1];
+  for (std::size_t c = 0; c < 2 * nc; ++c) count[c + 1] += count[c];
+  grid.local_start.resize(nc + 1);
+  for (std::size_t c = 0; c <= nc; ++c) grid.local_start[c] = count[2 * c];
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[count[key[i]]++] = std::uint32_t(i);
+  p.permute(order);
+  return order;
+}
+
+}  // namespace pfsph

@@ -1,0 +1,46 @@
+#pragma once
+// Cell list over local and ghost particles. Particles are kept sorted by cell (x fastest,
+// then fluid before solid within a cell), so the particles of a row of cells along x are
+// contiguous in memory: a neighbour search reads a few contiguous ranges instead of
+// chasing indices. Cells are `cut/reach` wide; the search covers `reach` cells each way.
+// The grid is rebuilt only when particles have moved more than half the skin (see
+// NeighbourSearch), so `cut` = h (1 + skin).
+#include <cstdint>
+#include <vector>
+
+#include "core/domain.hpp"
+#include "core/particles.hpp"
+
+namespace pfsph {
+
+struct CellGrid {
+  double origin[3] = {0, 0, 0};  // lower corner of cell (0,0,0)
+  double cell_size = 0;          // m
+  double cut = 0;                // search radius h (1 + skin), m
+  int reach = 2;                 // cells searched each way
+  int nc[3] = {0, 0, 0};
+  // Particles of cell c: locals [local_start[c], local_start[c+1]),
+  // ghosts [ghost_start[c], ghost_start[c+1]) (absolute indices >= n_local).
+  std::vector<std::uint32_t> local_start, ghost_start;
+
+  std::size_t n_cells() const { return std::size_t(nc[0]) * nc[1] * nc[2]; }
+  int coord(int a, double v) const {
+    int c = int(std::floor((v - origin[a]) / cell_size));
+    return c < 0 ? 0 : (c >= nc[a] ? nc[a] - 1 : c);
+  }
+  std::uint32_t index(int cx, int cy, int cz) const {
+    return std::uint32_t((std::size_t(cz) * nc[1] + cy) * nc[0] + cx);
+  }
+  std::uint32_t cell_of(double x, double y, double z) const {
+    return index(coord(0, x), coord(1, y), coord(2, z));
+  }
+  // Set up the geometry covering the domain grown by `cut` on every side (room for ghosts
+  // and for particles slightly outside a closed wall).
+  void define(const Domain& d, double cut, int reach);
+};
+
+// Stable counting sort of local particles by (cell, kind); fills grid.local_start.
+// Returns the permutation applied (order[new] = old).
+std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid);
+
+}  // namespace pfsph

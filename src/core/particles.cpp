@@ -1,0 +1,70 @@
+#include "core/particles.hpp"
+
+#include <cassert>
+
+namespace pfsph {
+
+namespace {
+// Apply f to every per-particle vector, so resize/permute cannot forget one.
+template <class P, class F>
+void for_each_array(P& p, F&& f) {
+  f(p.x); f(p.y); f(p.z);
+  f(p.vx); f(p.vy); f(p.vz);
+  f(p.ax); f(p.ay); f(p.az);
+  f(p.rho); f(p.kind); f(p.material); f(p.id);
+  f(p.p); f(p.vbx); f(p.vby); f(p.vbz); f(p.proximity_ratio);
+}
+
+template <class T>
+void permute_vector(std::vector<T>& v, const std::vector<std::uint32_t>& order) {
+  std::vector<T> out(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) out[i] = v[order[i]];
+  v.swap(out);
+}
+}  // namespace
+
+void Particles::resize(std::size_t n) {
+  for_each_array(*this, [n](auto& v) { v.resize(n); });
+  n_local = n;
+  ghost_source.clear();
+}
+
+std::size_t Particles::add(Kind k, double px, double py, double pz, std::uint16_t mat,
+                           double v0x, double v0y, double v0z) {
+  assert(n_ghost() == 0);
+  const std::size_t i = size();
+  x.push_back(px); y.push_back(py); z.push_back(pz);
+  vx.push_back(v0x); vy.push_back(v0y); vz.push_back(v0z);
+  ax.push_back(0); ay.push_back(0); az.push_back(0);
+  rho.push_back(0); kind.push_back(k); material.push_back(mat); id.push_back(i);
+  p.push_back(0);
+  vbx.push_back(float(v0x)); vby.push_back(float(v0y)); vbz.push_back(float(v0z));
+  proximity_ratio.push_back(1.0f);
+  n_local = size();
+  return i;
+}
+
+void Particles::drop_ghosts() {
+  for_each_array(*this, [this](auto& v) { v.resize(n_local); });
+  ghost_source.clear();
+}
+
+void Particles::permute(const std::vector<std::uint32_t>& order) {
+  assert(n_ghost() == 0 && order.size() == n_local);
+  for_each_array(*this, [&order](auto& v) { permute_vector(v, order); });
+}
+
+std::size_t Particles::count(Kind k) const {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < n_local; ++i) n += kind[i] == k;
+  return n;
+}
+
+std::size_t Particles::bytes_allocated() const {
+  std::size_t b = 0;
+  for_each_array(*this, [&b](const auto& v) { b += v.capacity() * sizeof(v[0]); });
+  b += ghost_source.capacity() * sizeof(std::uint32_t);
+  return b;
+}
+
+}  // namespace pfsph

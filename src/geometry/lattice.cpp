@@ -1,0 +1,39 @@
+#include "geometry/lattice.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pfsph {
+
+Lattice::Lattice(const CaseConfig& cfg) : lo(cfg.lo), dx(cfg.dx) {
+  for (int a = 0; a < 3; ++a) {
+    // Sites whose centre lies below hi; the epsilon keeps a site exactly at hi out and one
+    // a rounding error below a whole number of spacings in.
+    n[a] = static_cast<std::int64_t>(std::floor((cfg.hi[a] - cfg.lo[a]) / dx + 0.5 - 1e-9));
+    periodic[a] = cfg.periodic[a];
+  }
+}
+
+std::pair<std::int64_t, std::int64_t> Lattice::range(int axis, double a, double b) const {
+  auto first = static_cast<std::int64_t>(std::ceil((a - lo[axis]) / dx - 0.5)) - 1;
+  auto last = static_cast<std::int64_t>(std::floor((b - lo[axis]) / dx - 0.5)) + 1;
+  if (!periodic[axis]) {
+    first = std::max<std::int64_t>(first, 0);
+    last = std::min<std::int64_t>(last, n[axis] - 1);
+  }
+  return {first, last};
+}
+
+bool Lattice::wrap(std::int64_t idx[3]) const {
+  for (int a = 0; a < 3; ++a) {
+    if (periodic[a]) {
+      idx[a] %= n[a];
+      if (idx[a] < 0) idx[a] += n[a];
+    } else if (idx[a] < 0 || idx[a] >= n[a]) {
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace pfsph

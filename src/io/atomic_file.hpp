@@ -1,0 +1,19 @@
+#pragma once
+// Crash-safe file output: a reader (or a restart after a kill) sees either the old file or the
+// complete new one, never a partial write.
+#include <string>
+#include <string_view>
+
+namespace pfsph {
+
+// Write `bytes` to path + ".tmp.<pid>", fsync it, rename it over `path`, fsync the directory.
+// If `keep_previous_as` is non-empty and `path` exists, `path` is first renamed to it (the
+// checkpoint keeps its predecessor this way). Throws std::runtime_error naming the path and
+// the errno text on failure; the temp file is removed.
+void write_file_atomic(const std::string& path, std::string_view bytes,
+                       const std::string& keep_previous_as = "");
+
+// Whole file contents; throws std::runtime_error naming the path on failure.
+std::string read_file(const std::string& path);
+
+}  // namespace pfsph

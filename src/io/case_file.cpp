@@ -1,0 +1,708 @@
+#include "io/case_file.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+namespace pfsph {
+namespace {
+
+using std::string;
+using std::string_view;
+
+// Values put in by --set carry this prefix in their toml++ source path, so that a message
+// about them can point at the override instead of a line of the file.
+constexpr string_view kOverrideTag = "--set ";
+
+string shown(const toml::node& n) {
+  if (n.is_table()) return "a table";
+  if (n.is_string()) return "\"" + *n.value<string>() + "\"";
+  std::ostringstream os;
+  n.visit([&os](const auto& v) { os << v; });
+  string s = os.str();
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+// "<file>:<line>" for a value from the file, "<file>: --set k=v" for one from an override.
+string locate(const string& file, const toml::node* n, int fallback_line) {
+  if (n) {
+    const auto& src = n->source();
+    if (src.path && src.path->starts_with(kOverrideTag)) return file + ": " + *src.path;
+    if (src.begin.line > 0) return fmt::format("{}:{}", file, src.begin.line);
+  }
+  if (fallback_line > 0) return fmt::format("{}:{}", file, fallback_line);
+  return file;
+}
+
+std::size_t edit_distance(string_view a, string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// " (did you mean 'x'?)" when one candidate is close enough to be an obvious typo.
+string suggestion(string_view word, const std::vector<string>& candidates, string_view prefix) {
+  const string* best = nullptr;
+  std::size_t best_d = 0;
+  for (const auto& c : candidates) {
+    std::size_t d = edit_distance(word, c);
+    if (!best || d < best_d) best = &c, best_d = d;
+  }
+  if (!best || best_d > std::max<std::size_t>(1, std::min(word.size(), best->size()) / 3 + 1))
+    return "";
+  return fmt::format(" (did you mean '{}{}'?)", prefix, *best);
+}
+
+string join_quoted(const std::vector<string>& v) {
+  string s;
+  for (const auto& x : v) s += (s.empty() ? "\"" : ", \"") + x + "\"";
+  return s;
+}
+
+enum class Sign { any, positive, non_negative };
+
+string number_phrase(Sign s, string_view what) {
+  const char* base = s == Sign::positive       ? "a positive number"
+                     : s == Sign::non_negative ? "a non-negative number"
+                                               : "a number";
+  return what.empty() ? string(base) : fmt::format("{} ({})", base, what);
+}
+
+// Reads one TOML table (possibly absent) under a dotted path. Each table declares its
+// valid keys up front; check_keys() rejects any other key before a value is read, so a
+// misspelt key is reported as such rather than as a missing required one.
+class Table {
+ public:
+  Table(const string& file, const toml::table* t, string path, int line,
+        std::vector<string> keys)
+      : file_(file), t_(t), path_(std::move(path)), line_(line), known_(std::move(keys)) {}
+
+  string key(string_view k) const { return path_.empty() ? string(k) : path_ + "." + string(k); }
+  int line() const { return line_; }
+  void rename(string path) { path_ = std::move(path); }
+
+  const toml::node* get(string_view k) const { return t_ ? t_->get(k) : nullptr; }
+
+  [[noreturn]] void fail(string_view k, const string& msg) const {
+    throw CaseError(fmt::format("{}: key '{}': {}", locate(file_, get(k), line_), key(k), msg));
+  }
+  [[noreturn]] void expected(string_view k, const string& what) const {
+    const toml::node* n = get(k);
+    if (!n) fail(k, fmt::format("required, expected {}{}", what, t_ ? "" : missing_table()));
+    fail(k, fmt::format("expected {}, got {}", what, shown(*n)));
+  }
+
+  double number(string_view k, std::optional<double> def, Sign s, string_view what) const {
+    const toml::node* n = get(k);
+    if (!n) {
+      if (def) return *def;
+      expected(k, number_phrase(s, what));
+    }
+    std::optional<double> v = n->is_number() ? n->value<double>() : std::nullopt;
+    bool ok = v && std::isfinite(*v) && (s != Sign::positive || *v > 0) &&
+              (s != Sign::non_negative || *v >= 0);
+    if (!ok) expected(k, number_phrase(s, what));
+    return *v;
+  }
+  std::uint64_t count(string_view k, std::uint64_t def, string_view what) const {
+    const toml::node* n = get(k);
+    if (!n) return def;
+    if (!n->is_integer() || *n->value<std::int64_t>() < 0)
+      expected(k, fmt::format("a non-negative integer ({})", what));
+    return static_cast<std::uint64_t>(*n->value<std::int64_t>());
+  }
+  bool boolean(string_view k, bool def) const {
+    const toml::node* n = get(k);
+    if (!n) return def;
+    if (!n->is_boolean()) expected(k, "true or false");
+    return *n->value<bool>();
+  }
+  // A string; with `choices`, one of them. No default (nullopt) makes the key required.
+  string text(string_view k, std::optional<string> def,
+              const std::vector<string>& choices = {}) const {
+    const toml::node* n = get(k);
+    if (!n) {
+      if (def) return *def;
+      expected(k, choices.empty() ? "a string" : "one of " + join_quoted(choices));
+    }
+    if (!n->is_string())
+      expected(k, choices.empty() ? "a string" : "one of " + join_quoted(choices));
+    string v = *n->value<string>();
+    if (!choices.empty() && std::find(choices.begin(), choices.end(), v) == choices.end())
+      fail(k, fmt::format("expected one of {}, got \"{}\"{}", join_quoted(choices), v,
+                          suggestion(v, choices, "")));
+    return v;
+  }
+  Vec3 vec3(string_view k, std::optional<Vec3> def, string_view what) const {
+    const toml::node* n = get(k);
+    string phrase = fmt::format("an array of 3 numbers ({})", what);
+    if (!n) {
+      if (def) return *def;
+      expected(k, phrase);
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3) expected(k, phrase);
+    Vec3 r;
+    for (int i = 0; i < 3; ++i) {
+      std::optional<double> v = (*a)[i].is_number() ? (*a)[i].value<double>() : std::nullopt;
+      if (!v || !std::isfinite(*v)) expected(k, phrase);
+      r[i] = *v;
+    }
+    return r;
+  }
+  void bool3(string_view k, bool out[3]) const {
+    const toml::node* n = get(k);
+    if (!n) return;
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3) expected(k, "an array of 3 booleans (x, y, z)");
+    for (int i = 0; i < 3; ++i) {
+      if (!(*a)[i].is_boolean()) expected(k, "an array of 3 booleans (x, y, z)");
+      out[i] = *(*a)[i].value<bool>();
+    }
+  }
+  // The sub-table `k` with its valid keys, already checked for unknown ones.
+  Table sub(string_view k, std::vector<string> keys) const {
+    const toml::node* n = get(k);
+    if (n && !n->is_table()) expected(k, "a table");
+    int line = n ? static_cast<int>(n->source().begin.line) : line_;
+    Table t(file_, n ? n->as_table() : nullptr, key(k), line, std::move(keys));
+    t.check_keys();
+    return t;
+  }
+
+  void check_keys() const {
+    if (!t_) return;
+    for (auto&& [k, v] : *t_) {
+      if (std::find(known_.begin(), known_.end(), k.str()) != known_.end()) continue;
+      string prefix = path_.empty() ? "" : path_ + ".";
+      throw CaseError(fmt::format("{}: unknown {} '{}{}'{}", locate(file_, &v, line_),
+                                  v.is_table() ? "table" : "key", prefix, k.str(),
+                                  suggestion(k.str(), known_, prefix)));
+    }
+  }
+
+ private:
+  string missing_table() const { return fmt::format(" (there is no [{}] table)", path_); }
+
+  const string& file_;
+  const toml::table* t_;
+  string path_;
+  int line_;
+  std::vector<string> known_;
+};
+
+bool is_identifier(const string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+  });
+}
+
+// ---------------------------------------------------------------- overrides
+
+string trim(string_view s) {
+  auto b = s.find_first_not_of(" \t");
+  auto e = s.find_last_not_of(" \t");
+  return b == string_view::npos ? string() : string(s.substr(b, e - b + 1));
+}
+
+// Parses `value` as a TOML value, tagging its source with the override text. A bare word
+// (auto, blocks, dual-sinusoidal) that is not valid TOML is taken as a string.
+toml::table parse_value(const string& file, const string& value, const string& text) {
+  string src = string(kOverrideTag) + text;
+  try {
+    return toml::parse("v = " + value, src);
+  } catch (const toml::parse_error& e) {
+    bool bare = !value.empty() && value.find_first_of(" \t\"'[]{}=,#\\") == string::npos;
+    if (bare) return toml::parse("v = \"" + value + "\"", src);
+    throw CaseError(fmt::format("{}: {}: the value is not a TOML value ({})", file, src,
+                                e.description()));
+  }
+}
+
+void apply_override(toml::table& root, const string& file, const string& text) {
+  auto fail = [&](const string& msg) -> void {
+    throw CaseError(fmt::format("{}: {}{}: {}", file, kOverrideTag, text, msg));
+  };
+  auto eq = text.find('=');
+  if (eq == string::npos) fail("expected key=value");
+  string key = trim(string_view(text).substr(0, eq));
+  string value = trim(string_view(text).substr(eq + 1));
+  std::vector<string> parts;
+  for (std::size_t b = 0;;) {
+    auto e = key.find('.', b);
+    parts.push_back(key.substr(b, e == string::npos ? string::npos : e - b));
+    if (e == string::npos) break;
+    b = e + 1;
+  }
+  for (const auto& p : parts)
+    if (p.empty()) fail("expected a dotted key such as fluid.c or body.<name>.radius");
+
+  toml::table* t = &root;
+  std::size_t i = 0;
+  if (parts[0] == "body" || parts[0] == "material") {
+    // Array entries are addressed by their name: body.<name>.<key>.
+    if (parts.size() < 3) fail(fmt::format("expected {}.<name>.<key>=value", parts[0]));
+    std::vector<string> names;
+    t = nullptr;
+    if (toml::array* arr = root[parts[0]].as_array()) {
+      for (auto& el : *arr) {
+        toml::table* et = el.as_table();
+        if (!et) continue;
+        if (auto nm = (*et)["name"].value<string>()) {
+          names.push_back(*nm);
+          if (*nm == parts[1]) t = et;
+        }
+      }
+    }
+    if (!t)
+      fail(fmt::format("there is no [[{}]] named '{}'{}", parts[0], parts[1],
+                       names.empty() ? "" : " (names: " + join_quoted(names) + ")"));
+    i = 2;
+  }
+  for (; i + 1 < parts.size(); ++i) {
+    toml::node* n = t->get(parts[i]);
+    if (!n) {
+      // An empty table tagged with the override, so that messages about it point here.
+      toml::table made = parse_value(file, "{}", text);
+      t->insert(parts[i], std::move(*made.get("v")));
+      n = t->get(parts[i]);
+    }
+    if (!n->is_table()) fail(fmt::format("'{}' is not a table", parts[i]));
+    t = n->as_table();
+  }
+  toml::table parsed = parse_value(file, value, text);
+  t->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
+}
+
+toml::table parse_file(const string& path) {
+  if (!std::filesystem::is_regular_file(path))
+    throw CaseError(fmt::format("{}: cannot open the case file", path));
+  try {
+    return toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw CaseError(fmt::format("{}:{}:{}: TOML syntax error: {}", path, e.source().begin.line,
+                                e.source().begin.column, e.description()));
+  }
+}
+
+// ---------------------------------------------------------------- sections
+
+const std::vector<string> kDomainKeys = {"lo", "hi", "periodic"};
+
+void read_domain(const Table& top, CaseConfig& c) {
+  Table t = top.sub("domain", kDomainKeys);
+  c.lo = t.vec3("lo", std::nullopt, "lower corner, m");
+  c.hi = t.vec3("hi", std::nullopt, "upper corner, m");
+  for (int a = 0; a < 3; ++a)
+    if (!(c.hi[a] > c.lo[a]))
+      t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with lo = "
+                               "[{}, {}, {}]",
+                               c.hi.x, c.hi.y, c.hi.z, c.lo.x, c.lo.y, c.lo.z));
+  t.bool3("periodic", c.periodic);
+}
+
+void check_periodic_lattice(const Table& top, const CaseConfig& c) {
+  Table t = top.sub("domain", kDomainKeys);
+  // The lattice must tile across a periodic boundary, or the images would overlap or gap.
+  for (int a = 0; a < 3; ++a) {
+    if (!c.periodic[a]) continue;
+    double n = (c.hi[a] - c.lo[a]) / c.dx;
+    if (std::abs(n - std::round(n)) > 1e-6)
+      t.fail("hi", fmt::format("axis {} is periodic, so hi - lo = {} must be a multiple of "
+                               "particles.dx = {} (it is {} dx)",
+                               "xyz"[a], c.hi[a] - c.lo[a], c.dx, n));
+  }
+}
+
+void read_particles(const Table& top, CaseConfig& c) {
+  Table t = top.sub("particles", {"dx", "h", "h_factor", "rho0"});
+  c.dx = t.number("dx", std::nullopt, Sign::positive, "lattice spacing, m");
+  const bool has_h = t.get("h") != nullptr, has_factor = t.get("h_factor") != nullptr;
+  if (has_h && has_factor) t.fail("h_factor", "give either h or h_factor, not both");
+  if (has_factor) {
+    double f = t.number("h_factor", std::nullopt, Sign::positive, "h = h_factor * dx");
+    if (f < 1) t.fail("h_factor", fmt::format("expected h_factor >= 1 (h >= dx), got {}", f));
+    c.h = f * c.dx;
+  } else {
+    c.h = t.number("h", std::nullopt, Sign::positive, "kernel support radius, m");
+    if (c.h < c.dx)
+      t.fail("h", fmt::format("expected h >= dx (kernel support radius, m; dx = {}), got {}",
+                              c.dx, c.h));
+  }
+  c.rho0 = t.number("rho0", 1000.0, Sign::positive, "reference density, kg/m^3");
+}
+
+void read_fluid(const Table& top, CaseConfig& c) {
+  Table t = top.sub("fluid", {"c", "gamma", "mu", "s_ff"});
+  c.c = t.number("c", std::nullopt, Sign::positive, "speed of sound, m/s");
+  c.gamma = t.number("gamma", 7.0, Sign::positive, "EOS exponent");
+  c.mu = t.number("mu", 1.296e-3, Sign::non_negative, "dynamic viscosity, Pa s");
+  c.s_ff = t.number("s_ff", 0.0, Sign::non_negative, "fluid-fluid pairwise-force strength, N");
+}
+
+// Calls f(Table) for each entry of an array of tables [[name]]; f checks the keys once it
+// has read the entry's name (so that messages can use it).
+template <class F>
+void for_each_entry(const Table& top, const string& file, const char* name,
+                    const std::vector<string>& keys, F f) {
+  const toml::node* n = top.get(name);
+  if (!n) return;
+  const toml::array* arr = n->as_array();
+  if (!arr || !arr->is_array_of_tables())
+    top.expected(name, fmt::format("an array of tables ([[{}]] sections)", name));
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const toml::table* et = (*arr)[i].as_table();
+    f(Table(file, et, fmt::format("{}[{}]", name, i + 1),
+            static_cast<int>(et->source().begin.line), keys));
+  }
+}
+
+// Reads `name`, checks it can be used in a dotted override key and is unique, and renames
+// the table's path to "<array>.<name>".
+string read_name(Table& t, const char* array, std::vector<string>& seen) {
+  string name = t.text("name", std::nullopt);
+  if (!is_identifier(name))
+    t.fail("name", fmt::format("expected a name of letters, digits, '_' or '-', got \"{}\"",
+                               name));
+  if (std::find(seen.begin(), seen.end(), name) != seen.end())
+    t.fail("name", fmt::format("another [[{}]] is already named \"{}\"", array, name));
+  seen.push_back(name);
+  t.rename(string(array) + "." + name);
+  t.check_keys();
+  return name;
+}
+
+void read_materials(const Table& top, CaseConfig& c) {
+  std::vector<string> seen;
+  for_each_entry(top, c.file, "material", {"name", "s_sf"}, [&](Table t) {
+    SolidMaterial m;
+    m.name = read_name(t, "material", seen);
+    m.s_sf = t.number("s_sf", 0.0, Sign::non_negative, "solid-fluid pairwise-force strength, N");
+    c.materials.push_back(m);
+  });
+  if (c.materials.size() > 65535) top.fail("material", "at most 65535 materials");
+}
+
+void read_physics(const Table& top, CaseConfig& c) {
+  Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega"});
+  c.pairwise_force = t.boolean("pairwise_force", true);
+  c.wall_treatment = t.boolean("wall_treatment", true);
+  c.wall_omega = t.number("wall_omega", 1.0, Sign::non_negative, "push-back distance factor");
+}
+
+void read_time(const Table& top, CaseConfig& c) {
+  Table t = top.sub("time", {"end", "max_steps", "dt", "dt_safety"});
+  c.max_steps = t.count("max_steps", 0, "step limit; 0 = none");
+  c.t_end = t.number("end", c.max_steps > 0 ? std::optional<double>(0.0) : std::nullopt,
+                     c.max_steps > 0 ? Sign::non_negative : Sign::positive,
+                     "end time, s; needed unless time.max_steps is set");
+  if (c.t_end <= 0 && c.max_steps == 0)
+    t.expected("end", "a positive number (end time, s) unless time.max_steps is set");
+  if (const toml::node* n = t.get("dt"); n && n->is_string()) {
+    if (*n->value<string>() != "auto") t.expected("dt", "a positive number (s) or \"auto\"");
+    c.dt_fixed.reset();
+  } else if (n) {
+    c.dt_fixed = t.number("dt", std::nullopt, Sign::positive, "fixed time step, s; or \"auto\"");
+  }
+  c.dt_safety = t.number("dt_safety", 1.0, Sign::positive, "factor on the time-step limits");
+}
+
+void read_run(const Table& top, CaseConfig& c) {
+  Table t = top.sub("run", {"skin", "seed", "damping"});
+  c.skin = t.number("skin", 0.1, Sign::non_negative, "neighbour-list skin, fraction of h");
+  c.seed = t.count("seed", 1, "random seed");
+  Table d = t.sub("damping", {"until", "rate"});
+  c.damping.until = d.number("until", 0.0, Sign::non_negative, "damping active for t < until, s");
+  c.damping.rate = d.number("rate", 0.0, Sign::non_negative, "velocity damping rate, 1/s");
+}
+
+void read_output(const Table& top, CaseConfig& c) {
+  Table t = top.sub("output",
+                    {"snapshot_every", "series_every", "checkpoint_every", "solids_every_snapshot"});
+  c.snapshot_every = t.number("snapshot_every", 0.0, Sign::non_negative,
+                              "snapshot interval, s; 0 = first and last only");
+  c.series_every = t.count("series_every", 50, "steps between time-series rows; 0 = none");
+  c.checkpoint_every = t.count("checkpoint_every", 5000, "steps; 0 = only at the end");
+  c.write_solids_every_snapshot = t.boolean("solids_every_snapshot", true);
+}
+
+// Keys that belong to one variant only (a shape, a surface type); given for another variant
+// they are almost certainly a mistake, so they are an error rather than silently ignored.
+struct VariantKey {
+  const char* key;
+  std::vector<string> variants;
+};
+
+void reject_foreign_keys(Table& t, const char* selector, const string& chosen,
+                         const std::vector<VariantKey>& keys) {
+  for (const auto& vk : keys) {
+    if (!t.get(vk.key)) continue;
+    if (std::find(vk.variants.begin(), vk.variants.end(), chosen) == vk.variants.end())
+      t.fail(vk.key, fmt::format("only used with {} = {} (this one has {} = \"{}\")", selector,
+                                 join_quoted(vk.variants), selector, chosen));
+  }
+}
+
+void read_surface(const Table& body, SurfaceSpec& s, double dx) {
+  Table t = body.sub("surface", {"type", "base", "thickness", "H", "l", "d", "A", "T",
+                                 "inclination_deg", "bars_along"});
+  const std::vector<string> types = {"flat", "bars", "blocks", "sinusoidal", "dual-sinusoidal"};
+  s.type = t.text("type", "flat", types);
+  s.base = t.number("base", 0.0, Sign::any, "y of the nominal surface top in the local frame, m");
+  s.thickness = t.number("thickness", 0.0, Sign::non_negative,
+                         "solid depth below the lowest point of the surface, m; 0 = 5 dx");
+  s.inclination_deg = t.number("inclination_deg", 0.0, Sign::any, "degrees, -90..90");
+  if (std::abs(s.inclination_deg) > 90)
+    t.expected("inclination_deg", "a number from -90 to 90 (degrees)");
+  const bool rect = s.type == "bars" || s.type == "blocks";
+  const bool sine = s.type == "sinusoidal" || s.type == "dual-sinusoidal";
+  reject_foreign_keys(t, "type", s.type,
+                      {{"H", {"bars", "blocks"}},
+                       {"l", {"bars", "blocks"}},
+                       {"d", {"bars", "blocks"}},
+                       {"bars_along", {"bars"}},
+                       {"A", {"sinusoidal", "dual-sinusoidal"}},
+                       {"T", {"sinusoidal", "dual-sinusoidal"}}});
+  if (rect) {
+    s.H = t.number("H", std::nullopt, Sign::positive, "bar/block height, m");
+    s.l = t.number("l", std::nullopt, Sign::positive, "bar/block width, m");
+    s.d = t.number("d", std::nullopt, Sign::positive, "gap between bars/blocks, m");
+  }
+  if (s.type == "bars") s.bars_along = t.text("bars_along", "z", {"x", "z"});
+  if (sine) {
+    s.A = t.number("A", std::nullopt, Sign::non_negative, "sinusoid magnitude (peak to peak), m");
+    s.T = t.number("T", std::nullopt, Sign::positive, "sinusoid period, m");
+  }
+  if (s.thickness == 0) s.thickness = 5 * dx;
+}
+
+void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
+  BodySpec b;
+  b.source_line = t.line();
+  b.name = read_name(t, "body", seen);
+  b.kind = t.text("kind", "fluid", {"fluid", "solid"});
+  b.shape = t.text("shape", "box", {"box", "sphere", "surface"});
+  b.overlap = t.text("overlap", "error", {"error", "skip"});
+  reject_foreign_keys(t, "shape", b.shape,
+                      {{"lo", {"box", "surface"}},
+                       {"hi", {"box", "surface"}},
+                       {"center", {"sphere"}},
+                       {"radius", {"sphere"}},
+                       {"surface", {"surface"}}});
+  reject_foreign_keys(t, "kind", b.kind, {{"material", {"solid"}}, {"velocity", {"fluid"}}});
+
+  if (b.kind == "solid") {
+    b.material = t.text("material", std::nullopt);
+    auto it = std::find_if(c.materials.begin(), c.materials.end(),
+                           [&](const SolidMaterial& m) { return m.name == b.material; });
+    if (it == c.materials.end()) {
+      std::vector<string> names;
+      for (const auto& m : c.materials) names.push_back(m.name);
+      t.fail("material", fmt::format("no [[material]] is named \"{}\"{}", b.material,
+                                     names.empty() ? " (there are no [[material]] sections)"
+                                                   : suggestion(b.material, names, "")));
+    }
+    b.material_index = static_cast<std::uint16_t>(it - c.materials.begin());
+  } else {
+    b.velocity = t.vec3("velocity", Vec3{}, "initial velocity, m/s");
+  }
+
+  if (b.shape == "sphere") {
+    b.center = t.vec3("center", std::nullopt, "sphere centre, m");
+    b.radius = t.number("radius", std::nullopt, Sign::positive, "sphere radius, m");
+  } else {
+    b.lo = t.vec3("lo", c.lo, "lower corner, m; default: the domain's");
+    b.hi = t.vec3("hi", c.hi, "upper corner, m; default: the domain's");
+    for (int a = 0; a < 3; ++a)
+      if (!(b.hi[a] > b.lo[a]) && !(a == 1 && b.shape == "surface"))  // surfaces: y unused
+        t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with "
+                                 "lo = [{}, {}, {}]",
+                                 b.hi.x, b.hi.y, b.hi.z, b.lo.x, b.lo.y, b.lo.z));
+  }
+  if (b.shape == "surface") read_surface(t, b.surface, c.dx);
+
+  // A body sticking out through a closed side would be cut silently; say so instead.
+  const Box3 bb = body_bounds(b);
+  const double eps = 1e-6 * c.dx;
+  for (int a = 0; a < 3; ++a) {
+    if (c.periodic[a]) continue;
+    if (bb.lo[a] < c.lo[a] - eps || bb.hi[a] > c.hi[a] + eps)
+      throw CaseError(fmt::format(
+          "{}:{}: body '{}': extends from {} to {} along {}, outside the non-periodic domain "
+          "[{}, {}]",
+          c.file, b.source_line, b.name, bb.lo[a], bb.hi[a], "xyz"[a], c.lo[a], c.hi[a]));
+  }
+  c.bodies.push_back(std::move(b));
+}
+
+}  // namespace
+
+SurfaceFrame::SurfaceFrame(const BodySpec& b)
+    : x0(b.lo.x),
+      y0(b.surface.base),
+      cos_a(std::cos(b.surface.inclination_deg * M_PI / 180)),
+      sin_a(std::sin(b.surface.inclination_deg * M_PI / 180)) {}
+
+Vec3 SurfaceFrame::to_local(Vec3 r) const {
+  const double dx = r.x - x0, dy = r.y - y0;
+  return {x0 + dx * cos_a - dy * sin_a, y0 + dx * sin_a + dy * cos_a, r.z};
+}
+
+Vec3 SurfaceFrame::to_global(Vec3 l) const {
+  const double u = l.x - x0, v = l.y - y0;
+  return {x0 + u * cos_a + v * sin_a, y0 - u * sin_a + v * cos_a, l.z};
+}
+
+double surface_lowest(const SurfaceSpec& s) {
+  if (s.type == "bars" || s.type == "blocks") return s.base - s.H;
+  if (s.type == "sinusoidal") return s.base - std::abs(s.A) / 2;
+  if (s.type == "dual-sinusoidal") return s.base - std::abs(s.A);
+  return s.base;
+}
+
+double surface_highest(const SurfaceSpec& s) {
+  if (s.type == "sinusoidal") return s.base + std::abs(s.A) / 2;
+  if (s.type == "dual-sinusoidal") return s.base + std::abs(s.A);
+  return s.base;
+}
+
+Box3 body_bounds(const BodySpec& b) {
+  if (b.shape == "sphere") {
+    const Vec3 r{b.radius, b.radius, b.radius};
+    return {b.center - r, b.center + r};
+  }
+  if (b.shape != "surface") return {b.lo, b.hi};
+  const SurfaceFrame f(b);
+  const double y_lo = surface_lowest(b.surface) - b.surface.thickness;
+  const double y_hi = surface_highest(b.surface);
+  Box3 box{{1e300, 1e300, 1e300}, {-1e300, -1e300, -1e300}};
+  for (int corner = 0; corner < 4; ++corner) {
+    const Vec3 g = f.to_global({corner & 1 ? b.hi.x : b.lo.x, corner & 2 ? y_hi : y_lo, 0});
+    box.lo.x = std::min(box.lo.x, g.x), box.hi.x = std::max(box.hi.x, g.x);
+    box.lo.y = std::min(box.lo.y, g.y), box.hi.y = std::max(box.hi.y, g.y);
+  }
+  box.lo.z = b.lo.z, box.hi.z = b.hi.z;
+  return box;
+}
+
+CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
+  toml::table root = parse_file(path);
+  for (const auto& o : overrides) apply_override(root, path, o);
+
+  CaseConfig c;
+  c.file = path;
+  const Table top(c.file, &root, "", 0,
+                  {"case", "domain", "particles", "fluid", "material", "physics", "gravity",
+                   "time", "run", "output", "stop", "body"});
+  top.check_keys();
+  {
+    Table t = top.sub("case", {"name", "description"});
+    c.name = t.text("name", std::filesystem::path(path).stem().string());
+    c.description = t.text("description", "");
+  }
+  read_domain(top, c);
+  read_particles(top, c);
+  check_periodic_lattice(top, c);
+  read_fluid(top, c);
+  read_materials(top, c);
+  read_physics(top, c);
+  {
+    Table t = top.sub("gravity", {"g"});
+    c.g = t.vec3("g", Vec3{0, -9.81, 0}, "gravitational acceleration, m/s^2");
+  }
+  read_time(top, c);
+  read_run(top, c);
+  read_output(top, c);
+  {
+    Table t = top.sub("stop", {"max_density_deviation"});
+    c.max_density_deviation =
+        t.number("max_density_deviation", 0.5, Sign::positive, "|rho - rho0|/rho0 limit");
+  }
+  std::vector<string> seen;
+  for_each_entry(top, c.file, "body",
+                 {"name", "kind", "shape", "material", "overlap", "lo", "hi", "center", "radius",
+                  "velocity", "surface"},
+                 [&](Table t) { read_body(std::move(t), c, seen); });
+  if (c.bodies.empty())
+    throw CaseError(fmt::format("{}: no [[body]] section: nothing to simulate", path));
+  return c;
+}
+
+nlohmann::json case_to_json(const CaseConfig& c) {
+  using nlohmann::json;
+  auto v3 = [](Vec3 v) { return json::array({v.x, v.y, v.z}); };
+  json j;
+  j["case"] = {{"file", c.file}, {"name", c.name}, {"description", c.description}};
+  j["domain"] = {{"lo", v3(c.lo)},
+                 {"hi", v3(c.hi)},
+                 {"periodic", json::array({c.periodic[0], c.periodic[1], c.periodic[2]})}};
+  j["particles"] = {{"dx", c.dx}, {"h", c.h}, {"rho0", c.rho0}};
+  j["fluid"] = {{"c", c.c}, {"gamma", c.gamma}, {"mu", c.mu}, {"s_ff", c.s_ff}};
+  j["material"] = json::array();
+  for (const auto& m : c.materials) j["material"].push_back({{"name", m.name}, {"s_sf", m.s_sf}});
+  j["physics"] = {{"pairwise_force", c.pairwise_force},
+                  {"wall_treatment", c.wall_treatment},
+                  {"wall_omega", c.wall_omega}};
+  j["gravity"] = {{"g", v3(c.g)}};
+  j["time"] = {{"end", c.t_end},
+               {"max_steps", c.max_steps},
+               {"dt", c.dt_fixed ? json(*c.dt_fixed) : json("auto")},
+               {"dt_safety", c.dt_safety}};
+  j["run"] = {{"skin", c.skin},
+              {"seed", c.seed},
+              {"damping", {{"until", c.damping.until}, {"rate", c.damping.rate}}}};
+  j["output"] = {{"snapshot_every", c.snapshot_every},
+                 {"series_every", c.series_every},
+                 {"checkpoint_every", c.checkpoint_every},
+                 {"solids_every_snapshot", c.write_solids_every_snapshot}};
+  j["stop"] = {{"max_density_deviation", c.max_density_deviation}};
+  j["body"] = json::array();
+  for (const auto& b : c.bodies) {
+    json jb = {{"name", b.name},   {"kind", b.kind},       {"shape", b.shape},
+               {"overlap", b.overlap}, {"source_line", b.source_line}};
+    if (b.kind == "solid") {
+      jb["material"] = b.material;
+      jb["material_index"] = b.material_index;
+    } else {
+      jb["velocity"] = v3(b.velocity);
+    }
+    if (b.shape == "sphere") {
+      jb["center"] = v3(b.center);
+      jb["radius"] = b.radius;
+    } else {
+      jb["lo"] = v3(b.lo);
+      jb["hi"] = v3(b.hi);
+    }
+    if (b.shape == "surface") {
+      const SurfaceSpec& s = b.surface;
+      json js = {{"type", s.type},
+                 {"base", s.base},
+                 {"thickness", s.thickness},
+                 {"inclination_deg", s.inclination_deg}};
+      if (s.type == "bars" || s.type == "blocks") js.update({{"H", s.H}, {"l", s.l}, {"d", s.d}});
+      if (s.type == "bars") js["bars_along"] = s.bars_along;
+      if (s.type == "sinusoidal" || s.type == "dual-sinusoidal") js.update({{"A", s.A}, {"T", s.T}});
+      jb["surface"] = js;
+    }
+    j["body"].push_back(jb);
+  }
+  return j;
+}
+
+}  // namespace pfsph

@@ -1,0 +1,54 @@
+#pragma once
+// Case files (TOML, docs/case-format.md): parse, apply --set overrides, validate, fill
+// defaults, and echo the resolved parameter set as JSON (run.json, checkpoints).
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "io/case_config.hpp"
+
+namespace pfsph {
+
+// Any problem with a case file or an override. what() is the complete, user-facing message:
+// "<file>:<line>: key '<key>': expected ..., got ..." (or "<file>: --set k=v: ..." when the
+// offending value came from an override).
+struct CaseError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Reads `path`, applies `overrides` ("dotted.key=value", value parsed as a TOML value; a bare
+// word is taken as a string; "body.<name>.key" and "material.<name>.key" address array
+// entries by name), validates everything and returns the resolved configuration.
+// Throws CaseError.
+CaseConfig load_case(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// The full resolved parameter set, keyed like the case file's tables.
+nlohmann::json case_to_json(const CaseConfig& cfg);
+
+// --- Geometry facts the validation needs; the geometry builders use the same definitions.
+
+struct Box3 {
+  Vec3 lo, hi;
+};
+
+// Frame of a surface body: the global frame rotated by inclination_deg about the z axis
+// through (lo.x, base). Local x runs along the surface (downhill for a positive angle when
+// gravity points -y), local y along its normal; local = global at inclination 0.
+struct SurfaceFrame {
+  explicit SurfaceFrame(const BodySpec& b);
+  Vec3 to_local(Vec3 r) const;
+  Vec3 to_global(Vec3 l) const;
+  double x0, y0, cos_a, sin_a;
+};
+
+// Lowest / highest value of the height field S (local y, m).
+double surface_lowest(const SurfaceSpec& s);
+double surface_highest(const SurfaceSpec& s);
+
+// Axis-aligned box (global frame) holding every point of the body. For a surface: the local
+// box lo.x..hi.x, (lowest - thickness)..highest, lo.z..hi.z rotated to the global frame.
+Box3 body_bounds(const BodySpec& b);
+
+}  // namespace pfsph

@@ -1,0 +1,89 @@
+#include "io/series_csv.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "io/atomic_file.hpp"
+
+namespace pfsph {
+namespace {
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + v[i];
+  return s;
+}
+
+}  // namespace
+
+SeriesWriter::SeriesWriter(std::string path, std::vector<std::string> columns,
+                           bool append_after_step, std::uint64_t restart_step)
+    : path_(std::move(path)), columns_(std::move(columns)) {
+  if (columns_.empty()) throw std::runtime_error("SeriesWriter '" + path_ + "': no columns");
+  for (const auto& c : columns_)
+    if (c.empty() || c.find_first_of(",\n\r\"") != std::string::npos)
+      throw std::runtime_error("SeriesWriter '" + path_ + "': bad column name '" + c + "'");
+  const std::string header = join(columns_);
+
+  std::string kept = header + "\n";
+  if (append_after_step && std::filesystem::exists(path_)) {
+    auto step_it = std::find(columns_.begin(), columns_.end(), "step");
+    if (step_it == columns_.end())
+      throw std::runtime_error("SeriesWriter '" + path_ + "': append mode needs a 'step' column");
+    const std::size_t step_col = static_cast<std::size_t>(step_it - columns_.begin());
+    std::stringstream in(read_file(path_));
+    std::string line;
+    std::getline(in, line);
+    if (line != header)
+      throw std::runtime_error("SeriesWriter '" + path_ + "': existing header '" + line +
+                               "' differs from '" + header + "'");
+    while (std::getline(in, line)) {
+      if (in.eof()) break;  // last line without '\n': cut off by a kill mid-write
+      const auto cells = split(line);
+      if (cells.size() != columns_.size()) continue;  // damaged line
+      double step = 0;
+      const std::string& c = cells[step_col];
+      auto [ptr, ec] = std::from_chars(c.data(), c.data() + c.size(), step);
+      if (ec != std::errc() || ptr != c.data() + c.size()) continue;
+      if (step <= static_cast<double>(restart_step)) kept += line + "\n";
+    }
+  }
+  write_file_atomic(path_, kept);
+  file_.reset(std::fopen(path_.c_str(), "a"));
+  if (!file_)
+    throw std::runtime_error("SeriesWriter: cannot open '" + path_ + "': " + std::strerror(errno));
+}
+
+void SeriesWriter::row(const std::vector<double>& values) {
+  if (values.size() != columns_.size())
+    throw std::runtime_error(fmt::format("SeriesWriter '{}': row has {} values, header has {} columns",
+                                         path_, values.size(), columns_.size()));
+  // %.17g round-trips every double and prints integer values (steps, counts) without a point.
+  std::string line;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) line += ',';
+    line += fmt::format("{:.17g}", values[i]);
+  }
+  line += '\n';
+  if (std::fwrite(line.data(), 1, line.size(), file_.get()) != line.size() ||
+      std::fflush(file_.get()) != 0)
+    throw std::runtime_error("SeriesWriter: cannot write '" + path_ + "': " + std::strerror(errno));
+}
+
+}  // namespace pfsph

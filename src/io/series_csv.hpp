@@ -1,0 +1,37 @@
+#pragma once
+// Time series output (series.csv): one row of numbers per sampled step, flushed per row so a
+// killed run keeps what it wrote. On restart the rows after the restart step are dropped, so
+// the file reads as if the run had never been interrupted.
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pfsph {
+
+class SeriesWriter {
+ public:
+  // Creates `path` with a header line, or (append_after_step) keeps the existing rows whose
+  // `step` column is <= restart_step, rewrites the file atomically and appends after them.
+  // Append mode needs a "step" column and an existing header equal to `columns`; a missing
+  // file is created anew.
+  SeriesWriter(std::string path, std::vector<std::string> columns, bool append_after_step = false,
+               std::uint64_t restart_step = 0);
+  // One line, %.17g per value (integer values print as integers); flushed. Throws if
+  // values.size() differs from the column count.
+  void row(const std::vector<double>& values);
+
+  const std::string& path() const { return path_; }
+  const std::vector<std::string>& columns() const { return columns_; }
+
+ private:
+  struct Closer {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+  };
+  std::string path_;
+  std::vector<std::string> columns_;
+  std::unique_ptr<std::FILE, Closer> file_;
+};
+
+}  // namespace pfsph

@@ -1,0 +1,377 @@
+#include "io/vtk.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+#include <string_view>
+
+#include <fmt/format.h>
+
+#include "io/atomic_file.hpp"
+
+namespace pfsph {
+namespace {
+
+// The binary blocks are raw memory; both writer and reader assume a little-endian host.
+static_assert(std::endian::native == std::endian::little, "VTK/IO code assumes little-endian");
+
+std::string xml_escape(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string xml_unescape(std::string_view s) {
+  static const std::pair<std::string_view, char> ents[] = {
+      {"&amp;", '&'}, {"&lt;", '<'}, {"&gt;", '>'}, {"&quot;", '"'}, {"&apos;", '\''}};
+  std::string out;
+  for (std::size_t i = 0; i < s.size();) {
+    bool hit = false;
+    if (s[i] == '&')
+      for (auto [e, c] : ents)
+        if (s.substr(i, e.size()) == e) {
+          out += c;
+          i += e.size();
+          hit = true;
+          break;
+        }
+    if (!hit) out += s[i++];
+  }
+  return out;
+}
+
+// --- a tiny tag scanner: enough for the files we write ourselves ---
+struct Tag {
+  std::string name;                          // element name, "/Name" for a closing tag
+  std::map<std::string, std::string> attrs;  // unescaped attribute values
+};
+
+// Calls f(tag) for every tag in `xml` (declarations and comments skipped).
+template <class F>
+void for_each_tag(std::string_view xml, F&& f) {
+  std::size_t pos = 0;
+  while ((pos = xml.find('<', pos)) != std::string_view::npos) {
+    std::size_t end = xml.find('>', pos);
+    if (end == std::string_view::npos) throw std::runtime_error("unterminated XML tag");
+    std::string_view body = xml.substr(pos + 1, end - pos - 1);
+    pos = end + 1;
+    if (body.empty() || body[0] == '?' || body[0] == '!') continue;
+    if (body.back() == '/') body.remove_suffix(1);
+    Tag t;
+    std::size_t i = body.find_first_of(" \t\r\n");
+    t.name = std::string(body.substr(0, i));
+    while (i != std::string_view::npos && i < body.size()) {
+      std::size_t eq = body.find('=', i);
+      if (eq == std::string_view::npos) break;
+      std::size_t k0 = body.find_first_not_of(" \t\r\n", i);
+      std::size_t q0 = body.find('"', eq);
+      std::size_t q1 = q0 == std::string_view::npos ? q0 : body.find('"', q0 + 1);
+      if (q1 == std::string_view::npos) throw std::runtime_error("malformed attribute in <" + t.name + ">");
+      std::string_view key = body.substr(k0, eq - k0);
+      while (!key.empty() && (key.back() == ' ' || key.back() == '\t')) key.remove_suffix(1);
+      t.attrs[std::string(key)] = xml_unescape(body.substr(q0 + 1, q1 - q0 - 1));
+      i = q1 + 1;
+    }
+    f(t);
+  }
+}
+
+const std::string& need(const Tag& t, const std::string& key) {
+  auto it = t.attrs.find(key);
+  if (it == t.attrs.end()) throw std::runtime_error("<" + t.name + "> lacks attribute " + key);
+  return it->second;
+}
+
+template <class T>
+T parse_num(const std::string& s, const char* what) {
+  T v{};
+  auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || ptr != s.data() + s.size())
+    throw std::runtime_error(std::string("bad ") + what + " '" + s + "'");
+  return v;
+}
+
+// --- writer: header XML and appended blob built side by side ---
+struct Appender {
+  std::string xml, blob;
+  void array(const char* vtk_type, const std::string& name, int comps, const void* data,
+             std::size_t nbytes, const char* indent, bool tuples_attr = false) {
+    xml += fmt::format("{}<DataArray type=\"{}\" Name=\"{}\" {}=\"{}\" format=\"appended\" "
+                       "offset=\"{}\"/>\n",
+                       indent, vtk_type, xml_escape(name),
+                       tuples_attr ? "NumberOfTuples" : "NumberOfComponents", comps, blob.size());
+    std::uint64_t n = nbytes;  // header_type="UInt64": byte count precedes each block
+    blob.append(reinterpret_cast<const char*>(&n), sizeof n);
+    blob.append(static_cast<const char*>(data), nbytes);
+  }
+  template <class T>
+  void array(const char* vtk_type, const std::string& name, int comps, const std::vector<T>& v,
+             const char* indent = "        ") {
+    array(vtk_type, name, comps, v.data(), v.size() * sizeof(T), indent);
+  }
+};
+
+void check_size(std::size_t have, std::size_t need_n, const char* name) {
+  if (have < need_n)
+    throw std::runtime_error(fmt::format("write_vtu: Particles::{} has {} entries, need {}", name,
+                                         have, need_n));
+}
+
+}  // namespace
+
+void write_vtu(const std::string& path, const Particles& p, double time, std::uint64_t step,
+               const std::vector<SnapshotField>& extra, bool include_solids) {
+  const std::size_t nl = p.n_local;
+  check_size(p.x.size(), nl, "x");
+  check_size(p.y.size(), nl, "y");
+  check_size(p.z.size(), nl, "z");
+  check_size(p.vx.size(), nl, "vx");
+  check_size(p.vy.size(), nl, "vy");
+  check_size(p.vz.size(), nl, "vz");
+  check_size(p.rho.size(), nl, "rho");
+  check_size(p.p.size(), nl, "p");
+  check_size(p.kind.size(), nl, "kind");
+  check_size(p.material.size(), nl, "material");
+  check_size(p.id.size(), nl, "id");
+  check_size(p.proximity_ratio.size(), nl, "proximity_ratio");
+
+  std::vector<std::size_t> sel;  // local indices written
+  sel.reserve(nl);
+  for (std::size_t i = 0; i < nl; ++i)
+    if (include_solids || p.kind[i] == Kind::fluid) sel.push_back(i);
+  const std::size_t n = sel.size();
+
+  auto gather = [&](auto f) {
+    std::vector<decltype(f(std::size_t{0}))> v(n);
+    for (std::size_t k = 0; k < n; ++k) v[k] = f(sel[k]);
+    return v;
+  };
+
+  Appender a;
+  a.xml = "<?xml version=\"1.0\"?>\n"
+          "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
+          "header_type=\"UInt64\">\n"
+          "  <UnstructuredGrid>\n"
+          "    <FieldData>\n";
+  a.array("Float64", "TIME", 1, &time, sizeof time, "      ", true);
+  a.array("UInt64", "STEP", 1, &step, sizeof step, "      ", true);
+  a.xml += "    </FieldData>\n";
+  a.xml += fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", n, n);
+  a.xml += "      <PointData Scalars=\"density\" Vectors=\"velocity\">\n";
+  a.array("UInt8", "type", 1, gather([&](std::size_t i) { return static_cast<std::uint8_t>(p.kind[i]); }));
+  a.array("UInt64", "id", 1, gather([&](std::size_t i) { return p.id[i]; }));
+  a.array("UInt16", "material", 1, gather([&](std::size_t i) { return p.material[i]; }));
+  std::vector<float> vel(3 * n);
+  for (std::size_t k = 0; k < n; ++k) {
+    vel[3 * k] = static_cast<float>(p.vx[sel[k]]);
+    vel[3 * k + 1] = static_cast<float>(p.vy[sel[k]]);
+    vel[3 * k + 2] = static_cast<float>(p.vz[sel[k]]);
+  }
+  a.array("Float32", "velocity", 3, vel);
+  a.array("Float32", "density", 1, gather([&](std::size_t i) { return static_cast<float>(p.rho[i]); }));
+  a.array("Float32", "pressure", 1, gather([&](std::size_t i) { return static_cast<float>(p.p[i]); }));
+  a.array("Float32", "proximity_ratio", 1, gather([&](std::size_t i) { return p.proximity_ratio[i]; }));
+  static const char* builtin[] = {"type", "id", "material", "velocity", "density", "pressure",
+                                  "proximity_ratio"};
+  for (const SnapshotField& f : extra) {
+    if (std::find(std::begin(builtin), std::end(builtin), f.name) != std::end(builtin) ||
+        f.name.empty() || f.components < 1)
+      throw std::runtime_error("write_vtu: bad extra field name/components '" + f.name + "'");
+    const std::size_t c = static_cast<std::size_t>(f.components);
+    if (f.values.size() != nl * c)
+      throw std::runtime_error(fmt::format("write_vtu: extra field '{}' has {} values, need {}",
+                                           f.name, f.values.size(), nl * c));
+    std::vector<float> v(n * c);
+    for (std::size_t k = 0; k < n; ++k)
+      std::copy_n(f.values.begin() + static_cast<std::ptrdiff_t>(sel[k] * c), c, v.begin() + static_cast<std::ptrdiff_t>(k * c));
+    a.array("Float32", f.name, f.components, v);
+  }
+  a.xml += "      </PointData>\n      <Points>\n";
+  std::vector<double> pos(3 * n);
+  for (std::size_t k = 0; k < n; ++k) {
+    pos[3 * k] = p.x[sel[k]];
+    pos[3 * k + 1] = p.y[sel[k]];
+    pos[3 * k + 2] = p.z[sel[k]];
+  }
+  a.array("Float64", "Points", 3, pos);
+  a.xml += "      </Points>\n      <Cells>\n";
+  // One VTK_VERTEX (type 1) per point: connectivity i, end offset i+1.
+  std::vector<std::int64_t> conn(n), offs(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    conn[k] = static_cast<std::int64_t>(k);
+    offs[k] = static_cast<std::int64_t>(k + 1);
+  }
+  a.array("Int64", "connectivity", 1, conn);
+  a.array("Int64", "offsets", 1, offs);
+  a.array("UInt8", "types", 1, std::vector<std::uint8_t>(n, 1));
+  a.xml += "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n"
+           "  <AppendedData encoding=\"raw\">\n   _";
+  a.xml += a.blob;
+  a.xml += "\n  </AppendedData>\n</VTKFile>\n";
+  write_file_atomic(path, a.xml);
+}
+
+// ---------------------------------------------------------------- PvdCollection
+
+PvdCollection::PvdCollection(std::string pvd_path) : path_(std::move(pvd_path)) {}
+
+void PvdCollection::add(double time, const std::string& relative_vtu_file) {
+  std::erase_if(entries_, [&](const auto& e) { return e.second == relative_vtu_file; });
+  entries_.emplace_back(time, relative_vtu_file);
+  write();
+}
+
+void PvdCollection::truncate_after(double time) {
+  std::erase_if(entries_, [&](const auto& e) { return e.first > time; });
+}
+
+void PvdCollection::write() const {
+  std::string s = "<?xml version=\"1.0\"?>\n"
+                  "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+                  "  <Collection>\n";
+  // "{}" is the shortest representation that reads back to the same double.
+  for (const auto& [t, f] : entries_)
+    s += fmt::format("    <DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>\n", t,
+                     xml_escape(f));
+  s += "  </Collection>\n</VTKFile>\n";
+  write_file_atomic(path_, s);
+}
+
+PvdCollection PvdCollection::load(const std::string& pvd_path) {
+  const std::string text = read_file(pvd_path);
+  PvdCollection c(pvd_path);
+  try {
+    bool collection = false;
+    for_each_tag(text, [&](const Tag& t) {
+      if (t.name == "VTKFile") collection = need(t, "type") == "Collection";
+      if (t.name == "DataSet")
+        c.entries_.emplace_back(parse_num<double>(need(t, "timestep"), "timestep"), need(t, "file"));
+    });
+    if (!collection) throw std::runtime_error("not a VTKFile of type Collection");
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot parse '" + pvd_path + "': " + e.what());
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------- read_vtu
+
+namespace {
+
+Snapshot parse_vtu(const std::string& file) {
+  const std::size_t app = file.find("<AppendedData");
+  if (file.rfind("<?xml", 0) != 0 || app == std::string::npos)
+    throw std::runtime_error("not a pfsph VTU file (no XML header or AppendedData)");
+  const std::size_t gt = file.find('>', app);
+  const std::size_t us = gt == std::string::npos ? gt : file.find('_', gt);
+  if (us == std::string::npos) throw std::runtime_error("AppendedData has no '_' marker");
+  const std::size_t data0 = us + 1;
+  std::string_view header(file.data(), gt + 1);  // binary data must not reach the tag scanner
+
+  // Returns the raw bytes of an appended block, checking the size we expect.
+  auto block = [&](const Tag& t, std::size_t nbytes) -> const char* {
+    if (need(t, "format") != "appended") throw std::runtime_error("array " + need(t, "Name") + " is not appended");
+    const std::size_t off = data0 + parse_num<std::uint64_t>(need(t, "offset"), "offset");
+    std::uint64_t len = 0;
+    if (off + sizeof len > file.size()) throw std::runtime_error("file truncated (array " + need(t, "Name") + ")");
+    std::memcpy(&len, file.data() + off, sizeof len);
+    if (len != nbytes)
+      throw std::runtime_error(fmt::format("array {} holds {} bytes, expected {}", need(t, "Name"), len, nbytes));
+    if (off + sizeof len + len > file.size()) throw std::runtime_error("file truncated (array " + need(t, "Name") + ")");
+    return file.data() + off + sizeof len;
+  };
+  auto copy = [&](const Tag& t, auto& vec, std::size_t count) {
+    vec.resize(count);
+    const char* src = block(t, count * sizeof(vec[0]));
+    if (count) std::memcpy(vec.data(), src, count * sizeof(vec[0]));
+  };
+
+  Snapshot s;
+  std::string section;
+  std::size_t n = 0;
+  int pieces = 0;
+  bool grid = false, have_points = false;
+  for_each_tag(header, [&](const Tag& t) {
+    if (t.name == "VTKFile") {
+      if (need(t, "type") != "UnstructuredGrid") throw std::runtime_error("VTKFile type is not UnstructuredGrid");
+      if (need(t, "header_type") != "UInt64") throw std::runtime_error("header_type is not UInt64");
+      if (need(t, "byte_order") != "LittleEndian") throw std::runtime_error("byte_order is not LittleEndian");
+      grid = true;
+    } else if (t.name == "AppendedData") {
+      if (need(t, "encoding") != "raw") throw std::runtime_error("AppendedData encoding is not raw");
+    } else if (t.name == "Piece") {
+      if (++pieces > 1) throw std::runtime_error("more than one Piece");
+      n = parse_num<std::size_t>(need(t, "NumberOfPoints"), "NumberOfPoints");
+    } else if (t.name == "FieldData" || t.name == "PointData" || t.name == "Points" || t.name == "Cells") {
+      section = t.name;
+    } else if (!t.name.empty() && t.name[0] == '/') {
+      if (t.name.substr(1) == section) section.clear();
+    } else if (t.name == "DataArray") {
+      const std::string& name = need(t, "Name");
+      const std::string& type = need(t, "type");
+      if (section == "Cells") {
+        // Not returned (always one vertex per point), but checked so truncation is caught.
+        block(t, n * (type == "UInt8" ? 1 : 8));
+      } else if (section == "FieldData") {
+        if (name == "TIME" && type == "Float64") std::memcpy(&s.time, block(t, 8), 8);
+        if (name == "STEP" && type == "UInt64") std::memcpy(&s.step, block(t, 8), 8);
+      } else if (section == "Points") {
+        if (type != "Float64") throw std::runtime_error("Points are not Float64");
+        std::vector<double> xyz;
+        copy(t, xyz, 3 * n);
+        s.position.resize(n);
+        for (std::size_t i = 0; i < n; ++i) s.position[i] = {xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]};
+        have_points = true;
+      } else if (section == "PointData") {
+        const int comps = t.attrs.count("NumberOfComponents")
+                              ? parse_num<int>(need(t, "NumberOfComponents"), "NumberOfComponents")
+                              : 1;
+        if (comps < 1) throw std::runtime_error("bad NumberOfComponents for " + name);
+        const std::size_t count = n * static_cast<std::size_t>(comps);
+        if (name == "type" && type == "UInt8") {
+          copy(t, s.type, count);
+        } else if (name == "id" && (type == "UInt64" || type == "Int64")) {
+          copy(t, s.id, count);
+        } else if (name == "material" && type == "UInt16") {
+          copy(t, s.material, count);
+        } else if (type == "Float32") {
+          SnapshotField f{name, comps, {}};
+          copy(t, f.values, count);
+          s.fields[name] = std::move(f);
+        } else {
+          throw std::runtime_error("unsupported point array " + name + " of type " + type);
+        }
+      }
+    }
+  });
+  const std::size_t last = file.find_last_not_of(" \t\r\n");
+  if (last == std::string::npos || !std::string_view(file.data(), last + 1).ends_with("</VTKFile>"))
+    throw std::runtime_error("file truncated (no closing </VTKFile>)");
+  if (!grid || pieces != 1 || !have_points)
+    throw std::runtime_error("not a pfsph VTU file (missing UnstructuredGrid, Piece or Points)");
+  return s;
+}
+
+}  // namespace
+
+Snapshot read_vtu(const std::string& path) {
+  const std::string file = read_file(path);
+  try {
+    return parse_vtu(file);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("read_vtu '" + path + "': " + e.what());
+  }
+}
+
+}  // namespace pfsph

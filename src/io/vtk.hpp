@@ -1,0 +1,65 @@
+#pragma once
+// Snapshot output for ParaView: one VTK XML UnstructuredGrid (.vtu) per snapshot, indexed by a
+// ParaView collection (.pvd). Binary data is "appended raw" with UInt64 block headers,
+// little-endian; read_vtu reads back exactly this layout (analysis tools, tests).
+#include <cstdint>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/particles.hpp"
+#include "core/vec3.hpp"
+
+namespace pfsph {
+
+// A per-particle Float32 point array; values.size() == particles written * components.
+struct SnapshotField {
+  std::string name;
+  int components = 1;
+  std::vector<float> values;
+};
+
+// Writes the local particles [0, n_local) of `p` (fluid only when include_solids is false).
+// Point arrays: type (UInt8, 0 fluid / 1 solid), id (UInt64), material (UInt16), velocity
+// (Float32 x3), density, pressure, proximity_ratio (Float32) and each `extra` field, whose
+// values are indexed by local particle (size n_local * components) and filtered like the
+// particles. FieldData: TIME (Float64), STEP (UInt64). Written atomically.
+void write_vtu(const std::string& path, const Particles& p, double time, std::uint64_t step,
+               const std::vector<SnapshotField>& extra = {}, bool include_solids = true);
+
+// A .pvd listing (timestep, file) pairs; `file` is relative to the .pvd's directory.
+class PvdCollection {
+ public:
+  explicit PvdCollection(std::string pvd_path);
+  // Appends (replacing an entry with the same file name) and rewrites the .pvd atomically.
+  void add(double time, const std::string& relative_vtu_file);
+  // Drops entries with timestep > time (restarts). In memory only: call write() to persist.
+  void truncate_after(double time);
+  void write() const;
+  // Parses an existing .pvd written by write(); throws naming the file if missing/invalid.
+  static PvdCollection load(const std::string& pvd_path);
+
+  const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  std::vector<std::pair<double, std::string>> entries_;
+};
+
+struct Snapshot {
+  double time = 0;
+  std::uint64_t step = 0;
+  std::vector<Vec3> position;
+  std::vector<std::uint8_t> type;
+  std::map<std::string, SnapshotField> fields;  // every Float32 point array, by name
+  // Integer arrays kept exact (a float field would round ids above 2^24).
+  std::vector<std::uint64_t> id;
+  std::vector<std::uint16_t> material;
+};
+
+// Reads a file written by write_vtu; throws std::runtime_error naming the file otherwise.
+Snapshot read_vtu(const std::string& path);
+
+}  // namespace pfsph

@@ -1,0 +1,40 @@
+#pragma once
+// No-slip / no-penetration on arbitrary walls (spec §3, Chapter 5.2). A fluid particle
+// whose proximity ratio phi_i = n_i^s/n_i fell below 0.5 has penetrated a wall: its velocity
+// is inverted and it is moved back along the fluid normal n_i = grad c_i / |grad c_i| by
+//   d = omega dx (1 - phi_i / 0.5),
+// with c_i = sum_{j fluid} (m/rho_j) W(r_ij, h); grad c points from the wall into the fluid.
+#include <cmath>
+
+#include "core/neighbours.hpp"
+#include "physics/kernels.hpp"
+
+namespace pfsph {
+
+struct WallTreatment {
+  WendlandC2 W;
+  double mass = 0;
+  double omega = 1.0;
+  double dx = 0;
+  static constexpr float kThreshold = 0.5f;
+
+  bool penetrated(float proximity_ratio) const { return proximity_ratio < kThreshold; }
+  double push_distance(float proximity_ratio) const {
+    return omega * dx * (1.0 - double(proximity_ratio) / kThreshold);
+  }
+  // Unit normal from fluid neighbours only (gather with Partners::fluid_only); zero vector if
+  // undefined (isolated particle).
+  void normal(const Neighbours& nb, const double* rho, double n[3]) const {
+    double g[3] = {0, 0, 0};
+    for (std::size_t k = 0; k < nb.n; ++k) {
+      const double f = mass / rho[nb.j[k]] * W.dWdr(nb.r[k]) / nb.r[k];
+      // grad_i W(|r_i - r_j|) = dW/dr e_ij; the sum points towards the fluid partners.
+      g[0] += f * nb.dx[k]; g[1] += f * nb.dy[k]; g[2] += f * nb.dz[k];
+    }
+    // dW/dr < 0, so -sum f r_ij points from i towards the fluid: that is grad c.
+    const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    for (int a = 0; a < 3; ++a) n[a] = len > 0 ? g[a] / len : 0.0;
+  }
+};
+
+}  // namespace pfsph

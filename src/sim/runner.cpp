@@ -1,0 +1,338 @@
+#include "sim/runner.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "io/atomic_file.hpp"
+#include "io/case_file.hpp"
+#include "io/checkpoint.hpp"
+#include "io/series_csv.hpp"
+#include "io/vtk.hpp"
+#include "pfsph_version.hpp"
+#include "sim/simulation.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pfsph {
+
+namespace {
+
+std::atomic<int> g_signal{0};
+extern "C" void on_signal(int s) { g_signal.store(s); }
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::size_t peak_rss_bytes() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
+  return 0;
+}
+
+const std::vector<std::string> kSeriesColumns = {
+    "time", "step", "dt", "n_fluid", "n_solid", "kinetic_energy", "max_density_deviation",
+    "total_mass", "momentum_x", "momentum_y", "momentum_z", "max_speed", "wall_corrections"};
+
+std::vector<double> series_row(const Simulation& sim) {
+  const Diagnostics d = sim.diagnostics();
+  return {sim.time(), double(sim.step_count()), sim.dt(), double(d.n_fluid), double(d.n_solid),
+          d.kinetic_energy, d.max_density_deviation, d.total_mass, d.momentum[0], d.momentum[1],
+          d.momentum[2], d.max_speed, double(sim.wall_corrections())};
+}
+
+std::string human_seconds(double s) {
+  if (!(s >= 0) || s > 1e9) return "?";
+  if (s < 60) return fmt::format("{:.0f}s", s);
+  if (s < 3600) return fmt::format("{:.0f}m{:02.0f}s", std::floor(s / 60), std::fmod(s, 60));
+  return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::fmod(s / 60, 60));
+}
+
+class Run {
+ public:
+  Run(const RunOptions& opt, CaseConfig cfg, std::string out) : opt_(opt), cfg_(std::move(cfg)), out_(std::move(out)) {}
+
+  int execute(std::unique_ptr<Simulation> sim, bool restarted) {
+    sim_ = std::move(sim);
+    const auto& c = cfg_;
+    fs::create_directories(out_ + "/snapshots");
+    series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
+                                             sim_->step_count());
+    pvd_ = restarted && fs::exists(out_ + "/snapshots.pvd")
+               ? std::make_unique<PvdCollection>(PvdCollection::load(out_ + "/snapshots.pvd"))
+               : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
+    if (restarted) {
+      pvd_->truncate_after(sim_->time());
+      next_snapshot_ = sim_->time() + c.snapshot_every;
+      snapshot_index_ = pvd_->entries().size();
+    } else {
+      write_series();
+      write_snapshot();
+      next_snapshot_ = c.snapshot_every;
+    }
+    write_run_json("running", "");
+
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    const bool tty = isatty(STDERR_FILENO) && !opt_.quiet;
+    const auto t_start = Clock::now();
+    auto last_print = Clock::now();
+    const std::uint64_t step0 = sim_->step_count();
+    std::string status = "finished", reason;
+    int code = 0;
+    while (true) {
+      if (done()) break;
+      if (g_signal.load()) {
+        status = "interrupted";
+        reason = fmt::format("signal {}", g_signal.load());
+        code = 4;
+        break;
+      }
+      const auto ts = Clock::now();
+      sim_->step();
+      step_seconds_ += seconds_since(ts);
+      ++steps_timed_;
+      const Health hl = sim_->check_health();
+      if (!hl.ok) {
+        status = "unstable";
+        reason = hl.reason;
+        code = 3;
+        break;
+      }
+      const std::uint64_t s = sim_->step_count();
+      if (c.series_every && s % c.series_every == 0) write_series();
+      if (c.snapshot_every > 0 && sim_->time() + 1e-12 * c.snapshot_every >= next_snapshot_) {
+        write_snapshot();
+        while (next_snapshot_ <= sim_->time() + 1e-12 * c.snapshot_every) next_snapshot_ += c.snapshot_every;
+      }
+      if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint();
+      const double since = seconds_since(last_print);
+      if ((tty && since > 0.5) || (!opt_.quiet && !tty && since > 10.0)) {
+        print_progress(tty, step0, t_start);
+        last_print = Clock::now();
+      }
+    }
+    if (tty) std::fputs("\n", stderr);
+    if (code == 3) {
+      // Keep the last good output: no checkpoint or snapshot of the broken state joins the
+      // series; the broken state goes to a separate file for inspection.
+      try {
+        write_vtu(out_ + "/unstable_state.vtu", sim_->particles(), sim_->time(), sim_->step_count());
+      } catch (...) {
+      }
+      std::fprintf(stderr, "pfsph: run stopped at t = %.6g s, step %llu: %s\n", sim_->time(),
+                   (unsigned long long)sim_->step_count(), reason.c_str());
+      std::fprintf(stderr, "pfsph: last good output kept in %s (state at the failure: unstable_state.vtu)\n",
+                   out_.c_str());
+    } else {
+      if (series_last_step_ != sim_->step_count()) write_series();
+      if (last_snapshot_step_ != sim_->step_count()) write_snapshot();
+      write_checkpoint();
+      if (code == 4)
+        std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: pfsph run --restart %s\n",
+                     sim_->time(), out_.c_str());
+    }
+    write_run_json(status, reason);
+    if (!opt_.quiet)
+      std::fprintf(stderr, "pfsph: %s: %llu steps, t = %.6g s, %.3g particle-steps/s; output in %s\n",
+                   status.c_str(), (unsigned long long)sim_->step_count(), sim_->time(),
+                   particle_steps_per_s(), out_.c_str());
+    return code;
+  }
+
+ private:
+  bool done() const {
+    if (cfg_.max_steps && sim_->step_count() >= cfg_.max_steps) return true;
+    if (cfg_.t_end > 0 && sim_->time() >= cfg_.t_end * (1 - 1e-12)) return true;
+    return false;
+  }
+  double particle_steps_per_s() const {
+    return step_seconds_ > 0 ? double(sim_->particles().n_local) * steps_timed_ / step_seconds_ : 0;
+  }
+  void write_series() {
+    series_->row(series_row(*sim_));
+    series_last_step_ = sim_->step_count();
+  }
+  void write_snapshot() {
+    const std::string name = fmt::format("snapshots/snap_{:06d}.vtu", snapshot_index_++);
+    write_vtu(out_ + "/" + name, sim_->particles(), sim_->time(), sim_->step_count());
+    pvd_->add(sim_->time(), name);
+    last_snapshot_step_ = sim_->step_count();
+  }
+  void write_checkpoint() {
+    sim_->prepare_checkpoint();
+    CheckpointMeta m;
+    m.time = sim_->time();
+    m.dt = sim_->dt();
+    m.step = sim_->step_count();
+    m.next_id = sim_->particles().n_local;
+    save_checkpoint(out_, sim_->particles(), m);
+  }
+  void print_progress(bool tty, std::uint64_t step0, Clock::time_point t_start) {
+    const double wall = seconds_since(t_start);
+    const double sps = double(sim_->step_count() - step0) / std::max(wall, 1e-9);
+    double eta = -1;
+    if (cfg_.t_end > 0 && sim_->dt() > 0 && sps > 0)
+      eta = (cfg_.t_end - sim_->time()) / sim_->dt() / sps;
+    if (cfg_.max_steps && sps > 0)
+      eta = std::max(eta, double(cfg_.max_steps - sim_->step_count()) / sps);
+    const std::string line = fmt::format(
+        "t = {:.4e} s  step {}  dt {:.3e} s  {:.1f} steps/s  {:.3g} particle-steps/s  ETA {}",
+        sim_->time(), sim_->step_count(), sim_->dt(), sps, particle_steps_per_s(), human_seconds(eta));
+    if (tty)
+      std::fprintf(stderr, "\r%s\033[K", line.c_str());
+    else
+      std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  void write_run_json(const std::string& status, const std::string& reason) {
+    nlohmann::json j;
+    j["pfsph_version"] = PFSPH_VERSION;
+    j["status"] = status;
+    if (!reason.empty()) j["reason"] = reason;
+    j["case"] = case_to_json(cfg_);
+    j["threads"] = omp_get_max_threads();
+    j["time"] = sim_->time();
+    j["step"] = sim_->step_count();
+    j["wall_seconds"] = seconds_since(t0_);
+    const Diagnostics d = sim_->diagnostics();
+    j["particles"] = {{"fluid", d.n_fluid}, {"solid", d.n_solid}, {"total", d.n_fluid + d.n_solid}};
+    j["performance"] = {{"particle_steps_per_s", particle_steps_per_s()},
+                        {"particle_steps_per_s_per_thread", particle_steps_per_s() / omp_get_max_threads()},
+                        {"steps", steps_timed_},
+                        {"step_seconds", step_seconds_},
+                        {"particles", sim_->particles().n_local},
+                        {"neighbour_rebuilds", sim_->rebuilds()}};
+    const double n = double(std::max<std::size_t>(1, sim_->particles().n_local));
+    j["memory"] = {{"bytes_per_particle", double(sim_->memory_bytes()) / n},
+                   {"peak_rss_bytes", peak_rss_bytes()},
+                   {"peak_rss_bytes_per_particle", double(peak_rss_bytes()) / n}};
+    write_file_atomic(out_ + "/run.json", j.dump(2) + "\n");
+  }
+
+  RunOptions opt_;
+  CaseConfig cfg_;
+  std::string out_;
+  std::unique_ptr<Simulation> sim_;
+  std::unique_ptr<SeriesWriter> series_;
+  std::unique_ptr<PvdCollection> pvd_;
+  double next_snapshot_ = 0;
+  std::size_t snapshot_index_ = 0;
+  std::uint64_t last_snapshot_step_ = ~0ull, series_last_step_ = ~0ull;
+  double step_seconds_ = 0;
+  std::uint64_t steps_timed_ = 0;
+  Clock::time_point t0_ = Clock::now();
+};
+
+std::vector<std::string> read_lines(const std::string& path) {
+  std::vector<std::string> out;
+  std::ifstream f(path);
+  std::string line;
+  while (std::getline(f, line))
+    if (!line.empty()) out.push_back(line);
+  return out;
+}
+
+}  // namespace
+
+int run_case(const RunOptions& opt) {
+  if (opt.threads > 0) omp_set_num_threads(opt.threads);
+  try {
+    if (!opt.restart_dir.empty()) {
+      const std::string out = opt.restart_dir;
+      if (!fs::exists(out + "/case.toml"))
+        throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
+      auto overrides = read_lines(out + "/overrides.txt");
+      for (const auto& o : opt.overrides) overrides.push_back(o);
+      CaseConfig cfg = load_case(out + "/case.toml", overrides);
+      Particles p;
+      const CheckpointMeta m = load_checkpoint(out, p);
+      if (!opt.overrides.empty()) {
+        std::ofstream f(out + "/overrides.txt", std::ios::app);
+        for (const auto& o : opt.overrides) f << o << "\n";
+      }
+      auto sim = std::make_unique<Simulation>(cfg, std::move(p), m.time, m.dt, m.step);
+      if (!opt.quiet)
+        std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
+                     (unsigned long long)m.step);
+      Run run(opt, cfg, out);
+      return run.execute(std::move(sim), true);
+    }
+    CaseConfig cfg = load_case(opt.case_path, opt.overrides);
+    const std::string out = opt.out_dir.empty() ? "out/" + cfg.name : opt.out_dir;
+    if (fs::exists(out + "/run.json") && !opt.force)
+      throw CaseError(fmt::format(
+          "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
+          "another --out, or pass --force to overwrite",
+          out, out));
+    fs::create_directories(out);
+    write_file_atomic(out + "/case.toml", read_file(opt.case_path));
+    {
+      std::string ov;
+      for (const auto& o : opt.overrides) ov += o + "\n";
+      write_file_atomic(out + "/overrides.txt", ov);
+    }
+    if (!opt.quiet) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
+    auto sim = std::make_unique<Simulation>(cfg);
+    if (!opt.quiet) {
+      const Diagnostics d = sim->diagnostics();
+      std::fprintf(stderr, "pfsph: %zu fluid + %zu solid particles, dt = %.3e s, %d threads, output in %s\n",
+                   d.n_fluid, d.n_solid, sim->dt(), omp_get_max_threads(), out.c_str());
+    }
+    Run run(opt, cfg, out);
+    return run.execute(std::move(sim), false);
+  } catch (const CaseError& e) {
+    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
+    return 2;
+  }
+}
+
+int check_case(const std::string& case_path, const std::vector<std::string>& overrides, int threads) {
+  if (threads > 0) omp_set_num_threads(threads);
+  try {
+    CaseConfig cfg = load_case(case_path, overrides);
+    const auto t0 = Clock::now();
+    Simulation sim(cfg);
+    const double build_s = seconds_since(t0);
+    // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
+    const std::size_t n = sim.particles().n_local;
+    const int steps = n > 2'000'000 ? 1 : 3;
+    const auto t1 = Clock::now();
+    for (int s = 0; s < steps; ++s) sim.step();
+    const double per_step = seconds_since(t1) / steps;
+    const Diagnostics d = sim.diagnostics();
+    const double total_steps = cfg.max_steps ? double(cfg.max_steps)
+                                             : (cfg.t_end > 0 ? cfg.t_end / sim.dt() : 0);
+    std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
+    std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, n);
+    std::printf("memory: %.0f bytes/particle, %.3g GiB in all (peak RSS so far %.3g GiB)\n",
+                double(sim.memory_bytes()) / double(std::max<std::size_t>(n, 1)),
+                double(sim.memory_bytes()) / (1 << 30), double(peak_rss_bytes()) / (1 << 30));
+    std::printf("time step: %.4e s (%s)\n", sim.dt(), cfg.dt_fixed ? "fixed" : "from the constraints");
+    std::printf("steps to the end: %.0f\n", total_steps);
+    std::printf("measured: %.3g s per step on %d threads (%.3g particle-steps/s); building took %.3g s\n",
+                per_step, omp_get_max_threads(), double(n) / per_step, build_s);
+    std::printf("estimated run time: %s\n", human_seconds(total_steps * per_step).c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
+    return 2;
+  }
+}
+
+}  // namespace pfsph

@@ -1,0 +1,35 @@
+#pragma once
+// Runs a Simulation from a case file to the end: output directory, VTU snapshots with a
+// .pvd collection, series.csv, run.json, checkpoints, progress, signals, instability stops.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pfsph {
+
+struct RunOptions {
+  std::string case_path;                 // fresh run
+  std::string out_dir;                   // default: out/<case name>
+  std::string restart_dir;               // continue the run in this directory
+  std::vector<std::string> overrides;    // --set key=value
+  int threads = 0;                       // 0 = OpenMP default
+  bool force = false;                    // reuse a non-empty output directory
+  bool quiet = false;
+};
+
+// Exit codes: 0 finished, 2 bad input, 3 unstable (stopped with a diagnosis),
+// 4 interrupted by a signal (checkpoint written; continue with --restart).
+int run_case(const RunOptions& opt);
+
+struct CheckReport {
+  std::size_t n_fluid = 0, n_solid = 0;
+  double dt = 0;
+  double bytes_per_particle = 0, bytes_total = 0;
+  double steps_estimate = 0;
+  double seconds_per_step = 0;  // measured here
+  double run_seconds_estimate = 0;
+};
+int check_case(const std::string& case_path, const std::vector<std::string>& overrides,
+               int threads);
+
+}  // namespace pfsph

@@ -1,0 +1,266 @@
+#include "sim/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <stdexcept>
+
+#include "core/neighbours.hpp"
+#include "geometry/bodies.hpp"
+
+namespace pfsph {
+
+Simulation::Simulation(const CaseConfig& cfg) : cfg_(cfg) {
+  build_bodies(cfg_, p_);
+  setup_physics();
+  rebuild_neighbours();
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    p_.vbx[i] = float(p_.vx[i]); p_.vby[i] = float(p_.vy[i]); p_.vbz[i] = float(p_.vz[i]);
+  }
+  PeriodicHalo::update(p_, p_.vbx); PeriodicHalo::update(p_, p_.vby); PeriodicHalo::update(p_, p_.vbz);
+  compute_density();
+  compute_accelerations();
+  dt_ = next_dt();
+}
+
+Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
+                       std::uint64_t step)
+    : cfg_(cfg), p_(std::move(restored)), time_(time), dt_(dt), step_(step) {
+  setup_physics();
+  // The checkpoint was written right after a neighbour rebuild, so rebuilding here
+  // reproduces the uninterrupted run's order and ghosts exactly (bit-identical restart).
+  rebuild_neighbours();
+  // rho and a(t) come from the checkpoint; pressure follows from rho.
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    p_.p[i] = eos_.pressure(p_.rho[i]);
+    p_over_rho2_[i] = float(p_.p[i] / (p_.rho[i] * p_.rho[i]));
+  }
+}
+
+void Simulation::setup_physics() {
+  for (int a = 0; a < 3; ++a) {
+    domain_.lo[a] = cfg_.lo[a];
+    domain_.hi[a] = cfg_.hi[a];
+    domain_.periodic[a] = cfg_.periodic[a];
+  }
+  mass_ = cfg_.rho0 * cfg_.dx * cfg_.dx * cfg_.dx;
+  const WendlandC2 W = WendlandC2::make(cfg_.h);
+  eos_ = TaitEOS::make(cfg_.rho0, cfg_.c, cfg_.gamma);
+  density_ = DensitySummation{W, mass_};
+  momentum_ = MomentumEquation{};
+  momentum_.W = W;
+  momentum_.pf = PairwiseForce::make(cfg_.h);
+  momentum_.mass = mass_;
+  momentum_.mu = cfg_.mu;
+  momentum_.pairwise_force = cfg_.pairwise_force;
+  if (cfg_.materials.size() + 1 > std::size_t(MomentumEquation::kMaxClasses))
+    throw std::runtime_error(fmt::format("at most {} solid materials are supported",
+                                         MomentumEquation::kMaxClasses - 1));
+  momentum_.strength[0] = float(cfg_.s_ff);
+  for (std::size_t m = 0; m < cfg_.materials.size(); ++m)
+    momentum_.strength[1 + m] = float(cfg_.materials[m].s_sf);
+  wall_ = WallTreatment{W, mass_, cfg_.wall_omega, cfg_.dx};
+  limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
+  grid_.define(domain_, cfg_.h * (1.0 + cfg_.skin), 2);
+}
+
+void Simulation::rebuild_neighbours() {
+  p_.drop_ghosts();
+  const double margin = 0.5 * grid_.cut;
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    double* r[3] = {&p_.x[i], &p_.y[i], &p_.z[i]};
+    for (int a = 0; a < 3; ++a) {
+      *r[a] = domain_.wrap(a, *r[a]);
+      if (!domain_.periodic[a] && !lost_particle_ &&
+          (*r[a] < domain_.lo[a] - margin || *r[a] > domain_.hi[a] + margin || !std::isfinite(*r[a]))) {
+        lost_particle_ = true;
+        lost_reason_ = fmt::format(
+            "particle id {} left the domain on the {} axis at {:.6g} m (domain {:.6g} .. {:.6g} m)",
+            p_.id[i], "xyz"[a], *r[a], domain_.lo[a], domain_.hi[a]);
+      }
+    }
+  }
+  sort_locals_by_cell(p_, grid_);
+  halo_.build(p_, domain_, grid_);
+  p_over_rho2_.assign(p_.size(), 0.0f);
+  strength_class_.resize(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    strength_class_[i] = p_.kind[i] == Kind::fluid ? 0 : std::uint8_t(1 + p_.material[i]);
+  displacement_since_build_ = 0;
+  ++rebuilds_;
+}
+
+void Simulation::compute_density() {
+  const Kind* kind = p_.kind.data();
+  for_each_particle_with_neighbours(
+      p_, grid_, cfg_.h, Partners::all, [](std::size_t) { return true; },
+      [&](std::size_t i, const Neighbours& nb) {
+        const bool fluid = kind[i] == Kind::fluid;
+        const auto r = density_.eval(nb, kind, fluid);
+        p_.rho[i] = r.rho;
+        p_.proximity_ratio[i] = fluid ? r.proximity_ratio : 1.0f;
+        p_.p[i] = eos_.pressure(r.rho);
+        p_over_rho2_[i] = float(p_.p[i] / (r.rho * r.rho));
+      });
+  PeriodicHalo::update(p_, p_.rho);
+  PeriodicHalo::update(p_, p_.p);
+  PeriodicHalo::update(p_, p_over_rho2_);
+}
+
+void Simulation::compute_accelerations() {
+  const MomentumFields f{p_.rho.data(), p_over_rho2_.data(), p_.vbx.data(), p_.vby.data(),
+                         p_.vbz.data(), strength_class_.data()};
+  const Kind* kind = p_.kind.data();
+  const Vec3 g = cfg_.g;
+  for_each_particle_with_neighbours(
+      p_, grid_, cfg_.h, Partners::all, [kind](std::size_t i) { return kind[i] == Kind::fluid; },
+      [&](std::size_t i, const Neighbours& nb) {
+        const auto a = momentum_.eval(i, nb, f);
+        p_.ax[i] = a.ax + g.x;
+        p_.ay[i] = a.ay + g.y;
+        p_.az[i] = a.az + g.z;
+      });
+}
+
+void Simulation::apply_wall_treatment() {
+  if (!cfg_.wall_treatment) return;
+  const Kind* kind = p_.kind.data();
+  const float* phi = p_.proximity_ratio.data();
+  std::vector<std::uint32_t> hits;
+  for (std::size_t i = 0; i < p_.n_local; ++i)
+    if (kind[i] == Kind::fluid && wall_.penetrated(phi[i])) hits.push_back(std::uint32_t(i));
+  if (hits.empty()) return;
+  // Normals first (from the unmodified positions), then the moves.
+  std::vector<double> nrm(3 * hits.size());
+  const double* rho = p_.rho.data();
+#pragma omp parallel
+  {
+    Neighbours nb;
+    nb.reserve(max_candidates(grid_));
+#pragma omp for schedule(static)
+    for (long k = 0; k < long(hits.size()); ++k) {
+      gather_neighbours(p_, grid_, hits[k], cfg_.h, Partners::fluid_only, nb);
+      wall_.normal(nb, rho, &nrm[3 * k]);
+    }
+  }
+  double max_move = 0;
+  for (std::size_t k = 0; k < hits.size(); ++k) {
+    const std::size_t i = hits[k];
+    const double d = wall_.push_distance(phi[i]);
+    p_.x[i] += d * nrm[3 * k]; p_.y[i] += d * nrm[3 * k + 1]; p_.z[i] += d * nrm[3 * k + 2];
+    p_.vx[i] = -p_.vx[i]; p_.vy[i] = -p_.vy[i]; p_.vz[i] = -p_.vz[i];
+    max_move = std::max(max_move, d);
+  }
+  displacement_since_build_ += max_move;
+  wall_corrections_ += hits.size();
+}
+
+double Simulation::next_dt() const {
+  if (cfg_.dt_fixed) return *cfg_.dt_fixed;
+  double amax = 0, rho_min = 1e300;
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    if (p_.kind[i] != Kind::fluid) continue;
+    amax = std::max(amax, p_.ax[i] * p_.ax[i] + p_.ay[i] * p_.ay[i] + p_.az[i] * p_.az[i]);
+    rho_min = std::min(rho_min, p_.rho[i]);
+  }
+  if (rho_min > 1e299) rho_min = cfg_.rho0;
+  return limits_.dt(std::sqrt(amax), rho_min);
+}
+
+void Simulation::step() {
+  const double dt = dt_;
+  const std::size_t n = p_.n_local;
+  const Kind* kind = p_.kind.data();
+  double max_disp2 = 0;
+  // Modified velocity Verlet (spec §3): half kick, extrapolated velocity, drift.
+#pragma omp parallel for schedule(static) reduction(max : max_disp2)
+  for (long li = 0; li < long(n); ++li) {
+    const std::size_t i = std::size_t(li);
+    if (kind[i] != Kind::fluid) continue;
+    const double hx = p_.vx[i] + 0.5 * dt * p_.ax[i];
+    const double hy = p_.vy[i] + 0.5 * dt * p_.ay[i];
+    const double hz = p_.vz[i] + 0.5 * dt * p_.az[i];
+    p_.vbx[i] = float(p_.vx[i] + dt * p_.ax[i]);
+    p_.vby[i] = float(p_.vy[i] + dt * p_.ay[i]);
+    p_.vbz[i] = float(p_.vz[i] + dt * p_.az[i]);
+    p_.vx[i] = hx; p_.vy[i] = hy; p_.vz[i] = hz;
+    p_.x[i] += dt * hx; p_.y[i] += dt * hy; p_.z[i] += dt * hz;
+    max_disp2 = std::max(max_disp2, dt * dt * (hx * hx + hy * hy + hz * hz));
+  }
+  displacement_since_build_ += std::sqrt(max_disp2);
+  // Two particles approach each other by at most twice the largest displacement.
+  if (2.0 * displacement_since_build_ > cfg_.skin * cfg_.h)
+    rebuild_neighbours();
+  else
+    halo_.update_positions(p_);
+  PeriodicHalo::update(p_, p_.vbx); PeriodicHalo::update(p_, p_.vby); PeriodicHalo::update(p_, p_.vbz);
+
+  compute_density();
+  compute_accelerations();
+
+  // (A rebuild above may have reordered the arrays: take the pointer afresh.)
+  const Kind* kind_now = p_.kind.data();
+#pragma omp parallel for schedule(static)
+  for (long li = 0; li < long(n); ++li) {
+    const std::size_t i = std::size_t(li);
+    if (kind_now[i] != Kind::fluid) continue;
+    p_.vx[i] += 0.5 * dt * p_.ax[i];
+    p_.vy[i] += 0.5 * dt * p_.ay[i];
+    p_.vz[i] += 0.5 * dt * p_.az[i];
+  }
+  apply_wall_treatment();
+  if (time_ < cfg_.damping.until && cfg_.damping.rate > 0) {
+    const double f = std::exp(-cfg_.damping.rate * dt);
+    for (std::size_t i = 0; i < n; ++i) { p_.vx[i] *= f; p_.vy[i] *= f; p_.vz[i] *= f; }
+  }
+  time_ += dt;
+  ++step_;
+  dt_ = next_dt();
+}
+
+void Simulation::prepare_checkpoint() { rebuild_neighbours(); }
+
+std::size_t Simulation::memory_bytes() const {
+  return p_.bytes_allocated() + p_over_rho2_.capacity() * sizeof(float) +
+         strength_class_.capacity() + (grid_.local_start.capacity() + grid_.ghost_start.capacity()) * 4 +
+         3 * sizeof(double) * p_.n_ghost();
+}
+
+Diagnostics Simulation::diagnostics() const {
+  Diagnostics d;
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    if (p_.kind[i] != Kind::fluid) { ++d.n_solid; continue; }
+    ++d.n_fluid;
+    const double v2 = p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i];
+    d.kinetic_energy += 0.5 * mass_ * v2;
+    d.max_speed = std::max(d.max_speed, std::sqrt(v2));
+    d.max_density_deviation =
+        std::max(d.max_density_deviation, std::abs(p_.rho[i] - cfg_.rho0) / cfg_.rho0);
+    d.total_mass += mass_;
+    d.momentum[0] += mass_ * p_.vx[i];
+    d.momentum[1] += mass_ * p_.vy[i];
+    d.momentum[2] += mass_ * p_.vz[i];
+  }
+  return d;
+}
+
+Health Simulation::check_health() const {
+  if (lost_particle_) return {false, "lost particle: " + lost_reason_};
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    if (p_.kind[i] != Kind::fluid) continue;
+    const double s = p_.x[i] + p_.y[i] + p_.z[i] + p_.vx[i] + p_.vy[i] + p_.vz[i] + p_.rho[i];
+    if (!std::isfinite(s))
+      return {false, fmt::format("non-finite state (NaN/Inf) at particle id {} (position {:.6g} "
+                                 "{:.6g} {:.6g}, density {:.6g}): reduce the time step or check "
+                                 "the parameters",
+                                 p_.id[i], p_.x[i], p_.y[i], p_.z[i], p_.rho[i])};
+    const double dev = std::abs(p_.rho[i] - cfg_.rho0) / cfg_.rho0;
+    if (dev > cfg_.max_density_deviation)
+      return {false, fmt::format("density blow-up: particle id {} has rho = {:.6g} kg/m^3, "
+                                 "|rho-rho0|/rho0 = {:.3g} > stop.max_density_deviation = {:.3g}",
+                                 p_.id[i], p_.rho[i], dev, cfg_.max_density_deviation)};
+  }
+  return {};
+}
+
+}  // namespace pfsph

@@ -1,0 +1,95 @@
+#pragma once
+// One PF-SPH system and its time step (spec §3). The step's data flow is drawn in
+// docs/architecture.md. Simulation owns the particles, the neighbour structure and the
+// physics terms; it does no I/O (the Runner does).
+#include <cstdint>
+#include <string>
+
+#include "core/cell_grid.hpp"
+#include "core/domain.hpp"
+#include "core/halo.hpp"
+#include "core/particles.hpp"
+#include "io/case_config.hpp"
+#include "physics/density.hpp"
+#include "physics/eos.hpp"
+#include "physics/momentum.hpp"
+#include "physics/timestep.hpp"
+#include "physics/wall_treatment.hpp"
+
+namespace pfsph {
+
+struct Diagnostics {
+  std::size_t n_fluid = 0, n_solid = 0;
+  double kinetic_energy = 0;        // J, fluid
+  double max_density_deviation = 0; // max |rho - rho0|/rho0 over fluid
+  double total_mass = 0;            // kg, fluid
+  double momentum[3] = {0, 0, 0};   // kg m/s, fluid
+  double max_speed = 0;             // m/s
+};
+
+// Why a run cannot go on; empty when healthy.
+struct Health {
+  bool ok = true;
+  std::string reason;
+};
+
+class Simulation {
+ public:
+  explicit Simulation(const CaseConfig& cfg);  // builds the bodies
+  // Restart: particles come from a checkpoint instead of the bodies.
+  Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
+             std::uint64_t step);
+
+  void step();             // advance one time step
+  // Rebuild the neighbour structure so that the state is fully described by the particle
+  // arrays (call right before writing a checkpoint; restarts then continue bit-identically).
+  void prepare_checkpoint();
+  Diagnostics diagnostics() const;
+  Health check_health() const;
+
+  const Particles& particles() const { return p_; }
+  const CaseConfig& config() const { return cfg_; }
+  double time() const { return time_; }
+  double dt() const { return dt_; }
+  std::uint64_t step_count() const { return step_; }
+  std::uint64_t rebuilds() const { return rebuilds_; }
+  std::uint64_t wall_corrections() const { return wall_corrections_; }
+  double particle_mass() const { return mass_; }
+  // Bytes held by this system (particles, neighbour structure, per-step arrays).
+  std::size_t memory_bytes() const;
+  const CellGrid& grid() const { return grid_; }
+  // The forces of the current state without stepping (used by analysis: virial pressure).
+  const MomentumEquation& momentum_equation() const { return momentum_; }
+  const DensitySummation& density_summation() const { return density_; }
+
+ private:
+  void setup_physics();
+  void rebuild_neighbours();
+  void compute_density();
+  void compute_accelerations();
+  void apply_wall_treatment();
+  double next_dt() const;
+
+  CaseConfig cfg_;
+  Domain domain_;
+  Particles p_;
+  CellGrid grid_;
+  PeriodicHalo halo_;
+  double mass_ = 0;
+  TaitEOS eos_;
+  DensitySummation density_;
+  MomentumEquation momentum_;
+  WallTreatment wall_;
+  TimeStepLimits limits_;
+  std::vector<float> p_over_rho2_;
+  std::vector<std::uint8_t> strength_class_;
+
+  double time_ = 0, dt_ = 0;
+  std::uint64_t step_ = 0;
+  double displacement_since_build_ = 0;  // upper bound of any particle's displacement, m
+  std::uint64_t rebuilds_ = 0, wall_corrections_ = 0;
+  bool lost_particle_ = false;
+  std::string lost_reason_;
+};
+
+}  // namespace pfsph

@@ -1,0 +1,229 @@
+// Contact-angle measurement (dissertation §4.3.2, Eq. 4.16/4.18; §4.5) on synthetic caps.
+#include "analysis/contact_angle.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+using namespace pfsph;
+
+namespace {
+
+constexpr double kDx = 5e-5;
+constexpr double kR = 0.8e-3;
+constexpr double kPi = std::numbers::pi;
+
+// Lattice sites (spacing dx, layers at y = (j + 1/2) dx above the surface y = 0) inside a sphere
+// of radius R centred at (0, y_c, 0), y_c = -R cos(theta). Optional lattice shift in x and z (in
+// units of dx) and uniform jitter of +-jitter*dx per component.
+std::vector<Vec3> spherical_cap(double theta_deg, double jitter = 0, double shift = 0,
+                                unsigned seed = 12345) {
+  const double yc = -kR * std::cos(theta_deg * kPi / 180.0);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Vec3> pts;
+  const int n = static_cast<int>(kR / kDx) + 2;
+  for (int i = -n; i <= n; ++i)
+    for (int j = 0; j <= 2 * n + 2; ++j)
+      for (int k = -n; k <= n; ++k) {
+        const Vec3 p{(i + shift) * kDx, (j + 0.5) * kDx, (k + shift) * kDx};
+        const Vec3 r = p - Vec3{0, yc, 0};
+        if (dot(r, r) >= kR * kR) continue;
+        Vec3 q = p;
+        if (jitter > 0) q = q + Vec3{u(rng), u(rng), u(rng)} * (jitter * kDx);
+        pts.push_back(q);
+      }
+  return pts;
+}
+
+ContactAngleOptions options() {
+  ContactAngleOptions o;
+  o.surface_y = 0;
+  o.dx = kDx;
+  o.h = 1.3 * kDx;
+  return o;
+}
+
+void print(const char* what, double theta, const ContactAngle& a) {
+  std::printf("%-28s theta %6.1f: x %7.2f z %7.2f mean %7.2f (err %+5.2f) eps %4.2f  R %.4f mm"
+              "  base %.4f mm  H %.4f mm  n %zu/%zu\n",
+              what, theta, a.theta_x_deg, a.theta_z_deg, a.theta_mean_deg,
+              a.theta_mean_deg - theta, a.epsilon_deg, 1e3 * a.fit_x.R, 1e3 * a.base_radius_x,
+              1e3 * a.height, a.n_surface_x, a.n_surface_z);
+}
+
+}  // namespace
+
+TEST(FitCircle, ExactOnCircle) {
+  std::vector<std::array<double, 2>> pts;
+  const double cx = 1.7e-3, cy = -0.4e-3, R = 0.63e-3;
+  for (int i = 0; i < 40; ++i) {
+    const double a = 0.3 + 2.5 * i / 39.0;  // an arc, not the full circle
+    pts.push_back({cx + R * std::cos(a), cy + R * std::sin(a)});
+  }
+  const CircleFit f = fit_circle(pts);
+  EXPECT_NEAR(f.cx, cx, 1e-12);
+  EXPECT_NEAR(f.cy, cy, 1e-12);
+  EXPECT_NEAR(f.R, R, 1e-12);
+  EXPECT_LT(f.rms, 1e-12);
+  EXPECT_EQ(f.n, pts.size());
+
+  // Three points determine the circle.
+  const std::vector<std::array<double, 2>> three = {{1, 0}, {0, 1}, {-1, 0}};
+  const CircleFit g = fit_circle(three);
+  EXPECT_NEAR(g.cx, 0, 1e-12);
+  EXPECT_NEAR(g.cy, 0, 1e-12);
+  EXPECT_NEAR(g.R, 1, 1e-12);
+}
+
+TEST(FitCircle, GeometricRefinementBeatsAlgebraicOnNoisyArc) {
+  // Noisy short arc: Kasa alone is biased towards small radii; Gauss-Newton recovers it.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  std::vector<std::array<double, 2>> pts;
+  for (int i = 0; i < 2000; ++i) {
+    const double a = 1.2 + 0.8 * i / 1999.0;
+    pts.push_back({3 + 2 * std::cos(a) + noise(rng), -1 + 2 * std::sin(a) + noise(rng)});
+  }
+  const CircleFit f = fit_circle(pts);
+  EXPECT_NEAR(f.R, 2.0, 0.02);
+  EXPECT_NEAR(f.cx, 3.0, 0.02);
+  EXPECT_NEAR(f.cy, -1.0, 0.02);
+  EXPECT_NEAR(f.rms, 0.01, 0.001);  // radial component of isotropic noise
+}
+
+TEST(FitCircle, DegenerateInputThrows) {
+  EXPECT_THROW(fit_circle({}), std::invalid_argument);
+  EXPECT_THROW(fit_circle({{0, 0}, {1, 1}}), std::invalid_argument);
+  EXPECT_THROW(fit_circle({{0, 0}, {1, 1}, {2, 2}, {3, 3}}), std::invalid_argument);
+  EXPECT_THROW(fit_circle({{1e-3, 2e-3}, {1e-3, 2e-3}, {1e-3, 2e-3}}), std::invalid_argument);
+  EXPECT_THROW(fit_circle({{0, 0}, {0, 0}, {1, 0}}), std::invalid_argument);
+  EXPECT_THROW(fit_circle({{0, 5}, {0, 6}, {0, 7}}), std::invalid_argument);
+}
+
+class SyntheticCap : public ::testing::TestWithParam<double> {};
+
+TEST_P(SyntheticCap, LatticeCap) {
+  const double theta = GetParam();
+  const ContactAngle a = measure_contact_angle(spherical_cap(theta), options());
+  print("lattice", theta, a);
+  EXPECT_NEAR(a.theta_x_deg, theta, 3.0);
+  EXPECT_NEAR(a.theta_z_deg, theta, 3.0);
+  EXPECT_NEAR(a.theta_mean_deg, theta, 3.0);
+  EXPECT_NEAR(a.theta_mean_deg, 0.5 * (a.theta_x_deg + a.theta_z_deg), 1e-12);
+  EXPECT_NEAR(a.epsilon_deg, std::abs(a.theta_x_deg - a.theta_z_deg), 1e-12);
+  EXPECT_LT(a.epsilon_deg, 1.0);  // lattice symmetric in x and z
+  const double t = theta * kPi / 180.0;
+  const double yc = -kR * std::cos(t);
+  EXPECT_NEAR(a.fit_x.R, kR, 1.0 * kDx);
+  EXPECT_NEAR(a.fit_x.cy, yc, 1.0 * kDx);
+  EXPECT_NEAR(a.fit_x.cx, 0.0, 0.5 * kDx);
+  EXPECT_NEAR(a.fit_z.cx, 0.0, 0.5 * kDx);  // fit_z uses (z, y)
+  EXPECT_NEAR(a.base_radius_x, kR * std::sin(t), 1.5 * kDx);
+  EXPECT_NEAR(a.base_radius_z, kR * std::sin(t), 1.5 * kDx);
+  EXPECT_NEAR(a.height, yc + kR, 1.0 * kDx);
+  EXPECT_GE(a.n_surface_x, 20u);
+  EXPECT_GE(a.n_surface_z, 20u);
+}
+
+TEST_P(SyntheticCap, JitteredShiftedCap) {
+  const double theta = GetParam();
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const ContactAngle a =
+        measure_contact_angle(spherical_cap(theta, 0.1, 0.37, seed), options());
+    print("jitter 10%, shifted lattice", theta, a);
+    EXPECT_NEAR(a.theta_x_deg, theta, 3.0);
+    EXPECT_NEAR(a.theta_z_deg, theta, 3.0);
+    EXPECT_NEAR(a.theta_mean_deg, theta, 3.0);
+  }
+}
+
+TEST_P(SyntheticCap, StrayParticlesIgnored) {
+  const double theta = GetParam();
+  auto pts = spherical_cap(theta, 0.1);
+  // Splashed particles far from the droplet (and a small blob) must not move the centroid.
+  pts.push_back({3e-3, 0.2e-3, 0});
+  pts.push_back({-2e-3, 1e-3, 1e-3});
+  for (int i = 0; i < 20; ++i) pts.push_back({2.5e-3 + (i % 3) * kDx, kDx * (1 + i / 3), 0});
+  const ContactAngle a = measure_contact_angle(pts, options());
+  EXPECT_NEAR(a.theta_mean_deg, theta, 3.0);
+}
+
+TEST_P(SyntheticCap, WenzelFluidBelowNominalSurface) {
+  // §4.5: fluid filling grooves below the nominal surface (top of the blocks at y = 0) is part
+  // of the droplet but the angle is measured relative to the nominal surface.
+  const double theta = GetParam();
+  auto pts = spherical_cap(theta, 0.1);
+  const double t = theta * kPi / 180.0;
+  const double base = kR * std::sin(t);
+  const int n = static_cast<int>(base / kDx);
+  for (int i = -n; i <= n; ++i)
+    for (int k = -n; k <= n; ++k) {
+      const double x = i * kDx, z = k * kDx;
+      if (x * x + z * z > base * base) continue;
+      if (((i + 1000) / 4) % 2 != 0) continue;  // grooves 4 dx wide, 4 dx apart, along z
+      for (int j = 1; j <= 4; ++j) pts.push_back({x, -(j - 0.5) * kDx, z});
+    }
+  const ContactAngle a = measure_contact_angle(pts, options());
+  print("Wenzel grooves", theta, a);
+  EXPECT_NEAR(a.theta_mean_deg, theta, 3.0);
+}
+
+TEST_P(SyntheticCap, UpAxisZ) {
+  const double theta = GetParam();
+  auto pts = spherical_cap(theta, 0.1);
+  const double surface = 1.0e-3;  // surface at z = 1 mm, y horizontal
+  for (auto& p : pts) p = Vec3{p.x, p.z, p.y + surface};
+  ContactAngleOptions o = options();
+  o.up_axis = "z";
+  o.surface_y = surface;
+  const ContactAngle a = measure_contact_angle(pts, o);
+  EXPECT_NEAR(a.theta_x_deg, theta, 3.0);
+  EXPECT_NEAR(a.theta_z_deg, theta, 3.0);
+  EXPECT_NEAR(a.height, -kR * std::cos(theta * kPi / 180.0) + kR, 1.5 * kDx);
+}
+
+TEST_P(SyntheticCap, RawFitWithoutOutlineOffset) {
+  // outline_offset = 0: Eq. 4.16 on the raw circle through the particle centres.
+  const double theta = GetParam();
+  ContactAngleOptions o = options();
+  o.outline_offset = 0;
+  const ContactAngle a = measure_contact_angle(spherical_cap(theta, 0.1, 0.37), o);
+  print("raw fit (offset 0)", theta, a);
+  const double l = a.fit_x.cy - o.surface_y;
+  EXPECT_NEAR(a.theta_x_deg, 90.0 + std::asin(l / a.fit_x.R) * 180.0 / kPi, 1e-9);
+  EXPECT_NEAR(a.base_radius_x, std::sqrt(a.fit_x.R * a.fit_x.R - l * l), 1e-12);
+  EXPECT_NEAR(a.theta_mean_deg, theta, 4.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Angles, SyntheticCap, ::testing::Values(60.0, 90.0, 122.7, 150.0));
+
+TEST(ContactAngle, TooFewSurfaceParticlesThrows) {
+  std::vector<Vec3> tiny = {{0, 0.5 * kDx, 0}, {kDx, 0.5 * kDx, 0}, {0, 1.5 * kDx, 0}};
+  try {
+    measure_contact_angle(tiny, options());
+    FAIL() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("only"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("surface particles"), std::string::npos) << msg;
+  }
+  EXPECT_THROW(measure_contact_angle({}, options()), std::runtime_error);
+}
+
+TEST(ContactAngle, BadOptionsThrow) {
+  const auto pts = spherical_cap(90);
+  ContactAngleOptions o = options();
+  o.dx = 0;
+  EXPECT_THROW(measure_contact_angle(pts, o), std::invalid_argument);
+  o = options();
+  o.up_axis = "w";
+  EXPECT_THROW(measure_contact_angle(pts, o), std::invalid_argument);
+  o = options();
+  o.slice_half_width = -1;
+  EXPECT_THROW(measure_contact_angle(pts, o), std::invalid_argument);
+}

@@ -1,0 +1,341 @@
+// Bodies on the global lattice: counts, no duplicates, surface shapes, overlaps.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <tuple>
+
+#include "geometry/bodies.hpp"
+#include "geometry/lattice.hpp"
+#include "geometry/surfaces.hpp"
+#include "io/case_file.hpp"
+
+using namespace pfsph;
+
+namespace {
+
+constexpr double kDx = 5e-5;
+
+CaseConfig domain(Vec3 lo, Vec3 hi) {
+  CaseConfig c;
+  c.file = "test.toml";
+  c.lo = lo;
+  c.hi = hi;
+  c.dx = kDx;
+  c.h = 3.42 * kDx;
+  return c;
+}
+
+BodySpec box(const std::string& name, Vec3 lo, Vec3 hi, int line = 10) {
+  BodySpec b;
+  b.name = name;
+  b.lo = lo;
+  b.hi = hi;
+  b.source_line = line;
+  return b;
+}
+
+BodySpec sphere(const std::string& name, Vec3 c, double r) {
+  BodySpec b;
+  b.name = name;
+  b.shape = "sphere";
+  b.center = c;
+  b.radius = r;
+  return b;
+}
+
+BodySpec surface(const std::string& type, Vec3 lo, Vec3 hi) {
+  BodySpec b = box("s", lo, hi);
+  b.kind = "solid";
+  b.shape = "surface";
+  b.surface.type = type;
+  b.surface.thickness = 5 * kDx;
+  return b;
+}
+
+// Lattice indices of every particle; fails on a position off the lattice.
+std::set<std::tuple<long, long, long>> sites(const CaseConfig& c, const Particles& p) {
+  std::set<std::tuple<long, long, long>> s;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    double f[3] = {(p.x[i] - c.lo.x) / c.dx - 0.5, (p.y[i] - c.lo.y) / c.dx - 0.5,
+                   (p.z[i] - c.lo.z) / c.dx - 0.5};
+    for (double v : f) EXPECT_NEAR(v, std::round(v), 1e-6);
+    s.emplace(std::lround(f[0]), std::lround(f[1]), std::lround(f[2]));
+  }
+  return s;
+}
+
+std::string build_error(const CaseConfig& c) {
+  Particles p;
+  try {
+    build_bodies(c, p);
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no CaseError";
+  return "";
+}
+
+}  // namespace
+
+TEST(Lattice, SitesAnchoredAtDomainLo) {
+  CaseConfig c = domain({-1e-3, 0, 0}, {1e-3, 1.02e-3, 1.0e-3 + 0.7 * kDx});
+  Lattice lat(c);
+  EXPECT_EQ(lat.n[0], 40);
+  EXPECT_EQ(lat.n[1], 20);  // 20.4 spacings: site 20 would sit at 20.5 dx > hi
+  EXPECT_EQ(lat.n[2], 21);  // 20.7 spacings: site 20 at 20.5 dx < hi
+  EXPECT_DOUBLE_EQ(lat.site(0, 0, 0).x, -1e-3 + 0.5 * kDx);
+}
+
+TEST(Bodies, BoxCountMatchesAnalyticalWithinRounding) {
+  CaseConfig c = domain({0, 0, 0}, {2e-3, 2e-3, 2e-3});
+  const Vec3 lo{1.13e-4, 2.0e-4, 3.37e-4}, hi{1.143e-3, 7.21e-4, 1.1e-3};
+  c.bodies.push_back(box("b", lo, hi));
+  Particles p;
+  build_bodies(c, p);
+  // Per axis the count of sites in [lo, hi) is L/dx rounded one way or the other.
+  double lo_count = 1, hi_count = 1;
+  for (int a = 0; a < 3; ++a) {
+    lo_count *= std::floor((hi[a] - lo[a]) / kDx);
+    hi_count *= std::ceil((hi[a] - lo[a]) / kDx);
+  }
+  EXPECT_GE(double(p.size()), lo_count);
+  EXPECT_LE(double(p.size()), hi_count);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_TRUE(p.x[i] >= lo.x && p.x[i] < hi.x && p.y[i] >= lo.y && p.y[i] < hi.y &&
+                p.z[i] >= lo.z && p.z[i] < hi.z);
+    EXPECT_EQ(p.kind[i], Kind::fluid);
+  }
+  // An aligned box gives the exact count.
+  c.bodies = {box("b", {0, 0, 0}, {20 * kDx, 10 * kDx, 7 * kDx})};
+  Particles q;
+  build_bodies(c, q);
+  EXPECT_EQ(q.size(), 20u * 10u * 7u);
+}
+
+TEST(Bodies, SphereCountMatchesVolume) {
+  CaseConfig c = domain({-1e-3, -1e-3, -1e-3}, {1e-3, 1e-3, 1e-3});
+  for (double r : {4e-4, 5e-4, 7.3e-4}) {
+    for (Vec3 center : {Vec3{0, 0, 0}, Vec3{1.7e-5, -3.1e-5, 2.2e-5}}) {
+      c.bodies = {sphere("d", center, r)};
+      Particles p;
+      build_bodies(c, p);
+      const double expected = 4.0 / 3.0 * M_PI * std::pow(r / kDx, 3);
+      // Lattice rounding of a sphere of R = 8..15 dx: well under 2 %.
+      EXPECT_NEAR(p.size() / expected, 1.0, 0.02) << "r = " << r;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        EXPECT_LE(norm(Vec3{p.x[i], p.y[i], p.z[i]} - center), r + 1e-15);
+    }
+  }
+}
+
+TEST(Bodies, VelocityAndMaterial) {
+  CaseConfig c = domain({0, 0, 0}, {1e-3, 1e-3, 1e-3});
+  BodySpec w = box("w", {0, 0, 0}, {1e-3, 2e-4, 1e-3});
+  w.kind = "solid";
+  w.material_index = 3;
+  BodySpec f = box("f", {0, 3e-4, 0}, {1e-3, 5e-4, 1e-3});
+  f.velocity = {0.1, -0.2, 0.3};
+  c.bodies = {w, f};
+  Particles p;
+  build_bodies(c, p);
+  ASSERT_EQ(p.size(), 2u * 20 * 4 * 20);
+  EXPECT_EQ(p.kind.front(), Kind::solid);
+  EXPECT_EQ(p.material.front(), 3);
+  EXPECT_DOUBLE_EQ(p.vx.front(), 0.0);
+  EXPECT_EQ(p.kind.back(), Kind::fluid);
+  EXPECT_EQ(p.material.back(), 0);
+  EXPECT_DOUBLE_EQ(p.vy.back(), -0.2);
+  EXPECT_DOUBLE_EQ(p.vz.back(), 0.3);
+}
+
+TEST(Bodies, ShippedCasesHaveNoDuplicatesAndExpectedCounts) {
+  const std::filesystem::path dir = std::filesystem::path(PFSPH_SOURCE_DIR) / "cases";
+  for (const char* name : {"droplet-flat", "young-laplace", "contact-angle",
+                           "rough-droplet-blocks", "bench-block"}) {
+    SCOPED_TRACE(name);
+    CaseConfig c = load_case((dir / (std::string(name) + ".toml")).string());
+    Particles p;
+    build_bodies(c, p);
+    EXPECT_EQ(sites(c, p).size(), p.size());
+  }
+  CaseConfig flat = load_case((dir / "droplet-flat.toml").string());
+  Particles pf;
+  build_bodies(flat, pf);
+  EXPECT_EQ(pf.count(Kind::solid), 48u * 5 * 48);
+  EXPECT_NEAR(pf.count(Kind::fluid) / (4.0 / 3.0 * M_PI * 1000.0), 1.0, 0.02);
+  // One empty lattice layer between the slab top and the droplet's lowest sites.
+  double top_solid = -1, low_fluid = 1;
+  for (std::size_t i = 0; i < pf.size(); ++i) {
+    if (pf.kind[i] == Kind::solid) top_solid = std::max(top_solid, pf.y[i]);
+    else low_fluid = std::min(low_fluid, pf.y[i]);
+  }
+  EXPECT_NEAR(low_fluid - top_solid, 2 * flat.dx, 1e-12);
+
+  // The benchmark sizes documented in the case file.
+  const std::string bench = (dir / "bench-block.toml").string();
+  Particles pb;
+  build_bodies(load_case(bench), pb);
+  EXPECT_EQ(pb.count(Kind::fluid), 47u * 47 * 47);
+  EXPECT_EQ(pb.count(Kind::solid), 57u * 57 * 57 - 47u * 47 * 47);
+  Particles pl;
+  build_bodies(load_case(bench, {"body.water.hi=[1.48e-2,1.48e-2,1.48e-2]",
+                                 "domain.hi=[1.58e-2,1.58e-2,1.58e-2]"}),
+               pl);
+  EXPECT_EQ(pl.count(Kind::fluid), 405224u);
+  EXPECT_EQ(pl.size(), 592704u);
+}
+
+TEST(Surfaces, BarsHeights) {
+  BodySpec b = surface("bars", {1e-4, 0, 2e-4}, {2e-3, 1e-3, 2e-3});
+  b.surface.base = 5e-4;
+  b.surface.H = 2e-4;
+  b.surface.l = 1.5e-4;
+  b.surface.d = 2e-4;
+  SurfaceShape s(b);
+  // Pattern from lo.x: bar on [0, 0.15) mm, gap on [0.15, 0.35) mm, repeat.
+  EXPECT_DOUBLE_EQ(s.height(1e-4 + 0.1e-4, 0.5e-3), 5e-4);
+  EXPECT_DOUBLE_EQ(s.height(1e-4 + 1.6e-4, 0.5e-3), 3e-4);
+  EXPECT_DOUBLE_EQ(s.height(1e-4 + 3.4e-4, 0.5e-3), 3e-4);
+  EXPECT_DOUBLE_EQ(s.height(1e-4 + 3.6e-4, 0.5e-3), 5e-4);
+  EXPECT_DOUBLE_EQ(s.height(1e-4 + 3 * 3.5e-4 + 1e-4, 1.9e-3), 5e-4);  // independent of z
+  b.surface.bars_along = "x";  // now the pattern runs along z
+  SurfaceShape sx(b);
+  EXPECT_DOUBLE_EQ(sx.height(1e-4 + 1.6e-4, 2e-4 + 0.1e-4), 5e-4);
+  EXPECT_DOUBLE_EQ(sx.height(1e-4 + 0.1e-4, 2e-4 + 2e-4), 3e-4);
+}
+
+TEST(Surfaces, BlocksHeights) {
+  BodySpec b = surface("blocks", {0, 0, 0}, {2e-3, 1e-3, 2e-3});
+  b.surface.base = 5e-4;
+  b.surface.H = 2e-4;
+  b.surface.l = 1.5e-4;
+  b.surface.d = 2e-4;
+  SurfaceShape s(b);
+  EXPECT_DOUBLE_EQ(s.height(1e-4, 1e-4), 5e-4);            // on a block
+  EXPECT_DOUBLE_EQ(s.height(1e-4, 2e-4), 3e-4);            // gap in z
+  EXPECT_DOUBLE_EQ(s.height(2e-4, 1e-4), 3e-4);            // gap in x
+  EXPECT_DOUBLE_EQ(s.height(3.5e-4 + 1e-4, 7e-4 + 1e-4), 5e-4);  // next blocks
+}
+
+TEST(Surfaces, SinusoidHeights) {
+  BodySpec b = surface("sinusoidal", {0, 0, 0}, {2e-3, 1e-3, 2e-3});
+  b.surface.base = 1.5e-4;
+  b.surface.A = 2e-4;
+  b.surface.T = 2.5e-4;
+  SurfaceShape s(b);
+  EXPECT_NEAR(s.height(0, 3e-4), 1.5e-4 + 1e-4, 1e-15);
+  EXPECT_NEAR(s.height(2.5e-4 / 4, 3e-4), 1.5e-4, 1e-15);
+  EXPECT_NEAR(s.height(2.5e-4 / 2, 7e-4), 1.5e-4 - 1e-4, 1e-15);
+  b.surface.type = "dual-sinusoidal";
+  SurfaceShape d(b);
+  EXPECT_NEAR(d.height(0, 0), 1.5e-4 + 2e-4, 1e-15);
+  EXPECT_NEAR(d.height(2.5e-4 / 2, 0), 1.5e-4, 1e-15);
+  EXPECT_NEAR(d.height(2.5e-4 / 2, 2.5e-4 / 2), 1.5e-4 - 2e-4, 1e-15);
+}
+
+TEST(Surfaces, BuiltSitesFollowTheHeightField) {
+  CaseConfig c = domain({0, 0, 0}, {1.4e-3, 1e-3, 1.4e-3});
+  for (const char* type : {"bars", "blocks", "sinusoidal", "dual-sinusoidal"}) {
+    SCOPED_TRACE(type);
+    BodySpec b = surface(type, c.lo, c.hi);
+    b.surface.base = 6e-4;
+    b.surface.H = 2e-4, b.surface.l = 1.5e-4, b.surface.d = 2e-4;
+    b.surface.A = 2e-4, b.surface.T = 2.5e-4;
+    c.bodies = {b};
+    Particles p;
+    build_bodies(c, p);
+    SurfaceShape s(c.bodies[0]);
+    const double bottom = surface_lowest(b.surface) - b.surface.thickness;
+    // Every site is below S and above the bottom; the highest site of each column is
+    // within one spacing of S (no missing top layer).
+    std::map<std::pair<double, double>, double> top;  // (x, z) of a column -> highest y
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double S = s.height(p.x[i], p.z[i]);
+      EXPECT_LT(p.y[i], S);
+      EXPECT_GE(p.y[i], bottom);
+      auto [it, fresh] = top.try_emplace({p.x[i], p.z[i]}, p.y[i]);
+      it->second = std::max(it->second, p.y[i]);
+    }
+    EXPECT_EQ(top.size(), 28u * 28u);
+    for (const auto& [xz, y] : top) EXPECT_GE(y + kDx, s.height(xz.first, xz.second) - 1e-12);
+  }
+}
+
+TEST(Surfaces, InclinedFlatSlab) {
+  CaseConfig c = domain({0, 0, 0}, {3e-3, 3e-3, 1e-3});
+  BodySpec b = surface("flat", {2e-4, 0, 0}, {2.2e-3, 3e-3, 1e-3});
+  b.surface.base = 2e-3;
+  b.surface.inclination_deg = 30;
+  c.bodies = {b};
+  Particles p;
+  build_bodies(c, p);
+  const SurfaceFrame f(c.bodies[0]);
+  const double thick = b.surface.thickness;
+  // Every site lies in the rotated slab (so well within dx/2 sqrt(3) of it).
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 l = f.to_local({p.x[i], p.y[i], p.z[i]});
+    EXPECT_GE(l.y, b.surface.base - thick);
+    EXPECT_LT(l.y, b.surface.base);
+    EXPECT_GE(l.x, b.lo.x);
+    EXPECT_LT(l.x, b.hi.x);
+  }
+  // No gaps: every point at mid-depth has a site within dx/2 sqrt(3) (half a cell diagonal).
+  const double reach = kDx / 2 * std::sqrt(3.0) + 1e-12;
+  for (double u = 3e-4; u < 2.1e-3; u += 0.37 * kDx) {
+    const Vec3 q = f.to_global({u, b.surface.base - thick / 2, 0.5e-3 + 0.2 * kDx});
+    double best = 1;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      best = std::min(best, norm(Vec3{p.x[i], p.y[i], p.z[i]} - q));
+    EXPECT_LE(best, reach) << "u = " << u;
+  }
+  const double volume = (b.hi.x - b.lo.x) * thick * (b.hi.z - b.lo.z);
+  EXPECT_NEAR(p.size() * std::pow(kDx, 3) / volume, 1.0, 0.05);
+}
+
+TEST(Bodies, OverlapIsAnErrorNamingBothBodies) {
+  CaseConfig c = domain({0, 0, 0}, {1e-3, 1e-3, 1e-3});
+  c.bodies = {box("water", {0, 0, 0}, {5e-4, 5e-4, 5e-4}, 20),
+              box("walls", {0, 0, 0}, {1e-3, 1e-3, 1e-3}, 31)};
+  c.bodies[1].kind = "solid";
+  std::string msg = build_error(c);
+  EXPECT_NE(msg.find("test.toml:31: body 'walls' overlaps body 'water' (line 20)"),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("overlap = \"skip\""), std::string::npos) << msg;
+
+  c.bodies[1].overlap = "skip";
+  Particles p;
+  build_bodies(c, p);
+  EXPECT_EQ(p.size(), 20u * 20 * 20);
+  EXPECT_EQ(p.count(Kind::fluid), 10u * 10 * 10);
+}
+
+TEST(Bodies, EmptyBodyIsAnError) {
+  CaseConfig c = domain({0, 0, 0}, {1e-3, 1e-3, 1e-3});
+  c.bodies = {sphere("speck", {2 * kDx, 2 * kDx, 2 * kDx}, 0.3 * kDx)};  // between sites
+  c.bodies[0].source_line = 7;
+  std::string msg = build_error(c);
+  EXPECT_NE(msg.find("test.toml:7: body 'speck' contains no free lattice site"),
+            std::string::npos)
+      << msg;
+}
+
+TEST(Bodies, PeriodicAxesWrapShapes) {
+  CaseConfig c = domain({0, 0, 0}, {1e-3, 1e-3, 1e-3});
+  c.periodic[0] = true;
+  c.bodies = {sphere("d", {5e-4, 5e-4, 5e-4}, 3e-4)};
+  Particles centred;
+  build_bodies(c, centred);
+  c.bodies = {sphere("d", {0, 5e-4, 5e-4}, 3e-4)};  // across the x boundary
+  Particles wrapped;
+  build_bodies(c, wrapped);
+  EXPECT_EQ(wrapped.size(), centred.size());
+  EXPECT_EQ(sites(c, wrapped).size(), wrapped.size());
+  for (std::size_t i = 0; i < wrapped.size(); ++i) {
+    EXPECT_GE(wrapped.x[i], 0.0);
+    EXPECT_LT(wrapped.x[i], 1e-3);
+  }
+}

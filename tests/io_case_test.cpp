@@ -1,0 +1,416 @@
+// Case files: the shipped cases parse; every class of error names file, line and key;
+// overrides apply; the JSON echo carries the resolved values.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "io/case_file.hpp"
+
+using namespace pfsph;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBase = R"([case]
+name = "t"
+
+[domain]
+lo = [0.0, 0.0, 0.0]
+hi = [1.0e-3, 1.0e-3, 1.0e-3]
+
+[particles]
+dx = 5.0e-5
+h = 1.71e-4
+
+[fluid]
+c = 4.5
+gamma = 3.0
+mu = 1.296e-3
+
+[[material]]
+name = "wall"
+
+[time]
+end = 0.01
+
+[[body]]
+name = "floor"
+kind = "solid"
+material = "wall"
+lo = [0.0, 0.0, 0.0]
+hi = [1.0e-3, 2.5e-4, 1.0e-3]
+
+[[body]]
+name = "drop"
+shape = "sphere"
+center = [5.0e-4, 6.0e-4, 5.0e-4]
+radius = 2.0e-4
+)";
+
+std::string write_case(const std::string& name, const std::string& text) {
+  fs::path dir = fs::path(PFSPH_BINARY_DIR) / "test-tmp" / "io_case";
+  fs::create_directories(dir);
+  fs::path p = dir / (name + ".toml");
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+// 1-based line of the first line containing `needle`.
+int line_of(const std::string& text, const std::string& needle) {
+  auto pos = text.find(needle);
+  EXPECT_NE(pos, std::string::npos) << needle;
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + pos, '\n'));
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return text.replace(pos, from.size(), to);
+}
+
+std::string error_of(const std::string& path, const std::vector<std::string>& overrides = {}) {
+  try {
+    load_case(path, overrides);
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no CaseError for " << path;
+  return "";
+}
+
+#define EXPECT_HAS(msg, part) EXPECT_NE((msg).find(part), std::string::npos) << (msg)
+
+}  // namespace
+
+TEST(CaseFile, BaseCaseParses) {
+  CaseConfig c = load_case(write_case("base", kBase));
+  EXPECT_EQ(c.name, "t");
+  EXPECT_DOUBLE_EQ(c.dx, 5e-5);
+  EXPECT_DOUBLE_EQ(c.h, 1.71e-4);
+  EXPECT_DOUBLE_EQ(c.rho0, 1000.0);     // default
+  EXPECT_DOUBLE_EQ(c.s_ff, 0.0);        // default
+  EXPECT_FALSE(c.dt_fixed.has_value());  // dt = "auto" by default
+  ASSERT_EQ(c.bodies.size(), 2u);
+  EXPECT_EQ(c.bodies[0].material_index, 0);
+  EXPECT_EQ(c.bodies[0].source_line, line_of(kBase, "[[body]]"));
+  EXPECT_EQ(c.bodies[1].kind, "fluid");
+  EXPECT_EQ(c.bodies[1].shape, "sphere");
+  EXPECT_EQ(c.bodies[0].overlap, "error");
+}
+
+TEST(CaseFile, ShippedCasesParse) {
+  const fs::path dir = fs::path(PFSPH_SOURCE_DIR) / "cases";
+  for (const char* name : {"droplet-flat", "young-laplace", "contact-angle",
+                           "rough-droplet-blocks", "bench-block"}) {
+    SCOPED_TRACE(name);
+    CaseConfig c = load_case((dir / (std::string(name) + ".toml")).string());
+    EXPECT_EQ(c.name, name);
+    EXPECT_FALSE(c.bodies.empty());
+    nlohmann::json j = case_to_json(c);
+    EXPECT_EQ(j["case"]["name"], name);
+    EXPECT_EQ(j["body"].size(), c.bodies.size());
+  }
+  CaseConfig b = load_case((dir / "bench-block.toml").string());
+  EXPECT_EQ(b.max_steps, 220u);
+  ASSERT_TRUE(b.dt_fixed.has_value());
+  EXPECT_DOUBLE_EQ(*b.dt_fixed, 2e-5);
+  EXPECT_EQ(b.checkpoint_every, 0u);
+  EXPECT_EQ(b.bodies[1].overlap, "skip");
+  EXPECT_DOUBLE_EQ(b.bodies[1].hi.x, b.hi.x);  // walls default to the whole domain
+  CaseConfig y = load_case((dir / "young-laplace.toml").string());
+  EXPECT_DOUBLE_EQ(y.damping.until, 3e-3);
+  EXPECT_DOUBLE_EQ(y.damping.rate, 2000.0);
+  EXPECT_DOUBLE_EQ(y.g.y, 0.0);
+  CaseConfig r = load_case((dir / "rough-droplet-blocks.toml").string());
+  EXPECT_EQ(r.bodies[0].surface.type, "blocks");
+  EXPECT_DOUBLE_EQ(r.bodies[0].surface.thickness, 5 * r.dx);  // default filled in
+}
+
+TEST(CaseFile, SyntaxErrorGivesLineAndColumn) {
+  std::string text = replaced(kBase, "c = 4.5", "c = 4.5 m/s");
+  std::string path = write_case("syntax", text);
+  std::string msg = error_of(path);
+  EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, "c = 4.5 m/s")) + ":");
+  EXPECT_HAS(msg, "TOML syntax error");
+}
+
+TEST(CaseFile, MissingFile) {
+  EXPECT_HAS(error_of("/nonexistent/x.toml"), "/nonexistent/x.toml: cannot open");
+}
+
+TEST(CaseFile, UnknownKeySuggestsNearest) {
+  std::string text = replaced(kBase, "gamma = 3.0", "gamma = 3.0\ncc = 3.0");
+  std::string path = write_case("unknown_key", text);
+  std::string msg = error_of(path);
+  EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, "cc = 3.0")));
+  EXPECT_HAS(msg, "unknown key 'fluid.cc'");
+  EXPECT_HAS(msg, "did you mean 'fluid.c'");
+}
+
+TEST(CaseFile, UnknownTableAndBodyKey) {
+  std::string text = replaced(kBase, "[fluid]", "[fluids]");
+  std::string msg = error_of(write_case("unknown_table", text));
+  EXPECT_HAS(msg, "unknown table 'fluids'");
+  EXPECT_HAS(msg, "did you mean 'fluid'");
+
+  text = replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\nradiuss = 1.0");
+  std::string path = write_case("unknown_body_key", text);
+  msg = error_of(path);
+  EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, "radiuss")));
+  EXPECT_HAS(msg, "unknown key 'body.drop.radiuss'");
+  EXPECT_HAS(msg, "did you mean 'body.drop.radius'");
+}
+
+TEST(CaseFile, WrongType) {
+  std::string text = replaced(kBase, "c = 4.5", "c = \"fast\"");
+  std::string path = write_case("wrong_type", text);
+  std::string msg = error_of(path);
+  EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, "c = \"fast\"")));
+  EXPECT_HAS(msg, "key 'fluid.c': expected a positive number (speed of sound, m/s), got \"fast\"");
+
+  text = replaced(kBase, "lo = [0.0, 0.0, 0.0]\nhi = [1.0e-3, 1.0e-3",
+                  "lo = [0.0, 0.0]\nhi = [1.0e-3, 1.0e-3");
+  msg = error_of(write_case("wrong_type_vec", text));
+  EXPECT_HAS(msg, "key 'domain.lo': expected an array of 3 numbers");
+
+  text = replaced(kBase, "end = 0.01", "end = 0.01\nmax_steps = 2.5");
+  msg = error_of(write_case("wrong_type_int", text));
+  EXPECT_HAS(msg, "key 'time.max_steps': expected a non-negative integer");
+}
+
+TEST(CaseFile, MissingRequiredKeyNamesTableLine) {
+  std::string text = replaced(kBase, "c = 4.5\n", "");
+  std::string path = write_case("missing", text);
+  std::string msg = error_of(path);
+  EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, "[fluid]")));
+  EXPECT_HAS(msg, "key 'fluid.c': required");
+
+  text = replaced(kBase, "radius = 2.0e-4\n", "");
+  path = write_case("missing_radius", text);
+  msg = error_of(path);
+  EXPECT_HAS(msg, "key 'body.drop.radius': required");
+  EXPECT_HAS(msg, path + ":");
+
+  text = replaced(kBase, "name = \"drop\"\n", "");
+  msg = error_of(write_case("missing_name", text));
+  EXPECT_HAS(msg, "key 'body[2].name': required");
+}
+
+// One impossible value at a time: the message names file, the line of the value, the key.
+struct BadValue {
+  const char* from;
+  const char* to;
+  const char* key;
+  const char* says;
+};
+
+class ImpossibleValue : public ::testing::TestWithParam<BadValue> {};
+
+TEST_P(ImpossibleValue, NamesFileLineKey) {
+  const BadValue& b = GetParam();
+  std::string text = replaced(kBase, b.from, b.to);
+  std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  for (char& ch : name)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  std::string path = write_case(name, text);
+  std::string msg = error_of(path);
+  EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, b.to)) + ":");
+  EXPECT_HAS(msg, b.key);
+  EXPECT_HAS(msg, b.says);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    CaseFile, ImpossibleValue,
+    ::testing::Values(
+        BadValue{"dx = 5.0e-5", "dx = 0.0", "'particles.dx'", "expected a positive number"},
+        BadValue{"dx = 5.0e-5", "dx = -1.0", "'particles.dx'", "got -1"},
+        BadValue{"h = 1.71e-4", "h = 1.0e-5", "'particles.h'", "h >= dx"},
+        BadValue{"c = 4.5", "c = -1", "'fluid.c'",
+                 "expected a positive number (speed of sound, m/s), got -1"},
+        BadValue{"c = 4.5", "c = 0", "'fluid.c'", "positive"},
+        BadValue{"mu = 1.296e-3", "mu = -1.0e-3", "'fluid.mu'", "non-negative"},
+        BadValue{"gamma = 3.0", "gamma = 0.0", "'fluid.gamma'", "positive"},
+        BadValue{"hi = [1.0e-3, 1.0e-3, 1.0e-3]", "hi = [1.0e-3, 0.0, 1.0e-3]", "'domain.hi'",
+                 "hi > lo"},
+        BadValue{"hi = [1.0e-3, 2.5e-4, 1.0e-3]", "hi = [1.0e-3, -2.5e-4, 1.0e-3]",
+                 "'body.floor.hi'", "hi > lo"},
+        BadValue{"material = \"wall\"", "material = \"wal\"", "'body.floor.material'",
+                 "did you mean 'wall'"},
+        BadValue{"shape = \"sphere\"", "shape = \"ball\"", "'body.drop.shape'",
+                 "expected one of \"box\", \"sphere\", \"surface\""},
+        BadValue{"end = 0.01", "end = 0.0", "'time.end'", "needed unless time.max_steps is set"},
+        BadValue{"kind = \"solid\"", "kind = \"liquid\"", "'body.floor.kind'",
+                 "expected one of \"fluid\", \"solid\""}));
+
+TEST(CaseFile, DuplicateNameAndForeignKeys) {
+  std::string text = replaced(kBase, "name = \"drop\"", "name = \"floor\"");
+  std::string path = write_case("duplicate", text);
+  std::string msg = error_of(path);
+  const int second = line_of(text, "shape = \"sphere\"") - 1;
+  EXPECT_HAS(msg, path + ":" + std::to_string(second) + ": key 'body[2].name'");
+  EXPECT_HAS(msg, "already named \"floor\"");
+
+  text = replaced(kBase, "material = \"wall\"", "material = \"wall\"\nvelocity = [0.0, 1.0, 0.0]");
+  path = write_case("solid_velocity", text);
+  msg = error_of(path);
+  EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, "velocity")) + ": key 'body.floor.velocity'");
+  EXPECT_HAS(msg, "only used with kind = \"fluid\"");
+
+  text = replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\nlo = [0.0, 0.0, 0.0]");
+  msg = error_of(write_case("sphere_lo", text));
+  EXPECT_HAS(msg, "key 'body.drop.lo': only used with shape = \"box\", \"surface\"");
+}
+
+TEST(CaseFile, BodyOutsideClosedDomain) {
+  std::string text = replaced(kBase, "radius = 2.0e-4", "radius = 6.0e-4");
+  std::string path = write_case("outside", text);
+  std::string msg = error_of(path);
+  // The body is named, at the line of its [[body]] header.
+  const int header = line_of(text, "name = \"drop\"") - 1;
+  EXPECT_HAS(msg, path + ":" + std::to_string(header) + ":");
+  EXPECT_HAS(msg, "body 'drop'");
+  EXPECT_HAS(msg, "outside the non-periodic domain");
+  // Periodic in x and z (both multiples of dx): only y is still closed, and y is inside.
+  text = replaced(text, "hi = [1.0e-3, 1.0e-3, 1.0e-3]",
+                  "hi = [1.0e-3, 1.0e-3, 1.0e-3]\nperiodic = [true, false, true]");
+  text = replaced(text, "center = [5.0e-4, 6.0e-4, 5.0e-4]", "center = [5.0e-4, 3.5e-4, 5.0e-4]");
+  text = replaced(text, "radius = 6.0e-4", "radius = 6.0e-4 # still out in y");
+  msg = error_of(write_case("outside_y", text));
+  EXPECT_HAS(msg, "along y");
+}
+
+TEST(CaseFile, PeriodicAxisNeedsWholeNumberOfSpacings) {
+  std::string text = replaced(kBase, "hi = [1.0e-3, 1.0e-3, 1.0e-3]",
+                              "hi = [1.01e-3, 1.0e-3, 1.0e-3]\nperiodic = [true, false, false]");
+  std::string msg = error_of(write_case("periodic_dx", text));
+  EXPECT_HAS(msg, "key 'domain.hi'");
+  EXPECT_HAS(msg, "multiple of particles.dx");
+}
+
+TEST(CaseFile, HFactor) {
+  std::string text = replaced(kBase, "h = 1.71e-4", "h_factor = 3.42");
+  CaseConfig c = load_case(write_case("h_factor", text));
+  EXPECT_NEAR(c.h, 3.42 * 5e-5, 1e-15);
+  text = replaced(kBase, "h = 1.71e-4", "h = 1.71e-4\nh_factor = 3.42");
+  EXPECT_HAS(error_of(write_case("h_both", text)), "either h or h_factor");
+}
+
+const std::string kSurfaceBody = R"(
+[[body]]
+name = "rough"
+kind = "solid"
+shape = "surface"
+material = "wall"
+lo = [0.0, 0.0, 0.0]
+hi = [1.0e-3, 1.0e-3, 1.0e-3]
+[body.surface]
+type = "blocks"
+base = 5.0e-4
+H = 1.0e-4
+l = 1.5e-4
+d = 2.0e-4
+)";
+
+TEST(CaseFile, SurfaceKeys) {
+  std::string base = replaced(kBase, "center = [5.0e-4, 6.0e-4, 5.0e-4]",
+                              "center = [5.0e-4, 7.5e-4, 5.0e-4]") +
+                     kSurfaceBody;
+  base = replaced(base, "hi = [1.0e-3, 2.5e-4, 1.0e-3]", "hi = [1.0e-3, 1.0e-4, 1.0e-3]");
+  CaseConfig c = load_case(write_case("surface_ok", base));
+  ASSERT_EQ(c.bodies.size(), 3u);
+  EXPECT_EQ(c.bodies[2].surface.type, "blocks");
+  EXPECT_DOUBLE_EQ(c.bodies[2].surface.thickness, 5 * 5e-5);
+
+  std::string text = replaced(base, "type = \"blocks\"", "type = \"wavy\"");
+  std::string path = write_case("surface_type", text);
+  std::string msg = error_of(path);
+  EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, "type = \"wavy\"")));
+  EXPECT_HAS(msg, "key 'body.rough.surface.type': expected one of");
+
+  text = replaced(base, "H = 1.0e-4\n", "");
+  path = write_case("surface_missing_H", text);
+  msg = error_of(path);
+  EXPECT_HAS(msg, "key 'body.rough.surface.H': required");
+  const std::string where = path + ":" + std::to_string(line_of(text, "[body.surface]"));
+  EXPECT_HAS(msg, where);
+
+  text = replaced(base, "d = 2.0e-4", "d = 2.0e-4\nA = 1.0e-4");
+  msg = error_of(write_case("surface_foreign", text));
+  EXPECT_HAS(msg, "key 'body.rough.surface.A': only used with type = \"sinusoidal\"");
+
+  text = replaced(base, "d = 2.0e-4", "d = 2.0e-4\nHH = 1.0e-4");
+  msg = error_of(write_case("surface_unknown", text));
+  EXPECT_HAS(msg, "unknown key 'body.rough.surface.HH'");
+  EXPECT_HAS(msg, "did you mean 'body.rough.surface.H'");
+
+  text = replaced(base, "shape = \"sphere\"", "shape = \"sphere\"\n[body.surface]\ntype = \"flat\"");
+  msg = error_of(write_case("surface_on_sphere", text));
+  EXPECT_HAS(msg, "key 'body.drop.surface': only used with shape = \"surface\"");
+}
+
+TEST(CaseFile, Overrides) {
+  std::string path = write_case("overrides", kBase);
+  CaseConfig c = load_case(path, {"fluid.c=3.0", "time.end=0.02",
+                                  "domain.periodic=[true,false,true]", "body.drop.radius=1.5e-4",
+                                  "material.wall.s_sf=1e-6", "case.name=renamed", "time.dt=1e-6",
+                                  "run.damping.until = 1e-3", "particles.rho0=998"});
+  EXPECT_DOUBLE_EQ(c.c, 3.0);
+  EXPECT_DOUBLE_EQ(c.t_end, 0.02);
+  EXPECT_TRUE(c.periodic[0]);
+  EXPECT_FALSE(c.periodic[1]);
+  EXPECT_TRUE(c.periodic[2]);
+  EXPECT_DOUBLE_EQ(c.bodies[1].radius, 1.5e-4);
+  EXPECT_DOUBLE_EQ(c.materials[0].s_sf, 1e-6);
+  EXPECT_EQ(c.name, "renamed");
+  ASSERT_TRUE(c.dt_fixed.has_value());
+  EXPECT_DOUBLE_EQ(*c.dt_fixed, 1e-6);
+  EXPECT_DOUBLE_EQ(c.damping.until, 1e-3);
+  EXPECT_DOUBLE_EQ(c.rho0, 998.0);  // integer accepted as a number
+  EXPECT_FALSE(load_case(path, {"time.dt=auto"}).dt_fixed.has_value());  // bare word
+  EXPECT_FALSE(load_case(path, {"time.dt=\"auto\""}).dt_fixed.has_value());
+}
+
+TEST(CaseFile, OverrideErrorsNameTheOverride) {
+  std::string path = write_case("override_errors", kBase);
+  std::string msg = error_of(path, {"fluid.cc=3"});
+  EXPECT_HAS(msg, path + ": --set fluid.cc=3");
+  EXPECT_HAS(msg, "unknown key 'fluid.cc'");
+  EXPECT_HAS(msg, "did you mean 'fluid.c'");
+
+  msg = error_of(path, {"fluid.c=-1"});
+  EXPECT_HAS(msg, path + ": --set fluid.c=-1: key 'fluid.c': expected a positive number");
+
+  msg = error_of(path, {"fluidz.c=1"});
+  EXPECT_HAS(msg, "--set fluidz.c=1");
+  EXPECT_HAS(msg, "unknown table 'fluidz'");
+
+  msg = error_of(path, {"body.nosuch.radius=1e-4"});
+  EXPECT_HAS(msg, "--set body.nosuch.radius=1e-4");
+  EXPECT_HAS(msg, "no [[body]] named 'nosuch'");
+  EXPECT_HAS(msg, "\"floor\", \"drop\"");
+
+  EXPECT_HAS(error_of(path, {"fluid.c"}), "expected key=value");
+  EXPECT_HAS(error_of(path, {"fluid.c=[1,"}), "not a TOML value");
+  EXPECT_HAS(error_of(path, {"fluid.c.x=1"}), "'c' is not a table");
+  EXPECT_HAS(error_of(path, {"body.drop.surface.type=flat"}),
+             "key 'body.drop.surface': only used with shape = \"surface\"");
+}
+
+TEST(CaseFile, JsonEchoesResolvedValues) {
+  CaseConfig c = load_case(write_case("json", kBase), {"time.dt=2e-6"});
+  nlohmann::json j = case_to_json(c);
+  EXPECT_DOUBLE_EQ(j["fluid"]["c"].get<double>(), 4.5);
+  EXPECT_DOUBLE_EQ(j["fluid"]["mu"].get<double>(), 1.296e-3);
+  EXPECT_DOUBLE_EQ(j["time"]["dt"].get<double>(), 2e-6);
+  EXPECT_EQ(j["domain"]["periodic"], nlohmann::json::array({false, false, false}));
+  EXPECT_EQ(j["material"][0]["name"], "wall");
+  EXPECT_EQ(j["body"][0]["material"], "wall");
+  EXPECT_DOUBLE_EQ(j["body"][1]["radius"].get<double>(), 2e-4);
+  EXPECT_EQ(j["run"]["damping"]["rate"], 0.0);
+  EXPECT_EQ(j["output"]["series_every"], 50);
+  EXPECT_EQ(case_to_json(load_case(write_case("json2", kBase)))["time"]["dt"], "auto");
+}

@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "io/atomic_file.hpp"
+#include "io/series_csv.hpp"
+
+namespace fs = std::filesystem;
+using namespace pfsph;
+
+namespace {
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path = fs::path("/tmp") / ("pfsph_io_series_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+  std::string csv() const { return (path / "series.csv").string(); }
+};
+
+}  // namespace
+
+TEST(IoSeries, WritesHeaderAndFullPrecision) {
+  TempDir d;
+  {
+    SeriesWriter w(d.csv(), {"step", "time", "ke"});
+    w.row({0, 0.0, 0.1});
+    w.row({50, 1e-3, 1.0 / 3.0});
+    EXPECT_EQ(read_file(d.csv()), "step,time,ke\n0,0,0.10000000000000001\n"
+                                  "50,0.001,0.33333333333333331\n");  // flushed per row
+    EXPECT_THROW(w.row({1, 2}), std::runtime_error);
+  }
+  // A new writer without append mode starts over.
+  SeriesWriter w(d.csv(), {"step", "time", "ke"});
+  EXPECT_EQ(read_file(d.csv()), "step,time,ke\n");
+}
+
+TEST(IoSeries, AppendAfterRestartDropsLaterRows) {
+  TempDir d;
+  {
+    SeriesWriter w(d.csv(), {"time", "step", "x"});
+    for (int s = 0; s <= 300; s += 50) w.row({s * 0.25, double(s), s * 0.5});
+  }
+  // Simulate a kill mid-line after the last row.
+  std::string f = read_file(d.csv());
+  write_file_atomic(d.csv(), f + "0.035,35");
+  {
+    SeriesWriter w(d.csv(), {"time", "step", "x"}, true, 150);
+    EXPECT_EQ(read_file(d.csv()), "time,step,x\n0,0,0\n12.5,50,25\n25,100,50\n37.5,150,75\n");
+    w.row({0.1, 200, -1});
+  }
+  EXPECT_EQ(read_file(d.csv()),
+            "time,step,x\n0,0,0\n12.5,50,25\n25,100,50\n37.5,150,75\n0.10000000000000001,200,-1\n");
+}
+
+TEST(IoSeries, AppendChecksHeader) {
+  TempDir d;
+  { SeriesWriter w(d.csv(), {"step", "a"}); }
+  EXPECT_THROW(SeriesWriter(d.csv(), {"step", "b"}, true, 0), std::runtime_error);
+  EXPECT_THROW(SeriesWriter(d.csv(), {"a"}, true, 0), std::runtime_error);  // no step column
+  // Missing file in append mode: created anew.
+  fs::remove(d.csv());
+  SeriesWriter w(d.csv(), {"step", "a"}, true, 10);
+  EXPECT_EQ(read_file(d.csv()), "step,a\n");
+}

@@ -1,0 +1,153 @@
+// Physics of the whole step on small systems: conservation, hydrostatics, determinism.
+#include <gtest/gtest.h>
+
+#include <omp.h>
+
+#include <cmath>
+#include <random>
+
+#include "sim/simulation.hpp"
+
+using namespace pfsph;
+
+namespace {
+CaseConfig base_case(double dx) {
+  CaseConfig c;
+  c.file = "<test>";
+  c.dx = dx;
+  c.h = 3.42 * dx;
+  c.rho0 = 1000;
+  c.c = 4.5;
+  c.gamma = 3;
+  c.mu = 1.296e-3;
+  c.s_ff = 3.5e-6;
+  c.g = {0, 0, 0};
+  c.materials.push_back({"wall", 0.0});
+  return c;
+}
+BodySpec sphere(const char* name, Vec3 centre, double radius) {
+  BodySpec b;
+  b.name = name;
+  b.kind = "fluid";
+  b.shape = "sphere";
+  b.center = centre;
+  b.radius = radius;
+  return b;
+}
+BodySpec box(const char* name, const char* kind, Vec3 lo, Vec3 hi) {
+  BodySpec b;
+  b.name = name;
+  b.kind = kind;
+  b.shape = "box";
+  b.lo = lo;
+  b.hi = hi;
+  if (std::string(kind) == "solid") b.material = "wall";
+  return b;
+}
+}  // namespace
+
+// Every pair term is antisymmetric, so an isolated fluid droplet keeps its total momentum
+// to round-off, whatever its internal motion.
+TEST(Physics, IsolatedDropletConservesMomentum) {
+  CaseConfig c = base_case(5e-5);
+  c.lo = {-6e-4, -6e-4, -6e-4};
+  c.hi = {6e-4, 6e-4, 6e-4};
+  c.bodies.push_back(sphere("drop", {0, 0, 0}, 3e-4));
+  Simulation sim(c);
+  // Give it random internal velocities through a restart-style state.
+  Particles p = sim.particles();
+  p.drop_ghosts();
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> nd(0, 0.05);
+  double scale = 0;
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    p.vx[i] = nd(rng); p.vy[i] = nd(rng); p.vz[i] = nd(rng);
+    scale += sim.particle_mass() * std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+  }
+  Simulation s2(c, p, 0.0, sim.dt(), 0);
+  const Diagnostics d0 = s2.diagnostics();
+  for (int k = 0; k < 60; ++k) s2.step();
+  const Diagnostics d1 = s2.diagnostics();
+  for (int a = 0; a < 3; ++a)
+    EXPECT_LT(std::abs(d1.momentum[a] - d0.momentum[a]), 1e-9 * scale) << "axis " << a;
+  // And it did move: the test is not vacuous.
+  EXPECT_GT(d1.kinetic_energy, 0.0);
+}
+
+// Without gravity and pairwise force a droplet at rest is in equilibrium.
+TEST(Physics, DropletAtRestWithoutForcesStaysAtRest) {
+  CaseConfig c = base_case(5e-5);
+  c.pairwise_force = false;
+  c.lo = {-6e-4, -6e-4, -6e-4};
+  c.hi = {6e-4, 6e-4, 6e-4};
+  c.bodies.push_back(sphere("drop", {0, 0, 0}, 3e-4));
+  Simulation sim(c);
+  for (int k = 0; k < 20; ++k) sim.step();
+  const Diagnostics d = sim.diagnostics();
+  for (int a = 0; a < 3; ++a) EXPECT_LT(std::abs(d.momentum[a]), 1e-12);
+}
+
+// A water column on a solid floor settles to hydrostatic pressure: dP/dy = -rho g.
+TEST(Physics, HydrostaticColumnPressureGradient) {
+  const double dx = 1e-3;
+  CaseConfig c = base_case(dx);
+  c.pairwise_force = false;
+  c.s_ff = 0;
+  c.c = 5.0;          // about 10 sqrt(g H): weakly compressible
+  c.gamma = 7;
+  c.mu = 0.05;        // viscous enough to settle fast at this coarse resolution
+  c.g = {0, -9.81, 0};
+  c.periodic[0] = c.periodic[2] = true;
+  const double W = 8 * dx, Hc = 30 * dx;
+  c.lo = {0, -5 * dx, 0};
+  c.hi = {W, Hc + 10 * dx, W};
+  c.bodies.push_back(box("floor", "solid", {0, -5 * dx, 0}, {W, 0, W}));
+  c.bodies.push_back(box("water", "fluid", {0, 0, 0}, {W, Hc, W}));
+  c.damping = {0.25, 60.0};
+  Simulation sim(c);
+  while (sim.time() < 0.3) sim.step();
+  // Average pressure in layers of the bulk (away from floor and free surface).
+  const Particles& p = sim.particles();
+  std::vector<double> psum(40, 0), n(40, 0);
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    if (p.kind[i] != Kind::fluid) continue;
+    const int layer = int(std::floor(p.y[i] / dx));
+    if (layer >= 0 && layer < 40) { psum[layer] += p.p[i]; n[layer] += 1; }
+  }
+  // Least-squares slope of P(y) over layers 6..22.
+  double sy = 0, sp = 0, syy = 0, syp = 0, m = 0;
+  for (int l = 6; l <= 22; ++l) {
+    if (n[l] == 0) continue;
+    const double y = (l + 0.5) * dx, P = psum[l] / n[l];
+    sy += y; sp += P; syy += y * y; syp += y * P; m += 1;
+  }
+  const double slope = (m * syp - sy * sp) / (m * syy - sy * sy);
+  const double expected = -1000 * 9.81;
+  EXPECT_NEAR(slope / expected, 1.0, 0.1) << "dP/dy = " << slope << " Pa/m";
+  EXPECT_LT(sim.diagnostics().kinetic_energy, 1e-6);
+}
+
+// Same case, same thread count: bit-identical; different thread count: identical too
+// (each particle's sums are formed in a fixed order by one thread).
+TEST(Physics, DeterministicAcrossRunsAndThreads) {
+  CaseConfig c = base_case(5e-5);
+  c.g = {0, -9.81, 0};
+  c.lo = {-6e-4, -4e-4, -6e-4};
+  c.hi = {6e-4, 8e-4, 6e-4};
+  c.bodies.push_back(box("slab", "solid", {-5e-4, -2.5e-4, -5e-4}, {5e-4, 0, 5e-4}));
+  c.bodies.push_back(sphere("drop", {0, 3.5e-4, 0}, 2.5e-4));
+  auto run = [&](int threads) {
+    omp_set_num_threads(threads);
+    Simulation sim(c);
+    for (int k = 0; k < 40; ++k) sim.step();
+    Particles p = sim.particles();
+    p.drop_ghosts();
+    return p;
+  };
+  const Particles a = run(2), b = run(2), d = run(1);
+  ASSERT_EQ(a.n_local, b.n_local);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.vy, b.vy);
+  EXPECT_EQ(a.x, d.x);
+  EXPECT_EQ(a.vy, d.vy);
+}
