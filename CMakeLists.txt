@@ -8,7 +8,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 option(PFSPH_NATIVE "Optimise for the building machine (-march=native)" ON)
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# -fno-math-errno lets sqrt vectorise (changes no result); -ffp-contract=off keeps every
+# pair term bit-antisymmetric whichever code path (SIMD or scalar) evaluates it.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -fno-math-errno -ffp-contract=off)
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-O3)
   if(PFSPH_NATIVE)

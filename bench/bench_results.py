@@ -78,7 +78,10 @@ def add_pfsph(a):
         steps = int(perf["steps"])
         particles = int(perf["particles"])
         bpp = j.get("memory", {}).get("bytes_per_particle")
-        threads = int(perf.get("threads", a.threads))
+        # optional keys: top-level "threads" (the threads really used) and "status"
+        t = j.get("threads", perf.get("threads"))
+        threads = int(t) if isinstance(t, (int, float)) and t > 0 else a.threads
+        run_status = j.get("status")
     except (OSError, ValueError, KeyError, TypeError) as e:
         row.update(status="failed", detail=f"{a.run_json}: {type(e).__name__}: {e}")
         append(a.csv, row)
@@ -86,12 +89,15 @@ def add_pfsph(a):
               f"performance.particle_steps_per_s/steps/particles from {a.run_json}: {e}")
         return 1
     status = "ok" if particles == total else "count-mismatch"
-    if pss <= 0:
+    if pss <= 0 or (isinstance(run_status, str) and run_status != "finished"):
         status = "failed"
+    if threads != a.threads:
+        print(f"bench: WARNING pfsph ran {threads} threads, {a.threads} requested")
     row.update(status=status, particles=particles, steps=steps,
                seconds="%.4f" % (particles * steps / pss if pss > 0 else 0),
                particle_steps_per_s="%.6g" % pss, workers=threads, per_core="%.6g" % (pss / threads),
-               bytes_per_particle="" if bpp is None else "%.1f" % float(bpp), detail=a.run_json)
+               bytes_per_particle="" if bpp is None else "%.1f" % float(bpp),
+               detail=a.run_json if status != "failed" else f"{a.run_json}: status={run_status}")
     append(a.csv, row)
     print(f"bench:   run size={a.size} engine=pfsph rep={a.rep} status={status} particles={particles} "
           f"steps={steps} particle_steps_per_s={pss:.4g}")

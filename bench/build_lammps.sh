@@ -7,6 +7,8 @@
 # Env:
 #   PFSPH_LAMMPS_CACHE  path of the cached binary (default $HOME/.cache/pfsph/lammps/lmp)
 #   PFSPH_LAMMPS_JOBS   parallel compile jobs (default 2)
+#   PFSPH_LAMMPS_KEEP   1 = keep the unpacked source and build tree (~390 MB) after a
+#                       successful build (default: removed; the downloaded tarballs stay)
 #
 # Why: Debian 12's packaged `lmp` has no SPH package (its debian/rules still uses the
 # pre-2021 -DPKG_USER-SPH name), see shared/notes/lammps-baseline.md.
@@ -115,6 +117,9 @@ cmake --build "$bdir" -j"$JOBS" >"$WORK/make.log" 2>&1 \
 cp "$bdir/lmp" "$LMP.tmp" && mv "$LMP.tmp" "$LMP"
 if ! lmp_has_sph "$LMP"; then
     log "built $LMP but it does not accept atom_style sph"; exit 1
+fi
+if [[ "${PFSPH_LAMMPS_KEEP:-0}" != 1 ]]; then
+    rm -rf -- "$bdir" "$src"
 fi
 log "built $LMP"
 echo "$LMP"

@@ -3,14 +3,16 @@
 # (mpirun -np 2) on the same "water block resting in a closed solid box", two sizes,
 # runs interleaved A B A B A B, medians. See bench/README.md.
 #
-#   bench/run_bench.sh [--lammps-only] [--pairwise] [--reps N] [--sizes 100k,400k]
+#   bench/run_bench.sh [--lammps-only] [--no-pairwise] [--reps N] [--sizes 100k,400k]
 #
 #   --lammps-only  LAMMPS side only (no pfsph binary needed)
-#   --pairwise     pfsph with its pairwise force on (default off, as LAMMPS has none)
+#   --no-pairwise  pfsph without its pairwise force (default: on, with the wall treatment,
+#                  the full model; LAMMPS runs its physics as it is, which has neither)
 #
 # Env: PFSPH_BIN (default build/pfsph), PFSPH_BENCH_THREADS (2), PFSPH_BENCH_RANKS (2),
 #      PFSPH_BENCH_SET ("key=value ..." extra --set overrides for pfsph),
-#      PFSPH_BENCH_TIMEOUT (seconds per run, 1800), PFSPH_LAMMPS_CACHE (see build_lammps.sh).
+#      PFSPH_BENCH_TIMEOUT (seconds per run, 1800), PFSPH_LAMMPS_CACHE (see build_lammps.sh),
+#      PFSPH_BENCH_KEEP=1 (keep pfsph's snapshots and checkpoint under bench/out/).
 set -uo pipefail
 
 SELF="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/$(basename "${BASH_SOURCE[0]}")"
@@ -22,7 +24,7 @@ CSV="$OUT/bench.csv"
 PY=python3
 
 LAMMPS_ONLY=0
-PAIRWISE=()
+PAIRWISE=(--pairwise)
 REPS=3
 SIZES="100k,400k"
 WARMUP=20
@@ -36,6 +38,7 @@ usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' 
 while [[ $# -gt 0 ]]; do
     case "$1" in
         --lammps-only) LAMMPS_ONLY=1 ;;
+        --no-pairwise) PAIRWISE=() ;;
         --pairwise) PAIRWISE=(--pairwise) ;;
         --reps) REPS="$2"; shift ;;
         --reps=*) REPS="${1#*=}" ;;
@@ -122,6 +125,13 @@ run_pfsph() {  # size nf rep
     fi
     $PY "$BENCH/bench_results.py" add-pfsph "$CSV" --size "$size" --rep "$rep" --nf "$nf" \
         --run-json "$dir/run.json" --threads "$THREADS"
+    local ok=$?
+    # snapshots and checkpoint are ~90 MB a run at 400k: keep only the small files
+    if [[ "${PFSPH_BENCH_KEEP:-0}" != 1 ]]; then
+        find "$dir" -mindepth 1 -maxdepth 1 ! -name run.json ! -name series.csv ! -name case.toml \
+            ! -name overrides.txt -exec rm -rf -- {} +
+    fi
+    return $ok
 }
 
 t0=$SECONDS

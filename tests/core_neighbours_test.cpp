@@ -31,7 +31,7 @@ void check_against_brute_force(bool px, bool py, bool pz) {
           dom.lo[1] + u(rng) * dom.length(1), dom.lo[2] + u(rng) * dom.length(2));
   const double h = 0.23;
   CellGrid g;
-  g.define(dom, h * 1.1, 2);
+  g.define(dom, h * 1.1);
   sort_locals_by_cell(p, g);
   PeriodicHalo halo;
   halo.build(p, dom, g);
@@ -69,7 +69,7 @@ TEST(Neighbours, SortIsByCellAndStable) {
   std::uniform_real_distribution<double> u(0, 1);
   for (int i = 0; i < 500; ++i) p.add(Kind::fluid, u(rng), u(rng), u(rng));
   CellGrid g;
-  g.define(dom, 0.2, 2);
+  g.define(dom, 0.2);
   sort_locals_by_cell(p, g);
   for (std::size_t c = 0; c < g.n_cells(); ++c)
     for (auto i = g.local_start[c]; i < g.local_start[c + 1]; ++i)

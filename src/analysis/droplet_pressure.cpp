@@ -6,7 +6,6 @@
 #include "core/cell_grid.hpp"
 #include "core/halo.hpp"
 #include "core/neighbours.hpp"
-#include "physics/density.hpp"
 #include "physics/eos.hpp"
 #include "physics/pairwise_force.hpp"
 
@@ -19,22 +18,27 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
   Domain dom;
   for (int a = 0; a < 3; ++a) { dom.lo[a] = cfg.lo[a]; dom.hi[a] = cfg.hi[a]; dom.periodic[a] = cfg.periodic[a]; }
   CellGrid grid;
-  grid.define(dom, cfg.h, 2);
+  grid.define(dom, cfg.h);
   sort_locals_by_cell(p, grid);
   PeriodicHalo halo;
   halo.build(p, dom, grid);
 
   const double m = cfg.rho0 * cfg.dx * cfg.dx * cfg.dx;
   const WendlandC2 W = WendlandC2::make(cfg.h);
-  const DensitySummation dens{W, m};
   const TaitEOS eos = TaitEOS::make(cfg.rho0, cfg.c, cfg.gamma);
   const PairwiseForce pf = PairwiseForce::make(cfg.h);
   const std::size_t n = p.n_local;
-  for_each_particle_with_neighbours(p, grid, cfg.h, Partners::all, [](std::size_t) { return true; },
-                                    [&](std::size_t i, const Neighbours& nb) {
-                                      p.rho[i] = dens.eval(nb, p.kind.data(), p.kind[i] == Kind::fluid).rho;
-                                      p.p[i] = eos.pressure(p.rho[i]);
-                                    });
+  {
+    Neighbours nb;
+    nb.reserve(max_candidates(grid));
+    for (std::size_t i = 0; i < n; ++i) {
+      gather_neighbours(p, grid, i, cfg.h, Partners::all, nb);
+      double s = W.W0();
+      for (std::size_t k = 0; k < nb.n; ++k) s += W.W(nb.r[k]);
+      p.rho[i] = m * s;
+      p.p[i] = eos.pressure(p.rho[i]);
+    }
+  }
   PeriodicHalo::update(p, p.rho);
   PeriodicHalo::update(p, p.p);
 

@@ -5,23 +5,15 @@
 
 namespace pfsph {
 
-void CellGrid::define(const Domain& d, double cut_radius, int reach_cells) {
+void CellGrid::define(const Domain& d, double cut_radius) {
   cut = cut_radius;
-  reach = reach_cells;
-  const double min_size = cut / reach;
-  cell_size = min_size;
   for (int a = 0; a < 3; ++a) {
     origin[a] = d.lo[a] - cut;
     const double extent = d.length(a) + 2 * cut;
-    nc[a] = std::max(1, int(std::floor(extent / min_size)));
+    // As many cells as fit with each at least cut/reach wide.
+    nc[a] = std::max(1, int(std::floor(extent / (cut / reach[a]))));
+    cell_size[a] = extent / nc[a];
   }
-  // One cell size for all axes keeps the stencil simple: take the largest that still gives
-  // each axis its count (>= min_size on every axis).
-  double cs = 1e300;
-  for (int a = 0; a < 3; ++a) cs = std::min(cs, (d.length(a) + 2 * cut) / nc[a]);
-  cell_size = std::max(cs, min_size);
-  for (int a = 0; a < 3; ++a)
-    nc[a] = std::max(1, int(std::ceil((d.length(a) + 2 * cut) / cell_size)));
 }
 
 std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid) {

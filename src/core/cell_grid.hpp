@@ -2,7 +2,9 @@
 // Cell list over local and ghost particles. Particles are kept sorted by cell (x fastest,
 // then fluid before solid within a cell), so the particles of a row of cells along x are
 // contiguous in memory: a neighbour search reads a few contiguous ranges instead of
-// chasing indices. Cells are `cut/reach` wide; the search covers `reach` cells each way.
+// chasing indices. Cells are `cut/reach[a]` wide on axis a; the search covers `reach[a]`
+// cells each way. Cells are narrow along x (reach 4), because a row is clipped to the
+// search sphere's chord in x cell by cell: narrow cells waste few candidates.
 // The grid is rebuilt only when particles have moved more than half the skin (see
 // NeighbourSearch), so `cut` = h (1 + skin).
 #include <cstdint>
@@ -15,9 +17,9 @@ namespace pfsph {
 
 struct CellGrid {
   double origin[3] = {0, 0, 0};  // lower corner of cell (0,0,0)
-  double cell_size = 0;          // m
-  double cut = 0;                // search radius h (1 + skin), m
-  int reach = 2;                 // cells searched each way
+  double cell_size[3] = {0, 0, 0};  // m, per axis
+  double cut = 0;                   // search radius h (1 + skin), m
+  int reach[3] = {4, 2, 2};         // cells searched each way, per axis
   int nc[3] = {0, 0, 0};
   // Particles of cell c: locals [local_start[c], local_start[c+1]),
   // ghosts [ghost_start[c], ghost_start[c+1]) (absolute indices >= n_local).
@@ -25,7 +27,7 @@ struct CellGrid {
 
   std::size_t n_cells() const { return std::size_t(nc[0]) * nc[1] * nc[2]; }
   int coord(int a, double v) const {
-    int c = int(std::floor((v - origin[a]) / cell_size));
+    int c = int(std::floor((v - origin[a]) / cell_size[a]));
     return c < 0 ? 0 : (c >= nc[a] ? nc[a] - 1 : c);
   }
   std::uint32_t index(int cx, int cy, int cz) const {
@@ -36,7 +38,7 @@ struct CellGrid {
   }
   // Set up the geometry covering the domain grown by `cut` on every side (room for ghosts
   // and for particles slightly outside a closed wall).
-  void define(const Domain& d, double cut, int reach);
+  void define(const Domain& d, double cut);
 };
 
 // Stable counting sort of local particles by (cell, kind); fills grid.local_start.

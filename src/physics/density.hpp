@@ -3,7 +3,10 @@
 // Chapter 5.2), which needs the same kernel sums:
 //   rho_i = sum_j m_j W(r_ij,h)  (j over fluid and solid, including j = i)
 //   phi_i = n_i^s / n_i,  n_i = sum_j W,  n_i^s = sum_{j fluid} W   (i fluid)
-#include "core/neighbours.hpp"
+#include <cmath>
+#include <cstdint>
+
+#include "core/particles.hpp"
 #include "physics/kernels.hpp"
 
 namespace pfsph {
@@ -12,15 +15,23 @@ struct DensitySummation {
   WendlandC2 W;
   double mass = 0;  // kg, equal for all particles (spec §1)
 
-  struct Result { double rho; float proximity_ratio; };
-
-  Result eval(const Neighbours& nb, const Kind* kind, bool i_is_fluid) const {
-    double all = W.W0(), fluid = i_is_fluid ? W.W0() : 0.0;
-    for (std::size_t k = 0; k < nb.n; ++k) {
-      const float w = W.W(nb.r[k]);
-      all += w;
-      fluid += kind[nb.j[k]] == Kind::fluid ? w : 0.0f;
+  // Per-pair contributions: c[0] = W (all partners), c[1] = W for fluid partners.
+  struct Pair {
+    WendlandC2 W;
+    const float* fluid_flag;  // 1 for fluid partners, 0 for solid (a float: SIMD-friendly)
+    void operator()(std::size_t j, float, float, float, float r2, float (&c)[2]) const {
+      const float w = W.W(std::sqrt(r2));
+      c[0] = w;
+      c[1] = w * fluid_flag[j];
     }
+  };
+  Pair pair(const float* fluid_flag) const { return {W, fluid_flag}; }
+
+  struct Result { double rho; float proximity_ratio; };
+  // From the pair sums (self term W(0) added here).
+  Result finish(const double (&s)[2], bool i_is_fluid) const {
+    const double all = s[0] + W.W0();
+    const double fluid = s[1] + (i_is_fluid ? W.W0() : 0.0);
     return {mass * all, float(fluid / all)};
   }
 };

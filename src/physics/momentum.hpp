@@ -4,57 +4,52 @@
 //   dv_i/dt = - sum_j m (P_i/rho_i^2 + P_j/rho_j^2) dW/dr e_ij
 //             + 2 mu sum_j m vbar_ij / (rho_i rho_j r_ij) dW/dr
 //             + (1/m) sum_j s_ij (A W~(r,h/2) + B W~(r,h)) e_ij          (+ g, added outside)
-// Every term is antisymmetric in (i, j) to the last bit (float sums are commutative), so
-// total momentum is conserved to round-off.
+// Every term is antisymmetric in (i, j) to the last bit (float sums and products are
+// commutative), so total momentum is conserved to round-off.
+#include <cmath>
 #include <cstdint>
 
-#include "core/neighbours.hpp"
 #include "physics/kernels.hpp"
 #include "physics/pairwise_force.hpp"
 
 namespace pfsph {
 
-// Per-particle inputs of the force pass, read for partners j through nb.j.
+// Per-particle inputs of the force pass, read for partners j.
 struct MomentumFields {
-  const double* rho;
-  const float* p_over_rho2;         // P/rho^2
-  const float *vbx, *vby, *vbz;     // extrapolated velocity
-  const std::uint8_t* strength_class;  // 0 fluid, 1 + material for solids
+  const float* inv_rho;                // 1/rho (a product in the pair loop, not a division)
+  const float* p_over_rho2;            // P/rho^2
+  const float *vbx, *vby, *vbz;        // extrapolated velocity
+  const float* strength;               // pairwise-force strength s_ij of each partner j (N):
+                                       // s_ff for fluid, the material's s_sf for solid
 };
 
 struct MomentumEquation {
   WendlandC2 W;
   PairwiseForce pf;
-  double mass = 0;             // kg
-  double mu = 0;               // Pa s
-  bool pairwise_force = true;
-  float strength[64] = {};     // s_ij by partner class (N); [0] = s_ff
-  static constexpr int kMaxClasses = 64;
+  double mass = 0;              // kg
+  double mu = 0;                // Pa s
 
-  struct Result { double ax, ay, az; };
-
-  Result eval(std::size_t i, const Neighbours& nb, const MomentumFields& f) const {
-    const float pri = f.p_over_rho2[i];
-    const float rhoi = float(f.rho[i]);
-    const float vxi = f.vbx[i], vyi = f.vby[i], vzi = f.vbz[i];
-    const float m = float(mass), visc = float(2.0 * mu * mass);
-    const float inv_m = float(1.0 / mass);
-    double ax = 0, ay = 0, az = 0;
-    for (std::size_t k = 0; k < nb.n; ++k) {
-      const std::uint32_t j = nb.j[k];
-      const float r = nb.r[k];
+  // The pair function for one particle i (see core/pair_loop.hpp): c = acceleration terms.
+  struct Pair {
+    const MomentumEquation* eq;
+    MomentumFields f;
+    float pri, inv_rhoi, vxi, vyi, vzi;
+    float m, visc, inv_m;
+    void operator()(std::size_t j, float dx, float dy, float dz, float r2, float (&c)[3]) const {
+      const float r = std::sqrt(r2);
       const float inv_r = 1.0f / r;
-      const float dW = W.dWdr(r);
-      // Pressure: scalar along e_ij.
-      float radial = -m * (pri + f.p_over_rho2[j]) * dW * inv_r;
-      if (pairwise_force) radial += strength[f.strength_class[j]] * pf.shape(r) * inv_m * inv_r;
-      // Viscosity: along v_ij.
-      const float vfac = visc * dW * inv_r / (rhoi * float(f.rho[j]));
-      ax += radial * nb.dx[k] + vfac * (vxi - f.vbx[j]);
-      ay += radial * nb.dy[k] + vfac * (vyi - f.vby[j]);
-      az += radial * nb.dz[k] + vfac * (vzi - f.vbz[j]);
+      const float dW = eq->W.dWdr(r);
+      const float radial = (-m * (pri + f.p_over_rho2[j]) * dW +
+                            f.strength[j] * eq->pf.shape(r) * inv_m) * inv_r;
+      const float vfac = visc * dW * inv_r * (inv_rhoi * f.inv_rho[j]);
+      c[0] = radial * dx + vfac * (vxi - f.vbx[j]);
+      c[1] = radial * dy + vfac * (vyi - f.vby[j]);
+      c[2] = radial * dz + vfac * (vzi - f.vbz[j]);
     }
-    return {ax, ay, az};
+  };
+  Pair pair(std::size_t i, const MomentumFields& f) const {
+    return {this, f, f.p_over_rho2[i], f.inv_rho[i], f.vbx[i], f.vby[i], f.vbz[i],
+            float(mass), float(2.0 * mu * mass), float(1.0 / mass)};
   }
 };
 

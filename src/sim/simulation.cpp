@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "core/neighbours.hpp"
+#include "core/pair_loop.hpp"
 #include "geometry/bodies.hpp"
 
 namespace pfsph {
@@ -18,7 +19,7 @@ Simulation::Simulation(const CaseConfig& cfg) : cfg_(cfg) {
     p_.vbx[i] = float(p_.vx[i]); p_.vby[i] = float(p_.vy[i]); p_.vbz[i] = float(p_.vz[i]);
   }
   PeriodicHalo::update(p_, p_.vbx); PeriodicHalo::update(p_, p_.vby); PeriodicHalo::update(p_, p_.vbz);
-  compute_density();
+  compute_density(/*all_solids=*/true);
   compute_accelerations();
   dt_ = next_dt();
 }
@@ -35,6 +36,7 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
     p_.p[i] = eos_.pressure(p_.rho[i]);
     p_over_rho2_[i] = float(p_.p[i] / (p_.rho[i] * p_.rho[i]));
   }
+  PeriodicHalo::update(p_, p_over_rho2_);
 }
 
 void Simulation::setup_physics() {
@@ -52,16 +54,9 @@ void Simulation::setup_physics() {
   momentum_.pf = PairwiseForce::make(cfg_.h);
   momentum_.mass = mass_;
   momentum_.mu = cfg_.mu;
-  momentum_.pairwise_force = cfg_.pairwise_force;
-  if (cfg_.materials.size() + 1 > std::size_t(MomentumEquation::kMaxClasses))
-    throw std::runtime_error(fmt::format("at most {} solid materials are supported",
-                                         MomentumEquation::kMaxClasses - 1));
-  momentum_.strength[0] = float(cfg_.s_ff);
-  for (std::size_t m = 0; m < cfg_.materials.size(); ++m)
-    momentum_.strength[1 + m] = float(cfg_.materials[m].s_sf);
   wall_ = WallTreatment{W, mass_, cfg_.wall_omega, cfg_.dx};
   limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
-  grid_.define(domain_, cfg_.h * (1.0 + cfg_.skin), 2);
+  grid_.define(domain_, cfg_.h * (1.0 + cfg_.skin));
 }
 
 void Simulation::rebuild_neighbours() {
@@ -83,42 +78,89 @@ void Simulation::rebuild_neighbours() {
   sort_locals_by_cell(p_, grid_);
   halo_.build(p_, domain_, grid_);
   p_over_rho2_.assign(p_.size(), 0.0f);
-  strength_class_.resize(p_.size());
-  for (std::size_t i = 0; i < p_.size(); ++i)
-    strength_class_[i] = p_.kind[i] == Kind::fluid ? 0 : std::uint8_t(1 + p_.material[i]);
+  inv_rho_.resize(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) inv_rho_[i] = p_.rho[i] > 0 ? float(1.0 / p_.rho[i]) : 0.0f;
+  // Per-partner constants of the pair loops (locals and ghosts), as floats for SIMD.
+  // Switching the pairwise force off leaves every strength at zero.
+  fluid_flag_.resize(p_.size());
+  partner_strength_.resize(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const bool fluid = p_.kind[i] == Kind::fluid;
+    fluid_flag_[i] = fluid ? 1.0f : 0.0f;
+    const double s = fluid ? cfg_.s_ff : cfg_.materials.at(p_.material[i]).s_sf;
+    partner_strength_[i] = cfg_.pairwise_force ? float(s) : 0.0f;
+  }
+  mark_active_solids();
   displacement_since_build_ = 0;
   ++rebuilds_;
 }
 
-void Simulation::compute_density() {
+// A solid is active when a fluid particle can come within h of it before the next rebuild,
+// i.e. some fluid particle is within h (1 + skin) >= h + (half the skin) of it now. Only
+// active solids need their density each step; inactive ones are no fluid's partner.
+void Simulation::mark_active_solids() {
+  solid_active_.assign(p_.size(), 0);
   const Kind* kind = p_.kind.data();
-  for_each_particle_with_neighbours(
-      p_, grid_, cfg_.h, Partners::all, [](std::size_t) { return true; },
-      [&](std::size_t i, const Neighbours& nb) {
+  const double cut2 = grid_.cut * grid_.cut;
+#pragma omp parallel
+  {
+    CandidateRanges cr;
+#pragma omp for schedule(dynamic, 256)
+    for (long li = 0; li < long(p_.n_local); ++li) {
+      const std::size_t i = std::size_t(li);
+      if (kind[i] != Kind::solid) continue;
+      find_candidate_ranges(p_, grid_, i, cr);
+      bool near = false;
+      for (int r = 0; r < cr.n && !near; ++r)
+        for (std::uint32_t j = cr.begin[r]; j < cr.end[r] && !near; ++j) {
+          if (kind[j] != Kind::fluid) continue;
+          const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
+          near = dx * dx + dy * dy + dz * dz < cut2;
+        }
+      solid_active_[i] = near;
+    }
+  }
+}
+
+void Simulation::compute_density(bool all_solids) {
+  const Kind* kind = p_.kind.data();
+  const auto term = density_.pair(fluid_flag_.data());
+  const std::uint8_t* active = solid_active_.data();
+  const double h = cfg_.h;
+  // Fluid particles and the solids near fluid (the others' density enters nothing).
+  for_each_particle(
+      p_, grid_, [&](std::size_t i) { return all_solids || kind[i] == Kind::fluid || active[i]; },
+      [&](std::size_t i, const CandidateRanges& cr) {
+        double s[2];
+        sum_pairs(p_, i, cr, h, term, s);
         const bool fluid = kind[i] == Kind::fluid;
-        const auto r = density_.eval(nb, kind, fluid);
+        const auto r = density_.finish(s, fluid);
         p_.rho[i] = r.rho;
         p_.proximity_ratio[i] = fluid ? r.proximity_ratio : 1.0f;
         p_.p[i] = eos_.pressure(r.rho);
         p_over_rho2_[i] = float(p_.p[i] / (r.rho * r.rho));
+        inv_rho_[i] = float(1.0 / r.rho);
       });
   PeriodicHalo::update(p_, p_.rho);
   PeriodicHalo::update(p_, p_.p);
   PeriodicHalo::update(p_, p_over_rho2_);
+  PeriodicHalo::update(p_, inv_rho_);
 }
 
 void Simulation::compute_accelerations() {
-  const MomentumFields f{p_.rho.data(), p_over_rho2_.data(), p_.vbx.data(), p_.vby.data(),
-                         p_.vbz.data(), strength_class_.data()};
+  const MomentumFields f{inv_rho_.data(), p_over_rho2_.data(), p_.vbx.data(), p_.vby.data(),
+                         p_.vbz.data(), partner_strength_.data()};
   const Kind* kind = p_.kind.data();
   const Vec3 g = cfg_.g;
-  for_each_particle_with_neighbours(
-      p_, grid_, cfg_.h, Partners::all, [kind](std::size_t i) { return kind[i] == Kind::fluid; },
-      [&](std::size_t i, const Neighbours& nb) {
-        const auto a = momentum_.eval(i, nb, f);
-        p_.ax[i] = a.ax + g.x;
-        p_.ay[i] = a.ay + g.y;
-        p_.az[i] = a.az + g.z;
+  const double h = cfg_.h;
+  for_each_particle(
+      p_, grid_, [kind](std::size_t i) { return kind[i] == Kind::fluid; },
+      [&](std::size_t i, const CandidateRanges& cr) {
+        double a[3];
+        sum_pairs(p_, i, cr, h, momentum_.pair(i, f), a);
+        p_.ax[i] = a[0] + g.x;
+        p_.ay[i] = a[1] + g.y;
+        p_.az[i] = a[2] + g.z;
       });
 }
 
@@ -221,8 +263,8 @@ void Simulation::step() {
 void Simulation::prepare_checkpoint() { rebuild_neighbours(); }
 
 std::size_t Simulation::memory_bytes() const {
-  return p_.bytes_allocated() + p_over_rho2_.capacity() * sizeof(float) +
-         strength_class_.capacity() + (grid_.local_start.capacity() + grid_.ghost_start.capacity()) * 4 +
+  return p_.bytes_allocated() + (p_over_rho2_.capacity() + inv_rho_.capacity()) * sizeof(float) +
+         (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.local_start.capacity() + grid_.ghost_start.capacity()) * 4 +
          3 * sizeof(double) * p_.n_ghost();
 }
 

@@ -65,7 +65,8 @@ class Simulation {
  private:
   void setup_physics();
   void rebuild_neighbours();
-  void compute_density();
+  void mark_active_solids();
+  void compute_density(bool all_solids = false);
   void compute_accelerations();
   void apply_wall_treatment();
   double next_dt() const;
@@ -81,8 +82,11 @@ class Simulation {
   MomentumEquation momentum_;
   WallTreatment wall_;
   TimeStepLimits limits_;
-  std::vector<float> p_over_rho2_;
-  std::vector<std::uint8_t> strength_class_;
+  std::vector<float> p_over_rho2_;  // P/rho^2 (locals and ghosts)
+  std::vector<float> inv_rho_;      // 1/rho
+  std::vector<float> fluid_flag_;        // 1 fluid, 0 solid
+  std::vector<float> partner_strength_;  // s_ff or the material's s_sf, N
+  std::vector<std::uint8_t> solid_active_;  // solid within reach of fluid (density needed)
 
   double time_ = 0, dt_ = 0;
   std::uint64_t step_ = 0;
