@@ -62,6 +62,22 @@ void PeriodicHalo::build(Particles& p, const Domain& d, CellGrid& grid) {
   for (std::size_t c = 0; c <= nc; ++c) grid.ghost_start[c] = std::uint32_t(n + start[c]);
 }
 
+void PeriodicHalo::restore(Particles& p, const std::vector<std::uint32_t>& sources,
+                           const std::vector<double> (&shifts)[3]) {
+  p.drop_ghosts();
+  const std::size_t n = p.n_local, ng = sources.size();
+  p.resize(n + ng);
+  p.n_local = n;
+  p.ghost_source = sources;
+  shift_x_ = shifts[0]; shift_y_ = shifts[1]; shift_z_ = shifts[2];
+  for (std::size_t k = 0; k < ng; ++k) {
+    p.kind[n + k] = p.kind[sources[k]];
+    p.material[n + k] = p.material[sources[k]];
+    p.id[n + k] = p.id[sources[k]];
+  }
+  update_positions(p);
+}
+
 void PeriodicHalo::update_positions(Particles& p) const {
   const std::size_t n = p.n_local;
   for (std::size_t k = 0; k < p.ghost_source.size(); ++k) {

@@ -16,6 +16,13 @@ class PeriodicHalo {
   // Create ghosts for every local particle within grid.cut of a periodic face (corners and
   // edges give several images) and fill grid.ghost_start. Locals must already be sorted.
   void build(Particles& p, const Domain& d, CellGrid& grid);
+  // Re-create ghosts exactly as an earlier build made them (restart from a checkpoint):
+  // sources and image offsets as returned by sources()/shift().
+  void restore(Particles& p, const std::vector<std::uint32_t>& sources,
+               const std::vector<double> (&shifts)[3]);
+  const std::vector<double>& shift(int axis) const {
+    return axis == 0 ? shift_x_ : (axis == 1 ? shift_y_ : shift_z_);
+  }
   // Refresh ghost positions from their sources (every step between rebuilds).
   void update_positions(Particles& p) const;
   // Copy one per-particle field from sources to ghosts.

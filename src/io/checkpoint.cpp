@@ -16,7 +16,7 @@ namespace {
 static_assert(std::endian::native == std::endian::little, "checkpoint format is little-endian");
 
 constexpr char kMagic[8] = {'P', 'F', 'S', 'P', 'H', 'C', 'K', 'P'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;  // 2: + engine_state blob
 constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8 + 8;
 constexpr std::size_t kBytesPerParticle = 10 * 8 + 1 + 2 + 8;  // 10 doubles, kind, material, id
 
@@ -105,6 +105,10 @@ CheckpointMeta load_file(const std::string& path, Particles& p) {
     if (len > payload.size() - r.pos) throw std::runtime_error("payload ends early");
     m.extra_json.assign(payload.substr(r.pos, len));
     r.pos += len;
+    const auto elen = r.get<std::uint64_t>();
+    if (elen > payload.size() - r.pos) throw std::runtime_error("payload ends early");
+    m.engine_state.assign(payload.substr(r.pos, elen));
+    r.pos += elen;
     if (r.pos != payload.size()) throw std::runtime_error("trailing bytes after the payload");
     for (auto c : kind)
       if (c > 1) throw std::runtime_error("bad particle kind " + std::to_string(c));
@@ -141,7 +145,7 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
     throw std::runtime_error("save_checkpoint: kind/material/id shorter than n_local");
 
   Writer w;
-  w.buf.reserve(n * kBytesPerParticle + 256 + m.extra_json.size());
+  w.buf.reserve(n * kBytesPerParticle + 256 + m.extra_json.size() + m.engine_state.size());
   w.put(static_cast<std::uint64_t>(n));
   for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho})
     w.put_n(*v, n);
@@ -156,6 +160,8 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
   w.put_n(m.rng_state, m.rng_state.size());
   w.put(static_cast<std::uint64_t>(m.extra_json.size()));
   w.buf += m.extra_json;
+  w.put(static_cast<std::uint64_t>(m.engine_state.size()));
+  w.buf += m.engine_state;
 
   Writer h;
   h.buf.append(kMagic, 8);

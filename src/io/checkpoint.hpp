@@ -7,7 +7,8 @@
 //             u64 FNV-1a 64 of the payload
 //   payload : u64 n (local particles); f64[n] x y z vx vy vz ax ay az rho; u8[n] kind;
 //             u16[n] material; u64[n] id; f64 time, f64 dt, u64 step, u64 next_id,
-//             u64 k, u64[k] rng_state, u64 len, char[len] extra_json
+//             u64 k, u64[k] rng_state, u64 len, char[len] extra_json,
+//             u64 len, char[len] engine_state (version 2)
 // The previous checkpoint is kept as dir/checkpoint.prev.bin.
 #include <cstdint>
 #include <string>
@@ -24,6 +25,9 @@ struct CheckpointMeta {
   std::uint64_t next_id = 0;
   std::vector<std::uint64_t> rng_state;
   std::string extra_json;  // e.g. the resolved case, for checks on restart
+  // Opaque bytes of the engine's derived state that a bit-identical continuation needs
+  // (the neighbour structure as built, see Simulation::engine_state()).
+  std::string engine_state;
 };
 
 // Writes the local particles [0, n_local) and `m`. Creates `dir` if needed. A kill at any

@@ -173,8 +173,8 @@ class Run {
     last_snapshot_step_ = sim_->step_count();
   }
   void write_checkpoint() {
-    sim_->prepare_checkpoint();
     CheckpointMeta m;
+    m.engine_state = sim_->engine_state();
     m.time = sim_->time();
     m.dt = sim_->dt();
     m.step = sim_->step_count();
@@ -263,7 +263,7 @@ int run_case(const RunOptions& opt) {
         std::ofstream f(out + "/overrides.txt", std::ios::app);
         for (const auto& o : opt.overrides) f << o << "\n";
       }
-      auto sim = std::make_unique<Simulation>(cfg, std::move(p), m.time, m.dt, m.step);
+      auto sim = std::make_unique<Simulation>(cfg, std::move(p), m.time, m.dt, m.step, m.engine_state);
       if (!opt.quiet)
         std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
                      (unsigned long long)m.step);

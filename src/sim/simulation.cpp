@@ -1,6 +1,7 @@
 #include "sim/simulation.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <fmt/format.h>
 #include <stdexcept>
@@ -25,18 +26,83 @@ Simulation::Simulation(const CaseConfig& cfg) : cfg_(cfg) {
 }
 
 Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
-                       std::uint64_t step)
+                       std::uint64_t step, const std::string& engine_state)
     : cfg_(cfg), p_(std::move(restored)), time_(time), dt_(dt), step_(step) {
   setup_physics();
-  // The checkpoint was written right after a neighbour rebuild, so rebuilding here
-  // reproduces the uninterrupted run's order and ghosts exactly (bit-identical restart).
-  rebuild_neighbours();
-  // rho and a(t) come from the checkpoint; pressure follows from rho.
+  if (engine_state.empty())
+    rebuild_neighbours();
+  else
+    restore_engine_state(engine_state);
+  // rho and a(t) come from the checkpoint; the per-particle constants follow from them.
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     p_.p[i] = eos_.pressure(p_.rho[i]);
     p_over_rho2_[i] = float(p_.p[i] / (p_.rho[i] * p_.rho[i]));
   }
+  PeriodicHalo::update(p_, p_.rho);
+  PeriodicHalo::update(p_, p_.p);
   PeriodicHalo::update(p_, p_over_rho2_);
+}
+
+namespace {
+// Minimal binary (de)serialisation of plain vectors for the engine state.
+struct Bytes {
+  std::string buf;
+  std::size_t pos = 0;
+  template <class T> void put(const T& v) { buf.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  template <class T> void put_vec(const std::vector<T>& v) {
+    put(std::uint64_t(v.size()));
+    buf.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  template <class T> T get() {
+    if (pos + sizeof(T) > buf.size()) throw std::runtime_error("checkpoint engine state ends early");
+    T v;
+    std::memcpy(&v, buf.data() + pos, sizeof v);
+    pos += sizeof v;
+    return v;
+  }
+  template <class T> std::vector<T> get_vec() {
+    const auto n = get<std::uint64_t>();
+    if (pos + n * sizeof(T) > buf.size()) throw std::runtime_error("checkpoint engine state ends early");
+    std::vector<T> v(n);
+    std::memcpy(v.data(), buf.data() + pos, n * sizeof(T));
+    pos += n * sizeof(T);
+    return v;
+  }
+};
+}  // namespace
+
+std::string Simulation::engine_state() const {
+  Bytes b;
+  b.put(std::uint32_t(1));  // layout version
+  b.put_vec(grid_.local_start);
+  b.put_vec(grid_.ghost_start);
+  b.put_vec(p_.ghost_source);
+  for (int a = 0; a < 3; ++a) b.put_vec(halo_.shift(a));
+  b.put_vec(solid_active_);
+  b.put(displacement_since_build_);
+  b.put(rebuilds_);
+  b.put(wall_corrections_);
+  return b.buf;
+}
+
+void Simulation::restore_engine_state(const std::string& bytes) {
+  Bytes b{bytes};
+  if (b.get<std::uint32_t>() != 1) throw std::runtime_error("checkpoint engine state: unknown layout");
+  grid_.local_start = b.get_vec<std::uint32_t>();
+  grid_.ghost_start = b.get_vec<std::uint32_t>();
+  const auto sources = b.get_vec<std::uint32_t>();
+  std::vector<double> shifts[3];
+  for (auto& s : shifts) s = b.get_vec<double>();
+  if (grid_.local_start.size() != grid_.n_cells() + 1 || grid_.local_start.back() != p_.n_local)
+    throw std::runtime_error("checkpoint engine state does not match the case's grid (was the "
+                             "domain, h or skin changed?)");
+  halo_.restore(p_, sources, shifts);
+  solid_active_ = b.get_vec<std::uint8_t>();
+  displacement_since_build_ = b.get<double>();
+  rebuilds_ = b.get<std::uint64_t>();
+  wall_corrections_ = b.get<std::uint64_t>();
+  p_over_rho2_.assign(p_.size(), 0.0f);
+  refresh_partner_constants();
 }
 
 void Simulation::setup_physics() {
@@ -59,6 +125,21 @@ void Simulation::setup_physics() {
   grid_.define(domain_, cfg_.h * (1.0 + cfg_.skin));
 }
 
+// Per-particle constants of the pair loops (locals and ghosts), as floats for SIMD.
+// Switching the pairwise force off leaves every strength at zero.
+void Simulation::refresh_partner_constants() {
+  inv_rho_.resize(p_.size());
+  fluid_flag_.resize(p_.size());
+  partner_strength_.resize(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    inv_rho_[i] = p_.rho[i] > 0 ? float(1.0 / p_.rho[i]) : 0.0f;
+    const bool fluid = p_.kind[i] == Kind::fluid;
+    fluid_flag_[i] = fluid ? 1.0f : 0.0f;
+    const double s = fluid ? cfg_.s_ff : cfg_.materials.at(p_.material[i]).s_sf;
+    partner_strength_[i] = cfg_.pairwise_force ? float(s) : 0.0f;
+  }
+}
+
 void Simulation::rebuild_neighbours() {
   p_.drop_ghosts();
   const double margin = 0.5 * grid_.cut;
@@ -78,18 +159,7 @@ void Simulation::rebuild_neighbours() {
   sort_locals_by_cell(p_, grid_);
   halo_.build(p_, domain_, grid_);
   p_over_rho2_.assign(p_.size(), 0.0f);
-  inv_rho_.resize(p_.size());
-  for (std::size_t i = 0; i < p_.size(); ++i) inv_rho_[i] = p_.rho[i] > 0 ? float(1.0 / p_.rho[i]) : 0.0f;
-  // Per-partner constants of the pair loops (locals and ghosts), as floats for SIMD.
-  // Switching the pairwise force off leaves every strength at zero.
-  fluid_flag_.resize(p_.size());
-  partner_strength_.resize(p_.size());
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    const bool fluid = p_.kind[i] == Kind::fluid;
-    fluid_flag_[i] = fluid ? 1.0f : 0.0f;
-    const double s = fluid ? cfg_.s_ff : cfg_.materials.at(p_.material[i]).s_sf;
-    partner_strength_[i] = cfg_.pairwise_force ? float(s) : 0.0f;
-  }
+  refresh_partner_constants();
   mark_active_solids();
   displacement_since_build_ = 0;
   ++rebuilds_;
@@ -260,8 +330,6 @@ void Simulation::step() {
   dt_ = next_dt();
 }
 
-void Simulation::prepare_checkpoint() { rebuild_neighbours(); }
-
 std::size_t Simulation::memory_bytes() const {
   return p_.bytes_allocated() + (p_over_rho2_.capacity() + inv_rho_.capacity()) * sizeof(float) +
          (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.local_start.capacity() + grid_.ghost_start.capacity()) * 4 +
@@ -296,10 +364,12 @@ Health Simulation::check_health() const {
                                  "{:.6g} {:.6g}, density {:.6g}): reduce the time step or check "
                                  "the parameters",
                                  p_.id[i], p_.x[i], p_.y[i], p_.z[i], p_.rho[i])};
-    const double dev = std::abs(p_.rho[i] - cfg_.rho0) / cfg_.rho0;
+    // Only compression signals a blow-up: free-surface particles sit near rho0/2.
+    const double dev = (p_.rho[i] - cfg_.rho0) / cfg_.rho0;
     if (dev > cfg_.max_density_deviation)
       return {false, fmt::format("density blow-up: particle id {} has rho = {:.6g} kg/m^3, "
-                                 "|rho-rho0|/rho0 = {:.3g} > stop.max_density_deviation = {:.3g}",
+                                 "(rho-rho0)/rho0 = {:.3g} > stop.max_density_deviation = {:.3g}; "
+                                 "reduce the time step (time.dt_safety) or check c and the forces",
                                  p_.id[i], p_.rho[i], dev, cfg_.max_density_deviation)};
   }
   return {};

@@ -36,14 +36,16 @@ struct Health {
 class Simulation {
  public:
   explicit Simulation(const CaseConfig& cfg);  // builds the bodies
-  // Restart: particles come from a checkpoint instead of the bodies.
+  // Restart: particles come from a checkpoint instead of the bodies. With `engine_state`
+  // (from engine_state() at the checkpoint) the continuation is bit-identical to the
+  // uninterrupted run; without it, the neighbour structure is rebuilt.
   Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
-             std::uint64_t step);
+             std::uint64_t step, const std::string& engine_state = {});
+  // The derived state a bit-identical continuation needs besides the particle arrays: the
+  // neighbour structure as built (cell ranges, ghosts, active solids, displacement bound).
+  std::string engine_state() const;
 
   void step();             // advance one time step
-  // Rebuild the neighbour structure so that the state is fully described by the particle
-  // arrays (call right before writing a checkpoint; restarts then continue bit-identically).
-  void prepare_checkpoint();
   Diagnostics diagnostics() const;
   Health check_health() const;
 
@@ -65,6 +67,8 @@ class Simulation {
  private:
   void setup_physics();
   void rebuild_neighbours();
+  void refresh_partner_constants();
+  void restore_engine_state(const std::string& bytes);
   void mark_active_solids();
   void compute_density(bool all_solids = false);
   void compute_accelerations();

@@ -1,0 +1,78 @@
+// Restart equivalence: a run continued from a checkpoint matches the uninterrupted run bit for
+// bit (same thread count), through the real checkpoint file.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "io/checkpoint.hpp"
+#include "sim/simulation.hpp"
+
+using namespace pfsph;
+
+namespace {
+CaseConfig periodic_droplet_case() {
+  CaseConfig c;
+  c.file = "<test>";
+  c.dx = 5e-5;
+  c.h = 3.42 * c.dx;
+  c.rho0 = 1000;
+  c.c = 4.5;
+  c.gamma = 3;
+  c.mu = 1.296e-3;
+  c.s_ff = 3.5e-6;
+  c.g = {0, -9.81, 0};
+  c.materials.push_back({"wall", 1.0e-6});
+  c.periodic[0] = c.periodic[2] = true;  // exercises ghosts too
+  c.lo = {0, -2.5e-4, 0};
+  c.hi = {8e-4, 8e-4, 8e-4};
+  BodySpec slab;
+  slab.name = "slab"; slab.kind = "solid"; slab.shape = "box"; slab.material = "wall";
+  slab.lo = {0, -2.5e-4, 0}; slab.hi = {8e-4, 0, 8e-4};
+  BodySpec drop;
+  drop.name = "drop"; drop.kind = "fluid"; drop.shape = "sphere";
+  drop.center = {4e-4, 3.2e-4, 4e-4}; drop.radius = 2.5e-4;
+  drop.velocity = {0.05, -0.1, 0.02};
+  c.bodies = {slab, drop};
+  return c;
+}
+}  // namespace
+
+TEST(Restart, ContinuationIsBitIdentical) {
+  const CaseConfig c = periodic_droplet_case();
+  const int n1 = 37, n2 = 41;  // odd counts: the checkpoint falls between neighbour rebuilds
+  Simulation whole(c);
+  for (int k = 0; k < n1 + n2; ++k) whole.step();
+
+  Simulation first(c);
+  for (int k = 0; k < n1; ++k) first.step();
+  const std::string dir = std::filesystem::temp_directory_path() / "pfsph_restart_test";
+  std::filesystem::create_directories(dir);
+  CheckpointMeta m;
+  m.time = first.time();
+  m.dt = first.dt();
+  m.step = first.step_count();
+  m.engine_state = first.engine_state();
+  save_checkpoint(dir, first.particles(), m);
+
+  Particles loaded;
+  const CheckpointMeta lm = load_checkpoint(dir, loaded);
+  Simulation second(c, std::move(loaded), lm.time, lm.dt, lm.step, lm.engine_state);
+  for (int k = 0; k < n2; ++k) second.step();
+
+  ASSERT_GT(whole.rebuilds(), 2u);  // rebuilds happened on both sides of the checkpoint
+  EXPECT_EQ(second.step_count(), whole.step_count());
+  EXPECT_EQ(second.time(), whole.time());
+  EXPECT_EQ(second.dt(), whole.dt());
+  const Particles& a = whole.particles();
+  const Particles& b = second.particles();
+  ASSERT_EQ(a.n_local, b.n_local);
+  for (std::size_t i = 0; i < a.n_local; ++i) {
+    ASSERT_EQ(a.id[i], b.id[i]) << i;
+    ASSERT_EQ(a.x[i], b.x[i]) << i;
+    ASSERT_EQ(a.y[i], b.y[i]) << i;
+    ASSERT_EQ(a.vz[i], b.vz[i]) << i;
+    ASSERT_EQ(a.rho[i], b.rho[i]) << i;
+    ASSERT_EQ(a.ax[i], b.ax[i]) << i;
+  }
+  std::filesystem::remove_all(dir);
+}
