@@ -172,6 +172,9 @@ void Simulation::mark_active_solids() {
   solid_active_.assign(p_.size(), 0);
   const Kind* kind = p_.kind.data();
   const double cut2 = grid_.cut * grid_.cut;
+  // Fluid count of any index range in O(1): ranges without fluid are skipped unread.
+  std::vector<std::uint32_t> fluid_before(p_.size() + 1, 0);
+  for (std::size_t i = 0; i < p_.size(); ++i) fluid_before[i + 1] = fluid_before[i] + (kind[i] == Kind::fluid);
 #pragma omp parallel
   {
     CandidateRanges cr;
@@ -181,12 +184,14 @@ void Simulation::mark_active_solids() {
       if (kind[i] != Kind::solid) continue;
       find_candidate_ranges(p_, grid_, i, cr);
       bool near = false;
-      for (int r = 0; r < cr.n && !near; ++r)
+      for (int r = 0; r < cr.n && !near; ++r) {
+        if (fluid_before[cr.end[r]] == fluid_before[cr.begin[r]]) continue;
         for (std::uint32_t j = cr.begin[r]; j < cr.end[r] && !near; ++j) {
           if (kind[j] != Kind::fluid) continue;
           const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
           near = dx * dx + dy * dy + dz * dz < cut2;
         }
+      }
       solid_active_[i] = near;
     }
   }
