@@ -96,7 +96,7 @@ struct CaseConfig {
 
   // [run]
   DampingSpec damping;
-  double skin = 0.1;            // neighbour-search skin as a fraction of h
+  double skin = 0.05;           // neighbour-search skin as a fraction of h
   std::uint64_t seed = 1;
 
   // [output]

@@ -425,7 +425,7 @@ void read_time(const Table& top, CaseConfig& c) {
 
 void read_run(const Table& top, CaseConfig& c) {
   Table t = top.sub("run", {"skin", "seed", "damping"});
-  c.skin = t.number("skin", 0.1, Sign::non_negative, "neighbour-list skin, fraction of h");
+  c.skin = t.number("skin", 0.05, Sign::non_negative, "neighbour-search skin, fraction of h");
   c.seed = t.count("seed", 1, "random seed");
   Table d = t.sub("damping", {"until", "rate"});
   c.damping.until = d.number("until", 0.0, Sign::non_negative, "damping active for t < until, s");
