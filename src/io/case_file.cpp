@@ -632,7 +632,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   {
     Table t = top.sub("stop", {"max_density_deviation"});
     c.max_density_deviation =
-        t.number("max_density_deviation", 1.0, Sign::positive, "(rho - rho0)/rho0 compression limit");
+        t.number("max_density_deviation", 3.0, Sign::positive, "(rho - rho0)/rho0 compression limit");
   }
   std::vector<string> seen;
   for_each_entry(top, c.file, "body",
