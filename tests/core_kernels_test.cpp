@@ -35,6 +35,9 @@ TEST(WendlandC2, DerivativeMatchesFiniteDifference) {
   EXPECT_EQ(W.W(float(h * 1.0001)), 0.0f);
   EXPECT_EQ(W.dWdr(float(h * 1.0001)), 0.0f);
   EXPECT_LE(W.dWdr(float(0.5 * h)), 0.0f);
+  for (double q : {0.05, 0.4, 0.95})
+    EXPECT_NEAR(W.dWdr_over_r(float(q * h)), W.dWdr(float(q * h)) / float(q * h),
+                1e-5 * std::abs(W.dWdr(float(q * h)) / float(q * h)));
 }
 
 TEST(ForceSpline, ContinuousAndScaled) {

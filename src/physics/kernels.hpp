@@ -28,6 +28,13 @@ struct WendlandC2 {
     const float a = q < 1.0f ? 1.0f - q : 0.0f;
     return norm * inv_h * (-20.0f) * q * a * a * a;
   }
+  // dW/dr / r = -20 norm/h^2 (1-q)^3: the pressure and viscous terms need dW/dr only over r,
+  // and this form needs neither q nor a division.
+  float dWdr_over_r(float r) const {
+    const float q = r * inv_h;
+    const float a = q < 1.0f ? 1.0f - q : 0.0f;
+    return (-20.0f * norm * inv_h * inv_h) * (a * a * a);
+  }
   float W0() const { return norm; }
 };
 

@@ -38,10 +38,10 @@ struct MomentumEquation {
     void operator()(std::size_t j, float dx, float dy, float dz, float r2, float (&c)[3]) const {
       const float r = std::sqrt(r2);
       const float inv_r = 1.0f / r;
-      const float dW = eq->W.dWdr(r);
-      const float radial = (-m * (pri + f.p_over_rho2[j]) * dW +
-                            f.strength[j] * eq->pf.shape(r) * inv_m) * inv_r;
-      const float vfac = visc * dW * inv_r * (inv_rhoi * f.inv_rho[j]);
+      const float dW_r = eq->W.dWdr_over_r(r);  // dW/dr / r
+      const float radial = -m * (pri + f.p_over_rho2[j]) * dW_r +
+                           f.strength[j] * eq->pf.shape(r) * (inv_m * inv_r);
+      const float vfac = visc * dW_r * (inv_rhoi * f.inv_rho[j]);
       c[0] = radial * dx + vfac * (vxi - f.vbx[j]);
       c[1] = radial * dy + vfac * (vyi - f.vby[j]);
       c[2] = radial * dz + vfac * (vzi - f.vbz[j]);

@@ -1,0 +1,158 @@
+#!/usr/bin/env bash
+# End to end: bad input makes `pfsph run` / `pfsph check` exit with code 2 (exactly) and one
+# message naming the file, the line and the dotted key (docs/case-format.md, "Errors"); never
+# a crash, and no output directory is created.
+#
+# Usage (ctest does this): bash tests/cli_errors_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+[[ $# -ge 2 ]] || { echo "usage: $0 <pfsph binary> <source dir>" >&2; exit 2; }
+PFSPH=$(readlink -f "$1")
+SRC=$(readlink -f "$2")
+CASE="$SRC/tests/data/e2e-tiny.toml"
+[[ -x "$PFSPH" ]] || { echo "FAIL: $PFSPH is not an executable" >&2; exit 1; }
+[[ -f "$CASE" ]] || { echo "FAIL: test case $CASE is missing" >&2; exit 1; }
+
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/pfsph-cli-errors.XXXXXX")
+cleanup() {
+  local rc=$?
+  if [[ $rc -ne 0 && ${PFSPH_KEEP_TEST_DIR:-0} == 1 ]]; then
+    echo "(work directory kept: $WORK)" >&2
+  else
+    rm -rf "$WORK"
+    [[ $rc -eq 0 ]] || echo "(set PFSPH_KEEP_TEST_DIR=1 to keep the work directory)" >&2
+  fi
+}
+trap cleanup EXIT
+cd "$WORK"
+
+failures=0
+bad() { echo "FAIL [$1]: $2" >&2; failures=$((failures + 1)); }
+
+# mutate NAME SED-EXPR: writes NAME.toml from the test case with one line changed; fails the
+# test if the edit did not apply (the case file changed under us).
+mutate() {
+  sed "$2" "$CASE" > "$1.toml"
+  if cmp -s "$CASE" "$1.toml"; then
+    echo "FAIL: test setup: '$2' did not change $CASE" >&2
+    exit 1
+  fi
+}
+# line_of FILE REGEX: the line number of the first match (what the message must point at).
+line_of() { grep -n -m1 -E "$2" "$1" | cut -d: -f1; }
+
+# expect_bad LABEL NEEDLE... -- COMMAND...: COMMAND must exit 2, print a message containing
+# every NEEDLE (fixed strings) on stderr, not crash, and leave no output directory behind.
+expect_bad() {
+  local label=$1
+  shift
+  local needles=()
+  while [[ $1 != -- ]]; do needles+=("$1"); shift; done
+  shift
+  local out="out-$label" before=$failures
+  rm -rf "$out"
+  local rc=0
+  "$@" > "$label.stdout" 2> "$label.stderr" || rc=$?
+  local err
+  err=$(cat "$label.stderr")
+  if [[ $rc -ne 2 ]]; then
+    bad "$label" "exit code $rc, expected 2; stderr: $err"
+  fi
+  if grep -Eqi 'segmentation|terminate called|core dumped|aborted|AddressSanitizer|what\(\):' "$label.stderr"; then
+    bad "$label" "crashed: $err"
+  fi
+  [[ -n "$err" ]] || bad "$label" "no message on stderr"
+  [[ $(wc -l < "$label.stderr") -le 3 ]] || bad "$label" "expected one short message, got: $err"
+  local n
+  for n in "${needles[@]}"; do
+    grep -qF -- "$n" "$label.stderr" || bad "$label" "message does not contain '$n': $err"
+  done
+  [[ ! -e "$out" ]] || bad "$label" "bad input still created the output directory $out"
+  [[ $failures -eq $before ]] && echo "ok   [$label] $err"
+  return 0
+}
+
+run() { "$PFSPH" run "$@" --quiet --threads 1; }
+
+# unknown key (with a suggestion)
+mutate unknown-key 's/^c = 2\.5/cc = 2.5/'
+L=$(line_of unknown-key.toml '^cc = ')
+expect_bad unknown-key "unknown-key.toml:$L:" "unknown key 'fluid.cc'" "did you mean 'fluid.c'" -- \
+  run unknown-key.toml --out out-unknown-key
+expect_bad check-unknown-key "unknown-key.toml:$L:" "'fluid.cc'" -- "$PFSPH" check unknown-key.toml
+
+# unknown table
+mutate unknown-table 's/^\[gravity\]/[gravitation]/'
+L=$(line_of unknown-table.toml '^\[gravitation\]')
+expect_bad unknown-table "unknown-table.toml:$L:" "'gravitation'" -- run unknown-table.toml --out out-unknown-table
+
+# wrong type
+mutate wrong-type 's/^gamma = 7\.0/gamma = "seven"/'
+L=$(line_of wrong-type.toml '^gamma = ')
+expect_bad wrong-type "wrong-type.toml:$L:" "'fluid.gamma'" "expected a positive number" -- \
+  run wrong-type.toml --out out-wrong-type
+mutate wrong-type-int 's/^series_every = 10/series_every = 2.5/'
+L=$(line_of wrong-type-int.toml '^series_every = ')
+expect_bad wrong-type-int "wrong-type-int.toml:$L:" "'output.series_every'" "integer" -- \
+  run wrong-type-int.toml --out out-wrong-type-int
+
+# negative dx
+mutate negative-dx 's/^dx = 2\.0e-4/dx = -2.0e-4/'
+L=$(line_of negative-dx.toml '^dx = ')
+expect_bad negative-dx "negative-dx.toml:$L:" "'particles.dx'" "positive" -- run negative-dx.toml --out out-negative-dx
+
+# h < dx
+mutate h-below-dx 's/^h = 6\.84e-4/h = 1.0e-4/'
+L=$(line_of h-below-dx.toml '^h = ')
+expect_bad h-below-dx "h-below-dx.toml:$L:" "'particles.h'" "h >= dx" -- run h-below-dx.toml --out out-h-below-dx
+
+# unknown material (with the list of names or a suggestion)
+mutate unknown-material 's/^material = "wall"/material = "rock"/'
+L=$(line_of unknown-material.toml '^material = "rock"')
+expect_bad unknown-material "unknown-material.toml:$L:" "'body.walls.material'" '"rock"' -- \
+  run unknown-material.toml --out out-unknown-material
+
+# missing required key: reported at its table's header line
+mutate missing-key '/^c = 2\.5/d'
+L=$(line_of missing-key.toml '^\[fluid\]')
+expect_bad missing-key "missing-key.toml:$L:" "'fluid.c'" "required" -- run missing-key.toml --out out-missing-key
+
+# TOML syntax error: file, line and column
+mutate syntax 's/^rho0 = 1000\.0/rho0 = = 1000.0/'
+L=$(line_of syntax.toml '^rho0 = = ')
+expect_bad syntax "syntax.toml:$L:" "TOML syntax error" -- run syntax.toml --out out-syntax
+expect_bad check-syntax "syntax.toml:$L:" "TOML syntax error" -- "$PFSPH" check syntax.toml
+
+# --set: unknown key, bad value, bad body name, not key=value
+expect_bad set-unknown-key "$CASE: --set fluid.cc=3" "unknown key 'fluid.cc'" -- \
+  run "$CASE" --out out-set-unknown-key --set fluid.cc=3
+expect_bad set-unknown-table "--set bogus.x=1" "'bogus'" -- run "$CASE" --out out-set-unknown-table --set bogus.x=1
+expect_bad set-negative "--set fluid.c=-1" "'fluid.c'" "positive" -- run "$CASE" --out out-set-negative --set fluid.c=-1
+expect_bad set-no-body "--set body.nope.radius=1" "no [[body]] named 'nope'" -- \
+  run "$CASE" --out out-set-no-body --set body.nope.radius=1
+expect_bad set-no-equals "--set fluid.c" "key=value" -- run "$CASE" --out out-set-no-equals --set fluid.c
+expect_bad check-set "--set particles.dx=0" "'particles.dx'" -- "$PFSPH" check "$CASE" --set particles.dx=0
+
+# missing files: the case file, the restart directory, a directory that is not a run
+expect_bad missing-file "no-such-case.toml" -- run no-such-case.toml --out out-missing-file
+expect_bad check-missing-file "no-such-case.toml" -- "$PFSPH" check no-such-case.toml
+expect_bad restart-missing-dir "no-such-run" -- "$PFSPH" run --restart no-such-run --quiet
+mkdir not-a-run
+expect_bad restart-not-a-run "not-a-run" "case.toml" -- "$PFSPH" run --restart not-a-run --quiet
+# a run directory without a checkpoint (e.g. killed -9 before the first one)
+mkdir no-checkpoint && cp "$CASE" no-checkpoint/case.toml && : > no-checkpoint/overrides.txt
+expect_bad restart-no-checkpoint "no-checkpoint" -- "$PFSPH" run --restart no-checkpoint --quiet
+# a damaged checkpoint
+mkdir bad-checkpoint && cp "$CASE" bad-checkpoint/case.toml && : > bad-checkpoint/overrides.txt
+printf 'PFSPHCKP\002\000\000\000garbage' > bad-checkpoint/checkpoint.bin
+expect_bad restart-bad-checkpoint "checkpoint" -- "$PFSPH" run --restart bad-checkpoint --quiet
+
+# command-line misuse is bad input too
+expect_bad run-nothing "--restart" -- "$PFSPH" run --quiet
+expect_bad unknown-option "--bogus" -- "$PFSPH" run "$CASE" --out out-unknown-option --bogus
+
+if [[ $failures -ne 0 ]]; then
+  echo "FAIL: cli_errors: $failures check(s) failed" >&2
+  exit 1
+fi
+echo "PASS: cli_errors"

@@ -1,0 +1,201 @@
+#!/usr/bin/env bash
+# End to end: restarts are bit-identical to uninterrupted runs.
+#  (a) a run to N steps vs a run to M < N (M not a multiple of checkpoint_every) continued
+#      with `pfsph run --restart DIR --set time.max_steps=N`: the checkpoints (last and
+#      previous) are byte-identical, series.csv rows and snapshots agree;
+#  (b) SIGTERM mid-run: exit code 4, a checkpoint, run.json status "interrupted"; the run
+#      restarted to the same end matches the uninterrupted one byte for byte;
+#  (c) restarting a finished run again changes nothing and duplicates no output.
+#
+# Usage (ctest does this): bash tests/cli_restart_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+[[ $# -ge 2 ]] || { echo "usage: $0 <pfsph binary> <source dir>" >&2; exit 2; }
+PFSPH=$(readlink -f "$1")
+SRC=$(readlink -f "$2")
+CASE="$SRC/tests/data/e2e-tiny.toml"
+[[ -x "$PFSPH" ]] || { echo "FAIL: $PFSPH is not an executable" >&2; exit 1; }
+[[ -f "$CASE" ]] || { echo "FAIL: test case $CASE is missing" >&2; exit 1; }
+
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/pfsph-cli-restart.XXXXXX")
+BG_PID=
+cleanup() {
+  local rc=$?
+  if [[ -n "$BG_PID" ]] && kill -0 "$BG_PID" 2> /dev/null; then
+    kill -KILL "$BG_PID" 2> /dev/null || true
+    wait "$BG_PID" 2> /dev/null || true
+  fi
+  if [[ $rc -ne 0 && ${PFSPH_KEEP_TEST_DIR:-0} == 1 ]]; then
+    echo "(work directory kept: $WORK)" >&2
+  else
+    rm -rf "$WORK"
+    [[ $rc -eq 0 ]] || echo "(set PFSPH_KEEP_TEST_DIR=1 to keep the work directory)" >&2
+  fi
+}
+trap cleanup EXIT
+cd "$WORK"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+# bad MESSAGE: a failed check that does not stop the remaining ones.
+failures=0
+bad() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+step() { echo "--- $*"; }
+
+N=180           # the end of every run (not a multiple of K: see checkpoint.prev.bin)
+M=75            # the first leg of (a): not a multiple of K (nor of series_every = 10)
+K=50            # checkpoint_every
+THREADS=2       # the same in every run: bit-identity is promised for one thread count
+COMMON=(--threads "$THREADS" --quiet --set "output.checkpoint_every=$K" --set output.snapshot_every=4e-4)
+
+# expect_rc WANT LABEL COMMAND...: runs COMMAND, stderr to LABEL.err; fails unless it exits WANT.
+expect_rc() {
+  local want=$1 label=$2
+  shift 2
+  local rc=0
+  "$@" > "$label.out" 2> "$label.err" || rc=$?
+  [[ $rc -eq $want ]] || { cat "$label.err" >&2; fail "$label: '$*' exited with $rc, expected $want"; }
+}
+
+# checkpoint_step FILE: the step stored in a checkpoint (layout: src/io/checkpoint.hpp).
+checkpoint_step() {
+  python3 - "$1" <<'PY'
+import struct, sys
+b = open(sys.argv[1], "rb").read()
+assert b[:8] == b"PFSPHCKP", "bad magic"
+n = struct.unpack_from("<Q", b, 32)[0]
+print(struct.unpack_from("<ddQ", b, 40 + 91 * n)[2])
+PY
+}
+
+# compare_runs REF RESTARTED EXTRA_STEPS: every series row of REF appears, byte-identical, in
+# RESTARTED, whose only other rows are at EXTRA_STEPS (where a leg ended); steps increase
+# strictly. Same for snapshots: every REF snapshot time is in RESTARTED's .pvd and the two
+# VTU files are byte-identical; RESTARTED's other snapshots are at the EXTRA_STEPS.
+compare_runs() {
+  python3 - "$@" <<'PY'
+import filecmp, os, sys, xml.etree.ElementTree as ET
+ref, rst, extra = sys.argv[1], sys.argv[2], {int(s) for s in sys.argv[3].split(",") if s}
+def fail(m):
+    print(f"FAIL: {rst} vs {ref}: {m}", file=sys.stderr); sys.exit(1)
+def series(d):
+    lines = open(os.path.join(d, "series.csv")).read().splitlines()
+    rows = [(int(float(l.split(",")[1])), l) for l in lines[1:]]
+    steps = [s for s, _ in rows]
+    if steps != sorted(set(steps)): fail(f"{d}/series.csv: steps not strictly increasing: {steps}")
+    return lines[0], dict(rows)
+h1, a = series(ref)
+h2, b = series(rst)
+if h1 != h2: fail("series.csv headers differ")
+for s, line in a.items():
+    if s not in b: fail(f"series.csv: the restarted run has no row for step {s}")
+    if b[s] != line: fail(f"series.csv: step {s} differs:\n  {ref}: {line}\n  {rst}: {b[s]}")
+other = sorted(set(b) - set(a) - extra)
+if other: fail(f"series.csv: rows at steps {other} that the uninterrupted run does not have")
+def pvd(d):
+    root = ET.parse(os.path.join(d, "snapshots.pvd")).getroot()
+    ents = [(d_.get("timestep"), d_.get("file")) for d_ in root.iter("DataSet")]
+    ts = [float(t) for t, _ in ents]
+    if ts != sorted(set(ts)): fail(f"{d}/snapshots.pvd: timesteps not strictly increasing: {ts}")
+    for _, f in ents:
+        if not os.path.isfile(os.path.join(d, f)): fail(f"{d}/snapshots.pvd lists missing {f}")
+    return {float(t): f for t, f in ents}
+pa, pb = pvd(ref), pvd(rst)
+missing = [t for t in pa if t not in pb]
+if missing:
+    fail(f"snapshots.pvd: the restarted run has no snapshot at t = {missing} "
+         f"(uninterrupted: {sorted(pa)}; restarted: {sorted(pb)}): the snapshot schedule moved on restart")
+for t, f in pa.items():
+    if not filecmp.cmp(os.path.join(ref, f), os.path.join(rst, pb[t]), shallow=False):
+        fail(f"snapshot at t = {t}: {ref}/{f} and {rst}/{pb[t]} differ")
+extra_times = {float(b[s].split(",")[0]) for s in extra if s in b}
+other = sorted(t for t in pb if t not in pa and t not in extra_times)
+if other: fail(f"snapshots.pvd: snapshots at t = {other} that the uninterrupted run does not have")
+PY
+}
+
+# ---------------------------------------------------------------- reference: straight to N
+step "uninterrupted run to step $N"
+expect_rc 0 ref "$PFSPH" run "$CASE" --out ref "${COMMON[@]}" --set time.max_steps=$N
+[[ $(checkpoint_step ref/checkpoint.bin) -eq $N ]] || fail "ref/checkpoint.bin is not at step $N"
+[[ $(checkpoint_step ref/checkpoint.prev.bin) -eq $(((N - 1) / K * K)) ]] ||
+  fail "ref/checkpoint.prev.bin is not at step $(((N - 1) / K * K))"
+
+# ---------------------------------------------------------------- (a) run to M, restart to N
+step "(a) run to step $M, then --restart with --set time.max_steps=$N"
+expect_rc 0 part "$PFSPH" run "$CASE" --out part "${COMMON[@]}" --set time.max_steps=$M
+[[ $(checkpoint_step part/checkpoint.bin) -eq $M ]] || fail "part/checkpoint.bin is not at the end step $M"
+expect_rc 0 part-restart "$PFSPH" run --restart part --threads $THREADS --quiet --set time.max_steps=$N
+cmp ref/checkpoint.bin part/checkpoint.bin ||
+  bad "(a) checkpoint.bin at step $N differs between the uninterrupted and the restarted run"
+cmp ref/checkpoint.prev.bin part/checkpoint.prev.bin ||
+  bad "(a) checkpoint.prev.bin differs between the uninterrupted and the restarted run"
+python3 - part $N $M <<'PY' || fail "(a) part/run.json or part/overrides.txt is wrong after the restart"
+import json, sys
+d, n, m = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+rj = json.load(open(f"{d}/run.json"))
+assert rj["status"] == "finished", rj["status"]
+assert rj["step"] == n and rj["case"]["time"]["max_steps"] == n, (rj["step"], rj["case"]["time"])
+ov = open(f"{d}/overrides.txt").read().splitlines()
+# the restart's --set is recorded after the first run's, so that it wins on a later restart
+assert ov[-2:] == [f"time.max_steps={m}", f"time.max_steps={n}"], ov
+PY
+compare_runs ref part $M || bad "(a) the restarted run's output differs from the uninterrupted run's (above)"
+
+# ---------------------------------------------------------------- (b) SIGTERM mid-run
+step "(b) SIGTERM mid-run, then --restart"
+"$PFSPH" run "$CASE" --out intr "${COMMON[@]}" --set time.max_steps=$N > intr.out 2> intr.err &
+BG_PID=$!
+# wait until the run is under way (the step-0 row plus two more), then interrupt it
+for _ in $(seq 1 600); do
+  if [[ -f intr/series.csv && $(wc -l < intr/series.csv) -ge 4 ]]; then break; fi
+  kill -0 $BG_PID 2> /dev/null || break
+  sleep 0.05
+done
+kill -0 $BG_PID 2> /dev/null || fail "(b) the run ended before it could be interrupted: $(cat intr.err)"
+[[ -f intr/series.csv && $(wc -l < intr/series.csv) -ge 4 ]] || fail "(b) the run wrote no series rows within 30 s"
+kill -TERM $BG_PID
+rc=0
+wait $BG_PID || rc=$?
+BG_PID=
+[[ $rc -eq 4 ]] || { cat intr.err >&2; fail "(b) the interrupted run exited with $rc, expected 4"; }
+grep -q -- "--restart intr" intr.err || { cat intr.err >&2; fail "(b) no 'continue with: pfsph run --restart intr' hint"; }
+[[ -f intr/checkpoint.bin ]] || fail "(b) no checkpoint.bin after the interruption"
+S=$(checkpoint_step intr/checkpoint.bin)
+[[ $S -gt 0 && $S -lt $N ]] || fail "(b) the interrupted run's checkpoint is at step $S, expected 0 < step < $N"
+echo "interrupted at step $S"
+python3 - intr "$S" <<'PY' || fail "(b) intr/run.json, series.csv or snapshots.pvd does not describe the interruption"
+import json, sys, xml.etree.ElementTree as ET
+d, s = sys.argv[1], int(sys.argv[2])
+rj = json.load(open(f"{d}/run.json"))
+assert rj["status"] == "interrupted", rj["status"]
+assert "15" in rj.get("reason", "") or "TERM" in rj.get("reason", ""), rj.get("reason")
+assert rj["step"] == s, (rj["step"], s)
+last = open(f"{d}/series.csv").read().splitlines()[-1].split(",")
+assert int(float(last[1])) == s, last
+ents = list(ET.parse(f"{d}/snapshots.pvd").getroot().iter("DataSet"))
+assert float(ents[-1].get("timestep")) == rj["time"], (ents[-1].get("timestep"), rj["time"])
+PY
+expect_rc 0 intr-restart "$PFSPH" run --restart intr --threads $THREADS --quiet
+cmp ref/checkpoint.bin intr/checkpoint.bin ||
+  bad "(b) checkpoint.bin at step $N differs between the uninterrupted run and the one interrupted at step $S and restarted"
+python3 -c "import json,sys; rj=json.load(open('intr/run.json')); sys.exit(rj['status'] != 'finished' or rj['step'] != $N)" ||
+  fail "(b) intr/run.json is not 'finished' at step $N after the restart"
+compare_runs ref intr "$S" || bad "(b) the interrupted and restarted run's output differs from the uninterrupted run's (above)"
+
+# ---------------------------------------------------------------- (c) restart a finished run
+step "(c) --restart of a finished run"
+cp ref/checkpoint.bin ref.ckp
+cp ref/series.csv ref.series
+cp ref/snapshots.pvd ref.pvd
+expect_rc 0 ref-again "$PFSPH" run --restart ref --threads $THREADS --quiet
+cmp -s ref.ckp ref/checkpoint.bin || bad "(c) restarting a finished run changed checkpoint.bin"
+cmp -s ref.series ref/series.csv ||
+  bad "(c) restarting a finished run changed series.csv: $(diff ref.series ref/series.csv | cut -c1-120 | tr '\n' ' ')"
+cmp -s ref.pvd ref/snapshots.pvd ||
+  bad "(c) restarting a finished run changed snapshots.pvd: $(diff ref.pvd ref/snapshots.pvd | tr -s ' ' | tr '\n' ' ')"
+
+if [[ $failures -ne 0 ]]; then
+  echo "FAIL: cli_restart: $failures check(s) failed" >&2
+  exit 1
+fi
+echo "PASS: cli_restart"

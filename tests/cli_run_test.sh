@@ -1,0 +1,320 @@
+#!/usr/bin/env bash
+# End to end: `pfsph run` of a short case and everything it leaves in the output directory
+# (case.toml, overrides.txt, series.csv, run.json, snapshots.pvd + VTU files, checkpoint),
+# refusal to overwrite an earlier run, --force, the default output directory,
+# output.solids_every_snapshot, `pfsph check` and `pfsph --version`.
+#
+# Usage (ctest does this): bash tests/cli_run_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+[[ $# -ge 2 ]] || { echo "usage: $0 <pfsph binary> <source dir>" >&2; exit 2; }
+PFSPH=$(readlink -f "$1")
+SRC=$(readlink -f "$2")
+CASE="$SRC/tests/data/e2e-tiny.toml"
+[[ -x "$PFSPH" ]] || { echo "FAIL: $PFSPH is not an executable" >&2; exit 1; }
+[[ -f "$CASE" ]] || { echo "FAIL: test case $CASE is missing" >&2; exit 1; }
+
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/pfsph-cli-run.XXXXXX")
+cleanup() {
+  local rc=$?
+  if [[ $rc -ne 0 && ${PFSPH_KEEP_TEST_DIR:-0} == 1 ]]; then
+    echo "(work directory kept: $WORK)" >&2
+  else
+    rm -rf "$WORK"
+    [[ $rc -eq 0 ]] || echo "(set PFSPH_KEEP_TEST_DIR=1 to keep the work directory)" >&2
+  fi
+}
+trap cleanup EXIT
+cd "$WORK"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+step() { echo "--- $*"; }
+
+# e2e-tiny.toml: a 10^3 water block (lattice dx = 2e-4) in an 18^3-site closed box.
+N_FLUID=1000
+N_SOLID=4832
+N_TOTAL=$((N_FLUID + N_SOLID))
+STEPS=60
+THREADS=2
+
+# Checks of an output directory shared by the runs below (python: json, csv, xml, VTU bytes).
+cat > check_out.py <<'PY'
+import csv, json, math, os, re, struct, sys
+import xml.etree.ElementTree as ET
+
+def fail(msg):
+    print("FAIL: " + msg, file=sys.stderr)
+    sys.exit(1)
+
+SIZES = {"UInt8": 1, "UInt16": 2, "UInt64": 8, "Int64": 8, "Float32": 4, "Float64": 8}
+FMT = {"UInt8": "B", "UInt16": "H", "UInt64": "Q", "Int64": "q", "Float32": "f", "Float64": "d"}
+
+def read_vtu(path):
+    """Checks the appended-raw layout block by block; returns (n, time, step, arrays)."""
+    b = open(path, "rb").read()
+    marker = b'<AppendedData encoding="raw">'
+    i = b.find(marker)
+    if i < 0: fail(f"{path}: no <AppendedData encoding=\"raw\">")
+    us = b.find(b"_", i + len(marker))
+    if us < 0: fail(f"{path}: no '_' starting the appended data")
+    head = b[:i].decode("utf-8", "replace")
+    if not head.startswith("<?xml") or '<VTKFile type="UnstructuredGrid"' not in head:
+        fail(f"{path}: not a VTK XML UnstructuredGrid file")
+    m = re.search(r'<Piece NumberOfPoints="(\d+)" NumberOfCells="(\d+)"', head)
+    if not m: fail(f"{path}: no <Piece NumberOfPoints=.. NumberOfCells=..>")
+    n = int(m.group(1))
+    data = b[us + 1:]
+    arrays, expect_off = {}, 0
+    decls = re.findall(r'<DataArray type="(\w+)" Name="(\w+)" (NumberOfTuples|NumberOfComponents)="(\d+)" '
+                       r'format="appended" offset="(\d+)"/>', head)
+    if not decls: fail(f"{path}: no appended DataArray")
+    for typ, name, kind, cnt, off in decls:
+        off, cnt = int(off), int(cnt)
+        if off != expect_off: fail(f"{path}: array {name} at offset {off}, expected {expect_off}")
+        if off + 8 > len(data): fail(f"{path}: array {name} starts past the end of the file")
+        nbytes = struct.unpack_from("<Q", data, off)[0]
+        count = cnt if kind == "NumberOfTuples" else n * cnt
+        if nbytes != count * SIZES[typ]:
+            fail(f"{path}: array {name} has {nbytes} bytes, expected {count} x {SIZES[typ]}")
+        if off + 8 + nbytes > len(data): fail(f"{path}: array {name} is cut off")
+        arrays[name] = struct.unpack_from(f"<{count}{FMT[typ]}", data, off + 8)
+        expect_off = off + 8 + nbytes
+    if not re.fullmatch(rb"\s*</AppendedData>\s*</VTKFile>\s*", data[expect_off:]):
+        fail(f"{path}: unexpected bytes after the last array (truncated or corrupt file?)")
+    for need in ("TIME", "STEP", "Points", "type", "id", "velocity", "density"):
+        if need not in arrays: fail(f"{path}: no '{need}' array")
+    return n, arrays["TIME"][0], arrays["STEP"][0], arrays
+
+def check_vtu(path, n_expect=None, finite=True):
+    n, t, s, a = read_vtu(path)
+    if n_expect is not None and n != n_expect:
+        fail(f"{path}: {n} points, expected {n_expect}")
+    if finite:
+        for name in ("Points", "velocity", "density"):
+            if not all(math.isfinite(v) for v in a[name]): fail(f"{path}: non-finite values in '{name}'")
+    if any(v not in (0, 1) for v in a["type"]): fail(f"{path}: 'type' values other than 0/1")
+    return n, t, s, a
+
+def pvd_entries(out):
+    path = os.path.join(out, "snapshots.pvd")
+    if not os.path.isfile(path): fail(f"{path} is missing")
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as e:
+        fail(f"{path}: not valid XML: {e}")
+    if root.get("type") != "Collection": fail(f"{path}: VTKFile type is not Collection")
+    ents = [(float(d.get("timestep")), d.get("file")) for d in root.iter("DataSet")]
+    if not ents: fail(f"{path}: lists no DataSet")
+    return ents
+
+def read_series(out):
+    path = os.path.join(out, "series.csv")
+    if not os.path.isfile(path): fail(f"{path} is missing")
+    text = open(path).read()
+    if not text.endswith("\n"): fail(f"{path}: last line is not terminated")
+    rows = list(csv.reader(text.splitlines()))
+    return path, rows[0], rows[1:]
+
+def main():
+    out, mode = sys.argv[1], sys.argv[2]
+    args = dict(a.split("=", 1) for a in sys.argv[3:])
+    n_fluid, n_solid = int(args["n_fluid"]), int(args["n_solid"])
+    n_total = n_fluid + n_solid
+    steps = int(args["steps"])
+
+    # series.csv
+    path, header, rows = read_series(out)
+    lead = ["time", "step", "dt", "n_fluid", "n_solid", "kinetic_energy", "max_density_deviation",
+            "total_mass", "momentum_x", "momentum_y", "momentum_z"]
+    if header[:len(lead)] != lead:
+        fail(f"{path}: header {header} does not start with {lead}")
+    if len(rows) < 2: fail(f"{path}: {len(rows)} data rows, expected several")
+    col = {c: i for i, c in enumerate(header)}
+    prev_step, prev_time = -1, -1.0
+    for k, r in enumerate(rows, start=2):
+        if len(r) != len(header): fail(f"{path}:{k}: {len(r)} fields, header has {len(header)}")
+        try:
+            v = [float(x) for x in r]
+        except ValueError:
+            fail(f"{path}:{k}: non-numeric field in {r}")
+        if not all(math.isfinite(x) for x in v): fail(f"{path}:{k}: non-finite value in {r}")
+        st, t = v[col["step"]], v[col["time"]]
+        if st != int(st) or st <= prev_step: fail(f"{path}:{k}: step {r[col['step']]} not after {prev_step}")
+        if t <= prev_time and st > 0: fail(f"{path}:{k}: time {t} not after {prev_time}")
+        if v[col["n_fluid"]] != n_fluid or v[col["n_solid"]] != n_solid:
+            fail(f"{path}:{k}: particle counts {r[col['n_fluid']]}/{r[col['n_solid']]}, expected {n_fluid}/{n_solid}")
+        if v[col["dt"]] <= 0: fail(f"{path}:{k}: dt {v[col['dt']]} <= 0")
+        prev_step, prev_time = int(st), t
+    if int(float(rows[0][col["step"]])) != 0: fail(f"{path}: first row is not step 0")
+    if prev_step != steps: fail(f"{path}: last row is step {prev_step}, expected {steps}")
+    masses = {r[col["total_mass"]] for r in rows}
+    if len(masses) != 1: fail(f"{path}: total_mass changes during the run: {sorted(masses)}")
+    final_time = prev_time
+    if mode == "force": return   # the rest was checked on the first run
+
+    # run.json
+    rj = json.load(open(os.path.join(out, "run.json")))
+    if rj.get("status") != "finished": fail(f"run.json: status {rj.get('status')!r}, expected 'finished'")
+    if "reason" in rj: fail(f"run.json: a finished run has a reason: {rj['reason']!r}")
+    if rj.get("step") != steps: fail(f"run.json: step {rj.get('step')}, expected {steps}")
+    if not math.isclose(rj.get("time", -1), final_time, rel_tol=1e-12):
+        fail(f"run.json: time {rj.get('time')} differs from the last series row {final_time}")
+    if rj.get("pfsph_version") != args["version"]:
+        fail(f"run.json: pfsph_version {rj.get('pfsph_version')!r}, --version says {args['version']!r}")
+    if rj.get("threads") != int(args["threads"]): fail(f"run.json: threads {rj.get('threads')}, ran with {args['threads']}")
+    perf, mem, parts = rj.get("performance", {}), rj.get("memory", {}), rj.get("particles", {})
+    if not perf.get("particle_steps_per_s", 0) > 0: fail(f"run.json: performance.particle_steps_per_s = {perf.get('particle_steps_per_s')}")
+    if perf.get("steps") != steps: fail(f"run.json: performance.steps = {perf.get('steps')}, expected {steps}")
+    if not mem.get("bytes_per_particle", 0) > 0: fail(f"run.json: memory.bytes_per_particle = {mem.get('bytes_per_particle')}")
+    if not mem.get("peak_rss_bytes", 0) > 0: fail(f"run.json: memory.peak_rss_bytes = {mem.get('peak_rss_bytes')}")
+    if parts != {"fluid": n_fluid, "solid": n_solid, "total": n_total}:
+        fail(f"run.json: particles {parts}, expected {n_fluid} fluid / {n_solid} solid")
+    c = rj.get("case")
+    if not isinstance(c, dict): fail("run.json: no 'case' echo")
+    try:
+        ok = (c["case"]["name"] == "e2e-tiny" and c["particles"]["dx"] == 2e-4 and
+              c["particles"]["h"] == 6.84e-4 and c["fluid"]["c"] == 2.5 and
+              c["time"]["max_steps"] == steps and                  # from --set
+              c["output"]["snapshot_every"] == float(args["snapshot_every"]) and   # from --set
+              c["output"]["checkpoint_every"] == 50 and
+              [b["name"] for b in c["body"]] == ["water", "walls"] and
+              [m["name"] for m in c["material"]] == ["wall"])
+    except (KeyError, TypeError) as e:
+        fail(f"run.json: case echo lacks {e}")
+    if not ok: fail(f"run.json: case echo does not match the case and its overrides: {json.dumps(c)[:600]}")
+
+    # snapshots.pvd and the VTU files it lists
+    ents = pvd_entries(out)
+    if len(ents) < 3: fail(f"snapshots.pvd lists {len(ents)} snapshots, expected the first, >= 1 periodic and the last")
+    if ents[0][0] != 0: fail(f"snapshots.pvd: first timestep {ents[0][0]}, expected 0")
+    prev_t, prev_s = -1.0, -1
+    for t, f in ents:
+        if t <= prev_t: fail(f"snapshots.pvd: timesteps not increasing: {[e[0] for e in ents]}")
+        p = os.path.join(out, f)
+        if not os.path.isfile(p): fail(f"snapshots.pvd lists {f}, which does not exist")
+        n, vt, vs, a = check_vtu(p, n_total)
+        if vt != t: fail(f"{f}: TIME {vt} differs from its .pvd timestep {t}")
+        if vs <= prev_s: fail(f"{f}: STEP {vs} not after the previous snapshot's {prev_s}")
+        nf = sum(1 for x in a["type"] if x == 0)
+        if nf != n_fluid: fail(f"{f}: {nf} fluid particles, expected {n_fluid}")
+        prev_t, prev_s = t, vs
+    if prev_s != steps: fail(f"the last snapshot is at step {prev_s}, expected the final step {steps}")
+    if not math.isclose(prev_t, final_time, rel_tol=1e-12): fail(f"the last snapshot is at t = {prev_t}, the run ended at {final_time}")
+    every = float(args["snapshot_every"])
+    for k, (t, _) in enumerate(ents[1:-1], start=1):
+        if t < k * every * (1 - 1e-9): fail(f"snapshot {k} at t = {t}, before {k} x snapshot_every = {k * every}")
+
+    # checkpoint.bin: header and the step it holds
+    b = open(os.path.join(out, "checkpoint.bin"), "rb").read()
+    if b[:8] != b"PFSPHCKP": fail("checkpoint.bin: bad magic")
+    n = struct.unpack_from("<Q", b, 32)[0]
+    t, dt, st = struct.unpack_from("<ddQ", b, 40 + 91 * n)
+    if n != n_total or st != steps: fail(f"checkpoint.bin: {n} particles at step {st}, expected {n_total} at {steps}")
+
+if __name__ == "__main__":
+    if sys.argv[1] == "--vtu-points":   # print the point count of each VTU given
+        for p in sys.argv[2:]:
+            print(read_vtu(p)[0])
+    else:
+        main()
+PY
+
+# ---------------------------------------------------------------- pfsph --version
+step "pfsph --version"
+version_out=$("$PFSPH" --version) || fail "pfsph --version exited with $?"
+want_version=$(sed -n 's/^project(pfsph VERSION \([0-9.]*\).*/\1/p' "$SRC/CMakeLists.txt")
+[[ "$version_out" == "pfsph $want_version" ]] ||
+  fail "pfsph --version printed '$version_out', expected 'pfsph $want_version' (CMakeLists.txt)"
+
+# ---------------------------------------------------------------- pfsph check
+step "pfsph check"
+set +e
+"$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=$STEPS > check.out 2> check.err
+rc=$?
+set -e
+[[ $rc -eq 0 ]] || { cat check.out check.err >&2; fail "pfsph check exited with $rc"; }
+grep -Eq "^particles: $N_FLUID fluid, $N_SOLID solid, $N_TOTAL total\$" check.out ||
+  { cat check.out >&2; fail "pfsph check: no line 'particles: $N_FLUID fluid, $N_SOLID solid, $N_TOTAL total'"; }
+grep -Eq '^memory: [0-9.]+ bytes/particle' check.out || { cat check.out >&2; fail "pfsph check: no memory line"; }
+grep -Eq '^time step: [0-9.]+e[-+][0-9]+ s \(from the constraints\)' check.out ||
+  { cat check.out >&2; fail "pfsph check: no 'time step: ... s (from the constraints)' line"; }
+grep -Eq "^steps to the end: $STEPS\$" check.out || { cat check.out >&2; fail "pfsph check: no 'steps to the end: $STEPS' (the --set was not applied?)"; }
+grep -Eq '^estimated run time: [0-9]+(s|m[0-9]{2}s|h[0-9]{2}m)$' check.out ||
+  { cat check.out >&2; fail "pfsph check: no 'estimated run time: ...' line"; }
+[[ ! -e out ]] || fail "pfsph check created an output directory"
+"$PFSPH" check "$CASE" --threads $THREADS --set time.dt=1e-5 | grep -Eq '^time step: 1\.0000e-05 s \(fixed\)' ||
+  fail "pfsph check with --set time.dt=1e-5 does not report the fixed time step"
+
+# ---------------------------------------------------------------- pfsph run
+step "pfsph run ($STEPS steps)"
+SNAP_EVERY=4e-4
+RUN_ARGS=(--threads "$THREADS" --set "time.max_steps=$STEPS" --set "output.snapshot_every=$SNAP_EVERY")
+set +e
+"$PFSPH" run "$CASE" --out run1 "${RUN_ARGS[@]}" > run1.out 2> run1.err
+rc=$?
+set -e
+[[ $rc -eq 0 ]] || { cat run1.err >&2; fail "pfsph run exited with $rc, expected 0"; }
+grep -q "finished: $STEPS steps" run1.err || { cat run1.err >&2; fail "pfsph run: no 'finished: $STEPS steps' summary on stderr"; }
+for f in case.toml overrides.txt series.csv run.json snapshots.pvd checkpoint.bin snapshots; do
+  [[ -e "run1/$f" ]] || fail "run1/$f is missing after the run"
+done
+cmp -s "$CASE" run1/case.toml || fail "run1/case.toml differs from the case file"
+printf '%s\n' time.max_steps=$STEPS output.snapshot_every=$SNAP_EVERY | cmp -s - run1/overrides.txt ||
+  fail "run1/overrides.txt is '$(cat run1/overrides.txt)', expected the two --set values, one a line"
+[[ ! -e run1/unstable_state.vtu ]] || fail "a finished run wrote unstable_state.vtu"
+python3 check_out.py run1 full n_fluid=$N_FLUID n_solid=$N_SOLID steps=$STEPS threads=$THREADS \
+  snapshot_every=$SNAP_EVERY "version=$want_version"
+
+# ---------------------------------------------------------------- no overwrite without --force
+step "second run into the same directory"
+cp run1/run.json run1.json.bak
+cp run1/series.csv series.csv.bak
+set +e
+"$PFSPH" run "$CASE" --out run1 "${RUN_ARGS[@]}" > run2.out 2> run2.err
+rc=$?
+set -e
+[[ $rc -eq 2 ]] || { cat run2.err >&2; fail "a second run into run1 without --force exited with $rc, expected 2"; }
+grep -q -- "--restart" run2.err || { cat run2.err >&2; fail "the refusal does not suggest --restart"; }
+grep -q -- "--force" run2.err || { cat run2.err >&2; fail "the refusal does not mention --force"; }
+grep -q "run1" run2.err || { cat run2.err >&2; fail "the refusal does not name the directory"; }
+cmp -s run1/run.json run1.json.bak || fail "the refused run changed run1/run.json"
+cmp -s run1/series.csv series.csv.bak || fail "the refused run changed run1/series.csv"
+
+step "--force overwrites"
+"$PFSPH" run "$CASE" --out run1 --force --quiet --threads $THREADS --set time.max_steps=5 2> force.err ||
+  { cat force.err >&2; fail "pfsph run --force exited with $?"; }
+python3 - run1 <<'PY' || fail "run1 after --force does not describe the new 5-step run"
+import json, os, sys, xml.etree.ElementTree as ET
+out = sys.argv[1]
+rj = json.load(open(os.path.join(out, "run.json")))
+assert rj["status"] == "finished" and rj["step"] == 5 and rj["case"]["time"]["max_steps"] == 5, rj["step"]
+ov = open(os.path.join(out, "overrides.txt")).read()
+assert ov == "time.max_steps=5\n", ov
+ents = [(float(d.get("timestep")), d.get("file")) for d in ET.parse(os.path.join(out, "snapshots.pvd")).getroot().iter("DataSet")]
+assert ents[-1][0] == rj["time"] and all(t <= rj["time"] for t, _ in ents), ents
+PY
+python3 check_out.py run1 force n_fluid=$N_FLUID n_solid=$N_SOLID steps=5
+
+# ---------------------------------------------------------------- default output directory
+step "default output directory out/<case name>"
+mkdir cwd
+(cd cwd && "$PFSPH" run "$CASE" --quiet --threads $THREADS --set time.max_steps=2) ||
+  fail "pfsph run without --out exited with $?"
+[[ -f cwd/out/e2e-tiny/run.json && -f cwd/out/e2e-tiny/series.csv ]] ||
+  fail "pfsph run without --out did not write to out/e2e-tiny (found: $(cd cwd && find . -maxdepth 3 | tr '\n' ' '))"
+
+# ---------------------------------------------------------------- output.solids_every_snapshot = false
+step "output.solids_every_snapshot = false"
+"$PFSPH" run "$CASE" --out nosolids --quiet --threads $THREADS --set time.max_steps=30 \
+  --set output.snapshot_every=2e-4 --set output.solids_every_snapshot=false 2> nosolids.err ||
+  { cat nosolids.err >&2; fail "run with output.solids_every_snapshot=false exited with $?"; }
+mapfile -t snaps < <(sed -n 's/.*file="\([^"]*\)".*/\1/p' nosolids/snapshots.pvd)
+[[ ${#snaps[@]} -ge 3 ]] || fail "nosolids: expected >= 3 snapshots, .pvd lists ${#snaps[@]}"
+mapfile -t npts < <(cd nosolids && python3 ../check_out.py --vtu-points "${snaps[@]}")
+[[ ${npts[0]} -eq $N_TOTAL ]] || fail "nosolids: the first snapshot has ${npts[0]} points, expected all $N_TOTAL"
+for k in $(seq 1 $((${#snaps[@]} - 1))); do
+  [[ ${npts[$k]} -eq $N_FLUID ]] ||
+    fail "output.solids_every_snapshot = false: ${snaps[$k]} has ${npts[$k]} points, expected only the $N_FLUID fluid particles (docs/case-format.md: solids only in the first snapshot)"
+done
+
+echo "PASS: cli_run"

@@ -1,0 +1,173 @@
+#!/usr/bin/env bash
+# End to end: a run that goes unstable stops with exit code 3 and a diagnosis on stderr,
+# run.json says status "unstable" with the reason, the broken state goes to
+# unstable_state.vtu, and the output written before the failure (snapshots, .pvd, series.csv,
+# checkpoints) stays intact and valid, with nothing of the broken state in it.
+#  (1) a fixed time step 10x too large (time.dt = 2e-4 s): the state blows up within a few
+#      steps (density blow-up, non-finite state or a particle thrown out of the domain);
+#  (2) stop.max_density_deviation = 0.03 on the stable case: a density blow-up by definition.
+#
+# Usage (ctest does this): bash tests/cli_unstable_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+[[ $# -ge 2 ]] || { echo "usage: $0 <pfsph binary> <source dir>" >&2; exit 2; }
+PFSPH=$(readlink -f "$1")
+SRC=$(readlink -f "$2")
+CASE="$SRC/tests/data/e2e-tiny.toml"
+[[ -x "$PFSPH" ]] || { echo "FAIL: $PFSPH is not an executable" >&2; exit 1; }
+[[ -f "$CASE" ]] || { echo "FAIL: test case $CASE is missing" >&2; exit 1; }
+
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/pfsph-cli-unstable.XXXXXX")
+cleanup() {
+  local rc=$?
+  if [[ $rc -ne 0 && ${PFSPH_KEEP_TEST_DIR:-0} == 1 ]]; then
+    echo "(work directory kept: $WORK)" >&2
+  else
+    rm -rf "$WORK"
+    [[ $rc -eq 0 ]] || echo "(set PFSPH_KEEP_TEST_DIR=1 to keep the work directory)" >&2
+  fi
+}
+trap cleanup EXIT
+cd "$WORK"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+step() { echo "--- $*"; }
+
+N_TOTAL=5832   # e2e-tiny.toml: 1000 fluid + 4832 solid
+
+# check_unstable.py OUT REASON_REGEX: run.json, unstable_state.vtu and the earlier output.
+cat > check_unstable.py <<'PY'
+import csv, json, math, os, re, struct, sys
+import xml.etree.ElementTree as ET
+
+out, reason_re, n_total = sys.argv[1], sys.argv[2], int(sys.argv[3])
+def fail(msg):
+    print(f"FAIL: {out}: {msg}", file=sys.stderr)
+    sys.exit(1)
+
+SIZES = {"UInt8": 1, "UInt16": 2, "UInt64": 8, "Int64": 8, "Float32": 4, "Float64": 8}
+FMT = {"UInt8": "B", "UInt16": "H", "UInt64": "Q", "Int64": "q", "Float32": "f", "Float64": "d"}
+def read_vtu(path):
+    """Checks the appended-raw layout block by block; returns (n, time, step, arrays)."""
+    b = open(path, "rb").read()
+    marker = b'<AppendedData encoding="raw">'
+    i = b.find(marker)
+    us = b.find(b"_", i + len(marker)) if i >= 0 else -1
+    if i < 0 or us < 0: fail(f"{path}: no raw appended data")
+    head = b[:i].decode("utf-8", "replace")
+    if not head.startswith("<?xml") or '<VTKFile type="UnstructuredGrid"' not in head:
+        fail(f"{path}: not a VTK XML UnstructuredGrid file")
+    m = re.search(r'<Piece NumberOfPoints="(\d+)"', head)
+    if not m: fail(f"{path}: no NumberOfPoints")
+    n, data, arrays, expect_off = int(m.group(1)), b[us + 1:], {}, 0
+    for typ, name, kind, cnt, off in re.findall(
+            r'<DataArray type="(\w+)" Name="(\w+)" (NumberOfTuples|NumberOfComponents)="(\d+)" '
+            r'format="appended" offset="(\d+)"/>', head):
+        off, cnt = int(off), int(cnt)
+        if off != expect_off or off + 8 > len(data): fail(f"{path}: array {name} at a bad offset {off}")
+        nbytes = struct.unpack_from("<Q", data, off)[0]
+        count = cnt if kind == "NumberOfTuples" else n * cnt
+        if nbytes != count * SIZES[typ] or off + 8 + nbytes > len(data):
+            fail(f"{path}: array {name} has a bad size ({nbytes} bytes for {count} values)")
+        arrays[name] = struct.unpack_from(f"<{count}{FMT[typ]}", data, off + 8)
+        expect_off = off + 8 + nbytes
+    if not re.fullmatch(rb"\s*</AppendedData>\s*</VTKFile>\s*", data[expect_off:]):
+        fail(f"{path}: unexpected bytes after the last array")
+    for need in ("TIME", "STEP", "Points", "type", "velocity", "density"):
+        if need not in arrays: fail(f"{path}: no '{need}' array")
+    return n, arrays["TIME"][0], arrays["STEP"][0], arrays
+
+# run.json
+rj = json.load(open(os.path.join(out, "run.json")))
+if rj.get("status") != "unstable": fail(f"run.json: status {rj.get('status')!r}, expected 'unstable'")
+reason = rj.get("reason", "")
+if not re.search(reason_re, reason): fail(f"run.json: reason {reason!r} does not match /{reason_re}/")
+fail_step, fail_time = rj["step"], rj["time"]
+if not fail_step > 0: fail(f"run.json: step {fail_step}: the failure should come after some good steps")
+if not isinstance(rj.get("case"), dict): fail("run.json: no case echo")
+
+# unstable_state.vtu: a readable file with the state at the failure (values may be non-finite)
+n, t, s, _ = read_vtu(os.path.join(out, "unstable_state.vtu"))
+if s != fail_step or t != fail_time:
+    fail(f"unstable_state.vtu is at step {s}, t = {t}; run.json says step {fail_step}, t = {fail_time}")
+if n != n_total: fail(f"unstable_state.vtu has {n} points, expected {n_total}")
+
+# series.csv: complete lines only, finite, steps 0 .. fail_step - 1 (series_every = 1), none
+# of the broken state
+text = open(os.path.join(out, "series.csv")).read()
+if not text.endswith("\n"): fail("series.csv: last line not terminated")
+rows = list(csv.reader(text.splitlines()))
+header, rows = rows[0], rows[1:]
+si = header.index("step")
+steps = []
+for k, r in enumerate(rows, start=2):
+    if len(r) != len(header): fail(f"series.csv:{k}: {len(r)} fields, header has {len(header)}")
+    v = [float(x) for x in r]
+    if not all(math.isfinite(x) for x in v): fail(f"series.csv:{k}: non-finite value: {r}")
+    steps.append(int(v[si]))
+if steps != list(range(fail_step)):
+    fail(f"series.csv: steps {steps}, expected 0 .. {fail_step - 1} (every good step, not the failed one)")
+
+# snapshots.pvd: every listed file exists, is valid and finite, before the failure
+root = ET.parse(os.path.join(out, "snapshots.pvd")).getroot()
+ents = [(float(d.get("timestep")), d.get("file")) for d in root.iter("DataSet")]
+if len(ents) < 2: fail(f"snapshots.pvd lists {len(ents)} snapshots, expected the first and some periodic ones")
+prev_t, prev_s = -1.0, -1
+for te, f in ents:
+    p = os.path.join(out, f)
+    if not os.path.isfile(p): fail(f"snapshots.pvd lists {f}, which does not exist")
+    n, vt, vs, a = read_vtu(p)
+    if n != n_total: fail(f"{f}: {n} points, expected {n_total}")
+    if vt != te or vt <= prev_t or vs <= prev_s: fail(f"{f}: TIME {vt} / STEP {vs} out of order or unlike the .pvd's {te}")
+    for name in ("Points", "velocity", "density"):
+        if not all(math.isfinite(x) for x in a[name]): fail(f"{f}: non-finite '{name}' in a snapshot of the good run")
+    prev_t, prev_s = vt, vs
+if prev_s >= fail_step: fail(f"the last listed snapshot is at step {prev_s}, not before the failure at {fail_step}")
+for f in os.listdir(os.path.join(out, "snapshots")):
+    if f.endswith(".vtu") and not any(os.path.basename(e[1]) == f for e in ents):
+        fail(f"snapshots/{f} is not listed in snapshots.pvd")
+
+# checkpoint.bin (if any): a good state from before the failure
+ck = os.path.join(out, "checkpoint.bin")
+if os.path.exists(ck):
+    b = open(ck, "rb").read()
+    if b[:8] != b"PFSPHCKP": fail("checkpoint.bin: bad magic")
+    nn = struct.unpack_from("<Q", b, 32)[0]
+    cs = struct.unpack_from("<ddQ", b, 40 + 91 * nn)[2]
+    if cs >= fail_step: fail(f"checkpoint.bin is at step {cs}, not before the failure at step {fail_step}")
+    print(f"checkpoint at step {cs}")
+print(f"unstable at step {fail_step}: {reason}")
+PY
+
+# run_unstable LABEL REASON_REGEX ARGS...: the run must exit 3 with the reason on stderr.
+run_unstable() {
+  local label=$1 reason_re=$2
+  shift 2
+  local rc=0
+  "$PFSPH" run "$CASE" --out "$label" --threads 2 "$@" > "$label.out" 2> "$label.err" || rc=$?
+  if grep -Eqi 'segmentation|terminate called|core dumped|aborted' "$label.err"; then
+    cat "$label.err" >&2
+    fail "$label: the run crashed"
+  fi
+  [[ $rc -eq 3 ]] || { cat "$label.err" >&2; fail "$label: the run exited with $rc, expected 3 (unstable)"; }
+  grep -Eq "run stopped at t = .*, step [0-9]+: ($reason_re)" "$label.err" ||
+    { cat "$label.err" >&2; fail "$label: stderr does not say where and why the run stopped (/$reason_re/)"; }
+  grep -q "unstable_state.vtu" "$label.err" ||
+    { cat "$label.err" >&2; fail "$label: stderr does not point at unstable_state.vtu"; }
+  [[ -f "$label/unstable_state.vtu" ]] || fail "$label: no unstable_state.vtu"
+  python3 check_unstable.py "$label" "^($reason_re)" $N_TOTAL
+}
+
+step "(1) time.dt = 2e-4 s (10x the stable step)"
+run_unstable big-dt "density blow-up|non-finite state|lost particle" \
+  --set time.dt=2e-4 --set output.series_every=1 --set output.snapshot_every=2e-4 \
+  --set output.checkpoint_every=4
+
+step "(2) stop.max_density_deviation = 0.03"
+run_unstable density-limit "density blow-up" \
+  --set stop.max_density_deviation=0.03 --set output.series_every=1 --set output.snapshot_every=1e-4 \
+  --set output.checkpoint_every=5
+grep -Eq 'density blow-up: particle id [0-9]+ has rho = [0-9.]+ kg/m\^3, \(rho-rho0\)/rho0 = 0\.0[0-9]+ > stop.max_density_deviation = 0\.03' density-limit.err ||
+  { cat density-limit.err >&2; fail "(2): the message does not give the particle, its density and the limit"; }
+
+echo "PASS: cli_unstable"
