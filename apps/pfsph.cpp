@@ -163,7 +163,12 @@ int main(int argc, char** argv) {
   dp->add_option("--json", json_out, "write the result as JSON");
   dp->add_option("--csv", csv_out, "write the result as CSV");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version exit 0; any misuse (missing file, unknown option) is bad input: 2.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   try {
     if (*run) {
       if (ro.case_path.empty() == ro.restart_dir.empty()) {

@@ -5,7 +5,7 @@
 # checkpoints) stays intact and valid, with nothing of the broken state in it.
 #  (1) a fixed time step 10x too large (time.dt = 2e-4 s): the state blows up within a few
 #      steps (density blow-up, non-finite state or a particle thrown out of the domain);
-#  (2) stop.max_density_deviation = 0.03 on the stable case: a density blow-up by definition.
+#  (2) stop.max_compression = 0.03 on the stable case: a density blow-up by definition.
 #
 # Usage (ctest does this): bash tests/cli_unstable_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -163,11 +163,11 @@ run_unstable big-dt "density blow-up|non-finite state|lost particle" \
   --set time.dt=2e-4 --set output.series_every=1 --set output.snapshot_every=2e-4 \
   --set output.checkpoint_every=4
 
-step "(2) stop.max_density_deviation = 0.03"
+step "(2) stop.max_compression = 0.03"
 run_unstable density-limit "density blow-up" \
-  --set stop.max_density_deviation=0.03 --set output.series_every=1 --set output.snapshot_every=1e-4 \
+  --set stop.max_compression=0.03 --set output.series_every=1 --set output.snapshot_every=1e-4 \
   --set output.checkpoint_every=5
-grep -Eq 'density blow-up: particle id [0-9]+ has rho = [0-9.]+ kg/m\^3, \(rho-rho0\)/rho0 = 0\.0[0-9]+ > stop.max_density_deviation = 0\.03' density-limit.err ||
+grep -Eq 'density blow-up: particle id [0-9]+ has rho = [0-9.]+ kg/m\^3, \(rho-rho0\)/rho0 = 0\.0[0-9]+ > stop.max_compression = 0\.03' density-limit.err ||
   { cat density-limit.err >&2; fail "(2): the message does not give the particle, its density and the limit"; }
 
 echo "PASS: cli_unstable"

@@ -106,7 +106,7 @@ struct CaseConfig {
   bool write_solids_every_snapshot = true;
 
   // [stop]
-  double max_density_deviation = 3.0;  // (rho - rho0)/rho0 above which the run stops
+  double max_compression = 3.0;  // (rho - rho0)/rho0 above which the run stops (blow-up)
 
   std::vector<BodySpec> bodies;
 };

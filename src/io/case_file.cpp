@@ -630,9 +630,9 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   read_run(top, c);
   read_output(top, c);
   {
-    Table t = top.sub("stop", {"max_density_deviation"});
-    c.max_density_deviation =
-        t.number("max_density_deviation", 3.0, Sign::positive, "(rho - rho0)/rho0 compression limit");
+    Table t = top.sub("stop", {"max_compression"});
+    c.max_compression =
+        t.number("max_compression", 3.0, Sign::positive, "(rho - rho0)/rho0 compression limit");
   }
   std::vector<string> seen;
   for_each_entry(top, c.file, "body",
@@ -671,7 +671,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                  {"series_every", c.series_every},
                  {"checkpoint_every", c.checkpoint_every},
                  {"solids_every_snapshot", c.write_solids_every_snapshot}};
-  j["stop"] = {{"max_density_deviation", c.max_density_deviation}};
+  j["stop"] = {{"max_compression", c.max_compression}};
   j["body"] = json::array();
   for (const auto& b : c.bodies) {
     json jb = {{"name", b.name},   {"kind", b.kind},       {"shape", b.shape},

@@ -61,7 +61,10 @@ SeriesWriter::SeriesWriter(std::string path, std::vector<std::string> columns,
       const std::string& c = cells[step_col];
       auto [ptr, ec] = std::from_chars(c.data(), c.data() + c.size(), step);
       if (ec != std::errc() || ptr != c.data() + c.size()) continue;
-      if (step <= static_cast<double>(restart_step)) kept += line + "\n";
+      if (step <= static_cast<double>(restart_step)) {
+        kept += line + "\n";
+        last_kept_step_ = static_cast<long long>(step);
+      }
     }
   }
   write_file_atomic(path_, kept);

@@ -23,6 +23,8 @@ class SeriesWriter {
   void row(const std::vector<double>& values);
 
   const std::string& path() const { return path_; }
+  // Step of the last row kept from an existing file in append mode; -1 if none.
+  long long last_kept_step() const { return last_kept_step_; }
   const std::vector<std::string>& columns() const { return columns_; }
 
  private:
@@ -32,6 +34,7 @@ class SeriesWriter {
   std::string path_;
   std::vector<std::string> columns_;
   std::unique_ptr<std::FILE, Closer> file_;
+  long long last_kept_step_ = -1;
 };
 
 }  // namespace pfsph

@@ -76,8 +76,17 @@ class Run {
                : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
     if (restarted) {
       pvd_->truncate_after(sim_->time());
-      next_snapshot_ = sim_->time() + c.snapshot_every;
+      pvd_->write();
+      // The snapshot times of the uninterrupted run: the same sums as the loop below makes.
+      next_snapshot_ = c.snapshot_every;
+      while (c.snapshot_every > 0 && next_snapshot_ <= sim_->time() + 1e-12 * c.snapshot_every)
+        next_snapshot_ += c.snapshot_every;
       snapshot_index_ = pvd_->entries().size();
+      // Output already written at the restart step is not written again.
+      if (series_->last_kept_step() == (long long)sim_->step_count()) series_last_step_ = sim_->step_count();
+      if (!pvd_->entries().empty() && pvd_->entries().back().first == sim_->time())
+        last_snapshot_step_ = sim_->step_count();
+      last_checkpoint_step_ = sim_->step_count();
     } else {
       write_series();
       write_snapshot();
@@ -140,7 +149,7 @@ class Run {
     } else {
       if (series_last_step_ != sim_->step_count()) write_series();
       if (last_snapshot_step_ != sim_->step_count()) write_snapshot();
-      write_checkpoint();
+      if (last_checkpoint_step_ != sim_->step_count()) write_checkpoint();
       if (code == 4)
         std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: pfsph run --restart %s\n",
                      sim_->time(), out_.c_str());
@@ -167,8 +176,11 @@ class Run {
     series_last_step_ = sim_->step_count();
   }
   void write_snapshot() {
-    const std::string name = fmt::format("snapshots/snap_{:06d}.vtu", snapshot_index_++);
-    write_vtu(out_ + "/" + name, sim_->particles(), sim_->time(), sim_->step_count());
+    const std::string name = fmt::format("snapshots/snap_{:06d}.vtu", snapshot_index_);
+    // Solids do not move: with output.solids_every_snapshot = false only the first has them.
+    const bool solids = cfg_.write_solids_every_snapshot || snapshot_index_ == 0;
+    ++snapshot_index_;
+    write_vtu(out_ + "/" + name, sim_->particles(), sim_->time(), sim_->step_count(), {}, solids);
     pvd_->add(sim_->time(), name);
     last_snapshot_step_ = sim_->step_count();
   }
@@ -180,6 +192,7 @@ class Run {
     m.step = sim_->step_count();
     m.next_id = sim_->particles().n_local;
     save_checkpoint(out_, sim_->particles(), m);
+    last_checkpoint_step_ = sim_->step_count();
   }
   void print_progress(bool tty, std::uint64_t step0, Clock::time_point t_start) {
     const double wall = seconds_since(t_start);
@@ -230,7 +243,7 @@ class Run {
   std::unique_ptr<PvdCollection> pvd_;
   double next_snapshot_ = 0;
   std::size_t snapshot_index_ = 0;
-  std::uint64_t last_snapshot_step_ = ~0ull, series_last_step_ = ~0ull;
+  std::uint64_t last_snapshot_step_ = ~0ull, series_last_step_ = ~0ull, last_checkpoint_step_ = ~0ull;
   double step_seconds_ = 0;
   std::uint64_t steps_timed_ = 0;
   Clock::time_point t0_ = Clock::now();

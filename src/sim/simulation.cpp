@@ -35,6 +35,7 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
     restore_engine_state(engine_state);
   // rho and a(t) come from the checkpoint; the per-particle constants follow from them.
   for (std::size_t i = 0; i < p_.n_local; ++i) {
+    if (p_.kind[i] == Kind::solid) p_.proximity_ratio[i] = 1.0f;
     p_.p[i] = eos_.pressure(p_.rho[i]);
     p_over_rho2_[i] = float(p_.p[i] / (p_.rho[i] * p_.rho[i]));
   }
@@ -371,11 +372,11 @@ Health Simulation::check_health() const {
                                  p_.id[i], p_.x[i], p_.y[i], p_.z[i], p_.rho[i])};
     // Only compression signals a blow-up: free-surface particles sit near rho0/2.
     const double dev = (p_.rho[i] - cfg_.rho0) / cfg_.rho0;
-    if (dev > cfg_.max_density_deviation)
+    if (dev > cfg_.max_compression)
       return {false, fmt::format("density blow-up: particle id {} has rho = {:.6g} kg/m^3, "
-                                 "(rho-rho0)/rho0 = {:.3g} > stop.max_density_deviation = {:.3g}; "
+                                 "(rho-rho0)/rho0 = {:.3g} > stop.max_compression = {:.3g}; "
                                  "reduce the time step (time.dt_safety) or check c and the forces",
-                                 p_.id[i], p_.rho[i], dev, cfg_.max_density_deviation)};
+                                 p_.id[i], p_.rho[i], dev, cfg_.max_compression)};
   }
   return {};
 }
