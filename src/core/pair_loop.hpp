@@ -64,20 +64,27 @@ inline void find_candidate_ranges(const Particles& p, const CellGrid& g, std::si
   }
 }
 
+// Positions the pair loop reads: float copies relative to the grid origin (see
+// Simulation::refresh_pair_positions), so a relative position costs one float subtraction.
+// Float keeps |r_ij| to about 1e-7 of the domain size, and r_ij = -r_ji exactly.
+struct PairPositions {
+  const float *x, *y, *z;
+};
+
 // Sum a physics term over the partners of i within radius h. out[a] receives sum a.
 template <int N, class Term>
-inline void sum_pairs(const Particles& p, std::size_t i, const CandidateRanges& cr, double h,
+inline void sum_pairs(const PairPositions& pos, std::size_t i, const CandidateRanges& cr, double h,
                       const Term& term, double (&out)[N]) {
   constexpr int L = 8;
-  const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
-  const double* __restrict X = p.x.data();
-  const double* __restrict Y = p.y.data();
-  const double* __restrict Z = p.z.data();
+  const float xi = pos.x[i], yi = pos.y[i], zi = pos.z[i];
+  const float* __restrict X = pos.x;
+  const float* __restrict Y = pos.y;
+  const float* __restrict Z = pos.z;
   const float h2 = float(h * h);
   double acc[N][L] = {};
   // One candidate on lane l: contributions masked unless lo <= j < hi and 0 < r < h.
   auto lane = [&](std::size_t j, int l, std::size_t lo, std::size_t hi) {
-    const float dx = float(xi - X[j]), dy = float(yi - Y[j]), dz = float(zi - Z[j]);
+    const float dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
     const float r2 = dx * dx + dy * dy + dz * dz;
     const bool in = (j >= lo) & (j < hi) & (r2 < h2) & (r2 > 0.0f);  // no short-circuit: SIMD
     const float r2_safe = in ? r2 : h2;   // keeps masked lanes finite

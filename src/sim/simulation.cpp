@@ -141,6 +141,18 @@ void Simulation::refresh_partner_constants() {
   }
 }
 
+// Float positions for the pair loops, relative to the grid origin (locals and ghosts).
+void Simulation::refresh_pair_positions() {
+  const std::size_t n = p_.size();
+  xf_.resize(n); yf_.resize(n); zf_.resize(n);
+  const double ox = grid_.origin[0], oy = grid_.origin[1], oz = grid_.origin[2];
+#pragma omp parallel for schedule(static)
+  for (long li = 0; li < long(n); ++li) {
+    const std::size_t i = std::size_t(li);
+    xf_[i] = float(p_.x[i] - ox); yf_[i] = float(p_.y[i] - oy); zf_[i] = float(p_.z[i] - oz);
+  }
+}
+
 void Simulation::rebuild_neighbours() {
   p_.drop_ghosts();
   const double margin = 0.5 * grid_.cut;
@@ -201,6 +213,8 @@ void Simulation::mark_active_solids() {
 void Simulation::compute_density(bool all_solids) {
   const Kind* kind = p_.kind.data();
   const auto term = density_.pair(fluid_flag_.data());
+  refresh_pair_positions();
+  const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
   const std::uint8_t* active = solid_active_.data();
   const double h = cfg_.h;
   // Fluid particles and the solids near fluid (the others' density enters nothing).
@@ -208,7 +222,7 @@ void Simulation::compute_density(bool all_solids) {
       p_, grid_, [&](std::size_t i) { return all_solids || kind[i] == Kind::fluid || active[i]; },
       [&](std::size_t i, const CandidateRanges& cr) {
         double s[2];
-        sum_pairs(p_, i, cr, h, term, s);
+        sum_pairs(pos, i, cr, h, term, s);
         const bool fluid = kind[i] == Kind::fluid;
         const auto r = density_.finish(s, fluid);
         p_.rho[i] = r.rho;
@@ -229,11 +243,12 @@ void Simulation::compute_accelerations() {
   const Kind* kind = p_.kind.data();
   const Vec3 g = cfg_.g;
   const double h = cfg_.h;
+  const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
   for_each_particle(
       p_, grid_, [kind](std::size_t i) { return kind[i] == Kind::fluid; },
       [&](std::size_t i, const CandidateRanges& cr) {
         double a[3];
-        sum_pairs(p_, i, cr, h, momentum_.pair(i, f), a);
+        sum_pairs(pos, i, cr, h, momentum_.pair(i, f), a);
         p_.ax[i] = a[0] + g.x;
         p_.ay[i] = a[1] + g.y;
         p_.az[i] = a[2] + g.z;
@@ -337,7 +352,8 @@ void Simulation::step() {
 }
 
 std::size_t Simulation::memory_bytes() const {
-  return p_.bytes_allocated() + (p_over_rho2_.capacity() + inv_rho_.capacity()) * sizeof(float) +
+  return p_.bytes_allocated() +
+         (p_over_rho2_.capacity() + inv_rho_.capacity() + xf_.capacity() + yf_.capacity() + zf_.capacity()) * sizeof(float) +
          (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.local_start.capacity() + grid_.ghost_start.capacity()) * 4 +
          3 * sizeof(double) * p_.n_ghost();
 }

@@ -67,6 +67,7 @@ class Simulation {
  private:
   void setup_physics();
   void rebuild_neighbours();
+  void refresh_pair_positions();
   void refresh_partner_constants();
   void restore_engine_state(const std::string& bytes);
   void mark_active_solids();
@@ -88,6 +89,7 @@ class Simulation {
   TimeStepLimits limits_;
   std::vector<float> p_over_rho2_;  // P/rho^2 (locals and ghosts)
   std::vector<float> inv_rho_;      // 1/rho
+  std::vector<float> xf_, yf_, zf_;  // positions relative to the grid origin, for pair loops
   std::vector<float> fluid_flag_;        // 1 fluid, 0 solid
   std::vector<float> partner_strength_;  // s_ff or the material's s_sf, N
   std::vector<std::uint8_t> solid_active_;  // solid within reach of fluid (density needed)
