@@ -63,6 +63,10 @@ foreach(t ${test_srcs})
                                               PFSPH_BINARY_DIR="${CMAKE_BINARY_DIR}")
   gtest_discover_tests(${tname} DISCOVERY_TIMEOUT 60)
 endforeach()
+# Tests that also need a layer beside their own (generated surfaces measured by the analysis).
+if(TARGET geometry_self_affine_test)
+  target_link_libraries(geometry_self_affine_test PRIVATE pfsph_analysis)
+endif()
 # Script-level tests (CLI end to end, restart equivalence, validation fast tier).
 file(GLOB script_tests CONFIGURE_DEPENDS tests/*_test.sh)
 foreach(t ${script_tests})

@@ -13,7 +13,9 @@ namespace pfsph {
 // claim the same site (unless the later one has overlap = "skip") or a body gets no site.
 void build_bodies(const CaseConfig& cfg, Particles& p);
 
-// The shape test alone (global point r, no lattice), for tests and tools.
+// The shape test alone (global point r, no lattice), for tests and tools. It sets the shape
+// up on every call (a self-affine surface generates its height field each time): for many
+// points construct a SurfaceShape once instead.
 bool inside_body(const BodySpec& b, Vec3 r);
 
 }  // namespace pfsph

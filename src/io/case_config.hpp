@@ -20,7 +20,7 @@ struct SolidMaterial {
 // in a frame rotated by `inclination_deg` about the z axis (0 = horizontal, flow along +x
 // downhill when gravity points -y).  Parameters follow Chapter 4.5 / spec §6.
 struct SurfaceSpec {
-  std::string type = "flat";  // flat | bars | blocks | sinusoidal | dual-sinusoidal
+  std::string type = "flat";  // flat | bars | blocks | sinusoidal | dual-sinusoidal | self-affine
   double base = 0.0;          // y of the nominal surface top (m) in the local frame
   double thickness = 0.0;     // solid depth below the lowest point of S (m); 0 = 5 dx
   double H = 0.0;             // bar/block height (m)
@@ -30,6 +30,12 @@ struct SurfaceSpec {
   double T = 0.0;             // sinusoid period (m)
   double inclination_deg = 0; // rotation of the surface about the z axis
   std::string bars_along = "z";  // bars: long axis along "z" (default) or "x"
+  // self-affine (geometry/self_affine.hpp): S = base + h, h periodic over the body's lateral
+  // extent with one node per lattice spacing, zero mean and max |h| = delta.
+  double zeta = 0.0;             // Hurst exponent, 0 < zeta < 1
+  double delta = 0.0;            // largest displacement from the mean plane (m)
+  std::uint64_t seed = 0;        // random seed of the height field
+  double dx = 0.0;               // height-node spacing (m); the case reader sets particles.dx
 };
 
 struct BodySpec {

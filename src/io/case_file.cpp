@@ -461,8 +461,9 @@ void reject_foreign_keys(Table& t, const char* selector, const string& chosen,
 
 void read_surface(const Table& body, SurfaceSpec& s, double dx) {
   Table t = body.sub("surface", {"type", "base", "thickness", "H", "l", "d", "A", "T",
-                                 "inclination_deg", "bars_along"});
-  const std::vector<string> types = {"flat", "bars", "blocks", "sinusoidal", "dual-sinusoidal"};
+                                 "inclination_deg", "bars_along", "zeta", "delta", "seed"});
+  const std::vector<string> types = {"flat",       "bars",           "blocks",
+                                     "sinusoidal", "dual-sinusoidal", "self-affine"};
   s.type = t.text("type", "flat", types);
   s.base = t.number("base", 0.0, Sign::any, "y of the nominal surface top in the local frame, m");
   s.thickness = t.number("thickness", 0.0, Sign::non_negative,
@@ -478,7 +479,10 @@ void read_surface(const Table& body, SurfaceSpec& s, double dx) {
                        {"d", {"bars", "blocks"}},
                        {"bars_along", {"bars"}},
                        {"A", {"sinusoidal", "dual-sinusoidal"}},
-                       {"T", {"sinusoidal", "dual-sinusoidal"}}});
+                       {"T", {"sinusoidal", "dual-sinusoidal"}},
+                       {"zeta", {"self-affine"}},
+                       {"delta", {"self-affine"}},
+                       {"seed", {"self-affine"}}});
   if (rect) {
     s.H = t.number("H", std::nullopt, Sign::positive, "bar/block height, m");
     s.l = t.number("l", std::nullopt, Sign::positive, "bar/block width, m");
@@ -489,7 +493,39 @@ void read_surface(const Table& body, SurfaceSpec& s, double dx) {
     s.A = t.number("A", std::nullopt, Sign::non_negative, "sinusoid magnitude (peak to peak), m");
     s.T = t.number("T", std::nullopt, Sign::positive, "sinusoid period, m");
   }
+  if (s.type == "self-affine") {
+    const char* zeta_phrase = "a number with 0 < zeta < 1 (Hurst exponent)";
+    s.zeta = t.number("zeta", std::nullopt, Sign::any, "Hurst exponent, 0 < zeta < 1");
+    if (!(s.zeta > 0 && s.zeta < 1)) t.expected("zeta", zeta_phrase);
+    s.delta = t.number("delta", std::nullopt, Sign::positive,
+                       "largest displacement from the mean plane, m");
+    const toml::node* n = t.get("seed");
+    if (!n || !n->is_integer() || *n->value<std::int64_t>() < 0)
+      t.expected("seed", "a non-negative integer (random seed of the height field)");
+    s.seed = static_cast<std::uint64_t>(*n->value<std::int64_t>());
+    s.dx = dx;
+  }
   if (s.thickness == 0) s.thickness = 5 * dx;
+}
+
+// A self-affine height field has one node per lattice spacing and is periodic over the
+// body's lateral extent, which must therefore be a whole number of spacings.
+void check_self_affine_extent(const Table& t, const BodySpec& b, double dx) {
+  double nodes[2];
+  for (int j = 0; j < 2; ++j) {
+    const int a = j == 0 ? 0 : 2;
+    const double n = (b.hi[a] - b.lo[a]) / dx;
+    if (std::abs(n - std::round(n)) > 1e-6 || std::round(n) < 1)
+      t.fail("hi", fmt::format("a self-affine surface has one height node per lattice spacing "
+                               "and is periodic over the body, so hi.{0} - lo.{0} = {1} must be "
+                               "a whole number of particles.dx = {2} (it is {3:.6g} dx)",
+                               "xyz"[a], b.hi[a] - b.lo[a], dx, n));
+    nodes[j] = std::round(n);
+  }
+  if (nodes[0] * nodes[1] > double(1 << 27))
+    t.fail("hi", fmt::format("a self-affine surface of {} x {} height nodes is too large "
+                             "(at most 2^27 nodes)",
+                             nodes[0], nodes[1]));
 }
 
 void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
@@ -536,6 +572,7 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
                                  b.hi.x, b.hi.y, b.hi.z, b.lo.x, b.lo.y, b.lo.z));
   }
   if (b.shape == "surface") read_surface(t, b.surface, c.dx);
+  if (b.shape == "surface" && b.surface.type == "self-affine") check_self_affine_extent(t, b, c.dx);
 
   // A body sticking out through a closed side would be cut silently; say so instead.
   const Box3 bb = body_bounds(b);
@@ -573,12 +610,14 @@ double surface_lowest(const SurfaceSpec& s) {
   if (s.type == "bars" || s.type == "blocks") return s.base - s.H;
   if (s.type == "sinusoidal") return s.base - std::abs(s.A) / 2;
   if (s.type == "dual-sinusoidal") return s.base - std::abs(s.A);
+  if (s.type == "self-affine") return s.base - std::abs(s.delta);  // max |h| = delta
   return s.base;
 }
 
 double surface_highest(const SurfaceSpec& s) {
   if (s.type == "sinusoidal") return s.base + std::abs(s.A) / 2;
   if (s.type == "dual-sinusoidal") return s.base + std::abs(s.A);
+  if (s.type == "self-affine") return s.base + std::abs(s.delta);
   return s.base;
 }
 
@@ -698,6 +737,8 @@ nlohmann::json case_to_json(const CaseConfig& c) {
       if (s.type == "bars" || s.type == "blocks") js.update({{"H", s.H}, {"l", s.l}, {"d", s.d}});
       if (s.type == "bars") js["bars_along"] = s.bars_along;
       if (s.type == "sinusoidal" || s.type == "dual-sinusoidal") js.update({{"A", s.A}, {"T", s.T}});
+      if (s.type == "self-affine")
+        js.update({{"zeta", s.zeta}, {"delta", s.delta}, {"seed", s.seed}});
       jb["surface"] = js;
     }
     j["body"].push_back(jb);

@@ -43,7 +43,8 @@ struct SurfaceFrame {
   double x0, y0, cos_a, sin_a;
 };
 
-// Lowest / highest value of the height field S (local y, m).
+// Lowest / highest value of the height field S (local y, m). For a self-affine surface
+// base -+ delta, known without generating it (max |h| = delta: one of the two is attained).
 double surface_lowest(const SurfaceSpec& s);
 double surface_highest(const SurfaceSpec& s);
 
