@@ -1,0 +1,544 @@
+#!/usr/bin/env python3
+"""pfsph physics validation against the dissertation's Chapter 4 (see docs/validation.md).
+
+    python3 validation/validate.py --pfsph build/pfsph [--study NAME] [--list] [--threads N]
+
+Each study runs its cases under validation/out/runs/<study>/<case>/ (always afresh, the
+folder is wiped first, unless --reuse is given and the recorded case file, overrides and
+pfsph binary are identical), measures with `pfsph analyze`, compares with the published
+figure, writes validation/out/<study>.csv (+ .png) and prints exactly one line
+
+    validate: <study> PASS|FAIL key=value ...
+
+on stdout (progress goes to stderr). The exit status is 1 if any study FAILs.
+"""
+import os
+import sys
+
+
+def _ensure_numpy():
+    """Re-run under the Debian python3 when the first python3 on PATH (e.g. a pyenv shim)
+    lacks numpy/matplotlib: only Debian packages are installed on this machine."""
+    try:
+        import numpy  # noqa: F401
+        import matplotlib  # noqa: F401
+    except ImportError:
+        alt = "/usr/bin/python3"
+        if os.environ.get("PFSPH_VALIDATE_REEXEC") != "1" and os.path.exists(alt):
+            os.environ["PFSPH_VALIDATE_REEXEC"] = "1"
+            os.execv(alt, [alt, os.path.abspath(__file__)] + sys.argv[1:])
+        raise
+
+
+_ensure_numpy()
+
+import argparse  # noqa: E402
+import csv  # noqa: E402
+import datetime  # noqa: E402
+import hashlib  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import re  # noqa: E402
+import shutil  # noqa: E402
+import subprocess  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+import xml.etree.ElementTree as ET  # noqa: E402
+
+import numpy as np  # noqa: E402
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+CASES = os.path.join(HERE, "cases")
+OUT = os.path.join(HERE, "out")
+RUNS = os.path.join(OUT, "runs")
+
+# Chapter 4 parameters (spec §5); they are in the case files, repeated here for the analysis.
+DX = 5.0e-5
+H = 1.71e-4
+
+
+def log(study, msg):
+    print(f"[{study}] {msg}", file=sys.stderr, flush=True)
+
+
+def fmt(v, nd=4):
+    if isinstance(v, float):
+        return f"{v:.{nd}g}"
+    return str(v)
+
+
+# ----------------------------------------------------------------------------- pfsph driver
+
+
+def sha256_file(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class RunError(RuntimeError):
+    pass
+
+
+class Pfsph:
+    def __init__(self, exe, threads, reuse):
+        self.exe = os.path.abspath(exe)
+        if not os.access(self.exe, os.X_OK):
+            raise SystemExit(f"validate: pfsph binary not found or not executable: {exe}")
+        self.threads = threads
+        self.reuse = reuse
+        self.exe_hash = sha256_file(self.exe)
+
+    def run(self, study, name, case, sets):
+        """Runs CASE with --set SETS into out/runs/<study>/<name>. Returns (dir, wall_s, reused)."""
+        out = os.path.join(RUNS, study, name)
+        key = {"case": os.path.relpath(case, ROOT), "case_sha256": sha256_file(case),
+               "sets": list(sets), "pfsph_sha256": self.exe_hash}
+        stamp = os.path.join(out, "validate-run.json")
+        if self.reuse and os.path.exists(stamp):
+            try:
+                old = json.load(open(stamp))
+                rj = json.load(open(os.path.join(out, "run.json")))
+                if old.get("key") == key and rj.get("status") == "finished":
+                    log(study, f"{name}: reusing {os.path.relpath(out, ROOT)} (same case, overrides, binary)")
+                    return out, old.get("wall_s", 0.0), True
+            except (OSError, ValueError):
+                pass
+        if os.path.exists(out):
+            shutil.rmtree(out)  # nothing stale survives: no old snapshots, no old run.json
+        os.makedirs(os.path.dirname(out), exist_ok=True)
+        cmd = [self.exe, "run", case, "--out", out, "--threads", str(self.threads), "--quiet", "--force"]
+        for s in sets:
+            cmd += ["--set", s]
+        log(study, f"{name}: running {' '.join(os.path.relpath(c, ROOT) if c.startswith(ROOT) else c for c in cmd)}")
+        t0 = time.time()
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        wall = time.time() - t0
+        if p.returncode != 0:
+            tail = " | ".join(p.stdout.strip().splitlines()[-3:])
+            raise RunError(f"{name}: pfsph run exited {p.returncode} after {wall:.0f} s: {tail}")
+        with open(stamp, "w") as f:
+            json.dump({"key": key, "wall_s": wall,
+                       "date": datetime.datetime.now().isoformat(timespec="seconds")}, f, indent=2)
+        log(study, f"{name}: finished in {wall:.0f} s")
+        return out, wall, False
+
+    def _analyze(self, what, snap, extra):
+        with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as tf:
+            path = tf.name
+        try:
+            cmd = [self.exe, "analyze", what, snap, "--json", path] + extra
+            p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            if p.returncode != 0:
+                raise RunError(f"pfsph analyze {what} {snap}: exit {p.returncode}: {p.stdout.strip()}")
+            return json.load(open(path))
+        finally:
+            os.unlink(path)
+
+    def contact_angle(self, snap, surface_y=None):
+        return self._analyze("contact-angle", snap, [] if surface_y is None else ["--surface-y", repr(surface_y)])
+
+    def droplet_pressure(self, snap, core_fraction=None, core_radius=None):
+        extra = []
+        if core_fraction is not None:
+            extra += ["--core-fraction", repr(core_fraction)]
+        if core_radius is not None:
+            extra += ["--core-radius", repr(core_radius)]
+        return self._analyze("droplet-pressure", snap, extra)
+
+
+def snapshots(rundir):
+    """[(time, path)] from <run>/snapshots.pvd, in time order."""
+    tree = ET.parse(os.path.join(rundir, "snapshots.pvd"))
+    out = []
+    for ds in tree.iter("DataSet"):
+        out.append((float(ds.get("timestep")), os.path.join(rundir, ds.get("file"))))
+    return sorted(out)
+
+
+_VTK_TYPES = {"Float64": "<f8", "Float32": "<f4", "UInt8": "u1", "UInt16": "<u2",
+              "UInt64": "<u8", "Int64": "<i8", "Int32": "<i4", "UInt32": "<u4"}
+
+
+def read_vtu(path):
+    """The arrays of a pfsph snapshot (appended raw data, UInt64 headers)."""
+    data = open(path, "rb").read()
+    i = data.index(b"<AppendedData")
+    j = data.index(b"_", i) + 1
+    head = data[:i].decode()
+    out = {}
+    for m in re.finditer(r"<DataArray ([^>]*)/>", head):
+        a = dict(re.findall(r'(\w+)="([^"]*)"', m.group(1)))
+        off = j + int(a["offset"])
+        n = int(np.frombuffer(data[off:off + 8], "<u8")[0])
+        arr = np.frombuffer(data[off + 8:off + 8 + n], _VTK_TYPES[a["type"]])
+        c = int(a.get("NumberOfComponents", 1))
+        out[a["Name"]] = arr.reshape(-1, c) if c > 1 else arr
+    return out
+
+
+def write_csv(path, header, rows):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for r in rows:
+            w.writerow([fmt(v, 6) if isinstance(v, float) else v for v in r])
+
+
+def lattice_extent(half):
+    """Half-width rounded up to a whole number of dx (keeps the lattice symmetric about 0)."""
+    return math.ceil(half / DX - 1e-9) * DX
+
+
+# ------------------------------------------------------------------------ study: young-laplace
+
+YL_RADII = [round(5.0e-4 + 5.0e-5 * k, 10) for k in range(11)]  # R0 = 0.50, 0.55, ..., 1.00 mm
+YL_AVG_FROM = 1.7e-3  # s: average P_T over the snapshots from here to the end (case: damped to 1.5 ms, end 2.3 ms)
+YL_CORE_FRACTION = 0.5  # r_v = 0.5 R_eq (spec §3: R_eq - h sits in the sub-surface dip)
+SIGMA_PUBLISHED = 73.14e-3
+
+
+def study_young_laplace(pf):
+    study = "young-laplace"
+    case = os.path.join(CASES, "young-laplace.toml")
+    rows, wall = [], 0.0
+    for R0 in YL_RADII:
+        L = lattice_extent(R0 + 2.5e-4)
+        name = f"R{R0 * 1e6:.0f}um"
+        rd, w, _ = pf.run(study, name, case, [f"body.droplet.radius={R0:.6g}",
+                                              f"domain.lo=[{-L:.6g},{-L:.6g},{-L:.6g}]",
+                                              f"domain.hi=[{L:.6g},{L:.6g},{L:.6g}]"])
+        wall += w
+        snaps = [(t, s) for t, s in snapshots(rd) if t >= YL_AVG_FROM - 1e-9]
+        if len(snaps) < 3:
+            raise RunError(f"{name}: only {len(snaps)} snapshots after t = {YL_AVG_FROM} s")
+        main = [pf.droplet_pressure(s, core_fraction=YL_CORE_FRACTION) for _, s in snaps]
+        Req = float(np.mean([d["R_eq"] for d in main]))
+        alt = [pf.droplet_pressure(s, core_radius=Req - 2 * H) for _, s in snaps]  # sensitivity only
+        P = np.array([d["P_virial"] for d in main])
+        rows.append({
+            "R0": R0, "R_eq": Req, "R_volume": float(np.mean([d["R_volume"] for d in main])),
+            "r_v": float(np.mean([d["r_v"] for d in main])), "n_core": int(np.mean([d["n_core"] for d in main])),
+            "P_T": float(P.mean()), "P_T_std": float(P.std(ddof=1)), "n_snapshots": len(P),
+            "t_from": snaps[0][0], "t_to": snaps[-1][0],
+            "P_T_rv_Req_minus_2h": float(np.mean([d["P_virial"] for d in alt])),
+            "P_eos_core": float(np.mean([d["P_eos_mean"] for d in main])),
+            "rho_core": float(np.mean([d["rho_mean_core"] for d in main])),
+            "n_fluid": main[0]["n_fluid"], "wall_s": w,
+        })
+        log(study, f"{name}: R_eq = {Req * 1e3:.4f} mm, P_T = {P.mean():.1f} +- {P.std(ddof=1):.1f} Pa "
+                   f"({len(P)} snapshots {snaps[0][0] * 1e3:.2f}..{snaps[-1][0] * 1e3:.2f} ms)")
+    x = np.array([1.0 / r["R_eq"] for r in rows])
+    y = np.array([r["P_T"] for r in rows])
+    A = np.vstack([x, np.ones_like(x)]).T
+    (slope, icpt), *_ = np.linalg.lstsq(A, y, rcond=None)
+    resid = y - (slope * x + icpt)
+    se_slope = math.sqrt(resid @ resid / (len(x) - 2) / np.sum((x - x.mean()) ** 2))
+    sigma = slope / 2
+    # Sensitivity figures (not the criterion): zero-intercept fit, r_v = R_eq - 2h, R_volume.
+    sigma0 = float(x @ y / (x @ x)) / 2
+    y2 = np.array([r["P_T_rv_Req_minus_2h"] for r in rows])
+    sigma_2h = float(np.polyfit(x, y2, 1)[0]) / 2
+    xv = np.array([1.0 / r["R_volume"] for r in rows])
+    sigma_vol = float(np.polyfit(xv, y, 1)[0]) / 2
+    for r in rows:
+        r["sigma_single_mN_per_m"] = r["R_eq"] * r["P_T"] / 2 * 1e3
+    header = ["R0", "R_eq", "P_T", "P_T_std", "n_snapshots", "t_from", "t_to", "R_volume", "r_v", "n_core",
+              "P_T_rv_Req_minus_2h", "P_eos_core", "rho_core", "sigma_single_mN_per_m", "n_fluid", "wall_s"]
+    write_csv(os.path.join(OUT, f"{study}.csv"), header, [[r[k] for k in header] for r in rows])
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    xs = np.linspace(0, x.max() * 1.05, 50)
+    ax.errorbar(x, y, yerr=[r["P_T_std"] for r in rows], fmt="o", label="pfsph: P_T (r_v = 0.5 R_eq)")
+    ax.plot(xs, slope * xs + icpt, "-", label=f"fit: sigma = {sigma * 1e3:.1f} mN/m, P0 = {icpt:.0f} Pa")
+    ax.plot(xs, 2 * SIGMA_PUBLISHED * xs, "--", label="2 sigma / R, sigma = 73.14 mN/m (published)")
+    ax.plot(x, y2, "s", mfc="none", label="P_T with r_v = R_eq - 2h (sensitivity)")
+    ax.set_xlabel("1 / R_eq (1/m)")
+    ax.set_ylabel("P_T (Pa)")
+    ax.set_title("Young-Laplace (Ch. 4.3.1)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+
+    err = (sigma - SIGMA_PUBLISHED) / SIGMA_PUBLISHED
+    ok = abs(err) <= 0.10
+    return ok, [("sigma_mN_per_m", sigma * 1e3), ("published", 73.14), ("error_pct", err * 100),
+                ("slope_se_mN_per_m", se_slope / 2 * 1e3), ("intercept_Pa", icpt),
+                ("sigma_zero_intercept", sigma0 * 1e3), ("sigma_rv_Req-2h", sigma_2h * 1e3),
+                ("sigma_R_volume", sigma_vol * 1e3), ("radius", "R_gyration"), ("r_v", "0.5*R_eq"),
+                ("droplets", len(rows)), ("run_s", wall)]
+
+
+# ----------------------------------------------------------------------- study: contact-angles
+
+CA_SSF = [0.0, 1.0e-6, 1.3e-6, 1.8e-6, 2.2e-6]
+CA_PUBLISHED = {0.0: (122.4, 122.9, 122.7), 1.0e-6: (100.8, 101.2, 100.9), 1.3e-6: (85.2, 84.3, 84.7),
+                1.8e-6: (81.3, 81.7, 81.5), 2.2e-6: (77.2, 77.7, 77.5)}
+CA_WINDOW = 3.0e-3  # s: average the snapshots of the last 3 ms
+CA_TOL = 5.0
+
+
+def angle_series(pf, rd, surface_y=None):
+    out = []
+    for t, s in snapshots(rd):
+        try:
+            a = pf.contact_angle(s, surface_y)
+        except RunError:
+            continue  # e.g. a droplet not yet touching: no outline near the surface
+        out.append((t, a))
+    return out
+
+
+def window_stats(series, window):
+    t_end = series[-1][0]
+    sel = [(t, a) for t, a in series if t >= t_end - window - 2e-5]  # snapshot times lag the nominal ones by < 1 step
+    tx = np.array([a["theta_x_deg"] for _, a in sel])
+    tz = np.array([a["theta_z_deg"] for _, a in sel])
+    tm = (tx + tz) / 2
+    ts = np.array([t for t, _ in sel])
+    drift = float(np.polyfit(ts, tm, 1)[0] * window) if len(sel) > 2 else float("nan")  # deg per window
+    return {"theta_x": float(tx.mean()), "theta_z": float(tz.mean()), "theta_mean": float(tm.mean()),
+            "theta_std": float(tm.std(ddof=1)) if len(tm) > 1 else 0.0, "drift": drift,
+            "t_from": float(ts[0]), "t_to": float(ts[-1]), "n": len(sel),
+            "base_radius": float(np.mean([(a["base_radius_x"] + a["base_radius_z"]) / 2 for _, a in sel])),
+            "height": float(np.mean([a["height"] for _, a in sel]))}
+
+
+def study_contact_angles(pf):
+    study = "contact-angles"
+    case = os.path.join(CASES, "contact-angle.toml")
+    rows, series_all, wall = [], {}, 0.0
+    for s in CA_SSF:
+        name = f"ssf{s:.1e}"
+        rd, w, _ = pf.run(study, name, case, [f"material.substrate.s_sf={s!r}"])
+        wall += w
+        ser = angle_series(pf, rd)
+        series_all[s] = ser
+        st = window_stats(ser, CA_WINDOW)
+        pub = CA_PUBLISHED[s]
+        rows.append([s, st["theta_x"], st["theta_z"], st["theta_mean"], pub[2], st["theta_mean"] - pub[2],
+                     pub[0], pub[1], abs(st["theta_x"] - st["theta_z"]), st["theta_std"], st["drift"],
+                     st["t_from"], st["t_to"], st["n"], st["base_radius"] * 1e3, st["height"] * 1e3, w])
+        log(study, f"{name}: theta = {st['theta_mean']:.1f} deg (x {st['theta_x']:.1f}, z {st['theta_z']:.1f}; "
+                   f"{st['n']} snapshots {st['t_from'] * 1e3:.1f}..{st['t_to'] * 1e3:.1f} ms, "
+                   f"drift {st['drift']:+.1f} deg/window); published {pub[2]}")
+    header = ["s_sf", "theta_x_deg", "theta_z_deg", "theta_mean_deg", "published_theta_mean_deg", "error_deg",
+              "published_theta_x_deg", "published_theta_z_deg", "epsilon_deg", "theta_std_deg",
+              "drift_deg_per_window", "t_from_s", "t_to_s", "n_snapshots", "base_radius_mm", "height_mm", "wall_s"]
+    write_csv(os.path.join(OUT, f"{study}.csv"), header, rows)
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for s, ser in series_all.items():
+        a1.plot([t * 1e3 for t, _ in ser], [a["theta_mean_deg"] for _, a in ser], "o-", ms=3, label=f"s_sf = {s:.1e}")
+        a1.axhline(CA_PUBLISHED[s][2], color=a1.lines[-1].get_color(), ls=":", lw=1)
+    a1.set_xlabel("t (ms)")
+    a1.set_ylabel("theta_mean (deg)")
+    a1.set_title("contact angle vs time (dotted: published)")
+    a1.legend(fontsize=8)
+    a1.grid(alpha=0.3)
+    a2.plot([r[0] for r in rows], [r[3] for r in rows], "o-", label="pfsph (last 3 ms)")
+    a2.plot(CA_SSF, [CA_PUBLISHED[s][2] for s in CA_SSF], "s--", label="Table 4.1")
+    a2.set_xlabel("s_sf (N)")
+    a2.set_ylabel("theta_0 (deg)")
+    a2.set_title("static contact angle (Ch. 4.3.2)")
+    a2.legend()
+    a2.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+
+    errs = [r[5] for r in rows]
+    ok = all(abs(e) <= CA_TOL for e in errs)
+    fields = []
+    for r in rows:
+        fields.append((f"theta_{r[0]:.1e}", r[3]))
+    fields += [("max_abs_error_deg", max(abs(e) for e in errs)), ("tolerance_deg", CA_TOL),
+               ("window_ms", f"{rows[0][11] * 1e3:.1f}-{rows[0][12] * 1e3:.1f}"), ("run_s", wall)]
+    return ok, fields
+
+
+# ----------------------------------------------------------------------- study: rough-droplets
+
+ROUGH_SURFACE_Y = 0.0  # block tops (case files: base = 0)
+ROUGH_WINDOW = 3.0e-3
+ROUGH_CASES = [
+    # name, s_sf, l, d, droplet centre over the centre of a block, expected state, published x/z
+    ("fine-hydrophobic", 0.0, 1.5e-4, 2.0e-4, 7.5e-5, "Cassie", (151.5, 150.6)),
+    ("coarse-hydrophilic", 1.3e-6, 2.5e-4, 2.5e-4, 2.5e-5, "Wenzel", (96.5, 100.6)),
+]
+ROUGH_H = 2.0e-4
+ROUGH_THETA_TOL = 10.0
+
+
+def gap_filling(snap, H_block, centre_xz, r_base):
+    """Fill ratio of the gaps between the blocks under the droplet.
+
+    Gap sites: lattice sites (from the solid particles of the snapshot) between the gap
+    floors (y = -H) and the block tops (y = 0) that are not solid, inside the droplet's
+    footprint (horizontal distance < r_base from its centroid). Fill ratio of a layer band =
+    fluid particles in the band and footprint / gap sites there (~1 when full at rho0; the
+    liquid is ~19 % denser, a wall gap of ~dx/2 makes it smaller). Returns the ratios of the
+    upper half (-H/2 <= y < 0) and the lower half (-H <= y < -H/2) of the gaps."""
+    d = read_vtu(snap)
+    pos, typ = d["Points"], d["type"]
+    fl, so = pos[typ == 0], pos[typ != 0]
+    lo = so.min(axis=0)
+    idx = np.rint((so - lo) / DX - 0.0).astype(np.int64)
+    solid = set(map(tuple, idx))
+    xs = np.unique(idx[:, 0])
+    zs = np.unique(idx[:, 2])
+    ylay = [k for k in np.unique(idx[:, 1]) if -H_block < lo[1] + k * DX < 0]
+    out = {}
+    for band, (ya, yb) in {"upper": (-H_block / 2, 0.0), "lower": (-H_block, -H_block / 2)}.items():
+        n_gap = 0
+        for k in ylay:
+            y = lo[1] + k * DX
+            if not (ya <= y < yb):
+                continue
+            for i in xs:
+                x = lo[0] + i * DX
+                for kk in zs:
+                    z = lo[2] + kk * DX
+                    if (x - centre_xz[0]) ** 2 + (z - centre_xz[1]) ** 2 < r_base ** 2 and (i, k, kk) not in solid:
+                        n_gap += 1
+        sel = (fl[:, 1] >= ya) & (fl[:, 1] < yb) & \
+              ((fl[:, 0] - centre_xz[0]) ** 2 + (fl[:, 2] - centre_xz[1]) ** 2 < r_base ** 2)
+        out[band] = (int(sel.sum()), n_gap, sel.sum() / n_gap if n_gap else float("nan"))
+    n_below = int((fl[:, 1] < 0).sum())
+    return out, n_below, len(fl)
+
+
+def state_of(fill_lower, fill_upper):
+    # Cassie: no liquid in the lower half of the gaps (menisci between blocks sag by < 1 dx at
+    # the Laplace pressure ~200 Pa); Wenzel: the lower halves are at least half filled.
+    if fill_lower < 0.1:
+        return "Cassie"
+    if fill_lower >= 0.5:
+        return "Wenzel"
+    return "Cassie-Wenzel"
+
+
+def study_rough_droplets(pf):
+    study = "rough-droplets"
+    case = os.path.join(CASES, "rough-droplet.toml")
+    rows, series_all, sections, wall = [], {}, [], 0.0
+    fields, ok = [], True
+    for name, ssf, l, dgap, c, expect, pub in ROUGH_CASES:
+        rd, w, _ = pf.run(study, name, case, [f"material.substrate.s_sf={ssf!r}",
+                                              f"body.surface.surface.l={l!r}", f"body.surface.surface.d={dgap!r}",
+                                              f"body.droplet.center=[{c!r},8.5e-4,{c!r}]"])
+        wall += w
+        ser = angle_series(pf, rd, ROUGH_SURFACE_Y)
+        series_all[name] = ser
+        st = window_stats(ser, ROUGH_WINDOW)
+        last_t, last_snap = snapshots(rd)[-1]
+        last_a = pf.contact_angle(last_snap, ROUGH_SURFACE_Y)
+        # footprint centre: the fluid centroid
+        dd = read_vtu(last_snap)
+        fpos = dd["Points"][dd["type"] == 0]
+        cxz = (float(fpos[:, 0].mean()), float(fpos[:, 2].mean()))
+        r_base = (last_a["base_radius_x"] + last_a["base_radius_z"]) / 2
+        fill, n_below, n_fl = gap_filling(last_snap, ROUGH_H, cxz, r_base)
+        sections.append((name, last_snap, cxz))
+        state = state_of(fill["lower"][2], fill["upper"][2])
+        pub_mean = (pub[0] + pub[1]) / 2
+        err = st["theta_mean"] - pub_mean
+        case_ok = state == expect and abs(err) <= ROUGH_THETA_TOL
+        ok &= case_ok
+        rows.append([name, ssf, l, dgap, ROUGH_H, st["theta_x"], st["theta_z"], st["theta_mean"], pub[0], pub[1],
+                     err, state, expect, fill["upper"][2], fill["lower"][2], fill["lower"][0], fill["lower"][1],
+                     n_below, n_fl, r_base * 1e3, st["drift"], st["t_from"], st["t_to"], st["n"], w])
+        log(study, f"{name}: {state} (lower-gap fill {fill['lower'][2]:.2f}, upper {fill['upper'][2]:.2f}; "
+                   f"{n_below} of {n_fl} fluid particles below the tops), theta x {st['theta_x']:.1f} "
+                   f"z {st['theta_z']:.1f} (published {pub[0]}/{pub[1]}), drift {st['drift']:+.1f} deg")
+        fields += [(f"{name}_state", state), (f"{name}_theta_x", st["theta_x"]), (f"{name}_theta_z", st["theta_z"]),
+                   (f"{name}_fill_lower", fill["lower"][2])]
+    header = ["surface", "s_sf", "l", "d", "H", "theta_x_deg", "theta_z_deg", "theta_mean_deg",
+              "published_theta_x_deg", "published_theta_z_deg", "error_mean_deg", "state", "expected_state",
+              "fill_upper", "fill_lower", "fluid_lower", "gap_sites_lower", "fluid_below_tops", "n_fluid",
+              "base_radius_mm", "drift_deg_per_window", "t_from_s", "t_to_s", "n_snapshots", "wall_s"]
+    write_csv(os.path.join(OUT, f"{study}.csv"), header, rows)
+
+    fig, axes = plt.subplots(1, 1 + len(ROUGH_CASES), figsize=(5.5 * (1 + len(ROUGH_CASES)), 4.2))
+    ax = axes[0]
+    for (name, *_rest), ser in zip(ROUGH_CASES, series_all.values()):
+        pub = _rest[-1]
+        ax.plot([t * 1e3 for t, _ in ser], [a["theta_mean_deg"] for _, a in ser], "o-", ms=3, label=name)
+        ax.axhline((pub[0] + pub[1]) / 2, color=ax.lines[-1].get_color(), ls=":", lw=1)
+    ax.set_xlabel("t (ms)")
+    ax.set_ylabel("theta_eff mean (deg), relative to the block tops")
+    ax.set_title("theta_eff vs time (dotted: published)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    for ax, (name, snap, cxz) in zip(axes[1:], sections):
+        d = read_vtu(snap)
+        P, typ = d["Points"], d["type"]
+        sl = np.abs(P[:, 2] - cxz[1]) <= 0.5 * DX + 1e-9
+        for k, c, lab in [(1, "0.6", "solid"), (0, "tab:blue", "fluid")]:
+            m = sl & ((typ != 0) if k else (typ == 0))
+            ax.scatter((P[m, 0] - cxz[0]) * 1e3, P[m, 1] * 1e3, s=2, c=c, label=lab)
+        ax.axhline(ROUGH_SURFACE_Y, color="k", lw=0.8, ls="--")
+        ax.set_xlim(-1.6, 1.6)
+        ax.set_ylim(-0.5, 1.8)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x - x_c (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.set_title(f"{name}: slice |z - z_c| < dx/2, last snapshot", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+    fields += [("theta_tolerance_deg", ROUGH_THETA_TOL), ("run_s", wall)]
+    return ok, fields
+
+
+# ---------------------------------------------------------------------------------------- main
+
+STUDIES = {
+    "young-laplace": (study_young_laplace, "Ch. 4.3.1: sigma from P_T vs 1/R_eq of 11 free droplets, R0 0.5-1.0 mm (target 73.14 mN/m +-10 %)"),
+    "contact-angles": (study_contact_angles, "Ch. 4.3.2 / Table 4.1: static angles for 5 s_sf values (+-5 deg)"),
+    "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
+}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--pfsph", default=os.path.join(ROOT, "build", "pfsph"), help="pfsph binary")
+    ap.add_argument("--study", action="append", choices=list(STUDIES), help="run only this study (repeatable)")
+    ap.add_argument("--list", action="store_true", help="list the studies and exit")
+    ap.add_argument("--threads", type=int, default=2, help="OpenMP threads per run (default 2)")
+    ap.add_argument("--reuse", action="store_true",
+                    help="reuse a finished run whose case file, overrides and pfsph binary are unchanged")
+    args = ap.parse_args()
+    if args.list:
+        for k, (_, d) in STUDIES.items():
+            print(f"{k}: {d}")
+        return 0
+    pf = Pfsph(args.pfsph, args.threads, args.reuse)
+    os.makedirs(OUT, exist_ok=True)
+    failed = False
+    t_all = time.time()
+    for name in args.study or list(STUDIES):
+        t0 = time.time()
+        try:
+            ok, fields = STUDIES[name][0](pf)
+        except (RunError, OSError, ValueError) as e:
+            ok, fields = False, [("error", '"' + str(e).replace('"', "'") + '"')]
+        dt = time.time() - t0
+        failed |= not ok
+        kv = " ".join(f"{k}={fmt(v)}" for k, v in fields)
+        print(f"validate: {name} {'PASS' if ok else 'FAIL'} {kv} time_s={dt:.0f}", flush=True)
+    log("validate", f"total {time.time() - t_all:.0f} s")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
