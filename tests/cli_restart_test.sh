@@ -10,30 +10,8 @@
 # Usage (ctest does this): bash tests/cli_restart_test.sh <pfsph binary> <source dir>
 set -euo pipefail
 
-[[ $# -ge 2 ]] || { echo "usage: $0 <pfsph binary> <source dir>" >&2; exit 2; }
-PFSPH=$(readlink -f "$1")
-SRC=$(readlink -f "$2")
-CASE="$SRC/tests/data/e2e-tiny.toml"
-[[ -x "$PFSPH" ]] || { echo "FAIL: $PFSPH is not an executable" >&2; exit 1; }
-[[ -f "$CASE" ]] || { echo "FAIL: test case $CASE is missing" >&2; exit 1; }
-
-WORK=$(mktemp -d "${TMPDIR:-/tmp}/pfsph-cli-restart.XXXXXX")
-BG_PID=
-cleanup() {
-  local rc=$?
-  if [[ -n "$BG_PID" ]] && kill -0 "$BG_PID" 2> /dev/null; then
-    kill -KILL "$BG_PID" 2> /dev/null || true
-    wait "$BG_PID" 2> /dev/null || true
-  fi
-  if [[ $rc -ne 0 && ${PFSPH_KEEP_TEST_DIR:-0} == 1 ]]; then
-    echo "(work directory kept: $WORK)" >&2
-  else
-    rm -rf "$WORK"
-    [[ $rc -eq 0 ]] || echo "(set PFSPH_KEEP_TEST_DIR=1 to keep the work directory)" >&2
-  fi
-}
-trap cleanup EXIT
-cd "$WORK"
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-restart "$@"
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 # bad MESSAGE: a failed check that does not stop the remaining ones.

@@ -10,25 +10,8 @@
 # Usage (ctest does this): bash tests/cli_unstable_test.sh <pfsph binary> <source dir>
 set -euo pipefail
 
-[[ $# -ge 2 ]] || { echo "usage: $0 <pfsph binary> <source dir>" >&2; exit 2; }
-PFSPH=$(readlink -f "$1")
-SRC=$(readlink -f "$2")
-CASE="$SRC/tests/data/e2e-tiny.toml"
-[[ -x "$PFSPH" ]] || { echo "FAIL: $PFSPH is not an executable" >&2; exit 1; }
-[[ -f "$CASE" ]] || { echo "FAIL: test case $CASE is missing" >&2; exit 1; }
-
-WORK=$(mktemp -d "${TMPDIR:-/tmp}/pfsph-cli-unstable.XXXXXX")
-cleanup() {
-  local rc=$?
-  if [[ $rc -ne 0 && ${PFSPH_KEEP_TEST_DIR:-0} == 1 ]]; then
-    echo "(work directory kept: $WORK)" >&2
-  else
-    rm -rf "$WORK"
-    [[ $rc -eq 0 ]] || echo "(set PFSPH_KEEP_TEST_DIR=1 to keep the work directory)" >&2
-  fi
-}
-trap cleanup EXIT
-cd "$WORK"
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-unstable "$@"
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 step() { echo "--- $*"; }
