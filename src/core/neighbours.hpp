@@ -1,10 +1,7 @@
 #pragma once
-// Neighbour gathering and the CPU loop driver (OpenMP). Physics code never sees OpenMP: it
-// provides a functor f(i, const Neighbours&) and the driver calls it for every selected
-// local particle with that particle's neighbours inside radius h, gathered into compact
-// float buffers (relative positions r_ij = r_i - r_j and distances), so the physics loop
-// over them is contiguous and vectorisable. Each particle's sums are formed by one thread
-// in a fixed order: results do not depend on the thread count.
+// Compact neighbour lists of single particles, for the rare passes that need an explicit
+// list (wall-treatment normals, analysis): the partners j within a radius, with r_ij = r_i -
+// r_j and |r_ij| in float. The per-step passes use the SIMD driver in core/pair_loop.hpp.
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -32,33 +29,5 @@ void gather_neighbours(const Particles& p, const CellGrid& grid, std::size_t i, 
 
 // Upper bound of candidates one gather can produce (for buffer sizing).
 std::size_t max_candidates(const CellGrid& grid);
-
-// Call f(i, nb) for each local particle i with select(i) true.
-template <class Select, class F>
-void for_each_particle_with_neighbours(const Particles& p, const CellGrid& grid, double radius,
-                                       Partners partners, Select&& select, F&& f) {
-  const std::size_t cap = max_candidates(grid);
-  const long nc = long(grid.n_cells());
-#pragma omp parallel
-  {
-    Neighbours nb;
-    nb.reserve(cap);
-#pragma omp for schedule(dynamic, 32)
-    for (long c = 0; c < nc; ++c) {
-      for (std::uint32_t i = grid.local_start[c]; i < grid.local_start[c + 1]; ++i) {
-        if (!select(i)) continue;
-        gather_neighbours(p, grid, i, radius, partners, nb);
-        f(i, nb);
-      }
-    }
-  }
-}
-
-// Parallel loop over local particles without neighbours.
-template <class F>
-void for_each_local(std::size_t n, F&& f) {
-#pragma omp parallel for schedule(static)
-  for (long i = 0; i < long(n); ++i) f(std::size_t(i));
-}
 
 }  // namespace pfsph
