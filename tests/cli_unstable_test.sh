@@ -28,37 +28,10 @@ def fail(msg):
     print(f"FAIL: {out}: {msg}", file=sys.stderr)
     sys.exit(1)
 
-SIZES = {"UInt8": 1, "UInt16": 2, "UInt64": 8, "Int64": 8, "Float32": 4, "Float64": 8}
-FMT = {"UInt8": "B", "UInt16": "H", "UInt64": "Q", "Int64": "q", "Float32": "f", "Float64": "d"}
+sys.path.insert(0, os.environ["PFSPH_TEST_DATA"])
+import vtu_reader
 def read_vtu(path):
-    """Checks the appended-raw layout block by block; returns (n, time, step, arrays)."""
-    b = open(path, "rb").read()
-    marker = b'<AppendedData encoding="raw">'
-    i = b.find(marker)
-    us = b.find(b"_", i + len(marker)) if i >= 0 else -1
-    if i < 0 or us < 0: fail(f"{path}: no raw appended data")
-    head = b[:i].decode("utf-8", "replace")
-    if not head.startswith("<?xml") or '<VTKFile type="UnstructuredGrid"' not in head:
-        fail(f"{path}: not a VTK XML UnstructuredGrid file")
-    m = re.search(r'<Piece NumberOfPoints="(\d+)"', head)
-    if not m: fail(f"{path}: no NumberOfPoints")
-    n, data, arrays, expect_off = int(m.group(1)), b[us + 1:], {}, 0
-    for typ, name, kind, cnt, off in re.findall(
-            r'<DataArray type="(\w+)" Name="(\w+)" (NumberOfTuples|NumberOfComponents)="(\d+)" '
-            r'format="appended" offset="(\d+)"/>', head):
-        off, cnt = int(off), int(cnt)
-        if off != expect_off or off + 8 > len(data): fail(f"{path}: array {name} at a bad offset {off}")
-        nbytes = struct.unpack_from("<Q", data, off)[0]
-        count = cnt if kind == "NumberOfTuples" else n * cnt
-        if nbytes != count * SIZES[typ] or off + 8 + nbytes > len(data):
-            fail(f"{path}: array {name} has a bad size ({nbytes} bytes for {count} values)")
-        arrays[name] = struct.unpack_from(f"<{count}{FMT[typ]}", data, off + 8)
-        expect_off = off + 8 + nbytes
-    if not re.fullmatch(rb"\s*</AppendedData>\s*</VTKFile>\s*", data[expect_off:]):
-        fail(f"{path}: unexpected bytes after the last array")
-    for need in ("TIME", "STEP", "Points", "type", "velocity", "density"):
-        if need not in arrays: fail(f"{path}: no '{need}' array")
-    return n, arrays["TIME"][0], arrays["STEP"][0], arrays
+    return vtu_reader.read_vtu(path, fail)
 
 # run.json
 rj = json.load(open(os.path.join(out, "run.json")))

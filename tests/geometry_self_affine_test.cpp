@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "case_test_util.hpp"
 #include "analysis/roughness.hpp"
 #include "geometry/bodies.hpp"
 #include "geometry/self_affine.hpp"
@@ -203,24 +204,10 @@ thickness = 2.5e-4
 )";
 
 std::string write_case(const std::string& name, const std::string& text) {
-  fs::path dir = fs::path(PFSPH_BINARY_DIR) / "test-tmp" / "geometry_self_affine";
-  fs::create_directories(dir);
-  fs::path p = dir / (name + ".toml");
-  std::ofstream(p) << text;
-  return p.string();
+  return case_test::write_case("geometry_self_affine", name, text);
 }
-
-int line_of(const std::string& text, const std::string& needle) {
-  auto pos = text.find(needle);
-  EXPECT_NE(pos, std::string::npos) << needle;
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + pos, '\n'));
-}
-
-std::string replaced(std::string text, const std::string& from, const std::string& to) {
-  auto pos = text.find(from);
-  EXPECT_NE(pos, std::string::npos) << from;
-  return text.replace(pos, from.size(), to);
-}
+using case_test::line_of;
+using case_test::replaced;
 
 std::string error_of(const std::string& path) {
   try {

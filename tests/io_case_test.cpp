@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "case_test_util.hpp"
 #include "io/case_file.hpp"
 
 using namespace pfsph;
@@ -52,25 +53,10 @@ radius = 2.0e-4
 )";
 
 std::string write_case(const std::string& name, const std::string& text) {
-  fs::path dir = fs::path(PFSPH_BINARY_DIR) / "test-tmp" / "io_case";
-  fs::create_directories(dir);
-  fs::path p = dir / (name + ".toml");
-  std::ofstream(p) << text;
-  return p.string();
+  return case_test::write_case("io_case", name, text);
 }
-
-// 1-based line of the first line containing `needle`.
-int line_of(const std::string& text, const std::string& needle) {
-  auto pos = text.find(needle);
-  EXPECT_NE(pos, std::string::npos) << needle;
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + pos, '\n'));
-}
-
-std::string replaced(std::string text, const std::string& from, const std::string& to) {
-  auto pos = text.find(from);
-  EXPECT_NE(pos, std::string::npos) << from;
-  return text.replace(pos, from.size(), to);
-}
+using case_test::line_of;
+using case_test::replaced;
 
 std::string error_of(const std::string& path, const std::vector<std::string>& overrides = {}) {
   try {

@@ -8,6 +8,7 @@ e2e_setup() {
   PFSPH=$(readlink -f "$1")
   SRC=$(readlink -f "$2")
   CASE="$SRC/tests/data/e2e-tiny.toml"
+  export PFSPH_TEST_DATA="$SRC/tests/data"  # python helpers (vtu_reader.py)
   [[ -x "$PFSPH" ]] || { echo "FAIL: $PFSPH is not an executable" >&2; exit 1; }
   [[ -f "$CASE" ]] || { echo "FAIL: test case $CASE is missing" >&2; exit 1; }
   WORK=$(mktemp -d "${TMPDIR:-/tmp}/pfsph-$name.XXXXXX")
