@@ -6,6 +6,9 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
+
+#include "io/case_file.hpp"
 
 namespace case_test {
 
@@ -32,4 +35,18 @@ inline std::string replaced(std::string text, const std::string& from, const std
   return text.replace(pos, from.size(), to);
 }
 
+// The message of the CaseError that loading `path` raises (a test failure if none).
+inline std::string error_of(const std::string& path,
+                            const std::vector<std::string>& overrides = {}) {
+  try {
+    pfsph::load_case(path, overrides);
+  } catch (const pfsph::CaseError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no CaseError for " << path;
+  return "";
+}
+
 }  // namespace case_test
+
+#define EXPECT_HAS(msg, part) EXPECT_NE((msg).find(part), std::string::npos) << (msg)

@@ -209,17 +209,7 @@ std::string write_case(const std::string& name, const std::string& text) {
 using case_test::line_of;
 using case_test::replaced;
 
-std::string error_of(const std::string& path) {
-  try {
-    load_case(path);
-  } catch (const CaseError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no CaseError for " << path;
-  return "";
-}
-
-#define EXPECT_HAS(msg, part) EXPECT_NE((msg).find(part), std::string::npos) << (msg)
+using case_test::error_of;
 
 }  // namespace
 
