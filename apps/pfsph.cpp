@@ -1,5 +1,7 @@
 // pfsph command line: run, check, analyze.
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fmt/format.h>
@@ -8,6 +10,10 @@
 
 #include "analysis/contact_angle.hpp"
 #include "analysis/droplet_pressure.hpp"
+#include "analysis/clusters.hpp"
+#include "analysis/front_tracking.hpp"
+#include "analysis/sliding.hpp"
+#include "geometry/export.hpp"
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/vtk.hpp"
@@ -119,6 +125,399 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
   return 0;
 }
 
+// ---- analyze front / sliding: the snapshot series of a run directory ----------------------
+
+// A run's snapshot list (RUN_DIR/snapshots.pvd, or a .pvd given directly) and its resolved case
+// from run.json ("case"), when present.
+struct RunSeries {
+  std::string dir;
+  std::vector<std::pair<double, std::string>> snapshots;  // (time, path)
+  nlohmann::json cas;                                     // null without run.json
+};
+
+RunSeries load_run_series(const std::string& run) {
+  RunSeries r;
+  fs::path pvd = run;
+  if (fs::is_directory(pvd)) pvd /= "snapshots.pvd";
+  if (!fs::exists(pvd))
+    throw std::runtime_error(fmt::format("{}: no snapshots.pvd (give a run directory or a .pvd file)", run));
+  r.dir = pvd.parent_path().string();
+  const PvdCollection pvd_list = PvdCollection::load(pvd.string());
+  for (const auto& [t, file] : pvd_list.entries())
+    r.snapshots.emplace_back(t, (pvd.parent_path() / file).string());
+  if (r.snapshots.empty()) throw std::runtime_error(pvd.string() + ": lists no snapshots");
+  const fs::path rj = pvd.parent_path() / "run.json";
+  if (fs::exists(rj)) {
+    std::ifstream f(rj);
+    try {
+      r.cas = nlohmann::json::parse(f).value("case", nlohmann::json());
+    } catch (const std::exception& e) {
+      throw std::runtime_error(fmt::format("{}: {}", rj.string(), e.what()));
+    }
+  }
+  return r;
+}
+
+// cas[a][b] as a number, or `fallback` when run.json or the key is missing.
+double case_number(const nlohmann::json& cas, const char* a, const char* b, double fallback) {
+  if (cas.is_object() && cas.contains(a) && cas[a].is_object() && cas[a].contains(b) && cas[a][b].is_number())
+    return cas[a][b].get<double>();
+  return fallback;
+}
+
+Vec3 case_vec3(const nlohmann::json& cas, const char* a, const char* b, Vec3 fallback) {
+  if (cas.is_object() && cas.contains(a) && cas[a].contains(b) && cas[a][b].is_array() && cas[a][b].size() == 3)
+    return {cas[a][b][0].get<double>(), cas[a][b][1].get<double>(), cas[a][b][2].get<double>()};
+  return fallback;
+}
+
+std::vector<Vec3> field_vec3(const Snapshot& s, const char* name, const std::vector<std::size_t>& idx) {
+  std::vector<Vec3> out;
+  const auto it = s.fields.find(name);
+  if (it == s.fields.end() || it->second.components != 3) return out;
+  for (std::size_t i : idx) {
+    const float* v = &it->second.values[3 * i];
+    out.push_back({v[0], v[1], v[2]});
+  }
+  return out;
+}
+
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
+
+struct FrontCli {
+  std::string run, flow = "-y", width = "x", csv, json, fronts_csv, tips_csv;
+  int sections = 20;
+  double origin = NAN, plane = NAN, width_lo = NAN, width_hi = NAN, aperture = 0, Q = 0;
+  double t_from = -INFINITY, t_to = INFINITY, link = 0, phi_deg = NAN;
+  double mu = NAN, rho = NAN, g = NAN;
+  std::size_t min_cluster = 1, tip_min = 8;
+  bool no_plane = false, no_tips = false;
+};
+
+int analyze_front(const FrontCli& c) {
+  const RunSeries run = load_run_series(c.run);
+  FrontOptions o;
+  o.flow = parse_axis_direction(c.flow);
+  o.width_axis = parse_axis(c.width);
+  o.sections = c.sections;
+  o.t_from = c.t_from;
+  o.t_to = c.t_to;
+  o.min_cluster = c.min_cluster;
+  o.tip_min_particles = c.tip_min;
+  o.aperture = c.aperture;
+  o.Q = c.Q;
+  o.dx = case_number(run.cas, "particles", "dx", 0);
+  o.link = c.no_tips && c.min_cluster <= 1 ? 0.0 : c.link > 0 ? c.link : 1.5 * o.dx;
+  o.mu = std::isfinite(c.mu) ? c.mu : case_number(run.cas, "fluid", "mu", 1.296e-3);
+  o.rho = std::isfinite(c.rho) ? c.rho : case_number(run.cas, "particles", "rho0", 1000);
+  const Vec3 gvec = case_vec3(run.cas, "gravity", "g", Vec3{0, -9.81, 0});
+  o.g = std::isfinite(c.g) ? c.g : norm(gvec);
+  Vec3 e_flow;
+  e_flow[o.flow.axis] = o.flow.sign;
+  if (std::isfinite(c.phi_deg)) o.cos_phi = std::cos(c.phi_deg * M_PI / 180);
+  else if (norm(gvec) > 0) o.cos_phi = dot(gvec, e_flow) / norm(gvec);  // phi: flow axis vs gravity
+  if (!(o.cos_phi > 0))
+    throw std::runtime_error(fmt::format(
+        "the flow direction {} does not point downhill under gravity ({}, {}, {}); pass --phi",
+        c.flow, gvec.x, gvec.y, gvec.z));
+
+  // Defaults from the first snapshot (the solids are written at least there).
+  const Snapshot first = read_vtu(run.snapshots[0].second);
+  if (first.type.size() != first.position.size())
+    throw std::runtime_error(run.snapshots[0].second + ": no per-particle 'type' array");
+  double wlo = INFINITY, whi = -INFINITY, up = INFINITY, down = -INFINITY, fluid_up = INFINITY;
+  for (std::size_t i = 0; i < first.position.size(); ++i) {
+    const double w = first.position[i][o.width_axis];
+    const double s = o.flow.sign * first.position[i][o.flow.axis];
+    wlo = std::min(wlo, w);
+    whi = std::max(whi, w);
+    if (first.type[i] != 0) {
+      up = std::min(up, s);
+      down = std::max(down, s);
+    } else {
+      fluid_up = std::min(fluid_up, s);
+    }
+  }
+  const bool solids = std::isfinite(up);
+  const bool periodic_width = run.cas.is_object() && run.cas.contains("domain") &&
+                              run.cas["domain"].value("periodic", nlohmann::json::array()).size() == 3 &&
+                              run.cas["domain"]["periodic"][o.width_axis].get<bool>();
+  if (periodic_width) {
+    wlo = case_vec3(run.cas, "domain", "lo", {})[o.width_axis];
+    whi = case_vec3(run.cas, "domain", "hi", {})[o.width_axis];
+  } else if (std::isfinite(wlo)) {
+    wlo -= 0.5 * o.dx;
+    whi += 0.5 * o.dx;
+  }
+  o.width_lo = std::isfinite(c.width_lo) ? c.width_lo : wlo;
+  o.width_hi = std::isfinite(c.width_hi) ? c.width_hi : whi;
+  if (std::isfinite(c.origin)) o.origin = c.origin;
+  else if (solids) o.origin = o.flow.sign * up;
+  else if (std::isfinite(fluid_up)) o.origin = o.flow.sign * fluid_up;
+  else throw std::runtime_error(run.snapshots[0].second + ": no particles; pass --origin");
+  if (!c.no_plane) o.plane = std::isfinite(c.plane) ? c.plane : (solids ? o.flow.sign * down : NAN);
+
+  FrontTracker tr(o);
+  for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
+    const Snapshot s = k == 0 ? first : read_vtu(run.snapshots[k].second);
+    if (s.type.size() != s.position.size())
+      throw std::runtime_error(run.snapshots[k].second + ": no per-particle 'type' array");
+    std::vector<std::size_t> idx;
+    std::vector<Vec3> fluid;
+    for (std::size_t i = 0; i < s.position.size(); ++i)
+      if (s.type[i] == 0) {
+        idx.push_back(i);
+        fluid.push_back(s.position[i]);
+      }
+    const std::vector<Vec3> vel = field_vec3(s, "velocity", idx);
+    tr.add(s.time, fluid, vel.empty() ? nullptr : &vel);
+  }
+  const FrontResult r = tr.finish();
+
+  const char ax = "xyz"[o.flow.axis], wx = "xyz"[o.width_axis];
+  std::printf("run: %s (%zu snapshots, t = %.6g .. %.6g s; fit window %.6g .. %.6g s, %zu snapshots)\n",
+              run.dir.c_str(), r.samples.size(), r.samples.front().time, r.samples.back().time, r.t0,
+              r.t1, r.n_window);
+  std::printf("flow: %s from the inlet at %c = %.6g m; width: %c in [%.6g, %.6g] m (d = %.6g m), %d sections\n",
+              c.flow.c_str(), ax, o.origin, wx, o.width_lo, o.width_hi, r.width, o.sections);
+  std::printf("%4s %11s %11s %11s %11s %11s %5s %11s\n", "sec", "lo [m]", "hi [m]", "v_sec", "v_chord",
+              "front [m]", "wet", "arrival [s]");
+  for (std::size_t k = 0; k < r.sections.size(); ++k) {
+    const SectionStats& st = r.sections[k];
+    std::printf("%4zu %11.5g %11.5g %11.5g %11.5g %11.5g %5zu %11.5g\n", k + 1, st.lo, st.hi, st.v_sec,
+                st.v_chord, st.front_last, st.n_wet, st.arrival);
+  }
+  std::printf("v_mean (Eq. 5.25): %.6g m/s; s: %.6g m/s (s/v_mean %.4g); from window ends: %.6g m/s, s %.6g m/s\n",
+              r.v_mean, r.s, r.s_rel, r.v_chord_mean, r.s_chord);
+  if (std::isfinite(o.plane)) {
+    if (std::isfinite(r.arrival))
+      std::printf("arrival at %c = %.6g m (%.6g m from the inlet): t = %.6g s%s\n", ax, o.plane,
+                  r.plane_distance, r.arrival, r.arrived_at_first ? " (already there in the first snapshot)" : "");
+    else
+      std::printf("arrival at %c = %.6g m (%.6g m from the inlet): not reached\n", ax, o.plane, r.plane_distance);
+  }
+  if (o.aperture > 0) {
+    std::printf("v* = v_mean/b (Eq. 5.27): %.6g 1/s; K_s = (b^2/12) rho g/mu (Eq. 5.23): %.6g m/s\n",
+                r.v_norm, r.K_s);
+    if (o.Q > 0)
+      std::printf("q = Q/(b d) (Eq. 5.26): %.6g m/s; q/(K_s cos phi) = %.4g (< 1: unstable front, Eq. 5.22)\n",
+                  r.q, r.q_over_Ks_cos_phi);
+  }
+  if (o.link > 0)
+    std::printf("fingertips (detached clusters >= %zu particles, window): %zu observations; mean L_tip %.5g m, "
+                "mean v %.5g m/s, mean v_hat %.5g\n",
+                std::max(o.tip_min_particles, o.min_cluster), r.tips.size(), r.tip_mean_length,
+                r.tip_mean_velocity, r.tip_mean_v_hat);
+
+  if (!c.csv.empty()) {
+    std::string t = "section,lo,hi,v_sec,v_chord,front_first,front_last,n_wet,arrival\n";
+    for (std::size_t k = 0; k < r.sections.size(); ++k) {
+      const SectionStats& st = r.sections[k];
+      t += fmt::format("{},{},{},{},{},{},{},{},{}\n", k + 1, num(st.lo), num(st.hi), num(st.v_sec),
+                       num(st.v_chord), num(st.front_first), num(st.front_last), st.n_wet, num(st.arrival));
+    }
+    write_file_atomic(c.csv, t);
+  }
+  if (!c.fronts_csv.empty()) {
+    std::string t = "time,front_max,n_fluid,n_counted";
+    for (int k = 1; k <= o.sections; ++k) t += fmt::format(",z_{}", k);
+    t += "\n";
+    for (const FrontSample& s : r.samples) {
+      t += fmt::format("{},{},{},{}", num(s.time), num(s.front_max), s.n_fluid, s.n_counted);
+      for (double z : s.front) t += "," + num(z);
+      t += "\n";
+    }
+    write_file_atomic(c.fronts_csv, t);
+  }
+  if (!c.tips_csv.empty()) {
+    std::string t = "time,n,lead,trail,length,width,centre_width,velocity,v_hat,length_cos_phi\n";
+    for (const Fingertip& f : r.tips)
+      t += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(f.time), f.n, num(f.lead), num(f.trail),
+                       num(f.length), num(f.width), num(f.centre_width), num(f.velocity), num(f.v_hat),
+                       num(f.length_cos_phi));
+    write_file_atomic(c.tips_csv, t);
+  }
+  if (!c.json.empty()) {
+    using nlohmann::json;
+    auto jn = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+    json j = {{"run", run.dir}, {"flow_axis", c.flow}, {"width_axis", c.width}, {"sections", o.sections},
+              {"origin", o.origin}, {"width_lo", o.width_lo}, {"width_hi", o.width_hi}, {"width", r.width},
+              {"t0", r.t0}, {"t1", r.t1}, {"n_snapshots", r.samples.size()}, {"n_window", r.n_window},
+              {"v_mean", r.v_mean}, {"s", r.s}, {"s_rel", jn(r.s_rel)}, {"v_chord_mean", r.v_chord_mean},
+              {"s_chord", r.s_chord}, {"plane", jn(o.plane)}, {"plane_distance", jn(r.plane_distance)},
+              {"arrival", jn(r.arrival)}, {"arrived_at_first", r.arrived_at_first},
+              {"aperture", o.aperture}, {"Q", o.Q}, {"q", jn(r.q)}, {"v_norm", jn(r.v_norm)},
+              {"K_s", jn(r.K_s)}, {"q_over_Ks_cos_phi", jn(r.q_over_Ks_cos_phi)}, {"cos_phi", o.cos_phi},
+              {"min_cluster", o.min_cluster}, {"link", o.link}, {"n_tips", r.tips.size()},
+              {"tip_mean_length", jn(r.tip_mean_length)}, {"tip_mean_velocity", jn(r.tip_mean_velocity)},
+              {"tip_mean_v_hat", jn(r.tip_mean_v_hat)}};
+    j["section"] = json::array();
+    for (const SectionStats& st : r.sections)
+      j["section"].push_back({{"lo", st.lo}, {"hi", st.hi}, {"v_sec", st.v_sec}, {"v_chord", st.v_chord},
+                              {"front_first", st.front_first}, {"front_last", st.front_last},
+                              {"n_wet", st.n_wet}, {"arrival", jn(st.arrival)}});
+    j["series"] = json::array();
+    for (const FrontSample& s : r.samples) {
+      json z = json::array();
+      for (double v : s.front) z.push_back(jn(v));
+      j["series"].push_back({{"time", s.time}, {"front_max", jn(s.front_max)}, {"front", z}});
+    }
+    j["tips"] = json::array();
+    for (const Fingertip& f : r.tips)
+      j["tips"].push_back({{"time", f.time}, {"n", f.n}, {"lead", f.lead}, {"trail", f.trail},
+                           {"length", f.length}, {"width", f.width}, {"velocity", jn(f.velocity)},
+                           {"v_hat", jn(f.v_hat)}, {"length_cos_phi", f.length_cos_phi}});
+    write_file_atomic(c.json, j.dump(2) + "\n");
+  }
+  return 0;
+}
+
+struct SlidingCli {
+  std::string run, direction, csv, json;
+  double sigma = 0.07314, mu = NAN, rho = NAN, g = NAN, alpha = NAN, dx = NAN;
+  double t_from = -INFINITY, t_to = INFINITY;
+  bool largest = false;
+};
+
+// "x", "-y", ... or "a,b,c".
+Vec3 parse_direction(const std::string& text) {
+  if (text.find(',') == std::string::npos) {
+    const AxisDirection a = parse_axis_direction(text);
+    Vec3 e;
+    e[a.axis] = a.sign;
+    return e;
+  }
+  Vec3 e;
+  std::size_t pos = 0;
+  for (int d = 0; d < 3; ++d) {
+    const std::size_t end = text.find(',', pos);
+    if ((d < 2) == (end == std::string::npos))
+      throw std::invalid_argument("--direction '" + text + "': expected an axis (e.g. -y) or three numbers a,b,c");
+    try {
+      e[d] = std::stod(text.substr(pos, end - pos));
+    } catch (const std::exception&) {
+      throw std::invalid_argument("--direction '" + text + "': not a number in component " + std::to_string(d + 1));
+    }
+    pos = end + 1;
+  }
+  if (!(norm(e) > 0)) throw std::invalid_argument("--direction '" + text + "': zero vector");
+  return (1.0 / norm(e)) * e;
+}
+
+int analyze_sliding_cli(const SlidingCli& c) {
+  const RunSeries run = load_run_series(c.run);
+  SlidingOptions o;
+  o.sigma = c.sigma;
+  o.mu = std::isfinite(c.mu) ? c.mu : case_number(run.cas, "fluid", "mu", 1.296e-3);
+  const double rho0 = case_number(run.cas, "particles", "rho0", 1000);
+  o.rho = std::isfinite(c.rho) ? c.rho : rho0;
+  const Vec3 gvec = case_vec3(run.cas, "gravity", "g", Vec3{0, -9.81, 0});
+  o.g = std::isfinite(c.g) ? c.g : norm(gvec);
+  const double dx = std::isfinite(c.dx) ? c.dx : case_number(run.cas, "particles", "dx", NAN);
+  if (!(dx > 0)) throw std::runtime_error(run.dir + ": no run.json with particles.dx; pass --dx");
+  o.particle_volume = dx * dx * dx;  // m0 / rho0
+  o.t_from = c.t_from;
+  o.t_to = c.t_to;
+  if (!c.direction.empty()) {
+    o.direction = parse_direction(c.direction);
+  } else {
+    // The first surface body's normal (rotated by inclination_deg about z), else +y.
+    Vec3 normal{0, 1, 0};
+    if (run.cas.is_object() && run.cas.contains("body"))
+      for (const auto& b : run.cas["body"])
+        if (b.value("shape", "") == "surface" && b.contains("surface")) {
+          const double a = b["surface"].value("inclination_deg", 0.0) * M_PI / 180;
+          normal = {std::sin(a), std::cos(a), 0};
+          break;
+        }
+    double alpha = 0;
+    if (!downhill_from_gravity(gvec, normal, o.direction, alpha))
+      throw std::runtime_error(
+          "cannot infer the downhill direction (gravity is normal to the surface); pass --direction");
+  }
+  const double gn = norm(gvec);
+  o.alpha_deg = std::isfinite(c.alpha) ? c.alpha
+                : gn > 0 ? std::asin(std::clamp(dot(o.direction, gvec) / gn, -1.0, 1.0)) * 180 / M_PI
+                         : 0;
+
+  std::vector<SlidingSample> samples;
+  for (const auto& [t, path] : run.snapshots) {
+    const Snapshot s = read_vtu(path);
+    if (s.type.size() != s.position.size()) throw std::runtime_error(path + ": no per-particle 'type' array");
+    std::vector<std::size_t> idx;
+    std::vector<Vec3> pos;
+    for (std::size_t i = 0; i < s.position.size(); ++i)
+      if (s.type[i] == 0) {
+        idx.push_back(i);
+        pos.push_back(s.position[i]);
+      }
+    if (pos.empty()) throw std::runtime_error(path + ": no fluid particles");
+    if (c.largest) {
+      const Clusters cl = find_clusters(pos, 1.5 * dx);
+      const std::uint32_t best =
+          std::uint32_t(std::max_element(cl.size.begin(), cl.size.end()) - cl.size.begin());
+      std::vector<std::size_t> keep_idx;
+      std::vector<Vec3> keep;
+      for (std::size_t i = 0; i < pos.size(); ++i)
+        if (cl.label[i] == best) {
+          keep_idx.push_back(idx[i]);
+          keep.push_back(pos[i]);
+        }
+      idx.swap(keep_idx);
+      pos.swap(keep);
+    }
+    const std::vector<Vec3> vel = field_vec3(s, "velocity", idx);
+    std::vector<double> rho;
+    if (const auto it = s.fields.find("density"); it != s.fields.end() && it->second.components == 1)
+      for (std::size_t i : idx) rho.push_back(it->second.values[i]);
+    samples.push_back(sliding_sample(s.time, pos, vel.empty() ? nullptr : &vel, rho.empty() ? nullptr : &rho,
+                                     rho0 * o.particle_volume));
+  }
+  const SlidingResult r = analyze_sliding(samples, o);
+
+  std::printf("run: %s (%zu snapshots; window %.6g .. %.6g s, %zu snapshots)\n", run.dir.c_str(),
+              r.series.size(), r.t0, r.t1, r.n_window);
+  std::printf("downhill direction (%.4f, %.4f, %.4f), alpha = %.3g deg from the horizontal\n",
+              o.direction.x, o.direction.y, o.direction.z, o.alpha_deg);
+  std::printf("%12s %8s %12s %12s %12s %12s\n", "time [s]", "n", "x [m]", "v_centroid", "v_particles", "v_cross");
+  for (const SlidingPoint& p : r.series)
+    std::printf("%12.6g %8zu %12.6g %12.5g %12.5g %12.5g\n", p.time, p.n, p.position, p.v_centroid,
+                p.v_particles, p.v_cross);
+  std::printf("steady velocity v: %.6g m/s (centroid fit %.6g m/s); drift dv/dt %.4g m/s^2 (%.3g of v over the window)\n",
+              r.v, r.v_centroid_fit, r.drift, r.drift_rel);
+  std::printf("V = N dx^3 (N = %zu): %.6g m^3; from the densities: %.6g m^3\n", r.n_particles, r.volume,
+              r.volume_measured);
+  std::printf("Ca = mu v/sigma (Eq. 4.29): %.6g; Bo = rho g V^(2/3)/sigma (Eq. 4.30): %.6g; Bo sin(alpha): %.6g\n",
+              r.Ca, r.Bo, r.Bo_sin_alpha);
+  std::printf("(sigma %.6g N/m, mu %.6g Pa s, rho %.6g kg/m^3, g %.6g m/s^2)\n", o.sigma, o.mu, o.rho, o.g);
+
+  if (!c.csv.empty()) {
+    std::string t = "time,n,cx,cy,cz,position,v_centroid,v_particles,v_cross\n";
+    for (const SlidingPoint& p : r.series)
+      t += fmt::format("{},{},{},{},{},{},{},{},{}\n", num(p.time), p.n, num(p.centroid.x), num(p.centroid.y),
+                       num(p.centroid.z), num(p.position), num(p.v_centroid), num(p.v_particles), num(p.v_cross));
+    write_file_atomic(c.csv, t);
+  }
+  if (!c.json.empty()) {
+    using nlohmann::json;
+    auto jn = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+    json j = {{"run", run.dir}, {"direction", {o.direction.x, o.direction.y, o.direction.z}},
+              {"alpha_deg", o.alpha_deg}, {"sigma", o.sigma}, {"mu", o.mu}, {"rho", o.rho}, {"g", o.g},
+              {"t0", r.t0}, {"t1", r.t1}, {"n_window", r.n_window}, {"v", r.v},
+              {"v_centroid_fit", r.v_centroid_fit}, {"drift", r.drift}, {"drift_rel", r.drift_rel},
+              {"n_particles", r.n_particles}, {"volume", r.volume}, {"volume_measured", jn(r.volume_measured)},
+              {"Ca", r.Ca}, {"Bo", r.Bo}, {"Bo_measured", jn(r.Bo_measured)}, {"sin_alpha", r.sin_alpha},
+              {"Bo_sin_alpha", r.Bo_sin_alpha}};
+    j["series"] = json::array();
+    for (const SlidingPoint& p : r.series)
+      j["series"].push_back({{"time", p.time}, {"n", p.n}, {"centroid", {p.centroid.x, p.centroid.y, p.centroid.z}},
+                             {"position", p.position}, {"v_centroid", p.v_centroid},
+                             {"v_particles", jn(p.v_particles)}, {"v_cross", jn(p.v_cross)}});
+    write_file_atomic(c.json, j.dump(2) + "\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -145,6 +544,15 @@ int main(int argc, char** argv) {
   check->add_option("--set", check_over, "override a case key: key=value (repeatable)");
   check->add_option("--threads", check_threads, "OpenMP threads for the timing");
 
+  ExportOptions eo;
+  auto* export_cmd = app.add_subcommand("export", "write the particles a case generates to a LAMMPS data, CSV or XYZ file");
+  export_cmd->add_option("case", eo.case_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  export_cmd->add_option("--out", eo.out, "output file")->required();
+  export_cmd->add_option("--format", eo.format, "lammps, csv or xyz (default: from the --out extension)")
+      ->check(CLI::IsMember({"lammps", "csv", "xyz"}));
+  export_cmd->add_option("--body", eo.body, "only this body (default: all)");
+  export_cmd->add_option("--set", eo.overrides, "override a case key: key=value (repeatable)");
+
   auto* analyze = app.add_subcommand("analyze", "measure what the dissertation's studies report");
   analyze->require_subcommand(1);
   std::string snap, case_file, json_out, csv_out;
@@ -162,6 +570,48 @@ int main(int argc, char** argv) {
   dp->add_option("--core-radius", core_radius, "virial sphere radius, m (overrides --core-fraction)");
   dp->add_option("--json", json_out, "write the result as JSON");
   dp->add_option("--csv", csv_out, "write the result as CSV");
+  FrontCli fc;
+  auto* fr = analyze->add_subcommand("front", "fluid-front tracking in a fracture over a run's snapshots (Eq. 5.24-5.27)");
+  fr->add_option("run", fc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
+  fr->add_option("--flow-axis", fc.flow, "flow direction: axis with sign (default -y)");
+  fr->add_option("--width-axis", fc.width, "axis across the fracture width (default x)");
+  fr->add_option("--sections", fc.sections, "number of sections across the width (default 20)")->check(CLI::PositiveNumber);
+  fr->add_option("--width-lo", fc.width_lo, "width range start, m (default: periodic domain, else particle extent)");
+  fr->add_option("--width-hi", fc.width_hi, "width range end, m");
+  fr->add_option("--origin", fc.origin, "inlet coordinate along the flow axis, m (default: upstream end of the solid)");
+  fr->add_option("--plane", fc.plane, "arrival-plane coordinate along the flow axis, m (default: downstream end of the solid)");
+  fr->add_flag("--no-plane", fc.no_plane, "no arrival time");
+  fr->add_option("--aperture", fc.aperture, "fracture aperture b, m (for v*, K_s)")->check(CLI::NonNegativeNumber);
+  fr->add_option("--Q", fc.Q, "injection rate, m^3/s (for q)")->check(CLI::NonNegativeNumber);
+  fr->add_option("--from", fc.t_from, "fit window start, s");
+  fr->add_option("--to", fc.t_to, "fit window end, s");
+  fr->add_option("--min-cluster", fc.min_cluster, "ignore clusters with fewer particles for the front (default 1)");
+  fr->add_option("--link", fc.link, "cluster linking distance, m (default 1.5 dx)")->check(CLI::NonNegativeNumber);
+  fr->add_flag("--no-tips", fc.no_tips, "skip the cluster search for fingertips (large runs)");
+  fr->add_option("--tip-min", fc.tip_min, "fewest particles of a fingertip (default 8)");
+  fr->add_option("--phi", fc.phi_deg, "fracture inclination from the vertical, deg (default: flow axis vs gravity)");
+  fr->add_option("--mu", fc.mu, "viscosity, Pa s (default: the run's)");
+  fr->add_option("--rho", fc.rho, "density, kg/m^3 (default: the run's rho0)");
+  fr->add_option("--g", fc.g, "gravity, m/s^2 (default: |g| of the run)");
+  fr->add_option("--csv", fc.csv, "write the per-section table as CSV");
+  fr->add_option("--json", fc.json, "write everything as JSON");
+  fr->add_option("--fronts-csv", fc.fronts_csv, "write the front positions per snapshot as CSV");
+  fr->add_option("--tips-csv", fc.tips_csv, "write the fingertip observations as CSV");
+  SlidingCli sc;
+  auto* sl = analyze->add_subcommand("sliding", "velocity, Ca and Bo of a sliding droplet over a run's snapshots (Eq. 4.28-4.30)");
+  sl->add_option("run", sc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
+  sl->add_option("--direction", sc.direction, "downhill direction: axis (e.g. x, -y) or a,b,c (default: from gravity and the surface)");
+  sl->add_option("--alpha", sc.alpha, "inclination from the horizontal, deg (default: from direction and gravity)");
+  sl->add_option("--sigma", sc.sigma, "surface tension, N/m (default 0.07314)")->check(CLI::PositiveNumber);
+  sl->add_option("--mu", sc.mu, "viscosity, Pa s (default: the run's)");
+  sl->add_option("--rho", sc.rho, "density, kg/m^3 (default: the run's rho0)");
+  sl->add_option("--g", sc.g, "gravity, m/s^2 (default: |g| of the run)");
+  sl->add_option("--dx", sc.dx, "particle spacing, m (default: the run's)");
+  sl->add_option("--from", sc.t_from, "steady window start, s");
+  sl->add_option("--to", sc.t_to, "steady window end, s");
+  sl->add_flag("--largest-cluster", sc.largest, "follow the largest connected cluster, not all fluid");
+  sl->add_option("--csv", sc.csv, "write the time series as CSV");
+  sl->add_option("--json", sc.json, "write everything as JSON");
 
   try {
     app.parse(argc, argv);
@@ -178,8 +628,11 @@ int main(int argc, char** argv) {
       return run_case(ro);
     }
     if (*check) return check_case(check_path, check_over, check_threads);
+    if (*export_cmd) return export_case(eo);
     if (*ca) return analyze_contact_angle(snap, case_file, surface_y, sy->count() > 0, json_out, csv_out);
     if (*dp) return analyze_droplet_pressure(snap, case_file, fraction, core_radius, json_out, csv_out);
+    if (*fr) return analyze_front(fc);
+    if (*sl) return analyze_sliding_cli(sc);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;

@@ -41,7 +41,8 @@ import struct, sys
 b = open(sys.argv[1], "rb").read()
 assert b[:8] == b"PFSPHCKP", "bad magic"
 n = struct.unpack_from("<Q", b, 32)[0]
-print(struct.unpack_from("<ddQ", b, 40 + 91 * n)[2])
+per = 91 if struct.unpack_from("<I", b, 8)[0] == 2 else 108  # version 3: + theta, psi, head_fixed
+print(struct.unpack_from("<ddQ", b, 40 + per * n)[2])
 PY
 }
 

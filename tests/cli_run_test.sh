@@ -157,7 +157,8 @@ def main():
     b = open(os.path.join(out, "checkpoint.bin"), "rb").read()
     if b[:8] != b"PFSPHCKP": fail("checkpoint.bin: bad magic")
     n = struct.unpack_from("<Q", b, 32)[0]
-    t, dt, st = struct.unpack_from("<ddQ", b, 40 + 91 * n)
+    per = 91 if struct.unpack_from("<I", b, 8)[0] == 2 else 108  # version 3: + theta, psi, head_fixed
+    t, dt, st = struct.unpack_from("<ddQ", b, 40 + per * n)
     if n != n_total or st != steps: fail(f"checkpoint.bin: {n} particles at step {st}, expected {n_total} at {steps}")
 
 if __name__ == "__main__":

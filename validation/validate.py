@@ -500,12 +500,113 @@ def study_rough_droplets(pf):
     return ok, fields
 
 
+# ---------------------------------------------------------------------- study: richards-column
+
+RC_TIMES_H = [1, 6, 16]
+RC_Z = [0.25 * k for k in range(9)]  # m, up from the held-head bottom (Table 6.1)
+RC_DX = 2.5e-2
+RC_PSI_B = -0.5
+RC_SE_PUBLISHED = 1.0e-2  # m, mean standard error against COMSOL (Table 6.1)
+
+
+def column_profile(snap):
+    """Layer means of psi over the free (not held) porous particles of a column snapshot:
+    (z of the layers, mean psi, largest lateral standard deviation)."""
+    d = read_vtu(snap)
+    pos, psi = d["Points"], d["psi"]
+    free = pos[:, 2] > 0
+    k = np.rint((pos[free, 2] - 0.5 * RC_DX) / RC_DX).astype(int)
+    zs, means, stds = [], [], []
+    for layer in np.unique(k):
+        sel = psi[free][k == layer]
+        zs.append((layer + 0.5) * RC_DX)
+        means.append(float(sel.mean()))
+        stds.append(float(sel.std()))
+    return np.array(zs), np.array(means), float(max(stds))
+
+
+def profile_at(zl, pl, z_at):
+    """psi at z_at from layer means: linear between layers, the held head at the bottom face's
+    layer below (z = -dx/2), linear extrapolation from the top two layers above the last."""
+    zz = np.concatenate([[-0.5 * RC_DX], zl])
+    pp = np.concatenate([[RC_PSI_B], pl])
+    out = np.interp(z_at, zz, pp)
+    top = np.asarray(z_at) > zz[-1]
+    slope = (pp[-1] - pp[-2]) / (zz[-1] - zz[-2])
+    return np.where(top, pp[-1] + slope * (np.asarray(z_at) - zz[-1]), out)
+
+
+def study_richards_column(pf):
+    import richards1d  # validation/richards1d.py: the independent 1-D reference
+    study = "richards-column"
+    case = os.path.join(CASES, "richards-column.toml")
+    rd, wall, _ = pf.run(study, "column", case, [])
+    snaps = snapshots(rd)
+    picked = []
+    for th in RC_TIMES_H:
+        t, s = min(snaps, key=lambda e: abs(e[0] - 3600 * th))
+        if abs(t - 3600 * th) > 60:
+            raise RunError(f"no snapshot within 60 s of {th} h")
+        picked.append((th, t, s))
+    mat = richards1d.column_material()
+    t0 = time.time()
+    times = [t for _, t, _ in picked]
+    zr, ref = richards1d.solve(mat, 2.0, -2.0, RC_PSI_B, times, cells=800, dt_max=10.0)
+    zc, coarse = richards1d.solve(mat, 2.0, -2.0, RC_PSI_B, times, cells=400, dt_max=20.0)
+    log(study, f"reference solved in {time.time() - t0:.0f} s (800 cells, dt <= 10 s; check: 400 cells, 20 s)")
+    rows, cmp_rows, fields, s_all, se_all = [], [], [], [], []
+    ref_uncertainty = 0.0
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for th, t, snap in picked:
+        zl, pl, lat_std = column_profile(snap)
+        sph = profile_at(zl, pl, RC_Z)
+        refz = richards1d.sample(zr, ref[t], RC_Z, RC_PSI_B)
+        refc = richards1d.sample(zc, coarse[t], RC_Z, RC_PSI_B)
+        ref_uncertainty = max(ref_uncertainty, float(np.max(np.abs(refz - refc))))
+        diff = sph - refz
+        n = len(RC_Z)
+        s_t = float(math.sqrt(np.sum(diff ** 2) / (n - 1)))  # Eq. 6.20
+        se_t = s_t / math.sqrt(n)                              # Eq. 6.21
+        s_all.append(s_t)
+        se_all.append(se_t)
+        for z, v, r in zip(RC_Z, sph, refz):
+            rows.append([float(th), z, float(v)])
+            cmp_rows.append([float(th), t, z, float(v), float(r), float(v - r), lat_std])
+        fields += [(f"s_{th}h_m", s_t), (f"SE_{th}h_m", se_t)]
+        line, = ax.plot(ref[t], zr, "-", lw=1.2, label=f"reference {th} h")
+        ax.plot(pl, zl, ".", ms=3, color=line.get_color(), label=f"pfsph layer means {th} h")
+        ax.plot(sph, RC_Z, "o", mfc="none", color=line.get_color())
+        log(study, f"t = {t / 3600:.3f} h: s = {s_t:.3e} m, SE = {se_t:.3e} m, max |diff| = "
+                   f"{np.max(np.abs(diff)):.3e} m, lateral std <= {lat_std:.2e} m")
+    write_csv(os.path.join(OUT, f"{study}.csv"), ["t_h", "z_m", "psi_m"], rows)
+    write_csv(os.path.join(OUT, f"{study}-compare.csv"),
+              ["t_h", "t_s", "z_m", "psi_m", "psi_reference_m", "difference_m", "lateral_std_m"], cmp_rows)
+    ax.set_xlabel("pressure head psi (m)")
+    ax.set_ylabel("z above the held-head bottom (m)")
+    ax.set_title("Constant-head column (Ch. 6.3.1)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+    series = list(csv.DictReader(open(os.path.join(rd, "series.csv"))))
+    drift = max(abs(float(r["water_drift"])) for r in series)
+    s_mean, se_mean = float(np.mean(s_all)), float(np.mean(se_all))
+    ok = se_mean <= RC_SE_PUBLISHED and drift < 1e-9
+    fields = [("SE_mean_m", se_mean), ("s_mean_m", s_mean), ("SE_published_m", RC_SE_PUBLISHED)] + fields
+    fields += [("reference_uncertainty_m", ref_uncertainty), ("max_water_drift", drift),
+               ("particles", int(float(series[0]["n_solid"]))), ("steps", int(float(series[-1]["step"]))),
+               ("run_s", wall)]
+    return ok, fields
+
+
 # ---------------------------------------------------------------------------------------- main
 
 STUDIES = {
     "young-laplace": (study_young_laplace, "Ch. 4.3.1: sigma from P_T vs 1/R_eq of 11 free droplets, R0 0.5-1.0 mm (target 73.14 mN/m +-10 %)"),
     "contact-angles": (study_contact_angles, "Ch. 4.3.2 / Table 4.1: static angles for 5 s_sf values (+-5 deg)"),
     "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
+    "richards-column": (study_richards_column, "Ch. 6.3.1 / Table 6.1: constant-head column, psi(z) at 1, 6, 16 h against a fine-grid 1-D reference (mean SE <= 1.0e-2 m)"),
 }
 
 

@@ -1,6 +1,7 @@
 #include "core/particles.hpp"
 
 #include <cassert>
+#include <stdexcept>
 
 namespace pfsph {
 
@@ -12,6 +13,7 @@ void for_each_array(P& p, F&& f) {
   f(p.vx); f(p.vy); f(p.vz);
   f(p.ax); f(p.ay); f(p.az);
   f(p.rho); f(p.kind); f(p.material); f(p.id);
+  f(p.theta); f(p.psi); f(p.head_fixed);
   f(p.p); f(p.vbx); f(p.vby); f(p.vbz); f(p.proximity_ratio);
 }
 
@@ -37,6 +39,7 @@ std::size_t Particles::add(Kind k, double px, double py, double pz, std::uint16_
   vx.push_back(v0x); vy.push_back(v0y); vz.push_back(v0z);
   ax.push_back(0); ay.push_back(0); az.push_back(0);
   rho.push_back(0); kind.push_back(k); material.push_back(mat); id.push_back(i);
+  theta.push_back(k == Kind::fluid ? 1.0 : 0.0); psi.push_back(0.0); head_fixed.push_back(0);
   p.push_back(0);
   vbx.push_back(float(v0x)); vby.push_back(float(v0y)); vbz.push_back(float(v0z));
   proximity_ratio.push_back(1.0f);
@@ -47,6 +50,26 @@ std::size_t Particles::add(Kind k, double px, double py, double pz, std::uint16_
 void Particles::drop_ghosts() {
   for_each_array(*this, [this](auto& v) { v.resize(n_local); });
   ghost_source.clear();
+}
+
+void Particles::remove_locals(const std::vector<std::uint32_t>& sorted_indices) {
+  drop_ghosts();
+  if (sorted_indices.empty()) return;
+  for (std::size_t k = 0; k < sorted_indices.size(); ++k)
+    if (sorted_indices[k] >= n_local || (k > 0 && sorted_indices[k] <= sorted_indices[k - 1]))
+      throw std::invalid_argument("Particles::remove_locals: indices must be strictly increasing "
+                                  "local indices");
+  const std::size_t n = n_local;
+  for_each_array(*this, [&](auto& v) {
+    // Stable in-place compaction: copy each survivor down over the gaps.
+    std::size_t out = sorted_indices[0], k = 0;
+    for (std::size_t i = sorted_indices[0]; i < n; ++i) {
+      if (k < sorted_indices.size() && sorted_indices[k] == i) { ++k; continue; }
+      v[out++] = v[i];
+    }
+    v.resize(out);
+  });
+  n_local = n - sorted_indices.size();
 }
 
 void Particles::permute(const std::vector<std::uint32_t>& order) {

@@ -22,6 +22,12 @@ struct Particles {
   std::vector<Kind> kind;           // fluid or solid
   std::vector<std::uint16_t> material;  // solid material index (0 for fluid)
   std::vector<std::uint64_t> id;    // stable particle id (survives sorting, restarts)
+  // Richards part (spec §4, physics/richards.hpp): fluid: Theta_f (fraction of the initial
+  // volume, starts 1) and psi_f = 0; porous solid: the storage W (the conserved water per
+  // unit volume) and the head psi derived from it; impermeable solid: 0, 0.
+  std::vector<double> theta;        // water content / storage, m^3/m^3
+  std::vector<double> psi;          // pressure head, m
+  std::vector<std::uint8_t> head_fixed;  // 1: constant-head particle (psi held)
   // --- derived each step (not checkpointed) ---
   std::vector<double> p;            // pressure (EOS), Pa
   std::vector<float> vbx, vby, vbz; // extrapolated velocity vbar used in viscosity, m/s
@@ -38,6 +44,13 @@ struct Particles {
   std::size_t add(Kind k, double px, double py, double pz, std::uint16_t mat = 0,
                   double v0x = 0, double v0y = 0, double v0z = 0);
   void drop_ghosts();
+  // Delete the local particles at `sorted_indices` (strictly increasing, each < n_local).
+  // Drops the ghosts first; the survivors keep their relative order (deterministic), so
+  // particle i's new index is i minus the number of removed indices below it. Every
+  // per-particle array shrinks; a neighbour structure built before is invalid afterwards
+  // (Simulation rebuilds it). Used by outflow sinks, escape = "remove", and desaturated-particle
+  // removal.
+  void remove_locals(const std::vector<std::uint32_t>& sorted_indices);
   // Reorder local particles by `order` (order[new] = old). Ghosts must be dropped first.
   void permute(const std::vector<std::uint32_t>& order);
   std::size_t count(Kind k) const;

@@ -1,25 +1,50 @@
 #include "geometry/bodies.hpp"
 
+#include <cmath>
+#include <cstdio>
+#include <memory>
 #include <optional>
-#include <unordered_map>
 
 #include <fmt/format.h>
 
+#include "geometry/fracture.hpp"
 #include "geometry/lattice.hpp"
 #include "geometry/surfaces.hpp"
 #include "io/case_file.hpp"
+#include "io/particle_files.hpp"
 
 namespace pfsph {
 
 namespace {
-// Shape test with the per-body set-up (surface frame) done once, not per site.
+// Initial water of the particle just added (spec §4): a porous solid gets its body's head
+// profile psi(r), or its water content with psi = NaN; sim/richards_coupling.cpp turns both
+// into the storage W. Fluid keeps Theta_f = 1, psi_f = 0 (Particles::add).
+void set_initial_water(const CaseConfig& cfg, const BodySpec& b, Particles& p) {
+  const std::size_t i = p.size() - 1;
+  if (p.kind[i] != Kind::solid || p.material[i] >= cfg.materials.size() ||
+      !cfg.materials[p.material[i]].porous)
+    return;
+  const BodyWater& w = b.water;
+  if (w.theta_given) {
+    p.theta[i] = w.theta;
+    p.psi[i] = std::nan("");
+  } else {
+    const Vec3 d = Vec3{p.x[i], p.y[i], p.z[i]} - w.psi_origin;
+    p.psi[i] = w.psi + dot(w.psi_gradient, d);
+  }
+  p.head_fixed[i] = w.fixed_head ? 1 : 0;
+}
+
+// Shape test with the per-body set-up (surface frame, height fields) done once, not per site.
 class BodyShape {
  public:
-  explicit BodyShape(const BodySpec& b) : b_(b) {
+  BodyShape(const BodySpec& b, double dx) : b_(b) {
     if (b.shape == "surface") surface_.emplace(b);
+    if (b.shape == "fracture") fracture_.emplace(b.fracture, dx);
   }
   bool contains(Vec3 r) const {
     if (surface_) return surface_->contains(r);
+    if (fracture_) return fracture_->contains(r);
     if (b_.shape == "sphere") {
       const Vec3 d = r - b_.center;
       return dot(d, d) <= b_.radius * b_.radius;
@@ -31,47 +56,317 @@ class BodyShape {
  private:
   const BodySpec& b_;
   std::optional<SurfaceShape> surface_;
+  std::optional<FractureShape> fracture_;
 };
-}  // namespace
 
-bool inside_body(const BodySpec& b, Vec3 r) { return BodyShape(b).contains(r); }
+// Which body took each lattice site (0 = free, else body index + 1), in pages of 4096
+// consecutive sites allocated when first touched: exact overlap detection whatever the
+// shapes, at 2 bytes per site of the pages the bodies touch (a 10 x 30 cm fracture at
+// dx = 2e-4: about 40 MB) and O(1) per site.
+class SiteOwners {
+ public:
+  explicit SiteOwners(const Lattice& lat, const CaseConfig& cfg) {
+    const double sites = double(lat.n[0]) * double(lat.n[1]) * double(lat.n[2]);
+    if (sites > double(1ull << 40))
+      throw CaseError(fmt::format("{}: the domain holds {:.3g} lattice sites at dx = {}, more "
+                                  "than this builder handles (2^40)",
+                                  cfg.file, sites, cfg.dx));
+    pages_.resize(static_cast<std::size_t>((std::uint64_t(sites) >> kPageBits) + 1));
+  }
+  // The owner slot of site `key`.
+  std::uint16_t& at(std::uint64_t key) {
+    auto& page = pages_[key >> kPageBits];
+    if (!page) page.reset(new std::uint16_t[kPageSize]());
+    return page[key & (kPageSize - 1)];
+  }
 
-void build_bodies(const CaseConfig& cfg, Particles& p) {
-  const Lattice lat(cfg);
-  // Which body took each lattice site: overlaps are found exactly, whatever the shapes.
-  std::unordered_map<std::uint64_t, std::uint32_t> owner;
-  for (std::uint32_t bi = 0; bi < cfg.bodies.size(); ++bi) {
-    const BodySpec& b = cfg.bodies[bi];
-    const BodyShape shape(b);
-    const Box3 bb = body_bounds(b);
-    const auto [i0, i1] = lat.range(0, bb.lo.x, bb.hi.x);
-    const auto [j0, j1] = lat.range(1, bb.lo.y, bb.hi.y);
-    const auto [k0, k1] = lat.range(2, bb.lo.z, bb.hi.z);
-    const Kind kind = b.kind == "solid" ? Kind::solid : Kind::fluid;
+ private:
+  static constexpr int kPageBits = 12;
+  static constexpr std::uint64_t kPageSize = 1ull << kPageBits;
+  std::vector<std::unique_ptr<std::uint16_t[]>> pages_;
+};
+
+class Builder {
+ public:
+  Builder(const CaseConfig& cfg, Particles& p) : cfg_(cfg), p_(p), lat_(cfg), owners_(lat_, cfg) {
+    if (cfg.bodies.size() >= 65535)
+      throw CaseError(fmt::format("{}: at most 65534 bodies", cfg.file));
+  }
+
+  // Sets up every body's shape and reads the particle files, counts the sites (an upper
+  // bound: overlaps are not yet known) and reserves the particle arrays once, so that
+  // millions of particles are appended without reallocation.
+  void prepare() {
+    std::size_t total = p_.n_local;
+    for (const BodySpec& b : cfg_.bodies) {
+      auto& s = shapes_.emplace_back();
+      std::size_t count = 0;
+      auto counter = [&count](const std::int64_t*) { ++count; };
+      if (b.shape == "file") {
+        s.file = std::make_unique<ParticleFileData>();
+        try {
+          *s.file = read_particle_file(b.file.resolved, b.file.format);
+        } catch (const CaseError& e) {
+          throw CaseError(
+              fmt::format("{}:{}: body '{}': {}", cfg_.file, b.source_line, b.name, e.what()));
+        }
+        count = s.file->size();
+      } else if (b.shape == "fracture") {
+        s.fracture = std::make_unique<FractureShape>(b.fracture, cfg_.dx);
+        for_each_site(b, *s.fracture, counter);
+      } else {
+        s.lattice = std::make_unique<BodyShape>(b, cfg_.dx);
+        for_each_site(b, *s.lattice, counter);
+      }
+      total += count;
+    }
+    reserve(total);
+  }
+
+  // Adds the particles of body bi (after prepare()); returns how many.
+  std::size_t add_body(std::uint32_t bi) {
+    Shapes& s = shapes_[bi];
+    std::size_t n = 0;
+    if (s.file) n = add_file(bi, *s.file);
+    else if (s.fracture) n = add_sites(bi, *s.fracture);
+    else n = add_sites(bi, *s.lattice);
+    s = Shapes();  // height fields and file data are not needed any more
+    return n;
+  }
+
+ private:
+  // Claims the (wrapped) site for body bi. False when it is the body's own periodic image or
+  // a taken site the body skips; throws on a forbidden overlap. `where` names the particle
+  // in messages about file bodies.
+  bool claim(const std::int64_t idx[3], std::uint32_t bi, const std::string& where = "") {
+    std::uint16_t& o = owners_.at(lat_.key(idx));
+    if (o == 0) {
+      o = static_cast<std::uint16_t>(bi + 1);
+      return true;
+    }
+    const BodySpec& b = cfg_.bodies[bi];
+    const bool own = o == bi + 1;
+    if (own && b.shape != "file") return false;  // own periodic image
+    if (b.overlap == "skip") return false;
+    const BodySpec& other = cfg_.bodies[o - 1];
+    const Vec3 r = lat_.site(idx[0], idx[1], idx[2]);
+    if (own)
+      throw CaseError(fmt::format(
+          "{}: two particles of body '{}' ({}:{}) fall into the lattice cell of site ({:.6g}, "
+          "{:.6g}, {:.6g}) (spacing dx = {}): duplicate or too close; set overlap = \"skip\" "
+          "to keep the first",
+          where, b.name, cfg_.file, b.source_line, r.x, r.y, r.z, cfg_.dx));
+    throw CaseError(fmt::format(
+        "{}{}:{}: body '{}' overlaps body '{}' (line {}) at lattice site ({:.6g}, {:.6g}, "
+        "{:.6g}); set overlap = \"skip\" in body '{}' to leave taken sites to '{}'",
+        where.empty() ? "" : where + ": ", cfg_.file, b.source_line, b.name, other.name,
+        other.source_line, r.x, r.y, r.z, b.name, other.name));
+  }
+
+  static Kind kind_of(const BodySpec& b) { return b.kind == "solid" ? Kind::solid : Kind::fluid; }
+
+  void add_site(const BodySpec& b, const std::int64_t idx[3]) {
+    const Kind kind = kind_of(b);
     const std::uint16_t mat = kind == Kind::solid ? b.material_index : 0;
-    std::size_t added = 0;
+    const Vec3 r = lat_.site(idx[0], idx[1], idx[2]);
+    p_.add(kind, r.x, r.y, r.z, mat, b.velocity.x, b.velocity.y, b.velocity.z);
+    set_initial_water(cfg_, b, p_);
+  }
+
+  // Calls f(idx) with the wrapped index of every lattice site inside shape `shape` of body b
+  // (a periodic image may come twice).
+  template <class F>
+  void for_each_site(const BodySpec& b, const BodyShape& shape, F&& f) const {
+    const Box3 bb = body_bounds(b);
+    const auto [i0, i1] = lat_.range(0, bb.lo.x, bb.hi.x);
+    const auto [j0, j1] = lat_.range(1, bb.lo.y, bb.hi.y);
+    const auto [k0, k1] = lat_.range(2, bb.lo.z, bb.hi.z);
     for (auto k = k0; k <= k1; ++k)
       for (auto j = j0; j <= j1; ++j)
         for (auto i = i0; i <= i1; ++i) {
           // The shape is tested at the unwrapped position, so it wraps on periodic axes.
-          if (!shape.contains(lat.site(i, j, k))) continue;
+          if (!shape.contains(lat_.site(i, j, k))) continue;
           std::int64_t idx[3] = {i, j, k};
-          if (!lat.wrap(idx)) continue;
-          const auto [it, fresh] = owner.try_emplace(lat.key(idx), bi);
-          if (!fresh) {
-            if (it->second == bi || b.overlap == "skip") continue;  // own image / allowed
-            const BodySpec& other = cfg.bodies[it->second];
-            const Vec3 r = lat.site(idx[0], idx[1], idx[2]);
-            throw CaseError(fmt::format(
-                "{}:{}: body '{}' overlaps body '{}' (line {}) at lattice site ({:.6g}, {:.6g}, "
-                "{:.6g}); set overlap = \"skip\" in body '{}' to leave taken sites to '{}'",
-                cfg.file, b.source_line, b.name, other.name, other.source_line, r.x, r.y, r.z,
-                b.name, other.name));
-          }
-          const Vec3 r = lat.site(idx[0], idx[1], idx[2]);
-          p.add(kind, r.x, r.y, r.z, mat, b.velocity.x, b.velocity.y, b.velocity.z);
-          ++added;
+          if (lat_.wrap(idx)) f(idx);
         }
+  }
+
+  // A fracture's sites row by row: the rotation is about x, so (v, w) are fixed along a
+  // lattice row and most rows are wholly outside, wholly solid or wholly open; the cost is
+  // the particles plus the rows of the bounding box's y-z rectangle.
+  template <class F>
+  void for_each_site(const BodySpec& b, const FractureShape& shape, F&& f) const {
+    const FractureSpec& fs = b.fracture;
+    const Box3 bb = body_bounds(b);
+    const auto [i0, i1] = lat_.range(0, bb.lo.x, bb.hi.x);
+    const auto [j0, j1] = lat_.range(1, bb.lo.y, bb.hi.y);
+    const auto [k0, k1] = lat_.range(2, bb.lo.z, bb.hi.z);
+    for (auto k = k0; k <= k1; ++k)
+      for (auto j = j0; j <= j1; ++j) {
+        const Vec3 row = shape.frame().to_local(lat_.site(0, j, k));
+        const FractureShape::Row kind = shape.classify(row.y, row.z);
+        if (kind == FractureShape::Row::empty) continue;
+        for (auto i = i0; i <= i1; ++i) {
+          const double u = lat_.site(i, j, k).x - fs.origin.x;
+          if (u < 0 || u >= fs.width) continue;
+          if (kind == FractureShape::Row::depends && shape.wall_at_local({u, row.y, row.z}) == 0)
+            continue;
+          std::int64_t idx[3] = {i, j, k};
+          if (lat_.wrap(idx)) f(idx);
+        }
+      }
+  }
+
+  template <class Shape>
+  std::size_t add_sites(std::uint32_t bi, const Shape& shape) {
+    const BodySpec& b = cfg_.bodies[bi];
+    std::size_t added = 0;
+    for_each_site(b, shape, [&](const std::int64_t idx[3]) {
+      if (!claim(idx, bi)) return;
+      add_site(b, idx);
+      ++added;
+    });
+    return added;
+  }
+
+  std::size_t add_file(std::uint32_t bi, const ParticleFileData& d) {
+    const BodySpec& b = cfg_.bodies[bi];
+    const ParticleFileSpec& fs = b.file;
+    const std::string body_at = fmt::format("{}:{}: body '{}'", cfg_.file, b.source_line, b.name);
+    const double m0 = cfg_.rho0 * cfg_.dx * cfg_.dx * cfg_.dx;
+    for (std::size_t t = 0; t < d.masses.size(); ++t)
+      if (std::isfinite(d.masses[t]) && std::abs(d.masses[t] - m0) > 1e-3 * m0)
+        std::fprintf(stderr,
+                     "pfsph: warning: %s:%u: Masses: type %zu has mass %g, but the case's "
+                     "particle mass rho0 dx^3 is %g (another spacing or unit system?); pfsph "
+                     "gives every particle rho0 dx^3\n",
+                     d.path.c_str(), d.mass_line[t], t + 1, d.masses[t], m0);
+    if (d.has_box)
+      for (int a = 0; a < 3; ++a)
+        if (cfg_.periodic[a] &&
+            std::abs((d.box_hi[a] - d.box_lo[a]) - (cfg_.hi[a] - cfg_.lo[a])) > 1e-6 * cfg_.dx)
+          std::fprintf(stderr,
+                       "pfsph: warning: %s: the file's box is %g long along %c, the periodic "
+                       "domain %g: its particles may not continue across the boundary\n",
+                       d.path.c_str(), d.box_hi[a] - d.box_lo[a], "xyz"[a],
+                       cfg_.hi[a] - cfg_.lo[a]);
+
+    // Kind and material of each of the file's type labels.
+    struct Role { Kind kind; std::uint16_t material; };
+    std::vector<std::optional<Role>> role(d.labels.size());
+    const Role body_role{kind_of(b), kind_of(b) == Kind::solid ? b.material_index : std::uint16_t(0)};
+    auto role_named = [&](const std::string& what) -> std::optional<Role> {
+      if (what == "fluid") return Role{Kind::fluid, 0};
+      for (std::size_t m = 0; m < cfg_.materials.size(); ++m)
+        if (cfg_.materials[m].name == what) return Role{Kind::solid, std::uint16_t(m)};
+      return std::nullopt;
+    };
+    for (std::size_t t = 0; t < d.labels.size(); ++t) {
+      if (fs.kind_given) {
+        role[t] = body_role;
+      } else if (!fs.types.empty()) {
+        for (const auto& [label, what] : fs.types)
+          if (label == d.labels[t] || (!d.names[t].empty() && label == d.names[t]))
+            role[t] = role_named(what);
+      } else {
+        role[t] = role_named(d.names[t].empty() ? d.labels[t] : d.names[t]);
+      }
+    }
+
+    std::size_t added = 0, off_site = 0;
+    for (std::size_t n = 0; n < d.size(); ++n) {
+      const std::string where = fmt::format("{}:{}", d.path, d.line[n]);
+      Role r = body_role;
+      if (d.has_types() && !fs.kind_given) {
+        const std::uint32_t t = d.type[n];
+        if (!role[t]) {
+          const std::string shown =
+              d.names[t].empty() || d.names[t] == d.labels[t]
+                  ? "'" + d.labels[t] + "'"
+                  : fmt::format("'{}' ({})", d.labels[t], d.names[t]);
+          throw CaseError(fmt::format(
+              "{}: type {} is {}; map it in body '{}' ({}:{}), e.g. types = {{ {} = \"fluid\" }} "
+              "(values: \"fluid\" or a [[material]] name), or give the body a kind",
+              where, shown,
+              fs.types.empty() ? "neither \"fluid\" nor a [[material]] name"
+                               : "not in the body's types table",
+              b.name, cfg_.file, b.source_line, d.labels[t]));
+        }
+        r = *role[t];
+      } else if (r.kind == Kind::solid && b.material.empty()) {
+        throw CaseError(fmt::format("{}: solid particles need a material", body_at));
+      }
+      double pos[3] = {d.x[n] + fs.offset.x, d.y[n] + fs.offset.y, d.z[n] + fs.offset.z};
+      std::int64_t idx[3];
+      double worst = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double lo = cfg_.lo[a], len = cfg_.hi[a] - cfg_.lo[a];
+        if (cfg_.periodic[a]) {
+          pos[a] = lo + (pos[a] - lo) - len * std::floor((pos[a] - lo) / len);
+          if (pos[a] >= lo + len) pos[a] = lo;
+        } else if (!(pos[a] >= lo && pos[a] < cfg_.hi[a])) {
+          throw CaseError(fmt::format(
+              "{}: particle at ({:.9g}, {:.9g}, {:.9g}){} lies outside the domain along {} "
+              "[{}, {}) (body '{}', {}:{})",
+              where, pos[0], pos[1], pos[2],
+              fs.offset.x != 0 || fs.offset.y != 0 || fs.offset.z != 0 ? " (after the offset)" : "",
+              "xyz"[a], lo, cfg_.hi[a], b.name, cfg_.file, b.source_line));
+        }
+        idx[a] = std::min<std::int64_t>(
+            lat_.n[a] - 1, std::max<std::int64_t>(0, std::int64_t(std::floor((pos[a] - lo) / cfg_.dx))));
+        worst = std::max(worst, std::abs(pos[a] - lat_.site(idx[0], idx[1], idx[2])[a]));
+      }
+      if (worst > 0.25 * cfg_.dx) ++off_site;
+      if (!claim(idx, bi, where)) continue;
+      Vec3 v;
+      if (r.kind == Kind::fluid) {
+        if (fs.velocity_given) v = b.velocity;
+        else if (d.has_velocities()) v = {d.vx[n], d.vy[n], d.vz[n]};
+      }
+      p_.add(r.kind, pos[0], pos[1], pos[2], r.material, v.x, v.y, v.z);
+      set_initial_water(cfg_, b, p_);
+      ++added;
+    }
+    if (off_site > 0)
+      std::fprintf(stderr,
+                   "pfsph: warning: %s: %zu of %zu particles lie more than dx/4 from a lattice "
+                   "site (sites at domain.lo + (i + 1/2) dx); overlaps are judged by the lattice "
+                   "cell each particle falls in (shift them with the body's offset to align)\n",
+                   d.path.c_str(), off_site, d.size());
+    return added;
+  }
+
+  // Capacity for n particles in the per-particle arrays the builder fills.
+  void reserve(std::size_t n) {
+    auto r = [n](auto&... v) { (v.reserve(n), ...); };
+    r(p_.x, p_.y, p_.z, p_.vx, p_.vy, p_.vz, p_.ax, p_.ay, p_.az, p_.rho, p_.kind, p_.material,
+      p_.id, p_.p, p_.vbx, p_.vby, p_.vbz, p_.proximity_ratio);
+  }
+
+  struct Shapes {
+    std::unique_ptr<BodyShape> lattice;
+    std::unique_ptr<FractureShape> fracture;
+    std::unique_ptr<ParticleFileData> file;
+  };
+
+  const CaseConfig& cfg_;
+  Particles& p_;
+  Lattice lat_;
+  SiteOwners owners_;
+  std::vector<Shapes> shapes_;
+};
+}  // namespace
+
+bool inside_body(const BodySpec& b, Vec3 r, double dx) { return BodyShape(b, dx).contains(r); }
+
+void build_bodies(const CaseConfig& cfg, Particles& p, std::vector<std::size_t>* body_end) {
+  Builder builder(cfg, p);
+  builder.prepare();
+  if (body_end) body_end->clear();
+  for (std::uint32_t bi = 0; bi < cfg.bodies.size(); ++bi) {
+    const BodySpec& b = cfg.bodies[bi];
+    const std::size_t added = builder.add_body(bi);
+    if (body_end) body_end->push_back(p.n_local);
     if (added == 0)
       throw CaseError(fmt::format("{}:{}: body '{}' contains no free lattice site (dx = {}): "
                                   "it is smaller than the spacing, outside the domain, or "

@@ -4,18 +4,28 @@
 #include "core/vec3.hpp"
 #include "io/case_config.hpp"
 
+#include <vector>
+
 namespace pfsph {
 
 // Appends the particles of every body in file order (sites ordered x fastest, then y, z),
 // each with its kind, material index and initial velocity. A site belongs to a body when it
 // lies inside the body's shape (box: lo <= r < hi; sphere: |r - center| <= radius; surface:
-// see surfaces.hpp); on periodic axes shapes wrap around. Throws CaseError when two bodies
-// claim the same site (unless the later one has overlap = "skip") or a body gets no site.
-void build_bodies(const CaseConfig& cfg, Particles& p);
+// see surfaces.hpp; fracture: see fracture.hpp); on periodic axes shapes wrap around. A file
+// body (io/particle_files.hpp) adds the file's particles at their own positions (wrapped
+// into the domain on periodic axes; outside it on a closed axis is an error), each taking
+// the lattice cell it falls in. Throws CaseError when two bodies claim the same site or cell
+// (unless the later one has overlap = "skip"), two particles of one file share a cell, or a
+// body gets no site. body_end, when given, receives for each body the end of its particles
+// (body i holds [body_end[i-1], body_end[i])). Cost: O(particles + rows of the bounding
+// boxes); memory: the particles plus 2 bytes per site in the 4096-site pages bodies touch.
+void build_bodies(const CaseConfig& cfg, Particles& p,
+                  std::vector<std::size_t>* body_end = nullptr);
 
-// The shape test alone (global point r, no lattice), for tests and tools. It sets the shape
-// up on every call (a self-affine surface generates its height field each time): for many
-// points construct a SurfaceShape once instead.
-bool inside_body(const BodySpec& b, Vec3 r);
+// The shape test alone (global point r, no lattice), for tests and tools; dx is the lattice
+// spacing (height-node spacing of fracture walls). It sets the shape up on every call (a
+// rough surface generates its height field each time): for many points construct a
+// SurfaceShape / FractureShape once instead. File bodies contain nothing.
+bool inside_body(const BodySpec& b, Vec3 r, double dx = 0);
 
 }  // namespace pfsph

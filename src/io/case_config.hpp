@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/vec3.hpp"
@@ -14,6 +15,26 @@ namespace pfsph {
 struct SolidMaterial {
   std::string name;
   double s_sf = 0.0;  // solid–fluid pairwise-force strength (spec §3), N
+  // Porous matrix (Richards domain, spec §4, physics/richards.hpp); impermeable when false.
+  bool porous = false;
+  double theta_s = 0.0;             // saturated water content (porosity)
+  double theta_r = 0.0;             // residual water content
+  double K_s[3] = {0.0, 0.0, 0.0};  // saturated hydraulic conductivity (diagonal), m/s
+  double S_s = 0.0;                 // specific storage, 1/Pa
+  double vg_alpha = 0.0;            // van Genuchten alpha, 1/m
+  double vg_n = 0.0;                // van Genuchten n (> 1); m = 1 - 1/n
+};
+
+// Initial water of a porous body (spec §4): a water content Theta, or a head
+// psi(r) = psi + psi_gradient . (r - psi_origin); fixed_head keeps the body's heads fixed
+// (a constant-head boundary, Chapter 6.3.1).
+struct BodyWater {
+  bool theta_given = false;
+  double theta = 0.0;      // initial water content (Theta_r < theta <= Theta_s)
+  double psi = 0.0;        // initial head, m (at psi_origin)
+  Vec3 psi_gradient;       // m/m
+  Vec3 psi_origin;         // m
+  bool fixed_head = false;
 };
 
 // A height-field surface: solid fills  y_local < S(x_local, z_local)  down to a thickness,
@@ -38,10 +59,52 @@ struct SurfaceSpec {
   double dx = 0.0;               // height-node spacing (m); the case reader sets particles.dx
 };
 
+// A planar fracture (geometry/fracture.hpp, Chapter 5): two solid walls with an aperture
+// between their nominal planes. Local frame (u, v, w) at `origin`: u along global x (the
+// width, across the flow), v along the fracture plane (up-dip; the flow runs towards -v),
+// w normal to the walls. At inclination 0 (a vertical fracture) v = global y and w = global
+// z; inclination_deg = phi tilts the plane about the x axis, from the vertical:
+//   v = (y - o.y) cos phi - (z - o.z) sin phi,   w = (y - o.y) sin phi + (z - o.z) cos phi.
+// Wall 1 ("floor" when tilted) fills  back_1 <= w < h_1(u, v), wall 2 fills
+// aperture + h_2(u, v) <= w < back_2, with flat backs (backing = "flat": back_1 =
+// -(delta_1 + thickness), back_2 = aperture + delta_2 + thickness) or backs that follow the
+// surface at depth `thickness` (backing = "follow"),
+// for 0 <= u < width, 0 <= v < length. h = 0 on a flat wall, a self-affine field otherwise
+// (max |h| = delta); walls = "mated": h_2 = h_1 (the facing wall is the first one shifted by
+// the aperture, uniform gap, Fig. 5.1); "independent": h_2 from its own seed.
+struct FractureSpec {
+  Vec3 origin;                   // m, local (0, 0, 0): lower corner of the aperture
+  double width = 0.0;            // m, along x
+  double length = 0.0;           // m, along v
+  double aperture = 0.0;         // b, m, between the nominal wall planes
+  double thickness = 0.0;        // m, solid depth of each wall below its lowest point / surface
+  std::string backing = "flat";  // flat | follow (see above)
+  double inclination_deg = 0.0;  // phi from the vertical, degrees, -90..90
+  std::string walls = "mated";   // mated | independent
+  std::string roughness = "flat";         // wall 1 (and 2 when mated): flat | self-affine
+  std::string facing_roughness = "flat";  // wall 2 when independent
+  double zeta = 0.0;             // self-affine: Hurst exponent
+  double delta = 0.0;            // self-affine: max |h|, m
+  std::uint64_t seed = 0;        // wall 1 height field
+  std::uint64_t facing_seed = 0; // wall 2 height field (independent)
+};
+
+// shape = "file": particles read from a LAMMPS data, CSV or XYZ file (io/particle_files.hpp).
+struct ParticleFileSpec {
+  std::string path;              // as written in the case file
+  std::string resolved;          // relative to the case file's directory
+  std::string format = "auto";   // auto | lammps | csv | xyz
+  // File type label -> "fluid" or a [[material]] name (empty: see docs/case-format.md).
+  std::vector<std::pair<std::string, std::string>> types;
+  bool kind_given = false;       // `kind` (and `material`) set: every particle gets them
+  bool velocity_given = false;   // `velocity` set: it replaces the file's velocities
+  Vec3 offset;                   // m, added to every position
+};
+
 struct BodySpec {
   std::string name;
   std::string kind = "fluid";   // fluid | solid
-  std::string shape = "box";    // box | sphere | surface
+  std::string shape = "box";    // box | sphere | surface | fracture | file
   std::string material;         // solid bodies: a [[material]] name
   std::uint16_t material_index = 0;
   // box: the box (m); surface: lateral extent in x and z (local frame; y unused, the solid's
@@ -52,6 +115,9 @@ struct BodySpec {
   double radius = 0.0;          // sphere radius (m)
   Vec3 velocity;                // initial velocity (m/s)
   SurfaceSpec surface;          // shape = surface
+  BodyWater water;              // porous solid bodies: initial water, constant head
+  FractureSpec fracture;        // shape = fracture
+  ParticleFileSpec file;        // shape = file
   // What to do with lattice sites an earlier body already took: "error" (default) or "skip"
   // (e.g. walls given as a box around a fluid block: the walls skip the fluid's sites).
   std::string overlap = "error";
@@ -63,6 +129,48 @@ struct DampingSpec {
   double rate = 0.0;   // 1/s; velocities multiplied by exp(-rate dt) each step
 };
 
+// A region of space (inflow/outflow, src/sim/inflow_outflow.hpp): an axis-aligned box
+// lo <= r < hi, or the half-space on one side of a plane normal to an axis.
+struct RegionSpec {
+  std::string shape = "box";   // box | plane
+  Vec3 lo, hi;                 // box corners, m
+  int axis = 1;                // plane: 0 = x, 1 = y, 2 = z
+  double position = 0.0;       // plane: coordinate of the plane on `axis`, m
+  bool below = true;           // plane: the region is r[axis] < position (else > position)
+  bool contains(Vec3 r) const {
+    if (shape == "plane") return below ? r[axis] < position : r[axis] > position;
+    return r.x >= lo.x && r.x < hi.x && r.y >= lo.y && r.y < hi.y && r.z >= lo.z && r.z < hi.z;
+  }
+};
+
+// [[inflow]]: fluid particles inserted in a box so that the inserted volume follows the
+// integral of Q(t) (the thesis's LAMMPS `fix pour`).
+struct InflowSpec {
+  std::string name;
+  Vec3 lo, hi;                 // insertion box, m
+  // Q(t) in m^3/s: piecewise linear through (t, Q) points, constant beyond the first and last
+  // (a constant Q is one point). Simulation times, s.
+  std::vector<std::pair<double, double>> schedule;
+  double start = 0.0;          // s; nothing is requested before start
+  double end = 1e300;          // s; nor after end
+  Vec3 velocity;               // initial velocity of inserted particles, m/s
+  double min_distance = 0.0;   // m; no inserted particle closer than this to any other
+  double spacing = 0.0;        // m; insertion lattice spacing
+  double jitter = 0.0;         // random offset of a site per axis, fraction of spacing
+  // Site order: "layers" fills the box layer by layer from its downstream face (random
+  // within a layer), so new particles join the stream; "random" tries all sites at random.
+  std::string fill = "layers";
+  Vec3 downstream;             // unit vector: velocity's direction, else gravity's; 0: none
+  int source_line = 0;
+};
+
+// [[outflow]]: fluid particles inside the region are removed at the end of every step.
+struct OutflowSpec {
+  std::string name;
+  RegionSpec region;
+  int source_line = 0;
+};
+
 struct CaseConfig {
   std::string file;   // path of the case file
   std::string name = "case";
@@ -71,6 +179,9 @@ struct CaseConfig {
   // [domain]
   Vec3 lo, hi;
   bool periodic[3] = {false, false, false};
+  // A fluid particle more than cut/2 outside a closed side: "stop" the run (lost particle) or
+  // "remove" it (counted as escaped).
+  std::string escape = "stop";
 
   // [particles]
   double dx = 0.0;     // lattice spacing, m
@@ -90,6 +201,10 @@ struct CaseConfig {
   bool pairwise_force = true;
   bool wall_treatment = true;
   double wall_omega = 1.0;   // spec §3: push-back distance factor
+  // false: Richards-only mode (no fluid particles; no density, momentum or motion; the
+  // time step is the Richards bound, physics/richards.hpp)
+  bool navier_stokes = true;
+  double richards_dt_safety = 0.5;  // factor on the Richards time-step bound (<= 1 monotone)
 
   // [gravity]
   Vec3 g{0, -9.81, 0};
@@ -115,6 +230,8 @@ struct CaseConfig {
   double max_compression = 3.0;  // (rho - rho0)/rho0 above which the run stops (blow-up)
 
   std::vector<BodySpec> bodies;
+  std::vector<InflowSpec> inflows;
+  std::vector<OutflowSpec> outflows;
 };
 
 }  // namespace pfsph

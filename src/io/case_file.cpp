@@ -255,7 +255,8 @@ void apply_override(toml::table& root, const string& file, const string& text) {
 
   toml::table* t = &root;
   std::size_t i = 0;
-  if (parts[0] == "body" || parts[0] == "material") {
+  if (parts[0] == "body" || parts[0] == "material" || parts[0] == "inflow" ||
+      parts[0] == "outflow") {
     // Array entries are addressed by their name: body.<name>.<key>.
     if (parts.size() < 3) fail(fmt::format("expected {}.<name>.<key>=value", parts[0]));
     std::vector<string> names;
@@ -303,7 +304,7 @@ toml::table parse_file(const string& path) {
 
 // ---------------------------------------------------------------- sections
 
-const std::vector<string> kDomainKeys = {"lo", "hi", "periodic"};
+const std::vector<string> kDomainKeys = {"lo", "hi", "periodic", "escape"};
 
 void read_domain(const Table& top, CaseConfig& c) {
   Table t = top.sub("domain", kDomainKeys);
@@ -315,6 +316,7 @@ void read_domain(const Table& top, CaseConfig& c) {
                                "[{}, {}, {}]",
                                c.hi.x, c.hi.y, c.hi.z, c.lo.x, c.lo.y, c.lo.z));
   t.bool3("periodic", c.periodic);
+  c.escape = t.text("escape", "stop", {"stop", "remove"});
 }
 
 void check_periodic_lattice(const Table& top, const CaseConfig& c) {
@@ -350,7 +352,8 @@ void read_particles(const Table& top, CaseConfig& c) {
 
 void read_fluid(const Table& top, CaseConfig& c) {
   Table t = top.sub("fluid", {"c", "gamma", "mu", "s_ff"});
-  c.c = t.number("c", std::nullopt, Sign::positive, "speed of sound, m/s");
+  c.c = t.number("c", c.navier_stokes ? std::nullopt : std::optional<double>(1.0), Sign::positive,
+                 "speed of sound, m/s");
   c.gamma = t.number("gamma", 7.0, Sign::positive, "EOS exponent");
   c.mu = t.number("mu", 1.296e-3, Sign::non_negative, "dynamic viscosity, Pa s");
   c.s_ff = t.number("s_ff", 0.0, Sign::non_negative, "fluid-fluid pairwise-force strength, N");
@@ -388,22 +391,96 @@ string read_name(Table& t, const char* array, std::vector<string>& seen) {
   return name;
 }
 
+// The Richards parameters of a porous [[material]] (spec §4, physics/richards.hpp).
+void read_porous_material(const Table& t, SolidMaterial& m) {
+  m.theta_s = t.number("theta_s", std::nullopt, Sign::positive, "saturated water content (porosity), 0..1");
+  if (m.theta_s > 1) t.expected("theta_s", "a number in (0, 1] (saturated water content, porosity)");
+  m.theta_r = t.number("theta_r", 0.0, Sign::non_negative, "residual water content, 0 <= theta_r < theta_s");
+  if (m.theta_r >= m.theta_s)
+    t.fail("theta_r", fmt::format("expected theta_r < theta_s = {}, got {}", m.theta_s, m.theta_r));
+  const toml::node* k = t.get("K_s");
+  if (k && k->is_array()) {
+    const Vec3 v = t.vec3("K_s", std::nullopt, "diagonal saturated conductivity Kx, Ky, Kz, m/s");
+    for (int a = 0; a < 3; ++a) m.K_s[a] = v[a];
+    const double lo = std::min({v.x, v.y, v.z}), sum = v.x + v.y + v.z;
+    if (!(lo > 0))
+      t.expected("K_s", "a positive number or an array of 3 positive numbers (saturated conductivity, m/s)");
+    // The pair projection needs K'a = (5 Ka - sum K)/2 > 0 (physics/richards.hpp).
+    if (!(5 * lo > sum))
+      t.fail("K_s", fmt::format("anisotropy too strong for the SPH pair operator: it needs 5 min(K) > "
+                                "Kx + Ky + Kz, got [{}, {}, {}]",
+                                v.x, v.y, v.z));
+  } else {
+    const double v = t.number("K_s", std::nullopt, Sign::positive,
+                              "saturated conductivity, m/s; or [Kx, Ky, Kz]");
+    m.K_s[0] = m.K_s[1] = m.K_s[2] = v;
+  }
+  m.S_s = t.number("S_s", std::nullopt, Sign::positive,
+                   "specific storage, 1/Pa; must be positive: a saturated particle needs a capacity");
+  m.vg_alpha = t.number("vg_alpha", std::nullopt, Sign::positive, "van Genuchten alpha, 1/m");
+  m.vg_n = t.number("vg_n", std::nullopt, Sign::positive, "van Genuchten n > 1");
+  if (!(m.vg_n > 1)) t.expected("vg_n", "a number > 1 (van Genuchten n; m = 1 - 1/n)");
+}
+
+// Initial water and constant head of a solid body (keys theta, psi, psi_gradient,
+// psi_origin, fixed_head); only porous materials take them.
+void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
+  const std::vector<string> keys = {"theta", "psi", "psi_gradient", "psi_origin", "fixed_head"};
+  if (!m.porous) {
+    for (const auto& k : keys)
+      if (t.get(k))
+        t.fail(k, fmt::format("only used with a porous material (material \"{}\" is impermeable)", m.name));
+    return;
+  }
+  const bool has_theta = t.get("theta") != nullptr;
+  if (has_theta) {
+    for (const char* k : {"psi", "psi_gradient", "psi_origin"})
+      if (t.get(k)) t.fail(k, "give either theta or psi (with psi_gradient, psi_origin), not both");
+    w.theta_given = true;
+    w.theta = t.number("theta", std::nullopt, Sign::positive, "initial water content");
+    if (!(w.theta > m.theta_r && w.theta <= m.theta_s))
+      t.fail("theta", fmt::format("expected theta_r < theta <= theta_s ({} < theta <= {}), got {}",
+                                  m.theta_r, m.theta_s, w.theta));
+  } else {
+    if (!t.get("psi"))
+      t.expected("psi", "a number (initial pressure head, m) or a theta key: a porous body needs its initial water");
+    w.psi = t.number("psi", std::nullopt, Sign::any, "initial pressure head at psi_origin, m");
+    w.psi_gradient = t.vec3("psi_gradient", Vec3{}, "head gradient, m/m");
+    w.psi_origin = t.vec3("psi_origin", Vec3{}, "point where the head is psi, m");
+  }
+  w.fixed_head = t.boolean("fixed_head", false);
+}
+
 void read_materials(const Table& top, CaseConfig& c) {
   std::vector<string> seen;
-  for_each_entry(top, c.file, "material", {"name", "s_sf"}, [&](Table t) {
+  const std::vector<string> porous_keys = {"theta_s", "theta_r", "K_s", "S_s", "vg_alpha", "vg_n"};
+  std::vector<string> keys = {"name", "s_sf", "porous"};
+  keys.insert(keys.end(), porous_keys.begin(), porous_keys.end());
+  for_each_entry(top, c.file, "material", keys, [&](Table t) {
     SolidMaterial m;
     m.name = read_name(t, "material", seen);
     m.s_sf = t.number("s_sf", 0.0, Sign::non_negative, "solid-fluid pairwise-force strength, N");
+    m.porous = t.boolean("porous", false);
+    if (!m.porous) {
+      for (const auto& k : porous_keys)
+        if (t.get(k)) t.fail(k, "only used with porous = true (this material is impermeable)");
+    } else {
+      read_porous_material(t, m);
+    }
     c.materials.push_back(m);
   });
   if (c.materials.size() > 65535) top.fail("material", "at most 65535 materials");
 }
 
 void read_physics(const Table& top, CaseConfig& c) {
-  Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega"});
+  Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega", "navier_stokes",
+                                "richards_dt_safety"});
   c.pairwise_force = t.boolean("pairwise_force", true);
   c.wall_treatment = t.boolean("wall_treatment", true);
   c.wall_omega = t.number("wall_omega", 1.0, Sign::non_negative, "push-back distance factor");
+  c.navier_stokes = t.boolean("navier_stokes", true);
+  c.richards_dt_safety = t.number("richards_dt_safety", 0.5, Sign::positive,
+                                  "factor on the Richards time-step bound; <= 1 keeps it monotone");
 }
 
 void read_time(const Table& top, CaseConfig& c) {
@@ -528,20 +605,136 @@ void check_self_affine_extent(const Table& t, const BodySpec& b, double dx) {
                              nodes[0], nodes[1]));
 }
 
+// Reads a non-negative integer seed (a required key unless `def` is given).
+std::uint64_t read_seed(const Table& t, const char* key, std::optional<std::uint64_t> def) {
+  const toml::node* n = t.get(key);
+  if (!n && def) return *def;
+  if (!n || !n->is_integer() || *n->value<std::int64_t>() < 0)
+    t.expected(key, "a non-negative integer (random seed of the height field)");
+  return static_cast<std::uint64_t>(*n->value<std::int64_t>());
+}
+
+// [body.fracture]: see FractureSpec (case_config.hpp) and docs/case-format.md.
+void read_fracture(const Table& body, FractureSpec& f, const CaseConfig& c) {
+  Table t = body.sub("fracture", {"origin", "width", "length", "aperture", "thickness", "backing",
+                                  "inclination_deg", "walls", "roughness", "facing_roughness",
+                                  "zeta", "delta", "seed", "facing_seed"});
+  f.origin = t.vec3("origin", std::nullopt, "lower corner of the aperture, m");
+  f.width = t.number("width", std::nullopt, Sign::positive, "extent along x, across the flow, m");
+  f.length = t.number("length", std::nullopt, Sign::positive, "extent along the flow, m");
+  f.aperture = t.number("aperture", std::nullopt, Sign::positive,
+                        "distance between the nominal wall planes, m");
+  // Default: the kernel support h rounded up to whole lattice layers, so that a fluid
+  // particle at the wall sees a full kernel of solid particles.
+  const double layers = std::ceil(c.h / c.dx - 1e-9);
+  f.thickness = t.number("thickness", layers * c.dx, Sign::positive,
+                         "solid depth of each wall below its lowest point (backing = \"flat\") or below its "
+                         "surface (\"follow\"), m");
+  f.backing = t.text("backing", "flat", {"flat", "follow"});
+  if (f.thickness < c.h * (1 - 1e-9))
+    t.fail("thickness", fmt::format("expected at least h = {} (a wall must be one kernel support "
+                                    "deep), got {}",
+                                    c.h, f.thickness));
+  f.inclination_deg = t.number("inclination_deg", 0.0, Sign::any, "degrees from the vertical");
+  if (std::abs(f.inclination_deg) > 90)
+    t.expected("inclination_deg", "a number from -90 to 90 (degrees from the vertical)");
+  f.walls = t.text("walls", "mated", {"mated", "independent"});
+  reject_foreign_keys(t, "walls", f.walls,
+                      {{"facing_roughness", {"independent"}}, {"facing_seed", {"independent"}}});
+  f.roughness = t.text("roughness", "flat", {"flat", "self-affine"});
+  f.facing_roughness = f.walls == "mated"
+                           ? f.roughness
+                           : t.text("facing_roughness", f.roughness, {"flat", "self-affine"});
+  const bool rough = f.roughness == "self-affine" || f.facing_roughness == "self-affine";
+  if (!rough)
+    for (const char* k : {"zeta", "delta", "seed"})
+      if (t.get(k)) t.fail(k, "only used when a wall has roughness = \"self-affine\"");
+  if (rough) {
+    f.zeta = t.number("zeta", std::nullopt, Sign::any, "Hurst exponent, 0 < zeta < 1");
+    if (!(f.zeta > 0 && f.zeta < 1))
+      t.expected("zeta", "a number with 0 < zeta < 1 (Hurst exponent)");
+    f.delta = t.number("delta", std::nullopt, Sign::positive,
+                       "largest displacement of a wall from its nominal plane, m");
+    f.seed = read_seed(t, "seed", std::nullopt);
+    if (f.walls == "independent") f.facing_seed = read_seed(t, "facing_seed", f.seed + 1);
+    // One height node per lattice spacing, periodic over the wall.
+    const double n_u = f.width / c.dx, n_v = f.length / c.dx;
+    for (const auto& [key, n] : {std::pair{"width", n_u}, std::pair{"length", n_v}})
+      if (std::abs(n - std::round(n)) > 1e-6)
+        t.fail(key, fmt::format("a rough wall has one height node per lattice spacing and is "
+                                "periodic over the fracture, so {} must be a whole number of "
+                                "particles.dx = {} (it is {:.6g} dx)",
+                                key, c.dx, n));
+    if (std::round(n_u) * std::round(n_v) > double(1 << 27))
+      t.fail("width", fmt::format("a rough wall of {} x {} height nodes is too large (at most "
+                                  "2^27 nodes)",
+                                  std::round(n_u), std::round(n_v)));
+  }
+  // Across a periodic x boundary the walls must continue into their own images.
+  if (c.periodic[0] && std::abs(f.width - (c.hi.x - c.lo.x)) > 1e-6 * c.dx)
+    t.fail("width", fmt::format("the domain is periodic along x (the fracture's width), so the "
+                                "fracture must span it: width = hi.x - lo.x = {}, got {}",
+                                c.hi.x - c.lo.x, f.width));
+}
+
+// A `types` table of a file body: label -> "fluid" or a [[material]] name.
+void read_types(const Table& t, const CaseConfig& c, ParticleFileSpec& f) {
+  const toml::node* n = t.get("types");
+  if (!n) return;
+  const toml::table* tt = n->as_table();
+  if (!tt || tt->empty())
+    t.expected("types", "a table of file type -> \"fluid\" or a [[material]] name, e.g. "
+                        "{ 1 = \"fluid\", 2 = \"rock\" }");
+  std::vector<string> names = {"fluid"};
+  for (const auto& m : c.materials) names.push_back(m.name);
+  for (auto&& [k, v] : *tt) {
+    const string key = fmt::format("types.{}", k.str());
+    if (!v.is_string())
+      t.fail(key, fmt::format("expected \"fluid\" or a [[material]] name, got {}", shown(v)));
+    const string what = *v.value<string>();
+    if (std::find(names.begin(), names.end(), what) == names.end())
+      t.fail(key, fmt::format("expected \"fluid\" or a [[material]] name ({}), got \"{}\"{}",
+                              join_quoted(names), what, suggestion(what, names, "")));
+    f.types.emplace_back(string(k.str()), what);
+  }
+}
+
+void read_file_body(const Table& t, const CaseConfig& c, BodySpec& b) {
+  ParticleFileSpec& f = b.file;
+  f.path = t.text("file", std::nullopt);
+  const std::filesystem::path p(f.path);
+  f.resolved = p.is_absolute() ? f.path : (std::filesystem::path(c.file).parent_path() / p).string();
+  f.format = t.text("format", "auto", {"auto", "lammps", "csv", "xyz"});
+  f.offset = t.vec3("offset", Vec3{}, "shift added to every position, m");
+  f.kind_given = t.get("kind") != nullptr;
+  f.velocity_given = t.get("velocity") != nullptr;
+  read_types(t, c, f);
+  if (f.kind_given && !f.types.empty())
+    t.fail("types", "give either kind (and material) for every particle, or types for a "
+                    "per-type mapping, not both");
+}
+
 void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   BodySpec b;
   b.source_line = t.line();
   b.name = read_name(t, "body", seen);
   b.kind = t.text("kind", "fluid", {"fluid", "solid"});
-  b.shape = t.text("shape", "box", {"box", "sphere", "surface"});
+  b.shape = t.text("shape", "box", {"box", "sphere", "surface", "fracture", "file"});
   b.overlap = t.text("overlap", "error", {"error", "skip"});
   reject_foreign_keys(t, "shape", b.shape,
                       {{"lo", {"box", "surface"}},
                        {"hi", {"box", "surface"}},
                        {"center", {"sphere"}},
                        {"radius", {"sphere"}},
-                       {"surface", {"surface"}}});
+                       {"surface", {"surface"}},
+                       {"fracture", {"fracture"}},
+                       {"file", {"file"}},
+                       {"format", {"file"}},
+                       {"types", {"file"}},
+                       {"offset", {"file"}}});
   reject_foreign_keys(t, "kind", b.kind, {{"material", {"solid"}}, {"velocity", {"fluid"}}});
+  if (b.shape == "fracture" && b.kind != "solid")
+    t.fail("kind", "a fracture's walls are solid: set kind = \"solid\" and a material");
 
   if (b.kind == "solid") {
     b.material = t.text("material", std::nullopt);
@@ -555,6 +748,7 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
                                                    : suggestion(b.material, names, "")));
     }
     b.material_index = static_cast<std::uint16_t>(it - c.materials.begin());
+    read_body_water(t, *it, b.water);
   } else {
     b.velocity = t.vec3("velocity", Vec3{}, "initial velocity, m/s");
   }
@@ -562,6 +756,12 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   if (b.shape == "sphere") {
     b.center = t.vec3("center", std::nullopt, "sphere centre, m");
     b.radius = t.number("radius", std::nullopt, Sign::positive, "sphere radius, m");
+  } else if (b.shape == "fracture") {
+    read_fracture(t, b.fracture, c);
+  } else if (b.shape == "file") {
+    read_file_body(t, c, b);
+    c.bodies.push_back(std::move(b));  // its extent is checked particle by particle
+    return;
   } else {
     b.lo = t.vec3("lo", c.lo, "lower corner, m; default: the domain's");
     b.hi = t.vec3("hi", c.hi, "upper corner, m; default: the domain's");
@@ -586,6 +786,132 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
           c.file, b.source_line, b.name, bb.lo[a], bb.hi[a], "xyz"[a], c.lo[a], c.hi[a]));
   }
   c.bodies.push_back(std::move(b));
+}
+
+// ---------------------------------------------------------------- inflow and outflow
+
+// Lattice sites of an inflow box along one axis: lo + (i + 1/2) spacing below hi.
+int inflow_sites_along(double lo, double hi, double spacing) {
+  return std::max(0, int(std::ceil((hi - lo) / spacing - 0.5 - 1e-9)));
+}
+
+std::vector<std::pair<double, double>> read_schedule(const Table& t) {
+  const char* phrase = "an array of [t, Q] pairs (s, m^3/s) with t increasing and Q >= 0";
+  const toml::node* n = t.get("schedule");
+  const toml::array* a = n ? n->as_array() : nullptr;
+  if (!a || a->empty()) t.expected("schedule", phrase);
+  std::vector<std::pair<double, double>> s;
+  for (const auto& el : *a) {
+    const toml::array* pt = el.as_array();
+    if (!pt || pt->size() != 2 || !(*pt)[0].is_number() || !(*pt)[1].is_number())
+      t.expected("schedule", phrase);
+    const double tt = *(*pt)[0].value<double>(), q = *(*pt)[1].value<double>();
+    if (!std::isfinite(tt) || !std::isfinite(q)) t.expected("schedule", phrase);
+    if (q < 0)
+      t.fail("schedule", fmt::format("Q = {} m^3/s at t = {} s is negative (an inflow only adds "
+                                     "water; use an [[outflow]] to remove it)",
+                                     q, tt));
+    if (!s.empty() && !(tt > s.back().first))
+      t.fail("schedule", fmt::format("times must increase: t = {} s follows t = {} s", tt,
+                                     s.back().first));
+    s.emplace_back(tt, q);
+  }
+  return s;
+}
+
+void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
+  InflowSpec f;
+  f.source_line = t.line();
+  f.name = read_name(t, "inflow", seen);
+  f.lo = t.vec3("lo", std::nullopt, "lower corner of the insertion box, m");
+  f.hi = t.vec3("hi", std::nullopt, "upper corner of the insertion box, m");
+  for (int a = 0; a < 3; ++a)
+    if (!(f.hi[a] > f.lo[a]))
+      t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with "
+                               "lo = [{}, {}, {}]",
+                               f.hi.x, f.hi.y, f.hi.z, f.lo.x, f.lo.y, f.lo.z));
+  const double eps = 1e-6 * c.dx;
+  for (int a = 0; a < 3; ++a)
+    if (f.lo[a] < c.lo[a] - eps || f.hi[a] > c.hi[a] + eps)
+      t.fail("hi", fmt::format("the insertion box extends from {} to {} along {}, outside the "
+                               "domain [{}, {}]",
+                               f.lo[a], f.hi[a], "xyz"[a], c.lo[a], c.hi[a]));
+  const bool has_q = t.get("Q") != nullptr, has_schedule = t.get("schedule") != nullptr;
+  if (has_q && has_schedule) t.fail("schedule", "give either Q or schedule, not both");
+  if (!has_q && !has_schedule)
+    t.expected("Q", "a non-negative number (volumetric rate, m^3/s), or a schedule instead");
+  if (has_q)
+    f.schedule = {{0.0, t.number("Q", std::nullopt, Sign::non_negative,
+                                 "volumetric rate, m^3/s")}};
+  else
+    f.schedule = read_schedule(t);
+  f.start = t.number("start", 0.0, Sign::non_negative, "time the inflow starts, s");
+  f.end = t.number("end", 1e300, Sign::positive, "time the inflow ends, s");
+  if (!(f.end > f.start))
+    t.fail("end", fmt::format("expected end > start = {} s, got {} s", f.start, f.end));
+  f.velocity = t.vec3("velocity", Vec3{}, "initial velocity of inserted particles, m/s");
+  f.spacing = t.number("spacing", c.dx, Sign::positive, "insertion lattice spacing, m");
+  f.min_distance = t.number("min_distance", 0.9 * c.dx, Sign::positive,
+                            "smallest distance of an inserted particle to any other, m");
+  if (f.min_distance > c.h)
+    t.fail("min_distance", fmt::format("expected at most the kernel radius h = {} m (the free-site "
+                                       "search sees periodic images only that far), got {} m",
+                                       c.h, f.min_distance));
+  f.jitter = t.number("jitter", 0.02, Sign::non_negative,
+                      "random site offset per axis, fraction of spacing");
+  if (f.jitter >= 0.5)
+    t.fail("jitter", fmt::format("expected 0 <= jitter < 0.5 (fraction of spacing), got {}",
+                                 f.jitter));
+  f.fill = t.text("fill", "layers", {"layers", "random"});
+  if (f.fill == "layers") {
+    const Vec3 dir = norm(f.velocity) > 0 ? f.velocity : c.g;
+    if (norm(dir) > 0) f.downstream = (1.0 / norm(dir)) * dir;
+  }
+  for (int a = 0; a < 3; ++a)
+    if (inflow_sites_along(f.lo[a], f.hi[a], f.spacing) == 0)
+      t.fail("hi", fmt::format("the insertion box is {} m thick along {}, too thin for one site "
+                               "of spacing {} m (sites at lo + (i + 1/2) spacing)",
+                               f.hi[a] - f.lo[a], "xyz"[a], f.spacing));
+  c.inflows.push_back(std::move(f));
+}
+
+void read_outflow(Table t, CaseConfig& c, std::vector<string>& seen) {
+  OutflowSpec o;
+  o.source_line = t.line();
+  o.name = read_name(t, "outflow", seen);
+  RegionSpec& r = o.region;
+  r.shape = t.text("shape", "box", {"box", "plane"});
+  reject_foreign_keys(t, "shape", r.shape,
+                      {{"lo", {"box"}}, {"hi", {"box"}}, {"axis", {"plane"}},
+                       {"position", {"plane"}}, {"side", {"plane"}}});
+  if (r.shape == "box") {
+    r.lo = t.vec3("lo", std::nullopt, "lower corner of the removal box, m");
+    r.hi = t.vec3("hi", std::nullopt, "upper corner of the removal box, m");
+    for (int a = 0; a < 3; ++a)
+      if (!(r.hi[a] > r.lo[a]))
+        t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with "
+                                 "lo = [{}, {}, {}]",
+                                 r.hi.x, r.hi.y, r.hi.z, r.lo.x, r.lo.y, r.lo.z));
+  } else {
+    const string axis = t.text("axis", std::nullopt, {"x", "y", "z"});
+    r.axis = axis[0] - 'x';
+    r.position = t.number("position", std::nullopt, Sign::any, "coordinate of the plane, m");
+    r.below = t.text("side", std::nullopt, {"below", "above"}) == "below";
+  }
+  // A sink that swallows a source's particles as they appear is a mistake.
+  for (const auto& f : c.inflows) {
+    bool overlaps = true;
+    for (int a = 0; a < 3; ++a) {
+      if (r.shape == "box") overlaps = overlaps && r.lo[a] < f.hi[a] && f.lo[a] < r.hi[a];
+      else if (a == r.axis) overlaps = r.below ? f.lo[a] < r.position : f.hi[a] > r.position;
+    }
+    if (overlaps)
+      t.fail(r.shape == "box" ? "lo" : "position",
+             fmt::format("the outflow region overlaps the insertion box of [[inflow]] '{}' "
+                         "(line {}): its particles would be removed as they appear",
+                         f.name, f.source_line));
+  }
+  c.outflows.push_back(std::move(o));
 }
 
 }  // namespace
@@ -621,10 +947,35 @@ double surface_highest(const SurfaceSpec& s) {
   return s.base;
 }
 
+FractureFrame::FractureFrame(const FractureSpec& f)
+    : origin(f.origin),
+      cos_a(std::cos(f.inclination_deg * M_PI / 180)),
+      sin_a(std::sin(f.inclination_deg * M_PI / 180)) {}
+
+double fracture_wall_delta(const FractureSpec& f, int wall) {
+  const string& r = wall == 1 ? f.roughness : f.facing_roughness;
+  return r == "self-affine" ? std::abs(f.delta) : 0.0;
+}
+
 Box3 body_bounds(const BodySpec& b) {
   if (b.shape == "sphere") {
     const Vec3 r{b.radius, b.radius, b.radius};
     return {b.center - r, b.center + r};
+  }
+  if (b.shape == "file")  // not known before the file is read
+    return {{-1e300, -1e300, -1e300}, {1e300, 1e300, 1e300}};
+  if (b.shape == "fracture") {
+    const FractureSpec& fs = b.fracture;
+    const FractureFrame f(fs);
+    const double w_lo = -(fracture_wall_delta(fs, 1) + fs.thickness);
+    const double w_hi = fs.aperture + fracture_wall_delta(fs, 2) + fs.thickness;
+    Box3 box{{fs.origin.x, 1e300, 1e300}, {fs.origin.x + fs.width, -1e300, -1e300}};
+    for (int corner = 0; corner < 4; ++corner) {
+      const Vec3 g = f.to_global({0, corner & 1 ? fs.length : 0, corner & 2 ? w_hi : w_lo});
+      box.lo.y = std::min(box.lo.y, g.y), box.hi.y = std::max(box.hi.y, g.y);
+      box.lo.z = std::min(box.lo.z, g.z), box.hi.z = std::max(box.hi.z, g.z);
+    }
+    return box;
   }
   if (b.shape != "surface") return {b.lo, b.hi};
   const SurfaceFrame f(b);
@@ -648,7 +999,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   c.file = path;
   const Table top(c.file, &root, "", 0,
                   {"case", "domain", "particles", "fluid", "material", "physics", "gravity",
-                   "time", "run", "output", "stop", "body"});
+                   "time", "run", "output", "stop", "body", "inflow", "outflow"});
   top.check_keys();
   {
     Table t = top.sub("case", {"name", "description"});
@@ -658,9 +1009,9 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   read_domain(top, c);
   read_particles(top, c);
   check_periodic_lattice(top, c);
+  read_physics(top, c);  // first: navier_stokes = false makes fluid.c optional
   read_fluid(top, c);
   read_materials(top, c);
-  read_physics(top, c);
   {
     Table t = top.sub("gravity", {"g"});
     c.g = t.vec3("g", Vec3{0, -9.81, 0}, "gravitational acceleration, m/s^2");
@@ -676,10 +1027,30 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   std::vector<string> seen;
   for_each_entry(top, c.file, "body",
                  {"name", "kind", "shape", "material", "overlap", "lo", "hi", "center", "radius",
-                  "velocity", "surface"},
+                  "velocity", "surface", "fracture", "file", "format", "types", "offset",
+                  "theta", "psi", "psi_gradient", "psi_origin", "fixed_head"},
                  [&](Table t) { read_body(std::move(t), c, seen); });
   if (c.bodies.empty())
     throw CaseError(fmt::format("{}: no [[body]] section: nothing to simulate", path));
+  if (!c.navier_stokes) {  // Richards-only mode: a porous matrix and nothing that moves
+    for (const auto& b : c.bodies)
+      if (b.kind == "fluid")
+        throw CaseError(fmt::format("{}:{}: body '{}': a fluid body needs the Navier-Stokes part, "
+                                    "but physics.navier_stokes = false (Richards-only mode)",
+                                    path, b.source_line, b.name));
+    if (std::none_of(c.materials.begin(), c.materials.end(), [](const SolidMaterial& m) { return m.porous; }))
+      throw CaseError(fmt::format("{}: physics.navier_stokes = false (Richards-only mode) needs a "
+                                  "porous [[material]]",
+                                  path));
+  }
+  std::vector<string> inflow_names, outflow_names;
+  for_each_entry(top, c.file, "inflow",
+                 {"name", "lo", "hi", "Q", "schedule", "start", "end", "velocity", "min_distance",
+                  "spacing", "jitter", "fill"},
+                 [&](Table t) { read_inflow(std::move(t), c, inflow_names); });
+  for_each_entry(top, c.file, "outflow",
+                 {"name", "shape", "lo", "hi", "axis", "position", "side"},
+                 [&](Table t) { read_outflow(std::move(t), c, outflow_names); });
   return c;
 }
 
@@ -690,14 +1061,24 @@ nlohmann::json case_to_json(const CaseConfig& c) {
   j["case"] = {{"file", c.file}, {"name", c.name}, {"description", c.description}};
   j["domain"] = {{"lo", v3(c.lo)},
                  {"hi", v3(c.hi)},
-                 {"periodic", json::array({c.periodic[0], c.periodic[1], c.periodic[2]})}};
+                 {"periodic", json::array({c.periodic[0], c.periodic[1], c.periodic[2]})},
+                 {"escape", c.escape}};
   j["particles"] = {{"dx", c.dx}, {"h", c.h}, {"rho0", c.rho0}};
   j["fluid"] = {{"c", c.c}, {"gamma", c.gamma}, {"mu", c.mu}, {"s_ff", c.s_ff}};
   j["material"] = json::array();
-  for (const auto& m : c.materials) j["material"].push_back({{"name", m.name}, {"s_sf", m.s_sf}});
+  for (const auto& m : c.materials) {
+    json jm = {{"name", m.name}, {"s_sf", m.s_sf}, {"porous", m.porous}};
+    if (m.porous)
+      jm.update({{"theta_s", m.theta_s}, {"theta_r", m.theta_r},
+                 {"K_s", json::array({m.K_s[0], m.K_s[1], m.K_s[2]})}, {"S_s", m.S_s},
+                 {"vg_alpha", m.vg_alpha}, {"vg_n", m.vg_n}});
+    j["material"].push_back(jm);
+  }
   j["physics"] = {{"pairwise_force", c.pairwise_force},
                   {"wall_treatment", c.wall_treatment},
-                  {"wall_omega", c.wall_omega}};
+                  {"wall_omega", c.wall_omega},
+                  {"navier_stokes", c.navier_stokes},
+                  {"richards_dt_safety", c.richards_dt_safety}};
   j["gravity"] = {{"g", v3(c.g)}};
   j["time"] = {{"end", c.t_end},
                {"max_steps", c.max_steps},
@@ -718,12 +1099,44 @@ nlohmann::json case_to_json(const CaseConfig& c) {
     if (b.kind == "solid") {
       jb["material"] = b.material;
       jb["material_index"] = b.material_index;
+      if (c.materials[b.material_index].porous) {
+        const BodyWater& w = b.water;
+        if (w.theta_given) jb["theta"] = w.theta;
+        else jb.update({{"psi", w.psi}, {"psi_gradient", v3(w.psi_gradient)}, {"psi_origin", v3(w.psi_origin)}});
+        jb["fixed_head"] = w.fixed_head;
+      }
     } else {
       jb["velocity"] = v3(b.velocity);
     }
     if (b.shape == "sphere") {
       jb["center"] = v3(b.center);
       jb["radius"] = b.radius;
+    } else if (b.shape == "fracture") {
+      const FractureSpec& f = b.fracture;
+      json jf = {{"origin", v3(f.origin)},
+                 {"width", f.width},
+                 {"length", f.length},
+                 {"aperture", f.aperture},
+                 {"thickness", f.thickness},
+                 {"backing", f.backing},
+                 {"inclination_deg", f.inclination_deg},
+                 {"walls", f.walls},
+                 {"roughness", f.roughness}};
+      if (f.walls == "independent") jf["facing_roughness"] = f.facing_roughness;
+      if (f.roughness == "self-affine" || f.facing_roughness == "self-affine") {
+        jf.update({{"zeta", f.zeta}, {"delta", f.delta}, {"seed", f.seed}});
+        if (f.walls == "independent") jf["facing_seed"] = f.facing_seed;
+      }
+      jb["fracture"] = jf;
+    } else if (b.shape == "file") {
+      json types = json::object();
+      for (const auto& [label, what] : b.file.types) types[label] = what;
+      jb.update({{"file", b.file.path},
+                 {"resolved", b.file.resolved},
+                 {"format", b.file.format},
+                 {"types", types},
+                 {"kind_given", b.file.kind_given},
+                 {"offset", v3(b.file.offset)}});
     } else {
       jb["lo"] = v3(b.lo);
       jb["hi"] = v3(b.hi);
@@ -742,6 +1155,38 @@ nlohmann::json case_to_json(const CaseConfig& c) {
       jb["surface"] = js;
     }
     j["body"].push_back(jb);
+  }
+  j["inflow"] = json::array();
+  for (const auto& f : c.inflows) {
+    json sched = json::array();
+    for (const auto& [t, q] : f.schedule) sched.push_back(json::array({t, q}));
+    j["inflow"].push_back({{"name", f.name},
+                           {"lo", v3(f.lo)},
+                           {"hi", v3(f.hi)},
+                           {"schedule", sched},
+                           {"start", f.start},
+                           {"end", f.end},
+                           {"velocity", v3(f.velocity)},
+                           {"min_distance", f.min_distance},
+                           {"spacing", f.spacing},
+                           {"jitter", f.jitter},
+                           {"fill", f.fill},
+                           {"downstream", v3(f.downstream)},
+                           {"source_line", f.source_line}});
+  }
+  j["outflow"] = json::array();
+  for (const auto& o : c.outflows) {
+    const RegionSpec& r = o.region;
+    json jo = {{"name", o.name}, {"shape", r.shape}, {"source_line", o.source_line}};
+    if (r.shape == "box") {
+      jo["lo"] = v3(r.lo);
+      jo["hi"] = v3(r.hi);
+    } else {
+      jo["axis"] = std::string(1, "xyz"[r.axis]);
+      jo["position"] = r.position;
+      jo["side"] = r.below ? "below" : "above";
+    }
+    j["outflow"].push_back(jo);
   }
   return j;
 }

@@ -43,13 +43,35 @@ struct SurfaceFrame {
   double x0, y0, cos_a, sin_a;
 };
 
+// Frame of a fracture body (FractureSpec in case_config.hpp): local (u, v, w) = (across the
+// flow, up the fracture plane, normal to the walls), origin at fracture.origin, rotated by
+// inclination_deg about the x axis. At inclination 0: u = x - o.x, v = y - o.y, w = z - o.z.
+struct FractureFrame {
+  explicit FractureFrame(const FractureSpec& f);
+  Vec3 to_local(Vec3 r) const {
+    const double dy = r.y - origin.y, dz = r.z - origin.z;
+    return {r.x - origin.x, dy * cos_a - dz * sin_a, dy * sin_a + dz * cos_a};
+  }
+  Vec3 to_global(Vec3 l) const {
+    return {origin.x + l.x, origin.y + l.y * cos_a + l.z * sin_a,
+            origin.z - l.y * sin_a + l.z * cos_a};
+  }
+  Vec3 origin;
+  double cos_a, sin_a;
+};
+
+// Largest displacement of fracture wall 1 or 2 from its nominal plane: delta when it is
+// self-affine, else 0.
+double fracture_wall_delta(const FractureSpec& f, int wall);
+
 // Lowest / highest value of the height field S (local y, m). For a self-affine surface
 // base -+ delta, known without generating it (max |h| = delta: one of the two is attained).
 double surface_lowest(const SurfaceSpec& s);
 double surface_highest(const SurfaceSpec& s);
 
 // Axis-aligned box (global frame) holding every point of the body. For a surface: the local
-// box lo.x..hi.x, (lowest - thickness)..highest, lo.z..hi.z rotated to the global frame.
+// box lo.x..hi.x, (lowest - thickness)..highest, lo.z..hi.z rotated to the global frame; for
+// a fracture its two walls' slab; for a file body everything (unknown before reading).
 Box3 body_bounds(const BodySpec& b);
 
 }  // namespace pfsph

@@ -16,7 +16,8 @@ namespace {
 static_assert(std::endian::native == std::endian::little, "checkpoint format is little-endian");
 
 constexpr char kMagic[8] = {'P', 'F', 'S', 'P', 'H', 'C', 'K', 'P'};
-constexpr std::uint32_t kVersion = 2;  // 2: + engine_state blob
+constexpr std::uint32_t kVersion = 3;  // 2: + engine_state blob; 3: + Richards arrays, state
+constexpr std::uint32_t kOldestVersion = 2;  // still loadable (Richards fields get defaults)
 constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8 + 8;
 constexpr std::size_t kBytesPerParticle = 10 * 8 + 1 + 2 + 8;  // 10 doubles, kind, material, id
 
@@ -72,9 +73,9 @@ CheckpointMeta load_file(const std::string& path, Particles& p) {
   h.get<std::uint32_t>();
   const auto payload_bytes = h.get<std::uint64_t>();
   const auto checksum = h.get<std::uint64_t>();
-  if (version != kVersion)
-    throw std::runtime_error(fmt::format("'{}': checkpoint format version {}, this build reads {}",
-                                         path, version, kVersion));
+  if (version < kOldestVersion || version > kVersion)
+    throw std::runtime_error(fmt::format("'{}': checkpoint format version {}, this build reads {} to {}",
+                                         path, version, kOldestVersion, kVersion));
   if (file.size() - kHeaderBytes != payload_bytes)
     throw std::runtime_error(fmt::format("'{}': truncated or oversized checkpoint ({} payload bytes, header says {})",
                                          path, file.size() - kHeaderBytes, payload_bytes));
@@ -94,6 +95,16 @@ CheckpointMeta load_file(const std::string& path, Particles& p) {
     r.get_n(kind, n);
     r.get_n(q.material, n);
     r.get_n(q.id, n);
+    if (version >= 3) {
+      r.get_n(q.theta, n);
+      r.get_n(q.psi, n);
+      r.get_n(q.head_fixed, n);
+    } else {  // before the Richards part: fluid Theta_f = 1, psi_f = 0; solids 0
+      q.theta.assign(n, 0.0);
+      for (std::size_t i = 0; i < n; ++i) q.theta[i] = kind[i] == 0 ? 1.0 : 0.0;
+      q.psi.assign(n, 0.0);
+      q.head_fixed.assign(n, 0);
+    }
     CheckpointMeta m;
     m.time = r.get<double>();
     m.dt = r.get<double>();
@@ -109,6 +120,12 @@ CheckpointMeta load_file(const std::string& path, Particles& p) {
     if (elen > payload.size() - r.pos) throw std::runtime_error("payload ends early");
     m.engine_state.assign(payload.substr(r.pos, elen));
     r.pos += elen;
+    if (version >= 3) {
+      const auto rlen = r.get<std::uint64_t>();
+      if (rlen > payload.size() - r.pos) throw std::runtime_error("payload ends early");
+      m.richards_state.assign(payload.substr(r.pos, rlen));
+      r.pos += rlen;
+    }
     if (r.pos != payload.size()) throw std::runtime_error("trailing bytes after the payload");
     for (auto c : kind)
       if (c > 1) throw std::runtime_error("bad particle kind " + std::to_string(c));
@@ -122,6 +139,9 @@ CheckpointMeta load_file(const std::string& path, Particles& p) {
     p.rho = std::move(q.rho);
     p.material = std::move(q.material);
     p.id = std::move(q.id);
+    p.theta = std::move(q.theta);
+    p.psi = std::move(q.psi);
+    p.head_fixed = std::move(q.head_fixed);
     for (std::size_t i = 0; i < n; ++i) p.kind[i] = static_cast<Kind>(kind[i]);
     // Derived arrays are recomputed each step; zero them so nothing stale survives.
     std::fill(p.p.begin(), p.p.end(), 0.0);
@@ -141,8 +161,9 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
   const std::size_t n = p.n_local;
   for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho})
     if (v->size() < n) throw std::runtime_error("save_checkpoint: a state array is shorter than n_local");
-  if (p.kind.size() < n || p.material.size() < n || p.id.size() < n)
-    throw std::runtime_error("save_checkpoint: kind/material/id shorter than n_local");
+  if (p.kind.size() < n || p.material.size() < n || p.id.size() < n || p.theta.size() < n ||
+      p.psi.size() < n || p.head_fixed.size() < n)
+    throw std::runtime_error("save_checkpoint: kind/material/id/theta/psi/head_fixed shorter than n_local");
 
   Writer w;
   w.buf.reserve(n * kBytesPerParticle + 256 + m.extra_json.size() + m.engine_state.size());
@@ -152,6 +173,9 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
   w.put_n(p.kind, n);  // Kind is a uint8_t enum
   w.put_n(p.material, n);
   w.put_n(p.id, n);
+  w.put_n(p.theta, n);
+  w.put_n(p.psi, n);
+  w.put_n(p.head_fixed, n);
   w.put(m.time);
   w.put(m.dt);
   w.put(m.step);
@@ -162,6 +186,8 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
   w.buf += m.extra_json;
   w.put(static_cast<std::uint64_t>(m.engine_state.size()));
   w.buf += m.engine_state;
+  w.put(static_cast<std::uint64_t>(m.richards_state.size()));
+  w.buf += m.richards_state;
 
   Writer h;
   h.buf.append(kMagic, 8);

@@ -45,13 +45,35 @@ std::size_t peak_rss_bytes() {
 
 const std::vector<std::string> kSeriesColumns = {
     "time", "step", "dt", "n_fluid", "n_solid", "kinetic_energy", "max_density_deviation",
-    "total_mass", "momentum_x", "momentum_y", "momentum_z", "max_speed", "wall_corrections"};
+    "total_mass", "momentum_x", "momentum_y", "momentum_z", "max_speed", "wall_corrections",
+    // Inflow/outflow totals since t = 0 (sources, sinks, escape = "remove"); volumes in m^3,
+    // V0 = dx^3 per particle. The outflow series is removed_volume against time.
+    "n_injected", "injected_volume", "requested_volume", "n_removed", "removed_volume", "escaped",
+    // Water balance (spec §4, Eq. 6.17), m^3: V0 sum Theta_f, V0 sum W (porous), net inflow
+    // through constant-head particles, and the relative drift of the balance.
+    "water_fluid", "water_matrix", "water_boundary_in", "water_removed", "water_drift"};
 
 std::vector<double> series_row(const Simulation& sim) {
   const Diagnostics d = sim.diagnostics();
+  const InflowOutflow& f = sim.flows();
+  const double v0 = f.particle_volume();
+  const WaterBalance w = sim.water_balance();
   return {sim.time(), double(sim.step_count()), sim.dt(), double(d.n_fluid), double(d.n_solid),
           d.kinetic_energy, d.max_density_deviation, d.total_mass, d.momentum[0], d.momentum[1],
-          d.momentum[2], d.max_speed, double(sim.wall_corrections())};
+          d.momentum[2], d.max_speed, double(sim.wall_corrections()),
+          double(f.n_injected()), double(f.n_injected()) * v0, f.requested_volume(sim.time()),
+          double(f.n_removed()), double(f.n_removed()) * v0, double(f.escaped()),
+          w.fluid, w.matrix, w.boundary_in, w.removed, w.drift()};
+}
+
+// Per-particle water fields of every snapshot (spec §4): theta (Theta_f, or the porous
+// Theta(psi) <= Theta_s), psi (m), saturation (Theta_f, or Se), storage (the state W).
+std::vector<SnapshotField> water_fields(const Simulation& sim) {
+  Simulation::WaterFields w = sim.water_fields();
+  return {{"theta", 1, std::move(w.theta)},
+          {"psi", 1, std::move(w.psi)},
+          {"saturation", 1, std::move(w.saturation)},
+          {"storage", 1, std::move(w.storage)}};
 }
 
 std::string human_seconds(double s) {
@@ -111,6 +133,7 @@ class Run {
         break;
       }
       const auto ts = Clock::now();
+      particle_steps_ += double(sim_->particles().n_local);  // (sources and sinks change it)
       sim_->step();
       step_seconds_ += seconds_since(ts);
       ++steps_timed_;
@@ -139,7 +162,8 @@ class Run {
       // Keep the last good output: no checkpoint or snapshot of the broken state joins the
       // series; the broken state goes to a separate file for inspection.
       try {
-        write_vtu(out_ + "/unstable_state.vtu", sim_->particles(), sim_->time(), sim_->step_count());
+        write_vtu(out_ + "/unstable_state.vtu", sim_->particles(), sim_->time(), sim_->step_count(),
+                  water_fields(*sim_));
       } catch (...) {
       }
       std::fprintf(stderr, "pfsph: run stopped at t = %.6g s, step %llu: %s\n", sim_->time(),
@@ -155,6 +179,13 @@ class Run {
                      sim_->time(), out_.c_str());
     }
     write_run_json(status, reason);
+    for (const auto& r : sim_->flows().source_reports(sim_->time()))
+      if (r.shortfall_steps > 0 && !opt_.quiet)
+        std::fprintf(stderr,
+                     "pfsph: warning: inflow '%s' found too few free sites on %llu steps: "
+                     "injected %.6g of %.6g m^3 requested (see run.json)\n",
+                     r.name.c_str(), (unsigned long long)r.shortfall_steps, r.injected_volume,
+                     r.requested_volume);
     if (!opt_.quiet)
       std::fprintf(stderr, "pfsph: %s: %llu steps, t = %.6g s, %.3g particle-steps/s; output in %s\n",
                    status.c_str(), (unsigned long long)sim_->step_count(), sim_->time(),
@@ -169,7 +200,7 @@ class Run {
     return false;
   }
   double particle_steps_per_s() const {
-    return step_seconds_ > 0 ? double(sim_->particles().n_local) * steps_timed_ / step_seconds_ : 0;
+    return step_seconds_ > 0 ? particle_steps_ / step_seconds_ : 0;
   }
   void write_series() {
     series_->row(series_row(*sim_));
@@ -180,17 +211,19 @@ class Run {
     // Solids do not move: with output.solids_every_snapshot = false only the first has them.
     const bool solids = cfg_.write_solids_every_snapshot || snapshot_index_ == 0;
     ++snapshot_index_;
-    write_vtu(out_ + "/" + name, sim_->particles(), sim_->time(), sim_->step_count(), {}, solids);
+    write_vtu(out_ + "/" + name, sim_->particles(), sim_->time(), sim_->step_count(),
+              water_fields(*sim_), solids);
     pvd_->add(sim_->time(), name);
     last_snapshot_step_ = sim_->step_count();
   }
   void write_checkpoint() {
     CheckpointMeta m;
     m.engine_state = sim_->engine_state();
+    m.richards_state = sim_->richards_state();
     m.time = sim_->time();
     m.dt = sim_->dt();
     m.step = sim_->step_count();
-    m.next_id = sim_->particles().n_local;
+    m.next_id = sim_->next_id();
     save_checkpoint(out_, sim_->particles(), m);
     last_checkpoint_step_ = sim_->step_count();
   }
@@ -225,9 +258,23 @@ class Run {
     j["performance"] = {{"particle_steps_per_s", particle_steps_per_s()},
                         {"particle_steps_per_s_per_thread", particle_steps_per_s() / omp_get_max_threads()},
                         {"steps", steps_timed_},
+                        {"particle_steps", particle_steps_},
                         {"step_seconds", step_seconds_},
                         {"particles", sim_->particles().n_local},
                         {"neighbour_rebuilds", sim_->rebuilds()}};
+    j["inflow"] = nlohmann::json::array();
+    for (const auto& r : sim_->flows().source_reports(sim_->time()))
+      j["inflow"].push_back({{"name", r.name},
+                             {"requested_volume", r.requested_volume},
+                             {"injected_volume", r.injected_volume},
+                             {"deficit_volume", r.requested_volume - r.injected_volume},
+                             {"n_injected", r.n_injected},
+                             {"shortfall_steps", r.shortfall_steps}});
+    j["outflow"] = nlohmann::json::array();
+    for (const auto& r : sim_->flows().sink_reports())
+      j["outflow"].push_back(
+          {{"name", r.name}, {"n_removed", r.n_removed}, {"removed_volume", r.removed_volume}});
+    j["escaped"] = sim_->flows().escaped();
     const double n = double(std::max<std::size_t>(1, sim_->particles().n_local));
     j["memory"] = {{"bytes_per_particle", double(sim_->memory_bytes()) / n},
                    {"peak_rss_bytes", peak_rss_bytes()},
@@ -246,6 +293,7 @@ class Run {
   std::uint64_t last_snapshot_step_ = ~0ull, series_last_step_ = ~0ull, last_checkpoint_step_ = ~0ull;
   double step_seconds_ = 0;
   std::uint64_t steps_timed_ = 0;
+  double particle_steps_ = 0;  // sum over the timed steps of the particles stepped
   Clock::time_point t0_ = Clock::now();
 };
 
@@ -277,6 +325,7 @@ int run_case(const RunOptions& opt) {
         for (const auto& o : opt.overrides) f << o << "\n";
       }
       auto sim = std::make_unique<Simulation>(cfg, std::move(p), m.time, m.dt, m.step, m.engine_state);
+      sim->restore_richards_state(m.richards_state);
       if (!opt.quiet)
         std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
                      (unsigned long long)m.step);
@@ -332,7 +381,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     const double total_steps = cfg.max_steps ? double(cfg.max_steps)
                                              : (cfg.t_end > 0 ? cfg.t_end / sim.dt() : 0);
     std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
-    std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, n);
+    std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
     std::printf("memory: %.0f bytes/particle, %.3g GiB in all (peak RSS so far %.3g GiB)\n",
                 double(sim.memory_bytes()) / double(std::max<std::size_t>(n, 1)),
                 double(sim.memory_bytes()) / (1 << 30), double(peak_rss_bytes()) / (1 << 30));

@@ -12,27 +12,40 @@
 
 namespace pfsph {
 
-Simulation::Simulation(const CaseConfig& cfg) : cfg_(cfg) {
+namespace {
+std::uint64_t first_free_id(const Particles& p) {
+  std::uint64_t next = 0;
+  for (std::size_t i = 0; i < p.n_local; ++i) next = std::max(next, p.id[i] + 1);
+  return next;
+}
+}  // namespace
+
+Simulation::Simulation(const CaseConfig& cfg) : cfg_(cfg), flows_(cfg) {
   build_bodies(cfg_, p_);
+  next_id_ = first_free_id(p_);
   setup_physics();
+  richards_.initialise(p_);
   rebuild_neighbours();
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     p_.vbx[i] = float(p_.vx[i]); p_.vby[i] = float(p_.vy[i]); p_.vbz[i] = float(p_.vz[i]);
   }
   PeriodicHalo::update(p_, p_.vbx); PeriodicHalo::update(p_, p_.vby); PeriodicHalo::update(p_, p_.vbz);
   compute_density(/*all_solids=*/true);
-  compute_accelerations();
+  if (cfg_.navier_stokes) compute_accelerations();
+  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()});  // for the first dt
   dt_ = next_dt();
 }
 
 Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
                        std::uint64_t step, const std::string& engine_state)
-    : cfg_(cfg), p_(std::move(restored)), time_(time), dt_(dt), step_(step) {
+    : cfg_(cfg), p_(std::move(restored)), time_(time), dt_(dt), step_(step), flows_(cfg) {
+  next_id_ = first_free_id(p_);  // (the engine state, when given, restores it exactly)
   setup_physics();
   if (engine_state.empty())
     rebuild_neighbours();
   else
     restore_engine_state(engine_state);
+  richards_.mark_fluid_near_porous(p_, grid_);  // (gives the same exchange as the last rebuild's)
   // rho and a(t) come from the checkpoint; the per-particle constants follow from them.
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     if (p_.kind[i] == Kind::solid) p_.proximity_ratio[i] = 1.0f;
@@ -54,6 +67,17 @@ struct Bytes {
     put(std::uint64_t(v.size()));
     buf.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
+  void put_str(const std::string& s) {
+    put(std::uint64_t(s.size()));
+    buf += s;
+  }
+  std::string get_str() {
+    const auto n = get<std::uint64_t>();
+    if (pos + n > buf.size()) throw std::runtime_error("checkpoint engine state ends early");
+    std::string s = buf.substr(pos, n);
+    pos += n;
+    return s;
+  }
   template <class T> T get() {
     if (pos + sizeof(T) > buf.size()) throw std::runtime_error("checkpoint engine state ends early");
     T v;
@@ -74,7 +98,7 @@ struct Bytes {
 
 std::string Simulation::engine_state() const {
   Bytes b;
-  b.put(std::uint32_t(1));  // layout version
+  b.put(std::uint32_t(2));  // layout version (2: + next id, inflow/outflow state)
   b.put_vec(grid_.local_start);
   b.put_vec(grid_.ghost_start);
   b.put_vec(p_.ghost_source);
@@ -83,12 +107,17 @@ std::string Simulation::engine_state() const {
   b.put(displacement_since_build_);
   b.put(rebuilds_);
   b.put(wall_corrections_);
+  b.put(next_id_);
+  b.put_str(flows_.state());
   return b.buf;
 }
 
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
-  if (b.get<std::uint32_t>() != 1) throw std::runtime_error("checkpoint engine state: unknown layout");
+  const auto layout = b.get<std::uint32_t>();
+  if (layout != 1 && layout != 2)
+    throw std::runtime_error(fmt::format("checkpoint engine state: layout {} unknown to this build "
+                                         "(it reads 1 and 2)", layout));
   grid_.local_start = b.get_vec<std::uint32_t>();
   grid_.ghost_start = b.get_vec<std::uint32_t>();
   const auto sources = b.get_vec<std::uint32_t>();
@@ -102,6 +131,10 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   displacement_since_build_ = b.get<double>();
   rebuilds_ = b.get<std::uint64_t>();
   wall_corrections_ = b.get<std::uint64_t>();
+  if (layout >= 2) {  // (layout 1 predates sources and sinks: their counters start at zero)
+    next_id_ = b.get<std::uint64_t>();
+    flows_.restore(b.get_str());
+  }
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
 }
@@ -124,6 +157,7 @@ void Simulation::setup_physics() {
   wall_ = WallTreatment{W, mass_, cfg_.wall_omega, cfg_.dx};
   limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
   grid_.define(domain_, cfg_.h * (1.0 + cfg_.skin));
+  richards_.setup(cfg_, mass_, p_);
 }
 
 // Per-particle constants of the pair loops (locals and ghosts), as floats for SIMD.
@@ -160,8 +194,12 @@ void Simulation::rebuild_neighbours() {
     double* r[3] = {&p_.x[i], &p_.y[i], &p_.z[i]};
     for (int a = 0; a < 3; ++a) {
       *r[a] = domain_.wrap(a, *r[a]);
+      // With escape = "remove" a (finite) escaped fluid particle is removed at the end of
+      // the step instead (apply_inflow_outflow).
+      const bool outside = *r[a] < domain_.lo[a] - margin || *r[a] > domain_.hi[a] + margin;
+      const bool removable = cfg_.escape == "remove" && p_.kind[i] == Kind::fluid;
       if (!domain_.periodic[a] && !lost_particle_ &&
-          (*r[a] < domain_.lo[a] - margin || *r[a] > domain_.hi[a] + margin || !std::isfinite(*r[a]))) {
+          ((outside && !removable) || !std::isfinite(*r[a]))) {
         lost_particle_ = true;
         lost_reason_ = fmt::format(
             "particle id {} left the domain on the {} axis at {:.6g} m (domain {:.6g} .. {:.6g} m)",
@@ -174,6 +212,7 @@ void Simulation::rebuild_neighbours() {
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   mark_active_solids();
+  richards_.mark_fluid_near_porous(p_, grid_);
   displacement_since_build_ = 0;
   ++rebuilds_;
 }
@@ -290,6 +329,11 @@ void Simulation::apply_wall_treatment() {
 
 double Simulation::next_dt() const {
   if (cfg_.dt_fixed) return *cfg_.dt_fixed;
+  if (!cfg_.navier_stokes) {  // Richards-only: its own bound, the last step ending at time.end
+    double dt = richards_.dt_bound();
+    if (cfg_.t_end > time_) dt = std::min(dt, cfg_.t_end - time_);
+    return dt < 1e299 ? dt : std::max(cfg_.t_end, 1.0);  // nothing limits it: one step
+  }
   double amax = 0, rho_min = 1e300;
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     if (p_.kind[i] != Kind::fluid) continue;
@@ -297,10 +341,22 @@ double Simulation::next_dt() const {
     rho_min = std::min(rho_min, p_.rho[i]);
   }
   if (rho_min > 1e299) rho_min = cfg_.rho0;
-  return limits_.dt(std::sqrt(amax), rho_min);
+  return std::min(limits_.dt(std::sqrt(amax), rho_min), richards_.dt_bound());
+}
+
+// Richards-only mode (physics.navier_stokes = false): nothing moves; the exchange, then the
+// explicit update with the time step of the state the rates came from.
+void Simulation::step_richards_only() {
+  if (xf_.size() != p_.size()) refresh_pair_positions();  // (after a restart)
+  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()});
+  dt_ = next_dt();
+  richards_.apply(p_, dt_);
+  time_ += dt_;
+  ++step_;
 }
 
 void Simulation::step() {
+  if (!cfg_.navier_stokes) return step_richards_only();
   const double dt = dt_;
   const std::size_t n = p_.n_local;
   const Kind* kind = p_.kind.data();
@@ -330,6 +386,12 @@ void Simulation::step() {
 
   compute_density();
   compute_accelerations();
+  // Richards stage (spec §4): exchange at the new positions (those of the pair loops, before
+  // the wall push), explicit update over dt.
+  if (richards_.active()) {
+    richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()});
+    richards_.apply(p_, dt);
+  }
 
   // (A rebuild above may have reordered the arrays: take the pointer afresh.)
   const Kind* kind_now = p_.kind.data();
@@ -346,9 +408,39 @@ void Simulation::step() {
     const double f = std::exp(-cfg_.damping.rate * dt);
     for (std::size_t i = 0; i < n; ++i) { p_.vx[i] *= f; p_.vy[i] *= f; p_.vz[i] *= f; }
   }
+  // Desaturated fluid particles (Richards stage above): refilled from the pool or removed.
+  if (richards_.active()) {
+    const std::vector<std::uint32_t> gone = richards_.redistribute(p_);
+    if (!gone.empty()) {
+      p_.remove_locals(gone);  // (drops the ghosts; their water stays in the carried pool)
+      rebuild_neighbours();
+    }
+  }
   time_ += dt;
   ++step_;
+  apply_inflow_outflow();
   dt_ = next_dt();
+}
+
+// End of a step: sinks and escape removal take fluid particles out, sources append new ones
+// (inflow_outflow.hpp); then the neighbour structure is rebuilt for the changed arrays.
+// Inserted particles start at rho0 with the source's velocity and a(t) = g (their first half
+// kick sees gravity alone; the next force pass gives them their real acceleration).
+void Simulation::apply_inflow_outflow() {
+  if (!flows_.active()) return;
+  halo_.update_positions(p_);  // images where their sources are now (the wall push moved some)
+  const InflowOutflow::Plan plan = flows_.plan(p_, domain_, time_, 0.5 * grid_.cut);
+  if (plan.empty()) return;
+  richards_.note_removed(p_, plan.removed);  // their water leaves the balance
+  p_.remove_locals(plan.removed);  // (drops the ghosts)
+  for (const auto& np : plan.inserted) {
+    const std::size_t i =
+        p_.add(Kind::fluid, np.r.x, np.r.y, np.r.z, 0, np.v.x, np.v.y, np.v.z);
+    p_.id[i] = next_id_++;
+    p_.rho[i] = cfg_.rho0;
+    p_.ax[i] = cfg_.g.x; p_.ay[i] = cfg_.g.y; p_.az[i] = cfg_.g.z;
+  }
+  rebuild_neighbours();
 }
 
 std::size_t Simulation::memory_bytes() const {
@@ -378,6 +470,7 @@ Diagnostics Simulation::diagnostics() const {
 
 Health Simulation::check_health() const {
   if (lost_particle_) return {false, "lost particle: " + lost_reason_};
+  if (std::string r = richards_.health(p_); !r.empty()) return {false, r};
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     if (p_.kind[i] != Kind::fluid) continue;
     const double s = p_.x[i] + p_.y[i] + p_.z[i] + p_.vx[i] + p_.vy[i] + p_.vz[i] + p_.rho[i];
@@ -395,6 +488,25 @@ Health Simulation::check_health() const {
                                  p_.id[i], p_.rho[i], dev, cfg_.max_compression)};
   }
   return {};
+}
+
+}  // namespace pfsph
+
+namespace pfsph {
+
+Simulation::WaterFields Simulation::water_fields() const {
+  const std::size_t n = p_.n_local;
+  WaterFields f;
+  f.theta.resize(n); f.psi.resize(n); f.saturation.resize(n); f.storage.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const RichardsMaterial* m = p_.kind[i] == Kind::solid ? richards_.material(p_.material[i]) : nullptr;
+    const double th = m ? m->vg.theta(p_.psi[i]) : p_.theta[i];
+    f.theta[i] = float(th);
+    f.psi[i] = float(p_.psi[i]);
+    f.saturation[i] = float(m ? m->vg.Se(p_.psi[i]) : p_.theta[i]);
+    f.storage[i] = float(p_.theta[i]);
+  }
+  return f;
 }
 
 }  // namespace pfsph

@@ -15,6 +15,8 @@
 #include "physics/momentum.hpp"
 #include "physics/timestep.hpp"
 #include "physics/wall_treatment.hpp"
+#include "sim/inflow_outflow.hpp"
+#include "sim/richards_coupling.hpp"
 
 namespace pfsph {
 
@@ -56,7 +58,22 @@ class Simulation {
   std::uint64_t step_count() const { return step_; }
   std::uint64_t rebuilds() const { return rebuilds_; }
   std::uint64_t wall_corrections() const { return wall_corrections_; }
+  // Sources, sinks and escape removal: counters and reports (inflow_outflow.hpp).
+  const InflowOutflow& flows() const { return flows_; }
+  std::uint64_t next_id() const { return next_id_; }  // id of the next inserted particle
   double particle_mass() const { return mass_; }
+  // Richards part (spec §4): the water balance now, the accumulators a restart needs
+  // (checkpoint richards_state), and per-particle output (theta = Theta_f or the van
+  // Genuchten Theta(psi), psi, saturation = Theta_f or Se, storage = the state W).
+  WaterBalance water_balance() const {
+    WaterBalance b = richards_.balance(p_);
+    b.injected = double(flows_.n_injected()) * richards_.volume();
+    return b;
+  }
+  std::string richards_state() const { return richards_.state(); }
+  void restore_richards_state(const std::string& bytes) { richards_.restore_state(bytes); }
+  struct WaterFields { std::vector<float> theta, psi, saturation, storage; };
+  WaterFields water_fields() const;
   // Bytes held by this system (particles, neighbour structure, per-step arrays).
   std::size_t memory_bytes() const;
   const CellGrid& grid() const { return grid_; }
@@ -74,6 +91,8 @@ class Simulation {
   void compute_density(bool all_solids = false);
   void compute_accelerations();
   void apply_wall_treatment();
+  void apply_inflow_outflow();
+  void step_richards_only();
   double next_dt() const;
 
   CaseConfig cfg_;
@@ -98,6 +117,9 @@ class Simulation {
   std::uint64_t step_ = 0;
   double displacement_since_build_ = 0;  // upper bound of any particle's displacement, m
   std::uint64_t rebuilds_ = 0, wall_corrections_ = 0;
+  InflowOutflow flows_;
+  RichardsCoupling richards_;
+  std::uint64_t next_id_ = 0;
   bool lost_particle_ = false;
   std::string lost_reason_;
 };

@@ -1,0 +1,281 @@
+#include "analysis/front_tracking.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <stdexcept>
+
+#include "analysis/clusters.hpp"
+
+namespace pfsph {
+
+namespace {
+
+constexpr double nan = FrontOptions::nan;
+
+// First time the series z(t) reaches `target`, linearly interpolated between the frames around
+// the crossing; NaN when it never does. Dry entries (NaN) count as z = 0 (front at the inlet).
+double arrival_time(const std::vector<double>& t, const std::vector<double>& z, double target,
+                    bool* at_first = nullptr) {
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const double zk = std::isnan(z[k]) ? 0.0 : z[k];
+    if (zk < target) continue;
+    if (k == 0) {
+      if (at_first) *at_first = true;
+      return t[0];
+    }
+    const double zp = std::isnan(z[k - 1]) ? 0.0 : z[k - 1];
+    return t[k - 1] + (target - zp) / (zk - zp) * (t[k] - t[k - 1]);
+  }
+  return nan;
+}
+
+double mean_of(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return s / double(v.size());
+}
+
+double population_sd(const std::vector<double>& v, double mean) {
+  double s = 0;
+  for (double x : v) s += (x - mean) * (x - mean);
+  return std::sqrt(s / double(v.size()));
+}
+
+}  // namespace
+
+AxisDirection parse_axis_direction(const std::string& text) {
+  std::string t = text;
+  AxisDirection a;
+  a.sign = 1;
+  if (!t.empty() && (t[0] == '-' || t[0] == '+')) {
+    a.sign = t[0] == '-' ? -1 : 1;
+    t = t.substr(1);
+  }
+  if (t == "x" || t == "y" || t == "z") {
+    a.axis = t[0] - 'x';
+    return a;
+  }
+  throw std::invalid_argument(
+      fmt::format("axis '{}': expected x, y or z with an optional sign (e.g. -y)", text));
+}
+
+int parse_axis(const std::string& text) {
+  if (text == "x" || text == "y" || text == "z") return text[0] - 'x';
+  throw std::invalid_argument(fmt::format("axis '{}': expected x, y or z", text));
+}
+
+double least_squares_slope(const std::vector<double>& x, const std::vector<double>& y) {
+  if (x.size() != y.size() || x.size() < 2)
+    throw std::invalid_argument("least_squares_slope: need at least two (x, y) points");
+  const double mx = mean_of(x), my = mean_of(y);
+  double sxy = 0, sxx = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxy += (x[i] - mx) * (y[i] - my);
+    sxx += (x[i] - mx) * (x[i] - mx);
+  }
+  if (!(sxx > 0)) throw std::invalid_argument("least_squares_slope: all x are equal");
+  return sxy / sxx;
+}
+
+FrontTracker::FrontTracker(const FrontOptions& opt) : opt_(opt) {
+  const FrontOptions& o = opt_;
+  if (o.flow.axis < 0 || o.flow.axis > 2 || o.width_axis < 0 || o.width_axis > 2)
+    throw std::invalid_argument("front tracking: axes must be x, y or z");
+  if (o.flow.sign != 1 && o.flow.sign != -1)
+    throw std::invalid_argument("front tracking: the flow direction's sign must be +1 or -1");
+  if (o.flow.axis == o.width_axis)
+    throw std::invalid_argument(fmt::format(
+        "front tracking: the width axis ({}) must differ from the flow axis", "xyz"[o.width_axis]));
+  if (o.sections < 1) throw std::invalid_argument("front tracking: sections must be >= 1");
+  if (!(std::isfinite(o.width_lo) && std::isfinite(o.width_hi) && o.width_hi > o.width_lo))
+    throw std::invalid_argument(fmt::format(
+        "front tracking: the width range [{}, {}] must be finite with hi > lo", o.width_lo, o.width_hi));
+  if (!std::isfinite(o.origin))
+    throw std::invalid_argument("front tracking: the inlet coordinate (origin) must be finite");
+  if (o.t_to < o.t_from)
+    throw std::invalid_argument(
+        fmt::format("front tracking: time window [{}, {}] is empty", o.t_from, o.t_to));
+  if (o.min_cluster > 1 && !(o.link > 0))
+    throw std::invalid_argument("front tracking: min_cluster > 1 needs a linking distance > 0");
+  if (o.link < 0 || o.dx < 0 || o.aperture < 0 || o.Q < 0)
+    throw std::invalid_argument("front tracking: link, dx, aperture and Q must be >= 0");
+  if (!(o.cos_phi > 0 && o.cos_phi <= 1))
+    throw std::invalid_argument("front tracking: cos(phi) must be in (0, 1]");
+  if (o.aperture > 0) {
+    if (!(o.mu > 0 && o.rho > 0 && o.g > 0))
+      throw std::invalid_argument("front tracking: mu, rho and g must be > 0");
+    K_s_ = o.aperture * o.aperture / 12.0 * o.rho * o.g / o.mu;  // Eq. 5.23, k = b^2/12
+  }
+}
+
+void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::vector<Vec3>* velocity) {
+  const FrontOptions& o = opt_;
+  if (!samples_.empty() && !(time > samples_.back().time))
+    throw std::invalid_argument(fmt::format(
+        "front tracking: frame time {} is not after the previous frame's ({})", time,
+        samples_.back().time));
+  if (velocity && velocity->size() != fluid.size())
+    throw std::invalid_argument("front tracking: velocity and position counts differ");
+
+  const bool in_window = time >= o.t_from && time <= o.t_to;
+  const bool want_tips = in_window && o.link > 0;
+  Clusters cl;
+  if (o.link > 0 && (o.min_cluster > 1 || want_tips)) cl = find_clusters(fluid, o.link);
+
+  FrontSample fs;
+  fs.time = time;
+  fs.n_fluid = fluid.size();
+  fs.front.assign(std::size_t(o.sections), nan);
+  const double width = o.width_hi - o.width_lo;
+  const int n = o.sections;
+  for (std::size_t i = 0; i < fluid.size(); ++i) {
+    if (o.min_cluster > 1 && cl.size[cl.label[i]] < o.min_cluster) continue;
+    const double w = fluid[i][o.width_axis];
+    if (!(w >= o.width_lo && w <= o.width_hi)) continue;
+    const int k = std::min(n - 1, static_cast<int>((w - o.width_lo) / width * n));
+    const double s = o.flow.sign * (fluid[i][o.flow.axis] - o.origin);
+    double& z = fs.front[std::size_t(k)];
+    if (std::isnan(z) || s > z) z = s;
+    ++fs.n_counted;
+  }
+  for (double z : fs.front)
+    if (!std::isnan(z) && (std::isnan(fs.front_max) || z > fs.front_max)) fs.front_max = z;
+  samples_.push_back(std::move(fs));
+
+  if (!want_tips) return;
+  // Fingertips: detached clusters (trail beyond one link of the inlet).
+  const std::uint32_t nc = cl.count();
+  std::vector<double> lead(nc, -INFINITY), trail(nc, INFINITY), wlo(nc, INFINITY),
+      whi(nc, -INFINITY), wsum(nc, 0), vsum(nc, 0);
+  for (std::size_t i = 0; i < fluid.size(); ++i) {
+    const std::uint32_t c = cl.label[i];
+    const double s = o.flow.sign * (fluid[i][o.flow.axis] - o.origin);
+    const double w = fluid[i][o.width_axis];
+    lead[c] = std::max(lead[c], s);
+    trail[c] = std::min(trail[c], s);
+    wlo[c] = std::min(wlo[c], w);
+    whi[c] = std::max(whi[c], w);
+    wsum[c] += w;
+    if (velocity) vsum[c] += o.flow.sign * (*velocity)[i][o.flow.axis];
+  }
+  for (std::uint32_t c = 0; c < nc; ++c) {
+    if (cl.size[c] < std::max<std::size_t>(o.tip_min_particles, o.min_cluster)) continue;
+    if (!(trail[c] > o.link)) continue;  // joined to the inlet: a finger or film, not a tip
+    Fingertip t;
+    t.time = time;
+    t.n = cl.size[c];
+    t.lead = lead[c];
+    t.trail = trail[c];
+    t.length = lead[c] - trail[c] + o.dx;
+    t.width = whi[c] - wlo[c] + o.dx;
+    t.centre_width = wsum[c] / double(t.n);
+    if (velocity) {
+      t.velocity = vsum[c] / double(t.n);
+      if (std::isfinite(K_s_)) t.v_hat = t.velocity / (K_s_ * o.cos_phi);  // k_r = 1
+    }
+    t.length_cos_phi = t.length * o.cos_phi;
+    tips_.push_back(t);
+  }
+}
+
+FrontResult FrontTracker::finish() const {
+  const FrontOptions& o = opt_;
+  FrontResult r;
+  r.samples = samples_;
+  r.tips = tips_;
+  r.width = o.width_hi - o.width_lo;
+  r.K_s = K_s_;
+
+  bool any_fluid = false;
+  for (const auto& s : samples_) any_fluid = any_fluid || s.n_counted > 0;
+  if (samples_.empty() || !any_fluid)
+    throw std::runtime_error(
+        "front tracking: no fluid particle inside the width range in any snapshot");
+
+  std::vector<double> tw;
+  std::vector<const FrontSample*> win;
+  for (const auto& s : samples_)
+    if (s.time >= o.t_from && s.time <= o.t_to) {
+      tw.push_back(s.time);
+      win.push_back(&s);
+    }
+  if (win.size() < 2)
+    throw std::runtime_error(fmt::format(
+        "front tracking: {} snapshot(s) in the time window [{}, {}] s; need at least two",
+        win.size(), o.t_from, o.t_to));
+  r.n_window = win.size();
+  r.t0 = tw.front();
+  r.t1 = tw.back();
+
+  std::vector<double> t_all;
+  for (const auto& s : samples_) t_all.push_back(s.time);
+  const bool has_plane = std::isfinite(o.plane);
+  if (has_plane) r.plane_distance = o.flow.sign * (o.plane - o.origin);
+
+  const double width = o.width_hi - o.width_lo;
+  std::vector<double> v_sec, v_chord;
+  for (int k = 0; k < o.sections; ++k) {
+    SectionStats st;
+    st.lo = o.width_lo + width * k / o.sections;
+    st.hi = o.width_lo + width * (k + 1) / o.sections;
+    std::vector<double> z;
+    for (const FrontSample* s : win) {
+      const double zk = s->front[std::size_t(k)];
+      if (!std::isnan(zk)) ++st.n_wet;
+      z.push_back(std::isnan(zk) ? 0.0 : zk);  // dry: the front is at the inlet
+    }
+    st.v_sec = least_squares_slope(tw, z);
+    st.v_chord = (z.back() - z.front()) / (tw.back() - tw.front());
+    st.front_first = z.front();
+    st.front_last = z.back();
+    if (has_plane) {
+      std::vector<double> z_all;
+      for (const auto& s : samples_) z_all.push_back(s.front[std::size_t(k)]);
+      st.arrival = arrival_time(t_all, z_all, r.plane_distance);
+    }
+    v_sec.push_back(st.v_sec);
+    v_chord.push_back(st.v_chord);
+    r.sections.push_back(st);
+  }
+  r.v_mean = mean_of(v_sec);  // Eq. 5.25
+  r.s = population_sd(v_sec, r.v_mean);
+  r.s_rel = r.v_mean != 0 ? r.s / r.v_mean : nan;
+  r.v_chord_mean = mean_of(v_chord);
+  r.s_chord = population_sd(v_chord, r.v_chord_mean);
+
+  if (has_plane) {
+    std::vector<double> z_max;
+    for (const auto& s : samples_) z_max.push_back(s.front_max);
+    r.arrival = arrival_time(t_all, z_max, r.plane_distance, &r.arrived_at_first);
+  }
+
+  if (o.aperture > 0) {
+    r.v_norm = r.v_mean / o.aperture;  // Eq. 5.27
+    if (o.Q > 0) {
+      r.q = o.Q / (o.aperture * r.width);  // Eq. 5.26
+      r.q_over_Ks_cos_phi = r.q / (K_s_ * o.cos_phi);  // Eq. 5.22
+    }
+  }
+
+  if (!r.tips.empty()) {
+    double L = 0, v = 0, vh = 0;
+    std::size_t nv = 0;
+    for (const auto& t : r.tips) {
+      L += t.length;
+      if (!std::isnan(t.velocity)) {
+        v += t.velocity;
+        vh += t.v_hat;
+        ++nv;
+      }
+    }
+    r.tip_mean_length = L / double(r.tips.size());
+    if (nv > 0) {
+      r.tip_mean_velocity = v / double(nv);
+      if (std::isfinite(K_s_)) r.tip_mean_v_hat = vh / double(nv);
+    }
+  }
+  return r;
+}
+
+}  // namespace pfsph

@@ -1,0 +1,124 @@
+#include "analysis/sliding.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+#include <stdexcept>
+
+#include "analysis/front_tracking.hpp"  // least_squares_slope
+
+namespace pfsph {
+
+SlidingSample sliding_sample(double time, const std::vector<Vec3>& positions,
+                             const std::vector<Vec3>* velocity, const std::vector<double>* density,
+                             double particle_mass) {
+  if (positions.empty())
+    throw std::invalid_argument(fmt::format("sliding droplet: no fluid particles at t = {} s", time));
+  if (velocity && velocity->size() != positions.size())
+    throw std::invalid_argument("sliding droplet: velocity and position counts differ");
+  if (density && density->size() != positions.size())
+    throw std::invalid_argument("sliding droplet: density and position counts differ");
+  SlidingSample s;
+  s.time = time;
+  s.n = positions.size();
+  Vec3 c;
+  for (const auto& p : positions) c = c + p;
+  s.centroid = (1.0 / double(s.n)) * c;
+  if (velocity) {
+    Vec3 u;
+    for (const auto& v : *velocity) u = u + v;
+    s.mean_velocity = (1.0 / double(s.n)) * u;
+    s.has_velocity = true;
+  }
+  if (density && particle_mass > 0) {
+    double V = 0;
+    for (double rho : *density) V += particle_mass / rho;
+    s.volume_measured = V;
+  }
+  return s;
+}
+
+bool downhill_from_gravity(Vec3 g, Vec3 normal, Vec3& direction, double& alpha_deg) {
+  const double gn = norm(g), nn = norm(normal);
+  if (!(gn > 0 && nn > 0)) return false;
+  const Vec3 n = (1.0 / nn) * normal;
+  const Vec3 gt = g - dot(g, n) * n;
+  const double gtn = norm(gt);
+  if (gtn < 1e-9 * gn) return false;
+  direction = (1.0 / gtn) * gt;
+  alpha_deg = std::asin(std::min(1.0, gtn / gn)) * 180.0 / std::numbers::pi;
+  return true;
+}
+
+SlidingResult analyze_sliding(const std::vector<SlidingSample>& samples, const SlidingOptions& o) {
+  const double dn = norm(o.direction);
+  if (!(dn > 0)) throw std::invalid_argument("sliding droplet: the downhill direction is zero");
+  if (!(o.sigma > 0 && o.mu > 0 && o.rho > 0 && o.g > 0 && o.particle_volume > 0))
+    throw std::invalid_argument(
+        "sliding droplet: sigma, mu, rho, g and the particle volume must be > 0");
+  const Vec3 e = (1.0 / dn) * o.direction;
+  for (std::size_t k = 1; k < samples.size(); ++k)
+    if (!(samples[k].time > samples[k - 1].time))
+      throw std::runtime_error(fmt::format("sliding droplet: snapshot times not increasing ({} then {})",
+                                           samples[k - 1].time, samples[k].time));
+
+  SlidingResult r;
+  const std::size_t n = samples.size();
+  for (const auto& s : samples) {
+    SlidingPoint p;
+    p.time = s.time;
+    p.n = s.n;
+    p.centroid = s.centroid;
+    p.position = dot(s.centroid, e);
+    if (s.has_velocity) {
+      p.v_particles = dot(s.mean_velocity, e);
+      p.v_cross = norm(s.mean_velocity - p.v_particles * e);
+    }
+    r.series.push_back(p);
+  }
+  for (std::size_t k = 0; k < n && n >= 2; ++k) {
+    const std::size_t a = k == 0 ? 0 : k - 1, b = k + 1 == n ? n - 1 : k + 1;
+    r.series[k].v_centroid =
+        (r.series[b].position - r.series[a].position) / (r.series[b].time - r.series[a].time);
+  }
+
+  std::vector<double> tw, xw, vw;
+  const SlidingSample* first = nullptr;
+  bool all_velocity = true;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (samples[k].time < o.t_from || samples[k].time > o.t_to) continue;
+    if (!first) first = &samples[k];
+    all_velocity = all_velocity && samples[k].has_velocity;
+    tw.push_back(samples[k].time);
+    xw.push_back(r.series[k].position);
+  }
+  if (tw.size() < 2)
+    throw std::runtime_error(fmt::format(
+        "sliding droplet: {} snapshot(s) in the time window [{}, {}] s; need at least two",
+        tw.size(), o.t_from, o.t_to));
+  for (std::size_t k = 0; k < n; ++k)
+    if (samples[k].time >= o.t_from && samples[k].time <= o.t_to)
+      vw.push_back(all_velocity ? r.series[k].v_particles : r.series[k].v_centroid);
+  r.n_window = tw.size();
+  r.t0 = tw.front();
+  r.t1 = tw.back();
+  double vs = 0;
+  for (double v : vw) vs += v;
+  r.v = vs / double(vw.size());
+  r.v_centroid_fit = least_squares_slope(tw, xw);
+  r.drift = least_squares_slope(tw, vw);
+  r.drift_rel = r.v != 0 ? r.drift * (r.t1 - r.t0) / r.v : 0;
+
+  r.n_particles = first->n;
+  r.volume = double(first->n) * o.particle_volume;
+  r.volume_measured = first->volume_measured;
+  r.Ca = o.mu * r.v / o.sigma;                                        // Eq. 4.29
+  r.Bo = o.rho * o.g * std::pow(r.volume, 2.0 / 3.0) / o.sigma;       // Eq. 4.30
+  if (std::isfinite(r.volume_measured))
+    r.Bo_measured = o.rho * o.g * std::pow(r.volume_measured, 2.0 / 3.0) / o.sigma;
+  r.sin_alpha = std::sin(o.alpha_deg * std::numbers::pi / 180.0);
+  r.Bo_sin_alpha = r.Bo * r.sin_alpha;                                // Eq. 4.28's abscissa
+  return r;
+}
+
+}  // namespace pfsph

@@ -1,0 +1,636 @@
+#include "io/particle_files.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string_view>
+#include <unordered_map>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include "io/case_file.hpp"
+
+namespace pfsph {
+namespace {
+
+using std::string;
+using std::string_view;
+
+string lower(string_view s) {
+  string r(s);
+  for (char& c : r) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return r;
+}
+
+string_view trim(string_view s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+// Whitespace-separated tokens of s (into a reused vector).
+void split_ws(string_view s, std::vector<string_view>& out) {
+  out.clear();
+  std::size_t i = 0;
+  while (i < s.size()) {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r')) ++i;
+    if (i >= s.size()) break;
+    std::size_t j = i;
+    while (j < s.size() && s[j] != ' ' && s[j] != '\t' && s[j] != '\r') ++j;
+    out.push_back(s.substr(i, j - i));
+    i = j;
+  }
+}
+
+bool parse_double(string_view s, double& v) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v);
+}
+
+bool parse_int(string_view s, std::int64_t& v) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
+
+bool starts_numeric(string_view s) {
+  return !s.empty() && (std::isdigit(static_cast<unsigned char>(s[0])) || s[0] == '-' ||
+                        s[0] == '+' || s[0] == '.');
+}
+
+// Line-by-line reader that knows the file and line for messages.
+class LineReader {
+ public:
+  explicit LineReader(const string& path) : path_(path), in_(path) {
+    if (!std::filesystem::is_regular_file(path) || !in_)
+      throw CaseError(fmt::format("{}: cannot open the particle file", path));
+  }
+  bool next(string& s) {
+    if (!std::getline(in_, s)) return false;
+    ++line_;
+    if (!s.empty() && s.back() == '\r') s.pop_back();
+    return true;
+  }
+  std::uint32_t line() const { return line_; }
+  [[noreturn]] void fail(const string& msg) const {
+    throw CaseError(fmt::format("{}:{}: {}", path_, line_, msg));
+  }
+  [[noreturn]] void fail_at(std::uint32_t line, const string& msg) const {
+    throw CaseError(fmt::format("{}:{}: {}", path_, line, msg));
+  }
+  const string& path() const { return path_; }
+
+ private:
+  string path_;
+  std::ifstream in_;
+  std::uint32_t line_ = 0;
+};
+
+string token_text(string_view s) {
+  string r(s.substr(0, 60));
+  return "'" + r + (s.size() > 60 ? "...'" : "'");
+}
+
+// Index of `label` in d.labels, adding it when new.
+std::uint32_t label_index(ParticleFileData& d, std::unordered_map<string, std::uint32_t>& index,
+                          string_view label) {
+  auto [it, fresh] = index.try_emplace(string(label), std::uint32_t(d.labels.size()));
+  if (fresh) {
+    d.labels.emplace_back(label);
+    d.names.emplace_back(label);
+  }
+  return it->second;
+}
+
+// ------------------------------------------------------------------------------ LAMMPS
+
+struct AtomStyle {
+  const char* name;
+  int type_col, x_col, ncols;  // 0-based columns; ncols without image flags
+};
+constexpr AtomStyle kStyles[] = {
+    {"atomic", 1, 2, 5},    {"charge", 1, 3, 6},    {"bond", 2, 3, 6},  {"angle", 2, 3, 6},
+    {"molecular", 2, 3, 6}, {"full", 2, 4, 7},      {"sph", 1, 5, 8},
+};
+
+string style_list() {
+  string s;
+  for (const auto& st : kStyles) s += (s.empty() ? "" : ", ") + string(st.name);
+  return s;
+}
+
+// Sections whose lines are skipped (known to LAMMPS, no particle data for us).
+bool is_section_name(string_view s) {
+  static const char* names[] = {
+      "Atoms", "Velocities", "Masses", "Atom Type Labels", "Bonds", "Angles", "Dihedrals",
+      "Impropers", "Ellipsoids", "Lines", "Triangles", "Bodies", "Pair Coeffs", "PairIJ Coeffs",
+      "Bond Coeffs", "Angle Coeffs", "Dihedral Coeffs", "Improper Coeffs", "BondBond Coeffs",
+      "BondAngle Coeffs", "MiddleBondTorsion Coeffs", "EndBondTorsion Coeffs",
+      "AngleTorsion Coeffs", "AngleAngleTorsion Coeffs", "BondBond13 Coeffs",
+      "AngleAngle Coeffs", "Bond Type Labels", "Angle Type Labels", "Dihedral Type Labels",
+      "Improper Type Labels"};
+  for (const char* n : names)
+    if (s == n) return true;
+  return false;
+}
+
+ParticleFileData read_lammps(const string& path) {
+  ParticleFileData d;
+  d.path = path;
+  d.format = "lammps";
+  LineReader in(path);
+  string s;
+  std::vector<string_view> tok;
+  if (!in.next(s)) in.fail("empty file: expected a LAMMPS data file (title line, header, sections)");
+
+  std::int64_t n_atoms = -1, n_types = -1;
+  std::uint32_t atoms_line = 0, types_line = 0;
+  bool have_box[3] = {false, false, false};
+  const char* axis_kw[3][2] = {{"xlo", "xhi"}, {"ylo", "yhi"}, {"zlo", "zhi"}};
+
+  // Header: "<numbers> <keywords>" lines up to the first section name.
+  string section, hint;
+  for (;;) {
+    if (!in.next(s)) break;
+    string_view body = s;
+    const auto hash = body.find('#');
+    if (hash != string_view::npos) body = body.substr(0, hash);
+    body = trim(body);
+    if (body.empty()) continue;
+    if (!starts_numeric(body)) {
+      section = string(body);
+      if (hash != string_view::npos) hint = string(trim(string_view(s).substr(hash + 1)));
+      break;
+    }
+    split_ws(body, tok);
+    if (tok.size() >= 2 && tok.back() == "atoms" && tok.size() == 2) {
+      if (!parse_int(tok[0], n_atoms) || n_atoms < 0)
+        in.fail(fmt::format("expected a non-negative atom count, got {}", token_text(tok[0])));
+      atoms_line = in.line();
+    } else if (tok.size() == 3 && tok[1] == "atom" && tok[2] == "types") {
+      if (!parse_int(tok[0], n_types) || n_types < 1)
+        in.fail(fmt::format("expected a positive number of atom types, got {}", token_text(tok[0])));
+      types_line = in.line();
+    } else if (tok.size() == 4 && tok[2].size() == 3 && tok[2][1] == 'l' && tok[2][2] == 'o') {
+      int a = -1;
+      for (int k = 0; k < 3; ++k)
+        if (tok[2] == axis_kw[k][0] && tok[3] == axis_kw[k][1]) a = k;
+      if (a < 0) in.fail("expected '<lo> <hi> xlo xhi' (or ylo yhi, zlo zhi)");
+      double lo, hi;
+      if (!parse_double(tok[0], lo) || !parse_double(tok[1], hi) || !(hi > lo))
+        in.fail(fmt::format("expected two numbers lo < hi before {} {}", axis_kw[a][0],
+                            axis_kw[a][1]));
+      d.box_lo[a] = lo;
+      d.box_hi[a] = hi;
+      have_box[a] = true;
+    } else if (tok.size() == 6 && tok[3] == "xy" && tok[4] == "xz" && tok[5] == "yz") {
+      double t[3];
+      for (int k = 0; k < 3; ++k)
+        if (!parse_double(tok[k], t[k])) in.fail("expected three tilt factors before xy xz yz");
+      if (t[0] != 0 || t[1] != 0 || t[2] != 0)
+        in.fail("a triclinic box (non-zero xy xz yz tilt) is not supported: the domain is an "
+                "axis-aligned box");
+    }
+    // Other header lines (bonds, bond types, extra ... per atom, ellipsoids, ...) carry
+    // nothing for particles and are accepted as they are.
+  }
+  d.has_box = have_box[0] && have_box[1] && have_box[2];
+  if (n_atoms < 0)
+    in.fail("the header has no '<N> atoms' line (expected before the first section)");
+  if (n_types < 0)
+    in.fail("the header has no '<N> atom types' line (expected before the first section)");
+  d.masses.assign(std::size_t(n_types), std::numeric_limits<double>::quiet_NaN());
+  d.mass_line.assign(std::size_t(n_types), 0);
+  for (std::int64_t t = 1; t <= n_types; ++t) {
+    d.labels.push_back(std::to_string(t));
+    d.names.emplace_back();
+  }
+  std::vector<string> type_label(static_cast<std::size_t>(n_types));  // Atom Type Labels, if any
+  std::vector<std::int64_t> ids;
+  std::unordered_map<std::int64_t, std::uint32_t> index_of_id;
+  bool have_atoms = false;
+  std::vector<std::uint32_t> vel_line;
+  struct Vel { std::int64_t id; double v[3]; std::uint32_t line; };
+  std::vector<Vel> vels;
+
+  while (!section.empty()) {
+    if (!is_section_name(section))
+      in.fail(fmt::format("expected a section name (Atoms, Velocities, Masses, ...), got {}",
+                          token_text(section)));
+    const string this_section = section;
+    const std::uint32_t section_line = in.line();
+    const AtomStyle* style = nullptr;
+    if (this_section == "Atoms") {
+      if (have_atoms) in.fail("a second Atoms section");
+      have_atoms = true;
+      const string h = hint.empty() ? "" : string(trim(string_view(hint).substr(0, hint.find_first_of(" \t"))));
+      for (const auto& st : kStyles)
+        if (h == st.name) style = &st;
+      if (!h.empty() && !style)
+        in.fail(fmt::format("atom style '{}' is not supported (supported: {})", h, style_list()));
+      ids.reserve(std::size_t(n_atoms));
+      d.x.reserve(std::size_t(n_atoms));
+      d.y.reserve(std::size_t(n_atoms));
+      d.z.reserve(std::size_t(n_atoms));
+      d.type.reserve(std::size_t(n_atoms));
+      d.line.reserve(std::size_t(n_atoms));
+    }
+    section.clear();
+    hint.clear();
+    for (;;) {
+      if (!in.next(s)) break;
+      string_view body = s;
+      const auto hash = body.find('#');
+      string_view comment = hash == string_view::npos ? string_view() : trim(body.substr(hash + 1));
+      if (hash != string_view::npos) body = body.substr(0, hash);
+      body = trim(body);
+      if (body.empty()) continue;
+      if (!starts_numeric(body)) {
+        section = string(body);
+        hint = string(comment);
+        break;
+      }
+      split_ws(body, tok);
+      if (this_section == "Atoms") {
+        if (!style) {  // no style comment: atomic, recognised by its column count
+          if (tok.size() == 5 || tok.size() == 8) style = &kStyles[0];
+          else
+            in.fail(fmt::format("expected 'id type x y z' (5 columns, or 8 with image flags), "
+                                "got {} columns; for another atom style name it: 'Atoms # full' "
+                                "(supported: {})",
+                                tok.size(), style_list()));
+        }
+        const std::size_t nc = std::size_t(style->ncols);
+        if (tok.size() != nc && tok.size() != nc + 3)
+          in.fail(fmt::format("Atoms ({}): expected {} columns, or {} with image flags, got {}",
+                              style->name, nc, nc + 3, tok.size()));
+        std::int64_t id, type;
+        if (!parse_int(tok[0], id) || id < 1)
+          in.fail(fmt::format("Atoms: expected a positive integer atom id, got {}", token_text(tok[0])));
+        if (!parse_int(tok[std::size_t(style->type_col)], type) || type < 1 || type > n_types)
+          in.fail(fmt::format("Atoms: expected an atom type from 1 to {} (header line {}), got {}",
+                              n_types, types_line, token_text(tok[std::size_t(style->type_col)])));
+        double r[3];
+        for (int k = 0; k < 3; ++k)
+          if (!parse_double(tok[std::size_t(style->x_col + k)], r[k]))
+            in.fail(fmt::format("Atoms: expected a number for {}, got {}", "xyz"[k],
+                                token_text(tok[std::size_t(style->x_col + k)])));
+        if (tok.size() == nc + 3) {
+          for (int k = 0; k < 3; ++k) {
+            std::int64_t img;
+            if (!parse_int(tok[nc + std::size_t(k)], img))
+              in.fail(fmt::format("Atoms: expected an integer image flag for {}, got {}", "xyz"[k],
+                                  token_text(tok[nc + std::size_t(k)])));
+            if (img != 0) {
+              if (!have_box[k])
+                in.fail(fmt::format("Atoms: image flag {} along {} needs the header's {} {} box "
+                                    "line",
+                                    img, "xyz"[k], axis_kw[k][0], axis_kw[k][1]));
+              r[k] += double(img) * (d.box_hi[k] - d.box_lo[k]);
+            }
+          }
+        }
+        if (!index_of_id.try_emplace(id, std::uint32_t(ids.size())).second)
+          in.fail(fmt::format("Atoms: atom id {} appears twice", id));
+        ids.push_back(id);
+        d.x.push_back(r[0]);
+        d.y.push_back(r[1]);
+        d.z.push_back(r[2]);
+        d.type.push_back(std::uint32_t(type - 1));
+        d.line.push_back(in.line());
+      } else if (this_section == "Velocities") {
+        if (tok.size() < 4)
+          in.fail(fmt::format("Velocities: expected 'id vx vy vz', got {} columns", tok.size()));
+        Vel v;
+        if (!parse_int(tok[0], v.id))
+          in.fail(fmt::format("Velocities: expected an atom id, got {}", token_text(tok[0])));
+        for (int k = 0; k < 3; ++k)
+          if (!parse_double(tok[std::size_t(1 + k)], v.v[k]))
+            in.fail(fmt::format("Velocities: expected a number for v{}, got {}", "xyz"[k],
+                                token_text(tok[std::size_t(1 + k)])));
+        v.line = in.line();
+        vels.push_back(v);
+      } else if (this_section == "Masses" || this_section == "Atom Type Labels") {
+        std::int64_t type;
+        const bool masses = this_section == "Masses";
+        if (tok.size() != 2 || !parse_int(tok[0], type) || type < 1 || type > n_types)
+          in.fail(fmt::format("{}: expected '<type 1..{}> {}'", this_section, n_types,
+                              masses ? "<mass>" : "<label>"));
+        if (masses) {
+          double m;
+          if (!parse_double(tok[1], m) || !(m > 0))
+            in.fail(fmt::format("Masses: expected a positive mass, got {}", token_text(tok[1])));
+          d.masses[std::size_t(type - 1)] = m;
+          d.mass_line[std::size_t(type - 1)] = in.line();
+          if (!comment.empty() && d.names[std::size_t(type - 1)].empty()) {
+            string_view w = comment.substr(0, comment.find_first_of(" \t"));
+            d.names[std::size_t(type - 1)] = string(w);
+          }
+        } else {
+          type_label[std::size_t(type - 1)] = string(tok[1]);
+        }
+      }
+      // Lines of skipped sections are ignored.
+    }
+    (void)section_line;
+  }
+  for (std::size_t t = 0; t < type_label.size(); ++t)
+    if (!type_label[t].empty()) d.names[t] = type_label[t];
+  if (!have_atoms) in.fail("the file has no Atoms section");
+  if (std::int64_t(d.size()) != n_atoms)
+    in.fail_at(atoms_line, fmt::format("the header says {} atoms, but the Atoms section has {}",
+                                       n_atoms, d.size()));
+  if (!vels.empty()) {
+    d.vx.assign(d.size(), 0.0);
+    d.vy.assign(d.size(), 0.0);
+    d.vz.assign(d.size(), 0.0);
+    for (const Vel& v : vels) {
+      auto it = index_of_id.find(v.id);
+      if (it == index_of_id.end())
+        in.fail_at(v.line, fmt::format("Velocities: atom id {} is not in the Atoms section", v.id));
+      d.vx[it->second] = v.v[0];
+      d.vy[it->second] = v.v[1];
+      d.vz[it->second] = v.v[2];
+    }
+  }
+  return d;
+}
+
+// ------------------------------------------------------------------------------ CSV
+
+ParticleFileData read_csv(const string& path) {
+  ParticleFileData d;
+  d.path = path;
+  d.format = "csv";
+  LineReader in(path);
+  string s;
+  std::vector<string_view> cells;
+  auto split_csv = [&cells](string_view line) {
+    cells.clear();
+    std::size_t b = 0;
+    for (;;) {
+      const auto e = line.find(',', b);
+      string_view c = trim(line.substr(b, e == string_view::npos ? string_view::npos : e - b));
+      if (c.size() >= 2 && c.front() == '"' && c.back() == '"') c = c.substr(1, c.size() - 2);
+      cells.push_back(c);
+      if (e == string_view::npos) break;
+      b = e + 1;
+    }
+  };
+  // Header: the first line that is neither empty nor a '#' comment.
+  int col[7] = {-1, -1, -1, -1, -1, -1, -1};  // x y z type vx vy vz
+  const char* names[7][2] = {{"x", "points:0"}, {"y", "points:1"}, {"z", "points:2"},
+                             {"type", "type"},  {"vx", "velocity:0"}, {"vy", "velocity:1"},
+                             {"vz", "velocity:2"}};
+  std::size_t n_cols = 0;
+  for (;;) {
+    if (!in.next(s)) in.fail("empty file: expected a header line naming the columns x,y,z[,type]");
+    string_view t = trim(s);
+    if (t.empty() || t.front() == '#') continue;
+    split_csv(t);
+    n_cols = cells.size();
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      const string name = lower(cells[c]);
+      for (int k = 0; k < 7; ++k)
+        if (name == names[k][0] || name == names[k][1]) {
+          if (col[k] >= 0) in.fail(fmt::format("column '{}' appears twice in the header", name));
+          col[k] = int(c);
+        }
+    }
+    if (col[0] < 0 || col[1] < 0 || col[2] < 0)
+      in.fail(fmt::format("expected a header naming the columns x, y, z (and optionally type, "
+                          "vx, vy, vz), got {}",
+                          token_text(t)));
+    const int nv = (col[4] >= 0) + (col[5] >= 0) + (col[6] >= 0);
+    if (nv != 0 && nv != 3) in.fail("the header names some of vx, vy, vz but not all three");
+    break;
+  }
+  const bool typed = col[3] >= 0, moving = col[4] >= 0;
+  std::unordered_map<string, std::uint32_t> index;
+  for (;;) {
+    if (!in.next(s)) break;
+    string_view t = trim(s);
+    if (t.empty() || t.front() == '#') continue;
+    split_csv(t);
+    if (cells.size() != n_cols)
+      in.fail(fmt::format("expected {} comma-separated values (as in the header), got {}", n_cols,
+                          cells.size()));
+    double v[7];
+    for (int k : {0, 1, 2, 4, 5, 6}) {
+      if (col[k] < 0) continue;
+      if (!parse_double(cells[std::size_t(col[k])], v[k]))
+        in.fail(fmt::format("column '{}': expected a number, got {}", names[k][0],
+                            token_text(cells[std::size_t(col[k])])));
+    }
+    d.x.push_back(v[0]);
+    d.y.push_back(v[1]);
+    d.z.push_back(v[2]);
+    d.line.push_back(in.line());
+    if (typed) {
+      const string_view label = cells[std::size_t(col[3])];
+      if (label.empty()) in.fail("column 'type': expected a type label, got an empty value");
+      d.type.push_back(label_index(d, index, label));
+    }
+    if (moving) {
+      d.vx.push_back(v[4]);
+      d.vy.push_back(v[5]);
+      d.vz.push_back(v[6]);
+    }
+  }
+  return d;
+}
+
+// ------------------------------------------------------------------------------ XYZ
+
+ParticleFileData read_xyz(const string& path) {
+  ParticleFileData d;
+  d.path = path;
+  d.format = "xyz";
+  LineReader in(path);
+  string s;
+  std::vector<string_view> tok;
+  if (!in.next(s)) in.fail("empty file: expected the number of particles on the first line");
+  std::int64_t n;
+  if (!parse_int(trim(s), n) || n < 0)
+    in.fail(fmt::format("expected the number of particles on the first line, got {}",
+                        token_text(trim(s))));
+  if (!in.next(s)) in.fail("the file ends after the count: expected a comment line");
+  std::unordered_map<string, std::uint32_t> index;
+  d.x.reserve(std::size_t(n));
+  while (std::int64_t(d.size()) < n) {
+    if (!in.next(s))
+      in.fail(fmt::format("the first line says {} particles, but the file ends after {}", n,
+                          d.size()));
+    split_ws(trim(s), tok);
+    if (tok.size() < 4)
+      in.fail(fmt::format("expected 'label x y z', got {} columns", tok.size()));
+    double r[3];
+    for (int k = 0; k < 3; ++k)
+      if (!parse_double(tok[std::size_t(1 + k)], r[k]))
+        in.fail(fmt::format("expected a number for {}, got {}", "xyz"[k],
+                            token_text(tok[std::size_t(1 + k)])));
+    d.x.push_back(r[0]);
+    d.y.push_back(r[1]);
+    d.z.push_back(r[2]);
+    d.line.push_back(in.line());
+    d.type.push_back(label_index(d, index, tok[0]));
+  }
+  // Further frames of a trajectory file are not read.
+  return d;
+}
+
+// A file written in pieces, crash-safe like write_file_atomic (io/atomic_file.hpp): the text
+// goes to path.tmp.<pid> in 4 MB chunks, is fsynced and renamed over path on commit(), so
+// millions of particles need no whole-file buffer and a reader never sees half a file.
+class ChunkedAtomicFile {
+ public:
+  explicit ChunkedAtomicFile(const string& path)
+      : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())) {
+    fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd_ < 0) fail("cannot create", tmp_);
+  }
+  ~ChunkedAtomicFile() {
+    if (fd_ >= 0) {
+      ::close(fd_);
+      ::unlink(tmp_.c_str());
+    }
+  }
+  fmt::memory_buffer& buffer() { return buf_; }
+  void maybe_flush() {
+    if (buf_.size() > (4u << 20)) flush();
+  }
+  void commit() {
+    flush();
+    if (::fsync(fd_) != 0) fail("cannot fsync", tmp_);
+    const int rc = ::close(fd_);
+    fd_ = -1;
+    if (rc != 0) {
+      ::unlink(tmp_.c_str());
+      fail("cannot close", tmp_);
+    }
+    if (::rename(tmp_.c_str(), path_.c_str()) != 0) {
+      const int err = errno;
+      ::unlink(tmp_.c_str());
+      errno = err;
+      fail("cannot rename the temporary file onto", path_);
+    }
+  }
+
+ private:
+  [[noreturn]] static void fail(const string& what, const string& p) {
+    throw std::runtime_error(what + " '" + p + "': " + std::strerror(errno));
+  }
+  void flush() {
+    const char* data = buf_.data();
+    std::size_t left = buf_.size();
+    while (left > 0) {
+      const ssize_t w = ::write(fd_, data, left);
+      if (w < 0) {
+        if (errno == EINTR) continue;
+        fail("cannot write", tmp_);
+      }
+      data += w;
+      left -= std::size_t(w);
+    }
+    buf_.clear();
+  }
+  string path_, tmp_;
+  int fd_ = -1;
+  fmt::memory_buffer buf_;
+};
+
+}  // namespace
+
+string particle_format_of(const string& path) {
+  const string ext = lower(std::filesystem::path(path).extension().string());
+  if (ext == ".data" || ext == ".lmp" || ext == ".lammps" || ext == ".dat") return "lammps";
+  if (ext == ".csv") return "csv";
+  if (ext == ".xyz") return "xyz";
+  throw CaseError(fmt::format("{}: cannot tell the particle file format from the name (.data, "
+                              ".lmp, .lammps, .dat: lammps; .csv; .xyz): give format = "
+                              "\"lammps\", \"csv\" or \"xyz\"",
+                              path));
+}
+
+ParticleFileData read_particle_file(const string& path, const string& format) {
+  const string f = format == "auto" || format.empty() ? particle_format_of(path) : format;
+  if (f == "lammps") return read_lammps(path);
+  if (f == "csv") return read_csv(path);
+  if (f == "xyz") return read_xyz(path);
+  throw CaseError(fmt::format("{}: unknown particle file format '{}' (lammps, csv, xyz)", path, f));
+}
+
+void write_particle_file(const string& path, const string& format, const Particles& p,
+                         std::size_t first, std::size_t last, const CaseConfig& cfg,
+                         const string& comment) {
+  if (format != "lammps" && format != "csv" && format != "xyz")
+    throw CaseError(fmt::format("{}: unknown particle file format '{}' (lammps, csv, xyz)", path,
+                                format));
+  last = std::min(last, p.n_local);
+  first = std::min(first, last);
+  const std::size_t n = last - first;
+  auto name_of = [&](std::size_t i) -> const string& {
+    static const string fluid = "fluid";
+    return p.kind[i] == Kind::fluid ? fluid : cfg.materials.at(p.material[i]).name;
+  };
+  auto type_of = [&](std::size_t i) {
+    return p.kind[i] == Kind::fluid ? 1u : 2u + unsigned(p.material[i]);
+  };
+  bool moving = false;
+  for (std::size_t i = first; i < last && !moving; ++i)
+    moving = p.vx[i] != 0 || p.vy[i] != 0 || p.vz[i] != 0;
+
+  ChunkedAtomicFile file(path);
+  fmt::memory_buffer& out = file.buffer();
+  auto app = fmt::appender(out);
+  if (format == "lammps") {
+    fmt::format_to(app, "LAMMPS data file: {} (units si, atom style atomic)\n\n", comment);
+    fmt::format_to(app, "{} atoms\n{} atom types\n\n", n, 1 + cfg.materials.size());
+    for (int a = 0; a < 3; ++a)
+      fmt::format_to(app, "{} {} {}lo {}hi\n", cfg.lo[a], cfg.hi[a], "xyz"[a], "xyz"[a]);
+    const double mass = cfg.rho0 * cfg.dx * cfg.dx * cfg.dx;
+    fmt::format_to(app, "\nMasses\n\n1 {} # fluid\n", mass);
+    for (std::size_t m = 0; m < cfg.materials.size(); ++m)
+      fmt::format_to(app, "{} {} # {}\n", m + 2, mass, cfg.materials[m].name);
+    fmt::format_to(app, "\nAtoms # atomic\n\n");
+    for (std::size_t i = first; i < last; ++i) {
+      fmt::format_to(app, "{} {} {} {} {}\n", i - first + 1, type_of(i), p.x[i], p.y[i], p.z[i]);
+      file.maybe_flush();
+    }
+    if (moving) {
+      fmt::format_to(app, "\nVelocities\n\n");
+      for (std::size_t i = first; i < last; ++i) {
+        fmt::format_to(app, "{} {} {} {}\n", i - first + 1, p.vx[i], p.vy[i], p.vz[i]);
+        file.maybe_flush();
+      }
+    }
+  } else if (format == "csv") {
+    fmt::format_to(app, "# {}\nx,y,z,type{}\n", comment, moving ? ",vx,vy,vz" : "");
+    for (std::size_t i = first; i < last; ++i) {
+      fmt::format_to(app, "{},{},{},{}", p.x[i], p.y[i], p.z[i], name_of(i));
+      if (moving) fmt::format_to(app, ",{},{},{}", p.vx[i], p.vy[i], p.vz[i]);
+      out.push_back('\n');
+      file.maybe_flush();
+    }
+  } else {
+    fmt::format_to(app, "{}\n{}\n", n, comment);
+    for (std::size_t i = first; i < last; ++i) {
+      fmt::format_to(app, "{} {} {} {}\n", name_of(i), p.x[i], p.y[i], p.z[i]);
+      file.maybe_flush();
+    }
+  }
+  file.commit();
+}
+
+}  // namespace pfsph

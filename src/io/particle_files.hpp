@@ -1,0 +1,61 @@
+#pragma once
+// Particle files: import of particles into a case (`[[body]] shape = "file"`) and export of a
+// case's generated particles (`pfsph export`). Three formats (docs/case-format.md, "Particle
+// files"):
+//   lammps  a LAMMPS data file (`read_data`): header counts and box, Masses, Atoms (styles
+//           atomic, charge, bond, angle, molecular, full, sph; optional image flags),
+//           Velocities, Atom Type Labels; other sections are skipped
+//   csv     a header naming the columns x, y, z and optionally type, vx, vy, vz (any order,
+//           others ignored), then one particle per line
+//   xyz     the particle count, a comment line, then one "label x y z" line per particle
+// Every problem is a CaseError "<file>:<line>: <what was expected, what was found>".
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/particles.hpp"
+#include "core/vec3.hpp"
+#include "io/case_config.hpp"
+
+namespace pfsph {
+
+struct ParticleFileData {
+  std::string path;
+  std::string format;                 // lammps | csv | xyz
+  std::vector<double> x, y, z;        // positions as in the file (LAMMPS: unwrapped by image flags)
+  std::vector<std::uint32_t> line;    // 1-based line of each particle
+  // Type of each particle: an index into `labels` (empty when the file has no types).
+  std::vector<std::uint32_t> type;
+  std::vector<std::string> labels;    // as written: LAMMPS type numbers "1", "2"; CSV/XYZ words
+  // A name per label: LAMMPS Atom Type Labels, or the first word of a Masses line's comment
+  // (`pfsph export` writes "2 8e-09 # rock"); "" when there is none. CSV/XYZ: the label.
+  std::vector<std::string> names;
+  std::vector<double> vx, vy, vz;     // empty unless the file has velocities
+  // LAMMPS only
+  bool has_box = false;
+  Vec3 box_lo, box_hi;
+  std::vector<double> masses;         // per type (NaN when the Masses section lacks it)
+  std::vector<std::uint32_t> mass_line;
+
+  std::size_t size() const { return x.size(); }
+  bool has_types() const { return !type.empty(); }
+  bool has_velocities() const { return !vx.empty(); }
+};
+
+// The format by file name: .data, .lmp, .lammps, .dat -> lammps; .csv; .xyz. Throws CaseError
+// naming the path when the extension says nothing.
+std::string particle_format_of(const std::string& path);
+
+// Reads a particle file. format: "auto" (by extension) or one of the three. Throws CaseError.
+ParticleFileData read_particle_file(const std::string& path, const std::string& format = "auto");
+
+// Writes local particles [first, last) of p. Types: LAMMPS type 1 is fluid and type 2 + m is
+// material m (all of them declared, named in the Masses comments); CSV and XYZ write the
+// name ("fluid" or the material's). Positions are written exactly (shortest round-trip
+// decimal), so reading the file back gives the same doubles. Atomic (crash-safe) write.
+void write_particle_file(const std::string& path, const std::string& format, const Particles& p,
+                         std::size_t first, std::size_t last, const CaseConfig& cfg,
+                         const std::string& comment);
+
+}  // namespace pfsph

@@ -1,0 +1,139 @@
+#pragma once
+// Inflow sources and outflow sinks (issue 3; spec §6: "particles added in a small region each
+// step so that the injected volume equals Q t (LAMMPS `fix pour` in the thesis); particles
+// leaving through the bottom are counted and removed").
+//
+// Once per step, after the step's physics (Simulation::step):
+//  - sources ([[inflow]]): each source owes  requested(t) - injected,  requested(t) being the
+//    integral of its Q over [start, min(t, end)]. It inserts floor(owed / V0) particles,
+//    V0 = m0 / rho0 = dx^3, on free sites of its lattice (as many as there are; the rest is
+//    carried to the next step and the step counted as a shortfall). So with enough room the
+//    inserted volume trails Q t by less than one particle.
+//  - sinks ([[outflow]]): fluid particles inside a sink's region are removed and counted.
+//  - escape = "remove": fluid particles more than cut/2 outside a closed side are removed and
+//    counted as escaped instead of stopping the run.
+// All of it is sequential and ordered (sources and sinks in file order, sites in an order
+// drawn from one SplitMix64 per source), so the result does not depend on the thread count;
+// the counters and generator states are part of the checkpoint (state()/restore()).
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/domain.hpp"
+#include "core/particles.hpp"
+#include "io/case_config.hpp"
+
+namespace pfsph {
+
+// SplitMix64 (Steele, Lea & Flood 2014): one 64-bit word of state, so it checkpoints as one
+// number and gives the same sequence on every platform (unlike std:: distributions).
+struct SplitMix64 {
+  std::uint64_t state = 0;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return double(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  // [0, n), n > 0 (multiply-shift; the bias is below 2^-40 for any lattice size here).
+  std::uint64_t below(std::uint64_t n) {
+    return std::uint64_t((static_cast<unsigned __int128>(next()) * n) >> 64);
+  }
+};
+
+// Q(t) of a source, m^3/s: its schedule interpolated linearly, constant beyond the ends
+// (start/end not applied).
+double inflow_rate(const InflowSpec& f, double t);
+// Volume a source has asked for up to time t: integral of Q over [start, min(t, end)], m^3.
+double requested_volume(const InflowSpec& f, double t);
+
+// The insertion lattice of a source: sites lo + (i + 1/2) spacing on each axis below hi.
+struct SiteLattice {
+  explicit SiteLattice(const InflowSpec& f);
+  std::size_t size() const { return std::size_t(n[0]) * n[1] * n[2]; }
+  Vec3 site(std::size_t k) const;  // x fastest
+  Vec3 lo;
+  double spacing;
+  int n[3];
+};
+
+// Up to `wanted` free sites of f's lattice. Sites are tried layer by layer across
+// f.downstream, the most downstream layer first (all sites one layer when f.downstream is
+// zero), in an order drawn from `rng` within a layer (a Fisher-Yates shuffle done as far as
+// needed), each moved by a random offset of up to
+// f.jitter * spacing per axis (kept inside the box); a site is free when no particle of `p`
+// (locals and ghosts, fluid and solid) and no site chosen before it lies closer than
+// f.min_distance, across periodic sides of `d` too (p's ghosts are the particles' images;
+// the sites' images are added here). Cost: one pass over p (a hash of those near the box)
+// plus the sites tried.
+std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, const Domain& d,
+                                    std::size_t wanted, SplitMix64& rng);
+
+struct SourceReport {
+  std::string name;
+  double requested_volume = 0;  // m^3, integral of Q up to now
+  double injected_volume = 0;   // m^3, n_injected * V0
+  std::uint64_t n_injected = 0;
+  std::uint64_t shortfall_steps = 0;  // steps on which the source found too few free sites
+};
+struct SinkReport {
+  std::string name;
+  std::uint64_t n_removed = 0;
+  double removed_volume = 0;  // m^3, n_removed * V0
+};
+
+class InflowOutflow {
+ public:
+  InflowOutflow() = default;
+  explicit InflowOutflow(const CaseConfig& cfg);  // seeds the generators from run.seed
+  // Anything to do at the end of a step (a source, a sink, or escape = "remove").
+  bool active() const { return !sources_.empty() || !sinks_.empty() || remove_escaped_; }
+
+  struct NewParticle {
+    Vec3 r, v;
+  };
+  struct Plan {
+    std::vector<std::uint32_t> removed;  // local indices, increasing
+    std::vector<NewParticle> inserted;   // sources in file order, sites in drawn order
+    bool empty() const { return removed.empty() && inserted.empty(); }
+  };
+  // The end-of-step changes at time t, counted as done (the caller applies them: removes,
+  // then appends). Sites are chosen against all of p, the particles about to be removed
+  // included. `margin` is how far outside a closed side a particle counts as escaped.
+  Plan plan(const Particles& p, const Domain& d, double t, double margin);
+
+  // Totals over all sources / sinks, and per source / sink.
+  double requested_volume(double t) const;
+  std::uint64_t n_injected() const;
+  std::uint64_t n_removed() const;
+  std::uint64_t escaped() const { return escaped_; }
+  double particle_volume() const { return v0_; }
+  std::vector<SourceReport> source_reports(double t) const;
+  std::vector<SinkReport> sink_reports() const;
+
+  // Counters and generator states (checkpoint); restore() checks they fit this case.
+  std::string state() const;
+  void restore(std::string_view bytes);
+
+ private:
+  struct Source {
+    InflowSpec spec;
+    SplitMix64 rng;
+    std::uint64_t n_injected = 0, shortfall_steps = 0;
+  };
+  struct Sink {
+    OutflowSpec spec;
+    std::uint64_t n_removed = 0;
+  };
+  // Requested minus injected volume of a source at time t, m^3.
+  double owed_volume(const Source& s, double t) const;
+  std::vector<Source> sources_;
+  std::vector<Sink> sinks_;
+  bool remove_escaped_ = false;
+  std::uint64_t escaped_ = 0;
+  double v0_ = 0;  // volume of one particle, m^3
+};
+
+}  // namespace pfsph

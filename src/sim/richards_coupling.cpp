@@ -1,0 +1,250 @@
+#include "sim/richards_coupling.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fmt/format.h>
+#include <stdexcept>
+
+#include "core/halo.hpp"
+#include "physics/kernels.hpp"
+
+namespace pfsph {
+
+void RichardsCoupling::setup(const CaseConfig& cfg, double mass, const Particles& p) {
+  materials_.assign(cfg.materials.size(), std::nullopt);
+  porous_.assign(cfg.materials.size(), 0);
+  const double gnorm = norm(cfg.g);
+  const double rho_g = cfg.rho0 * gnorm;
+  for (std::size_t k = 0; k < cfg.materials.size(); ++k) {
+    const SolidMaterial& m = cfg.materials[k];
+    if (!m.porous) continue;
+    materials_[k] = RichardsMaterial::make(
+        VanGenuchten::make(m.theta_s, m.theta_r, m.vg_alpha, m.vg_n), rho_g * m.S_s, m.K_s);
+    porous_[k] = 1;
+    anisotropic_ |= m.K_s[0] != m.K_s[1] || m.K_s[1] != m.K_s[2];
+  }
+  exchange_ = RichardsExchange{WendlandC2::make(cfg.h), mass};
+  v0_ = mass / cfg.rho0;
+  safety_ = cfg.richards_dt_safety;
+  up_ = gnorm > 0 ? Vec3{-cfg.g.x / gnorm, -cfg.g.y / gnorm, -cfg.g.z / gnorm} : Vec3{};
+  h_ = cfg.h;
+  active_ = false;
+  for (std::size_t i = 0; i < p.n_local && !active_; ++i) active_ = is_porous(p, i);
+}
+
+void RichardsCoupling::initialise(Particles& p) {
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    if (p.kind[i] == Kind::fluid) {
+      p.theta[i] = 1.0;
+      p.psi[i] = 0.0;
+      continue;
+    }
+    if (!is_porous(p, i)) { p.theta[i] = 0; p.psi[i] = 0; continue; }
+    const RichardsMaterial& mat = *materials_[p.material[i]];
+    if (std::isnan(p.psi[i])) p.psi[i] = mat.vg.psi_of_theta(p.theta[i]);
+    p.theta[i] = mat.storage(p.psi[i]);
+  }
+  const WaterBalance b = balance(p);
+  initial_ = b.fluid + b.matrix;
+  boundary_in_ = 0;
+}
+
+void RichardsCoupling::mark_fluid_near_porous(const Particles& p, const CellGrid& grid) {
+  if (!active_) return;
+  fluid_near_.assign(p.n_local, 0);
+  const double cut2 = grid.cut * grid.cut;
+#pragma omp parallel
+  {
+    CandidateRanges cr;
+#pragma omp for schedule(dynamic, 256)
+    for (long li = 0; li < long(p.n_local); ++li) {
+      const std::size_t i = std::size_t(li);
+      if (p.kind[i] != Kind::fluid) continue;
+      find_candidate_ranges(p, grid, i, cr);
+      bool near = false;
+      for (int r = 0; r < cr.n && !near; ++r)
+        for (std::uint32_t j = cr.begin[r]; j < cr.end[r] && !near; ++j) {
+          if (!is_porous(p, j)) continue;
+          const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+          near = dx * dx + dy * dy + dz * dz < cut2;
+        }
+      fluid_near_[i] = near;
+    }
+  }
+}
+
+// Per-particle fields of the pair term for locals, then ghosts from their sources.
+void RichardsCoupling::refresh_fields(const Particles& p) {
+  const std::size_t n = p.size(), nl = p.n_local;
+  head_.resize(n);
+  for (auto* v : {&inv_rho_, &kx_, &ky_, &kz_, &sx_, &sy_, &sz_, &fluid_, &part_, &porous_flag_})
+    v->resize(n);
+  auto elevation = [&](std::size_t i) { return up_.x * p.x[i] + up_.y * p.y[i] + up_.z * p.z[i]; };
+#pragma omp parallel for schedule(static)
+  for (long li = 0; li < long(nl); ++li) {
+    const std::size_t i = std::size_t(li);
+    const bool fl = p.kind[i] == Kind::fluid, por = !fl && is_porous(p, i);
+    head_[i] = (por ? p.psi[i] : 0.0) + elevation(i);
+    inv_rho_[i] = p.rho[i] > 0 ? float(1.0 / p.rho[i]) : 0.0f;
+    fluid_[i] = fl ? 1.0f : 0.0f;
+    porous_flag_[i] = por ? 1.0f : 0.0f;
+    part_[i] = fl || por ? 1.0f : 0.0f;
+    if (por) {
+      const RichardsMaterial& m = *materials_[p.material[i]];
+      const double kr = m.vg.kr(p.psi[i]);
+      sx_[i] = float(m.Kpair[0]); sy_[i] = float(m.Kpair[1]); sz_[i] = float(m.Kpair[2]);
+      kx_[i] = float(m.Kpair[0] * kr); ky_[i] = float(m.Kpair[1] * kr); kz_[i] = float(m.Kpair[2] * kr);
+    } else {
+      sx_[i] = sy_[i] = sz_[i] = kx_[i] = ky_[i] = kz_[i] = 0.0f;
+    }
+  }
+  for (std::size_t k = 0; k < p.ghost_source.size(); ++k) {
+    const std::size_t g = nl + k, s = p.ghost_source[k];
+    head_[g] = head_[s] + (elevation(g) - elevation(s));  // an image shifted along gravity
+  }
+  for (auto* v : {&inv_rho_, &kx_, &ky_, &kz_, &sx_, &sy_, &sz_, &fluid_, &part_, &porous_flag_})
+    PeriodicHalo::update(p, *v);
+}
+
+void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
+                                     const PairPositions& pos) {
+  if (!active_) return;
+  refresh_fields(p);
+  rate_.assign(p.n_local, 0.0);
+  std::vector<double> capacity_over_sum(p.n_local, 1e300);
+  if (fluid_near_.size() != p.n_local) fluid_near_.assign(p.n_local, 0);
+  const RichardsFields f{head_.data(), inv_rho_.data(),        kx_.data(),   ky_.data(),
+                         kz_.data(),   sx_.data(),     sy_.data(),   sz_.data(),
+                         fluid_.data(), part_.data(),  porous_flag_.data(),
+                         p.x.data(),   p.y.data(),     p.z.data()};
+  const double h = h_;
+  const bool aniso = anisotropic_, images = p.n_ghost() > 0;
+  for_each_particle(
+      p, grid,
+      [&](std::size_t i) { return porous_flag_[i] > 0 || (fluid_[i] > 0 && fluid_near_[i]); },
+      [&](std::size_t i, const CandidateRanges& cr) {
+        double s[2];
+        if (images) {
+          if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, true>(i, f), s);
+          else sum_pairs(pos, i, cr, h, exchange_.pair<false, true>(i, f), s);
+        } else {
+          if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, false>(i, f), s);
+          else sum_pairs(pos, i, cr, h, exchange_.pair<false, false>(i, f), s);
+        }
+        rate_[i] = s[0];
+        if (porous_flag_[i] > 0 && !p.head_fixed[i] && s[1] > 0)
+          capacity_over_sum[i] = materials_[p.material[i]]->capacity(p.psi[i]) / s[1];
+      });
+  double lim = 1e300;
+  for (std::size_t i = 0; i < p.n_local; ++i) lim = std::min(lim, capacity_over_sum[i]);
+  dt_bound_ = lim < 1e300 ? safety_ * lim : 1e300;
+}
+
+void RichardsCoupling::apply(Particles& p, double dt) {
+  if (!active_) return;
+  const std::size_t n = p.n_local;
+  // Held heads: the water they took in (rate > 0) leaves the system, what they gave enters.
+  double held = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (p.head_fixed[i] && porous_flag_[i] > 0) held += rate_[i];
+  boundary_in_ -= v0_ * dt * held;
+#pragma omp parallel for schedule(static)
+  for (long li = 0; li < long(n); ++li) {
+    const std::size_t i = std::size_t(li);
+    if (p.head_fixed[i] || rate_[i] == 0.0) continue;
+    if (porous_flag_[i] > 0) {
+      p.theta[i] += dt * rate_[i];
+      p.psi[i] = materials_[p.material[i]]->psi_of_storage(p.theta[i], p.psi[i]);
+    } else if (fluid_[i] > 0) {
+      p.theta[i] += dt * rate_[i];
+    }
+  }
+}
+
+WaterBalance RichardsCoupling::balance(const Particles& p) const {
+  WaterBalance b;
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    if (p.kind[i] == Kind::fluid) {
+      b.fluid += p.theta[i];
+      b.capacity += 1.0;
+    } else if (is_porous(p, i)) {
+      b.matrix += p.theta[i];
+      b.capacity += materials_[p.material[i]]->vg.theta_s;
+    }
+  }
+  b.fluid *= v0_;
+  b.matrix *= v0_;
+  b.capacity *= v0_;
+  b.boundary_in = boundary_in_;
+  b.removed = removed_;
+  b.remainder = v0_ * remainder_;
+  b.initial = initial_;
+  return b;
+}
+
+std::vector<std::uint32_t> RichardsCoupling::redistribute(Particles& p) {
+  std::vector<std::uint32_t> low;
+  if (!active_) return low;
+  for (std::size_t i = 0; i < p.n_local; ++i)
+    if (p.kind[i] == Kind::fluid && p.theta[i] < kRefillThreshold) low.push_back(std::uint32_t(i));
+  if (low.empty()) return low;
+  std::sort(low.begin(), low.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+  double pool = remainder_;
+  for (std::uint32_t i : low) pool += p.theta[i];
+  std::vector<std::uint32_t> removed;
+  for (std::uint32_t i : low) {
+    if (pool >= 1.0) {
+      p.theta[i] = 1.0;
+      pool -= 1.0;
+    } else {
+      removed.push_back(i);
+    }
+  }
+  remainder_ = pool;
+  std::sort(removed.begin(), removed.end());
+  return removed;
+}
+
+void RichardsCoupling::note_removed(const Particles& p, const std::vector<std::uint32_t>& indices) {
+  double w = 0;
+  for (std::uint32_t i : indices)
+    if (p.kind[i] == Kind::fluid) w += p.theta[i];
+  removed_ += v0_ * w;
+}
+
+std::string RichardsCoupling::health(const Particles& p) const {
+  if (!active_) return {};
+  for (std::size_t i = 0; i < p.n_local; ++i)
+    if (!std::isfinite(p.theta[i]) || !std::isfinite(p.psi[i]))
+      return fmt::format("non-finite water content or head at particle id {} (theta {:.6g}, psi "
+                         "{:.6g} m): reduce physics.richards_dt_safety or check the material",
+                         p.id[i], p.theta[i], p.psi[i]);
+  return {};
+}
+
+std::string RichardsCoupling::state() const {
+  std::string s;
+  const std::uint32_t version = 1;
+  s.append(reinterpret_cast<const char*>(&version), sizeof version);
+  s.append(reinterpret_cast<const char*>(&initial_), sizeof initial_);
+  s.append(reinterpret_cast<const char*>(&boundary_in_), sizeof boundary_in_);
+  s.append(reinterpret_cast<const char*>(&removed_), sizeof removed_);
+  s.append(reinterpret_cast<const char*>(&remainder_), sizeof remainder_);
+  return s;
+}
+
+void RichardsCoupling::restore_state(const std::string& bytes) {
+  if (bytes.empty()) return;  // a checkpoint from before the Richards part
+  std::uint32_t version = 0;
+  if (bytes.size() != sizeof version + 4 * sizeof(double))
+    throw std::runtime_error("checkpoint Richards state: unexpected size");
+  std::memcpy(&version, bytes.data(), sizeof version);
+  if (version != 1) throw std::runtime_error("checkpoint Richards state: unknown layout");
+  std::memcpy(&initial_, bytes.data() + 4, sizeof(double));
+  std::memcpy(&boundary_in_, bytes.data() + 12, sizeof(double));
+  std::memcpy(&removed_, bytes.data() + 20, sizeof(double));
+  std::memcpy(&remainder_, bytes.data() + 28, sizeof(double));
+}
+
+}  // namespace pfsph

@@ -1,0 +1,119 @@
+#pragma once
+// The Richards stage of a time step (spec §4, Chapter 6): water exchange over porous–porous
+// and fluid–porous pairs (physics/richards.hpp), an explicit update of the storage W (the
+// state, Particles::theta) with the head following from it, constant-head particles held,
+// and the water balance. Simulation calls it once per step; it owns no particles.
+//
+// Conservation: every pair term is bit-antisymmetric, so the fluxes of a pair are equal and
+// opposite and sum_i V0 W_i changes only by what constant-head particles take in or give
+// out (counted in boundary_in) — to round-off. Determinism: the per-particle sums come from
+// the pair-loop driver (thread-count independent); every reduction here runs serially in
+// index order.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/cell_grid.hpp"
+#include "core/pair_loop.hpp"
+#include "core/particles.hpp"
+#include "core/vec3.hpp"
+#include "io/case_config.hpp"
+#include "physics/richards.hpp"
+
+namespace pfsph {
+
+struct WaterBalance {
+  double fluid = 0;        // V0 sum Theta_f over fluid particles, m^3
+  double matrix = 0;       // V0 sum W over porous particles, m^3
+  double boundary_in = 0;  // net water given by constant-head particles since the start, m^3
+  double injected = 0;     // water of inserted fluid particles (Theta_f = 1 each), m^3
+  double removed = 0;      // water of fluid particles removed (outlets, escape), m^3
+  double remainder = 0;    // pooled water of desaturated particles carried to the next step, m^3
+  double initial = 0;      // fluid + matrix at the start, m^3
+  double capacity = 0;     // V0 (N_fluid + sum over porous of Theta_s), m^3
+  // Relative drift of the balance (Eq. 6.17): (fluid + matrix + removed - injected -
+  // boundary_in - initial) over |initial|, or over the capacity when that is larger (the
+  // storage W of a dry matrix can be near zero or negative, see physics/richards.hpp).
+  double drift() const {
+    const double scale = std::max(std::abs(initial), capacity);
+    return scale > 0 ? (fluid + matrix + remainder + removed - injected - boundary_in - initial) / scale
+                     : 0.0;
+  }
+};
+
+class RichardsCoupling {
+ public:
+  // Materials, kernel, particle mass and volume V0 = m0/rho0, gravity; active when `p` has
+  // porous particles.
+  void setup(const CaseConfig& cfg, double mass, const Particles& p);
+  // True when the case has porous particles (otherwise every call below is a no-op).
+  bool active() const { return active_; }
+  // A fresh run: turns each porous particle's initial head (or water content, psi = NaN,
+  // see geometry/bodies.cpp) into its storage W, and records the initial water.
+  void initialise(Particles& p);
+  // Marks the fluid particles that can reach a porous one before the next rebuild (within
+  // grid.cut): only they take part in the exchange. Call after every neighbour rebuild.
+  void mark_fluid_near_porous(const Particles& p, const CellGrid& grid);
+  // dW_i/dt of every taking-part local particle from the current state (positions, rho of
+  // the locals, psi), and the time-step bound.
+  void compute_rates(const Particles& p, const CellGrid& grid, const PairPositions& pos);
+  // W += dt dW/dt (held particles keep psi; what they take in or give is counted), psi(W).
+  void apply(Particles& p, double dt);
+  // safety * min_i C_eff,i / sum_j a_ij over the free porous particles (physics/richards.hpp);
+  // +inf when nothing limits it.
+  double dt_bound() const { return dt_bound_; }
+  // Water in the system now (the balance's fluid and matrix parts are summed here; the
+  // caller adds `injected`).
+  WaterBalance balance(const Particles& p) const;
+  // Counts the water of local fluid particles about to be removed (sinks, escape).
+  void note_removed(const Particles& p, const std::vector<std::uint32_t>& indices);
+  // Removal and redistribution (spec §4, Fig. 6.1): the water of every fluid particle with
+  // Theta_f < 0.99 and the carried remainder are pooled; in id order as many of those
+  // particles as the pool allows are refilled to Theta_f = 1; the others are returned
+  // (sorted local indices) for removal at the end of the step, and what is left of the pool
+  // (less than one particle's worth) is carried. Serial, in id order: the same whatever the
+  // thread count.
+  std::vector<std::uint32_t> redistribute(Particles& p);
+  static constexpr double kRefillThreshold = 0.99;
+  // Non-finite storage or head; empty when healthy.
+  std::string health(const Particles& p) const;
+  // Accumulators a bit-identical restart needs (initial water, boundary_in, removed, remainder).
+  std::string state() const;
+  void restore_state(const std::string& bytes);
+
+  // Van Genuchten water content Theta(psi) (<= Theta_s) and effective saturation for output.
+  const RichardsMaterial* material(std::uint16_t index) const {
+    return index < materials_.size() && materials_[index] ? &*materials_[index] : nullptr;
+  }
+  double volume() const { return v0_; }
+
+ private:
+  bool is_porous(const Particles& p, std::size_t i) const {
+    return p.kind[i] == Kind::solid && p.material[i] < porous_.size() && porous_[p.material[i]];
+  }
+  void refresh_fields(const Particles& p);
+
+  bool active_ = false;
+  bool anisotropic_ = false;  // some porous material has Kx, Ky, Kz not all equal
+  std::vector<std::optional<RichardsMaterial>> materials_;  // by material index; empty: impermeable
+  std::vector<std::uint8_t> porous_;                          // by material index
+  RichardsExchange exchange_;
+  double v0_ = 0;           // particle volume m0/rho0, m^3
+  double safety_ = 0.5;
+  Vec3 up_;                 // unit vector against gravity (0 without gravity)
+  double h_ = 0;
+
+  // per particle (locals and ghosts)
+  std::vector<double> head_;
+  std::vector<float> inv_rho_, kx_, ky_, kz_, sx_, sy_, sz_, fluid_, part_, porous_flag_;
+  std::vector<std::uint8_t> fluid_near_;  // locals: fluid within reach of porous
+  // per local particle
+  std::vector<double> rate_;  // dW/dt, 1/s
+  double dt_bound_ = 1e300;
+  double initial_ = 0, boundary_in_ = 0, removed_ = 0, remainder_ = 0;  // remainder: Theta units
+};
+
+}  // namespace pfsph

@@ -1,0 +1,269 @@
+// Fracture front tracking (dissertation §5.3.1, Eq. 5.22–5.27; §5.3.3 fingertips) on synthetic
+// fluid sets whose fronts move at known speeds.
+#include "analysis/front_tracking.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "analysis/clusters.hpp"
+
+using namespace pfsph;
+
+namespace {
+
+// Flow along -y from the inlet at y = origin; width along x in [0, n_sections) with unit-wide
+// sections; a column of particles at the centre of each section from the inlet down to its
+// front z_k (spacing 0.05).
+constexpr double kOrigin = 10.0;
+
+std::vector<Vec3> columns(const std::vector<double>& fronts) {
+  std::vector<Vec3> pts;
+  for (std::size_t k = 0; k < fronts.size(); ++k) {
+    if (fronts[k] < 0) continue;  // dry section
+    for (double s = fronts[k]; s >= 0; s -= 0.05) pts.push_back({k + 0.5, kOrigin - s, 0.0});
+  }
+  return pts;
+}
+
+FrontOptions options(int n) {
+  FrontOptions o;
+  o.flow = {1, -1};
+  o.width_axis = 0;
+  o.sections = n;
+  o.width_lo = 0;
+  o.width_hi = n;
+  o.origin = kOrigin;
+  return o;
+}
+
+}  // namespace
+
+TEST(FrontTracking, ParsesAxes) {
+  const AxisDirection a = parse_axis_direction("-y");
+  EXPECT_EQ(a.axis, 1);
+  EXPECT_EQ(a.sign, -1);
+  EXPECT_EQ(parse_axis_direction("z").sign, 1);
+  EXPECT_EQ(parse_axis_direction("+x").axis, 0);
+  EXPECT_EQ(parse_axis("z"), 2);
+  EXPECT_THROW(parse_axis_direction("w"), std::invalid_argument);
+  EXPECT_THROW(parse_axis_direction("--y"), std::invalid_argument);
+  EXPECT_THROW(parse_axis("-x"), std::invalid_argument);
+}
+
+// Four sections with fronts at v_k t, v = 1, 2, 3, 4 m/s: v_sec exact, v_mean = 2.5 (Eq. 5.25),
+// s = sqrt(1.25) (population standard deviation over the sections).
+TEST(FrontTracking, SectionVelocitiesMeanAndSpread) {
+  const std::vector<double> v = {1, 2, 3, 4};
+  FrontTracker tr(options(4));
+  for (int i = 1; i <= 6; ++i) {
+    const double t = 0.5 * i;
+    std::vector<double> z;
+    for (double vk : v) z.push_back(vk * t);
+    tr.add(t, columns(z));
+  }
+  const FrontResult r = tr.finish();
+  ASSERT_EQ(r.sections.size(), 4u);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_NEAR(r.sections[k].v_sec, v[k], 1e-9) << "section " << k;
+    EXPECT_NEAR(r.sections[k].v_chord, v[k], 1e-9);
+    EXPECT_DOUBLE_EQ(r.sections[k].lo, k);
+    EXPECT_EQ(r.sections[k].n_wet, 6u);
+  }
+  EXPECT_NEAR(r.v_mean, 2.5, 1e-9);
+  EXPECT_NEAR(r.s, std::sqrt(1.25), 1e-9);
+  EXPECT_NEAR(r.s_rel, std::sqrt(1.25) / 2.5, 1e-9);
+  EXPECT_EQ(r.n_window, 6u);
+  EXPECT_NEAR(r.samples.back().front_max, 12.0, 1e-9);
+}
+
+// A flat front (all sections equal) has s = 0; a dry section counts as v_sec = 0 (front at the
+// inlet), which is what makes fingering fronts have a large s.
+TEST(FrontTracking, FlatFrontAndDrySection) {
+  FrontTracker flat(options(5));
+  FrontTracker fingers(options(5));
+  for (int i = 0; i < 5; ++i) {
+    const double t = 0.1 * i;
+    flat.add(t, columns(std::vector<double>(5, 0.7 * t)));
+    fingers.add(t, columns({0.7 * t, -1, 0.7 * t, -1, 0.7 * t}));
+  }
+  const FrontResult a = flat.finish();
+  EXPECT_NEAR(a.v_mean, 0.7, 1e-9);
+  EXPECT_NEAR(a.s, 0.0, 1e-9);
+  const FrontResult b = fingers.finish();
+  EXPECT_EQ(b.sections[1].n_wet, 0u);
+  EXPECT_DOUBLE_EQ(b.sections[1].v_sec, 0.0);
+  EXPECT_TRUE(std::isnan(b.samples[2].front[1]));
+  EXPECT_NEAR(b.v_mean, 0.7 * 3 / 5, 1e-9);
+  EXPECT_NEAR(b.s, 0.7 * std::sqrt(6.0) / 5, 1e-9);  // values {v,0,v,0,v}: sd = v sqrt(6)/5
+}
+
+// The fit window: a front at rest until t = 1, then moving at 2 m/s; fitting [1, 2] gives 2.
+TEST(FrontTracking, TimeWindowSelectsTheFit) {
+  FrontOptions o = options(1);
+  o.t_from = 1.0;
+  FrontTracker tr(o);
+  for (int i = 0; i <= 8; ++i) {
+    const double t = 0.25 * i;
+    tr.add(t, columns({t <= 1 ? 0.5 : 0.5 + 2 * (t - 1)}));
+  }
+  const FrontResult r = tr.finish();
+  EXPECT_EQ(r.n_window, 5u);
+  EXPECT_DOUBLE_EQ(r.t0, 1.0);
+  EXPECT_NEAR(r.v_mean, 2.0, 1e-9);
+  // Without the window the rest phase pulls the slope down.
+  FrontTracker all(options(1));
+  for (int i = 0; i <= 8; ++i) {
+    const double t = 0.25 * i;
+    all.add(t, columns({t <= 1 ? 0.5 : 0.5 + 2 * (t - 1)}));
+  }
+  EXPECT_LT(all.finish().v_mean, 1.5);
+}
+
+// Arrival at a plane, linearly interpolated between snapshots: z = t^2 at t = 0, 1, 2, 3 reaches
+// z = 2 at 1 + (2 - 1)/(4 - 1) = 4/3 s; z = t/2 never does; per section and overall.
+TEST(FrontTracking, ArrivalTimeInterpolation) {
+  FrontOptions o = options(2);
+  o.plane = kOrigin - 2.0;  // the plane's coordinate along y
+  FrontTracker tr(o);
+  for (int i = 0; i <= 3; ++i) {
+    const double t = i;
+    tr.add(t, columns({t * t, 0.5 * t}));
+  }
+  const FrontResult r = tr.finish();
+  EXPECT_DOUBLE_EQ(r.plane_distance, 2.0);
+  EXPECT_NEAR(r.sections[0].arrival, 4.0 / 3.0, 1e-12);
+  EXPECT_TRUE(std::isnan(r.sections[1].arrival)) << "z = t/2 reaches only 1.5 by t = 3";
+  EXPECT_NEAR(r.arrival, 4.0 / 3.0, 1e-12);
+  EXPECT_FALSE(r.arrived_at_first);
+
+  FrontOptions far = options(1);
+  far.plane = kOrigin - 100.0;
+  FrontTracker tf(far);
+  tf.add(0, columns({1}));
+  tf.add(1, columns({2}));
+  EXPECT_TRUE(std::isnan(tf.finish().arrival));
+}
+
+// Fracture numbers: the dissertation's smooth fracture (b = 2 mm, d = 10 cm, water):
+// Q = 5.06e-4 m^3/s gives q = 2.53 m/s (Eq. 5.26) and K_s = b^2/12 rho g / mu = 2.52 m/s
+// (Eq. 5.23), the stability threshold of §5.3.1 (Eq. 5.22); v* = v_mean / b (Eq. 5.27).
+TEST(FrontTracking, FractureNumbers) {
+  FrontOptions o = options(20);
+  o.width_lo = 0;
+  o.width_hi = 0.1;
+  o.aperture = 2e-3;
+  o.Q = 5.06e-4;
+  FrontTracker tr(o);
+  std::vector<Vec3> a, b;
+  for (int k = 0; k < 20; ++k) {
+    a.push_back({0.0025 + 0.005 * k, kOrigin - 0.01, 0});
+    b.push_back({0.0025 + 0.005 * k, kOrigin - 0.035, 0});
+  }
+  tr.add(0.0, a);
+  tr.add(0.01, b);
+  const FrontResult r = tr.finish();
+  EXPECT_NEAR(r.v_mean, 2.5, 1e-9);
+  EXPECT_NEAR(r.q, 2.53, 1e-9);
+  EXPECT_NEAR(r.K_s, 2.0e-3 * 2.0e-3 / 12 * 1000 * 9.81 / 1.296e-3, 1e-12);
+  EXPECT_NEAR(r.K_s, 2.52, 0.01);
+  EXPECT_NEAR(r.v_norm, 1250.0, 1e-6);
+  EXPECT_NEAR(r.q_over_Ks_cos_phi, 2.53 / r.K_s, 1e-12);
+}
+
+// min_cluster: a lone particle far ahead of a section's column moves the front unless clusters
+// smaller than min_cluster are ignored.
+TEST(FrontTracking, MinClusterIgnoresSpray) {
+  FrontOptions o = options(1);
+  o.link = 0.075;
+  FrontOptions filtered = o;
+  filtered.min_cluster = 3;
+  FrontTracker raw(o), clean(filtered);
+  for (int i = 0; i < 3; ++i) {
+    std::vector<Vec3> pts = columns({1.0 + i});
+    pts.push_back({0.5, kOrigin - 8.0, 0});  // stray particle
+    raw.add(i, pts);
+    clean.add(i, pts);
+  }
+  EXPECT_NEAR(raw.finish().samples[0].front[0], 8.0, 1e-12);
+  const FrontResult c = clean.finish();
+  EXPECT_NEAR(c.samples[0].front[0], 1.0, 1e-12);
+  EXPECT_NEAR(c.v_mean, 1.0, 1e-9);
+}
+
+// Fingertips: a detached slug (lattice 0.05, s from 2.0 to 2.5, two particles wide) moving at
+// 0.3 m/s is one tip per snapshot with L_tip = 0.5 + dx; the column joined to the inlet is not.
+TEST(FrontTracking, FingertipLengthAndVelocity) {
+  FrontOptions o = options(2);
+  o.link = 0.075;
+  o.dx = 0.05;
+  o.aperture = 2e-3;
+  FrontTracker tr(o);
+  for (int i = 0; i < 3; ++i) {
+    const double t = 0.1 * i;
+    std::vector<Vec3> pts = columns({1.0, -1});
+    std::vector<Vec3> vel(pts.size(), Vec3{0, -0.05, 0});
+    for (int j = 0; j <= 10; ++j)
+      for (int w = 0; w < 2; ++w) {
+        pts.push_back({1.4 + 0.05 * w, kOrigin - (2.0 + 0.03 * i + 0.05 * j), 0});
+        vel.push_back({0, -0.3, 0});
+      }
+    tr.add(t, pts, &vel);
+  }
+  const FrontResult r = tr.finish();
+  ASSERT_EQ(r.tips.size(), 3u);
+  for (const Fingertip& t : r.tips) {
+    EXPECT_EQ(t.n, 22u);
+    EXPECT_NEAR(t.length, 0.55, 1e-9);
+    EXPECT_NEAR(t.width, 0.1, 1e-9);
+    EXPECT_NEAR(t.velocity, 0.3, 1e-12);
+    EXPECT_NEAR(t.v_hat, 0.3 / r.K_s, 1e-12);
+  }
+  EXPECT_NEAR(r.tips[1].trail, 2.03, 1e-9);
+  EXPECT_NEAR(r.tip_mean_length, 0.55, 1e-9);
+}
+
+TEST(FrontTracking, RejectsBadInput) {
+  FrontOptions o = options(4);
+  o.width_axis = 1;  // same as the flow axis
+  EXPECT_THROW(FrontTracker{o}, std::invalid_argument);
+  o = options(4);
+  o.sections = 0;
+  EXPECT_THROW(FrontTracker{o}, std::invalid_argument);
+  o = options(4);
+  o.width_hi = o.width_lo;
+  EXPECT_THROW(FrontTracker{o}, std::invalid_argument);
+  o = options(4);
+  o.origin = FrontOptions::nan;
+  EXPECT_THROW(FrontTracker{o}, std::invalid_argument);
+  o = options(4);
+  o.min_cluster = 5;  // without a linking distance
+  EXPECT_THROW(FrontTracker{o}, std::invalid_argument);
+
+  // No fluid in any snapshot (empty snapshots, or fluid outside the width range).
+  FrontTracker empty(options(4));
+  empty.add(0, {});
+  empty.add(1, {Vec3{-5, 9, 0}});
+  EXPECT_THROW(empty.finish(), std::runtime_error);
+  // Times must increase; two frames in the window are needed.
+  FrontTracker tr(options(4));
+  tr.add(1, columns({1, 1, 1, 1}));
+  EXPECT_THROW(tr.add(1, columns({1, 1, 1, 1})), std::invalid_argument);
+  EXPECT_THROW(tr.finish(), std::runtime_error);
+  std::vector<Vec3> v(1);
+  EXPECT_THROW(tr.add(2, columns({1, 1, 1, 1}), &v), std::invalid_argument);
+}
+
+TEST(Clusters, LabelsChainsAndGaps) {
+  const std::vector<Vec3> pts = {{0, 0, 0}, {1, 0, 0}, {5, 0, 0}, {2, 0, 0}, {5, 1, 0}};
+  const Clusters c = find_clusters(pts, 1.01);
+  ASSERT_EQ(c.count(), 2u);
+  EXPECT_EQ(c.label[0], c.label[1]);
+  EXPECT_EQ(c.label[0], c.label[3]);
+  EXPECT_EQ(c.label[2], c.label[4]);
+  EXPECT_NE(c.label[0], c.label[2]);
+  EXPECT_EQ(c.size[c.label[0]], 3u);
+  EXPECT_THROW(find_clusters(pts, 0), std::invalid_argument);
+}

@@ -1,0 +1,128 @@
+// Sliding-droplet measurement (dissertation §4.10, Eq. 4.28–4.30) on a rigid blob translating
+// at a known velocity.
+#include "analysis/sliding.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+using namespace pfsph;
+
+namespace {
+
+constexpr double kDx = 1e-4;
+constexpr double kPi = std::numbers::pi;
+
+// A 10 x 8 x 6 lattice block (480 particles) displaced by `shift`.
+std::vector<Vec3> blob(Vec3 shift) {
+  std::vector<Vec3> p;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 8; ++j)
+      for (int k = 0; k < 6; ++k) p.push_back(Vec3{i * kDx, j * kDx, k * kDx} + shift);
+  return p;
+}
+
+SlidingOptions options(double alpha_deg) {
+  SlidingOptions o;
+  o.direction = {std::cos(alpha_deg * kPi / 180), -std::sin(alpha_deg * kPi / 180), 0};
+  o.alpha_deg = alpha_deg;
+  o.particle_volume = kDx * kDx * kDx;
+  return o;
+}
+
+}  // namespace
+
+// Constant velocity 0.02 m/s downhill on a 30-degree slope: centroid and particle velocities
+// agree, no drift, Ca = mu v / sigma, Bo = rho g (N dx^3)^(2/3) / sigma.
+TEST(Sliding, RigidBlobAtKnownVelocity) {
+  const SlidingOptions o = options(30);
+  const double v = 0.02;
+  const Vec3 u = v * o.direction;
+  std::vector<SlidingSample> samples;
+  for (int i = 0; i < 6; ++i) {
+    const double t = 1e-3 * i;
+    const auto pos = blob(t * u);
+    const std::vector<Vec3> vel(pos.size(), u);
+    const std::vector<double> rho(pos.size(), 1000.0);
+    samples.push_back(sliding_sample(t, pos, &vel, &rho, 1000.0 * kDx * kDx * kDx));
+  }
+  const SlidingResult r = analyze_sliding(samples, o);
+  EXPECT_EQ(r.n_window, 6u);
+  EXPECT_EQ(r.n_particles, 480u);
+  EXPECT_NEAR(r.v, v, 1e-12);
+  EXPECT_NEAR(r.v_centroid_fit, v, 1e-10);
+  for (const auto& p : r.series) {
+    EXPECT_NEAR(p.v_centroid, v, 1e-10);
+    EXPECT_NEAR(p.v_particles, v, 1e-12);
+    EXPECT_NEAR(p.v_cross, 0, 1e-12);
+  }
+  EXPECT_NEAR(r.drift, 0, 1e-9);
+  const double V = 480 * kDx * kDx * kDx;
+  EXPECT_NEAR(r.volume, V, 1e-20);
+  EXPECT_NEAR(r.volume_measured, V, 1e-20);
+  EXPECT_NEAR(r.Ca, 1.296e-3 * v / 0.07314, 1e-15);
+  const double Bo = 1000 * 9.81 * std::pow(V, 2.0 / 3.0) / 0.07314;
+  EXPECT_NEAR(r.Bo, Bo, 1e-12 * Bo);
+  EXPECT_NEAR(r.Bo_measured, Bo, 1e-12 * Bo);
+  EXPECT_NEAR(r.Bo_sin_alpha, 0.5 * Bo, 1e-12 * Bo);
+}
+
+// Uniform acceleration a: v = a t, so the drift over the window is a; the window mean of v
+// over t in [2, 4] ms is 3 a ms. Without particle velocities the differenced centroid is used.
+TEST(Sliding, DriftAndWindowFromCentroidsOnly) {
+  SlidingOptions o = options(90);
+  o.direction = {0, -1, 0};
+  o.t_from = 2e-3;
+  o.t_to = 4e-3;
+  const double a = 5.0;
+  std::vector<SlidingSample> samples;
+  for (int i = 0; i <= 6; ++i) {
+    const double t = 1e-3 * i;
+    samples.push_back(sliding_sample(t, blob({0, -0.5 * a * t * t, 0})));
+  }
+  const SlidingResult r = analyze_sliding(samples, o);
+  EXPECT_EQ(r.n_window, 3u);
+  EXPECT_NEAR(r.v, a * 3e-3, 1e-9);  // central differences are exact for a parabola
+  EXPECT_NEAR(r.drift, a, 1e-6);
+  EXPECT_NEAR(r.drift_rel, a * 2e-3 / (a * 3e-3), 1e-6);
+  EXPECT_TRUE(std::isnan(r.volume_measured));
+  EXPECT_NEAR(r.sin_alpha, 1.0, 1e-15);
+}
+
+TEST(Sliding, DownhillFromGravity) {
+  Vec3 e;
+  double alpha = 0;
+  const double a = 20 * kPi / 180;
+  // Surface rotated by 20 degrees (its normal tilts towards +x), gravity -y.
+  ASSERT_TRUE(downhill_from_gravity({0, -9.81, 0}, {std::sin(a), std::cos(a), 0}, e, alpha));
+  EXPECT_NEAR(alpha, 20, 1e-9);
+  EXPECT_NEAR(e.x, std::cos(a), 1e-12);
+  EXPECT_NEAR(e.y, -std::sin(a), 1e-12);
+  // Flat surface, gravity tilted by 35 degrees towards -z.
+  const double b = 35 * kPi / 180;
+  ASSERT_TRUE(downhill_from_gravity({0, -9.81 * std::cos(b), -9.81 * std::sin(b)}, {0, 1, 0}, e, alpha));
+  EXPECT_NEAR(alpha, 35, 1e-9);
+  EXPECT_NEAR(e.z, -1, 1e-12);
+  EXPECT_FALSE(downhill_from_gravity({0, -9.81, 0}, {0, 1, 0}, e, alpha));  // horizontal
+}
+
+TEST(Sliding, RejectsBadInput) {
+  EXPECT_THROW(sliding_sample(0, {}), std::invalid_argument);  // empty snapshot / no fluid
+  const auto pos = blob({});
+  std::vector<Vec3> short_vel(3);
+  EXPECT_THROW(sliding_sample(0, pos, &short_vel), std::invalid_argument);
+  std::vector<SlidingSample> one = {sliding_sample(0, pos)};
+  EXPECT_THROW(analyze_sliding(one, options(10)), std::runtime_error);
+  std::vector<SlidingSample> two = {sliding_sample(0, pos), sliding_sample(1, pos)};
+  SlidingOptions o = options(10);
+  o.direction = {0, 0, 0};
+  EXPECT_THROW(analyze_sliding(two, o), std::invalid_argument);
+  o = options(10);
+  o.sigma = 0;
+  EXPECT_THROW(analyze_sliding(two, o), std::invalid_argument);
+  std::vector<SlidingSample> back = {sliding_sample(1, pos), sliding_sample(0, pos)};
+  EXPECT_THROW(analyze_sliding(back, options(10)), std::runtime_error);
+}

@@ -1,0 +1,183 @@
+#!/usr/bin/env bash
+# End to end: `pfsph analyze front` and `pfsph analyze sliding` on small generated run
+# directories (snapshots.pvd + VTU files + run.json written here in the pfsph layout) with known
+# answers: section fronts moving at 0.1, 0.2, 0.3, 0.4 m/s in a periodic 2 cm wide fracture, and
+# a rigid droplet sliding at 0.02 m/s down a 30-degree surface. Checks the printed summary, the
+# CSV and JSON files, the defaults taken from run.json, and the errors (exit code 2).
+#
+# Usage (ctest does this): bash tests/cli_analyze_series_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-analyze-series "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+step() { echo "--- $*"; }
+PY=/usr/bin/python3
+
+# Writer of pfsph-layout VTU files (appended raw, UInt64 headers) and .pvd collections.
+cat > make_runs.py <<'PY'
+import json, math, os, struct, sys
+
+def write_vtu(path, t, pos, typ, vel, rho):
+    n = len(pos)
+    arrays = []  # (section, xml attributes, bytes)
+    arrays.append(("FieldData", 'type="Float64" Name="TIME" NumberOfTuples="1"', struct.pack("<d", t)))
+    arrays.append(("PointData", 'type="UInt8" Name="type" NumberOfComponents="1"', struct.pack(f"<{n}B", *typ)))
+    arrays.append(("PointData", 'type="Float32" Name="velocity" NumberOfComponents="3"',
+                   struct.pack(f"<{3*n}f", *[c for v in vel for c in v])))
+    arrays.append(("PointData", 'type="Float32" Name="density" NumberOfComponents="1"', struct.pack(f"<{n}f", *rho)))
+    arrays.append(("Points", 'type="Float64" Name="Points" NumberOfComponents="3"',
+                   struct.pack(f"<{3*n}d", *[c for p in pos for c in p])))
+    head, data, off = [], b"", 0
+    head.append('<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid" version="1.0" '
+                'byte_order="LittleEndian" header_type="UInt64">\n<UnstructuredGrid>\n')
+    section = None
+    def close():
+        if section: head.append(f"</{section}>\n")
+    for sec, attrs, raw in arrays:
+        if sec != section:
+            close()
+            if sec == "PointData": head.append(f'<Piece NumberOfPoints="{n}" NumberOfCells="0">\n')
+            section = sec
+            head.append(f"<{sec}>\n")
+        head.append(f'<DataArray {attrs} format="appended" offset="{off}"/>\n')
+        block = struct.pack("<Q", len(raw)) + raw
+        data += block
+        off += len(block)
+    close()
+    head.append('</Piece>\n</UnstructuredGrid>\n<AppendedData encoding="raw">\n_')
+    with open(path, "wb") as f:
+        f.write("".join(head).encode() + data + b"\n</AppendedData>\n</VTKFile>\n")
+
+def write_run(out, frames, case):
+    os.makedirs(os.path.join(out, "snapshots"), exist_ok=True)
+    lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+             "  <Collection>"]
+    for k, (t, pos, typ, vel, rho) in enumerate(frames):
+        name = f"snapshots/snap_{k:06d}.vtu"
+        write_vtu(os.path.join(out, name), t, pos, typ, vel, rho)
+        lines.append(f'    <DataSet timestep="{t!r}" group="" part="0" file="{name}"/>')
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    open(os.path.join(out, "snapshots.pvd"), "w").write("\n".join(lines))
+    if case is not None:
+        json.dump({"status": "finished", "case": case}, open(os.path.join(out, "run.json"), "w"), indent=2)
+
+dx = 1e-3
+# --- fracture: walls at z = +-1.5 mm, x in [0, 20) mm (periodic), y from -0.5 mm down to -99.5 mm.
+solid = [((i + 0.5) * dx, -(j + 0.5) * dx, zs) for i in range(20) for j in range(100) for zs in (-1.5e-3, 1.5e-3)]
+speeds = [0.1, 0.2, 0.3, 0.4]          # per 5 mm section
+origin = -0.5e-3                        # top of the walls (default inlet)
+def fracture_frame(t, with_solid=True, fluid=True):
+    pos, typ, vel = [], [], []
+    if with_solid:
+        pos += solid; typ += [1] * len(solid); vel += [(0, 0, 0)] * len(solid)
+    for k, v in enumerate(speeds if fluid else []):
+        front = v * t
+        m = 0
+        while front - m * dx >= -1e-12:
+            s = front - m * dx
+            for i in range(5 * k, 5 * k + 5):
+                pos.append(((i + 0.5) * dx, origin - s, 0.0)); typ.append(0); vel.append((0, -v, 0))
+            m += 1
+    return (t, pos, typ, vel, [1000.0] * len(pos))
+case = {"particles": {"dx": dx, "h": 3.4 * dx, "rho0": 1000.0}, "fluid": {"mu": 1.0e-3},
+        "gravity": {"g": [0, -9.81, 0]},
+        "domain": {"lo": [0, -0.1, -0.003], "hi": [0.02, 0.01, 0.003], "periodic": [True, False, False]},
+        "body": []}
+times = [0.0, 0.05, 0.1, 0.15, 0.2]
+write_run("fracture", [fracture_frame(t, with_solid=(t == 0)) for t in times], case)
+write_run("dry", [fracture_frame(t, fluid=False) for t in times], case)
+
+# --- droplet: a 10 x 6 x 8 block sliding at 0.02 m/s along (cos 30, -sin 30, 0).
+a = math.radians(30)
+e = (math.cos(a), -math.sin(a), 0.0)
+block = [(i * 1e-4, j * 1e-4, k * 1e-4) for i in range(10) for j in range(6) for k in range(8)]
+def drop_frame(t):
+    d = [0.02 * t * c for c in e]
+    pos = [(p[0] + d[0], p[1] + d[1], p[2] + d[2]) for p in block]
+    return (t, pos, [0] * len(pos), [tuple(0.02 * c for c in e)] * len(pos), [1000.0] * len(pos))
+dcase = {"particles": {"dx": 1e-4, "h": 3.4e-4, "rho0": 1000.0}, "fluid": {"mu": 1.0e-3},
+         "gravity": {"g": [0, -9.81, 0]},
+         "body": [{"name": "incline", "kind": "solid", "shape": "surface",
+                   "surface": {"type": "flat", "inclination_deg": 30.0}}]}
+write_run("droplet", [drop_frame(1e-3 * k) for k in range(6)], dcase)
+PY
+$PY make_runs.py
+
+cat > check.py <<'PY'
+import csv, json, math, sys
+def fail(m): print("FAIL: " + m, file=sys.stderr); sys.exit(1)
+def near(a, b, tol, what):
+    if a is None or not math.isfinite(a) or abs(a - b) > tol: fail(f"{what}: {a}, expected {b} (+-{tol})")
+what = sys.argv[1]
+if what == "front":
+    j = json.load(open("front.json"))
+    near(j["width_lo"], 0.0, 1e-15, "width_lo (periodic domain)"); near(j["width_hi"], 0.02, 1e-15, "width_hi")
+    near(j["origin"], -0.5e-3, 1e-12, "origin (top of the walls)")
+    near(j["v_mean"], 0.25, 1e-6, "v_mean (Eq. 5.25)")
+    near(j["s"], math.sqrt(0.0125), 1e-6, "s")
+    near(j["q"], 4e-6 / (2e-3 * 0.02), 1e-9, "q (Eq. 5.26)")
+    near(j["v_norm"], 0.25 / 2e-3, 1e-3, "v* (Eq. 5.27)")
+    near(j["K_s"], 2e-3**2 / 12 * 1000 * 9.81 / 1.0e-3, 1e-9, "K_s with mu from run.json")
+    near(j["arrival"], 0.125, 1e-6, "arrival at 50 mm")
+    arr = [s["arrival"] for s in j["section"]]
+    if arr[0] is not None or arr[1] is not None: fail(f"slow sections should not arrive: {arr}")
+    near(arr[2], 0.15 + 0.005 / 0.015 * 0.05, 1e-6, "section 3 arrival"); near(arr[3], 0.125, 1e-6, "section 4 arrival")
+    rows = list(csv.DictReader(open("front.csv")))
+    if len(rows) != 4: fail(f"front.csv has {len(rows)} rows")
+    for r, v in zip(rows, [0.1, 0.2, 0.3, 0.4]): near(float(r["v_sec"]), v, 1e-6, f"v_sec of section {r['section']}")
+    fr = list(csv.DictReader(open("fronts.csv")))
+    if len(fr) != 5 or list(fr[0].keys())[-1] != "z_4": fail("fronts.csv: expected 5 rows and columns up to z_4")
+    near(float(fr[-1]["front_max"]), 0.08, 1e-9, "front_max at 0.2 s")
+    if len(j["series"]) != 5: fail("json series length")
+elif what == "sliding":
+    j = json.load(open("sliding.json"))
+    near(j["alpha_deg"], 30.0, 1e-9, "alpha from the surface's inclination")
+    near(j["direction"][0], math.cos(math.radians(30)), 1e-9, "downhill x")
+    near(j["v"], 0.02, 1e-6, "steady velocity"); near(j["v_centroid_fit"], 0.02, 1e-6, "centroid fit")
+    near(j["Ca"], 1.0e-3 * 0.02 / 0.07314, 1e-9, "Ca (Eq. 4.29) with mu from run.json")
+    V = 480 * 1e-12
+    Bo = 1000 * 9.81 * V ** (2 / 3) / 0.07314
+    near(j["Bo"], Bo, 1e-9 * Bo, "Bo (Eq. 4.30)"); near(j["Bo_sin_alpha"], Bo / 2, 1e-9 * Bo, "Bo sin(alpha)")
+    rows = list(csv.DictReader(open("sliding.csv")))
+    if len(rows) != 6: fail(f"sliding.csv has {len(rows)} rows")
+    for r in rows: near(float(r["v_centroid"]), 0.02, 1e-5, "differenced centroid velocity")
+PY
+
+step "analyze front: known section speeds"
+"$PFSPH" analyze front fracture --sections 4 --plane -0.0505 --aperture 2e-3 --Q 4e-6 \
+  --json front.json --csv front.csv --fronts-csv fronts.csv --tips-csv tips.csv > front.txt \
+  || { cat front.txt; fail "analyze front exited with $?"; }
+grep -q "v_mean (Eq. 5.25): 0.25 m/s" front.txt || { cat front.txt; fail "summary lacks v_mean = 0.25"; }
+grep -q "arrival at y = -0.0505 m" front.txt || { cat front.txt; fail "summary lacks the arrival line"; }
+[[ -f tips.csv ]] || fail "tips.csv missing"
+$PY check.py front
+
+step "analyze front: the fit window and the pvd path"
+"$PFSPH" analyze front fracture/snapshots.pvd --sections 4 --from 0.1 --no-plane --json w.json > /dev/null
+$PY -c "import json,sys; j=json.load(open('w.json')); sys.exit(0 if j['n_window']==3 and abs(j['v_mean']-0.25)<1e-6 and j['arrival'] is None else 1)" \
+  || fail "window [0.1, end] should hold 3 snapshots with v_mean 0.25 and no arrival"
+
+step "analyze sliding: rigid droplet on a 30-degree surface"
+"$PFSPH" analyze sliding droplet --json sliding.json --csv sliding.csv > sliding.txt \
+  || { cat sliding.txt; fail "analyze sliding exited with $?"; }
+grep -q "Ca = mu v/sigma (Eq. 4.29)" sliding.txt || fail "summary lacks Ca"
+$PY check.py sliding
+
+step "errors: exit code 2 with a message"
+expect_error() {  # expect_error <message part> <args...>
+  local msg=$1; shift
+  set +e; "$PFSPH" "$@" > err.out 2> err.txt; local rc=$?; set -e
+  [[ $rc -eq 2 ]] || { cat err.txt; fail "'$*' exited with $rc, expected 2"; }
+  grep -q -- "$msg" err.txt || { cat err.txt; fail "'$*': message lacks '$msg'"; }
+}
+expect_error "no snapshots.pvd" analyze front droplet/snapshots
+expect_error "axis 'w'" analyze front fracture --flow-axis w
+expect_error "must differ from the flow axis" analyze front fracture --flow-axis -y --width-axis y
+expect_error "no fluid particle" analyze front dry
+expect_error "need at least two" analyze front fracture --from 0.3
+expect_error "no fluid particles" analyze sliding dry --direction x
+expect_error "zero vector" analyze sliding droplet --direction 0,0,0
+
+echo "PASS: analyze front and sliding"

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# End to end: `pfsph export` writes a case's generated particles (all bodies or one) as a
+# LAMMPS data, CSV or XYZ file; a case importing that file (shape = "file") builds the same
+# particles (`pfsph export` of the importing case reproduces the file byte for byte); bad
+# input exits 2 with a message.
+#
+# Usage (ctest does this): bash tests/cli_export_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-export "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+FRAC="$SRC/cases/fracture-smooth-small.toml"
+
+"$PFSPH" export "$FRAC" --out all.data > all.log || fail "export to LAMMPS exited $?"
+grep -q "wrote 140000 particles (all bodies)" all.log || fail "unexpected summary: $(cat all.log)"
+grep -q "^140000 atoms$" all.data || fail "all.data: no '140000 atoms' header"
+grep -q "^2 atom types$" all.data || fail "all.data: no '2 atom types' header"
+grep -q "^2 8e-09 # rock$" all.data || fail "all.data: Masses line for rock missing"
+
+"$PFSPH" export "$FRAC" --body fracture --format csv --out walls.csv > walls.log
+rows=$(grep -vc -e '^#' -e '^x,' walls.csv)
+[[ $rows == 120000 ]] || fail "walls.csv: $rows rows, expected the 120000 wall particles"
+"$PFSPH" export "$FRAC" --body water --out water.xyz > /dev/null
+[[ $(head -1 water.xyz) == 20000 ]] || fail "water.xyz: count line $(head -1 water.xyz)"
+
+# Import the exported walls and water into a copy of the case, export that again: identical.
+sed -e '/^\[\[body\]\]/,$d' "$FRAC" > import.toml
+cat >> import.toml <<'TOML'
+[[body]]
+name = "walls"
+shape = "file"
+file = "walls.csv"
+
+[[body]]
+name = "water"
+shape = "file"
+file = "water.xyz"
+TOML
+"$PFSPH" export import.toml --body walls --format csv --out walls2.csv > /dev/null
+diff <(grep -v '^#' walls.csv) <(grep -v '^#' walls2.csv) > /dev/null || fail "walls: round trip differs"
+"$PFSPH" export import.toml --format lammps --out all2.data > /dev/null
+diff <(tail -n +2 all.data) <(tail -n +2 all2.data) > /dev/null || fail "all bodies: round trip differs"
+"$PFSPH" check import.toml --set time.max_steps=1 > check.log 2>&1 || fail "check of the importing case: $(cat check.log)"
+grep -q "20000 fluid, 120000 solid" check.log || fail "check counts: $(cat check.log)"
+
+# Bad input: exit 2 with a message.
+rc=0; "$PFSPH" export "$FRAC" --body nope --out x.csv 2> err.txt || rc=$?
+[[ $rc == 2 ]] || fail "--body nope: exit $rc, expected 2"
+grep -q "there is no \[\[body\]\] named 'nope' (bodies: 'fracture', 'water')" err.txt || fail "--body nope: $(cat err.txt)"
+rc=0; "$PFSPH" export "$FRAC" --out x.txt 2> err.txt || rc=$?
+[[ $rc == 2 ]] || fail "x.txt: exit $rc"
+grep -q "cannot tell the particle file format" err.txt || fail "x.txt: $(cat err.txt)"
+printf 'x,y,z\n1e-4,1e-4\n' > bad.csv
+sed -i 's/file = "walls.csv"/file = "bad.csv"/' import.toml
+rc=0; "$PFSPH" check import.toml 2> err.txt || rc=$?
+[[ $rc == 2 ]] || fail "bad.csv: exit $rc"
+grep -q "bad.csv:2: expected 3 comma-separated values" err.txt || fail "bad.csv: $(cat err.txt)"
+[[ ! -e x.csv && ! -e x.txt ]] || fail "a failed export left a file"
+echo "cli_export_test: PASS"

@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# End to end: a run with an [[inflow]] and an [[outflow]] (tests/data/e2e-inflow.toml).
+#  (a) series.csv: the inflow/outflow columns add up (n_fluid = n0 + n_injected - n_removed -
+#      escaped; injected volume = n_injected V0 and within one particle below the requested
+#      volume; removed volume grows), run.json reports each source and sink;
+#  (b) a run to M steps continued with --restart to N matches the uninterrupted run to N byte
+#      for byte (checkpoint.bin, series.csv rows).
+#
+# Usage (ctest does this): bash tests/cli_inflow_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-inflow "$@"
+CASE="$SRC/tests/data/e2e-inflow.toml"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+step() { echo "--- $*"; }
+N=120
+M=73       # between checkpoints (checkpoint_every = 50) and series rows (10)
+COMMON=(--threads 2 --quiet)
+
+step "uninterrupted run to step $N"
+"$PFSPH" run "$CASE" --out ref "${COMMON[@]}" 2> ref.err || { cat ref.err >&2; fail "the run failed"; }
+
+step "(a) series.csv and run.json"
+python3 - ref <<'PY' || fail "(a) the inflow/outflow output is wrong (above)"
+import csv, json, sys
+d = sys.argv[1]
+rows = list(csv.DictReader(open(f"{d}/series.csv")))
+V0 = 5e-5 ** 3
+n0 = float(rows[0]["n_fluid"])
+assert n0 == 12 * 8 * 8, n0
+prev_removed = 0.0
+for r in rows:
+    v = {k: float(x) for k, x in r.items()}
+    assert v["n_fluid"] == n0 + v["n_injected"] - v["n_removed"] - v["escaped"], r
+    assert abs(v["injected_volume"] - v["n_injected"] * V0) <= 1e-9 * V0 + 1e-12 * v["injected_volume"], r
+    assert v["removed_volume"] == v["n_removed"] * V0 or abs(v["removed_volume"] - v["n_removed"] * V0) < 1e-6 * V0, r
+    deficit = v["requested_volume"] - v["injected_volume"]
+    assert -1e-9 * V0 <= deficit < V0 * (1 + 1e-9), f"deficit {deficit / V0} particles at step {v['step']}"
+    assert v["removed_volume"] >= prev_removed, r
+    prev_removed = v["removed_volume"]
+last = {k: float(x) for k, x in rows[-1].items()}
+assert last["n_injected"] > 100 and last["n_removed"] > 100, last
+j = json.load(open(f"{d}/run.json"))
+src, = j["inflow"]
+snk, = j["outflow"]
+assert src["name"] == "top" and snk["name"] == "bottom", (src, snk)
+assert src["n_injected"] == last["n_injected"] and snk["n_removed"] == last["n_removed"], (src, snk, last)
+assert abs(src["requested_volume"] - last["requested_volume"]) < 1e-12 * src["requested_volume"], src
+assert src["shortfall_steps"] == 0, src
+assert j["escaped"] == last["escaped"], j["escaped"]
+assert j["case"]["inflow"][0]["schedule"] == [[0.0, 0.0], [1e-4, 2.4e-7]], j["case"]["inflow"]
+print(f"  injected {int(last['n_injected'])}, removed {int(last['n_removed'])}, escaped {int(last['escaped'])}")
+PY
+
+step "(b) run to step $M, --restart to $N"
+"$PFSPH" run "$CASE" --out part "${COMMON[@]}" --set time.max_steps=$M 2> part.err || { cat part.err >&2; fail "the first leg failed"; }
+"$PFSPH" run --restart part "${COMMON[@]}" --set time.max_steps=$N 2> part2.err || { cat part2.err >&2; fail "the restart failed"; }
+cmp ref/checkpoint.bin part/checkpoint.bin ||
+  fail "(b) checkpoint.bin at step $N differs between the uninterrupted and the restarted run"
+python3 - ref part $M <<'PY' || fail "(b) series.csv of the restarted run differs (above)"
+import sys
+a = open(f"{sys.argv[1]}/series.csv").read().splitlines()
+b = open(f"{sys.argv[2]}/series.csv").read().splitlines()
+m = sys.argv[3]
+extra = [l for l in b if l.split(",")[1] == m]
+b = [l for l in b if l.split(",")[1] != m]
+assert a == b, "rows differ:\n" + "\n".join(x + "\n  " + y for x, y in zip(a, b) if x != y)
+PY
+echo "PASS: cli_inflow"

@@ -1,0 +1,198 @@
+// [[body]] shape = "file": particles imported from LAMMPS/CSV/XYZ files into a case, and the
+// export -> import round trip of a generated fracture.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "case_test_util.hpp"
+#include "geometry/bodies.hpp"
+#include "io/case_file.hpp"
+#include "io/particle_files.hpp"
+
+using namespace pfsph;
+using case_test::replaced;
+using case_test::write_case;
+
+namespace {
+
+const std::string kDir = std::string(PFSPH_BINARY_DIR) + "/test-tmp/geometry_file_body";
+
+std::string write_file(const std::string& name, const std::string& text) {
+  std::filesystem::create_directories(kDir);
+  std::ofstream(kDir + "/" + name) << text;
+  return kDir + "/" + name;
+}
+
+const char* kHead = R"(
+[domain]
+lo = [0.0, 0.0, 0.0]
+hi = [2.0e-3, 2.0e-3, 2.0e-3]
+[particles]
+dx = 2.0e-4
+h = 6.84e-4
+[fluid]
+c = 2.5
+[time]
+end = 1e-3
+[[material]]
+name = "rock"
+[[material]]
+name = "glass"
+)";
+
+std::string build_error(const std::string& name, const std::string& text) {
+  const CaseConfig c = load_case(write_case("geometry_file_body", name, text));
+  Particles p;
+  try {
+    build_bodies(c, p);
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no CaseError";
+  return "";
+}
+
+// 3 particles on lattice sites (0.5 dx, 1.5 dx, ...), LAMMPS types 1 and 2.
+const char* kData = R"(three atoms
+
+3 atoms
+2 atom types
+0 2e-3 xlo xhi
+0 2e-3 ylo yhi
+0 2e-3 zlo zhi
+
+Atoms
+
+1 1 1e-4 1e-4 1e-4
+2 2 3e-4 1e-4 1e-4
+3 2 5e-4 1e-4 1e-4
+)";
+
+}  // namespace
+
+TEST(FileBody, LammpsTypesMappedByTheCase) {
+  write_file("three.data", kData);
+  const std::string text = std::string(kHead) + R"(
+[[body]]
+name = "imported"
+shape = "file"
+file = "three.data"
+types = { 1 = "fluid", 2 = "glass" }
+velocity = [0.0, -0.5, 0.0]
+)";
+  // The file path is relative to the case file's folder.
+  std::ofstream(kDir + "/case.toml") << text;
+  const CaseConfig c = load_case(kDir + "/case.toml");
+  Particles p;
+  build_bodies(c, p);
+  ASSERT_EQ(p.n_local, 3u);
+  EXPECT_EQ(p.kind[0], Kind::fluid);
+  EXPECT_EQ(p.kind[1], Kind::solid);
+  EXPECT_EQ(p.material[2], 1);  // glass
+  EXPECT_DOUBLE_EQ(p.x[2], 5e-4);
+  EXPECT_DOUBLE_EQ(p.vy[0], -0.5);
+  EXPECT_DOUBLE_EQ(p.vy[1], 0.0);  // solids are fixed
+}
+
+TEST(FileBody, ErrorsNameTheParticleFileLine) {
+  write_file("three.data", kData);
+  const std::string base = std::string(kHead) + R"(
+[[body]]
+name = "imported"
+shape = "file"
+file = "three.data"
+types = { 1 = "fluid", 2 = "rock" }
+)";
+  const std::string path = write_case("geometry_file_body", "base", base);
+  (void)path;
+  // Unmapped type.
+  EXPECT_HAS(build_error("unmapped", replaced(base, "types = { 1 = \"fluid\", 2 = \"rock\" }", "types = { 1 = \"fluid\" }")),
+             "three.data:12: type '2' is not in the body's types table");
+  // No types table: LAMMPS numbers are neither "fluid" nor material names.
+  EXPECT_HAS(build_error("nomap", replaced(base, "types = { 1 = \"fluid\", 2 = \"rock\" }\n", "")),
+             "three.data:11: type '1' is neither \"fluid\" nor a [[material]] name");
+  // Outside the domain after the offset.
+  EXPECT_HAS(build_error("outside", base + "offset = [1.6e-3, 0.0, 0.0]\n"),
+             "three.data:13: particle at (0.0021, 0.0001, 0.0001) (after the offset) lies outside the domain along x");
+  // Overlap with an earlier lattice body, and its skip.
+  const std::string block = std::string(kHead) + R"(
+[[body]]
+name = "block"
+lo = [0.0, 0.0, 0.0]
+hi = [4.0e-4, 2.0e-4, 2.0e-4]
+)" + base.substr(std::string(kHead).size());
+  EXPECT_HAS(build_error("overlap", block), "three.data:11: ");
+  EXPECT_HAS(build_error("overlap", block), "body 'imported' overlaps body 'block'");
+  const CaseConfig c = load_case(write_case("geometry_file_body", "skip", block + "overlap = \"skip\"\n"));
+  Particles p;
+  build_bodies(c, p);
+  EXPECT_EQ(p.n_local, 2u + 1u);  // the block's 2 sites and the third particle
+  // Two particles of one file in one lattice cell.
+  write_file("dup.csv", "x,y,z\n1e-4,1e-4,1e-4\n1.5e-4,1e-4,1e-4\n");
+  EXPECT_HAS(build_error("dup", std::string(kHead) + "[[body]]\nname = \"d\"\nshape = \"file\"\nfile = \"dup.csv\"\n"),
+             "dup.csv:3: two particles of body 'd'");
+  // A missing file, at build time (load_case does not open it).
+  EXPECT_HAS(build_error("missing", replaced(base, "three.data", "nothere.data")),
+             "body 'imported': ");
+  // kind and types together.
+  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "both", base + "kind = \"fluid\"\n")),
+             "give either kind (and material) for every particle, or types");
+  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "badtype", replaced(base, "2 = \"rock\"", "2 = \"rok\""))),
+             "key 'body.imported.types.2': expected \"fluid\" or a [[material]] name");
+}
+
+TEST(FileBody, ExportImportRoundTripOfARoughFracture) {
+  // A rough fracture and a fluid block, exported in each format and imported as one file
+  // body: the same particles, positions bit for bit, kinds and materials kept.
+  const std::string gen = std::string(kHead) + R"(
+[[body]]
+name = "frac"
+kind = "solid"
+shape = "fracture"
+material = "glass"
+[body.fracture]
+origin = [0.0, 0.0, 1.2e-3]
+width = 2.0e-3
+length = 2.0e-3
+aperture = 8.0e-4
+roughness = "self-affine"
+zeta = 0.75
+delta = 2.0e-4
+seed = 9
+[[body]]
+name = "water"
+overlap = "skip"
+lo = [0.0, 0.0, 1.0e-3]
+hi = [2.0e-3, 2.0e-3, 2.2e-3]
+velocity = [0.0, -0.25, 0.0]
+)";
+  auto periodic_tall = [](const std::string& t) {
+    return replaced(replaced(t, "[domain]\n", "[domain]\nperiodic = [true, false, false]\n"),
+                    "hi = [2.0e-3, 2.0e-3, 2.0e-3]", "hi = [2.0e-3, 2.0e-3, 4.0e-3]");
+  };
+  const std::string gen_path = write_case("geometry_file_body", "gen", periodic_tall(gen));
+  const CaseConfig cg = load_case(gen_path);
+  Particles pg;
+  std::vector<std::size_t> end;
+  build_bodies(cg, pg, &end);
+  ASSERT_EQ(end.size(), 2u);
+  ASSERT_GT(end[1], end[0]);
+  for (const std::string f : {"lammps", "csv", "xyz"}) {
+    const std::string out = std::filesystem::path(gen_path).parent_path() / ("gen." + f);
+    write_particle_file(out, f, pg, 0, pg.n_local, cg, "round trip");
+    const std::string imp = std::string(kHead) + "[[body]]\nname = \"all\"\nshape = \"file\"\nfile = \"gen." + f + "\"\n";
+    const CaseConfig ci = load_case(write_case("geometry_file_body", "imp-" + f, periodic_tall(imp)));
+    Particles pi;
+    build_bodies(ci, pi);
+    ASSERT_EQ(pi.n_local, pg.n_local) << f;
+    for (std::size_t i = 0; i < pg.n_local; ++i) {
+      ASSERT_EQ(pi.x[i], pg.x[i]) << f << " particle " << i;
+      ASSERT_EQ(pi.y[i], pg.y[i]) << f;
+      ASSERT_EQ(pi.z[i], pg.z[i]) << f;
+      ASSERT_EQ(pi.kind[i], pg.kind[i]) << f;
+      ASSERT_EQ(pi.material[i], pg.material[i]) << f;
+      if (f != "xyz") { ASSERT_EQ(pi.vy[i], pg.vy[i]) << f; }
+    }
+  }
+}

@@ -1,0 +1,126 @@
+// Porous [[material]] keys, body water keys and the Richards-only mode in case files
+// (docs/case-format.md): values read, errors naming file, line and key.
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include "case_test_util.hpp"
+#include "io/case_file.hpp"
+
+using namespace pfsph;
+using namespace case_test;
+
+namespace {
+const std::string kColumn = R"([domain]
+lo = [0.0, 0.0, -0.1]
+hi = [0.5, 0.5, 2.0]
+
+[particles]
+dx = 0.025
+h = 0.0855
+
+[physics]
+navier_stokes = false
+
+[gravity]
+g = [0.0, 0.0, -9.81]
+
+[[material]]
+name = "sand"
+porous = true
+theta_s = 0.25
+theta_r = 0.0
+K_s = 1.0e-4
+S_s = 7.5e-5
+vg_alpha = 1.0
+vg_n = 2.0
+
+[[material]]
+name = "rock"
+
+[time]
+end = 3600.0
+
+[[body]]
+name = "column"
+kind = "solid"
+material = "sand"
+lo = [0.0, 0.0, 0.0]
+hi = [0.5, 0.5, 2.0]
+psi = -2.0
+psi_gradient = [0.0, 0.0, -1.0]
+
+[[body]]
+name = "bottom"
+kind = "solid"
+material = "sand"
+lo = [0.0, 0.0, -0.1]
+hi = [0.5, 0.5, 0.0]
+theta = 0.2
+fixed_head = true
+)";
+}  // namespace
+
+TEST(CaseRichards, ReadsPorousMaterialAndBodyWater) {
+  const CaseConfig c = load_case(write_case("case_richards", "ok", kColumn));
+  ASSERT_EQ(c.materials.size(), 2u);
+  const SolidMaterial& m = c.materials[0];
+  EXPECT_TRUE(m.porous);
+  EXPECT_EQ(m.theta_s, 0.25);
+  EXPECT_EQ(m.K_s[0], 1e-4);
+  EXPECT_EQ(m.K_s[2], 1e-4);
+  EXPECT_EQ(m.S_s, 7.5e-5);
+  EXPECT_EQ(m.vg_n, 2.0);
+  EXPECT_FALSE(c.materials[1].porous);
+  EXPECT_FALSE(c.navier_stokes);
+  EXPECT_EQ(c.richards_dt_safety, 0.5);
+  EXPECT_EQ(c.bodies[0].water.psi, -2.0);
+  EXPECT_EQ(c.bodies[0].water.psi_gradient.z, -1.0);
+  EXPECT_FALSE(c.bodies[0].water.fixed_head);
+  EXPECT_TRUE(c.bodies[1].water.theta_given);
+  EXPECT_EQ(c.bodies[1].water.theta, 0.2);
+  EXPECT_TRUE(c.bodies[1].water.fixed_head);
+  // Anisotropic K_s as a 3-vector.
+  const CaseConfig a = load_case(write_case("case_richards", "aniso",
+      replaced(kColumn, "K_s = 1.0e-4", "K_s = [1.0e-4, 1.0e-4, 1.5e-4]")));
+  EXPECT_EQ(a.materials[0].K_s[2], 1.5e-4);
+  // The resolved case echoes the porous keys.
+  const auto j = case_to_json(c);
+  EXPECT_EQ(j["material"][0]["vg_alpha"], 1.0);
+  EXPECT_EQ(j["physics"]["navier_stokes"], false);
+  EXPECT_EQ(j["body"][1]["fixed_head"], true);
+}
+
+TEST(CaseRichards, ErrorsNameFileLineKey) {
+  struct Bad { std::string from, to, needle, key, says; };
+  const std::vector<Bad> bad = {
+      {"theta_s = 0.25", "theta_s = 1.5", "theta_s = 1.5", "material.sand.theta_s", "(0, 1]"},
+      {"theta_r = 0.0", "theta_r = 0.3", "theta_r = 0.3", "material.sand.theta_r", "theta_r < theta_s"},
+      {"S_s = 7.5e-5", "S_s = 0.0", "S_s = 0.0", "material.sand.S_s", "positive"},
+      {"vg_n = 2.0", "vg_n = 1.0", "vg_n = 1.0", "material.sand.vg_n", "> 1"},
+      {"K_s = 1.0e-4", "K_s = [1.0e-4, 1.0e-4, 5.0e-4]", "K_s = [", "material.sand.K_s", "anisotropy"},
+      {"name = \"rock\"", "name = \"rock\"\nK_s = 1.0", "K_s = 1.0\n", "material.rock.K_s", "porous = true"},
+      {"theta = 0.2", "theta = 0.3", "theta = 0.3", "body.bottom.theta", "theta_r < theta <= theta_s"},
+      {"psi = -2.0\n", "psi = -2.0\ntheta = 0.1\n", "theta = 0.1", "body.column.psi", "either theta or psi"},
+      {"psi = -2.0\npsi_gradient = [0.0, 0.0, -1.0]\n", "\n", "name = \"column\"", "body.column.psi", "initial water"},
+  };
+  for (const auto& b : bad) {
+    const std::string text = replaced(kColumn, b.from, b.to);
+    const std::string msg = error_of(write_case("case_richards", "bad", text));
+    EXPECT_HAS(msg, "bad.toml:");
+    EXPECT_HAS(msg, "'" + b.key + "'");
+    EXPECT_HAS(msg, b.says);
+  }
+  // A line number where the key is written.
+  const std::string text = replaced(kColumn, "S_s = 7.5e-5", "S_s = -1.0");
+  EXPECT_HAS(error_of(write_case("case_richards", "line", text)),
+             fmt::format("line.toml:{}", line_of(text, "S_s = -1.0")));
+  // Water keys on an impermeable material; a fluid body in Richards-only mode.
+  const std::string rock = replaced(kColumn, "material = \"sand\"\nlo = [0.0, 0.0, -0.1]",
+                                    "material = \"rock\"\nlo = [0.0, 0.0, -0.1]");
+  EXPECT_HAS(error_of(write_case("case_richards", "rock", rock)), "impermeable");
+  const std::string fluid = kColumn + "\n[[body]]\nname = \"w\"\nkind = \"fluid\"\nlo = [0.0, 0.0, 1.9]\nhi = [0.1, 0.1, 2.0]\n";
+  const std::string msg = error_of(write_case("case_richards", "fluid", fluid));
+  EXPECT_HAS(msg, "Richards-only");
+  EXPECT_HAS(msg, "body 'w'");
+}

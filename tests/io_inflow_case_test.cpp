@@ -1,0 +1,175 @@
+// Case files: [[inflow]], [[outflow]] and domain.escape parse with their defaults, and every
+// bad value names file, line and key.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "case_test_util.hpp"
+#include "io/case_file.hpp"
+
+using namespace pfsph;
+using case_test::error_of;
+using case_test::line_of;
+using case_test::replaced;
+
+namespace {
+
+const std::string kBase = R"([domain]
+lo = [0.0, 0.0, 0.0]
+hi = [1.0e-3, 2.0e-3, 1.0e-3]
+
+[particles]
+dx = 5.0e-5
+h = 1.71e-4
+
+[fluid]
+c = 4.5
+
+[time]
+end = 0.01
+
+[[body]]
+name = "drop"
+shape = "sphere"
+center = [5.0e-4, 6.0e-4, 5.0e-4]
+radius = 2.0e-4
+
+[[inflow]]
+name = "top"
+lo = [2.0e-4, 1.8e-3, 2.0e-4]
+hi = [8.0e-4, 1.9e-3, 8.0e-4]
+Q = 1.0e-8
+
+[[outflow]]
+name = "bottom"
+shape = "plane"
+axis = "y"
+position = 1.0e-4
+side = "below"
+)";
+
+std::string write_case(const std::string& name, const std::string& text) {
+  return case_test::write_case("io_inflow_case", name, text);
+}
+
+}  // namespace
+
+TEST(InflowCase, DefaultsAndValues) {
+  const CaseConfig c = load_case(write_case("base", kBase));
+  ASSERT_EQ(c.inflows.size(), 1u);
+  const InflowSpec& f = c.inflows[0];
+  EXPECT_EQ(f.name, "top");
+  ASSERT_EQ(f.schedule.size(), 1u);
+  EXPECT_DOUBLE_EQ(f.schedule[0].second, 1e-8);
+  EXPECT_DOUBLE_EQ(f.start, 0.0);
+  EXPECT_GT(f.end, 1e299);
+  EXPECT_DOUBLE_EQ(f.spacing, 5e-5);             // default dx
+  EXPECT_DOUBLE_EQ(f.min_distance, 0.9 * 5e-5);  // default 0.9 dx
+  EXPECT_DOUBLE_EQ(f.jitter, 0.02);
+  EXPECT_EQ(f.velocity.y, 0.0);
+  EXPECT_EQ(f.fill, "layers");
+  EXPECT_DOUBLE_EQ(f.downstream.y, -1.0);  // no velocity: along gravity (default -y)
+  EXPECT_EQ(f.source_line, line_of(kBase, "[[inflow]]"));
+  ASSERT_EQ(c.outflows.size(), 1u);
+  const RegionSpec& r = c.outflows[0].region;
+  EXPECT_EQ(r.shape, "plane");
+  EXPECT_EQ(r.axis, 1);
+  EXPECT_TRUE(r.below);
+  EXPECT_TRUE(r.contains({0, 0.5e-4, 0}));
+  EXPECT_FALSE(r.contains({0, 1.5e-4, 0}));
+  EXPECT_EQ(c.escape, "stop");  // default
+  const auto j = case_to_json(c);
+  EXPECT_EQ(j["inflow"][0]["name"], "top");
+  EXPECT_EQ(j["outflow"][0]["side"], "below");
+  EXPECT_EQ(j["domain"]["escape"], "stop");
+}
+
+TEST(InflowCase, ScheduleBoxSinkEscapeAndOverrides) {
+  std::string text = replaced(kBase, "Q = 1.0e-8", "schedule = [[0.0, 0.0], [1e-3, 2e-8]]\n"
+                                                   "start = 1e-4\nend = 5e-3\n"
+                                                   "velocity = [0.0, -0.5, 0.0]\njitter = 0.0");
+  text = replaced(text, "shape = \"plane\"\naxis = \"y\"\nposition = 1.0e-4\nside = \"below\"",
+                  "lo = [0.0, 0.0, 0.0]\nhi = [1.0e-3, 1.0e-4, 1.0e-3]");
+  text = replaced(text, "hi = [1.0e-3, 2.0e-3, 1.0e-3]\n",
+                  "hi = [1.0e-3, 2.0e-3, 1.0e-3]\nescape = \"remove\"\n");
+  const CaseConfig c = load_case(write_case("schedule", text), {"inflow.top.end=4e-3"});
+  const InflowSpec& f = c.inflows[0];
+  ASSERT_EQ(f.schedule.size(), 2u);
+  EXPECT_DOUBLE_EQ(f.schedule[1].first, 1e-3);
+  EXPECT_DOUBLE_EQ(f.start, 1e-4);
+  EXPECT_DOUBLE_EQ(f.end, 4e-3);  // the override
+  EXPECT_DOUBLE_EQ(f.velocity.y, -0.5);
+  EXPECT_DOUBLE_EQ(f.downstream.y, -1.0);
+  const CaseConfig r = load_case(write_case("schedule", text), {"inflow.top.fill=random"});
+  EXPECT_EQ(norm(r.inflows[0].downstream), 0.0);
+  EXPECT_EQ(c.outflows[0].region.shape, "box");
+  EXPECT_TRUE(c.outflows[0].region.contains({5e-4, 5e-5, 5e-4}));
+  EXPECT_FALSE(c.outflows[0].region.contains({5e-4, 1e-4, 5e-4}));  // hi is open
+  EXPECT_EQ(c.escape, "remove");
+}
+
+TEST(InflowCase, Errors) {
+  const int in_line = line_of(kBase, "[[inflow]]");
+  const int q_line = line_of(kBase, "Q = 1.0e-8");
+  // Q < 0
+  std::string msg = error_of(write_case("q_neg", replaced(kBase, "Q = 1.0e-8", "Q = -1.0e-8")));
+  EXPECT_HAS(msg, "io_inflow_case/q_neg.toml:" + std::to_string(q_line) + ": key 'inflow.top.Q'");
+  EXPECT_HAS(msg, "non-negative");
+  // both Q and a schedule
+  msg = error_of(write_case("both", replaced(kBase, "Q = 1.0e-8",
+                                             "Q = 1.0e-8\nschedule = [[0.0, 1e-8]]")));
+  EXPECT_HAS(msg, "key 'inflow.top.schedule': give either Q or schedule, not both");
+  // neither
+  msg = error_of(write_case("neither", replaced(kBase, "Q = 1.0e-8", "")));
+  EXPECT_HAS(msg, ":" + std::to_string(in_line) + ": key 'inflow.top.Q': required");
+  // schedule: negative Q, decreasing times, not pairs
+  msg = error_of(write_case("sched_neg", replaced(kBase, "Q = 1.0e-8", "schedule = [[0.0, -1.0]]")));
+  EXPECT_HAS(msg, "key 'inflow.top.schedule': Q = -1 m^3/s at t = 0 s is negative");
+  msg = error_of(write_case("sched_order",
+                            replaced(kBase, "Q = 1.0e-8", "schedule = [[1.0, 1e-8], [0.5, 1e-8]]")));
+  EXPECT_HAS(msg, "times must increase");
+  msg = error_of(write_case("sched_shape", replaced(kBase, "Q = 1.0e-8", "schedule = [1.0, 2.0]")));
+  EXPECT_HAS(msg, "expected an array of [t, Q] pairs");
+  // bad regions: hi <= lo, outside the domain, too thin for a site
+  msg = error_of(write_case("hi_lo", replaced(kBase, "hi = [8.0e-4, 1.9e-3, 8.0e-4]",
+                                              "hi = [8.0e-4, 1.7e-3, 8.0e-4]")));
+  EXPECT_HAS(msg, "key 'inflow.top.hi': expected hi > lo on every axis");
+  msg = error_of(write_case("outside", replaced(kBase, "hi = [8.0e-4, 1.9e-3, 8.0e-4]",
+                                                "hi = [8.0e-4, 2.1e-3, 8.0e-4]")));
+  EXPECT_HAS(msg, "key 'inflow.top.hi': the insertion box extends from 0.0018 to 0.0021 along y, "
+                  "outside the domain");
+  msg = error_of(write_case("thin", replaced(kBase, "hi = [8.0e-4, 1.9e-3, 8.0e-4]",
+                                             "hi = [8.0e-4, 1.82e-3, 8.0e-4]")));
+  EXPECT_HAS(msg, "too thin for one site");
+  // start/end, min_distance, jitter
+  msg = error_of(write_case("end", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nstart = 2.0\nend = 1.0")));
+  EXPECT_HAS(msg, "key 'inflow.top.end': expected end > start");
+  msg = error_of(write_case("md", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nmin_distance = 1e-3")));
+  EXPECT_HAS(msg, "key 'inflow.top.min_distance': expected at most the kernel radius");
+  msg = error_of(write_case("jit", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\njitter = 0.5")));
+  EXPECT_HAS(msg, "key 'inflow.top.jitter'");
+  msg = error_of(write_case("unknown", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nrate = 1.0")));
+  EXPECT_HAS(msg, "unknown key 'inflow.top.rate'");
+  // outflow: foreign keys, bad axis/side, a box with hi <= lo, overlap with a source
+  msg = error_of(write_case("plane_lo", replaced(kBase, "side = \"below\"",
+                                                 "side = \"below\"\nlo = [0.0, 0.0, 0.0]")));
+  EXPECT_HAS(msg, "key 'outflow.bottom.lo': only used with shape = \"box\"");
+  msg = error_of(write_case("axis", replaced(kBase, "axis = \"y\"", "axis = \"w\"")));
+  EXPECT_HAS(msg, "key 'outflow.bottom.axis': expected one of \"x\", \"y\", \"z\"");
+  msg = error_of(write_case("side", replaced(kBase, "side = \"below\"", "side = \"under\"")));
+  EXPECT_HAS(msg, "key 'outflow.bottom.side'");
+  msg = error_of(write_case("box_hi", replaced(kBase,
+                                               "shape = \"plane\"\naxis = \"y\"\nposition = 1.0e-4\nside = \"below\"",
+                                               "lo = [0.0, 1.0e-4, 0.0]\nhi = [1.0e-3, 1.0e-4, 1.0e-3]")));
+  EXPECT_HAS(msg, "key 'outflow.bottom.hi': expected hi > lo");
+  msg = error_of(write_case("overlap", replaced(kBase, "side = \"below\"", "side = \"above\"")));
+  EXPECT_HAS(msg, "key 'outflow.bottom.position': the outflow region overlaps the insertion box "
+                  "of [[inflow]] 'top'");
+  // escape
+  msg = error_of(write_case("escape", replaced(kBase, "hi = [1.0e-3, 2.0e-3, 1.0e-3]\n",
+                                               "hi = [1.0e-3, 2.0e-3, 1.0e-3]\nescape = \"delete\"\n")));
+  EXPECT_HAS(msg, "key 'domain.escape': expected one of \"stop\", \"remove\"");
+  // the override path
+  msg = error_of(write_case("override", kBase), {"inflow.top.Q=-1"});
+  EXPECT_HAS(msg, "--set inflow.top.Q=-1: key 'inflow.top.Q'");
+}

@@ -1,0 +1,221 @@
+// Particle files (io/particle_files.hpp): a hand-written LAMMPS data file with known values,
+// CSV and XYZ, malformed files (errors name file and line), and write -> read round trips.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "case_test_util.hpp"
+#include "io/particle_files.hpp"
+
+using namespace pfsph;
+
+namespace {
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const auto dir = std::filesystem::path(PFSPH_BINARY_DIR) / "test-tmp" / "io_particle_files";
+  std::filesystem::create_directories(dir);
+  const auto p = dir / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+std::string error_reading(const std::string& path, const std::string& format = "auto") {
+  try {
+    read_particle_file(path, format);
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no CaseError for " << path;
+  return "";
+}
+
+const char* kLammps = R"(LAMMPS data file from a hand-written test (title line)
+
+4 atoms
+2 atom types
+
+0.0 1.0e-3 xlo xhi
+-5.0e-4 5.0e-4 ylo yhi
+0.0 2.0e-3 zlo zhi
+
+Masses
+
+1 8e-9 # fluid
+2 8e-9   # rock wall
+
+Atoms # atomic
+
+1 1 1.0e-4 2.0e-4 3.0e-4
+2 2 5.0e-4 -1.0e-4 1.5e-3 0 0 0
+7 2 9.0e-4 4.0e-4 1.0e-4 -1 0 1
+3 1 2.5e-4 0.0 5.0e-4   # a comment
+
+Velocities
+
+7 0 0 0
+1 0.1 -0.2 0.3
+)";
+
+}  // namespace
+
+TEST(LammpsData, HandWrittenFileKnownValues) {
+  const std::string path = write_file("known.data", kLammps);
+  const ParticleFileData d = read_particle_file(path);
+  EXPECT_EQ(d.format, "lammps");
+  ASSERT_EQ(d.size(), 4u);
+  EXPECT_DOUBLE_EQ(d.x[0], 1.0e-4);
+  EXPECT_DOUBLE_EQ(d.y[0], 2.0e-4);
+  EXPECT_DOUBLE_EQ(d.z[0], 3.0e-4);
+  EXPECT_DOUBLE_EQ(d.z[1], 1.5e-3);
+  // Image flags (-1, 0, 1) unwrap by the box lengths 1e-3 and 2e-3.
+  EXPECT_DOUBLE_EQ(d.x[2], 9.0e-4 - 1.0e-3);
+  EXPECT_DOUBLE_EQ(d.y[2], 4.0e-4);
+  EXPECT_DOUBLE_EQ(d.z[2], 1.0e-4 + 2.0e-3);
+  EXPECT_EQ(d.line[0], 17u);
+  EXPECT_EQ(d.line[3], 20u);
+  ASSERT_TRUE(d.has_types());
+  EXPECT_EQ(d.labels[d.type[0]], "1");
+  EXPECT_EQ(d.labels[d.type[2]], "2");
+  EXPECT_EQ(d.names[0], "fluid");  // from the Masses comments
+  EXPECT_EQ(d.names[1], "rock");
+  ASSERT_TRUE(d.has_box);
+  EXPECT_DOUBLE_EQ(d.box_lo.y, -5e-4);
+  EXPECT_DOUBLE_EQ(d.box_hi.z, 2e-3);
+  EXPECT_DOUBLE_EQ(d.masses[1], 8e-9);
+  EXPECT_EQ(d.mass_line[1], 13u);
+  ASSERT_TRUE(d.has_velocities());
+  EXPECT_DOUBLE_EQ(d.vx[0], 0.1);
+  EXPECT_DOUBLE_EQ(d.vz[0], 0.3);
+  EXPECT_DOUBLE_EQ(d.vx[1], 0.0);
+}
+
+TEST(LammpsData, OtherAtomStylesAndTypeLabels) {
+  const std::string path = write_file("full.lmp", R"(title
+
+2 atoms
+3 atom types
+1 bonds
+1 bond types
+0 1 xlo xhi
+0 1 ylo yhi
+0 1 zlo zhi
+
+Atom Type Labels
+
+1 fluid
+3 rock
+
+Atoms # full
+
+1 1 3 0.0 0.1 0.2 0.3
+2 1 1 0.5 0.4 0.5 0.6
+
+Bonds
+
+1 1 1 2
+)");
+  const ParticleFileData d = read_particle_file(path);
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_DOUBLE_EQ(d.x[0], 0.1);
+  EXPECT_DOUBLE_EQ(d.z[1], 0.6);
+  EXPECT_EQ(d.names[d.type[0]], "rock");
+  EXPECT_EQ(d.names[d.type[1]], "fluid");
+}
+
+TEST(LammpsData, MalformedFilesNameTheLine) {
+  auto with = [](const std::string& from, const std::string& to) {
+    return case_test::replaced(kLammps, from, to);
+  };
+  EXPECT_HAS(error_reading(write_file("cols.data", with("1 1 1.0e-4 2.0e-4 3.0e-4", "1 1 1.0e-4 2.0e-4"))),
+             "cols.data:17: Atoms (atomic): expected 5 columns, or 8 with image flags, got 4");
+  EXPECT_HAS(error_reading(write_file("num.data", with("5.0e-4 -1.0e-4 1.5e-3", "5.0e-4 abc 1.5e-3"))),
+             "num.data:18: Atoms: expected a number for y, got 'abc'");
+  EXPECT_HAS(error_reading(write_file("type.data", with("3 1 2.5e-4", "3 5 2.5e-4"))),
+             "type.data:20: Atoms: expected an atom type from 1 to 2 (header line 4), got '5'");
+  EXPECT_HAS(error_reading(write_file("count.data", with("4 atoms", "5 atoms"))),
+             "count.data:3: the header says 5 atoms, but the Atoms section has 4");
+  EXPECT_HAS(error_reading(write_file("noatoms.data", with("4 atoms\n", ""))),
+             "the header has no '<N> atoms' line");
+  EXPECT_HAS(error_reading(write_file("dup.data", with("7 2 9.0e-4", "1 2 9.0e-4"))),
+             "dup.data:19: Atoms: atom id 1 appears twice");
+  EXPECT_HAS(error_reading(write_file("style.data", with("Atoms # atomic", "Atoms # ellipsoid"))),
+             "style.data:15: atom style 'ellipsoid' is not supported");
+  EXPECT_HAS(error_reading(write_file("section.data", with("Velocities", "Velocitys"))),
+             "section.data:22: expected a section name (Atoms, Velocities, Masses, ...), got 'Velocitys'");
+  EXPECT_HAS(error_reading(write_file("tilt.data", with("0.0 2.0e-3 zlo zhi", "0.0 2.0e-3 zlo zhi\n0.1 0 0 xy xz yz"))),
+             "tilt.data:9: a triclinic box");
+  EXPECT_HAS(error_reading(write_file("vel.data", with("1 0.1 -0.2 0.3", "9 0.1 -0.2 0.3"))),
+             "vel.data:25: Velocities: atom id 9 is not in the Atoms section");
+  EXPECT_HAS(error_reading(write_file("missing.data", "x")), "missing.data:1");
+  EXPECT_HAS(error_reading("/nonexistent/p.data"), "/nonexistent/p.data: cannot open the particle file");
+  EXPECT_HAS(error_reading(write_file("p.txt", "1\n")), "p.txt: cannot tell the particle file format");
+}
+
+TEST(CsvAndXyz, ParseAndMalformed) {
+  const ParticleFileData c = read_particle_file(write_file("a.csv", R"(# comment
+y, X ,type,z,id
+2e-4,1e-4,rock,3e-4,1
+
+5e-4,4e-4,fluid,6e-4,2
+)"));
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.x[0], 1e-4);
+  EXPECT_DOUBLE_EQ(c.y[0], 2e-4);
+  EXPECT_DOUBLE_EQ(c.z[1], 6e-4);
+  EXPECT_EQ(c.labels[c.type[0]], "rock");
+  EXPECT_EQ(c.labels[c.type[1]], "fluid");
+  EXPECT_EQ(c.line[1], 5u);
+  EXPECT_FALSE(c.has_velocities());
+  EXPECT_HAS(error_reading(write_file("h.csv", "a,b,c\n1,2,3\n")),
+             "h.csv:1: expected a header naming the columns x, y, z");
+  EXPECT_HAS(error_reading(write_file("n.csv", "x,y,z\n1,2,3\n1,2\n")),
+             "n.csv:3: expected 3 comma-separated values (as in the header), got 2");
+  EXPECT_HAS(error_reading(write_file("v.csv", "x,y,z\n1,2,3\n1,2,e\n")),
+             "v.csv:3: column 'z': expected a number, got 'e'");
+  EXPECT_HAS(error_reading(write_file("vx.csv", "x,y,z,vx\n1,2,3,4\n")), "vx.csv:1: the header names some of vx, vy, vz");
+
+  const ParticleFileData x = read_particle_file(write_file("a.xyz", "2\ncomment\nrock 1 2 3\nfluid 4 5 6 extra\n"));
+  ASSERT_EQ(x.size(), 2u);
+  EXPECT_DOUBLE_EQ(x.y[1], 5);
+  EXPECT_EQ(x.labels[x.type[1]], "fluid");
+  EXPECT_HAS(error_reading(write_file("short.xyz", "3\ncomment\nrock 1 2 3\n")),
+             "short.xyz:3: the first line says 3 particles, but the file ends after 1");
+  EXPECT_HAS(error_reading(write_file("count.xyz", "three\n")), "count.xyz:1: expected the number of particles");
+  EXPECT_HAS(error_reading(write_file("col.xyz", "1\nc\nrock 1 2\n")), "col.xyz:3: expected 'label x y z', got 3 columns");
+}
+
+TEST(ParticleFiles, WriteReadRoundTripIsExact) {
+  CaseConfig cfg;
+  cfg.lo = {-1e-3, -1e-3, -1e-3};
+  cfg.hi = {1e-3, 1e-3, 1e-3};
+  cfg.dx = 2e-4;
+  cfg.materials = {{"rock", 0.0}, {"glass", 1e-6}};
+  Particles p;
+  // Awkward doubles: thirds, tiny and negative values must come back bit for bit.
+  p.add(Kind::fluid, 1.0 / 3 * 1e-3, -2.0 / 7 * 1e-3, 1e-17, 0, 0.125, -1.0 / 3, 0);
+  p.add(Kind::solid, -9.99e-4, 0.1e-3 + 0.2e-3, 5e-4, 1);
+  p.add(Kind::solid, 0, 0, 0, 0);
+  for (const std::string fmt_name : {"lammps", "csv", "xyz"}) {
+    const std::string path = write_file("round." + fmt_name, "");
+    write_particle_file(path, fmt_name, p, 0, p.n_local, cfg, "test");
+    const ParticleFileData d = read_particle_file(path, fmt_name);
+    ASSERT_EQ(d.size(), 3u) << fmt_name;
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_EQ(d.x[i], p.x[i]) << fmt_name;
+      EXPECT_EQ(d.y[i], p.y[i]) << fmt_name;
+      EXPECT_EQ(d.z[i], p.z[i]) << fmt_name;
+      const std::string& name = d.names[d.type[i]].empty() ? d.labels[d.type[i]] : d.names[d.type[i]];
+      EXPECT_EQ(name, i == 0 ? "fluid" : (i == 1 ? "glass" : "rock")) << fmt_name;
+    }
+    if (fmt_name != "xyz") {
+      ASSERT_TRUE(d.has_velocities()) << fmt_name;
+      EXPECT_EQ(d.vy[0], -1.0 / 3);
+    }
+  }
+  // One body's range only.
+  const std::string path = write_file("part.csv", "");
+  write_particle_file(path, "csv", p, 1, 2, cfg, "one");
+  EXPECT_EQ(read_particle_file(path).size(), 1u);
+}

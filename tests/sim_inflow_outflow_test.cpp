@@ -1,0 +1,372 @@
+// Inflow sources, outflow sinks and escape removal (sim/inflow_outflow.hpp): the requested
+// volume and its schedule, free-site selection, removal counters, the volume an active source
+// injects, restart equivalence and thread-count independence with a source and a sink.
+#include <gtest/gtest.h>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <random>
+#include <set>
+
+#include "io/checkpoint.hpp"
+#include "sim/inflow_outflow.hpp"
+#include "sim/simulation.hpp"
+
+using namespace pfsph;
+
+namespace {
+
+constexpr double kDx = 5e-5;
+constexpr double kV0 = kDx * kDx * kDx;
+
+InflowSpec source(Vec3 lo, Vec3 hi, double q) {
+  InflowSpec f;
+  f.name = "src";
+  f.lo = lo;
+  f.hi = hi;
+  f.schedule = {{0.0, q}};
+  f.spacing = kDx;
+  f.min_distance = 0.9 * kDx;
+  f.jitter = 0.02;
+  return f;
+}
+
+// A falling column: a fluid block moving down at 1 m/s into a sink below y = 2e-4, fed from
+// a source near the top; periodic in x and z, no solids (then nothing but the flows changes
+// the particle count).
+CaseConfig column_case() {
+  CaseConfig c;
+  c.file = "<test>";
+  c.dx = kDx;
+  c.h = 3.42 * kDx;
+  c.rho0 = 1000;
+  c.c = 4.5;
+  c.gamma = 3;
+  c.mu = 1.296e-3;
+  c.s_ff = 3.5e-6;
+  c.g = {0, -9.81, 0};
+  c.periodic[0] = c.periodic[2] = true;
+  c.lo = {0, 0, 0};
+  c.hi = {12 * kDx, 1.2e-3, 8 * kDx};
+  BodySpec block;
+  block.name = "block"; block.kind = "fluid"; block.shape = "box";
+  block.lo = {0, 2.0e-4, 0}; block.hi = {12 * kDx, 4.0e-4, 8 * kDx};
+  block.velocity = {0, -1.0, 0};
+  c.bodies = {block};
+  InflowSpec f = source({0, 9e-4, 0}, {12 * kDx, 1.0e-3, 8 * kDx}, 1e-7);  // ~2.5 per step
+  f.velocity = {0, -1.0, 0};
+  c.inflows = {f};
+  OutflowSpec o;
+  o.name = "bottom";
+  o.region.shape = "plane";
+  o.region.axis = 1;
+  o.region.position = 2.0e-4;
+  o.region.below = true;
+  c.outflows = {o};
+  return c;
+}
+
+void expect_same_particles(const Particles& a, const Particles& b) {
+  ASSERT_EQ(a.n_local, b.n_local);
+  for (std::size_t i = 0; i < a.n_local; ++i) {
+    ASSERT_EQ(a.id[i], b.id[i]) << i;
+    ASSERT_EQ(a.x[i], b.x[i]) << i;
+    ASSERT_EQ(a.y[i], b.y[i]) << i;
+    ASSERT_EQ(a.z[i], b.z[i]) << i;
+    ASSERT_EQ(a.vy[i], b.vy[i]) << i;
+    ASSERT_EQ(a.rho[i], b.rho[i]) << i;
+    ASSERT_EQ(a.ay[i], b.ay[i]) << i;
+  }
+}
+
+}  // namespace
+
+TEST(InflowOutflow, RequestedVolumeFollowsTheSchedule) {
+  InflowSpec f = source({0, 0, 0}, {1, 1, 1}, 2.0);
+  EXPECT_DOUBLE_EQ(requested_volume(f, 0.0), 0.0);
+  EXPECT_DOUBLE_EQ(requested_volume(f, 3.0), 6.0);  // Q t
+  f.start = 1.0;
+  f.end = 2.5;
+  EXPECT_DOUBLE_EQ(requested_volume(f, 0.5), 0.0);
+  EXPECT_DOUBLE_EQ(requested_volume(f, 2.0), 2.0);
+  EXPECT_DOUBLE_EQ(requested_volume(f, 9.0), 3.0);  // nothing after end
+  // Piecewise linear: 0 -> 2 over [1, 2], 2 -> 0 over [2, 4], constant 0 after, 0 before.
+  InflowSpec g = source({0, 0, 0}, {1, 1, 1}, 0.0);
+  g.schedule = {{1.0, 0.0}, {2.0, 2.0}, {4.0, 0.0}};
+  EXPECT_DOUBLE_EQ(inflow_rate(g, 0.0), 0.0);
+  EXPECT_DOUBLE_EQ(inflow_rate(g, 1.5), 1.0);
+  EXPECT_DOUBLE_EQ(inflow_rate(g, 3.0), 1.0);
+  EXPECT_DOUBLE_EQ(inflow_rate(g, 9.0), 0.0);
+  EXPECT_DOUBLE_EQ(requested_volume(g, 1.5), 0.25);  // triangle 0.5 * 0.5 * 1
+  EXPECT_DOUBLE_EQ(requested_volume(g, 2.0), 1.0);
+  EXPECT_DOUBLE_EQ(requested_volume(g, 3.0), 2.5);
+  EXPECT_DOUBLE_EQ(requested_volume(g, 10.0), 3.0);
+  // Constant beyond the ends: Q = 1 before t = 1 and after t = 2.
+  InflowSpec k = source({0, 0, 0}, {1, 1, 1}, 0.0);
+  k.schedule = {{1.0, 1.0}, {2.0, 3.0}};
+  EXPECT_DOUBLE_EQ(requested_volume(k, 1.0), 1.0);
+  EXPECT_DOUBLE_EQ(requested_volume(k, 2.0), 3.0);
+  EXPECT_DOUBLE_EQ(requested_volume(k, 4.0), 9.0);
+}
+
+TEST(InflowOutflow, FreeSitesKeepTheMinimumDistance) {
+  // A 10 x 10 x 10 site box half filled with random particles (fluid and solid), plus
+  // images-to-be beyond its faces.
+  const InflowSpec f = source({0, 0, 0}, {10 * kDx, 10 * kDx, 10 * kDx}, 0.0);
+  Particles p;
+  std::mt19937_64 gen(3);
+  std::uniform_real_distribution<double> u(-kDx, 11 * kDx);
+  for (int k = 0; k < 400; ++k)
+    p.add(k % 3 ? Kind::fluid : Kind::solid, u(gen), u(gen), u(gen));
+  SplitMix64 rng{42};
+  const auto sites = choose_free_sites(f, p, Domain{}, 1000, rng);
+  ASSERT_GT(sites.size(), 50u);
+  EXPECT_LT(sites.size(), 1000u);  // the box holds 1000 sites, not all free
+  const double md2 = f.min_distance * f.min_distance;
+  for (std::size_t a = 0; a < sites.size(); ++a) {
+    for (int ax = 0; ax < 3; ++ax) {
+      EXPECT_GE(sites[a][ax], f.lo[ax]);
+      EXPECT_LT(sites[a][ax], f.hi[ax]);
+    }
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3 d = sites[a] - Vec3{p.x[i], p.y[i], p.z[i]};
+      ASSERT_GE(dot(d, d), md2) << "site " << a << " particle " << i;
+    }
+    for (std::size_t b = 0; b < a; ++b) {
+      const Vec3 d = sites[a] - sites[b];
+      ASSERT_GE(dot(d, d), md2) << "sites " << a << " " << b;
+    }
+  }
+  // Lattice-like: every site within jitter * spacing of a lattice site.
+  for (const Vec3& s : sites)
+    for (int ax = 0; ax < 3; ++ax) {
+      const double off = s[ax] / kDx - 0.5;
+      EXPECT_LE(std::abs(off - std::round(off)), f.jitter + 1e-9);
+    }
+  // The same generator state gives the same sites; another gives others.
+  SplitMix64 same{42}, other{43};
+  EXPECT_EQ(choose_free_sites(f, p, Domain{}, 1000, same).front().x, sites.front().x);
+  const auto o = choose_free_sites(f, p, Domain{}, 1000, other);
+  EXPECT_NE(o.front().x, sites.front().x);
+  // No more than asked for; an empty neighbourhood gives every site.
+  SplitMix64 r3{1};
+  EXPECT_EQ(choose_free_sites(f, p, Domain{}, 7, r3).size(), 7u);
+  SplitMix64 r4{1};
+  EXPECT_EQ(choose_free_sites(f, Particles{}, Domain{}, 5000, r4).size(), 1000u);
+}
+
+// Across a periodic side the sites keep the distance from each other's images too: a
+// 9.6 dx periodic box holds 10 lattice sites a row, the last 0.6 dx from the first's image.
+TEST(InflowOutflow, FreeSitesKeepTheDistanceAcrossPeriodicSides) {
+  InflowSpec f = source({0, 0, 0}, {9.6 * kDx, kDx, kDx}, 0.0);
+  f.jitter = 0;
+  Domain d;
+  d.hi[0] = 9.6 * kDx; d.hi[1] = d.hi[2] = 1.0;
+  SplitMix64 rng{5};
+  EXPECT_EQ(choose_free_sites(f, Particles{}, d, 100, rng).size(), 10u);  // closed: all
+  d.periodic[0] = true;
+  const auto sites = choose_free_sites(f, Particles{}, d, 100, rng);
+  EXPECT_EQ(sites.size(), 9u);  // one of the two facing sites is left out
+  for (std::size_t a = 0; a < sites.size(); ++a)
+    for (std::size_t b = 0; b < a; ++b) {
+      double dx = std::abs(sites[a].x - sites[b].x);
+      dx = std::min(dx, d.length(0) - dx);
+      EXPECT_GE(dx, f.min_distance) << a << " " << b;
+    }
+}
+
+// fill = "layers": the most downstream layer of free sites first, at random within it.
+TEST(InflowOutflow, LayersFillFromTheDownstreamFace) {
+  InflowSpec f = source({0, 0, 0}, {10 * kDx, 4 * kDx, 10 * kDx}, 0.0);
+  f.downstream = {0, -1, 0};
+  Particles p;
+  p.add(Kind::fluid, 5.5 * kDx, 0.5 * kDx, 5.5 * kDx);  // takes one bottom site
+  SplitMix64 rng{9};
+  const auto sites = choose_free_sites(f, p, Domain{}, 150, rng);
+  ASSERT_EQ(sites.size(), 150u);
+  std::size_t bottom = 0, second = 0;
+  for (const Vec3& s : sites) {
+    bottom += s.y < kDx;
+    second += s.y >= kDx && s.y < 2 * kDx;
+  }
+  EXPECT_EQ(bottom, 99u);   // the whole bottom layer but the taken site
+  EXPECT_EQ(second, 51u);   // then the next layer
+  // At random within the layer, not a sweep: the first sites are not in lattice order.
+  bool sorted = true;
+  for (int k = 1; k < 8; ++k) sorted = sorted && sites[k].x + 10 * sites[k].z > sites[k - 1].x + 10 * sites[k - 1].z;
+  EXPECT_FALSE(sorted);
+  // Upwards flow fills from the top.
+  f.downstream = {0, 1, 0};
+  SplitMix64 rng2{9};
+  for (const Vec3& s : choose_free_sites(f, p, Domain{}, 100, rng2)) EXPECT_GT(s.y, 3 * kDx);
+}
+
+TEST(InflowOutflow, RemoveLocalsKeepsOrder) {
+  Particles p;
+  for (int k = 0; k < 10; ++k) p.add(Kind::fluid, k, 0, 0);
+  p.remove_locals({0, 3, 4, 9});
+  ASSERT_EQ(p.n_local, 6u);
+  ASSERT_EQ(p.size(), 6u);
+  EXPECT_EQ(p.vbx.size(), 6u);
+  const std::vector<std::uint64_t> ids(p.id.begin(), p.id.end());
+  EXPECT_EQ(ids, (std::vector<std::uint64_t>{1, 2, 5, 6, 7, 8}));
+  EXPECT_EQ(p.x[2], 5.0);
+  p.remove_locals({});
+  EXPECT_EQ(p.n_local, 6u);
+  EXPECT_THROW(p.remove_locals({2, 1}), std::invalid_argument);
+  EXPECT_THROW(p.remove_locals({6}), std::invalid_argument);
+}
+
+// The injected volume trails Q t by less than one particle volume at every step, the counts
+// add up, inserted particles get fresh ids, rho0 and the source's velocity; removed ones are
+// counted per sink.
+TEST(InflowOutflow, VolumeFollowsQtAndCountsAddUp) {
+  const CaseConfig c = column_case();
+  Simulation sim(c);
+  const std::size_t n0 = sim.particles().n_local;
+  std::set<std::uint64_t> ids(sim.particles().id.begin(),
+                              sim.particles().id.begin() + long(n0));
+  std::uint64_t injected_before = 0;
+  for (int k = 0; k < 60; ++k) {
+    sim.step();
+    ASSERT_TRUE(sim.check_health().ok) << sim.check_health().reason;
+    const InflowOutflow& f = sim.flows();
+    const double req = f.requested_volume(sim.time());
+    const double inj = double(f.n_injected()) * kV0;
+    ASSERT_GE(req - inj, -1e-9 * kV0) << "step " << k;
+    ASSERT_LT(req - inj, kV0 * (1 + 1e-9)) << "step " << k;
+    EXPECT_DOUBLE_EQ(req, 1e-7 * sim.time());
+    ASSERT_EQ(sim.particles().n_local, n0 + f.n_injected() - f.n_removed());
+    const Particles& p = sim.particles();
+    for (std::size_t i = 0; i < p.n_local; ++i)
+      if (!ids.count(p.id[i])) {  // inserted this step
+        ids.insert(p.id[i]);
+        EXPECT_GE(p.id[i], n0);
+        EXPECT_EQ(p.rho[i], c.rho0);
+        EXPECT_EQ(p.vy[i], -1.0);
+        EXPECT_GE(p.y[i], 9e-4);
+        EXPECT_LT(p.y[i], 1e-3);
+      }
+    injected_before = f.n_injected();
+  }
+  EXPECT_EQ(ids.size(), n0 + injected_before);  // every id new
+  EXPECT_GT(sim.flows().n_injected(), 100u);
+  EXPECT_GT(sim.flows().n_removed(), 50u);       // the block's first layers went through
+  const auto sinks = sim.flows().sink_reports();
+  ASSERT_EQ(sinks.size(), 1u);
+  EXPECT_EQ(sinks[0].n_removed, sim.flows().n_removed());
+  EXPECT_DOUBLE_EQ(sinks[0].removed_volume, double(sinks[0].n_removed) * kV0);
+  for (std::size_t i = 0; i < sim.particles().n_local; ++i)
+    EXPECT_GE(sim.particles().y[i], 2.0e-4 - 1e-12);  // nothing left in the sink
+  EXPECT_EQ(sim.next_id(), n0 + sim.flows().n_injected());
+  EXPECT_EQ(sim.flows().source_reports(sim.time())[0].shortfall_steps, 0u);
+}
+
+// A source asking for more than its box holds fills what is free and reports the shortfall.
+TEST(InflowOutflow, ShortfallIsCarriedAndReported) {
+  CaseConfig c = column_case();
+  c.inflows[0].schedule = {{0.0, 1e-4}};  // ~2500 particles a step, 192 sites
+  c.inflows[0].velocity = {0, 0, 0};
+  c.outflows.clear();
+  Simulation sim(c);
+  for (int k = 0; k < 3; ++k) sim.step();
+  const auto r = sim.flows().source_reports(sim.time())[0];
+  EXPECT_EQ(r.shortfall_steps, 3u);
+  EXPECT_LE(r.n_injected, 2 * 192u);  // the first fill, little room after
+  EXPECT_GE(r.n_injected, 192u * 9 / 10);
+  EXPECT_GT(r.requested_volume - r.injected_volume, 1000 * kV0);
+}
+
+TEST(InflowOutflow, EscapeRemoveOrStop) {
+  CaseConfig c = column_case();
+  c.inflows.clear();
+  c.outflows.clear();
+  c.periodic[0] = false;  // a closed side in x; the block shoots a particle through it
+  c.g = {0, 0, 0};
+  c.bodies[0].velocity = {0, 0, 0};
+  BodySpec bullet;
+  bullet.name = "bullet"; bullet.kind = "fluid"; bullet.shape = "sphere";
+  bullet.center = {11.5 * kDx, 8.25e-4, 4.5 * kDx};
+  bullet.radius = 0.1 * kDx;  // one site
+  bullet.velocity = {20.0, 0, 0};
+  c.bodies.push_back(bullet);
+  c.dt_fixed = 2e-6;  // 4e-5 m a step: out by more than cut/2 in a few steps
+  {
+    c.escape = "stop";
+    Simulation sim(c);
+    bool stopped = false;
+    for (int k = 0; k < 20 && !stopped; ++k) {
+      sim.step();
+      stopped = !sim.check_health().ok;
+    }
+    ASSERT_TRUE(stopped);
+    EXPECT_NE(sim.check_health().reason.find("lost particle"), std::string::npos);
+  }
+  {
+    c.escape = "remove";
+    Simulation sim(c);
+    const std::size_t n0 = sim.particles().n_local;
+    for (int k = 0; k < 20; ++k) {
+      sim.step();
+      ASSERT_TRUE(sim.check_health().ok) << sim.check_health().reason;
+    }
+    EXPECT_EQ(sim.flows().escaped(), 1u);
+    EXPECT_EQ(sim.particles().n_local, n0 - 1);
+    EXPECT_EQ(sim.flows().n_removed(), 0u);  // escapes are not sink removals
+  }
+}
+
+// A run continued from a checkpoint with an active source and sink matches the uninterrupted
+// run bit for bit (the counters, the generator states and the next id are in the checkpoint).
+TEST(InflowOutflow, RestartWithSourceAndSinkIsBitIdentical) {
+  const CaseConfig c = column_case();
+  const int n1 = 37, n2 = 41;
+  Simulation whole(c);
+  for (int k = 0; k < n1 + n2; ++k) whole.step();
+
+  Simulation first(c);
+  for (int k = 0; k < n1; ++k) first.step();
+  ASSERT_GT(first.flows().n_injected(), 0u);
+  ASSERT_GT(first.flows().n_removed(), 0u);
+  const std::string dir = std::filesystem::temp_directory_path() / "pfsph_inflow_restart_test";
+  std::filesystem::create_directories(dir);
+  CheckpointMeta m;
+  m.time = first.time();
+  m.dt = first.dt();
+  m.step = first.step_count();
+  m.next_id = first.next_id();
+  m.engine_state = first.engine_state();
+  save_checkpoint(dir, first.particles(), m);
+
+  Particles loaded;
+  const CheckpointMeta lm = load_checkpoint(dir, loaded);
+  Simulation second(c, std::move(loaded), lm.time, lm.dt, lm.step, lm.engine_state);
+  for (int k = 0; k < n2; ++k) second.step();
+  std::filesystem::remove_all(dir);
+
+  EXPECT_GT(whole.flows().n_injected(), first.flows().n_injected());
+  EXPECT_GT(whole.flows().n_removed(), first.flows().n_removed());
+  EXPECT_EQ(second.time(), whole.time());
+  EXPECT_EQ(second.dt(), whole.dt());
+  EXPECT_EQ(second.next_id(), whole.next_id());
+  EXPECT_EQ(second.flows().state(), whole.flows().state());
+  expect_same_particles(whole.particles(), second.particles());
+}
+
+TEST(InflowOutflow, SameResultOnOneAndTwoThreads) {
+  const CaseConfig c = column_case();
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  Simulation one(c);
+  for (int k = 0; k < 50; ++k) one.step();
+  omp_set_num_threads(2);
+  Simulation two(c);
+  for (int k = 0; k < 50; ++k) two.step();
+  omp_set_num_threads(saved);
+  EXPECT_GT(one.flows().n_injected(), 0u);
+  EXPECT_GT(one.flows().n_removed(), 0u);
+  EXPECT_EQ(one.flows().state(), two.flows().state());
+  expect_same_particles(one.particles(), two.particles());
+}

@@ -1,0 +1,233 @@
+// The Richards stage in the step (spec §4, sim/richards_coupling.*): water balance to
+// round-off, thread-count independence, hydrostatic equilibrium kept, the derived time-step
+// bound (monotone at 1, unstable beyond the von Neumann limit 2), fluid–porous exchange,
+// bit-identical restart through the checkpoint file.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "io/checkpoint.hpp"
+#include "sim/simulation.hpp"
+
+using namespace pfsph;
+
+namespace {
+// One thread unless a test asks for more: these systems are small, and on a shared machine
+// waiting OpenMP threads cost more than they save.
+const int kThreads = (omp_set_num_threads(1), 1);
+
+SolidMaterial column_material() {
+  SolidMaterial m;
+  m.name = "sand";
+  m.porous = true;
+  m.theta_s = 0.25;
+  m.theta_r = 0.0;
+  m.K_s[0] = m.K_s[1] = m.K_s[2] = 1e-4;
+  m.S_s = 7.5e-5;
+  m.vg_alpha = 1.0;
+  m.vg_n = 2.0;
+  return m;
+}
+
+// A small Richards-only column: 6 x 6 x 16 free particles over 4 held layers (dx = 5 cm).
+CaseConfig column_case(bool held = true, bool periodic = false) {
+  CaseConfig c;
+  c.file = "<test>";
+  c.dx = 0.05;
+  c.h = 3.42 * c.dx;
+  c.rho0 = 1000;
+  c.c = 1;
+  c.navier_stokes = false;
+  c.g = {0, 0, -9.81};
+  c.materials.push_back(column_material());
+  c.lo = {0, 0, -0.2};
+  c.hi = {0.3, 0.3, 0.8};
+  c.periodic[0] = c.periodic[1] = periodic;
+  c.t_end = 1e9;
+  BodySpec col;
+  col.name = "column"; col.kind = "solid"; col.shape = "box"; col.material = "sand";
+  col.lo = {0, 0, 0}; col.hi = {0.3, 0.3, 0.8};
+  col.water.psi = -2.0;
+  BodySpec bottom = col;
+  bottom.name = "bottom";
+  bottom.lo = {0, 0, -0.2}; bottom.hi = {0.3, 0.3, 0};
+  bottom.water.psi = -0.5;
+  bottom.water.fixed_head = held;
+  c.bodies = {col, bottom};
+  return c;
+}
+
+double drift_after(Simulation& s, int steps) {
+  double worst = 0;
+  for (int k = 0; k < steps; ++k) {
+    s.step();
+    worst = std::max(worst, std::abs(s.water_balance().drift()));
+  }
+  return worst;
+}
+}  // namespace
+
+TEST(Richards, WaterBalanceHoldsToRoundOff) {
+  for (bool held : {true, false}) {
+    Simulation s(column_case(held));
+    const double drift = drift_after(s, 300);
+    EXPECT_LT(drift, 1e-12) << "held=" << held;
+    const WaterBalance b = s.water_balance();
+    if (held) EXPECT_GT(b.boundary_in, 1e-4);  // the held bottom feeds the dry column
+    else EXPECT_EQ(b.boundary_in, 0.0);
+    // Water moved: the first free layer got wetter.
+    double psi_low = -1e9;
+    for (std::size_t i = 0; i < s.particles().n_local; ++i)
+      if (std::abs(s.particles().z[i] - 0.025) < 1e-9) psi_low = std::max(psi_low, s.particles().psi[i]);
+    EXPECT_GT(psi_low, -1.9) << "held=" << held;
+  }
+}
+
+TEST(Richards, SameResultOnOneAndTwoThreads) {
+  const int saved = kThreads;
+  omp_set_num_threads(1);
+  Simulation a(column_case(true, true));
+  for (int k = 0; k < 50; ++k) a.step();
+  omp_set_num_threads(2);
+  Simulation b(column_case(true, true));
+  for (int k = 0; k < 50; ++k) b.step();
+  omp_set_num_threads(saved);
+  ASSERT_EQ(a.particles().n_local, b.particles().n_local);
+  for (std::size_t i = 0; i < a.particles().n_local; ++i) {
+    ASSERT_EQ(a.particles().theta[i], b.particles().theta[i]) << i;
+    ASSERT_EQ(a.particles().psi[i], b.particles().psi[i]) << i;
+  }
+  EXPECT_EQ(a.time(), b.time());
+}
+
+TEST(Richards, HydrostaticColumnStaysAtRest) {
+  // psi = -0.5 - z: H = psi + z = -0.5 everywhere, held at the bottom: nothing moves.
+  CaseConfig c = column_case();
+  for (auto& b : c.bodies) {
+    b.water.psi = -0.5;
+    b.water.psi_gradient = {0, 0, -1};
+  }
+  Simulation s(c);
+  for (int k = 0; k < 100; ++k) s.step();
+  double worst = 0;
+  for (std::size_t i = 0; i < s.particles().n_local; ++i) {
+    const double expect = -0.5 - s.particles().z[i];
+    worst = std::max(worst, std::abs(s.particles().psi[i] - expect));
+  }
+  EXPECT_LT(worst, 1e-9);
+}
+
+namespace {
+// Largest overshoot beyond [psi_min, psi_max] of the initial and held heads after `steps`.
+double overshoot(double safety, int steps) {
+  CaseConfig c = column_case(true);
+  c.g = {0, 0, 0};  // pure diffusion: heads must stay within the initial and held ones
+  c.richards_dt_safety = safety;
+  Simulation s(c);
+  double worst = 0;
+  for (int k = 0; k < steps; ++k) {
+    s.step();
+    for (std::size_t i = 0; i < s.particles().n_local; ++i) {
+      const double p = s.particles().psi[i];
+      if (!std::isfinite(p)) return 1e300;
+      worst = std::max({worst, p - (-0.5), -2.0 - p});
+    }
+  }
+  return worst;
+}
+}  // namespace
+
+TEST(Richards, TimeStepBoundKeepsTheUpdateMonotone) {
+  // Without gravity the heads obey a maximum principle: at the bound (safety 1) every update
+  // is a convex combination of old heads; at 3x it (beyond the 2x stability limit) the
+  // checkerboard mode grows.
+  const double ok = overshoot(1.0, 400);
+  EXPECT_LT(ok, 1e-6);
+  const double bad = overshoot(3.0, 400);  // beyond the von Neumann limit (2x the bound)
+  EXPECT_GT(bad, 0.2);
+  std::printf("overshoot beyond [-2, -0.5] m after 400 steps: %.3g m at safety 1, %.3g m at 3\n", ok, bad);
+}
+
+TEST(Richards, FluidImbibesIntoDryMatrixWithTheBalanceKept) {
+  // A fluid block resting on a dry porous slab, Navier–Stokes on.
+  CaseConfig c;
+  c.file = "<test>";
+  c.dx = 5e-4;
+  c.h = 3.42 * c.dx;
+  c.rho0 = 1000;
+  c.c = 2.0;
+  c.gamma = 7;
+  c.g = {0, -9.81, 0};
+  SolidMaterial m = column_material();
+  m.K_s[0] = m.K_s[1] = m.K_s[2] = 1e-3;
+  m.S_s = 3e-6;
+  c.materials.push_back(m);
+  c.periodic[0] = c.periodic[2] = true;
+  c.lo = {0, -2.5e-3, 0};
+  c.hi = {4e-3, 4e-3, 4e-3};
+  c.t_end = 1;
+  BodySpec slab;
+  slab.name = "slab"; slab.kind = "solid"; slab.shape = "box"; slab.material = "sand";
+  slab.lo = {0, -2.5e-3, 0}; slab.hi = {4e-3, 0, 4e-3};
+  slab.water.psi = -3.0;
+  BodySpec water;
+  water.name = "water"; water.kind = "fluid"; water.shape = "box";
+  water.lo = {0, 0, 0}; water.hi = {4e-3, 2e-3, 4e-3};
+  c.bodies = {slab, water};
+  Simulation s(c);
+  const WaterBalance b0 = s.water_balance();
+  const double drift = drift_after(s, 200);
+  const WaterBalance b1 = s.water_balance();
+  EXPECT_LT(drift, 1e-12);
+  std::printf("fluid-porous: water drift %.3g over 200 steps; %.4g m^3 moved into the matrix\n",
+              drift, b1.matrix - b0.matrix);
+  EXPECT_LT(b1.fluid, b0.fluid);    // free water left the fluid particles...
+  EXPECT_GT(b1.matrix, b0.matrix);  // ...into the matrix
+  const double v0 = c.dx * c.dx * c.dx;
+  const std::size_t n_fluid = s.particles().count(Kind::fluid);
+  EXPECT_LT(n_fluid, std::size_t(8 * 4 * 8));  // desaturated particles were removed (Fig. 6.1)
+  EXPECT_GE(b1.remainder, 0.0);                // the carried pool: under one particle's worth
+  EXPECT_LT(b1.remainder, v0);
+  for (std::size_t i = 0; i < s.particles().n_local; ++i)
+    if (s.particles().kind[i] == Kind::fluid) {
+      EXPECT_EQ(s.particles().psi[i], 0.0);
+      EXPECT_GE(s.particles().theta[i], 0.99 - 1e-12);  // refilled or gone
+    }
+  std::printf("fluid-porous: %zu of 256 fluid particles left, remainder %.3g V0\n", n_fluid, b1.remainder / v0);
+}
+
+TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {
+  const CaseConfig c = column_case(true, true);
+  Simulation whole(c);
+  for (int k = 0; k < 60; ++k) whole.step();
+  Simulation first(c);
+  for (int k = 0; k < 25; ++k) first.step();
+  const std::string dir = std::filesystem::temp_directory_path() / "pfsph_richards_restart_test";
+  std::filesystem::create_directories(dir);
+  CheckpointMeta m;
+  m.time = first.time();
+  m.dt = first.dt();
+  m.step = first.step_count();
+  m.engine_state = first.engine_state();
+  m.richards_state = first.richards_state();
+  save_checkpoint(dir, first.particles(), m);
+  Particles loaded;
+  const CheckpointMeta lm = load_checkpoint(dir, loaded);
+  Simulation second(c, std::move(loaded), lm.time, lm.dt, lm.step, lm.engine_state);
+  second.restore_richards_state(lm.richards_state);
+  for (int k = 0; k < 35; ++k) second.step();
+  ASSERT_EQ(whole.particles().n_local, second.particles().n_local);
+  for (std::size_t i = 0; i < whole.particles().n_local; ++i) {
+    ASSERT_EQ(whole.particles().theta[i], second.particles().theta[i]) << i;
+    ASSERT_EQ(whole.particles().psi[i], second.particles().psi[i]) << i;
+    ASSERT_EQ(whole.particles().head_fixed[i], second.particles().head_fixed[i]) << i;
+  }
+  EXPECT_EQ(whole.time(), second.time());
+  EXPECT_EQ(whole.water_balance().boundary_in, second.water_balance().boundary_in);
+  EXPECT_EQ(whole.water_balance().drift(), second.water_balance().drift());
+  std::filesystem::remove_all(dir);
+}
