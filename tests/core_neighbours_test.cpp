@@ -39,20 +39,24 @@ void check_against_brute_force(bool px, bool py, bool pz) {
   Neighbours nb;
   nb.reserve(max_candidates(g));
   for (std::size_t i = 0; i < n; i += 7) {
-    gather_neighbours(p, g, i, h, Partners::all, nb);
-    std::multiset<std::uint64_t> got, want;
-    for (std::size_t k = 0; k < nb.n; ++k) {
-      got.insert(p.id[nb.j[k]]);
-      ASSERT_NEAR(nb.r[k], std::sqrt(nb.dx[k] * nb.dx[k] + nb.dy[k] * nb.dy[k] + nb.dz[k] * nb.dz[k]), 1e-6);
+    for (Partners which : {Partners::all, Partners::fluid_only, Partners::solid_only}) {
+      gather_neighbours(p, g, i, h, which, nb);
+      std::multiset<std::uint64_t> got, want;
+      for (std::size_t k = 0; k < nb.n; ++k) {
+        got.insert(p.id[nb.j[k]]);
+        ASSERT_NEAR(nb.r[k], std::sqrt(nb.dx[k] * nb.dx[k] + nb.dy[k] * nb.dy[k] + nb.dz[k] * nb.dz[k]), 1e-6);
+      }
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        if (which == Partners::fluid_only && p.kind[j] != Kind::fluid) continue;
+        if (which == Partners::solid_only && p.kind[j] != Kind::solid) continue;
+        const double dx = min_image(p.x[i] - p.x[j], dom.length(0), px);
+        const double dy = min_image(p.y[i] - p.y[j], dom.length(1), py);
+        const double dz = min_image(p.z[i] - p.z[j], dom.length(2), pz);
+        if (dx * dx + dy * dy + dz * dz < h * h) want.insert(p.id[j]);
+      }
+      ASSERT_EQ(got, want) << "particle " << i << " partners " << int(which);
     }
-    for (std::size_t j = 0; j < n; ++j) {
-      if (j == i) continue;
-      const double dx = min_image(p.x[i] - p.x[j], dom.length(0), px);
-      const double dy = min_image(p.y[i] - p.y[j], dom.length(1), py);
-      const double dz = min_image(p.z[i] - p.z[j], dom.length(2), pz);
-      if (dx * dx + dy * dy + dz * dz < h * h) want.insert(p.id[j]);
-    }
-    ASSERT_EQ(got, want) << "particle " << i;
   }
 }
 }  // namespace
@@ -71,9 +75,11 @@ TEST(Neighbours, SortIsByCellAndStable) {
   CellGrid g;
   g.define(dom, 0.2);
   sort_locals_by_cell(p, g);
-  for (std::size_t c = 0; c < g.n_cells(); ++c)
-    for (auto i = g.local_start[c]; i < g.local_start[c + 1]; ++i)
+  for (std::size_t c = 0; c < g.n_cells(); ++c) {
+    for (auto i = g.fluid_start[c]; i < g.fluid_start[c + 1]; ++i)
       ASSERT_EQ(g.cell_of(p.x[i], p.y[i], p.z[i]), c);
+    EXPECT_EQ(g.solid_start[c], g.solid_start[c + 1]);  // fluid only
+  }
   const auto before = p.id;
   sort_locals_by_cell(p, g);  // sorting a sorted set changes nothing (restart relies on it)
   EXPECT_EQ(before, p.id);

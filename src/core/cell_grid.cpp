@@ -20,12 +20,12 @@ std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid) {
   const std::size_t n = p.n_local, nc = grid.n_cells();
   std::vector<std::uint32_t> key(n);
   for (std::size_t i = 0; i < n; ++i)
-    key[i] = grid.cell_of(p.x[i], p.y[i], p.z[i]) * 2u + std::uint32_t(p.kind[i]);
+    key[i] = std::uint32_t(p.kind[i]) * std::uint32_t(nc) + grid.cell_of(p.x[i], p.y[i], p.z[i]);
   std::vector<std::uint32_t> count(2 * nc + 1, 0);
   for (auto k : key) ++count[k + 1];
   for (std::size_t c = 0; c < 2 * nc; ++c) count[c + 1] += count[c];
-  grid.local_start.resize(nc + 1);
-  for (std::size_t c = 0; c <= nc; ++c) grid.local_start[c] = count[2 * c];
+  grid.fluid_start.assign(count.begin(), count.begin() + nc + 1);
+  grid.solid_start.assign(count.begin() + nc, count.end());
   std::vector<std::uint32_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[count[key[i]]++] = std::uint32_t(i);
   p.permute(order);

@@ -1,8 +1,10 @@
 #pragma once
-// Cell list over local and ghost particles. Particles are kept sorted by cell (x fastest,
-// then fluid before solid within a cell), so the particles of a row of cells along x are
-// contiguous in memory: a neighbour search reads a few contiguous ranges instead of
-// chasing indices. Cells are `cut/reach[a]` wide on axis a; the search covers `reach[a]`
+// Cell list over local and ghost particles. Particles are kept sorted by kind, then by cell
+// (x fastest): locals are [fluid sorted by cell | solid sorted by cell], ghosts likewise. So
+// the fluid (or solid) particles of a row of cells along x are contiguous in memory: a
+// neighbour search reads a few contiguous ranges instead of chasing indices, and a pass
+// that needs only fluid partners (a wall particle's density, the wall normals) never
+// visits a solid. Solids never move, so the order of the solid segment never changes. Cells are `cut/reach[a]` wide on axis a; the search covers `reach[a]`
 // cells each way. Cells are narrow along x (reach 4), because a row is clipped to the
 // search sphere's chord in x cell by cell: narrow cells waste few candidates.
 // The grid is rebuilt only when particles have moved more than half the skin (see
@@ -21,9 +23,13 @@ struct CellGrid {
   double cut = 0;                   // search radius h (1 + skin), m
   int reach[3] = {4, 2, 2};         // cells searched each way, per axis
   int nc[3] = {0, 0, 0};
-  // Particles of cell c: locals [local_start[c], local_start[c+1]),
-  // ghosts [ghost_start[c], ghost_start[c+1]) (absolute indices >= n_local).
-  std::vector<std::uint32_t> local_start, ghost_start;
+  // Particles of cell c, absolute indices, each segment of size n_cells() + 1:
+  //   fluid locals [fluid_start[c], fluid_start[c+1])  (fluid_start[0] = 0)
+  //   solid locals [solid_start[c], solid_start[c+1])  (solid_start[0] = number of local fluid)
+  //   ghosts       [ghost_fluid_start[c], ...) and [ghost_solid_start[c], ...) (>= n_local),
+  //                empty vectors when there are no periodic axes.
+  std::vector<std::uint32_t> fluid_start, solid_start, ghost_fluid_start, ghost_solid_start;
+  std::size_t n_local_fluid() const { return fluid_start.empty() ? 0 : fluid_start.back(); }
 
   std::size_t n_cells() const { return std::size_t(nc[0]) * nc[1] * nc[2]; }
   int coord(int a, double v) const {
@@ -41,7 +47,8 @@ struct CellGrid {
   void define(const Domain& d, double cut);
 };
 
-// Stable counting sort of local particles by (cell, kind); fills grid.local_start.
+// Stable counting sort of local particles by (kind, cell); fills grid.fluid_start and
+// grid.solid_start.
 // Returns the permutation applied (order[new] = old).
 std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid);
 

@@ -6,7 +6,7 @@ void PeriodicHalo::build(Particles& p, const Domain& d, CellGrid& grid) {
   p.drop_ghosts();
   const std::size_t n = p.n_local;
   const double cut = grid.cut;
-  struct Image { std::uint32_t src; double sx, sy, sz; std::uint32_t cell; };
+  struct Image { std::uint32_t src; double sx, sy, sz; std::uint32_t key; };  // key: kind, cell
   std::vector<Image> images;
   for (std::size_t i = 0; i < n; ++i) {
     const double r[3] = {p.x[i], p.y[i], p.z[i]};
@@ -28,17 +28,18 @@ void PeriodicHalo::build(Particles& p, const Domain& d, CellGrid& grid) {
           const double sx = ix < 0 ? 0 : s[0][ix], sy = iy < 0 ? 0 : s[1][iy],
                        sz = iz < 0 ? 0 : s[2][iz];
           images.push_back({std::uint32_t(i), sx, sy, sz,
-                            grid.cell_of(r[0] + sx, r[1] + sy, r[2] + sz)});
+                            std::uint32_t(p.kind[i]) * std::uint32_t(grid.n_cells()) +
+                                grid.cell_of(r[0] + sx, r[1] + sy, r[2] + sz)});
         }
   }
-  // Counting sort of the images by cell (stable: deterministic order).
+  // Counting sort of the images by (kind, cell) (stable: deterministic order).
   const std::size_t nc = grid.n_cells();
-  std::vector<std::uint32_t> start(nc + 1, 0);
-  for (const auto& im : images) ++start[im.cell + 1];
-  for (std::size_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+  std::vector<std::uint32_t> start(2 * nc + 1, 0);
+  for (const auto& im : images) ++start[im.key + 1];
+  for (std::size_t c = 0; c < 2 * nc; ++c) start[c + 1] += start[c];
   std::vector<std::uint32_t> slot(start.begin(), start.end() - 1);
   std::vector<std::uint32_t> sorted(images.size());
-  for (std::size_t k = 0; k < images.size(); ++k) sorted[slot[images[k].cell]++] = std::uint32_t(k);
+  for (std::size_t k = 0; k < images.size(); ++k) sorted[slot[images[k].key]++] = std::uint32_t(k);
 
   const std::size_t ng = images.size();
   {
@@ -58,8 +59,13 @@ void PeriodicHalo::build(Particles& p, const Domain& d, CellGrid& grid) {
     p.id[g] = p.id[im.src];
   }
   update_positions(p);
-  grid.ghost_start.resize(nc + 1);
-  for (std::size_t c = 0; c <= nc; ++c) grid.ghost_start[c] = std::uint32_t(n + start[c]);
+  grid.ghost_fluid_start.resize(nc + 1);
+  grid.ghost_solid_start.resize(nc + 1);
+  for (std::size_t c = 0; c <= nc; ++c) {
+    grid.ghost_fluid_start[c] = std::uint32_t(n + start[c]);
+    grid.ghost_solid_start[c] = std::uint32_t(n + start[nc + c]);
+  }
+  if (ng == 0) { grid.ghost_fluid_start.clear(); grid.ghost_solid_start.clear(); }
 }
 
 void PeriodicHalo::restore(Particles& p, const std::vector<std::uint32_t>& sources,

@@ -13,7 +13,7 @@ std::size_t max_candidates(const CellGrid&) {
 void gather_neighbours(const Particles& p, const CellGrid& g, std::size_t i, double radius,
                        Partners partners, Neighbours& nb) {
   CandidateRanges cr;
-  find_candidate_ranges(p, g, i, cr);
+  find_candidate_ranges(p, g, i, cr, g.cut, partners);
   nb.n = 0;
   const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
   const float r2max = float(radius * radius);
@@ -24,7 +24,6 @@ void gather_neighbours(const Particles& p, const CellGrid& g, std::size_t i, dou
       const float dx = float(xi - p.x[j]), dy = float(yi - p.y[j]), dz = float(zi - p.z[j]);
       const float r2 = dx * dx + dy * dy + dz * dz;
       if (!(r2 < r2max) || j == i) continue;
-      if (partners == Partners::fluid_only && p.kind[j] != Kind::fluid) continue;
       const std::size_t n = nb.n++;
       nb.j[n] = j; nb.dx[n] = dx; nb.dy[n] = dy; nb.dz[n] = dz; nb.r[n] = std::sqrt(r2);
     }

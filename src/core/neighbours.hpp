@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/cell_grid.hpp"
+#include "core/pair_loop.hpp"
 #include "core/particles.hpp"
 
 namespace pfsph {
@@ -20,8 +21,6 @@ struct Neighbours {
     j.resize(m); dx.resize(m); dy.resize(m); dz.resize(m); r.resize(m);
   }
 };
-
-enum class Partners { all, fluid_only };
 
 // Gather the neighbours j != i of particle i within radius `radius` (<= grid.cut).
 void gather_neighbours(const Particles& p, const CellGrid& grid, std::size_t i, double radius,

@@ -21,20 +21,37 @@
 namespace pfsph {
 
 struct CandidateRanges {
-  static constexpr int kMax = 128;
+  static constexpr int kMax = 128;  // 25 rows x (fluid, solid) x (local, ghost) at most
   int n = 0;
   std::uint32_t begin[kMax], end[kMax];
 };
 
-// Ranges of particles that can lie within grid.cut of particle i (rows of cells clipped to
-// the sphere's chord; locals and ghosts separately).
+// Which partners a search returns (the particles are sorted by kind, see CellGrid).
+enum class Partners { all, fluid_only, solid_only };
+
+// Ranges of particles that can lie within `radius` (<= grid.cut) of particle i now (rows of
+// cells clipped to the sphere's chord; per row the fluid, then the solid segment, locals
+// then ghosts). A particle's cell is the one it was sorted into at the last rebuild: with
+// every particle displaced by at most D since, radius = h + D finds all partners within h
+// (Simulation::search_radius).
 inline void find_candidate_ranges(const Particles& p, const CellGrid& g, std::size_t i,
-                                  CandidateRanges& cr) {
+                                  CandidateRanges& cr, double radius,
+                                  Partners partners = Partners::all) {
   cr.n = 0;
   const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
   const int cy = g.coord(1, yi), cz = g.coord(2, zi);
-  const double R = g.cut, R2 = R * R;
-  const bool ghosts = !g.ghost_start.empty();
+  const double R = radius, R2 = R * R;
+  const std::vector<std::uint32_t>* seg[4];
+  int nseg = 0;
+  const bool ghosts = !g.ghost_fluid_start.empty();
+  if (partners != Partners::solid_only) {
+    seg[nseg++] = &g.fluid_start;
+    if (ghosts) seg[nseg++] = &g.ghost_fluid_start;
+  }
+  if (partners != Partners::fluid_only) {
+    seg[nseg++] = &g.solid_start;
+    if (ghosts) seg[nseg++] = &g.ghost_solid_start;
+  }
   for (int dz = -g.reach[2]; dz <= g.reach[2]; ++dz) {
     const int z = cz + dz;
     if (z < 0 || z >= g.nc[2]) continue;
@@ -52,13 +69,12 @@ inline void find_candidate_ranges(const Particles& p, const CellGrid& g, std::si
       const double w = std::sqrt(R2 - d2);
       const int x0 = g.coord(0, xi - w), x1 = g.coord(0, xi + w);
       const std::uint32_t c0 = g.index(x0, y, z), c1 = g.index(x1, y, z) + 1;
-      if (g.local_start[c0] < g.local_start[c1]) {
-        cr.begin[cr.n] = g.local_start[c0];
-        cr.end[cr.n++] = g.local_start[c1];
-      }
-      if (ghosts && g.ghost_start[c0] < g.ghost_start[c1]) {
-        cr.begin[cr.n] = g.ghost_start[c0];
-        cr.end[cr.n++] = g.ghost_start[c1];
+      for (int s = 0; s < nseg; ++s) {
+        const std::uint32_t b = (*seg[s])[c0], e = (*seg[s])[c1];
+        if (b < e) {
+          cr.begin[cr.n] = b;
+          cr.end[cr.n++] = e;
+        }
       }
     }
   }
@@ -115,19 +131,26 @@ inline void sum_pairs(const PairPositions& pos, std::size_t i, const CandidateRa
   }
 }
 
-// Parallel loop over selected local particles: for each, find its candidates and call
-// body(i, ranges). Particles are visited cell by cell (dynamic schedule: load balance).
+// Parallel loop over the selected local particles i in [begin, end) (a kind's segment of
+// the cell-sorted locals, so consecutive i are neighbours in space): for each, find its
+// candidate partners within `radius` and call body(i, ranges). Dynamic schedule over
+// chunks: load balance; the sums do not depend on which thread does a particle.
 template <class Select, class Body>
-void for_each_particle(const Particles& p, const CellGrid& grid, Select&& select, Body&& body) {
-  const long nc = long(grid.n_cells());
+void for_each_particle(const Particles& p, const CellGrid& grid, std::size_t begin,
+                       std::size_t end, double radius, Partners partners, Select&& select,
+                       Body&& body) {
+  constexpr long kChunk = 64;
+  const long nchunks = (long(end) - long(begin) + kChunk - 1) / kChunk;
 #pragma omp parallel
   {
     CandidateRanges cr;
-#pragma omp for schedule(dynamic, 16)
-    for (long c = 0; c < nc; ++c) {
-      for (std::uint32_t i = grid.local_start[c]; i < grid.local_start[c + 1]; ++i) {
+#pragma omp for schedule(dynamic, 1)
+    for (long k = 0; k < nchunks; ++k) {
+      const std::size_t b = begin + std::size_t(k * kChunk);
+      const std::size_t e = std::min(end, b + std::size_t(kChunk));
+      for (std::size_t i = b; i < e; ++i) {
         if (!select(i)) continue;
-        find_candidate_ranges(p, grid, i, cr);
+        find_candidate_ranges(p, grid, i, cr, radius, partners);
         body(i, cr);
       }
     }

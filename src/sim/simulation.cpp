@@ -16,6 +16,7 @@ Simulation::Simulation(const CaseConfig& cfg) : cfg_(cfg) {
   build_bodies(cfg_, p_);
   setup_physics();
   rebuild_neighbours();
+  compute_static_solid_density();
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     p_.vbx[i] = float(p_.vx[i]); p_.vby[i] = float(p_.vy[i]); p_.vbz[i] = float(p_.vz[i]);
   }
@@ -33,6 +34,7 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
     rebuild_neighbours();
   else
     restore_engine_state(engine_state);
+  compute_static_solid_density();
   // rho and a(t) come from the checkpoint; the per-particle constants follow from them.
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     if (p_.kind[i] == Kind::solid) p_.proximity_ratio[i] = 1.0f;
@@ -74,9 +76,11 @@ struct Bytes {
 
 std::string Simulation::engine_state() const {
   Bytes b;
-  b.put(std::uint32_t(1));  // layout version
-  b.put_vec(grid_.local_start);
-  b.put_vec(grid_.ghost_start);
+  b.put(std::uint32_t(2));  // layout version
+  b.put_vec(grid_.fluid_start);
+  b.put_vec(grid_.solid_start);
+  b.put_vec(grid_.ghost_fluid_start);
+  b.put_vec(grid_.ghost_solid_start);
   b.put_vec(p_.ghost_source);
   for (int a = 0; a < 3; ++a) b.put_vec(halo_.shift(a));
   b.put_vec(solid_active_);
@@ -88,13 +92,17 @@ std::string Simulation::engine_state() const {
 
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
-  if (b.get<std::uint32_t>() != 1) throw std::runtime_error("checkpoint engine state: unknown layout");
-  grid_.local_start = b.get_vec<std::uint32_t>();
-  grid_.ghost_start = b.get_vec<std::uint32_t>();
+  if (b.get<std::uint32_t>() != 2)
+    throw std::runtime_error("checkpoint engine state: unknown layout (written by an older "
+                             "pfsph?); restart it with the version that wrote it");
+  grid_.fluid_start = b.get_vec<std::uint32_t>();
+  grid_.solid_start = b.get_vec<std::uint32_t>();
+  grid_.ghost_fluid_start = b.get_vec<std::uint32_t>();
+  grid_.ghost_solid_start = b.get_vec<std::uint32_t>();
   const auto sources = b.get_vec<std::uint32_t>();
   std::vector<double> shifts[3];
   for (auto& s : shifts) s = b.get_vec<double>();
-  if (grid_.local_start.size() != grid_.n_cells() + 1 || grid_.local_start.back() != p_.n_local)
+  if (grid_.solid_start.size() != grid_.n_cells() + 1 || grid_.solid_start.back() != p_.n_local)
     throw std::runtime_error("checkpoint engine state does not match the case's grid (was the "
                              "domain, h or skin changed?)");
   halo_.restore(p_, sources, shifts);
@@ -183,24 +191,18 @@ void Simulation::rebuild_neighbours() {
 // active solids need their density each step; inactive ones are no fluid's partner.
 void Simulation::mark_active_solids() {
   solid_active_.assign(p_.size(), 0);
-  const Kind* kind = p_.kind.data();
   const double cut2 = grid_.cut * grid_.cut;
-  // Fluid count of any index range in O(1): ranges without fluid are skipped unread.
-  std::vector<std::uint32_t> fluid_before(p_.size() + 1, 0);
-  for (std::size_t i = 0; i < p_.size(); ++i) fluid_before[i + 1] = fluid_before[i] + (kind[i] == Kind::fluid);
+  const std::size_t n_fluid = grid_.n_local_fluid();
 #pragma omp parallel
   {
     CandidateRanges cr;
 #pragma omp for schedule(dynamic, 256)
-    for (long li = 0; li < long(p_.n_local); ++li) {
+    for (long li = long(n_fluid); li < long(p_.n_local); ++li) {
       const std::size_t i = std::size_t(li);
-      if (kind[i] != Kind::solid) continue;
-      find_candidate_ranges(p_, grid_, i, cr);
+      find_candidate_ranges(p_, grid_, i, cr, grid_.cut, Partners::fluid_only);
       bool near = false;
       for (int r = 0; r < cr.n && !near; ++r) {
-        if (fluid_before[cr.end[r]] == fluid_before[cr.begin[r]]) continue;
         for (std::uint32_t j = cr.begin[r]; j < cr.end[r] && !near; ++j) {
-          if (kind[j] != Kind::fluid) continue;
           const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
           near = dx * dx + dy * dy + dz * dz < cut2;
         }
@@ -210,26 +212,58 @@ void Simulation::mark_active_solids() {
   }
 }
 
+// The part of a solid's density sum that comes from solids (itself included): solids never
+// move, so it is summed once, when the solids' order is first known, and kept in the solid
+// segment's order (which no rebuild changes, see CellGrid).
+void Simulation::compute_static_solid_density() {
+  const std::size_t n_fluid = grid_.n_local_fluid();
+  refresh_pair_positions();
+  const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
+  const auto term = density_.pair(fluid_flag_.data());
+  static_solid_sum_.assign(p_.n_local - n_fluid, 0.0);
+  for_each_particle(
+      p_, grid_, n_fluid, p_.n_local, cfg_.h * (1.0 + 1e-6), Partners::solid_only,
+      [](std::size_t) { return true; },
+      [&](std::size_t i, const CandidateRanges& cr) {
+        double s[2];
+        sum_pairs(pos, i, cr, cfg_.h, term, s);
+        static_solid_sum_[i - n_fluid] = s[0] + density_.W.W0();
+      });
+}
+
 void Simulation::compute_density(bool all_solids) {
-  const Kind* kind = p_.kind.data();
   const auto term = density_.pair(fluid_flag_.data());
   refresh_pair_positions();
   const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
   const std::uint8_t* active = solid_active_.data();
-  const double h = cfg_.h;
-  // Fluid particles and the solids near fluid (the others' density enters nothing).
+  const double h = cfg_.h, radius = search_radius();
+  const std::size_t n_fluid = grid_.n_local_fluid();
+  auto set = [&](std::size_t i, double rho) {
+    p_.rho[i] = rho;
+    p_.p[i] = eos_.pressure(rho);
+    p_over_rho2_[i] = float(p_.p[i] / (rho * rho));
+    inv_rho_[i] = float(1.0 / rho);
+  };
+  // Fluid: all partners.
   for_each_particle(
-      p_, grid_, [&](std::size_t i) { return all_solids || kind[i] == Kind::fluid || active[i]; },
+      p_, grid_, 0, n_fluid, radius, Partners::all, [](std::size_t) { return true; },
       [&](std::size_t i, const CandidateRanges& cr) {
         double s[2];
         sum_pairs(pos, i, cr, h, term, s);
-        const bool fluid = kind[i] == Kind::fluid;
-        const auto r = density_.finish(s, fluid);
-        p_.rho[i] = r.rho;
-        p_.proximity_ratio[i] = fluid ? r.proximity_ratio : 1.0f;
-        p_.p[i] = eos_.pressure(r.rho);
-        p_over_rho2_[i] = float(p_.p[i] / (r.rho * r.rho));
-        inv_rho_[i] = float(1.0 / r.rho);
+        const auto r = density_.finish(s, true);
+        p_.proximity_ratio[i] = r.proximity_ratio;
+        set(i, r.rho);
+      });
+  // Solids near fluid (the others' density enters nothing): the static solid part plus the
+  // fluid partners.
+  for_each_particle(
+      p_, grid_, n_fluid, p_.n_local, radius, Partners::fluid_only,
+      [&](std::size_t i) { return all_solids || active[i]; },
+      [&](std::size_t i, const CandidateRanges& cr) {
+        double s[2];
+        sum_pairs(pos, i, cr, h, term, s);
+        p_.proximity_ratio[i] = 1.0f;
+        set(i, density_.mass * (static_solid_sum_[i - n_fluid] + s[0]));
       });
   PeriodicHalo::update(p_, p_.rho);
   PeriodicHalo::update(p_, p_.p);
@@ -240,12 +274,12 @@ void Simulation::compute_density(bool all_solids) {
 void Simulation::compute_accelerations() {
   const MomentumFields f{inv_rho_.data(), p_over_rho2_.data(), p_.vbx.data(), p_.vby.data(),
                          p_.vbz.data(), partner_strength_.data()};
-  const Kind* kind = p_.kind.data();
   const Vec3 g = cfg_.g;
   const double h = cfg_.h;
   const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
   for_each_particle(
-      p_, grid_, [kind](std::size_t i) { return kind[i] == Kind::fluid; },
+      p_, grid_, 0, grid_.n_local_fluid(), search_radius(), Partners::all,
+      [](std::size_t) { return true; },
       [&](std::size_t i, const CandidateRanges& cr) {
         double a[3];
         sum_pairs(pos, i, cr, h, momentum_.pair(i, f), a);
@@ -286,6 +320,14 @@ void Simulation::apply_wall_treatment() {
   }
   displacement_since_build_ += max_move;
   wall_corrections_ += hits.size();
+}
+
+// Radius the pair loops search: h plus the largest displacement since the last rebuild (a
+// partner's cell is where it was sorted), grown by a relative 1e-6 so that rounding in the
+// cell geometry can never drop a partner at r just below h. At most grid.cut, because the
+// rebuild rule keeps the displacement below half the skin.
+double Simulation::search_radius() const {
+  return std::min(grid_.cut, cfg_.h * (1.0 + 1e-6) + displacement_since_build_);
 }
 
 double Simulation::next_dt() const {
@@ -354,7 +396,7 @@ void Simulation::step() {
 std::size_t Simulation::memory_bytes() const {
   return p_.bytes_allocated() +
          (p_over_rho2_.capacity() + inv_rho_.capacity() + xf_.capacity() + yf_.capacity() + zf_.capacity()) * sizeof(float) +
-         (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.local_start.capacity() + grid_.ghost_start.capacity()) * 4 +
+         (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.fluid_start.capacity() + grid_.solid_start.capacity() + grid_.ghost_fluid_start.capacity() + grid_.ghost_solid_start.capacity()) * 4 + static_solid_sum_.capacity() * sizeof(double) +
          3 * sizeof(double) * p_.n_ghost();
 }
 

@@ -71,10 +71,12 @@ class Simulation {
   void refresh_partner_constants();
   void restore_engine_state(const std::string& bytes);
   void mark_active_solids();
+  void compute_static_solid_density();
   void compute_density(bool all_solids = false);
   void compute_accelerations();
   void apply_wall_treatment();
   double next_dt() const;
+  double search_radius() const;
 
   CaseConfig cfg_;
   Domain domain_;
@@ -93,6 +95,7 @@ class Simulation {
   std::vector<float> fluid_flag_;        // 1 fluid, 0 solid
   std::vector<float> partner_strength_;  // s_ff or the material's s_sf, N
   std::vector<std::uint8_t> solid_active_;  // solid within reach of fluid (density needed)
+  std::vector<double> static_solid_sum_;    // sum_{solid j} W_ij (+ W(0)) per solid, 1/m^3
 
   double time_ = 0, dt_ = 0;
   std::uint64_t step_ = 0;
