@@ -50,6 +50,15 @@ TEST(ForceSpline, ContinuousAndScaled) {
   EXPECT_EQ(S.eval(1.0f), 0.0f);
 }
 
+TEST(PairwiseForce, PiecewiseCubicEqualsTheTwoSplines) {
+  const double h = 1.71e-4;
+  const auto pf = PairwiseForce::make(h);
+  for (int k = 0; k <= 2000; ++k) {
+    const float r = float(1.1 * h * k / 2000.0);
+    ASSERT_NEAR(pf.shape(r), pf.shape_reference(r), 1e-5f) << "r/h = " << r / h;  // of 7 at r = 0
+  }
+}
+
 TEST(PairwiseForce, RepulsiveShortAttractiveLong) {
   const double h = 1.71e-4;
   const auto pf = PairwiseForce::make(h);

@@ -21,7 +21,7 @@ struct CellGrid {
   double origin[3] = {0, 0, 0};  // lower corner of cell (0,0,0)
   double cell_size[3] = {0, 0, 0};  // m, per axis
   double cut = 0;                   // search radius h (1 + skin), m
-  int reach[3] = {4, 2, 2};         // cells searched each way, per axis
+  int reach[3] = {8, 2, 2};         // cells searched each way, per axis
   int nc[3] = {0, 0, 0};
   // Particles of cell c, absolute indices, each segment of size n_cells() + 1:
   //   fluid locals [fluid_start[c], fluid_start[c+1])  (fluid_start[0] = 0)
