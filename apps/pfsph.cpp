@@ -12,10 +12,12 @@
 #include "analysis/droplet_pressure.hpp"
 #include "analysis/clusters.hpp"
 #include "analysis/front_tracking.hpp"
+#include "analysis/roughness.hpp"
 #include "analysis/sliding.hpp"
 #include "geometry/export.hpp"
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
+#include "io/particle_files.hpp"
 #include "io/vtk.hpp"
 #include "pfsph_version.hpp"
 #include "sim/runner.hpp"
@@ -518,6 +520,66 @@ int analyze_sliding_cli(const SlidingCli& c) {
   return 0;
 }
 
+// ---- analyze roughness: the Hurst exponent of a surface in a particle file ------------------
+
+struct RoughnessCli {
+  std::string file, format = "auto", normal = "y", face = "first", type, json;
+  double dx = 0;
+  bool no_periodic = false;
+};
+
+int analyze_roughness_cli(const RoughnessCli& c) {
+  const ParticleFileData d = read_particle_file(c.file, c.format);
+  std::vector<double> x, y, z;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (!c.type.empty()) {
+      if (!d.has_types()) throw std::runtime_error(c.file + ": --type given, but the file has no types");
+      const std::uint32_t t = d.type[i];
+      if (d.labels[t] != c.type && d.names[t] != c.type) continue;
+    }
+    x.push_back(d.x[i]), y.push_back(d.y[i]), z.push_back(d.z[i]);
+  }
+  if (x.empty()) throw std::runtime_error(c.file + ": no particles" + (c.type.empty() ? "" : " of type " + c.type));
+  const int axis = c.normal == "x" ? 0 : c.normal == "y" ? 1 : 2;
+  double dx = c.dx;
+  if (!(dx > 0)) {  // the lattice spacing: the smallest gap between distinct coordinates
+    dx = INFINITY;
+    for (const auto* v : {&x, &y, &z}) {
+      std::vector<double> s(*v);
+      std::sort(s.begin(), s.end());
+      for (std::size_t i = 1; i < s.size(); ++i)
+        if (s[i] - s[i - 1] > 1e-12) dx = std::min(dx, s[i] - s[i - 1]);
+    }
+    if (!std::isfinite(dx)) throw std::runtime_error(c.file + ": cannot infer dx; give --dx");
+  }
+  const HeightField f = height_field_from_points(x, y, z, axis, dx, c.face);
+  RoughnessOptions o;
+  o.periodic = !c.no_periodic;
+  const HurstFit spec = fit_hurst_spectrum(f.h, f.nx, f.nz, f.dx, o);
+  const int nmin = std::min(f.nx, f.nz);
+  const HurstFit hdc = hdc_hurst(f.h, f.nx, f.nz, f.dx, 2, std::max(3, nmin / 16));
+  double mean = 0, rms = 0, hmin = INFINITY, hmax = -INFINITY;
+  for (double v : f.h) mean += v, hmin = std::min(hmin, v), hmax = std::max(hmax, v);
+  mean /= f.h.size();
+  for (double v : f.h) rms += (v - mean) * (v - mean);
+  rms = std::sqrt(rms / f.h.size());
+  std::printf("surface: %s, %zu particles, %d x %d columns, dx = %.6g m, face %s along %s\n", c.file.c_str(),
+              x.size(), f.nx, f.nz, dx, c.face.c_str(), c.normal.c_str());
+  std::printf("heights: mean %.6g m, rms %.6g m, range %.6g .. %.6g m\n", mean, rms, hmin, hmax);
+  std::printf("zeta (power spectrum, %s, |q| %.4g..%.4g 1/m, %d bins): %.4f\n",
+              o.periodic ? "periodic" : "Hann window", spec.lo, spec.hi, spec.points, spec.zeta);
+  std::printf("zeta (height-difference correlation, r %.4g..%.4g m): %.4f\n", hdc.lo, hdc.hi, hdc.zeta);
+  if (!c.json.empty()) {
+    const nlohmann::json j = {{"file", c.file}, {"n_particles", x.size()}, {"nx", f.nx}, {"nz", f.nz},
+                              {"dx", dx}, {"normal", c.normal}, {"face", c.face}, {"periodic", o.periodic},
+                              {"zeta", spec.zeta}, {"slope", spec.slope}, {"q_lo", spec.lo}, {"q_hi", spec.hi},
+                              {"bins", spec.points}, {"zeta_hdc", hdc.zeta}, {"hdc_r_lo", hdc.lo},
+                              {"hdc_r_hi", hdc.hi}, {"mean", mean}, {"rms", rms}, {"min", hmin}, {"max", hmax}};
+    write_file_atomic(c.json, j.dump(2) + "\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -613,6 +675,19 @@ int main(int argc, char** argv) {
   sl->add_option("--csv", sc.csv, "write the time series as CSV");
   sl->add_option("--json", sc.json, "write everything as JSON");
 
+  RoughnessCli rc;
+  auto* ro_cmd = analyze->add_subcommand("roughness", "Hurst exponent of a surface in a particle file (spec §6)");
+  ro_cmd->add_option("file", rc.file, "particle file (pfsph export: .csv, .xyz, LAMMPS .data)")->required()->check(CLI::ExistingFile);
+  ro_cmd->add_option("--format", rc.format, "lammps, csv, xyz or auto (default: by extension)")
+      ->check(CLI::IsMember({"auto", "lammps", "csv", "xyz"}));
+  ro_cmd->add_option("--normal", rc.normal, "axis of the heights (default y)")->check(CLI::IsMember({"x", "y", "z"}));
+  ro_cmd->add_option("--face", rc.face, "first: top of the lowest solid run per column (default); last: bottom of the highest")
+      ->check(CLI::IsMember({"first", "last"}));
+  ro_cmd->add_option("--type", rc.type, "only particles with this type label or name (e.g. rock)");
+  ro_cmd->add_option("--dx", rc.dx, "lattice spacing, m (default: the smallest coordinate gap)")->check(CLI::NonNegativeNumber);
+  ro_cmd->add_flag("--no-periodic", rc.no_periodic, "the sample is not one period: Hann window");
+  ro_cmd->add_option("--json", rc.json, "write the result as JSON");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -633,6 +708,7 @@ int main(int argc, char** argv) {
     if (*dp) return analyze_droplet_pressure(snap, case_file, fraction, core_radius, json_out, csv_out);
     if (*fr) return analyze_front(fc);
     if (*sl) return analyze_sliding_cli(sc);
+    if (*ro_cmd) return analyze_roughness_cli(rc);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;

@@ -95,6 +95,7 @@ class Pfsph:
         self.threads = threads
         self.reuse = reuse
         self.exe_hash = sha256_file(self.exe)
+        self._made = {}  # run dir -> key of the runs made by this invocation
 
     def run(self, study, name, case, sets):
         """Runs CASE with --set SETS into out/runs/<study>/<name>. Returns (dir, wall_s, reused)."""
@@ -102,6 +103,10 @@ class Pfsph:
         key = {"case": os.path.relpath(case, ROOT), "case_sha256": sha256_file(case),
                "sets": list(sets), "pfsph_sha256": self.exe_hash}
         stamp = os.path.join(out, "validate-run.json")
+        memo = json.dumps(key, sort_keys=True)
+        if self._made.get(out) == memo:  # made earlier in this invocation (studies share runs)
+            log(study, f"{name}: already run in this invocation, reusing {os.path.relpath(out, ROOT)}")
+            return out, 0.0, True
         if self.reuse and os.path.exists(stamp):
             try:
                 old = json.load(open(stamp))
@@ -128,6 +133,7 @@ class Pfsph:
             json.dump({"key": key, "wall_s": wall,
                        "date": datetime.datetime.now().isoformat(timespec="seconds")}, f, indent=2)
         log(study, f"{name}: finished in {wall:.0f} s")
+        self._made[out] = memo
         return out, wall, False
 
     def _analyze(self, what, snap, extra):
@@ -141,6 +147,27 @@ class Pfsph:
             return json.load(open(path))
         finally:
             os.unlink(path)
+
+    def analyze_cmd(self, args):
+        """`pfsph analyze ARGS... --json TMP`: the JSON result."""
+        with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as tf:
+            path = tf.name
+        try:
+            cmd = [self.exe, "analyze"] + list(args) + ["--json", path]
+            p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            if p.returncode != 0:
+                raise RunError(f"pfsph analyze {' '.join(args)}: exit {p.returncode}: {p.stdout.strip()}")
+            return json.load(open(path))
+        finally:
+            os.unlink(path)
+
+    def export(self, case, out, sets):
+        cmd = [self.exe, "export", case, "--out", out]
+        for s in sets:
+            cmd += ["--set", s]
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        if p.returncode != 0:
+            raise RunError(f"pfsph export {os.path.basename(case)}: exit {p.returncode}: {p.stdout.strip()}")
 
     def contact_angle(self, snap, surface_y=None):
         return self._analyze("contact-angle", snap, [] if surface_y is None else ["--surface-y", repr(surface_y)])
@@ -600,13 +627,404 @@ def study_richards_column(pf):
     return ok, fields
 
 
+# ------------------------------------------------------------------------ study: hurst-exponent
+
+HURST_ZETAS = [0.5, 0.75, 0.9]
+HURST_SEEDS = [11, 12]
+HURST_TOL = 0.05
+
+
+def study_hurst_exponent(pf):
+    """Self-affine fracture walls (spec §6) exported with `pfsph export` and measured back with
+    `pfsph analyze roughness` (power spectrum of the lower wall's surface heights)."""
+    study = "hurst-exponent"
+    case = os.path.join(CASES, "hurst-surface.toml")
+    work = os.path.join(RUNS, study)
+    if os.path.exists(work):
+        shutil.rmtree(work)
+    os.makedirs(work)
+    rows, fields, ok = [], [], True
+    t0 = time.time()
+    for zeta in HURST_ZETAS:
+        meas = []
+        for seed in HURST_SEEDS:
+            f = os.path.join(work, f"zeta{zeta}-seed{seed}.csv")
+            pf.export(case, f, [f"body.fracture.fracture.zeta={zeta!r}", f"body.fracture.fracture.seed={seed}"])
+            lower = pf.analyze_cmd(["roughness", f, "--normal", "z", "--face", "first"])
+            upper = pf.analyze_cmd(["roughness", f, "--normal", "z", "--face", "last"])
+            meas.append(lower["zeta"])
+            rows.append([zeta, seed, lower["zeta"], lower["zeta"] - zeta, upper["zeta"], lower["zeta_hdc"],
+                         lower["rms"], lower["nx"], lower["nz"], lower["q_lo"], lower["q_hi"], lower["bins"]])
+            log(study, f"zeta {zeta} seed {seed}: measured {lower['zeta']:.4f} (facing wall {upper['zeta']:.4f}; "
+                       f"height-difference slope {lower['zeta_hdc']:.3f}), rms height {lower['rms'] * 1e3:.3f} mm")
+            os.unlink(f)
+        m = float(np.mean(meas))
+        ok &= all(abs(z - zeta) <= HURST_TOL for z in meas)
+        fields += [(f"zeta_{zeta}", m)]
+    header = ["zeta", "seed", "zeta_measured", "error", "zeta_facing_wall", "zeta_hdc", "rms_height_m",
+              "nx", "nz", "q_lo_per_m", "q_hi_per_m", "bins"]
+    write_csv(os.path.join(OUT, f"{study}.csv"), header, rows)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ax.plot([r[0] for r in rows], [r[2] for r in rows], "o", label="pfsph (power spectrum)")
+    ax.plot([r[0] for r in rows], [r[5] for r in rows], "s", mfc="none", label="height-difference slope (biased)")
+    zz = np.linspace(0.4, 1.0, 10)
+    ax.plot(zz, zz, "k-", lw=0.8, label="measured = zeta")
+    ax.fill_between(zz, zz - HURST_TOL, zz + HURST_TOL, color="0.85", label="+-0.05")
+    ax.set_xlabel("zeta asked (case)")
+    ax.set_ylabel("zeta measured")
+    ax.set_title("Self-affine fracture walls, 128 x 128 nodes")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+    err = max(abs(r[3]) for r in rows)
+    return ok, fields + [("max_abs_error", err), ("tolerance", HURST_TOL), ("surfaces", len(rows)),
+                         ("nodes", "128x128"), ("run_s", time.time() - t0)]
+
+
+# --------------------------------------------- studies: fracture-front-stability, fracture-flux-scan
+
+FRAC_B = 2.0e-3      # aperture (case files)
+FRAC_D = 1.0e-2      # width (periodic)
+FRAC_L = 2.0e-2      # length
+FRAC_WIDTH_SCALE = FRAC_D / 0.1  # published fracture: 10 cm wide; Q scaled so that q = Q/(b d) is the published one
+FRAC_MIN_CLUSTER = 20  # front: ignore spray (clusters under 20 particles), docs/validation.md
+# published Q (m^3/s over 10 cm) -> end time of the reduced run (s)
+FRAC_RUNS = {8e-6: 0.04, 4e-5: 0.012, 8e-4: 0.006}
+FRAC_STAB_LOW, FRAC_STAB_HIGH = 8e-6, 8e-4
+# Table 5.1: Q -> (v_s, s_s, v_r10, s_r10, v_r20, s_r20)
+TABLE_5_1 = {4e-6: (0.15, 0.0346, 0.13, 0.0368, 0.12, 0.0387), 8e-6: (0.25, 0.0813, 0.21, 0.0927, 0.23, 0.0956),
+             2e-5: (0.41, 0.0291, 0.36, 0.0433, 0.32, 0.0477), 4e-5: (0.55, 0.0154, 0.50, 0.0251, 0.43, 0.0339),
+             6e-5: (0.69, 0.0035, 0.61, 0.0047, 0.53, 0.0075), 1e-4: (0.89, 0.0023, 0.71, 0.0036, 0.65, 0.0061),
+             3e-4: (1.63, 0.0021, 1.55, 0.0033, 1.45, 0.0039), 5e-4: (2.53, 0.0020, 2.50, 0.0030, 2.41, 0.0032),
+             8e-4: (3.69, 0.0020, 3.60, 0.0030, 3.50, 0.0031)}
+K_S = FRAC_B ** 2 / 12 * 1000.0 * 9.81 / 1.296e-3  # parallel-plate k = b^2/12 (Eq. 5.23): 2.52 m/s
+
+
+def fracture_run(pf, study, surface, Q_pub):
+    """Runs the reduced fracture with the published Q scaled to the width; measures the front over
+    the window in which the largest front lies between 10 % and 90 % of the fracture length."""
+    case = os.path.join(CASES, "fracture-injection.toml" if surface == "smooth" else "fracture-injection-rough.toml")
+    Q = Q_pub * FRAC_WIDTH_SCALE
+    q = Q / (FRAC_B * FRAC_D)
+    end = FRAC_RUNS[Q_pub]
+    name = f"{surface}-Q{Q_pub:.0e}"
+    rd, wall, _ = pf.run("fracture-injection", name, case,
+                         [f"inflow.top.Q={Q!r}", f"inflow.top.velocity=[0.0,{-q!r},0.0]", f"time.end={end!r}",
+                          f"output.snapshot_every={end / 12!r}"])
+    base = ["front", rd, "--sections", "20", "--aperture", repr(FRAC_B), "--Q", repr(Q),
+            "--min-cluster", str(FRAC_MIN_CLUSTER), "--no-tips"]
+    full = pf.analyze_cmd(base)
+    ser = [(e["time"], e["front_max"]) for e in full["series"] if e["front_max"] is not None]
+    inside = [t for t, z in ser if 0.1 * FRAC_L <= z <= 0.9 * FRAC_L]
+    if len(inside) >= 3:
+        t0, t1 = inside[0], inside[-1]
+    else:  # the front never crossed 10-90 % in three snapshots: fit over the run after the first snapshot
+        t0, t1 = ser[1][0] if len(ser) > 1 else ser[0][0], ser[-1][0]
+    r = pf.analyze_cmd(base + ["--from", repr(t0 - 1e-9), "--to", repr(t1 + 1e-9)])
+    series = list(csv.DictReader(open(os.path.join(rd, "series.csv"))))
+    last = series[-1]
+    res = {"surface": surface, "Q_published": Q_pub, "Q": Q, "q": q, "q_over_Ks": q / K_S, "v_mean": r["v_mean"],
+           "s": r["s"], "s_rel": r["s_rel"], "v_chord_mean": r["v_chord_mean"], "s_chord": r["s_chord"],
+           "t0": r["t0"], "t1": r["t1"], "n_window": r["n_window"],
+           "arrival": r["arrival"] if r["arrival"] is not None else float("nan"),
+           "front_last": ser[-1][1], "n_injected": int(float(last["n_injected"])),
+           "n_removed": int(float(last["n_removed"])), "max_speed": max(float(e["max_speed"]) for e in series),
+           "end": end, "wall_s": wall, "fronts": ser,
+           "v_sec": [sec["v_sec"] for sec in r["section"]]}
+    log(study, f"{name}: q = {q:.3g} m/s (q/K_s = {q / K_S:.3g}), v_mean = {r['v_mean']:.4g} m/s, "
+               f"s = {r['s']:.4g} m/s, s/v = {r['s_rel']:.3g} (window {r['t0'] * 1e3:.2f}-{r['t1'] * 1e3:.2f} ms)")
+    return res
+
+
+FRAC_HEADER = ["surface", "Q_published", "Q", "q", "q_over_Ks", "v_mean", "s", "s_rel", "v_chord_mean", "s_chord",
+               "t0", "t1", "n_window", "arrival", "front_last", "n_injected", "n_removed", "max_speed", "end", "wall_s"]
+
+
+def plot_fronts(ax, res):
+    for r in res:
+        ax.plot([t * 1e3 for t, _ in r["fronts"]], [z * 1e3 for _, z in r["fronts"]], "o-", ms=3,
+                label=f"{r['surface']} q = {r['q']:.2g} m/s")
+    ax.set_xlabel("t (ms)")
+    ax.set_ylabel("largest front from the inlet (mm)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+
+
+def study_fracture_front_stability(pf):
+    study = "fracture-front-stability"
+    res = [fracture_run(pf, study, "smooth", Q) for Q in (FRAC_STAB_HIGH, FRAC_STAB_LOW)]
+    hi, lo = res
+    write_csv(os.path.join(OUT, f"{study}.csv"), FRAC_HEADER, [[r[k] for k in FRAC_HEADER] for r in res])
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    plot_fronts(a1, res)
+    a1.set_title("smooth fracture 1 x 2 cm, b = 2 mm")
+    for r in res:
+        a2.plot(np.arange(1, 21), r["v_sec"], "o-", label=f"q/K_s = {r['q_over_Ks']:.2g}: s/v = {r['s_rel']:.3f}")
+    a2.set_yscale("log")
+    a2.set_xlabel("section")
+    a2.set_ylabel("v_sec (m/s)")
+    a2.set_title("section velocities (Eq. 5.24)")
+    a2.legend(fontsize=8)
+    a2.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+    # Criterion (relative spread s/v_mean): a flat front above K_s, fingering far below it.
+    ok = hi["s_rel"] < 0.05 and lo["s_rel"] > 0.1 and lo["s_rel"] > 5 * hi["s_rel"]
+    return ok, [("K_s_m_per_s", K_S), ("q_high", hi["q"]), ("v_high", hi["v_mean"]), ("s_high", hi["s"]),
+                ("s_rel_high", hi["s_rel"]), ("q_low", lo["q"]), ("v_low", lo["v_mean"]), ("s_low", lo["s"]),
+                ("s_rel_low", lo["s_rel"]), ("criterion", "s_rel_high<0.05,s_rel_low>0.1,ratio>5"),
+                ("run_s", hi["wall_s"] + lo["wall_s"])]
+
+
+def study_fracture_flux_scan(pf):
+    study = "fracture-flux-scan"
+    res = [fracture_run(pf, study, surf, Q) for surf in ("smooth", "rough") for Q in sorted(FRAC_RUNS)]
+    rows = []
+    for r in res:
+        pub = TABLE_5_1[r["Q_published"]]
+        pv, ps = (pub[0], pub[1]) if r["surface"] == "smooth" else (pub[2], pub[3])
+        rows.append([r[k] for k in FRAC_HEADER] + [pv, ps])
+    write_csv(os.path.join(OUT, f"{study}.csv"), FRAC_HEADER + ["v_published", "s_published"], rows)
+    by = {(r["surface"], r["Q_published"]): r for r in res}
+    Qs = sorted(FRAC_RUNS)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for surf, mk, pi in (("smooth", "o", 0), ("rough", "s", 2)):
+        a1.plot(Qs, [by[(surf, Q)]["v_mean"] for Q in Qs], mk + "-", label=f"pfsph {surf} (1 x 2 cm)")
+        a2.plot(Qs, [by[(surf, Q)]["s_rel"] for Q in Qs], mk + "-", label=f"pfsph {surf}: s / v_mean")
+        a2.plot(Qs, [by[(surf, Q)]["s"] for Q in Qs], mk + ":", mfc="none", label=f"pfsph {surf}: s (m/s)")
+    TQ = sorted(TABLE_5_1)
+    a1.plot(TQ, [TABLE_5_1[Q][0] for Q in TQ], "k--", label="Table 5.1 smooth")
+    a1.plot(TQ, [TABLE_5_1[Q][2] for Q in TQ], "k-.", label="Table 5.1 rough, Delta = 10 mm")
+    a2.plot(TQ, [TABLE_5_1[Q][1] for Q in TQ], "k--", label="Table 5.1 smooth s")
+    a2.plot(TQ, [TABLE_5_1[Q][3] for Q in TQ], "k-.", label="Table 5.1 rough s")
+    for a in (a1, a2):
+        a.set_xscale("log")
+        a.set_xlabel("published Q (m^3/s, 10 cm wide); here Q x 0.1")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
+    a2.set_yscale("log")
+    a1.set_ylabel("v_mean (m/s)")
+    a2.set_ylabel("spread")
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+    trends = {}
+    for surf in ("smooth", "rough"):
+        v = [by[(surf, Q)]["v_mean"] for Q in Qs]
+        trends[f"{surf}_v_rises"] = all(b > a for a, b in zip(v, v[1:]))
+        sr = [by[(surf, Q)]["s_rel"] for Q in Qs]
+        trends[f"{surf}_s_peak_mid"] = sr[1] > sr[0] and sr[1] > sr[2]
+    trends["rough_slower"] = all(by[("rough", Q)]["v_mean"] < by[("smooth", Q)]["v_mean"] for Q in Qs)
+    ok = all(trends.values())
+    fields = [(f"v_{surf}_{Q:.0e}", by[(surf, Q)]["v_mean"]) for surf in ("smooth", "rough") for Q in Qs]
+    fields += [(f"srel_{surf}_{Q:.0e}", by[(surf, Q)]["s_rel"]) for surf in ("smooth", "rough") for Q in Qs]
+    fields += [(k, "yes" if v else "no") for k, v in trends.items()]
+    fields += [("run_s", sum(r["wall_s"] for r in res))]
+    return ok, fields
+
+
+# ---------------------------------------------------------------------- study: drop-imbibition
+
+
+def study_drop_imbibition(pf):
+    import drop_imbibition  # validation/drop_imbibition.py: definitions and measurements
+    return drop_imbibition.study(pf, None, read_vtu, snapshots, write_csv, log, OUT, CASES, plt)
+
+
+# ----------------------------------------------------------------------- study: droplet-sliding
+
+SL_G = 9.81
+SL_TILT_AT = 3.1e-3          # s: gravity is vertical until 3.0 ms and tilted from 3.1 ms (case file)
+SL_WINDOW = 3.0e-3           # s: window velocity = mean particle velocity over the last 3 ms
+SL_FIT_FROM = 4.0e-3         # s: the relaxation fit starts here (the landing settles by ~4 ms)
+SL_SSF = 0.0                 # the most hydrophobic Table 4.1 value (measured here: see the static run)
+SL_BARS = {"type": '"bars"', "l": "1.5e-4", "d": "1.5e-4", "H": "1.5e-4"}
+SL_SMOOTH_ALPHAS = [30.0, 45.0, 60.0, 90.0]
+SL_BARS_ALPHAS = [30.0, 60.0, 90.0]
+# A second set at 10 g (after landing under the real 9.81): Bo = 0.87, the range of the
+# thesis's 195 216-particle droplet (Bo = 1.13) with a 4 169-particle one. At 9.81 m/s^2 the
+# droplets on bars are pinned in both orientations (see docs/validation.md).
+SL_G_SCALES = [1, 10]
+SL_R2_MIN = 0.95             # linear fit of Ca against Bo sin(alpha), smooth surface
+SL_INTERCEPT_MAX = 0.2       # |intercept| / largest smooth Ca
+SL_SURFACE_Y = 0.0           # slab / bar tops
+
+
+def sliding_gravity(alpha_deg, g=SL_G):
+    a = math.radians(alpha_deg)
+    gx, gy = g * math.sin(a), -g * math.cos(a)
+    return (f"gravity.g={{ schedule = [[3.0e-3, [0.0,{-SL_G!r},0.0]], "
+            f"[3.1e-3, [{gx:.6g},{gy:.6g},0.0]]] }}")
+
+
+def sliding_velocity_series(rundir):
+    """(t, mean downhill velocity) of the fluid from <run>/series.csv (momentum_x / mass, every
+    output interval of the series: finer than the snapshots)."""
+    rows = list(csv.DictReader(open(os.path.join(rundir, "series.csv"))))
+    t = np.array([float(r["time"]) for r in rows])
+    v = np.array([float(r["momentum_x"]) / float(r["total_mass"]) for r in rows])
+    return t, v
+
+
+def relaxation_fit(t, v, g_along):
+    """Least-squares fit of v(t) = v_inf + (v_0 - v_inf) exp(-(t - t_0)/tau), the solution of
+    dv/dt = A - v/tau (a constant driving A = v_inf/tau against a drag linear in v), by a scan
+    over tau with a linear fit of (v_inf, v_0 - v_inf) at each. Returns v_inf, tau, the rms
+    residual, A/(g sin alpha) and whether tau sits at the end of the scanned range (then v_inf
+    is only a lower bound of what a longer run would show)."""
+    taus = np.geomspace(2.0e-4, 2.0, 600)
+    best = None
+    for tau in taus:
+        A = np.vstack([np.ones_like(t), np.exp(-(t - t[0]) / tau)]).T
+        coef, *_ = np.linalg.lstsq(A, v, rcond=None)
+        r = float(np.sqrt(np.mean((A @ coef - v) ** 2)))
+        if best is None or r < best[0]:
+            best = (r, tau, coef)
+    r, tau, (v_inf, _) = best
+    return float(v_inf), float(tau), r, float(v_inf / tau / g_along), bool(tau >= taus[-2])
+
+
+def study_droplet_sliding(pf):
+    study = "droplet-sliding"
+    case = os.path.join(CASES, "droplet-sliding.toml")
+    runs = [("smooth", 1, a) for a in SL_SMOOTH_ALPHAS]
+    runs += [(kind, 1, a) for a in SL_BARS_ALPHAS for kind in ("parallel", "perpendicular")]
+    runs += [(kind, 10, a) for a in SL_BARS_ALPHAS for kind in ("parallel", "perpendicular", "smooth")]
+    rows, series_all, wall, t_end = [], {}, 0.0, 0.0
+    for surface, gs, alpha in runs:
+        name = f"{surface}-a{alpha:.0f}" if gs == 1 else f"{surface}-g{gs}-a{alpha:.0f}"
+        g = SL_G * gs
+        sets = [sliding_gravity(alpha) if gs == 1 else sliding_gravity(alpha, g), f"material.substrate.s_sf={SL_SSF!r}"]
+        if surface != "smooth":
+            sets += [f"body.surface.surface.{k}={v}" for k, v in SL_BARS.items()]
+            sets.append('body.surface.surface.bars_along="%s"' % ("x" if surface == "parallel" else "z"))
+        rd, w, _ = pf.run(study, name, case, sets)
+        wall += w
+        snaps = snapshots(rd)
+        t_end = snaps[-1][0]
+        # x is periodic: the droplet wraps, so only the particle velocity (u . e) is used, not the
+        # centroid. Direction, alpha and g are passed: analyze reads gravity.g (the vertical
+        # start-up value), not the schedule's tilted one.
+        a = pf._analyze("sliding", rd, ["--direction", "x", "--alpha", repr(alpha), "--g", repr(g),
+                                        "--from", repr(t_end - SL_WINDOW - 2e-5), "--to", repr(t_end + 1e-9)])
+        ts, vs = sliding_velocity_series(rd)
+        series_all[name] = (ts, vs)
+        sel = ts >= SL_FIT_FROM - 1e-9
+        v_inf, tau, rms, drive, open_end = relaxation_fit(ts[sel], vs[sel], g * math.sin(math.radians(alpha)))
+        v_cross = float(np.mean([p["v_cross"] for p in a["series"]]))
+        r = {"run": name, "surface": surface, "alpha_deg": alpha, "g_m_per_s2": g, "s_sf": SL_SSF,
+             "v_window_m_per_s": a["v"], "drift_rel": a["drift_rel"], "Ca_window": a["Ca"], "Bo": a["Bo"],
+             "Bo_sin_alpha": a["Bo_sin_alpha"], "v_inf_m_per_s": v_inf, "tau_s": tau,
+             "Ca_inf": a["mu"] * v_inf / a["sigma"], "drive_over_g_sin_alpha": drive, "tau_at_scan_end": int(open_end),
+             "fit_rms_m_per_s": rms, "v_end_m_per_s": float(vs[-1]), "Bo_measured": a["Bo_measured"],
+             "v_cross_m_per_s": v_cross, "volume_m3": a["volume"], "n_fluid": a["n_particles"], "t_from_s": a["t0"],
+             "t_to_s": a["t1"], "n_window": a["n_window"], "wall_s": w}
+        rows.append(r)
+        log(study, f"{name}: window v = {r['v_window_m_per_s']:.4g} m/s (drift_rel {r['drift_rel']:+.2f}), "
+                   f"Ca = {r['Ca_window']:.4g}; fit v_inf = {v_inf:.4g} m/s, tau = {tau * 1e3:.3g} ms, "
+                   f"Ca_inf = {r['Ca_inf']:.4g}, A/(g sin a) = {drive:.3f}{' (tau at the scan end)' if open_end else ''}; "
+                   f"Bo sin(alpha) = {r['Bo_sin_alpha']:.4g}")
+    # The static angle of this droplet on this slab: the same case with g vertical throughout
+    # (the droplet first touches the slab at ~3.3 ms, so no snapshot before the tilt shows it).
+    rd, w, _ = pf.run(study, "static-a0", case, [sliding_gravity(0.0), f"material.substrate.s_sf={SL_SSF!r}"])
+    wall += w
+    st = window_stats(angle_series(pf, rd, SL_SURFACE_Y), SL_WINDOW)
+    static_theta = st["theta_mean"]
+    log(study, f"static-a0: theta = {static_theta:.1f} deg (x {st['theta_x']:.1f}, z {st['theta_z']:.1f}; "
+               f"{st['t_from'] * 1e3:.1f}..{st['t_to'] * 1e3:.1f} ms, drift {st['drift']:+.1f} deg/window)")
+    for r in rows:
+        r["static_theta_deg"] = static_theta
+    header = list(rows[0].keys())
+    write_csv(os.path.join(OUT, f"{study}.csv"), header, [[r[k] for k in header] for r in rows])
+
+    def col(surface, key, gs=None):
+        return np.array([r[key] for r in rows if r["surface"] == surface
+                         and (gs is None or r["g_m_per_s2"] == SL_G * gs)])
+
+    def linear(x, y):
+        slope, icpt = np.polyfit(x, y, 1)
+        r2 = 1.0 - float(np.sum((y - (slope * x + icpt)) ** 2) / np.sum((y - y.mean()) ** 2))
+        return float(slope), float(icpt), r2, abs(icpt) / float(np.max(np.abs(y)))
+
+    # Podgorski (Eq. 4.28) on the smooth slab, all smooth runs (9.81 and 10 g) with Bo sin a < 1.
+    # The criterion uses the extrapolated steady Ca (relaxation fit); the window Ca (the
+    # droplets still accelerate at the end of the run) is fitted too, for comparison only.
+    xs, ys, ysw = col("smooth", "Bo_sin_alpha"), col("smooth", "Ca_inf"), col("smooth", "Ca_window")
+    lin = xs < 1.0
+    slope, icpt, r2, icpt_rel = linear(xs[lin], ys[lin])
+    slope_w, icpt_w, r2_w, icpt_rel_w = linear(xs[lin], ysw[lin])
+    taus = col("smooth", "tau_s")
+    # Bars (Fig. 4.21): the window velocity, parallel against perpendicular, per inclination.
+    ratio = {}
+    for gs in SL_G_SCALES:
+        vp, vq = col("parallel", "v_window_m_per_s", gs), col("perpendicular", "v_window_m_per_s", gs)
+        ratio[gs] = [(a, p, q) for a, p, q in zip(col("parallel", "alpha_deg", gs), vp, vq)]
+    faster = [p > q for _, p, q in ratio[10]]
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12.5, 4.8))
+    xx = np.linspace(0, xs.max() * 1.05, 20)
+    l1, = a1.plot(xs, ys, "o", label="smooth: Ca_inf (relaxation fit)")
+    a1.plot(xx, slope * xx + icpt, "-", color=l1.get_color(), lw=1,
+            label=f"fit: Ca = {slope:.3g} Bo sin a {icpt:+.2g}, R^2 = {r2:.3f}")
+    l2, = a1.plot(xs, ysw, "o", mfc="none", label="smooth: Ca over the last 3 ms (still accelerating)")
+    a1.plot(xx, slope_w * xx + icpt_w, "--", color=l2.get_color(), lw=1)
+    for surface, m in (("parallel", "^"), ("perpendicular", "v")):
+        a1.plot(col(surface, "Bo_sin_alpha"), col(surface, "Ca_window"), m, label=f"bars {surface} (window Ca)")
+    a1.axhline(0, color="k", lw=0.5)
+    a1.set_xlabel("Bo sin(alpha)   (Bo = 0.087 at 9.81 m/s^2, 0.87 at 10 g)")
+    a1.set_ylabel("Ca = mu v / sigma")
+    a1.set_title(f"droplet sliding (Ch. 4.10, Eq. 4.28); R0 = 0.5 mm, s_sf = 0 (static {static_theta:.0f} deg)",
+                 fontsize=9)
+    a1.legend(fontsize=7)
+    a1.grid(alpha=0.3)
+    for name, (ts, vs) in series_all.items():
+        if "g10" not in name:
+            continue
+        style = "-" if name.startswith("smooth") else ("--" if name.startswith("parallel") else ":")
+        a2.plot(ts * 1e3, vs, style, label=name)
+    a2.axvline(SL_TILT_AT * 1e3, color="k", lw=0.5)
+    a2.axvspan((t_end - SL_WINDOW) * 1e3, t_end * 1e3, color="0.9")
+    a2.set_xlabel("t (ms)  (gravity tilts at 3.0-3.1 ms; grey: window)")
+    a2.set_ylabel("mean fluid velocity downhill (m/s)")
+    a2.set_title("10 g runs", fontsize=9)
+    a2.legend(fontsize=6, ncol=3)
+    a2.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+
+    ok = (r2 >= SL_R2_MIN and icpt_rel <= SL_INTERCEPT_MAX and bool(np.all(ys > 0)) and all(faster)
+          and len(faster) >= 3 and int(lin.sum()) >= 3)
+    fields = [("smooth_R2", r2), ("smooth_slope", slope), ("smooth_intercept", icpt), ("intercept_rel", icpt_rel),
+              ("window_R2", r2_w), ("window_slope", slope_w), ("window_intercept_rel", icpt_rel_w),
+              ("tau_ms_min", float(taus.min()) * 1e3), ("tau_ms_max", float(taus.max()) * 1e3),
+              ("static_theta_deg", static_theta)]
+    for r in rows:
+        if r["surface"] == "smooth":
+            fields.append((f"Ca_inf_{r['run']}", r["Ca_inf"]))
+    for gs in SL_G_SCALES:
+        for a, p, q in ratio[gs]:
+            tag = "" if gs == 1 else f"g{gs}_"
+            fields += [(f"v_par_{tag}a{a:.0f}", p), (f"v_perp_{tag}a{a:.0f}", q)]
+    fields += [("R2_min", SL_R2_MIN), ("intercept_rel_max", SL_INTERCEPT_MAX), ("window_ms", SL_WINDOW * 1e3),
+               ("run_s", wall)]
+    return ok, fields
+
 # ---------------------------------------------------------------------------------------- main
 
 STUDIES = {
     "young-laplace": (study_young_laplace, "Ch. 4.3.1: sigma from P_T vs 1/R_eq of 11 free droplets, R0 0.5-1.0 mm (target 73.14 mN/m +-10 %)"),
     "contact-angles": (study_contact_angles, "Ch. 4.3.2 / Table 4.1: static angles for 5 s_sf values (+-5 deg)"),
     "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
+    "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
+    "fracture-front-stability": (study_fracture_front_stability, "Eq. 5.22: smooth 1 x 2 cm fracture, q = 1.6 K_s flat front (s/v < 0.05) vs q = 0.016 K_s fingering (s/v > 0.1)"),
+    "fracture-flux-scan": (study_fracture_flux_scan, "Table 5.1 reduced: 3 Q x smooth/rough (zeta 0.75): v rising with Q, rough slower, s/v largest at the middle Q"),
     "richards-column": (study_richards_column, "Ch. 6.3.1 / Table 6.1: constant-head column, psi(z) at 1, 6, 16 h against a fine-grid 1-D reference (mean SE <= 1.0e-2 m)"),
+    "drop-imbibition": (study_drop_imbibition, "Ch. 6.3.2 / Fig. 6.4: 1.8 mm droplet on Seeberger sandstone, s_sf ramp Eq. 6.27: absorption time within 15 % of 2.676 s, contact diameter ~3.9 mm"),
+    "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
 
 

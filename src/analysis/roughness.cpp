@@ -160,4 +160,49 @@ HurstFit hdc_hurst(const std::vector<double>& h, int nx, int nz, double dx, int 
   return f;
 }
 
+HeightField height_field_from_points(const std::vector<double>& x, const std::vector<double>& y,
+                                     const std::vector<double>& z, int normal_axis, double dx,
+                                     const std::string& face) {
+  if (x.empty() || x.size() != y.size() || x.size() != z.size())
+    throw std::invalid_argument("roughness: no particles (or coordinate arrays of unequal length)");
+  if (!(dx > 0)) throw std::invalid_argument("roughness: dx must be positive");
+  if (normal_axis < 0 || normal_axis > 2) throw std::invalid_argument("roughness: normal axis must be 0, 1 or 2");
+  if (face != "first" && face != "last")
+    throw std::invalid_argument("roughness: face must be \"first\" or \"last\", got \"" + face + "\"");
+  const std::vector<double>* c[3] = {&x, &y, &z};
+  const int a = normal_axis == 0 ? 1 : 0, b = normal_axis == 2 ? 1 : 2;
+  const std::vector<double>&u = *c[a], &w = *c[b], &n = *c[normal_axis];
+  const double u0 = *std::min_element(u.begin(), u.end()), w0 = *std::min_element(w.begin(), w.end());
+  const double u1 = *std::max_element(u.begin(), u.end()), w1 = *std::max_element(w.begin(), w.end());
+  HeightField f;
+  f.dx = dx, f.x0 = u0, f.z0 = w0;
+  f.nx = static_cast<int>(std::lround((u1 - u0) / dx)) + 1;
+  f.nz = static_cast<int>(std::lround((w1 - w0) / dx)) + 1;
+  std::vector<std::vector<double>> col(static_cast<std::size_t>(f.nx) * f.nz);
+  for (std::size_t p = 0; p < u.size(); ++p) {
+    const long i = std::lround((u[p] - u0) / dx), k = std::lround((w[p] - w0) / dx);
+    col[i + static_cast<std::size_t>(f.nx) * k].push_back(n[p]);
+  }
+  f.h.resize(col.size());
+  for (std::size_t q = 0; q < col.size(); ++q) {
+    std::vector<double>& v = col[q];
+    if (v.empty())
+      throw std::invalid_argument("roughness: no particle in column (" + std::to_string(q % f.nx) + ", " +
+                                  std::to_string(q / f.nx) + ") of the " + std::to_string(f.nx) + " x " +
+                                  std::to_string(f.nz) + " lattice: the surface must cover the rectangle");
+    std::sort(v.begin(), v.end());
+    if (face == "first") {
+      std::size_t j = 0;
+      while (j + 1 < v.size() && v[j + 1] - v[j] < 1.5 * dx) ++j;
+      f.h[q] = v[j];
+    } else {
+      std::size_t j = v.size() - 1;
+      while (j > 0 && v[j] - v[j - 1] < 1.5 * dx) --j;
+      f.h[q] = v[j];
+    }
+  }
+  return f;
+}
+
 }  // namespace pfsph
+

@@ -26,6 +26,7 @@
 // by the lattice cut-off for small zeta; on 256 x 256 fields the slope over r = 2..16 dx is
 // about 0.53 / 0.72 / 0.81 for zeta = 0.5 / 0.75 / 0.9. hdc_hurst() fits it anyway, for
 // comparison with the literature's real-space estimates.
+#include <string>
 #include <vector>
 
 namespace pfsph {
@@ -61,5 +62,26 @@ double height_difference_rms(const std::vector<double>& h, int nx, int nz, int r
 // non-periodic pairs. See the caveat above.
 HurstFit hdc_hurst(const std::vector<double>& h, int nx, int nz, double dx, int r_min,
                    int r_max);
+
+// A height field read off a set of particles on a cubic lattice (an exported surface or
+// fracture body, `pfsph analyze roughness`): the particles are binned into columns along
+// `normal_axis` (0, 1, 2 = x, y, z) on the lattice of spacing dx spanned by the two other axes
+// (the lower-numbered one is the field's x, i fastest), and each column's run of particles is
+// walked from the low end. `face` "first": the upper face (largest coordinate) of the first
+// contiguous run from below (neighbours closer than 1.5 dx), e.g. a surface body's top or the
+// lower wall of a fracture; "last": the lower face (smallest coordinate) of the last run, e.g.
+// a fracture's upper wall. Heights are particle-centre coordinates, so they are multiples of
+// dx. Throws std::invalid_argument for an empty set, dx <= 0, an unknown face, or a column of
+// the lattice rectangle without particles (the field must be complete).
+struct HeightField {
+  std::vector<double> h;     // nx * nz heights (m), index i + nx k
+  int nx = 0, nz = 0;
+  double dx = 0;
+  double x0 = 0, z0 = 0;     // coordinates of node (0, 0) along the field's two axes
+};
+
+HeightField height_field_from_points(const std::vector<double>& x, const std::vector<double>& y,
+                                     const std::vector<double>& z, int normal_axis, double dx,
+                                     const std::string& face = "first");
 
 }  // namespace pfsph

@@ -1,5 +1,6 @@
 #include "core/particles.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <stdexcept>
 
@@ -17,11 +18,14 @@ void for_each_array(P& p, F&& f) {
   f(p.p); f(p.vbx); f(p.vby); f(p.vbz); f(p.proximity_ratio);
 }
 
+// Reorders v[first, n) by order (order[i] = i below `first`). The scratch copy covers the
+// moved part only and v keeps its capacity, so a rebuild that moves only the fluid tail
+// neither copies nor reallocates the (static) solid part.
 template <class T>
-void permute_vector(std::vector<T>& v, const std::vector<std::uint32_t>& order) {
-  std::vector<T> out(order.size());
-  for (std::size_t i = 0; i < order.size(); ++i) out[i] = v[order[i]];
-  v.swap(out);
+void permute_vector(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::size_t first) {
+  std::vector<T> moved(order.size() - first);
+  for (std::size_t i = first; i < order.size(); ++i) moved[i - first] = v[order[i]];
+  std::copy(moved.begin(), moved.end(), v.begin() + std::ptrdiff_t(first));
 }
 }  // namespace
 
@@ -74,7 +78,10 @@ void Particles::remove_locals(const std::vector<std::uint32_t>& sorted_indices) 
 
 void Particles::permute(const std::vector<std::uint32_t>& order) {
   assert(n_ghost() == 0 && order.size() == n_local);
-  for_each_array(*this, [&order](auto& v) { permute_vector(v, order); });
+  std::size_t first = 0;  // the unchanged prefix (the solid segment, after the first sort)
+  while (first < order.size() && order[first] == first) ++first;
+  if (first == order.size()) return;
+  for_each_array(*this, [&order, first](auto& v) { permute_vector(v, order, first); });
 }
 
 std::size_t Particles::count(Kind k) const {

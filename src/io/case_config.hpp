@@ -12,9 +12,26 @@
 
 namespace pfsph {
 
+// A scalar given as a piecewise-linear function of simulated time (docs/case-format.md,
+// "Time-dependent values"): through the points (t_k, v_k), t strictly increasing, constant
+// before the first point and after the last. Empty: the value is constant.
+using TimeSeries = std::vector<std::pair<double, double>>;
+
+inline double piecewise_linear(const TimeSeries& s, double t) {
+  if (s.empty()) return 0.0;
+  if (t <= s.front().first) return s.front().second;
+  if (t >= s.back().first) return s.back().second;
+  std::size_t k = 1;
+  while (s[k].first <= t) ++k;  // s[k-1].first <= t < s[k].first
+  const auto& [t0, v0] = s[k - 1];
+  const auto& [t1, v1] = s[k];
+  return v0 + (v1 - v0) * (t - t0) / (t1 - t0);
+}
+
 struct SolidMaterial {
   std::string name;
-  double s_sf = 0.0;  // solid–fluid pairwise-force strength (spec §3), N
+  double s_sf = 0.0;  // solid–fluid pairwise-force strength (spec §3), N; with a schedule, its value now
+  TimeSeries s_sf_schedule{};  // s_sf(t) (e.g. Eq. 6.27's ramp); empty: constant
   // Porous matrix (Richards domain, spec §4, physics/richards.hpp); impermeable when false.
   bool porous = false;
   double theta_s = 0.0;             // saturated water content (porosity)
@@ -192,7 +209,8 @@ struct CaseConfig {
   double c = 0.0;      // speed of sound, m/s
   double gamma = 7.0;
   double mu = 1.296e-3;  // dynamic viscosity, Pa s
-  double s_ff = 0.0;     // fluid–fluid pairwise-force strength, N
+  double s_ff = 0.0;     // fluid–fluid pairwise-force strength, N; with a schedule, its value now
+  TimeSeries s_ff_schedule;  // s_ff(t); empty: constant
 
   // [[material]]
   std::vector<SolidMaterial> materials;
@@ -207,7 +225,8 @@ struct CaseConfig {
   double richards_dt_safety = 0.5;  // factor on the Richards time-step bound (<= 1 monotone)
 
   // [gravity]
-  Vec3 g{0, -9.81, 0};
+  Vec3 g{0, -9.81, 0};       // with a schedule, its value now
+  TimeSeries g_schedule[3];  // g_x(t), g_y(t), g_z(t) on the same times; empty: constant
 
   // [time]
   double t_end = 0.0;

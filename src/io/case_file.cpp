@@ -77,6 +77,10 @@ string join_quoted(const std::vector<string>& v) {
 
 enum class Sign { any, positive, non_negative };
 
+// The keys that take a time-dependent value { schedule = [[t, value], ...] }.
+constexpr const char* kTimeDependentKeys =
+    "fluid.s_ff, material.<name>.s_sf, gravity.g and inflow.<name>.Q";
+
 string number_phrase(Sign s, string_view what) {
   const char* base = s == Sign::positive       ? "a positive number"
                      : s == Sign::non_negative ? "a non-negative number"
@@ -114,11 +118,59 @@ class Table {
       if (def) return *def;
       expected(k, number_phrase(s, what));
     }
+    if (n->is_table() && n->as_table()->get("schedule"))
+      fail(k, fmt::format("cannot vary in time: only {} take {{ schedule = [[t, value], ...] }}",
+                          kTimeDependentKeys));
     std::optional<double> v = n->is_number() ? n->value<double>() : std::nullopt;
     bool ok = v && std::isfinite(*v) && (s != Sign::positive || *v > 0) &&
               (s != Sign::non_negative || *v >= 0);
     if (!ok) expected(k, number_phrase(s, what));
     return *v;
+  }
+  // A value that may vary in time: a number, or { schedule = [[t, v], ...] } (docs/case-format.md,
+  // "Time-dependent values"). Returns the value at t = 0 and fills `schedule` (left empty for
+  // a plain number). `width` 3: each v is an array of 3 numbers, spread over three series.
+  double scheduled(string_view k, std::optional<double> def, Sign s, string_view what,
+                   TimeSeries& schedule) const {
+    const toml::node* n = get(k);
+    if (!n || !n->is_table()) return number(k, def, s, what);
+    TimeSeries* one[1] = {&schedule};
+    read_points(k, s, what, one, 1);
+    return piecewise_linear(schedule, 0.0);
+  }
+  void read_points(string_view k, Sign s, string_view what, TimeSeries** series, int width) const {
+    const toml::table& t = *get(k)->as_table();
+    const string value = width == 1 ? number_phrase(s, what) : fmt::format("an array of 3 numbers ({})", what);
+    const string form = fmt::format("{{ schedule = [[t, value], ...] }} with t in s, strictly increasing, "
+                                    "and each value {}", value);
+    for (auto&& [kk, v] : t)
+      if (kk.str() != "schedule")
+        fail(k, fmt::format("unknown key '{}' in a time-dependent value: expected {}", kk.str(), form));
+    const toml::array* a = t.get("schedule")->as_array();
+    if (!a || a->empty()) fail(k, "expected " + form);
+    for (int c = 0; c < width; ++c) series[c]->clear();
+    for (const auto& el : *a) {
+      auto fail_point = [&](const string& msg) {
+        throw CaseError(fmt::format("{}: key '{}': schedule point {}: {}", locate(file_, &el, line_),
+                                    key(k), shown(el), msg));
+      };
+      const toml::array* pt = el.as_array();
+      if (!pt || pt->size() != 2 || !(*pt)[0].is_number()) fail_point("expected [t, value] with t a number (s)");
+      const double tt = *(*pt)[0].value<double>();
+      if (!std::isfinite(tt)) fail_point("t must be finite");
+      if (!series[0]->empty() && !(tt > series[0]->back().first))
+        fail_point(fmt::format("times must increase: t = {} s follows t = {} s", tt, series[0]->back().first));
+      const toml::array* va = width == 1 ? nullptr : (*pt)[1].as_array();
+      if (width > 1 && (!va || int(va->size()) != width)) fail_point("expected the value to be " + value);
+      for (int c = 0; c < width; ++c) {
+        const toml::node& vn = width == 1 ? (*pt)[1] : (*va)[std::size_t(c)];
+        std::optional<double> v = vn.is_number() ? vn.value<double>() : std::nullopt;
+        if (!v || !std::isfinite(*v) || (s == Sign::positive && !(*v > 0)) ||
+            (s == Sign::non_negative && !(*v >= 0)))
+          fail_point("expected the value to be " + value);
+        series[c]->emplace_back(tt, *v);
+      }
+    }
   }
   std::uint64_t count(string_view k, std::uint64_t def, string_view what) const {
     const toml::node* n = get(k);
@@ -356,7 +408,8 @@ void read_fluid(const Table& top, CaseConfig& c) {
                  "speed of sound, m/s");
   c.gamma = t.number("gamma", 7.0, Sign::positive, "EOS exponent");
   c.mu = t.number("mu", 1.296e-3, Sign::non_negative, "dynamic viscosity, Pa s");
-  c.s_ff = t.number("s_ff", 0.0, Sign::non_negative, "fluid-fluid pairwise-force strength, N");
+  c.s_ff = t.scheduled("s_ff", 0.0, Sign::non_negative, "fluid-fluid pairwise-force strength, N",
+                       c.s_ff_schedule);
 }
 
 // Calls f(Table) for each entry of an array of tables [[name]]; f checks the keys once it
@@ -459,7 +512,8 @@ void read_materials(const Table& top, CaseConfig& c) {
   for_each_entry(top, c.file, "material", keys, [&](Table t) {
     SolidMaterial m;
     m.name = read_name(t, "material", seen);
-    m.s_sf = t.number("s_sf", 0.0, Sign::non_negative, "solid-fluid pairwise-force strength, N");
+    m.s_sf = t.scheduled("s_sf", 0.0, Sign::non_negative, "solid-fluid pairwise-force strength, N",
+                         m.s_sf_schedule);
     m.porous = t.boolean("porous", false);
     if (!m.porous) {
       for (const auto& k : porous_keys)
@@ -840,7 +894,10 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   if (has_q && has_schedule) t.fail("schedule", "give either Q or schedule, not both");
   if (!has_q && !has_schedule)
     t.expected("Q", "a non-negative number (volumetric rate, m^3/s), or a schedule instead");
-  if (has_q)
+  if (has_q && t.get("Q")->is_table()) {  // Q = { schedule = [[t, Q], ...] }
+    TimeSeries* one[1] = {&f.schedule};
+    t.read_points("Q", Sign::non_negative, "volumetric rate, m^3/s", one, 1);
+  } else if (has_q)
     f.schedule = {{0.0, t.number("Q", std::nullopt, Sign::non_negative,
                                  "volumetric rate, m^3/s")}};
   else
@@ -1014,7 +1071,19 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   read_materials(top, c);
   {
     Table t = top.sub("gravity", {"g"});
-    c.g = t.vec3("g", Vec3{0, -9.81, 0}, "gravitational acceleration, m/s^2");
+    if (const toml::node* n = t.get("g"); n && n->is_table()) {
+      TimeSeries* series[3] = {&c.g_schedule[0], &c.g_schedule[1], &c.g_schedule[2]};
+      t.read_points("g", Sign::any, "gx, gy, gz in m/s^2", series, 3);
+      for (int a = 0; a < 3; ++a) c.g[a] = piecewise_linear(c.g_schedule[a], 0.0);
+      // The Richards part takes the direction of gravity and rho g once, at the start.
+      for (const auto& m : c.materials)
+        if (m.porous)
+          t.fail("g", fmt::format("a time-dependent g is not supported with a porous material "
+                                  "(\"{}\"): the Richards part takes gravity once, at the start",
+                                  m.name));
+    } else {
+      c.g = t.vec3("g", Vec3{0, -9.81, 0}, "gravitational acceleration, m/s^2");
+    }
   }
   read_time(top, c);
   read_run(top, c);
@@ -1056,6 +1125,11 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
 
 nlohmann::json case_to_json(const CaseConfig& c) {
   using nlohmann::json;
+  auto series_json = [](const TimeSeries& s) {
+    json a = json::array();
+    for (const auto& [t, v] : s) a.push_back(json::array({t, v}));
+    return a;
+  };
   auto v3 = [](Vec3 v) { return json::array({v.x, v.y, v.z}); };
   json j;
   j["case"] = {{"file", c.file}, {"name", c.name}, {"description", c.description}};
@@ -1065,9 +1139,11 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                  {"escape", c.escape}};
   j["particles"] = {{"dx", c.dx}, {"h", c.h}, {"rho0", c.rho0}};
   j["fluid"] = {{"c", c.c}, {"gamma", c.gamma}, {"mu", c.mu}, {"s_ff", c.s_ff}};
+  if (!c.s_ff_schedule.empty()) j["fluid"]["s_ff_schedule"] = series_json(c.s_ff_schedule);
   j["material"] = json::array();
   for (const auto& m : c.materials) {
     json jm = {{"name", m.name}, {"s_sf", m.s_sf}, {"porous", m.porous}};
+    if (!m.s_sf_schedule.empty()) jm["s_sf_schedule"] = series_json(m.s_sf_schedule);
     if (m.porous)
       jm.update({{"theta_s", m.theta_s}, {"theta_r", m.theta_r},
                  {"K_s", json::array({m.K_s[0], m.K_s[1], m.K_s[2]})}, {"S_s", m.S_s},
@@ -1080,6 +1156,14 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                   {"navier_stokes", c.navier_stokes},
                   {"richards_dt_safety", c.richards_dt_safety}};
   j["gravity"] = {{"g", v3(c.g)}};
+  if (!c.g_schedule[0].empty()) {
+    json gs = json::array();
+    for (std::size_t k = 0; k < c.g_schedule[0].size(); ++k)
+      gs.push_back(json::array({c.g_schedule[0][k].first,
+                                json::array({c.g_schedule[0][k].second, c.g_schedule[1][k].second,
+                                             c.g_schedule[2][k].second})}));
+    j["gravity"]["g_schedule"] = gs;
+  }
   j["time"] = {{"end", c.t_end},
                {"max_steps", c.max_steps},
                {"dt", c.dt_fixed ? json(*c.dt_fixed) : json("auto")},

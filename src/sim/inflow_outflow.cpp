@@ -9,17 +9,7 @@
 
 namespace pfsph {
 
-double inflow_rate(const InflowSpec& f, double t) {
-  const auto& s = f.schedule;
-  if (s.empty()) return 0.0;
-  if (t <= s.front().first) return s.front().second;
-  if (t >= s.back().first) return s.back().second;
-  const auto it = std::upper_bound(s.begin(), s.end(), t,
-                                   [](double v, const auto& pt) { return v < pt.first; });
-  const auto& [t1, q1] = *it;
-  const auto& [t0, q0] = *(it - 1);
-  return q0 + (q1 - q0) * (t - t0) / (t1 - t0);
-}
+double inflow_rate(const InflowSpec& f, double t) { return piecewise_linear(f.schedule, t); }
 
 double requested_volume(const InflowSpec& f, double t) {
   const double a = f.start, b = std::min(t, f.end);

@@ -58,10 +58,9 @@ void RichardsCoupling::mark_fluid_near_porous(const Particles& p, const CellGrid
   {
     CandidateRanges cr;
 #pragma omp for schedule(dynamic, 256)
-    for (long li = 0; li < long(p.n_local); ++li) {
+    for (long li = long(grid.fluid_begin()); li < long(grid.fluid_end()); ++li) {
       const std::size_t i = std::size_t(li);
-      if (p.kind[i] != Kind::fluid) continue;
-      find_candidate_ranges(p, grid, i, cr);
+      find_candidate_ranges(p, grid, i, cr, grid.cut, Partners::solid_only);
       bool near = false;
       for (int r = 0; r < cr.n && !near; ++r)
         for (std::uint32_t j = cr.begin[r]; j < cr.end[r] && !near; ++j) {
@@ -121,7 +120,7 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
   const double h = h_;
   const bool aniso = anisotropic_, images = p.n_ghost() > 0;
   for_each_particle(
-      p, grid,
+      p, grid, 0, p.n_local, grid.cut, Partners::all,
       [&](std::size_t i) { return porous_flag_[i] > 0 || (fluid_[i] > 0 && fluid_near_[i]); },
       [&](std::size_t i, const CandidateRanges& cr) {
         double s[2];

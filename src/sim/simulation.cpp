@@ -1,6 +1,7 @@
 #include "sim/simulation.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <cmath>
 #include <fmt/format.h>
@@ -40,12 +41,14 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
                        std::uint64_t step, const std::string& engine_state)
     : cfg_(cfg), p_(std::move(restored)), time_(time), dt_(dt), step_(step), flows_(cfg) {
   next_id_ = first_free_id(p_);  // (the engine state, when given, restores it exactly)
+  apply_time_dependent(time_);   // s_sf, s_ff, g at the restart time (sim/time_dependent.cpp)
   setup_physics();
   if (engine_state.empty())
     rebuild_neighbours();
   else
     restore_engine_state(engine_state);
   richards_.mark_fluid_near_porous(p_, grid_);  // (gives the same exchange as the last rebuild's)
+  if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
   // rho and a(t) come from the checkpoint; the per-particle constants follow from them.
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     if (p_.kind[i] == Kind::solid) p_.proximity_ratio[i] = 1.0f;
@@ -98,9 +101,11 @@ struct Bytes {
 
 std::string Simulation::engine_state() const {
   Bytes b;
-  b.put(std::uint32_t(2));  // layout version (2: + next id, inflow/outflow state)
-  b.put_vec(grid_.local_start);
-  b.put_vec(grid_.ghost_start);
+  b.put(std::uint32_t(3));  // layout version (2: + next id, inflow/outflow state; 3: kind-major cells)
+  b.put_vec(grid_.fluid_start);
+  b.put_vec(grid_.solid_start);
+  b.put_vec(grid_.ghost_fluid_start);
+  b.put_vec(grid_.ghost_solid_start);
   b.put_vec(p_.ghost_source);
   for (int a = 0; a < 3; ++a) b.put_vec(halo_.shift(a));
   b.put_vec(solid_active_);
@@ -115,15 +120,38 @@ std::string Simulation::engine_state() const {
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
   const auto layout = b.get<std::uint32_t>();
-  if (layout != 1 && layout != 2)
+  if (layout < 1 || layout > 3)
     throw std::runtime_error(fmt::format("checkpoint engine state: layout {} unknown to this build "
-                                         "(it reads 1 and 2)", layout));
-  grid_.local_start = b.get_vec<std::uint32_t>();
-  grid_.ghost_start = b.get_vec<std::uint32_t>();
+                                         "(it reads 1 to 3)", layout));
+  if (layout < 3) {
+    // Layouts 1-2 sorted cells by (cell, kind); this build sorts by (kind, cell). Keep the
+    // counters and the source/sink state, and rebuild the neighbour structure: the run goes
+    // on correctly but is not bit-identical to an uninterrupted run of the older build.
+    b.get_vec<std::uint32_t>();
+    b.get_vec<std::uint32_t>();
+    b.get_vec<std::uint32_t>();
+    for (int a = 0; a < 3; ++a) b.get_vec<double>();
+    b.get_vec<std::uint8_t>();
+    b.get<double>();
+    const auto rebuilds = b.get<std::uint64_t>();
+    const auto corrections = b.get<std::uint64_t>();
+    if (layout == 2) {
+      next_id_ = b.get<std::uint64_t>();
+      flows_.restore(b.get_str());
+    }
+    rebuild_neighbours();
+    rebuilds_ = rebuilds + 1;
+    wall_corrections_ = corrections;
+    return;
+  }
+  grid_.fluid_start = b.get_vec<std::uint32_t>();
+  grid_.solid_start = b.get_vec<std::uint32_t>();
+  grid_.ghost_fluid_start = b.get_vec<std::uint32_t>();
+  grid_.ghost_solid_start = b.get_vec<std::uint32_t>();
   const auto sources = b.get_vec<std::uint32_t>();
   std::vector<double> shifts[3];
   for (auto& s : shifts) s = b.get_vec<double>();
-  if (grid_.local_start.size() != grid_.n_cells() + 1 || grid_.local_start.back() != p_.n_local)
+  if (grid_.fluid_start.size() != grid_.n_cells() + 1 || grid_.fluid_start.back() != p_.n_local)
     throw std::runtime_error("checkpoint engine state does not match the case's grid (was the "
                              "domain, h or skin changed?)");
   halo_.restore(p_, sources, shifts);
@@ -131,10 +159,8 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   displacement_since_build_ = b.get<double>();
   rebuilds_ = b.get<std::uint64_t>();
   wall_corrections_ = b.get<std::uint64_t>();
-  if (layout >= 2) {  // (layout 1 predates sources and sinks: their counters start at zero)
-    next_id_ = b.get<std::uint64_t>();
-    flows_.restore(b.get_str());
-  }
+  next_id_ = b.get<std::uint64_t>();
+  flows_.restore(b.get_str());
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
 }
@@ -212,6 +238,9 @@ void Simulation::rebuild_neighbours() {
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   mark_active_solids();
+  // Solids are never added or removed during a run; a changed count (a new set-up) means
+  // the static part must be summed (again).
+  if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
   richards_.mark_fluid_near_porous(p_, grid_);
   displacement_since_build_ = 0;
   ++rebuilds_;
@@ -221,54 +250,86 @@ void Simulation::rebuild_neighbours() {
 // i.e. some fluid particle is within h (1 + skin) >= h + (half the skin) of it now. Only
 // active solids need their density each step; inactive ones are no fluid's partner.
 void Simulation::mark_active_solids() {
+  // Driven by the fluid (usually far fewer than the walls' particles): each fluid particle
+  // marks the solids within cut of it. Every write stores 1, so the result is a set and does
+  // not depend on the threads' order.
   solid_active_.assign(p_.size(), 0);
-  const Kind* kind = p_.kind.data();
   const double cut2 = grid_.cut * grid_.cut;
-  // Fluid count of any index range in O(1): ranges without fluid are skipped unread.
-  std::vector<std::uint32_t> fluid_before(p_.size() + 1, 0);
-  for (std::size_t i = 0; i < p_.size(); ++i) fluid_before[i + 1] = fluid_before[i] + (kind[i] == Kind::fluid);
+  std::uint8_t* active = solid_active_.data();
 #pragma omp parallel
   {
     CandidateRanges cr;
 #pragma omp for schedule(dynamic, 256)
-    for (long li = 0; li < long(p_.n_local); ++li) {
+    for (long li = long(grid_.fluid_begin()); li < long(grid_.fluid_end()); ++li) {
       const std::size_t i = std::size_t(li);
-      if (kind[i] != Kind::solid) continue;
-      find_candidate_ranges(p_, grid_, i, cr);
-      bool near = false;
-      for (int r = 0; r < cr.n && !near; ++r) {
-        if (fluid_before[cr.end[r]] == fluid_before[cr.begin[r]]) continue;
-        for (std::uint32_t j = cr.begin[r]; j < cr.end[r] && !near; ++j) {
-          if (kind[j] != Kind::fluid) continue;
+      find_candidate_ranges(p_, grid_, i, cr, grid_.cut, Partners::solid_only);
+      for (int r = 0; r < cr.n; ++r)
+        for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
           const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
-          near = dx * dx + dy * dy + dz * dz < cut2;
+          if (dx * dx + dy * dy + dz * dz >= cut2) continue;
+          std::atomic_ref<std::uint8_t> a(active[j]);
+          if (!a.load(std::memory_order_relaxed)) a.store(1, std::memory_order_relaxed);
         }
-      }
-      solid_active_[i] = near;
     }
   }
+  // A ghost solid is a partner through its image: activate the source.
+  for (std::size_t k = 0; k < p_.ghost_source.size(); ++k)
+    if (active[p_.n_local + k]) active[p_.ghost_source[k]] = 1;
+}
+
+// The part of a solid's density sum that comes from solids (itself included): solids never
+// move, so it is summed once, when the solids' order is first known, and kept in the solid
+// segment's order (which no rebuild changes, see CellGrid).
+void Simulation::compute_static_solid_density() {
+  const std::size_t n_solid = grid_.solid_end();
+  refresh_pair_positions();
+  const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
+  const auto term = density_.pair(fluid_flag_.data());
+  static_solid_sum_.assign(n_solid, 0.0);
+  for_each_particle(
+      p_, grid_, 0, n_solid, cfg_.h * (1.0 + 1e-6), Partners::solid_only,
+      [](std::size_t) { return true; },
+      [&](std::size_t i, const CandidateRanges& cr) {
+        double s[2];
+        sum_pairs(pos, i, cr, cfg_.h, term, s);
+        static_solid_sum_[i] = s[0] + density_.W.W0();
+      });
 }
 
 void Simulation::compute_density(bool all_solids) {
-  const Kind* kind = p_.kind.data();
   const auto term = density_.pair(fluid_flag_.data());
   refresh_pair_positions();
   const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
   const std::uint8_t* active = solid_active_.data();
-  const double h = cfg_.h;
-  // Fluid particles and the solids near fluid (the others' density enters nothing).
+  const double h = cfg_.h, radius = search_radius();
+  const std::size_t n_solid = grid_.solid_end();
+  auto set = [&](std::size_t i, double rho) {
+    p_.rho[i] = rho;
+    p_.p[i] = eos_.pressure(rho);
+    p_over_rho2_[i] = float(p_.p[i] / (rho * rho));
+    inv_rho_[i] = float(1.0 / rho);
+  };
+  // Fluid: all partners.
   for_each_particle(
-      p_, grid_, [&](std::size_t i) { return all_solids || kind[i] == Kind::fluid || active[i]; },
+      p_, grid_, grid_.fluid_begin(), grid_.fluid_end(), radius, Partners::all,
+      [](std::size_t) { return true; },
       [&](std::size_t i, const CandidateRanges& cr) {
         double s[2];
         sum_pairs(pos, i, cr, h, term, s);
-        const bool fluid = kind[i] == Kind::fluid;
-        const auto r = density_.finish(s, fluid);
-        p_.rho[i] = r.rho;
-        p_.proximity_ratio[i] = fluid ? r.proximity_ratio : 1.0f;
-        p_.p[i] = eos_.pressure(r.rho);
-        p_over_rho2_[i] = float(p_.p[i] / (r.rho * r.rho));
-        inv_rho_[i] = float(1.0 / r.rho);
+        const auto r = density_.finish(s, true);
+        p_.proximity_ratio[i] = r.proximity_ratio;
+        set(i, r.rho);
+      });
+  // Solids near fluid (the others' density enters nothing): the static solid part plus the
+  // fluid partners.
+  for_each_particle(
+      p_, grid_, 0, n_solid, radius, Partners::fluid_only,
+      [&](std::size_t i) { return all_solids || active[i]; },
+      [&](std::size_t i, const CandidateRanges& cr) {
+        double s[2];
+        sum_pairs(pos, i, cr, h, term, s);
+        p_.proximity_ratio[i] = 1.0f;
+        set(i, density_.mass * (static_solid_sum_[i] + s[0]));
       });
   PeriodicHalo::update(p_, p_.rho);
   PeriodicHalo::update(p_, p_.p);
@@ -279,12 +340,12 @@ void Simulation::compute_density(bool all_solids) {
 void Simulation::compute_accelerations() {
   const MomentumFields f{inv_rho_.data(), p_over_rho2_.data(), p_.vbx.data(), p_.vby.data(),
                          p_.vbz.data(), partner_strength_.data()};
-  const Kind* kind = p_.kind.data();
   const Vec3 g = cfg_.g;
   const double h = cfg_.h;
   const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
   for_each_particle(
-      p_, grid_, [kind](std::size_t i) { return kind[i] == Kind::fluid; },
+      p_, grid_, grid_.fluid_begin(), grid_.fluid_end(), search_radius(), Partners::all,
+      [](std::size_t) { return true; },
       [&](std::size_t i, const CandidateRanges& cr) {
         double a[3];
         sum_pairs(pos, i, cr, h, momentum_.pair(i, f), a);
@@ -327,6 +388,14 @@ void Simulation::apply_wall_treatment() {
   wall_corrections_ += hits.size();
 }
 
+// Radius the pair loops search: h plus the largest displacement since the last rebuild (a
+// partner's cell is where it was sorted), grown by a relative 1e-6 so that rounding in the
+// cell geometry can never drop a partner at r just below h. At most grid.cut, because the
+// rebuild rule keeps the displacement below half the skin.
+double Simulation::search_radius() const {
+  return std::min(grid_.cut, cfg_.h * (1.0 + 1e-6) + displacement_since_build_);
+}
+
 double Simulation::next_dt() const {
   if (cfg_.dt_fixed) return *cfg_.dt_fixed;
   if (!cfg_.navier_stokes) {  // Richards-only: its own bound, the last step ending at time.end
@@ -358,6 +427,8 @@ void Simulation::step_richards_only() {
 void Simulation::step() {
   if (!cfg_.navier_stokes) return step_richards_only();
   const double dt = dt_;
+  // Time-dependent values at t + dt, the time of this step's force pass (time_dependent.cpp).
+  if (apply_time_dependent(time_ + dt)) refresh_partner_constants();
   const std::size_t n = p_.n_local;
   const Kind* kind = p_.kind.data();
   double max_disp2 = 0;
@@ -446,7 +517,7 @@ void Simulation::apply_inflow_outflow() {
 std::size_t Simulation::memory_bytes() const {
   return p_.bytes_allocated() +
          (p_over_rho2_.capacity() + inv_rho_.capacity() + xf_.capacity() + yf_.capacity() + zf_.capacity()) * sizeof(float) +
-         (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.local_start.capacity() + grid_.ghost_start.capacity()) * 4 +
+         (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.fluid_start.capacity() + grid_.solid_start.capacity() + grid_.ghost_fluid_start.capacity() + grid_.ghost_solid_start.capacity()) * 4 + static_solid_sum_.capacity() * sizeof(double) +
          3 * sizeof(double) * p_.n_ghost();
 }
 

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# End to end: `pfsph analyze roughness` measures the Hurst exponent of a self-affine fracture
+# wall exported with `pfsph export` (validation/cases/hurst-surface.toml, 128 x 128 nodes):
+# both walls (mated, so the same field, b + dx apart as particle centres) come back within
+# 0.05 of zeta = 0.75; the JSON has
+# the lattice; bad input exits 2 with a message.
+#
+# Usage (ctest does this): bash tests/cli_roughness_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-roughness "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+CASE="$SRC/validation/cases/hurst-surface.toml"
+
+"$PFSPH" export "$CASE" --out walls.csv > export.log || fail "export exited $?"
+"$PFSPH" analyze roughness walls.csv --normal z --json lower.json > lower.log || fail "roughness exited $?"
+"$PFSPH" analyze roughness walls.csv --normal z --face last --type rock --json upper.json > upper.log
+grep -q "128 x 128 columns" lower.log || fail "unexpected summary: $(cat lower.log)"
+python3 - <<'PY' || fail "measured exponents: $(cat lower.log upper.log)"
+import json
+lo, up = json.load(open("lower.json")), json.load(open("upper.json"))
+assert lo["nx"] == 128 and lo["nz"] == 128, lo
+assert abs(lo["dx"] - 2e-4) < 1e-12, lo["dx"]
+assert abs(lo["zeta"] - 0.75) <= 0.05, lo["zeta"]
+assert abs(up["zeta"] - lo["zeta"]) < 1e-9, (up["zeta"], lo["zeta"])  # mated walls: the same field
+# particle centres bounding the aperture: b/dx free sites between them, so b + dx apart
+assert abs(up["mean"] - lo["mean"] - 2.2e-3) < 1e-9, (up["mean"], lo["mean"])
+PY
+
+# Bad input: exit 2 with a message.
+printf 'x,y,z\n0,0,0\n' > one.csv
+set +e
+"$PFSPH" analyze roughness one.csv > bad.log 2>&1; rc=$?
+set -e
+[[ $rc == 2 ]] || fail "a one-particle file: exit $rc, expected 2"
+grep -q "cannot infer dx\|at least 16" bad.log || fail "no useful message: $(cat bad.log)"
+set +e
+"$PFSPH" analyze roughness walls.csv --type water > bad2.log 2>&1; rc=$?
+set -e
+[[ $rc == 2 ]] && grep -q "no particles of type water" bad2.log || fail "unknown type: rc $rc: $(cat bad2.log)"
+echo "PASS cli_roughness"
