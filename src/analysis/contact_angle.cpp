@@ -1,5 +1,7 @@
 #include "analysis/contact_angle.hpp"
 
+#include "analysis/clusters.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -54,72 +56,18 @@ double circle_cost(const std::vector<std::array<double, 2>>& q, double a, double
 
 // ---- droplet cluster -------------------------------------------------------------------------
 
-struct UnionFind {
-  std::vector<std::uint32_t> parent;
-  explicit UnionFind(std::size_t n) : parent(n) {
-    for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::uint32_t>(i);
-  }
-  std::uint32_t find(std::uint32_t i) {
-    while (parent[i] != i) {
-      parent[i] = parent[parent[i]];
-      i = parent[i];
-    }
-    return i;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
-
-std::int64_t cell_key(std::int64_t i, std::int64_t j, std::int64_t k) {
-  constexpr std::int64_t off = std::int64_t{1} << 20;  // 21 bits per axis
-  constexpr std::int64_t mask = (std::int64_t{1} << 21) - 1;
-  return ((i + off) & mask) << 42 | ((j + off) & mask) << 21 | ((k + off) & mask);
-}
-
-// Indices of the largest cluster of points linked by distance <= link.
+// Indices of the largest cluster of points linked by distance <= link (analysis/clusters.hpp;
+// on a tie, the cluster that appears first).
 std::vector<std::size_t> largest_cluster(const std::vector<Vec3>& pts, double link) {
-  const std::size_t n = pts.size();
-  Vec3 lo = pts[0];
-  for (const auto& p : pts)
-    for (int d = 0; d < 3; ++d) lo[d] = std::min(lo[d], p[d]);
-  auto cell_of = [&](const Vec3& p, int d) {
-    return static_cast<std::int64_t>(std::floor((p[d] - lo[d]) / link));
-  };
-  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> cells;
-  cells.reserve(n);
-  for (std::size_t i = 0; i < n; ++i)
-    cells[cell_key(cell_of(pts[i], 0), cell_of(pts[i], 1), cell_of(pts[i], 2))].push_back(
-        static_cast<std::uint32_t>(i));
-
-  UnionFind uf(n);
-  const double link2 = link * link;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int64_t ci = cell_of(pts[i], 0), cj = cell_of(pts[i], 1), ck = cell_of(pts[i], 2);
-    for (int di = -1; di <= 1; ++di)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int dk = -1; dk <= 1; ++dk) {
-          const auto it = cells.find(cell_key(ci + di, cj + dj, ck + dk));
-          if (it == cells.end()) continue;
-          for (std::uint32_t j : it->second) {
-            if (j <= i) continue;
-            const Vec3 r = pts[i] - pts[j];
-            if (dot(r, r) <= link2) uf.unite(static_cast<std::uint32_t>(i), j);
-          }
-        }
-  }
-  std::vector<std::uint32_t> size(n, 0);
+  const Clusters c = find_clusters(pts, link);
   std::uint32_t best = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t r = uf.find(static_cast<std::uint32_t>(i));
-    if (++size[r] > size[best]) best = r;
-  }
+  for (std::uint32_t k = 1; k < c.count(); ++k)
+    if (c.size[k] > c.size[best]) best = k;
   std::vector<std::size_t> out;
-  out.reserve(size[best]);
-  for (std::size_t i = 0; i < n; ++i)
-    if (uf.find(static_cast<std::uint32_t>(i)) == best) out.push_back(i);
+  if (c.count() == 0) return out;
+  out.reserve(c.size[best]);
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (c.label[i] == best) out.push_back(i);
   return out;
 }
 
