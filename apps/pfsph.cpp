@@ -173,6 +173,29 @@ Vec3 case_vec3(const nlohmann::json& cas, const char* a, const char* b, Vec3 fal
   return fallback;
 }
 
+// Gravity of a run at time t: gravity.g, or with a gravity.g_schedule (time-dependent g,
+// docs/case-format.md) its piecewise-linear value at t (the end values outside the points).
+Vec3 case_gravity_at(const nlohmann::json& cas, double t) {
+  const Vec3 g0 = case_vec3(cas, "gravity", "g", Vec3{0, -9.81, 0});
+  if (!cas.is_object() || !cas.contains("gravity") || !cas["gravity"].contains("g_schedule")) return g0;
+  const auto& pts = cas["gravity"]["g_schedule"];
+  if (!pts.is_array() || pts.empty()) return g0;
+  auto point = [&](std::size_t k, double& tk) {
+    tk = pts[k][0].get<double>();
+    return Vec3{pts[k][1][0].get<double>(), pts[k][1][1].get<double>(), pts[k][1][2].get<double>()};
+  };
+  double t0, t1;
+  Vec3 a = point(0, t0);
+  if (t <= t0) return a;
+  for (std::size_t k = 1; k < pts.size(); ++k) {
+    const Vec3 b = point(k, t1);
+    if (t <= t1) return a + ((t - t0) / (t1 - t0)) * (b - a);
+    a = b;
+    t0 = t1;
+  }
+  return a;
+}
+
 std::vector<Vec3> field_vec3(const Snapshot& s, const char* name, const std::vector<std::size_t>& idx) {
   std::vector<Vec3> out;
   const auto it = s.fields.find(name);
@@ -413,7 +436,9 @@ int analyze_sliding_cli(const SlidingCli& c) {
   o.mu = std::isfinite(c.mu) ? c.mu : case_number(run.cas, "fluid", "mu", 1.296e-3);
   const double rho0 = case_number(run.cas, "particles", "rho0", 1000);
   o.rho = std::isfinite(c.rho) ? c.rho : rho0;
-  const Vec3 gvec = case_vec3(run.cas, "gravity", "g", Vec3{0, -9.81, 0});
+  // With a time-dependent g (e.g. tilted after start-up), the gravity in effect at the start
+  // of the analysis window, or at the end of the schedule when no window is given.
+  const Vec3 gvec = case_gravity_at(run.cas, std::isfinite(c.t_from) ? c.t_from : INFINITY);
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
   const double dx = std::isfinite(c.dx) ? c.dx : case_number(run.cas, "particles", "dx", NAN);
   if (!(dx > 0)) throw std::runtime_error(run.dir + ": no run.json with particles.dx; pass --dx");

@@ -102,6 +102,18 @@ dcase = {"particles": {"dx": 1e-4, "h": 3.4e-4, "rho0": 1000.0}, "fluid": {"mu":
          "body": [{"name": "incline", "kind": "solid", "shape": "surface",
                    "surface": {"type": "flat", "inclination_deg": 30.0}}]}
 write_run("droplet", [drop_frame(1e-3 * k) for k in range(6)], dcase)
+
+# --- the same droplet moving along +x on a horizontal surface, gravity vertical at t = 0 and
+# tilted 30 degrees towards +x by a gravity schedule (time-dependent g) from 1 ms on.
+def flat_frame(t):
+    pos = [(p[0] + 0.02 * t, p[1], p[2]) for p in block]
+    return (t, pos, [0] * len(pos), [(0.02, 0.0, 0.0)] * len(pos), [1000.0] * len(pos))
+gt = [9.81 * math.sin(a), -9.81 * math.cos(a), 0.0]
+tcase = {"particles": {"dx": 1e-4, "h": 3.4e-4, "rho0": 1000.0}, "fluid": {"mu": 1.0e-3},
+         "gravity": {"g": [0, -9.81, 0], "g_schedule": [[0.0, [0, -9.81, 0]], [1e-3, gt]]},
+         "body": [{"name": "floor", "kind": "solid", "shape": "surface",
+                   "surface": {"type": "flat", "inclination_deg": 0.0}}]}
+write_run("tilted", [flat_frame(1e-3 * k) for k in range(6)], tcase)
 PY
 $PY make_runs.py
 
@@ -164,6 +176,15 @@ step "analyze sliding: rigid droplet on a 30-degree surface"
   || { cat sliding.txt; fail "analyze sliding exited with $?"; }
 grep -q "Ca = mu v/sigma (Eq. 4.29)" sliding.txt || fail "summary lacks Ca"
 $PY check.py sliding
+
+step "analyze sliding: gravity tilted by a schedule"
+"$PFSPH" analyze sliding tilted --from 2e-3 --json tilted.json > tilted.txt \
+  || { cat tilted.txt; fail "analyze sliding (tilted g) exited with $?"; }
+$PY -c "
+import json, math, sys
+j = json.load(open('tilted.json'))
+ok = abs(j['alpha_deg'] - 30) < 1e-6 and abs(j['direction'][0] - 1) < 1e-9 and abs(j['v'] - 0.02) < 1e-6
+sys.exit(0 if ok else 1)" || { cat tilted.txt; fail "tilted g: expected alpha 30 deg along +x at 0.02 m/s"; }
 
 step "errors: exit code 2 with a message"
 expect_error() {  # expect_error <message part> <args...>
