@@ -13,6 +13,7 @@
 #include "io/checkpoint.hpp"
 #include "sim/inflow_outflow.hpp"
 #include "sim/simulation.hpp"
+#include "sim_test_util.hpp"
 
 using namespace pfsph;
 
@@ -330,21 +331,9 @@ TEST(InflowOutflow, RestartWithSourceAndSinkIsBitIdentical) {
   for (int k = 0; k < n1; ++k) first.step();
   ASSERT_GT(first.flows().n_injected(), 0u);
   ASSERT_GT(first.flows().n_removed(), 0u);
-  const std::string dir = std::filesystem::temp_directory_path() / "pfsph_inflow_restart_test";
-  std::filesystem::create_directories(dir);
-  CheckpointMeta m;
-  m.time = first.time();
-  m.dt = first.dt();
-  m.step = first.step_count();
-  m.next_id = first.next_id();
-  m.engine_state = first.engine_state();
-  save_checkpoint(dir, first.particles(), m);
-
-  Particles loaded;
-  const CheckpointMeta lm = load_checkpoint(dir, loaded);
-  Simulation second(c, std::move(loaded), lm.time, lm.dt, lm.step, lm.engine_state);
+  const auto next = test::restart_through_checkpoint(c, first, "pfsph_inflow_restart_test");
+  Simulation& second = *next;
   for (int k = 0; k < n2; ++k) second.step();
-  std::filesystem::remove_all(dir);
 
   EXPECT_GT(whole.flows().n_injected(), first.flows().n_injected());
   EXPECT_GT(whole.flows().n_removed(), first.flows().n_removed());

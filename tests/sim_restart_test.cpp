@@ -6,6 +6,7 @@
 
 #include "io/checkpoint.hpp"
 #include "sim/simulation.hpp"
+#include "sim_test_util.hpp"
 
 using namespace pfsph;
 
@@ -45,18 +46,8 @@ TEST(Restart, ContinuationIsBitIdentical) {
 
   Simulation first(c);
   for (int k = 0; k < n1; ++k) first.step();
-  const std::string dir = std::filesystem::temp_directory_path() / "pfsph_restart_test";
-  std::filesystem::create_directories(dir);
-  CheckpointMeta m;
-  m.time = first.time();
-  m.dt = first.dt();
-  m.step = first.step_count();
-  m.engine_state = first.engine_state();
-  save_checkpoint(dir, first.particles(), m);
-
-  Particles loaded;
-  const CheckpointMeta lm = load_checkpoint(dir, loaded);
-  Simulation second(c, std::move(loaded), lm.time, lm.dt, lm.step, lm.engine_state);
+  const auto next = test::restart_through_checkpoint(c, first, "pfsph_restart_test");
+  Simulation& second = *next;
   for (int k = 0; k < n2; ++k) second.step();
 
   ASSERT_GT(whole.rebuilds(), 2u);  // rebuilds happened on both sides of the checkpoint
@@ -74,5 +65,4 @@ TEST(Restart, ContinuationIsBitIdentical) {
     ASSERT_EQ(a.rho[i], b.rho[i]) << i;
     ASSERT_EQ(a.ax[i], b.ax[i]) << i;
   }
-  std::filesystem::remove_all(dir);
 }

@@ -12,6 +12,7 @@
 
 #include "io/checkpoint.hpp"
 #include "sim/simulation.hpp"
+#include "sim_test_util.hpp"
 
 using namespace pfsph;
 
@@ -206,19 +207,8 @@ TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {
   for (int k = 0; k < 60; ++k) whole.step();
   Simulation first(c);
   for (int k = 0; k < 25; ++k) first.step();
-  const std::string dir = std::filesystem::temp_directory_path() / "pfsph_richards_restart_test";
-  std::filesystem::create_directories(dir);
-  CheckpointMeta m;
-  m.time = first.time();
-  m.dt = first.dt();
-  m.step = first.step_count();
-  m.engine_state = first.engine_state();
-  m.richards_state = first.richards_state();
-  save_checkpoint(dir, first.particles(), m);
-  Particles loaded;
-  const CheckpointMeta lm = load_checkpoint(dir, loaded);
-  Simulation second(c, std::move(loaded), lm.time, lm.dt, lm.step, lm.engine_state);
-  second.restore_richards_state(lm.richards_state);
+  const auto next = test::restart_through_checkpoint(c, first, "pfsph_richards_restart_test");
+  Simulation& second = *next;
   for (int k = 0; k < 35; ++k) second.step();
   ASSERT_EQ(whole.particles().n_local, second.particles().n_local);
   for (std::size_t i = 0; i < whole.particles().n_local; ++i) {
@@ -229,5 +219,4 @@ TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {
   EXPECT_EQ(whole.time(), second.time());
   EXPECT_EQ(whole.water_balance().boundary_in, second.water_balance().boundary_in);
   EXPECT_EQ(whole.water_balance().drift(), second.water_balance().drift());
-  std::filesystem::remove_all(dir);
 }

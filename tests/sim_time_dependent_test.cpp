@@ -9,6 +9,7 @@
 
 #include "io/checkpoint.hpp"
 #include "sim/simulation.hpp"
+#include "sim_test_util.hpp"
 
 using namespace pfsph;
 
@@ -132,17 +133,8 @@ TEST(TimeDependentRun, RestartWithARampIsBitIdentical) {
   for (int k = 0; k < n1 + n2; ++k) whole.step();
   Simulation first(c);
   for (int k = 0; k < n1; ++k) first.step();
-  const std::string dir = std::filesystem::temp_directory_path() / "pfsph_time_dependent_restart";
-  std::filesystem::create_directories(dir);
-  CheckpointMeta m;
-  m.time = first.time();
-  m.dt = first.dt();
-  m.step = first.step_count();
-  m.engine_state = first.engine_state();
-  save_checkpoint(dir, first.particles(), m);
-  Particles loaded;
-  const CheckpointMeta lm = load_checkpoint(dir, loaded);
-  Simulation second(c, std::move(loaded), lm.time, lm.dt, lm.step, lm.engine_state);
+  const auto next = test::restart_through_checkpoint(c, first, "pfsph_time_dependent_restart");
+  Simulation& second = *next;
   EXPECT_EQ(second.config().materials[0].s_sf, first.config().materials[0].s_sf);
   EXPECT_GT(second.config().materials[0].s_sf, 0.0);
   for (int k = 0; k < n2; ++k) second.step();
@@ -157,5 +149,4 @@ TEST(TimeDependentRun, RestartWithARampIsBitIdentical) {
     ASSERT_EQ(a.vy[i], b.vy[i]) << i;
     ASSERT_EQ(a.ay[i], b.ay[i]) << i;
   }
-  std::filesystem::remove_all(dir);
 }
