@@ -12,12 +12,14 @@
 #include "analysis/droplet_pressure.hpp"
 #include "analysis/clusters.hpp"
 #include "analysis/front_tracking.hpp"
+#include "analysis/infiltration.hpp"
 #include "analysis/roughness.hpp"
 #include "analysis/sliding.hpp"
 #include "geometry/export.hpp"
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/particle_files.hpp"
+#include "io/series_csv.hpp"
 #include "io/vtk.hpp"
 #include "pfsph_version.hpp"
 #include "sim/runner.hpp"
@@ -605,6 +607,157 @@ int analyze_roughness_cli(const RoughnessCli& c) {
   return 0;
 }
 
+// ---- analyze infiltration: matrix water, wetting front, water level, outflow (Ch. 6) -------
+
+struct InfiltrationCli {
+  std::string run, axis, csv, series_csv, json;
+  double surface = NAN, wet = 0.5, at = NAN, Q = 0;
+  std::vector<double> lat_lo, lat_hi;  // two values each, or empty
+  bool no_snapshots = false;
+};
+
+int analyze_infiltration_cli(const InfiltrationCli& c) {
+  const RunSeries run = load_run_series(c.run);
+  if (!run.cas.is_object())
+    throw std::runtime_error(run.dir + ": no run.json (the analysis needs the run's resolved case)");
+  InfiltrationOptions o;
+  o.dx = case_number(run.cas, "particles", "dx", 0);
+  o.v0 = o.dx * o.dx * o.dx;  // m0/rho0 (spec: m0 = rho0 dx^3)
+  o.wet_saturation = c.wet;
+  const double rho0 = case_number(run.cas, "particles", "rho0", 1000);
+  if (!c.axis.empty()) {
+    o.down = parse_axis_direction(c.axis);
+  } else {  // along gravity: the axis of its largest component
+    const Vec3 g = case_vec3(run.cas, "gravity", "g", Vec3{0, -9.81, 0});
+    int a = 0;
+    for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
+    o.down = {a, g[a] < 0 ? -1.0 : 1.0};
+  }
+  // Porous materials by index (run.json's case: material[k].porous).
+  std::vector<std::uint8_t> porous_material;
+  for (const auto& m : run.cas.value("material", nlohmann::json::array()))
+    porous_material.push_back(m.value("porous", false) ? 1 : 0);
+  int lat[2] = {o.down.axis == 0 ? 1 : 0, o.down.axis == 2 ? 1 : 2};
+
+  std::vector<InfiltrationSample> samples;
+  if (!c.no_snapshots) {
+    for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
+      const Snapshot s = read_vtu(run.snapshots[k].second);
+      const std::string& path = run.snapshots[k].second;
+      if (s.type.size() != s.position.size()) throw std::runtime_error(path + ": no per-particle 'type' array");
+      const auto th = s.fields.find("theta"), se = s.fields.find("saturation");
+      if (th == s.fields.end() || se == s.fields.end())
+        throw std::runtime_error(path + ": no 'theta' and 'saturation' arrays (a run without the Richards part?)");
+      std::vector<std::uint8_t> porous(s.position.size(), 0);
+      std::size_t n_porous = 0;
+      for (std::size_t i = 0; i < porous.size(); ++i) {
+        const std::uint16_t m = s.material.empty() ? 0 : s.material[i];
+        porous[i] = s.type[i] != 0 && m < porous_material.size() && porous_material[m];
+        n_porous += porous[i];
+      }
+      if (k == 0) {
+        if (n_porous == 0) throw std::runtime_error(path + ": no porous particles (no porous [[material]] in the case)");
+        // Surface: the upper face of the matrix; plan: the periodic domain's extent across the
+        // depth axis, else the matrix's extent plus dx/2 on each side.
+        double top = INFINITY, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (std::size_t i = 0; i < porous.size(); ++i) {
+          if (!porous[i]) continue;
+          top = std::min(top, o.down.sign * s.position[i][o.down.axis]);
+          for (int a = 0; a < 2; ++a) {
+            lo[a] = std::min(lo[a], s.position[i][lat[a]]);
+            hi[a] = std::max(hi[a], s.position[i][lat[a]]);
+          }
+        }
+        o.surface = std::isfinite(c.surface) ? o.down.sign * c.surface : top - 0.5 * o.dx;
+        const Vec3 dlo = case_vec3(run.cas, "domain", "lo", {}), dhi = case_vec3(run.cas, "domain", "hi", {});
+        const auto per = run.cas["domain"].value("periodic", nlohmann::json::array());
+        for (int a = 0; a < 2; ++a) {
+          const bool periodic = per.size() == 3 && per[lat[a]].get<bool>();
+          o.lateral_lo[a] = c.lat_lo.size() == 2 ? c.lat_lo[a] : periodic ? dlo[lat[a]] : lo[a] - 0.5 * o.dx;
+          o.lateral_hi[a] = c.lat_hi.size() == 2 ? c.lat_hi[a] : periodic ? dhi[lat[a]] : hi[a] + 0.5 * o.dx;
+        }
+      }
+      if (n_porous == 0)
+        throw std::runtime_error(path + ": no porous particles (written with an older pfsph that left solids "
+                                        "out of later snapshots? pass --no-snapshots)");
+      InfiltrationFrame f{s.time, &s.position, &s.type, &porous, &th->second.values, &se->second.values};
+      samples.push_back(measure_infiltration(f, o));
+    }
+  }
+
+  const SeriesTable t = read_series((fs::path(run.dir) / "series.csv").string());
+  const OutflowResult out = outflow_series(t.values("time"), t.values("requested_volume"), t.values("injected_volume"),
+                                           t.values("removed_volume"), t.values("water_fluid"),
+                                           t.values("water_matrix"), t.values("water_drift"), c.Q);
+  const char ax = "xyz"[o.down.axis];
+  std::printf("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
+  if (!samples.empty()) {
+    const double area = (o.lateral_hi[0] - o.lateral_lo[0]) * (o.lateral_hi[1] - o.lateral_lo[1]);
+    std::printf("depth axis: %s%c into the matrix, surface at %c = %.6g m; plan area %.6g m^2; wetted: Se >= %.3g\n",
+                o.down.sign > 0 ? "+" : "-", ax, ax, o.down.sign * o.surface, area, o.wet_saturation);
+    std::printf("%11s %11s %11s %9s %9s %11s %11s %11s %11s\n", "time [s]", "fluid [m3]", "matrix [m3]", "Se_mean",
+                "wet", "depth [m]", "depth_mean", "level [m]", "level_max");
+    for (const auto& s : samples)
+      std::printf("%11.5g %11.5g %11.5g %9.4f %9.4f %11.5g %11.5g %11.5g %11.5g\n", s.time, s.water_fluid,
+                  s.water_matrix, s.saturation_mean, s.wet_fraction, s.depth_max, s.depth_mean, s.level, s.level_max);
+  }
+  const OutflowSample& last = out.samples.empty() ? OutflowSample{} : out.samples.back();
+  if (std::isfinite(out.arrival))
+    std::printf("arrival at the outlet (first outflow): t = %.6g s (after %.6g s)\n", out.arrival, out.arrival_after);
+  else
+    std::printf("arrival at the outlet: no outflow up to t = %.6g s\n", last.time);
+  std::printf("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
+              last.time, last.requested, last.injected, last.outflow, rho0 * last.outflow, num(last.eta).c_str());
+  const double eta_t = std::isfinite(c.at) ? eta_at(out, c.at) : NAN;
+  if (std::isfinite(c.at)) std::printf("eta at t = %.6g s: %s\n", c.at, num(eta_t).c_str());
+  std::printf("water balance: max |drift| %.3g\n", out.max_abs_drift);
+
+  if (!c.csv.empty()) {
+    std::string text = "time,n_fluid,n_porous,n_wet,water_fluid,water_matrix,saturation_mean,saturation_max,"
+                       "wet_fraction,depth_max,depth_mean,level,level_max,water_above\n";
+    for (const auto& s : samples)
+      text += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", num(s.time), s.n_fluid, s.n_porous, s.n_wet,
+                          num(s.water_fluid), num(s.water_matrix), num(s.saturation_mean), num(s.saturation_max),
+                          num(s.wet_fraction), num(s.depth_max), num(s.depth_mean), num(s.level), num(s.level_max),
+                          num(s.water_above));
+    write_file_atomic(c.csv, text);
+  }
+  if (!c.series_csv.empty()) {
+    std::string text = "time,requested_volume,injected_volume,outflow_volume,outflow_mass,eta,water_fluid,water_matrix,water_drift\n";
+    for (const auto& s : out.samples)
+      text += fmt::format("{},{},{},{},{},{},{},{},{}\n", num(s.time), num(s.requested), num(s.injected),
+                          num(s.outflow), num(rho0 * s.outflow), num(s.eta), num(s.water_fluid),
+                          num(s.water_matrix), num(s.drift));
+    write_file_atomic(c.series_csv, text);
+  }
+  if (!c.json.empty()) {
+    auto jnum = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+    nlohmann::json j;
+    j["depth_axis"] = fmt::format("{}{}", o.down.sign > 0 ? "+" : "-", ax);
+    j["surface"] = samples.empty() ? nlohmann::json() : jnum(o.down.sign * o.surface);
+    j["wet_saturation"] = o.wet_saturation;
+    j["arrival"] = jnum(out.arrival);
+    j["arrival_after"] = jnum(out.arrival_after);
+    j["eta_final"] = jnum(last.eta);
+    j["eta_at"] = jnum(eta_t);
+    j["at"] = jnum(c.at);
+    j["outflow_volume"] = last.outflow;
+    j["outflow_mass"] = rho0 * last.outflow;
+    j["requested_volume"] = last.requested;
+    j["max_abs_drift"] = out.max_abs_drift;
+    j["snapshots"] = nlohmann::json::array();
+    for (const auto& s : samples)
+      j["snapshots"].push_back({{"time", s.time}, {"n_fluid", s.n_fluid}, {"n_porous", s.n_porous}, {"n_wet", s.n_wet},
+                                {"water_fluid", s.water_fluid}, {"water_matrix", s.water_matrix},
+                                {"saturation_mean", jnum(s.saturation_mean)}, {"saturation_max", jnum(s.saturation_max)},
+                                {"wet_fraction", jnum(s.wet_fraction)}, {"depth_max", s.depth_max},
+                                {"depth_mean", s.depth_mean}, {"level", s.level}, {"level_max", s.level_max},
+                                {"water_above", s.water_above}});
+    write_file_atomic(c.json, j.dump(2) + "\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -713,6 +866,22 @@ int main(int argc, char** argv) {
   ro_cmd->add_flag("--no-periodic", rc.no_periodic, "the sample is not one period: Hann window");
   ro_cmd->add_option("--json", rc.json, "write the result as JSON");
 
+  InfiltrationCli ic;
+  auto* inf = analyze->add_subcommand("infiltration", "matrix water, wetting front, water level, outflow and eta over a run (Ch. 6, Eq. 6.29)");
+  inf->add_option("run", ic.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
+  inf->add_option("--axis", ic.axis, "depth axis into the matrix, with a sign (default: along gravity)");
+  inf->add_option("--surface", ic.surface, "matrix surface coordinate on that axis, m (default: top face of the porous particles)");
+  inf->add_option("--wet", ic.wet, "effective saturation at or above which a porous particle is wetted (default 0.5)")
+      ->check(CLI::Range(0.0, 1.0));
+  inf->add_option("--lateral-lo", ic.lat_lo, "plan extent start on the two other axes, m (default: periodic domain or matrix extent)")->expected(2);
+  inf->add_option("--lateral-hi", ic.lat_hi, "plan extent end, m")->expected(2);
+  inf->add_option("--at", ic.at, "also report eta at this time, s");
+  inf->add_option("--Q", ic.Q, "injection rate, m^3/s: eta from Q t instead of the sources' requested volume")->check(CLI::NonNegativeNumber);
+  inf->add_flag("--no-snapshots", ic.no_snapshots, "series.csv only (outflow, eta, arrival)");
+  inf->add_option("--csv", ic.csv, "write the per-snapshot table as CSV");
+  inf->add_option("--series-csv", ic.series_csv, "write outflow and eta per series row as CSV");
+  inf->add_option("--json", ic.json, "write everything as JSON");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -734,6 +903,7 @@ int main(int argc, char** argv) {
     if (*fr) return analyze_front(fc);
     if (*sl) return analyze_sliding_cli(sc);
     if (*ro_cmd) return analyze_roughness_cli(rc);
+    if (*inf) return analyze_infiltration_cli(ic);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "io/atomic_file.hpp"
@@ -67,4 +68,39 @@ TEST(IoSeries, AppendChecksHeader) {
   fs::remove(d.csv());
   SeriesWriter w(d.csv(), {"step", "a"}, true, 10);
   EXPECT_EQ(read_file(d.csv()), "step,a\n");
+}
+
+TEST(IoSeries, ReadsBackWhatItWrote) {
+  TempDir d;
+  {
+    SeriesWriter w(d.csv(), {"time", "step", "v"});
+    w.row({0.0, 0, 1.0 / 3.0});
+    w.row({0.5, 10, NAN});
+  }
+  write_file_atomic(d.csv(), read_file(d.csv()) + "1.0,2");  // a row being written: skipped
+  const SeriesTable t = read_series(d.csv());
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"time", "step", "v"}));
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.rows[0][2], 1.0 / 3.0);
+  EXPECT_TRUE(std::isnan(t.rows[1][2]));
+  EXPECT_EQ(t.values("step"), (std::vector<double>{0, 10}));
+  EXPECT_EQ(t.column("nope"), -1);
+  EXPECT_THROW(t.values("nope"), std::runtime_error);
+}
+
+TEST(IoSeries, ReadErrorsNameFileAndLine) {
+  TempDir d;
+  auto message = [&](const std::string& text) {
+    write_file_atomic(d.csv(), text);
+    try {
+      read_series(d.csv());
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("a,b\n1,2\n3\n").find("series.csv:3: 1 values, the header has 2 columns"), std::string::npos);
+  EXPECT_NE(message("a,b\n1,x\n").find("series.csv:2: column 'b': 'x' is not a number"), std::string::npos);
+  EXPECT_NE(message("").find("empty file"), std::string::npos);
+  EXPECT_THROW(read_series(d.csv() + ".missing"), std::runtime_error);
 }

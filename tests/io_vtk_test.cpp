@@ -77,13 +77,25 @@ TEST(IoVtk, OnlyLocalAndOptionallyNoSolids) {
   EXPECT_EQ(read_vtu(d / "a.vtu").position.size(), 2u);
 
   p.n_local = 3;
-  write_vtu(d / "b.vtu", p, 1.0, 1, {{"f", 1, {10, 20, 30}}}, false);
+  write_vtu(d / "b.vtu", p, 1.0, 1, {{"f", 1, {10, 20, 30}}}, SolidSelection{false, {}});
   Snapshot s = read_vtu(d / "b.vtu");
   ASSERT_EQ(s.position.size(), 2u);
   EXPECT_EQ(s.id[0], p.id[0]);
   EXPECT_EQ(s.id[1], p.id[2]);
   EXPECT_EQ(s.fields.at("f").values, (std::vector<float>{10, 30}));
   EXPECT_EQ(s.type, (std::vector<std::uint8_t>{0, 0}));
+}
+
+TEST(IoVtk, SolidsSelectedByMaterial) {
+  TempDir d;
+  Particles p = sample();  // the solid has material 2
+  p.add(Kind::solid, 0.5, 0.5, 0.5, 1);
+  write_vtu(d / "a.vtu", p, 1.0, 1, {}, SolidSelection{false, {0, 0, 1}});
+  Snapshot s = read_vtu(d / "a.vtu");
+  ASSERT_EQ(s.position.size(), 3u);  // both fluids and the material-2 solid, not material 1
+  EXPECT_EQ(s.material, (std::vector<std::uint16_t>{0, 2, 0}));
+  write_vtu(d / "b.vtu", p, 1.0, 1, {}, SolidSelection{false, {0, 1}});
+  EXPECT_EQ(read_vtu(d / "b.vtu").material, (std::vector<std::uint16_t>{0, 0, 1}));
 }
 
 TEST(IoVtk, EmptyParticleSet) {

@@ -95,9 +95,13 @@ def _thomas(a, b, c, d):
     return x
 
 
-def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10):
+def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on_top=False):
     """psi profiles at `times` (s): returns (z_centres, {t: psi array}). The step grows
-    from 0.01 s to dt_max and lands exactly on every requested time."""
+    from 0.01 s to dt_max and lands exactly on every requested time. z runs from the held
+    face into the medium: up (gravity along -z, the column of Chapter 6.3.1), or with
+    held_on_top down from a held top face (infiltration from above, Chapter 6.3.3), where the
+    elevation is -z and the gravity term changes sign."""
+    g_sign = -1.0 if held_on_top else 1.0
     try:
         from scipy.linalg import solve_banded
     except ImportError:  # pragma: no cover
@@ -127,7 +131,7 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10):
             main = C / step + up + dn + dn_b
             sub = -dn
             sup = -up
-            grav = (np.append(Kf, 0.0) - np.insert(Kf, 0, Kb)) / dz
+            grav = g_sign * (np.append(Kf, 0.0) - np.insert(Kf, 0, Kb)) / dz
             rhs = C / step * p - (mat.W(p) - W_old) / step + grav
             rhs[0] += dn_b[0] * psi_b
             if solve_banded is not None:
@@ -150,6 +154,21 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10):
             out[targets.pop(0)] = psi.copy()
         dt = min(dt * 1.2, dt_max)
     return z, out
+
+
+def infiltration(mat, L, psi0, psi_top, times, cells=800, dt_max=1.0):
+    """Cumulative infiltration through a held top face into a column of depth L with a
+    no-flow bottom (Chapter 6.3.3): returns {t: (I, depth profile z, psi)} with
+    I = int_0^L (W(psi) - W(psi0)) dz, the water per unit area taken in (m)."""
+    z, prof = solve(mat, L, psi0, psi_top, times, cells, dt_max, held_on_top=True)
+    dz = L / cells
+    W0 = float(mat.W(np.array([float(psi0)]))[0])
+    return {t: (float(np.sum(mat.W(p) - W0) * dz), z, p) for t, p in prof.items()}
+
+
+def sandstone_material():
+    """Seeberger sandstone (Chapter 6.3.2, spec §5); Theta_r not printed: 0."""
+    return Material(theta_s=0.186, theta_r=0.0, alpha=1.0, n=2.0, K_s=6.39e-6, S_s=3.09e-6)
 
 
 def column_material():

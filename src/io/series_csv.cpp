@@ -4,7 +4,9 @@
 #include <cerrno>
 #include <charconv>
 #include <cstring>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
@@ -87,6 +89,63 @@ void SeriesWriter::row(const std::vector<double>& values) {
   if (std::fwrite(line.data(), 1, line.size(), file_.get()) != line.size() ||
       std::fflush(file_.get()) != 0)
     throw std::runtime_error("SeriesWriter: cannot write '" + path_ + "': " + std::strerror(errno));
+}
+
+
+int SeriesTable::column(const std::string& name) const {
+  for (std::size_t k = 0; k < columns.size(); ++k)
+    if (columns[k] == name) return int(k);
+  return -1;
+}
+
+std::vector<double> SeriesTable::values(const std::string& name) const {
+  const int k = column(name);
+  if (k < 0) throw std::runtime_error(fmt::format("{}: no column '{}'", path, name));
+  std::vector<double> v;
+  v.reserve(rows.size());
+  for (const auto& r : rows) v.push_back(r[std::size_t(k)]);
+  return v;
+}
+
+SeriesTable read_series(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot open ({})", path, std::strerror(errno)));
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
+  SeriesTable t;
+  t.path = path;
+  std::size_t pos = 0, line_no = 0;
+  while (pos < text.size()) {
+    const std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) break;  // a last line without '\n': a row being written
+    const std::string line = text.substr(pos, end - pos);
+    pos = end + 1;
+    ++line_no;
+    if (line_no == 1) {
+      t.columns = split(line);
+      if (t.columns.empty() || t.columns[0].empty())
+        throw std::runtime_error(fmt::format("{}:1: empty header (expected column names)", path));
+      continue;
+    }
+    if (line.empty()) continue;
+    const auto cells = split(line);
+    if (cells.size() != t.columns.size())
+      throw std::runtime_error(fmt::format("{}:{}: {} values, the header has {} columns", path, line_no,
+                                           cells.size(), t.columns.size()));
+    std::vector<double> row(cells.size());
+    for (std::size_t k = 0; k < cells.size(); ++k) {
+      const std::string& c = cells[k];
+      char* stop = nullptr;
+      row[k] = std::strtod(c.c_str(), &stop);  // (accepts nan and inf, unlike from_chars' defaults)
+      if (c.empty() || stop != c.c_str() + c.size())
+        throw std::runtime_error(fmt::format("{}:{}: column '{}': '{}' is not a number", path, line_no,
+                                             t.columns[k], c));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  if (t.columns.empty()) throw std::runtime_error(fmt::format("{}: empty file (expected a header line)", path));
+  return t;
 }
 
 }  // namespace pfsph

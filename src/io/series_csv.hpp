@@ -37,4 +37,20 @@ class SeriesWriter {
   long long last_kept_step_ = -1;
 };
 
+// A series.csv read back (analysis tools): the header's column names and one row of numbers
+// per line ("nan" and "inf" allowed).
+struct SeriesTable {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  // Index of a column, or -1 when the file has none of that name.
+  int column(const std::string& name) const;
+  // The values of one column; throws naming `path` and the column when it is missing.
+  std::vector<double> values(const std::string& name) const;
+  std::string path;
+};
+
+// Reads a file written by SeriesWriter; throws std::runtime_error naming the file and line
+// (a missing file, an empty header, a row with the wrong number of cells or a non-number).
+SeriesTable read_series(const std::string& path);
+
 }  // namespace pfsph

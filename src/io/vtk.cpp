@@ -131,7 +131,7 @@ void check_size(std::size_t have, std::size_t need_n, const char* name) {
 }  // namespace
 
 void write_vtu(const std::string& path, const Particles& p, double time, std::uint64_t step,
-               const std::vector<SnapshotField>& extra, bool include_solids) {
+               const std::vector<SnapshotField>& extra, const SolidSelection& solids) {
   const std::size_t nl = p.n_local;
   check_size(p.x.size(), nl, "x");
   check_size(p.y.size(), nl, "y");
@@ -149,7 +149,7 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
   std::vector<std::size_t> sel;  // local indices written
   sel.reserve(nl);
   for (std::size_t i = 0; i < nl; ++i)
-    if (include_solids || p.kind[i] == Kind::fluid) sel.push_back(i);
+    if (p.kind[i] == Kind::fluid || solids.keeps(p.material[i])) sel.push_back(i);
   const std::size_t n = sel.size();
 
   auto gather = [&](auto f) {

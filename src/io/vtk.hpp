@@ -20,13 +20,24 @@ struct SnapshotField {
   std::vector<float> values;
 };
 
-// Writes the local particles [0, n_local) of `p` (fluid only when include_solids is false).
+// Which solids a snapshot carries: all of them, or (all = false) those whose material index
+// is flagged in `materials` (e.g. the porous ones, whose water content changes), none when
+// it is empty. Fluid particles are always written.
+struct SolidSelection {
+  bool all = true;
+  std::vector<std::uint8_t> materials;  // by material index: 1 = write
+  bool keeps(std::uint16_t material) const {
+    return all || (material < materials.size() && materials[material]);
+  }
+};
+
+// Writes the local particles [0, n_local) of `p`: the fluid and the solids `solids` selects.
 // Point arrays: type (UInt8, 0 fluid / 1 solid), id (UInt64), material (UInt16), velocity
 // (Float32 x3), density, pressure, proximity_ratio (Float32) and each `extra` field, whose
 // values are indexed by local particle (size n_local * components) and filtered like the
 // particles. FieldData: TIME (Float64), STEP (UInt64). Written atomically.
 void write_vtu(const std::string& path, const Particles& p, double time, std::uint64_t step,
-               const std::vector<SnapshotField>& extra = {}, bool include_solids = true);
+               const std::vector<SnapshotField>& extra = {}, const SolidSelection& solids = {});
 
 // A .pvd listing (timestep, file) pairs; `file` is relative to the .pvd's directory.
 class PvdCollection {

@@ -208,8 +208,13 @@ class Run {
   }
   void write_snapshot() {
     const std::string name = fmt::format("snapshots/snap_{:06d}.vtu", snapshot_index_);
-    // Solids do not move: with output.solids_every_snapshot = false only the first has them.
-    const bool solids = cfg_.write_solids_every_snapshot || snapshot_index_ == 0;
+    // Solids do not move: with output.solids_every_snapshot = false only the first has them
+    // all; later ones keep the porous solids, whose water content changes.
+    SolidSelection solids;
+    if (!cfg_.write_solids_every_snapshot && snapshot_index_ > 0) {
+      solids.all = false;
+      for (const SolidMaterial& m : cfg_.materials) solids.materials.push_back(m.porous ? 1 : 0);
+    }
     ++snapshot_index_;
     write_vtu(out_ + "/" + name, sim_->particles(), sim_->time(), sim_->step_count(),
               water_fields(*sim_), solids);
