@@ -201,6 +201,75 @@ TEST(Richards, FluidImbibesIntoDryMatrixWithTheBalanceKept) {
   std::printf("fluid-porous: %zu of 256 fluid particles left, remainder %.3g V0\n", n_fluid, b1.remainder / v0);
 }
 
+TEST(Richards, StaticPairListAgreesWithTheSearch) {
+  // Porous–porous pairs from the static list against every pair through the search, with
+  // periodic images (ghost partners by their source) and fluid–porous pairs alongside: the
+  // same storage to round-off after 100 steps, and the balance kept by both.
+  for (bool periodic : {false, true}) {
+    CaseConfig c = column_case(true, periodic);
+    c.navier_stokes = false;
+    Simulation a(c), b(c);
+    b.allow_static_richards_pairs(false);
+    const double da = drift_after(a, 100), db = drift_after(b, 100);
+    EXPECT_TRUE(a.static_richards_pairs_in_use());
+    EXPECT_FALSE(b.static_richards_pairs_in_use());
+    EXPECT_LT(da, 1e-12);
+    EXPECT_LT(db, 1e-12);
+    double worst = 0, moved = 0;
+    for (std::size_t i = 0; i < a.particles().n_local; ++i) {
+      ASSERT_EQ(a.particles().id[i], b.particles().id[i]);
+      worst = std::max(worst, std::abs(a.particles().theta[i] - b.particles().theta[i]));
+      moved = std::max(moved, std::abs(a.particles().psi[i] + 2.0));
+    }
+    EXPECT_GT(moved, 1e-3) << "periodic=" << periodic;  // the column took up water
+    EXPECT_LT(worst, 1e-10) << "periodic=" << periodic;
+  }
+}
+
+TEST(Richards, StaticPairListWithFluidAgreesWithTheSearch) {
+  CaseConfig c;
+  c.file = "<test>";
+  c.dx = 5e-4;
+  c.h = 3.42 * c.dx;
+  c.rho0 = 1000;
+  c.c = 2.0;
+  c.gamma = 7;
+  c.g = {0, -9.81, 0};
+  SolidMaterial m = column_material();
+  m.K_s[0] = m.K_s[1] = m.K_s[2] = 1e-3;
+  m.S_s = 3e-6;
+  c.materials.push_back(m);
+  c.periodic[0] = c.periodic[2] = true;
+  c.lo = {0, -2.5e-3, 0};
+  c.hi = {4e-3, 4e-3, 4e-3};
+  c.t_end = 1;
+  BodySpec slab;
+  slab.name = "slab"; slab.kind = "solid"; slab.shape = "box"; slab.material = "sand";
+  slab.lo = {0, -2.5e-3, 0}; slab.hi = {4e-3, 0, 4e-3};
+  slab.water.psi = -3.0;
+  BodySpec water;
+  water.name = "water"; water.kind = "fluid"; water.shape = "box";
+  water.lo = {0, 0, 0}; water.hi = {4e-3, 2e-3, 4e-3};
+  c.bodies = {slab, water};
+  Simulation a(c), b(c);
+  b.allow_static_richards_pairs(false);
+  // Few steps: the fluid's motion amplifies round-off differences.
+  for (int k = 0; k < 20; ++k) { a.step(); b.step(); }
+  EXPECT_TRUE(a.static_richards_pairs_in_use());
+  double worst = 0, moved = 0;
+  const WaterBalance wa = a.water_balance(), wb = b.water_balance();
+  EXPECT_LT(std::abs(wa.drift()), 1e-12);
+  ASSERT_EQ(a.particles().n_local, b.particles().n_local);
+  for (std::size_t i = 0; i < a.particles().n_local; ++i) {
+    if (a.particles().kind[i] != Kind::solid) continue;
+    worst = std::max(worst, std::abs(a.particles().theta[i] - b.particles().theta[i]));
+    moved = std::max(moved, std::abs(a.particles().psi[i] + 3.0));
+  }
+  EXPECT_GT(moved, 1e-3);
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_NEAR(wa.matrix, wb.matrix, 1e-9 * std::abs(wa.matrix - WaterBalance{}.matrix) + 1e-18);
+}
+
 TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {
   const CaseConfig c = column_case(true, true);
   Simulation whole(c);

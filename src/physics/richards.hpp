@@ -116,6 +116,7 @@ class RichardsMaterial {
       r.Kpair[a] = Ks[0] == Ks[1] && Ks[1] == Ks[2] ? Ks[a] : 0.5 * (5.0 * Ks[a] - sum);
     }
     r.build_table();
+    r.storage_min_ = r.storage(kPsiMin);
     return r;
   }
   // Effective capacity dW/dpsi = C_m + rho g S_s Se (1/m).
@@ -130,21 +131,36 @@ class RichardsMaterial {
   }
   // Storage W(psi) = Theta(psi) + rho g S_s G(psi).
   double storage(double psi) const { return vg.theta(psi) + rho_g_Ss * G(psi); }
+  // W(psi) and dW/dpsi at psi < 0. For n = 2 from one square root and one log1p: with
+  // y = alpha |psi| and s = sqrt(1 + y^2), Se = 1/s, asinh(y) = log1p(y + y^2/(1 + s)) and
+  // C_m = alpha (Theta_s - Theta_r) y / s^3 (m = 1/2: Se^2 sqrt(1 - Se^2) = y/s^3).
+  void storage_and_capacity(double psi, double& w, double& c) const {
+    if (vg.n_is_2) {
+      const double y = -vg.alpha * psi, s = std::sqrt(1.0 + y * y), se = 1.0 / s;
+      const double dth = vg.theta_s - vg.theta_r;
+      w = vg.theta_r + se * dth - rho_g_Ss * std::log1p(y + y * y / (1.0 + s)) / vg.alpha;
+      c = vg.alpha * dth * y * se * se * se + rho_g_Ss * se;
+      return;
+    }
+    const double se = vg.Se(psi);
+    w = vg.theta_r + se * (vg.theta_s - vg.theta_r) + rho_g_Ss * G(psi);
+    c = vg.Cm_of_Se(se) + rho_g_Ss * se;
+  }
   // psi with storage(psi) = w, by safeguarded Newton from `guess` (deterministic: a pure
   // function of w and guess). Above Theta_s explicit; below storage(kPsiMin) clamped.
   double psi_of_storage(double w, double guess) const {
     if (w >= vg.theta_s) return rho_g_Ss > 0 ? (w - vg.theta_s) / rho_g_Ss : 0.0;
     double lo = kPsiMin, hi = 0.0;  // storage(lo) <= w < storage(hi) = Theta_s
-    if (w <= storage(lo)) return lo;
+    if (w <= storage_min_) return lo;
     double psi = std::clamp(guess, lo, -1e-300);
     if (!(psi > lo && psi < hi)) psi = 0.5 * (lo + hi);
     for (int it = 0; it < 100; ++it) {
       // storage and capacity at psi < 0, sharing Se
-      const double se = vg.Se(psi);
-      const double f = vg.theta_r + se * (vg.theta_s - vg.theta_r) + rho_g_Ss * G(psi) - w;
+      double f, c;
+      storage_and_capacity(psi, f, c);
+      f -= w;
       if (f == 0) return psi;
       if (f > 0) hi = psi; else lo = psi;
-      const double c = vg.Cm_of_Se(se) + rho_g_Ss * se;
       double next = c > 0 ? psi - f / c : 0.5 * (lo + hi);
       if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // Newton left the bracket
       if (std::abs(next - psi) <= 1e-14 * (1.0 + std::abs(psi))) return next;
@@ -194,6 +210,7 @@ class RichardsMaterial {
   }
   std::vector<double> table_;
   double du_ = 0, u_max_ = 0;
+  double storage_min_ = 0;  // storage(kPsiMin)
 };
 
 // Per-particle inputs of the exchange, read for partners j (locals and ghosts).

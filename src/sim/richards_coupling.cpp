@@ -1,6 +1,7 @@
 #include "sim/richards_coupling.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <fmt/format.h>
@@ -53,7 +54,9 @@ void RichardsCoupling::initialise(Particles& p) {
 void RichardsCoupling::mark_fluid_near_porous(const Particles& p, const CellGrid& grid) {
   if (!active_) return;
   fluid_near_.assign(p.n_local, 0);
+  porous_near_fluid_.assign(p.size(), 0);
   const double cut2 = grid.cut * grid.cut;
+  std::uint8_t* near_fluid = porous_near_fluid_.data();
 #pragma omp parallel
   {
     CandidateRanges cr;
@@ -62,15 +65,98 @@ void RichardsCoupling::mark_fluid_near_porous(const Particles& p, const CellGrid
       const std::size_t i = std::size_t(li);
       find_candidate_ranges(p, grid, i, cr, grid.cut, Partners::solid_only);
       bool near = false;
-      for (int r = 0; r < cr.n && !near; ++r)
-        for (std::uint32_t j = cr.begin[r]; j < cr.end[r] && !near; ++j) {
+      for (int r = 0; r < cr.n; ++r)
+        for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
           if (!is_porous(p, j)) continue;
           const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
-          near = dx * dx + dy * dy + dz * dz < cut2;
+          if (dx * dx + dy * dy + dz * dz >= cut2) continue;
+          near = true;
+          // Every write stores 1: the result is a set, whatever the threads' order.
+          std::atomic_ref<std::uint8_t> a(near_fluid[j]);
+          if (!a.load(std::memory_order_relaxed)) a.store(1, std::memory_order_relaxed);
         }
       fluid_near_[i] = near;
     }
   }
+  // A porous ghost within reach: its source takes part.
+  for (std::size_t k = 0; k < p.ghost_source.size(); ++k)
+    if (near_fluid[p.n_local + k]) near_fluid[p.ghost_source[k]] = 1;
+  porous_near_fluid_.resize(p.n_local);
+}
+
+void RichardsCoupling::build_static_pairs(const Particles& p, const CellGrid& grid,
+                                          const PairPositions& pos) {
+  StaticPairs& sp = static_;
+  sp = StaticPairs{};
+  const std::size_t n_solid = grid.solid_end(), nl = p.n_local;
+  sp.n_solid = n_solid;
+  if (anisotropic_ || !allow_static_) return;  // (anisotropic: the pair conductivity depends on the direction)
+  const double h = h_, h2 = h_ * h_;
+  auto source = [&](std::uint32_t j) { return j < nl ? j : p.ghost_source[j - nl]; };
+  const bool images = p.n_ghost() > 0;
+  // Visits the porous partners within h of porous solid i, in the candidates' order.
+  auto visit = [&](std::size_t i, CandidateRanges& cr, auto&& f) {
+    find_candidate_ranges(p, grid, i, cr, h * (1.0 + 1e-6), Partners::solid_only);
+    for (int r = 0; r < cr.n; ++r)
+      for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
+        if (!is_porous(p, j)) continue;
+        const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 < h2 && r2 > 0) f(j, r2);
+      }
+  };
+  std::vector<std::uint64_t> count(n_solid + 1, 0);
+#pragma omp parallel
+  {
+    CandidateRanges cr;
+#pragma omp for schedule(dynamic, 256)
+    for (long li = 0; li < long(n_solid); ++li) {
+      const std::size_t i = std::size_t(li);
+      if (!is_porous(p, i)) continue;
+      std::uint64_t c = 0;
+      visit(i, cr, [&](std::uint32_t, double) { ++c; });
+      count[i + 1] = c;
+    }
+  }
+  for (std::size_t i = 0; i < n_solid; ++i) count[i + 1] += count[i];
+  if (count[n_solid] > kMaxStaticPairs) return;  // too large: searched per step
+  sp.offset.assign(count.begin(), count.end());
+  sp.partner.resize(count[n_solid]);
+  sp.w.resize(count[n_solid]);
+  std::vector<double> shift(count[n_solid], 0.0);
+  bool shifted = false;
+  auto elevation = [&](std::size_t i) { return up_.x * p.x[i] + up_.y * p.y[i] + up_.z * p.z[i]; };
+#pragma omp parallel reduction(|| : shifted)
+  {
+    CandidateRanges cr;
+#pragma omp for schedule(dynamic, 256)
+    for (long li = 0; li < long(n_solid); ++li) {
+      const std::size_t i = std::size_t(li);
+      if (!is_porous(p, i)) continue;
+      std::size_t e = sp.offset[i];
+      visit(i, cr, [&](std::uint32_t j, double r2) {
+        const std::uint32_t s = source(j);
+        sp.partner[e] = s;
+        // The distance as the search's pair term takes it (RichardsExchange::Pair): from the
+        // float pair positions, or from double positions when there are periodic images.
+        float r;
+        if (!images) {
+          const float dx = pos.x[i] - pos.x[j], dy = pos.y[i] - pos.y[j], dz = pos.z[i] - pos.z[j];
+          r = std::sqrt(dx * dx + dy * dy + dz * dz);
+        } else {
+          r = float(std::sqrt(r2));
+        }
+        sp.w[e] = exchange_.W.dWdr_over_r(r);
+        if (j >= nl) {
+          shift[e] = elevation(j) - elevation(s);
+          shifted = shifted || shift[e] != 0.0;
+        }
+        ++e;
+      });
+    }
+  }
+  if (shifted) sp.shift = std::move(shift);
+  sp.used = true;
 }
 
 // Per-particle fields of the pair term for locals, then ghosts from their sources.
@@ -110,33 +196,71 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
                                      const PairPositions& pos) {
   if (!active_) return;
   refresh_fields(p);
-  rate_.assign(p.n_local, 0.0);
-  std::vector<double> capacity_over_sum(p.n_local, 1e300);
-  if (fluid_near_.size() != p.n_local) fluid_near_.assign(p.n_local, 0);
+  if (static_.n_solid != grid.solid_end()) build_static_pairs(p, grid, pos);
+  const std::size_t nl = p.n_local, n_solid = grid.solid_end();
+  rate_.assign(nl, 0.0);
+  pair_sum_.assign(nl, 0.0);
+  if (fluid_near_.size() != nl) fluid_near_.assign(nl, 0);
+  if (porous_near_fluid_.size() != nl) porous_near_fluid_.assign(nl, 0);
   const RichardsFields f{head_.data(), inv_rho_.data(),        kx_.data(),   ky_.data(),
                          kz_.data(),   sx_.data(),     sy_.data(),   sz_.data(),
                          fluid_.data(), part_.data(),  porous_flag_.data(),
                          p.x.data(),   p.y.data(),     p.z.data()};
   const double h = h_;
   const bool aniso = anisotropic_, images = p.n_ghost() > 0;
-  for_each_particle(
-      p, grid, 0, p.n_local, grid.cut, Partners::all,
-      [&](std::size_t i) { return porous_flag_[i] > 0 || (fluid_[i] > 0 && fluid_near_[i]); },
-      [&](std::size_t i, const CandidateRanges& cr) {
-        double s[2];
-        if (images) {
-          if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, true>(i, f), s);
-          else sum_pairs(pos, i, cr, h, exchange_.pair<false, true>(i, f), s);
-        } else {
-          if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, false>(i, f), s);
-          else sum_pairs(pos, i, cr, h, exchange_.pair<false, false>(i, f), s);
-        }
-        rate_[i] = s[0];
-        if (porous_flag_[i] > 0 && !p.head_fixed[i] && s[1] > 0)
-          capacity_over_sum[i] = materials_[p.material[i]]->capacity(p.psi[i]) / s[1];
-      });
+  // Searched pairs: `partners` of the selected particles in [begin, end), added to the sums.
+  auto searched = [&](std::size_t begin, std::size_t end, Partners partners, auto&& select) {
+    for_each_particle(p, grid, begin, end, grid.cut, partners, select,
+                      [&](std::size_t i, const CandidateRanges& cr) {
+                        double s[2];
+                        if (images) {
+                          if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, true>(i, f), s);
+                          else sum_pairs(pos, i, cr, h, exchange_.pair<false, true>(i, f), s);
+                        } else {
+                          if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, false>(i, f), s);
+                          else sum_pairs(pos, i, cr, h, exchange_.pair<false, false>(i, f), s);
+                        }
+                        rate_[i] += s[0];
+                        pair_sum_[i] += s[1];
+                      });
+  };
+  if (static_.used) {
+    // Porous–porous pairs from the static list: the same term as RichardsExchange's
+    // (isotropic, both sides porous: K = (K_i + K_j)/2).
+    const float m = float(exchange_.mass);
+    const StaticPairs& sp = static_;
+    const double* shift = sp.shift.empty() ? nullptr : sp.shift.data();
+#pragma omp parallel for schedule(dynamic, 512)
+    for (long li = 0; li < long(n_solid); ++li) {
+      const std::size_t i = std::size_t(li);
+      if (porous_flag_[i] == 0) continue;
+      const float ri = inv_rho_[i], ki = kx_[i];
+      const double Hi = head_[i];
+      double s0 = 0, s1 = 0;
+      for (std::uint32_t e = sp.offset[i]; e < sp.offset[i + 1]; ++e) {
+        const std::uint32_t j = sp.partner[e];
+        const float K = 0.5f * (ki + kx_[j]);
+        const float g = m * (ri + inv_rho_[j]) * K * sp.w[e];  // <= 0, symmetric in (i, j)
+        const double Hj = shift ? head_[j] + shift[e] : head_[j];
+        s0 += double(g * float(Hi - Hj));
+        s1 -= double(g);
+      }
+      rate_[i] = s0;
+      pair_sum_[i] = s1;
+    }
+    // Fluid–porous pairs, from both sides, through the search.
+    searched(0, n_solid, Partners::fluid_only,
+             [&](std::size_t i) { return porous_flag_[i] > 0 && porous_near_fluid_[i]; });
+    searched(grid.fluid_begin(), grid.fluid_end(), Partners::solid_only,
+             [&](std::size_t i) { return fluid_[i] > 0 && fluid_near_[i]; });
+  } else {
+    searched(0, nl, Partners::all,
+             [&](std::size_t i) { return porous_flag_[i] > 0 || (fluid_[i] > 0 && fluid_near_[i]); });
+  }
   double lim = 1e300;
-  for (std::size_t i = 0; i < p.n_local; ++i) lim = std::min(lim, capacity_over_sum[i]);
+  for (std::size_t i = 0; i < nl; ++i)
+    if (porous_flag_[i] > 0 && !p.head_fixed[i] && pair_sum_[i] > 0)
+      lim = std::min(lim, materials_[p.material[i]]->capacity(p.psi[i]) / pair_sum_[i]);
   dt_bound_ = lim < 1e300 ? safety_ * lim : 1e300;
 }
 

@@ -55,8 +55,16 @@ class RichardsCoupling {
   // see geometry/bodies.cpp) into its storage W, and records the initial water.
   void initialise(Particles& p);
   // Marks the fluid particles that can reach a porous one before the next rebuild (within
-  // grid.cut): only they take part in the exchange. Call after every neighbour rebuild.
+  // grid.cut), and the porous particles such a fluid particle can reach: only they take
+  // part in the fluid–porous exchange. Call after every neighbour rebuild.
   void mark_fluid_near_porous(const Particles& p, const CellGrid& grid);
+  // True when the porous–porous pairs come from the static pair list (see below).
+  bool static_pairs_in_use() const { return static_.used; }
+  // Off: every pair goes through the search (the reference the static list is tested against).
+  void allow_static_pairs(bool on) {
+    allow_static_ = on;
+    static_ = StaticPairs{};
+  }
   // dW_i/dt of every taking-part local particle from the current state (positions, rho of
   // the locals, psi), and the time-step bound.
   void compute_rates(const Particles& p, const CellGrid& grid, const PairPositions& pos);
@@ -96,7 +104,29 @@ class RichardsCoupling {
   }
   void refresh_fields(const Particles& p);
 
+  // Porous–porous pairs never change (solids do not move): per porous local particle i the
+  // list of its porous partners within h (a ghost partner by its source's local index) with
+  // dW/dr / r at the pair's distance, built once for the solid segment's order (rebuilt when
+  // the solid count changes, as Simulation's static solid density). Each step then needs
+  // neither the candidate search nor distances nor the kernel for those pairs. The pair's
+  // conductivity and densities are read per step; its term is symmetric to the bit, as in
+  // RichardsExchange. Used when the material is isotropic and the list stays under
+  // kMaxStaticPairs entries (8 bytes each); otherwise every pair goes through the search.
+  struct StaticPairs {
+    std::vector<std::uint32_t> offset;   // entries of solid i: [offset[i], offset[i + 1])
+    std::vector<std::uint32_t> partner;  // local index (a ghost's source)
+    std::vector<float> w;                // dW/dr / r, 1/m^5
+    std::vector<double> shift;           // image elevation minus its source's, m; empty if all 0
+    std::size_t n_solid = std::size_t(-1);
+    bool used = false;
+  };
+  static constexpr std::size_t kMaxStaticPairs = std::size_t(64) << 20;
+  void build_static_pairs(const Particles& p, const CellGrid& grid, const PairPositions& pos);
+
   bool active_ = false;
+  bool allow_static_ = true;
+  StaticPairs static_;
+  std::vector<std::uint8_t> porous_near_fluid_;  // locals: porous within reach of fluid
   bool anisotropic_ = false;  // some porous material has Kx, Ky, Kz not all equal
   std::vector<std::optional<RichardsMaterial>> materials_;  // by material index; empty: impermeable
   std::vector<std::uint8_t> porous_;                          // by material index
@@ -111,7 +141,8 @@ class RichardsCoupling {
   std::vector<float> inv_rho_, kx_, ky_, kz_, sx_, sy_, sz_, fluid_, part_, porous_flag_;
   std::vector<std::uint8_t> fluid_near_;  // locals: fluid within reach of porous
   // per local particle
-  std::vector<double> rate_;  // dW/dt, 1/s
+  std::vector<double> rate_;      // dW/dt, 1/s
+  std::vector<double> pair_sum_;  // sum_j a_ij, 1/(m s), for the time step
   double dt_bound_ = 1e300;
   double initial_ = 0, boundary_in_ = 0, removed_ = 0, remainder_ = 0;  // remainder: Theta units
 };

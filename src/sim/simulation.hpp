@@ -71,6 +71,9 @@ class Simulation {
     return b;
   }
   std::string richards_state() const { return richards_.state(); }
+  // Porous–porous pairs from the static list (default) or through the search (tests).
+  void allow_static_richards_pairs(bool on) { richards_.allow_static_pairs(on); }
+  bool static_richards_pairs_in_use() const { return richards_.static_pairs_in_use(); }
   void restore_richards_state(const std::string& bytes) { richards_.restore_state(bytes); }
   struct WaterFields { std::vector<float> theta, psi, saturation, storage; };
   WaterFields water_fields() const;
