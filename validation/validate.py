@@ -887,6 +887,17 @@ def relaxation_fit(t, v, g_along):
     return float(v_inf), float(tau), r, float(v_inf / tau / g_along), bool(tau >= taus[-2])
 
 
+def _matrix_context(pf):
+    import types
+    return types.SimpleNamespace(pf=pf, log=log, write_csv=write_csv, OUT=OUT, CASES=CASES, plt=plt,
+                                 RunError=RunError)
+
+
+def study_water_column_infiltration(pf):
+    import matrix_studies  # validation/matrix_studies.py: the Chapter 6.3.3-6.5 studies
+    return matrix_studies.study_water_column(_matrix_context(pf))
+
+
 def study_droplet_sliding(pf):
     study = "droplet-sliding"
     case = os.path.join(CASES, "droplet-sliding.toml")
@@ -1024,6 +1035,7 @@ STUDIES = {
     "fracture-flux-scan": (study_fracture_flux_scan, "Table 5.1 reduced: 3 Q x smooth/rough (zeta 0.75): v rising with Q, rough slower, s/v largest at the middle Q"),
     "richards-column": (study_richards_column, "Ch. 6.3.1 / Table 6.1: constant-head column, psi(z) at 1, 6, 16 h against a fine-grid 1-D reference (mean SE <= 1.0e-2 m)"),
     "drop-imbibition": (study_drop_imbibition, "Ch. 6.3.2 / Fig. 6.4: 1.8 mm droplet on Seeberger sandstone, s_sf ramp Eq. 6.27: absorption time within 15 % of 2.676 s, contact diameter ~3.9 mm"),
+    "water-column-infiltration": (study_water_column_infiltration, "Ch. 6.3.3 / Fig. 6.7-6.8: 10 mm of water ponded on Seeberger sandstone (dx = 2 mm): infiltration within 10 % of a 1-D Richards reference from 16 s on; water level, front depth"),
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
 
