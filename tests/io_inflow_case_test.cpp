@@ -68,6 +68,7 @@ TEST(InflowCase, DefaultsAndValues) {
   EXPECT_DOUBLE_EQ(f.jitter, 0.02);
   EXPECT_EQ(f.velocity.y, 0.0);
   EXPECT_EQ(f.fill, "layers");
+  EXPECT_EQ(f.batch, 1);
   EXPECT_DOUBLE_EQ(f.downstream.y, -1.0);  // no velocity: along gravity (default -y)
   EXPECT_EQ(f.source_line, line_of(kBase, "[[inflow]]"));
   ASSERT_EQ(c.outflows.size(), 1u);
@@ -106,6 +107,7 @@ TEST(InflowCase, ScheduleBoxSinkEscapeAndOverrides) {
   EXPECT_TRUE(c.outflows[0].region.contains({5e-4, 5e-5, 5e-4}));
   EXPECT_FALSE(c.outflows[0].region.contains({5e-4, 1e-4, 5e-4}));  // hi is open
   EXPECT_EQ(c.escape, "remove");
+  EXPECT_EQ(load_case(write_case("schedule", text), {"inflow.top.batch=8"}).inflows[0].batch, 8);
 }
 
 TEST(InflowCase, Errors) {
@@ -148,6 +150,10 @@ TEST(InflowCase, Errors) {
   EXPECT_HAS(msg, "key 'inflow.top.min_distance': expected at most the kernel radius");
   msg = error_of(write_case("jit", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\njitter = 0.5")));
   EXPECT_HAS(msg, "key 'inflow.top.jitter'");
+  msg = error_of(write_case("batch", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nbatch = 2.5")));
+  EXPECT_HAS(msg, "key 'inflow.top.batch': expected a whole number of particles from 1 to 1e6, got 2.5");
+  msg = error_of(write_case("batch0", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nbatch = 0")));
+  EXPECT_HAS(msg, "key 'inflow.top.batch'");
   msg = error_of(write_case("unknown", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nrate = 1.0")));
   EXPECT_HAS(msg, "unknown key 'inflow.top.rate'");
   // outflow: foreign keys, bad axis/side, a box with hi <= lo, overlap with a source

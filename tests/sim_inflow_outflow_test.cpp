@@ -265,6 +265,27 @@ TEST(InflowOutflow, VolumeFollowsQtAndCountsAddUp) {
   EXPECT_EQ(sim.flows().source_reports(sim.time())[0].shortfall_steps, 0u);
 }
 
+// With batch = 4 the source inserts whole drops of 4 particles, trailing Q t by less than 4.
+TEST(InflowOutflow, BatchInsertsWholeDrops) {
+  CaseConfig c = column_case();
+  c.inflows[0].batch = 4;
+  Simulation sim(c);
+  std::uint64_t before = 0;
+  int drops = 0;
+  for (int k = 0; k < 60; ++k) {
+    sim.step();
+    const InflowOutflow& f = sim.flows();
+    const std::uint64_t now = f.n_injected();
+    ASSERT_EQ((now - before) % 4, 0u) << "step " << k;
+    drops += now > before;
+    before = now;
+    const double owed = f.requested_volume(sim.time()) - double(now) * kV0;
+    ASSERT_GE(owed, -1e-9 * kV0) << "step " << k;
+    ASSERT_LT(owed, 4 * kV0 * (1 + 1e-9)) << "step " << k;
+  }
+  EXPECT_GT(drops, 10);
+}
+
 // A source asking for more than its box holds fills what is free and reports the shortfall.
 TEST(InflowOutflow, ShortfallIsCarriedAndReported) {
   CaseConfig c = column_case();

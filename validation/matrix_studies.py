@@ -25,8 +25,8 @@ import richards1d
 # ------------------------------------------------------------- water-column-infiltration
 
 WC_TIMES = [3.0, 16.0, 30.0, 50.0, 100.0]   # s, the frames of Fig. 6.7
-WC_CHECK_FROM = 16.0                          # s: from here on the infiltration is compared
-WC_TOL = 0.10                                 # relative infiltration error allowed
+WC_CHECK_FROM = 3.0                           # s: from the first frame of Fig. 6.7 on
+WC_TOL = 0.05                                 # relative infiltration error allowed
 WC_DEPTH = 0.048                              # m, the block (24 layers of 2 mm)
 WC_PSI0 = -3.8                                # m, Chapter 6.3.2's fitted initial head
 
@@ -54,29 +54,31 @@ def study_water_column(T):
     t_ser = s["time"]
     T.log(study, f"pond {level0 * 1e3:.3f} mm, plan {area * 1e6:.1f} mm^2; wetted: Se >= {wet:.3f}")
 
-    times = sorted(set([t for t in WC_TIMES if t <= t_ser[-1] + 1e-9] + [float(x["time"]) for x in snaps if x["time"] > 0]))
+    # Snapshots fall on the first step at or after each output time: compare at their times.
+    snaps = [x for x in snaps if x["time"] > 0]
+    times = [float(x["time"]) for x in snaps]
+    picked = {}
+    for t in WC_TIMES:
+        k = int(np.argmin([abs(u - t) for u in times]))
+        if abs(times[k] - t) > 0.05:
+            raise T.RunError(f"no snapshot within 0.05 s of t = {t} s")
+        picked[t] = times[k]
     ref = richards1d.infiltration(mat, WC_DEPTH, WC_PSI0, 0.0, times, cells=480, dt_max=0.25)
-    coarse = richards1d.infiltration(mat, WC_DEPTH, WC_PSI0, 0.0, WC_TIMES, cells=240, dt_max=0.5)
+    coarse = richards1d.infiltration(mat, WC_DEPTH, WC_PSI0, 0.0, list(picked.values()), cells=240, dt_max=0.5)
 
     def ref_front(z, psi):
         wetz = z[mat.Se(psi) >= wet]
         return float(wetz.max() + 0.5 * (z[1] - z[0])) if len(wetz) else 0.0
 
     rows, fields, worst = [], [], 0.0
-    by_time = {round(x["time"], 9): x for x in snaps}
-    for t in times:
-        snap = by_time.get(round(t, 9))
-        if snap is None:
-            continue
+    for snap, t in zip(snaps, times):
         i_sph = float(np.interp(t, t_ser, infil))
         i_ref, z, psi = ref[t]
         level_ref = level0 - i_ref
         rows.append([t, snap["level"], level_ref, i_sph, i_ref, snap["depth_mean"], ref_front(z, psi),
                      snap["saturation_mean"]])
     for t in WC_TIMES:
-        r = next((row for row in rows if abs(row[0] - t) < 1e-9), None)
-        if r is None:
-            raise T.RunError(f"no snapshot at t = {t} s")
+        r = next(row for row in rows if row[0] == picked[t])
         rel = abs(r[3] - r[4]) / r[4]
         if t >= WC_CHECK_FROM:
             worst = max(worst, rel)
@@ -86,7 +88,7 @@ def study_water_column(T):
         T.log(study, f"t = {t:5.1f} s: level {r[1] * 1e3:6.3f} mm (reference {r[2] * 1e3:6.3f}), infiltration "
                      f"{r[3] * 1e3:6.3f} mm vs {r[4] * 1e3:6.3f} mm ({100 * rel:5.1f} %), front {r[5] * 1e3:5.1f} "
                      f"mm vs {r[6] * 1e3:5.1f} mm")
-    ref_unc = max(abs(ref[t][0] - coarse[t][0]) / ref[t][0] for t in WC_TIMES)
+    ref_unc = max(abs(ref[t][0] - coarse[t][0]) / ref[t][0] for t in picked.values())
     T.write_csv(os.path.join(T.OUT, f"{study}.csv"),
                 ["t_s", "level_m", "level_reference_m", "infiltration_m", "infiltration_reference_m",
                  "front_depth_m", "front_depth_reference_m", "saturation_mean"], rows)
@@ -115,4 +117,162 @@ def study_water_column(T):
               ("pond_mm", level0 * 1e3)] + fields
     fields += [("reference_uncertainty", ref_unc), ("max_water_drift", drift),
                ("particles", int(s["n_fluid"][0] + s["n_solid"][0])), ("steps", int(s["step"][-1])), ("run_s", wall)]
+    return ok, fields
+
+
+# ------------------------------------------------------------------- sandstone-block-flow
+
+SB_ONSET_PUBLISHED = 44.0      # s, the thesis's simulation (the experiment: 42 s)
+SB_ONSET_EXPERIMENT = 42.0
+SB_TOL = 0.20                  # relative
+
+
+def study_sandstone_block(T):
+    study = "sandstone-block-flow"
+    case = os.path.join(T.CASES, f"{study}.toml")
+    rd, wall, _ = T.pf.run(study, "block", case, [])
+    res = T.pf.analyze_cmd(["infiltration", rd, "--series-csv", os.path.join(T.OUT, f"{study}-outflow.csv")])
+    s = _series(rd)
+    cas = json.load(open(os.path.join(rd, "run.json")))["case"]
+    rho0 = cas["particles"]["rho0"]
+    t = s["time"]
+    Q = float(s["requested_volume"][-1] / t[-1])  # the source's constant rate
+    mass = rho0 * s["removed_volume"]
+    onset = res["arrival"]
+    # Outflow rate after the onset: least-squares slope of the outflow mass over the last half
+    # of the time after it (the thesis: "the outflow is increasing nearly linearly").
+    rate = float("nan")
+    if onset is not None:
+        sel = t >= onset + 0.5 * (t[-1] - onset)
+        if sel.sum() >= 3:
+            rate = float(np.polyfit(t[sel], mass[sel], 1)[0])
+    snaps = res["snapshots"]
+    rows = [[x["time"], x["water_matrix"], x["saturation_mean"], x["wet_fraction"], x["water_above"],
+             float(np.interp(x["time"], t, mass))] for x in snaps]
+    T.write_csv(os.path.join(T.OUT, f"{study}.csv"),
+                ["t_s", "water_matrix_m3", "saturation_mean", "wet_fraction", "water_above_m3", "outflow_mass_kg"], rows)
+    plt = T.plt
+    arr = np.array(rows)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    a1.plot(t, mass * 1e3, "-", label="pfsph outflow mass")
+    a1.axvline(SB_ONSET_PUBLISHED, color="k", ls="--", lw=0.8, label="published onset (simulation) 44 s")
+    a1.axvline(SB_ONSET_EXPERIMENT, color="grey", ls=":", lw=0.8, label="experiment 42 s")
+    a1.set_xlabel("t (s)")
+    a1.set_ylabel("outflow mass (g)")
+    a1.set_title("Flow over a sandstone block (Ch. 6.3.4, Fig. 6.10)", fontsize=9)
+    a1.legend(fontsize=7)
+    a1.grid(alpha=0.3)
+    a2.plot(arr[:, 0], arr[:, 2], "-", label="mean effective saturation")
+    a2.plot(arr[:, 0], arr[:, 3], "--", label="fraction wetted (Se >= 0.5)")
+    a2.set_xlabel("t (s)")
+    a2.legend(fontsize=7)
+    a2.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(T.OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+    drift = float(np.max(np.abs(s["water_drift"])))
+    T.log(study, f"onset {onset} s (published 44 s), outflow rate after it {rate * 1e3:.4g} g/s "
+                 f"(inflow {rho0 * Q * 1e3:.4g} g/s), drift {drift:.2g}")
+    ok = onset is not None and abs(onset - SB_ONSET_PUBLISHED) <= SB_TOL * SB_ONSET_PUBLISHED and drift < 1e-9
+    fields = [("onset_s", onset if onset is not None else float("nan")), ("onset_published_s", SB_ONSET_PUBLISHED),
+              ("onset_experiment_s", SB_ONSET_EXPERIMENT), ("tolerance", SB_TOL),
+              ("outflow_rate_g_per_s", rate * 1e3), ("inflow_rate_g_per_s", rho0 * Q * 1e3),
+              ("outflow_mass_end_g", float(mass[-1]) * 1e3), ("water_matrix_end_m3", float(s["water_matrix"][-1])),
+              ("max_water_drift", drift), ("steps", int(s["step"][-1])), ("run_s", wall)]
+    return ok, fields
+
+
+# --------------------------------------------------------------- fracture-permeable-walls
+
+FW_Q = [6.0e-7, 1.8e-6, 4.0e-6]          # m^3/s: the published 3e-6, 9e-6, 2e-5 over 5 cm, per 1 cm
+FW_Q_PUBLISHED = [3.0e-6, 9.0e-6, 2.0e-5]
+FW_TSTAR_PUBLISHED = [2.11, 1.38, 1.24]
+FW_DETA_PUBLISHED = [0.71, 0.25, 0.18]   # at t = 3 s
+FW_APERTURE, FW_WIDTH = 2.0e-3, 1.0e-2
+
+
+def _impermeable_case(T, study, permeable_case):
+    """The impermeable sibling of the case: the same geometry with the rock material and no
+    initial head (an impermeable solid has none)."""
+    text = open(permeable_case).read()
+    out = []
+    for line in text.splitlines():
+        if line.startswith("material = \"sandstone\""):
+            line = 'material = "rock"'
+        if line.startswith("psi = "):
+            continue
+        out.append(line)
+    path = os.path.join(T.OUT, "runs", study, "impermeable.toml")
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    new = "\n".join(out) + "\n"
+    if not os.path.exists(path) or open(path).read() != new:
+        with open(path, "w") as f:
+            f.write(new)
+    return path
+
+
+def study_fracture_walls(T):
+    study = "fracture-permeable-walls"
+    perm_case = os.path.join(T.CASES, f"{study}.toml")
+    imp_case = _impermeable_case(T, study, perm_case)
+    rows, fields = [], []
+    res = {}
+    for Q in FW_Q:
+        q = Q / (FW_APERTURE * FW_WIDTH)
+        sets = [f"inflow.top.Q={Q!r}", f"inflow.top.velocity=[0.0, {-q!r}, 0.0]"]
+        for walls, case in (("impermeable", imp_case), ("permeable", perm_case)):
+            rd, wall, _ = T.pf.run(study, f"{walls}-Q{Q:.1e}", case, sets)
+            r = T.pf.analyze_cmd(["infiltration", rd, "--no-snapshots"])
+            s = _series(rd)
+            res[(Q, walls)] = {"arrival": r["arrival"], "eta": r["eta_final"], "t_end": float(s["time"][-1]),
+                               "drift": float(np.max(np.abs(s["water_drift"]))), "wall": wall,
+                               "t": s["time"], "eta_t": 1.0 - s["removed_volume"] / np.where(s["requested_volume"] > 0, s["requested_volume"], np.nan),
+                               "matrix": float(s["water_matrix"][-1] - s["water_matrix"][0])}
+            T.log(study, f"Q = {Q:.1e} {walls}: arrival {r['arrival']} s, eta(end) {r['eta_final']}, "
+                         f"matrix took {res[(Q, walls)]['matrix']:.3g} m^3")
+    tstars, detas = [], []
+    for k, Q in enumerate(FW_Q):
+        a, b = res[(Q, "impermeable")], res[(Q, "permeable")]
+        t_im, t_p = a["arrival"], b["arrival"]
+        # t* as the thesis's values read: permeable over impermeable (> 1 = delayed; the
+        # printed Eq. 6.28 has the ratio the other way round).
+        tstar = t_p / t_im if (t_im and t_p) else float("nan")
+        deta = (b["eta"] - a["eta"]) if (a["eta"] is not None and b["eta"] is not None) else float("nan")
+        tstars.append(tstar)
+        detas.append(deta)
+        rows.append([Q, FW_Q_PUBLISHED[k], t_im, t_p, tstar, FW_TSTAR_PUBLISHED[k], a["eta"], b["eta"], deta,
+                     FW_DETA_PUBLISHED[k], b["matrix"], a["t_end"]])
+        fields += [(f"t_im_Q{k + 1}_s", t_im), (f"t_p_Q{k + 1}_s", t_p), (f"tstar_Q{k + 1}", tstar),
+                   (f"deta_Q{k + 1}", deta)]
+    T.write_csv(os.path.join(T.OUT, f"{study}.csv"),
+                ["Q_m3_per_s", "Q_published_m3_per_s", "t_im_s", "t_p_s", "t_star", "t_star_published",
+                 "eta_impermeable", "eta_permeable", "delta_eta", "delta_eta_published_3s", "matrix_uptake_m3", "t_end_s"], rows)
+    plt = T.plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for k, Q in enumerate(FW_Q):
+        for walls, ls in (("impermeable", "--"), ("permeable", "-")):
+            r = res[(Q, walls)]
+            a1.plot(r["t"], r["eta_t"], ls, color=f"C{k}", label=f"Q = {Q:.1e} {walls}")
+    a1.set_xlabel("t (s)")
+    a1.set_ylabel("outflow ratio eta = 1 - V_out/(Q t)")
+    a1.set_title("Fractures with impermeable/permeable walls (Ch. 6.5, Fig. 6.15)", fontsize=9)
+    a1.legend(fontsize=6)
+    a1.grid(alpha=0.3)
+    a2.plot(FW_Q, tstars, "o-", label="t* = t_p/t_im (pfsph)")
+    a2.plot(FW_Q, FW_TSTAR_PUBLISHED, "s--", label="t* published (Table 6.2, Q x 5)")
+    a2.plot(FW_Q, detas, "o-", label="Delta eta at the end (pfsph)")
+    a2.plot(FW_Q, FW_DETA_PUBLISHED, "s--", label="Delta eta(3 s) published")
+    a2.set_xscale("log")
+    a2.set_xlabel("Q per 1 cm of width (m^3/s)")
+    a2.legend(fontsize=7)
+    a2.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(T.OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+    drift = max(r["drift"] for r in res.values())
+    finite = all(math.isfinite(v) for v in tstars + detas)
+    ok = (finite and tstars[0] > 1.0 and tstars[-1] < tstars[0] and all(d > 0 for d in detas)
+          and detas[0] > detas[1] > detas[2] and drift < 1e-9)
+    fields += [("max_water_drift", drift), ("t_end_s", res[(FW_Q[0], "permeable")]["t_end"]),
+               ("run_s", sum(r["wall"] for r in res.values()))]
     return ok, fields

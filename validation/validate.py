@@ -898,6 +898,16 @@ def study_water_column_infiltration(pf):
     return matrix_studies.study_water_column(_matrix_context(pf))
 
 
+def study_sandstone_block_flow(pf):
+    import matrix_studies
+    return matrix_studies.study_sandstone_block(_matrix_context(pf))
+
+
+def study_fracture_permeable_walls(pf):
+    import matrix_studies
+    return matrix_studies.study_fracture_walls(_matrix_context(pf))
+
+
 def study_droplet_sliding(pf):
     study = "droplet-sliding"
     case = os.path.join(CASES, "droplet-sliding.toml")
@@ -1036,6 +1046,8 @@ STUDIES = {
     "richards-column": (study_richards_column, "Ch. 6.3.1 / Table 6.1: constant-head column, psi(z) at 1, 6, 16 h against a fine-grid 1-D reference (mean SE <= 1.0e-2 m)"),
     "drop-imbibition": (study_drop_imbibition, "Ch. 6.3.2 / Fig. 6.4: 1.8 mm droplet on Seeberger sandstone, s_sf ramp Eq. 6.27: absorption time within 15 % of 2.676 s, contact diameter ~3.9 mm"),
     "water-column-infiltration": (study_water_column_infiltration, "Ch. 6.3.3 / Fig. 6.7-6.8: 10 mm of water ponded on Seeberger sandstone (dx = 2 mm): infiltration within 10 % of a 1-D Richards reference from 16 s on; water level, front depth"),
+    "sandstone-block-flow": (study_sandstone_block_flow, "Ch. 6.3.4 / Fig. 6.10: 3.5 mL/min onto the corner of a sandstone block (dx = 2 mm): outflow onset within 20 % of the published 44 s"),
+    "fracture-permeable-walls": (study_fracture_permeable_walls, "Ch. 6.5 / Table 6.2 reduced: rough 1 x 3 cm fracture, impermeable vs permeable walls at 3 Q: t* > 1 at low Q and falling, Delta eta > 0 and falling with Q"),
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
 

@@ -177,6 +177,9 @@ struct InflowSpec {
   // Site order: "layers" fills the box layer by layer from its downstream face (random
   // within a layer), so new particles join the stream; "random" tries all sites at random.
   std::string fill = "layers";
+  // Particles are inserted in groups of `batch` (a drop of that many) once that many are
+  // owed: a slow source then drips drops instead of lone particles.
+  int batch = 1;
   Vec3 downstream;             // unit vector: velocity's direction, else gravity's; 0: none
   int source_line = 0;
 };

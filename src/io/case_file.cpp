@@ -920,6 +920,10 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
     t.fail("jitter", fmt::format("expected 0 <= jitter < 0.5 (fraction of spacing), got {}",
                                  f.jitter));
   f.fill = t.text("fill", "layers", {"layers", "random"});
+  const double batch = t.number("batch", 1.0, Sign::positive, "particles inserted together (a drop), an integer >= 1");
+  if (batch != std::floor(batch) || batch > 1e6)
+    t.fail("batch", fmt::format("expected a whole number of particles from 1 to 1e6, got {}", batch));
+  f.batch = int(batch);
   if (f.fill == "layers") {
     const Vec3 dir = norm(f.velocity) > 0 ? f.velocity : c.g;
     if (norm(dir) > 0) f.downstream = (1.0 / norm(dir)) * dir;
@@ -1115,7 +1119,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   std::vector<string> inflow_names, outflow_names;
   for_each_entry(top, c.file, "inflow",
                  {"name", "lo", "hi", "Q", "schedule", "start", "end", "velocity", "min_distance",
-                  "spacing", "jitter", "fill"},
+                  "spacing", "jitter", "fill", "batch"},
                  [&](Table t) { read_inflow(std::move(t), c, inflow_names); });
   for_each_entry(top, c.file, "outflow",
                  {"name", "shape", "lo", "hi", "axis", "position", "side"},
@@ -1255,6 +1259,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                            {"spacing", f.spacing},
                            {"jitter", f.jitter},
                            {"fill", f.fill},
+                           {"batch", f.batch},
                            {"downstream", v3(f.downstream)},
                            {"source_line", f.source_line}});
   }

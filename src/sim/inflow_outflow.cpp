@@ -166,7 +166,10 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& p, const Domain& d, dou
   for (auto& s : sources_) {
     const double owed = owed_volume(s, t);
     if (!(owed >= v0_)) continue;
-    const auto wanted = std::size_t(std::floor(owed / v0_ + 1e-9));
+    auto wanted = std::size_t(std::floor(owed / v0_ + 1e-9));
+    const auto batch = std::size_t(std::max(1, s.spec.batch));
+    wanted -= wanted % batch;  // whole drops only
+    if (wanted == 0) continue;
     const auto sites = choose_free_sites(s.spec, p, d, wanted, s.rng);
     if (sites.size() < wanted) ++s.shortfall_steps;
     s.n_injected += sites.size();
