@@ -76,4 +76,9 @@ TEST(TaitEOS, MatchesFormula) {
   const auto e3 = TaitEOS::make(1000, 4.5, 3);
   EXPECT_NEAR(e3.pressure(990), e3.P0 * (std::pow(0.99, 3) - 1), 1e-9);
   EXPECT_EQ(e3.pressure(1000), 0.0);
+  // A floor raises only what lies below it.
+  const auto f = TaitEOS::make(1000, 2.0, 7, 0.0);
+  EXPECT_EQ(f.pressure(300), 0.0);
+  EXPECT_LT(f.tait(300), -500.0);
+  EXPECT_EQ(f.pressure(1010), f.tait(1010));
 }

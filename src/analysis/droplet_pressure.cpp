@@ -25,7 +25,7 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
 
   const double m = cfg.rho0 * cfg.dx * cfg.dx * cfg.dx;
   const WendlandC2 W = WendlandC2::make(cfg.h);
-  const TaitEOS eos = TaitEOS::make(cfg.rho0, cfg.c, cfg.gamma);
+  const TaitEOS eos = TaitEOS::make(cfg.rho0, cfg.c, cfg.gamma, cfg.pressure_floor);
   const PairwiseForce pf = PairwiseForce::make(cfg.h);
   const std::size_t n = p.n_local;
   {

@@ -211,6 +211,8 @@ struct CaseConfig {
   // [fluid]
   double c = 0.0;      // speed of sound, m/s
   double gamma = 7.0;
+  // Pressures below this are raised to it (Pa); -inf: the plain Tait EOS (the dissertation).
+  double pressure_floor = -1e300;
   double mu = 1.296e-3;  // dynamic viscosity, Pa s
   double s_ff = 0.0;     // fluid–fluid pairwise-force strength, N; with a schedule, its value now
   TimeSeries s_ff_schedule;  // s_ff(t); empty: constant

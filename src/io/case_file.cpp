@@ -403,11 +403,13 @@ void read_particles(const Table& top, CaseConfig& c) {
 }
 
 void read_fluid(const Table& top, CaseConfig& c) {
-  Table t = top.sub("fluid", {"c", "gamma", "mu", "s_ff"});
+  Table t = top.sub("fluid", {"c", "gamma", "mu", "s_ff", "pressure_floor"});
   c.c = t.number("c", c.navier_stokes ? std::nullopt : std::optional<double>(1.0), Sign::positive,
                  "speed of sound, m/s");
   c.gamma = t.number("gamma", 7.0, Sign::positive, "EOS exponent");
   c.mu = t.number("mu", 1.296e-3, Sign::non_negative, "dynamic viscosity, Pa s");
+  if (t.get("pressure_floor"))
+    c.pressure_floor = t.number("pressure_floor", std::nullopt, Sign::any, "lowest EOS pressure, Pa");
   c.s_ff = t.scheduled("s_ff", 0.0, Sign::non_negative, "fluid-fluid pairwise-force strength, N",
                        c.s_ff_schedule);
 }
@@ -1143,6 +1145,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                  {"escape", c.escape}};
   j["particles"] = {{"dx", c.dx}, {"h", c.h}, {"rho0", c.rho0}};
   j["fluid"] = {{"c", c.c}, {"gamma", c.gamma}, {"mu", c.mu}, {"s_ff", c.s_ff}};
+  if (c.pressure_floor > -1e300) j["fluid"]["pressure_floor"] = c.pressure_floor;
   if (!c.s_ff_schedule.empty()) j["fluid"]["s_ff_schedule"] = series_json(c.s_ff_schedule);
   j["material"] = json::array();
   for (const auto& m : c.materials) {

@@ -173,7 +173,7 @@ void Simulation::setup_physics() {
   }
   mass_ = cfg_.rho0 * cfg_.dx * cfg_.dx * cfg_.dx;
   const WendlandC2 W = WendlandC2::make(cfg_.h);
-  eos_ = TaitEOS::make(cfg_.rho0, cfg_.c, cfg_.gamma);
+  eos_ = TaitEOS::make(cfg_.rho0, cfg_.c, cfg_.gamma, cfg_.pressure_floor);
   density_ = DensitySummation{W, mass_};
   momentum_ = MomentumEquation{};
   momentum_.W = W;
