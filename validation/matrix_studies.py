@@ -230,20 +230,23 @@ def study_fracture_walls(T):
                                "matrix": float(s["water_matrix"][-1] - s["water_matrix"][0])}
             T.log(study, f"Q = {Q:.1e} {walls}: arrival {r['arrival']} s, eta(end) {r['eta_final']}, "
                          f"matrix took {res[(Q, walls)]['matrix']:.3g} m^3")
-    tstars, detas = [], []
+    tstars, detas, bounds = [], [], []
     for k, Q in enumerate(FW_Q):
         a, b = res[(Q, "impermeable")], res[(Q, "permeable")]
         t_im, t_p = a["arrival"], b["arrival"]
         # t* as the thesis's values read: permeable over impermeable (> 1 = delayed; the
         # printed Eq. 6.28 has the ratio the other way round).
-        tstar = t_p / t_im if (t_im and t_p) else float("nan")
+        # Not arrived by the end of the run: t* is at least t_end / t_im (a lower bound).
+        bound = bool(t_im and not t_p)
+        tstar = t_p / t_im if (t_im and t_p) else (b["t_end"] / t_im if bound else float("nan"))
+        bounds.append(bound)
         deta = (b["eta"] - a["eta"]) if (a["eta"] is not None and b["eta"] is not None) else float("nan")
         tstars.append(tstar)
         detas.append(deta)
         rows.append([Q, FW_Q_PUBLISHED[k], t_im, t_p, tstar, FW_TSTAR_PUBLISHED[k], a["eta"], b["eta"], deta,
                      FW_DETA_PUBLISHED[k], b["matrix"], a["t_end"]])
-        fields += [(f"t_im_Q{k + 1}_s", t_im), (f"t_p_Q{k + 1}_s", t_p), (f"tstar_Q{k + 1}", tstar),
-                   (f"deta_Q{k + 1}", deta)]
+        fields += [(f"t_im_Q{k + 1}_s", t_im), (f"t_p_Q{k + 1}_s", t_p if t_p else float("nan")),
+                   (f"tstar_Q{k + 1}" + ("_at_least" if bound else ""), tstar), (f"deta_Q{k + 1}", deta)]
     T.write_csv(os.path.join(T.OUT, f"{study}.csv"),
                 ["Q_m3_per_s", "Q_published_m3_per_s", "t_im_s", "t_p_s", "t_star", "t_star_published",
                  "eta_impermeable", "eta_permeable", "delta_eta", "delta_eta_published_3s", "matrix_uptake_m3", "t_end_s"], rows)
@@ -271,8 +274,11 @@ def study_fracture_walls(T):
     plt.close(fig)
     drift = max(r["drift"] for r in res.values())
     finite = all(math.isfinite(v) for v in tstars + detas)
-    ok = (finite and tstars[0] > 1.0 and tstars[-1] < tstars[0] and all(d > 0 for d in detas)
-          and detas[0] > detas[1] > detas[2] and drift < 1e-9)
+    # Table 6.2's trends: t* above 1 at the lowest Q and smaller at the highest (a lower bound
+    # at the lowest Q is enough for both: the true t* is larger still; not at the highest),
+    # Delta eta positive and falling with Q.
+    ok = (finite and not bounds[-1] and tstars[0] > 1.0 and tstars[-1] < tstars[0]
+          and all(d > 0 for d in detas) and detas[0] > detas[1] > detas[2] and drift < 1e-9)
     fields += [("max_water_drift", drift), ("t_end_s", res[(FW_Q[0], "permeable")]["t_end"]),
                ("run_s", sum(r["wall"] for r in res.values()))]
     return ok, fields
