@@ -62,6 +62,35 @@ CaseConfig column_case(bool held = true, bool periodic = false) {
   return c;
 }
 
+// A fluid block resting on a dry porous slab (5e-4 m spacing), periodic in x and z, NS on.
+CaseConfig slab_with_water_case() {
+  CaseConfig c;
+  c.file = "<test>";
+  c.dx = 5e-4;
+  c.h = 3.42 * c.dx;
+  c.rho0 = 1000;
+  c.c = 2.0;
+  c.gamma = 7;
+  c.g = {0, -9.81, 0};
+  SolidMaterial m = column_material();
+  m.K_s[0] = m.K_s[1] = m.K_s[2] = 1e-3;
+  m.S_s = 3e-6;
+  c.materials.push_back(m);
+  c.periodic[0] = c.periodic[2] = true;
+  c.lo = {0, -2.5e-3, 0};
+  c.hi = {4e-3, 4e-3, 4e-3};
+  c.t_end = 1;
+  BodySpec slab;
+  slab.name = "slab"; slab.kind = "solid"; slab.shape = "box"; slab.material = "sand";
+  slab.lo = {0, -2.5e-3, 0}; slab.hi = {4e-3, 0, 4e-3};
+  slab.water.psi = -3.0;
+  BodySpec water;
+  water.name = "water"; water.kind = "fluid"; water.shape = "box";
+  water.lo = {0, 0, 0}; water.hi = {4e-3, 2e-3, 4e-3};
+  c.bodies = {slab, water};
+  return c;
+}
+
 double drift_after(Simulation& s, int steps) {
   double worst = 0;
   for (int k = 0; k < steps; ++k) {
@@ -154,31 +183,7 @@ TEST(Richards, TimeStepBoundKeepsTheUpdateMonotone) {
 }
 
 TEST(Richards, FluidImbibesIntoDryMatrixWithTheBalanceKept) {
-  // A fluid block resting on a dry porous slab, Navier–Stokes on.
-  CaseConfig c;
-  c.file = "<test>";
-  c.dx = 5e-4;
-  c.h = 3.42 * c.dx;
-  c.rho0 = 1000;
-  c.c = 2.0;
-  c.gamma = 7;
-  c.g = {0, -9.81, 0};
-  SolidMaterial m = column_material();
-  m.K_s[0] = m.K_s[1] = m.K_s[2] = 1e-3;
-  m.S_s = 3e-6;
-  c.materials.push_back(m);
-  c.periodic[0] = c.periodic[2] = true;
-  c.lo = {0, -2.5e-3, 0};
-  c.hi = {4e-3, 4e-3, 4e-3};
-  c.t_end = 1;
-  BodySpec slab;
-  slab.name = "slab"; slab.kind = "solid"; slab.shape = "box"; slab.material = "sand";
-  slab.lo = {0, -2.5e-3, 0}; slab.hi = {4e-3, 0, 4e-3};
-  slab.water.psi = -3.0;
-  BodySpec water;
-  water.name = "water"; water.kind = "fluid"; water.shape = "box";
-  water.lo = {0, 0, 0}; water.hi = {4e-3, 2e-3, 4e-3};
-  c.bodies = {slab, water};
+  const CaseConfig c = slab_with_water_case();
   Simulation s(c);
   const WaterBalance b0 = s.water_balance();
   const double drift = drift_after(s, 200);
@@ -227,30 +232,7 @@ TEST(Richards, StaticPairListAgreesWithTheSearch) {
 }
 
 TEST(Richards, StaticPairListWithFluidAgreesWithTheSearch) {
-  CaseConfig c;
-  c.file = "<test>";
-  c.dx = 5e-4;
-  c.h = 3.42 * c.dx;
-  c.rho0 = 1000;
-  c.c = 2.0;
-  c.gamma = 7;
-  c.g = {0, -9.81, 0};
-  SolidMaterial m = column_material();
-  m.K_s[0] = m.K_s[1] = m.K_s[2] = 1e-3;
-  m.S_s = 3e-6;
-  c.materials.push_back(m);
-  c.periodic[0] = c.periodic[2] = true;
-  c.lo = {0, -2.5e-3, 0};
-  c.hi = {4e-3, 4e-3, 4e-3};
-  c.t_end = 1;
-  BodySpec slab;
-  slab.name = "slab"; slab.kind = "solid"; slab.shape = "box"; slab.material = "sand";
-  slab.lo = {0, -2.5e-3, 0}; slab.hi = {4e-3, 0, 4e-3};
-  slab.water.psi = -3.0;
-  BodySpec water;
-  water.name = "water"; water.kind = "fluid"; water.shape = "box";
-  water.lo = {0, 0, 0}; water.hi = {4e-3, 2e-3, 4e-3};
-  c.bodies = {slab, water};
+  const CaseConfig c = slab_with_water_case();
   Simulation a(c), b(c);
   b.allow_static_richards_pairs(false);
   // Few steps: the fluid's motion amplifies round-off differences.
