@@ -224,7 +224,9 @@ def study_fracture_walls(T):
             rd, wall, _ = T.pf.run(study, f"{walls}-Q{Q:.1e}", case, sets)
             r = T.pf.analyze_cmd(["infiltration", rd, "--no-snapshots"])
             s = _series(rd)
+            src = json.load(open(os.path.join(rd, "run.json")))["inflow"][0]
             res[(Q, walls)] = {"arrival": r["arrival"], "eta": r["eta_final"], "t_end": float(s["time"][-1]),
+                               "delivered": src["injected_volume"] / src["requested_volume"],
                                "drift": float(np.max(np.abs(s["water_drift"]))), "wall": wall,
                                "t": s["time"], "eta_t": 1.0 - s["removed_volume"] / np.where(s["requested_volume"] > 0, s["requested_volume"], np.nan),
                                "matrix": float(s["water_matrix"][-1] - s["water_matrix"][0])}
@@ -243,13 +245,16 @@ def study_fracture_walls(T):
         deta = (b["eta"] - a["eta"]) if (a["eta"] is not None and b["eta"] is not None) else float("nan")
         tstars.append(tstar)
         detas.append(deta)
-        rows.append([Q, FW_Q_PUBLISHED[k], t_im, t_p, tstar, FW_TSTAR_PUBLISHED[k], a["eta"], b["eta"], deta,
-                     FW_DETA_PUBLISHED[k], b["matrix"], a["t_end"]])
-        fields += [(f"t_im_Q{k + 1}_s", t_im), (f"t_p_Q{k + 1}_s", t_p if t_p else float("nan")),
+        rows.append([Q, FW_Q_PUBLISHED[k], t_im, t_p if t_p else float("nan"), tstar, FW_TSTAR_PUBLISHED[k],
+                     a["eta"], b["eta"], deta, FW_DETA_PUBLISHED[k], b["matrix"], a["delivered"], b["delivered"],
+                     a["t_end"]])
+        fields += [(f"delivered_im_Q{k + 1}", a["delivered"]), (f"delivered_p_Q{k + 1}", b["delivered"]),
+                   (f"t_im_Q{k + 1}_s", t_im), (f"t_p_Q{k + 1}_s", t_p if t_p else float("nan")),
                    (f"tstar_Q{k + 1}" + ("_at_least" if bound else ""), tstar), (f"deta_Q{k + 1}", deta)]
     T.write_csv(os.path.join(T.OUT, f"{study}.csv"),
                 ["Q_m3_per_s", "Q_published_m3_per_s", "t_im_s", "t_p_s", "t_star", "t_star_published",
-                 "eta_impermeable", "eta_permeable", "delta_eta", "delta_eta_published_3s", "matrix_uptake_m3", "t_end_s"], rows)
+                 "eta_impermeable", "eta_permeable", "delta_eta", "delta_eta_published_3s", "matrix_uptake_m3",
+                 "delivered_impermeable", "delivered_permeable", "t_end_s"], rows)
     plt = T.plt
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     for k, Q in enumerate(FW_Q):
