@@ -36,6 +36,23 @@ def _series(rd):
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
+def _axes(ax, xlabel, ylabel=None, title=None):
+    """Labels, a small legend and a light grid: the look of every study plot."""
+    ax.set_xlabel(xlabel)
+    if ylabel:
+        ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+
+
+def _save(T, fig, study):
+    fig.tight_layout()
+    fig.savefig(os.path.join(T.OUT, f"{study}.png"), dpi=120)
+    T.plt.close(fig)
+
+
 def study_water_column(T):
     study = "water-column-infiltration"
     case = os.path.join(T.CASES, f"{study}.toml")
@@ -97,20 +114,11 @@ def study_water_column(T):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     a1.plot(arr[:, 0], arr[:, 1] * 1e3, "o", ms=3, label="pfsph: water above the surface / area")
     a1.plot(arr[:, 0], arr[:, 2] * 1e3, "-", label="1-D Richards reference: pond - infiltration")
-    a1.set_xlabel("t (s)")
-    a1.set_ylabel("water level above the sandstone (mm)")
-    a1.set_title("Water-column infiltration (Ch. 6.3.3, Fig. 6.8)", fontsize=9)
-    a1.legend(fontsize=7)
-    a1.grid(alpha=0.3)
+    _axes(a1, "t (s)", "water level above the sandstone (mm)", "Water-column infiltration (Ch. 6.3.3, Fig. 6.8)")
     a2.plot(arr[:, 0], arr[:, 5] * 1e3, "o", ms=3, label="pfsph: mean wetting-front depth")
     a2.plot(arr[:, 0], arr[:, 6] * 1e3, "-", label="reference")
-    a2.set_xlabel("t (s)")
-    a2.set_ylabel(f"infiltration depth, Se >= {wet:.2f} (mm)")
-    a2.legend(fontsize=7)
-    a2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(T.OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    _axes(a2, "t (s)", f"infiltration depth, Se >= {wet:.2f} (mm)")
+    _save(T, fig, study)
     drift = float(np.max(np.abs(s["water_drift"])))
     ok = worst <= WC_TOL and drift < 1e-9
     fields = [("infiltration_err_max", worst), ("tolerance", WC_TOL), ("compared_from_s", WC_CHECK_FROM),
@@ -157,19 +165,11 @@ def study_sandstone_block(T):
     a1.plot(t, mass * 1e3, "-", label="pfsph outflow mass")
     a1.axvline(SB_ONSET_PUBLISHED, color="k", ls="--", lw=0.8, label="published onset (simulation) 44 s")
     a1.axvline(SB_ONSET_EXPERIMENT, color="grey", ls=":", lw=0.8, label="experiment 42 s")
-    a1.set_xlabel("t (s)")
-    a1.set_ylabel("outflow mass (g)")
-    a1.set_title("Flow over a sandstone block (Ch. 6.3.4, Fig. 6.10)", fontsize=9)
-    a1.legend(fontsize=7)
-    a1.grid(alpha=0.3)
+    _axes(a1, "t (s)", "outflow mass (g)", "Flow over a sandstone block (Ch. 6.3.4, Fig. 6.10)")
     a2.plot(arr[:, 0], arr[:, 2], "-", label="mean effective saturation")
     a2.plot(arr[:, 0], arr[:, 3], "--", label="fraction wetted (Se >= 0.5)")
-    a2.set_xlabel("t (s)")
-    a2.legend(fontsize=7)
-    a2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(T.OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    _axes(a2, "t (s)")
+    _save(T, fig, study)
     drift = float(np.max(np.abs(s["water_drift"])))
     T.log(study, f"onset {onset} s (published 44 s), outflow rate after it {rate * 1e3:.4g} g/s "
                  f"(inflow {rho0 * Q * 1e3:.4g} g/s), drift {drift:.2g}")
@@ -261,22 +261,14 @@ def study_fracture_walls(T):
         for walls, ls in (("impermeable", "--"), ("permeable", "-")):
             r = res[(Q, walls)]
             a1.plot(r["t"], r["eta_t"], ls, color=f"C{k}", label=f"Q = {Q:.1e} {walls}")
-    a1.set_xlabel("t (s)")
-    a1.set_ylabel("outflow ratio eta = 1 - V_out/(Q t)")
-    a1.set_title("Fractures with impermeable/permeable walls (Ch. 6.5, Fig. 6.15)", fontsize=9)
-    a1.legend(fontsize=6)
-    a1.grid(alpha=0.3)
+    _axes(a1, "t (s)", "outflow ratio eta = 1 - V_out/(Q t)", "Fractures with impermeable/permeable walls (Ch. 6.5, Fig. 6.15)")
     a2.plot(FW_Q, tstars, "o-", label="t* = t_p/t_im (pfsph)")
     a2.plot(FW_Q, FW_TSTAR_PUBLISHED, "s--", label="t* published (Table 6.2, Q x 5)")
     a2.plot(FW_Q, detas, "o-", label="Delta eta at the end (pfsph)")
     a2.plot(FW_Q, FW_DETA_PUBLISHED, "s--", label="Delta eta(3 s) published")
     a2.set_xscale("log")
-    a2.set_xlabel("Q per 1 cm of width (m^3/s)")
-    a2.legend(fontsize=7)
-    a2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(T.OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    _axes(a2, "Q per 1 cm of width (m^3/s)")
+    _save(T, fig, study)
     drift = max(r["drift"] for r in res.values())
     finite = all(math.isfinite(v) for v in tstars + detas)
     # Table 6.2's trends: t* above 1 at the lowest Q and smaller at the highest (a lower bound
