@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# End to end: `pfsph analyze infiltration` on a short run of the water-column study's case
+# (validation/cases/water-column-infiltration.toml: 10 mm of water ponded on sandstone,
+# 0.6 s): the surface found at the matrix top (y = 0), the initial level exactly the pond's
+# 10 mm, the level falling and the front advancing while the matrix takes up water, no
+# outflow and no eta without a source; a run without a porous matrix exits 2 with a message.
+#
+# Usage (ctest does this): bash tests/cli_infiltration_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-infiltration "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+COLUMN="$SRC/validation/cases/water-column-infiltration.toml"
+
+"$PFSPH" run "$COLUMN" --out col --quiet --threads 1 --set time.end=0.6 --set output.snapshot_every=0.2 \
+    > run.log 2>&1 || fail "run exited $?: $(tail -3 run.log)"
+"$PFSPH" analyze infiltration col --wet 0.627 --json inf.json --csv inf.csv --series-csv out.csv > inf.log \
+    || fail "analyze exited $?: $(cat inf.log)"
+grep -q "depth axis: -y into the matrix, surface at y = " inf.log || fail "unexpected surface: $(cat inf.log)"
+grep -q "no outflow" inf.log || fail "unexpected outflow line: $(cat inf.log)"
+python3 - <<'PY' || fail "measured: $(cat inf.log)"
+import csv, json
+j = json.load(open("inf.json"))
+s = j["snapshots"]
+assert len(s) == 4, len(s)
+assert j["depth_axis"] == "-y" and abs(j["surface"]) < 1e-12, (j["depth_axis"], j["surface"])
+assert j["arrival"] is None and j["eta_final"] is None, (j["arrival"], j["eta_final"])
+assert abs(s[0]["level"] - 0.010) < 1e-12, s[0]["level"]          # 5 layers of 2 mm
+assert s[0]["depth_max"] == 0 and s[0]["n_porous"] == 1536, s[0]
+for a, b in zip(s, s[1:]):
+    assert b["level"] < a["level"], (a["level"], b["level"])         # the pond drains...
+    assert b["water_matrix"] > a["water_matrix"]                      # ...into the matrix
+assert s[-1]["depth_mean"] >= 0.002, s[-1]                            # the front is in
+assert j["max_abs_drift"] < 1e-12, j["max_abs_drift"]
+rows = list(csv.DictReader(open("inf.csv")))
+assert len(rows) == 4 and abs(float(rows[-1]["level"]) - s[-1]["level"]) < 1e-9 * s[-1]["level"]
+series = list(csv.DictReader(open("out.csv")))
+assert series and all(float(r["outflow_volume"]) == 0 for r in series)
+PY
+
+# A run without porous material: a clear error, exit 2.
+"$PFSPH" run "$CASE" --out dry --quiet --threads 1 > dry.log 2>&1 || fail "tiny run exited $?"
+set +e
+"$PFSPH" analyze infiltration dry > err.log 2>&1
+rc=$?
+set -e
+[[ $rc -eq 2 ]] || fail "expected exit 2 without a porous matrix, got $rc: $(cat err.log)"
+grep -q "porous" err.log || fail "unexpected message: $(cat err.log)"
+echo "cli-infiltration: ok"
