@@ -98,11 +98,12 @@ inline void sum_pairs(const PairPositions& pos, std::size_t i, const CandidateRa
   const float* __restrict Z = pos.z;
   const float h2 = float(h * h);
   double acc[N][L] = {};
-  // One candidate on lane l: contributions masked unless lo <= j < hi and 0 < r < h.
-  auto lane = [&](std::size_t j, int l, std::size_t lo, std::size_t hi) {
+  // Candidate j on lane l: contributions masked unless l >= first (lanes below `first`
+  // were visited by the previous window) and 0 < r < h.
+  auto lane = [&](std::size_t j, int l, int first) {
     const float dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
     const float r2 = dx * dx + dy * dy + dz * dz;
-    const bool in = (j >= lo) & (j < hi) & (r2 < h2) & (r2 > 0.0f);  // no short-circuit: SIMD
+    const bool in = (l >= first) & (r2 < h2) & (r2 > 0.0f);  // no short-circuit: SIMD
     const float r2_safe = in ? r2 : h2;   // keeps masked lanes finite
     const float keep = in ? 1.0f : 0.0f;  // multiply, not branch: stays a SIMD select
     float c[N];
@@ -112,7 +113,7 @@ inline void sum_pairs(const PairPositions& pos, std::size_t i, const CandidateRa
   for (int r = 0; r < cr.n; ++r) {
     const std::uint32_t b = cr.begin[r], e = cr.end[r];
     if (e < std::uint32_t(L)) {  // tiny systems: no full window below e
-      for (std::uint32_t j = b; j < e; ++j) lane(j, int(j - b) % L, b, e);
+      for (std::uint32_t j = b; j < e; ++j) lane(j, int(j - b) % L, 0);
       continue;
     }
     for (std::uint32_t k = b; k < e; k += L) {
@@ -120,8 +121,20 @@ inline void sum_pairs(const PairPositions& pos, std::size_t i, const CandidateRa
       // partial chunk the L candidates ending at e with the already-visited lanes masked.
       // Contiguous loads vectorise; the lane of a candidate depends only on b and e.
       const std::uint32_t w = k + L <= e ? k : e - L;
+      const int first = int(k - w);  // lanes [0, first) belong to the previous window
+      // First the distances alone: about a third of the windows hold no partner within h
+      // (row ends, rows at the edge of the sphere), and those skip the physics term.
+      int any = 0;
+#pragma omp simd reduction(| : any)
+      for (int l = 0; l < L; ++l) {
+        const std::size_t j = std::size_t(w) + l;
+        const float dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+        const float r2 = dx * dx + dy * dy + dz * dz;
+        any |= int((l >= first) & (r2 < h2) & (r2 > 0.0f));
+      }
+      if (!any) continue;
 #pragma omp simd
-      for (int l = 0; l < L; ++l) lane(std::size_t(w) + l, l, k, e);
+      for (int l = 0; l < L; ++l) lane(std::size_t(w) + l, l, first);
     }
   }
   for (int a = 0; a < N; ++a) {
