@@ -9,6 +9,7 @@
 #include "core/cell_grid.hpp"
 #include "core/halo.hpp"
 #include "core/neighbours.hpp"
+#include "core/pair_loop.hpp"
 
 using namespace pfsph;
 
@@ -83,4 +84,67 @@ TEST(Neighbours, SortIsByCellAndStable) {
   const auto before = p.id;
   sort_locals_by_cell(p, g);  // sorting a sorted set changes nothing (restart relies on it)
   EXPECT_EQ(before, p.id);
+}
+
+// The range table found at a "rebuild" with radius cut = h (1 + skin) must still hold every
+// partner within h after each particle has moved by D = skin h / 2 (the most the rebuild
+// rule allows), ghosts included; the same table found with radius h must not (the check can
+// fail).
+namespace {
+std::size_t partners_missed_after_moves(double table_radius_over_h) {
+  Domain dom;
+  for (int a = 0; a < 3; ++a) { dom.lo[a] = -0.5; dom.hi[a] = 1.5 + 0.25 * a; }
+  dom.periodic[0] = true; dom.periodic[2] = true;
+  Particles p;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < 3000; ++i)
+    p.add(i % 3 ? Kind::fluid : Kind::solid, dom.lo[0] + u(rng) * dom.length(0),
+          dom.lo[1] + 0.1 + u(rng) * (dom.length(1) - 0.2), dom.lo[2] + u(rng) * dom.length(2));
+  const double h = 0.23, skin = 0.1, cut = h * (1 + skin);
+  CellGrid g;
+  g.define(dom, cut);
+  sort_locals_by_cell(p, g);
+  PeriodicHalo halo;
+  halo.build(p, dom, g);
+  const std::size_t n = p.n_local;
+  RangeTable table;
+  table.build(g, 0, n, table_radius_over_h * h, Partners::all,
+              [&](std::size_t k, double& x, double& y, double& z) { x = p.x[k]; y = p.y[k]; z = p.z[k]; });
+  EXPECT_TRUE(table.covers(0, n));
+  // Move every local by D in a random direction; ghosts follow their sources.
+  const double D = 0.5 * skin * h;
+  std::normal_distribution<double> gauss(0, 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    double d[3] = {gauss(rng), gauss(rng), gauss(rng)};
+    const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    p.x[i] += D * d[0] / len; p.y[i] += D * d[1] / len; p.z[i] += D * d[2] / len;
+  }
+  halo.update_positions(p);
+  std::size_t missed = 0;
+  for (std::size_t i = 0; i < n; i += 3) {
+    std::multiset<std::uint64_t> got, want;
+    const RangeView cr = table.of(i);
+    for (int r = 0; r < cr.n; ++r)
+      for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
+        const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+        if (j != i && dx * dx + dy * dy + dz * dz < h * h) got.insert(p.id[j]);
+      }
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const double dx = min_image(p.x[i] - p.x[j], dom.length(0), true);
+      const double dy = p.y[i] - p.y[j];
+      const double dz = min_image(p.z[i] - p.z[j], dom.length(2), true);
+      if (dx * dx + dy * dy + dz * dz < h * h) want.insert(p.id[j]);
+    }
+    for (auto id : got) EXPECT_TRUE(want.count(id)) << "particle " << i << ": partner " << id << " twice or wrong";
+    for (auto id : want) missed += got.count(id) ? 0 : 1;
+  }
+  return missed;
+}
+}  // namespace
+
+TEST(Neighbours, RangeTableHoldsPartnersUntilTheNextRebuild) {
+  EXPECT_EQ(partners_missed_after_moves(1.1 * (1 + 1e-6)), 0u);
+  EXPECT_GT(partners_missed_after_moves(1.0), 0u);  // a table found with radius h misses some
 }

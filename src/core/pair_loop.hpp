@@ -14,16 +14,25 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "core/cell_grid.hpp"
 #include "core/particles.hpp"
 
 namespace pfsph {
 
+// A particle's candidate partners as n index ranges [begin[r], end[r]).
+struct RangeView {
+  int n = 0;
+  const std::uint32_t* begin = nullptr;
+  const std::uint32_t* end = nullptr;
+};
+
 struct CandidateRanges {
   static constexpr int kMax = 128;  // 25 rows x (fluid, solid) x (local, ghost) at most
   int n = 0;
   std::uint32_t begin[kMax], end[kMax];
+  operator RangeView() const { return {n, begin, end}; }
 };
 
 // Which partners a search returns (the particles are sorted by kind, see CellGrid).
@@ -34,11 +43,10 @@ enum class Partners { all, fluid_only, solid_only };
 // then ghosts). A particle's cell is the one it was sorted into at the last rebuild: with
 // every particle displaced by at most D since, radius = h + D finds all partners within h
 // (Simulation::search_radius).
-inline void find_candidate_ranges(const Particles& p, const CellGrid& g, std::size_t i,
+inline void find_candidate_ranges(const CellGrid& g, double xi, double yi, double zi,
                                   CandidateRanges& cr, double radius,
                                   Partners partners = Partners::all) {
   cr.n = 0;
-  const double xi = p.x[i], yi = p.y[i], zi = p.z[i];
   const int cy = g.coord(1, yi), cz = g.coord(2, zi);
   const double R = radius, R2 = R * R;
   const std::vector<std::uint32_t>* seg[4];
@@ -80,6 +88,13 @@ inline void find_candidate_ranges(const Particles& p, const CellGrid& g, std::si
   }
 }
 
+// The same for particle i at its position now.
+inline void find_candidate_ranges(const Particles& p, const CellGrid& g, std::size_t i,
+                                  CandidateRanges& cr, double radius,
+                                  Partners partners = Partners::all) {
+  find_candidate_ranges(g, p.x[i], p.y[i], p.z[i], cr, radius, partners);
+}
+
 // Positions the pair loop reads: float copies relative to the grid origin (see
 // Simulation::refresh_pair_positions), so a relative position costs one float subtraction.
 // Float keeps |r_ij| to about 1e-7 of the domain size, and r_ij = -r_ji exactly.
@@ -89,7 +104,7 @@ struct PairPositions {
 
 // Sum a physics term over the partners of i within radius h. out[a] receives sum a.
 template <int N, class Term>
-inline void sum_pairs(const PairPositions& pos, std::size_t i, const CandidateRanges& cr, double h,
+inline void sum_pairs(const PairPositions& pos, std::size_t i, RangeView cr, double h,
                       const Term& term, double (&out)[N]) {
   constexpr int L = 8;
   const float xi = pos.x[i], yi = pos.y[i], zi = pos.z[i];
@@ -167,6 +182,94 @@ void for_each_particle(const Particles& p, const CellGrid& grid, std::size_t beg
         body(i, cr);
       }
     }
+  }
+}
+
+// Candidate ranges of the particles [first, last), found once at a neighbour rebuild and
+// kept until the next one (CSR: 8 bytes a range, about 25 ranges a particle). Found with
+// radius cut = h (1 + skin) from the positions at the rebuild, they hold every partner
+// within h until the next rebuild: a particle and its partner each move by at most D, and
+// the rebuild rule keeps h + 2 D <= cut (see Simulation::step). The pair passes of a step
+// then read the ranges instead of searching the cell rows again (two passes a step, a
+// rebuild every few steps).
+class RangeTable {
+ public:
+  // position(k, x, y, z) gives the position to search around for particle first + k.
+  template <class Position>
+  void build(const CellGrid& g, std::size_t first, std::size_t last, double radius,
+             Partners partners, Position&& position);
+  bool covers(std::size_t first, std::size_t last) const {
+    return first == first_ && last == last_ && offset_.size() == last - first + 1;
+  }
+  RangeView of(std::size_t i) const {
+    const std::size_t k = i - first_;
+    const std::uint32_t o = offset_[k];
+    return {int(offset_[k + 1] - o), begin_.data() + o, end_.data() + o};
+  }
+  std::size_t bytes() const {
+    return (offset_.capacity() + begin_.capacity() + end_.capacity()) * sizeof(std::uint32_t);
+  }
+
+ private:
+  std::size_t first_ = 0, last_ = 0;
+  std::vector<std::uint32_t> offset_{0}, begin_, end_;
+};
+
+template <class Position>
+void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, double radius,
+                       Partners partners, Position&& position) {
+  first_ = first;
+  last_ = last;
+  const long n = long(last) - long(first);
+  offset_.assign(std::size_t(n) + 1, 0);
+  // Count, then fill: each particle's ranges are found twice, and where they go depends
+  // only on the counts, not on the threads.
+  auto find = [&](long k, CandidateRanges& cr) {
+    double x, y, z;
+    position(std::size_t(k), x, y, z);
+    find_candidate_ranges(g, x, y, z, cr, radius, partners);
+  };
+#pragma omp parallel
+  {
+    CandidateRanges cr;
+#pragma omp for schedule(dynamic, 256)
+    for (long k = 0; k < n; ++k) {
+      find(k, cr);
+      offset_[std::size_t(k) + 1] = std::uint32_t(cr.n);
+    }
+  }
+  for (long k = 0; k < n; ++k) offset_[std::size_t(k) + 1] += offset_[std::size_t(k)];
+  // Grown by a little more than needed, not doubled (vector growth): the table is most of
+  // the neighbour structure's memory.
+  const std::size_t total = offset_.back();
+  if (total > begin_.capacity()) {
+    begin_.reserve(total + total / 64);
+    end_.reserve(total + total / 64);
+  }
+  begin_.resize(total);
+  end_.resize(total);
+#pragma omp parallel
+  {
+    CandidateRanges cr;
+#pragma omp for schedule(dynamic, 256)
+    for (long k = 0; k < n; ++k) {
+      find(k, cr);
+      std::copy(cr.begin, cr.begin + cr.n, begin_.begin() + offset_[std::size_t(k)]);
+      std::copy(cr.end, cr.end + cr.n, end_.begin() + offset_[std::size_t(k)]);
+    }
+  }
+}
+
+// for_each_particle with the ranges from a table (built for a range covering [begin, end)).
+template <class Body>
+void for_each_listed(const RangeTable& table, std::size_t begin, std::size_t end, Body&& body) {
+  constexpr long kChunk = 64;
+  const long nchunks = (long(end) - long(begin) + kChunk - 1) / kChunk;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (long k = 0; k < nchunks; ++k) {
+    const std::size_t b = begin + std::size_t(k * kChunk);
+    const std::size_t e = std::min(end, b + std::size_t(kChunk));
+    for (std::size_t i = b; i < e; ++i) body(i, table.of(i));
   }
 }
 

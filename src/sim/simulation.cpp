@@ -101,7 +101,9 @@ struct Bytes {
 
 std::string Simulation::engine_state() const {
   Bytes b;
-  b.put(std::uint32_t(3));  // layout version (2: + next id, inflow/outflow state; 3: kind-major cells)
+  // layout version (2: + next id, inflow/outflow state; 3: kind-major cells; 4: + the fluid
+  // positions of the last rebuild)
+  b.put(std::uint32_t(4));
   b.put_vec(grid_.fluid_start);
   b.put_vec(grid_.solid_start);
   b.put_vec(grid_.ghost_fluid_start);
@@ -114,15 +116,16 @@ std::string Simulation::engine_state() const {
   b.put(wall_corrections_);
   b.put(next_id_);
   b.put_str(flows_.state());
+  b.put_vec(built_positions_);
   return b.buf;
 }
 
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
   const auto layout = b.get<std::uint32_t>();
-  if (layout < 1 || layout > 3)
+  if (layout < 1 || layout > 4)
     throw std::runtime_error(fmt::format("checkpoint engine state: layout {} unknown to this build "
-                                         "(it reads 1 to 3)", layout));
+                                         "(it reads 1 to 4)", layout));
   if (layout < 3) {
     // Layouts 1-2 sorted cells by (cell, kind); this build sorts by (kind, cell). Keep the
     // counters and the source/sink state, and rebuild the neighbour structure: the run goes
@@ -161,8 +164,18 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   wall_corrections_ = b.get<std::uint64_t>();
   next_id_ = b.get<std::uint64_t>();
   flows_.restore(b.get_str());
+  // Layout 4 keeps the fluid positions of the last rebuild, and so the same candidate
+  // ranges; a layout-3 state searches around the positions now (valid, see
+  // build_fluid_ranges, but not bit-identical to the uninterrupted run).
+  if (layout >= 4) {
+    built_positions_ = b.get_vec<double>();
+    if (built_positions_.size() != 3 * (grid_.fluid_end() - grid_.fluid_begin()))
+      throw std::runtime_error("checkpoint engine state: the positions of the last rebuild do not "
+                               "match the fluid particles");
+  }
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
+  build_fluid_ranges(/*keep_positions=*/layout < 4);
 }
 
 void Simulation::setup_physics() {
@@ -238,12 +251,35 @@ void Simulation::rebuild_neighbours() {
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   mark_active_solids();
+  build_fluid_ranges(/*keep_positions=*/true);
   // Solids are never added or removed during a run; a changed count (a new set-up) means
   // the static part must be summed (again).
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
   richards_.mark_fluid_near_porous(p_, grid_);
   displacement_since_build_ = 0;
   ++rebuilds_;
+}
+
+// The fluid's candidate partners until the next rebuild (RangeTable): rows of cells within
+// cut of each fluid particle at the rebuild, whose positions are kept for a restart
+// (engine_state) to find the same ranges. Grown by a relative 1e-6 so that rounding in the
+// cell geometry can never drop a partner at r just below h when h + 2 D reaches cut.
+void Simulation::build_fluid_ranges(bool keep_positions) {
+  const std::size_t first = grid_.fluid_begin(), last = grid_.fluid_end();
+  if (keep_positions) {
+    built_positions_.resize(3 * (last - first));
+    for (std::size_t i = first; i < last; ++i) {
+      double* q = &built_positions_[3 * (i - first)];
+      q[0] = p_.x[i]; q[1] = p_.y[i]; q[2] = p_.z[i];
+    }
+  }
+  if (built_positions_.size() != 3 * (last - first))
+    throw std::logic_error("fluid range table: positions of the last rebuild missing");
+  const double* q = built_positions_.data();
+  fluid_ranges_.build(grid_, first, last, grid_.cut * (1.0 + 1e-6), Partners::all,
+                      [q](std::size_t k, double& x, double& y, double& z) {
+                        x = q[3 * k]; y = q[3 * k + 1]; z = q[3 * k + 2];
+                      });
 }
 
 // A solid is active when a fluid particle can come within h of it before the next rebuild,
@@ -309,11 +345,11 @@ void Simulation::compute_density(bool all_solids) {
     p_over_rho2_[i] = float(p_.p[i] / (rho * rho));
     inv_rho_[i] = float(1.0 / rho);
   };
-  // Fluid: all partners.
-  for_each_particle(
-      p_, grid_, grid_.fluid_begin(), grid_.fluid_end(), radius, Partners::all,
-      [](std::size_t) { return true; },
-      [&](std::size_t i, const CandidateRanges& cr) {
+  // Fluid: all partners, from the ranges of the last rebuild.
+  if (!fluid_ranges_.covers(grid_.fluid_begin(), grid_.fluid_end()))
+    throw std::logic_error("compute_density: the fluid range table is out of date");
+  for_each_listed(
+      fluid_ranges_, grid_.fluid_begin(), grid_.fluid_end(), [&](std::size_t i, RangeView cr) {
         double s[2];
         sum_pairs(pos, i, cr, h, term, s);
         const auto r = density_.finish(s, true);
@@ -338,15 +374,15 @@ void Simulation::compute_density(bool all_solids) {
 }
 
 void Simulation::compute_accelerations() {
+  if (!fluid_ranges_.covers(grid_.fluid_begin(), grid_.fluid_end()))
+    throw std::logic_error("compute_accelerations: the fluid range table is out of date");
   const MomentumFields f{inv_rho_.data(), p_over_rho2_.data(), p_.vbx.data(), p_.vby.data(),
                          p_.vbz.data(), partner_strength_.data()};
   const Vec3 g = cfg_.g;
   const double h = cfg_.h;
   const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
-  for_each_particle(
-      p_, grid_, grid_.fluid_begin(), grid_.fluid_end(), search_radius(), Partners::all,
-      [](std::size_t) { return true; },
-      [&](std::size_t i, const CandidateRanges& cr) {
+  for_each_listed(
+      fluid_ranges_, grid_.fluid_begin(), grid_.fluid_end(), [&](std::size_t i, RangeView cr) {
         double a[3];
         sum_pairs(pos, i, cr, h, momentum_.pair(i, f), a);
         p_.ax[i] = a[0] + g.x;
@@ -518,6 +554,7 @@ std::size_t Simulation::memory_bytes() const {
   return p_.bytes_allocated() +
          (p_over_rho2_.capacity() + inv_rho_.capacity() + xf_.capacity() + yf_.capacity() + zf_.capacity()) * sizeof(float) +
          (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.fluid_start.capacity() + grid_.solid_start.capacity() + grid_.ghost_fluid_start.capacity() + grid_.ghost_solid_start.capacity()) * 4 + static_solid_sum_.capacity() * sizeof(double) +
+         fluid_ranges_.bytes() + built_positions_.capacity() * sizeof(double) +
          3 * sizeof(double) * p_.n_ghost();
 }
 

@@ -8,6 +8,7 @@
 #include "core/cell_grid.hpp"
 #include "core/domain.hpp"
 #include "core/halo.hpp"
+#include "core/pair_loop.hpp"
 #include "core/particles.hpp"
 #include "io/case_config.hpp"
 #include "physics/density.hpp"
@@ -92,6 +93,7 @@ class Simulation {
   bool apply_time_dependent(double t);  // sim/time_dependent.cpp
   void restore_engine_state(const std::string& bytes);
   void mark_active_solids();
+  void build_fluid_ranges(bool keep_positions);
   void compute_static_solid_density();
   void compute_density(bool all_solids = false);
   void compute_accelerations();
@@ -119,6 +121,8 @@ class Simulation {
   std::vector<float> partner_strength_;  // s_ff or the material's s_sf, N
   std::vector<std::uint8_t> solid_active_;  // solid within reach of fluid (density needed)
   std::vector<double> static_solid_sum_;    // sum_{solid j} W_ij (+ W(0)) per solid, 1/m^3
+  RangeTable fluid_ranges_;  // the fluid's candidate partners, found at the last rebuild
+  std::vector<double> built_positions_;  // fluid x, y, z at the last rebuild (for a restart)
 
   double time_ = 0, dt_ = 0;
   std::uint64_t step_ = 0;
