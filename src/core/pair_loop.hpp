@@ -3,8 +3,10 @@
 // partners j — contiguous index ranges of cell-sorted particles, one per row of cells
 // (see CellGrid) — eight at a time, evaluates a physics term's per-pair function on each
 // lane and accumulates N sums in fixed lanes. Pairs outside radius h (and j == i) are
-// masked out. Because the lane a candidate lands in depends only on its place in its
-// range, the sums do not depend on the thread count, memory alignment or schedule.
+// masked out; a window with no partner within h skips the physics term. Because the lane a
+// candidate lands in depends only on its place in its range, the sums do not depend on the
+// thread count, memory alignment or schedule. The ranges come from a search now
+// (find_candidate_ranges) or from a RangeTable found at the last neighbour rebuild.
 //
 // A physics term provides   void operator()(std::uint32_t j, float dx, float dy, float dz,
 //                                           float r2, float (&c)[N]) const
@@ -15,6 +17,9 @@
 #include <cmath>
 #include <cstdint>
 #include <vector>
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 #include "core/cell_grid.hpp"
 #include "core/particles.hpp"
@@ -102,6 +107,34 @@ struct PairPositions {
   const float *x, *y, *z;
 };
 
+// Whether any of the 8 candidates at X, Y, Z from lane `first` on lies within 0 < r < h of
+// (xi, yi, zi): the cheap test before a window's physics term. With AVX2 it is one compare
+// and a movemask (the portable loop's OR reduction costs about as much again); both give
+// the same answer, so results do not depend on the build.
+inline bool any_partner(const float* X, const float* Y, const float* Z, float xi, float yi,
+                        float zi, float h2, int first) {
+#if defined(__AVX2__)
+  const __m256 dx = _mm256_sub_ps(_mm256_set1_ps(xi), _mm256_loadu_ps(X));
+  const __m256 dy = _mm256_sub_ps(_mm256_set1_ps(yi), _mm256_loadu_ps(Y));
+  const __m256 dz = _mm256_sub_ps(_mm256_set1_ps(zi), _mm256_loadu_ps(Z));
+  // The same operation order as the lanes' r2 (no contraction: -ffp-contract=off).
+  const __m256 r2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                                  _mm256_mul_ps(dz, dz));
+  const __m256 in = _mm256_and_ps(_mm256_cmp_ps(r2, _mm256_set1_ps(h2), _CMP_LT_OQ),
+                                  _mm256_cmp_ps(r2, _mm256_setzero_ps(), _CMP_GT_OQ));
+  return (_mm256_movemask_ps(in) >> first) != 0;
+#else
+  int any = 0;
+#pragma omp simd reduction(| : any)
+  for (int l = 0; l < 8; ++l) {
+    const float dx = xi - X[l], dy = yi - Y[l], dz = zi - Z[l];
+    const float r2 = dx * dx + dy * dy + dz * dz;
+    any |= int((l >= first) & (r2 < h2) & (r2 > 0.0f));
+  }
+  return any != 0;
+#endif
+}
+
 // Sum a physics term over the partners of i within radius h. out[a] receives sum a.
 template <int N, class Term>
 inline void sum_pairs(const PairPositions& pos, std::size_t i, RangeView cr, double h,
@@ -139,15 +172,7 @@ inline void sum_pairs(const PairPositions& pos, std::size_t i, RangeView cr, dou
       const int first = int(k - w);  // lanes [0, first) belong to the previous window
       // First the distances alone: about a third of the windows hold no partner within h
       // (row ends, rows at the edge of the sphere), and those skip the physics term.
-      int any = 0;
-#pragma omp simd reduction(| : any)
-      for (int l = 0; l < L; ++l) {
-        const std::size_t j = std::size_t(w) + l;
-        const float dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
-        const float r2 = dx * dx + dy * dy + dz * dz;
-        any |= int((l >= first) & (r2 < h2) & (r2 > 0.0f));
-      }
-      if (!any) continue;
+      if (!any_partner(X + w, Y + w, Z + w, xi, yi, zi, h2, first)) continue;
 #pragma omp simd
       for (int l = 0; l < L; ++l) lane(std::size_t(w) + l, l, first);
     }
