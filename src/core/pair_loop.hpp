@@ -247,20 +247,28 @@ void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, d
   last_ = last;
   const long n = long(last) - long(first);
   offset_.assign(std::size_t(n) + 1, 0);
-  // Count, then fill: each particle's ranges are found twice, and where they go depends
-  // only on the counts, not on the threads.
-  auto find = [&](long k, CandidateRanges& cr) {
-    double x, y, z;
-    position(std::size_t(k), x, y, z);
-    find_candidate_ranges(g, x, y, z, cr, radius, partners);
-  };
+  // Each chunk of particles finds its ranges into its own buffer (the counts go straight
+  // into offset_), then the buffers are placed after the prefix sum: where a particle's
+  // ranges go depends only on the counts, not on the threads.
+  constexpr long kChunk = 1024;
+  const long nchunks = (n + kChunk - 1) / kChunk;
+  std::vector<std::vector<std::uint32_t>> found(std::size_t(std::max(nchunks, 0L)));
 #pragma omp parallel
   {
     CandidateRanges cr;
-#pragma omp for schedule(dynamic, 256)
-    for (long k = 0; k < n; ++k) {
-      find(k, cr);
-      offset_[std::size_t(k) + 1] = std::uint32_t(cr.n);
+#pragma omp for schedule(dynamic, 1)
+    for (long c = 0; c < nchunks; ++c) {
+      auto& buf = found[std::size_t(c)];
+      for (long k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
+        double x, y, z;
+        position(std::size_t(k), x, y, z);
+        find_candidate_ranges(g, x, y, z, cr, radius, partners);
+        offset_[std::size_t(k) + 1] = std::uint32_t(cr.n);
+        for (int r = 0; r < cr.n; ++r) {
+          buf.push_back(cr.begin[r]);
+          buf.push_back(cr.end[r]);
+        }
+      }
     }
   }
   for (long k = 0; k < n; ++k) offset_[std::size_t(k) + 1] += offset_[std::size_t(k)];
@@ -273,14 +281,13 @@ void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, d
   }
   begin_.resize(total);
   end_.resize(total);
-#pragma omp parallel
-  {
-    CandidateRanges cr;
-#pragma omp for schedule(dynamic, 256)
-    for (long k = 0; k < n; ++k) {
-      find(k, cr);
-      std::copy(cr.begin, cr.begin + cr.n, begin_.begin() + offset_[std::size_t(k)]);
-      std::copy(cr.end, cr.end + cr.n, end_.begin() + offset_[std::size_t(k)]);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (long c = 0; c < nchunks; ++c) {
+    const auto& buf = found[std::size_t(c)];
+    const std::size_t o = offset_[std::size_t(c * kChunk)];
+    for (std::size_t r = 0; 2 * r < buf.size(); ++r) {
+      begin_[o + r] = buf[2 * r];
+      end_[o + r] = buf[2 * r + 1];
     }
   }
 }

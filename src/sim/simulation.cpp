@@ -250,8 +250,8 @@ void Simulation::rebuild_neighbours() {
   halo_.build(p_, domain_, grid_);
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
-  mark_active_solids();
   build_fluid_ranges(/*keep_positions=*/true);
+  mark_active_solids();
   // Solids are never added or removed during a run; a changed count (a new set-up) means
   // the static part must be summed (again).
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
@@ -287,27 +287,24 @@ void Simulation::build_fluid_ranges(bool keep_positions) {
 // active solids need their density each step; inactive ones are no fluid's partner.
 void Simulation::mark_active_solids() {
   // Driven by the fluid (usually far fewer than the walls' particles): each fluid particle
-  // marks the solids within cut of it. Every write stores 1, so the result is a set and does
-  // not depend on the threads' order.
+  // marks the solids within cut of it, found in its solid ranges of the table just built
+  // (found with radius cut from these positions). Every write stores 1, so the result is a
+  // set and does not depend on the threads' order.
   solid_active_.assign(p_.size(), 0);
   const double cut2 = grid_.cut * grid_.cut;
   std::uint8_t* active = solid_active_.data();
-#pragma omp parallel
-  {
-    CandidateRanges cr;
-#pragma omp for schedule(dynamic, 256)
-    for (long li = long(grid_.fluid_begin()); li < long(grid_.fluid_end()); ++li) {
-      const std::size_t i = std::size_t(li);
-      find_candidate_ranges(p_, grid_, i, cr, grid_.cut, Partners::solid_only);
-      for (int r = 0; r < cr.n; ++r)
-        for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
-          const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
-          if (dx * dx + dy * dy + dz * dz >= cut2) continue;
-          std::atomic_ref<std::uint8_t> a(active[j]);
-          if (!a.load(std::memory_order_relaxed)) a.store(1, std::memory_order_relaxed);
-        }
+  const Kind* kind = p_.kind.data();
+  for_each_listed(fluid_ranges_, grid_.fluid_begin(), grid_.fluid_end(), [&](std::size_t i, RangeView cr) {
+    for (int r = 0; r < cr.n; ++r) {
+      if (kind[cr.begin[r]] != Kind::solid) continue;  // a range holds one kind
+      for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
+        const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
+        if (dx * dx + dy * dy + dz * dz >= cut2) continue;
+        std::atomic_ref<std::uint8_t> a(active[j]);
+        if (!a.load(std::memory_order_relaxed)) a.store(1, std::memory_order_relaxed);
+      }
     }
-  }
+  });
   // A ghost solid is a partner through its image: activate the source.
   for (std::size_t k = 0; k < p_.ghost_source.size(); ++k)
     if (active[p_.n_local + k]) active[p_.ghost_source[k]] = 1;
