@@ -219,10 +219,16 @@ void for_each_particle(const Particles& p, const CellGrid& grid, std::size_t beg
 // rebuild every few steps).
 class RangeTable {
  public:
-  // position(k, x, y, z) gives the position to search around for particle first + k.
+  // position(k, x, y, z) gives the position to search around for particle first + k;
+  // include(k) false gives it no ranges.
+  template <class Position, class Include>
+  void build(const CellGrid& g, std::size_t first, std::size_t last, double radius,
+             Partners partners, Position&& position, Include&& include);
   template <class Position>
   void build(const CellGrid& g, std::size_t first, std::size_t last, double radius,
-             Partners partners, Position&& position);
+             Partners partners, Position&& position) {
+    build(g, first, last, radius, partners, position, [](std::size_t) { return true; });
+  }
   bool covers(std::size_t first, std::size_t last) const {
     return first == first_ && last == last_ && offset_.size() == last - first + 1;
   }
@@ -240,9 +246,9 @@ class RangeTable {
   std::vector<std::uint32_t> offset_{0}, begin_, end_;
 };
 
-template <class Position>
+template <class Position, class Include>
 void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, double radius,
-                       Partners partners, Position&& position) {
+                       Partners partners, Position&& position, Include&& include) {
   first_ = first;
   last_ = last;
   const long n = long(last) - long(first);
@@ -260,6 +266,7 @@ void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, d
     for (long c = 0; c < nchunks; ++c) {
       auto& buf = found[std::size_t(c)];
       for (long k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
+        if (!include(std::size_t(k))) continue;  // (offset_ stays 0: no ranges)
         double x, y, z;
         position(std::size_t(k), x, y, z);
         find_candidate_ranges(g, x, y, z, cr, radius, partners);

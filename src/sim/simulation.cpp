@@ -176,6 +176,7 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   build_fluid_ranges(/*keep_positions=*/layout < 4);
+  build_active_solid_ranges();
 }
 
 void Simulation::setup_physics() {
@@ -252,6 +253,7 @@ void Simulation::rebuild_neighbours() {
   refresh_partner_constants();
   build_fluid_ranges(/*keep_positions=*/true);
   mark_active_solids();
+  build_active_solid_ranges();
   // Solids are never added or removed during a run; a changed count (a new set-up) means
   // the static part must be summed (again).
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
@@ -280,6 +282,16 @@ void Simulation::build_fluid_ranges(bool keep_positions) {
                       [q](std::size_t k, double& x, double& y, double& z) {
                         x = q[3 * k]; y = q[3 * k + 1]; z = q[3 * k + 2];
                       });
+}
+
+// The fluid partners of each active solid until the next rebuild: solids never move, and a
+// fluid partner within h then was within h + D <= cut at the rebuild.
+void Simulation::build_active_solid_ranges() {
+  const std::uint8_t* active = solid_active_.data();
+  active_solid_ranges_.build(
+      grid_, 0, grid_.solid_end(), grid_.cut * (1.0 + 1e-6), Partners::fluid_only,
+      [this](std::size_t k, double& x, double& y, double& z) { x = p_.x[k]; y = p_.y[k]; z = p_.z[k]; },
+      [active](std::size_t k) { return active[k] != 0; });
 }
 
 // A solid is active when a fluid particle can come within h of it before the next rebuild,
@@ -355,15 +367,22 @@ void Simulation::compute_density(bool all_solids) {
       });
   // Solids near fluid (the others' density enters nothing): the static solid part plus the
   // fluid partners.
-  for_each_particle(
-      p_, grid_, 0, n_solid, radius, Partners::fluid_only,
-      [&](std::size_t i) { return all_solids || active[i]; },
-      [&](std::size_t i, const CandidateRanges& cr) {
-        double s[2];
-        sum_pairs(pos, i, cr, h, term, s);
-        p_.proximity_ratio[i] = 1.0f;
-        set(i, density_.mass * (static_solid_sum_[i] + s[0]));
-      });
+  auto solid = [&](std::size_t i, RangeView cr) {
+    double s[2];
+    sum_pairs(pos, i, cr, h, term, s);
+    p_.proximity_ratio[i] = 1.0f;
+    set(i, density_.mass * (static_solid_sum_[i] + s[0]));
+  };
+  if (all_solids) {  // (output and set-up: every solid, searched)
+    for_each_particle(p_, grid_, 0, n_solid, radius, Partners::fluid_only,
+                      [](std::size_t) { return true; }, solid);
+  } else {  // active solids, from the ranges of the last rebuild
+    if (!active_solid_ranges_.covers(0, n_solid))
+      throw std::logic_error("compute_density: the active-solid range table is out of date");
+    for_each_listed(active_solid_ranges_, 0, n_solid, [&](std::size_t i, RangeView cr) {
+      if (active[i]) solid(i, cr);
+    });
+  }
   PeriodicHalo::update(p_, p_.rho);
   PeriodicHalo::update(p_, p_.p);
   PeriodicHalo::update(p_, p_over_rho2_);
@@ -551,7 +570,8 @@ std::size_t Simulation::memory_bytes() const {
   return p_.bytes_allocated() +
          (p_over_rho2_.capacity() + inv_rho_.capacity() + xf_.capacity() + yf_.capacity() + zf_.capacity()) * sizeof(float) +
          (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.fluid_start.capacity() + grid_.solid_start.capacity() + grid_.ghost_fluid_start.capacity() + grid_.ghost_solid_start.capacity()) * 4 + static_solid_sum_.capacity() * sizeof(double) +
-         fluid_ranges_.bytes() + built_positions_.capacity() * sizeof(double) +
+         fluid_ranges_.bytes() + active_solid_ranges_.bytes() +
+         built_positions_.capacity() * sizeof(double) +
          3 * sizeof(double) * p_.n_ghost();
 }
 

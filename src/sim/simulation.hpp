@@ -94,6 +94,7 @@ class Simulation {
   void restore_engine_state(const std::string& bytes);
   void mark_active_solids();
   void build_fluid_ranges(bool keep_positions);
+  void build_active_solid_ranges();
   void compute_static_solid_density();
   void compute_density(bool all_solids = false);
   void compute_accelerations();
@@ -122,6 +123,7 @@ class Simulation {
   std::vector<std::uint8_t> solid_active_;  // solid within reach of fluid (density needed)
   std::vector<double> static_solid_sum_;    // sum_{solid j} W_ij (+ W(0)) per solid, 1/m^3
   RangeTable fluid_ranges_;  // the fluid's candidate partners, found at the last rebuild
+  RangeTable active_solid_ranges_;  // the active solids' fluid partners, same
   std::vector<double> built_positions_;  // fluid x, y, z at the last rebuild (for a restart)
 
   double time_ = 0, dt_ = 0;
