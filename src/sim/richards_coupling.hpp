@@ -57,7 +57,8 @@ class RichardsCoupling {
   // Marks the fluid particles that can reach a porous one before the next rebuild (within
   // grid.cut), and the porous particles such a fluid particle can reach: only they take
   // part in the fluid–porous exchange. Call after every neighbour rebuild.
-  void mark_fluid_near_porous(const Particles& p, const CellGrid& grid);
+  void mark_fluid_near_porous(const Particles& p, const CellGrid& grid,
+                              const RangeTable& fluid_ranges);
   // True when the porous–porous pairs come from the static pair list (see below).
   bool static_pairs_in_use() const { return static_.used; }
   // Off: every pair goes through the search (the reference the static list is tested against).

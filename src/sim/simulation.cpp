@@ -47,7 +47,7 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
     rebuild_neighbours();
   else
     restore_engine_state(engine_state);
-  richards_.mark_fluid_near_porous(p_, grid_);  // (gives the same exchange as the last rebuild's)
+  richards_.mark_fluid_near_porous(p_, grid_, fluid_ranges_);  // (gives the same exchange as the last rebuild's)
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
   // rho and a(t) come from the checkpoint; the per-particle constants follow from them.
   for (std::size_t i = 0; i < p_.n_local; ++i) {
@@ -257,7 +257,7 @@ void Simulation::rebuild_neighbours() {
   // Solids are never added or removed during a run; a changed count (a new set-up) means
   // the static part must be summed (again).
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
-  richards_.mark_fluid_near_porous(p_, grid_);
+  richards_.mark_fluid_near_porous(p_, grid_, fluid_ranges_);
   displacement_since_build_ = 0;
   ++rebuilds_;
 }
