@@ -240,6 +240,11 @@ class RangeTable {
   std::size_t bytes() const {
     return (offset_.capacity() + begin_.capacity() + end_.capacity()) * sizeof(std::uint32_t);
   }
+  // After particles were removed without a rebuild: new_index[x] is the number of surviving
+  // particles with index < x (x up to the old size), dead[x] whether x was removed. Rows of
+  // removed particles go, every range keeps its survivors, empty ranges go: the table equals
+  // one found anew (same positions, the starts mapped the same way).
+  void drop(const std::vector<std::uint32_t>& new_index, const std::vector<std::uint8_t>& dead);
 
  private:
   std::size_t first_ = 0, last_ = 0;
@@ -297,6 +302,26 @@ void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, d
       end_[o + r] = buf[2 * r + 1];
     }
   }
+}
+
+inline void RangeTable::drop(const std::vector<std::uint32_t>& new_index,
+                             const std::vector<std::uint8_t>& dead) {
+  std::vector<std::uint32_t> offset{0};
+  offset.reserve(offset_.size());
+  std::size_t out = 0;
+  for (std::size_t k = 0; k + 1 < offset_.size(); ++k) {
+    if (dead[first_ + k]) continue;
+    for (std::uint32_t r = offset_[k]; r < offset_[k + 1]; ++r) {
+      const std::uint32_t b = new_index[begin_[r]], e = new_index[end_[r]];
+      if (b < e) { begin_[out] = b; end_[out++] = e; }
+    }
+    offset.push_back(std::uint32_t(out));
+  }
+  begin_.resize(out);
+  end_.resize(out);
+  offset_ = std::move(offset);
+  first_ = new_index[first_];
+  last_ = first_ + offset_.size() - 1;
 }
 
 // for_each_particle with the ranges from a table (built for a range covering [begin, end)).

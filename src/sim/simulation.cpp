@@ -534,10 +534,7 @@ void Simulation::step() {
   // Desaturated fluid particles (Richards stage above): refilled from the pool or removed.
   if (richards_.active()) {
     const std::vector<std::uint32_t> gone = richards_.redistribute(p_);
-    if (!gone.empty()) {
-      p_.remove_locals(gone);  // (drops the ghosts; their water stays in the carried pool)
-      rebuild_neighbours();
-    }
+    if (!gone.empty()) remove_fluid(gone);  // (their water stays in the carried pool)
   }
   time_ += dt;
   ++step_;
@@ -555,6 +552,10 @@ void Simulation::apply_inflow_outflow() {
   const InflowOutflow::Plan plan = flows_.plan(p_, domain_, time_, 0.5 * grid_.cut);
   if (plan.empty()) return;
   richards_.note_removed(p_, plan.removed);  // their water leaves the balance
+  if (plan.inserted.empty()) {  // removals only: no rebuild needed
+    remove_fluid(plan.removed);
+    return;
+  }
   p_.remove_locals(plan.removed);  // (drops the ghosts)
   for (const auto& np : plan.inserted) {
     const std::size_t i =
@@ -564,6 +565,59 @@ void Simulation::apply_inflow_outflow() {
     p_.ax[i] = cfg_.g.x; p_.ay[i] = cfg_.g.y; p_.az[i] = cfg_.g.z;
   }
   rebuild_neighbours();
+}
+
+// Remove fluid particles (strictly increasing local indices) between rebuilds: the cells
+// stay those of the last rebuild and every index structure drops the removed particles and
+// their ghosts (cell starts, ghost sources, range tables, marks), so the neighbour structure
+// is what a rebuild at the same moment with the old cells would give, and the displacement
+// bound D goes on. Removal alone then costs O(N) copies but no search; a restart from a
+// checkpoint written after it finds the same ranges (engine_state).
+void Simulation::remove_fluid(const std::vector<std::uint32_t>& gone) {
+  if (gone.empty()) return;
+  const std::size_t n_old = p_.n_local, size_old = p_.size();
+  std::vector<std::uint8_t> dead(size_old, 0);
+  for (const std::uint32_t i : gone) {
+    if (i >= n_old || p_.kind[i] != Kind::fluid)
+      throw std::logic_error("remove_fluid: not a local fluid particle");
+    dead[i] = 1;
+  }
+  for (std::size_t k = 0; k < p_.ghost_source.size(); ++k)
+    if (dead[p_.ghost_source[k]]) dead[n_old + k] = 1;
+  std::vector<std::uint32_t> new_index(size_old + 1, 0);
+  for (std::size_t x = 0; x < size_old; ++x) new_index[x + 1] = new_index[x] + (dead[x] ? 0 : 1);
+  // Surviving ghosts, their sources renumbered.
+  std::vector<std::uint32_t> sources;
+  std::vector<double> shifts[3];
+  for (std::size_t k = 0; k < p_.ghost_source.size(); ++k) {
+    if (dead[n_old + k]) continue;
+    sources.push_back(new_index[p_.ghost_source[k]]);
+    for (int a = 0; a < 3; ++a) shifts[a].push_back(halo_.shift(a)[k]);
+  }
+  std::vector<std::uint8_t> active(size_old - gone.size() - (p_.ghost_source.size() - sources.size()), 0);
+  for (std::size_t x = 0; x < size_old; ++x)
+    if (!dead[x]) active[new_index[x]] = solid_active_[x];
+  // Fluid positions of the last rebuild, by fluid local.
+  const std::size_t first = grid_.fluid_begin();
+  std::size_t out = 0;
+  for (std::size_t i = first; i < grid_.fluid_end(); ++i) {
+    if (dead[i]) continue;
+    for (int a = 0; a < 3; ++a) built_positions_[3 * out + a] = built_positions_[3 * (i - first) + a];
+    ++out;
+  }
+  built_positions_.resize(3 * out);
+  fluid_ranges_.drop(new_index, dead);
+  active_solid_ranges_.drop(new_index, dead);
+  for (auto* starts : {&grid_.fluid_start, &grid_.solid_start, &grid_.ghost_fluid_start,
+                       &grid_.ghost_solid_start})
+    for (auto& c : *starts) c = new_index[c];
+  p_.remove_locals(gone);  // (drops the ghosts)
+  halo_.restore(p_, sources, shifts);
+  solid_active_ = std::move(active);
+  p_over_rho2_.assign(p_.size(), 0.0f);
+  refresh_partner_constants();
+  richards_.mark_fluid_near_porous(p_, grid_, fluid_ranges_);
+  ++removals_without_rebuild_;
 }
 
 std::size_t Simulation::memory_bytes() const {

@@ -95,6 +95,7 @@ class Simulation {
   void mark_active_solids();
   void build_fluid_ranges(bool keep_positions);
   void build_active_solid_ranges();
+  void remove_fluid(const std::vector<std::uint32_t>& gone);
   void compute_static_solid_density();
   void compute_density(bool all_solids = false);
   void compute_accelerations();
@@ -130,6 +131,7 @@ class Simulation {
   std::uint64_t step_ = 0;
   double displacement_since_build_ = 0;  // upper bound of any particle's displacement, m
   std::uint64_t rebuilds_ = 0, wall_corrections_ = 0;
+  std::uint64_t removals_without_rebuild_ = 0;  // steps whose removals needed no rebuild
   InflowOutflow flows_;
   RichardsCoupling richards_;
   std::uint64_t next_id_ = 0;
