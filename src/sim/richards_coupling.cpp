@@ -192,7 +192,7 @@ void RichardsCoupling::refresh_fields(const Particles& p) {
 }
 
 void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
-                                     const PairPositions& pos) {
+                                     const PairPositions& pos, const Tables* tables) {
   if (!active_) return;
   refresh_fields(p);
   if (static_.n_solid != grid.solid_end()) build_static_pairs(p, grid, pos);
@@ -247,11 +247,39 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
       rate_[i] = s0;
       pair_sum_[i] = s1;
     }
-    // Fluid–porous pairs, from both sides, through the search.
-    searched(0, n_solid, Partners::fluid_only,
-             [&](std::size_t i) { return porous_flag_[i] > 0 && porous_near_fluid_[i]; });
-    searched(grid.fluid_begin(), grid.fluid_end(), Partners::solid_only,
-             [&](std::size_t i) { return fluid_[i] > 0 && fluid_near_[i]; });
+    // Fluid–porous pairs, from both sides: from the range tables of the last rebuild where
+    // the caller has them (the active solids' fluid partners hold every porous particle's
+    // fluid partners, since a porous particle within h of fluid is active; the fluid's solid
+    // ranges hold its porous partners), else through the search.
+    if (tables && tables->active_solids->covers(0, n_solid) &&
+        tables->fluid->covers(grid.fluid_begin(), grid.fluid_end())) {
+      auto add = [&](std::size_t i, RangeView cr) {
+        double s[2];
+        if (images) sum_pairs(pos, i, cr, h, exchange_.pair<false, true>(i, f), s);
+        else sum_pairs(pos, i, cr, h, exchange_.pair<false, false>(i, f), s);
+        rate_[i] += s[0];
+        pair_sum_[i] += s[1];
+      };
+      for_each_listed(*tables->active_solids, 0, n_solid, [&](std::size_t i, RangeView cr) {
+        if (porous_flag_[i] > 0 && porous_near_fluid_[i]) add(i, cr);
+      });
+      for_each_listed(*tables->fluid, grid.fluid_begin(), grid.fluid_end(),
+                      [&](std::size_t i, RangeView all) {
+                        if (!(fluid_[i] > 0 && fluid_near_[i])) return;
+                        CandidateRanges solid;  // the solid ranges (a range holds one kind)
+                        for (int r = 0; r < all.n; ++r)
+                          if (p.kind[all.begin[r]] == Kind::solid) {
+                            solid.begin[solid.n] = all.begin[r];
+                            solid.end[solid.n++] = all.end[r];
+                          }
+                        add(i, solid);
+                      });
+    } else {
+      searched(0, n_solid, Partners::fluid_only,
+               [&](std::size_t i) { return porous_flag_[i] > 0 && porous_near_fluid_[i]; });
+      searched(grid.fluid_begin(), grid.fluid_end(), Partners::solid_only,
+               [&](std::size_t i) { return fluid_[i] > 0 && fluid_near_[i]; });
+    }
   } else {
     searched(0, nl, Partners::all,
              [&](std::size_t i) { return porous_flag_[i] > 0 || (fluid_[i] > 0 && fluid_near_[i]); });

@@ -68,7 +68,10 @@ class RichardsCoupling {
   }
   // dW_i/dt of every taking-part local particle from the current state (positions, rho of
   // the locals, psi), and the time-step bound.
-  void compute_rates(const Particles& p, const CellGrid& grid, const PairPositions& pos);
+  // The neighbour structure's range tables of the last rebuild (Simulation's), if any.
+  struct Tables { const RangeTable* fluid; const RangeTable* active_solids; };
+  void compute_rates(const Particles& p, const CellGrid& grid, const PairPositions& pos,
+                     const Tables* tables = nullptr);
   // W += dt dW/dt (held particles keep psi; what they take in or give is counted), psi(W).
   void apply(Particles& p, double dt);
   // safety * min_i C_eff,i / sum_j a_ij over the free porous particles (physics/richards.hpp);

@@ -33,7 +33,8 @@ Simulation::Simulation(const CaseConfig& cfg) : cfg_(cfg), flows_(cfg) {
   PeriodicHalo::update(p_, p_.vbx); PeriodicHalo::update(p_, p_.vby); PeriodicHalo::update(p_, p_.vbz);
   compute_density(/*all_solids=*/true);
   if (cfg_.navier_stokes) compute_accelerations();
-  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()});  // for the first dt
+  const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
+  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);  // for the first dt
   dt_ = next_dt();
 }
 
@@ -469,7 +470,8 @@ double Simulation::next_dt() const {
 // explicit update with the time step of the state the rates came from.
 void Simulation::step_richards_only() {
   if (xf_.size() != p_.size()) refresh_pair_positions();  // (after a restart)
-  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()});
+  const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
+  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
   dt_ = next_dt();
   richards_.apply(p_, dt_);
   time_ += dt_;
@@ -512,7 +514,8 @@ void Simulation::step() {
   // Richards stage (spec §4): exchange at the new positions (those of the pair loops, before
   // the wall push), explicit update over dt.
   if (richards_.active()) {
-    richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()});
+    const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
+    richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
     richards_.apply(p_, dt);
   }
 
