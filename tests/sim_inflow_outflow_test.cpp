@@ -380,3 +380,52 @@ TEST(InflowOutflow, SameResultOnOneAndTwoThreads) {
   EXPECT_EQ(one.flows().state(), two.flows().state());
   expect_same_particles(one.particles(), two.particles());
 }
+
+// A sink alone removes particles without a neighbour rebuild (Simulation::remove_fluid:
+// cell starts, ghosts and range tables renumbered). The density pass of a later step must
+// still find every partner: each fluid particle's density equals a brute-force sum over
+// all particles (periodic images in x and z), checked at steps after which nothing was
+// removed (so the pass saw exactly the particles that remain).
+TEST(InflowOutflow, RemovalWithoutRebuildKeepsEveryPartner) {
+  CaseConfig c = column_case();
+  c.inflows.clear();
+  c.g = {0, 0, 0};
+  c.bodies[0].velocity = {0, 0, 0};
+  c.outflows[0].region.shape = "box";  // a slab inside the block: removed in the first step
+  c.outflows[0].region.lo = {0, 2.9e-4, 0};
+  c.outflows[0].region.hi = {12 * kDx, 3.1e-4, 8 * kDx};
+  Simulation sim(c);
+  const double h = c.h, m = sim.particle_mass();
+  const WendlandC2 W = WendlandC2::make(h);
+  const double Lx = c.hi.x - c.lo.x, Lz = c.hi.z - c.lo.z;
+  std::uint64_t removed_before = 0, rebuilds_at_removal = 0;
+  int checked = 0, removals_without_rebuild = 0;
+  for (int s = 0; s < 30; ++s) {
+    const std::uint64_t rebuilds_before = sim.rebuilds();
+    sim.step();
+    const std::uint64_t removed = sim.flows().n_removed();
+    if (removed > removed_before) {
+      // (A step may still rebuild at its start, for the displacement.)
+      removals_without_rebuild += sim.rebuilds() == rebuilds_before;
+      removed_before = removed;
+      rebuilds_at_removal = sim.rebuilds();
+      continue;
+    }
+    if (removed_before == 0 || sim.rebuilds() != rebuilds_at_removal) continue;
+    const Particles& p = sim.particles();
+    for (std::size_t i = 0; i < p.n_local; ++i) {
+      double sum = 0;
+      for (std::size_t j = 0; j < p.n_local; ++j) {
+        double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+        dx -= Lx * std::round(dx / Lx);
+        dz -= Lz * std::round(dz / Lz);
+        const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (r < h) sum += W.W(float(r));
+      }
+      ASSERT_NEAR(p.rho[i], m * sum, 1e-5 * p.rho[i]) << "particle " << i << " step " << s;
+    }
+    ++checked;
+  }
+  EXPECT_GT(removals_without_rebuild, 0);
+  EXPECT_GT(checked, 0);
+}
