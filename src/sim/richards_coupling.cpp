@@ -208,20 +208,23 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
   const double h = h_;
   const bool aniso = anisotropic_, images = p.n_ghost() > 0;
   // Searched pairs: `partners` of the selected particles in [begin, end), added to the sums.
+  // One particle's exchange over the candidate ranges cr, added to its sums.
+  auto add = [&](std::size_t i, RangeView cr) {
+    double s[2];
+    if (images) {
+      if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, true>(i, f), s);
+      else sum_pairs(pos, i, cr, h, exchange_.pair<false, true>(i, f), s);
+    } else {
+      if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, false>(i, f), s);
+      else sum_pairs(pos, i, cr, h, exchange_.pair<false, false>(i, f), s);
+    }
+    rate_[i] += s[0];
+    pair_sum_[i] += s[1];
+  };
+  // Searched pairs: `partners` of the selected particles in [begin, end).
   auto searched = [&](std::size_t begin, std::size_t end, Partners partners, auto&& select) {
     for_each_particle(p, grid, begin, end, grid.cut, partners, select,
-                      [&](std::size_t i, const CandidateRanges& cr) {
-                        double s[2];
-                        if (images) {
-                          if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, true>(i, f), s);
-                          else sum_pairs(pos, i, cr, h, exchange_.pair<false, true>(i, f), s);
-                        } else {
-                          if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, false>(i, f), s);
-                          else sum_pairs(pos, i, cr, h, exchange_.pair<false, false>(i, f), s);
-                        }
-                        rate_[i] += s[0];
-                        pair_sum_[i] += s[1];
-                      });
+                      [&](std::size_t i, const CandidateRanges& cr) { add(i, cr); });
   };
   if (static_.used) {
     // Porous–porous pairs from the static list: the same term as RichardsExchange's
@@ -253,13 +256,6 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
     // ranges hold its porous partners), else through the search.
     if (tables && tables->active_solids->covers(0, n_solid) &&
         tables->fluid->covers(grid.fluid_begin(), grid.fluid_end())) {
-      auto add = [&](std::size_t i, RangeView cr) {
-        double s[2];
-        if (images) sum_pairs(pos, i, cr, h, exchange_.pair<false, true>(i, f), s);
-        else sum_pairs(pos, i, cr, h, exchange_.pair<false, false>(i, f), s);
-        rate_[i] += s[0];
-        pair_sum_[i] += s[1];
-      };
       for_each_listed(*tables->active_solids, 0, n_solid, [&](std::size_t i, RangeView cr) {
         if (porous_flag_[i] > 0 && porous_near_fluid_[i]) add(i, cr);
       });

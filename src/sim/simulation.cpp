@@ -597,7 +597,7 @@ void Simulation::remove_fluid(const std::vector<std::uint32_t>& gone) {
     sources.push_back(new_index[p_.ghost_source[k]]);
     for (int a = 0; a < 3; ++a) shifts[a].push_back(halo_.shift(a)[k]);
   }
-  std::vector<std::uint8_t> active(size_old - gone.size() - (p_.ghost_source.size() - sources.size()), 0);
+  std::vector<std::uint8_t> active(new_index[size_old], 0);  // (the new size)
   for (std::size_t x = 0; x < size_old; ++x)
     if (!dead[x]) active[new_index[x]] = solid_active_[x];
   // Fluid positions of the last rebuild, by fluid local.
