@@ -114,6 +114,12 @@ def main():
     perf, mem, parts = rj.get("performance", {}), rj.get("memory", {}), rj.get("particles", {})
     if not perf.get("particle_steps_per_s", 0) > 0: fail(f"run.json: performance.particle_steps_per_s = {perf.get('particle_steps_per_s')}")
     if perf.get("steps") != steps: fail(f"run.json: performance.steps = {perf.get('steps')}, expected {steps}")
+    stages = perf.get("stage_seconds", {})
+    if set(stages) != {"neighbours", "density", "forces", "richards", "flows", "other"}:
+        fail(f"run.json: performance.stage_seconds has {sorted(stages)}")
+    # The stages cover the step loop: their sum is the step time, less the clock calls.
+    if not 0.5 * perf["step_seconds"] <= sum(stages.values()) <= perf["step_seconds"] * 1.0001:
+        fail(f"run.json: stage seconds sum {sum(stages.values())}, step_seconds {perf['step_seconds']}")
     if not mem.get("bytes_per_particle", 0) > 0: fail(f"run.json: memory.bytes_per_particle = {mem.get('bytes_per_particle')}")
     if not mem.get("peak_rss_bytes", 0) > 0: fail(f"run.json: memory.peak_rss_bytes = {mem.get('peak_rss_bytes')}")
     if parts != {"fluid": n_fluid, "solid": n_solid, "total": n_total}:

@@ -267,6 +267,10 @@ class Run {
                         {"step_seconds", step_seconds_},
                         {"particles", sim_->particles().n_local},
                         {"neighbour_rebuilds", sim_->rebuilds()}};
+    const StageSeconds& st = sim_->stage_seconds();
+    j["performance"]["stage_seconds"] = {{"neighbours", st.neighbours}, {"density", st.density},
+                                         {"forces", st.forces},         {"richards", st.richards},
+                                         {"flows", st.flows},           {"other", st.other}};
     j["inflow"] = nlohmann::json::array();
     for (const auto& r : sim_->flows().source_reports(sim_->time()))
       j["inflow"].push_back({{"name", r.name},

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstring>
 #include <cmath>
 #include <fmt/format.h>
@@ -469,6 +470,7 @@ double Simulation::next_dt() const {
 // Richards-only mode (physics.navier_stokes = false): nothing moves; the exchange, then the
 // explicit update with the time step of the state the rates came from.
 void Simulation::step_richards_only() {
+  const auto start = std::chrono::steady_clock::now();
   if (xf_.size() != p_.size()) refresh_pair_positions();  // (after a restart)
   const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
   richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
@@ -476,11 +478,20 @@ void Simulation::step_richards_only() {
   richards_.apply(p_, dt_);
   time_ += dt_;
   ++step_;
+  stage_seconds_.richards += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void Simulation::step() {
   if (!cfg_.navier_stokes) return step_richards_only();
   const double dt = dt_;
+  using Clock = std::chrono::steady_clock;
+  auto mark = Clock::now();
+  // Adds the seconds since the last call to one stage.
+  auto lap = [&](double& stage) {
+    const auto now = Clock::now();
+    stage += std::chrono::duration<double>(now - mark).count();
+    mark = now;
+  };
   // Time-dependent values at t + dt, the time of this step's force pass (time_dependent.cpp).
   if (apply_time_dependent(time_ + dt)) refresh_partner_constants();
   const std::size_t n = p_.n_local;
@@ -502,21 +513,25 @@ void Simulation::step() {
     max_disp2 = std::max(max_disp2, dt * dt * (hx * hx + hy * hy + hz * hz));
   }
   displacement_since_build_ += std::sqrt(max_disp2);
+  lap(stage_seconds_.other);
   // Two particles approach each other by at most twice the largest displacement.
   if (2.0 * displacement_since_build_ > cfg_.skin * cfg_.h)
     rebuild_neighbours();
   else
     halo_.update_positions(p_);
   PeriodicHalo::update(p_, p_.vbx); PeriodicHalo::update(p_, p_.vby); PeriodicHalo::update(p_, p_.vbz);
-
+  lap(stage_seconds_.neighbours);
   compute_density();
+  lap(stage_seconds_.density);
   compute_accelerations();
+  lap(stage_seconds_.forces);
   // Richards stage (spec §4): exchange at the new positions (those of the pair loops, before
   // the wall push), explicit update over dt.
   if (richards_.active()) {
     const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
     richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
     richards_.apply(p_, dt);
+    lap(stage_seconds_.richards);
   }
 
   // (A rebuild above may have reordered the arrays: take the pointer afresh.)
@@ -537,12 +552,16 @@ void Simulation::step() {
   // Desaturated fluid particles (Richards stage above): refilled from the pool or removed.
   if (richards_.active()) {
     const std::vector<std::uint32_t> gone = richards_.redistribute(p_);
+    lap(stage_seconds_.other);
     if (!gone.empty()) remove_fluid(gone);  // (their water stays in the carried pool)
+    lap(stage_seconds_.richards);
   }
   time_ += dt;
   ++step_;
   apply_inflow_outflow();
+  lap(stage_seconds_.flows);
   dt_ = next_dt();
+  lap(stage_seconds_.other);
 }
 
 // End of a step: sinks and escape removal take fluid particles out, sources append new ones

@@ -30,6 +30,17 @@ struct Diagnostics {
   double max_speed = 0;             // m/s
 };
 
+// Wall seconds of the step loop by stage (run.json performance.stage_seconds): where a
+// run's time goes, so a user (and a benchmark) can see which part of the model costs.
+struct StageSeconds {
+  double neighbours = 0;  // rebuilds and halo position updates
+  double density = 0;     // density summation, EOS
+  double forces = 0;      // accelerations
+  double richards = 0;    // exchange rates, update, redistribution and removals
+  double flows = 0;       // inflow and outflow
+  double other = 0;       // integration, wall treatment, time step
+};
+
 // Why a run cannot go on; empty when healthy.
 struct Health {
   bool ok = true;
@@ -59,6 +70,7 @@ class Simulation {
   std::uint64_t step_count() const { return step_; }
   std::uint64_t rebuilds() const { return rebuilds_; }
   std::uint64_t wall_corrections() const { return wall_corrections_; }
+  const StageSeconds& stage_seconds() const { return stage_seconds_; }
   // Sources, sinks and escape removal: counters and reports (inflow_outflow.hpp).
   const InflowOutflow& flows() const { return flows_; }
   std::uint64_t next_id() const { return next_id_; }  // id of the next inserted particle
@@ -135,6 +147,7 @@ class Simulation {
   InflowOutflow flows_;
   RichardsCoupling richards_;
   std::uint64_t next_id_ = 0;
+  StageSeconds stage_seconds_;
   bool lost_particle_ = false;
   std::string lost_reason_;
 };
