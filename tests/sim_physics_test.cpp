@@ -3,6 +3,7 @@
 
 #include <omp.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -72,6 +73,72 @@ TEST(Physics, IsolatedDropletConservesMomentum) {
     EXPECT_LT(std::abs(d1.momentum[a] - d0.momentum[a]), 1e-9 * scale) << "axis " << a;
   // And it did move: the test is not vacuous.
   EXPECT_GT(d1.kinetic_energy, 0.0);
+}
+
+// The neighbour structure is rebuilt exactly when some fluid particle has moved more than
+// half the skin from where the last rebuild put it (Simulation::step, LAMMPS's "check yes"),
+// and between rebuilds the density pass still finds every partner: each density equals a
+// brute-force sum over all particles.
+TEST(Physics, RebuildWhenAParticleHasMovedHalfTheSkin) {
+  // Fluid filling a periodic box (no free surface, so the lattice starts at rest) stirred
+  // by random velocities.
+  CaseConfig c = base_case(5e-5);
+  c.lo = {0, 0, 0};
+  c.hi = {6e-4, 6e-4, 6e-4};
+  c.periodic[0] = c.periodic[1] = c.periodic[2] = true;
+  c.bodies.push_back(box("water", "fluid", c.lo, c.hi));
+  Simulation sim(c);
+  Particles p = sim.particles();
+  p.drop_ghosts();
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> nd(0, 0.2);
+  for (std::size_t i = 0; i < p.n_local; ++i) { p.vx[i] = nd(rng); p.vy[i] = nd(rng); p.vz[i] = nd(rng); }
+  Simulation s2(c, p, 0.0, sim.dt(), 0);
+  const double L = 6e-4;
+  const WendlandC2 W = WendlandC2::make(c.h);
+  const double m = s2.particle_mass(), half_skin = 0.5 * c.skin * c.h;
+  auto positions = [](const Particles& q) {  // by id
+    std::vector<std::array<double, 3>> r(q.n_local);
+    for (std::size_t i = 0; i < q.n_local; ++i) r[q.id[i]] = {q.x[i], q.y[i], q.z[i]};
+    return r;
+  };
+  std::vector<std::array<double, 3>> built = positions(s2.particles());
+  int rebuilds = 0, kept = 0;
+  for (int k = 0; k < 80; ++k) {
+    const std::uint64_t before = s2.rebuilds();
+    s2.step();
+    const Particles& q = s2.particles();
+    const std::vector<std::array<double, 3>> now = positions(q);
+    double d2 = 0;
+    for (std::size_t id = 0; id < now.size(); ++id) {
+      double dx = now[id][0] - built[id][0], dy = now[id][1] - built[id][1],
+             dz = now[id][2] - built[id][2];
+      // (a rebuild wraps positions into the box)
+      dx -= L * std::round(dx / L); dy -= L * std::round(dy / L); dz -= L * std::round(dz / L);
+      d2 = std::max(d2, dx * dx + dy * dy + dz * dz);
+    }
+    const bool rebuilt = s2.rebuilds() != before;
+    ASSERT_EQ(rebuilt, 2.0 * std::sqrt(d2) > c.skin * c.h)
+        << "step " << k << ": largest displacement " << std::sqrt(d2) << " m, half skin " << half_skin;
+    if (rebuilt) {
+      built = now;
+      ++rebuilds;
+      continue;
+    }
+    ++kept;
+    for (std::size_t i = 0; i < q.n_local; ++i) {
+      double sum = 0;
+      for (std::size_t j = 0; j < q.n_local; ++j) {
+        double dx = q.x[i] - q.x[j], dy = q.y[i] - q.y[j], dz = q.z[i] - q.z[j];
+        dx -= L * std::round(dx / L); dy -= L * std::round(dy / L); dz -= L * std::round(dz / L);
+        const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (r < c.h) sum += W.W(float(r));
+      }
+      ASSERT_NEAR(q.rho[i], m * sum, 1e-5 * q.rho[i]) << "particle " << i << " step " << k;
+    }
+  }
+  EXPECT_GT(rebuilds, 2);  // the test saw both kinds of step
+  EXPECT_GT(kept, 10);
 }
 
 // Without gravity and pairwise force a droplet at rest is in equilibrium.

@@ -167,17 +167,21 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   next_id_ = b.get<std::uint64_t>();
   flows_.restore(b.get_str());
   // Layout 4 keeps the fluid positions of the last rebuild, and so the same candidate
-  // ranges; a layout-3 state searches around the positions now (valid, see
-  // build_fluid_ranges, but not bit-identical to the uninterrupted run).
-  if (layout >= 4) {
-    built_positions_ = b.get_vec<double>();
-    if (built_positions_.size() != 3 * (grid_.fluid_end() - grid_.fluid_begin()))
-      throw std::runtime_error("checkpoint engine state: the positions of the last rebuild do not "
-                               "match the fluid particles");
+  // ranges and displacement bound; a layout-3 state lacks them: the neighbour structure is
+  // rebuilt (the run goes on correctly, but not bit-identical to the uninterrupted run).
+  if (layout < 4) {
+    const std::uint64_t rebuilds = rebuilds_;
+    rebuild_neighbours();
+    rebuilds_ = rebuilds + 1;
+    return;
   }
+  built_positions_ = b.get_vec<double>();
+  if (built_positions_.size() != 3 * (grid_.fluid_end() - grid_.fluid_begin()))
+    throw std::runtime_error("checkpoint engine state: the positions of the last rebuild do not "
+                             "match the fluid particles");
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
-  build_fluid_ranges(/*keep_positions=*/layout < 4);
+  build_fluid_ranges(/*keep_positions=*/false);
   build_active_solid_ranges();
 }
 
@@ -495,13 +499,19 @@ void Simulation::step() {
   // Time-dependent values at t + dt, the time of this step's force pass (time_dependent.cpp).
   if (apply_time_dependent(time_ + dt)) refresh_partner_constants();
   const std::size_t n = p_.n_local;
-  const Kind* kind = p_.kind.data();
+  // Fluid locals are [first, fluid_end) between rebuilds (insertions rebuild).
+  const std::size_t first = grid_.fluid_begin(), last = grid_.fluid_end();
+  if (last != n || built_positions_.size() != 3 * (last - first))
+    throw std::logic_error("step: fluid segment or positions of the last rebuild out of date");
+  const double* built = built_positions_.data();
   double max_disp2 = 0;
-  // Modified velocity Verlet (spec §3): half kick, extrapolated velocity, drift.
+  // Modified velocity Verlet (spec §3): half kick, extrapolated velocity, drift. The
+  // displacement bound D is the largest distance of any fluid particle from where the last
+  // rebuild put it (LAMMPS's "check yes"): exact, where a sum of each step's largest
+  // displacement grows with every step's fastest particle even when those differ.
 #pragma omp parallel for schedule(static) reduction(max : max_disp2)
-  for (long li = 0; li < long(n); ++li) {
+  for (long li = long(first); li < long(last); ++li) {
     const std::size_t i = std::size_t(li);
-    if (kind[i] != Kind::fluid) continue;
     const double hx = p_.vx[i] + 0.5 * dt * p_.ax[i];
     const double hy = p_.vy[i] + 0.5 * dt * p_.ay[i];
     const double hz = p_.vz[i] + 0.5 * dt * p_.az[i];
@@ -510,9 +520,11 @@ void Simulation::step() {
     p_.vbz[i] = float(p_.vz[i] + dt * p_.az[i]);
     p_.vx[i] = hx; p_.vy[i] = hy; p_.vz[i] = hz;
     p_.x[i] += dt * hx; p_.y[i] += dt * hy; p_.z[i] += dt * hz;
-    max_disp2 = std::max(max_disp2, dt * dt * (hx * hx + hy * hy + hz * hz));
+    const double* q = built + 3 * (i - first);
+    const double dx = p_.x[i] - q[0], dy = p_.y[i] - q[1], dz = p_.z[i] - q[2];
+    max_disp2 = std::max(max_disp2, dx * dx + dy * dy + dz * dz);
   }
-  displacement_since_build_ += std::sqrt(max_disp2);
+  displacement_since_build_ = std::sqrt(max_disp2);
   lap(stage_seconds_.other);
   // Two particles approach each other by at most twice the largest displacement.
   if (2.0 * displacement_since_build_ > cfg_.skin * cfg_.h)
