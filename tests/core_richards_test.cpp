@@ -93,6 +93,33 @@ TEST(RichardsMaterial, HeadFromStorageInvertsStorage) {
   EXPECT_EQ(mat.vg.theta(mat.psi_of_storage(0.30, -1.0)), 0.25);
 }
 
+// The head update's Newton solve over eight decades of suction, from the guesses a run
+// gives it: the previous head just beside the root (the usual case; a root next to a
+// bracket end must not send it bisecting from -1e6 m), a head from the saturated side
+// (0, positive), and far ones. Sandstone-like (n = 2, Theta_r = 0, where W < 0 at
+// -3.8 m), n = 3 and n = 1.3.
+TEST(RichardsMaterial, HeadFromStorageOverEightDecades) {
+  const double rho_g_Ss = 1000 * 9.81 * 3.09e-6;
+  for (const auto& mat : {material(VanGenuchten::make(0.186, 0.0, 1.0, 2.0), rho_g_Ss, 1, 1, 1),
+                          material(VanGenuchten::make(0.186, 0.01, 1.0, 3.0), rho_g_Ss, 1, 1, 1),
+                          material(VanGenuchten::make(0.35, 0.05, 2.0, 1.3), rho_g_Ss, 1, 1, 1)}) {
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> decade(-8, 0.5);
+    for (int k = 0; k < 2000; ++k) {
+      const double psi = -std::pow(10.0, decade(rng)), w = mat.storage(psi);
+      for (double guess : {psi * (1 + 1e-12), psi * (1 - 1e-9), 0.0, 1.0, -1e5, -1.0}) {
+        int evals = 0;
+        ASSERT_NEAR(mat.psi_of_storage(w, guess, &evals), psi, 1e-12 * (1 + std::abs(psi)))
+            << "n=" << mat.vg.n << " psi=" << psi << " guess=" << guess;
+        // From beside the root Newton converges at once (quadratically); from far, the
+        // bisection in ln(1 + alpha |psi|) brings it there in a few dozen steps.
+        const bool near = std::abs(guess - psi) <= 1e-9 * std::abs(psi);
+        ASSERT_LE(evals, near ? 4 : 25) << "n=" << mat.vg.n << " psi=" << psi << " guess=" << guess;
+      }
+    }
+  }
+}
+
 namespace {
 // A few particles with random Richards fields: porous (0-2), fluid (3-4), impermeable (5).
 struct Fields {

@@ -148,21 +148,52 @@ class RichardsMaterial {
   }
   // psi with storage(psi) = w, by safeguarded Newton from `guess` (deterministic: a pure
   // function of w and guess). Above Theta_s explicit; below storage(kPsiMin) clamped.
-  double psi_of_storage(double w, double guess) const {
+  // It stops when the Newton step falls below 1e-14 (1 + |psi|). Where Newton would leave
+  // the bracket [lo, hi] it takes the secant of a tight bracket or bisects a wide one in
+  // u = ln(1 + alpha |psi|) (the bracket spans decades of head; a plain midpoint of
+  // [-1e6, 0] takes ~50 halvings).
+  // A guess at or above 0 (the particle was saturated) starts instead from the root of the
+  // larger of W's two leading terms below saturation, Theta_s - W ~ rho g S_s |psi| and
+  // ~ (Theta_s - Theta_r) m (alpha |psi|)^n, which bounds the root from the dry side.
+  // `iterations`, when given, receives the number of storage evaluations (tests).
+  double psi_of_storage(double w, double guess, int* iterations = nullptr) const {
+    int unused;
+    int& evals = iterations ? *iterations : unused;
+    evals = 0;
     if (w >= vg.theta_s) return rho_g_Ss > 0 ? (w - vg.theta_s) / rho_g_Ss : 0.0;
     double lo = kPsiMin, hi = 0.0;  // storage(lo) <= w < storage(hi) = Theta_s
     if (w <= storage_min_) return lo;
+    if (!(guess < 0)) {
+      const double deficit = vg.theta_s - w;
+      double a = rho_g_Ss > 0 ? deficit / rho_g_Ss : -kPsiMin;
+      if (vg.theta_s > vg.theta_r)
+        a = std::min(a, std::pow(deficit / ((vg.theta_s - vg.theta_r) * vg.m), 1.0 / vg.n) / vg.alpha);
+      guess = -a;
+    }
     double psi = std::clamp(guess, lo, -1e-300);
     if (!(psi > lo && psi < hi)) psi = 0.5 * (lo + hi);
+    const double alpha = vg.alpha;
+    auto log_midpoint = [alpha](double a, double b) {  // a, b <= 0
+      return -(std::sqrt((1.0 - alpha * a) * (1.0 - alpha * b)) - 1.0) / alpha;
+    };
+    double f_lo = storage_min_ - w, f_hi = vg.theta_s - w;  // f = storage - w at lo, hi
     for (int it = 0; it < 100; ++it) {
       // storage and capacity at psi < 0, sharing Se
       double f, c;
       storage_and_capacity(psi, f, c);
+      ++evals;
       f -= w;
       if (f == 0) return psi;
-      if (f > 0) hi = psi; else lo = psi;
-      double next = c > 0 ? psi - f / c : 0.5 * (lo + hi);
-      if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // Newton left the bracket
+      if (f > 0) { hi = psi; f_hi = f; } else { lo = psi; f_lo = f; }
+      double next = c > 0 ? psi - f / c : log_midpoint(lo, hi);
+      // Converged: the Newton step is below rounding (it may round onto psi, a bracket end).
+      if (std::abs(next - psi) <= 1e-14 * (1.0 + std::abs(psi))) return std::clamp(next, lo, hi);
+      if (!(next > lo && next < hi)) {
+        // Newton left the bracket: the secant of the bracket where the bracket is tight (a
+        // root next to one end), else the midpoint in u.
+        next = lo + (hi - lo) * (f_lo / (f_lo - f_hi));
+        if (!(next > lo && next < hi) || hi - lo > 1e-3 * (1.0 - lo)) next = log_midpoint(lo, hi);
+      }
       if (std::abs(next - psi) <= 1e-14 * (1.0 + std::abs(psi))) return next;
       psi = next;
     }

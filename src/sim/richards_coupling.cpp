@@ -295,7 +295,9 @@ void RichardsCoupling::apply(Particles& p, double dt) {
   for (std::size_t i = 0; i < n; ++i)
     if (p.head_fixed[i] && porous_flag_[i] > 0) held += rate_[i];
   boundary_in_ -= v0_ * dt * held;
-#pragma omp parallel for schedule(static)
+  // (Dynamic chunks: the porous particles, whose head update costs a Newton solve, sit
+  // together at the front of the arrays, before the fluid.)
+#pragma omp parallel for schedule(dynamic, 512)
   for (long li = 0; li < long(n); ++li) {
     const std::size_t i = std::size_t(li);
     if (p.head_fixed[i] || rate_[i] == 0.0) continue;
