@@ -1,7 +1,6 @@
 #include "sim/richards_coupling.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <fmt/format.h>
@@ -51,36 +50,13 @@ void RichardsCoupling::initialise(Particles& p) {
   boundary_in_ = 0;
 }
 
-void RichardsCoupling::mark_fluid_near_porous(const Particles& p, const CellGrid& grid,
-                                              const RangeTable& fluid_ranges) {
-  if (!active_) return;
-  fluid_near_.assign(p.n_local, 0);
-  porous_near_fluid_.assign(p.size(), 0);
-  const double cut2 = grid.cut * grid.cut;
-  std::uint8_t* near_fluid = porous_near_fluid_.data();
-  // The candidates are the solid ranges of the fluid's table (found with radius cut around
-  // the positions of the last rebuild: they hold every porous particle that can come within
-  // h before the next one).
-  for_each_listed(fluid_ranges, grid.fluid_begin(), grid.fluid_end(), [&](std::size_t i, RangeView cr) {
-    bool near = false;
-    for (int r = 0; r < cr.n; ++r) {
-      if (p.kind[cr.begin[r]] != Kind::solid) continue;  // a range holds one kind
-      for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
-        if (!is_porous(p, j)) continue;
-        const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
-        if (dx * dx + dy * dy + dz * dz >= cut2) continue;
-        near = true;
-        // Every write stores 1: the result is a set, whatever the threads' order.
-        std::atomic_ref<std::uint8_t> a(near_fluid[j]);
-        if (!a.load(std::memory_order_relaxed)) a.store(1, std::memory_order_relaxed);
-      }
-    }
-    fluid_near_[i] = near;
-  });
-  // A porous ghost within reach: its source takes part.
-  for (std::size_t k = 0; k < p.ghost_source.size(); ++k)
-    if (near_fluid[p.n_local + k]) near_fluid[p.ghost_source[k]] = 1;
-  porous_near_fluid_.resize(p.n_local);
+void RichardsCoupling::drop_removed(const std::vector<std::uint8_t>& dead) {
+  for (auto* marks : {&fluid_near_, &porous_near_fluid_}) {
+    std::size_t out = 0;
+    for (std::size_t x = 0; x < marks->size(); ++x)
+      if (!dead[x]) (*marks)[out++] = (*marks)[x];
+    marks->resize(out);
+  }
 }
 
 void RichardsCoupling::build_static_pairs(const Particles& p, const CellGrid& grid,

@@ -54,11 +54,21 @@ class RichardsCoupling {
   // A fresh run: turns each porous particle's initial head (or water content, psi = NaN,
   // see geometry/bodies.cpp) into its storage W, and records the initial water.
   void initialise(Particles& p);
-  // Marks the fluid particles that can reach a porous one before the next rebuild (within
-  // grid.cut), and the porous particles such a fluid particle can reach: only they take
-  // part in the fluid–porous exchange. Call after every neighbour rebuild.
-  void mark_fluid_near_porous(const Particles& p, const CellGrid& grid,
-                              const RangeTable& fluid_ranges);
+  // The fluid particles that can reach a porous one before the next rebuild (within
+  // grid.cut), and the porous particles such a fluid particle can reach, by local index
+  // (Simulation::mark_solids_near_fluid finds them after every neighbour rebuild): only they
+  // take part in the fluid–porous exchange.
+  void set_near(std::vector<std::uint8_t> fluid_near, std::vector<std::uint8_t> porous_near) {
+    fluid_near_ = std::move(fluid_near);
+    porous_near_fluid_ = std::move(porous_near);
+  }
+  // Fluid particles removed without a rebuild (dead[x] for each old index x): the marks of
+  // the others stay (a porous particle near only removed fluid keeps its mark, which adds
+  // nothing: it has no fluid partner within h).
+  void drop_removed(const std::vector<std::uint8_t>& dead);
+  bool is_porous(const Particles& p, std::size_t i) const {
+    return p.kind[i] == Kind::solid && p.material[i] < porous_.size() && porous_[p.material[i]];
+  }
   // True when the porous–porous pairs come from the static pair list (see below).
   bool static_pairs_in_use() const { return static_.used; }
   // Off: every pair goes through the search (the reference the static list is tested against).
@@ -103,9 +113,6 @@ class RichardsCoupling {
   double volume() const { return v0_; }
 
  private:
-  bool is_porous(const Particles& p, std::size_t i) const {
-    return p.kind[i] == Kind::solid && p.material[i] < porous_.size() && porous_[p.material[i]];
-  }
   void refresh_fields(const Particles& p);
 
   // Porous–porous pairs never change (solids do not move): per porous local particle i the

@@ -49,7 +49,7 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
     rebuild_neighbours();
   else
     restore_engine_state(engine_state);
-  richards_.mark_fluid_near_porous(p_, grid_, fluid_ranges_);  // (gives the same exchange as the last rebuild's)
+  mark_solids_near_fluid(/*activate=*/false);  // (gives the same exchange as the last rebuild's)
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
   // rho and a(t) come from the checkpoint; the per-particle constants follow from them.
   for (std::size_t i = 0; i < p_.n_local; ++i) {
@@ -258,12 +258,11 @@ void Simulation::rebuild_neighbours() {
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   build_fluid_ranges(/*keep_positions=*/true);
-  mark_active_solids();
+  mark_solids_near_fluid(/*activate=*/true);
   build_active_solid_ranges();
   // Solids are never added or removed during a run; a changed count (a new set-up) means
   // the static part must be summed (again).
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
-  richards_.mark_fluid_near_porous(p_, grid_, fluid_ranges_);
   displacement_since_build_ = 0;
   ++rebuilds_;
 }
@@ -302,30 +301,57 @@ void Simulation::build_active_solid_ranges() {
 
 // A solid is active when a fluid particle can come within h of it before the next rebuild,
 // i.e. some fluid particle is within h (1 + skin) >= h + (half the skin) of it now. Only
-// active solids need their density each step; inactive ones are no fluid's partner.
-void Simulation::mark_active_solids() {
+// active solids need their density each step; inactive ones are no fluid's partner. The
+// same pass marks for the Richards exchange the fluid particles with a porous solid within
+// cut and the porous solids with fluid within cut: only they take part in the fluid–porous
+// exchange until the next rebuild (RichardsCoupling::set_near). `activate` false (a
+// restart) keeps the active set of the checkpoint and marks only the latter.
+void Simulation::mark_solids_near_fluid(bool activate) {
+  const bool richards = richards_.active();
+  if (!activate && !richards) return;
   // Driven by the fluid (usually far fewer than the walls' particles): each fluid particle
   // marks the solids within cut of it, found in its solid ranges of the table just built
   // (found with radius cut from these positions). Every write stores 1, so the result is a
   // set and does not depend on the threads' order.
-  solid_active_.assign(p_.size(), 0);
+  if (activate) solid_active_.assign(p_.size(), 0);
+  std::vector<std::uint8_t> fluid_near, porous_near;
+  if (richards) {
+    fluid_near.assign(p_.n_local, 0);
+    porous_near.assign(p_.size(), 0);
+  }
   const double cut2 = grid_.cut * grid_.cut;
   std::uint8_t* active = solid_active_.data();
+  std::uint8_t* near_fluid = porous_near.data();
   const Kind* kind = p_.kind.data();
+  auto mark = [](std::uint8_t& flag) {
+    std::atomic_ref<std::uint8_t> a(flag);
+    if (!a.load(std::memory_order_relaxed)) a.store(1, std::memory_order_relaxed);
+  };
   for_each_listed(fluid_ranges_, grid_.fluid_begin(), grid_.fluid_end(), [&](std::size_t i, RangeView cr) {
+    bool near = false;
     for (int r = 0; r < cr.n; ++r) {
       if (kind[cr.begin[r]] != Kind::solid) continue;  // a range holds one kind
       for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
         const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
         if (dx * dx + dy * dy + dz * dz >= cut2) continue;
-        std::atomic_ref<std::uint8_t> a(active[j]);
-        if (!a.load(std::memory_order_relaxed)) a.store(1, std::memory_order_relaxed);
+        if (activate) mark(active[j]);
+        if (richards && richards_.is_porous(p_, j)) {
+          near = true;
+          mark(near_fluid[j]);
+        }
       }
     }
+    if (richards) fluid_near[i] = near;
   });
-  // A ghost solid is a partner through its image: activate the source.
-  for (std::size_t k = 0; k < p_.ghost_source.size(); ++k)
-    if (active[p_.n_local + k]) active[p_.ghost_source[k]] = 1;
+  // A ghost solid is a partner through its image: mark the source.
+  for (std::size_t k = 0; k < p_.ghost_source.size(); ++k) {
+    if (activate && active[p_.n_local + k]) active[p_.ghost_source[k]] = 1;
+    if (richards && near_fluid[p_.n_local + k]) near_fluid[p_.ghost_source[k]] = 1;
+  }
+  if (richards) {
+    porous_near.resize(p_.n_local);
+    richards_.set_near(std::move(fluid_near), std::move(porous_near));
+  }
 }
 
 // The part of a solid's density sum that comes from solids (itself included): solids never
@@ -642,6 +668,7 @@ void Simulation::remove_fluid(const std::vector<std::uint32_t>& gone) {
   built_positions_.resize(3 * out);
   fluid_ranges_.drop(new_index, dead);
   active_solid_ranges_.drop(new_index, dead);
+  richards_.drop_removed(dead);
   for (auto* starts : {&grid_.fluid_start, &grid_.solid_start, &grid_.ghost_fluid_start,
                        &grid_.ghost_solid_start})
     for (auto& c : *starts) c = new_index[c];
@@ -650,7 +677,6 @@ void Simulation::remove_fluid(const std::vector<std::uint32_t>& gone) {
   solid_active_ = std::move(active);
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
-  richards_.mark_fluid_near_porous(p_, grid_, fluid_ranges_);
   ++removals_without_rebuild_;
 }
 

@@ -104,7 +104,7 @@ class Simulation {
   void refresh_partner_constants();
   bool apply_time_dependent(double t);  // sim/time_dependent.cpp
   void restore_engine_state(const std::string& bytes);
-  void mark_active_solids();
+  void mark_solids_near_fluid(bool activate);
   void build_fluid_ranges(bool keep_positions);
   void build_active_solid_ranges();
   void remove_fluid(const std::vector<std::uint32_t>& gone);
