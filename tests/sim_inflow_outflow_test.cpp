@@ -341,28 +341,39 @@ TEST(InflowOutflow, EscapeRemoveOrStop) {
 }
 
 // A run continued from a checkpoint with an active source and sink matches the uninterrupted
-// run bit for bit (the counters, the generator states and the next id are in the checkpoint).
+// run bit for bit (the counters, the generator states and the next id are in the checkpoint),
+// from a checkpoint taken after a step that inserted particles (the rebuild still pending:
+// engine state with the counters only) and from one after a step that did not.
 TEST(InflowOutflow, RestartWithSourceAndSinkIsBitIdentical) {
-  const CaseConfig c = column_case();
-  const int n1 = 37, n2 = 41;
-  Simulation whole(c);
-  for (int k = 0; k < n1 + n2; ++k) whole.step();
+  bool pending_seen = false, built_seen = false;
+  // ~2.5 particles per step (every step inserts), then ~0.3 (most steps do not)
+  for (const double q : {1e-7, 1.2e-8}) {
+    CaseConfig c = column_case();
+    c.inflows[0].schedule = {{0.0, q}};
+    const int n_total = 78;
+    Simulation whole(c);
+    for (int k = 0; k < n_total; ++k) whole.step();
+    for (int n1 = 37; n1 < 41; ++n1) {
+      Simulation first(c);
+      for (int k = 0; k < n1; ++k) first.step();
+      ASSERT_GT(first.flows().n_injected(), 0u);
+      ASSERT_GT(first.flows().n_removed(), 0u);
+      (first.rebuild_pending() ? pending_seen : built_seen) = true;
+      const auto next = test::restart_through_checkpoint(c, first, "pfsph_inflow_restart_test");
+      Simulation& second = *next;
+      for (int k = n1; k < n_total; ++k) second.step();
 
-  Simulation first(c);
-  for (int k = 0; k < n1; ++k) first.step();
-  ASSERT_GT(first.flows().n_injected(), 0u);
-  ASSERT_GT(first.flows().n_removed(), 0u);
-  const auto next = test::restart_through_checkpoint(c, first, "pfsph_inflow_restart_test");
-  Simulation& second = *next;
-  for (int k = 0; k < n2; ++k) second.step();
-
-  EXPECT_GT(whole.flows().n_injected(), first.flows().n_injected());
-  EXPECT_GT(whole.flows().n_removed(), first.flows().n_removed());
-  EXPECT_EQ(second.time(), whole.time());
-  EXPECT_EQ(second.dt(), whole.dt());
-  EXPECT_EQ(second.next_id(), whole.next_id());
-  EXPECT_EQ(second.flows().state(), whole.flows().state());
-  expect_same_particles(whole.particles(), second.particles());
+      EXPECT_GT(whole.flows().n_injected(), first.flows().n_injected());
+      EXPECT_GT(whole.flows().n_removed(), first.flows().n_removed());
+      EXPECT_EQ(second.time(), whole.time()) << "split at " << n1;
+      EXPECT_EQ(second.dt(), whole.dt());
+      EXPECT_EQ(second.next_id(), whole.next_id());
+      EXPECT_EQ(second.flows().state(), whole.flows().state());
+      expect_same_particles(whole.particles(), second.particles());
+    }
+  }
+  EXPECT_TRUE(pending_seen);
+  EXPECT_TRUE(built_seen);
 }
 
 TEST(InflowOutflow, SameResultOnOneAndTwoThreads) {

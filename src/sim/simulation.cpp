@@ -49,7 +49,7 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
     rebuild_neighbours();
   else
     restore_engine_state(engine_state);
-  mark_solids_near_fluid(/*activate=*/false);  // (gives the same exchange as the last rebuild's)
+  if (!rebuild_pending_) mark_solids_near_fluid(/*activate=*/false);  // (the same exchange as the last rebuild's)
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
   // rho and a(t) come from the checkpoint; the per-particle constants follow from them.
   for (std::size_t i = 0; i < p_.n_local; ++i) {
@@ -104,8 +104,17 @@ struct Bytes {
 std::string Simulation::engine_state() const {
   Bytes b;
   // layout version (2: + next id, inflow/outflow state; 3: kind-major cells; 4: + the fluid
-  // positions of the last rebuild)
-  b.put(std::uint32_t(4));
+  // positions of the last rebuild; 5: + the pending-rebuild flag, and with it set only the
+  // counters: particles were inserted, the next step rebuilds whatever the structure was)
+  b.put(std::uint32_t(5));
+  b.put(std::uint8_t(rebuild_pending_));
+  if (rebuild_pending_) {
+    b.put(rebuilds_);
+    b.put(wall_corrections_);
+    b.put(next_id_);
+    b.put_str(flows_.state());
+    return b.buf;
+  }
   b.put_vec(grid_.fluid_start);
   b.put_vec(grid_.solid_start);
   b.put_vec(grid_.ghost_fluid_start);
@@ -125,9 +134,9 @@ std::string Simulation::engine_state() const {
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
   const auto layout = b.get<std::uint32_t>();
-  if (layout < 1 || layout > 4)
+  if (layout < 1 || layout > 5)
     throw std::runtime_error(fmt::format("checkpoint engine state: layout {} unknown to this build "
-                                         "(it reads 1 to 4)", layout));
+                                         "(it reads 1 to 5)", layout));
   if (layout < 3) {
     // Layouts 1-2 sorted cells by (cell, kind); this build sorts by (kind, cell). Keep the
     // counters and the source/sink state, and rebuild the neighbour structure: the run goes
@@ -147,6 +156,15 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     rebuild_neighbours();
     rebuilds_ = rebuilds + 1;
     wall_corrections_ = corrections;
+    return;
+  }
+  if (layout >= 5 && b.get<std::uint8_t>() != 0) {  // inserted particles: rebuilt by the next step
+    rebuilds_ = b.get<std::uint64_t>();
+    wall_corrections_ = b.get<std::uint64_t>();
+    next_id_ = b.get<std::uint64_t>();
+    flows_.restore(b.get_str());
+    rebuild_pending_ = true;
+    p_over_rho2_.assign(p_.size(), 0.0f);
     return;
   }
   grid_.fluid_start = b.get_vec<std::uint32_t>();
@@ -264,6 +282,7 @@ void Simulation::rebuild_neighbours() {
   // the static part must be summed (again).
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
   displacement_since_build_ = 0;
+  rebuild_pending_ = false;
   ++rebuilds_;
 }
 
@@ -525,19 +544,8 @@ void Simulation::step() {
   // Time-dependent values at t + dt, the time of this step's force pass (time_dependent.cpp).
   if (apply_time_dependent(time_ + dt)) refresh_partner_constants();
   const std::size_t n = p_.n_local;
-  // Fluid locals are [first, fluid_end) between rebuilds (insertions rebuild).
-  const std::size_t first = grid_.fluid_begin(), last = grid_.fluid_end();
-  if (last != n || built_positions_.size() != 3 * (last - first))
-    throw std::logic_error("step: fluid segment or positions of the last rebuild out of date");
-  const double* built = built_positions_.data();
-  double max_disp2 = 0;
-  // Modified velocity Verlet (spec §3): half kick, extrapolated velocity, drift. The
-  // displacement bound D is the largest distance of any fluid particle from where the last
-  // rebuild put it (LAMMPS's "check yes"): exact, where a sum of each step's largest
-  // displacement grows with every step's fastest particle even when those differ.
-#pragma omp parallel for schedule(static) reduction(max : max_disp2)
-  for (long li = long(first); li < long(last); ++li) {
-    const std::size_t i = std::size_t(li);
+  // Modified velocity Verlet (spec §3): half kick, extrapolated velocity, drift.
+  auto advance = [this, dt](std::size_t i) {
     const double hx = p_.vx[i] + 0.5 * dt * p_.ax[i];
     const double hy = p_.vy[i] + 0.5 * dt * p_.ay[i];
     const double hz = p_.vz[i] + 0.5 * dt * p_.az[i];
@@ -546,14 +554,39 @@ void Simulation::step() {
     p_.vbz[i] = float(p_.vz[i] + dt * p_.az[i]);
     p_.vx[i] = hx; p_.vy[i] = hy; p_.vz[i] = hz;
     p_.x[i] += dt * hx; p_.y[i] += dt * hy; p_.z[i] += dt * hz;
-    const double* q = built + 3 * (i - first);
-    const double dx = p_.x[i] - q[0], dy = p_.y[i] - q[1], dz = p_.z[i] - q[2];
-    max_disp2 = std::max(max_disp2, dx * dx + dy * dy + dz * dz);
+  };
+  bool rebuild = rebuild_pending_;
+  if (rebuild_pending_) {
+    // Particles were inserted at the end of the last step: the arrays are not sorted, the
+    // rebuild below sorts them.
+    const Kind* kind = p_.kind.data();
+#pragma omp parallel for schedule(static)
+    for (long li = 0; li < long(n); ++li)
+      if (kind[li] == Kind::fluid) advance(std::size_t(li));
+  } else {
+    // Fluid locals are [first, fluid_end) between rebuilds. The displacement bound D is the
+    // largest distance of any fluid particle from where the last rebuild put it (LAMMPS's
+    // "check yes"): exact, where a sum of each step's largest displacement grows with every
+    // step's fastest particle even when those differ.
+    const std::size_t first = grid_.fluid_begin(), last = grid_.fluid_end();
+    if (last != n || built_positions_.size() != 3 * (last - first))
+      throw std::logic_error("step: fluid segment or positions of the last rebuild out of date");
+    const double* built = built_positions_.data();
+    double max_disp2 = 0;
+#pragma omp parallel for schedule(static) reduction(max : max_disp2)
+    for (long li = long(first); li < long(last); ++li) {
+      const std::size_t i = std::size_t(li);
+      advance(i);
+      const double* q = built + 3 * (i - first);
+      const double dx = p_.x[i] - q[0], dy = p_.y[i] - q[1], dz = p_.z[i] - q[2];
+      max_disp2 = std::max(max_disp2, dx * dx + dy * dy + dz * dz);
+    }
+    displacement_since_build_ = std::sqrt(max_disp2);
+    // Two particles approach each other by at most twice the largest displacement.
+    rebuild = 2.0 * displacement_since_build_ > cfg_.skin * cfg_.h;
   }
-  displacement_since_build_ = std::sqrt(max_disp2);
   lap(stage_seconds_.other);
-  // Two particles approach each other by at most twice the largest displacement.
-  if (2.0 * displacement_since_build_ > cfg_.skin * cfg_.h)
+  if (rebuild)
     rebuild_neighbours();
   else
     halo_.update_positions(p_);
@@ -603,7 +636,8 @@ void Simulation::step() {
 }
 
 // End of a step: sinks and escape removal take fluid particles out, sources append new ones
-// (inflow_outflow.hpp); then the neighbour structure is rebuilt for the changed arrays.
+// (inflow_outflow.hpp); the neighbour structure is then rebuilt for the changed arrays, at
+// the next step's drift.
 // Inserted particles start at rho0 with the source's velocity and a(t) = g (their first half
 // kick sees gravity alone; the next force pass gives them their real acceleration).
 void Simulation::apply_inflow_outflow() {
@@ -624,7 +658,10 @@ void Simulation::apply_inflow_outflow() {
     p_.rho[i] = cfg_.rho0;
     p_.ax[i] = cfg_.g.x; p_.ay[i] = cfg_.g.y; p_.az[i] = cfg_.g.z;
   }
-  rebuild_neighbours();
+  // The neighbour structure is rebuilt at the next step's drift, where a rebuild for the
+  // displacement would often fall anyway (one rebuild instead of two); nothing reads it
+  // in between.
+  rebuild_pending_ = true;
 }
 
 // Remove fluid particles (strictly increasing local indices) between rebuilds: the cells

@@ -69,6 +69,8 @@ class Simulation {
   double dt() const { return dt_; }
   std::uint64_t step_count() const { return step_; }
   std::uint64_t rebuilds() const { return rebuilds_; }
+  // Particles were inserted at the end of the last step; the next step rebuilds.
+  bool rebuild_pending() const { return rebuild_pending_; }
   std::uint64_t wall_corrections() const { return wall_corrections_; }
   const StageSeconds& stage_seconds() const { return stage_seconds_; }
   // Sources, sinks and escape removal: counters and reports (inflow_outflow.hpp).
@@ -142,6 +144,7 @@ class Simulation {
   double time_ = 0, dt_ = 0;
   std::uint64_t step_ = 0;
   double displacement_since_build_ = 0;  // upper bound of any particle's displacement, m
+  bool rebuild_pending_ = false;  // particles inserted: rebuild at the next step's drift
   std::uint64_t rebuilds_ = 0, wall_corrections_ = 0;
   std::uint64_t removals_without_rebuild_ = 0;  // steps whose removals needed no rebuild
   InflowOutflow flows_;
