@@ -6,6 +6,7 @@
 #include <cstring>
 #include <cmath>
 #include <fmt/format.h>
+#include <omp.h>
 #include <stdexcept>
 
 #include "core/neighbours.hpp"
@@ -330,44 +331,72 @@ void Simulation::mark_solids_near_fluid(bool activate) {
   if (!activate && !richards) return;
   // Driven by the fluid (usually far fewer than the walls' particles): each fluid particle
   // marks the solids within cut of it, found in its solid ranges of the table just built
-  // (found with radius cut from these positions). Every write stores 1, so the result is a
-  // set and does not depend on the threads' order.
-  if (activate) solid_active_.assign(p_.size(), 0);
-  std::vector<std::uint8_t> fluid_near, porous_near;
-  if (richards) {
-    fluid_near.assign(p_.n_local, 0);
-    porous_near.assign(p_.size(), 0);
-  }
+  // (found with radius cut from these positions). Each thread marks into its own flags with
+  // plain stores (the loop over a range vectorises), and the threads' flags are ORed: the
+  // result is a set and does not depend on the threads' order.
+  const std::size_t n_all = p_.size(), threads = std::size_t(omp_get_max_threads());
+  std::vector<std::uint8_t> active_by_thread(activate ? threads * n_all : 0);
+  std::vector<std::uint8_t> porous_by_thread(richards ? threads * n_all : 0);
+  std::vector<std::uint8_t> porous(richards ? n_all : 0), fluid_near(richards ? p_.n_local : 0);
+  for (std::size_t j = 0; j < porous.size(); ++j) porous[j] = richards_.is_porous(p_, j);
   const double cut2 = grid_.cut * grid_.cut;
-  std::uint8_t* active = solid_active_.data();
-  std::uint8_t* near_fluid = porous_near.data();
+  const double *x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
+  const std::uint8_t* is_porous = porous.data();
   const Kind* kind = p_.kind.data();
-  auto mark = [](std::uint8_t& flag) {
-    std::atomic_ref<std::uint8_t> a(flag);
-    if (!a.load(std::memory_order_relaxed)) a.store(1, std::memory_order_relaxed);
-  };
   for_each_listed(fluid_ranges_, grid_.fluid_begin(), grid_.fluid_end(), [&](std::size_t i, RangeView cr) {
-    bool near = false;
+    const std::size_t t = std::size_t(omp_get_thread_num());
+    // (restrict locals: the byte stores could otherwise alias the positions and the
+    // pointers themselves, which keeps the loops scalar)
+    std::uint8_t* __restrict active = activate ? active_by_thread.data() + t * n_all : nullptr;
+    std::uint8_t* __restrict near_fluid = richards ? porous_by_thread.data() + t * n_all : nullptr;
+    const double* __restrict xs = x;
+    const double* __restrict ys = y;
+    const double* __restrict zs = z;
+    const std::uint8_t* __restrict porous_j = is_porous;
+    const double xi = xs[i], yi = ys[i], zi = zs[i], c2 = cut2;
+    auto within = [xs, ys, zs, xi, yi, zi, c2](std::uint32_t j) {
+      const double dx = xi - xs[j], dy = yi - ys[j], dz = zi - zs[j];
+      return std::uint8_t(dx * dx + dy * dy + dz * dz < c2);
+    };
+    std::uint8_t near = 0;
     for (int r = 0; r < cr.n; ++r) {
-      if (kind[cr.begin[r]] != Kind::solid) continue;  // a range holds one kind
-      for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
-        const double dx = p_.x[i] - p_.x[j], dy = p_.y[i] - p_.y[j], dz = p_.z[i] - p_.z[j];
-        if (dx * dx + dy * dy + dz * dz >= cut2) continue;
-        if (activate) mark(active[j]);
-        if (richards && richards_.is_porous(p_, j)) {
-          near = true;
-          mark(near_fluid[j]);
+      const std::uint32_t b = cr.begin[r], e = cr.end[r];
+      if (kind[b] != Kind::solid) continue;  // a range holds one kind
+      if (!richards) {
+        for (std::uint32_t j = b; j < e; ++j) active[j] |= within(j);
+      } else if (!activate) {
+        for (std::uint32_t j = b; j < e; ++j) {
+          const std::uint8_t hit = within(j) & porous_j[j];
+          near_fluid[j] |= hit;
+          near |= hit;
+        }
+      } else {
+        for (std::uint32_t j = b; j < e; ++j) {
+          const std::uint8_t w = within(j), hit = w & porous_j[j];
+          active[j] |= w;
+          near_fluid[j] |= hit;
+          near |= hit;
         }
       }
     }
     if (richards) fluid_near[i] = near;
   });
-  // A ghost solid is a partner through its image: mark the source.
-  for (std::size_t k = 0; k < p_.ghost_source.size(); ++k) {
-    if (activate && active[p_.n_local + k]) active[p_.ghost_source[k]] = 1;
-    if (richards && near_fluid[p_.n_local + k]) near_fluid[p_.ghost_source[k]] = 1;
-  }
+  auto combine = [&](const std::vector<std::uint8_t>& by_thread, std::vector<std::uint8_t>& out) {
+    out.assign(n_all, 0);
+#pragma omp parallel for schedule(static)
+    for (long lj = 0; lj < long(n_all); ++lj) {
+      std::uint8_t v = 0;
+      for (std::size_t t = 0; t < threads; ++t) v |= by_thread[t * n_all + std::size_t(lj)];
+      out[std::size_t(lj)] = v;
+    }
+    // A ghost solid is a partner through its image: mark the source.
+    for (std::size_t k = 0; k < p_.ghost_source.size(); ++k)
+      if (out[p_.n_local + k]) out[p_.ghost_source[k]] = 1;
+  };
+  if (activate) combine(active_by_thread, solid_active_);
   if (richards) {
+    std::vector<std::uint8_t> porous_near;
+    combine(porous_by_thread, porous_near);
     porous_near.resize(p_.n_local);
     richards_.set_near(std::move(fluid_near), std::move(porous_near));
   }
