@@ -113,11 +113,12 @@ j = json.load(open(sys.argv[1]))
 p = j["performance"]
 inj = sum(s["n_injected"] for s in j["inflow"])
 rem = sum(s["n_removed"] for s in j["outflow"])
-print(f'{p["step_seconds"] / p["particle_steps"]:.6e} {p["particle_steps"] / p["steps"]:.0f} {inj} {rem} {p["neighbour_rebuilds"]}')
+stages = ",".join(f"{k}:{v:.3g}" for k, v in p.get("stage_seconds", {}).items()) or "-"
+print(f'{p["step_seconds"] / p["particle_steps"]:.6e} {p["particle_steps"] / p["steps"]:.0f} {inj} {rem} {p["neighbour_rebuilds"]} {stages}')
 PY
 )
-        read -r cost mean_n inj rem rebuilds <<< "$line"
-        echo "bench: run=$r system=$which seconds_per_particle_step=$cost mean_particles=$mean_n injected=$inj removed=$rem rebuilds=$rebuilds"
+        read -r cost mean_n inj rem rebuilds stages <<< "$line"
+        echo "bench: run=$r system=$which seconds_per_particle_step=$cost mean_particles=$mean_n injected=$inj removed=$rem rebuilds=$rebuilds stage_seconds=$stages"
         if [[ $which == with ]]; then COST_WITH+=("$cost"); else COST_WITHOUT+=("$cost"); fi
         rm -rf "$dir/snapshots"
     done

@@ -108,12 +108,14 @@ p = j["performance"]
 rows = list(csv.DictReader(open(sys.argv[1] + "/series.csv")))
 first, last = rows[0], rows[-1]
 absorbed = float(last["water_matrix"]) - float(first["water_matrix"])
+st = p.get("stage_seconds", {})
+stages = ",".join(f"{k}:{v:.3g}" for k, v in st.items()) or "-"
 print(f'{p["step_seconds"] / p["particle_steps"]:.6e} {p["particle_steps"] / p["steps"]:.0f} '
-      f'{int(float(first["n_fluid"])) - int(float(last["n_fluid"]))} {absorbed:.3e} {p["neighbour_rebuilds"]}')
+      f'{int(float(first["n_fluid"])) - int(float(last["n_fluid"]))} {absorbed:.3e} {p["neighbour_rebuilds"]} {stages}')
 PY
 )
-        read -r cost mean_n gone absorbed rebuilds <<< "$line"
-        echo "bench: run=$r system=$which seconds_per_particle_step=$cost mean_particles=$mean_n fluid_removed=$gone water_absorbed_m3=$absorbed rebuilds=$rebuilds"
+        read -r cost mean_n gone absorbed rebuilds stages <<< "$line"
+        echo "bench: run=$r system=$which seconds_per_particle_step=$cost mean_particles=$mean_n fluid_removed=$gone water_absorbed_m3=$absorbed rebuilds=$rebuilds stage_seconds=$stages"
         if [[ $which == porous ]]; then COST_P+=("$cost"); else COST_I+=("$cost"); fi
         rm -rf "$dir/snapshots"
     done

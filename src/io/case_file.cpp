@@ -21,7 +21,13 @@ constexpr string_view kOverrideTag = "--set ";
 
 string shown(const toml::node& n) {
   if (n.is_table()) return "a table";
-  if (n.is_string()) return "\"" + *n.value<string>() + "\"";
+  if (n.is_string()) {
+    // (appended, not "\"" + string: GCC 12 warns falsely, -Wrestrict, on the latter)
+    string quoted = "\"";
+    quoted += *n.value<string>();
+    quoted += '"';
+    return quoted;
+  }
   std::ostringstream os;
   n.visit([&os](const auto& v) { os << v; });
   string s = os.str();

@@ -255,6 +255,7 @@ void Simulation::refresh_pair_positions() {
 void Simulation::rebuild_neighbours() {
   p_.drop_ghosts();
   const double margin = 0.5 * grid_.cut;
+  const bool escape_removes = cfg_.escape == "remove";
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     double* r[3] = {&p_.x[i], &p_.y[i], &p_.z[i]};
     for (int a = 0; a < 3; ++a) {
@@ -262,7 +263,7 @@ void Simulation::rebuild_neighbours() {
       // With escape = "remove" a (finite) escaped fluid particle is removed at the end of
       // the step instead (apply_inflow_outflow).
       const bool outside = *r[a] < domain_.lo[a] - margin || *r[a] > domain_.hi[a] + margin;
-      const bool removable = cfg_.escape == "remove" && p_.kind[i] == Kind::fluid;
+      const bool removable = escape_removes && p_.kind[i] == Kind::fluid;
       if (!domain_.periodic[a] && !lost_particle_ &&
           ((outside && !removable) || !std::isfinite(*r[a]))) {
         lost_particle_ = true;
