@@ -1,7 +1,6 @@
 #include "sim/simulation.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <cmath>
@@ -335,11 +334,16 @@ void Simulation::mark_solids_near_fluid(bool activate) {
   // (found with radius cut from these positions). Each thread marks into its own flags with
   // plain stores (the loop over a range vectorises), and the threads' flags are ORed: the
   // result is a set and does not depend on the threads' order.
-  const std::size_t n_all = p_.size(), threads = std::size_t(omp_get_max_threads());
-  std::vector<std::uint8_t> active_by_thread(activate ? threads * n_all : 0);
-  std::vector<std::uint8_t> porous_by_thread(richards ? threads * n_all : 0);
-  std::vector<std::uint8_t> porous(richards ? n_all : 0), fluid_near(richards ? p_.n_local : 0);
-  for (std::size_t j = 0; j < porous.size(); ++j) porous[j] = richards_.is_porous(p_, j);
+  // The flags cover the solids only, locals [0, n_solid) then ghosts [n_local, n_all) at
+  // compact index j - ghost_base (a range lies in one of the two).
+  const std::size_t n_all = p_.size(), n_local = p_.n_local, n_solid = grid_.solid_end();
+  const std::size_t ghost_base = n_local - n_solid, m = n_all - ghost_base;
+  const std::size_t threads = std::size_t(omp_get_max_threads());
+  std::vector<std::uint8_t> active_by_thread(activate ? threads * m : 0);
+  std::vector<std::uint8_t> porous_by_thread(richards ? threads * m : 0);
+  std::vector<std::uint8_t> porous(richards ? m : 0), fluid_near(richards ? n_local : 0);
+  for (std::size_t c = 0; c < porous.size(); ++c)
+    porous[c] = richards_.is_porous(p_, c < n_solid ? c : c + ghost_base);
   const double cut2 = grid_.cut * grid_.cut;
   const double *x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
   const std::uint8_t* is_porous = porous.data();
@@ -348,12 +352,12 @@ void Simulation::mark_solids_near_fluid(bool activate) {
     const std::size_t t = std::size_t(omp_get_thread_num());
     // (restrict locals: the byte stores could otherwise alias the positions and the
     // pointers themselves, which keeps the loops scalar)
-    std::uint8_t* __restrict active = activate ? active_by_thread.data() + t * n_all : nullptr;
-    std::uint8_t* __restrict near_fluid = richards ? porous_by_thread.data() + t * n_all : nullptr;
+    std::uint8_t* __restrict active = activate ? active_by_thread.data() + t * m : nullptr;
+    std::uint8_t* __restrict near_fluid = richards ? porous_by_thread.data() + t * m : nullptr;
     const double* __restrict xs = x;
     const double* __restrict ys = y;
     const double* __restrict zs = z;
-    const std::uint8_t* __restrict porous_j = is_porous;
+    const std::uint8_t* __restrict porous_c = is_porous;
     const double xi = xs[i], yi = ys[i], zi = zs[i], c2 = cut2;
     auto within = [xs, ys, zs, xi, yi, zi, c2](std::uint32_t j) {
       const double dx = xi - xs[j], dy = yi - ys[j], dz = zi - zs[j];
@@ -363,42 +367,45 @@ void Simulation::mark_solids_near_fluid(bool activate) {
     for (int r = 0; r < cr.n; ++r) {
       const std::uint32_t b = cr.begin[r], e = cr.end[r];
       if (kind[b] != Kind::solid) continue;  // a range holds one kind
+      const std::size_t base = b >= n_local ? ghost_base : 0;
       if (!richards) {
-        for (std::uint32_t j = b; j < e; ++j) active[j] |= within(j);
+        for (std::uint32_t j = b; j < e; ++j) active[j - base] |= within(j);
       } else if (!activate) {
         for (std::uint32_t j = b; j < e; ++j) {
-          const std::uint8_t hit = within(j) & porous_j[j];
-          near_fluid[j] |= hit;
+          const std::uint8_t hit = within(j) & porous_c[j - base];
+          near_fluid[j - base] |= hit;
           near |= hit;
         }
       } else {
         for (std::uint32_t j = b; j < e; ++j) {
-          const std::uint8_t w = within(j), hit = w & porous_j[j];
-          active[j] |= w;
-          near_fluid[j] |= hit;
+          const std::uint8_t w = within(j), hit = w & porous_c[j - base];
+          active[j - base] |= w;
+          near_fluid[j - base] |= hit;
           near |= hit;
         }
       }
     }
     if (richards) fluid_near[i] = near;
   });
+  // Per particle (locals and ghosts): the OR of the threads' flags.
   auto combine = [&](const std::vector<std::uint8_t>& by_thread, std::vector<std::uint8_t>& out) {
     out.assign(n_all, 0);
 #pragma omp parallel for schedule(static)
-    for (long lj = 0; lj < long(n_all); ++lj) {
+    for (long lc = 0; lc < long(m); ++lc) {
+      const std::size_t c = std::size_t(lc);
       std::uint8_t v = 0;
-      for (std::size_t t = 0; t < threads; ++t) v |= by_thread[t * n_all + std::size_t(lj)];
-      out[std::size_t(lj)] = v;
+      for (std::size_t t = 0; t < threads; ++t) v |= by_thread[t * m + c];
+      out[c < n_solid ? c : c + ghost_base] = v;
     }
     // A ghost solid is a partner through its image: mark the source.
     for (std::size_t k = 0; k < p_.ghost_source.size(); ++k)
-      if (out[p_.n_local + k]) out[p_.ghost_source[k]] = 1;
+      if (out[n_local + k]) out[p_.ghost_source[k]] = 1;
   };
   if (activate) combine(active_by_thread, solid_active_);
   if (richards) {
     std::vector<std::uint8_t> porous_near;
     combine(porous_by_thread, porous_near);
-    porous_near.resize(p_.n_local);
+    porous_near.resize(n_local);
     richards_.set_near(std::move(fluid_near), std::move(porous_near));
   }
 }
