@@ -256,10 +256,13 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
     searched(0, nl, Partners::all,
              [&](std::size_t i) { return porous_flag_[i] > 0 || (fluid_[i] > 0 && fluid_near_[i]); });
   }
-  double lim = 1e300;
-  for (std::size_t i = 0; i < nl; ++i)
+  double lim = 1e300;  // (a minimum: the same whatever the threads' split)
+#pragma omp parallel for schedule(static) reduction(min : lim)
+  for (long li = 0; li < long(nl); ++li) {
+    const std::size_t i = std::size_t(li);
     if (porous_flag_[i] > 0 && !p.head_fixed[i] && pair_sum_[i] > 0)
       lim = std::min(lim, materials_[p.material[i]]->capacity(p.psi[i]) / pair_sum_[i]);
+  }
   dt_bound_ = lim < 1e300 ? safety_ * lim : 1e300;
 }
 
