@@ -659,8 +659,8 @@ void Simulation::step() {
   }
   // Desaturated fluid particles (Richards stage above): refilled from the pool or removed.
   if (richards_.active()) {
+    lap(stage_seconds_.other);  // (the kick, wall treatment and damping above)
     const std::vector<std::uint32_t> gone = richards_.redistribute(p_);
-    lap(stage_seconds_.other);
     if (!gone.empty()) remove_fluid(gone);  // (their water stays in the carried pool)
     lap(stage_seconds_.richards);
   }
