@@ -131,6 +131,40 @@ TEST(Bodies, SphereCountMatchesVolume) {
   }
 }
 
+BodySpec cylinder(const std::string& name, Vec3 c, double r, int axis, double length) {
+  BodySpec b = sphere(name, c, r);
+  b.shape = "cylinder";
+  b.axis = axis;
+  b.length = length;
+  return b;
+}
+
+TEST(Bodies, CylinderCountMatchesVolumeOnEveryAxis) {
+  CaseConfig c = domain({-1e-3, -1e-3, -1e-3}, {1e-3, 1e-3, 1e-3});
+  for (int axis = 0; axis < 3; ++axis) {
+    // The lattice sites are at (k + 1/2) dx: a centre on a site boundary along the axis and
+    // a length of 6 dx put both ends between sites, i.e. exactly 6 layers.
+    Vec3 center{1.3e-5, -2.1e-5, 0.7e-5};
+    center[axis] = 0;
+    const double r = 6e-4, length = 6 * kDx;
+    c.bodies = {cylinder("disc", center, r, axis, length)};
+    Particles p;
+    build_bodies(c, p);
+    std::set<long> layers;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3 d = Vec3{p.x[i], p.y[i], p.z[i]} - center;
+      const double along = d[axis];
+      EXPECT_LE(dot(d, d) - along * along, r * r * (1 + 1e-12));
+      EXPECT_LT(std::abs(along), 0.5 * length);
+      layers.insert(std::lround(along / kDx - 0.5));
+    }
+    EXPECT_EQ(layers.size(), 6u) << "axis " << axis;
+    // Lattice rounding of a disc of R = 12 dx: under 2 % of pi R^2 per layer.
+    const double expected = M_PI * std::pow(r / kDx, 2) * 6;
+    EXPECT_NEAR(p.size() / expected, 1.0, 0.02) << "axis " << axis;
+  }
+}
+
 TEST(Bodies, VelocityAndMaterial) {
   CaseConfig c = domain({0, 0, 0}, {1e-3, 1e-3, 1e-3});
   BodySpec w = box("w", {0, 0, 0}, {1e-3, 2e-4, 1e-3});

@@ -217,7 +217,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"material = \"wall\"", "material = \"wal\"", "'body.floor.material'",
                  "did you mean 'wall'"},
         BadValue{"shape = \"sphere\"", "shape = \"ball\"", "'body.drop.shape'",
-                 "expected one of \"box\", \"sphere\", \"surface\""},
+                 "expected one of \"box\", \"sphere\", \"cylinder\", \"surface\""},
         BadValue{"end = 0.01", "end = 0.0", "'time.end'", "needed unless time.max_steps is set"},
         BadValue{"kind = \"solid\"", "kind = \"liquid\"", "'body.floor.kind'",
                  "expected one of \"fluid\", \"solid\""}));
@@ -239,6 +239,28 @@ TEST(CaseFile, DuplicateNameAndForeignKeys) {
   text = replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\nlo = [0.0, 0.0, 0.0]");
   msg = error_of(write_case("sphere_lo", text));
   EXPECT_HAS(msg, "key 'body.drop.lo': only used with shape = \"box\", \"surface\"");
+}
+
+TEST(CaseFile, CylinderBody) {
+  std::string text = replaced(kBase, "shape = \"sphere\"", "shape = \"cylinder\"");
+  text = replaced(text, "radius = 2.0e-4", "radius = 2.0e-4\nlength = 1.0e-4\naxis = \"z\"");
+  CaseConfig c = load_case(write_case("cylinder", text));
+  ASSERT_EQ(c.bodies.size(), 2u);
+  EXPECT_EQ(c.bodies[1].shape, "cylinder");
+  EXPECT_EQ(c.bodies[1].axis, 2);
+  EXPECT_DOUBLE_EQ(c.bodies[1].length, 1.0e-4);
+  EXPECT_DOUBLE_EQ(c.bodies[1].radius, 2.0e-4);
+  // The axis defaults to y; a length is required; an unknown axis is named.
+  CaseConfig d = load_case(write_case("cylinder_y", replaced(text, "axis = \"z\"", "")));
+  EXPECT_EQ(d.bodies[1].axis, 1);
+  std::string msg = error_of(write_case("cylinder_nolength", replaced(text, "length = 1.0e-4", "")));
+  EXPECT_HAS(msg, "key 'body.drop.length'");
+  msg = error_of(write_case("cylinder_axis", replaced(text, "axis = \"z\"", "axis = \"w\"")));
+  EXPECT_HAS(msg, "key 'body.drop.axis'");
+  EXPECT_HAS(msg, "expected one of \"x\", \"y\", \"z\"");
+  // A sphere has no length.
+  msg = error_of(write_case("sphere_length", replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\nlength = 1.0e-4")));
+  EXPECT_HAS(msg, "key 'body.drop.length': only used with shape = \"cylinder\"");
 }
 
 TEST(CaseFile, BodyOutsideClosedDomain) {

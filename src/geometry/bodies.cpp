@@ -49,6 +49,12 @@ class BodyShape {
       const Vec3 d = r - b_.center;
       return dot(d, d) <= b_.radius * b_.radius;
     }
+    if (b_.shape == "cylinder") {
+      // Half-open along the axis, like a box: a length of n dx holds n lattice layers.
+      const Vec3 d = r - b_.center;
+      const double along = d[b_.axis], half = 0.5 * b_.length;
+      return along >= -half && along < half && dot(d, d) - along * along <= b_.radius * b_.radius;
+    }
     return r.x >= b_.lo.x && r.x < b_.hi.x && r.y >= b_.lo.y && r.y < b_.hi.y &&
            r.z >= b_.lo.z && r.z < b_.hi.z;
   }

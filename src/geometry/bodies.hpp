@@ -10,11 +10,12 @@ namespace pfsph {
 
 // Appends the particles of every body in file order (sites ordered x fastest, then y, z),
 // each with its kind, material index and initial velocity. A site belongs to a body when it
-// lies inside the body's shape (box: lo <= r < hi; sphere: |r - center| <= radius; surface:
-// see surfaces.hpp; fracture: see fracture.hpp); on periodic axes shapes wrap around. A file
-// body (io/particle_files.hpp) adds the file's particles at their own positions (wrapped
-// into the domain on periodic axes; outside it on a closed axis is an error), each taking
-// the lattice cell it falls in. Throws CaseError when two bodies claim the same site or cell
+// lies inside the body's shape (box: lo <= r < hi; sphere: |r - center| <= radius;
+// cylinder: distance from the axis <= radius and -length/2 <= (r - center) along the axis
+// < length/2; surface: see surfaces.hpp; fracture: see fracture.hpp); on periodic axes
+// shapes wrap around. A file body (io/particle_files.hpp) adds the file's particles at their
+// own positions (wrapped into the domain on periodic axes; outside it on a closed axis is an
+// error), each taking the lattice cell it falls in. Throws CaseError when two bodies claim the same site or cell
 // (unless the later one has overlap = "skip"), two particles of one file share a cell, or a
 // body gets no site. body_end, when given, receives for each body the end of its particles
 // (body i holds [body_end[i-1], body_end[i])). Cost: O(particles + rows of the bounding

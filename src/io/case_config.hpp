@@ -121,15 +121,17 @@ struct ParticleFileSpec {
 struct BodySpec {
   std::string name;
   std::string kind = "fluid";   // fluid | solid
-  std::string shape = "box";    // box | sphere | surface | fracture | file
+  std::string shape = "box";    // box | sphere | cylinder | surface | fracture | file
   std::string material;         // solid bodies: a [[material]] name
   std::uint16_t material_index = 0;
   // box: the box (m); surface: lateral extent in x and z (local frame; y unused, the solid's
   // depth is set by the surface). Both default to the domain's lo/hi when the case file
-  // omits them. Unused for spheres.
+  // omits them. Unused for spheres and cylinders.
   Vec3 lo, hi;
-  Vec3 center;                  // sphere centre (m)
-  double radius = 0.0;          // sphere radius (m)
+  Vec3 center;                  // sphere centre / the middle of a cylinder's axis (m)
+  double radius = 0.0;          // sphere / cylinder radius (m)
+  int axis = 1;                 // cylinder: its axis, 0 = x, 1 = y, 2 = z
+  double length = 0.0;          // cylinder: length along the axis (m)
   Vec3 velocity;                // initial velocity (m/s)
   SurfaceSpec surface;          // shape = surface
   BodyWater water;              // porous solid bodies: initial water, constant head

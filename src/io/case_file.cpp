@@ -781,13 +781,15 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   b.source_line = t.line();
   b.name = read_name(t, "body", seen);
   b.kind = t.text("kind", "fluid", {"fluid", "solid"});
-  b.shape = t.text("shape", "box", {"box", "sphere", "surface", "fracture", "file"});
+  b.shape = t.text("shape", "box", {"box", "sphere", "cylinder", "surface", "fracture", "file"});
   b.overlap = t.text("overlap", "error", {"error", "skip"});
   reject_foreign_keys(t, "shape", b.shape,
                       {{"lo", {"box", "surface"}},
                        {"hi", {"box", "surface"}},
-                       {"center", {"sphere"}},
-                       {"radius", {"sphere"}},
+                       {"center", {"sphere", "cylinder"}},
+                       {"radius", {"sphere", "cylinder"}},
+                       {"axis", {"cylinder"}},
+                       {"length", {"cylinder"}},
                        {"surface", {"surface"}},
                        {"fracture", {"fracture"}},
                        {"file", {"file"}},
@@ -818,6 +820,12 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   if (b.shape == "sphere") {
     b.center = t.vec3("center", std::nullopt, "sphere centre, m");
     b.radius = t.number("radius", std::nullopt, Sign::positive, "sphere radius, m");
+  } else if (b.shape == "cylinder") {
+    b.center = t.vec3("center", std::nullopt, "the middle of the cylinder's axis, m");
+    b.radius = t.number("radius", std::nullopt, Sign::positive, "cylinder radius, m");
+    b.length = t.number("length", std::nullopt, Sign::positive, "cylinder length along its axis, m");
+    const string axis = t.text("axis", "y", {"x", "y", "z"});
+    b.axis = axis == "x" ? 0 : axis == "y" ? 1 : 2;
   } else if (b.shape == "fracture") {
     read_fracture(t, b.fracture, c);
   } else if (b.shape == "file") {
@@ -1031,6 +1039,11 @@ Box3 body_bounds(const BodySpec& b) {
     const Vec3 r{b.radius, b.radius, b.radius};
     return {b.center - r, b.center + r};
   }
+  if (b.shape == "cylinder") {
+    Vec3 r{b.radius, b.radius, b.radius};
+    r[b.axis] = 0.5 * b.length;
+    return {b.center - r, b.center + r};
+  }
   if (b.shape == "file")  // not known before the file is read
     return {{-1e300, -1e300, -1e300}, {1e300, 1e300, 1e300}};
   if (b.shape == "fracture") {
@@ -1108,7 +1121,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   std::vector<string> seen;
   for_each_entry(top, c.file, "body",
                  {"name", "kind", "shape", "material", "overlap", "lo", "hi", "center", "radius",
-                  "velocity", "surface", "fracture", "file", "format", "types", "offset",
+                  "axis", "length", "velocity", "surface", "fracture", "file", "format", "types", "offset",
                   "theta", "psi", "psi_gradient", "psi_origin", "fixed_head"},
                  [&](Table t) { read_body(std::move(t), c, seen); });
   if (c.bodies.empty())
@@ -1208,6 +1221,11 @@ nlohmann::json case_to_json(const CaseConfig& c) {
     if (b.shape == "sphere") {
       jb["center"] = v3(b.center);
       jb["radius"] = b.radius;
+    } else if (b.shape == "cylinder") {
+      jb["center"] = v3(b.center);
+      jb["radius"] = b.radius;
+      jb["length"] = b.length;
+      jb["axis"] = std::string(1, "xyz"[b.axis]);
     } else if (b.shape == "fracture") {
       const FractureSpec& f = b.fracture;
       json jf = {{"origin", v3(f.origin)},
