@@ -8,7 +8,10 @@
   block; the outflow onset (published: 44 s simulated, 42 s measured) and outflow mass;
 - fracture-permeable-walls (6.5, Table 6.2): rough fractures with impermeable and permeable
   walls at three injection rates; the arrival-time ratio t* = t_p / t_im and the difference
-  in outflow ratio (Eq. 6.29).
+  in outflow ratio (Eq. 6.29);
+- disc-infiltration (6.3.2's slice): free water held on a 3.9 mm disc over the sandstone, the
+  Richards part in 3-D against an independent axisymmetric solution
+  (validation/richards_axisym.py).
 
 Each `study_*` takes the validate.py context T (pf, log, write_csv, OUT, CASES, plt,
 RunError) and returns (ok, fields) like the studies in validate.py.
@@ -21,6 +24,7 @@ import os
 import numpy as np
 
 import richards1d
+import richards_axisym
 
 # ------------------------------------------------------------- water-column-infiltration
 
@@ -279,3 +283,57 @@ def study_fracture_walls(T):
     fields += [("max_water_drift", drift), ("t_end_s", res[(FW_Q[0], "permeable")]["t_end"]),
                ("run_s", sum(r["wall"] for r in res.values()))]
     return ok, fields
+
+
+# ------------------------------------------------------------------------ disc-infiltration
+
+DI_DISC_DIAMETER = 3.9e-3        # m: the published pinned contact diameter (Ch. 6.3.2)
+DI_SLAB, DI_DEPTH = 12e-3, 2.2e-3  # m: the drop-imbibition slice (60 x 11 x 60 sites)
+DI_PSI0 = -3.8                   # m
+DI_DROP_VOLUME = 4.0 / 3.0 * math.pi * 1.8e-3 ** 3  # m^3: the 1.8 mm droplet, 24.4 uL
+DI_CELL = 5e-5                   # m: the reference's grid (a quarter of dx)
+DI_COMPARE_FROM = 0.1            # s: after the first 0.1 s, when the front is within h
+DI_TOL = 0.10                    # relative uptake difference allowed
+DI_PUBLISHED_ABSORPTION = (2.676, 2.588)  # s: experiment, the thesis's simulation
+
+
+def study_disc_infiltration(T):
+    study = "disc-infiltration"
+    case = os.path.join(T.CASES, f"{study}.toml")
+    rd, wall, _ = T.pf.run(study, "disc", case, [])
+    s = _series(rd)
+    t_sph, u_sph = s["time"], s["water_boundary_in"]
+    t_end = float(t_sph[-1])
+    mat = richards1d.sandstone_material()
+    # The equal-area cylinder of the square slice; the disc rounded to whole reference cells.
+    R_out = DI_SLAB / math.sqrt(math.pi)
+    T.log(study, f"reference: axisymmetric finite volumes, {DI_CELL * 1e3:g} mm cells, to {t_end:g} s")
+    ref = richards_axisym.disc_uptake(mat, R_out, DI_DEPTH, 0.5 * DI_DISC_DIAMETER, DI_PSI0, t_end, DI_CELL)
+    t_ref = np.array([t for t, _ in ref])
+    u_ref = np.array([u for _, u in ref])
+    sel = t_sph >= DI_COMPARE_FROM
+    ratio = u_sph[sel] / np.interp(t_sph[sel], t_ref, u_ref)
+    err = float(np.max(np.abs(ratio - 1.0)))
+    t_drop_sph = richards_axisym.time_to(list(zip(t_sph, u_sph)), DI_DROP_VOLUME)
+    t_drop_ref = richards_axisym.time_to(ref, DI_DROP_VOLUME)
+    rows = [[float(t), float(u), float(np.interp(t, t_ref, u_ref))] for t, u in zip(t_sph, u_sph)]
+    T.write_csv(os.path.join(T.OUT, f"{study}.csv"), ["t_s", "uptake_pfsph_m3", "uptake_reference_m3"], rows)
+    fig, ax = T.plt.subplots(figsize=(6, 4.2))
+    ax.plot(t_sph, u_sph * 1e9, "-", label="pfsph (Richards-only, held disc)")
+    ax.plot(t_ref, u_ref * 1e9, "--", label=f"axisymmetric reference ({DI_CELL * 1e3:g} mm cells)")
+    ax.axhline(DI_DROP_VOLUME * 1e9, color="grey", ls=":", lw=0.8, label="the 1.8 mm droplet (24.4 uL)")
+    ax.axvline(DI_PUBLISHED_ABSORPTION[0], color="k", ls=":", lw=0.8, label="published absorption 2.676 s")
+    _axes(ax, "t (s)", "water taken up (uL)", "3.9 mm disc of free water on Seeberger sandstone (Ch. 6.3.2)")
+    _save(T, fig, study)
+    drift = float(np.max(np.abs(s["water_drift"])))
+    T.log(study, f"uptake ratio pfsph/reference from {DI_COMPARE_FROM} s: {ratio.min():.4f}..{ratio.max():.4f}; "
+                 f"droplet volume taken up at {t_drop_sph} s (reference {t_drop_ref} s)")
+    ok = err <= DI_TOL and drift < 1e-9
+    nan = float("nan")
+    return ok, [("uptake_err_max", err), ("tolerance", DI_TOL), ("ratio_min", float(ratio.min())),
+                ("ratio_max", float(ratio.max())),
+                ("drop_volume_time_s", t_drop_sph if t_drop_sph is not None else nan),
+                ("drop_volume_time_reference_s", t_drop_ref if t_drop_ref is not None else nan),
+                ("published_absorption_s", DI_PUBLISHED_ABSORPTION[0]),
+                ("thesis_sim_absorption_s", DI_PUBLISHED_ABSORPTION[1]),
+                ("max_water_drift", drift), ("steps", int(s["step"][-1])), ("run_s", wall)]

@@ -305,6 +305,109 @@ def study_young_laplace(pf):
                 ("droplets", len(rows)), ("run_s", wall)]
 
 
+# -------------------------------------------------------------- study: surface-tension-scaling
+
+# The Chapter 5-6 cases use Chapter 4's s_ff scaled with dx (spec §3: s_ff ~ sigma / (n^2 h^5),
+# i.e. ~ sigma dx at fixed h/dx) together with the softer Chapter 5-6 EOS (gamma = 7,
+# c = 2.5 or 2.0 m/s instead of 3 and 4.5), which compresses the liquid less. The dissertation
+# calibrated s_ff by Young-Laplace at each resolution (Ch. 4.3.1, 4.8) but prints none for
+# Chapters 5-6; this study measures the surface tension each shipped set gives.
+ST_SETS = [  # (dx m, c m/s, s_ff N, the cases that use it)
+    (2.0e-4, 2.5, 1.4e-5, "fracture-injection(-rough), drop-imbibition, cases/ch5-*"),
+    (4.0e-4, 2.0, 2.8e-5, "fracture-permeable-walls"),
+    (1.0e-3, 2.0, 7.0e-5, "sandstone-block-flow-1mm"),
+    (2.0e-3, 2.0, 1.4e-4, "water-column-infiltration, sandstone-block-flow"),
+]
+ST_RADII_DX = [10, 12, 14, 16, 18, 20]  # R0 / dx, whole numbers (a half-integer radius gives a lattice sphere whose
+# P_T falls off the line: 12.5 dx sat 10-20 % low at two spacings); Chapter 4: 10-20 dx
+ST_H_OVER_DX = 3.42
+ST_TOL = 0.10
+
+
+def study_surface_tension_scaling(pf):
+    study = "surface-tension-scaling"
+    case = os.path.join(CASES, "young-laplace-ch56.toml")
+    rows, fits, wall = [], [], 0.0
+    for dx, c, s_ff, used_by in ST_SETS:
+        # Chapter 4's protocol (damped to 1.5 ms, free to 2.3 ms, averaged from 1.7 ms) with the
+        # times scaled by the capillary time sqrt(rho R^3 / sigma) at fixed R/dx.
+        tau = (dx / DX) ** 1.5
+        until, end, avg_from = 1.5e-3 * tau, 2.3e-3 * tau, YL_AVG_FROM * tau
+        base = [f"particles.dx={dx!r}", f"particles.h={ST_H_OVER_DX * dx:.6g}", f"fluid.c={c!r}",
+                f"fluid.s_ff={s_ff!r}", f"time.end={end:.6g}", f"output.snapshot_every={4.0e-5 * tau:.6g}",
+                f"run.damping.until={until:.6g}", f"run.damping.rate={1.0e4 / tau:.6g}"]
+        x, y = [], []
+        for k in ST_RADII_DX:
+            R0 = k * dx
+            L = math.ceil(k + 5.0 - 1e-9) * dx  # Chapter 4's R + 0.25 mm = R + 5 dx, whole dx
+            name = f"dx{dx:.0e}-R{k:g}dx"
+            rd, w, _ = pf.run(study, name, case, base + [f"body.droplet.radius={R0:.6g}",
+                                                         f"domain.lo=[{-L:.6g},{-L:.6g},{-L:.6g}]",
+                                                         f"domain.hi=[{L:.6g},{L:.6g},{L:.6g}]"])
+            wall += w
+            snaps = [s for t, s in snapshots(rd) if t >= avg_from - 1e-12]
+            if len(snaps) < 3:
+                raise RunError(f"{name}: only {len(snaps)} snapshots after t = {avg_from:.4g} s")
+            d = [pf.droplet_pressure(s, core_fraction=YL_CORE_FRACTION) for s in snaps]
+            Req = float(np.mean([e["R_eq"] for e in d]))
+            P = np.array([e["P_virial"] for e in d])
+            rho = float(np.mean([e["rho_mean_core"] for e in d]))
+            rows.append([dx, c, s_ff, R0, Req, float(P.mean()), float(P.std(ddof=1)), len(P), rho,
+                         Req * float(P.mean()) / 2 * 1e3, d[0]["n_fluid"], w])
+            x.append(1.0 / Req)
+            y.append(float(P.mean()))
+            log(study, f"{name}: R_eq = {Req * 1e3:.4f} mm, P_T = {P.mean():.2f} +- {P.std(ddof=1):.2f} Pa, "
+                       f"core density {rho:.1f} kg/m^3")
+        x, y = np.array(x), np.array(y)
+        # The criterion: P_T = 2 sigma / R_eq through the origin. A free droplet has nothing
+        # outside it, so P_T -> 0 as R -> infinity; with 1/R_eq spanning only a factor of 2,
+        # a free intercept soaks up the lattice scatter of single droplets (several % of P_T
+        # at these spacings) and the slope's error grows to 10-30 %. Chapter 4's slope-and-
+        # intercept fit (the thesis's) is reported beside it.
+        slope0 = float(x @ y / (x @ x))
+        r0 = y - slope0 * x
+        se0 = math.sqrt(r0 @ r0 / (len(x) - 1) / (x @ x))
+        slope, icpt = np.polyfit(x, y, 1)
+        resid = y - (slope * x + icpt)
+        se = math.sqrt(resid @ resid / (len(x) - 2) / np.sum((x - x.mean()) ** 2))
+        fits.append({"dx": dx, "c": c, "s_ff": s_ff, "sigma": slope0 / 2, "se": se0 / 2,
+                     "sigma_fit": slope / 2, "se_fit": se / 2, "icpt": icpt, "x": x, "y": y,
+                     "rho": float(np.mean([r[8] for r in rows[-len(x):]])), "used_by": used_by})
+        log(study, f"dx = {dx:g} m, c = {c:g} m/s, s_ff = {s_ff:g} N: sigma = {slope0 / 2 * 1e3:.2f} "
+                   f"+- {se0 / 2 * 1e3:.2f} mN/m through the origin; slope and intercept: "
+                   f"{slope / 2 * 1e3:.2f} +- {se / 2 * 1e3:.2f} mN/m, {icpt:.2f} Pa; used by {used_by}")
+    write_csv(os.path.join(OUT, f"{study}.csv"),
+              ["dx_m", "c_m_per_s", "s_ff_N", "R0_m", "R_eq_m", "P_T_Pa", "P_T_std_Pa", "n_snapshots",
+               "rho_core_kg_per_m3", "sigma_single_mN_per_m", "n_fluid", "wall_s"], rows)
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for k, f in enumerate(fits):
+        # P_T dx against dx / R_eq puts every set on one scale: the slope is still 2 sigma.
+        ax.plot(f["x"] * f["dx"], f["y"] * f["dx"] * 1e3, "o",
+                color=f"C{k}", label=f"dx = {f['dx']:g} m: sigma = {f['sigma'] * 1e3:.1f} mN/m")
+        xs = np.linspace(0, f["x"].max() * 1.05, 20)
+        ax.plot(xs * f["dx"], f["sigma"] * 2 * xs * f["dx"] * 1e3, "-", color=f"C{k}", lw=0.8)
+    xs = np.linspace(0, 0.11, 20)
+    ax.plot(xs, 2 * SIGMA_PUBLISHED * xs * 1e3, "k--", label="2 sigma / R, sigma = 73.14 mN/m")
+    ax.set_xlabel("dx / R_eq")
+    ax.set_ylabel("P_T dx (mPa m)")
+    ax.set_title("Young-Laplace at the Chapter 5-6 spacings")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+    ok = all(abs(f["sigma"] - SIGMA_PUBLISHED) <= ST_TOL * SIGMA_PUBLISHED for f in fits)
+    fields = []
+    for f in fits:
+        tag = f"dx{f['dx']:.0e}"
+        fields += [(f"sigma_{tag}_mN_per_m", f["sigma"] * 1e3), (f"se_{tag}", f["se"] * 1e3),
+                   (f"sigma_fit_{tag}", f["sigma_fit"] * 1e3), (f"se_fit_{tag}", f["se_fit"] * 1e3),
+                   (f"rho_core_{tag}", f["rho"])]
+    fields += [("published", 73.14), ("tolerance_pct", ST_TOL * 100), ("fit", "through_origin"),
+               ("droplets", len(rows)), ("run_s", wall)]
+    return ok, fields
+
+
 # ----------------------------------------------------------------------- study: contact-angles
 
 CA_SSF = [0.0, 1.0e-6, 1.3e-6, 1.8e-6, 2.2e-6]
@@ -908,6 +1011,11 @@ def study_fracture_permeable_walls(pf):
     return matrix_studies.study_fracture_walls(_matrix_context(pf))
 
 
+def study_disc_infiltration(pf):
+    import matrix_studies
+    return matrix_studies.study_disc_infiltration(_matrix_context(pf))
+
+
 def study_droplet_sliding(pf):
     study = "droplet-sliding"
     case = os.path.join(CASES, "droplet-sliding.toml")
@@ -1038,6 +1146,7 @@ def study_droplet_sliding(pf):
 
 STUDIES = {
     "young-laplace": (study_young_laplace, "Ch. 4.3.1: sigma from P_T vs 1/R_eq of 11 free droplets, R0 0.5-1.0 mm (target 73.14 mN/m +-10 %)"),
+    "surface-tension-scaling": (study_surface_tension_scaling, "s_ff at the Chapter 5-6 spacings (dx 0.2-2 mm, gamma 7): sigma from P_T vs 1/R_eq of 5 free droplets per set (73.14 mN/m +-10 %)"),
     "contact-angles": (study_contact_angles, "Ch. 4.3.2 / Table 4.1: static angles for 5 s_sf values (+-5 deg)"),
     "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
     "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
@@ -1048,6 +1157,7 @@ STUDIES = {
     "water-column-infiltration": (study_water_column_infiltration, "Ch. 6.3.3 / Fig. 6.7-6.8: 10 mm of water ponded on Seeberger sandstone (dx = 2 mm): infiltration within 10 % of a 1-D Richards reference from 16 s on; water level, front depth"),
     "sandstone-block-flow": (study_sandstone_block_flow, "Ch. 6.3.4 / Fig. 6.10: 3.5 mL/min onto the corner of a sandstone block (dx = 2 mm): outflow onset within 20 % of the published 44 s"),
     "fracture-permeable-walls": (study_fracture_permeable_walls, "Ch. 6.5 / Table 6.2 reduced: rough 1 x 3 cm fracture, impermeable vs permeable walls at 3 Q: t* > 1 at low Q and falling, Delta eta > 0 and falling with Q"),
+    "disc-infiltration": (study_disc_infiltration, "Ch. 6.3.2's slice, Richards-only: psi = 0 held on a 3.9 mm disc over sandstone (dx = 0.2 mm): uptake within 10 % of an independent axisymmetric solution from 0.1 s on"),
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
 
