@@ -12,6 +12,7 @@ PACKAGES=(
   nlohmann-json3-dev                  # run.json / analysis JSON
   libgtest-dev googletest             # unit tests
   python3 python3-numpy python3-matplotlib  # validation scripts and plots
+  python3-scipy                       # validation: sparse solve of the axisymmetric Richards reference
 )
 # Optional groups, requested by argument: `install-deps.sh bench` also installs what the
 # LAMMPS side-by-side benchmark needs.
