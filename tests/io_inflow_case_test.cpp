@@ -2,6 +2,8 @@
 // bad value names file, line and key.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <string>
 
 #include "case_test_util.hpp"
@@ -123,7 +125,8 @@ TEST(InflowCase, Errors) {
   EXPECT_HAS(msg, "key 'inflow.top.schedule': give either Q or schedule, not both");
   // neither
   msg = error_of(write_case("neither", replaced(kBase, "Q = 1.0e-8", "")));
-  EXPECT_HAS(msg, ":" + std::to_string(in_line) + ": key 'inflow.top.Q': required");
+  // (fmt, not ":" + std::string: GCC 12 warns falsely, -Wrestrict, on that operator+)
+  EXPECT_HAS(msg, fmt::format(":{}: key 'inflow.top.Q': required", in_line));
   // schedule: negative Q, decreasing times, not pairs
   msg = error_of(write_case("sched_neg", replaced(kBase, "Q = 1.0e-8", "schedule = [[0.0, -1.0]]")));
   EXPECT_HAS(msg, "key 'inflow.top.schedule': Q = -1 m^3/s at t = 0 s is negative");
