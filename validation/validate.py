@@ -219,6 +219,18 @@ def write_csv(path, header, rows):
             w.writerow([fmt(v, 6) if isinstance(v, float) else v for v in r])
 
 
+def save_plot(fig, ax, study, xlabel, ylabel, title):
+    """Labels, legend and grid on ax; writes validation/out/<study>.png and closes fig."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+
+
 def lattice_extent(half):
     """Half-width rounded up to a whole number of dx (keeps the lattice symmetric about 0)."""
     return math.ceil(half / DX - 1e-9) * DX
@@ -287,14 +299,7 @@ def study_young_laplace(pf):
     ax.plot(xs, slope * xs + icpt, "-", label=f"fit: sigma = {sigma * 1e3:.1f} mN/m, P0 = {icpt:.0f} Pa")
     ax.plot(xs, 2 * SIGMA_PUBLISHED * xs, "--", label="2 sigma / R, sigma = 73.14 mN/m (published)")
     ax.plot(x, y2, "s", mfc="none", label="P_T with r_v = R_eq - 2h (sensitivity)")
-    ax.set_xlabel("1 / R_eq (1/m)")
-    ax.set_ylabel("P_T (Pa)")
-    ax.set_title("Young-Laplace (Ch. 4.3.1)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    save_plot(fig, ax, study, "1 / R_eq (1/m)", "P_T (Pa)", "Young-Laplace (Ch. 4.3.1)")
 
     err = (sigma - SIGMA_PUBLISHED) / SIGMA_PUBLISHED
     ok = abs(err) <= 0.10
@@ -388,14 +393,7 @@ def study_surface_tension_scaling(pf):
         ax.plot(xs * f["dx"], f["sigma"] * 2 * xs * f["dx"] * 1e3, "-", color=f"C{k}", lw=0.8)
     xs = np.linspace(0, 0.11, 20)
     ax.plot(xs, 2 * SIGMA_PUBLISHED * xs * 1e3, "k--", label="2 sigma / R, sigma = 73.14 mN/m")
-    ax.set_xlabel("dx / R_eq")
-    ax.set_ylabel("P_T dx (mPa m)")
-    ax.set_title("Young-Laplace at the Chapter 5-6 spacings")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    save_plot(fig, ax, study, "dx / R_eq", "P_T dx (mPa m)", "Young-Laplace at the Chapter 5-6 spacings")
     ok = all(abs(f["sigma"] - SIGMA_PUBLISHED) <= ST_TOL * SIGMA_PUBLISHED for f in fits)
     fields = []
     for f in fits:
