@@ -15,11 +15,12 @@ namespace pfsph {
 // < length/2; surface: see surfaces.hpp; fracture: see fracture.hpp); on periodic axes
 // shapes wrap around. A file body (io/particle_files.hpp) adds the file's particles at their
 // own positions (wrapped into the domain on periodic axes; outside it on a closed axis is an
-// error), each taking the lattice cell it falls in. Throws CaseError when two bodies claim the same site or cell
-// (unless the later one has overlap = "skip"), two particles of one file share a cell, or a
-// body gets no site. body_end, when given, receives for each body the end of its particles
-// (body i holds [body_end[i-1], body_end[i])). Cost: O(particles + rows of the bounding
-// boxes); memory: the particles plus 2 bytes per site in the 4096-site pages bodies touch.
+// error), each taking the lattice cell it falls in. Throws CaseError when two bodies claim
+// the same site or cell (unless the later one has overlap = "skip"), two particles of one
+// file share a cell, or a body gets no site. body_end, when given, receives for each body
+// the end of its particles (body i holds [body_end[i-1], body_end[i])). Cost: O(particles +
+// rows of the bounding boxes); memory: the particles plus 2 bytes per site in the 4096-site
+// pages bodies touch.
 void build_bodies(const CaseConfig& cfg, Particles& p,
                   std::vector<std::size_t>* body_end = nullptr);
 

@@ -1121,8 +1121,8 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   std::vector<string> seen;
   for_each_entry(top, c.file, "body",
                  {"name", "kind", "shape", "material", "overlap", "lo", "hi", "center", "radius",
-                  "axis", "length", "velocity", "surface", "fracture", "file", "format", "types", "offset",
-                  "theta", "psi", "psi_gradient", "psi_origin", "fixed_head"},
+                  "axis", "length", "velocity", "surface", "fracture", "file", "format", "types",
+                  "offset", "theta", "psi", "psi_gradient", "psi_origin", "fixed_head"},
                  [&](Table t) { read_body(std::move(t), c, seen); });
   if (c.bodies.empty())
     throw CaseError(fmt::format("{}: no [[body]] section: nothing to simulate", path));
