@@ -152,9 +152,32 @@ Fields random_fields(unsigned seed) {
 }
 }  // namespace
 
+TEST(PairConductivity, HandComputedMeans) {
+  // Sides K_i = 1e-4, K_j = 4e-6 m/s (a wet and a dry particle), H_i > H_j.
+  const float a = 1e-4f, b = 4e-6f;
+  EXPECT_FLOAT_EQ(pair_conductivity(PairConductivity::arithmetic, a, b, 0.0, -1.0), 5.2e-5f);
+  EXPECT_FLOAT_EQ(pair_conductivity(PairConductivity::harmonic, a, b, 0.0, -1.0), 2 * 4e-10f / 1.04e-4f);
+  EXPECT_FLOAT_EQ(pair_conductivity(PairConductivity::geometric, a, b, 0.0, -1.0), 2e-5f);
+  EXPECT_EQ(pair_conductivity(PairConductivity::upstream, a, b, 0.0, -1.0), a);   // i is upstream
+  EXPECT_EQ(pair_conductivity(PairConductivity::upstream, a, b, -2.0, -1.0), b);  // j is
+  EXPECT_FLOAT_EQ(pair_conductivity(PairConductivity::upstream, a, b, -1.0, -1.0), 5.2e-5f);
+  // Impermeable sides (0, 0) move nothing, whatever the mean.
+  for (PairConductivity m : {PairConductivity::arithmetic, PairConductivity::harmonic,
+                             PairConductivity::geometric, PairConductivity::upstream})
+    EXPECT_EQ(pair_conductivity(m, 0.0f, 0.0f, 0.0, -1.0), 0.0f);
+  // Ordering for unequal sides: harmonic < geometric < arithmetic < max.
+  EXPECT_LT(pair_conductivity(PairConductivity::harmonic, a, b, 0, 0),
+            pair_conductivity(PairConductivity::geometric, a, b, 0, 0));
+  EXPECT_LT(pair_conductivity(PairConductivity::geometric, a, b, 0, 0),
+            pair_conductivity(PairConductivity::arithmetic, a, b, 0, 0));
+}
+
 TEST(RichardsExchange, PairFluxIsAntisymmetricToTheBit) {
   const double h = 8.55e-2;
-  const RichardsExchange ex{WendlandC2::make(h), 15.625};
+  for (PairConductivity mean : {PairConductivity::arithmetic, PairConductivity::harmonic,
+                                PairConductivity::geometric, PairConductivity::upstream}) {
+  SCOPED_TRACE(pair_conductivity_name(mean));
+  const RichardsExchange ex{WendlandC2::make(h), 15.625, mean};
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(-1, 1);
   for (unsigned seed = 0; seed < 20; ++seed) {
@@ -167,20 +190,26 @@ TEST(RichardsExchange, PairFluxIsAntisymmetricToTheBit) {
         const float mdx = -dx, mdy = -dy, mdz = -dz;
         const float r2b = mdx * mdx + mdy * mdy + mdz * mdz;
         float cij[2], cji[2];
-        ex.pair(i, f.view())(j, dx, dy, dz, r2, cij);
-        ex.pair(j, f.view())(i, mdx, mdy, mdz, r2b, cji);
+        ex.pair<true, false, true>(i, f.view())(j, dx, dy, dz, r2, cij);
+        ex.pair<true, false, true>(j, f.view())(i, mdx, mdy, mdz, r2b, cji);
         EXPECT_EQ(cij[0], -cji[0]) << i << "," << j;
         EXPECT_EQ(cij[1], cji[1]) << i << "," << j;
+        if (mean == PairConductivity::arithmetic) {  // the compiled-in default path agrees
+          float d[2];
+          ex.pair(i, f.view())(j, dx, dy, dz, r2, d);
+          EXPECT_EQ(d[0], cij[0]) << i << "," << j;
+          EXPECT_EQ(d[1], cij[1]) << i << "," << j;
+        }
         float iso_ij[2], iso_ji[2];  // the isotropic form (x components stand for all)
-        ex.pair<false>(i, f.view())(j, dx, dy, dz, r2, iso_ij);
-        ex.pair<false>(j, f.view())(i, mdx, mdy, mdz, r2b, iso_ji);
+        ex.pair<false, false, true>(i, f.view())(j, dx, dy, dz, r2, iso_ij);
+        ex.pair<false, false, true>(j, f.view())(i, mdx, mdy, mdz, r2b, iso_ji);
         // The periodic-image form from double positions, here x_i - x_j = (dx, dy, dz).
         Fields g = f;
         g.x.assign(6, 0.0); g.y.assign(6, 0.0); g.z.assign(6, 0.0);
         g.x[i] = dx; g.y[i] = dy; g.z[i] = dz;
         float im_ij[2], im_ji[2];
-        ex.pair<true, true>(i, g.view())(j, 0, 0, 0, 0, im_ij);
-        ex.pair<true, true>(j, g.view())(i, 0, 0, 0, 0, im_ji);
+        ex.pair<true, true, true>(i, g.view())(j, 0, 0, 0, 0, im_ij);
+        ex.pair<true, true, true>(j, g.view())(i, 0, 0, 0, 0, im_ji);
         EXPECT_EQ(im_ij[0], -im_ji[0]) << i << "," << j;
         EXPECT_NEAR(im_ij[0], cij[0], 1e-5 * std::abs(cij[0]) + 1e-30) << i << "," << j;
         EXPECT_EQ(iso_ij[0], -iso_ji[0]) << i << "," << j;
@@ -190,6 +219,7 @@ TEST(RichardsExchange, PairFluxIsAntisymmetricToTheBit) {
         if (!exchanges) EXPECT_EQ(cij[0], 0.0f) << i << "," << j;   // fluid-fluid, impermeable
         else EXPECT_NE(cij[0], 0.0f) << i << "," << j;
       }
+  }
   }
 }
 

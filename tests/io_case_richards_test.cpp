@@ -89,6 +89,13 @@ TEST(CaseRichards, ReadsPorousMaterialAndBodyWater) {
   EXPECT_EQ(j["material"][0]["vg_alpha"], 1.0);
   EXPECT_EQ(j["physics"]["navier_stokes"], false);
   EXPECT_EQ(j["body"][1]["fixed_head"], true);
+  // The pair conductivity: arithmetic unless the case picks another mean; echoed in run.json.
+  EXPECT_EQ(c.richards_pair_conductivity, PairConductivity::arithmetic);
+  EXPECT_EQ(j["physics"]["richards_pair_conductivity"], "arithmetic");
+  const CaseConfig h = load_case(write_case("case_richards", "harmonic",
+      replaced(kColumn, "navier_stokes = false", "navier_stokes = false\nrichards_pair_conductivity = \"harmonic\"")));
+  EXPECT_EQ(h.richards_pair_conductivity, PairConductivity::harmonic);
+  EXPECT_EQ(case_to_json(h)["physics"]["richards_pair_conductivity"], "harmonic");
 }
 
 TEST(CaseRichards, ErrorsNameFileLineKey) {
@@ -103,6 +110,8 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
       {"theta = 0.2", "theta = 0.3", "theta = 0.3", "body.bottom.theta", "theta_r < theta <= theta_s"},
       {"psi = -2.0\n", "psi = -2.0\ntheta = 0.1\n", "theta = 0.1", "body.column.psi", "either theta or psi"},
       {"psi = -2.0\npsi_gradient = [0.0, 0.0, -1.0]\n", "\n", "name = \"column\"", "body.column.psi", "initial water"},
+      {"navier_stokes = false", "navier_stokes = false\nrichards_pair_conductivity = \"mean\"",
+       "richards_pair_conductivity", "physics.richards_pair_conductivity", "\"harmonic\""},
   };
   for (const auto& b : bad) {
     const std::string text = replaced(kColumn, b.from, b.to);

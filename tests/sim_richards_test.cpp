@@ -9,6 +9,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "io/checkpoint.hpp"
 #include "sim/simulation.hpp"
@@ -250,6 +253,36 @@ TEST(Richards, StaticPairListWithFluidAgreesWithTheSearch) {
   EXPECT_GT(moved, 1e-3);
   EXPECT_LT(worst, 1e-9);
   EXPECT_NEAR(wa.matrix, wb.matrix, 1e-9 * std::abs(wa.matrix - WaterBalance{}.matrix) + 1e-18);
+}
+
+TEST(Richards, PairConductivityMeansKeepTheBalanceAndOrderTheUptake) {
+  // The column takes up water from its held bottom (-0.5 m) into dry sand (-2 m) for 40 s at
+  // a fixed step. The wetting front's pairs join a wet and a dry side, so the uptake orders
+  // as the means do: upstream (the wet side) > arithmetic > geometric > harmonic (the dry
+  // side). Every mean keeps the balance, and the static pair list agrees with the search.
+  std::vector<std::pair<std::string, double>> uptake;
+  for (PairConductivity mean : {PairConductivity::upstream, PairConductivity::arithmetic,
+                                PairConductivity::geometric, PairConductivity::harmonic}) {
+    CaseConfig c = column_case(true, true);
+    c.richards_pair_conductivity = mean;
+    c.dt_fixed = 0.2;  // s; below every mean's bound (arithmetic/upstream ~0.4 s here)
+    Simulation a(c), b(c);
+    b.allow_static_richards_pairs(false);
+    const double m0 = a.water_balance().matrix;
+    EXPECT_LT(drift_after(a, 200), 1e-12) << pair_conductivity_name(mean);
+    EXPECT_LT(drift_after(b, 200), 1e-12) << pair_conductivity_name(mean);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.particles().n_local; ++i)
+      worst = std::max(worst, std::abs(a.particles().theta[i] - b.particles().theta[i]));
+    EXPECT_LT(worst, 1e-10) << pair_conductivity_name(mean);
+    uptake.emplace_back(pair_conductivity_name(mean), a.water_balance().matrix - m0);
+  }
+  for (std::size_t k = 0; k < uptake.size(); ++k)
+    std::printf("pair conductivity %-10s: %.4g m^3 taken up in 40 s\n", uptake[k].first.c_str(),
+                uptake[k].second);
+  for (std::size_t k = 1; k < uptake.size(); ++k)
+    EXPECT_GT(uptake[k - 1].second, uptake[k].second) << uptake[k - 1].first << " vs " << uptake[k].first;
+  EXPECT_GT(uptake.back().second, 0.0);
 }
 
 TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {

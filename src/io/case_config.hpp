@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/vec3.hpp"
+#include "physics/pair_conductivity.hpp"
 
 namespace pfsph {
 
@@ -230,6 +231,7 @@ struct CaseConfig {
   // time step is the Richards bound, physics/richards.hpp)
   bool navier_stokes = true;
   double richards_dt_safety = 0.5;  // factor on the Richards time-step bound (<= 1 monotone)
+  PairConductivity richards_pair_conductivity = PairConductivity::arithmetic;  // spec §4
 
   // [gravity]
   Vec3 g{0, -9.81, 0};       // with a schedule, its value now

@@ -536,13 +536,19 @@ void read_materials(const Table& top, CaseConfig& c) {
 
 void read_physics(const Table& top, CaseConfig& c) {
   Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega", "navier_stokes",
-                                "richards_dt_safety"});
+                                "richards_dt_safety", "richards_pair_conductivity"});
   c.pairwise_force = t.boolean("pairwise_force", true);
   c.wall_treatment = t.boolean("wall_treatment", true);
   c.wall_omega = t.number("wall_omega", 1.0, Sign::non_negative, "push-back distance factor");
   c.navier_stokes = t.boolean("navier_stokes", true);
   c.richards_dt_safety = t.number("richards_dt_safety", 0.5, Sign::positive,
                                   "factor on the Richards time-step bound; <= 1 keeps it monotone");
+  const string mean = t.text("richards_pair_conductivity", "arithmetic",
+                             {"arithmetic", "harmonic", "geometric", "upstream"});
+  c.richards_pair_conductivity = mean == "harmonic"    ? PairConductivity::harmonic
+                                 : mean == "geometric" ? PairConductivity::geometric
+                                 : mean == "upstream"  ? PairConductivity::upstream
+                                                       : PairConductivity::arithmetic;
 }
 
 void read_time(const Table& top, CaseConfig& c) {
@@ -1180,7 +1186,8 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                   {"wall_treatment", c.wall_treatment},
                   {"wall_omega", c.wall_omega},
                   {"navier_stokes", c.navier_stokes},
-                  {"richards_dt_safety", c.richards_dt_safety}};
+                  {"richards_dt_safety", c.richards_dt_safety},
+                  {"richards_pair_conductivity", pair_conductivity_name(c.richards_pair_conductivity)}};
   j["gravity"] = {{"g", v3(c.g)}};
   if (!c.g_schedule[0].empty()) {
     json gs = json::array();

@@ -27,13 +27,14 @@
 // masses m:
 //   dW_i/dt = sum_j m (1/rho_i + 1/rho_j) K_ij (H_i - H_j) (dW/dr)(r_ij) / r_ij,
 //   H = psi + z (z the elevation against gravity).
-// Pair conductivity: the ARITHMETIC mean K_ij = (K_i + K_j)/2 of the two sides' K_s k_r,
-// the fluid side of a fluid–porous pair taking the porous partner's K_s with k_r = 1 (spec
-// §4). It is the mean of the two one-sided values the thesis's form used, and unlike the
-// harmonic mean it does not shut a wetting front out of dry matrix (k_r ~ 1e-3 there). The
-// pair term is symmetric in (i, j) to the bit and multiplies H_i - H_j (a double difference,
-// exactly antisymmetric): every pair moves as much water out of one particle as into the
-// other.
+// Pair conductivity K_ij from the two sides' K_s k_r (K_i, K_j), the fluid side of a
+// fluid–porous pair taking the porous partner's K_s with k_r = 1 (spec §4); the case key
+// physics.richards_pair_conductivity picks the mean (PairConductivity below). The default is
+// the ARITHMETIC mean (K_i + K_j)/2: the mean of the two one-sided values the thesis's form
+// used, and unlike the harmonic mean it does not shut a wetting front out of dry matrix
+// (k_r ~ 1e-3 there). Every choice is symmetric in (i, j) to the bit, and the pair term
+// multiplies H_i - H_j (a double difference, exactly antisymmetric): every pair moves as much
+// water out of one particle as into the other.
 //
 // Diagonal anisotropy K_s = diag(Kx, Ky, Kz): a pair along the unit vector e uses
 // K(e) = K'x ex^2 + K'y ey^2 + K'z ez^2 with K'a = (5 Ka - (Kx + Ky + Kz))/2, which makes the
@@ -48,11 +49,13 @@
 // von Neumann stability limit. On a full lattice sum_j a_ij ~ 2 K (4 pi int_0^h W dr) =
 // 28 K / h^2 (Wendland C2), i.e. dt <= C h^2 / (28 K).
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
 #include "physics/kernels.hpp"
+#include "physics/pair_conductivity.hpp"
 
 namespace pfsph {
 
@@ -262,14 +265,18 @@ struct RichardsFields {
 struct RichardsExchange {
   WendlandC2 W;
   double mass = 0;  // kg, equal for all particles
+  PairConductivity mean = PairConductivity::arithmetic;
 
   // c[0] = dW_i/dt contribution (1/s), c[1] = a_ij >= 0 (1/(m s)), for the time step.
   // Isotropic (Aniso = false): only kx, sx are read (the conductivity of every direction).
   // Images (true when there are periodic ghosts): the pair geometry from double positions.
-  template <bool Aniso, bool Images>
+  // AnyMean: the pair mean read from `mean` (PairConductivity); false: the arithmetic mean
+  // compiled in (the default, kept free of the per-pair switch).
+  template <bool Aniso, bool Images, bool AnyMean = false>
   struct Pair {
     RichardsFields f;
     WendlandC2 W;
+    PairConductivity mean;
     float m;
     double Hi;
     float inv_rhoi, kxi, kyi, kzi, sxi, syi, szi, fluidi, parti, porousi;
@@ -304,16 +311,20 @@ struct RichardsExchange {
       }
       // Porous–porous and fluid–porous pairs only.
       const float exchange = (parti * f.takes_part[j]) * (1.0f - (1.0f - porousi) * (1.0f - f.porous[j]));
-      const float K = 0.5f * (side_i + side_j) * exchange;
+      const double Hj = f.head[j];
+      float K;
+      if constexpr (AnyMean) K = pair_conductivity(mean, side_i, side_j, Hi, Hj) * exchange;
+      else K = 0.5f * (side_i + side_j) * exchange;
       const float g = m * (inv_rhoi + f.inv_rho[j]) * K * W.dWdr_over_r(r);  // <= 0, symmetric
-      c[0] = g * float(Hi - f.head[j]);
+      c[0] = g * float(Hi - Hj);
       c[1] = -g;
     }
   };
-  template <bool Aniso = true, bool Images = false>
-  Pair<Aniso, Images> pair(std::size_t i, const RichardsFields& f) const {
+  template <bool Aniso = true, bool Images = false, bool AnyMean = false>
+  Pair<Aniso, Images, AnyMean> pair(std::size_t i, const RichardsFields& f) const {
+    assert(AnyMean || mean == PairConductivity::arithmetic);  // the compiled-in mean
     const double hh = double(W.h) * double(W.h);
-    return {f,          W,          float(mass), f.head[i], f.inv_rho[i], f.kx[i],    f.ky[i],
+    return {f,          W,          mean,       float(mass), f.head[i], f.inv_rho[i], f.kx[i],    f.ky[i],
             f.kz[i],    f.sx[i],    f.sy[i],     f.sz[i],   f.fluid[i],   f.takes_part[i],
             f.porous[i], Images ? f.px[i] : 0.0, Images ? f.py[i] : 0.0, Images ? f.pz[i] : 0.0, hh};
   }

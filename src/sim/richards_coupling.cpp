@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fmt/format.h>
 #include <stdexcept>
+#include <type_traits>
 
 #include "core/halo.hpp"
 #include "physics/kernels.hpp"
@@ -24,7 +25,7 @@ void RichardsCoupling::setup(const CaseConfig& cfg, double mass, const Particles
     porous_[k] = 1;
     anisotropic_ |= m.K_s[0] != m.K_s[1] || m.K_s[1] != m.K_s[2];
   }
-  exchange_ = RichardsExchange{WendlandC2::make(cfg.h), mass};
+  exchange_ = RichardsExchange{WendlandC2::make(cfg.h), mass, cfg.richards_pair_conductivity};
   v0_ = mass / cfg.rho0;
   safety_ = cfg.richards_dt_safety;
   up_ = gnorm > 0 ? Vec3{-cfg.g.x / gnorm, -cfg.g.y / gnorm, -cfg.g.z / gnorm} : Vec3{};
@@ -185,14 +186,20 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
   const bool aniso = anisotropic_, images = p.n_ghost() > 0;
   // Searched pairs: `partners` of the selected particles in [begin, end), added to the sums.
   // One particle's exchange over the candidate ranges cr, added to its sums.
+  const bool any_mean = exchange_.mean != PairConductivity::arithmetic;
   auto add = [&](std::size_t i, RangeView cr) {
     double s[2];
-    if (images) {
-      if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, true>(i, f), s);
-      else sum_pairs(pos, i, cr, h, exchange_.pair<false, true>(i, f), s);
+    auto sum = [&](auto aniso_tag, auto images_tag, auto any_mean_tag) {
+      sum_pairs(pos, i, cr, h, exchange_.pair<aniso_tag(), images_tag(), any_mean_tag()>(i, f), s);
+    };
+    using T = std::true_type;
+    using F = std::false_type;
+    if (any_mean) {
+      if (images) aniso ? sum(T{}, T{}, T{}) : sum(F{}, T{}, T{});
+      else aniso ? sum(T{}, F{}, T{}) : sum(F{}, F{}, T{});
     } else {
-      if (aniso) sum_pairs(pos, i, cr, h, exchange_.pair<true, false>(i, f), s);
-      else sum_pairs(pos, i, cr, h, exchange_.pair<false, false>(i, f), s);
+      if (images) aniso ? sum(T{}, T{}, F{}) : sum(F{}, T{}, F{});
+      else aniso ? sum(T{}, F{}, F{}) : sum(F{}, F{}, F{});
     }
     rate_[i] += s[0];
     pair_sum_[i] += s[1];
@@ -204,28 +211,35 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
   };
   if (static_.used) {
     // Porous–porous pairs from the static list: the same term as RichardsExchange's
-    // (isotropic, both sides porous: K = (K_i + K_j)/2).
+    // (isotropic, both sides porous: K = the pair mean of K_i and K_j).
     const float m = float(exchange_.mass);
+    const PairConductivity mean = exchange_.mean;
     const StaticPairs& sp = static_;
     const double* shift = sp.shift.empty() ? nullptr : sp.shift.data();
+    auto static_pairs = [&](auto any_mean_tag) {
 #pragma omp parallel for schedule(dynamic, 512)
-    for (long li = 0; li < long(n_solid); ++li) {
-      const std::size_t i = std::size_t(li);
-      if (porous_flag_[i] == 0) continue;
-      const float ri = inv_rho_[i], ki = kx_[i];
-      const double Hi = head_[i];
-      double s0 = 0, s1 = 0;
-      for (std::uint32_t e = sp.offset[i]; e < sp.offset[i + 1]; ++e) {
-        const std::uint32_t j = sp.partner[e];
-        const float K = 0.5f * (ki + kx_[j]);
-        const float g = m * (ri + inv_rho_[j]) * K * sp.w[e];  // <= 0, symmetric in (i, j)
-        const double Hj = shift ? head_[j] + shift[e] : head_[j];
-        s0 += double(g * float(Hi - Hj));
-        s1 -= double(g);
+      for (long li = 0; li < long(n_solid); ++li) {
+        const std::size_t i = std::size_t(li);
+        if (porous_flag_[i] == 0) continue;
+        const float ri = inv_rho_[i], ki = kx_[i];
+        const double Hi = head_[i];
+        double s0 = 0, s1 = 0;
+        for (std::uint32_t e = sp.offset[i]; e < sp.offset[i + 1]; ++e) {
+          const std::uint32_t j = sp.partner[e];
+          const double Hj = shift ? head_[j] + shift[e] : head_[j];
+          float K;
+          if constexpr (any_mean_tag()) K = pair_conductivity(mean, ki, kx_[j], Hi, Hj);
+          else K = 0.5f * (ki + kx_[j]);
+          const float g = m * (ri + inv_rho_[j]) * K * sp.w[e];  // <= 0, symmetric in (i, j)
+          s0 += double(g * float(Hi - Hj));
+          s1 -= double(g);
+        }
+        rate_[i] = s0;
+        pair_sum_[i] = s1;
       }
-      rate_[i] = s0;
-      pair_sum_[i] = s1;
-    }
+    };
+    if (any_mean) static_pairs(std::true_type{});
+    else static_pairs(std::false_type{});
     // Fluid–porous pairs, from both sides: from the range tables of the last rebuild where
     // the caller has them (the active solids' fluid partners hold every porous particle's
     // fluid partners, since a porous particle within h of fluid is active; the fluid's solid
