@@ -8,15 +8,16 @@ storage W(psi) = Theta(psi) + rho g S_s G(psi) of validation/richards1d.py. The 
 cylinder of radius R_out (the equal-area circle of the simulated square slice) and depth D,
 no flow through its side and bottom. Free water (psi = 0) is held on the top face inside
 r < a, the droplet's contact disc; the rest of the top face is closed. Finite volumes on a
-uniform cell-centred (r, z) grid, face conductivities the arithmetic mean of the two cells'
-K_s k_r (the held face: K_s with k_r = 1 on the water side, half a cell away), backward
+uniform cell-centred (r, z) grid, face conductivities the arithmetic (or, with --mean, the
+harmonic) mean of the two cells' K_s k_r (the held face: K_s with k_r = 1 on the water side,
+half a cell away), backward
 Euler with the mass-conserving modified Picard iteration of Celia et al. (1990):
 
     V C^k (psi^{k+1} - psi^k)/dt + V (W(psi^k) - W^n)/dt = sum_faces T^k (H_nb^{k+1} - H^{k+1}),
 
 H = psi + z, T = K_face area / distance. Uptake U(t) = sum V (W(psi) - W(psi0)).
 
-    python3 validation/richards_axisym.py [--disc-diameter 3.9e-3] [--cell 5e-5]
+    python3 validation/richards_axisym.py [--disc-diameter 3.9e-3] [--cell 5e-5] [--mean harmonic]
 
 prints U(t) and the time at which U reaches the droplet's volume (1.8 mm radius: 24.4 uL).
 """
@@ -36,9 +37,19 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from richards1d import sandstone_material  # noqa: E402
 
 
-def disc_uptake(mat, R_out, depth, a, psi0, t_end, cell, dt_max=5e-3, tol=1e-10, every=0.01):
+def face_mean(ka, kb, mean):
+    """The face conductivity from the two sides': "arithmetic" (the default) or "harmonic"."""
+    if mean == "harmonic":
+        s = ka + kb
+        return np.where(s > 0, 2.0 * ka * kb / np.where(s > 0, s, 1.0), 0.0)
+    return 0.5 * (ka + kb)
+
+
+def disc_uptake(mat, R_out, depth, a, psi0, t_end, cell, dt_max=5e-3, tol=1e-10, every=0.01,
+                mean="arithmetic"):
     """[(t, U)] every `every` s up to t_end: the water (m^3) taken up through the held disc
-    r < a (rounded to whole cells) on top of a cylinder of radius R_out and depth `depth`."""
+    r < a (rounded to whole cells) on top of a cylinder of radius R_out and depth `depth`.
+    `mean`: the face conductivity, "arithmetic" or "harmonic" of the two cells' K_s k_r."""
     nr, nz = int(round(R_out / cell)), int(round(depth / cell))
     dr, dz = R_out / nr, depth / nz
     rf = np.arange(nr + 1) * dr                      # radial faces
@@ -72,8 +83,8 @@ def disc_uptake(mat, R_out, depth, a, psi0, t_end, cell, dt_max=5e-3, tol=1e-10,
         p = psi.copy()
         for _ in range(100):
             K = mat.K_s * mat.kr(p)
-            T = geo * 0.5 * (K[P] + K[Q])
-            Tt = top_geo * 0.5 * (mat.K_s + K[top])
+            T = geo * face_mean(K[P], K[Q], mean)
+            Tt = top_geo * face_mean(mat.K_s, K[top], mean)
             C = mat.capacity(p)
             diag = V * C / step
             diag = diag + np.bincount(P, T, n) + np.bincount(Q, T, n)
@@ -90,7 +101,11 @@ def disc_uptake(mat, R_out, depth, a, psi0, t_end, cell, dt_max=5e-3, tol=1e-10,
             if change < tol * max(1.0, float(np.max(np.abs(p)))):
                 break
         else:
-            raise RuntimeError(f"Picard did not converge at t = {t} s (dt = {step} s)")
+            # No convergence in 100 iterations: retry the step with half of it.
+            if step < 1e-9:
+                raise RuntimeError(f"Picard did not converge at t = {t} s (dt = {step} s)")
+            dt = 0.5 * step
+            continue
         psi = p
         t += step
         if abs(t - next_out) < 1e-12:
@@ -117,16 +132,19 @@ def main():
     ap.add_argument("--drop-radius", type=float, default=1.8e-3, help="m")
     ap.add_argument("--cell", type=float, default=5e-5, help="grid spacing, m")
     ap.add_argument("--t-end", type=float, default=4.0, help="s")
+    ap.add_argument("--mean", choices=["arithmetic", "harmonic"], default="arithmetic",
+                    help="face conductivity from the two cells' K_s k_r")
     args = ap.parse_args()
     mat = sandstone_material()
     R_out = args.slab / math.sqrt(math.pi)
     vol = 4.0 / 3.0 * math.pi * args.drop_radius ** 3
-    s = disc_uptake(mat, R_out, args.depth, 0.5 * args.disc_diameter, args.psi0, args.t_end, args.cell)
+    s = disc_uptake(mat, R_out, args.depth, 0.5 * args.disc_diameter, args.psi0, args.t_end, args.cell,
+                    mean=args.mean)
     print("t_s,uptake_uL,uptake_over_drop")
     for t, u in s[:: max(1, len(s) // 40)]:
         print(f"{t:.3f},{u * 1e9:.4f},{u / vol:.4f}")
     tt = time_to(s, vol)
-    print(f"disc_diameter_mm={args.disc_diameter * 1e3:g} cell_mm={args.cell * 1e3:g} "
+    print(f"disc_diameter_mm={args.disc_diameter * 1e3:g} cell_mm={args.cell * 1e3:g} mean={args.mean} "
           f"drop_volume_uL={vol * 1e9:.3f} time_to_drop_volume_s={tt if tt is None else round(tt, 4)}")
 
 

@@ -88,7 +88,8 @@ class RunError(RuntimeError):
 
 
 class Pfsph:
-    def __init__(self, exe, threads, reuse):
+    def __init__(self, exe, threads, reuse, extra_sets=()):
+        self.extra_sets = list(extra_sets)  # --set overrides given to validate.py: every run gets them
         self.exe = os.path.abspath(exe)
         if not os.access(self.exe, os.X_OK):
             raise SystemExit(f"validate: pfsph binary not found or not executable: {exe}")
@@ -100,6 +101,7 @@ class Pfsph:
     def run(self, study, name, case, sets):
         """Runs CASE with --set SETS into out/runs/<study>/<name>. Returns (dir, wall_s, reused)."""
         out = os.path.join(RUNS, study, name)
+        sets = list(sets) + self.extra_sets
         key = {"case": os.path.relpath(case, ROOT), "case_sha256": sha256_file(case),
                "sets": list(sets), "pfsph_sha256": self.exe_hash}
         stamp = os.path.join(out, "validate-run.json")
@@ -1168,12 +1170,24 @@ def main():
     ap.add_argument("--threads", type=int, default=2, help="OpenMP threads per run (default 2)")
     ap.add_argument("--reuse", action="store_true",
                     help="reuse a finished run whose case file, overrides and pfsph binary are unchanged")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a case override given to every run (repeatable; a sensitivity study, "
+                         "e.g. physics.richards_pair_conductivity=harmonic); the lines say so")
+    ap.add_argument("--out", help="write tables, plots and runs here instead of validation/out "
+                                  "(keeps a sensitivity study apart from the reference results)")
     args = ap.parse_args()
+    global OUT, RUNS
+    if args.out:
+        OUT = os.path.abspath(args.out)
+        RUNS = os.path.join(OUT, "runs")
+    for kv in args.set:
+        if "=" not in kv:
+            raise SystemExit(f"validate: --set expects KEY=VALUE, got '{kv}'")
     if args.list:
         for k, (_, d) in STUDIES.items():
             print(f"{k}: {d}")
         return 0
-    pf = Pfsph(args.pfsph, args.threads, args.reuse)
+    pf = Pfsph(args.pfsph, args.threads, args.reuse, args.set)
     os.makedirs(OUT, exist_ok=True)
     failed = False
     t_all = time.time()
@@ -1185,6 +1199,8 @@ def main():
             ok, fields = False, [("error", '"' + str(e).replace('"', "'") + '"')]
         dt = time.time() - t0
         failed |= not ok
+        if args.set:
+            fields = list(fields) + [("overrides", '"' + " ".join(args.set) + '"')]
         kv = " ".join(f"{k}={fmt(v)}" for k, v in fields)
         print(f"validate: {name} {'PASS' if ok else 'FAIL'} {kv} time_s={dt:.0f}", flush=True)
     log("validate", f"total {time.time() - t_all:.0f} s")
