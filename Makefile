@@ -22,9 +22,12 @@ demo: build
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-# Physics validation studies (long; see docs/validation.md). STUDY=<name> runs one.
+# Physics validation studies (long; see docs/validation.md). STUDY=<name> runs one;
+# SET="key=value ..." overrides case keys in every run and VALIDATE_OUT=DIR keeps such a
+# sensitivity study's results apart from validation/out.
 validate: build
-	@python3 validation/validate.py --pfsph $(BUILD)/pfsph $(if $(STUDY),--study $(STUDY),)
+	@python3 validation/validate.py --pfsph $(BUILD)/pfsph $(if $(STUDY),--study $(STUDY),) \
+	  $(foreach s,$(SET),--set $(s)) $(if $(VALIDATE_OUT),--out $(VALIDATE_OUT),)
 
 bench: build
 	@bash scripts/install-deps.sh bench
