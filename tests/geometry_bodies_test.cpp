@@ -185,6 +185,27 @@ TEST(Bodies, VelocityAndMaterial) {
   EXPECT_DOUBLE_EQ(p.vz.back(), 0.3);
 }
 
+TEST(Bodies, EveryShippedCaseLoads) {
+  // Every example in cases/ and every validation case parses and passes the case checks, so
+  // none of them rots when a key changes; the small Richards example also builds as documented.
+  const std::filesystem::path root(PFSPH_SOURCE_DIR);
+  int n = 0;
+  for (const char* sub : {"cases", "validation/cases"})
+    for (const auto& e : std::filesystem::directory_iterator(root / sub)) {
+      if (e.path().extension() != ".toml") continue;
+      SCOPED_TRACE(e.path().string());
+      EXPECT_NO_THROW(load_case(e.path().string()));
+      ++n;
+    }
+  EXPECT_GE(n, 20);
+  CaseConfig imb = load_case((root / "cases" / "droplet-imbibition.toml").string());
+  Particles p;
+  build_bodies(imb, p);
+  EXPECT_EQ(p.count(Kind::solid), 30u * 7 * 30);
+  EXPECT_NEAR(p.count(Kind::fluid) / (4.0 / 3.0 * M_PI * 125.0), 1.0, 0.06);  // R = 5 dx
+  EXPECT_TRUE(imb.materials[0].porous);
+}
+
 TEST(Bodies, ShippedCasesHaveNoDuplicatesAndExpectedCounts) {
   const std::filesystem::path dir = std::filesystem::path(PFSPH_SOURCE_DIR) / "cases";
   for (const char* name : {"droplet-flat", "young-laplace", "contact-angle",
