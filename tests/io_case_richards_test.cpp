@@ -96,6 +96,11 @@ TEST(CaseRichards, ReadsPorousMaterialAndBodyWater) {
       replaced(kColumn, "navier_stokes = false", "navier_stokes = false\nrichards_pair_conductivity = \"harmonic\"")));
   EXPECT_EQ(h.richards_pair_conductivity, PairConductivity::harmonic);
   EXPECT_EQ(case_to_json(h)["physics"]["richards_pair_conductivity"], "harmonic");
+  EXPECT_EQ(c.richards_every, 1u);
+  const CaseConfig sub = load_case(write_case("case_richards", "every",
+      replaced(kColumn, "navier_stokes = false", "navier_stokes = false\nrichards_every = 4")));
+  EXPECT_EQ(sub.richards_every, 4u);
+  EXPECT_EQ(case_to_json(sub)["physics"]["richards_every"], 4);
 }
 
 TEST(CaseRichards, ErrorsNameFileLineKey) {
@@ -112,6 +117,8 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
       {"psi = -2.0\npsi_gradient = [0.0, 0.0, -1.0]\n", "\n", "name = \"column\"", "body.column.psi", "initial water"},
       {"navier_stokes = false", "navier_stokes = false\nrichards_pair_conductivity = \"mean\"",
        "richards_pair_conductivity", "physics.richards_pair_conductivity", "\"harmonic\""},
+      {"navier_stokes = false", "navier_stokes = false\nrichards_every = 0", "richards_every",
+       "physics.richards_every", ">= 1"},
   };
   for (const auto& b : bad) {
     const std::string text = replaced(kColumn, b.from, b.to);

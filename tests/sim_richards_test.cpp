@@ -285,6 +285,44 @@ TEST(Richards, PairConductivityMeansKeepTheBalanceAndOrderTheUptake) {
   EXPECT_GT(uptake.back().second, 0.0);
 }
 
+TEST(Richards, SubCycledStageKeepsTheBalanceAndRestartsBitIdentically) {
+  // physics.richards_every = 3 on water resting on dry matrix: the stage runs every third
+  // step over the three steps' time. The balance holds to round-off at every step (between
+  // updates nothing moves), the uptake matches the every-step run to a few per cent (the
+  // explicit update over a longer interval), and a checkpoint taken mid-cycle (step 25 =
+  // 3 x 8 + 1) restarts bit-identically: the pending time is part of the checkpoint.
+  CaseConfig c = slab_with_water_case();
+  CaseConfig c3 = c;
+  c3.richards_every = 3;
+  Simulation every(c), sub(c3);
+  const double m0 = every.water_balance().matrix;
+  for (int k = 0; k < 60; ++k) every.step();
+  while (sub.time() < every.time()) {  // the same simulated time (its steps may be shorter)
+    sub.step();
+    ASSERT_LT(std::abs(sub.water_balance().drift()), 1e-12) << sub.step_count();
+  }
+  const double up1 = every.water_balance().matrix - m0, up3 = sub.water_balance().matrix - m0;
+  std::printf("uptake in %.4g s: %.5g m^3 every step (60 steps), %.5g m^3 every third step (%llu steps)\n",
+              every.time(), up1, up3, (unsigned long long)sub.step_count());
+  EXPECT_GT(up1, 0.0);
+  EXPECT_NEAR(up3 / up1, 1.0, 0.05);
+
+  Simulation whole(c3);
+  for (int k = 0; k < 60; ++k) whole.step();
+  Simulation first(c3);
+  for (int k = 0; k < 25; ++k) first.step();
+  const auto next = test::restart_through_checkpoint(c3, first, "pfsph_richards_subcycle_restart_test");
+  Simulation& second = *next;
+  for (int k = 0; k < 35; ++k) second.step();
+  ASSERT_EQ(whole.particles().n_local, second.particles().n_local);
+  for (std::size_t i = 0; i < whole.particles().n_local; ++i) {
+    ASSERT_EQ(whole.particles().theta[i], second.particles().theta[i]) << i;
+    ASSERT_EQ(whole.particles().x[i], second.particles().x[i]) << i;
+  }
+  EXPECT_EQ(whole.time(), second.time());
+  EXPECT_EQ(whole.water_balance().drift(), second.water_balance().drift());
+}
+
 TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {
   const CaseConfig c = column_case(true, true);
   Simulation whole(c);

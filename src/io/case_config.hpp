@@ -232,6 +232,9 @@ struct CaseConfig {
   bool navier_stokes = true;
   double richards_dt_safety = 0.5;  // factor on the Richards time-step bound (<= 1 monotone)
   PairConductivity richards_pair_conductivity = PairConductivity::arithmetic;  // spec §4
+  // Coupled runs: the Richards stage every N-th step, over the N steps' time (the step obeys
+  // dt <= bound / N); 1 = every step
+  std::uint64_t richards_every = 1;
 
   // [gravity]
   Vec3 g{0, -9.81, 0};       // with a schedule, its value now

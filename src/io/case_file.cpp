@@ -536,7 +536,7 @@ void read_materials(const Table& top, CaseConfig& c) {
 
 void read_physics(const Table& top, CaseConfig& c) {
   Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega", "navier_stokes",
-                                "richards_dt_safety", "richards_pair_conductivity"});
+                                "richards_dt_safety", "richards_pair_conductivity", "richards_every"});
   c.pairwise_force = t.boolean("pairwise_force", true);
   c.wall_treatment = t.boolean("wall_treatment", true);
   c.wall_omega = t.number("wall_omega", 1.0, Sign::non_negative, "push-back distance factor");
@@ -549,6 +549,9 @@ void read_physics(const Table& top, CaseConfig& c) {
                                  : mean == "geometric" ? PairConductivity::geometric
                                  : mean == "upstream"  ? PairConductivity::upstream
                                                        : PairConductivity::arithmetic;
+  c.richards_every = t.count("richards_every", 1,
+                             "Richards stage every N-th step of a coupled run (1 = every step)");
+  if (c.richards_every < 1) t.expected("richards_every", "a whole number >= 1");
 }
 
 void read_time(const Table& top, CaseConfig& c) {
@@ -1187,7 +1190,8 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                   {"wall_omega", c.wall_omega},
                   {"navier_stokes", c.navier_stokes},
                   {"richards_dt_safety", c.richards_dt_safety},
-                  {"richards_pair_conductivity", pair_conductivity_name(c.richards_pair_conductivity)}};
+                  {"richards_pair_conductivity", pair_conductivity_name(c.richards_pair_conductivity)},
+                  {"richards_every", c.richards_every}};
   j["gravity"] = {{"g", v3(c.g)}};
   if (!c.g_schedule[0].empty()) {
     json gs = json::array();

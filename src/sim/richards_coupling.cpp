@@ -366,26 +366,36 @@ std::string RichardsCoupling::health(const Particles& p) const {
 
 std::string RichardsCoupling::state() const {
   std::string s;
-  const std::uint32_t version = 1;
+  const std::uint32_t version = 2;  // 2: + the pending sub-cycling time and the last bound
   s.append(reinterpret_cast<const char*>(&version), sizeof version);
   s.append(reinterpret_cast<const char*>(&initial_), sizeof initial_);
   s.append(reinterpret_cast<const char*>(&boundary_in_), sizeof boundary_in_);
   s.append(reinterpret_cast<const char*>(&removed_), sizeof removed_);
   s.append(reinterpret_cast<const char*>(&remainder_), sizeof remainder_);
+  s.append(reinterpret_cast<const char*>(&pending_dt_), sizeof pending_dt_);
+  s.append(reinterpret_cast<const char*>(&dt_bound_), sizeof dt_bound_);
   return s;
 }
 
 void RichardsCoupling::restore_state(const std::string& bytes) {
   if (bytes.empty()) return;  // a checkpoint from before the Richards part
   std::uint32_t version = 0;
-  if (bytes.size() != sizeof version + 4 * sizeof(double))
-    throw std::runtime_error("checkpoint Richards state: unexpected size");
+  if (bytes.size() < sizeof version) throw std::runtime_error("checkpoint Richards state: unexpected size");
   std::memcpy(&version, bytes.data(), sizeof version);
-  if (version != 1) throw std::runtime_error("checkpoint Richards state: unknown layout");
+  if (version != 1 && version != 2) throw std::runtime_error("checkpoint Richards state: unknown layout");
+  const std::size_t n_doubles = version == 1 ? 4 : 6;
+  if (bytes.size() != sizeof version + n_doubles * sizeof(double))
+    throw std::runtime_error("checkpoint Richards state: unexpected size");
   std::memcpy(&initial_, bytes.data() + 4, sizeof(double));
   std::memcpy(&boundary_in_, bytes.data() + 12, sizeof(double));
   std::memcpy(&removed_, bytes.data() + 20, sizeof(double));
   std::memcpy(&remainder_, bytes.data() + 28, sizeof(double));
+  pending_dt_ = 0;
+  if (version == 2) {
+    // Between sub-cycled updates the time step reads the bound of the last update.
+    std::memcpy(&pending_dt_, bytes.data() + 36, sizeof(double));
+    std::memcpy(&dt_bound_, bytes.data() + 44, sizeof(double));
+  }
 }
 
 }  // namespace pfsph

@@ -84,6 +84,14 @@ class RichardsCoupling {
                      const Tables* tables = nullptr);
   // W += dt dW/dt (held particles keep psi; what they take in or give is counted), psi(W).
   void apply(Particles& p, double dt);
+  // Sub-cycling (physics.richards_every = N): the time of the steps since the last update,
+  // which the next update applies at once. Part of the checkpoint.
+  void add_pending(double dt) { pending_dt_ += dt; }
+  double take_pending() {
+    const double t = pending_dt_;
+    pending_dt_ = 0;
+    return t;
+  }
   // safety * min_i C_eff,i / sum_j a_ij over the free porous particles (physics/richards.hpp);
   // +inf when nothing limits it.
   double dt_bound() const { return dt_bound_; }
@@ -142,6 +150,7 @@ class RichardsCoupling {
   std::vector<std::optional<RichardsMaterial>> materials_;  // by material index; empty: impermeable
   std::vector<std::uint8_t> porous_;                          // by material index
   RichardsExchange exchange_;
+  double pending_dt_ = 0;   // s: steps not yet applied (sub-cycling)
   double v0_ = 0;           // particle volume m0/rho0, m^3
   double safety_ = 0.5;
   Vec3 up_;                 // unit vector against gravity (0 without gravity)

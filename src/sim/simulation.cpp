@@ -550,7 +550,10 @@ double Simulation::next_dt() const {
     rho_min = std::min(rho_min, p_.rho[i]);
   }
   if (rho_min > 1e299) rho_min = cfg_.rho0;
-  return std::min(limits_.dt(std::sqrt(amax), rho_min), richards_.dt_bound());
+  // Sub-cycled Richards (richards_every = N): its update spans N steps, so each is at most
+  // a 1/N of its bound.
+  return std::min(limits_.dt(std::sqrt(amax), rho_min),
+                  richards_.dt_bound() / double(cfg_.richards_every));
 }
 
 // Richards-only mode (physics.navier_stokes = false): nothing moves; the exchange, then the
@@ -634,11 +637,15 @@ void Simulation::step() {
   compute_accelerations();
   lap(stage_seconds_.forces);
   // Richards stage (spec §4): exchange at the new positions (those of the pair loops, before
-  // the wall push), explicit update over dt.
+  // the wall push), explicit update over dt; with physics.richards_every = N every N-th
+  // step, over the time of those N steps.
   if (richards_.active()) {
-    const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
-    richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
-    richards_.apply(p_, dt);
+    richards_.add_pending(dt);
+    if ((step_ + 1) % cfg_.richards_every == 0) {
+      const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
+      richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
+      richards_.apply(p_, richards_.take_pending());
+    }
     lap(stage_seconds_.richards);
   }
 
