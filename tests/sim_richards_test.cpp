@@ -102,6 +102,28 @@ double drift_after(Simulation& s, int steps) {
   }
   return worst;
 }
+
+// 60 steps in one go against 25, a checkpoint and 35 more: the same particles, water and
+// positions to the bit.
+void expect_restart_bit_identical(const CaseConfig& c, const char* dir) {
+  Simulation whole(c);
+  for (int k = 0; k < 60; ++k) whole.step();
+  Simulation first(c);
+  for (int k = 0; k < 25; ++k) first.step();
+  const auto next = test::restart_through_checkpoint(c, first, dir);
+  Simulation& second = *next;
+  for (int k = 0; k < 35; ++k) second.step();
+  ASSERT_EQ(whole.particles().n_local, second.particles().n_local);
+  for (std::size_t i = 0; i < whole.particles().n_local; ++i) {
+    ASSERT_EQ(whole.particles().theta[i], second.particles().theta[i]) << i;
+    ASSERT_EQ(whole.particles().psi[i], second.particles().psi[i]) << i;
+    ASSERT_EQ(whole.particles().head_fixed[i], second.particles().head_fixed[i]) << i;
+    ASSERT_EQ(whole.particles().x[i], second.particles().x[i]) << i;
+  }
+  EXPECT_EQ(whole.time(), second.time());
+  EXPECT_EQ(whole.water_balance().boundary_in, second.water_balance().boundary_in);
+  EXPECT_EQ(whole.water_balance().drift(), second.water_balance().drift());
+}
 }  // namespace
 
 TEST(Richards, WaterBalanceHoldsToRoundOff) {
@@ -307,38 +329,9 @@ TEST(Richards, SubCycledStageKeepsTheBalanceAndRestartsBitIdentically) {
   EXPECT_GT(up1, 0.0);
   EXPECT_NEAR(up3 / up1, 1.0, 0.05);
 
-  Simulation whole(c3);
-  for (int k = 0; k < 60; ++k) whole.step();
-  Simulation first(c3);
-  for (int k = 0; k < 25; ++k) first.step();
-  const auto next = test::restart_through_checkpoint(c3, first, "pfsph_richards_subcycle_restart_test");
-  Simulation& second = *next;
-  for (int k = 0; k < 35; ++k) second.step();
-  ASSERT_EQ(whole.particles().n_local, second.particles().n_local);
-  for (std::size_t i = 0; i < whole.particles().n_local; ++i) {
-    ASSERT_EQ(whole.particles().theta[i], second.particles().theta[i]) << i;
-    ASSERT_EQ(whole.particles().x[i], second.particles().x[i]) << i;
-  }
-  EXPECT_EQ(whole.time(), second.time());
-  EXPECT_EQ(whole.water_balance().drift(), second.water_balance().drift());
+  expect_restart_bit_identical(c3, "pfsph_richards_subcycle_restart_test");
 }
 
 TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {
-  const CaseConfig c = column_case(true, true);
-  Simulation whole(c);
-  for (int k = 0; k < 60; ++k) whole.step();
-  Simulation first(c);
-  for (int k = 0; k < 25; ++k) first.step();
-  const auto next = test::restart_through_checkpoint(c, first, "pfsph_richards_restart_test");
-  Simulation& second = *next;
-  for (int k = 0; k < 35; ++k) second.step();
-  ASSERT_EQ(whole.particles().n_local, second.particles().n_local);
-  for (std::size_t i = 0; i < whole.particles().n_local; ++i) {
-    ASSERT_EQ(whole.particles().theta[i], second.particles().theta[i]) << i;
-    ASSERT_EQ(whole.particles().psi[i], second.particles().psi[i]) << i;
-    ASSERT_EQ(whole.particles().head_fixed[i], second.particles().head_fixed[i]) << i;
-  }
-  EXPECT_EQ(whole.time(), second.time());
-  EXPECT_EQ(whole.water_balance().boundary_in, second.water_balance().boundary_in);
-  EXPECT_EQ(whole.water_balance().drift(), second.water_balance().drift());
+  expect_restart_bit_identical(column_case(true, true), "pfsph_richards_restart_test");
 }
