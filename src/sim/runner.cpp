@@ -3,6 +3,7 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -382,7 +383,11 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     const double build_s = seconds_since(t0);
     // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
     const std::size_t n = sim.particles().n_local;
-    const int steps = n > 2'000'000 ? 1 : 3;
+    int steps = n > 2'000'000 ? 1 : 3;
+    // A sub-cycled Richards stage (physics.richards_every = N) runs every N-th step: time a
+    // whole cycle, so that its cost is in the estimate.
+    if (cfg.navier_stokes && cfg.richards_every > 1 && cfg.richards_every <= 8)
+      steps = std::max(steps, int(cfg.richards_every));
     const auto t1 = Clock::now();
     for (int s = 0; s < steps; ++s) sim.step();
     const double per_step = seconds_since(t1) / steps;
