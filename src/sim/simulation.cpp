@@ -639,9 +639,10 @@ void Simulation::step() {
   // Richards stage (spec §4): exchange at the new positions (those of the pair loops, before
   // the wall push), explicit update over dt; with physics.richards_every = N every N-th
   // step, over the time of those N steps.
+  const bool richards_update = richards_.active() && (step_ + 1) % cfg_.richards_every == 0;
   if (richards_.active()) {
     richards_.add_pending(dt);
-    if ((step_ + 1) % cfg_.richards_every == 0) {
+    if (richards_update) {
       const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
       richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
       richards_.apply(p_, richards_.take_pending());
@@ -665,7 +666,8 @@ void Simulation::step() {
     for (std::size_t i = 0; i < n; ++i) { p_.vx[i] *= f; p_.vy[i] *= f; p_.vz[i] *= f; }
   }
   // Desaturated fluid particles (Richards stage above): refilled from the pool or removed.
-  if (richards_.active()) {
+  // (Only water contents the stage changed this step can have fallen below the threshold.)
+  if (richards_update) {
     lap(stage_seconds_.other);  // (the kick, wall treatment and damping above)
     const std::vector<std::uint32_t> gone = richards_.redistribute(p_);
     if (!gone.empty()) remove_fluid(gone);  // (their water stays in the carried pool)
