@@ -101,6 +101,10 @@ TEST(CaseRichards, ReadsPorousMaterialAndBodyWater) {
       replaced(kColumn, "navier_stokes = false", "navier_stokes = false\nrichards_every = 4")));
   EXPECT_EQ(sub.richards_every, 4u);
   EXPECT_EQ(case_to_json(sub)["physics"]["richards_every"], 4);
+  const CaseConfig aut = load_case(write_case("case_richards", "auto",
+      replaced(kColumn, "navier_stokes = false", "navier_stokes = false\nrichards_every = \"auto\"")));
+  EXPECT_EQ(aut.richards_every, CaseConfig::kRichardsEveryAuto);
+  EXPECT_EQ(case_to_json(aut)["physics"]["richards_every"], "auto");
 }
 
 TEST(CaseRichards, ErrorsNameFileLineKey) {
@@ -119,6 +123,8 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
        "richards_pair_conductivity", "physics.richards_pair_conductivity", "\"harmonic\""},
       {"navier_stokes = false", "navier_stokes = false\nrichards_every = 0", "richards_every",
        "physics.richards_every", ">= 1"},
+      {"navier_stokes = false", "navier_stokes = false\nrichards_every = \"often\"", "richards_every",
+       "physics.richards_every", "\"auto\""},
   };
   for (const auto& b : bad) {
     const std::string text = replaced(kColumn, b.from, b.to);

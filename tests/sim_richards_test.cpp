@@ -332,6 +332,50 @@ TEST(Richards, SubCycledStageKeepsTheBalanceAndRestartsBitIdentically) {
   expect_restart_bit_identical(c3, "pfsph_richards_subcycle_restart_test");
 }
 
+TEST(Richards, AutoSubCycleStaysWithinTheBoundAndRestartsBitIdentically) {
+  // physics.richards_every = "auto" on water resting on dry matrix: the stage runs when one
+  // more step would take the time since its last update past its bound (or after
+  // kRichardsAutoMaxSteps steps). That time never exceeds the bound of the last update, the
+  // stage runs less often than every step but at least every kRichardsAutoMaxSteps steps, the
+  // balance holds, the uptake matches the every-step run, and a restart is bit-identical.
+  CaseConfig c = slab_with_water_case();
+  // A matrix 30 x less conductive than the other tests': its bound is several Navier-Stokes
+  // steps long, so the stage can skip steps (with 1e-3 m/s the bound sets the step itself).
+  for (int a = 0; a < 3; ++a) c.materials[0].K_s[a] = 3e-5;
+  CaseConfig ca = c;
+  ca.richards_every = CaseConfig::kRichardsEveryAuto;
+  Simulation every(c), aut(ca);
+  const double m0 = every.water_balance().matrix;
+  for (int k = 0; k < 60; ++k) every.step();
+  int updates = 0, since = 0, longest = 0;
+  double bound = aut.richards_dt_bound();
+  while (aut.time() < every.time()) {
+    aut.step();
+    ++since;
+    ASSERT_LE(aut.richards_pending(), bound * (1 + 1e-12)) << aut.step_count();
+    if (aut.richards_pending() == 0) {  // the stage ran this step
+      ++updates;
+      longest = std::max(longest, since);
+      since = 0;
+      bound = aut.richards_dt_bound();
+    }
+    ASSERT_LT(std::abs(aut.water_balance().drift()), 1e-12) << aut.step_count();
+  }
+  const std::uint64_t steps = aut.step_count();
+  std::printf("auto: %d updates in %llu steps (longest cycle %d steps), bound/dt %.3g\n", updates,
+              (unsigned long long)steps, longest, aut.richards_dt_bound() / aut.dt());
+  EXPECT_GT(updates, 0);
+  EXPECT_LT(std::uint64_t(updates), steps);  // it skipped steps...
+  EXPECT_GE(longest, 2);
+  EXPECT_LE(longest, Simulation::kRichardsAutoMaxSteps);  // ...but never more than the cap
+  const double up1 = every.water_balance().matrix - m0, upa = aut.water_balance().matrix - m0;
+  EXPECT_GT(up1, 0.0);
+  std::printf("uptake: %.5g m^3 every step, %.5g m^3 auto\n", up1, upa);
+  EXPECT_NEAR(upa / up1, 1.0, 0.05);
+
+  expect_restart_bit_identical(ca, "pfsph_richards_autocycle_restart_test");
+}
+
 TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {
   expect_restart_bit_identical(column_case(true, true), "pfsph_richards_restart_test");
 }

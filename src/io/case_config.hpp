@@ -233,8 +233,11 @@ struct CaseConfig {
   double richards_dt_safety = 0.5;  // factor on the Richards time-step bound (<= 1 monotone)
   PairConductivity richards_pair_conductivity = PairConductivity::arithmetic;  // spec §4
   // Coupled runs: the Richards stage every N-th step, over the N steps' time (the step obeys
-  // dt <= bound / N); 1 = every step
+  // dt <= bound / N); 1 = every step. 0 = "auto": the stage runs once the time since its
+  // last update would reach its own bound, or after kRichardsAutoMaxSteps steps
+  // (Simulation::step).
   std::uint64_t richards_every = 1;
+  static constexpr std::uint64_t kRichardsEveryAuto = 0;
 
   // [gravity]
   Vec3 g{0, -9.81, 0};       // with a schedule, its value now

@@ -549,9 +549,14 @@ void read_physics(const Table& top, CaseConfig& c) {
                                  : mean == "geometric" ? PairConductivity::geometric
                                  : mean == "upstream"  ? PairConductivity::upstream
                                                        : PairConductivity::arithmetic;
-  c.richards_every = t.count("richards_every", 1,
-                             "Richards stage every N-th step of a coupled run (1 = every step)");
-  if (c.richards_every < 1) t.expected("richards_every", "a whole number >= 1");
+  if (const toml::node* n = t.get("richards_every"); n && n->is_string()) {
+    if (*n->value<string>() != "auto") t.expected("richards_every", "a whole number >= 1 or \"auto\"");
+    c.richards_every = CaseConfig::kRichardsEveryAuto;
+  } else {
+    c.richards_every = t.count("richards_every", 1,
+                               "Richards stage every N-th step of a coupled run (1 = every step), or \"auto\"");
+    if (c.richards_every < 1) t.expected("richards_every", "a whole number >= 1 or \"auto\"");
+  }
 }
 
 void read_time(const Table& top, CaseConfig& c) {
@@ -1191,7 +1196,8 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                   {"navier_stokes", c.navier_stokes},
                   {"richards_dt_safety", c.richards_dt_safety},
                   {"richards_pair_conductivity", pair_conductivity_name(c.richards_pair_conductivity)},
-                  {"richards_every", c.richards_every}};
+                  {"richards_every", c.richards_every == CaseConfig::kRichardsEveryAuto
+                                         ? json("auto") : json(c.richards_every)}};
   j["gravity"] = {{"g", v3(c.g)}};
   if (!c.g_schedule[0].empty()) {
     json gs = json::array();

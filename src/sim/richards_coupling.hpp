@@ -87,6 +87,7 @@ class RichardsCoupling {
   // Sub-cycling (physics.richards_every = N): the time of the steps since the last update,
   // which the next update applies at once. Part of the checkpoint.
   void add_pending(double dt) { pending_dt_ += dt; }
+  double pending() const { return pending_dt_; }
   double take_pending() {
     const double t = pending_dt_;
     pending_dt_ = 0;

@@ -388,6 +388,8 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // whole cycle, so that its cost is in the estimate.
     if (cfg.navier_stokes && cfg.richards_every > 1 && cfg.richards_every <= 8)
       steps = std::max(steps, int(cfg.richards_every));
+    if (cfg.navier_stokes && cfg.richards_every == CaseConfig::kRichardsEveryAuto)
+      steps = std::max(steps, Simulation::kRichardsAutoMaxSteps);  // (a cycle is at most this)
     const auto t1 = Clock::now();
     for (int s = 0; s < steps; ++s) sim.step();
     const double per_step = seconds_since(t1) / steps;

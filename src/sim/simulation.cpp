@@ -551,9 +551,13 @@ double Simulation::next_dt() const {
   }
   if (rho_min > 1e299) rho_min = cfg_.rho0;
   // Sub-cycled Richards (richards_every = N): its update spans N steps, so each is at most
-  // a 1/N of its bound.
-  return std::min(limits_.dt(std::sqrt(amax), rho_min),
-                  richards_.dt_bound() / double(cfg_.richards_every));
+  // a 1/N of its bound. "auto": the step may not take the time since the last update past
+  // the bound (step() updates before another step of this size would; so this never
+  // shortens a step below the last one's).
+  const double richards_room = cfg_.richards_every == CaseConfig::kRichardsEveryAuto
+                                   ? richards_.dt_bound() - richards_.pending()
+                                   : richards_.dt_bound() / double(cfg_.richards_every);
+  return std::min(limits_.dt(std::sqrt(amax), rho_min), richards_room);
 }
 
 // Richards-only mode (physics.navier_stokes = false): nothing moves; the exchange, then the
@@ -638,10 +642,19 @@ void Simulation::step() {
   lap(stage_seconds_.forces);
   // Richards stage (spec §4): exchange at the new positions (those of the pair loops, before
   // the wall push), explicit update over dt; with physics.richards_every = N every N-th
-  // step, over the time of those N steps.
-  const bool richards_update = richards_.active() && (step_ + 1) % cfg_.richards_every == 0;
+  // step, over the time of those N steps; with "auto" when one more step of this size would
+  // take that time past the bound, or past kRichardsAutoMaxSteps steps (the fluid-porous
+  // contacts are those of the update step: between updates the fluid moves, and a dry
+  // matrix's bound alone would let a falling droplet land unseen for thousands of steps).
+  bool richards_update = false;
   if (richards_.active()) {
     richards_.add_pending(dt);
+    if (cfg_.richards_every == CaseConfig::kRichardsEveryAuto) {
+      const double t = richards_.pending() + dt;
+      richards_update = t > richards_.dt_bound() || t > double(kRichardsAutoMaxSteps) * dt;
+    } else {
+      richards_update = (step_ + 1) % cfg_.richards_every == 0;
+    }
     if (richards_update) {
       const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
       richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);

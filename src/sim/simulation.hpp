@@ -86,6 +86,11 @@ class Simulation {
     return b;
   }
   std::string richards_state() const { return richards_.state(); }
+  // physics.richards_every = "auto": the Richards stage runs at least every this many steps.
+  static constexpr int kRichardsAutoMaxSteps = 8;
+  // Simulated time since the Richards stage last ran (sub-cycling), and the stage's bound.
+  double richards_pending() const { return richards_.pending(); }
+  double richards_dt_bound() const { return richards_.dt_bound(); }
   // Porous–porous pairs from the static list (default) or through the search (tests).
   void allow_static_richards_pairs(bool on) { richards_.allow_static_pairs(on); }
   bool static_richards_pairs_in_use() const { return richards_.static_pairs_in_use(); }
