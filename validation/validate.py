@@ -805,22 +805,26 @@ TABLE_5_1 = {4e-6: (0.15, 0.0346, 0.13, 0.0368, 0.12, 0.0387), 8e-6: (0.25, 0.08
 K_S = FRAC_B ** 2 / 12 * 1000.0 * 9.81 / 1.296e-3  # parallel-plate k = b^2/12 (Eq. 5.23): 2.52 m/s
 
 
-def fracture_run(pf, study, surface, Q_pub):
+def fracture_run(pf, study, surface, Q_pub, case=None, length=FRAC_L, width=FRAC_D, end=None, snapshot_every=None,
+                 name=None):
     """Runs the reduced fracture with the published Q scaled to the width; measures the front over
-    the window in which the largest front lies between 10 % and 90 % of the fracture length."""
-    case = os.path.join(CASES, "fracture-injection.toml" if surface == "smooth" else "fracture-injection-rough.toml")
-    Q = Q_pub * FRAC_WIDTH_SCALE
-    q = Q / (FRAC_B * FRAC_D)
-    end = FRAC_RUNS[Q_pub]
-    name = f"{surface}-Q{Q_pub:.0e}"
+    the window in which the largest front lies between 10 % and 90 % of the fracture length.
+    (The 1 x 2 cm fractures by default; fracture-fingering passes its larger ones.)"""
+    if case is None:
+        case = os.path.join(CASES, "fracture-injection.toml" if surface == "smooth" else "fracture-injection-rough.toml")
+    Q = Q_pub * (width / 0.1)  # the published fracture is 10 cm wide: the same q = Q/(b d)
+    q = Q / (FRAC_B * width)
+    end = end if end is not None else FRAC_RUNS[Q_pub]
+    snapshot_every = snapshot_every if snapshot_every is not None else end / 12
+    name = name or f"{surface}-Q{Q_pub:.0e}"
     rd, wall, _ = pf.run("fracture-injection", name, case,
                          [f"inflow.top.Q={Q!r}", f"inflow.top.velocity=[0.0,{-q!r},0.0]", f"time.end={end!r}",
-                          f"output.snapshot_every={end / 12!r}"])
+                          f"output.snapshot_every={snapshot_every!r}"])
     base = ["front", rd, "--sections", "20", "--aperture", repr(FRAC_B), "--Q", repr(Q),
             "--min-cluster", str(FRAC_MIN_CLUSTER), "--no-tips"]
     full = pf.analyze_cmd(base)
     ser = [(e["time"], e["front_max"]) for e in full["series"] if e["front_max"] is not None]
-    inside = [t for t, z in ser if 0.1 * FRAC_L <= z <= 0.9 * FRAC_L]
+    inside = [t for t, z in ser if 0.1 * length <= z <= 0.9 * length]
     if len(inside) >= 3:
         t0, t1 = inside[0], inside[-1]
     else:  # the front never crossed 10-90 % in three snapshots: fit over the run after the first snapshot
@@ -834,7 +838,7 @@ def fracture_run(pf, study, surface, Q_pub):
            "arrival": r["arrival"] if r["arrival"] is not None else float("nan"),
            "front_last": ser[-1][1], "n_injected": int(float(last["n_injected"])),
            "n_removed": int(float(last["n_removed"])), "max_speed": max(float(e["max_speed"]) for e in series),
-           "end": end, "wall_s": wall, "fronts": ser,
+           "end": end, "wall_s": wall, "fronts": ser, "run_dir": rd,
            "v_sec": [sec["v_sec"] for sec in r["section"]]}
     log(study, f"{name}: q = {q:.3g} m/s (q/K_s = {q / K_S:.3g}), v_mean = {r['v_mean']:.4g} m/s, "
                f"s = {r['s']:.4g} m/s, s/v = {r['s_rel']:.3g} (window {r['t0'] * 1e3:.2f}-{r['t1'] * 1e3:.2f} ms)")
@@ -880,6 +884,93 @@ def study_fracture_front_stability(pf):
                 ("s_rel_high", hi["s_rel"]), ("q_low", lo["q"]), ("v_low", lo["v_mean"]), ("s_low", lo["s"]),
                 ("s_rel_low", lo["s_rel"]), ("criterion", "s_rel_high<0.05,s_rel_low>0.1,ratio>5"),
                 ("run_s", hi["wall_s"] + lo["wall_s"])]
+
+
+FRAC_LONG = (8.0e-2, 1.0e-2, 0.5, 0.02)   # fracture-injection-long.toml: length, width (m), end, snapshots (s)
+FRAC_WIDE = (6.0e-2, 3.0e-2, 0.4, 0.025)  # fracture-injection-wide.toml
+
+
+def wetted_width(run_dir, length, width, sections=20):
+    """Fraction of the sections across the width holding fluid (5 particles or more) in the middle
+    half of the length (25-75 % below the inlet, away from the inlet film and the outlet puddle)
+    in the last snapshot; and that snapshot's (time, points, fluid mask)."""
+    t_last, last = snapshots(run_dir)[-1]
+    d = read_vtu(last)
+    xyz, fluid = d["Points"], d["type"] == 0
+    band = fluid & (xyz[:, 1] < 0.75 * length) & (xyz[:, 1] > 0.25 * length)  # the inlet is the walls' top, y = L
+    sec = np.clip((xyz[band, 0] / width * sections).astype(int), 0, sections - 1)
+    return float(np.mean(np.bincount(sec, minlength=sections) >= 5)), (t_last, xyz, fluid)
+
+
+def study_fracture_fingering(pf):
+    """The low q of fracture-front-stability (published Q = 8e-6 m^3/s, q = 0.016 K_s) in two
+    smooth fractures larger than its 1 x 2 cm: 1 x 8 cm and 3 x 6 cm. In the 1 x 2 cm fracture the
+    water fills the aperture as a plug that hangs from the inlet and moves at q. In the long one
+    the plug detaches and the flow becomes slugs and a rivulet; in the wide one the plug's front
+    becomes unstable and a finger runs ahead: the unstable regime of Eq. 5.22 ("rivulets and/or
+    droplet streams in parts of the fracture, while the remaining fracture is dry", Ch. 5.3.1)."""
+    study = "fracture-fingering"
+    res = {}
+    for key, (L, d, end, snap), case in (("wide", FRAC_WIDE, "fracture-injection-wide.toml"),
+                                          ("long", FRAC_LONG, "fracture-injection-long.toml")):
+        r = fracture_run(pf, study, "smooth", FRAC_STAB_LOW, case=os.path.join(CASES, case), length=L, width=d,
+                         end=end, snapshot_every=snap, name=f"smooth-{key}-Q8e-06")
+        q, fronts = r["q"], r["fronts"]
+        # The plug: the front moves at about q while the column hangs from the inlet. It has
+        # detached (or fingered) at the first snapshot interval over which the largest front
+        # moves faster than 2 q.
+        r["detach_s"], r["plug_m"] = float("nan"), float("nan")
+        for (t0, z0), (t1, z1) in zip(fronts, fronts[1:]):
+            if (z1 - z0) / (t1 - t0) > 2 * q:
+                r["detach_s"], r["plug_m"] = t0, z0
+                break
+        plane = pf.analyze_cmd(["front", r["run_dir"], "--aperture", repr(FRAC_B), "--Q", repr(r["Q"]),
+                                "--min-cluster", str(FRAC_MIN_CLUSTER), "--no-tips"])["plane_distance"]
+        r["v_arrival"] = plane / r["arrival"] if r["arrival"] == r["arrival"] else float("nan")
+        r["wet_fraction"], r["last"] = wetted_width(r["run_dir"], L, d)
+        r["L"], r["d"] = L, d
+        res[key] = r
+    rows = [[k, r["L"], r["d"], r["q"], r["q_over_Ks"], r["plug_m"], r["detach_s"], r["arrival"], r["v_arrival"],
+             r["v_mean"], r["s"], r["s_rel"], r["wet_fraction"], r["wall_s"]] for k, r in res.items()]
+    write_csv(os.path.join(OUT, f"{study}.csv"),
+              ["fracture", "length_m", "width_m", "q", "q_over_Ks", "plug_length_m", "detach_s", "arrival_s",
+               "v_arrival", "v_mean", "s", "s_rel", "wet_fraction_mid", "wall_s"], rows)
+    fig, axs = plt.subplots(1, 3, figsize=(14, 4.5), gridspec_kw={"width_ratios": [1.2, 0.6, 1.2]})
+    for k, r in res.items():
+        axs[0].plot([t for t, _ in r["fronts"]], [z * 1e3 for _, z in r["fronts"]], "o-", ms=3,
+                    label=f"{r['d'] * 100:.0f} x {r['L'] * 100:.0f} cm")
+    q = res["long"]["q"]
+    axs[0].plot([0, FRAC_LONG[2]], [0, q * FRAC_LONG[2] * 1e3], "k:", label=f"a plug at q = {q:.2g} m/s")
+    axs[0].set_xlabel("t (s)")
+    axs[0].set_ylabel("largest front from the inlet (mm)")
+    axs[0].set_title(f"smooth fractures, b = 2 mm, q/K_s = {res['long']['q_over_Ks']:.2g}")
+    axs[0].legend(fontsize=8)
+    axs[0].grid(alpha=0.3)
+    for ax, k in zip(axs[1:], ("long", "wide")):
+        t_last, xyz, fluid = res[k]["last"]
+        ax.scatter(xyz[fluid, 0] * 1e3, xyz[fluid, 1] * 1e3, s=0.1)
+        ax.set_xlabel("x (mm, across the width)")
+        ax.set_ylabel("y (mm)")
+        ax.set_aspect("equal")
+        ax.set_title(f"{k}: fluid at t = {t_last:.2f} s", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+    lo, wi = res["long"], res["wide"]
+    # Criterion (Eq. 5.22 far below K_s): in both fractures the plug detaches or fingers before
+    # half the length, and the front then outruns the mean flux (arrival velocity above 2 q);
+    # in the wide one the front is unstable across the width (s/v_mean > 0.1, the threshold of
+    # fracture-front-stability) and part of the width stays dry.
+    ok = (all(r["plug_m"] < 0.5 * r["L"] and r["v_arrival"] > 2 * r["q"] for r in res.values())
+          and wi["s_rel"] > 0.1 and wi["wet_fraction"] < 0.8)
+    fields = [("q", q), ("q_over_Ks", lo["q_over_Ks"])]
+    for k, r in res.items():
+        fields += [(f"{k}_plug_length_m", r["plug_m"]), (f"{k}_detach_s", r["detach_s"]), (f"{k}_arrival_s", r["arrival"]),
+                   (f"{k}_v_arrival", r["v_arrival"]), (f"{k}_v_mean", r["v_mean"]), (f"{k}_s_rel", r["s_rel"]),
+                   (f"{k}_wet_fraction_mid", r["wet_fraction"])]
+    return ok, fields + [("published_v_mean", TABLE_5_1[FRAC_STAB_LOW][0]), ("published_wet_fraction", 0.5),
+                         ("criterion", "plug<L/2,v_arrival>2q,wide_s_rel>0.1,wide_wet<0.8"),
+                         ("run_s", lo["wall_s"] + wi["wall_s"])]
 
 
 def study_fracture_flux_scan(pf):
@@ -1151,6 +1242,7 @@ STUDIES = {
     "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
     "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
     "fracture-front-stability": (study_fracture_front_stability, "Eq. 5.22: smooth 1 x 2 cm fracture, q = 1.6 K_s flat front (s/v < 0.05) vs q = 0.016 K_s fingering (s/v > 0.1)"),
+    "fracture-fingering": (study_fracture_fingering, "Eq. 5.22 far below K_s (q = 0.016 K_s) in smooth fractures of 1 x 8 and 3 x 6 cm: the inlet plug detaches or fingers, the front outruns q (> 2 q), the wide one's front is unstable (s/v > 0.1) and partly dry"),
     "fracture-flux-scan": (study_fracture_flux_scan, "Table 5.1 reduced: 3 Q x smooth/rough (zeta 0.75): v rising with Q, rough slower, s/v largest at the middle Q"),
     "richards-column": (study_richards_column, "Ch. 6.3.1 / Table 6.1: constant-head column, psi(z) at 1, 6, 16 h against a fine-grid 1-D reference (mean SE <= 1.0e-2 m)"),
     "drop-imbibition": (study_drop_imbibition, "Ch. 6.3.2 / Fig. 6.4: 1.8 mm droplet on Seeberger sandstone, s_sf ramp Eq. 6.27: absorption time within 15 % of 2.676 s, contact diameter ~3.9 mm"),
