@@ -791,7 +791,6 @@ def study_hurst_exponent(pf):
 FRAC_B = 2.0e-3      # aperture (case files)
 FRAC_D = 1.0e-2      # width (periodic)
 FRAC_L = 2.0e-2      # length
-FRAC_WIDTH_SCALE = FRAC_D / 0.1  # published fracture: 10 cm wide; Q scaled so that q = Q/(b d) is the published one
 FRAC_MIN_CLUSTER = 20  # front: ignore spray (clusters under 20 particles), docs/validation.md
 # published Q (m^3/s over 10 cm) -> end time of the reduced run (s)
 FRAC_RUNS = {8e-6: 0.04, 4e-5: 0.012, 8e-4: 0.006}
