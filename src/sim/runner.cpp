@@ -384,12 +384,14 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
     const std::size_t n = sim.particles().n_local;
     int steps = n > 2'000'000 ? 1 : 3;
-    // A sub-cycled Richards stage (physics.richards_every = N) runs every N-th step: time a
-    // whole cycle, so that its cost is in the estimate.
-    if (cfg.navier_stokes && cfg.richards_every > 1 && cfg.richards_every <= 8)
-      steps = std::max(steps, int(cfg.richards_every));
-    if (cfg.navier_stokes && cfg.richards_every == CaseConfig::kRichardsEveryAuto)
-      steps = std::max(steps, Simulation::kRichardsAutoMaxSteps);  // (a cycle is at most this)
+    // A sub-cycled Richards stage (physics.richards_every = N, or "auto": at most
+    // kRichardsAutoMaxSteps) runs once a cycle: time a whole short cycle, so that its cost is
+    // in the estimate.
+    const std::uint64_t cycle = cfg.richards_every == CaseConfig::kRichardsEveryAuto
+                                    ? std::uint64_t(Simulation::kRichardsAutoMaxSteps)
+                                    : cfg.richards_every;
+    if (cfg.navier_stokes && cycle <= std::uint64_t(Simulation::kRichardsAutoMaxSteps))
+      steps = std::max(steps, int(cycle));
     const auto t1 = Clock::now();
     for (int s = 0; s < steps; ++s) sim.step();
     const double per_step = seconds_since(t1) / steps;
