@@ -182,3 +182,35 @@ TEST(InflowCase, Errors) {
   msg = error_of(write_case("override", kBase), {"inflow.top.Q=-1"});
   EXPECT_HAS(msg, "--set inflow.top.Q=-1: key 'inflow.top.Q'");
 }
+
+// mode = "buffer": an inlet buffer along an axis, at least 2 layers thick; the keys of the
+// poured source are rejected, and so is a direction off the axes.
+TEST(InflowCase, BufferModeAndItsErrors) {
+  EXPECT_EQ(load_case(write_case("base", kBase)).inflows[0].mode, "pour");  // default
+  const std::string buffer = replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nmode = \"buffer\"");
+  const CaseConfig c = load_case(write_case("buffer", buffer));
+  const InflowSpec& f = c.inflows[0];
+  EXPECT_EQ(f.mode, "buffer");
+  EXPECT_EQ(f.buffer_axis, 1);   // along gravity (no velocity given): -y
+  EXPECT_EQ(f.buffer_sign, -1);
+  EXPECT_EQ(case_to_json(c)["inflow"][0]["mode"], "buffer");
+  const CaseConfig up = load_case(write_case("buffer", buffer), {"inflow.top.velocity=[0,0,2.0]"});
+  EXPECT_EQ(up.inflows[0].buffer_axis, 2);
+  EXPECT_EQ(up.inflows[0].buffer_sign, 1);
+  // keys of a poured source
+  for (const char* key : {"fill = \"random\"", "jitter = 0.1", "batch = 4"}) {
+    const std::string msg = error_of(write_case("buffer_key", replaced(buffer, "mode = \"buffer\"",
+                                                                      std::string("mode = \"buffer\"\n") + key)));
+    EXPECT_HAS(msg, "only used with mode = \"pour\" (this one has mode = \"buffer\")");
+  }
+  // a direction off the axes
+  std::string msg = error_of(write_case("buffer_dir", buffer), {"inflow.top.velocity=[0.1,-1.0,0]"});
+  EXPECT_HAS(msg, "key 'inflow.top.velocity': a buffer moves its layers along an axis");
+  // one layer only (the box is 1e-4 m = 2 dx thick along y: make it 1.5 dx)
+  msg = error_of(write_case("buffer_thin", replaced(buffer, "hi = [8.0e-4, 1.9e-3, 8.0e-4]",
+                                                    "hi = [8.0e-4, 1.875e-3, 8.0e-4]")));
+  EXPECT_HAS(msg, "key 'inflow.top.hi': a buffer needs at least 2 layers");
+  EXPECT_HAS(msg, "along y");
+  msg = error_of(write_case("mode", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nmode = \"pipe\"")));
+  EXPECT_HAS(msg, "key 'inflow.top.mode': expected one of \"pour\", \"buffer\"");
+}

@@ -440,3 +440,176 @@ TEST(InflowOutflow, RemovalWithoutRebuildKeepsEveryPartner) {
   EXPECT_GT(removals_without_rebuild, 0);
   EXPECT_GT(checked, 0);
 }
+
+// ------------------------------------------------------------------ inlet buffer (mode = "buffer")
+namespace {
+
+constexpr double kBufferSites = 12 * 8;  // free sites of one layer across the column
+
+constexpr double kBufferLo = 4e-4, kBufferHi = 6e-4;
+
+// column_case with its source turned into a buffer 4 layers thick on top of the falling
+// block (y from 4e-4 to 6e-4, so its layers continue the block's lattice), moving down at
+// u = Q s / (n_site V0) = the block's speed.
+CaseConfig buffer_column_case(double speed = 1.0) {
+  CaseConfig c = column_case();
+  InflowSpec& f = c.inflows[0];
+  f.mode = "buffer";
+  f.lo.y = kBufferLo;
+  f.hi.y = kBufferHi;
+  f.buffer_axis = 1;
+  f.buffer_sign = -1;
+  f.downstream = {0, -1, 0};
+  f.velocity = {0, -speed, 0};
+  f.schedule = {{0.0, speed * kBufferSites * kV0 / kDx}};
+  return c;
+}
+
+}  // namespace
+
+// The buffer's layers move rigidly at u through the box; a layer is released at the box's
+// downstream face, so the released (injected) volume follows Q t to half a layer; the
+// particles in the box are the buffer's, counted by n_created - n_injected.
+TEST(InletBuffer, LayersMoveRigidlyAndReleaseQt) {
+  const CaseConfig c = buffer_column_case();
+  const double q = c.inflows[0].schedule[0].second, layer = kBufferSites * kV0;
+  Simulation sim(c);
+  const std::size_t n0 = sim.particles().n_local;
+  std::uint64_t released_seen = 0;
+  for (int k = 0; k < 120; ++k) {
+    sim.step();
+    ASSERT_TRUE(sim.check_health().ok) << sim.check_health().reason;
+    const InflowOutflow& f = sim.flows();
+    const double req = f.requested_volume(sim.time()), inj = double(f.n_injected()) * kV0;
+    ASSERT_LE(std::abs(inj - req), 0.5 * layer * (1 + 1e-9)) << "step " << k;
+    ASSERT_EQ(sim.particles().n_local, n0 + f.n_created() - f.n_removed());
+    ASSERT_EQ((f.n_created() - f.n_injected()) % std::uint64_t(kBufferSites), 0u);
+    // Layer centres: y = hi - s/2 - u t + j s for whole j.
+    const double base = kBufferHi - 0.5 * kDx - q * sim.time() * kDx / layer;
+    const Particles& p = sim.particles();
+    std::uint64_t in_box = 0;
+    for (std::size_t i = 0; i < p.n_local; ++i) {
+      if (!f.is_buffered(p.id[i])) continue;
+      ++in_box;
+      ASSERT_GE(p.id[i], n0);
+      ASSERT_GT(p.y[i], kBufferLo);
+      ASSERT_LT(p.y[i], kBufferHi);
+      const double j = (p.y[i] - base) / kDx;
+      ASSERT_NEAR(j, std::round(j), 1e-6) << "step " << k << " id " << p.id[i];
+      ASSERT_DOUBLE_EQ(p.vy[i], -1.0);
+      ASSERT_EQ(p.vx[i], 0.0);
+      ASSERT_EQ(p.vz[i], 0.0);
+    }
+    ASSERT_EQ(in_box, f.n_created() - f.n_injected()) << "step " << k;
+    const auto r = f.source_reports(sim.time())[0];
+    ASSERT_DOUBLE_EQ(r.buffered_volume, double(in_box) * kV0);
+    released_seen = f.n_injected();
+  }
+  EXPECT_GE(released_seen, 3 * std::uint64_t(kBufferSites));  // several layers went out
+  EXPECT_GT(sim.flows().n_removed(), 0u);
+}
+
+TEST(InletBuffer, RestartIsBitIdentical) {
+  const CaseConfig c = buffer_column_case();
+  const int n_total = 78;
+  Simulation whole(c);
+  for (int k = 0; k < n_total; ++k) whole.step();
+  for (int n1 : {17, 38, 40}) {
+    Simulation first(c);
+    for (int k = 0; k < n1; ++k) first.step();
+    ASSERT_GT(first.flows().n_created(), 0u);
+    const auto next = test::restart_through_checkpoint(c, first, "pfsph_buffer_restart_test");
+    Simulation& second = *next;
+    for (int k = n1; k < n_total; ++k) second.step();
+    EXPECT_GT(whole.flows().n_injected(), first.flows().n_injected());
+    EXPECT_EQ(second.time(), whole.time()) << "split at " << n1;
+    EXPECT_EQ(second.next_id(), whole.next_id());
+    EXPECT_EQ(second.flows().state(), whole.flows().state());
+    expect_same_particles(whole.particles(), second.particles());
+  }
+}
+
+TEST(InletBuffer, SameResultOnOneAndTwoThreads) {
+  const CaseConfig c = buffer_column_case();
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  Simulation one(c);
+  for (int k = 0; k < 60; ++k) one.step();
+  omp_set_num_threads(2);
+  Simulation two(c);
+  for (int k = 0; k < 60; ++k) two.step();
+  omp_set_num_threads(saved);
+  EXPECT_GT(one.flows().n_injected(), 0u);
+  EXPECT_EQ(one.flows().state(), two.flows().state());
+  expect_same_particles(one.particles(), two.particles());
+}
+
+namespace {
+
+// A pool resting on a solid floor (periodic in x and z), fed slowly from above through a
+// box 4 layers thick touching the pool's surface: poured (mode "pour") or through a buffer.
+CaseConfig pool_case(const std::string& mode, double speed) {
+  CaseConfig c = column_case();
+  c.outflows.clear();
+  c.lo.y = -4 * kDx;
+  c.hi.y = 8e-4;
+  BodySpec floor;
+  floor.name = "floor"; floor.kind = "solid"; floor.shape = "box";
+  floor.lo = {0, -3 * kDx, 0}; floor.hi = {12 * kDx, 0, 8 * kDx};
+  BodySpec pool = c.bodies[0];
+  pool.lo.y = 0; pool.hi.y = 3e-4;
+  pool.velocity = {0, 0, 0};
+  c.bodies = {floor, pool};
+  c.materials = {{"floor", 0.5 * c.s_ff}};
+  c.bodies[0].material = "floor";
+  InflowSpec& f = c.inflows[0];
+  f.lo.y = 3e-4;
+  f.hi.y = 5e-4;
+  f.velocity = {0, -speed, 0};
+  f.downstream = {0, -1, 0};
+  f.schedule = {{0.0, speed * kBufferSites * kV0 / kDx}};
+  f.mode = mode;
+  f.buffer_axis = 1;
+  f.buffer_sign = -1;
+  return c;
+}
+
+}  // namespace
+
+// Why the buffer exists: a particle poured onto a free surface joins the liquid by falling
+// into it, releasing about sigma dx^2 of surface energy, so a slow poured inflow keeps the
+// liquid near the inlet agitated at speeds far above the inflow's. The buffer feeds the
+// same Q as a liquid moving at u. Both pools get the same water (Q t to a layer); the
+// released liquid's kinetic energy per unit mass after 2 ms (2 layers) is compared with
+// that of the same pool unfed ("none").
+TEST(InletBuffer, FeedsTheLiquidCalmerThanPouring) {
+  const double u = 0.05;  // m/s: a layer (dx = 5e-5 m) per ms
+  double ke[3] = {0, 0, 0};
+  std::uint64_t injected[3] = {0, 0, 0};
+  int m = 0;
+  for (const char* mode : {"pour", "buffer", "none"}) {
+    CaseConfig c = pool_case(std::string(mode) == "none" ? "pour" : mode, u);
+    if (std::string(mode) == "none") c.inflows.clear();
+    Simulation sim(c);
+    while (sim.time() < 2e-3) {
+      sim.step();
+      ASSERT_TRUE(sim.check_health().ok) << mode << ": " << sim.check_health().reason;
+    }
+    const Particles& p = sim.particles();
+    double e = 0, mass = 0;
+    for (std::size_t i = 0; i < p.n_local; ++i) {
+      if (p.kind[i] != Kind::fluid || sim.flows().is_buffered(p.id[i])) continue;
+      e += 0.5 * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+      mass += 1;
+    }
+    ke[m] = e / mass;  // J/kg
+    injected[m++] = c.inflows.empty() ? 0 : sim.flows().n_injected();
+    std::printf("%s: injected %llu, kinetic energy per mass %.3g J/kg (rms speed %.3g m/s)\n", mode,
+                (unsigned long long)sim.flows().n_injected(), ke[m - 1], std::sqrt(2 * ke[m - 1]));
+  }
+  // (measured: 0.514, 0.047 and 0.0485 J/kg, i.e. rms speeds of 1.01, 0.31 and 0.31 m/s;
+  // the unfed pool's is its own start from the lattice)
+  EXPECT_NEAR(double(injected[1]), double(injected[0]), kBufferSites);
+  EXPECT_GT(ke[0], 3 * ke[2]);                        // pouring heats the pool
+  EXPECT_LT(ke[1] - ke[2], 0.1 * (ke[0] - ke[2]));    // the buffer adds less than a tenth of that
+}

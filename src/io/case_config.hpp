@@ -184,6 +184,12 @@ struct InflowSpec {
   // owed: a slow source then drips drops instead of lone particles.
   int batch = 1;
   Vec3 downstream;             // unit vector: velocity's direction, else gravity's; 0: none
+  // "pour": particles inserted on free sites (the thesis's fix pour); "buffer": an inlet
+  // buffer, layers of particles moved through the box at the speed that delivers Q and
+  // released at its downstream face (InflowOutflow::drive). A buffer's downstream is along
+  // an axis: buffer_axis (0-2) and buffer_sign (+1 or -1).
+  std::string mode = "pour";
+  int buffer_axis = 0, buffer_sign = 1;
   int source_line = 0;
 };
 

@@ -949,12 +949,15 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   if (f.jitter >= 0.5)
     t.fail("jitter", fmt::format("expected 0 <= jitter < 0.5 (fraction of spacing), got {}",
                                  f.jitter));
+  f.mode = t.text("mode", "pour", {"pour", "buffer"});
+  reject_foreign_keys(t, "mode", f.mode,
+                      {{"fill", {"pour"}}, {"jitter", {"pour"}}, {"batch", {"pour"}}});
   f.fill = t.text("fill", "layers", {"layers", "random"});
   const double batch = t.number("batch", 1.0, Sign::positive, "particles inserted together (a drop), an integer >= 1");
   if (batch != std::floor(batch) || batch > 1e6)
     t.fail("batch", fmt::format("expected a whole number of particles from 1 to 1e6, got {}", batch));
   f.batch = int(batch);
-  if (f.fill == "layers") {
+  if (f.fill == "layers" || f.mode == "buffer") {
     const Vec3 dir = norm(f.velocity) > 0 ? f.velocity : c.g;
     if (norm(dir) > 0) f.downstream = (1.0 / norm(dir)) * dir;
   }
@@ -963,6 +966,23 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
       t.fail("hi", fmt::format("the insertion box is {} m thick along {}, too thin for one site "
                                "of spacing {} m (sites at lo + (i + 1/2) spacing)",
                                f.hi[a] - f.lo[a], "xyz"[a], f.spacing));
+  if (f.mode == "buffer") {
+    // The buffer's layers move along one axis: the downstream direction must be one.
+    int axis = -1;
+    for (int a = 0; a < 3; ++a)
+      if (std::abs(f.downstream[a]) > 1.0 - 1e-12) axis = a;
+    if (axis < 0)
+      t.fail(norm(f.velocity) > 0 ? "velocity" : "mode",
+             fmt::format("a buffer moves its layers along an axis: expected velocity (or, without "
+                         "it, gravity) along x, y or z, got the direction [{}, {}, {}]",
+                         f.downstream.x, f.downstream.y, f.downstream.z));
+    f.buffer_axis = axis;
+    f.buffer_sign = f.downstream[axis] > 0 ? 1 : -1;
+    if (inflow_sites_along(f.lo[axis], f.hi[axis], f.spacing) < 2)
+      t.fail("hi", fmt::format("a buffer needs at least 2 layers of spacing {} m along {} "
+                               "(better: more than h = {} m), the box is {} m thick",
+                               f.spacing, "xyz"[axis], c.h, f.hi[axis] - f.lo[axis]));
+  }
   c.inflows.push_back(std::move(f));
 }
 
@@ -1154,7 +1174,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   std::vector<string> inflow_names, outflow_names;
   for_each_entry(top, c.file, "inflow",
                  {"name", "lo", "hi", "Q", "schedule", "start", "end", "velocity", "min_distance",
-                  "spacing", "jitter", "fill", "batch"},
+                  "spacing", "jitter", "fill", "batch", "mode"},
                  [&](Table t) { read_inflow(std::move(t), c, inflow_names); });
   for_each_entry(top, c.file, "outflow",
                  {"name", "shape", "lo", "hi", "axis", "position", "side"},
@@ -1304,6 +1324,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                            {"jitter", f.jitter},
                            {"fill", f.fill},
                            {"batch", f.batch},
+                           {"mode", f.mode},
                            {"downstream", v3(f.downstream)},
                            {"source_line", f.source_line}});
   }

@@ -155,15 +155,158 @@ InflowOutflow::InflowOutflow(const CaseConfig& cfg)
     // One stream per source from the run seed; the first draws decorrelate nearby seeds.
     s.rng.state = cfg.seed * 0x2545f4914f6cdd1dull + 0x632be59bd9b4e019ull * (k + 1);
     s.rng.next();
+    if (s.buffer()) s.next_layer = -std::int64_t(s.n_layers_box() - 1);
     sources_.push_back(std::move(s));
   }
   for (const auto& o : cfg.outflows) sinks_.push_back({o, 0});
 }
 
+// ---------------------------------------------------------------- inlet buffers
+
+int InflowOutflow::Source::n_layers_box() const {
+  const int a = spec.buffer_axis;
+  return sites_along(spec.lo[a], spec.hi[a], spec.spacing);
+}
+
+// Downstream coordinate xi = sign * x[axis]: the upstream face is lo (sign +1) or hi (-1).
+double InflowOutflow::Source::upstream() const {
+  const int a = spec.buffer_axis;
+  return spec.buffer_sign > 0 ? spec.lo[a] : -spec.hi[a];
+}
+
+double InflowOutflow::buffer_offset(const Source& s, double t) const {
+  return pfsph::requested_volume(s.spec, t) * s.spec.spacing / (double(s.sites.size()) * v0_);
+}
+
+double InflowOutflow::buffer_speed(const Source& s, double t) const {
+  if (t < s.spec.start || t >= s.spec.end) return 0.0;
+  return inflow_rate(s.spec, t) * s.spec.spacing / (double(s.sites.size()) * v0_);
+}
+
+// The sites of one layer: the box's lattice across the axis, less those that a solid
+// particle (locals and ghosts) comes closer to than min_distance anywhere along the layers'
+// path (from the upstream layer's centre to the downstream face). Solids never move, so
+// this is found once (and again, identically, after a restart).
+void InflowOutflow::find_buffer_sites(Source& s, const Particles& p) const {
+  const InflowSpec& f = s.spec;
+  const int a = f.buffer_axis, b = (a + 1) % 3, c = (a + 2) % 3;
+  const double sp = f.spacing, md = f.min_distance, md2 = md * md;
+  const int nb = sites_along(f.lo[b], f.hi[b], sp), nc = sites_along(f.lo[c], f.hi[c], sp);
+  const double path_lo = s.upstream() + 0.5 * sp, path_hi = s.upstream() + s.n_layers_box() * sp;
+  std::vector<std::uint8_t> blocked(std::size_t(nb) * nc, 0);
+  for (std::size_t j = 0; j < p.size(); ++j) {
+    if (p.kind[j] != Kind::solid) continue;
+    const Vec3 r{p.x[j], p.y[j], p.z[j]};
+    const double xi = f.buffer_sign * r[a];
+    const double da = xi < path_lo ? path_lo - xi : (xi > path_hi ? xi - path_hi : 0.0);
+    if (da >= md) continue;
+    // Sites whose lateral distance can be below md: an index window around r.
+    const int ib0 = std::max(0, int(std::floor((r[b] - md - f.lo[b]) / sp - 0.5)));
+    const int ib1 = std::min(nb - 1, int(std::ceil((r[b] + md - f.lo[b]) / sp - 0.5)));
+    const int ic0 = std::max(0, int(std::floor((r[c] - md - f.lo[c]) / sp - 0.5)));
+    const int ic1 = std::min(nc - 1, int(std::ceil((r[c] + md - f.lo[c]) / sp - 0.5)));
+    for (int ic = ic0; ic <= ic1; ++ic)
+      for (int ib = ib0; ib <= ib1; ++ib) {
+        const double db = r[b] - (f.lo[b] + (ib + 0.5) * sp), dc = r[c] - (f.lo[c] + (ic + 0.5) * sp);
+        if (da * da + db * db + dc * dc < md2) blocked[std::size_t(ic) * nb + ib] = 1;
+      }
+  }
+  s.sites.clear();
+  for (int ic = 0; ic < nc; ++ic)
+    for (int ib = 0; ib < nb; ++ib) {
+      if (blocked[std::size_t(ic) * nb + ib]) continue;
+      Vec3 r{};
+      r[b] = f.lo[b] + (ib + 0.5) * sp;
+      r[c] = f.lo[c] + (ic + 0.5) * sp;
+      s.sites.push_back(r);  // (r[a] is set per layer)
+    }
+  if (s.sites.empty())
+    throw std::runtime_error(fmt::format(
+        "[[inflow]] '{}' (line {}): the buffer has no free site across its box: every site lies "
+        "within min_distance = {} m of a solid particle",
+        f.name, f.source_line, md));
+  s.sites_found = true;
+}
+
+bool InflowOutflow::has_buffer() const {
+  return std::any_of(sources_.begin(), sources_.end(), [](const Source& s) { return s.buffer(); });
+}
+
+bool InflowOutflow::is_buffered(std::uint64_t id) const {
+  for (const auto& s : sources_)
+    for (const Layer& l : s.layers)
+      if (id >= l.first_id && id < l.first_id + s.sites.size()) return true;
+  return false;
+}
+
+void InflowOutflow::drive(Particles& p, double t) {
+  for (auto& s : sources_) {
+    if (!s.buffer() || s.layers.empty()) continue;
+    if (!s.sites_found) find_buffer_sites(s, p);
+    const InflowSpec& f = s.spec;
+    const int a = f.buffer_axis;
+    const double sp = f.spacing, base = s.upstream() + 0.5 * sp + buffer_offset(s, t);
+    const Vec3 v = buffer_speed(s, t) * f.downstream;
+    const std::uint64_t n_site = s.sites.size();
+    const std::uint64_t id_lo = s.layers.front().first_id, id_hi = s.layers.back().first_id + n_site;
+    const Layer* layers = s.layers.data();
+    const long n_layers = long(s.layers.size());
+    const std::vector<Vec3>& sites = s.sites;
+#pragma omp parallel for schedule(static)
+    for (long li = 0; li < long(p.n_local); ++li) {
+      const std::size_t i = std::size_t(li);
+      const std::uint64_t id = p.id[i];
+      if (id < id_lo || id >= id_hi || p.kind[i] != Kind::fluid) continue;
+      // The layer holding this id: the last one starting at or below it (layers are few).
+      long L = n_layers - 1;
+      while (L > 0 && layers[L].first_id > id) --L;
+      const std::uint64_t m = id - layers[L].first_id;
+      if (m >= n_site) continue;  // an id of another source between two layers
+      Vec3 r = sites[m];
+      r[a] = f.buffer_sign * (base - double(layers[L].k) * sp);
+      p.x[i] = r.x; p.y[i] = r.y; p.z[i] = r.z;
+      p.vx[i] = v.x; p.vy[i] = v.y; p.vz[i] = v.z;
+      p.vbx[i] = float(v.x); p.vby[i] = float(v.y); p.vbz[i] = float(v.z);
+      p.ax[i] = 0; p.ay[i] = 0; p.az[i] = 0;
+    }
+  }
+}
+
+// A buffer at the end of a step: new layers enter at the upstream face for every spacing
+// the buffer has moved (the first n_L fill the box at its start), and layers whose centre
+// has reached the downstream face are released.
+void InflowOutflow::plan_buffer(Source& s, const Particles& p, double t, std::uint64_t next_id,
+                                Plan& plan) {
+  if (t < s.spec.start) return;
+  if (!s.sites_found) find_buffer_sites(s, p);
+  const InflowSpec& f = s.spec;
+  const int a = f.buffer_axis, n_l = s.n_layers_box();
+  const double sp = f.spacing, off = buffer_offset(s, t), base = s.upstream() + 0.5 * sp + off;
+  const Vec3 v = buffer_speed(s, t) * f.downstream;
+  const auto newest = std::int64_t(std::floor(off / sp + 1e-9));
+  for (; s.next_layer <= newest; ++s.next_layer) {
+    s.layers.push_back({s.next_layer, next_id + plan.inserted.size()});
+    for (Vec3 r : s.sites) {
+      r[a] = f.buffer_sign * (base - double(s.next_layer) * sp);
+      plan.inserted.push_back({r, v});
+    }
+  }
+  // Released: centre at or past the downstream face, up + n_L s.
+  const double exit = s.upstream() + n_l * sp - 1e-9 * sp;
+  std::size_t gone = 0;
+  while (gone < s.layers.size() && base - double(s.layers[gone].k) * sp >= exit) ++gone;
+  s.n_injected += gone * s.sites.size();
+  s.layers.erase(s.layers.begin(), s.layers.begin() + long(gone));
+}
+
 InflowOutflow::Plan InflowOutflow::plan(const Particles& p, const Domain& d, double t,
-                                        double margin) {
+                                        double margin, std::uint64_t next_id) {
   Plan plan;
   for (auto& s : sources_) {
+    if (s.buffer()) {
+      plan_buffer(s, p, t, next_id, plan);
+      continue;
+    }
     const double owed = owed_volume(s, t);
     if (!(owed >= v0_)) continue;
     auto wanted = std::size_t(std::floor(owed / v0_ + 1e-9));
@@ -215,6 +358,12 @@ std::uint64_t InflowOutflow::n_injected() const {
   return n;
 }
 
+std::uint64_t InflowOutflow::n_created() const {
+  std::uint64_t n = 0;
+  for (const auto& s : sources_) n += s.n_injected + s.layers.size() * s.sites.size();
+  return n;
+}
+
 std::uint64_t InflowOutflow::n_removed() const {
   std::uint64_t n = 0;
   for (const auto& k : sinks_) n += k.n_removed;
@@ -225,7 +374,7 @@ std::vector<SourceReport> InflowOutflow::source_reports(double t) const {
   std::vector<SourceReport> r;
   for (const auto& s : sources_)
     r.push_back({s.spec.name, pfsph::requested_volume(s.spec, t), double(s.n_injected) * v0_,
-                 s.n_injected, s.shortfall_steps});
+                 double(s.layers.size() * s.sites.size()) * v0_, s.n_injected, s.shortfall_steps});
   return r;
 }
 
@@ -235,11 +384,18 @@ std::vector<SinkReport> InflowOutflow::sink_reports() const {
   return r;
 }
 
-// Layout: u64 n_sources, per source (u64 n_injected, u64 shortfall_steps, u64 rng state);
-// u64 n_sinks, per sink u64 n_removed; u64 escaped.
+// Layout: u64 n_sources, per source (u64 n_injected, u64 shortfall_steps, u64 rng state,
+// and for a buffer: i64 next_layer, u64 n_layers, per layer i64 k and u64 first_id);
+// u64 n_sinks, per sink u64 n_removed; u64 escaped. (A buffer's sites are found again from
+// the solids.)
 std::string InflowOutflow::state() const {
   std::vector<std::uint64_t> w{sources_.size()};
-  for (const auto& s : sources_) w.insert(w.end(), {s.n_injected, s.shortfall_steps, s.rng.state});
+  for (const auto& s : sources_) {
+    w.insert(w.end(), {s.n_injected, s.shortfall_steps, s.rng.state});
+    if (!s.buffer()) continue;
+    w.insert(w.end(), {std::uint64_t(s.next_layer), s.layers.size()});
+    for (const Layer& l : s.layers) w.insert(w.end(), {std::uint64_t(l.k), l.first_id});
+  }
   w.push_back(sinks_.size());
   for (const auto& k : sinks_) w.push_back(k.n_removed);
   w.push_back(escaped_);
@@ -265,6 +421,13 @@ void InflowOutflow::restore(std::string_view bytes) {
     s.n_injected = get();
     s.shortfall_steps = get();
     s.rng.state = get();
+    if (!s.buffer()) continue;
+    s.next_layer = std::int64_t(get());
+    s.layers.resize(get());
+    for (Layer& l : s.layers) {
+      l.k = std::int64_t(get());
+      l.first_id = get();
+    }
   }
   const auto nk = get();
   if (nk != sinks_.size())

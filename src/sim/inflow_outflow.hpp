@@ -9,6 +9,16 @@
 //    V0 = m0 / rho0 = dx^3, on free sites of its lattice (as many as there are; the rest is
 //    carried to the next step and the step counted as a shortfall). So with enough room the
 //    inserted volume trails Q t by less than one particle.
+//    A source with mode = "buffer" (an inlet buffer) instead holds n_L layers of particles
+//    on its lattice, moved rigidly downstream through its box at the speed u(t) that
+//    delivers Q (u = Q s / (n_site V0): n_site free sites per layer of spacing s). A layer
+//    whose centre reaches the box's downstream face is released: its particles become
+//    ordinary fluid and count as injected. A new layer enters at the upstream face each
+//    time the buffer has moved by s. drive() sets the buffer particles' positions and
+//    velocities after each step's physics (they exert and feel the pair forces' partners'
+//    fields, but nothing moves them but the buffer), so new water joins the stream inside a
+//    liquid moving at u, not as particles dropped onto its free surface (which releases
+//    about sigma dx^2 of surface energy per particle: speeds near 1 m/s at the inlet).
 //  - sinks ([[outflow]]): fluid particles inside a sink's region are removed and counted.
 //  - escape = "remove": fluid particles more than cut/2 outside a closed side are removed and
 //    counted as escaped instead of stopping the run.
@@ -75,6 +85,7 @@ struct SourceReport {
   std::string name;
   double requested_volume = 0;  // m^3, integral of Q up to now
   double injected_volume = 0;   // m^3, n_injected * V0
+  double buffered_volume = 0;   // m^3, in the buffer's layers (mode = "buffer"), not yet released
   std::uint64_t n_injected = 0;
   std::uint64_t shortfall_steps = 0;  // steps on which the source found too few free sites
 };
@@ -100,13 +111,23 @@ class InflowOutflow {
     bool empty() const { return removed.empty() && inserted.empty(); }
   };
   // The end-of-step changes at time t, counted as done (the caller applies them: removes,
-  // then appends). Sites are chosen against all of p, the particles about to be removed
-  // included. `margin` is how far outside a closed side a particle counts as escaped.
-  Plan plan(const Particles& p, const Domain& d, double t, double margin);
+  // then appends, giving the appended particles the ids next_id, next_id + 1, ... in order).
+  // Sites are chosen against all of p, the particles about to be removed included.
+  // `margin` is how far outside a closed side a particle counts as escaped.
+  Plan plan(const Particles& p, const Domain& d, double t, double margin, std::uint64_t next_id);
+  // Buffer sources: put their particles (found by id among p's locals) where the buffer is
+  // at time t, with its velocity and zero acceleration. Called after a step's physics.
+  void drive(Particles& p, double t);
+  bool has_buffer() const;
+  // Whether the particle with this id is in a buffer's layers (moved by drive()).
+  bool is_buffered(std::uint64_t id) const;
 
   // Totals over all sources / sinks, and per source / sink.
   double requested_volume(double t) const;
   std::uint64_t n_injected() const;
+  // Particles the sources have created: injected plus those still in buffers (the water
+  // balance counts these).
+  std::uint64_t n_created() const;
   std::uint64_t n_removed() const;
   std::uint64_t escaped() const { return escaped_; }
   double particle_volume() const { return v0_; }
@@ -118,11 +139,30 @@ class InflowOutflow {
   void restore(std::string_view bytes);
 
  private:
+  // One layer of a buffer: its index k (centre at up + s/2 + offset(t) - k s along the
+  // downstream axis) and the id of its first particle (the layer's ids are consecutive).
+  struct Layer {
+    std::int64_t k = 0;
+    std::uint64_t first_id = 0;
+  };
   struct Source {
     InflowSpec spec;
     SplitMix64 rng;
     std::uint64_t n_injected = 0, shortfall_steps = 0;
+    // mode = "buffer": the layer's free sites (across the axis; found from the solids when
+    // first needed), the layers in the box (oldest first), the index of the next layer.
+    std::vector<Vec3> sites;
+    bool sites_found = false;
+    std::vector<Layer> layers;
+    std::int64_t next_layer = 0;
+    bool buffer() const { return spec.mode == "buffer"; }
+    int n_layers_box() const;  // n_L: layers the box holds
+    double upstream() const;   // the upstream face's downstream coordinate, m
   };
+  double buffer_offset(const Source& s, double t) const;  // distance moved by time t, m
+  double buffer_speed(const Source& s, double t) const;   // u(t), m/s
+  void find_buffer_sites(Source& s, const Particles& p) const;
+  void plan_buffer(Source& s, const Particles& p, double t, std::uint64_t next_id, Plan& plan);
   struct Sink {
     OutflowSpec spec;
     std::uint64_t n_removed = 0;

@@ -278,6 +278,7 @@ class Run {
                              {"requested_volume", r.requested_volume},
                              {"injected_volume", r.injected_volume},
                              {"deficit_volume", r.requested_volume - r.injected_volume},
+                             {"buffered_volume", r.buffered_volume},
                              {"n_injected", r.n_injected},
                              {"shortfall_steps", r.shortfall_steps}});
     j["outflow"] = nlohmann::json::array();

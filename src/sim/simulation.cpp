@@ -678,6 +678,9 @@ void Simulation::step() {
     const double f = std::exp(-cfg_.damping.rate * dt);
     for (std::size_t i = 0; i < n; ++i) { p_.vx[i] *= f; p_.vy[i] *= f; p_.vz[i] *= f; }
   }
+  // Inlet buffers: their particles are where the buffer is at t + dt, whatever the forces
+  // did to them (inflow_outflow.hpp).
+  flows_.drive(p_, time_ + dt);
   // Desaturated fluid particles (Richards stage above): refilled from the pool or removed.
   // (Only water contents the stage changed this step can have fallen below the threshold.)
   if (richards_update) {
@@ -702,7 +705,7 @@ void Simulation::step() {
 void Simulation::apply_inflow_outflow() {
   if (!flows_.active()) return;
   halo_.update_positions(p_);  // images where their sources are now (the wall push moved some)
-  const InflowOutflow::Plan plan = flows_.plan(p_, domain_, time_, 0.5 * grid_.cut);
+  const InflowOutflow::Plan plan = flows_.plan(p_, domain_, time_, 0.5 * grid_.cut, next_id_);
   if (plan.empty()) return;
   richards_.note_removed(p_, plan.removed);  // their water leaves the balance
   if (plan.inserted.empty()) {  // removals only: no rebuild needed

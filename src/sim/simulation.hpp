@@ -82,7 +82,7 @@ class Simulation {
   // Genuchten Theta(psi), psi, saturation = Theta_f or Se, storage = the state W).
   WaterBalance water_balance() const {
     WaterBalance b = richards_.balance(p_);
-    b.injected = double(flows_.n_injected()) * richards_.volume();
+    b.injected = double(flows_.n_created()) * richards_.volume();  // (buffers included)
     return b;
   }
   std::string richards_state() const { return richards_.state(); }
