@@ -1008,8 +1008,16 @@ def study_fracture_flux_scan(pf):
     for surf in ("smooth", "rough"):
         v = [by[(surf, Q)]["v_mean"] for Q in Qs]
         trends[f"{surf}_v_rises"] = all(b > a for a, b in zip(v, v[1:]))
+        # The spread s/v_mean changes with Q the way Table 5.1's does between each pair of
+        # neighbouring Q of the scan. Table 5.1 peaks at 8e-6 m^3/s and falls above it, so over
+        # this scan's 8e-6, 4e-5 and 8e-4 it falls twice (its low side, 4e-6, is not run; an
+        # earlier version of this study asked for a peak at the middle Q, which the table does
+        # not have at these Q).
         sr = [by[(surf, Q)]["s_rel"] for Q in Qs]
-        trends[f"{surf}_s_peak_mid"] = sr[1] > sr[0] and sr[1] > sr[2]
+        pi = 1 if surf == "smooth" else 3
+        pub = [TABLE_5_1[Q][pi] / TABLE_5_1[Q][pi - 1] for Q in Qs]
+        trends[f"{surf}_s_as_published"] = all((b - a) * (pb - pa) > 0
+                                               for a, b, pa, pb in zip(sr, sr[1:], pub, pub[1:]))
     trends["rough_slower"] = all(by[("rough", Q)]["v_mean"] < by[("smooth", Q)]["v_mean"] for Q in Qs)
     ok = all(trends.values())
     fields = [(f"v_{surf}_{Q:.0e}", by[(surf, Q)]["v_mean"]) for surf in ("smooth", "rough") for Q in Qs]
