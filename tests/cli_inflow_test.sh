@@ -68,4 +68,23 @@ extra = [l for l in b if l.split(",")[1] == m]
 b = [l for l in b if l.split(",")[1] != m]
 assert a == b, "rows differ:\n" + "\n".join(x + "\n  " + y for x, y in zip(a, b) if x != y)
 PY
+step "(c) pfsph check counts the water the inflow adds"
+"$PFSPH" check "$CASE" --threads 2 > check.out 2> check.err || { cat check.err >&2; fail "check failed"; }
+python3 - check.out <<'PY' || fail "(c) pfsph check's inflow estimate is missing or wrong (above)"
+import re, sys
+text = open(sys.argv[1]).read()
+print(text, end="")
+m = re.search(r"inflow: adds up to ([0-9.e+]+) fluid particles by the end", text)
+assert m, "no inflow line"
+steps = float(re.search(r"steps to the end: ([0-9.e+]+)", text).group(1))
+dt = float(re.search(r"time step: ([0-9.e+-]+) s", text).group(1))
+# Q ramps from 0 to 2.4e-7 m^3/s over 0.1 ms, then stays: the volume up to T = steps dt
+T = steps * dt
+vol = 0.5 * 2.4e-7 * min(T, 1e-4) ** 2 / 1e-4 + 2.4e-7 * max(0.0, T - 1e-4)
+expected = vol / 5e-5 ** 3
+assert abs(float(m.group(1)) - expected) <= 0.01 * expected + 2, (m.group(1), expected)
+assert re.search(r"fluid cost: [0-9.e+-]+ s per fluid particle-step", text), "no fluid-cost line"
+assert re.search(r"estimated run time: .* added on average\)", text), "the estimate ignores the inflow"
+PY
+
 echo "PASS: cli_inflow"

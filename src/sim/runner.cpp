@@ -20,6 +20,7 @@
 #include "io/series_csv.hpp"
 #include "io/vtk.hpp"
 #include "pfsph_version.hpp"
+#include "sim/inflow_outflow.hpp"
 #include "sim/simulation.hpp"
 
 namespace fs = std::filesystem;
@@ -375,6 +376,56 @@ int run_case(const RunOptions& opt) {
   }
 }
 
+namespace {
+
+// The water the inflows add by time t, in particles (their requested volume over V0; what
+// the outflows remove is not subtracted, so this bounds the fluid from above).
+double inflow_particles(const CaseConfig& cfg, double t) {
+  const double v0 = cfg.dx * cfg.dx * cfg.dx;
+  double n = 0;
+  for (const auto& f : cfg.inflows) n += requested_volume(f, t) / v0;
+  return n;
+}
+
+// Cost of the fluid on this machine with this case's parameters: a block of resting fluid,
+// periodic on every axis (every particle with a full neighbourhood, as inside a stream), a
+// few steps timed. Seconds per fluid particle-step and bytes per fluid particle.
+struct FluidCost {
+  double seconds_per_particle_step = 0;
+  double bytes_per_particle = 0;
+  std::size_t particles = 0;
+};
+FluidCost measure_fluid_cost(const CaseConfig& cfg) {
+  CaseConfig probe = cfg;
+  const double side = 30 * cfg.dx;  // 27 000 particles, their periodic images a thin shell
+  for (int a = 0; a < 3; ++a) {
+    probe.lo[a] = 0.0;
+    probe.hi[a] = side;
+    probe.periodic[a] = true;
+  }
+  BodySpec block;
+  block.name = "fluid-cost-probe";
+  block.kind = "fluid";
+  block.shape = "box";
+  block.lo = {0, 0, 0};
+  block.hi = {side, side, side};
+  probe.bodies = {block};
+  probe.inflows.clear();
+  probe.outflows.clear();
+  Simulation sim(probe);
+  sim.step();  // (the first step builds what the others reuse)
+  const int steps = 3;
+  const auto t0 = Clock::now();
+  for (int k = 0; k < steps; ++k) sim.step();
+  FluidCost c;
+  c.particles = sim.particles().n_local;
+  c.seconds_per_particle_step = seconds_since(t0) / (steps * double(std::max<std::size_t>(c.particles, 1)));
+  c.bytes_per_particle = double(sim.memory_bytes()) / double(std::max<std::size_t>(c.particles, 1));
+  return c;
+}
+
+}  // namespace
+
 int check_case(const std::string& case_path, const std::vector<std::string>& overrides, int threads) {
   if (threads > 0) omp_set_num_threads(threads);
   try {
@@ -408,7 +459,34 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     std::printf("steps to the end: %.0f\n", total_steps);
     std::printf("measured: %.3g s per step on %d threads (%.3g particle-steps/s); building took %.3g s\n",
                 per_step, omp_get_max_threads(), double(n) / per_step, build_s);
-    std::printf("estimated run time: %s\n", human_seconds(total_steps * per_step).c_str());
+    if (cfg.inflows.empty() || !cfg.navier_stokes || total_steps <= 0) {
+      std::printf("estimated run time: %s\n", human_seconds(total_steps * per_step).c_str());
+      return 0;
+    }
+    // With inflows the fluid grows during the run and with it the cost of a step and the
+    // memory: the steps timed above carry the particles there are now; the water added by
+    // time t costs the fluid's measured price per particle-step on top, averaged over the
+    // run (and held in memory at the end).
+    const double t_run = cfg.max_steps ? double(cfg.max_steps) * sim.dt() : cfg.t_end;
+    const double added_end = inflow_particles(cfg, t_run) - inflow_particles(cfg, sim.time());
+    constexpr int kSamples = 256;
+    double added_mean = 0;
+    for (int k = 0; k < kSamples; ++k)
+      added_mean += inflow_particles(cfg, (k + 0.5) / kSamples * t_run) - inflow_particles(cfg, sim.time());
+    added_mean = std::max(0.0, added_mean / kSamples);
+    const FluidCost fc = measure_fluid_cost(cfg);
+    const double mem_end = double(sim.memory_bytes()) + std::max(0.0, added_end) * fc.bytes_per_particle;
+    std::printf("inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0, "
+                "before outflows remove any): %.4g particles, %.3g GiB then\n",
+                std::max(0.0, added_end), double(n) + std::max(0.0, added_end), mem_end / (1 << 30));
+    std::printf("fluid cost: %.3g s per fluid particle-step on %d threads (%.3g bytes each), "
+                "measured on a resting periodic block of %zu fluid particles\n",
+                fc.seconds_per_particle_step, omp_get_max_threads(), fc.bytes_per_particle, fc.particles);
+    std::printf("estimated run time: %s (%s for the particles there are now, %s for the %.3g "
+                "added on average)\n",
+                human_seconds(total_steps * (per_step + added_mean * fc.seconds_per_particle_step)).c_str(),
+                human_seconds(total_steps * per_step).c_str(),
+                human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
