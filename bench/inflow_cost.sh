@@ -2,6 +2,7 @@
 # Cost of inflow and outflow (issue 3, "Scale and performance"): the same system run with an
 # active source and sink and without, interleaved A B A B ..., medians; prints
 #   bench: inflow_outflow_cost_ratio=<per-particle-step cost with / without>
+#          buffer_cost_ratio=<the same with the source as an inlet buffer / without>
 # See bench/README.md ("Inflow and outflow cost").
 #
 #   bench/inflow_cost.sh [--reps N] [--steps N] [--n NX,NY,NZ]
@@ -10,7 +11,8 @@
 # falling at 0.5 m/s in a domain periodic in x and z. "with": a source above the column
 # feeds Q = 0.5 m/s x the cross-section (what the column carries away) and a sink removes
 # what falls below the column's initial bottom, so the particle count stays about constant;
-# "without": the same column, no source or sink. The cost is wall time per particle-step of
+# "without": the same column, no source or sink; "buffer": as "with", the source an inlet
+# buffer (mode = "buffer") 5 layers thick. The cost is wall time per particle-step of
 # the step loop (run.json: performance.step_seconds / performance.particle_steps).
 #
 # Env: PFSPH_BIN (default build/pfsph), PFSPH_BENCH_THREADS (2).
@@ -95,14 +97,19 @@ axis = "y"
 position = {y0!r}
 side = "below"
 """
+# "buffer": the same Q fed through an inlet buffer (mode = "buffer", 5 layers, its layers
+# moving at the column's speed) instead of poured particles.
+buffer = flows.replace(f"hi = [{X!r}, {top + 2 * dx!r}, {Z!r}]", f"hi = [{X!r}, {top + 5 * dx!r}, {Z!r}]")
+buffer = buffer.replace("velocity = [0.0,", 'mode = "buffer"\nvelocity = [0.0,', 1)
 open(f"{out}/without.toml", "w").write(base.format(which="without"))
 open(f"{out}/with.toml", "w").write(base.format(which="with") + flows)
+open(f"{out}/buffer.toml", "w").write(base.format(which="buffer") + buffer)
 PY
 
 echo "bench: inflow/outflow cost, column ${NX}x${NY}x${NZ}, ${STEPS} steps, ${THREADS} threads, reps=${REPS}, load $(cut -d' ' -f1-3 /proc/loadavg)"
-declare -a COST_WITH COST_WITHOUT
+declare -a COST_WITH COST_WITHOUT COST_BUFFER
 for r in $(seq 1 "$REPS"); do
-    for which in without with; do
+    for which in without with buffer; do
         dir="$OUT/run-$which-$r"
         if ! "$PFSPH" run "$OUT/$which.toml" --out "$dir" --force --quiet --threads "$THREADS" > "$dir.log" 2>&1; then
             echo "bench: run $which $r failed (see $dir.log)"; exit 1
@@ -119,15 +126,18 @@ PY
 )
         read -r cost mean_n inj rem rebuilds stages <<< "$line"
         echo "bench: run=$r system=$which seconds_per_particle_step=$cost mean_particles=$mean_n injected=$inj removed=$rem rebuilds=$rebuilds stage_seconds=$stages"
-        if [[ $which == with ]]; then COST_WITH+=("$cost"); else COST_WITHOUT+=("$cost"); fi
+        case $which in
+            with) COST_WITH+=("$cost") ;;
+            buffer) COST_BUFFER+=("$cost") ;;
+            *) COST_WITHOUT+=("$cost") ;;
+        esac
         rm -rf "$dir/snapshots"
     done
 done
-python3 - "${COST_WITH[*]}" "${COST_WITHOUT[*]}" <<'PY'
+python3 - "${COST_WITH[*]}" "${COST_WITHOUT[*]}" "${COST_BUFFER[*]}" <<'PY'
 import statistics, sys
-w = [float(x) for x in sys.argv[1].split()]
-wo = [float(x) for x in sys.argv[2].split()]
-mw, mwo = statistics.median(w), statistics.median(wo)
-print(f"bench: median_seconds_per_particle_step with={mw:.4e} without={mwo:.4e}")
-print(f"bench: inflow_outflow_cost_ratio={mw / mwo:.3f}")
+w, wo, b = ([float(x) for x in a.split()] for a in sys.argv[1:4])
+mw, mwo, mb = statistics.median(w), statistics.median(wo), statistics.median(b)
+print(f"bench: median_seconds_per_particle_step with={mw:.4e} without={mwo:.4e} buffer={mb:.4e}")
+print(f"bench: inflow_outflow_cost_ratio={mw / mwo:.3f} buffer_cost_ratio={mb / mwo:.3f}")
 PY
