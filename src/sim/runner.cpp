@@ -387,9 +387,11 @@ double inflow_particles(const CaseConfig& cfg, double t) {
   return n;
 }
 
-// Cost of the fluid on this machine with this case's parameters: a block of resting fluid,
-// periodic on every axis (every particle with a full neighbourhood, as inside a stream), a
-// few steps timed. Seconds per fluid particle-step and bytes per fluid particle.
+// Cost of the fluid on this machine with this case's parameters: a block of fluid periodic
+// on every axis (every particle with a full neighbourhood, as inside a stream), moving as a
+// whole fast enough that every step rebuilds the neighbour structure (as a run with a
+// source does: each insertion rebuilds), a few steps timed. Seconds per fluid
+// particle-step and bytes per fluid particle.
 struct FluidCost {
   double seconds_per_particle_step = 0;
   double bytes_per_particle = 0;
@@ -409,6 +411,8 @@ FluidCost measure_fluid_cost(const CaseConfig& cfg) {
   block.shape = "box";
   block.lo = {0, 0, 0};
   block.hi = {side, side, side};
+  // skin h per step at the acoustic step: more than the half skin that triggers a rebuild
+  block.velocity = {cfg.skin * cfg.h / (0.25 * (cfg.h / 3.0) / cfg.c), 0, 0};
   probe.bodies = {block};
   probe.inflows.clear();
   probe.outflows.clear();
@@ -480,7 +484,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 "before outflows remove any): %.4g particles, %.3g GiB then\n",
                 std::max(0.0, added_end), double(n) + std::max(0.0, added_end), mem_end / (1 << 30));
     std::printf("fluid cost: %.3g s per fluid particle-step on %d threads (%.3g bytes each), "
-                "measured on a resting periodic block of %zu fluid particles\n",
+                "measured on a periodic block of %zu fluid particles that rebuilds every step\n",
                 fc.seconds_per_particle_step, omp_get_max_threads(), fc.bytes_per_particle, fc.particles);
     std::printf("estimated run time: %s (%s for the particles there are now, %s for the %.3g "
                 "added on average)\n",
