@@ -520,6 +520,11 @@ TEST(InletBuffer, RestartIsBitIdentical) {
     ASSERT_GT(first.flows().n_created(), 0u);
     const auto next = test::restart_through_checkpoint(c, first, "pfsph_buffer_restart_test");
     Simulation& second = *next;
+    // The counters hold before the first step after the restart (the water balance reads
+    // them), while the buffer's sites are found again only by that step.
+    EXPECT_EQ(second.flows().n_created(), first.flows().n_created());
+    EXPECT_EQ(second.flows().source_reports(second.time())[0].buffered_volume,
+              first.flows().source_reports(first.time())[0].buffered_volume);
     for (int k = n1; k < n_total; ++k) second.step();
     EXPECT_GT(whole.flows().n_injected(), first.flows().n_injected());
     EXPECT_EQ(second.time(), whole.time()) << "split at " << n1;

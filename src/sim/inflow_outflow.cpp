@@ -225,6 +225,12 @@ void InflowOutflow::find_buffer_sites(Source& s, const Particles& p) const {
         "[[inflow]] '{}' (line {}): the buffer has no free site across its box: every site lies "
         "within min_distance = {} m of a solid particle",
         f.name, f.source_line, md));
+  if (s.n_site != 0 && s.n_site != s.sites.size())
+    throw std::runtime_error(fmt::format(
+        "[[inflow]] '{}' (line {}): the checkpoint's buffer has {} sites per layer, the case's "
+        "solids leave {}: the walls or the box changed since the checkpoint",
+        f.name, f.source_line, s.n_site, s.sites.size()));
+  s.n_site = s.sites.size();
   s.sites_found = true;
 }
 
@@ -235,7 +241,7 @@ bool InflowOutflow::has_buffer() const {
 bool InflowOutflow::is_buffered(std::uint64_t id) const {
   for (const auto& s : sources_)
     for (const Layer& l : s.layers)
-      if (id >= l.first_id && id < l.first_id + s.sites.size()) return true;
+      if (id >= l.first_id && id < l.first_id + s.n_site) return true;
   return false;
 }
 
@@ -360,7 +366,7 @@ std::uint64_t InflowOutflow::n_injected() const {
 
 std::uint64_t InflowOutflow::n_created() const {
   std::uint64_t n = 0;
-  for (const auto& s : sources_) n += s.n_injected + s.layers.size() * s.sites.size();
+  for (const auto& s : sources_) n += s.n_injected + s.layers.size() * s.n_site;
   return n;
 }
 
@@ -374,7 +380,7 @@ std::vector<SourceReport> InflowOutflow::source_reports(double t) const {
   std::vector<SourceReport> r;
   for (const auto& s : sources_)
     r.push_back({s.spec.name, pfsph::requested_volume(s.spec, t), double(s.n_injected) * v0_,
-                 double(s.layers.size() * s.sites.size()) * v0_, s.n_injected, s.shortfall_steps});
+                 double(s.layers.size() * s.n_site) * v0_, s.n_injected, s.shortfall_steps});
   return r;
 }
 
@@ -385,7 +391,8 @@ std::vector<SinkReport> InflowOutflow::sink_reports() const {
 }
 
 // Layout: u64 n_sources, per source (u64 n_injected, u64 shortfall_steps, u64 rng state,
-// and for a buffer: i64 next_layer, u64 n_layers, per layer i64 k and u64 first_id);
+// and for a buffer: u64 sites per layer, i64 next_layer, u64 n_layers, per layer i64 k and
+// u64 first_id);
 // u64 n_sinks, per sink u64 n_removed; u64 escaped. (A buffer's sites are found again from
 // the solids.)
 std::string InflowOutflow::state() const {
@@ -393,7 +400,7 @@ std::string InflowOutflow::state() const {
   for (const auto& s : sources_) {
     w.insert(w.end(), {s.n_injected, s.shortfall_steps, s.rng.state});
     if (!s.buffer()) continue;
-    w.insert(w.end(), {std::uint64_t(s.next_layer), s.layers.size()});
+    w.insert(w.end(), {s.n_site, std::uint64_t(s.next_layer), s.layers.size()});
     for (const Layer& l : s.layers) w.insert(w.end(), {std::uint64_t(l.k), l.first_id});
   }
   w.push_back(sinks_.size());
@@ -422,6 +429,7 @@ void InflowOutflow::restore(std::string_view bytes) {
     s.shortfall_steps = get();
     s.rng.state = get();
     if (!s.buffer()) continue;
+    s.n_site = get();
     s.next_layer = std::int64_t(get());
     s.layers.resize(get());
     for (Layer& l : s.layers) {

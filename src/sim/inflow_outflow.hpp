@@ -153,6 +153,9 @@ class InflowOutflow {
     // first needed), the layers in the box (oldest first), the index of the next layer.
     std::vector<Vec3> sites;
     bool sites_found = false;
+    // Sites per layer: sites.size() once found; from the checkpoint before that (the
+    // counters need it before the first step after a restart finds the sites again).
+    std::uint64_t n_site = 0;
     std::vector<Layer> layers;
     std::int64_t next_layer = 0;
     bool buffer() const { return spec.mode == "buffer"; }
