@@ -376,20 +376,30 @@ TEST(InflowOutflow, RestartWithSourceAndSinkIsBitIdentical) {
   EXPECT_TRUE(built_seen);
 }
 
-TEST(InflowOutflow, SameResultOnOneAndTwoThreads) {
-  const CaseConfig c = column_case();
+namespace {
+
+// `steps` steps of c on 1 and on 2 threads give the same particles and flow state; returns
+// the 1-thread flows for the caller's checks that there was something to compare.
+InflowOutflow same_on_one_and_two_threads(const CaseConfig& c, int steps) {
   const int saved = omp_get_max_threads();
   omp_set_num_threads(1);
   Simulation one(c);
-  for (int k = 0; k < 50; ++k) one.step();
+  for (int k = 0; k < steps; ++k) one.step();
   omp_set_num_threads(2);
   Simulation two(c);
-  for (int k = 0; k < 50; ++k) two.step();
+  for (int k = 0; k < steps; ++k) two.step();
   omp_set_num_threads(saved);
-  EXPECT_GT(one.flows().n_injected(), 0u);
-  EXPECT_GT(one.flows().n_removed(), 0u);
   EXPECT_EQ(one.flows().state(), two.flows().state());
   expect_same_particles(one.particles(), two.particles());
+  return one.flows();
+}
+
+}  // namespace
+
+TEST(InflowOutflow, SameResultOnOneAndTwoThreads) {
+  const InflowOutflow f = same_on_one_and_two_threads(column_case(), 50);
+  EXPECT_GT(f.n_injected(), 0u);
+  EXPECT_GT(f.n_removed(), 0u);
 }
 
 // A sink alone removes particles without a neighbour rebuild (Simulation::remove_fluid:
@@ -535,18 +545,7 @@ TEST(InletBuffer, RestartIsBitIdentical) {
 }
 
 TEST(InletBuffer, SameResultOnOneAndTwoThreads) {
-  const CaseConfig c = buffer_column_case();
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(1);
-  Simulation one(c);
-  for (int k = 0; k < 60; ++k) one.step();
-  omp_set_num_threads(2);
-  Simulation two(c);
-  for (int k = 0; k < 60; ++k) two.step();
-  omp_set_num_threads(saved);
-  EXPECT_GT(one.flows().n_injected(), 0u);
-  EXPECT_EQ(one.flows().state(), two.flows().state());
-  expect_same_particles(one.particles(), two.particles());
+  EXPECT_GT(same_on_one_and_two_threads(buffer_column_case(), 60).n_injected(), 0u);
 }
 
 namespace {
