@@ -234,10 +234,6 @@ void InflowOutflow::find_buffer_sites(Source& s, const Particles& p) const {
   s.sites_found = true;
 }
 
-bool InflowOutflow::has_buffer() const {
-  return std::any_of(sources_.begin(), sources_.end(), [](const Source& s) { return s.buffer(); });
-}
-
 bool InflowOutflow::is_buffered(std::uint64_t id) const {
   for (const auto& s : sources_)
     for (const Layer& l : s.layers)

@@ -118,7 +118,6 @@ class InflowOutflow {
   // Buffer sources: put their particles (found by id among p's locals) where the buffer is
   // at time t, with its velocity and zero acceleration. Called after a step's physics.
   void drive(Particles& p, double t);
-  bool has_buffer() const;
   // Whether the particle with this id is in a buffer's layers (moved by drive()).
   bool is_buffered(std::uint64_t id) const;
 
