@@ -213,6 +213,13 @@ def read_vtu(path):
     return out
 
 
+def write_png(fig, study):
+    """Writes a study's figure to OUT/<study>.png and closes it (save_plot: with labels)."""
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
+    plt.close(fig)
+
+
 def write_csv(path, header, rows):
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
@@ -228,9 +235,7 @@ def save_plot(fig, ax, study, xlabel, ylabel, title):
     ax.set_title(title)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, study)
 
 
 def lattice_extent(half):
@@ -482,9 +487,7 @@ def study_contact_angles(pf):
     a2.set_title("static contact angle (Ch. 4.3.2)")
     a2.legend()
     a2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, study)
 
     errs = [r[5] for r in rows]
     ok = all(abs(e) <= CA_TOL for e in errs)
@@ -623,9 +626,7 @@ def study_rough_droplets(pf):
         ax.set_xlabel("x - x_c (mm)")
         ax.set_ylabel("y (mm)")
         ax.set_title(f"{name}: slice |z - z_c| < dx/2, last snapshot", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, study)
     fields += [("theta_tolerance_deg", ROUGH_THETA_TOL), ("run_s", wall)]
     return ok, fields
 
@@ -716,9 +717,7 @@ def study_richards_column(pf):
     ax.set_title("Constant-head column (Ch. 6.3.1)")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, study)
     series = list(csv.DictReader(open(os.path.join(rd, "series.csv"))))
     drift = max(abs(float(r["water_drift"])) for r in series)
     s_mean, se_mean = float(np.mean(s_all)), float(np.mean(se_all))
@@ -778,9 +777,7 @@ def study_hurst_exponent(pf):
     ax.set_title("Self-affine fracture walls, 128 x 128 nodes")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, study)
     err = max(abs(r[3]) for r in rows)
     return ok, fields + [("max_abs_error", err), ("tolerance", HURST_TOL), ("surfaces", len(rows)),
                          ("nodes", "128x128"), ("run_s", time.time() - t0)]
@@ -874,9 +871,7 @@ def study_fracture_front_stability(pf):
     a2.set_title("section velocities (Eq. 5.24)")
     a2.legend(fontsize=8)
     a2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, study)
     # Criterion (relative spread s/v_mean): a flat front above K_s, fingering far below it.
     ok = hi["s_rel"] < 0.05 and lo["s_rel"] > 0.1 and lo["s_rel"] > 5 * hi["s_rel"]
     return ok, [("K_s_m_per_s", K_S), ("q_high", hi["q"]), ("v_high", hi["v_mean"]), ("s_high", hi["s"]),
@@ -952,9 +947,7 @@ def study_fracture_fingering(pf):
         ax.set_ylabel("y (mm)")
         ax.set_aspect("equal")
         ax.set_title(f"{k}: fluid at t = {t_last:.2f} s", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, study)
     lo, wi = res["long"], res["wide"]
     # Criterion (Eq. 5.22 far below K_s): in both fractures the plug detaches or fingers before
     # half the length, and the front then outruns the mean flux (arrival velocity above 2 q);
@@ -1001,9 +994,7 @@ def study_fracture_flux_scan(pf):
     a2.set_yscale("log")
     a1.set_ylabel("v_mean (m/s)")
     a2.set_ylabel("spread")
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, study)
     trends = {}
     for surf in ("smooth", "rough"):
         v = [by[(surf, Q)]["v_mean"] for Q in Qs]
@@ -1219,9 +1210,7 @@ def study_droplet_sliding(pf):
     a2.set_title("10 g runs", fontsize=9)
     a2.legend(fontsize=6, ncol=3)
     a2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, f"{study}.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, study)
 
     ok = (r2 >= SL_R2_MIN and icpt_rel <= SL_INTERCEPT_MAX and bool(np.all(ys > 0)) and all(faster)
           and len(faster) >= 3 and int(lin.sum()) >= 3)
