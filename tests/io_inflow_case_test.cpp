@@ -214,3 +214,15 @@ TEST(InflowCase, BufferModeAndItsErrors) {
   msg = error_of(write_case("mode", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nmode = \"pipe\"")));
   EXPECT_HAS(msg, "key 'inflow.top.mode': expected one of \"pour\", \"buffer\"");
 }
+
+TEST(InflowCase, WithinNamesAFractureBody) {
+  EXPECT_EQ(load_case(write_case("base", kBase)).inflows[0].within, "");  // default: anywhere
+  const std::string msg =
+      error_of(write_case("within", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nwithin = \"drop\"")));
+  const int within_line = line_of(kBase, "Q = 1.0e-8") + 1;
+  EXPECT_HAS(msg, "io_inflow_case/within.toml:" + std::to_string(within_line) +
+                      ": key 'inflow.top.within': expected the name of a fracture body");
+  EXPECT_HAS(msg, "got \"drop\" (the case has no shape = \"fracture\" body)");
+  const std::string num = error_of(write_case("within_num", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nwithin = 3")));
+  EXPECT_HAS(num, "key 'inflow.top.within'");
+}

@@ -5,11 +5,16 @@
 
 #include <omp.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <random>
 #include <set>
 
+#include "case_test_util.hpp"
+#include "geometry/bodies.hpp"
+#include "geometry/fracture.hpp"
 #include "io/checkpoint.hpp"
 #include "sim/inflow_outflow.hpp"
 #include "sim/simulation.hpp"
@@ -616,4 +621,119 @@ TEST(InletBuffer, FeedsTheLiquidCalmerThanPouring) {
   EXPECT_NEAR(double(injected[1]), double(injected[0]), kBufferSites);
   EXPECT_GT(ke[0], 3 * ke[2]);                        // pouring heats the pool
   EXPECT_LT(ke[1] - ke[2], 0.1 * (ke[0] - ke[2]));    // the buffer adds less than a tenth of that
+}
+
+namespace {
+
+// A rough mated fracture (40 x 30 dx, b = 10 dx, dx = 2e-4 m, delta = 1 mm) whose walls follow
+// their surface (backing = "follow"), so the space beside them is empty, and a source box over
+// the top 5 dx that spans the aperture's wander in z; `source_extra` adds keys to [[inflow]].
+CaseConfig follow_fracture_case(const std::string& name, const std::string& source_extra) {
+  const std::string text = fmt::format(R"(
+[domain]
+lo = [0.0, -1.0e-3, -2.4e-3]
+hi = [8.0e-3, 7.0e-3, 4.4e-3]
+periodic = [true, false, false]
+[particles]
+dx = 2.0e-4
+h = 6.84e-4
+[fluid]
+c = 2.5
+[time]
+end = 1e-3
+[[material]]
+name = "rock"
+[[body]]
+name = "frac"
+kind = "solid"
+shape = "fracture"
+material = "rock"
+[body.fracture]
+origin = [0.0, 0.0, 0.0]
+width = 8.0e-3
+length = 6.0e-3
+aperture = 2.0e-3
+roughness = "self-affine"
+zeta = 0.75
+delta = 1.0e-3
+seed = 3
+backing = "follow"
+[[inflow]]
+name = "top"
+lo = [0.0, 5.0e-3, -1.2e-3]
+hi = [8.0e-3, 6.0e-3, 3.2e-3]
+Q = 2.0e-7
+velocity = [0.0, -0.1, 0.0]
+{}
+)",
+                                       source_extra);
+  return load_case(case_test::write_case("sim_inflow_within", name, text));
+}
+
+Domain domain_of(const CaseConfig& c) {
+  Domain d;
+  for (int a = 0; a < 3; ++a) {
+    d.lo[a] = c.lo[a];
+    d.hi[a] = c.hi[a];
+    d.periodic[a] = c.periodic[a];
+  }
+  return d;
+}
+
+// How many of a plan's new particles lie outside the fracture's gap, of how many.
+std::pair<std::size_t, std::size_t> outside_gap(const CaseConfig& c, const InflowOutflow::Plan& plan) {
+  const FractureShape shape(c.bodies[0].fracture, c.dx);
+  std::size_t out = 0;
+  for (const auto& n : plan.inserted) out += !shape.in_gap(n.r);
+  return {out, plan.inserted.size()};
+}
+
+}  // namespace
+
+// within = "<fracture>": a poured source beside walls with backing = "follow" takes only the
+// sites in the gap; without it, it also fills the empty space beside the walls.
+TEST(InflowWithin, PouredSitesStayInTheGap) {
+  for (const bool within : {false, true}) {
+    const CaseConfig c = follow_fracture_case(within ? "within" : "anywhere",
+                                              within ? "within = \"frac\"" : "");
+    Particles p;
+    build_bodies(c, p);
+    InflowOutflow flows(c);
+    // Owed at t: 2e-7 m^3/s x 0.01 s = 250 particles (the gap holds about 40 x 5 x 9 sites).
+    const auto plan = flows.plan(p, domain_of(c), 0.01, 0.0, p.n_local);
+    const auto [out, n] = outside_gap(c, plan);
+    EXPECT_EQ(n, 250u);
+    if (within) EXPECT_EQ(out, 0u);
+    else EXPECT_GT(out, 50u);  // the space beside the walls is about half the box
+  }
+}
+
+TEST(InflowWithin, BufferSitesStayInTheGap) {
+  const CaseConfig c = follow_fracture_case("buffer", "within = \"frac\"\nmode = \"buffer\"");
+  Particles p;
+  build_bodies(c, p);
+  InflowOutflow flows(c);
+  const auto plan = flows.plan(p, domain_of(c), 1e-4, 0.0, p.n_local);
+  const auto [out, n] = outside_gap(c, plan);
+  EXPECT_GT(n, 5u * 40u);  // 5 layers of a few sites per column
+  EXPECT_EQ(out, 0u);
+  // Without within, the buffer's layers also cover the space beside the walls.
+  const CaseConfig anywhere = follow_fracture_case("buffer_anywhere", "mode = \"buffer\"");
+  InflowOutflow all(anywhere);
+  const auto plan_all = all.plan(p, domain_of(anywhere), 1e-4, 0.0, p.n_local);
+  EXPECT_GT(outside_gap(anywhere, plan_all).first, 0u);
+}
+
+TEST(InflowWithin, ABoxOutsideTheGapIsAnError) {
+  CaseConfig c = follow_fracture_case("outside", "within = \"frac\"");
+  c.inflows[0].lo.z = 3.6e-3;  // beyond wall 2 everywhere (b + delta = 3 mm)
+  c.inflows[0].hi.z = 4.4e-3;
+  try {
+    InflowOutflow flows(c);
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no site of its box lies in the gap of fracture 'frac'"),
+              std::string::npos)
+        << e.what();
+  }
 }

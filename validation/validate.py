@@ -965,9 +965,9 @@ def study_fracture_fingering(pf):
                          ("run_s", lo["wall_s"] + wi["wall_s"])]
 
 
-def study_fracture_flux_scan(pf):
-    study = "fracture-flux-scan"
-    res = [fracture_run(pf, study, surf, Q) for surf in ("smooth", "rough") for Q in sorted(FRAC_RUNS)]
+def flux_scan_report(study, res, size):
+    """Table, plot and trends of a Table 5.1 scan: `res` holds fracture_run results for the smooth
+    and rough surfaces at the FRAC_RUNS Q; `size` labels the fracture (e.g. "1 x 2 cm")."""
     rows = []
     for r in res:
         pub = TABLE_5_1[r["Q_published"]]
@@ -977,8 +977,8 @@ def study_fracture_flux_scan(pf):
     by = {(r["surface"], r["Q_published"]): r for r in res}
     Qs = sorted(FRAC_RUNS)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    for surf, mk, pi in (("smooth", "o", 0), ("rough", "s", 2)):
-        a1.plot(Qs, [by[(surf, Q)]["v_mean"] for Q in Qs], mk + "-", label=f"pfsph {surf} (1 x 2 cm)")
+    for surf, mk in (("smooth", "o"), ("rough", "s")):
+        a1.plot(Qs, [by[(surf, Q)]["v_mean"] for Q in Qs], mk + "-", label=f"pfsph {surf} ({size})")
         a2.plot(Qs, [by[(surf, Q)]["s_rel"] for Q in Qs], mk + "-", label=f"pfsph {surf}: s / v_mean")
         a2.plot(Qs, [by[(surf, Q)]["s"] for Q in Qs], mk + ":", mfc="none", label=f"pfsph {surf}: s (m/s)")
     TQ = sorted(TABLE_5_1)
@@ -986,9 +986,10 @@ def study_fracture_flux_scan(pf):
     a1.plot(TQ, [TABLE_5_1[Q][2] for Q in TQ], "k-.", label="Table 5.1 rough, Delta = 10 mm")
     a2.plot(TQ, [TABLE_5_1[Q][1] for Q in TQ], "k--", label="Table 5.1 smooth s")
     a2.plot(TQ, [TABLE_5_1[Q][3] for Q in TQ], "k-.", label="Table 5.1 rough s")
+    width = res[0]["Q"] / res[0]["Q_published"] * 0.1
     for a in (a1, a2):
         a.set_xscale("log")
-        a.set_xlabel("published Q (m^3/s, 10 cm wide); here Q x 0.1")
+        a.set_xlabel(f"published Q (m^3/s, 10 cm wide); here Q x {width / 0.1:.2g}")
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
     a2.set_yscale("log")
@@ -1016,6 +1017,31 @@ def study_fracture_flux_scan(pf):
     fields += [(k, "yes" if v else "no") for k, v in trends.items()]
     fields += [("run_s", sum(r["wall_s"] for r in res))]
     return ok, fields
+
+
+def study_fracture_flux_scan(pf):
+    study = "fracture-flux-scan"
+    res = [fracture_run(pf, study, surf, Q) for surf in ("smooth", "rough") for Q in sorted(FRAC_RUNS)]
+    return flux_scan_report(study, res, "1 x 2 cm")
+
+
+# The 3 x 6 cm scan: end time and snapshot interval per published Q (s). The low Q is
+# fracture-fingering's wide run (the same name, so one invocation runs it once).
+FRAC_WIDE_RUNS = {8e-6: (0.4, 0.025), 4e-5: (0.2, 0.01), 8e-4: (0.02, 0.001)}
+
+
+def study_fracture_flux_scan_wide(pf):
+    """fracture-flux-scan in the 3 x 6 cm fractures (smooth: fracture-injection-wide.toml; rough:
+    fracture-injection-rough-wide.toml, Delta scaled to the length, 3.0 mm): the same trends. A long
+    study (about 3 h on 2 threads), not in the default set."""
+    study = "fracture-flux-scan-wide"
+    res = []
+    for surf, case in (("smooth", "fracture-injection-wide.toml"), ("rough", "fracture-injection-rough-wide.toml")):
+        for Q in sorted(FRAC_RUNS):
+            end, snap = FRAC_WIDE_RUNS[Q]
+            res.append(fracture_run(pf, study, surf, Q, case=os.path.join(CASES, case), length=FRAC_WIDE[0],
+                                    width=FRAC_WIDE[1], end=end, snapshot_every=snap, name=f"{surf}-wide-Q{Q:.0e}"))
+    return flux_scan_report(study, res, "3 x 6 cm")
 
 
 # ---------------------------------------------------------------------- study: drop-imbibition
@@ -1239,7 +1265,8 @@ STUDIES = {
     "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
     "fracture-front-stability": (study_fracture_front_stability, "Eq. 5.22: smooth 1 x 2 cm fracture, q = 1.6 K_s flat front (s/v < 0.05) vs q = 0.016 K_s fingering (s/v > 0.1)"),
     "fracture-fingering": (study_fracture_fingering, "Eq. 5.22 far below K_s (q = 0.016 K_s) in smooth fractures of 1 x 8 and 3 x 6 cm: the inlet plug detaches or fingers, the front outruns q (> 2 q), the wide one's front is unstable (s/v > 0.1) and partly dry"),
-    "fracture-flux-scan": (study_fracture_flux_scan, "Table 5.1 reduced: 3 Q x smooth/rough (zeta 0.75): v rising with Q, rough slower, s/v largest at the middle Q"),
+    "fracture-flux-scan": (study_fracture_flux_scan, "Table 5.1 reduced (1 x 2 cm): 3 Q x smooth/rough (zeta 0.75): v rising with Q, rough slower, s/v changing with Q as the table's (falling)"),
+    "fracture-flux-scan-wide": (study_fracture_flux_scan_wide, "Table 5.1 at 3 x 6 cm (about 3 h on 2 threads): the trends of fracture-flux-scan, rough walls with Delta = 3.0 mm (follow backing, source within the gap)"),
     "richards-column": (study_richards_column, "Ch. 6.3.1 / Table 6.1: constant-head column, psi(z) at 1, 6, 16 h against a fine-grid 1-D reference (mean SE <= 1.0e-2 m)"),
     "drop-imbibition": (study_drop_imbibition, "Ch. 6.3.2 / Fig. 6.4: 1.8 mm droplet on Seeberger sandstone, s_sf ramp Eq. 6.27: absorption time within 15 % of 2.676 s, contact diameter ~3.9 mm"),
     "water-column-infiltration": (study_water_column_infiltration, "Ch. 6.3.3 / Fig. 6.7-6.8: 10 mm of water ponded on Seeberger sandstone (dx = 2 mm): infiltration within 10 % of a 1-D Richards reference from 16 s on; water level, front depth"),
@@ -1248,6 +1275,8 @@ STUDIES = {
     "disc-infiltration": (study_disc_infiltration, "Ch. 6.3.2's slice, Richards-only: psi = 0 held on a 3.9 mm disc over sandstone (dx = 0.2 mm): uptake within 10 % of an independent axisymmetric solution from 0.1 s on"),
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
+# Long studies: run only when named (--study); the default set stays within about two hours.
+LONG_STUDIES = {"fracture-flux-scan-wide"}
 
 
 def main():
@@ -1273,13 +1302,13 @@ def main():
             raise SystemExit(f"validate: --set expects KEY=VALUE, got '{kv}'")
     if args.list:
         for k, (_, d) in STUDIES.items():
-            print(f"{k}: {d}")
+            print(f"{k}: {d}" + (" [long: only with --study]" if k in LONG_STUDIES else ""))
         return 0
     pf = Pfsph(args.pfsph, args.threads, args.reuse, args.set)
     os.makedirs(OUT, exist_ok=True)
     failed = False
     t_all = time.time()
-    for name in args.study or list(STUDIES):
+    for name in args.study or [k for k in STUDIES if k not in LONG_STUDIES]:
         t0 = time.time()
         try:
             ok, fields = STUDIES[name][0](pf)

@@ -62,4 +62,10 @@ int FractureShape::wall_at_local(Vec3 l) const {
   return 0;
 }
 
+bool FractureShape::in_gap(Vec3 r) const {
+  const Vec3 l = frame_.to_local(r);
+  if (l.x < 0 || l.x >= f_.width || l.y < 0 || l.y >= f_.length) return false;
+  return l.z >= wall1_top(l.x, l.y) && l.z < wall2_bottom(l.x, l.y);
+}
+
 }  // namespace pfsph

@@ -36,6 +36,9 @@ class FractureShape {
   // Which wall (1 or 2) holds local point l, 0 for none.
   int wall_at_local(Vec3 l) const;
   bool contains(Vec3 r) const { return wall_at_local(frame_.to_local(r)) != 0; }
+  // Whether global point r lies in the open gap: 0 <= u < width, 0 <= v < length and
+  // h_1(u, v) <= w < b + h_2(u, v).
+  bool in_gap(Vec3 r) const;
 
   // For a line of constant (v, w) (a lattice row along x): no site of it can be solid
   // (outside the walls' slabs or inside the open gap), every site with 0 <= u < width is,

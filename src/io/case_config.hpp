@@ -190,6 +190,10 @@ struct InflowSpec {
   // an axis: buffer_axis (0-2) and buffer_sign (+1 or -1).
   std::string mode = "pour";
   int buffer_axis = 0, buffer_sign = 1;
+  // The name of a fracture body, or "": sites only inside that fracture's open gap
+  // (h_1 <= w < b + h_2 in its frame), so a box spanning a rough aperture's wander next to
+  // walls with backing = "follow" does not fill the empty space beside the walls.
+  std::string within;
   int source_line = 0;
 };
 

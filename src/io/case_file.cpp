@@ -983,6 +983,18 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
                                "(better: more than h = {} m), the box is {} m thick",
                                f.spacing, "xyz"[axis], c.h, f.hi[axis] - f.lo[axis]));
   }
+  if (t.get("within")) {
+    f.within = t.text("within", std::nullopt);
+    std::vector<string> fractures;
+    for (const auto& b : c.bodies)
+      if (b.shape == "fracture") fractures.push_back(b.name);
+    if (std::find(fractures.begin(), fractures.end(), f.within) == fractures.end())
+      t.fail("within", fmt::format("expected the name of a fracture body (its open gap holds the "
+                                   "sites), got \"{}\"{}",
+                                   f.within,
+                                   fractures.empty() ? " (the case has no shape = \"fracture\" body)"
+                                                     : suggestion(f.within, fractures, "")));
+  }
   c.inflows.push_back(std::move(f));
 }
 
@@ -1174,7 +1186,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   std::vector<string> inflow_names, outflow_names;
   for_each_entry(top, c.file, "inflow",
                  {"name", "lo", "hi", "Q", "schedule", "start", "end", "velocity", "min_distance",
-                  "spacing", "jitter", "fill", "batch", "mode"},
+                  "spacing", "jitter", "fill", "batch", "mode", "within"},
                  [&](Table t) { read_inflow(std::move(t), c, inflow_names); });
   for_each_entry(top, c.file, "outflow",
                  {"name", "shape", "lo", "hi", "axis", "position", "side"},
@@ -1325,6 +1337,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                            {"fill", f.fill},
                            {"batch", f.batch},
                            {"mode", f.mode},
+                           {"within", f.within},
                            {"downstream", v3(f.downstream)},
                            {"source_line", f.source_line}});
   }

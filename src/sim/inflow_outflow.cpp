@@ -7,6 +7,8 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "geometry/fracture.hpp"
+
 namespace pfsph {
 
 double inflow_rate(const InflowSpec& f, double t) { return piecewise_linear(f.schedule, t); }
@@ -92,7 +94,8 @@ Vec3 SiteLattice::site(std::size_t k) const {
 }
 
 std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, const Domain& d,
-                                    std::size_t wanted, SplitMix64& rng) {
+                                    std::size_t wanted, SplitMix64& rng,
+                                    const std::function<bool(Vec3)>& allowed) {
   std::vector<Vec3> chosen;
   const SiteLattice lattice(f);
   const std::size_t n_sites = lattice.size();
@@ -128,6 +131,7 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
       // Inside the box; the upper face is open (lo <= r < hi), like the bodies' boxes.
       r[a] = std::clamp(r[a], f.lo[a], std::nextafter(f.hi[a], f.lo[a]));
     }
+    if (allowed && !allowed(r)) continue;
     if (hash.any_within(r, md2)) continue;
     // The site and, across periodic sides, its images (the later sites must keep away).
     for (int sz = -1; sz <= 1; ++sz)
@@ -156,9 +160,39 @@ InflowOutflow::InflowOutflow(const CaseConfig& cfg)
     s.rng.state = cfg.seed * 0x2545f4914f6cdd1dull + 0x632be59bd9b4e019ull * (k + 1);
     s.rng.next();
     if (s.buffer()) s.next_layer = -std::int64_t(s.n_layers_box() - 1);
+    if (!s.spec.within.empty()) {
+      const auto body = std::find_if(cfg.bodies.begin(), cfg.bodies.end(), [&](const BodySpec& b) {
+        return b.name == s.spec.within && b.shape == "fracture";
+      });
+      if (body == cfg.bodies.end())
+        throw std::runtime_error(fmt::format("[[inflow]] '{}' (line {}): within = \"{}\" names no "
+                                             "fracture body",
+                                             s.spec.name, s.spec.source_line, s.spec.within));
+      // FractureShape refers to its spec: keep the two together.
+      struct Owned {
+        FractureSpec spec;
+        FractureShape shape;
+        Owned(const FractureSpec& f, double dx) : spec(f), shape(spec, dx) {}
+      };
+      auto owned = std::make_shared<const Owned>(body->fracture, cfg.dx);
+      s.gap = std::shared_ptr<const FractureShape>(owned, &owned->shape);
+      const SiteLattice lattice(s.spec);
+      bool any = false;
+      for (std::size_t k = 0; k < lattice.size() && !any; ++k) any = s.gap->in_gap(lattice.site(k));
+      if (!any)
+        throw std::runtime_error(fmt::format(
+            "[[inflow]] '{}' (line {}): no site of its box lies in the gap of fracture '{}' "
+            "(within): move the box into the aperture",
+            s.spec.name, s.spec.source_line, s.spec.within));
+    }
     sources_.push_back(std::move(s));
   }
   for (const auto& o : cfg.outflows) sinks_.push_back({o, 0});
+}
+
+std::function<bool(Vec3)> InflowOutflow::Source::allowed() const {
+  if (!gap) return {};
+  return [g = gap.get()](Vec3 r) { return g->in_gap(r); };
 }
 
 // ---------------------------------------------------------------- inlet buffers
@@ -218,13 +252,22 @@ void InflowOutflow::find_buffer_sites(Source& s, const Particles& p) const {
       Vec3 r{};
       r[b] = f.lo[b] + (ib + 0.5) * sp;
       r[c] = f.lo[c] + (ic + 0.5) * sp;
+      if (s.gap) {  // within: in the gap at every layer centre of the path
+        bool inside = true;
+        for (int k = 0; k < s.n_layers_box() && inside; ++k) {
+          Vec3 q = r;
+          q[a] = f.buffer_sign * (path_lo + k * sp);
+          inside = s.gap->in_gap(q);
+        }
+        if (!inside) continue;
+      }
       s.sites.push_back(r);  // (r[a] is set per layer)
     }
   if (s.sites.empty())
     throw std::runtime_error(fmt::format(
         "[[inflow]] '{}' (line {}): the buffer has no free site across its box: every site lies "
-        "within min_distance = {} m of a solid particle",
-        f.name, f.source_line, md));
+        "within min_distance = {} m of a solid particle{}",
+        f.name, f.source_line, md, s.gap ? " or leaves the gap of the fracture it is within" : ""));
   if (s.n_site != 0 && s.n_site != s.sites.size())
     throw std::runtime_error(fmt::format(
         "[[inflow]] '{}' (line {}): the checkpoint's buffer has {} sites per layer, the case's "
@@ -315,7 +358,7 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& p, const Domain& d, dou
     const auto batch = std::size_t(std::max(1, s.spec.batch));
     wanted -= wanted % batch;  // whole drops only
     if (wanted == 0) continue;
-    const auto sites = choose_free_sites(s.spec, p, d, wanted, s.rng);
+    const auto sites = choose_free_sites(s.spec, p, d, wanted, s.rng, s.allowed());
     if (sites.size() < wanted) ++s.shortfall_steps;
     s.n_injected += sites.size();
     for (const Vec3& r : sites) plan.inserted.push_back({r, s.spec.velocity});

@@ -26,6 +26,8 @@
 // drawn from one SplitMix64 per source), so the result does not depend on the thread count;
 // the counters and generator states are part of the checkpoint (state()/restore()).
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -35,6 +37,8 @@
 #include "io/case_config.hpp"
 
 namespace pfsph {
+
+class FractureShape;
 
 // SplitMix64 (Steele, Lea & Flood 2014): one 64-bit word of state, so it checkpoints as one
 // number and gives the same sequence on every platform (unlike std:: distributions).
@@ -76,10 +80,12 @@ struct SiteLattice {
 // f.jitter * spacing per axis (kept inside the box); a site is free when no particle of `p`
 // (locals and ghosts, fluid and solid) and no site chosen before it lies closer than
 // f.min_distance, across periodic sides of `d` too (p's ghosts are the particles' images;
-// the sites' images are added here). Cost: one pass over p (a hash of those near the box)
-// plus the sites tried.
+// the sites' images are added here), and, when `allowed` is given, allowed(site) (a source's
+// `within`: the site, jitter included, lies in a fracture's gap). Cost: one pass over p (a
+// hash of those near the box) plus the sites tried.
 std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, const Domain& d,
-                                    std::size_t wanted, SplitMix64& rng);
+                                    std::size_t wanted, SplitMix64& rng,
+                                    const std::function<bool(Vec3)>& allowed = {});
 
 struct SourceReport {
   std::string name;
@@ -98,7 +104,9 @@ struct SinkReport {
 class InflowOutflow {
  public:
   InflowOutflow() = default;
-  explicit InflowOutflow(const CaseConfig& cfg);  // seeds the generators from run.seed
+  // Seeds the generators from run.seed; builds the fractures that sources' `within` names
+  // (an error when such a box holds no lattice site in the gap).
+  explicit InflowOutflow(const CaseConfig& cfg);
   // Anything to do at the end of a step (a source, a sink, or escape = "remove").
   bool active() const { return !sources_.empty() || !sinks_.empty() || remove_escaped_; }
 
@@ -147,6 +155,9 @@ class InflowOutflow {
   struct Source {
     InflowSpec spec;
     SplitMix64 rng;
+    // spec.within: the fracture whose gap holds the sites (shared: the walls never change).
+    std::shared_ptr<const FractureShape> gap;
+    std::function<bool(Vec3)> allowed() const;
     std::uint64_t n_injected = 0, shortfall_steps = 0;
     // mode = "buffer": the layer's free sites (across the axis; found from the solids when
     // first needed), the layers in the box (oldest first), the index of the next layer.
