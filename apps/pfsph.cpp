@@ -15,6 +15,7 @@
 #include "analysis/infiltration.hpp"
 #include "analysis/roughness.hpp"
 #include "analysis/sliding.hpp"
+#include "analysis/velocity_bands.hpp"
 #include "geometry/export.hpp"
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
@@ -103,6 +104,60 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
                       {"base_radius_z", a.base_radius_z}, {"height", a.height},
                       {"n_outline_x", a.n_surface_x}, {"n_outline_z", a.n_surface_z}};
   write_outputs(j, json, csv);
+  return 0;
+}
+
+struct BandsCli {
+  std::string snapshot, axis = "y", side = "below", json, csv;
+  double plane = 0;
+  std::vector<double> edges;
+};
+
+int analyze_velocity_bands(const BandsCli& c) {
+  const Snapshot s = read_vtu(c.snapshot);
+  const auto vel = s.fields.find("velocity");
+  if (vel == s.fields.end() || vel->second.components != 3)
+    throw std::runtime_error(c.snapshot + ": no 3-component 'velocity' array");
+  std::vector<Vec3> r, v;
+  for (std::size_t i = 0; i < s.position.size(); ++i) {
+    if (s.type[i] != 0) continue;
+    r.push_back(s.position[i]);
+    const float* u = &vel->second.values[3 * i];
+    v.push_back({u[0], u[1], u[2]});
+  }
+  VelocityBandsOptions o;
+  o.axis = c.axis[0] - 'x';
+  o.plane = c.plane;
+  o.side = c.side == "below" ? -1 : 1;
+  o.edges = c.edges;
+  std::vector<VelocityBand> bands;
+  try {
+    bands = velocity_bands(r, v, o);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(fmt::format("analyze velocity-bands: --edges: {}", e.what()));
+  }
+  double fastest = 0;
+  for (const Vec3& u : v) fastest = std::max(fastest, norm(u));
+  std::printf("snapshot: %s (t = %.6g s), %zu fluid particles, fastest %.4g m/s\n", c.snapshot.c_str(), s.time,
+              r.size(), fastest);
+  std::printf("bands %s the plane %s = %.6g m; v_away: mean velocity away from the plane; v_across: mean speed along it\n",
+              c.side.c_str(), c.axis.c_str(), c.plane);
+  std::printf("%12s %12s %9s %12s %12s %12s\n", "near_m", "far_m", "n", "v_away", "v_across", "speed_max");
+  nlohmann::json jb = nlohmann::json::array();
+  std::string table = "near_m,far_m,n,v_away,v_across,speed_max\n";
+  for (const VelocityBand& b : bands) {
+    std::printf("%12.5g %12.5g %9zu %12.5g %12.5g %12.5g\n", b.near, b.far, b.n, b.v_away, b.v_across, b.speed_max);
+    jb.push_back({{"near_m", b.near}, {"far_m", b.far}, {"n", b.n}, {"v_away", b.v_away},
+                  {"v_across", b.v_across}, {"speed_max", b.speed_max}});
+    table += fmt::format("{:.10g},{:.10g},{},{:.10g},{:.10g},{:.10g}\n", b.near, b.far, b.n, b.v_away, b.v_across,
+                         b.speed_max);
+  }
+  if (!c.json.empty()) {
+    const nlohmann::json j = {{"snapshot", c.snapshot}, {"time", s.time}, {"axis", c.axis}, {"plane", c.plane},
+                              {"side", c.side}, {"n_fluid", r.size()}, {"speed_max", fastest}, {"bands", jb}};
+    write_file_atomic(c.json, j.dump(2) + "\n");
+  }
+  if (!c.csv.empty()) write_file_atomic(c.csv, table);
   return 0;
 }
 
@@ -866,6 +921,17 @@ int main(int argc, char** argv) {
   ro_cmd->add_flag("--no-periodic", rc.no_periodic, "the sample is not one period: Hann window");
   ro_cmd->add_option("--json", rc.json, "write the result as JSON");
 
+  BandsCli bc;
+  auto* vb = analyze->add_subcommand("velocity-bands", "fluid velocity in bands of distance from a plane (e.g. below an inflow source)");
+  vb->add_option("snapshot", bc.snapshot, "VTU snapshot")->required()->check(CLI::ExistingFile);
+  vb->add_option("--axis", bc.axis, "normal of the plane (default y)")->check(CLI::IsMember({"x", "y", "z"}));
+  vb->add_option("--plane", bc.plane, "coordinate of the plane on that axis, m")->required();
+  vb->add_option("--side", bc.side, "the bands lie below (default) or above the plane")->check(CLI::IsMember({"below", "above"}));
+  vb->add_option("--edges", bc.edges, "band edges: distances from the plane, m, increasing (e.g. 0,1e-3,2e-3,5e-3,1e-2)")
+      ->required()->delimiter(',')->expected(2, 1000);
+  vb->add_option("--json", bc.json, "write the result as JSON");
+  vb->add_option("--csv", bc.csv, "write the bands as CSV");
+
   InfiltrationCli ic;
   auto* inf = analyze->add_subcommand("infiltration", "matrix water, wetting front, water level, outflow and eta over a run (Ch. 6, Eq. 6.29)");
   inf->add_option("run", ic.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
@@ -904,6 +970,7 @@ int main(int argc, char** argv) {
     if (*sl) return analyze_sliding_cli(sc);
     if (*ro_cmd) return analyze_roughness_cli(rc);
     if (*inf) return analyze_infiltration_cli(ic);
+    if (*vb) return analyze_velocity_bands(bc);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;

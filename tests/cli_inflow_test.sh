@@ -4,7 +4,10 @@
 #      escaped; injected volume = n_injected V0 and within one particle below the requested
 #      volume; removed volume grows), run.json reports each source and sink;
 #  (b) a run to M steps continued with --restart to N matches the uninterrupted run to N byte
-#      for byte (checkpoint.bin, series.csv rows).
+#      for byte (checkpoint.bin, series.csv rows);
+#  (c) pfsph check counts the water the inflow adds;
+#  (d) pfsph analyze velocity-bands below the source: the stream leaves it downwards at about
+#      the inserted 1 m/s; bad edges are an error.
 #
 # Usage (ctest does this): bash tests/cli_inflow_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -86,5 +89,25 @@ assert abs(float(m.group(1)) - expected) <= 0.01 * expected + 2, (m.group(1), ex
 assert re.search(r"fluid cost: [0-9.e+-]+ s per fluid particle-step", text), "no fluid-cost line"
 assert re.search(r"estimated run time: .* added on average\)", text), "the estimate ignores the inflow"
 PY
+
+step "(d) pfsph analyze velocity-bands below the source"
+LAST=$(ls ref/snapshots/*.vtu | tail -1)
+"$PFSPH" analyze velocity-bands "$LAST" --plane 9.0e-4 --edges 0,2e-4,4e-4 --json bands.json --csv bands.csv \
+  > bands.out 2> bands.err || { cat bands.err >&2; fail "velocity-bands failed"; }
+python3 - bands.json bands.csv <<'PY' || fail "(d) the velocity bands are wrong (above)"
+import csv, json, sys
+j = json.load(open(sys.argv[1]))
+rows = list(csv.DictReader(open(sys.argv[2])))
+print("  bands:", [(b["n"], round(b["v_away"], 3), round(b["v_across"], 3)) for b in j["bands"]])
+assert j["side"] == "below" and j["axis"] == "y" and len(j["bands"]) == 2 == len(rows), j
+for b, r in zip(j["bands"], rows):
+    assert b["n"] == int(r["n"]) and b["n"] > 10, (b, r)
+    assert 0.3 < b["v_away"] < 3.0, b                 # inserted at 1 m/s downwards
+    assert 0.0 <= b["v_across"] < b["speed_max"] <= j["speed_max"], b
+PY
+if "$PFSPH" analyze velocity-bands "$LAST" --plane 9.0e-4 --edges 0,4e-4,2e-4 > bad.out 2> bad.err; then
+  fail "decreasing --edges were accepted"
+fi
+grep -q "increasing" bad.err || { cat bad.err >&2; fail "the error does not say what --edges needs"; }
 
 echo "PASS: cli_inflow"
