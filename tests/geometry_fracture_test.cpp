@@ -18,47 +18,12 @@
 
 using namespace pfsph;
 using case_test::error_of;
+using case_test::fracture_case;
 using case_test::write_case;
 
 namespace {
 
 constexpr double kDx = 2e-4, kH = 6.84e-4, kB = 2e-3;
-
-// A fracture case: width 40 dx (periodic x), length 30 dx, b = 10 dx, extra [body.fracture]
-// lines in `fracture`, domain z from -zpad to b + zpad.
-std::string fracture_case(const std::string& fracture, double zpad = 2e-3, double ypad = 0,
-                          const std::string& extra_body = "") {
-  return fmt::format(R"(
-[domain]
-lo = [0.0, {ylo}, {zlo}]
-hi = [8.0e-3, {yhi}, {zhi}]
-periodic = [true, false, false]
-[particles]
-dx = 2.0e-4
-h = 6.84e-4
-[fluid]
-c = 2.5
-[time]
-end = 1e-3
-[[material]]
-name = "rock"
-[[body]]
-name = "frac"
-kind = "solid"
-shape = "fracture"
-material = "rock"
-[body.fracture]
-origin = [0.0, 0.0, 0.0]
-width = 8.0e-3
-length = 6.0e-3
-aperture = 2.0e-3
-{fracture}
-{extra}
-)",
-                     fmt::arg("ylo", -2e-3 - ypad), fmt::arg("yhi", 8e-3 + ypad),
-                     fmt::arg("zlo", -zpad), fmt::arg("zhi", kB + zpad),
-                     fmt::arg("fracture", fracture), fmt::arg("extra", extra_body));
-}
 
 Particles build(const std::string& name, const std::string& text, CaseConfig* out = nullptr) {
   const CaseConfig c = load_case(write_case("geometry_fracture", name, text));

@@ -629,44 +629,18 @@ namespace {
 // their surface (backing = "follow"), so the space beside them is empty, and a source box over
 // the top 5 dx that spans the aperture's wander in z; `source_extra` adds keys to [[inflow]].
 CaseConfig follow_fracture_case(const std::string& name, const std::string& source_extra) {
-  const std::string text = fmt::format(R"(
-[domain]
-lo = [0.0, -1.0e-3, -2.4e-3]
-hi = [8.0e-3, 7.0e-3, 4.4e-3]
-periodic = [true, false, false]
-[particles]
-dx = 2.0e-4
-h = 6.84e-4
-[fluid]
-c = 2.5
-[time]
-end = 1e-3
-[[material]]
-name = "rock"
-[[body]]
-name = "frac"
-kind = "solid"
-shape = "fracture"
-material = "rock"
-[body.fracture]
-origin = [0.0, 0.0, 0.0]
-width = 8.0e-3
-length = 6.0e-3
-aperture = 2.0e-3
-roughness = "self-affine"
+  const std::string text = case_test::fracture_case(R"(roughness = "self-affine"
 zeta = 0.75
 delta = 1.0e-3
 seed = 3
-backing = "follow"
-[[inflow]]
+backing = "follow")",
+                                                    2.4e-3, 0, R"([[inflow]]
 name = "top"
 lo = [0.0, 5.0e-3, -1.2e-3]
 hi = [8.0e-3, 6.0e-3, 3.2e-3]
 Q = 2.0e-7
 velocity = [0.0, -0.1, 0.0]
-{}
-)",
-                                       source_extra);
+)" + source_extra);
   return load_case(case_test::write_case("sim_inflow_within", name, text));
 }
 
