@@ -49,7 +49,7 @@ class FractureShape {
   const FractureFrame& frame() const { return frame_; }
 
  private:
-  const FractureSpec& f_;
+  FractureSpec f_;  // a copy: a shape outlives the case it was built from (inflow `within`)
   FractureFrame frame_;
   double dx_;
   int nu_ = 0, nv_ = 0;

@@ -168,14 +168,7 @@ InflowOutflow::InflowOutflow(const CaseConfig& cfg)
         throw std::runtime_error(fmt::format("[[inflow]] '{}' (line {}): within = \"{}\" names no "
                                              "fracture body",
                                              s.spec.name, s.spec.source_line, s.spec.within));
-      // FractureShape refers to its spec: keep the two together.
-      struct Owned {
-        FractureSpec spec;
-        FractureShape shape;
-        Owned(const FractureSpec& f, double dx) : spec(f), shape(spec, dx) {}
-      };
-      auto owned = std::make_shared<const Owned>(body->fracture, cfg.dx);
-      s.gap = std::shared_ptr<const FractureShape>(owned, &owned->shape);
+      s.gap = std::make_shared<const FractureShape>(body->fracture, cfg.dx);
       const SiteLattice lattice(s.spec);
       bool any = false;
       for (std::size_t k = 0; k < lattice.size() && !any; ++k) any = s.gap->in_gap(lattice.site(k));
