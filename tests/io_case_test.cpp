@@ -412,3 +412,20 @@ TEST(CaseFile, JsonEchoesResolvedValues) {
   EXPECT_EQ(j["output"]["series_every"], 50);
   EXPECT_EQ(case_to_json(load_case(write_case("json2", kBase)))["time"]["dt"], "auto");
 }
+
+// physics.wall_velocity: the spec's rule by default, the other two by name, anything else an
+// error naming the key and the choices; the JSON echo carries the rule.
+TEST(CaseFile, WallVelocityRule) {
+  const std::string path = write_case("wall_velocity", kBase);
+  const CaseConfig d = load_case(path);
+  EXPECT_EQ(d.wall_velocity, WallVelocity::invert);
+  EXPECT_EQ(case_to_json(d)["physics"]["wall_velocity"], "invert");
+  const CaseConfig r = load_case(path, {"physics.wall_velocity=\"reflect\""});
+  EXPECT_EQ(r.wall_velocity, WallVelocity::reflect);
+  EXPECT_EQ(case_to_json(r)["physics"]["wall_velocity"], "reflect");
+  EXPECT_EQ(load_case(path, {"physics.wall_velocity=approaching"}).wall_velocity,
+            WallVelocity::approaching);
+  const std::string msg = error_of(path, {"physics.wall_velocity=\"mirror\""});
+  EXPECT_HAS(msg, "'physics.wall_velocity'");
+  EXPECT_HAS(msg, "\"invert\", \"approaching\", \"reflect\"");
+}

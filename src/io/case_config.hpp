@@ -10,6 +10,7 @@
 
 #include "core/vec3.hpp"
 #include "physics/pair_conductivity.hpp"
+#include "physics/wall_treatment.hpp"
 
 namespace pfsph {
 
@@ -237,6 +238,7 @@ struct CaseConfig {
   bool pairwise_force = true;
   bool wall_treatment = true;
   double wall_omega = 1.0;   // spec §3: push-back distance factor
+  WallVelocity wall_velocity = WallVelocity::invert;  // what the correction does to v
   // false: Richards-only mode (no fluid particles; no density, momentum or motion; the
   // time step is the Richards bound, physics/richards.hpp)
   bool navier_stokes = true;

@@ -535,11 +535,15 @@ void read_materials(const Table& top, CaseConfig& c) {
 }
 
 void read_physics(const Table& top, CaseConfig& c) {
-  Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega", "navier_stokes",
+  Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega", "wall_velocity", "navier_stokes",
                                 "richards_dt_safety", "richards_pair_conductivity", "richards_every"});
   c.pairwise_force = t.boolean("pairwise_force", true);
   c.wall_treatment = t.boolean("wall_treatment", true);
   c.wall_omega = t.number("wall_omega", 1.0, Sign::non_negative, "push-back distance factor");
+  const string wall_velocity = t.text("wall_velocity", "invert", {"invert", "approaching", "reflect"});
+  c.wall_velocity = wall_velocity == "approaching" ? WallVelocity::approaching
+                    : wall_velocity == "reflect"   ? WallVelocity::reflect
+                                                   : WallVelocity::invert;
   c.navier_stokes = t.boolean("navier_stokes", true);
   c.richards_dt_safety = t.number("richards_dt_safety", 0.5, Sign::positive,
                                   "factor on the Richards time-step bound; <= 1 keeps it monotone");
@@ -1225,6 +1229,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
   j["physics"] = {{"pairwise_force", c.pairwise_force},
                   {"wall_treatment", c.wall_treatment},
                   {"wall_omega", c.wall_omega},
+                  {"wall_velocity", wall_velocity_name(c.wall_velocity)},
                   {"navier_stokes", c.navier_stokes},
                   {"richards_dt_safety", c.richards_dt_safety},
                   {"richards_pair_conductivity", pair_conductivity_name(c.richards_pair_conductivity)},

@@ -218,7 +218,7 @@ void Simulation::setup_physics() {
   momentum_.pf = PairwiseForce::make(cfg_.h);
   momentum_.mass = mass_;
   momentum_.mu = cfg_.mu;
-  wall_ = WallTreatment{W, mass_, cfg_.wall_omega, cfg_.dx};
+  wall_ = WallTreatment{W, mass_, cfg_.wall_omega, cfg_.dx, cfg_.wall_velocity};
   limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
   grid_.define(domain_, cfg_.h * (1.0 + cfg_.skin));
   richards_.setup(cfg_, mass_, p_);
@@ -521,7 +521,9 @@ void Simulation::apply_wall_treatment() {
     const std::size_t i = hits[k];
     const double d = wall_.push_distance(phi[i]);
     p_.x[i] += d * nrm[3 * k]; p_.y[i] += d * nrm[3 * k + 1]; p_.z[i] += d * nrm[3 * k + 2];
-    p_.vx[i] = -p_.vx[i]; p_.vy[i] = -p_.vy[i]; p_.vz[i] = -p_.vz[i];
+    double v[3] = {p_.vx[i], p_.vy[i], p_.vz[i]};
+    wall_.new_velocity(v, &nrm[3 * k]);
+    p_.vx[i] = v[0]; p_.vy[i] = v[1]; p_.vz[i] = v[2];
     max_move = std::max(max_move, d);
   }
   displacement_since_build_ += max_move;

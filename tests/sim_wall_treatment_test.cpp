@@ -1,0 +1,151 @@
+// The no-penetration correction (spec §3, Chapter 5.2) and its velocity rules
+// (physics.wall_velocity): the evaluator on its own, and one fluid particle pushed into a wall.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "physics/wall_treatment.hpp"
+#include "sim/simulation.hpp"
+
+using namespace pfsph;
+
+namespace {
+WallTreatment rule(WallVelocity r) {
+  WallTreatment w;
+  w.velocity_rule = r;
+  return w;
+}
+}  // namespace
+
+TEST(WallVelocityRule, InvertTurnsEveryComponent) {
+  const double n[3] = {0, 1, 0};
+  double into[3] = {0.5, -1.0, 0.25}, away[3] = {0.5, 1.0, 0.25};
+  rule(WallVelocity::invert).new_velocity(into, n);
+  rule(WallVelocity::invert).new_velocity(away, n);
+  EXPECT_DOUBLE_EQ(into[0], -0.5); EXPECT_DOUBLE_EQ(into[1], 1.0); EXPECT_DOUBLE_EQ(into[2], -0.25);
+  EXPECT_DOUBLE_EQ(away[0], -0.5); EXPECT_DOUBLE_EQ(away[1], -1.0); EXPECT_DOUBLE_EQ(away[2], -0.25);
+}
+
+TEST(WallVelocityRule, ApproachingTurnsOnlyAParticleMovingIntoTheWall) {
+  const double n[3] = {0, 1, 0};
+  double into[3] = {0.5, -1.0, 0.25}, away[3] = {0.5, 1.0, 0.25};
+  rule(WallVelocity::approaching).new_velocity(into, n);
+  rule(WallVelocity::approaching).new_velocity(away, n);
+  EXPECT_DOUBLE_EQ(into[0], -0.5); EXPECT_DOUBLE_EQ(into[1], 1.0); EXPECT_DOUBLE_EQ(into[2], -0.25);
+  EXPECT_DOUBLE_EQ(away[0], 0.5); EXPECT_DOUBLE_EQ(away[1], 1.0); EXPECT_DOUBLE_EQ(away[2], 0.25);
+}
+
+TEST(WallVelocityRule, ReflectTurnsTheNormalPartOnly) {
+  // An oblique normal: v.n = -1 for v = (0, -sqrt2, 0), n = (1, 1, 0)/sqrt2.
+  const double s = std::sqrt(0.5);
+  const double n[3] = {s, s, 0};
+  double v[3] = {0.0, -std::sqrt(2.0), 0.3};
+  rule(WallVelocity::reflect).new_velocity(v, n);
+  EXPECT_NEAR(v[0], std::sqrt(2.0), 1e-15);  // v - 2 (v.n) n = (0,-sqrt2) + 2 (s, s) = (sqrt2, 0)
+  EXPECT_NEAR(v[1], 0.0, 1e-15);
+  EXPECT_DOUBLE_EQ(v[2], 0.3);
+  // Speed kept, and a particle already leaving is left alone.
+  double away[3] = {0.2, 0.4, -0.1};
+  rule(WallVelocity::reflect).new_velocity(away, n);
+  EXPECT_DOUBLE_EQ(away[0], 0.2); EXPECT_DOUBLE_EQ(away[1], 0.4); EXPECT_DOUBLE_EQ(away[2], -0.1);
+  // No normal (an isolated particle): nothing to turn.
+  const double none[3] = {0, 0, 0};
+  double w[3] = {1, -1, 0};
+  rule(WallVelocity::reflect).new_velocity(w, none);
+  rule(WallVelocity::approaching).new_velocity(w, none);
+  EXPECT_DOUBLE_EQ(w[0], 1); EXPECT_DOUBLE_EQ(w[1], -1);
+}
+
+namespace {
+// A solid floor (y < 0) under a fluid layer, periodic in x and z; one fluid particle of the
+// lowest layer is moved half a spacing into the floor with velocity v0, and one step with a
+// tiny fixed dt is taken, so that only the correction changes its velocity.
+struct Penetration {
+  double y_before, y_after;
+  double v[3];
+  std::uint64_t corrections;
+};
+
+Penetration push_into_floor(WallVelocity r, const double v0[3]) {
+  const double dx = 1e-4;
+  CaseConfig c;
+  c.file = "<test>";
+  c.dx = dx;
+  c.h = 3.42 * dx;
+  c.rho0 = 1000;
+  c.c = 4.5;
+  c.gamma = 7;
+  c.mu = 1.296e-3;
+  c.s_ff = 0;
+  c.pairwise_force = false;
+  c.g = {0, 0, 0};
+  c.dt_fixed = 1e-9;
+  c.wall_velocity = r;
+  c.materials.push_back({"wall", 0.0});
+  c.periodic[0] = c.periodic[2] = true;
+  const double W = 8 * dx;
+  c.lo = {0, -5 * dx, 0};
+  c.hi = {W, 8 * dx, W};
+  BodySpec floor;
+  floor.name = "floor"; floor.kind = "solid"; floor.shape = "box"; floor.material = "wall";
+  floor.lo = {0, -5 * dx, 0}; floor.hi = {W, 0, W};
+  BodySpec water;
+  water.name = "water"; water.kind = "fluid"; water.shape = "box";
+  water.lo = {0, 0, 0}; water.hi = {W, 6 * dx, W};
+  c.bodies = {floor, water};
+  Simulation built(c);
+  Particles p = built.particles();
+  p.drop_ghosts();
+  // The fluid particle at the centre of the lowest layer (y = dx/2).
+  std::size_t k = p.n_local;
+  for (std::size_t i = 0; i < p.n_local; ++i)
+    if (p.kind[i] == Kind::fluid && std::abs(p.y[i] - 0.5 * dx) < 1e-9 &&
+        std::abs(p.x[i] - 4.5 * dx) < 1e-9 && std::abs(p.z[i] - 4.5 * dx) < 1e-9)
+      k = i;
+  EXPECT_LT(k, p.n_local);
+  const std::uint64_t id = p.id[k];
+  // Into the floor: a quarter spacing below its surface, just above the top solid layer's
+  // centres (y = -dx/2), so it sits on no solid particle.
+  p.y[k] = -0.25 * dx;
+  p.vx[k] = v0[0]; p.vy[k] = v0[1]; p.vz[k] = v0[2];
+  Penetration out{};
+  out.y_before = p.y[k];
+  Simulation sim(c, p, 0.0, c.dt_fixed.value(), 0);
+  sim.step();
+  const Particles& q = sim.particles();
+  for (std::size_t i = 0; i < q.n_local; ++i)
+    if (q.id[i] == id) {
+      out.y_after = q.y[i];
+      out.v[0] = q.vx[i]; out.v[1] = q.vy[i]; out.v[2] = q.vz[i];
+    }
+  out.corrections = sim.wall_corrections();
+  return out;
+}
+}  // namespace
+
+TEST(WallTreatmentStep, APenetratedParticleIsPushedOutUnderEveryRule) {
+  const double into[3] = {0.5, -1.0, 0.0};
+  for (WallVelocity r : {WallVelocity::invert, WallVelocity::approaching, WallVelocity::reflect}) {
+    const Penetration m = push_into_floor(r, into);
+    EXPECT_GE(m.corrections, 1u) << wall_velocity_name(r);
+    // Pushed back along the normal (+y): d = dx (1 - phi/0.5), about dx/5 here (phi ~ 0.4).
+    EXPECT_GT(m.y_after - m.y_before, 0.1e-4) << wall_velocity_name(r);
+    EXPECT_NEAR(m.v[1], 1.0, 0.02) << wall_velocity_name(r);  // no longer moving into the wall
+    // The tangential part: turned by invert and approaching, kept by reflect.
+    EXPECT_NEAR(m.v[0], r == WallVelocity::reflect ? 0.5 : -0.5, 0.02) << wall_velocity_name(r);
+  }
+}
+
+TEST(WallTreatmentStep, OnlyInvertSendsALeavingParticleBackIn) {
+  const double away[3] = {0.5, 1.0, 0.0};
+  const Penetration inv = push_into_floor(WallVelocity::invert, away);
+  EXPECT_NEAR(inv.v[1], -1.0, 0.02);
+  EXPECT_NEAR(inv.v[0], -0.5, 0.02);
+  for (WallVelocity r : {WallVelocity::approaching, WallVelocity::reflect}) {
+    const Penetration m = push_into_floor(r, away);
+    EXPECT_GE(m.corrections, 1u) << wall_velocity_name(r);  // still pushed out
+    EXPECT_GT(m.y_after - m.y_before, 0.1e-4) << wall_velocity_name(r);
+    EXPECT_NEAR(m.v[1], 1.0, 0.02) << wall_velocity_name(r);
+    EXPECT_NEAR(m.v[0], 0.5, 0.02) << wall_velocity_name(r);
+  }
+}
