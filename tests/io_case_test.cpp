@@ -429,3 +429,13 @@ TEST(CaseFile, WallVelocityRule) {
   EXPECT_HAS(msg, "'physics.wall_velocity'");
   EXPECT_HAS(msg, "\"invert\", \"approaching\", \"reflect\"");
 }
+
+TEST(CaseFile, WallPenetrationRule) {
+  const std::string path = write_case("wall_penetration", kBase);
+  EXPECT_EQ(load_case(path).wall_penetration, WallPenetration::proximity_ratio);
+  const CaseConfig s = load_case(path, {"physics.wall_penetration=solid_density"});
+  EXPECT_EQ(s.wall_penetration, WallPenetration::solid_density);
+  EXPECT_EQ(case_to_json(s)["physics"]["wall_penetration"], "solid_density");
+  EXPECT_HAS(error_of(path, {"physics.wall_penetration=\"depth\""}),
+             "\"proximity_ratio\", \"solid_density\"");
+}

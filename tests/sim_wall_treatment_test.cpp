@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "physics/density.hpp"
 #include "physics/wall_treatment.hpp"
 #include "sim/simulation.hpp"
 
@@ -66,7 +67,9 @@ struct Penetration {
   std::uint64_t corrections;
 };
 
-Penetration push_into_floor(WallVelocity r, const double v0[3]) {
+// The water: a box of the given lattice cells (x and z from 0 to 8, y from 0), on the floor.
+CaseConfig floor_case(double water_layers, WallPenetration rule, double x0 = 0, double x1 = 8,
+                      double z0 = 0, double z1 = 8) {
   const double dx = 1e-4;
   CaseConfig c;
   c.file = "<test>";
@@ -80,7 +83,7 @@ Penetration push_into_floor(WallVelocity r, const double v0[3]) {
   c.pairwise_force = false;
   c.g = {0, 0, 0};
   c.dt_fixed = 1e-9;
-  c.wall_velocity = r;
+  c.wall_penetration = rule;
   c.materials.push_back({"wall", 0.0});
   c.periodic[0] = c.periodic[2] = true;
   const double W = 8 * dx;
@@ -91,8 +94,16 @@ Penetration push_into_floor(WallVelocity r, const double v0[3]) {
   floor.lo = {0, -5 * dx, 0}; floor.hi = {W, 0, W};
   BodySpec water;
   water.name = "water"; water.kind = "fluid"; water.shape = "box";
-  water.lo = {0, 0, 0}; water.hi = {W, 6 * dx, W};
+  water.lo = {x0 * dx, 0, z0 * dx}; water.hi = {x1 * dx, water_layers * dx, z1 * dx};
   c.bodies = {floor, water};
+  return c;
+}
+
+Penetration push_into_floor(WallVelocity r, const double v0[3],
+                            WallPenetration rule = WallPenetration::proximity_ratio) {
+  const double dx = 1e-4;
+  CaseConfig c = floor_case(6, rule);
+  c.wall_velocity = r;
   Simulation built(c);
   Particles p = built.particles();
   p.drop_ghosts();
@@ -148,4 +159,52 @@ TEST(WallTreatmentStep, OnlyInvertSendsALeavingParticleBackIn) {
     EXPECT_NEAR(m.v[1], 1.0, 0.02) << wall_velocity_name(r);
     EXPECT_NEAR(m.v[0], 0.5, 0.02) << wall_velocity_name(r);
   }
+}
+
+// Water resting on the floor, one spacing above its top layer, nowhere inside it: a lone
+// particle, and a one-particle line along x, have phi < 0.5 (their own side of the kernel is
+// mostly empty), so the spec's criterion corrects them; "solid_density" does not. A whole
+// film is corrected by neither, and a penetrated particle by both.
+TEST(WallPenetrationRule, WaterOnTheWallIsNotPenetrationUnderSolidDensity) {
+  struct Shape { const char* what; double x0, x1, z0, z1; std::size_t n; };
+  for (const Shape& w : {Shape{"lone particle", 4, 5, 4, 5, 1}, Shape{"line", 0, 8, 4, 5, 8}}) {
+    Simulation a(floor_case(1, WallPenetration::proximity_ratio, w.x0, w.x1, w.z0, w.z1));
+    a.step();
+    EXPECT_EQ(a.wall_corrections(), w.n) << w.what;
+    Simulation b(floor_case(1, WallPenetration::solid_density, w.x0, w.x1, w.z0, w.z1));
+    b.step();
+    EXPECT_EQ(b.wall_corrections(), 0u) << w.what;
+    // The ratio written out is the one the correction used: above 0.5 here.
+    const Particles& p = b.particles();
+    for (std::size_t i = 0; i < p.n_local; ++i)
+      if (p.kind[i] == Kind::fluid) {
+        EXPECT_GT(p.proximity_ratio[i], 0.5f) << w.what;
+      }
+  }
+  for (WallPenetration rule : {WallPenetration::proximity_ratio, WallPenetration::solid_density}) {
+    Simulation film(floor_case(1, rule));
+    film.step();
+    EXPECT_EQ(film.wall_corrections(), 0u);
+  }
+  const double into[3] = {0.5, -1.0, 0.0};
+  const Penetration m = push_into_floor(WallVelocity::invert, into, WallPenetration::solid_density);
+  EXPECT_GE(m.corrections, 1u);
+  EXPECT_GT(m.y_after - m.y_before, 0.1e-4);
+  EXPECT_NEAR(m.v[1], 1.0, 0.02);
+}
+
+// Where fluid fills its side the two ratios agree, so the push-back distance is the spec's.
+TEST(WallPenetrationRule, SolidDensityAgreesWithTheSpecInAFullNeighbourhood) {
+  const double dx = 1e-4;
+  DensitySummation spec{WendlandC2::make(3.42 * dx), 1e-9, 0.0};
+  DensitySummation sd{WendlandC2::make(3.42 * dx), 1e-9, dx * dx * dx};
+  const double n = 1.0 / (dx * dx * dx), w0 = spec.W.W0();
+  // Full neighbourhood, 30 % wall: both give 0.3.
+  const double full[2] = {n - w0, 0.3 * n - w0};
+  EXPECT_NEAR(spec.finish(full, true).proximity_ratio, 0.3f, 1e-5);
+  EXPECT_NEAR(sd.finish(full, true).proximity_ratio, 0.3f, 1e-5);
+  // A film: 60 % of a full neighbourhood, of it 0.25 fluid and 0.35 wall.
+  const double film[2] = {0.6 * n - w0, 0.25 * n - w0};
+  EXPECT_NEAR(spec.finish(film, true).proximity_ratio, 0.25 / 0.6, 1e-5);
+  EXPECT_NEAR(sd.finish(film, true).proximity_ratio, 0.65, 1e-5);
 }

@@ -239,6 +239,7 @@ struct CaseConfig {
   bool wall_treatment = true;
   double wall_omega = 1.0;   // spec §3: push-back distance factor
   WallVelocity wall_velocity = WallVelocity::invert;  // what the correction does to v
+  WallPenetration wall_penetration = WallPenetration::proximity_ratio;  // whom it corrects
   // false: Richards-only mode (no fluid particles; no density, momentum or motion; the
   // time step is the Richards bound, physics/richards.hpp)
   bool navier_stokes = true;

@@ -535,7 +535,8 @@ void read_materials(const Table& top, CaseConfig& c) {
 }
 
 void read_physics(const Table& top, CaseConfig& c) {
-  Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega", "wall_velocity", "navier_stokes",
+  Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega", "wall_velocity",
+                                "wall_penetration", "navier_stokes",
                                 "richards_dt_safety", "richards_pair_conductivity", "richards_every"});
   c.pairwise_force = t.boolean("pairwise_force", true);
   c.wall_treatment = t.boolean("wall_treatment", true);
@@ -544,6 +545,10 @@ void read_physics(const Table& top, CaseConfig& c) {
   c.wall_velocity = wall_velocity == "approaching" ? WallVelocity::approaching
                     : wall_velocity == "reflect"   ? WallVelocity::reflect
                                                    : WallVelocity::invert;
+  c.wall_penetration =
+      t.text("wall_penetration", "proximity_ratio", {"proximity_ratio", "solid_density"}) == "solid_density"
+          ? WallPenetration::solid_density
+          : WallPenetration::proximity_ratio;
   c.navier_stokes = t.boolean("navier_stokes", true);
   c.richards_dt_safety = t.number("richards_dt_safety", 0.5, Sign::positive,
                                   "factor on the Richards time-step bound; <= 1 keeps it monotone");
@@ -1230,6 +1235,8 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                   {"wall_treatment", c.wall_treatment},
                   {"wall_omega", c.wall_omega},
                   {"wall_velocity", wall_velocity_name(c.wall_velocity)},
+                  {"wall_penetration", c.wall_penetration == WallPenetration::solid_density
+                                           ? "solid_density" : "proximity_ratio"},
                   {"navier_stokes", c.navier_stokes},
                   {"richards_dt_safety", c.richards_dt_safety},
                   {"richards_pair_conductivity", pair_conductivity_name(c.richards_pair_conductivity)},

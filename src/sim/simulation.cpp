@@ -212,7 +212,9 @@ void Simulation::setup_physics() {
   mass_ = cfg_.rho0 * cfg_.dx * cfg_.dx * cfg_.dx;
   const WendlandC2 W = WendlandC2::make(cfg_.h);
   eos_ = TaitEOS::make(cfg_.rho0, cfg_.c, cfg_.gamma, cfg_.pressure_floor);
-  density_ = DensitySummation{W, mass_};
+  density_ = DensitySummation{W, mass_,
+                              cfg_.wall_penetration == WallPenetration::solid_density
+                                  ? cfg_.dx * cfg_.dx * cfg_.dx : 0.0};
   momentum_ = MomentumEquation{};
   momentum_.W = W;
   momentum_.pf = PairwiseForce::make(cfg_.h);
