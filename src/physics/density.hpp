@@ -4,8 +4,8 @@
 //   rho_i = sum_j m_j W(r_ij,h)  (j over fluid and solid, including j = i)
 //   phi_i = n_i^s / n_i,  n_i = sum_j W,  n_i^s = sum_{j fluid} W   (i fluid)
 // phi_i < 0.5 marks a particle that has penetrated a wall only where fluid surrounds it on its
-// own side: in a film or rivulet thinner than h, or at a fingertip, the fluid side is partly
-// empty and phi_i falls below 0.5 with the particle still outside the wall. With
+// own side: for a lone particle, a rivulet's edge or a fingertip resting on a wall that side is
+// partly empty, and phi_i falls below 0.5 with the particle still outside the wall. With
 // physics.wall_penetration = "solid_density" the ratio is raised to 1 - n_i^w dx^3
 // (n_i^w = n_i - n_i^s, the wall's number density; a full lattice has 1/dx^3), which is
 // below 0.5 only past the wall's surface, where the wall fills half the kernel:

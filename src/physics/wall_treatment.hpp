@@ -7,10 +7,9 @@
 //
 // What happens to the velocity is a named choice (physics.wall_velocity):
 //   invert       v -> -v, always (Chapter 5.2 as printed; the default);
-//   approaching  v -> -v only while the particle still moves into the wall (v.n < 0). A
-//                particle that stays below phi = 0.5 for several steps (the push is small when
-//                phi is near 0.5) is otherwise turned round again, back into the wall, on
-//                every other step;
+//   approaching  v -> -v only while the particle still moves into the wall (v.n < 0), so a
+//                particle that stays below phi = 0.5 for two steps (the push is small when
+//                phi is near 0.5) is not turned back into the wall on the second;
 //   reflect      v -> v - 2 (v.n) n while v.n < 0: only the normal part turns round, so
 //                the wall stops penetration without sending fluid that slides along it back
 //                upstream (no-slip is left to the viscous term with the wall's particles).
@@ -47,7 +46,7 @@ struct WallTreatment {
     return omega * dx * (1.0 - double(proximity_ratio) / kThreshold);
   }
   // The velocity of a penetrated particle after the correction; n is its unit normal (into the
-  // fluid; zero when undefined, in which case the approaching rules leave v alone).
+  // fluid; zero when undefined, in which case approaching and reflect leave v alone).
   void new_velocity(double v[3], const double n[3]) const {
     const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
     switch (velocity_rule) {
