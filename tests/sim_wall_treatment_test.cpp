@@ -59,7 +59,7 @@ TEST(WallVelocityRule, ReflectTurnsTheNormalPartOnly) {
 
 namespace {
 // A solid floor (y < 0) under a fluid layer, periodic in x and z; one fluid particle of the
-// lowest layer is moved half a spacing into the floor with velocity v0, and one step with a
+// lowest layer is moved a quarter spacing into the floor with velocity v0, and one step with a
 // tiny fixed dt is taken, so that only the correction changes its velocity.
 struct Penetration {
   double y_before, y_after;
