@@ -10,7 +10,7 @@
 
 #include "core/vec3.hpp"
 #include "physics/pair_conductivity.hpp"
-#include "physics/wall_treatment.hpp"
+#include "physics/wall_rules.hpp"
 
 namespace pfsph {
 

@@ -1235,8 +1235,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                   {"wall_treatment", c.wall_treatment},
                   {"wall_omega", c.wall_omega},
                   {"wall_velocity", wall_velocity_name(c.wall_velocity)},
-                  {"wall_penetration", c.wall_penetration == WallPenetration::solid_density
-                                           ? "solid_density" : "proximity_ratio"},
+                  {"wall_penetration", wall_penetration_name(c.wall_penetration)},
                   {"navier_stokes", c.navier_stokes},
                   {"richards_dt_safety", c.richards_dt_safety},
                   {"richards_pair_conductivity", pair_conductivity_name(c.richards_pair_conductivity)},

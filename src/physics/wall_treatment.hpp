@@ -17,21 +17,9 @@
 
 #include "core/neighbours.hpp"
 #include "physics/kernels.hpp"
+#include "physics/wall_rules.hpp"
 
 namespace pfsph {
-
-enum class WallVelocity { invert, approaching, reflect };
-// Which fluid particles count as penetrated (physics/density.hpp): phi_i < 0.5 as Chapter 5.2
-// defines it, or that and a wall filling half the kernel.
-enum class WallPenetration { proximity_ratio, solid_density };
-
-inline const char* wall_velocity_name(WallVelocity rule) {
-  switch (rule) {
-    case WallVelocity::approaching: return "approaching";
-    case WallVelocity::reflect: return "reflect";
-    default: return "invert";
-  }
-}
 
 struct WallTreatment {
   WendlandC2 W;
