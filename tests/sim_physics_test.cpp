@@ -8,52 +8,18 @@
 #include <random>
 
 #include "sim/simulation.hpp"
+#include "sim_test_util.hpp"
 
 using namespace pfsph;
 
-namespace {
-CaseConfig base_case(double dx) {
-  CaseConfig c;
-  c.file = "<test>";
-  c.dx = dx;
-  c.h = 3.42 * dx;
-  c.rho0 = 1000;
-  c.c = 4.5;
-  c.gamma = 3;
-  c.mu = 1.296e-3;
-  c.s_ff = 3.5e-6;
-  c.g = {0, 0, 0};
-  c.materials.push_back({"wall", 0.0});
-  return c;
-}
-BodySpec sphere(const char* name, Vec3 centre, double radius) {
-  BodySpec b;
-  b.name = name;
-  b.kind = "fluid";
-  b.shape = "sphere";
-  b.center = centre;
-  b.radius = radius;
-  return b;
-}
-BodySpec box(const char* name, const char* kind, Vec3 lo, Vec3 hi) {
-  BodySpec b;
-  b.name = name;
-  b.kind = kind;
-  b.shape = "box";
-  b.lo = lo;
-  b.hi = hi;
-  if (std::string(kind) == "solid") b.material = "wall";
-  return b;
-}
-}  // namespace
 
 // Every pair term is antisymmetric, so an isolated fluid droplet keeps its total momentum
 // to round-off, whatever its internal motion.
 TEST(Physics, IsolatedDropletConservesMomentum) {
-  CaseConfig c = base_case(5e-5);
+  CaseConfig c = test::water_case(5e-5);
   c.lo = {-6e-4, -6e-4, -6e-4};
   c.hi = {6e-4, 6e-4, 6e-4};
-  c.bodies.push_back(sphere("drop", {0, 0, 0}, 3e-4));
+  c.bodies.push_back(test::sphere_body("drop", {0, 0, 0}, 3e-4));
   Simulation sim(c);
   // Give it random internal velocities through a restart-style state.
   Particles p = sim.particles();
@@ -82,11 +48,11 @@ TEST(Physics, IsolatedDropletConservesMomentum) {
 TEST(Physics, RebuildWhenAParticleHasMovedHalfTheSkin) {
   // Fluid filling a periodic box (no free surface, so the lattice starts at rest) stirred
   // by random velocities.
-  CaseConfig c = base_case(5e-5);
+  CaseConfig c = test::water_case(5e-5);
   c.lo = {0, 0, 0};
   c.hi = {6e-4, 6e-4, 6e-4};
   c.periodic[0] = c.periodic[1] = c.periodic[2] = true;
-  c.bodies.push_back(box("water", "fluid", c.lo, c.hi));
+  c.bodies.push_back(test::box_body("water", "fluid", c.lo, c.hi));
   Simulation sim(c);
   Particles p = sim.particles();
   p.drop_ghosts();
@@ -143,11 +109,11 @@ TEST(Physics, RebuildWhenAParticleHasMovedHalfTheSkin) {
 
 // Without gravity and pairwise force a droplet at rest is in equilibrium.
 TEST(Physics, DropletAtRestWithoutForcesStaysAtRest) {
-  CaseConfig c = base_case(5e-5);
+  CaseConfig c = test::water_case(5e-5);
   c.pairwise_force = false;
   c.lo = {-6e-4, -6e-4, -6e-4};
   c.hi = {6e-4, 6e-4, 6e-4};
-  c.bodies.push_back(sphere("drop", {0, 0, 0}, 3e-4));
+  c.bodies.push_back(test::sphere_body("drop", {0, 0, 0}, 3e-4));
   Simulation sim(c);
   for (int k = 0; k < 20; ++k) sim.step();
   const Diagnostics d = sim.diagnostics();
@@ -157,7 +123,7 @@ TEST(Physics, DropletAtRestWithoutForcesStaysAtRest) {
 // A water column on a solid floor settles to hydrostatic pressure: dP/dy = -rho g.
 TEST(Physics, HydrostaticColumnPressureGradient) {
   const double dx = 1e-3;
-  CaseConfig c = base_case(dx);
+  CaseConfig c = test::water_case(dx);
   c.pairwise_force = false;
   c.s_ff = 0;
   c.c = 5.0;          // about 10 sqrt(g H): weakly compressible
@@ -168,8 +134,8 @@ TEST(Physics, HydrostaticColumnPressureGradient) {
   const double W = 8 * dx, Hc = 30 * dx;
   c.lo = {0, -5 * dx, 0};
   c.hi = {W, Hc + 10 * dx, W};
-  c.bodies.push_back(box("floor", "solid", {0, -5 * dx, 0}, {W, 0, W}));
-  c.bodies.push_back(box("water", "fluid", {0, 0, 0}, {W, Hc, W}));
+  c.bodies.push_back(test::box_body("floor", "solid", {0, -5 * dx, 0}, {W, 0, W}));
+  c.bodies.push_back(test::box_body("water", "fluid", {0, 0, 0}, {W, Hc, W}));
   c.damping = {0.25, 60.0};
   Simulation sim(c);
   while (sim.time() < 0.3) sim.step();
@@ -197,12 +163,12 @@ TEST(Physics, HydrostaticColumnPressureGradient) {
 // Same case, same thread count: bit-identical; different thread count: identical too
 // (each particle's sums are formed in a fixed order by one thread).
 TEST(Physics, DeterministicAcrossRunsAndThreads) {
-  CaseConfig c = base_case(5e-5);
+  CaseConfig c = test::water_case(5e-5);
   c.g = {0, -9.81, 0};
   c.lo = {-6e-4, -4e-4, -6e-4};
   c.hi = {6e-4, 8e-4, 6e-4};
-  c.bodies.push_back(box("slab", "solid", {-5e-4, -2.5e-4, -5e-4}, {5e-4, 0, 5e-4}));
-  c.bodies.push_back(sphere("drop", {0, 3.5e-4, 0}, 2.5e-4));
+  c.bodies.push_back(test::box_body("slab", "solid", {-5e-4, -2.5e-4, -5e-4}, {5e-4, 0, 5e-4}));
+  c.bodies.push_back(test::sphere_body("drop", {0, 3.5e-4, 0}, 2.5e-4));
   auto run = [&](int threads) {
     omp_set_num_threads(threads);
     Simulation sim(c);

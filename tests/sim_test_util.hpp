@@ -1,5 +1,5 @@
 #pragma once
-// Shared by the sim-layer tests: a restart through a real checkpoint file, carrying all the
+// Shared by the sim-layer tests: small cases built in code, and a restart through a real checkpoint file, carrying all the
 // state the runner carries (src/sim/runner.cpp), so every restart test exercises the same path.
 #include <filesystem>
 #include <memory>
@@ -9,6 +9,45 @@
 #include "sim/simulation.hpp"
 
 namespace pfsph::test {
+
+// A case with the Chapter 4 water (spec §5) at spacing dx, h = 3.42 dx, no gravity, one
+// impermeable material "wall" with s_sf = 0, and no bodies yet: tests change what they need.
+inline CaseConfig water_case(double dx) {
+  CaseConfig c;
+  c.file = "<test>";
+  c.dx = dx;
+  c.h = 3.42 * dx;
+  c.rho0 = 1000;
+  c.c = 4.5;
+  c.gamma = 3;
+  c.mu = 1.296e-3;
+  c.s_ff = 3.5e-6;
+  c.g = {0, 0, 0};
+  c.materials.push_back({"wall", 0.0});
+  return c;
+}
+
+inline BodySpec sphere_body(const char* name, Vec3 centre, double radius) {
+  BodySpec b;
+  b.name = name;
+  b.kind = "fluid";
+  b.shape = "sphere";
+  b.center = centre;
+  b.radius = radius;
+  return b;
+}
+
+// A box of fluid or solid; a solid box is of material "wall".
+inline BodySpec box_body(const char* name, const char* kind, Vec3 lo, Vec3 hi) {
+  BodySpec b;
+  b.name = name;
+  b.kind = kind;
+  b.shape = "box";
+  b.lo = lo;
+  b.hi = hi;
+  if (std::string(kind) == "solid") b.material = "wall";
+  return b;
+}
 
 // Saves `sim` to the temporary directory `name` (created afresh, removed afterwards), loads it
 // back and returns the continuation built from the loaded file.

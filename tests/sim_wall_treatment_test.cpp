@@ -7,6 +7,7 @@
 #include "physics/density.hpp"
 #include "physics/wall_treatment.hpp"
 #include "sim/simulation.hpp"
+#include "sim_test_util.hpp"
 
 using namespace pfsph;
 
@@ -71,31 +72,18 @@ struct Penetration {
 CaseConfig floor_case(double water_layers, WallPenetration rule, double x0 = 0, double x1 = 8,
                       double z0 = 0, double z1 = 8) {
   const double dx = 1e-4;
-  CaseConfig c;
-  c.file = "<test>";
-  c.dx = dx;
-  c.h = 3.42 * dx;
-  c.rho0 = 1000;
-  c.c = 4.5;
+  CaseConfig c = test::water_case(dx);
   c.gamma = 7;
-  c.mu = 1.296e-3;
   c.s_ff = 0;
   c.pairwise_force = false;
-  c.g = {0, 0, 0};
   c.dt_fixed = 1e-9;
   c.wall_penetration = rule;
-  c.materials.push_back({"wall", 0.0});
   c.periodic[0] = c.periodic[2] = true;
   const double W = 8 * dx;
   c.lo = {0, -5 * dx, 0};
   c.hi = {W, 8 * dx, W};
-  BodySpec floor;
-  floor.name = "floor"; floor.kind = "solid"; floor.shape = "box"; floor.material = "wall";
-  floor.lo = {0, -5 * dx, 0}; floor.hi = {W, 0, W};
-  BodySpec water;
-  water.name = "water"; water.kind = "fluid"; water.shape = "box";
-  water.lo = {x0 * dx, 0, z0 * dx}; water.hi = {x1 * dx, water_layers * dx, z1 * dx};
-  c.bodies = {floor, water};
+  c.bodies = {test::box_body("floor", "solid", {0, -5 * dx, 0}, {W, 0, W}),
+              test::box_body("water", "fluid", {x0 * dx, 0, z0 * dx}, {x1 * dx, water_layers * dx, z1 * dx})};
   return c;
 }
 
