@@ -107,6 +107,7 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
   return 0;
 }
 
+
 struct BandsCli {
   std::string snapshot, axis = "y", side = "below", json, csv;
   double plane = 0;
@@ -265,6 +266,116 @@ std::vector<Vec3> field_vec3(const Snapshot& s, const char* name, const std::vec
 }
 
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
+
+
+// ---- analyze contact-angle over a run: the angle's history ------------------------------
+// How the angle got where it is matters: the model's contact line pins (docs/validation.md,
+// "Contact-angle hysteresis"), so a study of advancing/receding angles or of spreading needs
+// theta(t) and the s_sf in force at each snapshot, not one snapshot.
+
+struct ContactAngleSeriesCli {
+  std::string run, case_path, json, csv;
+  double surface_y = 0, t_from = -INFINITY, t_to = INFINITY;
+  bool surface_given = false;
+};
+
+
+int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
+  const RunSeries run = load_run_series(c.run);
+  const CaseConfig cfg = case_of_snapshot(run.snapshots[0].second, c.case_path);
+  ContactAngleOptions o;
+  o.dx = cfg.dx;
+  o.h = cfg.h;
+  bool surface_known = c.surface_given;
+  if (surface_known) o.surface_y = c.surface_y;
+
+  std::string head = "time,theta_x_deg,theta_z_deg,theta_mean_deg,epsilon_deg,base_radius_x,base_radius_z,height";
+  for (const SolidMaterial& m : cfg.materials) head += ",s_sf_" + m.name;
+  std::printf("run: %s (%zu snapshots)\n", run.dir.c_str(), run.snapshots.size());
+  std::printf("%10s %9s %9s %10s %8s %11s %11s", "t_s", "theta_x", "theta_z", "theta_mean", "epsilon", "base_r_m",
+              "height_m");
+  for (const SolidMaterial& m : cfg.materials) std::printf(" %14s", ("s_sf_" + m.name).c_str());
+  std::printf("\n");
+  std::string table = head + "\n";
+  nlohmann::json rows = nlohmann::json::array();
+  std::vector<double> wt, wtheta;  // the window's times and mean angles
+  std::size_t skipped = 0;
+  for (const auto& [t_listed, path] : run.snapshots) {
+    if (t_listed < c.t_from || t_listed > c.t_to) continue;
+    const Snapshot s = read_vtu(path);
+    std::vector<Vec3> fluid;
+    double top = -1e300;
+    for (std::size_t i = 0; i < s.position.size(); ++i) {
+      if (s.type[i] == 0) fluid.push_back(s.position[i]);
+      else top = std::max(top, s.position[i].y);
+    }
+    if (!surface_known && top > -1e300) {  // the first snapshot with solids fixes the surface
+      o.surface_y = top + 0.5 * cfg.dx;     // top of the solid's lattice cells
+      surface_known = true;
+    }
+    if (!surface_known)
+      throw std::runtime_error(path + ": no solid particles in the run's first snapshots; pass --surface-y");
+    ContactAngle a;
+    try {
+      a = measure_contact_angle(fluid, o);
+    } catch (const std::exception& e) {  // e.g. no outline yet: the droplet has not touched
+      ++skipped;
+      std::printf("%10.6g (no fit: %s)\n", s.time, e.what());
+      continue;
+    }
+    const double base = 0.5 * (a.base_radius_x + a.base_radius_z);
+    std::printf("%10.6g %9.2f %9.2f %10.2f %8.2f %11.5g %11.5g", s.time, a.theta_x_deg, a.theta_z_deg,
+                a.theta_mean_deg, a.epsilon_deg, base, a.height);
+    std::string line = fmt::format("{},{},{},{},{},{},{},{}", num(s.time), num(a.theta_x_deg), num(a.theta_z_deg),
+                                   num(a.theta_mean_deg), num(a.epsilon_deg), num(a.base_radius_x),
+                                   num(a.base_radius_z), num(a.height));
+    nlohmann::json row = {{"time", s.time}, {"theta_x_deg", a.theta_x_deg}, {"theta_z_deg", a.theta_z_deg},
+                          {"theta_mean_deg", a.theta_mean_deg}, {"epsilon_deg", a.epsilon_deg},
+                          {"base_radius_x", a.base_radius_x}, {"base_radius_z", a.base_radius_z},
+                          {"height", a.height}};
+    for (const SolidMaterial& m : cfg.materials) {
+      const double v = m.s_sf_schedule.empty() ? m.s_sf : piecewise_linear(m.s_sf_schedule, s.time);
+      std::printf(" %14.5g", v);
+      line += "," + num(v);
+      row["s_sf_" + m.name] = v;
+    }
+    std::printf("\n");
+    table += line + "\n";
+    rows.push_back(row);
+    wt.push_back(s.time);
+    wtheta.push_back(a.theta_mean_deg);
+  }
+  if (wt.empty())
+    throw std::runtime_error(fmt::format("{}: no snapshot in the window gave a contact angle", c.run));
+  // Window summary: mean, standard deviation and the drift (least-squares slope times the span).
+  const double n = double(wt.size());
+  double mt = 0, ma = 0;
+  for (std::size_t k = 0; k < wt.size(); ++k) {
+    mt += wt[k] / n;
+    ma += wtheta[k] / n;
+  }
+  double stt = 0, sta = 0, saa = 0;
+  for (std::size_t k = 0; k < wt.size(); ++k) {
+    stt += (wt[k] - mt) * (wt[k] - mt);
+    sta += (wt[k] - mt) * (wtheta[k] - ma);
+    saa += (wtheta[k] - ma) * (wtheta[k] - ma);
+  }
+  const double sd = wt.size() > 1 ? std::sqrt(saa / (n - 1)) : 0.0;
+  const double span = wt.back() - wt.front();
+  const double drift = stt > 0 ? sta / stt * span : 0.0;
+  std::printf("surface y: %.6g m; %zu snapshots fitted, %zu without a fit\n", o.surface_y, wt.size(), skipped);
+  std::printf("theta_mean over %.6g..%.6g s: %.2f deg (sd %.2f, drift %+.2f deg over the window)\n", wt.front(),
+              wt.back(), ma, sd, drift);
+  if (!c.csv.empty()) write_file_atomic(c.csv, table);
+  if (!c.json.empty()) {
+    const nlohmann::json j = {{"run", run.dir},        {"surface_y", o.surface_y}, {"t_from", wt.front()},
+                              {"t_to", wt.back()},     {"n_fitted", wt.size()},   {"n_without_fit", skipped},
+                              {"theta_mean_deg", ma},  {"theta_sd_deg", sd},      {"drift_deg", drift},
+                              {"series", rows}};
+    write_file_atomic(c.json, j.dump(2) + "\n");
+  }
+  return 0;
+}
 
 struct FrontCli {
   std::string run, flow = "-y", width = "x", csv, json, fronts_csv, tips_csv;
@@ -853,11 +964,17 @@ int main(int argc, char** argv) {
   std::string snap, case_file, json_out, csv_out;
   double surface_y = 0, fraction = 0.5, core_radius = 0;
   auto* ca = analyze->add_subcommand("contact-angle", "circle fits of a sessile droplet (Eq. 4.16)");
-  ca->add_option("snapshot", snap, "VTU snapshot")->required()->check(CLI::ExistingFile);
+  ContactAngleSeriesCli cas;
+  ca->add_option("snapshot", snap,
+                 "VTU snapshot, or a run directory (or its snapshots.pvd) for the angle over the run")
+      ->required()
+      ->check(CLI::ExistingPath);
   ca->add_option("--case", case_file, "case file (default: the run's case.toml)");
   auto* sy = ca->add_option("--surface-y", surface_y, "height of the solid surface, m (default: top of the solid)");
+  ca->add_option("--from", cas.t_from, "over a run: first snapshot time, s");
+  ca->add_option("--to", cas.t_to, "over a run: last snapshot time, s");
   ca->add_option("--json", json_out, "write the result as JSON");
-  ca->add_option("--csv", csv_out, "write the result as CSV");
+  ca->add_option("--csv", csv_out, "write the result (over a run: one row per snapshot) as CSV");
   auto* dp = analyze->add_subcommand("droplet-pressure", "virial pressure (Eq. 4.15) and radius of a droplet");
   dp->add_option("snapshot", snap, "VTU snapshot")->required()->check(CLI::ExistingFile);
   dp->add_option("--case", case_file, "case file (default: the run's case.toml)");
@@ -964,7 +1081,20 @@ int main(int argc, char** argv) {
     }
     if (*check) return check_case(check_path, check_over, check_threads);
     if (*export_cmd) return export_case(eo);
-    if (*ca) return analyze_contact_angle(snap, case_file, surface_y, sy->count() > 0, json_out, csv_out);
+    if (*ca) {
+      if (fs::is_directory(snap) || fs::path(snap).extension() == ".pvd") {
+        cas.run = snap;
+        cas.case_path = case_file;
+        cas.surface_y = surface_y;
+        cas.surface_given = sy->count() > 0;
+        cas.json = json_out;
+        cas.csv = csv_out;
+        return analyze_contact_angle_series(cas);
+      }
+      if (std::isfinite(cas.t_from) || std::isfinite(cas.t_to))
+        throw std::runtime_error("analyze contact-angle: --from and --to need a run directory, not a snapshot");
+      return analyze_contact_angle(snap, case_file, surface_y, sy->count() > 0, json_out, csv_out);
+    }
     if (*dp) return analyze_droplet_pressure(snap, case_file, fraction, core_radius, json_out, csv_out);
     if (*fr) return analyze_front(fc);
     if (*sl) return analyze_sliding_cli(sc);

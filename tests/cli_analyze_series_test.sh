@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# End to end: `pfsph analyze front` and `pfsph analyze sliding` on small generated run
-# directories (snapshots.pvd + VTU files + run.json written here in the pfsph layout) with known
-# answers: section fronts moving at 0.1, 0.2, 0.3, 0.4 m/s in a periodic 2 cm wide fracture, and
-# a rigid droplet sliding at 0.02 m/s down a 30-degree surface. Checks the printed summary, the
+# End to end: `pfsph analyze front`, `pfsph analyze sliding` and `pfsph analyze contact-angle`
+# over a run, on small generated run directories (snapshots.pvd + VTU files + run.json written
+# here in the pfsph layout) with known answers: section fronts moving at 0.1, 0.2, 0.3, 0.4 m/s
+# in a periodic 2 cm wide fracture, a rigid droplet sliding at 0.02 m/s down a 30-degree
+# surface, and sessile caps of 90, 120 and 60 degrees under an s_sf schedule. Checks the printed summary, the
 # CSV and JSON files, the defaults taken from run.json, and the errors (exit code 2).
 #
 # Usage (ctest does this): bash tests/cli_analyze_series_test.sh <pfsph binary> <source dir>
@@ -114,6 +115,47 @@ tcase = {"particles": {"dx": 1e-4, "h": 3.4e-4, "rho0": 1000.0}, "fluid": {"mu":
          "body": [{"name": "floor", "kind": "solid", "shape": "surface",
                    "surface": {"type": "flat", "inclination_deg": 0.0}}]}
 write_run("tilted", [flat_frame(1e-3 * k) for k in range(6)], tcase)
+# --- sessile caps on a slab (dx = 50 um): 90, 120 and 60 degrees at 0, 1 and 2 ms, with the
+# substrate's s_sf ramped 0 -> 2e-6 over the 2 ms by a schedule in the run's case.toml.
+cdx, cR = 5e-5, 8e-4
+slab = [((i + 0.5) * cdx, -(j + 0.5) * cdx, (k + 0.5) * cdx)
+        for i in range(-30, 30) for j in range(3) for k in range(-30, 30)]
+def cap_frame(t, theta):
+    yc = -cR * math.cos(math.radians(theta))
+    n = int(cR / cdx) + 2
+    cap = [(i * cdx, (j + 0.5) * cdx, k * cdx) for i in range(-n, n + 1) for j in range(2 * n + 3)
+           for k in range(-n, n + 1) if i * i * cdx ** 2 + ((j + 0.5) * cdx - yc) ** 2 + k * k * cdx ** 2 < cR ** 2]
+    pos = slab + cap
+    typ = [1] * len(slab) + [0] * len(cap)
+    return (t, pos, typ, [(0, 0, 0)] * len(pos), [1000.0] * len(pos))
+write_run("sessile", [cap_frame(0.0, 90.0), cap_frame(1e-3, 120.0), cap_frame(2e-3, 60.0)], None)
+open("sessile/case.toml", "w").write("""
+[case]
+name = "sessile-test"
+[domain]
+lo = [-1.6e-3, -1.6e-4, -1.6e-3]
+hi = [1.6e-3, 1.7e-3, 1.6e-3]
+[particles]
+dx = 5.0e-5
+h = 1.71e-4
+[fluid]
+c = 4.5
+gamma = 3.0
+mu = 1.296e-3
+s_ff = 3.5e-6
+[[material]]
+name = "substrate"
+s_sf = { schedule = [[0.0, 0.0], [2.0e-3, 2.0e-6]] }
+[time]
+end = 2.0e-3
+[[body]]
+name = "slab"
+kind = "solid"
+shape = "box"
+material = "substrate"
+lo = [-1.5e-3, -1.5e-4, -1.5e-3]
+hi = [1.5e-3, 0.0, 1.5e-3]
+""")
 PY
 $PY make_runs.py
 
@@ -155,6 +197,19 @@ elif what == "sliding":
     rows = list(csv.DictReader(open("sliding.csv")))
     if len(rows) != 6: fail(f"sliding.csv has {len(rows)} rows")
     for r in rows: near(float(r["v_centroid"]), 0.02, 1e-5, "differenced centroid velocity")
+elif what == "sessile":
+    rows = list(csv.DictReader(open("angles.csv")))
+    if len(rows) != 3: fail(f"angles.csv has {len(rows)} rows, expected 3")
+    for r, th, ssf in zip(rows, [90.0, 120.0, 60.0], [0.0, 1e-6, 2e-6]):
+        near(float(r["theta_mean_deg"]), th, 3.0, f"theta_mean at t = {r['time']}")
+        near(float(r["s_sf_substrate"]), ssf, 1e-12, f"s_sf from the schedule at t = {r['time']}")
+    j = json.load(open("angles.json"))
+    if j["n_fitted"] != 2 or len(j["series"]) != 2: fail(f"--from 1e-3 should keep 2 snapshots: {j['n_fitted']}")
+    near(j["theta_mean_deg"], 90.0, 3.0, "window mean of 120 and 60")
+    near(j["drift_deg"], -60.0, 6.0, "drift over the window")
+    near(j["surface_y"], 0.0, 1e-12, "surface: top of the slab's lattice cells")
+else:
+    fail(f"check.py: unknown check {what!r}")
 PY
 
 step "analyze front: known section speeds"
@@ -186,6 +241,16 @@ j = json.load(open('tilted.json'))
 ok = abs(j['alpha_deg'] - 30) < 1e-6 and abs(j['direction'][0] - 1) < 1e-9 and abs(j['v'] - 0.02) < 1e-6
 sys.exit(0 if ok else 1)" || { cat tilted.txt; fail "tilted g: expected alpha 30 deg along +x at 0.02 m/s"; }
 
+step "analyze contact-angle over a run: the angle's history and s_sf(t)"
+"$PFSPH" analyze contact-angle sessile --csv angles.csv > angles.txt \
+  || { cat angles.txt; fail "analyze contact-angle (run) exited with $?"; }
+grep -q "theta_mean over 0..0.002 s" angles.txt || { cat angles.txt; fail "summary lacks the window line"; }
+"$PFSPH" analyze contact-angle sessile/snapshots.pvd --from 1e-3 --json angles.json > /dev/null
+$PY check.py sessile
+"$PFSPH" analyze contact-angle sessile/snapshots/snap_000001.vtu --json one.json > /dev/null
+$PY -c "import json,sys; sys.exit(0 if abs(json.load(open('one.json'))['theta_mean_deg']-120)<3 else 1)" \
+  || fail "a single snapshot of the run should still give 120 degrees"
+
 step "errors: exit code 2 with a message"
 expect_error() {  # expect_error <message part> <args...>
   local msg=$1; shift
@@ -194,6 +259,7 @@ expect_error() {  # expect_error <message part> <args...>
   grep -q -- "$msg" err.txt || { cat err.txt; fail "'$*': message lacks '$msg'"; }
 }
 expect_error "no snapshots.pvd" analyze front droplet/snapshots
+expect_error "need a run directory" analyze contact-angle sessile/snapshots/snap_000001.vtu --from 1e-3
 expect_error "axis 'w'" analyze front fracture --flow-axis w
 expect_error "must differ from the flow axis" analyze front fracture --flow-axis -y --width-axis y
 expect_error "no fluid particle" analyze front dry
@@ -201,4 +267,4 @@ expect_error "need at least two" analyze front fracture --from 0.3
 expect_error "no fluid particles" analyze sliding dry --direction x
 expect_error "zero vector" analyze sliding droplet --direction 0,0,0
 
-echo "PASS: analyze front and sliding"
+echo "PASS: analyze front, sliding and contact-angle over a run"
