@@ -448,6 +448,14 @@ def window_stats(series, window):
             "height": float(np.mean([a["height"] for _, a in sel]))}
 
 
+def wall_corrections(rundir):
+    """Wall corrections of a run up to its end (series.csv's cumulative count): at s_sf >= 1.8e-6
+    the printed rule acts on the contact line (docs/validation.md, "Contact-angle hysteresis")."""
+    with open(os.path.join(rundir, "series.csv")) as f:
+        rows = list(csv.DictReader(f))
+    return int(float(rows[-1]["wall_corrections"])) if rows else 0
+
+
 def study_contact_angles(pf):
     study = "contact-angles"
     case = os.path.join(CASES, "contact-angle.toml")
@@ -462,13 +470,15 @@ def study_contact_angles(pf):
         pub = CA_PUBLISHED[s]
         rows.append([s, st["theta_x"], st["theta_z"], st["theta_mean"], pub[2], st["theta_mean"] - pub[2],
                      pub[0], pub[1], abs(st["theta_x"] - st["theta_z"]), st["theta_std"], st["drift"],
-                     st["t_from"], st["t_to"], st["n"], st["base_radius"] * 1e3, st["height"] * 1e3, w])
+                     st["t_from"], st["t_to"], st["n"], st["base_radius"] * 1e3, st["height"] * 1e3, w,
+                     wall_corrections(rd)])
         log(study, f"{name}: theta = {st['theta_mean']:.1f} deg (x {st['theta_x']:.1f}, z {st['theta_z']:.1f}; "
                    f"{st['n']} snapshots {st['t_from'] * 1e3:.1f}..{st['t_to'] * 1e3:.1f} ms, "
                    f"drift {st['drift']:+.1f} deg/window); published {pub[2]}")
     header = ["s_sf", "theta_x_deg", "theta_z_deg", "theta_mean_deg", "published_theta_mean_deg", "error_deg",
               "published_theta_x_deg", "published_theta_z_deg", "epsilon_deg", "theta_std_deg",
-              "drift_deg_per_window", "t_from_s", "t_to_s", "n_snapshots", "base_radius_mm", "height_mm", "wall_s"]
+              "drift_deg_per_window", "t_from_s", "t_to_s", "n_snapshots", "base_radius_mm", "height_mm", "wall_s",
+              "wall_corrections"]
     write_csv(os.path.join(OUT, f"{study}.csv"), header, rows)
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
