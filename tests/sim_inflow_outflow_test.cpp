@@ -43,22 +43,13 @@ InflowSpec source(Vec3 lo, Vec3 hi, double q) {
 // a source near the top; periodic in x and z, no solids (then nothing but the flows changes
 // the particle count).
 CaseConfig column_case() {
-  CaseConfig c;
-  c.file = "<test>";
-  c.dx = kDx;
-  c.h = 3.42 * kDx;
-  c.rho0 = 1000;
-  c.c = 4.5;
-  c.gamma = 3;
-  c.mu = 1.296e-3;
-  c.s_ff = 3.5e-6;
+  CaseConfig c = test::water_case(kDx);
+  c.materials.clear();
   c.g = {0, -9.81, 0};
   c.periodic[0] = c.periodic[2] = true;
   c.lo = {0, 0, 0};
   c.hi = {12 * kDx, 1.2e-3, 8 * kDx};
-  BodySpec block;
-  block.name = "block"; block.kind = "fluid"; block.shape = "box";
-  block.lo = {0, 2.0e-4, 0}; block.hi = {12 * kDx, 4.0e-4, 8 * kDx};
+  BodySpec block = test::box_body("block", "fluid", {0, 2.0e-4, 0}, {12 * kDx, 4.0e-4, 8 * kDx});
   block.velocity = {0, -1.0, 0};
   c.bodies = {block};
   InflowSpec f = source({0, 9e-4, 0}, {12 * kDx, 1.0e-3, 8 * kDx}, 1e-7);  // ~2.5 per step
@@ -562,9 +553,7 @@ CaseConfig pool_case(const std::string& mode, double speed) {
   c.outflows.clear();
   c.lo.y = -4 * kDx;
   c.hi.y = 8e-4;
-  BodySpec floor;
-  floor.name = "floor"; floor.kind = "solid"; floor.shape = "box";
-  floor.lo = {0, -3 * kDx, 0}; floor.hi = {12 * kDx, 0, 8 * kDx};
+  BodySpec floor = test::box_body("floor", "solid", {0, -3 * kDx, 0}, {12 * kDx, 0, 8 * kDx});
   BodySpec pool = c.bodies[0];
   pool.lo.y = 0; pool.hi.y = 3e-4;
   pool.velocity = {0, 0, 0};
