@@ -107,7 +107,6 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
   return 0;
 }
 
-
 struct BandsCli {
   std::string snapshot, axis = "y", side = "below", json, csv;
   double plane = 0;
@@ -267,7 +266,6 @@ std::vector<Vec3> field_vec3(const Snapshot& s, const char* name, const std::vec
 
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
 
-
 // ---- analyze contact-angle over a run: the angle's history ------------------------------
 // How the angle got where it is matters: the model's contact line pins (docs/validation.md,
 // "Contact-angle hysteresis"), so a study of advancing/receding angles or of spreading needs
@@ -278,7 +276,6 @@ struct ContactAngleSeriesCli {
   double surface_y = 0, t_from = -INFINITY, t_to = INFINITY;
   bool surface_given = false;
 };
-
 
 int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   const RunSeries run = load_run_series(c.run);
