@@ -1,6 +1,7 @@
 #pragma once
-// Shared by the sim-layer tests: small cases built in code, and a restart through a real checkpoint file, carrying all the
-// state the runner carries (src/sim/runner.cpp), so every restart test exercises the same path.
+// Shared by the sim-layer tests: small cases built in code, and a restart through a real
+// checkpoint file carrying all the state the runner carries (src/sim/runner.cpp), so every
+// restart test exercises the same path.
 #include <filesystem>
 #include <memory>
 #include <string>
