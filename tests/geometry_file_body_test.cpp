@@ -132,6 +132,26 @@ hi = [4.0e-4, 2.0e-4, 2.0e-4]
   write_file("dup.csv", "x,y,z\n1e-4,1e-4,1e-4\n1.5e-4,1e-4,1e-4\n");
   EXPECT_HAS(build_error("dup", std::string(kHead) + "[[body]]\nname = \"d\"\nshape = \"file\"\nfile = \"dup.csv\"\n"),
              "dup.csv:3: two particles of body 'd'");
+  // overlap = "keep": an off-lattice file keeps both particles of the shared cell (an FCC
+  // wall, a packing), but still may not overlap another body, and only files may say it.
+  {
+    const std::string keep = std::string(kHead) +
+                             "[[body]]\nname = \"d\"\nshape = \"file\"\nfile = \"dup.csv\"\n"
+                             "overlap = \"keep\"\n";
+    Particles kept;
+    build_bodies(load_case(write_case("geometry_file_body", "keep", keep)), kept);
+    ASSERT_EQ(kept.n_local, 2u);
+    EXPECT_EQ(kept.x[0], 1e-4);
+    EXPECT_EQ(kept.x[1], 1.5e-4);
+    const std::string after_block = std::string(kHead) +
+                                    "[[body]]\nname = \"block\"\nlo = [0.0, 0.0, 0.0]\n"
+                                    "hi = [2.0e-4, 2.0e-4, 2.0e-4]\n" + keep.substr(std::string(kHead).size());
+    EXPECT_HAS(build_error("keep_overlap", after_block), "body 'd' overlaps body 'block'");
+    EXPECT_HAS(case_test::error_of(write_case(
+                   "geometry_file_body", "keep_box",
+                   std::string(kHead) + "[[body]]\nname = \"b\"\noverlap = \"keep\"\n")),
+               "key 'body.b.overlap': \"keep\" is for shape = \"file\" bodies only");
+  }
   // A missing file, at build time (load_case does not open it).
   EXPECT_HAS(build_error("missing", replaced(base, "three.data", "nothere.data")),
              "body 'imported': ");

@@ -142,7 +142,8 @@ class Builder {
 
  private:
   // Claims the (wrapped) site for body bi. False when it is the body's own periodic image or
-  // a taken site the body skips; throws on a forbidden overlap. `where` names the particle
+  // a taken site the body skips; throws on a forbidden overlap (a file body with overlap =
+  // "keep" shares cells among its own particles, but not with other bodies). `where` names the particle
   // in messages about file bodies.
   bool claim(const std::int64_t idx[3], std::uint32_t bi, const std::string& where = "") {
     std::uint16_t& o = owners_.at(lat_.key(idx));
@@ -153,6 +154,8 @@ class Builder {
     const BodySpec& b = cfg_.bodies[bi];
     const bool own = o == bi + 1;
     if (own && b.shape != "file") return false;  // own periodic image
+    // An off-lattice file (overlap = "keep") may put several of its particles in one cell.
+    if (own && b.overlap == "keep") return true;
     if (b.overlap == "skip") return false;
     const BodySpec& other = cfg_.bodies[o - 1];
     const Vec3 r = lat_.site(idx[0], idx[1], idx[2]);
@@ -322,7 +325,7 @@ class Builder {
             lat_.n[a] - 1, std::max<std::int64_t>(0, std::int64_t(std::floor((pos[a] - lo) / cfg_.dx))));
         worst = std::max(worst, std::abs(pos[a] - lat_.site(idx[0], idx[1], idx[2])[a]));
       }
-      if (worst > 0.25 * cfg_.dx) ++off_site;
+      if (worst > 0.25 * cfg_.dx && b.overlap != "keep") ++off_site;
       if (!claim(idx, bi, where)) continue;
       Vec3 v;
       if (r.kind == Kind::fluid) {

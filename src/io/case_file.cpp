@@ -805,7 +805,10 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   b.name = read_name(t, "body", seen);
   b.kind = t.text("kind", "fluid", {"fluid", "solid"});
   b.shape = t.text("shape", "box", {"box", "sphere", "cylinder", "surface", "fracture", "file"});
-  b.overlap = t.text("overlap", "error", {"error", "skip"});
+  b.overlap = t.text("overlap", "error", {"error", "skip", "keep"});
+  if (b.overlap == "keep" && b.shape != "file")
+    t.fail("overlap", "\"keep\" is for shape = \"file\" bodies only (particles off the lattice); "
+                      "lattice bodies take one particle per site: use \"error\" or \"skip\"");
   reject_foreign_keys(t, "shape", b.shape,
                       {{"lo", {"box", "surface"}},
                        {"hi", {"box", "surface"}},
