@@ -237,6 +237,9 @@ cmp -s run1/run.json run1.json.bak || fail "the refused run changed run1/run.jso
 cmp -s run1/series.csv series.csv.bak || fail "the refused run changed run1/series.csv"
 
 step "--force overwrites"
+# Leftovers of an earlier run that the new one would not overwrite, and a file of the user's.
+touch run1/unstable_state.vtu run1/checkpoint.prev.bin run1/snapshots/snap_999999.vtu
+echo "mine" > run1/notes.txt
 "$PFSPH" run "$CASE" --out run1 --force --quiet --threads $THREADS --set time.max_steps=5 2> force.err ||
   { cat force.err >&2; fail "pfsph run --force exited with $?"; }
 python3 - run1 <<'PY' || fail "run1 after --force does not describe the new 5-step run"
@@ -250,6 +253,13 @@ ents = [(float(d.get("timestep")), d.get("file")) for d in ET.parse(os.path.join
 assert ents[-1][0] == rj["time"] and all(t <= rj["time"] for t, _ in ents), ents
 PY
 python3 check_out.py run1 force n_fluid=$N_FLUID n_solid=$N_SOLID steps=5
+for f in unstable_state.vtu checkpoint.prev.bin snapshots/snap_999999.vtu; do
+  [[ ! -e run1/$f ]] || fail "--force left the earlier run's $f in run1"
+done
+listed=$(sed -n 's/.*file="\([^"]*\)".*/\1/p' run1/snapshots.pvd | sort | tr '\n' ' ')
+found=$(cd run1 && ls snapshots/*.vtu | sort | tr '\n' ' ')
+[[ "$listed" == "$found" ]] || fail "after --force run1/snapshots holds '$found', the .pvd lists '$listed'"
+[[ "$(cat run1/notes.txt)" == "mine" ]] || fail "--force removed or changed a file pfsph did not write"
 
 # ---------------------------------------------------------------- default output directory
 step "default output directory out/<case name>"

@@ -318,6 +318,22 @@ std::vector<std::string> read_lines(const std::string& path) {
   return out;
 }
 
+// Deletes what an earlier run wrote into `out` (and only that): with --force a new run must
+// not leave the old one's later snapshots, its unstable_state.vtu or its checkpoints beside
+// its own, where a `--restart` or a checkpoint fallback would pick up the old run's state.
+// Files the user put there (e.g. analysis output) stay.
+void remove_earlier_run(const std::string& out) {
+  for (const char* f : {"run.json", "series.csv", "snapshots.pvd", "checkpoint.bin",
+                        "checkpoint.prev.bin", "unstable_state.vtu"})
+    fs::remove(out + "/" + f);
+  const fs::path snaps = out + "/snapshots";
+  if (!fs::is_directory(snaps)) return;
+  for (const auto& e : fs::directory_iterator(snaps)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) fs::remove(e.path());
+  }
+}
+
 }  // namespace
 
 int run_case(const RunOptions& opt) {
@@ -351,6 +367,7 @@ int run_case(const RunOptions& opt) {
           "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
           "another --out, or pass --force to overwrite",
           out, out));
+    if (opt.force) remove_earlier_run(out);
     fs::create_directories(out);
     write_file_atomic(out + "/case.toml", read_file(opt.case_path));
     {
