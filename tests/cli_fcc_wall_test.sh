@@ -12,47 +12,33 @@ e2e_setup cli-fcc-wall "$@"
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-python3 "$SRC/validation/fcc_wall.py" fcc.csv --dx 2e-4 --half-width 2e-3 --layers 4 > fcc.log ||
+python3 "$SRC/validation/fcc_wall.py" fcc.csv --dx 2e-4 --half-width 1.6e-3 --layers 4 > fcc.log ||
   fail "fcc_wall.py exited $?: $(cat fcc.log)"
 n=$(grep -vc '^x,' fcc.csv)
 # Number density 1/dx^3: 4 layers a/sqrt(3) = 0.916 dx apart fill (2 W)^2 x 4 x 0.916 dx.
 python3 - "$n" <<'PY' || fail "fcc.csv: $n particles, not the number density 1/dx^3"
 import math, sys
-n = int(sys.argv[1]); dx = 2e-4; w = 2e-3
+n = int(sys.argv[1]); dx = 2e-4; w = 1.6e-3
 expected = (2 * w) ** 2 * 4 * (4 ** (1 / 3) / math.sqrt(3) * dx) / dx ** 3
 assert abs(n / expected - 1) < 0.03, (n, expected)
 PY
 
-write_case() {  # $1: file name, $2: extra lines of the wall body
-  cat > "$1" <<TOML
-[domain]
-lo = [-2.4e-3, -1.2e-3, -2.4e-3]
-hi = [2.4e-3, 1.6e-3, 2.4e-3]
-[particles]
-dx = 2.0e-4
-h = 6.84e-4
-[fluid]
-c = 2.5
-gamma = 7.0
-s_ff = 1.4e-5
-[[material]]
-name = "substrate"
-s_sf = 0.0
-[gravity]
-g = [0.0, -9.81, 0.0]
-[time]
-end = 1.0e-4
+write_case() {  # $1: file name, $2: extra lines of the wall body. The tiny case's set-up,
+  # its bodies replaced by the FCC wall (moved into the domain) and a droplet on it.
+  sed -e '/^\[\[body\]\]/,$d' "$CASE" > "$1"
+  cat >> "$1" <<TOML
 [[body]]
 name = "wall"
 shape = "file"
 file = "fcc.csv"
 kind = "solid"
-material = "substrate"
+material = "wall"
+offset = [1.0e-3, 0.0, 1.0e-3]
 $2
 [[body]]
 name = "drop"
 shape = "sphere"
-center = [0.0, 7.0e-4, 0.0]
+center = [1.0e-3, 7.0e-4, 1.0e-3]
 radius = 5.0e-4
 TOML
 }
