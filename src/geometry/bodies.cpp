@@ -143,8 +143,8 @@ class Builder {
  private:
   // Claims the (wrapped) site for body bi. False when it is the body's own periodic image or
   // a taken site the body skips; throws on a forbidden overlap (a file body with overlap =
-  // "keep" shares cells among its own particles, but not with other bodies). `where` names the particle
-  // in messages about file bodies.
+  // "keep" shares cells among its own particles, but not with other bodies). `where` names
+  // the particle in messages about file bodies.
   bool claim(const std::int64_t idx[3], std::uint32_t bi, const std::string& where = "") {
     std::uint16_t& o = owners_.at(lat_.key(idx));
     if (o == 0) {

@@ -328,10 +328,12 @@ void remove_earlier_run(const std::string& out) {
     fs::remove(out + "/" + f);
   const fs::path snaps = out + "/snapshots";
   if (!fs::is_directory(snaps)) return;
+  std::vector<fs::path> old;  // collected first: removing while iterating is unspecified
   for (const auto& e : fs::directory_iterator(snaps)) {
     const std::string name = e.path().filename().string();
-    if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) fs::remove(e.path());
+    if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) old.push_back(e.path());
   }
+  for (const auto& f : old) fs::remove(f);
 }
 
 }  // namespace
