@@ -336,57 +336,73 @@ ST_H_OVER_DX = 3.42
 ST_TOL = 0.10
 
 
+def free_droplets(pf, study, case, dx, base, radii_dx):
+    """Free droplets of R0 = k dx (k in radii_dx) at spacing dx, the case's parameters changed by
+    the --set list `base`: Chapter 4's protocol (damped to 1.5 ms, free to 2.3 ms, P_T averaged
+    from 1.7 ms) with the times scaled by the capillary time sqrt(rho R^3 / sigma) at fixed R/dx.
+    Returns ([per droplet: R0, R_eq, P_T, P_T_std, n, rho, n_fluid, wall_s], wall seconds)."""
+    tau = (dx / DX) ** 1.5
+    until, end, avg_from = 1.5e-3 * tau, 2.3e-3 * tau, YL_AVG_FROM * tau
+    base = list(base) + [f"time.end={end:.6g}", f"output.snapshot_every={4.0e-5 * tau:.6g}",
+                         f"run.damping.until={until:.6g}", f"run.damping.rate={1.0e4 / tau:.6g}"]
+    out, wall = [], 0.0
+    for k in radii_dx:
+        R0 = k * dx
+        L = math.ceil(k + 5.0 - 1e-9) * dx  # Chapter 4's R + 0.25 mm = R + 5 dx, whole dx
+        name = f"dx{dx:.0e}-R{k:g}dx"
+        rd, w, _ = pf.run(study, name, case, base + [f"body.droplet.radius={R0:.6g}",
+                                                     f"domain.lo=[{-L:.6g},{-L:.6g},{-L:.6g}]",
+                                                     f"domain.hi=[{L:.6g},{L:.6g},{L:.6g}]"])
+        wall += w
+        snaps = [s for t, s in snapshots(rd) if t >= avg_from - 1e-12]
+        if len(snaps) < 3:
+            raise RunError(f"{name}: only {len(snaps)} snapshots after t = {avg_from:.4g} s")
+        d = [pf.droplet_pressure(s, core_fraction=YL_CORE_FRACTION) for s in snaps]
+        P = np.array([e["P_virial"] for e in d])
+        out.append({"R0": R0, "R_eq": float(np.mean([e["R_eq"] for e in d])), "P_T": float(P.mean()),
+                    "P_T_std": float(P.std(ddof=1)), "n": len(P),
+                    "rho": float(np.mean([e["rho_mean_core"] for e in d])), "n_fluid": d[0]["n_fluid"],
+                    "wall_s": w})
+        log(study, f"{name}: R_eq = {out[-1]['R_eq'] * 1e3:.4f} mm, P_T = {P.mean():.2f} +- "
+                   f"{P.std(ddof=1):.2f} Pa, core density {out[-1]['rho']:.1f} kg/m^3")
+    return out, wall
+
+
+def sigma_through_origin(x, y):
+    """sigma and its standard error from P_T = 2 sigma / R_eq through the origin (x = 1/R_eq).
+    A free droplet has nothing outside it, so P_T -> 0 as R -> infinity; with 1/R_eq spanning
+    only a factor of 2, a free intercept soaks up the lattice scatter of single droplets
+    (several % of P_T) and the slope's error grows to 10-30 %."""
+    x, y = np.asarray(x), np.asarray(y)
+    slope = float(x @ y / (x @ x))
+    r = y - slope * x
+    return slope / 2, math.sqrt(r @ r / (len(x) - 1) / (x @ x)) / 2
+
+
 def study_surface_tension_scaling(pf):
     study = "surface-tension-scaling"
     case = os.path.join(CASES, "young-laplace-ch56.toml")
     rows, fits, wall = [], [], 0.0
     for dx, c, s_ff, used_by in ST_SETS:
-        # Chapter 4's protocol (damped to 1.5 ms, free to 2.3 ms, averaged from 1.7 ms) with the
-        # times scaled by the capillary time sqrt(rho R^3 / sigma) at fixed R/dx.
-        tau = (dx / DX) ** 1.5
-        until, end, avg_from = 1.5e-3 * tau, 2.3e-3 * tau, YL_AVG_FROM * tau
         base = [f"particles.dx={dx!r}", f"particles.h={ST_H_OVER_DX * dx:.6g}", f"fluid.c={c!r}",
-                f"fluid.s_ff={s_ff!r}", f"time.end={end:.6g}", f"output.snapshot_every={4.0e-5 * tau:.6g}",
-                f"run.damping.until={until:.6g}", f"run.damping.rate={1.0e4 / tau:.6g}"]
-        x, y = [], []
-        for k in ST_RADII_DX:
-            R0 = k * dx
-            L = math.ceil(k + 5.0 - 1e-9) * dx  # Chapter 4's R + 0.25 mm = R + 5 dx, whole dx
-            name = f"dx{dx:.0e}-R{k:g}dx"
-            rd, w, _ = pf.run(study, name, case, base + [f"body.droplet.radius={R0:.6g}",
-                                                         f"domain.lo=[{-L:.6g},{-L:.6g},{-L:.6g}]",
-                                                         f"domain.hi=[{L:.6g},{L:.6g},{L:.6g}]"])
-            wall += w
-            snaps = [s for t, s in snapshots(rd) if t >= avg_from - 1e-12]
-            if len(snaps) < 3:
-                raise RunError(f"{name}: only {len(snaps)} snapshots after t = {avg_from:.4g} s")
-            d = [pf.droplet_pressure(s, core_fraction=YL_CORE_FRACTION) for s in snaps]
-            Req = float(np.mean([e["R_eq"] for e in d]))
-            P = np.array([e["P_virial"] for e in d])
-            rho = float(np.mean([e["rho_mean_core"] for e in d]))
-            rows.append([dx, c, s_ff, R0, Req, float(P.mean()), float(P.std(ddof=1)), len(P), rho,
-                         Req * float(P.mean()) / 2 * 1e3, d[0]["n_fluid"], w])
-            x.append(1.0 / Req)
-            y.append(float(P.mean()))
-            log(study, f"{name}: R_eq = {Req * 1e3:.4f} mm, P_T = {P.mean():.2f} +- {P.std(ddof=1):.2f} Pa, "
-                       f"core density {rho:.1f} kg/m^3")
-        x, y = np.array(x), np.array(y)
-        # The criterion: P_T = 2 sigma / R_eq through the origin. A free droplet has nothing
-        # outside it, so P_T -> 0 as R -> infinity; with 1/R_eq spanning only a factor of 2,
-        # a free intercept soaks up the lattice scatter of single droplets (several % of P_T
-        # at these spacings) and the slope's error grows to 10-30 %. Chapter 4's slope-and-
-        # intercept fit (the thesis's) is reported beside it.
-        slope0 = float(x @ y / (x @ x))
-        r0 = y - slope0 * x
-        se0 = math.sqrt(r0 @ r0 / (len(x) - 1) / (x @ x))
+                f"fluid.s_ff={s_ff!r}"]
+        drops, w = free_droplets(pf, study, case, dx, base, ST_RADII_DX)
+        wall += w
+        rows += [[dx, c, s_ff, d["R0"], d["R_eq"], d["P_T"], d["P_T_std"], d["n"], d["rho"],
+                  d["R_eq"] * d["P_T"] / 2 * 1e3, d["n_fluid"], d["wall_s"]] for d in drops]
+        x = np.array([1.0 / d["R_eq"] for d in drops])
+        y = np.array([d["P_T"] for d in drops])
+        # The criterion: P_T = 2 sigma / R_eq through the origin (sigma_through_origin);
+        # Chapter 4's slope-and-intercept fit (the thesis's) is reported beside it.
+        sigma0, se_sigma0 = sigma_through_origin(x, y)
         slope, icpt = np.polyfit(x, y, 1)
         resid = y - (slope * x + icpt)
         se = math.sqrt(resid @ resid / (len(x) - 2) / np.sum((x - x.mean()) ** 2))
-        fits.append({"dx": dx, "c": c, "s_ff": s_ff, "sigma": slope0 / 2, "se": se0 / 2,
+        fits.append({"dx": dx, "c": c, "s_ff": s_ff, "sigma": sigma0, "se": se_sigma0,
                      "sigma_fit": slope / 2, "se_fit": se / 2, "icpt": icpt, "x": x, "y": y,
-                     "rho": float(np.mean([r[8] for r in rows[-len(x):]])), "used_by": used_by})
-        log(study, f"dx = {dx:g} m, c = {c:g} m/s, s_ff = {s_ff:g} N: sigma = {slope0 / 2 * 1e3:.2f} "
-                   f"+- {se0 / 2 * 1e3:.2f} mN/m through the origin; slope and intercept: "
+                     "rho": float(np.mean([d["rho"] for d in drops])), "used_by": used_by})
+        log(study, f"dx = {dx:g} m, c = {c:g} m/s, s_ff = {s_ff:g} N: sigma = {sigma0 * 1e3:.2f} "
+                   f"+- {se_sigma0 * 1e3:.2f} mN/m through the origin; slope and intercept: "
                    f"{slope / 2 * 1e3:.2f} +- {se / 2 * 1e3:.2f} mN/m, {icpt:.2f} Pa; used by {used_by}")
     write_csv(os.path.join(OUT, f"{study}.csv"),
               ["dx_m", "c_m_per_s", "s_ff_N", "R0_m", "R_eq_m", "P_T_Pa", "P_T_std_Pa", "n_snapshots",
@@ -506,6 +522,89 @@ def study_contact_angles(pf):
         fields.append((f"theta_{r[0]:.1e}", r[3]))
     fields += [("max_abs_error_deg", max(abs(e) for e in errs)), ("tolerance_deg", CA_TOL),
                ("window_ms", f"{rows[0][11] * 1e3:.1f}-{rows[0][12] * 1e3:.1f}"), ("run_s", wall)]
+    return ok, fields
+
+
+# ------------------------------------------------------- study: contact-angle-resolution (long)
+
+# The contact-angles droplet (R0 = 0.8 mm, landing at a fixed s_sf) at three spacings with
+# h = 3.42 dx. s_ff is matched to the surface tension at each spacing (three free droplets,
+# measured by this study and printed), and s_sf is scaled with s_ff: at a fixed s_sf/s_ff the
+# pair forces alone give the same angle. The thesis checks the resolution only with a Cassie
+# droplet (Ch. 4.8: "nearly the same" angles at dx and dx/2); this study asks the same of the
+# flat surface. Ends: about 9 ms after the droplet touches (later at finer spacings).
+CR_SETS = [  # (dx m, s_ff N, end s)
+    (5.0e-5, 3.5e-6, 0.012),   # the study's (Chapter 4's) spacing
+    (4.0e-5, 2.83e-6, 0.015),
+    (2.5e-5, 1.62e-6, 0.020),  # Chapter 4.8's spacing; its s_ff 1.9e-6 N gives sigma 17 % high
+]
+CR_SSF_PUBLISHED = [0.0, 1.0e-6]  # Table 4.1's s_sf at s_ff = 3.5e-6 N; scaled with s_ff
+CR_RADII_DX = [12, 16, 20]
+CR_R0 = 8.0e-4
+
+
+def contact_angle_sets(dx, s_ff, s_sf, end):
+    """contact-angle.toml at spacing dx: the same 4 x 4 mm slab (5 layers, top at y = 0) and
+    R0 = 0.8 mm droplet, its lowest lattice layer one empty layer above the slab."""
+    lo_y = -max(round(4.5e-4 / dx), 9) * dx  # sites at lo + (i + 1/2) dx: slab top at y = 0
+    hi_y = lo_y + math.ceil((1.85e-3 - lo_y) / dx - 1e-9) * dx
+    return [f"particles.dx={dx!r}", f"particles.h={ST_H_OVER_DX * dx:.6g}", f"fluid.s_ff={s_ff!r}",
+            f"material.substrate.s_sf={s_sf!r}", f"time.end={end!r}",
+            f"domain.lo=[-2.2e-3, {lo_y:.6g}, -2.2e-3]", f"domain.hi=[2.2e-3, {hi_y:.6g}, 2.2e-3]",
+            f"body.slab.lo=[-2.0e-3, {-5 * dx:.6g}, -2.0e-3]", f"body.droplet.center=[0.0, {CR_R0 + dx:.6g}, 0.0]",
+            # the 32 dx lattice sphere's start-up implosion reaches a compression of 3.05
+            "stop.max_compression=10"]
+
+
+def study_contact_angle_resolution(pf):
+    study = "contact-angle-resolution"
+    ca_case = os.path.join(CASES, "contact-angle.toml")
+    yl_case = os.path.join(CASES, "young-laplace.toml")
+    rows, sigmas, wall = [], {}, 0.0
+    for dx, s_ff, end in CR_SETS:
+        base = [f"particles.dx={dx!r}", f"particles.h={ST_H_OVER_DX * dx:.6g}", f"fluid.s_ff={s_ff!r}",
+                "stop.max_compression=10"]
+        drops, w = free_droplets(pf, study, yl_case, dx, base, CR_RADII_DX)
+        wall += w
+        sigma, se = sigma_through_origin([1.0 / d["R_eq"] for d in drops], [d["P_T"] for d in drops])
+        sigmas[dx] = sigma
+        log(study, f"dx = {dx:g} m, s_ff = {s_ff:g} N: sigma = {sigma * 1e3:.2f} +- {se * 1e3:.2f} mN/m")
+        for s_pub in CR_SSF_PUBLISHED:
+            s_sf = s_pub * s_ff / 3.5e-6
+            name = f"dx{dx:.1e}-ssf{s_pub:.1e}"
+            rd, w, _ = pf.run(study, name, ca_case, contact_angle_sets(dx, s_ff, s_sf, end))
+            wall += w
+            st = window_stats(angle_series(pf, rd), CA_WINDOW)
+            rows.append([dx, ST_H_OVER_DX * dx, s_ff, sigma * 1e3, se * 1e3, s_pub, s_sf, st["theta_x"],
+                         st["theta_z"], st["theta_mean"], CA_PUBLISHED[s_pub][2], st["theta_std"], st["drift"],
+                         st["t_from"], st["t_to"], st["n"], st["base_radius"] * 1e3, st["height"] * 1e3, w])
+            log(study, f"{name}: theta = {st['theta_mean']:.1f} deg over {st['t_from'] * 1e3:.1f}.."
+                       f"{st['t_to'] * 1e3:.1f} ms (drift {st['drift']:+.1f} deg); Table 4.1 {CA_PUBLISHED[s_pub][2]}")
+    header = ["dx_m", "h_m", "s_ff_N", "sigma_mN_per_m", "sigma_se_mN_per_m", "s_sf_table_N", "s_sf_N",
+              "theta_x_deg", "theta_z_deg", "theta_mean_deg", "published_theta_mean_deg", "theta_std_deg",
+              "drift_deg_per_window", "t_from_s", "t_to_s", "n_snapshots", "base_radius_mm", "height_mm", "wall_s"]
+    write_csv(os.path.join(OUT, f"{study}.csv"), header, rows)
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for k, s_pub in enumerate(CR_SSF_PUBLISHED):
+        sel = [r for r in rows if r[5] == s_pub]
+        ax.plot([r[0] * 1e6 for r in sel], [r[9] for r in sel], "o-", color=f"C{k}",
+                label=f"s_sf = {s_pub:.1e} N x s_ff / 3.5e-6 N")
+        ax.axhline(CA_PUBLISHED[s_pub][2], color=f"C{k}", ls=":", lw=1, label=f"Table 4.1 ({CA_PUBLISHED[s_pub][2]})")
+    save_plot(fig, ax, study, "dx (um), h = 3.42 dx, sigma matched", "theta_mean, landing (deg)",
+              "flat-surface contact angle against the resolution")
+
+    # The thesis's claim for its Cassie droplet, asked of the flat surface: the angle changes
+    # by less than the contact-angles tolerance between the spacings.
+    spread = {s: max(r[9] for r in rows if r[5] == s) - min(r[9] for r in rows if r[5] == s)
+              for s in CR_SSF_PUBLISHED}
+    ok = all(v <= CA_TOL for v in spread.values())
+    fields = []
+    for r in rows:
+        fields.append((f"theta_dx{r[0]:.1e}_ssf{r[5]:.1e}", r[9]))
+    fields += [(f"sigma_dx{dx:.1e}_mN_per_m", v * 1e3) for dx, v in sigmas.items()]
+    fields += [(f"spread_ssf{s:.1e}_deg", v) for s, v in spread.items()]
+    fields += [("tolerance_deg", CA_TOL), ("run_s", wall)]
     return ok, fields
 
 
@@ -1271,6 +1370,7 @@ STUDIES = {
     "young-laplace": (study_young_laplace, "Ch. 4.3.1: sigma from P_T vs 1/R_eq of 11 free droplets, R0 0.5-1.0 mm (target 73.14 mN/m +-10 %)"),
     "surface-tension-scaling": (study_surface_tension_scaling, "s_ff at the Chapter 5-6 spacings (dx 0.2-2 mm, gamma 7): sigma from P_T vs 1/R_eq of 5 free droplets per set (73.14 mN/m +-10 %)"),
     "contact-angles": (study_contact_angles, "Ch. 4.3.2 / Table 4.1: static angles for 5 s_sf values (+-5 deg)"),
+    "contact-angle-resolution": (study_contact_angle_resolution, "Table 4.1's droplet at dx = 50, 40, 25 um (h = 3.42 dx, s_ff sigma-matched, s_sf scaled with s_ff; about 2 h on 2 threads): the landing angle at s_sf = 0 and 1e-6 N changes by <= 5 deg between spacings (Ch. 4.8's claim)"),
     "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
     "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
     "fracture-front-stability": (study_fracture_front_stability, "Eq. 5.22: smooth 1 x 2 cm fracture, q = 1.6 K_s flat front (s/v < 0.05) vs q = 0.016 K_s fingering (s/v > 0.1)"),
@@ -1286,7 +1386,7 @@ STUDIES = {
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
 # Long studies: run only when named (--study); the default set stays within about two hours.
-LONG_STUDIES = {"fracture-flux-scan-wide"}
+LONG_STUDIES = {"fracture-flux-scan-wide", "contact-angle-resolution"}
 
 
 def main():
