@@ -336,7 +336,7 @@ ST_H_OVER_DX = 3.42
 ST_TOL = 0.10
 
 
-def free_droplets(pf, study, case, dx, base, radii_dx):
+def free_droplets(pf, study, case, dx, base, radii_dx, prefix=""):
     """Free droplets of R0 = k dx (k in radii_dx) at spacing dx, the case's parameters changed by
     the --set list `base`: Chapter 4's protocol (damped to 1.5 ms, free to 2.3 ms, P_T averaged
     from 1.7 ms) with the times scaled by the capillary time sqrt(rho R^3 / sigma) at fixed R/dx.
@@ -349,7 +349,7 @@ def free_droplets(pf, study, case, dx, base, radii_dx):
     for k in radii_dx:
         R0 = k * dx
         L = math.ceil(k + 5.0 - 1e-9) * dx  # Chapter 4's R + 0.25 mm = R + 5 dx, whole dx
-        name = f"dx{dx:.0e}-R{k:g}dx"
+        name = f"{prefix}dx{dx:.1e}-R{k:g}dx"
         rd, w, _ = pf.run(study, name, case, base + [f"body.droplet.radius={R0:.6g}",
                                                      f"domain.lo=[{-L:.6g},{-L:.6g},{-L:.6g}]",
                                                      f"domain.hi=[{L:.6g},{L:.6g},{L:.6g}]"])
@@ -527,17 +527,24 @@ def study_contact_angles(pf):
 
 # ------------------------------------------------------- study: contact-angle-resolution (long)
 
-# The contact-angles droplet (R0 = 0.8 mm, landing at a fixed s_sf) at three spacings with
-# h = 3.42 dx. s_ff is matched to the surface tension at each spacing (three free droplets,
-# measured by this study and printed), and s_sf is scaled with s_ff: at a fixed s_sf/s_ff the
-# pair forces alone give the same angle. The thesis checks the resolution only with a Cassie
-# droplet (Ch. 4.8: "nearly the same" angles at dx and dx/2); this study asks the same of the
-# flat surface. Ends: about 9 ms after the droplet touches (later at finer spacings).
-CR_SETS = [  # (dx m, s_ff N, end s)
-    (5.0e-5, 3.5e-6, 0.012),   # the study's (Chapter 4's) spacing
-    (4.0e-5, 2.83e-6, 0.015),
-    (2.5e-5, 1.62e-6, 0.020),  # Chapter 4.8's spacing; its s_ff 1.9e-6 N gives sigma 17 % high
-]
+# The contact-angles droplet (R0 = 0.8 mm, landing at a fixed s_sf) at several spacings with
+# h = 3.42 dx, s_sf = 0 and Table 4.1's 1.0e-6 N scaled with s_ff (at a fixed s_sf/s_ff the pair
+# forces alone give the same angle). The surface tension of every set is measured by three free
+# droplets and printed. Two ways of refining:
+# - "thesis": c = 4.5 m/s kept and s_ff re-matched to sigma, as Chapter 4.8 refines (1.9e-6 N at
+#   2.5e-5 m; here 1.62e-6 N, which gives 73 mN/m where 1.9e-6 gives 85). The pair cohesion's
+#   pressure grows as s_ff / dx^2 while the EOS stiffness P0 stays, so the liquid compresses
+#   more at every refinement (core density 1198, 1258, 1398 kg/m^3).
+# - "similar": s_ff = 3.5e-6 N * lambda and c = 4.5 m/s / sqrt(lambda), lambda = dx / 5e-5 m:
+#   every pressure scales as 1/lambda, so the compression and sigma stay those of Chapter 4,
+#   and a spacing is the same model with a droplet of R0 / lambda (gravity aside).
+# The thesis checks its refinement only with a Cassie droplet (Ch. 4.8: "nearly the same"
+# angles); PASS asks the same of the flat surface: each angle of the "thesis" series changes by
+# at most 5 deg between spacings. Ends: about 9 ms after the droplet touches.
+CR_SERIES = {  # series: [(dx m, s_ff N, c m/s or None for the case's 4.5, end s)]
+    "thesis": [(5.0e-5, 3.5e-6, None, 0.012), (4.0e-5, 2.83e-6, None, 0.015), (2.5e-5, 1.62e-6, None, 0.016)],
+    "similar": [(8.0e-5, 5.6e-6, 3.557, 0.016), (5.0e-5, 3.5e-6, None, 0.012), (4.0e-5, 2.8e-6, 5.031, 0.015)],
+}
 CR_SSF_PUBLISHED = [0.0, 1.0e-6]  # Table 4.1's s_sf at s_ff = 3.5e-6 N; scaled with s_ff
 CR_RADII_DX = [12, 16, 20]
 CR_R0 = 8.0e-4
@@ -545,12 +552,14 @@ CR_R0 = 8.0e-4
 
 def contact_angle_sets(dx, s_ff, s_sf, end):
     """contact-angle.toml at spacing dx: the same 4 x 4 mm slab (5 layers, top at y = 0) and
-    R0 = 0.8 mm droplet, its lowest lattice layer one empty layer above the slab."""
+    R0 = 0.8 mm droplet, its lowest lattice layer one empty layer above the slab. The domain's
+    x-z extent is the slab's plus 4 dx or more, a whole number of dx (centred lattice)."""
     lo_y = -max(round(4.5e-4 / dx), 9) * dx  # sites at lo + (i + 1/2) dx: slab top at y = 0
     hi_y = lo_y + math.ceil((1.85e-3 - lo_y) / dx - 1e-9) * dx
+    L = max(round(2.2e-3 / dx), round(2.0e-3 / dx) + 4) * dx
     return [f"particles.dx={dx!r}", f"particles.h={ST_H_OVER_DX * dx:.6g}", f"fluid.s_ff={s_ff!r}",
             f"material.substrate.s_sf={s_sf!r}", f"time.end={end!r}",
-            f"domain.lo=[-2.2e-3, {lo_y:.6g}, -2.2e-3]", f"domain.hi=[2.2e-3, {hi_y:.6g}, 2.2e-3]",
+            f"domain.lo=[{-L:.6g}, {lo_y:.6g}, {-L:.6g}]", f"domain.hi=[{L:.6g}, {hi_y:.6g}, {L:.6g}]",
             f"body.slab.lo=[-2.0e-3, {-5 * dx:.6g}, -2.0e-3]", f"body.droplet.center=[0.0, {CR_R0 + dx:.6g}, 0.0]",
             # the 32 dx lattice sphere's start-up implosion reaches a compression of 3.05
             "stop.max_compression=10"]
@@ -560,50 +569,62 @@ def study_contact_angle_resolution(pf):
     study = "contact-angle-resolution"
     ca_case = os.path.join(CASES, "contact-angle.toml")
     yl_case = os.path.join(CASES, "young-laplace.toml")
-    rows, sigmas, wall = [], {}, 0.0
-    for dx, s_ff, end in CR_SETS:
-        base = [f"particles.dx={dx!r}", f"particles.h={ST_H_OVER_DX * dx:.6g}", f"fluid.s_ff={s_ff!r}",
-                "stop.max_compression=10"]
-        drops, w = free_droplets(pf, study, yl_case, dx, base, CR_RADII_DX)
-        wall += w
-        sigma, se = sigma_through_origin([1.0 / d["R_eq"] for d in drops], [d["P_T"] for d in drops])
-        sigmas[dx] = sigma
-        log(study, f"dx = {dx:g} m, s_ff = {s_ff:g} N: sigma = {sigma * 1e3:.2f} +- {se * 1e3:.2f} mN/m")
-        for s_pub in CR_SSF_PUBLISHED:
-            s_sf = s_pub * s_ff / 3.5e-6
-            name = f"dx{dx:.1e}-ssf{s_pub:.1e}"
-            rd, w, _ = pf.run(study, name, ca_case, contact_angle_sets(dx, s_ff, s_sf, end))
+    rows, wall = [], 0.0
+    for series, sets in CR_SERIES.items():
+        for dx, s_ff, c, end in sets:
+            # Runs of the case's c keep plain names, so the two series share their 5e-5 m runs.
+            tag = "" if c is None else f"c{c:.4g}-"
+            c_set = [] if c is None else [f"fluid.c={c!r}"]
+            base = [f"particles.dx={dx!r}", f"particles.h={ST_H_OVER_DX * dx:.6g}", f"fluid.s_ff={s_ff!r}",
+                    "stop.max_compression=10"] + c_set
+            drops, w = free_droplets(pf, study, yl_case, dx, base, CR_RADII_DX, prefix=tag)
             wall += w
-            st = window_stats(angle_series(pf, rd), CA_WINDOW)
-            rows.append([dx, ST_H_OVER_DX * dx, s_ff, sigma * 1e3, se * 1e3, s_pub, s_sf, st["theta_x"],
-                         st["theta_z"], st["theta_mean"], CA_PUBLISHED[s_pub][2], st["theta_std"], st["drift"],
-                         st["t_from"], st["t_to"], st["n"], st["base_radius"] * 1e3, st["height"] * 1e3, w])
-            log(study, f"{name}: theta = {st['theta_mean']:.1f} deg over {st['t_from'] * 1e3:.1f}.."
-                       f"{st['t_to'] * 1e3:.1f} ms (drift {st['drift']:+.1f} deg); Table 4.1 {CA_PUBLISHED[s_pub][2]}")
-    header = ["dx_m", "h_m", "s_ff_N", "sigma_mN_per_m", "sigma_se_mN_per_m", "s_sf_table_N", "s_sf_N",
-              "theta_x_deg", "theta_z_deg", "theta_mean_deg", "published_theta_mean_deg", "theta_std_deg",
-              "drift_deg_per_window", "t_from_s", "t_to_s", "n_snapshots", "base_radius_mm", "height_mm", "wall_s"]
-    write_csv(os.path.join(OUT, f"{study}.csv"), header, rows)
+            sigma, se = sigma_through_origin([1.0 / d["R_eq"] for d in drops], [d["P_T"] for d in drops])
+            rho = float(np.mean([d["rho"] for d in drops]))
+            log(study, f"{series}: dx = {dx:g} m, s_ff = {s_ff:g} N, c = {c or 4.5:g} m/s: sigma = {sigma * 1e3:.2f} "
+                       f"+- {se * 1e3:.2f} mN/m, core density {rho:.0f} kg/m^3")
+            for s_pub in CR_SSF_PUBLISHED:
+                s_sf = s_pub * s_ff / 3.5e-6
+                name = f"{tag}dx{dx:.1e}-ssf{s_pub:.1e}"
+                rd, w, _ = pf.run(study, name, ca_case, contact_angle_sets(dx, s_ff, s_sf, end) + c_set)
+                wall += w
+                st = window_stats(angle_series(pf, rd), CA_WINDOW)
+                rows.append({"series": series, "dx_m": dx, "h_m": ST_H_OVER_DX * dx, "s_ff_N": s_ff,
+                             "c_m_per_s": c or 4.5, "sigma_mN_per_m": sigma * 1e3, "sigma_se_mN_per_m": se * 1e3,
+                             "rho_core_kg_per_m3": rho, "s_sf_table_N": s_pub, "s_sf_N": s_sf,
+                             "theta_x_deg": st["theta_x"], "theta_z_deg": st["theta_z"],
+                             "theta_mean_deg": st["theta_mean"], "published_theta_mean_deg": CA_PUBLISHED[s_pub][2],
+                             "theta_std_deg": st["theta_std"], "drift_deg_per_window": st["drift"],
+                             "t_from_s": st["t_from"], "t_to_s": st["t_to"], "n_snapshots": st["n"],
+                             "base_radius_mm": st["base_radius"] * 1e3, "height_mm": st["height"] * 1e3, "wall_s": w})
+                log(study, f"{series}: {name}: theta = {st['theta_mean']:.1f} deg over {st['t_from'] * 1e3:.1f}.."
+                           f"{st['t_to'] * 1e3:.1f} ms (drift {st['drift']:+.1f} deg); Table 4.1 {CA_PUBLISHED[s_pub][2]}")
+    header = list(rows[0])
+    write_csv(os.path.join(OUT, f"{study}.csv"), header, [[r[k] for k in header] for r in rows])
 
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    def thetas(series, s_pub):  # [(dx, theta_mean)] of one series and s_sf, by dx
+        return sorted((r["dx_m"], r["theta_mean_deg"]) for r in rows
+                      if r["series"] == series and r["s_sf_table_N"] == s_pub)
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for k, s_pub in enumerate(CR_SSF_PUBLISHED):
-        sel = [r for r in rows if r[5] == s_pub]
-        ax.plot([r[0] * 1e6 for r in sel], [r[9] for r in sel], "o-", color=f"C{k}",
-                label=f"s_sf = {s_pub:.1e} N x s_ff / 3.5e-6 N")
+        for series, style in (("thesis", "o-"), ("similar", "s--")):
+            sel = thetas(series, s_pub)
+            ax.plot([d * 1e6 for d, _ in sel], [t for _, t in sel], style, color=f"C{k}",
+                    label=f"{series}, s_sf = {s_pub:.1e} N x s_ff / 3.5e-6 N")
         ax.axhline(CA_PUBLISHED[s_pub][2], color=f"C{k}", ls=":", lw=1, label=f"Table 4.1 ({CA_PUBLISHED[s_pub][2]})")
-    save_plot(fig, ax, study, "dx (um), h = 3.42 dx, sigma matched", "theta_mean, landing (deg)",
+    save_plot(fig, ax, study, "dx (um), h = 3.42 dx", "theta_mean, landing (deg)",
               "flat-surface contact angle against the resolution")
 
-    # The thesis's claim for its Cassie droplet, asked of the flat surface: the angle changes
-    # by less than the contact-angles tolerance between the spacings.
-    spread = {s: max(r[9] for r in rows if r[5] == s) - min(r[9] for r in rows if r[5] == s)
-              for s in CR_SSF_PUBLISHED}
-    ok = all(v <= CA_TOL for v in spread.values())
-    fields = []
-    for r in rows:
-        fields.append((f"theta_dx{r[0]:.1e}_ssf{r[5]:.1e}", r[9]))
-    fields += [(f"sigma_dx{dx:.1e}_mN_per_m", v * 1e3) for dx, v in sigmas.items()]
-    fields += [(f"spread_ssf{s:.1e}_deg", v) for s, v in spread.items()]
+    def spread(series, s_pub):
+        v = [t for _, t in thetas(series, s_pub)]
+        return max(v) - min(v)
+    # Chapter 4.8's claim for its Cassie droplet, asked of the flat surface and its refinement.
+    ok = all(spread("thesis", s) <= CA_TOL for s in CR_SSF_PUBLISHED)
+    fields = [(f"theta_{r['series']}_dx{r['dx_m']:.1e}_ssf{r['s_sf_table_N']:.1e}", r["theta_mean_deg"]) for r in rows]
+    fields += [(f"sigma_{r['series']}_dx{r['dx_m']:.1e}_mN_per_m", r["sigma_mN_per_m"]) for r in rows
+               if r["s_sf_table_N"] == CR_SSF_PUBLISHED[0]]
+    fields += [(f"spread_{series}_ssf{s:.1e}_deg", spread(series, s)) for series in CR_SERIES for s in CR_SSF_PUBLISHED]
     fields += [("tolerance_deg", CA_TOL), ("run_s", wall)]
     return ok, fields
 
@@ -1370,7 +1391,7 @@ STUDIES = {
     "young-laplace": (study_young_laplace, "Ch. 4.3.1: sigma from P_T vs 1/R_eq of 11 free droplets, R0 0.5-1.0 mm (target 73.14 mN/m +-10 %)"),
     "surface-tension-scaling": (study_surface_tension_scaling, "s_ff at the Chapter 5-6 spacings (dx 0.2-2 mm, gamma 7): sigma from P_T vs 1/R_eq of 5 free droplets per set (73.14 mN/m +-10 %)"),
     "contact-angles": (study_contact_angles, "Ch. 4.3.2 / Table 4.1: static angles for 5 s_sf values (+-5 deg)"),
-    "contact-angle-resolution": (study_contact_angle_resolution, "Table 4.1's droplet at dx = 50, 40, 25 um (h = 3.42 dx, s_ff sigma-matched, s_sf scaled with s_ff; about 2 h on 2 threads): the landing angle at s_sf = 0 and 1e-6 N changes by <= 5 deg between spacings (Ch. 4.8's claim)"),
+    "contact-angle-resolution": (study_contact_angle_resolution, "Table 4.1's droplet at dx = 80-25 um (h = 3.42 dx, s_sf scaled with s_ff), refined as Ch. 4.8 does (c kept, s_ff re-matched) and by similarity (c ~ dx^-1/2; about 1.5 h on 2 threads): the landing angle at s_sf = 0 and 1e-6 N changes by <= 5 deg between spacings (Ch. 4.8's claim)"),
     "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
     "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
     "fracture-front-stability": (study_fracture_front_stability, "Eq. 5.22: smooth 1 x 2 cm fracture, q = 1.6 K_s flat front (s/v < 0.05) vs q = 0.016 K_s fingering (s/v > 0.1)"),
