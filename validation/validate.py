@@ -534,7 +534,7 @@ def study_contact_angles(pf):
 # - "thesis": c = 4.5 m/s kept and s_ff re-matched to sigma, as Chapter 4.8 refines (1.9e-6 N at
 #   2.5e-5 m; here 1.62e-6 N, which gives 73 mN/m where 1.9e-6 gives 85). The pair cohesion's
 #   pressure grows as s_ff / dx^2 while the EOS stiffness P0 stays, so the liquid compresses
-#   more at every refinement (core density 1198, 1258, 1398 kg/m^3).
+#   more at every refinement (core density 1199, 1259, 1403 kg/m^3).
 # - "similar": s_ff = 3.5e-6 N * lambda and c = 4.5 m/s / sqrt(lambda), lambda = dx / 5e-5 m:
 #   every pressure scales as 1/lambda, so the compression and sigma stay those of Chapter 4,
 #   and a spacing is the same model with a droplet of R0 / lambda (gravity aside).
@@ -1391,7 +1391,7 @@ STUDIES = {
     "young-laplace": (study_young_laplace, "Ch. 4.3.1: sigma from P_T vs 1/R_eq of 11 free droplets, R0 0.5-1.0 mm (target 73.14 mN/m +-10 %)"),
     "surface-tension-scaling": (study_surface_tension_scaling, "s_ff at the Chapter 5-6 spacings (dx 0.2-2 mm, gamma 7): sigma from P_T vs 1/R_eq of 5 free droplets per set (73.14 mN/m +-10 %)"),
     "contact-angles": (study_contact_angles, "Ch. 4.3.2 / Table 4.1: static angles for 5 s_sf values (+-5 deg)"),
-    "contact-angle-resolution": (study_contact_angle_resolution, "Table 4.1's droplet at dx = 80-25 um (h = 3.42 dx, s_sf scaled with s_ff), refined as Ch. 4.8 does (c kept, s_ff re-matched) and by similarity (c ~ dx^-1/2; about 1.5 h on 2 threads): the landing angle at s_sf = 0 and 1e-6 N changes by <= 5 deg between spacings (Ch. 4.8's claim)"),
+    "contact-angle-resolution": (study_contact_angle_resolution, "Table 4.1's droplet at dx = 80-25 um (h = 3.42 dx, s_sf scaled with s_ff), refined as Ch. 4.8 does (c kept, s_ff re-matched) and by similarity (c ~ dx^-1/2; about 2 h on 2 threads): the landing angle at s_sf = 0 and 1e-6 N changes by <= 5 deg between spacings (Ch. 4.8's claim)"),
     "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
     "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
     "fracture-front-stability": (study_fracture_front_stability, "Eq. 5.22: smooth 1 x 2 cm fracture, q = 1.6 K_s flat front (s/v < 0.05) vs q = 0.016 K_s fingering (s/v > 0.1)"),
