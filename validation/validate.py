@@ -537,7 +537,8 @@ def study_contact_angles(pf):
 #   more at every refinement (core density 1199, 1259, 1403 kg/m^3).
 # - "similar": s_ff = 3.5e-6 N * lambda and c = 4.5 m/s / sqrt(lambda), lambda = dx / 5e-5 m:
 #   every pressure scales as 1/lambda, so the compression and sigma stay those of Chapter 4,
-#   and a spacing is the same model with a droplet of R0 / lambda (gravity aside).
+#   and a spacing is the same model with a droplet of R0 / lambda at the same Bond number
+#   (mu, not scaled, changes only how the droplet lands).
 # The thesis checks its refinement only with a Cassie droplet (Ch. 4.8: "nearly the same"
 # angles); PASS asks the same of the flat surface: each angle of the "thesis" series changes by
 # at most 5 deg between spacings. Ends: about 9 ms after the droplet touches.
@@ -545,7 +546,8 @@ CR_SERIES = {  # series: [(dx m, s_ff N, c m/s or None for the case's 4.5, end s
     "thesis": [(5.0e-5, 3.5e-6, None, 0.012), (4.0e-5, 2.83e-6, None, 0.015), (2.5e-5, 1.62e-6, None, 0.016)],
     "similar": [(8.0e-5, 5.6e-6, 3.557, 0.016), (5.0e-5, 3.5e-6, None, 0.012), (4.0e-5, 2.8e-6, 5.031, 0.015)],
 }
-CR_SSF_PUBLISHED = [0.0, 1.0e-6]  # Table 4.1's s_sf at s_ff = 3.5e-6 N; scaled with s_ff
+CR_SFF_CH4 = 3.5e-6  # N: Chapter 4's s_ff, at which Table 4.1's s_sf were set
+CR_SSF_PUBLISHED = [0.0, 1.0e-6]  # Table 4.1's s_sf; each run scales them by s_ff / CR_SFF_CH4
 CR_RADII_DX = [12, 16, 20]
 CR_R0 = 8.0e-4
 
@@ -584,7 +586,7 @@ def study_contact_angle_resolution(pf):
             log(study, f"{series}: dx = {dx:g} m, s_ff = {s_ff:g} N, c = {c or 4.5:g} m/s: sigma = {sigma * 1e3:.2f} "
                        f"+- {se * 1e3:.2f} mN/m, core density {rho:.0f} kg/m^3")
             for s_pub in CR_SSF_PUBLISHED:
-                s_sf = s_pub * s_ff / 3.5e-6
+                s_sf = s_pub * s_ff / CR_SFF_CH4
                 name = f"{tag}dx{dx:.1e}-ssf{s_pub:.1e}"
                 rd, w, _ = pf.run(study, name, ca_case, contact_angle_sets(dx, s_ff, s_sf, end) + c_set)
                 wall += w
