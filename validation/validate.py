@@ -692,6 +692,22 @@ def state_of(fill_lower, fill_upper):
     return "Cassie-Wenzel"
 
 
+def rough_droplet_state(pf, rd):
+    """A droplet run on blocks: its angle series (relative to the block tops), the window's
+    statistics, and from the last snapshot the state, gap fill, particles below the tops,
+    fluid count, footprint radius, the snapshot and the footprint's centre (fluid centroid)."""
+    ser = angle_series(pf, rd, ROUGH_SURFACE_Y)
+    st = window_stats(ser, ROUGH_WINDOW)
+    last_t, last_snap = snapshots(rd)[-1]
+    last_a = pf.contact_angle(last_snap, ROUGH_SURFACE_Y)
+    dd = read_vtu(last_snap)
+    fpos = dd["Points"][dd["type"] == 0]
+    cxz = (float(fpos[:, 0].mean()), float(fpos[:, 2].mean()))
+    r_base = (last_a["base_radius_x"] + last_a["base_radius_z"]) / 2
+    fill, n_below, n_fl = gap_filling(last_snap, ROUGH_H, cxz, r_base)
+    return ser, st, state_of(fill["lower"][2], fill["upper"][2]), fill, n_below, n_fl, r_base, last_snap, cxz
+
+
 def study_rough_droplets(pf):
     study = "rough-droplets"
     case = os.path.join(CASES, "rough-droplet.toml")
@@ -702,19 +718,9 @@ def study_rough_droplets(pf):
                                               f"body.surface.surface.l={l!r}", f"body.surface.surface.d={dgap!r}",
                                               f"body.droplet.center=[{c!r},8.5e-4,{c!r}]"])
         wall += w
-        ser = angle_series(pf, rd, ROUGH_SURFACE_Y)
+        ser, st, state, fill, n_below, n_fl, r_base, last_snap, cxz = rough_droplet_state(pf, rd)
         series_all[name] = ser
-        st = window_stats(ser, ROUGH_WINDOW)
-        last_t, last_snap = snapshots(rd)[-1]
-        last_a = pf.contact_angle(last_snap, ROUGH_SURFACE_Y)
-        # footprint centre: the fluid centroid
-        dd = read_vtu(last_snap)
-        fpos = dd["Points"][dd["type"] == 0]
-        cxz = (float(fpos[:, 0].mean()), float(fpos[:, 2].mean()))
-        r_base = (last_a["base_radius_x"] + last_a["base_radius_z"]) / 2
-        fill, n_below, n_fl = gap_filling(last_snap, ROUGH_H, cxz, r_base)
         sections.append((name, last_snap, cxz))
-        state = state_of(fill["lower"][2], fill["upper"][2])
         pub_mean = (pub[0] + pub[1]) / 2
         err = st["theta_mean"] - pub_mean
         case_ok = state == expect and abs(err) <= ROUGH_THETA_TOL
@@ -760,6 +766,113 @@ def study_rough_droplets(pf):
         ax.set_title(f"{name}: slice |z - z_c| < dx/2, last snapshot", fontsize=9)
     write_png(fig, study)
     fields += [("theta_tolerance_deg", ROUGH_THETA_TOL), ("run_s", wall)]
+    return ok, fields
+
+
+# -------------------------------------------------------------- study: cassie-wenzel-transition
+
+# Table 4.3 / Fig. 4.17, fine roughness (l = 0.15 mm, d = 0.2 mm, H = 0.2 mm, s_sf = 0), a subset
+# of its droplets: R0 -> (R_eq mm, Delta P Pa, theta_x, theta_z, state). "Droplets with R_eq >
+# 0.64 mm on a fine-roughness dual-rectangular surface remain in the Cassie regime, droplets with
+# R_eq <= 0.64 mm are in a Wenzel state."
+CW_PUBLISHED = {
+    6.0e-4: (0.54, 269.33, 135.7, 137.9, "Wenzel"),
+    8.0e-4: (0.73, 199.32, 151.5, 150.6, "Cassie"),
+    1.0e-3: (0.92, 158.15, 139.3, 140.7, "Cassie"),
+    1.2e-3: (1.11, 131.08, 129.8, 136.8, "Cassie"),
+    1.4e-3: (1.30, 111.92, 136.2, 136.7, "Cassie"),
+}
+CW_PC_PUBLISHED = 235.81  # Pa, Eq. 4.26 for the fine surface with theta_0 = 122.7 deg
+CW_BAND = 30.0  # Pa: the thesis's transition region, p_c +- 30 Pa (Fig. 4.18)
+CW_L, CW_D = 1.5e-4, 2.0e-4  # m: the fine blocks (ROUGH_CASES' fine-hydrophobic)
+CW_PERIOD = CW_L + CW_D
+
+
+def critical_pressure(sigma, theta0_deg, l, d):
+    """Eq. 4.26: p_c = -sigma f cos(theta_0) / ((1 - f) L), f = l^2/(l+d)^2, L = l/4."""
+    f = l * l / (l + d) ** 2
+    return -sigma * f * math.cos(math.radians(theta0_deg)) / ((1 - f) * l / 4)
+
+
+def cw_sets(R0):
+    """rough-droplet.toml with a droplet of R0 centred over the block at [0, l): the pattern
+    keeps its start at -2.1 mm (or whole periods further out for the large droplets, whose
+    Wenzel footprint reaches about 1.26 R0), the domain 4 dx beyond it, the droplet's lowest
+    lattice layer one empty layer above the tops; runs to 12 ms x R0 / 0.8 mm (at least 12)."""
+    k = max(0, math.ceil((1.26 * R0 + 6.0e-4 - 2.1e-3) / CW_PERIOD - 1e-9))
+    S = 2.1e-3 + k * CW_PERIOD
+    L = S + 4 * DX
+    lo_y = -6.5e-4
+    hi_y = lo_y + math.ceil((2 * R0 + 2.5e-4 - lo_y) / DX - 1e-9) * DX
+    c = CW_L / 2
+    return ["material.substrate.s_sf=0.0", f"body.surface.surface.l={CW_L!r}", f"body.surface.surface.d={CW_D!r}",
+            f"body.surface.lo=[{-S:.6g},0.0,{-S:.6g}]", f"body.surface.hi=[{S:.6g},0.0,{S:.6g}]",
+            f"domain.lo=[{-L:.6g},{lo_y:.6g},{-L:.6g}]", f"domain.hi=[{L:.6g},{hi_y:.6g},{L:.6g}]",
+            f"body.droplet.radius={R0!r}", f"body.droplet.center=[{c!r},{R0 + DX:.6g},{c!r}]",
+            f"time.end={max(1.2e-2, 1.2e-2 * R0 / 8.0e-4):.6g}", "stop.max_compression=10"]
+
+
+def study_cassie_wenzel_transition(pf):
+    study = "cassie-wenzel-transition"
+    wall = 0.0
+    # The engine's own theta_0 and sigma at the study's spacing, for Eq. 4.26-4.27.
+    drops, w = free_droplets(pf, study, os.path.join(CASES, "young-laplace.toml"), DX, [], CR_RADII_DX)
+    wall += w
+    sigma, sigma_se = sigma_through_origin([1.0 / d["R_eq"] for d in drops], [d["P_T"] for d in drops])
+    req_ratio = float(np.mean([d["R_eq"] / d["R0"] for d in drops]))
+    rd, w, _ = pf.run(study, "flat-ssf0", os.path.join(CASES, "contact-angle.toml"),
+                      contact_angle_sets(DX, 3.5e-6, 0.0, 1.2e-2))
+    wall += w
+    theta0 = window_stats(angle_series(pf, rd), CA_WINDOW)["theta_mean"]
+    p_c = critical_pressure(sigma, theta0, CW_L, CW_D)
+    log(study, f"engine: sigma = {sigma * 1e3:.2f} +- {sigma_se * 1e3:.2f} mN/m, R_eq = {req_ratio:.3f} R0, "
+               f"theta_0 = {theta0:.1f} deg on the flat slab: p_c = {p_c:.1f} Pa (published {CW_PC_PUBLISHED})")
+    rows, ok, consistent = [], True, True
+    for R0, (req_pub, dp_pub, tx_pub, tz_pub, state_pub) in CW_PUBLISHED.items():
+        rd, w, _ = pf.run(study, f"R{R0 * 1e3:.1f}mm", os.path.join(CASES, "rough-droplet.toml"), cw_sets(R0))
+        wall += w
+        ser, st, state, fill, n_below, n_fl, r_base, _, _ = rough_droplet_state(pf, rd)
+        dP = 2 * sigma / (req_ratio * R0)  # Eq. 4.27
+        predicted = "Cassie" if dP < p_c - CW_BAND else "Wenzel" if dP > p_c + CW_BAND else "either"
+        ok &= state == state_pub
+        consistent &= predicted in ("either", state)
+        rows.append([R0 * 1e3, req_ratio * R0 * 1e3, dP, req_pub, dp_pub, predicted, state, state_pub,
+                     st["theta_x"], st["theta_z"], st["theta_mean"], tx_pub, tz_pub, fill["lower"][2],
+                     fill["upper"][2], n_below, n_fl, r_base * 1e3, st["drift"], st["t_from"], st["t_to"], w])
+        log(study, f"R0 = {R0 * 1e3:.1f} mm: {state} (lower-gap fill {fill['lower'][2]:.2f}, upper "
+                   f"{fill['upper'][2]:.2f}), theta {st['theta_mean']:.1f} deg, Delta P = {dP:.0f} Pa "
+                   f"(Eq. 4.26 with the engine's p_c: {predicted}; Table 4.3: {state_pub}, {dp_pub} Pa)")
+    header = ["R0_mm", "R_eq_mm", "delta_P_Pa", "published_R_eq_mm", "published_delta_P_Pa", "eq426_state",
+              "state", "published_state", "theta_x_deg", "theta_z_deg", "theta_mean_deg", "published_theta_x_deg",
+              "published_theta_z_deg", "fill_lower", "fill_upper", "fluid_below_tops", "n_fluid", "base_radius_mm",
+              "drift_deg_per_window", "t_from_s", "t_to_s", "wall_s"]
+    write_csv(os.path.join(OUT, f"{study}.csv"), header, rows)
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for r in rows:
+        cassie = r[6] == "Cassie"
+        a1.plot(r[1], r[2], "o", color="C0", mfc="C0" if cassie else "none")
+        a1.plot(r[3], r[4], "s", color="C1", mfc="C1" if r[7] == "Cassie" else "none")
+    a1.axhline(p_c, color="C0", ls="--", lw=1, label=f"p_c, engine theta_0 = {theta0:.1f} deg")
+    a1.axhline(CW_PC_PUBLISHED, color="C1", ls="--", lw=1, label="p_c, published")
+    a1.plot([], [], "ko", mfc="k", label="Cassie (filled)")
+    a1.plot([], [], "ko", mfc="none", label="Wenzel / mixed (open)")
+    a1.set_xlabel("R_eq (mm)")
+    a1.set_ylabel("Delta P = 2 sigma / R_eq (Pa)")
+    a1.set_title("Fig. 4.17: circles pfsph, squares Table 4.3", fontsize=9)
+    a1.legend(fontsize=7)
+    a1.grid(alpha=0.3)
+    a2.plot([r[0] for r in rows], [r[10] for r in rows], "o-", label="pfsph theta_mean")
+    a2.plot([r[0] for r in rows], [(r[11] + r[12]) / 2 for r in rows], "s:", label="Table 4.3 (fine)")
+    a2.set_xlabel("R0 (mm)")
+    a2.set_ylabel("theta_eff (deg), relative to the block tops")
+    a2.legend(fontsize=8)
+    a2.grid(alpha=0.3)
+    write_png(fig, study)
+    fields = [(f"R{r[0]:.1f}mm_state", r[6]) for r in rows] + [(f"R{r[0]:.1f}mm_theta", r[10]) for r in rows]
+    fields += [("p_c_engine_Pa", p_c), ("p_c_published_Pa", CW_PC_PUBLISHED), ("theta0_engine_deg", theta0),
+               ("sigma_engine_mN_per_m", sigma * 1e3), ("eq426_consistent", "yes" if consistent else "no"),
+               ("run_s", wall)]
     return ok, fields
 
 
@@ -1395,6 +1508,7 @@ STUDIES = {
     "contact-angles": (study_contact_angles, "Ch. 4.3.2 / Table 4.1: static angles for 5 s_sf values (+-5 deg)"),
     "contact-angle-resolution": (study_contact_angle_resolution, "Table 4.1's droplet at dx = 80-25 um (h = 3.42 dx, s_sf scaled with s_ff), refined as Ch. 4.8 does (c kept, s_ff re-matched) and by similarity (c ~ dx^-1/2; about 2 h on 2 threads): the landing angle at s_sf = 0 and 1e-6 N changes by <= 5 deg between spacings (Ch. 4.8's claim)"),
     "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
+    "cassie-wenzel-transition": (study_cassie_wenzel_transition, "Ch. 4.9 / Table 4.3, Fig. 4.17: droplets of R0 0.6-1.4 mm on the fine blocks (s_sf 0; about 1 h on 2 threads): Wenzel at R0 = 0.6 mm, Cassie from 0.8 mm on, as published; also whether the states follow Eq. 4.26-4.27 with the engine's own theta_0 and sigma"),
     "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
     "fracture-front-stability": (study_fracture_front_stability, "Eq. 5.22: smooth 1 x 2 cm fracture, q = 1.6 K_s flat front (s/v < 0.05) vs q = 0.016 K_s fingering (s/v > 0.1)"),
     "fracture-fingering": (study_fracture_fingering, "Eq. 5.22 far below K_s (q = 0.016 K_s) in smooth fractures of 1 x 8 and 3 x 6 cm: the inlet plug detaches or fingers, the front outruns q (> 2 q), the wide one's front is unstable (s/v > 0.1) and partly dry"),
@@ -1409,7 +1523,7 @@ STUDIES = {
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
 # Long studies: run only when named (--study); the default set stays within about two hours.
-LONG_STUDIES = {"fracture-flux-scan-wide", "contact-angle-resolution"}
+LONG_STUDIES = {"fracture-flux-scan-wide", "contact-angle-resolution", "cassie-wenzel-transition"}
 
 
 def main():
