@@ -641,6 +641,7 @@ ROUGH_CASES = [
     ("coarse-hydrophilic", 1.3e-6, 2.5e-4, 2.5e-4, 2.5e-5, "Wenzel", (96.5, 100.6)),
 ]
 ROUGH_H = 2.0e-4
+ROUGH_START = -2.1e-3  # m: where rough-droplet.toml's block pattern starts on x and z (body.surface.lo)
 ROUGH_THETA_TOL = 10.0
 
 
@@ -680,6 +681,22 @@ def gap_filling(snap, H_block, centre_xz, r_base):
         out[band] = (int(sel.sum()), n_gap, sel.sum() / n_gap if n_gap else float("nan"))
     n_below = int((fl[:, 1] < 0).sum())
     return out, n_below, len(fl)
+
+
+def fluid_in_blocks(snap, start, l, d, H):
+    """Fluid particles inside the solid of a blocks surface whose tops are at y = 0 and whose
+    pattern starts at x = z = start: in a block (y < 0 over a block's top) or below the gap
+    floors (y < -H). The printed penetration test (phi < 0.5) cannot see a particle inside a
+    block narrower than half a kernel: such a block fills less than half of any kernel."""
+    dd = read_vtu(snap)
+    f = dd["Points"][dd["type"] == 0]
+    period = l + d
+
+    def on_block(u):
+        u = u - start
+        return u - period * np.floor(u / period) < l
+    inside = ((f[:, 1] < 0) & on_block(f[:, 0]) & on_block(f[:, 2])) | (f[:, 1] < -H)
+    return int(inside.sum())
 
 
 def state_of(fill_lower, fill_upper):
@@ -727,7 +744,8 @@ def study_rough_droplets(pf):
         ok &= case_ok
         rows.append([name, ssf, l, dgap, ROUGH_H, st["theta_x"], st["theta_z"], st["theta_mean"], pub[0], pub[1],
                      err, state, expect, fill["upper"][2], fill["lower"][2], fill["lower"][0], fill["lower"][1],
-                     n_below, n_fl, r_base * 1e3, st["drift"], st["t_from"], st["t_to"], st["n"], w])
+                     n_below, n_fl, r_base * 1e3, st["drift"], st["t_from"], st["t_to"], st["n"], w,
+                     fluid_in_blocks(last_snap, ROUGH_START, l, dgap, ROUGH_H)])
         log(study, f"{name}: {state} (lower-gap fill {fill['lower'][2]:.2f}, upper {fill['upper'][2]:.2f}; "
                    f"{n_below} of {n_fl} fluid particles below the tops), theta x {st['theta_x']:.1f} "
                    f"z {st['theta_z']:.1f} (published {pub[0]}/{pub[1]}), drift {st['drift']:+.1f} deg")
@@ -736,7 +754,8 @@ def study_rough_droplets(pf):
     header = ["surface", "s_sf", "l", "d", "H", "theta_x_deg", "theta_z_deg", "theta_mean_deg",
               "published_theta_x_deg", "published_theta_z_deg", "error_mean_deg", "state", "expected_state",
               "fill_upper", "fill_lower", "fluid_lower", "gap_sites_lower", "fluid_below_tops", "n_fluid",
-              "base_radius_mm", "drift_deg_per_window", "t_from_s", "t_to_s", "n_snapshots", "wall_s"]
+              "base_radius_mm", "drift_deg_per_window", "t_from_s", "t_to_s", "n_snapshots", "wall_s",
+              "fluid_inside_blocks"]
     write_csv(os.path.join(OUT, f"{study}.csv"), header, rows)
 
     fig, axes = plt.subplots(1, 1 + len(ROUGH_CASES), figsize=(5.5 * (1 + len(ROUGH_CASES)), 4.2))
@@ -794,13 +813,18 @@ def critical_pressure(sigma, theta0_deg, l, d):
     return -sigma * f * math.cos(math.radians(theta0_deg)) / ((1 - f) * l / 4)
 
 
+def cw_surface_half_width(R0):
+    """The surface spans [-S, S] on x and z: rough-droplets' 2.1 mm, or whole periods more, so
+    that the blocks stay where they are, with 0.6 mm beyond a Wenzel footprint of 1.26 R0."""
+    return -ROUGH_START + max(0, math.ceil((1.26 * R0 + 6.0e-4 + ROUGH_START) / CW_PERIOD - 1e-9)) * CW_PERIOD
+
+
 def cw_sets(R0):
     """rough-droplet.toml with a droplet of R0 centred over the block at [0, l): the pattern
     keeps its start at -2.1 mm (or whole periods further out for the large droplets, whose
     Wenzel footprint reaches about 1.26 R0), the domain 4 dx beyond it, the droplet's lowest
     lattice layer one empty layer above the tops; runs to 12 ms x R0 / 0.8 mm (at least 12)."""
-    k = max(0, math.ceil((1.26 * R0 + 6.0e-4 - 2.1e-3) / CW_PERIOD - 1e-9))
-    S = 2.1e-3 + k * CW_PERIOD
+    S = cw_surface_half_width(R0)
     L = S + 4 * DX
     lo_y = -6.5e-4
     hi_y = lo_y + math.ceil((2 * R0 + 2.5e-4 - lo_y) / DX - 1e-9) * DX
@@ -831,21 +855,22 @@ def study_cassie_wenzel_transition(pf):
     for R0, (req_pub, dp_pub, tx_pub, tz_pub, state_pub) in CW_PUBLISHED.items():
         rd, w, _ = pf.run(study, f"R{R0 * 1e3:.1f}mm", os.path.join(CASES, "rough-droplet.toml"), cw_sets(R0))
         wall += w
-        ser, st, state, fill, n_below, n_fl, r_base, _, _ = rough_droplet_state(pf, rd)
+        ser, st, state, fill, n_below, n_fl, r_base, last_snap, _ = rough_droplet_state(pf, rd)
         dP = 2 * sigma / (req_ratio * R0)  # Eq. 4.27
         predicted = "Cassie" if dP < p_c - CW_BAND else "Wenzel" if dP > p_c + CW_BAND else "either"
         ok &= state == state_pub
         consistent &= predicted in ("either", state)
         rows.append([R0 * 1e3, req_ratio * R0 * 1e3, dP, req_pub, dp_pub, predicted, state, state_pub,
                      st["theta_x"], st["theta_z"], st["theta_mean"], tx_pub, tz_pub, fill["lower"][2],
-                     fill["upper"][2], n_below, n_fl, r_base * 1e3, st["drift"], st["t_from"], st["t_to"], w])
+                     fill["upper"][2], n_below, n_fl, r_base * 1e3, st["drift"], st["t_from"], st["t_to"], w,
+                     fluid_in_blocks(last_snap, -cw_surface_half_width(R0), CW_L, CW_D, ROUGH_H)])
         log(study, f"R0 = {R0 * 1e3:.1f} mm: {state} (lower-gap fill {fill['lower'][2]:.2f}, upper "
                    f"{fill['upper'][2]:.2f}), theta {st['theta_mean']:.1f} deg, Delta P = {dP:.0f} Pa "
                    f"(Eq. 4.26 with the engine's p_c: {predicted}; Table 4.3: {state_pub}, {dp_pub} Pa)")
     header = ["R0_mm", "R_eq_mm", "delta_P_Pa", "published_R_eq_mm", "published_delta_P_Pa", "eq426_state",
               "state", "published_state", "theta_x_deg", "theta_z_deg", "theta_mean_deg", "published_theta_x_deg",
               "published_theta_z_deg", "fill_lower", "fill_upper", "fluid_below_tops", "n_fluid", "base_radius_mm",
-              "drift_deg_per_window", "t_from_s", "t_to_s", "wall_s"]
+              "drift_deg_per_window", "t_from_s", "t_to_s", "wall_s", "fluid_inside_blocks"]
     write_csv(os.path.join(OUT, f"{study}.csv"), header, rows)
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
