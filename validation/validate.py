@@ -820,10 +820,9 @@ def cw_surface_half_width(R0):
 
 
 def cw_sets(R0):
-    """rough-droplet.toml with a droplet of R0 centred over the block at [0, l): the pattern
-    keeps its start at -2.1 mm (or whole periods further out for the large droplets, whose
-    Wenzel footprint reaches about 1.26 R0), the domain 4 dx beyond it, the droplet's lowest
-    lattice layer one empty layer above the tops; runs to 12 ms x R0 / 0.8 mm (at least 12)."""
+    """rough-droplet.toml with a droplet of R0 centred over the block at [0, l), the surface as
+    wide as cw_surface_half_width says, the domain 4 dx beyond it, the droplet's lowest lattice
+    layer one empty layer above the tops; runs to 12 ms x R0 / 0.8 mm (at least 12 ms)."""
     S = cw_surface_half_width(R0)
     L = S + 4 * DX
     lo_y = -6.5e-4
@@ -855,7 +854,7 @@ def study_cassie_wenzel_transition(pf):
     for R0, (req_pub, dp_pub, tx_pub, tz_pub, state_pub) in CW_PUBLISHED.items():
         rd, w, _ = pf.run(study, f"R{R0 * 1e3:.1f}mm", os.path.join(CASES, "rough-droplet.toml"), cw_sets(R0))
         wall += w
-        ser, st, state, fill, n_below, n_fl, r_base, last_snap, _ = rough_droplet_state(pf, rd)
+        _, st, state, fill, n_below, n_fl, r_base, last_snap, _ = rough_droplet_state(pf, rd)
         dP = 2 * sigma / (req_ratio * R0)  # Eq. 4.27
         predicted = "Cassie" if dP < p_c - CW_BAND else "Wenzel" if dP > p_c + CW_BAND else "either"
         ok &= state == state_pub
@@ -1533,7 +1532,7 @@ STUDIES = {
     "contact-angles": (study_contact_angles, "Ch. 4.3.2 / Table 4.1: static angles for 5 s_sf values (+-5 deg)"),
     "contact-angle-resolution": (study_contact_angle_resolution, "Table 4.1's droplet at dx = 80-25 um (h = 3.42 dx, s_sf scaled with s_ff), refined as Ch. 4.8 does (c kept, s_ff re-matched) and by similarity (c ~ dx^-1/2; about 2 h on 2 threads): the landing angle at s_sf = 0 and 1e-6 N changes by <= 5 deg between spacings (Ch. 4.8's claim)"),
     "rough-droplets": (study_rough_droplets, "Ch. 4.5 / Table 4.2: Cassie on fine blocks (s_sf 0), Wenzel on coarse blocks (s_sf 1.3e-6)"),
-    "cassie-wenzel-transition": (study_cassie_wenzel_transition, "Ch. 4.9 / Table 4.3, Fig. 4.17: droplets of R0 0.6-1.4 mm on the fine blocks (s_sf 0; about 1 h on 2 threads): Wenzel at R0 = 0.6 mm, Cassie from 0.8 mm on, as published; also whether the states follow Eq. 4.26-4.27 with the engine's own theta_0 and sigma"),
+    "cassie-wenzel-transition": (study_cassie_wenzel_transition, "Ch. 4.9 / Table 4.3, Fig. 4.17: droplets of R0 0.6-1.4 mm on the fine blocks (s_sf 0; about 30 min on 2 threads): Wenzel at R0 = 0.6 mm, Cassie from 0.8 mm on, as published; also whether the states follow Eq. 4.26-4.27 with the engine's own theta_0 and sigma"),
     "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
     "fracture-front-stability": (study_fracture_front_stability, "Eq. 5.22: smooth 1 x 2 cm fracture, q = 1.6 K_s flat front (s/v < 0.05) vs q = 0.016 K_s fingering (s/v > 0.1)"),
     "fracture-fingering": (study_fracture_fingering, "Eq. 5.22 far below K_s (q = 0.016 K_s) in smooth fractures of 1 x 8 and 3 x 6 cm: the inlet plug detaches or fingers, the front outruns q (> 2 q), the wide one's front is unstable (s/v > 0.1) and partly dry"),
