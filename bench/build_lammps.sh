@@ -9,13 +9,25 @@
 #   PFSPH_LAMMPS_JOBS   parallel compile jobs (default 2)
 #   PFSPH_LAMMPS_KEEP   1 = keep the unpacked source and build tree (~390 MB) after a
 #                       successful build (default: removed; the downloaded tarballs stay)
+#   PFSPH_LAMMPS_VARIANT  "stock" (default) or "wendland": the SPH pair styles patched to
+#                       spec §2-3's Wendland C2 kernel and a Tait exponent from
+#                       PFSPH_LMP_GAMMA, with run-time kernel switches for experiments
+#                       (validation/lammps/patch_sph_wendland.py), cached
+#                       as lmp-wendland beside the stock binary; for `make validate
+#                       STUDY=lammps-cross-check`, never for the benchmark
 #
 # Why: Debian 12's packaged `lmp` has no SPH package (its debian/rules still uses the
 # pre-2021 -DPKG_USER-SPH name), see shared/notes/lammps-baseline.md.
 # A second call is a no-op when the cached binary exists and accepts `atom_style sph`.
 set -euo pipefail
 
-LMP="${PFSPH_LAMMPS_CACHE:-$HOME/.cache/pfsph/lammps/lmp}"
+VARIANT="${PFSPH_LAMMPS_VARIANT:-stock}"
+case "$VARIANT" in
+    stock) LMP="${PFSPH_LAMMPS_CACHE:-$HOME/.cache/pfsph/lammps/lmp}" ;;
+    wendland) LMP="${PFSPH_LAMMPS_CACHE:-$HOME/.cache/pfsph/lammps/lmp-wendland}" ;;
+    *) echo "build_lammps: PFSPH_LAMMPS_VARIANT must be stock or wendland, not '$VARIANT'" >&2; exit 2 ;;
+esac
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 JOBS="${PFSPH_LAMMPS_JOBS:-2}"
 CACHE_DIR="$(dirname "$LMP")"
 WORK="$CACHE_DIR/work"
@@ -35,7 +47,13 @@ lmp_has_sph() {
     rm -rf "$tmp"; return 1
 }
 
-if lmp_has_sph "$LMP"; then
+# The patched variant must carry the current patch (its run-time switches), not an older one.
+lmp_is_current() {
+    lmp_has_sph "$1" || return 1
+    [[ "$VARIANT" != wendland ]] || grep -qa PFSPH_LMP_DENSITY_KERNEL "$1"
+}
+
+if lmp_is_current "$LMP"; then
     log "cached binary OK: $LMP"
     echo "$LMP"
     exit 0
@@ -47,7 +65,7 @@ exec 9>"$CACHE_DIR/.build.lock"
 if ! flock -n 9; then
     log "another build holds $CACHE_DIR/.build.lock; waiting"
     flock 9
-    if lmp_has_sph "$LMP"; then log "built by the other process: $LMP"; echo "$LMP"; exit 0; fi
+    if lmp_is_current "$LMP"; then log "built by the other process: $LMP"; echo "$LMP"; exit 0; fi
 fi
 
 SUDO=""
@@ -92,16 +110,29 @@ fi
 
 # --- fetch and unpack Debian's source -------------------------------------------------
 mkdir -p "$WORK"
-src="$(find "$WORK" -maxdepth 1 -mindepth 1 -type d -name 'lammps-*' | head -n1)"
+src="$(find "$WORK" -maxdepth 1 -mindepth 1 -type d -name 'lammps-*' ! -name '*-wendland*' | head -n1)"
 if [[ -z "$src" || ! -f "$src/cmake/CMakeLists.txt" ]]; then
     log "fetching Debian source package lammps"
     (cd "$WORK" && apt-get source -qq lammps)
-    src="$(find "$WORK" -maxdepth 1 -mindepth 1 -type d -name 'lammps-*' | head -n1)"
+    src="$(find "$WORK" -maxdepth 1 -mindepth 1 -type d -name 'lammps-*' ! -name '*-wendland*' | head -n1)"
 fi
 [[ -f "$src/cmake/CMakeLists.txt" ]] || { log "no cmake/CMakeLists.txt in $src"; exit 1; }
 
-# --- configure and build (static lmp, so the cached binary stands alone) --------------
+# --- the patched variant builds from a patched copy of the source ----------------------
 bdir="$WORK/build"
+if [[ "$VARIANT" == wendland ]]; then
+    psrc="$src-wendland"
+    if [[ ! -f "$psrc/cmake/CMakeLists.txt" ]] || ! grep -q PFSPH_LMP_DENSITY_KERNEL "$psrc/src/SPH/pair_sph_rhosum.cpp"; then
+        rm -rf -- "$psrc"
+        cp -a "$src" "$psrc.tmp"
+        /usr/bin/python3 "$HERE/../validation/lammps/patch_sph_wendland.py" "$psrc.tmp" >&2
+        mv "$psrc.tmp" "$psrc"
+    fi
+    src="$psrc"
+    bdir="$WORK/build-wendland"
+fi
+
+# --- configure and build (static lmp, so the cached binary stands alone) --------------
 log "configuring $src -> $bdir"
 cmake -S "$src/cmake" -B "$bdir" \
     -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O2 -g0" \

@@ -1400,6 +1400,14 @@ def study_disc_infiltration(pf):
     return matrix_studies.study_disc_infiltration(_matrix_context(pf))
 
 
+def study_lammps_cross_check(pf):
+    import types
+    import lammps_cross_check  # validation/lammps_cross_check.py: pfsph and LAMMPS, the same model
+    T = types.SimpleNamespace(pf=pf, log=log, write_csv=write_csv, OUT=OUT, RUNS=RUNS, CASES=CASES, plt=plt,
+                              RunError=RunError, snapshots=snapshots, read_vtu=read_vtu, window_stats=window_stats)
+    return lammps_cross_check.study_lammps_cross_check(T)
+
+
 def study_droplet_sliding(pf):
     study = "droplet-sliding"
     case = os.path.join(CASES, "droplet-sliding.toml")
@@ -1544,10 +1552,11 @@ STUDIES = {
     "sandstone-block-flow": (study_sandstone_block_flow, "Ch. 6.3.4 / Fig. 6.10: 3.5 mL/min onto the corner of a sandstone block (dx = 2 mm): outflow onset within 20 % of the published 44 s"),
     "fracture-permeable-walls": (study_fracture_permeable_walls, "Ch. 6.5 / Table 6.2 reduced: rough 1 x 3 cm fracture, impermeable vs permeable walls at 3 Q: t* > 1 at low Q and falling, Delta eta > 0 and falling with Q"),
     "disc-infiltration": (study_disc_infiltration, "Ch. 6.3.2's slice, Richards-only: psi = 0 held on a 3.9 mm disc over sandstone (dx = 0.2 mm): uptake within 10 % of an independent axisymmetric solution from 0.1 s on"),
+    "lammps-cross-check": (study_lammps_cross_check, "spec §2-3 in two codes: Table 4.1's droplet (s_sf 0 and 1e-6 N, gamma 3; s_sf 0, gamma 7) in pfsph and in LAMMPS with its SPH pair styles patched to the Wendland kernel (built on first use, about 8 min; then about 40 min on 2 threads/ranks): the first 5 steps agree particle by particle, the angles within 3 deg"),
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
 # Long studies: run only when named (--study); the default set stays within about two hours.
-LONG_STUDIES = {"fracture-flux-scan-wide", "contact-angle-resolution", "cassie-wenzel-transition"}
+LONG_STUDIES = {"fracture-flux-scan-wide", "contact-angle-resolution", "cassie-wenzel-transition", "lammps-cross-check"}
 
 
 def main():

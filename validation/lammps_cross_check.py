@@ -1,0 +1,448 @@
+"""Study `lammps-cross-check`: the specified model run by pfsph and by an independent code,
+LAMMPS's SPH package, side by side on Table 4.1's sessile droplet (docs/validation.md, section
+"The same model in LAMMPS").
+
+Why: the dissertation ran PF-SPH in a patched LAMMPS and pfsph's contact angles miss its Table
+4.1. Whether pfsph solves the specified model correctly, or the miss is the model's, is
+decided by running the same equations in a second code from the same particles:
+
+- LAMMPS built from Debian's source with its two SPH pair styles patched to spec §2-3's
+  Wendland C2 kernel and a Tait exponent set at run time (`PFSPH_LAMMPS_VARIANT=wendland
+  bench/build_lammps.sh`, validation/lammps/patch_sph_wendland.py); its own fix sph is the
+  spec's modified velocity Verlet, its sph/rhosum the summation density of fluid and solid
+  particles, sph/taitwater/morris the pressure and Morris terms with the extrapolated
+  velocity;
+- the pairwise force (spec §3) as a `pair_style table` that this module writes from the
+  spec's formula (not from pfsph's code), one section for fluid-fluid and one for
+  fluid-solid pairs;
+- the particles of the case as `pfsph export` writes them, the same fixed dt, gravity, and
+  the start-up damping done as pfsph does it (v scaled after each step); pfsph runs with
+  its wall treatment off, which LAMMPS does not have.
+
+Two checks per parameter set: (1) the first steps particle by particle (summation density
+at step 0, velocities after a few steps: the two codes must agree to float round-off, as
+pfsph evaluates pairs in float), and (2) the droplet's contact angle over the last 3 ms of
+the 12 ms run, measured by the same `pfsph analyze contact-angle` on both codes' snapshots
+(LAMMPS dumps converted to pfsph's VTU layout). Beyond the first ~150 steps the two runs
+part by chaos (a round-off difference doubles every few steps in the start-up implosion),
+so a second pfsph run on one thread shows how far two runs of one model land apart.
+
+Each `study_*` takes the validate.py context T (pf, log, write_csv, OUT, RUNS, CASES, plt,
+RunError, angle_series, window_stats, snapshots, read_vtu) and returns (ok, fields).
+"""
+import copy
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+CASE = "contact-angle.toml"            # Table 4.1's droplet, R0 = 0.8 mm, 12 ms
+DT = 0.25 * (1.71e-4 / 3.0) / 4.5     # s: pfsph's own (sound-speed) step for this case, fixed in both
+SNAP_STEPS = 158                       # dump every 158 steps (5.0e-4 s), as the case's snapshots
+EARLY_STEPS = 5                        # the particle-by-particle check: steps 0..5, every step
+WINDOW = 3.0e-3                        # s: angle averaged over the last 3 ms, as contact-angles
+# Parameter sets: (name, s_sf in N, Tait gamma). gamma = 3 is Chapter 4's printed value; 7 is
+# LAMMPS's own exponent (docs/validation.md, "The equation of state's exponent").
+SETS = [("ssf0-g3", 0.0, 3.0), ("ssf1.0e-06-g3", 1.0e-6, 3.0), ("ssf0-g7", 0.0, 7.0)]
+ANGLE_TOL = 3.0     # deg: |theta_pfsph - theta_lammps| allowed (both codes, same model)
+RHO_TOL = 1e-5      # relative: step-0 summation density (pfsph writes Float32)
+VEL_TOL = 1e-3      # relative to the largest speed: velocities after EARLY_STEPS steps
+
+
+# ------------------------------------------------------------------------ LAMMPS side
+
+def lammps_binary(T):
+    """The patched binary, built (about 8 min) and cached on first use."""
+    env = dict(os.environ, PFSPH_LAMMPS_VARIANT="wendland")
+    p = subprocess.run(["bash", os.path.join(ROOT, "bench", "build_lammps.sh")], env=env,
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if p.returncode != 0:
+        raise T.RunError("bench/build_lammps.sh (wendland) failed: " + " | ".join(p.stderr.strip().splitlines()[-3:]))
+    return p.stdout.strip().splitlines()[-1]
+
+
+def force_shape(r, H):
+    """Spec §2's M4 spline scaled to W~(0) = 1, support H (q = 2r/H)."""
+    q = 2.0 * np.asarray(r) / H
+    return np.where(q < 1.0, 1.0 - 1.5 * q ** 2 + 0.75 * q ** 3, np.where(q < 2.0, 0.25 * (2.0 - q) ** 3, 0.0))
+
+
+def pairwise_force(r, h, s):
+    """Spec §3: F = s (A W~(r, h/2) + B W~(r, h)), A = 8, B = -1; positive pushes apart."""
+    return s * (8.0 * force_shape(r, 0.5 * h) - force_shape(r, h))
+
+
+def write_pairwise_table(path, h, strengths, n=20000):
+    """A LAMMPS `pair_style table` file, one section per (keyword, s), r from h/n to h.
+    Energy E(r) = integral_r^h F dr (trapezoid on the same points); LAMMPS integrates the
+    force column, the energy only enters its thermo output."""
+    r = np.linspace(h / n, h, n)
+    lines = ["# pfsph lammps-cross-check: spec §3 pairwise force, A = 8, B = -1, h = %.10g m" % h, ""]
+    for key, s in strengths:
+        f = pairwise_force(r, h, s)
+        e = np.zeros_like(f)
+        e[:-1] = np.cumsum(((f[1:] + f[:-1]) * 0.5 * np.diff(r))[::-1])[::-1]
+        lines += [key, f"N {n} R {r[0]:.17g} {r[-1]:.17g}", ""]
+        lines += [f"{i + 1} {r[i]:.17g} {e[i]:.17g} {f[i]:.17g}" for i in range(n)]
+        lines.append("")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines))
+
+
+def export_to_sph_data(export_path, out_path, rho0):
+    """pfsph export's LAMMPS data file (atom style atomic) -> atom style sph
+    (id type rho esph cv x y z); returns {id: (type, x, y, z)} and the header lines."""
+    with open(export_path) as f:
+        lines = f.read().splitlines()
+    k = next(i for i, l in enumerate(lines) if l.startswith("Atoms"))
+    head, atoms = lines[:k], []
+    for l in lines[k + 1:]:
+        if l.strip():
+            atoms.append(l.split())
+    with open(out_path, "w") as f:
+        f.write("\n".join(head) + "\n")
+        f.write("Atoms # sph\n\n")
+        for a in atoms:
+            f.write(f"{a[0]} {a[1]} {rho0!r} 0 1 {a[2]} {a[3]} {a[4]}\n")
+    return len(atoms)
+
+
+def lammps_input(p, data, table, dt, steps, damp_steps, damp_factor, dump_every, dump_name, dump_format):
+    """The LAMMPS input: spec §3 in LAMMPS's own terms (p: case parameters). The start-up
+    damping (pfsph: v *= exp(-rate dt) after each step while t < until) is done the same way,
+    one step at a time, for the same steps."""
+    g = lambda v: f"{v:.17g}"  # noqa: E731
+    sf = ["pair_coeff      1 2 table " + table + " PF_SF " + g(p["h"])] if p["s_sf"] > 0 else []
+    damped = min(damp_steps, steps)
+    # pfsph's damping, step for step: after each step's final kick v *= exp(-rate dt), which
+    # the next step's extrapolated velocity then starts from (a fix viscous, -m rate v inside
+    # the forces, is a different scheme, and the start-up implosion is sensitive to it).
+    run = ([f"variable        damp_f equal {g(damp_factor)}",
+            "variable        vx_damped atom vx*v_damp_f",
+            "variable        vy_damped atom vy*v_damp_f",
+            "variable        vz_damped atom vz*v_damp_f",
+            "run             1",
+            "set             group fluid vx v_vx_damped vy v_vy_damped vz v_vz_damped",
+            f"variable        k loop {damped - 1}",
+            "label           damp_loop",
+            "run             1 pre no post no",
+            "set             group fluid vx v_vx_damped vy v_vy_damped vz v_vz_damped",
+            "next            k",
+            "jump            SELF damp_loop"] if damped > 1 else []) + \
+          ([f"run             {steps - damped}"] if steps > damped else [])
+    return "\n".join([
+        "# pfsph lammps-cross-check (validation/lammps_cross_check.py): spec §3 in LAMMPS",
+        "units           si",
+        "atom_style      sph",
+        "dimension       3",
+        "boundary        f f f",
+        "newton          on",
+        f"read_data       {data}",
+        "group           fluid type 1",
+        "group           solid type 2",
+        "pair_style      hybrid/overlay sph/rhosum 1 sph/taitwater/morris table linear 20000",
+        f"pair_coeff      * * sph/rhosum {g(p['h'])}",
+        f"pair_coeff      * * sph/taitwater/morris {g(p['rho0'])} {g(p['c'])} {g(p['mu'])} {g(p['h'])}",
+        f"pair_coeff      1 1 table {table} PF_FF {g(p['h'])}",
+        *sf,
+        f"neighbor        {g(0.1 * p['h'])} bin",
+        "neigh_modify    every 1 delay 0 check yes",
+        "compute         rho all sph/rho/atom",
+        "fix             move fluid sph",
+        "fix             still solid sph/stationary",
+        f"fix             grav fluid gravity {g(p['g'])} vector 0 -1 0",
+        f"timestep        {g(dt)}",
+        "thermo_style    custom step time atoms ke",
+        "thermo_modify   lost ignore norm no",
+        f"thermo          {max(1, steps // 20)}",
+        f"dump            snap all custom {dump_every} {dump_name}.*.txt id type x y z vx vy vz c_rho",
+        f"dump_modify     snap format float {dump_format}",
+        *run,
+        ""]) + "\n"
+
+
+def read_dump(path):
+    """A LAMMPS custom dump (one frame): step and {column: array}."""
+    with open(path) as f:
+        lines = f.read().splitlines()
+    step = int(lines[lines.index("ITEM: TIMESTEP") + 1])
+    k = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
+    cols = lines[k].split()[2:]
+    rows = np.array([l.split() for l in lines[k + 1:] if l.strip()], dtype=float)
+    return step, {c: rows[:, j] for j, c in enumerate(cols)}
+
+
+def write_vtu(path, time_s, step, pos, type01, ids, vel, rho):
+    """pfsph's snapshot layout (appended raw, UInt64 headers), so that `pfsph analyze` and
+    ParaView read LAMMPS's frames as they read pfsph's."""
+    n = len(type01)
+    blocks, arrays, off = [], [], 0
+
+    def add(section, name, vtype, arr, comps=1):
+        nonlocal off
+        b = np.ascontiguousarray(arr).tobytes()
+        count = 'NumberOfTuples="1"' if section == "FieldData" else f'NumberOfComponents="{comps}"'
+        arrays.append((section, f'<DataArray type="{vtype}" Name="{name}" {count} format="appended" offset="{off}"/>'))
+        blocks.append(np.uint64(len(b)).tobytes() + b)
+        off += 8 + len(b)
+
+    add("FieldData", "TIME", "Float64", np.array([time_s], "<f8"))
+    add("FieldData", "STEP", "UInt64", np.array([step], "<u8"))
+    add("PointData", "type", "UInt8", np.asarray(type01, "u1"))
+    add("PointData", "id", "UInt64", np.asarray(ids, "<u8"))
+    add("PointData", "velocity", "Float32", np.asarray(vel, "<f4"), 3)
+    add("PointData", "density", "Float32", np.asarray(rho, "<f4"))
+    add("Points", "Points", "Float64", np.asarray(pos, "<f8"), 3)
+    add("Cells", "connectivity", "Int64", np.arange(n, dtype="<i8"))
+    add("Cells", "offsets", "Int64", np.arange(1, n + 1, dtype="<i8"))
+    add("Cells", "types", "UInt8", np.ones(n, "u1"))
+    sec = lambda s: "\n".join("        " + a for t, a in arrays if t == s)  # noqa: E731
+    head = (f'<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" '
+            f'header_type="UInt64">\n  <UnstructuredGrid>\n    <FieldData>\n{sec("FieldData")}\n    </FieldData>\n'
+            f'    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">\n      <PointData>\n{sec("PointData")}\n'
+            f'      </PointData>\n      <Points>\n{sec("Points")}\n      </Points>\n      <Cells>\n{sec("Cells")}\n'
+            f'      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding="raw">\n   _')
+    with open(path + ".tmp", "wb") as f:
+        f.write(head.encode() + b"".join(blocks) + b"\n  </AppendedData>\n</VTKFile>\n")
+    os.replace(path + ".tmp", path)
+
+
+def dumps_to_run(rundir, dt, prefix="snap", fluid_types=(1,)):
+    """Converts every <prefix>.<step>.txt LAMMPS custom dump in rundir (columns id type x y z,
+    optionally vx vy vz and c_rho) to rundir/snapshots/*.vtu + snapshots.pvd in pfsph's layout;
+    atom types in fluid_types become fluid (type 0), the others solid. Returns the frame count."""
+    os.makedirs(os.path.join(rundir, "snapshots"), exist_ok=True)
+    frames = []
+    for f in os.listdir(rundir):
+        parts = f.split(".")
+        if len(parts) == 3 and parts[0] == prefix and parts[2] == "txt" and parts[1].isdigit():
+            frames.append((int(parts[1]), f))
+    entries = []
+    for step, f in sorted(frames):
+        _, d = read_dump(os.path.join(rundir, f))
+        for c in ("id", "type", "x", "y", "z"):
+            if c not in d:
+                raise ValueError(f"{os.path.join(rundir, f)}: dump has no column '{c}' (needs id type x y z)")
+        order = np.argsort(d["id"])
+        pick = lambda c: d[c][order] if c in d else np.zeros(len(order))  # noqa: E731
+        rel = f"snapshots/snap_{step:06d}.vtu"
+        solid = ~np.isin(pick("type").astype(int), list(fluid_types))
+        write_vtu(os.path.join(rundir, rel), step * dt, step,
+                  np.column_stack([pick("x"), pick("y"), pick("z")]), solid.astype("u1"),
+                  pick("id").astype("u8"), np.column_stack([pick("vx"), pick("vy"), pick("vz")]), pick("c_rho"))
+        entries.append((step * dt, rel))
+    tmp = os.path.join(rundir, "snapshots.pvd.tmp")
+    with open(tmp, "w") as f:
+        f.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n')
+        for t, rel in entries:
+            f.write(f'    <DataSet timestep="{t:.17g}" file="{rel}"/>\n')
+        f.write("  </Collection>\n</VTKFile>\n")
+    os.replace(tmp, os.path.join(rundir, "snapshots.pvd"))
+    return len(entries)
+
+
+def run_lammps(T, lmp, rundir, p, threads, steps, early):
+    """Writes the data, table and input into rundir and runs LAMMPS on `threads` MPI ranks.
+    early: no damping, a dump at every step (the particle-by-particle check); otherwise the
+    case's damping and a dump every SNAP_STEPS."""
+    if os.path.exists(rundir):
+        shutil.rmtree(rundir)
+    os.makedirs(rundir)
+    export = os.path.join(rundir, "export.data")
+    T.pf.export(p["case"], export, p["sets"])
+    n = export_to_sph_data(export, os.path.join(rundir, "particles.data"), p["rho0"])
+    keys = [("PF_FF", p["s_ff"])] + ([("PF_SF", p["s_sf"])] if p["s_sf"] > 0 else [])
+    write_pairwise_table(os.path.join(rundir, "pairwise.table"), p["h"], keys)
+    damp_steps = 0 if early else int(round(p["damp_until"] / DT))
+    with open(os.path.join(rundir, "in.lmp"), "w") as f:
+        f.write(lammps_input(p, "particles.data", "pairwise.table", DT, steps, damp_steps, math.exp(-p["damp_rate"] * DT),
+                             1 if early else SNAP_STEPS, "early" if early else "snap",
+                             "%.17g" if early else "%.10g"))
+    cmd = ["mpirun", "--allow-run-as-root", "-np", str(threads), lmp, "-in", "in.lmp", "-log", "log.lammps",
+           "-screen", "none"]
+    env = dict(os.environ, PFSPH_LMP_GAMMA=repr(p["gamma"]), OMP_NUM_THREADS="1", **p.get("lmp_env", {}))
+    T.log("lammps-cross-check", f"{os.path.basename(rundir)}: LAMMPS on {threads} ranks, {n} particles, {steps} steps")
+    t0 = time.time()
+    r = subprocess.run(cmd, cwd=rundir, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    wall = time.time() - t0
+    log_tail = ""
+    if os.path.exists(os.path.join(rundir, "log.lammps")):
+        log_tail = " | ".join(open(os.path.join(rundir, "log.lammps")).read().strip().splitlines()[-3:])
+    if r.returncode != 0:
+        raise T.RunError(f"LAMMPS in {rundir} exited {r.returncode} after {wall:.0f} s: {log_tail or r.stdout[-300:]}")
+    return wall
+
+
+# ------------------------------------------------------------------------- comparison
+
+def early_comparison(T, pf_dir, lmp_dir, early):
+    """Particle by particle at steps 0 and `early`: the largest position difference, relative
+    difference of the summation density, and velocity difference scaled by the largest speed."""
+    pf_by_step = {}
+    for _, snap in T.snapshots(pf_dir):
+        s = T.read_vtu(snap)
+        pf_by_step[int(s["STEP"][0])] = s
+    out = {}
+    for k in (0, early):
+        if k not in pf_by_step:
+            raise T.RunError(f"no pfsph snapshot at step {k} in {pf_dir}")
+        s = pf_by_step[k]
+        _, d = read_dump(os.path.join(lmp_dir, f"early.{k}.txt"))
+        # pfsph export numbers the particles by id from 1 (the LAMMPS data file's atom ids).
+        o = np.argsort(d["id"])
+        ids = s["id"].astype(np.int64) + 1
+        po = np.argsort(ids)
+        if not np.array_equal(ids[po], d["id"][o].astype(np.int64)):
+            raise T.RunError(f"step {k}: pfsph and LAMMPS hold different particle ids")
+        pos_l = np.column_stack([d["x"][o], d["y"][o], d["z"][o]])
+        vel_l = np.column_stack([d["vx"][o], d["vy"][o], d["vz"][o]])
+        vel_p = s["velocity"][po].astype(float)
+        vmax = max(float(np.abs(vel_l).max()), 1e-300)
+        out[k] = {"pos_max_m": float(np.abs(pos_l - s["Points"][po]).max()),
+                  "rho_rel_max": float(np.abs(d["c_rho"][o] / s["density"][po].astype(float) - 1).max()),
+                  "vel_rel_max": float(np.abs(vel_l - vel_p).max() / vmax), "speed_max": vmax}
+    return out
+
+
+def angle_window(T, rundir, case, surface_y, window):
+    """theta(t) by `pfsph analyze contact-angle` on every snapshot, and its last-window mean."""
+    ser = []
+    for t, snap in T.snapshots(rundir):
+        try:
+            a = T.pf.analyze_cmd(["contact-angle", snap, "--case", case, "--surface-y", repr(surface_y)])
+        except T.RunError:
+            continue  # not yet touching the slab
+        ser.append((t, a))
+    return ser, T.window_stats(ser, window)
+
+
+def study_lammps_cross_check(T, sets=SETS, end=None):
+    study = "lammps-cross-check"
+    lmp = lammps_binary(T)
+    T.log(study, f"LAMMPS (Wendland C2 patch): {lmp}")
+    case = os.path.join(T.CASES, CASE)
+    params = case_parameters(case)
+    end = end or params["end"]
+    steps = int(math.ceil(end / DT - 1e-9))
+    rows, series, wall = [], {}, 0.0
+    for name, s_sf, gamma in sets:
+        common = [f"material.substrate.s_sf={s_sf!r}", f"fluid.gamma={gamma!r}", "physics.wall_treatment=false",
+                  f"time.dt={DT!r}", "domain.escape=remove"]
+        full = common + [f"time.end={steps * DT * (1 + 1e-12)!r}", f"output.snapshot_every={SNAP_STEPS * DT!r}"]
+        first = common + ["run.damping.until=0.0", f"time.end={EARLY_STEPS * DT * (1 + 1e-9)!r}",
+                          f"output.snapshot_every={DT * (1 - 1e-6)!r}"]
+        p = dict(params, s_sf=s_sf, gamma=gamma, case=case, sets=[f"material.substrate.s_sf={s_sf!r}"])
+        # The first steps, particle by particle (no damping in either code).
+        pf_first, w0, _ = T.pf.run(study, f"{name}-pfsph-first", case, first)
+        lmp_first = os.path.join(T.RUNS, study, f"{name}-lammps-first")
+        w0 += run_lammps(T, lmp, lmp_first, p, T.pf.threads, EARLY_STEPS, True)
+        early = early_comparison(T, pf_first, lmp_first, EARLY_STEPS)
+        # The whole run, by its contact angle.
+        pf_dir, w1, _ = T.pf.run(study, f"{name}-pfsph", case, full)
+        # The control: pfsph on one thread, whose sums run in another order. The runs part
+        # from round-off on (the start-up implosion doubles a difference every few steps),
+        # so this is how far two runs of the same model land apart by chance.
+        pf1 = copy.copy(T.pf)
+        pf1.threads = 1
+        pf1_dir, w3, _ = pf1.run(study, f"{name}-pfsph-1thread", case, full)
+        lmp_dir = os.path.join(T.RUNS, study, f"{name}-lammps")
+        w2 = run_lammps(T, lmp, lmp_dir, p, T.pf.threads, steps, False)
+        wall += w0 + w1 + w2 + w3
+        dumps_to_run(lmp_dir, DT)
+        surface_y = params["surface_y"]
+        ser_p, st_p = angle_window(T, pf_dir, case, surface_y, WINDOW)
+        ser_1, st_1 = angle_window(T, pf1_dir, case, surface_y, WINDOW)
+        ser_l, st_l = angle_window(T, lmp_dir, case, surface_y, WINDOW)
+        series[name] = (ser_p, ser_l)
+        d = st_p["theta_mean"] - st_l["theta_mean"]
+        d1 = st_p["theta_mean"] - st_1["theta_mean"]
+        T.log(study, f"{name}: theta pfsph {st_p['theta_mean']:.1f} (1 thread {st_1['theta_mean']:.1f}), "
+                     f"LAMMPS {st_l['theta_mean']:.1f} (diff {d:+.1f}); "
+                     f"step 0 rho {early[0]['rho_rel_max']:.2e}, step {EARLY_STEPS} v {early[EARLY_STEPS]['vel_rel_max']:.2e}; "
+                     f"wall pfsph {w1:.0f} s, LAMMPS {w2:.0f} s")
+        rows.append([name, s_sf, gamma, st_p["theta_mean"], st_l["theta_mean"], d, st_p["theta_std"], st_l["theta_std"],
+                     st_p["base_radius"] * 1e3, st_l["base_radius"] * 1e3, st_p["height"] * 1e3, st_l["height"] * 1e3,
+                     early[0]["rho_rel_max"], early[EARLY_STEPS]["vel_rel_max"], early[EARLY_STEPS]["pos_max_m"],
+                     w1, w2, st_1["theta_mean"], d1])
+    header = ["set", "s_sf", "gamma", "theta_pfsph_deg", "theta_lammps_deg", "diff_deg", "std_pfsph_deg",
+              "std_lammps_deg", "base_radius_pfsph_mm", "base_radius_lammps_mm", "height_pfsph_mm", "height_lammps_mm",
+              "rho_step0_rel_max", f"vel_step{EARLY_STEPS}_rel_max", f"pos_step{EARLY_STEPS}_max_m", "pfsph_s",
+              "lammps_s", "theta_pfsph_1thread_deg", "diff_pfsph_2_vs_1_thread_deg"]
+    T.write_csv(os.path.join(T.OUT, f"{study}.csv"), header, rows)
+
+    fig, ax = T.plt.subplots(figsize=(7, 4.2))
+    for name, (sp, sl) in series.items():
+        ax.plot([t * 1e3 for t, _ in sp], [a["theta_mean_deg"] for _, a in sp], "o-", ms=3, label=f"{name} pfsph")
+        ax.plot([t * 1e3 for t, _ in sl], [a["theta_mean_deg"] for _, a in sl], "s--", ms=3,
+                color=ax.lines[-1].get_color(), label=f"{name} LAMMPS")
+    ax.set_xlabel("t (ms)")
+    ax.set_ylabel("theta_mean (deg)")
+    ax.set_title("the same model in pfsph and in LAMMPS (Wendland patch)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(T.OUT, f"{study}.png"), dpi=120)
+    T.plt.close(fig)
+
+    ok = all(abs(r[5]) <= ANGLE_TOL and r[12] <= RHO_TOL and r[13] <= VEL_TOL for r in rows)
+    fields = []
+    for r in rows:
+        fields += [(f"theta_pfsph_{r[0]}", r[3]), (f"theta_lammps_{r[0]}", r[4])]
+    fields += [("max_abs_diff_deg", max(abs(r[5]) for r in rows)), ("tolerance_deg", ANGLE_TOL),
+               ("max_abs_diff_pfsph_threads_deg", max(abs(r[18]) for r in rows)),
+               ("rho_step0_rel_max", max(r[12] for r in rows)),
+               (f"vel_step{EARLY_STEPS}_rel_max", max(r[13] for r in rows)), ("run_s", wall)]
+    return ok, fields
+
+
+def case_parameters(case):
+    """The parameters the LAMMPS input needs, read from the validation case's TOML (which
+    writes each of them out)."""
+    import tomllib
+    with open(case, "rb") as f:
+        c = tomllib.load(f)
+    dx = c["particles"]["dx"]
+    slab = next(b for b in c["body"] if b["name"] == "slab")
+    return {"dx": dx, "h": c["particles"]["h"], "rho0": c["particles"]["rho0"], "c": c["fluid"]["c"],
+            "mu": c["fluid"]["mu"], "s_ff": c["fluid"]["s_ff"], "g": -c["gravity"]["g"][1],
+            "damp_until": c["run"]["damping"]["until"], "damp_rate": c["run"]["damping"]["rate"],
+            "end": c["time"]["end"], "surface_y": slab["hi"][1]}
+
+
+def main(argv=None):
+    """`python3 validation/lammps_cross_check.py to-vtu RUNDIR --dt DT`: a LAMMPS run's custom
+    dumps as pfsph snapshots, for ParaView and `pfsph analyze ... RUNDIR/snapshots.pvd`."""
+    import argparse
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    tv = sub.add_parser("to-vtu", help="convert RUNDIR/<prefix>.<step>.txt LAMMPS custom dumps")
+    tv.add_argument("rundir")
+    tv.add_argument("--dt", type=float, required=True, help="the run's time step, s (time = step * dt)")
+    tv.add_argument("--prefix", default="snap", help="dump file prefix (default snap: snap.<step>.txt)")
+    tv.add_argument("--fluid-types", default="1", help="comma-separated LAMMPS atom types that are fluid (default 1)")
+    a = ap.parse_args(argv)
+    try:
+        types = tuple(int(t) for t in a.fluid_types.split(","))
+    except ValueError:
+        ap.error(f"--fluid-types: expected comma-separated integers, got '{a.fluid_types}'")
+    if not os.path.isdir(a.rundir):
+        ap.error(f"{a.rundir}: not a directory")
+    try:
+        n = dumps_to_run(a.rundir, a.dt, a.prefix, types)
+    except (OSError, ValueError) as e:
+        sys.exit(f"lammps_cross_check to-vtu: {e}")
+    if n == 0:
+        sys.exit(f"lammps_cross_check to-vtu: no {a.prefix}.<step>.txt files in {a.rundir}")
+    print(f"wrote {n} snapshots and {os.path.join(a.rundir, 'snapshots.pvd')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
