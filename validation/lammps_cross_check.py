@@ -24,13 +24,15 @@ at step 0, velocities after a few steps: the two codes must agree to float round
 pfsph evaluates pairs in float), and (2) the droplet's contact angle over the last 3 ms of
 the 12 ms run, measured by the same `pfsph analyze contact-angle` on both codes' snapshots
 (LAMMPS dumps converted to pfsph's VTU layout). Beyond the first ~150 steps the two runs
-part by chaos (a round-off difference doubles every few steps in the start-up implosion),
-so a second pfsph run on one thread shows how far two runs of one model land apart.
+part by chaos (a round-off difference grows tenfold every ~20 steps in the start-up
+implosion), so three more pfsph runs with dt changed by 1 part in 1e6 to 1e4 show how far
+runs of one model land apart.
 
 Each `study_*` takes the validate.py context T (pf, log, write_csv, OUT, RUNS, CASES, plt,
 RunError, angle_series, window_stats, snapshots, read_vtu) and returns (ok, fields).
 """
-import copy
+import hashlib
+import json
 import math
 import os
 import shutil
@@ -51,7 +53,9 @@ WINDOW = 3.0e-3                        # s: angle averaged over the last 3 ms, a
 # Parameter sets: (name, s_sf in N, Tait gamma). gamma = 3 is Chapter 4's printed value; 7 is
 # LAMMPS's own exponent (docs/validation.md, "The equation of state's exponent").
 SETS = [("ssf0-g3", 0.0, 3.0), ("ssf1.0e-06-g3", 1.0e-6, 3.0), ("ssf0-g7", 0.0, 7.0)]
-ANGLE_TOL = 3.0     # deg: |theta_pfsph - theta_lammps| allowed (both codes, same model)
+ANGLE_TOL = 3.0     # deg: |mean theta of pfsph's runs - theta_lammps| allowed (same model)
+# The control runs' dt factors (pfsph's ensemble: the reference run and these three).
+PERTURBATIONS = [1 - 1e-6, 1 + 1e-5, 1 - 1e-4]
 RHO_TOL = 1e-5      # relative: step-0 summation density (pfsph writes Float32)
 VEL_TOL = 1e-3      # relative to the largest speed: velocities after EARLY_STEPS steps
 
@@ -252,8 +256,14 @@ def run_lammps(T, lmp, rundir, p, threads, steps, early):
     """Writes the data, table and input into rundir and runs LAMMPS on `threads` MPI ranks.
     early: no damping, a dump at every step (the particle-by-particle check); otherwise the
     case's damping and a dump every SNAP_STEPS."""
+    kept = rundir + ".kept"
+    if os.path.exists(kept):
+        shutil.rmtree(kept)
     if os.path.exists(rundir):
-        shutil.rmtree(rundir)
+        if getattr(T.pf, "reuse", False):
+            os.replace(rundir, kept)  # a candidate for reuse below
+        else:
+            shutil.rmtree(rundir)
     os.makedirs(rundir)
     export = os.path.join(rundir, "export.data")
     T.pf.export(p["case"], export, p["sets"])
@@ -267,7 +277,20 @@ def run_lammps(T, lmp, rundir, p, threads, steps, early):
                              "%.17g" if early else "%.10g"))
     cmd = ["mpirun", "--allow-run-as-root", "-np", str(threads), lmp, "-in", "in.lmp", "-log", "log.lammps",
            "-screen", "none"]
-    env = dict(os.environ, PFSPH_LMP_GAMMA=repr(p["gamma"]), OMP_NUM_THREADS="1", **p.get("lmp_env", {}))
+    lmp_env = dict(PFSPH_LMP_GAMMA=repr(p["gamma"]), **p.get("lmp_env", {}))
+    env = dict(os.environ, OMP_NUM_THREADS="1", **lmp_env)
+    # --reuse (development): a finished run with the same inputs, binary and settings is kept.
+    key = {"inputs": [_sha256(os.path.join(rundir, f)) for f in ("in.lmp", "pairwise.table", "particles.data")],
+           "lmp": _sha256(lmp), "env": lmp_env, "ranks": threads}
+    stamp = os.path.join(os.path.dirname(rundir), os.path.basename(rundir) + ".done.json")
+    if getattr(T.pf, "reuse", False) and os.path.exists(stamp):
+        old = json.load(open(stamp))
+        if old.get("key") == key and os.path.isdir(old.get("kept", "")):
+            shutil.rmtree(rundir)
+            os.replace(old["kept"], rundir)
+            T.log("lammps-cross-check", f"{os.path.basename(rundir)}: reusing the finished LAMMPS run (same inputs)")
+            _stamp(stamp, key, old["wall_s"], rundir)
+            return old["wall_s"]
     T.log("lammps-cross-check", f"{os.path.basename(rundir)}: LAMMPS on {threads} ranks, {n} particles, {steps} steps")
     t0 = time.time()
     r = subprocess.run(cmd, cwd=rundir, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -277,7 +300,25 @@ def run_lammps(T, lmp, rundir, p, threads, steps, early):
         log_tail = " | ".join(open(os.path.join(rundir, "log.lammps")).read().strip().splitlines()[-3:])
     if r.returncode != 0:
         raise T.RunError(f"LAMMPS in {rundir} exited {r.returncode} after {wall:.0f} s: {log_tail or r.stdout[-300:]}")
+    _stamp(stamp, key, wall, rundir)
+    if os.path.exists(kept):
+        shutil.rmtree(kept)
     return wall
+
+
+def _sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _stamp(stamp, key, wall, rundir):
+    """Records a finished LAMMPS run; run_lammps moves it aside (to <run>.kept) before it wipes
+    the folder, so --reuse can put it back."""
+    with open(stamp, "w") as f:
+        json.dump({"key": key, "wall_s": wall, "kept": rundir + ".kept"}, f)
 
 
 # ------------------------------------------------------------------------- comparison
@@ -311,8 +352,8 @@ def early_comparison(T, pf_dir, lmp_dir, early):
     return out
 
 
-def angle_window(T, rundir, case, surface_y, window):
-    """theta(t) by `pfsph analyze contact-angle` on every snapshot, and its last-window mean."""
+def angle_series(T, rundir, case, surface_y):
+    """theta(t) by `pfsph analyze contact-angle` on every snapshot of a run."""
     ser = []
     for t, snap in T.snapshots(rundir):
         try:
@@ -320,7 +361,13 @@ def angle_window(T, rundir, case, surface_y, window):
         except T.RunError:
             continue  # not yet touching the slab
         ser.append((t, a))
-    return ser, T.window_stats(ser, window)
+    return ser
+
+
+def window_up_to(T, ser, t_end, window):
+    """The window statistics of the snapshots up to t_end (the runs' common last snapshot:
+    LAMMPS dumps every SNAP_STEPS steps, so its last frame can be earlier than pfsph's)."""
+    return T.window_stats([x for x in ser if x[0] <= t_end + 1e-9], window)
 
 
 def study_lammps_cross_check(T, sets=SETS, end=None):
@@ -346,35 +393,47 @@ def study_lammps_cross_check(T, sets=SETS, end=None):
         early = early_comparison(T, pf_first, lmp_first, EARLY_STEPS)
         # The whole run, by its contact angle.
         pf_dir, w1, _ = T.pf.run(study, f"{name}-pfsph", case, full)
-        # The control: pfsph on one thread, whose sums run in another order. The runs part
-        # from round-off on (the start-up implosion doubles a difference every few steps),
-        # so this is how far two runs of the same model land apart by chance.
-        pf1 = copy.copy(T.pf)
-        pf1.threads = 1
-        pf1_dir, w3, _ = pf1.run(study, f"{name}-pfsph-1thread", case, full)
+        # The control: pfsph again with dt changed by 1 part in 1e6 to 1e4, differences of
+        # the size of the two codes' round-off and a little above (pfsph gives the same bits
+        # on any thread count, so a second thread count would not perturb it). The start-up
+        # implosion amplifies any difference, so their spread shows how far runs of the one
+        # model land apart.
+        ensemble, w3 = [], 0.0
+        for k, fac in enumerate(PERTURBATIONS):
+            perturbed = [x if not x.startswith("time.dt=") else f"time.dt={DT * fac!r}" for x in full]
+            rd, w, _ = T.pf.run(study, f"{name}-pfsph-perturbed" + (f"{k + 1}" if k else ""), case, perturbed)
+            ensemble.append(rd)
+            w3 += w
         lmp_dir = os.path.join(T.RUNS, study, f"{name}-lammps")
         w2 = run_lammps(T, lmp, lmp_dir, p, T.pf.threads, steps, False)
         wall += w0 + w1 + w2 + w3
         dumps_to_run(lmp_dir, DT)
         surface_y = params["surface_y"]
-        ser_p, st_p = angle_window(T, pf_dir, case, surface_y, WINDOW)
-        ser_1, st_1 = angle_window(T, pf1_dir, case, surface_y, WINDOW)
-        ser_l, st_l = angle_window(T, lmp_dir, case, surface_y, WINDOW)
+        ser_p = angle_series(T, pf_dir, case, surface_y)
+        ser_e = [angle_series(T, rd, case, surface_y) for rd in ensemble]
+        ser_l = angle_series(T, lmp_dir, case, surface_y)
+        t_end = min(x[-1][0] for x in [ser_p, ser_l] + ser_e)
+        st_p, st_l = window_up_to(T, ser_p, t_end, WINDOW), window_up_to(T, ser_l, t_end, WINDOW)
+        st_e = [window_up_to(T, x, t_end, WINDOW)["theta_mean"] for x in ser_e]
+        ens = [st_p["theta_mean"]] + st_e
         series[name] = (ser_p, ser_l)
         d = st_p["theta_mean"] - st_l["theta_mean"]
-        d1 = st_p["theta_mean"] - st_1["theta_mean"]
-        T.log(study, f"{name}: theta pfsph {st_p['theta_mean']:.1f} (1 thread {st_1['theta_mean']:.1f}), "
+        spread = max(ens) - min(ens)
+        T.log(study, f"{name}: theta pfsph {st_p['theta_mean']:.1f} (dt perturbed: "
+                     f"{', '.join(f'{x:.1f}' for x in st_e)}), "
                      f"LAMMPS {st_l['theta_mean']:.1f} (diff {d:+.1f}); "
                      f"step 0 rho {early[0]['rho_rel_max']:.2e}, step {EARLY_STEPS} v {early[EARLY_STEPS]['vel_rel_max']:.2e}; "
                      f"wall pfsph {w1:.0f} s, LAMMPS {w2:.0f} s")
         rows.append([name, s_sf, gamma, st_p["theta_mean"], st_l["theta_mean"], d, st_p["theta_std"], st_l["theta_std"],
                      st_p["base_radius"] * 1e3, st_l["base_radius"] * 1e3, st_p["height"] * 1e3, st_l["height"] * 1e3,
                      early[0]["rho_rel_max"], early[EARLY_STEPS]["vel_rel_max"], early[EARLY_STEPS]["pos_max_m"],
-                     w1, w2, st_1["theta_mean"], d1])
+                     w1, w2, min(ens), max(ens), spread, float(np.mean(ens)) - st_l["theta_mean"],
+                     st_l["t_from"], st_l["t_to"]])
     header = ["set", "s_sf", "gamma", "theta_pfsph_deg", "theta_lammps_deg", "diff_deg", "std_pfsph_deg",
               "std_lammps_deg", "base_radius_pfsph_mm", "base_radius_lammps_mm", "height_pfsph_mm", "height_lammps_mm",
               "rho_step0_rel_max", f"vel_step{EARLY_STEPS}_rel_max", f"pos_step{EARLY_STEPS}_max_m", "pfsph_s",
-              "lammps_s", "theta_pfsph_1thread_deg", "diff_pfsph_2_vs_1_thread_deg"]
+              "lammps_s", "theta_pfsph_ensemble_min_deg", "theta_pfsph_ensemble_max_deg",
+              "pfsph_ensemble_spread_deg", "diff_ensemble_mean_deg", "window_from_s", "window_to_s"]
     T.write_csv(os.path.join(T.OUT, f"{study}.csv"), header, rows)
 
     fig, ax = T.plt.subplots(figsize=(7, 4.2))
@@ -391,12 +450,16 @@ def study_lammps_cross_check(T, sets=SETS, end=None):
     fig.savefig(os.path.join(T.OUT, f"{study}.png"), dpi=120)
     T.plt.close(fig)
 
-    ok = all(abs(r[5]) <= ANGLE_TOL and r[12] <= RHO_TOL and r[13] <= VEL_TOL for r in rows)
+    # The angle criterion compares LAMMPS with the mean of pfsph's four runs (one run alone
+    # lands up to ~1.5 deg from another by chance).
+    ok = all(abs(r[20]) <= ANGLE_TOL and r[12] <= RHO_TOL and r[13] <= VEL_TOL for r in rows)
     fields = []
     for r in rows:
         fields += [(f"theta_pfsph_{r[0]}", r[3]), (f"theta_lammps_{r[0]}", r[4])]
-    fields += [("max_abs_diff_deg", max(abs(r[5]) for r in rows)), ("tolerance_deg", ANGLE_TOL),
-               ("max_abs_diff_pfsph_threads_deg", max(abs(r[18]) for r in rows)),
+    fields += [("max_abs_diff_deg", max(abs(r[5]) for r in rows)),
+               ("max_abs_diff_ensemble_mean_deg", max(abs(r[20]) for r in rows)), ("tolerance_deg", ANGLE_TOL),
+               ("max_pfsph_ensemble_spread_deg", max(r[19] for r in rows)),
+               ("window_ms", f"{rows[0][21] * 1e3:.1f}-{rows[0][22] * 1e3:.1f}"),
                ("rho_step0_rel_max", max(r[12] for r in rows)),
                (f"vel_step{EARLY_STEPS}_rel_max", max(r[13] for r in rows)), ("run_s", wall)]
     return ok, fields
