@@ -29,9 +29,8 @@ implosion), so three more pfsph runs with dt changed by 1 part in 1e6 to 1e4 sho
 runs of one model land apart.
 
 Each `study_*` takes the validate.py context T (pf, log, write_csv, OUT, RUNS, CASES, plt,
-RunError, angle_series, window_stats, snapshots, read_vtu) and returns (ok, fields).
+RunError, window_stats, snapshots, read_vtu, sha256_file) and returns (ok, fields).
 """
-import hashlib
 import json
 import math
 import os
@@ -280,8 +279,8 @@ def run_lammps(T, lmp, rundir, p, threads, steps, early):
     lmp_env = dict(PFSPH_LMP_GAMMA=repr(p["gamma"]), **p.get("lmp_env", {}))
     env = dict(os.environ, OMP_NUM_THREADS="1", **lmp_env)
     # --reuse (development): a finished run with the same inputs, binary and settings is kept.
-    key = {"inputs": [_sha256(os.path.join(rundir, f)) for f in ("in.lmp", "pairwise.table", "particles.data")],
-           "lmp": _sha256(lmp), "env": lmp_env, "ranks": threads}
+    key = {"inputs": [T.sha256_file(os.path.join(rundir, f)) for f in ("in.lmp", "pairwise.table", "particles.data")],
+           "lmp": T.sha256_file(lmp), "env": lmp_env, "ranks": threads}
     stamp = os.path.join(os.path.dirname(rundir), os.path.basename(rundir) + ".done.json")
     if getattr(T.pf, "reuse", False) and os.path.exists(stamp):
         old = json.load(open(stamp))
@@ -304,14 +303,6 @@ def run_lammps(T, lmp, rundir, p, threads, steps, early):
     if os.path.exists(kept):
         shutil.rmtree(kept)
     return wall
-
-
-def _sha256(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def _stamp(stamp, key, wall, rundir):

@@ -1404,7 +1404,8 @@ def study_lammps_cross_check(pf):
     import types
     import lammps_cross_check  # validation/lammps_cross_check.py: pfsph and LAMMPS, the same model
     T = types.SimpleNamespace(pf=pf, log=log, write_csv=write_csv, OUT=OUT, RUNS=RUNS, CASES=CASES, plt=plt,
-                              RunError=RunError, snapshots=snapshots, read_vtu=read_vtu, window_stats=window_stats)
+                              RunError=RunError, snapshots=snapshots, read_vtu=read_vtu, window_stats=window_stats,
+                              sha256_file=sha256_file)
     return lammps_cross_check.study_lammps_cross_check(T)
 
 
