@@ -123,7 +123,7 @@ bdir="$WORK/build"
 if [[ "$VARIANT" == wendland ]]; then
     psrc="$src-wendland"
     if [[ ! -f "$psrc/cmake/CMakeLists.txt" ]] || ! grep -q PFSPH_LMP_DENSITY_KERNEL "$psrc/src/SPH/pair_sph_rhosum.cpp"; then
-        rm -rf -- "$psrc"
+        rm -rf -- "$psrc" "$psrc.tmp"   # (a .tmp is what an interrupted patch left)
         cp -a "$src" "$psrc.tmp"
         /usr/bin/python3 "$HERE/../validation/lammps/patch_sph_wendland.py" "$psrc.tmp" >&2
         mv "$psrc.tmp" "$psrc"
