@@ -24,7 +24,7 @@ at step 0, velocities after a few steps: the two codes must agree to float round
 pfsph evaluates pairs in float), and (2) the droplet's contact angle over the last 3 ms of
 the 12 ms run, measured by the same `pfsph analyze contact-angle` on both codes' snapshots
 (LAMMPS dumps converted to pfsph's VTU layout). Beyond the first ~150 steps the two runs
-part by chaos (a round-off difference grows tenfold every ~20 steps in the start-up
+part by chaos (a round-off difference grows tenfold every 20-40 steps in the start-up
 implosion), so three more pfsph runs with dt changed by 1 part in 1e6 to 1e4 show how far
 runs of one model land apart.
 
