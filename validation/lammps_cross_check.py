@@ -470,9 +470,88 @@ def case_parameters(case):
             "end": c["time"]["end"], "surface_y": slab["hi"][1]}
 
 
+def _context(out, threads):
+    """validate.py's context for the command-line tools below (runs go under out/runs)."""
+    import types
+    import validate as v
+    pf = v.Pfsph(os.path.join(ROOT, "build", "pfsph"), threads, False)
+    return types.SimpleNamespace(pf=pf, log=v.log, write_csv=v.write_csv, OUT=out, RUNS=os.path.join(out, "runs"),
+                                 CASES=v.CASES, plt=v.plt, RunError=v.RunError, snapshots=v.snapshots,
+                                 read_vtu=v.read_vtu, window_stats=v.window_stats, sha256_file=v.sha256_file)
+
+
+def cli_angle(a):
+    """LAMMPS alone on the study's case with chosen kernels: the angle over the last 3 ms."""
+    T = _context(a.out, a.ranks)
+    case = os.path.join(T.CASES, CASE)
+    params = case_parameters(case)
+    steps = int(math.ceil(params["end"] / DT - 1e-9))
+    p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"],
+             lmp_env={"PFSPH_LMP_DENSITY_KERNEL": a.density_kernel, "PFSPH_LMP_FORCE_KERNEL": a.force_kernel})
+    rd = os.path.join(T.RUNS, f"lammps-{a.density_kernel}-{a.force_kernel}-g{a.gamma:g}-ssf{a.s_sf:g}")
+    wall = run_lammps(T, lammps_binary(T), rd, p, a.ranks, steps, False)
+    dumps_to_run(rd, DT)
+    st = T.window_stats(angle_series(T, rd, case, params["surface_y"]), WINDOW)
+    print(f"lammps angle: density {a.density_kernel}, force {a.force_kernel}, gamma {a.gamma:g}, s_sf {a.s_sf:g} N: "
+          f"theta_mean {st['theta_mean']:.2f} deg (x {st['theta_x']:.2f}, z {st['theta_z']:.2f}; "
+          f"{st['t_from'] * 1e3:.1f}-{st['t_to'] * 1e3:.1f} ms), {wall:.0f} s, run in {rd}")
+    return 0
+
+
+def cli_first_steps(a):
+    """Both codes from the same particles for a few hundred steps, compared every `every`."""
+    T = _context(a.out, a.ranks)
+    case = os.path.join(T.CASES, CASE)
+    params = case_parameters(case)
+    sets = [f"material.substrate.s_sf={a.s_sf!r}", f"fluid.gamma={a.gamma!r}", "physics.wall_treatment=false",
+            f"time.dt={DT!r}", "domain.escape=remove", f"time.end={a.steps * DT * (1 + 1e-9)!r}",
+            f"output.snapshot_every={a.every * DT * (1 - 1e-6)!r}"] + ([] if a.damped else ["run.damping.until=0.0"])
+    pf_dir, _, _ = T.pf.run("first-steps", "pfsph", case, sets)
+    p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"])
+    rd = os.path.join(T.RUNS, "first-steps", "lammps")
+    if os.path.exists(rd):
+        shutil.rmtree(rd)
+    os.makedirs(rd)
+    T.pf.export(case, os.path.join(rd, "export.data"), p["sets"])
+    export_to_sph_data(os.path.join(rd, "export.data"), os.path.join(rd, "particles.data"), p["rho0"])
+    write_pairwise_table(os.path.join(rd, "pairwise.table"), p["h"],
+                         [("PF_FF", p["s_ff"])] + ([("PF_SF", a.s_sf)] if a.s_sf > 0 else []))
+    damp = int(round(p["damp_until"] / DT)) if a.damped else 0
+    with open(os.path.join(rd, "in.lmp"), "w") as f:
+        f.write(lammps_input(p, "particles.data", "pairwise.table", DT, a.steps, damp,
+                             math.exp(-p["damp_rate"] * DT), a.every, "early", "%.17g"))
+    subprocess.run(["mpirun", "--allow-run-as-root", "-np", str(a.ranks), lammps_binary(T), "-in", "in.lmp",
+                    "-log", "log.lammps", "-screen", "none"], cwd=rd, check=True,
+                   env=dict(os.environ, OMP_NUM_THREADS="1", PFSPH_LMP_GAMMA=repr(a.gamma)))
+    pfs = {}
+    for _, snap in T.snapshots(pf_dir):
+        s = T.read_vtu(snap)
+        pfs[int(s["STEP"][0])] = s
+    # (LAMMPS writes a damped step's velocities before the damping, pfsph after it: during the
+    # damping compare positions; the velocities differ by the factor exp(-rate dt).)
+    print("step  max|dx| (m)  max|dv| (m/s)  max speed (m/s)  mean fluid height: LAMMPS, pfsph (m)")
+    for k in range(0, a.steps + 1, a.every):
+        _, d = read_dump(os.path.join(rd, f"early.{k}.txt"))
+        s = pfs[k]
+        o, po = np.argsort(d["id"]), np.argsort(s["id"])
+        if len(o) != len(po):
+            print(f"{k:5d}  particle counts differ: LAMMPS {len(o)}, pfsph {len(po)}")
+            continue
+        pl = np.column_stack([d["x"][o], d["y"][o], d["z"][o]])
+        vl = np.column_stack([d["vx"][o], d["vy"][o], d["vz"][o]])
+        fl, fp = d["type"][o] == 1, s["type"][po] == 0
+        print(f"{k:5d}  {np.abs(pl - s['Points'][po]).max():.3e}  "
+              f"{np.abs(vl - s['velocity'][po].astype(float)).max():.3e}  {np.abs(vl).max():.3e}  "
+              f"{pl[fl, 1].mean():.9e} {s['Points'][po][fp, 1].mean():.9e}")
+    return 0
+
+
 def main(argv=None):
     """`python3 validation/lammps_cross_check.py to-vtu RUNDIR --dt DT`: a LAMMPS run's custom
-    dumps as pfsph snapshots, for ParaView and `pfsph analyze ... RUNDIR/snapshots.pvd`."""
+    dumps as pfsph snapshots, for ParaView and `pfsph analyze ... RUNDIR/snapshots.pvd`.
+    `... angle [--density-kernel K] [--force-kernel K] [--gamma G] [--s-sf S]`: LAMMPS alone on
+    the study's droplet; `... first-steps [--damped] [--steps N] [--every K]`: both codes
+    compared step by step (the runs of docs/validation.md's last section)."""
     import argparse
     ap = argparse.ArgumentParser(description=main.__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -481,7 +560,25 @@ def main(argv=None):
     tv.add_argument("--dt", type=float, required=True, help="the run's time step, s (time = step * dt)")
     tv.add_argument("--prefix", default="snap", help="dump file prefix (default snap: snap.<step>.txt)")
     tv.add_argument("--fluid-types", default="1", help="comma-separated LAMMPS atom types that are fluid (default 1)")
+    an = sub.add_parser("angle", help="LAMMPS alone on the study's droplet with chosen kernels (about 10 min)")
+    an.add_argument("--s-sf", type=float, default=1.0e-6, help="solid-fluid strength, N (default 1e-6)")
+    an.add_argument("--gamma", type=float, default=3.0, help="Tait exponent (default 3)")
+    an.add_argument("--density-kernel", choices=["wendland", "quadric", "lucy"], default="wendland")
+    an.add_argument("--force-kernel", choices=["wendland", "lucy"], default="wendland")
+    fs = sub.add_parser("first-steps", help="both codes for a few hundred steps, compared step by step")
+    fs.add_argument("--steps", type=int, default=300)
+    fs.add_argument("--every", type=int, default=50)
+    fs.add_argument("--damped", action="store_true", help="with the case's start-up damping")
+    fs.add_argument("--s-sf", type=float, default=0.0)
+    fs.add_argument("--gamma", type=float, default=3.0)
+    for q in (an, fs):
+        q.add_argument("--out", default=os.path.join(HERE, "out", "lammps-tools"), help="where the runs go")
+        q.add_argument("--ranks", type=int, default=2, help="MPI ranks / pfsph threads (default 2)")
     a = ap.parse_args(argv)
+    if a.cmd == "angle":
+        return cli_angle(a)
+    if a.cmd == "first-steps":
+        return cli_first_steps(a)
     try:
         types = tuple(int(t) for t in a.fluid_types.split(","))
     except ValueError:
