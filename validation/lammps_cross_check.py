@@ -101,7 +101,7 @@ def write_pairwise_table(path, h, strengths, n=20000):
 
 def export_to_sph_data(export_path, out_path, rho0):
     """pfsph export's LAMMPS data file (atom style atomic) -> atom style sph
-    (id type rho esph cv x y z); returns {id: (type, x, y, z)} and the header lines."""
+    (id type rho esph cv x y z), every particle at density rho0; returns the particle count."""
     with open(export_path) as f:
         lines = f.read().splitlines()
     k = next(i for i, l in enumerate(lines) if l.startswith("Atoms"))
