@@ -251,10 +251,11 @@ def dumps_to_run(rundir, dt, prefix="snap", fluid_types=(1,)):
     return len(entries)
 
 
-def run_lammps(T, lmp, rundir, p, threads, steps, early):
+def run_lammps(T, lmp, rundir, p, threads, steps, early, dump_every=None, damped=None):
     """Writes the data, table and input into rundir and runs LAMMPS on `threads` MPI ranks.
-    early: no damping, a dump at every step (the particle-by-particle check); otherwise the
-    case's damping and a dump every SNAP_STEPS."""
+    early: dumps early.<step>.txt at full precision, every `dump_every` steps (default 1),
+    undamped unless `damped`; otherwise snap.<step>.txt every SNAP_STEPS, with the case's
+    damping."""
     kept = rundir + ".kept"
     if os.path.exists(kept):
         shutil.rmtree(kept)
@@ -269,10 +270,12 @@ def run_lammps(T, lmp, rundir, p, threads, steps, early):
     n = export_to_sph_data(export, os.path.join(rundir, "particles.data"), p["rho0"])
     keys = [("PF_FF", p["s_ff"])] + ([("PF_SF", p["s_sf"])] if p["s_sf"] > 0 else [])
     write_pairwise_table(os.path.join(rundir, "pairwise.table"), p["h"], keys)
-    damp_steps = 0 if early else int(round(p["damp_until"] / DT))
+    damped = (not early) if damped is None else damped
+    dump_every = dump_every or (1 if early else SNAP_STEPS)
+    damp_steps = int(round(p["damp_until"] / DT)) if damped else 0
     with open(os.path.join(rundir, "in.lmp"), "w") as f:
         f.write(lammps_input(p, "particles.data", "pairwise.table", DT, steps, damp_steps, math.exp(-p["damp_rate"] * DT),
-                             1 if early else SNAP_STEPS, "early" if early else "snap",
+                             dump_every, "early" if early else "snap",
                              "%.17g" if early else "%.10g"))
     cmd = ["mpirun", "--allow-run-as-root", "-np", str(threads), lmp, "-in", "in.lmp", "-log", "log.lammps",
            "-screen", "none"]
@@ -509,20 +512,7 @@ def cli_first_steps(a):
     pf_dir, _, _ = T.pf.run("first-steps", "pfsph", case, sets)
     p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"])
     rd = os.path.join(T.RUNS, "first-steps", "lammps")
-    if os.path.exists(rd):
-        shutil.rmtree(rd)
-    os.makedirs(rd)
-    T.pf.export(case, os.path.join(rd, "export.data"), p["sets"])
-    export_to_sph_data(os.path.join(rd, "export.data"), os.path.join(rd, "particles.data"), p["rho0"])
-    write_pairwise_table(os.path.join(rd, "pairwise.table"), p["h"],
-                         [("PF_FF", p["s_ff"])] + ([("PF_SF", a.s_sf)] if a.s_sf > 0 else []))
-    damp = int(round(p["damp_until"] / DT)) if a.damped else 0
-    with open(os.path.join(rd, "in.lmp"), "w") as f:
-        f.write(lammps_input(p, "particles.data", "pairwise.table", DT, a.steps, damp,
-                             math.exp(-p["damp_rate"] * DT), a.every, "early", "%.17g"))
-    subprocess.run(["mpirun", "--allow-run-as-root", "-np", str(a.ranks), lammps_binary(T), "-in", "in.lmp",
-                    "-log", "log.lammps", "-screen", "none"], cwd=rd, check=True,
-                   env=dict(os.environ, OMP_NUM_THREADS="1", PFSPH_LMP_GAMMA=repr(a.gamma)))
+    run_lammps(T, lammps_binary(T), rd, p, a.ranks, a.steps, True, dump_every=a.every, damped=a.damped)
     pfs = {}
     for _, snap in T.snapshots(pf_dir):
         s = T.read_vtu(snap)
