@@ -11,8 +11,9 @@
 #                       successful build (default: removed; the downloaded tarballs stay)
 #   PFSPH_LAMMPS_VARIANT  "stock" (default) or "wendland": the SPH pair styles patched to
 #                       spec §2-3's Wendland C2 kernel and a Tait exponent from
-#                       PFSPH_LMP_GAMMA, with run-time kernel switches for experiments
-#                       (validation/lammps/patch_sph_wendland.py), cached
+#                       PFSPH_LMP_GAMMA, with run-time kernel switches for experiments,
+#                       and fix sph given pfsph's start-up damping (PFSPH_LMP_DAMP_STEPS,
+#                       PFSPH_LMP_DAMP_FACTOR; validation/lammps/patch_sph_wendland.py), cached
 #                       as lmp-wendland beside the stock binary; for `make validate
 #                       STUDY=lammps-cross-check`, never for the benchmark
 #
@@ -50,7 +51,7 @@ lmp_has_sph() {
 # The patched variant must carry the current patch (its run-time switches), not an older one.
 lmp_is_current() {
     lmp_has_sph "$1" || return 1
-    [[ "$VARIANT" != wendland ]] || grep -qa PFSPH_LMP_DENSITY_KERNEL "$1"
+    [[ "$VARIANT" != wendland ]] || grep -qa PFSPH_LMP_DAMP_STEPS "$1"
 }
 
 if lmp_is_current "$LMP"; then
@@ -122,7 +123,7 @@ fi
 bdir="$WORK/build"
 if [[ "$VARIANT" == wendland ]]; then
     psrc="$src-wendland"
-    if [[ ! -f "$psrc/cmake/CMakeLists.txt" ]] || ! grep -q PFSPH_LMP_DENSITY_KERNEL "$psrc/src/SPH/pair_sph_rhosum.cpp"; then
+    if [[ ! -f "$psrc/cmake/CMakeLists.txt" ]] || ! grep -q PFSPH_LMP_DAMP_STEPS "$psrc/src/SPH/fix_sph.cpp"; then
         rm -rf -- "$psrc" "$psrc.tmp"   # (a .tmp is what an interrupted patch left)
         cp -a "$src" "$psrc.tmp"
         /usr/bin/python3 "$HERE/../validation/lammps/patch_sph_wendland.py" "$psrc.tmp" >&2

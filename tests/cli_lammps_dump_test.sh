@@ -105,4 +105,69 @@ assert f[-1] == 0.0 and e[-1] == 0.0
 de = -np.gradient(e, r)
 assert np.abs(de[5:-5] - f[5:-5]).max() < 1e-3 * s, np.abs(de - f).max()
 PY
+# The mid-run state both codes start from (write_state): pfsph reads its case and data file
+# back to the same particles, positions to the bit, velocities and kinds; the damped step
+# count is pfsph's (the steps that start at t < until); and the symmetry-broken start.
+"$PY" - "$SRC/validation" "$PFSPH" "$CASE_CA" <<'PY' || fail "mid-run state file"
+import subprocess, sys
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+import lammps_cross_check as L, validate as V
+pfsph, case = sys.argv[2], sys.argv[3]
+s = V.read_vtu("run/snapshots/snap_000400.vtu")
+fluid = s["type"] == 0
+p = {"rho0": 1000.0, "dx": 5e-5}
+# (the converted dump's velocities are zero: give the fluid some, Float32 as pfsph writes them)
+vel = np.zeros((len(fluid), 3), np.float32)
+vel[fluid] = (np.arange(3 * fluid.sum()).reshape(-1, 3) % 7 - 3) * np.float32(0.0137)
+orig = V.read_vtu
+V.read_vtu = lambda path: dict(orig(path), velocity=vel)
+mcase = L.write_state("run/snapshots/snap_000400.vtu", case, "state", p)
+V.read_vtu = orig
+r = subprocess.run([pfsph, "export", mcase, "--out", "state/back.csv"], capture_output=True, text=True)
+assert r.returncode == 0, r.stdout + r.stderr
+rows = [l.split(",") for l in open("state/back.csv").read().splitlines() if l and not l.startswith("#")]
+head, rows = rows[0], rows[1:]
+col = {c: head.index(c) for c in ("x", "y", "z", "type", "vx", "vy", "vz")}
+got = np.array([[float(r[col[c]]) for c in ("x", "y", "z")] for r in rows])
+o = np.argsort(s["id"])
+assert len(rows) == len(o), (len(rows), len(o))
+assert np.array_equal(got, s["Points"][o]), np.abs(got - s["Points"][o]).max()
+assert [r[col["type"]] for r in rows] == ["fluid" if f else "substrate" for f in fluid[o]]
+gv = np.array([[float(r[col[c]]) for c in ("vx", "vy", "vz")] for r in rows])
+assert np.array_equal(gv, vel[o].astype(float)), np.abs(gv - vel[o]).max()
+dt = L.DT
+assert L.damped_steps(1e-3, dt) == 316  # 315 dt = 0.9975 ms < 1 ms <= 316 dt
+assert L.damped_steps(0.0, dt) == 0
+# The study's start: the case's lattice with the fluid moved by at most 1e-9 m per axis; the
+# solids untouched; pfsph reads it back to the bit; the lattice's mirror symmetry is exact
+# before and broken after.
+import types
+T = types.SimpleNamespace(pf=V.Pfsph(pfsph, 1, False))
+p = dict(L.case_parameters(case), sets=[])
+mcase = L.symmetry_broken_start(T, case, "start", p, amplitude=1e-9, seed=3)
+r = subprocess.run([pfsph, "export", case, "--out", "start/lattice.csv"], capture_output=True, text=True)
+assert r.returncode == 0, r.stdout + r.stderr
+r = subprocess.run([pfsph, "export", mcase, "--out", "start/back.csv"], capture_output=True, text=True)
+assert r.returncode == 0, r.stdout + r.stderr
+def read(path):
+    rows = [l.split(",") for l in open(path).read().splitlines() if l and not l.startswith("#")]
+    c = {k: rows[0].index(k) for k in ("x", "y", "z", "type")}
+    return (np.array([[float(r[c[k]]) for k in ("x", "y", "z")] for r in rows[1:]]),
+            np.array([r[c["type"]] == "fluid" for r in rows[1:]]))
+lat, fl = read("start/lattice.csv")
+back, fl2 = read("start/back.csv")
+assert np.array_equal(fl, fl2) and 10000 < fl.sum() < len(fl)
+d = np.abs(back - lat)
+assert d[~fl].max() == 0.0, d[~fl].max()
+assert 0.9e-9 < d[fl].max() <= 1e-9 and d[fl].mean() > 2e-10, (d[fl].max(), d[fl].mean())
+state = open("start/state.data").read()
+assert state.count("\n") > 2 * len(lat) and "Atoms # sph" in state and "Velocities" in state
+partner = L.mirror_partners(lat, fl, 5e-5)
+sel = partner >= 0
+assert sel.sum() == fl.sum()  # (the sphere is symmetric about x = 0)
+assert np.abs(lat[sel, 0] + lat[partner[sel], 0]).max() < 1e-18
+asym = np.sqrt(((back[sel, 0] + back[partner[sel], 0]) ** 2).mean())
+assert 3e-10 < asym < 1.2e-9, asym
+PY
 echo "cli_lammps_dump_test: OK"

@@ -57,6 +57,11 @@ ANGLE_TOL = 3.0     # deg: |mean theta of pfsph's runs - theta_lammps| allowed (
 PERTURBATIONS = [1 - 1e-6, 1 + 1e-5, 1 - 1e-4]
 RHO_TOL = 1e-5      # relative: step-0 summation density (pfsph writes Float32)
 VEL_TOL = 1e-3      # relative to the largest speed: velocities after EARLY_STEPS steps
+JITTER_M = 1.0e-9   # m (2e-5 dx): the random offset that breaks the start's lattice symmetry
+JITTER_SEED = 1
+MIDRUN_T = 4.0e-3   # s: the flowing state both codes start from for the viscous-term check
+MIDRUN_VEL_TOL = 1e-4  # relative to the largest speed (float round-off gave 3.5e-5; a rank
+                       # boundary's stale vest 3.8e-4, patch_sph_wendland.py)
 
 
 # ------------------------------------------------------------------------ LAMMPS side
@@ -119,29 +124,14 @@ def export_to_sph_data(export_path, out_path, rho0):
 
 def lammps_input(p, data, table, dt, steps, damp_steps, damp_factor, dump_every, dump_name, dump_format):
     """The LAMMPS input: spec §3 in LAMMPS's own terms (p: case parameters). The start-up
-    damping (pfsph: v *= exp(-rate dt) after each step while t < until) is done the same way,
-    one step at a time, for the same steps."""
+    damping (pfsph: v *= exp(-rate dt) after each step's final kick while t < until) is done
+    by the patched fix sph in one `run` (run_lammps passes damp_steps and damp_factor in
+    PFSPH_LMP_DAMP_STEPS / _FACTOR); the comment line records them in the input."""
     g = lambda v: f"{v:.17g}"  # noqa: E731
     sf = ["pair_coeff      1 2 table " + table + " PF_SF " + g(p["h"])] if p["s_sf"] > 0 else []
-    damped = min(damp_steps, steps)
-    # pfsph's damping, step for step: after each step's final kick v *= exp(-rate dt), which
-    # the next step's extrapolated velocity then starts from (a fix viscous, -m rate v inside
-    # the forces, is a different scheme, and the start-up implosion is sensitive to it).
-    run = ([f"variable        damp_f equal {g(damp_factor)}",
-            "variable        vx_damped atom vx*v_damp_f",
-            "variable        vy_damped atom vy*v_damp_f",
-            "variable        vz_damped atom vz*v_damp_f",
-            "run             1",
-            "set             group fluid vx v_vx_damped vy v_vy_damped vz v_vz_damped",
-            f"variable        k loop {damped - 1}",
-            "label           damp_loop",
-            "run             1 pre no post no",
-            "set             group fluid vx v_vx_damped vy v_vy_damped vz v_vz_damped",
-            "next            k",
-            "jump            SELF damp_loop"] if damped > 1 else []) + \
-          ([f"run             {steps - damped}"] if steps > damped else [])
     return "\n".join([
         "# pfsph lammps-cross-check (validation/lammps_cross_check.py): spec §3 in LAMMPS",
+        f"# start-up damping by the patched fix sph: steps 1..{damp_steps}, v *= {g(damp_factor)} after the final kick",
         "units           si",
         "atom_style      sph",
         "dimension       3",
@@ -167,7 +157,7 @@ def lammps_input(p, data, table, dt, steps, damp_steps, damp_factor, dump_every,
         f"thermo          {max(1, steps // 20)}",
         f"dump            snap all custom {dump_every} {dump_name}.*.txt id type x y z vx vy vz c_rho",
         f"dump_modify     snap format float {dump_format}",
-        *run,
+        f"run             {steps}",
         ""]) + "\n"
 
 
@@ -251,11 +241,122 @@ def dumps_to_run(rundir, dt, prefix="snap", fluid_types=(1,)):
     return len(entries)
 
 
-def run_lammps(T, lmp, rundir, p, threads, steps, early, dump_every=None, damped=None):
+def damped_steps(until, dt):
+    """How many steps pfsph damps: those that start at t < until, t summed step by step in
+    double as pfsph sums it."""
+    n, t = 0, 0.0
+    while t < until:
+        n, t = n + 1, t + dt
+    return n
+
+
+def write_state(snapshot, case, outdir, p):
+    """A pfsph snapshot as the start of a run in both codes (write_state_arrays; the fluid's
+    velocities as written, Float32, the solids' zero). Returns the case path."""
+    import validate as v
+    s = v.read_vtu(snapshot)
+    o = np.argsort(s["id"])
+    fluid = s["type"][o] == 0
+    vel = np.where(fluid[:, None], s["velocity"][o].astype(float), 0.0)
+    return write_state_arrays(s["Points"][o], vel, fluid, case, outdir, p, f"state of {snapshot}")
+
+
+def symmetry_broken_start(T, case, outdir, p, amplitude=JITTER_M, seed=JITTER_SEED):
+    """The case's particles (pfsph export) with every fluid particle moved by a uniform random
+    offset of up to `amplitude` per axis (seeded), at rest, as the start of both codes
+    (write_state_arrays). Why: the lattice sphere is mirror-symmetric in x and z and under
+    x <-> z, and LAMMPS's double arithmetic keeps that symmetry to 1e-10 m through the
+    start-up implosion (300 steps), while pfsph's float pair arithmetic breaks it at 1e-10 m
+    by step 50. The symmetric start-up relaxes differently (at s_sf = 0, gamma 3, LAMMPS kept
+    40 % less kinetic energy at 0.95 ms; from the same state at step 150 both codes agree), and
+    that, not the model, set LAMMPS's angles 0.8-3.4 deg above pfsph's (docs/validation.md).
+    Returns the case path."""
+    export = os.path.join(outdir, "export.data")
+    os.makedirs(outdir, exist_ok=True)
+    T.pf.export(case, export, p["sets"])
+    with open(export) as f:
+        lines = f.read().splitlines()
+    k = next(i for i, l in enumerate(lines) if l.startswith("Atoms"))
+    end = next((i for i in range(k + 2, len(lines)) if lines[i].strip() and not lines[i].strip()[0].isdigit()), len(lines))
+    rows = np.array([l.split()[:5] for l in lines[k + 1:end] if l.strip()], dtype=float)
+    rows = rows[np.argsort(rows[:, 0])]
+    fluid = rows[:, 1] == 1
+    pos = rows[:, 2:5].copy()
+    rng = np.random.default_rng(seed)
+    pos[fluid] += rng.uniform(-amplitude, amplitude, (int(fluid.sum()), 3))
+    title = f"export of {os.path.basename(case)}, fluid moved by up to {amplitude!r} m per axis (seed {seed})"
+    return write_state_arrays(pos, np.zeros_like(pos), fluid, case, outdir, p, title)
+
+
+def write_state_arrays(pos, vel, fluid, case, outdir, p, title):
+    """outdir/state.data (LAMMPS atom style sph, with Velocities; ids 1..n in array order, type
+    1 fluid and 2 the slab) and outdir/case.toml, the validation case with its bodies replaced
+    by that file (and its hash in a comment, so that validate.py --reuse sees a new state).
+    Returns the case path."""
+    import validate as v
+    with open(case) as f:
+        text = f.read()
+    lo, hi = [], []
+    for key in ("lo", "hi"):
+        line = next(l for l in text.splitlines() if l.startswith(key + " = ["))
+        (lo if key == "lo" else hi).extend(float(x) for x in line.split("[")[1].split("]")[0].split(","))
+    n = len(pos)
+    lines = [f"pfsph lammps-cross-check: {title}", "", f"{n} atoms", "2 atom types", ""]
+    lines += [f"{lo[k]!r} {hi[k]!r} {a}lo {a}hi" for k, a in enumerate("xyz")]
+    m = p["rho0"] * p["dx"] ** 3
+    lines += ["", "Masses", "", f"1 {m!r} # fluid", f"2 {m!r} # substrate", "", "Atoms # sph", ""]
+    rho0 = p["rho0"]
+    lines += [f"{i + 1} {1 if fluid[i] else 2} {rho0!r} 0 1 {pos[i, 0]!r} {pos[i, 1]!r} {pos[i, 2]!r}" for i in range(n)]
+    lines += ["", "Velocities", ""]
+    lines += [f"{i + 1} {vel[i, 0]!r} {vel[i, 1]!r} {vel[i, 2]!r}" for i in range(n)]
+    os.makedirs(outdir, exist_ok=True)
+    state = os.path.join(outdir, "state.data")
+    with open(state + ".tmp", "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(state + ".tmp", state)
+    body = text[:text.index("[[body]]")]
+    with open(os.path.join(outdir, "case.toml"), "w") as f:
+        f.write(body + f"# state.data sha256 {v.sha256_file(state)}\n[[body]]\nname = \"state\"\nshape = \"file\"\n"
+                "file = \"state.data\"\ntypes = { 1 = \"fluid\", 2 = \"substrate\" }\noverlap = \"keep\"\n")
+    return os.path.join(outdir, "case.toml")
+
+
+def midrun_comparison(T, lmp, snap, p, case, name, first_common, ranks=1, steps=EARLY_STEPS):
+    """Both codes from a pfsph snapshot (positions and velocities) for `steps` undamped steps;
+    LAMMPS on `ranks` ranks, one in the study: every `run` recomputes the forces in its set-up
+    with the ghost atoms' vest of the last communication, not = v as for owned atoms, and from
+    a flowing state that changes the viscous force within h of a rank boundary
+    (patch_sph_wendland.py). Returns early_comparison's dict at `steps`, with the state's time
+    `t` and `by_z`: the largest velocity difference (relative) at |z| < 100 um and beyond."""
+    study = "lammps-cross-check"
+    indir = os.path.join(T.RUNS, study, f"{name}-midrun-state")
+    if os.path.isdir(indir):
+        shutil.rmtree(indir)
+    mcase = write_state(snap, case, indir, p)
+    sets = [x for x in first_common] + ["run.damping.until=0.0", f"time.end={steps * DT * (1 + 1e-9)!r}",
+                                        f"output.snapshot_every={DT * (1 - 1e-6)!r}"]
+    pf_dir, _, _ = T.pf.run(study, f"{name}-pfsph-midrun", mcase, sets)
+    lmp_dir = os.path.join(T.RUNS, study, f"{name}-lammps-midrun")
+    run_lammps(T, lmp, lmp_dir, p, ranks, steps, True, state=os.path.join(indir, "state.data"))
+    out = early_comparison(T, pf_dir, lmp_dir, steps)[steps]
+    # Where the differences are: near the plane z = 0 (two ranks split the slab's x-z square
+    # there) or elsewhere.
+    s = {int(T.read_vtu(x)["STEP"][0]): x for _, x in T.snapshots(pf_dir)}
+    q = T.read_vtu(s[steps])
+    _, d = read_dump(os.path.join(lmp_dir, f"early.{steps}.txt"))
+    o, po = np.argsort(d["id"]), np.argsort(q["id"])
+    dv = np.abs(np.column_stack([d["vx"][o], d["vy"][o], d["vz"][o]]) - q["velocity"][po].astype(float)).max(axis=1)
+    near = np.abs(d["z"][o]) < 1e-4
+    out["by_z"] = (float(dv[near].max() / out["speed_max"]), float(dv[~near].max() / out["speed_max"]))
+    out["t"] = float(T.read_vtu(snap)["TIME"][0])
+    return out
+
+
+def run_lammps(T, lmp, rundir, p, threads, steps, early, dump_every=None, damped=None, state=None):
     """Writes the data, table and input into rundir and runs LAMMPS on `threads` MPI ranks.
     early: dumps early.<step>.txt at full precision, every `dump_every` steps (default 1),
     undamped unless `damped`; otherwise snap.<step>.txt every SNAP_STEPS, with the case's
-    damping."""
+    damping. state: an atom-style-sph data file to start from instead of the case's bodies."""
     kept = rundir + ".kept"
     if os.path.exists(kept):
         shutil.rmtree(kept)
@@ -265,21 +366,27 @@ def run_lammps(T, lmp, rundir, p, threads, steps, early, dump_every=None, damped
         else:
             shutil.rmtree(rundir)
     os.makedirs(rundir)
-    export = os.path.join(rundir, "export.data")
-    T.pf.export(p["case"], export, p["sets"])
-    n = export_to_sph_data(export, os.path.join(rundir, "particles.data"), p["rho0"])
+    if state:
+        shutil.copyfile(state, os.path.join(rundir, "particles.data"))
+        n = next(int(l.split()[0]) for l in open(state) if l.strip().endswith(" atoms"))
+    else:
+        export = os.path.join(rundir, "export.data")
+        T.pf.export(p["case"], export, p["sets"])
+        n = export_to_sph_data(export, os.path.join(rundir, "particles.data"), p["rho0"])
     keys = [("PF_FF", p["s_ff"])] + ([("PF_SF", p["s_sf"])] if p["s_sf"] > 0 else [])
     write_pairwise_table(os.path.join(rundir, "pairwise.table"), p["h"], keys)
     damped = (not early) if damped is None else damped
     dump_every = dump_every or (1 if early else SNAP_STEPS)
-    damp_steps = int(round(p["damp_until"] / DT)) if damped else 0
+    damp_steps = damped_steps(p["damp_until"], DT) if damped else 0
+    damp_factor = math.exp(-p["damp_rate"] * DT)
     with open(os.path.join(rundir, "in.lmp"), "w") as f:
-        f.write(lammps_input(p, "particles.data", "pairwise.table", DT, steps, damp_steps, math.exp(-p["damp_rate"] * DT),
+        f.write(lammps_input(p, "particles.data", "pairwise.table", DT, steps, damp_steps, damp_factor,
                              dump_every, "early" if early else "snap",
                              "%.17g" if early else "%.10g"))
     cmd = ["mpirun", "--allow-run-as-root", "-np", str(threads), lmp, "-in", "in.lmp", "-log", "log.lammps",
            "-screen", "none"]
-    lmp_env = dict(PFSPH_LMP_GAMMA=repr(p["gamma"]), **p.get("lmp_env", {}))
+    lmp_env = dict(PFSPH_LMP_GAMMA=repr(p["gamma"]), PFSPH_LMP_DAMP_STEPS=str(damp_steps),
+                   PFSPH_LMP_DAMP_FACTOR=repr(damp_factor), **p.get("lmp_env", {}))
     env = dict(os.environ, OMP_NUM_THREADS="1", **lmp_env)
     # --reuse (development): a finished run with the same inputs, binary and settings is kept.
     key = {"inputs": [T.sha256_file(os.path.join(rundir, f)) for f in ("in.lmp", "pairwise.table", "particles.data")],
@@ -364,7 +471,7 @@ def window_up_to(T, ser, t_end, window):
     return T.window_stats([x for x in ser if x[0] <= t_end + 1e-9], window)
 
 
-def study_lammps_cross_check(T, sets=SETS, end=None):
+def study_lammps_cross_check(T, sets=SETS, end=None, jitter=JITTER_M):
     study = "lammps-cross-check"
     lmp = lammps_binary(T)
     T.log(study, f"LAMMPS (Wendland C2 patch): {lmp}")
@@ -373,6 +480,14 @@ def study_lammps_cross_check(T, sets=SETS, end=None):
     end = end or params["end"]
     steps = int(math.ceil(end / DT - 1e-9))
     rows, series, wall = [], {}, 0.0
+    # Every run of both codes starts from the case's particles with the lattice symmetry
+    # broken by a 1e-9 m random offset (symmetry_broken_start says why); jitter = 0 (the
+    # command line's `study --jitter 0`) runs the first version's symmetric start.
+    start, state = case, None
+    if jitter > 0:
+        start_dir = os.path.join(T.RUNS, study, "start")
+        start = symmetry_broken_start(T, case, start_dir, dict(params, sets=[]), amplitude=jitter)
+        state = os.path.join(start_dir, "state.data")
     for name, s_sf, gamma in sets:
         common = [f"material.substrate.s_sf={s_sf!r}", f"fluid.gamma={gamma!r}", "physics.wall_treatment=false",
                   f"time.dt={DT!r}", "domain.escape=remove"]
@@ -381,12 +496,16 @@ def study_lammps_cross_check(T, sets=SETS, end=None):
                           f"output.snapshot_every={DT * (1 - 1e-6)!r}"]
         p = dict(params, s_sf=s_sf, gamma=gamma, case=case, sets=[f"material.substrate.s_sf={s_sf!r}"])
         # The first steps, particle by particle (no damping in either code).
-        pf_first, w0, _ = T.pf.run(study, f"{name}-pfsph-first", case, first)
+        pf_first, w0, _ = T.pf.run(study, f"{name}-pfsph-first", start, first)
         lmp_first = os.path.join(T.RUNS, study, f"{name}-lammps-first")
-        w0 += run_lammps(T, lmp, lmp_first, p, T.pf.threads, EARLY_STEPS, True)
+        w0 += run_lammps(T, lmp, lmp_first, p, T.pf.threads, EARLY_STEPS, True, state=state)
         early = early_comparison(T, pf_first, lmp_first, EARLY_STEPS)
         # The whole run, by its contact angle.
-        pf_dir, w1, _ = T.pf.run(study, f"{name}-pfsph", case, full)
+        pf_dir, w1, _ = T.pf.run(study, f"{name}-pfsph", start, full)
+        # The first steps from a flowing state (the run's snapshot at MIDRUN_T): the start
+        # from rest above cannot see the viscous term (every velocity is zero), this can.
+        mid_snap = min(T.snapshots(pf_dir), key=lambda x: abs(x[0] - MIDRUN_T))[1]
+        mid = midrun_comparison(T, lmp, mid_snap, p, case, name, first_common=common)
         # The control: pfsph again with dt changed by 1 part in 1e6 to 1e4, differences of
         # the size of the two codes' round-off and a little above (pfsph gives the same bits
         # on any thread count, so a second thread count would not perturb it). The start-up
@@ -395,11 +514,11 @@ def study_lammps_cross_check(T, sets=SETS, end=None):
         ensemble, w3 = [], 0.0
         for k, fac in enumerate(PERTURBATIONS):
             perturbed = [x if not x.startswith("time.dt=") else f"time.dt={DT * fac!r}" for x in full]
-            rd, w, _ = T.pf.run(study, f"{name}-pfsph-perturbed" + (f"{k + 1}" if k else ""), case, perturbed)
+            rd, w, _ = T.pf.run(study, f"{name}-pfsph-perturbed" + (f"{k + 1}" if k else ""), start, perturbed)
             ensemble.append(rd)
             w3 += w
         lmp_dir = os.path.join(T.RUNS, study, f"{name}-lammps")
-        w2 = run_lammps(T, lmp, lmp_dir, p, T.pf.threads, steps, False)
+        w2 = run_lammps(T, lmp, lmp_dir, p, T.pf.threads, steps, False, state=state)
         wall += w0 + w1 + w2 + w3
         dumps_to_run(lmp_dir, DT)
         surface_y = params["surface_y"]
@@ -416,18 +535,20 @@ def study_lammps_cross_check(T, sets=SETS, end=None):
         T.log(study, f"{name}: theta pfsph {st_p['theta_mean']:.1f} (dt perturbed: "
                      f"{', '.join(f'{x:.1f}' for x in st_e)}), "
                      f"LAMMPS {st_l['theta_mean']:.1f} (diff {d:+.1f}); "
-                     f"step 0 rho {early[0]['rho_rel_max']:.2e}, step {EARLY_STEPS} v {early[EARLY_STEPS]['vel_rel_max']:.2e}; "
+                     f"step 0 rho {early[0]['rho_rel_max']:.2e}, step {EARLY_STEPS} v {early[EARLY_STEPS]['vel_rel_max']:.2e}, "
+                     f"from {mid['t'] * 1e3:.1f} ms v {mid['vel_rel_max']:.2e}; "
                      f"wall pfsph {w1:.0f} s, LAMMPS {w2:.0f} s")
         rows.append([name, s_sf, gamma, st_p["theta_mean"], st_l["theta_mean"], d, st_p["theta_std"], st_l["theta_std"],
                      st_p["base_radius"] * 1e3, st_l["base_radius"] * 1e3, st_p["height"] * 1e3, st_l["height"] * 1e3,
                      early[0]["rho_rel_max"], early[EARLY_STEPS]["vel_rel_max"], early[EARLY_STEPS]["pos_max_m"],
                      w1, w2, min(ens), max(ens), spread, float(np.mean(ens)) - st_l["theta_mean"],
-                     st_l["t_from"], st_l["t_to"]])
+                     st_l["t_from"], st_l["t_to"], mid["vel_rel_max"], mid["t"]])
     header = ["set", "s_sf", "gamma", "theta_pfsph_deg", "theta_lammps_deg", "diff_deg", "std_pfsph_deg",
               "std_lammps_deg", "base_radius_pfsph_mm", "base_radius_lammps_mm", "height_pfsph_mm", "height_lammps_mm",
               "rho_step0_rel_max", f"vel_step{EARLY_STEPS}_rel_max", f"pos_step{EARLY_STEPS}_max_m", "pfsph_s",
               "lammps_s", "theta_pfsph_ensemble_min_deg", "theta_pfsph_ensemble_max_deg",
-              "pfsph_ensemble_spread_deg", "diff_ensemble_mean_deg", "window_from_s", "window_to_s"]
+              "pfsph_ensemble_spread_deg", "diff_ensemble_mean_deg", "window_from_s", "window_to_s",
+              f"vel_midrun_step{EARLY_STEPS}_rel_max", "midrun_t_s"]
     T.write_csv(os.path.join(T.OUT, f"{study}.csv"), header, rows)
 
     fig, ax = T.plt.subplots(figsize=(7, 4.2))
@@ -446,7 +567,8 @@ def study_lammps_cross_check(T, sets=SETS, end=None):
 
     # The angle criterion compares LAMMPS with the mean of pfsph's four runs (one run alone
     # lands up to ~1.5 deg from another by chance).
-    ok = all(abs(r[20]) <= ANGLE_TOL and r[12] <= RHO_TOL and r[13] <= VEL_TOL for r in rows)
+    ok = all(abs(r[20]) <= ANGLE_TOL and r[12] <= RHO_TOL and r[13] <= VEL_TOL and r[23] <= MIDRUN_VEL_TOL
+             for r in rows)
     fields = []
     for r in rows:
         fields += [(f"theta_pfsph_{r[0]}", r[3]), (f"theta_lammps_{r[0]}", r[4])]
@@ -455,7 +577,8 @@ def study_lammps_cross_check(T, sets=SETS, end=None):
                ("max_pfsph_ensemble_spread_deg", max(r[19] for r in rows)),
                ("window_ms", f"{rows[0][21] * 1e3:.1f}-{rows[0][22] * 1e3:.1f}"),
                ("rho_step0_rel_max", max(r[12] for r in rows)),
-               (f"vel_step{EARLY_STEPS}_rel_max", max(r[13] for r in rows)), ("run_s", wall)]
+               (f"vel_step{EARLY_STEPS}_rel_max", max(r[13] for r in rows)),
+               ("vel_midrun_rel_max", max(r[23] for r in rows)), ("run_s", wall)]
     return ok, fields
 
 
@@ -491,57 +614,120 @@ def cli_angle(a):
     steps = int(math.ceil(params["end"] / DT - 1e-9))
     p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"],
              lmp_env={"PFSPH_LMP_DENSITY_KERNEL": a.density_kernel, "PFSPH_LMP_FORCE_KERNEL": a.force_kernel})
-    rd = os.path.join(T.RUNS, f"lammps-{a.density_kernel}-{a.force_kernel}-g{a.gamma:g}-ssf{a.s_sf:g}")
-    wall = run_lammps(T, lammps_binary(T), rd, p, a.ranks, steps, False)
+    rd = os.path.join(T.RUNS, f"lammps-{a.density_kernel}-{a.force_kernel}-g{a.gamma:g}-ssf{a.s_sf:g}-j{a.jitter:g}")
+    state = None
+    if a.jitter > 0:  # (as the study: the lattice symmetry broken, symmetry_broken_start)
+        symmetry_broken_start(T, case, rd + "-start", p, amplitude=a.jitter)
+        state = os.path.join(rd + "-start", "state.data")
+    wall = run_lammps(T, lammps_binary(T), rd, p, a.ranks, steps, False, state=state)
     dumps_to_run(rd, DT)
     st = T.window_stats(angle_series(T, rd, case, params["surface_y"]), WINDOW)
-    print(f"lammps angle: density {a.density_kernel}, force {a.force_kernel}, gamma {a.gamma:g}, s_sf {a.s_sf:g} N: "
+    print(f"lammps angle: density {a.density_kernel}, force {a.force_kernel}, gamma {a.gamma:g}, s_sf {a.s_sf:g} N, "
+          f"jitter {a.jitter:g} m: "
           f"theta_mean {st['theta_mean']:.2f} deg (x {st['theta_x']:.2f}, z {st['theta_z']:.2f}; "
           f"{st['t_from'] * 1e3:.1f}-{st['t_to'] * 1e3:.1f} ms), {wall:.0f} s, run in {rd}")
     return 0
 
 
+def mirror_partners(pos, fluid, dx):
+    """Per fluid particle (index into pos), its image under x -> -x on the lattice of spacing
+    dx (sites at (k + 1/2) dx, symmetric about x = 0), found by lattice index: an array of
+    partner indices (-1 where there is none)."""
+    key = np.floor(pos / dx).astype(np.int64)
+    where = {tuple(k): i for i, k in enumerate(key) if fluid[i]}
+    out = np.full(len(pos), -1, np.int64)
+    for i in np.where(fluid)[0]:
+        k = key[i]
+        out[i] = where.get((-k[0] - 1, k[1], k[2]), -1)
+    return out
+
+
 def cli_first_steps(a):
-    """Both codes from the same particles for a few hundred steps, compared every `every`."""
+    """Both codes from the same particles for a few hundred steps, compared every `every`,
+    beside a second pfsph run with dt x (1 - 1e-6) (how far round-off alone moves a run):
+    positions, kinetic energy and the droplet's mirror asymmetry (rms of x_i + x_mirror(i))."""
     T = _context(a.out, a.ranks)
     case = os.path.join(T.CASES, CASE)
     params = case_parameters(case)
-    sets = [f"material.substrate.s_sf={a.s_sf!r}", f"fluid.gamma={a.gamma!r}", "physics.wall_treatment=false",
-            f"time.dt={DT!r}", "domain.escape=remove", f"time.end={a.steps * DT * (1 + 1e-9)!r}",
-            f"output.snapshot_every={a.every * DT * (1 - 1e-6)!r}"] + ([] if a.damped else ["run.damping.until=0.0"])
-    pf_dir, _, _ = T.pf.run("first-steps", "pfsph", case, sets)
     p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"])
+    state = None
+    if a.jitter > 0:
+        case = symmetry_broken_start(T, case, os.path.join(T.RUNS, "first-steps", "start"), p, amplitude=a.jitter)
+        state = os.path.join(T.RUNS, "first-steps", "start", "state.data")
+
+    def sets(dt):
+        return [f"material.substrate.s_sf={a.s_sf!r}", f"fluid.gamma={a.gamma!r}", "physics.wall_treatment=false",
+                f"time.dt={dt!r}", "domain.escape=remove", f"time.end={a.steps * dt * (1 + 1e-9)!r}",
+                f"output.snapshot_every={a.every * dt * (1 - 1e-6)!r}"] + ([] if a.damped else ["run.damping.until=0.0"])
+    pf_dir, _, _ = T.pf.run("first-steps", "pfsph", case, sets(DT))
+    pf2_dir, _, _ = T.pf.run("first-steps", "pfsph-dt-perturbed", case, sets(DT * (1 - 1e-6)))
     rd = os.path.join(T.RUNS, "first-steps", "lammps")
-    run_lammps(T, lammps_binary(T), rd, p, a.ranks, a.steps, True, dump_every=a.every, damped=a.damped)
-    pfs = {}
-    for _, snap in T.snapshots(pf_dir):
-        s = T.read_vtu(snap)
-        pfs[int(s["STEP"][0])] = s
-    # (LAMMPS writes a damped step's velocities before the damping, pfsph after it: during the
-    # damping compare positions; the velocities differ by the factor exp(-rate dt).)
-    print("step  max|dx| (m)  max|dv| (m/s)  max speed (m/s)  mean fluid height: LAMMPS, pfsph (m)")
+    run_lammps(T, lammps_binary(T), rd, p, a.ranks, a.steps, True, dump_every=a.every, damped=a.damped, state=state)
+
+    def by_step(d):
+        out = {}
+        for _, snap in T.snapshots(d):
+            s = T.read_vtu(snap)
+            o = np.argsort(s["id"])
+            out[int(s["STEP"][0])] = (s["Points"][o], s["velocity"][o].astype(float), s["type"][o] == 0)
+        return out
+    A, B = by_step(pf_dir), by_step(pf2_dir)
+    fluid = A[0][2]
+    partner = mirror_partners(A[0][0], fluid, p["dx"])
+    sel = partner >= 0
+    m = p["rho0"] * p["dx"] ** 3
+
+    def ke(v):
+        return 0.5 * m * float((v[fluid] ** 2).sum())
+
+    def asym(x):
+        return float(np.sqrt(((x[sel, 0] + x[partner[sel], 0]) ** 2).mean()))
+    print("step  max|dx| pfsph-LAMMPS, pfsph-pfsph' (m)  kinetic energy pfsph, pfsph', LAMMPS (J)  "
+          "mirror asymmetry pfsph, LAMMPS (m)")
     for k in range(0, a.steps + 1, a.every):
         _, d = read_dump(os.path.join(rd, f"early.{k}.txt"))
-        s = pfs[k]
-        o, po = np.argsort(d["id"]), np.argsort(s["id"])
-        if len(o) != len(po):
-            print(f"{k:5d}  particle counts differ: LAMMPS {len(o)}, pfsph {len(po)}")
+        o = np.argsort(d["id"])
+        if len(o) != len(A[k][0]) or k not in B:
+            print(f"{k:5d}  particle counts or steps differ")
             continue
         pl = np.column_stack([d["x"][o], d["y"][o], d["z"][o]])
         vl = np.column_stack([d["vx"][o], d["vy"][o], d["vz"][o]])
-        fl, fp = d["type"][o] == 1, s["type"][po] == 0
-        print(f"{k:5d}  {np.abs(pl - s['Points'][po]).max():.3e}  "
-              f"{np.abs(vl - s['velocity'][po].astype(float)).max():.3e}  {np.abs(vl).max():.3e}  "
-              f"{pl[fl, 1].mean():.9e} {s['Points'][po][fp, 1].mean():.9e}")
+        print(f"{k:5d}  {np.abs(pl - A[k][0]).max():.3e} {np.abs(B[k][0] - A[k][0]).max():.3e}  "
+              f"{ke(A[k][1]):.4e} {ke(B[k][1]):.4e} {ke(vl):.4e}  {asym(A[k][0]):.2e} {asym(pl):.2e}")
     return 0
+
+
+def cli_midrun(a):
+    """Both codes from a pfsph snapshot for a few steps, on a chosen number of LAMMPS ranks."""
+    T = _context(a.out, 2)
+    case = os.path.join(T.CASES, CASE)
+    p = dict(case_parameters(case), s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[])
+    common = [f"material.substrate.s_sf={a.s_sf!r}", f"fluid.gamma={a.gamma!r}", "physics.wall_treatment=false",
+              f"time.dt={DT!r}", "domain.escape=remove"]
+    m = midrun_comparison(T, lammps_binary(T), a.snapshot, p, case, "cli", common, ranks=a.ranks, steps=a.steps)
+    print(f"from t = {m['t'] * 1e3:.3f} ms, {a.steps} steps, LAMMPS on {a.ranks} rank(s): largest velocity "
+          f"difference {m['vel_rel_max']:.2e} of the largest speed ({m['speed_max']:.3f} m/s); "
+          f"at |z| < 100 um {m['by_z'][0]:.2e}, elsewhere {m['by_z'][1]:.2e}")
+    return 0
+
+
+def cli_study(a):
+    """The study itself, with a chosen start (`--jitter 0`: the first version's symmetric one)."""
+    T = _context(a.out, 2)
+    ok, fields = study_lammps_cross_check(T, jitter=a.jitter)
+    print(f"lammps-cross-check (jitter {a.jitter:g} m): {'PASS' if ok else 'FAIL'} "
+          + " ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in fields))
+    return 0 if ok else 1
 
 
 def main(argv=None):
     """`python3 validation/lammps_cross_check.py to-vtu RUNDIR --dt DT`: a LAMMPS run's custom
     dumps as pfsph snapshots, for ParaView and `pfsph analyze ... RUNDIR/snapshots.pvd`.
     `... angle [--density-kernel K] [--force-kernel K] [--gamma G] [--s-sf S]`: LAMMPS alone on
-    the study's droplet; `... first-steps [--damped] [--steps N] [--every K]`: both codes
-    compared step by step (the runs of docs/validation.md's last section)."""
+    the study's droplet; `... first-steps [--damped] [--jitter M] [--steps N] [--every K]`: both codes
+    compared step by step; `... midrun SNAPSHOT [--ranks N]`: both codes from a pfsph snapshot
+    for 5 steps; `... study [--jitter M]`: the study with a chosen start (the runs of
+    docs/validation.md's last section)."""
     import argparse
     ap = argparse.ArgumentParser(description=main.__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -555,12 +741,29 @@ def main(argv=None):
     an.add_argument("--gamma", type=float, default=3.0, help="Tait exponent (default 3)")
     an.add_argument("--density-kernel", choices=["wendland", "quadric", "lucy"], default="wendland")
     an.add_argument("--force-kernel", choices=["wendland", "lucy"], default="wendland")
+    an.add_argument("--jitter", type=float, default=JITTER_M,
+                    help=f"fluid moved by up to this many m per axis at the start (default {JITTER_M!r}, as the "
+                         "study; 0: the symmetric lattice)")
     fs = sub.add_parser("first-steps", help="both codes for a few hundred steps, compared step by step")
     fs.add_argument("--steps", type=int, default=300)
     fs.add_argument("--every", type=int, default=50)
     fs.add_argument("--damped", action="store_true", help="with the case's start-up damping")
+    fs.add_argument("--jitter", type=float, default=0.0,
+                    help="start from the lattice with the fluid moved by up to this many m per axis (the study "
+                         f"uses {JITTER_M!r}); default 0: the case's own, symmetric lattice")
     fs.add_argument("--s-sf", type=float, default=0.0)
     fs.add_argument("--gamma", type=float, default=3.0)
+    mr = sub.add_parser("midrun", help="both codes from a pfsph snapshot for a few steps (the viscous-term check)")
+    mr.add_argument("snapshot", help="a pfsph snapshot (.vtu) of the study's case")
+    mr.add_argument("--ranks", type=int, default=1, help="LAMMPS MPI ranks (default 1, as the study)")
+    mr.add_argument("--steps", type=int, default=EARLY_STEPS)
+    mr.add_argument("--s-sf", type=float, default=0.0)
+    mr.add_argument("--gamma", type=float, default=3.0)
+    st = sub.add_parser("study", help="the study lammps-cross-check with a chosen start (about 50 min)")
+    st.add_argument("--jitter", type=float, default=JITTER_M,
+                    help=f"the start's random offset, m (default {JITTER_M!r}; 0: the symmetric lattice)")
+    for q in (mr, st):
+        q.add_argument("--out", default=os.path.join(HERE, "out", "lammps-tools"), help="where the runs go")
     for q in (an, fs):
         q.add_argument("--out", default=os.path.join(HERE, "out", "lammps-tools"), help="where the runs go")
         q.add_argument("--ranks", type=int, default=2, help="MPI ranks / pfsph threads (default 2)")
@@ -569,6 +772,10 @@ def main(argv=None):
         return cli_angle(a)
     if a.cmd == "first-steps":
         return cli_first_steps(a)
+    if a.cmd == "midrun":
+        return cli_midrun(a)
+    if a.cmd == "study":
+        return cli_study(a)
     try:
         types = tuple(int(t) for t in a.fluid_types.split(","))
     except ValueError:

@@ -21,6 +21,16 @@ wendland (default) | quadric (stock sph/rhosum: 2.1541870227/h^3 (1 - r^2/h^2)^4
 (105/(16 pi h^3) (1+3q)(1-q)^3), and PFSPH_LMP_FORCE_KERNEL = wendland (default) | lucy (stock
 sph/taitwater/morris). Any other value stops the run with a message.
 
+fix sph (the integrator) gains pfsph's start-up damping, so that a damped run is one `run`:
+after the final half kick of steps 1..PFSPH_LMP_DAMP_STEPS (default 0: none) it scales the
+velocities by PFSPH_LMP_DAMP_FACTOR (pfsph's exp(-rate dt)), as pfsph does after its kick.
+Why not in the input script: damping there takes a `set` between one-step `run`s, and every
+`run`, even with `pre no`, recomputes the forces in its set-up with vest = v for the atoms a
+rank owns but with the ghost atoms' vest last communicated a step earlier. Started from a
+flowing state (the droplet at 4 ms, 5 steps), that put the velocities within 100 um of the
+rank boundary 3.8e-4 of the largest speed from pfsph's, against 3.5e-5 (float round-off) on
+one rank (`validation/lammps_cross_check.py midrun`).
+
 The pairwise force (spec §3) needs no patch: it is a central force of r alone, given to
 LAMMPS as a `pair_style table` (validation/lammps/cross_check.py writes the table).
 Each replacement must match exactly once; otherwise the script stops and names it, so a
@@ -69,7 +79,38 @@ static double pfsph_density_w(double r, double h) {{
 }}
 """
 
+DAMP_FN = """
+// pfsph cross-check patch: pfsph's start-up damping (v *= factor after the final kick of
+// steps 1..PFSPH_LMP_DAMP_STEPS), read once from the environment.
+static long pfsph_damp_steps() {
+  static const long n = [] { const char *s = std::getenv("PFSPH_LMP_DAMP_STEPS"); return s ? std::atol(s) : 0L; }();
+  return n;
+}
+static double pfsph_damp_factor() {
+  static const double f = [] { const char *s = std::getenv("PFSPH_LMP_DAMP_FACTOR"); return s ? std::atof(s) : 1.0; }();
+  return f;
+}
+"""
+
 PATCHES = {
+    "src/SPH/fix_sph.cpp": [
+        ('#include "error.h"\n', '#include "error.h"\n#include <cstdlib>\n' + DAMP_FN),
+        ("      v[i][0] += dtfm * f[i][0];\n"
+         "      v[i][1] += dtfm * f[i][1];\n"
+         "      v[i][2] += dtfm * f[i][2];\n"
+         "\n"
+         "      esph[i] += dtf * desph[i];\n",
+         "      v[i][0] += dtfm * f[i][0];\n"
+         "      v[i][1] += dtfm * f[i][1];\n"
+         "      v[i][2] += dtfm * f[i][2];\n"
+         "      if (update->ntimestep <= pfsph_damp_steps()) {  // pfsph patch: start-up damping\n"
+         "        v[i][0] *= pfsph_damp_factor();\n"
+         "        v[i][1] *= pfsph_damp_factor();\n"
+         "        v[i][2] *= pfsph_damp_factor();\n"
+         "      }\n"
+         "\n"
+         "      esph[i] += dtf * desph[i];\n"),
+    ],
     "src/SPH/pair_sph_rhosum.cpp": [
         ('#include "update.h"\n', '#include "update.h"\n#include <cmath>\n#include <cstdio>\n#include <cstdlib>\n'
          '#include <cstring>\n' + KERNEL_FN + DENSITY_KERNEL_FN),
