@@ -283,4 +283,25 @@ for k in $(seq 1 $((${#snaps[@]} - 1))); do
     fail "output.solids_every_snapshot = false: ${snaps[$k]} has ${npts[$k]} points, expected only the $N_FLUID fluid particles (docs/case-format.md: solids only in the first snapshot)"
 done
 
+# ---------------------------------------------------------------- time.end and snapshot times
+# The simulated time is a running sum of the steps; a target a hair past a multiple of dt
+# (1e-7 of the run here; rounding gives 2e-11 after 1e6 steps) is reached by that step and
+# does not cost one more (src/sim/runner.cpp, time_slack), while 1 % of a step past it does.
+step "time.end and output.snapshot_every just past a multiple of a fixed step"
+for want in 7:7.0000007e-5 8:7.07e-5; do
+  n=${want%%:*} end=${want#*:}
+  "$PFSPH" run "$CASE" --out "end$n" --quiet --threads $THREADS --set time.max_steps=0 --set time.dt=1e-5 \
+    --set time.end=$end --set output.snapshot_every=3.0000003e-5 2> "end$n.err" ||
+    { cat "end$n.err" >&2; fail "run with time.end=$end exited with $?"; }
+  python3 - "end$n" "$n" <<'PY' || fail "time.end=$end: not $n steps, or snapshots not at steps 0, 3, 6 (and the last)"
+import json, os, sys, xml.etree.ElementTree as ET
+out, n = sys.argv[1], int(sys.argv[2])
+rj = json.load(open(os.path.join(out, "run.json")))
+assert rj["step"] == n, (rj["step"], n)
+times = [float(d.get("timestep")) for d in ET.parse(os.path.join(out, "snapshots.pvd")).getroot().iter("DataSet")]
+steps = [round(t / 1e-5, 6) for t in times]
+assert steps == [0, 3, 6, n], (steps, n)
+PY
+done
+
 echo "PASS: cli_run"

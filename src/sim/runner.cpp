@@ -103,7 +103,7 @@ class Run {
       pvd_->write();
       // The snapshot times of the uninterrupted run: the same sums as the loop below makes.
       next_snapshot_ = c.snapshot_every;
-      while (c.snapshot_every > 0 && next_snapshot_ <= sim_->time() + 1e-12 * c.snapshot_every)
+      while (c.snapshot_every > 0 && next_snapshot_ <= sim_->time() + time_slack(c.snapshot_every))
         next_snapshot_ += c.snapshot_every;
       snapshot_index_ = pvd_->entries().size();
       // Output already written at the restart step is not written again.
@@ -148,9 +148,9 @@ class Run {
       }
       const std::uint64_t s = sim_->step_count();
       if (c.series_every && s % c.series_every == 0) write_series();
-      if (c.snapshot_every > 0 && sim_->time() + 1e-12 * c.snapshot_every >= next_snapshot_) {
+      if (c.snapshot_every > 0 && sim_->time() + time_slack(c.snapshot_every) >= next_snapshot_) {
         write_snapshot();
-        while (next_snapshot_ <= sim_->time() + 1e-12 * c.snapshot_every) next_snapshot_ += c.snapshot_every;
+        while (next_snapshot_ <= sim_->time() + time_slack(c.snapshot_every)) next_snapshot_ += c.snapshot_every;
       }
       if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint();
       const double since = seconds_since(last_print);
@@ -198,9 +198,15 @@ class Run {
  private:
   bool done() const {
     if (cfg_.max_steps && sim_->step_count() >= cfg_.max_steps) return true;
-    if (cfg_.t_end > 0 && sim_->time() >= cfg_.t_end * (1 - 1e-12)) return true;
+    if (cfg_.t_end > 0 && sim_->time() + time_slack(cfg_.t_end) >= cfg_.t_end) return true;
     return false;
   }
+  // How far short of a target time (time.end, a snapshot time) the simulated time may fall and
+  // still count as there. The time is a running sum of the steps, so after N fixed steps it
+  // lies up to about N^2 * 1e-16 steps from N dt (2e-11 relative after 1e6 steps of 1.3e-5 s):
+  // a fixed relative tolerance would take one more step at time.end = N dt. A thousandth of
+  // the last step covers that, and is far below any time a user resolves.
+  double time_slack(double target) const { return std::max(1e-12 * target, 1e-3 * sim_->dt()); }
   double particle_steps_per_s() const {
     return step_seconds_ > 0 ? particle_steps_ / step_seconds_ : 0;
   }
