@@ -116,6 +116,12 @@ expect_bad set-no-body "--set body.nope.radius=1" "no [[body]] named 'nope'" -- 
 expect_bad set-no-equals "--set fluid.c" "key=value" -- run "$CASE" --out out-set-no-equals --set fluid.c
 expect_bad check-set "--set particles.dx=0" "'particles.dx'" -- "$PFSPH" check "$CASE" --set particles.dx=0
 
+# a case name with a path in it (the default output directory is out/<name>)
+mutate name-path 's/^name = "e2e-tiny"/name = "..\/..\/elsewhere"/'
+L=$(line_of name-path.toml '^name = ')
+expect_bad name-path "name-path.toml:$L:" "'case.name'" "plain name" -- run name-path.toml
+[[ ! -e ../elsewhere && ! -e ../../elsewhere ]] || bad name-path "a run wrote outside out/"
+
 # missing files: the case file, the restart directory, a directory that is not a run
 expect_bad missing-file "no-such-case.toml" -- run no-such-case.toml --out out-missing-file
 expect_bad check-missing-file "no-such-case.toml" -- "$PFSPH" check no-such-case.toml

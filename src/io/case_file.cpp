@@ -1144,6 +1144,13 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   {
     Table t = top.sub("case", {"name", "description"});
     c.name = t.text("name", std::filesystem::path(path).stem().string());
+    // The default output directory is out/<name>: a path in the name would put it elsewhere.
+    const bool control = std::any_of(c.name.begin(), c.name.end(),
+                                     [](char ch) { return (unsigned char)ch < 0x20; });
+    if (c.name.empty() || c.name == "." || c.name == ".." || control ||
+        c.name.find_first_of("/\\") != string::npos)
+      t.fail("name", fmt::format("expected a plain name without '/' or '\\' (the default output "
+                                 "directory is out/<name>), got \"{}\"", c.name));
     c.description = t.text("description", "");
   }
   read_domain(top, c);
