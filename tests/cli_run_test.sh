@@ -197,6 +197,10 @@ grep -Eq '^time step: [0-9.]+e[-+][0-9]+ s \(from the constraints\)' check.out |
 grep -Eq "^steps to the end: $STEPS\$" check.out || { cat check.out >&2; fail "pfsph check: no 'steps to the end: $STEPS' (the --set was not applied?)"; }
 grep -Eq '^estimated run time: [0-9]+(s|m[0-9]{2}s|h[0-9]{2}m)$' check.out ||
   { cat check.out >&2; fail "pfsph check: no 'estimated run time: ...' line"; }
+# A step far too small for the end time: the estimate says so, not "?".
+"$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=0 --set time.end=1.0 --set time.dt=1e-16 |
+  grep -Eq '^estimated run time: [0-9.e+]+ s \(more than 30 years\)$' ||
+  fail "pfsph check with time.dt=1e-16 and time.end=1: no 'estimated run time: ... s (more than 30 years)'"
 [[ ! -e out ]] || fail "pfsph check created an output directory"
 "$PFSPH" check "$CASE" --threads $THREADS --set time.dt=1e-5 | grep -Eq '^time step: 1\.0000e-05 s \(fixed\)' ||
   fail "pfsph check with --set time.dt=1e-5 does not report the fixed time step"

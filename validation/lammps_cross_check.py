@@ -600,6 +600,7 @@ def _context(out, threads):
     """validate.py's context for the command-line tools below (runs go under out/runs)."""
     import types
     import validate as v
+    v.RUNS = os.path.join(out, "runs")  # (Pfsph.run's runs go there too, beside LAMMPS's)
     pf = v.Pfsph(os.path.join(ROOT, "build", "pfsph"), threads, False)
     return types.SimpleNamespace(pf=pf, log=v.log, write_csv=v.write_csv, OUT=out, RUNS=os.path.join(out, "runs"),
                                  CASES=v.CASES, plt=v.plt, RunError=v.RunError, snapshots=v.snapshots,
@@ -720,6 +721,51 @@ def cli_study(a):
     return 0 if ok else 1
 
 
+def cli_seeds(a):
+    """Paired runs from several symmetry-broken starts: for each seed, pfsph and LAMMPS from
+    the same jittered start (the study's pfsph ensemble varies dt from one start instead).
+    Prints each pair's angles and difference, and the mean and spread of both codes' angles
+    and of the paired differences. Why: at s_sf = 1e-6 N the study's LAMMPS run lay 0.9 deg
+    above the highest of pfsph's four, and four dt-perturbed runs from one start cannot say
+    whether that is chance."""
+    T = _context(a.out, a.ranks)
+    case = os.path.join(T.CASES, CASE)
+    params = case_parameters(case)
+    steps = int(math.ceil(params["end"] / DT - 1e-9))
+    p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"])
+    full = [f"material.substrate.s_sf={a.s_sf!r}", f"fluid.gamma={a.gamma!r}", "physics.wall_treatment=false",
+            f"time.dt={DT!r}", "domain.escape=remove", f"time.end={steps * DT * (1 + 1e-12)!r}",
+            f"output.snapshot_every={SNAP_STEPS * DT!r}"]
+    tag = f"g{a.gamma:g}-ssf{a.s_sf:g}-j{a.jitter:g}"
+    rows = []
+    for seed in a.seeds:
+        base = os.path.join(T.RUNS, f"seeds-{tag}", f"seed{seed}")
+        start = symmetry_broken_start(T, case, base + "-start", p, amplitude=a.jitter, seed=seed)
+        pf_dir, w_pf, _ = T.pf.run(f"seeds-{tag}", f"seed{seed}-pfsph", start, full)
+        lmp_dir = base + "-lammps"
+        w_l = run_lammps(T, lammps_binary(T), lmp_dir, p, a.ranks, steps, False,
+                         state=os.path.join(base + "-start", "state.data"))
+        dumps_to_run(lmp_dir, DT)
+        ser_p = angle_series(T, pf_dir, case, params["surface_y"])
+        ser_l = angle_series(T, lmp_dir, case, params["surface_y"])
+        t_end = min(ser_p[-1][0], ser_l[-1][0])
+        th_p = window_up_to(T, ser_p, t_end, WINDOW)["theta_mean"]
+        th_l = window_up_to(T, ser_l, t_end, WINDOW)["theta_mean"]
+        rows.append([seed, th_p, th_l, th_l - th_p, w_pf, w_l])
+        print(f"seed {seed}: pfsph {th_p:.2f} deg, LAMMPS {th_l:.2f} deg, LAMMPS - pfsph {th_l - th_p:+.2f} deg "
+              f"({w_pf:.0f} s, {w_l:.0f} s)", flush=True)
+    T.write_csv(os.path.join(T.OUT, f"seeds-{tag}.csv"),
+                ["seed", "theta_pfsph_deg", "theta_lammps_deg", "diff_deg", "pfsph_s", "lammps_s"], rows)
+    arr = np.array([r[1:4] for r in rows])
+    sd = (lambda x: float(np.std(x, ddof=1)) if len(x) > 1 else float("nan"))
+    print(f"seeds {' '.join(str(s) for s in a.seeds)} (gamma {a.gamma:g}, s_sf {a.s_sf:g} N, jitter {a.jitter:g} m): "
+          f"pfsph {arr[:, 0].mean():.2f} deg (sd {sd(arr[:, 0]):.2f}, {arr[:, 0].min():.2f}-{arr[:, 0].max():.2f}), "
+          f"LAMMPS {arr[:, 1].mean():.2f} deg (sd {sd(arr[:, 1]):.2f}, {arr[:, 1].min():.2f}-{arr[:, 1].max():.2f}), "
+          f"paired LAMMPS - pfsph {arr[:, 2].mean():+.2f} deg (sd {sd(arr[:, 2]):.2f}); "
+          f"table {os.path.join(T.OUT, f'seeds-{tag}.csv')}")
+    return 0
+
+
 def main(argv=None):
     """`python3 validation/lammps_cross_check.py to-vtu RUNDIR --dt DT`: a LAMMPS run's custom
     dumps as pfsph snapshots, for ParaView and `pfsph analyze ... RUNDIR/snapshots.pvd`.
@@ -727,7 +773,8 @@ def main(argv=None):
     the study's droplet; `... first-steps [--damped] [--jitter M] [--steps N] [--every K]`: both codes
     compared step by step; `... midrun SNAPSHOT [--ranks N]`: both codes from a pfsph snapshot
     for 5 steps; `... study [--jitter M]`: the study with a chosen start (the runs of
-    docs/validation.md's last section)."""
+    docs/validation.md's last section); `... seeds S1 S2 ... [--s-sf S] [--gamma G]`: both
+    codes from the same start for each seed."""
     import argparse
     ap = argparse.ArgumentParser(description=main.__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -759,12 +806,19 @@ def main(argv=None):
     mr.add_argument("--steps", type=int, default=EARLY_STEPS)
     mr.add_argument("--s-sf", type=float, default=0.0)
     mr.add_argument("--gamma", type=float, default=3.0)
+    sd = sub.add_parser("seeds", help="pfsph and LAMMPS from the same start for several jitter seeds "
+                                      "(about 11 min a seed)")
+    sd.add_argument("seeds", type=int, nargs="+", help="the starts' random seeds (the study uses "
+                                                       f"{JITTER_SEED})")
+    sd.add_argument("--s-sf", type=float, default=1.0e-6, help="solid-fluid strength, N (default 1e-6)")
+    sd.add_argument("--gamma", type=float, default=3.0, help="Tait exponent (default 3)")
+    sd.add_argument("--jitter", type=float, default=JITTER_M, help=f"the starts' random offset, m (default {JITTER_M!r})")
     st = sub.add_parser("study", help="the study lammps-cross-check with a chosen start (about 50 min)")
     st.add_argument("--jitter", type=float, default=JITTER_M,
                     help=f"the start's random offset, m (default {JITTER_M!r}; 0: the symmetric lattice)")
     for q in (mr, st):
         q.add_argument("--out", default=os.path.join(HERE, "out", "lammps-tools"), help="where the runs go")
-    for q in (an, fs):
+    for q in (an, fs, sd):
         q.add_argument("--out", default=os.path.join(HERE, "out", "lammps-tools"), help="where the runs go")
         q.add_argument("--ranks", type=int, default=2, help="MPI ranks / pfsph threads (default 2)")
     a = ap.parse_args(argv)
@@ -776,6 +830,10 @@ def main(argv=None):
         return cli_midrun(a)
     if a.cmd == "study":
         return cli_study(a)
+    if a.cmd == "seeds":
+        if a.jitter <= 0:
+            ap.error("seeds: --jitter must be > 0 (the seed sets the start's random offsets)")
+        return cli_seeds(a)
     try:
         types = tuple(int(t) for t in a.fluid_types.split(","))
     except ValueError:

@@ -79,7 +79,8 @@ std::vector<SnapshotField> water_fields(const Simulation& sim) {
 }
 
 std::string human_seconds(double s) {
-  if (!(s >= 0) || s > 1e9) return "?";
+  if (!(s >= 0)) return "?";
+  if (s > 1e9) return fmt::format("{:.3g} s (more than 30 years)", s);  // (time.end or dt off?)
   if (s < 60) return fmt::format("{:.0f}s", s);
   if (s < 3600) return fmt::format("{:.0f}m{:02.0f}s", std::floor(s / 60), std::fmod(s, 60));
   return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::fmod(s / 60, 60));
