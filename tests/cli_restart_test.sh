@@ -173,6 +173,24 @@ cmp -s ref.series ref/series.csv ||
 cmp -s ref.pvd ref/snapshots.pvd ||
   bad "(c) restarting a finished run changed snapshots.pvd: $(diff ref.pvd ref/snapshots.pvd | tr -s ' ' | tr '\n' ' ')"
 
+# ---------------------------------------------------------------- (d) keys a restart cannot change
+# The checkpoint holds the particles: a --set of the spacing, a body, the domain's periodicity or
+# the seed on a restart is refused (exit 2, the key named), and leaves the run as it was; the
+# same value again, or a fluid parameter, is accepted.
+step "(d) --restart refuses --set of what built the particles"
+cp ref/overrides.txt ref.overrides
+cp ref/run.json ref.runjson
+for s in particles.dx=1e-4 body.water.velocity=[0.0,0.0,0.0] domain.periodic=[true,false,false] run.seed=9; do
+  key=${s%%=*}
+  expect_rc 2 "fixed-$key" "$PFSPH" run --restart ref --threads $THREADS --quiet --set "$s"
+  want=$key; [[ $key == body.* ]] && want=body.water
+  grep -qF "'$want' cannot change on a restart" "fixed-$key.err" ||
+    bad "(d) --set $s: the message does not name '$want': $(cat "fixed-$key.err")"
+  cmp -s ref.overrides ref/overrides.txt || bad "(d) the refused --set $s changed ref/overrides.txt"
+  cmp -s ref.runjson ref/run.json || bad "(d) the refused --set $s changed ref/run.json"
+done
+expect_rc 0 same-dx "$PFSPH" run --restart ref --threads $THREADS --quiet --set particles.dx=2.0e-4 --set fluid.c=2.6
+
 if [[ $failures -ne 0 ]]; then
   echo "FAIL: cli_restart: $failures check(s) failed" >&2
   exit 1

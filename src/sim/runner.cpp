@@ -325,6 +325,52 @@ std::vector<std::string> read_lines(const std::string& path) {
   return out;
 }
 
+// The resolved case values a restart cannot change: the checkpoint holds particles built from
+// them, so a changed body, domain or spacing would be ignored, or would reinterpret the
+// particles (dx sets their mass); the sources' random state continues from the checkpoint
+// (run.seed), and an inlet's mode or the set of sources and sinks shapes its saved state.
+// Everything else (fluid and material parameters, time, output, physics options) may change.
+nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
+  nlohmann::json j = case_to_json(cfg), f;
+  for (const char* k : {"dx", "h", "rho0"}) f[std::string("particles.") + k] = j["particles"][k];
+  f["domain.lo"] = j["domain"]["lo"];
+  f["domain.hi"] = j["domain"]["hi"];
+  f["domain.periodic"] = j["domain"]["periodic"];
+  for (const auto& b : j["body"]) f["body." + b["name"].get<std::string>()] = b;
+  f["run.seed"] = j["run"]["seed"];
+  f["physics.navier_stokes"] = j["physics"]["navier_stokes"];
+  for (const auto& m : j["material"]) f["material." + m["name"].get<std::string>() + ".porous"] = m["porous"];
+  for (const auto& in : j["inflow"]) {
+    f["inflow." + in["name"].get<std::string>() + ".mode"] = in.value("mode", nlohmann::json());
+    f["inflow." + in["name"].get<std::string>() + ".within"] = in.value("within", nlohmann::json());
+  }
+  for (const auto& o : j["outflow"]) f["outflow." + o["name"].get<std::string>()] = true;
+  return f;
+}
+
+// Refuses --set values on a restart that change restart_fixed_part, naming the first such
+// --set (each is tried alone on top of the run's earlier overrides).
+void check_restart_overrides(const std::string& dir, const std::vector<std::string>& earlier,
+                             const std::vector<std::string>& added) {
+  const std::string case_path = dir + "/case.toml";
+  const nlohmann::json before = restart_fixed_part(load_case(case_path, earlier));
+  for (const auto& o : added) {
+    std::vector<std::string> one = earlier;
+    one.push_back(o);
+    const nlohmann::json after = restart_fixed_part(load_case(case_path, one));
+    if (after == before) continue;
+    std::string what;
+    for (auto it = before.begin(); it != before.end(); ++it)
+      if (!after.contains(it.key()) || after[it.key()] != it.value()) { what = it.key(); break; }
+    throw CaseError(fmt::format(
+        "{}: --set {}: '{}' cannot change on a restart, whose checkpoint holds the particles built "
+        "with it (fixed there: particles.*, domain.lo/hi/periodic, the bodies, run.seed, "
+        "physics.navier_stokes, material porous, inflow mode/within, the sources and sinks); "
+        "start a new run instead",
+        dir, o, what.empty() ? "the sources and sinks" : what));
+  }
+}
+
 // Deletes what an earlier run wrote into `out` (and only that): with --force a new run must
 // not leave the old one's later snapshots, its unstable_state.vtu or its checkpoints beside
 // its own, where a `--restart` or a checkpoint fallback would pick up the old run's state.
@@ -353,6 +399,7 @@ int run_case(const RunOptions& opt) {
       if (!fs::exists(out + "/case.toml"))
         throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
       auto overrides = read_lines(out + "/overrides.txt");
+      check_restart_overrides(out, overrides, opt.overrides);
       for (const auto& o : opt.overrides) overrides.push_back(o);
       CaseConfig cfg = load_case(out + "/case.toml", overrides);
       Particles p;
