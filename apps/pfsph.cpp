@@ -30,6 +30,28 @@ using namespace pfsph;
 
 namespace {
 
+// Option checks with plain messages (CLI11's own number checks print the range up to
+// DBL_MAX in full: "Value -1 not in range 0.000000 to 1797693...").
+CLI::Validator number_check(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& s) -> std::string {
+        double v = 0;
+        std::size_t used = 0;
+        try {
+          v = std::stod(s, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used != s.size() || !std::isfinite(v)) return "expected a number, got '" + s + "'";
+        if (v < 0 || (v == 0 && !allow_zero))
+          return std::string("expected a number ") + (allow_zero ? ">= 0" : "> 0") + ", got " + s;
+        return "";
+      },
+      allow_zero ? "NUMBER >= 0" : "NUMBER > 0");
+}
+const CLI::Validator kPositive = number_check(false);
+const CLI::Validator kNonNegative = number_check(true);
+
 // The case a snapshot belongs to: <run>/snapshots/snap_*.vtu -> <run>/case.toml + overrides.
 CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case_override) {
   if (!case_override.empty()) return load_case(case_override);
@@ -495,9 +517,11 @@ int analyze_front(const FrontCli& c) {
   }
   if (o.link > 0)
     std::printf("fingertips (detached clusters >= %zu particles, window): %zu observations; mean L_tip %.5g m, "
-                "mean v %.5g m/s, mean v_hat %.5g\n",
+                "mean v %.5g m/s, mean v_hat %s\n",
                 std::max(o.tip_min_particles, o.min_cluster), r.tips.size(), r.tip_mean_length,
-                r.tip_mean_velocity, r.tip_mean_v_hat);
+                r.tip_mean_velocity,
+                std::isfinite(r.tip_mean_v_hat) ? fmt::format("{:.5g}", r.tip_mean_v_hat).c_str()
+                                                : "n/a (v/(K_s cos phi) needs --aperture)");
 
   if (!c.csv.empty()) {
     std::string t = "section,lo,hi,v_sec,v_chord,front_first,front_last,n_wet,arrival\n";
@@ -934,7 +958,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", ro.out_dir, "output directory (default out/<case name>)");
   run->add_option("--restart", ro.restart_dir, "continue the run in this output directory")
       ->check(CLI::ExistingDirectory);
-  run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores)")->check(kNonNegative);
   run->add_option("--set", ro.overrides, "override a case key: key=value (repeatable)");
   run->add_flag("--force", ro.force, "overwrite an earlier run in the output directory");
   run->add_flag("--quiet", ro.quiet, "no progress output");
@@ -984,18 +1008,18 @@ int main(int argc, char** argv) {
   fr->add_option("run", fc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
   fr->add_option("--flow-axis", fc.flow, "flow direction: axis with sign (default -y)");
   fr->add_option("--width-axis", fc.width, "axis across the fracture width (default x)");
-  fr->add_option("--sections", fc.sections, "number of sections across the width (default 20)")->check(CLI::PositiveNumber);
+  fr->add_option("--sections", fc.sections, "number of sections across the width (default 20)")->check(kPositive);
   fr->add_option("--width-lo", fc.width_lo, "width range start, m (default: periodic domain, else particle extent)");
   fr->add_option("--width-hi", fc.width_hi, "width range end, m");
   fr->add_option("--origin", fc.origin, "inlet coordinate along the flow axis, m (default: upstream end of the solid)");
   fr->add_option("--plane", fc.plane, "arrival-plane coordinate along the flow axis, m (default: downstream end of the solid)");
   fr->add_flag("--no-plane", fc.no_plane, "no arrival time");
-  fr->add_option("--aperture", fc.aperture, "fracture aperture b, m (for v*, K_s)")->check(CLI::NonNegativeNumber);
-  fr->add_option("--Q", fc.Q, "injection rate, m^3/s (for q)")->check(CLI::NonNegativeNumber);
+  fr->add_option("--aperture", fc.aperture, "fracture aperture b, m (for v*, K_s)")->check(kNonNegative);
+  fr->add_option("--Q", fc.Q, "injection rate, m^3/s (for q)")->check(kNonNegative);
   fr->add_option("--from", fc.t_from, "fit window start, s");
   fr->add_option("--to", fc.t_to, "fit window end, s");
   fr->add_option("--min-cluster", fc.min_cluster, "ignore clusters with fewer particles for the front (default 1)");
-  fr->add_option("--link", fc.link, "cluster linking distance, m (default 1.5 dx)")->check(CLI::NonNegativeNumber);
+  fr->add_option("--link", fc.link, "cluster linking distance, m (default 1.5 dx)")->check(kNonNegative);
   fr->add_flag("--no-tips", fc.no_tips, "skip the cluster search for fingertips (large runs)");
   fr->add_option("--tip-min", fc.tip_min, "fewest particles of a fingertip (default 8)");
   fr->add_option("--phi", fc.phi_deg, "fracture inclination from the vertical, deg (default: flow axis vs gravity)");
@@ -1011,7 +1035,7 @@ int main(int argc, char** argv) {
   sl->add_option("run", sc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
   sl->add_option("--direction", sc.direction, "downhill direction: axis (e.g. x, -y) or a,b,c (default: from gravity and the surface)");
   sl->add_option("--alpha", sc.alpha, "inclination from the horizontal, deg (default: from direction and gravity)");
-  sl->add_option("--sigma", sc.sigma, "surface tension, N/m (default 0.07314)")->check(CLI::PositiveNumber);
+  sl->add_option("--sigma", sc.sigma, "surface tension, N/m (default 0.07314)")->check(kPositive);
   sl->add_option("--mu", sc.mu, "viscosity, Pa s (default: the run's)");
   sl->add_option("--rho", sc.rho, "density, kg/m^3 (default: the run's rho0)");
   sl->add_option("--g", sc.g, "gravity, m/s^2 (default: |g| of the run)");
@@ -1031,7 +1055,7 @@ int main(int argc, char** argv) {
   ro_cmd->add_option("--face", rc.face, "first: top of the lowest solid run per column (default); last: bottom of the highest")
       ->check(CLI::IsMember({"first", "last"}));
   ro_cmd->add_option("--type", rc.type, "only particles with this type label or name (e.g. rock)");
-  ro_cmd->add_option("--dx", rc.dx, "lattice spacing, m (default: the smallest coordinate gap)")->check(CLI::NonNegativeNumber);
+  ro_cmd->add_option("--dx", rc.dx, "lattice spacing, m (default: the smallest coordinate gap)")->check(kNonNegative);
   ro_cmd->add_flag("--no-periodic", rc.no_periodic, "the sample is not one period: Hann window");
   ro_cmd->add_option("--json", rc.json, "write the result as JSON");
 
@@ -1056,7 +1080,7 @@ int main(int argc, char** argv) {
   inf->add_option("--lateral-lo", ic.lat_lo, "plan extent start on the two other axes, m (default: periodic domain or matrix extent)")->expected(2);
   inf->add_option("--lateral-hi", ic.lat_hi, "plan extent end, m")->expected(2);
   inf->add_option("--at", ic.at, "also report eta at this time, s");
-  inf->add_option("--Q", ic.Q, "injection rate, m^3/s: eta from Q t instead of the sources' requested volume")->check(CLI::NonNegativeNumber);
+  inf->add_option("--Q", ic.Q, "injection rate, m^3/s: eta from Q t instead of the sources' requested volume")->check(kNonNegative);
   inf->add_flag("--no-snapshots", ic.no_snapshots, "series.csv only (outflow, eta, arrival)");
   inf->add_option("--csv", ic.csv, "write the per-snapshot table as CSV");
   inf->add_option("--series-csv", ic.series_csv, "write outflow and eta per series row as CSV");

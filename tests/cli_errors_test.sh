@@ -123,6 +123,11 @@ expect_bad name-path "name-path.toml:$L:" "'case.name'" "plain name" -- run name
 [[ ! -e ../elsewhere && ! -e ../../elsewhere ]] || bad name-path "a run wrote outside out/"
 
 # missing files: the case file, the restart directory, a directory that is not a run
+# command-line options out of range: a plain message, not CLI11's range up to DBL_MAX
+expect_bad option-threads "--threads: expected a number >= 0, got -2" -- "$PFSPH" run "$CASE" --out out-option-threads --threads -2
+expect_bad option-sections "--sections: expected a number > 0, got 0" -- "$PFSPH" analyze front . --sections 0
+expect_bad option-aperture "--aperture: expected a number, got 'wide'" -- "$PFSPH" analyze front . --aperture wide
+
 expect_bad missing-file "no-such-case.toml" -- run no-such-case.toml --out out-missing-file
 expect_bad check-missing-file "no-such-case.toml" -- "$PFSPH" check no-such-case.toml
 expect_bad restart-missing-dir "no-such-run" -- "$PFSPH" run --restart no-such-run --quiet
