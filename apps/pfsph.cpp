@@ -743,7 +743,7 @@ struct RoughnessCli {
 };
 
 int analyze_roughness_cli(const RoughnessCli& c) {
-  const ParticleFileData d = read_particle_file(c.file, c.format);
+  const ParticleFileData d = read_particle_file(c.file, c.format, "give --format lammps, csv or xyz");
   std::vector<double> x, y, z;
   for (std::size_t i = 0; i < d.size(); ++i) {
     if (!c.type.empty()) {

@@ -14,7 +14,7 @@ namespace pfsph {
 int export_case(const ExportOptions& o) {
   try {
     const CaseConfig cfg = load_case(o.case_path, o.overrides);
-    const std::string format = o.format.empty() ? particle_format_of(o.out) : o.format;
+    const std::string format = o.format.empty() ? particle_format_of(o.out, "give --format lammps, csv or xyz") : o.format;
     std::size_t chosen = cfg.bodies.size();
     if (!o.body.empty()) {
       std::string names;

@@ -552,19 +552,18 @@ class ChunkedAtomicFile {
 
 }  // namespace
 
-string particle_format_of(const string& path) {
+string particle_format_of(const string& path, const string& how_to_give) {
   const string ext = lower(std::filesystem::path(path).extension().string());
   if (ext == ".data" || ext == ".lmp" || ext == ".lammps" || ext == ".dat") return "lammps";
   if (ext == ".csv") return "csv";
   if (ext == ".xyz") return "xyz";
   throw CaseError(fmt::format("{}: cannot tell the particle file format from the name (.data, "
-                              ".lmp, .lammps, .dat: lammps; .csv; .xyz): give format = "
-                              "\"lammps\", \"csv\" or \"xyz\"",
-                              path));
+                              ".lmp, .lammps, .dat: lammps; .csv; .xyz): {}",
+                              path, how_to_give));
 }
 
-ParticleFileData read_particle_file(const string& path, const string& format) {
-  const string f = format == "auto" || format.empty() ? particle_format_of(path) : format;
+ParticleFileData read_particle_file(const string& path, const string& format, const string& how_to_give) {
+  const string f = format == "auto" || format.empty() ? particle_format_of(path, how_to_give) : format;
   if (f == "lammps") return read_lammps(path);
   if (f == "csv") return read_csv(path);
   if (f == "xyz") return read_xyz(path);

@@ -44,11 +44,14 @@ struct ParticleFileData {
 };
 
 // The format by file name: .data, .lmp, .lammps, .dat -> lammps; .csv; .xyz. Throws CaseError
-// naming the path when the extension says nothing.
-std::string particle_format_of(const std::string& path);
+// naming the path when the extension says nothing, ending with `how_to_give` (how the caller
+// takes the format: a case key or a command-line option).
+std::string particle_format_of(const std::string& path,
+                               const std::string& how_to_give = "give format = \"lammps\", \"csv\" or \"xyz\"");
 
 // Reads a particle file. format: "auto" (by extension) or one of the three. Throws CaseError.
-ParticleFileData read_particle_file(const std::string& path, const std::string& format = "auto");
+ParticleFileData read_particle_file(const std::string& path, const std::string& format = "auto",
+                                    const std::string& how_to_give = "give format = \"lammps\", \"csv\" or \"xyz\"");
 
 // Writes local particles [first, last) of p. Types: LAMMPS type 1 is fluid and type 2 + m is
 // material m (all of them declared, named in the Masses comments); CSV and XYZ write the
