@@ -534,8 +534,9 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 double(sim.memory_bytes()) / (1 << 30), double(peak_rss_bytes()) / (1 << 30));
     std::printf("time step: %.4e s (%s)\n", sim.dt(), cfg.dt_fixed ? "fixed" : "from the constraints");
     std::printf("steps to the end: %.0f\n", total_steps);
-    std::printf("measured: %.3g s per step on %d threads (%.3g particle-steps/s); building took %.3g s\n",
-                per_step, omp_get_max_threads(), double(n) / per_step, build_s);
+    std::printf("measured: %.3g s per step on %d thread%s (%.3g particle-steps/s); building took %.3g s\n",
+                per_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s", double(n) / per_step,
+                build_s);
     if (cfg.inflows.empty() || !cfg.navier_stokes || total_steps <= 0) {
       std::printf("estimated run time: %s\n", human_seconds(total_steps * per_step).c_str());
       return 0;
@@ -556,9 +557,10 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     std::printf("inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0, "
                 "before outflows remove any): %.4g particles, %.3g GiB then\n",
                 std::max(0.0, added_end), double(n) + std::max(0.0, added_end), mem_end / (1 << 30));
-    std::printf("fluid cost: %.3g s per fluid particle-step on %d threads (%.3g bytes each), "
+    std::printf("fluid cost: %.3g s per fluid particle-step on %d thread%s (%.3g bytes each), "
                 "measured on a periodic block of %zu fluid particles that rebuilds every step\n",
-                fc.seconds_per_particle_step, omp_get_max_threads(), fc.bytes_per_particle, fc.particles);
+                fc.seconds_per_particle_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s",
+                fc.bytes_per_particle, fc.particles);
     std::printf("estimated run time: %s (%s for the particles there are now, %s for the %.3g "
                 "added on average)\n",
                 human_seconds(total_steps * (per_step + added_mean * fc.seconds_per_particle_step)).c_str(),
