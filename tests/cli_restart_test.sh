@@ -172,6 +172,9 @@ cmp -s ref.series ref/series.csv ||
   bad "(c) restarting a finished run changed series.csv: $(diff ref.series ref/series.csv | cut -c1-120 | tr '\n' ' ')"
 cmp -s ref.pvd ref/snapshots.pvd ||
   bad "(c) restarting a finished run changed snapshots.pvd: $(diff ref.pvd ref/snapshots.pvd | tr -s ' ' | tr '\n' ' ')"
+expect_rc 0 ref-again-loud "$PFSPH" run --restart ref --threads $THREADS
+grep -q "is already at its end" ref-again-loud.err ||
+  bad "(c) restarting a finished run does not say that there is nothing to run: $(cat ref-again-loud.err)"
 
 # ---------------------------------------------------------------- (d) keys a restart cannot change
 # The checkpoint holds the particles: a --set of the spacing, a body, the domain's periodicity or

@@ -127,6 +127,13 @@ class Run {
     const std::uint64_t step0 = sim_->step_count();
     std::string status = "finished", reason;
     int code = 0;
+    if (restarted && done() && !opt_.quiet)
+      std::fprintf(stderr,
+                   "pfsph: %s is already at its end (t = %.6g s, step %llu; time.end = %.6g s, "
+                   "time.max_steps = %llu): nothing to run; go further with --set time.end=... "
+                   "or --set time.max_steps=...\n",
+                   out_.c_str(), sim_->time(), (unsigned long long)sim_->step_count(), c.t_end,
+                   (unsigned long long)c.max_steps);
     while (true) {
       if (done()) break;
       if (g_signal.load()) {
