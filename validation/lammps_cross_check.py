@@ -596,12 +596,12 @@ def case_parameters(case):
             "end": c["time"]["end"], "surface_y": slab["hi"][1]}
 
 
-def _context(out, threads):
+def _context(out, threads, pfsph=None):
     """validate.py's context for the command-line tools below (runs go under out/runs)."""
     import types
     import validate as v
     v.RUNS = os.path.join(out, "runs")  # (Pfsph.run's runs go there too, beside LAMMPS's)
-    pf = v.Pfsph(os.path.join(ROOT, "build", "pfsph"), threads, False)
+    pf = v.Pfsph(pfsph or os.path.join(ROOT, "build", "pfsph"), threads, False)
     return types.SimpleNamespace(pf=pf, log=v.log, write_csv=v.write_csv, OUT=out, RUNS=os.path.join(out, "runs"),
                                  CASES=v.CASES, plt=v.plt, RunError=v.RunError, snapshots=v.snapshots,
                                  read_vtu=v.read_vtu, window_stats=v.window_stats, sha256_file=v.sha256_file)
@@ -609,7 +609,7 @@ def _context(out, threads):
 
 def cli_angle(a):
     """LAMMPS alone on the study's case with chosen kernels: the angle over the last 3 ms."""
-    T = _context(a.out, a.ranks)
+    T = _context(a.out, a.ranks, a.pfsph)
     case = os.path.join(T.CASES, CASE)
     params = case_parameters(case)
     steps = int(math.ceil(params["end"] / DT - 1e-9))
@@ -647,7 +647,7 @@ def cli_first_steps(a):
     """Both codes from the same particles for a few hundred steps, compared every `every`,
     beside a second pfsph run with dt x (1 - 1e-6) (how far round-off alone moves a run):
     positions, kinetic energy and the droplet's mirror asymmetry (rms of x_i + x_mirror(i))."""
-    T = _context(a.out, a.ranks)
+    T = _context(a.out, a.ranks, a.pfsph)
     case = os.path.join(T.CASES, CASE)
     params = case_parameters(case)
     p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"])
@@ -700,7 +700,7 @@ def cli_first_steps(a):
 
 def cli_midrun(a):
     """Both codes from a pfsph snapshot for a few steps, on a chosen number of LAMMPS ranks."""
-    T = _context(a.out, 2)
+    T = _context(a.out, 2, a.pfsph)
     case = os.path.join(T.CASES, CASE)
     p = dict(case_parameters(case), s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[])
     common = [f"material.substrate.s_sf={a.s_sf!r}", f"fluid.gamma={a.gamma!r}", "physics.wall_treatment=false",
@@ -714,7 +714,7 @@ def cli_midrun(a):
 
 def cli_study(a):
     """The study itself, with a chosen start (`--jitter 0`: the first version's symmetric one)."""
-    T = _context(a.out, 2)
+    T = _context(a.out, 2, a.pfsph)
     ok, fields = study_lammps_cross_check(T, jitter=a.jitter)
     print(f"lammps-cross-check (jitter {a.jitter:g} m): {'PASS' if ok else 'FAIL'} "
           + " ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in fields))
@@ -728,7 +728,7 @@ def cli_seeds(a):
     and of the paired differences. Why: at s_sf = 1e-6 N the study's LAMMPS run lay 0.9 deg
     above the highest of pfsph's four, and four dt-perturbed runs from one start cannot say
     whether that is chance."""
-    T = _context(a.out, a.ranks)
+    T = _context(a.out, a.ranks, a.pfsph)
     case = os.path.join(T.CASES, CASE)
     params = case_parameters(case)
     steps = int(math.ceil(params["end"] / DT - 1e-9))
@@ -816,6 +816,9 @@ def main(argv=None):
     st = sub.add_parser("study", help="the study lammps-cross-check with a chosen start (about 50 min)")
     st.add_argument("--jitter", type=float, default=JITTER_M,
                     help=f"the start's random offset, m (default {JITTER_M!r}; 0: the symmetric lattice)")
+    for q in (an, fs, mr, st, sd):
+        q.add_argument("--pfsph", default=None, help="pfsph binary (default build/pfsph; a copy keeps a long "
+                                                     "run safe from a rebuild)")
     for q in (mr, st):
         q.add_argument("--out", default=os.path.join(HERE, "out", "lammps-tools"), help="where the runs go")
     for q in (an, fs, sd):
