@@ -213,7 +213,8 @@ class Run {
   // still count as there. The time is a running sum of the steps, so after N fixed steps it
   // lies up to about N^2 * 1e-16 steps from N dt (2e-11 relative after 1e6 steps of 1.3e-5 s):
   // a fixed relative tolerance would take one more step at time.end = N dt. A thousandth of
-  // the last step covers that, and is far below any time a user resolves.
+  // the time step (the next one's; the same value in a restarted run) covers that, and is
+  // far below any time a user resolves.
   double time_slack(double target) const { return std::max(1e-12 * target, 1e-3 * sim_->dt()); }
   double particle_steps_per_s() const {
     return step_seconds_ > 0 ? particle_steps_ / step_seconds_ : 0;
