@@ -186,7 +186,8 @@ int analyze_velocity_bands(const BandsCli& c) {
 int analyze_droplet_pressure(const std::string& snap_path, const std::string& case_path, double fraction,
                              double core_radius, const std::string& json, const std::string& csv) {
   const Snapshot s = read_vtu(snap_path);
-  const CaseConfig cfg = case_of_snapshot(snap_path, case_path);
+  CaseConfig cfg = case_of_snapshot(snap_path, case_path);
+  evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
   DropletPressureOptions o;
   o.core_fraction = fraction;
   o.core_radius = core_radius;

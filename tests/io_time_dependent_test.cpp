@@ -119,6 +119,44 @@ TEST(TimeDependent, GravitySchedule) {
             nlohmann::json::parse("[[0.0, [0.0, 0.0, 0.0]], [0.02, [1.0, -9.81, 0.0]]]"));
 }
 
+TEST(TimeDependent, EngineScalarSchedules) {
+  // fluid.c, fluid.mu, physics.wall_omega, time.dt and a porous material's scalar K_s: the
+  // value at t = 0 and the points, echoed in run.json; --set takes the same form.
+  std::string text = replaced(kBase, "c = 4.5", "c = { schedule = [[0.0, 4.5], [0.01, 6.0]] }\n"
+                                                "mu = { schedule = [[0.002, 1e-2], [0.004, 1.296e-3]] }");
+  text = replaced(text, "end = 0.01", "end = 0.01\ndt = { schedule = [[0.0, 1e-6], [1e-3, 2e-6]] }");
+  text = replaced(text, "s_sf = 1.0e-6",
+                  "s_sf = 1.0e-6\nporous = true\ntheta_s = 0.2\nS_s = 1e-6\nvg_alpha = 1.0\nvg_n = 2.0\n"
+                  "K_s = { schedule = [[0.0, 1e-6], [1.0, 1e-5]] }");
+  text = replaced(text, "hi = [1.0e-3, 2.0e-4, 1.0e-3]", "hi = [1.0e-3, 2.0e-4, 1.0e-3]\npsi = -1.0");
+  text += "\n[physics]\nwall_omega = { schedule = [[0.0, 0.0], [1e-3, 1.0]] }\n";
+  const CaseConfig c = load_case(write_case("engine-scalars", text));
+  EXPECT_EQ(c.c, 4.5);
+  EXPECT_EQ(c.mu, 1e-2);
+  ASSERT_TRUE(c.dt_fixed.has_value());
+  EXPECT_EQ(*c.dt_fixed, 1e-6);
+  EXPECT_EQ(c.wall_omega, 0.0);
+  for (int a = 0; a < 3; ++a) EXPECT_EQ(c.materials[0].K_s[a], 1e-6);
+  EXPECT_EQ(c.c_schedule.size(), 2u);
+  EXPECT_EQ(c.mu_schedule.size(), 2u);
+  EXPECT_EQ(c.dt_schedule.size(), 2u);
+  EXPECT_EQ(c.wall_omega_schedule.size(), 2u);
+  EXPECT_EQ(c.materials[0].K_s_schedule.size(), 2u);
+  const nlohmann::json j = case_to_json(c);
+  EXPECT_EQ(j["fluid"]["c_schedule"], nlohmann::json::parse("[[0.0, 4.5], [0.01, 6.0]]"));
+  EXPECT_EQ(j["fluid"]["mu_schedule"], nlohmann::json::parse("[[0.002, 1e-2], [0.004, 1.296e-3]]"));
+  EXPECT_EQ(j["time"]["dt_schedule"], nlohmann::json::parse("[[0.0, 1e-6], [1e-3, 2e-6]]"));
+  EXPECT_EQ(j["physics"]["wall_omega_schedule"], nlohmann::json::parse("[[0.0, 0.0], [1e-3, 1.0]]"));
+  EXPECT_EQ(j["material"][0]["K_s_schedule"], nlohmann::json::parse("[[0.0, 1e-6], [1.0, 1e-5]]"));
+  const CaseConfig o = load_case(write_case("plain-engine", kBase), {"fluid.mu={ schedule = [[0.0, 2e-3], [1.0, 1e-3]] }"});
+  EXPECT_EQ(o.mu, 2e-3);
+  EXPECT_EQ(o.mu_schedule.size(), 2u);
+  // A schedule's values obey the key's own rule: c > 0.
+  EXPECT_NE(error_of(write_case("c-zero", replaced(kBase, "c = 4.5", "c = { schedule = [[0.0, 4.5], [1.0, 0.0]] }")))
+                .find("key 'fluid.c'"),
+            std::string::npos);
+}
+
 TEST(TimeDependent, BadSchedulesNameFileLineAndKey) {
   auto err = [&](const std::string& name, const std::string& from, const std::string& to) {
     const std::string text = replaced(kBase, from, to);
@@ -155,9 +193,17 @@ TEST(TimeDependent, BadSchedulesNameFileLineAndKey) {
     EXPECT_HAS(msg, "key 'material.rock.s_sf'");
   }
   {  // a key that cannot vary in time
-    auto [msg, text] = err("fixed", "c = 4.5", "c = { schedule = [[0.0, 4.5]] }");
-    EXPECT_HAS(msg, fmt::format(":{}: key 'fluid.c': cannot vary in time", line_of(text, "c = {")));
+    auto [msg, text] = err("fixed", "c = 4.5", "c = 4.5\ngamma = { schedule = [[0.0, 7.0]] }");
+    EXPECT_HAS(msg, fmt::format(":{}: key 'fluid.gamma': cannot vary in time", line_of(text, "gamma = {")));
     EXPECT_HAS(msg, "material.<name>.s_sf");
+    EXPECT_HAS(msg, "fluid.mu");
+  }
+  {  // an anisotropic K_s cannot (only a scalar K_s takes a schedule)
+    std::string text = replaced(kBase, "s_sf = 1.0e-6",
+                                "s_sf = 1.0e-6\nporous = true\ntheta_s = 0.2\nS_s = 1e-6\nvg_alpha = 1.0\n"
+                                "vg_n = 2.0\nK_s = { schedule = [[0.0, [1e-6, 1e-6, 2e-6]]] }");
+    const std::string msg = error_of(write_case("ks-vector", text));
+    EXPECT_HAS(msg, "key 'material.rock.K_s'");
   }
   {  // gravity values must be 3-vectors
     auto [msg, text] = err("gvec", "g = [0.0, -9.81, 0.0]", "g = { schedule = [[0.0, -9.81]] }");

@@ -379,3 +379,32 @@ TEST(Richards, AutoSubCycleStaysWithinTheBoundAndRestartsBitIdentically) {
 TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {
   expect_restart_bit_identical(column_case(true, true), "pfsph_richards_restart_test");
 }
+
+TEST(Richards, ConductivityScheduleActsFromItsTime) {
+  // The column's K_s held at 1e-4 m/s, then raised tenfold between t1 and t1 + 1 s: the same
+  // steps as a constant K_s up to t1 (to the bit), a faster uptake from the held bottom after.
+  const double t1 = 40.0;
+  CaseConfig base = column_case(true, true);
+  CaseConfig ramp = base;
+  ramp.materials[0].K_s_schedule = {{t1, 1e-4}, {t1 + 1.0, 1e-3}};
+  Simulation a(base), b(ramp);
+  while (a.time() < t1) {
+    a.step();
+    b.step();
+    ASSERT_EQ(a.time(), b.time());
+    ASSERT_EQ(a.water_balance().boundary_in, b.water_balance().boundary_in);
+  }
+  const double in_a = a.water_balance().boundary_in, in_b = b.water_balance().boundary_in;
+  const double t_end = t1 + 20.0;
+  while (a.time() < t_end) a.step();
+  while (b.time() < t_end) b.step();
+  EXPECT_EQ(b.config().materials[0].K_s[0], 1e-3);
+  EXPECT_EQ(b.config().materials[0].K_s[2], 1e-3);
+  const double rate_a = (a.water_balance().boundary_in - in_a) / (a.time() - t1);
+  const double rate_b = (b.water_balance().boundary_in - in_b) / (b.time() - t1);
+  EXPECT_GT(rate_a, 0.0);
+  EXPECT_GT(rate_b, 2.0 * rate_a);  // (a tenfold K: about 3x once the front has moved on)
+  // The balance holds through the change.
+  const WaterBalance w = b.water_balance();
+  EXPECT_LT(std::abs(w.drift()), 1e-12);
+}

@@ -150,3 +150,97 @@ TEST(TimeDependentRun, RestartWithARampIsBitIdentical) {
     ASSERT_EQ(a.ay[i], b.ay[i]) << i;
   }
 }
+
+TEST(TimeDependentRun, ViscosityScheduleActsFromItsStepOn) {
+  // As SwitchActsFromItsStepOn for mu: up to step 5 the runs are identical; the step-6 force
+  // pass sees the same positions, densities and extrapolated velocities, and the Morris term
+  // is linear in mu, so a ramp half-way to mu2 adds half the jump's acceleration.
+  CaseConfig c0 = droplet_case();
+  c0.skin = 0.5;
+  c0.bodies[1].velocity = {0.05, -0.02, 0.01};  // (some shear for the viscous term)
+  const double dt = *c0.dt_fixed, mu1 = c0.mu, mu2 = 20 * c0.mu;
+  CaseConfig jump = c0, ramp = c0;
+  jump.mu_schedule = {{5.0 * dt, mu1}, {5.5 * dt, mu2}};
+  ramp.mu_schedule = {{5.0 * dt, mu1}, {7.0 * dt, mu2}};
+  Simulation zero(c0), a(jump), b(ramp);
+  for (int k = 1; k <= 5; ++k) {
+    zero.step(); a.step(); b.step();
+    ASSERT_EQ(fluid_ay_sum(zero), fluid_ay_sum(a)) << k;
+    ASSERT_EQ(fluid_ay_sum(zero), fluid_ay_sum(b)) << k;
+  }
+  zero.step(); a.step(); b.step();
+  EXPECT_EQ(a.config().mu, mu2);
+  EXPECT_EQ(a.momentum_equation().mu, mu2);
+  EXPECT_NEAR(b.momentum_equation().mu, 0.5 * (mu1 + mu2), 1e-12 * mu2);
+  const Particles &p0 = zero.particles(), &pa = a.particles(), &pb = b.particles();
+  double max_extra = 0, max_misfit = 0;
+  for (std::size_t i = 0; i < p0.n_local; ++i) {
+    ASSERT_EQ(p0.id[i], pa.id[i]);
+    if (p0.kind[i] != Kind::fluid) continue;
+    const double da[3] = {pa.ax[i] - p0.ax[i], pa.ay[i] - p0.ay[i], pa.az[i] - p0.az[i]};
+    const double db[3] = {pb.ax[i] - p0.ax[i], pb.ay[i] - p0.ay[i], pb.az[i] - p0.az[i]};
+    for (int k = 0; k < 3; ++k) {
+      max_extra = std::max(max_extra, std::abs(da[k]));
+      max_misfit = std::max(max_misfit, std::abs(db[k] - 0.5 * da[k]));
+    }
+  }
+  EXPECT_GT(max_extra, 0.1);  // m/s^2
+  EXPECT_LT(max_misfit, 1e-3 * max_extra);
+}
+
+TEST(TimeDependentRun, TimeStepAndSoundSpeedSchedules) {
+  {  // A fixed dt that varies: each step takes the schedule's value at its start time.
+    CaseConfig c = droplet_case();
+    c.dt_schedule = {{0.0, 1.0e-6}, {1.0e-5, 2.0e-6}};
+    c.dt_fixed = 1.0e-6;
+    Simulation sim(c);
+    for (int k = 0; k < 12; ++k) {
+      const double t0 = sim.time();
+      sim.step();
+      EXPECT_NEAR(sim.time() - t0, piecewise_linear(c.dt_schedule, t0), 1e-18) << k;
+    }
+  }
+  {  // c(t) doubled: the acoustic limit 0.25 (h/3)/c of the steps after it halves.
+    CaseConfig c = droplet_case();
+    c.dt_fixed.reset();
+    c.c_schedule = {{2.0e-5, 4.5}, {3.0e-5, 9.0}};
+    Simulation sim(c);
+    const double acoustic1 = 0.25 * (c.h / 3) / 4.5;
+    EXPECT_LE(sim.dt(), acoustic1 * (1 + 1e-12));
+    while (sim.time() < 3.0e-5) sim.step();
+    sim.step();
+    EXPECT_EQ(sim.config().c, 9.0);
+    EXPECT_LE(sim.dt(), 0.5 * acoustic1 * (1 + 1e-12));
+    EXPECT_GT(sim.dt(), 0.25 * acoustic1);
+  }
+}
+
+TEST(TimeDependentRun, RestartWithEngineSchedulesIsBitIdentical) {
+  CaseConfig c = droplet_case();
+  c.dt_fixed.reset();
+  c.c_schedule = {{0.0, 4.5}, {1.0e-4, 5.0}};
+  c.mu_schedule = {{0.0, 5e-3}, {1.0e-4, 1.296e-3}};
+  c.wall_omega_schedule = {{0.0, 0.5}, {1.0e-4, 1.0}};
+  const int n1 = 17, n2 = 23;
+  Simulation whole(c);
+  for (int k = 0; k < n1 + n2; ++k) whole.step();
+  Simulation first(c);
+  for (int k = 0; k < n1; ++k) first.step();
+  const auto next = test::restart_through_checkpoint(c, first, "pfsph_engine_schedules_restart");
+  Simulation& second = *next;
+  EXPECT_EQ(second.config().mu, first.config().mu);
+  EXPECT_EQ(second.momentum_equation().mu, first.momentum_equation().mu);
+  EXPECT_NE(second.config().mu, c.mu);  // (the restart took the value at its time, not t = 0)
+  for (int k = 0; k < n2; ++k) second.step();
+  EXPECT_EQ(second.time(), whole.time());
+  EXPECT_EQ(second.dt(), whole.dt());
+  const Particles& a = whole.particles();
+  const Particles& b = second.particles();
+  ASSERT_EQ(a.n_local, b.n_local);
+  for (std::size_t i = 0; i < a.n_local; ++i) {
+    ASSERT_EQ(a.id[i], b.id[i]) << i;
+    ASSERT_EQ(a.x[i], b.x[i]) << i;
+    ASSERT_EQ(a.vy[i], b.vy[i]) << i;
+    ASSERT_EQ(a.ay[i], b.ay[i]) << i;
+  }
+}

@@ -39,6 +39,7 @@ struct SolidMaterial {
   double theta_s = 0.0;             // saturated water content (porosity)
   double theta_r = 0.0;             // residual water content
   double K_s[3] = {0.0, 0.0, 0.0};  // saturated hydraulic conductivity (diagonal), m/s
+  TimeSeries K_s_schedule{};        // K_s(t) of an isotropic material; empty: constant
   double S_s = 0.0;                 // specific storage, 1/Pa
   double vg_alpha = 0.0;            // van Genuchten alpha, 1/m
   double vg_n = 0.0;                // van Genuchten n (> 1); m = 1 - 1/n
@@ -227,7 +228,9 @@ struct CaseConfig {
   double gamma = 7.0;
   // Pressures below this are raised to it (Pa); -inf: the plain Tait EOS (the dissertation).
   double pressure_floor = -1e300;
-  double mu = 1.296e-3;  // dynamic viscosity, Pa s
+  double mu = 1.296e-3;  // dynamic viscosity, Pa s; with a schedule, its value now
+  TimeSeries mu_schedule;    // mu(t); empty: constant
+  TimeSeries c_schedule;     // c(t); empty: constant
   double s_ff = 0.0;     // fluid–fluid pairwise-force strength, N; with a schedule, its value now
   TimeSeries s_ff_schedule;  // s_ff(t); empty: constant
 
@@ -238,6 +241,7 @@ struct CaseConfig {
   bool pairwise_force = true;
   bool wall_treatment = true;
   double wall_omega = 1.0;   // spec §3: push-back distance factor
+  TimeSeries wall_omega_schedule;  // wall_omega(t); empty: constant
   WallVelocity wall_velocity = WallVelocity::invert;  // what the correction does to v
   WallPenetration wall_penetration = WallPenetration::proximity_ratio;  // whom it corrects
   // false: Richards-only mode (no fluid particles; no density, momentum or motion; the
@@ -259,7 +263,8 @@ struct CaseConfig {
   // [time]
   double t_end = 0.0;
   std::uint64_t max_steps = 0;   // 0 = unlimited
-  std::optional<double> dt_fixed;
+  std::optional<double> dt_fixed;  // with a schedule, its value now
+  TimeSeries dt_schedule;          // a fixed step that varies in time; empty: constant
   double dt_safety = 1.0;        // multiplies the three constraints
 
   // [run]
@@ -280,5 +285,37 @@ struct CaseConfig {
   std::vector<InflowSpec> inflows;
   std::vector<OutflowSpec> outflows;
 };
+
+// Sets every scheduled value of `c` (docs/case-format.md, "Time-dependent values") to its
+// value at time t and says what changed: pairwise-force strengths, the engine scalars (c, mu,
+// wall_omega), conductivities. Gravity and a fixed time.dt are set too. Used by the time step
+// (sim/time_dependent.cpp) and by analyses of a snapshot at its time.
+struct ScheduleChanges {
+  bool strengths = false, physics = false, conductivity = false;
+};
+inline ScheduleChanges evaluate_schedules(CaseConfig& c, double t) {
+  ScheduleChanges ch;
+  auto update = [t](double& value, const TimeSeries& s, bool& changed) {
+    if (s.empty()) return;
+    const double now = piecewise_linear(s, t);
+    if (now != value) value = now, changed = true;
+  };
+  update(c.s_ff, c.s_ff_schedule, ch.strengths);
+  for (SolidMaterial& m : c.materials) update(m.s_sf, m.s_sf_schedule, ch.strengths);
+  for (int a = 0; a < 3; ++a)
+    if (!c.g_schedule[a].empty()) c.g[a] = piecewise_linear(c.g_schedule[a], t);
+  update(c.c, c.c_schedule, ch.physics);
+  update(c.mu, c.mu_schedule, ch.physics);
+  update(c.wall_omega, c.wall_omega_schedule, ch.physics);
+  if (c.dt_fixed && !c.dt_schedule.empty()) *c.dt_fixed = piecewise_linear(c.dt_schedule, t);
+  for (SolidMaterial& m : c.materials) {
+    bool changed = false;
+    update(m.K_s[0], m.K_s_schedule, changed);
+    if (!changed) continue;
+    m.K_s[1] = m.K_s[2] = m.K_s[0];
+    ch.conductivity = true;
+  }
+  return ch;
+}
 
 }  // namespace pfsph

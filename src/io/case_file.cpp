@@ -85,7 +85,8 @@ enum class Sign { any, positive, non_negative };
 
 // The keys that take a time-dependent value { schedule = [[t, value], ...] }.
 constexpr const char* kTimeDependentKeys =
-    "fluid.s_ff, material.<name>.s_sf, gravity.g and inflow.<name>.Q";
+    "fluid.s_ff, fluid.c, fluid.mu, material.<name>.s_sf, material.<name>.K_s (isotropic), "
+    "gravity.g, physics.wall_omega, time.dt and inflow.<name>.Q";
 
 string number_phrase(Sign s, string_view what) {
   const char* base = s == Sign::positive       ? "a positive number"
@@ -410,10 +411,10 @@ void read_particles(const Table& top, CaseConfig& c) {
 
 void read_fluid(const Table& top, CaseConfig& c) {
   Table t = top.sub("fluid", {"c", "gamma", "mu", "s_ff", "pressure_floor"});
-  c.c = t.number("c", c.navier_stokes ? std::nullopt : std::optional<double>(1.0), Sign::positive,
-                 "speed of sound, m/s");
+  c.c = t.scheduled("c", c.navier_stokes ? std::nullopt : std::optional<double>(1.0), Sign::positive,
+                    "speed of sound, m/s", c.c_schedule);
   c.gamma = t.number("gamma", 7.0, Sign::positive, "EOS exponent");
-  c.mu = t.number("mu", 1.296e-3, Sign::non_negative, "dynamic viscosity, Pa s");
+  c.mu = t.scheduled("mu", 1.296e-3, Sign::non_negative, "dynamic viscosity, Pa s", c.mu_schedule);
   if (t.get("pressure_floor"))
     c.pressure_floor = t.number("pressure_floor", std::nullopt, Sign::any, "lowest EOS pressure, Pa");
   c.s_ff = t.scheduled("s_ff", 0.0, Sign::non_negative, "fluid-fluid pairwise-force strength, N",
@@ -472,8 +473,8 @@ void read_porous_material(const Table& t, SolidMaterial& m) {
                                 "Kx + Ky + Kz, got [{}, {}, {}]",
                                 v.x, v.y, v.z));
   } else {
-    const double v = t.number("K_s", std::nullopt, Sign::positive,
-                              "saturated conductivity, m/s; or [Kx, Ky, Kz]");
+    const double v = t.scheduled("K_s", std::nullopt, Sign::positive,
+                                 "saturated conductivity, m/s; or [Kx, Ky, Kz]", m.K_s_schedule);
     m.K_s[0] = m.K_s[1] = m.K_s[2] = v;
   }
   m.S_s = t.number("S_s", std::nullopt, Sign::positive,
@@ -540,7 +541,8 @@ void read_physics(const Table& top, CaseConfig& c) {
                                 "richards_dt_safety", "richards_pair_conductivity", "richards_every"});
   c.pairwise_force = t.boolean("pairwise_force", true);
   c.wall_treatment = t.boolean("wall_treatment", true);
-  c.wall_omega = t.number("wall_omega", 1.0, Sign::non_negative, "push-back distance factor");
+  c.wall_omega = t.scheduled("wall_omega", 1.0, Sign::non_negative, "push-back distance factor",
+                             c.wall_omega_schedule);
   const string wall_velocity = t.text("wall_velocity", "invert", {"invert", "approaching", "reflect"});
   c.wall_velocity = wall_velocity == "approaching" ? WallVelocity::approaching
                     : wall_velocity == "reflect"   ? WallVelocity::reflect
@@ -580,7 +582,8 @@ void read_time(const Table& top, CaseConfig& c) {
     if (*n->value<string>() != "auto") t.expected("dt", "a positive number (s) or \"auto\"");
     c.dt_fixed.reset();
   } else if (n) {
-    c.dt_fixed = t.number("dt", std::nullopt, Sign::positive, "fixed time step, s; or \"auto\"");
+    c.dt_fixed = t.scheduled("dt", std::nullopt, Sign::positive, "fixed time step, s; or \"auto\"",
+                             c.dt_schedule);
   }
   c.dt_safety = t.number("dt_safety", 1.0, Sign::positive, "factor on the time-step limits");
 }
@@ -1231,10 +1234,13 @@ nlohmann::json case_to_json(const CaseConfig& c) {
   j["fluid"] = {{"c", c.c}, {"gamma", c.gamma}, {"mu", c.mu}, {"s_ff", c.s_ff}};
   if (c.pressure_floor > -1e300) j["fluid"]["pressure_floor"] = c.pressure_floor;
   if (!c.s_ff_schedule.empty()) j["fluid"]["s_ff_schedule"] = series_json(c.s_ff_schedule);
+  if (!c.c_schedule.empty()) j["fluid"]["c_schedule"] = series_json(c.c_schedule);
+  if (!c.mu_schedule.empty()) j["fluid"]["mu_schedule"] = series_json(c.mu_schedule);
   j["material"] = json::array();
   for (const auto& m : c.materials) {
     json jm = {{"name", m.name}, {"s_sf", m.s_sf}, {"porous", m.porous}};
     if (!m.s_sf_schedule.empty()) jm["s_sf_schedule"] = series_json(m.s_sf_schedule);
+    if (!m.K_s_schedule.empty()) jm["K_s_schedule"] = series_json(m.K_s_schedule);
     if (m.porous)
       jm.update({{"theta_s", m.theta_s}, {"theta_r", m.theta_r},
                  {"K_s", json::array({m.K_s[0], m.K_s[1], m.K_s[2]})}, {"S_s", m.S_s},
@@ -1251,6 +1257,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                   {"richards_pair_conductivity", pair_conductivity_name(c.richards_pair_conductivity)},
                   {"richards_every", c.richards_every == CaseConfig::kRichardsEveryAuto
                                          ? json("auto") : json(c.richards_every)}};
+  if (!c.wall_omega_schedule.empty()) j["physics"]["wall_omega_schedule"] = series_json(c.wall_omega_schedule);
   j["gravity"] = {{"g", v3(c.g)}};
   if (!c.g_schedule[0].empty()) {
     json gs = json::array();
@@ -1264,6 +1271,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                {"max_steps", c.max_steps},
                {"dt", c.dt_fixed ? json(*c.dt_fixed) : json("auto")},
                {"dt_safety", c.dt_safety}};
+  if (!c.dt_schedule.empty()) j["time"]["dt_schedule"] = series_json(c.dt_schedule);
   j["run"] = {{"skin", c.skin},
               {"seed", c.seed},
               {"damping", {{"until", c.damping.until}, {"rate", c.damping.rate}}}};

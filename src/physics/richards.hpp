@@ -113,14 +113,18 @@ class RichardsMaterial {
     RichardsMaterial r;
     r.vg = vg;
     r.rho_g_Ss = rho_g_Ss;
-    const double sum = Ks[0] + Ks[1] + Ks[2];
-    for (int a = 0; a < 3; ++a) {
-      r.Ks[a] = Ks[a];
-      r.Kpair[a] = Ks[0] == Ks[1] && Ks[1] == Ks[2] ? Ks[a] : 0.5 * (5.0 * Ks[a] - sum);
-    }
+    r.set_conductivity(Ks);
     r.build_table();
     r.storage_min_ = r.storage(kPsiMin);
     return r;
+  }
+  // K_s and the pair projection's K' (the storage W(psi) does not depend on them).
+  void set_conductivity(const double K[3]) {
+    const double sum = K[0] + K[1] + K[2];
+    for (int a = 0; a < 3; ++a) {
+      Ks[a] = K[a];
+      Kpair[a] = K[0] == K[1] && K[1] == K[2] ? K[a] : 0.5 * (5.0 * K[a] - sum);
+    }
   }
   // Effective capacity dW/dpsi = C_m + rho g S_s Se (1/m).
   double capacity(double psi) const {

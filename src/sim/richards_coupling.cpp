@@ -34,6 +34,11 @@ void RichardsCoupling::setup(const CaseConfig& cfg, double mass, const Particles
   for (std::size_t i = 0; i < p.n_local && !active_; ++i) active_ = is_porous(p, i);
 }
 
+void RichardsCoupling::set_conductivities(const CaseConfig& cfg) {
+  for (std::size_t k = 0; k < cfg.materials.size() && k < materials_.size(); ++k)
+    if (materials_[k]) materials_[k]->set_conductivity(cfg.materials[k].K_s);
+}
+
 void RichardsCoupling::initialise(Particles& p) {
   for (std::size_t i = 0; i < p.n_local; ++i) {
     if (p.kind[i] == Kind::fluid) {

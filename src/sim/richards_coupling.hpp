@@ -49,6 +49,9 @@ class RichardsCoupling {
   // Materials, kernel, particle mass and volume V0 = m0/rho0, gravity; active when `p` has
   // porous particles.
   void setup(const CaseConfig& cfg, double mass, const Particles& p);
+  // The porous materials' saturated conductivity set to cfg's (a K_s schedule, sim/
+  // time_dependent.cpp); the next compute_rates uses it.
+  void set_conductivities(const CaseConfig& cfg);
   // True when the case has porous particles (otherwise every call below is a no-op).
   bool active() const { return active_; }
   // A fresh run: turns each porous particle's initial head (or water content, psi = NaN,

@@ -43,7 +43,7 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
                        std::uint64_t step, const std::string& engine_state)
     : cfg_(cfg), p_(std::move(restored)), time_(time), dt_(dt), step_(step), flows_(cfg) {
   next_id_ = first_free_id(p_);  // (the engine state, when given, restores it exactly)
-  apply_time_dependent(time_);   // s_sf, s_ff, g at the restart time (sim/time_dependent.cpp)
+  apply_time_dependent(time_);   // scheduled values at the restart time (sim/time_dependent.cpp)
   setup_physics();
   if (engine_state.empty())
     rebuild_neighbours();
@@ -224,6 +224,7 @@ void Simulation::setup_physics() {
   limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
   grid_.define(domain_, cfg_.h * (1.0 + cfg_.skin));
   richards_.setup(cfg_, mass_, p_);
+  physics_ready_ = true;
 }
 
 // Per-particle constants of the pair loops (locals and ghosts), as floats for SIMD.
@@ -568,6 +569,7 @@ double Simulation::next_dt() const {
 // explicit update with the time step of the state the rates came from.
 void Simulation::step_richards_only() {
   const auto start = std::chrono::steady_clock::now();
+  apply_time_dependent(time_);  // (K_s(t): the exchange is that of the step's start)
   if (xf_.size() != p_.size()) refresh_pair_positions();  // (after a restart)
   const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
   richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);

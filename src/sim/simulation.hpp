@@ -135,6 +135,7 @@ class Simulation {
   MomentumEquation momentum_;
   WallTreatment wall_;
   TimeStepLimits limits_;
+  bool physics_ready_ = false;  // setup_physics has made the terms above
   std::vector<float> p_over_rho2_;  // P/rho^2 (locals and ghosts)
   std::vector<float> inv_rho_;      // 1/rho
   std::vector<float> xf_, yf_, zf_;  // positions relative to the grid origin, for pair loops

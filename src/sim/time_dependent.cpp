@@ -1,27 +1,33 @@
 // Time-dependent case values (docs/case-format.md, "Time-dependent values"): the scalars a
-// case file gives as { schedule = [[t, value], ...] } — fluid.s_ff, a material's s_sf (e.g.
-// the ramp of Eq. 6.27) and gravity.g — are piecewise-linear functions of simulated time.
-// Simulation::step evaluates them at t + dt, the time of its force pass (a(t + dt)), so that
-// a(t) always uses the values at t; the restart constructor evaluates them at the restart
-// time. Inflow rates Q(t) are evaluated by the sources themselves (inflow_outflow.cpp).
+// case file gives as { schedule = [[t, value], ...] } — fluid.s_ff, fluid.c, fluid.mu, a
+// material's s_sf (e.g. the ramp of Eq. 6.27) and isotropic K_s, gravity.g,
+// physics.wall_omega and a fixed time.dt — are piecewise-linear functions of simulated time
+// (evaluate_schedules, io/case_config.hpp). Simulation::step evaluates them at t + dt, the
+// time of its force pass (a(t + dt)), so that a(t) always uses the values at t, and the step
+// after it takes time.dt and the time-step limits at its own start time; the Richards-only
+// step at its start; the restart constructor at the restart time. Inflow rates Q(t) are
+// evaluated by the sources themselves (inflow_outflow.cpp).
 #include "sim/simulation.hpp"
 
 namespace pfsph {
 
-// Sets the scheduled values in cfg_ to those at time t. True when a pairwise-force strength
-// changed: the caller then refreshes the per-particle strengths (refresh_partner_constants).
+// Sets the scheduled values in cfg_ to those at time t, and the physics terms that hold a
+// copy (EOS, viscosity, time-step limits, wall push, the Richards conductivities) to match.
+// True when a pairwise-force strength changed: the caller then refreshes the per-particle
+// strengths (refresh_partner_constants).
 bool Simulation::apply_time_dependent(double t) {
-  bool strength_changed = false;
-  auto update = [&](double& value, const TimeSeries& s) {
-    if (s.empty()) return;
-    const double now = piecewise_linear(s, t);
-    if (now != value) value = now, strength_changed = true;
-  };
-  update(cfg_.s_ff, cfg_.s_ff_schedule);
-  for (SolidMaterial& m : cfg_.materials) update(m.s_sf, m.s_sf_schedule);
-  for (int a = 0; a < 3; ++a)
-    if (!cfg_.g_schedule[a].empty()) cfg_.g[a] = piecewise_linear(cfg_.g_schedule[a], t);
-  return strength_changed;
+  const ScheduleChanges ch = evaluate_schedules(cfg_, t);
+  // (Before setup_physics, in the restart constructor, the terms are made from cfg_ anyway.)
+  if (physics_ready_) {
+    if (ch.physics) {
+      eos_ = TaitEOS::make(cfg_.rho0, cfg_.c, cfg_.gamma, cfg_.pressure_floor);
+      momentum_.mu = cfg_.mu;
+      limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
+      wall_.omega = cfg_.wall_omega;
+    }
+    if (ch.conductivity) richards_.set_conductivities(cfg_);
+  }
+  return ch.strengths;
 }
 
 }  // namespace pfsph
