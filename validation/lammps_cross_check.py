@@ -467,8 +467,13 @@ def angle_series(T, rundir, case, surface_y):
 
 def window_up_to(T, ser, t_end, window):
     """The window statistics of the snapshots up to t_end (the runs' common last snapshot:
-    LAMMPS dumps every SNAP_STEPS steps, so its last frame can be earlier than pfsph's)."""
-    return T.window_stats([x for x in ser if x[0] <= t_end + 1e-9], window)
+    LAMMPS dumps every SNAP_STEPS steps, so its last frame can be earlier than pfsph's). A
+    snapshot up to a quarter interval past t_end counts as that one: a run whose dt is a
+    little shorter (the study's dt x (1 - 1e-6) and (1 - 1e-4) runs) takes each snapshot one
+    step after the nominal time, and cutting at t_end exactly dropped its last one and moved
+    its whole window one snapshot earlier, into the trough of the droplet's oscillation
+    (0.5-0.7 deg lower; session 18)."""
+    return T.window_stats([x for x in ser if x[0] <= t_end + 0.25 * SNAP_STEPS * DT], window)
 
 
 def study_lammps_cross_check(T, sets=SETS, end=None, jitter=JITTER_M):
