@@ -65,18 +65,7 @@ CaseConfig column_case() {
   return c;
 }
 
-void expect_same_particles(const Particles& a, const Particles& b) {
-  ASSERT_EQ(a.n_local, b.n_local);
-  for (std::size_t i = 0; i < a.n_local; ++i) {
-    ASSERT_EQ(a.id[i], b.id[i]) << i;
-    ASSERT_EQ(a.x[i], b.x[i]) << i;
-    ASSERT_EQ(a.y[i], b.y[i]) << i;
-    ASSERT_EQ(a.z[i], b.z[i]) << i;
-    ASSERT_EQ(a.vy[i], b.vy[i]) << i;
-    ASSERT_EQ(a.rho[i], b.rho[i]) << i;
-    ASSERT_EQ(a.ay[i], b.ay[i]) << i;
-  }
-}
+using test::expect_same_particles;
 
 }  // namespace
 

@@ -54,15 +54,5 @@ TEST(Restart, ContinuationIsBitIdentical) {
   EXPECT_EQ(second.step_count(), whole.step_count());
   EXPECT_EQ(second.time(), whole.time());
   EXPECT_EQ(second.dt(), whole.dt());
-  const Particles& a = whole.particles();
-  const Particles& b = second.particles();
-  ASSERT_EQ(a.n_local, b.n_local);
-  for (std::size_t i = 0; i < a.n_local; ++i) {
-    ASSERT_EQ(a.id[i], b.id[i]) << i;
-    ASSERT_EQ(a.x[i], b.x[i]) << i;
-    ASSERT_EQ(a.y[i], b.y[i]) << i;
-    ASSERT_EQ(a.vz[i], b.vz[i]) << i;
-    ASSERT_EQ(a.rho[i], b.rho[i]) << i;
-    ASSERT_EQ(a.ax[i], b.ax[i]) << i;
-  }
+  test::expect_same_particles(whole.particles(), second.particles());
 }

@@ -2,6 +2,8 @@
 // Shared by the sim-layer tests: small cases built in code, and a restart through a real
 // checkpoint file carrying all the state the runner carries (src/sim/runner.cpp), so every
 // restart test exercises the same path.
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -48,6 +50,24 @@ inline BodySpec box_body(const char* name, const char* kind, Vec3 lo, Vec3 hi) {
   b.hi = hi;
   if (std::string(kind) == "solid") b.material = "wall";
   return b;
+}
+
+// Both runs hold the same particles in the same order, bit for bit (positions, velocities,
+// accelerations, density): a continued run against an uninterrupted one.
+inline void expect_same_particles(const Particles& a, const Particles& b) {
+  ASSERT_EQ(a.n_local, b.n_local);
+  for (std::size_t i = 0; i < a.n_local; ++i) {
+    ASSERT_EQ(a.id[i], b.id[i]) << i;
+    ASSERT_EQ(a.x[i], b.x[i]) << i;
+    ASSERT_EQ(a.y[i], b.y[i]) << i;
+    ASSERT_EQ(a.z[i], b.z[i]) << i;
+    ASSERT_EQ(a.vx[i], b.vx[i]) << i;
+    ASSERT_EQ(a.vy[i], b.vy[i]) << i;
+    ASSERT_EQ(a.vz[i], b.vz[i]) << i;
+    ASSERT_EQ(a.ax[i], b.ax[i]) << i;
+    ASSERT_EQ(a.ay[i], b.ay[i]) << i;
+    ASSERT_EQ(a.rho[i], b.rho[i]) << i;
+  }
 }
 
 // Saves `sim` to the temporary directory `name` (created afresh, removed afterwards), loads it

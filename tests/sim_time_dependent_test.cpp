@@ -140,15 +140,7 @@ TEST(TimeDependentRun, RestartWithARampIsBitIdentical) {
   for (int k = 0; k < n2; ++k) second.step();
   EXPECT_EQ(second.time(), whole.time());
   EXPECT_EQ(second.config().materials[0].s_sf, whole.config().materials[0].s_sf);
-  const Particles& a = whole.particles();
-  const Particles& b = second.particles();
-  ASSERT_EQ(a.n_local, b.n_local);
-  for (std::size_t i = 0; i < a.n_local; ++i) {
-    ASSERT_EQ(a.id[i], b.id[i]) << i;
-    ASSERT_EQ(a.x[i], b.x[i]) << i;
-    ASSERT_EQ(a.vy[i], b.vy[i]) << i;
-    ASSERT_EQ(a.ay[i], b.ay[i]) << i;
-  }
+  test::expect_same_particles(whole.particles(), second.particles());
 }
 
 TEST(TimeDependentRun, ViscosityScheduleActsFromItsStepOn) {
@@ -234,13 +226,5 @@ TEST(TimeDependentRun, RestartWithEngineSchedulesIsBitIdentical) {
   for (int k = 0; k < n2; ++k) second.step();
   EXPECT_EQ(second.time(), whole.time());
   EXPECT_EQ(second.dt(), whole.dt());
-  const Particles& a = whole.particles();
-  const Particles& b = second.particles();
-  ASSERT_EQ(a.n_local, b.n_local);
-  for (std::size_t i = 0; i < a.n_local; ++i) {
-    ASSERT_EQ(a.id[i], b.id[i]) << i;
-    ASSERT_EQ(a.x[i], b.x[i]) << i;
-    ASSERT_EQ(a.vy[i], b.vy[i]) << i;
-    ASSERT_EQ(a.ay[i], b.ay[i]) << i;
-  }
+  test::expect_same_particles(whole.particles(), second.particles());
 }
