@@ -59,6 +59,7 @@ RHO_TOL = 1e-5      # relative: step-0 summation density (pfsph writes Float32)
 VEL_TOL = 1e-3      # relative to the largest speed: velocities after EARLY_STEPS steps
 JITTER_M = 1.0e-9   # m (2e-5 dx): the random offset that breaks the start's lattice symmetry
 JITTER_SEED = 1
+TABLE_POINTS = 20000  # points of the pairwise-force table (file and LAMMPS's interpolation table)
 MIDRUN_T = 4.0e-3   # s: the flowing state both codes start from for the viscous-term check
 MIDRUN_VEL_TOL = 1e-4  # relative to the largest speed (float round-off gave 3.5e-5; a rank
                        # boundary's stale vest 3.8e-4, patch_sph_wendland.py)
@@ -140,7 +141,7 @@ def lammps_input(p, data, table, dt, steps, damp_steps, damp_factor, dump_every,
         f"read_data       {data}",
         "group           fluid type 1",
         "group           solid type 2",
-        "pair_style      hybrid/overlay sph/rhosum 1 sph/taitwater/morris table linear 20000",
+        f"pair_style      hybrid/overlay sph/rhosum 1 sph/taitwater/morris table linear {p.get('table_points', TABLE_POINTS)}",
         f"pair_coeff      * * sph/rhosum {g(p['h'])}",
         f"pair_coeff      * * sph/taitwater/morris {g(p['rho0'])} {g(p['c'])} {g(p['mu'])} {g(p['h'])}",
         f"pair_coeff      1 1 table {table} PF_FF {g(p['h'])}",
@@ -374,7 +375,7 @@ def run_lammps(T, lmp, rundir, p, threads, steps, early, dump_every=None, damped
         T.pf.export(p["case"], export, p["sets"])
         n = export_to_sph_data(export, os.path.join(rundir, "particles.data"), p["rho0"])
     keys = [("PF_FF", p["s_ff"])] + ([("PF_SF", p["s_sf"])] if p["s_sf"] > 0 else [])
-    write_pairwise_table(os.path.join(rundir, "pairwise.table"), p["h"], keys)
+    write_pairwise_table(os.path.join(rundir, "pairwise.table"), p["h"], keys, n=p.get("table_points", TABLE_POINTS))
     damped = (not early) if damped is None else damped
     dump_every = dump_every or (1 if early else SNAP_STEPS)
     damp_steps = damped_steps(p["damp_until"], DT) if damped else 0
@@ -619,8 +620,10 @@ def cli_angle(a):
     params = case_parameters(case)
     steps = int(math.ceil(params["end"] / DT - 1e-9))
     p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"],
-             lmp_env={"PFSPH_LMP_DENSITY_KERNEL": a.density_kernel, "PFSPH_LMP_FORCE_KERNEL": a.force_kernel})
-    rd = os.path.join(T.RUNS, f"lammps-{a.density_kernel}-{a.force_kernel}-g{a.gamma:g}-ssf{a.s_sf:g}-j{a.jitter:g}")
+             lmp_env={"PFSPH_LMP_DENSITY_KERNEL": a.density_kernel, "PFSPH_LMP_FORCE_KERNEL": a.force_kernel},
+             table_points=a.table_points)
+    rd = os.path.join(T.RUNS, f"lammps-{a.density_kernel}-{a.force_kernel}-g{a.gamma:g}-ssf{a.s_sf:g}-j{a.jitter:g}"
+                      + ("" if a.table_points == TABLE_POINTS else f"-table{a.table_points}"))
     state = None
     if a.jitter > 0:  # (as the study: the lattice symmetry broken, symmetry_broken_start)
         symmetry_broken_start(T, case, rd + "-start", p, amplitude=a.jitter)
@@ -629,7 +632,7 @@ def cli_angle(a):
     dumps_to_run(rd, DT)
     st = T.window_stats(angle_series(T, rd, case, params["surface_y"]), WINDOW)
     print(f"lammps angle: density {a.density_kernel}, force {a.force_kernel}, gamma {a.gamma:g}, s_sf {a.s_sf:g} N, "
-          f"jitter {a.jitter:g} m: "
+          f"jitter {a.jitter:g} m, table {a.table_points} points: "
           f"theta_mean {st['theta_mean']:.2f} deg (x {st['theta_x']:.2f}, z {st['theta_z']:.2f}; "
           f"{st['t_from'] * 1e3:.1f}-{st['t_to'] * 1e3:.1f} ms), {wall:.0f} s, run in {rd}")
     return 0
@@ -793,6 +796,8 @@ def main(argv=None):
     an.add_argument("--gamma", type=float, default=3.0, help="Tait exponent (default 3)")
     an.add_argument("--density-kernel", choices=["wendland", "quadric", "lucy"], default="wendland")
     an.add_argument("--force-kernel", choices=["wendland", "lucy"], default="wendland")
+    an.add_argument("--table-points", type=int, default=TABLE_POINTS,
+                    help=f"points of the pairwise-force table (default {TABLE_POINTS})")
     an.add_argument("--jitter", type=float, default=JITTER_M,
                     help=f"fluid moved by up to this many m per axis at the start (default {JITTER_M!r}, as the "
                          "study; 0: the symmetric lattice)")
