@@ -276,6 +276,19 @@ Vec3 case_gravity_at(const nlohmann::json& cas, double t) {
   return a;
 }
 
+// A scalar of run.json's case at time t: its "<key>_schedule" when it has one (time-dependent
+// values, docs/case-format.md), else its value.
+double case_number_at(const nlohmann::json& cas, const char* a, const char* b, double t, double fallback) {
+  const double v = case_number(cas, a, b, fallback);
+  const std::string key = std::string(b) + "_schedule";
+  if (!cas.is_object() || !cas.contains(a) || !cas[a].contains(key)) return v;
+  const auto& pts = cas[a][key];
+  if (!pts.is_array() || pts.empty()) return v;
+  TimeSeries s;
+  for (const auto& pt : pts) s.emplace_back(pt[0].get<double>(), pt[1].get<double>());
+  return piecewise_linear(s, t);
+}
+
 std::vector<Vec3> field_vec3(const Snapshot& s, const char* name, const std::vector<std::size_t>& idx) {
   std::vector<Vec3> out;
   const auto it = s.fields.find(name);
@@ -421,7 +434,10 @@ int analyze_front(const FrontCli& c) {
   o.Q = c.Q;
   o.dx = case_number(run.cas, "particles", "dx", 0);
   o.link = c.no_tips && c.min_cluster <= 1 ? 0.0 : c.link > 0 ? c.link : 1.5 * o.dx;
-  o.mu = std::isfinite(c.mu) ? c.mu : case_number(run.cas, "fluid", "mu", 1.296e-3);
+  // (A time-dependent mu: the value at the window's start, or the schedule's end.)
+  o.mu = std::isfinite(c.mu) ? c.mu
+                             : case_number_at(run.cas, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
+                                              1.296e-3);
   o.rho = std::isfinite(c.rho) ? c.rho : case_number(run.cas, "particles", "rho0", 1000);
   const Vec3 gvec = case_vec3(run.cas, "gravity", "g", Vec3{0, -9.81, 0});
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
@@ -623,7 +639,10 @@ int analyze_sliding_cli(const SlidingCli& c) {
   const RunSeries run = load_run_series(c.run);
   SlidingOptions o;
   o.sigma = c.sigma;
-  o.mu = std::isfinite(c.mu) ? c.mu : case_number(run.cas, "fluid", "mu", 1.296e-3);
+  // (A time-dependent mu, like g below: the value at the window's start, or the schedule's end.)
+  o.mu = std::isfinite(c.mu) ? c.mu
+                             : case_number_at(run.cas, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
+                                              1.296e-3);
   const double rho0 = case_number(run.cas, "particles", "rho0", 1000);
   o.rho = std::isfinite(c.rho) ? c.rho : rho0;
   // With a time-dependent g (e.g. tilted after start-up), the gravity in effect at the start

@@ -110,7 +110,9 @@ def flat_frame(t):
     pos = [(p[0] + 0.02 * t, p[1], p[2]) for p in block]
     return (t, pos, [0] * len(pos), [(0.02, 0.0, 0.0)] * len(pos), [1000.0] * len(pos))
 gt = [9.81 * math.sin(a), -9.81 * math.cos(a), 0.0]
-tcase = {"particles": {"dx": 1e-4, "h": 3.4e-4, "rho0": 1000.0}, "fluid": {"mu": 1.0e-3},
+# mu doubles over the first ms by a schedule too (the window's mu counts).
+tcase = {"particles": {"dx": 1e-4, "h": 3.4e-4, "rho0": 1000.0},
+         "fluid": {"mu": 1.0e-3, "mu_schedule": [[0.0, 1.0e-3], [1e-3, 2.0e-3]]},
          "gravity": {"g": [0, -9.81, 0], "g_schedule": [[0.0, [0, -9.81, 0]], [1e-3, gt]]},
          "body": [{"name": "floor", "kind": "solid", "shape": "surface",
                    "surface": {"type": "flat", "inclination_deg": 0.0}}]}
@@ -232,14 +234,15 @@ step "analyze sliding: rigid droplet on a 30-degree surface"
 grep -q "Ca = mu v/sigma (Eq. 4.29)" sliding.txt || fail "summary lacks Ca"
 $PY check.py sliding
 
-step "analyze sliding: gravity tilted by a schedule"
+step "analyze sliding: gravity tilted and mu raised by schedules"
 "$PFSPH" analyze sliding tilted --from 2e-3 --json tilted.json > tilted.txt \
   || { cat tilted.txt; fail "analyze sliding (tilted g) exited with $?"; }
 $PY -c "
 import json, math, sys
 j = json.load(open('tilted.json'))
 ok = abs(j['alpha_deg'] - 30) < 1e-6 and abs(j['direction'][0] - 1) < 1e-9 and abs(j['v'] - 0.02) < 1e-6
-sys.exit(0 if ok else 1)" || { cat tilted.txt; fail "tilted g: expected alpha 30 deg along +x at 0.02 m/s"; }
+ok = ok and abs(j['mu'] - 2e-3) < 1e-15 and abs(j['Ca'] - 2e-3 * 0.02 / 0.07314) < 1e-9
+sys.exit(0 if ok else 1)" || { cat tilted.txt; fail "tilted g, mu(t): expected alpha 30 deg along +x at 0.02 m/s, mu 2e-3 Pa s"; }
 
 step "analyze contact-angle over a run: the angle's history and s_sf(t)"
 "$PFSPH" analyze contact-angle sessile --csv angles.csv > angles.txt \

@@ -225,3 +225,33 @@ TEST(TimeDependent, BadSchedulesNameFileLineAndKey) {
     EXPECT_HAS(msg, "key 'gravity.g': a time-dependent g is not supported with a porous material");
   }
 }
+
+TEST(TimeDependent, HeldHeadSchedule) {
+  // A fixed-head body's psi may follow a schedule (its held group numbered in body order);
+  // a free body's psi is only its start, so a schedule there is an error naming the key.
+  std::string text = replaced(kBase, "s_sf = 1.0e-6",
+                              "s_sf = 1.0e-6\nporous = true\ntheta_s = 0.2\nK_s = 1e-6\nS_s = 1e-6\n"
+                              "vg_alpha = 1.0\nvg_n = 2.0");
+  const std::string held = replaced(text, "hi = [1.0e-3, 2.0e-4, 1.0e-3]",
+                                    "hi = [1.0e-3, 2.0e-4, 1.0e-3]\nfixed_head = true\n"
+                                    "psi = { schedule = [[1.0, -0.5], [2.0, -0.1]] }");
+  const CaseConfig c = load_case(write_case("held-head", held));
+  ASSERT_EQ(c.bodies.size(), 1u);
+  EXPECT_EQ(c.bodies[0].water.psi, -0.5);
+  EXPECT_EQ(c.bodies[0].water.held_group, 0);
+  EXPECT_EQ(c.bodies[0].water.psi_schedule.size(), 2u);
+  const nlohmann::json j = case_to_json(c);
+  EXPECT_EQ(j["body"][0]["psi_schedule"], nlohmann::json::parse("[[1.0, -0.5], [2.0, -0.1]]"));
+  EXPECT_EQ(j["body"][0]["psi"], -0.5);
+  CaseConfig later = c;
+  evaluate_schedules(later, 1.5);
+  EXPECT_DOUBLE_EQ(later.bodies[0].water.psi, -0.3);
+  // Without a schedule no group: the held particles keep their initial heads.
+  const CaseConfig plain = load_case(write_case("held-plain", replaced(held, "psi = { schedule = [[1.0, -0.5], [2.0, -0.1]] }", "psi = -0.5")));
+  EXPECT_EQ(plain.bodies[0].water.held_group, -1);
+  const std::string free = replaced(text, "hi = [1.0e-3, 2.0e-4, 1.0e-3]",
+                                    "hi = [1.0e-3, 2.0e-4, 1.0e-3]\npsi = { schedule = [[0.0, -0.5], [1.0, -0.1]] }");
+  const std::string msg = error_of(write_case("free-head", free));
+  EXPECT_HAS(msg, fmt::format(":{}: key 'body.slab.psi': a head that varies in time needs fixed_head = true",
+                              line_of(free, "psi = {")));
+}

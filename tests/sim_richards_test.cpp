@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "io/checkpoint.hpp"
+#include "physics/richards.hpp"
 #include "sim/simulation.hpp"
 #include "sim_test_util.hpp"
 
@@ -407,4 +408,73 @@ TEST(Richards, ConductivityScheduleActsFromItsTime) {
   // The balance holds through the change.
   const WaterBalance w = b.water_balance();
   EXPECT_LT(std::abs(w.drift()), 1e-12);
+}
+
+namespace {
+// The hydrostatic column (H = psi + z = -0.5 everywhere) whose held bottom follows
+// `schedule` (psi at z = 0, the same gradient).
+CaseConfig water_table_case(TimeSeries schedule) {
+  CaseConfig c = column_case(true, true);
+  for (auto& b : c.bodies) {
+    b.water.psi = -0.5;
+    b.water.psi_gradient = {0, 0, -1};
+  }
+  c.bodies[1].water.psi_schedule = std::move(schedule);
+  c.bodies[1].water.held_group = 0;
+  return c;
+}
+}  // namespace
+
+TEST(Richards, HeldHeadScheduleRaisesTheWaterTableToItsNewEquilibrium) {
+  // The held bottom's head rises by 0.2 m between t1 and t1 + 50 s: the same steps as a
+  // constant head up to t1 (to the bit); then the column takes up water until it is
+  // hydrostatic again at H = -0.3 m, and the water that entered is what the storage of the
+  // new profile says, with the balance exact throughout.
+  const double t1 = 50.0;
+  Simulation a(water_table_case({})), b(water_table_case({{t1, -0.5}, {t1 + 50.0, -0.3}}));
+  while (a.time() < t1) {
+    a.step();
+    b.step();
+    ASSERT_EQ(a.time(), b.time());
+    ASSERT_EQ(a.water_balance().boundary_in, b.water_balance().boundary_in);
+    ASSERT_EQ(a.water_balance().matrix, b.water_balance().matrix);
+  }
+  double worst_drift = 0;
+  while (b.time() < 40000.0) {  // (about 4 diffusion times L^2 C/K of the drier top)
+    b.step();
+    worst_drift = std::max(worst_drift, std::abs(b.water_balance().drift()));
+  }
+  EXPECT_LT(worst_drift, 1e-12);
+  const Particles& p = b.particles();
+  const SolidMaterial& m = b.config().materials[0];
+  const RichardsMaterial mat = RichardsMaterial::make(
+      VanGenuchten::make(m.theta_s, m.theta_r, m.vg_alpha, m.vg_n), 1000 * 9.81 * m.S_s, m.K_s);
+  double worst_free = 0, worst_held = 0, expected_gain = 0;
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    const double now = -0.3 - p.z[i];
+    expected_gain += mat.storage(now) - mat.storage(-0.5 - p.z[i]);
+    if (p.head_fixed[i]) {
+      EXPECT_EQ(p.head_fixed[i], 2) << i;
+      worst_held = std::max(worst_held, std::abs(p.psi[i] - now));
+    } else {
+      worst_free = std::max(worst_free, std::abs(p.psi[i] - now));
+    }
+  }
+  expected_gain *= std::pow(b.config().dx, 3);  // (V0 = m0/rho0 = dx^3)
+  EXPECT_LT(worst_held, 1e-12);
+  EXPECT_LT(worst_free, 5e-3);  // (a 0.2 m rise: equilibrated to within 2.5 %)
+  const double gain = b.water_balance().boundary_in;
+  std::printf("water taken in %.6g m^3, new equilibrium's storage %.6g m^3, worst head %.3g m\n",
+              gain, expected_gain, worst_free);
+  EXPECT_NEAR(gain / expected_gain, 1.0, 0.01);
+}
+
+TEST(Richards, HeldHeadScheduleRestartsBitIdentically) {
+  // A falling water table across the checkpoint of the 25th of 60 steps.
+  const CaseConfig c = water_table_case({{0.0, -0.5}, {3000.0, -1.0}});
+  Simulation probe(c);
+  for (int k = 0; k < 60; ++k) probe.step();
+  ASSERT_LT(probe.time(), 3000.0);  // (the head still falls when the run ends)
+  ASSERT_LT(probe.water_balance().boundary_in, 0.0);  // (the column drains)
+  expect_restart_bit_identical(c, "pfsph_richards_head_schedule_restart_test");
 }

@@ -100,8 +100,10 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
     from 0.01 s to dt_max and lands exactly on every requested time. z runs from the held
     face into the medium: up (gravity along -z, the column of Chapter 6.3.1), or with
     held_on_top down from a held top face (infiltration from above, Chapter 6.3.3), where the
-    elevation is -z and the gravity term changes sign."""
+    elevation is -z and the gravity term changes sign. psi_b is a number or a function of
+    time (a water table that moves, e.g. `held_head(points)`), taken at each step's end."""
     g_sign = -1.0 if held_on_top else 1.0
+    psi_b_at = psi_b if callable(psi_b) else (lambda _t, v=float(psi_b): v)
     try:
         from scipy.linalg import solve_banded
     except ImportError:  # pragma: no cover
@@ -112,9 +114,10 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
     out = {}
     t, dt = 0.0, min(0.01, dt_max)
     targets = sorted(times)
-    K_b = mat.K_s * float(mat.kr(np.array([psi_b]))[0])
     while targets:
         step = min(dt, targets[0] - t)
+        pb = psi_b_at(t + step)  # (backward Euler: the boundary at the new time)
+        K_b = mat.K_s * float(mat.kr(np.array([pb]))[0])
         W_old = mat.W(psi)
         p = psi.copy()
         for it in range(200):
@@ -133,7 +136,7 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
             sup = -up
             grav = g_sign * (np.append(Kf, 0.0) - np.insert(Kf, 0, Kb)) / dz
             rhs = C / step * p - (mat.W(p) - W_old) / step + grav
-            rhs[0] += dn_b[0] * psi_b
+            rhs[0] += dn_b[0] * pb
             if solve_banded is not None:
                 ab = np.zeros((3, cells))
                 ab[0, 1:] = sup[:-1]
@@ -154,6 +157,14 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
             out[targets.pop(0)] = psi.copy()
         dt = min(dt * 1.2, dt_max)
     return z, out
+
+
+def held_head(points):
+    """psi_b(t) through [[t0, psi0], [t1, psi1], ...]: linear between the points, the first
+    value before them and the last after (pfsph's { schedule = ... }, docs/case-format.md)."""
+    ts = np.array([p[0] for p in points], float)
+    vs = np.array([p[1] for p in points], float)
+    return lambda t: float(np.interp(t, ts, vs))
 
 
 def infiltration(mat, L, psi0, psi_top, times, cells=800, dt_max=1.0):

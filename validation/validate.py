@@ -925,11 +925,11 @@ def column_profile(snap):
     return np.array(zs), np.array(means), float(max(stds))
 
 
-def profile_at(zl, pl, z_at):
+def profile_at(zl, pl, z_at, psi_b=RC_PSI_B):
     """psi at z_at from layer means: linear between layers, the held head at the bottom face's
     layer below (z = -dx/2), linear extrapolation from the top two layers above the last."""
     zz = np.concatenate([[-0.5 * RC_DX], zl])
-    pp = np.concatenate([[RC_PSI_B], pl])
+    pp = np.concatenate([[psi_b], pl])
     out = np.interp(z_at, zz, pp)
     top = np.asarray(z_at) > zz[-1]
     slope = (pp[-1] - pp[-2]) / (zz[-1] - zz[-2])
@@ -937,13 +937,37 @@ def profile_at(zl, pl, z_at):
 
 
 def study_richards_column(pf):
+    return column_against_reference(pf, "richards-column", [], RC_TIMES_H, RC_PSI_B,
+                                    "Constant-head column (Ch. 6.3.1)")
+
+
+# The held bottom of the same column as a water table that moves (a fixed-head body's
+# psi = { schedule = ... }, docs/case-format.md "Time-dependent values"): up from -0.5 m to
+# +0.25 m (saturated above the bottom face) in hours 1-3, held to 6 h, down to -1.0 m by
+# 10 h (drainage), held to 16 h.
+RW_SCHEDULE = [[0.0, -0.5], [3600.0, -0.5], [10800.0, 0.25], [21600.0, 0.25], [36000.0, -1.0]]
+RW_TIMES_H = [2, 6, 10, 16]
+
+
+def study_richards_water_table(pf):
+    import richards1d
+    points = ", ".join(f"[{t:.1f}, {v}]" for t, v in RW_SCHEDULE)
+    sets = [f"body.held-bottom.psi={{ schedule = [{points}] }}", "case.name=val-richards-water-table"]
+    return column_against_reference(pf, "richards-water-table", sets, RW_TIMES_H,
+                                    richards1d.held_head(RW_SCHEDULE),
+                                    "Column under a moving water table (held head psi(t))")
+
+
+def column_against_reference(pf, study, sets, times_h, psi_b, title):
+    """The column case (validation/cases/richards-column.toml, with `sets`) against the 1-D
+    reference at `times_h`; psi_b: the held head, a number or a function of t (s)."""
     import richards1d  # validation/richards1d.py: the independent 1-D reference
-    study = "richards-column"
+    psi_b_at = psi_b if callable(psi_b) else (lambda _t: psi_b)
     case = os.path.join(CASES, "richards-column.toml")
-    rd, wall, _ = pf.run(study, "column", case, [])
+    rd, wall, _ = pf.run(study, "column", case, sets)
     snaps = snapshots(rd)
     picked = []
-    for th in RC_TIMES_H:
+    for th in times_h:
         t, s = min(snaps, key=lambda e: abs(e[0] - 3600 * th))
         if abs(t - 3600 * th) > 60:
             raise RunError(f"no snapshot within 60 s of {th} h")
@@ -951,17 +975,17 @@ def study_richards_column(pf):
     mat = richards1d.column_material()
     t0 = time.time()
     times = [t for _, t, _ in picked]
-    zr, ref = richards1d.solve(mat, 2.0, -2.0, RC_PSI_B, times, cells=800, dt_max=10.0)
-    zc, coarse = richards1d.solve(mat, 2.0, -2.0, RC_PSI_B, times, cells=400, dt_max=20.0)
+    zr, ref = richards1d.solve(mat, 2.0, -2.0, psi_b, times, cells=800, dt_max=10.0)
+    zc, coarse = richards1d.solve(mat, 2.0, -2.0, psi_b, times, cells=400, dt_max=20.0)
     log(study, f"reference solved in {time.time() - t0:.0f} s (800 cells, dt <= 10 s; check: 400 cells, 20 s)")
     rows, cmp_rows, fields, s_all, se_all = [], [], [], [], []
     ref_uncertainty = 0.0
     fig, ax = plt.subplots(figsize=(6, 6))
     for th, t, snap in picked:
         zl, pl, lat_std = column_profile(snap)
-        sph = profile_at(zl, pl, RC_Z)
-        refz = richards1d.sample(zr, ref[t], RC_Z, RC_PSI_B)
-        refc = richards1d.sample(zc, coarse[t], RC_Z, RC_PSI_B)
+        sph = profile_at(zl, pl, RC_Z, psi_b_at(t))
+        refz = richards1d.sample(zr, ref[t], RC_Z, psi_b_at(t))
+        refc = richards1d.sample(zc, coarse[t], RC_Z, psi_b_at(t))
         ref_uncertainty = max(ref_uncertainty, float(np.max(np.abs(refz - refc))))
         diff = sph - refz
         n = len(RC_Z)
@@ -983,7 +1007,7 @@ def study_richards_column(pf):
               ["t_h", "t_s", "z_m", "psi_m", "psi_reference_m", "difference_m", "lateral_std_m"], cmp_rows)
     ax.set_xlabel("pressure head psi (m)")
     ax.set_ylabel("z above the held-head bottom (m)")
-    ax.set_title("Constant-head column (Ch. 6.3.1)")
+    ax.set_title(title)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     write_png(fig, study)
@@ -1548,6 +1572,7 @@ STUDIES = {
     "fracture-flux-scan": (study_fracture_flux_scan, "Table 5.1 reduced (1 x 2 cm): 3 Q x smooth/rough (zeta 0.75): v rising with Q, rough slower, s/v changing with Q as the table's (falling)"),
     "fracture-flux-scan-wide": (study_fracture_flux_scan_wide, "Table 5.1 at 3 x 6 cm (about 3 h on 2 threads): the trends of fracture-flux-scan, rough walls with Delta = 3.0 mm (follow backing, source within the gap)"),
     "richards-column": (study_richards_column, "Ch. 6.3.1 / Table 6.1: constant-head column, psi(z) at 1, 6, 16 h against a fine-grid 1-D reference (mean SE <= 1.0e-2 m)"),
+    "richards-water-table": (study_richards_water_table, "the same column under a moving water table (a held head psi(t): -0.5 m, up to +0.25 m by 3 h, down to -1 m by 10 h), psi(z) at 2, 6, 10, 16 h against the 1-D reference with the same psi_b(t) (mean SE <= 1.0e-2 m)"),
     "drop-imbibition": (study_drop_imbibition, "Ch. 6.3.2 / Fig. 6.4: 1.8 mm droplet on Seeberger sandstone, s_sf ramp Eq. 6.27: absorption time within 15 % of 2.676 s, contact diameter ~3.9 mm"),
     "water-column-infiltration": (study_water_column_infiltration, "Ch. 6.3.3 / Fig. 6.7-6.8: 10 mm of water ponded on Seeberger sandstone (dx = 2 mm): infiltration within 10 % of a 1-D Richards reference from 16 s on; water level, front depth"),
     "sandstone-block-flow": (study_sandstone_block_flow, "Ch. 6.3.4 / Fig. 6.10: 3.5 mL/min onto the corner of a sandstone block (dx = 2 mm): outflow onset within 20 % of the published 44 s"),

@@ -27,7 +27,7 @@ struct Particles {
   // unit volume) and the head psi derived from it; impermeable solid: 0, 0.
   std::vector<double> theta;        // water content / storage, m^3/m^3
   std::vector<double> psi;          // pressure head, m
-  std::vector<std::uint8_t> head_fixed;  // 1: constant-head particle (psi held)
+  std::vector<std::uint8_t> head_fixed;  // 0 free; 1 psi held; 2 + g: psi(t) of held group g (BodyWater)
   // --- derived each step (not checkpointed) ---
   std::vector<double> p;            // pressure (EOS), Pa
   std::vector<float> vbx, vby, vbz; // extrapolated velocity vbar used in viscosity, m/s

@@ -32,7 +32,8 @@ void set_initial_water(const CaseConfig& cfg, const BodySpec& b, Particles& p) {
     const Vec3 d = Vec3{p.x[i], p.y[i], p.z[i]} - w.psi_origin;
     p.psi[i] = w.psi + dot(w.psi_gradient, d);
   }
-  p.head_fixed[i] = w.fixed_head ? 1 : 0;
+  // 1: held at its initial head; 2 + g: held at the head of body group g's psi(t).
+  p.head_fixed[i] = !w.fixed_head ? 0 : w.held_group < 0 ? 1 : std::uint8_t(2 + w.held_group);
 }
 
 // Shape test with the per-body set-up (surface frame, height fields) done once, not per site.

@@ -47,11 +47,14 @@ struct SolidMaterial {
 
 // Initial water of a porous body (spec §4): a water content Theta, or a head
 // psi(r) = psi + psi_gradient . (r - psi_origin); fixed_head keeps the body's heads fixed
-// (a constant-head boundary, Chapter 6.3.1).
+// (a constant-head boundary, Chapter 6.3.1). A fixed head may follow psi(t) at psi_origin
+// (psi_schedule): the held heads are then psi(t) + psi_gradient . (r - psi_origin).
 struct BodyWater {
   bool theta_given = false;
   double theta = 0.0;      // initial water content (Theta_r < theta <= Theta_s)
-  double psi = 0.0;        // initial head, m (at psi_origin)
+  double psi = 0.0;        // head at psi_origin, m: the initial one, or psi(t) of a schedule
+  TimeSeries psi_schedule{};  // psi(t) of a fixed-head body; empty: constant
+  int held_group = -1;     // index among the bodies with a psi schedule (Particles::head_fixed)
   Vec3 psi_gradient;       // m/m
   Vec3 psi_origin;         // m
   bool fixed_head = false;
@@ -291,7 +294,7 @@ struct CaseConfig {
 // wall_omega), conductivities. Gravity and a fixed time.dt are set too. Used by the time step
 // (sim/time_dependent.cpp) and by analyses of a snapshot at its time.
 struct ScheduleChanges {
-  bool strengths = false, physics = false, conductivity = false;
+  bool strengths = false, physics = false, conductivity = false, held_heads = false;
 };
 inline ScheduleChanges evaluate_schedules(CaseConfig& c, double t) {
   ScheduleChanges ch;
@@ -315,6 +318,7 @@ inline ScheduleChanges evaluate_schedules(CaseConfig& c, double t) {
     m.K_s[1] = m.K_s[2] = m.K_s[0];
     ch.conductivity = true;
   }
+  for (BodySpec& b : c.bodies) update(b.water.psi, b.water.psi_schedule, ch.held_heads);
   return ch;
 }
 

@@ -86,7 +86,7 @@ enum class Sign { any, positive, non_negative };
 // The keys that take a time-dependent value { schedule = [[t, value], ...] }.
 constexpr const char* kTimeDependentKeys =
     "fluid.s_ff, fluid.c, fluid.mu, material.<name>.s_sf, material.<name>.K_s (isotropic), "
-    "gravity.g, physics.wall_omega, time.dt and inflow.<name>.Q";
+    "gravity.g, physics.wall_omega, time.dt, inflow.<name>.Q and body.<name>.psi (fixed_head bodies)";
 
 string number_phrase(Sign s, string_view what) {
   const char* base = s == Sign::positive       ? "a positive number"
@@ -506,11 +506,16 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
   } else {
     if (!t.get("psi"))
       t.expected("psi", "a number (initial pressure head, m) or a theta key: a porous body needs its initial water");
-    w.psi = t.number("psi", std::nullopt, Sign::any, "initial pressure head at psi_origin, m");
+    w.psi = t.scheduled("psi", std::nullopt, Sign::any, "initial pressure head at psi_origin, m",
+                        w.psi_schedule);
     w.psi_gradient = t.vec3("psi_gradient", Vec3{}, "head gradient, m/m");
     w.psi_origin = t.vec3("psi_origin", Vec3{}, "point where the head is psi, m");
   }
   w.fixed_head = t.boolean("fixed_head", false);
+  // A free body's psi is only its start; a held one may follow psi(t).
+  if (!w.psi_schedule.empty() && !w.fixed_head)
+    t.fail("psi", "a head that varies in time needs fixed_head = true (the psi of a free body is "
+                  "only its initial head)");
 }
 
 void read_materials(const Table& top, CaseConfig& c) {
@@ -1192,6 +1197,14 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
                   "axis", "length", "velocity", "surface", "fracture", "file", "format", "types",
                   "offset", "theta", "psi", "psi_gradient", "psi_origin", "fixed_head"},
                  [&](Table t) { read_body(std::move(t), c, seen); });
+  int held_groups = 0;  // (Particles::head_fixed holds 2 + the group: a byte)
+  for (auto& b : c.bodies)
+    if (!b.water.psi_schedule.empty()) {
+      if (held_groups == 250)
+        throw CaseError(fmt::format("{}:{}: body '{}': at most 250 bodies may have a head that varies "
+                                    "in time", path, b.source_line, b.name));
+      b.water.held_group = held_groups++;
+    }
   if (c.bodies.empty())
     throw CaseError(fmt::format("{}: no [[body]] section: nothing to simulate", path));
   if (!c.navier_stokes) {  // Richards-only mode: a porous matrix and nothing that moves
@@ -1291,6 +1304,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
         const BodyWater& w = b.water;
         if (w.theta_given) jb["theta"] = w.theta;
         else jb.update({{"psi", w.psi}, {"psi_gradient", v3(w.psi_gradient)}, {"psi_origin", v3(w.psi_origin)}});
+        if (!w.psi_schedule.empty()) jb["psi_schedule"] = series_json(w.psi_schedule);
         jb["fixed_head"] = w.fixed_head;
       }
     } else {

@@ -39,6 +39,29 @@ void RichardsCoupling::set_conductivities(const CaseConfig& cfg) {
     if (materials_[k]) materials_[k]->set_conductivity(cfg.materials[k].K_s);
 }
 
+void RichardsCoupling::set_held_heads(const CaseConfig& cfg, Particles& p) {
+  if (!active_) return;
+  std::vector<const BodyWater*> groups;
+  for (const BodySpec& b : cfg.bodies)
+    if (b.water.held_group >= 0) groups.push_back(&b.water);
+  if (groups.empty()) return;
+  double given = 0;  // storage the held heads took on, Theta units
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    const std::size_t g = p.head_fixed[i];
+    if (g < 2 || g - 2 >= groups.size() || !is_porous(p, i)) continue;
+    const BodyWater& w = *groups[g - 2];
+    // (The expression of geometry/bodies.cpp's initial head: at t = 0 the same bits.)
+    const Vec3 d = Vec3{p.x[i], p.y[i], p.z[i]} - w.psi_origin;
+    const double psi = w.psi + dot(w.psi_gradient, d);
+    if (psi == p.psi[i]) continue;
+    const double storage = materials_[p.material[i]]->storage(psi);
+    given += storage - p.theta[i];
+    p.theta[i] = storage;
+    p.psi[i] = psi;
+  }
+  boundary_in_ += v0_ * given;
+}
+
 void RichardsCoupling::initialise(Particles& p) {
   for (std::size_t i = 0; i < p.n_local; ++i) {
     if (p.kind[i] == Kind::fluid) {

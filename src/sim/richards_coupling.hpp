@@ -52,6 +52,11 @@ class RichardsCoupling {
   // The porous materials' saturated conductivity set to cfg's (a K_s schedule, sim/
   // time_dependent.cpp); the next compute_rates uses it.
   void set_conductivities(const CaseConfig& cfg);
+  // Held particles of a fixed-head body whose psi varies in time (Particles::head_fixed >= 2)
+  // set to psi(t) + psi_gradient . (r - psi_origin) with cfg's psi (evaluate_schedules at t),
+  // their storage following; the water that takes or gives is counted in boundary_in.
+  // Idempotent, serial in index order (the same whatever the thread count).
+  void set_held_heads(const CaseConfig& cfg, Particles& p);
   // True when the case has porous particles (otherwise every call below is a no-op).
   bool active() const { return active_; }
   // A fresh run: turns each porous particle's initial head (or water content, psi = NaN,

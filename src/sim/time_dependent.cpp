@@ -1,7 +1,7 @@
 // Time-dependent case values (docs/case-format.md, "Time-dependent values"): the scalars a
 // case file gives as { schedule = [[t, value], ...] } — fluid.s_ff, fluid.c, fluid.mu, a
 // material's s_sf (e.g. the ramp of Eq. 6.27) and isotropic K_s, gravity.g,
-// physics.wall_omega and a fixed time.dt — are piecewise-linear functions of simulated time
+// physics.wall_omega, a fixed time.dt and a fixed-head body's psi — are piecewise-linear functions of simulated time
 // (evaluate_schedules, io/case_config.hpp). Simulation::step evaluates them at t + dt, the
 // time of its force pass (a(t + dt)), so that a(t) always uses the values at t, and the step
 // after it takes time.dt and the time-step limits at its own start time; the Richards-only
@@ -26,6 +26,9 @@ bool Simulation::apply_time_dependent(double t) {
       wall_.omega = cfg_.wall_omega;
     }
     if (ch.conductivity) richards_.set_conductivities(cfg_);
+    // (Every time, not only on a change: a restart's constructor has evaluated the schedules
+    // before the particles' held heads could follow.)
+    richards_.set_held_heads(cfg_, p_);
   }
   return ch.strengths;
 }
