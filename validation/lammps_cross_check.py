@@ -658,7 +658,8 @@ def cli_first_steps(a):
     T = _context(a.out, a.ranks, a.pfsph)
     case = os.path.join(T.CASES, CASE)
     params = case_parameters(case)
-    p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"])
+    p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"],
+             table_points=a.table_points)
     state = None
     if a.jitter > 0:
         case = symmetry_broken_start(T, case, os.path.join(T.RUNS, "first-steps", "start"), p, amplitude=a.jitter)
@@ -740,11 +741,12 @@ def cli_seeds(a):
     case = os.path.join(T.CASES, CASE)
     params = case_parameters(case)
     steps = int(math.ceil(params["end"] / DT - 1e-9))
-    p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"])
+    p = dict(params, s_sf=a.s_sf, gamma=a.gamma, case=case, sets=[f"material.substrate.s_sf={a.s_sf!r}"],
+             table_points=a.table_points)
     full = [f"material.substrate.s_sf={a.s_sf!r}", f"fluid.gamma={a.gamma!r}", "physics.wall_treatment=false",
             f"time.dt={DT!r}", "domain.escape=remove", f"time.end={steps * DT * (1 + 1e-12)!r}",
             f"output.snapshot_every={SNAP_STEPS * DT!r}"]
-    tag = f"g{a.gamma:g}-ssf{a.s_sf:g}-j{a.jitter:g}"
+    tag = f"g{a.gamma:g}-ssf{a.s_sf:g}-j{a.jitter:g}" + ("" if a.table_points == TABLE_POINTS else f"-table{a.table_points}")
     rows = []
     for seed in a.seeds:
         base = os.path.join(T.RUNS, f"seeds-{tag}", f"seed{seed}")
@@ -766,7 +768,8 @@ def cli_seeds(a):
                 ["seed", "theta_pfsph_deg", "theta_lammps_deg", "diff_deg", "pfsph_s", "lammps_s"], rows)
     arr = np.array([r[1:4] for r in rows])
     sd = (lambda x: float(np.std(x, ddof=1)) if len(x) > 1 else float("nan"))
-    print(f"seeds {' '.join(str(s) for s in a.seeds)} (gamma {a.gamma:g}, s_sf {a.s_sf:g} N, jitter {a.jitter:g} m): "
+    print(f"seeds {' '.join(str(s) for s in a.seeds)} (gamma {a.gamma:g}, s_sf {a.s_sf:g} N, jitter {a.jitter:g} m, "
+          f"table {a.table_points} points): "
           f"pfsph {arr[:, 0].mean():.2f} deg (sd {sd(arr[:, 0]):.2f}, {arr[:, 0].min():.2f}-{arr[:, 0].max():.2f}), "
           f"LAMMPS {arr[:, 1].mean():.2f} deg (sd {sd(arr[:, 1]):.2f}, {arr[:, 1].min():.2f}-{arr[:, 1].max():.2f}), "
           f"paired LAMMPS - pfsph {arr[:, 2].mean():+.2f} deg (sd {sd(arr[:, 2]):.2f}); "
@@ -823,6 +826,8 @@ def main(argv=None):
     sd.add_argument("--s-sf", type=float, default=1.0e-6, help="solid-fluid strength, N (default 1e-6)")
     sd.add_argument("--gamma", type=float, default=3.0, help="Tait exponent (default 3)")
     sd.add_argument("--jitter", type=float, default=JITTER_M, help=f"the starts' random offset, m (default {JITTER_M!r})")
+    sd.add_argument("--table-points", type=int, default=TABLE_POINTS,
+                    help=f"points of LAMMPS's pairwise-force table (default {TABLE_POINTS})")
     st = sub.add_parser("study", help="the study lammps-cross-check with a chosen start (about 50 min)")
     st.add_argument("--jitter", type=float, default=JITTER_M,
                     help=f"the start's random offset, m (default {JITTER_M!r}; 0: the symmetric lattice)")
