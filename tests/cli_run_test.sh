@@ -204,6 +204,10 @@ grep -Eq '^estimated run time: [0-9]+(s|m[0-9]{2}s|h[0-9]{2}m)$' check.out ||
 [[ ! -e out ]] || fail "pfsph check created an output directory"
 "$PFSPH" check "$CASE" --threads $THREADS --set time.dt=1e-5 | grep -Eq '^time step: 1\.0000e-05 s \(fixed\)' ||
   fail "pfsph check with --set time.dt=1e-5 does not report the fixed time step"
+grep -q "^time-dependent:" check.out && fail "pfsph check lists time-dependent values of a case without any"
+"$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=2 --set 'fluid.mu={ schedule = [[0, 1e-3], [1, 2e-3]] }' |
+  grep -Eq '^time-dependent: fluid\.mu \(2 points\)$' ||
+  fail "pfsph check with a mu schedule does not list it as 'time-dependent: fluid.mu (2 points)'"
 
 # ---------------------------------------------------------------- pfsph run
 step "pfsph run ($STEPS steps)"

@@ -1229,6 +1229,26 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   return c;
 }
 
+std::vector<string> time_dependent_keys(const CaseConfig& c) {
+  std::vector<string> out;
+  auto add = [&](const string& key, std::size_t points, std::size_t least = 1) {
+    if (points >= least) out.push_back(fmt::format("{} ({} point{})", key, points, points == 1 ? "" : "s"));
+  };
+  add("fluid.s_ff", c.s_ff_schedule.size());
+  add("fluid.c", c.c_schedule.size());
+  add("fluid.mu", c.mu_schedule.size());
+  for (const auto& m : c.materials) {
+    add("material." + m.name + ".s_sf", m.s_sf_schedule.size());
+    add("material." + m.name + ".K_s", m.K_s_schedule.size());
+  }
+  add("gravity.g", c.g_schedule[0].size());
+  add("physics.wall_omega", c.wall_omega_schedule.size());
+  add("time.dt", c.dt_schedule.size());
+  for (const auto& f : c.inflows) add("inflow." + f.name + ".Q", f.schedule.size(), 2);  // (a constant Q is one point)
+  for (const auto& b : c.bodies) add("body." + b.name + ".psi", b.water.psi_schedule.size());
+  return out;
+}
+
 nlohmann::json case_to_json(const CaseConfig& c) {
   using nlohmann::json;
   auto series_json = [](const TimeSeries& s) {

@@ -27,6 +27,10 @@ CaseConfig load_case(const std::string& path, const std::vector<std::string>& ov
 // The full resolved parameter set, keyed like the case file's tables.
 nlohmann::json case_to_json(const CaseConfig& cfg);
 
+// The keys of cfg that vary in time ("Time-dependent values"), each with its number of
+// schedule points, e.g. "body.held-bottom.psi (5 points)"; `pfsph check` lists them.
+std::vector<std::string> time_dependent_keys(const CaseConfig& cfg);
+
 // --- Geometry facts the validation needs; the geometry builders use the same definitions.
 
 struct Box3 {

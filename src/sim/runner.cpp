@@ -542,6 +542,11 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 double(sim.memory_bytes()) / (1 << 30), double(peak_rss_bytes()) / (1 << 30));
     std::printf("time step: %.4e s (%s)\n", sim.dt(), cfg.dt_fixed ? "fixed" : "from the constraints");
     std::printf("steps to the end: %.0f\n", total_steps);
+    if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
+      std::string list;
+      for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;
+      std::printf("time-dependent: %s\n", list.c_str());
+    }
     std::printf("measured: %.3g s per step on %d thread%s (%.3g particle-steps/s); building took %.3g s\n",
                 per_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s", double(n) / per_step,
                 build_s);
