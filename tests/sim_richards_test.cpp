@@ -478,3 +478,35 @@ TEST(Richards, HeldHeadScheduleRestartsBitIdentically) {
   ASSERT_LT(probe.water_balance().boundary_in, 0.0);  // (the column drains)
   expect_restart_bit_identical(c, "pfsph_richards_head_schedule_restart_test");
 }
+
+TEST(Richards, HeldHeadScheduleInACoupledRunKeepsTheBalance) {
+  // Water on a slab whose lower half is held at a head falling from -3 m to -6 m within the
+  // run (Navier-Stokes on, the Richards stage every 4th step): the held heads follow psi(t)
+  // at each step's t + dt, and the water balance stays exact through the change.
+  CaseConfig c = slab_with_water_case();
+  c.richards_every = 4;
+  BodySpec lower = c.bodies[0];
+  lower.name = "held-lower";
+  lower.lo.y = -2.5e-3;
+  lower.hi.y = -1.5e-3;
+  lower.water.fixed_head = true;
+  lower.water.psi_schedule = {{0.0, -3.0}, {3e-4, -6.0}};
+  lower.water.held_group = 0;
+  c.bodies[0].lo.y = -1.5e-3;
+  c.bodies.insert(c.bodies.begin() + 1, lower);
+  Simulation s(c);
+  const double drift = drift_after(s, 120);
+  EXPECT_LT(drift, 1e-12);
+  const double t_last = s.time();  // (the last step applied the schedule at its end time)
+  const double expect = piecewise_linear(lower.water.psi_schedule, t_last);
+  std::size_t held = 0;
+  for (std::size_t i = 0; i < s.particles().n_local; ++i)
+    if (s.particles().head_fixed[i]) {
+      ++held;
+      ASSERT_EQ(s.particles().psi[i], expect) << i;
+    }
+  EXPECT_GT(held, 0u);
+  EXPECT_GT(t_last, 1e-4);  // (the head has fallen by more than a third of the way)
+  // The matrix gave water to the falling held layer: the boundary took some out.
+  EXPECT_LT(s.water_balance().boundary_in, 0.0);
+}
