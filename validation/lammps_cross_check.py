@@ -730,6 +730,25 @@ def cli_study(a):
     return 0 if ok else 1
 
 
+def cli_table_error(a):
+    """How far LAMMPS's tabulated pairwise force lies from spec §3's: the force on N points
+    uniform in r^2 from (h/N)^2 to h^2, interpolated linearly in r^2 (what pair_table.cpp's
+    `pair_style table linear N` does with the file's values), against the formula, for pair
+    distances from dx/2 to h; relative to the largest |F| there."""
+    params = case_parameters(os.path.join(ROOT, "validation", "cases", CASE))
+    h, dx = params["h"], params["dx"]
+    r = np.linspace(0.5 * dx, h, 2_000_001)
+    exact = pairwise_force(r, h, 1.0)
+    scale = float(np.max(np.abs(exact)))
+    for n in a.points:
+        rsq = np.linspace((h / n) ** 2, h * h, n)
+        err = np.abs(np.interp(r * r, rsq, pairwise_force(np.sqrt(rsq), h, 1.0)) - exact)
+        k = int(np.argmax(err))
+        print(f"table of {n} points: largest error {err[k] / scale:.2e} of max |F| (at r = {r[k] / dx:.3f} dx), "
+              f"rms {float(np.sqrt(np.mean(err ** 2))) / scale:.2e}")
+    return 0
+
+
 def cli_seeds(a):
     """Paired runs from several symmetry-broken starts: for each seed, pfsph and LAMMPS from
     the same jittered start (the study's pfsph ensemble varies dt from one start instead).
@@ -828,6 +847,8 @@ def main(argv=None):
     sd.add_argument("--jitter", type=float, default=JITTER_M, help=f"the starts' random offset, m (default {JITTER_M!r})")
     sd.add_argument("--table-points", type=int, default=TABLE_POINTS,
                     help=f"points of LAMMPS's pairwise-force table (default {TABLE_POINTS})")
+    te = sub.add_parser("table-error", help="the tabulated pairwise force's interpolation error (seconds)")
+    te.add_argument("points", type=int, nargs="*", default=[TABLE_POINTS, 10 * TABLE_POINTS])
     st = sub.add_parser("study", help="the study lammps-cross-check with a chosen start (about 50 min)")
     st.add_argument("--jitter", type=float, default=JITTER_M,
                     help=f"the start's random offset, m (default {JITTER_M!r}; 0: the symmetric lattice)")
@@ -848,6 +869,8 @@ def main(argv=None):
         return cli_midrun(a)
     if a.cmd == "study":
         return cli_study(a)
+    if a.cmd == "table-error":
+        return cli_table_error(a)
     if a.cmd == "seeds":
         if a.jitter <= 0:
             ap.error("seeds: --jitter must be > 0 (the seed sets the start's random offsets)")
