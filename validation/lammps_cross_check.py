@@ -804,7 +804,8 @@ def main(argv=None):
     compared step by step; `... midrun SNAPSHOT [--ranks N]`: both codes from a pfsph snapshot
     for 5 steps; `... study [--jitter M]`: the study with a chosen start (the runs of
     docs/validation.md's last section); `... seeds S1 S2 ... [--s-sf S] [--gamma G]`: both
-    codes from the same start for each seed."""
+    codes from the same start for each seed (`--table-points N`: LAMMPS's force table);
+    `... table-error [N ...]`: the tabulated force's interpolation error."""
     import argparse
     ap = argparse.ArgumentParser(description=main.__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
