@@ -291,7 +291,8 @@ struct CaseConfig {
 
 // Sets every scheduled value of `c` (docs/case-format.md, "Time-dependent values") to its
 // value at time t and says what changed: pairwise-force strengths, the engine scalars (c, mu,
-// wall_omega), conductivities. Gravity and a fixed time.dt are set too. Used by the time step
+// wall_omega), conductivities, held heads (a fixed-head body's psi; the step sets the held
+// particles every time, see sim/time_dependent.cpp). Gravity and a fixed time.dt are set too. Used by the time step
 // (sim/time_dependent.cpp) and by analyses of a snapshot at its time.
 struct ScheduleChanges {
   bool strengths = false, physics = false, conductivity = false, held_heads = false;
