@@ -344,7 +344,16 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
   f["domain.lo"] = j["domain"]["lo"];
   f["domain.hi"] = j["domain"]["hi"];
   f["domain.periodic"] = j["domain"]["periodic"];
-  for (const auto& b : j["body"]) f["body." + b["name"].get<std::string>()] = b;
+  for (auto b : j["body"]) {
+    // A held head's schedule may change (its particles are held in a group either way), but
+    // not appear or go: the checkpoint's particles say whether they follow one.
+    if (b.contains("psi_schedule")) {
+      b.erase("psi");
+      b.erase("psi_schedule");
+      b["psi_varies"] = true;
+    }
+    f["body." + b["name"].get<std::string>()] = b;
+  }
   f["run.seed"] = j["run"]["seed"];
   f["physics.navier_stokes"] = j["physics"]["navier_stokes"];
   for (const auto& m : j["material"]) f["material." + m["name"].get<std::string>() + ".porous"] = m["porous"];
@@ -372,7 +381,8 @@ void check_restart_overrides(const std::string& dir, const std::vector<std::stri
       if (!after.contains(it.key()) || after[it.key()] != it.value()) { what = it.key(); break; }
     throw CaseError(fmt::format(
         "{}: --set {}: '{}' cannot change on a restart, whose checkpoint holds the particles built "
-        "with it (fixed there: particles.*, domain.lo/hi/periodic, the bodies, run.seed, "
+        "with it (fixed there: particles.*, domain.lo/hi/periodic, the bodies but for a psi "
+        "schedule's points, run.seed, "
         "physics.navier_stokes, material porous, inflow mode/within, the sources and sinks); "
         "start a new run instead",
         dir, o, what.empty() ? "the sources and sinks" : what));
