@@ -12,6 +12,7 @@
 #include "analysis/droplet_pressure.hpp"
 #include "analysis/clusters.hpp"
 #include "analysis/front_tracking.hpp"
+#include "analysis/head_profile.hpp"
 #include "analysis/infiltration.hpp"
 #include "analysis/roughness.hpp"
 #include "analysis/sliding.hpp"
@@ -816,6 +817,103 @@ int analyze_roughness_cli(const RoughnessCli& c) {
 
 // ---- analyze infiltration: matrix water, wetting front, water level, outflow (Ch. 6) -------
 
+struct HeadProfileCli {
+  std::string run, axis, csv, json;
+  std::vector<double> at;  // snapshot times (the nearest snapshot each); empty: all
+};
+
+// Porous flags of a snapshot's particles from the run's materials (run.json: material[k].porous).
+std::vector<std::uint8_t> porous_flags(const Snapshot& s, const nlohmann::json& cas) {
+  std::vector<std::uint8_t> porous_material;
+  for (const auto& m : cas.value("material", nlohmann::json::array()))
+    porous_material.push_back(m.value("porous", false) ? 1 : 0);
+  std::vector<std::uint8_t> porous(s.position.size(), 0);
+  for (std::size_t i = 0; i < porous.size(); ++i) {
+    const std::uint16_t m = s.material.empty() ? 0 : s.material[i];
+    porous[i] = s.type[i] != 0 && m < porous_material.size() && porous_material[m];
+  }
+  return porous;
+}
+
+int analyze_head_profile_cli(const HeadProfileCli& c) {
+  const RunSeries run = load_run_series(c.run);
+  if (!run.cas.is_object())
+    throw std::runtime_error(run.dir + ": no run.json (the analysis needs the run's resolved case)");
+  HeadProfileOptions o;
+  o.dx = case_number(run.cas, "particles", "dx", 0);
+  if (!c.axis.empty()) {
+    o.up = parse_axis_direction(c.axis);
+  } else {  // against gravity: the axis of its largest component
+    const Vec3 g = case_vec3(run.cas, "gravity", "g", Vec3{0, -9.81, 0});
+    int a = 0;
+    for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
+    if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity: pass --axis (the up direction)");
+    o.up = {a, g[a] < 0 ? 1.0 : -1.0};
+  }
+  std::vector<std::size_t> picked;  // snapshot indices
+  if (c.at.empty()) {
+    for (std::size_t k = 0; k < run.snapshots.size(); ++k) picked.push_back(k);
+  } else {
+    for (double t : c.at) {
+      std::size_t best = 0;
+      for (std::size_t k = 1; k < run.snapshots.size(); ++k)
+        if (std::abs(run.snapshots[k].first - t) < std::abs(run.snapshots[best].first - t)) best = k;
+      picked.push_back(best);
+    }
+  }
+  const char ax = "xyz"[o.up.axis];
+  const std::string axis_name = fmt::format("{}{}", o.up.sign > 0 ? "+" : "-", ax);
+  std::printf("run: %s (%zu of %zu snapshots); elevation e along %s, layers of dx = %.6g m\n", run.dir.c_str(),
+              picked.size(), run.snapshots.size(), axis_name.c_str(), o.dx);
+  std::printf("%11s %7s %11s %11s %15s %11s\n", "time [s]", "layers", "e_low [m]", "e_high [m]", "psi range [m]", "water table");
+  std::string csv = "time,elevation_m,n,psi_mean_m,psi_sd_m,theta_mean,saturation_mean,head_mean_m\n";
+  nlohmann::json snaps = nlohmann::json::array();
+  for (std::size_t k : picked) {
+    const std::string& path = run.snapshots[k].second;
+    const Snapshot s = read_vtu(path);
+    if (s.type.size() != s.position.size()) throw std::runtime_error(path + ": no per-particle 'type' array");
+    const auto ps = s.fields.find("psi"), th = s.fields.find("theta"), se = s.fields.find("saturation");
+    if (ps == s.fields.end() || th == s.fields.end() || se == s.fields.end())
+      throw std::runtime_error(path + ": no 'psi', 'theta' and 'saturation' arrays (a run without the Richards part?)");
+    const std::vector<std::uint8_t> porous = porous_flags(s, run.cas);
+    if (o.origin != o.origin) {  // (the layers of the first snapshot picked, kept for the others)
+      double lo = INFINITY;
+      for (std::size_t i = 0; i < porous.size(); ++i)
+        if (porous[i]) lo = std::min(lo, o.up.sign * s.position[i][o.up.axis]);
+      if (!std::isfinite(lo)) throw std::runtime_error(path + ": no porous particles (no porous [[material]] in the case)");
+      o.origin = lo;
+    }
+    const HeadProfile p = measure_head_profile(
+        {&s.position, &porous, &ps->second.values, &th->second.values, &se->second.values}, o);
+    if (p.layers.empty()) throw std::runtime_error(path + ": no porous particles");
+    double pmin = INFINITY, pmax = -INFINITY;
+    nlohmann::json layers = nlohmann::json::array();
+    for (const HeadLayer& l : p.layers) {
+      pmin = std::min(pmin, l.psi_mean);
+      pmax = std::max(pmax, l.psi_mean);
+      csv += fmt::format("{},{},{},{},{},{},{},{}\n", num(s.time), num(l.elevation), l.n, num(l.psi_mean),
+                         num(l.psi_sd), num(l.theta_mean), num(l.saturation_mean), num(l.head_mean));
+      layers.push_back({{"elevation", l.elevation}, {"n", l.n}, {"psi_mean", l.psi_mean}, {"psi_sd", l.psi_sd},
+                        {"theta_mean", l.theta_mean}, {"saturation_mean", l.saturation_mean},
+                        {"head_mean", l.head_mean}});
+    }
+    const std::string table = std::isfinite(p.water_table) ? fmt::format("{:.6g}", p.water_table) : "none";
+    const std::string range = fmt::format("{:.3g}..{:.3g}", pmin, pmax);
+    std::printf("%11.6g %7zu %11.6g %11.6g %15s %11s\n", s.time, p.layers.size(), p.layers.front().elevation,
+                p.layers.back().elevation, range.c_str(), table.c_str());
+    snaps.push_back({{"time", s.time}, {"snapshot", path},
+                     {"water_table", std::isfinite(p.water_table) ? nlohmann::json(p.water_table) : nlohmann::json()},
+                     {"layers", layers}});
+  }
+  std::printf("water table: the lowest e where the layer-mean psi crosses 0 going up (none: no such crossing)\n");
+  if (!c.csv.empty()) write_file_atomic(c.csv, csv);
+  if (!c.json.empty()) {
+    nlohmann::json j = {{"run", run.dir}, {"up_axis", axis_name}, {"dx", o.dx}, {"snapshots", snaps}};
+    write_file_atomic(c.json, j.dump(2) + "\n");
+  }
+  return 0;
+}
+
 struct InfiltrationCli {
   std::string run, axis, csv, series_csv, json;
   double surface = NAN, wet = 0.5, at = NAN, Q = 0;
@@ -840,10 +938,6 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
     o.down = {a, g[a] < 0 ? -1.0 : 1.0};
   }
-  // Porous materials by index (run.json's case: material[k].porous).
-  std::vector<std::uint8_t> porous_material;
-  for (const auto& m : run.cas.value("material", nlohmann::json::array()))
-    porous_material.push_back(m.value("porous", false) ? 1 : 0);
   int lat[2] = {o.down.axis == 0 ? 1 : 0, o.down.axis == 2 ? 1 : 2};
 
   std::vector<InfiltrationSample> samples;
@@ -855,13 +949,9 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
       const auto th = s.fields.find("theta"), se = s.fields.find("saturation");
       if (th == s.fields.end() || se == s.fields.end())
         throw std::runtime_error(path + ": no 'theta' and 'saturation' arrays (a run without the Richards part?)");
-      std::vector<std::uint8_t> porous(s.position.size(), 0);
+      const std::vector<std::uint8_t> porous = porous_flags(s, run.cas);
       std::size_t n_porous = 0;
-      for (std::size_t i = 0; i < porous.size(); ++i) {
-        const std::uint16_t m = s.material.empty() ? 0 : s.material[i];
-        porous[i] = s.type[i] != 0 && m < porous_material.size() && porous_material[m];
-        n_porous += porous[i];
-      }
+      for (std::uint8_t f : porous) n_porous += f;
       if (k == 0) {
         if (n_porous == 0) throw std::runtime_error(path + ": no porous particles (no porous [[material]] in the case)");
         // Surface: the upper face of the matrix; plan: the periodic domain's extent across the
@@ -1106,6 +1196,14 @@ int main(int argc, char** argv) {
   inf->add_option("--series-csv", ic.series_csv, "write outflow and eta per series row as CSV");
   inf->add_option("--json", ic.json, "write everything as JSON");
 
+  HeadProfileCli hc;
+  auto* hp = analyze->add_subcommand("head-profile", "pressure-head profile of the matrix by layer along the vertical, and the water table (Ch. 6.3.1, Fig. 6.3)");
+  hp->add_option("run", hc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
+  hp->add_option("--axis", hc.axis, "the up direction, with a sign (default: against gravity)");
+  hp->add_option("--at", hc.at, "snapshot times, s (the nearest snapshot each; default: every snapshot)");
+  hp->add_option("--csv", hc.csv, "write the layers of every snapshot as CSV");
+  hp->add_option("--json", hc.json, "write everything as JSON");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -1141,6 +1239,7 @@ int main(int argc, char** argv) {
     if (*sl) return analyze_sliding_cli(sc);
     if (*ro_cmd) return analyze_roughness_cli(rc);
     if (*inf) return analyze_infiltration_cli(ic);
+    if (*hp) return analyze_head_profile_cli(hc);
     if (*vb) return analyze_velocity_bands(bc);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());

@@ -7,7 +7,9 @@
 #  (b) a restart may change the schedule's points: the held heads follow the new one (the
 #      column drains further), the balance stays exact, run.json echoes the new points;
 #  (c) a restart may not give a schedule to a held body that had none, nor take one away:
-#      exit 2, the body named, the run directory unchanged.
+#      exit 2, the body named, the run directory unchanged;
+#  (d) `pfsph analyze head-profile` of a hydrostatic column: layer means psi = 0.3 m - z,
+#      H uniform, the water table at z = 0.3 m.
 #
 # Usage (ctest does this): bash tests/cli_water_table_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -81,4 +83,26 @@ cmp -s plain.runjson plain/run.json || fail "(c) the refused restart changed pla
 expect_rc 2 remove "$PFSPH" run --restart part --threads 2 --quiet --set body.held-bottom.psi=-0.5
 grep -qF "'body.held-bottom' cannot change on a restart" remove.err || fail "(c) removing a schedule: $(cat remove.err)"
 
-echo "PASS: a held head's schedule through run and restart"
+step "(d) analyze head-profile: a hydrostatic column (psi = 0.3 m - z, held bottom alike) at rest"
+expect_rc 0 still "$PFSPH" run "$COLUMN" --out still "${COMMON[@]}" --set time.max_steps=5 --set output.snapshot_every=1 \
+  --set body.column.psi=0.3 --set 'body.column.psi_gradient=[0.0, 0.0, -1.0]' \
+  --set body.held-bottom.psi=0.3 --set 'body.held-bottom.psi_gradient=[0.0, 0.0, -1.0]'
+expect_rc 0 profile "$PFSPH" analyze head-profile still --csv profile.csv --json profile.json
+grep -q "elevation e along +z" profile.out || fail "(d) the up axis is not +z (against gravity): $(cat profile.out)"
+python3 - <<'PY' || fail "(d) the head profile of the hydrostatic column is wrong: $(cat profile.out)"
+import csv, json
+j = json.load(open("profile.json"))
+assert j["up_axis"] == "+z" and len(j["snapshots"]) >= 2, (j["up_axis"], len(j["snapshots"]))
+for s in j["snapshots"]:
+    assert abs(s["water_table"] - 0.3) < 1e-5, s["water_table"]       # psi = 0 at z = 0.3 m
+    layers = s["layers"]
+    assert len(layers) == 44 and all(l["n"] == 100 for l in layers), len(layers)  # 40 free + 4 held
+    assert max(abs(l["head_mean"] - 0.3) for l in layers) < 1e-5      # H = psi + z uniform
+    assert max(abs(l["psi_mean"] - (0.3 - l["elevation"])) for l in layers) < 1e-5
+rows = list(csv.DictReader(open("profile.csv")))
+assert len(rows) == 44 * len(j["snapshots"]), len(rows)
+PY
+expect_rc 2 profile-none "$PFSPH" analyze head-profile still --axis w
+grep -q "error" profile-none.err || fail "(d) a bad --axis: $(cat profile-none.err)"
+
+echo "PASS: a held head's schedule through run and restart; the head profile"
