@@ -817,6 +817,26 @@ int analyze_roughness_cli(const RoughnessCli& c) {
 
 // ---- analyze infiltration: matrix water, wetting front, water level, outflow (Ch. 6) -------
 
+// A run directory whose run.json holds the resolved case (the matrix analyses need it).
+RunSeries load_run_with_case(const std::string& dir) {
+  RunSeries run = load_run_series(dir);
+  if (!run.cas.is_object())
+    throw std::runtime_error(run.dir + ": no run.json (the analysis needs the run's resolved case)");
+  return run;
+}
+
+// `text` (an axis with a sign), or else the axis of gravity's largest component pointing along
+// gravity (down) or against it (up); an error without gravity.
+AxisDirection axis_or_gravity(const std::string& text, const nlohmann::json& cas, bool up) {
+  if (!text.empty()) return parse_axis_direction(text);
+  const Vec3 g = case_vec3(cas, "gravity", "g", Vec3{0, -9.81, 0});
+  int a = 0;
+  for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
+  if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity: pass --axis");
+  const double down = g[a] < 0 ? -1.0 : 1.0;
+  return {a, up ? -down : down};
+}
+
 struct HeadProfileCli {
   std::string run, axis, csv, json;
   std::vector<double> at;  // snapshot times (the nearest snapshot each); empty: all
@@ -836,20 +856,10 @@ std::vector<std::uint8_t> porous_flags(const Snapshot& s, const nlohmann::json& 
 }
 
 int analyze_head_profile_cli(const HeadProfileCli& c) {
-  const RunSeries run = load_run_series(c.run);
-  if (!run.cas.is_object())
-    throw std::runtime_error(run.dir + ": no run.json (the analysis needs the run's resolved case)");
+  const RunSeries run = load_run_with_case(c.run);
   HeadProfileOptions o;
   o.dx = case_number(run.cas, "particles", "dx", 0);
-  if (!c.axis.empty()) {
-    o.up = parse_axis_direction(c.axis);
-  } else {  // against gravity: the axis of its largest component
-    const Vec3 g = case_vec3(run.cas, "gravity", "g", Vec3{0, -9.81, 0});
-    int a = 0;
-    for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
-    if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity: pass --axis (the up direction)");
-    o.up = {a, g[a] < 0 ? 1.0 : -1.0};
-  }
+  o.up = axis_or_gravity(c.axis, run.cas, /*up=*/true);
   std::vector<std::size_t> picked;  // snapshot indices
   if (c.at.empty()) {
     for (std::size_t k = 0; k < run.snapshots.size(); ++k) picked.push_back(k);
@@ -922,22 +932,13 @@ struct InfiltrationCli {
 };
 
 int analyze_infiltration_cli(const InfiltrationCli& c) {
-  const RunSeries run = load_run_series(c.run);
-  if (!run.cas.is_object())
-    throw std::runtime_error(run.dir + ": no run.json (the analysis needs the run's resolved case)");
+  const RunSeries run = load_run_with_case(c.run);
   InfiltrationOptions o;
   o.dx = case_number(run.cas, "particles", "dx", 0);
   o.v0 = o.dx * o.dx * o.dx;  // m0/rho0 (spec: m0 = rho0 dx^3)
   o.wet_saturation = c.wet;
   const double rho0 = case_number(run.cas, "particles", "rho0", 1000);
-  if (!c.axis.empty()) {
-    o.down = parse_axis_direction(c.axis);
-  } else {  // along gravity: the axis of its largest component
-    const Vec3 g = case_vec3(run.cas, "gravity", "g", Vec3{0, -9.81, 0});
-    int a = 0;
-    for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
-    o.down = {a, g[a] < 0 ? -1.0 : 1.0};
-  }
+  o.down = axis_or_gravity(c.axis, run.cas, /*up=*/false);
   int lat[2] = {o.down.axis == 0 ? 1 : 0, o.down.axis == 2 ? 1 : 2};
 
   std::vector<InfiltrationSample> samples;

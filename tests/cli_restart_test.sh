@@ -25,15 +25,6 @@ K=50            # checkpoint_every
 THREADS=2       # the same in every run: bit-identity is promised for one thread count
 COMMON=(--threads "$THREADS" --quiet --set "output.checkpoint_every=$K" --set output.snapshot_every=4e-4)
 
-# expect_rc WANT LABEL COMMAND...: runs COMMAND, stderr to LABEL.err; fails unless it exits WANT.
-expect_rc() {
-  local want=$1 label=$2
-  shift 2
-  local rc=0
-  "$@" > "$label.out" 2> "$label.err" || rc=$?
-  [[ $rc -eq $want ]] || { cat "$label.err" >&2; fail "$label: '$*' exited with $rc, expected $want"; }
-}
-
 # checkpoint_step FILE: the step stored in a checkpoint (layout: src/io/checkpoint.hpp).
 checkpoint_step() {
   python3 - "$1" <<'PY'

@@ -28,14 +28,6 @@ COMMON=(--threads 2 --quiet --set particles.dx=0.05 --set particles.h=0.171
         --set 'domain.lo=[0.0, 0.0, -0.2]' --set 'body.held-bottom.lo=[0.0, 0.0, -0.2]'
         --set output.checkpoint_every=40 --set output.series_every=10 --set output.snapshot_every=1e9)
 
-# expect_rc WANT LABEL COMMAND...: runs COMMAND, stderr to LABEL.err; fails unless it exits WANT.
-expect_rc() {
-  local want=$1 label=$2
-  shift 2
-  local rc=0
-  "$@" > "$label.out" 2> "$label.err" || rc=$?
-  [[ $rc -eq $want ]] || { cat "$label.err" >&2; fail "$label: '$*' exited with $rc, expected $want"; }
-}
 # last_column DIR NAME: NAME of the last row of DIR/series.csv.
 last_column() {
   python3 -c "import csv,sys; print(list(csv.DictReader(open(sys.argv[1] + '/series.csv')))[-1][sys.argv[2]])" "$1" "$2"

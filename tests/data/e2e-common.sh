@@ -24,3 +24,12 @@ e2e_cleanup() {
     [[ $rc -eq 0 ]] || echo "(set PFSPH_KEEP_TEST_DIR=1 to keep the work directory)" >&2
   fi
 }
+# expect_rc WANT LABEL COMMAND...: runs COMMAND, stdout to LABEL.out and stderr to LABEL.err;
+# fails (the sourcing script's `fail`) unless it exits WANT.
+expect_rc() {
+  local want=$1 label=$2
+  shift 2
+  local rc=0
+  "$@" > "$label.out" 2> "$label.err" || rc=$?
+  [[ $rc -eq $want ]] || { cat "$label.err" >&2; fail "$label: '$*' exited with $rc, expected $want"; }
+}
