@@ -886,7 +886,7 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
     if (ps == s.fields.end() || th == s.fields.end() || se == s.fields.end())
       throw std::runtime_error(path + ": no 'psi', 'theta' and 'saturation' arrays (a run without the Richards part?)");
     const std::vector<std::uint8_t> porous = porous_flags(s, run.cas);
-    if (o.origin != o.origin) {  // (the layers of the first snapshot picked, kept for the others)
+    if (std::isnan(o.origin)) {  // (the layers of the first snapshot picked, kept for the others)
       double lo = INFINITY;
       for (std::size_t i = 0; i < porous.size(); ++i)
         if (porous[i]) lo = std::min(lo, o.up.sign * s.position[i][o.up.axis]);
