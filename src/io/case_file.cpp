@@ -506,7 +506,7 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
   } else {
     if (!t.get("psi"))
       t.expected("psi", "a number (initial pressure head, m) or a theta key: a porous body needs its initial water");
-    w.psi = t.scheduled("psi", std::nullopt, Sign::any, "initial pressure head at psi_origin, m",
+    w.psi = t.scheduled("psi", std::nullopt, Sign::any, "pressure head at psi_origin, m",
                         w.psi_schedule);
     w.psi_gradient = t.vec3("psi_gradient", Vec3{}, "head gradient, m/m");
     w.psi_origin = t.vec3("psi_origin", Vec3{}, "point where the head is psi, m");
