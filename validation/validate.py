@@ -955,12 +955,44 @@ def study_richards_water_table(pf):
     sets = [f"body.held-bottom.psi={{ schedule = [{points}] }}", "case.name=val-richards-water-table"]
     return column_against_reference(pf, "richards-water-table", sets, RW_TIMES_H,
                                     richards1d.held_head(RW_SCHEDULE),
-                                    "Column under a moving water table (held head psi(t))")
+                                    "Column under a moving water table (held head psi(t))", water_table=True)
 
 
-def column_against_reference(pf, study, sets, times_h, psi_b, title):
+def first_rise_crossing(z, psi):
+    """The lowest z where psi crosses 0 going up (psi >= 0 below, < 0 above), linear between
+    the points; None without one (pfsph analyze head-profile's water table)."""
+    for k in range(len(z) - 1):
+        if psi[k] >= 0 > psi[k + 1]:
+            return float(z[k] + (0 - psi[k]) * (z[k + 1] - z[k]) / (psi[k + 1] - psi[k]))
+    return None
+
+
+def column_water_tables(pf, study, rd, picked, zr, ref, psi_b_at):
+    """The water table at each picked time: pfsph's (`pfsph analyze head-profile`, layer means
+    of the free and held particles) against the reference's (its cells and the held head at
+    z = 0). Fields for the times where either has one; a time with none on one side is
+    reported as -1 there."""
+    out = os.path.join(RUNS, study, "head-profile.json")
+    cmd = [pf.exe, "analyze", "head-profile", rd, "--json", out, "--at"] + [repr(t) for _, t, _ in picked]
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if p.returncode != 0:
+        raise RunError("pfsph analyze head-profile failed: " + p.stdout.strip().splitlines()[-1])
+    tables = [s["water_table"] for s in json.load(open(out))["snapshots"]]
+    fields = []
+    for (th, t, _), w in zip(picked, tables):
+        w_ref = first_rise_crossing(np.concatenate([[0.0], zr]), np.concatenate([[psi_b_at(t)], ref[t]]))
+        if w is None and w_ref is None:
+            continue
+        fields += [(f"water_table_{th}h_m", -1 if w is None else w),
+                   (f"water_table_ref_{th}h_m", -1 if w_ref is None else w_ref)]
+        log(study, f"t = {t / 3600:.3f} h: water table at z = {w} m (reference {w_ref} m)")
+    return fields
+
+
+def column_against_reference(pf, study, sets, times_h, psi_b, title, water_table=False):
     """The column case (validation/cases/richards-column.toml, with `sets`) against the 1-D
-    reference at `times_h`; psi_b: the held head, a number or a function of t (s)."""
+    reference at `times_h`; psi_b: the held head, a number or a function of t (s). With
+    water_table, also the water tables of both (column_water_tables)."""
     import richards1d  # validation/richards1d.py: the independent 1-D reference
     psi_b_at = psi_b if callable(psi_b) else (lambda _t: psi_b)
     case = os.path.join(CASES, "richards-column.toml")
@@ -1016,6 +1048,8 @@ def column_against_reference(pf, study, sets, times_h, psi_b, title):
     s_mean, se_mean = float(np.mean(s_all)), float(np.mean(se_all))
     ok = se_mean <= RC_SE_PUBLISHED and drift < 1e-9
     fields = [("SE_mean_m", se_mean), ("s_mean_m", s_mean), ("SE_published_m", RC_SE_PUBLISHED)] + fields
+    if water_table:
+        fields += column_water_tables(pf, study, rd, picked, zr, ref, psi_b_at)
     fields += [("reference_uncertainty_m", ref_uncertainty), ("max_water_drift", drift),
                ("particles", int(float(series[0]["n_solid"]))), ("steps", int(float(series[-1]["step"]))),
                ("run_s", wall)]
