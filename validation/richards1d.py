@@ -103,7 +103,7 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
     elevation is -z and the gravity term changes sign. psi_b is a number or a function of
     time (a water table that moves, e.g. `held_head(points)`), taken at each step's end."""
     g_sign = -1.0 if held_on_top else 1.0
-    psi_b_at = psi_b if callable(psi_b) else (lambda _t, v=float(psi_b): v)
+    psi_b_at = boundary_function(psi_b)
     try:
         from scipy.linalg import solve_banded
     except ImportError:  # pragma: no cover
@@ -157,6 +157,11 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
             out[targets.pop(0)] = psi.copy()
         dt = min(dt * 1.2, dt_max)
     return z, out
+
+
+def boundary_function(psi_b):
+    """A held head given as a number or as a function of t, as a function of t."""
+    return psi_b if callable(psi_b) else (lambda _t, v=float(psi_b): v)
 
 
 def held_head(points):

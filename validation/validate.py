@@ -994,7 +994,7 @@ def column_against_reference(pf, study, sets, times_h, psi_b, title, water_table
     reference at `times_h`; psi_b: the held head, a number or a function of t (s). With
     water_table, also the water tables of both (column_water_tables)."""
     import richards1d  # validation/richards1d.py: the independent 1-D reference
-    psi_b_at = psi_b if callable(psi_b) else (lambda _t: psi_b)
+    psi_b_at = richards1d.boundary_function(psi_b)
     case = os.path.join(CASES, "richards-column.toml")
     rd, wall, _ = pf.run(study, "column", case, sets)
     snaps = snapshots(rd)

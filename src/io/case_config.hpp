@@ -291,11 +291,11 @@ struct CaseConfig {
 
 // Sets every scheduled value of `c` (docs/case-format.md, "Time-dependent values") to its
 // value at time t and says what changed: pairwise-force strengths, the engine scalars (c, mu,
-// wall_omega), conductivities, held heads (a fixed-head body's psi; the step sets the held
-// particles every time, see sim/time_dependent.cpp). Gravity and a fixed time.dt are set too. Used by the time step
+// wall_omega), conductivities. Gravity, a fixed time.dt and held heads (a fixed-head body's
+// psi; the step sets its particles every time, sim/time_dependent.cpp) are set too. Used by the time step
 // (sim/time_dependent.cpp) and by analyses of a snapshot at its time.
 struct ScheduleChanges {
-  bool strengths = false, physics = false, conductivity = false, held_heads = false;
+  bool strengths = false, physics = false, conductivity = false;
 };
 inline ScheduleChanges evaluate_schedules(CaseConfig& c, double t) {
   ScheduleChanges ch;
@@ -319,7 +319,8 @@ inline ScheduleChanges evaluate_schedules(CaseConfig& c, double t) {
     m.K_s[1] = m.K_s[2] = m.K_s[0];
     ch.conductivity = true;
   }
-  for (BodySpec& b : c.bodies) update(b.water.psi, b.water.psi_schedule, ch.held_heads);
+  for (BodySpec& b : c.bodies)
+    if (!b.water.psi_schedule.empty()) b.water.psi = piecewise_linear(b.water.psi_schedule, t);
   return ch;
 }
 
