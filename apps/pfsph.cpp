@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis/contact_angle.hpp"
+#include "core/communicator.hpp"
 #include "analysis/droplet_pressure.hpp"
 #include "analysis/clusters.hpp"
 #include "analysis/front_tracking.hpp"
@@ -1059,6 +1060,8 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // MPI only when started by mpirun (`mpirun -np N pfsph run ...`): see core/communicator.hpp.
+  pfsph::MpiSession mpi(argc, argv);
   CLI::App app{"pfsph — pairwise-force SPH for water in fractured and porous rock"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("pfsph ") + PFSPH_VERSION);
@@ -1210,6 +1213,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // --help and --version exit 0; any misuse (missing file, unknown option) is bad input: 2.
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (const Communicator comm = Communicator::world(); comm.parallel() && !*run) {
+    if (comm.root())
+      std::fprintf(stderr, "pfsph: error: only `pfsph run` runs on several processes; run the "
+                           "other commands without mpirun\n");
+    return 2;
   }
   try {
     if (*run) {

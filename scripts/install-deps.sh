@@ -13,11 +13,12 @@ PACKAGES=(
   libgtest-dev googletest             # unit tests
   python3 python3-numpy python3-matplotlib  # validation scripts and plots
   python3-scipy                       # validation: sparse solve of the axisymmetric Richards reference
+  libopenmpi-dev openmpi-bin          # several processes (mpirun -np N pfsph run); the LAMMPS benchmark
 )
 # Optional groups, requested by argument: `install-deps.sh bench` also installs what the
 # LAMMPS side-by-side benchmark needs.
 if [[ "${1:-}" == "bench" ]]; then
-  PACKAGES+=(libopenmpi-dev openmpi-bin dpkg-dev libbenchmark-dev)
+  PACKAGES+=(dpkg-dev libbenchmark-dev)
 fi
 
 missing=()

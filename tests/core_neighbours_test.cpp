@@ -34,7 +34,7 @@ void check_against_brute_force(bool px, bool py, bool pz) {
   CellGrid g;
   g.define(dom, h * 1.1);
   sort_locals_by_cell(p, g);
-  PeriodicHalo halo;
+  Halo halo;
   halo.build(p, dom, g);
   const std::size_t n = p.n_local;
   Neighbours nb;
@@ -105,7 +105,7 @@ std::size_t partners_missed_after_moves(double table_radius_over_h) {
   CellGrid g;
   g.define(dom, cut);
   sort_locals_by_cell(p, g);
-  PeriodicHalo halo;
+  Halo halo;
   halo.build(p, dom, g);
   const std::size_t n = p.n_local;
   RangeTable table;

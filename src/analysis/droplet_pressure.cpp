@@ -20,7 +20,7 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
   CellGrid grid;
   grid.define(dom, cfg.h);
   sort_locals_by_cell(p, grid);
-  PeriodicHalo halo;
+  Halo halo;
   halo.build(p, dom, grid);
 
   const double m = cfg.rho0 * cfg.dx * cfg.dx * cfg.dx;
@@ -39,8 +39,8 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
       p.p[i] = eos.pressure(p.rho[i]);
     }
   }
-  PeriodicHalo::update(p, p.rho);
-  PeriodicHalo::update(p, p.p);
+  Halo::copy_images(p, p.rho);
+  Halo::copy_images(p, p.p);
 
   DropletPressure out;
   for (std::size_t i = 0; i < n; ++i) {

@@ -1,15 +1,82 @@
 #include "core/halo.hpp"
 
+#include <cstring>
+#include <stdexcept>
+
 namespace pfsph {
 
-void PeriodicHalo::build(Particles& p, const Domain& d, CellGrid& grid) {
+namespace {
+// A remote particle as the build receives it: position (shifted across a periodic face
+// already), kind, material, id.
+struct RemoteRecord {
+  double r[3];
+  std::uint64_t id;
+  std::uint16_t material;
+  std::uint8_t kind;
+};
+template <class T> void put(std::string& b, const T& v) { b.append(reinterpret_cast<const char*>(&v), sizeof v); }
+template <class T> T get(const char*& q) { T v; std::memcpy(&v, q, sizeof v); q += sizeof v; return v; }
+constexpr std::size_t kRecordBytes = 3 * 8 + 8 + 2 + 1;
+}  // namespace
+
+void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomposition* slabs,
+                 const Communicator* comm) {
   p.drop_ghosts();
   const std::size_t n = p.n_local;
   const double cut = grid.cut;
-  struct Image { std::uint32_t src; double sx, sy, sz; std::uint32_t key; };  // key: kind, cell
-  std::vector<Image> images;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double r[3] = {p.x[i], p.y[i], p.z[i]};
+  remote_ = slabs && slabs->split();
+  comm_ = comm;
+  link_[0] = Link{};
+  link_[1] = Link{};
+  // Remote particles: each rank sends its locals within cut of a face to the rank beyond it.
+  std::vector<RemoteRecord> remote;
+  std::vector<std::pair<int, std::uint32_t>> remote_from;  // (link, position in its message)
+  if (remote_) {
+    if (!comm) throw std::logic_error("Halo::build: a split decomposition needs a communicator");
+    axis_ = slabs->axis;
+    link_[0].rank = slabs->lower();
+    link_[1].rank = slabs->upper();
+    if (slabs->periodic) {
+      if (slabs->rank == 0) link_[0].send_shift = slabs->length;
+      if (slabs->rank == slabs->ranks - 1) link_[1].send_shift = -slabs->length;
+    }
+    const double* c = axis_ == 0 ? p.x.data() : (axis_ == 1 ? p.y.data() : p.z.data());
+    for (std::size_t i = 0; i < n; ++i) {
+      if (link_[0].rank >= 0 && c[i] < slabs->lo() + cut) link_[0].send.push_back(std::uint32_t(i));
+      if (link_[1].rank >= 0 && c[i] >= slabs->hi() - cut) link_[1].send.push_back(std::uint32_t(i));
+    }
+    for (int dir = 0; dir < 2; ++dir) {
+      const Link& out = link_[dir];
+      std::string msg, in;
+      msg.reserve(out.send.size() * kRecordBytes);
+      for (const std::uint32_t i : out.send) {
+        double r[3] = {p.x[i], p.y[i], p.z[i]};
+        r[axis_] += out.send_shift;
+        put(msg, r[0]); put(msg, r[1]); put(msg, r[2]);
+        put(msg, p.id[i]); put(msg, p.material[i]); put(msg, std::uint8_t(p.kind[i]));
+      }
+      // Mine go along dir; the neighbour on the other side sends me its own along dir.
+      comm->sendrecv(out.rank, msg, link_[1 - dir].rank, in, 10 + dir);
+      if (in.size() % kRecordBytes) throw std::runtime_error("halo: malformed message");
+      const char* q = in.data();
+      for (std::uint32_t m = 0; m < in.size() / kRecordBytes; ++m) {
+        RemoteRecord rec;
+        for (double& v : rec.r) v = get<double>(q);
+        rec.id = get<std::uint64_t>(q);
+        rec.material = get<std::uint16_t>(q);
+        rec.kind = get<std::uint8_t>(q);
+        remote.push_back(rec);
+        remote_from.push_back({1 - dir, m});
+      }
+    }
+  }
+  // Ghost entries: periodic images of locals (as on one rank), then each remote particle
+  // and its periodic images on the other axes.
+  enum : std::uint8_t { kLocalImage = 0, kRemote = 1, kRemoteImage = 2 };
+  struct Entry { std::uint32_t src; std::uint8_t type; double sx, sy, sz; std::uint32_t key; };
+  std::vector<Entry> entries;
+  const std::uint32_t ncells = std::uint32_t(grid.n_cells());
+  auto add_images = [&](std::uint32_t src, std::uint8_t type, const double (&r)[3], Kind kind) {
     // Candidate shifts per axis: 0 plus +L near lo, -L near hi.
     double s[3][2];
     int ns[3];
@@ -20,28 +87,35 @@ void PeriodicHalo::build(Particles& p, const Domain& d, CellGrid& grid) {
       if (r[a] < d.lo[a] + cut) s[a][ns[a]++] = L;
       if (r[a] >= d.hi[a] - cut) s[a][ns[a]++] = -L;
     }
-    if (ns[0] + ns[1] + ns[2] == 0) continue;
+    if (ns[0] + ns[1] + ns[2] == 0) return;
     for (int ix = -1; ix < ns[0]; ++ix)
       for (int iy = -1; iy < ns[1]; ++iy)
         for (int iz = -1; iz < ns[2]; ++iz) {
           if (ix < 0 && iy < 0 && iz < 0) continue;  // the particle itself
           const double sx = ix < 0 ? 0 : s[0][ix], sy = iy < 0 ? 0 : s[1][iy],
                        sz = iz < 0 ? 0 : s[2][iz];
-          images.push_back({std::uint32_t(i), sx, sy, sz,
-                            std::uint32_t(p.kind[i]) * std::uint32_t(grid.n_cells()) +
-                                grid.cell_of(r[0] + sx, r[1] + sy, r[2] + sz)});
+          entries.push_back({src, type, sx, sy, sz,
+                             std::uint32_t(kind) * ncells + grid.cell_of(r[0] + sx, r[1] + sy, r[2] + sz)});
         }
+  };
+  for (std::size_t i = 0; i < n; ++i) add_images(std::uint32_t(i), kLocalImage, {p.x[i], p.y[i], p.z[i]}, p.kind[i]);
+  for (std::size_t k = 0; k < remote.size(); ++k) {
+    const RemoteRecord& rec = remote[k];
+    const Kind kind = Kind(rec.kind);
+    entries.push_back({std::uint32_t(k), kRemote, 0, 0, 0,
+                       std::uint32_t(kind) * ncells + grid.cell_of(rec.r[0], rec.r[1], rec.r[2])});
+    add_images(std::uint32_t(k), kRemoteImage, rec.r, kind);
   }
-  // Counting sort of the images by (kind, cell) (stable: deterministic order).
+  // Counting sort of the entries by (kind, cell) (stable: deterministic order).
   const std::size_t nc = grid.n_cells();
   std::vector<std::uint32_t> start(2 * nc + 1, 0);
-  for (const auto& im : images) ++start[im.key + 1];
+  for (const auto& e : entries) ++start[e.key + 1];
   for (std::size_t c = 0; c < 2 * nc; ++c) start[c + 1] += start[c];
   std::vector<std::uint32_t> slot(start.begin(), start.end() - 1);
-  std::vector<std::uint32_t> sorted(images.size());
-  for (std::size_t k = 0; k < images.size(); ++k) sorted[slot[images[k].key]++] = std::uint32_t(k);
+  std::vector<std::uint32_t> sorted(entries.size());
+  for (std::size_t k = 0; k < entries.size(); ++k) sorted[slot[entries[k].key]++] = std::uint32_t(k);
 
-  const std::size_t ng = images.size();
+  const std::size_t ng = entries.size();
   {
     const std::size_t keep = p.n_local;
     p.resize(n + ng);
@@ -49,16 +123,36 @@ void PeriodicHalo::build(Particles& p, const Domain& d, CellGrid& grid) {
   }
   p.ghost_source.resize(ng);
   shift_x_.resize(ng); shift_y_.resize(ng); shift_z_.resize(ng);
+  std::vector<std::uint32_t> remote_slot(remote.size());
+  for (std::size_t k = 0; k < ng; ++k)
+    if (entries[sorted[k]].type == kRemote) remote_slot[entries[sorted[k]].src] = std::uint32_t(n + k);
   for (std::size_t k = 0; k < ng; ++k) {
-    const Image& im = images[sorted[k]];
+    const Entry& e = entries[sorted[k]];
     const std::size_t g = n + k;
-    p.ghost_source[k] = im.src;
-    shift_x_[k] = im.sx; shift_y_[k] = im.sy; shift_z_[k] = im.sz;
-    p.kind[g] = p.kind[im.src];
-    p.material[g] = p.material[im.src];
-    p.id[g] = p.id[im.src];
+    shift_x_[k] = e.sx; shift_y_[k] = e.sy; shift_z_[k] = e.sz;
+    if (e.type == kLocalImage) {
+      p.ghost_source[k] = e.src;
+      p.kind[g] = p.kind[e.src];
+      p.material[g] = p.material[e.src];
+      p.id[g] = p.id[e.src];
+      continue;
+    }
+    const RemoteRecord& rec = remote[e.src];
+    p.ghost_source[k] = e.type == kRemote ? std::uint32_t(g) : remote_slot[e.src];
+    p.kind[g] = Kind(rec.kind);
+    p.material[g] = rec.material;
+    p.id[g] = rec.id;
+    if (e.type == kRemote) { p.x[g] = rec.r[0]; p.y[g] = rec.r[1]; p.z[g] = rec.r[2]; }
   }
-  update_positions(p);
+  for (std::size_t k = 0; k < remote.size(); ++k)
+    link_[remote_from[k].first].recv.push_back(remote_slot[k]);
+  // (the messages keep each sender's order, so recv[m] is the m-th particle it sends)
+  // Positions: each image is its source's (remote ones are set above) plus its offset.
+  copy_images(p, p.x); copy_images(p, p.y); copy_images(p, p.z);
+  for (std::size_t k = 0; k < ng; ++k) {
+    if (p.ghost_source[k] == n + k) continue;
+    p.x[n + k] += shift_x_[k]; p.y[n + k] += shift_y_[k]; p.z[n + k] += shift_z_[k];
+  }
   grid.ghost_fluid_start.resize(nc + 1);
   grid.ghost_solid_start.resize(nc + 1);
   for (std::size_t c = 0; c <= nc; ++c) {
@@ -68,9 +162,12 @@ void PeriodicHalo::build(Particles& p, const Domain& d, CellGrid& grid) {
   if (ng == 0) { grid.ghost_fluid_start.clear(); grid.ghost_solid_start.clear(); }
 }
 
-void PeriodicHalo::restore(Particles& p, const std::vector<std::uint32_t>& sources,
-                           const std::vector<double> (&shifts)[3]) {
+void Halo::restore(Particles& p, const std::vector<std::uint32_t>& sources,
+                   const std::vector<double> (&shifts)[3]) {
   p.drop_ghosts();
+  remote_ = false;
+  link_[0] = Link{};
+  link_[1] = Link{};
   const std::size_t n = p.n_local, ng = sources.size();
   p.resize(n + ng);
   p.n_local = n;
@@ -84,13 +181,64 @@ void PeriodicHalo::restore(Particles& p, const std::vector<std::uint32_t>& sourc
   update_positions(p);
 }
 
-void PeriodicHalo::update_positions(Particles& p) const {
+void Halo::fill_remote(const Particles& p, char* field, std::size_t bytes) const {
+  for (int dir = 0; dir < 2; ++dir) {
+    const Link& out = link_[dir];
+    const Link& from = link_[1 - dir];
+    std::string msg(out.send.size() * bytes, '\0'), in;
+    for (std::size_t m = 0; m < out.send.size(); ++m)
+      std::memcpy(msg.data() + m * bytes, field + std::size_t(out.send[m]) * bytes, bytes);
+    comm_->sendrecv(out.rank, msg, from.rank, in, 20 + dir);
+    if (in.size() != from.recv.size() * bytes)
+      throw std::runtime_error("halo: a neighbour sent a field of the wrong size");
+    for (std::size_t m = 0; m < from.recv.size(); ++m)
+      std::memcpy(field + std::size_t(from.recv[m]) * bytes, in.data() + m * bytes, bytes);
+  }
+}
+
+void Halo::update_positions(Particles& p) const {
   const std::size_t n = p.n_local;
+  if (remote_) {
+    for (int dir = 0; dir < 2; ++dir) {
+      const Link& out = link_[dir];
+      const Link& from = link_[1 - dir];
+      std::string msg, in;
+      msg.reserve(out.send.size() * 24);
+      for (const std::uint32_t i : out.send) {
+        double r[3] = {p.x[i], p.y[i], p.z[i]};
+        r[axis_] += out.send_shift;
+        put(msg, r[0]); put(msg, r[1]); put(msg, r[2]);
+      }
+      comm_->sendrecv(out.rank, msg, from.rank, in, 30 + dir);
+      if (in.size() != from.recv.size() * 24)
+        throw std::runtime_error("halo: a neighbour sent positions of the wrong size");
+      const char* q = in.data();
+      for (const std::uint32_t g : from.recv) {
+        p.x[g] = get<double>(q); p.y[g] = get<double>(q); p.z[g] = get<double>(q);
+      }
+    }
+  }
   for (std::size_t k = 0; k < p.ghost_source.size(); ++k) {
     const std::uint32_t s = p.ghost_source[k];
+    if (s == n + k) continue;  // a remote ghost (filled above)
     p.x[n + k] = p.x[s] + shift_x_[k];
     p.y[n + k] = p.y[s] + shift_y_[k];
     p.z[n + k] = p.z[s] + shift_z_[k];
+  }
+}
+
+void Halo::reverse_or(const Particles& p, std::vector<std::uint8_t>& flags) const {
+  if (!remote_) return;
+  for (int dir = 0; dir < 2; ++dir) {
+    // The flags of the ghosts that came from the neighbour along dir go back to it; the
+    // neighbour on the other side returns those of the particles I sent it.
+    const Link& back = link_[dir];
+    const Link& mine = link_[1 - dir];
+    std::string msg(back.recv.size(), '\0'), in;
+    for (std::size_t m = 0; m < back.recv.size(); ++m) msg[m] = char(flags[back.recv[m]]);
+    comm_->sendrecv(back.rank, msg, mine.rank, in, 40 + dir);
+    if (in.size() != mine.send.size()) throw std::runtime_error("halo: malformed flags from a neighbour");
+    for (std::size_t m = 0; m < mine.send.size(); ++m) flags[mine.send[m]] |= std::uint8_t(in[m]);
   }
 }
 

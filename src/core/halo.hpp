@@ -1,39 +1,74 @@
 #pragma once
-// Ghost particles: periodic images of local particles near a periodic face. The same
-// mechanism will carry MPI halo particles (ghost_source then names a remote rank's
-// particle). Ghosts live at indices [n_local, size()) and are sorted by cell.
+// Ghost particles at indices [n_local, size()), sorted by (kind, cell) like the locals:
+//  - periodic images of local particles near a periodic face (corners and edges give
+//    several images): ghost_source names the local copied, shift() the image offset;
+//  - with a split decomposition (several ranks), copies of the neighbouring ranks'
+//    particles within grid.cut of this rank's slab, and their periodic images on the other
+//    axes. A remote ghost names itself as its source (a copy of itself is a no-op, so every
+//    loop over ghost_source stays valid); its fields arrive by message.
+// update() refreshes a field of every ghost: remote ones first (messages), then the images
+// (whose source may be a remote ghost).
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/cell_grid.hpp"
+#include "core/communicator.hpp"
+#include "core/decomposition.hpp"
 #include "core/domain.hpp"
 #include "core/particles.hpp"
 
 namespace pfsph {
 
-class PeriodicHalo {
+class Halo {
  public:
-  // Create ghosts for every local particle within grid.cut of a periodic face (corners and
-  // edges give several images) and fill grid.ghost_start. Locals must already be sorted.
-  void build(Particles& p, const Domain& d, CellGrid& grid);
-  // Re-create ghosts exactly as an earlier build made them (restart from a checkpoint):
-  // sources and image offsets as returned by sources()/shift().
+  // Create the ghosts and fill grid.ghost_*_start. Locals must already be sorted. `d` is
+  // this rank's part of the domain (SlabDecomposition::local_domain); with `slabs` split,
+  // `comm` carries the remote ghosts (a collective call: every rank builds together).
+  void build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomposition* slabs = nullptr,
+             const Communicator* comm = nullptr);
+  // Re-create image ghosts exactly as an earlier build made them (restart from a checkpoint,
+  // removal between rebuilds): sources and image offsets as returned by sources()/shift().
+  // One rank only.
   void restore(Particles& p, const std::vector<std::uint32_t>& sources,
                const std::vector<double> (&shifts)[3]);
   const std::vector<double>& shift(int axis) const {
     return axis == 0 ? shift_x_ : (axis == 1 ? shift_y_ : shift_z_);
   }
-  // Refresh ghost positions from their sources (every step between rebuilds).
+  bool has_remote() const { return remote_; }
+  // Refresh ghost positions from their sources (every step between rebuilds). Collective.
   void update_positions(Particles& p) const;
-  // Copy one per-particle field from sources to ghosts.
+  // Copy one per-particle field from sources to ghosts. Collective.
   template <class T>
-  static void update(const Particles& p, std::vector<T>& field) {
+  void update(const Particles& p, std::vector<T>& field) const {
+    if (remote_) fill_remote(p, reinterpret_cast<char*>(field.data()), sizeof(T));
+    copy_images(p, field);
+  }
+  // The image part alone (one rank, or ghosts without remote ones).
+  template <class T>
+  static void copy_images(const Particles& p, std::vector<T>& field) {
     const std::size_t n = p.n_local;
     for (std::size_t k = 0; k < p.ghost_source.size(); ++k) field[n + k] = field[p.ghost_source[k]];
   }
+  // Remote ghosts' flags ORed into the particles they copy, on their owning ranks (a solid
+  // with fluid near one of its copies is active). Collective.
+  void reverse_or(const Particles& p, std::vector<std::uint8_t>& flags) const;
 
  private:
+  // The particles sent to one neighbour rank and where its particles land here.
+  struct Link {
+    int rank = -1;                     // neighbour rank, -1: none
+    std::vector<std::uint32_t> send;   // local indices sent to it
+    double send_shift = 0;             // added along the split axis (crossing a periodic face)
+    std::vector<std::uint32_t> recv;   // ghost indices receiving its particles, in its order
+  };
+  void fill_remote(const Particles& p, char* field, std::size_t bytes) const;
+
   std::vector<double> shift_x_, shift_y_, shift_z_;  // image offset of each ghost, m
+  Link link_[2];       // 0: the lower neighbour, 1: the upper
+  int axis_ = 0;       // split axis
+  bool remote_ = false;
+  const Communicator* comm_ = nullptr;
 };
 
 }  // namespace pfsph

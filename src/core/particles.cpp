@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 namespace pfsph {
 
@@ -82,6 +84,38 @@ void Particles::permute(const std::vector<std::uint32_t>& order) {
   while (first < order.size() && order[first] == first) ++first;
   if (first == order.size()) return;
   for_each_array(*this, [&order, first](auto& v) { permute_vector(v, order, first); });
+}
+
+std::string Particles::pack(const std::vector<std::uint32_t>& which) const {
+  std::string b;
+  const std::uint64_t n = which.size();
+  b.append(reinterpret_cast<const char*>(&n), sizeof n);
+  for_each_array(*this, [&](const auto& v) {
+    using T = std::decay_t<decltype(v[0])>;
+    const std::size_t at = b.size();
+    b.resize(at + which.size() * sizeof(T));
+    T* out = reinterpret_cast<T*>(b.data() + at);  // (memcpy below: b's bytes need no alignment)
+    for (std::size_t k = 0; k < which.size(); ++k) std::memcpy(out + k, &v[which[k]], sizeof(T));
+  });
+  return b;
+}
+
+void Particles::append_packed(const std::string& b) {
+  if (n_ghost() != 0) throw std::logic_error("Particles::append_packed with ghosts");
+  if (b.empty()) return;
+  std::uint64_t n = 0;
+  std::memcpy(&n, b.data(), sizeof n);
+  std::size_t pos = sizeof n;
+  const std::size_t first = n_local;
+  for_each_array(*this, [&](auto& v) {
+    using T = std::decay_t<decltype(v[0])>;
+    if (pos + n * sizeof(T) > b.size()) throw std::runtime_error("packed particles end early");
+    v.resize(first + n);
+    std::memcpy(v.data() + first, b.data() + pos, n * sizeof(T));
+    pos += n * sizeof(T);
+  });
+  if (pos != b.size()) throw std::runtime_error("packed particles: trailing bytes");
+  n_local = first + n;
 }
 
 std::size_t Particles::count(Kind k) const {

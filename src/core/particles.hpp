@@ -7,6 +7,7 @@
 // Positions and velocities are double: accumulations stay exact over long runs; pair
 // arithmetic works on relative positions (small numbers) in float.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace pfsph {
@@ -53,6 +54,10 @@ struct Particles {
   void remove_locals(const std::vector<std::uint32_t>& sorted_indices);
   // Reorder local particles by `order` (order[new] = old). Ghosts must be dropped first.
   void permute(const std::vector<std::uint32_t>& order);
+  // Every array of the local particles `which` as bytes (migration between ranks, gathering
+  // for output), and the reverse: append the particles of such bytes as locals (no ghosts).
+  std::string pack(const std::vector<std::uint32_t>& which) const;
+  void append_packed(const std::string& bytes);
   std::size_t count(Kind k) const;
   // Bytes held per local particle by all arrays (capacity-based), for the memory report.
   std::size_t bytes_allocated() const;

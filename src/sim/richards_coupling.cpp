@@ -193,7 +193,7 @@ void RichardsCoupling::refresh_fields(const Particles& p) {
     head_[g] = head_[s] + (elevation(g) - elevation(s));  // an image shifted along gravity
   }
   for (auto* v : {&inv_rho_, &kx_, &ky_, &kz_, &sx_, &sy_, &sz_, &fluid_, &part_, &porous_flag_})
-    PeriodicHalo::update(p, *v);
+    Halo::copy_images(p, *v);
 }
 
 void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
@@ -392,20 +392,18 @@ std::string RichardsCoupling::health(const Particles& p) const {
   return {};
 }
 
-std::string RichardsCoupling::state() const {
+std::string RichardsCoupling::state(const Communicator& comm) const {
   std::string s;
   const std::uint32_t version = 2;  // 2: + the pending sub-cycling time and the last bound
   s.append(reinterpret_cast<const char*>(&version), sizeof version);
-  s.append(reinterpret_cast<const char*>(&initial_), sizeof initial_);
-  s.append(reinterpret_cast<const char*>(&boundary_in_), sizeof boundary_in_);
-  s.append(reinterpret_cast<const char*>(&removed_), sizeof removed_);
-  s.append(reinterpret_cast<const char*>(&remainder_), sizeof remainder_);
+  const std::vector<double> acc = comm.sum(std::vector<double>{initial_, boundary_in_, removed_, remainder_});
+  for (const double v : acc) s.append(reinterpret_cast<const char*>(&v), sizeof v);
   s.append(reinterpret_cast<const char*>(&pending_dt_), sizeof pending_dt_);
   s.append(reinterpret_cast<const char*>(&dt_bound_), sizeof dt_bound_);
   return s;
 }
 
-void RichardsCoupling::restore_state(const std::string& bytes) {
+void RichardsCoupling::restore_state(const std::string& bytes, bool accumulators) {
   if (bytes.empty()) return;  // a checkpoint from before the Richards part
   std::uint32_t version = 0;
   if (bytes.size() < sizeof version) throw std::runtime_error("checkpoint Richards state: unexpected size");
@@ -418,6 +416,7 @@ void RichardsCoupling::restore_state(const std::string& bytes) {
   std::memcpy(&boundary_in_, bytes.data() + 12, sizeof(double));
   std::memcpy(&removed_, bytes.data() + 20, sizeof(double));
   std::memcpy(&remainder_, bytes.data() + 28, sizeof(double));
+  if (!accumulators) initial_ = boundary_in_ = removed_ = remainder_ = 0;
   pending_dt_ = 0;
   if (version == 2) {
     // Between sub-cycled updates the time step reads the bound of the last update.

@@ -18,6 +18,7 @@
 
 #include "core/cell_grid.hpp"
 #include "core/pair_loop.hpp"
+#include "core/communicator.hpp"
 #include "core/particles.hpp"
 #include "core/vec3.hpp"
 #include "io/case_config.hpp"
@@ -120,8 +121,12 @@ class RichardsCoupling {
   // Non-finite storage or head; empty when healthy.
   std::string health(const Particles& p) const;
   // Accumulators a bit-identical restart needs (initial water, boundary_in, removed, remainder).
-  std::string state() const;
-  void restore_state(const std::string& bytes);
+  // With a parallel `comm` the accumulators (initial water, boundary inflow, removed water,
+  // carried remainder) are the sums over the ranks (collective).
+  std::string state(const Communicator& comm = Communicator::serial()) const;
+  // `accumulators` false: they start at zero here (the other ranks of a parallel restart:
+  // the root holds the run's totals).
+  void restore_state(const std::string& bytes, bool accumulators = true);
 
   // Van Genuchten water content Theta(psi) (<= Theta_s) and effective saturation for output.
   const RichardsMaterial* material(std::uint16_t index) const {

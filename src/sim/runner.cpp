@@ -8,6 +8,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
@@ -70,8 +71,8 @@ std::vector<double> series_row(const Simulation& sim) {
 
 // Per-particle water fields of every snapshot (spec §4): theta (Theta_f, or the porous
 // Theta(psi) <= Theta_s), psi (m), saturation (Theta_f, or Se), storage (the state W).
-std::vector<SnapshotField> water_fields(const Simulation& sim) {
-  Simulation::WaterFields w = sim.water_fields();
+std::vector<SnapshotField> water_fields(const Simulation& sim, const Particles& particles) {
+  Simulation::WaterFields w = sim.water_fields_of(particles);
   return {{"theta", 1, std::move(w.theta)},
           {"psi", 1, std::move(w.psi)},
           {"saturation", 1, std::move(w.saturation)},
@@ -90,26 +91,49 @@ class Run {
  public:
   Run(const RunOptions& opt, CaseConfig cfg, std::string out) : opt_(opt), cfg_(std::move(cfg)), out_(std::move(out)) {}
 
+  // On several ranks every rank runs this loop in step (the simulation's collectives); the
+  // root alone writes files and prints.
   int execute(std::unique_ptr<Simulation> sim, bool restarted) {
     sim_ = std::move(sim);
+    root_ = sim_->comm().root();
+    if (!root_) opt_.quiet = true;
     const auto& c = cfg_;
-    fs::create_directories(out_ + "/snapshots");
-    series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
-                                             sim_->step_count());
-    pvd_ = restarted && fs::exists(out_ + "/snapshots.pvd")
-               ? std::make_unique<PvdCollection>(PvdCollection::load(out_ + "/snapshots.pvd"))
-               : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
+    if (root_) {
+      fs::create_directories(out_ + "/snapshots");
+      series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
+                                               sim_->step_count());
+      pvd_ = restarted && fs::exists(out_ + "/snapshots.pvd")
+                 ? std::make_unique<PvdCollection>(PvdCollection::load(out_ + "/snapshots.pvd"))
+                 : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
+    }
     if (restarted) {
-      pvd_->truncate_after(sim_->time());
-      pvd_->write();
+      // (what the root found in the output, on every rank: the ranks' loops stay in step)
+      long long kept_step = -1;
+      double last_snapshot_time = -1;
+      std::size_t n_snapshots = 0;
+      if (root_) {
+        pvd_->truncate_after(sim_->time());
+        pvd_->write();
+        kept_step = series_->last_kept_step();
+        n_snapshots = pvd_->entries().size();
+        if (n_snapshots) last_snapshot_time = pvd_->entries().back().first;
+      }
+      if (sim_->comm().parallel()) {
+        double v[3] = {double(kept_step), last_snapshot_time, double(n_snapshots)};
+        const std::string bytes = sim_->comm().broadcast(std::string(reinterpret_cast<const char*>(v), sizeof v));
+        std::memcpy(v, bytes.data(), sizeof v);
+        kept_step = (long long)v[0];
+        last_snapshot_time = v[1];
+        n_snapshots = std::size_t(v[2]);
+      }
       // The snapshot times of the uninterrupted run: the same sums as the loop below makes.
       next_snapshot_ = c.snapshot_every;
       while (c.snapshot_every > 0 && next_snapshot_ <= sim_->time() + time_slack(c.snapshot_every))
         next_snapshot_ += c.snapshot_every;
-      snapshot_index_ = pvd_->entries().size();
+      snapshot_index_ = n_snapshots;
       // Output already written at the restart step is not written again.
-      if (series_->last_kept_step() == (long long)sim_->step_count()) series_last_step_ = sim_->step_count();
-      if (!pvd_->entries().empty() && pvd_->entries().back().first == sim_->time())
+      if (kept_step == (long long)sim_->step_count()) series_last_step_ = sim_->step_count();
+      if (n_snapshots > 0 && last_snapshot_time == sim_->time())
         last_snapshot_step_ = sim_->step_count();
       last_checkpoint_step_ = sim_->step_count();
     } else {
@@ -136,14 +160,17 @@ class Run {
                    (unsigned long long)c.max_steps);
     while (true) {
       if (done()) break;
-      if (g_signal.load()) {
+      // (a signal may reach the ranks at different steps: they stop at the same one)
+      const int sig = sim_->comm().parallel() ? int(sim_->comm().max(double(g_signal.load())))
+                                              : g_signal.load();
+      if (sig) {
         status = "interrupted";
-        reason = fmt::format("signal {}", g_signal.load());
+        reason = fmt::format("signal {}", sig);
         code = 4;
         break;
       }
       const auto ts = Clock::now();
-      particle_steps_ += double(sim_->particles().n_local);  // (sources and sinks change it)
+      particle_steps_ += double(sim_->total_particles());  // (sources and sinks change it)
       sim_->step();
       step_seconds_ += seconds_since(ts);
       ++steps_timed_;
@@ -172,19 +199,23 @@ class Run {
       // Keep the last good output: no checkpoint or snapshot of the broken state joins the
       // series; the broken state goes to a separate file for inspection.
       try {
-        write_vtu(out_ + "/unstable_state.vtu", sim_->particles(), sim_->time(), sim_->step_count(),
-                  water_fields(*sim_));
+        const Particles& all = sim_->output_particles();
+        if (root_)
+          write_vtu(out_ + "/unstable_state.vtu", all, sim_->time(), sim_->step_count(),
+                    water_fields(*sim_, all));
       } catch (...) {
       }
+      if (root_)
       std::fprintf(stderr, "pfsph: run stopped at t = %.6g s, step %llu: %s\n", sim_->time(),
                    (unsigned long long)sim_->step_count(), reason.c_str());
+      if (root_)
       std::fprintf(stderr, "pfsph: last good output kept in %s (state at the failure: unstable_state.vtu)\n",
                    out_.c_str());
     } else {
       if (series_last_step_ != sim_->step_count()) write_series();
       if (last_snapshot_step_ != sim_->step_count()) write_snapshot();
       if (last_checkpoint_step_ != sim_->step_count()) write_checkpoint();
-      if (code == 4)
+      if (code == 4 && root_)
         std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: pfsph run --restart %s\n",
                      sim_->time(), out_.c_str());
     }
@@ -220,7 +251,8 @@ class Run {
     return step_seconds_ > 0 ? particle_steps_ / step_seconds_ : 0;
   }
   void write_series() {
-    series_->row(series_row(*sim_));
+    const std::vector<double> row = series_row(*sim_);  // (collective)
+    if (root_) series_->row(row);
     series_last_step_ = sim_->step_count();
   }
   void write_snapshot() {
@@ -233,9 +265,11 @@ class Run {
       for (const SolidMaterial& m : cfg_.materials) solids.materials.push_back(m.porous ? 1 : 0);
     }
     ++snapshot_index_;
-    write_vtu(out_ + "/" + name, sim_->particles(), sim_->time(), sim_->step_count(),
-              water_fields(*sim_), solids);
-    pvd_->add(sim_->time(), name);
+    const Particles& all = sim_->output_particles();  // (collective)
+    if (root_) {
+      write_vtu(out_ + "/" + name, all, sim_->time(), sim_->step_count(), water_fields(*sim_, all), solids);
+      pvd_->add(sim_->time(), name);
+    }
     last_snapshot_step_ = sim_->step_count();
   }
   void write_checkpoint() {
@@ -246,7 +280,11 @@ class Run {
     m.dt = sim_->dt();
     m.step = sim_->step_count();
     m.next_id = sim_->next_id();
-    save_checkpoint(out_, sim_->particles(), m);
+    const Particles& all = sim_->output_particles();  // (collective, after engine_state's)
+    if (root_) save_checkpoint(out_, all, m);
+    // Several ranks: the restart from this checkpoint rebuilds at its first step; so does
+    // this run (bit-identical continuations).
+    if (sim_->comm().parallel()) sim_->rebuild_at_next_step();
     last_checkpoint_step_ = sim_->step_count();
   }
   void print_progress(bool tty, std::uint64_t step0, Clock::time_point t_start) {
@@ -266,23 +304,34 @@ class Run {
       std::fprintf(stderr, "%s\n", line.c_str());
   }
   void write_run_json(const std::string& status, const std::string& reason) {
+    const Communicator& comm = sim_->comm();
+    const Diagnostics d = sim_->diagnostics();  // (collective, like the sums below)
+    const double memory = double(comm.sum(std::uint64_t(sim_->memory_bytes())));
+    const double peak_rss = double(comm.sum(std::uint64_t(peak_rss_bytes())));
+    const double step_seconds = comm.max(step_seconds_);
+    if (!root_) return;
     nlohmann::json j;
     j["pfsph_version"] = PFSPH_VERSION;
     j["status"] = status;
     if (!reason.empty()) j["reason"] = reason;
     j["case"] = case_to_json(cfg_);
-    j["threads"] = omp_get_max_threads();
+    j["threads"] = omp_get_max_threads();  // (per rank)
+    j["ranks"] = comm.size();
+    if (comm.parallel()) {
+      const SlabDecomposition& sl = sim_->slabs();
+      j["decomposition"] = {{"axis", std::string(1, "xyz"[sl.axis])}, {"bounds", sl.bounds}};
+    }
     j["time"] = sim_->time();
     j["step"] = sim_->step_count();
     j["wall_seconds"] = seconds_since(t0_);
-    const Diagnostics d = sim_->diagnostics();
     j["particles"] = {{"fluid", d.n_fluid}, {"solid", d.n_solid}, {"total", d.n_fluid + d.n_solid}};
     j["performance"] = {{"particle_steps_per_s", particle_steps_per_s()},
-                        {"particle_steps_per_s_per_thread", particle_steps_per_s() / omp_get_max_threads()},
+                        {"particle_steps_per_s_per_thread",
+                         particle_steps_per_s() / (omp_get_max_threads() * comm.size())},
                         {"steps", steps_timed_},
                         {"particle_steps", particle_steps_},
-                        {"step_seconds", step_seconds_},
-                        {"particles", sim_->particles().n_local},
+                        {"step_seconds", step_seconds},
+                        {"particles", sim_->total_particles()},
                         {"neighbour_rebuilds", sim_->rebuilds()}};
     const StageSeconds& st = sim_->stage_seconds();
     j["performance"]["stage_seconds"] = {{"neighbours", st.neighbours}, {"density", st.density},
@@ -302,14 +351,15 @@ class Run {
       j["outflow"].push_back(
           {{"name", r.name}, {"n_removed", r.n_removed}, {"removed_volume", r.removed_volume}});
     j["escaped"] = sim_->flows().escaped();
-    const double n = double(std::max<std::size_t>(1, sim_->particles().n_local));
-    j["memory"] = {{"bytes_per_particle", double(sim_->memory_bytes()) / n},
-                   {"peak_rss_bytes", peak_rss_bytes()},
-                   {"peak_rss_bytes_per_particle", double(peak_rss_bytes()) / n}};
+    const double n = double(std::max<std::size_t>(1, sim_->total_particles()));
+    j["memory"] = {{"bytes_per_particle", memory / n},
+                   {"peak_rss_bytes", peak_rss},  // (all ranks together)
+                   {"peak_rss_bytes_per_particle", peak_rss / n}};
     write_file_atomic(out_ + "/run.json", j.dump(2) + "\n");
   }
 
   RunOptions opt_;
+  bool root_ = true;  // the rank that writes (one rank: always)
   CaseConfig cfg_;
   std::string out_;
   std::unique_ptr<Simulation> sim_;
@@ -411,59 +461,78 @@ void remove_earlier_run(const std::string& out) {
 
 int run_case(const RunOptions& opt) {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
+  // Several ranks (mpirun): every rank reads the case (and the checkpoint), builds and runs;
+  // the root alone writes. Bad input is found by every rank alike (exit 2 on each, the
+  // root's message printed); an error one rank meets alone during the run ends them all.
+  const Communicator comm = Communicator::world();
+  auto error = [&comm](const char* what) {
+    if (comm.root()) std::fprintf(stderr, "pfsph: error: %s\n", what);
+    return 2;
+  };
+  std::unique_ptr<Simulation> sim;
+  std::string out;
+  CaseConfig cfg;
+  bool restarted = false;
   try {
     if (!opt.restart_dir.empty()) {
-      const std::string out = opt.restart_dir;
+      out = opt.restart_dir;
+      restarted = true;
       if (!fs::exists(out + "/case.toml"))
         throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
       auto overrides = read_lines(out + "/overrides.txt");
       check_restart_overrides(out, overrides, opt.overrides);
       for (const auto& o : opt.overrides) overrides.push_back(o);
-      CaseConfig cfg = load_case(out + "/case.toml", overrides);
+      cfg = load_case(out + "/case.toml", overrides);
       Particles p;
       const CheckpointMeta m = load_checkpoint(out, p);
-      if (!opt.overrides.empty()) {
+      comm.barrier();  // (every rank has read overrides.txt before the root appends)
+      if (!opt.overrides.empty() && comm.root()) {
         std::ofstream f(out + "/overrides.txt", std::ios::app);
         for (const auto& o : opt.overrides) f << o << "\n";
       }
-      auto sim = std::make_unique<Simulation>(cfg, std::move(p), m.time, m.dt, m.step, m.engine_state);
+      sim = std::make_unique<Simulation>(cfg, std::move(p), m.time, m.dt, m.step, m.engine_state, comm);
       sim->restore_richards_state(m.richards_state);
-      if (!opt.quiet)
+      if (!opt.quiet && comm.root())
         std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
                      (unsigned long long)m.step);
-      Run run(opt, cfg, out);
-      return run.execute(std::move(sim), true);
-    }
-    CaseConfig cfg = load_case(opt.case_path, opt.overrides);
-    const std::string out = opt.out_dir.empty() ? "out/" + cfg.name : opt.out_dir;
-    if (fs::exists(out + "/run.json") && !opt.force)
-      throw CaseError(fmt::format(
-          "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
-          "another --out, or pass --force to overwrite",
-          out, out));
-    if (opt.force) remove_earlier_run(out);
-    fs::create_directories(out);
-    write_file_atomic(out + "/case.toml", read_file(opt.case_path));
-    {
-      std::string ov;
-      for (const auto& o : opt.overrides) ov += o + "\n";
-      write_file_atomic(out + "/overrides.txt", ov);
-    }
-    if (!opt.quiet) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
-    auto sim = std::make_unique<Simulation>(cfg);
-    if (!opt.quiet) {
+    } else {
+      cfg = load_case(opt.case_path, opt.overrides);
+      out = opt.out_dir.empty() ? "out/" + cfg.name : opt.out_dir;
+      if (fs::exists(out + "/run.json") && !opt.force)
+        throw CaseError(fmt::format(
+            "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
+            "another --out, or pass --force to overwrite",
+            out, out));
+      comm.barrier();  // (every rank has looked before the root writes)
+      if (comm.root()) {
+        if (opt.force) remove_earlier_run(out);
+        fs::create_directories(out);
+        write_file_atomic(out + "/case.toml", read_file(opt.case_path));
+        std::string ov;
+        for (const auto& o : opt.overrides) ov += o + "\n";
+        write_file_atomic(out + "/overrides.txt", ov);
+      }
+      if (!opt.quiet && comm.root()) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
+      sim = std::make_unique<Simulation>(cfg, comm);
       const Diagnostics d = sim->diagnostics();
-      std::fprintf(stderr, "pfsph: %zu fluid + %zu solid particles, dt = %.3e s, %d threads, output in %s\n",
-                   d.n_fluid, d.n_solid, sim->dt(), omp_get_max_threads(), out.c_str());
+      if (!opt.quiet && comm.root()) {
+        std::string ranks;
+        if (comm.parallel())
+          ranks = fmt::format(" on each of {} ranks (slabs along {})", comm.size(), "xyz"[sim->slabs().axis]);
+        std::fprintf(stderr, "pfsph: %zu fluid + %zu solid particles, dt = %.3e s, %d threads%s, output in %s\n",
+                     d.n_fluid, d.n_solid, sim->dt(), omp_get_max_threads(), ranks.c_str(), out.c_str());
+      }
     }
-    Run run(opt, cfg, out);
-    return run.execute(std::move(sim), false);
-  } catch (const CaseError& e) {
-    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
-    return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
-    return 2;
+    return error(e.what());
+  }
+  try {
+    Run run(opt, cfg, out);
+    return run.execute(std::move(sim), restarted);
+  } catch (const std::exception& e) {
+    if (!comm.parallel()) return error(e.what());
+    std::fprintf(stderr, "pfsph: error on rank %d: %s\n", comm.rank(), e.what());
+    comm.abort(2);
   }
 }
 

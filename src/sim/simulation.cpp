@@ -22,16 +22,18 @@ std::uint64_t first_free_id(const Particles& p) {
 }
 }  // namespace
 
-Simulation::Simulation(const CaseConfig& cfg) : cfg_(cfg), flows_(cfg) {
+Simulation::Simulation(const CaseConfig& cfg, Communicator comm)
+    : cfg_(cfg), comm_(comm), flows_(cfg) {
   build_bodies(cfg_, p_);
-  next_id_ = first_free_id(p_);
+  next_id_ = comm_.max(first_free_id(p_));
+  decompose({});
   setup_physics();
   richards_.initialise(p_);
   rebuild_neighbours();
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     p_.vbx[i] = float(p_.vx[i]); p_.vby[i] = float(p_.vy[i]); p_.vbz[i] = float(p_.vz[i]);
   }
-  PeriodicHalo::update(p_, p_.vbx); PeriodicHalo::update(p_, p_.vby); PeriodicHalo::update(p_, p_.vbz);
+  halo_.update(p_, p_.vbx); halo_.update(p_, p_.vby); halo_.update(p_, p_.vbz);
   compute_density(/*all_solids=*/true);
   if (cfg_.navier_stokes) compute_accelerations();
   const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
@@ -40,10 +42,11 @@ Simulation::Simulation(const CaseConfig& cfg) : cfg_(cfg), flows_(cfg) {
 }
 
 Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
-                       std::uint64_t step, const std::string& engine_state)
-    : cfg_(cfg), p_(std::move(restored)), time_(time), dt_(dt), step_(step), flows_(cfg) {
+                       std::uint64_t step, const std::string& engine_state, Communicator comm)
+    : cfg_(cfg), comm_(comm), p_(std::move(restored)), time_(time), dt_(dt), step_(step), flows_(cfg) {
   next_id_ = first_free_id(p_);  // (the engine state, when given, restores it exactly)
   apply_time_dependent(time_);   // scheduled values at the restart time (sim/time_dependent.cpp)
+  decompose(engine_state);
   setup_physics();
   if (engine_state.empty())
     rebuild_neighbours();
@@ -57,9 +60,9 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
     p_.p[i] = eos_.pressure(p_.rho[i]);
     p_over_rho2_[i] = float(p_.p[i] / (p_.rho[i] * p_.rho[i]));
   }
-  PeriodicHalo::update(p_, p_.rho);
-  PeriodicHalo::update(p_, p_.p);
-  PeriodicHalo::update(p_, p_over_rho2_);
+  halo_.update(p_, p_.rho);
+  halo_.update(p_, p_.p);
+  halo_.update(p_, p_over_rho2_);
 }
 
 namespace {
@@ -103,6 +106,26 @@ struct Bytes {
 
 std::string Simulation::engine_state() const {
   Bytes b;
+  if (comm_.parallel()) {
+    // Layout 6 (several ranks): the slabs, each rank's count of output_particles(), the
+    // counters; the restart rebuilds at its first step (rebuild_at_next_step()).
+    b.put(std::uint32_t(6));
+    b.put_str(slabs_.state());
+    const std::vector<std::string> counts = comm_.gather(std::string(
+        reinterpret_cast<const char*>(&p_.n_local), sizeof(std::size_t)));
+    std::vector<std::uint64_t> n_local;
+    for (const auto& c : counts) {
+      std::size_t v;
+      std::memcpy(&v, c.data(), sizeof v);
+      n_local.push_back(v);
+    }
+    b.put_vec(n_local);
+    b.put(rebuilds_);
+    b.put(comm_.sum(wall_corrections_));
+    b.put(next_id_);
+    b.put_str(flows_.state());
+    return b.buf;
+  }
   // layout version (2: + next id, inflow/outflow state; 3: kind-major cells; 4: + the fluid
   // positions of the last rebuild; 5: + the pending-rebuild flag, and with it set only the
   // counters: particles were inserted, the next step rebuilds whatever the structure was)
@@ -134,9 +157,27 @@ std::string Simulation::engine_state() const {
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
   const auto layout = b.get<std::uint32_t>();
-  if (layout < 1 || layout > 5)
+  if (layout < 1 || layout > 6)
     throw std::runtime_error(fmt::format("checkpoint engine state: layout {} unknown to this build "
-                                         "(it reads 1 to 5)", layout));
+                                         "(it reads 1 to 6)", layout));
+  if (layout == 6) {  // written on several ranks (decompose() used the slabs): rebuild at the first step
+    b.get_str();
+    b.get_vec<std::uint64_t>();
+    rebuilds_ = b.get<std::uint64_t>();
+    const auto corrections = b.get<std::uint64_t>();  // (all ranks': kept once, on the root)
+    wall_corrections_ = comm_.root() ? corrections : 0;
+    next_id_ = b.get<std::uint64_t>();
+    flows_.restore(b.get_str());
+    rebuild_pending_ = true;
+    p_over_rho2_.assign(p_.size(), 0.0f);
+    return;
+  }
+  if (comm_.parallel()) {
+    // A one-rank checkpoint restarted on several: its neighbour structure describes the
+    // whole domain; rebuilt for the slabs (the run goes on correctly, not bit-identically).
+    rebuild_neighbours();
+    return;
+  }
   if (layout < 3) {
     // Layouts 1-2 sorted cells by (cell, kind); this build sorts by (kind, cell). Keep the
     // counters and the source/sink state, and rebuild the neighbour structure: the run goes
@@ -203,6 +244,111 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   build_active_solid_ranges();
 }
 
+// The slabs of this run and this rank's particles among those given (all of them: built
+// from the bodies, or read from a checkpoint). A checkpoint written on as many ranks gives
+// its slabs and each rank's exact share (the order of its locals too, for a bit-identical
+// continuation); otherwise the slabs are balanced on the particles given.
+void Simulation::decompose(const std::string& engine_state) {
+  Domain d;
+  for (int a = 0; a < 3; ++a) { d.lo[a] = cfg_.lo[a]; d.hi[a] = cfg_.hi[a]; d.periodic[a] = cfg_.periodic[a]; }
+  const int ranks = comm_.size(), rank = comm_.rank();
+  if (comm_.parallel()) {
+    // What does not run on several ranks yet (docs/architecture.md, "Several processes").
+    std::vector<std::string> missing;
+    for (const SolidMaterial& m : cfg_.materials)
+      if (m.porous) missing.push_back(fmt::format("the porous material '{}' (the Richards stage)", m.name));
+    for (const auto& f : cfg_.inflows) missing.push_back(fmt::format("the inflow '{}'", f.name));
+    for (const auto& f : cfg_.outflows) missing.push_back(fmt::format("the outflow '{}'", f.name));
+    if (cfg_.escape == "remove") missing.push_back("run.escape = \"remove\"");
+    if (!missing.empty()) {
+      std::string list;
+      for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
+      throw std::runtime_error(fmt::format(
+          "case '{}' has {}: {} on one process only for now; run it without mpirun "
+          "(pfsph run --threads N uses the cores of one machine)",
+          cfg_.name, list, missing.size() == 1 ? "this runs" : "these run"));
+    }
+  }
+  std::vector<std::uint64_t> shares;
+  bool stored = false;
+  if (engine_state.size() >= 4) {
+    Bytes b{engine_state};
+    if (b.get<std::uint32_t>() == 6) {
+      SlabDecomposition s = SlabDecomposition::from_state(b.get_str(), rank);
+      shares = b.get_vec<std::uint64_t>();
+      std::uint64_t total = 0;
+      for (const auto n : shares) total += n;
+      if (total != p_.n_local)
+        throw std::runtime_error("checkpoint: the ranks' shares do not add up to its particles");
+      if (s.ranks == ranks) {
+        slabs_ = s;
+        stored = true;
+      }
+    }
+  }
+  const double cut = cfg_.h * (1.0 + cfg_.skin);
+  if (!stored) slabs_ = SlabDecomposition::balanced(p_, d, ranks, rank, cut * (1.0 + 1e-9));
+  if (ranks == 1) return;
+  std::vector<std::uint32_t> others;
+  if (stored) {
+    std::uint64_t first = 0;
+    for (int r = 0; r < rank; ++r) first += shares[std::size_t(r)];
+    const std::uint64_t last = first + shares[std::size_t(rank)];
+    for (std::size_t i = 0; i < p_.n_local; ++i)
+      if (i < first || i >= last) others.push_back(std::uint32_t(i));
+  } else {
+    const double* c = slabs_.axis == 0 ? p_.x.data() : (slabs_.axis == 1 ? p_.y.data() : p_.z.data());
+    for (std::size_t i = 0; i < p_.n_local; ++i)
+      if (slabs_.owner(d.wrap(slabs_.axis, c[i])) != rank) others.push_back(std::uint32_t(i));
+  }
+  p_.remove_locals(others);
+  total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
+}
+
+// At a rebuild on several ranks: fluid particles that left this rank's slab go to the rank
+// whose slab they entered (a neighbour: between rebuilds a particle moves less than half the
+// skin, and a slab is at least the search radius wide). Received particles are appended,
+// from the lower neighbour first; the sort by cell that follows orders them.
+void Simulation::migrate() {
+  const double* c = slabs_.axis == 0 ? p_.x.data() : (slabs_.axis == 1 ? p_.y.data() : p_.z.data());
+  std::vector<std::uint32_t> leaving, to[2];
+  const int rank = slabs_.rank, lower = slabs_.lower(), upper = slabs_.upper();
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    if (p_.kind[i] != Kind::fluid) continue;
+    const int o = slabs_.owner(c[i]);
+    if (o == rank) continue;
+    if (o != lower && o != upper) {
+      if (!lost_particle_) {
+        lost_particle_ = true;
+        lost_reason_ = fmt::format("particle id {} moved across more than one rank's slab "
+                                   "(to {:.6g} m on {}) between two rebuilds",
+                                   p_.id[i], c[i], "xyz"[slabs_.axis]);
+      }
+      continue;
+    }
+    to[o == lower ? 0 : 1].push_back(std::uint32_t(i));
+    leaving.push_back(std::uint32_t(i));
+  }
+  const std::string out0 = p_.pack(to[0]), out1 = p_.pack(to[1]);
+  p_.remove_locals(leaving);
+  std::string in;
+  comm_.sendrecv(lower, out0, upper, in, 1);  // mine go down; the upper neighbour's come
+  std::string in_lower;
+  comm_.sendrecv(upper, out1, lower, in_lower, 2);
+  p_.append_packed(in_lower);
+  p_.append_packed(in);
+}
+
+const Particles& Simulation::output_particles() const {
+  if (!comm_.parallel()) return p_;
+  std::vector<std::uint32_t> all(p_.n_local);
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = std::uint32_t(i);
+  const std::vector<std::string> parts = comm_.gather(p_.pack(all));
+  gathered_ = Particles{};
+  for (const auto& part : parts) gathered_.append_packed(part);
+  return gathered_;
+}
+
 void Simulation::setup_physics() {
   for (int a = 0; a < 3; ++a) {
     domain_.lo[a] = cfg_.lo[a];
@@ -222,7 +368,9 @@ void Simulation::setup_physics() {
   momentum_.mu = cfg_.mu;
   wall_ = WallTreatment{W, mass_, cfg_.wall_omega, cfg_.dx, cfg_.wall_velocity};
   limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
-  grid_.define(domain_, cfg_.h * (1.0 + cfg_.skin));
+  local_domain_ = slabs_.local_domain(domain_);
+  grid_.define(local_domain_, cfg_.h * (1.0 + cfg_.skin));
+  for (int a = 0; a < 3; ++a) pair_origin_[a] = domain_.lo[a] - grid_.cut;  // (= the grid's on one rank)
   richards_.setup(cfg_, mass_, p_);
   physics_ready_ = true;
 }
@@ -246,7 +394,7 @@ void Simulation::refresh_partner_constants() {
 void Simulation::refresh_pair_positions() {
   const std::size_t n = p_.size();
   xf_.resize(n); yf_.resize(n); zf_.resize(n);
-  const double ox = grid_.origin[0], oy = grid_.origin[1], oz = grid_.origin[2];
+  const double ox = pair_origin_[0], oy = pair_origin_[1], oz = pair_origin_[2];
 #pragma omp parallel for schedule(static)
   for (long li = 0; li < long(n); ++li) {
     const std::size_t i = std::size_t(li);
@@ -275,8 +423,10 @@ void Simulation::rebuild_neighbours() {
       }
     }
   }
+  if (slabs_.split()) migrate();
   sort_locals_by_cell(p_, grid_);
-  halo_.build(p_, domain_, grid_);
+  halo_.build(p_, local_domain_, grid_, &slabs_, &comm_);
+  if (comm_.parallel()) total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   build_fluid_ranges(/*keep_positions=*/true);
@@ -403,6 +553,7 @@ void Simulation::mark_solids_near_fluid(bool activate) {
     // A ghost solid is a partner through its image: mark the source.
     for (std::size_t k = 0; k < p_.ghost_source.size(); ++k)
       if (out[n_local + k]) out[p_.ghost_source[k]] = 1;
+    halo_.reverse_or(p_, out);  // (copies on the neighbouring ranks: their owners here)
   };
   if (activate) combine(active_by_thread, solid_active_);
   if (richards) {
@@ -474,10 +625,10 @@ void Simulation::compute_density(bool all_solids) {
       if (active[i]) solid(i, cr);
     });
   }
-  PeriodicHalo::update(p_, p_.rho);
-  PeriodicHalo::update(p_, p_.p);
-  PeriodicHalo::update(p_, p_over_rho2_);
-  PeriodicHalo::update(p_, inv_rho_);
+  halo_.update(p_, p_.rho);
+  halo_.update(p_, p_.p);
+  halo_.update(p_, p_over_rho2_);
+  halo_.update(p_, inv_rho_);
 }
 
 void Simulation::compute_accelerations() {
@@ -554,6 +705,8 @@ double Simulation::next_dt() const {
     amax = std::max(amax, p_.ax[i] * p_.ax[i] + p_.ay[i] * p_.ay[i] + p_.az[i] * p_.az[i]);
     rho_min = std::min(rho_min, p_.rho[i]);
   }
+  amax = comm_.max(amax);
+  rho_min = comm_.min(rho_min);
   if (rho_min > 1e299) rho_min = cfg_.rho0;
   // Sub-cycled Richards (richards_every = N): its update spans N steps, so each is at most
   // a 1/N of its bound. "auto": the step may not take the time since the last update past
@@ -631,7 +784,7 @@ void Simulation::step() {
       const double dx = p_.x[i] - q[0], dy = p_.y[i] - q[1], dz = p_.z[i] - q[2];
       max_disp2 = std::max(max_disp2, dx * dx + dy * dy + dz * dz);
     }
-    displacement_since_build_ = std::sqrt(max_disp2);
+    displacement_since_build_ = std::sqrt(comm_.max(max_disp2));  // (every rank rebuilds together)
     // Two particles approach each other by at most twice the largest displacement.
     rebuild = 2.0 * displacement_since_build_ > cfg_.skin * cfg_.h;
   }
@@ -640,7 +793,7 @@ void Simulation::step() {
     rebuild_neighbours();
   else
     halo_.update_positions(p_);
-  PeriodicHalo::update(p_, p_.vbx); PeriodicHalo::update(p_, p_.vby); PeriodicHalo::update(p_, p_.vbz);
+  halo_.update(p_, p_.vbx); halo_.update(p_, p_.vby); halo_.update(p_, p_.vbz);
   lap(stage_seconds_.neighbours);
   compute_density();
   lap(stage_seconds_.density);
@@ -669,10 +822,12 @@ void Simulation::step() {
     lap(stage_seconds_.richards);
   }
 
-  // (A rebuild above may have reordered the arrays: take the pointer afresh.)
+  // (A rebuild above may have reordered the arrays, and on several ranks changed the
+  // number of locals: take the pointer and the count afresh.)
   const Kind* kind_now = p_.kind.data();
+  const std::size_t n_now = p_.n_local;
 #pragma omp parallel for schedule(static)
-  for (long li = 0; li < long(n); ++li) {
+  for (long li = 0; li < long(n_now); ++li) {
     const std::size_t i = std::size_t(li);
     if (kind_now[i] != Kind::fluid) continue;
     p_.vx[i] += 0.5 * dt * p_.ax[i];
@@ -682,7 +837,7 @@ void Simulation::step() {
   apply_wall_treatment();
   if (time_ < cfg_.damping.until && cfg_.damping.rate > 0) {
     const double f = std::exp(-cfg_.damping.rate * dt);
-    for (std::size_t i = 0; i < n; ++i) { p_.vx[i] *= f; p_.vy[i] *= f; p_.vz[i] *= f; }
+    for (std::size_t i = 0; i < n_now; ++i) { p_.vx[i] *= f; p_.vy[i] *= f; p_.vz[i] *= f; }
   }
   // Inlet buffers: their particles are where the buffer is at t + dt, whatever the forces
   // did to them (inflow_outflow.hpp).
@@ -809,10 +964,42 @@ Diagnostics Simulation::diagnostics() const {
     d.momentum[1] += mass_ * p_.vy[i];
     d.momentum[2] += mass_ * p_.vz[i];
   }
+  if (!comm_.parallel()) return d;
+  const std::vector<double> s = comm_.sum(std::vector<double>{
+      double(d.n_fluid), double(d.n_solid), d.kinetic_energy, d.total_mass, d.momentum[0],
+      d.momentum[1], d.momentum[2]});
+  d.n_fluid = std::size_t(s[0]); d.n_solid = std::size_t(s[1]);
+  d.kinetic_energy = s[2]; d.total_mass = s[3];
+  d.momentum[0] = s[4]; d.momentum[1] = s[5]; d.momentum[2] = s[6];
+  d.max_speed = comm_.max(d.max_speed);
+  d.max_density_deviation = comm_.max(d.max_density_deviation);
   return d;
 }
 
+WaterBalance Simulation::water_balance() const {
+  WaterBalance b = richards_.balance(p_);
+  b.injected = double(flows_.n_created()) * richards_.volume();  // (buffers included)
+  if (!comm_.parallel()) return b;
+  // Every term adds over the ranks (the accumulators a restart restores live on the root).
+  const std::vector<double> s = comm_.sum(std::vector<double>{
+      b.fluid, b.matrix, b.boundary_in, b.injected, b.removed, b.remainder, b.initial, b.capacity});
+  b.fluid = s[0]; b.matrix = s[1]; b.boundary_in = s[2]; b.injected = s[3];
+  b.removed = s[4]; b.remainder = s[5]; b.initial = s[6]; b.capacity = s[7];
+  return b;
+}
+
 Health Simulation::check_health() const {
+  Health h = check_health_here();
+  if (!comm_.parallel() || !comm_.any(!h.ok)) return h;
+  // The reason of the first rank that failed, on every rank.
+  const std::vector<std::string> reasons = comm_.gather(h.ok ? std::string() : h.reason);
+  std::string first;
+  for (std::size_t r = 0; r < reasons.size() && first.empty(); ++r)
+    if (!reasons[r].empty()) first = fmt::format("{} (rank {})", reasons[r], r);
+  return {false, comm_.broadcast(first)};
+}
+
+Health Simulation::check_health_here() const {
   if (lost_particle_) return {false, "lost particle: " + lost_reason_};
   if (std::string r = richards_.health(p_); !r.empty()) return {false, r};
   for (std::size_t i = 0; i < p_.n_local; ++i) {
@@ -838,17 +1025,17 @@ Health Simulation::check_health() const {
 
 namespace pfsph {
 
-Simulation::WaterFields Simulation::water_fields() const {
-  const std::size_t n = p_.n_local;
+Simulation::WaterFields Simulation::water_fields_of(const Particles& q) const {
+  const std::size_t n = q.n_local;
   WaterFields f;
   f.theta.resize(n); f.psi.resize(n); f.saturation.resize(n); f.storage.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const RichardsMaterial* m = p_.kind[i] == Kind::solid ? richards_.material(p_.material[i]) : nullptr;
-    const double th = m ? m->vg.theta(p_.psi[i]) : p_.theta[i];
+    const RichardsMaterial* m = q.kind[i] == Kind::solid ? richards_.material(q.material[i]) : nullptr;
+    const double th = m ? m->vg.theta(q.psi[i]) : q.theta[i];
     f.theta[i] = float(th);
-    f.psi[i] = float(p_.psi[i]);
-    f.saturation[i] = float(m ? m->vg.Se(p_.psi[i]) : p_.theta[i]);
-    f.storage[i] = float(p_.theta[i]);
+    f.psi[i] = float(q.psi[i]);
+    f.saturation[i] = float(m ? m->vg.Se(q.psi[i]) : q.theta[i]);
+    f.storage[i] = float(q.theta[i]);
   }
   return f;
 }

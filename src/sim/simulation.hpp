@@ -6,6 +6,8 @@
 #include <string>
 
 #include "core/cell_grid.hpp"
+#include "core/communicator.hpp"
+#include "core/decomposition.hpp"
 #include "core/domain.hpp"
 #include "core/halo.hpp"
 #include "core/pair_loop.hpp"
@@ -49,19 +51,37 @@ struct Health {
 
 class Simulation {
  public:
-  explicit Simulation(const CaseConfig& cfg);  // builds the bodies
+  // Builds the bodies. With a parallel `comm` (several MPI ranks) every rank builds them and
+  // keeps the particles of its slab (core/decomposition.hpp); every member function below
+  // marked collective must then be called by all ranks together.
+  explicit Simulation(const CaseConfig& cfg, Communicator comm = Communicator::serial());
   // Restart: particles come from a checkpoint instead of the bodies. With `engine_state`
   // (from engine_state() at the checkpoint) the continuation is bit-identical to the
-  // uninterrupted run; without it, the neighbour structure is rebuilt.
+  // uninterrupted run; without it, the neighbour structure is rebuilt. On several ranks
+  // every rank passes the checkpoint's particles (all of them) and keeps its own.
   Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
-             std::uint64_t step, const std::string& engine_state = {});
+             std::uint64_t step, const std::string& engine_state = {},
+             Communicator comm = Communicator::serial());
   // The derived state a bit-identical continuation needs besides the particle arrays: the
   // neighbour structure as built (cell ranges, ghosts, active solids, displacement bound).
+  // On several ranks: the slabs, each rank's share of output_particles() and the counters
+  // (a restart rebuilds the neighbour structure at its first step, as the uninterrupted run
+  // does after rebuild_at_next_step()). Collective.
   std::string engine_state() const;
+  // Several ranks: the run's particles gathered on the root in rank order (the other ranks
+  // get an empty set); one rank: particles(). For snapshots and checkpoints. Collective.
+  const Particles& output_particles() const;
+  // The next step rebuilds the neighbour structure (on several ranks, after a checkpoint:
+  // a restart from it rebuilds there too, so the two runs stay bit-identical).
+  void rebuild_at_next_step() { rebuild_pending_ = true; }
+  const Communicator& comm() const { return comm_; }
+  const SlabDecomposition& slabs() const { return slabs_; }
+  // Particles on all ranks (locals).
+  std::size_t total_particles() const { return comm_.parallel() ? total_particles_ : p_.n_local; }
 
-  void step();             // advance one time step
-  Diagnostics diagnostics() const;
-  Health check_health() const;
+  void step();             // advance one time step (collective)
+  Diagnostics diagnostics() const;   // (collective: sums over the ranks)
+  Health check_health() const;       // (collective: the first failing rank's reason)
 
   const Particles& particles() const { return p_; }
   const CaseConfig& config() const { return cfg_; }
@@ -71,7 +91,7 @@ class Simulation {
   std::uint64_t rebuilds() const { return rebuilds_; }
   // Particles were inserted at the end of the last step; the next step rebuilds.
   bool rebuild_pending() const { return rebuild_pending_; }
-  std::uint64_t wall_corrections() const { return wall_corrections_; }
+  std::uint64_t wall_corrections() const { return comm_.sum(wall_corrections_); }  // (collective)
   const StageSeconds& stage_seconds() const { return stage_seconds_; }
   // Sources, sinks and escape removal: counters and reports (inflow_outflow.hpp).
   const InflowOutflow& flows() const { return flows_; }
@@ -80,12 +100,9 @@ class Simulation {
   // Richards part (spec §4): the water balance now, the accumulators a restart needs
   // (checkpoint richards_state), and per-particle output (theta = Theta_f or the van
   // Genuchten Theta(psi), psi, saturation = Theta_f or Se, storage = the state W).
-  WaterBalance water_balance() const {
-    WaterBalance b = richards_.balance(p_);
-    b.injected = double(flows_.n_created()) * richards_.volume();  // (buffers included)
-    return b;
-  }
-  std::string richards_state() const { return richards_.state(); }
+  WaterBalance water_balance() const;  // (collective: sums over the ranks)
+  // (collective: on several ranks, the accumulators summed; a restart keeps them on the root)
+  std::string richards_state() const { return richards_.state(comm_); }
   // physics.richards_every = "auto": the Richards stage runs at least every this many steps.
   static constexpr int kRichardsAutoMaxSteps = 8;
   // Simulated time since the Richards stage last ran (sub-cycling), and the stage's bound.
@@ -94,9 +111,12 @@ class Simulation {
   // Porous–porous pairs from the static list (default) or through the search (tests).
   void allow_static_richards_pairs(bool on) { richards_.allow_static_pairs(on); }
   bool static_richards_pairs_in_use() const { return richards_.static_pairs_in_use(); }
-  void restore_richards_state(const std::string& bytes) { richards_.restore_state(bytes); }
+  void restore_richards_state(const std::string& bytes) {
+    richards_.restore_state(bytes, /*accumulators=*/comm_.root());
+  }
   struct WaterFields { std::vector<float> theta, psi, saturation, storage; };
-  WaterFields water_fields() const;
+  WaterFields water_fields() const { return water_fields_of(p_); }
+  WaterFields water_fields_of(const Particles& particles) const;  // (of output_particles())
   // Bytes held by this system (particles, neighbour structure, per-step arrays).
   std::size_t memory_bytes() const;
   const CellGrid& grid() const { return grid_; }
@@ -105,7 +125,10 @@ class Simulation {
   const DensitySummation& density_summation() const { return density_; }
 
  private:
+  Health check_health_here() const;  // this rank's particles only
   void setup_physics();
+  void decompose(const std::string& engine_state);
+  void migrate();
   void rebuild_neighbours();
   void refresh_pair_positions();
   void refresh_partner_constants();
@@ -125,10 +148,16 @@ class Simulation {
   double search_radius() const;
 
   CaseConfig cfg_;
-  Domain domain_;
+  Communicator comm_;
+  SlabDecomposition slabs_;   // this rank's slab (one rank: the whole domain)
+  Domain domain_;             // the whole domain
+  Domain local_domain_;       // this rank's part: the grid and the periodic images cover it
+  double pair_origin_[3] = {0, 0, 0};  // origin of the float pair positions (the same on every rank)
+  std::size_t total_particles_ = 0;    // locals on all ranks (several ranks)
+  mutable Particles gathered_;         // output_particles() on several ranks
   Particles p_;
   CellGrid grid_;
-  PeriodicHalo halo_;
+  Halo halo_;
   double mass_ = 0;
   TaitEOS eos_;
   DensitySummation density_;

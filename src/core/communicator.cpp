@@ -1,0 +1,178 @@
+#include "core/communicator.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+
+#ifdef PFSPH_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace pfsph {
+
+#ifdef PFSPH_HAVE_MPI
+namespace {
+bool mpi_running() {
+  int init = 0, fin = 0;
+  MPI_Initialized(&init);
+  MPI_Finalized(&fin);
+  return init && !fin;
+}
+}  // namespace
+
+Communicator Communicator::world() {
+  Communicator c;
+  if (!mpi_running()) return c;
+  c.mpi_ = true;
+  MPI_Comm_rank(MPI_COMM_WORLD, &c.rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &c.size_);
+  return c;
+}
+
+double Communicator::max(double v) const {
+  if (!mpi_) return v;
+  double r;
+  MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  return r;
+}
+double Communicator::min(double v) const {
+  if (!mpi_) return v;
+  double r;
+  MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+  return r;
+}
+std::uint64_t Communicator::max(std::uint64_t v) const {
+  if (!mpi_) return v;
+  std::uint64_t r;
+  MPI_Allreduce(&v, &r, 1, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD);
+  return r;
+}
+bool Communicator::any(bool v) const {
+  if (!mpi_) return v;
+  int a = v ? 1 : 0, r = 0;
+  MPI_Allreduce(&a, &r, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  return r != 0;
+}
+std::vector<double> Communicator::sum(const std::vector<double>& v) const {
+  if (!mpi_) return v;
+  const int n = int(v.size());
+  std::vector<double> all(std::size_t(n) * std::size_t(size_));
+  MPI_Allgather(v.data(), n, MPI_DOUBLE, all.data(), n, MPI_DOUBLE, MPI_COMM_WORLD);
+  std::vector<double> s(v.size(), 0.0);
+  for (int r = 0; r < size_; ++r)
+    for (int k = 0; k < n; ++k) s[std::size_t(k)] += all[std::size_t(r) * std::size_t(n) + std::size_t(k)];
+  return s;
+}
+std::uint64_t Communicator::sum(std::uint64_t v) const {
+  if (!mpi_) return v;
+  std::uint64_t r;
+  MPI_Allreduce(&v, &r, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+  return r;
+}
+void Communicator::sendrecv(int dest, const std::string& out, int source, std::string& in, int tag) const {
+  in.clear();
+  if (!mpi_) {
+    if (dest >= 0 || source >= 0) throw std::logic_error("Communicator::sendrecv without MPI");
+    return;
+  }
+  const int d = dest < 0 ? MPI_PROC_NULL : dest, s = source < 0 ? MPI_PROC_NULL : source;
+  std::uint64_t n_out = out.size(), n_in = 0;
+  MPI_Sendrecv(&n_out, 1, MPI_UINT64_T, d, 2 * tag, &n_in, 1, MPI_UINT64_T, s, 2 * tag,
+               MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  if (s == MPI_PROC_NULL) n_in = 0;
+  in.resize(n_in);
+  // (messages above 2 GiB would need chunks; a slab's halo is far smaller)
+  if (n_out > std::uint64_t(1) << 31 || n_in > std::uint64_t(1) << 31)
+    throw std::runtime_error("halo message above 2 GiB: use more ranks");
+  MPI_Sendrecv(out.data(), int(n_out), MPI_BYTE, d, 2 * tag + 1, in.data(), int(n_in), MPI_BYTE, s,
+               2 * tag + 1, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+}
+std::vector<std::string> Communicator::gather(const std::string& bytes) const {
+  if (!mpi_) return {bytes};
+  // Gathered in pieces below 1 GiB per rank so that counts fit an int.
+  std::vector<std::string> out(root() ? std::size_t(size_) : 0);
+  std::uint64_t n = bytes.size();
+  std::vector<std::uint64_t> sizes(static_cast<std::size_t>(size_), 0);
+  MPI_Gather(&n, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  if (root())
+    for (int r = 0; r < size_; ++r) out[std::size_t(r)].resize(sizes[std::size_t(r)]);
+  for (int r = 1; r < size_; ++r) {
+    constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
+    if (rank_ == r)
+      for (std::uint64_t off = 0; off < n; off += kChunk)
+        MPI_Send(bytes.data() + off, int(std::min(kChunk, n - off)), MPI_BYTE, 0, 77, MPI_COMM_WORLD);
+    if (root())
+      for (std::uint64_t off = 0; off < sizes[std::size_t(r)]; off += kChunk)
+        MPI_Recv(out[std::size_t(r)].data() + off, int(std::min(kChunk, sizes[std::size_t(r)] - off)),
+                 MPI_BYTE, r, 77, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  }
+  if (root()) out[0] = bytes;
+  return out;
+}
+std::string Communicator::broadcast(const std::string& bytes) const {
+  if (!mpi_) return bytes;
+  std::uint64_t n = bytes.size();
+  MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  std::string s = root() ? bytes : std::string(n, '\0');
+  MPI_Bcast(s.data(), int(n), MPI_BYTE, 0, MPI_COMM_WORLD);
+  return s;
+}
+void Communicator::barrier() const {
+  if (mpi_) MPI_Barrier(MPI_COMM_WORLD);
+}
+void Communicator::abort(int code) const {
+  if (mpi_) MPI_Abort(MPI_COMM_WORLD, code);
+  std::exit(code);
+}
+
+MpiSession::MpiSession(int& argc, char**& argv) {
+  // Started by a launcher? (A plain run does not initialise MPI at all.)
+  const bool launched = std::getenv("PMIX_RANK") || std::getenv("OMPI_COMM_WORLD_SIZE") ||
+                        std::getenv("PMI_SIZE") || std::getenv("PMI_RANK");
+  if (!launched) return;
+  int provided = 0;
+  // Only the main thread calls MPI (outside OpenMP regions).
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  initialised_ = true;
+}
+MpiSession::~MpiSession() {
+  if (initialised_ && mpi_running()) MPI_Finalize();
+}
+bool MpiSession::available() { return true; }
+
+#else  // built without MPI: one process
+
+Communicator Communicator::world() { return Communicator(); }
+double Communicator::max(double v) const { return v; }
+double Communicator::min(double v) const { return v; }
+std::uint64_t Communicator::max(std::uint64_t v) const { return v; }
+bool Communicator::any(bool v) const { return v; }
+std::vector<double> Communicator::sum(const std::vector<double>& v) const { return v; }
+std::uint64_t Communicator::sum(std::uint64_t v) const { return v; }
+void Communicator::sendrecv(int dest, const std::string&, int source, std::string& in, int) const {
+  in.clear();
+  if (dest >= 0 || source >= 0) throw std::logic_error("Communicator::sendrecv without MPI");
+}
+std::vector<std::string> Communicator::gather(const std::string& bytes) const { return {bytes}; }
+std::string Communicator::broadcast(const std::string& bytes) const { return bytes; }
+void Communicator::barrier() const {}
+void Communicator::abort(int code) const { std::exit(code); }
+MpiSession::MpiSession(int&, char**&) {
+  // Started by mpirun on several processes, this build would run the case once per process,
+  // each writing the same output: refuse.
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+    if (const char* n = std::getenv(v); n && std::atoi(n) > 1) {
+      std::fprintf(stderr, "pfsph: error: this pfsph was built without MPI (libopenmpi-dev "
+                           "missing at build time: run `make build` again after "
+                           "scripts/install-deps.sh); run it without mpirun\n");
+      std::exit(2);
+    }
+}
+MpiSession::~MpiSession() {}
+bool MpiSession::available() { return false; }
+
+#endif
+
+}  // namespace pfsph

@@ -1,0 +1,67 @@
+#pragma once
+// The processes of a run and the few collective operations the engine needs (MPI when the
+// binary was built with it and started by mpirun; one process otherwise). Physics never
+// sees this: only the decomposition, the halo and the runner's output use it.
+//
+// Reductions are deterministic: a sum is formed in rank order from the gathered values, so
+// the same case on the same number of ranks gives the same result bit for bit.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pfsph {
+
+class Communicator {
+ public:
+  // One process: every collective is the identity.
+  static Communicator serial() { return Communicator(); }
+  // All processes of the run: MPI_COMM_WORLD when MPI was initialised (MpiSession), else serial().
+  static Communicator world();
+
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  bool root() const { return rank_ == 0; }
+  bool parallel() const { return size_ > 1; }
+
+  double max(double v) const;
+  double min(double v) const;
+  std::uint64_t max(std::uint64_t v) const;
+  bool any(bool v) const;
+  // Element-wise sums, added in rank order (deterministic).
+  std::vector<double> sum(const std::vector<double>& v) const;
+  double sum(double v) const { return sum(std::vector<double>{v})[0]; }
+  std::uint64_t sum(std::uint64_t v) const;
+  // Sends `out` to rank `dest` and receives `in` from rank `source` (either may be -1: no
+  // partner, nothing sent or received). Messages of any length.
+  void sendrecv(int dest, const std::string& out, int source, std::string& in, int tag) const;
+  // The root receives every rank's bytes, in rank order (others get an empty vector).
+  std::vector<std::string> gather(const std::string& bytes) const;
+  // Every rank receives the root's bytes.
+  std::string broadcast(const std::string& bytes) const;
+  void barrier() const;
+  // Ends every process of the run (an error one rank found alone: the others would wait).
+  [[noreturn]] void abort(int code) const;
+
+ private:
+  Communicator() = default;
+  int rank_ = 0, size_ = 1;
+  bool mpi_ = false;
+};
+
+// MPI's lifetime for a process: initialised only when the process was started by an MPI
+// launcher (mpirun / srun set PMIX_RANK, OMPI_COMM_WORLD_SIZE or PMI_SIZE), so a plain
+// `pfsph run` pays nothing and needs no MPI runtime. Finalised at destruction.
+class MpiSession {
+ public:
+  MpiSession(int& argc, char**& argv);
+  ~MpiSession();
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+  // Built with MPI support (PFSPH_HAVE_MPI)?
+  static bool available();
+
+ private:
+  bool initialised_ = false;
+};
+
+}  // namespace pfsph

@@ -1,0 +1,114 @@
+#include "core/decomposition.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fmt/format.h>
+#include <limits>
+#include <stdexcept>
+
+namespace pfsph {
+
+int SlabDecomposition::owner(double v) const {
+  // bounds[r] <= v < bounds[r+1]; the end slabs reach to +-inf.
+  const auto it = std::upper_bound(bounds.begin() + 1, bounds.end() - 1, v);
+  return int(it - (bounds.begin() + 1));
+}
+
+int SlabDecomposition::lower() const {
+  if (!split()) return -1;
+  if (rank > 0) return rank - 1;
+  return periodic ? ranks - 1 : -1;
+}
+
+int SlabDecomposition::upper() const {
+  if (!split()) return -1;
+  if (rank + 1 < ranks) return rank + 1;
+  return periodic ? 0 : -1;
+}
+
+Domain SlabDecomposition::local_domain(const Domain& d) const {
+  Domain l = d;
+  if (!split()) return l;
+  l.lo[axis] = lo();
+  l.hi[axis] = hi();
+  l.periodic[axis] = false;  // (the images across that face come from the neighbour rank)
+  return l;
+}
+
+SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& d, int ranks,
+                                              int rank, double min_width, int axis) {
+  SlabDecomposition s;
+  if (axis < 0) {
+    axis = 0;
+    for (int a = 1; a < 3; ++a)
+      if (d.length(a) > d.length(axis)) axis = a;
+  }
+  s.axis = axis;
+  s.ranks = ranks;
+  s.rank = rank;
+  s.periodic = d.periodic[axis];
+  s.length = d.length(axis);
+  const double lo = d.lo[axis], hi = d.hi[axis];
+  s.bounds.assign(std::size_t(ranks) + 1, lo);
+  s.bounds.back() = hi;
+  if (ranks == 1) return s;
+  if (double(ranks) * min_width > hi - lo)
+    throw std::runtime_error(fmt::format(
+        "{} ranks: the domain is {:.6g} m long along {} (its longest axis), and each rank's slab "
+        "must be at least the search radius h (1 + skin) = {:.6g} m wide: run on at most {} ranks",
+        ranks, hi - lo, "xyz"[axis], min_width, int((hi - lo) / min_width)));
+  // Work-weighted quantiles of the coordinate along the axis.
+  const double* c = axis == 0 ? p.x.data() : (axis == 1 ? p.y.data() : p.z.data());
+  std::vector<std::pair<double, float>> w(p.n_local);
+  double total = 0;
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    const float wi = p.kind[i] == Kind::fluid ? 1.0f : 0.1f;
+    w[i] = {std::clamp(d.wrap(axis, c[i]), lo, hi), wi};
+    total += wi;
+  }
+  std::sort(w.begin(), w.end());
+  double acc = 0;
+  std::size_t k = 0;
+  for (int r = 1; r < ranks; ++r) {
+    const double target = total * double(r) / double(ranks);
+    while (k < w.size() && acc + w[k].second < target) acc += w[k++].second;
+    s.bounds[std::size_t(r)] = k < w.size() ? w[k].first : hi;
+  }
+  // No slab thinner than min_width: push cuts up from the bottom, then down from the top.
+  for (int r = 1; r < ranks; ++r)
+    s.bounds[std::size_t(r)] = std::max(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) - 1] + min_width);
+  for (int r = ranks - 1; r >= 1; --r)
+    s.bounds[std::size_t(r)] = std::min(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) + 1] - min_width);
+  return s;
+}
+
+std::string SlabDecomposition::state() const {
+  std::string b;
+  auto put = [&b](const void* v, std::size_t n) { b.append(static_cast<const char*>(v), n); };
+  const std::int32_t a = axis, n = ranks;
+  const std::uint8_t per = periodic;
+  put(&a, 4); put(&n, 4); put(&per, 1); put(&length, 8);
+  put(bounds.data(), bounds.size() * 8);
+  return b;
+}
+
+SlabDecomposition SlabDecomposition::from_state(const std::string& b, int rank) {
+  SlabDecomposition s;
+  if (b.size() < 17) throw std::runtime_error("checkpoint: decomposition state ends early");
+  std::int32_t a, n;
+  std::memcpy(&a, b.data(), 4);
+  std::memcpy(&n, b.data() + 4, 4);
+  s.periodic = b[8] != 0;
+  std::memcpy(&s.length, b.data() + 9, 8);
+  if (n < 1 || a < 0 || a > 2 || b.size() != 17 + 8 * (std::size_t(n) + 1))
+    throw std::runtime_error("checkpoint: decomposition state is malformed");
+  s.axis = a;
+  s.ranks = n;
+  s.rank = rank;
+  s.bounds.resize(std::size_t(n) + 1);
+  std::memcpy(s.bounds.data(), b.data() + 17, 8 * (std::size_t(n) + 1));
+  return s;
+}
+
+}  // namespace pfsph

@@ -1,0 +1,46 @@
+#pragma once
+// Domain decomposition for several processes (MPI ranks): the domain is cut into slabs
+// along one axis, each rank owning the particles whose coordinate lies in its slab. The
+// cuts are placed so that each slab holds about the same work (fluid particles count 1,
+// solid ones 0.1: most wall particles are never near fluid) and no slab is thinner than
+// the search radius, so that a particle's partners lie in its own or the two neighbouring
+// slabs only. The first and last slab reach to -inf and +inf on a closed axis (particles
+// slightly outside a wall stay owned). One rank: one slab, the whole domain.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/domain.hpp"
+#include "core/particles.hpp"
+
+namespace pfsph {
+
+struct SlabDecomposition {
+  int axis = 0;                // the axis cut into slabs
+  int ranks = 1, rank = 0;
+  bool periodic = false;       // the domain is periodic along `axis`
+  double length = 0;           // the domain's length along `axis`, m
+  std::vector<double> bounds;  // ranks + 1 cuts; bounds[0] = domain lo, bounds[ranks] = hi
+
+  bool split() const { return ranks > 1; }
+  double lo() const { return bounds[std::size_t(rank)]; }
+  double hi() const { return bounds[std::size_t(rank) + 1]; }
+  // The rank owning coordinate v (along axis; v wrapped already on a periodic axis).
+  int owner(double v) const;
+  // Neighbouring ranks below and above (wrapping on a periodic axis; -1: none).
+  int lower() const;
+  int upper() const;
+  // This rank's part of the domain: the slab on `axis` (not periodic there when split).
+  Domain local_domain(const Domain& d) const;
+
+  // Slabs of about equal work for `ranks` processes, each at least `min_width` wide, along
+  // the longest axis of the domain (`axis` >= 0 forces one). Throws std::runtime_error when
+  // the domain is too short for that many slabs.
+  static SlabDecomposition balanced(const Particles& p, const Domain& d, int ranks, int rank,
+                                    double min_width, int axis = -1);
+  // Bytes for a checkpoint, and back (the same cuts after a restart on as many ranks).
+  std::string state() const;
+  static SlabDecomposition from_state(const std::string& bytes, int rank);
+};
+
+}  // namespace pfsph
