@@ -203,6 +203,7 @@ class Run {
         if (root_)
           write_vtu(out_ + "/unstable_state.vtu", all, sim_->time(), sim_->step_count(),
                     water_fields(*sim_, all));
+        sim_->release_output_particles();
       } catch (...) {
       }
       if (root_)
@@ -270,6 +271,7 @@ class Run {
       write_vtu(out_ + "/" + name, all, sim_->time(), sim_->step_count(), water_fields(*sim_, all), solids);
       pvd_->add(sim_->time(), name);
     }
+    sim_->release_output_particles();
     last_snapshot_step_ = sim_->step_count();
   }
   void write_checkpoint() {
@@ -282,6 +284,7 @@ class Run {
     m.next_id = sim_->next_id();
     const Particles& all = sim_->output_particles();  // (collective, after engine_state's)
     if (root_) save_checkpoint(out_, all, m);
+    sim_->release_output_particles();
     // Several ranks: the restart from this checkpoint rebuilds at its first step; so does
     // this run (bit-identical continuations).
     if (sim_->comm().parallel()) sim_->rebuild_at_next_step();

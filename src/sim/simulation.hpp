@@ -71,6 +71,7 @@ class Simulation {
   // Several ranks: the run's particles gathered on the root in rank order (the other ranks
   // get an empty set); one rank: particles(). For snapshots and checkpoints. Collective.
   const Particles& output_particles() const;
+  void release_output_particles() const { gathered_ = Particles{}; }  // (the root's copy)
   // The next step rebuilds the neighbour structure (on several ranks, after a checkpoint:
   // a restart from it rebuilds there too, so the two runs stay bit-identical).
   void rebuild_at_next_step() { rebuild_pending_ = true; }

@@ -1,0 +1,144 @@
+// Slab decomposition for several processes (core/decomposition.hpp) and the particle
+// packing that migration and gathering use. The halo exchange itself needs several ranks:
+// tests/cli_mpi_test.sh runs it end to end.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+
+#include "core/decomposition.hpp"
+#include "core/particles.hpp"
+
+using namespace pfsph;
+
+namespace {
+Domain box(double lx, double ly, double lz, bool periodic_x = false) {
+  Domain d;
+  d.hi[0] = lx; d.hi[1] = ly; d.hi[2] = lz;
+  d.periodic[0] = periodic_x;
+  return d;
+}
+}  // namespace
+
+TEST(SlabDecomposition, OneRankIsTheWholeDomain) {
+  Particles p;
+  p.add(Kind::fluid, 0.5, 0.5, 0.5);
+  const auto s = SlabDecomposition::balanced(p, box(1, 2, 3), 1, 0, 0.1);
+  EXPECT_FALSE(s.split());
+  EXPECT_EQ(s.lo(), 0.0);
+  EXPECT_EQ(s.hi(), 3.0);
+  EXPECT_EQ(s.owner(-10.0), 0);
+  EXPECT_EQ(s.owner(10.0), 0);
+  EXPECT_EQ(s.lower(), -1);
+  EXPECT_EQ(s.upper(), -1);
+}
+
+TEST(SlabDecomposition, CutsTheLongestAxisIntoSlabsOfEqualWork) {
+  // Fluid uniform along z in [0, 4); the slabs hold a quarter each.
+  Particles p;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < 40000; ++i) p.add(Kind::fluid, u(rng), u(rng), 4 * u(rng));
+  const auto s = SlabDecomposition::balanced(p, box(1, 1, 4), 4, 1, 0.1);
+  EXPECT_EQ(s.axis, 2);
+  ASSERT_EQ(s.bounds.size(), 5u);
+  EXPECT_EQ(s.bounds.front(), 0.0);
+  EXPECT_EQ(s.bounds.back(), 4.0);
+  for (int r = 1; r < 4; ++r) EXPECT_NEAR(s.bounds[r], r, 0.05) << r;
+  std::vector<int> count(4, 0);
+  for (std::size_t i = 0; i < p.n_local; ++i) ++count[std::size_t(s.owner(p.z[i]))];
+  for (int c : count) EXPECT_NEAR(c, 10000, 300);
+  EXPECT_DOUBLE_EQ(s.lo(), s.bounds[1]);
+  EXPECT_EQ(s.lower(), 0);
+  EXPECT_EQ(s.upper(), 2);
+}
+
+TEST(SlabDecomposition, SolidsWeighLessThanFluid) {
+  // Fluid in the lower half, ten times as many solid particles in the upper: one fluid
+  // particle counts 1, a solid 0.1, so the cut sits near the middle's fluid side.
+  Particles p;
+  for (int i = 0; i < 1000; ++i) p.add(Kind::fluid, 0.5, 0.5, 0.5 * (i + 0.5) / 1000);
+  for (int i = 0; i < 10000; ++i) p.add(Kind::solid, 0.5, 0.5, 0.5 + 0.5 * (i + 0.5) / 10000);
+  const auto s = SlabDecomposition::balanced(p, box(0.2, 0.2, 1), 2, 0, 0.01);
+  EXPECT_NEAR(s.bounds[1], 0.5, 0.01);
+}
+
+TEST(SlabDecomposition, NoSlabThinnerThanTheSearchRadius) {
+  // All the fluid in a thin sheet: the equal-work cuts would coincide; each slab keeps the
+  // minimum width.
+  Particles p;
+  for (int i = 0; i < 3000; ++i) p.add(Kind::fluid, 0.5 + 1e-4 * (i % 10), 0.5, 0.5);
+  const double w = 0.05;
+  const auto s = SlabDecomposition::balanced(p, box(1, 0.5, 0.5), 3, 0, w);
+  EXPECT_EQ(s.axis, 0);
+  for (int r = 0; r < 3; ++r) EXPECT_GE(s.bounds[r + 1] - s.bounds[r], w * (1 - 1e-12)) << r;
+  // A domain too short for that many slabs is an error that says how many fit.
+  try {
+    SlabDecomposition::balanced(p, box(1, 0.5, 0.5), 30, 0, w);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("run on at most 20 ranks"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SlabDecomposition, OwnersAndNeighboursOnClosedAndPeriodicAxes) {
+  Particles p;
+  for (int i = 0; i < 300; ++i) p.add(Kind::fluid, (i + 0.5) / 100.0, 0.5, 0.5);
+  for (bool periodic : {false, true}) {
+    auto s = SlabDecomposition::balanced(p, box(3, 1, 1, periodic), 3, 0, 0.2);
+    EXPECT_EQ(s.periodic, periodic);
+    EXPECT_EQ(s.owner(-1.0), 0);  // (the end slabs reach past a closed wall)
+    EXPECT_EQ(s.owner(s.bounds[1]), 1);
+    EXPECT_EQ(s.owner(std::nextafter(s.bounds[1], 0.0)), 0);
+    EXPECT_EQ(s.owner(9.0), 2);
+    EXPECT_EQ(s.lower(), periodic ? 2 : -1);
+    EXPECT_EQ(s.upper(), 1);
+    s.rank = 2;
+    EXPECT_EQ(s.upper(), periodic ? 0 : -1);
+    // The local domain: the slab, periodic there no more (the neighbours carry the images).
+    const Domain l = s.local_domain(box(3, 1, 1, periodic));
+    EXPECT_EQ(l.lo[0], s.bounds[2]);
+    EXPECT_EQ(l.hi[0], 3.0);
+    EXPECT_FALSE(l.periodic[0]);
+    // The checkpoint's bytes give the same cuts back.
+    const auto t = SlabDecomposition::from_state(s.state(), 1);
+    EXPECT_EQ(t.bounds, s.bounds);
+    EXPECT_EQ(t.axis, s.axis);
+    EXPECT_EQ(t.periodic, s.periodic);
+    EXPECT_EQ(t.length, s.length);
+    EXPECT_EQ(t.rank, 1);
+  }
+  EXPECT_THROW(SlabDecomposition::from_state("short", 0), std::runtime_error);
+}
+
+TEST(Particles, PackAndAppendCarryEveryArray) {
+  Particles p;
+  for (int i = 0; i < 5; ++i) {
+    const std::size_t k = p.add(i % 2 ? Kind::solid : Kind::fluid, i, 2.0 * i, 3.0 * i, std::uint16_t(i), 0.1 * i);
+    p.id[k] = 100 + std::uint64_t(i);
+    p.ax[k] = -1.0 * i; p.rho[k] = 990 + i; p.theta[k] = 0.25 * i; p.psi[k] = -0.5 * i;
+    p.head_fixed[k] = std::uint8_t(i); p.p[k] = 7.0 * i; p.vbz[k] = 0.5f * float(i);
+    p.proximity_ratio[k] = 0.125f * float(i);
+  }
+  Particles q;
+  q.add(Kind::fluid, 9, 9, 9);
+  q.append_packed(p.pack({4, 1}));
+  ASSERT_EQ(q.n_local, 3u);
+  ASSERT_EQ(q.size(), 3u);
+  for (std::size_t k = 1; k < 3; ++k) {
+    const std::size_t i = k == 1 ? 4 : 1;
+    EXPECT_EQ(q.x[k], p.x[i]); EXPECT_EQ(q.z[k], p.z[i]); EXPECT_EQ(q.vx[k], p.vx[i]);
+    EXPECT_EQ(q.ax[k], p.ax[i]); EXPECT_EQ(q.rho[k], p.rho[i]); EXPECT_EQ(q.kind[k], p.kind[i]);
+    EXPECT_EQ(q.material[k], p.material[i]); EXPECT_EQ(q.id[k], p.id[i]);
+    EXPECT_EQ(q.theta[k], p.theta[i]); EXPECT_EQ(q.psi[k], p.psi[i]);
+    EXPECT_EQ(q.head_fixed[k], p.head_fixed[i]); EXPECT_EQ(q.p[k], p.p[i]);
+    EXPECT_EQ(q.vbz[k], p.vbz[i]); EXPECT_EQ(q.proximity_ratio[k], p.proximity_ratio[i]);
+  }
+  q.append_packed(p.pack({}));  // (nothing to append)
+  EXPECT_EQ(q.n_local, 3u);
+  std::string cut = p.pack({0, 2});
+  cut.pop_back();
+  EXPECT_THROW(q.append_packed(cut), std::runtime_error);
+}
