@@ -5,6 +5,8 @@
 #      1e-9 m/s of the one-process run after 200 steps, the same series (counts exactly,
 #      the sums to a relative 1e-9); run.json names the ranks and the slabs;
 #  (b) a closed box with walls on every side (the tiny case) on 2 ranks against 1 likewise;
+#  (b2) a source and a sink on 1, 2 and 3 ranks (slabs along the flow): the same particles,
+#      counts and balance; a 2-rank restart of it is bit-identical;
 #  (c) two runs on 2 ranks are byte-identical (determinism);
 #  (d) a 2-rank run stopped at step 150 and restarted on 2 ranks to 200 is byte-identical
 #      to the uninterrupted one (checkpoints every 50 steps in both: a checkpoint makes the
@@ -12,7 +14,7 @@
 #  (e) SIGTERM under mpirun: every rank stops at the same step, a checkpoint is written,
 #      run.json says "interrupted"; a restart on 3 ranks, and one of a one-process
 #      checkpoint on 2 ranks, run on and agree with the uninterrupted run within round-off;
-#  (f) what runs on one process only (porous materials, sources, sinks) and the commands
+#  (f) what runs on one process only (porous materials: the Richards stage) and the commands
 #      other than `run` are refused on several ranks with exit code 2 and a message.
 #
 # Usage (ctest does this): bash tests/cli_mpi_test.sh <pfsph binary> <source dir>
@@ -62,11 +64,14 @@ if len(ra) != len(rb): fail(f"{len(ra)} / {len(rb)} series rows")
 for x, y in zip(ra, rb):
     for k in ("step", "n_fluid", "n_solid", "time", "dt") + (("wall_corrections",) if REL <= 1e-9 else ()):
         if x[k] != y[k]: fail(f"series {k} at step {x['step']}: {x[k]} / {y[k]}")
-    for k in ("kinetic_energy", "total_mass", "max_speed", "water_fluid"):
+    for k in ("kinetic_energy", "total_mass", "max_speed", "water_fluid", "n_injected",
+              "injected_volume", "n_removed", "removed_volume", "escaped", "water_removed"):
         a, b = float(x[k]), float(y[k])
         if abs(a - b) > REL * max(abs(a), abs(b), 1e-300): fail(f"series {k} at step {x['step']}: {a} / {b}")
-    for k in ("momentum_x", "momentum_y", "momentum_z"):  # (sums near zero: against |p| scale)
-        if abs(float(x[k]) - float(y[k])) > REL * 1.440e-3 * 0.3: fail(f"series {k} at step {x['step']}")
+    scale = float(x["total_mass"]) * float(x["max_speed"])  # (sums near zero: against |p|'s scale)
+    for k in ("momentum_x", "momentum_y", "momentum_z", "water_drift"):
+        if abs(float(x[k]) - float(y[k])) > REL * (scale if k != "water_drift" else 1.0):
+            fail(f"series {k} at step {x['step']}: {x[k]} / {y[k]}")
 print(f"agree: max |dr| = {dr:.3g} m, max |dv| = {dv:.3g} m/s over {len(A)} particles, {len(ra)} series rows")
 PY
 }
@@ -93,6 +98,26 @@ step "(b) a closed box on 2 ranks"
 expect_rc 0 c1 "$PFSPH" run "$CASE" --out c1 "${COMMON[@]}"
 expect_rc 0 c2 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --out c2 "${COMMON[@]}"
 agree c1 c2 || fail "(b) 2 ranks do not agree with one in the closed box"
+
+step "(b2) a source and a sink (the inflow test case, slabs along the flow) on 1, 2 and 3 ranks"
+INFLOW="$SRC/tests/data/e2e-inflow.toml"
+expect_rc 0 f1 "$PFSPH" run "$INFLOW" --out f1 --threads 1 --quiet
+for n in 2 3; do
+  expect_rc 0 f$n "${MPIRUN[@]}" -np $n "$PFSPH" run "$INFLOW" --out f$n --threads 1 --quiet
+  agree f1 f$n || fail "(b2) the source and sink on $n ranks do not agree with one"
+done
+python3 - <<'PY' || fail "(b2) run.json's inflow and outflow reports"
+import json
+a, b = json.load(open("f1/run.json")), json.load(open("f3/run.json"))
+assert b["decomposition"]["axis"] == "y", b["decomposition"]
+assert a["inflow"] == b["inflow"] and a["outflow"] == b["outflow"] and a["escaped"] == b["escaped"], (a["outflow"], b["outflow"])
+assert a["inflow"][0]["n_injected"] > 400 and a["outflow"][0]["n_removed"] > 300, (a["inflow"], a["outflow"])
+PY
+# A 2-rank restart of it at a checkpoint step is bit-identical too.
+expect_rc 0 fpart "${MPIRUN[@]}" -np 2 "$PFSPH" run "$INFLOW" --out fpart --threads 1 --quiet --set time.max_steps=100
+expect_rc 0 fpart-restart "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart fpart --threads 1 --quiet --set time.max_steps=120
+cmp f2/checkpoint.bin fpart/checkpoint.bin || fail "(b2) the restarted 2-rank inflow run's checkpoint differs"
+tail -n 1 f2/series.csv | cmp - <(tail -n 1 fpart/series.csv) || fail "(b2) the restarted 2-rank inflow run's last series row differs"
 
 step "(c) two runs on 2 ranks are byte-identical"
 expect_rc 0 p2b "${MPIRUN[@]}" -np 2 "$PFSPH" run "$PERIODIC" --out p2b "${COMMON[@]}"

@@ -337,12 +337,41 @@ void InflowOutflow::plan_buffer(Source& s, const Particles& p, double t, std::ui
   s.layers.erase(s.layers.begin(), s.layers.begin() + long(gone));
 }
 
-InflowOutflow::Plan InflowOutflow::plan(const Particles& p, const Domain& d, double t,
-                                        double margin, std::uint64_t next_id) {
+std::vector<std::pair<Vec3, Vec3>> InflowOutflow::sources_reach() const {
+  std::vector<std::pair<Vec3, Vec3>> boxes;
+  for (const auto& s : sources_) {
+    // choose_free_sites hashes points within 1.01 min_distance of the box; a buffer's
+    // blocking solids lie within min_distance of its sites, inside the box.
+    const double g = 1.02 * s.spec.min_distance;
+    boxes.push_back({s.spec.lo - Vec3{g, g, g}, s.spec.hi + Vec3{g, g, g}});
+  }
+  return boxes;
+}
+
+void InflowOutflow::find_missing_buffer_sites(const Particles& near) {
+  for (auto& s : sources_)
+    if (s.buffer() && !s.sites_found) find_buffer_sites(s, near);
+}
+
+std::vector<std::uint64_t> InflowOutflow::removal_counts() const {
+  std::vector<std::uint64_t> c;
+  for (const auto& k : sinks_) c.push_back(k.n_removed);
+  c.push_back(escaped_);
+  return c;
+}
+
+void InflowOutflow::set_removal_counts(const std::vector<std::uint64_t>& c) {
+  if (c.size() != sinks_.size() + 1) throw std::logic_error("InflowOutflow::set_removal_counts: size");
+  for (std::size_t k = 0; k < sinks_.size(); ++k) sinks_[k].n_removed = c[k];
+  escaped_ = c.back();
+}
+
+InflowOutflow::Plan InflowOutflow::plan(const Particles& near, const Particles& p, const Domain& d,
+                                        double t, double margin, std::uint64_t next_id) {
   Plan plan;
   for (auto& s : sources_) {
     if (s.buffer()) {
-      plan_buffer(s, p, t, next_id, plan);
+      plan_buffer(s, near, t, next_id, plan);
       continue;
     }
     const double owed = owed_volume(s, t);
@@ -351,7 +380,7 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& p, const Domain& d, dou
     const auto batch = std::size_t(std::max(1, s.spec.batch));
     wanted -= wanted % batch;  // whole drops only
     if (wanted == 0) continue;
-    const auto sites = choose_free_sites(s.spec, p, d, wanted, s.rng, s.allowed());
+    const auto sites = choose_free_sites(s.spec, near, d, wanted, s.rng, s.allowed());
     if (sites.size() < wanted) ++s.shortfall_steps;
     s.n_injected += sites.size();
     for (const Vec3& r : sites) plan.inserted.push_back({r, s.spec.velocity});

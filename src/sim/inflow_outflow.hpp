@@ -122,7 +122,23 @@ class InflowOutflow {
   // then appends, giving the appended particles the ids next_id, next_id + 1, ... in order).
   // Sites are chosen against all of p, the particles about to be removed included.
   // `margin` is how far outside a closed side a particle counts as escaped.
-  Plan plan(const Particles& p, const Domain& d, double t, double margin, std::uint64_t next_id);
+  Plan plan(const Particles& p, const Domain& d, double t, double margin, std::uint64_t next_id) {
+    return plan(p, p, d, t, margin, next_id);
+  }
+  // The same with the sources' sites chosen against `near` (on several ranks: every rank's
+  // particles within reach of the sources, the same set on every rank, so that every rank
+  // draws the same sites; sources_reach() says where) and the removals among p's locals.
+  Plan plan(const Particles& near, const Particles& p, const Domain& d, double t, double margin,
+            std::uint64_t next_id);
+  // Boxes (lo, hi) holding every particle a source's choice of sites can depend on.
+  std::vector<std::pair<Vec3, Vec3>> sources_reach() const;
+  // Buffers whose sites are not known yet (a restart) find them among `near`'s solids now
+  // (several ranks: before drive(), which would look at one rank's particles only).
+  void find_missing_buffer_sites(const Particles& near);
+  // Several ranks: the counts of removals (per sink, then escaped), which each rank keeps
+  // for its own particles, where the sources' counts are the same on every rank.
+  std::vector<std::uint64_t> removal_counts() const;
+  void set_removal_counts(const std::vector<std::uint64_t>& counts);
   // Buffer sources: put their particles (found by id among p's locals) where the buffer is
   // at time t, with its velocity and zero acceleration. Called after a step's physics.
   void drive(Particles& p, double t);

@@ -312,6 +312,7 @@ class Run {
     const double memory = double(comm.sum(std::uint64_t(sim_->memory_bytes())));
     const double peak_rss = double(comm.sum(std::uint64_t(peak_rss_bytes())));
     const double step_seconds = comm.max(step_seconds_);
+    const InflowOutflow& flows = sim_->flows();
     if (!root_) return;
     nlohmann::json j;
     j["pfsph_version"] = PFSPH_VERSION;
@@ -341,7 +342,7 @@ class Run {
                                          {"forces", st.forces},         {"richards", st.richards},
                                          {"flows", st.flows},           {"other", st.other}};
     j["inflow"] = nlohmann::json::array();
-    for (const auto& r : sim_->flows().source_reports(sim_->time()))
+    for (const auto& r : flows.source_reports(sim_->time()))
       j["inflow"].push_back({{"name", r.name},
                              {"requested_volume", r.requested_volume},
                              {"injected_volume", r.injected_volume},
@@ -350,10 +351,10 @@ class Run {
                              {"n_injected", r.n_injected},
                              {"shortfall_steps", r.shortfall_steps}});
     j["outflow"] = nlohmann::json::array();
-    for (const auto& r : sim_->flows().sink_reports())
+    for (const auto& r : flows.sink_reports())
       j["outflow"].push_back(
           {{"name", r.name}, {"n_removed", r.n_removed}, {"removed_volume", r.removed_volume}});
-    j["escaped"] = sim_->flows().escaped();
+    j["escaped"] = flows.escaped();
     const double n = double(std::max<std::size_t>(1, sim_->total_particles()));
     j["memory"] = {{"bytes_per_particle", memory / n},
                    {"peak_rss_bytes", peak_rss},  // (all ranks together)

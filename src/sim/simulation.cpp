@@ -39,6 +39,8 @@ Simulation::Simulation(const CaseConfig& cfg, Communicator comm)
   const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
   richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);  // for the first dt
   dt_ = next_dt();
+  // (several ranks: inlet buffers find their sites among every rank's solids)
+  if (comm_.parallel() && !cfg_.inflows.empty()) flows_.find_missing_buffer_sites(gather_near_sources());
 }
 
 Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
@@ -63,6 +65,7 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
   halo_.update(p_, p_.rho);
   halo_.update(p_, p_.p);
   halo_.update(p_, p_over_rho2_);
+  if (comm_.parallel() && !cfg_.inflows.empty()) flows_.find_missing_buffer_sites(gather_near_sources());
 }
 
 namespace {
@@ -123,7 +126,7 @@ std::string Simulation::engine_state() const {
     b.put(rebuilds_);
     b.put(comm_.sum(wall_corrections_));
     b.put(next_id_);
-    b.put_str(flows_.state());
+    b.put_str(flows().state());  // (the removal counts summed; a restart keeps them on the root)
     return b.buf;
   }
   // layout version (2: + next id, inflow/outflow state; 3: kind-major cells; 4: + the fluid
@@ -168,6 +171,7 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     wall_corrections_ = comm_.root() ? corrections : 0;
     next_id_ = b.get<std::uint64_t>();
     flows_.restore(b.get_str());
+    if (!comm_.root()) flows_.set_removal_counts(std::vector<std::uint64_t>(flows_.removal_counts().size(), 0));
     rebuild_pending_ = true;
     p_over_rho2_.assign(p_.size(), 0.0f);
     return;
@@ -257,9 +261,6 @@ void Simulation::decompose(const std::string& engine_state) {
     std::vector<std::string> missing;
     for (const SolidMaterial& m : cfg_.materials)
       if (m.porous) missing.push_back(fmt::format("the porous material '{}' (the Richards stage)", m.name));
-    for (const auto& f : cfg_.inflows) missing.push_back(fmt::format("the inflow '{}'", f.name));
-    for (const auto& f : cfg_.outflows) missing.push_back(fmt::format("the outflow '{}'", f.name));
-    if (cfg_.escape == "remove") missing.push_back("run.escape = \"remove\"");
     if (!missing.empty()) {
       std::string list;
       for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
@@ -866,6 +867,7 @@ void Simulation::step() {
 void Simulation::apply_inflow_outflow() {
   if (!flows_.active()) return;
   halo_.update_positions(p_);  // images where their sources are now (the wall push moved some)
+  if (comm_.parallel()) return apply_inflow_outflow_parallel();
   const InflowOutflow::Plan plan = flows_.plan(p_, domain_, time_, 0.5 * grid_.cut, next_id_);
   if (plan.empty()) return;
   richards_.note_removed(p_, plan.removed);  // their water leaves the balance
@@ -885,6 +887,85 @@ void Simulation::apply_inflow_outflow() {
   // displacement would often fall anyway (one rebuild instead of two); nothing reads it
   // in between.
   rebuild_pending_ = true;
+}
+
+// Several ranks: every rank draws the sources' sites from the same particles (those near the
+// sources, gathered from all ranks), so all draw the same sites and ids and keep the
+// bookkeeping of the sources alike; each inserts the new particles in its own slab. Sinks
+// and escape remove each rank's own particles (their counts are summed for output). Any
+// change rebuilds at the next step on every rank: a removed particle's copies on the
+// neighbouring ranks must go too.
+void Simulation::apply_inflow_outflow_parallel() {
+  const Particles near = cfg_.inflows.empty() ? Particles{} : gather_near_sources();
+  const InflowOutflow::Plan plan = flows_.plan(near, p_, domain_, time_, 0.5 * grid_.cut, next_id_);
+  const bool inserted = !plan.inserted.empty();  // (the same on every rank)
+  if (!comm_.any(inserted || !plan.removed.empty())) return;
+  richards_.note_removed(p_, plan.removed);
+  p_.remove_locals(plan.removed);  // (drops the ghosts)
+  for (std::size_t k = 0; k < plan.inserted.size(); ++k) {
+    const auto& np = plan.inserted[k];
+    if (slabs_.owner(domain_.wrap(slabs_.axis, np.r[slabs_.axis])) != comm_.rank()) continue;
+    const std::size_t i = p_.add(Kind::fluid, np.r.x, np.r.y, np.r.z, 0, np.v.x, np.v.y, np.v.z);
+    p_.id[i] = next_id_ + k;
+    p_.rho[i] = cfg_.rho0;
+    p_.ax[i] = cfg_.g.x; p_.ay[i] = cfg_.g.y; p_.az[i] = cfg_.g.z;
+  }
+  next_id_ += plan.inserted.size();
+  rebuild_pending_ = true;
+}
+
+// Several ranks: every rank's local particles (and their periodic images) within reach of
+// the sources (InflowOutflow::sources_reach), positions and kinds, in rank order, on every
+// rank: the points one process's particles and ghosts give there.
+Particles Simulation::gather_near_sources() const {
+  const auto boxes = flows_.sources_reach();
+  Particles mine;
+  auto inside = [&boxes](const Vec3& r) {
+    for (const auto& [lo, hi] : boxes)
+      if (r.x >= lo.x && r.x <= hi.x && r.y >= lo.y && r.y <= hi.y && r.z >= lo.z && r.z <= hi.z) return true;
+    return false;
+  };
+  for (std::size_t i = 0; i < p_.n_local; ++i)
+    for (int sz = -1; sz <= 1; ++sz)
+      for (int sy = -1; sy <= 1; ++sy)
+        for (int sx = -1; sx <= 1; ++sx) {
+          const int sh[3] = {sx, sy, sz};
+          Vec3 r{p_.x[i], p_.y[i], p_.z[i]};
+          bool ok = true;
+          for (int a = 0; a < 3; ++a) {
+            if (sh[a] != 0 && !domain_.periodic[a]) ok = false;
+            r[a] += sh[a] * domain_.length(a);
+          }
+          if (ok && inside(r)) mine.add(p_.kind[i], r.x, r.y, r.z);
+        }
+  std::vector<std::uint32_t> all(mine.n_local);
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = std::uint32_t(k);
+  // The ranks' parts, each after its length, in one message from the root to all.
+  std::string framed;
+  for (const auto& part : comm_.gather(mine.pack(all))) {
+    const std::uint64_t n = part.size();
+    framed.append(reinterpret_cast<const char*>(&n), sizeof n);
+    framed += part;
+  }
+  framed = comm_.broadcast(framed);
+  Particles near;
+  for (std::size_t pos = 0; pos < framed.size();) {
+    std::uint64_t n;
+    std::memcpy(&n, framed.data() + pos, sizeof n);
+    pos += sizeof n;
+    near.append_packed(framed.substr(pos, n));
+    pos += n;
+  }
+  return near;
+}
+
+const InflowOutflow& Simulation::flows() const {
+  if (!comm_.parallel()) return flows_;
+  flows_summary_ = flows_;
+  std::vector<std::uint64_t> c = flows_.removal_counts();
+  for (auto& v : c) v = comm_.sum(v);
+  flows_summary_.set_removal_counts(c);
+  return flows_summary_;
 }
 
 // Remove fluid particles (strictly increasing local indices) between rebuilds: the cells
@@ -980,11 +1061,12 @@ WaterBalance Simulation::water_balance() const {
   WaterBalance b = richards_.balance(p_);
   b.injected = double(flows_.n_created()) * richards_.volume();  // (buffers included)
   if (!comm_.parallel()) return b;
-  // Every term adds over the ranks (the accumulators a restart restores live on the root).
+  // Every term but the injected water (the sources' counts are alike on every rank) adds
+  // over the ranks (the accumulators a restart restores live on the root).
   const std::vector<double> s = comm_.sum(std::vector<double>{
-      b.fluid, b.matrix, b.boundary_in, b.injected, b.removed, b.remainder, b.initial, b.capacity});
-  b.fluid = s[0]; b.matrix = s[1]; b.boundary_in = s[2]; b.injected = s[3];
-  b.removed = s[4]; b.remainder = s[5]; b.initial = s[6]; b.capacity = s[7];
+      b.fluid, b.matrix, b.boundary_in, b.removed, b.remainder, b.initial, b.capacity});
+  b.fluid = s[0]; b.matrix = s[1]; b.boundary_in = s[2];
+  b.removed = s[3]; b.remainder = s[4]; b.initial = s[5]; b.capacity = s[6];
   return b;
 }
 

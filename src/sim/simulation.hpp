@@ -95,7 +95,8 @@ class Simulation {
   std::uint64_t wall_corrections() const { return comm_.sum(wall_corrections_); }  // (collective)
   const StageSeconds& stage_seconds() const { return stage_seconds_; }
   // Sources, sinks and escape removal: counters and reports (inflow_outflow.hpp).
-  const InflowOutflow& flows() const { return flows_; }
+  // (collective on several ranks: the removal counts summed over the ranks)
+  const InflowOutflow& flows() const;
   std::uint64_t next_id() const { return next_id_; }  // id of the next inserted particle
   double particle_mass() const { return mass_; }
   // Richards part (spec §4): the water balance now, the accumulators a restart needs
@@ -144,6 +145,8 @@ class Simulation {
   void compute_accelerations();
   void apply_wall_treatment();
   void apply_inflow_outflow();
+  void apply_inflow_outflow_parallel();
+  Particles gather_near_sources() const;
   void step_richards_only();
   double next_dt() const;
   double search_radius() const;
@@ -184,6 +187,7 @@ class Simulation {
   std::uint64_t rebuilds_ = 0, wall_corrections_ = 0;
   std::uint64_t removals_without_rebuild_ = 0;  // steps whose removals needed no rebuild
   InflowOutflow flows_;
+  mutable InflowOutflow flows_summary_;  // flows() on several ranks
   RichardsCoupling richards_;
   std::uint64_t next_id_ = 0;
   StageSeconds stage_seconds_;
