@@ -56,11 +56,11 @@ TEST(SlabDecomposition, CutsTheLongestAxisIntoSlabsOfEqualWork) {
 }
 
 TEST(SlabDecomposition, SolidsWeighLessThanFluid) {
-  // Fluid in the lower half, ten times as many solid particles in the upper: one fluid
-  // particle counts 1, a solid 0.1, so the cut sits near the middle's fluid side.
+  // Fluid in the lower half, fifty times as many solid particles in the upper: one fluid
+  // particle counts 1, a solid 0.02, so the halves weigh the same and the cut sits between.
   Particles p;
   for (int i = 0; i < 1000; ++i) p.add(Kind::fluid, 0.5, 0.5, 0.5 * (i + 0.5) / 1000);
-  for (int i = 0; i < 10000; ++i) p.add(Kind::solid, 0.5, 0.5, 0.5 + 0.5 * (i + 0.5) / 10000);
+  for (int i = 0; i < 50000; ++i) p.add(Kind::solid, 0.5, 0.5, 0.5 + 0.5 * (i + 0.5) / 50000);
   const auto s = SlabDecomposition::balanced(p, box(0.2, 0.2, 1), 2, 0, 0.01);
   EXPECT_NEAR(s.bounds[1], 0.5, 0.01);
 }

@@ -9,6 +9,12 @@
 
 namespace pfsph {
 
+namespace {
+// A solid particle's share of a step's work against a fluid one's (1). Most wall particles
+// are never near fluid: they cost their place in the rebuilds' sort and halo only.
+constexpr float kSolidWeight = 0.02f;
+}  // namespace
+
 int SlabDecomposition::owner(double v) const {
   // bounds[r] <= v < bounds[r+1]; the end slabs reach to +-inf.
   const auto it = std::upper_bound(bounds.begin() + 1, bounds.end() - 1, v);
@@ -63,7 +69,7 @@ SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& 
   std::vector<std::pair<double, float>> w(p.n_local);
   double total = 0;
   for (std::size_t i = 0; i < p.n_local; ++i) {
-    const float wi = p.kind[i] == Kind::fluid ? 1.0f : 0.1f;
+    const float wi = p.kind[i] == Kind::fluid ? 1.0f : kSolidWeight;
     w[i] = {std::clamp(d.wrap(axis, c[i]), lo, hi), wi};
     total += wi;
   }

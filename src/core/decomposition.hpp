@@ -2,7 +2,9 @@
 // Domain decomposition for several processes (MPI ranks): the domain is cut into slabs
 // along one axis, each rank owning the particles whose coordinate lies in its slab. The
 // cuts are placed so that each slab holds about the same work (fluid particles count 1,
-// solid ones 0.1: most wall particles are never near fluid) and no slab is thinner than
+// solid ones 0.02: most wall particles are never near fluid; on a rough fracture fed from
+// the top, 0.1 left the lower rank idle at first, 0.65 of the threads' throughput against
+// 0.91, bench/mpi_cost.sh) and no slab is thinner than
 // the search radius, so that a particle's partners lie in its own or the two neighbouring
 // slabs only. The first and last slab reach to -inf and +inf on a closed axis (particles
 // slightly outside a wall stay owned). One rank: one slab, the whole domain.

@@ -329,9 +329,10 @@ class Run {
     j["step"] = sim_->step_count();
     j["wall_seconds"] = seconds_since(t0_);
     j["particles"] = {{"fluid", d.n_fluid}, {"solid", d.n_solid}, {"total", d.n_fluid + d.n_solid}};
-    j["performance"] = {{"particle_steps_per_s", particle_steps_per_s()},
-                        {"particle_steps_per_s_per_thread",
-                         particle_steps_per_s() / (omp_get_max_threads() * comm.size())},
+    // (on several ranks the slowest rank's step seconds)
+    const double rate = step_seconds > 0 ? particle_steps_ / step_seconds : 0.0;
+    j["performance"] = {{"particle_steps_per_s", rate},
+                        {"particle_steps_per_s_per_thread", rate / (omp_get_max_threads() * comm.size())},
                         {"steps", steps_timed_},
                         {"particle_steps", particle_steps_},
                         {"step_seconds", step_seconds},
