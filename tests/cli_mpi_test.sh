@@ -14,8 +14,11 @@
 #  (e) SIGTERM under mpirun: every rank stops at the same step, a checkpoint is written,
 #      run.json says "interrupted"; a restart on 3 ranks, and one of a one-process
 #      checkpoint on 2 ranks, run on and agree with the uninterrupted run within round-off;
-#  (f) what runs on one process only (porous materials: the Richards stage) and the commands
-#      other than `run` are refused on several ranks with exit code 2 and a message.
+#  (f) the Richards stage: the tiny box with porous walls (water imbibing, desaturated
+#      particles refilled or removed) and section 4's Richards-only column on 2 ranks agree
+#      with one (psi and storage per particle, balance drift below 1e-11); a 2-rank restart
+#      of the column is bit-identical;
+#  (g) the commands other than `run` are refused on several ranks with exit code 2.
 #
 # Usage (ctest does this): bash tests/cli_mpi_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -52,7 +55,7 @@ def last(d):
 DR, DV, REL = map(float, sys.argv[3:6])
 ta, sa, A = last(sys.argv[1])
 tb, sb, B = last(sys.argv[2])
-if (ta, sa) != (tb, sb): fail(f"last snapshots at t {ta} / {tb}, step {sa} / {sb}")
+if sa != sb or abs(ta - tb) > REL * ta: fail(f"last snapshots at t {ta} / {tb}, step {sa} / {sb}")
 if A.keys() != B.keys(): fail(f"particle ids differ ({len(A)} / {len(B)})")
 dr = max(abs(x - y) for i in A for x, y in zip(A[i][0], B[i][0]))
 dv = max(abs(x - y) for i in A for x, y in zip(A[i][1], B[i][1]))
@@ -62,9 +65,10 @@ ra = list(csv.DictReader(open(sys.argv[1] + "/series.csv")))
 rb = list(csv.DictReader(open(sys.argv[2] + "/series.csv")))
 if len(ra) != len(rb): fail(f"{len(ra)} / {len(rb)} series rows")
 for x, y in zip(ra, rb):
-    for k in ("step", "n_fluid", "n_solid", "time", "dt") + (("wall_corrections",) if REL <= 1e-9 else ()):
+    exact = REL <= 1e-9  # (looser: the time steps may differ in the last digits too)
+    for k in ("step", "n_fluid", "n_solid") + (("time", "dt", "wall_corrections") if exact else ()):
         if x[k] != y[k]: fail(f"series {k} at step {x['step']}: {x[k]} / {y[k]}")
-    for k in ("kinetic_energy", "total_mass", "max_speed", "water_fluid", "n_injected",
+    for k in ("time", "dt", "kinetic_energy", "total_mass", "max_speed", "water_fluid", "n_injected",
               "injected_volume", "n_removed", "removed_volume", "escaped", "water_removed"):
         a, b = float(x[k]), float(y[k])
         if abs(a - b) > REL * max(abs(a), abs(b), 1e-300): fail(f"series {k} at step {x['step']}: {a} / {b}")
@@ -169,13 +173,59 @@ expect_rc 0 one "$PFSPH" run "$PERIODIC" --out one "${COMMON[@]}" --set time.max
 expect_rc 0 one-restart "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart one --threads 1 --quiet --set time.max_steps=200
 agree p1 one 2e-7 1e-3 1e-5 || fail "(e) a one-process checkpoint continued on 2 ranks"
 
-step "(f) refused on several ranks"
-# (the tiny case with its walls made porous)
-sed '/^name = "wall"/a porous = true\ntheta_s = 0.3\ntheta_r = 0.05\nK_s = 1.0e-6\nS_s = 1.0e-6\nvg_alpha = 3.0\nvg_n = 2.0' "$CASE" | sed '/^material = "wall"/a psi = -0.5' > porous.toml
-expect_rc 0 porous-check "$PFSPH" check porous.toml
-expect_rc 2 porous-mpi "${MPIRUN[@]}" -np 2 "$PFSPH" run porous.toml --out porous --threads 1 --quiet
-grep -q "porous material 'wall'.*runs on one process only" porous-mpi.err || { cat porous-mpi.err >&2; fail "(f) porous: no message"; }
-[[ ! -f porous/run.json ]] || fail "(f) the refused run wrote run.json"
+step "(f) the Richards stage: a coupled case and a Richards-only column on 1 and 2 ranks"
+# agree_water REF OTHER DPSI DW: the last snapshots' psi and storage per particle within
+# DPSI (m) and DW, the water balance's drift below 1e-11 in both.
+agree_water() {
+  python3 - "$1" "$2" "$3" "$4" <<'PY'
+import csv, os, sys
+sys.path.insert(0, os.environ["PFSPH_TEST_DATA"])
+from vtu_reader import read_vtu
+def fail(m): sys.exit(f"{sys.argv[1]} vs {sys.argv[2]}: {m}")
+tol, tol_w = float(sys.argv[3]), float(sys.argv[4])
+def last(d):
+    snaps = sorted(os.listdir(d + "/snapshots"))
+    n, t, s, a = read_vtu(f"{d}/snapshots/{snaps[-1]}", fail)
+    return t, {i: (a["psi"][k], a["storage"][k]) for k, i in enumerate(a["id"])}
+ta, A = last(sys.argv[1])
+tb, B = last(sys.argv[2])
+if abs(ta - tb) > 1e-6 * ta or A.keys() != B.keys(): fail(f"different snapshots (t {ta} / {tb}, {len(A)} / {len(B)} particles)")
+dpsi = max(abs(A[i][0] - B[i][0]) for i in A)
+dw = max(abs(A[i][1] - B[i][1]) for i in A)
+if dpsi > tol or dw > tol_w: fail(f"max |dpsi| = {dpsi:.3g} m, max |dW| = {dw:.3g}")
+for d in sys.argv[1:3]:
+    rows = list(csv.DictReader(open(d + "/series.csv")))
+    worst = max(abs(float(r["water_drift"])) for r in rows)
+    if worst > 1e-11: fail(f"{d}: water balance drift {worst:.3g}")
+    if float(rows[-1]["water_matrix"]) == float(rows[0]["water_matrix"]): fail(f"{d}: no water moved")
+print(f"agree: max |dpsi| = {dpsi:.3g} m, max |dW| = {dw:.3g} over {len(A)} particles")
+PY
+}
+# (the tiny case with its walls made porous, water imbibing into them)
+sed '/^name = "wall"/a porous = true\ntheta_s = 0.3\ntheta_r = 0.05\nK_s = 1.0e-4\nS_s = 1.0e-6\nvg_alpha = 3.0\nvg_n = 2.0' "$CASE" | sed '/^material = "wall"/a psi = -0.5' > porous.toml
+expect_rc 0 w1 "$PFSPH" run porous.toml --out w1 "${COMMON[@]}"
+expect_rc 0 w2 "${MPIRUN[@]}" -np 2 "$PFSPH" run porous.toml --out w2 "${COMMON[@]}"
+# (on 2 ranks the Richards pair distances come from double positions, as on one process
+# with periodic images, instead of the float pair positions: the two agree to float
+# rounding, which the flow carries on as in (e))
+agree w1 w2 2e-7 1e-3 1e-4 || fail "(f) the coupled case on 2 ranks does not agree with one"
+# (a fluid particle's Theta_f may cross the refill threshold 0.99 a step sooner on one: its
+# refill then comes a step sooner, and its Theta_f differs by a step's uptake, 1e-3 here)
+agree_water w1 w2 1e-4 5e-3 || fail "(f) the coupled case's water on 2 ranks"
+COLUMN="$SRC/validation/cases/richards-column.toml"
+CW=(--threads 1 --quiet --set output.snapshot_every=0 --set output.checkpoint_every=100)
+expect_rc 0 col1 "$PFSPH" run "$COLUMN" --out col1 "${CW[@]}" --set time.max_steps=400
+expect_rc 0 col2 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$COLUMN" --out col2 "${CW[@]}" --set time.max_steps=400
+agree_water col1 col2 1e-6 1e-6 || fail "(f) the Richards-only column on 2 ranks does not agree with one"
+python3 -c "import json; d = json.load(open('col2/run.json'))['decomposition']; assert d['axis'] == 'z', d" ||
+  fail "(f) the column is not cut along its length"
+# A 2-rank restart of the column at a checkpoint step is bit-identical.
+expect_rc 0 colp "${MPIRUN[@]}" -np 2 "$PFSPH" run "$COLUMN" --out colp "${CW[@]}" --set time.max_steps=300
+expect_rc 0 colp-restart "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart colp --threads 1 --quiet --set time.max_steps=400
+cmp col2/checkpoint.bin colp/checkpoint.bin || fail "(f) the restarted 2-rank column's checkpoint differs"
+tail -n 1 col2/series.csv | cmp - <(tail -n 1 colp/series.csv) || fail "(f) the restarted 2-rank column's last series row differs"
+
+step "(g) refused on several ranks"
 expect_rc 2 check-mpi "${MPIRUN[@]}" -np 2 "$PFSPH" check "$CASE"
-grep -q "only \`pfsph run\` runs on several processes" check-mpi.err || fail "(f) check: no message"
+grep -q "only \`pfsph run\` runs on several processes" check-mpi.err || fail "(g) check: no message"
 echo "PASS"

@@ -36,6 +36,12 @@ class Halo {
     return axis == 0 ? shift_x_ : (axis == 1 ? shift_y_ : shift_z_);
   }
   bool has_remote() const { return remote_; }
+  // Forget the ghosts' links (the particles changed: a rebuild follows; every rank together).
+  void clear() {
+    remote_ = false;
+    link_[0] = Link{};
+    link_[1] = Link{};
+  }
   // Refresh ghost positions from their sources (every step between rebuilds). Collective.
   void update_positions(Particles& p) const;
   // Copy one per-particle field from sources to ghosts. Collective.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <fmt/format.h>
+#include <omp.h>
 #include <stdexcept>
 #include <type_traits>
 
@@ -129,6 +130,7 @@ void RichardsCoupling::build_static_pairs(const Particles& p, const CellGrid& gr
   sp.w.resize(count[n_solid]);
   std::vector<double> shift(count[n_solid], 0.0);
   bool shifted = false;
+  std::vector<std::vector<std::uint32_t>> ghost_entries_by_thread(static_cast<std::size_t>(omp_get_max_threads()));
   auto elevation = [&](std::size_t i) { return up_.x * p.x[i] + up_.y * p.y[i] + up_.z * p.z[i]; };
 #pragma omp parallel reduction(|| : shifted)
   {
@@ -141,6 +143,8 @@ void RichardsCoupling::build_static_pairs(const Particles& p, const CellGrid& gr
       visit(i, cr, [&](std::uint32_t j, double r2) {
         const std::uint32_t s = source(j);
         sp.partner[e] = s;
+        // (a ghost source: a remote ghost, or an image of one, on several ranks)
+        if (s >= nl) ghost_entries_by_thread[std::size_t(omp_get_thread_num())].push_back(std::uint32_t(e));
         // The distance as the search's pair term takes it (RichardsExchange::Pair): from the
         // float pair positions, or from double positions when there are periodic images.
         float r;
@@ -160,6 +164,9 @@ void RichardsCoupling::build_static_pairs(const Particles& p, const CellGrid& gr
     }
   }
   if (shifted) sp.shift = std::move(shift);
+  for (const auto& t : ghost_entries_by_thread) sp.ghost_entries.insert(sp.ghost_entries.end(), t.begin(), t.end());
+  std::sort(sp.ghost_entries.begin(), sp.ghost_entries.end());
+  sp.ghost_solid_begin = grid.ghost_solid_start.empty() ? 0 : grid.ghost_solid_start[0];
   sp.used = true;
 }
 
@@ -170,9 +177,7 @@ void RichardsCoupling::refresh_fields(const Particles& p) {
   for (auto* v : {&inv_rho_, &kx_, &ky_, &kz_, &sx_, &sy_, &sz_, &fluid_, &part_, &porous_flag_})
     v->resize(n);
   auto elevation = [&](std::size_t i) { return up_.x * p.x[i] + up_.y * p.y[i] + up_.z * p.z[i]; };
-#pragma omp parallel for schedule(static)
-  for (long li = 0; li < long(nl); ++li) {
-    const std::size_t i = std::size_t(li);
+  auto local_fields = [&](std::size_t i) {
     const bool fl = p.kind[i] == Kind::fluid, por = !fl && is_porous(p, i);
     head_[i] = (por ? p.psi[i] : 0.0) + elevation(i);
     inv_rho_[i] = p.rho[i] > 0 ? float(1.0 / p.rho[i]) : 0.0f;
@@ -187,9 +192,16 @@ void RichardsCoupling::refresh_fields(const Particles& p) {
     } else {
       sx_[i] = sy_[i] = sz_[i] = kx_[i] = ky_[i] = kz_[i] = 0.0f;
     }
-  }
+  };
+#pragma omp parallel for schedule(static)
+  for (long li = 0; li < long(nl); ++li) local_fields(std::size_t(li));
+  // Remote ghosts (several ranks; a remote ghost names itself as its source) from their own
+  // fields, which the halo brought; then the images from their sources.
+  for (std::size_t k = 0; k < p.ghost_source.size(); ++k)
+    if (p.ghost_source[k] == nl + k) local_fields(nl + k);
   for (std::size_t k = 0; k < p.ghost_source.size(); ++k) {
     const std::size_t g = nl + k, s = p.ghost_source[k];
+    if (s == g) continue;
     head_[g] = head_[s] + (elevation(g) - elevation(s));  // an image shifted along gravity
   }
   for (auto* v : {&inv_rho_, &kx_, &ky_, &kz_, &sx_, &sy_, &sz_, &fluid_, &part_, &porous_flag_})
@@ -201,6 +213,17 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
   if (!active_) return;
   refresh_fields(p);
   if (static_.n_solid != grid.solid_end()) build_static_pairs(p, grid, pos);
+  if (static_.used && !static_.ghost_entries.empty()) {
+    // Ghost partners sit in the ghosts' solid segment, in the same order at every rebuild
+    // (solids never move), which starts after the ghost fluid: follow its start.
+    const std::size_t begin = grid.ghost_solid_start.empty() ? 0 : grid.ghost_solid_start[0];
+    const std::int64_t delta = std::int64_t(begin) - std::int64_t(static_.ghost_solid_begin);
+    if (delta != 0) {
+      for (const std::uint32_t e : static_.ghost_entries)
+        static_.partner[e] = std::uint32_t(std::int64_t(static_.partner[e]) + delta);
+      static_.ghost_solid_begin = begin;
+    }
+  }
   const std::size_t nl = p.n_local, n_solid = grid.solid_end();
   rate_.assign(nl, 0.0);
   pair_sum_.assign(nl, 0.0);
@@ -352,11 +375,12 @@ WaterBalance RichardsCoupling::balance(const Particles& p) const {
   return b;
 }
 
-std::vector<std::uint32_t> RichardsCoupling::redistribute(Particles& p) {
+std::vector<std::uint32_t> RichardsCoupling::redistribute(Particles& p, const Communicator& comm) {
   std::vector<std::uint32_t> low;
   if (!active_) return low;
   for (std::size_t i = 0; i < p.n_local; ++i)
     if (p.kind[i] == Kind::fluid && p.theta[i] < kRefillThreshold) low.push_back(std::uint32_t(i));
+  if (comm.parallel()) return redistribute_all_ranks(p, low, comm);
   if (low.empty()) return low;
   std::sort(low.begin(), low.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
   double pool = remainder_;
@@ -392,12 +416,52 @@ std::string RichardsCoupling::health(const Particles& p) const {
   return {};
 }
 
+// The pool of all ranks: (id, Theta_f) of every rank's low particles to every rank, the
+// refills decided in id order on each alike (the same sums in the same order as one
+// process makes), each rank setting its own.
+std::vector<std::uint32_t> RichardsCoupling::redistribute_all_ranks(Particles& p, const std::vector<std::uint32_t>& low,
+                                                                    const Communicator& comm) {
+  struct Low { std::uint64_t id; double theta; };
+  std::string mine;
+  for (const std::uint32_t i : low) {
+    const Low l{p.id[i], p.theta[i]};
+    mine.append(reinterpret_cast<const char*>(&l), sizeof l);
+  }
+  std::string all;
+  for (const auto& part : comm.gather(mine)) all += part;
+  all = comm.broadcast(all);
+  if (all.empty()) return {};
+  std::vector<Low> pool_of(all.size() / sizeof(Low));
+  std::memcpy(pool_of.data(), all.data(), pool_of.size() * sizeof(Low));
+  std::sort(pool_of.begin(), pool_of.end(), [](const Low& a, const Low& b) { return a.id < b.id; });
+  double pool = remainder_;
+  for (const Low& l : pool_of) pool += l.theta;
+  std::vector<std::uint64_t> refilled;  // ids, increasing
+  for (const Low& l : pool_of) {
+    if (pool >= 1.0) {
+      refilled.push_back(l.id);
+      pool -= 1.0;
+    }
+  }
+  remainder_ = pool;
+  std::vector<std::uint32_t> removed;
+  for (const std::uint32_t i : low) {
+    if (std::binary_search(refilled.begin(), refilled.end(), p.id[i]))
+      p.theta[i] = 1.0;
+    else
+      removed.push_back(i);
+  }
+  std::sort(removed.begin(), removed.end());
+  return removed;
+}
+
 std::string RichardsCoupling::state(const Communicator& comm) const {
   std::string s;
   const std::uint32_t version = 2;  // 2: + the pending sub-cycling time and the last bound
   s.append(reinterpret_cast<const char*>(&version), sizeof version);
-  const std::vector<double> acc = comm.sum(std::vector<double>{initial_, boundary_in_, removed_, remainder_});
+  const std::vector<double> acc = comm.sum(std::vector<double>{initial_, boundary_in_, removed_});
   for (const double v : acc) s.append(reinterpret_cast<const char*>(&v), sizeof v);
+  s.append(reinterpret_cast<const char*>(&remainder_), sizeof remainder_);
   s.append(reinterpret_cast<const char*>(&pending_dt_), sizeof pending_dt_);
   s.append(reinterpret_cast<const char*>(&dt_bound_), sizeof dt_bound_);
   return s;
@@ -416,7 +480,7 @@ void RichardsCoupling::restore_state(const std::string& bytes, bool accumulators
   std::memcpy(&boundary_in_, bytes.data() + 12, sizeof(double));
   std::memcpy(&removed_, bytes.data() + 20, sizeof(double));
   std::memcpy(&remainder_, bytes.data() + 28, sizeof(double));
-  if (!accumulators) initial_ = boundary_in_ = removed_ = remainder_ = 0;
+  if (!accumulators) initial_ = boundary_in_ = removed_ = 0;
   pending_dt_ = 0;
   if (version == 2) {
     // Between sub-cycled updates the time step reads the bound of the last update.

@@ -60,6 +60,9 @@ class RichardsCoupling {
   void set_held_heads(const CaseConfig& cfg, Particles& p);
   // True when the case has porous particles (otherwise every call below is a no-op).
   bool active() const { return active_; }
+  // Several ranks: active on every rank when some rank has porous particles (the stage's
+  // collectives need all ranks).
+  void set_active(bool on) { active_ = on; }
   // A fresh run: turns each porous particle's initial head (or water content, psi = NaN,
   // see geometry/bodies.cpp) into its storage W, and records the initial water.
   void initialise(Particles& p);
@@ -105,6 +108,8 @@ class RichardsCoupling {
   // safety * min_i C_eff,i / sum_j a_ij over the free porous particles (physics/richards.hpp);
   // +inf when nothing limits it.
   double dt_bound() const { return dt_bound_; }
+  // Several ranks: the bound of all ranks (after each compute_rates; collective).
+  void reduce_dt_bound(const Communicator& comm) { dt_bound_ = comm.min(dt_bound_); }
   // Water in the system now (the balance's fluid and matrix parts are summed here; the
   // caller adds `injected`).
   WaterBalance balance(const Particles& p) const;
@@ -115,18 +120,24 @@ class RichardsCoupling {
   // particles as the pool allows are refilled to Theta_f = 1; the others are returned
   // (sorted local indices) for removal at the end of the step, and what is left of the pool
   // (less than one particle's worth) is carried. Serial, in id order: the same whatever the
-  // thread count.
-  std::vector<std::uint32_t> redistribute(Particles& p);
+  // thread count. With a parallel `comm` the pool is that of all ranks: every rank takes the
+  // same decisions from the gathered (id, Theta_f) of the low particles, in id order as on
+  // one process, and applies those of its own particles; the remainder is the same on every
+  // rank (collective).
+  std::vector<std::uint32_t> redistribute(Particles& p, const Communicator& comm = Communicator::serial());
   static constexpr double kRefillThreshold = 0.99;
   // Non-finite storage or head; empty when healthy.
   std::string health(const Particles& p) const;
   // Accumulators a bit-identical restart needs (initial water, boundary_in, removed, remainder).
-  // With a parallel `comm` the accumulators (initial water, boundary inflow, removed water,
-  // carried remainder) are the sums over the ranks (collective).
+  // With a parallel `comm` the accumulators each rank keeps for its particles (initial
+  // water, boundary inflow, removed water) are the sums over the ranks (collective); the
+  // carried remainder is the same on every rank already.
   std::string state(const Communicator& comm = Communicator::serial()) const;
-  // `accumulators` false: they start at zero here (the other ranks of a parallel restart:
-  // the root holds the run's totals).
+  // `accumulators` false: those per-rank accumulators start at zero here (the other ranks of
+  // a parallel restart: the root holds the run's totals).
   void restore_state(const std::string& bytes, bool accumulators = true);
+  // The carried remainder, m^3 (the same on every rank: WaterBalance sums it once).
+  double remainder_volume() const { return v0_ * remainder_; }
 
   // Van Genuchten water content Theta(psi) (<= Theta_s) and effective saturation for output.
   const RichardsMaterial* material(std::uint16_t index) const {
@@ -136,6 +147,8 @@ class RichardsCoupling {
 
  private:
   void refresh_fields(const Particles& p);
+  std::vector<std::uint32_t> redistribute_all_ranks(Particles& p, const std::vector<std::uint32_t>& low,
+                                                    const Communicator& comm);
 
   // Porous–porous pairs never change (solids do not move): per porous local particle i the
   // list of its porous partners within h (a ghost partner by its source's local index) with
@@ -150,6 +163,11 @@ class RichardsCoupling {
     std::vector<std::uint32_t> partner;  // local index (a ghost's source)
     std::vector<float> w;                // dW/dr / r, 1/m^5
     std::vector<double> shift;           // image elevation minus its source's, m; empty if all 0
+    // Several ranks: entries whose partner is a ghost (a remote ghost or an image of one:
+    // no local source), by the index of the ghosts' solid segment starting at
+    // ghost_solid_begin; compute_rates moves them when that start moves.
+    std::vector<std::uint32_t> ghost_entries;
+    std::size_t ghost_solid_begin = 0;
     std::size_t n_solid = std::size_t(-1);
     bool used = false;
   };

@@ -36,8 +36,7 @@ Simulation::Simulation(const CaseConfig& cfg, Communicator comm)
   halo_.update(p_, p_.vbx); halo_.update(p_, p_.vby); halo_.update(p_, p_.vbz);
   compute_density(/*all_solids=*/true);
   if (cfg_.navier_stokes) compute_accelerations();
-  const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
-  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);  // for the first dt
+  compute_richards_rates();  // for the first dt
   dt_ = next_dt();
   // (several ranks: inlet buffers find their sites among every rank's solids)
   if (comm_.parallel() && !cfg_.inflows.empty()) flows_.find_missing_buffer_sites(gather_near_sources());
@@ -256,20 +255,6 @@ void Simulation::decompose(const std::string& engine_state) {
   Domain d;
   for (int a = 0; a < 3; ++a) { d.lo[a] = cfg_.lo[a]; d.hi[a] = cfg_.hi[a]; d.periodic[a] = cfg_.periodic[a]; }
   const int ranks = comm_.size(), rank = comm_.rank();
-  if (comm_.parallel()) {
-    // What does not run on several ranks yet (docs/architecture.md, "Several processes").
-    std::vector<std::string> missing;
-    for (const SolidMaterial& m : cfg_.materials)
-      if (m.porous) missing.push_back(fmt::format("the porous material '{}' (the Richards stage)", m.name));
-    if (!missing.empty()) {
-      std::string list;
-      for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
-      throw std::runtime_error(fmt::format(
-          "case '{}' has {}: {} on one process only for now; run it without mpirun "
-          "(pfsph run --threads N uses the cores of one machine)",
-          cfg_.name, list, missing.size() == 1 ? "this runs" : "these run"));
-    }
-  }
   std::vector<std::uint64_t> shares;
   bool stored = false;
   if (engine_state.size() >= 4) {
@@ -373,6 +358,11 @@ void Simulation::setup_physics() {
   grid_.define(local_domain_, cfg_.h * (1.0 + cfg_.skin));
   for (int a = 0; a < 3; ++a) pair_origin_[a] = domain_.lo[a] - grid_.cut;  // (= the grid's on one rank)
   richards_.setup(cfg_, mass_, p_);
+  if (comm_.parallel()) {
+    // Every rank takes part in the Richards stage's collectives when any has porous
+    // particles.
+    richards_.set_active(comm_.any(richards_.active()));
+  }
   physics_ready_ = true;
 }
 
@@ -427,7 +417,15 @@ void Simulation::rebuild_neighbours() {
   if (slabs_.split()) migrate();
   sort_locals_by_cell(p_, grid_);
   halo_.build(p_, local_domain_, grid_, &slabs_, &comm_);
-  if (comm_.parallel()) total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
+  if (comm_.parallel()) {
+    total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
+    // The remote ghosts' state that the Richards stage reads before the next density pass
+    // (a Richards-only run has none).
+    if (richards_.active()) {
+      halo_.update(p_, p_.rho);
+      update_water_ghosts();
+    }
+  }
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   build_fluid_ranges(/*keep_positions=*/true);
@@ -723,12 +721,13 @@ double Simulation::next_dt() const {
 // explicit update with the time step of the state the rates came from.
 void Simulation::step_richards_only() {
   const auto start = std::chrono::steady_clock::now();
+  if (rebuild_pending_) rebuild_neighbours();  // (several ranks, after a checkpoint)
   apply_time_dependent(time_);  // (K_s(t): the exchange is that of the step's start)
   if (xf_.size() != p_.size()) refresh_pair_positions();  // (after a restart)
-  const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
-  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
+  compute_richards_rates();
   dt_ = next_dt();
   richards_.apply(p_, dt_);
+  update_water_ghosts();
   time_ += dt_;
   ++step_;
   stage_seconds_.richards += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -816,9 +815,9 @@ void Simulation::step() {
       richards_update = (step_ + 1) % cfg_.richards_every == 0;
     }
     if (richards_update) {
-      const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
-      richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
+      compute_richards_rates();
       richards_.apply(p_, richards_.take_pending());
+      update_water_ghosts();
     }
     lap(stage_seconds_.richards);
   }
@@ -847,8 +846,17 @@ void Simulation::step() {
   // (Only water contents the stage changed this step can have fallen below the threshold.)
   if (richards_update) {
     lap(stage_seconds_.other);  // (the kick, wall treatment and damping above)
-    const std::vector<std::uint32_t> gone = richards_.redistribute(p_);
-    if (!gone.empty()) remove_fluid(gone);  // (their water stays in the carried pool)
+    const std::vector<std::uint32_t> gone = richards_.redistribute(p_, comm_);
+    if (comm_.parallel()) {
+      // (their copies on the neighbouring ranks go at the rebuild the next step makes)
+      if (comm_.any(!gone.empty())) {
+        p_.remove_locals(gone);
+        halo_.clear();
+        rebuild_pending_ = true;
+      }
+    } else if (!gone.empty()) {
+      remove_fluid(gone);  // (their water stays in the carried pool)
+    }
     lap(stage_seconds_.richards);
   }
   time_ += dt;
@@ -902,6 +910,7 @@ void Simulation::apply_inflow_outflow_parallel() {
   if (!comm_.any(inserted || !plan.removed.empty())) return;
   richards_.note_removed(p_, plan.removed);
   p_.remove_locals(plan.removed);  // (drops the ghosts)
+  halo_.clear();
   for (std::size_t k = 0; k < plan.inserted.size(); ++k) {
     const auto& np = plan.inserted[k];
     if (slabs_.owner(domain_.wrap(slabs_.axis, np.r[slabs_.axis])) != comm_.rank()) continue;
@@ -912,6 +921,20 @@ void Simulation::apply_inflow_outflow_parallel() {
   }
   next_id_ += plan.inserted.size();
   rebuild_pending_ = true;
+}
+
+// The Richards stage's rates, the time-step bound of all ranks.
+void Simulation::compute_richards_rates() {
+  const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
+  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
+  if (comm_.parallel()) richards_.reduce_dt_bound(comm_);
+}
+
+// Several ranks: the remote ghosts' water (storage and head) after the locals' changed.
+void Simulation::update_water_ghosts() {
+  if (!comm_.parallel()) return;
+  halo_.update(p_, p_.theta);
+  halo_.update(p_, p_.psi);
 }
 
 // Several ranks: every rank's local particles (and their periodic images) within reach of
@@ -1061,12 +1084,12 @@ WaterBalance Simulation::water_balance() const {
   WaterBalance b = richards_.balance(p_);
   b.injected = double(flows_.n_created()) * richards_.volume();  // (buffers included)
   if (!comm_.parallel()) return b;
-  // Every term but the injected water (the sources' counts are alike on every rank) adds
-  // over the ranks (the accumulators a restart restores live on the root).
+  // Every term but the injected water and the carried remainder (both alike on every rank)
+  // adds over the ranks (the accumulators a restart restores live on the root).
   const std::vector<double> s = comm_.sum(std::vector<double>{
-      b.fluid, b.matrix, b.boundary_in, b.removed, b.remainder, b.initial, b.capacity});
+      b.fluid, b.matrix, b.boundary_in, b.removed, b.initial, b.capacity});
   b.fluid = s[0]; b.matrix = s[1]; b.boundary_in = s[2];
-  b.removed = s[3]; b.remainder = s[4]; b.initial = s[5]; b.capacity = s[6];
+  b.removed = s[3]; b.initial = s[4]; b.capacity = s[5];
   return b;
 }
 

@@ -146,6 +146,8 @@ class Simulation {
   void apply_wall_treatment();
   void apply_inflow_outflow();
   void apply_inflow_outflow_parallel();
+  void compute_richards_rates();
+  void update_water_ghosts();
   Particles gather_near_sources() const;
   void step_richards_only();
   double next_dt() const;
