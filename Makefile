@@ -24,10 +24,12 @@ test: build
 
 # Physics validation studies (long; see docs/validation.md). STUDY=<name> runs one;
 # SET="key=value ..." overrides case keys in every run and VALIDATE_OUT=DIR keeps such a
-# sensitivity study's results apart from validation/out.
+# sensitivity study's results apart from validation/out; RANKS=N runs every case on N MPI
+# ranks (with THREADS=T threads each, default 1).
 validate: build
 	@python3 validation/validate.py --pfsph $(BUILD)/pfsph $(if $(STUDY),--study $(STUDY),) \
-	  $(foreach s,$(SET),--set $(s)) $(if $(VALIDATE_OUT),--out $(VALIDATE_OUT),)
+	  $(foreach s,$(SET),--set $(s)) $(if $(VALIDATE_OUT),--out $(VALIDATE_OUT),) \
+	  $(if $(RANKS),--ranks $(RANKS) --threads $(or $(THREADS),1),)
 
 bench: build
 	@bash scripts/install-deps.sh bench

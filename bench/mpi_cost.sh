@@ -9,8 +9,9 @@
 #   bench/mpi_cost.sh [--reps N] [--steps N] [--ranks N] [CASE.toml ...]
 #
 # Default cases: cases/bench-block.toml (a water block resting in a closed box, 185 000
-# particles) and cases/fracture-rough-small.toml (a rough fracture fed from the top, slabs
-# along the flow: the fluid sits in the top slab at first, so the ranks' loads differ).
+# particles), cases/fracture-rough-small.toml (a rough fracture fed from the top, slabs
+# along the flow: the fluid sits in the top slab at first, so the ranks' loads differ) and
+# cases/droplet-imbibition.toml (a droplet over a sandstone block: the Richards stage).
 # Env: PFSPH_BIN (default build/pfsph).
 set -uo pipefail
 
@@ -36,7 +37,7 @@ while [[ $# -gt 0 ]]; do
     esac
     shift
 done
-((${#CASES[@]})) || CASES=(cases/bench-block.toml cases/fracture-rough-small.toml)
+((${#CASES[@]})) || CASES=(cases/bench-block.toml cases/fracture-rough-small.toml cases/droplet-imbibition.toml)
 [[ -x "$PFSPH" ]] || { echo "bench: pfsph binary not found at $PFSPH (build it, or set PFSPH_BIN)"; exit 2; }
 command -v mpirun >/dev/null || { echo "bench: mpirun not found (scripts/install-deps.sh installs openmpi-bin)"; exit 2; }
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

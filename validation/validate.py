@@ -88,8 +88,9 @@ class RunError(RuntimeError):
 
 
 class Pfsph:
-    def __init__(self, exe, threads, reuse, extra_sets=()):
+    def __init__(self, exe, threads, reuse, extra_sets=(), ranks=1):
         self.extra_sets = list(extra_sets)  # --set overrides given to validate.py: every run gets them
+        self.ranks = ranks  # > 1: every run on that many MPI ranks (mpirun), `threads` each
         self.exe = os.path.abspath(exe)
         if not os.access(self.exe, os.X_OK):
             raise SystemExit(f"validate: pfsph binary not found or not executable: {exe}")
@@ -104,6 +105,8 @@ class Pfsph:
         sets = list(sets) + self.extra_sets
         key = {"case": os.path.relpath(case, ROOT), "case_sha256": sha256_file(case),
                "sets": list(sets), "pfsph_sha256": self.exe_hash}
+        if self.ranks > 1:
+            key["ranks"] = self.ranks
         stamp = os.path.join(out, "validate-run.json")
         memo = json.dumps(key, sort_keys=True)
         if self._made.get(out) == memo:  # made earlier in this invocation (studies share runs)
@@ -122,6 +125,9 @@ class Pfsph:
             shutil.rmtree(out)  # nothing stale survives: no old snapshots, no old run.json
         os.makedirs(os.path.dirname(out), exist_ok=True)
         cmd = [self.exe, "run", case, "--out", out, "--threads", str(self.threads), "--quiet", "--force"]
+        if self.ranks > 1:
+            cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
+                   "-np", str(self.ranks)] + cmd
         for s in sets:
             cmd += ["--set", s]
         log(study, f"{name}: running {' '.join(os.path.relpath(c, ROOT) if c.startswith(ROOT) else c for c in cmd)}")
@@ -1624,7 +1630,10 @@ def main():
     ap.add_argument("--pfsph", default=os.path.join(ROOT, "build", "pfsph"), help="pfsph binary")
     ap.add_argument("--study", action="append", choices=list(STUDIES), help="run only this study (repeatable)")
     ap.add_argument("--list", action="store_true", help="list the studies and exit")
-    ap.add_argument("--threads", type=int, default=2, help="OpenMP threads per run (default 2)")
+    ap.add_argument("--threads", type=int, default=2, help="OpenMP threads per run (default 2; per rank with --ranks)")
+    ap.add_argument("--ranks", type=int, default=1,
+                    help="run every case on this many MPI ranks (mpirun; default 1: one process); "
+                         "the lines then say ranks=N")
     ap.add_argument("--reuse", action="store_true",
                     help="reuse a finished run whose case file, overrides and pfsph binary are unchanged")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -1644,7 +1653,7 @@ def main():
         for k, (_, d) in STUDIES.items():
             print(f"{k}: {d}" + (" [long: only with --study]" if k in LONG_STUDIES else ""))
         return 0
-    pf = Pfsph(args.pfsph, args.threads, args.reuse, args.set)
+    pf = Pfsph(args.pfsph, args.threads, args.reuse, args.set, args.ranks)
     os.makedirs(OUT, exist_ok=True)
     failed = False
     t_all = time.time()
@@ -1658,6 +1667,8 @@ def main():
         failed |= not ok
         if args.set:
             fields = list(fields) + [("overrides", '"' + " ".join(args.set) + '"')]
+        if args.ranks > 1:
+            fields = list(fields) + [("ranks", args.ranks)]
         kv = " ".join(f"{k}={fmt(v)}" for k, v in fields)
         print(f"validate: {name} {'PASS' if ok else 'FAIL'} {kv} time_s={dt:.0f}", flush=True)
     log("validate", f"total {time.time() - t_all:.0f} s")
