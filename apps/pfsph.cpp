@@ -1064,7 +1064,8 @@ int main(int argc, char** argv) {
   pfsph::MpiSession mpi(argc, argv);
   CLI::App app{"pfsph — pairwise-force SPH for water in fractured and porous rock"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("pfsph ") + PFSPH_VERSION);
+  app.set_version_flag("--version", std::string("pfsph ") + PFSPH_VERSION +
+                                        (pfsph::MpiSession::available() ? " (with MPI)" : " (without MPI)"));
 
   RunOptions ro;
   auto* run = app.add_subcommand("run", "run a case file (or continue one with --restart DIR)");

@@ -179,8 +179,8 @@ PY
 step "pfsph --version"
 version_out=$("$PFSPH" --version) || fail "pfsph --version exited with $?"
 want_version=$(sed -n 's/^project(pfsph VERSION \([0-9.]*\).*/\1/p' "$SRC/CMakeLists.txt")
-[[ "$version_out" == "pfsph $want_version" ]] ||
-  fail "pfsph --version printed '$version_out', expected 'pfsph $want_version' (CMakeLists.txt)"
+[[ "$version_out" == "pfsph $want_version (with MPI)" || "$version_out" == "pfsph $want_version (without MPI)" ]] ||
+  fail "pfsph --version printed '$version_out', expected 'pfsph $want_version (with|without MPI)' (CMakeLists.txt)"
 
 # ---------------------------------------------------------------- pfsph check
 step "pfsph check"

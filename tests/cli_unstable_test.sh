@@ -97,12 +97,15 @@ print(f"unstable at step {fail_step}: {reason}")
 PY
 
 # run_unstable LABEL REASON_REGEX ARGS...: the run must exit 3 with the reason on stderr.
+# (LAUNCH: a launcher for the run, e.g. mpirun; THREADS: its threads, default 2)
+LAUNCH=()
 run_unstable() {
   local label=$1 reason_re=$2
   shift 2
   local rc=0
-  "$PFSPH" run "$CASE" --out "$label" --threads 2 "$@" > "$label.out" 2> "$label.err" || rc=$?
-  if grep -Eqi 'segmentation|terminate called|core dumped|aborted' "$label.err"; then
+  "${LAUNCH[@]}" "$PFSPH" run "$CASE" --out "$label" --threads "${THREADS:-2}" "$@" > "$label.out" 2> "$label.err" || rc=$?
+  # (mpirun's own note that a rank exited non-zero, "the job has been aborted", is no crash)
+  if grep -v "job has been aborted" "$label.err" | grep -Eqi 'segmentation|terminate called|core dumped|aborted'; then
     cat "$label.err" >&2
     fail "$label: the run crashed"
   fi
@@ -126,5 +129,17 @@ run_unstable density-limit "density blow-up" \
   --set output.checkpoint_every=5
 grep -Eq 'density blow-up: particle id [0-9]+ has rho = [0-9.]+ kg/m\^3, \(rho-rho0\)/rho0 = 0\.0[0-9]+ > stop.max_compression = 0\.03' density-limit.err ||
   { cat density-limit.err >&2; fail "(2): the message does not give the particle, its density and the limit"; }
+
+if command -v mpirun > /dev/null && "$PFSPH" --version | grep -q "with MPI"; then
+  step "(3) as (2), on 2 MPI ranks: every rank stops at the same step, the root reports"
+  export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+  LAUNCH=(mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 1 -np 2)
+  THREADS=1
+  run_unstable density-limit-mpi "density blow-up" \
+    --set stop.max_compression=0.03 --set output.series_every=1 --set output.snapshot_every=1e-4 \
+    --set output.checkpoint_every=5
+  grep -Eq 'density blow-up: particle id [0-9]+ .*\(rank [01]\)' density-limit-mpi.err ||
+    { cat density-limit-mpi.err >&2; fail "(3): the message does not name the rank"; }
+fi
 
 echo "PASS: cli_unstable"
