@@ -1085,6 +1085,9 @@ int main(int argc, char** argv) {
   check->add_option("case", check_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
   check->add_option("--set", check_over, "override a case key: key=value (repeatable)");
   check->add_option("--threads", check_threads, "OpenMP threads for the timing");
+  int check_ranks = 1;
+  check->add_option("--ranks", check_ranks, "also show the slabs and memory per rank of a run on this many MPI ranks")
+      ->check(CLI::PositiveNumber);
 
   ExportOptions eo;
   auto* export_cmd = app.add_subcommand("export", "write the particles a case generates to a LAMMPS data, CSV or XYZ file");
@@ -1229,7 +1232,7 @@ int main(int argc, char** argv) {
       }
       return run_case(ro);
     }
-    if (*check) return check_case(check_path, check_over, check_threads);
+    if (*check) return check_case(check_path, check_over, check_threads, check_ranks);
     if (*export_cmd) return export_case(eo);
     if (*ca) {
       if (fs::is_directory(snap) || fs::path(snap).extension() == ".pvd") {

@@ -208,6 +208,29 @@ grep -q "^time-dependent:" check.out && fail "pfsph check lists time-dependent v
 "$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=2 --set 'fluid.mu={ schedule = [[0, 1e-3], [1, 2e-3]] }' |
   grep -Eq '^time-dependent: fluid\.mu \(2 points\)$' ||
   fail "pfsph check with a mu schedule does not list it as 'time-dependent: fluid.mu (2 points)'"
+# --ranks N: the slabs of a run on N MPI ranks, each rank's particles (summing to the case's)
+# and its memory; more ranks than the domain has room for is an error that says how many.
+"$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=2 --ranks 3 > check-ranks.out ||
+  fail "pfsph check --ranks 3 exited with $?"
+python3 - "$N_FLUID" "$N_SOLID" <<'PY' || { cat check-ranks.out >&2; fail "pfsph check --ranks 3: the slabs (above)"; }
+import re, sys
+t = open("check-ranks.out").read()
+m = re.search(r"^ranks: 3 slabs along x, cut at ([-0-9.e]+), ([-0-9.e]+) m$", t, re.M)
+assert m and float(m.group(1)) < float(m.group(2)), "no 'ranks: 3 slabs along x, cut at a, b m' line"
+shares = re.search(r"^per rank \(fluid \+ solid, and the ghosts from its neighbours\): (.*)$", t, re.M).group(1)
+parts = [re.fullmatch(r"(\d+) \+ (\d+) \((\d+) ghosts\)", x.strip()) for x in shares.split(";")]
+assert len(parts) == 3 and all(parts), shares
+assert sum(int(p.group(1)) for p in parts) == int(sys.argv[1]), shares
+assert sum(int(p.group(2)) for p in parts) == int(sys.argv[2]), shares
+assert all(int(p.group(3)) > 0 for p in parts), shares
+assert re.search(r"^memory per rank: [0-9.e+-]+ GiB for the largest share", t, re.M), "no memory per rank"
+PY
+set +e
+"$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=2 --ranks 100 > /dev/null 2> check-ranks.err
+rc=$?
+set -e
+[[ $rc -eq 2 ]] && grep -q "run on at most [0-9]* ranks" check-ranks.err ||
+  { cat check-ranks.err >&2; fail "pfsph check --ranks 100: exit $rc, expected 2 with 'run on at most N ranks'"; }
 
 # ---------------------------------------------------------------- pfsph run
 step "pfsph run ($STEPS steps)"

@@ -595,7 +595,49 @@ FluidCost measure_fluid_cost(const CaseConfig& cfg) {
 
 }  // namespace
 
-int check_case(const std::string& case_path, const std::vector<std::string>& overrides, int threads) {
+namespace {
+// `check --ranks N`: the slabs a run on N ranks would get (SlabDecomposition::balanced on the
+// particles as built), each rank's particles and the ghosts its neighbours send it (those
+// within cut of its faces), and the memory that gives at this case's bytes per particle.
+void print_decomposition(const Simulation& sim, int ranks) {
+  const CaseConfig& cfg = sim.config();
+  const Particles& p = sim.particles();
+  Domain d;
+  for (int a = 0; a < 3; ++a) { d.lo[a] = cfg.lo[a]; d.hi[a] = cfg.hi[a]; d.periodic[a] = cfg.periodic[a]; }
+  const double cut = cfg.h * (1.0 + cfg.skin);
+  const SlabDecomposition s = SlabDecomposition::balanced(p, d, ranks, 0, cut * (1.0 + 1e-9));
+  const double* c = s.axis == 0 ? p.x.data() : (s.axis == 1 ? p.y.data() : p.z.data());
+  std::vector<std::size_t> fluid(std::size_t(ranks), 0), solid(std::size_t(ranks), 0),
+      halo(std::size_t(ranks), 0);
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    const double v = d.wrap(s.axis, c[i]);
+    const int o = s.owner(v);
+    (p.kind[i] == Kind::fluid ? fluid : solid)[std::size_t(o)] += 1;
+    SlabDecomposition t = s;  // (what this particle's rank sends across its faces)
+    t.rank = o;
+    if (t.lower() >= 0 && v < t.lo() + cut) ++halo[std::size_t(t.lower())];
+    if (t.upper() >= 0 && v >= t.hi() - cut) ++halo[std::size_t(t.upper())];
+  }
+  const double bytes = double(sim.memory_bytes()) / double(std::max<std::size_t>(p.n_local, 1));
+  std::string cuts, shares;
+  std::size_t largest = 0;
+  for (int r = 0; r < ranks; ++r) {
+    const std::size_t k = std::size_t(r);
+    if (r > 0) cuts += fmt::format("{}{:.6g}", r > 1 ? ", " : "", s.bounds[k]);
+    shares += fmt::format("{}{} + {} ({} ghosts)", r ? "; " : "", fluid[k], solid[k], halo[k]);
+    largest = std::max(largest, fluid[k] + solid[k] + halo[k]);
+  }
+  std::printf("ranks: %d slabs along %c, cut at %s m\n", ranks, "xyz"[s.axis], cuts.c_str());
+  std::printf("per rank (fluid + solid, and the ghosts from its neighbours): %s\n", shares.c_str());
+  std::printf("memory per rank: %.3g GiB for the largest share as built (fluid a source adds "
+              "goes to the slabs it enters; the slabs stay as cut here); at the start each rank "
+              "builds the whole case (%.3g GiB) and keeps its slab\n",
+              bytes * double(largest) / (1 << 30), double(sim.memory_bytes()) / (1 << 30));
+}
+}  // namespace
+
+int check_case(const std::string& case_path, const std::vector<std::string>& overrides, int threads,
+               int ranks) {
   if (threads > 0) omp_set_num_threads(threads);
   try {
     CaseConfig cfg = load_case(case_path, overrides);
@@ -625,6 +667,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 double(sim.memory_bytes()) / double(std::max<std::size_t>(n, 1)),
                 double(sim.memory_bytes()) / (1 << 30), double(peak_rss_bytes()) / (1 << 30));
     std::printf("time step: %.4e s (%s)\n", sim.dt(), cfg.dt_fixed ? "fixed" : "from the constraints");
+    if (ranks > 1) print_decomposition(sim, ranks);
     std::printf("steps to the end: %.0f\n", total_steps);
     if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
       std::string list;

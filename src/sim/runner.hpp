@@ -29,7 +29,8 @@ struct CheckReport {
   double seconds_per_step = 0;  // measured here
   double run_seconds_estimate = 0;
 };
+// `ranks` > 1: also the slabs, particles and memory per rank of a run on that many MPI ranks.
 int check_case(const std::string& case_path, const std::vector<std::string>& overrides,
-               int threads);
+               int threads, int ranks = 1);
 
 }  // namespace pfsph
