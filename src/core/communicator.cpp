@@ -89,6 +89,27 @@ void Communicator::sendrecv(int dest, const std::string& out, int source, std::s
   MPI_Sendrecv(out.data(), int(n_out), MPI_BYTE, d, 2 * tag + 1, in.data(), int(n_in), MPI_BYTE, s,
                2 * tag + 1, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
 }
+void Communicator::sendrecv_sized(int dest, const std::string& out, int source, std::string& in,
+                                  std::size_t in_size, int tag) const {
+  if (!mpi_) {
+    in.clear();
+    if (dest >= 0 || source >= 0) throw std::logic_error("Communicator::sendrecv_sized without MPI");
+    return;
+  }
+  const int d = dest < 0 ? MPI_PROC_NULL : dest, s = source < 0 ? MPI_PROC_NULL : source;
+  if (s == MPI_PROC_NULL) in_size = 0;
+  in.resize(in_size);
+  if (out.size() > std::size_t(1) << 31 || in_size > std::size_t(1) << 31)
+    throw std::runtime_error("halo message above 2 GiB: use more ranks");
+  MPI_Status status;
+  MPI_Sendrecv(out.data(), int(out.size()), MPI_BYTE, d, 2 * tag + 1, in.data(), int(in_size), MPI_BYTE, s,
+               2 * tag + 1, MPI_COMM_WORLD, &status);
+  int got = 0;
+  MPI_Get_count(&status, MPI_BYTE, &got);
+  if (s != MPI_PROC_NULL && std::size_t(got) != in_size)
+    throw std::runtime_error("halo: a neighbour sent a message of the wrong length");
+}
+
 std::vector<std::string> Communicator::gather(const std::string& bytes) const {
   if (!mpi_) return {bytes};
   // Gathered in pieces below 1 GiB per rank so that counts fit an int.
@@ -154,6 +175,11 @@ std::uint64_t Communicator::sum(std::uint64_t v) const { return v; }
 void Communicator::sendrecv(int dest, const std::string&, int source, std::string& in, int) const {
   in.clear();
   if (dest >= 0 || source >= 0) throw std::logic_error("Communicator::sendrecv without MPI");
+}
+void Communicator::sendrecv_sized(int dest, const std::string&, int source, std::string& in, std::size_t,
+                                  int) const {
+  in.clear();
+  if (dest >= 0 || source >= 0) throw std::logic_error("Communicator::sendrecv_sized without MPI");
 }
 std::vector<std::string> Communicator::gather(const std::string& bytes) const { return {bytes}; }
 std::string Communicator::broadcast(const std::string& bytes) const { return bytes; }

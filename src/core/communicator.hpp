@@ -34,6 +34,11 @@ class Communicator {
   // Sends `out` to rank `dest` and receives `in` from rank `source` (either may be -1: no
   // partner, nothing sent or received). Messages of any length.
   void sendrecv(int dest, const std::string& out, int source, std::string& in, int tag) const;
+  // The same when the receiver knows the length: `in_size` bytes (one message each way;
+  // the halo's per-step updates, whose counts the build fixed). A message of another
+  // length is an error.
+  void sendrecv_sized(int dest, const std::string& out, int source, std::string& in,
+                      std::size_t in_size, int tag) const;
   // The root receives every rank's bytes, in rank order (others get an empty vector).
   std::vector<std::string> gather(const std::string& bytes) const;
   // Every rank receives the root's bytes.

@@ -181,18 +181,26 @@ void Halo::restore(Particles& p, const std::vector<std::uint32_t>& sources,
   update_positions(p);
 }
 
-void Halo::fill_remote(const Particles& p, char* field, std::size_t bytes) const {
+void Halo::fill_remote(const Particles& p, const Field* fields, std::size_t n_fields) const {
+  std::size_t record = 0;  // bytes per particle, all fields
+  for (std::size_t f = 0; f < n_fields; ++f) record += fields[f].bytes;
   for (int dir = 0; dir < 2; ++dir) {
     const Link& out = link_[dir];
     const Link& from = link_[1 - dir];
-    std::string msg(out.send.size() * bytes, '\0'), in;
-    for (std::size_t m = 0; m < out.send.size(); ++m)
-      std::memcpy(msg.data() + m * bytes, field + std::size_t(out.send[m]) * bytes, bytes);
-    comm_->sendrecv(out.rank, msg, from.rank, in, 20 + dir);
-    if (in.size() != from.recv.size() * bytes)
-      throw std::runtime_error("halo: a neighbour sent a field of the wrong size");
-    for (std::size_t m = 0; m < from.recv.size(); ++m)
-      std::memcpy(field + std::size_t(from.recv[m]) * bytes, in.data() + m * bytes, bytes);
+    std::string msg(out.send.size() * record, '\0'), in;
+    char* q = msg.data();
+    for (std::size_t f = 0; f < n_fields; ++f)  // (field by field: each a contiguous block)
+      for (const std::uint32_t i : out.send) {
+        std::memcpy(q, fields[f].data + std::size_t(i) * fields[f].bytes, fields[f].bytes);
+        q += fields[f].bytes;
+      }
+    comm_->sendrecv_sized(out.rank, msg, from.rank, in, from.recv.size() * record, 20 + dir);
+    const char* r = in.data();
+    for (std::size_t f = 0; f < n_fields; ++f)
+      for (const std::uint32_t g : from.recv) {
+        std::memcpy(fields[f].data + std::size_t(g) * fields[f].bytes, r, fields[f].bytes);
+        r += fields[f].bytes;
+      }
   }
 }
 
@@ -209,9 +217,7 @@ void Halo::update_positions(Particles& p) const {
         r[axis_] += out.send_shift;
         put(msg, r[0]); put(msg, r[1]); put(msg, r[2]);
       }
-      comm_->sendrecv(out.rank, msg, from.rank, in, 30 + dir);
-      if (in.size() != from.recv.size() * 24)
-        throw std::runtime_error("halo: a neighbour sent positions of the wrong size");
+      comm_->sendrecv_sized(out.rank, msg, from.rank, in, from.recv.size() * 24, 30 + dir);
       const char* q = in.data();
       for (const std::uint32_t g : from.recv) {
         p.x[g] = get<double>(q); p.y[g] = get<double>(q); p.z[g] = get<double>(q);

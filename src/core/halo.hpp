@@ -45,10 +45,14 @@ class Halo {
   // Refresh ghost positions from their sources (every step between rebuilds). Collective.
   void update_positions(Particles& p) const;
   // Copy one per-particle field from sources to ghosts. Collective.
-  template <class T>
-  void update(const Particles& p, std::vector<T>& field) const {
-    if (remote_) fill_remote(p, reinterpret_cast<char*>(field.data()), sizeof(T));
-    copy_images(p, field);
+  // Several fields at once go in one message per neighbour.
+  template <class... T>
+  void update(const Particles& p, std::vector<T>&... fields) const {
+    if (remote_) {
+      const Field f[] = {{reinterpret_cast<char*>(fields.data()), sizeof(T)}...};
+      fill_remote(p, f, sizeof...(T));
+    }
+    (copy_images(p, fields), ...);
   }
   // The image part alone (one rank, or ghosts without remote ones).
   template <class T>
@@ -68,7 +72,8 @@ class Halo {
     double send_shift = 0;             // added along the split axis (crossing a periodic face)
     std::vector<std::uint32_t> recv;   // ghost indices receiving its particles, in its order
   };
-  void fill_remote(const Particles& p, char* field, std::size_t bytes) const;
+  struct Field { char* data; std::size_t bytes; };  // one per-particle array, its element size
+  void fill_remote(const Particles& p, const Field* fields, std::size_t n_fields) const;
 
   std::vector<double> shift_x_, shift_y_, shift_z_;  // image offset of each ghost, m
   Link link_[2];       // 0: the lower neighbour, 1: the upper

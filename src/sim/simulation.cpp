@@ -33,7 +33,7 @@ Simulation::Simulation(const CaseConfig& cfg, Communicator comm)
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     p_.vbx[i] = float(p_.vx[i]); p_.vby[i] = float(p_.vy[i]); p_.vbz[i] = float(p_.vz[i]);
   }
-  halo_.update(p_, p_.vbx); halo_.update(p_, p_.vby); halo_.update(p_, p_.vbz);
+  halo_.update(p_, p_.vbx, p_.vby, p_.vbz);
   compute_density(/*all_solids=*/true);
   if (cfg_.navier_stokes) compute_accelerations();
   compute_richards_rates();  // for the first dt
@@ -61,9 +61,7 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
     p_.p[i] = eos_.pressure(p_.rho[i]);
     p_over_rho2_[i] = float(p_.p[i] / (p_.rho[i] * p_.rho[i]));
   }
-  halo_.update(p_, p_.rho);
-  halo_.update(p_, p_.p);
-  halo_.update(p_, p_over_rho2_);
+  halo_.update(p_, p_.rho, p_.p, p_over_rho2_);
   if (comm_.parallel() && !cfg_.inflows.empty()) flows_.find_missing_buffer_sites(gather_near_sources());
 }
 
@@ -624,10 +622,7 @@ void Simulation::compute_density(bool all_solids) {
       if (active[i]) solid(i, cr);
     });
   }
-  halo_.update(p_, p_.rho);
-  halo_.update(p_, p_.p);
-  halo_.update(p_, p_over_rho2_);
-  halo_.update(p_, inv_rho_);
+  halo_.update(p_, p_.rho, p_.p, p_over_rho2_, inv_rho_);
 }
 
 void Simulation::compute_accelerations() {
@@ -793,7 +788,7 @@ void Simulation::step() {
     rebuild_neighbours();
   else
     halo_.update_positions(p_);
-  halo_.update(p_, p_.vbx); halo_.update(p_, p_.vby); halo_.update(p_, p_.vbz);
+  halo_.update(p_, p_.vbx, p_.vby, p_.vbz);
   lap(stage_seconds_.neighbours);
   compute_density();
   lap(stage_seconds_.density);
@@ -933,8 +928,7 @@ void Simulation::compute_richards_rates() {
 // Several ranks: the remote ghosts' water (storage and head) after the locals' changed.
 void Simulation::update_water_ghosts() {
   if (!comm_.parallel()) return;
-  halo_.update(p_, p_.theta);
-  halo_.update(p_, p_.psi);
+  halo_.update(p_, p_.theta, p_.psi);
 }
 
 // Several ranks: every rank's local particles (and their periodic images) within reach of
