@@ -5,8 +5,9 @@
 #      1e-9 m/s of the one-process run after 200 steps, the same series (counts exactly,
 #      the sums to a relative 1e-9); run.json names the ranks and the slabs;
 #  (b) a closed box with walls on every side (the tiny case) on 2 ranks against 1 likewise;
-#  (b2) a source and a sink on 1, 2 and 3 ranks (slabs along the flow): the same particles,
-#      counts and balance; a 2-rank restart of it is bit-identical;
+#  (b2) a source and a sink on 1, 2 and 3 ranks (slabs along the flow; on 3 the slabs are
+#      cut again as the water moves): the same particles, counts and balance; restarts on 2
+#      and 3 ranks are bit-identical;
 #  (c) two runs on 2 ranks are byte-identical (determinism);
 #  (d) a 2-rank run stopped at step 150 and restarted on 2 ranks to 200 is byte-identical
 #      to the uninterrupted one (checkpoints every 50 steps in both: a checkpoint makes the
@@ -116,12 +117,21 @@ a, b = json.load(open("f1/run.json")), json.load(open("f3/run.json"))
 assert b["decomposition"]["axis"] == "y", b["decomposition"]
 assert a["inflow"] == b["inflow"] and a["outflow"] == b["outflow"] and a["escaped"] == b["escaped"], (a["outflow"], b["outflow"])
 assert a["inflow"][0]["n_injected"] > 400 and a["outflow"][0]["n_removed"] > 300, (a["inflow"], a["outflow"])
+# On 3 ranks the water moves down out of the upper slabs: the slabs are cut again (and the
+# result stays that of one process, checked above).
+assert b["decomposition"]["rebalances"] >= 1, b["decomposition"]
 PY
 # A 2-rank restart of it at a checkpoint step is bit-identical too.
 expect_rc 0 fpart "${MPIRUN[@]}" -np 2 "$PFSPH" run "$INFLOW" --out fpart --threads 1 --quiet --set time.max_steps=100
 expect_rc 0 fpart-restart "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart fpart --threads 1 --quiet --set time.max_steps=120
 cmp f2/checkpoint.bin fpart/checkpoint.bin || fail "(b2) the restarted 2-rank inflow run's checkpoint differs"
 tail -n 1 f2/series.csv | cmp - <(tail -n 1 fpart/series.csv) || fail "(b2) the restarted 2-rank inflow run's last series row differs"
+# And on 3 ranks, with the slabs cut again: the restart goes on with the cuts and counters
+# of its checkpoint.
+expect_rc 0 fpart3 "${MPIRUN[@]}" -np 3 "$PFSPH" run "$INFLOW" --out fpart3 --threads 1 --quiet --set time.max_steps=50
+expect_rc 0 fpart3-restart "${MPIRUN[@]}" -np 3 "$PFSPH" run --restart fpart3 --threads 1 --quiet --set time.max_steps=120
+cmp f3/checkpoint.bin fpart3/checkpoint.bin || fail "(b2) the restarted 3-rank inflow run's checkpoint differs"
+tail -n 1 f3/series.csv | cmp - <(tail -n 1 fpart3/series.csv) || fail "(b2) the restarted 3-rank inflow run's last series row differs"
 
 step "(c) two runs on 2 ranks are byte-identical"
 expect_rc 0 p2b "${MPIRUN[@]}" -np 2 "$PFSPH" run "$PERIODIC" --out p2b "${COMMON[@]}"

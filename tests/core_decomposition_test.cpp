@@ -142,3 +142,32 @@ TEST(Particles, PackAndAppendCarryEveryArray) {
   cut.pop_back();
   EXPECT_THROW(q.append_packed(cut), std::runtime_error);
 }
+
+TEST(SlabDecomposition, RebalancedFollowsTheWork) {
+  // Four slabs of [0, 4) cut at 1, 2, 3; then the work gathers in [3, 4): the new cuts share
+  // it (at bin edges), keeping each slab at least min_width wide.
+  Particles p;
+  for (int i = 0; i < 4000; ++i) p.add(Kind::fluid, 0.5, 0.5, (i + 0.5) / 1000.0);
+  const auto s = SlabDecomposition::balanced(p, box(1, 1, 4), 4, 2, 0.1);
+  ASSERT_EQ(s.axis, 2);
+  std::vector<double> weight(400, 0.0);  // bins 0.01 wide
+  for (std::size_t k = 300; k < 400; ++k) weight[k] = 1.0;
+  const auto t = s.rebalanced(weight, 0.1);
+  EXPECT_EQ(t.rank, 2);
+  EXPECT_EQ(t.bounds.front(), 0.0);
+  EXPECT_EQ(t.bounds.back(), 4.0);
+  EXPECT_NEAR(t.bounds[1], 3.25, 1e-9);
+  EXPECT_NEAR(t.bounds[2], 3.50, 1e-9);
+  EXPECT_NEAR(t.bounds[3], 3.75, 1e-9);
+  // All of it in the last bin: the cuts pile up against it, each slab min_width wide.
+  std::fill(weight.begin(), weight.end(), 0.0);
+  weight.back() = 5.0;
+  const auto u = s.rebalanced(weight, 0.1);
+  EXPECT_NEAR(u.bounds[3], 3.9, 1e-9);
+  EXPECT_NEAR(u.bounds[2], 3.8, 1e-9);
+  EXPECT_NEAR(u.bounds[1], 3.7, 1e-9);
+  // No work at all: the cuts stay.
+  EXPECT_EQ(s.rebalanced(std::vector<double>(400, 0.0), 0.1).bounds, s.bounds);
+  EXPECT_FLOAT_EQ(SlabDecomposition::work_weight(Kind::fluid), 1.0f);
+  EXPECT_LT(SlabDecomposition::work_weight(Kind::solid), 0.1f);
+}

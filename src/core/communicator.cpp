@@ -110,6 +110,29 @@ void Communicator::sendrecv_sized(int dest, const std::string& out, int source, 
     throw std::runtime_error("halo: a neighbour sent a message of the wrong length");
 }
 
+std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& out) const {
+  if (!mpi_) return out;
+  const std::size_t P = std::size_t(size_);
+  std::vector<std::uint64_t> n_out(P), n_in(P);
+  for (std::size_t r = 0; r < P; ++r) n_out[r] = out[r].size();
+  MPI_Alltoall(n_out.data(), 1, MPI_UINT64_T, n_in.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
+  std::vector<int> sc(P), sd(P), rc(P), rd(P);
+  std::uint64_t total_out = 0, total_in = 0;
+  for (std::size_t r = 0; r < P; ++r) {
+    sd[r] = int(total_out); sc[r] = int(n_out[r]); total_out += n_out[r];
+    rd[r] = int(total_in); rc[r] = int(n_in[r]); total_in += n_in[r];
+  }
+  if (total_out > std::uint64_t(1) << 31 || total_in > std::uint64_t(1) << 31)
+    throw std::runtime_error("redistribution above 2 GiB per rank: use more ranks");
+  std::string send, recv(total_in, '\0');
+  for (const auto& o : out) send += o;
+  MPI_Alltoallv(send.data(), sc.data(), sd.data(), MPI_BYTE, recv.data(), rc.data(), rd.data(), MPI_BYTE,
+                MPI_COMM_WORLD);
+  std::vector<std::string> in(P);
+  for (std::size_t r = 0; r < P; ++r) in[r] = recv.substr(std::size_t(rd[r]), std::size_t(rc[r]));
+  return in;
+}
+
 std::vector<std::string> Communicator::gather(const std::string& bytes) const {
   if (!mpi_) return {bytes};
   // Gathered in pieces below 1 GiB per rank so that counts fit an int.
@@ -181,6 +204,7 @@ void Communicator::sendrecv_sized(int dest, const std::string&, int source, std:
   in.clear();
   if (dest >= 0 || source >= 0) throw std::logic_error("Communicator::sendrecv_sized without MPI");
 }
+std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& out) const { return out; }
 std::vector<std::string> Communicator::gather(const std::string& bytes) const { return {bytes}; }
 std::string Communicator::broadcast(const std::string& bytes) const { return bytes; }
 void Communicator::barrier() const {}

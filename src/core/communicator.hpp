@@ -39,6 +39,8 @@ class Communicator {
   // length is an error.
   void sendrecv_sized(int dest, const std::string& out, int source, std::string& in,
                       std::size_t in_size, int tag) const;
+  // Every rank sends out[r] to rank r and receives in[r] from it (out.size() == size()).
+  std::vector<std::string> alltoall(const std::vector<std::string>& out) const;
   // The root receives every rank's bytes, in rank order (others get an empty vector).
   std::vector<std::string> gather(const std::string& bytes) const;
   // Every rank receives the root's bytes.

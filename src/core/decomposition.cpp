@@ -69,7 +69,7 @@ SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& 
   std::vector<std::pair<double, float>> w(p.n_local);
   double total = 0;
   for (std::size_t i = 0; i < p.n_local; ++i) {
-    const float wi = p.kind[i] == Kind::fluid ? 1.0f : kSolidWeight;
+    const float wi = work_weight(p.kind[i]);
     w[i] = {std::clamp(d.wrap(axis, c[i]), lo, hi), wi};
     total += wi;
   }
@@ -82,6 +82,28 @@ SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& 
     s.bounds[std::size_t(r)] = k < w.size() ? w[k].first : hi;
   }
   // No slab thinner than min_width: push cuts up from the bottom, then down from the top.
+  for (int r = 1; r < ranks; ++r)
+    s.bounds[std::size_t(r)] = std::max(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) - 1] + min_width);
+  for (int r = ranks - 1; r >= 1; --r)
+    s.bounds[std::size_t(r)] = std::min(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) + 1] - min_width);
+  return s;
+}
+
+float SlabDecomposition::work_weight(Kind k) { return k == Kind::fluid ? 1.0f : kSolidWeight; }
+
+SlabDecomposition SlabDecomposition::rebalanced(const std::vector<double>& weight, double min_width) const {
+  SlabDecomposition s = *this;
+  const double lo = bounds.front(), hi = bounds.back(), w = (hi - lo) / double(weight.size());
+  double total = 0;
+  for (const double v : weight) total += v;
+  if (!(total > 0)) return s;
+  double acc = 0;
+  std::size_t k = 0;
+  for (int r = 1; r < ranks; ++r) {
+    const double target = total * double(r) / double(ranks);
+    while (k < weight.size() && acc + weight[k] <= target) acc += weight[k++];
+    s.bounds[std::size_t(r)] = lo + double(k) * w;  // (a bin edge: the bins below hold <= target)
+  }
   for (int r = 1; r < ranks; ++r)
     s.bounds[std::size_t(r)] = std::max(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) - 1] + min_width);
   for (int r = ranks - 1; r >= 1; --r)

@@ -7,7 +7,8 @@
 // 0.91, bench/mpi_cost.sh) and no slab is thinner than
 // the search radius, so that a particle's partners lie in its own or the two neighbouring
 // slabs only. The first and last slab reach to -inf and +inf on a closed axis (particles
-// slightly outside a wall stay owned). One rank: one slab, the whole domain.
+// slightly outside a wall stay owned). One rank: one slab, the whole domain. A run cuts
+// them again when the work has moved (Simulation::rebalance_if_needed, rebalanced()).
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -40,6 +41,11 @@ struct SlabDecomposition {
   // the domain is too short for that many slabs.
   static SlabDecomposition balanced(const Particles& p, const Domain& d, int ranks, int rank,
                                     double min_width, int axis = -1);
+  // New cuts for the same axis from the work along it: weight[k] of the bin
+  // [lo + k w, lo + (k + 1) w) with w = (hi - lo) / weight.size(), summed over all ranks
+  // (the same on every rank); each slab at least min_width wide.
+  SlabDecomposition rebalanced(const std::vector<double>& weight, double min_width) const;
+  static float work_weight(Kind k);  // a particle's share of a step's work (fluid 1)
   // Bytes for a checkpoint, and back (the same cuts after a restart on as many ranks).
   std::string state() const;
   static SlabDecomposition from_state(const std::string& bytes, int rank);

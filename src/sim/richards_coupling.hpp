@@ -81,6 +81,8 @@ class RichardsCoupling {
   bool is_porous(const Particles& p, std::size_t i) const {
     return p.kind[i] == Kind::solid && p.material[i] < porous_.size() && porous_[p.material[i]];
   }
+  // The porous particles changed (several ranks, rebalanced): the static list is made again.
+  void reset_static_pairs() { static_ = StaticPairs{}; }
   // True when the porous–porous pairs come from the static pair list (see below).
   bool static_pairs_in_use() const { return static_.used; }
   // Off: every pair goes through the search (the reference the static list is tested against).

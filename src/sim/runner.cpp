@@ -323,7 +323,8 @@ class Run {
     j["ranks"] = comm.size();
     if (comm.parallel()) {
       const SlabDecomposition& sl = sim_->slabs();
-      j["decomposition"] = {{"axis", std::string(1, "xyz"[sl.axis])}, {"bounds", sl.bounds}};
+      j["decomposition"] = {{"axis", std::string(1, "xyz"[sl.axis])}, {"bounds", sl.bounds},
+                            {"rebalances", sim_->rebalances()}};
     }
     j["time"] = sim_->time();
     j["step"] = sim_->step_count();
@@ -629,9 +630,9 @@ void print_decomposition(const Simulation& sim, int ranks) {
   }
   std::printf("ranks: %d slabs along %c, cut at %s m\n", ranks, "xyz"[s.axis], cuts.c_str());
   std::printf("per rank (fluid + solid, and the ghosts from its neighbours): %s\n", shares.c_str());
-  std::printf("memory per rank: %.3g GiB for the largest share as built (fluid a source adds "
-              "goes to the slabs it enters; the slabs stay as cut here); at the start each rank "
-              "builds the whole case (%.3g GiB) and keeps its slab\n",
+  std::printf("memory per rank: %.3g GiB for the largest share as built (the slabs are cut "
+              "again when the water gathers on some ranks); at the start each rank builds the "
+              "whole case (%.3g GiB) and keeps its slab\n",
               bytes * double(largest) / (1 << 30), double(sim.memory_bytes()) / (1 << 30));
 }
 }  // namespace

@@ -124,6 +124,8 @@ std::string Simulation::engine_state() const {
     b.put(comm_.sum(wall_corrections_));
     b.put(next_id_);
     b.put_str(flows().state());  // (the removal counts summed; a restart keeps them on the root)
+    b.put(rebalances_);
+    b.put(last_rebalance_step_);
     return b.buf;
   }
   // layout version (2: + next id, inflow/outflow state; 3: kind-major cells; 4: + the fluid
@@ -169,6 +171,8 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     next_id_ = b.get<std::uint64_t>();
     flows_.restore(b.get_str());
     if (!comm_.root()) flows_.set_removal_counts(std::vector<std::uint64_t>(flows_.removal_counts().size(), 0));
+    rebalances_ = b.get<std::uint64_t>();
+    last_rebalance_step_ = b.get<std::uint64_t>();
     rebuild_pending_ = true;
     p_over_rho2_.assign(p_.size(), 0.0f);
     return;
@@ -287,6 +291,53 @@ void Simulation::decompose(const std::string& engine_state) {
   }
   p_.remove_locals(others);
   total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
+}
+
+// At a rebuild on several ranks: when the ranks' work (SlabDecomposition::work_weight of
+// their particles) has come apart by more than kRebalanceAbove and kRebalanceEvery steps have
+// passed since the last time, the slabs are cut again from the work along the axis (a
+// histogram of bins a quarter of the search radius wide, summed over the ranks) and every
+// particle goes to its new owner. The decision and the cuts come from data every rank has,
+// so every rank takes them together; the count and step are part of the checkpoint.
+void Simulation::rebalance_if_needed() {
+  const int ranks = comm_.size(), rank = comm_.rank();
+  const double* c = slabs_.axis == 0 ? p_.x.data() : (slabs_.axis == 1 ? p_.y.data() : p_.z.data());
+  double mine = 0;
+  for (std::size_t i = 0; i < p_.n_local; ++i) mine += SlabDecomposition::work_weight(p_.kind[i]);
+  std::vector<double> work(std::size_t(ranks), 0.0);
+  work[std::size_t(rank)] = mine;
+  work = comm_.sum(work);
+  double total = 0, worst = 0;
+  for (const double w : work) { total += w; worst = std::max(worst, w); }
+  if (!(worst > kRebalanceAbove * total / ranks) || step_ < last_rebalance_step_ + kRebalanceEvery) return;
+  const double cut = grid_.cut, lo = slabs_.bounds.front(), hi = slabs_.bounds.back();
+  const std::size_t bins = std::clamp<std::size_t>(std::size_t((hi - lo) / (0.25 * cut)), 1, 1u << 16);
+  const double bw = (hi - lo) / double(bins);
+  std::vector<double> hist(bins, 0.0);
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    const double v = domain_.wrap(slabs_.axis, c[i]);
+    const auto k = std::size_t(std::clamp((v - lo) / bw, 0.0, double(bins - 1)));
+    hist[k] += SlabDecomposition::work_weight(p_.kind[i]);
+  }
+  hist = comm_.sum(hist);
+  last_rebalance_step_ = step_;
+  const SlabDecomposition next = slabs_.rebalanced(hist, cut * (1.0 + 1e-9));
+  if (next.bounds == slabs_.bounds) return;
+  std::vector<std::vector<std::uint32_t>> to(static_cast<std::size_t>(ranks));
+  for (std::size_t i = 0; i < p_.n_local; ++i)
+    to[std::size_t(next.owner(domain_.wrap(slabs_.axis, c[i])))].push_back(std::uint32_t(i));
+  std::vector<std::string> out(static_cast<std::size_t>(ranks));
+  for (int r = 0; r < ranks; ++r) out[std::size_t(r)] = p_.pack(to[std::size_t(r)]);
+  const std::vector<std::string> in = comm_.alltoall(out);
+  p_ = Particles{};
+  for (const auto& part : in) p_.append_packed(part);  // (in rank order: deterministic)
+  slabs_ = next;
+  local_domain_ = slabs_.local_domain(domain_);
+  grid_.define(local_domain_, cut);
+  // This rank's solids changed: what was summed or listed once for them is made again.
+  static_solid_sum_.clear();
+  richards_.reset_static_pairs();
+  ++rebalances_;
 }
 
 // At a rebuild on several ranks: fluid particles that left this rank's slab go to the rank
@@ -412,7 +463,10 @@ void Simulation::rebuild_neighbours() {
       }
     }
   }
-  if (slabs_.split()) migrate();
+  if (slabs_.split()) {
+    rebalance_if_needed();
+    migrate();
+  }
   sort_locals_by_cell(p_, grid_);
   halo_.build(p_, local_domain_, grid_, &slabs_, &comm_);
   if (comm_.parallel()) {

@@ -77,6 +77,11 @@ class Simulation {
   void rebuild_at_next_step() { rebuild_pending_ = true; }
   const Communicator& comm() const { return comm_; }
   const SlabDecomposition& slabs() const { return slabs_; }
+  std::uint64_t rebalances() const { return rebalances_; }  // slabs cut again during the run
+  // Rebalancing (several ranks): when the busiest rank has this much more than the mean
+  // work, at a rebuild, at least this many steps after the last time.
+  static constexpr double kRebalanceAbove = 1.2;
+  static constexpr std::uint64_t kRebalanceEvery = 100;
   // Particles on all ranks (locals).
   std::size_t total_particles() const { return comm_.parallel() ? total_particles_ : p_.n_local; }
 
@@ -131,6 +136,7 @@ class Simulation {
   void setup_physics();
   void decompose(const std::string& engine_state);
   void migrate();
+  void rebalance_if_needed();
   void rebuild_neighbours();
   void refresh_pair_positions();
   void refresh_partner_constants();
@@ -160,6 +166,7 @@ class Simulation {
   Domain local_domain_;       // this rank's part: the grid and the periodic images cover it
   double pair_origin_[3] = {0, 0, 0};  // origin of the float pair positions (the same on every rank)
   std::size_t total_particles_ = 0;    // locals on all ranks (several ranks)
+  std::uint64_t rebalances_ = 0, last_rebalance_step_ = 0;
   mutable Particles gathered_;         // output_particles() on several ranks
   Particles p_;
   CellGrid grid_;
