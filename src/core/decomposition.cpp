@@ -65,7 +65,7 @@ SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& 
         "must be at least the search radius h (1 + skin) = {:.6g} m wide: run on at most {} ranks",
         ranks, hi - lo, "xyz"[axis], min_width, int((hi - lo) / min_width)));
   // Work-weighted quantiles of the coordinate along the axis.
-  const double* c = axis == 0 ? p.x.data() : (axis == 1 ? p.y.data() : p.z.data());
+  const double* c = p.coordinate(axis);
   std::vector<std::pair<double, float>> w(p.n_local);
   double total = 0;
   for (std::size_t i = 0; i < p.n_local; ++i) {

@@ -40,7 +40,7 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
       if (slabs->rank == 0) link_[0].send_shift = slabs->length;
       if (slabs->rank == slabs->ranks - 1) link_[1].send_shift = -slabs->length;
     }
-    const double* c = axis_ == 0 ? p.x.data() : (axis_ == 1 ? p.y.data() : p.z.data());
+    const double* c = p.coordinate(axis_);
     for (std::size_t i = 0; i < n; ++i) {
       if (link_[0].rank >= 0 && c[i] < slabs->lo() + cut) link_[0].send.push_back(std::uint32_t(i));
       if (link_[1].rank >= 0 && c[i] >= slabs->hi() - cut) link_[1].send.push_back(std::uint32_t(i));

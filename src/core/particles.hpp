@@ -38,6 +38,8 @@ struct Particles {
   std::size_t n_local = 0;
 
   std::size_t size() const { return x.size(); }
+  // The positions along axis a (0 x, 1 y, 2 z).
+  const double* coordinate(int a) const { return a == 0 ? x.data() : (a == 1 ? y.data() : z.data()); }
   std::size_t n_ghost() const { return x.size() - n_local; }
 
   void resize(std::size_t n);

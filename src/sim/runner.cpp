@@ -607,7 +607,7 @@ void print_decomposition(const Simulation& sim, int ranks) {
   for (int a = 0; a < 3; ++a) { d.lo[a] = cfg.lo[a]; d.hi[a] = cfg.hi[a]; d.periodic[a] = cfg.periodic[a]; }
   const double cut = cfg.h * (1.0 + cfg.skin);
   const SlabDecomposition s = SlabDecomposition::balanced(p, d, ranks, 0, cut * (1.0 + 1e-9));
-  const double* c = s.axis == 0 ? p.x.data() : (s.axis == 1 ? p.y.data() : p.z.data());
+  const double* c = p.coordinate(s.axis);
   std::vector<std::size_t> fluid(std::size_t(ranks), 0), solid(std::size_t(ranks), 0),
       halo(std::size_t(ranks), 0);
   for (std::size_t i = 0; i < p.n_local; ++i) {

@@ -285,7 +285,7 @@ void Simulation::decompose(const std::string& engine_state) {
     for (std::size_t i = 0; i < p_.n_local; ++i)
       if (i < first || i >= last) others.push_back(std::uint32_t(i));
   } else {
-    const double* c = slabs_.axis == 0 ? p_.x.data() : (slabs_.axis == 1 ? p_.y.data() : p_.z.data());
+    const double* c = p_.coordinate(slabs_.axis);
     for (std::size_t i = 0; i < p_.n_local; ++i)
       if (slabs_.owner(d.wrap(slabs_.axis, c[i])) != rank) others.push_back(std::uint32_t(i));
   }
@@ -301,7 +301,7 @@ void Simulation::decompose(const std::string& engine_state) {
 // so every rank takes them together; the count and step are part of the checkpoint.
 void Simulation::rebalance_if_needed() {
   const int ranks = comm_.size(), rank = comm_.rank();
-  const double* c = slabs_.axis == 0 ? p_.x.data() : (slabs_.axis == 1 ? p_.y.data() : p_.z.data());
+  const double* c = p_.coordinate(slabs_.axis);
   double mine = 0;
   for (std::size_t i = 0; i < p_.n_local; ++i) mine += SlabDecomposition::work_weight(p_.kind[i]);
   std::vector<double> work(std::size_t(ranks), 0.0);
@@ -345,7 +345,7 @@ void Simulation::rebalance_if_needed() {
 // skin, and a slab is at least the search radius wide). Received particles are appended,
 // from the lower neighbour first; the sort by cell that follows orders them.
 void Simulation::migrate() {
-  const double* c = slabs_.axis == 0 ? p_.x.data() : (slabs_.axis == 1 ? p_.y.data() : p_.z.data());
+  const double* c = p_.coordinate(slabs_.axis);
   std::vector<std::uint32_t> leaving, to[2];
   const int rank = slabs_.rank, lower = slabs_.lower(), upper = slabs_.upper();
   for (std::size_t i = 0; i < p_.n_local; ++i) {
