@@ -35,7 +35,6 @@ class Halo {
   const std::vector<double>& shift(int axis) const {
     return axis == 0 ? shift_x_ : (axis == 1 ? shift_y_ : shift_z_);
   }
-  bool has_remote() const { return remote_; }
   // Forget the ghosts' links (the particles changed: a rebuild follows; every rank together).
   void clear() {
     remote_ = false;

@@ -138,8 +138,6 @@ class RichardsCoupling {
   // `accumulators` false: those per-rank accumulators start at zero here (the other ranks of
   // a parallel restart: the root holds the run's totals).
   void restore_state(const std::string& bytes, bool accumulators = true);
-  // The carried remainder, m^3 (the same on every rank: WaterBalance sums it once).
-  double remainder_volume() const { return v0_ * remainder_; }
 
   // Van Genuchten water content Theta(psi) (<= Theta_s) and effective saturation for output.
   const RichardsMaterial* material(std::uint16_t index) const {
