@@ -3,7 +3,8 @@
 #  (a) a periodic water layer flowing across the slab boundaries and the periodic face, on
 #      1, 2 and 3 ranks: the same particles, positions within 1e-12 m and velocities within
 #      1e-9 m/s of the one-process run after 200 steps, the same series (counts exactly,
-#      the sums to a relative 1e-9); run.json names the ranks and the slabs;
+#      the sums to a relative 1e-9); run.json names the ranks, the slabs and each rank's
+#      peak memory (every rank builds only its slab's particles);
 #  (b) a closed box with walls on every side (the tiny case) on 2 ranks against 1 likewise;
 #  (b2) a source and a sink on 1, 2 and 3 ranks (slabs along the flow; on 3 the slabs are
 #      cut again as the water moves): the same particles, counts and balance; restarts on 2
@@ -96,6 +97,9 @@ assert d["axis"] == "x" and len(d["bounds"]) == 4, d
 b = d["bounds"]
 assert b[0] == 0.0 and abs(b[3] - 6e-3) < 1e-15 and all(b[k + 1] - b[k] > 7.5e-4 for k in range(3)), b
 assert j["particles"]["fluid"] == 1440 and j["particles"]["solid"] == 960, j["particles"]
+m = j["memory"]  # (each rank's peak resident memory, and their sum)
+assert len(m["peak_rss_bytes_per_rank"]) == 3 and all(v > 1e6 for v in m["peak_rss_bytes_per_rank"]), m
+assert abs(sum(m["peak_rss_bytes_per_rank"]) - m["peak_rss_bytes"]) < 1, m
 assert json.load(open("p1/run.json"))["ranks"] == 1
 PY
 

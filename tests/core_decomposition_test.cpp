@@ -171,3 +171,24 @@ TEST(SlabDecomposition, RebalancedFollowsTheWork) {
   EXPECT_FLOAT_EQ(SlabDecomposition::work_weight(Kind::fluid), 1.0f);
   EXPECT_LT(SlabDecomposition::work_weight(Kind::solid), 0.1f);
 }
+
+// The slabs placed from (coordinate, weight) pairs, as a build that stores nothing gives
+// them, are those placed from the particles themselves.
+TEST(SlabDecomposition, WorkPairsGiveTheParticlesCuts) {
+  Particles p;
+  for (int i = 0; i < 2000; ++i)
+    p.add(i % 3 ? Kind::fluid : Kind::solid, 0.01 * std::sin(i), 0.5 * std::fmod(i * 0.618, 1.0), 0.0);
+  Domain d;
+  d.lo[0] = -0.01; d.hi[0] = 0.01;
+  d.lo[1] = 0; d.hi[1] = 0.5;
+  d.lo[2] = 0; d.hi[2] = 0.01;
+  d.periodic[1] = true;
+  for (int ranks : {2, 3, 5}) {
+    const SlabDecomposition a = SlabDecomposition::balanced(p, d, ranks, 0, 0.01);
+    std::vector<std::pair<double, float>> work;
+    for (std::size_t i = 0; i < p.n_local; ++i) work.push_back({p.y[i], SlabDecomposition::work_weight(p.kind[i])});
+    const SlabDecomposition b = SlabDecomposition::balanced(std::move(work), d, ranks, 0, 0.01, 1);
+    EXPECT_EQ(a.axis, 1);
+    EXPECT_EQ(a.bounds, b.bounds);
+  }
+}

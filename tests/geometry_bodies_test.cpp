@@ -394,3 +394,46 @@ TEST(Bodies, PeriodicAxesWrapShapes) {
     EXPECT_LT(wrapped.x[i], 1e-3);
   }
 }
+
+// A rank of several builds only its slab (BodyFilter): the kept particles are those of a
+// whole build, with the same ids, fields and order; visit_bodies sees every particle a build
+// makes, in its order, and stores none.
+TEST(Bodies, FilteredBuildKeepsTheWholeBuildsParticles) {
+  const std::filesystem::path dir = std::filesystem::path(PFSPH_SOURCE_DIR) / "cases";
+  for (const char* name : {"droplet-imbibition", "fracture-rough-small", "rough-droplet-blocks"}) {
+    SCOPED_TRACE(name);
+    const CaseConfig c = load_case((dir / (std::string(name) + ".toml")).string());
+    Particles whole;
+    build_bodies(c, whole);
+    std::vector<std::pair<Kind, Vec3>> seen;
+    visit_bodies(c, [&seen](Kind k, const Vec3& r) { seen.push_back({k, r}); });
+    ASSERT_EQ(seen.size(), whole.n_local);
+    for (std::size_t i = 0; i < seen.size(); ++i) {
+      ASSERT_EQ(seen[i].first, whole.kind[i]);
+      ASSERT_EQ(seen[i].second.x, whole.x[i]);
+      ASSERT_EQ(seen[i].second.z, whole.z[i]);
+    }
+    const double mid = 0.5 * (c.lo.y + c.hi.y);
+    for (const bool upper : {false, true}) {
+      const BodyFilter keep{[&](Kind, const Vec3& r) { return (r.y >= mid) == upper; }, 0, false};
+      Particles part;
+      build_bodies(c, part, nullptr, &keep);
+      std::size_t k = 0;
+      for (std::size_t i = 0; i < whole.n_local; ++i) {
+        if ((whole.y[i] >= mid) != upper) continue;
+        ASSERT_LT(k, part.n_local);
+        ASSERT_EQ(part.id[k], whole.id[i]);
+        ASSERT_EQ(part.x[k], whole.x[i]);
+        ASSERT_EQ(part.y[k], whole.y[i]);
+        ASSERT_EQ(part.material[k], whole.material[i]);
+        ASSERT_EQ(std::isnan(part.psi[k]), std::isnan(whole.psi[i]));
+        if (!std::isnan(whole.psi[i])) ASSERT_EQ(part.psi[k], whole.psi[i]);
+        ASSERT_EQ(part.theta[k], whole.theta[i]);
+        ++k;
+      }
+      EXPECT_EQ(k, part.n_local);
+      EXPECT_GT(k, 0u);
+      EXPECT_LT(k, whole.n_local);
+    }
+  }
+}

@@ -164,3 +164,69 @@ TEST(IoCheckpoint, MissingDirectoryIsAnError) {
   EXPECT_THROW(load_checkpoint("/tmp/pfsph_io_ckpt_does_not_exist_" + std::to_string(::getpid()), q),
                std::runtime_error);
 }
+
+// A rank of several reads only its share: the particles at chosen indices, read window by
+// window (2^17 elements; 300 000 particles span three windows), equal those of a whole load.
+TEST(IoCheckpoint, ReadsChosenParticlesOnly) {
+  TempDir d;
+  Particles p = sample(300000, 0.0);
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    p.theta[i] = 0.25 + 1e-7 * double(i);
+    p.psi[i] = -double(i);
+    p.head_fixed[i] = std::uint8_t(i % 4);
+  }
+  save_checkpoint(d.path.string(), p, meta(2.0));
+  const CheckpointFile f = CheckpointFile::open(d.path.string());
+  ASSERT_EQ(f.size(), 300000u);
+  EXPECT_EQ(f.meta().time, 2.0);
+  EXPECT_EQ(f.meta().rng_state, meta(2.0).rng_state);
+  EXPECT_TRUE(bits_equal(f.coordinate(1), p.y));
+  EXPECT_TRUE(bits_equal(f.kinds(), p.kind));
+  // A contiguous share across a window edge, scattered ones, the first and last particle.
+  std::vector<std::uint64_t> which;
+  for (std::uint64_t i = 131000; i < 132000; ++i) which.push_back(i);
+  for (std::uint64_t i = 140001; i < 299999; i += 977) which.push_back(i);
+  which.push_back(299999);
+  which.insert(which.begin(), 0);
+  Particles q = sample(3, 1.0);  // stale content must be replaced
+  f.read(q, &which);
+  ASSERT_EQ(q.n_local, which.size());
+  ASSERT_EQ(q.size(), which.size());
+  for (std::size_t k = 0; k < which.size(); ++k) {
+    const std::size_t i = which[k];
+    ASSERT_EQ(std::memcmp(&q.x[k], &p.x[i], 8), 0) << k;
+    ASSERT_EQ(std::memcmp(&q.az[k], &p.az[i], 8), 0) << k;
+    ASSERT_EQ(q.id[k], p.id[i]);
+    ASSERT_EQ(q.kind[k], p.kind[i]);
+    ASSERT_EQ(q.material[k], p.material[i]);
+    ASSERT_EQ(q.theta[k], p.theta[i]);
+    ASSERT_EQ(q.psi[k], p.psi[i]);
+    ASSERT_EQ(q.head_fixed[k], p.head_fixed[i]);
+  }
+  Particles all;
+  f.read(all);
+  expect_same(p, all);
+  // Indices out of order or past the end are refused.
+  std::vector<std::uint64_t> bad = {5, 3};
+  EXPECT_THROW(f.read(q, &bad), std::runtime_error);
+  bad = {300000};
+  EXPECT_THROW(f.read(q, &bad), std::runtime_error);
+}
+
+// The root verifies; the other ranks open the file it named without reading it whole again.
+TEST(IoCheckpoint, VerifyFalseSkipsOnlyTheChecksum) {
+  TempDir d;
+  const std::string dir = d.path.string();
+  save_checkpoint(dir, sample(40, 0.0), meta(1.0));
+  const std::string path = dir + "/checkpoint.bin";
+  std::string bytes = read_file(path);
+  bytes[32 + 8 + 5] ^= 0x01;  // a bit of x[0]: the checksum no longer matches
+  write_file_atomic(path, bytes);
+  EXPECT_THROW(CheckpointFile(path, /*verify=*/true), std::runtime_error);
+  const CheckpointFile f(path, /*verify=*/false);
+  EXPECT_EQ(f.size(), 40u);
+  EXPECT_EQ(f.meta().time, 1.0);
+  bytes.resize(bytes.size() - 1);  // a truncated file is refused either way
+  write_file_atomic(path, bytes);
+  EXPECT_THROW(CheckpointFile(path, /*verify=*/false), std::runtime_error);
+}

@@ -133,26 +133,35 @@ std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& 
   return in;
 }
 
-std::vector<std::string> Communicator::gather(const std::string& bytes) const {
-  if (!mpi_) return {bytes};
-  // Gathered in pieces below 1 GiB per rank so that counts fit an int.
-  std::vector<std::string> out(root() ? std::size_t(size_) : 0);
+void Communicator::gather_each(const std::string& bytes,
+                               const std::function<void(int, std::string&&)>& take) const {
+  if (!mpi_) {
+    take(0, std::string(bytes));
+    return;
+  }
+  // Rank by rank, in pieces below 1 GiB so that counts fit an int: the root holds one
+  // rank's bytes at a time.
   std::uint64_t n = bytes.size();
   std::vector<std::uint64_t> sizes(static_cast<std::size_t>(size_), 0);
   MPI_Gather(&n, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
-  if (root())
-    for (int r = 0; r < size_; ++r) out[std::size_t(r)].resize(sizes[std::size_t(r)]);
+  if (root()) take(0, std::string(bytes));
   for (int r = 1; r < size_; ++r) {
     constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
     if (rank_ == r)
       for (std::uint64_t off = 0; off < n; off += kChunk)
         MPI_Send(bytes.data() + off, int(std::min(kChunk, n - off)), MPI_BYTE, 0, 77, MPI_COMM_WORLD);
-    if (root())
-      for (std::uint64_t off = 0; off < sizes[std::size_t(r)]; off += kChunk)
-        MPI_Recv(out[std::size_t(r)].data() + off, int(std::min(kChunk, sizes[std::size_t(r)] - off)),
-                 MPI_BYTE, r, 77, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    if (root()) {
+      std::string in(sizes[std::size_t(r)], '\0');
+      for (std::uint64_t off = 0; off < in.size(); off += kChunk)
+        MPI_Recv(in.data() + off, int(std::min<std::uint64_t>(kChunk, in.size() - off)), MPI_BYTE, r, 77,
+                 MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      take(r, std::move(in));
+    }
   }
-  if (root()) out[0] = bytes;
+}
+std::vector<std::string> Communicator::gather(const std::string& bytes) const {
+  std::vector<std::string> out;
+  gather_each(bytes, [&out](int, std::string&& b) { out.push_back(std::move(b)); });
   return out;
 }
 std::string Communicator::broadcast(const std::string& bytes) const {
@@ -205,6 +214,10 @@ void Communicator::sendrecv_sized(int dest, const std::string&, int source, std:
   if (dest >= 0 || source >= 0) throw std::logic_error("Communicator::sendrecv_sized without MPI");
 }
 std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& out) const { return out; }
+void Communicator::gather_each(const std::string& bytes,
+                               const std::function<void(int, std::string&&)>& take) const {
+  take(0, std::string(bytes));
+}
 std::vector<std::string> Communicator::gather(const std::string& bytes) const { return {bytes}; }
 std::string Communicator::broadcast(const std::string& bytes) const { return bytes; }
 void Communicator::barrier() const {}

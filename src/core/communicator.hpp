@@ -6,6 +6,7 @@
 // Reductions are deterministic: a sum is formed in rank order from the gathered values, so
 // the same case on the same number of ranks gives the same result bit for bit.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,9 @@ class Communicator {
   std::vector<std::string> alltoall(const std::vector<std::string>& out) const;
   // The root receives every rank's bytes, in rank order (others get an empty vector).
   std::vector<std::string> gather(const std::string& bytes) const;
+  // The same one rank at a time: the root calls take(rank, bytes) in rank order and holds
+  // only that rank's bytes meanwhile (the others' calls return when their bytes are sent).
+  void gather_each(const std::string& bytes, const std::function<void(int, std::string&&)>& take) const;
   // Every rank receives the root's bytes.
   std::string broadcast(const std::string& bytes) const;
   void barrier() const;

@@ -42,14 +42,27 @@ Domain SlabDecomposition::local_domain(const Domain& d) const {
   return l;
 }
 
+int SlabDecomposition::longest_axis(const Domain& d) {
+  int axis = 0;
+  for (int a = 1; a < 3; ++a)
+    if (d.length(a) > d.length(axis)) axis = a;
+  return axis;
+}
+
 SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& d, int ranks,
                                               int rank, double min_width, int axis) {
+  if (axis < 0) axis = longest_axis(d);
+  const double* c = p.coordinate(axis);
+  std::vector<std::pair<double, float>> work(p.n_local);
+  for (std::size_t i = 0; i < p.n_local; ++i) work[i] = {c[i], work_weight(p.kind[i])};
+  return balanced(std::move(work), d, ranks, rank, min_width, axis);
+}
+
+SlabDecomposition SlabDecomposition::balanced(std::vector<std::pair<double, float>> work,
+                                              const Domain& d, int ranks, int rank,
+                                              double min_width, int axis) {
   SlabDecomposition s;
-  if (axis < 0) {
-    axis = 0;
-    for (int a = 1; a < 3; ++a)
-      if (d.length(a) > d.length(axis)) axis = a;
-  }
+  if (axis < 0) axis = longest_axis(d);
   s.axis = axis;
   s.ranks = ranks;
   s.rank = rank;
@@ -65,21 +78,18 @@ SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& 
         "must be at least the search radius h (1 + skin) = {:.6g} m wide: run on at most {} ranks",
         ranks, hi - lo, "xyz"[axis], min_width, int((hi - lo) / min_width)));
   // Work-weighted quantiles of the coordinate along the axis.
-  const double* c = p.coordinate(axis);
-  std::vector<std::pair<double, float>> w(p.n_local);
   double total = 0;
-  for (std::size_t i = 0; i < p.n_local; ++i) {
-    const float wi = work_weight(p.kind[i]);
-    w[i] = {std::clamp(d.wrap(axis, c[i]), lo, hi), wi};
+  for (auto& [v, wi] : work) {
+    v = std::clamp(d.wrap(axis, v), lo, hi);
     total += wi;
   }
-  std::sort(w.begin(), w.end());
+  std::sort(work.begin(), work.end());
   double acc = 0;
   std::size_t k = 0;
   for (int r = 1; r < ranks; ++r) {
     const double target = total * double(r) / double(ranks);
-    while (k < w.size() && acc + w[k].second < target) acc += w[k++].second;
-    s.bounds[std::size_t(r)] = k < w.size() ? w[k].first : hi;
+    while (k < work.size() && acc + work[k].second < target) acc += work[k++].second;
+    s.bounds[std::size_t(r)] = k < work.size() ? work[k].first : hi;
   }
   // No slab thinner than min_width: push cuts up from the bottom, then down from the top.
   for (int r = 1; r < ranks; ++r)

@@ -11,6 +11,7 @@
 // them again when the work has moved (Simulation::rebalance_if_needed, rebalanced()).
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/domain.hpp"
@@ -41,6 +42,11 @@ struct SlabDecomposition {
   // the domain is too short for that many slabs.
   static SlabDecomposition balanced(const Particles& p, const Domain& d, int ranks, int rank,
                                     double min_width, int axis = -1);
+  // The same from (coordinate along `axis`, work_weight) of every particle, as a build
+  // that stores none gives them (visit_bodies): the cuts are those of the particles'.
+  static SlabDecomposition balanced(std::vector<std::pair<double, float>> work, const Domain& d,
+                                    int ranks, int rank, double min_width, int axis = -1);
+  static int longest_axis(const Domain& d);
   // New cuts for the same axis from the work along it: weight[k] of the bin
   // [lo + k w, lo + (k + 1) w) with w = (hi - lo) / weight.size(), summed over all ranks
   // (the same on every rank); each slab at least min_width wide.

@@ -95,7 +95,8 @@ class SiteOwners {
 
 class Builder {
  public:
-  Builder(const CaseConfig& cfg, Particles& p) : cfg_(cfg), p_(p), lat_(cfg), owners_(lat_, cfg) {
+  Builder(const CaseConfig& cfg, Particles& p, const BodyFilter* keep = nullptr)
+      : cfg_(cfg), p_(p), keep_(keep), next_id_(p.n_local), lat_(cfg), owners_(lat_, cfg) {
     if (cfg.bodies.size() >= 65535)
       throw CaseError(fmt::format("{}: at most 65534 bodies", cfg.file));
   }
@@ -127,7 +128,8 @@ class Builder {
       }
       total += count;
     }
-    reserve(total);
+    // (with a filter: the share it expects to keep, or nothing; the arrays then grow)
+    reserve(keep_ ? p_.n_local + keep_->expected : total);
   }
 
   // Adds the particles of body bi (after prepare()); returns how many.
@@ -179,8 +181,17 @@ class Builder {
     const Kind kind = kind_of(b);
     const std::uint16_t mat = kind == Kind::solid ? b.material_index : 0;
     const Vec3 r = lat_.site(idx[0], idx[1], idx[2]);
+    if (!kept(kind, r)) return;
     p_.add(kind, r.x, r.y, r.z, mat, b.velocity.x, b.velocity.y, b.velocity.z);
+    p_.id.back() = next_id_ - 1;
     set_initial_water(cfg_, b, p_);
+  }
+
+  // Numbers the particle being made (ids count every particle of the case, kept or not) and
+  // asks the filter whether to store it.
+  bool kept(Kind kind, const Vec3& r) {
+    ++next_id_;
+    return !keep_ || keep_->keep(kind, r);
   }
 
   // Calls f(idx) with the wrapped index of every lattice site inside shape `shape` of body b
@@ -244,14 +255,15 @@ class Builder {
     const ParticleFileSpec& fs = b.file;
     const std::string body_at = fmt::format("{}:{}: body '{}'", cfg_.file, b.source_line, b.name);
     const double m0 = cfg_.rho0 * cfg_.dx * cfg_.dx * cfg_.dx;
-    for (std::size_t t = 0; t < d.masses.size(); ++t)
+    const bool warn = !keep_ || keep_->warn;
+    for (std::size_t t = 0; t < d.masses.size() && warn; ++t)
       if (std::isfinite(d.masses[t]) && std::abs(d.masses[t] - m0) > 1e-3 * m0)
         std::fprintf(stderr,
                      "pfsph: warning: %s:%u: Masses: type %zu has mass %g, but the case's "
                      "particle mass rho0 dx^3 is %g (another spacing or unit system?); pfsph "
                      "gives every particle rho0 dx^3\n",
                      d.path.c_str(), d.mass_line[t], t + 1, d.masses[t], m0);
-    if (d.has_box)
+    if (d.has_box && warn)
       for (int a = 0; a < 3; ++a)
         if (cfg_.periodic[a] &&
             std::abs((d.box_hi[a] - d.box_lo[a]) - (cfg_.hi[a] - cfg_.lo[a])) > 1e-6 * cfg_.dx)
@@ -333,11 +345,13 @@ class Builder {
         if (fs.velocity_given) v = b.velocity;
         else if (d.has_velocities()) v = {d.vx[n], d.vy[n], d.vz[n]};
       }
-      p_.add(r.kind, pos[0], pos[1], pos[2], r.material, v.x, v.y, v.z);
-      set_initial_water(cfg_, b, p_);
       ++added;
+      if (!kept(r.kind, {pos[0], pos[1], pos[2]})) continue;
+      p_.add(r.kind, pos[0], pos[1], pos[2], r.material, v.x, v.y, v.z);
+      p_.id.back() = next_id_ - 1;
+      set_initial_water(cfg_, b, p_);
     }
-    if (off_site > 0)
+    if (off_site > 0 && warn)
       std::fprintf(stderr,
                    "pfsph: warning: %s: %zu of %zu particles lie more than dx/4 from a lattice "
                    "site (sites at domain.lo + (i + 1/2) dx); overlaps are judged by the lattice "
@@ -361,6 +375,8 @@ class Builder {
 
   const CaseConfig& cfg_;
   Particles& p_;
+  const BodyFilter* keep_;
+  std::uint64_t next_id_;  // the id of the next particle made
   Lattice lat_;
   SiteOwners owners_;
   std::vector<Shapes> shapes_;
@@ -369,13 +385,14 @@ class Builder {
 
 bool inside_body(const BodySpec& b, Vec3 r, double dx) { return BodyShape(b, dx).contains(r); }
 
-void build_bodies(const CaseConfig& cfg, Particles& p, std::vector<std::size_t>* body_end) {
-  Builder builder(cfg, p);
+void build_bodies(const CaseConfig& cfg, Particles& p, std::vector<std::size_t>* body_end,
+                  const BodyFilter* keep) {
+  Builder builder(cfg, p, keep);
   builder.prepare();
   if (body_end) body_end->clear();
   for (std::uint32_t bi = 0; bi < cfg.bodies.size(); ++bi) {
     const BodySpec& b = cfg.bodies[bi];
-    const std::size_t added = builder.add_body(bi);
+    const std::size_t added = builder.add_body(bi);  // (made, whether kept or not)
     if (body_end) body_end->push_back(p.n_local);
     if (added == 0)
       throw CaseError(fmt::format("{}:{}: body '{}' contains no free lattice site (dx = {}): "
@@ -385,4 +402,16 @@ void build_bodies(const CaseConfig& cfg, Particles& p, std::vector<std::size_t>*
   }
 }
 
+}  // namespace pfsph
+
+namespace pfsph {
+void visit_bodies(const CaseConfig& cfg, const std::function<void(Kind, const Vec3&)>& visit) {
+  const BodyFilter probe{[&visit](Kind k, const Vec3& r) {
+                           visit(k, r);
+                           return false;
+                         },
+                         0, /*warn=*/false};
+  Particles none;
+  build_bodies(cfg, none, nullptr, &probe);
+}
 }  // namespace pfsph

@@ -34,6 +34,11 @@ void fsync_parent_dir(const std::string& path) {
 
 void write_file_atomic(const std::string& path, std::string_view bytes,
                        const std::string& keep_previous_as) {
+  write_file_atomic(path, std::initializer_list<std::string_view>{bytes}, keep_previous_as);
+}
+
+void write_file_atomic(const std::string& path, std::initializer_list<std::string_view> parts,
+                       const std::string& keep_previous_as) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) fail("cannot create", tmp, errno);
@@ -42,16 +47,18 @@ void write_file_atomic(const std::string& path, std::string_view bytes,
     ::unlink(tmp.c_str());
     fail(what, p, err);
   };
-  const char* data = bytes.data();
-  std::size_t left = bytes.size();
-  while (left > 0) {
-    ssize_t w = ::write(fd, data, left);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      abort_with("cannot write", tmp, errno);
+  for (const std::string_view bytes : parts) {
+    const char* data = bytes.data();
+    std::size_t left = bytes.size();
+    while (left > 0) {
+      ssize_t w = ::write(fd, data, left);
+      if (w < 0) {
+        if (errno == EINTR) continue;
+        abort_with("cannot write", tmp, errno);
+      }
+      data += w;
+      left -= static_cast<std::size_t>(w);
     }
-    data += w;
-    left -= static_cast<std::size_t>(w);
   }
   if (::fsync(fd) != 0) abort_with("cannot fsync", tmp, errno);
   int rc = ::close(fd);

@@ -1,6 +1,7 @@
 #pragma once
 // Crash-safe file output: a reader (or a restart after a kill) sees either the old file or the
 // complete new one, never a partial write.
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -11,6 +12,10 @@ namespace pfsph {
 // checkpoint keeps its predecessor this way). Throws std::runtime_error naming the path and
 // the errno text on failure; the temp file is removed.
 void write_file_atomic(const std::string& path, std::string_view bytes,
+                       const std::string& keep_previous_as = "");
+// The same for a file made of several parts, written one after the other (a large payload
+// needs no copy joined to its header).
+void write_file_atomic(const std::string& path, std::initializer_list<std::string_view> parts,
                        const std::string& keep_previous_as = "");
 
 // Whole file contents; throws std::runtime_error naming the path on failure.

@@ -5,6 +5,11 @@
 #include <filesystem>
 #include <iostream>
 #include <stdexcept>
+#include <cerrno>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <algorithm>
 
 #include <fmt/format.h>
 
@@ -21,14 +26,16 @@ constexpr std::uint32_t kOldestVersion = 2;  // still loadable (Richards fields 
 constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8 + 8;
 constexpr std::size_t kBytesPerParticle = 10 * 8 + 1 + 2 + 8;  // 10 doubles, kind, material, id
 
-std::uint64_t fnv1a64(std::string_view s) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : s) {
-    h ^= c;
+// FNV-1a 64: the checksum of the payload, continued block by block when read in parts.
+constexpr std::uint64_t kFnvBasis = 0xcbf29ce484222325ull;
+std::uint64_t fnv1a64_update(std::uint64_t h, const char* data, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
     h *= 0x100000001b3ull;
   }
   return h;
 }
+std::uint64_t fnv1a64(std::string_view s) { return fnv1a64_update(kFnvBasis, s.data(), s.size()); }
 
 struct Writer {
   std::string buf;
@@ -61,99 +68,6 @@ struct Reader {
     raw(v.data(), n * sizeof(T));
   }
 };
-
-// Parses one checkpoint file into p and returns its meta; throws with the reason.
-CheckpointMeta load_file(const std::string& path, Particles& p) {
-  const std::string file = read_file(path);
-  if (file.size() < kHeaderBytes || std::memcmp(file.data(), kMagic, 8) != 0)
-    throw std::runtime_error("'" + path + "' is not a pfsph checkpoint (bad magic or too short)");
-  Reader h{file};
-  h.pos = 8;
-  const auto version = h.get<std::uint32_t>();
-  h.get<std::uint32_t>();
-  const auto payload_bytes = h.get<std::uint64_t>();
-  const auto checksum = h.get<std::uint64_t>();
-  if (version < kOldestVersion || version > kVersion)
-    throw std::runtime_error(fmt::format("'{}': checkpoint format version {}, this build reads {} to {}",
-                                         path, version, kOldestVersion, kVersion));
-  if (file.size() - kHeaderBytes != payload_bytes)
-    throw std::runtime_error(fmt::format("'{}': truncated or oversized checkpoint ({} payload bytes, header says {})",
-                                         path, file.size() - kHeaderBytes, payload_bytes));
-  const std::string_view payload = std::string_view(file).substr(kHeaderBytes);
-  if (fnv1a64(payload) != checksum)
-    throw std::runtime_error("'" + path + "': checkpoint checksum mismatch (file corrupt)");
-
-  try {
-    Reader r{payload};
-    const auto n = r.get<std::uint64_t>();
-    // Reject absurd counts before allocating.
-    if (n > payload.size() / kBytesPerParticle) throw std::runtime_error("particle count exceeds the payload");
-    Particles q;  // parse into a scratch object so `p` is untouched on error
-    for (auto* v : {&q.x, &q.y, &q.z, &q.vx, &q.vy, &q.vz, &q.ax, &q.ay, &q.az, &q.rho})
-      r.get_n(*v, n);
-    std::vector<std::uint8_t> kind;
-    r.get_n(kind, n);
-    r.get_n(q.material, n);
-    r.get_n(q.id, n);
-    if (version >= 3) {
-      r.get_n(q.theta, n);
-      r.get_n(q.psi, n);
-      r.get_n(q.head_fixed, n);
-    } else {  // before the Richards part: fluid Theta_f = 1, psi_f = 0; solids 0
-      q.theta.assign(n, 0.0);
-      for (std::size_t i = 0; i < n; ++i) q.theta[i] = kind[i] == 0 ? 1.0 : 0.0;
-      q.psi.assign(n, 0.0);
-      q.head_fixed.assign(n, 0);
-    }
-    CheckpointMeta m;
-    m.time = r.get<double>();
-    m.dt = r.get<double>();
-    m.step = r.get<std::uint64_t>();
-    m.next_id = r.get<std::uint64_t>();
-    const auto k = r.get<std::uint64_t>();
-    r.get_n(m.rng_state, k);
-    const auto len = r.get<std::uint64_t>();
-    if (len > payload.size() - r.pos) throw std::runtime_error("payload ends early");
-    m.extra_json.assign(payload.substr(r.pos, len));
-    r.pos += len;
-    const auto elen = r.get<std::uint64_t>();
-    if (elen > payload.size() - r.pos) throw std::runtime_error("payload ends early");
-    m.engine_state.assign(payload.substr(r.pos, elen));
-    r.pos += elen;
-    if (version >= 3) {
-      const auto rlen = r.get<std::uint64_t>();
-      if (rlen > payload.size() - r.pos) throw std::runtime_error("payload ends early");
-      m.richards_state.assign(payload.substr(r.pos, rlen));
-      r.pos += rlen;
-    }
-    if (r.pos != payload.size()) throw std::runtime_error("trailing bytes after the payload");
-    for (auto c : kind)
-      if (c > 1) throw std::runtime_error("bad particle kind " + std::to_string(c));
-
-    p.resize(n);
-    p.n_local = n;
-    p.ghost_source.clear();
-    p.x = std::move(q.x); p.y = std::move(q.y); p.z = std::move(q.z);
-    p.vx = std::move(q.vx); p.vy = std::move(q.vy); p.vz = std::move(q.vz);
-    p.ax = std::move(q.ax); p.ay = std::move(q.ay); p.az = std::move(q.az);
-    p.rho = std::move(q.rho);
-    p.material = std::move(q.material);
-    p.id = std::move(q.id);
-    p.theta = std::move(q.theta);
-    p.psi = std::move(q.psi);
-    p.head_fixed = std::move(q.head_fixed);
-    for (std::size_t i = 0; i < n; ++i) p.kind[i] = static_cast<Kind>(kind[i]);
-    // Derived arrays are recomputed each step; zero them so nothing stale survives.
-    std::fill(p.p.begin(), p.p.end(), 0.0);
-    std::fill(p.vbx.begin(), p.vbx.end(), 0.0f);
-    std::fill(p.vby.begin(), p.vby.end(), 0.0f);
-    std::fill(p.vbz.begin(), p.vbz.end(), 0.0f);
-    std::fill(p.proximity_ratio.begin(), p.proximity_ratio.end(), 0.0f);
-    return m;
-  } catch (const std::exception& e) {
-    throw std::runtime_error("'" + path + "': " + e.what());
-  }
-}
 
 }  // namespace
 
@@ -195,33 +109,206 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
   h.put(std::uint32_t{0});
   h.put(static_cast<std::uint64_t>(w.buf.size()));
   h.put(fnv1a64(w.buf));
-  h.buf += w.buf;
 
   std::filesystem::create_directories(dir);
   const std::string main = (std::filesystem::path(dir) / "checkpoint.bin").string();
   const std::string prev = (std::filesystem::path(dir) / "checkpoint.prev.bin").string();
   // Temp file synced first; then old main -> prev, temp -> main. A kill between the two
   // renames leaves only prev, which load_checkpoint falls back to.
-  write_file_atomic(main, h.buf, prev);
+  write_file_atomic(main, {h.buf, w.buf}, prev);
 }
 
-CheckpointMeta load_checkpoint(const std::string& dir, Particles& p) {
+namespace {
+struct Fd {  // a file descriptor closed on scope exit
+  int fd = -1;
+  ~Fd() { if (fd >= 0) ::close(fd); }
+};
+
+// Reads exactly n bytes at offset off; throws naming the file.
+void pread_exact(int fd, const std::string& path, void* dst, std::size_t n, std::uint64_t off) {
+  char* d = static_cast<char*>(dst);
+  while (n > 0) {
+    const ssize_t r = ::pread(fd, d, n, off_t(off));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) throw std::runtime_error("'" + path + "': cannot read (" + (r < 0 ? std::strerror(errno) : "ends early") + ")");
+    d += r;
+    n -= std::size_t(r);
+    off += std::uint64_t(r);
+  }
+}
+}  // namespace
+
+CheckpointFile::CheckpointFile(const std::string& path, bool verify) : path_(path) {
+  Fd f;
+  f.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (f.fd < 0) throw std::runtime_error("cannot read '" + path + "': " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(f.fd, &st) != 0) throw std::runtime_error("cannot read '" + path + "': " + std::strerror(errno));
+  const std::uint64_t file_bytes = std::uint64_t(st.st_size);
+  char head[kHeaderBytes];
+  if (file_bytes < kHeaderBytes) throw std::runtime_error("'" + path + "' is not a pfsph checkpoint (bad magic or too short)");
+  pread_exact(f.fd, path, head, kHeaderBytes, 0);
+  if (std::memcmp(head, kMagic, 8) != 0)
+    throw std::runtime_error("'" + path + "' is not a pfsph checkpoint (bad magic or too short)");
+  Reader h{std::string_view(head, kHeaderBytes)};
+  h.pos = 8;
+  version_ = h.get<std::uint32_t>();
+  h.get<std::uint32_t>();
+  const auto payload_bytes = h.get<std::uint64_t>();
+  const auto checksum = h.get<std::uint64_t>();
+  if (version_ < kOldestVersion || version_ > kVersion)
+    throw std::runtime_error(fmt::format("'{}': checkpoint format version {}, this build reads {} to {}",
+                                         path, version_, kOldestVersion, kVersion));
+  if (file_bytes - kHeaderBytes != payload_bytes)
+    throw std::runtime_error(fmt::format("'{}': truncated or oversized checkpoint ({} payload bytes, header says {})",
+                                         path, file_bytes - kHeaderBytes, payload_bytes));
+  if (verify) {  // (streamed: the file is never held whole)
+    std::vector<char> block(std::size_t(1) << 24);
+    std::uint64_t hash = kFnvBasis;
+    for (std::uint64_t off = 0; off < payload_bytes;) {
+      const std::size_t len = std::size_t(std::min<std::uint64_t>(block.size(), payload_bytes - off));
+      pread_exact(f.fd, path, block.data(), len, kHeaderBytes + off);
+      hash = fnv1a64_update(hash, block.data(), len);
+      off += len;
+    }
+    if (hash != checksum) throw std::runtime_error("'" + path + "': checkpoint checksum mismatch (file corrupt)");
+  }
+  try {
+    if (payload_bytes < 8) throw std::runtime_error("payload ends early");
+    pread_exact(f.fd, path, &n_, 8, kHeaderBytes);
+    // Reject absurd counts before reading further.
+    if (n_ > payload_bytes / kBytesPerParticle) throw std::runtime_error("particle count exceeds the payload");
+    const std::uint64_t per = kBytesPerParticle + (version_ >= 3 ? 8 + 8 + 1 : 0);
+    if (8 + n_ * per > payload_bytes) throw std::runtime_error("payload ends early");
+    const std::uint64_t tail_at = 8 + n_ * per;
+    std::string tail(std::size_t(payload_bytes - tail_at), '\0');
+    pread_exact(f.fd, path, tail.data(), tail.size(), kHeaderBytes + tail_at);
+    Reader r{tail};
+    meta_.time = r.get<double>();
+    meta_.dt = r.get<double>();
+    meta_.step = r.get<std::uint64_t>();
+    meta_.next_id = r.get<std::uint64_t>();
+    const auto k = r.get<std::uint64_t>();
+    r.get_n(meta_.rng_state, k);
+    auto blob = [&r, &tail](std::string& to) {
+      const auto len = r.get<std::uint64_t>();
+      if (len > tail.size() - r.pos) throw std::runtime_error("payload ends early");
+      to.assign(tail, r.pos, len);
+      r.pos += len;
+    };
+    blob(meta_.extra_json);
+    blob(meta_.engine_state);
+    if (version_ >= 3) blob(meta_.richards_state);
+    if (r.pos != tail.size()) throw std::runtime_error("trailing bytes after the payload");
+  } catch (const std::exception& e) {
+    if (std::string_view(e.what()).starts_with("'")) throw;
+    throw std::runtime_error("'" + path + "': " + e.what());
+  }
+}
+
+CheckpointFile CheckpointFile::open(const std::string& dir, bool warn) {
   const std::string main = (std::filesystem::path(dir) / "checkpoint.bin").string();
   const std::string prev = (std::filesystem::path(dir) / "checkpoint.prev.bin").string();
   std::string main_error;
   try {
-    return load_file(main, p);
+    return CheckpointFile(main);
   } catch (const std::exception& e) {
     main_error = e.what();
   }
   if (!std::filesystem::exists(prev))
     throw std::runtime_error("cannot load checkpoint: " + main_error);
-  std::cerr << "warning: " << main_error << "; falling back to '" << prev << "'\n";
+  if (warn) std::cerr << "warning: " << main_error << "; falling back to '" << prev << "'\n";
   try {
-    return load_file(prev, p);
+    return CheckpointFile(prev);
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot load checkpoint: " + main_error + "; fallback failed: " + e.what());
   }
+}
+
+// Offset (from the file's start) and element size of state array a, in file order: x y z vx
+// vy vz ax ay az rho (0-9), kind (10), material (11), id (12), theta psi head_fixed (13-15).
+std::pair<std::uint64_t, std::size_t> CheckpointFile::array_at(int a) const {
+  static constexpr std::size_t kSize[16] = {8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 1, 2, 8, 8, 8, 1};
+  std::uint64_t off = kHeaderBytes + 8;
+  for (int b = 0; b < a; ++b) off += n_ * kSize[b];
+  return {off, kSize[a]};
+}
+
+void CheckpointFile::read_array(int a, void* dst, const std::vector<std::uint64_t>* which) const {
+  Fd f;
+  f.fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+  if (f.fd < 0) throw std::runtime_error("cannot read '" + path_ + "': " + std::strerror(errno));
+  const auto [off, size] = array_at(a);
+  char* out = static_cast<char*>(dst);
+  if (!which) {
+    pread_exact(f.fd, path_, out, std::size_t(n_) * size, off);
+    return;
+  }
+  // The chosen elements, window by window: windows holding none of them are not read.
+  constexpr std::uint64_t kWindow = std::uint64_t(1) << 17;  // elements
+  std::vector<char> buf;
+  for (std::size_t k = 0; k < which->size();) {
+    const std::uint64_t w0 = (*which)[k] / kWindow * kWindow, w1 = std::min(n_, w0 + kWindow);
+    buf.resize(std::size_t(w1 - w0) * size);
+    pread_exact(f.fd, path_, buf.data(), buf.size(), off + w0 * size);
+    for (; k < which->size() && (*which)[k] < w1; ++k)
+      std::memcpy(out + k * size, buf.data() + ((*which)[k] - w0) * size, size);
+  }
+}
+
+std::vector<Kind> CheckpointFile::kinds() const {
+  std::vector<Kind> k(n_);
+  read_array(10, k.data(), nullptr);
+  for (const Kind c : k)
+    if (std::uint8_t(c) > 1) throw std::runtime_error(fmt::format("'{}': bad particle kind {}", path_, int(c)));
+  return k;
+}
+
+std::vector<double> CheckpointFile::coordinate(int axis) const {
+  std::vector<double> c(n_);
+  read_array(axis, c.data(), nullptr);
+  return c;
+}
+
+void CheckpointFile::read(Particles& p, const std::vector<std::uint64_t>* which) const {
+  if (which)
+    for (std::size_t k = 0; k < which->size(); ++k)
+      if ((*which)[k] >= n_ || (k > 0 && (*which)[k] <= (*which)[k - 1]))
+        throw std::runtime_error("CheckpointFile::read: indices must increase and lie below the count");
+  const std::size_t n = which ? which->size() : std::size_t(n_);
+  Particles q;  // read into a scratch object so `p` is untouched on error
+  q.resize(n);
+  q.n_local = n;
+  int a = 0;
+  for (auto* v : {&q.x, &q.y, &q.z, &q.vx, &q.vy, &q.vz, &q.ax, &q.ay, &q.az, &q.rho})
+    read_array(a++, v->data(), which);
+  read_array(10, q.kind.data(), which);
+  for (const Kind c : q.kind)
+    if (std::uint8_t(c) > 1) throw std::runtime_error(fmt::format("'{}': bad particle kind {}", path_, int(c)));
+  read_array(11, q.material.data(), which);
+  read_array(12, q.id.data(), which);
+  if (version_ >= 3) {
+    read_array(13, q.theta.data(), which);
+    read_array(14, q.psi.data(), which);
+    read_array(15, q.head_fixed.data(), which);
+  } else {  // before the Richards part: fluid Theta_f = 1, psi_f = 0; solids 0
+    for (std::size_t i = 0; i < n; ++i) q.theta[i] = q.kind[i] == Kind::fluid ? 1.0 : 0.0;
+    std::fill(q.psi.begin(), q.psi.end(), 0.0);
+    std::fill(q.head_fixed.begin(), q.head_fixed.end(), std::uint8_t(0));
+  }
+  // Derived arrays are recomputed each step; zero them so nothing stale survives.
+  std::fill(q.p.begin(), q.p.end(), 0.0);
+  std::fill(q.vbx.begin(), q.vbx.end(), 0.0f);
+  std::fill(q.vby.begin(), q.vby.end(), 0.0f);
+  std::fill(q.vbz.begin(), q.vbz.end(), 0.0f);
+  std::fill(q.proximity_ratio.begin(), q.proximity_ratio.end(), 0.0f);
+  p = std::move(q);
+}
+
+CheckpointMeta load_checkpoint(const std::string& dir, Particles& p) {
+  const CheckpointFile f = CheckpointFile::open(dir);
+  f.read(p);
+  return f.meta();
 }
 
 }  // namespace pfsph

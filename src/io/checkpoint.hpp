@@ -15,6 +15,7 @@
 // The previous checkpoint is kept as dir/checkpoint.prev.bin.
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/particles.hpp"
@@ -40,9 +41,39 @@ struct CheckpointMeta {
 // point leaves a loadable checkpoint.bin or checkpoint.prev.bin.
 void save_checkpoint(const std::string& dir, const Particles& p, const CheckpointMeta& m);
 
+// A checkpoint file opened for reading: its header checked, the payload's checksum verified
+// (streamed, the file is never held whole) and its metadata read. The particles are read on
+// demand, all of them or some: a rank of several reads only its own share.
+class CheckpointFile {
+ public:
+  // dir/checkpoint.bin, or checkpoint.prev.bin (a warning on stderr when `warn`) when the
+  // main file is missing or damaged. Throws naming the file(s) when neither loads.
+  static CheckpointFile open(const std::string& dir, bool warn = true);
+  // One file; verify = false skips the checksum (another rank has just verified this file).
+  explicit CheckpointFile(const std::string& path, bool verify = true);
+
+  const std::string& path() const { return path_; }
+  std::uint64_t size() const { return n_; }  // particles in the file
+  const CheckpointMeta& meta() const { return meta_; }
+  // Of every particle in the file, in its order (to place the slabs of several ranks).
+  std::vector<Kind> kinds() const;
+  std::vector<double> coordinate(int axis) const;
+  // Replaces `p` by the file's particles at `which` (increasing file indices; all when
+  // null) as locals, no ghosts; derived arrays (p, vb*, proximity_ratio) are zeroed. Reads
+  // only the parts of the file that hold them.
+  void read(Particles& p, const std::vector<std::uint64_t>* which = nullptr) const;
+
+ private:
+  std::pair<std::uint64_t, std::size_t> array_at(int a) const;
+  void read_array(int a, void* dst, const std::vector<std::uint64_t>* which) const;
+  std::string path_;
+  std::uint32_t version_ = 0;
+  std::uint64_t n_ = 0;
+  CheckpointMeta meta_;
+};
+
 // Loads dir/checkpoint.bin, falling back to checkpoint.prev.bin (with a warning on stderr)
-// when the main file is missing or damaged. Resizes `p` to n local particles, no ghosts;
-// derived arrays (p, vb*, proximity_ratio) are zeroed. Throws naming the file(s) on failure.
+// when the main file is missing or damaged: CheckpointFile::open(dir) and read(p) of all.
 CheckpointMeta load_checkpoint(const std::string& dir, Particles& p);
 
 }  // namespace pfsph

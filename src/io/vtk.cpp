@@ -217,9 +217,7 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
   a.array("UInt8", "types", 1, std::vector<std::uint8_t>(n, 1));
   a.xml += "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n"
            "  <AppendedData encoding=\"raw\">\n   _";
-  a.xml += a.blob;
-  a.xml += "\n  </AppendedData>\n</VTKFile>\n";
-  write_file_atomic(path, a.xml);
+  write_file_atomic(path, {a.xml, a.blob, "\n  </AppendedData>\n</VTKFile>\n"});
 }
 
 // ---------------------------------------------------------------- PvdCollection

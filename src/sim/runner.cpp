@@ -310,7 +310,11 @@ class Run {
     const Communicator& comm = sim_->comm();
     const Diagnostics d = sim_->diagnostics();  // (collective, like the sums below)
     const double memory = double(comm.sum(std::uint64_t(sim_->memory_bytes())));
-    const double peak_rss = double(comm.sum(std::uint64_t(peak_rss_bytes())));
+    const std::uint64_t my_peak = peak_rss_bytes();
+    const double peak_rss = double(comm.sum(my_peak));
+    std::vector<double> rank_peaks(std::size_t(comm.size()), 0.0);  // (each rank's, for the slabs' memory)
+    rank_peaks[std::size_t(comm.rank())] = double(my_peak);
+    rank_peaks = comm.sum(rank_peaks);
     const double step_seconds = comm.max(step_seconds_);
     const InflowOutflow& flows = sim_->flows();
     if (!root_) return;
@@ -361,6 +365,7 @@ class Run {
     j["memory"] = {{"bytes_per_particle", memory / n},
                    {"peak_rss_bytes", peak_rss},  // (all ranks together)
                    {"peak_rss_bytes_per_particle", peak_rss / n}};
+    if (comm.parallel()) j["memory"]["peak_rss_bytes_per_rank"] = rank_peaks;
     write_file_atomic(out_ + "/run.json", j.dump(2) + "\n");
   }
 
@@ -489,14 +494,28 @@ int run_case(const RunOptions& opt) {
       check_restart_overrides(out, overrides, opt.overrides);
       for (const auto& o : opt.overrides) overrides.push_back(o);
       cfg = load_case(out + "/case.toml", overrides);
-      Particles p;
-      const CheckpointMeta m = load_checkpoint(out, p);
+      // The root verifies the checkpoint (or falls back to the previous one) and names the
+      // file; every rank then reads its own share of it (Simulation(cfg, file, comm)).
+      std::optional<CheckpointFile> file;
+      std::string chosen;
+      if (comm.root()) {
+        try {
+          file.emplace(CheckpointFile::open(out));
+          chosen = "+" + file->path();
+        } catch (const std::exception& e) {
+          chosen = std::string("-") + e.what();
+        }
+      }
+      chosen = comm.broadcast(chosen);
+      if (chosen.empty() || chosen[0] != '+') throw std::runtime_error(chosen.empty() ? "checkpoint" : chosen.substr(1));
+      if (!file) file.emplace(chosen.substr(1), /*verify=*/false);
+      const CheckpointMeta& m = file->meta();
       comm.barrier();  // (every rank has read overrides.txt before the root appends)
       if (!opt.overrides.empty() && comm.root()) {
         std::ofstream f(out + "/overrides.txt", std::ios::app);
         for (const auto& o : opt.overrides) f << o << "\n";
       }
-      sim = std::make_unique<Simulation>(cfg, std::move(p), m.time, m.dt, m.step, m.engine_state, comm);
+      sim = std::make_unique<Simulation>(cfg, *file, comm);
       sim->restore_richards_state(m.richards_state);
       if (!opt.quiet && comm.root())
         std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
@@ -630,10 +649,16 @@ void print_decomposition(const Simulation& sim, int ranks) {
   }
   std::printf("ranks: %d slabs along %c, cut at %s m\n", ranks, "xyz"[s.axis], cuts.c_str());
   std::printf("per rank (fluid + solid, and the ghosts from its neighbours): %s\n", shares.c_str());
+  // The root's output: measured 300 bytes per particle of the whole set above its own
+  // share's (bench/mpi_memory.sh, docs/performance.md).
+  constexpr double kRootOutputBytesPerParticle = 300;
   std::printf("memory per rank: %.3g GiB for the largest share as built (the slabs are cut "
-              "again when the water gathers on some ranks); at the start each rank builds the "
-              "whole case (%.3g GiB) and keeps its slab\n",
-              bytes * double(largest) / (1 << 30), double(sim.memory_bytes()) / (1 << 30));
+              "again when the water gathers on some ranks); each rank builds only its slab's "
+              "particles (placing the slabs takes 16 bytes per particle of the whole case, "
+              "%.3g GiB, for a moment); the root gathers the whole set while it writes a "
+              "snapshot or checkpoint, about %.3g GiB more\n",
+              bytes * double(largest) / (1 << 30), 16.0 * double(p.n_local) / (1 << 30),
+              kRootOutputBytesPerParticle * double(p.n_local) / (1 << 30));
 }
 }  // namespace
 

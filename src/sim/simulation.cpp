@@ -15,6 +15,12 @@
 namespace pfsph {
 
 namespace {
+Domain domain_of(const CaseConfig& cfg) {
+  Domain d;
+  for (int a = 0; a < 3; ++a) { d.lo[a] = cfg.lo[a]; d.hi[a] = cfg.hi[a]; d.periodic[a] = cfg.periodic[a]; }
+  return d;
+}
+
 std::uint64_t first_free_id(const Particles& p) {
   std::uint64_t next = 0;
   for (std::size_t i = 0; i < p.n_local; ++i) next = std::max(next, p.id[i] + 1);
@@ -24,9 +30,13 @@ std::uint64_t first_free_id(const Particles& p) {
 
 Simulation::Simulation(const CaseConfig& cfg, Communicator comm)
     : cfg_(cfg), comm_(comm), flows_(cfg) {
-  build_bodies(cfg_, p_);
+  if (comm_.parallel())
+    build_share();
+  else
+    build_bodies(cfg_, p_);
   next_id_ = comm_.max(first_free_id(p_));
-  decompose({});
+  if (!comm_.parallel()) slabs_ = SlabDecomposition::balanced(p_, domain_of(cfg_), 1, 0, 0.0);
+  total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
   setup_physics();
   richards_.initialise(p_);
   rebuild_neighbours();
@@ -48,6 +58,19 @@ Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, d
   next_id_ = first_free_id(p_);  // (the engine state, when given, restores it exactly)
   apply_time_dependent(time_);   // scheduled values at the restart time (sim/time_dependent.cpp)
   decompose(engine_state);
+  continue_restart(engine_state);
+}
+
+Simulation::Simulation(const CaseConfig& cfg, const CheckpointFile& f, Communicator comm)
+    : cfg_(cfg), comm_(comm), time_(f.meta().time), dt_(f.meta().dt), step_(f.meta().step), flows_(cfg) {
+  read_share(f);
+  next_id_ = comm_.max(first_free_id(p_));  // (the engine state, when given, restores it exactly)
+  apply_time_dependent(time_);
+  continue_restart(f.meta().engine_state);
+}
+
+// The rest of a restart, once this rank holds its particles and slabs.
+void Simulation::continue_restart(const std::string& engine_state) {
   setup_physics();
   if (engine_state.empty())
     rebuild_neighbours();
@@ -249,47 +272,95 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   build_active_solid_ranges();
 }
 
-// The slabs of this run and this rank's particles among those given (all of them: built
-// from the bodies, or read from a checkpoint). A checkpoint written on as many ranks gives
-// its slabs and each rank's exact share (the order of its locals too, for a bit-identical
-// continuation); otherwise the slabs are balanced on the particles given.
-void Simulation::decompose(const std::string& engine_state) {
-  Domain d;
-  for (int a = 0; a < 3; ++a) { d.lo[a] = cfg_.lo[a]; d.hi[a] = cfg_.hi[a]; d.periodic[a] = cfg_.periodic[a]; }
+// Several ranks: the slabs are placed from the work of every particle the bodies make (a
+// build that stores none, 16 bytes a particle for the moment), then each rank builds and
+// stores its own slab's particles only. The cuts, ids and order are those of a whole build
+// followed by the split, without any rank holding the whole set.
+void Simulation::build_share() {
+  const Domain d = domain_of(cfg_);
+  const int axis = SlabDecomposition::longest_axis(d);
+  std::vector<std::pair<double, float>> work;
+  visit_bodies(cfg_, [&](Kind k, const Vec3& r) { work.push_back({r[axis], SlabDecomposition::work_weight(k)}); });
+  const double cut = cfg_.h * (1.0 + cfg_.skin);
+  std::vector<double> along(work.size());
+  for (std::size_t i = 0; i < work.size(); ++i) along[i] = work[i].first;
+  slabs_ = SlabDecomposition::balanced(std::move(work), d, comm_.size(), comm_.rank(), cut * (1.0 + 1e-9), axis);
+  std::size_t mine = 0;
+  for (const double v : along) mine += slabs_.owner(d.wrap(axis, v)) == comm_.rank();
+  along = {};
+  const BodyFilter keep{[&](Kind, const Vec3& r) { return slabs_.owner(d.wrap(axis, r[axis])) == comm_.rank(); },
+                        mine, /*warn=*/comm_.root()};
+  build_bodies(cfg_, p_, nullptr, &keep);
+}
+
+// The slabs of this run and which of n particles (a checkpoint's, in its order) this rank
+// keeps, as increasing indices. A checkpoint written on as many ranks gives its slabs and
+// each rank's exact share (the order of its locals too, for a bit-identical continuation);
+// otherwise the slabs are balanced on the particles' work along the longest axis, from
+// `coordinate(axis)` and `kinds()` of all n.
+std::vector<std::uint64_t> Simulation::choose_share(
+    std::uint64_t n, const std::string& engine_state,
+    const std::function<std::vector<double>(int)>& coordinate,
+    const std::function<std::vector<Kind>()>& kinds) {
+  const Domain d = domain_of(cfg_);
   const int ranks = comm_.size(), rank = comm_.rank();
-  std::vector<std::uint64_t> shares;
-  bool stored = false;
+  std::vector<std::uint64_t> mine;
   if (engine_state.size() >= 4) {
     Bytes b{engine_state};
     if (b.get<std::uint32_t>() == 6) {
       SlabDecomposition s = SlabDecomposition::from_state(b.get_str(), rank);
-      shares = b.get_vec<std::uint64_t>();
+      const auto shares = b.get_vec<std::uint64_t>();
       std::uint64_t total = 0;
-      for (const auto n : shares) total += n;
-      if (total != p_.n_local)
-        throw std::runtime_error("checkpoint: the ranks' shares do not add up to its particles");
+      for (const auto k : shares) total += k;
+      if (total != n) throw std::runtime_error("checkpoint: the ranks' shares do not add up to its particles");
       if (s.ranks == ranks) {
         slabs_ = s;
-        stored = true;
+        std::uint64_t first = 0;
+        for (int r = 0; r < rank; ++r) first += shares[std::size_t(r)];
+        for (std::uint64_t i = first; i < first + shares[std::size_t(rank)]; ++i) mine.push_back(i);
+        return mine;
       }
     }
   }
+  const int axis = SlabDecomposition::longest_axis(d);
+  const std::vector<double> c = coordinate(axis);
+  const std::vector<Kind> k = kinds();
+  std::vector<std::pair<double, float>> work(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) work[i] = {c[i], SlabDecomposition::work_weight(k[i])};
   const double cut = cfg_.h * (1.0 + cfg_.skin);
-  if (!stored) slabs_ = SlabDecomposition::balanced(p_, d, ranks, rank, cut * (1.0 + 1e-9));
-  if (ranks == 1) return;
+  slabs_ = SlabDecomposition::balanced(std::move(work), d, ranks, rank, cut * (1.0 + 1e-9), axis);
+  for (std::uint64_t i = 0; i < n; ++i)
+    if (ranks == 1 || slabs_.owner(d.wrap(axis, c[i])) == rank) mine.push_back(i);
+  return mine;
+}
+
+// Restart from restored particles (all of the checkpoint's): keeps this rank's share.
+void Simulation::decompose(const std::string& engine_state) {
+  const std::vector<std::uint64_t> mine = choose_share(
+      p_.n_local, engine_state,
+      [this](int a) { return std::vector<double>(p_.coordinate(a), p_.coordinate(a) + p_.n_local); },
+      [this] { return std::vector<Kind>(p_.kind.begin(), p_.kind.begin() + std::ptrdiff_t(p_.n_local)); });
+  if (comm_.size() == 1) return;
   std::vector<std::uint32_t> others;
-  if (stored) {
-    std::uint64_t first = 0;
-    for (int r = 0; r < rank; ++r) first += shares[std::size_t(r)];
-    const std::uint64_t last = first + shares[std::size_t(rank)];
-    for (std::size_t i = 0; i < p_.n_local; ++i)
-      if (i < first || i >= last) others.push_back(std::uint32_t(i));
-  } else {
-    const double* c = p_.coordinate(slabs_.axis);
-    for (std::size_t i = 0; i < p_.n_local; ++i)
-      if (slabs_.owner(d.wrap(slabs_.axis, c[i])) != rank) others.push_back(std::uint32_t(i));
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    if (k < mine.size() && mine[k] == i) { ++k; continue; }
+    others.push_back(std::uint32_t(i));
   }
   p_.remove_locals(others);
+  total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
+}
+
+// Restart from a checkpoint file: reads this rank's share only (on several ranks, the
+// file's kinds and one coordinate first, unless the file holds the shares of as many ranks).
+void Simulation::read_share(const CheckpointFile& f) {
+  const std::vector<std::uint64_t> mine = choose_share(
+      f.size(), f.meta().engine_state, [&f](int a) { return f.coordinate(a); }, [&f] { return f.kinds(); });
+  if (comm_.size() == 1) {
+    f.read(p_);
+    return;
+  }
+  f.read(p_, &mine);
   total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
 }
 
@@ -378,9 +449,9 @@ const Particles& Simulation::output_particles() const {
   if (!comm_.parallel()) return p_;
   std::vector<std::uint32_t> all(p_.n_local);
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = std::uint32_t(i);
-  const std::vector<std::string> parts = comm_.gather(p_.pack(all));
   gathered_ = Particles{};
-  for (const auto& part : parts) gathered_.append_packed(part);
+  if (comm_.root()) gathered_.reserve(total_particles_);
+  comm_.gather_each(p_.pack(all), [this](int, std::string&& part) { gathered_.append_packed(part); });
   return gathered_;
 }
 

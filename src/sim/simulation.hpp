@@ -3,7 +3,9 @@
 // docs/architecture.md. Simulation owns the particles, the neighbour structure and the
 // physics terms; it does no I/O (the Runner does).
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "core/cell_grid.hpp"
 #include "core/communicator.hpp"
@@ -13,6 +15,7 @@
 #include "core/pair_loop.hpp"
 #include "core/particles.hpp"
 #include "io/case_config.hpp"
+#include "io/checkpoint.hpp"
 #include "physics/density.hpp"
 #include "physics/eos.hpp"
 #include "physics/momentum.hpp"
@@ -51,9 +54,10 @@ struct Health {
 
 class Simulation {
  public:
-  // Builds the bodies. With a parallel `comm` (several MPI ranks) every rank builds them and
-  // keeps the particles of its slab (core/decomposition.hpp); every member function below
-  // marked collective must then be called by all ranks together.
+  // Builds the bodies. With a parallel `comm` (several MPI ranks) every rank builds the
+  // particles of its slab only (core/decomposition.hpp; the slabs placed first from a build
+  // that stores nothing); every member function below marked collective must then be called
+  // by all ranks together.
   explicit Simulation(const CaseConfig& cfg, Communicator comm = Communicator::serial());
   // Restart: particles come from a checkpoint instead of the bodies. With `engine_state`
   // (from engine_state() at the checkpoint) the continuation is bit-identical to the
@@ -62,6 +66,9 @@ class Simulation {
   Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
              std::uint64_t step, const std::string& engine_state = {},
              Communicator comm = Communicator::serial());
+  // The same from an opened checkpoint file (its meta's time, dt, step and engine state):
+  // each rank reads only its own share of the particles.
+  Simulation(const CaseConfig& cfg, const CheckpointFile& f, Communicator comm = Communicator::serial());
   // The derived state a bit-identical continuation needs besides the particle arrays: the
   // neighbour structure as built (cell ranges, ghosts, active solids, displacement bound).
   // On several ranks: the slabs, each rank's share of output_particles() and the counters
@@ -134,7 +141,13 @@ class Simulation {
  private:
   Health check_health_here() const;  // this rank's particles only
   void setup_physics();
+  void build_share();
+  std::vector<std::uint64_t> choose_share(std::uint64_t n, const std::string& engine_state,
+                                          const std::function<std::vector<double>(int)>& coordinate,
+                                          const std::function<std::vector<Kind>()>& kinds);
   void decompose(const std::string& engine_state);
+  void read_share(const CheckpointFile& f);
+  void continue_restart(const std::string& engine_state);
   void migrate();
   void rebalance_if_needed();
   void rebuild_neighbours();
