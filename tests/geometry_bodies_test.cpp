@@ -427,7 +427,9 @@ TEST(Bodies, FilteredBuildKeepsTheWholeBuildsParticles) {
         ASSERT_EQ(part.y[k], whole.y[i]);
         ASSERT_EQ(part.material[k], whole.material[i]);
         ASSERT_EQ(std::isnan(part.psi[k]), std::isnan(whole.psi[i]));
-        if (!std::isnan(whole.psi[i])) ASSERT_EQ(part.psi[k], whole.psi[i]);
+        if (!std::isnan(whole.psi[i])) {
+          ASSERT_EQ(part.psi[k], whole.psi[i]);
+        }
         ASSERT_EQ(part.theta[k], whole.theta[i]);
         ++k;
       }

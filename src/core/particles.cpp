@@ -53,10 +53,6 @@ std::size_t Particles::add(Kind k, double px, double py, double pz, std::uint16_
   return i;
 }
 
-void Particles::reserve(std::size_t n) {
-  for_each_array(*this, [n](auto& v) { v.reserve(n); });
-}
-
 void Particles::drop_ghosts() {
   for_each_array(*this, [this](auto& v) { v.resize(n_local); });
   ghost_source.clear();

@@ -43,7 +43,6 @@ struct Particles {
   std::size_t n_ghost() const { return x.size() - n_local; }
 
   void resize(std::size_t n);
-  void reserve(std::size_t n);  // capacity for n particles in every array
   // Append one local particle (only valid while there are no ghosts).
   std::size_t add(Kind k, double px, double py, double pz, std::uint16_t mat = 0,
                   double v0x = 0, double v0y = 0, double v0z = 0);

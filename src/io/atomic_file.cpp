@@ -32,6 +32,59 @@ void fsync_parent_dir(const std::string& path) {
 
 }  // namespace
 
+AtomicFileWriter::AtomicFileWriter(std::string path, std::string keep_previous_as)
+    : path_(std::move(path)), keep_(std::move(keep_previous_as)),
+      tmp_(path_ + ".tmp." + std::to_string(::getpid())) {
+  fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) fail("cannot create", tmp_, errno);
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (fd_ >= 0) ::close(fd_);
+  if (!committed_) ::unlink(tmp_.c_str());
+}
+
+void AtomicFileWriter::abort_with(const std::string& what, const std::string& p, int err) {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  ::unlink(tmp_.c_str());
+  fail(what, p, err);
+}
+
+void AtomicFileWriter::write_at(std::uint64_t offset, std::string_view bytes) {
+  if (fd_ < 0) throw std::logic_error("AtomicFileWriter: write after commit or failure");
+  const char* data = bytes.data();
+  std::size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t w = ::pwrite(fd_, data, left, off_t(offset));
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      abort_with("cannot write", tmp_, errno);
+    }
+    data += w;
+    offset += std::uint64_t(w);
+    left -= static_cast<std::size_t>(w);
+  }
+}
+
+void AtomicFileWriter::append(std::string_view bytes) {
+  write_at(size_, bytes);
+  size_ += bytes.size();
+}
+
+void AtomicFileWriter::commit() {
+  if (fd_ < 0) throw std::logic_error("AtomicFileWriter: commit twice or after a failure");
+  if (::fsync(fd_) != 0) abort_with("cannot fsync", tmp_, errno);
+  const int rc = ::close(fd_);
+  fd_ = -1;
+  if (rc != 0) abort_with("cannot close", tmp_, errno);
+  if (!keep_.empty() && ::access(path_.c_str(), F_OK) == 0 && ::rename(path_.c_str(), keep_.c_str()) != 0)
+    abort_with("cannot rename to '" + keep_ + "'", path_, errno);
+  if (::rename(tmp_.c_str(), path_.c_str()) != 0) abort_with("cannot rename temp file over", path_, errno);
+  committed_ = true;
+  fsync_parent_dir(path_);
+}
+
 void write_file_atomic(const std::string& path, std::string_view bytes,
                        const std::string& keep_previous_as) {
   write_file_atomic(path, std::initializer_list<std::string_view>{bytes}, keep_previous_as);
@@ -39,36 +92,9 @@ void write_file_atomic(const std::string& path, std::string_view bytes,
 
 void write_file_atomic(const std::string& path, std::initializer_list<std::string_view> parts,
                        const std::string& keep_previous_as) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) fail("cannot create", tmp, errno);
-  auto abort_with = [&](const std::string& what, const std::string& p, int err) {
-    if (fd >= 0) ::close(fd);
-    ::unlink(tmp.c_str());
-    fail(what, p, err);
-  };
-  for (const std::string_view bytes : parts) {
-    const char* data = bytes.data();
-    std::size_t left = bytes.size();
-    while (left > 0) {
-      ssize_t w = ::write(fd, data, left);
-      if (w < 0) {
-        if (errno == EINTR) continue;
-        abort_with("cannot write", tmp, errno);
-      }
-      data += w;
-      left -= static_cast<std::size_t>(w);
-    }
-  }
-  if (::fsync(fd) != 0) abort_with("cannot fsync", tmp, errno);
-  int rc = ::close(fd);
-  fd = -1;
-  if (rc != 0) abort_with("cannot close", tmp, errno);
-  if (!keep_previous_as.empty() && ::access(path.c_str(), F_OK) == 0 &&
-      ::rename(path.c_str(), keep_previous_as.c_str()) != 0)
-    abort_with("cannot rename to '" + keep_previous_as + "'", path, errno);
-  if (::rename(tmp.c_str(), path.c_str()) != 0) abort_with("cannot rename temp file over", path, errno);
-  fsync_parent_dir(path);
+  AtomicFileWriter w(path, keep_previous_as);
+  for (const std::string_view bytes : parts) w.append(bytes);
+  w.commit();
 }
 
 std::string read_file(const std::string& path) {

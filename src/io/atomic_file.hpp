@@ -1,6 +1,7 @@
 #pragma once
 // Crash-safe file output: a reader (or a restart after a kill) sees either the old file or the
 // complete new one, never a partial write.
+#include <cstdint>
 #include <initializer_list>
 #include <string>
 #include <string_view>
@@ -17,6 +18,29 @@ void write_file_atomic(const std::string& path, std::string_view bytes,
 // needs no copy joined to its header).
 void write_file_atomic(const std::string& path, std::initializer_list<std::string_view> parts,
                        const std::string& keep_previous_as = "");
+
+// The same for a file written piece by piece (a snapshot or checkpoint streamed from several
+// ranks): appended (and, for a header known last, overwritten) in path + ".tmp.<pid>", which
+// commit() syncs and renames over `path` as above. Destroyed without commit(), or after an
+// error (std::runtime_error naming the path), the temp file is removed and `path` untouched.
+class AtomicFileWriter {
+ public:
+  explicit AtomicFileWriter(std::string path, std::string keep_previous_as = "");
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+  void append(std::string_view bytes);
+  void write_at(std::uint64_t offset, std::string_view bytes);  // over bytes already written
+  std::uint64_t size() const { return size_; }
+  void commit();
+
+ private:
+  [[noreturn]] void abort_with(const std::string& what, const std::string& p, int err);
+  std::string path_, keep_, tmp_;
+  int fd_ = -1;
+  std::uint64_t size_ = 0;
+  bool committed_ = false;
+};
 
 // Whole file contents; throws std::runtime_error naming the path on failure.
 std::string read_file(const std::string& path);

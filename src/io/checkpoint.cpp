@@ -10,6 +10,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include <algorithm>
+#include <optional>
+#include <type_traits>
 
 #include <fmt/format.h>
 
@@ -35,7 +37,6 @@ std::uint64_t fnv1a64_update(std::uint64_t h, const char* data, std::size_t n) {
   }
   return h;
 }
-std::uint64_t fnv1a64(std::string_view s) { return fnv1a64_update(kFnvBasis, s.data(), s.size()); }
 
 struct Writer {
   std::string buf;
@@ -71,25 +72,46 @@ struct Reader {
 
 }  // namespace
 
-void save_checkpoint(const std::string& dir, const Particles& p, const CheckpointMeta& m) {
+void save_checkpoint(const std::string& dir, const Particles& p, const CheckpointMeta& m,
+                     const Communicator& comm) {
   const std::size_t n = p.n_local;
   for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho})
     if (v->size() < n) throw std::runtime_error("save_checkpoint: a state array is shorter than n_local");
   if (p.kind.size() < n || p.material.size() < n || p.id.size() < n || p.theta.size() < n ||
       p.psi.size() < n || p.head_fixed.size() < n)
     throw std::runtime_error("save_checkpoint: kind/material/id/theta/psi/head_fixed shorter than n_local");
+  const std::uint64_t n_all = comm.sum(std::uint64_t(n));  // (every rank's, in rank order)
 
+  std::optional<AtomicFileWriter> file;
+  std::uint64_t hash = kFnvBasis;
+  auto put = [&](std::string_view bytes) {
+    file->append(bytes);
+    hash = fnv1a64_update(hash, bytes.data(), bytes.size());
+  };
+  if (comm.root()) {
+    std::filesystem::create_directories(dir);
+    const std::string main = (std::filesystem::path(dir) / "checkpoint.bin").string();
+    const std::string prev = (std::filesystem::path(dir) / "checkpoint.prev.bin").string();
+    // Temp file synced first; then old main -> prev, temp -> main (AtomicFileWriter). A kill
+    // between the two renames leaves only prev, which load_checkpoint falls back to.
+    file.emplace(main, prev);
+    file->append(std::string(kHeaderBytes, '\0'));  // (written last: it holds the checksum)
+    put(std::string_view(reinterpret_cast<const char*>(&n_all), 8));
+  }
+  auto array = [&](const auto& v) {
+    using T = std::decay_t<decltype(v[0])>;
+    comm.gather_each(std::string(reinterpret_cast<const char*>(v.data()), n * sizeof(T)),
+                     [&put](int, std::string&& b) { put(b); });
+  };
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho}) array(*v);
+  array(p.kind);  // Kind is a uint8_t enum
+  array(p.material);
+  array(p.id);
+  array(p.theta);
+  array(p.psi);
+  array(p.head_fixed);
+  if (!file) return;
   Writer w;
-  w.buf.reserve(n * kBytesPerParticle + 256 + m.extra_json.size() + m.engine_state.size());
-  w.put(static_cast<std::uint64_t>(n));
-  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho})
-    w.put_n(*v, n);
-  w.put_n(p.kind, n);  // Kind is a uint8_t enum
-  w.put_n(p.material, n);
-  w.put_n(p.id, n);
-  w.put_n(p.theta, n);
-  w.put_n(p.psi, n);
-  w.put_n(p.head_fixed, n);
   w.put(m.time);
   w.put(m.dt);
   w.put(m.step);
@@ -102,20 +124,16 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
   w.buf += m.engine_state;
   w.put(static_cast<std::uint64_t>(m.richards_state.size()));
   w.buf += m.richards_state;
+  put(w.buf);
 
   Writer h;
   h.buf.append(kMagic, 8);
   h.put(kVersion);
   h.put(std::uint32_t{0});
-  h.put(static_cast<std::uint64_t>(w.buf.size()));
-  h.put(fnv1a64(w.buf));
-
-  std::filesystem::create_directories(dir);
-  const std::string main = (std::filesystem::path(dir) / "checkpoint.bin").string();
-  const std::string prev = (std::filesystem::path(dir) / "checkpoint.prev.bin").string();
-  // Temp file synced first; then old main -> prev, temp -> main. A kill between the two
-  // renames leaves only prev, which load_checkpoint falls back to.
-  write_file_atomic(main, {h.buf, w.buf}, prev);
+  h.put(static_cast<std::uint64_t>(file->size() - kHeaderBytes));
+  h.put(hash);
+  file->write_at(0, h.buf);
+  file->commit();
 }
 
 namespace {

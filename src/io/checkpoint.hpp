@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/communicator.hpp"
 #include "core/particles.hpp"
 
 namespace pfsph {
@@ -38,8 +39,11 @@ struct CheckpointMeta {
 };
 
 // Writes the local particles [0, n_local) and `m`. Creates `dir` if needed. A kill at any
-// point leaves a loadable checkpoint.bin or checkpoint.prev.bin.
-void save_checkpoint(const std::string& dir, const Particles& p, const CheckpointMeta& m);
+// point leaves a loadable checkpoint.bin or checkpoint.prev.bin. With a parallel `comm`
+// (collective): one file of every rank's particles in rank order, and the root's `m`; the
+// root writes each rank's part of each array as it arrives (no rank holds the whole set).
+void save_checkpoint(const std::string& dir, const Particles& p, const CheckpointMeta& m,
+                     const Communicator& comm = Communicator::serial());
 
 // A checkpoint file opened for reading: its header checked, the payload's checksum verified
 // (streamed, the file is never held whole) and its metadata read. The particles are read on

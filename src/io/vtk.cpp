@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string_view>
 
@@ -102,25 +103,31 @@ T parse_num(const std::string& s, const char* what) {
   return v;
 }
 
-// --- writer: header XML and appended blob built side by side ---
-struct Appender {
-  std::string xml, blob;
-  void array(const char* vtk_type, const std::string& name, int comps, const void* data,
-             std::size_t nbytes, const char* indent, bool tuples_attr = false) {
-    xml += fmt::format("{}<DataArray type=\"{}\" Name=\"{}\" {}=\"{}\" format=\"appended\" "
-                       "offset=\"{}\"/>\n",
-                       indent, vtk_type, xml_escape(name),
-                       tuples_attr ? "NumberOfTuples" : "NumberOfComponents", comps, blob.size());
-    std::uint64_t n = nbytes;  // header_type="UInt64": byte count precedes each block
-    blob.append(reinterpret_cast<const char*>(&n), sizeof n);
-    blob.append(static_cast<const char*>(data), nbytes);
-  }
-  template <class T>
-  void array(const char* vtk_type, const std::string& name, int comps, const std::vector<T>& v,
-             const char* indent = "        ") {
-    array(vtk_type, name, comps, v.data(), v.size() * sizeof(T), indent);
-  }
+// --- writer: the header XML first (every array's offset follows from the count), then the
+// appended blocks, each a UInt64 byte count and the parts of every rank in rank order ---
+struct ArraySpec {
+  const char* vtk_type;
+  std::string name;
+  int comps;
+  std::size_t elem_bytes;  // bytes per component
 };
+
+std::string data_array_xml(const ArraySpec& a, std::uint64_t offset, const char* indent,
+                           bool tuples_attr = false) {
+  return fmt::format("{}<DataArray type=\"{}\" Name=\"{}\" {}=\"{}\" format=\"appended\" "
+                     "offset=\"{}\"/>\n",
+                     indent, a.vtk_type, xml_escape(a.name),
+                     tuples_attr ? "NumberOfTuples" : "NumberOfComponents", a.comps, offset);
+}
+
+template <class T>
+std::string_view bytes_of(const std::vector<T>& v) {
+  return {reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T)};
+}
+
+std::string block_header(std::uint64_t nbytes) {  // header_type="UInt64"
+  return std::string(reinterpret_cast<const char*>(&nbytes), sizeof nbytes);
+}
 
 void check_size(std::size_t have, std::size_t need_n, const char* name) {
   if (have < need_n)
@@ -131,7 +138,8 @@ void check_size(std::size_t have, std::size_t need_n, const char* name) {
 }  // namespace
 
 void write_vtu(const std::string& path, const Particles& p, double time, std::uint64_t step,
-               const std::vector<SnapshotField>& extra, const SolidSelection& solids) {
+               const std::vector<SnapshotField>& extra, const SolidSelection& solids,
+               const Communicator& comm) {
   const std::size_t nl = p.n_local;
   check_size(p.x.size(), nl, "x");
   check_size(p.y.size(), nl, "y");
@@ -145,82 +153,134 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
   check_size(p.material.size(), nl, "material");
   check_size(p.id.size(), nl, "id");
   check_size(p.proximity_ratio.size(), nl, "proximity_ratio");
-
-  std::vector<std::size_t> sel;  // local indices written
-  sel.reserve(nl);
-  for (std::size_t i = 0; i < nl; ++i)
-    if (p.kind[i] == Kind::fluid || solids.keeps(p.material[i])) sel.push_back(i);
-  const std::size_t n = sel.size();
-
-  auto gather = [&](auto f) {
-    std::vector<decltype(f(std::size_t{0}))> v(n);
-    for (std::size_t k = 0; k < n; ++k) v[k] = f(sel[k]);
-    return v;
-  };
-
-  Appender a;
-  a.xml = "<?xml version=\"1.0\"?>\n"
-          "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
-          "header_type=\"UInt64\">\n"
-          "  <UnstructuredGrid>\n"
-          "    <FieldData>\n";
-  a.array("Float64", "TIME", 1, &time, sizeof time, "      ", true);
-  a.array("UInt64", "STEP", 1, &step, sizeof step, "      ", true);
-  a.xml += "    </FieldData>\n";
-  a.xml += fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", n, n);
-  a.xml += "      <PointData Scalars=\"density\" Vectors=\"velocity\">\n";
-  a.array("UInt8", "type", 1, gather([&](std::size_t i) { return static_cast<std::uint8_t>(p.kind[i]); }));
-  a.array("UInt64", "id", 1, gather([&](std::size_t i) { return p.id[i]; }));
-  a.array("UInt16", "material", 1, gather([&](std::size_t i) { return p.material[i]; }));
-  std::vector<float> vel(3 * n);
-  for (std::size_t k = 0; k < n; ++k) {
-    vel[3 * k] = static_cast<float>(p.vx[sel[k]]);
-    vel[3 * k + 1] = static_cast<float>(p.vy[sel[k]]);
-    vel[3 * k + 2] = static_cast<float>(p.vz[sel[k]]);
-  }
-  a.array("Float32", "velocity", 3, vel);
-  a.array("Float32", "density", 1, gather([&](std::size_t i) { return static_cast<float>(p.rho[i]); }));
-  a.array("Float32", "pressure", 1, gather([&](std::size_t i) { return static_cast<float>(p.p[i]); }));
-  a.array("Float32", "proximity_ratio", 1, gather([&](std::size_t i) { return p.proximity_ratio[i]; }));
   static const char* builtin[] = {"type", "id", "material", "velocity", "density", "pressure",
                                   "proximity_ratio"};
   for (const SnapshotField& f : extra) {
     if (std::find(std::begin(builtin), std::end(builtin), f.name) != std::end(builtin) ||
         f.name.empty() || f.components < 1)
       throw std::runtime_error("write_vtu: bad extra field name/components '" + f.name + "'");
-    const std::size_t c = static_cast<std::size_t>(f.components);
-    if (f.values.size() != nl * c)
+    if (f.values.size() != nl * static_cast<std::size_t>(f.components))
       throw std::runtime_error(fmt::format("write_vtu: extra field '{}' has {} values, need {}",
-                                           f.name, f.values.size(), nl * c));
-    std::vector<float> v(n * c);
-    for (std::size_t k = 0; k < n; ++k)
-      std::copy_n(f.values.begin() + static_cast<std::ptrdiff_t>(sel[k] * c), c, v.begin() + static_cast<std::ptrdiff_t>(k * c));
-    a.array("Float32", f.name, f.components, v);
+                                           f.name, f.values.size(), nl * std::size_t(f.components)));
   }
-  a.xml += "      </PointData>\n      <Points>\n";
-  std::vector<double> pos(3 * n);
-  for (std::size_t k = 0; k < n; ++k) {
-    pos[3 * k] = p.x[sel[k]];
-    pos[3 * k + 1] = p.y[sel[k]];
-    pos[3 * k + 2] = p.z[sel[k]];
-  }
-  a.array("Float64", "Points", 3, pos);
-  a.xml += "      </Points>\n      <Cells>\n";
-  // One VTK_VERTEX (type 1) per point: connectivity i, end offset i+1.
-  std::vector<std::int64_t> conn(n), offs(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    conn[k] = static_cast<std::int64_t>(k);
-    offs[k] = static_cast<std::int64_t>(k + 1);
-  }
-  a.array("Int64", "connectivity", 1, conn);
-  a.array("Int64", "offsets", 1, offs);
-  a.array("UInt8", "types", 1, std::vector<std::uint8_t>(n, 1));
-  a.xml += "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n"
-           "  <AppendedData encoding=\"raw\">\n   _";
-  write_file_atomic(path, {a.xml, a.blob, "\n  </AppendedData>\n</VTKFile>\n"});
-}
 
-// ---------------------------------------------------------------- PvdCollection
+  std::vector<std::size_t> sel;  // local indices written
+  sel.reserve(nl);
+  for (std::size_t i = 0; i < nl; ++i)
+    if (p.kind[i] == Kind::fluid || solids.keeps(p.material[i])) sel.push_back(i);
+  const std::size_t n_mine = sel.size();
+  const std::uint64_t n = comm.sum(std::uint64_t(n_mine));  // points in the file (all ranks)
+
+  // The point arrays every rank contributes, in file order: PointData, then Points.
+  std::vector<ArraySpec> arrays = {{"UInt8", "type", 1, 1},       {"UInt64", "id", 1, 8},
+                                   {"UInt16", "material", 1, 2},  {"Float32", "velocity", 3, 4},
+                                   {"Float32", "density", 1, 4},  {"Float32", "pressure", 1, 4},
+                                   {"Float32", "proximity_ratio", 1, 4}};
+  for (const SnapshotField& f : extra) arrays.push_back({"Float32", f.name, f.components, 4});
+  arrays.push_back({"Float64", "Points", 3, 8});
+  const ArraySpec cells[] = {{"Int64", "connectivity", 1, 8}, {"Int64", "offsets", 1, 8}, {"UInt8", "types", 1, 1}};
+
+  // This rank's part of point array k.
+  auto part = [&](std::size_t k) -> std::string {
+    auto pick = [&](auto f) {
+      std::vector<decltype(f(std::size_t{0}))> v(n_mine);
+      for (std::size_t j = 0; j < n_mine; ++j) v[j] = f(sel[j]);
+      return std::string(bytes_of(v));
+    };
+    switch (k) {
+      case 0: return pick([&](std::size_t i) { return static_cast<std::uint8_t>(p.kind[i]); });
+      case 1: return pick([&](std::size_t i) { return p.id[i]; });
+      case 2: return pick([&](std::size_t i) { return p.material[i]; });
+      case 3: {
+        std::vector<float> v(3 * n_mine);
+        for (std::size_t j = 0; j < n_mine; ++j) {
+          v[3 * j] = static_cast<float>(p.vx[sel[j]]);
+          v[3 * j + 1] = static_cast<float>(p.vy[sel[j]]);
+          v[3 * j + 2] = static_cast<float>(p.vz[sel[j]]);
+        }
+        return std::string(bytes_of(v));
+      }
+      case 4: return pick([&](std::size_t i) { return static_cast<float>(p.rho[i]); });
+      case 5: return pick([&](std::size_t i) { return static_cast<float>(p.p[i]); });
+      case 6: return pick([&](std::size_t i) { return p.proximity_ratio[i]; });
+      default: break;
+    }
+    if (k < 7 + extra.size()) {
+      const SnapshotField& f = extra[k - 7];
+      const std::size_t c = static_cast<std::size_t>(f.components);
+      std::vector<float> v(n_mine * c);
+      for (std::size_t j = 0; j < n_mine; ++j)
+        std::copy_n(f.values.begin() + static_cast<std::ptrdiff_t>(sel[j] * c), c,
+                    v.begin() + static_cast<std::ptrdiff_t>(j * c));
+      return std::string(bytes_of(v));
+    }
+    std::vector<double> v(3 * n_mine);
+    for (std::size_t j = 0; j < n_mine; ++j) {
+      v[3 * j] = p.x[sel[j]];
+      v[3 * j + 1] = p.y[sel[j]];
+      v[3 * j + 2] = p.z[sel[j]];
+    }
+    return std::string(bytes_of(v));
+  };
+
+  std::optional<AtomicFileWriter> file;
+  if (comm.root()) {
+    // The header: every block's offset from the counts alone.
+    std::uint64_t offset = 0;
+    auto next = [&offset](std::uint64_t nbytes) {
+      const std::uint64_t at = offset;
+      offset += 8 + nbytes;
+      return at;
+    };
+    std::string xml =
+        "<?xml version=\"1.0\"?>\n"
+        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
+        "header_type=\"UInt64\">\n"
+        "  <UnstructuredGrid>\n"
+        "    <FieldData>\n";
+    xml += data_array_xml({"Float64", "TIME", 1, 8}, next(8), "      ", true);
+    xml += data_array_xml({"UInt64", "STEP", 1, 8}, next(8), "      ", true);
+    xml += "    </FieldData>\n";
+    xml += fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", n, n);
+    xml += "      <PointData Scalars=\"density\" Vectors=\"velocity\">\n";
+    for (std::size_t k = 0; k + 1 < arrays.size(); ++k)
+      xml += data_array_xml(arrays[k], next(n * std::uint64_t(arrays[k].comps) * arrays[k].elem_bytes), "        ");
+    xml += "      </PointData>\n      <Points>\n";
+    xml += data_array_xml(arrays.back(), next(n * 3 * 8), "        ");
+    xml += "      </Points>\n      <Cells>\n";
+    for (const ArraySpec& c : cells) xml += data_array_xml(c, next(n * c.elem_bytes), "        ");
+    xml += "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n"
+           "  <AppendedData encoding=\"raw\">\n   _";
+    file.emplace(path);
+    file->append(xml);
+    file->append(block_header(8));
+    file->append(std::string_view(reinterpret_cast<const char*>(&time), 8));
+    file->append(block_header(8));
+    file->append(std::string_view(reinterpret_cast<const char*>(&step), 8));
+  }
+  for (std::size_t k = 0; k < arrays.size(); ++k) {
+    if (file) file->append(block_header(n * std::uint64_t(arrays[k].comps) * arrays[k].elem_bytes));
+    comm.gather_each(part(k), [&file](int, std::string&& b) { file->append(b); });
+  }
+  if (!file) return;
+  // One VTK_VERTEX (type 1) per point: connectivity i, end offset i+1 (made here, in chunks).
+  constexpr std::uint64_t kChunk = 1u << 20;
+  for (int c = 0; c < 3; ++c) {
+    file->append(block_header(n * cells[c].elem_bytes));
+    for (std::uint64_t k0 = 0; k0 < n; k0 += kChunk) {
+      const std::uint64_t k1 = std::min(n, k0 + kChunk);
+      if (c == 2) {
+        file->append(std::string(std::size_t(k1 - k0), '\1'));
+        continue;
+      }
+      std::vector<std::int64_t> v(std::size_t(k1 - k0));
+      for (std::uint64_t k = k0; k < k1; ++k) v[std::size_t(k - k0)] = std::int64_t(k + (c == 1 ? 1 : 0));
+      file->append(bytes_of(v));
+    }
+  }
+  file->append("\n  </AppendedData>\n</VTKFile>\n");
+  file->commit();
+}
 
 PvdCollection::PvdCollection(std::string pvd_path) : path_(std::move(pvd_path)) {}
 

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/communicator.hpp"
 #include "core/particles.hpp"
 #include "core/vec3.hpp"
 
@@ -36,8 +37,12 @@ struct SolidSelection {
 // (Float32 x3), density, pressure, proximity_ratio (Float32) and each `extra` field, whose
 // values are indexed by local particle (size n_local * components) and filtered like the
 // particles. FieldData: TIME (Float64), STEP (UInt64). Written atomically.
+// With a parallel `comm` (collective): one file of every rank's particles in rank order,
+// the same as the gathered set would give; the root writes it as each rank's part of each
+// array arrives, so no rank holds the whole set.
 void write_vtu(const std::string& path, const Particles& p, double time, std::uint64_t step,
-               const std::vector<SnapshotField>& extra = {}, const SolidSelection& solids = {});
+               const std::vector<SnapshotField>& extra = {}, const SolidSelection& solids = {},
+               const Communicator& comm = Communicator::serial());
 
 // A .pvd listing (timestep, file) pairs; `file` is relative to the .pvd's directory.
 class PvdCollection {

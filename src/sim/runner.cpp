@@ -199,11 +199,8 @@ class Run {
       // Keep the last good output: no checkpoint or snapshot of the broken state joins the
       // series; the broken state goes to a separate file for inspection.
       try {
-        const Particles& all = sim_->output_particles();
-        if (root_)
-          write_vtu(out_ + "/unstable_state.vtu", all, sim_->time(), sim_->step_count(),
-                    water_fields(*sim_, all));
-        sim_->release_output_particles();
+        write_vtu(out_ + "/unstable_state.vtu", sim_->particles(), sim_->time(), sim_->step_count(),
+                  water_fields(*sim_, sim_->particles()), {}, sim_->comm());  // (collective)
       } catch (...) {
       }
       if (root_)
@@ -266,12 +263,9 @@ class Run {
       for (const SolidMaterial& m : cfg_.materials) solids.materials.push_back(m.porous ? 1 : 0);
     }
     ++snapshot_index_;
-    const Particles& all = sim_->output_particles();  // (collective)
-    if (root_) {
-      write_vtu(out_ + "/" + name, all, sim_->time(), sim_->step_count(), water_fields(*sim_, all), solids);
-      pvd_->add(sim_->time(), name);
-    }
-    sim_->release_output_particles();
+    write_vtu(out_ + "/" + name, sim_->particles(), sim_->time(), sim_->step_count(),
+              water_fields(*sim_, sim_->particles()), solids, sim_->comm());  // (collective)
+    if (root_) pvd_->add(sim_->time(), name);
     last_snapshot_step_ = sim_->step_count();
   }
   void write_checkpoint() {
@@ -282,9 +276,7 @@ class Run {
     m.dt = sim_->dt();
     m.step = sim_->step_count();
     m.next_id = sim_->next_id();
-    const Particles& all = sim_->output_particles();  // (collective, after engine_state's)
-    if (root_) save_checkpoint(out_, all, m);
-    sim_->release_output_particles();
+    save_checkpoint(out_, sim_->particles(), m, sim_->comm());  // (collective, after engine_state's)
     // Several ranks: the restart from this checkpoint rebuilds at its first step; so does
     // this run (bit-identical continuations).
     if (sim_->comm().parallel()) sim_->rebuild_at_next_step();

@@ -130,8 +130,9 @@ struct Bytes {
 std::string Simulation::engine_state() const {
   Bytes b;
   if (comm_.parallel()) {
-    // Layout 6 (several ranks): the slabs, each rank's count of output_particles(), the
-    // counters; the restart rebuilds at its first step (rebuild_at_next_step()).
+    // Layout 6 (several ranks): the slabs, each rank's count of particles (the checkpoint
+    // holds them in rank order), the counters; the restart rebuilds at its first step
+    // (rebuild_at_next_step()).
     b.put(std::uint32_t(6));
     b.put_str(slabs_.state());
     const std::vector<std::string> counts = comm_.gather(std::string(
@@ -443,16 +444,6 @@ void Simulation::migrate() {
   comm_.sendrecv(upper, out1, lower, in_lower, 2);
   p_.append_packed(in_lower);
   p_.append_packed(in);
-}
-
-const Particles& Simulation::output_particles() const {
-  if (!comm_.parallel()) return p_;
-  std::vector<std::uint32_t> all(p_.n_local);
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = std::uint32_t(i);
-  gathered_ = Particles{};
-  if (comm_.root()) gathered_.reserve(total_particles_);
-  comm_.gather_each(p_.pack(all), [this](int, std::string&& part) { gathered_.append_packed(part); });
-  return gathered_;
 }
 
 void Simulation::setup_physics() {

@@ -71,14 +71,11 @@ class Simulation {
   Simulation(const CaseConfig& cfg, const CheckpointFile& f, Communicator comm = Communicator::serial());
   // The derived state a bit-identical continuation needs besides the particle arrays: the
   // neighbour structure as built (cell ranges, ghosts, active solids, displacement bound).
-  // On several ranks: the slabs, each rank's share of output_particles() and the counters
+  // On several ranks: the slabs, each rank's count of particles (the checkpoint holds them
+  // in rank order) and the counters
   // (a restart rebuilds the neighbour structure at its first step, as the uninterrupted run
   // does after rebuild_at_next_step()). Collective.
   std::string engine_state() const;
-  // Several ranks: the run's particles gathered on the root in rank order (the other ranks
-  // get an empty set); one rank: particles(). For snapshots and checkpoints. Collective.
-  const Particles& output_particles() const;
-  void release_output_particles() const { gathered_ = Particles{}; }  // (the root's copy)
   // The next step rebuilds the neighbour structure (on several ranks, after a checkpoint:
   // a restart from it rebuilds there too, so the two runs stay bit-identical).
   void rebuild_at_next_step() { rebuild_pending_ = true; }
@@ -130,7 +127,7 @@ class Simulation {
   }
   struct WaterFields { std::vector<float> theta, psi, saturation, storage; };
   WaterFields water_fields() const { return water_fields_of(p_); }
-  WaterFields water_fields_of(const Particles& particles) const;  // (of output_particles())
+  WaterFields water_fields_of(const Particles& particles) const;
   // Bytes held by this system (particles, neighbour structure, per-step arrays).
   std::size_t memory_bytes() const;
   const CellGrid& grid() const { return grid_; }
@@ -180,7 +177,6 @@ class Simulation {
   double pair_origin_[3] = {0, 0, 0};  // origin of the float pair positions (the same on every rank)
   std::size_t total_particles_ = 0;    // locals on all ranks (several ranks)
   std::uint64_t rebalances_ = 0, last_rebalance_step_ = 0;
-  mutable Particles gathered_;         // output_particles() on several ranks
   Particles p_;
   CellGrid grid_;
   Halo halo_;
