@@ -172,9 +172,10 @@ TEST(SlabDecomposition, RebalancedFollowsTheWork) {
   EXPECT_LT(SlabDecomposition::work_weight(Kind::solid), 0.1f);
 }
 
-// The slabs placed from (coordinate, weight) pairs, as a build that stores nothing gives
-// them, are those placed from the particles themselves.
-TEST(SlabDecomposition, WorkPairsGiveTheParticlesCuts) {
+// The slabs placed from a WorkProfile summed over parts (as a build that stores nothing, or
+// several ranks, sum it) are those placed from all the particles at once; a profile without
+// work gives slabs of equal width.
+TEST(SlabDecomposition, WorkProfileSummedOverPartsGivesTheSameCuts) {
   Particles p;
   for (int i = 0; i < 2000; ++i)
     p.add(i % 3 ? Kind::fluid : Kind::solid, 0.01 * std::sin(i), 0.5 * std::fmod(i * 0.618, 1.0), 0.0);
@@ -185,10 +186,14 @@ TEST(SlabDecomposition, WorkPairsGiveTheParticlesCuts) {
   d.periodic[1] = true;
   for (int ranks : {2, 3, 5}) {
     const SlabDecomposition a = SlabDecomposition::balanced(p, d, ranks, 0, 0.01);
-    std::vector<std::pair<double, float>> work;
-    for (std::size_t i = 0; i < p.n_local; ++i) work.push_back({p.y[i], SlabDecomposition::work_weight(p.kind[i])});
-    const SlabDecomposition b = SlabDecomposition::balanced(std::move(work), d, ranks, 0, 0.01, 1);
+    WorkProfile lower(0, 0.5, 0.01), upper(0, 0.5, 0.01);
+    for (std::size_t i = 0; i < p.n_local; ++i) (i % 2 ? lower : upper).add(p.y[i], p.kind[i]);
+    for (std::size_t b = 0; b < lower.weight.size(); ++b) lower.weight[b] += upper.weight[b];
+    const SlabDecomposition b = SlabDecomposition::balanced(lower, d, ranks, 0, 0.01, 1);
     EXPECT_EQ(a.axis, 1);
     EXPECT_EQ(a.bounds, b.bounds);
+    for (int r = 1; r < ranks; ++r) EXPECT_NEAR(a.bounds[r], 0.5 * r / ranks, 0.02) << ranks;
   }
+  const SlabDecomposition e = SlabDecomposition::balanced(WorkProfile(0, 0.5, 0.01), d, 4, 0, 0.01, 1);
+  EXPECT_EQ(e.bounds, (std::vector<double>{0, 0.125, 0.25, 0.375, 0.5}));
 }

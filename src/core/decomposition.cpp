@@ -49,18 +49,33 @@ int SlabDecomposition::longest_axis(const Domain& d) {
   return axis;
 }
 
+WorkProfile::WorkProfile(double lo_, double hi_, double cut)
+    : lo(lo_), hi(hi_),
+      weight(std::clamp<std::size_t>(std::size_t((hi_ - lo_) / (0.25 * cut)), 1, std::size_t(1) << 16), 0.0),
+      count(weight.size(), 0) {}
+
+std::size_t WorkProfile::bin(double v) const {
+  const double w = (hi - lo) / double(weight.size());
+  return std::size_t(std::clamp((v - lo) / w, 0.0, double(weight.size() - 1)));
+}
+
+void WorkProfile::add(double v, Kind k) {
+  const std::size_t b = bin(v);
+  weight[b] += SlabDecomposition::work_weight(k);
+  ++count[b];
+}
+
 SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& d, int ranks,
                                               int rank, double min_width, int axis) {
   if (axis < 0) axis = longest_axis(d);
+  WorkProfile work(d.lo[axis], d.hi[axis], min_width);
   const double* c = p.coordinate(axis);
-  std::vector<std::pair<double, float>> work(p.n_local);
-  for (std::size_t i = 0; i < p.n_local; ++i) work[i] = {c[i], work_weight(p.kind[i])};
-  return balanced(std::move(work), d, ranks, rank, min_width, axis);
+  for (std::size_t i = 0; i < p.n_local; ++i) work.add(d.wrap(axis, c[i]), p.kind[i]);
+  return balanced(work, d, ranks, rank, min_width, axis);
 }
 
-SlabDecomposition SlabDecomposition::balanced(std::vector<std::pair<double, float>> work,
-                                              const Domain& d, int ranks, int rank,
-                                              double min_width, int axis) {
+SlabDecomposition SlabDecomposition::balanced(const WorkProfile& work, const Domain& d, int ranks,
+                                              int rank, double min_width, int axis) {
   SlabDecomposition s;
   if (axis < 0) axis = longest_axis(d);
   s.axis = axis;
@@ -69,7 +84,8 @@ SlabDecomposition SlabDecomposition::balanced(std::vector<std::pair<double, floa
   s.periodic = d.periodic[axis];
   s.length = d.length(axis);
   const double lo = d.lo[axis], hi = d.hi[axis];
-  s.bounds.assign(std::size_t(ranks) + 1, lo);
+  s.bounds.resize(std::size_t(ranks) + 1);
+  for (int r = 0; r <= ranks; ++r) s.bounds[std::size_t(r)] = lo + (hi - lo) * double(r) / double(ranks);
   s.bounds.back() = hi;
   if (ranks == 1) return s;
   if (double(ranks) * min_width > hi - lo)
@@ -77,26 +93,7 @@ SlabDecomposition SlabDecomposition::balanced(std::vector<std::pair<double, floa
         "{} ranks: the domain is {:.6g} m long along {} (its longest axis), and each rank's slab "
         "must be at least the search radius h (1 + skin) = {:.6g} m wide: run on at most {} ranks",
         ranks, hi - lo, "xyz"[axis], min_width, int((hi - lo) / min_width)));
-  // Work-weighted quantiles of the coordinate along the axis.
-  double total = 0;
-  for (auto& [v, wi] : work) {
-    v = std::clamp(d.wrap(axis, v), lo, hi);
-    total += wi;
-  }
-  std::sort(work.begin(), work.end());
-  double acc = 0;
-  std::size_t k = 0;
-  for (int r = 1; r < ranks; ++r) {
-    const double target = total * double(r) / double(ranks);
-    while (k < work.size() && acc + work[k].second < target) acc += work[k++].second;
-    s.bounds[std::size_t(r)] = k < work.size() ? work[k].first : hi;
-  }
-  // No slab thinner than min_width: push cuts up from the bottom, then down from the top.
-  for (int r = 1; r < ranks; ++r)
-    s.bounds[std::size_t(r)] = std::max(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) - 1] + min_width);
-  for (int r = ranks - 1; r >= 1; --r)
-    s.bounds[std::size_t(r)] = std::min(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) + 1] - min_width);
-  return s;
+  return s.rebalanced(work.weight, min_width);  // (equal widths when there is no work)
 }
 
 float SlabDecomposition::work_weight(Kind k) { return k == Kind::fluid ? 1.0f : kSolidWeight; }

@@ -11,13 +11,25 @@
 // them again when the work has moved (Simulation::rebalance_if_needed, rebalanced()).
 #include <cstdint>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "core/domain.hpp"
 #include "core/particles.hpp"
 
 namespace pfsph {
+
+// The work along the cut axis over [lo, hi): bins a quarter of the search radius wide (at
+// most 65536), each the summed work_weight and the count of the particles in it. The cuts
+// are placed from it, at the start (summed over a build that stores nothing, or over a
+// checkpoint's particles) and when the work has moved (summed over the ranks).
+struct WorkProfile {
+  double lo = 0, hi = 0;
+  std::vector<double> weight;
+  std::vector<std::uint64_t> count;
+  WorkProfile(double lo, double hi, double cut);
+  std::size_t bin(double v) const;  // (v wrapped on a periodic axis; clamped into the range)
+  void add(double v, Kind k);
+};
 
 struct SlabDecomposition {
   int axis = 0;                // the axis cut into slabs
@@ -38,19 +50,18 @@ struct SlabDecomposition {
   Domain local_domain(const Domain& d) const;
 
   // Slabs of about equal work for `ranks` processes, each at least `min_width` wide, along
-  // the longest axis of the domain (`axis` >= 0 forces one). Throws std::runtime_error when
-  // the domain is too short for that many slabs.
+  // the longest axis of the domain (`axis` >= 0 forces one): cut at the edges of the
+  // WorkProfile's bins (of the particles given, or as summed elsewhere). Throws
+  // std::runtime_error when the domain is too short for that many slabs.
   static SlabDecomposition balanced(const Particles& p, const Domain& d, int ranks, int rank,
                                     double min_width, int axis = -1);
-  // The same from (coordinate along `axis`, work_weight) of every particle, as a build
-  // that stores none gives them (visit_bodies): the cuts are those of the particles'.
-  static SlabDecomposition balanced(std::vector<std::pair<double, float>> work, const Domain& d,
-                                    int ranks, int rank, double min_width, int axis = -1);
-  static int longest_axis(const Domain& d);
+  static SlabDecomposition balanced(const WorkProfile& work, const Domain& d, int ranks, int rank,
+                                    double min_width, int axis = -1);
   // New cuts for the same axis from the work along it: weight[k] of the bin
   // [lo + k w, lo + (k + 1) w) with w = (hi - lo) / weight.size(), summed over all ranks
   // (the same on every rank); each slab at least min_width wide.
   SlabDecomposition rebalanced(const std::vector<double>& weight, double min_width) const;
+  static int longest_axis(const Domain& d);
   static float work_weight(Kind k);  // a particle's share of a step's work (fluid 1)
   // Bytes for a checkpoint, and back (the same cuts after a restart on as many ranks).
   std::string state() const;

@@ -641,16 +641,11 @@ void print_decomposition(const Simulation& sim, int ranks) {
   }
   std::printf("ranks: %d slabs along %c, cut at %s m\n", ranks, "xyz"[s.axis], cuts.c_str());
   std::printf("per rank (fluid + solid, and the ghosts from its neighbours): %s\n", shares.c_str());
-  // The root's output: measured 300 bytes per particle of the whole set above its own
-  // share's (bench/mpi_memory.sh, docs/performance.md).
-  constexpr double kRootOutputBytesPerParticle = 300;
   std::printf("memory per rank: %.3g GiB for the largest share as built (the slabs are cut "
-              "again when the water gathers on some ranks); each rank builds only its slab's "
-              "particles (placing the slabs takes 16 bytes per particle of the whole case, "
-              "%.3g GiB, for a moment); the root gathers the whole set while it writes a "
-              "snapshot or checkpoint, about %.3g GiB more\n",
-              bytes * double(largest) / (1 << 30), 16.0 * double(p.n_local) / (1 << 30),
-              kRootOutputBytesPerParticle * double(p.n_local) / (1 << 30));
+              "again when the water gathers on some ranks); each rank builds (or reads from a "
+              "checkpoint) only its slab's particles, and snapshots and checkpoints are written "
+              "part by part, so no rank holds the whole set\n",
+              bytes * double(largest) / (1 << 30));
 }
 }  // namespace
 

@@ -273,24 +273,24 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   build_active_solid_ranges();
 }
 
-// Several ranks: the slabs are placed from the work of every particle the bodies make (a
-// build that stores none, 16 bytes a particle for the moment), then each rank builds and
-// stores its own slab's particles only. The cuts, ids and order are those of a whole build
-// followed by the split, without any rank holding the whole set.
+// Several ranks: the slabs are placed from the work of every particle the bodies make
+// (a build that stores none, summing a WorkProfile), then each rank builds and stores its
+// own slab's particles only: the ids and order of a whole build followed by the split,
+// without any rank holding the whole set.
 void Simulation::build_share() {
   const Domain d = domain_of(cfg_);
   const int axis = SlabDecomposition::longest_axis(d);
-  std::vector<std::pair<double, float>> work;
-  visit_bodies(cfg_, [&](Kind k, const Vec3& r) { work.push_back({r[axis], SlabDecomposition::work_weight(k)}); });
   const double cut = cfg_.h * (1.0 + cfg_.skin);
-  std::vector<double> along(work.size());
-  for (std::size_t i = 0; i < work.size(); ++i) along[i] = work[i].first;
-  slabs_ = SlabDecomposition::balanced(std::move(work), d, comm_.size(), comm_.rank(), cut * (1.0 + 1e-9), axis);
-  std::size_t mine = 0;
-  for (const double v : along) mine += slabs_.owner(d.wrap(axis, v)) == comm_.rank();
-  along = {};
+  WorkProfile work(d.lo[axis], d.hi[axis], cut);
+  visit_bodies(cfg_, [&](Kind k, const Vec3& r) { work.add(d.wrap(axis, r[axis]), k); });
+  slabs_ = SlabDecomposition::balanced(work, d, comm_.size(), comm_.rank(), cut * (1.0 + 1e-9), axis);
+  std::size_t expected = 0;  // (for the arrays' capacity: the bins within this slab, and one either side)
+  for (std::size_t b = 0; b < work.count.size(); ++b) {
+    const double w = (work.hi - work.lo) / double(work.count.size());
+    if (work.lo + double(b + 1) * w >= slabs_.lo() && work.lo + double(b) * w <= slabs_.hi()) expected += work.count[b];
+  }
   const BodyFilter keep{[&](Kind, const Vec3& r) { return slabs_.owner(d.wrap(axis, r[axis])) == comm_.rank(); },
-                        mine, /*warn=*/comm_.root()};
+                        expected, /*warn=*/comm_.root()};
   build_bodies(cfg_, p_, nullptr, &keep);
 }
 
@@ -325,11 +325,13 @@ std::vector<std::uint64_t> Simulation::choose_share(
   }
   const int axis = SlabDecomposition::longest_axis(d);
   const std::vector<double> c = coordinate(axis);
-  const std::vector<Kind> k = kinds();
-  std::vector<std::pair<double, float>> work(c.size());
-  for (std::size_t i = 0; i < c.size(); ++i) work[i] = {c[i], SlabDecomposition::work_weight(k[i])};
   const double cut = cfg_.h * (1.0 + cfg_.skin);
-  slabs_ = SlabDecomposition::balanced(std::move(work), d, ranks, rank, cut * (1.0 + 1e-9), axis);
+  {
+    const std::vector<Kind> k = kinds();
+    WorkProfile work(d.lo[axis], d.hi[axis], cut);
+    for (std::size_t i = 0; i < c.size(); ++i) work.add(d.wrap(axis, c[i]), k[i]);
+    slabs_ = SlabDecomposition::balanced(work, d, ranks, rank, cut * (1.0 + 1e-9), axis);
+  }
   for (std::uint64_t i = 0; i < n; ++i)
     if (ranks == 1 || slabs_.owner(d.wrap(axis, c[i])) == rank) mine.push_back(i);
   return mine;
@@ -382,18 +384,12 @@ void Simulation::rebalance_if_needed() {
   double total = 0, worst = 0;
   for (const double w : work) { total += w; worst = std::max(worst, w); }
   if (!(worst > kRebalanceAbove * total / ranks) || step_ < last_rebalance_step_ + kRebalanceEvery) return;
-  const double cut = grid_.cut, lo = slabs_.bounds.front(), hi = slabs_.bounds.back();
-  const std::size_t bins = std::clamp<std::size_t>(std::size_t((hi - lo) / (0.25 * cut)), 1, 1u << 16);
-  const double bw = (hi - lo) / double(bins);
-  std::vector<double> hist(bins, 0.0);
-  for (std::size_t i = 0; i < p_.n_local; ++i) {
-    const double v = domain_.wrap(slabs_.axis, c[i]);
-    const auto k = std::size_t(std::clamp((v - lo) / bw, 0.0, double(bins - 1)));
-    hist[k] += SlabDecomposition::work_weight(p_.kind[i]);
-  }
-  hist = comm_.sum(hist);
+  const double cut = grid_.cut;
+  WorkProfile profile(slabs_.bounds.front(), slabs_.bounds.back(), cut);
+  for (std::size_t i = 0; i < p_.n_local; ++i) profile.add(domain_.wrap(slabs_.axis, c[i]), p_.kind[i]);
+  profile.weight = comm_.sum(profile.weight);
   last_rebalance_step_ = step_;
-  const SlabDecomposition next = slabs_.rebalanced(hist, cut * (1.0 + 1e-9));
+  const SlabDecomposition next = slabs_.rebalanced(profile.weight, cut * (1.0 + 1e-9));
   if (next.bounds == slabs_.bounds) return;
   std::vector<std::vector<std::uint32_t>> to(static_cast<std::size_t>(ranks));
   for (std::size_t i = 0; i < p_.n_local; ++i)
