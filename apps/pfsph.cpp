@@ -1,5 +1,8 @@
 // pfsph command line: run, check, analyze.
 #include <CLI/CLI.hpp>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -1060,6 +1063,16 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef __GLIBC__
+  // Large blocks from the heap, and freed memory kept for reuse: the neighbour rebuilds
+  // allocate and free arrays of megabytes every few steps, and with glibc's default (a block
+  // above an adaptive threshold is a fresh mmap, returned at free) each one faults its pages
+  // in again. Fixed thresholds made the 185 000-particle block 8 % faster on 2 threads and
+  // the rough fracture on 2 ranks 15 % faster, whose threshold had stayed low
+  // (docs/performance.md, "Memory on several processes").
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
   // MPI only when started by mpirun (`mpirun -np N pfsph run ...`): see core/communicator.hpp.
   pfsph::MpiSession mpi(argc, argv);
   CLI::App app{"pfsph — pairwise-force SPH for water in fractured and porous rock"};

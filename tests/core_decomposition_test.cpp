@@ -3,6 +3,7 @@
 // tests/cli_mpi_test.sh runs it end to end.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -173,8 +174,8 @@ TEST(SlabDecomposition, RebalancedFollowsTheWork) {
 }
 
 // The slabs placed from a WorkProfile summed over parts (as a build that stores nothing, or
-// several ranks, sum it) are those placed from all the particles at once; a profile without
-// work gives slabs of equal width.
+// several ranks, sum it) are those placed from all the particles at once, within a bin of
+// the sorted particles' quantiles; a profile without work gives slabs of equal width.
 TEST(SlabDecomposition, WorkProfileSummedOverPartsGivesTheSameCuts) {
   Particles p;
   for (int i = 0; i < 2000; ++i)
@@ -186,14 +187,29 @@ TEST(SlabDecomposition, WorkProfileSummedOverPartsGivesTheSameCuts) {
   d.periodic[1] = true;
   for (int ranks : {2, 3, 5}) {
     const SlabDecomposition a = SlabDecomposition::balanced(p, d, ranks, 0, 0.01);
-    WorkProfile lower(0, 0.5, 0.01), upper(0, 0.5, 0.01);
+    WorkProfile lower(0, 0.5, 0.0025), upper(0, 0.5, 0.0025);  // (balanced: bins of min_width / 4)
     for (std::size_t i = 0; i < p.n_local; ++i) (i % 2 ? lower : upper).add(p.y[i], p.kind[i]);
-    for (std::size_t b = 0; b < lower.weight.size(); ++b) lower.weight[b] += upper.weight[b];
+    for (std::size_t b = 0; b < lower.weight.size(); ++b) {
+      lower.weight[b] += upper.weight[b];
+      lower.count[b] += upper.count[b];
+      lower.first[b] = std::min(lower.first[b], upper.first[b]);
+    }
     const SlabDecomposition b = SlabDecomposition::balanced(lower, d, ranks, 0, 0.01, 1);
     EXPECT_EQ(a.axis, 1);
     EXPECT_EQ(a.bounds, b.bounds);
     for (int r = 1; r < ranks; ++r) EXPECT_NEAR(a.bounds[r], 0.5 * r / ranks, 0.02) << ranks;
+    // The cuts are particles' coordinates: the quantiles of the sorted particles.
+    std::vector<std::pair<double, float>> sorted;
+    for (std::size_t i = 0; i < p.n_local; ++i) sorted.push_back({p.y[i], SlabDecomposition::work_weight(p.kind[i])});
+    std::sort(sorted.begin(), sorted.end());
+    double total = 0, acc = 0;
+    for (const auto& [v, w] : sorted) total += w;
+    std::size_t k = 0;
+    for (int r = 1; r < ranks; ++r) {
+      while (acc + sorted[k].second < total * r / ranks) acc += sorted[k++].second;
+      EXPECT_NEAR(a.bounds[r], sorted[k].first, 0.0025) << ranks << " " << r;  // (within a bin)
+    }
   }
-  const SlabDecomposition e = SlabDecomposition::balanced(WorkProfile(0, 0.5, 0.01), d, 4, 0, 0.01, 1);
+  const SlabDecomposition e = SlabDecomposition::balanced(WorkProfile(0, 0.5, 0.0025), d, 4, 0, 0.01, 1);
   EXPECT_EQ(e.bounds, (std::vector<double>{0, 0.125, 0.25, 0.375, 0.5}));
 }

@@ -49,10 +49,10 @@ int SlabDecomposition::longest_axis(const Domain& d) {
   return axis;
 }
 
-WorkProfile::WorkProfile(double lo_, double hi_, double cut)
+WorkProfile::WorkProfile(double lo_, double hi_, double bin_width, std::size_t max_bins)
     : lo(lo_), hi(hi_),
-      weight(std::clamp<std::size_t>(std::size_t((hi_ - lo_) / (0.25 * cut)), 1, std::size_t(1) << 16), 0.0),
-      count(weight.size(), 0) {}
+      weight(std::clamp<std::size_t>(std::size_t((hi_ - lo_) / bin_width), 1, max_bins), 0.0),
+      count(weight.size(), 0), first(weight.size(), std::numeric_limits<double>::infinity()) {}
 
 std::size_t WorkProfile::bin(double v) const {
   const double w = (hi - lo) / double(weight.size());
@@ -63,12 +63,13 @@ void WorkProfile::add(double v, Kind k) {
   const std::size_t b = bin(v);
   weight[b] += SlabDecomposition::work_weight(k);
   ++count[b];
+  first[b] = std::min(first[b], std::clamp(v, lo, hi));
 }
 
 SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& d, int ranks,
                                               int rank, double min_width, int axis) {
   if (axis < 0) axis = longest_axis(d);
-  WorkProfile work(d.lo[axis], d.hi[axis], min_width);
+  WorkProfile work(d.lo[axis], d.hi[axis], 0.25 * min_width);
   const double* c = p.coordinate(axis);
   for (std::size_t i = 0; i < p.n_local; ++i) work.add(d.wrap(axis, c[i]), p.kind[i]);
   return balanced(work, d, ranks, rank, min_width, axis);
@@ -93,7 +94,26 @@ SlabDecomposition SlabDecomposition::balanced(const WorkProfile& work, const Dom
         "{} ranks: the domain is {:.6g} m long along {} (its longest axis), and each rank's slab "
         "must be at least the search radius h (1 + skin) = {:.6g} m wide: run on at most {} ranks",
         ranks, hi - lo, "xyz"[axis], min_width, int((hi - lo) / min_width)));
-  return s.rebalanced(work.weight, min_width);  // (equal widths when there is no work)
+  // Each cut at the lowest coordinate of the bin whose work reaches the equal share (the
+  // particle there and those above it go to the upper slab): with bins finer than the
+  // lattice layers, the cuts of the sorted particles themselves.
+  double total = 0;
+  for (const double v : work.weight) total += v;
+  if (!(total > 0)) return s;  // (equal widths when there is no work)
+  const double w = (work.hi - work.lo) / double(work.weight.size());
+  double acc = 0;
+  std::size_t k = 0;
+  for (int r = 1; r < ranks; ++r) {
+    const double target = total * double(r) / double(ranks);
+    while (k < work.weight.size() && acc + work.weight[k] < target) acc += work.weight[k++];
+    s.bounds[std::size_t(r)] = k == work.weight.size() ? hi : work.count[k] ? work.first[k] : work.lo + double(k) * w;
+  }
+  // No slab thinner than min_width: push cuts up from the bottom, then down from the top.
+  for (int r = 1; r < ranks; ++r)
+    s.bounds[std::size_t(r)] = std::max(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) - 1] + min_width);
+  for (int r = ranks - 1; r >= 1; --r)
+    s.bounds[std::size_t(r)] = std::min(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) + 1] - min_width);
+  return s;
 }
 
 float SlabDecomposition::work_weight(Kind k) { return k == Kind::fluid ? 1.0f : kSolidWeight; }

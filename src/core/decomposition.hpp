@@ -18,15 +18,19 @@
 
 namespace pfsph {
 
-// The work along the cut axis over [lo, hi): bins a quarter of the search radius wide (at
-// most 65536), each the summed work_weight and the count of the particles in it. The cuts
-// are placed from it, at the start (summed over a build that stores nothing, or over a
-// checkpoint's particles) and when the work has moved (summed over the ranks).
+// The work along the cut axis over [lo, hi), in bins of about `bin_width` (at most
+// `max_bins`): each bin's summed work_weight, count of particles and lowest coordinate
+// (clamped into the range). The cuts are placed
+// from it at the start (summed over a build that stores nothing, or over a checkpoint's
+// particles; bins a quarter of the lattice spacing, so that lattice layers fall into
+// separate bins) and when the work has moved (summed over the ranks; bins a quarter of the
+// search radius).
 struct WorkProfile {
   double lo = 0, hi = 0;
   std::vector<double> weight;
   std::vector<std::uint64_t> count;
-  WorkProfile(double lo, double hi, double cut);
+  std::vector<double> first;
+  WorkProfile(double lo, double hi, double bin_width, std::size_t max_bins = std::size_t(1) << 16);
   std::size_t bin(double v) const;  // (v wrapped on a periodic axis; clamped into the range)
   void add(double v, Kind k);
 };
@@ -51,7 +55,8 @@ struct SlabDecomposition {
 
   // Slabs of about equal work for `ranks` processes, each at least `min_width` wide, along
   // the longest axis of the domain (`axis` >= 0 forces one): cut at the edges of the
-  // WorkProfile's bins (of the particles given, or as summed elsewhere). Throws
+  // WorkProfile (of the particles given, in bins of min_width / 4, or as summed elsewhere):
+  // each cut at the lowest coordinate in the bin that reaches the equal share. Throws
   // std::runtime_error when the domain is too short for that many slabs.
   static SlabDecomposition balanced(const Particles& p, const Domain& d, int ranks, int rank,
                                     double min_width, int axis = -1);
@@ -59,7 +64,8 @@ struct SlabDecomposition {
                                     double min_width, int axis = -1);
   // New cuts for the same axis from the work along it: weight[k] of the bin
   // [lo + k w, lo + (k + 1) w) with w = (hi - lo) / weight.size(), summed over all ranks
-  // (the same on every rank); each slab at least min_width wide.
+  // (the same on every rank); each cut at a bin edge (the bins below hold at most the equal
+  // share), each slab at least min_width wide.
   SlabDecomposition rebalanced(const std::vector<double>& weight, double min_width) const;
   static int longest_axis(const Domain& d);
   static float work_weight(Kind k);  // a particle's share of a step's work (fluid 1)

@@ -608,8 +608,8 @@ FluidCost measure_fluid_cost(const CaseConfig& cfg) {
 }  // namespace
 
 namespace {
-// `check --ranks N`: the slabs a run on N ranks would get (SlabDecomposition::balanced on the
-// particles as built), each rank's particles and the ghosts its neighbours send it (those
+// `check --ranks N`: the slabs a run on N ranks would get (placed from the particles as
+// built, as Simulation does), each rank's particles and the ghosts its neighbours send it (those
 // within cut of its faces), and the memory that gives at this case's bytes per particle.
 void print_decomposition(const Simulation& sim, int ranks) {
   const CaseConfig& cfg = sim.config();
@@ -617,7 +617,10 @@ void print_decomposition(const Simulation& sim, int ranks) {
   Domain d;
   for (int a = 0; a < 3; ++a) { d.lo[a] = cfg.lo[a]; d.hi[a] = cfg.hi[a]; d.periodic[a] = cfg.periodic[a]; }
   const double cut = cfg.h * (1.0 + cfg.skin);
-  const SlabDecomposition s = SlabDecomposition::balanced(p, d, ranks, 0, cut * (1.0 + 1e-9));
+  WorkProfile work = Simulation::start_profile(cfg);  // (as a run on several ranks places them)
+  const int axis = SlabDecomposition::longest_axis(d);
+  for (std::size_t i = 0; i < p.n_local; ++i) work.add(d.wrap(axis, p.coordinate(axis)[i]), p.kind[i]);
+  const SlabDecomposition s = SlabDecomposition::balanced(work, d, ranks, 0, cut * (1.0 + 1e-9), axis);
   const double* c = p.coordinate(s.axis);
   std::vector<std::size_t> fluid(std::size_t(ranks), 0), solid(std::size_t(ranks), 0),
       halo(std::size_t(ranks), 0);

@@ -273,15 +273,23 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   build_active_solid_ranges();
 }
 
+WorkProfile Simulation::start_profile(const CaseConfig& cfg) {
+  const Domain d = domain_of(cfg);
+  const int axis = SlabDecomposition::longest_axis(d);
+  return WorkProfile(d.lo[axis], d.hi[axis], 0.25 * std::min(cfg.h * (1.0 + cfg.skin), cfg.dx),
+                     std::size_t(1) << 20);
+}
+
 // Several ranks: the slabs are placed from the work of every particle the bodies make
-// (a build that stores none, summing a WorkProfile), then each rank builds and stores its
+// (a build that stores none, summing a WorkProfile in bins of a quarter of the lattice
+// spacing), then each rank builds and stores its
 // own slab's particles only: the ids and order of a whole build followed by the split,
 // without any rank holding the whole set.
 void Simulation::build_share() {
   const Domain d = domain_of(cfg_);
   const int axis = SlabDecomposition::longest_axis(d);
   const double cut = cfg_.h * (1.0 + cfg_.skin);
-  WorkProfile work(d.lo[axis], d.hi[axis], cut);
+  WorkProfile work = start_profile(cfg_);
   visit_bodies(cfg_, [&](Kind k, const Vec3& r) { work.add(d.wrap(axis, r[axis]), k); });
   slabs_ = SlabDecomposition::balanced(work, d, comm_.size(), comm_.rank(), cut * (1.0 + 1e-9), axis);
   std::size_t expected = 0;  // (for the arrays' capacity: the bins within this slab, and one either side)
@@ -328,7 +336,7 @@ std::vector<std::uint64_t> Simulation::choose_share(
   const double cut = cfg_.h * (1.0 + cfg_.skin);
   {
     const std::vector<Kind> k = kinds();
-    WorkProfile work(d.lo[axis], d.hi[axis], cut);
+    WorkProfile work = start_profile(cfg_);
     for (std::size_t i = 0; i < c.size(); ++i) work.add(d.wrap(axis, c[i]), k[i]);
     slabs_ = SlabDecomposition::balanced(work, d, ranks, rank, cut * (1.0 + 1e-9), axis);
   }
@@ -385,7 +393,7 @@ void Simulation::rebalance_if_needed() {
   for (const double w : work) { total += w; worst = std::max(worst, w); }
   if (!(worst > kRebalanceAbove * total / ranks) || step_ < last_rebalance_step_ + kRebalanceEvery) return;
   const double cut = grid_.cut;
-  WorkProfile profile(slabs_.bounds.front(), slabs_.bounds.back(), cut);
+  WorkProfile profile(slabs_.bounds.front(), slabs_.bounds.back(), 0.25 * cut);
   for (std::size_t i = 0; i < p_.n_local; ++i) profile.add(domain_.wrap(slabs_.axis, c[i]), p_.kind[i]);
   profile.weight = comm_.sum(profile.weight);
   last_rebalance_step_ = step_;

@@ -86,6 +86,9 @@ class Simulation {
   // work, at a rebuild, at least this many steps after the last time.
   static constexpr double kRebalanceAbove = 1.2;
   static constexpr std::uint64_t kRebalanceEvery = 100;
+  // The empty work profile the first slabs of a run on several ranks are placed from (bins
+  // a quarter of the lattice spacing along the longest axis; core/decomposition.hpp).
+  static WorkProfile start_profile(const CaseConfig& cfg);
   // Particles on all ranks (locals).
   std::size_t total_particles() const { return comm_.parallel() ? total_particles_ : p_.n_local; }
 
