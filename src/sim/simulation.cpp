@@ -35,7 +35,7 @@ Simulation::Simulation(const CaseConfig& cfg, Communicator comm)
   else
     build_bodies(cfg_, p_);
   next_id_ = comm_.max(first_free_id(p_));
-  if (!comm_.parallel()) slabs_ = SlabDecomposition::balanced(p_, domain_of(cfg_), 1, 0, 0.0);
+  if (!comm_.parallel()) slabs_ = SlabDecomposition::balanced(Particles{}, domain_of(cfg_), 1, 0, 0.0);
   total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
   setup_physics();
   richards_.initialise(p_);
@@ -280,11 +280,10 @@ WorkProfile Simulation::start_profile(const CaseConfig& cfg) {
                      std::size_t(1) << 20);
 }
 
-// Several ranks: the slabs are placed from the work of every particle the bodies make
-// (a build that stores none, summing a WorkProfile in bins of a quarter of the lattice
-// spacing), then each rank builds and stores its
-// own slab's particles only: the ids and order of a whole build followed by the split,
-// without any rank holding the whole set.
+// Several ranks: the slabs are placed from the work of every particle the bodies make (a
+// build that stores none, summing a WorkProfile in bins of a quarter of the lattice
+// spacing), then each rank builds and stores its own slab's particles only: the ids and
+// order of a whole build followed by the split, without any rank holding the whole set.
 void Simulation::build_share() {
   const Domain d = domain_of(cfg_);
   const int axis = SlabDecomposition::longest_axis(d);
@@ -341,17 +340,20 @@ std::vector<std::uint64_t> Simulation::choose_share(
     slabs_ = SlabDecomposition::balanced(work, d, ranks, rank, cut * (1.0 + 1e-9), axis);
   }
   for (std::uint64_t i = 0; i < n; ++i)
-    if (ranks == 1 || slabs_.owner(d.wrap(axis, c[i])) == rank) mine.push_back(i);
+    if (slabs_.owner(d.wrap(axis, c[i])) == rank) mine.push_back(i);
   return mine;
 }
 
 // Restart from restored particles (all of the checkpoint's): keeps this rank's share.
 void Simulation::decompose(const std::string& engine_state) {
+  if (!comm_.parallel()) {  // (one slab: the whole domain)
+    slabs_ = SlabDecomposition::balanced(Particles{}, domain_of(cfg_), 1, 0, 0.0);
+    return;
+  }
   const std::vector<std::uint64_t> mine = choose_share(
       p_.n_local, engine_state,
       [this](int a) { return std::vector<double>(p_.coordinate(a), p_.coordinate(a) + p_.n_local); },
       [this] { return std::vector<Kind>(p_.kind.begin(), p_.kind.begin() + std::ptrdiff_t(p_.n_local)); });
-  if (comm_.size() == 1) return;
   std::vector<std::uint32_t> others;
   std::size_t k = 0;
   for (std::size_t i = 0; i < p_.n_local; ++i) {
@@ -365,12 +367,13 @@ void Simulation::decompose(const std::string& engine_state) {
 // Restart from a checkpoint file: reads this rank's share only (on several ranks, the
 // file's kinds and one coordinate first, unless the file holds the shares of as many ranks).
 void Simulation::read_share(const CheckpointFile& f) {
-  const std::vector<std::uint64_t> mine = choose_share(
-      f.size(), f.meta().engine_state, [&f](int a) { return f.coordinate(a); }, [&f] { return f.kinds(); });
-  if (comm_.size() == 1) {
+  if (!comm_.parallel()) {  // (one slab: every particle)
     f.read(p_);
+    slabs_ = SlabDecomposition::balanced(Particles{}, domain_of(cfg_), 1, 0, 0.0);
     return;
   }
+  const std::vector<std::uint64_t> mine = choose_share(
+      f.size(), f.meta().engine_state, [&f](int a) { return f.coordinate(a); }, [&f] { return f.kinds(); });
   f.read(p_, &mine);
   total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
 }
