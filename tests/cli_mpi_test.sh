@@ -13,6 +13,8 @@
 #  (d) a 2-rank run stopped at step 150 and restarted on 2 ranks to 200 is byte-identical
 #      to the uninterrupted one (checkpoints every 50 steps in both: a checkpoint makes the
 #      next step rebuild the neighbour structure, see docs/architecture.md);
+#  (d2) a damaged checkpoint restarted on 2 ranks: the root falls back to the previous one
+#      (one warning) and the run finishes; with both damaged every rank stops with exit 2;
 #  (e) SIGTERM under mpirun: every rank stops at the same step, a checkpoint is written,
 #      run.json says "interrupted"; a restart on 3 ranks, and one of a one-process
 #      checkpoint on 2 ranks, run on and agree with the uninterrupted run within round-off;
@@ -159,6 +161,20 @@ assert set(a) <= set(b), (sorted(a), sorted(b))
 for t, f in a.items():
     assert filecmp.cmp("full/" + f, "part/" + b[t], shallow=False), (t, f)
 PY
+
+step "(d2) a damaged checkpoint on 2 ranks: the root falls back to the previous one, or all stop"
+# The root verifies the checkpoint and names the file every rank then reads its share of.
+cp -r full dmg
+printf '\xff\xff\xff\xff' | dd of=dmg/checkpoint.bin bs=1 seek=4000 conv=notrunc status=none
+expect_rc 0 dmg-restart timeout 120 "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart dmg --threads 1 --set time.max_steps=250
+[[ $(grep -c "falling back to" dmg-restart.err) -eq 1 ]] || fail "(d2) the fallback warning is not printed once: $(cat dmg-restart.err)"
+python3 -c "import json; j = json.load(open('dmg/run.json')); assert j['status'] == 'finished' and j['step'] == 250, (j['status'], j['step'])" ||
+  fail "(d2) the restart from the previous checkpoint did not finish"
+cp -r full dmg2
+printf '\xff\xff\xff\xff' | dd of=dmg2/checkpoint.bin bs=1 seek=4000 conv=notrunc status=none
+printf '\xff\xff\xff\xff' | dd of=dmg2/checkpoint.prev.bin bs=1 seek=4000 conv=notrunc status=none
+expect_rc 2 dmg2-restart timeout 120 "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart dmg2 --threads 1
+[[ $(grep -c "cannot load checkpoint" dmg2-restart.err) -eq 1 ]] || fail "(d2) not one error naming both files: $(cat dmg2-restart.err)"
 
 step "(e) SIGTERM on 2 ranks, restarts on other rank counts"
 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$PERIODIC" --out intr --threads 1 --set time.max_steps=1000000 > intr.out 2> intr.err &
