@@ -133,10 +133,10 @@ std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& 
   return in;
 }
 
-void Communicator::gather_each(const std::string& bytes,
+void Communicator::gather_each(std::string bytes,
                                const std::function<void(int, std::string&&)>& take) const {
   if (!mpi_) {
-    take(0, std::string(bytes));
+    take(0, std::move(bytes));
     return;
   }
   // Rank by rank, in pieces below 1 GiB so that counts fit an int: the root holds one
@@ -144,7 +144,7 @@ void Communicator::gather_each(const std::string& bytes,
   std::uint64_t n = bytes.size();
   std::vector<std::uint64_t> sizes(static_cast<std::size_t>(size_), 0);
   MPI_Gather(&n, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
-  if (root()) take(0, std::string(bytes));
+  if (root()) take(0, std::move(bytes));  // (the root's own bytes are not sent)
   for (int r = 1; r < size_; ++r) {
     constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
     if (rank_ == r)
@@ -214,9 +214,9 @@ void Communicator::sendrecv_sized(int dest, const std::string&, int source, std:
   if (dest >= 0 || source >= 0) throw std::logic_error("Communicator::sendrecv_sized without MPI");
 }
 std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& out) const { return out; }
-void Communicator::gather_each(const std::string& bytes,
+void Communicator::gather_each(std::string bytes,
                                const std::function<void(int, std::string&&)>& take) const {
-  take(0, std::string(bytes));
+  take(0, std::move(bytes));
 }
 std::vector<std::string> Communicator::gather(const std::string& bytes) const { return {bytes}; }
 std::string Communicator::broadcast(const std::string& bytes) const { return bytes; }

@@ -46,7 +46,8 @@ class Communicator {
   std::vector<std::string> gather(const std::string& bytes) const;
   // The same one rank at a time: the root calls take(rank, bytes) in rank order and holds
   // only that rank's bytes meanwhile (the others' calls return when their bytes are sent).
-  void gather_each(const std::string& bytes, const std::function<void(int, std::string&&)>& take) const;
+  // (`bytes` by value: the root's own are handed on without a copy)
+  void gather_each(std::string bytes, const std::function<void(int, std::string&&)>& take) const;
   // Every rank receives the root's bytes.
   std::string broadcast(const std::string& bytes) const;
   void barrier() const;

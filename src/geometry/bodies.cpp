@@ -402,9 +402,6 @@ void build_bodies(const CaseConfig& cfg, Particles& p, std::vector<std::size_t>*
   }
 }
 
-}  // namespace pfsph
-
-namespace pfsph {
 void visit_bodies(const CaseConfig& cfg, const std::function<void(Kind, const Vec3&)>& visit) {
   const BodyFilter probe{[&visit](Kind k, const Vec3& r) {
                            visit(k, r);
@@ -414,4 +411,5 @@ void visit_bodies(const CaseConfig& cfg, const std::function<void(Kind, const Ve
   Particles none;
   build_bodies(cfg, none, nullptr, &probe);
 }
+
 }  // namespace pfsph
