@@ -274,11 +274,15 @@ void CheckpointFile::read_array(int a, void* dst, const std::vector<std::uint64_
   }
 }
 
+void CheckpointFile::check_kinds(const std::vector<Kind>& k) const {
+  for (const Kind c : k)
+    if (std::uint8_t(c) > 1) throw std::runtime_error(fmt::format("'{}': bad particle kind {}", path_, int(c)));
+}
+
 std::vector<Kind> CheckpointFile::kinds() const {
   std::vector<Kind> k(n_);
   read_array(10, k.data(), nullptr);
-  for (const Kind c : k)
-    if (std::uint8_t(c) > 1) throw std::runtime_error(fmt::format("'{}': bad particle kind {}", path_, int(c)));
+  check_kinds(k);
   return k;
 }
 
@@ -301,8 +305,7 @@ void CheckpointFile::read(Particles& p, const std::vector<std::uint64_t>* which)
   for (auto* v : {&q.x, &q.y, &q.z, &q.vx, &q.vy, &q.vz, &q.ax, &q.ay, &q.az, &q.rho})
     read_array(a++, v->data(), which);
   read_array(10, q.kind.data(), which);
-  for (const Kind c : q.kind)
-    if (std::uint8_t(c) > 1) throw std::runtime_error(fmt::format("'{}': bad particle kind {}", path_, int(c)));
+  check_kinds(q.kind);
   read_array(11, q.material.data(), which);
   read_array(12, q.id.data(), which);
   if (version_ >= 3) {

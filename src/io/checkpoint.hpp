@@ -70,6 +70,7 @@ class CheckpointFile {
  private:
   std::pair<std::uint64_t, std::size_t> array_at(int a) const;
   void read_array(int a, void* dst, const std::vector<std::uint64_t>* which) const;
+  void check_kinds(const std::vector<Kind>& k) const;  // throws naming the file on a bad kind
   std::string path_;
   std::uint32_t version_ = 0;
   std::uint64_t n_ = 0;
