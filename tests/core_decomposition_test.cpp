@@ -169,8 +169,9 @@ TEST(SlabDecomposition, RebalancedFollowsTheWork) {
   EXPECT_NEAR(u.bounds[1], 3.7, 1e-9);
   // No work at all: the cuts stay.
   EXPECT_EQ(s.rebalanced(std::vector<double>(400, 0.0), 0.1).bounds, s.bounds);
-  EXPECT_FLOAT_EQ(SlabDecomposition::work_weight(Kind::fluid), 1.0f);
-  EXPECT_LT(SlabDecomposition::work_weight(Kind::solid), 0.1f);
+  const WorkWeights weights;
+  EXPECT_FLOAT_EQ(weights(Kind::fluid, 0), 1.0f);
+  EXPECT_LT(weights(Kind::solid, 0), 0.1f);
 }
 
 // The slabs placed from a WorkProfile summed over parts (as a build that stores nothing, or
@@ -188,7 +189,7 @@ TEST(SlabDecomposition, WorkProfileSummedOverPartsGivesTheSameCuts) {
   for (int ranks : {2, 3, 5}) {
     const SlabDecomposition a = SlabDecomposition::balanced(p, d, ranks, 0, 0.01);
     WorkProfile lower(0, 0.5, 0.0025), upper(0, 0.5, 0.0025);  // (balanced: bins of min_width / 4)
-    for (std::size_t i = 0; i < p.n_local; ++i) (i % 2 ? lower : upper).add(p.y[i], p.kind[i]);
+    for (std::size_t i = 0; i < p.n_local; ++i) (i % 2 ? lower : upper).add(p.y[i], WorkWeights{}(p.kind[i], 0));
     for (std::size_t b = 0; b < lower.weight.size(); ++b) {
       lower.weight[b] += upper.weight[b];
       lower.count[b] += upper.count[b];
@@ -200,7 +201,7 @@ TEST(SlabDecomposition, WorkProfileSummedOverPartsGivesTheSameCuts) {
     for (int r = 1; r < ranks; ++r) EXPECT_NEAR(a.bounds[r], 0.5 * r / ranks, 0.02) << ranks;
     // The cuts are particles' coordinates: the quantiles of the sorted particles.
     std::vector<std::pair<double, float>> sorted;
-    for (std::size_t i = 0; i < p.n_local; ++i) sorted.push_back({p.y[i], SlabDecomposition::work_weight(p.kind[i])});
+    for (std::size_t i = 0; i < p.n_local; ++i) sorted.push_back({p.y[i], WorkWeights{}(p.kind[i], 0)});
     std::sort(sorted.begin(), sorted.end());
     double total = 0, acc = 0;
     for (const auto& [v, w] : sorted) total += w;

@@ -406,7 +406,7 @@ TEST(Bodies, FilteredBuildKeepsTheWholeBuildsParticles) {
     Particles whole;
     build_bodies(c, whole);
     std::vector<std::pair<Kind, Vec3>> seen;
-    visit_bodies(c, [&seen](Kind k, const Vec3& r) { seen.push_back({k, r}); });
+    visit_bodies(c, [&seen](Kind k, std::uint16_t, const Vec3& r) { seen.push_back({k, r}); });
     ASSERT_EQ(seen.size(), whole.n_local);
     for (std::size_t i = 0; i < seen.size(); ++i) {
       ASSERT_EQ(seen[i].first, whole.kind[i]);
@@ -415,7 +415,7 @@ TEST(Bodies, FilteredBuildKeepsTheWholeBuildsParticles) {
     }
     const double mid = 0.5 * (c.lo.y + c.hi.y);
     for (const bool upper : {false, true}) {
-      const BodyFilter keep{[&](Kind, const Vec3& r) { return (r.y >= mid) == upper; }, 0, false};
+      const BodyFilter keep{[&](Kind, std::uint16_t, const Vec3& r) { return (r.y >= mid) == upper; }, 0, false};
       Particles part;
       build_bodies(c, part, nullptr, &keep);
       std::size_t k = 0;

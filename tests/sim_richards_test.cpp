@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "geometry/bodies.hpp"
 #include "io/checkpoint.hpp"
 #include "physics/richards.hpp"
 #include "sim/simulation.hpp"
@@ -509,4 +510,56 @@ TEST(Richards, HeldHeadScheduleInACoupledRunKeepsTheBalance) {
   EXPECT_GT(t_last, 1e-4);  // (the head has fallen by more than a third of the way)
   // The matrix gave water to the falling held layer: the boundary took some out.
   EXPECT_LT(s.water_balance().boundary_in, 0.0);
+}
+
+TEST(Richards, SlabWeightsCountTheRichardsStage) {
+  // Several ranks balance their slabs by each particle's share of a step's work: a porous
+  // solid weighs 0.02 + 0.25 x the share of steps that run the Richards stage, an inert one
+  // 0.02, a fluid particle 1. Without the Richards term a porous matrix below a little water
+  // gave the rank holding the water a thin slab and the other most of the exchange
+  // (docs/performance.md, "Several processes").
+  CaseConfig c = slab_with_water_case();
+  SolidMaterial glass;
+  glass.name = "glass";
+  c.materials.push_back(glass);
+  const float inert = WorkWeights::kSolidWeight, stage = WorkWeights::kPorousWeight;
+  WorkWeights w = Simulation::work_weights(c);
+  EXPECT_FLOAT_EQ(w(Kind::fluid, 0), 1.0f);
+  EXPECT_FLOAT_EQ(w(Kind::solid, 0), inert + stage);
+  EXPECT_FLOAT_EQ(w(Kind::solid, 1), inert);
+  c.richards_every = 4;
+  EXPECT_FLOAT_EQ(Simulation::work_weights(c)(Kind::solid, 0), inert + stage / 4);
+  c.richards_every = CaseConfig::kRichardsEveryAuto;
+  EXPECT_FLOAT_EQ(Simulation::work_weights(c)(Kind::solid, 0), inert + stage / 4);
+  c.navier_stokes = false;  // (Richards-only: the stage every step)
+  EXPECT_FLOAT_EQ(Simulation::work_weights(c)(Kind::solid, 0), inert + stage);
+  EXPECT_FLOAT_EQ(Simulation::work_weights(c)(Kind::solid, 1), inert);
+
+  // A thin water layer on the matrix (5 layers of porous solid, 1 of water), cut for 2 ranks
+  // along y: the upper slab, with the water, takes part of the matrix so that both hold
+  // about the same work. By counts (a solid 0.02) the water's slab had none of the matrix.
+  c = slab_with_water_case();
+  c.bodies[1].hi.y = c.dx;
+  w = Simulation::work_weights(c);
+  Particles p;
+  build_bodies(c, p);
+  Domain d;
+  for (int a = 0; a < 3; ++a) { d.lo[a] = c.lo[a]; d.hi[a] = c.hi[a]; d.periodic[a] = c.periodic[a]; }
+  auto split = [&](const SlabDecomposition& s) {  // (work below the cut / all, porous below / all)
+    double below = 0, all = 0, porous_below = 0, porous = 0;
+    for (std::size_t i = 0; i < p.n_local; ++i) {
+      const double wi = w(p.kind[i], p.material[i]);
+      all += wi;
+      if (p.y[i] < s.bounds[1]) below += wi;
+      if (p.kind[i] == Kind::solid) {
+        porous += 1;
+        porous_below += p.y[i] < s.bounds[1] ? 1 : 0;
+      }
+    }
+    return std::pair{below / all, porous_below / porous};
+  };
+  const auto [work_below, matrix_below] = split(SlabDecomposition::balanced(p, d, 2, 0, c.h, 1, w));
+  EXPECT_NEAR(work_below, 0.5, 0.05);
+  EXPECT_NEAR(matrix_below, 0.8, 1e-12);  // (4 of its 5 layers)
+  EXPECT_EQ(split(SlabDecomposition::balanced(p, d, 2, 0, c.h, 1)).second, 1.0);
 }

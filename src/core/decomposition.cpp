@@ -9,12 +9,6 @@
 
 namespace pfsph {
 
-namespace {
-// A solid particle's share of a step's work against a fluid one's (1). Most wall particles
-// are never near fluid: they cost their place in the rebuilds' sort and halo only.
-constexpr float kSolidWeight = 0.02f;
-}  // namespace
-
 int SlabDecomposition::owner(double v) const {
   // bounds[r] <= v < bounds[r+1]; the end slabs reach to +-inf.
   const auto it = std::upper_bound(bounds.begin() + 1, bounds.end() - 1, v);
@@ -59,19 +53,20 @@ std::size_t WorkProfile::bin(double v) const {
   return std::size_t(std::clamp((v - lo) / w, 0.0, double(weight.size() - 1)));
 }
 
-void WorkProfile::add(double v, Kind k) {
+void WorkProfile::add(double v, float work) {
   const std::size_t b = bin(v);
-  weight[b] += SlabDecomposition::work_weight(k);
+  weight[b] += work;
   ++count[b];
   first[b] = std::min(first[b], std::clamp(v, lo, hi));
 }
 
 SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& d, int ranks,
-                                              int rank, double min_width, int axis) {
+                                              int rank, double min_width, int axis,
+                                              const WorkWeights& weights) {
   if (axis < 0) axis = longest_axis(d);
   WorkProfile work(d.lo[axis], d.hi[axis], 0.25 * min_width);
   const double* c = p.coordinate(axis);
-  for (std::size_t i = 0; i < p.n_local; ++i) work.add(d.wrap(axis, c[i]), p.kind[i]);
+  for (std::size_t i = 0; i < p.n_local; ++i) work.add(d.wrap(axis, c[i]), weights(p.kind[i], p.material[i]));
   return balanced(work, d, ranks, rank, min_width, axis);
 }
 
@@ -115,8 +110,6 @@ SlabDecomposition SlabDecomposition::balanced(const WorkProfile& work, const Dom
     s.bounds[std::size_t(r)] = std::min(s.bounds[std::size_t(r)], s.bounds[std::size_t(r) + 1] - min_width);
   return s;
 }
-
-float SlabDecomposition::work_weight(Kind k) { return k == Kind::fluid ? 1.0f : kSolidWeight; }
 
 SlabDecomposition SlabDecomposition::rebalanced(const std::vector<double>& weight, double min_width) const {
   SlabDecomposition s = *this;

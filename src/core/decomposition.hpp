@@ -18,8 +18,30 @@
 
 namespace pfsph {
 
+// A particle's share of a step's work, by kind and solid material (the same on every rank,
+// so every rank places the same cuts).
+//  - fluid: 1.
+//  - an inert solid: kSolidWeight = 0.02. Most wall particles are never near fluid: they
+//    cost their place in the rebuilds' sort and halo only. On a rough fracture fed from
+//    the top, 0.1 left the lower rank idle at first (0.65 of the threads' throughput against
+//    0.91, bench/mpi_cost.sh).
+//  - a porous solid: 0.02 + kPorousWeight x the share of steps that run the Richards stage
+//    (1/N with physics.richards_every = N, 1/4 taken for "auto", 1 in Richards-only mode).
+//    Its exchange and head update cost about a quarter of a fluid particle-step
+//    (1.5-1.7e-7 s per porous particle-step on 2 threads in three coupled cases, against
+//    6.4e-7 s per fluid particle-step; docs/performance.md, "The porous matrix in the slabs' balance").
+struct WorkWeights {
+  static constexpr float kSolidWeight = 0.02f;
+  static constexpr float kPorousWeight = 0.25f;
+  std::vector<float> solid;  // by material index; a missing index: kSolidWeight
+  float operator()(Kind k, std::uint16_t material) const {
+    if (k == Kind::fluid) return 1.0f;
+    return material < solid.size() ? solid[material] : kSolidWeight;
+  }
+};
+
 // The work along the cut axis over [lo, hi), in bins of about `bin_width` (at most
-// `max_bins`): each bin's summed work_weight, count of particles and lowest coordinate
+// `max_bins`): each bin's summed work (WorkWeights), count of particles and lowest coordinate
 // (clamped into the range). The cuts are placed
 // from it at the start (summed over a build that stores nothing, or over a checkpoint's
 // particles; bins a quarter of the lattice spacing, so that lattice layers fall into
@@ -32,7 +54,7 @@ struct WorkProfile {
   std::vector<double> first;
   WorkProfile(double lo, double hi, double bin_width, std::size_t max_bins = std::size_t(1) << 16);
   std::size_t bin(double v) const;  // (v wrapped on a periodic axis; clamped into the range)
-  void add(double v, Kind k);
+  void add(double v, float work);  // a particle at v with that work (WorkWeights)
 };
 
 struct SlabDecomposition {
@@ -59,7 +81,8 @@ struct SlabDecomposition {
   // each cut at the lowest coordinate in the bin that reaches the equal share. Throws
   // std::runtime_error when the domain is too short for that many slabs.
   static SlabDecomposition balanced(const Particles& p, const Domain& d, int ranks, int rank,
-                                    double min_width, int axis = -1);
+                                    double min_width, int axis = -1,
+                                    const WorkWeights& weights = WorkWeights{});
   static SlabDecomposition balanced(const WorkProfile& work, const Domain& d, int ranks, int rank,
                                     double min_width, int axis = -1);
   // New cuts for the same axis from the work along it: weight[k] of the bin
@@ -68,7 +91,6 @@ struct SlabDecomposition {
   // share), each slab at least min_width wide.
   SlabDecomposition rebalanced(const std::vector<double>& weight, double min_width) const;
   static int longest_axis(const Domain& d);
-  static float work_weight(Kind k);  // a particle's share of a step's work (fluid 1)
   // Bytes for a checkpoint, and back (the same cuts after a restart on as many ranks).
   std::string state() const;
   static SlabDecomposition from_state(const std::string& bytes, int rank);

@@ -181,7 +181,7 @@ class Builder {
     const Kind kind = kind_of(b);
     const std::uint16_t mat = kind == Kind::solid ? b.material_index : 0;
     const Vec3 r = lat_.site(idx[0], idx[1], idx[2]);
-    if (!kept(kind, r)) return;
+    if (!kept(kind, mat, r)) return;
     p_.add(kind, r.x, r.y, r.z, mat, b.velocity.x, b.velocity.y, b.velocity.z);
     p_.id.back() = next_id_ - 1;
     set_initial_water(cfg_, b, p_);
@@ -189,9 +189,9 @@ class Builder {
 
   // Numbers the particle being made (ids count every particle of the case, kept or not) and
   // asks the filter whether to store it.
-  bool kept(Kind kind, const Vec3& r) {
+  bool kept(Kind kind, std::uint16_t material, const Vec3& r) {
     ++next_id_;
-    return !keep_ || keep_->keep(kind, r);
+    return !keep_ || keep_->keep(kind, material, r);
   }
 
   // Calls f(idx) with the wrapped index of every lattice site inside shape `shape` of body b
@@ -346,7 +346,7 @@ class Builder {
         else if (d.has_velocities()) v = {d.vx[n], d.vy[n], d.vz[n]};
       }
       ++added;
-      if (!kept(r.kind, {pos[0], pos[1], pos[2]})) continue;
+      if (!kept(r.kind, r.material, {pos[0], pos[1], pos[2]})) continue;
       p_.add(r.kind, pos[0], pos[1], pos[2], r.material, v.x, v.y, v.z);
       p_.id.back() = next_id_ - 1;
       set_initial_water(cfg_, b, p_);
@@ -402,9 +402,10 @@ void build_bodies(const CaseConfig& cfg, Particles& p, std::vector<std::size_t>*
   }
 }
 
-void visit_bodies(const CaseConfig& cfg, const std::function<void(Kind, const Vec3&)>& visit) {
-  const BodyFilter probe{[&visit](Kind k, const Vec3& r) {
-                           visit(k, r);
+void visit_bodies(const CaseConfig& cfg,
+                  const std::function<void(Kind, std::uint16_t material, const Vec3&)>& visit) {
+  const BodyFilter probe{[&visit](Kind k, std::uint16_t material, const Vec3& r) {
+                           visit(k, material, r);
                            return false;
                          },
                          0, /*warn=*/false};

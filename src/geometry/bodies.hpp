@@ -23,24 +23,25 @@ namespace pfsph {
 // rows of the bounding boxes); memory: the particles plus 2 bytes per site in the 4096-site
 // pages bodies touch.
 //
-// With `keep`, only the particles keep.keep(kind, position) accepts are stored (a rank of
+// With `keep`, only the particles keep.keep(kind, material, position) accepts are stored (a rank of
 // several keeps its slab's); every particle is still made and checked, so the ids (the
 // particle's number among all the case makes), the errors and each body's count are those of
 // a whole build, and the stored ones come in the same order. keep.expected, when known, is
 // how many will be kept (the arrays are reserved for that many); keep.warn false silences
 // the warnings about particle files (printed once, by one rank's build).
 struct BodyFilter {
-  std::function<bool(Kind, const Vec3&)> keep;
+  std::function<bool(Kind, std::uint16_t material, const Vec3&)> keep;  // (material 0 for fluid)
   std::size_t expected = 0;
   bool warn = true;
 };
 void build_bodies(const CaseConfig& cfg, Particles& p,
                   std::vector<std::size_t>* body_end = nullptr, const BodyFilter* keep = nullptr);
 
-// Calls visit(kind, position) for every particle build_bodies would make, in its order,
+// Calls visit(kind, material, position) for every particle build_bodies would make, in its order,
 // storing none (the slabs of several ranks are placed from this before each rank builds its
 // own): the memory of a build without the particles.
-void visit_bodies(const CaseConfig& cfg, const std::function<void(Kind, const Vec3&)>& visit);
+void visit_bodies(const CaseConfig& cfg,
+                  const std::function<void(Kind, std::uint16_t material, const Vec3&)>& visit);
 
 // The shape test alone (global point r, no lattice), for tests and tools; dx is the lattice
 // spacing (height-node spacing of fracture walls). It sets the shape up on every call (a

@@ -286,6 +286,12 @@ std::vector<Kind> CheckpointFile::kinds() const {
   return k;
 }
 
+std::vector<std::uint16_t> CheckpointFile::materials() const {
+  std::vector<std::uint16_t> m(n_);
+  read_array(11, m.data(), nullptr);
+  return m;
+}
+
 std::vector<double> CheckpointFile::coordinate(int axis) const {
   std::vector<double> c(n_);
   read_array(axis, c.data(), nullptr);

@@ -61,6 +61,7 @@ class CheckpointFile {
   const CheckpointMeta& meta() const { return meta_; }
   // Of every particle in the file, in its order (to place the slabs of several ranks).
   std::vector<Kind> kinds() const;
+  std::vector<std::uint16_t> materials() const;
   std::vector<double> coordinate(int axis) const;
   // Replaces `p` by the file's particles at `which` (increasing file indices; all when
   // null) as locals, no ghosts; derived arrays (p, vb*, proximity_ratio) are zeroed. Reads

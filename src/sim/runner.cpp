@@ -619,7 +619,9 @@ void print_decomposition(const Simulation& sim, int ranks) {
   const double cut = cfg.h * (1.0 + cfg.skin);
   WorkProfile work = Simulation::start_profile(cfg);  // (as a run on several ranks places them)
   const int axis = SlabDecomposition::longest_axis(d);
-  for (std::size_t i = 0; i < p.n_local; ++i) work.add(d.wrap(axis, p.coordinate(axis)[i]), p.kind[i]);
+  const WorkWeights weights = Simulation::work_weights(cfg);
+  for (std::size_t i = 0; i < p.n_local; ++i)
+    work.add(d.wrap(axis, p.coordinate(axis)[i]), weights(p.kind[i], p.material[i]));
   const SlabDecomposition s = SlabDecomposition::balanced(work, d, ranks, 0, cut * (1.0 + 1e-9), axis);
   const double* c = p.coordinate(s.axis);
   std::vector<std::size_t> fluid(std::size_t(ranks), 0), solid(std::size_t(ranks), 0),

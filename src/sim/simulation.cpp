@@ -280,6 +280,21 @@ WorkProfile Simulation::start_profile(const CaseConfig& cfg) {
                      std::size_t(1) << 20);
 }
 
+WorkWeights Simulation::work_weights(const CaseConfig& cfg) {
+  // The share of steps that run the Richards stage: every step in Richards-only mode, every
+  // N-th with richards_every = N, and "auto" counted as every 4th (it runs at least every
+  // 8th; drop imbibition runs it about every 4th).
+  const double richards_share = !cfg.navier_stokes ? 1.0
+                                : cfg.richards_every == CaseConfig::kRichardsEveryAuto
+                                    ? 0.25
+                                    : 1.0 / double(cfg.richards_every);
+  WorkWeights w;
+  w.solid.assign(cfg.materials.size(), WorkWeights::kSolidWeight);
+  for (std::size_t k = 0; k < cfg.materials.size(); ++k)
+    if (cfg.materials[k].porous) w.solid[k] += float(WorkWeights::kPorousWeight * richards_share);
+  return w;
+}
+
 // Several ranks: the slabs are placed from the work of every particle the bodies make (a
 // build that stores none, summing a WorkProfile in bins of a quarter of the lattice
 // spacing), then each rank builds and stores its own slab's particles only: the ids and
@@ -289,14 +304,16 @@ void Simulation::build_share() {
   const int axis = SlabDecomposition::longest_axis(d);
   const double cut = cfg_.h * (1.0 + cfg_.skin);
   WorkProfile work = start_profile(cfg_);
-  visit_bodies(cfg_, [&](Kind k, const Vec3& r) { work.add(d.wrap(axis, r[axis]), k); });
+  visit_bodies(cfg_, [&](Kind k, std::uint16_t material, const Vec3& r) {
+    work.add(d.wrap(axis, r[axis]), work_weights_(k, material));
+  });
   slabs_ = SlabDecomposition::balanced(work, d, comm_.size(), comm_.rank(), cut * (1.0 + 1e-9), axis);
   std::size_t expected = 0;  // (for the arrays' capacity: the bins within this slab, and one either side)
   for (std::size_t b = 0; b < work.count.size(); ++b) {
     const double w = (work.hi - work.lo) / double(work.count.size());
     if (work.lo + double(b + 1) * w >= slabs_.lo() && work.lo + double(b) * w <= slabs_.hi()) expected += work.count[b];
   }
-  const BodyFilter keep{[&](Kind, const Vec3& r) { return slabs_.owner(d.wrap(axis, r[axis])) == comm_.rank(); },
+  const BodyFilter keep{[&](Kind, std::uint16_t, const Vec3& r) { return slabs_.owner(d.wrap(axis, r[axis])) == comm_.rank(); },
                         expected, /*warn=*/comm_.root()};
   build_bodies(cfg_, p_, nullptr, &keep);
 }
@@ -305,11 +322,11 @@ void Simulation::build_share() {
 // keeps, as increasing indices. A checkpoint written on as many ranks gives its slabs and
 // each rank's exact share (the order of its locals too, for a bit-identical continuation);
 // otherwise the slabs are balanced on the particles' work along the longest axis, from
-// `coordinate(axis)` and `kinds()` of all n.
+// `coordinate(axis)` and `work()` (each particle's WorkWeights) of all n.
 std::vector<std::uint64_t> Simulation::choose_share(
     std::uint64_t n, const std::string& engine_state,
     const std::function<std::vector<double>(int)>& coordinate,
-    const std::function<std::vector<Kind>()>& kinds) {
+    const std::function<std::vector<float>()>& work_of) {
   const Domain d = domain_of(cfg_);
   const int ranks = comm_.size(), rank = comm_.rank();
   std::vector<std::uint64_t> mine;
@@ -334,9 +351,9 @@ std::vector<std::uint64_t> Simulation::choose_share(
   const std::vector<double> c = coordinate(axis);
   const double cut = cfg_.h * (1.0 + cfg_.skin);
   {
-    const std::vector<Kind> k = kinds();
+    const std::vector<float> w = work_of();
     WorkProfile work = start_profile(cfg_);
-    for (std::size_t i = 0; i < c.size(); ++i) work.add(d.wrap(axis, c[i]), k[i]);
+    for (std::size_t i = 0; i < c.size(); ++i) work.add(d.wrap(axis, c[i]), w[i]);
     slabs_ = SlabDecomposition::balanced(work, d, ranks, rank, cut * (1.0 + 1e-9), axis);
   }
   for (std::uint64_t i = 0; i < n; ++i)
@@ -353,7 +370,11 @@ void Simulation::decompose(const std::string& engine_state) {
   const std::vector<std::uint64_t> mine = choose_share(
       p_.n_local, engine_state,
       [this](int a) { return std::vector<double>(p_.coordinate(a), p_.coordinate(a) + p_.n_local); },
-      [this] { return std::vector<Kind>(p_.kind.begin(), p_.kind.begin() + std::ptrdiff_t(p_.n_local)); });
+      [this] {
+        std::vector<float> w(p_.n_local);
+        for (std::size_t i = 0; i < p_.n_local; ++i) w[i] = work_weights_(p_.kind[i], p_.material[i]);
+        return w;
+      });
   std::vector<std::uint32_t> others;
   std::size_t k = 0;
   for (std::size_t i = 0; i < p_.n_local; ++i) {
@@ -373,13 +394,19 @@ void Simulation::read_share(const CheckpointFile& f) {
     return;
   }
   const std::vector<std::uint64_t> mine = choose_share(
-      f.size(), f.meta().engine_state, [&f](int a) { return f.coordinate(a); }, [&f] { return f.kinds(); });
+      f.size(), f.meta().engine_state, [&f](int a) { return f.coordinate(a); },
+      [&f, this] {
+        const std::vector<Kind> k = f.kinds();
+        const std::vector<std::uint16_t> m = f.materials();
+        std::vector<float> w(k.size());
+        for (std::size_t i = 0; i < k.size(); ++i) w[i] = work_weights_(k[i], m[i]);
+        return w;
+      });
   f.read(p_, &mine);
   total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
 }
 
-// At a rebuild on several ranks: when the ranks' work (SlabDecomposition::work_weight of
-// their particles) has come apart by more than kRebalanceAbove and kRebalanceEvery steps have
+// At a rebuild on several ranks: when the ranks' work (the WorkWeights of their particles) has come apart by more than kRebalanceAbove and kRebalanceEvery steps have
 // passed since the last time, the slabs are cut again from the work along the axis (a
 // histogram of bins a quarter of the search radius wide, summed over the ranks) and every
 // particle goes to its new owner. The decision and the cuts come from data every rank has,
@@ -388,7 +415,7 @@ void Simulation::rebalance_if_needed() {
   const int ranks = comm_.size(), rank = comm_.rank();
   const double* c = p_.coordinate(slabs_.axis);
   double mine = 0;
-  for (std::size_t i = 0; i < p_.n_local; ++i) mine += SlabDecomposition::work_weight(p_.kind[i]);
+  for (std::size_t i = 0; i < p_.n_local; ++i) mine += work_weights_(p_.kind[i], p_.material[i]);
   std::vector<double> work(std::size_t(ranks), 0.0);
   work[std::size_t(rank)] = mine;
   work = comm_.sum(work);
@@ -397,7 +424,8 @@ void Simulation::rebalance_if_needed() {
   if (!(worst > kRebalanceAbove * total / ranks) || step_ < last_rebalance_step_ + kRebalanceEvery) return;
   const double cut = grid_.cut;
   WorkProfile profile(slabs_.bounds.front(), slabs_.bounds.back(), 0.25 * cut);
-  for (std::size_t i = 0; i < p_.n_local; ++i) profile.add(domain_.wrap(slabs_.axis, c[i]), p_.kind[i]);
+  for (std::size_t i = 0; i < p_.n_local; ++i)
+    profile.add(domain_.wrap(slabs_.axis, c[i]), work_weights_(p_.kind[i], p_.material[i]));
   profile.weight = comm_.sum(profile.weight);
   last_rebalance_step_ = step_;
   const SlabDecomposition next = slabs_.rebalanced(profile.weight, cut * (1.0 + 1e-9));

@@ -89,6 +89,8 @@ class Simulation {
   // The empty work profile the first slabs of a run on several ranks are placed from (bins
   // a quarter of the lattice spacing along the longest axis; core/decomposition.hpp).
   static WorkProfile start_profile(const CaseConfig& cfg);
+  // What each particle of the case weighs in the slabs' balance (core/decomposition.hpp).
+  static WorkWeights work_weights(const CaseConfig& cfg);
   // Particles on all ranks (locals).
   std::size_t total_particles() const { return comm_.parallel() ? total_particles_ : p_.n_local; }
 
@@ -144,7 +146,7 @@ class Simulation {
   void build_share();
   std::vector<std::uint64_t> choose_share(std::uint64_t n, const std::string& engine_state,
                                           const std::function<std::vector<double>(int)>& coordinate,
-                                          const std::function<std::vector<Kind>()>& kinds);
+                                          const std::function<std::vector<float>()>& work);
   void decompose(const std::string& engine_state);
   void read_share(const CheckpointFile& f);
   void continue_restart(const std::string& engine_state);
@@ -175,6 +177,7 @@ class Simulation {
   CaseConfig cfg_;
   Communicator comm_;
   SlabDecomposition slabs_;   // this rank's slab (one rank: the whole domain)
+  WorkWeights work_weights_ = work_weights(cfg_);  // of the case's particles, for the slabs' balance
   Domain domain_;             // the whole domain
   Domain local_domain_;       // this rank's part: the grid and the periodic images cover it
   double pair_origin_[3] = {0, 0, 0};  // origin of the float pair positions (the same on every rank)
