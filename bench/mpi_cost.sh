@@ -6,7 +6,9 @@
 #   bench: case=<name> ranks=<N> mpi_vs_threads_ratio=<MPI throughput / threads throughput>
 # and checks that both runs end with the same particle counts. See bench/README.md.
 #
-#   bench/mpi_cost.sh [--reps N] [--steps N] [--ranks N] [CASE.toml ...]
+#   bench/mpi_cost.sh [--reps N] [--steps N] [--ranks N] [--set KEY=VALUE ...] [CASE.toml ...]
+#
+# --set (repeatable) passes a case override to every run, e.g. --set run.decomposition_axis=x.
 #
 # Default cases: cases/bench-block.toml (a water block resting in a closed box, 185 000
 # particles), cases/fracture-rough-small.toml (a rough fracture fed from the top, slabs
@@ -24,6 +26,7 @@ REPS=3
 STEPS=200
 RANKS=2
 CASES=()
+EXTRA=()
 
 usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$SELF"; }
 while [[ $# -gt 0 ]]; do
@@ -31,6 +34,7 @@ while [[ $# -gt 0 ]]; do
         --reps) REPS="$2"; shift ;;
         --steps) STEPS="$2"; shift ;;
         --ranks) RANKS="$2"; shift ;;
+        --set) EXTRA+=(--set "$2"); shift ;;
         -h|--help) usage; exit 0 ;;
         -*) echo "bench: unknown option $1" >&2; usage >&2; exit 2 ;;
         *) CASES+=("$1") ;;
@@ -42,7 +46,7 @@ done
 command -v mpirun >/dev/null || { echo "bench: mpirun not found (scripts/install-deps.sh installs openmpi-bin)"; exit 2; }
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 mkdir -p "$OUT"
-SET=(--quiet --force --set "time.max_steps=$STEPS" --set output.snapshot_every=0 --set output.checkpoint_every=0)
+SET=(--quiet --force --set "time.max_steps=$STEPS" --set output.snapshot_every=0 --set output.checkpoint_every=0 ${EXTRA[@]+"${EXTRA[@]}"})
 
 status=0
 for c in "${CASES[@]}"; do

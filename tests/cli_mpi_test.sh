@@ -5,6 +5,7 @@
 #      1e-9 m/s of the one-process run after 200 steps, the same series (counts exactly,
 #      the sums to a relative 1e-9); run.json names the ranks, the slabs and each rank's
 #      peak memory (every rank builds only its slab's particles);
+#  (a2) the same on 2 ranks with the slabs cut along y (run.decomposition_axis);
 #  (b) a closed box with walls on every side (the tiny case) on 2 ranks against 1 likewise;
 #  (b2) a source and a sink on 1, 2 and 3 ranks (slabs along the flow; on 3 the slabs are
 #      cut again as the water moves): the same particles, counts and balance; restarts on 2
@@ -103,6 +104,17 @@ m = j["memory"]  # (each rank's peak resident memory, and their sum)
 assert len(m["peak_rss_bytes_per_rank"]) == 3 and all(v > 1e6 for v in m["peak_rss_bytes_per_rank"]), m
 assert abs(sum(m["peak_rss_bytes_per_rank"]) - m["peak_rss_bytes"]) < 1, m
 assert json.load(open("p1/run.json"))["ranks"] == 1
+PY
+
+step "(a2) the same flow on 2 ranks cut along y (run.decomposition_axis, a closed axis)"
+expect_rc 0 py2 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$PERIODIC" --out py2 "${COMMON[@]}" --set run.decomposition_axis=y
+agree p1 py2 || fail "(a2) 2 ranks cut along y do not agree with one"
+python3 - <<'PY' || fail "(a2) run.json"
+import json
+j = json.load(open("py2/run.json"))
+d = j["decomposition"]
+assert d["axis"] == "y" and len(d["bounds"]) == 3 and -8e-4 < d["bounds"][1] < 1.6e-3, d
+assert j["case"]["run"]["decomposition_axis"] == "y", j["case"]["run"]
 PY
 
 step "(b) a closed box on 2 ranks"

@@ -430,6 +430,22 @@ TEST(CaseFile, WallVelocityRule) {
   EXPECT_HAS(msg, "\"invert\", \"approaching\", \"reflect\"");
 }
 
+// run.decomposition_axis: the longest axis by default, or the one named; anything else an
+// error naming the key and the choices; the JSON echo carries it.
+TEST(CaseFile, DecompositionAxis) {
+  const std::string path = write_case("decomposition_axis", kBase);
+  const CaseConfig d = load_case(path);
+  EXPECT_EQ(d.decomposition_axis, -1);
+  EXPECT_EQ(case_to_json(d)["run"]["decomposition_axis"], "longest");
+  const CaseConfig z = load_case(path, {"run.decomposition_axis=z"});
+  EXPECT_EQ(z.decomposition_axis, 2);
+  EXPECT_EQ(case_to_json(z)["run"]["decomposition_axis"], "z");
+  EXPECT_EQ(load_case(path, {"run.decomposition_axis=\"x\""}).decomposition_axis, 0);
+  const std::string msg = error_of(path, {"run.decomposition_axis=w"});
+  EXPECT_HAS(msg, "'run.decomposition_axis'");
+  EXPECT_HAS(msg, "\"longest\", \"x\", \"y\", \"z\"");
+}
+
 TEST(CaseFile, WallPenetrationRule) {
   const std::string path = write_case("wall_penetration", kBase);
   EXPECT_EQ(load_case(path).wall_penetration, WallPenetration::proximity_ratio);

@@ -86,8 +86,9 @@ SlabDecomposition SlabDecomposition::balanced(const WorkProfile& work, const Dom
   if (ranks == 1) return s;
   if (double(ranks) * min_width > hi - lo)
     throw std::runtime_error(fmt::format(
-        "{} ranks: the domain is {:.6g} m long along {} (its longest axis), and each rank's slab "
-        "must be at least the search radius h (1 + skin) = {:.6g} m wide: run on at most {} ranks",
+        "{} ranks: the domain is {:.6g} m long along {} (the axis cut into slabs; run.decomposition_axis "
+        "picks another), and each rank's slab must be at least the search radius h (1 + skin) = "
+        "{:.6g} m wide: run on at most {} ranks",
         ranks, hi - lo, "xyz"[axis], min_width, int((hi - lo) / min_width)));
   // Each cut at the lowest coordinate of the bin whose work reaches the equal share (the
   // particle there and those above it go to the upper slab): with bins finer than the

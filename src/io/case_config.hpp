@@ -274,6 +274,7 @@ struct CaseConfig {
   DampingSpec damping;
   double skin = 0.05;           // neighbour-search skin as a fraction of h
   std::uint64_t seed = 1;
+  int decomposition_axis = -1;  // several ranks: the axis cut into slabs (0-2); -1: the longest
 
   // [output]
   double snapshot_every = 0.0;             // s; 0 = only first and last

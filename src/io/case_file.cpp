@@ -594,9 +594,11 @@ void read_time(const Table& top, CaseConfig& c) {
 }
 
 void read_run(const Table& top, CaseConfig& c) {
-  Table t = top.sub("run", {"skin", "seed", "damping"});
+  Table t = top.sub("run", {"skin", "seed", "damping", "decomposition_axis"});
   c.skin = t.number("skin", 0.05, Sign::non_negative, "neighbour-search skin, fraction of h");
   c.seed = t.count("seed", 1, "random seed");
+  const string axis = t.text("decomposition_axis", "longest", {"longest", "x", "y", "z"});
+  c.decomposition_axis = axis == "x" ? 0 : axis == "y" ? 1 : axis == "z" ? 2 : -1;
   Table d = t.sub("damping", {"until", "rate"});
   c.damping.until = d.number("until", 0.0, Sign::non_negative, "damping active for t < until, s");
   c.damping.rate = d.number("rate", 0.0, Sign::non_negative, "velocity damping rate, 1/s");
@@ -1307,6 +1309,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
   if (!c.dt_schedule.empty()) j["time"]["dt_schedule"] = series_json(c.dt_schedule);
   j["run"] = {{"skin", c.skin},
               {"seed", c.seed},
+              {"decomposition_axis", c.decomposition_axis < 0 ? "longest" : std::string(1, "xyz"[c.decomposition_axis])},
               {"damping", {{"until", c.damping.until}, {"rate", c.damping.rate}}}};
   j["output"] = {{"snapshot_every", c.snapshot_every},
                  {"series_every", c.series_every},

@@ -618,7 +618,7 @@ void print_decomposition(const Simulation& sim, int ranks) {
   for (int a = 0; a < 3; ++a) { d.lo[a] = cfg.lo[a]; d.hi[a] = cfg.hi[a]; d.periodic[a] = cfg.periodic[a]; }
   const double cut = cfg.h * (1.0 + cfg.skin);
   WorkProfile work = Simulation::start_profile(cfg);  // (as a run on several ranks places them)
-  const int axis = SlabDecomposition::longest_axis(d);
+  const int axis = Simulation::decomposition_axis(cfg);
   const WorkWeights weights = Simulation::work_weights(cfg);
   for (std::size_t i = 0; i < p.n_local; ++i)
     work.add(d.wrap(axis, p.coordinate(axis)[i]), weights(p.kind[i], p.material[i]));

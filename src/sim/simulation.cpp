@@ -273,9 +273,13 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   build_active_solid_ranges();
 }
 
+int Simulation::decomposition_axis(const CaseConfig& cfg) {
+  return cfg.decomposition_axis >= 0 ? cfg.decomposition_axis : SlabDecomposition::longest_axis(domain_of(cfg));
+}
+
 WorkProfile Simulation::start_profile(const CaseConfig& cfg) {
   const Domain d = domain_of(cfg);
-  const int axis = SlabDecomposition::longest_axis(d);
+  const int axis = decomposition_axis(cfg);
   return WorkProfile(d.lo[axis], d.hi[axis], 0.25 * std::min(cfg.h * (1.0 + cfg.skin), cfg.dx),
                      std::size_t(1) << 20);
 }
@@ -301,7 +305,7 @@ WorkWeights Simulation::work_weights(const CaseConfig& cfg) {
 // order of a whole build followed by the split, without any rank holding the whole set.
 void Simulation::build_share() {
   const Domain d = domain_of(cfg_);
-  const int axis = SlabDecomposition::longest_axis(d);
+  const int axis = decomposition_axis(cfg_);
   const double cut = cfg_.h * (1.0 + cfg_.skin);
   WorkProfile work = start_profile(cfg_);
   visit_bodies(cfg_, [&](Kind k, std::uint16_t material, const Vec3& r) {
@@ -321,7 +325,7 @@ void Simulation::build_share() {
 // The slabs of this run and which of n particles (a checkpoint's, in its order) this rank
 // keeps, as increasing indices. A checkpoint written on as many ranks gives its slabs and
 // each rank's exact share (the order of its locals too, for a bit-identical continuation);
-// otherwise the slabs are balanced on the particles' work along the longest axis, from
+// otherwise the slabs are balanced on the particles' work along decomposition_axis, from
 // `coordinate(axis)` and `work()` (each particle's WorkWeights) of all n.
 std::vector<std::uint64_t> Simulation::choose_share(
     std::uint64_t n, const std::string& engine_state,
@@ -347,7 +351,7 @@ std::vector<std::uint64_t> Simulation::choose_share(
       }
     }
   }
-  const int axis = SlabDecomposition::longest_axis(d);
+  const int axis = decomposition_axis(cfg_);
   const std::vector<double> c = coordinate(axis);
   const double cut = cfg_.h * (1.0 + cfg_.skin);
   {

@@ -87,8 +87,10 @@ class Simulation {
   static constexpr double kRebalanceAbove = 1.2;
   static constexpr std::uint64_t kRebalanceEvery = 100;
   // The empty work profile the first slabs of a run on several ranks are placed from (bins
-  // a quarter of the lattice spacing along the longest axis; core/decomposition.hpp).
+  // a quarter of the lattice spacing along decomposition_axis; core/decomposition.hpp).
   static WorkProfile start_profile(const CaseConfig& cfg);
+  // The axis the slabs of several ranks cut (run.decomposition_axis, else the longest).
+  static int decomposition_axis(const CaseConfig& cfg);
   // What each particle of the case weighs in the slabs' balance (core/decomposition.hpp).
   static WorkWeights work_weights(const CaseConfig& cfg);
   // Particles on all ranks (locals).
