@@ -7,6 +7,7 @@ namespace pfsph {
 
 void CellGrid::define(const Domain& d, double cut_radius) {
   cut = cut_radius;
+  solids_sorted = false;
   for (int a = 0; a < 3; ++a) {
     origin[a] = d.lo[a] - cut;
     const double extent = d.length(a) + 2 * cut;
@@ -18,6 +19,27 @@ void CellGrid::define(const Domain& d, double cut_radius) {
 
 std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid) {
   const std::size_t n = p.n_local, nc = grid.n_cells();
+  // The solids of the last sort kept: where they still lead the locals and only fluid
+  // follows, they are in place, and the stable sort of the fluid alone puts it where the
+  // whole sort would (after every solid, in the same order).
+  std::size_t s = grid.solids_sorted && grid.solid_start.size() == nc + 1 ? grid.solid_start.back() : n + 1;
+  for (std::size_t i = 0; s <= n && i < n; ++i)
+    if ((p.kind[i] == Kind::solid) != (i < s)) s = n + 1;
+  if (s <= n) {
+    const std::size_t nf = n - s;
+    std::vector<std::uint32_t> key(nf);
+    for (std::size_t k = 0; k < nf; ++k) key[k] = grid.cell_of(p.x[s + k], p.y[s + k], p.z[s + k]);
+    std::vector<std::uint32_t> count(nc + 1, 0);
+    for (auto k : key) ++count[k + 1];
+    count[0] = std::uint32_t(s);
+    for (std::size_t c = 0; c < nc; ++c) count[c + 1] += count[c];
+    grid.fluid_start = count;
+    std::vector<std::uint32_t> order(n);
+    for (std::size_t i = 0; i < s; ++i) order[i] = std::uint32_t(i);
+    for (std::size_t k = 0; k < nf; ++k) order[count[key[k]]++] = std::uint32_t(s + k);
+    p.permute(order);
+    return order;
+  }
   std::vector<std::uint32_t> key(n);
   for (std::size_t i = 0; i < n; ++i)
     key[i] = (p.kind[i] == Kind::solid ? 0u : std::uint32_t(nc)) + grid.cell_of(p.x[i], p.y[i], p.z[i]);
@@ -29,6 +51,8 @@ std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid) {
   std::vector<std::uint32_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[count[key[i]]++] = std::uint32_t(i);
   p.permute(order);
+  grid.solids_sorted = true;
+  ++grid.solid_generation;
   return order;
 }
 

@@ -34,6 +34,14 @@ struct CellGrid {
   //   ghosts       [ghost_fluid_start[c], ...) and [ghost_solid_start[c], ...) (>= n_local),
   //                empty vectors when there are no periodic axes.
   std::vector<std::uint32_t> fluid_start, solid_start, ghost_fluid_start, ghost_solid_start;
+  // Set by sort_locals_by_cell, cleared by define(): the locals [0, solid_end()) are the
+  // solids sorted into these cells. Solids never move, so while the caller adds or removes
+  // only fluid (the run between rebuilds, a migration of fluid between ranks), the next
+  // sort keeps them and sorts the fluid alone.
+  bool solids_sorted = false;
+  // Counts the sorts that placed the solids anew (not the fluid-only ones): a structure built
+  // from the solids (Halo's periodic images of them) stays valid while this is unchanged.
+  std::uint64_t solid_generation = 0;
   // The kinds' index ranges among the locals: solids [0, solid_end()), fluid
   // [fluid_begin(), fluid_end()) with fluid_begin() == solid_end().
   std::size_t solid_end() const { return solid_start.empty() ? 0 : solid_start.back(); }
@@ -57,7 +65,8 @@ struct CellGrid {
 };
 
 // Stable counting sort of local particles by (kind, cell); fills grid.fluid_start and
-// grid.solid_start.
+// grid.solid_start. With grid.solids_sorted (and the locals still [those solids | fluid])
+// only the fluid is sorted, which gives the same order.
 // Returns the permutation applied (order[new] = old).
 std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid);
 

@@ -73,7 +73,6 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
   // Ghost entries: periodic images of locals (as on one rank), then each remote particle
   // and its periodic images on the other axes.
   enum : std::uint8_t { kLocalImage = 0, kRemote = 1, kRemoteImage = 2 };
-  struct Entry { std::uint32_t src; std::uint8_t type; double sx, sy, sz; std::uint32_t key; };
   std::vector<Entry> entries;
   const std::uint32_t ncells = std::uint32_t(grid.n_cells());
   auto add_images = [&](std::uint32_t src, std::uint8_t type, const double (&r)[3], Kind kind) {
@@ -98,7 +97,19 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
                              std::uint32_t(kind) * ncells + grid.cell_of(r[0] + sx, r[1] + sy, r[2] + sz)});
         }
   };
-  for (std::size_t i = 0; i < n; ++i) add_images(std::uint32_t(i), kLocalImage, {p.x[i], p.y[i], p.z[i]}, p.kind[i]);
+  // The locals' images in index order: the solids [0, solid_end) first (those of the last
+  // build while the solids have not been sorted anew: they are the same entries), then the
+  // fluid.
+  const std::size_t n_solid = grid.solids_sorted ? grid.solid_end() : 0;
+  if (n_solid > 0 && solid_images_generation_ == grid.solid_generation && solid_images_count_ == n_solid) {
+    entries = solid_images_;
+  } else {
+    for (std::size_t i = 0; i < n_solid; ++i) add_images(std::uint32_t(i), kLocalImage, {p.x[i], p.y[i], p.z[i]}, p.kind[i]);
+    solid_images_ = entries;
+    solid_images_generation_ = grid.solid_generation;
+    solid_images_count_ = n_solid;
+  }
+  for (std::size_t i = n_solid; i < n; ++i) add_images(std::uint32_t(i), kLocalImage, {p.x[i], p.y[i], p.z[i]}, p.kind[i]);
   for (std::size_t k = 0; k < remote.size(); ++k) {
     const RemoteRecord& rec = remote[k];
     const Kind kind = Kind(rec.kind);

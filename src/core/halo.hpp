@@ -64,6 +64,14 @@ class Halo {
   void reverse_or(const Particles& p, std::vector<std::uint8_t>& flags) const;
 
  private:
+  // A ghost to be: its source (a local, or a remote record), the image offset and its
+  // (kind, cell) sort key.
+  struct Entry { std::uint32_t src; std::uint8_t type; double sx, sy, sz; std::uint32_t key; };
+  // The periodic images of the local solids, made at the last build whose solids had just
+  // been sorted anew (grid.solid_generation): solids never move, so later builds reuse them.
+  std::vector<Entry> solid_images_;
+  std::uint64_t solid_images_generation_ = ~std::uint64_t(0);
+  std::size_t solid_images_count_ = 0;  // (the local solids they were made for)
   // The particles sent to one neighbour rank and where its particles land here.
   struct Link {
     int rank = -1;                     // neighbour rank, -1: none

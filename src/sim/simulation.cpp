@@ -547,7 +547,8 @@ void Simulation::rebuild_neighbours() {
   p_.drop_ghosts();
   const double margin = 0.5 * grid_.cut;
   const bool escape_removes = cfg_.escape == "remove";
-  for (std::size_t i = 0; i < p_.n_local; ++i) {
+  // Solids never move: once sorted (and so wrapped and checked) they are skipped here.
+  for (std::size_t i = grid_.solids_sorted ? grid_.solid_end() : 0; i < p_.n_local; ++i) {
     double* r[3] = {&p_.x[i], &p_.y[i], &p_.z[i]};
     for (int a = 0; a < 3; ++a) {
       *r[a] = domain_.wrap(a, *r[a]);
