@@ -22,7 +22,7 @@
 #  (f) the Richards stage: the tiny box with porous walls (water imbibing, desaturated
 #      particles refilled or removed) and section 4's Richards-only column on 2 ranks agree
 #      with one (psi and storage per particle, balance drift below 1e-11); a 2-rank restart
-#      of the column is bit-identical;
+#      of the column is bit-identical, one on 3 ranks has a 3-rank run's slabs;
 #  (g) the commands other than `run` are refused on several ranks with exit code 2.
 #
 # Usage (ctest does this): bash tests/cli_mpi_test.sh <pfsph binary> <source dir>
@@ -266,6 +266,21 @@ expect_rc 0 colp "${MPIRUN[@]}" -np 2 "$PFSPH" run "$COLUMN" --out colp "${CW[@]
 expect_rc 0 colp-restart "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart colp --threads 1 --quiet --set time.max_steps=400
 cmp col2/checkpoint.bin colp/checkpoint.bin || fail "(f) the restarted 2-rank column's checkpoint differs"
 tail -n 1 col2/series.csv | cmp - <(tail -n 1 colp/series.csv) || fail "(f) the restarted 2-rank column's last series row differs"
+# The column with an impermeable block beside its upper half, its 2-rank checkpoint (step
+# 300) restarted on 3 ranks: the slabs come from the file's coordinates and each particle's
+# work (kind and material: a porous solid weighs the Richards stage, the block 0.02), the
+# same cuts as a fresh 3-rank run (nothing moves); weighed alike, the cuts would rise.
+sed '0,/^hi = \[0.5, 0.5, 2.0\]/s//hi = [1.0, 0.5, 2.0]/' "$COLUMN" > glass.toml
+printf '\n[[material]]\nname = "glass"\n\n[[body]]\nname = "glass"\nkind = "solid"\nmaterial = "glass"\nlo = [0.5, 0.0, 1.0]\nhi = [1.0, 0.5, 2.0]\n' >> glass.toml
+expect_rc 0 g3r-start "${MPIRUN[@]}" -np 2 "$PFSPH" run glass.toml --out g3r "${CW[@]}" --set time.max_steps=300
+expect_rc 0 g3r "${MPIRUN[@]}" -np 3 "$PFSPH" run --restart g3r --threads 1 --quiet --set time.max_steps=400
+expect_rc 0 g3 "${MPIRUN[@]}" -np 3 "$PFSPH" run glass.toml --out g3 "${CW[@]}" --set time.max_steps=400
+python3 -c "
+import json
+a, b = (json.load(open(d + '/run.json'))['decomposition'] for d in ('g3', 'g3r'))
+assert a['axis'] == 'z' and a['bounds'] == b['bounds'] and len(a['bounds']) == 4, (a, b)
+assert a['bounds'][1] < 0.8 and a['bounds'][2] < 1.4, a  # (weighed alike: 0.94 and 1.49)" ||
+  fail "(f) the 3-rank restart's slabs differ from a 3-rank run's"
 
 step "(g) refused on several ranks"
 expect_rc 2 check-mpi "${MPIRUN[@]}" -np 2 "$PFSPH" check "$CASE"
