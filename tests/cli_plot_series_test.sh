@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# End to end: scripts/plot_series.py on a run of the tiny case (its series.csv): the default
+# panels, named columns and a glob write a PNG (written whole: no temporary file left);
+# --list prints the columns; an unknown column, a missing file and a malformed series.csv
+# exit 2 naming what is wrong.
+#
+# Usage (ctest does this): bash tests/cli_plot_series_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-plot-series "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+PLOT=(/usr/bin/python3 "$SRC/scripts/plot_series.py")
+is_png() { [[ "$(head -c 8 "$1" | od -An -tx1 | tr -d ' \n')" == 89504e470d0a1a0a ]]; }
+
+expect_rc 0 run "$PFSPH" run "$CASE" --out r --threads 1 --quiet --set time.max_steps=60 --set output.series_every=5
+expect_rc 0 default "${PLOT[@]}" r
+is_png r/series.png || fail "no PNG at r/series.png"
+grep -q "3 panels of 13 rows -> .*r/series.png" default.out || fail "default panels: $(cat default.out)"
+expect_rc 0 named "${PLOT[@]}" r/series.csv 'momentum_*' max_speed -o named.png
+is_png named.png || fail "no PNG from named columns"
+grep -q "2 panels of 13 rows" named.out || fail "named panels: $(cat named.out)"
+ls | grep -q "tmp" && fail "a temporary file was left: $(ls)"
+expect_rc 0 list "${PLOT[@]}" r --list
+grep -qx "kinetic_energy" list.out || fail "--list: $(cat list.out)"
+expect_rc 2 unknown "${PLOT[@]}" r nope
+grep -q "no column 'nope' in series.csv; it has: time, step" unknown.err || fail "unknown column: $(cat unknown.err)"
+expect_rc 2 missing "${PLOT[@]}" nowhere/series.csv
+grep -q "cannot read 'nowhere/series.csv'" missing.err || fail "missing file: $(cat missing.err)"
+printf 'time,kinetic_energy\n0,1\n1e-3,x\n' > bad.csv
+expect_rc 2 bad "${PLOT[@]}" bad.csv
+grep -q "'bad.csv':3: column 'kinetic_energy': 'x' is not a number" bad.err || fail "malformed: $(cat bad.err)"
+echo "cli_plot_series_test: OK"
