@@ -1092,25 +1092,44 @@ void Simulation::update_water_ghosts() {
 // rank: the points one process's particles and ghosts give there.
 Particles Simulation::gather_near_sources() const {
   const auto boxes = flows_.sources_reach();
-  Particles mine;
   auto inside = [&boxes](const Vec3& r) {
     for (const auto& [lo, hi] : boxes)
       if (r.x >= lo.x && r.x <= hi.x && r.y >= lo.y && r.y <= hi.y && r.z >= lo.z && r.z <= hi.z) return true;
     return false;
   };
-  for (std::size_t i = 0; i < p_.n_local; ++i)
-    for (int sz = -1; sz <= 1; ++sz)
-      for (int sy = -1; sy <= 1; ++sy)
-        for (int sx = -1; sx <= 1; ++sx) {
-          const int sh[3] = {sx, sy, sz};
-          Vec3 r{p_.x[i], p_.y[i], p_.z[i]};
-          bool ok = true;
-          for (int a = 0; a < 3; ++a) {
-            if (sh[a] != 0 && !domain_.periodic[a]) ok = false;
-            r[a] += sh[a] * domain_.length(a);
-          }
-          if (ok && inside(r)) mine.add(p_.kind[i], r.x, r.y, r.z);
+  // Particle i and its images across the periodic faces (shifts -1, 0, +1 on periodic axes
+  // only, z outermost) that lie inside a box, in that order.
+  const int lo_shift[3] = {domain_.periodic[0] ? -1 : 0, domain_.periodic[1] ? -1 : 0, domain_.periodic[2] ? -1 : 0};
+  auto add_near = [&](std::size_t i, Particles& out) {
+    for (int sz = lo_shift[2]; sz <= -lo_shift[2]; ++sz)
+      for (int sy = lo_shift[1]; sy <= -lo_shift[1]; ++sy)
+        for (int sx = lo_shift[0]; sx <= -lo_shift[0]; ++sx) {
+          const Vec3 r{p_.x[i] + sx * domain_.length(0), p_.y[i] + sy * domain_.length(1),
+                       p_.z[i] + sz * domain_.length(2)};
+          if (inside(r)) out.add(p_.kind[i], r.x, r.y, r.z);
         }
+  };
+  // The locals in index order: the solids lead them once sorted, and they never move, so
+  // their part is found once per placement of the solids (and set of boxes); the fluid's
+  // every time.
+  const std::size_t n_solid = grid_.solids_sorted ? grid_.solid_end() : 0;
+  auto same_boxes = [&] {
+    if (near_solids_.boxes.size() != boxes.size()) return false;
+    for (std::size_t k = 0; k < boxes.size(); ++k)
+      for (int a = 0; a < 3; ++a)
+        if (near_solids_.boxes[k].first[a] != boxes[k].first[a] || near_solids_.boxes[k].second[a] != boxes[k].second[a])
+          return false;
+    return true;
+  };
+  if (near_solids_.generation != grid_.solid_generation || near_solids_.count != n_solid || !same_boxes()) {
+    near_solids_.found = Particles{};
+    for (std::size_t i = 0; i < n_solid; ++i) add_near(i, near_solids_.found);
+    near_solids_.boxes = boxes;
+    near_solids_.generation = grid_.solid_generation;
+    near_solids_.count = n_solid;
+  }
+  Particles mine = near_solids_.found;
+  for (std::size_t i = n_solid; i < p_.n_local; ++i) add_near(i, mine);
   std::vector<std::uint32_t> all(mine.n_local);
   for (std::size_t k = 0; k < all.size(); ++k) all[k] = std::uint32_t(k);
   // The ranks' parts, each after its length, in one message from the root to all.

@@ -214,6 +214,15 @@ class Simulation {
   std::uint64_t removals_without_rebuild_ = 0;  // steps whose removals needed no rebuild
   InflowOutflow flows_;
   mutable InflowOutflow flows_summary_;  // flows() on several ranks
+  // gather_near_sources: this rank's solids near the sources (with their periodic images),
+  // found for these boxes and this placement of the solids (CellGrid::solid_generation).
+  struct NearSolids {
+    Particles found;
+    std::vector<std::pair<Vec3, Vec3>> boxes;
+    std::uint64_t generation = ~std::uint64_t(0);
+    std::size_t count = 0;
+  };
+  mutable NearSolids near_solids_;
   RichardsCoupling richards_;
   std::uint64_t next_id_ = 0;
   StageSeconds stage_seconds_;
