@@ -4,7 +4,8 @@
 #      1, 2 and 3 ranks: the same particles, positions within 1e-12 m and velocities within
 #      1e-9 m/s of the one-process run after 200 steps, the same series (counts exactly,
 #      the sums to a relative 1e-9); run.json names the ranks, the slabs and each rank's
-#      peak memory (every rank builds only its slab's particles);
+#      peak memory, step-loop and stage seconds and particles (every rank builds only its
+#      slab's particles);
 #  (a2) the same on 2 ranks with the slabs cut along y (run.decomposition_axis);
 #  (b) a closed box with walls on every side (the tiny case) on 2 ranks against 1 likewise;
 #  (b2) a source and a sink on 1, 2 and 3 ranks (slabs along the flow; on 3 the slabs are
@@ -103,6 +104,12 @@ assert j["particles"]["fluid"] == 1440 and j["particles"]["solid"] == 960, j["pa
 m = j["memory"]  # (each rank's peak resident memory, and their sum)
 assert len(m["peak_rss_bytes_per_rank"]) == 3 and all(v > 1e6 for v in m["peak_rss_bytes_per_rank"]), m
 assert abs(sum(m["peak_rss_bytes_per_rank"]) - m["peak_rss_bytes"]) < 1, m
+pr = j["performance"]["per_rank"]  # (each rank's step loop, stages and particles)
+assert [r["rank"] for r in pr] == [0, 1, 2], pr
+assert sum(r["fluid"] for r in pr) == 1440 and sum(r["solid"] for r in pr) == 960, pr
+assert all(r["fluid"] > 0 for r in pr), pr  # (the water layer spans the slabs)
+assert max(r["step_seconds"] for r in pr) == j["performance"]["step_seconds"], pr
+assert all(0 < sum(r["stage_seconds"].values()) <= r["step_seconds"] * 1.001 for r in pr), pr
 assert json.load(open("p1/run.json"))["ranks"] == 1
 PY
 

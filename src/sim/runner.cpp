@@ -308,6 +308,19 @@ class Run {
     rank_peaks[std::size_t(comm.rank())] = double(my_peak);
     rank_peaks = comm.sum(rank_peaks);
     const double step_seconds = comm.max(step_seconds_);
+    // Each rank's step-loop and stage seconds and particles now (several ranks: how evenly
+    // the slabs share the work; time waiting for a slower rank lands in the stage whose
+    // messages wait). Rows of 9: step, the 6 stages, fluid, solid.
+    const StageSeconds& mine = sim_->stage_seconds();
+    const std::size_t nf_mine = sim_->particles().count(Kind::fluid);
+    std::vector<double> per_rank(9 * std::size_t(comm.size()), 0.0);
+    {
+      double* r = &per_rank[9 * std::size_t(comm.rank())];
+      const double row[9] = {step_seconds_, mine.neighbours, mine.density, mine.forces, mine.richards,
+                             mine.flows, mine.other, double(nf_mine), double(sim_->particles().n_local - nf_mine)};
+      std::copy(row, row + 9, r);
+    }
+    per_rank = comm.sum(per_rank);
     const InflowOutflow& flows = sim_->flows();
     if (!root_) return;
     nlohmann::json j;
@@ -339,6 +352,19 @@ class Run {
     j["performance"]["stage_seconds"] = {{"neighbours", st.neighbours}, {"density", st.density},
                                          {"forces", st.forces},         {"richards", st.richards},
                                          {"flows", st.flows},           {"other", st.other}};
+    if (comm.parallel()) {  // (stage_seconds above: the root's)
+      j["performance"]["per_rank"] = nlohmann::json::array();
+      for (int r = 0; r < comm.size(); ++r) {
+        const double* q = &per_rank[9 * std::size_t(r)];
+        j["performance"]["per_rank"].push_back(
+            {{"rank", r},
+             {"step_seconds", q[0]},
+             {"stage_seconds", {{"neighbours", q[1]}, {"density", q[2]}, {"forces", q[3]},
+                                {"richards", q[4]}, {"flows", q[5]}, {"other", q[6]}}},
+             {"fluid", std::uint64_t(q[7])},
+             {"solid", std::uint64_t(q[8])}});
+      }
+    }
     j["inflow"] = nlohmann::json::array();
     for (const auto& r : flows.source_reports(sim_->time()))
       j["inflow"].push_back({{"name", r.name},
