@@ -208,8 +208,8 @@ grep -q "^time-dependent:" check.out && fail "pfsph check lists time-dependent v
 "$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=2 --set 'fluid.mu={ schedule = [[0, 1e-3], [1, 2e-3]] }' |
   grep -Eq '^time-dependent: fluid\.mu \(2 points\)$' ||
   fail "pfsph check with a mu schedule does not list it as 'time-dependent: fluid.mu (2 points)'"
-# --ranks N: the slabs of a run on N MPI ranks, each rank's particles (summing to the case's)
-# and its memory; more ranks than the domain has room for is an error that says how many.
+# --ranks N: the slabs of a run on N MPI ranks, each rank's particles (summing to the case's),
+# its share of the work and its memory; more ranks than the domain has room for is an error that says how many.
 "$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=2 --ranks 3 > check-ranks.out ||
   fail "pfsph check --ranks 3 exited with $?"
 python3 - "$N_FLUID" "$N_SOLID" <<'PY' || { cat check-ranks.out >&2; fail "pfsph check --ranks 3: the slabs (above)"; }
@@ -224,6 +224,10 @@ assert sum(int(p.group(1)) for p in parts) == int(sys.argv[1]), shares
 assert sum(int(p.group(2)) for p in parts) == int(sys.argv[2]), shares
 assert all(int(p.group(3)) > 0 for p in parts), shares
 assert re.search(r"^memory per rank: [0-9.e+-]+ GiB for the largest share", t, re.M), "no memory per rank"
+w = re.search(r"^work per rank \(fluid 1, inert solid 0.02 per particle\): (.*) of the whole$", t, re.M)
+assert w, "no 'work per rank' line"
+shares = [float(x) for x in w.group(1).split(" / ")]
+assert len(shares) == 3 and abs(sum(shares) - 1) < 2e-3 and min(shares) > 0.2, shares  # (balanced)
 PY
 set +e
 "$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=2 --ranks 100 > /dev/null 2> check-ranks.err

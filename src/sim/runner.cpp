@@ -652,26 +652,37 @@ void print_decomposition(const Simulation& sim, int ranks) {
   const double* c = p.coordinate(s.axis);
   std::vector<std::size_t> fluid(std::size_t(ranks), 0), solid(std::size_t(ranks), 0),
       halo(std::size_t(ranks), 0);
+  std::vector<double> share(std::size_t(ranks), 0.0);  // (each rank's work, WorkWeights)
+  double total_work = 0;
   for (std::size_t i = 0; i < p.n_local; ++i) {
     const double v = d.wrap(s.axis, c[i]);
     const int o = s.owner(v);
     (p.kind[i] == Kind::fluid ? fluid : solid)[std::size_t(o)] += 1;
+    const double w = weights(p.kind[i], p.material[i]);
+    share[std::size_t(o)] += w;
+    total_work += w;
     SlabDecomposition t = s;  // (what this particle's rank sends across its faces)
     t.rank = o;
     if (t.lower() >= 0 && v < t.lo() + cut) ++halo[std::size_t(t.lower())];
     if (t.upper() >= 0 && v >= t.hi() - cut) ++halo[std::size_t(t.upper())];
   }
   const double bytes = double(sim.memory_bytes()) / double(std::max<std::size_t>(p.n_local, 1));
-  std::string cuts, shares;
+  std::string cuts, shares, works;
   std::size_t largest = 0;
   for (int r = 0; r < ranks; ++r) {
     const std::size_t k = std::size_t(r);
     if (r > 0) cuts += fmt::format("{}{:.6g}", r > 1 ? ", " : "", s.bounds[k]);
     shares += fmt::format("{}{} + {} ({} ghosts)", r ? "; " : "", fluid[k], solid[k], halo[k]);
+    works += fmt::format("{}{:.3f}", r ? " / " : "", total_work > 0 ? share[k] / total_work : 0.0);
     largest = std::max(largest, fluid[k] + solid[k] + halo[k]);
   }
   std::printf("ranks: %d slabs along %c, cut at %s m\n", ranks, "xyz"[s.axis], cuts.c_str());
   std::printf("per rank (fluid + solid, and the ghosts from its neighbours): %s\n", shares.c_str());
+  std::string porous;  // (the porous weight, when the case has a porous material)
+  for (std::size_t m = 0; m < cfg.materials.size() && porous.empty(); ++m)
+    if (cfg.materials[m].porous) porous = fmt::format(", porous solid {:.3g}", weights(Kind::solid, std::uint16_t(m)));
+  std::printf("work per rank (fluid 1, inert solid %.2g%s per particle): %s of the whole\n",
+              double(WorkWeights::kSolidWeight), porous.c_str(), works.c_str());
   std::printf("memory per rank: %.3g GiB for the largest share as built (the slabs are cut "
               "again when the water gathers on some ranks); each rank builds (or reads from a "
               "checkpoint) only its slab's particles, and snapshots and checkpoints are written "
