@@ -410,7 +410,8 @@ void Simulation::read_share(const CheckpointFile& f) {
   total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
 }
 
-// At a rebuild on several ranks: when the ranks' work (the WorkWeights of their particles) has come apart by more than kRebalanceAbove and kRebalanceEvery steps have
+// At a rebuild on several ranks: when the ranks' work (the WorkWeights of their particles)
+// has come apart by more than kRebalanceAbove and kRebalanceEvery steps have
 // passed since the last time, the slabs are cut again from the work along the axis (a
 // histogram of bins a quarter of the search radius wide, summed over the ranks) and every
 // particle goes to its new owner. The decision and the cuts come from data every rank has,
