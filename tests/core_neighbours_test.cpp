@@ -148,3 +148,83 @@ TEST(Neighbours, RangeTableHoldsPartnersUntilTheNextRebuild) {
   EXPECT_EQ(partners_missed_after_moves(1.1 * (1 + 1e-6)), 0u);
   EXPECT_GT(partners_missed_after_moves(1.0), 0u);  // a table found with radius h misses some
 }
+
+// sum_pairs puts each candidate on a lane that depends only on its range (pair_lane), by
+// windows of 8 read in place, also for a range that ends below index 8 (a window from its
+// begin, the lanes past its end masked). The candidate-by-candidate path for systems of
+// fewer than 16 particles must give the same sums to the bit, and both the sums of the
+// partners within h.
+namespace {
+struct WeightedTerm {  // c = weight of j over r2: magnitudes over 24 decades, so order shows
+  const double* weight;
+  void operator()(std::uint32_t j, float, float, float, float r2, float (&c)[2]) const {
+    c[0] = float(weight[j] / (1.0 + r2));
+    c[1] = float(weight[j] * r2);
+  }
+};
+}  // namespace
+
+TEST(PairLoop, WindowedSumsMatchCandidateByCandidate) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  const std::size_t n = 60;
+  std::vector<float> x(n), y(n), z(n);
+  std::vector<double> weight(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    x[j] = float(u(rng)); y[j] = float(u(rng)); z[j] = float(u(rng));
+    weight[j] = std::pow(10.0, 24.0 * u(rng) - 12.0);
+  }
+  const PairPositions pos{x.data(), y.data(), z.data(), n};
+  const WeightedTerm term{weight.data()};
+  const double h = 0.7;
+  // Ranges of every shape: ending below 8 (from 0 and not), shorter than 8 ending above it,
+  // several full windows, a last partial window.
+  const std::vector<std::pair<std::uint32_t, std::uint32_t>> shapes = {
+      {0, 5}, {2, 7}, {3, 8}, {5, 11}, {8, 16}, {9, 30}, {17, 60}, {40, 43}};
+  int differ_from_reordered = 0;
+  for (std::size_t i : {0u, 3u, 12u, 33u, 59u}) {
+    for (std::size_t s = 0; s < shapes.size(); ++s) {
+      // one range, then the shape together with two others
+      for (int combo = 0; combo < 2; ++combo) {
+        CandidateRanges cr;
+        auto add = [&](std::uint32_t b, std::uint32_t e) { cr.begin[cr.n] = b; cr.end[cr.n++] = e; };
+        if (combo) add(20, 37);
+        add(shapes[s].first, shapes[s].second);
+        if (combo) add(1, 4);
+        double windowed[2], few[2];
+        sum_pairs(pos, i, cr, h, term, windowed);
+        sum_pairs_few(pos, i, cr, h, term, few);
+        EXPECT_EQ(windowed[0], few[0]) << "i " << i << " shape " << s << " combo " << combo;
+        EXPECT_EQ(windowed[1], few[1]) << "i " << i << " shape " << s << " combo " << combo;
+        // The partners within h, summed in double in plain order.
+        double plain[2] = {0, 0};
+        for (int r = 0; r < cr.n; ++r)
+          for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
+            const float dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+            const float r2 = dx * dx + dy * dy + dz * dz;
+            if (r2 < float(h * h) && r2 > 0.0f) {
+              float c[2];
+              term(j, dx, dy, dz, r2, c);
+              plain[0] += c[0];
+              plain[1] += c[1];
+            }
+          }
+        EXPECT_NEAR(windowed[0], plain[0], 1e-12 * std::abs(plain[0]) + 1e-300);
+        EXPECT_NEAR(windowed[1], plain[1], 1e-12 * std::abs(plain[1]) + 1e-300);
+        differ_from_reordered += windowed[0] != plain[0] || windowed[1] != plain[1];
+      }
+    }
+  }
+  // The lanes reorder the additions: with weights over 24 decades some sums differ from the
+  // plain order in the last bits, so the bit-equality above is a real check.
+  EXPECT_GT(differ_from_reordered, 0);
+  // A system of fewer than 16 particles takes the candidate-by-candidate path.
+  const PairPositions few_pos{x.data(), y.data(), z.data(), 12};
+  CandidateRanges cr;
+  cr.begin[0] = 0; cr.end[0] = 12; cr.n = 1;
+  double a[2], b[2];
+  sum_pairs(few_pos, 3, cr, h, term, a);
+  sum_pairs_few(few_pos, 3, cr, h, term, b);
+  EXPECT_EQ(a[0], b[0]);
+  EXPECT_EQ(a[1], b[1]);
+}

@@ -105,6 +105,7 @@ inline void find_candidate_ranges(const Particles& p, const CellGrid& g, std::si
 // Float keeps |r_ij| to about 1e-7 of the domain size, and r_ij = -r_ji exactly.
 struct PairPositions {
   const float *x, *y, *z;
+  std::size_t n;  // particles (locals and ghosts): every index a window may read is below n
 };
 
 // Whether any of the 8 candidates at X, Y, Z from lane `first` on lies within 0 < r < h of
@@ -112,7 +113,7 @@ struct PairPositions {
 // and a movemask (the portable loop's OR reduction costs about as much again); both give
 // the same answer, so results do not depend on the build.
 inline bool any_partner(const float* X, const float* Y, const float* Z, float xi, float yi,
-                        float zi, float h2, int first) {
+                        float zi, float h2, int first, int last) {
 #if defined(__AVX2__)
   const __m256 dx = _mm256_sub_ps(_mm256_set1_ps(xi), _mm256_loadu_ps(X));
   const __m256 dy = _mm256_sub_ps(_mm256_set1_ps(yi), _mm256_loadu_ps(Y));
@@ -122,17 +123,57 @@ inline bool any_partner(const float* X, const float* Y, const float* Z, float xi
                                   _mm256_mul_ps(dz, dz));
   const __m256 in = _mm256_and_ps(_mm256_cmp_ps(r2, _mm256_set1_ps(h2), _CMP_LT_OQ),
                                   _mm256_cmp_ps(r2, _mm256_setzero_ps(), _CMP_GT_OQ));
-  return (_mm256_movemask_ps(in) >> first) != 0;
+  const int lanes = ((1 << last) - 1) & ~((1 << first) - 1);
+  return (_mm256_movemask_ps(in) & lanes) != 0;
 #else
   int any = 0;
 #pragma omp simd reduction(| : any)
   for (int l = 0; l < 8; ++l) {
     const float dx = xi - X[l], dy = yi - Y[l], dz = zi - Z[l];
     const float r2 = dx * dx + dy * dy + dz * dz;
-    any |= int((l >= first) & (r2 < h2) & (r2 > 0.0f));
+    any |= int((l >= first) & (l < last) & (r2 < h2) & (r2 > 0.0f));
   }
   return any != 0;
 #endif
+}
+
+// The lane a candidate lands in (sum_pairs): in a range [b, e) its place counted in
+// windows of L from b, except in the last, partial window, which holds the L candidates
+// ending at e (lanes counted from e - L); a range ending below L has no such window and
+// keeps its place from b. Depends only on b, e and j.
+constexpr int pair_lane(std::uint32_t b, std::uint32_t e, std::uint32_t j, int L = 8) {
+  if (e < std::uint32_t(L)) return int(j - b);
+  const std::uint32_t k = b + (j - b) / std::uint32_t(L) * std::uint32_t(L);
+  return k + std::uint32_t(L) <= e ? int(j - k) : int(j - (e - std::uint32_t(L)));
+}
+
+// sum_pairs for a system of fewer than 2 L particles, where a window may not fit: candidate
+// by candidate, each on the lane sum_pairs gives it, so the sums are the same to the bit.
+// (Out of line: in sum_pairs itself this path made GCC keep the lane sums in memory.)
+template <int N, class Term>
+[[gnu::noinline]] void sum_pairs_few(const PairPositions& pos, std::size_t i, RangeView cr,
+                                     double h, const Term& term, double (&out)[N]) {
+  constexpr int L = 8;
+  const float xi = pos.x[i], yi = pos.y[i], zi = pos.z[i];
+  const float h2 = float(h * h);
+  double acc[N][L] = {};
+  for (int r = 0; r < cr.n; ++r) {
+    const std::uint32_t b = cr.begin[r], e = cr.end[r];
+    for (std::uint32_t j = b; j < e; ++j) {
+      const float dx = xi - pos.x[j], dy = yi - pos.y[j], dz = zi - pos.z[j];
+      const float r2 = dx * dx + dy * dy + dz * dz;
+      if (!(r2 < h2 && r2 > 0.0f)) continue;  // (a masked lane adds zero)
+      float c[N];
+      term(j, dx, dy, dz, r2, c);
+      const int l = pair_lane(b, e, j, L);
+      for (int a = 0; a < N; ++a) acc[a][l] += double(c[a]);
+    }
+  }
+  for (int a = 0; a < N; ++a) {
+    double s = 0;
+    for (int l = 0; l < L; ++l) s += acc[a][l];
+    out[a] = s;
+  }
 }
 
 // Sum a physics term over the partners of i within radius h. out[a] receives sum a.
@@ -140,18 +181,20 @@ template <int N, class Term>
 inline void sum_pairs(const PairPositions& pos, std::size_t i, RangeView cr, double h,
                       const Term& term, double (&out)[N]) {
   constexpr int L = 8;
+  if (pos.n < std::size_t(2 * L)) return sum_pairs_few(pos, i, cr, h, term, out);
   const float xi = pos.x[i], yi = pos.y[i], zi = pos.z[i];
   const float* __restrict X = pos.x;
   const float* __restrict Y = pos.y;
   const float* __restrict Z = pos.z;
   const float h2 = float(h * h);
   double acc[N][L] = {};
-  // Candidate j on lane l: contributions masked unless l >= first (lanes below `first`
-  // were visited by the previous window) and 0 < r < h.
-  auto lane = [&](std::size_t j, int l, int first) {
+  // Candidate j on lane l: contributions masked unless first <= l < last (lanes below
+  // `first` were visited by the previous window, lanes from `last` on lie past the range)
+  // and 0 < r < h.
+  auto lane = [&](std::size_t j, int l, int first, int last) {
     const float dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
     const float r2 = dx * dx + dy * dy + dz * dz;
-    const bool in = (l >= first) & (r2 < h2) & (r2 > 0.0f);  // no short-circuit: SIMD
+    const bool in = (l >= first) & (l < last) & (r2 < h2) & (r2 > 0.0f);  // no short-circuit: SIMD
     const float r2_safe = in ? r2 : h2;   // keeps masked lanes finite
     const float keep = in ? 1.0f : 0.0f;  // multiply, not branch: stays a SIMD select
     float c[N];
@@ -160,21 +203,27 @@ inline void sum_pairs(const PairPositions& pos, std::size_t i, RangeView cr, dou
   };
   for (int r = 0; r < cr.n; ++r) {
     const std::uint32_t b = cr.begin[r], e = cr.end[r];
-    if (e < std::uint32_t(L)) {  // tiny systems: no full window below e
-      for (std::uint32_t j = b; j < e; ++j) lane(j, int(j - b) % L, 0);
-      continue;
-    }
     for (std::uint32_t k = b; k < e; k += L) {
       // A window of L contiguous candidates [w, w + L): the chunk itself, or for the last,
-      // partial chunk the L candidates ending at e with the already-visited lanes masked.
-      // Contiguous loads vectorise; the lane of a candidate depends only on b and e.
-      const std::uint32_t w = k + L <= e ? k : e - L;
-      const int first = int(k - w);  // lanes [0, first) belong to the previous window
+      // partial chunk the L candidates ending at e with the already-visited lanes masked;
+      // a range ending below L (no L candidates end at e) is one window from b with the
+      // lanes past e masked (they hold particles e..b+L-1, which exist: n >= 2 L). Contiguous
+      // loads vectorise; the lane of a candidate depends only on b and e (pair_lane).
+      std::uint32_t w = k;
+      int first = 0, last = L;
+      if (k + L > e) {
+        if (e >= std::uint32_t(L)) {
+          w = e - L;
+          first = int(k - w);  // lanes [0, first) belong to the previous window
+        } else {
+          last = int(e - b);  // (k == b: the range is shorter than L)
+        }
+      }
       // First the distances alone: about a third of the windows hold no partner within h
       // (row ends, rows at the edge of the sphere), and those skip the physics term.
-      if (!any_partner(X + w, Y + w, Z + w, xi, yi, zi, h2, first)) continue;
+      if (!any_partner(X + w, Y + w, Z + w, xi, yi, zi, h2, first, last)) continue;
 #pragma omp simd
-      for (int l = 0; l < L; ++l) lane(std::size_t(w) + l, l, first);
+      for (int l = 0; l < L; ++l) lane(std::size_t(w) + l, l, first, last);
     }
   }
   for (int a = 0; a < N; ++a) {

@@ -724,7 +724,7 @@ void Simulation::mark_solids_near_fluid(bool activate) {
 void Simulation::compute_static_solid_density() {
   const std::size_t n_solid = grid_.solid_end();
   refresh_pair_positions();
-  const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
+  const PairPositions pos{xf_.data(), yf_.data(), zf_.data(), xf_.size()};
   const auto term = density_.pair(fluid_flag_.data());
   static_solid_sum_.assign(n_solid, 0.0);
   for_each_particle(
@@ -740,7 +740,7 @@ void Simulation::compute_static_solid_density() {
 void Simulation::compute_density(bool all_solids) {
   const auto term = density_.pair(fluid_flag_.data());
   refresh_pair_positions();
-  const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
+  const PairPositions pos{xf_.data(), yf_.data(), zf_.data(), xf_.size()};
   const std::uint8_t* active = solid_active_.data();
   const double h = cfg_.h, radius = search_radius();
   const std::size_t n_solid = grid_.solid_end();
@@ -789,7 +789,7 @@ void Simulation::compute_accelerations() {
                          p_.vbz.data(), partner_strength_.data()};
   const Vec3 g = cfg_.g;
   const double h = cfg_.h;
-  const PairPositions pos{xf_.data(), yf_.data(), zf_.data()};
+  const PairPositions pos{xf_.data(), yf_.data(), zf_.data(), xf_.size()};
   for_each_listed(
       fluid_ranges_, grid_.fluid_begin(), grid_.fluid_end(), [&](std::size_t i, RangeView cr) {
         double a[3];
@@ -1078,7 +1078,7 @@ void Simulation::apply_inflow_outflow_parallel() {
 // The Richards stage's rates, the time-step bound of all ranks.
 void Simulation::compute_richards_rates() {
   const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
-  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data()}, &tables);
+  richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data(), xf_.size()}, &tables);
   if (comm_.parallel()) richards_.reduce_dt_bound(comm_);
 }
 
