@@ -28,7 +28,9 @@ std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid) {
   if (s <= n) {
     const std::size_t nf = n - s;
     std::vector<std::uint32_t> key(nf);
-    for (std::size_t k = 0; k < nf; ++k) key[k] = grid.cell_of(p.x[s + k], p.y[s + k], p.z[s + k]);
+#pragma omp parallel for schedule(static) if (nf > 16384)
+    for (long k = 0; k < long(nf); ++k)
+      key[std::size_t(k)] = grid.cell_of(p.x[s + std::size_t(k)], p.y[s + std::size_t(k)], p.z[s + std::size_t(k)]);
     std::vector<std::uint32_t> count(nc + 1, 0);
     for (auto k : key) ++count[k + 1];
     count[0] = std::uint32_t(s);
@@ -41,8 +43,11 @@ std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid) {
     return order;
   }
   std::vector<std::uint32_t> key(n);
-  for (std::size_t i = 0; i < n; ++i)
+#pragma omp parallel for schedule(static) if (n > 16384)
+  for (long li = 0; li < long(n); ++li) {
+    const std::size_t i = std::size_t(li);
     key[i] = (p.kind[i] == Kind::solid ? 0u : std::uint32_t(nc)) + grid.cell_of(p.x[i], p.y[i], p.z[i]);
+  }
   std::vector<std::uint32_t> count(2 * nc + 1, 0);
   for (auto k : key) ++count[k + 1];
   for (std::size_t c = 0; c < 2 * nc; ++c) count[c + 1] += count[c];

@@ -303,6 +303,9 @@ class RangeTable {
 template <class Position, class Include>
 void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, double radius,
                        Partners partners, Position&& position, Include&& include) {
+  // Each chunk's buffer below is sized for the last build's ranges per particle and a
+  // little more, so that it rarely grows (each growth copies it).
+  const std::size_t per_particle = offset_.size() > 1 ? offset_.back() / (offset_.size() - 1) + 2 : 32;
   first_ = first;
   last_ = last;
   const long n = long(last) - long(first);
@@ -319,6 +322,7 @@ void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, d
 #pragma omp for schedule(dynamic, 1)
     for (long c = 0; c < nchunks; ++c) {
       auto& buf = found[std::size_t(c)];
+      buf.reserve(2 * per_particle * std::size_t(kChunk));
       for (long k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
         if (!include(std::size_t(k))) continue;  // (offset_ stays 0: no ranges)
         double x, y, z;

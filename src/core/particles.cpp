@@ -20,14 +20,27 @@ void for_each_array(P& p, F&& f) {
   f(p.p); f(p.vbx); f(p.vby); f(p.vbz); f(p.proximity_ratio);
 }
 
-// Reorders v[first, n) by order (order[i] = i below `first`). The scratch copy covers the
-// moved part only and v keeps its capacity, so a rebuild that moves only the fluid tail
-// neither copies nor reallocates the (static) solid part.
+// Reorders v[first, n) by order (order[i] = i below `first`), through `scratch` (bytes,
+// reused for every array). Only the moved part is copied and v keeps its capacity, so a
+// rebuild that moves only the fluid tail neither copies nor reallocates the (static) solid
+// part. The gather and the copy back run in parallel: a pure copy, the same whatever the
+// threads (the serial version was most of a rebuild's sort on 2 threads).
 template <class T>
-void permute_vector(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::size_t first) {
-  std::vector<T> moved(order.size() - first);
-  for (std::size_t i = first; i < order.size(); ++i) moved[i - first] = v[order[i]];
-  std::copy(moved.begin(), moved.end(), v.begin() + std::ptrdiff_t(first));
+void permute_vector(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::size_t first,
+                    std::vector<unsigned char>& scratch) {
+  const long n = long(order.size() - first);
+  if (scratch.size() < std::size_t(n) * sizeof(T)) scratch.resize(std::size_t(n) * sizeof(T));
+  T* moved = reinterpret_cast<T*>(scratch.data());  // (operator new's alignment suits any T here)
+  T* out = v.data() + first;
+  const T* in = v.data();
+  const std::uint32_t* from = order.data() + first;
+#pragma omp parallel if (n > 16384)
+  {
+#pragma omp for schedule(static)
+    for (long k = 0; k < n; ++k) moved[k] = in[from[k]];
+#pragma omp for schedule(static)
+    for (long k = 0; k < n; ++k) out[k] = moved[k];
+  }
 }
 }  // namespace
 
@@ -83,7 +96,8 @@ void Particles::permute(const std::vector<std::uint32_t>& order) {
   std::size_t first = 0;  // the unchanged prefix (the solid segment, after the first sort)
   while (first < order.size() && order[first] == first) ++first;
   if (first == order.size()) return;
-  for_each_array(*this, [&order, first](auto& v) { permute_vector(v, order, first); });
+  std::vector<unsigned char> scratch;
+  for_each_array(*this, [&order, first, &scratch](auto& v) { permute_vector(v, order, first, scratch); });
 }
 
 std::string Particles::pack(const std::vector<std::uint32_t>& which) const {

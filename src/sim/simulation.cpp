@@ -523,13 +523,26 @@ void Simulation::refresh_partner_constants() {
   inv_rho_.resize(p_.size());
   fluid_flag_.resize(p_.size());
   partner_strength_.resize(p_.size());
-  for (std::size_t i = 0; i < p_.size(); ++i) {
+  const std::size_t n_materials = cfg_.materials.size();
+  bool bad_material = false;
+#pragma omp parallel for schedule(static) reduction(|| : bad_material)
+  for (long li = 0; li < long(p_.size()); ++li) {
+    const std::size_t i = std::size_t(li);
     inv_rho_[i] = p_.rho[i] > 0 ? float(1.0 / p_.rho[i]) : 0.0f;
     const bool fluid = p_.kind[i] == Kind::fluid;
     fluid_flag_[i] = fluid ? 1.0f : 0.0f;
-    const double s = fluid ? cfg_.s_ff : cfg_.materials.at(p_.material[i]).s_sf;
+    double s = cfg_.s_ff;
+    if (!fluid) {
+      if (p_.material[i] < n_materials) {
+        s = cfg_.materials[p_.material[i]].s_sf;
+      } else {
+        bad_material = true;  // (thrown below: not out of a parallel region)
+        s = 0;
+      }
+    }
     partner_strength_[i] = cfg_.pairwise_force ? float(s) : 0.0f;
   }
+  if (bad_material) throw std::out_of_range("a solid particle names a material the case does not define");
 }
 
 // Float positions for the pair loops, relative to the grid origin (locals and ghosts).
@@ -549,22 +562,32 @@ void Simulation::rebuild_neighbours() {
   const double margin = 0.5 * grid_.cut;
   const bool escape_removes = cfg_.escape == "remove";
   // Solids never move: once sorted (and so wrapped and checked) they are skipped here.
-  for (std::size_t i = grid_.solids_sorted ? grid_.solid_end() : 0; i < p_.n_local; ++i) {
-    double* r[3] = {&p_.x[i], &p_.y[i], &p_.z[i]};
-    for (int a = 0; a < 3; ++a) {
-      *r[a] = domain_.wrap(a, *r[a]);
-      // With escape = "remove" a (finite) escaped fluid particle is removed at the end of
-      // the step instead (apply_inflow_outflow).
-      const bool outside = *r[a] < domain_.lo[a] - margin || *r[a] > domain_.hi[a] + margin;
-      const bool removable = escape_removes && p_.kind[i] == Kind::fluid;
-      if (!domain_.periodic[a] && !lost_particle_ &&
-          ((outside && !removable) || !std::isfinite(*r[a]))) {
-        lost_particle_ = true;
-        lost_reason_ = fmt::format(
-            "particle id {} left the domain on the {} axis at {:.6g} m (domain {:.6g} .. {:.6g} m)",
-            p_.id[i], "xyz"[a], *r[a], domain_.lo[a], domain_.hi[a]);
-      }
-    }
+  // Wrapped in parallel; the first lost particle (lowest index, lowest axis) is reported.
+  auto lost = [&](std::size_t i, int a) {
+    const double v = p_.coordinate(a)[i];
+    // With escape = "remove" a (finite) escaped fluid particle is removed at the end of
+    // the step instead (apply_inflow_outflow).
+    const bool outside = v < domain_.lo[a] - margin || v > domain_.hi[a] + margin;
+    const bool removable = escape_removes && p_.kind[i] == Kind::fluid;
+    return !domain_.periodic[a] && ((outside && !removable) || !std::isfinite(v));
+  };
+  const std::size_t wrap_from = grid_.solids_sorted ? grid_.solid_end() : 0;
+  long first_lost = long(p_.n_local);
+#pragma omp parallel for schedule(static) reduction(min : first_lost)
+  for (long li = long(wrap_from); li < long(p_.n_local); ++li) {
+    const std::size_t i = std::size_t(li);
+    p_.x[i] = domain_.wrap(0, p_.x[i]);
+    p_.y[i] = domain_.wrap(1, p_.y[i]);
+    p_.z[i] = domain_.wrap(2, p_.z[i]);
+    if (lost(i, 0) || lost(i, 1) || lost(i, 2)) first_lost = std::min(first_lost, li);
+  }
+  if (!lost_particle_ && first_lost < long(p_.n_local)) {
+    const std::size_t i = std::size_t(first_lost);
+    const int a = lost(i, 0) ? 0 : (lost(i, 1) ? 1 : 2);
+    lost_particle_ = true;
+    lost_reason_ = fmt::format(
+        "particle id {} left the domain on the {} axis at {:.6g} m (domain {:.6g} .. {:.6g} m)",
+        p_.id[i], "xyz"[a], p_.coordinate(a)[i], domain_.lo[a], domain_.hi[a]);
   }
   if (slabs_.split()) {
     rebalance_if_needed();
@@ -602,7 +625,9 @@ void Simulation::build_fluid_ranges(bool keep_positions) {
   const std::size_t first = grid_.fluid_begin(), last = grid_.fluid_end();
   if (keep_positions) {
     built_positions_.resize(3 * (last - first));
-    for (std::size_t i = first; i < last; ++i) {
+#pragma omp parallel for schedule(static)
+    for (long li = long(first); li < long(last); ++li) {
+      const std::size_t i = std::size_t(li);
       double* q = &built_positions_[3 * (i - first)];
       q[0] = p_.x[i]; q[1] = p_.y[i]; q[2] = p_.z[i];
     }
