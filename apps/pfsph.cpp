@@ -56,11 +56,30 @@ CLI::Validator number_check(bool allow_zero) {
 }
 const CLI::Validator kPositive = number_check(false);
 const CLI::Validator kNonNegative = number_check(true);
+// A whole number in [lo, hi]; `what` names the range in the message.
+CLI::Validator count_check(long lo, long hi, const std::string& what) {
+  return CLI::Validator(
+      [lo, hi, what](std::string& s) -> std::string {
+        long v = 0;
+        std::size_t used = 0;
+        try {
+          v = std::stol(s, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used != s.size() || v < lo || v > hi) return "expected a whole number " + what + ", got " + s;
+        return "";
+      },
+      fmt::format("{}..{}", lo, hi));
+}
+// --threads: 0 (all cores) up to 1024; beyond, the OpenMP runtime fails to start them or
+// crashes inside its first parallel region.
+const CLI::Validator kThreads = count_check(0, 1024, "from 0 (all cores) to 1024");
 
 // The case a snapshot belongs to: <run>/snapshots/snap_*.vtu -> <run>/case.toml + overrides.
 CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case_override) {
   if (!case_override.empty()) return load_case(case_override);
-  fs::path dir = fs::path(snapshot).parent_path();
+  fs::path dir = fs::absolute(fs::path(snapshot)).parent_path();  // (a bare name: this folder)
   for (int up = 0; up < 2; ++up, dir = dir.parent_path()) {
     if (fs::exists(dir / "case.toml")) {
       std::vector<std::string> ov;
@@ -1086,7 +1105,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", ro.out_dir, "output directory (default out/<case name>)");
   run->add_option("--restart", ro.restart_dir, "continue the run in this output directory")
       ->check(CLI::ExistingDirectory);
-  run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores)")->check(kNonNegative);
+  run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores)")->check(kThreads);
   run->add_option("--set", ro.overrides, "override a case key: key=value (repeatable)");
   run->add_flag("--force", ro.force, "overwrite an earlier run in the output directory");
   run->add_flag("--quiet", ro.quiet, "no progress output");
@@ -1097,10 +1116,10 @@ int main(int argc, char** argv) {
   auto* check = app.add_subcommand("check", "validate a case file and estimate cost without running");
   check->add_option("case", check_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
   check->add_option("--set", check_over, "override a case key: key=value (repeatable)");
-  check->add_option("--threads", check_threads, "OpenMP threads for the timing");
+  check->add_option("--threads", check_threads, "OpenMP threads for the timing")->check(kThreads);
   int check_ranks = 1;
   check->add_option("--ranks", check_ranks, "also show the slabs and memory per rank of a run on this many MPI ranks")
-      ->check(CLI::PositiveNumber);
+      ->check(count_check(1, 65536, "from 1 to 65536"));
 
   ExportOptions eo;
   auto* export_cmd = app.add_subcommand("export", "write the particles a case generates to a LAMMPS data, CSV or XYZ file");

@@ -122,9 +122,21 @@ L=$(line_of name-path.toml '^name = ')
 expect_bad name-path "name-path.toml:$L:" "'case.name'" "plain name" -- run name-path.toml
 [[ ! -e ../elsewhere && ! -e ../../elsewhere ]] || bad name-path "a run wrote outside out/"
 
+# errors the build finds (here bodies that overlap) leave no output directory either
+expect_bad build-overlap "'walls'" -- run "$CASE" --out out-build-overlap --set 'body.walls.overlap="error"'
+# a time-dependent value written as a table without its schedule (it crashed)
+expect_bad empty-schedule "'fluid.c'" "schedule" -- run "$CASE" --out out-empty-schedule --set 'fluid.c={}'
+# a fluid body given a porous body's water (it was ignored)
+expect_bad fluid-psi "'body.water.psi'" 'kind = "solid"' -- run "$CASE" --out out-fluid-psi --set body.water.psi=-1.0
+# more lattice sites than a run can index: refused before any is visited (it counted for minutes)
+expect_bad too-many-sites "'walls'" "lattice sites" "particles.dx" -- timeout 60 "$PFSPH" check "$CASE" --set particles.dx=2e-6 --set particles.h=6.84e-6
+
 # missing files: the case file, the restart directory, a directory that is not a run
 # command-line options out of range: a plain message, not CLI11's range up to DBL_MAX
-expect_bad option-threads "--threads: expected a number >= 0, got -2" -- "$PFSPH" run "$CASE" --out out-option-threads --threads -2
+expect_bad option-threads "--threads: expected a whole number from 0 (all cores) to 1024, got -2" -- "$PFSPH" run "$CASE" --out out-option-threads --threads -2
+# more threads than the OpenMP runtime starts (it crashed from 65257 on); --ranks 0
+expect_bad threads-huge "--threads: expected a whole number from 0 (all cores) to 1024, got 99999" -- "$PFSPH" check "$CASE" --threads 99999
+expect_bad ranks-zero "--ranks: expected a whole number from 1 to 65536, got 0" -- "$PFSPH" check "$CASE" --ranks 0
 expect_bad option-sections "--sections: expected a number > 0, got 0" -- "$PFSPH" analyze front . --sections 0
 expect_bad option-aperture "--aperture: expected a number, got 'wide'" -- "$PFSPH" analyze front . --aperture wide
 
@@ -140,6 +152,12 @@ expect_bad restart-no-checkpoint "no-checkpoint" -- "$PFSPH" run --restart no-ch
 mkdir bad-checkpoint && cp "$CASE" bad-checkpoint/case.toml && : > bad-checkpoint/overrides.txt
 printf 'PFSPHCKP\002\000\000\000garbage' > bad-checkpoint/checkpoint.bin
 expect_bad restart-bad-checkpoint "checkpoint" -- "$PFSPH" run --restart bad-checkpoint --quiet
+
+# a run's case.toml edited after its checkpoint (dx sets the particles' mass): refused
+"$PFSPH" run "$CASE" --out edited-run --quiet --threads 1 --set time.max_steps=5 > /dev/null 2>&1
+sed -i 's/^dx = 2.0e-4/dx = 2.5e-4/' edited-run/case.toml
+grep -q '^dx = 2.5e-4' edited-run/case.toml || bad restart-edited "test setup: the edit did not apply"
+expect_bad restart-edited "'particles.dx' differs from the case that wrote the checkpoint" -- "$PFSPH" run --restart edited-run --quiet
 
 # command-line misuse is bad input too
 expect_bad run-nothing "--restart" -- "$PFSPH" run --quiet

@@ -130,6 +130,17 @@ run_unstable density-limit "density blow-up" \
 grep -Eq 'density blow-up: particle id [0-9]+ has rho = [0-9.]+ kg/m\^3, \(rho-rho0\)/rho0 = 0\.0[0-9]+ > stop.max_compression = 0\.03' density-limit.err ||
   { cat density-limit.err >&2; fail "(2): the message does not give the particle, its density and the limit"; }
 
+step "(2b) a time step too small for the time to advance (time.dt = 1e-320 s, a denormal)"
+rc=0
+timeout 60 "$PFSPH" run "$CASE" --out tiny-dt --threads 1 --quiet --set time.dt=1e-320 > tiny-dt.out 2> tiny-dt.err || rc=$?
+[[ $rc -eq 3 ]] || { cat tiny-dt.err >&2; fail "tiny-dt: the run exited with $rc, expected 3 (124: it hung)"; }
+grep -q "too small for the time to advance; it comes from time.dt" tiny-dt.err ||
+  { cat tiny-dt.err >&2; fail "tiny-dt: stderr does not say that the step is too small and where it comes from"; }
+rc=0
+timeout 60 "$PFSPH" check "$CASE" --set time.dt=1e-320 > tiny-dt-check.out 2> tiny-dt-check.err || rc=$?
+[[ $rc -eq 2 ]] || { cat tiny-dt-check.err >&2; fail "tiny-dt: check exited with $rc, expected 2"; }
+echo "ok: $(head -c 200 tiny-dt.err | tail -n 1)"
+
 if command -v mpirun > /dev/null && "$PFSPH" --version | grep -q "with MPI"; then
   step "(3) as (2), on 2 MPI ranks: every rank stops at the same step, the root reports"
   export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

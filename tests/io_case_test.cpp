@@ -446,6 +446,32 @@ TEST(CaseFile, DecompositionAxis) {
   EXPECT_HAS(msg, "\"longest\", \"x\", \"y\", \"z\"");
 }
 
+TEST(CaseFile, SkinAutoAndBounds) {
+  const std::string path = write_case("skin_auto", kBase);
+  const CaseConfig d = load_case(path);
+  EXPECT_FALSE(d.skin_auto);
+  EXPECT_EQ(d.skin, 0.05);
+  const CaseConfig a = load_case(path, {"run.skin=auto"});
+  EXPECT_TRUE(a.skin_auto);
+  EXPECT_EQ(a.skin, 0.05);  // the least it uses
+  EXPECT_EQ(case_to_json(a)["run"]["skin"], "auto");
+  EXPECT_EQ(load_case(path, {"run.skin=0.3"}).skin, 0.3);
+  const std::string wrong = error_of(path, {"run.skin=\"fast\""});
+  EXPECT_HAS(wrong, "'run.skin'");
+  EXPECT_HAS(wrong, "\"auto\"");
+  // A skin of several h: refused (it buys nothing and costs the float positions' precision).
+  EXPECT_HAS(error_of(path, {"run.skin=1e6"}), "from 0 to 1");
+}
+
+// Keys of a porous body's water on a fluid body are errors, as on an impermeable solid.
+TEST(CaseFile, WaterKeysOnAFluidBodyAreRefused) {
+  const std::string path = write_case("fluid_water_keys", kBase);
+  for (const char* key : {"psi=-1.0", "theta=0.2", "fixed_head=true", "psi_gradient=[0,1,0]"}) {
+    const std::string msg = error_of(path, {std::string("body.drop.") + key});
+    EXPECT_HAS(msg, "only used with kind = \"solid\"") << key;
+  }
+}
+
 TEST(CaseFile, WallPenetrationRule) {
   const std::string path = write_case("wall_penetration", kBase);
   EXPECT_EQ(load_case(path).wall_penetration, WallPenetration::proximity_ratio);

@@ -184,6 +184,13 @@ y, X ,type,z,id
              "short.xyz:3: the first line says 3 particles, but the file ends after 1");
   EXPECT_HAS(error_reading(write_file("count.xyz", "three\n")), "count.xyz:1: expected the number of particles");
   EXPECT_HAS(error_reading(write_file("col.xyz", "1\nc\nrock 1 2\n")), "col.xyz:3: expected 'label x y z', got 3 columns");
+  // A count below the particle lines (they were dropped); a further frame is fine.
+  EXPECT_HAS(error_reading(write_file("less.xyz", "1\nc\nrock 1 2 3\nrock 4 5 6\n")),
+             "less.xyz:4: the first line says 1 particles, but another particle line follows");
+  EXPECT_EQ(read_particle_file(write_file("frames.xyz", "1\nc\nrock 1 2 3\n1\nc\nrock 4 5 6\n")).size(), 1u);
+  // Counts far beyond the file reserve no memory for them: the reading fails on the lines.
+  EXPECT_HAS(error_reading(write_file("huge.xyz", "99999999999999\nc\nrock 1 2 3\n")),
+             "the first line says 99999999999999 particles, but the file ends after 1");
 }
 
 TEST(ParticleFiles, WriteReadRoundTripIsExact) {

@@ -44,11 +44,14 @@ TEST(Physics, IsolatedDropletConservesMomentum) {
 // The neighbour structure is rebuilt exactly when some fluid particle has moved more than
 // half the skin from where the last rebuild put it (Simulation::step, LAMMPS's "check yes"),
 // and between rebuilds the density pass still finds every partner: each density equals a
-// brute-force sum over all particles.
-TEST(Physics, RebuildWhenAParticleHasMovedHalfTheSkin) {
+// brute-force sum over all particles. With run.skin = "auto" the same holds for the skin
+// each interval had, which the fast stirring makes grow.
+namespace {
+void check_rebuild_rule(bool auto_skin) {
   // Fluid filling a periodic box (no free surface, so the lattice starts at rest) stirred
   // by random velocities.
   CaseConfig c = test::water_case(5e-5);
+  c.skin_auto = auto_skin;
   c.lo = {0, 0, 0};
   c.hi = {6e-4, 6e-4, 6e-4};
   c.periodic[0] = c.periodic[1] = c.periodic[2] = true;
@@ -62,7 +65,7 @@ TEST(Physics, RebuildWhenAParticleHasMovedHalfTheSkin) {
   Simulation s2(c, p, 0.0, sim.dt(), 0);
   const double L = 6e-4;
   const WendlandC2 W = WendlandC2::make(c.h);
-  const double m = s2.particle_mass(), half_skin = 0.5 * c.skin * c.h;
+  const double m = s2.particle_mass();
   auto positions = [](const Particles& q) {  // by id
     std::vector<std::array<double, 3>> r(q.n_local);
     for (std::size_t i = 0; i < q.n_local; ++i) r[q.id[i]] = {q.x[i], q.y[i], q.z[i]};
@@ -72,6 +75,7 @@ TEST(Physics, RebuildWhenAParticleHasMovedHalfTheSkin) {
   int rebuilds = 0, kept = 0;
   for (int k = 0; k < 80; ++k) {
     const std::uint64_t before = s2.rebuilds();
+    const double skin = s2.skin(), half_skin = 0.5 * skin * c.h;  // (the interval's)
     s2.step();
     const Particles& q = s2.particles();
     const std::vector<std::array<double, 3>> now = positions(q);
@@ -84,7 +88,7 @@ TEST(Physics, RebuildWhenAParticleHasMovedHalfTheSkin) {
       d2 = std::max(d2, dx * dx + dy * dy + dz * dz);
     }
     const bool rebuilt = s2.rebuilds() != before;
-    ASSERT_EQ(rebuilt, 2.0 * std::sqrt(d2) > c.skin * c.h)
+    ASSERT_EQ(rebuilt, 2.0 * std::sqrt(d2) > skin * c.h)
         << "step " << k << ": largest displacement " << std::sqrt(d2) << " m, half skin " << half_skin;
     if (rebuilt) {
       built = now;
@@ -105,7 +109,16 @@ TEST(Physics, RebuildWhenAParticleHasMovedHalfTheSkin) {
   }
   EXPECT_GT(rebuilds, 2);  // the test saw both kinds of step
   EXPECT_GT(kept, 10);
+  if (auto_skin) {
+    EXPECT_GT(s2.largest_skin(), c.skin);  // the skin did follow the flow
+  } else {
+    EXPECT_EQ(s2.largest_skin(), c.skin);
+  }
 }
+}  // namespace
+
+TEST(Physics, RebuildWhenAParticleHasMovedHalfTheSkin) { check_rebuild_rule(false); }
+TEST(Physics, AutoSkinRebuildsAtItsOwnHalfSkin) { check_rebuild_rule(true); }
 
 // Without gravity and pairwise force a droplet at rest is in equilibrium.
 TEST(Physics, DropletAtRestWithoutForcesStaysAtRest) {

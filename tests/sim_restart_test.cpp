@@ -56,3 +56,27 @@ TEST(Restart, ContinuationIsBitIdentical) {
   EXPECT_EQ(second.dt(), whole.dt());
   test::expect_same_particles(whole.particles(), second.particles());
 }
+
+// run.skin = "auto": the skin of the interval at the checkpoint and the cells of its cut
+// are part of the engine state; a fast droplet makes the skin change before and after.
+TEST(Restart, AutoSkinContinuationIsBitIdentical) {
+  CaseConfig c = periodic_droplet_case();
+  c.skin_auto = true;
+  c.bodies[1].velocity = {0.6, -1.2, 0.3};
+  const int n1 = 37, n2 = 41;
+  Simulation whole(c);
+  for (int k = 0; k < n1 + n2; ++k) whole.step();
+
+  Simulation first(c);
+  for (int k = 0; k < n1; ++k) first.step();
+  ASSERT_GT(first.skin(), c.skin);  // the checkpoint holds a skin other than the case's
+  const auto next = test::restart_through_checkpoint(c, first, "pfsph_restart_auto_skin_test");
+  Simulation& second = *next;
+  EXPECT_EQ(second.skin(), first.skin());
+  for (int k = 0; k < n2; ++k) second.step();
+
+  EXPECT_EQ(second.step_count(), whole.step_count());
+  EXPECT_EQ(second.time(), whole.time());
+  EXPECT_EQ(second.skin(), whole.skin());
+  test::expect_same_particles(whole.particles(), second.particles());
+}

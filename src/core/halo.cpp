@@ -101,13 +101,15 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
   // build while the solids have not been sorted anew: they are the same entries), then the
   // fluid.
   const std::size_t n_solid = grid.solids_sorted ? grid.solid_end() : 0;
-  if (n_solid > 0 && solid_images_generation_ == grid.solid_generation && solid_images_count_ == n_solid) {
+  if (n_solid > 0 && solid_images_generation_ == grid.solid_generation && solid_images_count_ == n_solid &&
+      solid_images_cut_ == cut) {
     entries = solid_images_;
   } else {
     for (std::size_t i = 0; i < n_solid; ++i) add_images(std::uint32_t(i), kLocalImage, {p.x[i], p.y[i], p.z[i]}, p.kind[i]);
     solid_images_ = entries;
     solid_images_generation_ = grid.solid_generation;
     solid_images_count_ = n_solid;
+    solid_images_cut_ = cut;
   }
   for (std::size_t i = n_solid; i < n; ++i) add_images(std::uint32_t(i), kLocalImage, {p.x[i], p.y[i], p.z[i]}, p.kind[i]);
   for (std::size_t k = 0; k < remote.size(); ++k) {

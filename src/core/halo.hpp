@@ -72,6 +72,7 @@ class Halo {
   std::vector<Entry> solid_images_;
   std::uint64_t solid_images_generation_ = ~std::uint64_t(0);
   std::size_t solid_images_count_ = 0;  // (the local solids they were made for)
+  double solid_images_cut_ = 0;         // (and the band's width)
   // The particles sent to one neighbour rank and where its particles land here.
   struct Link {
     int rank = -1;                     // neighbour rank, -1: none

@@ -1,5 +1,8 @@
 #include "geometry/bodies.hpp"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -105,6 +108,7 @@ class Builder {
   // bound: overlaps are not yet known) and reserves the particle arrays once, so that
   // millions of particles are appended without reallocation.
   void prepare() {
+    check_size();
     std::size_t total = p_.n_local;
     for (const BodySpec& b : cfg_.bodies) {
       auto& s = shapes_.emplace_back();
@@ -119,6 +123,9 @@ class Builder {
               fmt::format("{}:{}: body '{}': {}", cfg_.file, b.source_line, b.name, e.what()));
         }
         count = s.file->size();
+        if (count == 0)
+          throw CaseError(fmt::format("{}:{}: body '{}': {}: the file holds no particles", cfg_.file,
+                                      b.source_line, b.name, b.file.resolved));
       } else if (b.shape == "fracture") {
         s.fracture = std::make_unique<FractureShape>(b.fracture, cfg_.dx);
         for_each_site(b, *s.fracture, counter);
@@ -130,6 +137,41 @@ class Builder {
     }
     // (with a filter: the share it expects to keep, or nothing; the arrays then grow)
     reserve(keep_ ? p_.n_local + keep_->expected : total);
+  }
+
+  // Before any site is visited: the lattice sites in the bodies' bounding boxes (an upper
+  // bound of their particles, at most about twice the count for a sphere) must stay below
+  // what the particle indices hold (2^32; every rank visits every site), and a build that
+  // stores every particle (one process) must fit this machine's memory at 64 bytes a site
+  // (a particle takes at least 130). Else counting alone would take minutes and the
+  // allocation fail.
+  void check_size() const {
+    double bound = 0, largest = 0;
+    const BodySpec* largest_body = nullptr;
+    for (const BodySpec& b : cfg_.bodies) {
+      if (b.shape == "file") continue;  // (its reader reserves no more than the file holds)
+      const Box3 bb = body_bounds(b);
+      double sites = 1;
+      const double lo[3] = {bb.lo.x, bb.lo.y, bb.lo.z}, hi[3] = {bb.hi.x, bb.hi.y, bb.hi.z};
+      for (int a = 0; a < 3; ++a) {
+        const auto [i0, i1] = lat_.range(a, lo[a], hi[a]);
+        sites *= double(std::max<std::int64_t>(0, i1 - i0 + 1));
+      }
+      bound += sites;
+      if (sites > largest) { largest = sites; largest_body = &b; }
+    }
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+    const double memory = pages > 0 && page > 0 ? double(pages) * double(page) : 0;
+    const bool too_many = bound > 4294967295.0;
+    const bool too_big = !keep_ && memory > 0 && 64.0 * bound > memory;
+    if (!too_many && !too_big) return;
+    throw CaseError(fmt::format(
+        "{}:{}: the bodies span up to {:.3g} lattice sites of particles.dx = {} m (body '{}' up "
+        "to {:.3g}), {}: a larger particles.dx or smaller bodies",
+        cfg_.file, largest_body->source_line, bound, cfg_.dx, largest_body->name, largest,
+        too_many ? "more than the 4.29e9 particles a run can index"
+                 : fmt::format("which would need about {:.3g} GiB or more, and this machine has {:.3g} GiB",
+                               130.0 * bound / 2 / double(1 << 30), memory / double(1 << 30))));
   }
 
   // Adds the particles of body bi (after prepare()); returns how many.

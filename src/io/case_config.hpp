@@ -272,7 +272,8 @@ struct CaseConfig {
 
   // [run]
   DampingSpec damping;
-  double skin = 0.05;           // neighbour-search skin as a fraction of h
+  double skin = 0.05;           // neighbour-search skin as a fraction of h (with skin_auto: the least)
+  bool skin_auto = false;       // run.skin = "auto": the skin follows the flow (Simulation::auto_skin)
   std::uint64_t seed = 1;
   int decomposition_axis = -1;  // several ranks: the axis cut into slabs (0-2); -1: the longest
 

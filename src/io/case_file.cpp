@@ -153,7 +153,8 @@ class Table {
     for (auto&& [kk, v] : t)
       if (kk.str() != "schedule")
         fail(k, fmt::format("unknown key '{}' in a time-dependent value: expected {}", kk.str(), form));
-    const toml::array* a = t.get("schedule")->as_array();
+    const toml::node* sn = t.get("schedule");
+    const toml::array* a = sn ? sn->as_array() : nullptr;
     if (!a || a->empty()) fail(k, "expected " + form);
     for (int c = 0; c < width; ++c) series[c]->clear();
     for (const auto& el : *a) {
@@ -595,7 +596,16 @@ void read_time(const Table& top, CaseConfig& c) {
 
 void read_run(const Table& top, CaseConfig& c) {
   Table t = top.sub("run", {"skin", "seed", "damping", "decomposition_axis"});
-  c.skin = t.number("skin", 0.05, Sign::non_negative, "neighbour-search skin, fraction of h");
+  if (const toml::node* n = t.get("skin"); n && n->is_string()) {
+    if (*n->value<string>() != "auto") t.expected("skin", "a number >= 0 (fraction of h) or \"auto\"");
+    c.skin_auto = true;
+    c.skin = 0.05;
+  } else {
+    c.skin = t.number("skin", 0.05, Sign::non_negative, "neighbour-search skin, fraction of h, or \"auto\"");
+    // (a skin of several h buys nothing and moves the pair positions' float origin away
+    // from the particles, which costs their precision)
+    if (c.skin > 1.0) t.expected("skin", "a number from 0 to 1 (fraction of h) or \"auto\"");
+  }
   c.seed = t.count("seed", 1, "random seed");
   const string axis = t.text("decomposition_axis", "longest", {"longest", "x", "y", "z"});
   c.decomposition_axis = axis == "x" ? 0 : axis == "y" ? 1 : axis == "z" ? 2 : -1;
@@ -761,7 +771,7 @@ void read_fracture(const Table& body, FractureSpec& f, const CaseConfig& c) {
                                 "particles.dx = {} (it is {:.6g} dx)",
                                 key, c.dx, n));
     if (std::round(n_u) * std::round(n_v) > double(1 << 27))
-      t.fail("width", fmt::format("a rough wall of {} x {} height nodes is too large (at most "
+      t.fail(n_v > n_u ? "length" : "width", fmt::format("a rough wall of {} x {} height nodes is too large (at most "
                                   "2^27 nodes)",
                                   std::round(n_u), std::round(n_v)));
   }
@@ -832,7 +842,10 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
                        {"format", {"file"}},
                        {"types", {"file"}},
                        {"offset", {"file"}}});
-  reject_foreign_keys(t, "kind", b.kind, {{"material", {"solid"}}, {"velocity", {"fluid"}}});
+  reject_foreign_keys(t, "kind", b.kind,
+                      {{"material", {"solid"}}, {"velocity", {"fluid"}}, {"theta", {"solid"}},
+                       {"psi", {"solid"}}, {"psi_gradient", {"solid"}}, {"psi_origin", {"solid"}},
+                       {"fixed_head", {"solid"}}});
   if (b.shape == "fracture" && b.kind != "solid")
     t.fail("kind", "a fracture's walls are solid: set kind = \"solid\" and a material");
 
@@ -898,7 +911,8 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
 
 // Lattice sites of an inflow box along one axis: lo + (i + 1/2) spacing below hi.
 int inflow_sites_along(double lo, double hi, double spacing) {
-  return std::max(0, int(std::ceil((hi - lo) / spacing - 0.5 - 1e-9)));
+  const double n = std::ceil((hi - lo) / spacing - 0.5 - 1e-9);
+  return n > 2e9 ? 2000000000 : std::max(0, int(n));  // (clamped: far beyond any usable lattice)
 }
 
 std::vector<std::pair<double, double>> read_schedule(const Table& t) {
@@ -983,11 +997,21 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
     const Vec3 dir = norm(f.velocity) > 0 ? f.velocity : c.g;
     if (norm(dir) > 0) f.downstream = (1.0 / norm(dir)) * dir;
   }
-  for (int a = 0; a < 3; ++a)
+  double sites = 1;
+  for (int a = 0; a < 3; ++a) {
     if (inflow_sites_along(f.lo[a], f.hi[a], f.spacing) == 0)
       t.fail("hi", fmt::format("the insertion box is {} m thick along {}, too thin for one site "
                                "of spacing {} m (sites at lo + (i + 1/2) spacing)",
                                f.hi[a] - f.lo[a], "xyz"[a], f.spacing));
+    sites *= double(inflow_sites_along(f.lo[a], f.hi[a], f.spacing));
+  }
+  // (the sites are listed at each insertion: a lattice far finer than the particles'
+  // would exhaust the memory, not fill the box)
+  constexpr double kMaxSites = 1e8;
+  if (sites > kMaxSites)
+    t.fail("spacing", fmt::format("the insertion box holds {:.3g} sites of spacing {} m, more than "
+                                  "{:.0e}: expected a spacing near particles.dx = {} m",
+                                  sites, f.spacing, kMaxSites, c.dx));
   if (f.mode == "buffer") {
     // The buffer's layers move along one axis: the downstream direction must be one.
     int axis = -1;
@@ -1307,7 +1331,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                {"dt", c.dt_fixed ? json(*c.dt_fixed) : json("auto")},
                {"dt_safety", c.dt_safety}};
   if (!c.dt_schedule.empty()) j["time"]["dt_schedule"] = series_json(c.dt_schedule);
-  j["run"] = {{"skin", c.skin},
+  j["run"] = {{"skin", c.skin_auto ? json("auto") : json(c.skin)},
               {"seed", c.seed},
               {"decomposition_axis", c.decomposition_axis < 0 ? "longest" : std::string(1, "xyz"[c.decomposition_axis])},
               {"damping", {{"until", c.damping.until}, {"rate", c.damping.rate}}}};

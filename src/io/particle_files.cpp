@@ -83,6 +83,14 @@ class LineReader {
     return true;
   }
   std::uint32_t line() const { return line_; }
+  // How many particles a count in the file may reserve room for: no particle line is
+  // shorter than 8 bytes, so a count beyond the file's size is not reserved (the reading
+  // then fails on the missing lines, not on memory).
+  std::size_t reservable(std::int64_t count) const {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(path_, ec);
+    return std::size_t(std::min<std::uint64_t>(std::uint64_t(count), ec ? 0 : bytes / 8));
+  }
   [[noreturn]] void fail(const string& msg) const {
     throw CaseError(fmt::format("{}:{}: {}", path_, line_, msg));
   }
@@ -181,6 +189,8 @@ ParticleFileData read_lammps(const string& path) {
     } else if (tok.size() == 3 && tok[1] == "atom" && tok[2] == "types") {
       if (!parse_int(tok[0], n_types) || n_types < 1)
         in.fail(fmt::format("expected a positive number of atom types, got {}", token_text(tok[0])));
+      if (n_types > 65535)
+        in.fail(fmt::format("{} atom types: at most 65535 are supported", n_types));
       types_line = in.line();
     } else if (tok.size() == 4 && tok[2].size() == 3 && tok[2][1] == 'l' && tok[2][2] == 'o') {
       int a = -1;
@@ -239,12 +249,13 @@ ParticleFileData read_lammps(const string& path) {
         if (h == st.name) style = &st;
       if (!h.empty() && !style)
         in.fail(fmt::format("atom style '{}' is not supported (supported: {})", h, style_list()));
-      ids.reserve(std::size_t(n_atoms));
-      d.x.reserve(std::size_t(n_atoms));
-      d.y.reserve(std::size_t(n_atoms));
-      d.z.reserve(std::size_t(n_atoms));
-      d.type.reserve(std::size_t(n_atoms));
-      d.line.reserve(std::size_t(n_atoms));
+      const std::size_t room = in.reservable(n_atoms);
+      ids.reserve(room);
+      d.x.reserve(room);
+      d.y.reserve(room);
+      d.z.reserve(room);
+      d.type.reserve(room);
+      d.line.reserve(room);
     }
     section.clear();
     hint.clear();
@@ -467,7 +478,7 @@ ParticleFileData read_xyz(const string& path) {
                         token_text(trim(s))));
   if (!in.next(s)) in.fail("the file ends after the count: expected a comment line");
   std::unordered_map<string, std::uint32_t> index;
-  d.x.reserve(std::size_t(n));
+  d.x.reserve(in.reservable(n));
   while (std::int64_t(d.size()) < n) {
     if (!in.next(s))
       in.fail(fmt::format("the first line says {} particles, but the file ends after {}", n,
@@ -486,7 +497,17 @@ ParticleFileData read_xyz(const string& path) {
     d.line.push_back(in.line());
     d.type.push_back(label_index(d, index, tok[0]));
   }
-  // Further frames of a trajectory file are not read.
+  // Further frames of a trajectory file are not read; but a particle line after the
+  // count's last one (where a frame would start with its count) means the count is wrong.
+  while (in.next(s)) {
+    split_ws(trim(s), tok);
+    if (tok.empty()) continue;
+    std::int64_t next_count;
+    if (tok.size() == 1 && parse_int(tok[0], next_count)) break;  // the next frame
+    in.fail(fmt::format("the first line says {} particles, but another particle line follows "
+                        "(a further frame would start with its count)",
+                        n));
+  }
   return d;
 }
 

@@ -350,8 +350,8 @@ Snapshot parse_vtu(const std::string& file) {
     return file.data() + off + sizeof len;
   };
   auto copy = [&](const Tag& t, auto& vec, std::size_t count) {
+    const char* src = block(t, count * sizeof(vec[0]));  // (checked before any allocation)
     vec.resize(count);
-    const char* src = block(t, count * sizeof(vec[0]));
     if (count) std::memcpy(vec.data(), src, count * sizeof(vec[0]));
   };
 
@@ -371,6 +371,9 @@ Snapshot parse_vtu(const std::string& file) {
     } else if (t.name == "Piece") {
       if (++pieces > 1) throw std::runtime_error("more than one Piece");
       n = parse_num<std::size_t>(need(t, "NumberOfPoints"), "NumberOfPoints");
+      // (each point's position alone takes 24 bytes of the file)
+      if (n > file.size() / 24)
+        throw std::runtime_error(fmt::format("NumberOfPoints = {} is more than the file's {} bytes hold", n, file.size()));
     } else if (t.name == "FieldData" || t.name == "PointData" || t.name == "Points" || t.name == "Cells") {
       section = t.name;
     } else if (!t.name.empty() && t.name[0] == '/') {

@@ -87,6 +87,8 @@ std::string human_seconds(double s) {
   return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::fmod(s / 60, 60));
 }
 
+nlohmann::json restart_fixed_part(const CaseConfig& cfg);
+
 class Run {
  public:
   Run(const RunOptions& opt, CaseConfig cfg, std::string out) : opt_(opt), cfg_(std::move(cfg)), out_(std::move(out)) {}
@@ -276,6 +278,9 @@ class Run {
     m.dt = sim_->dt();
     m.step = sim_->step_count();
     m.next_id = sim_->next_id();
+    // What a restart may not change, as this run had it: a restart compares the run's
+    // case.toml with it (an edited file would reinterpret the particles).
+    m.extra_json = restart_fixed_part(cfg_).dump();
     save_checkpoint(out_, sim_->particles(), m, sim_->comm());  // (collective, after engine_state's)
     // Several ranks: the restart from this checkpoint rebuilds at its first step; so does
     // this run (bit-identical continuations).
@@ -347,7 +352,11 @@ class Run {
                         {"particle_steps", particle_steps_},
                         {"step_seconds", step_seconds},
                         {"particles", sim_->total_particles()},
-                        {"neighbour_rebuilds", sim_->rebuilds()}};
+                        {"neighbour_rebuilds", sim_->rebuilds()},
+                        // the skin (fraction of h) now and the largest so far: with run.skin =
+                        // "auto" they follow the flow, else both are run.skin
+                        {"skin", sim_->skin()},
+                        {"largest_skin", sim_->largest_skin()}};
     const StageSeconds& st = sim_->stage_seconds();
     j["performance"]["stage_seconds"] = {{"neighbours", st.neighbours}, {"density", st.density},
                                          {"forces", st.forces},         {"richards", st.richards},
@@ -455,9 +464,15 @@ void check_restart_overrides(const std::string& dir, const std::vector<std::stri
     one.push_back(o);
     const nlohmann::json after = restart_fixed_part(load_case(case_path, one));
     if (after == before) continue;
+    // The key the --set names when it is among those that changed (a changed domain changes
+    // bodies clipped to it too), else the first that changed.
     std::string what;
+    const std::string set_key = o.substr(0, o.find('='));
     for (auto it = before.begin(); it != before.end(); ++it)
-      if (!after.contains(it.key()) || after[it.key()] != it.value()) { what = it.key(); break; }
+      if (!after.contains(it.key()) || after[it.key()] != it.value()) {
+        if (what.empty() || it.key() == set_key) what = it.key();
+        if (it.key() == set_key) break;
+      }
     throw CaseError(fmt::format(
         "{}: --set {}: '{}' cannot change on a restart, whose checkpoint holds the particles built "
         "with it (fixed there: particles.*, domain.lo/hi/periodic, the bodies but for a psi "
@@ -528,6 +543,28 @@ int run_case(const RunOptions& opt) {
       if (chosen.empty() || chosen[0] != '+') throw std::runtime_error(chosen.empty() ? "checkpoint" : chosen.substr(1));
       if (!file) file.emplace(chosen.substr(1), /*verify=*/false);
       const CheckpointMeta& m = file->meta();
+      if (!m.extra_json.empty()) {  // (checkpoints before session 23 hold none)
+        // The run's case.toml (with its earlier overrides) must still be what built the
+        // checkpoint's particles.
+        nlohmann::json then;
+        try {
+          then = nlohmann::json::parse(m.extra_json);
+        } catch (const std::exception&) {
+          throw std::runtime_error(fmt::format("{}: the checkpoint's record of the case is unreadable", out));
+        }
+        const nlohmann::json now = restart_fixed_part(load_case(out + "/case.toml", read_lines(out + "/overrides.txt")));
+        if (now != then) {
+          std::string what;
+          for (auto it = then.begin(); it != then.end() && what.empty(); ++it)
+            if (!now.contains(it.key()) || now[it.key()] != it.value()) what = it.key();
+          for (auto it = now.begin(); it != now.end() && what.empty(); ++it)
+            if (!then.contains(it.key())) what = it.key();
+          throw CaseError(fmt::format(
+              "{}/case.toml: '{}' differs from the case that wrote the checkpoint, whose particles "
+              "were built with it; restore the file (or overrides.txt), or start a new run",
+              out, what));
+        }
+      }
       comm.barrier();  // (every rank has read overrides.txt before the root appends)
       if (!opt.overrides.empty() && comm.root()) {
         std::ofstream f(out + "/overrides.txt", std::ios::app);
@@ -547,6 +584,7 @@ int run_case(const RunOptions& opt) {
             "another --out, or pass --force to overwrite",
             out, out));
       comm.barrier();  // (every rank has looked before the root writes)
+      const bool created_dir = !fs::exists(out);
       if (comm.root()) {
         if (opt.force) remove_earlier_run(out);
         fs::create_directories(out);
@@ -556,7 +594,22 @@ int run_case(const RunOptions& opt) {
         write_file_atomic(out + "/overrides.txt", ov);
       }
       if (!opt.quiet && comm.root()) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
-      sim = std::make_unique<Simulation>(cfg, comm);
+      try {
+        sim = std::make_unique<Simulation>(cfg, comm);
+      } catch (...) {
+        // Bad input the build finds (overlapping or empty bodies, particle files) leaves no
+        // output behind, like the errors load_case finds.
+        if (comm.root()) {
+          std::error_code ec;
+          if (created_dir) {
+            fs::remove_all(out, ec);
+          } else {
+            fs::remove(out + "/case.toml", ec);
+            fs::remove(out + "/overrides.txt", ec);
+          }
+        }
+        throw;
+      }
       const Diagnostics d = sim->diagnostics();
       if (!opt.quiet && comm.root()) {
         std::string ranks;
@@ -566,6 +619,12 @@ int run_case(const RunOptions& opt) {
                      d.n_fluid, d.n_solid, sim->dt(), omp_get_max_threads(), ranks.c_str(), out.c_str());
       }
     }
+  } catch (const std::bad_alloc&) {
+    return error(fmt::format("out of memory while {} {}: the case needs more memory than this "
+                             "machine gives; `pfsph check` reports its particles and memory "
+                             "(a larger particles.dx or a smaller domain needs less)",
+                             restarted ? "restarting" : "building",
+                             restarted ? opt.restart_dir : opt.case_path).c_str());
   } catch (const std::exception& e) {
     return error(e.what());
   }
@@ -713,6 +772,8 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     const auto t1 = Clock::now();
     for (int s = 0; s < steps; ++s) sim.step();
     const double per_step = seconds_since(t1) / steps;
+    if (const std::string problem = sim.time_step_problem(); !problem.empty())
+      throw std::runtime_error(fmt::format("{}: {} (a run would not get on)", case_path, problem));
     const Diagnostics d = sim.diagnostics();
     const double total_steps = cfg.max_steps ? double(cfg.max_steps)
                                              : (cfg.t_end > 0 ? cfg.t_end / sim.dt() : 0);
@@ -762,6 +823,11 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 human_seconds(total_steps * per_step).c_str(),
                 human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean);
     return 0;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "pfsph: error: out of memory while checking %s: the case needs more memory "
+                 "than this machine gives (a larger particles.dx or a smaller domain needs less)\n",
+                 case_path.c_str());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;

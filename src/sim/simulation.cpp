@@ -1,6 +1,7 @@
 #include "sim/simulation.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <chrono>
 #include <cstring>
 #include <cmath>
@@ -130,10 +131,11 @@ struct Bytes {
 std::string Simulation::engine_state() const {
   Bytes b;
   if (comm_.parallel()) {
-    // Layout 6 (several ranks): the slabs, each rank's count of particles (the checkpoint
-    // holds them in rank order), the counters; the restart rebuilds at its first step
-    // (rebuild_at_next_step()).
-    b.put(std::uint32_t(6));
+    // Layout 8 (several ranks): the skin, the slabs, each rank's count of particles (the
+    // checkpoint holds them in rank order), the counters; the restart rebuilds at its first
+    // step (rebuild_at_next_step()). (6: without the skin)
+    b.put(std::uint32_t(8));
+    b.put(skin_); b.put(largest_skin_); b.put(drifts_since_build_);
     b.put_str(slabs_.state());
     const std::vector<std::string> counts = comm_.gather(std::string(
         reinterpret_cast<const char*>(&p_.n_local), sizeof(std::size_t)));
@@ -154,8 +156,10 @@ std::string Simulation::engine_state() const {
   }
   // layout version (2: + next id, inflow/outflow state; 3: kind-major cells; 4: + the fluid
   // positions of the last rebuild; 5: + the pending-rebuild flag, and with it set only the
-  // counters: particles were inserted, the next step rebuilds whatever the structure was)
-  b.put(std::uint32_t(5));
+  // counters: particles were inserted, the next step rebuilds whatever the structure was;
+  // 7: + first, the skin now, the largest so far and the drifts since the last rebuild)
+  b.put(std::uint32_t(7));
+  b.put(skin_); b.put(largest_skin_); b.put(drifts_since_build_);
   b.put(std::uint8_t(rebuild_pending_));
   if (rebuild_pending_) {
     b.put(rebuilds_);
@@ -183,10 +187,23 @@ std::string Simulation::engine_state() const {
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
   const auto layout = b.get<std::uint32_t>();
-  if (layout < 1 || layout > 6)
+  if (layout < 1 || layout > 8)
     throw std::runtime_error(fmt::format("checkpoint engine state: layout {} unknown to this build "
-                                         "(it reads 1 to 6)", layout));
-  if (layout == 6) {  // written on several ranks (decompose() used the slabs): rebuild at the first step
+                                         "(it reads 1 to 8)", layout));
+  if (layout >= 7) {
+    // The skin of the last rebuild, and the cells of its cut (the grid starts below, or the
+    // rebuild of several ranks, are those of that grid).
+    skin_ = b.get<double>();
+    largest_skin_ = b.get<double>();
+    drifts_since_build_ = b.get<std::uint64_t>();
+    // (an "auto" run restarted with a fixed run.skin keeps its skin to the next rebuild)
+    const double widest = std::max(cfg_.skin, kAutoSkinMax);
+    if (!(skin_ >= cfg_.skin && skin_ <= widest))
+      throw std::runtime_error(fmt::format("checkpoint engine state: skin {} outside the case's "
+                                           "[{}, {}] (was run.skin changed?)", skin_, cfg_.skin, widest));
+    apply_skin();
+  }
+  if (layout == 6 || layout == 8) {  // written on several ranks (decompose() used the slabs): rebuild at the first step
     b.get_str();
     b.get_vec<std::uint64_t>();
     rebuilds_ = b.get<std::uint64_t>();
@@ -267,6 +284,7 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   if (built_positions_.size() != 3 * (grid_.fluid_end() - grid_.fluid_begin()))
     throw std::runtime_error("checkpoint engine state: the positions of the last rebuild do not "
                              "match the fluid particles");
+
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   build_fluid_ranges(/*keep_positions=*/false);
@@ -336,7 +354,13 @@ std::vector<std::uint64_t> Simulation::choose_share(
   std::vector<std::uint64_t> mine;
   if (engine_state.size() >= 4) {
     Bytes b{engine_state};
-    if (b.get<std::uint32_t>() == 6) {
+    const auto layout = b.get<std::uint32_t>();
+    if (layout == 8) {  // (the skin first: restore_engine_state reads it)
+      b.get<double>();
+      b.get<double>();
+      b.get<std::uint64_t>();
+    }
+    if (layout == 6 || layout == 8) {
       SlabDecomposition s = SlabDecomposition::from_state(b.get_str(), rank);
       const auto shares = b.get_vec<std::uint64_t>();
       std::uint64_t total = 0;
@@ -507,6 +531,7 @@ void Simulation::setup_physics() {
   limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
   local_domain_ = slabs_.local_domain(domain_);
   grid_.define(local_domain_, cfg_.h * (1.0 + cfg_.skin));
+  skin_ = largest_skin_ = cfg_.skin;
   for (int a = 0; a < 3; ++a) pair_origin_[a] = domain_.lo[a] - grid_.cut;  // (= the grid's on one rank)
   richards_.setup(cfg_, mass_, p_);
   if (comm_.parallel()) {
@@ -559,7 +584,8 @@ void Simulation::refresh_pair_positions() {
 
 void Simulation::rebuild_neighbours() {
   p_.drop_ghosts();
-  const double margin = 0.5 * grid_.cut;
+  apply_skin();
+  const double margin = escape_margin();
   const bool escape_removes = cfg_.escape == "remove";
   // Solids never move: once sorted (and so wrapped and checked) they are skipped here.
   // Wrapped in parallel; the first lost particle (lowest index, lowest axis) is reported.
@@ -613,6 +639,7 @@ void Simulation::rebuild_neighbours() {
   // the static part must be summed (again).
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
   displacement_since_build_ = 0;
+  drifts_since_build_ = 0;
   rebuild_pending_ = false;
   ++rebuilds_;
 }
@@ -864,6 +891,46 @@ void Simulation::apply_wall_treatment() {
 // partner's cell is where it was sorted), grown by a relative 1e-6 so that rounding in the
 // cell geometry can never drop a partner at r just below h. At most grid.cut, because the
 // rebuild rule keeps the displacement below half the skin.
+// run.skin = "auto" (at a rebuild the displacement triggered): the skin whose half the
+// fastest particle would cross in kAutoSkinTargetDrifts steps at the speed of the interval
+// that just ended, rounded to the nearest of the levels cfg.skin, 0.1, 0.15, 0.2, 0.3 (each
+// change of level sorts the solids into new cells, so there are few), and on several ranks
+// no wider than the narrowest slab allows. It goes down only when 0.65 of the present skin
+// would do (no back and forth between two levels). Computed from the displacement bound
+// and the step count, which every thread count and rank sees alike, so the choice is
+// deterministic. Why 5 steps and 0.3: docs/performance.md, "The skin".
+double Simulation::auto_skin() const {
+  const double per_drift = displacement_since_build_ / double(std::max<std::uint64_t>(1, drifts_since_build_));
+  double widest = kAutoSkinMax;
+  if (slabs_.split()) {
+    double narrowest = std::numeric_limits<double>::infinity();
+    for (std::size_t r = 0; r + 1 < slabs_.bounds.size(); ++r)
+      narrowest = std::min(narrowest, slabs_.bounds[r + 1] - slabs_.bounds[r]);
+    widest = std::min(widest, narrowest / (cfg_.h * (1.0 + 1e-9)) - 1.0);
+  }
+  const double want = 2.0 * kAutoSkinTargetDrifts * per_drift / cfg_.h;
+  double level = cfg_.skin;  // the level nearest to want
+  for (const double l : {0.1, 0.15, 0.2, kAutoSkinMax})
+    if (l > cfg_.skin && l <= widest && std::abs(l - want) < std::abs(level - want)) level = l;
+  if (level < skin_ && want > 0.65 * skin_) return skin_;
+  return level;
+}
+
+// The cells for the skin now: a changed skin defines the grid anew (cells of the new cut),
+// and what was summed or listed once in the solids' order is made again after the sort.
+void Simulation::apply_skin() {
+  largest_skin_ = std::max(largest_skin_, skin_);
+  const double cut = cfg_.h * (1.0 + skin_);
+  if (cut == grid_.cut) return;
+  grid_.define(local_domain_, cut);
+  static_solid_sum_.clear();
+  richards_.reset_static_pairs();
+}
+
+// How far outside a closed side a particle counts as escaped: half the search radius of
+// the case's skin (not the skin of the moment: where a particle is lost must not depend on it).
+double Simulation::escape_margin() const { return 0.5 * cfg_.h * (1.0 + cfg_.skin); }
+
 double Simulation::search_radius() const {
   return std::min(grid_.cut, cfg_.h * (1.0 + 1e-6) + displacement_since_build_);
 }
@@ -963,9 +1030,14 @@ void Simulation::step() {
     }
     displacement_since_build_ = std::sqrt(comm_.max(max_disp2));  // (every rank rebuilds together)
     // Two particles approach each other by at most twice the largest displacement.
-    rebuild = 2.0 * displacement_since_build_ > cfg_.skin * cfg_.h;
+    rebuild = 2.0 * displacement_since_build_ > skin_ * cfg_.h;
   }
+  ++drifts_since_build_;
   lap(stage_seconds_.other);
+  // run.skin = "auto": a rebuild the displacement triggered sets the skin for the next
+  // interval (one after insertions says nothing about the flow's speed).
+  if (rebuild && !rebuild_pending_ && cfg_.skin_auto) skin_ = auto_skin();
+  if (rebuild && !cfg_.skin_auto) skin_ = cfg_.skin;  // (a restart of an "auto" run with a fixed skin)
   if (rebuild)
     rebuild_neighbours();
   else
@@ -1053,7 +1125,7 @@ void Simulation::apply_inflow_outflow() {
   if (!flows_.active()) return;
   halo_.update_positions(p_);  // images where their sources are now (the wall push moved some)
   if (comm_.parallel()) return apply_inflow_outflow_parallel();
-  const InflowOutflow::Plan plan = flows_.plan(p_, domain_, time_, 0.5 * grid_.cut, next_id_);
+  const InflowOutflow::Plan plan = flows_.plan(p_, domain_, time_, escape_margin(), next_id_);
   if (plan.empty()) return;
   richards_.note_removed(p_, plan.removed);  // their water leaves the balance
   if (plan.inserted.empty()) {  // removals only: no rebuild needed
@@ -1082,7 +1154,7 @@ void Simulation::apply_inflow_outflow() {
 // neighbouring ranks must go too.
 void Simulation::apply_inflow_outflow_parallel() {
   const Particles near = cfg_.inflows.empty() ? Particles{} : gather_near_sources();
-  const InflowOutflow::Plan plan = flows_.plan(near, p_, domain_, time_, 0.5 * grid_.cut, next_id_);
+  const InflowOutflow::Plan plan = flows_.plan(near, p_, domain_, time_, escape_margin(), next_id_);
   const bool inserted = !plan.inserted.empty();  // (the same on every rank)
   if (!comm_.any(inserted || !plan.removed.empty())) return;
   richards_.note_removed(p_, plan.removed);
@@ -1299,8 +1371,29 @@ Health Simulation::check_health() const {
   return {false, comm_.broadcast(first)};
 }
 
+std::string Simulation::time_step_problem() const {
+  const double dt = dt_;
+  // (a step merely short makes a long run, which check's estimate and the progress line
+  // show; these make none at all)
+  const bool tiny = !(std::isfinite(dt) && dt >= std::numeric_limits<double>::min()) || time_ + dt == time_;
+  if (!tiny) return {};
+  const std::string what =
+      cfg_.dt_fixed ? "time.dt"
+      : !cfg_.navier_stokes
+          ? "the Richards bound (the porous materials' K_s, vg_alpha, vg_n and the heads; "
+            "physics.richards_dt_safety)"
+          : richards_.active() && richards_.dt_bound() < limits_.dt(0.0, cfg_.rho0)
+              ? "the Richards bound of the coupled run (the porous materials' K_s, vg_alpha, vg_n "
+                "and the heads; physics.richards_dt_safety)"
+              : "the Navier-Stokes limits (particles.h or h_factor, fluid.c and mu, gravity.g, "
+                "time.dt_safety)";
+  return fmt::format("the time step is {:.6g} s at t = {:.6g} s: too small for the time to "
+                     "advance; it comes from {}", dt, time_, what);
+}
+
 Health Simulation::check_health_here() const {
   if (lost_particle_) return {false, "lost particle: " + lost_reason_};
+  if (std::string r = time_step_problem(); !r.empty()) return {false, r};
   if (std::string r = richards_.health(p_); !r.empty()) return {false, r};
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     if (p_.kind[i] != Kind::fluid) continue;

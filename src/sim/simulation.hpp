@@ -99,6 +99,9 @@ class Simulation {
   void step();             // advance one time step (collective)
   Diagnostics diagnostics() const;   // (collective: sums over the ranks)
   Health check_health() const;       // (collective: the first failing rank's reason)
+  // Empty, or why the next time step cannot carry the run on: not a positive normal number,
+  // or too small to advance the time.
+  std::string time_step_problem() const;
 
   const Particles& particles() const { return p_; }
   const CaseConfig& config() const { return cfg_; }
@@ -106,6 +109,12 @@ class Simulation {
   double dt() const { return dt_; }
   std::uint64_t step_count() const { return step_; }
   std::uint64_t rebuilds() const { return rebuilds_; }
+  double skin() const { return skin_; }                  // fraction of h, now
+  double largest_skin() const { return largest_skin_; }  // the largest of the run so far
+  // run.skin = "auto": the skin chosen at a rebuild the displacement triggers, so that the
+  // next such rebuild falls about kAutoSkinTargetDrifts steps later at the speed of the
+  // last interval, between cfg.skin and kAutoSkinMax (docs/performance.md, "The skin").
+  static constexpr double kAutoSkinTargetDrifts = 5.0, kAutoSkinMax = 0.3;
   // Particles were inserted at the end of the last step; the next step rebuilds.
   bool rebuild_pending() const { return rebuild_pending_; }
   std::uint64_t wall_corrections() const { return comm_.sum(wall_corrections_); }  // (collective)
@@ -175,6 +184,9 @@ class Simulation {
   void step_richards_only();
   double next_dt() const;
   double search_radius() const;
+  double auto_skin() const;
+  void apply_skin();
+  double escape_margin() const;
 
   CaseConfig cfg_;
   Communicator comm_;
@@ -209,6 +221,11 @@ class Simulation {
   double time_ = 0, dt_ = 0;
   std::uint64_t step_ = 0;
   double displacement_since_build_ = 0;  // upper bound of any particle's displacement, m
+  // The skin now (fraction of h): cfg_.skin, or with run.skin = "auto" chosen at each
+  // rebuild the displacement triggers (auto_skin); drifts since the last rebuild, its input.
+  double skin_ = cfg_.skin;
+  double largest_skin_ = cfg_.skin;  // (the largest used, for run.json)
+  std::uint64_t drifts_since_build_ = 0;
   bool rebuild_pending_ = false;  // particles inserted: rebuild at the next step's drift
   std::uint64_t rebuilds_ = 0, wall_corrections_ = 0;
   std::uint64_t removals_without_rebuild_ = 0;  // steps whose removals needed no rebuild
