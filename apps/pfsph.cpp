@@ -56,6 +56,10 @@ CLI::Validator number_check(bool allow_zero) {
 }
 const CLI::Validator kPositive = number_check(false);
 const CLI::Validator kNonNegative = number_check(true);
+// A value that must not be empty (an empty --out would fall back to out/<case name>).
+const CLI::Validator kNonEmpty(
+    [](std::string& s) -> std::string { return s.empty() ? "expected a non-empty value" : ""; }, "TEXT");
+
 // A whole number in [lo, hi]; `what` names the range in the message.
 CLI::Validator count_check(long lo, long hi, const std::string& what) {
   return CLI::Validator(
@@ -1102,7 +1106,7 @@ int main(int argc, char** argv) {
   RunOptions ro;
   auto* run = app.add_subcommand("run", "run a case file (or continue one with --restart DIR)");
   run->add_option("case", ro.case_path, "case file (TOML)")->check(CLI::ExistingFile);
-  run->add_option("--out", ro.out_dir, "output directory (default out/<case name>)");
+  run->add_option("--out", ro.out_dir, "output directory (default out/<case name>)")->check(kNonEmpty);
   run->add_option("--restart", ro.restart_dir, "continue the run in this output directory")
       ->check(CLI::ExistingDirectory);
   run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores)")->check(kThreads);
@@ -1127,7 +1131,7 @@ int main(int argc, char** argv) {
   export_cmd->add_option("--out", eo.out, "output file")->required();
   export_cmd->add_option("--format", eo.format, "lammps, csv or xyz (default: from the --out extension)")
       ->check(CLI::IsMember({"lammps", "csv", "xyz"}));
-  export_cmd->add_option("--body", eo.body, "only this body (default: all)");
+  export_cmd->add_option("--body", eo.body, "only this body (default: all)")->check(kNonEmpty);
   export_cmd->add_option("--set", eo.overrides, "override a case key: key=value (repeatable)");
 
   auto* analyze = app.add_subcommand("analyze", "measure what the dissertation's studies report");

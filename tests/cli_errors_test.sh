@@ -136,6 +136,7 @@ expect_bad too-many-sites "'walls'" "lattice sites" "particles.dx" -- timeout 60
 expect_bad option-threads "--threads: expected a whole number from 0 (all cores) to 1024, got -2" -- "$PFSPH" run "$CASE" --out out-option-threads --threads -2
 # more threads than the OpenMP runtime starts (it crashed from 65257 on); --ranks 0
 expect_bad threads-huge "--threads: expected a whole number from 0 (all cores) to 1024, got 99999" -- "$PFSPH" check "$CASE" --threads 99999
+expect_bad out-empty "--out: expected a non-empty value" -- "$PFSPH" run "$CASE" --out "" --quiet
 expect_bad ranks-zero "--ranks: expected a whole number from 1 to 65536, got 0" -- "$PFSPH" check "$CASE" --ranks 0
 expect_bad option-sections "--sections: expected a number > 0, got 0" -- "$PFSPH" analyze front . --sections 0
 expect_bad option-aperture "--aperture: expected a number, got 'wide'" -- "$PFSPH" analyze front . --aperture wide

@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+
+#include <limits>
 #include <unistd.h>
 
 #include <filesystem>
@@ -140,6 +142,33 @@ TEST(IoVtk, BadFilesNameThePath) {
   write_file_atomic(d / "t.vtu", f.substr(0, f.size() - 100));
   EXPECT_THROW(read_vtu(d / "t.vtu"), std::runtime_error);
   EXPECT_THROW(read_vtu(d / "missing.vtu"), std::runtime_error);
+}
+
+// A snapshot whose points are not finite (a run's unstable_state.vtu may be one) or whose
+// NumberOfPoints is beyond what the file holds: errors, not NaN results or a bad_alloc.
+TEST(IoVtk, NonFiniteOrOversizedPointsRefused) {
+  TempDir d;
+  Particles p = sample();
+  p.x[1] = std::numeric_limits<double>::quiet_NaN();
+  write_vtu(d / "nan.vtu", p, 0, 0);
+  try {
+    read_vtu(d / "nan.vtu");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("1 of its 3 points have a non-finite position"), std::string::npos) << e.what();
+  }
+  write_vtu(d / "ok.vtu", sample(), 0, 0);
+  std::string f = read_file(d / "ok.vtu");
+  const std::string key = "NumberOfPoints=\"3\"";
+  ASSERT_NE(f.find(key), std::string::npos);
+  f.replace(f.find(key), key.size(), "NumberOfPoints=\"99999999999\"");
+  write_file_atomic(d / "big.vtu", f);
+  try {
+    read_vtu(d / "big.vtu");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("NumberOfPoints = 99999999999 is more than"), std::string::npos) << e.what();
+  }
 }
 
 TEST(IoVtk, ExtraFieldSizeChecked) {

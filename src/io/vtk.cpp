@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string_view>
 
+#include <cmath>
 #include <fmt/format.h>
 
 #include "io/atomic_file.hpp"
@@ -392,7 +393,16 @@ Snapshot parse_vtu(const std::string& file) {
         std::vector<double> xyz;
         copy(t, xyz, 3 * n);
         s.position.resize(n);
-        for (std::size_t i = 0; i < n; ++i) s.position[i] = {xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]};
+        std::size_t bad = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          s.position[i] = {xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]};
+          bad += !(std::isfinite(xyz[3 * i]) && std::isfinite(xyz[3 * i + 1]) && std::isfinite(xyz[3 * i + 2]));
+        }
+        // (no measurement means anything then; a run's own snapshots never hold such points,
+        // its unstable_state.vtu may)
+        if (bad)
+          throw std::runtime_error(fmt::format("{} of its {} points have a non-finite position (NaN or "
+                                               "Inf): the state of a run that became unstable?", bad, n));
         have_points = true;
       } else if (section == "PointData") {
         const int comps = t.attrs.count("NumberOfComponents")
