@@ -157,6 +157,18 @@ expect_rc 0 fpart3 "${MPIRUN[@]}" -np 3 "$PFSPH" run "$INFLOW" --out fpart3 --th
 expect_rc 0 fpart3-restart "${MPIRUN[@]}" -np 3 "$PFSPH" run --restart fpart3 --threads 1 --quiet --set time.max_steps=120
 cmp f3/checkpoint.bin fpart3/checkpoint.bin || fail "(b2) the restarted 3-rank inflow run's checkpoint differs"
 tail -n 1 f3/series.csv | cmp - <(tail -n 1 fpart3/series.csv) || fail "(b2) the restarted 3-rank inflow run's last series row differs"
+# With run.skin = "auto" (the skin grows with the inflow's speed) the 2-rank restart is
+# bit-identical as well: the skin and the cells of its cut come from the checkpoint.
+AUTO=(--set 'run.skin="auto"')
+expect_rc 0 fauto "${MPIRUN[@]}" -np 2 "$PFSPH" run "$INFLOW" --out fauto --threads 1 --quiet --set time.max_steps=120 "${AUTO[@]}"
+expect_rc 0 fauto-part "${MPIRUN[@]}" -np 2 "$PFSPH" run "$INFLOW" --out fautop --threads 1 --quiet --set time.max_steps=60 "${AUTO[@]}"
+expect_rc 0 fauto-restart "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart fautop --threads 1 --quiet --set time.max_steps=120
+cmp fauto/checkpoint.bin fautop/checkpoint.bin || fail "(b2) the restarted 2-rank inflow run with the auto skin differs"
+python3 - <<'PY' || fail "(b2) the auto skin did not grow"
+import json
+p = json.load(open("fauto/run.json"))["performance"]
+assert p["largest_skin"] > 0.05, p
+PY
 
 step "(c) two runs on 2 ranks are byte-identical"
 expect_rc 0 p2b "${MPIRUN[@]}" -np 2 "$PFSPH" run "$PERIODIC" --out p2b "${COMMON[@]}"
