@@ -117,6 +117,7 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
       {"K_s = 1.0e-4", "K_s = [1.0e-4, 1.0e-4, 5.0e-4]", "K_s = [", "material.sand.K_s", "anisotropy"},
       {"name = \"rock\"", "name = \"rock\"\nK_s = 1.0", "K_s = 1.0\n", "material.rock.K_s", "porous = true"},
       {"theta = 0.2", "theta = 0.3", "theta = 0.3", "body.bottom.theta", "theta_r < theta <= theta_s"},
+      {"theta = 0.2", "theta = 1e-300", "theta = 1e-300", "body.bottom.theta", "-infinity"},
       {"psi = -2.0\n", "psi = -2.0\ntheta = 0.1\n", "theta = 0.1", "body.column.psi", "either theta or psi"},
       {"psi = -2.0\npsi_gradient = [0.0, 0.0, -1.0]\n", "\n", "name = \"column\"", "body.column.psi", "initial water"},
       {"navier_stokes = false", "navier_stokes = false\nrichards_pair_conductivity = \"mean\"",
