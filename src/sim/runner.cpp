@@ -678,6 +678,7 @@ FluidCost measure_fluid_cost(const CaseConfig& cfg) {
   probe.bodies = {block};
   probe.inflows.clear();
   probe.outflows.clear();
+  probe.skin_auto = false;  // (it must rebuild every step, as the inflow's insertions make it)
   Simulation sim(probe);
   sim.step();  // (the first step builds what the others reuse)
   const int steps = 3;
