@@ -353,7 +353,7 @@ TEST(InflowOutflow, RestartWithSourceAndSinkIsBitIdentical) {
       EXPECT_EQ(second.time(), whole.time()) << "split at " << n1;
       EXPECT_EQ(second.dt(), whole.dt());
       EXPECT_EQ(second.next_id(), whole.next_id());
-      EXPECT_EQ(second.flows().state(), whole.flows().state());
+      EXPECT_EQ(second.flows().state(second.time()), whole.flows().state(whole.time()));
       expect_same_particles(whole.particles(), second.particles());
     }
   }
@@ -374,12 +374,41 @@ InflowOutflow same_on_one_and_two_threads(const CaseConfig& c, int steps) {
   Simulation two(c);
   for (int k = 0; k < steps; ++k) two.step();
   omp_set_num_threads(saved);
-  EXPECT_EQ(one.flows().state(), two.flows().state());
+  EXPECT_EQ(one.flows().state(one.time()), two.flows().state(two.time()));
   expect_same_particles(one.particles(), two.particles());
   return one.flows();
 }
 
 }  // namespace
+
+// Q changed on a restart applies from the restart on: the requested volume goes on from the
+// checkpoint's (before, the new Q was integrated from t = 0, so a higher Q owed a backlog
+// and a lower one owed nothing for a while).
+TEST(InflowOutflow, RestartWithAnotherQGoesOnFromTheRequestedVolume) {
+  CaseConfig c = column_case();
+  const double q1 = 1e-7, q2 = 3e-7;
+  c.inflows[0].schedule = {{0.0, q1}};
+  Simulation first(c);
+  for (int k = 0; k < 40; ++k) first.step();
+  const double t0 = first.time(), v0 = first.flows().requested_volume(t0);
+  EXPECT_NEAR(v0, q1 * t0, 1e-12 * q1 * t0);
+  CaseConfig c2 = c;
+  c2.inflows[0].schedule = {{0.0, q2}};
+  const auto next = test::restart_through_checkpoint(c2, first, "pfsph_inflow_restart_q_test");
+  Simulation& second = *next;
+  EXPECT_EQ(second.flows().requested_volume(t0), v0);  // nothing owed at the restart
+  for (int k = 0; k < 40; ++k) second.step();
+  const double t1 = second.time();
+  EXPECT_NEAR(second.flows().requested_volume(t1), v0 + q2 * (t1 - t0), 1e-9 * q2 * t1);
+  // What was injected follows: within a particle or two of the requested volume.
+  const double v_inj = double(second.flows().n_injected()) * second.flows().particle_volume();
+  EXPECT_NEAR(v_inj, second.flows().requested_volume(t1), 3 * second.flows().particle_volume());
+  // And a third leg with the same Q as the second is bit-identical to going on.
+  Simulation& cont = second;
+  const auto again = test::restart_through_checkpoint(c2, cont, "pfsph_inflow_restart_q_test2");
+  EXPECT_EQ(again->flows().requested_volume(t1), cont.flows().requested_volume(t1));
+  EXPECT_EQ(again->flows().state(t1), cont.flows().state(t1));
+}
 
 TEST(InflowOutflow, SameResultOnOneAndTwoThreads) {
   const InflowOutflow f = same_on_one_and_two_threads(column_case(), 50);
@@ -524,7 +553,7 @@ TEST(InletBuffer, RestartIsBitIdentical) {
     EXPECT_GT(whole.flows().n_injected(), first.flows().n_injected());
     EXPECT_EQ(second.time(), whole.time()) << "split at " << n1;
     EXPECT_EQ(second.next_id(), whole.next_id());
-    EXPECT_EQ(second.flows().state(), whole.flows().state());
+    EXPECT_EQ(second.flows().state(second.time()), whole.flows().state(whole.time()));
     expect_same_particles(whole.particles(), second.particles());
   }
 }

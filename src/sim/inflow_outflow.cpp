@@ -201,8 +201,14 @@ double InflowOutflow::Source::upstream() const {
   return spec.buffer_sign > 0 ? spec.lo[a] : -spec.hi[a];
 }
 
+double InflowOutflow::requested(const Source& s, double t) const {
+  if (!s.continued) return pfsph::requested_volume(s.spec, t);
+  // The volume at the restart plus the new Q's integral since (both over [start, end]).
+  return s.volume_then + (pfsph::requested_volume(s.spec, t) - pfsph::requested_volume(s.spec, s.since));
+}
+
 double InflowOutflow::buffer_offset(const Source& s, double t) const {
-  return pfsph::requested_volume(s.spec, t) * s.spec.spacing / (double(s.sites.size()) * v0_);
+  return requested(s, t) * s.spec.spacing / (double(s.sites.size()) * v0_);
 }
 
 double InflowOutflow::buffer_speed(const Source& s, double t) const {
@@ -410,12 +416,12 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& near, const Particles& 
 }
 
 double InflowOutflow::owed_volume(const Source& s, double t) const {
-  return pfsph::requested_volume(s.spec, t) - double(s.n_injected) * v0_;
+  return requested(s, t) - double(s.n_injected) * v0_;
 }
 
 double InflowOutflow::requested_volume(double t) const {
   double v = 0;
-  for (const auto& s : sources_) v += pfsph::requested_volume(s.spec, t);
+  for (const auto& s : sources_) v += requested(s, t);
   return v;
 }
 
@@ -440,7 +446,7 @@ std::uint64_t InflowOutflow::n_removed() const {
 std::vector<SourceReport> InflowOutflow::source_reports(double t) const {
   std::vector<SourceReport> r;
   for (const auto& s : sources_)
-    r.push_back({s.spec.name, pfsph::requested_volume(s.spec, t), double(s.n_injected) * v0_,
+    r.push_back({s.spec.name, requested(s, t), double(s.n_injected) * v0_,
                  double(s.layers.size() * s.n_site) * v0_, s.n_injected, s.shortfall_steps});
   return r;
 }
@@ -456,7 +462,7 @@ std::vector<SinkReport> InflowOutflow::sink_reports() const {
 // u64 first_id);
 // u64 n_sinks, per sink u64 n_removed; u64 escaped. (A buffer's sites are found again from
 // the solids.)
-std::string InflowOutflow::state() const {
+std::string InflowOutflow::state(double t) const {
   std::vector<std::uint64_t> w{sources_.size()};
   for (const auto& s : sources_) {
     w.insert(w.end(), {s.n_injected, s.shortfall_steps, s.rng.state});
@@ -467,10 +473,17 @@ std::string InflowOutflow::state() const {
   w.push_back(sinks_.size());
   for (const auto& k : sinks_) w.push_back(k.n_removed);
   w.push_back(escaped_);
+  // (last, so that states without them still read) each source's requested volume at t
+  for (const auto& s : sources_) {
+    const double v = requested(s, t);
+    std::uint64_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    w.push_back(bits);
+  }
   return std::string(reinterpret_cast<const char*>(w.data()), w.size() * sizeof(w[0]));
 }
 
-void InflowOutflow::restore(std::string_view bytes) {
+void InflowOutflow::restore(std::string_view bytes, double t) {
   std::vector<std::uint64_t> w(bytes.size() / 8);
   if (bytes.size() % 8) throw std::runtime_error("checkpoint inflow/outflow state: bad size");
   std::memcpy(w.data(), bytes.data(), bytes.size());
@@ -506,6 +519,17 @@ void InflowOutflow::restore(std::string_view bytes) {
         nk, sinks_.size()));
   for (auto& s : sinks_) s.n_removed = get();
   escaped_ = get();
+  if (k < w.size()) {  // (written since session 23) the requested volumes at the restart time
+    for (auto& s : sources_) {
+      const std::uint64_t bits = get();
+      double v;
+      std::memcpy(&v, &bits, sizeof v);
+      // The same Q up to t gives the same number to the bit: then nothing changes.
+      s.continued = v != pfsph::requested_volume(s.spec, t);
+      s.since = t;
+      s.volume_then = v;
+    }
+  }
   if (k != w.size()) throw std::runtime_error("checkpoint inflow/outflow state: trailing bytes");
 }
 

@@ -157,9 +157,12 @@ class InflowOutflow {
   std::vector<SourceReport> source_reports(double t) const;
   std::vector<SinkReport> sink_reports() const;
 
-  // Counters and generator states (checkpoint); restore() checks they fit this case.
-  std::string state() const;
-  void restore(std::string_view bytes);
+  // Counters and generator states (checkpoint) at time t; restore() checks they fit this
+  // case. Each source's requested volume at t is part of the state: a restart whose Q
+  // differs from the run's up to t goes on from that volume (Q changed on a restart applies
+  // from the restart on), one whose Q is the same keeps the plain integral (bit-identical).
+  std::string state(double t) const;
+  void restore(std::string_view bytes, double t);
 
  private:
   // One layer of a buffer: its index k (centre at up + s/2 + offset(t) - k s along the
@@ -185,9 +188,14 @@ class InflowOutflow {
     std::vector<Layer> layers;
     std::int64_t next_layer = 0;
     bool buffer() const { return spec.mode == "buffer"; }
+    // After a restart whose Q differs from the checkpoint's run: the requested volume at
+    // the restart time `since` (the integral of the new Q counts from there on).
+    bool continued = false;
+    double since = 0, volume_then = 0;
     int n_layers_box() const;  // n_L: layers the box holds
     double upstream() const;   // the upstream face's downstream coordinate, m
   };
+  double requested(const Source& s, double t) const;      // integral of Q up to t, m^3
   double buffer_offset(const Source& s, double t) const;  // distance moved by time t, m
   double buffer_speed(const Source& s, double t) const;   // u(t), m/s
   void find_buffer_sites(Source& s, const Particles& p) const;

@@ -149,7 +149,7 @@ std::string Simulation::engine_state() const {
     b.put(rebuilds_);
     b.put(comm_.sum(wall_corrections_));
     b.put(next_id_);
-    b.put_str(flows().state());  // (the removal counts summed; a restart keeps them on the root)
+    b.put_str(flows().state(time_));  // (the removal counts summed; a restart keeps them on the root)
     b.put(rebalances_);
     b.put(last_rebalance_step_);
     return b.buf;
@@ -165,7 +165,7 @@ std::string Simulation::engine_state() const {
     b.put(rebuilds_);
     b.put(wall_corrections_);
     b.put(next_id_);
-    b.put_str(flows_.state());
+    b.put_str(flows_.state(time_));
     return b.buf;
   }
   b.put_vec(grid_.fluid_start);
@@ -179,7 +179,7 @@ std::string Simulation::engine_state() const {
   b.put(rebuilds_);
   b.put(wall_corrections_);
   b.put(next_id_);
-  b.put_str(flows_.state());
+  b.put_str(flows_.state(time_));
   b.put_vec(built_positions_);
   return b.buf;
 }
@@ -210,7 +210,7 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     const auto corrections = b.get<std::uint64_t>();  // (all ranks': kept once, on the root)
     wall_corrections_ = comm_.root() ? corrections : 0;
     next_id_ = b.get<std::uint64_t>();
-    flows_.restore(b.get_str());
+    flows_.restore(b.get_str(), time_);
     if (!comm_.root()) flows_.set_removal_counts(std::vector<std::uint64_t>(flows_.removal_counts().size(), 0));
     rebalances_ = b.get<std::uint64_t>();
     last_rebalance_step_ = b.get<std::uint64_t>();
@@ -238,7 +238,7 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     const auto corrections = b.get<std::uint64_t>();
     if (layout == 2) {
       next_id_ = b.get<std::uint64_t>();
-      flows_.restore(b.get_str());
+      flows_.restore(b.get_str(), time_);
     }
     rebuild_neighbours();
     rebuilds_ = rebuilds + 1;
@@ -249,7 +249,7 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     rebuilds_ = b.get<std::uint64_t>();
     wall_corrections_ = b.get<std::uint64_t>();
     next_id_ = b.get<std::uint64_t>();
-    flows_.restore(b.get_str());
+    flows_.restore(b.get_str(), time_);
     rebuild_pending_ = true;
     p_over_rho2_.assign(p_.size(), 0.0f);
     return;
@@ -270,7 +270,7 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   rebuilds_ = b.get<std::uint64_t>();
   wall_corrections_ = b.get<std::uint64_t>();
   next_id_ = b.get<std::uint64_t>();
-  flows_.restore(b.get_str());
+  flows_.restore(b.get_str(), time_);
   // Layout 4 keeps the fluid positions of the last rebuild, and so the same candidate
   // ranges and displacement bound; a layout-3 state lacks them: the neighbour structure is
   // rebuilt (the run goes on correctly, but not bit-identical to the uninterrupted run).
