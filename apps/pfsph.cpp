@@ -349,6 +349,21 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   o.h = cfg.h;
   bool surface_known = c.surface_given;
   if (surface_known) o.surface_y = c.surface_y;
+  // The first snapshot that holds solids fixes the surface, inside the window or before it
+  // (with output.solids_every_snapshot = false only the first snapshot has them).
+  auto surface_of = [&](const Snapshot& s) {
+    double top = -1e300;
+    for (std::size_t i = 0; i < s.position.size(); ++i)
+      if (s.type[i] != 0) top = std::max(top, s.position[i].y);
+    if (top > -1e300) {
+      o.surface_y = top + 0.5 * cfg.dx;  // top of the solid's lattice cells
+      surface_known = true;
+    }
+  };
+  for (const auto& [t_listed, path] : run.snapshots) {
+    if (surface_known || t_listed >= c.t_from) break;
+    surface_of(read_vtu(path));
+  }
 
   std::string head = "time,theta_x_deg,theta_z_deg,theta_mean_deg,epsilon_deg,base_radius_x,base_radius_z,height";
   for (const SolidMaterial& m : cfg.materials) head += ",s_sf_" + m.name;
@@ -365,15 +380,9 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     if (t_listed < c.t_from || t_listed > c.t_to) continue;
     const Snapshot s = read_vtu(path);
     std::vector<Vec3> fluid;
-    double top = -1e300;
-    for (std::size_t i = 0; i < s.position.size(); ++i) {
+    for (std::size_t i = 0; i < s.position.size(); ++i)
       if (s.type[i] == 0) fluid.push_back(s.position[i]);
-      else top = std::max(top, s.position[i].y);
-    }
-    if (!surface_known && top > -1e300) {  // the first snapshot with solids fixes the surface
-      o.surface_y = top + 0.5 * cfg.dx;     // top of the solid's lattice cells
-      surface_known = true;
-    }
+    if (!surface_known) surface_of(s);
     if (!surface_known)
       throw std::runtime_error(path + ": no solid particles in the run's first snapshots; pass --surface-y");
     ContactAngle a;
@@ -704,6 +713,19 @@ int analyze_sliding_cli(const SlidingCli& c) {
                 : gn > 0 ? std::asin(std::clamp(dot(o.direction, gvec) / gn, -1.0, 1.0)) * 180 / M_PI
                          : 0;
 
+  // On periodic axes the droplet is followed across the faces: each snapshot's fluid is
+  // unwrapped next to the last centroid (the first next to its circular mean).
+  PeriodicLengths periodic;
+  if (run.cas.is_object() && run.cas.contains("domain")) {
+    const auto& d = run.cas["domain"];
+    for (int a = 0; a < 3; ++a)
+      if (d.contains("periodic") && d["periodic"][a].get<bool>()) {
+        periodic.L[a] = d["hi"][a].get<double>() - d["lo"][a].get<double>();
+        periodic.lo[a] = d["lo"][a].get<double>();
+      }
+  }
+  bool have_reference = false;
+  Vec3 reference;
   std::vector<SlidingSample> samples;
   for (const auto& [t, path] : run.snapshots) {
     const Snapshot s = read_vtu(path);
@@ -716,6 +738,10 @@ int analyze_sliding_cli(const SlidingCli& c) {
         pos.push_back(s.position[i]);
       }
     if (pos.empty()) throw std::runtime_error(path + ": no fluid particles");
+    if (periodic.any()) {
+      if (!have_reference) reference = periodic_centre(pos, periodic);
+      unwrap_near(pos, reference, periodic);
+    }
     if (c.largest) {
       const Clusters cl = find_clusters(pos, 1.5 * dx);
       const std::uint32_t best =
@@ -736,6 +762,8 @@ int analyze_sliding_cli(const SlidingCli& c) {
       for (std::size_t i : idx) rho.push_back(it->second.values[i]);
     samples.push_back(sliding_sample(s.time, pos, vel.empty() ? nullptr : &vel, rho.empty() ? nullptr : &rho,
                                      rho0 * o.particle_volume));
+    reference = samples.back().centroid;
+    have_reference = true;
   }
   const SlidingResult r = analyze_sliding(samples, o);
 
@@ -1153,8 +1181,8 @@ int main(int argc, char** argv) {
   auto* dp = analyze->add_subcommand("droplet-pressure", "virial pressure (Eq. 4.15) and radius of a droplet");
   dp->add_option("snapshot", snap, "VTU snapshot")->required()->check(CLI::ExistingFile);
   dp->add_option("--case", case_file, "case file (default: the run's case.toml)");
-  dp->add_option("--core-fraction", fraction, "virial sphere radius as a fraction of R_eq (default 0.5)");
-  dp->add_option("--core-radius", core_radius, "virial sphere radius, m (overrides --core-fraction)");
+  dp->add_option("--core-fraction", fraction, "virial sphere radius as a fraction of R_eq (default 0.5)")->check(kPositive);
+  dp->add_option("--core-radius", core_radius, "virial sphere radius, m (overrides --core-fraction)")->check(kPositive);
   dp->add_option("--json", json_out, "write the result as JSON");
   dp->add_option("--csv", csv_out, "write the result as CSV");
   FrontCli fc;
@@ -1252,6 +1280,8 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version exit 0; any misuse (missing file, unknown option) is bad input: 2.
+    // Under mpirun every rank parses the same line: only the first prints.
+    if (!Communicator::world().root()) return e.get_exit_code() == 0 ? 0 : 2;
     return app.exit(e) == 0 ? 0 : 2;
   }
   if (const Communicator comm = Communicator::world(); comm.parallel() && !*run) {
@@ -1263,7 +1293,8 @@ int main(int argc, char** argv) {
   try {
     if (*run) {
       if (ro.case_path.empty() == ro.restart_dir.empty()) {
-        std::fprintf(stderr, "pfsph run: give either a case file or --restart DIR\n");
+        if (Communicator::world().root())
+          std::fprintf(stderr, "pfsph run: give either a case file or --restart DIR\n");
         return 2;
       }
       return run_case(ro);

@@ -126,3 +126,33 @@ TEST(Sliding, RejectsBadInput) {
   std::vector<SlidingSample> back = {sliding_sample(1, pos), sliding_sample(0, pos)};
   EXPECT_THROW(analyze_sliding(back, options(10)), std::runtime_error);
 }
+
+// A droplet that has crossed a periodic face: unwrapped next to the last centroid it is one
+// body whose centroid moves on past the face (it jumped back by the period before).
+TEST(Sliding, PeriodicDropletIsFollowedAcrossTheFace) {
+  PeriodicLengths p;
+  p.L[0] = 1.0;  // x periodic over [0, 1)
+  std::vector<SlidingSample> samples;
+  Vec3 reference;
+  for (int k = 0; k < 6; ++k) {
+    const double cx = 0.8 + 0.1 * k;  // true centre: 0.8, 0.9, 1.0, 1.1, ...
+    std::vector<Vec3> pos;
+    for (int i = -3; i <= 3; ++i) {
+      double x = cx + 0.02 * i;
+      x -= std::floor(x);  // as the run writes it: wrapped into [0, 1)
+      pos.push_back({x, 0.1, 0.2});
+    }
+    if (k == 0) reference = periodic_centre(pos, p);
+    unwrap_near(pos, reference, p);
+    samples.push_back(sliding_sample(0.1 * k, pos));
+    reference = samples.back().centroid;
+    EXPECT_NEAR(samples.back().centroid.x, cx, 1e-12) << "snapshot " << k;
+  }
+  SlidingOptions o;
+  o.particle_volume = 1e-9;
+  const SlidingResult r = analyze_sliding(samples, o);
+  EXPECT_NEAR(r.v_centroid_fit, 1.0, 1e-9);  // 0.1 m per 0.1 s
+  // The first reference: the circular mean of a droplet split by the face.
+  const Vec3 c = periodic_centre({{0.97, 0, 0}, {0.01, 0, 0}}, p);
+  EXPECT_NEAR(c.x, 0.99, 1e-12);
+}

@@ -38,6 +38,35 @@ SlidingSample sliding_sample(double time, const std::vector<Vec3>& positions,
   return s;
 }
 
+void unwrap_near(std::vector<Vec3>& positions, Vec3 reference, const PeriodicLengths& p) {
+  for (auto& r : positions)
+    for (int a = 0; a < 3; ++a)
+      if (p.L[a] > 0) r[a] -= p.L[a] * std::round((r[a] - reference[a]) / p.L[a]);
+}
+
+Vec3 periodic_centre(const std::vector<Vec3>& positions, const PeriodicLengths& p) {
+  Vec3 c;
+  if (positions.empty()) return c;
+  for (int a = 0; a < 3; ++a) {
+    double sum = 0, s = 0, co = 0;
+    for (const auto& r : positions) {
+      sum += r[a];
+      if (p.L[a] > 0) {
+        const double phi = 2 * std::numbers::pi * r[a] / p.L[a];
+        s += std::sin(phi);
+        co += std::cos(phi);
+      }
+    }
+    if (p.L[a] > 0) {
+      const double m = std::atan2(s, co) * p.L[a] / (2 * std::numbers::pi);
+      c[a] = m - p.L[a] * std::floor((m - p.lo[a]) / p.L[a]);  // (into [lo, lo + L))
+    } else {
+      c[a] = sum / double(positions.size());
+    }
+  }
+  return c;
+}
+
 bool downhill_from_gravity(Vec3 g, Vec3 normal, Vec3& direction, double& alpha_deg) {
   const double gn = norm(g), nn = norm(normal);
   if (!(gn > 0 && nn > 0)) return false;

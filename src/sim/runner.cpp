@@ -585,14 +585,23 @@ int run_case(const RunOptions& opt) {
             out, out));
       comm.barrier();  // (every rank has looked before the root writes)
       const bool created_dir = !fs::exists(out);
+      // The root writes; a failure (a path that cannot be a directory) must reach every
+      // rank, or the others would wait for it in the build's collectives.
+      std::string write_error;
       if (comm.root()) {
-        if (opt.force) remove_earlier_run(out);
-        fs::create_directories(out);
-        write_file_atomic(out + "/case.toml", read_file(opt.case_path));
-        std::string ov;
-        for (const auto& o : opt.overrides) ov += o + "\n";
-        write_file_atomic(out + "/overrides.txt", ov);
+        try {
+          if (opt.force) remove_earlier_run(out);
+          fs::create_directories(out);
+          write_file_atomic(out + "/case.toml", read_file(opt.case_path));
+          std::string ov;
+          for (const auto& o : opt.overrides) ov += o + "\n";
+          write_file_atomic(out + "/overrides.txt", ov);
+        } catch (const std::exception& e) {
+          write_error = fmt::format("--out {}: {}", out, e.what());
+        }
       }
+      write_error = comm.broadcast(write_error);
+      if (!write_error.empty()) throw std::runtime_error(write_error);
       if (!opt.quiet && comm.root()) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
       try {
         sim = std::make_unique<Simulation>(cfg, comm);
