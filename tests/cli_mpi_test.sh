@@ -304,4 +304,11 @@ assert a['bounds'][1] < 0.8 and a['bounds'][2] < 1.4, a  # (weighed alike: 0.94 
 step "(g) refused on several ranks"
 expect_rc 2 check-mpi "${MPIRUN[@]}" -np 2 "$PFSPH" check "$CASE"
 grep -q "only \`pfsph run\` runs on several processes" check-mpi.err || fail "(g) check: no message"
+# An --out the root cannot create (a path under a file): every rank stops, none waits for
+# the root (rank 1 spun for ever), and the message comes once; so does a CLI error's.
+: > not-a-dir
+expect_rc 2 out-under-file timeout 60 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --out not-a-dir/sub --threads 1 --quiet
+[[ $(grep -c "pfsph: error: --out not-a-dir/sub" out-under-file.err) -eq 1 ]] || { cat out-under-file.err >&2; fail "(g) --out under a file: not one message"; }
+expect_rc 2 cli-once timeout 60 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --bogus --threads 1 --quiet
+[[ $(grep -c "bogus" cli-once.err) -eq 1 ]] || { cat cli-once.err >&2; fail "(g) a CLI error printed more than once"; }
 echo "PASS"
