@@ -480,9 +480,17 @@ int analyze_front(const FrontCli& c) {
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
   Vec3 e_flow;
   e_flow[o.flow.axis] = o.flow.sign;
-  if (std::isfinite(c.phi_deg)) o.cos_phi = std::cos(c.phi_deg * M_PI / 180);
-  else if (norm(gvec) > 0) o.cos_phi = dot(gvec, e_flow) / norm(gvec);  // phi: flow axis vs gravity
-  if (!(o.cos_phi > 0))
+  if (std::isfinite(c.phi_deg)) {
+    // (cos 90 deg is 6e-17 in floating point: 90 itself must be refused, not divided by)
+    if (!(c.phi_deg >= 0 && c.phi_deg < 90))
+      throw std::runtime_error(fmt::format("--phi {}: expected an inclination from the vertical from 0 up to "
+                                           "(not including) 90 deg: a horizontal fracture has no K_s cos phi",
+                                           c.phi_deg));
+    o.cos_phi = std::cos(c.phi_deg * M_PI / 180);
+  } else if (norm(gvec) > 0) {
+    o.cos_phi = dot(gvec, e_flow) / norm(gvec);  // phi: flow axis vs gravity
+  }
+  if (!(o.cos_phi > 1e-12))
     throw std::runtime_error(fmt::format(
         "the flow direction {} does not point downhill under gravity ({}, {}, {}); pass --phi",
         c.flow, gvec.x, gvec.y, gvec.z));
@@ -575,6 +583,7 @@ int analyze_front(const FrontCli& c) {
                 std::max(o.tip_min_particles, o.min_cluster), r.tips.size(), r.tip_mean_length,
                 r.tip_mean_velocity,
                 std::isfinite(r.tip_mean_v_hat) ? fmt::format("{:.5g}", r.tip_mean_v_hat).c_str()
+                : r.tips.empty()                ? "n/a (no fingertip observed)"
                                                 : "n/a (v/(K_s cos phi) needs --aperture)");
 
   if (!c.csv.empty()) {
@@ -859,12 +868,22 @@ int analyze_roughness_cli(const RoughnessCli& c) {
   std::printf("zeta (power spectrum, %s, |q| %.4g..%.4g 1/m, %d bins): %.4f\n",
               o.periodic ? "periodic" : "Hann window", spec.lo, spec.hi, spec.points, spec.zeta);
   std::printf("zeta (height-difference correlation, r %.4g..%.4g m): %.4f\n", hdc.lo, hdc.hi, hdc.zeta);
+  // A Hurst exponent lies in (0, 1); outside it, or from a small sample, the fit says little
+  // (docs/analysis.md: 128 x 128 columns or more; the validation's walls are 200 x 200).
+  std::vector<std::string> warnings;
+  if (!(spec.zeta > 0 && spec.zeta < 1) || !(hdc.zeta > 0 && hdc.zeta < 1))
+    warnings.push_back("a Hurst exponent lies between 0 and 1: this fit is not one");
+  if (nmin < 64)
+    warnings.push_back(fmt::format("{} x {} columns give few scales to fit (the spectrum's fit {} bins); "
+                                   "use 128 x 128 or more", f.nx, f.nz, spec.points));
+  for (const auto& w : warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
   if (!c.json.empty()) {
     const nlohmann::json j = {{"file", c.file}, {"n_particles", x.size()}, {"nx", f.nx}, {"nz", f.nz},
                               {"dx", dx}, {"normal", c.normal}, {"face", c.face}, {"periodic", o.periodic},
                               {"zeta", spec.zeta}, {"slope", spec.slope}, {"q_lo", spec.lo}, {"q_hi", spec.hi},
                               {"bins", spec.points}, {"zeta_hdc", hdc.zeta}, {"hdc_r_lo", hdc.lo},
-                              {"hdc_r_hi", hdc.hi}, {"mean", mean}, {"rms", rms}, {"min", hmin}, {"max", hmax}};
+                              {"hdc_r_hi", hdc.hi}, {"mean", mean}, {"rms", rms}, {"min", hmin}, {"max", hmax},
+                              {"warnings", warnings}};
     write_file_atomic(c.json, j.dump(2) + "\n");
   }
   return 0;
@@ -1221,7 +1240,7 @@ int main(int argc, char** argv) {
   sl->add_option("--mu", sc.mu, "viscosity, Pa s (default: the run's)");
   sl->add_option("--rho", sc.rho, "density, kg/m^3 (default: the run's rho0)");
   sl->add_option("--g", sc.g, "gravity, m/s^2 (default: |g| of the run)");
-  sl->add_option("--dx", sc.dx, "particle spacing, m (default: the run's)");
+  sl->add_option("--dx", sc.dx, "particle spacing, m (default: the run's)")->check(kPositive);
   sl->add_option("--from", sc.t_from, "steady window start, s");
   sl->add_option("--to", sc.t_to, "steady window end, s");
   sl->add_flag("--largest-cluster", sc.largest, "follow the largest connected cluster, not all fluid");

@@ -139,6 +139,8 @@ expect_bad threads-huge "--threads: expected a whole number from 0 (all cores) t
 expect_bad out-empty "--out: expected a non-empty value" -- "$PFSPH" run "$CASE" --out "" --quiet
 expect_bad ranks-zero "--ranks: expected a whole number from 1 to 65536, got 0" -- "$PFSPH" check "$CASE" --ranks 0
 expect_bad option-sections "--sections: expected a number > 0, got 0" -- "$PFSPH" analyze front . --sections 0
+expect_bad option-core-fraction "--core-fraction: expected a number > 0, got -1" -- "$PFSPH" analyze droplet-pressure "$CASE" --core-fraction -1
+expect_bad option-sliding-dx "--dx: expected a number > 0, got -1e-4" -- "$PFSPH" analyze sliding . --dx -1e-4
 expect_bad option-aperture "--aperture: expected a number, got 'wide'" -- "$PFSPH" analyze front . --aperture wide
 
 expect_bad missing-file "no-such-case.toml" -- run no-such-case.toml --out out-missing-file
