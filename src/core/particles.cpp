@@ -24,7 +24,7 @@ void for_each_array(P& p, F&& f) {
 // reused for every array). Only the moved part is copied and v keeps its capacity, so a
 // rebuild that moves only the fluid tail neither copies nor reallocates the (static) solid
 // part. The gather and the copy back run in parallel: a pure copy, the same whatever the
-// threads (the serial version was most of a rebuild's sort on 2 threads).
+// threads.
 template <class T>
 void permute_vector(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::size_t first,
                     std::vector<unsigned char>& scratch) {

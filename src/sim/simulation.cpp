@@ -284,7 +284,6 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   if (built_positions_.size() != 3 * (grid_.fluid_end() - grid_.fluid_begin()))
     throw std::runtime_error("checkpoint engine state: the positions of the last rebuild do not "
                              "match the fluid particles");
-
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   build_fluid_ranges(/*keep_positions=*/false);
@@ -887,10 +886,6 @@ void Simulation::apply_wall_treatment() {
   wall_corrections_ += hits.size();
 }
 
-// Radius the pair loops search: h plus the largest displacement since the last rebuild (a
-// partner's cell is where it was sorted), grown by a relative 1e-6 so that rounding in the
-// cell geometry can never drop a partner at r just below h. At most grid.cut, because the
-// rebuild rule keeps the displacement below half the skin.
 // run.skin = "auto" (at a rebuild the displacement triggered): the skin whose half the
 // fastest particle would cross in kAutoSkinTargetDrifts steps at the speed of the interval
 // that just ended, rounded to the nearest of the levels cfg.skin, 0.1, 0.15, 0.2, 0.3 (each
@@ -931,6 +926,10 @@ void Simulation::apply_skin() {
 // the case's skin (not the skin of the moment: where a particle is lost must not depend on it).
 double Simulation::escape_margin() const { return 0.5 * cfg_.h * (1.0 + cfg_.skin); }
 
+// Radius the pair loops search: h plus the largest displacement since the last rebuild (a
+// partner's cell is where it was sorted), grown by a relative 1e-6 so that rounding in the
+// cell geometry can never drop a partner at r just below h. At most grid.cut, because the
+// rebuild rule keeps the displacement below half the skin.
 double Simulation::search_radius() const {
   return std::min(grid_.cut, cfg_.h * (1.0 + 1e-6) + displacement_since_build_);
 }
