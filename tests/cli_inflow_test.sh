@@ -89,6 +89,12 @@ assert abs(float(m.group(1)) - expected) <= 0.01 * expected + 2, (m.group(1), ex
 assert re.search(r"fluid cost: [0-9.e+-]+ s per fluid particle-step", text), "no fluid-cost line"
 assert re.search(r"estimated run time: .* added on average\)", text), "the estimate ignores the inflow"
 PY
+# A case fed only by its source: check's counts are the case as built (run starts with 0
+# fluid), not the state after its timing steps inserted some.
+"$PFSPH" check "$SRC/cases/inflow-channel.toml" --threads 1 > check-empty.out 2> check-empty.err ||
+  { cat check-empty.err >&2; fail "check of inflow-channel failed"; }
+grep -Eq "^particles: 0 fluid, [0-9]+ solid" check-empty.out ||
+  { cat check-empty.out >&2; fail "(c) check counts particles its timing steps inserted"; }
 
 step "(d) pfsph analyze velocity-bands below the source"
 LAST=$(ls ref/snapshots/*.vtu | tail -1)

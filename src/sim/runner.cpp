@@ -779,20 +779,23 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                                     : cfg.richards_every;
     if (cfg.navier_stokes && cycle <= std::uint64_t(Simulation::kRichardsAutoMaxSteps))
       steps = std::max(steps, int(cycle));
+    // The case as built, as `pfsph run` starts it (the timing steps below may insert
+    // particles: those count in the inflow lines further down).
+    const Diagnostics d = sim.diagnostics();
+    const double dt_built = sim.dt(), memory_built = double(sim.memory_bytes());
     const auto t1 = Clock::now();
     for (int s = 0; s < steps; ++s) sim.step();
     const double per_step = seconds_since(t1) / steps;
     if (const std::string problem = sim.time_step_problem(); !problem.empty())
       throw std::runtime_error(fmt::format("{}: {} (a run would not get on)", case_path, problem));
-    const Diagnostics d = sim.diagnostics();
     const double total_steps = cfg.max_steps ? double(cfg.max_steps)
-                                             : (cfg.t_end > 0 ? cfg.t_end / sim.dt() : 0);
+                                             : (cfg.t_end > 0 ? cfg.t_end / dt_built : 0);
     std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
     std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
     std::printf("memory: %.0f bytes/particle, %.3g GiB in all (peak RSS so far %.3g GiB)\n",
-                double(sim.memory_bytes()) / double(std::max<std::size_t>(n, 1)),
-                double(sim.memory_bytes()) / (1 << 30), double(peak_rss_bytes()) / (1 << 30));
-    std::printf("time step: %.4e s (%s)\n", sim.dt(), cfg.dt_fixed ? "fixed" : "from the constraints");
+                memory_built / double(std::max<std::size_t>(n, 1)), memory_built / (1 << 30),
+                double(peak_rss_bytes()) / (1 << 30));
+    std::printf("time step: %.4e s (%s)\n", dt_built, cfg.dt_fixed ? "fixed" : "from the constraints");
     if (ranks > 1) print_decomposition(sim, ranks);
     std::printf("steps to the end: %.0f\n", total_steps);
     if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
