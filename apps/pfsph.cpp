@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fmt/format.h>
+#include <optional>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -37,18 +38,24 @@ namespace {
 
 // Option checks with plain messages (CLI11's own number checks print the range up to
 // DBL_MAX in full: "Value -1 not in range 0.000000 to 1797693...").
+// The whole of s as a finite number, or nothing.
+std::optional<double> whole_number_text(const std::string& s) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (used != s.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
 CLI::Validator number_check(bool allow_zero) {
   return CLI::Validator(
       [allow_zero](std::string& s) -> std::string {
-        double v = 0;
-        std::size_t used = 0;
-        try {
-          v = std::stod(s, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used != s.size() || !std::isfinite(v)) return "expected a number, got '" + s + "'";
-        if (v < 0 || (v == 0 && !allow_zero))
+        const std::optional<double> v = whole_number_text(s);
+        if (!v) return "expected a number, got '" + s + "'";
+        if (*v < 0 || (*v == 0 && !allow_zero))
           return std::string("expected a number ") + (allow_zero ? ">= 0" : "> 0") + ", got " + s;
         return "";
       },
@@ -64,14 +71,9 @@ const CLI::Validator kNonEmpty(
 CLI::Validator count_check(long lo, long hi, const std::string& what) {
   return CLI::Validator(
       [lo, hi, what](std::string& s) -> std::string {
-        long v = 0;
-        std::size_t used = 0;
-        try {
-          v = std::stol(s, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used != s.size() || v < lo || v > hi) return "expected a whole number " + what + ", got " + s;
+        const std::optional<double> v = whole_number_text(s);
+        if (!v || *v != std::floor(*v) || *v < double(lo) || *v > double(hi))
+          return "expected a whole number " + what + ", got " + s;
         return "";
       },
       fmt::format("{}..{}", lo, hi));
