@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "physics/richards.hpp"
+
 namespace pfsph {
 namespace {
 
@@ -504,11 +506,10 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
     if (!(w.theta > m.theta_r && w.theta <= m.theta_s))
       t.fail("theta", fmt::format("expected theta_r < theta <= theta_s ({} < theta <= {}), got {}",
                                   m.theta_r, m.theta_s, w.theta));
-    // Its head (van Genuchten's inverse, as physics/richards.hpp has it) must be a number: a
-    // theta within rounding of theta_r gives -infinity.
-    if (w.theta < m.theta_s) {
-      const double se = (w.theta - m.theta_r) / (m.theta_s - m.theta_r), vg_m = 1.0 - 1.0 / m.vg_n;
-      const double head = -std::pow(std::pow(se, -1.0 / vg_m) - 1.0, 1.0 / m.vg_n) / m.vg_alpha;
+    // Its head must be a number: a theta within rounding of theta_r gives -infinity.
+    {
+      const double head =
+          VanGenuchten::make(m.theta_s, m.theta_r, m.vg_alpha, m.vg_n).psi_of_theta(w.theta);
       if (!std::isfinite(head))
         t.fail("theta", fmt::format("theta = {} is so close to theta_r = {} that its pressure head "
                                     "is -infinity: expected a larger theta (or give psi)",
