@@ -271,6 +271,21 @@ TEST(InflowOutflow, BatchInsertsWholeDrops) {
   EXPECT_GT(drops, 10);
 }
 
+// A slow source (under one particle a step) that stops once it has been asked for exactly
+// 7 particles inserts all 7, though Q end falls a hair (round-off) below 7 v0: the last
+// particle, owed alone, is not lost to a comparison without the floor's tolerance.
+TEST(InflowOutflow, ASourceThatEndsDeliversItsLastParticle) {
+  CaseConfig c = column_case();
+  const double q = 1e-8;
+  c.inflows[0].schedule = {{0.0, q}};
+  c.inflows[0].end = 7 * kV0 / q;
+  ASSERT_LT(requested_volume(c.inflows[0], 1.0) - 6 * kV0, kV0);  // the round-off at issue
+  c.outflows.clear();
+  Simulation sim(c);
+  while (sim.time() < 1.5 * c.inflows[0].end) sim.step();
+  EXPECT_EQ(sim.flows().n_injected(), 7u);
+}
+
 // A source asking for more than its box holds fills what is free and reports the shortfall.
 TEST(InflowOutflow, ShortfallIsCarriedAndReported) {
   CaseConfig c = column_case();

@@ -2,6 +2,8 @@
 // The resolved parameter set of a case: what a case file (docs/case-format.md) says, with
 // every default filled in. Plain data; parsed by case_file.cpp, echoed into run.json and the
 // checkpoint, consumed by Simulation and the geometry builders. SI units throughout.
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -200,6 +202,13 @@ struct InflowSpec {
   // walls with backing = "follow" does not fill the empty space beside the walls.
   std::string within;
   int source_line = 0;
+
+  // Insertion lattice sites along `axis`: lo + (i + 1/2) spacing below hi. The case reader
+  // and the source count them here, so they agree. Clamped far beyond any usable lattice.
+  int sites_along(int axis) const {
+    const double n = std::ceil((hi[axis] - lo[axis]) / spacing - 0.5 - 1e-9);
+    return n > 2e9 ? 2000000000 : std::max(0, int(n));
+  }
 };
 
 // [[outflow]]: fluid particles inside the region are removed at the end of every step.

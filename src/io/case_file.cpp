@@ -920,12 +920,6 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
 
 // ---------------------------------------------------------------- inflow and outflow
 
-// Lattice sites of an inflow box along one axis: lo + (i + 1/2) spacing below hi.
-int inflow_sites_along(double lo, double hi, double spacing) {
-  const double n = std::ceil((hi - lo) / spacing - 0.5 - 1e-9);
-  return n > 2e9 ? 2000000000 : std::max(0, int(n));  // (clamped: far beyond any usable lattice)
-}
-
 std::vector<std::pair<double, double>> read_schedule(const Table& t) {
   const char* phrase = "an array of [t, Q] pairs (s, m^3/s) with t increasing and Q >= 0";
   const toml::node* n = t.get("schedule");
@@ -1010,11 +1004,11 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   }
   double sites = 1;
   for (int a = 0; a < 3; ++a) {
-    if (inflow_sites_along(f.lo[a], f.hi[a], f.spacing) == 0)
+    if (f.sites_along(a) == 0)
       t.fail("hi", fmt::format("the insertion box is {} m thick along {}, too thin for one site "
                                "of spacing {} m (sites at lo + (i + 1/2) spacing)",
                                f.hi[a] - f.lo[a], "xyz"[a], f.spacing));
-    sites *= double(inflow_sites_along(f.lo[a], f.hi[a], f.spacing));
+    sites *= double(f.sites_along(a));
   }
   // (the sites are listed at each insertion: a lattice far finer than the particles'
   // would exhaust the memory, not fill the box)
@@ -1035,7 +1029,7 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
                          f.downstream.x, f.downstream.y, f.downstream.z));
     f.buffer_axis = axis;
     f.buffer_sign = f.downstream[axis] > 0 ? 1 : -1;
-    if (inflow_sites_along(f.lo[axis], f.hi[axis], f.spacing) < 2)
+    if (f.sites_along(axis) < 2)
       t.fail("hi", fmt::format("a buffer needs at least 2 layers of spacing {} m along {} "
                                "(better: more than h = {} m), the box is {} m thick",
                                f.spacing, "xyz"[axis], c.h, f.hi[axis] - f.lo[axis]));

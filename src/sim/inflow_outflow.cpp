@@ -17,22 +17,19 @@ double requested_volume(const InflowSpec& f, double t) {
   const double a = f.start, b = std::min(t, f.end);
   if (!(b > a) || f.schedule.empty()) return 0.0;
   // Q is linear between consecutive breakpoints (and constant outside them): the trapezoid
-  // rule on each piece of [a, b] is exact.
+  // rule on each piece of [a, b] is exact. (Halves summed, not a halved sum: the same bits,
+  // without overflow at Q near the largest double.)
   std::vector<double> cuts{a, b};
   for (const auto& pt : f.schedule)
     if (pt.first > a && pt.first < b) cuts.push_back(pt.first);
   std::sort(cuts.begin(), cuts.end());
   double v = 0;
   for (std::size_t k = 0; k + 1 < cuts.size(); ++k)
-    v += 0.5 * (inflow_rate(f, cuts[k]) + inflow_rate(f, cuts[k + 1])) * (cuts[k + 1] - cuts[k]);
+    v += (0.5 * inflow_rate(f, cuts[k]) + 0.5 * inflow_rate(f, cuts[k + 1])) * (cuts[k + 1] - cuts[k]);
   return v;
 }
 
 namespace {
-int sites_along(double lo, double hi, double spacing) {  // as the case reader counts them
-  return std::max(0, int(std::ceil((hi - lo) / spacing - 0.5 - 1e-9)));
-}
-
 // Points in a box on a dense grid of cells at least `cell_min` wide, as linked lists, so a
 // point's neighbours within cell_min are in the 27 cells around it. Points can be added.
 class PointHash {
@@ -84,7 +81,7 @@ class PointHash {
 }  // namespace
 
 SiteLattice::SiteLattice(const InflowSpec& f) : lo(f.lo), spacing(f.spacing) {
-  for (int a = 0; a < 3; ++a) n[a] = sites_along(f.lo[a], f.hi[a], f.spacing);
+  for (int a = 0; a < 3; ++a) n[a] = f.sites_along(a);
 }
 
 Vec3 SiteLattice::site(std::size_t k) const {
@@ -192,7 +189,7 @@ std::function<bool(Vec3)> InflowOutflow::Source::allowed() const {
 
 int InflowOutflow::Source::n_layers_box() const {
   const int a = spec.buffer_axis;
-  return sites_along(spec.lo[a], spec.hi[a], spec.spacing);
+  return spec.sites_along(a);
 }
 
 // Downstream coordinate xi = sign * x[axis]: the upstream face is lo (sign +1) or hi (-1).
@@ -224,7 +221,7 @@ void InflowOutflow::find_buffer_sites(Source& s, const Particles& p) const {
   const InflowSpec& f = s.spec;
   const int a = f.buffer_axis, b = (a + 1) % 3, c = (a + 2) % 3;
   const double sp = f.spacing, md = f.min_distance, md2 = md * md;
-  const int nb = sites_along(f.lo[b], f.hi[b], sp), nc = sites_along(f.lo[c], f.hi[c], sp);
+  const int nb = f.sites_along(b), nc = f.sites_along(c);
   const double path_lo = s.upstream() + 0.5 * sp, path_hi = s.upstream() + s.n_layers_box() * sp;
   std::vector<std::uint8_t> blocked(std::size_t(nb) * nc, 0);
   for (std::size_t j = 0; j < p.size(); ++j) {
@@ -381,7 +378,7 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& near, const Particles& 
       continue;
     }
     const double owed = owed_volume(s, t);
-    if (!(owed >= v0_)) continue;
+    if (!(owed >= v0_ * (1.0 - 1e-9))) continue;  // (the tolerance of the floor below)
     auto wanted = std::size_t(std::floor(owed / v0_ + 1e-9));
     const auto batch = std::size_t(std::max(1, s.spec.batch));
     wanted -= wanted % batch;  // whole drops only
