@@ -3,8 +3,10 @@
 #  (a) a run to N steps vs a run to M < N (M not a multiple of checkpoint_every) continued
 #      with `pfsph run --restart DIR --set time.max_steps=N`: the checkpoints (last and
 #      previous) are byte-identical, series.csv rows and snapshots agree;
-#  (b) SIGTERM mid-run: exit code 4, a checkpoint, run.json status "interrupted"; the run
-#      restarted to the same end matches the uninterrupted one byte for byte;
+#  (b) SIGTERM mid-run: exit code 4, a checkpoint, run.json status "interrupted", the state
+#      at the interruption in interrupted_state.vtu (not in the snapshot series); the run
+#      restarted to the same end matches the uninterrupted one byte for byte, file for file
+#      (its series row at the interruption, off the series_every grid, is dropped);
 #  (c) restarting a finished run again changes nothing and duplicates no output.
 #
 # Usage (ctest does this): bash tests/cli_restart_test.sh <pfsph binary> <source dir>
@@ -143,14 +145,20 @@ assert rj["step"] == s, (rj["step"], s)
 last = open(f"{d}/series.csv").read().splitlines()[-1].split(",")
 assert int(float(last[1])) == s, last
 ents = list(ET.parse(f"{d}/snapshots.pvd").getroot().iter("DataSet"))
-assert float(ents[-1].get("timestep")) == rj["time"], (ents[-1].get("timestep"), rj["time"])
+if float(ents[-1].get("timestep")) != rj["time"]:  # (unless a scheduled snapshot fell on this step)
+    assert float(ents[-1].get("timestep")) < rj["time"], (ents[-1].get("timestep"), rj["time"])
+    import os
+    assert os.path.isfile(f"{d}/interrupted_state.vtu"), "no interrupted_state.vtu"
 PY
 expect_rc 0 intr-restart "$PFSPH" run --restart intr --threads $THREADS --quiet
 cmp ref/checkpoint.bin intr/checkpoint.bin ||
   bad "(b) checkpoint.bin at step $N differs between the uninterrupted run and the one interrupted at step $S and restarted"
 python3 -c "import json,sys; rj=json.load(open('intr/run.json')); sys.exit(rj['status'] != 'finished' or rj['step'] != $N)" ||
   fail "(b) intr/run.json is not 'finished' at step $N after the restart"
-compare_runs ref intr "$S" || bad "(b) the interrupted and restarted run's output differs from the uninterrupted run's (above)"
+[[ ! -e intr/interrupted_state.vtu ]] || bad "(b) interrupted_state.vtu is still there after the restart ran on"
+compare_runs ref intr "" || bad "(b) the interrupted and restarted run's output differs from the uninterrupted run's (above)"
+diff <(cd ref/snapshots && ls) <(cd intr/snapshots && ls) > /dev/null ||
+  bad "(b) the snapshot files differ in name: $(diff <(cd ref/snapshots && ls) <(cd intr/snapshots && ls) | tr '\n' ' ')"
 
 # ---------------------------------------------------------------- (c) restart a finished run
 step "(c) --restart of a finished run"

@@ -1,6 +1,8 @@
 #include "sim/runner.hpp"
 
+#include <fcntl.h>
 #include <omp.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -89,24 +91,87 @@ std::string human_seconds(double s) {
 
 nlohmann::json restart_fixed_part(const CaseConfig& cfg);
 
+std::string read_file_or_empty(const std::string& path) {
+  return fs::exists(path) ? read_file(path) : std::string();
+}
+
+// run.json's status ("finished", "interrupted", ...) of the run in `dir`; "" if unreadable.
+std::string previous_status(const std::string& dir) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(dir + "/run.json"));
+    return j.is_object() && j.contains("status") && j["status"].is_string() ? j["status"].get<std::string>() : "";
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
+// An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
+// runs in it: a second run, restart or --force into a directory in use is refused instead of
+// mixing two runs' files. The kernel drops it when the process ends, however it ends.
+class RunDirLock {
+ public:
+  RunDirLock() = default;
+  explicit RunDirLock(const std::string& dir) {
+    const std::string path = dir + "/.pfsph.lock";
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw std::runtime_error(fmt::format("cannot create '{}': {}", path, std::strerror(errno)));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      ::close(fd_);
+      fd_ = -1;
+      if (err == EWOULDBLOCK)
+        throw CaseError(fmt::format("{}: another pfsph process is running in this directory; wait for "
+                                    "it to end (or stop it), or choose another --out",
+                                    dir));
+      throw std::runtime_error(fmt::format("cannot lock '{}': {}", path, std::strerror(err)));
+    }
+  }
+  RunDirLock(RunDirLock&& o) noexcept : fd_(std::exchange(o.fd_, -1)) {}
+  RunDirLock& operator=(RunDirLock&& o) noexcept {
+    std::swap(fd_, o.fd_);
+    return *this;
+  }
+  RunDirLock(const RunDirLock&) = delete;
+  RunDirLock& operator=(const RunDirLock&) = delete;
+  ~RunDirLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+ private:
+  int fd_ = -1;
+};
+
 class Run {
  public:
   Run(const RunOptions& opt, CaseConfig cfg, std::string out) : opt_(opt), cfg_(std::move(cfg)), out_(std::move(out)) {}
+  // The restart read checkpoint.prev.bin because checkpoint.bin failed its check.
+  void restarted_from_fallback() { from_fallback_ = true; }
 
   // On several ranks every rank runs this loop in step (the simulation's collectives); the
   // root alone writes files and prints.
   int execute(std::unique_ptr<Simulation> sim, bool restarted) {
     sim_ = std::move(sim);
     root_ = sim_->comm().root();
+    // (from here a signal stops the run after a step: the first outputs are not cut short)
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
     if (!root_) opt_.quiet = true;
     const auto& c = cfg_;
     if (root_) {
       fs::create_directories(out_ + "/snapshots");
-      series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
-                                               sim_->step_count());
+      // (the snapshot list read first: a damaged one stops the restart before series.csv is
+      // rewritten)
       pvd_ = restarted && fs::exists(out_ + "/snapshots.pvd")
                  ? std::make_unique<PvdCollection>(PvdCollection::load(out_ + "/snapshots.pvd"))
                  : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
+      // The row an interruption wrote off the series_every grid is dropped: the continued
+      // series is the uninterrupted run's. (A finished run extended keeps its end's row, as
+      // it keeps its end's snapshot.)
+      const std::uint64_t s = sim_->step_count();
+      const bool on_grid = s == 0 || (c.series_every && s % c.series_every == 0);
+      const bool drop = restarted && !on_grid && previous_status(out_) != "finished";
+      series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
+                                               drop ? s - 1 : s);
     }
     if (restarted) {
       // (what the root found in the output, on every rank: the ranks' loops stay in step)
@@ -128,25 +193,40 @@ class Run {
         last_snapshot_time = v[1];
         n_snapshots = std::size_t(v[2]);
       }
-      // The snapshot times of the uninterrupted run: the same sums as the loop below makes.
-      next_snapshot_ = c.snapshot_every;
-      while (c.snapshot_every > 0 && next_snapshot_ <= sim_->time() + time_slack(c.snapshot_every))
-        next_snapshot_ += c.snapshot_every;
+      // The snapshot time the uninterrupted run waits for (the loop below computes the same).
+      next_snapshot_ = next_snapshot_time();
       snapshot_index_ = n_snapshots;
       // Output already written at the restart step is not written again.
       if (kept_step == (long long)sim_->step_count()) series_last_step_ = sim_->step_count();
       if (n_snapshots > 0 && last_snapshot_time == sim_->time())
         last_snapshot_step_ = sim_->step_count();
       last_checkpoint_step_ = sim_->step_count();
+      if (root_) fs::remove(out_ + "/interrupted_state.vtu");  // (the state this run continues from)
     } else {
       write_series();
       write_snapshot();
       next_snapshot_ = c.snapshot_every;
     }
+    // A restart's --set values join overrides.txt only now that the checkpoint, the case and
+    // the outputs have been read: a restart that fails leaves the run as it was.
+    if (restarted && !opt_.overrides.empty()) {
+      sim_->comm().barrier();  // (every rank has read overrides.txt)
+      if (root_) {
+        std::string ov = read_file_or_empty(out_ + "/overrides.txt");
+        if (!ov.empty() && ov.back() != '\n') ov += '\n';
+        for (const auto& o : opt_.overrides) ov += o + "\n";
+        write_file_atomic(out_ + "/overrides.txt", ov);
+      }
+    }
+    if (from_fallback_ && root_) {
+      // The damaged checkpoint.bin is set aside: the next checkpoint would otherwise rotate it
+      // into checkpoint.prev.bin, over the good one this run continues from.
+      std::error_code ec;
+      fs::rename(out_ + "/checkpoint.bin", out_ + "/checkpoint.damaged.bin", ec);
+      if (!ec && !opt_.quiet)
+        std::fprintf(stderr, "pfsph: the damaged checkpoint.bin is kept as checkpoint.damaged.bin\n");
+    }
     write_run_json("running", "");
-
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
     const bool tty = isatty(STDERR_FILENO) && !opt_.quiet;
     const auto t_start = Clock::now();
     auto last_print = Clock::now();
@@ -184,12 +264,22 @@ class Run {
         break;
       }
       const std::uint64_t s = sim_->step_count();
-      if (c.series_every && s % c.series_every == 0) write_series();
-      if (c.snapshot_every > 0 && sim_->time() + time_slack(c.snapshot_every) >= next_snapshot_) {
-        write_snapshot();
-        while (next_snapshot_ <= sim_->time() + time_slack(c.snapshot_every)) next_snapshot_ += c.snapshot_every;
+      try {
+        if (c.series_every && s % c.series_every == 0) write_series();
+        if (c.snapshot_every > 0 && sim_->time() + time_slack(c.snapshot_every) >= next_snapshot_) {
+          write_snapshot();
+          next_snapshot_ = next_snapshot_time();
+        }
+        if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint();
+      } catch (const std::exception& e) {
+        // (disk full, permissions) One process stops here and says so. On several ranks the
+        // root alone meets it, and run_case ends them all.
+        if (sim_->comm().parallel()) throw;
+        status = "failed";
+        reason = fmt::format("an output could not be written: {}", e.what());
+        code = 5;
+        break;
       }
-      if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint();
       const double since = seconds_since(last_print);
       if ((tty && since > 0.5) || (!opt_.quiet && !tty && since > 10.0)) {
         print_progress(tty, step0, t_start);
@@ -211,15 +301,43 @@ class Run {
       if (root_)
       std::fprintf(stderr, "pfsph: last good output kept in %s (state at the failure: unstable_state.vtu)\n",
                    out_.c_str());
+    } else if (code == 5) {
+      // The state of this step is good: a checkpoint of it loses nothing, if it can be written.
+      std::string saved;
+      try {
+        if (last_checkpoint_step_ != sim_->step_count()) write_checkpoint();
+        saved = fmt::format("checkpoint.bin holds step {}", sim_->step_count());
+      } catch (const std::exception&) {
+        saved = last_checkpoint_step_ == ~0ull ? std::string("no checkpoint could be written")
+                                               : fmt::format("the last checkpoint written (step {}) is kept",
+                                                             last_checkpoint_step_);
+      }
+      std::fprintf(stderr, "pfsph: run stopped at t = %.6g s, step %llu: %s\n", sim_->time(),
+                   (unsigned long long)sim_->step_count(), reason.c_str());
+      std::fprintf(stderr, "pfsph: %s; free space (or fix the permissions), then continue with: "
+                   "pfsph run --restart %s\n", saved.c_str(), out_.c_str());
     } else {
       if (series_last_step_ != sim_->step_count()) write_series();
-      if (last_snapshot_step_ != sim_->step_count()) write_snapshot();
+      if (code == 4) {
+        // The state at the interruption goes to a file of its own, not into the snapshot
+        // series: a restarted run's snapshots are the uninterrupted run's, file for file.
+        if (last_snapshot_step_ != sim_->step_count())
+          write_vtu(out_ + "/interrupted_state.vtu", sim_->particles(), sim_->time(), sim_->step_count(),
+                    water_fields(*sim_, sim_->particles()), {}, sim_->comm());  // (collective)
+      } else if (last_snapshot_step_ != sim_->step_count()) {
+        write_snapshot();
+      }
       if (last_checkpoint_step_ != sim_->step_count()) write_checkpoint();
       if (code == 4 && root_)
         std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: pfsph run --restart %s\n",
                      sim_->time(), out_.c_str());
     }
-    write_run_json(status, reason);
+    try {
+      write_run_json(status, reason);
+    } catch (const std::exception& e) {
+      if (code != 5) throw;
+      std::fprintf(stderr, "pfsph: run.json not updated either: %s\n", e.what());
+    }
     for (const auto& r : sim_->flows().source_reports(sim_->time()))
       if (r.shortfall_steps > 0 && !opt_.quiet)
         std::fprintf(stderr,
@@ -247,6 +365,14 @@ class Run {
   // the time step (the next one's; the same value in a restarted run) covers that, and is
   // far below any time a user resolves.
   double time_slack(double target) const { return std::max(1e-12 * target, 1e-3 * sim_->dt()); }
+  // The first multiple of output.snapshot_every after the present time (with its slack).
+  // Computed, not counted up: a snapshot_every far below the step would take that many
+  // additions a step (a hang below the times' round-off); then every step writes one.
+  double next_snapshot_time() const {
+    const double every = cfg_.snapshot_every;
+    if (!(every > 0)) return 0;
+    return (std::floor((sim_->time() + time_slack(every)) / every) + 1.0) * every;
+  }
   double particle_steps_per_s() const {
     return step_seconds_ > 0 ? particle_steps_ / step_seconds_ : 0;
   }
@@ -409,6 +535,7 @@ class Run {
   double step_seconds_ = 0;
   std::uint64_t steps_timed_ = 0;
   double particle_steps_ = 0;  // sum over the timed steps of the particles stepped
+  bool from_fallback_ = false;
   Clock::time_point t0_ = Clock::now();
 };
 
@@ -440,6 +567,10 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
       b.erase("psi_schedule");
       b["psi_varies"] = true;
     }
+    // A particle file's path as the reader resolved it depends on where the case file lies
+    // (the run's copy sits in the run directory) and on the working directory; the particles
+    // come from the checkpoint, so only the path as written is compared.
+    b.erase("resolved");
     f["body." + b["name"].get<std::string>()] = b;
   }
   f["run.seed"] = j["run"]["seed"];
@@ -487,10 +618,38 @@ void check_restart_overrides(const std::string& dir, const std::vector<std::stri
 // not leave the old one's later snapshots, its unstable_state.vtu or its checkpoints beside
 // its own, where a `--restart` or a checkpoint fallback would pick up the old run's state.
 // Files the user put there (e.g. analysis output) stay.
+constexpr const char* kRunFiles[] = {"run.json", "series.csv", "snapshots.pvd", "checkpoint.bin",
+                                     "checkpoint.prev.bin", "unstable_state.vtu",
+                                     "interrupted_state.vtu", "checkpoint.damaged.bin", "case.toml",
+                                     "overrides.txt"};
+
+// NAME.tmp.PID of one of the run's files (io/atomic_file.hpp): what a process killed while
+// writing leaves behind.
+bool is_run_temp_file(const std::string& name) {
+  const auto k = name.find(".tmp.");
+  if (k == std::string::npos || k + 5 == name.size()) return false;
+  if (!std::all_of(name.begin() + long(k) + 5, name.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
+    return false;
+  const std::string base = name.substr(0, k);
+  if (base.starts_with("snap_") && base.ends_with(".vtu")) return true;
+  return std::find(std::begin(kRunFiles), std::end(kRunFiles), base) != std::end(kRunFiles);
+}
+
+// Removes the temp files of killed writers in `out` and out/snapshots (the caller holds the
+// directory's lock, so no live writer owns them).
+void remove_stale_temp_files(const std::string& out) {
+  for (const fs::path& dir : {fs::path(out), fs::path(out) / "snapshots"}) {
+    if (!fs::is_directory(dir)) continue;
+    std::vector<fs::path> old;  // collected first: removing while iterating is unspecified
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.is_regular_file() && is_run_temp_file(e.path().filename().string())) old.push_back(e.path());
+    for (const auto& f : old) fs::remove(f);
+  }
+}
+
 void remove_earlier_run(const std::string& out) {
-  for (const char* f : {"run.json", "series.csv", "snapshots.pvd", "checkpoint.bin",
-                        "checkpoint.prev.bin", "unstable_state.vtu"})
-    fs::remove(out + "/" + f);
+  for (const char* f : kRunFiles) fs::remove(out + "/" + f);
+  remove_stale_temp_files(out);
   const fs::path snaps = out + "/snapshots";
   if (!fs::is_directory(snaps)) return;
   std::vector<fs::path> old;  // collected first: removing while iterating is unspecified
@@ -517,12 +676,29 @@ int run_case(const RunOptions& opt) {
   std::string out;
   CaseConfig cfg;
   bool restarted = false;
+  RunDirLock lock;  // (held by the root until the run ends)
+  bool fell_back = false;  // (the root's restart read checkpoint.prev.bin)
   try {
     if (!opt.restart_dir.empty()) {
       out = opt.restart_dir;
       restarted = true;
+      if (!opt.out_dir.empty() || opt.force)
+        throw CaseError(fmt::format("--restart {}: a restart continues in its own directory; --out and "
+                                    "--force belong to a new run (pfsph run CASE.toml --out DIR [--force])",
+                                    out));
       if (!fs::exists(out + "/case.toml"))
         throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
+      std::string lock_error;
+      if (comm.root()) {
+        try {
+          lock = RunDirLock(out);
+          remove_stale_temp_files(out);
+        } catch (const std::exception& e) {
+          lock_error = e.what();
+        }
+      }
+      lock_error = comm.broadcast(lock_error);
+      if (!lock_error.empty()) throw CaseError(lock_error);
       auto overrides = read_lines(out + "/overrides.txt");
       check_restart_overrides(out, overrides, opt.overrides);
       for (const auto& o : opt.overrides) overrides.push_back(o);
@@ -542,6 +718,7 @@ int run_case(const RunOptions& opt) {
       chosen = comm.broadcast(chosen);
       if (chosen.empty() || chosen[0] != '+') throw std::runtime_error(chosen.empty() ? "checkpoint" : chosen.substr(1));
       if (!file) file.emplace(chosen.substr(1), /*verify=*/false);
+      fell_back = comm.root() && fs::path(file->path()).filename() == "checkpoint.prev.bin";
       const CheckpointMeta& m = file->meta();
       if (!m.extra_json.empty()) {  // (checkpoints before session 23 hold none)
         // The run's case.toml (with its earlier overrides) must still be what built the
@@ -552,6 +729,8 @@ int run_case(const RunOptions& opt) {
         } catch (const std::exception&) {
           throw std::runtime_error(fmt::format("{}: the checkpoint's record of the case is unreadable", out));
         }
+        for (auto& [key, value] : then.items())  // (checkpoints before session 24 record it)
+          if (key.starts_with("body.") && value.is_object()) value.erase("resolved");
         const nlohmann::json now = restart_fixed_part(load_case(out + "/case.toml", read_lines(out + "/overrides.txt")));
         if (now != then) {
           std::string what;
@@ -564,11 +743,6 @@ int run_case(const RunOptions& opt) {
               "were built with it; restore the file (or overrides.txt), or start a new run",
               out, what));
         }
-      }
-      comm.barrier();  // (every rank has read overrides.txt before the root appends)
-      if (!opt.overrides.empty() && comm.root()) {
-        std::ofstream f(out + "/overrides.txt", std::ios::app);
-        for (const auto& o : opt.overrides) f << o << "\n";
       }
       sim = std::make_unique<Simulation>(cfg, *file, comm);
       sim->restore_richards_state(m.richards_state);
@@ -590,8 +764,9 @@ int run_case(const RunOptions& opt) {
       std::string write_error;
       if (comm.root()) {
         try {
-          if (opt.force) remove_earlier_run(out);
           fs::create_directories(out);
+          lock = RunDirLock(out);
+          if (opt.force) remove_earlier_run(out);
           write_file_atomic(out + "/case.toml", read_file(opt.case_path));
           std::string ov;
           for (const auto& o : opt.overrides) ov += o + "\n";
@@ -639,6 +814,7 @@ int run_case(const RunOptions& opt) {
   }
   try {
     Run run(opt, cfg, out);
+    if (fell_back) run.restarted_from_fallback();
     return run.execute(std::move(sim), restarted);
   } catch (const std::exception& e) {
     if (!comm.parallel()) return error(e.what());

@@ -18,7 +18,8 @@ struct RunOptions {
 };
 
 // Exit codes: 0 finished, 2 bad input, 3 unstable (stopped with a diagnosis),
-// 4 interrupted by a signal (checkpoint written; continue with --restart).
+// 4 interrupted by a signal (checkpoint written; continue with --restart), 5 an output could
+// not be written (one process: run.json "failed", a checkpoint of the step if possible).
 int run_case(const RunOptions& opt);
 
 struct CheckReport {
