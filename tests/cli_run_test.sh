@@ -197,10 +197,15 @@ grep -Eq '^time step: [0-9.]+e[-+][0-9]+ s \(from the constraints\)' check.out |
 grep -Eq "^steps to the end: $STEPS\$" check.out || { cat check.out >&2; fail "pfsph check: no 'steps to the end: $STEPS' (the --set was not applied?)"; }
 grep -Eq '^estimated run time: [0-9]+(s|m[0-9]{2}s|h[0-9]{2}m)$' check.out ||
   { cat check.out >&2; fail "pfsph check: no 'estimated run time: ...' line"; }
-# A step far too small for the end time: the estimate says so, not "?".
-"$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=0 --set time.end=1.0 --set time.dt=1e-16 |
+# A step far too small for the end time (5e12 steps): the estimate says so, not "?"; one that
+# needs more than 1e13 steps (1e16 here) no run takes: refused.
+"$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=0 --set time.end=1.0 --set time.dt=2e-13 |
   grep -Eq '^estimated run time: [0-9.e+]+ s \(more than 30 years\)$' ||
-  fail "pfsph check with time.dt=1e-16 and time.end=1: no 'estimated run time: ... s (more than 30 years)'"
+  fail "pfsph check with time.dt=2e-13 and time.end=1: no 'estimated run time: ... s (more than 30 years)'"
+rc=0
+"$PFSPH" check "$CASE" --threads $THREADS --set time.max_steps=0 --set time.end=1.0 --set time.dt=1e-16 > /dev/null 2> endless.err || rc=$?
+[[ $rc -eq 2 ]] && grep -q "more than any run can take; it comes from time.dt" endless.err ||
+  fail "pfsph check with time.dt=1e-16 and time.end=1: exit $rc, expected 2 with the reason: $(cat endless.err)"
 [[ ! -e out ]] || fail "pfsph check created an output directory"
 "$PFSPH" check "$CASE" --threads $THREADS --set time.dt=1e-5 | grep -Eq '^time step: 1\.0000e-05 s \(fixed\)' ||
   fail "pfsph check with --set time.dt=1e-5 does not report the fixed time step"

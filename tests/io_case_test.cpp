@@ -220,7 +220,26 @@ INSTANTIATE_TEST_SUITE_P(
                  "expected one of \"box\", \"sphere\", \"cylinder\", \"surface\""},
         BadValue{"end = 0.01", "end = 0.0", "'time.end'", "needed unless time.max_steps is set"},
         BadValue{"kind = \"solid\"", "kind = \"liquid\"", "'body.floor.kind'",
-                 "expected one of \"fluid\", \"solid\""}));
+                 "expected one of \"fluid\", \"solid\""},
+        // a period shorter than the search radius h (1 + skin) = 1.8e-4 m (images of images)
+        BadValue{"hi = [1.0e-3, 1.0e-3, 1.0e-3]", "hi = [1.0e-3, 1.0e-3, 1.5e-4]\nperiodic = [false, false, true]",
+                 "'domain.hi'", "shorter than the neighbour search radius"}));
+
+// A self-affine surface longer than its periodic axis would fold onto itself: refused.
+TEST(CaseFile, SelfAffineSurfaceWithinThePeriod) {
+  std::string text = replaced(kBase, "hi = [1.0e-3, 1.0e-3, 1.0e-3]",
+                              "hi = [1.0e-3, 1.0e-3, 1.0e-3]\nperiodic = [true, false, true]");
+  // (a surface's lo.y, hi.y are not used: base is its mean plane)
+  text = replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]",
+                  "hi = [1.0e-3, 2.5e-4, 1.0e-3]\nshape = \"surface\"\n[body.surface]\ntype = \"self-affine\"\n"
+                  "base = 4.0e-4\nzeta = 0.5\ndelta = 5.0e-5\nseed = 1");
+  text = replaced(text, "center = [5.0e-4, 6.0e-4, 5.0e-4]", "center = [5.0e-4, 7.5e-4, 5.0e-4]");
+  EXPECT_NO_THROW(load_case(write_case("self_affine_period", text)));
+  const std::string longer = replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]", "hi = [2.0e-3, 2.5e-4, 1.0e-3]");
+  const std::string msg = error_of(write_case("self_affine_folded", longer));
+  EXPECT_HAS(msg, "key 'body.floor.hi'");
+  EXPECT_HAS(msg, "axis x is periodic with period 0.001 m, and the self-affine surface spans");
+}
 
 TEST(CaseFile, DuplicateNameAndForeignKeys) {
   std::string text = replaced(kBase, "name = \"drop\"", "name = \"floor\"");

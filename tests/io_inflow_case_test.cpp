@@ -143,6 +143,11 @@ TEST(InflowCase, Errors) {
                                                 "hi = [8.0e-4, 2.1e-3, 8.0e-4]")));
   EXPECT_HAS(msg, "key 'inflow.top.hi': the insertion box extends from 0.0018 to 0.0021 along y, "
                   "outside the domain");
+  msg = error_of(write_case("outside_lo", replaced(kBase, "lo = [2.0e-4, 1.8e-3, 2.0e-4]",
+                                                   "lo = [-2.0e-4, 1.8e-3, 2.0e-4]")));
+  EXPECT_HAS(msg, "key 'inflow.top.lo': the insertion box extends from -0.0002");
+  msg = error_of(write_case("start_only", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nstart = 1e300")));
+  EXPECT_HAS(msg, "key 'inflow.top.start': expected a start before the end of time");
   msg = error_of(write_case("thin", replaced(kBase, "hi = [8.0e-4, 1.9e-3, 8.0e-4]",
                                              "hi = [8.0e-4, 1.82e-3, 8.0e-4]")));
   EXPECT_HAS(msg, "too thin for one site");

@@ -394,6 +394,21 @@ void check_periodic_lattice(const Table& top, const CaseConfig& c) {
   }
 }
 
+// A periodic axis at least as long as the search radius: each particle then meets every
+// neighbour, and every neighbour's periodic image, that one image on either side holds (the
+// halo makes those); a shorter period would need images of images, and the density and
+// forces would miss them.
+void check_periodic_length(const Table& top, const CaseConfig& c) {
+  Table t = top.sub("domain", kDomainKeys);
+  const double cut = c.h * (1.0 + c.skin);
+  for (int a = 0; a < 3; ++a)
+    if (c.periodic[a] && c.hi[a] - c.lo[a] < cut)
+      t.fail("hi", fmt::format("axis {} is periodic with hi - lo = {} m, shorter than the neighbour "
+                               "search radius h (1 + run.skin) = {} m: expected a period of at least "
+                               "that ({} dx)",
+                               "xyz"[a], c.hi[a] - c.lo[a], cut, std::ceil(cut / c.dx - 1e-9)));
+}
+
 void read_particles(const Table& top, CaseConfig& c) {
   Table t = top.sub("particles", {"dx", "h", "h_factor", "rho0"});
   c.dx = t.number("dx", std::nullopt, Sign::positive, "lattice spacing, m");
@@ -703,10 +718,19 @@ void read_surface(const Table& body, SurfaceSpec& s, double dx) {
 
 // A self-affine height field has one node per lattice spacing and is periodic over the
 // body's lateral extent, which must therefore be a whole number of spacings.
-void check_self_affine_extent(const Table& t, const BodySpec& b, double dx) {
+// On a periodic axis it must not exceed the period: the lattice sites beyond it wrap onto
+// those of the other end, and the wall would be two halves of the field folded together.
+void check_self_affine_extent(const Table& t, const BodySpec& b, const CaseConfig& c) {
+  const double dx = c.dx;
   double nodes[2];
   for (int j = 0; j < 2; ++j) {
     const int a = j == 0 ? 0 : 2;
+    const double period = c.hi[a] - c.lo[a];
+    if (c.periodic[a] && b.hi[a] - b.lo[a] > period + 1e-6 * dx)
+      t.fail("hi", fmt::format("axis {0} is periodic with period {1} m, and the self-affine surface "
+                               "spans hi.{0} - lo.{0} = {2} m: its sites beyond one period would "
+                               "fold onto the others; expected at most the period",
+                               "xyz"[a], period, b.hi[a] - b.lo[a]));
     const double n = (b.hi[a] - b.lo[a]) / dx;
     if (std::abs(n - std::round(n)) > 1e-6 || std::round(n) < 1)
       t.fail("hi", fmt::format("a self-affine surface has one height node per lattice spacing "
@@ -902,7 +926,7 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
                                  b.hi.x, b.hi.y, b.hi.z, b.lo.x, b.lo.y, b.lo.z));
   }
   if (b.shape == "surface") read_surface(t, b.surface, c.dx);
-  if (b.shape == "surface" && b.surface.type == "self-affine") check_self_affine_extent(t, b, c.dx);
+  if (b.shape == "surface" && b.surface.type == "self-affine") check_self_affine_extent(t, b, c);
 
   // A body sticking out through a closed side would be cut silently; say so instead.
   const Box3 bb = body_bounds(b);
@@ -958,9 +982,10 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   const double eps = 1e-6 * c.dx;
   for (int a = 0; a < 3; ++a)
     if (f.lo[a] < c.lo[a] - eps || f.hi[a] > c.hi[a] + eps)
-      t.fail("hi", fmt::format("the insertion box extends from {} to {} along {}, outside the "
-                               "domain [{}, {}]",
-                               f.lo[a], f.hi[a], "xyz"[a], c.lo[a], c.hi[a]));
+      t.fail(f.lo[a] < c.lo[a] - eps ? "lo" : "hi",
+             fmt::format("the insertion box extends from {} to {} along {}, outside the "
+                         "domain [{}, {}]",
+                         f.lo[a], f.hi[a], "xyz"[a], c.lo[a], c.hi[a]));
   const bool has_q = t.get("Q") != nullptr, has_schedule = t.get("schedule") != nullptr;
   if (has_q && has_schedule) t.fail("schedule", "give either Q or schedule, not both");
   if (!has_q && !has_schedule)
@@ -976,7 +1001,9 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   f.start = t.number("start", 0.0, Sign::non_negative, "time the inflow starts, s");
   f.end = t.number("end", 1e300, Sign::positive, "time the inflow ends, s");
   if (!(f.end > f.start))
-    t.fail("end", fmt::format("expected end > start = {} s, got {} s", f.start, f.end));
+    t.fail(t.get("end") ? "end" : "start",
+           t.get("end") ? fmt::format("expected end > start = {} s, got {} s", f.start, f.end)
+                        : fmt::format("expected a start before the end of time (end not given), got {} s", f.start));
   f.velocity = t.vec3("velocity", Vec3{}, "initial velocity of inserted particles, m/s");
   f.spacing = t.number("spacing", c.dx, Sign::positive, "insertion lattice spacing, m");
   f.min_distance = t.number("min_distance", 0.9 * c.dx, Sign::positive,
@@ -1216,6 +1243,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   }
   read_time(top, c);
   read_run(top, c);
+  check_periodic_length(top, c);
   read_output(top, c);
   {
     Table t = top.sub("stop", {"max_compression"});

@@ -959,11 +959,18 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // particles: those count in the inflow lines further down).
     const Diagnostics d = sim.diagnostics();
     const double dt_built = sim.dt(), memory_built = double(sim.memory_bytes());
-    const auto t1 = Clock::now();
-    for (int s = 0; s < steps; ++s) sim.step();
-    const double per_step = seconds_since(t1) / steps;
-    if (const std::string problem = sim.time_step_problem(); !problem.empty())
-      throw std::runtime_error(fmt::format("{}: {} (a run would not get on)", case_path, problem));
+    double step_seconds = 0;
+    for (int s = 0; s < steps; ++s) {
+      const auto t1 = Clock::now();
+      sim.step();
+      step_seconds += seconds_since(t1);
+      // The run's own test after every step (the time step among it): a case that fails it
+      // at once would stop there.
+      if (const Health h = sim.check_health(); !h.ok)
+        throw std::runtime_error(fmt::format("{}: a run would stop at step {} (t = {:.6g} s): {}", case_path,
+                                             sim.step_count(), sim.time(), h.reason));
+    }
+    const double per_step = step_seconds / steps;
     const double total_steps = cfg.max_steps ? double(cfg.max_steps)
                                              : (cfg.t_end > 0 ? cfg.t_end / dt_built : 0);
     std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
@@ -973,7 +980,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 double(peak_rss_bytes()) / (1 << 30));
     std::printf("time step: %.4e s (%s)\n", dt_built, cfg.dt_fixed ? "fixed" : "from the constraints");
     if (ranks > 1) print_decomposition(sim, ranks);
-    std::printf("steps to the end: %.0f\n", total_steps);
+    std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", std::ceil(total_steps - 1e-3));  // (a run ends within 1e-3 dt of time.end)
     if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
       std::string list;
       for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;

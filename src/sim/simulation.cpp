@@ -897,6 +897,8 @@ void Simulation::apply_wall_treatment() {
 double Simulation::auto_skin() const {
   const double per_drift = displacement_since_build_ / double(std::max<std::uint64_t>(1, drifts_since_build_));
   double widest = kAutoSkinMax;
+  for (int a = 0; a < 3; ++a)  // (a periodic axis holds one image each way: the cut stays within it)
+    if (cfg_.periodic[a]) widest = std::min(widest, (cfg_.hi[a] - cfg_.lo[a]) / (cfg_.h * (1.0 + 1e-9)) - 1.0);
   if (slabs_.split()) {
     double narrowest = std::numeric_limits<double>::infinity();
     for (std::size_t r = 0; r + 1 < slabs_.bounds.size(); ++r)
@@ -1375,7 +1377,11 @@ std::string Simulation::time_step_problem() const {
   // (a step merely short makes a long run, which check's estimate and the progress line
   // show; these make none at all)
   const bool tiny = !(std::isfinite(dt) && dt >= std::numeric_limits<double>::min()) || time_ + dt == time_;
-  if (!tiny) return {};
+  // (more than 1e13 steps to time.end: no machine gets there; at t = 0 any positive step
+  // advances the time, so this is what catches a step of 1e-300 s there)
+  const double steps_left = cfg_.t_end > time_ ? (cfg_.t_end - time_) / dt : 0.0;
+  const bool endless = !cfg_.max_steps && steps_left > 1e13;
+  if (!tiny && !endless) return {};
   const std::string what =
       cfg_.dt_fixed ? "time.dt"
       : !cfg_.navier_stokes
@@ -1386,6 +1392,9 @@ std::string Simulation::time_step_problem() const {
                 "and the heads; physics.richards_dt_safety)"
               : "the Navier-Stokes limits (particles.h or h_factor, fluid.c and mu, gravity.g, "
                 "time.dt_safety)";
+  if (!tiny)
+    return fmt::format("the time step is {:.6g} s at t = {:.6g} s: {:.3g} steps to time.end = {:.6g} s, "
+                       "more than any run can take; it comes from {}", dt, time_, steps_left, cfg_.t_end, what);
   return fmt::format("the time step is {:.6g} s at t = {:.6g} s: too small for the time to "
                      "advance; it comes from {}", dt, time_, what);
 }
