@@ -1,6 +1,7 @@
 #include "io/atomic_file.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -30,24 +31,59 @@ void fsync_parent_dir(const std::string& path) {
   if (rc != 0 && err != EINVAL) fail("cannot fsync directory", dir, err);
 }
 
+// Under /dev or /proc: /dev/stdout, /proc/self/fd/N name an open stream, not a file to replace.
+bool is_stream_name(const std::filesystem::path& p) {
+  const std::string s = p.lexically_normal().string();
+  return s.starts_with("/dev/") || s.starts_with("/proc/");
+}
+
+// `path` with its symbolic links followed (each link's target, relative to the link's folder),
+// so the rename replaces the file the link points at, not the link. `stream`: the path or a
+// link on the way names a stream (is_stream_name).
+std::string resolve_links(const std::string& path, bool& stream) {
+  namespace fs = std::filesystem;
+  fs::path p = path;
+  stream = is_stream_name(p);
+  for (int hops = 0; hops < 40; ++hops) {  // (the kernel's own limit on a chain of links)
+    std::error_code ec;
+    if (!fs::is_symlink(p, ec)) return p.string();
+    const fs::path t = fs::read_symlink(p, ec);
+    if (ec) fail("cannot read the link", p.string(), ec.value());
+    p = t.is_absolute() ? t : p.parent_path() / t;
+    stream = stream || is_stream_name(p);
+  }
+  fail("cannot follow the links of", path, ELOOP);
+}
+
 }  // namespace
 
 AtomicFileWriter::AtomicFileWriter(std::string path, std::string keep_previous_as)
-    : path_(std::move(path)), keep_(std::move(keep_previous_as)),
+    : path_(resolve_links(path, direct_)), keep_(std::move(keep_previous_as)),
       tmp_(path_ + ".tmp." + std::to_string(::getpid())) {
+  // An existing FIFO, device or stream (/dev/stdout) is written in place: a rename would
+  // replace it by a regular file.
+  struct stat st {};
+  if (::stat(path_.c_str(), &st) == 0 && (direct_ || !S_ISREG(st.st_mode))) {
+    if (S_ISDIR(st.st_mode)) fail("cannot write", path_, EISDIR);
+    direct_ = true;
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd_ < 0) fail("cannot open", path_, errno);
+    return;
+  }
+  direct_ = false;
   fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd_ < 0) fail("cannot create", tmp_, errno);
+  if (fd_ < 0) fail("cannot create a temp file for", path_, errno);
 }
 
 AtomicFileWriter::~AtomicFileWriter() {
   if (fd_ >= 0) ::close(fd_);
-  if (!committed_) ::unlink(tmp_.c_str());
+  if (!committed_ && !direct_) ::unlink(tmp_.c_str());
 }
 
 void AtomicFileWriter::abort_with(const std::string& what, const std::string& p, int err) {
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;
-  ::unlink(tmp_.c_str());
+  if (!direct_) ::unlink(tmp_.c_str());
   fail(what, p, err);
 }
 
@@ -56,11 +92,14 @@ void AtomicFileWriter::write_at(std::uint64_t offset, std::string_view bytes) {
   const char* data = bytes.data();
   std::size_t left = bytes.size();
   while (left > 0) {
-    const ssize_t w = ::pwrite(fd_, data, left, off_t(offset));
+    // (in place, a FIFO cannot seek: what follows the bytes written goes on with write)
+    const ssize_t w = direct_ && offset == written_ ? ::write(fd_, data, left)
+                                                    : ::pwrite(fd_, data, left, off_t(offset));
     if (w < 0) {
       if (errno == EINTR) continue;
-      abort_with("cannot write", tmp_, errno);
+      abort_with("cannot write", path_, errno);
     }
+    if (offset == written_) written_ += std::uint64_t(w);
     data += w;
     offset += std::uint64_t(w);
     left -= static_cast<std::size_t>(w);
@@ -74,10 +113,16 @@ void AtomicFileWriter::append(std::string_view bytes) {
 
 void AtomicFileWriter::commit() {
   if (fd_ < 0) throw std::logic_error("AtomicFileWriter: commit twice or after a failure");
-  if (::fsync(fd_) != 0) abort_with("cannot fsync", tmp_, errno);
+  // (a FIFO or terminal cannot be synced: EINVAL there is no error)
+  if (::fsync(fd_) != 0 && !(direct_ && (errno == EINVAL || errno == EROFS)))
+    abort_with("cannot fsync", path_, errno);
   const int rc = ::close(fd_);
   fd_ = -1;
-  if (rc != 0) abort_with("cannot close", tmp_, errno);
+  if (rc != 0) abort_with("cannot close", path_, errno);
+  if (direct_) {
+    committed_ = true;
+    return;
+  }
   if (!keep_.empty() && ::access(path_.c_str(), F_OK) == 0 && ::rename(path_.c_str(), keep_.c_str()) != 0)
     abort_with("cannot rename to '" + keep_ + "'", path_, errno);
   if (::rename(tmp_.c_str(), path_.c_str()) != 0) abort_with("cannot rename temp file over", path_, errno);

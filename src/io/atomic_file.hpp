@@ -11,7 +11,8 @@ namespace pfsph {
 // Write `bytes` to path + ".tmp.<pid>", fsync it, rename it over `path`, fsync the directory.
 // If `keep_previous_as` is non-empty and `path` exists, `path` is first renamed to it (the
 // checkpoint keeps its predecessor this way). Throws std::runtime_error naming the path and
-// the errno text on failure; the temp file is removed.
+// the errno text on failure; the temp file is removed. A symbolic link is followed (the file
+// it points at is replaced); an existing FIFO or device (/dev/stdout) is written in place.
 void write_file_atomic(const std::string& path, std::string_view bytes,
                        const std::string& keep_previous_as = "");
 // The same for a file made of several parts, written one after the other (a large payload
@@ -36,10 +37,12 @@ class AtomicFileWriter {
 
  private:
   [[noreturn]] void abort_with(const std::string& what, const std::string& p, int err);
+  // direct_: an existing non-regular file or a stream (/dev/stdout), written in place (set
+  // while path_ is resolved, so declared before it)
+  bool committed_ = false, direct_ = false;
   std::string path_, keep_, tmp_;
   int fd_ = -1;
-  std::uint64_t size_ = 0;
-  bool committed_ = false;
+  std::uint64_t size_ = 0, written_ = 0;  // written_: the bytes in order from the start
 };
 
 // Whole file contents; throws std::runtime_error naming the path on failure.
