@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -160,6 +161,14 @@ HurstFit hdc_hurst(const std::vector<double>& h, int nx, int nz, double dx, int 
   return f;
 }
 
+namespace {
+std::string shortest(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+}  // namespace
+
 HeightField height_field_from_points(const std::vector<double>& x, const std::vector<double>& y,
                                      const std::vector<double>& z, int normal_axis, double dx,
                                      const std::string& face) {
@@ -176,8 +185,15 @@ HeightField height_field_from_points(const std::vector<double>& x, const std::ve
   const double u1 = *std::max_element(u.begin(), u.end()), w1 = *std::max_element(w.begin(), w.end());
   HeightField f;
   f.dx = dx, f.x0 = u0, f.z0 = w0;
-  f.nx = static_cast<int>(std::lround((u1 - u0) / dx)) + 1;
-  f.nz = static_cast<int>(std::lround((w1 - w0) / dx)) + 1;
+  // Every column must hold a particle: a lattice of more columns than particles cannot be
+  // covered, so it is refused before its columns are made (or the cast to int overflows).
+  const double nx = std::round((u1 - u0) / dx) + 1, nz = std::round((w1 - w0) / dx) + 1;
+  if (!(nx * nz <= double(u.size())))
+    throw std::invalid_argument("the coordinates span " + shortest(nx) + " x " + shortest(nz) +
+                                " columns at dx = " + shortest(dx) + " m: expected at most " +
+                                std::to_string(u.size()) + " columns (one particle each at least)");
+  f.nx = static_cast<int>(nx);
+  f.nz = static_cast<int>(nz);
   std::vector<std::vector<double>> col(static_cast<std::size_t>(f.nx) * f.nz);
   for (std::size_t p = 0; p < u.size(); ++p) {
     const long i = std::lround((u[p] - u0) / dx), k = std::lround((w[p] - w0) / dx);
