@@ -4,6 +4,7 @@
 #include <malloc.h>
 #endif
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -63,6 +64,22 @@ CLI::Validator number_check(bool allow_zero) {
 }
 const CLI::Validator kPositive = number_check(false);
 const CLI::Validator kNonNegative = number_check(true);
+// Any finite number: nan and inf are refused (the analyses' defaults are not "nan").
+const CLI::Validator kFinite(
+    [](std::string& s) -> std::string {
+      return whole_number_text(s) ? "" : "expected a finite number, got '" + s + "'";
+    },
+    "NUMBER");
+// A number in [lo, hi] ((lo, hi] with lo_open); `what` names the range and why.
+CLI::Validator range_check(double lo, double hi, bool lo_open, const std::string& what) {
+  return CLI::Validator(
+      [lo, hi, lo_open, what](std::string& s) -> std::string {
+        const std::optional<double> v = whole_number_text(s);
+        if (!v || *v < lo || (lo_open && *v == lo) || *v > hi) return "expected a number " + what + ", got " + s;
+        return "";
+      },
+      fmt::format("{}{}..{}]", lo_open ? "(" : "[", lo, hi));
+}
 // A value that must not be empty (an empty --out would fall back to out/<case name>).
 const CLI::Validator kNonEmpty(
     [](std::string& s) -> std::string { return s.empty() ? "expected a non-empty value" : ""; }, "TEXT");
@@ -100,6 +117,53 @@ CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case
       snapshot));
 }
 
+// A snapshot the analyses can read: read_vtu's checks and a type per particle.
+Snapshot read_snapshot(const std::string& path) {
+  Snapshot s = read_vtu(path);
+  if (s.type.size() != s.position.size()) throw std::runtime_error(path + ": no per-particle 'type' array");
+  return s;
+}
+
+// The Float32 array `name` with `comps` components, checked finite at the particles `idx`
+// (the ones an analysis reads; a run's snapshots hold finite values there, its
+// unstable_state.vtu may not); null when the snapshot has no such array.
+const SnapshotField* finite_field(const Snapshot& s, const std::string& path, const char* name, int comps,
+                                  const std::vector<std::size_t>& idx) {
+  const auto it = s.fields.find(name);
+  if (it == s.fields.end() || it->second.components != comps) return nullptr;
+  for (std::size_t i : idx)
+    for (int c = 0; c < comps; ++c)
+      if (!std::isfinite(it->second.values[comps * i + c]))
+        throw std::runtime_error(fmt::format("{}: array '{}' holds {} at particle {}: the state of a run "
+                                             "that became unstable?",
+                                             path, name, it->second.values[comps * i + c], i));
+  return &it->second;
+}
+
+// Refuses an output that is an input or another output (the last write would win). Paths
+// that exist and are not regular files (/dev/stdout, a FIFO) may repeat.
+void check_outputs(const std::vector<std::pair<std::string, std::string>>& outputs,
+                   const std::vector<std::pair<std::string, std::string>>& inputs) {
+  auto same = [](const std::string& a, const std::string& b) {
+    std::error_code ec;
+    if (b.empty() || (fs::exists(a, ec) && !fs::is_regular_file(a, ec))) return false;
+    const fs::path ca = fs::weakly_canonical(a, ec), cb = fs::weakly_canonical(b, ec);
+    return !ca.empty() && ca == cb;
+  };
+  for (std::size_t k = 0; k < outputs.size(); ++k) {
+    const auto& [opt, path] = outputs[k];
+    if (path.empty()) continue;
+    for (const auto& [what, in] : inputs)
+      if (same(path, in))
+        throw std::runtime_error(fmt::format("{} {}: the same file as the {} {}: it would be overwritten",
+                                             opt, path, what, in));
+    for (std::size_t m = 0; m < k; ++m)
+      if (!outputs[m].second.empty() && same(path, outputs[m].second))
+        throw std::runtime_error(fmt::format("{} {} and {} {} name the same file: give each output its own",
+                                             outputs[m].first, outputs[m].second, opt, path));
+  }
+}
+
 Particles particles_of(const Snapshot& s) {
   Particles p;
   const std::size_t n = s.position.size();
@@ -126,7 +190,8 @@ void write_outputs(const nlohmann::json& j, const std::string& json_path, const 
 
 int analyze_contact_angle(const std::string& snap_path, const std::string& case_path, double surface_y,
                           bool surface_given, const std::string& json, const std::string& csv) {
-  const Snapshot s = read_vtu(snap_path);
+  check_outputs({{"--json", json}, {"--csv", csv}}, {{"snapshot", snap_path}, {"--case", case_path}});
+  const Snapshot s = read_snapshot(snap_path);
   const CaseConfig cfg = case_of_snapshot(snap_path, case_path);
   std::vector<Vec3> fluid;
   double top = -1e300;
@@ -140,7 +205,12 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
   if (surface_given) o.surface_y = surface_y;
   else if (top > -1e300) o.surface_y = top + 0.5 * cfg.dx;  // top of the solid's lattice cells
   else throw std::runtime_error(snap_path + ": no solid particles; pass --surface-y");
-  const ContactAngle a = measure_contact_angle(fluid, o);
+  ContactAngle a;
+  try {
+    a = measure_contact_angle(fluid, o);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(snap_path + ": " + e.what());
+  }
   std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
   std::printf("surface y: %.6g m\n", o.surface_y);
   std::printf("theta_x: %.2f deg (xy-plane, %zu outline particles, R = %.4g m)\n", a.theta_x_deg,
@@ -166,15 +236,20 @@ struct BandsCli {
 };
 
 int analyze_velocity_bands(const BandsCli& c) {
-  const Snapshot s = read_vtu(c.snapshot);
-  const auto vel = s.fields.find("velocity");
-  if (vel == s.fields.end() || vel->second.components != 3)
-    throw std::runtime_error(c.snapshot + ": no 3-component 'velocity' array");
-  std::vector<Vec3> r, v;
-  for (std::size_t i = 0; i < s.position.size(); ++i) {
-    if (s.type[i] != 0) continue;
-    r.push_back(s.position[i]);
-    const float* u = &vel->second.values[3 * i];
+  check_outputs({{"--json", c.json}, {"--csv", c.csv}}, {{"snapshot", c.snapshot}});
+  const Snapshot s = read_snapshot(c.snapshot);
+  std::vector<std::size_t> idx;
+  std::vector<Vec3> r;
+  for (std::size_t i = 0; i < s.position.size(); ++i)
+    if (s.type[i] == 0) {
+      idx.push_back(i);
+      r.push_back(s.position[i]);
+    }
+  const SnapshotField* vel = finite_field(s, c.snapshot, "velocity", 3, idx);
+  if (!vel) throw std::runtime_error(c.snapshot + ": no 3-component 'velocity' array");
+  std::vector<Vec3> v;
+  for (std::size_t i : idx) {
+    const float* u = &vel->values[3 * i];
     v.push_back({u[0], u[1], u[2]});
   }
   VelocityBandsOptions o;
@@ -215,13 +290,23 @@ int analyze_velocity_bands(const BandsCli& c) {
 
 int analyze_droplet_pressure(const std::string& snap_path, const std::string& case_path, double fraction,
                              double core_radius, const std::string& json, const std::string& csv) {
-  const Snapshot s = read_vtu(snap_path);
+  check_outputs({{"--json", json}, {"--csv", csv}}, {{"snapshot", snap_path}, {"--case", case_path}});
+  const Snapshot s = read_snapshot(snap_path);
   CaseConfig cfg = case_of_snapshot(snap_path, case_path);
   evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
+  for (std::size_t i = 0; i < s.material.size(); ++i)
+    if (s.type[i] != 0 && s.material[i] >= cfg.materials.size())
+      throw std::runtime_error(fmt::format("{}: particle {} has material index {}, but the case has {} [[material]]",
+                                           snap_path, i, s.material[i], cfg.materials.size()));
   DropletPressureOptions o;
   o.core_fraction = fraction;
   o.core_radius = core_radius;
-  const DropletPressure d = measure_droplet_pressure(particles_of(s), cfg, o);
+  DropletPressure d;
+  try {
+    d = measure_droplet_pressure(particles_of(s), cfg, o);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(snap_path + ": " + e.what());
+  }
   std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
   std::printf("fluid particles: %zu, centre (%.6g, %.6g, %.6g) m\n", d.n_fluid, d.centre[0], d.centre[1], d.centre[2]);
   std::printf("R_eq (from the radius of gyration): %.5g m; volume-equivalent radius: %.5g m\n", d.R_eq, d.R_volume);
@@ -242,9 +327,16 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
 // A run's snapshot list (RUN_DIR/snapshots.pvd, or a .pvd given directly) and its resolved case
 // from run.json ("case"), when present.
 struct RunSeries {
-  std::string dir;
+  std::string dir, pvd, json_path;                        // json_path: RUN/run.json
   std::vector<std::pair<double, std::string>> snapshots;  // (time, path)
   nlohmann::json cas;                                     // null without run.json
+  // The files read, for check_outputs.
+  std::vector<std::pair<std::string, std::string>> inputs() const {
+    std::vector<std::pair<std::string, std::string>> v = {
+        {"run's", pvd}, {"run's", json_path}, {"run's", (fs::path(dir) / "series.csv").string()}};
+    for (const auto& sn : snapshots) v.emplace_back("snapshot", sn.second);
+    return v;
+  }
 };
 
 RunSeries load_run_series(const std::string& run) {
@@ -254,45 +346,94 @@ RunSeries load_run_series(const std::string& run) {
   if (!fs::exists(pvd))
     throw std::runtime_error(fmt::format("{}: no snapshots.pvd (give a run directory or a .pvd file)", run));
   r.dir = pvd.parent_path().string();
+  r.pvd = pvd.string();
   const PvdCollection pvd_list = PvdCollection::load(pvd.string());
   for (const auto& [t, file] : pvd_list.entries())
     r.snapshots.emplace_back(t, (pvd.parent_path() / file).string());
   if (r.snapshots.empty()) throw std::runtime_error(pvd.string() + ": lists no snapshots");
   const fs::path rj = pvd.parent_path() / "run.json";
+  r.json_path = rj.string();
   if (fs::exists(rj)) {
     std::ifstream f(rj);
+    nlohmann::json j;
     try {
-      r.cas = nlohmann::json::parse(f).value("case", nlohmann::json());
+      j = nlohmann::json::parse(f);
     } catch (const std::exception& e) {
-      throw std::runtime_error(fmt::format("{}: {}", rj.string(), e.what()));
+      throw std::runtime_error(fmt::format("{}: not JSON: {}", rj.string(), e.what()));
     }
+    if (!j.is_object()) throw std::runtime_error(rj.string() + ": expected a JSON object");
+    r.cas = j.value("case", nlohmann::json());
+    if (!r.cas.is_null() && !r.cas.is_object()) throw std::runtime_error(rj.string() + ": case: expected an object");
   }
   return r;
 }
 
-// cas[a][b] as a number, or `fallback` when run.json or the key is missing.
-double case_number(const nlohmann::json& cas, const char* a, const char* b, double fallback) {
-  if (cas.is_object() && cas.contains(a) && cas[a].is_object() && cas[a].contains(b) && cas[a][b].is_number())
-    return cas[a][b].get<double>();
-  return fallback;
+// The run.json readers: a key that is absent gives the default; one of the wrong type is an
+// error naming run.json and the key (never a JSON library message).
+[[noreturn]] void bad_key(const RunSeries& r, const std::string& key, const char* expected) {
+  throw std::runtime_error(fmt::format("{}: case.{}: expected {}", r.json_path, key, expected));
 }
 
-Vec3 case_vec3(const nlohmann::json& cas, const char* a, const char* b, Vec3 fallback) {
-  if (cas.is_object() && cas.contains(a) && cas[a].contains(b) && cas[a][b].is_array() && cas[a][b].size() == 3)
-    return {cas[a][b][0].get<double>(), cas[a][b][1].get<double>(), cas[a][b][2].get<double>()};
-  return fallback;
+// run.json's case.a.b, or null when run.json or the key is absent.
+nlohmann::json case_key(const RunSeries& r, const char* a, const char* b) {
+  if (!r.cas.is_object() || !r.cas.contains(a)) return nullptr;
+  const nlohmann::json& t = r.cas[a];
+  if (!t.is_object()) bad_key(r, a, "an object");
+  return t.contains(b) ? t[b] : nullptr;
+}
+
+// case.a.b as a number (> 0 with `positive`), or `fallback` when absent.
+double case_number(const RunSeries& r, const char* a, const char* b, double fallback, bool positive = false) {
+  const nlohmann::json v = case_key(r, a, b);
+  if (v.is_null()) return fallback;
+  if (!v.is_number() || (positive && !(v.get<double>() > 0)))
+    bad_key(r, fmt::format("{}.{}", a, b), positive ? "a number > 0" : "a number");
+  return v.get<double>();
+}
+
+Vec3 vec3_of(const nlohmann::json& v, bool& ok) {
+  ok = v.is_array() && v.size() == 3 && v[0].is_number() && v[1].is_number() && v[2].is_number();
+  return ok ? Vec3{v[0].get<double>(), v[1].get<double>(), v[2].get<double>()} : Vec3{};
+}
+
+Vec3 case_vec3(const RunSeries& r, const char* a, const char* b, Vec3 fallback) {
+  const nlohmann::json v = case_key(r, a, b);
+  if (v.is_null()) return fallback;
+  bool ok = false;
+  const Vec3 e = vec3_of(v, ok);
+  if (!ok) bad_key(r, fmt::format("{}.{}", a, b), "an array of three numbers");
+  return e;
+}
+
+// domain.periodic per axis (none when absent).
+std::array<bool, 3> case_periodic(const RunSeries& r) {
+  const nlohmann::json v = case_key(r, "domain", "periodic");
+  if (v.is_null()) return {false, false, false};
+  if (!(v.is_array() && v.size() == 3 && v[0].is_boolean() && v[1].is_boolean() && v[2].is_boolean()))
+    bad_key(r, "domain.periodic", "an array of three booleans");
+  return {v[0].get<bool>(), v[1].get<bool>(), v[2].get<bool>()};
+}
+
+// domain.lo or .hi, which a periodic axis needs.
+Vec3 case_domain(const RunSeries& r, const char* b) {
+  if (case_key(r, "domain", b).is_null()) bad_key(r, std::string("domain.") + b, "an array of three numbers (a periodic axis needs the domain)");
+  return case_vec3(r, "domain", b, {});
 }
 
 // Gravity of a run at time t: gravity.g, or with a gravity.g_schedule (time-dependent g,
 // docs/case-format.md) its piecewise-linear value at t (the end values outside the points).
-Vec3 case_gravity_at(const nlohmann::json& cas, double t) {
-  const Vec3 g0 = case_vec3(cas, "gravity", "g", Vec3{0, -9.81, 0});
-  if (!cas.is_object() || !cas.contains("gravity") || !cas["gravity"].contains("g_schedule")) return g0;
-  const auto& pts = cas["gravity"]["g_schedule"];
-  if (!pts.is_array() || pts.empty()) return g0;
+Vec3 case_gravity_at(const RunSeries& r, double t) {
+  const Vec3 g0 = case_vec3(r, "gravity", "g", Vec3{0, -9.81, 0});
+  const nlohmann::json pts = case_key(r, "gravity", "g_schedule");
+  if (pts.is_null()) return g0;
+  if (!pts.is_array()) bad_key(r, "gravity.g_schedule", "an array of [time, [gx, gy, gz]] points");
+  if (pts.empty()) return g0;
   auto point = [&](std::size_t k, double& tk) {
+    bool ok = pts[k].is_array() && pts[k].size() == 2 && pts[k][0].is_number();
+    const Vec3 g = ok ? vec3_of(pts[k][1], ok) : Vec3{};
+    if (!ok) bad_key(r, "gravity.g_schedule", "an array of [time, [gx, gy, gz]] points");
     tk = pts[k][0].get<double>();
-    return Vec3{pts[k][1][0].get<double>(), pts[k][1][1].get<double>(), pts[k][1][2].get<double>()};
+    return g;
   };
   double t0, t1;
   Vec3 a = point(0, t0);
@@ -308,23 +449,30 @@ Vec3 case_gravity_at(const nlohmann::json& cas, double t) {
 
 // A scalar of run.json's case at time t: its "<key>_schedule" when it has one (time-dependent
 // values, docs/case-format.md), else its value.
-double case_number_at(const nlohmann::json& cas, const char* a, const char* b, double t, double fallback) {
-  const double v = case_number(cas, a, b, fallback);
+double case_number_at(const RunSeries& r, const char* a, const char* b, double t, double fallback) {
+  const double v = case_number(r, a, b, fallback, /*positive=*/true);
   const std::string key = std::string(b) + "_schedule";
-  if (!cas.is_object() || !cas.contains(a) || !cas[a].contains(key)) return v;
-  const auto& pts = cas[a][key];
-  if (!pts.is_array() || pts.empty()) return v;
+  const nlohmann::json pts = case_key(r, a, key.c_str());
+  if (pts.is_null()) return v;
+  const std::string name = fmt::format("{}.{}", a, key);
+  if (!pts.is_array()) bad_key(r, name, "an array of [time, value] points");
+  if (pts.empty()) return v;
   TimeSeries s;
-  for (const auto& pt : pts) s.emplace_back(pt[0].get<double>(), pt[1].get<double>());
+  for (const auto& pt : pts) {
+    if (!(pt.is_array() && pt.size() == 2 && pt[0].is_number() && pt[1].is_number()))
+      bad_key(r, name, "an array of [time, value] points");
+    s.emplace_back(pt[0].get<double>(), pt[1].get<double>());
+  }
   return piecewise_linear(s, t);
 }
 
-std::vector<Vec3> field_vec3(const Snapshot& s, const char* name, const std::vector<std::size_t>& idx) {
+std::vector<Vec3> field_vec3(const Snapshot& s, const std::string& path, const char* name,
+                             const std::vector<std::size_t>& idx) {
   std::vector<Vec3> out;
-  const auto it = s.fields.find(name);
-  if (it == s.fields.end() || it->second.components != 3) return out;
+  const SnapshotField* f = finite_field(s, path, name, 3, idx);
+  if (!f) return out;
   for (std::size_t i : idx) {
-    const float* v = &it->second.values[3 * i];
+    const float* v = &f->values[3 * i];
     out.push_back({v[0], v[1], v[2]});
   }
   return out;
@@ -345,6 +493,9 @@ struct ContactAngleSeriesCli {
 
 int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   const RunSeries run = load_run_series(c.run);
+  std::vector<std::pair<std::string, std::string>> in = run.inputs();
+  in.emplace_back("--case", c.case_path);
+  check_outputs({{"--json", c.json}, {"--csv", c.csv}}, in);
   const CaseConfig cfg = case_of_snapshot(run.snapshots[0].second, c.case_path);
   ContactAngleOptions o;
   o.dx = cfg.dx;
@@ -364,7 +515,7 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   };
   for (const auto& [t_listed, path] : run.snapshots) {
     if (surface_known || t_listed >= c.t_from) break;
-    surface_of(read_vtu(path));
+    surface_of(read_snapshot(path));
   }
 
   std::string head = "time,theta_x_deg,theta_z_deg,theta_mean_deg,epsilon_deg,base_radius_x,base_radius_z,height";
@@ -380,7 +531,7 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   std::size_t skipped = 0;
   for (const auto& [t_listed, path] : run.snapshots) {
     if (t_listed < c.t_from || t_listed > c.t_to) continue;
-    const Snapshot s = read_vtu(path);
+    const Snapshot s = read_snapshot(path);
     std::vector<Vec3> fluid;
     for (std::size_t i = 0; i < s.position.size(); ++i)
       if (s.type[i] == 0) fluid.push_back(s.position[i]);
@@ -461,6 +612,8 @@ struct FrontCli {
 
 int analyze_front(const FrontCli& c) {
   const RunSeries run = load_run_series(c.run);
+  check_outputs({{"--csv", c.csv}, {"--json", c.json}, {"--fronts-csv", c.fronts_csv}, {"--tips-csv", c.tips_csv}},
+                run.inputs());
   FrontOptions o;
   o.flow = parse_axis_direction(c.flow);
   o.width_axis = parse_axis(c.width);
@@ -471,14 +624,14 @@ int analyze_front(const FrontCli& c) {
   o.tip_min_particles = c.tip_min;
   o.aperture = c.aperture;
   o.Q = c.Q;
-  o.dx = case_number(run.cas, "particles", "dx", 0);
+  o.dx = case_number(run, "particles", "dx", 0, /*positive=*/true);
   o.link = c.no_tips && c.min_cluster <= 1 ? 0.0 : c.link > 0 ? c.link : 1.5 * o.dx;
   // (A time-dependent mu: the value at the window's start, or the schedule's end.)
   o.mu = std::isfinite(c.mu) ? c.mu
-                             : case_number_at(run.cas, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
+                             : case_number_at(run, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
                                               1.296e-3);
-  o.rho = std::isfinite(c.rho) ? c.rho : case_number(run.cas, "particles", "rho0", 1000);
-  const Vec3 gvec = case_vec3(run.cas, "gravity", "g", Vec3{0, -9.81, 0});
+  o.rho = std::isfinite(c.rho) ? c.rho : case_number(run, "particles", "rho0", 1000, /*positive=*/true);
+  const Vec3 gvec = case_vec3(run, "gravity", "g", Vec3{0, -9.81, 0});
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
   Vec3 e_flow;
   e_flow[o.flow.axis] = o.flow.sign;
@@ -498,9 +651,7 @@ int analyze_front(const FrontCli& c) {
         c.flow, gvec.x, gvec.y, gvec.z));
 
   // Defaults from the first snapshot (the solids are written at least there).
-  const Snapshot first = read_vtu(run.snapshots[0].second);
-  if (first.type.size() != first.position.size())
-    throw std::runtime_error(run.snapshots[0].second + ": no per-particle 'type' array");
+  const Snapshot first = read_snapshot(run.snapshots[0].second);
   double wlo = INFINITY, whi = -INFINITY, up = INFINITY, down = -INFINITY, fluid_up = INFINITY;
   for (std::size_t i = 0; i < first.position.size(); ++i) {
     const double w = first.position[i][o.width_axis];
@@ -515,12 +666,9 @@ int analyze_front(const FrontCli& c) {
     }
   }
   const bool solids = std::isfinite(up);
-  const bool periodic_width = run.cas.is_object() && run.cas.contains("domain") &&
-                              run.cas["domain"].value("periodic", nlohmann::json::array()).size() == 3 &&
-                              run.cas["domain"]["periodic"][o.width_axis].get<bool>();
-  if (periodic_width) {
-    wlo = case_vec3(run.cas, "domain", "lo", {})[o.width_axis];
-    whi = case_vec3(run.cas, "domain", "hi", {})[o.width_axis];
+  if (case_periodic(run)[o.width_axis]) {
+    wlo = case_domain(run, "lo")[o.width_axis];
+    whi = case_domain(run, "hi")[o.width_axis];
   } else if (std::isfinite(wlo)) {
     wlo -= 0.5 * o.dx;
     whi += 0.5 * o.dx;
@@ -535,9 +683,8 @@ int analyze_front(const FrontCli& c) {
 
   FrontTracker tr(o);
   for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
-    const Snapshot s = k == 0 ? first : read_vtu(run.snapshots[k].second);
-    if (s.type.size() != s.position.size())
-      throw std::runtime_error(run.snapshots[k].second + ": no per-particle 'type' array");
+    const std::string& path = run.snapshots[k].second;
+    const Snapshot s = k == 0 ? first : read_snapshot(path);
     std::vector<std::size_t> idx;
     std::vector<Vec3> fluid;
     for (std::size_t i = 0; i < s.position.size(); ++i)
@@ -545,10 +692,26 @@ int analyze_front(const FrontCli& c) {
         idx.push_back(i);
         fluid.push_back(s.position[i]);
       }
-    const std::vector<Vec3> vel = field_vec3(s, "velocity", idx);
-    tr.add(s.time, fluid, vel.empty() ? nullptr : &vel);
+    const std::vector<Vec3> vel = field_vec3(s, path, "velocity", idx);
+    try {
+      tr.add(s.time, fluid, vel.empty() ? nullptr : &vel);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(path + ": " + e.what());
+    }
   }
-  const FrontResult r = tr.finish();
+  FrontResult r;
+  try {
+    r = tr.finish();
+  } catch (const std::exception& e) {
+    throw std::runtime_error(run.dir + ": " + e.what());
+  }
+  // (--aperture and --Q are any numbers >= 0: their products must still be numbers)
+  if (o.aperture > 0 && !(std::isfinite(r.K_s) && std::isfinite(r.v_norm)))
+    throw std::runtime_error(fmt::format("--aperture {}: K_s = (b^2/12) rho g/mu = {} is not a finite number",
+                                         o.aperture, r.K_s));
+  if (o.aperture > 0 && o.Q > 0 && !(std::isfinite(r.q) && std::isfinite(r.q_over_Ks_cos_phi)))
+    throw std::runtime_error(fmt::format("--Q {} with --aperture {}: q = Q/(b d) = {} is not a finite number",
+                                         o.Q, o.aperture, r.q));
 
   const char ax = "xyz"[o.flow.axis], wx = "xyz"[o.width_axis];
   std::printf("run: %s (%zu snapshots, t = %.6g .. %.6g s; fit window %.6g .. %.6g s, %zu snapshots)\n",
@@ -668,36 +831,40 @@ Vec3 parse_direction(const std::string& text) {
   }
   Vec3 e;
   std::size_t pos = 0;
+  double big = 0;
   for (int d = 0; d < 3; ++d) {
     const std::size_t end = text.find(',', pos);
     if ((d < 2) == (end == std::string::npos))
       throw std::invalid_argument("--direction '" + text + "': expected an axis (e.g. -y) or three numbers a,b,c");
-    try {
-      e[d] = std::stod(text.substr(pos, end - pos));
-    } catch (const std::exception&) {
-      throw std::invalid_argument("--direction '" + text + "': not a number in component " + std::to_string(d + 1));
-    }
+    const std::optional<double> v = whole_number_text(text.substr(pos, end - pos));
+    if (!v)
+      throw std::invalid_argument("--direction '" + text + "': component " + std::to_string(d + 1) +
+                                  " is not a finite number");
+    e[d] = *v;
+    big = std::max(big, std::abs(*v));
     pos = end + 1;
   }
-  if (!(norm(e) > 0)) throw std::invalid_argument("--direction '" + text + "': zero vector");
+  if (!(big > 0)) throw std::invalid_argument("--direction '" + text + "': zero vector");
+  e = (1.0 / big) * e;  // (first to the largest component: |e| of 1e308s would overflow)
   return (1.0 / norm(e)) * e;
 }
 
 int analyze_sliding_cli(const SlidingCli& c) {
   const RunSeries run = load_run_series(c.run);
+  check_outputs({{"--csv", c.csv}, {"--json", c.json}}, run.inputs());
   SlidingOptions o;
   o.sigma = c.sigma;
   // (A time-dependent mu, like g below: the value at the window's start, or the schedule's end.)
   o.mu = std::isfinite(c.mu) ? c.mu
-                             : case_number_at(run.cas, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
+                             : case_number_at(run, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
                                               1.296e-3);
-  const double rho0 = case_number(run.cas, "particles", "rho0", 1000);
+  const double rho0 = case_number(run, "particles", "rho0", 1000, /*positive=*/true);
   o.rho = std::isfinite(c.rho) ? c.rho : rho0;
   // With a time-dependent g (e.g. tilted after start-up), the gravity in effect at the start
   // of the analysis window, or at the end of the schedule when no window is given.
-  const Vec3 gvec = case_gravity_at(run.cas, std::isfinite(c.t_from) ? c.t_from : INFINITY);
+  const Vec3 gvec = case_gravity_at(run, std::isfinite(c.t_from) ? c.t_from : INFINITY);
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
-  const double dx = std::isfinite(c.dx) ? c.dx : case_number(run.cas, "particles", "dx", NAN);
+  const double dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", NAN, /*positive=*/true);
   if (!(dx > 0)) throw std::runtime_error(run.dir + ": no run.json with particles.dx; pass --dx");
   o.particle_volume = dx * dx * dx;  // m0 / rho0
   o.t_from = c.t_from;
@@ -707,13 +874,17 @@ int analyze_sliding_cli(const SlidingCli& c) {
   } else {
     // The first surface body's normal (rotated by inclination_deg about z), else +y.
     Vec3 normal{0, 1, 0};
-    if (run.cas.is_object() && run.cas.contains("body"))
-      for (const auto& b : run.cas["body"])
-        if (b.value("shape", "") == "surface" && b.contains("surface")) {
-          const double a = b["surface"].value("inclination_deg", 0.0) * M_PI / 180;
-          normal = {std::sin(a), std::cos(a), 0};
-          break;
-        }
+    const nlohmann::json bodies = run.cas.is_object() ? run.cas.value("body", nlohmann::json()) : nullptr;
+    if (!bodies.is_null() && !bodies.is_array()) bad_key(run, "body", "an array of bodies");
+    for (const auto& b : bodies.is_array() ? bodies : nlohmann::json::array()) {
+      if (!b.is_object() || !b.contains("shape") || b["shape"] != "surface" || !b.contains("surface")) continue;
+      const nlohmann::json inc = b["surface"].is_object() ? b["surface"].value("inclination_deg", nlohmann::json(0.0))
+                                                          : nlohmann::json();
+      if (!inc.is_number()) bad_key(run, "body.surface.inclination_deg", "a number");
+      const double a = inc.get<double>() * M_PI / 180;
+      normal = {std::sin(a), std::cos(a), 0};
+      break;
+    }
     double alpha = 0;
     if (!downhill_from_gravity(gvec, normal, o.direction, alpha))
       throw std::runtime_error(
@@ -727,20 +898,19 @@ int analyze_sliding_cli(const SlidingCli& c) {
   // On periodic axes the droplet is followed across the faces: each snapshot's fluid is
   // unwrapped next to the last centroid (the first next to its circular mean).
   PeriodicLengths periodic;
-  if (run.cas.is_object() && run.cas.contains("domain")) {
-    const auto& d = run.cas["domain"];
-    for (int a = 0; a < 3; ++a)
-      if (d.contains("periodic") && d["periodic"][a].get<bool>()) {
-        periodic.L[a] = d["hi"][a].get<double>() - d["lo"][a].get<double>();
-        periodic.lo[a] = d["lo"][a].get<double>();
-      }
-  }
+  const std::array<bool, 3> per = case_periodic(run);
+  for (int a = 0; a < 3; ++a)
+    if (per[a]) {
+      const Vec3 lo = case_domain(run, "lo"), hi = case_domain(run, "hi");
+      if (!(hi[a] > lo[a])) bad_key(run, "domain.hi", "a corner above domain.lo on a periodic axis");
+      periodic.L[a] = hi[a] - lo[a];
+      periodic.lo[a] = lo[a];
+    }
   bool have_reference = false;
   Vec3 reference;
   std::vector<SlidingSample> samples;
   for (const auto& [t, path] : run.snapshots) {
-    const Snapshot s = read_vtu(path);
-    if (s.type.size() != s.position.size()) throw std::runtime_error(path + ": no per-particle 'type' array");
+    const Snapshot s = read_snapshot(path);
     std::vector<std::size_t> idx;
     std::vector<Vec3> pos;
     for (std::size_t i = 0; i < s.position.size(); ++i)
@@ -767,16 +937,25 @@ int analyze_sliding_cli(const SlidingCli& c) {
       idx.swap(keep_idx);
       pos.swap(keep);
     }
-    const std::vector<Vec3> vel = field_vec3(s, "velocity", idx);
+    const std::vector<Vec3> vel = field_vec3(s, path, "velocity", idx);
     std::vector<double> rho;
-    if (const auto it = s.fields.find("density"); it != s.fields.end() && it->second.components == 1)
-      for (std::size_t i : idx) rho.push_back(it->second.values[i]);
+    if (const SnapshotField* f = finite_field(s, path, "density", 1, idx))
+      for (std::size_t i : idx) rho.push_back(f->values[i]);
     samples.push_back(sliding_sample(s.time, pos, vel.empty() ? nullptr : &vel, rho.empty() ? nullptr : &rho,
                                      rho0 * o.particle_volume));
     reference = samples.back().centroid;
     have_reference = true;
   }
-  const SlidingResult r = analyze_sliding(samples, o);
+  SlidingResult r;
+  try {
+    r = analyze_sliding(samples, o);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(run.dir + ": " + e.what());
+  }
+  // (each input is a finite number; large ones can still overflow V, Ca or Bo)
+  if (!(std::isfinite(r.volume) && std::isfinite(r.Ca) && std::isfinite(r.Bo) && std::isfinite(r.Bo_sin_alpha)))
+    throw std::runtime_error(fmt::format("V = {}, Ca = {}, Bo = {}: not finite numbers; check --dx, --sigma, "
+                                         "--mu, --rho and --g", r.volume, r.Ca, r.Bo));
 
   std::printf("run: %s (%zu snapshots; window %.6g .. %.6g s, %zu snapshots)\n", run.dir.c_str(),
               r.series.size(), r.t0, r.t1, r.n_window);
@@ -853,7 +1032,13 @@ int analyze_roughness_cli(const RoughnessCli& c) {
     }
     if (!std::isfinite(dx)) throw std::runtime_error(c.file + ": cannot infer dx; give --dx");
   }
-  const HeightField f = height_field_from_points(x, y, z, axis, dx, c.face);
+  check_outputs({{"--json", c.json}}, {{"particle file", c.file}});
+  HeightField f;
+  try {
+    f = height_field_from_points(x, y, z, axis, dx, c.face);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(c.file + ": " + e.what());
+  }
   RoughnessOptions o;
   o.periodic = !c.no_periodic;
   const HurstFit spec = fit_hurst_spectrum(f.h, f.nx, f.nz, f.dx, o);
@@ -903,9 +1088,9 @@ RunSeries load_run_with_case(const std::string& dir) {
 
 // `text` (an axis with a sign), or else the axis of gravity's largest component pointing along
 // gravity (down) or against it (up); an error without gravity.
-AxisDirection axis_or_gravity(const std::string& text, const nlohmann::json& cas, bool up) {
+AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, bool up) {
   if (!text.empty()) return parse_axis_direction(text);
-  const Vec3 g = case_vec3(cas, "gravity", "g", Vec3{0, -9.81, 0});
+  const Vec3 g = case_vec3(run, "gravity", "g", Vec3{0, -9.81, 0});
   int a = 0;
   for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
   if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity: pass --axis");
@@ -919,10 +1104,15 @@ struct HeadProfileCli {
 };
 
 // Porous flags of a snapshot's particles from the run's materials (run.json: material[k].porous).
-std::vector<std::uint8_t> porous_flags(const Snapshot& s, const nlohmann::json& cas) {
+std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run) {
   std::vector<std::uint8_t> porous_material;
-  for (const auto& m : cas.value("material", nlohmann::json::array()))
-    porous_material.push_back(m.value("porous", false) ? 1 : 0);
+  const nlohmann::json ms = run.cas.value("material", nlohmann::json::array());
+  if (!ms.is_array()) bad_key(run, "material", "an array of materials");
+  for (const auto& m : ms) {
+    const nlohmann::json p = m.is_object() ? m.value("porous", nlohmann::json(false)) : nlohmann::json();
+    if (!p.is_boolean()) bad_key(run, "material.porous", "true or false");
+    porous_material.push_back(p.get<bool>() ? 1 : 0);
+  }
   std::vector<std::uint8_t> porous(s.position.size(), 0);
   for (std::size_t i = 0; i < porous.size(); ++i) {
     const std::uint16_t m = s.material.empty() ? 0 : s.material[i];
@@ -933,9 +1123,10 @@ std::vector<std::uint8_t> porous_flags(const Snapshot& s, const nlohmann::json& 
 
 int analyze_head_profile_cli(const HeadProfileCli& c) {
   const RunSeries run = load_run_with_case(c.run);
+  check_outputs({{"--csv", c.csv}, {"--json", c.json}}, run.inputs());
   HeadProfileOptions o;
-  o.dx = case_number(run.cas, "particles", "dx", 0);
-  o.up = axis_or_gravity(c.axis, run.cas, /*up=*/true);
+  o.dx = case_number(run, "particles", "dx", 0, /*positive=*/true);
+  o.up = axis_or_gravity(c.axis, run, /*up=*/true);
   std::vector<std::size_t> picked;  // snapshot indices
   if (c.at.empty()) {
     for (std::size_t k = 0; k < run.snapshots.size(); ++k) picked.push_back(k);
@@ -956,12 +1147,15 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
   nlohmann::json snaps = nlohmann::json::array();
   for (std::size_t k : picked) {
     const std::string& path = run.snapshots[k].second;
-    const Snapshot s = read_vtu(path);
-    if (s.type.size() != s.position.size()) throw std::runtime_error(path + ": no per-particle 'type' array");
-    const auto ps = s.fields.find("psi"), th = s.fields.find("theta"), se = s.fields.find("saturation");
-    if (ps == s.fields.end() || th == s.fields.end() || se == s.fields.end())
+    const Snapshot s = read_snapshot(path);
+    const std::vector<std::uint8_t> porous = porous_flags(s, run);
+    std::vector<std::size_t> idx;  // (the porous particles: the arrays are read there)
+    for (std::size_t i = 0; i < porous.size(); ++i)
+      if (porous[i]) idx.push_back(i);
+    const SnapshotField *ps = finite_field(s, path, "psi", 1, idx), *th = finite_field(s, path, "theta", 1, idx),
+                        *se = finite_field(s, path, "saturation", 1, idx);
+    if (!ps || !th || !se)
       throw std::runtime_error(path + ": no 'psi', 'theta' and 'saturation' arrays (a run without the Richards part?)");
-    const std::vector<std::uint8_t> porous = porous_flags(s, run.cas);
     if (std::isnan(o.origin)) {  // (the layers of the first snapshot picked, kept for the others)
       double lo = INFINITY;
       for (std::size_t i = 0; i < porous.size(); ++i)
@@ -970,7 +1164,7 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
       o.origin = lo;
     }
     const HeadProfile p = measure_head_profile(
-        {&s.position, &porous, &ps->second.values, &th->second.values, &se->second.values}, o);
+        {&s.position, &porous, &ps->values, &th->values, &se->values}, o);
     if (p.layers.empty()) throw std::runtime_error(path + ": no porous particles");
     double pmin = INFINITY, pmax = -INFINITY;
     nlohmann::json layers = nlohmann::json::array();
@@ -1009,26 +1203,30 @@ struct InfiltrationCli {
 
 int analyze_infiltration_cli(const InfiltrationCli& c) {
   const RunSeries run = load_run_with_case(c.run);
+  check_outputs({{"--csv", c.csv}, {"--series-csv", c.series_csv}, {"--json", c.json}}, run.inputs());
   InfiltrationOptions o;
-  o.dx = case_number(run.cas, "particles", "dx", 0);
+  o.dx = case_number(run, "particles", "dx", 0, /*positive=*/true);
   o.v0 = o.dx * o.dx * o.dx;  // m0/rho0 (spec: m0 = rho0 dx^3)
   o.wet_saturation = c.wet;
-  const double rho0 = case_number(run.cas, "particles", "rho0", 1000);
-  o.down = axis_or_gravity(c.axis, run.cas, /*up=*/false);
+  const double rho0 = case_number(run, "particles", "rho0", 1000, /*positive=*/true);
+  o.down = axis_or_gravity(c.axis, run, /*up=*/false);
   int lat[2] = {o.down.axis == 0 ? 1 : 0, o.down.axis == 2 ? 1 : 2};
 
   std::vector<InfiltrationSample> samples;
   if (!c.no_snapshots) {
     for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
-      const Snapshot s = read_vtu(run.snapshots[k].second);
       const std::string& path = run.snapshots[k].second;
-      if (s.type.size() != s.position.size()) throw std::runtime_error(path + ": no per-particle 'type' array");
-      const auto th = s.fields.find("theta"), se = s.fields.find("saturation");
-      if (th == s.fields.end() || se == s.fields.end())
-        throw std::runtime_error(path + ": no 'theta' and 'saturation' arrays (a run without the Richards part?)");
-      const std::vector<std::uint8_t> porous = porous_flags(s, run.cas);
+      const Snapshot s = read_snapshot(path);
+      const std::vector<std::uint8_t> porous = porous_flags(s, run);
       std::size_t n_porous = 0;
-      for (std::uint8_t f : porous) n_porous += f;
+      std::vector<std::size_t> idx;  // (fluid and porous particles: the arrays are read there)
+      for (std::size_t i = 0; i < porous.size(); ++i) {
+        n_porous += porous[i];
+        if (porous[i] || s.type[i] == 0) idx.push_back(i);
+      }
+      const SnapshotField *th = finite_field(s, path, "theta", 1, idx), *se = finite_field(s, path, "saturation", 1, idx);
+      if (!th || !se)
+        throw std::runtime_error(path + ": no 'theta' and 'saturation' arrays (a run without the Richards part?)");
       if (k == 0) {
         if (n_porous == 0) throw std::runtime_error(path + ": no porous particles (no porous [[material]] in the case)");
         // Surface: the upper face of the matrix; plan: the periodic domain's extent across the
@@ -1043,26 +1241,36 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
           }
         }
         o.surface = std::isfinite(c.surface) ? o.down.sign * c.surface : top - 0.5 * o.dx;
-        const Vec3 dlo = case_vec3(run.cas, "domain", "lo", {}), dhi = case_vec3(run.cas, "domain", "hi", {});
-        const auto per = run.cas["domain"].value("periodic", nlohmann::json::array());
+        const std::array<bool, 3> per = case_periodic(run);
         for (int a = 0; a < 2; ++a) {
-          const bool periodic = per.size() == 3 && per[lat[a]].get<bool>();
-          o.lateral_lo[a] = c.lat_lo.size() == 2 ? c.lat_lo[a] : periodic ? dlo[lat[a]] : lo[a] - 0.5 * o.dx;
-          o.lateral_hi[a] = c.lat_hi.size() == 2 ? c.lat_hi[a] : periodic ? dhi[lat[a]] : hi[a] + 0.5 * o.dx;
+          const bool periodic = per[lat[a]];
+          const double dlo = periodic ? case_domain(run, "lo")[lat[a]] : 0, dhi = periodic ? case_domain(run, "hi")[lat[a]] : 0;
+          o.lateral_lo[a] = c.lat_lo.size() == 2 ? c.lat_lo[a] : periodic ? dlo : lo[a] - 0.5 * o.dx;
+          o.lateral_hi[a] = c.lat_hi.size() == 2 ? c.lat_hi[a] : periodic ? dhi : hi[a] + 0.5 * o.dx;
         }
       }
       if (n_porous == 0)
         throw std::runtime_error(path + ": no porous particles (written with an older pfsph that left solids "
                                         "out of later snapshots? pass --no-snapshots)");
-      InfiltrationFrame f{s.time, &s.position, &s.type, &porous, &th->second.values, &se->second.values};
+      InfiltrationFrame f{s.time, &s.position, &s.type, &porous, &th->values, &se->values};
       samples.push_back(measure_infiltration(f, o));
     }
   }
 
   const SeriesTable t = read_series((fs::path(run.dir) / "series.csv").string());
-  const OutflowResult out = outflow_series(t.values("time"), t.values("requested_volume"), t.values("injected_volume"),
-                                           t.values("removed_volume"), t.values("water_fluid"),
-                                           t.values("water_matrix"), t.values("water_drift"), c.Q);
+  auto column = [&t](const char* name) {  // (a nan in the series would end up in eta)
+    std::vector<double> v = t.values(name);
+    for (std::size_t k = 0; k < v.size(); ++k)
+      if (!std::isfinite(v[k]))
+        throw std::runtime_error(fmt::format("{}: column '{}', data row {}: {} is not a finite number", t.path, name,
+                                             k + 1, v[k]));
+    return v;
+  };
+  const OutflowResult out = outflow_series(column("time"), column("requested_volume"), column("injected_volume"),
+                                           column("removed_volume"), column("water_fluid"),
+                                           column("water_matrix"), column("water_drift"), c.Q);
+  if (out.samples.empty() && samples.empty())
+    throw std::runtime_error(t.path + ": no rows (and --no-snapshots): nothing to report");
   const char ax = "xyz"[o.down.axis];
   std::printf("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
   if (!samples.empty()) {
@@ -1194,15 +1402,16 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingPath);
   ca->add_option("--case", case_file, "case file (default: the run's case.toml)");
-  auto* sy = ca->add_option("--surface-y", surface_y, "height of the solid surface, m (default: top of the solid)");
-  ca->add_option("--from", cas.t_from, "over a run: first snapshot time, s");
-  ca->add_option("--to", cas.t_to, "over a run: last snapshot time, s");
+  auto* sy = ca->add_option("--surface-y", surface_y, "height of the solid surface, m (default: top of the solid)")->check(kFinite);
+  ca->add_option("--from", cas.t_from, "over a run: first snapshot time, s")->check(kFinite);
+  ca->add_option("--to", cas.t_to, "over a run: last snapshot time, s")->check(kFinite);
   ca->add_option("--json", json_out, "write the result as JSON");
   ca->add_option("--csv", csv_out, "write the result (over a run: one row per snapshot) as CSV");
   auto* dp = analyze->add_subcommand("droplet-pressure", "virial pressure (Eq. 4.15) and radius of a droplet");
   dp->add_option("snapshot", snap, "VTU snapshot")->required()->check(CLI::ExistingFile);
   dp->add_option("--case", case_file, "case file (default: the run's case.toml)");
-  dp->add_option("--core-fraction", fraction, "virial sphere radius as a fraction of R_eq (default 0.5)")->check(kPositive);
+  dp->add_option("--core-fraction", fraction, "virial sphere radius as a fraction of R_eq (default 0.5)")
+      ->check(range_check(0, 1, true, "in (0, 1] (the virial sphere lies inside the droplet)"));
   dp->add_option("--core-radius", core_radius, "virial sphere radius, m (overrides --core-fraction)")->check(kPositive);
   dp->add_option("--json", json_out, "write the result as JSON");
   dp->add_option("--csv", csv_out, "write the result as CSV");
@@ -1211,24 +1420,32 @@ int main(int argc, char** argv) {
   fr->add_option("run", fc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
   fr->add_option("--flow-axis", fc.flow, "flow direction: axis with sign (default -y)");
   fr->add_option("--width-axis", fc.width, "axis across the fracture width (default x)");
-  fr->add_option("--sections", fc.sections, "number of sections across the width (default 20)")->check(kPositive);
-  fr->add_option("--width-lo", fc.width_lo, "width range start, m (default: periodic domain, else particle extent)");
-  fr->add_option("--width-hi", fc.width_hi, "width range end, m");
-  fr->add_option("--origin", fc.origin, "inlet coordinate along the flow axis, m (default: upstream end of the solid)");
-  fr->add_option("--plane", fc.plane, "arrival-plane coordinate along the flow axis, m (default: downstream end of the solid)");
+  // (10 000 sections are narrower than a particle in any run's width; 1e8 took minutes)
+  fr->add_option("--sections", fc.sections, "number of sections across the width (default 20)")
+      ->check(count_check(1, 10000, "from 1 to 10000"));
+  fr->add_option("--width-lo", fc.width_lo, "width range start, m (default: periodic domain, else particle extent)")
+      ->check(kFinite);
+  fr->add_option("--width-hi", fc.width_hi, "width range end, m")->check(kFinite);
+  fr->add_option("--origin", fc.origin, "inlet coordinate along the flow axis, m (default: upstream end of the solid)")
+      ->check(kFinite);
+  fr->add_option("--plane", fc.plane, "arrival-plane coordinate along the flow axis, m (default: downstream end of the solid)")
+      ->check(kFinite);
   fr->add_flag("--no-plane", fc.no_plane, "no arrival time");
   fr->add_option("--aperture", fc.aperture, "fracture aperture b, m (for v*, K_s)")->check(kNonNegative);
   fr->add_option("--Q", fc.Q, "injection rate, m^3/s (for q)")->check(kNonNegative);
-  fr->add_option("--from", fc.t_from, "fit window start, s");
-  fr->add_option("--to", fc.t_to, "fit window end, s");
-  fr->add_option("--min-cluster", fc.min_cluster, "ignore clusters with fewer particles for the front (default 1)");
+  fr->add_option("--from", fc.t_from, "fit window start, s")->check(kFinite);
+  fr->add_option("--to", fc.t_to, "fit window end, s")->check(kFinite);
+  const CLI::Validator kParticleCount = count_check(1, 1000000000, "from 1 to 1e9");
+  fr->add_option("--min-cluster", fc.min_cluster, "ignore clusters with fewer particles for the front (default 1)")
+      ->check(kParticleCount);
   fr->add_option("--link", fc.link, "cluster linking distance, m (default 1.5 dx)")->check(kNonNegative);
   fr->add_flag("--no-tips", fc.no_tips, "skip the cluster search for fingertips (large runs)");
-  fr->add_option("--tip-min", fc.tip_min, "fewest particles of a fingertip (default 8)");
-  fr->add_option("--phi", fc.phi_deg, "fracture inclination from the vertical, deg (default: flow axis vs gravity)");
-  fr->add_option("--mu", fc.mu, "viscosity, Pa s (default: the run's)");
-  fr->add_option("--rho", fc.rho, "density, kg/m^3 (default: the run's rho0)");
-  fr->add_option("--g", fc.g, "gravity, m/s^2 (default: |g| of the run)");
+  fr->add_option("--tip-min", fc.tip_min, "fewest particles of a fingertip (default 8)")->check(kParticleCount);
+  fr->add_option("--phi", fc.phi_deg, "fracture inclination from the vertical, deg (default: flow axis vs gravity)")
+      ->check(kFinite);
+  fr->add_option("--mu", fc.mu, "viscosity, Pa s (default: the run's)")->check(kPositive);
+  fr->add_option("--rho", fc.rho, "density, kg/m^3 (default: the run's rho0)")->check(kPositive);
+  fr->add_option("--g", fc.g, "gravity, m/s^2 (default: |g| of the run)")->check(kPositive);
   fr->add_option("--csv", fc.csv, "write the per-section table as CSV");
   fr->add_option("--json", fc.json, "write everything as JSON");
   fr->add_option("--fronts-csv", fc.fronts_csv, "write the front positions per snapshot as CSV");
@@ -1237,14 +1454,15 @@ int main(int argc, char** argv) {
   auto* sl = analyze->add_subcommand("sliding", "velocity, Ca and Bo of a sliding droplet over a run's snapshots (Eq. 4.28-4.30)");
   sl->add_option("run", sc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
   sl->add_option("--direction", sc.direction, "downhill direction: axis (e.g. x, -y) or a,b,c (default: from gravity and the surface)");
-  sl->add_option("--alpha", sc.alpha, "inclination from the horizontal, deg (default: from direction and gravity)");
+  sl->add_option("--alpha", sc.alpha, "inclination from the horizontal, deg (default: from direction and gravity)")
+      ->check(range_check(0, 90, false, "from 0 to 90 (deg from the horizontal)"));
   sl->add_option("--sigma", sc.sigma, "surface tension, N/m (default 0.07314)")->check(kPositive);
-  sl->add_option("--mu", sc.mu, "viscosity, Pa s (default: the run's)");
-  sl->add_option("--rho", sc.rho, "density, kg/m^3 (default: the run's rho0)");
-  sl->add_option("--g", sc.g, "gravity, m/s^2 (default: |g| of the run)");
+  sl->add_option("--mu", sc.mu, "viscosity, Pa s (default: the run's)")->check(kPositive);
+  sl->add_option("--rho", sc.rho, "density, kg/m^3 (default: the run's rho0)")->check(kPositive);
+  sl->add_option("--g", sc.g, "gravity, m/s^2 (default: |g| of the run)")->check(kNonNegative);
   sl->add_option("--dx", sc.dx, "particle spacing, m (default: the run's)")->check(kPositive);
-  sl->add_option("--from", sc.t_from, "steady window start, s");
-  sl->add_option("--to", sc.t_to, "steady window end, s");
+  sl->add_option("--from", sc.t_from, "steady window start, s")->check(kFinite);
+  sl->add_option("--to", sc.t_to, "steady window end, s")->check(kFinite);
   sl->add_flag("--largest-cluster", sc.largest, "follow the largest connected cluster, not all fluid");
   sl->add_option("--csv", sc.csv, "write the time series as CSV");
   sl->add_option("--json", sc.json, "write everything as JSON");
@@ -1266,10 +1484,10 @@ int main(int argc, char** argv) {
   auto* vb = analyze->add_subcommand("velocity-bands", "fluid velocity in bands of distance from a plane (e.g. below an inflow source)");
   vb->add_option("snapshot", bc.snapshot, "VTU snapshot")->required()->check(CLI::ExistingFile);
   vb->add_option("--axis", bc.axis, "normal of the plane (default y)")->check(CLI::IsMember({"x", "y", "z"}));
-  vb->add_option("--plane", bc.plane, "coordinate of the plane on that axis, m")->required();
+  vb->add_option("--plane", bc.plane, "coordinate of the plane on that axis, m")->required()->check(kFinite);
   vb->add_option("--side", bc.side, "the bands lie below (default) or above the plane")->check(CLI::IsMember({"below", "above"}));
   vb->add_option("--edges", bc.edges, "band edges: distances from the plane, m, increasing (e.g. 0,1e-3,2e-3,5e-3,1e-2)")
-      ->required()->delimiter(',')->expected(2, 1000);
+      ->required()->delimiter(',')->expected(2, 1000)->check(kFinite);
   vb->add_option("--json", bc.json, "write the result as JSON");
   vb->add_option("--csv", bc.csv, "write the bands as CSV");
 
@@ -1277,12 +1495,14 @@ int main(int argc, char** argv) {
   auto* inf = analyze->add_subcommand("infiltration", "matrix water, wetting front, water level, outflow and eta over a run (Ch. 6, Eq. 6.29)");
   inf->add_option("run", ic.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
   inf->add_option("--axis", ic.axis, "depth axis into the matrix, with a sign (default: along gravity)");
-  inf->add_option("--surface", ic.surface, "matrix surface coordinate on that axis, m (default: top face of the porous particles)");
+  inf->add_option("--surface", ic.surface, "matrix surface coordinate on that axis, m (default: top face of the porous particles)")
+      ->check(kFinite);
   inf->add_option("--wet", ic.wet, "effective saturation at or above which a porous particle is wetted (default 0.5)")
-      ->check(CLI::Range(0.0, 1.0));
-  inf->add_option("--lateral-lo", ic.lat_lo, "plan extent start on the two other axes, m (default: periodic domain or matrix extent)")->expected(2);
-  inf->add_option("--lateral-hi", ic.lat_hi, "plan extent end, m")->expected(2);
-  inf->add_option("--at", ic.at, "also report eta at this time, s");
+      ->check(range_check(0, 1, false, "from 0 to 1"));
+  inf->add_option("--lateral-lo", ic.lat_lo, "plan extent start on the two other axes, m (default: periodic domain or matrix extent)")
+      ->expected(2)->check(kFinite);
+  inf->add_option("--lateral-hi", ic.lat_hi, "plan extent end, m")->expected(2)->check(kFinite);
+  inf->add_option("--at", ic.at, "also report eta at this time, s")->check(kFinite);
   inf->add_option("--Q", ic.Q, "injection rate, m^3/s: eta from Q t instead of the sources' requested volume")->check(kNonNegative);
   inf->add_flag("--no-snapshots", ic.no_snapshots, "series.csv only (outflow, eta, arrival)");
   inf->add_option("--csv", ic.csv, "write the per-snapshot table as CSV");
@@ -1293,7 +1513,7 @@ int main(int argc, char** argv) {
   auto* hp = analyze->add_subcommand("head-profile", "pressure-head profile of the matrix by layer along the vertical, and the water table (Ch. 6.3.1, Fig. 6.3)");
   hp->add_option("run", hc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
   hp->add_option("--axis", hc.axis, "the up direction, with a sign (default: against gravity)");
-  hp->add_option("--at", hc.at, "snapshot times, s (the nearest snapshot each; default: every snapshot)");
+  hp->add_option("--at", hc.at, "snapshot times, s (the nearest snapshot each; default: every snapshot)")->check(kFinite);
   hp->add_option("--csv", hc.csv, "write the layers of every snapshot as CSV");
   hp->add_option("--json", hc.json, "write everything as JSON");
 

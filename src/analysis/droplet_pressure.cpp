@@ -1,5 +1,7 @@
 #include "analysis/droplet_pressure.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -62,6 +64,11 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
   out.R_volume = std::cbrt(3.0 * double(out.n_fluid) * m / (4.0 * kPi * rho_mean));
   out.R_eq = out.R_gyration;
   out.r_v = opt.core_radius > 0 ? opt.core_radius : opt.core_fraction * out.R_eq;
+  // (a sphere beyond the droplet averages the skin and the vapour in: no core pressure)
+  if (!(out.r_v > 0 && out.r_v <= out.R_eq))
+    throw std::invalid_argument(fmt::format(
+        "droplet-pressure: the virial sphere's radius {:.6g} m is not within the droplet's R_eq = {:.6g} m",
+        out.r_v, out.R_eq));
 
   // Virial sum: each i in the core sphere, all its partners j (fluid and solid).
   double virial = 0, peos = 0, rho_core = 0;

@@ -16,6 +16,7 @@ namespace pfsph {
 struct DropletPressureOptions {
   double core_fraction = 0.5;  // r_v = core_fraction * R_eq (the spec's advice: well inside the skin)
   double core_radius = 0;      // if > 0: r_v in m, overrides core_fraction
+  // (r_v must lie in (0, R_eq]: std::invalid_argument otherwise)
 };
 
 struct DropletPressure {

@@ -130,9 +130,12 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
   const double width = o.width_hi - o.width_lo;
   const int n = o.sections;
   for (std::size_t i = 0; i < fluid.size(); ++i) {
-    if (o.min_cluster > 1 && cl.size[cl.label[i]] < o.min_cluster) continue;
     const double w = fluid[i][o.width_axis];
     if (!(w >= o.width_lo && w <= o.width_hi)) continue;
+    if (o.min_cluster > 1 && cl.size[cl.label[i]] < o.min_cluster) {
+      ++n_small_;
+      continue;
+    }
     const int k = std::min(n - 1, static_cast<int>((w - o.width_lo) / width * n));
     const double s = o.flow.sign * (fluid[i][o.flow.axis] - o.origin);
     double& z = fs.front[std::size_t(k)];
@@ -189,6 +192,11 @@ FrontResult FrontTracker::finish() const {
 
   bool any_fluid = false;
   for (const auto& s : samples_) any_fluid = any_fluid || s.n_counted > 0;
+  if (!samples_.empty() && !any_fluid && n_small_ > 0)
+    throw std::runtime_error(fmt::format(
+        "front tracking: every fluid particle inside the width range is in a cluster of fewer than "
+        "min_cluster = {} particles, in every snapshot",
+        o.min_cluster));
   if (samples_.empty() || !any_fluid)
     throw std::runtime_error(
         "front tracking: no fluid particle inside the width range in any snapshot");

@@ -148,6 +148,7 @@ class FrontTracker {
   std::vector<FrontSample> samples_;
   std::vector<Fingertip> tips_;
   double K_s_ = FrontOptions::nan;
+  std::size_t n_small_ = 0;  // particles in the width range dropped by min_cluster
 };
 
 // Least-squares slope of y over x; throws std::invalid_argument for < 2 points or constant x.

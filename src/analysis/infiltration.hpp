@@ -75,7 +75,7 @@ struct OutflowSample {
   double requested = 0;       // m^3 the sources were asked for (Q t)
   double injected = 0;        // m^3 inserted
   double outflow = 0;         // m^3 removed at sinks
-  double eta = 0;             // Eq. 6.29; NaN while nothing was requested
+  double eta = std::numeric_limits<double>::quiet_NaN();  // Eq. 6.29; NaN while nothing was requested
   double water_fluid = 0, water_matrix = 0, drift = 0;
 };
 

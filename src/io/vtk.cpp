@@ -386,7 +386,10 @@ Snapshot parse_vtu(const std::string& file) {
         // Not returned (always one vertex per point), but checked so truncation is caught.
         block(t, n * (type == "UInt8" ? 1 : 8));
       } else if (section == "FieldData") {
-        if (name == "TIME" && type == "Float64") std::memcpy(&s.time, block(t, 8), 8);
+        if (name == "TIME" && type == "Float64") {
+          std::memcpy(&s.time, block(t, 8), 8);
+          if (!std::isfinite(s.time)) throw std::runtime_error(fmt::format("TIME is {}, not a finite time", s.time));
+        }
         if (name == "STEP" && type == "UInt64") std::memcpy(&s.step, block(t, 8), 8);
       } else if (section == "Points") {
         if (type != "Float64") throw std::runtime_error("Points are not Float64");
