@@ -348,8 +348,11 @@ RunSeries load_run_series(const std::string& run) {
   r.dir = pvd.parent_path().string();
   r.pvd = pvd.string();
   const PvdCollection pvd_list = PvdCollection::load(pvd.string());
-  for (const auto& [t, file] : pvd_list.entries())
+  for (const auto& [t, file] : pvd_list.entries()) {
+    if (!std::isfinite(t))
+      throw std::runtime_error(fmt::format("{}: the timestep of {} is {}, not a finite time", pvd.string(), file, t));
     r.snapshots.emplace_back(t, (pvd.parent_path() / file).string());
+  }
   if (r.snapshots.empty()) throw std::runtime_error(pvd.string() + ": lists no snapshots");
   const fs::path rj = pvd.parent_path() / "run.json";
   r.json_path = rj.string();
@@ -359,7 +362,11 @@ RunSeries load_run_series(const std::string& run) {
     try {
       j = nlohmann::json::parse(f);
     } catch (const std::exception& e) {
-      throw std::runtime_error(fmt::format("{}: not JSON: {}", rj.string(), e.what()));
+      // (the parser's text without its "[json.exception.parse_error.101] " tag)
+      const std::string what = e.what(), tag_end = "] ";
+      const std::size_t k = what.find(tag_end);
+      throw std::runtime_error(fmt::format("{}: not JSON: {}", rj.string(),
+                                           k == std::string::npos ? what : what.substr(k + tag_end.size())));
     }
     if (!j.is_object()) throw std::runtime_error(rj.string() + ": expected a JSON object");
     r.cas = j.value("case", nlohmann::json());
@@ -1284,11 +1291,14 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                   s.water_matrix, s.saturation_mean, s.wet_fraction, s.depth_max, s.depth_mean, s.level, s.level_max);
   }
   const OutflowSample& last = out.samples.empty() ? OutflowSample{} : out.samples.back();
-  if (std::isfinite(out.arrival))
+  if (out.samples.empty())
+    std::printf("%s: no rows: outflow and eta unknown\n", t.path.c_str());
+  else if (std::isfinite(out.arrival))
     std::printf("arrival at the outlet (first outflow): t = %.6g s (after %.6g s)\n", out.arrival, out.arrival_after);
   else
     std::printf("arrival at the outlet: no outflow up to t = %.6g s\n", last.time);
-  std::printf("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
+  if (!out.samples.empty())
+    std::printf("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
               last.time, last.requested, last.injected, last.outflow, rho0 * last.outflow, num(last.eta).c_str());
   const double eta_t = std::isfinite(c.at) ? eta_at(out, c.at) : NAN;
   if (std::isfinite(c.at)) std::printf("eta at t = %.6g s: %s\n", c.at, num(eta_t).c_str());

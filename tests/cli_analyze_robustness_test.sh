@@ -122,6 +122,12 @@ expect_bad notype-vb "notype.vtu: no per-particle 'type' array" -- A velocity-ba
 expect_bad nan-velocity "nanvel.vtu" "array 'velocity'" -- A velocity-bands nanvel.vtu --plane 1e-3 --edges 0,1e-3
 expect_bad nan-time "nantime.vtu" "TIME" -- A contact-angle nantime.vtu --case "$CASE"
 expect_bad nan-density "snap_000001.vtu" "array 'density'" -- A sliding nandens --direction x
+# a listed time that is not one; run.json that is not JSON (no parser tag in the message)
+cp -r slide pvdnan && sed -i 's/timestep="0.1"/timestep="nan"/' pvdnan/snapshots.pvd
+grep -q 'timestep="nan"' pvdnan/snapshots.pvd || bad pvdnan "test setup: the edit did not apply"
+expect_bad pvdnan "pvdnan/snapshots.pvd" "timestep" -- A contact-angle pvdnan --case "$CASE"
+cp -r slide badjson && printf '{"case": {' > badjson/run.json
+expect_bad badjson "badjson/run.json: not JSON" -- A sliding badjson --direction x
 # 3. a lattice larger than the particles can cover
 expect_bad rough-far "far.csv" "columns at dx" -- A roughness far.csv --normal y
 expect_bad rough-jitter "jitter.csv" "columns at dx" -- A roughness jitter.csv --normal y
