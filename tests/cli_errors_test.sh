@@ -130,6 +130,9 @@ expect_bad empty-schedule "'fluid.c'" "schedule" -- run "$CASE" --out out-empty-
 expect_bad fluid-psi "'body.water.psi'" 'kind = "solid"' -- run "$CASE" --out out-fluid-psi --set body.water.psi=-1.0
 # more lattice sites than a run can index: refused before any is visited (it counted for minutes)
 expect_bad too-many-sites "'walls'" "lattice sites" "particles.dx" -- timeout 60 "$PFSPH" check "$CASE" --set particles.dx=2e-6 --set particles.h=6.84e-6
+# a domain far larger than its bodies: the neighbour grid's cells would not fit (refused before
+# the grid or the particles exist)
+expect_bad huge-domain "e2e-tiny.toml" "cells of the neighbour search" "a domain closer to the bodies" -- timeout 60 "$PFSPH" check "$CASE" --set 'domain.hi=[2.8e-3, 2.8e-3, 1.0e4]' --set 'body.walls.hi=[2.8e-3, 2.8e-3, 2.8e-3]'
 # a time step that no run gets to its end with (c = 1e200 m/s: 1.7e201 steps), and one that
 # a porous material's Richards bound makes 0 at the first step: check refuses what run stops on
 expect_bad check-endless-dt "e2e-tiny.toml" "more than any run can take" "fluid.c" -- "$PFSPH" check "$CASE" --set fluid.c=1e200 --set time.end=1e-3 --set time.max_steps=0

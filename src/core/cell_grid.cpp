@@ -5,6 +5,14 @@
 
 namespace pfsph {
 
+double CellGrid::cells_for(const Domain& d, double cut_radius) {
+  const int reach_of[3] = {CellGrid{}.reach[0], CellGrid{}.reach[1], CellGrid{}.reach[2]};
+  double n = 1;
+  for (int a = 0; a < 3; ++a)
+    n *= std::max(1.0, std::floor((d.length(a) + 2 * cut_radius) / (cut_radius / reach_of[a])));
+  return n;
+}
+
 void CellGrid::define(const Domain& d, double cut_radius) {
   cut = cut_radius;
   solids_sorted = false;

@@ -62,6 +62,12 @@ struct CellGrid {
   // Set up the geometry covering the domain grown by `cut` on every side (room for ghosts
   // and for particles slightly outside a closed wall).
   void define(const Domain& d, double cut);
+  // The cells define() makes for (d, cut), counted in double (a case's check before the
+  // grid exists: a domain far larger than its bodies would need more cells than memory).
+  static double cells_for(const Domain& d, double cut);
+  // Bytes of a grid's cell starts per cell, at most (4 segments of 4 bytes, and the sort's
+  // counts while it runs).
+  static constexpr double kBytesPerCell = 32;
 };
 
 // Stable counting sort of local particles by (kind, cell); fills grid.fluid_start and

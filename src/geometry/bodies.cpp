@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "core/cell_grid.hpp"
 #include "geometry/fracture.hpp"
 #include "geometry/lattice.hpp"
 #include "geometry/surfaces.hpp"
@@ -164,7 +165,7 @@ class Builder {
     const double memory = pages > 0 && page > 0 ? double(pages) * double(page) : 0;
     const bool too_many = bound > 4294967295.0;
     const bool too_big = !keep_ && memory > 0 && 64.0 * bound > memory;
-    if (!too_many && !too_big) return;
+    if (!too_many && !too_big) return check_grid_size(memory);
     throw CaseError(fmt::format(
         "{}:{}: the bodies span up to {:.3g} lattice sites of particles.dx = {} m (body '{}' up "
         "to {:.3g}), {}: a larger particles.dx or smaller bodies",
@@ -172,6 +173,28 @@ class Builder {
         too_many ? "more than the 4.29e9 particles a run can index"
                  : fmt::format("which would need about {:.3g} GiB or more, and this machine has {:.3g} GiB",
                                130.0 * bound / 2 / double(1 << 30), memory / double(1 << 30))));
+  }
+
+  // The neighbour grid covers the whole domain, bodies or not: its cells (indexed by 32
+  // bits) must fit, and on one process their memory. (On several ranks each holds a slab's.)
+  void check_grid_size(double memory) const {
+    Domain d;
+    for (int a = 0; a < 3; ++a) {
+      d.lo[a] = cfg_.lo[a];
+      d.hi[a] = cfg_.hi[a];
+    }
+    const double cut = cfg_.h * (1.0 + cfg_.skin);
+    const double cells = CellGrid::cells_for(d, cut), bytes = cells * CellGrid::kBytesPerCell;
+    const bool too_many = cells > 4294967295.0;
+    if (!too_many && !(!keep_ && memory > 0 && bytes > 0.5 * memory)) return;
+    throw CaseError(fmt::format(
+        "{}: [domain] of {:.3g} x {:.3g} x {:.3g} m needs {:.3g} cells of the neighbour search "
+        "(cut/8 x cut/2 x cut/2, cut = h (1 + run.skin) = {:.3g} m) wherever bodies are or not, {}: "
+        "expected a domain closer to the bodies (or a larger particles.h)",
+        cfg_.file, d.length(0), d.length(1), d.length(2), cells, cut,
+        too_many ? std::string("more than the 4.29e9 a grid can index")
+                 : fmt::format("about {:.3g} GiB, more than half of this machine's {:.3g} GiB",
+                               bytes / double(1 << 30), memory / double(1 << 30))));
   }
 
   // Adds the particles of body bi (after prepare()); returns how many.

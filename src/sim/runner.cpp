@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/cell_grid.hpp"
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/checkpoint.hpp"
@@ -979,6 +980,20 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 memory_built / double(std::max<std::size_t>(n, 1)), memory_built / (1 << 30),
                 double(peak_rss_bytes()) / (1 << 30));
     std::printf("time step: %.4e s (%s)\n", dt_built, cfg.dt_fixed ? "fixed" : "from the constraints");
+    {
+      // Empty space costs too: every rebuild visits every cell of the neighbour grid.
+      Domain dom;
+      for (int a = 0; a < 3; ++a) {
+        dom.lo[a] = cfg.lo[a];
+        dom.hi[a] = cfg.hi[a];
+      }
+      const double cells = CellGrid::cells_for(dom, cfg.h * (1.0 + cfg.skin));
+      if (cells > 1e6 && cells > 50.0 * double(std::max<std::size_t>(n, 1)))
+        std::fprintf(stderr, "pfsph: warning: %s: the neighbour grid has %.3g cells for %zu particles "
+                     "(the domain is mostly empty); every rebuild visits each cell: a domain closer to "
+                     "the bodies runs faster and needs less memory\n",
+                     case_path.c_str(), cells, n);
+    }
     if (ranks > 1) print_decomposition(sim, ranks);
     std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", std::ceil(total_steps - 1e-3));  // (a run ends within 1e-3 dt of time.end)
     if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
