@@ -160,6 +160,12 @@ hi = [4.0e-4, 2.0e-4, 2.0e-4]
              "give either kind (and material) for every particle, or types");
   EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "badtype", replaced(base, "2 = \"rock\"", "2 = \"rok\""))),
              "key 'body.imported.types.2': expected \"fluid\" or a [[material]] name");
+  // An empty types table, an empty path.
+  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "notypes",
+                                            replaced(base, "types = { 1 = \"fluid\", 2 = \"rock\" }", "types = {}"))),
+             "key 'body.imported.types': expected at least one entry");
+  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "nopath", replaced(base, "\"three.data\"", "\"\""))),
+             "key 'body.imported.file': expected the path of a particle file, got \"\"");
 }
 
 TEST(FileBody, ExportImportRoundTripOfARoughFracture) {

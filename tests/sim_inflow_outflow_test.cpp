@@ -727,9 +727,11 @@ TEST(InflowWithin, ABoxOutsideTheGapIsAnError) {
   try {
     InflowOutflow flows(c);
     ADD_FAILURE() << "no error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("no site of its box lies in the gap of fracture 'frac'"),
-              std::string::npos)
-        << e.what();
+  } catch (const CaseError& e) {  // (the file, line and key named, as the case reader does)
+    const std::string what = e.what();
+    EXPECT_NE(what.find(c.file + ":"), std::string::npos) << what;
+    EXPECT_NE(what.find("key 'inflow."), std::string::npos) << what;
+    EXPECT_NE(what.find("no site of the insertion box lies in the gap of fracture 'frac'"), std::string::npos)
+        << what;
   }
 }

@@ -822,7 +822,10 @@ void read_types(const Table& t, const CaseConfig& c, ParticleFileSpec& f) {
   const toml::node* n = t.get("types");
   if (!n) return;
   const toml::table* tt = n->as_table();
-  if (!tt || tt->empty())
+  if (tt && tt->empty())
+    t.fail("types", "expected at least one entry, file type -> \"fluid\" or a [[material]] name, "
+                    "e.g. { 1 = \"fluid\", 2 = \"rock\" }; got an empty table");
+  if (!tt)
     t.expected("types", "a table of file type -> \"fluid\" or a [[material]] name, e.g. "
                         "{ 1 = \"fluid\", 2 = \"rock\" }");
   std::vector<string> names = {"fluid"};
@@ -842,6 +845,7 @@ void read_types(const Table& t, const CaseConfig& c, ParticleFileSpec& f) {
 void read_file_body(const Table& t, const CaseConfig& c, BodySpec& b) {
   ParticleFileSpec& f = b.file;
   f.path = t.text("file", std::nullopt);
+  if (f.path.empty()) t.fail("file", "expected the path of a particle file, got \"\"");
   const std::filesystem::path p(f.path);
   f.resolved = p.is_absolute() ? f.path : (std::filesystem::path(c.file).parent_path() / p).string();
   f.format = t.text("format", "auto", {"auto", "lammps", "csv", "xyz"});

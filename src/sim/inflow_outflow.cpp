@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "geometry/fracture.hpp"
+#include "io/case_file.hpp"
 
 namespace pfsph {
 
@@ -162,18 +163,17 @@ InflowOutflow::InflowOutflow(const CaseConfig& cfg)
         return b.name == s.spec.within && b.shape == "fracture";
       });
       if (body == cfg.bodies.end())
-        throw std::runtime_error(fmt::format("[[inflow]] '{}' (line {}): within = \"{}\" names no "
-                                             "fracture body",
-                                             s.spec.name, s.spec.source_line, s.spec.within));
+        throw CaseError(fmt::format("{}:{}: key 'inflow.{}.within': \"{}\" names no fracture body",
+                                    cfg.file, s.spec.source_line, s.spec.name, s.spec.within));
       s.gap = std::make_shared<const FractureShape>(body->fracture, cfg.dx);
       const SiteLattice lattice(s.spec);
       bool any = false;
       for (std::size_t k = 0; k < lattice.size() && !any; ++k) any = s.gap->in_gap(lattice.site(k));
       if (!any)
-        throw std::runtime_error(fmt::format(
-            "[[inflow]] '{}' (line {}): no site of its box lies in the gap of fracture '{}' "
-            "(within): move the box into the aperture",
-            s.spec.name, s.spec.source_line, s.spec.within));
+        throw CaseError(fmt::format(
+            "{}:{}: key 'inflow.{}.within': no site of the insertion box lies in the gap of "
+            "fracture '{}': expected a box (lo, hi) that reaches into the aperture",
+            cfg.file, s.spec.source_line, s.spec.name, s.spec.within));
     }
     sources_.push_back(std::move(s));
   }
