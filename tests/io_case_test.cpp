@@ -225,6 +225,19 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"hi = [1.0e-3, 1.0e-3, 1.0e-3]", "hi = [1.0e-3, 1.0e-3, 1.5e-4]\nperiodic = [false, false, true]",
                  "'domain.hi'", "shorter than the neighbour search radius"}));
 
+// Keys a switched-off term does not use are legal (a --set turns a term off for a trial) but
+// said: run and check print CaseConfig::warnings.
+TEST(CaseFile, KeysWithoutEffectAreWarnedOf) {
+  const std::string text = replaced(kBase, "mu = 1.296e-3", "mu = 1.296e-3\ns_ff = 3.5e-6");
+  const std::string path = write_case("without_effect", text);
+  EXPECT_TRUE(load_case(path).warnings.empty());
+  const CaseConfig c = load_case(path, {"physics.pairwise_force=false", "physics.wall_treatment=false",
+                                        "physics.wall_velocity=reflect"});
+  ASSERT_EQ(c.warnings.size(), 2u);
+  EXPECT_HAS(c.warnings[0], "physics.wall_velocity has no effect with physics.wall_treatment = false");
+  EXPECT_HAS(c.warnings[1], "fluid.s_ff has no effect with physics.pairwise_force = false");
+}
+
 // A self-affine surface longer than its periodic axis would fold onto itself: refused.
 TEST(CaseFile, SelfAffineSurfaceWithinThePeriod) {
   std::string text = replaced(kBase, "hi = [1.0e-3, 1.0e-3, 1.0e-3]",

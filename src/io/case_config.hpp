@@ -222,6 +222,9 @@ struct CaseConfig {
   std::string file;   // path of the case file
   std::string name = "case";
   std::string description;
+  // Keys given that have no effect with the switches chosen (a term turned off, e.g. by a
+  // --set): legal, but said, once, by run and check.
+  std::vector<std::string> warnings;
 
   // [domain]
   Vec3 lo, hi;

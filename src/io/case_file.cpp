@@ -584,6 +584,11 @@ void read_physics(const Table& top, CaseConfig& c) {
           ? WallPenetration::solid_density
           : WallPenetration::proximity_ratio;
   c.navier_stokes = t.boolean("navier_stokes", true);
+  if (!c.wall_treatment)
+    for (const char* k : {"wall_omega", "wall_velocity", "wall_penetration"})
+      if (t.get(k))
+        c.warnings.push_back(fmt::format("{}: physics.{} has no effect with physics.wall_treatment = false",
+                                         c.file, k));
   c.richards_dt_safety = t.number("richards_dt_safety", 0.5, Sign::positive,
                                   "factor on the Richards time-step bound; <= 1 keeps it monotone");
   const string mean = t.text("richards_pair_conductivity", "arithmetic",
@@ -1253,6 +1258,14 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
     Table t = top.sub("stop", {"max_compression"});
     c.max_compression =
         t.number("max_compression", 3.0, Sign::positive, "(rho - rho0)/rho0 compression limit");
+  }
+  if (!c.pairwise_force) {
+    std::string given = c.s_ff > 0 || !c.s_ff_schedule.empty() ? "fluid.s_ff" : "";
+    for (const auto& m : c.materials)
+      if (m.s_sf > 0 || !m.s_sf_schedule.empty()) given += (given.empty() ? "material." : ", material.") + m.name + ".s_sf";
+    if (!given.empty())
+      c.warnings.push_back(fmt::format("{}: {} ha{} no effect with physics.pairwise_force = false", c.file,
+                                       given, given.find(',') == string::npos ? "s" : "ve"));
   }
   std::vector<string> seen;
   for_each_entry(top, c.file, "body",

@@ -778,7 +778,10 @@ int run_case(const RunOptions& opt) {
       }
       write_error = comm.broadcast(write_error);
       if (!write_error.empty()) throw std::runtime_error(write_error);
-      if (!opt.quiet && comm.root()) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
+      if (!opt.quiet && comm.root()) {
+        for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+        std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
+      }
       try {
         sim = std::make_unique<Simulation>(cfg, comm);
       } catch (...) {
@@ -942,6 +945,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
   if (threads > 0) omp_set_num_threads(threads);
   try {
     CaseConfig cfg = load_case(case_path, overrides);
+    for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     const auto t0 = Clock::now();
     Simulation sim(cfg);
     const double build_s = seconds_since(t0);
