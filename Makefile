@@ -22,12 +22,14 @@ demo: build
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-# Physics validation studies (long; see docs/validation.md). STUDY=<name> runs one;
+# Physics validation studies (long; see docs/validation.md). STUDY=<name> runs one, GROUP=
+# engine|fractures|matrix one capability's (engine: about an hour);
 # SET="key=value ..." overrides case keys in every run and VALIDATE_OUT=DIR keeps such a
 # sensitivity study's results apart from validation/out; RANKS=N runs every case on N MPI
 # ranks (with THREADS=T threads each, default 1).
 validate: build
 	@python3 validation/validate.py --pfsph $(BUILD)/pfsph $(if $(STUDY),--study $(STUDY),) \
+	  $(foreach g,$(GROUP),--group $(g)) \
 	  $(foreach s,$(SET),--set $(s)) $(if $(VALIDATE_OUT),--out $(VALIDATE_OUT),) \
 	  $(if $(RANKS),--ranks $(RANKS) --threads $(or $(THREADS),1),)
 

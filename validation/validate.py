@@ -1621,14 +1621,29 @@ STUDIES = {
     "lammps-cross-check": (study_lammps_cross_check, "spec §2-3 in two codes: Table 4.1's droplet (s_sf 0 and 1e-6 N, gamma 3; s_sf 0, gamma 7) in pfsph and in LAMMPS with its SPH pair styles patched to the Wendland kernel (built on first use, about 8 min; then about 50 min on 2 threads/ranks): the first 5 steps agree particle by particle, the contact angle within 3 deg of the mean of 4 pfsph runs (dt changed by up to 1e-4)"),
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
-# Long studies: run only when named (--study); the default set stays within about two hours.
+# Long studies: run only when named (--study). The default set (all others) takes several
+# hours on 2 cores; each group below is one capability's studies (the issue that asks for
+# them), "engine" within about an hour.
 LONG_STUDIES = {"fracture-flux-scan-wide", "contact-angle-resolution", "cassie-wenzel-transition", "lammps-cross-check"}
+GROUPS = {
+    "engine": ["young-laplace", "contact-angles", "rough-droplets", "surface-tension-scaling"],
+    "fractures": ["hurst-exponent", "fracture-front-stability", "fracture-fingering", "fracture-flux-scan",
+                  "droplet-sliding"],
+    "matrix": ["richards-column", "richards-water-table", "disc-infiltration", "water-column-infiltration",
+               "drop-imbibition", "sandstone-block-flow", "fracture-permeable-walls"],
+}
+assert all(n in STUDIES and n not in LONG_STUDIES for g in GROUPS.values() for n in g)
+assert sorted(n for g in GROUPS.values() for n in g) == sorted(set(STUDIES) - LONG_STUDIES)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--pfsph", default=os.path.join(ROOT, "build", "pfsph"), help="pfsph binary")
     ap.add_argument("--study", action="append", choices=list(STUDIES), help="run only this study (repeatable)")
+    ap.add_argument("--group", action="append", choices=list(GROUPS),
+                    help="run this group's studies (repeatable): engine (Chapter 4's droplets and "
+                         "surface tension, about an hour), fractures (Chapter 4.10 and 5), matrix "
+                         "(Chapter 6, the Richards part and its coupling)")
     ap.add_argument("--list", action="store_true", help="list the studies and exit")
     ap.add_argument("--threads", type=int, default=2, help="OpenMP threads per run (default 2; per rank with --ranks)")
     ap.add_argument("--ranks", type=int, default=1,
@@ -1650,14 +1665,18 @@ def main():
         if "=" not in kv:
             raise SystemExit(f"validate: --set expects KEY=VALUE, got '{kv}'")
     if args.list:
+        group_of = {n: g for g, names in GROUPS.items() for n in names}
         for k, (_, d) in STUDIES.items():
-            print(f"{k}: {d}" + (" [long: only with --study]" if k in LONG_STUDIES else ""))
+            print(f"{k}: {d}" + (" [long: only with --study]" if k in LONG_STUDIES else f" [group {group_of[k]}]"))
         return 0
     pf = Pfsph(args.pfsph, args.threads, args.reuse, args.set, args.ranks)
     os.makedirs(OUT, exist_ok=True)
     failed = False
     t_all = time.time()
-    for name in args.study or [k for k in STUDIES if k not in LONG_STUDIES]:
+    chosen = list(args.study or [])
+    for g in args.group or []:
+        chosen += [n for n in GROUPS[g] if n not in chosen]
+    for name in chosen or [k for k in STUDIES if k not in LONG_STUDIES]:
         t0 = time.time()
         try:
             ok, fields = STUDIES[name][0](pf)
