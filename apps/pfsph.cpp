@@ -124,6 +124,21 @@ Snapshot read_snapshot(const std::string& path) {
   return s;
 }
 
+// The fluid particles of a snapshot (type 0): their indices in it and their positions.
+struct FluidOf {
+  std::vector<std::size_t> idx;
+  std::vector<Vec3> position;
+};
+FluidOf fluid_of(const Snapshot& s) {
+  FluidOf f;
+  for (std::size_t i = 0; i < s.position.size(); ++i)
+    if (s.type[i] == 0) {
+      f.idx.push_back(i);
+      f.position.push_back(s.position[i]);
+    }
+  return f;
+}
+
 // The Float32 array `name` with `comps` components, checked finite at the particles `idx`
 // (the ones an analysis reads; a run's snapshots hold finite values there, its
 // unstable_state.vtu may not); null when the snapshot has no such array.
@@ -238,13 +253,7 @@ struct BandsCli {
 int analyze_velocity_bands(const BandsCli& c) {
   check_outputs({{"--json", c.json}, {"--csv", c.csv}}, {{"snapshot", c.snapshot}});
   const Snapshot s = read_snapshot(c.snapshot);
-  std::vector<std::size_t> idx;
-  std::vector<Vec3> r;
-  for (std::size_t i = 0; i < s.position.size(); ++i)
-    if (s.type[i] == 0) {
-      idx.push_back(i);
-      r.push_back(s.position[i]);
-    }
+  auto [idx, r] = fluid_of(s);
   const SnapshotField* vel = finite_field(s, c.snapshot, "velocity", 3, idx);
   if (!vel) throw std::runtime_error(c.snapshot + ": no 3-component 'velocity' array");
   std::vector<Vec3> v;
@@ -692,13 +701,7 @@ int analyze_front(const FrontCli& c) {
   for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
     const std::string& path = run.snapshots[k].second;
     const Snapshot s = k == 0 ? first : read_snapshot(path);
-    std::vector<std::size_t> idx;
-    std::vector<Vec3> fluid;
-    for (std::size_t i = 0; i < s.position.size(); ++i)
-      if (s.type[i] == 0) {
-        idx.push_back(i);
-        fluid.push_back(s.position[i]);
-      }
+    auto [idx, fluid] = fluid_of(s);
     const std::vector<Vec3> vel = field_vec3(s, path, "velocity", idx);
     try {
       tr.add(s.time, fluid, vel.empty() ? nullptr : &vel);
@@ -918,13 +921,7 @@ int analyze_sliding_cli(const SlidingCli& c) {
   std::vector<SlidingSample> samples;
   for (const auto& [t, path] : run.snapshots) {
     const Snapshot s = read_snapshot(path);
-    std::vector<std::size_t> idx;
-    std::vector<Vec3> pos;
-    for (std::size_t i = 0; i < s.position.size(); ++i)
-      if (s.type[i] == 0) {
-        idx.push_back(i);
-        pos.push_back(s.position[i]);
-      }
+    auto [idx, pos] = fluid_of(s);
     if (pos.empty()) throw std::runtime_error(path + ": no fluid particles");
     if (periodic.any()) {
       if (!have_reference) reference = periodic_centre(pos, periodic);
