@@ -1392,7 +1392,7 @@ int main(int argc, char** argv) {
   ExportOptions eo;
   auto* export_cmd = app.add_subcommand("export", "write the particles a case generates to a LAMMPS data, CSV or XYZ file");
   export_cmd->add_option("case", eo.case_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
-  export_cmd->add_option("--out", eo.out, "output file")->required();
+  export_cmd->add_option("--out", eo.out, "output file")->required()->check(kNonEmpty);
   export_cmd->add_option("--format", eo.format, "lammps, csv or xyz (default: from the --out extension)")
       ->check(CLI::IsMember({"lammps", "csv", "xyz"}));
   export_cmd->add_option("--body", eo.body, "only this body (default: all)")->check(kNonEmpty);

@@ -143,6 +143,7 @@ expect_bad option-threads "--threads: expected a whole number from 0 (all cores)
 # more threads than the OpenMP runtime starts (it crashed from 65257 on); --ranks 0
 expect_bad threads-huge "--threads: expected a whole number from 0 (all cores) to 1024, got 99999" -- "$PFSPH" check "$CASE" --threads 99999
 expect_bad out-empty "--out: expected a non-empty value" -- "$PFSPH" run "$CASE" --out "" --quiet
+expect_bad export-out-empty "--out: expected a non-empty value" -- "$PFSPH" export "$CASE" --out ""
 expect_bad ranks-zero "--ranks: expected a whole number from 1 to 65536, got 0" -- "$PFSPH" check "$CASE" --ranks 0
 expect_bad option-sections "--sections: expected a whole number from 1 to 10000, got 0" -- "$PFSPH" analyze front . --sections 0
 expect_bad option-core-fraction "--core-fraction: expected a number in (0, 1]" -- "$PFSPH" analyze droplet-pressure "$CASE" --core-fraction -1

@@ -1017,14 +1017,15 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // time t costs the fluid's measured price per particle-step on top, averaged over the
     // run (and held in memory at the end).
     const double t_run = cfg.max_steps ? double(cfg.max_steps) * sim.dt() : cfg.t_end;
-    const double added_end = inflow_particles(cfg, t_run) - inflow_particles(cfg, sim.time());
+    // (from the case as built: the timing steps' insertions are among them)
+    const double added_end = inflow_particles(cfg, t_run);
     constexpr int kSamples = 256;
     double added_mean = 0;
     for (int k = 0; k < kSamples; ++k)
       added_mean += inflow_particles(cfg, (k + 0.5) / kSamples * t_run) - inflow_particles(cfg, sim.time());
     added_mean = std::max(0.0, added_mean / kSamples);
     const FluidCost fc = measure_fluid_cost(cfg);
-    const double mem_end = double(sim.memory_bytes()) + std::max(0.0, added_end) * fc.bytes_per_particle;
+    const double mem_end = memory_built + std::max(0.0, added_end) * fc.bytes_per_particle;
     std::printf("inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0, "
                 "before outflows remove any): %.4g particles, %.3g GiB then\n",
                 std::max(0.0, added_end), double(n) + std::max(0.0, added_end), mem_end / (1 << 30));
