@@ -10,7 +10,8 @@
 #  (b) a closed box with walls on every side (the tiny case) on 2 ranks against 1 likewise;
 #  (b2) a source and a sink on 1, 2 and 3 ranks (slabs along the flow; on 3 the slabs are
 #      cut again as the water moves): the same particles, counts and balance; restarts on 2
-#      and 3 ranks are bit-identical;
+#      and 3 ranks are bit-identical; a one-process checkpoint goes on on 2 ranks with the
+#      same counts;
 #  (c) two runs on 2 ranks are byte-identical (determinism);
 #  (d) a 2-rank run stopped at step 150 and restarted on 2 ranks to 200 is byte-identical
 #      to the uninterrupted one (checkpoints every 50 steps in both: a checkpoint makes the
@@ -157,6 +158,20 @@ expect_rc 0 fpart3 "${MPIRUN[@]}" -np 3 "$PFSPH" run "$INFLOW" --out fpart3 --th
 expect_rc 0 fpart3-restart "${MPIRUN[@]}" -np 3 "$PFSPH" run --restart fpart3 --threads 1 --quiet --set time.max_steps=120
 cmp f3/checkpoint.bin fpart3/checkpoint.bin || fail "(b2) the restarted 3-rank inflow run's checkpoint differs"
 tail -n 1 f3/series.csv | cmp - <(tail -n 1 fpart3/series.csv) || fail "(b2) the restarted 3-rank inflow run's last series row differs"
+# A one-process checkpoint restarted on 2 ranks: the source's and sink's state and the
+# counters carry on (they were dropped, and the source re-inserted what it had delivered):
+# the same counts as the one-process run to the end.
+expect_rc 0 fone "$PFSPH" run "$INFLOW" --out fone --threads 1 --quiet --set time.max_steps=50
+expect_rc 0 fone-on-2 "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart fone --threads 1 --quiet --set time.max_steps=120
+python3 - <<'PY' || fail "(b2) a one-process inflow checkpoint restarted on 2 ranks lost its state"
+import csv
+a, b = list(csv.DictReader(open("f1/series.csv"))), list(csv.DictReader(open("fone/series.csv")))
+ra, rb = a[-1], b[-1]
+assert ra["step"] == rb["step"], (ra["step"], rb["step"])
+for k in ("n_fluid", "n_injected", "n_removed", "wall_corrections", "escaped"):
+    assert ra[k] == rb[k], (k, ra[k], rb[k])
+assert abs(float(rb["water_drift"])) < 1e-12, rb["water_drift"]
+PY
 # With run.skin = "auto" (the skin grows with the inflow's speed) the 2-rank restart is
 # bit-identical as well: the skin and the cells of its cut come from the checkpoint.
 AUTO=(--set 'run.skin="auto"')

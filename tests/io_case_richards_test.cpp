@@ -126,6 +126,12 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
        "physics.richards_every", ">= 1"},
       {"navier_stokes = false", "navier_stokes = false\nrichards_every = \"often\"", "richards_every",
        "physics.richards_every", "\"auto\""},
+      // beyond twice the bound the explicit update is unstable; heads beyond +-1e6 m
+      {"navier_stokes = false", "navier_stokes = false\nrichards_dt_safety = 5", "richards_dt_safety",
+       "physics.richards_dt_safety", "expected at most 2"},
+      {"psi = -2.0\n", "psi = -1.0e7\n", "psi = -1.0e7", "body.column.psi", "expected a pressure head from -1e+06 to 1e+06 m"},
+      {"psi = -2.0\n", "psi = 1.0e300\n", "psi = 1.0e300", "body.column.psi", "expected a pressure head"},
+      {"theta = 0.2", "theta = 1e-12", "theta = 1e-12", "body.bottom.theta", "below the -1e+06 m"},
   };
   for (const auto& b : bad) {
     const std::string text = replaced(kColumn, b.from, b.to);
@@ -146,4 +152,9 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
   const std::string msg = error_of(write_case("case_richards", "fluid", fluid));
   EXPECT_HAS(msg, "Richards-only");
   EXPECT_HAS(msg, "body 'w'");
+  // A source in Richards-only mode (it was ignored, its water owed for ever).
+  const std::string source = kColumn + "\n[[inflow]]\nname = \"rain\"\nlo = [0.0, 0.0, 1.9]\nhi = [0.1, 0.1, 2.0]\nQ = 1e-6\n";
+  const std::string msg2 = error_of(write_case("case_richards", "source", source));
+  EXPECT_HAS(msg2, "[[inflow]] 'rain': sources and sinks move fluid particles");
+  EXPECT_HAS(msg2, "Richards-only");
 }

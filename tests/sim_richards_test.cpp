@@ -180,10 +180,11 @@ TEST(Richards, HydrostaticColumnStaysAtRest) {
 
 namespace {
 // Largest overshoot beyond [psi_min, psi_max] of the initial and held heads after `steps`.
-double overshoot(double safety, int steps) {
+double overshoot(double safety, int steps, std::optional<double> dt_fixed = std::nullopt) {
   CaseConfig c = column_case(true);
   c.g = {0, 0, 0};  // pure diffusion: heads must stay within the initial and held ones
   c.richards_dt_safety = safety;
+  c.dt_fixed = dt_fixed;
   Simulation s(c);
   double worst = 0;
   for (int k = 0; k < steps; ++k) {
@@ -207,6 +208,17 @@ TEST(Richards, TimeStepBoundKeepsTheUpdateMonotone) {
   const double bad = overshoot(3.0, 400);  // beyond the von Neumann limit (2x the bound)
   EXPECT_GT(bad, 0.2);
   std::printf("overshoot beyond [-2, -0.5] m after 400 steps: %.3g m at safety 1, %.3g m at 3\n", ok, bad);
+}
+
+// A fixed time.dt far beyond the bound: each step's update is split into pieces within it
+// (Simulation::apply_richards), so the heads keep the maximum principle (undivided, they
+// grew to 1e11 m in 20 steps).
+TEST(Richards, AFixedStepBeyondTheBoundIsSplit) {
+  Simulation probe(column_case(true));
+  const double bound = probe.dt();
+  const double ok = overshoot(0.5, 20, 50 * bound);
+  EXPECT_LT(ok, 1e-6);
+  std::printf("fixed dt = 50 x the bound (%.3g s): overshoot %.3g m after 20 steps\n", bound, ok);
 }
 
 TEST(Richards, FluidImbibesIntoDryMatrixWithTheBalanceKept) {

@@ -529,12 +529,25 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
         t.fail("theta", fmt::format("theta = {} is so close to theta_r = {} that its pressure head "
                                     "is -infinity: expected a larger theta (or give psi)",
                                     w.theta, m.theta_r));
+      if (head < RichardsMaterial::kPsiMin)
+        t.fail("theta", fmt::format("theta = {} gives a pressure head of {:.4g} m, below the {:.0e} m "
+                                    "the engine resolves (heads below are clamped): expected a "
+                                    "larger theta",
+                                    w.theta, head, RichardsMaterial::kPsiMin));
     }
   } else {
     if (!t.get("psi"))
       t.expected("psi", "a number (initial pressure head, m) or a theta key: a porous body needs its initial water");
     w.psi = t.scheduled("psi", std::nullopt, Sign::any, "pressure head at psi_origin, m",
                         w.psi_schedule);
+    // (heads beyond +-1e6 m: below -1e6 the engine clamps, above it is no water a matrix holds)
+    const double psi_limit = -RichardsMaterial::kPsiMin;
+    bool outside = !(std::abs(w.psi) <= psi_limit);
+    for (const auto& [time, value] : w.psi_schedule) outside = outside || !(std::abs(value) <= psi_limit);
+    if (outside)
+      t.fail("psi", fmt::format("expected a pressure head from {:.0e} to {:.0e} m (heads below are "
+                                "clamped to the lower bound), got {}",
+                                -psi_limit, psi_limit, w.psi));
     w.psi_gradient = t.vec3("psi_gradient", Vec3{}, "head gradient, m/m");
     w.psi_origin = t.vec3("psi_origin", Vec3{}, "point where the head is psi, m");
   }
@@ -591,6 +604,10 @@ void read_physics(const Table& top, CaseConfig& c) {
                                          c.file, k));
   c.richards_dt_safety = t.number("richards_dt_safety", 0.5, Sign::positive,
                                   "factor on the Richards time-step bound; <= 1 keeps it monotone");
+  if (c.richards_dt_safety > 2)
+    t.fail("richards_dt_safety", fmt::format("expected at most 2 (twice the bound is the explicit "
+                                             "update's stability limit; <= 1 keeps it monotone), got {}",
+                                             c.richards_dt_safety));
   const string mean = t.text("richards_pair_conductivity", "arithmetic",
                              {"arithmetic", "harmonic", "geometric", "upstream"});
   c.richards_pair_conductivity = mean == "harmonic"    ? PairConductivity::harmonic
@@ -1302,6 +1319,15 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   for_each_entry(top, c.file, "outflow",
                  {"name", "shape", "lo", "hi", "axis", "position", "side"},
                  [&](Table t) { read_outflow(std::move(t), c, outflow_names); });
+  if (!c.navier_stokes) {
+    if (!c.inflows.empty() || !c.outflows.empty())
+      throw CaseError(fmt::format("{}:{}: [[{}]] '{}': sources and sinks move fluid particles, which "
+                                  "need the Navier-Stokes part, but physics.navier_stokes = false "
+                                  "(Richards-only mode)",
+                                  path, c.inflows.empty() ? c.outflows[0].source_line : c.inflows[0].source_line,
+                                  c.inflows.empty() ? "outflow" : "inflow",
+                                  c.inflows.empty() ? c.outflows[0].name : c.inflows[0].name));
+  }
   return c;
 }
 

@@ -886,7 +886,9 @@ namespace {
 // `check --ranks N`: the slabs a run on N ranks would get (placed from the particles as
 // built, as Simulation does), each rank's particles and the ghosts its neighbours send it (those
 // within cut of its faces), and the memory that gives at this case's bytes per particle.
-void print_decomposition(const Simulation& sim, int ranks) {
+// The lines `check --ranks N` prints, for the particles as built (call before any step).
+std::string decomposition_report(const Simulation& sim, int ranks) {
+  std::string out;
   const CaseConfig& cfg = sim.config();
   const Particles& p = sim.particles();
   Domain d;
@@ -925,18 +927,19 @@ void print_decomposition(const Simulation& sim, int ranks) {
     works += fmt::format("{}{:.3f}", r ? " / " : "", total_work > 0 ? share[k] / total_work : 0.0);
     largest = std::max(largest, fluid[k] + solid[k] + halo[k]);
   }
-  std::printf("ranks: %d slabs along %c, cut at %s m\n", ranks, "xyz"[s.axis], cuts.c_str());
-  std::printf("per rank (fluid + solid, and the ghosts from its neighbours): %s\n", shares.c_str());
+  out += fmt::format("ranks: {} slabs along {}, cut at {} m\n", ranks, "xyz"[s.axis], cuts);
+  out += fmt::format("per rank (fluid + solid, and the ghosts from its neighbours): {}\n", shares);
   std::string porous;  // (the porous weight, when the case has a porous material)
   for (std::size_t m = 0; m < cfg.materials.size() && porous.empty(); ++m)
     if (cfg.materials[m].porous) porous = fmt::format(", porous solid {:.3g}", weights(Kind::solid, std::uint16_t(m)));
-  std::printf("work per rank (fluid 1, inert solid %.2g%s per particle): %s of the whole\n",
-              double(WorkWeights::kSolidWeight), porous.c_str(), works.c_str());
-  std::printf("memory per rank: %.3g GiB for the largest share as built (the slabs are cut "
-              "again when the water gathers on some ranks); each rank builds (or reads from a "
-              "checkpoint) only its slab's particles, and snapshots and checkpoints are written "
-              "part by part, so no rank holds the whole set\n",
-              bytes * double(largest) / (1 << 30));
+  out += fmt::format("work per rank (fluid 1, inert solid {:.2g}{} per particle): {} of the whole\n",
+                     double(WorkWeights::kSolidWeight), porous, works);
+  out += fmt::format("memory per rank: {:.3g} GiB for the largest share as built (the slabs are cut "
+                     "again when the water gathers on some ranks); each rank builds (or reads from a "
+                     "checkpoint) only its slab's particles, and snapshots and checkpoints are written "
+                     "part by part, so no rank holds the whole set\n",
+                     bytes * double(largest) / (1 << 30));
+  return out;
 }
 }  // namespace
 
@@ -964,6 +967,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // particles: those count in the inflow lines further down).
     const Diagnostics d = sim.diagnostics();
     const double dt_built = sim.dt(), memory_built = double(sim.memory_bytes());
+    const std::string decomposition = ranks > 1 ? decomposition_report(sim, ranks) : std::string();
     double step_seconds = 0;
     for (int s = 0; s < steps; ++s) {
       const auto t1 = Clock::now();
@@ -998,7 +1002,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                      "the bodies runs faster and needs less memory\n",
                      case_path.c_str(), cells, n);
     }
-    if (ranks > 1) print_decomposition(sim, ranks);
+    if (ranks > 1) std::fputs(decomposition.c_str(), stdout);
     std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", std::ceil(total_steps - 1e-3));  // (a run ends within 1e-3 dt of time.end)
     if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
       std::string list;

@@ -221,7 +221,38 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   if (comm_.parallel()) {
     // A one-rank checkpoint restarted on several: its neighbour structure describes the
     // whole domain; rebuilt for the slabs (the run goes on correctly, not bit-identically).
+    // Its counters, next id and the sources' and sinks' state carry on (dropping them made
+    // a source re-insert what it had already delivered).
+    std::uint64_t rebuilds = 0, corrections = 0;
+    if (layout < 3) {
+      for (int k = 0; k < 3; ++k) b.get_vec<std::uint32_t>();
+      for (int a = 0; a < 3; ++a) b.get_vec<double>();
+      b.get_vec<std::uint8_t>();
+      b.get<double>();
+      rebuilds = b.get<std::uint64_t>();
+      corrections = b.get<std::uint64_t>();
+      if (layout == 2) {
+        next_id_ = b.get<std::uint64_t>();
+        flows_.restore(b.get_str(), time_);
+      }
+    } else {
+      const bool inserted = layout >= 5 && b.get<std::uint8_t>() != 0;
+      if (!inserted) {  // (the structure: cell starts, ghost sources, shifts, active solids, displacement)
+        for (int k = 0; k < 5; ++k) b.get_vec<std::uint32_t>();
+        for (int a = 0; a < 3; ++a) b.get_vec<double>();
+        b.get_vec<std::uint8_t>();
+        b.get<double>();
+      }
+      rebuilds = b.get<std::uint64_t>();
+      corrections = b.get<std::uint64_t>();
+      next_id_ = b.get<std::uint64_t>();
+      flows_.restore(b.get_str(), time_);
+    }
+    // (kept once, on the root, as a checkpoint of several ranks keeps them)
+    if (!comm_.root()) flows_.set_removal_counts(std::vector<std::uint64_t>(flows_.removal_counts().size(), 0));
     rebuild_neighbours();
+    rebuilds_ = rebuilds + 1;
+    wall_corrections_ = comm_.root() ? corrections : 0;
     return;
   }
   if (layout < 3) {
@@ -366,6 +397,12 @@ std::vector<std::uint64_t> Simulation::choose_share(
       for (const auto k : shares) total += k;
       if (total != n) throw std::runtime_error("checkpoint: the ranks' shares do not add up to its particles");
       if (s.ranks == ranks) {
+        // (the same ranks: the checkpoint's slabs go on, so that the run continues bit for
+        // bit; a run.decomposition_axis given now is said to wait for another rank count)
+        if (cfg_.decomposition_axis >= 0 && cfg_.decomposition_axis != s.axis && comm_.root())
+          std::fprintf(stderr, "pfsph: warning: run.decomposition_axis = %c is not applied: a restart on "
+                       "the same %d ranks keeps its checkpoint's slabs along %c (another rank count "
+                       "cuts them anew)\n", "xyz"[cfg_.decomposition_axis], ranks, "xyz"[s.axis]);
         slabs_ = s;
         std::uint64_t first = 0;
         for (int r = 0; r < rank; ++r) first += shares[std::size_t(r)];
@@ -971,7 +1008,7 @@ void Simulation::step_richards_only() {
   if (xf_.size() != p_.size()) refresh_pair_positions();  // (after a restart)
   compute_richards_rates();
   dt_ = next_dt();
-  richards_.apply(p_, dt_);
+  apply_richards(dt_);
   update_water_ghosts();
   time_ += dt_;
   ++step_;
@@ -1066,7 +1103,7 @@ void Simulation::step() {
     }
     if (richards_update) {
       compute_richards_rates();
-      richards_.apply(p_, richards_.take_pending());
+      apply_richards(richards_.take_pending());
       update_water_ghosts();
     }
     lap(stage_seconds_.richards);
@@ -1178,6 +1215,27 @@ void Simulation::compute_richards_rates() {
   const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
   richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data(), xf_.size()}, &tables);
   if (comm_.parallel()) richards_.reduce_dt_bound(comm_);
+}
+
+// Applies Richards time t with the rates just computed. A t beyond those rates' bound (the
+// state changed since the steps were chosen: a sub-cycled stage whose droplet landed, a
+// fixed time.dt) is split into equal pieces within it, each with rates made afresh, so the
+// explicit update stays monotone and the fluid's water content does not go below zero
+// (undivided, such an update made water and hid it in the carried remainder). At most
+// kMaxPieces pieces. A t within the bound is one update, as before.
+void Simulation::apply_richards(double t) {
+  constexpr double kMaxPieces = 1000;
+  for (double used = 0;;) {
+    const double bound = richards_.dt_bound();
+    const double n = t > bound ? std::min(std::ceil(t / bound), kMaxPieces - used) : 1.0;
+    const double piece = n > 1 ? t / n : t;
+    richards_.apply(p_, piece);
+    ++used;
+    t -= piece;
+    if (n <= 1 || !(t > 0)) return;
+    update_water_ghosts();
+    compute_richards_rates();
+  }
 }
 
 // Several ranks: the remote ghosts' water (storage and head) after the locals' changed.

@@ -179,6 +179,7 @@ class Simulation {
   void apply_inflow_outflow();
   void apply_inflow_outflow_parallel();
   void compute_richards_rates();
+  void apply_richards(double t);  // (after compute_richards_rates)
   void update_water_ghosts();
   Particles gather_near_sources() const;
   void step_richards_only();
