@@ -396,13 +396,16 @@ TEST(Richards, RestartThroughTheCheckpointIsBitIdentical) {
 
 TEST(Richards, ConductivityScheduleActsFromItsTime) {
   // The column's K_s held at 1e-4 m/s, then raised tenfold between t1 and t1 + 1 s: the same
-  // steps as a constant K_s up to t1 (to the bit), a faster uptake from the held bottom after.
+  // steps as a constant K_s up to the last before t1 (to the bit), a faster uptake from the
+  // held bottom after.
   const double t1 = 40.0;
   CaseConfig base = column_case(true, true);
   CaseConfig ramp = base;
   ramp.materials[0].K_s_schedule = {{t1, 1e-4}, {t1 + 1.0, 1e-3}};
   Simulation a(base), b(ramp);
-  while (a.time() < t1) {
+  // (up to the step before t1: Richards-only steps land on a schedule's points, so b's step
+  // into t1 ends there and a's need not)
+  while (a.time() + 2.0 * a.dt() < t1) {
     a.step();
     b.step();
     ASSERT_EQ(a.time(), b.time());
@@ -445,7 +448,9 @@ TEST(Richards, HeldHeadScheduleRaisesTheWaterTableToItsNewEquilibrium) {
   // new profile says, with the balance exact throughout.
   const double t1 = 50.0;
   Simulation a(water_table_case({})), b(water_table_case({{t1, -0.5}, {t1 + 50.0, -0.3}}));
-  while (a.time() < t1) {
+  // (up to the step before t1: Richards-only steps land on a schedule's points, so b's step
+  // into t1 ends there and a's need not)
+  while (a.time() + 2.0 * a.dt() < t1) {
     a.step();
     b.step();
     ASSERT_EQ(a.time(), b.time());
@@ -480,6 +485,21 @@ TEST(Richards, HeldHeadScheduleRaisesTheWaterTableToItsNewEquilibrium) {
   std::printf("water taken in %.6g m^3, new equilibrium's storage %.6g m^3, worst head %.3g m\n",
               gain, expected_gain, worst_free);
   EXPECT_NEAR(gain / expected_gain, 1.0, 0.01);
+}
+
+// A held-head pulse shorter than a Richards-only step (1 s against steps of about 40 s)
+// still reaches the column: the steps land on the schedule's points (it was stepped over,
+// the run bit-identical to one without it).
+TEST(Richards, AHeadPulseShorterThanAStepIsNotSteppedOver) {
+  const double t1 = 50.0;
+  Simulation a(water_table_case({})),
+      b(water_table_case({{t1, -0.5}, {t1 + 1e-3, 0.5}, {t1 + 1.0, 0.5}, {t1 + 1.0 + 1e-3, -0.5}}));
+  ASSERT_GT(a.dt(), 5.0);  // (the steps are far longer than the pulse)
+  while (a.time() < t1 + 200) a.step();
+  while (b.time() < t1 + 200) b.step();
+  EXPECT_GT(b.water_balance().boundary_in, a.water_balance().boundary_in + 1e-6);
+  std::printf("head pulse of 1 s: %.4g m^3 in against %.4g without it\n", b.water_balance().boundary_in,
+              a.water_balance().boundary_in);
 }
 
 TEST(Richards, HeldHeadScheduleRestartsBitIdentically) {

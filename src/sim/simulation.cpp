@@ -524,6 +524,10 @@ void Simulation::migrate() {
     if (p_.kind[i] != Kind::fluid) continue;
     const int o = slabs_.owner(c[i]);
     if (o == rank) continue;
+    // Outside a closed side: it stays here, where the escape check removes it (domain.escape =
+    // "remove") or stops the run with "left the domain", as on one process.
+    const int a = slabs_.axis;
+    if (!domain_.periodic[a] && (c[i] < domain_.lo[a] || c[i] > domain_.hi[a])) continue;
     if (o != lower && o != upper) {
       if (!lost_particle_) {
         lost_particle_ = true;
@@ -978,6 +982,9 @@ double Simulation::next_dt() const {
   if (!cfg_.navier_stokes) {  // Richards-only: its own bound, the last step ending at time.end
     double dt = richards_.dt_bound();
     if (cfg_.t_end > time_) dt = std::min(dt, cfg_.t_end - time_);
+    // (and at the next point of a K_s or held-head schedule: the step, often minutes long,
+    // would otherwise step over a change shorter than itself)
+    dt = std::min(dt, next_schedule_point(time_) - time_);
     return dt < 1e299 ? dt : std::max(cfg_.t_end, 1.0);  // nothing limits it: one step
   }
   double amax = 0, rho_min = 1e300;
@@ -997,6 +1004,23 @@ double Simulation::next_dt() const {
                                    ? richards_.dt_bound() - richards_.pending()
                                    : richards_.dt_bound() / double(cfg_.richards_every);
   return std::min(limits_.dt(std::sqrt(amax), rho_min), richards_room);
+}
+
+// The first point after t (beyond its round-off) of a schedule the Richards part follows:
+// a material's K_s(t), a held body's psi(t); 1e300 if none.
+double Simulation::next_schedule_point(double t) const {
+  const double after = t + 1e-12 * std::max(1.0, std::abs(t));
+  double next = 1e300;
+  auto scan = [&](const TimeSeries& s) {
+    for (const auto& pt : s)
+      if (pt.first > after) {
+        next = std::min(next, pt.first);
+        return;
+      }
+  };
+  for (const auto& m : cfg_.materials) scan(m.K_s_schedule);
+  for (const auto& b : cfg_.bodies) scan(b.water.psi_schedule);
+  return next;
 }
 
 // Richards-only mode (physics.navier_stokes = false): nothing moves; the exchange, then the

@@ -184,6 +184,7 @@ class Simulation {
   Particles gather_near_sources() const;
   void step_richards_only();
   double next_dt() const;
+  double next_schedule_point(double t) const;  // (Richards-only steps land on them)
   double search_radius() const;
   double auto_skin() const;
   void apply_skin();
