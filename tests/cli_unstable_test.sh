@@ -153,4 +153,12 @@ if command -v mpirun > /dev/null && "$PFSPH" --version | grep -q "with MPI"; the
     { cat density-limit-mpi.err >&2; fail "(3): the message does not name the rank"; }
 fi
 
+step "(4) domain.escape = \"remove\" on a run thrown apart (time.dt 10x too large): it finishes, and says how many particles left"
+rc=0
+"$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" --out escaped --threads 2 --set time.dt=1e-3 --set time.max_steps=100 \
+  --set time.end=0 > escaped.out 2> escaped.err || rc=$?
+[[ $rc -eq 0 ]] || { cat escaped.err >&2; fail "(4) exit $rc, expected 0 (the particles are removed)"; }
+grep -Eq 'warning: [0-9]+ fluid particles left the domain through a closed side and were removed' escaped.err ||
+  { cat escaped.err >&2; fail "(4) no warning of the particles removed"; }
+
 echo "PASS: cli_unstable"

@@ -346,6 +346,12 @@ class Run {
                      "injected %.6g of %.6g m^3 requested (see run.json)\n",
                      r.name.c_str(), (unsigned long long)r.shortfall_steps, r.injected_volume,
                      r.requested_volume);
+    // (escape = "remove" keeps a run going past particles thrown out; how many is said,
+    // since a run that became unstable can lose most of its water this way)
+    if (const std::uint64_t escaped = sim_->flows().escaped(); escaped > 0 && !opt_.quiet)
+      std::fprintf(stderr, "pfsph: warning: %llu fluid particles left the domain through a closed side "
+                   "and were removed (domain.escape = \"remove\"; series.csv column escaped)\n",
+                   (unsigned long long)escaped);
     if (!opt_.quiet)
       std::fprintf(stderr, "pfsph: %s: %llu steps, t = %.6g s, %.3g particle-steps/s; output in %s\n",
                    status.c_str(), (unsigned long long)sim_->step_count(), sim_->time(),
