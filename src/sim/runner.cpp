@@ -124,7 +124,9 @@ class RunDirLock {
         throw CaseError(fmt::format("{}: another pfsph process is running in this directory; wait for "
                                     "it to end (or stop it), or choose another --out",
                                     dir));
-      throw std::runtime_error(fmt::format("cannot lock '{}': {}", path, std::strerror(err)));
+      // (a file system without locks, e.g. some network mounts: the run goes on unguarded)
+      std::fprintf(stderr, "pfsph: warning: cannot lock '%s' (%s): nothing stops a second process "
+                   "from writing into %s\n", path.c_str(), std::strerror(err), dir.c_str());
     }
   }
   RunDirLock(RunDirLock&& o) noexcept : fd_(std::exchange(o.fd_, -1)) {}
