@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "io/checkpoint.hpp"
+#include "physics/eos.hpp"
 #include "sim/simulation.hpp"
 #include "sim_test_util.hpp"
 
@@ -205,6 +206,25 @@ TEST(TimeDependentRun, TimeStepAndSoundSpeedSchedules) {
     EXPECT_LE(sim.dt(), 0.5 * acoustic1 * (1 + 1e-12));
     EXPECT_GT(sim.dt(), 0.25 * acoustic1);
   }
+}
+
+// A scheduled c changes every pressure: the solids away from the fluid too (their density
+// never changes, so the density pass leaves them; they kept the first EOS's pressure in the
+// snapshots, and a restart, which made them anew, wrote others).
+TEST(TimeDependentRun, SoundSpeedScheduleReachesEverySolidsPressure) {
+  CaseConfig c = droplet_case();
+  c.c_schedule = {{0.0, 4.5}, {1.0e-5, 9.0}};
+  Simulation s(c);
+  for (int k = 0; k < 10; ++k) s.step();
+  const TaitEOS eos = TaitEOS::make(c.rho0, 9.0, c.gamma, c.pressure_floor);
+  const Particles& p = s.particles();
+  std::size_t solids = 0;
+  for (std::size_t i = 0; i < p.n_local; ++i)
+    if (p.kind[i] == Kind::solid) {
+      ++solids;
+      ASSERT_DOUBLE_EQ(p.p[i], eos.pressure(p.rho[i])) << "solid id " << p.id[i];
+    }
+  EXPECT_GT(solids, 1000u);
 }
 
 TEST(TimeDependentRun, RestartWithEngineSchedulesIsBitIdentical) {

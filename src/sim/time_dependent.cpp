@@ -20,7 +20,18 @@ bool Simulation::apply_time_dependent(double t) {
   // (Before setup_physics, in the restart constructor, the terms are made from cfg_ anyway.)
   if (physics_ready_) {
     if (ch.physics) {
+      const double P0_before = eos_.P0;
       eos_ = TaitEOS::make(cfg_.rho0, cfg_.c, cfg_.gamma, cfg_.pressure_floor);
+      // A new c changes every pressure. The density pass gives the fluid and the solids near
+      // it theirs; every solid gets its own here from its density, so that the solids away
+      // from the fluid (whose density does not change; which they are, a rebuild in this
+      // step may change) show the pressure of the EOS now in snapshots, as after a restart,
+      // which makes them all from the EOS. (Those near the fluid are made again anyway.)
+      if (eos_.P0 != P0_before)
+        for (std::size_t i = 0; i < grid_.solid_end(); ++i) {
+          p_.p[i] = eos_.pressure(p_.rho[i]);
+          p_over_rho2_[i] = float(p_.p[i] / (p_.rho[i] * p_.rho[i]));
+        }
       momentum_.mu = cfg_.mu;
       limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
       wall_.omega = cfg_.wall_omega;
