@@ -110,6 +110,12 @@ TEST(InflowCase, ScheduleBoxSinkEscapeAndOverrides) {
   EXPECT_FALSE(c.outflows[0].region.contains({5e-4, 1e-4, 5e-4}));  // hi is open
   EXPECT_EQ(c.escape, "remove");
   EXPECT_EQ(load_case(write_case("schedule", text), {"inflow.top.batch=8"}).inflows[0].batch, 8);
+  // Q and schedule are one rate: a --set of either replaces the other (it was refused as both).
+  const CaseConfig q = load_case(write_case("schedule", text), {"inflow.top.Q=3e-8"});
+  ASSERT_EQ(q.inflows[0].schedule.size(), 1u);
+  EXPECT_DOUBLE_EQ(q.inflows[0].schedule[0].second, 3e-8);
+  const CaseConfig back = load_case(write_case("constant", kBase), {"inflow.top.schedule=[[0.0, 1e-8], [1.0, 2e-8]]"});
+  EXPECT_EQ(back.inflows[0].schedule.size(), 2u);
 }
 
 TEST(InflowCase, Errors) {

@@ -351,6 +351,10 @@ void apply_override(toml::table& root, const string& file, const string& text) {
   }
   toml::table parsed = parse_value(file, value, text);
   t->insert_or_assign(parts.back(), std::move(*parsed.get("v")));
+  // An inflow's rate is Q or schedule, two spellings of one thing: a --set of one replaces
+  // the other, as a --set replaces any value.
+  if (parts[0] == "inflow" && parts.size() == 3 && (parts[2] == "Q" || parts[2] == "schedule"))
+    t->erase(parts[2] == "Q" ? "schedule" : "Q");
 }
 
 toml::table parse_file(const string& path) {
