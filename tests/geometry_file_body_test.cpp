@@ -112,6 +112,11 @@ types = { 1 = "fluid", 2 = "rock" }
   // No types table: LAMMPS numbers are neither "fluid" nor material names.
   EXPECT_HAS(build_error("nomap", replaced(base, "types = { 1 = \"fluid\", 2 = \"rock\" }\n", "")),
              "three.data:11: type '1' is neither \"fluid\" nor a [[material]] name");
+  // On a periodic axis a position a million periods away (1e300 m) is refused: the wrap
+  // would lose its digits (it made -inf or x = 0).
+  EXPECT_HAS(build_error("far", replaced(replaced(base, "[domain]\n", "[domain]\nperiodic = [true, false, false]\n"),
+                                         "types = {", "offset = [1e300, 0.0, 0.0]\ntypes = {")),
+             "lies more than 1e6 periods outside the periodic domain along x");
   // Outside the domain after the offset.
   EXPECT_HAS(build_error("outside", base + "offset = [1.6e-3, 0.0, 0.0]\n"),
              "three.data:13: particle at (0.0021, 0.0001, 0.0001) (after the offset) lies outside the domain along x");

@@ -389,6 +389,16 @@ class Builder {
       for (int a = 0; a < 3; ++a) {
         const double lo = cfg_.lo[a], len = cfg_.hi[a] - cfg_.lo[a];
         if (cfg_.periodic[a]) {
+          // (a position a million periods away, or not finite, wraps to nowhere in particular:
+          // the wrap loses its digits)
+          if (!(std::abs(pos[a] - lo) <= 1e6 * len))
+            throw CaseError(fmt::format(
+                "{}: particle at ({:.9g}, {:.9g}, {:.9g}){} lies more than 1e6 periods outside the "
+                "periodic domain along {} [{}, {}) (body '{}', {}:{}): expected a position near the "
+                "domain",
+                where, pos[0], pos[1], pos[2],
+                fs.offset.x != 0 || fs.offset.y != 0 || fs.offset.z != 0 ? " (after the offset)" : "",
+                "xyz"[a], lo, cfg_.hi[a], b.name, cfg_.file, b.source_line));
           pos[a] = lo + (pos[a] - lo) - len * std::floor((pos[a] - lo) / len);
           if (pos[a] >= lo + len) pos[a] = lo;
         } else if (!(pos[a] >= lo && pos[a] < cfg_.hi[a])) {
