@@ -74,6 +74,10 @@ grep -qF "'body.held-bottom' cannot change on a restart" add.err || fail "(c) ad
 cmp -s plain.runjson plain/run.json || fail "(c) the refused restart changed plain/run.json"
 expect_rc 2 remove "$PFSPH" run --restart part --threads 2 --quiet --set body.held-bottom.psi=-0.5
 grep -qF "'body.held-bottom' cannot change on a restart" remove.err || fail "(c) removing a schedule: $(cat remove.err)"
+# nor a porous parameter that says what the stored water means (theta_s), while K_s may change
+MAT=$(python3 -c "import json; print(json.load(open('plain/run.json'))['case']['material'][0]['name'])")
+expect_rc 2 theta-s "$PFSPH" run --restart plain --threads 2 --quiet --set "material.$MAT.theta_s=0.3"
+grep -qF "'material.$MAT.theta_s' cannot change on a restart" theta-s.err || fail "(c) theta_s on a restart: $(cat theta-s.err)"
 
 step "(d) analyze head-profile: a hydrostatic column (psi = 0.3 m - z, held bottom alike) at rest"
 expect_rc 0 still "$PFSPH" run "$COLUMN" --out still "${COMMON[@]}" --set time.max_steps=5 --set output.snapshot_every=1 \

@@ -584,7 +584,12 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
   }
   f["run.seed"] = j["run"]["seed"];
   f["physics.navier_stokes"] = j["physics"]["navier_stokes"];
-  for (const auto& m : j["material"]) f["material." + m["name"].get<std::string>() + ".porous"] = m["porous"];
+  for (const auto& m : j["material"]) {
+    f["material." + m["name"].get<std::string>() + ".porous"] = m["porous"];
+    // (what a porous particle's stored water means: its head and content are read from it)
+    for (const char* k : {"theta_s", "theta_r", "S_s", "vg_alpha", "vg_n"})
+      if (m.contains(k)) f["material." + m["name"].get<std::string>() + "." + k] = m[k];
+  }
   for (const auto& in : j["inflow"]) {
     f["inflow." + in["name"].get<std::string>() + ".mode"] = in.value("mode", nlohmann::json());
     f["inflow." + in["name"].get<std::string>() + ".within"] = in.value("within", nlohmann::json());
@@ -617,7 +622,8 @@ void check_restart_overrides(const std::string& dir, const std::vector<std::stri
         "{}: --set {}: '{}' cannot change on a restart, whose checkpoint holds the particles built "
         "with it (fixed there: particles.*, domain.lo/hi/periodic, the bodies but for a psi "
         "schedule's points, run.seed, "
-        "physics.navier_stokes, material porous, inflow mode/within, the sources and sinks); "
+        "physics.navier_stokes, material porous and its theta_s, theta_r, S_s, vg_alpha, vg_n, "
+        "inflow mode/within, the sources and sinks); "
         "start a new run instead",
         dir, o, what.empty() ? "the sources and sinks" : what));
   }
@@ -740,7 +746,14 @@ int run_case(const RunOptions& opt) {
         }
         for (auto& [key, value] : then.items())  // (checkpoints before session 24 record it)
           if (key.starts_with("body.") && value.is_object()) value.erase("resolved");
-        const nlohmann::json now = restart_fixed_part(load_case(out + "/case.toml", read_lines(out + "/overrides.txt")));
+        nlohmann::json now = restart_fixed_part(load_case(out + "/case.toml", read_lines(out + "/overrides.txt")));
+        // (checkpoints before session 24 do not record the porous parameters)
+        for (auto it = now.begin(); it != now.end();) {
+          const std::string& k = it.key();
+          const bool porous_parameter =
+              k.starts_with("material.") && !k.ends_with(".porous") && std::count(k.begin(), k.end(), '.') == 2;
+          it = porous_parameter && !then.contains(k) ? now.erase(it) : std::next(it);
+        }
         if (now != then) {
           std::string what;
           for (auto it = then.begin(); it != then.end() && what.empty(); ++it)
