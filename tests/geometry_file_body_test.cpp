@@ -2,6 +2,8 @@
 // export -> import round trip of a generated fracture.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <fstream>
 
@@ -163,8 +165,11 @@ hi = [4.0e-4, 2.0e-4, 2.0e-4]
   // kind and types together.
   EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "both", base + "kind = \"fluid\"\n")),
              "give either kind (and material) for every particle, or types");
-  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "badtype", replaced(base, "2 = \"rock\"", "2 = \"rok\""))),
-             "key 'body.imported.types.2': expected \"fluid\" or a [[material]] name");
+  // (at the line of the types table, not the body's header)
+  const std::string badtype = replaced(base, "2 = \"rock\"", "2 = \"rok\"");
+  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "badtype", badtype)),
+             fmt::format("badtype.toml:{}: key 'body.imported.types.2': expected \"fluid\" or a [[material]] name",
+                         case_test::line_of(badtype, "types = {")));
   // An empty types table, an empty path.
   EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "notypes",
                                             replaced(base, "types = { 1 = \"fluid\", 2 = \"rock\" }", "types = {}"))),

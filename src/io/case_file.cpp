@@ -110,7 +110,12 @@ class Table {
   int line() const { return line_; }
   void rename(string path) { path_ = std::move(path); }
 
-  const toml::node* get(string_view k) const { return t_ ? t_->get(k) : nullptr; }
+  // (a dotted k, such as types.2, names a key of a sub-table: its line is that key's)
+  const toml::node* get(string_view k) const {
+    if (!t_) return nullptr;
+    if (k.find('.') == string_view::npos) return t_->get(k);
+    return t_->at_path(k).node();
+  }
 
   [[noreturn]] void fail(string_view k, const string& msg) const {
     throw CaseError(fmt::format("{}: key '{}': {}", locate(file_, get(k), line_), key(k), msg));
