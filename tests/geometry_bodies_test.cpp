@@ -115,6 +115,22 @@ TEST(Bodies, BoxCountMatchesAnalyticalWithinRounding) {
   EXPECT_EQ(q.size(), 20u * 10u * 7u);
 }
 
+// A box one period long on a periodic axis holds every site of that axis once, wherever
+// its faces lie: also on site positions, where a site at hi and its image at lo could both
+// round out (the wall then had a hole one layer wide at the seam). 40 sites along z.
+TEST(Bodies, ABoxOnePeriodLongHoldsEverySiteWhereverItsFacesLie) {
+  CaseConfig c = domain({0, 0, 0}, {1e-3, 1e-3, 40 * kDx});
+  c.periodic[2] = true;
+  for (int k = 0; k <= 40; ++k) {
+    const double lo_z = -1.05e-3 + k * 0.25 * kDx;  // on, between and beside the sites
+    c.bodies = {box("w", {0, 0, lo_z}, {kDx, kDx, lo_z + 40 * kDx})};
+    Particles p;
+    build_bodies(c, p);
+    EXPECT_EQ(sites(c, p).size(), 40u) << "lo.z = " << lo_z;
+    EXPECT_EQ(p.size(), 40u) << "lo.z = " << lo_z;
+  }
+}
+
 TEST(Bodies, SphereCountMatchesVolume) {
   CaseConfig c = domain({-1e-3, -1e-3, -1e-3}, {1e-3, 1e-3, 1e-3});
   for (double r : {4e-4, 5e-4, 7.3e-4}) {

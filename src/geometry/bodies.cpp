@@ -267,11 +267,18 @@ class Builder {
     const auto [i0, i1] = lat_.range(0, bb.lo.x, bb.hi.x);
     const auto [j0, j1] = lat_.range(1, bb.lo.y, bb.hi.y);
     const auto [k0, k1] = lat_.range(2, bb.lo.z, bb.hi.z);
+    // Faces (box, surface) on a periodic axis are tested a hair (1e-9 dx) above the site: a
+    // site that lies on a face is then in the body at lo and out at hi however its images
+    // round, so a body one period long holds every site once (a site at hi whose image at lo
+    // rounded below lo was in neither, and the body had a hole one layer wide at the seam).
+    Vec3 hair;
+    if (b.shape == "box" || b.shape == "surface")
+      for (int a = 0; a < 3; ++a) hair[a] = lat_.periodic[a] ? 1e-9 * cfg_.dx : 0.0;
     for (auto k = k0; k <= k1; ++k)
       for (auto j = j0; j <= j1; ++j)
         for (auto i = i0; i <= i1; ++i) {
           // The shape is tested at the unwrapped position, so it wraps on periodic axes.
-          if (!shape.contains(lat_.site(i, j, k))) continue;
+          if (!shape.contains(lat_.site(i, j, k) + hair)) continue;
           std::int64_t idx[3] = {i, j, k};
           if (lat_.wrap(idx)) f(idx);
         }
@@ -293,7 +300,8 @@ class Builder {
         const FractureShape::Row kind = shape.classify(row.y, row.z);
         if (kind == FractureShape::Row::empty) continue;
         for (auto i = i0; i <= i1; ++i) {
-          const double u = lat_.site(i, j, k).x - fs.origin.x;
+          // (the width's faces a hair above the site on a periodic x, as for a box above)
+          const double u = lat_.site(i, j, k).x + (lat_.periodic[0] ? 1e-9 * cfg_.dx : 0.0) - fs.origin.x;
           if (u < 0 || u >= fs.width) continue;
           if (kind == FractureShape::Row::depends && shape.wall_at_local({u, row.y, row.z}) == 0)
             continue;
