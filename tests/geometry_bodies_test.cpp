@@ -129,6 +129,12 @@ TEST(Bodies, ABoxOnePeriodLongHoldsEverySiteWhereverItsFacesLie) {
     EXPECT_EQ(sites(c, p).size(), 40u) << "lo.z = " << lo_z;
     EXPECT_EQ(p.size(), 40u) << "lo.z = " << lo_z;
   }
+  // Far longer than the period: the same 40 sites, visited over one period (a box 2 km long
+  // was refused for the sites of its bounds).
+  c.bodies = {box("w", {0, 0, -1e3}, {kDx, kDx, 1e3})};
+  Particles p;
+  build_bodies(c, p);
+  EXPECT_EQ(p.size(), 40u);
 }
 
 TEST(Bodies, SphereCountMatchesVolume) {

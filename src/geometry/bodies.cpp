@@ -151,7 +151,7 @@ class Builder {
     const BodySpec* largest_body = nullptr;
     for (const BodySpec& b : cfg_.bodies) {
       if (b.shape == "file") continue;  // (its reader reserves no more than the file holds)
-      const Box3 bb = body_bounds(b);
+      const Box3 bb = visit_bounds(b);
       double sites = 1;
       const double lo[3] = {bb.lo.x, bb.lo.y, bb.lo.z}, hi[3] = {bb.hi.x, bb.hi.y, bb.hi.z};
       for (int a = 0; a < 3; ++a) {
@@ -252,6 +252,20 @@ class Builder {
     set_initial_water(cfg_, b, p_);
   }
 
+  // The box whose lattice sites a body's build visits: its bounds, but on a periodic axis a
+  // box longer than the period only over one period (a dx beyond): every site it holds is
+  // there, and the images further out are those sites again (a box 400 m long on a 1 mm
+  // period took seconds, at 2e3 m it was refused for its size).
+  Box3 visit_bounds(const BodySpec& b) const {
+    Box3 bb = body_bounds(b);
+    if (b.shape != "box") return bb;
+    for (int a = 0; a < 3; ++a) {
+      const double period = cfg_.hi[a] - cfg_.lo[a];
+      if (cfg_.periodic[a] && bb.hi[a] - bb.lo[a] > period + cfg_.dx) bb.hi[a] = bb.lo[a] + period + cfg_.dx;
+    }
+    return bb;
+  }
+
   // Numbers the particle being made (ids count every particle of the case, kept or not) and
   // asks the filter whether to store it.
   bool kept(Kind kind, std::uint16_t material, const Vec3& r) {
@@ -263,7 +277,7 @@ class Builder {
   // (a periodic image may come twice).
   template <class F>
   void for_each_site(const BodySpec& b, const BodyShape& shape, F&& f) const {
-    const Box3 bb = body_bounds(b);
+    const Box3 bb = visit_bounds(b);
     const auto [i0, i1] = lat_.range(0, bb.lo.x, bb.hi.x);
     const auto [j0, j1] = lat_.range(1, bb.lo.y, bb.hi.y);
     const auto [k0, k1] = lat_.range(2, bb.lo.z, bb.hi.z);
@@ -290,7 +304,7 @@ class Builder {
   template <class F>
   void for_each_site(const BodySpec& b, const FractureShape& shape, F&& f) const {
     const FractureSpec& fs = b.fracture;
-    const Box3 bb = body_bounds(b);
+    const Box3 bb = visit_bounds(b);
     const auto [i0, i1] = lat_.range(0, bb.lo.x, bb.hi.x);
     const auto [j0, j1] = lat_.range(1, bb.lo.y, bb.hi.y);
     const auto [k0, k1] = lat_.range(2, bb.lo.z, bb.hi.z);
