@@ -2,6 +2,8 @@
 // overrides apply; the JSON echo carries the resolved values.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -236,6 +238,21 @@ TEST(CaseFile, KeysWithoutEffectAreWarnedOf) {
   ASSERT_EQ(c.warnings.size(), 2u);
   EXPECT_HAS(c.warnings[0], "physics.wall_velocity has no effect with physics.wall_treatment = false");
   EXPECT_HAS(c.warnings[1], "fluid.s_ff has no effect with physics.pairwise_force = false");
+}
+
+// An inclined surface across a whole periodic x would meet itself at the seam: refused at
+// its inclination_deg; shorter than the period it may tilt.
+TEST(CaseFile, InclinedSurfaceAcrossAPeriodicAxisIsRefused) {
+  std::string text = replaced(kBase, "hi = [1.0e-3, 1.0e-3, 1.0e-3]",
+                              "hi = [1.0e-3, 1.0e-3, 1.0e-3]\nperiodic = [true, false, false]");
+  text = replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]",
+                  "hi = [1.0e-3, 2.5e-4, 1.0e-3]\nshape = \"surface\"\n[body.surface]\nbase = 5.5e-4\n"
+                  "inclination_deg = 10.0");
+  const std::string msg = error_of(write_case("inclined_periodic", text));
+  EXPECT_HAS(msg, fmt::format(":{}: key 'body.floor.surface.inclination_deg'", line_of(text, "inclination_deg")));
+  EXPECT_HAS(msg, "a cliff at the seam");
+  const std::string shorter = replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]", "hi = [6.0e-4, 2.5e-4, 1.0e-3]");
+  EXPECT_NO_THROW(load_case(write_case("inclined_short", shorter)));
 }
 
 // A self-affine surface longer than its periodic axis would fold onto itself: refused.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -962,6 +963,16 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   }
   if (b.shape == "surface") read_surface(t, b.surface, c.dx);
   if (b.shape == "surface" && b.surface.type == "self-affine") check_self_affine_extent(t, b, c);
+  // An inclined surface across a whole periodic x meets itself at the seam a height
+  // L tan(angle) apart: a cliff, and a wall thinner than h there.
+  if (b.shape == "surface" && b.surface.inclination_deg != 0 && c.periodic[0] &&
+      b.hi.x - b.lo.x > (c.hi.x - c.lo.x) - c.dx)
+    t.fail("surface.inclination_deg",
+           fmt::format("an inclined surface spanning the periodic x axis does not continue across it "
+                       "(it would meet itself {:.3g} m higher: a cliff at the seam); expected a closed x "
+                       "axis, a surface shorter than the period, or tilted gravity on a flat surface "
+                       "(as the droplet-sliding study does)",
+                       (c.hi.x - c.lo.x) * std::tan(std::abs(b.surface.inclination_deg) * std::numbers::pi / 180)));
 
   // A body sticking out through a closed side would be cut silently; say so instead.
   const Box3 bb = body_bounds(b);
