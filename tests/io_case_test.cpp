@@ -240,14 +240,19 @@ TEST(CaseFile, KeysWithoutEffectAreWarnedOf) {
   EXPECT_HAS(c.warnings[1], "fluid.s_ff has no effect with physics.pairwise_force = false");
 }
 
+// kBase with the given periodic axes and its floor a surface with these [body.surface] keys
+// (a surface's lo.y, hi.y are not used: base is its mean plane).
+std::string surface_floor_case(const std::string& periodic, const std::string& surface_keys) {
+  const std::string text = replaced(kBase, "hi = [1.0e-3, 1.0e-3, 1.0e-3]",
+                                    "hi = [1.0e-3, 1.0e-3, 1.0e-3]\nperiodic = " + periodic);
+  return replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]",
+                  "hi = [1.0e-3, 2.5e-4, 1.0e-3]\nshape = \"surface\"\n[body.surface]\n" + surface_keys);
+}
+
 // An inclined surface across a whole periodic x would meet itself at the seam: refused at
 // its inclination_deg; shorter than the period it may tilt.
 TEST(CaseFile, InclinedSurfaceAcrossAPeriodicAxisIsRefused) {
-  std::string text = replaced(kBase, "hi = [1.0e-3, 1.0e-3, 1.0e-3]",
-                              "hi = [1.0e-3, 1.0e-3, 1.0e-3]\nperiodic = [true, false, false]");
-  text = replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]",
-                  "hi = [1.0e-3, 2.5e-4, 1.0e-3]\nshape = \"surface\"\n[body.surface]\nbase = 5.5e-4\n"
-                  "inclination_deg = 10.0");
+  const std::string text = surface_floor_case("[true, false, false]", "base = 5.5e-4\ninclination_deg = 10.0");
   const std::string msg = error_of(write_case("inclined_periodic", text));
   EXPECT_HAS(msg, fmt::format(":{}: key 'body.floor.surface.inclination_deg'", line_of(text, "inclination_deg")));
   EXPECT_HAS(msg, "a cliff at the seam");
@@ -257,12 +262,8 @@ TEST(CaseFile, InclinedSurfaceAcrossAPeriodicAxisIsRefused) {
 
 // A self-affine surface longer than its periodic axis would fold onto itself: refused.
 TEST(CaseFile, SelfAffineSurfaceWithinThePeriod) {
-  std::string text = replaced(kBase, "hi = [1.0e-3, 1.0e-3, 1.0e-3]",
-                              "hi = [1.0e-3, 1.0e-3, 1.0e-3]\nperiodic = [true, false, true]");
-  // (a surface's lo.y, hi.y are not used: base is its mean plane)
-  text = replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]",
-                  "hi = [1.0e-3, 2.5e-4, 1.0e-3]\nshape = \"surface\"\n[body.surface]\ntype = \"self-affine\"\n"
-                  "base = 4.0e-4\nzeta = 0.5\ndelta = 5.0e-5\nseed = 1");
+  std::string text = surface_floor_case("[true, false, true]",
+                                        "type = \"self-affine\"\nbase = 4.0e-4\nzeta = 0.5\ndelta = 5.0e-5\nseed = 1");
   text = replaced(text, "center = [5.0e-4, 6.0e-4, 5.0e-4]", "center = [5.0e-4, 7.5e-4, 5.0e-4]");
   EXPECT_NO_THROW(load_case(write_case("self_affine_period", text)));
   const std::string longer = replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]", "hi = [2.0e-3, 2.5e-4, 1.0e-3]");

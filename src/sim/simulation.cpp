@@ -223,28 +223,16 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     // whole domain; rebuilt for the slabs (the run goes on correctly, not bit-identically).
     // Its counters, next id and the sources' and sinks' state carry on (dropping them made
     // a source re-insert what it had already delivered).
-    std::uint64_t rebuilds = 0, corrections = 0;
-    if (layout < 3) {
-      for (int k = 0; k < 3; ++k) b.get_vec<std::uint32_t>();
+    const bool inserted = layout >= 5 && b.get<std::uint8_t>() != 0;
+    if (!inserted) {  // (the structure: cell starts [and from layout 3 the ghosts' sources], shifts,
+                      // active solids, displacement)
+      for (int k = 0; k < (layout < 3 ? 3 : 5); ++k) b.get_vec<std::uint32_t>();
       for (int a = 0; a < 3; ++a) b.get_vec<double>();
       b.get_vec<std::uint8_t>();
       b.get<double>();
-      rebuilds = b.get<std::uint64_t>();
-      corrections = b.get<std::uint64_t>();
-      if (layout == 2) {
-        next_id_ = b.get<std::uint64_t>();
-        flows_.restore(b.get_str(), time_);
-      }
-    } else {
-      const bool inserted = layout >= 5 && b.get<std::uint8_t>() != 0;
-      if (!inserted) {  // (the structure: cell starts, ghost sources, shifts, active solids, displacement)
-        for (int k = 0; k < 5; ++k) b.get_vec<std::uint32_t>();
-        for (int a = 0; a < 3; ++a) b.get_vec<double>();
-        b.get_vec<std::uint8_t>();
-        b.get<double>();
-      }
-      rebuilds = b.get<std::uint64_t>();
-      corrections = b.get<std::uint64_t>();
+    }
+    const std::uint64_t rebuilds = b.get<std::uint64_t>(), corrections = b.get<std::uint64_t>();
+    if (layout >= 2) {
       next_id_ = b.get<std::uint64_t>();
       flows_.restore(b.get_str(), time_);
     }
