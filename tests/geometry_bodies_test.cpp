@@ -135,6 +135,23 @@ TEST(Bodies, ABoxOnePeriodLongHoldsEverySiteWhereverItsFacesLie) {
   Particles p;
   build_bodies(c, p);
   EXPECT_EQ(p.size(), 40u);
+  // So is a cylinder along that axis: 2 km long, the sites of one period's length.
+  BodySpec cyl;
+  cyl.name = "c";
+  cyl.shape = "cylinder";
+  cyl.axis = 2;
+  cyl.center = {5e-4, 5e-4, 1e-3};
+  cyl.radius = 2e-4;
+  cyl.length = 40 * kDx;
+  c.bodies = {cyl};
+  Particles one;
+  build_bodies(c, one);
+  cyl.length = 2e3;
+  c.bodies = {cyl};
+  Particles far;
+  build_bodies(c, far);
+  EXPECT_GT(one.size(), 40u);
+  EXPECT_EQ(far.size(), one.size());
 }
 
 TEST(Bodies, SphereCountMatchesVolume) {

@@ -253,15 +253,20 @@ class Builder {
   }
 
   // The box whose lattice sites a body's build visits: its bounds, but on a periodic axis a
-  // box longer than the period only over one period (a dx beyond): every site it holds is
-  // there, and the images further out are those sites again (a box 400 m long on a 1 mm
-  // period took seconds, at 2e3 m it was refused for its size).
+  // box (or a cylinder along it) longer than the period only over one period (a dx beyond):
+  // every site it holds is there, and the images further out are those sites again (a box
+  // 400 m long on a 1 mm period took seconds, at 2e3 m it was refused for its size).
   Box3 visit_bounds(const BodySpec& b) const {
     Box3 bb = body_bounds(b);
-    if (b.shape != "box") return bb;
     for (int a = 0; a < 3; ++a) {
       const double period = cfg_.hi[a] - cfg_.lo[a];
-      if (cfg_.periodic[a] && bb.hi[a] - bb.lo[a] > period + cfg_.dx) bb.hi[a] = bb.lo[a] + period + cfg_.dx;
+      if (!cfg_.periodic[a]) continue;
+      if (b.shape == "box" && bb.hi[a] - bb.lo[a] > period + cfg_.dx) bb.hi[a] = bb.lo[a] + period + cfg_.dx;
+      // (a cylinder along a periodic axis, longer than the period, likewise about its centre)
+      if (b.shape == "cylinder" && b.axis == a && b.length > period + 2 * cfg_.dx) {
+        bb.lo[a] = b.center[a] - 0.5 * period - cfg_.dx;
+        bb.hi[a] = b.center[a] + 0.5 * period + cfg_.dx;
+      }
     }
     return bb;
   }
