@@ -126,6 +126,10 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
        "physics.richards_every", ">= 1"},
       {"navier_stokes = false", "navier_stokes = false\nrichards_every = \"often\"", "richards_every",
        "physics.richards_every", "\"auto\""},
+      {"navier_stokes = false", "navier_stokes = false\nrichards_every = -2", "richards_every",
+       "physics.richards_every", "a whole number >= 1"},
+      {"navier_stokes = false", "navier_stokes = false\nrichards_every = 2.5", "richards_every",
+       "physics.richards_every", "a whole number >= 1"},
       // beyond twice the bound the explicit update is unstable; heads beyond +-1e6 m
       {"navier_stokes = false", "navier_stokes = false\nrichards_dt_safety = 5", "richards_dt_safety",
        "physics.richards_dt_safety", "expected at most 2"},

@@ -266,6 +266,10 @@ TEST(CaseFile, SelfAffineSurfaceWithinThePeriod) {
                                         "type = \"self-affine\"\nbase = 4.0e-4\nzeta = 0.5\ndelta = 5.0e-5\nseed = 1");
   text = replaced(text, "center = [5.0e-4, 6.0e-4, 5.0e-4]", "center = [5.0e-4, 7.5e-4, 5.0e-4]");
   EXPECT_NO_THROW(load_case(write_case("self_affine_period", text)));
+  // one height node (1 x 1): a zero-mean field of one value is flat
+  const std::string one_node = replaced(replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]", "hi = [5.0e-5, 2.5e-4, 5.0e-5]"),
+                                        "periodic = [true, false, true]", "periodic = [false, false, false]");
+  EXPECT_HAS(error_of(write_case("self_affine_one_node", one_node)), "a self-affine surface of one height node has no relief");
   const std::string longer = replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]", "hi = [2.0e-3, 2.5e-4, 1.0e-3]");
   const std::string msg = error_of(write_case("self_affine_folded", longer));
   EXPECT_HAS(msg, "key 'body.floor.hi'");

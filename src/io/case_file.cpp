@@ -628,9 +628,12 @@ void read_physics(const Table& top, CaseConfig& c) {
     if (*n->value<string>() != "auto") t.expected("richards_every", "a whole number >= 1 or \"auto\"");
     c.richards_every = CaseConfig::kRichardsEveryAuto;
   } else {
-    c.richards_every = t.count("richards_every", 1,
-                               "Richards stage every N-th step of a coupled run (1 = every step), or \"auto\"");
-    if (c.richards_every < 1) t.expected("richards_every", "a whole number >= 1 or \"auto\"");
+    // (one message for 0, -2 and 2.5 alike)
+    const toml::node* n_every = t.get("richards_every");
+    if (n_every && !(n_every->is_integer() && *n_every->value<std::int64_t>() >= 1))
+      t.expected("richards_every", "a whole number >= 1 or \"auto\" (the Richards stage every N-th step "
+                                   "of a coupled run)");
+    c.richards_every = t.count("richards_every", 1, "the Richards stage every N-th step");
   }
 }
 
@@ -771,6 +774,10 @@ void check_self_affine_extent(const Table& t, const BodySpec& b, const CaseConfi
                                "xyz"[a], b.hi[a] - b.lo[a], dx, n));
     nodes[j] = std::round(n);
   }
+  if (nodes[0] * nodes[1] < 2)
+    t.fail("hi", fmt::format("a self-affine surface of one height node has no relief (its zero-mean "
+                             "field is 0): expected at least 2 nodes of particles.dx = {} across x or z",
+                             dx));
   if (nodes[0] * nodes[1] > double(1 << 27))
     t.fail("hi", fmt::format("a self-affine surface of {} x {} height nodes is too large "
                              "(at most 2^27 nodes)",
