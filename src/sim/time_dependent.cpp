@@ -27,11 +27,16 @@ bool Simulation::apply_time_dependent(double t) {
       // from the fluid (whose density does not change; which they are, a rebuild in this
       // step may change) show the pressure of the EOS now in snapshots, as after a restart,
       // which makes them all from the EOS. (Those near the fluid are made again anyway.)
-      if (eos_.P0 != P0_before)
-        for (std::size_t i = 0; i < grid_.solid_end(); ++i) {
+      // (every step of a c ramp, over millions of wall particles: on the threads)
+      if (eos_.P0 != P0_before) {
+        const long n_solid = long(grid_.solid_end());
+#pragma omp parallel for schedule(static)
+        for (long li = 0; li < n_solid; ++li) {
+          const std::size_t i = std::size_t(li);
           p_.p[i] = eos_.pressure(p_.rho[i]);
           p_over_rho2_[i] = float(p_.p[i] / (p_.rho[i] * p_.rho[i]));
         }
+      }
       momentum_.mu = cfg_.mu;
       limits_ = TimeStepLimits{cfg_.h, cfg_.c, cfg_.mu, cfg_.dt_safety};
       wall_.omega = cfg_.wall_omega;
