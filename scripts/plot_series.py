@@ -18,11 +18,11 @@ import sys
 
 DEFAULT = [["kinetic_energy"], ["max_density_deviation"], ["n_fluid"],
            ["injected_volume", "requested_volume", "removed_volume"],
-           ["water_fluid", "water_matrix", "water_removed", "water_boundary_in"], ["water_drift"]]
+           ["water_fluid", "water_matrix", "water_removed", "water_boundary_in", "water_carried"], ["water_drift"]]
 UNITS = {"time": "s", "dt": "s", "kinetic_energy": "J", "total_mass": "kg",
          "max_speed": "m/s", "injected_volume": "m^3", "requested_volume": "m^3",
          "removed_volume": "m^3", "water_fluid": "m^3", "water_matrix": "m^3",
-         "water_boundary_in": "m^3", "water_removed": "m^3"}
+         "water_boundary_in": "m^3", "water_removed": "m^3", "water_carried": "m^3"}
 
 
 def fail(msg):

@@ -38,6 +38,12 @@ rows = list(csv.DictReader(open("inf.csv")))
 assert len(rows) == 4 and abs(float(rows[-1]["level"]) - s[-1]["level"]) < 1e-9 * s[-1]["level"]
 series = list(csv.DictReader(open("out.csv")))
 assert series and all(float(r["outflow_volume"]) == 0 for r in series)
+# The carried remainder (issue 4's balance terms): less than one particle's water (V0 = dx^3,
+# dx = 2 mm), and not always zero while the pond's particles desaturate.
+carried = [float(r["water_carried"]) for r in csv.DictReader(open("col/series.csv"))]
+V0 = 0.002 ** 3
+assert all(0 <= c < V0 for c in carried), (min(carried), max(carried))
+assert any(c > 0 for c in carried), carried
 PY
 
 # A run without porous material: a clear error, exit 2.

@@ -70,6 +70,28 @@ TEST(IoSeries, AppendChecksHeader) {
   EXPECT_EQ(read_file(d.csv()), "step,a\n");
 }
 
+// A run begun by an older version, whose series had fewer columns, goes on in its own
+// columns when restarted; a header that is not a leading part of the new one is refused.
+TEST(IoSeries, AppendKeepsAnOlderShorterHeader) {
+  TempDir d;
+  {
+    SeriesWriter w(d.csv(), {"step", "a"});
+    w.row({0, 1});
+    w.row({10, 2});
+  }
+  {
+    SeriesWriter w(d.csv(), {"step", "a", "b"}, true, 5);
+    EXPECT_TRUE(w.legacy());
+    EXPECT_EQ(w.columns(), (std::vector<std::string>{"step", "a"}));
+    w.row({20, 3, 99});  // the new column's value is dropped
+    EXPECT_THROW(w.row({30}), std::runtime_error);
+  }
+  EXPECT_EQ(read_file(d.csv()), "step,a\n0,1\n20,3\n");
+  EXPECT_THROW(SeriesWriter(d.csv(), {"step", "b", "a"}, true, 0), std::runtime_error);
+  SeriesWriter w(d.csv(), {"step", "a"}, true, 100);
+  EXPECT_FALSE(w.legacy());
+}
+
 TEST(IoSeries, ReadsBackWhatItWrote) {
   TempDir d;
   {

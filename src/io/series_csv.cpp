@@ -52,9 +52,20 @@ SeriesWriter::SeriesWriter(std::string path, std::vector<std::string> columns,
     std::stringstream in(read_file(path_));
     std::string line;
     std::getline(in, line);
-    if (line != header)
-      throw std::runtime_error("SeriesWriter '" + path_ + "': existing header '" + line +
-                               "' differs from '" + header + "'");
+    if (line != header) {
+      // A run begun by an older pfsph, whose series had fewer columns (the requested ones
+      // begin with its header): it goes on in its own columns, so its rows stay aligned.
+      const auto old_columns = split(line);
+      const bool prefix = !old_columns.empty() && old_columns.size() < columns_.size() &&
+                          std::equal(old_columns.begin(), old_columns.end(), columns_.begin()) &&
+                          std::find(old_columns.begin(), old_columns.end(), "step") != old_columns.end();
+      if (!prefix)
+        throw std::runtime_error("SeriesWriter '" + path_ + "': existing header '" + line +
+                                 "' differs from '" + header + "'");
+      columns_ = old_columns;
+      legacy_ = true;
+      kept = line + "\n";
+    }
     while (std::getline(in, line)) {
       if (in.eof()) break;  // last line without '\n': cut off by a kill mid-write
       const auto cells = split(line);
@@ -76,12 +87,12 @@ SeriesWriter::SeriesWriter(std::string path, std::vector<std::string> columns,
 }
 
 void SeriesWriter::row(const std::vector<double>& values) {
-  if (values.size() != columns_.size())
+  if (values.size() < columns_.size() || (values.size() > columns_.size() && !legacy_))
     throw std::runtime_error(fmt::format("SeriesWriter '{}': row has {} values, header has {} columns",
                                          path_, values.size(), columns_.size()));
   // %.17g round-trips every double and prints integer values (steps, counts) without a point.
   std::string line;
-  for (std::size_t i = 0; i < values.size(); ++i) {
+  for (std::size_t i = 0; i < columns_.size(); ++i) {
     if (i) line += ',';
     line += fmt::format("{:.17g}", values[i]);
   }

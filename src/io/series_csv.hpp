@@ -15,17 +15,20 @@ class SeriesWriter {
   // Creates `path` with a header line, or (append_after_step) keeps the existing rows whose
   // `step` column is <= restart_step, rewrites the file atomically and appends after them.
   // Append mode needs a "step" column and an existing header equal to `columns`; a missing
-  // file is created anew.
+  // file is created anew. An existing header that is a leading part of `columns` (a run
+  // begun by an older version) is kept: rows then carry only its columns (legacy()).
   SeriesWriter(std::string path, std::vector<std::string> columns, bool append_after_step = false,
                std::uint64_t restart_step = 0);
   // One line, %.17g per value (integer values print as integers); flushed. Throws if
-  // values.size() differs from the column count.
+  // values.size() differs from the column count (in legacy mode: is below it; the extra
+  // trailing values are dropped).
   void row(const std::vector<double>& values);
 
   const std::string& path() const { return path_; }
   // Step of the last row kept from an existing file in append mode; -1 if none.
   long long last_kept_step() const { return last_kept_step_; }
   const std::vector<std::string>& columns() const { return columns_; }
+  bool legacy() const { return legacy_; }
 
  private:
   struct Closer {
@@ -35,6 +38,7 @@ class SeriesWriter {
   std::vector<std::string> columns_;
   std::unique_ptr<std::FILE, Closer> file_;
   long long last_kept_step_ = -1;
+  bool legacy_ = false;
 };
 
 // A series.csv read back (analysis tools): the header's column names and one row of numbers

@@ -56,8 +56,11 @@ const std::vector<std::string> kSeriesColumns = {
     // V0 = dx^3 per particle. The outflow series is removed_volume against time.
     "n_injected", "injected_volume", "requested_volume", "n_removed", "removed_volume", "escaped",
     // Water balance (spec §4, Eq. 6.17), m^3: V0 sum Theta_f, V0 sum W (porous), net inflow
-    // through constant-head particles, and the relative drift of the balance.
-    "water_fluid", "water_matrix", "water_boundary_in", "water_removed", "water_drift"};
+    // through constant-head particles, the relative drift of the balance, and the carried
+    // remainder (pooled water of desaturated fluid particles, less than one particle's).
+    // (New columns go at the end: a run begun by an older version keeps its header.)
+    "water_fluid", "water_matrix", "water_boundary_in", "water_removed", "water_drift",
+    "water_carried"};
 
 std::vector<double> series_row(const Simulation& sim) {
   const Diagnostics d = sim.diagnostics();
@@ -69,7 +72,7 @@ std::vector<double> series_row(const Simulation& sim) {
           d.momentum[2], d.max_speed, double(sim.wall_corrections()),
           double(f.n_injected()), double(f.n_injected()) * v0, f.requested_volume(sim.time()),
           double(f.n_removed()), double(f.n_removed()) * v0, double(f.escaped()),
-          w.fluid, w.matrix, w.boundary_in, w.removed, w.drift()};
+          w.fluid, w.matrix, w.boundary_in, w.removed, w.drift(), w.remainder};
 }
 
 // Per-particle water fields of every snapshot (spec §4): theta (Theta_f, or the porous
