@@ -3,7 +3,7 @@
 
     python3 scripts/plot_series.py RUN_DIR|series.csv [COLUMN ...] [-o FILE.png] [--list]
 
-Without columns: the kinetic energy, the largest compression, the fluid particle count,
+Without columns: the kinetic energy, the largest |rho - rho0|/rho0, the fluid particle count,
 the injected and removed volumes when the run has any, and with a porous matrix the water
 balance's parts and drift. A column may be a prefix glob (`momentum_*`, `water_*`): each match goes in the same
 panel. The PNG goes to RUN_DIR/series.png (or -o FILE). `--list` prints the columns.

@@ -349,6 +349,13 @@ TEST(CaseFile, HFactor) {
   EXPECT_NEAR(c.h, 3.42 * 5e-5, 1e-15);
   text = replaced(kBase, "h = 1.71e-4", "h = 1.71e-4\nh_factor = 3.42");
   EXPECT_HAS(error_of(write_case("h_both", text)), "either h or h_factor");
+  // Made a conflict by a --set: the message points at the --set, not at the file's line.
+  const std::string set_h = error_of(write_case("h_factor", replaced(kBase, "h = 1.71e-4", "h_factor = 3.42")),
+                                     {"particles.h=1e-4"});
+  EXPECT_HAS(set_h, "--set particles.h=1e-4");
+  EXPECT_HAS(set_h, "either h or h_factor");
+  // Neither: the message names both ways.
+  EXPECT_HAS(error_of(write_case("h_none", replaced(kBase, "h = 1.71e-4", ""))), "or h_factor");
 }
 
 const std::string kSurfaceBody = R"(

@@ -121,6 +121,13 @@ class Table {
   [[noreturn]] void fail(string_view k, const string& msg) const {
     throw CaseError(fmt::format("{}: key '{}': {}", locate(file_, get(k), line_), key(k), msg));
   }
+  // Two keys that exclude each other, both given: the message points at the one a --set put
+  // in (the user's latest word), else at `b`.
+  [[noreturn]] void fail_both(string_view a, string_view b, const string& msg) const {
+    const toml::node* na = get(a);
+    const bool a_from_set = na && na->source().path && na->source().path->starts_with(kOverrideTag);
+    fail(a_from_set ? a : b, msg);
+  }
   [[noreturn]] void expected(string_view k, const string& what) const {
     const toml::node* n = get(k);
     if (!n) fail(k, fmt::format("required, expected {}{}", what, t_ ? "" : missing_table()));
@@ -423,13 +430,13 @@ void read_particles(const Table& top, CaseConfig& c) {
   Table t = top.sub("particles", {"dx", "h", "h_factor", "rho0"});
   c.dx = t.number("dx", std::nullopt, Sign::positive, "lattice spacing, m");
   const bool has_h = t.get("h") != nullptr, has_factor = t.get("h_factor") != nullptr;
-  if (has_h && has_factor) t.fail("h_factor", "give either h or h_factor, not both");
+  if (has_h && has_factor) t.fail_both("h", "h_factor", "give either h or h_factor, not both");
   if (has_factor) {
     double f = t.number("h_factor", std::nullopt, Sign::positive, "h = h_factor * dx");
     if (f < 1) t.fail("h_factor", fmt::format("expected h_factor >= 1 (h >= dx), got {}", f));
     c.h = f * c.dx;
   } else {
-    c.h = t.number("h", std::nullopt, Sign::positive, "kernel support radius, m");
+    c.h = t.number("h", std::nullopt, Sign::positive, "kernel support radius, m; or h_factor = h/dx instead");
     if (c.h < c.dx)
       t.fail("h", fmt::format("expected h >= dx (kernel support radius, m; dx = {}), got {}",
                               c.dx, c.h));
@@ -525,7 +532,7 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
   const bool has_theta = t.get("theta") != nullptr;
   if (has_theta) {
     for (const char* k : {"psi", "psi_gradient", "psi_origin"})
-      if (t.get(k)) t.fail(k, "give either theta or psi (with psi_gradient, psi_origin), not both");
+      if (t.get(k)) t.fail_both("theta", k, "give either theta or psi (with psi_gradient, psi_origin), not both");
     w.theta_given = true;
     w.theta = t.number("theta", std::nullopt, Sign::positive, "initial water content");
     if (!(w.theta > m.theta_r && w.theta <= m.theta_s))
@@ -697,8 +704,9 @@ void reject_foreign_keys(Table& t, const char* selector, const string& chosen,
   for (const auto& vk : keys) {
     if (!t.get(vk.key)) continue;
     if (std::find(vk.variants.begin(), vk.variants.end(), chosen) == vk.variants.end())
-      t.fail(vk.key, fmt::format("only used with {} = {} (this one has {} = \"{}\")", selector,
-                                 join_quoted(vk.variants), selector, chosen));
+      t.fail(vk.key, fmt::format("only used with {} = {} (this one has {} = \"{}\"{})", selector,
+                                 join_quoted(vk.variants), selector, chosen,
+                                 t.get(selector) ? "" : ", the default, as it gives none"));
   }
 }
 
@@ -1040,7 +1048,7 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
                          "domain [{}, {}]",
                          f.lo[a], f.hi[a], "xyz"[a], c.lo[a], c.hi[a]));
   const bool has_q = t.get("Q") != nullptr, has_schedule = t.get("schedule") != nullptr;
-  if (has_q && has_schedule) t.fail("schedule", "give either Q or schedule, not both");
+  if (has_q && has_schedule) t.fail_both("Q", "schedule", "give either Q or schedule, not both");
   if (!has_q && !has_schedule)
     t.expected("Q", "a non-negative number (volumetric rate, m^3/s), or a schedule instead");
   if (has_q && t.get("Q")->is_table()) {  // Q = { schedule = [[t, Q], ...] }

@@ -1036,6 +1036,15 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     std::printf("measured: %.3g s per step on %d thread%s (%.3g particle-steps/s); building took %.3g s\n",
                 per_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s", double(n) / per_step,
                 build_s);
+    if (!cfg.navier_stokes && !cfg.dt_fixed && total_steps > 0) {
+      // The Richards-only step is the exchange's stability bound, which shrinks where the
+      // matrix wets (k_r rises, C_m falls): a wetting column takes more steps than the
+      // initial state's bound gives.
+      std::printf("estimated run time: %s or more (at the initial state's time step; a Richards-only "
+                  "step shrinks as the matrix wets)\n",
+                  human_seconds(total_steps * per_step).c_str());
+      return 0;
+    }
     if (cfg.inflows.empty() || !cfg.navier_stokes || total_steps <= 0) {
       std::printf("estimated run time: %s\n", human_seconds(total_steps * per_step).c_str());
       return 0;
