@@ -155,10 +155,45 @@ fi
 
 step "(4) domain.escape = \"remove\" on a run thrown apart (time.dt 10x too large): it finishes, and says how many particles left"
 rc=0
+# (stop.max_mach raised: the speed test would stop it first, as it should a real run)
 "$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" --out escaped --threads 2 --set time.dt=1e-3 --set time.max_steps=100 \
-  --set time.end=0 > escaped.out 2> escaped.err || rc=$?
+  --set time.end=0 --set stop.max_mach=1e9 > escaped.out 2> escaped.err || rc=$?
 [[ $rc -eq 0 ]] || { cat escaped.err >&2; fail "(4) exit $rc, expected 0 (the particles are removed)"; }
 grep -Eq 'warning: [0-9]+ fluid particles left the domain through a closed side and were removed' escaped.err ||
   { cat escaped.err >&2; fail "(4) no warning of the particles removed"; }
+
+step "(5) a viscous instability (mu = 1e10 Pa s): the speeds grow while the step they set shrinks, so no density or position test fires; the speed test stops it"
+unset LAUNCH THREADS
+LAUNCH=()
+run_unstable viscous "speed blow-up" --set fluid.mu=1e10 --set output.series_every=1 \
+  --set output.snapshot_every=1e-14 --set output.checkpoint_every=2
+grep -Eq 'speed blow-up: particle id [0-9]+ moves at [0-9.e+]+ m/s, more than stop.max_mach = 10 times the sound speed c = 2.5 m/s' viscous.err ||
+  { cat viscous.err >&2; fail "(5): the message does not give the particle, its speed and the limit"; }
+
+step "(5b) an initial speed beyond stop.max_mach c is refused before the run (exit 2, naming the key)"
+rc=0
+"$PFSPH" check "$CASE" --set 'body.water.velocity=[30,0,0]' > fast.out 2> fast.err || rc=$?
+[[ $rc -eq 2 ]] || { cat fast.err >&2; fail "(5b) check exited $rc, expected 2"; }
+grep -q "key 'body.water.velocity': a speed of 30 m/s is more than stop.max_mach = 10 times" fast.err ||
+  { cat fast.err >&2; fail "(5b) the message does not name the key and the limit"; }
+
+step "(6) an error inside a step (an inlet buffer fed 1e30 m^3/s): exit 2, run.json says failed, in which step and why"
+rc=0
+"$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" --out step-error --threads 1 --set inflow.top.mode=buffer \
+  --set inflow.top.Q=1e30 > step-error.out 2> step-error.err || rc=$?
+[[ $rc -eq 2 ]] || { cat step-error.err >&2; fail "(6) exit $rc, expected 2"; }
+grep -q "run stopped in step 1 (from t = 0 s): inflow 'top': its inlet buffer would move" step-error.err ||
+  { cat step-error.err >&2; fail "(6) stderr does not say in which step and why"; }
+python3 - <<'PY' || fail "(6) run.json"
+import json
+j = json.load(open("step-error/run.json"))
+assert j["status"] == "failed", j["status"]
+assert j["reason"].startswith("step 1 (from t = 0 s): inflow 'top'"), j["reason"]
+PY
+rc=0
+"$PFSPH" run --restart step-error > step-restart.out 2> step-restart.err || rc=$?
+[[ $rc -eq 2 ]] || { cat step-restart.err >&2; fail "(6) restart exit $rc, expected 2"; }
+grep -q "no checkpoint to continue from: the run (failed) ended before its first one" step-restart.err ||
+  { cat step-restart.err >&2; fail "(6) the restart does not say that no checkpoint was written"; }
 
 echo "PASS: cli_unstable"

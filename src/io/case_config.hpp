@@ -297,6 +297,7 @@ struct CaseConfig {
 
   // [stop]
   double max_compression = 3.0;  // (rho - rho0)/rho0 above which the run stops (blow-up)
+  double max_mach = 10.0;        // a fluid speed above max_mach c stops the run (blow-up)
 
   std::vector<BodySpec> bodies;
   std::vector<InflowSpec> inflows;

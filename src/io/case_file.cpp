@@ -86,6 +86,16 @@ string join_quoted(const std::vector<string>& v) {
 
 enum class Sign { any, positive, non_negative };
 
+// An initial speed beyond stop.max_mach times the sound speed: the run would stop at its
+// first step (Simulation::check_health), so the case says so first.
+string too_fast(double speed, double max_mach, double c) {
+  if (!(speed > max_mach * c)) return {};
+  return fmt::format("a speed of {:.6g} m/s is more than stop.max_mach = {:.3g} times the sound speed "
+                     "fluid.c = {:.6g} m/s; expected a speed well below c (the weakly compressible model "
+                     "needs it), or a larger fluid.c",
+                     speed, max_mach, c);
+}
+
 // The keys that take a time-dependent value { schedule = [[t, value], ...] }.
 constexpr const char* kTimeDependentKeys =
     "fluid.s_ff, fluid.c, fluid.mu, material.<name>.s_sf, material.<name>.K_s (isotropic), "
@@ -950,6 +960,7 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
     read_body_water(t, *it, b.water);
   } else {
     b.velocity = t.vec3("velocity", Vec3{}, "initial velocity, m/s");
+    if (const string m = too_fast(norm(b.velocity), c.max_mach, c.c); !m.empty()) t.fail("velocity", m);
   }
 
   if (b.shape == "sphere") {
@@ -1066,6 +1077,7 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
            t.get("end") ? fmt::format("expected end > start = {} s, got {} s", f.start, f.end)
                         : fmt::format("expected a start before the end of time (end not given), got {} s", f.start));
   f.velocity = t.vec3("velocity", Vec3{}, "initial velocity of inserted particles, m/s");
+  if (const string m = too_fast(norm(f.velocity), c.max_mach, c.c); !m.empty()) t.fail("velocity", m);
   f.spacing = t.number("spacing", c.dx, Sign::positive, "insertion lattice spacing, m");
   f.min_distance = t.number("min_distance", 0.9 * c.dx, Sign::positive,
                             "smallest distance of an inserted particle to any other, m");
@@ -1307,9 +1319,10 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   check_periodic_length(top, c);
   read_output(top, c);
   {
-    Table t = top.sub("stop", {"max_compression"});
+    Table t = top.sub("stop", {"max_compression", "max_mach"});
     c.max_compression =
         t.number("max_compression", 3.0, Sign::positive, "(rho - rho0)/rho0 compression limit");
+    c.max_mach = t.number("max_mach", 10.0, Sign::positive, "largest fluid speed over the sound speed c");
   }
   if (!c.pairwise_force) {
     std::string given = c.s_ff > 0 || !c.s_ff_schedule.empty() ? "fluid.s_ff" : "";
@@ -1450,7 +1463,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
                  {"series_every", c.series_every},
                  {"checkpoint_every", c.checkpoint_every},
                  {"solids_every_snapshot", c.write_solids_every_snapshot}};
-  j["stop"] = {{"max_compression", c.max_compression}};
+  j["stop"] = {{"max_compression", c.max_compression}, {"max_mach", c.max_mach}};
   j["body"] = json::array();
   for (const auto& b : c.bodies) {
     json jb = {{"name", b.name},   {"kind", b.kind},       {"shape", b.shape},

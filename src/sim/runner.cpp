@@ -207,7 +207,11 @@ class Run {
       if (n_snapshots > 0 && last_snapshot_time == sim_->time())
         last_snapshot_step_ = sim_->step_count();
       last_checkpoint_step_ = sim_->step_count();
-      if (root_) fs::remove(out_ + "/interrupted_state.vtu");  // (the state this run continues from)
+      if (root_) {
+        std::error_code ec;
+        fs::remove(out_ + "/interrupted_state.vtu", ec);  // (the state this run continues from)
+        fs::remove(out_ + "/unstable_state.vtu", ec);     // (a stop this run goes past, or meets again)
+      }
     } else {
       write_series();
       write_snapshot();
@@ -259,7 +263,24 @@ class Run {
       }
       const auto ts = Clock::now();
       particle_steps_ += double(sim_->total_particles());  // (sources and sinks change it)
-      sim_->step();
+      const std::uint64_t step_before = sim_->step_count();
+      const double time_before = sim_->time();
+      try {
+        sim_->step();
+      } catch (const std::exception& e) {
+        // (a source that finds no room, memory run out) The step is half done: like an
+        // unstable one it joins no output; run.json says why. On several ranks one rank
+        // alone may meet it, and run_case ends them all.
+        if (sim_->comm().parallel()) throw;
+        status = "failed";
+        reason = dynamic_cast<const std::bad_alloc*>(&e)
+                     ? std::string("out of memory (the particles or an inflow need more memory than this "
+                                   "machine gives; `pfsph check` estimates it)")
+                     : std::string(e.what());
+        reason = fmt::format("step {} (from t = {:.6g} s): {}", step_before + 1, time_before, reason);
+        code = 2;
+        break;
+      }
       step_seconds_ += seconds_since(ts);
       ++steps_timed_;
       const Health hl = sim_->check_health();
@@ -296,17 +317,24 @@ class Run {
     if (code == 3) {
       // Keep the last good output: no checkpoint or snapshot of the broken state joins the
       // series; the broken state goes to a separate file for inspection.
+      std::string state_file = "state at the failure: unstable_state.vtu";
       try {
         write_vtu(out_ + "/unstable_state.vtu", sim_->particles(), sim_->time(), sim_->step_count(),
                   water_fields(*sim_, sim_->particles()), {}, sim_->comm());  // (collective)
-      } catch (...) {
+      } catch (const std::exception& e) {
+        state_file = fmt::format("the state at the failure could not be written: {}", e.what());
       }
-      if (root_)
-      std::fprintf(stderr, "pfsph: run stopped at t = %.6g s, step %llu: %s\n", sim_->time(),
-                   (unsigned long long)sim_->step_count(), reason.c_str());
-      if (root_)
-      std::fprintf(stderr, "pfsph: last good output kept in %s (state at the failure: unstable_state.vtu)\n",
-                   out_.c_str());
+      if (root_) {
+        std::fprintf(stderr, "pfsph: run stopped at t = %.6g s, step %llu: %s\n", sim_->time(),
+                     (unsigned long long)sim_->step_count(), reason.c_str());
+        std::fprintf(stderr, "pfsph: last good output kept in %s (%s)\n", out_.c_str(), state_file.c_str());
+      }
+    } else if (code == 2) {
+      const std::string kept = last_checkpoint_step_ == ~0ull
+                                   ? std::string("no checkpoint was written before it")
+                                   : fmt::format("checkpoint.bin holds step {}", last_checkpoint_step_);
+      std::fprintf(stderr, "pfsph: run stopped in %s\n", reason.c_str());
+      std::fprintf(stderr, "pfsph: last good output kept in %s (%s)\n", out_.c_str(), kept.c_str());
     } else if (code == 5) {
       // The state of this step is good: a checkpoint of it loses nothing, if it can be written.
       std::string saved;
@@ -727,6 +755,15 @@ int run_case(const RunOptions& opt) {
       std::string chosen;
       if (comm.root()) {
         try {
+          if (!fs::exists(out + "/checkpoint.bin") && !fs::exists(out + "/checkpoint.prev.bin")) {
+            const std::string st = previous_status(out);
+            throw CaseError(fmt::format(
+                "{}: no checkpoint to continue from: the run{} ended before its first one "
+                "(output.checkpoint_every = {} steps); start it again with pfsph run CASE.toml "
+                "--out {} --force and the --set values of {}/overrides.txt (a smaller "
+                "output.checkpoint_every keeps more of a run that may stop early)",
+                out, st.empty() ? "" : " (" + st + ")", cfg.checkpoint_every, out, out));
+          }
           file.emplace(CheckpointFile::open(out));
           chosen = "+" + file->path();
         } catch (const std::exception& e) {

@@ -1473,6 +1473,8 @@ Health Simulation::check_health_here() const {
   if (lost_particle_) return {false, "lost particle: " + lost_reason_};
   if (std::string r = time_step_problem(); !r.empty()) return {false, r};
   if (std::string r = richards_.health(p_); !r.empty()) return {false, r};
+  // (the sound speed of now: fluid.c may follow a schedule)
+  const double v_max = cfg_.max_mach * limits_.c, v2_max = v_max * v_max;
   for (std::size_t i = 0; i < p_.n_local; ++i) {
     if (p_.kind[i] != Kind::fluid) continue;
     const double s = p_.x[i] + p_.y[i] + p_.z[i] + p_.vx[i] + p_.vy[i] + p_.vz[i] + p_.rho[i];
@@ -1488,6 +1490,15 @@ Health Simulation::check_health_here() const {
                                  "(rho-rho0)/rho0 = {:.3g} > stop.max_compression = {:.3g}; "
                                  "reduce the time step (time.dt_safety) or check c and the forces",
                                  p_.id[i], p_.rho[i], dev, cfg_.max_compression)};
+    // Viscous and force instabilities can grow the velocities while the step, which they set,
+    // shrinks, so that no density or position test fires: a speed far above c is one.
+    const double v2 = p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i];
+    if (v2 > v2_max)
+      return {false, fmt::format("speed blow-up: particle id {} moves at {:.6g} m/s, more than stop.max_mach "
+                                 "= {:.3g} times the sound speed c = {:.6g} m/s; reduce the time step "
+                                 "({}), or check the viscosity, the forces and any initial or inflow velocity",
+                                 p_.id[i], std::sqrt(v2), cfg_.max_mach, limits_.c,
+                                 cfg_.dt_fixed ? "time.dt is fixed" : "time.dt_safety")};
   }
   return {};
 }
