@@ -39,7 +39,8 @@ std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid) {
 #pragma omp parallel for schedule(static) if (nf > 16384)
     for (long k = 0; k < long(nf); ++k)
       key[std::size_t(k)] = grid.cell_of(p.x[s + std::size_t(k)], p.y[s + std::size_t(k)], p.z[s + std::size_t(k)]);
-    std::vector<std::uint32_t> count(nc + 1, 0);
+    std::vector<std::uint32_t>& count = grid.sort_bins;
+    count.assign(nc + 1, 0);
     for (auto k : key) ++count[k + 1];
     count[0] = std::uint32_t(s);
     for (std::size_t c = 0; c < nc; ++c) count[c + 1] += count[c];
@@ -56,7 +57,8 @@ std::vector<std::uint32_t> sort_locals_by_cell(Particles& p, CellGrid& grid) {
     const std::size_t i = std::size_t(li);
     key[i] = (p.kind[i] == Kind::solid ? 0u : std::uint32_t(nc)) + grid.cell_of(p.x[i], p.y[i], p.z[i]);
   }
-  std::vector<std::uint32_t> count(2 * nc + 1, 0);
+  std::vector<std::uint32_t>& count = grid.sort_bins;
+  count.assign(2 * nc + 1, 0);
   for (auto k : key) ++count[k + 1];
   for (std::size_t c = 0; c < 2 * nc; ++c) count[c + 1] += count[c];
   grid.solid_start.assign(count.begin(), count.begin() + nc + 1);

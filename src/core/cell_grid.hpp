@@ -34,6 +34,10 @@ struct CellGrid {
   //   ghosts       [ghost_fluid_start[c], ...) and [ghost_solid_start[c], ...) (>= n_local),
   //                empty vectors when there are no periodic axes.
   std::vector<std::uint32_t> fluid_start, solid_start, ghost_fluid_start, ghost_solid_start;
+  // The counting sort's bins (2 per cell), kept between rebuilds: allocated afresh, a grid of
+  // tens of millions of cells got a new mapping from the allocator at every rebuild and
+  // faulted its pages in again (5-7x the cost per cell).
+  std::vector<std::uint32_t> sort_bins;
   // Set by sort_locals_by_cell, cleared by define(): the locals [0, solid_end()) are the
   // solids sorted into these cells. Solids never move, so while the caller adds or removes
   // only fluid (the run between rebuilds, a migration of fluid between ranks), the next

@@ -121,10 +121,13 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
   }
   // Counting sort of the entries by (kind, cell) (stable: deterministic order).
   const std::size_t nc = grid.n_cells();
-  std::vector<std::uint32_t> start(2 * nc + 1, 0);
+  // (the bins kept between rebuilds, as the cell grid's: see CellGrid::sort_bins)
+  std::vector<std::uint32_t>& start = bin_start_;
+  start.assign(2 * nc + 1, 0);
   for (const auto& e : entries) ++start[e.key + 1];
   for (std::size_t c = 0; c < 2 * nc; ++c) start[c + 1] += start[c];
-  std::vector<std::uint32_t> slot(start.begin(), start.end() - 1);
+  std::vector<std::uint32_t>& slot = bin_slot_;
+  slot.assign(start.begin(), start.end() - 1);
   std::vector<std::uint32_t> sorted(entries.size());
   for (std::size_t k = 0; k < entries.size(); ++k) sorted[slot[entries[k].key]++] = std::uint32_t(k);
 

@@ -84,6 +84,7 @@ class Halo {
   void fill_remote(const Particles& p, const Field* fields, std::size_t n_fields) const;
 
   std::vector<double> shift_x_, shift_y_, shift_z_;  // image offset of each ghost, m
+  std::vector<std::uint32_t> bin_start_, bin_slot_;   // counting-sort bins of build(), kept
   Link link_[2];       // 0: the lower neighbour, 1: the upper
   int axis_ = 0;       // split axis
   bool remote_ = false;
