@@ -206,7 +206,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadValue{"dx = 5.0e-5", "dx = 0.0", "'particles.dx'", "expected a positive number"},
         BadValue{"dx = 5.0e-5", "dx = -1.0", "'particles.dx'", "got -1"},
-        BadValue{"h = 1.71e-4", "h = 1.0e-5", "'particles.h'", "h >= dx"},
+        BadValue{"h = 1.71e-4", "h = 1.0e-5", "'particles.h'", "h > dx"},
         BadValue{"c = 4.5", "c = -1", "'fluid.c'",
                  "expected a positive number (speed of sound, m/s), got -1"},
         BadValue{"c = 4.5", "c = 0", "'fluid.c'", "positive"},
@@ -541,4 +541,77 @@ TEST(CaseFile, WallPenetrationRule) {
   EXPECT_EQ(case_to_json(s)["physics"]["wall_penetration"], "solid_density");
   EXPECT_HAS(error_of(path, {"physics.wall_penetration=\"depth\""}),
              "\"proximity_ratio\", \"solid_density\"");
+}
+
+// Finite but implausible values (the plausibility report): each is refused with its key and
+// range, or warned about.
+TEST(CaseFile, KernelRadiusMustReachTheNeighbours) {
+  // h = dx: the kernel vanishes at the nearest neighbours, nothing interacts
+  std::string e = error_of(write_case("h_dx", kBase), {"particles.h=5e-5"});
+  EXPECT_HAS(e, "key 'particles.h'");
+  EXPECT_HAS(e, "expected h > dx");
+  e = error_of(write_case("hf_1", replaced(kBase, "h = 1.71e-4", "h_factor = 1.0")));
+  EXPECT_HAS(e, "key 'particles.h_factor'");
+  EXPECT_HAS(e, "expected h_factor > 1");
+  // 1.2 dx loads, with a warning that names the neighbours a particle has
+  const CaseConfig c = load_case(write_case("h_small", kBase), {"particles.h=6e-5"});
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_HAS(c.warnings[0], "particles.h gives h = 1.2 dx");
+  EXPECT_HAS(c.warnings[0], "only 6 neighbours");
+  EXPECT_TRUE(load_case(write_case("h_ok", kBase)).warnings.empty());
+}
+
+TEST(CaseFile, TimeStepSafetyAtMostOne) {
+  EXPECT_DOUBLE_EQ(load_case(write_case("safety", kBase), {"time.dt_safety=1"}).dt_safety, 1.0);
+  const std::string e = error_of(write_case("safety", kBase), {"time.dt_safety=1e300"});
+  EXPECT_HAS(e, "--set time.dt_safety=1e300: key 'time.dt_safety'");
+  EXPECT_HAS(e, "expected a factor in (0, 1]");
+}
+
+TEST(CaseFile, FixedTimeStepAboveTheLimitsWarns) {
+  // acoustic limit 0.25 (h/3)/c = 3.17e-6 s; the viscous one, rho0 h^2/(9 mu) = 2.5e-3 s
+  const CaseConfig c = load_case(write_case("dt_big", kBase), {"time.dt=2e-5"});
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_HAS(c.warnings[0], "time.dt = 2e-05 s is 6.32 times the acoustic limit");
+  EXPECT_HAS(c.warnings[0], "3.167e-06 s");
+  EXPECT_TRUE(load_case(write_case("dt_ok", kBase), {"time.dt=3e-6"}).warnings.empty());
+  // the viscous limit, where it is the lower one
+  const CaseConfig v = load_case(write_case("dt_mu", kBase), {"time.dt=2e-6", "fluid.mu=10"});
+  ASSERT_EQ(v.warnings.size(), 1u);
+  EXPECT_HAS(v.warnings[0], "times the viscous limit");
+}
+
+TEST(CaseFile, WallOmegaAndPressureFloorBounded) {
+  std::string e = error_of(write_case("omega", kBase), {"physics.wall_omega=1e300"});
+  EXPECT_HAS(e, "key 'physics.wall_omega'");
+  EXPECT_HAS(e, "from 0 to 10");
+  e = error_of(write_case("omega_s", kBase + "\n[physics]\nwall_omega = { schedule = [[0.0, 1.0], [1e-3, 20.0]] }\n"));
+  EXPECT_HAS(e, "key 'physics.wall_omega'");
+  EXPECT_HAS(e, "got 20");
+  EXPECT_DOUBLE_EQ(load_case(write_case("omega", kBase), {"physics.wall_omega=10"}).wall_omega, 10.0);
+  // B = rho0 c^2 / gamma = 1000 * 4.5^2 / 3 = 6750 Pa
+  e = error_of(write_case("floor", kBase), {"fluid.pressure_floor=1e30"});
+  EXPECT_HAS(e, "key 'fluid.pressure_floor'");
+  EXPECT_HAS(e, "B = particles.rho0 fluid.c^2 / fluid.gamma = 6750 Pa");
+  EXPECT_DOUBLE_EQ(load_case(write_case("floor", kBase), {"fluid.pressure_floor=-100"}).pressure_floor, -100.0);
+}
+
+TEST(CaseFile, DomainLatticeSitesCountedBeforeTheBuild) {
+  std::string e = error_of(write_case("huge", kBase), {"domain.hi=[1e300,1e300,1e300]"});
+  EXPECT_HAS(e, "key 'domain.hi'");
+  EXPECT_HAS(e, "more than the 2^40");
+  e = error_of(write_case("tiny_dx", kBase), {"particles.dx=1e-300", "particles.h=3.42e-300"});
+  EXPECT_HAS(e, "key 'particles.dx'");
+  EXPECT_HAS(e, "lattice sites");
+  // 1 m at 5e-5: 8e12 sites
+  e = error_of(write_case("metre", kBase), {"domain.hi=[1,1,1]"});
+  EXPECT_HAS(e, "8e+12 lattice sites (2e+04 x 2e+04 x 2e+04)");
+}
+
+TEST(CaseFile, MatedApertureAtLeastDx) {
+  const std::string path = case_test::write_case("io_case", "aperture", case_test::fracture_case(""));
+  const std::string e = error_of(path, {"body.frac.fracture.aperture=1e-4"});
+  EXPECT_HAS(e, "key 'body.frac.fracture.aperture'");
+  EXPECT_HAS(e, "at least particles.dx = 0.0002 m");
+  EXPECT_NO_THROW(load_case(path, {"body.frac.fracture.aperture=2e-4"}));
 }

@@ -237,3 +237,15 @@ TEST(InflowCase, WithinNamesAFractureBody) {
   const std::string num = error_of(write_case("within_num", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nwithin = 3")));
   EXPECT_HAS(num, "key 'inflow.top.within'");
 }
+
+// A rate no run could hold (more than 2^40 particles by time.end, or infinitely many) is
+// refused at its Q; a large one that fits is left to check's capacity warning.
+TEST(InflowCase, RateBeyondAnyRunRefused) {
+  const std::string path = write_case("huge_q", kBase);
+  std::string e = error_of(path, {"inflow.top.Q=1e300"});
+  EXPECT_HAS(e, "key 'inflow.top.Q'");
+  EXPECT_HAS(e, "more than the 2^40");
+  e = error_of(path, {"inflow.top.Q=1e3"});
+  EXPECT_HAS(e, "8e+13 particles");
+  EXPECT_NO_THROW(load_case(path, {"inflow.top.Q=1.6"}));
+}

@@ -9,7 +9,10 @@ Lattice::Lattice(const CaseConfig& cfg) : lo(cfg.lo), dx(cfg.dx) {
   for (int a = 0; a < 3; ++a) {
     // Sites whose centre lies below hi; the epsilon keeps a site exactly at hi out and one
     // a rounding error below a whole number of spacings in.
-    n[a] = static_cast<std::int64_t>(std::floor((cfg.hi[a] - cfg.lo[a]) / dx + 0.5 - 1e-9));
+    // (counted in double and held below 2^62 before the cast, which beyond int64 would be
+    // undefined; the loader refuses a domain of more than 2^40 sites, the builder too)
+    const double sites = std::floor((cfg.hi[a] - cfg.lo[a]) / dx + 0.5 - 1e-9);
+    n[a] = sites < 4.6e18 ? static_cast<std::int64_t>(std::max(sites, 0.0)) : (std::int64_t(1) << 62);
     periodic[a] = cfg.periodic[a];
   }
 }

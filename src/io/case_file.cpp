@@ -11,6 +11,7 @@
 #include <toml++/toml.h>
 
 #include "physics/richards.hpp"
+#include "physics/timestep.hpp"
 
 namespace pfsph {
 namespace {
@@ -431,17 +432,66 @@ void read_particles(const Table& top, CaseConfig& c) {
   c.dx = t.number("dx", std::nullopt, Sign::positive, "lattice spacing, m");
   const bool has_h = t.get("h") != nullptr, has_factor = t.get("h_factor") != nullptr;
   if (has_h && has_factor) t.fail_both("h", "h_factor", "give either h or h_factor, not both");
+  // The kernel vanishes at r = h: at h = dx the nearest lattice neighbours, at distance dx,
+  // do not count, and no particle interacts with any other.
   if (has_factor) {
     double f = t.number("h_factor", std::nullopt, Sign::positive, "h = h_factor * dx");
-    if (f < 1) t.fail("h_factor", fmt::format("expected h_factor >= 1 (h >= dx), got {}", f));
+    if (!(f > 1))
+      t.fail("h_factor", fmt::format("expected h_factor > 1 (h > dx: the kernel vanishes at r = h, so at "
+                                     "h = dx a particle has no neighbour; typically 3.42), got {}",
+                                     f));
     c.h = f * c.dx;
   } else {
     c.h = t.number("h", std::nullopt, Sign::positive, "kernel support radius, m; or h_factor = h/dx instead");
-    if (c.h < c.dx)
-      t.fail("h", fmt::format("expected h >= dx (kernel support radius, m; dx = {}), got {}",
+    if (!(c.h > c.dx * (1 + 1e-9)))
+      t.fail("h", fmt::format("expected h > dx (kernel support radius, m; dx = {}; the kernel vanishes "
+                              "at r = h, so at h = dx a particle has no neighbour; typically 3.42 dx), "
+                              "got {}",
                               c.dx, c.h));
   }
+  if (c.h < 2 * c.dx) {
+    // (the lattice sites other than its own within h of a particle)
+    const double q = c.h / c.dx;
+    const int m = int(std::ceil(q));
+    int neighbours = 0;
+    for (int i = -m; i <= m; ++i)
+      for (int j = -m; j <= m; ++j)
+        for (int k = -m; k <= m; ++k)
+          if ((i || j || k) && double(i * i + j * j + k * k) < q * q) ++neighbours;
+    c.warnings.push_back(fmt::format(
+        "{}: particles.{} gives h = {:.3g} dx: a particle of the lattice has only {} neighbours "
+        "within h, too few for the SPH sums (h = 3.42 dx, as in the dissertation, gives 170; "
+        "below 2 dx the density and forces are crude and a run tends to go unstable)",
+        c.file, has_factor ? "h_factor" : "h", q, neighbours));
+  }
   c.rho0 = t.number("rho0", 1000.0, Sign::positive, "reference density, kg/m^3");
+}
+
+// The lattice the builder lays over the domain (Lattice, geometry/lattice.cpp), counted in
+// double before any integer holds it: a domain of 1e300 m or a dx of 1e-300 m would
+// overflow the site indices.
+constexpr double kMaxDomainSites = 1099511627776.0;  // 2^40
+void check_domain_sites(const Table& top, const CaseConfig& c) {
+  double n[3], sites = 1;
+  for (int a = 0; a < 3; ++a) {
+    n[a] = std::max(1.0, std::floor((c.hi[a] - c.lo[a]) / c.dx + 0.5 - 1e-9));
+    sites *= n[a];
+  }
+  if (sites <= kMaxDomainSites) return;
+  // (blame particles.dx where a --set changed it and not the domain: the user's latest word)
+  const toml::node* ndx = top.get("particles.dx");
+  const toml::node* nhi = top.get("domain.hi");
+  auto from_set = [](const toml::node* nd) {
+    return nd && nd->source().path && nd->source().path->starts_with(kOverrideTag);
+  };
+  const bool blame_dx = from_set(ndx) && !from_set(nhi);
+  const string msg = fmt::format(
+      "the domain of {:.3g} x {:.3g} x {:.3g} m holds {:.3g} lattice sites ({:.3g} x {:.3g} x {:.3g}) "
+      "at particles.dx = {} m, more than the 2^40 (1.1e12) the builder handles: expected a domain "
+      "closer to the bodies or a larger particles.dx (both in m)",
+      c.hi.x - c.lo.x, c.hi.y - c.lo.y, c.hi.z - c.lo.z, sites, n[0], n[1], n[2], c.dx);
+  if (blame_dx) top.sub("particles", {"dx", "h", "h_factor", "rho0"}).fail("dx", msg);
+  top.sub("domain", kDomainKeys).fail("hi", msg);
 }
 
 void read_fluid(const Table& top, CaseConfig& c) {
@@ -450,8 +500,20 @@ void read_fluid(const Table& top, CaseConfig& c) {
                     "speed of sound, m/s", c.c_schedule);
   c.gamma = t.number("gamma", 7.0, Sign::positive, "EOS exponent");
   c.mu = t.scheduled("mu", 1.296e-3, Sign::non_negative, "dynamic viscosity, Pa s", c.mu_schedule);
-  if (t.get("pressure_floor"))
+  if (t.get("pressure_floor")) {
     c.pressure_floor = t.number("pressure_floor", std::nullopt, Sign::any, "lowest EOS pressure, Pa");
+    // A floor above the Tait EOS's scale B = rho0 c^2 / gamma raises the pressure of water at
+    // rest (0 at rho0) to a background pressure larger than any the EOS gives up to twice
+    // rho0's compression: it has no meaning as a floor (the largest c of a schedule counts).
+    double c_max = c.c;
+    for (const auto& pt : c.c_schedule) c_max = std::max(c_max, pt.second);
+    const double scale = c.rho0 * c_max * c_max / c.gamma;
+    if (c.pressure_floor > scale)
+      t.fail("pressure_floor",
+             fmt::format("expected a floor of at most the EOS scale B = particles.rho0 fluid.c^2 / "
+                         "fluid.gamma = {:.6g} Pa (0 or a negative pressure is the usual floor), got {}",
+                         scale, c.pressure_floor));
+  }
   c.s_ff = t.scheduled("s_ff", 0.0, Sign::non_negative, "fluid-fluid pairwise-force strength, N",
                        c.s_ff_schedule);
 }
@@ -597,6 +659,8 @@ void read_materials(const Table& top, CaseConfig& c) {
   if (c.materials.size() > 65535) top.fail("material", "at most 65535 materials");
 }
 
+constexpr double kMaxWallOmega = 10;
+
 void read_physics(const Table& top, CaseConfig& c) {
   Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega", "wall_velocity",
                                 "wall_penetration", "navier_stokes",
@@ -605,6 +669,16 @@ void read_physics(const Table& top, CaseConfig& c) {
   c.wall_treatment = t.boolean("wall_treatment", true);
   c.wall_omega = t.scheduled("wall_omega", 1.0, Sign::non_negative, "push-back distance factor",
                              c.wall_omega_schedule);
+  {
+    // The push-back is omega dx (1 - phi/0.5), at most omega dx a step: the spec's omega is 1,
+    // and beyond a few kernel radii (h = 3.42 dx) it throws the particle out of the water.
+    double largest = c.wall_omega;
+    for (const auto& pt : c.wall_omega_schedule) largest = std::max(largest, pt.second);
+    if (largest > kMaxWallOmega)
+      t.fail("wall_omega", fmt::format("expected a push-back distance factor from 0 to {} (the push-back "
+                                       "is omega dx (1 - phi/0.5) a step; the spec uses 1), got {}",
+                                       kMaxWallOmega, largest));
+  }
   const string wall_velocity = t.text("wall_velocity", "invert", {"invert", "approaching", "reflect"});
   c.wall_velocity = wall_velocity == "approaching" ? WallVelocity::approaching
                     : wall_velocity == "reflect"   ? WallVelocity::reflect
@@ -660,6 +734,33 @@ void read_time(const Table& top, CaseConfig& c) {
                              c.dt_schedule);
   }
   c.dt_safety = t.number("dt_safety", 1.0, Sign::positive, "factor on the time-step limits");
+  // The limits of Chapter 3.2 are the stable step (the acoustic one holds its own Courant
+  // factor 0.25): a factor above 1 steps past them.
+  if (c.dt_safety > 1)
+    t.fail("dt_safety", fmt::format("expected a factor in (0, 1] on the time-step limits of Chapter 3.2 "
+                                    "(they are the stable step; above 1 steps past them), got {}",
+                                    c.dt_safety));
+}
+
+// A fixed time step above the Navier-Stokes limits that the case alone sets (Chapter 3.2,
+// physics/timestep.hpp: the acoustic one and the viscous one at rho0; the force limit needs
+// the accelerations, which only a run has) goes unstable within a few steps.
+void warn_fixed_dt(CaseConfig& c) {
+  if (!c.dt_fixed || !c.navier_stokes) return;
+  double dt = *c.dt_fixed;
+  for (const auto& pt : c.dt_schedule) dt = std::max(dt, pt.second);
+  const TimeStepLimits lim{c.h, c.c, c.mu, 1.0};
+  const double acoustic = lim.acoustic(), viscous = lim.viscous(c.rho0);
+  const bool by_acoustic = acoustic <= viscous;
+  const double limit = std::min(acoustic, viscous);
+  if (dt > limit * (1 + 1e-9))
+    c.warnings.push_back(fmt::format(
+        "{}: time.dt = {:.4g} s is {:.3g} times the {} limit of the Navier-Stokes step, {:.4g} s ({}): "
+        "a fixed step above it tends to go unstable within a few steps (\"auto\" takes the limits "
+        "each step)",
+        c.file, dt, dt / limit, by_acoustic ? "acoustic" : "viscous", limit,
+        by_acoustic ? "0.25 (h/3)/c from particles.h and fluid.c"
+                    : "rho0 h^2/(9 mu) from particles.h, rho0 and fluid.mu"));
 }
 
 void read_run(const Table& top, CaseConfig& c) {
@@ -826,6 +927,13 @@ void read_fracture(const Table& body, FractureSpec& f, const CaseConfig& c) {
   if (std::abs(f.inclination_deg) > 90)
     t.expected("inclination_deg", "a number from -90 to 90 (degrees from the vertical)");
   f.walls = t.text("walls", "mated", {"mated", "independent"});
+  // Mated walls: every column across the gap has b/dx free sites; below one dx the gap is a
+  // patchwork of isolated sites, not an aperture.
+  if (f.walls == "mated" && f.aperture < c.dx * (1 - 1e-9))
+    t.fail("aperture", fmt::format("expected an aperture of at least particles.dx = {} m (mated walls: "
+                                   "every column across the gap holds aperture / dx free sites; "
+                                   "below dx the gap is isolated single sites), got {}",
+                                   c.dx, f.aperture));
   reject_foreign_keys(t, "walls", f.walls,
                       {{"facing_roughness", {"independent"}}, {"facing_seed", {"independent"}}});
   f.roughness = t.text("roughness", "flat", {"flat", "self-affine"});
@@ -1065,6 +1173,29 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
     t.fail(t.get("end") ? "end" : "start",
            t.get("end") ? fmt::format("expected end > start = {} s, got {} s", f.start, f.end)
                         : fmt::format("expected a start before the end of time (end not given), got {} s", f.start));
+  if (c.t_end > 0) {
+    // The volume requested by time.end (the integral of Q, as requested_volume in
+    // sim/inflow_outflow.cpp has it), in particles of V0 = dx^3: a rate no run could hold
+    // (a unit slip, 1.6 for 1.6e-6 m^3/s) is refused here, not found out hours into a run.
+    const double a = f.start, b = std::min(c.t_end, f.end);
+    double v = 0;
+    if (b > a) {
+      std::vector<double> cuts{a, b};
+      for (const auto& pt : f.schedule)
+        if (pt.first > a && pt.first < b) cuts.push_back(pt.first);
+      std::sort(cuts.begin(), cuts.end());
+      for (std::size_t k = 0; k + 1 < cuts.size(); ++k)
+        v += (0.5 * piecewise_linear(f.schedule, cuts[k]) + 0.5 * piecewise_linear(f.schedule, cuts[k + 1])) *
+             (cuts[k + 1] - cuts[k]);
+    }
+    const double v0 = c.dx * c.dx * c.dx, particles = v / v0;
+    constexpr double kMaxInflowParticles = 1099511627776.0;  // 2^40
+    if (!(particles <= kMaxInflowParticles))
+      t.fail(has_q ? "Q" : "schedule",
+             fmt::format("requests {:.3g} m^3 by time.end = {} s, {:.3g} particles of V0 = particles.dx^3 = "
+                         "{:.3g} m^3, more than the 2^40 (1.1e12) a run can hold: expected a rate in m^3/s",
+                         v, c.t_end, particles, v0));
+  }
   f.velocity = t.vec3("velocity", Vec3{}, "initial velocity of inserted particles, m/s");
   f.spacing = t.number("spacing", c.dx, Sign::positive, "insertion lattice spacing, m");
   f.min_distance = t.number("min_distance", 0.9 * c.dx, Sign::positive,
@@ -1282,6 +1413,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   }
   read_domain(top, c);
   read_particles(top, c);
+  check_domain_sites(top, c);
   check_periodic_lattice(top, c);
   read_physics(top, c);  // first: navier_stokes = false makes fluid.c optional
   read_fluid(top, c);
@@ -1303,6 +1435,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
     }
   }
   read_time(top, c);
+  warn_fixed_dt(c);
   read_run(top, c);
   check_periodic_length(top, c);
   read_output(top, c);
