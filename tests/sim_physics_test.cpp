@@ -197,3 +197,26 @@ TEST(Physics, DeterministicAcrossRunsAndThreads) {
   EXPECT_EQ(a.x, d.x);
   EXPECT_EQ(a.vy, d.vy);
 }
+
+// The memory a case reports counts the neighbour grid at its peak per cell
+// (CellGrid::kBytesPerCell: the 4 start arrays kept, the halo's sort, a checkpoint's copies;
+// a run's peak RSS grows by 64 bytes a cell), not only the starts kept between steps: a
+// small droplet in a large empty domain is mostly grid.
+TEST(Physics, MemoryCountsTheGridAtItsPeakPerCell) {
+  CaseConfig c = test::water_case(5e-5);
+  c.lo = {-2e-3, -2e-3, -2e-3};
+  c.hi = {2e-3, 2e-3, 2e-3};
+  c.bodies.push_back(test::sphere_body("drop", {0, 0, 0}, 2e-4));
+  Simulation sim(c);
+  sim.step();
+  const double cells = double(sim.grid().n_cells());
+  ASSERT_GT(cells, 1e5);
+  EXPECT_EQ(CellGrid::kBytesPerCell, 64.0);
+  EXPECT_GE(double(sim.memory_bytes()), cells * CellGrid::kBytesPerCell);
+  // the starts kept are a quarter of that
+  const CellGrid& g = sim.grid();
+  const double kept = 4.0 * double(g.fluid_start.capacity() + g.solid_start.capacity() +
+                                   g.ghost_fluid_start.capacity() + g.ghost_solid_start.capacity());
+  EXPECT_LE(kept, 16.5 * cells);
+  EXPECT_LT(double(sim.memory_bytes()), cells * CellGrid::kBytesPerCell + 2000.0 * double(sim.particles().size()));
+}

@@ -367,7 +367,10 @@ class Run {
  private:
   bool done() const {
     if (cfg_.max_steps && sim_->step_count() >= cfg_.max_steps) return true;
-    if (cfg_.t_end > 0 && sim_->time() + time_slack(cfg_.t_end) >= cfg_.t_end) return true;
+    // (at least one step: before it a time step of 1000 time.end would count time.end as
+    // reached within the slack, and a run of 0 steps would say "finished")
+    if (cfg_.t_end > 0 && sim_->step_count() > 0 && sim_->time() + time_slack(cfg_.t_end) >= cfg_.t_end)
+      return true;
     return false;
   }
   // How far short of a target time (time.end, a snapshot time) the simulated time may fall and
@@ -855,10 +858,20 @@ namespace {
 
 // The water the inflows add by time t, in particles (their requested volume over V0; what
 // the outflows remove is not subtracted, so this bounds the fluid from above).
-double inflow_particles(const CaseConfig& cfg, double t) {
+// The sites of an inflow's box: the most it can place in one step (all of them free).
+double inflow_box_sites(const InflowSpec& f) {
+  return double(f.sites_along(0)) * double(f.sites_along(1)) * double(f.sites_along(2));
+}
+// The particles the inflows insert by time t at steps of dt: the requested volume Q t / V0,
+// but no more than each box's sites at every step since its start (a source with too few
+// free sites carries the rest: InflowOutflow::plan).
+double inflow_particles(const CaseConfig& cfg, double t, double dt) {
   const double v0 = cfg.dx * cfg.dx * cfg.dx;
   double n = 0;
-  for (const auto& f : cfg.inflows) n += requested_volume(f, t) / v0;
+  for (const auto& f : cfg.inflows) {
+    const double steps = std::max(0.0, std::ceil((std::min(t, f.end) - f.start) / dt));
+    n += std::min(requested_volume(f, t) / v0, inflow_box_sites(f) * steps);
+  }
   return n;
 }
 
@@ -1004,8 +1017,9 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                                              sim.step_count(), sim.time(), h.reason));
     }
     const double per_step = step_seconds / steps;
+    // (a run takes at least one step: Runner::done)
     const double total_steps = cfg.max_steps ? double(cfg.max_steps)
-                                             : (cfg.t_end > 0 ? cfg.t_end / dt_built : 0);
+                                             : (cfg.t_end > 0 ? std::max(1.0, std::ceil(cfg.t_end / dt_built - 1e-3)) : 0);
     std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
     std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
     std::printf("memory: %.0f bytes/particle, %.3g GiB in all (peak RSS so far %.3g GiB)\n",
@@ -1019,15 +1033,39 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
         dom.lo[a] = cfg.lo[a];
         dom.hi[a] = cfg.hi[a];
       }
-      const double cells = CellGrid::cells_for(dom, cfg.h * (1.0 + cfg.skin));
-      if (cells > 1e6 && cells > 50.0 * double(std::max<std::size_t>(n, 1)))
+      // Empty space, not small cells: a lattice filling the grid would have
+      // (cut/dx)^3 / (8 x 2 x 2) particles a cell, so the threshold of 50 cells a particle
+      // is taken relative to that where a small h makes the cells fine (h < 3.2 dx).
+      const double cut = cfg.h * (1.0 + cfg.skin);
+      const double cells = CellGrid::cells_for(dom, cut);
+      const double dense_cells_per_particle = 32.0 * std::pow(cfg.dx / cut, 3);
+      const double filled = double(n) * dense_cells_per_particle / cells;  // (the lattice's share of the grid)
+      if (cells > 1e6 && cells > 50.0 * std::max(1.0, dense_cells_per_particle) * double(std::max<std::size_t>(n, 1)))
         std::fprintf(stderr, "pfsph: warning: %s: the neighbour grid has %.3g cells for %zu particles "
-                     "(the domain is mostly empty); every rebuild visits each cell: a domain closer to "
-                     "the bodies runs faster and needs less memory\n",
-                     case_path.c_str(), cells, n);
+                     "(the domain is mostly empty: the particles fill %.2g %% of it); every rebuild "
+                     "visits each cell: a domain closer to the bodies runs faster and needs less memory\n",
+                     case_path.c_str(), cells, n, 100.0 * filled);
     }
     if (ranks > 1) std::fputs(decomposition.c_str(), stdout);
-    std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", std::ceil(total_steps - 1e-3));  // (a run ends within 1e-3 dt of time.end)
+    std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", total_steps);  // (a run ends within 1e-3 dt of time.end)
+    if (cfg.snapshot_every > 0 && total_steps > 0) {
+      // Output volume: a snapshot at each multiple of snapshot_every, at most one a step.
+      const double snapshots = 2.0 + total_steps * std::min(1.0, dt_built / cfg.snapshot_every);
+      if (cfg.snapshot_every < dt_built || snapshots > 10000) {
+        // (per particle: type 1, id 8, material 2, velocity 12, density, pressure and
+        // proximity ratio 12, the 4 water fields 16, Points 24, the cells 17 bytes: io/vtk.cpp)
+        constexpr double kSnapshotBytesPerParticle = 92;
+        const double written = double(d.n_fluid) + (cfg.write_solids_every_snapshot ? double(d.n_solid) : 0.0);
+        std::fprintf(stderr, "pfsph: warning: %s: output.snapshot_every = %g s %s: about %.3g snapshots "
+                     "of %.3g MB, %.3g GB in all\n",
+                     case_path.c_str(), cfg.snapshot_every,
+                     cfg.snapshot_every < dt_built
+                         ? fmt::format("is below the time step ({:.4g} s), so every step writes one", dt_built).c_str()
+                         : "writes more than 10000 snapshots",
+                     snapshots, written * kSnapshotBytesPerParticle / 1e6,
+                     snapshots * written * kSnapshotBytesPerParticle / 1e9);
+      }
+    }
     if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
       std::string list;
       for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;
@@ -1055,17 +1093,35 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // run (and held in memory at the end).
     const double t_run = cfg.max_steps ? double(cfg.max_steps) * sim.dt() : cfg.t_end;
     // (from the case as built: the timing steps' insertions are among them)
-    const double added_end = inflow_particles(cfg, t_run);
+    const double dt_run = sim.dt();
+    bool capped = false;
+    for (const auto& f : cfg.inflows) {
+      // The largest rate of the source (its schedule is linear between its points).
+      double q_max = 0;
+      for (const auto& pt : f.schedule) q_max = std::max(q_max, pt.second);
+      const double per_step = q_max * dt_run / (cfg.dx * cfg.dx * cfg.dx), sites = inflow_box_sites(f);
+      if (per_step > sites) {
+        capped = true;
+        std::fprintf(stderr, "pfsph: warning: %s: inflow '%s' requests up to %.3g particles a step "
+                     "(inflow.%s.Q up to %.3g m^3/s at dt = %.4g s), more than the %.0f sites of its "
+                     "box, the most it can place in one step: it will insert less and fall behind "
+                     "(run.json: shortfall_steps, deficit_volume); is Q in m^3/s?\n",
+                     case_path.c_str(), f.name.c_str(), per_step, f.name.c_str(), q_max, dt_run, sites);
+      }
+    }
+    const double added_end = inflow_particles(cfg, t_run, dt_run);
     constexpr int kSamples = 256;
     double added_mean = 0;
     for (int k = 0; k < kSamples; ++k)
-      added_mean += inflow_particles(cfg, (k + 0.5) / kSamples * t_run) - inflow_particles(cfg, sim.time());
+      added_mean += inflow_particles(cfg, (k + 0.5) / kSamples * t_run, dt_run) - inflow_particles(cfg, sim.time(), dt_run);
     added_mean = std::max(0.0, added_mean / kSamples);
     const FluidCost fc = measure_fluid_cost(cfg);
     const double mem_end = memory_built + std::max(0.0, added_end) * fc.bytes_per_particle;
-    std::printf("inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0, "
+    std::printf("inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0%s, "
                 "before outflows remove any): %.4g particles, %.3g GiB then\n",
-                std::max(0.0, added_end), double(n) + std::max(0.0, added_end), mem_end / (1 << 30));
+                std::max(0.0, added_end),
+                capped ? ", at most the box's sites every step: less than requested" : "",
+                double(n) + std::max(0.0, added_end), mem_end / (1 << 30));
     std::printf("fluid cost: %.3g s per fluid particle-step on %d thread%s (%.3g bytes each), "
                 "measured on a periodic block of %zu fluid particles that rebuilds every step\n",
                 fc.seconds_per_particle_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s",

@@ -1385,7 +1385,11 @@ void Simulation::remove_fluid(const std::vector<std::uint32_t>& gone) {
 std::size_t Simulation::memory_bytes() const {
   return p_.bytes_allocated() +
          (p_over_rho2_.capacity() + inv_rho_.capacity() + xf_.capacity() + yf_.capacity() + zf_.capacity()) * sizeof(float) +
-         (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) + (grid_.fluid_start.capacity() + grid_.solid_start.capacity() + grid_.ghost_fluid_start.capacity() + grid_.ghost_solid_start.capacity()) * 4 + static_solid_sum_.capacity() * sizeof(double) +
+         (fluid_flag_.capacity() + partner_strength_.capacity()) * sizeof(float) +
+         // (the grid at its peak per cell, CellGrid::kBytesPerCell, not only the starts kept)
+         std::max<std::size_t>((grid_.fluid_start.capacity() + grid_.solid_start.capacity() + grid_.ghost_fluid_start.capacity() + grid_.ghost_solid_start.capacity()) * 4,
+                               std::size_t(double(grid_.n_cells()) * CellGrid::kBytesPerCell)) +
+         static_solid_sum_.capacity() * sizeof(double) +
          fluid_ranges_.bytes() + active_solid_ranges_.bytes() +
          built_positions_.capacity() * sizeof(double) +
          3 * sizeof(double) * p_.n_ghost();
@@ -1442,6 +1446,37 @@ Health Simulation::check_health() const {
   return {false, comm_.broadcast(first)};
 }
 
+// Which of the three Navier-Stokes limits gave the step (this rank's particles), with the
+// keys that set it: the force limit comes from the accelerations, and so from whatever makes
+// them (a pressure floor far above the EOS's pressures, say), not from c or mu.
+std::string Simulation::navier_stokes_limit() const {
+  double amax = 0, rho_min = 1e300;
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    if (p_.kind[i] != Kind::fluid) continue;
+    amax = std::max(amax, p_.ax[i] * p_.ax[i] + p_.ay[i] * p_.ay[i] + p_.az[i] * p_.az[i]);
+    rho_min = std::min(rho_min, p_.rho[i]);
+  }
+  if (rho_min > 1e299) rho_min = cfg_.rho0;
+  const double acoustic = limits_.acoustic(), force = limits_.force(std::sqrt(amax)),
+               viscous = limits_.viscous(rho_min);
+  if (!(std::isfinite(acoustic) || std::isfinite(force) || std::isfinite(viscous)) ||
+      std::isnan(acoustic + force + viscous))
+    return "the Navier-Stokes limits (particles.h or h_factor, fluid.c and mu, the accelerations: "
+           "gravity.g, the pressures (fluid.c, gamma, pressure_floor, particles.rho0) and the pairwise "
+           "forces (fluid.s_ff, the materials' s_sf); time.dt_safety)";
+  if (acoustic <= force && acoustic <= viscous)
+    return "the acoustic limit 0.25 (h/3)/c of the Navier-Stokes step (particles.h or h_factor, fluid.c; "
+           "time.dt_safety)";
+  if (viscous <= force)
+    return "the viscous limit rho h^2/(9 mu) of the Navier-Stokes step (particles.h or h_factor, fluid.mu, "
+           "the density; time.dt_safety)";
+  return fmt::format("the force limit 0.25 sqrt((h/3)/|a|) of the Navier-Stokes step, at an acceleration of "
+                     "{:.3g} m/s^2 (what makes the accelerations: gravity.g, the pressures of fluid.c, gamma, "
+                     "pressure_floor and particles.rho0, the pairwise forces fluid.s_ff and the materials' "
+                     "s_sf, particles.h or h_factor; time.dt_safety)",
+                     std::sqrt(amax));
+}
+
 std::string Simulation::time_step_problem() const {
   const double dt = dt_;
   // (a step merely short makes a long run, which check's estimate and the progress line
@@ -1460,8 +1495,7 @@ std::string Simulation::time_step_problem() const {
           : richards_.active() && richards_.dt_bound() < limits_.dt(0.0, cfg_.rho0)
               ? "the Richards bound of the coupled run (the porous materials' K_s, vg_alpha, vg_n "
                 "and the heads; physics.richards_dt_safety)"
-              : "the Navier-Stokes limits (particles.h or h_factor, fluid.c and mu, gravity.g, "
-                "time.dt_safety)";
+              : navier_stokes_limit();
   if (!tiny)
     return fmt::format("the time step is {:.6g} s at t = {:.6g} s: {:.3g} steps to time.end = {:.6g} s, "
                        "more than any run can take; it comes from {}", dt, time_, steps_left, cfg_.t_end, what);

@@ -102,6 +102,7 @@ class Simulation {
   // Empty, or why the next time step cannot carry the run on: not a positive normal number,
   // or too small to advance the time.
   std::string time_step_problem() const;
+  std::string navier_stokes_limit() const;  // (the limit that gave the step, and its keys)
 
   const Particles& particles() const { return p_; }
   const CaseConfig& config() const { return cfg_; }

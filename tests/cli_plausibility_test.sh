@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# End to end: finite but implausible values that used to pass quietly (the plausibility
+# report). A run takes at least one step, however large the step against time.end; check
+# warns about a fixed time.dt above the stable step, a snapshot interval that writes one
+# every step, an inflow rate its box cannot place, and a small h (not as an empty domain).
+#
+# Usage (ctest does this): bash tests/cli_plausibility_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-plausibility "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+step() { echo "--- $*"; }
+has() {  # has FILE REGEX
+  grep -Eq -- "$2" "$1" || { cat "$1" >&2; fail "$1 does not match /$2/"; }
+}
+
+step "(1) time.end below a thousandth of the step: the run takes one step, not 0"
+expect_rc 0 short-end "$PFSPH" run "$CASE" --out short-end --threads 1 --set time.max_steps=0 --set time.end=1e-9
+has short-end.err "finished: 1 steps"
+python3 -c "import json,sys; j=json.load(open('short-end/run.json')); sys.exit(0 if j['step'] == 1 and j['status'] == 'finished' else 1)" ||
+  fail "(1) run.json does not say finished after 1 step"
+expect_rc 0 short-end-check "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 --set time.end=1e-9
+has short-end-check.out "^steps to the end: 1$"
+
+step "(2) time.dt = 10 s (10^4 time.end): one step, which goes unstable; the loader warns"
+expect_rc 3 huge-dt timeout 120 "$PFSPH" run "$CASE" --out huge-dt --threads 1 --set time.max_steps=0 \
+  --set time.end=1e-3 --set time.dt=10
+has huge-dt.err "run stopped at t = 10 s, step 1"
+has huge-dt.err "warning: .*time.dt = 10 s is .* times the acoustic limit of the Navier-Stokes step, 2.28e-05 s"
+
+step "(3) a fixed time.dt 8.8 times the acoustic limit: check warns, naming time.dt and the limit"
+expect_rc 0 big-dt "$PFSPH" check "$CASE" --threads 1 --set time.dt=2e-4 --set time.max_steps=3
+has big-dt.err "warning: .*time.dt = 0.0002 s is 8.77 times the acoustic limit"
+expect_rc 0 ok-dt "$PFSPH" check "$CASE" --threads 1 --set time.dt=2e-5 --set time.max_steps=3
+if grep -q "acoustic limit" ok-dt.err; then cat ok-dt.err >&2; fail "(3) a step below the limit was warned about"; fi
+
+step "(4) output.snapshot_every below the step: check says how many snapshots and how big"
+expect_rc 0 snaps "$PFSPH" check "$CASE" --threads 1 --set output.snapshot_every=1e-9
+has snaps.err "warning: .*output.snapshot_every = 1e-09 s is below the time step .* every step writes one: about 202 snapshots of 0.537 MB, 0.108 GB in all"
+expect_rc 0 snaps-many "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=1000000
+has snaps-many.err "warning: .*writes more than 10000 snapshots"
+expect_rc 0 snaps-ok "$PFSPH" check "$CASE" --threads 1
+if grep -q "snapshot_every" snaps-ok.err; then cat snaps-ok.err >&2; fail "(4) the shipped interval was warned about"; fi
+
+step "(5) an inflow Q its box cannot place: check warns and caps the estimate at the box's sites"
+expect_rc 0 big-q "$PFSPH" check "$SRC/tests/data/e2e-inflow.toml" --threads 1 --set inflow.top.Q=1e-4
+has big-q.err "warning: .*inflow 'top' requests up to [0-9.e+]+ particles a step \(inflow.top.Q up to 0.0001 m\^3/s .*more than the 192 sites of its box"
+has big-q.out "at most the box's sites every step: less than requested"
+expect_rc 0 ok-q "$PFSPH" check "$SRC/tests/data/e2e-inflow.toml" --threads 1
+if grep -q "sites of its box" ok-q.err; then cat ok-q.err >&2; fail "(5) the shipped rate was warned about"; fi
+expect_rc 2 inf-q "$PFSPH" check "$SRC/tests/data/e2e-inflow.toml" --threads 1 --set inflow.top.Q=1e300 --set time.end=1e-3
+has inf-q.err "key 'inflow.top.Q': requests .* more than the 2\^40"
+
+step "(6) h = 1.2 dx: warned as too few neighbours; h = dx refused"
+expect_rc 0 small-h "$PFSPH" check "$CASE" --threads 1 --set particles.h=2.4e-4 --set time.max_steps=3
+has small-h.err "warning: .*particles.h gives h = 1.2 dx: a particle of the lattice has only 6 neighbours"
+expect_rc 2 h-dx "$PFSPH" check "$CASE" --threads 1 --set particles.h=2e-4
+has h-dx.err "key 'particles.h': expected h > dx"
+
+step "(7) a step that no run could take to the end names the limit that gives it, and its keys"
+expect_rc 2 big-g "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 --set time.end=1 --set "gravity.g=[0,-1e30,0]"
+has big-g.err "it comes from the force limit 0.25 sqrt\(\(h/3\)/\|a\|\) of the Navier-Stokes step, at an acceleration of 1e\+30 m/s\^2 .*gravity.g, the pressures of fluid.c, gamma, pressure_floor"
+expect_rc 2 big-c "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 --set time.end=1 --set fluid.c=1e200
+has big-c.err "it comes from the acoustic limit 0.25 \(h/3\)/c of the Navier-Stokes step \(particles.h or h_factor, fluid.c; time.dt_safety\)"
+
+echo "PASS: cli_plausibility"
