@@ -87,7 +87,7 @@ expect_bad negative-dx "negative-dx.toml:$L:" "'particles.dx'" "positive" -- run
 # h < dx
 mutate h-below-dx 's/^h = 6\.84e-4/h = 1.0e-4/'
 L=$(line_of h-below-dx.toml '^h = ')
-expect_bad h-below-dx "h-below-dx.toml:$L:" "'particles.h'" "h >= dx" -- run h-below-dx.toml --out out-h-below-dx
+expect_bad h-below-dx "h-below-dx.toml:$L:" "'particles.h'" "h > dx" -- run h-below-dx.toml --out out-h-below-dx
 
 # unknown material (with the list of names or a suggestion)
 mutate unknown-material 's/^material = "wall"/material = "rock"/'
