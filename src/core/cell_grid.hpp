@@ -70,8 +70,9 @@ struct CellGrid {
   // grid exists: a domain far larger than its bodies would need more cells than memory).
   static double cells_for(const Domain& d, double cut);
   // Bytes a grid takes per cell at a run's peak: the 4 start arrays of 4 bytes kept between
-  // steps (the ghost ones keep their capacity without periodic images too), 16 more while
-  // Halo::build sorts the images by cell (its starts and slots, 2 x 2 x 4 bytes), and, when a
+  // steps (the ghost ones keep their capacity without periodic images too), the counting
+  // sorts' bins, kept between rebuilds (sort_bins, 2 x 4 bytes; Halo's starts and slots,
+  // 2 x 2 x 4 bytes), and, when a
   // checkpoint is written, the engine state's copies of the starts (Simulation::engine_state,
   // then the checkpoint's buffer as it grows). Measured: peak RSS of a run of droplet-flat in
   // a 0.008^3 and a 0.012^3 m domain (4.6e6 and 1.3e7 cells), 64 bytes per added cell.
