@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -226,4 +227,67 @@ TEST(ContactAngle, BadOptionsThrow) {
   o = options();
   o.slice_half_width = -1;
   EXPECT_THROW(measure_contact_angle(pts, o), std::invalid_argument);
+}
+
+// A cap that straddles a periodic face: with the domain given, the same angle as the cap away
+// from the face (without it, the cluster search keeps one half and the angle is wrong).
+TEST(ContactAngle, PeriodicStraddlingCap) {
+  const auto cap = spherical_cap(90);
+  const ContactAngle ref = measure_contact_angle(cap, options());
+  constexpr double L = 4e-3;  // x in [-2, 2) mm, a multiple of dx
+  std::vector<Vec3> wrapped = cap;
+  for (Vec3& p : wrapped) {
+    p.x += 0.5 * L;
+    p.x -= L * std::floor((p.x + 0.5 * L) / L);
+  }
+  ContactAngleOptions o = options();
+  o.periodic.L[0] = L;
+  o.periodic.lo[0] = -0.5 * L;
+  const ContactAngle a = measure_contact_angle(wrapped, o);
+  EXPECT_NEAR(a.theta_x_deg, ref.theta_x_deg, 1e-6);
+  EXPECT_NEAR(a.theta_z_deg, ref.theta_z_deg, 1e-6);
+  EXPECT_NEAR(a.base_radius_x, ref.base_radius_x, 1e-10);
+  EXPECT_EQ(a.n_surface_x, ref.n_surface_x);
+  // (the same straddling cap without the domain: not the same droplet)
+  EXPECT_GT(std::abs(measure_contact_angle(wrapped, options()).theta_x_deg - ref.theta_x_deg), 5.0);
+  // The up axis is never unwrapped: a periodic y changes nothing.
+  o.periodic.L[1] = 10 * kR;
+  EXPECT_NEAR(measure_contact_angle(wrapped, o).theta_x_deg, ref.theta_x_deg, 1e-6);
+}
+
+// A lattice cap centred on a cell face (its centroid on a bin edge when the column bins were
+// anchored at the centroid): the angle does not depend on the particles' order, with the bins
+// on the lattice and with the default anchor.
+TEST(ContactAngle, PermutedLatticeCapSameAngle) {
+  for (double theta : {60.0, 120.0, 150.0}) {
+    const auto cap = spherical_cap(theta, 0, 0.5);  // sites at (i + 1/2) dx: x = z = 0 a face
+    for (bool on_lattice : {true, false}) {
+      ContactAngleOptions o = options();
+      if (on_lattice) o.lattice_site = {0.5 * kDx, 0.5 * kDx, 0.5 * kDx};
+      const ContactAngle ref = measure_contact_angle(cap, o);
+      // (the fit's iterations converge to ~1e-8 deg; a column in another bin moves it ~0.1 deg)
+      EXPECT_LT(ref.epsilon_deg, 1e-6) << theta;  // exactly axisymmetric in x and z
+      for (unsigned seed : {1u, 2u, 3u, 4u}) {
+        auto perm = cap;
+        std::mt19937 rng(seed);
+        std::shuffle(perm.begin(), perm.end(), rng);
+        const ContactAngle a = measure_contact_angle(perm, o);
+        EXPECT_NEAR(a.theta_x_deg, ref.theta_x_deg, 1e-6) << theta << " seed " << seed;
+        EXPECT_NEAR(a.theta_z_deg, ref.theta_z_deg, 1e-6) << theta << " seed " << seed;
+        EXPECT_EQ(a.n_surface_x, ref.n_surface_x);
+      }
+    }
+  }
+}
+
+// The failed fit names the surface height it used.
+TEST(ContactAngle, FailedFitNamesSurfaceY) {
+  ContactAngleOptions o = options();
+  o.surface_y = 1.0;  // far above the cap
+  try {
+    measure_contact_angle(spherical_cap(90), o);
+    FAIL() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("surface_y = 1 m"), std::string::npos) << e.what();
+  }
 }

@@ -49,11 +49,12 @@ TEST(VelocityBands, AboveAndOtherAxes) {
   EXPECT_EQ(b[0].n, 1u);
   EXPECT_DOUBLE_EQ(b[0].v_away, 1.0);
   EXPECT_DOUBLE_EQ(b[0].v_across, 0.0);
-  // An empty band reports zeros.
+  // An empty band reports nan (not 0: still liquid), speed_max 0.
   o.edges = {5.0, 6.0};
   const auto e = velocity_bands(r, v, o);
   EXPECT_EQ(e[0].n, 0u);
-  EXPECT_EQ(e[0].v_away, 0.0);
+  EXPECT_TRUE(std::isnan(e[0].v_away));
+  EXPECT_TRUE(std::isnan(e[0].v_across));
 }
 
 TEST(VelocityBands, BadOptions) {

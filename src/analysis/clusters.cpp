@@ -86,4 +86,44 @@ Clusters find_clusters(const std::vector<Vec3>& pts, double link) {
   return c;
 }
 
+std::array<bool, 3> unwrap_at_widest_gap(std::vector<Vec3>& pts, const PeriodicLengths& p, double link) {
+  std::array<bool, 3> done = {true, true, true};
+  const std::size_t n = pts.size();
+  if (n == 0) return done;
+  std::vector<double> w(n);
+  for (int a = 0; a < 3; ++a) {
+    const double L = p.L[a];
+    if (!(L > 0)) continue;
+    // Each coordinate's offset from lo within one period, sorted; the gaps between neighbours
+    // and the one across the period's end.
+    for (std::size_t i = 0; i < n; ++i) {
+      const double d = pts[i][a] - p.lo[a];
+      w[i] = d - L * std::floor(d / L);
+    }
+    std::sort(w.begin(), w.end());
+    double gap = w[0] + L - w[n - 1], upper = w[0];
+    for (std::size_t k = 0; k + 1 < n; ++k)
+      if (w[k + 1] - w[k] > gap) {
+        gap = w[k + 1] - w[k];
+        upper = w[k + 1];
+      }
+    if (!(gap > link)) {
+      done[a] = false;
+      continue;
+    }
+    // Every point into [u, u + L), u the middle of the gap (its ends would leave the points
+    // there to rounding); then all by whole periods so that their mean lies in [lo, lo + L).
+    const double u = p.lo[a] + upper - 0.5 * gap;
+    double mean = 0;
+    for (auto& r : pts) {
+      r[a] -= L * std::floor((r[a] - u) / L);
+      mean += r[a] / double(n);
+    }
+    const double shift = L * std::floor((mean - p.lo[a]) / L);
+    if (shift != 0)
+      for (auto& r : pts) r[a] -= shift;
+  }
+  return done;
+}
+
 }  // namespace pfsph

@@ -2,6 +2,8 @@
 
 #include "analysis/clusters.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -80,6 +82,7 @@ std::vector<std::size_t> largest_cluster(const std::vector<Vec3>& pts, double li
 // the flat top. The surface below is never sampled (no column bottoms).
 std::vector<std::array<double, 2>> slice_outline(const std::vector<std::array<double, 2>>& q,
                                                  double u0, double s0, double dx) {
+  // (columns: cells of width dx centred on s0 + k dx)
   struct Ext {
     std::size_t lo, hi;
   };
@@ -115,7 +118,7 @@ struct PlaneResult {
 
 // One vertical plane: horizontal axis `ah`, slicing axis `as`, up axis `au`.
 PlaneResult measure_plane(const std::vector<Vec3>& pts, const std::vector<std::size_t>& drop,
-                          int ah, int as, int au, double ch, double cs,
+                          int ah, int as, int au, double cs, double bin_origin,
                           const ContactAngleOptions& opt, double half_width, double min_h,
                           double offset, const char* plane_name) {
   const double u0 = opt.surface_y + min_h;
@@ -124,12 +127,13 @@ PlaneResult measure_plane(const std::vector<Vec3>& pts, const std::vector<std::s
     const Vec3& p = pts[i];
     if (std::abs(p[as] - cs) <= half_width && p[au] >= u0) q.push_back({p[ah], p[au]});
   }
-  auto outline = slice_outline(q, u0, ch, opt.dx);
+  auto outline = slice_outline(q, u0, bin_origin, opt.dx);
   auto too_few = [&](std::size_t n) {
     return std::runtime_error(
         "measure_contact_angle: only " + std::to_string(n) + " surface particles in the " +
         plane_name + " slice (need at least " + std::to_string(kMinOutline) + "; " +
-        std::to_string(q.size()) + " slice particles above surface_y + min_height)");
+        std::to_string(q.size()) + " slice particles above surface_y + min_height, surface_y = " +
+        fmt::format("{:.6g}", opt.surface_y) + " m)");
   };
   if (outline.size() < kMinOutline) throw too_few(outline.size());
 
@@ -283,12 +287,17 @@ ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       throw std::invalid_argument("measure_contact_angle: non-finite fluid position");
 
-  const auto drop = largest_cluster(fluid, 1.5 * opt.dx);
+  // Unwrapped across the periodic horizontal faces (never along the up axis: surface_y is fixed).
+  std::vector<Vec3> pts = fluid;
+  PeriodicLengths per = opt.periodic;
+  per.L[au] = 0;
+  if (per.any()) unwrap_at_widest_gap(pts, per, 1.5 * opt.dx);
+  const auto drop = largest_cluster(pts, 1.5 * opt.dx);
   Vec3 c{};
   double top = -std::numeric_limits<double>::infinity();
   for (std::size_t i : drop) {
-    c = c + fluid[i];
-    top = std::max(top, fluid[i][au]);
+    c = c + pts[i];
+    top = std::max(top, pts[i][au]);
   }
   c = (1.0 / static_cast<double>(drop.size())) * c;
 
@@ -297,10 +306,14 @@ ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
   const double off = opt.outline_offset < 0 ? 0.5 * opt.dx : opt.outline_offset;
   const char* name_x = au == 0 ? "yx-plane" : (au == 1 ? "xy-plane" : "xz-plane");
   const char* name_z = au == 0 ? "zx-plane" : (au == 1 ? "zy-plane" : "yz-plane");
+  // Column-bin origins: a lattice site (bins = lattice cells), else centroid + dx/4.
+  auto bin_origin = [&](int a) {
+    return std::isfinite(opt.lattice_site[a]) ? opt.lattice_site[a] : c[a] + 0.25 * opt.dx;
+  };
   const PlaneResult px =
-      measure_plane(fluid, drop, h1, h2, au, c[h1], c[h2], opt, hw, mh, off, name_x);
+      measure_plane(pts, drop, h1, h2, au, c[h2], bin_origin(h1), opt, hw, mh, off, name_x);
   const PlaneResult pz =
-      measure_plane(fluid, drop, h2, h1, au, c[h2], c[h1], opt, hw, mh, off, name_z);
+      measure_plane(pts, drop, h2, h1, au, c[h1], bin_origin(h2), opt, hw, mh, off, name_z);
 
   ContactAngle out;
   out.theta_x_deg = px.theta_deg;

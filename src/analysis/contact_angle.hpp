@@ -2,7 +2,7 @@
 // Static contact angle of a sessile droplet (dissertation §4.3.2, Eq. 4.16 and 4.18; Fig. 4.2).
 //
 // Pure geometry on plain positions, no I/O. The droplet is the largest connected cluster of the
-// given fluid positions (linking distance 1.5 dx). Two vertical slices through its centroid, one
+// given fluid positions (linking distance 1.5 dx; across the periodic faces of `periodic`). Two vertical slices through its centroid, one
 // per horizontal axis, are cut; in each slice the outline particles are fitted with a circle and
 //   theta = 90 deg + asin(l / R),
 // where l is the signed distance from the circle centre to the surface plane (positive when the
@@ -22,9 +22,11 @@
 // depressions below it belongs to the droplet but is not part of any outline.
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <vector>
 
+#include "analysis/clusters.hpp"
 #include "core/vec3.hpp"
 
 namespace pfsph {
@@ -53,6 +55,17 @@ struct ContactAngleOptions {
   // liquid ends about dx/2 beyond the outline centres. < 0 => dx/2; 0 => the raw circle through
   // the particle centres (as in the dissertation). The circle centre is not changed.
   double outline_offset = -1;
+  // The periodic domain (its horizontal axes): the fluid is first unwrapped across the periodic
+  // faces (unwrap_at_widest_gap), so a droplet straddling a face is one cluster with its
+  // centroid inside it, as on a closed axis.
+  PeriodicLengths periodic;
+  // A lattice site (the case's sites lie at domain.lo + (i + 1/2) dx): the outline's column
+  // bins are the lattice cells, their edges half a cell from the sites, so which column a
+  // particle of a lattice droplet falls in does not depend on rounding (nor on the particles'
+  // order). Not finite: the bins are anchored at the droplet's centroid + dx/4 on each axis
+  // (a lattice droplet's centroid lies on a site or a cell face, never a quarter cell off).
+  Vec3 lattice_site{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+                    std::numeric_limits<double>::quiet_NaN()};
 };
 
 // With up_axis = "y" the "x" quantities come from the xy-plane slice and the "z" quantities from

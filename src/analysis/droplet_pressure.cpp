@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "analysis/clusters.hpp"
 #include "core/cell_grid.hpp"
 #include "core/halo.hpp"
 #include "core/neighbours.hpp"
@@ -45,17 +46,54 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
   Halo::copy_images(p, p.p);
 
   DropletPressure out;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (p.kind[i] != Kind::fluid) continue;
-    out.centre[0] += p.x[i]; out.centre[1] += p.y[i]; out.centre[2] += p.z[i];
-    ++out.n_fluid;
+  // The droplet: the largest cluster of the fluid, on positions unwrapped across the periodic
+  // faces (so a droplet straddling a face is one body and its mean is its centre).
+  std::vector<std::size_t> fluid_idx;
+  std::vector<Vec3> fpos;
+  for (std::size_t i = 0; i < n; ++i)
+    if (p.kind[i] == Kind::fluid) {
+      fluid_idx.push_back(i);
+      fpos.push_back({p.x[i], p.y[i], p.z[i]});
+    }
+  PeriodicLengths per;
+  for (int a = 0; a < 3; ++a) {
+    per.lo[a] = cfg.lo[a];
+    if (cfg.periodic[a]) per.L[a] = cfg.hi[a] - cfg.lo[a];
   }
-  if (out.n_fluid < 10) throw std::runtime_error("droplet-pressure: fewer than 10 fluid particles");
+  const double link = 1.5 * cfg.dx;
+  if (per.any()) unwrap_at_widest_gap(fpos, per, link);
+  std::vector<char> in_drop(n, 0);
+  if (!fpos.empty()) {
+    const Clusters cl = find_clusters(fpos, link);
+    std::uint32_t best = 0;
+    for (std::uint32_t k = 1; k < cl.count(); ++k)
+      if (cl.size[k] > cl.size[best]) best = k;
+    for (std::size_t f = 0; f < fpos.size(); ++f)
+      if (cl.label[f] == best) {
+        in_drop[fluid_idx[f]] = 1;
+        for (int a = 0; a < 3; ++a) out.centre[a] += fpos[f][a];
+        ++out.n_fluid;
+      }
+  }
+  out.n_left_out = fpos.size() - out.n_fluid;
+  if (out.n_fluid < 10)
+    throw std::runtime_error(out.n_left_out == 0
+                                 ? std::string("droplet-pressure: fewer than 10 fluid particles")
+                                 : fmt::format("droplet-pressure: the largest droplet has fewer than 10 particles "
+                                               "({} fluid particles in all)", fpos.size()));
   for (double& c : out.centre) c /= double(out.n_fluid);
+  // (the centre into the domain on the periodic axes)
+  for (int a = 0; a < 3; ++a)
+    if (per.L[a] > 0) out.centre[a] -= per.L[a] * std::floor((out.centre[a] - per.lo[a]) / per.L[a]);
+  // Minimum-image offset of particle i from the centre.
+  auto offset = [&](std::size_t i, int a) {
+    const double r = (a == 0 ? p.x[i] : a == 1 ? p.y[i] : p.z[i]) - out.centre[a];
+    return per.L[a] > 0 ? r - per.L[a] * std::round(r / per.L[a]) : r;
+  };
   double r2sum = 0, rhosum = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (p.kind[i] != Kind::fluid) continue;
-    const double dx = p.x[i] - out.centre[0], dy = p.y[i] - out.centre[1], dz = p.z[i] - out.centre[2];
+    if (!in_drop[i]) continue;
+    const double dx = offset(i, 0), dy = offset(i, 1), dz = offset(i, 2);
     r2sum += dx * dx + dy * dy + dz * dz;
     rhosum += p.rho[i];
   }
@@ -77,8 +115,8 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
   nb.reserve(max_candidates(grid));
   const double rv2 = out.r_v * out.r_v;
   for (std::size_t i = 0; i < n; ++i) {
-    if (p.kind[i] != Kind::fluid) continue;
-    const double dx = p.x[i] - out.centre[0], dy = p.y[i] - out.centre[1], dz = p.z[i] - out.centre[2];
+    if (!in_drop[i]) continue;
+    const double dx = offset(i, 0), dy = offset(i, 1), dz = offset(i, 2);
     if (dx * dx + dy * dy + dz * dz > rv2) continue;
     ++ncore;
     peos += p.p[i];

@@ -21,7 +21,8 @@ struct DropletPressureOptions {
 
 struct DropletPressure {
   double centre[3] = {0, 0, 0};
-  std::size_t n_fluid = 0;
+  std::size_t n_fluid = 0;     // the droplet's particles: the largest cluster (linked at 1.5 dx)
+  std::size_t n_left_out = 0;  // fluid particles outside it (other droplets, shed particles)
   double R_gyration = 0;      // sqrt(5/3 <|r-c|^2>): the radius of a uniform sphere, m
   double R_volume = 0;        // (3 N m / (4 pi rho_mean))^(1/3), m
   double R_eq = 0;            // the radius used: R_gyration
@@ -33,6 +34,9 @@ struct DropletPressure {
   double sigma_estimate = 0;  // R_eq P_virial / 2 (Young–Laplace, Eq. 4.14), N/m
 };
 
+// The droplet is the largest connected cluster of the fluid (links of 1.5 dx, across the
+// periodic faces of the case's domain); its centre is the mean of its particles on the
+// unwrapped positions, and the distances from it are minimum-image ones.
 // `p` holds local particles only (e.g. read from a snapshot); densities are recomputed
 // from the positions.
 DropletPressure measure_droplet_pressure(const Particles& p, const CaseConfig& cfg,

@@ -18,6 +18,7 @@
 #include <limits>
 #include <vector>
 
+#include "analysis/clusters.hpp"
 #include "core/vec3.hpp"
 
 namespace pfsph {
@@ -37,15 +38,10 @@ SlidingSample sliding_sample(double time, const std::vector<Vec3>& positions,
                              const std::vector<Vec3>* velocity = nullptr,
                              const std::vector<double>* density = nullptr, double particle_mass = 0);
 
-// A periodic domain's lengths (0 on a closed axis). unwrap_near moves each position to its
-// periodic image nearest `reference`, so that a droplet that has crossed a periodic face is
-// one contiguous body and its centroid moves on past the face; periodic_centre gives a
-// reference for a first snapshot (the circular mean on each periodic axis).
-struct PeriodicLengths {
-  double L[3] = {0, 0, 0};
-  double lo[3] = {0, 0, 0};  // the domain's lower corner (periodic_centre lies in [lo, lo + L))
-  bool any() const { return L[0] > 0 || L[1] > 0 || L[2] > 0; }
-};
+// PeriodicLengths (analysis/clusters.hpp): a periodic domain's lengths. unwrap_near moves each
+// position to its periodic image nearest `reference`, so that a droplet that has crossed a
+// periodic face is one contiguous body and its centroid moves on past the face;
+// periodic_centre gives a reference for a first snapshot (the circular mean on each periodic axis).
 void unwrap_near(std::vector<Vec3>& positions, Vec3 reference, const PeriodicLengths& p);
 Vec3 periodic_centre(const std::vector<Vec3>& positions, const PeriodicLengths& p);
 

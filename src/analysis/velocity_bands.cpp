@@ -33,11 +33,11 @@ std::vector<VelocityBand> velocity_bands(const std::vector<Vec3>& r, const std::
     across[k] += vt;
     b.speed_max = std::max(b.speed_max, speed);
   }
-  for (std::size_t k = 0; k < nb; ++k)
-    if (bands[k].n > 0) {
-      bands[k].v_away = away[k] / double(bands[k].n);
-      bands[k].v_across = across[k] / double(bands[k].n);
-    }
+  // (an empty band: nan, not 0, which would read as still liquid)
+  for (std::size_t k = 0; k < nb; ++k) {
+    bands[k].v_away = bands[k].n > 0 ? away[k] / double(bands[k].n) : std::nan("");
+    bands[k].v_across = bands[k].n > 0 ? across[k] / double(bands[k].n) : std::nan("");
+  }
   return bands;
 }
 

@@ -26,8 +26,8 @@ struct VelocityBandsOptions {
 struct VelocityBand {
   double near = 0, far = 0;  // the band's distances from the plane, m
   std::size_t n = 0;         // fluid particles in the band
-  double v_away = 0;         // m/s (0 when n = 0)
-  double v_across = 0;       // m/s
+  double v_away = 0;         // m/s (nan when n = 0)
+  double v_across = 0;       // m/s (nan when n = 0)
   double speed_max = 0;      // m/s
 };
 
