@@ -5,9 +5,11 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <stdexcept>
 
@@ -46,6 +48,10 @@ std::string resolve_links(const std::string& path, bool& stream) {
   stream = is_stream_name(p);
   for (int hops = 0; hops < 40; ++hops) {  // (the kernel's own limit on a chain of links)
     std::error_code ec;
+    // A stream's name (/dev/stdout, /dev/fd/1, /proc/self/fd/1) is written in place, through
+    // its links as given: their "target" of a pipe or socket ("pipe:[N]") is no path, but
+    // open() follows them to the stream itself.
+    if (stream) return p.string();
     if (!fs::is_symlink(p, ec)) return p.string();
     const fs::path t = fs::read_symlink(p, ec);
     if (ec) fail("cannot read the link", p.string(), ec.value());
@@ -55,11 +61,26 @@ std::string resolve_links(const std::string& path, bool& stream) {
   fail("cannot follow the links of", path, ELOOP);
 }
 
+// The temp file beside `path`: path + ".tmp.<pid>", or, where that name would be longer than
+// a file name may be (NAME_MAX, 255 bytes), the name cut short and a hash of the whole name.
+std::string temp_name_for(const std::string& path) {
+  namespace fs = std::filesystem;
+  const std::string suffix = ".tmp." + std::to_string(::getpid());
+  const fs::path p = path;
+  const std::string base = p.filename().string();
+  constexpr std::size_t kNameMax = 255;
+  if (base.size() + suffix.size() <= kNameMax) return path + suffix;
+  char hash[24];
+  std::snprintf(hash, sizeof hash, ".%016zx", std::hash<std::string>{}(base));
+  const std::string shorter = base.substr(0, kNameMax - suffix.size() - std::strlen(hash)) + hash + suffix;
+  return (p.parent_path() / shorter).string();
+}
+
 }  // namespace
 
 AtomicFileWriter::AtomicFileWriter(std::string path, std::string keep_previous_as)
     : path_(resolve_links(path, direct_)), keep_(std::move(keep_previous_as)),
-      tmp_(path_ + ".tmp." + std::to_string(::getpid())) {
+      tmp_(temp_name_for(path_)) {
   // An existing FIFO, device or stream (/dev/stdout) is written in place: a rename would
   // replace it by a regular file.
   struct stat st {};

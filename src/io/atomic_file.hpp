@@ -8,11 +8,12 @@
 
 namespace pfsph {
 
-// Write `bytes` to path + ".tmp.<pid>", fsync it, rename it over `path`, fsync the directory.
+// Write `bytes` to path + ".tmp.<pid>" (a shorter name where that one would exceed NAME_MAX), fsync it, rename it over `path`, fsync the directory.
 // If `keep_previous_as` is non-empty and `path` exists, `path` is first renamed to it (the
 // checkpoint keeps its predecessor this way). Throws std::runtime_error naming the path and
 // the errno text on failure; the temp file is removed. A symbolic link is followed (the file
-// it points at is replaced); an existing FIFO or device (/dev/stdout) is written in place.
+// it points at is replaced); an existing FIFO or device (/dev/stdout, also when it is a pipe or
+// a socket) is written in place.
 void write_file_atomic(const std::string& path, std::string_view bytes,
                        const std::string& keep_previous_as = "");
 // The same for a file made of several parts, written one after the other (a large payload

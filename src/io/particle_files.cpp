@@ -1,5 +1,7 @@
 #include "io/particle_files.hpp"
 
+#include "io/atomic_file.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -511,63 +513,28 @@ ParticleFileData read_xyz(const string& path) {
   return d;
 }
 
-// A file written in pieces, crash-safe like write_file_atomic (io/atomic_file.hpp): the text
-// goes to path.tmp.<pid> in 4 MB chunks, is fsynced and renamed over path on commit(), so
-// millions of particles need no whole-file buffer and a reader never sees half a file.
+// A file written in pieces, crash-safe like write_file_atomic (AtomicFileWriter,
+// io/atomic_file.hpp): the text goes to the temp file in 4 MB chunks and is renamed over path
+// on commit(), so millions of particles need no whole-file buffer and a reader never sees half
+// a file. A symbolic link is followed; a FIFO or device (/dev/stdout) is written in place.
 class ChunkedAtomicFile {
  public:
-  explicit ChunkedAtomicFile(const string& path)
-      : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())) {
-    fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd_ < 0) fail("cannot create", tmp_);
-  }
-  ~ChunkedAtomicFile() {
-    if (fd_ >= 0) {
-      ::close(fd_);
-      ::unlink(tmp_.c_str());
-    }
-  }
+  explicit ChunkedAtomicFile(const string& path) : w_(path) {}
   fmt::memory_buffer& buffer() { return buf_; }
   void maybe_flush() {
     if (buf_.size() > (4u << 20)) flush();
   }
   void commit() {
     flush();
-    if (::fsync(fd_) != 0) fail("cannot fsync", tmp_);
-    const int rc = ::close(fd_);
-    fd_ = -1;
-    if (rc != 0) {
-      ::unlink(tmp_.c_str());
-      fail("cannot close", tmp_);
-    }
-    if (::rename(tmp_.c_str(), path_.c_str()) != 0) {
-      const int err = errno;
-      ::unlink(tmp_.c_str());
-      errno = err;
-      fail("cannot rename the temporary file onto", path_);
-    }
+    w_.commit();
   }
 
  private:
-  [[noreturn]] static void fail(const string& what, const string& p) {
-    throw std::runtime_error(what + " '" + p + "': " + std::strerror(errno));
-  }
   void flush() {
-    const char* data = buf_.data();
-    std::size_t left = buf_.size();
-    while (left > 0) {
-      const ssize_t w = ::write(fd_, data, left);
-      if (w < 0) {
-        if (errno == EINTR) continue;
-        fail("cannot write", tmp_);
-      }
-      data += w;
-      left -= std::size_t(w);
-    }
+    w_.append(std::string_view(buf_.data(), buf_.size()));
     buf_.clear();
   }
-  string path_, tmp_;
-  int fd_ = -1;
+  AtomicFileWriter w_;
   fmt::memory_buffer buf_;
 };
 
@@ -593,7 +560,12 @@ ParticleFileData read_particle_file(const string& path, const string& format, co
 
 void write_particle_file(const string& path, const string& format, const Particles& p,
                          std::size_t first, std::size_t last, const CaseConfig& cfg,
-                         const string& comment) {
+                         const string& comment_text) {
+  // One line: a control character (a newline in a case path) would end the comment line and
+  // make the file unreadable; each becomes '?'.
+  string comment = comment_text;
+  for (char& ch : comment)
+    if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) ch = '?';
   if (format != "lammps" && format != "csv" && format != "xyz")
     throw CaseError(fmt::format("{}: unknown particle file format '{}' (lammps, csv, xyz)", path,
                                 format));

@@ -418,7 +418,8 @@ class Run {
     m.next_id = sim_->next_id();
     // What a restart may not change, as this run had it: a restart compares the run's
     // case.toml with it (an edited file would reinterpret the particles).
-    m.extra_json = restart_fixed_part(cfg_).dump();
+    // (invalid UTF-8 in a path: U+FFFD, as in the restart's comparison below)
+    m.extra_json = restart_fixed_part(cfg_).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     save_checkpoint(out_, sim_->particles(), m, sim_->comm());  // (collective, after engine_state's)
     // Several ranks: the restart from this checkpoint rebuilds at its first step; so does
     // this run (bit-identical continuations).
@@ -531,7 +532,7 @@ class Run {
                    {"peak_rss_bytes", peak_rss},  // (all ranks together)
                    {"peak_rss_bytes_per_particle", peak_rss / n}};
     if (comm.parallel()) j["memory"]["peak_rss_bytes_per_rank"] = rank_peaks;
-    write_file_atomic(out_ + "/run.json", j.dump(2) + "\n");
+    write_file_atomic(out_ + "/run.json", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   }
 
   RunOptions opt_;
@@ -749,7 +750,9 @@ int run_case(const RunOptions& opt) {
         }
         for (auto& [key, value] : then.items())  // (checkpoints before session 24 record it)
           if (key.starts_with("body.") && value.is_object()) value.erase("resolved");
-        nlohmann::json now = restart_fixed_part(load_case(out + "/case.toml", read_lines(out + "/overrides.txt")));
+        nlohmann::json now = nlohmann::json::parse(
+            restart_fixed_part(load_case(out + "/case.toml", read_lines(out + "/overrides.txt")))
+                .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
         // (checkpoints before session 24 do not record the porous parameters)
         for (auto it = now.begin(); it != now.end();) {
           const std::string& k = it.key();
