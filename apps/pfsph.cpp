@@ -37,6 +37,12 @@ using namespace pfsph;
 
 namespace {
 
+// JSON output text: invalid UTF-8 in a string (a path of other bytes) becomes U+FFFD
+// instead of an exception.
+std::string json_text(const nlohmann::json& j) {
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
 // Option checks with plain messages (CLI11's own number checks print the range up to
 // DBL_MAX in full: "Value -1 not in range 0.000000 to 1797693...").
 // The whole of s as a finite number, or nothing.
@@ -99,12 +105,44 @@ CLI::Validator count_check(long lo, long hi, const std::string& what) {
 // crashes inside its first parallel region.
 const CLI::Validator kThreads = count_check(0, 1024, "from 0 (all cores) to 1024");
 
+// The run directory a snapshot belongs to: the folder of <run>/snapshots/snap_*.vtu (or the
+// snapshot's own) that holds case.toml; empty when there is none.
+fs::path run_dir_of_snapshot(const std::string& snapshot) {
+  fs::path dir = fs::absolute(fs::path(snapshot)).parent_path();  // (a bare name: this folder)
+  for (int up = 0; up < 2; ++up, dir = dir.parent_path())
+    if (fs::exists(dir / "case.toml")) return dir;
+  return {};
+}
+
+// The files `pfsph run` writes or reads in a run directory (case.toml, overrides.txt, the
+// checkpoints, ...), for check_outputs: an analysis output must not replace one (a run whose
+// case.toml became a CSV can be neither analysed nor restarted).
+std::vector<std::pair<std::string, std::string>> run_files(const fs::path& dir) {
+  std::vector<std::pair<std::string, std::string>> v;
+  if (dir.empty()) return v;
+  for (const char* name : {"case.toml", "overrides.txt", "run.json", "series.csv", "snapshots.pvd", "checkpoint.bin",
+                           "checkpoint.prev.bin", "checkpoint.damaged.bin", "unstable_state.vtu",
+                           "interrupted_state.vtu", ".pfsph.lock"})
+    v.emplace_back("run's file", (dir / name).string());
+  return v;
+}
+
+// The inputs of a single-snapshot analysis: the snapshot, --case, and the files of the run
+// directory it lies in.
+std::vector<std::pair<std::string, std::string>> snapshot_inputs(const std::string& snapshot,
+                                                                 const std::string& case_path) {
+  auto v = run_files(run_dir_of_snapshot(snapshot));
+  v.emplace_back("snapshot", snapshot);
+  v.emplace_back("--case", case_path);
+  return v;
+}
+
 // The case a snapshot belongs to: <run>/snapshots/snap_*.vtu -> <run>/case.toml + overrides.
 CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case_override) {
   if (!case_override.empty()) return load_case(case_override);
-  fs::path dir = fs::absolute(fs::path(snapshot)).parent_path();  // (a bare name: this folder)
-  for (int up = 0; up < 2; ++up, dir = dir.parent_path()) {
-    if (fs::exists(dir / "case.toml")) {
+  {
+    const fs::path dir = run_dir_of_snapshot(snapshot);
+    if (!dir.empty()) {
       std::vector<std::string> ov;
       std::ifstream f(dir / "overrides.txt");
       for (std::string line; std::getline(f, line);)
@@ -190,22 +228,61 @@ Particles particles_of(const Snapshot& s) {
   return p;
 }
 
+// A CSV field (RFC 4180): quoted, its quotes doubled, when it holds a comma, a quote or a line
+// break (a snapshot path "a,b/snap.vtu").
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char ch : v) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
 void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path) {
-  if (!json_path.empty()) write_file_atomic(json_path, j.dump(2) + "\n");
+  if (!json_path.empty()) write_file_atomic(json_path, json_text(j));
   if (!csv_path.empty()) {
     std::string head, row;
     for (auto it = j.begin(); it != j.end(); ++it) {
-      if (!it->is_number() && !it->is_string()) continue;
+      if ((!it->is_number() && !it->is_string()) || it.key() == "warning") continue;  // (the warning: JSON only)
       head += (head.empty() ? "" : ",") + it.key();
-      row += (row.empty() ? "" : ",") + (it->is_string() ? it->get<std::string>() : fmt::format("{:.10g}", it->get<double>()));
+      row += (row.empty() ? "" : ",") +
+             (it->is_string() ? csv_field(it->get<std::string>()) : fmt::format("{:.10g}", it->get<double>()));
     }
     write_file_atomic(csv_path, head + "\n" + row + "\n");
   }
 }
 
+// contact-angle: the case's periodic domain (a droplet straddling a periodic face is unwrapped)
+// and its lattice (the outline's column bins are its cells).
+void contact_angle_frame(const CaseConfig& cfg, ContactAngleOptions& o) {
+  for (int a = 0; a < 3; ++a) {
+    o.periodic.lo[a] = cfg.lo[a];
+    o.periodic.L[a] = cfg.periodic[a] ? cfg.hi[a] - cfg.lo[a] : 0.0;
+    o.lattice_site[a] = cfg.lo[a] + 0.5 * cfg.dx;
+  }
+}
+
+// The fit measures against a horizontal plane y = surface_y: a note when the case's surface
+// is inclined (the angle on an incline is not the one measured); empty otherwise.
+std::string inclined_surface_warning(const CaseConfig& cfg) {
+  for (const BodySpec& b : cfg.bodies)
+    if (b.kind == "solid" && b.shape == "surface" && b.surface.inclination_deg != 0)
+      return fmt::format("body '{}' is inclined by {:g} deg: the fit measures the angle against a horizontal "
+                         "plane y = surface_y, not against the inclined surface",
+                         b.name, b.surface.inclination_deg);
+  return "";
+}
+
+// A failed fit's message with the surface height used and the option that sets it.
+std::runtime_error contact_angle_failure(const std::string& where, const std::exception& e, double surface_y,
+                                         bool surface_given) {
+  return std::runtime_error(fmt::format(
+      "{}: {} (surface y = {:.6g} m, {}; pass --surface-y Y for the surface the droplet sits on)", where,
+      e.what(), surface_y, surface_given ? "from --surface-y" : "the top of all solid particles' cells"));
+}
+
 int analyze_contact_angle(const std::string& snap_path, const std::string& case_path, double surface_y,
                           bool surface_given, const std::string& json, const std::string& csv) {
-  check_outputs({{"--json", json}, {"--csv", csv}}, {{"snapshot", snap_path}, {"--case", case_path}});
+  check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
   const Snapshot s = read_snapshot(snap_path);
   const CaseConfig cfg = case_of_snapshot(snap_path, case_path);
   std::vector<Vec3> fluid;
@@ -220,12 +297,15 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
   if (surface_given) o.surface_y = surface_y;
   else if (top > -1e300) o.surface_y = top + 0.5 * cfg.dx;  // top of the solid's lattice cells
   else throw std::runtime_error(snap_path + ": no solid particles; pass --surface-y");
+  contact_angle_frame(cfg, o);
   ContactAngle a;
   try {
     a = measure_contact_angle(fluid, o);
   } catch (const std::exception& e) {
-    throw std::runtime_error(snap_path + ": " + e.what());
+    throw contact_angle_failure(snap_path, e, o.surface_y, surface_given);
   }
+  const std::string warning = inclined_surface_warning(cfg);
+  if (!warning.empty()) std::fprintf(stderr, "pfsph: warning: %s\n", warning.c_str());
   std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
   std::printf("surface y: %.6g m\n", o.surface_y);
   std::printf("theta_x: %.2f deg (xy-plane, %zu outline particles, R = %.4g m)\n", a.theta_x_deg,
@@ -240,6 +320,7 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
                       {"R_x", a.fit_x.R}, {"R_z", a.fit_z.R}, {"base_radius_x", a.base_radius_x},
                       {"base_radius_z", a.base_radius_z}, {"height", a.height},
                       {"n_outline_x", a.n_surface_x}, {"n_outline_z", a.n_surface_z}};
+  if (!warning.empty()) j["warning"] = warning;
   write_outputs(j, json, csv);
   return 0;
 }
@@ -251,7 +332,7 @@ struct BandsCli {
 };
 
 int analyze_velocity_bands(const BandsCli& c) {
-  check_outputs({{"--json", c.json}, {"--csv", c.csv}}, {{"snapshot", c.snapshot}});
+  check_outputs({{"--json", c.json}, {"--csv", c.csv}}, snapshot_inputs(c.snapshot, ""));
   const Snapshot s = read_snapshot(c.snapshot);
   auto [idx, r] = fluid_of(s);
   const SnapshotField* vel = finite_field(s, c.snapshot, "velocity", 3, idx);
@@ -291,7 +372,7 @@ int analyze_velocity_bands(const BandsCli& c) {
   if (!c.json.empty()) {
     const nlohmann::json j = {{"snapshot", c.snapshot}, {"time", s.time}, {"axis", c.axis}, {"plane", c.plane},
                               {"side", c.side}, {"n_fluid", r.size()}, {"speed_max", fastest}, {"bands", jb}};
-    write_file_atomic(c.json, j.dump(2) + "\n");
+    write_file_atomic(c.json, json_text(j));
   }
   if (!c.csv.empty()) write_file_atomic(c.csv, table);
   return 0;
@@ -299,7 +380,7 @@ int analyze_velocity_bands(const BandsCli& c) {
 
 int analyze_droplet_pressure(const std::string& snap_path, const std::string& case_path, double fraction,
                              double core_radius, const std::string& json, const std::string& csv) {
-  check_outputs({{"--json", json}, {"--csv", csv}}, {{"snapshot", snap_path}, {"--case", case_path}});
+  check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
   const Snapshot s = read_snapshot(snap_path);
   CaseConfig cfg = case_of_snapshot(snap_path, case_path);
   evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
@@ -317,18 +398,37 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
     throw std::runtime_error(snap_path + ": " + e.what());
   }
   std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
-  std::printf("fluid particles: %zu, centre (%.6g, %.6g, %.6g) m\n", d.n_fluid, d.centre[0], d.centre[1], d.centre[2]);
+  std::printf("droplet: %zu fluid particles (the largest cluster; %zu other fluid particles left out), centre "
+              "(%.6g, %.6g, %.6g) m\n",
+              d.n_fluid, d.n_left_out, d.centre[0], d.centre[1], d.centre[2]);
   std::printf("R_eq (from the radius of gyration): %.5g m; volume-equivalent radius: %.5g m\n", d.R_eq, d.R_volume);
   std::printf("virial sphere r_v: %.5g m (%zu particles)\n", d.r_v, d.n_core);
   std::printf("P_virial (Eq. 4.15): %.2f Pa; mean EOS pressure: %.1f Pa; mean density %.1f kg/m^3\n",
               d.P_virial, d.P_eos_mean, d.rho_mean_core);
   std::printf("sigma = R_eq P/2 (single droplet): %.4g N/m\n", d.sigma_estimate);
-  nlohmann::json j = {{"snapshot", snap_path}, {"time", s.time}, {"n_fluid", d.n_fluid},
+  nlohmann::json j = {{"snapshot", snap_path}, {"time", s.time}, {"n_fluid", d.n_fluid}, {"n_left_out", d.n_left_out},
                       {"R_eq", d.R_eq}, {"R_volume", d.R_volume}, {"r_v", d.r_v}, {"n_core", d.n_core},
                       {"P_virial", d.P_virial}, {"P_eos_mean", d.P_eos_mean},
                       {"rho_mean_core", d.rho_mean_core}, {"sigma_estimate", d.sigma_estimate}};
   write_outputs(j, json, csv);
   return 0;
+}
+
+// An axis option's value (parse_axis_direction, parse_axis) with the option named in the
+// message: "--flow-axis q: axis 'q': expected x, y or z ...".
+AxisDirection axis_direction_option(const char* option, const std::string& text) {
+  try {
+    return parse_axis_direction(text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("{} {}: {}", option, text, e.what()));
+  }
+}
+int axis_option(const char* option, const std::string& text) {
+  try {
+    return parse_axis(text);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("{} {}: {}", option, text, e.what()));
+  }
 }
 
 // ---- analyze front / sliding: the snapshot series of a run directory ----------------------
@@ -343,6 +443,7 @@ struct RunSeries {
   std::vector<std::pair<std::string, std::string>> inputs() const {
     std::vector<std::pair<std::string, std::string>> v = {
         {"run's", pvd}, {"run's", json_path}, {"run's", (fs::path(dir) / "series.csv").string()}};
+    for (auto& f : run_files(fs::path(dir).empty() ? fs::path(".") : fs::path(dir))) v.push_back(std::move(f));
     for (const auto& sn : snapshots) v.emplace_back("snapshot", sn.second);
     return v;
   }
@@ -516,6 +617,9 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   ContactAngleOptions o;
   o.dx = cfg.dx;
   o.h = cfg.h;
+  contact_angle_frame(cfg, o);
+  const std::string warning = inclined_surface_warning(cfg);
+  if (!warning.empty()) std::fprintf(stderr, "pfsph: warning: %s\n", warning.c_str());
   bool surface_known = c.surface_given;
   if (surface_known) o.surface_y = c.surface_y;
   // The first snapshot that holds solids fixes the surface, inside the window or before it
@@ -585,7 +689,10 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     wtheta.push_back(a.theta_mean_deg);
   }
   if (wt.empty())
-    throw std::runtime_error(fmt::format("{}: no snapshot in the window gave a contact angle", c.run));
+    throw std::runtime_error(fmt::format("{}: no snapshot in the window gave a contact angle (surface y = {:.6g} m, "
+                                         "{}; pass --surface-y Y for the surface the droplet sits on)",
+                                         c.run, o.surface_y,
+                                         c.surface_given ? "from --surface-y" : "the top of all solid particles' cells"));
   // Window summary: mean, standard deviation and the drift (least-squares slope times the span).
   const double n = double(wt.size());
   double mt = 0, ma = 0;
@@ -607,11 +714,12 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
               wt.back(), ma, sd, drift);
   if (!c.csv.empty()) write_file_atomic(c.csv, table);
   if (!c.json.empty()) {
-    const nlohmann::json j = {{"run", run.dir},        {"surface_y", o.surface_y}, {"t_from", wt.front()},
+    nlohmann::json j = {{"run", run.dir},        {"surface_y", o.surface_y}, {"t_from", wt.front()},
                               {"t_to", wt.back()},     {"n_fitted", wt.size()},   {"n_without_fit", skipped},
                               {"theta_mean_deg", ma},  {"theta_sd_deg", sd},      {"drift_deg", drift},
                               {"series", rows}};
-    write_file_atomic(c.json, j.dump(2) + "\n");
+    if (!warning.empty()) j["warning"] = warning;
+    write_file_atomic(c.json, json_text(j));
   }
   return 0;
 }
@@ -631,8 +739,8 @@ int analyze_front(const FrontCli& c) {
   check_outputs({{"--csv", c.csv}, {"--json", c.json}, {"--fronts-csv", c.fronts_csv}, {"--tips-csv", c.tips_csv}},
                 run.inputs());
   FrontOptions o;
-  o.flow = parse_axis_direction(c.flow);
-  o.width_axis = parse_axis(c.width);
+  o.flow = axis_direction_option("--flow-axis", c.flow);
+  o.width_axis = axis_option("--width-axis", c.width);
   o.sections = c.sections;
   o.t_from = c.t_from;
   o.t_to = c.t_to;
@@ -818,8 +926,9 @@ int analyze_front(const FrontCli& c) {
     for (const Fingertip& f : r.tips)
       j["tips"].push_back({{"time", f.time}, {"n", f.n}, {"lead", f.lead}, {"trail", f.trail},
                            {"length", f.length}, {"width", f.width}, {"velocity", jn(f.velocity)},
-                           {"v_hat", jn(f.v_hat)}, {"length_cos_phi", f.length_cos_phi}});
-    write_file_atomic(c.json, j.dump(2) + "\n");
+                           {"v_hat", jn(f.v_hat)}, {"length_cos_phi", f.length_cos_phi},
+                           {"centre_width", jn(f.centre_width)}});
+    write_file_atomic(c.json, json_text(j));
   }
   return 0;
 }
@@ -834,7 +943,7 @@ struct SlidingCli {
 // "x", "-y", ... or "a,b,c".
 Vec3 parse_direction(const std::string& text) {
   if (text.find(',') == std::string::npos) {
-    const AxisDirection a = parse_axis_direction(text);
+    const AxisDirection a = axis_direction_option("--direction", text);
     Vec3 e;
     e[a.axis] = a.sign;
     return e;
@@ -999,7 +1108,7 @@ int analyze_sliding_cli(const SlidingCli& c) {
       j["series"].push_back({{"time", p.time}, {"n", p.n}, {"centroid", {p.centroid.x, p.centroid.y, p.centroid.z}},
                              {"position", p.position}, {"v_centroid", p.v_centroid},
                              {"v_particles", jn(p.v_particles)}, {"v_cross", jn(p.v_cross)}});
-    write_file_atomic(c.json, j.dump(2) + "\n");
+    write_file_atomic(c.json, json_text(j));
   }
   return 0;
 }
@@ -1075,7 +1184,7 @@ int analyze_roughness_cli(const RoughnessCli& c) {
                               {"bins", spec.points}, {"zeta_hdc", hdc.zeta}, {"hdc_r_lo", hdc.lo},
                               {"hdc_r_hi", hdc.hi}, {"mean", mean}, {"rms", rms}, {"min", hmin}, {"max", hmax},
                               {"warnings", warnings}};
-    write_file_atomic(c.json, j.dump(2) + "\n");
+    write_file_atomic(c.json, json_text(j));
   }
   return 0;
 }
@@ -1093,7 +1202,7 @@ RunSeries load_run_with_case(const std::string& dir) {
 // `text` (an axis with a sign), or else the axis of gravity's largest component pointing along
 // gravity (down) or against it (up); an error without gravity.
 AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, bool up) {
-  if (!text.empty()) return parse_axis_direction(text);
+  if (!text.empty()) return axis_direction_option("--axis", text);
   const Vec3 g = case_vec3(run, "gravity", "g", Vec3{0, -9.81, 0});
   int a = 0;
   for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
@@ -1179,7 +1288,10 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
                          num(l.psi_sd), num(l.theta_mean), num(l.saturation_mean), num(l.head_mean));
       layers.push_back({{"elevation", l.elevation}, {"n", l.n}, {"psi_mean", l.psi_mean}, {"psi_sd", l.psi_sd},
                         {"theta_mean", l.theta_mean}, {"saturation_mean", l.saturation_mean},
-                        {"head_mean", l.head_mean}});
+                        {"head_mean", l.head_mean},
+                        // (the CSV's names, with their units; the names above kept for scripts)
+                        {"elevation_m", l.elevation}, {"psi_mean_m", l.psi_mean}, {"psi_sd_m", l.psi_sd},
+                        {"head_mean_m", l.head_mean}});
     }
     const std::string table = std::isfinite(p.water_table) ? fmt::format("{:.6g}", p.water_table) : "none";
     const std::string range = fmt::format("{:.3g}..{:.3g}", pmin, pmax);
@@ -1193,7 +1305,7 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
   if (!c.csv.empty()) write_file_atomic(c.csv, csv);
   if (!c.json.empty()) {
     nlohmann::json j = {{"run", run.dir}, {"up_axis", axis_name}, {"dx", o.dx}, {"snapshots", snaps}};
-    write_file_atomic(c.json, j.dump(2) + "\n");
+    write_file_atomic(c.json, json_text(j));
   }
   return 0;
 }
@@ -1312,11 +1424,18 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     write_file_atomic(c.csv, text);
   }
   if (!c.series_csv.empty()) {
-    std::string text = "time,requested_volume,injected_volume,outflow_volume,outflow_mass,eta,water_fluid,water_matrix,water_drift\n";
-    for (const auto& s : out.samples)
-      text += fmt::format("{},{},{},{},{},{},{},{},{}\n", num(s.time), num(s.requested), num(s.injected),
+    // water_carried: series.csv's carried remainder (nan for a run whose series.csv predates it)
+    const std::vector<double> carried =
+        t.column("water_carried") >= 0 ? column("water_carried") : std::vector<double>(out.samples.size(), NAN);
+    std::string text =
+        "time,requested_volume,injected_volume,outflow_volume,outflow_mass,eta,water_fluid,water_matrix,water_drift,"
+        "water_carried\n";
+    for (std::size_t k = 0; k < out.samples.size(); ++k) {
+      const auto& s = out.samples[k];
+      text += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(s.time), num(s.requested), num(s.injected),
                           num(s.outflow), num(rho0 * s.outflow), num(s.eta), num(s.water_fluid),
-                          num(s.water_matrix), num(s.drift));
+                          num(s.water_matrix), num(s.drift), num(carried[k]));
+    }
     write_file_atomic(c.series_csv, text);
   }
   if (!c.json.empty()) {
@@ -1342,7 +1461,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                                 {"wet_fraction", jnum(s.wet_fraction)}, {"depth_max", s.depth_max},
                                 {"depth_mean", s.depth_mean}, {"level", s.level}, {"level_max", s.level_max},
                                 {"water_above", s.water_above}});
-    write_file_atomic(c.json, j.dump(2) + "\n");
+    write_file_atomic(c.json, json_text(j));
   }
   return 0;
 }
@@ -1363,6 +1482,10 @@ int main(int argc, char** argv) {
   // MPI only when started by mpirun (`mpirun -np N pfsph run ...`): see core/communicator.hpp.
   pfsph::MpiSession mpi(argc, argv);
   CLI::App app{"pfsph — pairwise-force SPH for water in fractured and porous rock"};
+  // (CLI11's own messages too begin "pfsph: error:", like every other error)
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+    return "pfsph: error: " + CLI::FailureMessage::simple(a, e);
+  });
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("pfsph ") + PFSPH_VERSION +
                                         (pfsph::MpiSession::available() ? " (with MPI)" : " (without MPI)"));

@@ -44,6 +44,9 @@ carried = [float(r["water_carried"]) for r in csv.DictReader(open("col/series.cs
 V0 = 0.002 ** 3
 assert all(0 <= c < V0 for c in carried), (min(carried), max(carried))
 assert any(c > 0 for c in carried), carried
+# --series-csv carries it on, row for row
+got = [float(r["water_carried"]) for r in series]
+assert len(got) == len(carried) and all(abs(a - b) <= 1e-9 * abs(b) for a, b in zip(got, carried)), "--series-csv"
 PY
 
 # A run without porous material: a clear error, exit 2.
