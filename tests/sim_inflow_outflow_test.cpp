@@ -136,6 +136,14 @@ TEST(InflowOutflow, FreeSitesKeepTheMinimumDistance) {
   EXPECT_EQ(choose_free_sites(f, p, Domain{}, 1000, same).front().x, sites.front().x);
   const auto o = choose_free_sites(f, p, Domain{}, 1000, other);
   EXPECT_NE(o.front().x, sites.front().x);
+  // A source's SiteOrder, made once, gives the same sites as one made per call.
+  const SiteOrder order = SiteOrder::of(f);
+  SplitMix64 cached{42};
+  const auto again = choose_free_sites(f, p, Domain{}, 1000, cached, {}, &order);
+  ASSERT_EQ(again.size(), sites.size());
+  for (std::size_t a = 0; a < sites.size(); ++a)
+    for (int ax = 0; ax < 3; ++ax) EXPECT_EQ(again[a][ax], sites[a][ax]);
+  EXPECT_EQ(cached.state, rng.state);  // (the same draws)
   // No more than asked for; an empty neighbourhood gives every site.
   SplitMix64 r3{1};
   EXPECT_EQ(choose_free_sites(f, p, Domain{}, 7, r3).size(), 7u);

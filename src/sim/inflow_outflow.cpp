@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <numeric>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "geometry/fracture.hpp"
 #include "io/case_file.hpp"
@@ -91,13 +92,34 @@ Vec3 SiteLattice::site(std::size_t k) const {
           lo.z + (double(l) + 0.5) * spacing};
 }
 
+SiteOrder SiteOrder::of(const InflowSpec& f) {
+  const SiteLattice lattice(f);
+  const std::size_t n_sites = lattice.size();
+  SiteOrder o;
+  o.order.resize(n_sites);
+  std::iota(o.order.begin(), o.order.end(), 0u);
+  o.layer.assign(n_sites, 0);
+  if (norm(f.downstream) > 0) {
+    for (std::size_t k = 0; k < n_sites; ++k)
+      o.layer[k] = -std::int64_t(std::floor(dot(lattice.site(k) - f.lo, f.downstream) / f.spacing));
+    std::stable_sort(o.order.begin(), o.order.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return o.layer[a] < o.layer[b]; });
+  }
+  return o;
+}
+
 std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, const Domain& d,
                                     std::size_t wanted, SplitMix64& rng,
-                                    const std::function<bool(Vec3)>& allowed) {
+                                    const std::function<bool(Vec3)>& allowed, const SiteOrder* site_order) {
   std::vector<Vec3> chosen;
   const SiteLattice lattice(f);
   const std::size_t n_sites = lattice.size();
   if (wanted == 0 || n_sites == 0) return chosen;
+  SiteOrder own;
+  if (!site_order) {
+    own = SiteOrder::of(f);
+    site_order = &own;
+  }
   // Every point within min_distance of a site (sites stay inside the box) is in the hash.
   const double md = f.min_distance, md2 = md * md;
   const Vec3 grow{md, md, md};
@@ -107,23 +129,27 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
     if (hash.inside(r)) hash.add(r);
   }
   // Groups of sites tried one after the other: the layers across f.downstream, most
-  // downstream first (one group when there is no direction); random order within a group.
-  std::vector<std::uint32_t> order(n_sites);
-  std::iota(order.begin(), order.end(), 0u);
-  std::vector<std::int64_t> layer(n_sites, 0);
-  if (norm(f.downstream) > 0) {
-    for (std::size_t k = 0; k < n_sites; ++k)
-      layer[k] = -std::int64_t(std::floor(dot(lattice.site(k) - f.lo, f.downstream) / f.spacing));
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::uint32_t a, std::uint32_t b) { return layer[a] < layer[b]; });
-  }
+  // downstream first (one group when there is no direction); random order within a group:
+  // a Fisher-Yates shuffle of each group as far as it is tried, the positions it moved held
+  // apart (`moved`), so a call costs the sites tried, not the box's sites.
+  const std::vector<std::uint32_t>& base = site_order->order;
+  const std::vector<std::int64_t>& layer = site_order->layer;
+  std::unordered_map<std::size_t, std::uint32_t> moved;
+  auto at = [&](std::size_t j) {
+    const auto it = moved.find(j);
+    return it == moved.end() ? base[j] : it->second;
+  };
   const double amp = f.jitter * f.spacing;
   std::size_t group_end = 0;
   for (std::size_t k = 0; k < n_sites && chosen.size() < wanted; ++k) {
+    // (a swap stays within its group: the groups are those of the base order)
     if (k == group_end)
-      while (group_end < n_sites && layer[order[group_end]] == layer[order[k]]) ++group_end;
-    std::swap(order[k], order[k + rng.below(group_end - k)]);
-    Vec3 r = lattice.site(order[k]);
+      while (group_end < n_sites && layer[base[group_end]] == layer[base[k]]) ++group_end;
+    const std::size_t j = k + rng.below(group_end - k);
+    const std::uint32_t site_k = at(k), site_j = at(j);
+    moved[j] = site_k;
+    moved[k] = site_j;
+    Vec3 r = lattice.site(site_j);
     for (int a = 0; a < 3; ++a) {
       r[a] += amp * (2.0 * rng.uniform() - 1.0);
       // Inside the box; the upper face is open (lo <= r < hi), like the bodies' boxes.
@@ -392,7 +418,8 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& near, const Particles& 
     const auto batch = std::size_t(std::max(1, s.spec.batch));
     wanted -= wanted % batch;  // whole drops only
     if (wanted == 0) continue;
-    const auto sites = choose_free_sites(s.spec, near, d, wanted, s.rng, s.allowed());
+    if (!s.site_order) s.site_order = std::make_shared<const SiteOrder>(SiteOrder::of(s.spec));
+    const auto sites = choose_free_sites(s.spec, near, d, wanted, s.rng, s.allowed(), s.site_order.get());
     if (sites.size() < wanted) ++s.shortfall_steps;
     s.n_injected += sites.size();
     for (const Vec3& r : sites) plan.inserted.push_back({r, s.spec.velocity});

@@ -82,10 +82,20 @@ struct SiteLattice {
 // f.min_distance, across periodic sides of `d` too (p's ghosts are the particles' images;
 // the sites' images are added here), and, when `allowed` is given, allowed(site) (a source's
 // `within`: the site, jitter included, lies in a fracture's gap). Cost: one pass over p (a
-// hash of those near the box) plus the sites tried.
+// hash of those near the box, and a grid over the box) plus the sites tried.
+// The box's sites in the order choose_free_sites tries their groups: by layer across
+// f.downstream, most downstream first (stable: site index within a layer). The same every
+// call, so a source computes it once (a box of 1e6 sites sorted them at every insertion).
+struct SiteOrder {
+  std::vector<std::uint32_t> order;  // site indices
+  std::vector<std::int64_t> layer;   // per site index
+  static SiteOrder of(const InflowSpec& f);
+};
+// (`order`: the source's SiteOrder::of(f); computed here when not given)
 std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, const Domain& d,
                                     std::size_t wanted, SplitMix64& rng,
-                                    const std::function<bool(Vec3)>& allowed = {});
+                                    const std::function<bool(Vec3)>& allowed = {},
+                                    const SiteOrder* order = nullptr);
 
 struct SourceReport {
   std::string name;
@@ -177,6 +187,7 @@ class InflowOutflow {
     // spec.within: the fracture whose gap holds the sites (shared: the walls never change).
     std::shared_ptr<const FractureShape> gap;
     std::function<bool(Vec3)> allowed() const;
+    std::shared_ptr<const SiteOrder> site_order;  // mode = "pour": made at the first insertion
     std::uint64_t n_injected = 0, shortfall_steps = 0;
     // mode = "buffer": the layer's free sites (across the axis; found from the solids when
     // first needed), the layers in the box (oldest first), the index of the next layer.
