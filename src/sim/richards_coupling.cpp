@@ -128,7 +128,8 @@ void RichardsCoupling::build_static_pairs(const Particles& p, const CellGrid& gr
   sp.offset.assign(count.begin(), count.end());
   sp.partner.resize(count[n_solid]);
   sp.w.resize(count[n_solid]);
-  std::vector<double> shift(count[n_solid], 0.0);
+  // (an image's elevation offset: only with ghosts, whose entries alone write it)
+  std::vector<double> shift(images ? count[n_solid] : 0, 0.0);
   bool shifted = false;
   std::vector<std::vector<std::uint32_t>> ghost_entries_by_thread(static_cast<std::size_t>(omp_get_max_threads()));
   auto elevation = [&](std::size_t i) { return up_.x * p.x[i] + up_.y * p.y[i] + up_.z * p.z[i]; };
@@ -352,6 +353,16 @@ void RichardsCoupling::apply(Particles& p, double dt) {
       p.theta[i] += dt * rate_[i];
     }
   }
+}
+
+std::size_t RichardsCoupling::memory_bytes() const {
+  std::size_t b = static_.offset.capacity() * 4 + static_.partner.capacity() * 4 + static_.w.capacity() * 4 +
+                  static_.shift.capacity() * 8 + static_.ghost_entries.capacity() * 4 +
+                  (head_.capacity() + rate_.capacity() + pair_sum_.capacity()) * 8 +
+                  fluid_near_.capacity() + porous_near_fluid_.capacity();
+  for (const auto* v : {&inv_rho_, &kx_, &ky_, &kz_, &sx_, &sy_, &sz_, &fluid_, &part_, &porous_flag_})
+    b += v->capacity() * 4;
+  return b;
 }
 
 WaterBalance RichardsCoupling::balance(const Particles& p) const {

@@ -50,6 +50,8 @@ class RichardsCoupling {
   // Materials, kernel, particle mass and volume V0 = m0/rho0, gravity; active when `p` has
   // porous particles.
   void setup(const CaseConfig& cfg, double mass, const Particles& p);
+  // Bytes of its per-particle fields and of the static pair list (Simulation::memory_bytes).
+  std::size_t memory_bytes() const;
   // The porous materials' saturated conductivity set to cfg's (a K_s schedule, sim/
   // time_dependent.cpp); the next compute_rates uses it.
   void set_conductivities(const CaseConfig& cfg);

@@ -1031,7 +1031,8 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     const double build_s = seconds_since(t0);
     // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
     const std::size_t n = sim.particles().n_local;
-    int steps = n > 2'000'000 ? 1 : 3;
+    // (with a source, 2 at least: the rebuild an insertion forces comes at the next step)
+    int steps = n > 2'000'000 ? (cfg.inflows.empty() ? 1 : 2) : 3;
     // A sub-cycled Richards stage (physics.richards_every = N, or "auto": at most
     // kRichardsAutoMaxSteps) runs once a cycle: time a whole short cycle, so that its cost is
     // in the estimate.
@@ -1057,13 +1058,15 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                                              sim.step_count(), sim.time(), h.reason));
     }
     const double per_step = step_seconds / steps;
+    // (what the first steps build, as the Richards part's pair list, counts too)
+    const double memory_now = std::max(memory_built, double(sim.memory_bytes()));
     // (a run takes at least one step: Runner::done)
     const double total_steps = cfg.max_steps ? double(cfg.max_steps)
                                              : (cfg.t_end > 0 ? std::max(1.0, std::ceil(cfg.t_end / dt_built - 1e-3)) : 0);
     std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
     std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
     std::printf("memory: %.0f bytes/particle, %.3g GiB in all (peak RSS so far %.3g GiB)\n",
-                memory_built / double(std::max<std::size_t>(n, 1)), memory_built / (1 << 30),
+                memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30),
                 double(peak_rss_bytes()) / (1 << 30));
     std::printf("time step: %.4e s (%s)\n", dt_built, cfg.dt_fixed ? "fixed" : "from the constraints");
     {
@@ -1156,7 +1159,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       added_mean += inflow_particles(cfg, (k + 0.5) / kSamples * t_run, dt_run) - inflow_particles(cfg, sim.time(), dt_run);
     added_mean = std::max(0.0, added_mean / kSamples);
     const FluidCost fc = measure_fluid_cost(cfg);
-    const double mem_end = memory_built + std::max(0.0, added_end) * fc.bytes_per_particle;
+    const double mem_end = memory_now + std::max(0.0, added_end) * fc.bytes_per_particle;
     std::printf("inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0%s, "
                 "before outflows remove any): %.4g particles, %.3g GiB then\n",
                 std::max(0.0, added_end),

@@ -1392,7 +1392,7 @@ std::size_t Simulation::memory_bytes() const {
          static_solid_sum_.capacity() * sizeof(double) +
          fluid_ranges_.bytes() + active_solid_ranges_.bytes() +
          built_positions_.capacity() * sizeof(double) +
-         3 * sizeof(double) * p_.n_ghost();
+         3 * sizeof(double) * p_.n_ghost() + richards_.memory_bytes();
 }
 
 Diagnostics Simulation::diagnostics() const {
