@@ -267,6 +267,9 @@ TEST(Richards, StaticPairListAgreesWithTheSearch) {
     }
     EXPECT_GT(moved, 1e-3) << "periodic=" << periodic;  // the column took up water
     EXPECT_LT(worst, 1e-10) << "periodic=" << periodic;
+    // The memory estimate counts the list: 8 bytes a pair at least (partner and dW/dr / r).
+    EXPECT_GT(double(a.memory_bytes()) - double(b.memory_bytes()), 8.0 * double(a.static_richards_pair_count()))
+        << "periodic=" << periodic;
   }
 }
 

@@ -87,6 +87,7 @@ class RichardsCoupling {
   void reset_static_pairs() { static_ = StaticPairs{}; }
   // True when the porous–porous pairs come from the static pair list (see below).
   bool static_pairs_in_use() const { return static_.used; }
+  std::size_t static_pair_count() const { return static_.used ? static_.partner.size() : 0; }
   // Off: every pair goes through the search (the reference the static list is tested against).
   void allow_static_pairs(bool on) {
     allow_static_ = on;

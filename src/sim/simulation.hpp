@@ -139,6 +139,7 @@ class Simulation {
   // Porous–porous pairs from the static list (default) or through the search (tests).
   void allow_static_richards_pairs(bool on) { richards_.allow_static_pairs(on); }
   bool static_richards_pairs_in_use() const { return richards_.static_pairs_in_use(); }
+  std::size_t static_richards_pair_count() const { return richards_.static_pair_count(); }
   void restore_richards_state(const std::string& bytes) {
     richards_.restore_state(bytes, /*accumulators=*/comm_.root());
   }
