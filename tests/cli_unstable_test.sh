@@ -123,6 +123,9 @@ run_unstable big-dt "density blow-up|non-finite state|lost particle" \
   --set time.dt=2e-4 --set output.series_every=1 --set output.snapshot_every=2e-4 \
   --set output.checkpoint_every=4
 
+grep -q "reduce the time step (time.dt = 0.0002 s is fixed)" big-dt.err ||
+  { cat big-dt.err >&2; fail "(1): the advice does not name the fixed time.dt"; }
+
 step "(2) stop.max_compression = 0.03"
 run_unstable density-limit "density blow-up" \
   --set stop.max_compression=0.03 --set output.series_every=1 --set output.snapshot_every=1e-4 \

@@ -520,8 +520,9 @@ void Simulation::migrate() {
       if (!lost_particle_) {
         lost_particle_ = true;
         lost_reason_ = fmt::format("particle id {} moved across more than one rank's slab "
-                                   "(to {:.6g} m on {}) between two rebuilds",
-                                   p_.id[i], c[i], "xyz"[slabs_.axis]);
+                                   "(to {:.6g} m on {}) between two rebuilds: a particle that fast "
+                                   "has left the flow; {}, or run on fewer ranks (wider slabs)",
+                                   p_.id[i], c[i], "xyz"[slabs_.axis], step_advice());
       }
       continue;
     }
@@ -640,8 +641,10 @@ void Simulation::rebuild_neighbours() {
     const int a = lost(i, 0) ? 0 : (lost(i, 1) ? 1 : 2);
     lost_particle_ = true;
     lost_reason_ = fmt::format(
-        "particle id {} left the domain on the {} axis at {:.6g} m (domain {:.6g} .. {:.6g} m)",
-        p_.id[i], "xyz"[a], p_.coordinate(a)[i], domain_.lo[a], domain_.hi[a]);
+        "particle id {} left the domain on the {} axis at {:.6g} m (domain {:.6g} .. {:.6g} m): {}, "
+        "or give the water room (a larger domain, domain.escape = \"remove\" for splashes, or an "
+        "[[outflow]] where it leaves)",
+        p_.id[i], "xyz"[a], p_.coordinate(a)[i], domain_.lo[a], domain_.hi[a], step_advice());
   }
   if (slabs_.split()) {
     rebalance_if_needed();
@@ -1236,7 +1239,7 @@ void Simulation::compute_richards_rates() {
 // (undivided, such an update made water and hid it in the carried remainder). At most
 // kMaxPieces pieces. A t within the bound is one update, as before.
 void Simulation::apply_richards(double t) {
-  constexpr double kMaxPieces = 1000;
+  constexpr double kMaxPieces = kRichardsMaxPieces;
   for (double used = 0;;) {
     const double bound = richards_.dt_bound();
     const double n = t > bound ? std::min(std::ceil(t / bound), kMaxPieces - used) : 1.0;
@@ -1503,10 +1506,18 @@ std::string Simulation::time_step_problem() const {
                      "advance; it comes from {}", dt, time_, what);
 }
 
+std::string Simulation::step_advice() const {
+  return cfg_.dt_fixed ? fmt::format("reduce the time step (time.dt = {:.6g} s is fixed)", *cfg_.dt_fixed)
+                       : std::string("reduce the time step (time.dt_safety)");
+}
+
 Health Simulation::check_health_here() const {
   if (lost_particle_) return {false, "lost particle: " + lost_reason_};
   if (std::string r = time_step_problem(); !r.empty()) return {false, r};
-  if (std::string r = richards_.health(p_); !r.empty()) return {false, r};
+  if (std::string r = richards_.health(p_); !r.empty())
+    return {false, cfg_.dt_fixed ? fmt::format("{}; and {}: a step beyond the Richards bound is split into "
+                                               "at most {} pieces", r, step_advice(), kRichardsMaxPieces)
+                                 : r};
   // (the sound speed of now: fluid.c may follow a schedule)
   const double v_max = cfg_.max_mach * limits_.c, v2_max = v_max * v_max;
   for (std::size_t i = 0; i < p_.n_local; ++i) {
@@ -1514,25 +1525,23 @@ Health Simulation::check_health_here() const {
     const double s = p_.x[i] + p_.y[i] + p_.z[i] + p_.vx[i] + p_.vy[i] + p_.vz[i] + p_.rho[i];
     if (!std::isfinite(s))
       return {false, fmt::format("non-finite state (NaN/Inf) at particle id {} (position {:.6g} "
-                                 "{:.6g} {:.6g}, density {:.6g}): reduce the time step or check "
-                                 "the parameters",
-                                 p_.id[i], p_.x[i], p_.y[i], p_.z[i], p_.rho[i])};
+                                 "{:.6g} {:.6g}, density {:.6g}): {} or check the parameters",
+                                 p_.id[i], p_.x[i], p_.y[i], p_.z[i], p_.rho[i], step_advice())};
     // Only compression signals a blow-up: free-surface particles sit near rho0/2.
     const double dev = (p_.rho[i] - cfg_.rho0) / cfg_.rho0;
     if (dev > cfg_.max_compression)
       return {false, fmt::format("density blow-up: particle id {} has rho = {:.6g} kg/m^3, "
                                  "(rho-rho0)/rho0 = {:.3g} > stop.max_compression = {:.3g}; "
-                                 "reduce the time step (time.dt_safety) or check c and the forces",
-                                 p_.id[i], p_.rho[i], dev, cfg_.max_compression)};
+                                 "{} or check c and the forces",
+                                 p_.id[i], p_.rho[i], dev, cfg_.max_compression, step_advice())};
     // Viscous and force instabilities can grow the velocities while the step, which they set,
     // shrinks, so that no density or position test fires: a speed far above c is one.
     const double v2 = p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i];
     if (v2 > v2_max)
       return {false, fmt::format("speed blow-up: particle id {} moves at {:.6g} m/s, more than stop.max_mach "
-                                 "= {:.3g} times the sound speed c = {:.6g} m/s; reduce the time step "
-                                 "({}), or check the viscosity, the forces and any initial or inflow velocity",
-                                 p_.id[i], std::sqrt(v2), cfg_.max_mach, limits_.c,
-                                 cfg_.dt_fixed ? "time.dt is fixed" : "time.dt_safety")};
+                                 "= {:.3g} times the sound speed c = {:.6g} m/s; {}, or check the viscosity, "
+                                 "the forces and any initial or inflow velocity",
+                                 p_.id[i], std::sqrt(v2), cfg_.max_mach, limits_.c, step_advice())};
   }
   return {};
 }

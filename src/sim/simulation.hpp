@@ -102,6 +102,8 @@ class Simulation {
   // Empty, or why the next time step cannot carry the run on: not a positive normal number,
   // or too small to advance the time.
   std::string time_step_problem() const;
+  // "reduce the time step (...)": the key that sets it, time.dt when it is fixed.
+  std::string step_advice() const;
   std::string navier_stokes_limit() const;  // (the limit that gave the step, and its keys)
 
   const Particles& particles() const { return p_; }
@@ -133,6 +135,8 @@ class Simulation {
   std::string richards_state() const { return richards_.state(comm_); }
   // physics.richards_every = "auto": the Richards stage runs at least every this many steps.
   static constexpr int kRichardsAutoMaxSteps = 8;
+  // apply_richards splits an update beyond the Richards bound into at most this many pieces.
+  static constexpr int kRichardsMaxPieces = 1000;
   // Simulated time since the Richards stage last ran (sub-cycling), and the stage's bound.
   double richards_pending() const { return richards_.pending(); }
   double richards_dt_bound() const { return richards_.dt_bound(); }
