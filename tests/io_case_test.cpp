@@ -227,6 +227,18 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{"hi = [1.0e-3, 1.0e-3, 1.0e-3]", "hi = [1.0e-3, 1.0e-3, 1.5e-4]\nperiodic = [false, false, true]",
                  "'domain.hi'", "shorter than the neighbour search radius"}));
 
+// kBase with cohesion (s_ff > 0): without it a case is warned of (FluidWithoutCohesionIsWarnedOf).
+const std::string kCohesive = replaced(kBase, "mu = 1.296e-3", "mu = 1.296e-3\ns_ff = 3.5e-6");
+
+TEST(CaseFile, FluidWithoutCohesionIsWarnedOf) {
+  const CaseConfig c = load_case(write_case("no_s_ff", kBase));
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_HAS(c.warnings[0], "fluid.s_ff is 0 (its default): the pairwise force is on but gives the water no cohesion");
+  EXPECT_HAS(load_case(write_case("no_s_ff", kBase), {"fluid.s_ff=0"}).warnings.at(0), "fluid.s_ff is 0: ");
+  EXPECT_TRUE(load_case(write_case("s_ff", kCohesive)).warnings.empty());
+  EXPECT_EQ(load_case(write_case("no_s_ff", kBase), {"physics.pairwise_force=false"}).warnings.size(), 0u);
+}
+
 // Keys a switched-off term does not use are legal (a --set turns a term off for a trial) but
 // said: run and check print CaseConfig::warnings.
 TEST(CaseFile, KeysWithoutEffectAreWarnedOf) {
@@ -554,11 +566,11 @@ TEST(CaseFile, KernelRadiusMustReachTheNeighbours) {
   EXPECT_HAS(e, "key 'particles.h_factor'");
   EXPECT_HAS(e, "expected h_factor > 1");
   // 1.2 dx loads, with a warning that names the neighbours a particle has
-  const CaseConfig c = load_case(write_case("h_small", kBase), {"particles.h=6e-5"});
+  const CaseConfig c = load_case(write_case("h_small", kCohesive), {"particles.h=6e-5"});
   ASSERT_EQ(c.warnings.size(), 1u);
   EXPECT_HAS(c.warnings[0], "particles.h gives h = 1.2 dx");
   EXPECT_HAS(c.warnings[0], "only 6 neighbours");
-  EXPECT_TRUE(load_case(write_case("h_ok", kBase)).warnings.empty());
+  EXPECT_TRUE(load_case(write_case("h_ok", kCohesive)).warnings.empty());
 }
 
 TEST(CaseFile, TimeStepSafetyAtMostOne) {
@@ -570,13 +582,13 @@ TEST(CaseFile, TimeStepSafetyAtMostOne) {
 
 TEST(CaseFile, FixedTimeStepAboveTheLimitsWarns) {
   // acoustic limit 0.25 (h/3)/c = 3.17e-6 s; the viscous one, rho0 h^2/(9 mu) = 2.5e-3 s
-  const CaseConfig c = load_case(write_case("dt_big", kBase), {"time.dt=2e-5"});
+  const CaseConfig c = load_case(write_case("dt_big", kCohesive), {"time.dt=2e-5"});
   ASSERT_EQ(c.warnings.size(), 1u);
   EXPECT_HAS(c.warnings[0], "time.dt = 2e-05 s is 6.32 times the acoustic limit");
   EXPECT_HAS(c.warnings[0], "3.167e-06 s");
-  EXPECT_TRUE(load_case(write_case("dt_ok", kBase), {"time.dt=3e-6"}).warnings.empty());
+  EXPECT_TRUE(load_case(write_case("dt_ok", kCohesive), {"time.dt=3e-6"}).warnings.empty());
   // the viscous limit, where it is the lower one
-  const CaseConfig v = load_case(write_case("dt_mu", kBase), {"time.dt=2e-6", "fluid.mu=10"});
+  const CaseConfig v = load_case(write_case("dt_mu", kCohesive), {"time.dt=2e-6", "fluid.mu=10"});
   ASSERT_EQ(v.warnings.size(), 1u);
   EXPECT_HAS(v.warnings[0], "times the viscous limit");
 }

@@ -1465,6 +1465,12 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
       c.warnings.push_back(fmt::format("{}: {} ha{} no effect with physics.pairwise_force = false", c.file,
                                        given, given.find(',') == string::npos ? "s" : "ve"));
   }
+  if (c.navier_stokes && c.pairwise_force && c.s_ff == 0 && c.s_ff_schedule.empty())
+    c.warnings.push_back(fmt::format(
+        "{}: fluid.s_ff is 0{}: the pairwise force is on but gives the water no cohesion (no surface "
+        "tension); give fluid.s_ff (spec §5: 3.5e-6 N with the Chapter 4 parameters), or set "
+        "physics.pairwise_force = false",
+        c.file, top.get("fluid.s_ff") ? "" : " (its default)"));
   std::vector<string> seen;
   for_each_entry(top, c.file, "body",
                  {"name", "kind", "shape", "material", "overlap", "lo", "hi", "center", "radius",
