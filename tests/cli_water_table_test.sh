@@ -101,4 +101,15 @@ PY
 expect_rc 2 profile-none "$PFSPH" analyze head-profile still --axis w
 grep -q "error" profile-none.err || fail "(d) a bad --axis: $(cat profile-none.err)"
 
-echo "PASS: a held head's schedule through run and restart; the head profile"
+step "(e) Richards-only steps land on the snapshot times: every snapshot is at a multiple of snapshot_every"
+expect_rc 0 snaps "$PFSPH" run "$COLUMN" --out snaps "${COMMON[@]}" --set time.max_steps=0 --set time.end=700 \
+  --set output.snapshot_every=100
+python3 - <<'PY' || fail "(e) snapshot times off the requested ones"
+import xml.etree.ElementTree as ET
+times = [float(d.get("timestep")) for d in ET.parse("snaps/snapshots.pvd").getroot().iter("DataSet")]
+assert len(times) == 8, times                                  # t = 0, 100, ..., 700 s
+for k, t in enumerate(times):
+    assert abs(t - 100.0 * k) < 1e-9 * 700, times
+PY
+
+echo "PASS: a held head's schedule through run and restart; the head profile; snapshot times"

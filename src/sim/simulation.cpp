@@ -976,6 +976,14 @@ double Simulation::next_dt() const {
     // (and at the next point of a K_s or held-head schedule: the step, often minutes long,
     // would otherwise step over a change shorter than itself)
     dt = std::min(dt, next_schedule_point(time_) - time_);
+    // (and at the next snapshot time, as the runner counts them, so that a snapshot holds
+    // the state at its time rather than a step of minutes later; not for snapshots closer
+    // than a millionth of the step, which the runner writes at every step anyway)
+    if (cfg_.snapshot_every > 0 && dt < 1e299) {
+      const double every = cfg_.snapshot_every;
+      const double next = (std::floor((time_ + 1e-12 * every) / every) + 1.0) * every;
+      if (next - time_ < dt && next - time_ >= 1e-6 * dt) dt = next - time_;
+    }
     return dt < 1e299 ? dt : std::max(cfg_.t_end, 1.0);  // nothing limits it: one step
   }
   double amax = 0, rho_min = 1e300;
