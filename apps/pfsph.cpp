@@ -406,10 +406,36 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
   std::printf("P_virial (Eq. 4.15): %.2f Pa; mean EOS pressure: %.1f Pa; mean density %.1f kg/m^3\n",
               d.P_virial, d.P_eos_mean, d.rho_mean_core);
   std::printf("sigma = R_eq P/2 (single droplet): %.4g N/m\n", d.sigma_estimate);
+  // Eq. 4.15 and Young-Laplace are for a free droplet (Chapter 4.3.1): one that touches a
+  // solid carries the wall's forces in its virial.
+  std::size_t touching = 0;
+  const double reach = std::max(d.R_eq, d.R_volume) * 1.25 + cfg.h;
+  for (std::size_t i = 0; i < s.position.size(); ++i) {
+    if (s.type[i] == 0) continue;
+    double r2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      double dd = s.position[i][a] - d.centre[a];
+      if (cfg.periodic[a]) {
+        const double L = cfg.hi[a] - cfg.lo[a];
+        dd -= L * std::round(dd / L);
+      }
+      r2 += dd * dd;
+    }
+    if (r2 < reach * reach) ++touching;
+  }
+  std::string warning;
+  if (touching > 0) {
+    warning = fmt::format("{} solid particles lie within {:.4g} m of the droplet's centre: Eq. 4.15 and "
+                          "Young-Laplace are for a free droplet (no solid, no gravity; Chapter 4.3.1), so "
+                          "P_virial and sigma here include the wall's forces",
+                          touching, reach);
+    std::fprintf(stderr, "pfsph: warning: %s\n", warning.c_str());
+  }
   nlohmann::json j = {{"snapshot", snap_path}, {"time", s.time}, {"n_fluid", d.n_fluid}, {"n_left_out", d.n_left_out},
                       {"R_eq", d.R_eq}, {"R_volume", d.R_volume}, {"r_v", d.r_v}, {"n_core", d.n_core},
                       {"P_virial", d.P_virial}, {"P_eos_mean", d.P_eos_mean},
                       {"rho_mean_core", d.rho_mean_core}, {"sigma_estimate", d.sigma_estimate}};
+  if (!warning.empty()) j["warning"] = warning;
   write_outputs(j, json, csv);
   return 0;
 }

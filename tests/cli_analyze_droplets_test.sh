@@ -148,6 +148,15 @@ same dp-two-n "$(num two.json n_fluid)" "$(num one.json n_fluid)" 0
   || bad dp-left-out "n_left_out $(num two.json n_left_out) / $(num one.json n_left_out)"
 grep -q "other fluid particles left out" two.log && ok dp-left-out-text || bad dp-left-out-text "$(cat two.log)"
 
+# 5b. a droplet on a solid is not a free droplet: droplet-pressure warns (stderr and JSON)
+A droplet-pressure cap.vtu --case per.toml --json sessile.json > sessile.log 2> sessile.err
+grep -q "warning: .* solid particles lie within .* of the droplet's centre" sessile.err && \
+  /usr/bin/python3 -c "import json; assert 'free droplet' in json.load(open('sessile.json'))['warning']" \
+  && ok dp-sessile-warning || bad dp-sessile-warning "$(cat sessile.err)"
+A droplet-pressure ball.vtu --case per.toml --json free.json > free.log 2> free.err
+[[ ! -s free.err ]] && /usr/bin/python3 -c "import json; assert 'warning' not in json.load(open('free.json'))" \
+  && ok dp-free-no-warning || bad dp-free-no-warning "$(cat free.err)"
+
 # 6. outputs that are files of the run directory are refused, the files stay
 printf 'x\n' > run/overrides.txt && printf 'ckpt' > run/checkpoint.bin
 cp run/case.toml case.before
