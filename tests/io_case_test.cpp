@@ -620,6 +620,20 @@ TEST(CaseFile, DomainLatticeSitesCountedBeforeTheBuild) {
   EXPECT_HAS(e, "8e+12 lattice sites (2e+04 x 2e+04 x 2e+04)");
 }
 
+// Fracture walls longer than a periodic y or z axis would fold onto themselves and fill
+// the aperture: refused. Within the period they load.
+TEST(CaseFile, FractureWallsLongerThanAPeriodAreRefused) {
+  const std::string path = case_test::write_case("io_case", "fold", case_test::fracture_case(""));
+  EXPECT_NO_THROW(load_case(path, {"domain.periodic=[true,false,true]"}));  // 3.6 mm of walls in 6 mm
+  std::string e = error_of(path, {"domain.periodic=[true,false,true]", "domain.lo=[0.0,-2.0e-3,-4.0e-4]",
+                                  "domain.hi=[8.0e-3,8.0e-3,2.4e-3]"});
+  EXPECT_HAS(e, "body 'frac': its walls extend 0.0036 m along z");
+  EXPECT_HAS(e, "more than the periodic length 0.0028 m: they would fold onto themselves");
+  e = error_of(path, {"domain.periodic=[true,true,false]", "domain.lo=[0.0,0.0,-2.0e-3]",
+                      "domain.hi=[8.0e-3,4.0e-3,4.0e-3]"});
+  EXPECT_HAS(e, "its walls extend 0.006 m along y");
+}
+
 TEST(CaseFile, MatedApertureAtLeastDx) {
   const std::string path = case_test::write_case("io_case", "aperture", case_test::fracture_case(""));
   const std::string e = error_of(path, {"body.frac.fracture.aperture=1e-4"});

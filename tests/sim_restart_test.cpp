@@ -80,3 +80,23 @@ TEST(Restart, AutoSkinContinuationIsBitIdentical) {
   EXPECT_EQ(second.skin(), whole.skin());
   test::expect_same_particles(whole.particles(), second.particles());
 }
+
+// A droplet in a domain mostly empty (a grid of about 2e5 cells for 1 600 particles): the
+// engine state codes the empty cells' starts as runs, is a fraction of the raw starts' size,
+// and the continuation stays bit-identical.
+TEST(Restart, SparseGridStateIsSmallAndBitIdentical) {
+  CaseConfig c = periodic_droplet_case();
+  c.hi = {8e-4, 4e-3, 8e-4};  // 4 mm of empty space above the droplet
+  const int n1 = 23, n2 = 29;
+  Simulation whole(c);
+  for (int k = 0; k < n1 + n2; ++k) whole.step();
+  Simulation first(c);
+  for (int k = 0; k < n1; ++k) first.step();
+  const double raw_starts = 4.0 * 4.0 * double(first.grid().n_cells());
+  EXPECT_LT(double(first.engine_state().size()), 0.25 * raw_starts);
+  const auto next = test::restart_through_checkpoint(c, first, "pfsph_restart_sparse_test");
+  for (int k = 0; k < n2; ++k) next->step();
+  EXPECT_EQ(next->step_count(), whole.step_count());
+  EXPECT_EQ(next->time(), whole.time());
+  test::expect_same_particles(whole.particles(), next->particles());
+}

@@ -1111,6 +1111,21 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   // A body sticking out through a closed side would be cut silently; say so instead.
   const Box3 bb = body_bounds(b);
   const double eps = 1e-6 * c.dx;
+  // A fracture's walls, or a surface's depth, longer than a periodic axis would fold onto
+  // themselves (the first claim of a site wins): a fracture's gap filled, a surface's profile
+  // lost. (Along a fracture's width, x, the period must be the width, checked above; boxes,
+  // spheres and cylinders longer than a period fill it, as their definition says.)
+  for (int a = 0; a < 3; ++a) {
+    const bool folds = (b.shape == "fracture" && a != 0) || (b.shape == "surface" && a == 1);
+    const double period = c.hi[a] - c.lo[a];
+    if (folds && c.periodic[a] && bb.hi[a] - bb.lo[a] > period + eps)
+      throw CaseError(fmt::format(
+          "{}:{}: body '{}': its {} extend {:.6g} m along {} (from {} to {}), more than the periodic "
+          "length {} m: they would fold onto themselves{}; expected at most the period, or a closed {} axis",
+          c.file, b.source_line, b.name, b.shape == "fracture" ? "walls" : "solid (depth and profile)",
+          bb.hi[a] - bb.lo[a], "xyz"[a], bb.lo[a], bb.hi[a], period,
+          b.shape == "fracture" ? " and fill the aperture" : " and fill the domain", "xyz"[a]));
+  }
   for (int a = 0; a < 3; ++a) {
     if (c.periodic[a]) continue;
     if (bb.lo[a] < c.lo[a] - eps || bb.hi[a] > c.hi[a] + eps)

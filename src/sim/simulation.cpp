@@ -119,11 +119,63 @@ struct Bytes {
   }
   template <class T> std::vector<T> get_vec() {
     const auto n = get<std::uint64_t>();
-    if (pos + n * sizeof(T) > buf.size()) throw std::runtime_error("checkpoint engine state ends early");
+    if (n > (buf.size() - pos) / sizeof(T)) throw std::runtime_error("checkpoint engine state ends early");
     std::vector<T> v(n);
     std::memcpy(v.data(), buf.data() + pos, n * sizeof(T));
     pos += n * sizeof(T);
     return v;
+  }
+  // Cell starts (nondecreasing, one per cell + 1): most cells of a sparse grid are empty, so
+  // the per-cell counts go as tokens with each run of zeros as (0, its length); the raw
+  // array when that is not shorter. (A rough fracture's grid of 1e8 cells made checkpoints
+  // of 1.6 GB of starts.)
+  void put_starts(const std::vector<std::uint32_t>& s) {
+    std::vector<std::uint32_t> tokens;
+    bool rle = !s.empty(), in_run = false;
+    for (std::size_t k = 1; k < s.size() && rle; ++k) {
+      if (s[k] < s[k - 1]) {
+        rle = false;
+        break;
+      }
+      const std::uint32_t d = s[k] - s[k - 1];
+      if (d != 0) {
+        tokens.push_back(d);
+        in_run = false;
+      } else if (in_run && tokens.back() < std::numeric_limits<std::uint32_t>::max()) {
+        ++tokens.back();
+      } else {
+        tokens.push_back(0);
+        tokens.push_back(1);
+        in_run = true;
+      }
+      if (tokens.size() >= s.size()) rle = false;
+    }
+    put(std::uint8_t(rle));
+    if (!rle) return put_vec(s);
+    put(std::uint64_t(s.size()));
+    put(s[0]);
+    put_vec(tokens);
+  }
+  std::vector<std::uint32_t> get_starts() {
+    if (get<std::uint8_t>() == 0) return get_vec<std::uint32_t>();
+    const auto n = get<std::uint64_t>();
+    const auto first = get<std::uint32_t>();
+    const auto tokens = get_vec<std::uint32_t>();
+    std::vector<std::uint32_t> s;
+    s.reserve(std::min<std::uint64_t>(n, std::uint64_t(64) * (tokens.size() + 1)));
+    s.push_back(first);
+    for (std::size_t t = 0; t < tokens.size(); ++t) {
+      if (tokens[t] != 0) {
+        s.push_back(s.back() + tokens[t]);
+      } else {
+        if (t + 1 >= tokens.size() || tokens[t + 1] > n - s.size())
+          throw std::runtime_error("checkpoint engine state: damaged cell starts");
+        s.insert(s.end(), tokens[++t], s.back());
+      }
+      if (s.size() > n) throw std::runtime_error("checkpoint engine state: damaged cell starts");
+    }
+    if (s.size() != n) throw std::runtime_error("checkpoint engine state: damaged cell starts");
+    return s;
   }
 };
 }  // namespace
@@ -157,8 +209,9 @@ std::string Simulation::engine_state() const {
   // layout version (2: + next id, inflow/outflow state; 3: kind-major cells; 4: + the fluid
   // positions of the last rebuild; 5: + the pending-rebuild flag, and with it set only the
   // counters: particles were inserted, the next step rebuilds whatever the structure was;
-  // 7: + first, the skin now, the largest so far and the drifts since the last rebuild)
-  b.put(std::uint32_t(7));
+  // 7: + first, the skin now, the largest so far and the drifts since the last rebuild;
+  // 9: the cell starts run-length coded, Bytes::put_starts)
+  b.put(std::uint32_t(9));
   b.put(skin_); b.put(largest_skin_); b.put(drifts_since_build_);
   b.put(std::uint8_t(rebuild_pending_));
   if (rebuild_pending_) {
@@ -168,10 +221,10 @@ std::string Simulation::engine_state() const {
     b.put_str(flows_.state(time_));
     return b.buf;
   }
-  b.put_vec(grid_.fluid_start);
-  b.put_vec(grid_.solid_start);
-  b.put_vec(grid_.ghost_fluid_start);
-  b.put_vec(grid_.ghost_solid_start);
+  b.put_starts(grid_.fluid_start);
+  b.put_starts(grid_.solid_start);
+  b.put_starts(grid_.ghost_fluid_start);
+  b.put_starts(grid_.ghost_solid_start);
   b.put_vec(p_.ghost_source);
   for (int a = 0; a < 3; ++a) b.put_vec(halo_.shift(a));
   b.put_vec(solid_active_);
@@ -187,9 +240,9 @@ std::string Simulation::engine_state() const {
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
   const auto layout = b.get<std::uint32_t>();
-  if (layout < 1 || layout > 8)
+  if (layout < 1 || layout > 9)
     throw std::runtime_error(fmt::format("checkpoint engine state: layout {} unknown to this build "
-                                         "(it reads 1 to 8)", layout));
+                                         "(it reads 1 to 9)", layout));
   if (layout >= 7) {
     // The skin of the last rebuild, and the cells of its cut (the grid starts below, or the
     // rebuild of several ranks, are those of that grid).
@@ -226,7 +279,12 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     const bool inserted = layout >= 5 && b.get<std::uint8_t>() != 0;
     if (!inserted) {  // (the structure: cell starts [and from layout 3 the ghosts' sources], shifts,
                       // active solids, displacement)
-      for (int k = 0; k < (layout < 3 ? 3 : 5); ++k) b.get_vec<std::uint32_t>();
+      if (layout >= 9) {
+        for (int k = 0; k < 4; ++k) b.get_starts();
+        b.get_vec<std::uint32_t>();
+      } else {
+        for (int k = 0; k < (layout < 3 ? 3 : 5); ++k) b.get_vec<std::uint32_t>();
+      }
       for (int a = 0; a < 3; ++a) b.get_vec<double>();
       b.get_vec<std::uint8_t>();
       b.get<double>();
@@ -273,10 +331,11 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     p_over_rho2_.assign(p_.size(), 0.0f);
     return;
   }
-  grid_.fluid_start = b.get_vec<std::uint32_t>();
-  grid_.solid_start = b.get_vec<std::uint32_t>();
-  grid_.ghost_fluid_start = b.get_vec<std::uint32_t>();
-  grid_.ghost_solid_start = b.get_vec<std::uint32_t>();
+  auto starts = [&] { return layout >= 9 ? b.get_starts() : b.get_vec<std::uint32_t>(); };
+  grid_.fluid_start = starts();
+  grid_.solid_start = starts();
+  grid_.ghost_fluid_start = starts();
+  grid_.ghost_solid_start = starts();
   const auto sources = b.get_vec<std::uint32_t>();
   std::vector<double> shifts[3];
   for (auto& s : shifts) s = b.get_vec<double>();
