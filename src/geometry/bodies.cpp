@@ -50,15 +50,19 @@ class BodyShape {
   bool contains(Vec3 r) const {
     if (surface_) return surface_->contains(r);
     if (fracture_) return fracture_->contains(r);
+    // (|r - center| <= radius with a relative 1e-9 on the square: a site exactly on the
+    // sphere, a whole number of dx from a centre on a site, must not fall out by the
+    // coordinates' round-off, on some sides only; lattice sites off the sphere lie at
+    // least (dx/R)^2 of R^2 away)
     if (b_.shape == "sphere") {
       const Vec3 d = r - b_.center;
-      return dot(d, d) <= b_.radius * b_.radius;
+      return dot(d, d) <= b_.radius * b_.radius * (1 + 1e-9);
     }
     if (b_.shape == "cylinder") {
       // Half-open along the axis, like a box: a length of n dx holds n lattice layers.
       const Vec3 d = r - b_.center;
       const double along = d[b_.axis], half = 0.5 * b_.length;
-      return along >= -half && along < half && dot(d, d) - along * along <= b_.radius * b_.radius;
+      return along >= -half && along < half && dot(d, d) - along * along <= b_.radius * b_.radius * (1 + 1e-9);
     }
     return r.x >= b_.lo.x && r.x < b_.hi.x && r.y >= b_.lo.y && r.y < b_.hi.y &&
            r.z >= b_.lo.z && r.z < b_.hi.z;

@@ -302,8 +302,8 @@ bool is_identifier(const string& s) {
 // ---------------------------------------------------------------- overrides
 
 string trim(string_view s) {
-  auto b = s.find_first_not_of(" \t");
-  auto e = s.find_last_not_of(" \t");
+  auto b = s.find_first_not_of(" \t\r");
+  auto e = s.find_last_not_of(" \t\r");
   return b == string_view::npos ? string() : string(s.substr(b, e - b + 1));
 }
 
@@ -314,10 +314,19 @@ toml::table parse_value(const string& file, const string& value, const string& t
   try {
     return toml::parse("v = " + value, src);
   } catch (const toml::parse_error& e) {
-    bool bare = !value.empty() && value.find_first_of(" \t\"'[]{}=,#\\") == string::npos;
+    const bool control = std::any_of(value.begin(), value.end(), [](char ch) {
+      return (unsigned char)ch < 0x20 || ch == 0x7f;
+    });
+    bool bare = !value.empty() && !control && value.find_first_of(" \t\"'[]{}=,#\\") == string::npos;
     if (bare) return toml::parse("v = \"" + value + "\"", src);
-    throw CaseError(fmt::format("{}: {}: the value is not a TOML value ({})", file, src,
-                                e.description()));
+    std::string shown_src = src;  // (control characters shown, not printed)
+    for (char& ch : shown_src)
+      if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
+    throw CaseError(fmt::format("{}: {}: the value is not a TOML value ({}){}", file, shown_src,
+                                e.description(),
+                                control ? " (it holds a control character, e.g. a CR of a file edited on "
+                                          "Windows, shown as ?)"
+                                        : ""));
   }
 }
 

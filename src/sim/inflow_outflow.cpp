@@ -538,7 +538,10 @@ void InflowOutflow::restore(std::string_view bytes, double t) {
     if (!s.buffer()) continue;
     s.n_site = get();
     s.next_layer = std::int64_t(get());
-    s.layers.resize(get());
+    const auto n_layers = get();
+    if (n_layers > (w.size() - k) / 2)  // (two words a layer: a damaged count allocates nothing)
+      throw std::runtime_error("checkpoint inflow/outflow state ends early");
+    s.layers.resize(n_layers);
     for (Layer& l : s.layers) {
       l.k = std::int64_t(get());
       l.first_id = get();

@@ -167,6 +167,18 @@ class Run {
       fs::create_directories(out_ + "/snapshots");
       // (the snapshot list read first: a damaged one stops the restart before series.csv is
       // rewritten)
+      if (restarted && !fs::exists(out_ + "/snapshots.pvd")) {
+        // Numbered from 0 again, the continued run would write over the snapshots there.
+        std::size_t n_vtu = 0;
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(out_ + "/snapshots", ec))
+          if (e.path().extension() == ".vtu") ++n_vtu;
+        if (n_vtu > 0)
+          throw CaseError(fmt::format("{}/snapshots.pvd is missing while snapshots/ holds {} snapshot{}: the "
+                                      "restart would number its snapshots from 0 again, over them; restore "
+                                      "snapshots.pvd, or move snapshots/ away",
+                                      out_, n_vtu, n_vtu == 1 ? "" : "s"));
+      }
       pvd_ = restarted && fs::exists(out_ + "/snapshots.pvd")
                  ? std::make_unique<PvdCollection>(PvdCollection::load(out_ + "/snapshots.pvd"))
                  : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
@@ -188,6 +200,12 @@ class Run {
         pvd_->truncate_after(sim_->time());
         pvd_->write();
         kept_step = series_->last_kept_step();
+        // (rows lost before the restart: a cut or replaced file; the run goes on, and says so)
+        const long long expected = c.series_every ? (long long)(sim_->step_count() / c.series_every * c.series_every) : -1;
+        if (c.series_every && kept_step < expected && !opt_.quiet)
+          std::fprintf(stderr, "pfsph: warning: %s/series.csv ends at step %lld, the checkpoint is at step %llu: "
+                       "its rows in between are missing (the file was cut or replaced) and stay missing\n",
+                       out_.c_str(), kept_step, (unsigned long long)sim_->step_count());
         n_snapshots = pvd_->entries().size();
         if (n_snapshots) last_snapshot_time = pvd_->entries().back().first;
       }
@@ -583,12 +601,23 @@ class Run {
   Clock::time_point t0_ = Clock::now();
 };
 
-std::vector<std::string> read_lines(const std::string& path) {
-  std::vector<std::string> out;
+// A run directory's overrides.txt: its --set values, one a line (a CR of an edited file
+// dropped). Every run writes it, empty without --set: missing or unreadable, the restart
+// would go on with the case's values instead of the run's, so it is an error.
+std::vector<std::string> read_overrides(const std::string& dir) {
+  const std::string path = dir + "/overrides.txt";
   std::ifstream f(path);
+  if (!fs::is_regular_file(path) || !f)
+    throw CaseError(fmt::format("{}: missing or unreadable; it holds the run's --set values (every run "
+                                "writes it, empty when there were none): restore it, or create it empty if "
+                                "the run had no --set",
+                                path));
+  std::vector<std::string> out;
   std::string line;
-  while (std::getline(f, line))
+  while (std::getline(f, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (!line.empty()) out.push_back(line);
+  }
   return out;
 }
 
@@ -615,6 +644,7 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
     // (the run's copy sits in the run directory) and on the working directory; the particles
     // come from the checkpoint, so only the path as written is compared.
     b.erase("resolved");
+    b.erase("source_line");  // (a comment or key added above the body moves it, nothing else)
     f["body." + b["name"].get<std::string>()] = b;
   }
   f["run.seed"] = j["run"]["seed"];
@@ -749,7 +779,7 @@ int run_case(const RunOptions& opt) {
       }
       lock_error = comm.broadcast(lock_error);
       if (!lock_error.empty()) throw CaseError(lock_error);
-      auto overrides = read_lines(out + "/overrides.txt");
+      auto overrides = read_overrides(out);
       check_restart_overrides(out, overrides, opt.overrides);
       for (const auto& o : opt.overrides) overrides.push_back(o);
       cfg = load_case(out + "/case.toml", overrides);
@@ -761,12 +791,28 @@ int run_case(const RunOptions& opt) {
         try {
           if (!fs::exists(out + "/checkpoint.bin") && !fs::exists(out + "/checkpoint.prev.bin")) {
             const std::string st = previous_status(out);
+            long long reached = -1;  // (run.json's step, when readable)
+            try {
+              const nlohmann::json j = nlohmann::json::parse(read_file(out + "/run.json"));
+              if (j.contains("step") && j["step"].is_number()) reached = j["step"].get<long long>();
+            } catch (const std::exception&) {
+            }
+            const std::string again = fmt::format("start it again with pfsph run CASE.toml --out {} --force and "
+                                                  "the --set values of {}/overrides.txt", out, out);
+            if (cfg.checkpoint_every > 0 && reached >= (long long)cfg.checkpoint_every)
+              throw CaseError(fmt::format(
+                  "{}: no checkpoint to continue from: its checkpoint files (checkpoint.bin, "
+                  "checkpoint.prev.bin) are missing, though the run{} reached step {} (output.checkpoint_every "
+                  "= {}): they were deleted or moved; restore them, or {}",
+                  out, st.empty() ? "" : " (" + st + ")", reached, cfg.checkpoint_every, again));
             throw CaseError(fmt::format(
-                "{}: no checkpoint to continue from: the run{} ended before its first one "
-                "(output.checkpoint_every = {} steps); start it again with pfsph run CASE.toml "
-                "--out {} --force and the --set values of {}/overrides.txt (a smaller "
-                "output.checkpoint_every keeps more of a run that may stop early)",
-                out, st.empty() ? "" : " (" + st + ")", cfg.checkpoint_every, out, out));
+                "{}: no checkpoint to continue from: the run{} ended before its first one ({}); {} ({})", out,
+                st.empty() ? "" : " (" + st + ")",
+                cfg.checkpoint_every ? fmt::format("output.checkpoint_every = {} steps", cfg.checkpoint_every)
+                                     : std::string("output.checkpoint_every = 0: only at the end"),
+                again,
+                cfg.checkpoint_every ? "a smaller output.checkpoint_every keeps more of a run that may stop early"
+                                     : "output.checkpoint_every = N writes one every N steps"));
           }
           file.emplace(CheckpointFile::open(out));
           chosen = "+" + file->path();
@@ -789,9 +835,12 @@ int run_case(const RunOptions& opt) {
           throw std::runtime_error(fmt::format("{}: the checkpoint's record of the case is unreadable", out));
         }
         for (auto& [key, value] : then.items())  // (checkpoints before session 24 record it)
-          if (key.starts_with("body.") && value.is_object()) value.erase("resolved");
+          if (key.starts_with("body.") && value.is_object()) {
+            value.erase("resolved");
+            value.erase("source_line");  // (recorded before session 25)
+          }
         nlohmann::json now = nlohmann::json::parse(
-            restart_fixed_part(load_case(out + "/case.toml", read_lines(out + "/overrides.txt")))
+            restart_fixed_part(load_case(out + "/case.toml", read_overrides(out)))
                 .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
         // (checkpoints before session 24 do not record the porous parameters)
         for (auto it = now.begin(); it != now.end();) {
@@ -808,12 +857,22 @@ int run_case(const RunOptions& opt) {
             if (!then.contains(it.key())) what = it.key();
           throw CaseError(fmt::format(
               "{}/case.toml: '{}' differs from the case that wrote the checkpoint, whose particles "
-              "were built with it; restore the file (or overrides.txt), or start a new run",
-              out, what));
+              "were built with it; restore the file (or overrides.txt), or start a new run (or {} "
+              "comes from another run)",
+              out, what, file->path()));
         }
       }
-      sim = std::make_unique<Simulation>(cfg, *file, comm);
-      sim->restore_richards_state(m.richards_state);
+      try {
+        sim = std::make_unique<Simulation>(cfg, *file, comm);
+        sim->restore_richards_state(m.richards_state);
+      } catch (const CaseError&) {
+        throw;
+      } catch (const std::bad_alloc&) {
+        throw;
+      } catch (const std::exception& e) {
+        // (its checksum held, so a file of another build or edited: the message names it)
+        throw std::runtime_error(fmt::format("{}: {}", file->path(), e.what()));
+      }
       if (!opt.quiet && comm.root())
         std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
                      (unsigned long long)m.step);

@@ -87,6 +87,21 @@ void Simulation::continue_restart(const std::string& engine_state) {
   }
   halo_.update(p_, p_.rho, p_.p, p_over_rho2_);
   if (comm_.parallel() && !cfg_.inflows.empty()) flows_.find_missing_buffer_sites(gather_near_sources());
+  // A restart that changes time.dt, fluid.c, fluid.mu or time.dt_safety: the first step is
+  // the new one, or within the new acoustic and viscous limits (the checkpoint's step was
+  // chosen under the old ones; a step of 13x the new viscous limit threw particles at twice
+  // c). Unchanged, the checkpoint's step is what these give, or lies within them: it stays,
+  // bit for bit.
+  if (cfg_.dt_fixed) {
+    dt_ = *cfg_.dt_fixed;
+  } else if (cfg_.navier_stokes) {
+    double rho_min = 1e300;
+    for (std::size_t i = 0; i < p_.n_local; ++i)
+      if (p_.kind[i] == Kind::fluid) rho_min = std::min(rho_min, p_.rho[i]);
+    rho_min = comm_.min(rho_min);
+    if (rho_min > 1e299) rho_min = cfg_.rho0;
+    dt_ = std::min(dt_, limits_.dt(0.0, rho_min));
+  }
 }
 
 namespace {
@@ -342,8 +357,32 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   if (grid_.fluid_start.size() != grid_.n_cells() + 1 || grid_.fluid_start.back() != p_.n_local)
     throw std::runtime_error("checkpoint engine state does not match the case's grid (was the "
                              "domain, h or skin changed?)");
+  {
+    // Every index the structure holds within the particles it indexes: a file written by
+    // another build, or edited with its checksum made again, must not send the pair loops
+    // out of the arrays.
+    const std::size_t n = p_.n_local, ng = sources.size(), nc1 = grid_.n_cells() + 1;
+    bool ok = grid_.solid_start.size() == nc1 && shifts[0].size() == ng && shifts[1].size() == ng &&
+              shifts[2].size() == ng &&
+              (ng == 0 ? grid_.ghost_fluid_start.empty() && grid_.ghost_solid_start.empty()
+                       : grid_.ghost_fluid_start.size() == nc1 && grid_.ghost_solid_start.size() == nc1);
+    auto within = [&](const std::vector<std::uint32_t>& v, std::size_t lo, std::size_t hi) {
+      for (std::size_t c = 0; c < v.size(); ++c)
+        if (v[c] < lo || v[c] > hi || (c && v[c] < v[c - 1])) return false;
+      return true;
+    };
+    ok = ok && within(grid_.fluid_start, 0, n) && within(grid_.solid_start, 0, n) &&
+         within(grid_.ghost_fluid_start, n, n + ng) && within(grid_.ghost_solid_start, n, n + ng);
+    for (std::size_t k = 0; ok && k < ng; ++k) ok = sources[k] < n;
+    if (!ok)
+      throw std::runtime_error("checkpoint engine state is inconsistent (cell starts or ghost sources "
+                               "outside the particles): a damaged checkpoint, or one of another build");
+  }
   halo_.restore(p_, sources, shifts);
   solid_active_ = b.get_vec<std::uint8_t>();
+  if (solid_active_.size() != p_.size())  // (a flag per particle, locals and ghosts)
+    throw std::runtime_error("checkpoint engine state is inconsistent (active-solid flags for another "
+                             "particle count): a damaged checkpoint, or one of another build");
   displacement_since_build_ = b.get<double>();
   rebuilds_ = b.get<std::uint64_t>();
   wall_corrections_ = b.get<std::uint64_t>();
