@@ -170,6 +170,21 @@ TEST(Bodies, SphereCountMatchesVolume) {
   }
 }
 
+// A sphere centred on a lattice site with a radius of a whole number of dx: the sites
+// exactly on it belong to it (|r - c| <= R), on every side alike. R = 5 dx holds the 515
+// integer points with |n| <= 5 (coordinates' round-off dropped 9 of them, all on + sides).
+TEST(Bodies, SphereKeepsTheSitesOnItsSurfaceOnEverySide) {
+  CaseConfig c = domain({0, 0, 0}, {1e-3, 1e-3, 1e-3});
+  const Vec3 center{4.75e-4, 4.75e-4, 4.75e-4};  // a site: lo + (9 + 1/2) dx
+  c.bodies = {sphere("d", center, 5 * kDx)};
+  Particles p;
+  build_bodies(c, p);
+  EXPECT_EQ(p.size(), 515u);
+  Vec3 mean{};
+  for (std::size_t i = 0; i < p.size(); ++i) mean = mean + (Vec3{p.x[i], p.y[i], p.z[i]} - center);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(mean[a] / double(p.size()), 0.0, 1e-12 * kDx);
+}
+
 BodySpec cylinder(const std::string& name, Vec3 c, double r, int axis, double length) {
   BodySpec b = sphere(name, c, r);
   b.shape = "cylinder";
