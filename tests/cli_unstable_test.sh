@@ -199,4 +199,20 @@ rc=0
 grep -q "no checkpoint to continue from: the run (failed) ended before its first one" step-restart.err ||
   { cat step-restart.err >&2; fail "(6) the restart does not say that no checkpoint was written"; }
 
+if command -v mpirun > /dev/null && "$PFSPH" --version | grep -q "with MPI"; then
+  step "(6b) as (6), on 2 MPI ranks: exit 2, and run.json says failed, in which step, on which rank and why"
+  rc=0
+  OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 120 \
+    mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 1 -np 2 "$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" \
+    --out step-error-mpi --threads 1 --quiet --set inflow.top.mode=buffer --set inflow.top.Q=1e30 \
+    > step-error-mpi.out 2> step-error-mpi.err || rc=$?
+  [[ $rc -eq 2 ]] || { cat step-error-mpi.err >&2; fail "(6b) exit $rc, expected 2"; }
+  python3 - <<'PY' || fail "(6b) run.json"
+import json, re
+j = json.load(open("step-error-mpi/run.json"))
+assert j["status"] == "failed", j["status"]
+assert re.match(r"step 1 \(from t = 0 s\) on rank [01]: inflow 'top'", j["reason"]), j["reason"]
+PY
+fi
+
 echo "PASS: cli_unstable"

@@ -255,6 +255,8 @@ class Run {
         std::fprintf(stderr, "pfsph: the damaged checkpoint.bin is kept as checkpoint.damaged.bin\n");
     }
     write_run_json("running", "");
+    // (on ranks: run.json is there before any rank can meet an error and mark it failed)
+    if (sim_->comm().parallel()) sim_->comm().barrier();
     const bool tty = isatty(STDERR_FILENO) && !opt_.quiet;
     const auto t_start = Clock::now();
     auto last_print = Clock::now();
@@ -289,7 +291,14 @@ class Run {
         // (a source that finds no room, memory run out) The step is half done: like an
         // unstable one it joins no output; run.json says why. On several ranks one rank
         // alone may meet it, and run_case ends them all.
-        if (sim_->comm().parallel()) throw;
+        if (sim_->comm().parallel()) {
+          // The other ranks may wait in a collective this one never reaches: run_case ends
+          // them all. The record says why first (run.json as written at the start, edited
+          // here without any collective; each failing rank writes the same).
+          mark_run_failed(fmt::format("step {} (from t = {:.6g} s) on rank {}: {}", step_before + 1, time_before,
+                                      sim_->comm().rank(), e.what()));
+          throw;
+        }
         status = "failed";
         reason = dynamic_cast<const std::bad_alloc*>(&e)
                      ? std::string("out of memory (the particles or an inflow need more memory than this "
@@ -490,6 +499,15 @@ class Run {
       std::fprintf(stderr, "\r%s\033[K", line.c_str());
     else
       std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  void mark_run_failed(const std::string& why) noexcept {
+    try {
+      nlohmann::json j = nlohmann::json::parse(read_file(out_ + "/run.json"));
+      j["status"] = "failed";
+      j["reason"] = why;
+      write_file_atomic(out_ + "/run.json", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+    } catch (...) {
+    }
   }
   void write_run_json(const std::string& status, const std::string& reason) {
     const Communicator& comm = sim_->comm();
