@@ -31,22 +31,26 @@ N="30,50,30"
 usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$SELF"; }
 while [[ $# -gt 0 ]]; do
     case "$1" in
-        --reps) REPS="$2"; shift ;;
-        --steps) STEPS="$2"; shift ;;
-        --n) N="$2"; shift ;;
+        --reps) [[ $# -ge 2 ]] || { echo "bench: --reps needs a value"; exit 2; }; REPS="$2"; shift ;;
+        --steps) [[ $# -ge 2 ]] || { echo "bench: --steps needs a value"; exit 2; }; STEPS="$2"; shift ;;
+        --n) [[ $# -ge 2 ]] || { echo "bench: --n needs a value"; exit 2; }; N="$2"; shift ;;
         -h|--help) usage; exit 0 ;;
         *) echo "bench: unknown option $1" >&2; usage >&2; exit 2 ;;
     esac
     shift
 done
+[[ $REPS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --reps expects a positive integer, got '$REPS'"; exit 2; }
+[[ $STEPS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --steps expects a positive integer, got '$STEPS'"; exit 2; }
 [[ -x "$PFSPH" ]] || { echo "bench: pfsph binary not found at $PFSPH (build it, or set PFSPH_BIN)"; exit 2; }
 IFS=',' read -r NX NY NZ <<< "$N"
+[[ $NX =~ ^[1-9][0-9]*$ && $NY =~ ^[1-9][0-9]*$ && $NZ =~ ^[1-9][0-9]*$ ]] ||
+    { echo "bench: --n expects three positive integers NX,NY,NZ, got '$N'"; exit 2; }
 mkdir -p "$OUT"
 
 # Geometry (m): dx = 2e-4; column x in [0, NX dx), z in [0, NZ dx), y in [Y0, Y0 + NY dx)
 # with Y0 = 10 mm; the source box is the 2 layers above the column, the sink y < Y0. The
 # domain leaves the falling column (without sink) room for the whole run below it.
-python3 - "$OUT" "$NX" "$NY" "$NZ" "$STEPS" <<'PY'
+python3 - "$OUT" "$NX" "$NY" "$NZ" "$STEPS" <<'PY' || { echo "bench: could not write the cases (check --n, --steps)"; exit 2; }
 import sys
 out, nx, ny, nz, steps = sys.argv[1], *map(int, sys.argv[2:6])
 dx, v, dt = 2e-4, 0.5, 2e-5

@@ -31,10 +31,10 @@ EXTRA=()
 usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$SELF"; }
 while [[ $# -gt 0 ]]; do
     case "$1" in
-        --reps) REPS="$2"; shift ;;
-        --steps) STEPS="$2"; shift ;;
-        --ranks) RANKS="$2"; shift ;;
-        --set) EXTRA+=(--set "$2"); shift ;;
+        --reps) [[ $# -ge 2 ]] || { echo "bench: --reps needs a value"; exit 2; }; REPS="$2"; shift ;;
+        --steps) [[ $# -ge 2 ]] || { echo "bench: --steps needs a value"; exit 2; }; STEPS="$2"; shift ;;
+        --ranks) [[ $# -ge 2 ]] || { echo "bench: --ranks needs a value"; exit 2; }; RANKS="$2"; shift ;;
+        --set) [[ $# -ge 2 ]] || { echo "bench: --set needs a value"; exit 2; }; EXTRA+=(--set "$2"); shift ;;
         -h|--help) usage; exit 0 ;;
         -*) echo "bench: unknown option $1" >&2; usage >&2; exit 2 ;;
         *) CASES+=("$1") ;;
@@ -42,6 +42,9 @@ while [[ $# -gt 0 ]]; do
     shift
 done
 ((${#CASES[@]})) || CASES=(cases/bench-block.toml cases/fracture-rough-small.toml cases/droplet-imbibition.toml)
+[[ $REPS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --reps expects a positive integer, got '$REPS'"; exit 2; }
+[[ $STEPS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --steps expects a positive integer, got '$STEPS'"; exit 2; }
+[[ $RANKS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --ranks expects a positive integer, got '$RANKS'"; exit 2; }
 [[ -x "$PFSPH" ]] || { echo "bench: pfsph binary not found at $PFSPH (build it, or set PFSPH_BIN)"; exit 2; }
 command -v mpirun >/dev/null || { echo "bench: mpirun not found (scripts/install-deps.sh installs openmpi-bin)"; exit 2; }
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
@@ -51,12 +54,16 @@ SET=(--quiet --force --set "time.max_steps=$STEPS" --set output.snapshot_every=0
 status=0
 for c in "${CASES[@]}"; do
     name=$(basename "$c" .toml)
+    case_failed=0
     for rep in $(seq 1 "$REPS"); do
+        # (an earlier invocation's runs must not stand in for a run that fails now)
+        rm -rf "$OUT/$name-threads-$rep" "$OUT/$name-ranks-$rep"
         "$PFSPH" run "$c" --out "$OUT/$name-threads-$rep" --threads "$RANKS" "${SET[@]}" ||
-            { echo "bench: $c on $RANKS threads failed"; status=1; }
+            { echo "bench: $c on $RANKS threads failed"; status=1; case_failed=1; }
         mpirun -np "$RANKS" --bind-to none "$PFSPH" run "$c" --out "$OUT/$name-ranks-$rep" --threads 1 "${SET[@]}" ||
-            { echo "bench: $c on $RANKS ranks failed"; status=1; }
+            { echo "bench: $c on $RANKS ranks failed"; status=1; case_failed=1; }
     done
+    [[ $case_failed -eq 0 ]] || continue
     python3 - "$OUT" "$name" "$REPS" "$RANKS" <<'PY' || status=1
 import json, statistics, sys
 out, name, reps, ranks = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])

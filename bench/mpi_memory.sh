@@ -30,14 +30,16 @@ CASE=cases/bench-block.toml
 usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$SELF"; }
 while [[ $# -gt 0 ]]; do
     case "$1" in
-        --steps) STEPS="$2"; shift ;;
-        --ranks) RANKS="$2"; shift ;;
+        --steps) [[ $# -ge 2 ]] || { echo "bench: --steps needs a value"; exit 2; }; STEPS="$2"; shift ;;
+        --ranks) [[ $# -ge 2 ]] || { echo "bench: --ranks needs a value"; exit 2; }; RANKS="$2"; shift ;;
         -h|--help) usage; exit 0 ;;
         -*) echo "bench: unknown option $1" >&2; usage >&2; exit 2 ;;
         *) CASE="$1" ;;
     esac
     shift
 done
+[[ $STEPS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --steps expects a positive integer, got '$STEPS'"; exit 2; }
+[[ $RANKS =~ ^([2-9]|[1-9][0-9]+)$ ]] || { echo "bench: --ranks expects an integer of at least 2, got '$RANKS'"; exit 2; }
 [[ -x "$PFSPH" ]] || { echo "bench: pfsph binary not found at $PFSPH (build it, or set PFSPH_BIN)"; exit 2; }
 command -v mpirun >/dev/null || { echo "bench: mpirun not found (scripts/install-deps.sh installs openmpi-bin)"; exit 2; }
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

@@ -31,20 +31,25 @@ SLAB=8
 usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$SELF"; }
 while [[ $# -gt 0 ]]; do
     case "$1" in
-        --reps) REPS="$2"; shift ;;
-        --steps) STEPS="$2"; shift ;;
-        --n) N="$2"; shift ;;
-        --slab) SLAB="$2"; shift ;;
+        --reps) [[ $# -ge 2 ]] || { echo "bench: --reps needs a value"; exit 2; }; REPS="$2"; shift ;;
+        --steps) [[ $# -ge 2 ]] || { echo "bench: --steps needs a value"; exit 2; }; STEPS="$2"; shift ;;
+        --n) [[ $# -ge 2 ]] || { echo "bench: --n needs a value"; exit 2; }; N="$2"; shift ;;
+        --slab) [[ $# -ge 2 ]] || { echo "bench: --slab needs a value"; exit 2; }; SLAB="$2"; shift ;;
         -h|--help) usage; exit 0 ;;
         *) echo "bench: unknown option $1" >&2; usage >&2; exit 2 ;;
     esac
     shift
 done
+[[ $REPS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --reps expects a positive integer, got '$REPS'"; exit 2; }
+[[ $STEPS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --steps expects a positive integer, got '$STEPS'"; exit 2; }
+[[ $SLAB =~ ^[1-9][0-9]*$ ]] || { echo "bench: --slab expects a positive integer, got '$SLAB'"; exit 2; }
 [[ -x "$PFSPH" ]] || { echo "bench: pfsph binary not found at $PFSPH (build it, or set PFSPH_BIN)"; exit 2; }
 IFS=',' read -r NX NF NZ <<< "$N"
+[[ $NX =~ ^[1-9][0-9]*$ && $NF =~ ^[1-9][0-9]*$ && $NZ =~ ^[1-9][0-9]*$ ]] ||
+    { echo "bench: --n expects three positive integers NX,NF,NZ, got '$N'"; exit 2; }
 mkdir -p "$OUT"
 
-python3 - "$OUT" "$NX" "$NF" "$NZ" "$SLAB" "$STEPS" <<'PY'
+python3 - "$OUT" "$NX" "$NF" "$NZ" "$SLAB" "$STEPS" <<'PY' || { echo "bench: could not write the cases (check --n, --steps)"; exit 2; }
 import sys
 out, nx, nf, nz, ns, steps = sys.argv[1], *map(int, sys.argv[2:7])
 dx = 2e-4

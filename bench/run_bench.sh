@@ -40,15 +40,17 @@ while [[ $# -gt 0 ]]; do
         --lammps-only) LAMMPS_ONLY=1 ;;
         --no-pairwise) PAIRWISE=() ;;
         --pairwise) PAIRWISE=(--pairwise) ;;
-        --reps) REPS="$2"; shift ;;
+        --reps) [[ $# -ge 2 ]] || { echo "bench: --reps needs a value"; exit 2; }; REPS="$2"; shift ;;
         --reps=*) REPS="${1#*=}" ;;
-        --sizes) SIZES="$2"; shift ;;
+        --sizes) [[ $# -ge 2 ]] || { echo "bench: --sizes needs a value"; exit 2; }; SIZES="$2"; shift ;;
         --sizes=*) SIZES="${1#*=}" ;;
         -h|--help) usage; exit 0 ;;
         *) echo "bench: unknown option $1" >&2; usage >&2; exit 2 ;;
     esac
     shift
 done
+[[ $REPS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --reps expects a positive integer, got '$REPS'"; exit 2; }
+[[ -n ${SIZES// /} ]] || { echo "bench: --sizes expects one or more of 100k, 400k, nfN"; exit 2; }
 
 # Size name -> fluid cube edge nf; totals (nf+10)^3 nearest 100 000 and 400 000:
 #   100k: nf=36 -> 46 656 fluid + 50 680 wall =  97 336

@@ -94,8 +94,20 @@ def main():
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
+        # (the first python3 on PATH may be another installation, e.g. a pyenv shim, without
+        # Debian's packages: the Debian one is tried before giving up)
+        alt = "/usr/bin/python3"
+        if os.environ.get("PFSPH_PLOT_REEXEC") != "1" and os.path.exists(alt) and os.path.realpath(sys.executable) != os.path.realpath(alt):
+            os.environ["PFSPH_PLOT_REEXEC"] = "1"
+            os.execv(alt, [alt, os.path.abspath(__file__)] + sys.argv[1:])
         fail("matplotlib is missing (apt-get install python3-matplotlib, or scripts/install-deps.sh)")
     out = a.output or os.path.join(os.path.dirname(os.path.abspath(path)), "series.png")
+    if os.path.isdir(out):
+        fail(f"-o {out}: a directory; give a file name (FILE.png)")
+    if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
+        fail(f"-o {out}: the directory {os.path.dirname(os.path.abspath(out))} does not exist")
+    if not out.lower().endswith(".png"):
+        fail(f"-o {out}: expected a .png file name (the plot is written as PNG)")
     fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(7, 1.9 * len(panels) + 0.6), squeeze=False)
     t = cols["time"]
     for ax, names in zip(axes[:, 0], panels):

@@ -39,7 +39,13 @@ import subprocess
 import sys
 import time
 
-import numpy as np
+try:
+    import numpy as np
+except ImportError:  # (run directly under a python3 without Debian's numpy, e.g. a pyenv shim)
+    if __name__ == "__main__" and os.environ.get("PFSPH_VALIDATE_REEXEC") != "1" and os.path.exists("/usr/bin/python3"):
+        os.environ["PFSPH_VALIDATE_REEXEC"] = "1"
+        os.execv("/usr/bin/python3", ["/usr/bin/python3", os.path.abspath(__file__)] + sys.argv[1:])
+    raise SystemExit("lammps_cross_check: numpy is missing (apt-get install python3-numpy, or scripts/install-deps.sh)")
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""pfsph physics validation against the dissertation's Chapter 4 (see docs/validation.md).
+"""pfsph physics validation against the dissertation's studies, Chapters 4-6 (see docs/validation.md).
 
     python3 validation/validate.py --pfsph build/pfsph [--study NAME] [--list] [--threads N]
 
@@ -92,7 +92,7 @@ class Pfsph:
         self.extra_sets = list(extra_sets)  # --set overrides given to validate.py: every run gets them
         self.ranks = ranks  # > 1: every run on that many MPI ranks (mpirun), `threads` each
         self.exe = os.path.abspath(exe)
-        if not os.access(self.exe, os.X_OK):
+        if not os.path.isfile(self.exe) or not os.access(self.exe, os.X_OK):
             raise SystemExit(f"validate: pfsph binary not found or not executable: {exe}")
         self.threads = threads
         self.reuse = reuse
@@ -171,7 +171,7 @@ class Pfsph:
 
     def export(self, case, out, sets):
         cmd = [self.exe, "export", case, "--out", out]
-        for s in sets:
+        for s in list(sets) + self.extra_sets:  # (the --set of a sensitivity run, as run() takes it)
             cmd += ["--set", s]
         p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         if p.returncode != 0:
@@ -1614,7 +1614,7 @@ STUDIES = {
     "richards-column": (study_richards_column, "Ch. 6.3.1 / Table 6.1: constant-head column, psi(z) at 1, 6, 16 h against a fine-grid 1-D reference (mean SE <= 1.0e-2 m)"),
     "richards-water-table": (study_richards_water_table, "the same column under a moving water table (a held head psi(t): -0.5 m, up to +0.25 m by 3 h, down to -1 m by 10 h), psi(z) at 2, 6, 10, 16 h against the 1-D reference with the same psi_b(t) (mean SE <= 1.0e-2 m)"),
     "drop-imbibition": (study_drop_imbibition, "Ch. 6.3.2 / Fig. 6.4: 1.8 mm droplet on Seeberger sandstone, s_sf ramp Eq. 6.27: absorption time within 15 % of 2.676 s, contact diameter ~3.9 mm"),
-    "water-column-infiltration": (study_water_column_infiltration, "Ch. 6.3.3 / Fig. 6.7-6.8: 10 mm of water ponded on Seeberger sandstone (dx = 2 mm): infiltration within 10 % of a 1-D Richards reference from 16 s on; water level, front depth"),
+    "water-column-infiltration": (study_water_column_infiltration, "Ch. 6.3.3 / Fig. 6.7-6.8: 10 mm of water ponded on Seeberger sandstone (dx = 2 mm): infiltration within 5 % of a 1-D Richards reference from 3 s on; water level, front depth"),
     "sandstone-block-flow": (study_sandstone_block_flow, "Ch. 6.3.4 / Fig. 6.10: 3.5 mL/min onto the corner of a sandstone block (dx = 2 mm): outflow onset within 20 % of the published 44 s"),
     "fracture-permeable-walls": (study_fracture_permeable_walls, "Ch. 6.5 / Table 6.2 reduced: rough 1 x 3 cm fracture, impermeable vs permeable walls at 3 Q: t* > 1 at low Q and falling, Delta eta > 0 and falling with Q"),
     "disc-infiltration": (study_disc_infiltration, "Ch. 6.3.2's slice, Richards-only: psi = 0 held on a 3.9 mm disc over sandstone (dx = 0.2 mm): uptake within 10 % of an independent axisymmetric solution from 0.1 s on"),
@@ -1670,7 +1670,12 @@ def main():
             print(f"{k}: {d}" + (" [long: only with --study]" if k in LONG_STUDIES else f" [group {group_of[k]}]"))
         return 0
     pf = Pfsph(args.pfsph, args.threads, args.reuse, args.set, args.ranks)
-    os.makedirs(OUT, exist_ok=True)
+    try:
+        os.makedirs(OUT, exist_ok=True)
+        if not os.access(OUT, os.W_OK):
+            raise PermissionError("not writable")
+    except OSError as e:
+        raise SystemExit(f"validate: cannot use the output directory {OUT}: {e.strerror or e}")
     failed = False
     t_all = time.time()
     chosen = list(args.study or [])
@@ -1682,10 +1687,13 @@ def main():
             ok, fields = STUDIES[name][0](pf)
         except (RunError, OSError, ValueError) as e:
             ok, fields = False, [("error", '"' + str(e).replace('"', "'") + '"')]
+        except ImportError as e:  # (a study's Python module missing: the other studies still run)
+            ok, fields = False, [("error", '"' + f"a Python module is missing: {e.name or e} (Debian: "
+                                  "scripts/install-deps.sh installs python3-numpy, -scipy, -matplotlib)" + '"')]
         dt = time.time() - t0
         failed |= not ok
         if args.set:
-            fields = list(fields) + [("overrides", '"' + " ".join(args.set) + '"')]
+            fields = list(fields) + [("overrides", '"' + " ".join(args.set).replace('"', "'") + '"')]
         if args.ranks > 1:
             fields = list(fields) + [("ranks", args.ranks)]
         kv = " ".join(f"{k}={fmt(v)}" for k, v in fields)
