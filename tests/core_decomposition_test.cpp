@@ -56,6 +56,20 @@ TEST(SlabDecomposition, CutsTheLongestAxisIntoSlabsOfEqualWork) {
   EXPECT_EQ(s.upper(), 2);
 }
 
+// Lattice layers (10 along z, 100 particles each): 2 slabs hold 5 layers each. The layer that
+// reaches the half exactly went wholly up before (4 / 6 layers).
+TEST(SlabDecomposition, ALayerReachingTheShareGoesToTheNearerSide) {
+  Particles p;
+  for (int l = 0; l < 10; ++l)
+    for (int i = 0; i < 10; ++i)
+      for (int j = 0; j < 10; ++j) p.add(Kind::fluid, (i + 0.5) * 0.1, (j + 0.5) * 0.1, (l + 0.5) * 0.4);
+  const auto s = SlabDecomposition::balanced(p, box(1, 1, 4), 2, 1, 0.1);
+  ASSERT_EQ(s.axis, 2);
+  int lower = 0;
+  for (std::size_t i = 0; i < p.n_local; ++i) lower += s.owner(p.z[i]) == 0;
+  EXPECT_EQ(lower, 500);
+}
+
 TEST(SlabDecomposition, SolidsWeighLessThanFluid) {
   // Fluid in the lower half, fifty times as many solid particles in the upper: one fluid
   // particle counts 1, a solid 0.02, so the halves weigh the same and the cut sits between.

@@ -102,6 +102,9 @@ SlabDecomposition SlabDecomposition::balanced(const WorkProfile& work, const Dom
   for (int r = 1; r < ranks; ++r) {
     const double target = total * double(r) / double(ranks);
     while (k < work.weight.size() && acc + work.weight[k] < target) acc += work.weight[k++];
+    // The bin that reaches the share goes to the side it leaves nearer to it (a whole lattice
+    // layer always going up made a symmetric case 0.4 / 0.6).
+    if (k < work.weight.size() && acc + work.weight[k] - target <= target - acc) acc += work.weight[k++];
     s.bounds[std::size_t(r)] = k == work.weight.size() ? hi : work.count[k] ? work.first[k] : work.lo + double(k) * w;
   }
   // No slab thinner than min_width: push cuts up from the bottom, then down from the top.
