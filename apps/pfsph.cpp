@@ -245,7 +245,7 @@ void write_outputs(const nlohmann::json& j, const std::string& json_path, const 
       if ((!it->is_number() && !it->is_string()) || it.key() == "warning") continue;  // (the warning: JSON only)
       head += (head.empty() ? "" : ",") + it.key();
       row += (row.empty() ? "" : ",") +
-             (it->is_string() ? csv_field(it->get<std::string>()) : fmt::format("{:.10g}", it->get<double>()));
+             (it->is_string() ? csv_field(it->get<std::string>()) : fmt::format("{}", it->get<double>()));
     }
     write_file_atomic(csv_path, head + "\n" + row + "\n");
   }
@@ -366,7 +366,7 @@ int analyze_velocity_bands(const BandsCli& c) {
     std::printf("%12.5g %12.5g %9zu %12.5g %12.5g %12.5g\n", b.near, b.far, b.n, b.v_away, b.v_across, b.speed_max);
     jb.push_back({{"near_m", b.near}, {"far_m", b.far}, {"n", b.n}, {"v_away", b.v_away},
                   {"v_across", b.v_across}, {"speed_max", b.speed_max}});
-    table += fmt::format("{:.10g},{:.10g},{},{:.10g},{:.10g},{:.10g}\n", b.near, b.far, b.n, b.v_away, b.v_across,
+    table += fmt::format("{},{},{},{},{},{}\n", b.near, b.far, b.n, b.v_away, b.v_across,
                          b.speed_max);
   }
   if (!c.json.empty()) {
@@ -621,7 +621,7 @@ std::vector<Vec3> field_vec3(const Snapshot& s, const std::string& path, const c
   return out;
 }
 
-std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
 
 // ---- analyze contact-angle over a run: the angle's history ------------------------------
 // How the angle got where it is matters: the model's contact line pins (docs/validation.md,
