@@ -95,12 +95,7 @@ void Simulation::continue_restart(const std::string& engine_state) {
   if (cfg_.dt_fixed) {
     dt_ = *cfg_.dt_fixed;
   } else if (cfg_.navier_stokes) {
-    double rho_min = 1e300;
-    for (std::size_t i = 0; i < p_.n_local; ++i)
-      if (p_.kind[i] == Kind::fluid) rho_min = std::min(rho_min, p_.rho[i]);
-    rho_min = comm_.min(rho_min);
-    if (rho_min > 1e299) rho_min = cfg_.rho0;
-    dt_ = std::min(dt_, limits_.dt(0.0, rho_min));
+    dt_ = std::min(dt_, limits_.dt(0.0, fluid_extremes().rho_min));
   }
 }
 
@@ -185,7 +180,8 @@ struct Bytes {
       } else {
         if (t + 1 >= tokens.size() || tokens[t + 1] > n - s.size())
           throw std::runtime_error("checkpoint engine state: damaged cell starts");
-        s.insert(s.end(), tokens[++t], s.back());
+        const std::uint32_t value = s.back();  // (not a reference into s while it grows)
+        s.insert(s.end(), tokens[++t], value);
       }
       if (s.size() > n) throw std::runtime_error("checkpoint engine state: damaged cell starts");
     }
@@ -1066,6 +1062,23 @@ double Simulation::search_radius() const {
   return std::min(grid_.cut, cfg_.h * (1.0 + 1e-6) + displacement_since_build_);
 }
 
+// The fluid's largest |a|^2 and smallest density over all ranks (local_only: this rank's),
+// the density rho0 when there is no fluid: what the time-step limits take.
+Simulation::FluidExtremes Simulation::fluid_extremes(bool local_only) const {
+  FluidExtremes e{0.0, 1e300};
+  for (std::size_t i = 0; i < p_.n_local; ++i) {
+    if (p_.kind[i] != Kind::fluid) continue;
+    e.a2_max = std::max(e.a2_max, p_.ax[i] * p_.ax[i] + p_.ay[i] * p_.ay[i] + p_.az[i] * p_.az[i]);
+    e.rho_min = std::min(e.rho_min, p_.rho[i]);
+  }
+  if (!local_only) {
+    e.a2_max = comm_.max(e.a2_max);
+    e.rho_min = comm_.min(e.rho_min);
+  }
+  if (e.rho_min > 1e299) e.rho_min = cfg_.rho0;
+  return e;
+}
+
 double Simulation::next_dt() const {
   if (cfg_.dt_fixed) return *cfg_.dt_fixed;
   if (!cfg_.navier_stokes) {  // Richards-only: its own bound, the last step ending at time.end
@@ -1084,15 +1097,8 @@ double Simulation::next_dt() const {
     }
     return dt < 1e299 ? dt : std::max(cfg_.t_end, 1.0);  // nothing limits it: one step
   }
-  double amax = 0, rho_min = 1e300;
-  for (std::size_t i = 0; i < p_.n_local; ++i) {
-    if (p_.kind[i] != Kind::fluid) continue;
-    amax = std::max(amax, p_.ax[i] * p_.ax[i] + p_.ay[i] * p_.ay[i] + p_.az[i] * p_.az[i]);
-    rho_min = std::min(rho_min, p_.rho[i]);
-  }
-  amax = comm_.max(amax);
-  rho_min = comm_.min(rho_min);
-  if (rho_min > 1e299) rho_min = cfg_.rho0;
+  const FluidExtremes e = fluid_extremes();
+  const double amax = e.a2_max, rho_min = e.rho_min;
   // Sub-cycled Richards (richards_every = N): its update spans N steps, so each is at most
   // a 1/N of its bound. "auto": the step may not take the time since the last update past
   // the bound (step() updates before another step of this size would; so this never
@@ -1559,13 +1565,8 @@ Health Simulation::check_health() const {
 // keys that set it: the force limit comes from the accelerations, and so from whatever makes
 // them (a pressure floor far above the EOS's pressures, say), not from c or mu.
 std::string Simulation::navier_stokes_limit() const {
-  double amax = 0, rho_min = 1e300;
-  for (std::size_t i = 0; i < p_.n_local; ++i) {
-    if (p_.kind[i] != Kind::fluid) continue;
-    amax = std::max(amax, p_.ax[i] * p_.ax[i] + p_.ay[i] * p_.ay[i] + p_.az[i] * p_.az[i]);
-    rho_min = std::min(rho_min, p_.rho[i]);
-  }
-  if (rho_min > 1e299) rho_min = cfg_.rho0;
+  const FluidExtremes e = fluid_extremes(/*local_only=*/true);
+  const double amax = e.a2_max, rho_min = e.rho_min;
   const double acoustic = limits_.acoustic(), force = limits_.force(std::sqrt(amax)),
                viscous = limits_.viscous(rho_min);
   if (!(std::isfinite(acoustic) || std::isfinite(force) || std::isfinite(viscous)) ||

@@ -104,6 +104,10 @@ class Simulation {
   std::string time_step_problem() const;
   // "reduce the time step (...)": the key that sets it, time.dt when it is fixed.
   std::string step_advice() const;
+  struct FluidExtremes {
+    double a2_max, rho_min;  // largest |a|^2 (m^2/s^4), smallest density (kg/m^3)
+  };
+  FluidExtremes fluid_extremes(bool local_only = false) const;
   std::string navier_stokes_limit() const;  // (the limit that gave the step, and its keys)
 
   const Particles& particles() const { return p_; }
