@@ -192,6 +192,15 @@ for s in particles.dx=1e-4 body.water.velocity=[0.0,0.0,0.0] domain.periodic=[tr
   cmp -s ref.runjson ref/run.json || bad "(d) the refused --set $s changed ref/run.json"
 done
 expect_rc 0 same-dx "$PFSPH" run --restart ref --threads $THREADS --quiet --set particles.dx=2.0e-4 --set fluid.c=2.6
+# --set values are judged together: time.end = 0 is valid beside its time.max_steps, in
+# either order (alone it was refused), and a skin wider than the checkpoint's is taken (the
+# neighbour structure is rebuilt for it; it had failed on the checkpoint's skin).
+cp -r ref ref-more
+expect_rc 0 end-then-steps "$PFSPH" run --restart ref-more --threads $THREADS --quiet --set time.end=0 \
+  --set time.max_steps=$((N + 10))
+expect_rc 0 skin-wider "$PFSPH" run --restart ref-more --threads $THREADS --quiet --set run.skin=0.2 \
+  --set time.max_steps=$((N + 20))
+grep -q "^[^,]*,$((N + 20))," ref-more/series.csv || bad "(d) the restart with a wider skin did not reach step $((N + 20))"
 
 if [[ $failures -ne 0 ]]; then
   echo "FAIL: cli_restart: $failures check(s) failed" >&2

@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "core/cell_grid.hpp"
@@ -667,12 +668,16 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
   }
   f["run.seed"] = j["run"]["seed"];
   f["physics.navier_stokes"] = j["physics"]["navier_stokes"];
+  bool porous = false;
   for (const auto& m : j["material"]) {
     f["material." + m["name"].get<std::string>() + ".porous"] = m["porous"];
+    porous = porous || m["porous"] == true;
     // (what a porous particle's stored water means: its head and content are read from it)
     for (const char* k : {"theta_s", "theta_r", "S_s", "vg_alpha", "vg_n"})
       if (m.contains(k)) f["material." + m["name"].get<std::string>() + "." + k] = m[k];
   }
+  // (gravity too, with a porous material: rho0 |g| S_s is part of the stored water)
+  if (porous) f["gravity.g"] = j["gravity"]["g"];
   for (const auto& in : j["inflow"]) {
     f["inflow." + in["name"].get<std::string>() + ".mode"] = in.value("mode", nlohmann::json());
     f["inflow." + in["name"].get<std::string>() + ".within"] = in.value("within", nlohmann::json());
@@ -682,20 +687,28 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
 }
 
 // Refuses --set values on a restart that change restart_fixed_part, naming the first such
-// --set (each is tried alone on top of the run's earlier overrides).
+// --set. The values are loaded together (time.end = 0 needs the time.max_steps beside it);
+// only when together they change the fixed part, or fail to load, is each tried alone on
+// top of the run's earlier overrides, to name the one at fault.
 void check_restart_overrides(const std::string& dir, const std::vector<std::string>& earlier,
                              const std::vector<std::string>& added) {
   const std::string case_path = dir + "/case.toml";
   const nlohmann::json before = restart_fixed_part(load_case(case_path, earlier));
-  for (const auto& o : added) {
-    std::vector<std::string> one = earlier;
-    one.push_back(o);
-    const nlohmann::json after = restart_fixed_part(load_case(case_path, one));
-    if (after == before) continue;
-    // The key the --set names when it is among those that changed (a changed domain changes
-    // bodies clipped to it too), else the first that changed.
+  std::vector<std::string> all = earlier;
+  all.insert(all.end(), added.begin(), added.end());
+  std::optional<nlohmann::json> together;
+  try {
+    together = restart_fixed_part(load_case(case_path, all));
+  } catch (const CaseError&) {
+    // (named below by the --set that fails alone; values that fail only together are
+    // reported by the restart's own load of all of them)
+  }
+  if (together && *together == before) return;
+  // The key `named` names when it is among those that changed (a changed domain changes
+  // bodies clipped to it too), else the first that changed.
+  auto refuse = [&](const std::string& named, const nlohmann::json& after) {
     std::string what;
-    const std::string set_key = o.substr(0, o.find('='));
+    const std::string set_key = named.substr(0, named.find('='));
     for (auto it = before.begin(); it != before.end(); ++it)
       if (!after.contains(it.key()) || after[it.key()] != it.value()) {
         if (what.empty() || it.key() == set_key) what = it.key();
@@ -705,10 +718,28 @@ void check_restart_overrides(const std::string& dir, const std::vector<std::stri
         "{}: --set {}: '{}' cannot change on a restart, whose checkpoint holds the particles built "
         "with it (fixed there: particles.*, domain.lo/hi/periodic, the bodies but for a psi "
         "schedule's points, run.seed, "
-        "physics.navier_stokes, material porous and its theta_s, theta_r, S_s, vg_alpha, vg_n, "
+        "physics.navier_stokes, material porous and its theta_s, theta_r, S_s, vg_alpha, vg_n "
+        "(and gravity.g with a porous material), "
         "inflow mode/within, the sources and sinks); "
         "start a new run instead",
-        dir, o, what.empty() ? "the sources and sinks" : what));
+        dir, named, what.empty() ? "the sources and sinks" : what));
+  };
+  for (const auto& o : added) {
+    std::vector<std::string> one = earlier;
+    one.push_back(o);
+    nlohmann::json after;
+    try {
+      after = restart_fixed_part(load_case(case_path, one));
+    } catch (const CaseError&) {
+      continue;  // (valid only beside the others, as time.end = 0 before its time.max_steps)
+    }
+    if (after != before) refuse(o, after);
+  }
+  // (no one value alone: the values together)
+  if (together) {
+    std::string named;
+    for (const auto& o : added) named += (named.empty() ? "" : " --set ") + o;
+    refuse(named, *together);
   }
 }
 

@@ -250,6 +250,7 @@ std::string Simulation::engine_state() const {
 
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
+  bool widened_skin = false;
   const auto layout = b.get<std::uint32_t>();
   if (layout < 1 || layout > 9)
     throw std::runtime_error(fmt::format("checkpoint engine state: layout {} unknown to this build "
@@ -260,11 +261,25 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     skin_ = b.get<double>();
     largest_skin_ = b.get<double>();
     drifts_since_build_ = b.get<std::uint64_t>();
-    // (an "auto" run restarted with a fixed run.skin keeps its skin to the next rebuild)
-    const double widest = std::max(cfg_.skin, kAutoSkinMax);
-    if (!(skin_ >= cfg_.skin && skin_ <= widest))
-      throw std::runtime_error(fmt::format("checkpoint engine state: skin {} outside the case's "
-                                           "[{}, {}] (was run.skin changed?)", skin_, cfg_.skin, widest));
+    // (a run restarted with a narrower fixed run.skin keeps its skin to the next rebuild)
+    if (!(skin_ >= 0.0 && skin_ <= std::max(1.0, kAutoSkinMax)))
+      throw std::runtime_error(fmt::format("checkpoint engine state: skin {} outside 0 .. 1 (a damaged "
+                                           "checkpoint, or one of another build)", skin_));
+    // A wider run.skin than the checkpoint's: its neighbour structure is for a shorter search
+    // radius, so it is rebuilt with the new skin (the run goes on correctly, not bit-identically).
+    if (skin_ < cfg_.skin) {
+      if (slabs_.split())
+        for (std::size_t r = 0; r + 1 < slabs_.bounds.size(); ++r)
+          if (slabs_.bounds[r + 1] - slabs_.bounds[r] < cfg_.h * (1.0 + cfg_.skin) * (1.0 + 1e-9))
+            throw std::runtime_error(fmt::format(
+                "run.skin = {} is wider than the checkpoint's slabs allow (the narrowest is {:.6g} m, the "
+                "search radius h (1 + skin) would be {:.6g} m): on the same rank count a restart keeps its "
+                "slabs; give run.skin at most {:.4g}, or restart on another number of ranks",
+                cfg_.skin, slabs_.bounds[r + 1] - slabs_.bounds[r], cfg_.h * (1.0 + cfg_.skin),
+                skin_));
+      skin_ = cfg_.skin;
+      widened_skin = true;
+    }
     apply_skin();
   }
   if (layout == 6 || layout == 8) {  // written on several ranks (decompose() used the slabs): rebuild at the first step
@@ -340,6 +355,20 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     flows_.restore(b.get_str(), time_);
     rebuild_pending_ = true;
     p_over_rho2_.assign(p_.size(), 0.0f);
+    return;
+  }
+  if (widened_skin) {  // (the structure read past, the rest kept; rebuilt for the new cut)
+    for (int k = 0; k < 4; ++k) layout >= 9 ? b.get_starts() : b.get_vec<std::uint32_t>();
+    b.get_vec<std::uint32_t>();
+    for (int a = 0; a < 3; ++a) b.get_vec<double>();
+    b.get_vec<std::uint8_t>();
+    b.get<double>();
+    const std::uint64_t rebuilds = b.get<std::uint64_t>();
+    wall_corrections_ = b.get<std::uint64_t>();
+    next_id_ = b.get<std::uint64_t>();
+    flows_.restore(b.get_str(), time_);
+    rebuild_neighbours();
+    rebuilds_ = rebuilds + 1;
     return;
   }
   auto starts = [&] { return layout >= 9 ? b.get_starts() : b.get_vec<std::uint32_t>(); };
