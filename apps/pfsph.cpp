@@ -1033,7 +1033,7 @@ int analyze_sliding_cli(const SlidingCli& c) {
     double alpha = 0;
     if (!downhill_from_gravity(gvec, normal, o.direction, alpha))
       throw std::runtime_error(
-          "cannot infer the downhill direction (gravity is normal to the surface); pass --direction");
+          "cannot infer the downhill direction (gravity is zero or normal to the surface); pass --direction");
   }
   const double gn = norm(gvec);
   o.alpha_deg = std::isfinite(c.alpha) ? c.alpha

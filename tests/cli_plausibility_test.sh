@@ -65,4 +65,21 @@ has big-g.err "it comes from the force limit 0.25 sqrt\(\(h/3\)/\|a\|\) of the N
 expect_rc 2 big-c "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 --set time.end=1 --set fluid.c=1e200
 has big-c.err "it comes from the acoustic limit 0.25 \(h/3\)/c of the Navier-Stokes step \(particles.h or h_factor, fluid.c; time.dt_safety\)"
 
+step "(8) schedules: the dt warning takes c and mu at their worst time; check counts a dt schedule's steps"
+expect_rc 0 dt-c-sched "$PFSPH" check "$CASE" --threads 1 --set time.dt=2e-5 --set time.max_steps=3 \
+  --set "fluid.c={ schedule = [[0, 2.5], [1e-3, 10]] }"
+has dt-c-sched.err "warning: .*time.dt = 2e-05 s is 3.51 times the acoustic limit .*at t = 0.001 s of the schedules"
+expect_rc 0 dt-sched "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 --set time.end=1e-3 \
+  --set "time.dt={ schedule = [[0, 1e-7], [1e-4, 2e-5]] }"
+expect_rc 0 dt-sched-run "$PFSPH" run "$CASE" --out dt-sched --threads 1 --quiet --set time.max_steps=0 \
+  --set time.end=1e-3 --set "time.dt={ schedule = [[0, 1e-7], [1e-4, 2e-5]] }"
+steps=$(python3 -c "import json; print(json.load(open('dt-sched/run.json'))['step'])")
+has dt-sched.out "^steps to the end: $steps$"
+
+step "(9) --quiet drops the progress, not the warnings; run.json lists them"
+expect_rc 0 quiet-warn "$PFSPH" run "$CASE" --out quiet-warn --threads 1 --quiet --set time.dt=2.3e-5 --set time.max_steps=2
+has quiet-warn.err "warning: .*time.dt = 2.3e-05 s is 1.01 times the acoustic limit"
+python3 -c "import json,sys; w=json.load(open('quiet-warn/run.json'))['warnings']; sys.exit(0 if any('acoustic limit' in x for x in w) else 1)" ||
+  fail "(9) run.json does not list the warning"
+
 echo "PASS: cli_plausibility"

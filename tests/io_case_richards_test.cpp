@@ -130,9 +130,15 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
        "physics.richards_every", "a whole number >= 1"},
       {"navier_stokes = false", "navier_stokes = false\nrichards_every = 2.5", "richards_every",
        "physics.richards_every", "a whole number >= 1"},
-      // beyond twice the bound the explicit update is unstable; heads beyond +-1e6 m
+      // beyond the bound stability depends on the lattice (1.84 of it at h = 3.42 dx, which
+      // 1.9 passed and went unstable); heads beyond +-1e6 m
       {"navier_stokes = false", "navier_stokes = false\nrichards_dt_safety = 5", "richards_dt_safety",
-       "physics.richards_dt_safety", "expected at most 2"},
+       "physics.richards_dt_safety", "expected at most 1"},
+      {"navier_stokes = false", "navier_stokes = false\nrichards_dt_safety = 1.9", "richards_dt_safety",
+       "physics.richards_dt_safety", "expected at most 1"},
+      // no gravity: a saturated particle would have no storage (the run stopped with dt = 0)
+      {"g = [0.0, 0.0, -9.81]", "g = [0.0, 0.0, 0.0]", "g = [0.0, 0.0, 0.0]", "gravity.g",
+       "expected a non-zero gravity with a porous material"},
       {"psi = -2.0\n", "psi = -1.0e7\n", "psi = -1.0e7", "body.column.psi", "expected a pressure head from -1e+06 to 1e+06 m"},
       {"psi = -2.0\n", "psi = 1.0e300\n", "psi = 1.0e300", "body.column.psi", "expected a pressure head"},
       {"theta = 0.2", "theta = 1e-12", "theta = 1e-12", "body.bottom.theta", "below the -1e+06 m"},

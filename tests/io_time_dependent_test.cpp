@@ -74,6 +74,14 @@ TEST(TimeDependent, PiecewiseLinearInterpolation) {
   EXPECT_EQ(piecewise_linear(TimeSeries{{0.5, 7.0}}, 0.0), 7.0);  // one point: a constant
 }
 
+TEST(TimeDependent, PiecewiseLinearAtTheEdgesOfTheDoubles) {
+  // t1 - t0 (or v1 - v0) beyond the largest double: the midpoint is still the mean (it
+  // came out as the first value, the slope lost to an infinite span).
+  EXPECT_DOUBLE_EQ(piecewise_linear(TimeSeries{{-1e308, 1e-6}, {1e308, 3e-6}}, 0.0), 2e-6);
+  EXPECT_DOUBLE_EQ(piecewise_linear(TimeSeries{{0.0, -1e308}, {2.0, 1e308}}, 1.5), 0.5e308);
+  EXPECT_DOUBLE_EQ(piecewise_linear(TimeSeries{{-1e300, 1.0}, {1e300, 3.0}}, 0.0), 2.0);
+}
+
 TEST(TimeDependent, ScalarSchedulesParseAndEcho) {
   std::string text = replaced(kBase, "s_sf = 1.0e-6", kRamp);
   text = replaced(text, "s_ff = 3.5e-6", "s_ff = { schedule = [[0.0, 3.0e-6], [1.0, 4.0e-6]] }");

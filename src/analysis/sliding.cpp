@@ -82,9 +82,10 @@ bool downhill_from_gravity(Vec3 g, Vec3 normal, Vec3& direction, double& alpha_d
 SlidingResult analyze_sliding(const std::vector<SlidingSample>& samples, const SlidingOptions& o) {
   const double dn = norm(o.direction);
   if (!(dn > 0)) throw std::invalid_argument("sliding droplet: the downhill direction is zero");
-  if (!(o.sigma > 0 && o.mu > 0 && o.rho > 0 && o.g > 0 && o.particle_volume > 0))
+  // (g = 0: a droplet moving without gravity, Bo = 0)
+  if (!(o.sigma > 0 && o.mu > 0 && o.rho > 0 && o.g >= 0 && o.particle_volume > 0))
     throw std::invalid_argument(
-        "sliding droplet: sigma, mu, rho, g and the particle volume must be > 0");
+        "sliding droplet: sigma, mu, rho and the particle volume must be > 0, and g >= 0");
   const Vec3 e = (1.0 / dn) * o.direction;
   for (std::size_t k = 1; k < samples.size(); ++k)
     if (!(samples[k].time > samples[k - 1].time))

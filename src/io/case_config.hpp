@@ -29,7 +29,11 @@ inline double piecewise_linear(const TimeSeries& s, double t) {
   while (s[k].first <= t) ++k;  // s[k-1].first <= t < s[k].first
   const auto& [t0, v0] = s[k - 1];
   const auto& [t1, v1] = s[k];
-  return v0 + (v1 - v0) * (t - t0) / (t1 - t0);
+  const double v = v0 + (v1 - v0) * (t - t0) / (t1 - t0);
+  if (std::isfinite(v) && std::isfinite(t1 - t0)) return v;
+  // (times or values near the largest double: t1 - t0 or v1 - v0 overflowed; halves do not)
+  const double f = (0.5 * t - 0.5 * t0) / (0.5 * t1 - 0.5 * t0);
+  return (1.0 - f) * v0 + f * v1;
 }
 
 struct SolidMaterial {

@@ -142,6 +142,10 @@ class Table {
   [[noreturn]] void expected(string_view k, const string& what) const {
     const toml::node* n = get(k);
     if (!n) fail(k, fmt::format("required, expected {}{}", what, t_ ? "" : missing_table()));
+    // (a schedule where the key takes none: said so, whatever the key's type)
+    if (n->is_table() && n->as_table()->get("schedule"))
+      fail(k, fmt::format("cannot vary in time: only {} take {{ schedule = [[t, value], ...] }}",
+                          kTimeDependentKeys));
     fail(k, fmt::format("expected {}, got {}", what, shown(*n)));
   }
 
@@ -176,12 +180,16 @@ class Table {
     const string value = width == 1 ? number_phrase(s, what) : fmt::format("an array of 3 numbers ({})", what);
     const string form = fmt::format("{{ schedule = [[t, value], ...] }} with t in s, strictly increasing, "
                                     "and each value {}", value);
+    // (located at the part at fault: a --set of fluid.s_ff.schedule is blamed, not the file's line)
+    auto fail_at = [&](const toml::node* at, const string& msg) {
+      throw CaseError(fmt::format("{}: key '{}': {}", locate(file_, at ? at : get(k), line_), key(k), msg));
+    };
     for (auto&& [kk, v] : t)
       if (kk.str() != "schedule")
-        fail(k, fmt::format("unknown key '{}' in a time-dependent value: expected {}", kk.str(), form));
+        fail_at(&v, fmt::format("unknown key '{}' in a time-dependent value: expected {}", kk.str(), form));
     const toml::node* sn = t.get("schedule");
     const toml::array* a = sn ? sn->as_array() : nullptr;
-    if (!a || a->empty()) fail(k, "expected " + form);
+    if (!a || a->empty()) fail_at(sn, "expected " + form);
     for (int c = 0; c < width; ++c) series[c]->clear();
     for (const auto& el : *a) {
       auto fail_point = [&](const string& msg) {
@@ -713,10 +721,11 @@ void read_physics(const Table& top, CaseConfig& c) {
         c.warnings.push_back(fmt::format("{}: physics.{} has no effect with physics.wall_treatment = false",
                                          c.file, k));
   c.richards_dt_safety = t.number("richards_dt_safety", 0.5, Sign::positive,
-                                  "factor on the Richards time-step bound; <= 1 keeps it monotone");
-  if (c.richards_dt_safety > 2)
-    t.fail("richards_dt_safety", fmt::format("expected at most 2 (twice the bound is the explicit "
-                                             "update's stability limit; <= 1 keeps it monotone), got {}",
+                                  "factor on the Richards time-step bound, at most 1");
+  if (c.richards_dt_safety > 1)
+    t.fail("richards_dt_safety", fmt::format("expected at most 1 (the bound keeps the explicit update "
+                                             "monotone and stable; beyond it the stability limit depends "
+                                             "on the lattice and h: 1.84 at h = 3.42 dx, 1.39 at 2 dx), got {}",
                                              c.richards_dt_safety));
   const string mean = t.text("richards_pair_conductivity", "arithmetic",
                              {"arithmetic", "harmonic", "geometric", "upstream"});
@@ -766,20 +775,39 @@ void read_time(const Table& top, CaseConfig& c) {
 // the accelerations, which only a run has) goes unstable within a few steps.
 void warn_fixed_dt(CaseConfig& c) {
   if (!c.dt_fixed || !c.navier_stokes) return;
-  double dt = *c.dt_fixed;
-  for (const auto& pt : c.dt_schedule) dt = std::max(dt, pt.second);
-  const TimeStepLimits lim{c.h, c.c, c.mu, 1.0};
-  const double acoustic = lim.acoustic(), viscous = lim.viscous(c.rho0);
-  const bool by_acoustic = acoustic <= viscous;
-  const double limit = std::min(acoustic, viscous);
-  if (dt > limit * (1 + 1e-9))
+  // With schedules of dt, c or mu: the worst time among their points and the midpoints
+  // between them (a product of two linear pieces peaks inside one only when both change).
+  std::vector<double> times{0.0};
+  for (const TimeSeries* s : {&c.dt_schedule, &c.c_schedule, &c.mu_schedule})
+    for (const auto& pt : *s) times.push_back(pt.first);
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  for (std::size_t k = 0, n = times.size(); k + 1 < n; ++k) times.push_back(0.5 * times[k] + 0.5 * times[k + 1]);
+  auto at = [](const TimeSeries& s, double fixed, double t) { return s.empty() ? fixed : piecewise_linear(s, t); };
+  double worst = 0, dt = 0, limit = 0, when = 0;
+  bool by_acoustic = true;
+  for (const double t : times) {
+    const TimeStepLimits lim{c.h, at(c.c_schedule, c.c, t), at(c.mu_schedule, c.mu, t), 1.0};
+    const double acoustic = lim.acoustic(), viscous = lim.viscous(c.rho0);
+    const double d = at(c.dt_schedule, *c.dt_fixed, t), l = std::min(acoustic, viscous);
+    if (d / l > worst) {
+      worst = d / l;
+      dt = d;
+      limit = l;
+      when = t;
+      by_acoustic = acoustic <= viscous;
+    }
+  }
+  const bool varies = !c.dt_schedule.empty() || !c.c_schedule.empty() || !c.mu_schedule.empty();
+  if (worst > 1 + 1e-9)
     c.warnings.push_back(fmt::format(
-        "{}: time.dt = {:.4g} s is {:.3g} times the {} limit of the Navier-Stokes step, {:.4g} s ({}): "
+        "{}: time.dt = {:.4g} s is {:.3g} times the {} limit of the Navier-Stokes step, {:.4g} s ({}){}: "
         "a fixed step above it tends to go unstable within a few steps (\"auto\" takes the limits "
         "each step)",
-        c.file, dt, dt / limit, by_acoustic ? "acoustic" : "viscous", limit,
+        c.file, dt, worst, by_acoustic ? "acoustic" : "viscous", limit,
         by_acoustic ? "0.25 (h/3)/c from particles.h and fluid.c"
-                    : "rho0 h^2/(9 mu) from particles.h, rho0 and fluid.mu"));
+                    : "rho0 h^2/(9 mu) from particles.h, rho0 and fluid.mu",
+        varies ? fmt::format(", at t = {:.4g} s of the schedules", when) : ""));
 }
 
 void read_run(const Table& top, CaseConfig& c) {
@@ -1468,6 +1496,13 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
                                   m.name));
     } else {
       c.g = t.vec3("g", Vec3{0, -9.81, 0}, "gravitational acceleration, m/s^2");
+      // (a saturated particle's storage is rho0 |g| S_s: without gravity it has none, and its
+      // head no longer follows from its water, as with S_s = 0)
+      for (const auto& m : c.materials)
+        if (m.porous && !(norm(c.g) > 0))
+          t.fail("g", fmt::format("expected a non-zero gravity with a porous material (\"{}\"): the storage "
+                                  "of a saturated particle is rho0 |g| S_s (Eq. 6.1), which is 0 without it",
+                                  m.name));
     }
   }
   read_time(top, c);

@@ -45,8 +45,10 @@
 // (1/C_i) sum_j a_ij (H_j - H_i) with a_ij = -m (1/rho_i + 1/rho_j) K_ij W'/r >= 0. The
 // update psi_i + dt/C_i sum_j a_ij (psi_j - psi_i) is a convex combination of the old heads
 // (no new extrema, no oscillation) when dt <= C_i / sum_j a_ij for every i; by Gershgorin
-// the eigenvalues of the operator lie in [0, 2 max_i sum_j a_ij / C_i], so this is half the
-// von Neumann stability limit. On a full lattice sum_j a_ij ~ 2 K (4 pi int_0^h W dr) =
+// the eigenvalues of the operator lie in [0, 2 max_i sum_j a_ij / C_i], so the bound is also
+// stable. The stability limit itself, 2 / lambda_max, lies between 1 and 2 times the bound and
+// depends on the lattice: 1.84 times it at h = 3.42 dx, 1.39 at h = 2 dx (the (pi, pi, pi)
+// mode; measured on a saturated column), hence physics.richards_dt_safety <= 1. On a full lattice sum_j a_ij ~ 2 K (4 pi int_0^h W dr) =
 // 28 K / h^2 (Wendland C2), i.e. dt <= C h^2 / (28 K).
 #include <algorithm>
 #include <cassert>

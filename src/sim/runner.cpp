@@ -540,6 +540,7 @@ class Run {
     j["status"] = status;
     if (!reason.empty()) j["reason"] = reason;
     j["case"] = case_to_json(cfg_);
+    j["warnings"] = cfg_.warnings;  // (the case's, as printed at the start)
     j["threads"] = omp_get_max_threads();  // (per rank)
     j["ranks"] = comm.size();
     if (comm.parallel()) {
@@ -896,7 +897,9 @@ int run_case(const RunOptions& opt) {
           const std::string& k = it.key();
           const bool porous_parameter =
               k.starts_with("material.") && !k.ends_with(".porous") && std::count(k.begin(), k.end(), '.') == 2;
-          it = porous_parameter && !then.contains(k) ? now.erase(it) : std::next(it);
+          // (nor, before session 26, gravity with a porous material)
+          const bool recorded_later = porous_parameter || k == "gravity.g";
+          it = recorded_later && !then.contains(k) ? now.erase(it) : std::next(it);
         }
         if (now != then) {
           std::string what;
@@ -925,6 +928,9 @@ int run_case(const RunOptions& opt) {
       if (!opt.quiet && comm.root())
         std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
                      (unsigned long long)m.step);
+      // (warnings are not progress: --quiet keeps them; run.json lists them too)
+      if (comm.root())
+        for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     } else {
       cfg = load_case(opt.case_path, opt.overrides);
       out = opt.out_dir.empty() ? "out/" + cfg.name : opt.out_dir;
@@ -953,10 +959,9 @@ int run_case(const RunOptions& opt) {
       }
       write_error = comm.broadcast(write_error);
       if (!write_error.empty()) throw std::runtime_error(write_error);
-      if (!opt.quiet && comm.root()) {
+      if (comm.root())  // (warnings are not progress: --quiet keeps them; run.json lists them too)
         for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
-        std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
-      }
+      if (!opt.quiet && comm.root()) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
       try {
         sim = std::make_unique<Simulation>(cfg, comm);
       } catch (...) {
@@ -1168,9 +1173,23 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     const double per_step = step_seconds / steps;
     // (what the first steps build, as the Richards part's pair list, counts too)
     const double memory_now = std::max(memory_built, double(sim.memory_bytes()));
-    // (a run takes at least one step: Runner::done)
-    const double total_steps = cfg.max_steps ? double(cfg.max_steps)
-                                             : (cfg.t_end > 0 ? std::max(1.0, std::ceil(cfg.t_end / dt_built - 1e-3)) : 0);
+    // (a run takes at least one step: Runner::done; it stops at whichever limit comes first)
+    double steps_to_end = cfg.t_end > 0 ? std::max(1.0, std::ceil(cfg.t_end / dt_built - 1e-3)) : 0;
+    if (cfg.t_end > 0 && cfg.dt_fixed && !cfg.dt_schedule.empty()) {
+      // A fixed step that varies in time: counted as the run takes them (each step the value
+      // at its start; the end reached within a thousandth of a step), up to 1e8 steps, the
+      // rest at the last step's value.
+      double t = 0, dt = piecewise_linear(cfg.dt_schedule, 0.0);
+      std::uint64_t k = 0;
+      for (; k < 100000000 && cfg.t_end - t > 1e-3 * dt; ++k) {
+        t += dt;
+        dt = piecewise_linear(cfg.dt_schedule, t);
+      }
+      steps_to_end = std::max(1.0, double(k) + std::max(0.0, std::ceil((cfg.t_end - t) / dt - 1e-3)));
+    }
+    const double total_steps = cfg.max_steps ? (cfg.t_end > 0 ? std::min(double(cfg.max_steps), steps_to_end)
+                                                              : double(cfg.max_steps))
+                                             : steps_to_end;
     std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
     std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
     std::printf("memory: %.0f bytes/particle, %.3g GiB in all (peak RSS so far %.3g GiB)\n",
