@@ -883,8 +883,9 @@ int analyze_front(const FrontCli& c) {
     std::printf("v* = v_mean/b (Eq. 5.27): %.6g 1/s; K_s = (b^2/12) rho g/mu (Eq. 5.23): %.6g m/s\n",
                 r.v_norm, r.K_s);
     if (o.Q > 0)
-      std::printf("q = Q/(b d) (Eq. 5.26): %.6g m/s; q/(K_s cos phi) = %.4g (< 1: unstable front, Eq. 5.22)\n",
-                  r.q, r.q_over_Ks_cos_phi);
+      std::printf("q = Q/(b d) (Eq. 5.26): %.6g m/s; q/(K_s cos phi) = %.4g (%s, Eq. 5.22)\n", r.q,
+                  r.q_over_Ks_cos_phi,
+                  r.q_over_Ks_cos_phi >= 1 ? ">= 1: stable, flat front expected" : "< 1: unstable front, fingering expected");
   }
   if (o.link > 0)
     std::printf("fingertips (detached clusters >= %zu particles, window): %zu observations; mean L_tip %.5g m, "

@@ -223,6 +223,13 @@ grep -q "arrival at y = -0.0505 m" front.txt || { cat front.txt; fail "summary l
 [[ -f tips.csv ]] || fail "tips.csv missing"
 $PY check.py front
 
+step "analyze front: the Eq. 5.22 verdict follows q/(K_s cos phi)"
+grep -q "q/(K_s cos phi) = 0.03058 (< 1: unstable front, fingering expected, Eq. 5.22)" front.txt \
+  || { cat front.txt; fail "q/(K_s cos phi) = 0.031 should read unstable"; }
+"$PFSPH" analyze front fracture --sections 4 --aperture 2e-3 --Q 4e-4 > stable.txt
+grep -q "q/(K_s cos phi) = 3.058 (>= 1: stable, flat front expected, Eq. 5.22)" stable.txt \
+  || { cat stable.txt; fail "q/(K_s cos phi) = 3.06 should read stable"; }
+
 step "analyze front: the fit window and the pvd path"
 "$PFSPH" analyze front fracture/snapshots.pvd --sections 4 --from 0.1 --no-plane --json w.json > /dev/null
 $PY -c "import json,sys; j=json.load(open('w.json')); sys.exit(0 if j['n_window']==3 and abs(j['v_mean']-0.25)<1e-6 and j['arrival'] is None else 1)" \
