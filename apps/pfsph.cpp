@@ -800,6 +800,16 @@ int analyze_front(const FrontCli& c) {
         "the flow direction {} does not point downhill under gravity ({}, {}, {}); pass --phi",
         c.flow, gvec.x, gvec.y, gvec.z));
 
+  // Periodic axes: clusters (min_cluster, fingertips) link across their faces.
+  const std::array<bool, 3> per = case_periodic(run);
+  for (int a = 0; a < 3; ++a)
+    if (per[a]) {
+      const Vec3 lo = case_domain(run, "lo"), hi = case_domain(run, "hi");
+      if (!(hi[a] > lo[a])) bad_key(run, "domain.hi", "a corner above domain.lo on a periodic axis");
+      o.periodic.L[a] = hi[a] - lo[a];
+      o.periodic.lo[a] = lo[a];
+    }
+
   // Defaults from the first snapshot (the solids are written at least there).
   const Snapshot first = read_snapshot(run.snapshots[0].second);
   double wlo = INFINITY, whi = -INFINITY, up = INFINITY, down = -INFINITY, fluid_up = INFINITY;
@@ -816,7 +826,7 @@ int analyze_front(const FrontCli& c) {
     }
   }
   const bool solids = std::isfinite(up);
-  if (case_periodic(run)[o.width_axis]) {
+  if (per[o.width_axis]) {
     wlo = case_domain(run, "lo")[o.width_axis];
     whi = case_domain(run, "hi")[o.width_axis];
   } else if (std::isfinite(wlo)) {

@@ -225,6 +225,69 @@ TEST(FrontTracking, FingertipLengthAndVelocity) {
   EXPECT_NEAR(r.tip_mean_length, 0.55, 1e-9);
 }
 
+// Periodic width (x in [0, 2), period 2): a detached slug two particles wide straddling the
+// face x = 0 / 2 is one fingertip, of width 0.1 + dx and centred on the face (within the
+// period), and min_cluster does not drop its halves from the front; a column joined to the
+// inlet across the face is no tip either.
+TEST(FrontTracking, PeriodicWidthKeepsAStraddlingSlugWhole) {
+  FrontOptions o = options(2);
+  o.link = 0.075;
+  o.dx = 0.05;
+  o.min_cluster = 15;
+  o.tip_min_particles = 15;
+  o.periodic.L[0] = 2;
+  FrontTracker tr(o);
+  for (int i = 0; i < 3; ++i) {
+    const double t = 0.1 * i;
+    std::vector<Vec3> pts, vel;
+    for (double s = 0; s <= 1.0 + 1e-9; s += 0.05)  // joined to the inlet, across the face
+      for (double x : {0.025, 1.975}) {
+        pts.push_back({x, kOrigin - s, 0});
+        vel.push_back({0, -0.05, 0});
+      }
+    for (int j = 0; j <= 10; ++j)  // the slug: 11 particles at each side of the face
+      for (double x : {0.025, 1.975}) {
+        pts.push_back({x, kOrigin - (2.0 + 0.03 * i + 0.05 * j), 0});
+        vel.push_back({0, -0.3, 0});
+      }
+    tr.add(t, pts, &vel);
+  }
+  const FrontResult r = tr.finish();
+  ASSERT_EQ(r.tips.size(), 3u);
+  for (const Fingertip& t : r.tips) {
+    EXPECT_EQ(t.n, 22u);
+    EXPECT_NEAR(t.width, 0.1, 1e-9);
+    EXPECT_TRUE(std::abs(t.centre_width) < 1e-9 || std::abs(t.centre_width - 2) < 1e-9) << t.centre_width;
+    EXPECT_NEAR(t.velocity, 0.3, 1e-6);
+    EXPECT_NEAR(t.length, 0.55, 1e-9);
+  }
+  // The slug leads both sections; min_cluster kept its halves (11 particles each).
+  EXPECT_NEAR(r.samples[0].front[0], 2.5, 1e-9);
+  EXPECT_NEAR(r.samples[0].front[1], 2.5, 1e-9);
+  EXPECT_NEAR(r.v_mean, 0.3, 1e-9);
+}
+
+// A detached film filling the periodic width is one tip with the period as its width and no
+// centre.
+TEST(FrontTracking, PeriodicWidthFilmAllRound) {
+  FrontOptions o = options(2);
+  o.link = 0.075;
+  o.dx = 0.05;
+  o.periodic.L[0] = 2;
+  FrontTracker tr(o);
+  for (int i = 0; i < 2; ++i) {
+    std::vector<Vec3> pts;
+    for (int k = 0; k < 40; ++k)
+      for (int j = 0; j < 3; ++j) pts.push_back({0.025 + 0.05 * k, kOrigin - (1.0 + 0.1 * i + 0.05 * j), 0});
+    tr.add(i, pts);
+  }
+  const FrontResult r = tr.finish();
+  ASSERT_EQ(r.tips.size(), 2u);
+  EXPECT_EQ(r.tips[0].n, 120u);
+  EXPECT_NEAR(r.tips[0].width, 2.0, 1e-12);
+  EXPECT_TRUE(std::isnan(r.tips[0].centre_width));
+}
+
 TEST(FrontTracking, RejectsBadInput) {
   FrontOptions o = options(4);
   o.width_axis = 1;  // same as the flow axis
@@ -266,4 +329,28 @@ TEST(Clusters, LabelsChainsAndGaps) {
   EXPECT_NE(c.label[0], c.label[2]);
   EXPECT_EQ(c.size[c.label[0]], 3u);
   EXPECT_THROW(find_clusters(pts, 0), std::invalid_argument);
+}
+
+// Minimum-image linking on a periodic axis: two points at either face are one cluster (and
+// two without the period); a ring filling the period is one; a period of one or two cells.
+TEST(Clusters, LinksAcrossPeriodicFaces) {
+  PeriodicLengths p;
+  p.L[0] = 1;
+  const std::vector<Vec3> pair = {{0.02, 0, 0}, {0.98, 0, 0}, {0.5, 0, 0}};
+  EXPECT_EQ(find_clusters(pair, 0.05).count(), 3u);
+  const Clusters c = find_clusters(pair, 0.05, p);
+  ASSERT_EQ(c.count(), 2u);
+  EXPECT_EQ(c.label[0], c.label[1]);
+  // Points outside [lo, lo + L) are taken modulo the period.
+  EXPECT_EQ(find_clusters({{-0.01, 0, 0}, {1.03, 0, 0}}, 0.05, p).count(), 1u);
+  std::vector<Vec3> ring;
+  for (int k = 0; k < 25; ++k) ring.push_back({0.04 * k + 0.01, 0.3, 0});
+  EXPECT_EQ(find_clusters(ring, 0.05, p).count(), 1u);
+  for (double link : {0.4, 0.7}) {  // two cells, one cell of the period
+    const Clusters q = find_clusters({{0.05, 0, 0}, {0.8, 0, 0}, {0.4, 5, 0}}, link, p);
+    EXPECT_EQ(q.count(), 2u) << link;
+    EXPECT_EQ(q.label[0], q.label[1]) << link;
+  }
+  p.L[1] = -1;
+  EXPECT_THROW(find_clusters(pair, 0.05, p), std::invalid_argument);
 }

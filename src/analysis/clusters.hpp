@@ -1,9 +1,10 @@
 #pragma once
 // Connected clusters of particles: two particles belong to the same cluster when a chain of
 // particles, each within `link` of the next, joins them. Used to tell droplets, slugs and
-// fingertips apart (front tracking, sliding droplets). Non-periodic: a cluster that crosses a
-// periodic boundary counts as two, unless the points are first passed through
-// unwrap_at_widest_gap.
+// fingertips apart (front tracking, sliding droplets). find_clusters(pts, link) is
+// non-periodic: a cluster that crosses a periodic boundary counts as two, unless the points are
+// first passed through unwrap_at_widest_gap; find_clusters(pts, link, periodic) links across the
+// periodic faces itself (minimum image), also where the points fill the period.
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -18,15 +19,19 @@ struct Clusters {
   std::uint32_t count() const { return static_cast<std::uint32_t>(size.size()); }
 };
 
-// O(N) with a hashed cell grid of cell size `link`. Throws std::invalid_argument for link <= 0.
-Clusters find_clusters(const std::vector<Vec3>& pts, double link);
-
 // A periodic domain's lengths (0 on a closed axis) and its lower corner.
 struct PeriodicLengths {
   double L[3] = {0, 0, 0};
   double lo[3] = {0, 0, 0};  // the domain's lower corner
   bool any() const { return L[0] > 0 || L[1] > 0 || L[2] > 0; }
 };
+
+// O(N) with a hashed cell grid of cell size `link`. Throws std::invalid_argument for link <= 0.
+Clusters find_clusters(const std::vector<Vec3>& pts, double link);
+// The same with minimum-image distances on the periodic axes of `periodic` (points anywhere:
+// they are taken modulo the period), so a cluster straddling a periodic face is one cluster.
+// Throws std::invalid_argument for link <= 0 or a period that is not a finite number >= 0.
+Clusters find_clusters(const std::vector<Vec3>& pts, double link, const PeriodicLengths& periodic);
 
 // Moves points by whole periods along each periodic axis so that the cut lies in the widest
 // empty gap of their coordinates along it: when that gap is wider than `link`, no two points

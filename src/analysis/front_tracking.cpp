@@ -1,6 +1,7 @@
 #include "analysis/front_tracking.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fmt/format.h>
 #include <stdexcept>
@@ -87,6 +88,9 @@ FrontTracker::FrontTracker(const FrontOptions& opt) : opt_(opt) {
   if (o.flow.axis == o.width_axis)
     throw std::invalid_argument(fmt::format(
         "front tracking: the width axis ({}) must differ from the flow axis", "xyz"[o.width_axis]));
+  for (int a = 0; a < 3; ++a)
+    if (!(std::isfinite(o.periodic.L[a]) && o.periodic.L[a] >= 0 && std::isfinite(o.periodic.lo[a])))
+      throw std::invalid_argument("front tracking: a period must be a finite number >= 0");
   if (o.sections < 1) throw std::invalid_argument("front tracking: sections must be >= 1");
   if (!(std::isfinite(o.width_lo) && std::isfinite(o.width_hi) && o.width_hi > o.width_lo))
     throw std::invalid_argument(fmt::format(
@@ -121,7 +125,7 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
   const bool in_window = time >= o.t_from && time <= o.t_to;
   const bool want_tips = in_window && o.link > 0;
   Clusters cl;
-  if (o.link > 0 && (o.min_cluster > 1 || want_tips)) cl = find_clusters(fluid, o.link);
+  if (o.link > 0 && (o.min_cluster > 1 || want_tips)) cl = find_clusters(fluid, o.link, o.periodic);
 
   FrontSample fs;
   fs.time = time;
@@ -147,34 +151,56 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
   samples_.push_back(std::move(fs));
 
   if (!want_tips) return;
-  // Fingertips: detached clusters (trail beyond one link of the inlet).
+  // Fingertips: detached clusters (trail beyond one link of the inlet). Each cluster's points
+  // are taken together (grouped by label) and, on a periodic domain, unwrapped so that a
+  // cluster straddling a face is contiguous.
   const std::uint32_t nc = cl.count();
-  std::vector<double> lead(nc, -INFINITY), trail(nc, INFINITY), wlo(nc, INFINITY),
-      whi(nc, -INFINITY), wsum(nc, 0), vsum(nc, 0);
-  for (std::size_t i = 0; i < fluid.size(); ++i) {
-    const std::uint32_t c = cl.label[i];
-    const double s = o.flow.sign * (fluid[i][o.flow.axis] - o.origin);
-    const double w = fluid[i][o.width_axis];
-    lead[c] = std::max(lead[c], s);
-    trail[c] = std::min(trail[c], s);
-    wlo[c] = std::min(wlo[c], w);
-    whi[c] = std::max(whi[c], w);
-    wsum[c] += w;
-    if (velocity) vsum[c] += o.flow.sign * (*velocity)[i][o.flow.axis];
+  const std::size_t tip_min = std::max<std::size_t>(o.tip_min_particles, o.min_cluster);
+  std::vector<std::size_t> first(nc + 1, 0), members(fluid.size());
+  for (std::uint32_t c : cl.label) ++first[c + 1];
+  for (std::uint32_t c = 0; c < nc; ++c) first[c + 1] += first[c];
+  {
+    std::vector<std::size_t> next(first.begin(), first.end() - 1);
+    for (std::size_t i = 0; i < fluid.size(); ++i) members[next[cl.label[i]]++] = i;
   }
+  const double width_period = o.periodic.L[o.width_axis];
+  std::vector<Vec3> pts;
   for (std::uint32_t c = 0; c < nc; ++c) {
-    if (cl.size[c] < std::max<std::size_t>(o.tip_min_particles, o.min_cluster)) continue;
-    if (!(trail[c] > o.link)) continue;  // joined to the inlet: a finger or film, not a tip
+    if (cl.size[c] < tip_min) continue;
+    pts.clear();
+    for (std::size_t k = first[c]; k < first[c + 1]; ++k) pts.push_back(fluid[members[k]]);
+    std::array<bool, 3> contiguous = {true, true, true};
+    if (o.periodic.any()) contiguous = unwrap_at_widest_gap(pts, o.periodic, o.link);
+    bool flow_wraps = false;  // all round a periodic axis the flow runs along: no lead or trail
+    for (int a = 0; a < 3; ++a) flow_wraps = flow_wraps || (o.periodic.L[a] > 0 && a == o.flow.axis && !contiguous[a]);
+    if (flow_wraps) continue;
+    double lead = -INFINITY, trail = INFINITY, wlo = INFINITY, whi = -INFINITY, wsum = 0, vsum = 0;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      const double s = o.flow.sign * (pts[k][o.flow.axis] - o.origin);
+      const double w = pts[k][o.width_axis];
+      lead = std::max(lead, s);
+      trail = std::min(trail, s);
+      wlo = std::min(wlo, w);
+      whi = std::max(whi, w);
+      wsum += w;
+      if (velocity) vsum += o.flow.sign * (*velocity)[members[first[c] + k]][o.flow.axis];
+    }
+    if (!(trail > o.link)) continue;  // joined to the inlet: a finger or film, not a tip
     Fingertip t;
     t.time = time;
     t.n = cl.size[c];
-    t.lead = lead[c];
-    t.trail = trail[c];
-    t.length = lead[c] - trail[c] + o.dx;
-    t.width = whi[c] - wlo[c] + o.dx;
-    t.centre_width = wsum[c] / double(t.n);
+    t.lead = lead;
+    t.trail = trail;
+    t.length = lead - trail + o.dx;
+    if (contiguous[o.width_axis]) {
+      t.width = whi - wlo + o.dx;
+      t.centre_width = wsum / double(t.n);
+    } else {  // all the way round the periodic width
+      t.width = width_period;
+      t.centre_width = nan;
+    }
     if (velocity) {
-      t.velocity = vsum[c] / double(t.n);
+      t.velocity = vsum / double(t.n);
       if (std::isfinite(K_s_)) t.v_hat = t.velocity / (K_s_ * o.cos_phi);  // k_r = 1
     }
     t.length_cos_phi = t.length * o.cos_phi;
@@ -219,7 +245,7 @@ FrontResult FrontTracker::finish() const {
   std::vector<double> t_all;
   for (const auto& s : samples_) t_all.push_back(s.time);
   const bool has_plane = std::isfinite(o.plane);
-  if (has_plane) r.plane_distance = o.flow.sign * (o.plane - o.origin);
+  if (has_plane) r.plane_distance = o.flow.sign * (o.plane - o.origin);  // (both along the axis)
 
   const double width = o.width_hi - o.width_lo;
   std::vector<double> v_sec, v_chord;

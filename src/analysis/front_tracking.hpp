@@ -10,7 +10,8 @@
 // section ("the maximum fluid front position into the direction of flow"). A section without
 // fluid has its front at the inlet, z = 0. With min_cluster > 1, particles of clusters smaller
 // than min_cluster (spray, single detached particles; linked at distance `link`) are ignored;
-// the default 1 counts every particle, as the dissertation does.
+// the default 1 counts every particle, as the dissertation does. Clusters are linked across the
+// periodic faces of `periodic` (minimum image).
 //
 // Section velocity v_sec^i: the least-squares slope of z_i(t) over the snapshots in
 // [t_from, t_to] (Eq. 5.24 applied over the window, robust to snapshot noise); v_chord^i is
@@ -34,7 +35,10 @@
 // particles whose trailing end is detached from the inlet (trail s > link) is one fingertip
 // observation: its length along the flow L_tip = lead - trail + dx (the particle-centre extent
 // plus one cell), its width extent, and its velocity v = the mean flow-direction velocity of
-// its particles (when velocities are given). Scaled for Fig. 5.8: v_hat = v / (K_s k_r cos phi)
+// its particles (when velocities are given). A cluster straddling a periodic face is measured
+// contiguous (unwrap_at_widest_gap): its width extent and centre are those of the one body, the
+// centre within the period; one that wraps all the way round the periodic width has the
+// period as its width and no centre (NaN). Scaled for Fig. 5.8: v_hat = v / (K_s k_r cos phi)
 // with k_r = 1 (fully saturated tips) and L_tip cos(phi). Fluid still joined to the inlet
 // (fingers, films) has no delimited tip and is not counted. The dissertation does not state
 // how it measured L_tip; this is the definition used here.
@@ -44,6 +48,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/clusters.hpp"
 #include "core/vec3.hpp"
 
 namespace pfsph {
@@ -63,6 +68,7 @@ struct FrontOptions {
   static constexpr double inf = std::numeric_limits<double>::infinity();
   AxisDirection flow{1, -1};
   int width_axis = 0;
+  PeriodicLengths periodic;       // the run's periodic axes: clusters link across their faces
   int sections = 20;              // n (the dissertation: 20 sections of 0.5 cm)
   double width_lo = nan, width_hi = nan;  // section range along width_axis, m (required)
   double origin = nan;            // inlet coordinate along the flow axis, m (required)
@@ -133,7 +139,8 @@ struct FrontResult {
 class FrontTracker {
  public:
   // Throws std::invalid_argument for bad options (sections < 1, width_hi <= width_lo, origin
-  // not finite, flow axis == width axis, min_cluster > 1 without link, t_to < t_from).
+  // not finite, flow axis == width axis, min_cluster > 1 without link, t_to < t_from, a period
+  // not a finite number >= 0).
   explicit FrontTracker(const FrontOptions& opt);
   // velocity: per fluid particle (same size as fluid) or nullptr. Throws std::invalid_argument
   // for a time not after the previous frame's or mismatched sizes.
