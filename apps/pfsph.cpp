@@ -757,8 +757,41 @@ struct FrontCli {
   double t_from = -INFINITY, t_to = INFINITY, link = 0, phi_deg = NAN;
   double mu = NAN, rho = NAN, g = NAN;
   std::size_t min_cluster = 1, tip_min = 8;
-  bool no_plane = false, no_tips = false;
+  bool no_plane = false, no_tips = false, flow_given = false;
 };
+
+// The run's fracture bodies (run.json case.body[] of shape "fracture"): their frames.
+struct FractureFrame {
+  std::string name;
+  double inclination_deg = 0;
+  Vec3 origin;
+  // v, up the fracture plane (docs/case-format.md, [body.fracture]): v = e_v . (r - origin).
+  Vec3 e_v() const {
+    const double a = inclination_deg * M_PI / 180;
+    return {0, std::cos(a), -std::sin(a)};
+  }
+};
+std::vector<FractureFrame> case_fractures(const RunSeries& r) {
+  std::vector<FractureFrame> v;
+  const nlohmann::json bodies = r.cas.is_object() ? r.cas.value("body", nlohmann::json()) : nullptr;
+  if (!bodies.is_null() && !bodies.is_array()) bad_key(r, "body", "an array of bodies");
+  for (const auto& b : bodies.is_array() ? bodies : nlohmann::json::array()) {
+    if (!b.is_object() || b.value("shape", nlohmann::json()) != "fracture") continue;
+    const nlohmann::json f = b.value("fracture", nlohmann::json::object());
+    if (!f.is_object()) bad_key(r, "body.fracture", "an object");
+    FractureFrame fr;
+    const nlohmann::json name = b.value("name", nlohmann::json(""));
+    fr.name = name.is_string() ? name.get<std::string>() : "";
+    const nlohmann::json inc = f.value("inclination_deg", nlohmann::json(0.0));
+    if (!inc.is_number()) bad_key(r, "body.fracture.inclination_deg", "a number");
+    fr.inclination_deg = inc.get<double>();
+    bool ok = true;
+    if (f.contains("origin")) fr.origin = vec3_of(f["origin"], ok);
+    if (!ok) bad_key(r, "body.fracture.origin", "an array of three numbers");
+    v.push_back(fr);
+  }
+  return v;
+}
 
 int analyze_front(const FrontCli& c) {
   const RunSeries run = load_run_series(c.run);
@@ -783,8 +816,50 @@ int analyze_front(const FrontCli& c) {
   o.rho = std::isfinite(c.rho) ? c.rho : case_number(run, "particles", "rho0", 1000, /*positive=*/true);
   const Vec3 gvec = case_vec3(run, "gravity", "g", Vec3{0, -9.81, 0});
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
-  Vec3 e_flow;
-  e_flow[o.flow.axis] = o.flow.sign;
+
+  // The fracture's frame (docs/analysis.md, "Inclined fractures"): the run's fracture bodies,
+  // when they share one inclination, give phi and, unless --flow-axis is given, the flow
+  // direction: down the fracture plane (-v or +v, whichever gravity pulls along).
+  const std::vector<FractureFrame> fractures = case_fractures(run);
+  const FractureFrame* frac = fractures.empty() ? nullptr : &fractures[0];
+  for (const FractureFrame& f : fractures)
+    if (f.inclination_deg != fractures[0].inclination_deg) {
+      frac = nullptr;
+      if (c.flow_given && std::isfinite(c.phi_deg)) break;
+      std::string list;
+      for (const FractureFrame& g : fractures)
+        list += fmt::format("{}'{}' ({:g} deg)", list.empty() ? "" : ", ", g.name, g.inclination_deg);
+      throw std::runtime_error(fmt::format("{}: the fracture bodies {} are inclined differently: pass --phi and "
+                                           "--flow-axis for the one to analyse",
+                                           run.json_path, list));
+    }
+  const bool along_plane = !c.flow_given && frac && frac->inclination_deg != 0;
+  Vec3 zero;       // the flow coordinate is a . (r - zero), a the flow axis's unit vector
+  Vec3 a_unit;
+  std::string coord_name;  // "y", or "v" along an inclined fracture's plane
+  if (along_plane) {
+    const Vec3 e_v = frac->e_v();
+    const double gv = dot(gvec, e_v);
+    if (!(std::abs(gv) > 1e-12 * norm(gvec)))
+      throw std::runtime_error(fmt::format(
+          "fracture '{}' (inclination_deg = {:g}): gravity ({}, {}, {}) has no component along the fracture's "
+          "plane, so there is no downhill direction to follow; pass --flow-axis and --phi",
+          frac->name, frac->inclination_deg, gvec.x, gvec.y, gvec.z));
+    o.flow = {1, gv < 0 ? -1.0 : 1.0};  // (the axis is not used with a flow_vector)
+    o.flow_vector = e_v;
+    a_unit = e_v;
+    zero = frac->origin;
+    coord_name = "v";
+  } else {
+    o.flow = axis_direction_option("--flow-axis", c.flow_given ? c.flow : "-y");
+    a_unit[o.flow.axis] = 1;
+    coord_name = std::string(1, "xyz"[o.flow.axis]);
+  }
+  const Vec3 e_flow = o.flow.sign * a_unit;  // the direction of flow
+  const std::string flow_text =
+      along_plane ? fmt::format("{}v (down the plane of fracture '{}')", o.flow.sign < 0 ? "-" : "+", frac->name)
+                  : (c.flow_given ? c.flow : "-y");
+  std::string phi_from;
   if (std::isfinite(c.phi_deg)) {
     // (cos 90 deg is 6e-17 in floating point: 90 itself must be refused, not divided by)
     if (!(c.phi_deg >= 0 && c.phi_deg < 90))
@@ -792,13 +867,40 @@ int analyze_front(const FrontCli& c) {
                                            "(not including) 90 deg: a horizontal fracture has no K_s cos phi",
                                            c.phi_deg));
     o.cos_phi = std::cos(c.phi_deg * M_PI / 180);
+    phi_from = "--phi";
+  } else if (frac) {
+    // Gravity's share along the fracture plane's length: cos(inclination_deg) under g along -y.
+    const double gn = norm(gvec);
+    o.cos_phi = gn > 0 ? std::abs(dot(gvec, frac->e_v())) / gn : std::cos(frac->inclination_deg * M_PI / 180);
+    phi_from = fmt::format("fracture '{}' (inclination_deg = {:g})", frac->name, frac->inclination_deg);
+    if (!(o.cos_phi > 1e-12))
+      throw std::runtime_error(fmt::format(
+          "fracture '{}' (inclination_deg = {:g}) is horizontal under gravity ({}, {}, {}): K_s cos phi is 0; "
+          "pass --phi",
+          frac->name, frac->inclination_deg, gvec.x, gvec.y, gvec.z));
   } else if (norm(gvec) > 0) {
     o.cos_phi = dot(gvec, e_flow) / norm(gvec);  // phi: flow axis vs gravity
+    phi_from = "the flow direction vs gravity";
+  } else {
+    phi_from = "no gravity: cos phi = 1";
   }
   if (!(o.cos_phi > 1e-12))
     throw std::runtime_error(fmt::format(
         "the flow direction {} does not point downhill under gravity ({}, {}, {}); pass --phi",
-        c.flow, gvec.x, gvec.y, gvec.z));
+        flow_text, gvec.x, gvec.y, gvec.z));
+  const double phi_deg = std::acos(std::min(1.0, o.cos_phi)) * 180 / M_PI;
+  // Positions along a coordinate axis of an inclined fracture: cos phi of those along its plane.
+  std::string warning;
+  if (c.flow_given && frac && frac->inclination_deg != 0) {
+    const double along = std::abs(dot(a_unit, frac->e_v()));
+    if (along < 1 - 1e-9)
+      warning = fmt::format(
+          "fracture '{}' is inclined (inclination_deg = {:g}) but the front is measured along --flow-axis {}: "
+          "positions, velocities and tip lengths are their components along {} ({:.4g} of those along the "
+          "fracture's plane); leave --flow-axis out to measure down the plane",
+          frac->name, frac->inclination_deg, c.flow, c.flow, along);
+  }
+  if (!warning.empty()) std::fprintf(stderr, "pfsph: warning: %s\n", warning.c_str());
 
   // Periodic axes: clusters (min_cluster, fingertips) link across their faces.
   const std::array<bool, 3> per = case_periodic(run);
@@ -810,12 +912,15 @@ int analyze_front(const FrontCli& c) {
       o.periodic.lo[a] = lo[a];
     }
 
-  // Defaults from the first snapshot (the solids are written at least there).
+  // Defaults from the first snapshot (the solids are written at least there). Coordinates
+  // along the flow axis: a . (r - zero); the tracker's are a . r, `off` more.
+  const double off = dot(a_unit, zero);
+  auto coord = [&](const Vec3& r) { return dot(a_unit, r) - off; };
   const Snapshot first = read_snapshot(run.snapshots[0].second);
   double wlo = INFINITY, whi = -INFINITY, up = INFINITY, down = -INFINITY, fluid_up = INFINITY;
   for (std::size_t i = 0; i < first.position.size(); ++i) {
     const double w = first.position[i][o.width_axis];
-    const double s = o.flow.sign * first.position[i][o.flow.axis];
+    const double s = o.flow.sign * coord(first.position[i]);
     wlo = std::min(wlo, w);
     whi = std::max(whi, w);
     if (first.type[i] != 0) {
@@ -835,11 +940,14 @@ int analyze_front(const FrontCli& c) {
   }
   o.width_lo = std::isfinite(c.width_lo) ? c.width_lo : wlo;
   o.width_hi = std::isfinite(c.width_hi) ? c.width_hi : whi;
-  if (std::isfinite(c.origin)) o.origin = c.origin;
-  else if (solids) o.origin = o.flow.sign * up;
-  else if (std::isfinite(fluid_up)) o.origin = o.flow.sign * fluid_up;
+  double origin = NAN, plane = NAN;  // along the flow axis, from `zero`
+  if (std::isfinite(c.origin)) origin = c.origin;
+  else if (solids) origin = o.flow.sign * up;
+  else if (std::isfinite(fluid_up)) origin = o.flow.sign * fluid_up;
   else throw std::runtime_error(run.snapshots[0].second + ": no particles; pass --origin");
-  if (!c.no_plane) o.plane = std::isfinite(c.plane) ? c.plane : (solids ? o.flow.sign * down : NAN);
+  if (!c.no_plane) plane = std::isfinite(c.plane) ? c.plane : (solids ? o.flow.sign * down : NAN);
+  o.origin = origin + off;
+  o.plane = plane + off;
 
   FrontTracker tr(o);
   for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
@@ -867,12 +975,18 @@ int analyze_front(const FrontCli& c) {
     throw std::runtime_error(fmt::format("--Q {} with --aperture {}: q = Q/(b d) = {} is not a finite number",
                                          o.Q, o.aperture, r.q));
 
-  const char ax = "xyz"[o.flow.axis], wx = "xyz"[o.width_axis];
+  const char* ax = coord_name.c_str();
+  const char wx = "xyz"[o.width_axis];
   std::printf("run: %s (%zu snapshots, t = %.6g .. %.6g s; fit window %.6g .. %.6g s, %zu snapshots)\n",
               run.dir.c_str(), r.samples.size(), r.samples.front().time, r.samples.back().time, r.t0,
               r.t1, r.n_window);
-  std::printf("flow: %s from the inlet at %c = %.6g m; width: %c in [%.6g, %.6g] m (d = %.6g m), %d sections\n",
-              c.flow.c_str(), ax, o.origin, wx, o.width_lo, o.width_hi, r.width, o.sections);
+  if (along_plane)
+    std::printf("fracture '%s' inclined by %g deg: positions along its plane, v = %.6g (y - %.6g) %c %.6g (z - %.6g)\n",
+                frac->name.c_str(), frac->inclination_deg, a_unit.y, zero.y, a_unit.z < 0 ? '-' : '+',
+                std::abs(a_unit.z), zero.z);
+  std::printf("flow: %s from the inlet at %s = %.6g m; width: %c in [%.6g, %.6g] m (d = %.6g m), %d sections\n",
+              flow_text.c_str(), ax, origin, wx, o.width_lo, o.width_hi, r.width, o.sections);
+  std::printf("phi = %.6g deg (cos phi = %.6g), from %s\n", phi_deg, o.cos_phi, phi_from.c_str());
   std::printf("%4s %11s %11s %11s %11s %11s %5s %11s\n", "sec", "lo [m]", "hi [m]", "v_sec", "v_chord",
               "front [m]", "wet", "arrival [s]");
   for (std::size_t k = 0; k < r.sections.size(); ++k) {
@@ -884,10 +998,10 @@ int analyze_front(const FrontCli& c) {
               r.v_mean, r.s, r.s_rel, r.v_chord_mean, r.s_chord);
   if (std::isfinite(o.plane)) {
     if (std::isfinite(r.arrival))
-      std::printf("arrival at %c = %.6g m (%.6g m from the inlet): t = %.6g s%s\n", ax, o.plane,
+      std::printf("arrival at %s = %.6g m (%.6g m from the inlet): t = %.6g s%s\n", ax, plane,
                   r.plane_distance, r.arrival, r.arrived_at_first ? " (already there in the first snapshot)" : "");
     else
-      std::printf("arrival at %c = %.6g m (%.6g m from the inlet): not reached\n", ax, o.plane, r.plane_distance);
+      std::printf("arrival at %s = %.6g m (%.6g m from the inlet): not reached\n", ax, plane, r.plane_distance);
   }
   if (o.aperture > 0) {
     std::printf("v* = v_mean/b (Eq. 5.27): %.6g 1/s; K_s = (b^2/12) rho g/mu (Eq. 5.23): %.6g m/s\n",
@@ -937,17 +1051,21 @@ int analyze_front(const FrontCli& c) {
   if (!c.json.empty()) {
     using nlohmann::json;
     auto jn = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
-    json j = {{"run", run.dir}, {"flow_axis", c.flow}, {"width_axis", c.width}, {"sections", o.sections},
-              {"origin", o.origin}, {"width_lo", o.width_lo}, {"width_hi", o.width_hi}, {"width", r.width},
+    json j = {{"run", run.dir}, {"flow_axis", along_plane ? (o.flow.sign < 0 ? "-v" : "+v") : flow_text},
+              {"flow_coordinate", coord_name}, {"flow_direction", {e_flow.x, e_flow.y, e_flow.z}},
+              {"width_axis", c.width}, {"sections", o.sections},
+              {"origin", origin}, {"width_lo", o.width_lo}, {"width_hi", o.width_hi}, {"width", r.width},
               {"t0", r.t0}, {"t1", r.t1}, {"n_snapshots", r.samples.size()}, {"n_window", r.n_window},
               {"v_mean", r.v_mean}, {"s", r.s}, {"s_rel", jn(r.s_rel)}, {"v_chord_mean", r.v_chord_mean},
-              {"s_chord", r.s_chord}, {"plane", jn(o.plane)}, {"plane_distance", jn(r.plane_distance)},
+              {"s_chord", r.s_chord}, {"plane", jn(plane)}, {"plane_distance", jn(r.plane_distance)},
               {"arrival", jn(r.arrival)}, {"arrived_at_first", r.arrived_at_first},
               {"aperture", o.aperture}, {"Q", o.Q}, {"q", jn(r.q)}, {"v_norm", jn(r.v_norm)},
               {"K_s", jn(r.K_s)}, {"q_over_Ks_cos_phi", jn(r.q_over_Ks_cos_phi)}, {"cos_phi", o.cos_phi},
+              {"phi_deg", phi_deg}, {"phi_from", phi_from},
               {"min_cluster", o.min_cluster}, {"link", o.link}, {"n_tips", r.tips.size()},
               {"tip_mean_length", jn(r.tip_mean_length)}, {"tip_mean_velocity", jn(r.tip_mean_velocity)},
               {"tip_mean_v_hat", jn(r.tip_mean_v_hat)}};
+    if (!warning.empty()) j["warning"] = warning;
     j["section"] = json::array();
     for (const SectionStats& st : r.sections)
       j["section"].push_back({{"lo", st.lo}, {"hi", st.hi}, {"v_sec", st.v_sec}, {"v_chord", st.v_chord},
@@ -1585,7 +1703,8 @@ int main(int argc, char** argv) {
   FrontCli fc;
   auto* fr = analyze->add_subcommand("front", "fluid-front tracking in a fracture over a run's snapshots (Eq. 5.24-5.27)");
   fr->add_option("run", fc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
-  fr->add_option("--flow-axis", fc.flow, "flow direction: axis with sign (default -y)");
+  CLI::Option* fr_flow = fr->add_option(
+      "--flow-axis", fc.flow, "flow direction: axis with sign (default: down an inclined fracture's plane, else -y)");
   fr->add_option("--width-axis", fc.width, "axis across the fracture width (default x)");
   // (10 000 sections are narrower than a particle in any run's width; 1e8 took minutes)
   fr->add_option("--sections", fc.sections, "number of sections across the width (default 20)")
@@ -1608,7 +1727,8 @@ int main(int argc, char** argv) {
   fr->add_option("--link", fc.link, "cluster linking distance, m (default 1.5 dx)")->check(kNonNegative);
   fr->add_flag("--no-tips", fc.no_tips, "skip the cluster search for fingertips (large runs)");
   fr->add_option("--tip-min", fc.tip_min, "fewest particles of a fingertip (default 8)")->check(kParticleCount);
-  fr->add_option("--phi", fc.phi_deg, "fracture inclination from the vertical, deg (default: flow axis vs gravity)")
+  fr->add_option("--phi", fc.phi_deg,
+                 "fracture inclination from the vertical, deg (default: the run's fracture body, else flow axis vs gravity)")
       ->check(kFinite);
   fr->add_option("--mu", fc.mu, "viscosity, Pa s (default: the run's)")->check(kPositive);
   fr->add_option("--rho", fc.rho, "density, kg/m^3 (default: the run's rho0)")->check(kPositive);
@@ -1724,7 +1844,10 @@ int main(int argc, char** argv) {
       return analyze_contact_angle(snap, case_file, surface_y, sy->count() > 0, json_out, csv_out);
     }
     if (*dp) return analyze_droplet_pressure(snap, case_file, fraction, core_radius, json_out, csv_out);
-    if (*fr) return analyze_front(fc);
+  if (*fr) {
+      fc.flow_given = fr_flow->count() > 0;
+      return analyze_front(fc);
+    }
     if (*sl) return analyze_sliding_cli(sc);
     if (*ro_cmd) return analyze_roughness_cli(rc);
     if (*inf) return analyze_infiltration_cli(ic);

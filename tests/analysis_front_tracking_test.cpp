@@ -288,6 +288,44 @@ TEST(FrontTracking, PeriodicWidthFilmAllRound) {
   EXPECT_TRUE(std::isnan(r.tips[0].centre_width));
 }
 
+// An inclined fracture (phi = 30 deg about x, Doc case-format [body.fracture]): the flow
+// coordinate is v = y cos phi - z sin phi, the flow runs towards -v. A front moving at 4 m/s
+// along the plane gives v_sec = 4 (along -y it would be cos phi of that); a detached slug's
+// length and velocity are along the plane too.
+TEST(FrontTracking, InclinedFlowDirection) {
+  const double phi = 30 * M_PI / 180;
+  const Vec3 e_v{0, std::cos(phi), -std::sin(phi)}, down = -1.0 * e_v;
+  FrontOptions o = options(2);
+  o.flow_vector = e_v;
+  o.origin = 0;  // v of the inlet
+  o.link = 0.075;
+  o.dx = 0.05;
+  FrontTracker tr(o);
+  const Vec3 inlet = 0.0 * e_v;
+  for (int i = 0; i < 3; ++i) {
+    const double t = 0.1 * i;
+    std::vector<Vec3> pts, vel;
+    for (int k = 0; k < 2; ++k)
+      for (double s = (k + 1.0) * 2 * t; s >= 0; s -= 0.05) {
+        pts.push_back(Vec3{k + 0.5, 0, 0} + inlet + s * down);
+        vel.push_back(0.0 * down);
+      }
+    for (int j = 0; j <= 10; ++j) {  // slug, s from 2 to 2.5 along the plane, at 0.3 m/s
+      pts.push_back(Vec3{0.2, 0, 0} + (2.0 + 0.05 * j) * down);
+      vel.push_back(0.3 * down);
+    }
+    tr.add(t, pts, &vel);
+  }
+  const FrontResult r = tr.finish();
+  EXPECT_NEAR(r.sections[1].v_sec, 4.0, 1e-6);
+  ASSERT_EQ(r.tips.size(), 3u);
+  EXPECT_NEAR(r.tips[0].length, 0.55, 1e-9);
+  EXPECT_NEAR(r.tips[0].velocity, 0.3, 1e-6);
+  // The width axis must lie in the plane (perpendicular to the flow direction).
+  o.flow_vector = Vec3{0.5, 1, 0};
+  EXPECT_THROW(FrontTracker{o}, std::invalid_argument);
+}
+
 TEST(FrontTracking, RejectsBadInput) {
   FrontOptions o = options(4);
   o.width_axis = 1;  // same as the flow axis

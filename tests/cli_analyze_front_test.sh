@@ -2,7 +2,11 @@
 # End to end: `pfsph analyze front` on generated run directories (snapshots.pvd, VTUs written by
 # tests/data/vtu_writer.py, run.json) where the fracture studies' frame matters:
 #  - a periodic width: a slug straddling the periodic face x = 0 / 20 mm is one fingertip (its
-#    width and centre those of the one slug) and --min-cluster keeps it.
+#    width and centre those of the one slug) and --min-cluster keeps it;
+#  - an inclined fracture (inclination_deg = 30 in run.json): phi comes from the fracture body,
+#    positions run down the fracture's plane; --flow-axis -y measures along y with a warning;
+#    --phi overrides; differently inclined fracture bodies need --phi and --flow-axis;
+#  - the Eq. 5.22 verdict printed matches q/(K_s cos phi) on either side of 1.
 #
 # Usage (ctest does this): bash tests/cli_analyze_front_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -51,6 +55,34 @@ case = dict(base, domain={"lo": [0, -0.1, -0.003], "hi": [0.02, 0.01, 0.003], "p
             body=[])
 write_run("periodic", [periodic_frame(t) for t in times], case)
 
+# --- inclined: a fracture inclined by 30 deg about x (docs/case-format.md, [body.fracture]):
+# v = y cos phi - z sin phi up the plane, w = y sin phi + z cos phi across the 2 mm aperture;
+# walls at w = -0.5 and 2.5 mm for 0 < v < 100 mm; in 4 sections of 5 mm fluid columns from the
+# inlet (the walls' top, v = 99.5 mm) down the plane to fronts moving at 0.1 .. 0.4 m/s.
+phi = math.radians(30)
+e_v = (0.0, math.cos(phi), -math.sin(phi)); e_w = (0.0, math.sin(phi), math.cos(phi))
+def at(u, v, w): return (u, v * e_v[1] + w * e_w[1], v * e_v[2] + w * e_w[2])
+wall = [at((i + 0.5) * dx, (j + 0.5) * dx, w) for i in range(20) for j in range(100) for w in (-0.5e-3, 2.5e-3)]
+speeds = [0.1, 0.2, 0.3, 0.4]
+def inclined_frame(t):
+    pos = list(wall); typ = [1] * len(pos); vel = [(0, 0, 0)] * len(pos)
+    for k, sp in enumerate(speeds):
+        m = 0
+        while sp * t - m * dx >= -1e-12:
+            s = sp * t - m * dx
+            for i in range(5 * k, 5 * k + 5):
+                pos.append(at((i + 0.5) * dx, 99.5e-3 - s, 1e-3)); typ.append(0)
+                vel.append((0, -sp * e_v[1], -sp * e_v[2]))
+            m += 1
+    return (t, pos, typ, vel)
+frac = {"name": "fracture", "kind": "solid", "shape": "fracture",
+        "fracture": {"origin": [0, 0, 0], "width": 0.02, "length": 0.1, "aperture": 2e-3, "inclination_deg": 30.0}}
+case = dict(base, domain={"lo": [0, -0.1, -0.1], "hi": [0.02, 0.1, 0.1], "periodic": [True, False, False]},
+            body=[frac])
+frames = [inclined_frame(t) for t in times]
+write_run("inclined", frames, case)
+flat = dict(frac, name="other", fracture=dict(frac["fracture"], inclination_deg=0.0))
+write_run("two", frames, dict(case, body=[frac, flat]))
 PY
 $PY make_runs.py
 
@@ -75,4 +107,55 @@ j = json.load(open('pm.json')); v = [s['v_sec'] for s in j['section']]
 sys.exit(0 if abs(v[0] - 0.2) < 1e-6 and abs(v[3] - 0.2) < 1e-6 and j['n_tips'] == 5 else 1)" \
   || { cat pm.txt; fail "--min-cluster 15: sections 1 and 4 should follow the slug at 0.2 m/s"; }
 
-echo "PASS: analyze front on a periodic fracture"
+step "inclined fracture: phi from the fracture body, positions down its plane"
+"$PFSPH" analyze front inclined --sections 4 --aperture 2e-3 --Q 1.25e-4 --json i.json > i.txt 2> i.err \
+  || { cat i.txt i.err; fail "analyze front (inclined) exited with $?"; }
+[[ ! -s i.err ]] || { cat i.err; fail "unexpected warning"; }
+grep -q "phi = 30 deg (cos phi = 0.866025), from fracture 'fracture' (inclination_deg = 30)" i.txt \
+  || { cat i.txt; fail "summary lacks phi from the fracture body"; }
+grep -q "positions along its plane" i.txt || { cat i.txt; fail "summary lacks the plane's coordinate"; }
+# q = 3.125 m/s, K_s = 3.27 m/s: q/K_s = 0.956 but q/(K_s cos 30) = 1.10: stable.
+grep -q "q/(K_s cos phi) = 1.103 (>= 1: stable, flat front expected, Eq. 5.22)" i.txt \
+  || { cat i.txt; fail "summary lacks the stable verdict for q/(K_s cos phi) = 1.10"; }
+$PY - <<'PY' || { cat i.txt; exit 1; }
+import json, math, sys
+j = json.load(open("i.json"))
+def fail(m): print("FAIL: " + m, file=sys.stderr); sys.exit(1)
+c30 = math.cos(math.radians(30))
+if abs(j["cos_phi"] - c30) > 1e-12 or abs(j["phi_deg"] - 30) > 1e-9: fail(f"cos_phi {j['cos_phi']}")
+if j["flow_coordinate"] != "v" or j["flow_axis"] != "-v": fail(f"flow axis {j['flow_axis']} {j['flow_coordinate']}")
+d = j["flow_direction"]
+if abs(d[1] + c30) > 1e-12 or abs(d[2] - 0.5) > 1e-12: fail(f"flow direction {d}")
+if abs(j["origin"] - 99.5e-3) > 1e-9: fail(f"origin {j['origin']}: expected the walls' top, v = 99.5 mm")
+if abs(j["plane"] - 0.5e-3) > 1e-9: fail(f"plane {j['plane']}: expected the walls' bottom, v = 0.5 mm")
+if abs(j["v_mean"] - 0.25) > 1e-6: fail(f"v_mean {j['v_mean']}: expected 0.25 m/s along the plane")
+for s, v in zip(j["section"], [0.1, 0.2, 0.3, 0.4]):
+    if abs(s["v_sec"] - v) > 1e-6: fail(f"v_sec {s['v_sec']}, expected {v}")
+Ks = 2e-3**2 / 12 * 1000 * 9.81 / 1e-3
+if abs(j["q_over_Ks_cos_phi"] - 1.25e-4 / (2e-3 * 0.02) / (Ks * c30)) > 1e-9: fail("q/(K_s cos phi)")
+PY
+
+step "inclined fracture: --flow-axis -y measures along y, with a warning; --phi overrides"
+"$PFSPH" analyze front inclined --sections 4 --flow-axis -y --json y.json > y.txt 2> y.err \
+  || { cat y.txt y.err; fail "analyze front --flow-axis -y exited with $?"; }
+grep -q "warning: fracture 'fracture' is inclined (inclination_deg = 30) but the front is measured along --flow-axis -y" y.err \
+  || { cat y.err; fail "no warning that -y is not the fracture's plane"; }
+$PY -c "
+import json, math, sys
+j = json.load(open('y.json')); c = math.cos(math.radians(30))
+sys.exit(0 if abs(j['v_mean'] - 0.25 * c) < 1e-6 and abs(j['cos_phi'] - c) < 1e-12 and 'warning' in j else 1)" \
+  || fail "--flow-axis -y: v_mean should be 0.25 cos 30 with cos_phi still cos 30"
+"$PFSPH" analyze front inclined --sections 4 --phi 0 --aperture 2e-3 --Q 1.25e-4 > z.txt
+grep -q "from --phi" z.txt || { cat z.txt; fail "--phi should override the fracture's inclination"; }
+grep -q "q/(K_s cos phi) = 0.9557 (< 1: unstable front, fingering expected, Eq. 5.22)" z.txt \
+  || { cat z.txt; fail "summary lacks the unstable verdict for 0.956"; }
+
+step "two fracture bodies inclined differently"
+set +e; "$PFSPH" analyze front two --sections 4 > two.out 2> two.err; rc=$?; set -e
+[[ $rc -eq 2 ]] || { cat two.err; fail "differently inclined fractures: exit $rc, expected 2"; }
+grep -q "'fracture' (30 deg), 'other' (0 deg) are inclined differently: pass --phi and --flow-axis" two.err \
+  || { cat two.err; fail "message lacks the bodies and the options"; }
+"$PFSPH" analyze front two --sections 4 --phi 30 --flow-axis -y --json two.json > /dev/null \
+  || fail "--phi and --flow-axis should settle two differently inclined fractures"
+
+echo "PASS: analyze front on periodic and inclined fractures"

@@ -85,9 +85,21 @@ FrontTracker::FrontTracker(const FrontOptions& opt) : opt_(opt) {
     throw std::invalid_argument("front tracking: axes must be x, y or z");
   if (o.flow.sign != 1 && o.flow.sign != -1)
     throw std::invalid_argument("front tracking: the flow direction's sign must be +1 or -1");
-  if (o.flow.axis == o.width_axis)
-    throw std::invalid_argument(fmt::format(
-        "front tracking: the width axis ({}) must differ from the flow axis", "xyz"[o.width_axis]));
+  if (dot(o.flow_vector, o.flow_vector) == 0) {
+    if (o.flow.axis == o.width_axis)
+      throw std::invalid_argument(fmt::format(
+          "front tracking: the width axis ({}) must differ from the flow axis", "xyz"[o.width_axis]));
+    axis_[o.flow.axis] = 1;
+  } else {
+    const double len = norm(o.flow_vector);
+    if (!(std::isfinite(len) && len > 0))
+      throw std::invalid_argument("front tracking: the flow direction vector must be finite and non-zero");
+    axis_ = (1.0 / len) * o.flow_vector;
+    if (!(std::abs(axis_[o.width_axis]) < 1e-9))
+      throw std::invalid_argument(fmt::format(
+          "front tracking: the flow direction ({:.6g}, {:.6g}, {:.6g}) is not perpendicular to the width axis ({})",
+          axis_.x, axis_.y, axis_.z, "xyz"[o.width_axis]));
+  }
   for (int a = 0; a < 3; ++a)
     if (!(std::isfinite(o.periodic.L[a]) && o.periodic.L[a] >= 0 && std::isfinite(o.periodic.lo[a])))
       throw std::invalid_argument("front tracking: a period must be a finite number >= 0");
@@ -141,7 +153,7 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
       continue;
     }
     const int k = std::min(n - 1, static_cast<int>((w - o.width_lo) / width * n));
-    const double s = o.flow.sign * (fluid[i][o.flow.axis] - o.origin);
+    const double s = o.flow.sign * (coordinate(fluid[i]) - o.origin);
     double& z = fs.front[std::size_t(k)];
     if (std::isnan(z) || s > z) z = s;
     ++fs.n_counted;
@@ -172,18 +184,18 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
     std::array<bool, 3> contiguous = {true, true, true};
     if (o.periodic.any()) contiguous = unwrap_at_widest_gap(pts, o.periodic, o.link);
     bool flow_wraps = false;  // all round a periodic axis the flow runs along: no lead or trail
-    for (int a = 0; a < 3; ++a) flow_wraps = flow_wraps || (o.periodic.L[a] > 0 && a == o.flow.axis && !contiguous[a]);
+    for (int a = 0; a < 3; ++a) flow_wraps = flow_wraps || (o.periodic.L[a] > 0 && axis_[a] != 0 && !contiguous[a]);
     if (flow_wraps) continue;
     double lead = -INFINITY, trail = INFINITY, wlo = INFINITY, whi = -INFINITY, wsum = 0, vsum = 0;
     for (std::size_t k = 0; k < pts.size(); ++k) {
-      const double s = o.flow.sign * (pts[k][o.flow.axis] - o.origin);
+      const double s = o.flow.sign * (coordinate(pts[k]) - o.origin);
       const double w = pts[k][o.width_axis];
       lead = std::max(lead, s);
       trail = std::min(trail, s);
       wlo = std::min(wlo, w);
       whi = std::max(whi, w);
       wsum += w;
-      if (velocity) vsum += o.flow.sign * (*velocity)[members[first[c] + k]][o.flow.axis];
+      if (velocity) vsum += o.flow.sign * dot(axis_, (*velocity)[members[first[c] + k]]);
     }
     if (!(trail > o.link)) continue;  // joined to the inlet: a finger or film, not a tip
     Fingertip t;

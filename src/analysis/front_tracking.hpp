@@ -3,8 +3,10 @@
 // Plain data in (snapshot times, fluid positions and velocities), numbers out; no I/O.
 //
 // Frame: the flow axis (with its sign, e.g. -y: fluid runs towards smaller y) and a width axis
-// across the fracture plane. The travel distance of a point is  s = sign (x_flow - origin),
-// origin the inlet coordinate. The width [width_lo, width_hi) is split into n equal sections.
+// across the fracture plane. The travel distance of a point r is  s = sign (a . r - origin),
+// a the flow axis's unit vector (the coordinate axis, or `flow_vector` for an inclined
+// fracture's in-plane length direction), origin the inlet coordinate along it. The width
+// [width_lo, width_hi) is split into n equal sections.
 //
 // Front (Eq. 5.24): per snapshot and section, z = the largest s of the fluid particles in the
 // section ("the maximum fluid front position into the direction of flow"). A section without
@@ -67,6 +69,10 @@ struct FrontOptions {
   static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   static constexpr double inf = std::numeric_limits<double>::infinity();
   AxisDirection flow{1, -1};
+  // The flow axis's direction when it is not a coordinate axis (an inclined fracture's
+  // in-plane length direction, unit or not; flow.sign still gives the direction of flow along
+  // it); zero: the coordinate axis flow.axis. Must be perpendicular to the width axis.
+  Vec3 flow_vector{};
   int width_axis = 0;
   PeriodicLengths periodic;       // the run's periodic axes: clusters link across their faces
   int sections = 20;              // n (the dissertation: 20 sections of 0.5 cm)
@@ -139,8 +145,8 @@ struct FrontResult {
 class FrontTracker {
  public:
   // Throws std::invalid_argument for bad options (sections < 1, width_hi <= width_lo, origin
-  // not finite, flow axis == width axis, min_cluster > 1 without link, t_to < t_from, a period
-  // not a finite number >= 0).
+  // not finite, flow axis == width axis or a flow_vector not perpendicular to it, min_cluster >
+  // 1 without link, t_to < t_from, a period not a finite number >= 0).
   explicit FrontTracker(const FrontOptions& opt);
   // velocity: per fluid particle (same size as fluid) or nullptr. Throws std::invalid_argument
   // for a time not after the previous frame's or mismatched sizes.
@@ -149,11 +155,14 @@ class FrontTracker {
   // any counted fluid.
   FrontResult finish() const;
   const FrontOptions& options() const { return opt_; }
+  // The flow coordinate a . r of a point (s = flow.sign (coordinate - origin)).
+  double coordinate(const Vec3& r) const { return dot(axis_, r); }
 
  private:
   FrontOptions opt_;
   std::vector<FrontSample> samples_;
   std::vector<Fingertip> tips_;
+  Vec3 axis_;                // unit vector of the flow coordinate
   double K_s_ = FrontOptions::nan;
   std::size_t n_small_ = 0;  // particles in the width range dropped by min_cluster
 };
