@@ -225,6 +225,107 @@ TEST(FrontTracking, FingertipLengthAndVelocity) {
   EXPECT_NEAR(r.tip_mean_length, 0.55, 1e-9);
 }
 
+// Periodic width (x in [0, 2), period 2): a detached slug two particles wide straddling the
+// face x = 0 / 2 is one fingertip, of width 0.1 + dx and centred on the face (within the
+// period), and min_cluster does not drop its halves from the front; a column joined to the
+// inlet across the face is no tip either.
+TEST(FrontTracking, PeriodicWidthKeepsAStraddlingSlugWhole) {
+  FrontOptions o = options(2);
+  o.link = 0.075;
+  o.dx = 0.05;
+  o.min_cluster = 15;
+  o.tip_min_particles = 15;
+  o.periodic.L[0] = 2;
+  FrontTracker tr(o);
+  for (int i = 0; i < 3; ++i) {
+    const double t = 0.1 * i;
+    std::vector<Vec3> pts, vel;
+    for (double s = 0; s <= 1.0 + 1e-9; s += 0.05)  // joined to the inlet, across the face
+      for (double x : {0.025, 1.975}) {
+        pts.push_back({x, kOrigin - s, 0});
+        vel.push_back({0, -0.05, 0});
+      }
+    for (int j = 0; j <= 10; ++j)  // the slug: 11 particles at each side of the face
+      for (double x : {0.025, 1.975}) {
+        pts.push_back({x, kOrigin - (2.0 + 0.03 * i + 0.05 * j), 0});
+        vel.push_back({0, -0.3, 0});
+      }
+    tr.add(t, pts, &vel);
+  }
+  const FrontResult r = tr.finish();
+  ASSERT_EQ(r.tips.size(), 3u);
+  for (const Fingertip& t : r.tips) {
+    EXPECT_EQ(t.n, 22u);
+    EXPECT_NEAR(t.width, 0.1, 1e-9);
+    EXPECT_TRUE(std::abs(t.centre_width) < 1e-9 || std::abs(t.centre_width - 2) < 1e-9) << t.centre_width;
+    EXPECT_NEAR(t.velocity, 0.3, 1e-6);
+    EXPECT_NEAR(t.length, 0.55, 1e-9);
+  }
+  // The slug leads both sections; min_cluster kept its halves (11 particles each).
+  EXPECT_NEAR(r.samples[0].front[0], 2.5, 1e-9);
+  EXPECT_NEAR(r.samples[0].front[1], 2.5, 1e-9);
+  EXPECT_NEAR(r.v_mean, 0.3, 1e-9);
+}
+
+// A detached film filling the periodic width is one tip with the period as its width and no
+// centre.
+TEST(FrontTracking, PeriodicWidthFilmAllRound) {
+  FrontOptions o = options(2);
+  o.link = 0.075;
+  o.dx = 0.05;
+  o.periodic.L[0] = 2;
+  FrontTracker tr(o);
+  for (int i = 0; i < 2; ++i) {
+    std::vector<Vec3> pts;
+    for (int k = 0; k < 40; ++k)
+      for (int j = 0; j < 3; ++j) pts.push_back({0.025 + 0.05 * k, kOrigin - (1.0 + 0.1 * i + 0.05 * j), 0});
+    tr.add(i, pts);
+  }
+  const FrontResult r = tr.finish();
+  ASSERT_EQ(r.tips.size(), 2u);
+  EXPECT_EQ(r.tips[0].n, 120u);
+  EXPECT_NEAR(r.tips[0].width, 2.0, 1e-12);
+  EXPECT_TRUE(std::isnan(r.tips[0].centre_width));
+}
+
+// An inclined fracture (phi = 30 deg about x, Doc case-format [body.fracture]): the flow
+// coordinate is v = y cos phi - z sin phi, the flow runs towards -v. A front moving at 4 m/s
+// along the plane gives v_sec = 4 (along -y it would be cos phi of that); a detached slug's
+// length and velocity are along the plane too.
+TEST(FrontTracking, InclinedFlowDirection) {
+  const double phi = 30 * M_PI / 180;
+  const Vec3 e_v{0, std::cos(phi), -std::sin(phi)}, down = -1.0 * e_v;
+  FrontOptions o = options(2);
+  o.flow_vector = e_v;
+  o.origin = 0;  // v of the inlet
+  o.link = 0.075;
+  o.dx = 0.05;
+  FrontTracker tr(o);
+  const Vec3 inlet = 0.0 * e_v;
+  for (int i = 0; i < 3; ++i) {
+    const double t = 0.1 * i;
+    std::vector<Vec3> pts, vel;
+    for (int k = 0; k < 2; ++k)
+      for (double s = (k + 1.0) * 2 * t; s >= 0; s -= 0.05) {
+        pts.push_back(Vec3{k + 0.5, 0, 0} + inlet + s * down);
+        vel.push_back(0.0 * down);
+      }
+    for (int j = 0; j <= 10; ++j) {  // slug, s from 2 to 2.5 along the plane, at 0.3 m/s
+      pts.push_back(Vec3{0.2, 0, 0} + (2.0 + 0.05 * j) * down);
+      vel.push_back(0.3 * down);
+    }
+    tr.add(t, pts, &vel);
+  }
+  const FrontResult r = tr.finish();
+  EXPECT_NEAR(r.sections[1].v_sec, 4.0, 1e-6);
+  ASSERT_EQ(r.tips.size(), 3u);
+  EXPECT_NEAR(r.tips[0].length, 0.55, 1e-9);
+  EXPECT_NEAR(r.tips[0].velocity, 0.3, 1e-6);
+  // The width axis must lie in the plane (perpendicular to the flow direction).
+  o.flow_vector = Vec3{0.5, 1, 0};
+  EXPECT_THROW(FrontTracker{o}, std::invalid_argument);
+}
+
 TEST(FrontTracking, RejectsBadInput) {
   FrontOptions o = options(4);
   o.width_axis = 1;  // same as the flow axis
@@ -266,4 +367,28 @@ TEST(Clusters, LabelsChainsAndGaps) {
   EXPECT_NE(c.label[0], c.label[2]);
   EXPECT_EQ(c.size[c.label[0]], 3u);
   EXPECT_THROW(find_clusters(pts, 0), std::invalid_argument);
+}
+
+// Minimum-image linking on a periodic axis: two points at either face are one cluster (and
+// two without the period); a ring filling the period is one; a period of one or two cells.
+TEST(Clusters, LinksAcrossPeriodicFaces) {
+  PeriodicLengths p;
+  p.L[0] = 1;
+  const std::vector<Vec3> pair = {{0.02, 0, 0}, {0.98, 0, 0}, {0.5, 0, 0}};
+  EXPECT_EQ(find_clusters(pair, 0.05).count(), 3u);
+  const Clusters c = find_clusters(pair, 0.05, p);
+  ASSERT_EQ(c.count(), 2u);
+  EXPECT_EQ(c.label[0], c.label[1]);
+  // Points outside [lo, lo + L) are taken modulo the period.
+  EXPECT_EQ(find_clusters({{-0.01, 0, 0}, {1.03, 0, 0}}, 0.05, p).count(), 1u);
+  std::vector<Vec3> ring;
+  for (int k = 0; k < 25; ++k) ring.push_back({0.04 * k + 0.01, 0.3, 0});
+  EXPECT_EQ(find_clusters(ring, 0.05, p).count(), 1u);
+  for (double link : {0.4, 0.7}) {  // two cells, one cell of the period
+    const Clusters q = find_clusters({{0.05, 0, 0}, {0.8, 0, 0}, {0.4, 5, 0}}, link, p);
+    EXPECT_EQ(q.count(), 2u) << link;
+    EXPECT_EQ(q.label[0], q.label[1]) << link;
+  }
+  p.L[1] = -1;
+  EXPECT_THROW(find_clusters(pair, 0.05, p), std::invalid_argument);
 }

@@ -3,14 +3,17 @@
 // Plain data in (snapshot times, fluid positions and velocities), numbers out; no I/O.
 //
 // Frame: the flow axis (with its sign, e.g. -y: fluid runs towards smaller y) and a width axis
-// across the fracture plane. The travel distance of a point is  s = sign (x_flow - origin),
-// origin the inlet coordinate. The width [width_lo, width_hi) is split into n equal sections.
+// across the fracture plane. The travel distance of a point r is  s = sign (a . r - origin),
+// a the flow axis's unit vector (the coordinate axis, or `flow_vector` for an inclined
+// fracture's in-plane length direction), origin the inlet coordinate along it. The width
+// [width_lo, width_hi) is split into n equal sections.
 //
 // Front (Eq. 5.24): per snapshot and section, z = the largest s of the fluid particles in the
 // section ("the maximum fluid front position into the direction of flow"). A section without
 // fluid has its front at the inlet, z = 0. With min_cluster > 1, particles of clusters smaller
 // than min_cluster (spray, single detached particles; linked at distance `link`) are ignored;
-// the default 1 counts every particle, as the dissertation does.
+// the default 1 counts every particle, as the dissertation does. Clusters are linked across the
+// periodic faces of `periodic` (minimum image).
 //
 // Section velocity v_sec^i: the least-squares slope of z_i(t) over the snapshots in
 // [t_from, t_to] (Eq. 5.24 applied over the window, robust to snapshot noise); v_chord^i is
@@ -34,7 +37,10 @@
 // particles whose trailing end is detached from the inlet (trail s > link) is one fingertip
 // observation: its length along the flow L_tip = lead - trail + dx (the particle-centre extent
 // plus one cell), its width extent, and its velocity v = the mean flow-direction velocity of
-// its particles (when velocities are given). Scaled for Fig. 5.8: v_hat = v / (K_s k_r cos phi)
+// its particles (when velocities are given). A cluster straddling a periodic face is measured
+// contiguous (unwrap_at_widest_gap): its width extent and centre are those of the one body, the
+// centre within the period; one that wraps all the way round the periodic width has the
+// period as its width and no centre (NaN). Scaled for Fig. 5.8: v_hat = v / (K_s k_r cos phi)
 // with k_r = 1 (fully saturated tips) and L_tip cos(phi). Fluid still joined to the inlet
 // (fingers, films) has no delimited tip and is not counted. The dissertation does not state
 // how it measured L_tip; this is the definition used here.
@@ -44,6 +50,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/clusters.hpp"
 #include "core/vec3.hpp"
 
 namespace pfsph {
@@ -62,7 +69,12 @@ struct FrontOptions {
   static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   static constexpr double inf = std::numeric_limits<double>::infinity();
   AxisDirection flow{1, -1};
+  // The flow axis's direction when it is not a coordinate axis (an inclined fracture's
+  // in-plane length direction, unit or not; flow.sign still gives the direction of flow along
+  // it); zero: the coordinate axis flow.axis. Must be perpendicular to the width axis.
+  Vec3 flow_vector{};
   int width_axis = 0;
+  PeriodicLengths periodic;       // the run's periodic axes: clusters link across their faces
   int sections = 20;              // n (the dissertation: 20 sections of 0.5 cm)
   double width_lo = nan, width_hi = nan;  // section range along width_axis, m (required)
   double origin = nan;            // inlet coordinate along the flow axis, m (required)
@@ -133,7 +145,8 @@ struct FrontResult {
 class FrontTracker {
  public:
   // Throws std::invalid_argument for bad options (sections < 1, width_hi <= width_lo, origin
-  // not finite, flow axis == width axis, min_cluster > 1 without link, t_to < t_from).
+  // not finite, flow axis == width axis or a flow_vector not perpendicular to it, min_cluster >
+  // 1 without link, t_to < t_from, a period not a finite number >= 0).
   explicit FrontTracker(const FrontOptions& opt);
   // velocity: per fluid particle (same size as fluid) or nullptr. Throws std::invalid_argument
   // for a time not after the previous frame's or mismatched sizes.
@@ -142,11 +155,14 @@ class FrontTracker {
   // any counted fluid.
   FrontResult finish() const;
   const FrontOptions& options() const { return opt_; }
+  // The flow coordinate a . r of a point (s = flow.sign (coordinate - origin)).
+  double coordinate(const Vec3& r) const { return dot(axis_, r); }
 
  private:
   FrontOptions opt_;
   std::vector<FrontSample> samples_;
   std::vector<Fingertip> tips_;
+  Vec3 axis_;                // unit vector of the flow coordinate
   double K_s_ = FrontOptions::nan;
   std::size_t n_small_ = 0;  // particles in the width range dropped by min_cluster
 };
