@@ -755,7 +755,7 @@ struct FrontCli {
   int sections = 20;
   double origin = NAN, plane = NAN, width_lo = NAN, width_hi = NAN, aperture = 0, Q = 0;
   double t_from = -INFINITY, t_to = INFINITY, link = 0, phi_deg = NAN;
-  double mu = NAN, rho = NAN, g = NAN;
+  double mu = NAN, rho = NAN, g = NAN, dx = NAN;
   std::size_t min_cluster = 1, tip_min = 8;
   bool no_plane = false, no_tips = false, flow_given = false;
 };
@@ -807,7 +807,12 @@ int analyze_front(const FrontCli& c) {
   o.tip_min_particles = c.tip_min;
   o.aperture = c.aperture;
   o.Q = c.Q;
-  o.dx = case_number(run, "particles", "dx", 0, /*positive=*/true);
+  o.dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", 0, /*positive=*/true);
+  // (without run.json and --dx the spacing is unknown: the width range is not widened by
+  // dx/2 and no linking distance follows, which the fingertips and --min-cluster need)
+  if (!(o.dx > 0) && !(c.link > 0) && !(c.no_tips && c.min_cluster <= 1))
+    throw std::runtime_error(run.dir + ": no run.json with particles.dx: pass --dx (the particle spacing, m), "
+                             "or --link, or --no-tips");
   o.link = c.no_tips && c.min_cluster <= 1 ? 0.0 : c.link > 0 ? c.link : 1.5 * o.dx;
   // (A time-dependent mu: the value at the window's start, or the schedule's end.)
   o.mu = std::isfinite(c.mu) ? c.mu
@@ -1725,6 +1730,7 @@ int main(int argc, char** argv) {
   fr->add_option("--min-cluster", fc.min_cluster, "ignore clusters with fewer particles for the front (default 1)")
       ->check(kParticleCount);
   fr->add_option("--link", fc.link, "cluster linking distance, m (default 1.5 dx)")->check(kNonNegative);
+  fr->add_option("--dx", fc.dx, "particle spacing, m (default: the run's particles.dx)")->check(kPositive);
   fr->add_flag("--no-tips", fc.no_tips, "skip the cluster search for fingertips (large runs)");
   fr->add_option("--tip-min", fc.tip_min, "fewest particles of a fingertip (default 8)")->check(kParticleCount);
   fr->add_option("--phi", fc.phi_deg,
