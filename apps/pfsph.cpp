@@ -1546,6 +1546,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"lammps", "csv", "xyz"}));
   export_cmd->add_option("--body", eo.body, "only this body (default: all)")->check(kNonEmpty);
   export_cmd->add_option("--set", eo.overrides, "override a case key: key=value (repeatable)");
+  export_cmd->add_flag("--force", eo.force, "overwrite an existing file (never the case file or a particle file it reads)");
 
   auto* analyze = app.add_subcommand("analyze", "measure what the dissertation's studies report");
   analyze->require_subcommand(1);

@@ -45,6 +45,32 @@ diff <(tail -n +2 all.data) <(tail -n +2 all2.data) > /dev/null || fail "all bod
 "$PFSPH" check import.toml --set time.max_steps=1 > check.log 2>&1 || fail "check of the importing case: $(cat check.log)"
 grep -q "20000 fluid, 120000 solid" check.log || fail "check counts: $(cat check.log)"
 
+# An existing file: never the case file or a particle file the case reads (not even with
+# --force), any other only with --force (as run treats an earlier run).
+cp "$CASE" A.toml
+for force in "" --force; do
+  rc=0; "$PFSPH" export A.toml --out A.toml --format csv $force 2> err.txt || rc=$?
+  [[ $rc == 2 ]] || fail "--out A.toml $force: exit $rc"
+  grep -q "the same file as the case file A.toml: it would be overwritten" err.txt || fail "--out A.toml: $(cat err.txt)"
+  cmp -s A.toml "$CASE" || fail "--out A.toml $force: the case file was changed"
+  rc=0; "$PFSPH" export import.toml --out walls.csv $force 2> err.txt || rc=$?
+  [[ $rc == 2 ]] && grep -q "the same file as the particle file .*walls.csv that body 'walls' reads" err.txt \
+    || fail "--out walls.csv $force: exit $rc: $(cat err.txt)"
+done
+echo old > exist.csv
+rc=0; "$PFSPH" export A.toml --out exist.csv 2> err.txt || rc=$?
+[[ $rc == 2 ]] && grep -q -- "--out exist.csv: the file exists; choose another --out, or pass --force" err.txt \
+  || fail "exist.csv: exit $rc: $(cat err.txt)"
+[[ $(cat exist.csv) == old ]] || fail "exist.csv was overwritten without --force"
+"$PFSPH" export A.toml --out exist.csv --force > /dev/null 2>&1 || fail "exist.csv --force: exit $?"
+grep -q '^x,y,z,type' exist.csv || fail "exist.csv --force: not written"
+
+# XYZ holds no velocities: exporting moving particles as XYZ warns (the tiny case's water moves).
+"$PFSPH" export A.toml --out moving.xyz > /dev/null 2> warn.txt || fail "moving.xyz: exit $?"
+grep -q "warning: --out moving.xyz: 1000 of [0-9]* particles have a non-zero velocity, which XYZ cannot hold" warn.txt \
+  || fail "moving.xyz: no velocity warning: $(cat warn.txt)"
+"$PFSPH" export A.toml --out moving.csv > /dev/null 2> warn.txt && [[ ! -s warn.txt ]] || fail "moving.csv warned: $(cat warn.txt)"
+
 # Bad input: exit 2 with a message.
 rc=0; "$PFSPH" export "$FRAC" --body nope --out x.csv 2> err.txt || rc=$?
 [[ $rc == 2 ]] || fail "--body nope: exit $rc, expected 2"

@@ -21,7 +21,7 @@ N=$(($(head -1 ref.xyz) + 2))  # lines of an XYZ file
 
 # 1. export through a symlink (the link stays), into a FIFO, to /dev/stdout through a pipe
 echo old > target.xyz && ln -s target.xyz link.xyz
-E --out link.xyz > /dev/null
+E --out link.xyz --force > /dev/null
 [[ -L link.xyz ]] && cmp -s target.xyz ref.xyz && ok export-symlink || bad export-symlink "link replaced or target not written"
 mkfifo ff.xyz
 cat ff.xyz > ff.got &
@@ -31,6 +31,17 @@ wait
 E --out /dev/stdout --format xyz 2> e.err | head -n "$N" > piped.xyz || true
 [[ -L /dev/stdout || -c /dev/stdout ]] || bad export-stdout "/dev/stdout is no longer a link or device"
 cmp -s piped.xyz ref.xyz && ok export-stdout || bad export-stdout "$(head -c 300 piped.xyz) $(cat e.err)"
+# /dev/stdout redirected to a file (written through fd 1, not reopened at offset 0): the data
+# whole and in order, appended with >>, the summary on stderr; through a pipe, the whole stream
+E --out /dev/stdout --format xyz > so.xyz 2> so.err
+cmp -s so.xyz ref.xyz && grep -q '^wrote .* to /dev/stdout as xyz' so.err && ok export-stdout-file \
+  || bad export-stdout-file "$(head -c 300 so.xyz) / $(cat so.err)"
+echo first > app.xyz
+E --out /dev/stdout --format xyz >> app.xyz 2> /dev/null
+[[ $(head -1 app.xyz) == first ]] && cmp -s <(tail -n +2 app.xyz) ref.xyz && ok export-stdout-append \
+  || bad export-stdout-append "$(head -c 300 app.xyz)"
+E --out /dev/stdout --format xyz 2> /dev/null | cat > pipe_all.xyz
+cmp -s pipe_all.xyz ref.xyz && ok export-stdout-pipe-whole || bad export-stdout-pipe-whole "$(tail -2 pipe_all.xyz)"
 
 # 2. analyze --csv /dev/stdout (and /dev/fd/1) when stdout is a pipe
 "$PFSPH" run "$CASE" --out tiny --quiet --threads 1 --set time.max_steps=4 --set time.end=0 > run.log 2>&1 \
@@ -40,6 +51,11 @@ for dev in /dev/stdout /dev/fd/1; do
   "$PFSPH" analyze sliding tiny --direction x --csv "$dev" 2> s.err | cat > s.out || rc=$?
   [[ $rc -eq 0 ]] && grep -q '^time,n,cx' s.out && ok "analyze-pipe-$dev" || bad "analyze-pipe-$dev" "exit $rc: $(cat s.err)"
 done
+
+# analyze --csv /dev/stdout with stdout a file: its report and then the CSV, nothing overwritten
+"$PFSPH" analyze sliding tiny --direction x --csv /dev/stdout > s.file 2> s.err
+head -1 s.file | grep -q '^run: tiny' && grep -q '^time,n,cx' s.file && ok analyze-stdout-file \
+  || bad analyze-stdout-file "$(head -c 400 s.file) / $(cat s.err)"
 
 # 3. names of 250 and 255 bytes: written (the temp name is cut short); errors name the file
 long250=$(printf 'a%.0s' $(seq 246)).xyz

@@ -1,15 +1,55 @@
 #include "geometry/export.hpp"
 
+#include <sys/stat.h>
+
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 
 #include <fmt/format.h>
 
 #include "geometry/bodies.hpp"
+#include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/particle_files.hpp"
 
 namespace pfsph {
+namespace {
+
+// Refuses an --out that would replace the case file or a particle file the case reads (with
+// or without --force), or any other existing regular file without --force (as `run` refuses
+// a directory holding an earlier run). A FIFO, device or stream (/dev/stdout) is written in
+// place and needs no --force.
+void check_out(const ExportOptions& o, const CaseConfig& cfg) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (is_stream_path(o.out) || !fs::exists(o.out, ec) || !fs::is_regular_file(o.out, ec)) return;
+  auto same = [&](const std::string& in) {
+    std::error_code e;
+    return fs::equivalent(o.out, in, e) && !e;
+  };
+  if (same(o.case_path))
+    throw CaseError(fmt::format("--out {}: the same file as the case file {}: it would be overwritten",
+                                o.out, o.case_path));
+  for (const BodySpec& b : cfg.bodies)
+    if (b.shape == "file" && same(b.file.resolved))
+      throw CaseError(fmt::format("--out {}: the same file as the particle file {} that body '{}' "
+                                  "reads ({}:{}): it would be overwritten",
+                                  o.out, b.file.resolved, b.name, cfg.file, b.source_line));
+  if (!o.force)
+    throw CaseError(fmt::format("--out {}: the file exists; choose another --out, or pass --force "
+                                "to overwrite it",
+                                o.out));
+}
+
+// Whether `path` is (or leads to) the file or pipe this process's stdout writes to.
+bool is_stdout(const std::string& path) {
+  struct stat a {}, b {};
+  return ::stat(path.c_str(), &a) == 0 && ::fstat(1, &b) == 0 && a.st_dev == b.st_dev &&
+         a.st_ino == b.st_ino;
+}
+
+}  // namespace
 
 int export_case(const ExportOptions& o) {
   try {
@@ -26,6 +66,7 @@ int export_case(const ExportOptions& o) {
         throw CaseError(fmt::format("{}: --body: there is no [[body]] named '{}' (bodies: {})",
                                     o.case_path, o.body, names));
     }
+    check_out(o, cfg);
     const auto t0 = std::chrono::steady_clock::now();
     Particles p;
     std::vector<std::size_t> end;
@@ -33,13 +74,25 @@ int export_case(const ExportOptions& o) {
     const std::size_t first = chosen == cfg.bodies.size() || chosen == 0 ? 0 : end[chosen - 1];
     const std::size_t last = chosen == cfg.bodies.size() ? p.n_local : end[chosen];
     const std::string what = o.body.empty() ? "all bodies" : "body '" + o.body + "'";
+    if (format == "xyz") {
+      std::size_t moving = 0;
+      for (std::size_t i = first; i < last; ++i) moving += p.vx[i] != 0 || p.vy[i] != 0 || p.vz[i] != 0;
+      if (moving > 0)
+        std::fprintf(stderr,
+                     "pfsph: warning: --out %s: %zu of %zu particles have a non-zero velocity, "
+                     "which XYZ cannot hold: a file body reading it starts them at rest (give the "
+                     "body a velocity, or export as csv or lammps, which keep velocities)\n",
+                     o.out.c_str(), moving, last - first);
+    }
+    // (the summary goes to stderr when stdout is the output, e.g. --out /dev/stdout)
+    std::FILE* summary = is_stdout(o.out) ? stderr : stdout;
     write_particle_file(o.out, format, p, first, last, cfg,
                         fmt::format("pfsph export of case '{}' ({}), {}, dx = {}", cfg.name,
                                     o.case_path, what, cfg.dx));
     const double s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("wrote %zu particles (%s) to %s as %s in %.2f s\n", last - first, what.c_str(),
-                o.out.c_str(), format.c_str(), s);
+    std::fprintf(summary, "wrote %zu particles (%s) to %s as %s in %.2f s\n", last - first,
+                 what.c_str(), o.out.c_str(), format.c_str(), s);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());

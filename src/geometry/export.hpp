@@ -12,10 +12,12 @@ struct ExportOptions {
   std::string format;                  // lammps | csv | xyz; empty: from the --out extension
   std::string out;                     // output file
   std::string body;                    // one body by name; empty: all
+  bool force = false;                  // --force: replace an existing file (not the case's own)
 };
 
 // Loads the case, builds its bodies, writes the selected particles and prints a one-line
-// summary. Returns the exit code (0, or 2 on bad input with the message on stderr).
+// summary (on stdout, or on stderr when stdout is the output). An existing regular file is
+// replaced only with force, and never the case file or a particle file the case reads. Returns the exit code (0, or 2 on bad input with the message on stderr).
 int export_case(const ExportOptions& o);
 
 }  // namespace pfsph

@@ -76,6 +76,26 @@ std::string temp_name_for(const std::string& path) {
   return (p.parent_path() / shorter).string();
 }
 
+// The descriptor a stream's name stands for in this process: /dev/stdout 1, /dev/stderr 2,
+// /dev/fd/N and /proc/self/fd/N (or /proc/<our pid>/fd/N) N; -1 for other names or a
+// descriptor that is not open.
+int own_descriptor(const std::string& path) {
+  const std::string s = std::filesystem::path(path).lexically_normal().string();
+  int fd = -1;
+  if (s == "/dev/stdout") fd = 1;
+  else if (s == "/dev/stderr") fd = 2;
+  else {
+    std::string digits;
+    for (const std::string& prefix : {std::string("/dev/fd/"), std::string("/proc/self/fd/"),
+                                     "/proc/" + std::to_string(::getpid()) + "/fd/"})
+      if (s.starts_with(prefix)) digits = s.substr(prefix.size());
+    if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
+      return -1;
+    fd = std::stoi(digits);
+  }
+  return ::fcntl(fd, F_GETFD) == -1 ? -1 : fd;
+}
+
 }  // namespace
 
 AtomicFileWriter::AtomicFileWriter(std::string path, std::string keep_previous_as)
@@ -87,6 +107,18 @@ AtomicFileWriter::AtomicFileWriter(std::string path, std::string keep_previous_a
   if (::stat(path_.c_str(), &st) == 0 && (direct_ || !S_ISREG(st.st_mode))) {
     if (S_ISDIR(st.st_mode)) fail("cannot write", path_, EISDIR);
     direct_ = true;
+    // One of this process's own descriptors (/dev/stdout, /dev/fd/N) is written through it,
+    // at its offset: opened anew, a regular file stdout is redirected to (`> out.xyz`) would
+    // be written from its start, and what this process printed before (or after) overwritten.
+    if (const int own = own_descriptor(path_); own >= 0) {
+      if (own == 1) std::fflush(stdout);
+      if (own == 2) std::fflush(stderr);
+      fd_ = ::fcntl(own, F_DUPFD_CLOEXEC, 0);
+      if (fd_ < 0) fail("cannot write to", path_, errno);
+      const off_t at = ::lseek(fd_, 0, SEEK_CUR);
+      base_ = at > 0 ? std::uint64_t(at) : 0;
+      return;
+    }
     fd_ = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC);
     if (fd_ < 0) fail("cannot open", path_, errno);
     return;
@@ -115,7 +147,7 @@ void AtomicFileWriter::write_at(std::uint64_t offset, std::string_view bytes) {
   while (left > 0) {
     // (in place, a FIFO cannot seek: what follows the bytes written goes on with write)
     const ssize_t w = direct_ && offset == written_ ? ::write(fd_, data, left)
-                                                    : ::pwrite(fd_, data, left, off_t(offset));
+                                                    : ::pwrite(fd_, data, left, off_t(base_ + offset));
     if (w < 0) {
       if (errno == EINTR) continue;
       abort_with("cannot write", path_, errno);
@@ -161,6 +193,16 @@ void write_file_atomic(const std::string& path, std::initializer_list<std::strin
   AtomicFileWriter w(path, keep_previous_as);
   for (const std::string_view bytes : parts) w.append(bytes);
   w.commit();
+}
+
+bool is_stream_path(const std::string& path) {
+  bool stream = false;
+  try {
+    resolve_links(path, stream);
+  } catch (const std::runtime_error&) {
+    return false;  // (a link that cannot be followed: the writer reports it)
+  }
+  return stream;
 }
 
 std::string read_file(const std::string& path) {

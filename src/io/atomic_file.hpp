@@ -13,7 +13,9 @@ namespace pfsph {
 // checkpoint keeps its predecessor this way). Throws std::runtime_error naming the path and
 // the errno text on failure; the temp file is removed. A symbolic link is followed (the file
 // it points at is replaced); an existing FIFO or device (/dev/stdout, also when it is a pipe or
-// a socket) is written in place.
+// a socket) is written in place. A name of one of this process's descriptors (/dev/stdout,
+// /dev/stderr, /dev/fd/N, /proc/self/fd/N) is written through that descriptor at its offset
+// (stdio's buffer flushed first), so `> file` gets what was printed and the bytes in order.
 void write_file_atomic(const std::string& path, std::string_view bytes,
                        const std::string& keep_previous_as = "");
 // The same for a file made of several parts, written one after the other (a large payload
@@ -44,7 +46,12 @@ class AtomicFileWriter {
   std::string path_, keep_, tmp_;
   int fd_ = -1;
   std::uint64_t size_ = 0, written_ = 0;  // written_: the bytes in order from the start
+  std::uint64_t base_ = 0;  // in place: the stream's offset when opened (byte 0 of ours)
 };
+
+// Whether `path` (or a symbolic link on the way) names a stream, a name under /dev or /proc
+// (/dev/stdout, /proc/self/fd/1), which the writers above write in place.
+bool is_stream_path(const std::string& path);
 
 // Whole file contents; throws std::runtime_error naming the path on failure.
 std::string read_file(const std::string& path);
