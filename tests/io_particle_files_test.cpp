@@ -226,3 +226,102 @@ TEST(ParticleFiles, WriteReadRoundTripIsExact) {
   write_particle_file(path, "csv", p, 1, 2, cfg, "one");
   EXPECT_EQ(read_particle_file(path).size(), 1u);
 }
+
+TEST(LammpsData, EightColumnsWithoutAStyleCommentHintAtTheStyle) {
+  // An sph-style file (id type rho esph cv x y z) whose Atoms line names no style: read as
+  // atomic with image flags, its x is no integer flag; the message says a style may be missing.
+  const std::string e = error_reading(write_file("sph_nocomment.data", R"(no style comment
+
+1 atoms
+1 atom types
+0 1e-3 xlo xhi
+0 1e-3 ylo yhi
+0 1e-3 zlo zhi
+
+Atoms
+
+1 1 1000 0 1 1e-4 1e-4 1e-4
+)"));
+  EXPECT_HAS(e, "sph_nocomment.data:11: Atoms: expected an integer image flag for x, got '1e-4'");
+  EXPECT_HAS(e, "the Atoms line names no style, so its 8 columns are read as atomic with image flags");
+  EXPECT_HAS(e, "'Atoms # sph'");
+  // With a style comment the hint is not given.
+  EXPECT_EQ(error_reading(write_file("img.data", case_test::replaced(kLammps, "2 2 5.0e-4 -1.0e-4 1.5e-3 0 0 0",
+                                                                     "2 2 5.0e-4 -1.0e-4 1.5e-3 0 0 0.5")))
+                .find("names no style"),
+            std::string::npos);
+}
+
+TEST(LammpsData, TypeLabelsInTheAtomsAndMassesSections) {
+  // As LAMMPS reads them: after an Atom Type Labels section, a type may be given by its label.
+  const ParticleFileData d = read_particle_file(write_file("typelabels.data", R"(labels
+
+3 atoms
+2 atom types
+0 1e-3 xlo xhi
+0 1e-3 ylo yhi
+0 1e-3 zlo zhi
+
+Atom Type Labels
+
+1 fluid
+2 wall
+
+Masses
+
+wall 8e-9
+1 8e-9
+
+Atoms # atomic
+
+1 fluid 1e-4 1e-4 1e-4
+2 wall 3e-4 1e-4 1e-4
+3 2 5e-4 1e-4 1e-4
+)"));
+  ASSERT_EQ(d.size(), 3u);
+  EXPECT_EQ(d.type[0], 0u);
+  EXPECT_EQ(d.type[1], 1u);
+  EXPECT_EQ(d.type[2], 1u);
+  EXPECT_EQ(d.names[1], "wall");
+  EXPECT_EQ(d.masses[1], 8e-9);
+  // A label that is not defined is still an error, naming the labels there are.
+  EXPECT_HAS(error_reading(write_file("badlabel.data", R"(labels
+
+1 atoms
+2 atom types
+0 1e-3 xlo xhi
+0 1e-3 ylo yhi
+0 1e-3 zlo zhi
+
+Atom Type Labels
+
+1 fluid
+2 wall
+
+Atoms # atomic
+
+1 rock 1e-4 1e-4 1e-4
+)")),
+             "badlabel.data:16: Atoms: expected an atom type from 1 to 2 (header line 4) or a label of the "
+             "Atom Type Labels section (fluid, wall), got 'rock'");
+}
+
+TEST(CsvAndXyz, ByteOrderMarkAndQuotedFields) {
+  // A UTF-8 byte order mark before the header (spreadsheets write it) is dropped.
+  const ParticleFileData b = read_particle_file(write_file("bom.csv", "\xEF\xBB\xBFx,y,z\n1e-4,2e-4,3e-4\n"));
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_DOUBLE_EQ(b.x[0], 1e-4);
+  // RFC 4180: a quoted field may hold commas, and "" is a quote in it.
+  const ParticleFileData q = read_particle_file(write_file("quoted.csv",
+      "\"x\",\"y\",\"z\",\"type\",\"note\"\n"
+      "1e-4,1e-4,1e-4,\"fluid, water\",\"a \"\"quoted\"\" note, with a comma\"\n"
+      " \"2e-4\" , 2e-4 ,2e-4,rock,\n"));
+  ASSERT_EQ(q.size(), 2u);
+  EXPECT_EQ(q.labels[q.type[0]], "fluid, water");
+  EXPECT_EQ(q.labels[q.type[1]], "rock");
+  EXPECT_DOUBLE_EQ(q.x[1], 2e-4);
+  EXPECT_HAS(error_reading(write_file("open.csv", "x,y,z,type\n1,2,3,\"fluid\n")),
+             "open.csv:2: column 4: the quote opened at character 7 is not closed on this line");
+  EXPECT_HAS(error_reading(write_file("after.csv", "x,y,z,type\n1,2,3,\"fluid\"x\n")),
+             "after.csv:2: column 4: expected ',' after the quoted value \"fluid\", got 'x'");
+}

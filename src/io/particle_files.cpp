@@ -81,6 +81,8 @@ class LineReader {
   bool next(string& s) {
     if (!std::getline(in_, s)) return false;
     ++line_;
+    // (a UTF-8 byte order mark, which some editors and spreadsheets write, is no text)
+    if (line_ == 1 && s.starts_with("\xEF\xBB\xBF")) s.erase(0, 3);
     if (!s.empty() && s.back() == '\r') s.pop_back();
     return true;
   }
@@ -229,6 +231,22 @@ ParticleFileData read_lammps(const string& path) {
     d.names.emplace_back();
   }
   std::vector<string> type_label(static_cast<std::size_t>(n_types));  // Atom Type Labels, if any
+  // A type column's value: a number 1..n_types, or (as LAMMPS takes it) a label defined in an
+  // Atom Type Labels section before it. 0 when it is neither.
+  auto type_of = [&](string_view v) -> std::int64_t {
+    std::int64_t t;
+    if (parse_int(v, t)) return t >= 1 && t <= n_types ? t : 0;
+    for (std::size_t k = 0; k < type_label.size(); ++k)
+      if (!type_label[k].empty() && type_label[k] == v) return std::int64_t(k + 1);
+    return 0;
+  };
+  auto labels_known = [&] {
+    string l;
+    for (const string& t : type_label)
+      if (!t.empty()) l += (l.empty() ? "" : ", ") + t;
+    return l.empty() ? string() : " or a label of the Atom Type Labels section (" + l + ")";
+  };
+  bool style_guessed = false;  // Atoms without a style comment: atomic by its column count
   std::vector<std::int64_t> ids;
   std::unordered_map<std::int64_t, std::uint32_t> index_of_id;
   bool have_atoms = false;
@@ -269,7 +287,10 @@ ParticleFileData read_lammps(const string& path) {
       if (hash != string_view::npos) body = body.substr(0, hash);
       body = trim(body);
       if (body.empty()) continue;
-      if (!starts_numeric(body)) {
+      // (a Masses line may start with a type's label: "wall 8e-9")
+      const bool labelled_mass = this_section == "Masses" && !is_section_name(body) &&
+                                 type_of(body.substr(0, body.find_first_of(" \t"))) != 0;
+      if (!starts_numeric(body) && !labelled_mass) {
         section = string(body);
         hint = string(comment);
         break;
@@ -277,6 +298,7 @@ ParticleFileData read_lammps(const string& path) {
       split_ws(body, tok);
       if (this_section == "Atoms") {
         if (!style) {  // no style comment: atomic, recognised by its column count
+          style_guessed = true;
           if (tok.size() == 5 || tok.size() == 8) style = &kStyles[0];
           else
             in.fail(fmt::format("expected 'id type x y z' (5 columns, or 8 with image flags), "
@@ -291,20 +313,28 @@ ParticleFileData read_lammps(const string& path) {
         std::int64_t id, type;
         if (!parse_int(tok[0], id) || id < 1)
           in.fail(fmt::format("Atoms: expected a positive integer atom id, got {}", token_text(tok[0])));
-        if (!parse_int(tok[std::size_t(style->type_col)], type) || type < 1 || type > n_types)
-          in.fail(fmt::format("Atoms: expected an atom type from 1 to {} (header line {}), got {}",
-                              n_types, types_line, token_text(tok[std::size_t(style->type_col)])));
+        // (no style comment: 8 columns are atomic with image flags; another style must be named)
+        const string guessed = style_guessed
+            ? fmt::format(" (the Atoms line names no style, so its {} columns are read as atomic{}; "
+                          "for another style name it, e.g. 'Atoms # sph' (supported: {}))",
+                          tok.size(), tok.size() == 8 ? " with image flags" : "", style_list())
+            : "";
+        type = type_of(tok[std::size_t(style->type_col)]);
+        if (type == 0)
+          in.fail(fmt::format("Atoms: expected an atom type from 1 to {} (header line {}){}, got {}{}",
+                              n_types, types_line, labels_known(),
+                              token_text(tok[std::size_t(style->type_col)]), guessed));
         double r[3];
         for (int k = 0; k < 3; ++k)
           if (!parse_double(tok[std::size_t(style->x_col + k)], r[k]))
-            in.fail(fmt::format("Atoms: expected a number for {}, got {}", "xyz"[k],
-                                token_text(tok[std::size_t(style->x_col + k)])));
+            in.fail(fmt::format("Atoms: expected a number for {}, got {}{}", "xyz"[k],
+                                token_text(tok[std::size_t(style->x_col + k)]), guessed));
         if (tok.size() == nc + 3) {
           for (int k = 0; k < 3; ++k) {
             std::int64_t img;
             if (!parse_int(tok[nc + std::size_t(k)], img))
-              in.fail(fmt::format("Atoms: expected an integer image flag for {}, got {}", "xyz"[k],
-                                  token_text(tok[nc + std::size_t(k)])));
+              in.fail(fmt::format("Atoms: expected an integer image flag for {}, got {}{}", "xyz"[k],
+                                  token_text(tok[nc + std::size_t(k)]), guessed));
             if (img != 0) {
               if (!have_box[k])
                 in.fail(fmt::format("Atoms: image flag {} along {} needs the header's {} {} box "
@@ -335,10 +365,14 @@ ParticleFileData read_lammps(const string& path) {
         v.line = in.line();
         vels.push_back(v);
       } else if (this_section == "Masses" || this_section == "Atom Type Labels") {
-        std::int64_t type;
         const bool masses = this_section == "Masses";
-        if (tok.size() != 2 || !parse_int(tok[0], type) || type < 1 || type > n_types)
-          in.fail(fmt::format("{}: expected '<type 1..{}> {}'", this_section, n_types,
+        // (Masses may name a type by its label, too)
+        std::int64_t type = 0;
+        if (tok.size() == 2 && masses) type = type_of(tok[0]);
+        else if (tok.size() == 2 && !(parse_int(tok[0], type) && type >= 1 && type <= n_types)) type = 0;
+        if (type == 0)
+          in.fail(fmt::format("{}: expected '<type 1..{}{}> {}'", this_section, n_types,
+                              masses && !labels_known().empty() ? " or its label" : "",
                               masses ? "<mass>" : "<label>"));
         if (masses) {
           double m;
@@ -388,17 +422,47 @@ ParticleFileData read_csv(const string& path) {
   d.format = "csv";
   LineReader in(path);
   string s;
-  std::vector<string_view> cells;
-  auto split_csv = [&cells](string_view line) {
-    cells.clear();
-    std::size_t b = 0;
+  // The line's fields (RFC 4180): a field in double quotes may hold commas, and "" in it is
+  // one quote; blanks around a field are dropped. (A quoted line break is not supported: a
+  // quote left open at the line's end is an error.)
+  std::vector<string> cells;
+  std::size_t n_cells = 0;
+  auto split_csv = [&](string_view line) {
+    n_cells = 0;
+    std::size_t i = 0;
     for (;;) {
-      const auto e = line.find(',', b);
-      string_view c = trim(line.substr(b, e == string_view::npos ? string_view::npos : e - b));
-      if (c.size() >= 2 && c.front() == '"' && c.back() == '"') c = c.substr(1, c.size() - 2);
-      cells.push_back(c);
-      if (e == string_view::npos) break;
-      b = e + 1;
+      if (n_cells == cells.size()) cells.emplace_back();
+      string& c = cells[n_cells++];
+      c.clear();
+      while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+      if (i < line.size() && line[i] == '"') {
+        const std::size_t open = i++;
+        for (;;) {
+          if (i >= line.size())
+            in.fail(fmt::format("column {}: the quote opened at character {} is not closed on "
+                                "this line (expected a closing \")",
+                                n_cells, open + 1));
+          if (line[i] == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+            c += '"';
+            i += 2;
+          } else if (line[i] == '"') {
+            ++i;
+            break;
+          } else {
+            c += line[i++];
+          }
+        }
+        while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+        if (i < line.size() && line[i] != ',')
+          in.fail(fmt::format("column {}: expected ',' after the quoted value \"{}\", got {}",
+                              n_cells, c, token_text(line.substr(i))));
+      } else {
+        const auto e = line.find(',', i);
+        c = trim(line.substr(i, e == string_view::npos ? string_view::npos : e - i));
+        i = e == string_view::npos ? line.size() : e;
+      }
+      if (i >= line.size()) break;
+      ++i;  // the comma
     }
   };
   // Header: the first line that is neither empty nor a '#' comment.
@@ -412,8 +476,8 @@ ParticleFileData read_csv(const string& path) {
     string_view t = trim(s);
     if (t.empty() || t.front() == '#') continue;
     split_csv(t);
-    n_cols = cells.size();
-    for (std::size_t c = 0; c < cells.size(); ++c) {
+    n_cols = n_cells;
+    for (std::size_t c = 0; c < n_cells; ++c) {
       const string name = lower(cells[c]);
       for (int k = 0; k < 7; ++k)
         if (name == names[k][0] || name == names[k][1]) {
@@ -436,9 +500,9 @@ ParticleFileData read_csv(const string& path) {
     string_view t = trim(s);
     if (t.empty() || t.front() == '#') continue;
     split_csv(t);
-    if (cells.size() != n_cols)
+    if (n_cells != n_cols)
       in.fail(fmt::format("expected {} comma-separated values (as in the header), got {}", n_cols,
-                          cells.size()));
+                          n_cells));
     double v[7];
     for (int k : {0, 1, 2, 4, 5, 6}) {
       if (col[k] < 0) continue;
