@@ -232,3 +232,84 @@ velocity = [0.0, -0.25, 0.0]
     }
   }
 }
+
+TEST(FileBody, AMaterialMayNotBeNamedFluid) {
+  // "fluid" is the label of fluid particles: a material of that name made an export read back
+  // all fluid.
+  const std::string text = replaced(std::string(kHead), "name = \"glass\"", "name = \"fluid\"") +
+                           "[[body]]\nname = \"b\"\nkind = \"solid\"\nmaterial = \"fluid\"\n";
+  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "fluidname", text)),
+             "key 'material[2].name': \"fluid\" is reserved: particle files and types tables use it");
+}
+
+TEST(FileBody, TypesNeedATypedFile) {
+  write_file("notype.csv", "x,y,z\n1e-4,1e-4,1e-4\n");
+  EXPECT_HAS(build_error("notype", std::string(kHead) + "[[body]]\nname = \"imp\"\nshape = \"file\"\n"
+                                                         "file = \"notype.csv\"\ntypes = { fluid = \"rock\" }\n"),
+             "body 'imp': types is given, but " + kDir + "/notype.csv has no types (no 'type' column)");
+}
+
+TEST(FileBody, PorousParticlesOfAMixedFileTakeTheBodysWater) {
+  const std::string head = std::string(kHead) + R"(
+[gravity]
+g = [0.0, -9.81, 0.0]
+[[material]]
+name = "sand"
+porous = true
+theta_s = 0.4
+theta_r = 0.05
+K_s = 1.0e-5
+S_s = 1.0e-4
+vg_alpha = 3.0
+vg_n = 2.0
+)";
+  write_file("mixed.csv", "x,y,z,type\n1e-4,1e-4,1e-4,fluid\n3e-4,1e-4,1e-4,sand\n5e-4,1e-4,1e-4,rock\n");
+  const std::string body = "[[body]]\nname = \"imp\"\nshape = \"file\"\nfile = \"mixed.csv\"\n";
+  // Without psi or theta its porous particle would start saturated: an error that says so.
+  EXPECT_HAS(build_error("mixed_nowater", head + body),
+             "mixed.csv:3: a particle of porous material 'sand' needs its initial water: give body 'imp'");
+  // psi (and a gradient) on the body: the sand particle takes it, the others have none.
+  {
+    const CaseConfig c = load_case(write_case("geometry_file_body", "mixed_psi",
+                                              head + body + "psi = -2.0\npsi_gradient = [0.0, -1.0, 0.0]\n"));
+    Particles p;
+    build_bodies(c, p);
+    ASSERT_EQ(p.n_local, 3u);
+    EXPECT_EQ(p.kind[1], Kind::solid);
+    EXPECT_DOUBLE_EQ(p.psi[1], -2.0 - 1e-4);
+  }
+  // theta, checked against the porous material's range at load.
+  {
+    const CaseConfig c = load_case(write_case("geometry_file_body", "mixed_theta", head + body + "theta = 0.2\n"));
+    Particles p;
+    build_bodies(c, p);
+    EXPECT_DOUBLE_EQ(p.theta[1], 0.2);
+  }
+  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "mixed_badtheta", head + body + "theta = 0.5\n")),
+             "key 'body.imp.theta': expected theta_r < theta <= theta_s (0.05 < theta <= 0.4), got 0.5");
+  // Water keys where no porous particle can be, or where the file holds none.
+  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "nonporous", std::string(kHead) + body + "psi = -1.0\n")),
+             "key 'body.imp.psi': only used for porous particles, and no [[material]] is porous");
+  write_file("dry.csv", "x,y,z,type\n1e-4,1e-4,1e-4,fluid\n");
+  EXPECT_HAS(build_error("dry", head + replaced(body, "mixed.csv", "dry.csv") + "psi = -1.0\n"),
+             "body 'imp': psi or theta is given, but " + kDir + "/dry.csv holds no particle of a porous material");
+  // An explicit fluid kind still refuses them.
+  EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "fluidkind", head + body + "kind = \"fluid\"\npsi = -1.0\n")),
+             "key 'body.imp.psi': only used with kind = \"solid\"");
+}
+
+TEST(FileBody, APartialCellAtAClosedHiIsACellOfItsOwn) {
+  // hi.x = 5.25 dx: the sites' cubes end at 5 dx; a particle at 5 dx lies in the domain, in the
+  // partial cell beyond the last site's, and is no duplicate of the particle at 4.05 dx.
+  write_file("edge.csv", "x,y,z\n8.1e-4,1e-4,1e-4\n1.0e-3,1e-4,1e-4\n");
+  const std::string text = replaced(std::string(kHead), "hi = [2.0e-3, 2.0e-3, 2.0e-3]", "hi = [1.05e-3, 2.0e-3, 2.0e-3]") +
+                           "[[body]]\nname = \"imp\"\nshape = \"file\"\nfile = \"edge.csv\"\n";
+  const CaseConfig c = load_case(write_case("geometry_file_body", "edge", text));
+  Particles p;
+  build_bodies(c, p);
+  ASSERT_EQ(p.n_local, 2u);
+  EXPECT_EQ(p.x[1], 1.0e-3);
+  // Two particles in that partial cell are still a duplicate.
+  write_file("edge2.csv", "x,y,z\n1.0e-3,1e-4,1e-4\n1.04e-3,1e-4,1e-4\n");
+  EXPECT_HAS(build_error("edge2", replaced(text, "edge.csv", "edge2.csv")), "edge2.csv:3: two particles of body 'imp'");
+}

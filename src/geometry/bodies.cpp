@@ -78,18 +78,31 @@ class BodyShape {
 // consecutive sites allocated when first touched: exact overlap detection whatever the
 // shapes, at 2 bytes per site of the pages the bodies touch (a 10 x 30 cm fracture at
 // dx = 2e-4: about 40 MB) and O(1) per site.
+// The cells are the lattice's dx cubes, and on a closed axis whose length is no whole number
+// of dx also the partial cell at hi beyond the last site's (whose centre lies outside): a file
+// particle there is in a cell of its own, not in the last site's.
 class SiteOwners {
  public:
   explicit SiteOwners(const Lattice& lat, const CaseConfig& cfg) {
-    const double sites = double(lat.n[0]) * double(lat.n[1]) * double(lat.n[2]);
+    for (int a = 0; a < 3; ++a) {
+      cells_[a] = lat.n[a];
+      const double cover = std::ceil((cfg.hi[a] - cfg.lo[a]) / lat.dx - 1e-9);
+      if (!lat.periodic[a] && cover > double(cells_[a]) && cover < 4.6e18)
+        cells_[a] = std::int64_t(cover);
+    }
+    const double sites = double(cells_[0]) * double(cells_[1]) * double(cells_[2]);
     if (sites > double(1ull << 40))
       throw CaseError(fmt::format("{}: the domain holds {:.3g} lattice sites at dx = {}, more "
                                   "than this builder handles (2^40)",
                                   cfg.file, sites, cfg.dx));
     pages_.resize(static_cast<std::size_t>((std::uint64_t(sites) >> kPageBits) + 1));
   }
-  // The owner slot of site `key`.
-  std::uint16_t& at(std::uint64_t key) {
+  // Cells along axis a: the lattice's sites, and a partial cell at hi (above).
+  std::int64_t cells(int a) const { return cells_[a]; }
+  // The owner slot of the (wrapped) cell idx.
+  std::uint16_t& at(const std::int64_t idx[3]) {
+    const std::uint64_t key =
+        std::uint64_t(idx[0]) + std::uint64_t(cells_[0]) * (std::uint64_t(idx[1]) + std::uint64_t(cells_[1]) * std::uint64_t(idx[2]));
     auto& page = pages_[key >> kPageBits];
     if (!page) page.reset(new std::uint16_t[kPageSize]());
     return page[key & (kPageSize - 1)];
@@ -99,6 +112,7 @@ class SiteOwners {
   static constexpr int kPageBits = 12;
   static constexpr std::uint64_t kPageSize = 1ull << kPageBits;
   std::vector<std::unique_ptr<std::uint16_t[]>> pages_;
+  std::int64_t cells_[3];
 };
 
 class Builder {
@@ -218,7 +232,7 @@ class Builder {
   // "keep" shares cells among its own particles, but not with other bodies). `where` names
   // the particle in messages about file bodies.
   bool claim(const std::int64_t idx[3], std::uint32_t bi, const std::string& where = "") {
-    std::uint16_t& o = owners_.at(lat_.key(idx));
+    std::uint16_t& o = owners_.at(idx);
     if (o == 0) {
       o = static_cast<std::uint16_t>(bi + 1);
       return true;
@@ -369,6 +383,11 @@ class Builder {
                        d.path.c_str(), d.box_hi[a] - d.box_lo[a], "xyz"[a],
                        cfg_.hi[a] - cfg_.lo[a]);
 
+    if (!fs.types.empty() && !d.has_types())
+      throw CaseError(fmt::format(
+          "{}: types is given, but {} has no types (no 'type' column): expected a file with a type "
+          "per particle, or kind (and material) instead of types for all its particles",
+          body_at, d.path));
     // Kind and material of each of the file's type labels.
     struct Role { Kind kind; std::uint16_t material; };
     std::vector<std::optional<Role>> role(d.labels.size());
@@ -391,7 +410,7 @@ class Builder {
       }
     }
 
-    std::size_t added = 0, off_site = 0;
+    std::size_t added = 0, off_site = 0, porous_made = 0;
     for (std::size_t n = 0; n < d.size(); ++n) {
       const std::string where = fmt::format("{}:{}", d.path, d.line[n]);
       Role r = body_role;
@@ -414,6 +433,13 @@ class Builder {
       } else if (r.kind == Kind::solid && b.material.empty()) {
         throw CaseError(fmt::format("{}: solid particles need a material", body_at));
       }
+      const bool porous = r.kind == Kind::solid && cfg_.materials.at(r.material).porous;
+      if (porous && !b.water.given)
+        throw CaseError(fmt::format(
+            "{}: a particle of porous material '{}' needs its initial water: give body '{}' "
+            "({}:{}) psi (the initial pressure head, m) or theta, which its porous particles take",
+            where, cfg_.materials[r.material].name, b.name, cfg_.file, b.source_line));
+      porous_made += porous;
       double pos[3] = {d.x[n] + fs.offset.x, d.y[n] + fs.offset.y, d.z[n] + fs.offset.z};
       std::int64_t idx[3];
       double worst = 0;
@@ -440,8 +466,9 @@ class Builder {
               fs.offset.x != 0 || fs.offset.y != 0 || fs.offset.z != 0 ? " (after the offset)" : "",
               "xyz"[a], lo, cfg_.hi[a], b.name, cfg_.file, b.source_line));
         }
+        // (the cell it falls in; one in the partial cell at a closed hi has a cell of its own)
         idx[a] = std::min<std::int64_t>(
-            lat_.n[a] - 1, std::max<std::int64_t>(0, std::int64_t(std::floor((pos[a] - lo) / cfg_.dx))));
+            owners_.cells(a) - 1, std::max<std::int64_t>(0, std::int64_t(std::floor((pos[a] - lo) / cfg_.dx))));
         worst = std::max(worst, std::abs(pos[a] - lat_.site(idx[0], idx[1], idx[2])[a]));
       }
       if (worst > 0.25 * cfg_.dx && b.overlap != "keep") ++off_site;
@@ -457,6 +484,10 @@ class Builder {
       p_.id.back() = next_id_ - 1;
       set_initial_water(cfg_, b, p_);
     }
+    if (b.water.given && porous_made == 0)
+      throw CaseError(fmt::format("{}: psi or theta is given, but {} holds no particle of a porous "
+                                  "material: expected no water keys (they are only for porous particles)",
+                                  body_at, d.path));
     if (off_site > 0 && warn)
       std::fprintf(stderr,
                    "pfsph: warning: %s: %zu of %zu particles lie more than dx/4 from a lattice "

@@ -52,6 +52,9 @@ struct SolidMaterial {
 // (a constant-head boundary, Chapter 6.3.1). A fixed head may follow psi(t) at psi_origin
 // (psi_schedule): the held heads are then psi(t) + psi_gradient . (r - psi_origin).
 struct BodyWater {
+  // The keys below were read: a solid body of a porous material (which must give them), or a
+  // file body without kind that gives them for its porous particles.
+  bool given = false;
   bool theta_given = false;
   double theta = 0.0;      // initial water content (Theta_r < theta <= Theta_s)
   double psi = 0.0;        // head at psi_origin, m: the initial one, or psi(t) of a schedule

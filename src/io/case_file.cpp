@@ -563,6 +563,12 @@ string read_name(Table& t, const char* array, std::vector<string>& seen) {
                                name));
   if (std::find(seen.begin(), seen.end(), name) != seen.end())
     t.fail("name", fmt::format("another [[{}]] is already named \"{}\"", array, name));
+  // A particle file's type label "fluid" (and a types table's value "fluid") means fluid: a
+  // material of that name could not be told from it (an export read back would make its
+  // solids fluid).
+  if (string_view(array) == "material" && name == "fluid")
+    t.fail("name", "\"fluid\" is reserved: particle files and types tables use it for fluid "
+                   "particles; expected another name for the material");
   seen.push_back(name);
   t.rename(string(array) + "." + name);
   t.check_keys();
@@ -600,16 +606,19 @@ void read_porous_material(const Table& t, SolidMaterial& m) {
   if (!(m.vg_n > 1)) t.expected("vg_n", "a number > 1 (van Genuchten n; m = 1 - 1/n)");
 }
 
+// The keys of a body's initial water and constant head.
+constexpr const char* kBodyWaterKeys[] = {"theta", "psi", "psi_gradient", "psi_origin", "fixed_head"};
+
 // Initial water and constant head of a solid body (keys theta, psi, psi_gradient,
 // psi_origin, fixed_head); only porous materials take them.
 void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
-  const std::vector<string> keys = {"theta", "psi", "psi_gradient", "psi_origin", "fixed_head"};
   if (!m.porous) {
-    for (const auto& k : keys)
+    for (const char* k : kBodyWaterKeys)
       if (t.get(k))
         t.fail(k, fmt::format("only used with a porous material (material \"{}\" is impermeable)", m.name));
     return;
   }
+  w.given = true;
   const bool has_theta = t.get("theta") != nullptr;
   if (has_theta) {
     for (const char* k : {"psi", "psi_gradient", "psi_origin"})
@@ -1032,6 +1041,32 @@ void read_file_body(const Table& t, const CaseConfig& c, BodySpec& b) {
                     "per-type mapping, not both");
 }
 
+// The water keys of a file body without kind: they apply to its porous particles (of any
+// porous material its types, or its file's labels, name), checked against each such material.
+// Whether the file holds porous particles is known when it is read (build_bodies refuses
+// porous particles without these keys).
+void read_file_body_water(const Table& t, const CaseConfig& c, BodySpec& b) {
+  const char* given = nullptr;
+  for (const char* k : kBodyWaterKeys)
+    if (!given && t.get(k)) given = k;
+  if (!given) return;
+  std::vector<const SolidMaterial*> porous;
+  for (const SolidMaterial& m : c.materials) {
+    bool named = b.file.types.empty();
+    for (const auto& [label, what] : b.file.types) named = named || what == m.name;
+    if (m.porous && named) porous.push_back(&m);
+  }
+  if (porous.empty())
+    t.fail(given, b.file.types.empty()
+                      ? "only used for porous particles, and no [[material]] is porous"
+                      : "only used for porous particles, and the body's types name no porous [[material]]");
+  read_body_water(t, *porous.front(), b.water);
+  for (std::size_t k = 1; k < porous.size(); ++k) {
+    BodyWater other;  // (the same keys, checked against each material: theta's range)
+    read_body_water(t, *porous[k], other);
+  }
+}
+
 void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   BodySpec b;
   b.source_line = t.line();
@@ -1055,10 +1090,12 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
                        {"format", {"file"}},
                        {"types", {"file"}},
                        {"offset", {"file"}}});
-  reject_foreign_keys(t, "kind", b.kind,
-                      {{"material", {"solid"}}, {"velocity", {"fluid"}}, {"theta", {"solid"}},
-                       {"psi", {"solid"}}, {"psi_gradient", {"solid"}}, {"psi_origin", {"solid"}},
-                       {"fixed_head", {"solid"}}});
+  // (a file body without kind may hold porous particles: they take its water keys)
+  const bool per_type = b.shape == "file" && !t.get("kind");
+  std::vector<VariantKey> kind_keys = {{"material", {"solid"}}, {"velocity", {"fluid"}}};
+  if (!per_type)
+    for (const char* k : kBodyWaterKeys) kind_keys.push_back({k, {"solid"}});
+  reject_foreign_keys(t, "kind", b.kind, kind_keys);
   if (b.shape == "fracture" && b.kind != "solid")
     t.fail("kind", "a fracture's walls are solid: set kind = \"solid\" and a material");
 
@@ -1093,6 +1130,7 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
     read_fracture(t, b.fracture, c);
   } else if (b.shape == "file") {
     read_file_body(t, c, b);
+    if (per_type) read_file_body_water(t, c, b);
     c.bodies.push_back(std::move(b));  // its extent is checked particle by particle
     return;
   } else {
@@ -1631,18 +1669,20 @@ nlohmann::json case_to_json(const CaseConfig& c) {
   for (const auto& b : c.bodies) {
     json jb = {{"name", b.name},   {"kind", b.kind},       {"shape", b.shape},
                {"overlap", b.overlap}, {"source_line", b.source_line}};
+    auto water_json = [&] {
+      const BodyWater& w = b.water;
+      if (w.theta_given) jb["theta"] = w.theta;
+      else jb.update({{"psi", w.psi}, {"psi_gradient", v3(w.psi_gradient)}, {"psi_origin", v3(w.psi_origin)}});
+      if (!w.psi_schedule.empty()) jb["psi_schedule"] = series_json(w.psi_schedule);
+      jb["fixed_head"] = w.fixed_head;
+    };
     if (b.kind == "solid") {
       jb["material"] = b.material;
       jb["material_index"] = b.material_index;
-      if (c.materials[b.material_index].porous) {
-        const BodyWater& w = b.water;
-        if (w.theta_given) jb["theta"] = w.theta;
-        else jb.update({{"psi", w.psi}, {"psi_gradient", v3(w.psi_gradient)}, {"psi_origin", v3(w.psi_origin)}});
-        if (!w.psi_schedule.empty()) jb["psi_schedule"] = series_json(w.psi_schedule);
-        jb["fixed_head"] = w.fixed_head;
-      }
+      if (c.materials[b.material_index].porous) water_json();
     } else {
       jb["velocity"] = v3(b.velocity);
+      if (b.water.given) water_json();  // (a file body's porous particles)
     }
     if (b.shape == "sphere") {
       jb["center"] = v3(b.center);
