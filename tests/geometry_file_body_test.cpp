@@ -242,6 +242,13 @@ TEST(FileBody, AMaterialMayNotBeNamedFluid) {
              "key 'material[2].name': \"fluid\" is reserved: particle files and types tables use it");
 }
 
+TEST(FileBody, TheSuggestedTypesKeyIsQuotedWhereItMustBe) {
+  // A label with a comma (a quoted CSV field) is suggested as a quoted TOML key.
+  write_file("comma.csv", "x,y,z,type\n1e-4,1e-4,1e-4,\"fluid, water\"\n");
+  EXPECT_HAS(build_error("comma", std::string(kHead) + "[[body]]\nname = \"imp\"\nshape = \"file\"\nfile = \"comma.csv\"\n"),
+             "e.g. types = { \"fluid, water\" = \"fluid\" }");
+}
+
 TEST(FileBody, TypesNeedATypedFile) {
   write_file("notype.csv", "x,y,z\n1e-4,1e-4,1e-4\n");
   EXPECT_HAS(build_error("notype", std::string(kHead) + "[[body]]\nname = \"imp\"\nshape = \"file\"\n"

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -20,6 +21,17 @@
 namespace pfsph {
 
 namespace {
+// `label` as a TOML key in a suggested types table: bare when it can be, else quoted.
+std::string toml_key(const std::string& label) {
+  const bool bare = !label.empty() && std::all_of(label.begin(), label.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-';
+  });
+  if (bare) return label;
+  std::string q = "\"";
+  for (char ch : label) q += ch == '"' || ch == '\\' ? std::string("\\") + ch : std::string(1, ch);
+  return q + "\"";
+}
+
 // Initial water of the particle just added (spec §4): a porous solid gets its body's head
 // profile psi(r), or its water content with psi = NaN; sim/richards_coupling.cpp turns both
 // into the storage W. Fluid keeps Theta_f = 1, psi_f = 0 (Particles::add).
@@ -427,7 +439,7 @@ class Builder {
               where, shown,
               fs.types.empty() ? "neither \"fluid\" nor a [[material]] name"
                                : "not in the body's types table",
-              b.name, cfg_.file, b.source_line, d.labels[t]));
+              b.name, cfg_.file, b.source_line, toml_key(d.labels[t])));
         }
         r = *role[t];
       } else if (r.kind == Kind::solid && b.material.empty()) {
