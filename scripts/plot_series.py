@@ -33,9 +33,16 @@ def fail(msg):
 def read_series(path):
     try:
         with open(path, newline="") as f:
-            rows = list(csv.reader(f))
+            text = f.read()
     except OSError as e:
         fail(f"cannot read '{path}': {e.strerror}")
+    rows = list(csv.reader(text.splitlines()))
+    # A last line without its newline was cut while written (a kill, a full disk): the
+    # engine's own reader skips it too.
+    if text and not text.endswith("\n") and len(rows) > 1:
+        print(f"plot_series: warning: '{path}': its last line is cut (written when the run stopped); "
+              "left out", file=sys.stderr)
+        rows.pop()
     if len(rows) < 2:
         fail(f"'{path}': no rows (the run wrote none yet, or output.series_every = 0)")
     header = rows[0]

@@ -31,4 +31,9 @@ grep -q "cannot read 'nowhere/series.csv'" missing.err || fail "missing file: $(
 printf 'time,kinetic_energy\n0,1\n1e-3,x\n' > bad.csv
 expect_rc 2 bad "${PLOT[@]}" bad.csv
 grep -q "'bad.csv':3: column 'kinetic_energy': 'x' is not a number" bad.err || fail "malformed: $(cat bad.err)"
+# A last row cut while written (a kill, a full disk): left out with a warning, as the engine's
+# reader leaves it out (it had failed the whole plot).
+head -c -40 r/series.csv > cut.csv
+expect_rc 0 cut "${PLOT[@]}" cut.csv -o cut.png
+grep -q "its last line is cut" cut.err || fail "cut last line: $(cat cut.err)"
 echo "cli_plot_series_test: OK"

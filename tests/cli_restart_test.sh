@@ -34,7 +34,7 @@ import struct, sys
 b = open(sys.argv[1], "rb").read()
 assert b[:8] == b"PFSPHCKP", "bad magic"
 n = struct.unpack_from("<Q", b, 32)[0]
-per = 91 if struct.unpack_from("<I", b, 8)[0] == 2 else 108  # version 3: + theta, psi, head_fixed
+v = struct.unpack_from("<I", b, 8)[0]; per = {2: 91, 3: 108}.get(v, 112)  # 3: + theta, psi, head_fixed; 4: + proximity_ratio
 print(struct.unpack_from("<ddQ", b, 40 + per * n)[2])
 PY
 }

@@ -163,7 +163,7 @@ def main():
     b = open(os.path.join(out, "checkpoint.bin"), "rb").read()
     if b[:8] != b"PFSPHCKP": fail("checkpoint.bin: bad magic")
     n = struct.unpack_from("<Q", b, 32)[0]
-    per = 91 if struct.unpack_from("<I", b, 8)[0] == 2 else 108  # version 3: + theta, psi, head_fixed
+    v = struct.unpack_from("<I", b, 8)[0]; per = {2: 91, 3: 108}.get(v, 112)  # 3: + theta, psi, head_fixed; 4: + proximity_ratio
     t, dt, st = struct.unpack_from("<ddQ", b, 40 + per * n)
     if n != n_total or st != steps: fail(f"checkpoint.bin: {n} particles at step {st}, expected {n_total} at {steps}")
 

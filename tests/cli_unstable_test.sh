@@ -89,7 +89,7 @@ if os.path.exists(ck):
     b = open(ck, "rb").read()
     if b[:8] != b"PFSPHCKP": fail("checkpoint.bin: bad magic")
     nn = struct.unpack_from("<Q", b, 32)[0]
-    per = 91 if struct.unpack_from("<I", b, 8)[0] == 2 else 108  # version 3: + theta, psi, head_fixed
+    v = struct.unpack_from("<I", b, 8)[0]; per = {2: 91, 3: 108}.get(v, 112)  # 3: + theta, psi, head_fixed; 4: + proximity_ratio
     cs = struct.unpack_from("<ddQ", b, 40 + per * nn)[2]
     if cs >= fail_step: fail(f"checkpoint.bin is at step {cs}, not before the failure at step {fail_step}")
     print(f"checkpoint at step {cs}")

@@ -23,7 +23,9 @@ namespace {
 static_assert(std::endian::native == std::endian::little, "checkpoint format is little-endian");
 
 constexpr char kMagic[8] = {'P', 'F', 'S', 'P', 'H', 'C', 'K', 'P'};
-constexpr std::uint32_t kVersion = 3;  // 2: + engine_state blob; 3: + Richards arrays, state
+// 2: + engine_state blob; 3: + Richards arrays, state; 4: + the proximity ratio (a snapshot
+// written at the restart step, of output that failed there, shows the step's own)
+constexpr std::uint32_t kVersion = 4;
 constexpr std::uint32_t kOldestVersion = 2;  // still loadable (Richards fields get defaults)
 constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8 + 8;
 constexpr std::size_t kBytesPerParticle = 10 * 8 + 1 + 2 + 8;  // 10 doubles, kind, material, id
@@ -78,8 +80,9 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
   for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho})
     if (v->size() < n) throw std::runtime_error("save_checkpoint: a state array is shorter than n_local");
   if (p.kind.size() < n || p.material.size() < n || p.id.size() < n || p.theta.size() < n ||
-      p.psi.size() < n || p.head_fixed.size() < n)
-    throw std::runtime_error("save_checkpoint: kind/material/id/theta/psi/head_fixed shorter than n_local");
+      p.psi.size() < n || p.head_fixed.size() < n || p.proximity_ratio.size() < n)
+    throw std::runtime_error("save_checkpoint: kind/material/id/theta/psi/head_fixed/proximity_ratio shorter "
+                             "than n_local");
   const std::uint64_t n_all = comm.sum(std::uint64_t(n));  // (every rank's, in rank order)
 
   std::optional<AtomicFileWriter> file;
@@ -110,6 +113,7 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
   array(p.theta);
   array(p.psi);
   array(p.head_fixed);
+  array(p.proximity_ratio);
   if (!file) return;
   Writer w;
   w.put(m.time);
@@ -196,7 +200,7 @@ CheckpointFile::CheckpointFile(const std::string& path, bool verify) : path_(pat
     pread_exact(f.fd, path, &n_, 8, kHeaderBytes);
     // Reject absurd counts before reading further.
     if (n_ > payload_bytes / kBytesPerParticle) throw std::runtime_error("particle count exceeds the payload");
-    const std::uint64_t per = kBytesPerParticle + (version_ >= 3 ? 8 + 8 + 1 : 0);
+    const std::uint64_t per = kBytesPerParticle + (version_ >= 3 ? 8 + 8 + 1 : 0) + (version_ >= 4 ? 4 : 0);
     if (8 + n_ * per > payload_bytes) throw std::runtime_error("payload ends early");
     const std::uint64_t tail_at = 8 + n_ * per;
     std::string tail(std::size_t(payload_bytes - tail_at), '\0');
@@ -244,9 +248,10 @@ CheckpointFile CheckpointFile::open(const std::string& dir, bool warn) {
 }
 
 // Offset (from the file's start) and element size of state array a, in file order: x y z vx
-// vy vz ax ay az rho (0-9), kind (10), material (11), id (12), theta psi head_fixed (13-15).
+// vy vz ax ay az rho (0-9), kind (10), material (11), id (12), theta psi head_fixed (13-15),
+// proximity_ratio (16).
 std::pair<std::uint64_t, std::size_t> CheckpointFile::array_at(int a) const {
-  static constexpr std::size_t kSize[16] = {8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 1, 2, 8, 8, 8, 1};
+  static constexpr std::size_t kSize[17] = {8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 1, 2, 8, 8, 8, 1, 4};
   std::uint64_t off = kHeaderBytes + 8;
   for (int b = 0; b < a; ++b) off += n_ * kSize[b];
   return {off, kSize[a]};
@@ -328,7 +333,12 @@ void CheckpointFile::read(Particles& p, const std::vector<std::uint64_t>* which)
   std::fill(q.vbx.begin(), q.vbx.end(), 0.0f);
   std::fill(q.vby.begin(), q.vby.end(), 0.0f);
   std::fill(q.vbz.begin(), q.vbz.end(), 0.0f);
-  std::fill(q.proximity_ratio.begin(), q.proximity_ratio.end(), 0.0f);
+  // (the step's proximity ratio, for output written at the restart step; before version 4 the
+  // solids' 1 and the fluid's 0 until the first step computes it)
+  if (version_ >= 4)
+    read_array(16, q.proximity_ratio.data(), which);
+  else
+    std::fill(q.proximity_ratio.begin(), q.proximity_ratio.end(), 0.0f);
   p = std::move(q);
 }
 

@@ -1,5 +1,8 @@
 #include "io/series_csv.hpp"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -84,6 +87,9 @@ SeriesWriter::SeriesWriter(std::string path, std::vector<std::string> columns,
   file_.reset(std::fopen(path_.c_str(), "a"));
   if (!file_)
     throw std::runtime_error("SeriesWriter: cannot open '" + path_ + "': " + std::strerror(errno));
+  // (unbuffered: a row that fails to go out whole is cut back below, and no part of it
+  // waits in a buffer to be written later)
+  std::setvbuf(file_.get(), nullptr, _IONBF, 0);
 }
 
 void SeriesWriter::row(const std::vector<double>& values) {
@@ -97,9 +103,16 @@ void SeriesWriter::row(const std::vector<double>& values) {
     line += fmt::format("{:.17g}", values[i]);
   }
   line += '\n';
+  const int fd = fileno(file_.get());
+  struct stat st {};
+  const bool sized = ::fstat(fd, &st) == 0;
   if (std::fwrite(line.data(), 1, line.size(), file_.get()) != line.size() ||
-      std::fflush(file_.get()) != 0)
-    throw std::runtime_error("SeriesWriter: cannot write '" + path_ + "': " + std::strerror(errno));
+      std::fflush(file_.get()) != 0) {
+    const int err = errno;
+    // A full disk may take part of the row: cut it off, so the file ends with whole rows.
+    if (sized && S_ISREG(st.st_mode) && ::ftruncate(fd, st.st_size) == 0) std::clearerr(file_.get());
+    throw std::runtime_error("SeriesWriter: cannot write '" + path_ + "': " + std::strerror(err));
+  }
 }
 
 

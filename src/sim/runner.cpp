@@ -101,6 +101,10 @@ std::string read_file_or_empty(const std::string& path) {
 }
 
 // run.json's status ("finished", "interrupted", ...) of the run in `dir`; "" if unreadable.
+// The key of a checkpoint's record (extra_json) that marks it as written at the end of a
+// finished run; not a case value, so left out of the restart's comparison with the case.
+constexpr const char* kFinishedKey = "checkpoint.written_at_the_end";
+
 std::string previous_status(const std::string& dir) {
   try {
     const nlohmann::json j = nlohmann::json::parse(read_file(dir + "/run.json"));
@@ -153,6 +157,9 @@ class Run {
   Run(const RunOptions& opt, CaseConfig cfg, std::string out) : opt_(opt), cfg_(std::move(cfg)), out_(std::move(out)) {}
   // The restart read checkpoint.prev.bin because checkpoint.bin failed its check.
   void restarted_from_fallback() { from_fallback_ = true; }
+  // Whether the checkpoint restarted from was written at the end of a finished run (its
+  // off-grid end row belongs to the series), as the checkpoint records it.
+  void restarted_from_finished(bool finished) { from_finished_ = finished; }
 
   // On several ranks every rank runs this loop in step (the simulation's collectives); the
   // root alone writes files and prints.
@@ -188,7 +195,7 @@ class Run {
       // it keeps its end's snapshot.)
       const std::uint64_t s = sim_->step_count();
       const bool on_grid = s == 0 || (c.series_every && s % c.series_every == 0);
-      const bool drop = restarted && !on_grid && previous_status(out_) != "finished";
+      const bool drop = restarted && !on_grid && !from_finished_;
       series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
                                                drop ? s - 1 : s);
     }
@@ -202,8 +209,12 @@ class Run {
         pvd_->write();
         kept_step = series_->last_kept_step();
         // (rows lost before the restart: a cut or replaced file; the run goes on, and says so)
-        const long long expected = c.series_every ? (long long)(sim_->step_count() / c.series_every * c.series_every) : -1;
-        if (c.series_every && kept_step < expected && !opt_.quiet)
+        // (only the restart step's own row missing: a run stopped there by an output that
+        // failed, whose checkpoint holds that step; it is written below)
+        const long long step = (long long)sim_->step_count();
+        const long long expected = c.series_every ? step / (long long)c.series_every * (long long)c.series_every : -1;
+        const bool only_this_row = expected == step && kept_step >= step - (long long)c.series_every;
+        if (c.series_every && kept_step < expected && !only_this_row)
           std::fprintf(stderr, "pfsph: warning: %s/series.csv ends at step %lld, the checkpoint is at step %llu: "
                        "its rows in between are missing (the file was cut or replaced) and stay missing\n",
                        out_.c_str(), kept_step, (unsigned long long)sim_->step_count());
@@ -226,15 +237,38 @@ class Run {
       if (n_snapshots > 0 && last_snapshot_time == sim_->time())
         last_snapshot_step_ = sim_->step_count();
       last_checkpoint_step_ = sim_->step_count();
+      // Output due at the restart step and missing: a run that stopped with exit 5 checkpointed
+      // the step whose snapshot or series row failed; written now, the series goes on as the
+      // uninterrupted run's. (A run stopped otherwise wrote them before its checkpoint.)
+      const std::uint64_t s = sim_->step_count();
+      if (c.series_every && s % c.series_every == 0 && kept_step < (long long)s) missing_at_restart_.push_back("series");
+      if (c.snapshot_every > 0) {
+        const double due = std::floor((sim_->time() + time_slack(c.snapshot_every)) / c.snapshot_every) * c.snapshot_every;
+        if (n_snapshots == 0 || last_snapshot_time + time_slack(c.snapshot_every) < due)
+          missing_at_restart_.push_back("snapshot");
+      } else if (n_snapshots == 0) {
+        missing_at_restart_.push_back("snapshot");  // (the first snapshot, of step 0)
+      }
       if (root_) {
         std::error_code ec;
         fs::remove(out_ + "/interrupted_state.vtu", ec);  // (the state this run continues from)
         fs::remove(out_ + "/unstable_state.vtu", ec);     // (a stop this run goes past, or meets again)
       }
     } else {
-      write_series();
-      write_snapshot();
       next_snapshot_ = c.snapshot_every;
+      missing_at_restart_ = {"series", "snapshot"};  // (the start's outputs, written below)
+    }
+    // (disk full, permissions) An output that fails here stops the run as one in the loop
+    // does: exit 5, run.json "failed", a checkpoint of this step if it can be written.
+    std::string start_error;
+    try {
+      for (const auto& what : missing_at_restart_) {
+        if (what == "series") write_series();
+        if (what == "snapshot") write_snapshot();
+      }
+    } catch (const std::exception& e) {
+      if (sim_->comm().parallel()) throw;
+      start_error = e.what();
     }
     // A restart's --set values join overrides.txt only now that the checkpoint, the case and
     // the outputs have been read: a restart that fails leaves the run as it was.
@@ -255,7 +289,7 @@ class Run {
       if (!ec && !opt_.quiet)
         std::fprintf(stderr, "pfsph: the damaged checkpoint.bin is kept as checkpoint.damaged.bin\n");
     }
-    write_run_json("running", "");
+    if (start_error.empty()) write_run_json("running", "");
     // (on ranks: run.json is there before any rank can meet an error and mark it failed)
     if (sim_->comm().parallel()) sim_->comm().barrier();
     const bool tty = isatty(STDERR_FILENO) && !opt_.quiet;
@@ -264,6 +298,11 @@ class Run {
     const std::uint64_t step0 = sim_->step_count();
     std::string status = "finished", reason;
     int code = 0;
+    if (!start_error.empty()) {
+      status = "failed";
+      reason = fmt::format("an output could not be written: {}", start_error);
+      code = 5;
+    }
     if (restarted && done() && !opt_.quiet)
       std::fprintf(stderr,
                    "pfsph: %s is already at its end (t = %.6g s, step %llu; time.end = %.6g s, "
@@ -271,7 +310,7 @@ class Run {
                    "or --set time.max_steps=...\n",
                    out_.c_str(), sim_->time(), (unsigned long long)sim_->step_count(), c.t_end,
                    (unsigned long long)c.max_steps);
-    while (true) {
+    while (code == 0) {
       if (done()) break;
       // (a signal may reach the ranks at different steps: they stop at the same one)
       const int sig = sim_->comm().parallel() ? int(sim_->comm().max(double(g_signal.load())))
@@ -328,8 +367,11 @@ class Run {
         if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint();
       } catch (const std::exception& e) {
         // (disk full, permissions) One process stops here and says so. On several ranks the
-        // root alone meets it, and run_case ends them all.
-        if (sim_->comm().parallel()) throw;
+        // root alone meets it, and run_case ends them all, run.json marked first.
+        if (sim_->comm().parallel()) {
+          mark_run_failed(fmt::format("an output could not be written: {}", e.what()));
+          throw;
+        }
         status = "failed";
         reason = fmt::format("an output could not be written: {}", e.what());
         code = 5;
@@ -342,6 +384,35 @@ class Run {
       }
     }
     if (tty) std::fputs("\n", stderr);
+    if (code == 0 || code == 4) {
+      try {
+        if (series_last_step_ != sim_->step_count()) write_series();
+        if (code == 4) {
+          // The state at the interruption goes to a file of its own, not into the snapshot
+          // series: a restarted run's snapshots are the uninterrupted run's, file for file.
+          if (last_snapshot_step_ != sim_->step_count())
+            write_vtu(out_ + "/interrupted_state.vtu", sim_->particles(), sim_->time(), sim_->step_count(),
+                      water_fields(*sim_, sim_->particles()), {}, sim_->comm());  // (collective)
+        } else if (last_snapshot_step_ != sim_->step_count()) {
+          write_snapshot();
+        }
+        // (a finished run's checkpoint says so: an extension keeps its end row, see from_finished_)
+        if (last_checkpoint_step_ != sim_->step_count() || (code == 0 && !last_checkpoint_finished_))
+          write_checkpoint(/*finished=*/code == 0);
+        if (code == 4 && root_)
+          std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: pfsph run --restart %s\n",
+                       sim_->time(), out_.c_str());
+      } catch (const std::exception& e) {
+        // (disk full, permissions at the end: as in the loop, exit 5 and a checkpoint if it can)
+        if (sim_->comm().parallel()) {
+          mark_run_failed(fmt::format("an output could not be written: {}", e.what()));
+          throw;
+        }
+        status = "failed";
+        reason = fmt::format("an output could not be written: {}", e.what());
+        code = 5;
+      }
+    }
     if (code == 3) {
       // Keep the last good output: no checkpoint or snapshot of the broken state joins the
       // series; the broken state goes to a separate file for inspection.
@@ -376,23 +447,13 @@ class Run {
       }
       std::fprintf(stderr, "pfsph: run stopped at t = %.6g s, step %llu: %s\n", sim_->time(),
                    (unsigned long long)sim_->step_count(), reason.c_str());
-      std::fprintf(stderr, "pfsph: %s; free space (or fix the permissions), then continue with: "
-                   "pfsph run --restart %s\n", saved.c_str(), out_.c_str());
-    } else {
-      if (series_last_step_ != sim_->step_count()) write_series();
-      if (code == 4) {
-        // The state at the interruption goes to a file of its own, not into the snapshot
-        // series: a restarted run's snapshots are the uninterrupted run's, file for file.
-        if (last_snapshot_step_ != sim_->step_count())
-          write_vtu(out_ + "/interrupted_state.vtu", sim_->particles(), sim_->time(), sim_->step_count(),
-                    water_fields(*sim_, sim_->particles()), {}, sim_->comm());  // (collective)
-      } else if (last_snapshot_step_ != sim_->step_count()) {
-        write_snapshot();
-      }
-      if (last_checkpoint_step_ != sim_->step_count()) write_checkpoint();
-      if (code == 4 && root_)
-        std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: pfsph run --restart %s\n",
-                     sim_->time(), out_.c_str());
+      if (last_checkpoint_step_ == ~0ull)
+        std::fprintf(stderr, "pfsph: %s; free space (or fix the permissions), then start it again: "
+                     "pfsph run CASE.toml --out %s --force (with the --set values of %s/overrides.txt)\n",
+                     saved.c_str(), out_.c_str(), out_.c_str());
+      else
+        std::fprintf(stderr, "pfsph: %s; free space (or fix the permissions), then continue with: "
+                     "pfsph run --restart %s\n", saved.c_str(), out_.c_str());
     }
     try {
       write_run_json(status, reason);
@@ -467,7 +528,7 @@ class Run {
     if (root_) pvd_->add(sim_->time(), name);
     last_snapshot_step_ = sim_->step_count();
   }
-  void write_checkpoint() {
+  void write_checkpoint(bool finished = false) {
     CheckpointMeta m;
     m.engine_state = sim_->engine_state();
     m.richards_state = sim_->richards_state();
@@ -478,12 +539,15 @@ class Run {
     // What a restart may not change, as this run had it: a restart compares the run's
     // case.toml with it (an edited file would reinterpret the particles).
     // (invalid UTF-8 in a path: U+FFFD, as in the restart's comparison below)
-    m.extra_json = restart_fixed_part(cfg_).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    nlohmann::json fixed = restart_fixed_part(cfg_);
+    fixed[kFinishedKey] = finished;  // (not part of the case: taken out before the comparison)
+    m.extra_json = fixed.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     save_checkpoint(out_, sim_->particles(), m, sim_->comm());  // (collective, after engine_state's)
     // Several ranks: the restart from this checkpoint rebuilds at its first step; so does
     // this run (bit-identical continuations).
     if (sim_->comm().parallel()) sim_->rebuild_at_next_step();
     last_checkpoint_step_ = sim_->step_count();
+    last_checkpoint_finished_ = finished;
   }
   void print_progress(bool tty, std::uint64_t step0, Clock::time_point t_start) {
     const double wall = seconds_since(t_start);
@@ -618,6 +682,9 @@ class Run {
   std::uint64_t steps_timed_ = 0;
   double particle_steps_ = 0;  // sum over the timed steps of the particles stepped
   bool from_fallback_ = false;
+  bool from_finished_ = false;            // (restarted_from_finished)
+  bool last_checkpoint_finished_ = false;  // the last checkpoint written was a finished run's end
+  std::vector<std::string> missing_at_restart_;  // "series", "snapshot": due at the start, not there
   Clock::time_point t0_ = Clock::now();
 };
 
@@ -808,6 +875,9 @@ int run_case(const RunOptions& opt) {
   bool restarted = false;
   RunDirLock lock;  // (held by the root until the run ends)
   bool fell_back = false;  // (the root's restart read checkpoint.prev.bin)
+  // (whether the checkpoint was a finished run's end; checkpoints before session 26 do not
+  // say, and run.json's status stands in for it)
+  std::optional<bool> finished_checkpoint;
   try {
     if (!opt.restart_dir.empty()) {
       out = opt.restart_dir;
@@ -842,13 +912,21 @@ int run_case(const RunOptions& opt) {
           if (!fs::exists(out + "/checkpoint.bin") && !fs::exists(out + "/checkpoint.prev.bin")) {
             const std::string st = previous_status(out);
             long long reached = -1;  // (run.json's step, when readable)
+            std::string why;         // (and its reason)
             try {
               const nlohmann::json j = nlohmann::json::parse(read_file(out + "/run.json"));
               if (j.contains("step") && j["step"].is_number()) reached = j["step"].get<long long>();
+              if (j.contains("reason") && j["reason"].is_string()) why = j["reason"].get<std::string>();
             } catch (const std::exception&) {
             }
             const std::string again = fmt::format("start it again with pfsph run CASE.toml --out {} --force and "
                                                   "the --set values of {}/overrides.txt", out, out);
+            if (st == "failed" && why.find("an output could not be written") != std::string::npos)
+              // (an output that failed, the checkpoints too: a full disk)
+              throw CaseError(fmt::format(
+                  "{}: no checkpoint to continue from: the run failed (run.json's reason) before one could be "
+                  "written; {}",
+                  out, again));
             if (cfg.checkpoint_every > 0 && reached >= (long long)cfg.checkpoint_every)
               throw CaseError(fmt::format(
                   "{}: no checkpoint to continue from: its checkpoint files (checkpoint.bin, "
@@ -884,6 +962,8 @@ int run_case(const RunOptions& opt) {
         } catch (const std::exception&) {
           throw std::runtime_error(fmt::format("{}: the checkpoint's record of the case is unreadable", out));
         }
+        if (then.contains(kFinishedKey) && then[kFinishedKey].is_boolean()) finished_checkpoint = then[kFinishedKey].get<bool>();
+        then.erase(kFinishedKey);
         for (auto& [key, value] : then.items())  // (checkpoints before session 24 record it)
           if (key.starts_with("body.") && value.is_object()) {
             value.erase("resolved");
@@ -948,8 +1028,18 @@ int run_case(const RunOptions& opt) {
         try {
           fs::create_directories(out);
           lock = RunDirLock(out);
+          // (read before --force clears the directory: the case may be DIR/case.toml itself)
+          const std::string case_text = read_file(opt.case_path);
+          // A case.toml without a run.json beside it is not a run's copy: the user's own
+          // file, which the copy would replace.
+          if (!opt.force && !fs::exists(out + "/run.json") && fs::exists(out + "/case.toml") &&
+              read_file_or_empty(out + "/case.toml") != case_text)
+            throw CaseError(fmt::format("{}/case.toml is there, and is not {} (no run.json: not a run's copy): "
+                                        "the run would write its copy of the case over it; move it, choose "
+                                        "another --out, or pass --force",
+                                        out, opt.case_path));
           if (opt.force) remove_earlier_run(out);
-          write_file_atomic(out + "/case.toml", read_file(opt.case_path));
+          write_file_atomic(out + "/case.toml", case_text);
           std::string ov;
           for (const auto& o : opt.overrides) ov += o + "\n";
           write_file_atomic(out + "/overrides.txt", ov);
@@ -999,6 +1089,7 @@ int run_case(const RunOptions& opt) {
   try {
     Run run(opt, cfg, out);
     if (fell_back) run.restarted_from_fallback();
+    if (restarted) run.restarted_from_finished(finished_checkpoint.value_or(previous_status(out) == "finished"));
     return run.execute(std::move(sim), restarted);
   } catch (const std::exception& e) {
     if (!comm.parallel()) return error(e.what());

@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# End to end: outputs that cannot be written lose nothing else (the filesystem-adversity
+# report). A directory in the way of a snapshot's name makes that write fail, like a full
+# disk or a read-only mount would, without either:
+#  (a) a snapshot that fails mid-run: exit 5, run.json "failed", a checkpoint of the step;
+#      once the way is clear the restart writes that snapshot, and the run's files match an
+#      uninterrupted run's byte for byte;
+#  (b) the first snapshot (step 0) and (c) the last (the end) fail the same way: exit 5 and
+#      "failed" (it had been exit 2 with run.json left "running" and no checkpoint);
+#  (d) a finished run extended, whose extension is killed before its first checkpoint, keeps
+#      the finished run's end row (run.json said "running" by then, and the row was dropped);
+#  (e) --force in a directory that holds the case file itself, as case.toml (it was deleted
+#      before being read); a case.toml there that is not a run's copy is not written over.
+#
+# Usage (ctest does this): bash tests/cli_output_failure_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-output-failure "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+step() { echo "--- $*"; }
+has() { grep -Eq -- "$2" "$1" || { cat "$1" >&2; fail "$1 does not match /$2/"; }; }
+status() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['status'])" "$1/run.json"; }
+same_files() {  # same_files REF DIR: series, pvd and every snapshot byte for byte
+  cmp -s "$1/series.csv" "$2/series.csv" || fail "$2/series.csv differs from $1's"
+  cmp -s "$1/snapshots.pvd" "$2/snapshots.pvd" || fail "$2/snapshots.pvd differs from $1's"
+  local f
+  for f in "$1"/snapshots/*.vtu; do
+    cmp -s "$f" "$2/snapshots/$(basename "$f")" || fail "$2/snapshots/$(basename "$f") differs from $1's"
+  done
+  [[ $(ls "$1/snapshots" | wc -l) -eq $(ls "$2/snapshots" | wc -l) ]] || fail "$2 has another number of snapshots"
+}
+COMMON=(--threads 1 --quiet --set time.max_steps=120 --set output.snapshot_every=4e-4 --set output.checkpoint_every=50)
+
+expect_rc 0 ref "$PFSPH" run "$CASE" --out ref "${COMMON[@]}"
+[[ -f ref/snapshots/snap_000003.vtu ]] || fail "the reference run has no fourth snapshot"
+
+step "(a) a snapshot that cannot be written mid-run: exit 5, and the restart writes it"
+mkdir -p a/snapshots/snap_000003.vtu
+expect_rc 5 a-run "$PFSPH" run "$CASE" --out a "${COMMON[@]}"
+has a-run.err "an output could not be written: .*snap_000003.vtu"
+has a-run.err "checkpoint.bin holds step [0-9]+; .* continue with: pfsph run --restart a"
+[[ $(status a) == failed ]] || fail "(a) run.json says $(status a), not failed"
+rmdir a/snapshots/snap_000003.vtu
+expect_rc 0 a-restart "$PFSPH" run --restart a --threads 1 --quiet
+same_files ref a
+
+step "(b) the first snapshot fails: exit 5, run.json failed, and a clear way on"
+mkdir -p b/snapshots/snap_000000.vtu
+expect_rc 5 b-run "$PFSPH" run "$CASE" --out b "${COMMON[@]}"
+[[ $(status b) == failed ]] || fail "(b) run.json says $(status b), not failed"
+rmdir b/snapshots/snap_000000.vtu
+expect_rc 0 b-restart "$PFSPH" run --restart b --threads 1 --quiet
+same_files ref b
+
+step "(c) the end's snapshot fails: exit 5 and a checkpoint of the end; the restart writes it"
+END=(--threads 1 --quiet --set time.max_steps=60 --set output.snapshot_every=0 --set output.checkpoint_every=0)
+expect_rc 0 c-ref "$PFSPH" run "$CASE" --out c-ref "${END[@]}"
+mkdir -p c/snapshots/snap_000001.vtu
+expect_rc 5 c-run "$PFSPH" run "$CASE" --out c "${END[@]}"
+[[ $(status c) == failed ]] || fail "(c) run.json says $(status c), not failed"
+has c-run.err "checkpoint.bin holds step 60"
+rmdir c/snapshots/snap_000001.vtu
+expect_rc 0 c-restart "$PFSPH" run --restart c --threads 1 --quiet
+same_files c-ref c
+
+step "(d) a finished run's end row outlives an extension killed before its first checkpoint"
+# (60 steps: off the series_every = 25 grid; the extension is killed once run.json says running)
+expect_rc 0 d-run "$PFSPH" run "$CASE" --out d --threads 1 --quiet --set time.max_steps=60 \
+  --set output.series_every=25 --set output.checkpoint_every=0
+grep -q "^[^,]*,60," d/series.csv || fail "(d) the finished run has no row at its end, step 60"
+"$PFSPH" run --restart d --threads 1 --quiet --set time.max_steps=3000 > d-extend.out 2>&1 &
+pid=$!
+for _ in $(seq 600); do
+  [[ -f d/run.json && $(status d 2>/dev/null || true) == running ]] && break
+  sleep 0.05
+done
+kill -KILL $pid 2>/dev/null || true
+wait $pid 2>/dev/null || true
+[[ $(status d) == running ]] || fail "(d) the extension was not running when killed ($(status d))"
+expect_rc 0 d-again "$PFSPH" run --restart d --threads 1 --quiet --set time.max_steps=100
+grep -q "^[^,]*,60," d/series.csv || fail "(d) the restart dropped the finished run's end row (step 60)"
+
+step "(e) --force where the case file is DIR/case.toml; a foreign case.toml is kept"
+mkdir e && cp "$CASE" e/case.toml
+(cd e && expect_rc 0 ../e-run "$PFSPH" run case.toml --out . --force --threads 1 --quiet --set time.max_steps=5)
+cmp -s "$CASE" e/case.toml || fail "(e) --force changed or lost e/case.toml"
+[[ $(status e) == finished ]] || fail "(e) the run in the case's own directory did not finish"
+mkdir f && echo "# my notes" > f/case.toml
+expect_rc 2 f-run "$PFSPH" run "$CASE" --out f --threads 1 --quiet --set time.max_steps=5
+has f-run.err "f/case.toml is there, and is not .* the run would write its copy of the case over it"
+grep -q "my notes" f/case.toml || fail "(e) the user's f/case.toml was written over"
+
+echo "PASS: cli_output_failure"
