@@ -3,7 +3,7 @@
 // run is bit-identical to an uninterrupted one.
 //
 // dir/checkpoint.bin (little-endian):
-//   header  : magic "PFSPHCKP" (8 bytes), u32 version (3), u32 0, u64 payload bytes,
+//   header  : magic "PFSPHCKP" (8 bytes), u32 version (4), u32 0, u64 payload bytes,
 //             u64 FNV-1a 64 of the payload
 //   payload : u64 n (local particles); f64[n] x y z vx vy vz ax ay az rho; u8[n] kind;
 //             u16[n] material; u64[n] id; f64 time, f64 dt, u64 step, u64 next_id,
@@ -12,6 +12,8 @@
 //   version 3 adds f64[n] theta, f64[n] psi, u8[n] head_fixed after id, and
 //             u64 len, char[len] richards_state at the end. Version 2 files still load
 //             (fluid theta = 1, everything else 0).
+//   version 4 adds f32[n] proximity_ratio after head_fixed (the step's, for a snapshot the
+//             restart writes at its step). Version 3 files load with it 0.
 // The previous checkpoint is kept as dir/checkpoint.prev.bin.
 #include <cstdint>
 #include <string>
