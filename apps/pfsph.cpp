@@ -819,7 +819,8 @@ int analyze_front(const FrontCli& c) {
                              : case_number_at(run, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
                                               1.296e-3);
   o.rho = std::isfinite(c.rho) ? c.rho : case_number(run, "particles", "rho0", 1000, /*positive=*/true);
-  const Vec3 gvec = case_vec3(run, "gravity", "g", Vec3{0, -9.81, 0});
+  // (a time-dependent g, as mu above: the value at the window's start, or the schedule's end)
+  const Vec3 gvec = case_gravity_at(run, std::isfinite(c.t_from) ? c.t_from : INFINITY);
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
 
   // The fracture's frame (docs/analysis.md, "Inclined fractures"): the run's fracture bodies,

@@ -6,7 +6,8 @@
 #  - an inclined fracture (inclination_deg = 30 in run.json): phi comes from the fracture body,
 #    positions run down the fracture's plane; --flow-axis -y measures along y with a warning;
 #    --phi overrides; differently inclined fracture bodies need --phi and --flow-axis;
-#  - the Eq. 5.22 verdict printed matches q/(K_s cos phi) on either side of 1.
+#  - the Eq. 5.22 verdict printed matches q/(K_s cos phi) on either side of 1;
+#  - a time-dependent g enters K_s at the window's start.
 #
 # Usage (ctest does this): bash tests/cli_analyze_front_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -54,6 +55,9 @@ def periodic_frame(t):
 case = dict(base, domain={"lo": [0, -0.1, -0.003], "hi": [0.02, 0.01, 0.003], "periodic": [True, False, False]},
             body=[])
 write_run("periodic", [periodic_frame(t) for t in times], case)
+# the same with gravity that grows in time (gravity.g_schedule in run.json): K_s takes g at --from
+write_run("gsched", [periodic_frame(t) for t in times],
+          dict(case, gravity={"g": [0, -9.81, 0], "g_schedule": [[0.0, [0, -9.81, 0]], [1.0, [0, -19.62, 0]]]}))
 
 # --- inclined: a fracture inclined by 30 deg about x (docs/case-format.md, [body.fracture]):
 # v = y cos phi - z sin phi up the plane, w = y sin phi + z cos phi across the 2 mm aperture;
@@ -106,6 +110,15 @@ import json, sys
 j = json.load(open('pm.json')); v = [s['v_sec'] for s in j['section']]
 sys.exit(0 if abs(v[0] - 0.2) < 1e-6 and abs(v[3] - 0.2) < 1e-6 and j['n_tips'] == 5 else 1)" \
   || { cat pm.txt; fail "--min-cluster 15: sections 1 and 4 should follow the slug at 0.2 m/s"; }
+
+step "a time-dependent g: K_s takes its value at --from"
+"$PFSPH" analyze front gsched --sections 4 --aperture 2e-3 --from 0.1 --json g.json > g.txt \
+  || { cat g.txt; fail "analyze front (g schedule) exited with $?"; }
+$PY -c "
+import json, sys
+j = json.load(open('g.json')); want = 2e-3**2 / 12 * 1000 * 9.81 * 1.1 / 1e-3
+sys.exit(0 if abs(j['K_s'] - want) < 1e-9 * want else 1)" \
+  || { cat g.txt; fail "K_s should use g at t = 0.1 s (1.1 times 9.81 m/s^2)"; }
 
 step "inclined fracture: phi from the fracture body, positions down its plane"
 "$PFSPH" analyze front inclined --sections 4 --aperture 2e-3 --Q 1.25e-4 --json i.json > i.txt 2> i.err \
