@@ -954,6 +954,15 @@ int analyze_front(const FrontCli& c) {
   if (!c.no_plane) plane = std::isfinite(c.plane) ? c.plane : (solids ? o.flow.sign * down : NAN);
   o.origin = origin + off;
   o.plane = plane + off;
+  // The run's inflow boxes: water joined to a source is not a detached fingertip.
+  const nlohmann::json inflows = run.cas.is_object() ? run.cas.value("inflow", nlohmann::json()) : nullptr;
+  for (const auto& in : inflows.is_array() ? inflows : nlohmann::json::array()) {
+    bool ok_lo = false, ok_hi = false;
+    const Vec3 lo = in.is_object() ? vec3_of(in.value("lo", nlohmann::json()), ok_lo) : Vec3{};
+    const Vec3 hi = in.is_object() ? vec3_of(in.value("hi", nlohmann::json()), ok_hi) : Vec3{};
+    if (!ok_lo || !ok_hi) bad_key(run, "inflow.lo/hi", "arrays of three numbers");
+    o.sources.push_back({lo, hi});
+  }
 
   FrontTracker tr(o);
   for (std::size_t k = 0; k < run.snapshots.size(); ++k) {

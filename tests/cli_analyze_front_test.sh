@@ -7,7 +7,8 @@
 #    positions run down the fracture's plane; --flow-axis -y measures along y with a warning;
 #    --phi overrides; differently inclined fracture bodies need --phi and --flow-axis;
 #  - the Eq. 5.22 verdict printed matches q/(K_s cos phi) on either side of 1;
-#  - a time-dependent g enters K_s at the window's start.
+#  - a time-dependent g enters K_s at the window's start;
+#  - water in an inflow box is not a detached fingertip; a plane above the inlet is refused.
 #
 # Usage (ctest does this): bash tests/cli_analyze_front_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -55,6 +56,19 @@ def periodic_frame(t):
 case = dict(base, domain={"lo": [0, -0.1, -0.003], "hi": [0.02, 0.01, 0.003], "periodic": [True, False, False]},
             body=[])
 write_run("periodic", [periodic_frame(t) for t in times], case)
+# --- a source: water placed in an inflow box 1.5-4.5 mm below the inlet (a pour source fills
+# its box from the bottom up), the first snapshot dry; with the box in run.json it is water at
+# its source, not a detached fingertip
+def source_frame(t):
+    pos = list(solid); typ = [1] * len(pos); vel = [(0, 0, 0)] * len(pos)
+    if t > 0:
+        for i in range(4):
+            for j in range(4):
+                pos.append(((i + 0.5) * dx, -0.5e-3 - (2e-3 + 0.01 * t + j * dx), 0.0)); typ.append(0); vel.append((0, -0.01, 0))
+    return (t, pos, typ, vel)
+src = {"name": "top", "lo": [0, -8e-3, -1e-3], "hi": [0.02, -1e-3, 1e-3]}
+write_run("source", [source_frame(t) for t in times], dict(case, inflow=[src]))
+write_run("nosource", [source_frame(t) for t in times], case)
 # the same with gravity that grows in time (gravity.g_schedule in run.json): K_s takes g at --from
 write_run("gsched", [periodic_frame(t) for t in times],
           dict(case, gravity={"g": [0, -9.81, 0], "g_schedule": [[0.0, [0, -9.81, 0]], [1.0, [0, -19.62, 0]]]}))
@@ -119,6 +133,18 @@ import json, sys
 j = json.load(open('g.json')); want = 2e-3**2 / 12 * 1000 * 9.81 * 1.1 / 1e-3
 sys.exit(0 if abs(j['K_s'] - want) < 1e-9 * want else 1)" \
   || { cat g.txt; fail "K_s should use g at t = 0.1 s (1.1 times 9.81 m/s^2)"; }
+
+step "water in an inflow box is joined to its source; a plane above the inlet is refused"
+"$PFSPH" analyze front source --sections 4 --json s.json > s.txt || { cat s.txt; fail "analyze front (source) exited with $?"; }
+"$PFSPH" analyze front nosource --sections 4 --json ns.json > ns.txt || { cat ns.txt; fail "analyze front (nosource) exited with $?"; }
+$PY -c "
+import json, sys
+a = json.load(open('s.json')); b = json.load(open('ns.json'))
+sys.exit(0 if a['n_tips'] == 0 and b['n_tips'] == 4 else 1)" \
+  || fail "fingertips: $(grep -c . s.txt) lines; water in the source's box should give none, without the box 4"
+set +e; "$PFSPH" analyze front source --sections 4 --plane 0.0 > above.out 2> above.err; rc=$?; set -e
+[[ $rc -eq 2 ]] || { cat above.out above.err; fail "a plane above the inlet: exit $rc, expected 2"; }
+grep -q "not downstream of it" above.err || { cat above.err; fail "the message does not say the plane is not downstream"; }
 
 step "inclined fracture: phi from the fracture body, positions down its plane"
 "$PFSPH" analyze front inclined --sections 4 --aperture 2e-3 --Q 1.25e-4 --json i.json > i.txt 2> i.err \

@@ -15,11 +15,13 @@ namespace {
 constexpr double nan = FrontOptions::nan;
 
 // First time the series z(t) reaches `target`, linearly interpolated between the frames around
-// the crossing; NaN when it never does. Dry entries (NaN) count as z = 0 (front at the inlet).
+// the crossing; NaN when it never does. A dry entry (NaN) arrives nowhere, and is z = 0 (the
+// front at the inlet) for the interpolation after it.
 double arrival_time(const std::vector<double>& t, const std::vector<double>& z, double target,
                     bool* at_first = nullptr) {
   for (std::size_t k = 0; k < t.size(); ++k) {
-    const double zk = std::isnan(z[k]) ? 0.0 : z[k];
+    if (std::isnan(z[k])) continue;
+    const double zk = z[k];
     if (zk < target) continue;
     if (k == 0) {
       if (at_first) *at_first = true;
@@ -198,6 +200,18 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
       if (velocity) vsum += o.flow.sign * dot(axis_, (*velocity)[members[first[c] + k]]);
     }
     if (!(trail > o.link)) continue;  // joined to the inlet: a finger or film, not a tip
+    bool at_source = false;           // joined to a source's water: not detached either
+    for (std::size_t k = first[c]; k < first[c + 1] && !at_source; ++k)
+      for (const auto& [lo, hi] : o.sources) {
+        const Vec3& r = fluid[members[k]];
+        bool in = true;
+        for (int a = 0; a < 3; ++a) in = in && r[a] >= lo[a] - o.link && r[a] <= hi[a] + o.link;
+        if (in) {
+          at_source = true;
+          break;
+        }
+      }
+    if (at_source) continue;
     Fingertip t;
     t.time = time;
     t.n = cl.size[c];
@@ -258,6 +272,11 @@ FrontResult FrontTracker::finish() const {
   for (const auto& s : samples_) t_all.push_back(s.time);
   const bool has_plane = std::isfinite(o.plane);
   if (has_plane) r.plane_distance = o.flow.sign * (o.plane - o.origin);  // (both along the axis)
+  if (has_plane && !(r.plane_distance > 0))
+    throw std::runtime_error(fmt::format(
+        "front tracking: the arrival plane at {} m lies {} m from the inlet at {} m, not downstream of it "
+        "(the flow runs {}): give a plane (--plane) below the inlet, or --origin, or --no-plane",
+        o.plane, r.plane_distance, o.origin, o.flow.sign > 0 ? "towards larger coordinates" : "towards smaller coordinates"));
 
   const double width = o.width_hi - o.width_lo;
   std::vector<double> v_sec, v_chord;

@@ -48,6 +48,7 @@
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "analysis/clusters.hpp"
@@ -82,6 +83,9 @@ struct FrontOptions {
   double t_from = -inf, t_to = inf;  // fit window, s
   std::size_t min_cluster = 1;    // front ignores clusters with fewer particles (needs link)
   double link = 0;                // cluster linking distance, m; 0: no clusters (no fingertips)
+  // The run's inflow boxes (lo, hi): a cluster with a particle within `link` of one is joined to
+  // its source, not a detached fingertip (a pour source fills its box from the bottom up).
+  std::vector<std::pair<Vec3, Vec3>> sources;
   double dx = 0;                  // particle spacing, m (fingertip length offset)
   std::size_t tip_min_particles = 8;
   // Fracture numbers (Eq. 5.22, 5.23, 5.26, 5.27); used where > 0.

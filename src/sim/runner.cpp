@@ -61,19 +61,24 @@ const std::vector<std::string> kSeriesColumns = {
     // remainder (pooled water of desaturated fluid particles, less than one particle's).
     // (New columns go at the end: a run begun by an older version keeps its header.)
     "water_fluid", "water_matrix", "water_boundary_in", "water_removed", "water_drift",
-    "water_carried"};
+    "water_carried",
+    // The inlet buffers' water not yet released (mode = "buffer"), m^3: counted in
+    // water_fluid, not in injected_volume.
+    "buffered_volume"};
 
 std::vector<double> series_row(const Simulation& sim) {
   const Diagnostics d = sim.diagnostics();
   const InflowOutflow& f = sim.flows();
   const double v0 = f.particle_volume();
   const WaterBalance w = sim.water_balance();
+  double buffered = 0;
+  for (const auto& r : f.source_reports(sim.time())) buffered += r.buffered_volume;
   return {sim.time(), double(sim.step_count()), sim.dt(), double(d.n_fluid), double(d.n_solid),
           d.kinetic_energy, d.max_density_deviation, d.total_mass, d.momentum[0], d.momentum[1],
           d.momentum[2], d.max_speed, double(sim.wall_corrections()),
           double(f.n_injected()), double(f.n_injected()) * v0, f.requested_volume(sim.time()),
           double(f.n_removed()), double(f.n_removed()) * v0, double(f.escaped()),
-          w.fluid, w.matrix, w.boundary_in, w.removed, w.drift(), w.remainder};
+          w.fluid, w.matrix, w.boundary_in, w.removed, w.drift(), w.remainder, buffered};
 }
 
 // Per-particle water fields of every snapshot (spec §4): theta (Theta_f, or the porous
@@ -455,25 +460,25 @@ class Run {
         std::fprintf(stderr, "pfsph: %s; free space (or fix the permissions), then continue with: "
                      "pfsph run --restart %s\n", saved.c_str(), out_.c_str());
     }
+    // What the run found (warnings, not progress: printed with --quiet too, and in run.json).
+    for (const auto& r : sim_->flows().source_reports(sim_->time()))
+      if (r.shortfall_steps > 0)
+        end_warnings_.push_back(fmt::format("inflow '{}' found too few free sites on {} steps: injected {:.6g} of "
+                                            "{:.6g} m^3 requested (see run.json)",
+                                            r.name, r.shortfall_steps, r.injected_volume, r.requested_volume));
+    // (escape = "remove" keeps a run going past particles thrown out; how many is said,
+    // since a run that became unstable can lose most of its water this way)
+    if (const std::uint64_t escaped = sim_->flows().escaped(); escaped > 0)
+      end_warnings_.push_back(fmt::format("{} fluid particles left the domain through a closed side and were removed "
+                                          "(domain.escape = \"remove\"; series.csv column escaped)", escaped));
     try {
       write_run_json(status, reason);
     } catch (const std::exception& e) {
       if (code != 5) throw;
       std::fprintf(stderr, "pfsph: run.json not updated either: %s\n", e.what());
     }
-    for (const auto& r : sim_->flows().source_reports(sim_->time()))
-      if (r.shortfall_steps > 0 && !opt_.quiet)
-        std::fprintf(stderr,
-                     "pfsph: warning: inflow '%s' found too few free sites on %llu steps: "
-                     "injected %.6g of %.6g m^3 requested (see run.json)\n",
-                     r.name.c_str(), (unsigned long long)r.shortfall_steps, r.injected_volume,
-                     r.requested_volume);
-    // (escape = "remove" keeps a run going past particles thrown out; how many is said,
-    // since a run that became unstable can lose most of its water this way)
-    if (const std::uint64_t escaped = sim_->flows().escaped(); escaped > 0 && !opt_.quiet)
-      std::fprintf(stderr, "pfsph: warning: %llu fluid particles left the domain through a closed side "
-                   "and were removed (domain.escape = \"remove\"; series.csv column escaped)\n",
-                   (unsigned long long)escaped);
+    if (root_)
+      for (const auto& w : end_warnings_) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     if (!opt_.quiet)
       std::fprintf(stderr, "pfsph: %s: %llu steps, t = %.6g s, %.3g particle-steps/s; output in %s\n",
                    status.c_str(), (unsigned long long)sim_->step_count(), sim_->time(),
@@ -604,7 +609,10 @@ class Run {
     j["status"] = status;
     if (!reason.empty()) j["reason"] = reason;
     j["case"] = case_to_json(cfg_);
-    j["warnings"] = cfg_.warnings;  // (the case's, as printed at the start)
+    // (the case's, as printed at the start, and at the end what the run found)
+    std::vector<std::string> warnings = cfg_.warnings;
+    warnings.insert(warnings.end(), end_warnings_.begin(), end_warnings_.end());
+    j["warnings"] = warnings;
     j["threads"] = omp_get_max_threads();  // (per rank)
     j["ranks"] = comm.size();
     if (comm.parallel()) {
@@ -685,6 +693,7 @@ class Run {
   bool from_finished_ = false;            // (restarted_from_finished)
   bool last_checkpoint_finished_ = false;  // the last checkpoint written was a finished run's end
   std::vector<std::string> missing_at_restart_;  // "series", "snapshot": due at the start, not there
+  std::vector<std::string> end_warnings_;        // what the run found (inflow shortfall, escapes)
   Clock::time_point t0_ = Clock::now();
 };
 
