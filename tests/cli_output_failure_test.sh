@@ -10,7 +10,10 @@
 #  (d) a finished run extended, whose extension is killed before its first checkpoint, keeps
 #      the finished run's end row (run.json said "running" by then, and the row was dropped);
 #  (e) --force in a directory that holds the case file itself, as case.toml (it was deleted
-#      before being read); a case.toml there that is not a run's copy is not written over.
+#      before being read); a case.toml there that is not a run's copy is not written over;
+#  (f) a series.csv that cannot be started: exit 5 too (it was exit 2, no run.json);
+#  (g) on 2 ranks, run.json says failed and the step the run stopped at, also when the first
+#      snapshot fails (there was no run.json at all).
 #
 # Usage (ctest does this): bash tests/cli_output_failure_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -91,5 +94,25 @@ mkdir f && echo "# my notes" > f/case.toml
 expect_rc 2 f-run "$PFSPH" run "$CASE" --out f --threads 1 --quiet --set time.max_steps=5
 has f-run.err "f/case.toml is there, and is not .* the run would write its copy of the case over it"
 grep -q "my notes" f/case.toml || fail "(e) the user's f/case.toml was written over"
+
+step "(f) series.csv that cannot be started: exit 5 and run.json failed, as for a snapshot"
+mkdir -p g/series.csv
+expect_rc 5 g-run "$PFSPH" run "$CASE" --out g "${COMMON[@]}"
+[[ $(status g) == failed ]] || fail "(f) run.json says $(status g), not failed"
+
+step "(g) on 2 ranks: run.json says failed, where the run stopped, also before its first write"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+MPIRUN=(timeout 120 mpirun -np 2 --oversubscribe --bind-to none --mca mpi_yield_when_idle 1)
+field() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1/run.json" "$2"; }
+mkdir -p m0/snapshots/snap_000000.vtu
+set +e; "${MPIRUN[@]}" "$PFSPH" run "$CASE" --out m0 "${COMMON[@]}" > m0.out 2> m0.err; rc=$?; set -e
+[[ $rc -ne 0 ]] || fail "(g) a first snapshot that cannot be written ended the ranks with exit 0"
+[[ -f m0/run.json && $(status m0) == failed && $(field m0 step) == 0 ]] ||
+  { cat m0.err >&2; fail "(g) no run.json saying failed at step 0"; }
+mkdir -p m3/snapshots/snap_000003.vtu
+set +e; "${MPIRUN[@]}" "$PFSPH" run "$CASE" --out m3 "${COMMON[@]}" > m3.out 2> m3.err; rc=$?; set -e
+[[ $rc -ne 0 && $(status m3) == failed ]] || fail "(g) mid-run: exit $rc, run.json $(status m3)"
+stopped=$(field m3 step)
+[[ $stopped -gt 0 ]] || fail "(g) run.json gives step $stopped, not where the run stopped"
 
 echo "PASS: cli_output_failure"

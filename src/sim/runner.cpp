@@ -176,6 +176,7 @@ class Run {
     std::signal(SIGTERM, on_signal);
     if (!root_) opt_.quiet = true;
     const auto& c = cfg_;
+    std::string series_error;  // (series.csv could not be started: a new run stops below)
     if (root_) {
       fs::create_directories(out_ + "/snapshots");
       // (the snapshot list read first: a damaged one stops the restart before series.csv is
@@ -201,8 +202,19 @@ class Run {
       const std::uint64_t s = sim_->step_count();
       const bool on_grid = s == 0 || (c.series_every && s % c.series_every == 0);
       const bool drop = restarted && !on_grid && !from_finished_;
-      series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
-                                               drop ? s - 1 : s);
+      try {
+        series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
+                                                 drop ? s - 1 : s);
+      } catch (const std::exception& e) {
+        // (a restart that cannot rewrite it leaves the directory as it was: exit 2; a new
+        // run stops as at any output that fails, below)
+        if (restarted) throw;
+        if (sim_->comm().parallel()) {
+          mark_run_failed(fmt::format("an output could not be written: {}", e.what()));
+          throw;
+        }
+        series_error = e.what();
+      }
     }
     if (restarted) {
       // (what the root found in the output, on every rank: the ranks' loops stay in step)
@@ -265,14 +277,17 @@ class Run {
     }
     // (disk full, permissions) An output that fails here stops the run as one in the loop
     // does: exit 5, run.json "failed", a checkpoint of this step if it can be written.
-    std::string start_error;
+    std::string start_error = series_error;
     try {
-      for (const auto& what : missing_at_restart_) {
+      for (const auto& what : start_error.empty() ? missing_at_restart_ : std::vector<std::string>{}) {
         if (what == "series") write_series();
         if (what == "snapshot") write_snapshot();
       }
     } catch (const std::exception& e) {
-      if (sim_->comm().parallel()) throw;
+      if (sim_->comm().parallel()) {
+        mark_run_failed(fmt::format("an output could not be written: {}", e.what()));
+        throw;
+      }
       start_error = e.what();
     }
     // A restart's --set values join overrides.txt only now that the checkpoint, the case and
@@ -572,9 +587,17 @@ class Run {
   }
   void mark_run_failed(const std::string& why) noexcept {
     try {
-      nlohmann::json j = nlohmann::json::parse(read_file(out_ + "/run.json"));
+      // (the run.json of the start, or before it was written a short one: no collective here)
+      nlohmann::json j;
+      try {
+        j = nlohmann::json::parse(read_file(out_ + "/run.json"));
+      } catch (const std::exception&) {
+        j = {{"pfsph_version", PFSPH_VERSION}, {"case", case_to_json(cfg_)}, {"warnings", cfg_.warnings}};
+      }
       j["status"] = "failed";
       j["reason"] = why;
+      j["step"] = sim_->step_count();  // (where it stopped: the same on every rank)
+      j["time"] = sim_->time();
       write_file_atomic(out_ + "/run.json", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
     } catch (...) {
     }

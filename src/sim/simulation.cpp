@@ -268,15 +268,18 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     // A wider run.skin than the checkpoint's: its neighbour structure is for a shorter search
     // radius, so it is rebuilt with the new skin (the run goes on correctly, not bit-identically).
     if (skin_ < cfg_.skin) {
-      if (slabs_.split())
+      if (slabs_.split()) {
+        double narrowest = std::numeric_limits<double>::infinity();
         for (std::size_t r = 0; r + 1 < slabs_.bounds.size(); ++r)
-          if (slabs_.bounds[r + 1] - slabs_.bounds[r] < cfg_.h * (1.0 + cfg_.skin) * (1.0 + 1e-9))
-            throw std::runtime_error(fmt::format(
-                "run.skin = {} is wider than the checkpoint's slabs allow (the narrowest is {:.6g} m, the "
-                "search radius h (1 + skin) would be {:.6g} m): on the same rank count a restart keeps its "
-                "slabs; give run.skin at most {:.4g}, or restart on another number of ranks",
-                cfg_.skin, slabs_.bounds[r + 1] - slabs_.bounds[r], cfg_.h * (1.0 + cfg_.skin),
-                skin_));
+          narrowest = std::min(narrowest, slabs_.bounds[r + 1] - slabs_.bounds[r]);
+        if (narrowest < cfg_.h * (1.0 + cfg_.skin) * (1.0 + 1e-9))
+          throw std::runtime_error(fmt::format(
+              "run.skin = {} is wider than the checkpoint's slabs allow (the narrowest is {:.6g} m, the "
+              "search radius h (1 + skin) would be {:.6g} m): on the same rank count a restart keeps its "
+              "slabs; give run.skin at most {:.4g}, or restart on another number of ranks",
+              cfg_.skin, narrowest, cfg_.h * (1.0 + cfg_.skin),
+              std::floor((narrowest / (cfg_.h * (1.0 + 1e-9)) - 1.0) * 1e4) / 1e4));
+      }
       skin_ = cfg_.skin;
       widened_skin = true;
     }
