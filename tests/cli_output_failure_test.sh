@@ -90,6 +90,11 @@ mkdir e && cp "$CASE" e/case.toml
 (cd e && expect_rc 0 ../e-run "$PFSPH" run case.toml --out . --force --threads 1 --quiet --set time.max_steps=5)
 cmp -s "$CASE" e/case.toml || fail "(e) --force changed or lost e/case.toml"
 [[ $(status e) == finished ]] || fail "(e) the run in the case's own directory did not finish"
+# a run that stopped before its run.json (killed while building) left its copy and overrides.txt:
+# its own, which a rerun of an edited case replaces
+mkdir k && echo "# the copy of an earlier case" > k/case.toml && : > k/overrides.txt
+expect_rc 0 k-run "$PFSPH" run "$CASE" --out k --threads 1 --quiet --set time.max_steps=5
+cmp -s "$CASE" k/case.toml || fail "(e) the earlier run's copy was not replaced"
 mkdir f && echo "# my notes" > f/case.toml
 expect_rc 2 f-run "$PFSPH" run "$CASE" --out f --threads 1 --quiet --set time.max_steps=5
 has f-run.err "f/case.toml is there, and is not .* the run would write its copy of the case over it"
@@ -99,6 +104,13 @@ step "(f) series.csv that cannot be started: exit 5 and run.json failed, as for 
 mkdir -p g/series.csv
 expect_rc 5 g-run "$PFSPH" run "$CASE" --out g "${COMMON[@]}"
 [[ $(status g) == failed ]] || fail "(f) run.json says $(status g), not failed"
+
+mkdir -p h/series.csv
+expect_rc 5 h-run "$PFSPH" run "$CASE" --out h --threads 1 --quiet --set time.max_steps=30 --set output.series_every=0
+rmdir h/series.csv
+expect_rc 0 h-restart "$PFSPH" run --restart h --threads 1 --quiet
+[[ $(cut -d, -f2 h/series.csv | tail -n +2 | tr '\n' ' ') == "0 30 " ]] ||
+  fail "(f) series_every = 0: the rows after the restart are steps $(cut -d, -f2 h/series.csv | tail -n +2 | tr '\n' ' '), not 0 and 30"
 
 step "(g) on 2 ranks: run.json says failed, where the run stopped, also before its first write"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

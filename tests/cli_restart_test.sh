@@ -201,6 +201,21 @@ expect_rc 0 end-then-steps "$PFSPH" run --restart ref-more --threads $THREADS --
 expect_rc 0 skin-wider "$PFSPH" run --restart ref-more --threads $THREADS --quiet --set run.skin=0.2 \
   --set time.max_steps=$((N + 20))
 grep -q "^[^,]*,$((N + 20))," ref-more/series.csv || bad "(d) the restart with a wider skin did not reach step $((N + 20))"
+# A case value an older version accepted and this one refuses (richards_dt_safety above 1)
+# does not lock the run: a --set mends it; without one the message names the key.
+cp -r ref ref-old
+printf '\n[physics]\nrichards_dt_safety = 2.0\n' >> ref-old/case.toml
+if grep -q '^\[physics\]' "$CASE"; then bad "(d) the test case has a [physics] table: the appended one would clash"; fi
+expect_rc 2 old-value "$PFSPH" run --restart ref-old --threads $THREADS --quiet --set time.max_steps=$((N + 10))
+grep -q "richards_dt_safety.*expected at most 1" old-value.err || bad "(d) old value: $(cat old-value.err)"
+expect_rc 0 old-value-mended "$PFSPH" run --restart ref-old --threads $THREADS --quiet \
+  --set physics.richards_dt_safety=0.5 --set time.max_steps=$((N + 10))
+
+# The end's checkpoint on a checkpoint step is written once: checkpoint.prev.bin keeps the one
+# before (it had been rewritten as a second copy of the end's).
+expect_rc 0 on-grid "$PFSPH" run "$CASE" --out on-grid "${COMMON[@]}" --set time.max_steps=100
+[[ $(checkpoint_step on-grid/checkpoint.bin) == 100 && $(checkpoint_step on-grid/checkpoint.prev.bin) == 50 ]] ||
+  bad "(d) checkpoints at an end on the checkpoint grid: $(checkpoint_step on-grid/checkpoint.bin), $(checkpoint_step on-grid/checkpoint.prev.bin); expected 100, 50"
 
 if [[ $failures -ne 0 ]]; then
   echo "FAIL: cli_restart: $failures check(s) failed" >&2

@@ -274,9 +274,10 @@ FrontResult FrontTracker::finish() const {
   if (has_plane) r.plane_distance = o.flow.sign * (o.plane - o.origin);  // (both along the axis)
   if (has_plane && !(r.plane_distance > 0))
     throw std::runtime_error(fmt::format(
-        "front tracking: the arrival plane at {} m lies {} m from the inlet at {} m, not downstream of it "
-        "(the flow runs {}): give a plane (--plane) below the inlet, or --origin, or --no-plane",
-        o.plane, r.plane_distance, o.origin, o.flow.sign > 0 ? "towards larger coordinates" : "towards smaller coordinates"));
+        "front tracking: the arrival plane lies {:.6g} m from the inlet along the flow, not downstream of it "
+        "(the flow runs towards {} coordinates): give a plane (--plane) downstream of the inlet (--origin), "
+        "or --no-plane",
+        r.plane_distance, o.flow.sign > 0 ? "larger" : "smaller"));
 
   const double width = o.width_hi - o.width_lo;
   std::vector<double> v_sec, v_chord;

@@ -254,11 +254,14 @@ class Run {
       if (n_snapshots > 0 && last_snapshot_time == sim_->time())
         last_snapshot_step_ = sim_->step_count();
       last_checkpoint_step_ = sim_->step_count();
+      last_checkpoint_finished_ = from_finished_;
       // Output due at the restart step and missing: a run that stopped with exit 5 checkpointed
       // the step whose snapshot or series row failed; written now, the series goes on as the
       // uninterrupted run's. (A run stopped otherwise wrote them before its checkpoint.)
       const std::uint64_t s = sim_->step_count();
-      if (c.series_every && s % c.series_every == 0 && kept_step < (long long)s) missing_at_restart_.push_back("series");
+      // (series_every = 0: the first row, at step 0, is due too)
+      if (((c.series_every && s % c.series_every == 0) || s == 0) && kept_step < (long long)s)
+        missing_at_restart_.push_back("series");
       if (c.snapshot_every > 0) {
         const double due = std::floor((sim_->time() + time_slack(c.snapshot_every)) / c.snapshot_every) * c.snapshot_every;
         if (n_snapshots == 0 || last_snapshot_time + time_slack(c.snapshot_every) < due)
@@ -384,7 +387,8 @@ class Run {
           write_snapshot();
           next_snapshot_ = next_snapshot_time();
         }
-        if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint();
+        // (on the run's last step the checkpoint is the end's: an extension keeps its end row)
+        if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint(/*finished=*/done());
       } catch (const std::exception& e) {
         // (disk full, permissions) One process stops here and says so. On several ranks the
         // root alone meets it, and run_case ends them all, run.json marked first.
@@ -793,7 +797,15 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
 void check_restart_overrides(const std::string& dir, const std::vector<std::string>& earlier,
                              const std::vector<std::string>& added) {
   const std::string case_path = dir + "/case.toml";
-  const nlohmann::json before = restart_fixed_part(load_case(case_path, earlier));
+  nlohmann::json before;
+  try {
+    before = restart_fixed_part(load_case(case_path, earlier));
+  } catch (const CaseError&) {
+    // The run's case as it was no longer loads (a value an older version accepted, such as
+    // physics.richards_dt_safety = 2): the --set values may mend it. What they may not
+    // change is judged against the checkpoint's own record of the case, after the load.
+    return;
+  }
   std::vector<std::string> all = earlier;
   all.insert(all.end(), added.begin(), added.end());
   std::optional<nlohmann::json> together;
@@ -1002,7 +1014,7 @@ int run_case(const RunOptions& opt) {
             value.erase("source_line");  // (recorded before session 25)
           }
         nlohmann::json now = nlohmann::json::parse(
-            restart_fixed_part(load_case(out + "/case.toml", read_overrides(out)))
+            restart_fixed_part(cfg)
                 .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
         // (checkpoints before session 24 do not record the porous parameters)
         for (auto it = now.begin(); it != now.end();) {
@@ -1064,8 +1076,9 @@ int run_case(const RunOptions& opt) {
           const std::string case_text = read_file(opt.case_path);
           // A case.toml without a run.json beside it is not a run's copy: the user's own
           // file, which the copy would replace.
-          if (!opt.force && !fs::exists(out + "/run.json") && fs::exists(out + "/case.toml") &&
-              read_file_or_empty(out + "/case.toml") != case_text)
+          // (overrides.txt beside it: a run's copy whose run stopped before its run.json)
+          if (!opt.force && !fs::exists(out + "/run.json") && !fs::exists(out + "/overrides.txt") &&
+              fs::exists(out + "/case.toml") && read_file_or_empty(out + "/case.toml") != case_text)
             throw CaseError(fmt::format("{}/case.toml is there, and is not {} (no run.json: not a run's copy): "
                                         "the run would write its copy of the case over it; move it, choose "
                                         "another --out, or pass --force",
