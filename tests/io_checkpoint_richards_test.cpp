@@ -30,6 +30,40 @@ Particles three() {
 }
 
 template <class T> void put(std::string& s, const T& v) { s.append(reinterpret_cast<const char*>(&v), sizeof v); }
+
+// A checkpoint file of an older format version (2 or 3) by hand (checkpoint.hpp): version 2
+// lacks theta, psi, head_fixed and the Richards state; 3 lacks the proximity ratio.
+std::string hand_made(std::uint32_t version, const Particles& p, double time, std::uint64_t step) {
+  const std::size_t n = p.n_local;
+  std::string payload;
+  put(payload, std::uint64_t(n));
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho})
+    payload.append(reinterpret_cast<const char*>(v->data()), n * sizeof(double));
+  payload.append(reinterpret_cast<const char*>(p.kind.data()), n);
+  payload.append(reinterpret_cast<const char*>(p.material.data()), n * sizeof(std::uint16_t));
+  payload.append(reinterpret_cast<const char*>(p.id.data()), n * sizeof(std::uint64_t));
+  if (version >= 3) {
+    payload.append(reinterpret_cast<const char*>(p.theta.data()), n * sizeof(double));
+    payload.append(reinterpret_cast<const char*>(p.psi.data()), n * sizeof(double));
+    payload.append(reinterpret_cast<const char*>(p.head_fixed.data()), n);
+  }
+  put(payload, time);
+  put(payload, 1e-3);                  // dt
+  put(payload, step);
+  put(payload, std::uint64_t(n));      // next id
+  put(payload, std::uint64_t(0));      // rng words
+  put(payload, std::uint64_t(0));      // extra json
+  put(payload, std::uint64_t(0));      // engine state
+  if (version >= 3) put(payload, std::uint64_t(0));  // richards state
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : payload) { h ^= c; h *= 0x100000001b3ull; }
+  std::string file("PFSPHCKP", 8);
+  put(file, version);
+  put(file, std::uint32_t(0));
+  put(file, std::uint64_t(payload.size()));
+  put(file, h);
+  return file + payload;
+}
 }  // namespace
 
 TEST(CheckpointRichards, Version3RoundTrip) {
@@ -51,30 +85,8 @@ TEST(CheckpointRichards, Version3RoundTrip) {
 }
 
 TEST(CheckpointRichards, Version2FilesStillLoad) {
-  // A version-2 file by hand (checkpoint.hpp): no theta, psi, head_fixed, richards_state.
   const Particles p = three();
-  std::string payload;
-  put(payload, std::uint64_t(3));
-  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho})
-    payload.append(reinterpret_cast<const char*>(v->data()), 3 * sizeof(double));
-  payload.append(reinterpret_cast<const char*>(p.kind.data()), 3);
-  payload.append(reinterpret_cast<const char*>(p.material.data()), 3 * sizeof(std::uint16_t));
-  payload.append(reinterpret_cast<const char*>(p.id.data()), 3 * sizeof(std::uint64_t));
-  put(payload, 1.5);              // time
-  put(payload, 1e-3);             // dt
-  put(payload, std::uint64_t(7)); // step
-  put(payload, std::uint64_t(3)); // next id
-  put(payload, std::uint64_t(0)); // rng words
-  put(payload, std::uint64_t(0)); // extra json
-  put(payload, std::uint64_t(0)); // engine state
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : payload) { h ^= c; h *= 0x100000001b3ull; }
-  std::string file("PFSPHCKP", 8);
-  put(file, std::uint32_t(2));
-  put(file, std::uint32_t(0));
-  put(file, std::uint64_t(payload.size()));
-  put(file, h);
-  file += payload;
+  const std::string file = hand_made(2, p, 1.5, 7);
   const std::string dir = temp_dir("pfsph_ckp_richards_v2");
   std::ofstream(dir + "/checkpoint.bin", std::ios::binary) << file;
   Particles q;
@@ -102,34 +114,9 @@ TEST(CheckpointRichards, Version4KeepsTheProximityRatio) {
 }
 
 TEST(CheckpointRichards, Version3FilesStillLoad) {
-  // A version-3 file by hand: the Richards arrays, no proximity ratio (read as 0).
+  // The Richards arrays, no proximity ratio (read as 0).
   const Particles p = three();
-  std::string payload;
-  put(payload, std::uint64_t(3));
-  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho})
-    payload.append(reinterpret_cast<const char*>(v->data()), 3 * sizeof(double));
-  payload.append(reinterpret_cast<const char*>(p.kind.data()), 3);
-  payload.append(reinterpret_cast<const char*>(p.material.data()), 3 * sizeof(std::uint16_t));
-  payload.append(reinterpret_cast<const char*>(p.id.data()), 3 * sizeof(std::uint64_t));
-  payload.append(reinterpret_cast<const char*>(p.theta.data()), 3 * sizeof(double));
-  payload.append(reinterpret_cast<const char*>(p.psi.data()), 3 * sizeof(double));
-  payload.append(reinterpret_cast<const char*>(p.head_fixed.data()), 3);
-  put(payload, 2.5);              // time
-  put(payload, 1e-3);             // dt
-  put(payload, std::uint64_t(9)); // step
-  put(payload, std::uint64_t(3)); // next id
-  put(payload, std::uint64_t(0)); // rng words
-  put(payload, std::uint64_t(0)); // extra json
-  put(payload, std::uint64_t(0)); // engine state
-  put(payload, std::uint64_t(0)); // richards state
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : payload) { h ^= c; h *= 0x100000001b3ull; }
-  std::string file("PFSPHCKP", 8);
-  put(file, std::uint32_t(3));
-  put(file, std::uint32_t(0));
-  put(file, std::uint64_t(payload.size()));
-  put(file, h);
-  file += payload;
+  const std::string file = hand_made(3, p, 2.5, 9);
   const std::string dir = temp_dir("pfsph_ckp_v3");
   std::ofstream(dir + "/checkpoint.bin", std::ios::binary) << file;
   Particles q;

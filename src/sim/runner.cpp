@@ -209,11 +209,7 @@ class Run {
         // (a restart that cannot rewrite it leaves the directory as it was: exit 2; a new
         // run stops as at any output that fails, below)
         if (restarted) throw;
-        if (sim_->comm().parallel()) {
-          mark_run_failed(fmt::format("an output could not be written: {}", e.what()));
-          throw;
-        }
-        series_error = e.what();
+        series_error = output_failure(e);
       }
     }
     if (restarted) {
@@ -287,11 +283,7 @@ class Run {
         if (what == "snapshot") write_snapshot();
       }
     } catch (const std::exception& e) {
-      if (sim_->comm().parallel()) {
-        mark_run_failed(fmt::format("an output could not be written: {}", e.what()));
-        throw;
-      }
-      start_error = e.what();
+      start_error = output_failure(e);
     }
     // A restart's --set values join overrides.txt only now that the checkpoint, the case and
     // the outputs have been read: a restart that fails leaves the run as it was.
@@ -323,7 +315,7 @@ class Run {
     int code = 0;
     if (!start_error.empty()) {
       status = "failed";
-      reason = fmt::format("an output could not be written: {}", start_error);
+      reason = start_error;
       code = 5;
     }
     if (restarted && done() && !opt_.quiet)
@@ -390,14 +382,8 @@ class Run {
         // (on the run's last step the checkpoint is the end's: an extension keeps its end row)
         if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint(/*finished=*/done());
       } catch (const std::exception& e) {
-        // (disk full, permissions) One process stops here and says so. On several ranks the
-        // root alone meets it, and run_case ends them all, run.json marked first.
-        if (sim_->comm().parallel()) {
-          mark_run_failed(fmt::format("an output could not be written: {}", e.what()));
-          throw;
-        }
         status = "failed";
-        reason = fmt::format("an output could not be written: {}", e.what());
+        reason = output_failure(e);
         code = 5;
         break;
       }
@@ -427,13 +413,9 @@ class Run {
           std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: pfsph run --restart %s\n",
                        sim_->time(), out_.c_str());
       } catch (const std::exception& e) {
-        // (disk full, permissions at the end: as in the loop, exit 5 and a checkpoint if it can)
-        if (sim_->comm().parallel()) {
-          mark_run_failed(fmt::format("an output could not be written: {}", e.what()));
-          throw;
-        }
+        // (at the end as in the loop: exit 5, and a checkpoint if it can be written)
         status = "failed";
-        reason = fmt::format("an output could not be written: {}", e.what());
+        reason = output_failure(e);
         code = 5;
       }
     }
@@ -588,6 +570,17 @@ class Run {
       std::fprintf(stderr, "\r%s\033[K", line.c_str());
     else
       std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  // An output that could not be written (disk full, permissions), caught: one process stops
+  // with exit 5 and this reason; on several ranks the root alone meets it, so run.json is
+  // marked and the exception goes on to run_case, which ends them all. Call in a catch block.
+  std::string output_failure(const std::exception& e) {
+    const std::string why = fmt::format("an output could not be written: {}", e.what());
+    if (sim_->comm().parallel()) {
+      mark_run_failed(why);
+      throw;
+    }
+    return why;
   }
   void mark_run_failed(const std::string& why) noexcept {
     try {
