@@ -810,9 +810,12 @@ int analyze_front(const FrontCli& c) {
   o.dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", 0, /*positive=*/true);
   // (without run.json and --dx the spacing is unknown: the width range is not widened by
   // dx/2 and no linking distance follows, which the fingertips and --min-cluster need)
-  if (!(o.dx > 0) && !(c.link > 0) && !(c.no_tips && c.min_cluster <= 1))
+  // (the fingertips' length and width count one dx, so they need it; --min-cluster only a link)
+  if (!(o.dx > 0) && !c.no_tips)
     throw std::runtime_error(run.dir + ": no run.json with particles.dx: pass --dx (the particle spacing, m), "
-                             "or --link, or --no-tips");
+                             "or --no-tips");
+  if (!(o.dx > 0) && !(c.link > 0) && c.min_cluster > 1)
+    throw std::runtime_error(run.dir + ": no run.json with particles.dx: --min-cluster needs --dx or --link");
   o.link = c.no_tips && c.min_cluster <= 1 ? 0.0 : c.link > 0 ? c.link : 1.5 * o.dx;
   // (A time-dependent mu: the value at the window's start, or the schedule's end.)
   o.mu = std::isfinite(c.mu) ? c.mu

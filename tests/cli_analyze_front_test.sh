@@ -69,6 +69,15 @@ def source_frame(t):
 src = {"name": "top", "lo": [0, -8e-3, -1e-3], "hi": [0.02, -1e-3, 1e-3]}
 write_run("source", [source_frame(t) for t in times], dict(case, inflow=[src]))
 write_run("nosource", [source_frame(t) for t in times], case)
+# the box at x in [0, 5) mm and the slug at 16.5-19.5 mm: 0.5 mm from it across the periodic face
+def wrap_frame(t):
+    f = list(source_frame(t))
+    f[1] = [((p[0] + 16e-3) if ty == 0 else p[0], p[1], p[2]) for p, ty in zip(f[1], f[2])]
+    return tuple(f)
+write_run("sourcewrap", [wrap_frame(t) for t in times], dict(case, inflow=[dict(src, hi=[5e-3, -1e-3, 1e-3])]))
+# snapshots alone (no run.json): the spacing is unknown
+write_run("nojson", [source_frame(t) for t in times], case)
+os.remove(os.path.join("nojson", "run.json"))
 # the same with gravity that grows in time (gravity.g_schedule in run.json): K_s takes g at --from
 write_run("gsched", [periodic_frame(t) for t in times],
           dict(case, gravity={"g": [0, -9.81, 0], "g_schedule": [[0.0, [0, -9.81, 0]], [1.0, [0, -19.62, 0]]]}))
@@ -142,6 +151,12 @@ import json, sys
 a = json.load(open('s.json')); b = json.load(open('ns.json'))
 sys.exit(0 if a['n_tips'] == 0 and b['n_tips'] == 4 else 1)" \
   || fail "fingertips: $(grep -c . s.txt) lines; water in the source's box should give none, without the box 4"
+"$PFSPH" analyze front sourcewrap --sections 4 --json sw.json > sw.txt || { cat sw.txt; fail "analyze front (sourcewrap) exited with $?"; }
+$PY -c "import json, sys; sys.exit(0 if json.load(open('sw.json'))['n_tips'] == 0 else 1)" \
+  || fail "water 0.5 mm from the inflow box across the periodic face was counted as fingertips"
+set +e; "$PFSPH" analyze front nojson --sections 4 --origin -5e-4 --link 1.5e-3 > nj.out 2> nj.err; rc=$?; set -e
+[[ $rc -eq 2 ]] && grep -q "pass --dx" nj.err || { cat nj.err; fail "no run.json, --link alone: exit $rc, expected 2 asking for --dx"; }
+"$PFSPH" analyze front nojson --sections 4 --origin -5e-4 --dx 1e-3 > /dev/null || fail "no run.json with --dx: exit $?"
 set +e; "$PFSPH" analyze front source --sections 4 --plane 0.0 > above.out 2> above.err; rc=$?; set -e
 [[ $rc -eq 2 ]] || { cat above.out above.err; fail "a plane above the inlet: exit $rc, expected 2"; }
 grep -q "not downstream of it" above.err || { cat above.err; fail "the message does not say the plane is not downstream"; }

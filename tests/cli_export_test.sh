@@ -71,6 +71,26 @@ grep -q "warning: --out moving.xyz: 1000 of [0-9]* particles have a non-zero vel
   || fail "moving.xyz: no velocity warning: $(cat warn.txt)"
 "$PFSPH" export A.toml --out moving.csv > /dev/null 2> warn.txt && [[ ! -s warn.txt ]] || fail "moving.csv warned: $(cat warn.txt)"
 
+# The case file by other names and through descriptors (all were written into): a path through
+# /proc/self/cwd, stdout appended to it, /dev/fd/3 opened on it; and stdout closed is an error,
+# not a regular file made in place of /dev/stdout; a warning about an XYZ on stderr goes to stdout.
+cp A.toml A.keep
+for how in proc append fd3; do
+  rc=0
+  case $how in
+    proc) "$PFSPH" export A.toml --out /proc/self/cwd/A.toml --format csv 2> err.txt || rc=$? ;;
+    append) "$PFSPH" export A.toml --out /dev/stdout --format csv >> A.toml 2> err.txt || rc=$? ;;
+    fd3) "$PFSPH" export A.toml --out /dev/fd/3 --format csv 3<> A.toml 2> err.txt || rc=$? ;;
+  esac
+  [[ $rc == 2 ]] && grep -q "the same file as the case file A.toml" err.txt || fail "$how: exit $rc: $(cat err.txt)"
+  cmp -s A.toml A.keep || fail "$how: the case file was written into"
+done
+rc=0; "$PFSPH" export A.toml --out /dev/stdout --format csv >&- 2> err.txt || rc=$?
+[[ $rc == 2 ]] && grep -q "no such open descriptor" err.txt || fail "stdout closed: exit $rc: $(cat err.txt)"
+"$PFSPH" export A.toml --out /dev/stderr --format xyz 2> on-stderr.xyz > stdout.txt || fail "/dev/stderr: exit $?"
+[[ $(head -1 on-stderr.xyz) =~ ^[0-9]+$ ]] || fail "/dev/stderr: the XYZ does not start with its count: $(head -1 on-stderr.xyz)"
+grep -q "non-zero velocity" stdout.txt || fail "/dev/stderr: the velocity warning is not on stdout"
+
 # Bad input: exit 2 with a message.
 rc=0; "$PFSPH" export "$FRAC" --body nope --out x.csv 2> err.txt || rc=$?
 [[ $rc == 2 ]] || fail "--body nope: exit $rc, expected 2"

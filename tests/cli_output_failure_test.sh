@@ -65,8 +65,15 @@ expect_rc 5 c-run "$PFSPH" run "$CASE" --out c "${END[@]}"
 [[ $(status c) == failed ]] || fail "(c) run.json says $(status c), not failed"
 has c-run.err "checkpoint.bin holds step 60"
 rmdir c/snapshots/snap_000001.vtu
+cp -r c c-extend
 expect_rc 0 c-restart "$PFSPH" run --restart c --threads 1 --quiet
 same_files c-ref c
+# and a restart that extends the run at once writes the end's outputs first, as the finished
+# run extended has them (it had dropped the end row and snapshot)
+cp -r c-ref c-ref-extend
+expect_rc 0 c-ref-extend-run "$PFSPH" run --restart c-ref-extend --threads 1 --quiet --set time.max_steps=90
+expect_rc 0 c-extend-run "$PFSPH" run --restart c-extend --threads 1 --quiet --set time.max_steps=90
+same_files c-ref-extend c-extend
 
 step "(d) a finished run's end row outlives an extension killed before its first checkpoint"
 # (60 steps: off the series_every = 25 grid; the extension is killed once run.json says running)
@@ -111,6 +118,17 @@ rmdir h/series.csv
 expect_rc 0 h-restart "$PFSPH" run --restart h --threads 1 --quiet
 [[ $(cut -d, -f2 h/series.csv | tail -n +2 | tr '\n' ' ') == "0 30 " ]] ||
   fail "(f) series_every = 0: the rows after the restart are steps $(cut -d, -f2 h/series.csv | tail -n +2 | tr '\n' ' '), not 0 and 30"
+
+mkdir i && touch i/snapshots
+expect_rc 2 i-run "$PFSPH" run "$CASE" --out i --threads 1 --quiet --set time.max_steps=5
+has i-run.err "cannot create the snapshot folder 'i/snapshots'"
+
+# a restart that changes series_every: the rows are judged at the interval they were written at
+mkdir -p j/snapshots/snap_000003.vtu
+expect_rc 5 j-run "$PFSPH" run "$CASE" --out j "${COMMON[@]}" --set output.series_every=7
+rmdir j/snapshots/snap_000003.vtu
+expect_rc 0 j-restart "$PFSPH" run --restart j --threads 1 --quiet --set output.series_every=5
+if grep -q "rows in between are missing" j-restart.err; then cat j-restart.err >&2; fail "(f) a false warning of missing rows"; fi
 
 step "(g) on 2 ranks: run.json says failed, where the run stopped, also before its first write"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

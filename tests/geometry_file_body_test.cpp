@@ -320,3 +320,37 @@ TEST(FileBody, APartialCellAtAClosedHiIsACellOfItsOwn) {
   write_file("edge2.csv", "x,y,z\n1.0e-3,1e-4,1e-4\n1.04e-3,1e-4,1e-4\n");
   EXPECT_HAS(build_error("edge2", replaced(text, "edge.csv", "edge2.csv")), "edge2.csv:3: two particles of body 'imp'");
 }
+
+TEST(FileBody, ATypeMappedTwiceWaysIsAnError) {
+  // A LAMMPS type named in Masses ("# wall") and mapped both by its number and by its name to
+  // different roles: the last key had won, silently.
+  write_file("named.data", R"(named types
+
+2 atoms
+2 atom types
+0 2e-3 xlo xhi
+0 2e-3 ylo yhi
+0 2e-3 zlo zhi
+
+Masses
+
+1 8e-9 # fluid
+2 8e-9 # wall
+
+Atoms
+
+1 1 1e-4 1e-4 1e-4
+2 2 3e-4 1e-4 1e-4
+)");
+  const std::string body = "[[body]]\nname = \"imp\"\nshape = \"file\"\nfile = \"named.data\"\n";
+  EXPECT_HAS(build_error("twice", std::string(kHead) + body + "types = { 1 = \"fluid\", 2 = \"glass\", wall = \"rock\" }\n"),
+             "types maps the file's type 2 twice, as 'glass' by the key '2' and as 'rock' by the key 'wall'");
+  // The same role by both keys is no conflict.
+  const CaseConfig c = load_case(write_case("geometry_file_body", "same", std::string(kHead) + body +
+                                            "types = { 1 = \"fluid\", 2 = \"rock\", wall = \"rock\" }\n"));
+  Particles p;
+  build_bodies(c, p);
+  ASSERT_EQ(p.n_local, 2u);
+  EXPECT_EQ(p.kind[1], Kind::solid);
+  EXPECT_EQ(p.material[1], 0);  // rock
+}

@@ -205,7 +205,15 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
       for (const auto& [lo, hi] : o.sources) {
         const Vec3& r = fluid[members[k]];
         bool in = true;
-        for (int a = 0; a < 3; ++a) in = in && r[a] >= lo[a] - o.link && r[a] <= hi[a] + o.link;
+        for (int a = 0; a < 3 && in; ++a) {
+          // (on a periodic axis the nearest image: water across the face from the box)
+          const double L = o.periodic.L[a];
+          bool near = false;
+          for (const double shift : {0.0, L, -L})
+            if ((shift == 0.0 || L > 0) && r[a] + shift >= lo[a] - o.link && r[a] + shift <= hi[a] + o.link)
+              near = true;
+          in = near;
+        }
         if (in) {
           at_source = true;
           break;

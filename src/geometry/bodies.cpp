@@ -414,9 +414,20 @@ class Builder {
       if (fs.kind_given) {
         role[t] = body_role;
       } else if (!fs.types.empty()) {
-        for (const auto& [label, what] : fs.types)
-          if (label == d.labels[t] || (!d.names[t].empty() && label == d.names[t]))
+        // (a type that two keys name, its number and its name, mapped two ways: no silent winner)
+        const std::pair<std::string, std::string>* matched = nullptr;
+        for (const auto& entry : fs.types) {
+          const auto& [label, what] = entry;
+          if (label == d.labels[t] || (!d.names[t].empty() && label == d.names[t])) {
+            if (matched && matched->second != what)
+              throw CaseError(fmt::format(
+                  "{}:{}: body '{}': types maps the file's type {} twice, as '{}' by the key '{}' and as '{}' "
+                  "by the key '{}' (its number and its name): keep one of them",
+                  cfg_.file, b.source_line, b.name, d.labels[t], matched->second, matched->first, what, label));
+            matched = &entry;
             role[t] = role_named(what);
+          }
+        }
       } else {
         role[t] = role_named(d.names[t].empty() ? d.labels[t] : d.names[t]);
       }

@@ -23,11 +23,13 @@ namespace {
 void check_out(const ExportOptions& o, const CaseConfig& cfg) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (is_stream_path(o.out) || !fs::exists(o.out, ec) || !fs::is_regular_file(o.out, ec)) return;
+  if (!fs::exists(o.out, ec)) return;
   auto same = [&](const std::string& in) {
     std::error_code e;
     return fs::equivalent(o.out, in, e) && !e;
   };
+  // (a stream is checked too: /dev/stdout redirected into the case file, `>> case.toml`, or
+  // /dev/fd/3 opened on it, would write into it)
   if (same(o.case_path))
     throw CaseError(fmt::format("--out {}: the same file as the case file {}: it would be overwritten",
                                 o.out, o.case_path));
@@ -36,16 +38,18 @@ void check_out(const ExportOptions& o, const CaseConfig& cfg) {
       throw CaseError(fmt::format("--out {}: the same file as the particle file {} that body '{}' "
                                   "reads ({}:{}): it would be overwritten",
                                   o.out, b.file.resolved, b.name, cfg.file, b.source_line));
+  if (is_stream_path(o.out) || !fs::is_regular_file(o.out, ec)) return;  // (written in place, no --force)
   if (!o.force)
     throw CaseError(fmt::format("--out {}: the file exists; choose another --out, or pass --force "
                                 "to overwrite it",
                                 o.out));
 }
 
-// Whether `path` is (or leads to) the file or pipe this process's stdout writes to.
-bool is_stdout(const std::string& path) {
+// Whether `path` is (or leads to) the file or pipe this process's descriptor `fd` (1: stdout,
+// 2: stderr) writes to.
+bool is_descriptor(const std::string& path, int fd) {
   struct stat a {}, b {};
-  return ::stat(path.c_str(), &a) == 0 && ::fstat(1, &b) == 0 && a.st_dev == b.st_dev &&
+  return ::stat(path.c_str(), &a) == 0 && ::fstat(fd, &b) == 0 && a.st_dev == b.st_dev &&
          a.st_ino == b.st_ino;
 }
 
@@ -78,14 +82,14 @@ int export_case(const ExportOptions& o) {
       std::size_t moving = 0;
       for (std::size_t i = first; i < last; ++i) moving += p.vx[i] != 0 || p.vy[i] != 0 || p.vz[i] != 0;
       if (moving > 0)
-        std::fprintf(stderr,
+        std::fprintf(is_descriptor(o.out, 2) ? stdout : stderr,  // (not into the data on stderr)
                      "pfsph: warning: --out %s: %zu of %zu particles have a non-zero velocity, "
                      "which XYZ cannot hold: a file body reading it starts them at rest (give the "
                      "body a velocity, or export as csv or lammps, which keep velocities)\n",
                      o.out.c_str(), moving, last - first);
     }
     // (the summary goes to stderr when stdout is the output, e.g. --out /dev/stdout)
-    std::FILE* summary = is_stdout(o.out) ? stderr : stdout;
+    std::FILE* summary = is_descriptor(o.out, 1) ? stderr : stdout;
     write_particle_file(o.out, format, p, first, last, cfg,
                         fmt::format("pfsph export of case '{}' ({}), {}, dx = {}", cfg.name,
                                     o.case_path, what, cfg.dx));

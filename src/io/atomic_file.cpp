@@ -33,10 +33,21 @@ void fsync_parent_dir(const std::string& path) {
   if (rc != 0 && err != EINVAL) fail("cannot fsync directory", dir, err);
 }
 
-// Under /dev or /proc: /dev/stdout, /proc/self/fd/N name an open stream, not a file to replace.
+// A name of one of this process's descriptors: /dev/stdout, /dev/stderr, /dev/fd/N,
+// /proc/self/fd/N (or /proc/thread-self/fd/N, /proc/<our pid>/fd/N): an open stream, written
+// in place, not a file to replace. Other names under /dev or /proc are what they lead to (a
+// regular file in /dev/shm, or behind /proc/self/cwd, is replaced like any other; a FIFO or
+// a device is written in place, as everywhere).
 bool is_stream_name(const std::filesystem::path& p) {
   const std::string s = p.lexically_normal().string();
-  return s.starts_with("/dev/") || s.starts_with("/proc/");
+  if (s == "/dev/stdout" || s == "/dev/stderr") return true;
+  for (const std::string& prefix : {std::string("/dev/fd/"), std::string("/proc/self/fd/"),
+                                   std::string("/proc/thread-self/fd/"),
+                                   "/proc/" + std::to_string(::getpid()) + "/fd/"})
+    if (s.starts_with(prefix) && s.size() > prefix.size() &&
+        s.find_first_not_of("0123456789", prefix.size()) == std::string::npos)
+      return true;
+  return false;
 }
 
 // `path` with its symbolic links followed (each link's target, relative to the link's folder),
@@ -87,6 +98,7 @@ int own_descriptor(const std::string& path) {
   else {
     std::string digits;
     for (const std::string& prefix : {std::string("/dev/fd/"), std::string("/proc/self/fd/"),
+                                     std::string("/proc/thread-self/fd/"),
                                      "/proc/" + std::to_string(::getpid()) + "/fd/"})
       if (s.starts_with(prefix)) digits = s.substr(prefix.size());
     if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
@@ -103,6 +115,10 @@ AtomicFileWriter::AtomicFileWriter(std::string path, std::string keep_previous_a
       tmp_(temp_name_for(path_)) {
   // An existing FIFO, device or stream (/dev/stdout) is written in place: a rename would
   // replace it by a regular file.
+  // (a stream name whose descriptor is closed, `>&-`: an error, not a file made in its place)
+  if (direct_ && own_descriptor(path_) < 0)
+    throw std::runtime_error("cannot write to '" + path_ + "': this process has no such open descriptor "
+                             "(closed, as by >&-)");
   struct stat st {};
   if (::stat(path_.c_str(), &st) == 0 && (direct_ || !S_ISREG(st.st_mode))) {
     if (S_ISDIR(st.st_mode)) fail("cannot write", path_, EISDIR);

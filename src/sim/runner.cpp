@@ -165,6 +165,8 @@ class Run {
   // Whether the checkpoint restarted from was written at the end of a finished run (its
   // off-grid end row belongs to the series), as the checkpoint records it.
   void restarted_from_finished(bool finished) { from_finished_ = finished; }
+  // output.series_every of the run before this restart's --set values (the rows' interval).
+  void series_every_before(std::uint64_t every) { series_every_before_ = every; }
 
   // On several ranks every rank runs this loop in step (the simulation's collectives); the
   // root alone writes files and prints.
@@ -178,7 +180,11 @@ class Run {
     const auto& c = cfg_;
     std::string series_error;  // (series.csv could not be started: a new run stops below)
     if (root_) {
-      fs::create_directories(out_ + "/snapshots");
+      std::error_code dir_error;
+      fs::create_directories(out_ + "/snapshots", dir_error);
+      if (dir_error)
+        throw std::runtime_error(fmt::format("cannot create the snapshot folder '{}/snapshots': {}", out_,
+                                             dir_error.message()));
       // (the snapshot list read first: a damaged one stops the restart before series.csv is
       // rewritten)
       if (restarted && !fs::exists(out_ + "/snapshots.pvd")) {
@@ -225,9 +231,11 @@ class Run {
         // (only the restart step's own row missing: a run stopped there by an output that
         // failed, whose checkpoint holds that step; it is written below)
         const long long step = (long long)sim_->step_count();
-        const long long expected = c.series_every ? step / (long long)c.series_every * (long long)c.series_every : -1;
-        const bool only_this_row = expected == step && kept_step >= step - (long long)c.series_every;
-        if (c.series_every && kept_step < expected && !only_this_row)
+        // (judged at the interval the rows were written at: a restart may change it)
+        const long long every = (long long)series_every_before_;
+        const long long expected = every ? step / every * every : -1;
+        const bool only_this_row = expected == step && kept_step >= step - every;
+        if (every && kept_step < expected && !only_this_row)
           std::fprintf(stderr, "pfsph: warning: %s/series.csv ends at step %lld, the checkpoint is at step %llu: "
                        "its rows in between are missing (the file was cut or replaced) and stay missing\n",
                        out_.c_str(), kept_step, (unsigned long long)sim_->step_count());
@@ -255,10 +263,14 @@ class Run {
       // the step whose snapshot or series row failed; written now, the series goes on as the
       // uninterrupted run's. (A run stopped otherwise wrote them before its checkpoint.)
       const std::uint64_t s = sim_->step_count();
-      // (series_every = 0: the first row, at step 0, is due too)
-      if (((c.series_every && s % c.series_every == 0) || s == 0) && kept_step < (long long)s)
+      // (series_every = 0: the first row, at step 0, is due too; a finished run's checkpoint:
+      // its end row and end snapshot, the end's outputs, which an output that failed there
+      // did not write)
+      if (((c.series_every && s % c.series_every == 0) || s == 0 || from_finished_) && kept_step < (long long)s)
         missing_at_restart_.push_back("series");
-      if (c.snapshot_every > 0) {
+      if (from_finished_ && (n_snapshots == 0 || last_snapshot_time != sim_->time())) {
+        missing_at_restart_.push_back("snapshot");
+      } else if (c.snapshot_every > 0) {
         const double due = std::floor((sim_->time() + time_slack(c.snapshot_every)) / c.snapshot_every) * c.snapshot_every;
         if (n_snapshots == 0 || last_snapshot_time + time_slack(c.snapshot_every) < due)
           missing_at_restart_.push_back("snapshot");
@@ -304,7 +316,13 @@ class Run {
       if (!ec && !opt_.quiet)
         std::fprintf(stderr, "pfsph: the damaged checkpoint.bin is kept as checkpoint.damaged.bin\n");
     }
-    if (start_error.empty()) write_run_json("running", "");
+    if (start_error.empty()) {
+      try {
+        write_run_json("running", "");
+      } catch (const std::exception& e) {
+        start_error = output_failure(e);  // (exit 5; run.json is tried again at the end)
+      }
+    }
     // (on ranks: run.json is there before any rank can meet an error and mark it failed)
     if (sim_->comm().parallel()) sim_->comm().barrier();
     const bool tty = isatty(STDERR_FILENO) && !opt_.quiet;
@@ -444,7 +462,9 @@ class Run {
       // The state of this step is good: a checkpoint of it loses nothing, if it can be written.
       std::string saved;
       try {
-        if (last_checkpoint_step_ != sim_->step_count()) write_checkpoint();
+        // (at the run's last step the checkpoint is the end's: a restart writes the end's
+        // outputs that failed, and an extension keeps them)
+        if (last_checkpoint_step_ != sim_->step_count()) write_checkpoint(/*finished=*/done());
         saved = fmt::format("checkpoint.bin holds step {}", sim_->step_count());
       } catch (const std::exception&) {
         saved = last_checkpoint_step_ == ~0ull ? std::string("no checkpoint could be written")
@@ -711,6 +731,7 @@ class Run {
   double particle_steps_ = 0;  // sum over the timed steps of the particles stepped
   bool from_fallback_ = false;
   bool from_finished_ = false;            // (restarted_from_finished)
+  std::uint64_t series_every_before_ = 0;  // (series_every_before)
   bool last_checkpoint_finished_ = false;  // the last checkpoint written was a finished run's end
   std::vector<std::string> missing_at_restart_;  // "series", "snapshot": due at the start, not there
   std::vector<std::string> end_warnings_;        // what the run found (inflow shortfall, escapes)
@@ -915,6 +936,8 @@ int run_case(const RunOptions& opt) {
   // (whether the checkpoint was a finished run's end; checkpoints before session 26 do not
   // say, and run.json's status stands in for it)
   std::optional<bool> finished_checkpoint;
+  std::uint64_t series_every_before = 0;  // (a new run: its own, set below)
+  bool series_every_known = false;
   try {
     if (!opt.restart_dir.empty()) {
       out = opt.restart_dir;
@@ -938,8 +961,14 @@ int run_case(const RunOptions& opt) {
       if (!lock_error.empty()) throw CaseError(lock_error);
       auto overrides = read_overrides(out);
       check_restart_overrides(out, overrides, opt.overrides);
+      try {  // (the rows' interval before this restart's --set values; the new one if that no longer loads)
+        series_every_before = load_case(out + "/case.toml", overrides).series_every;
+        series_every_known = true;
+      } catch (const CaseError&) {
+      }
       for (const auto& o : opt.overrides) overrides.push_back(o);
       cfg = load_case(out + "/case.toml", overrides);
+      if (!series_every_known) series_every_before = cfg.series_every;
       // The root verifies the checkpoint (or falls back to the previous one) and names the
       // file; every rank then reads its own share of it (Simulation(cfg, file, comm)).
       std::optional<CheckpointFile> file;
@@ -1050,6 +1079,7 @@ int run_case(const RunOptions& opt) {
         for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     } else {
       cfg = load_case(opt.case_path, opt.overrides);
+      series_every_before = cfg.series_every;
       out = opt.out_dir.empty() ? "out/" + cfg.name : opt.out_dir;
       if (fs::exists(out + "/run.json") && !opt.force)
         throw CaseError(fmt::format(
@@ -1128,6 +1158,7 @@ int run_case(const RunOptions& opt) {
     Run run(opt, cfg, out);
     if (fell_back) run.restarted_from_fallback();
     if (restarted) run.restarted_from_finished(finished_checkpoint.value_or(previous_status(out) == "finished"));
+    run.series_every_before(series_every_before);
     return run.execute(std::move(sim), restarted);
   } catch (const std::exception& e) {
     if (!comm.parallel()) return error(e.what());
