@@ -162,7 +162,61 @@ struct WeightedTerm {  // c = weight of j over r2: magnitudes over 24 decades, s
     c[1] = float(weight[j] * r2);
   }
 };
+// A term for sum_pairs_packed: two partner fields, the direction, magnitudes over decades.
+struct PackedTerm {
+  static constexpr int kFields = 2;
+  static constexpr bool kDirection = true;
+  const float* fields[kFields];
+  void operator()(std::uint32_t j, float dx, float dy, float dz, float r2, float (&c)[3]) const {
+    const float v[kFields] = {fields[0][j], fields[1][j]};
+    packed(v, dx, dy, dz, r2, c);
+  }
+  void packed(const float (&v)[kFields], float dx, float dy, float dz, float r2,
+              float (&c)[3]) const {
+    const float r = std::sqrt(r2);
+    c[0] = v[0] * dx / r;
+    c[1] = v[1] * dy * r2 + v[0] * dz;
+    c[2] = (v[0] - v[1]) / (1.0f + r);
+  }
+};
 }  // namespace
+
+TEST(PairLoop, PackedSumsMatchWindowed) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  const std::size_t n = 60;
+  std::vector<float> x(n), y(n), z(n), f0(n), f1(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    x[j] = float(u(rng)); y[j] = float(u(rng)); z[j] = float(u(rng));
+    f0[j] = float(std::pow(10.0, 16.0 * u(rng) - 8.0));
+    f1[j] = float(-std::pow(10.0, 16.0 * u(rng) - 8.0));
+  }
+  const PairPositions pos{x.data(), y.data(), z.data(), n};
+  const PackedTerm term{{f0.data(), f1.data()}};
+  const double h = 0.7;
+  const std::vector<std::pair<std::uint32_t, std::uint32_t>> shapes = {
+      {0, 5}, {2, 7}, {3, 8}, {5, 11}, {8, 16}, {9, 30}, {17, 60}, {40, 43}};
+  for (std::size_t i : {0u, 3u, 12u, 33u, 59u}) {
+    for (std::size_t s = 0; s < shapes.size(); ++s) {
+      // one range; with two others; repeated 20 times (more partners than one batch holds)
+      for (int combo = 0; combo < 3; ++combo) {
+        CandidateRanges cr;
+        auto add = [&](std::uint32_t b, std::uint32_t e) { cr.begin[cr.n] = b; cr.end[cr.n++] = e; };
+        for (int rep = 0; rep < (combo == 2 ? 20 : 1); ++rep) {
+          if (combo) add(20, 37);
+          add(shapes[s].first, shapes[s].second);
+          if (combo) add(1, 4);
+          if (combo == 2) add(0, 60);
+        }
+        double windowed[3], packed[3];
+        sum_pairs(pos, i, cr, h, term, windowed);
+        sum_pairs_packed(pos, i, cr, h, term, packed);
+        for (int a = 0; a < 3; ++a)
+          EXPECT_EQ(windowed[a], packed[a]) << "i " << i << " shape " << s << " combo " << combo;
+      }
+    }
+  }
+}
 
 TEST(PairLoop, WindowedSumsMatchCandidateByCandidate) {
   std::mt19937_64 rng(7);

@@ -137,6 +137,12 @@ inline bool any_partner(const float* X, const float* Y, const float* Z, float xi
 #endif
 }
 
+#if defined(__AVX512F__)
+// 8 floats to 8 doubles (vcvtps2pd; the unmasked _mm512_cvtps_pd draws a false
+// -Wmaybe-uninitialized from GCC 12, and __builtin_convertvector splits it in two).
+inline __m512d widen_pd(__m256 v) { return _mm512_maskz_cvtps_pd(__mmask8(0xFF), v); }
+#endif
+
 // The lane a candidate lands in (sum_pairs): in a range [b, e) its place counted in
 // windows of L from b, except in the last, partial window, which holds the L candidates
 // ending at e (lanes counted from e - L); a range ending below L has no such window and
@@ -187,7 +193,20 @@ inline void sum_pairs(const PairPositions& pos, std::size_t i, RangeView cr, dou
   const float* __restrict Y = pos.y;
   const float* __restrict Z = pos.z;
   const float h2 = float(h * h);
-  double acc[N][L] = {};
+  alignas(32) double acc[N][L] = {};
+#if defined(__AVX512F__)
+  __m512d accv[N];  // the lane sums, in registers
+  for (int a = 0; a < N; ++a) accv[a] = _mm512_setzero_pd();
+#elif defined(__AVX2__)
+  __m256d acc_lo[N], acc_hi[N];  // the lane sums, in registers
+  for (int a = 0; a < N; ++a) acc_lo[a] = acc_hi[a] = _mm256_setzero_pd();
+#endif
+#if defined(__AVX2__)
+  const __m256 vxi = _mm256_set1_ps(xi), vyi = _mm256_set1_ps(yi), vzi = _mm256_set1_ps(zi);
+  const __m256 vh2 = _mm256_set1_ps(h2), vzero = _mm256_setzero_ps();
+  const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+#endif
+#if !defined(__AVX2__)
   // Candidate j on lane l: contributions masked unless first <= l < last (lanes below
   // `first` were visited by the previous window, lanes from `last` on lie past the range)
   // and 0 < r < h.
@@ -201,6 +220,7 @@ inline void sum_pairs(const PairPositions& pos, std::size_t i, RangeView cr, dou
     term(j, dx, dy, dz, r2_safe, c);
     for (int a = 0; a < N; ++a) acc[a][l] += double(keep * c[a]);
   };
+#endif
   for (int r = 0; r < cr.n; ++r) {
     const std::uint32_t b = cr.begin[r], e = cr.end[r];
     for (std::uint32_t k = b; k < e; k += L) {
@@ -219,18 +239,193 @@ inline void sum_pairs(const PairPositions& pos, std::size_t i, RangeView cr, dou
           last = int(e - b);  // (k == b: the range is shorter than L)
         }
       }
+#if defined(__AVX2__)
+      // The same as the portable loop below (lane()), with the distances computed once for
+      // the test and the term, and the lane sums kept in registers (in memory, acc[a][l]
+      // cost a store and a load per window). Masked lanes: r2 = h^2, contributions x 0.
+      const __m256 dx = _mm256_sub_ps(vxi, _mm256_loadu_ps(X + w));
+      const __m256 dy = _mm256_sub_ps(vyi, _mm256_loadu_ps(Y + w));
+      const __m256 dz = _mm256_sub_ps(vzi, _mm256_loadu_ps(Z + w));
+      const __m256 r2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                                      _mm256_mul_ps(dz, dz));
+      const __m256 in = _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(r2, vh2, _CMP_LT_OQ),
+                                                    _mm256_cmp_ps(r2, vzero, _CMP_GT_OQ)),
+                                      _mm256_castsi256_ps(_mm256_cmpgt_epi32(
+                                          _mm256_set1_epi32(last), iota)));
+      const __m256 inw = _mm256_and_ps(in, _mm256_castsi256_ps(_mm256_cmpgt_epi32(
+                                               iota, _mm256_set1_epi32(first - 1))));
+      // First the distances alone: about a third of the windows hold no partner within h
+      // (row ends, rows at the edge of the sphere), and those skip the physics term.
+      if (_mm256_movemask_ps(inw) == 0) continue;
+      alignas(32) float tdx[L], tdy[L], tdz[L], tr2[L], tkeep[L];
+      _mm256_store_ps(tdx, dx);
+      _mm256_store_ps(tdy, dy);
+      _mm256_store_ps(tdz, dz);
+      _mm256_store_ps(tr2, _mm256_blendv_ps(vh2, r2, inw));      // masked lanes: h^2
+      _mm256_store_ps(tkeep, _mm256_and_ps(inw, _mm256_set1_ps(1.0f)));  // 1 or 0
+      alignas(32) float tc[N][L];
+#pragma omp simd
+      for (int l = 0; l < L; ++l) {
+        float c[N];
+        term(std::size_t(w) + l, tdx[l], tdy[l], tdz[l], tr2[l], c);
+        for (int a = 0; a < N; ++a) tc[a][l] = tkeep[l] * c[a];
+      }
+      for (int a = 0; a < N; ++a) {
+        const __m256 v = _mm256_load_ps(tc[a]);
+#if defined(__AVX512F__)
+        accv[a] = _mm512_add_pd(accv[a], widen_pd(v));
+#else
+        acc_lo[a] = _mm256_add_pd(acc_lo[a], _mm256_cvtps_pd(_mm256_castps256_ps128(v)));
+        acc_hi[a] = _mm256_add_pd(acc_hi[a], _mm256_cvtps_pd(_mm256_extractf128_ps(v, 1)));
+#endif
+      }
+#else
       // First the distances alone: about a third of the windows hold no partner within h
       // (row ends, rows at the edge of the sphere), and those skip the physics term.
       if (!any_partner(X + w, Y + w, Z + w, xi, yi, zi, h2, first, last)) continue;
 #pragma omp simd
       for (int l = 0; l < L; ++l) lane(std::size_t(w) + l, l, first, last);
+#endif
     }
   }
+#if defined(__AVX512F__)
+  for (int a = 0; a < N; ++a) _mm512_storeu_pd(acc[a], accv[a]);
+#elif defined(__AVX2__)
+  for (int a = 0; a < N; ++a) {
+    _mm256_store_pd(acc[a], acc_lo[a]);
+    _mm256_store_pd(acc[a] + 4, acc_hi[a]);
+  }
+#endif
   for (int a = 0; a < N; ++a) {
     double s = 0;
     for (int l = 0; l < L; ++l) s += acc[a][l];
     out[a] = s;
   }
+}
+
+// sum_pairs for a costly term (the force pass): the same sums to the bit, with the term
+// evaluated only on the candidates within h. The windows are those of sum_pairs; each
+// window's partners within h are packed (AVX-512 compress) into a buffer with their
+// distances and the Term::kFields partner fields the term reads (Term::fields, at the
+// window's contiguous indices), the term (Term::packed) runs over the buffer sixteen at a
+// time, and each window's results are put back onto the window's lanes (an expand, as a
+// permute) and added to the lane sums in the windows' order, as sum_pairs adds them. A
+// lane masked in sum_pairs adds a zero (0 x a finite term) there and nothing here, which
+// leaves its sum the same (the sums start at +0 and never become -0; a term that were NaN
+// or infinite on a masked lane, from a partner's fields beyond h, would make sum_pairs'
+// sum NaN and not this one's). About 45 % of sum_pairs' lanes in windows with a partner
+// lie beyond h (the 100k bench block). Without AVX-512 this is sum_pairs.
+struct ExpandIndex {
+  std::uint8_t v[256][8];
+  constexpr ExpandIndex() : v{} {
+    for (int m = 0; m < 256; ++m)
+      for (int l = 0, k = 0; l < 8; ++l) {
+        v[m][l] = std::uint8_t(k);
+        if (m >> l & 1) ++k;
+      }
+  }
+};
+inline constexpr ExpandIndex kExpandIndex{};
+
+template <int N, class Term>
+inline void sum_pairs_packed(const PairPositions& pos, std::size_t i, RangeView cr, double h,
+                             const Term& term, double (&out)[N]) {
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  constexpr int L = 8;
+  if (pos.n < std::size_t(2 * L)) return sum_pairs_few(pos, i, cr, h, term, out);
+  constexpr int kCap = 256;  // packed candidates per batch
+  const float xi = pos.x[i], yi = pos.y[i], zi = pos.z[i];
+  const float h2 = float(h * h);
+  constexpr int kPad = 24;  // room for a window's store past kCap - L and a read past the end
+  alignas(64) float bx[kCap + kPad], by[kCap + kPad], bz[kCap + kPad], br2[kCap + kPad];
+  constexpr int K = Term::kFields;  // the partner fields the term reads, packed with the rest
+  alignas(64) float bf[K][kCap + kPad];
+  alignas(64) float bc[N][kCap + kPad];
+  std::uint8_t wmask[kCap];  // each listed window holds at least one packed candidate
+  int n = 0, nwin = 0;
+  __m512d acc[N];  // the 8 lane sums of each of the N sums
+  for (int a = 0; a < N; ++a) acc[a] = _mm512_setzero_pd();
+  const __m256 vxi = _mm256_set1_ps(xi), vyi = _mm256_set1_ps(yi), vzi = _mm256_set1_ps(zi);
+  const __m256 vh2 = _mm256_set1_ps(h2), vzero = _mm256_setzero_ps();
+  auto flush = [&]() {
+    constexpr int E = 16;  // evaluated E at a time (one AVX-512 register of floats)
+    const int padded = (n + E - 1) / E * E;
+    for (int k = n; k < padded; ++k) {  // finite padding, never added
+      bx[k] = by[k] = bz[k] = 0.0f;
+      br2[k] = h2;
+      for (int f = 0; f < K; ++f) bf[f][k] = 0.0f;
+    }
+    for (int k0 = 0; k0 < padded; k0 += E) {
+#pragma omp simd simdlen(16)
+      for (int l = 0; l < E; ++l) {
+        const int k = k0 + l;
+        float c[N], v[K];
+        for (int f = 0; f < K; ++f) v[f] = bf[f][k];
+        term.packed(v, bx[k], by[k], bz[k], br2[k], c);
+        for (int a = 0; a < N; ++a) bc[a][k] = c[a];
+      }
+    }
+    // (the last window's load below may read up to 7 entries past `padded`)
+    for (int a = 0; a < N; ++a) _mm256_storeu_ps(bc[a] + padded, _mm256_setzero_ps());
+    int off = 0;
+    for (int w = 0; w < nwin; ++w) {
+      const __mmask8 m = wmask[w];
+      // lane l of the window takes packed entry popcount(m below l) (an expand, as a permute)
+      const __m256i idx = _mm256_cvtepu8_epi32(
+          _mm_loadl_epi64(reinterpret_cast<const __m128i*>(kExpandIndex.v[m])));
+      for (int a = 0; a < N; ++a) {
+        const __m256 v = _mm256_maskz_permutexvar_ps(m, idx, _mm256_loadu_ps(bc[a] + off));
+        acc[a] = _mm512_add_pd(acc[a], widen_pd(v));
+      }
+      off += __builtin_popcount(unsigned(m));
+    }
+    n = nwin = 0;
+  };
+  for (int r = 0; r < cr.n; ++r) {
+    const std::uint32_t b = cr.begin[r], e = cr.end[r];
+    for (std::uint32_t k = b; k < e; k += L) {
+      std::uint32_t w = k;  // the window of sum_pairs
+      int first = 0, last = L;
+      if (k + L > e) {
+        if (e >= std::uint32_t(L)) {
+          w = e - L;
+          first = int(k - w);
+        } else {
+          last = int(e - b);
+        }
+      }
+      const __m256 dx = _mm256_sub_ps(vxi, _mm256_loadu_ps(pos.x + w));
+      const __m256 dy = _mm256_sub_ps(vyi, _mm256_loadu_ps(pos.y + w));
+      const __m256 dz = _mm256_sub_ps(vzi, _mm256_loadu_ps(pos.z + w));
+      const __m256 r2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                                      _mm256_mul_ps(dz, dz));
+      const unsigned lanes = ((1u << last) - 1u) & ~((1u << first) - 1u);
+      const __mmask8 m = __mmask8(_mm256_cmp_ps_mask(r2, vh2, _CMP_LT_OQ) &
+                                  _mm256_cmp_ps_mask(r2, vzero, _CMP_GT_OQ) & lanes);
+      if (!m) continue;
+      // (compress in registers, then a plain store: the store form is slow on some CPUs)
+      _mm256_storeu_ps(bx + n, _mm256_maskz_compress_ps(m, dx));
+      _mm256_storeu_ps(by + n, _mm256_maskz_compress_ps(m, dy));
+      _mm256_storeu_ps(bz + n, _mm256_maskz_compress_ps(m, dz));
+      _mm256_storeu_ps(br2 + n, _mm256_maskz_compress_ps(m, r2));
+      for (int f = 0; f < K; ++f)
+        _mm256_storeu_ps(bf[f] + n, _mm256_maskz_compress_ps(m, _mm256_loadu_ps(term.fields[f] + w)));
+      wmask[nwin++] = m;
+      n += __builtin_popcount(unsigned(m));
+      if (n > kCap - L) flush();
+    }
+  }
+  if (nwin > 0) flush();
+  for (int a = 0; a < N; ++a) {
+    alignas(64) double lane[L];
+    _mm512_store_pd(lane, acc[a]);
+    double s = 0;
+    for (int l = 0; l < L; ++l) s += lane[l];
+    out[a] = s;
+  }
+#else
+  sum_pairs(pos, i, cr, h, term, out);
+#endif
 }
 
 // Parallel loop over the selected local particles i in [begin, end) (a kind's segment of

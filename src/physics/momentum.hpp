@@ -30,26 +30,37 @@ struct MomentumEquation {
   double mu = 0;                // Pa s
 
   // The pair function for one particle i (see core/pair_loop.hpp): c = acceleration terms.
+  // It reads kFields per-partner fields (`fields`), by index j or, for sum_pairs_packed,
+  // as values gathered beforehand: the same arithmetic either way.
   struct Pair {
     const MomentumEquation* eq;
     MomentumFields f;
     float pri, inv_rhoi, vxi, vyi, vzi;
     float m, visc, inv_m;
+    static constexpr int kFields = 6;
+    const float* fields[kFields];  // P/rho^2, s_ij, 1/rho, vbar (x, y, z)
     void operator()(std::size_t j, float dx, float dy, float dz, float r2, float (&c)[3]) const {
+      const float v[kFields] = {f.p_over_rho2[j], f.strength[j], f.inv_rho[j],
+                                f.vbx[j], f.vby[j], f.vbz[j]};
+      packed(v, dx, dy, dz, r2, c);
+    }
+    void packed(const float (&v)[kFields], float dx, float dy, float dz, float r2,
+                float (&c)[3]) const {
       const float r = std::sqrt(r2);
       const float inv_r = 1.0f / r;
       const float dW_r = eq->W.dWdr_over_r(r);  // dW/dr / r
-      const float radial = -m * (pri + f.p_over_rho2[j]) * dW_r +
-                           f.strength[j] * eq->pf.shape(r) * (inv_m * inv_r);
-      const float vfac = visc * dW_r * (inv_rhoi * f.inv_rho[j]);
-      c[0] = radial * dx + vfac * (vxi - f.vbx[j]);
-      c[1] = radial * dy + vfac * (vyi - f.vby[j]);
-      c[2] = radial * dz + vfac * (vzi - f.vbz[j]);
+      const float radial = -m * (pri + v[0]) * dW_r +
+                           v[1] * eq->pf.shape(r) * (inv_m * inv_r);
+      const float vfac = visc * dW_r * (inv_rhoi * v[2]);
+      c[0] = radial * dx + vfac * (vxi - v[3]);
+      c[1] = radial * dy + vfac * (vyi - v[4]);
+      c[2] = radial * dz + vfac * (vzi - v[5]);
     }
   };
   Pair pair(std::size_t i, const MomentumFields& f) const {
     return {this, f, f.p_over_rho2[i], f.inv_rho[i], f.vbx[i], f.vby[i], f.vbz[i],
-            float(mass), float(2.0 * mu * mass), float(1.0 / mass)};
+            float(mass), float(2.0 * mu * mass), float(1.0 / mass),
+            {f.p_over_rho2, f.strength, f.inv_rho, f.vbx, f.vby, f.vbz}};
   }
 };
 

@@ -1002,7 +1002,7 @@ void Simulation::compute_accelerations() {
   for_each_listed(
       fluid_ranges_, grid_.fluid_begin(), grid_.fluid_end(), [&](std::size_t i, RangeView cr) {
         double a[3];
-        sum_pairs(pos, i, cr, h, momentum_.pair(i, f), a);
+        sum_pairs_packed(pos, i, cr, h, momentum_.pair(i, f), a);
         p_.ax[i] = a[0] + g.x;
         p_.ay[i] = a[1] + g.y;
         p_.az[i] = a[2] + g.z;
