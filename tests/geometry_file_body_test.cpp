@@ -293,7 +293,7 @@ vg_n = 2.0
     EXPECT_DOUBLE_EQ(p.theta[1], 0.2);
   }
   EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "mixed_badtheta", head + body + "theta = 0.5\n")),
-             "key 'body.imp.theta': expected theta_r < theta <= theta_s (0.05 < theta <= 0.4), got 0.5");
+             "key 'body.imp.theta': expected theta_r < theta <= theta_s of material \"sand\" (0.05 < theta <= 0.4), got 0.5");
   // Water keys where no porous particle can be, or where the file holds none.
   EXPECT_HAS(case_test::error_of(write_case("geometry_file_body", "nonporous", std::string(kHead) + body + "psi = -1.0\n")),
              "key 'body.imp.psi': only used for porous particles, and no [[material]] is porous");

@@ -634,8 +634,9 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
     w.theta_given = true;
     w.theta = t.number("theta", std::nullopt, Sign::positive, "initial water content");
     if (!(w.theta > m.theta_r && w.theta <= m.theta_s))
-      t.fail("theta", fmt::format("expected theta_r < theta <= theta_s ({} < theta <= {}), got {}",
-                                  m.theta_r, m.theta_s, w.theta));
+      t.fail("theta", fmt::format("expected theta_r < theta <= theta_s of material \"{}\" ({} < theta <= {}), "
+                                  "got {}",
+                                  m.name, m.theta_r, m.theta_s, w.theta));
     // Its head must be a number: a theta within rounding of theta_r gives -infinity.
     {
       const double head =
