@@ -179,6 +179,8 @@ class Run {
     if (!root_) opt_.quiet = true;
     const auto& c = cfg_;
     std::string series_error;  // (series.csv could not be started: a new run stops below)
+    // The outputs due now: a new run's first; at a restart those due at its step and missing.
+    bool series_due = !restarted, snapshot_due = !restarted;
     if (root_) {
       std::error_code dir_error;
       fs::create_directories(out_ + "/snapshots", dir_error);
@@ -266,16 +268,15 @@ class Run {
       // (series_every = 0: the first row, at step 0, is due too; a finished run's checkpoint:
       // its end row and end snapshot, the end's outputs, which an output that failed there
       // did not write)
-      if (((c.series_every && s % c.series_every == 0) || s == 0 || from_finished_) && kept_step < (long long)s)
-        missing_at_restart_.push_back("series");
+      series_due = ((c.series_every && s % c.series_every == 0) || s == 0 || from_finished_) &&
+                   kept_step < (long long)s;
       if (from_finished_ && (n_snapshots == 0 || last_snapshot_time != sim_->time())) {
-        missing_at_restart_.push_back("snapshot");
+        snapshot_due = true;
       } else if (c.snapshot_every > 0) {
         const double due = std::floor((sim_->time() + time_slack(c.snapshot_every)) / c.snapshot_every) * c.snapshot_every;
-        if (n_snapshots == 0 || last_snapshot_time + time_slack(c.snapshot_every) < due)
-          missing_at_restart_.push_back("snapshot");
-      } else if (n_snapshots == 0) {
-        missing_at_restart_.push_back("snapshot");  // (the first snapshot, of step 0)
+        snapshot_due = n_snapshots == 0 || last_snapshot_time + time_slack(c.snapshot_every) < due;
+      } else {
+        snapshot_due = n_snapshots == 0;  // (the first snapshot, of step 0)
       }
       if (root_) {
         std::error_code ec;
@@ -284,16 +285,13 @@ class Run {
       }
     } else {
       next_snapshot_ = c.snapshot_every;
-      missing_at_restart_ = {"series", "snapshot"};  // (the start's outputs, written below)
     }
     // (disk full, permissions) An output that fails here stops the run as one in the loop
     // does: exit 5, run.json "failed", a checkpoint of this step if it can be written.
     std::string start_error = series_error;
     try {
-      for (const auto& what : start_error.empty() ? missing_at_restart_ : std::vector<std::string>{}) {
-        if (what == "series") write_series();
-        if (what == "snapshot") write_snapshot();
-      }
+      if (start_error.empty() && series_due) write_series();
+      if (start_error.empty() && snapshot_due) write_snapshot();
     } catch (const std::exception& e) {
       start_error = output_failure(e);
     }
@@ -733,7 +731,6 @@ class Run {
   bool from_finished_ = false;            // (restarted_from_finished)
   std::uint64_t series_every_before_ = 0;  // (series_every_before)
   bool last_checkpoint_finished_ = false;  // the last checkpoint written was a finished run's end
-  std::vector<std::string> missing_at_restart_;  // "series", "snapshot": due at the start, not there
   std::vector<std::string> end_warnings_;        // what the run found (inflow shortfall, escapes)
   Clock::time_point t0_ = Clock::now();
 };
