@@ -19,9 +19,14 @@ set -uo pipefail
 
 SELF="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/$(basename "${BASH_SOURCE[0]}")"
 ROOT="$(dirname "$(dirname "$SELF")")"
+# (PFSPH_BIN and case arguments are the caller's paths: resolved before the cd)
+CALLER_DIR="$PWD"
+from_caller() { if [[ "$1" = /* ]]; then printf '%s' "$1"; else printf '%s/%s' "$CALLER_DIR" "$1"; fi; }
 cd "$ROOT" || exit 1
 OUT="$ROOT/bench/out/mpi"
 PFSPH="${PFSPH_BIN:-$ROOT/build/pfsph}"
+# (a bare name is a command on PATH, as in a shell)
+if [[ "$PFSPH" == */* ]]; then PFSPH="$(from_caller "$PFSPH")"; else PFSPH="$(command -v "$PFSPH" || printf '%s' "$PFSPH")"; fi
 REPS=3
 STEPS=200
 RANKS=2
@@ -37,7 +42,7 @@ while [[ $# -gt 0 ]]; do
         --set) [[ $# -ge 2 ]] || { echo "bench: --set needs a value"; exit 2; }; EXTRA+=(--set "$2"); shift ;;
         -h|--help) usage; exit 0 ;;
         -*) echo "bench: unknown option $1" >&2; usage >&2; exit 2 ;;
-        *) CASES+=("$1") ;;
+        *) CASES+=("$(from_caller "$1")") ;;
     esac
     shift
 done

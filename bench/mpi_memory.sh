@@ -20,9 +20,14 @@ set -uo pipefail
 
 SELF="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/$(basename "${BASH_SOURCE[0]}")"
 ROOT="$(dirname "$(dirname "$SELF")")"
+# (PFSPH_BIN and case arguments are the caller's paths: resolved before the cd)
+CALLER_DIR="$PWD"
+from_caller() { if [[ "$1" = /* ]]; then printf '%s' "$1"; else printf '%s/%s' "$CALLER_DIR" "$1"; fi; }
 cd "$ROOT" || exit 1
 OUT="$ROOT/bench/out/mpi-memory"
 PFSPH="${PFSPH_BIN:-$ROOT/build/pfsph}"
+# (a bare name is a command on PATH, as in a shell)
+if [[ "$PFSPH" == */* ]]; then PFSPH="$(from_caller "$PFSPH")"; else PFSPH="$(command -v "$PFSPH" || printf '%s' "$PFSPH")"; fi
 STEPS=5
 RANKS="2 4 8"
 CASE=cases/bench-block.toml
@@ -34,12 +39,15 @@ while [[ $# -gt 0 ]]; do
         --ranks) [[ $# -ge 2 ]] || { echo "bench: --ranks needs a value"; exit 2; }; RANKS="$2"; shift ;;
         -h|--help) usage; exit 0 ;;
         -*) echo "bench: unknown option $1" >&2; usage >&2; exit 2 ;;
-        *) CASE="$1" ;;
+        *) CASE="$(from_caller "$1")" ;;
     esac
     shift
 done
 [[ $STEPS =~ ^[1-9][0-9]*$ ]] || { echo "bench: --steps expects a positive integer, got '$STEPS'"; exit 2; }
-[[ $RANKS =~ ^([2-9]|[1-9][0-9]+)$ ]] || { echo "bench: --ranks expects an integer of at least 2, got '$RANKS'"; exit 2; }
+[[ -n "${RANKS// /}" ]] || { echo "bench: --ranks expects integers of at least 2, got '$RANKS'"; exit 2; }
+for n in $RANKS; do
+    [[ $n =~ ^([2-9]|[1-9][0-9]+)$ ]] || { echo "bench: --ranks expects integers of at least 2, got '$RANKS'"; exit 2; }
+done
 [[ -x "$PFSPH" ]] || { echo "bench: pfsph binary not found at $PFSPH (build it, or set PFSPH_BIN)"; exit 2; }
 command -v mpirun >/dev/null || { echo "bench: mpirun not found (scripts/install-deps.sh installs openmpi-bin)"; exit 2; }
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
