@@ -1608,7 +1608,7 @@ STUDIES = {
     "cassie-wenzel-transition": (study_cassie_wenzel_transition, "Ch. 4.9 / Table 4.3, Fig. 4.17: droplets of R0 0.6-1.4 mm on the fine blocks (s_sf 0; about 30 min on 2 threads): Wenzel at R0 = 0.6 mm, Cassie from 0.8 mm on, as published; also whether the states follow Eq. 4.26-4.27 with the engine's own theta_0 and sigma"),
     "hurst-exponent": (study_hurst_exponent, "spec §6: Hurst exponent of exported self-affine fracture walls, zeta 0.5/0.75/0.9, 2 seeds (+-0.05)"),
     "fracture-front-stability": (study_fracture_front_stability, "Eq. 5.22: smooth 1 x 2 cm fracture, q = 1.6 K_s flat front (s/v < 0.05) vs q = 0.016 K_s fingering (s/v > 0.1)"),
-    "fracture-fingering": (study_fracture_fingering, "Eq. 5.22 far below K_s (q = 0.016 K_s) in smooth fractures of 1 x 8 and 3 x 6 cm: the inlet plug detaches or fingers, the front outruns q (> 2 q), the wide one's front is unstable (s/v > 0.1) and partly dry"),
+    "fracture-fingering": (study_fracture_fingering, "Eq. 5.22 far below K_s (q = 0.016 K_s) in smooth fractures of 1 x 8 and 3 x 6 cm (about 32 min on 2 threads): the inlet plug detaches or fingers, the front outruns q (> 2 q), the wide one's front is unstable (s/v > 0.1) and partly dry"),
     "fracture-flux-scan": (study_fracture_flux_scan, "Table 5.1 reduced (1 x 2 cm): 3 Q x smooth/rough (zeta 0.75): v rising with Q, rough slower, s/v changing with Q as the table's (falling)"),
     "fracture-flux-scan-wide": (study_fracture_flux_scan_wide, "Table 5.1 at 3 x 6 cm (about 3 h on 2 threads): the trends of fracture-flux-scan, rough walls with Delta = 3.0 mm (follow backing, source within the gap)"),
     "richards-column": (study_richards_column, "Ch. 6.3.1 / Table 6.1: constant-head column, psi(z) at 1, 6, 16 h against a fine-grid 1-D reference (mean SE <= 1.0e-2 m)"),
@@ -1621,14 +1621,15 @@ STUDIES = {
     "lammps-cross-check": (study_lammps_cross_check, "spec §2-3 in two codes: Table 4.1's droplet (s_sf 0 and 1e-6 N, gamma 3; s_sf 0, gamma 7) in pfsph and in LAMMPS with its SPH pair styles patched to the Wendland kernel (built on first use, about 8 min; then about 50 min on 2 threads/ranks): the first 5 steps agree particle by particle, the contact angle within 3 deg of the mean of 4 pfsph runs (dt changed by up to 1e-4)"),
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
-# Long studies: run only when named (--study). The default set (all others) takes several
-# hours on 2 cores; each group below is one capability's studies (the issue that asks for
-# them), "engine" within about an hour.
-LONG_STUDIES = {"fracture-flux-scan-wide", "contact-angle-resolution", "cassie-wenzel-transition", "lammps-cross-check"}
+# Long studies: run only when named (--study), so that the default set (all others) stays
+# within the two hours on 2 cores that the engine issue allows (docs/validation.md,
+# "Running", has each study's time); each group below is one capability's studies (the
+# issue that asks for them).
+LONG_STUDIES = {"fracture-fingering", "fracture-flux-scan-wide", "contact-angle-resolution", "cassie-wenzel-transition",
+                "lammps-cross-check"}
 GROUPS = {
     "engine": ["young-laplace", "contact-angles", "rough-droplets", "surface-tension-scaling"],
-    "fractures": ["hurst-exponent", "fracture-front-stability", "fracture-fingering", "fracture-flux-scan",
-                  "droplet-sliding"],
+    "fractures": ["hurst-exponent", "fracture-front-stability", "fracture-flux-scan", "droplet-sliding"],
     "matrix": ["richards-column", "richards-water-table", "disc-infiltration", "water-column-infiltration",
                "drop-imbibition", "sandstone-block-flow", "fracture-permeable-walls"],
 }
