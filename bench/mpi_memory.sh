@@ -24,7 +24,7 @@ ROOT="$(dirname "$(dirname "$SELF")")"
 CALLER_DIR="$PWD"
 from_caller() { if [[ "$1" = /* ]]; then printf '%s' "$1"; else printf '%s/%s' "$CALLER_DIR" "$1"; fi; }
 cd "$ROOT" || exit 1
-OUT="$ROOT/bench/out/mpi-memory"
+OUT="$(from_caller "${PFSPH_BENCH_OUT:-$ROOT/bench/out}")/mpi-memory"
 PFSPH="${PFSPH_BIN:-$ROOT/build/pfsph}"
 # (a bare name is a command on PATH, as in a shell)
 if [[ "$PFSPH" == */* ]]; then PFSPH="$(from_caller "$PFSPH")"; else PFSPH="$(command -v "$PFSPH" || printf '%s' "$PFSPH")"; fi

@@ -25,6 +25,7 @@ cd caller
 
 # mpi_memory.sh: the default ranks pass the check; the relative binary and case are found.
 export PFSPH_BIN=bin/fake-pfsph
+export PFSPH_BENCH_OUT=bench-out  # (not the source tree's bench/out)
 expect_rc 1 mem bash "$SRC/bench/mpi_memory.sh" --steps 1 my-case.toml
 grep -q "on one process failed" mem.out || fail "mpi_memory.sh: $(cat mem.out mem.err)"
 [[ -f "$WORK/calls.txt" ]] || fail "mpi_memory.sh did not call the relative PFSPH_BIN"
@@ -52,4 +53,5 @@ done
 expect_rc 2 none env PFSPH_BIN=bin/none bash "$SRC/bench/mpi_cost.sh"
 grep -q "not found at $WORK/caller/bin/none " none.out || fail "mpi_cost.sh, a missing binary: $(cat none.out)"
 
+[[ -d bench-out/mpi && -d bench-out/mpi-memory ]] || fail "PFSPH_BENCH_OUT was not used: $(ls)"
 echo "bench scripts: ok"
