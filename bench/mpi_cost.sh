@@ -19,14 +19,10 @@ set -uo pipefail
 
 SELF="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/$(basename "${BASH_SOURCE[0]}")"
 ROOT="$(dirname "$(dirname "$SELF")")"
-# (PFSPH_BIN and case arguments are the caller's paths: resolved before the cd)
-CALLER_DIR="$PWD"
-from_caller() { if [[ "$1" = /* ]]; then printf '%s' "$1"; else printf '%s/%s' "$CALLER_DIR" "$1"; fi; }
+source "$ROOT/bench/paths.sh"
 cd "$ROOT" || exit 1
 OUT="$(from_caller "${PFSPH_BENCH_OUT:-$ROOT/bench/out}")/mpi"
-PFSPH="${PFSPH_BIN:-$ROOT/build/pfsph}"
-# (a bare name is a command on PATH, as in a shell)
-if [[ "$PFSPH" == */* ]]; then PFSPH="$(from_caller "$PFSPH")"; else PFSPH="$(command -v "$PFSPH" || printf '%s' "$PFSPH")"; fi
+PFSPH="$(pfsph_binary "$ROOT")"
 REPS=3
 STEPS=200
 RANKS=2
