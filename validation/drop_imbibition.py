@@ -4,7 +4,8 @@ validation/cases/drop-imbibition.toml). Measured, from the run's series.csv and 
 
 - absorption time: the first output time at which the water in fluid particles
   (series.csv `water_fluid`) is at most ABSORBED_FRACTION (1 %) of its initial value; also
-  the time the last fluid particle is gone (n_fluid = 0), reported as `last_particle_s`;
+  the time the last fluid particle is gone (n_fluid = 0), reported as `last_particle_s` (the
+  case's time.stop_when_no_fluid ends the run at that step, its last series row);
 - contact diameter over time: the fluid particles in the lowest layer band (y below the lowest
   fluid particle + dx, counted only while that particle is within 2 dx of the surface y = 0),
   diameter = mean of their x and z extents + dx (one particle's width); also the

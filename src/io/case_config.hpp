@@ -288,6 +288,9 @@ struct CaseConfig {
   std::optional<double> dt_fixed;  // with a schedule, its value now
   TimeSeries dt_schedule;          // a fixed step that varies in time; empty: constant
   double dt_safety = 1.0;        // multiplies the three constraints
+  // The run ends after the first step that leaves no fluid particle (absorbed, drained or
+  // removed) while no source will add one before the end (InflowOutflow::will_inject).
+  bool stop_when_no_fluid = false;
 
   // [run]
   DampingSpec damping;

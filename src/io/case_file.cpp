@@ -757,7 +757,7 @@ void read_physics(const Table& top, CaseConfig& c) {
 }
 
 void read_time(const Table& top, CaseConfig& c) {
-  Table t = top.sub("time", {"end", "max_steps", "dt", "dt_safety"});
+  Table t = top.sub("time", {"end", "max_steps", "dt", "dt_safety", "stop_when_no_fluid"});
   c.max_steps = t.count("max_steps", 0, "step limit; 0 = none");
   c.t_end = t.number("end", c.max_steps > 0 ? std::optional<double>(0.0) : std::nullopt,
                      c.max_steps > 0 ? Sign::non_negative : Sign::positive,
@@ -772,6 +772,12 @@ void read_time(const Table& top, CaseConfig& c) {
                              c.dt_schedule);
   }
   c.dt_safety = t.number("dt_safety", 1.0, Sign::positive, "factor on the time-step limits");
+  // (an imbibing droplet: the matrix alone goes on after its last particle, at the fluid's
+  // time step, which the answer to "when is it absorbed" does not need)
+  c.stop_when_no_fluid = t.boolean("stop_when_no_fluid", false);
+  if (c.stop_when_no_fluid && !c.navier_stokes)
+    t.fail("stop_when_no_fluid", "expected false with physics.navier_stokes = false: a Richards-only run has no "
+                                 "fluid particles to run out of");
   // The limits of Chapter 3.2 are the stable step (the acoustic one holds its own Courant
   // factor 0.25): a factor above 1 steps past them.
   if (c.dt_safety > 1)
@@ -1690,7 +1696,8 @@ nlohmann::json case_to_json(const CaseConfig& c) {
   j["time"] = {{"end", c.t_end},
                {"max_steps", c.max_steps},
                {"dt", c.dt_fixed ? json(*c.dt_fixed) : json("auto")},
-               {"dt_safety", c.dt_safety}};
+               {"dt_safety", c.dt_safety},
+               {"stop_when_no_fluid", c.stop_when_no_fluid}};
   if (!c.dt_schedule.empty()) j["time"]["dt_schedule"] = series_json(c.dt_schedule);
   j["run"] = {{"skin", c.skin_auto ? json("auto") : json(c.skin)},
               {"seed", c.seed},

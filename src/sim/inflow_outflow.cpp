@@ -452,6 +452,19 @@ double InflowOutflow::owed_volume(const Source& s, double t) const {
   return requested(s, t) - double(s.n_injected) * v0_;
 }
 
+bool InflowOutflow::will_inject(double t, double until) const {
+  const double last = until > 0 ? until : 1e300;
+  for (const auto& s : sources_) {
+    if (s.buffer()) {
+      if (t < std::min(s.spec.end, last)) return true;
+      continue;
+    }
+    // (the tolerance of plan()'s floor)
+    if (owed_volume(s, last) >= v0_ * double(std::max(1, s.spec.batch)) * (1.0 - 1e-9)) return true;
+  }
+  return false;
+}
+
 double InflowOutflow::requested_volume(double t) const {
   double v = 0;
   for (const auto& s : sources_) v += requested(s, t);

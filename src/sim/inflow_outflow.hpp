@@ -163,6 +163,9 @@ class InflowOutflow {
   std::uint64_t n_created() const;
   std::uint64_t n_removed() const;
   std::uint64_t escaped() const { return escaped_; }
+  // Whether a source will add fluid particles after time t and up to `until` (s; 0 or
+  // less: no end): a buffer before its end, or a pour source that owes a whole batch by then.
+  bool will_inject(double t, double until) const;
   double particle_volume() const { return v0_; }
   std::vector<SourceReport> source_reports(double t) const;
   std::vector<SinkReport> sink_reports() const;

@@ -334,7 +334,14 @@ class Run {
       reason = start_error;
       code = 5;
     }
-    if (restarted && done() && !opt_.quiet)
+    // (a restart of a run that stopped with no fluid left stops again before its first step)
+    if (restarted && sim_->step_count() > 0 && c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);
+    if (restarted && out_of_fluid_ && !opt_.quiet)
+      std::fprintf(stderr,
+                   "pfsph: %s has no fluid left (t = %.6g s, step %llu; time.stop_when_no_fluid = true): "
+                   "nothing to run; go further with --set time.stop_when_no_fluid=false\n",
+                   out_.c_str(), sim_->time(), (unsigned long long)sim_->step_count());
+    else if (restarted && done() && !opt_.quiet)
       std::fprintf(stderr,
                    "pfsph: %s is already at its end (t = %.6g s, step %llu; time.end = %.6g s, "
                    "time.max_steps = %llu): nothing to run; go further with --set time.end=... "
@@ -388,6 +395,7 @@ class Run {
         code = 3;
         break;
       }
+      if (c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);  // (done() reads it)
       const std::uint64_t s = sim_->step_count();
       try {
         if (c.series_every && s % c.series_every == 0) write_series();
@@ -410,6 +418,13 @@ class Run {
       }
     }
     if (tty) std::fputs("\n", stderr);
+    if (code == 0 && out_of_fluid_) {
+      reason = "no fluid particle left (time.stop_when_no_fluid = true)";
+      if (!opt_.quiet)
+        std::fprintf(stderr, "pfsph: no fluid particle left at t = %.6g s, step %llu, and no source will add one: "
+                     "the run ends (time.stop_when_no_fluid = true)\n",
+                     sim_->time(), (unsigned long long)sim_->step_count());
+    }
     if (code == 0 || code == 4) {
       try {
         if (series_last_step_ != sim_->step_count()) write_series();
@@ -507,6 +522,7 @@ class Run {
 
  private:
   bool done() const {
+    if (out_of_fluid_) return true;
     if (cfg_.max_steps && sim_->step_count() >= cfg_.max_steps) return true;
     // (at least one step: before it a time step of 1000 time.end would count time.end as
     // reached within the slack, and a run of 0 steps would say "finished")
@@ -729,6 +745,7 @@ class Run {
   double particle_steps_ = 0;  // sum over the timed steps of the particles stepped
   bool from_fallback_ = false;
   bool from_finished_ = false;            // (restarted_from_finished)
+  bool out_of_fluid_ = false;             // time.stop_when_no_fluid and none left: the run is done
   std::uint64_t series_every_before_ = 0;  // (series_every_before)
   bool last_checkpoint_finished_ = false;  // the last checkpoint written was a finished run's end
   std::vector<std::string> end_warnings_;        // what the run found (inflow shortfall, escapes)

@@ -1476,6 +1476,13 @@ const InflowOutflow& Simulation::flows() const {
   return flows_summary_;
 }
 
+bool Simulation::out_of_fluid(double until) const {
+  std::uint64_t n = 0;
+  for (std::size_t i = 0; i < p_.n_local; ++i) n += p_.kind[i] == Kind::fluid;
+  // (the sources' state is the same on every rank)
+  return comm_.sum(n) == 0 && !flows_.will_inject(time_, until);
+}
+
 // Remove fluid particles (strictly increasing local indices) between rebuilds: the cells
 // stay those of the last rebuild and every index structure drops the removed particles and
 // their ghosts (cell starts, ghost sources, range tables, marks), so the neighbour structure

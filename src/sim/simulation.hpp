@@ -129,6 +129,9 @@ class Simulation {
   // Sources, sinks and escape removal: counters and reports (inflow_outflow.hpp).
   // (collective on several ranks: the removal counts summed over the ranks)
   const InflowOutflow& flows() const;
+  // time.stop_when_no_fluid: no fluid particle on any rank, and no source that will add one
+  // before `until` (s; 0: no end). (collective on several ranks)
+  bool out_of_fluid(double until) const;
   std::uint64_t next_id() const { return next_id_; }  // id of the next inserted particle
   double particle_mass() const { return mass_; }
   // Richards part (spec §4): the water balance now, the accumulators a restart needs
