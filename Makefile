@@ -26,12 +26,13 @@ test: build
 # engine|fractures|matrix one capability's (engine: about an hour);
 # SET="key=value ..." overrides case keys in every run and VALIDATE_OUT=DIR keeps such a
 # sensitivity study's results apart from validation/out; RANKS=N runs every case on N MPI
-# ranks (with THREADS=T threads each, default 1).
+# ranks (with THREADS=T threads each, default 1); JOBS=N runs a study's independent runs N
+# at a time (default 2, with 2/N threads each; 1: one at a time).
 validate: build
 	@python3 validation/validate.py --pfsph $(BUILD)/pfsph $(if $(STUDY),--study $(STUDY),) \
 	  $(foreach g,$(GROUP),--group $(g)) \
 	  $(foreach s,$(SET),--set $(s)) $(if $(VALIDATE_OUT),--out $(VALIDATE_OUT),) \
-	  $(if $(RANKS),--ranks $(RANKS) --threads $(or $(THREADS),1),)
+	  $(if $(RANKS),--ranks $(RANKS) --threads $(or $(THREADS),1),) $(if $(JOBS),--jobs $(JOBS),)
 
 bench: build
 	@bash scripts/install-deps.sh bench

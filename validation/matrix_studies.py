@@ -221,9 +221,17 @@ def study_fracture_walls(T):
     imp_case = _impermeable_case(T, study, perm_case)
     rows, fields = [], []
     res = {}
-    for Q in FW_Q:
+
+    def flow_sets(Q):
         q = Q / (FW_APERTURE * FW_WIDTH)
-        sets = [f"inflow.top.Q={Q!r}", f"inflow.top.velocity=[0.0, {-q!r}, 0.0]"]
+        return [f"inflow.top.Q={Q!r}", f"inflow.top.velocity=[0.0, {-q!r}, 0.0]"]
+
+    # The six runs together (validate.py --jobs), the permeable ones first: they take longest.
+    T.pf.prefetch(study, [(f"{walls}-Q{Q:.1e}", case, flow_sets(Q))
+                          for walls, case in (("permeable", perm_case), ("impermeable", imp_case))
+                          for Q in reversed(FW_Q)])
+    for Q in FW_Q:
+        sets = flow_sets(Q)
         for walls, case in (("impermeable", imp_case), ("permeable", perm_case)):
             rd, wall, _ = T.pf.run(study, f"{walls}-Q{Q:.1e}", case, sets)
             r = T.pf.analyze_cmd(["infiltration", rd, "--no-snapshots"])

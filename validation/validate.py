@@ -33,6 +33,7 @@ def _ensure_numpy():
 _ensure_numpy()
 
 import argparse  # noqa: E402
+import concurrent.futures  # noqa: E402
 import csv  # noqa: E402
 import datetime  # noqa: E402
 import hashlib  # noqa: E402
@@ -88,8 +89,12 @@ class RunError(RuntimeError):
 
 
 class Pfsph:
-    def __init__(self, exe, threads, reuse, extra_sets=(), ranks=1):
+    def __init__(self, exe, threads, reuse, extra_sets=(), ranks=1, jobs=1):
         self.extra_sets = list(extra_sets)  # --set overrides given to validate.py: every run gets them
+        # Runs of a study that prefetch() starts together, threads // jobs threads each (the
+        # results do not depend on the thread count: docs/architecture.md, "Determinism").
+        self.jobs = max(1, jobs)
+        self._prefetched = {}  # run dir -> wall seconds of a run prefetch() made, not yet taken
         self.ranks = ranks  # > 1: every run on that many MPI ranks (mpirun), `threads` each
         self.exe = os.path.abspath(exe)
         if not os.path.isfile(self.exe) or not os.access(self.exe, os.X_OK):
@@ -99,8 +104,31 @@ class Pfsph:
         self.exe_hash = sha256_file(self.exe)
         self._made = {}  # run dir -> key of the runs made by this invocation
 
-    def run(self, study, name, case, sets):
-        """Runs CASE with --set SETS into out/runs/<study>/<name>. Returns (dir, wall_s, reused)."""
+    def prefetch(self, study, runs):
+        """Makes the runs [(name, case, sets), ...] (those of a study that do not depend on each
+        other) `jobs` at a time, the longest-expected first when the list is in that order, with
+        threads // jobs threads each; the study's run() calls then take them (and their wall
+        times) without running again. With jobs = 1 (or MPI ranks) it does nothing: run() makes
+        each in turn. A run that fails raises its RunError once all have ended."""
+        if self.jobs < 2 or self.ranks > 1 or len(runs) < 2:
+            return
+        threads = max(1, self.threads // self.jobs)
+        log(study, f"{len(runs)} runs, {self.jobs} at a time with {threads} thread{'s' if threads > 1 else ''} each")
+        with concurrent.futures.ThreadPoolExecutor(max_workers=self.jobs) as pool:
+            futures = [pool.submit(self.run, study, name, case, sets, threads) for name, case, sets in runs]
+            errors = [f.exception() for f in futures]
+        for (name, case, sets), f in zip(runs, futures):
+            if f.exception() is None:
+                out, wall, reused = f.result()
+                if not reused:
+                    self._prefetched[out] = wall
+        for e in errors:
+            if e is not None:
+                raise e
+
+    def run(self, study, name, case, sets, threads=None):
+        """Runs CASE with --set SETS into out/runs/<study>/<name>. Returns (dir, wall_s, reused).
+        `threads`: for this run instead of the invocation's (prefetch)."""
         out = os.path.join(RUNS, study, name)
         sets = list(sets) + self.extra_sets
         key = {"case": os.path.relpath(case, ROOT), "case_sha256": sha256_file(case),
@@ -109,6 +137,8 @@ class Pfsph:
             key["ranks"] = self.ranks
         stamp = os.path.join(out, "validate-run.json")
         memo = json.dumps(key, sort_keys=True)
+        if self._made.get(out) == memo and out in self._prefetched:  # made by prefetch() for this call
+            return out, self._prefetched.pop(out), False
         if self._made.get(out) == memo:  # made earlier in this invocation (studies share runs)
             log(study, f"{name}: already run in this invocation, reusing {os.path.relpath(out, ROOT)}")
             return out, 0.0, True
@@ -124,7 +154,7 @@ class Pfsph:
         if os.path.exists(out):
             shutil.rmtree(out)  # nothing stale survives: no old snapshots, no old run.json
         os.makedirs(os.path.dirname(out), exist_ok=True)
-        cmd = [self.exe, "run", case, "--out", out, "--threads", str(self.threads), "--quiet", "--force"]
+        cmd = [self.exe, "run", case, "--out", out, "--threads", str(threads or self.threads), "--quiet", "--force"]
         if self.ranks > 1:
             cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "--bind-to", "none",
                    "-np", str(self.ranks)] + cmd
@@ -261,12 +291,15 @@ def study_young_laplace(pf):
     study = "young-laplace"
     case = os.path.join(CASES, "young-laplace.toml")
     rows, wall = [], 0.0
-    for R0 in YL_RADII:
+
+    def droplet(R0):  # (run name, --set list)
         L = lattice_extent(R0 + 2.5e-4)
-        name = f"R{R0 * 1e6:.0f}um"
-        rd, w, _ = pf.run(study, name, case, [f"body.droplet.radius={R0:.6g}",
-                                              f"domain.lo=[{-L:.6g},{-L:.6g},{-L:.6g}]",
-                                              f"domain.hi=[{L:.6g},{L:.6g},{L:.6g}]"])
+        return f"R{R0 * 1e6:.0f}um", [f"body.droplet.radius={R0:.6g}", f"domain.lo=[{-L:.6g},{-L:.6g},{-L:.6g}]",
+                                      f"domain.hi=[{L:.6g},{L:.6g},{L:.6g}]"]
+    pf.prefetch(study, [(n, case, sets) for n, sets in map(droplet, reversed(YL_RADII))])  # (largest first)
+    for R0 in YL_RADII:
+        name, sets = droplet(R0)
+        rd, w, _ = pf.run(study, name, case, sets)
         wall += w
         snaps = [(t, s) for t, s in snapshots(rd) if t >= YL_AVG_FROM - 1e-9]
         if len(snaps) < 3:
@@ -352,13 +385,18 @@ def free_droplets(pf, study, case, dx, base, radii_dx, prefix=""):
     base = list(base) + [f"time.end={end:.6g}", f"output.snapshot_every={4.0e-5 * tau:.6g}",
                          f"run.damping.until={until:.6g}", f"run.damping.rate={1.0e4 / tau:.6g}"]
     out, wall = [], 0.0
-    for k in radii_dx:
+
+    def droplet(k):  # (run name, --set list)
         R0 = k * dx
         L = math.ceil(k + 5.0 - 1e-9) * dx  # Chapter 4's R + 0.25 mm = R + 5 dx, whole dx
-        name = f"{prefix}dx{dx:.1e}-R{k:g}dx"
-        rd, w, _ = pf.run(study, name, case, base + [f"body.droplet.radius={R0:.6g}",
-                                                     f"domain.lo=[{-L:.6g},{-L:.6g},{-L:.6g}]",
-                                                     f"domain.hi=[{L:.6g},{L:.6g},{L:.6g}]"])
+        return f"{prefix}dx{dx:.1e}-R{k:g}dx", base + [f"body.droplet.radius={R0:.6g}",
+                                                       f"domain.lo=[{-L:.6g},{-L:.6g},{-L:.6g}]",
+                                                       f"domain.hi=[{L:.6g},{L:.6g},{L:.6g}]"]
+    pf.prefetch(study, [(n, case, sets) for n, sets in map(droplet, sorted(radii_dx, reverse=True))])
+    for k in radii_dx:
+        R0 = k * dx
+        name, sets = droplet(k)
+        rd, w, _ = pf.run(study, name, case, sets)
         wall += w
         snaps = [s for t, s in snapshots(rd) if t >= avg_from - 1e-12]
         if len(snaps) < 3:
@@ -482,6 +520,7 @@ def study_contact_angles(pf):
     study = "contact-angles"
     case = os.path.join(CASES, "contact-angle.toml")
     rows, series_all, wall = [], {}, 0.0
+    pf.prefetch(study, [(f"ssf{s:.1e}", case, [f"material.substrate.s_sf={s!r}"]) for s in CA_SSF])
     for s in CA_SSF:
         name = f"ssf{s:.1e}"
         rd, w, _ = pf.run(study, name, case, [f"material.substrate.s_sf={s!r}"])
@@ -1480,13 +1519,19 @@ def study_droplet_sliding(pf):
     runs += [(kind, 1, a) for a in SL_BARS_ALPHAS for kind in ("parallel", "perpendicular")]
     runs += [(kind, 10, a) for a in SL_BARS_ALPHAS for kind in ("parallel", "perpendicular", "smooth")]
     rows, series_all, wall, t_end = [], {}, 0.0, 0.0
-    for surface, gs, alpha in runs:
+
+    def sliding_run(surface, gs, alpha):  # (run name, --set list)
         name = f"{surface}-a{alpha:.0f}" if gs == 1 else f"{surface}-g{gs}-a{alpha:.0f}"
-        g = SL_G * gs
-        sets = [sliding_gravity(alpha) if gs == 1 else sliding_gravity(alpha, g), f"material.substrate.s_sf={SL_SSF!r}"]
+        sets = [sliding_gravity(alpha) if gs == 1 else sliding_gravity(alpha, SL_G * gs),
+                f"material.substrate.s_sf={SL_SSF!r}"]
         if surface != "smooth":
             sets += [f"body.surface.surface.{k}={v}" for k, v in SL_BARS.items()]
             sets.append('body.surface.surface.bars_along="%s"' % ("x" if surface == "parallel" else "z"))
+        return name, sets
+    pf.prefetch(study, [(n, case, sets) for n, sets in (sliding_run(*r) for r in runs)])
+    for surface, gs, alpha in runs:
+        name, sets = sliding_run(surface, gs, alpha)
+        g = SL_G * gs
         rd, w, _ = pf.run(study, name, case, sets)
         wall += w
         snaps = snapshots(rd)
@@ -1647,6 +1692,10 @@ def main():
                          "(Chapter 6, the Richards part and its coupling)")
     ap.add_argument("--list", action="store_true", help="list the studies and exit")
     ap.add_argument("--threads", type=int, default=2, help="OpenMP threads per run (default 2; per rank with --ranks)")
+    ap.add_argument("--jobs", type=int, default=2,
+                    help="runs at a time within a study that has several independent ones (default 2, "
+                         "with --threads / jobs threads each: the same results, since they do not "
+                         "depend on the thread count; 1: one at a time; ignored with --ranks)")
     ap.add_argument("--ranks", type=int, default=1,
                     help="run every case on this many MPI ranks (mpirun; default 1: one process); "
                          "the lines then say ranks=N")
@@ -1670,7 +1719,9 @@ def main():
         for k, (_, d) in STUDIES.items():
             print(f"{k}: {d}" + (" [long: only with --study]" if k in LONG_STUDIES else f" [group {group_of[k]}]"))
         return 0
-    pf = Pfsph(args.pfsph, args.threads, args.reuse, args.set, args.ranks)
+    if args.jobs < 1 or args.threads < 1:
+        raise SystemExit("validate: --jobs and --threads expect positive integers")
+    pf = Pfsph(args.pfsph, args.threads, args.reuse, args.set, args.ranks, args.jobs)
     try:
         os.makedirs(OUT, exist_ok=True)
         if not os.access(OUT, os.W_OK):
