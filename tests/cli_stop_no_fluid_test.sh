@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # End to end: time.stop_when_no_fluid. A small water block thrown downwards out of an open
-# domain (domain.escape = "remove"), so that every fluid particle leaves within about 100 steps:
+# domain (domain.escape = "remove"), so that every fluid particle leaves within about 150 steps:
 #  (a) with the key the run ends at the first step without fluid, well before time.max_steps:
 #      status "finished" with the reason in run.json, the last series row and snapshot at that
 #      step with n_fluid = 0, and every row before it the same as a run without the key;
+#      check's run-time estimate says the run may end earlier;
 #  (b) a source that still owes water keeps the run going (it injects to the end);
 #      one whose schedule has ended does not;
 #  (c) a restart of the stopped run does not step ("no fluid left"), unless the key is
@@ -99,6 +100,10 @@ assert abs(times[-1] - t_end) <= 1e-12 * t_end, (times[-1], t_end)
 print(f"  stopped at step {step_end}, t = {t_end:.4g} s, {len(times)} snapshots")
 PY
 grep -q "no fluid particle left" stop.err || { cat stop.err >&2; fail "(a) the run did not say why it ended"; }
+
+expect_rc 0 check "$PFSPH" check drain.toml --set time.stop_when_no_fluid=true
+grep -q "estimated run time: .*less if the fluid runs out first" check.out ||
+    { cat check.out >&2; fail "(a) check's estimate does not say the run may end earlier"; }
 
 step "(b) a source that still owes water keeps the run going; one that has ended does not"
 expect_rc 0 source "$PFSPH" run drain-source.toml --out source --set time.stop_when_no_fluid=true \

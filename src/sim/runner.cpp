@@ -1427,8 +1427,11 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                   human_seconds(total_steps * per_step).c_str());
       return 0;
     }
+    // (the estimate is to time.end or time.max_steps; the fluid may run out before)
+    const char* may_stop = cfg.stop_when_no_fluid ? "; less if the fluid runs out first (time.stop_when_no_fluid)" : "";
     if (cfg.inflows.empty() || !cfg.navier_stokes || total_steps <= 0) {
-      std::printf("estimated run time: %s\n", human_seconds(total_steps * per_step).c_str());
+      std::printf("estimated run time: %s%s\n", human_seconds(total_steps * per_step).c_str(),
+                  cfg.stop_when_no_fluid ? " (to the end; less if the fluid runs out first: time.stop_when_no_fluid)" : "");
       return 0;
     }
     // With inflows the fluid grows during the run and with it the cost of a step and the
@@ -1471,10 +1474,10 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 fc.seconds_per_particle_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s",
                 fc.bytes_per_particle, fc.particles);
     std::printf("estimated run time: %s (%s for the particles there are now, %s for the %.3g "
-                "added on average)\n",
+                "added on average%s)\n",
                 human_seconds(total_steps * (per_step + added_mean * fc.seconds_per_particle_step)).c_str(),
                 human_seconds(total_steps * per_step).c_str(),
-                human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean);
+                human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean, may_stop);
     return 0;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "pfsph: error: out of memory while checking %s: the case needs more memory "
