@@ -123,6 +123,7 @@ step "(c) a restart of the stopped run"
 before=$(grep -c . stop/series.csv)
 expect_rc 0 again "$PFSPH" run --restart stop --set time.max_steps=4000 --threads 1
 grep -q "no fluid left" again.err || { cat again.err >&2; fail "(c) the restart did not say there is no fluid left"; }
+[[ $(grep -c "no fluid" again.err) -eq 1 ]] || { cat again.err >&2; fail "(c) the restart said it more than once"; }
 [[ $(grep -c . stop/series.csv) -eq $before ]] || fail "(c) the restart of a run with no fluid left wrote rows"
 expect_rc 0 off "$PFSPH" run --restart stop --set time.stop_when_no_fluid=false --set time.max_steps=3100 "${COMMON[@]}"
 grep -q '"step": 3100' stop/run.json || fail "(c) with the key off the restart did not run on to step 3100"

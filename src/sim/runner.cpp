@@ -420,7 +420,7 @@ class Run {
     if (tty) std::fputs("\n", stderr);
     if (code == 0 && out_of_fluid_) {
       reason = "no fluid particle left (time.stop_when_no_fluid = true)";
-      if (!opt_.quiet)
+      if (!opt_.quiet && sim_->step_count() > step0)  // (a restart that took no step said so above)
         std::fprintf(stderr, "pfsph: no fluid particle left at t = %.6g s, step %llu, and no source will add one: "
                      "the run ends (time.stop_when_no_fluid = true)\n",
                      sim_->time(), (unsigned long long)sim_->step_count());
