@@ -1428,10 +1428,10 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       return 0;
     }
     // (the estimate is to time.end or time.max_steps; the fluid may run out before)
-    const char* may_stop = cfg.stop_when_no_fluid ? "; less if the fluid runs out first (time.stop_when_no_fluid)" : "";
+    const char* may_stop =
+        cfg.stop_when_no_fluid ? " (to the end; less if the fluid runs out first: time.stop_when_no_fluid)" : "";
     if (cfg.inflows.empty() || !cfg.navier_stokes || total_steps <= 0) {
-      std::printf("estimated run time: %s%s\n", human_seconds(total_steps * per_step).c_str(),
-                  cfg.stop_when_no_fluid ? " (to the end; less if the fluid runs out first: time.stop_when_no_fluid)" : "");
+      std::printf("estimated run time: %s%s\n", human_seconds(total_steps * per_step).c_str(), may_stop);
       return 0;
     }
     // With inflows the fluid grows during the run and with it the cost of a step and the
@@ -1474,7 +1474,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 fc.seconds_per_particle_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s",
                 fc.bytes_per_particle, fc.particles);
     std::printf("estimated run time: %s (%s for the particles there are now, %s for the %.3g "
-                "added on average%s)\n",
+                "added on average)%s\n",
                 human_seconds(total_steps * (per_step + added_mean * fc.seconds_per_particle_step)).c_str(),
                 human_seconds(total_steps * per_step).c_str(),
                 human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean, may_stop);
