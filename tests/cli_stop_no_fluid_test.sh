@@ -67,11 +67,12 @@ $1
 EOF
 }
 source_block "end = 1.0e-4" > drain-ended.toml
-source_block "" > drain-source.toml
+# (starts after the block has gone, at 1e-3 s: the run must wait for it with no fluid)
+source_block $'start = 1.0e-3\nend = 1.1e-3' > drain-later.toml
 
 step "(a) the run ends at the first step without fluid"
 expect_rc 0 stop "$PFSPH" run drain.toml --out stop --set time.stop_when_no_fluid=true --threads 1
-expect_rc 0 ref "$PFSPH" run drain.toml --out ref "${COMMON[@]}" --set time.max_steps=400
+expect_rc 0 ref "$PFSPH" run drain.toml --out ref "${COMMON[@]}" --set time.max_steps=400 --set output.series_every=1
 python3 - stop ref "$MAX" <<'PY' || fail "(a) the stopped run's output is wrong (above)"
 import csv, json, sys
 stop, ref, most = sys.argv[1], sys.argv[2], int(sys.argv[3])
@@ -80,17 +81,20 @@ last = rows[-1]
 n_end, step_end = int(float(last["n_fluid"])), int(float(last["step"]))
 assert n_end == 0, f"last row holds {n_end} fluid particles"
 assert 10 < step_end < 400, f"stopped at step {step_end} (the block is gone within about 150 steps)"
-# the step before the last row still had fluid: the run stopped at the first empty step
-assert all(int(float(r["n_fluid"])) > 0 for r in rows[:-2]), "a row before the end has no fluid"
+# the run stopped at the first empty step: in the run without the key (a row every step)
+# the step before it still has fluid
+refrows = {int(r["step"]): r for r in csv.DictReader(open(f"{ref}/series.csv"))}
+assert int(float(refrows[step_end]["n_fluid"])) == 0, refrows[step_end]
+assert int(float(refrows[step_end - 1]["n_fluid"])) > 0, f"step {step_end - 1} had no fluid already"
+assert all(int(float(r["n_fluid"])) > 0 for r in rows[:-1]), "a row before the end has no fluid"
 j = json.load(open(f"{stop}/run.json"))
 assert j["status"] == "finished", j["status"]
 assert "no fluid particle left" in j.get("reason", ""), j.get("reason")
 assert j["performance"]["steps"] == step_end, (j["performance"]["steps"], step_end)
 assert j["case"]["time"]["stop_when_no_fluid"] is True, j["case"]["time"]
-# the rows on the grid are those of the run without the key
-refrows = {r["step"]: r for r in csv.DictReader(open(f"{ref}/series.csv"))}
-for r in rows[:-1]:
-    assert refrows[r["step"]] == r, f"step {r['step']} differs from the run without the key"
+# the rows are those of the run without the key
+for r in rows:
+    assert refrows[int(r["step"])] == r, f"step {r['step']} differs from the run without the key"
 # the last snapshot is of the last step
 pvd = open(f"{stop}/snapshots.pvd").read()
 t_end = float(last["time"])
@@ -106,9 +110,19 @@ grep -q "estimated run time: .*less if the fluid runs out first" check.out ||
     { cat check.out >&2; fail "(a) check's estimate does not say the run may end earlier"; }
 
 step "(b) a source that still owes water keeps the run going; one that has ended does not"
-expect_rc 0 source "$PFSPH" run drain-source.toml --out source --set time.stop_when_no_fluid=true \
-    --set time.max_steps=400 "${COMMON[@]}"
-grep -q '"steps": 400' source/run.json || fail "(b) the run with an active source did not run its 400 steps"
+expect_rc 0 later "$PFSPH" run drain-later.toml --out later --set time.stop_when_no_fluid=true "${COMMON[@]}"
+python3 - later stop "$MAX" <<'PY' || fail "(b) the run with a source still to come did not wait for it"
+import csv, json, sys
+rows = list(csv.DictReader(open(f"{sys.argv[1]}/series.csv")))
+first = list(csv.DictReader(open(f"{sys.argv[2]}/series.csv")))[-1]
+last = rows[-1]
+# the block is gone at the same step as in (a), then the source starts at 1e-3 s and its water
+# drains too: the run ends dry after that
+assert any(float(r["n_fluid"]) == 0 and float(r["time"]) < 1e-3 for r in rows), "never dry before the source"
+assert float(last["time"]) > 1.1e-3 and float(last["n_injected"]) > 0, last
+assert float(last["n_fluid"]) == 0 and int(float(last["step"])) < int(sys.argv[3]), last
+print(f"  dry at {float(first['time']):.3g} s, waited for the source, stopped at {float(last['time']):.3g} s")
+PY
 expect_rc 0 ended "$PFSPH" run drain-ended.toml --out ended --set time.stop_when_no_fluid=true "${COMMON[@]}"
 python3 - ended "$MAX" <<'PY' || fail "(b) the run whose source ended did not stop when it ran dry"
 import csv, json, sys

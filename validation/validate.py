@@ -64,7 +64,8 @@ H = 1.71e-4
 
 
 def log(study, msg):
-    print(f"[{study}] {msg}", file=sys.stderr, flush=True)
+    sys.stderr.write(f"[{study}] {msg}\n")  # (one write: prefetch()'s threads log too)
+    sys.stderr.flush()
 
 
 def fmt(v, nd=4):
@@ -109,16 +110,32 @@ class Pfsph:
         other) `jobs` at a time, the longest-expected first when the list is in that order, with
         threads // jobs threads each; the study's run() calls then take them (and their wall
         times) without running again. With jobs = 1 (or MPI ranks) it does nothing: run() makes
-        each in turn. A run that fails raises its RunError once all have ended."""
+        each in turn. When a run fails, those not started yet are not started, and its
+        RunError is raised once the running ones have ended."""
         if self.jobs < 2 or self.ranks > 1 or len(runs) < 2:
             return
-        threads = max(1, self.threads // self.jobs)
-        log(study, f"{len(runs)} runs, {self.jobs} at a time with {threads} thread{'s' if threads > 1 else ''} each")
-        with concurrent.futures.ThreadPoolExecutor(max_workers=self.jobs) as pool:
-            futures = [pool.submit(self.run, study, name, case, sets, threads) for name, case, sets in runs]
-            errors = [f.exception() for f in futures]
+        jobs = min(self.jobs, self.threads)  # (no more processes than the threads asked for)
+        if jobs < 2:
+            return
+        threads = max(1, self.threads // jobs)
+        log(study, f"{len(runs)} runs, {jobs} at a time with {threads} thread{'s' if threads > 1 else ''} each")
+        pool = concurrent.futures.ThreadPoolExecutor(max_workers=jobs)
+        futures = [pool.submit(self.run, study, name, case, sets, threads) for name, case, sets in runs]
+        try:
+            # (a run that fails fails the study: the runs not started yet are not started)
+            done, _ = concurrent.futures.wait(futures, return_when=concurrent.futures.FIRST_EXCEPTION)
+            if any(f.exception() is not None for f in done):
+                for f in futures:
+                    f.cancel()
+            concurrent.futures.wait(futures)
+            errors = [f.exception() if not f.cancelled() else None for f in futures]
+        except BaseException:
+            # (Ctrl-C: the runs not started yet are not started; those running got the signal too)
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
         for (name, case, sets), f in zip(runs, futures):
-            if f.exception() is None:
+            if not f.cancelled() and f.exception() is None:
                 out, wall, reused = f.result()
                 if not reused:
                     self._prefetched[out] = wall

@@ -456,11 +456,11 @@ bool InflowOutflow::will_inject(double t, double until) const {
   const double last = until > 0 ? until : 1e300;
   for (const auto& s : sources_) {
     if (s.buffer()) {
-      if (t < std::min(s.spec.end, last)) return true;
+      if (s.spec.start < last && t < std::min(s.spec.end, last)) return true;
       continue;
     }
-    // (the tolerance of plan()'s floor)
-    if (owed_volume(s, last) >= v0_ * double(std::max(1, s.spec.batch)) * (1.0 - 1e-9)) return true;
+    // (plan()'s test: a whole batch owed, with the tolerance of its floor)
+    if (std::floor(owed_volume(s, last) / v0_ + 1e-9) >= double(std::max(1, s.spec.batch))) return true;
   }
   return false;
 }
