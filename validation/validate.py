@@ -107,15 +107,21 @@ class Pfsph:
 
     def prefetch(self, study, runs):
         """Makes the runs [(name, case, sets), ...] (those of a study that do not depend on each
-        other) `jobs` at a time, the longest-expected first when the list is in that order, with
+        other) `jobs` at a time, in the list's order (longest expected first), with
         threads // jobs threads each; the study's run() calls then take them (and their wall
-        times) without running again. With jobs = 1 (or MPI ranks) it does nothing: run() makes
+        times) without running again. Those left over from whole rounds of `jobs` run later,
+        one at a time with all the threads, when the study asks for them. With jobs = 1 (or MPI ranks) it does nothing: run() makes
         each in turn. When a run fails, those not started yet are not started, and its
         RunError is raised once the running ones have ended."""
         if self.jobs < 2 or self.ranks > 1 or len(runs) < 2:
             return
         jobs = min(self.jobs, self.threads)  # (no more processes than the threads asked for)
-        if jobs < 2:
+        # The runs left over from whole rounds of `jobs` (the last in the list: the shortest
+        # expected) are not prefetched: the study's run() makes them afterwards with all the
+        # threads, instead of one thread each beside nothing (5 equal runs two at a time took
+        # longer than one at a time: 3 rounds of a 1-thread run against 5 2-thread runs).
+        runs = runs[:len(runs) - len(runs) % jobs]
+        if jobs < 2 or not runs:
             return
         threads = max(1, self.threads // jobs)
         log(study, f"{len(runs)} runs, {jobs} at a time with {threads} thread{'s' if threads > 1 else ''} each")
