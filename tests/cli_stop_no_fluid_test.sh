@@ -143,36 +143,7 @@ expect_rc 0 off "$PFSPH" run --restart stop --set time.stop_when_no_fluid=false 
 grep -q '"step": 3100' stop/run.json || fail "(c) with the key off the restart did not run on to step 3100"
 
 step "(d) refused in Richards-only mode"
-cat > ronly.toml <<'EOF'
-[case]
-name = "ronly"
-[domain]
-lo = [0.0, 0.0, 0.0]
-hi = [1.0e-3, 1.0e-3, 1.0e-3]
-[particles]
-dx = 2.5e-4
-h = 5.0e-4
-[physics]
-navier_stokes = false
-[[material]]
-name = "rock"
-porous = true
-theta_s = 0.2
-K_s = 1.0e-6
-S_s = 1.0e-6
-vg_alpha = 1.0
-vg_n = 2.0
-[time]
-end = 1.0
-stop_when_no_fluid = true
-[[body]]
-name = "rock"
-kind = "solid"
-material = "rock"
-lo = [0.0, 0.0, 0.0]
-hi = [1.0e-3, 1.0e-3, 1.0e-3]
-psi = -1.0
-EOF
-expect_rc 2 ronly "$PFSPH" check ronly.toml
-grep -q "ronly.toml.*stop_when_no_fluid" ronly.err || { cat ronly.err >&2; fail "(d) the error does not name the file and key"; }
+expect_rc 2 ronly "$PFSPH" check "$SRC/validation/cases/richards-column.toml" --set time.stop_when_no_fluid=true
+grep -q "richards-column.toml.*stop_when_no_fluid.*Richards-only" ronly.err ||
+    { cat ronly.err >&2; fail "(d) the error does not name the file and key"; }
 echo "PASS"
