@@ -110,12 +110,13 @@ class Pfsph:
         other) `jobs` at a time, in the list's order (longest expected first), with
         threads // jobs threads each; the study's run() calls then take them (and their wall
         times) without running again. Those left over from whole rounds of `jobs` run later,
-        one at a time with all the threads, when the study asks for them. With jobs = 1 (or MPI ranks) it does nothing: run() makes
-        each in turn. When a run fails, those not started yet are not started, and its
-        RunError is raised once the running ones have ended."""
-        if self.jobs < 2 or self.ranks > 1 or len(runs) < 2:
-            return
+        one at a time with all the threads, when the study asks for them. With jobs = 1 (or
+        MPI ranks) it does nothing: run() makes each in turn. When a run fails, those not
+        started yet are not started, and its RunError is raised once the running ones have
+        ended."""
         jobs = min(self.jobs, self.threads)  # (no more processes than the threads asked for)
+        if self.ranks > 1:
+            return
         # The runs left over from whole rounds of `jobs` (the last in the list: the shortest
         # expected) are not prefetched: the study's run() makes them afterwards with all the
         # threads, instead of one thread each beside nothing (5 equal runs two at a time took
@@ -543,10 +544,13 @@ def study_contact_angles(pf):
     study = "contact-angles"
     case = os.path.join(CASES, "contact-angle.toml")
     rows, series_all, wall = [], {}, 0.0
-    pf.prefetch(study, [(f"ssf{s:.1e}", case, [f"material.substrate.s_sf={s!r}"]) for s in CA_SSF])
+
+    def sessile(s):  # (run name, --set list)
+        return f"ssf{s:.1e}", [f"material.substrate.s_sf={s!r}"]
+    pf.prefetch(study, [(n, case, sets) for n, sets in map(sessile, CA_SSF)])
     for s in CA_SSF:
-        name = f"ssf{s:.1e}"
-        rd, w, _ = pf.run(study, name, case, [f"material.substrate.s_sf={s!r}"])
+        name, sets = sessile(s)
+        rd, w, _ = pf.run(study, name, case, sets)
         wall += w
         ser = angle_series(pf, rd)
         series_all[s] = ser
