@@ -3,7 +3,7 @@ BUILD ?= build
 JOBS ?= $(shell getconf _NPROCESSORS_ONLN)
 STUDY ?=
 
-.PHONY: all deps build demo test validate bench clean
+.PHONY: all deps build demo test validate bench fuzz clean
 
 all: build
 
@@ -37,6 +37,13 @@ validate: build
 bench: build
 	@bash scripts/install-deps.sh bench
 	@bash bench/run_bench.sh
+
+# Bad input must get a clear error, never a crash or a hang: random changes to the shipped
+# cases and to a particle file a case reads (scripts/fuzz_cases.py; `make test` runs 120 of
+# each). TRIALS=N per target (default 2000), SEED=S (the same seed, the same trials).
+fuzz: build
+	@python3 scripts/fuzz_cases.py --pfsph $(BUILD)/pfsph --target cases --trials $(or $(TRIALS),2000) --seed $(or $(SEED),1) --keep fuzz-findings
+	@python3 scripts/fuzz_cases.py --pfsph $(BUILD)/pfsph --target particles --trials $(or $(TRIALS),2000) --seed $(or $(SEED),1) --keep fuzz-findings
 
 clean:
 	rm -rf $(BUILD)

@@ -454,6 +454,9 @@ void check_periodic_length(const Table& top, const CaseConfig& c) {
                                "xyz"[a], c.hi[a] - c.lo[a], cut, std::ceil(cut / c.dx - 1e-9)));
 }
 
+// Above this h/dx the warning below: 6 dx gives 905 neighbours, 5.3 times the 170 of 3.42 dx.
+constexpr double kManyNeighboursH = 6.0;
+
 void read_particles(const Table& top, CaseConfig& c) {
   Table t = top.sub("particles", {"dx", "h", "h_factor", "rho0"});
   c.dx = t.number("dx", std::nullopt, Sign::positive, "lattice spacing, m");
@@ -490,6 +493,16 @@ void read_particles(const Table& top, CaseConfig& c) {
         "within h, too few for the SPH sums (h = 3.42 dx, as in the dissertation, gives 170; "
         "below 2 dx the density and forces are crude and a run tends to go unstable)",
         c.file, has_factor ? "h_factor" : "h", q, neighbours));
+  } else if (c.h > kManyNeighboursH * c.dx) {
+    // A step costs about the number of neighbours: (h/dx)^3 rises fast (often dx changed
+    // without h), and a run or check then seems to hang.
+    const double q = c.h / c.dx, neighbours = 4.0 / 3.0 * kPi * q * q * q;
+    c.warnings.push_back(fmt::format(
+        "{}: particles.{} gives h = {:.3g} dx: a particle has about {:.3g} neighbours within h, "
+        "{:.3g} times the 170 of h = 3.42 dx (the dissertation's), and a step costs about that "
+        "many times as much (did particles.dx change without particles.h? h_factor = 3.42 "
+        "follows dx)",
+        c.file, has_factor ? "h_factor" : "h", q, neighbours, neighbours / 170.0));
   }
   c.rho0 = t.number("rho0", 1000.0, Sign::positive, "reference density, kg/m^3");
 }

@@ -1,0 +1,344 @@
+#!/usr/bin/env python3
+"""Mutation fuzzer for pfsph's case files: bad input must get a clear error, never a crash.
+
+Each trial takes one of the shipped cases (cases/, validation/cases/, tests/data/; the
+published-size ch5 fractures excluded: millions of particles), changes it at random (a
+value replaced by a value of another kind, a number scaled by 1e-12 .. 1e12 or negated, a
+line deleted, duplicated or renamed, a table copied or dropped, the file cut short, stray
+bytes), runs `pfsph check` on it and, when check accepts it, a few steps of `pfsph run`.
+
+A finding is a trial where pfsph
+  - exits with a code other than 0 or 2 (check) or 0, 2, 3 (run): a crash, an abort, an
+    uncaught exception;
+  - runs past the time limit (a hang, or a case it should refuse as too large) without
+    having warned that the case is slow (SLOW_WARNINGS);
+  - refuses the case (exit 2) without naming the case file, or with a message that is the C++
+    library's, not pfsph's ("vector::_M_range_check", "stod", "bad_alloc", ...).
+Every process runs under a memory limit (--memory-mib), so a mutation that asks for billions
+of particles must be refused, not left to the kernel.
+
+Usage: python3 scripts/fuzz_cases.py --pfsph build/pfsph [--trials N] [--seed S]
+       [--time-limit S] [--memory-mib M] [--keep DIR]
+Exit status 1 when a trial found something (each finding is printed with its mutation;
+--keep DIR keeps the case files of the findings).
+The same seed and binary give the same trials.
+"""
+import argparse
+import os
+import random
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+EXCLUDE = {"ch5-smooth-fracture.toml", "ch5-rough-fracture-d10.toml", "ch5-rough-fracture-d20.toml"}
+
+# Values of every TOML kind, and the awkward numbers.
+POOL = [
+    "0", "-1", "1", "0.0", "-0.0", "1e300", "-1e300", "1e-300", "nan", "inf", "-inf", "+inf",
+    "2147483648", "9223372036854775807", "-9223372036854775808", "4294967296", "1e20",
+    '""', '"x"', '"auto"', '"none"', '"\\u0000"', "true", "false", "[]", "[1]", "[1, 2]",
+    "[0.0, 0.0, 0.0]", "[-1.0, -1.0, -1.0]", "[1e300, 1e300, 1e300]", "[nan, 0.0, 0.0]",
+    "[1, 2, 3, 4]", '["a", "b", "c"]', "[[1, 2], [3, 4]]", "[[0.0, 1.0], [1.0, nan]]",
+    "{ a = 1 }", "1979-05-27T07:32:00Z", "0x10", "1_000", "[0.0, 1.0, 0.0]",
+]
+LIBRARY_MESSAGES = ["vector::", "basic_string", "_M_", "bad_alloc", "std::", "stoi", "stod",
+                    "stoul", "terminate called", "Assertion", "out_of_range", "invalid_argument",
+                    "what():", "Segmentation", "core dumped"]
+
+KEY_LINE = re.compile(r"^(\s*)([A-Za-z0-9_\-\.\"]+)(\s*=\s*)(.*?)\s*(#.*)?$")
+TABLE_LINE = re.compile(r"^\s*\[")
+
+
+def seeds():
+    files = []
+    for d in ("cases", "validation/cases", "tests/data"):
+        for f in sorted((ROOT / d).glob("*.toml")):
+            if f.name not in EXCLUDE:
+                files.append(f)
+    return files
+
+
+def value_lines(lines):
+    """Indices of one-line `key = value` lines (not inside a multi-line array)."""
+    out, open_brackets = [], 0
+    for i, line in enumerate(lines):
+        code = line.split("#", 1)[0]
+        if open_brackets > 0:  # a continuation line of a multi-line value
+            open_brackets += code.count("[") + code.count("{") - code.count("]") - code.count("}")
+            continue
+        m = KEY_LINE.match(line)
+        if m and not TABLE_LINE.match(line):
+            v = m.group(4)
+            open_brackets = v.count("[") + v.count("{") - v.count("]") - v.count("}")
+            if open_brackets == 0:
+                out.append(i)
+    return out
+
+
+def blocks(lines):
+    """(start, end) of each [table] / [[array]] block."""
+    starts = [i for i, l in enumerate(lines) if re.match(r"^\s*\[", l) and not KEY_LINE.match(l)]
+    return [(s, starts[k + 1] if k + 1 < len(starts) else len(lines)) for k, s in enumerate(starts)]
+
+
+def scale_number(v, rng):
+    try:
+        x = float(v)
+    except ValueError:
+        return None
+    choice = rng.randrange(4)
+    if choice == 0:
+        return repr(-x) if x != 0 else "-1.0"
+    if choice == 1:
+        return "0.0" if "." in v or "e" in v.lower() else "0"
+    k = rng.choice([-12, -9, -6, -3, -2, -1, 1, 2, 3, 6, 9, 12])
+    return repr(x * 10.0 ** k)
+
+
+def mutate(text, rng):
+    """A changed case text and a one-line description of the change."""
+    lines = text.split("\n")
+    vl = value_lines(lines)
+    bl = blocks(lines)
+    op = rng.choice(["value", "value", "value", "number", "number", "number", "delete", "duplicate",
+                     "rename", "copy-table", "drop-table", "truncate", "bytes", "swap", "two"])
+    if op == "two":
+        t1, d1 = mutate(text, rng)
+        t2, d2 = mutate(t1, rng)
+        return t2, d1 + " + " + d2
+    if op in ("value", "number", "delete", "duplicate", "rename", "swap") and not vl:
+        op = "truncate"
+    if op in ("copy-table", "drop-table") and not bl:
+        op = "truncate"
+    if op == "value" or op == "number":
+        i = rng.choice(vl)
+        m = KEY_LINE.match(lines[i])
+        new = scale_number(m.group(4), rng) if op == "number" else None
+        if new is None:
+            if op == "number":
+                nums = [j for j in vl if scale_number(KEY_LINE.match(lines[j]).group(4), random.Random(0))]
+                if nums:
+                    i = rng.choice(nums)
+                    m = KEY_LINE.match(lines[i])
+                    new = scale_number(m.group(4), rng)
+            if new is None:
+                new = rng.choice(POOL)
+        lines[i] = m.group(1) + m.group(2) + m.group(3) + new
+        return "\n".join(lines), f"line {i + 1}: {m.group(2)} = {new}"
+    if op == "delete":
+        i = rng.choice(vl)
+        desc = f"line {i + 1} deleted: {lines[i].strip()}"
+        del lines[i]
+        return "\n".join(lines), desc
+    if op == "duplicate":
+        i = rng.choice(vl)
+        lines.insert(i + 1, lines[i])
+        return "\n".join(lines), f"line {i + 1} duplicated: {lines[i].strip()}"
+    if op == "rename":
+        i = rng.choice(vl)
+        m = KEY_LINE.match(lines[i])
+        key = m.group(2)
+        new_key = rng.choice([key + "s", key[:-1] or "k", key.upper(), "body." + key, key + ".x"])
+        lines[i] = m.group(1) + new_key + m.group(3) + m.group(4)
+        return "\n".join(lines), f"line {i + 1}: key {key} -> {new_key}"
+    if op == "swap":
+        i, j = rng.choice(vl), rng.choice(vl)
+        mi, mj = KEY_LINE.match(lines[i]), KEY_LINE.match(lines[j])
+        lines[i] = mi.group(1) + mi.group(2) + mi.group(3) + mj.group(4)
+        lines[j] = mj.group(1) + mj.group(2) + mj.group(3) + mi.group(4)
+        return "\n".join(lines), f"values of {mi.group(2)} (line {i + 1}) and {mj.group(2)} (line {j + 1}) swapped"
+    if op == "copy-table":
+        s, e = rng.choice(bl)
+        lines[e:e] = lines[s:e]
+        return "\n".join(lines), f"table at line {s + 1} ({lines[s].strip()}) copied"
+    if op == "drop-table":
+        s, e = rng.choice(bl)
+        desc = f"table at line {s + 1} ({lines[s].strip()}) dropped"
+        del lines[s:e]
+        return "\n".join(lines), desc
+    if op == "truncate":
+        k = rng.randrange(len(text) + 1)
+        return text[:k], f"cut at byte {k} of {len(text)}"
+    # bytes
+    k = rng.randrange(len(text) + 1)
+    junk = rng.choice(["\x00", "\xff", "\ufffd", "[", "]", "=", '"', "\\", "[[", "\t", "\r", "é", "\x1b[2J"])
+    return text[:k] + junk + text[k:], f"{junk!r} inserted at byte {k}"
+
+
+def mutate_particle_file(text, rng):
+    """A changed particle file (LAMMPS data, CSV or XYZ) and a description of the change."""
+    lines = text.split("\n")
+    op = rng.choice(["token", "token", "token", "token", "delete", "duplicate", "truncate", "bytes", "header"])
+    if op in ("token", "header"):
+        # a whitespace- or comma-separated token: in the first lines (the header) or anywhere
+        i = rng.randrange(min(len(lines), 20)) if op == "header" else rng.randrange(len(lines))
+        parts = re.split(r"([ ,\t]+)", lines[i])
+        words = [k for k in range(0, len(parts), 2) if parts[k]]
+        if words:
+            k = rng.choice(words)
+            new = rng.choice(["nan", "inf", "-inf", "1e300", "-1e300", "0", "-1", "1e-300", "x", '"',
+                              '""', "18446744073709551616", "4294967297", "99999999999", "1.5",
+                              "2", "3", "fluid", "rock", "Atoms", "Masses", "#", "", "1e5"])
+            old = parts[k]
+            parts[k] = new
+            lines[i] = "".join(parts)
+            return "\n".join(lines), f"line {i + 1}: token {old!r} -> {new!r}"
+        op = "truncate"
+    if op == "delete":
+        i = rng.randrange(len(lines))
+        desc = f"line {i + 1} deleted: {lines[i][:60]!r}"
+        del lines[i]
+        return "\n".join(lines), desc
+    if op == "duplicate":
+        i = rng.randrange(len(lines))
+        lines.insert(i + 1, lines[i])
+        return "\n".join(lines), f"line {i + 1} duplicated: {lines[i][:60]!r}"
+    if op == "truncate":
+        k = rng.randrange(len(text) + 1)
+        return text[:k], f"cut at byte {k} of {len(text)}"
+    k = rng.randrange(len(text) + 1)
+    junk = rng.choice(["\x00", "\xff", "\ufffd", ",", ",,", "\t", "\r", "\r\n", '"', "\ufeff", "-", "e"])
+    return text[:k] + junk + text[k:], f"{junk!r} inserted at byte {k}"
+
+
+# The particle-file target: the tiny test case with its walls read from an exported file.
+PARTICLE_FORMATS = ("walls.data", "walls.csv", "walls.xyz")
+
+
+def particle_case(work, pfsph, fmt):
+    """Writes the tiny case reading its walls from `fmt` (exported from the case) into work."""
+    tiny = (ROOT / "tests/data/e2e-tiny.toml").read_text()
+    src = Path(work) / "tiny.toml"
+    src.write_text(tiny)
+    subprocess.run([pfsph, "export", "tiny.toml", "--body", "walls", "--out", fmt, "--force"],
+                   cwd=work, check=True, capture_output=True)
+    head, walls = tiny.split('name = "walls"', 1)
+    walls = re.sub(r'shape = "[a-z]+"[^\n]*', f'shape = "file"\nfile = "{{file}}"', walls, count=1)
+    walls = re.sub(r"\n(kind|material) = [^\n]*", "", walls) if fmt.endswith(".data") else walls
+    if not fmt.endswith(".data"):
+        walls = re.sub(r"\nkind = [^\n]*", "", walls)
+        walls = walls.replace('material = "wall"', 'kind = "solid"\nmaterial = "wall"')
+    return head + 'name = "walls"' + walls
+
+
+def limit(memory_mib):
+    def f():
+        b = memory_mib << 20
+        resource.setrlimit(resource.RLIMIT_AS, (b, b))
+        resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    return f
+
+
+def run(cmd, cwd, time_limit, memory_mib):
+    try:
+        r = subprocess.run(cmd, cwd=cwd, capture_output=True, timeout=time_limit,
+                           preexec_fn=limit(memory_mib), env={**os.environ, "OMP_NUM_THREADS": "1"})
+        return r.returncode, r.stderr.decode("utf-8", "replace")
+    except subprocess.TimeoutExpired as e:
+        return "timeout", (e.stderr or b"").decode("utf-8", "replace")
+
+
+# A warning that says the case is slow (pfsph warns before it builds): a timeout after it is
+# the case's cost, which the user was told of, not a hang.
+SLOW_WARNINGS = ["times the 170 of h = 3.42 dx"]
+
+
+def judge(what, rc, err, case_name, ok_codes):
+    if rc == "timeout":
+        if any(w in err for w in SLOW_WARNINGS):
+            return None
+        return f"{what}: no answer within the time limit"
+    if rc not in ok_codes:
+        return f"{what}: exit {rc}" + (f" (signal {-rc})" if isinstance(rc, int) and rc < 0 else "")
+    if rc == 2:
+        names = case_name if isinstance(case_name, tuple) else (case_name,)
+        if not any(n in err for n in names):
+            return f"{what}: refused without naming the case file" + (" or the particle file" if len(names) > 1 else "")
+        for m in LIBRARY_MESSAGES:
+            if m in err:
+                return f"{what}: a library's message ({m!r})"
+    return None
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--pfsph", required=True)
+    ap.add_argument("--trials", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per command")
+    ap.add_argument("--memory-mib", type=int, default=4096, help="address-space limit per command")
+    ap.add_argument("--steps", type=int, default=3, help="steps of the run of an accepted case")
+    ap.add_argument("--keep", help="directory for the case files of the findings")
+    ap.add_argument("--target", choices=["cases", "particles"], default="cases",
+                    help="mutate the case files, or a particle file a case reads")
+    a = ap.parse_args()
+    pfsph = str(Path(a.pfsph).resolve())
+    rng = random.Random(a.seed)
+    files = seeds()
+    findings = 0
+    counts = {"refused": 0, "accepted": 0, "slow": 0}
+    with tempfile.TemporaryDirectory(prefix="pfsph-fuzz.") as work:
+        particle_cases = {}
+        if a.target == "particles":
+            for fmt in PARTICLE_FORMATS:
+                particle_cases[fmt] = (particle_case(work, pfsph, fmt), (Path(work) / fmt).read_text())
+        for t in range(a.trials):
+            name = f"fuzz{t:05d}.toml"
+            case = Path(work) / name
+            extra = None
+            if a.target == "cases":
+                seed_file = rng.choice(files)
+                text, desc = mutate(seed_file.read_text(), rng)
+            else:
+                fmt = rng.choice(PARTICLE_FORMATS)
+                template, original = particle_cases[fmt]
+                seed_file = Path(work) / fmt
+                ptext, desc = mutate_particle_file(original, rng)
+                extra = Path(work) / f"fuzz{t:05d}{Path(fmt).suffix}"
+                extra.write_bytes(ptext.encode("utf-8", "surrogateescape"))
+                text = template.replace("{file}", extra.name)
+            case.write_bytes(text.encode("utf-8", "surrogateescape"))
+            rc, err = run([pfsph, "check", name, "--threads", "1"], work, a.time_limit, a.memory_mib)
+            problem = judge("check", rc, err, name if extra is None else (name, extra.name), (0, 2))
+            if problem is None and rc == "timeout":
+                counts["slow"] += 1
+                print(f"fuzz: slow (warned) trial={t} mutation=[{desc}]", flush=True)
+            elif problem is None and rc == 0:
+                counts["accepted"] += 1
+                out = Path(work) / f"run{t:05d}"
+                rc, err = run([pfsph, "run", name, "--threads", "1", "--out", out.name, "--quiet",
+                               "--set", f"time.max_steps={a.steps}", "--set", "time.end=0",
+                               "--set", "output.checkpoint_every=0"],
+                              work, a.time_limit, a.memory_mib)
+                problem = judge("run", rc, err, name if extra is None else (name, extra.name), (0, 2, 3))
+                shutil.rmtree(out, ignore_errors=True)
+            elif problem is None:
+                counts["refused"] += 1
+            if problem:
+                findings += 1
+                tail = " | ".join(l for l in err.strip().splitlines()[-3:])
+                origin = seed_file.relative_to(ROOT) if a.target == "cases" else seed_file.name
+                print(f"fuzz: FINDING trial={t} seed={origin} mutation=[{desc}] "
+                      f"{problem}: {tail[:400]}", flush=True)
+                if a.keep:
+                    Path(a.keep).mkdir(parents=True, exist_ok=True)
+                    shutil.copy(case, Path(a.keep) / name)
+                    if extra is not None:
+                        shutil.copy(extra, Path(a.keep) / extra.name)
+            case.unlink()
+            if extra is not None:
+                extra.unlink()
+            if (t + 1) % 50 == 0:
+                print(f"fuzz: {t + 1}/{a.trials} trials, {findings} findings", file=sys.stderr, flush=True)
+    print(f"fuzz: trials={a.trials} seed={a.seed} refused={counts['refused']} accepted={counts['accepted']} "
+          f"slow_warned={counts['slow']} findings={findings}")
+    return 1 if findings else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
