@@ -6,6 +6,10 @@ published-size ch5 fractures excluded: millions of particles), changes it at ran
 value replaced by a value of another kind, a number scaled by 1e-12 .. 1e12 or negated, a
 line deleted, duplicated or renamed, a table copied or dropped, the file cut short, stray
 bytes), runs `pfsph check` on it and, when check accepts it, a few steps of `pfsph run`.
+--target particles changes, the same ways, a particle file (LAMMPS data, CSV, XYZ, exported
+from the tiny test case) that the case reads its walls from; --target sets keeps the case and
+gives it one to three random `--set` overrides (a key of the case, or one that is not there;
+a value of another kind, or the case's own scaled).
 
 A finding is a trial where pfsph
   - exits with a code other than 0 or 2 (check) or 0, 2, 3 (run): a crash, an abort, an
@@ -17,8 +21,8 @@ A finding is a trial where pfsph
 Every process runs under a memory limit (--memory-mib), so a mutation that asks for billions
 of particles must be refused, not left to the kernel.
 
-Usage: python3 scripts/fuzz_cases.py --pfsph build/pfsph [--trials N] [--seed S]
-       [--time-limit S] [--memory-mib M] [--keep DIR]
+Usage: python3 scripts/fuzz_cases.py --pfsph build/pfsph [--target cases|particles|sets]
+       [--trials N] [--seed S] [--steps N] [--time-limit S] [--memory-mib M] [--keep DIR]
 Exit status 1 when a trial found something (each finding is printed with its mutation;
 --keep DIR keeps the case files of the findings).
 The same seed and binary give the same trials.
@@ -226,6 +230,50 @@ def particle_case(work, pfsph, fmt):
     return head + 'name = "walls"' + walls
 
 
+def override_keys(text):
+    """(key, value) of the dotted keys `--set` can name in a case: table.key, and body.NAME.key
+    (and material, inflow, outflow) for the named array-of-tables entries."""
+    keys, table, named = [], "", None
+    for line in text.split("\n"):
+        code = line.split("#", 1)[0].strip()
+        m = re.match(r"^\[\[\s*([A-Za-z_]+)\s*\]\]$", code)
+        if m:
+            table, named = m.group(1), None
+            continue
+        m = re.match(r"^\[\s*([A-Za-z_.]+)\s*\]$", code)
+        if m:
+            table, named = m.group(1), None
+            continue
+        m = KEY_LINE.match(line)
+        if not m or not table:
+            continue
+        key = m.group(2)
+        if key == "name" and table in ("body", "material", "inflow", "outflow"):
+            named = m.group(4).strip().strip('"')
+            continue
+        if table in ("body", "material", "inflow", "outflow") or table.startswith("body."):
+            if named:
+                keys.append((f"{table.split('.')[0]}.{named}.{key}", m.group(4)))
+        else:
+            keys.append((f"{table}.{key}", m.group(4)))
+    return keys
+
+
+def random_override(text, rng):
+    keys = override_keys(text) or [("time.end", "0.1")]
+    key, now = rng.choice(keys)
+    kind = rng.randrange(6)
+    if kind == 0:  # a key that is not there
+        key = rng.choice([key + "x", key.rsplit(".", 1)[0] + ".nosuchkey", "nosuchtable.key", "body.nosuchbody.radius",
+                          ".", "..", "a.", ".a", "body..radius", "=", ""])
+    value = rng.choice(POOL + ["", " ", "[", "{", '"unterminated', "1 2", "x = 1", "\n", "[1,", "0x", "1e", "--"])
+    if kind >= 3:  # the case's own value scaled (most such cases are legal)
+        value = scale_number(now, rng) or value
+    if kind == 1:
+        return f"{key}", f"--set {key} (no '=')"
+    return f"{key}={value}", f"--set {key}={value}"
+
+
 def limit(memory_mib):
     def f():
         b = memory_mib << 20
@@ -274,8 +322,8 @@ def main():
     ap.add_argument("--memory-mib", type=int, default=4096, help="address-space limit per command")
     ap.add_argument("--steps", type=int, default=3, help="steps of the run of an accepted case")
     ap.add_argument("--keep", help="directory for the case files of the findings")
-    ap.add_argument("--target", choices=["cases", "particles"], default="cases",
-                    help="mutate the case files, or a particle file a case reads")
+    ap.add_argument("--target", choices=["cases", "particles", "sets"], default="cases",
+                    help="mutate the case files, a particle file a case reads, or give a random --set")
     a = ap.parse_args()
     pfsph = str(Path(a.pfsph).resolve())
     rng = random.Random(a.seed)
@@ -291,7 +339,17 @@ def main():
             name = f"fuzz{t:05d}.toml"
             case = Path(work) / name
             extra = None
-            if a.target == "cases":
+            sets = []
+            if a.target == "sets":
+                seed_file = rng.choice(files)
+                text = seed_file.read_text()
+                sets, desc = [], []
+                for _ in range(rng.choice([1, 1, 2, 3])):
+                    o, d = random_override(text, rng)
+                    sets += ["--set", o]
+                    desc.append(d)
+                desc = " ".join(desc)
+            elif a.target == "cases":
                 seed_file = rng.choice(files)
                 text, desc = mutate(seed_file.read_text(), rng)
             else:
@@ -303,7 +361,7 @@ def main():
                 extra.write_bytes(ptext.encode("utf-8", "surrogateescape"))
                 text = template.replace("{file}", extra.name)
             case.write_bytes(text.encode("utf-8", "surrogateescape"))
-            rc, err = run([pfsph, "check", name, "--threads", "1"], work, a.time_limit, a.memory_mib)
+            rc, err = run([pfsph, "check", name, "--threads", "1"] + sets, work, a.time_limit, a.memory_mib)
             problem = judge("check", rc, err, name if extra is None else (name, extra.name), (0, 2))
             if problem is None and rc == "timeout":
                 counts["slow"] += 1
@@ -311,7 +369,7 @@ def main():
             elif problem is None and rc == 0:
                 counts["accepted"] += 1
                 out = Path(work) / f"run{t:05d}"
-                rc, err = run([pfsph, "run", name, "--threads", "1", "--out", out.name, "--quiet",
+                rc, err = run([pfsph, "run", name, "--threads", "1", "--out", out.name, "--quiet"] + sets + [
                                "--set", f"time.max_steps={a.steps}", "--set", "time.end=0",
                                "--set", "output.checkpoint_every=0"],
                               work, a.time_limit, a.memory_mib)
@@ -322,7 +380,7 @@ def main():
             if problem:
                 findings += 1
                 tail = " | ".join(l for l in err.strip().splitlines()[-3:])
-                origin = seed_file.relative_to(ROOT) if a.target == "cases" else seed_file.name
+                origin = seed_file.relative_to(ROOT) if a.target != "particles" else seed_file.name
                 print(f"fuzz: FINDING trial={t} seed={origin} mutation=[{desc}] "
                       f"{problem}: {tail[:400]}", flush=True)
                 if a.keep:
