@@ -22,6 +22,7 @@
 #endif
 
 #include "core/cell_grid.hpp"
+#include "core/parallel_errors.hpp"
 #include "core/particles.hpp"
 
 namespace pfsph {
@@ -511,26 +512,30 @@ void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, d
   constexpr long kChunk = 1024;
   const long nchunks = (n + kChunk - 1) / kChunk;
   std::vector<std::vector<std::uint32_t>> found(std::size_t(std::max(nchunks, 0L)));
+  ParallelErrors errors;  // (the buffers may meet bad_alloc)
 #pragma omp parallel
   {
     CandidateRanges cr;
 #pragma omp for schedule(dynamic, 1)
     for (long c = 0; c < nchunks; ++c) {
-      auto& buf = found[std::size_t(c)];
-      buf.reserve(2 * per_particle * std::size_t(kChunk));
-      for (long k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
-        if (!include(std::size_t(k))) continue;  // (offset_ stays 0: no ranges)
-        double x, y, z;
-        position(std::size_t(k), x, y, z);
-        find_candidate_ranges(g, x, y, z, cr, radius, partners);
-        offset_[std::size_t(k) + 1] = std::uint32_t(cr.n);
-        for (int r = 0; r < cr.n; ++r) {
-          buf.push_back(cr.begin[r]);
-          buf.push_back(cr.end[r]);
+      errors.run([&] {
+        auto& buf = found[std::size_t(c)];
+        buf.reserve(2 * per_particle * std::size_t(kChunk));
+        for (long k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
+          if (!include(std::size_t(k))) continue;  // (offset_ stays 0: no ranges)
+          double x, y, z;
+          position(std::size_t(k), x, y, z);
+          find_candidate_ranges(g, x, y, z, cr, radius, partners);
+          offset_[std::size_t(k) + 1] = std::uint32_t(cr.n);
+          for (int r = 0; r < cr.n; ++r) {
+            buf.push_back(cr.begin[r]);
+            buf.push_back(cr.end[r]);
+          }
         }
-      }
+      });
     }
   }
+  errors.rethrow();
   for (long k = 0; k < n; ++k) offset_[std::size_t(k) + 1] += offset_[std::size_t(k)];
   // Grown by a little more than needed, not doubled (vector growth): the table is most of
   // the neighbour structure's memory.

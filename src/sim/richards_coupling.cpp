@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "core/halo.hpp"
+#include "core/parallel_errors.hpp"
 #include "physics/kernels.hpp"
 
 namespace pfsph {
@@ -133,6 +134,7 @@ void RichardsCoupling::build_static_pairs(const Particles& p, const CellGrid& gr
   bool shifted = false;
   std::vector<std::vector<std::uint32_t>> ghost_entries_by_thread(static_cast<std::size_t>(omp_get_max_threads()));
   auto elevation = [&](std::size_t i) { return up_.x * p.x[i] + up_.y * p.y[i] + up_.z * p.z[i]; };
+  ParallelErrors errors;  // (the threads' ghost entries may meet bad_alloc)
 #pragma omp parallel reduction(|| : shifted)
   {
     CandidateRanges cr;
@@ -145,7 +147,8 @@ void RichardsCoupling::build_static_pairs(const Particles& p, const CellGrid& gr
         const std::uint32_t s = source(j);
         sp.partner[e] = s;
         // (a ghost source: a remote ghost, or an image of one, on several ranks)
-        if (s >= nl) ghost_entries_by_thread[std::size_t(omp_get_thread_num())].push_back(std::uint32_t(e));
+        if (s >= nl)
+          errors.run([&] { ghost_entries_by_thread[std::size_t(omp_get_thread_num())].push_back(std::uint32_t(e)); });
         // The distance as the search's pair term takes it (RichardsExchange::Pair): from the
         // float pair positions, or from double positions when there are periodic images.
         float r;
@@ -164,6 +167,7 @@ void RichardsCoupling::build_static_pairs(const Particles& p, const CellGrid& gr
       });
     }
   }
+  errors.rethrow();
   if (shifted) sp.shift = std::move(shift);
   for (const auto& t : ghost_entries_by_thread) sp.ghost_entries.insert(sp.ghost_entries.end(), t.begin(), t.end());
   std::sort(sp.ghost_entries.begin(), sp.ghost_entries.end());

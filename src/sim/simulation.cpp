@@ -1020,16 +1020,20 @@ void Simulation::apply_wall_treatment() {
   // Normals first (from the unmodified positions), then the moves.
   std::vector<double> nrm(3 * hits.size());
   const double* rho = p_.rho.data();
+  ParallelErrors errors;  // (the neighbour buffers may meet bad_alloc)
 #pragma omp parallel
   {
     Neighbours nb;
-    nb.reserve(max_candidates(grid_));
 #pragma omp for schedule(static)
     for (long k = 0; k < long(hits.size()); ++k) {
-      gather_neighbours(p_, grid_, hits[k], cfg_.h, Partners::fluid_only, nb);
-      wall_.normal(nb, rho, &nrm[3 * k]);
+      errors.run([&] {
+        nb.reserve(max_candidates(grid_));
+        gather_neighbours(p_, grid_, hits[k], cfg_.h, Partners::fluid_only, nb);
+        wall_.normal(nb, rho, &nrm[3 * k]);
+      });
     }
   }
+  errors.rethrow();
   double max_move = 0;
   for (std::size_t k = 0; k < hits.size(); ++k) {
     const std::size_t i = hits[k];
