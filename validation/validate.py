@@ -1669,6 +1669,132 @@ def study_droplet_sliding(pf):
                ("run_s", wall)]
     return ok, fields
 
+# ------------------------------------------------------------------------- poiseuille-flow
+
+PF_B, PF_F, PF_NU = 1.0e-3, 1.0e-2, 1.0e-6  # aperture (m), body force (m/s^2), mu/rho0 (m^2/s)
+PF_LAYERS = (40, 20, 10)                      # fluid layers across the aperture (longest run first)
+PF_KAPPA_TOL = 0.03        # |measured curvature / F nu^-1 - 1| at every resolution
+PF_TRANSIENT_TOL = 0.02    # rms deviation from the analytic channel, fraction of u_max, every snapshot
+PF_CONVERGENCE_MIN = 1.6   # (U/U_pp - 1) shrinks at least this much per halving of dx
+
+
+def poiseuille_sets(n):
+    """The case at n fluid layers across the aperture: dx = b/n, h = 3.42 dx, 10 dx along the
+    plates and 4 wall layers each side."""
+    dx = PF_B / n
+    h, X, W = 3.42 * dx, 10 * dx, 4 * dx
+    v = lambda *c: "[" + ", ".join(repr(float(x)) for x in c) + "]"
+    return [f"particles.dx={dx!r}", f"particles.h={h!r}",
+            f"domain.lo={v(0, -W, 0)}", f"domain.hi={v(X, PF_B + W, X)}",
+            f"body.water.lo={v(0, 0, 0)}", f"body.water.hi={v(X, PF_B, X)}",
+            f"body.lower.lo={v(0, -W, 0)}", f"body.lower.hi={v(X, 0, X)}",
+            f"body.upper.lo={v(0, PF_B, 0)}", f"body.upper.hi={v(X, PF_B + W, X)}"]
+
+
+def channel_velocity(y, t, y0, y1, nu=PF_NU, F=PF_F, terms=80):
+    """u(y, t) of the flow started from rest between no-slip planes y0 < y1 (Morris et al.
+    1997, Eq. 21): the steady parabola less the decaying odd sine modes."""
+    b, s = y1 - y0, np.asarray(y) - y0
+    k = (2 * np.arange(terms) + 1)[:, None]
+    modes = 4 * F * b * b / (nu * np.pi ** 3 * k ** 3) * np.sin(k * np.pi * s[None, :] / b) \
+        * np.exp(-k * k * np.pi ** 2 * nu * t / (b * b))
+    return F / (2 * nu) * s * (b - s) - modes.sum(axis=0)
+
+
+def layer_profile(snap, dx, n):
+    """(y, u_x) means of the fluid layers of a snapshot (layer k: k dx <= y < (k + 1) dx)."""
+    a = read_vtu(snap)
+    fluid = a["type"] == 0
+    r = a["Points"].reshape(-1, 3)[fluid]
+    u = a["velocity"].reshape(-1, 3)[fluid, 0].astype(float)
+    layer = np.clip(np.floor(r[:, 1] / dx).astype(int), 0, n - 1)
+    y = np.array([r[layer == k, 1].mean() for k in range(n)])
+    return y, np.array([u[layer == k].mean() for k in range(n)])
+
+
+def study_poiseuille_flow(pf):
+    """Parallel-plate flow from rest at 10, 20 and 40 layers: the viscous term's viscosity
+    (the steady profile's curvature), where the walls of solid particles at rest hold the
+    no-slip condition (the parabola's roots), the transient against the analytic series, and
+    the mean velocity against the parallel-plate law F b^2/(12 nu) (Chapter 5's k = b^2/12)."""
+    study = "poiseuille-flow"
+    case = os.path.join(CASES, "poiseuille-flow.toml")
+    pf.prefetch(study, [(f"layers-{n}", case, poiseuille_sets(n)) for n in PF_LAYERS])
+    rows, res, wall = [], {}, 0.0
+    A = PF_F / (2 * PF_NU)  # the parabola's curvature -u''/2 with the case's viscosity
+    U_pp = PF_F * PF_B ** 2 / (12 * PF_NU)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.8))
+    for n in PF_LAYERS:
+        dx = PF_B / n
+        rd, w, _ = pf.run(study, f"layers-{n}", case, poiseuille_sets(n))
+        wall += w
+        snaps = snapshots(rd)
+        t_end, last = snaps[-1]
+        y, u = layer_profile(last, dx, n)
+        # Free parabola: its curvature gives the effective viscosity (kappa = nu / nu_eff).
+        c2, c1, c0 = np.polyfit(y, u, 2)
+        kappa = -c2 / A
+        # With the case's curvature: u + A y^2 = A (y0 + y1) y - A y0 y1, linear in y; the roots
+        # y0 < 0 and y1 > b are the no-slip planes.
+        slope, icpt = np.polyfit(y, u + A * y * y, 1)
+        S, P = slope / A, -icpt / A
+        disc = math.sqrt(max(S * S - 4 * P, 0.0))
+        y0, y1 = (S - disc) / 2, (S + disc) / 2
+        offset_lo, offset_hi = -y0 / dx, (y1 - PF_B) / dx
+        a_fl = read_vtu(last)
+        U = float(a_fl["velocity"].reshape(-1, 3)[a_fl["type"] == 0, 0].astype(float).mean())
+        # The transient: every snapshot's layers against the analytic flow between y0 and y1
+        # (from the steady state's roots) and between the nominal plates 0 and b.
+        dev, dev_nominal = [], []
+        for t, snap in snaps[1:]:
+            yt, ut = layer_profile(snap, dx, n)
+            ua, un = channel_velocity(yt, t, y0, y1), channel_velocity(yt, t, 0.0, PF_B)
+            dev.append(float(np.sqrt(np.mean((ut - ua) ** 2)) / ua.max()))
+            dev_nominal.append(float(np.sqrt(np.mean((ut - un) ** 2)) / un.max()))
+        res[n] = dict(dx=dx, kappa=kappa, offset=(offset_lo + offset_hi) / 2, offset_lo=offset_lo,
+                      offset_hi=offset_hi, U_ratio=U / U_pp, transient=max(dev), transient_nominal=max(dev_nominal),
+                      t_end=t_end)
+        rows.append([n, dx, t_end, kappa, offset_lo, offset_hi, U / U_pp, max(dev), max(dev_nominal)])
+        line, = a1.plot(u * 1e3, y / PF_B, "o", ms=3, label=f"{n} layers (dx = {dx * 1e6:.0f} um)")
+        yy = np.linspace(y0, y1, 100)
+        a1.plot(A * (yy - y0) * (y1 - yy) * 1e3, yy / PF_B, "-", lw=0.8, color=line.get_color())
+    yy = np.linspace(0, PF_B, 100)
+    a1.plot(A * yy * (PF_B - yy) * 1e3, yy / PF_B, "k--", lw=1, label="F/(2 nu) y (b - y), plates at 0 and b")
+    a1.set_xlabel("u_x (mm/s) at t = 0.5 s")
+    a1.set_ylabel("y / b")
+    a1.set_title("steady profile; lines: the parabola through each run's no-slip planes", fontsize=9)
+    a1.legend(fontsize=7)
+    a1.grid(alpha=0.3)
+    ns = np.array(PF_LAYERS[::-1], float)
+    a2.loglog(ns, [res[int(k)]["U_ratio"] - 1 for k in ns], "o-", label="U / (F b^2 / 12 nu) - 1")
+    a2.loglog(ns, [abs(res[int(k)]["kappa"] - 1) for k in ns], "s-", label="|curvature / (F / nu) - 1|")
+    a2.loglog(ns, [res[int(k)]["transient"] for k in ns], "^-", label="transient rms / u_max (fitted planes)")
+    a2.set_xlabel("fluid layers across the aperture, b / dx")
+    a2.set_title("convergence", fontsize=9)
+    a2.legend(fontsize=7)
+    a2.grid(alpha=0.3, which="both")
+    write_png(fig, study)
+    write_csv(os.path.join(OUT, f"{study}.csv"),
+              ["layers", "dx_m", "t_end_s", "curvature_ratio", "noslip_offset_lower_dx", "noslip_offset_upper_dx",
+               "U_over_U_parallel_plate", "transient_rms_fitted", "transient_rms_nominal"], rows)
+    fine = sorted(res)  # 10, 20, 40
+    kappas_ok = all(abs(res[k]["kappa"] - 1) <= PF_KAPPA_TOL for k in fine) and \
+        all(abs(res[b]["kappa"] - 1) < abs(res[a]["kappa"] - 1) for a, b in zip(fine, fine[1:]))
+    offsets = [res[k]["offset"] for k in fine]
+    offsets_ok = all(0.0 <= res[k]["offset_lo"] <= 1.0 and 0.0 <= res[k]["offset_hi"] <= 1.0 for k in fine) and \
+        max(offsets) - min(offsets) <= 0.1
+    transient_ok = all(res[k]["transient"] <= PF_TRANSIENT_TOL for k in fine)
+    conv = [(res[a]["U_ratio"] - 1) / (res[b]["U_ratio"] - 1) for a, b in zip(fine, fine[1:])]
+    conv_ok = all(c >= PF_CONVERGENCE_MIN for c in conv)
+    fields = []
+    for k in fine:
+        fields += [(f"curvature_ratio_n{k}", res[k]["kappa"]), (f"noslip_offset_dx_n{k}", res[k]["offset"]),
+                   (f"U_ratio_n{k}", res[k]["U_ratio"]), (f"transient_rms_n{k}", res[k]["transient"])]
+    fields += [("convergence_10_20", conv[0]), ("convergence_20_40", conv[1]),
+               ("curvature_tol", PF_KAPPA_TOL), ("transient_tol", PF_TRANSIENT_TOL), ("run_s", wall)]
+    return kappas_ok and offsets_ok and transient_ok and conv_ok, fields
+
+
 # ---------------------------------------------------------------------------------------- main
 
 STUDIES = {
@@ -1691,6 +1817,7 @@ STUDIES = {
     "fracture-permeable-walls": (study_fracture_permeable_walls, "Ch. 6.5 / Table 6.2 reduced: rough 1 x 3 cm fracture, impermeable vs permeable walls at 3 Q: t* > 1 at low Q and falling, Delta eta > 0 and falling with Q"),
     "disc-infiltration": (study_disc_infiltration, "Ch. 6.3.2's slice, Richards-only: psi = 0 held on a 3.9 mm disc over sandstone (dx = 0.2 mm): uptake within 10 % of an independent axisymmetric solution from 0.1 s on"),
     "lammps-cross-check": (study_lammps_cross_check, "spec §2-3 in two codes: Table 4.1's droplet (s_sf 0 and 1e-6 N, gamma 3; s_sf 0, gamma 7) in pfsph and in LAMMPS with its SPH pair styles patched to the Wendland kernel (built on first use, about 8 min; then about 50 min on 2 threads/ranks): the first 5 steps agree particle by particle, the contact angle within 3 deg of the mean of 4 pfsph runs (dt changed by up to 1e-4)"),
+    "poiseuille-flow": (study_poiseuille_flow, "spec §3's viscous term (Morris et al. 1997's test): flow from rest between parallel plates 1 mm apart at 10, 20, 40 layers: the curvature within 3 % of F/nu, the no-slip planes 0-1 dx inside the walls, the transient within 2 % of the analytic series, the mean velocity converging to F b^2/(12 nu)"),
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
 }
 # Long studies: run only when named (--study), so that the default set (all others) stays
@@ -1700,7 +1827,7 @@ STUDIES = {
 LONG_STUDIES = {"fracture-fingering", "fracture-flux-scan-wide", "contact-angle-resolution", "cassie-wenzel-transition",
                 "lammps-cross-check"}
 GROUPS = {
-    "engine": ["young-laplace", "contact-angles", "rough-droplets", "surface-tension-scaling"],
+    "engine": ["young-laplace", "contact-angles", "rough-droplets", "surface-tension-scaling", "poiseuille-flow"],
     "fractures": ["hurst-exponent", "fracture-front-stability", "fracture-flux-scan", "droplet-sliding"],
     "matrix": ["richards-column", "richards-water-table", "disc-infiltration", "water-column-infiltration",
                "drop-imbibition", "sandstone-block-flow", "fracture-permeable-walls"],
