@@ -9,7 +9,9 @@ bytes), runs `pfsph check` on it and, when check accepts it, a few steps of `pfs
 --target particles changes, the same ways, a particle file (LAMMPS data, CSV, XYZ, exported
 from the tiny test case) that the case reads its walls from; --target sets keeps the case and
 gives it one to three random `--set` overrides (a key of the case, or one that is not there;
-a value of another kind, or the case's own scaled).
+a value of another kind, or the case's own scaled); --target restart continues a run of the
+tiny case (stopped at step 20) after changing its directory (a --set, an edited case.toml or
+overrides.txt, a file cut short, deleted or with a bit flipped, run.json's status).
 
 A finding is a trial where pfsph
   - exits with a code other than 0 or 2 (check) or 0, 2, 3 (run): a crash, an abort, an
@@ -21,7 +23,7 @@ A finding is a trial where pfsph
 Every process runs under a memory limit (--memory-mib), so a mutation that asks for billions
 of particles must be refused, not left to the kernel.
 
-Usage: python3 scripts/fuzz_cases.py --pfsph build/pfsph [--target cases|particles|sets]
+Usage: python3 scripts/fuzz_cases.py --pfsph build/pfsph [--target cases|particles|sets|restart]
        [--trials N] [--seed S] [--steps N] [--time-limit S] [--memory-mib M] [--keep DIR]
 Exit status 1 when a trial found something (each finding is printed with its mutation;
 --keep DIR keeps the case files of the findings).
@@ -274,6 +276,67 @@ def random_override(text, rng):
     return f"{key}={value}", f"--set {key}={value}"
 
 
+# The restart target: a run of the tiny test case stopped at step 20 (checkpoints every 10
+# steps), its directory copied and changed, then continued.
+RESTART_FILES = ["case.toml", "overrides.txt", "run.json", "checkpoint.bin", "checkpoint.prev.bin",
+                 "series.csv", "snapshots.pvd"]
+
+
+def restart_base(work, pfsph):
+    base = Path(work) / "base-run"
+    subprocess.run([pfsph, "run", str(ROOT / "tests/data/e2e-tiny.toml"), "--out", str(base), "--quiet",
+                    "--threads", "1", "--set", "time.max_steps=20", "--set", "output.checkpoint_every=10",
+                    "--set", "output.snapshot_every=1e-4"], check=True, capture_output=True)
+    return base
+
+
+def mutate_run_dir(d, rng):
+    """Changes the run directory d in place; returns the extra restart arguments and a description."""
+    op = rng.choice(["set", "set", "case", "overrides", "truncate", "delete", "flip", "json"])
+    if op == "set":
+        text = (d / "case.toml").read_text()
+        sets, desc = [], []
+        for _ in range(rng.choice([1, 2])):
+            o, dsc = random_override(text, rng)
+            sets += ["--set", o]
+            desc.append(dsc)
+        return sets, " ".join(desc)
+    if op == "case":
+        text, desc = mutate((d / "case.toml").read_text(), rng)
+        (d / "case.toml").write_bytes(text.encode("utf-8", "surrogateescape"))
+        return [], "case.toml: " + desc
+    if op == "overrides":
+        line = rng.choice(["fluid.c=3.0", "fluid.c=-1", "garbage", "=", "particles.dx=1e-4", "time.end=1",
+                           "\x00", "body.water.velocity=[1,2]", "nosuch.key=1"])
+        with open(d / "overrides.txt", "a") as f:
+            f.write(line + "\n")
+        return [], f"overrides.txt += {line!r}"
+    name = rng.choice(RESTART_FILES)
+    f = d / name
+    if not f.exists():
+        return [], f"{name}: not there"
+    data = f.read_bytes()
+    if op == "truncate":
+        k = rng.randrange(len(data) + 1)
+        f.write_bytes(data[:k])
+        return [], f"{name} cut at byte {k} of {len(data)}"
+    if op == "delete":
+        f.unlink()
+        return [], f"{name} deleted"
+    if op == "flip" and data:
+        k = rng.randrange(len(data))
+        b = bytearray(data)
+        b[k] ^= 1 << rng.randrange(8)
+        f.write_bytes(bytes(b))
+        return [], f"{name}: a bit of byte {k} flipped"
+    # json: run.json's status or step changed
+    text = (d / "run.json").read_text()
+    new = rng.choice(['"status": "finished"', '"status": "running"', '"status": 7', '"step": -1'])
+    text = re.sub(r'"status": "[a-z]+"', new, text, count=1)
+    (d / "run.json").write_text(text)
+    return [], f"run.json: {new}"
+
+
 def limit(memory_mib):
     def f():
         b = memory_mib << 20
@@ -322,8 +385,9 @@ def main():
     ap.add_argument("--memory-mib", type=int, default=4096, help="address-space limit per command")
     ap.add_argument("--steps", type=int, default=3, help="steps of the run of an accepted case")
     ap.add_argument("--keep", help="directory for the case files of the findings")
-    ap.add_argument("--target", choices=["cases", "particles", "sets"], default="cases",
-                    help="mutate the case files, a particle file a case reads, or give a random --set")
+    ap.add_argument("--target", choices=["cases", "particles", "sets", "restart"], default="cases",
+                    help="mutate the case files, a particle file a case reads, give a random --set, "
+                         "or change a run's directory and continue it")
     a = ap.parse_args()
     pfsph = str(Path(a.pfsph).resolve())
     rng = random.Random(a.seed)
@@ -335,7 +399,26 @@ def main():
         if a.target == "particles":
             for fmt in PARTICLE_FORMATS:
                 particle_cases[fmt] = (particle_case(work, pfsph, fmt), (Path(work) / fmt).read_text())
+        base = restart_base(work, pfsph) if a.target == "restart" else None
         for t in range(a.trials):
+            if a.target == "restart":
+                d = Path(work) / f"restart{t:05d}"
+                shutil.copytree(base, d)
+                sets, desc = mutate_run_dir(d, rng)
+                rc, err = run([pfsph, "run", "--restart", d.name, "--threads", "1", "--quiet"] + sets
+                              + ["--set", "time.max_steps=25"], work, a.time_limit, a.memory_mib)
+                problem = judge("restart", rc, err, (d.name, "e2e-tiny.toml"), (0, 2, 3))
+                counts["accepted" if rc == 0 else "refused"] += problem is None
+                if problem:
+                    findings += 1
+                    tail = " | ".join(l for l in err.strip().splitlines()[-3:])
+                    print(f"fuzz: FINDING trial={t} mutation=[{desc}] {problem}: {tail[:400]}", flush=True)
+                    if a.keep:
+                        shutil.copytree(d, Path(a.keep) / d.name, dirs_exist_ok=True)
+                shutil.rmtree(d)
+                if (t + 1) % 50 == 0:
+                    print(f"fuzz: {t + 1}/{a.trials} trials, {findings} findings", file=sys.stderr, flush=True)
+                continue
             name = f"fuzz{t:05d}.toml"
             case = Path(work) / name
             extra = None

@@ -179,6 +179,14 @@ for limit_kib in 1835008 2097152 2359296; do
     bash -c "ulimit -v $limit_kib && exec timeout 120 \"\$0\" check \"\$1\" --threads 2 --set particles.dx=2e-5" "$PFSPH" "$CASE"
 done
 
+# Text that is not UTF-8, in a --set and in a run's overrides.txt: named, not the TOML
+# parser's bare "Encountered invalid utf-8 sequence" (found by fuzz_cases.py --target restart)
+expect_bad set-not-utf8 "--set fluid.c=3?: not valid UTF-8 (byte 0xb0 at position 10" -- \
+  "$PFSPH" check "$CASE" --set $'fluid.c=3\xb0'
+"$PFSPH" run "$CASE" --out utf8-run --quiet --threads 1 --set time.max_steps=5 > /dev/null 2>&1
+printf 'time.max_steps=2\xb0\n' > utf8-run/overrides.txt
+expect_bad overrides-not-utf8 "utf8-run/overrides.txt:1: not valid UTF-8" -- "$PFSPH" run --restart utf8-run --quiet
+
 # command-line misuse is bad input too
 expect_bad run-nothing "--restart" -- "$PFSPH" run --quiet
 expect_bad unknown-option "--bogus" -- "$PFSPH" run "$CASE" --out out-unknown-option --bogus

@@ -652,3 +652,18 @@ TEST(CaseFile, MatedApertureAtLeastDx) {
   EXPECT_HAS(e, "at least particles.dx = 0.0002 m");
   EXPECT_NO_THROW(load_case(path, {"body.frac.fracture.aperture=2e-4"}));
 }
+
+TEST(CaseFile, InvalidUtf8IsFoundWhereItStarts) {
+  using pfsph::invalid_utf8_at;
+  EXPECT_EQ(invalid_utf8_at("fluid.c=3.0"), 11u);
+  EXPECT_EQ(invalid_utf8_at("name=\xc3\xa9t\xc3\xa9"), 10u);        // "été": valid
+  EXPECT_EQ(invalid_utf8_at("x=\xe2\x82\xac!"), 6u);                // the euro sign: valid
+  EXPECT_EQ(invalid_utf8_at("c=3\xb0"), 3u);                         // a lone continuation byte
+  EXPECT_EQ(invalid_utf8_at("c=\xe2\x82"), 2u);                       // cut short
+  EXPECT_EQ(invalid_utf8_at("c=\xc0\xaf"), 2u);                       // overlong
+  EXPECT_EQ(invalid_utf8_at("c=\xed\xa0\x80"), 2u);                   // a surrogate
+  EXPECT_EQ(invalid_utf8_at("c=\xf4\x90\x80\x80"), 2u);               // beyond U+10FFFF
+  EXPECT_EQ(invalid_utf8_at("\xff"), 0u);
+  const std::string e = error_of(write_case("utf8", kBase), {"fluid.c=3\xff"});
+  EXPECT_HAS(e, "--set fluid.c=3?: not valid UTF-8 (byte 0xff at position 10, shown as ?)");
+}

@@ -309,6 +309,35 @@ bool is_identifier(const string& s) {
 
 // ---------------------------------------------------------------- overrides
 
+}  // namespace
+
+std::size_t invalid_utf8_at(std::string_view text) {
+  const auto* u = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    const unsigned char c = u[i];
+    int len;
+    std::uint32_t cp;
+    if (c < 0x80) { ++i; continue; }
+    if ((c & 0xe0) == 0xc0) { len = 2; cp = c & 0x1f; }
+    else if ((c & 0xf0) == 0xe0) { len = 3; cp = c & 0x0f; }
+    else if ((c & 0xf8) == 0xf0) { len = 4; cp = c & 0x07; }
+    else return i;
+    if (i + std::size_t(len) > n) return i;
+    for (int k = 1; k < len; ++k) {
+      if ((u[i + std::size_t(k)] & 0xc0) != 0x80) return i;
+      cp = (cp << 6) | (u[i + std::size_t(k)] & 0x3f);
+    }
+    // (overlong forms, surrogates and code points beyond U+10FFFF are not UTF-8 either)
+    const std::uint32_t min_cp = len == 2 ? 0x80 : (len == 3 ? 0x800 : 0x10000);
+    if (cp < min_cp || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return i;
+    i += std::size_t(len);
+  }
+  return n;
+}
+
+namespace {
+
 string trim(string_view s) {
   auto b = s.find_first_not_of(" \t\r");
   auto e = s.find_last_not_of(" \t\r");
@@ -326,7 +355,12 @@ toml::table parse_value(const string& file, const string& value, const string& t
       return (unsigned char)ch < 0x20 || ch == 0x7f;
     });
     bool bare = !value.empty() && !control && value.find_first_of(" \t\"'[]{}=,#\\") == string::npos;
-    if (bare) return toml::parse("v = \"" + value + "\"", src);
+    if (bare) {
+      try {
+        return toml::parse("v = \"" + value + "\"", src);
+      } catch (const toml::parse_error&) {
+      }
+    }
     std::string shown_src = src;  // (control characters shown, not printed)
     for (char& ch : shown_src)
       if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
@@ -342,6 +376,14 @@ void apply_override(toml::table& root, const string& file, const string& text) {
   auto fail = [&](const string& msg) -> void {
     throw CaseError(fmt::format("{}: {}{}: {}", file, kOverrideTag, text, msg));
   };
+  if (const std::size_t at = invalid_utf8_at(text); at < text.size()) {
+    string shown = text;  // (the bytes that are not UTF-8 shown as ?, not printed)
+    for (std::size_t k = at; k < shown.size(); k = invalid_utf8_at(shown))
+      shown[k] = '?';
+    throw CaseError(fmt::format("{}: {}{}: not valid UTF-8 (byte 0x{:02x} at position {}, shown as ?): "
+                                "a case's keys and values are UTF-8 text",
+                                file, kOverrideTag, shown, (unsigned)(unsigned char)text[at], at + 1));
+  }
   auto eq = text.find('=');
   if (eq == string::npos) fail("expected key=value");
   string key = trim(string_view(text).substr(0, eq));

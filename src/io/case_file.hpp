@@ -3,6 +3,7 @@
 // defaults, and echo the resolved parameter set as JSON (run.json, checkpoints).
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -23,6 +24,11 @@ struct CaseError : std::runtime_error {
 // entries by name), validates everything and returns the resolved configuration.
 // Throws CaseError.
 CaseConfig load_case(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// The byte offset of the first byte of `text` that is not valid UTF-8 (a TOML text must be),
+// or text.size() when all of it is. `--set` values and a run's overrides.txt are checked
+// with it, so that the message names them rather than quoting the TOML parser.
+std::size_t invalid_utf8_at(std::string_view text);
 
 // The full resolved parameter set, keyed like the case file's tables.
 nlohmann::json case_to_json(const CaseConfig& cfg);

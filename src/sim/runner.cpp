@@ -765,8 +765,12 @@ std::vector<std::string> read_overrides(const std::string& dir) {
                                 path));
   std::vector<std::string> out;
   std::string line;
-  while (std::getline(f, line)) {
+  for (int number = 1; std::getline(f, line); ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (const std::size_t at = invalid_utf8_at(line); at < line.size())
+      throw CaseError(fmt::format("{}:{}: not valid UTF-8 (byte 0x{:02x} at position {}): the file holds the "
+                                  "run's --set values, one key=value a line; it is damaged: restore it",
+                                  path, number, (unsigned)(unsigned char)line[at], at + 1));
     if (!line.empty()) out.push_back(line);
   }
   return out;
