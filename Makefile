@@ -39,14 +39,16 @@ bench: build
 	@bash bench/run_bench.sh
 
 # Bad input must get a clear error, never a crash or a hang: random changes to the shipped
-# cases, to a particle file a case reads, random --set overrides, and a run's directory
-# changed before a restart (scripts/fuzz_cases.py; `make test` runs 120 of each).
+# cases, to a particle file a case reads, random --set overrides, a run's directory changed
+# before a restart, a run's output changed before `pfsph analyze` (scripts/fuzz_cases.py;
+# `make test` runs 120 of each).
 # TRIALS=N per target (default 2000), SEED=S (the same seed, the same trials).
 fuzz: build
 	@python3 scripts/fuzz_cases.py --pfsph $(BUILD)/pfsph --target cases --trials $(or $(TRIALS),2000) --seed $(or $(SEED),1) --keep fuzz-findings
 	@python3 scripts/fuzz_cases.py --pfsph $(BUILD)/pfsph --target particles --trials $(or $(TRIALS),2000) --seed $(or $(SEED),1) --keep fuzz-findings
 	@python3 scripts/fuzz_cases.py --pfsph $(BUILD)/pfsph --target sets --trials $(or $(TRIALS),2000) --seed $(or $(SEED),1) --keep fuzz-findings
 	@python3 scripts/fuzz_cases.py --pfsph $(BUILD)/pfsph --target restart --trials $(or $(TRIALS),2000) --seed $(or $(SEED),1) --keep fuzz-findings
+	@python3 scripts/fuzz_cases.py --pfsph $(BUILD)/pfsph --target analyze --trials $(or $(TRIALS),2000) --seed $(or $(SEED),1) --keep fuzz-findings
 
 clean:
 	rm -rf $(BUILD)

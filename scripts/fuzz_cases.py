@@ -11,7 +11,10 @@ from the tiny test case) that the case reads its walls from; --target sets keeps
 gives it one to three random `--set` overrides (a key of the case, or one that is not there;
 a value of another kind, or the case's own scaled); --target restart continues a run of the
 tiny case (stopped at step 20) after changing its directory (a --set, an edited case.toml or
-overrides.txt, a file cut short, deleted or with a bit flipped, run.json's status).
+overrides.txt, a file cut short, deleted or with a bit flipped, run.json's status);
+--target analyze changes a file of a short run's output (a snapshot, snapshots.pvd,
+series.csv, run.json, case.toml: a bit flipped, cut short, bytes inserted, a number of its
+header changed) and runs one `pfsph analyze` on the run or its last snapshot.
 
 A finding is a trial where pfsph
   - exits with a code other than 0 or 2 (check) or 0, 2, 3 (run): a crash, an abort, an
@@ -23,7 +26,7 @@ A finding is a trial where pfsph
 Every process runs under a memory limit (--memory-mib), so a mutation that asks for billions
 of particles must be refused, not left to the kernel.
 
-Usage: python3 scripts/fuzz_cases.py --pfsph build/pfsph [--target cases|particles|sets|restart]
+Usage: python3 scripts/fuzz_cases.py --pfsph build/pfsph [--target cases|particles|sets|restart|analyze]
        [--trials N] [--seed S] [--steps N] [--time-limit S] [--memory-mib M] [--keep DIR]
 Exit status 1 when a trial found something (each finding is printed with its mutation;
 --keep DIR keeps the case files of the findings).
@@ -337,6 +340,53 @@ def mutate_run_dir(d, rng):
     return [], f"run.json: {new}"
 
 
+# The analyze target: a short run of the imbibing droplet (snapshots every 2 steps), a file of
+# its directory changed, then one `pfsph analyze` on the run or its last snapshot.
+ANALYSES = [["contact-angle", "{run}"], ["contact-angle", "{snap}"], ["droplet-pressure", "{snap}"],
+            ["velocity-bands", "{snap}", "--plane", "0", "--edges", "0,2e-4,1e-3"], ["infiltration", "{run}"],
+            ["head-profile", "{run}"], ["head-profile", "{snap}"], ["front", "{run}"], ["sliding", "{run}"]]
+
+
+def analyze_base(work, pfsph):
+    base = Path(work) / "base-analyze"
+    subprocess.run([pfsph, "run", str(ROOT / "cases/droplet-imbibition.toml"), "--out", str(base), "--quiet",
+                    "--threads", "1", "--set", "time.max_steps=12", "--set", "time.end=0",
+                    "--set", "output.snapshot_every=1e-9", "--set", "output.checkpoint_every=0"],
+                   check=True, capture_output=True)
+    return base
+
+
+def mutate_analyze_dir(d, rng):
+    snaps = sorted((d / "snapshots").glob("*.vtu"))
+    f = rng.choice(snaps[-2:] + [d / "snapshots.pvd", d / "series.csv", d / "run.json", d / "case.toml"])
+    data = bytearray(f.read_bytes())
+    op = rng.choice(["flip", "flip", "truncate", "insert", "digit", "digit"])
+    rel = f.relative_to(d)
+    if op == "flip" and data:
+        k = rng.randrange(len(data))
+        data[k] ^= 1 << rng.randrange(8)
+        desc = f"{rel}: a bit of byte {k} flipped"
+    elif op == "truncate":
+        k = rng.randrange(len(data) + 1)
+        del data[k:]
+        desc = f"{rel} cut at byte {k} of {len(f.read_bytes())}"
+    elif op == "insert":
+        k = rng.randrange(len(data) + 1)
+        data[k:k] = rng.choice([b"\x00", b"\xff", b"<", b'"', b"9999999999", b"-1", b"nan"])
+        desc = f"{rel}: bytes inserted at {k}"
+    else:  # a number of the text (an XML attribute, a CSV field) changed
+        head = bytes(data[:4096])
+        nums = [m for m in re.finditer(rb"-?[0-9]+(\.[0-9]+)?(e-?[0-9]+)?", head)]
+        if not nums:
+            return f"{rel}: no number to change"
+        m = rng.choice(nums)
+        new = rng.choice([b"0", b"-1", b"1", b"18446744073709551615", b"4294967296", b"1e300", b"nan", b"2"])
+        data[m.start():m.end()] = new
+        desc = f"{rel}: {m.group().decode()!r} -> {new.decode()!r} at byte {m.start()}"
+    f.write_bytes(bytes(data))
+    return desc
+
+
 def limit(memory_mib):
     def f():
         b = memory_mib << 20
@@ -385,9 +435,9 @@ def main():
     ap.add_argument("--memory-mib", type=int, default=4096, help="address-space limit per command")
     ap.add_argument("--steps", type=int, default=3, help="steps of the run of an accepted case")
     ap.add_argument("--keep", help="directory for the case files of the findings")
-    ap.add_argument("--target", choices=["cases", "particles", "sets", "restart"], default="cases",
+    ap.add_argument("--target", choices=["cases", "particles", "sets", "restart", "analyze"], default="cases",
                     help="mutate the case files, a particle file a case reads, give a random --set, "
-                         "or change a run's directory and continue it")
+                         "change a run's directory and continue it, or change a run's output and analyze it")
     a = ap.parse_args()
     pfsph = str(Path(a.pfsph).resolve())
     rng = random.Random(a.seed)
@@ -400,7 +450,31 @@ def main():
             for fmt in PARTICLE_FORMATS:
                 particle_cases[fmt] = (particle_case(work, pfsph, fmt), (Path(work) / fmt).read_text())
         base = restart_base(work, pfsph) if a.target == "restart" else None
+        if a.target == "analyze":
+            base = analyze_base(work, pfsph)
         for t in range(a.trials):
+            if a.target == "analyze":
+                d = Path(work) / f"analyze{t:05d}"
+                shutil.copytree(base, d)
+                desc = mutate_analyze_dir(d, rng)
+                snap = sorted((d / "snapshots").glob("*.vtu"))[-1]
+                cmd = [x.replace("{run}", d.name).replace("{snap}", str(snap.relative_to(work)))
+                       for x in rng.choice(ANALYSES)]
+                rc, err = run([pfsph, "analyze"] + cmd, work, a.time_limit, a.memory_mib)
+                # (a refusal names the run or its file, or the option that would fix it)
+                problem = judge("analyze " + cmd[0], rc, err, (d.name, " --"), (0, 2))
+                counts["accepted" if rc == 0 else "refused"] += problem is None
+                if problem:
+                    findings += 1
+                    tail = " | ".join(l for l in err.strip().splitlines()[-3:])
+                    print(f"fuzz: FINDING trial={t} mutation=[{desc}] command=[{' '.join(cmd)}] {problem}: "
+                          f"{tail[:400]}", flush=True)
+                    if a.keep:
+                        shutil.copytree(d, Path(a.keep) / d.name, dirs_exist_ok=True)
+                shutil.rmtree(d)
+                if (t + 1) % 50 == 0:
+                    print(f"fuzz: {t + 1}/{a.trials} trials, {findings} findings", file=sys.stderr, flush=True)
+                continue
             if a.target == "restart":
                 d = Path(work) / f"restart{t:05d}"
                 shutil.copytree(base, d)

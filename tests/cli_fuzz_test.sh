@@ -2,7 +2,8 @@
 # Bad input gets a clear error, never a crash or a hang: a short, seeded campaign of
 # scripts/fuzz_cases.py (random changes to the shipped case files, to a particle file a
 # case reads, and random --set overrides: pfsph check, then a few steps of each case check
-# accepts; and a run's directory changed, then continued with --restart). Fails on any
+# accepts; a run's directory changed, then continued with --restart; a run's output changed,
+# then analysed). Fails on any
 # finding: an exit code other than pfsph's, a signal, a timeout without a warning, or an
 # error message that names neither the case nor the particle file. `make fuzz` runs longer
 # campaigns.
@@ -11,7 +12,7 @@ source "$(dirname "$0")/data/e2e-common.sh"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 e2e_setup fuzz "$@"
 
-for target in cases particles sets restart; do
+for target in cases particles sets restart analyze; do
   rc=0
   python3 "$SRC/scripts/fuzz_cases.py" --pfsph "$PFSPH" --target $target --trials 120 --seed 29 \
     --time-limit 60 --keep kept > $target.log 2> $target.err || rc=$?
