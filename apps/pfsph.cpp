@@ -1641,6 +1641,23 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
 
 }  // namespace
 
+// "3600", "3600s", "90min", "23.5h" -> seconds; 0 (refused by the caller) when it is none.
+double parse_duration(const std::string& text) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    return 0;
+  }
+  const std::string unit = text.substr(used);
+  if (!std::isfinite(v)) return 0;
+  if (unit.empty() || unit == "s") return v;
+  if (unit == "min") return 60 * v;
+  if (unit == "h") return 3600 * v;
+  return 0;
+}
+
 int main(int argc, char** argv) {
 #ifdef __GLIBC__
   // Large blocks from the heap, and freed memory kept for reuse: the neighbour rebuilds
@@ -1673,6 +1690,11 @@ int main(int argc, char** argv) {
   run->add_option("--set", ro.overrides, "override a case key: key=value (repeatable)");
   run->add_flag("--force", ro.force, "overwrite an earlier run in the output directory");
   run->add_flag("--quiet", ro.quiet, "no progress output");
+  std::string max_wall;
+  run->add_option("--max-wall-time", max_wall,
+                  "stop (checkpoint, exit 4; continue with --restart) before a step would end this "
+                  "long after the start: seconds, or a number with s, min or h (a batch job's limit "
+                  "less a margin for the checkpoint)");
 
   std::string check_path;
   std::vector<std::string> check_over;
@@ -1844,6 +1866,16 @@ int main(int argc, char** argv) {
         if (Communicator::world().root())
           std::fprintf(stderr, "pfsph run: give either a case file or --restart DIR\n");
         return 2;
+      }
+      if (!max_wall.empty()) {
+        ro.max_wall_seconds = parse_duration(max_wall);
+        if (!(ro.max_wall_seconds > 0)) {
+          if (Communicator::world().root())
+            std::fprintf(stderr, "pfsph: error: --max-wall-time: expected a positive duration (seconds, or a "
+                                 "number with s, min or h, e.g. 3600, 90min, 23.5h), got '%s'\n",
+                         max_wall.c_str());
+          return 2;
+        }
       }
       return run_case(ro);
     }

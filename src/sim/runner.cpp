@@ -348,14 +348,27 @@ class Run {
                    "or --set time.max_steps=...\n",
                    out_.c_str(), sim_->time(), (unsigned long long)sim_->step_count(), c.t_end,
                    (unsigned long long)c.max_steps);
+    double last_step_seconds = 0;  // (wall seconds of the last step: --max-wall-time)
     while (code == 0) {
       if (done()) break;
-      // (a signal may reach the ranks at different steps: they stop at the same one)
-      const int sig = sim_->comm().parallel() ? int(sim_->comm().max(double(g_signal.load())))
-                                              : g_signal.load();
-      if (sig) {
+      // --max-wall-time: stop before a step that would end past the limit (the last step's
+      // wall time as its estimate).
+      const double elapsed = seconds_since(t0_);
+      const bool wall_out = opt_.max_wall_seconds > 0 && elapsed + last_step_seconds > opt_.max_wall_seconds;
+      // (a signal, or the limit, may reach the ranks at different steps: they stop at the same
+      // one; the flag rides above the signal numbers)
+      constexpr int kWallFlag = 1024;
+      int stop = g_signal.load() + (wall_out ? kWallFlag : 0);
+      if (sim_->comm().parallel()) stop = int(sim_->comm().max(double(stop)));
+      if (stop) {
+        const int sig = stop % kWallFlag;
         status = "interrupted";
-        reason = fmt::format("signal {}", sig);
+        reason = sig ? fmt::format("signal {}", sig)
+                     : fmt::format("the wall-time limit of {:g} s (--max-wall-time): {:.0f} s had passed and a "
+                                   "step took {:.3g} s",
+                                   opt_.max_wall_seconds, elapsed, last_step_seconds);
+        if (!sig && root_)
+          std::fprintf(stderr, "pfsph: %s\n", reason.c_str());
         code = 4;
         break;
       }
@@ -386,7 +399,8 @@ class Run {
         code = 2;
         break;
       }
-      step_seconds_ += seconds_since(ts);
+      last_step_seconds = seconds_since(ts);
+      step_seconds_ += last_step_seconds;
       ++steps_timed_;
       const Health hl = sim_->check_health();
       if (!hl.ok) {

@@ -15,10 +15,14 @@ struct RunOptions {
   int threads = 0;                       // 0 = OpenMP default
   bool force = false;                    // reuse a non-empty output directory
   bool quiet = false;
+  // --max-wall-time: > 0 stops the run, as a signal does (checkpoint, exit 4, continue with
+  // --restart), before a step that would end more than this many wall seconds after the
+  // start (a batch job's limit, with room left for the checkpoint).
+  double max_wall_seconds = 0;
 };
 
 // Exit codes: 0 finished, 2 bad input, 3 unstable (stopped with a diagnosis),
-// 4 interrupted by a signal (checkpoint written; continue with --restart), 5 an output could
+// 4 interrupted by a signal or --max-wall-time (checkpoint written; continue with --restart), 5 an output could
 // not be written (one process: run.json "failed", a checkpoint of the step if possible).
 int run_case(const RunOptions& opt);
 
