@@ -426,6 +426,40 @@ def judge(what, rc, err, case_name, ok_codes):
     return None
 
 
+def progress(t, trials, findings):
+    if (t + 1) % 50 == 0:
+        print(f"fuzz: {t + 1}/{trials} trials, {findings} findings", file=sys.stderr, flush=True)
+
+
+def dir_trial(a, pfsph, work, base, t, rng, counts):
+    """One trial of the restart or analyze target on a copy of the base run: 1 if it found
+    something (printed, and the directory kept with --keep), else 0."""
+    d = Path(work) / f"{a.target}{t:05d}"
+    shutil.copytree(base, d)
+    if a.target == "analyze":
+        desc = mutate_analyze_dir(d, rng)
+        snap = sorted((d / "snapshots").glob("*.vtu"))[-1]
+        args = [x.replace("{run}", d.name).replace("{snap}", str(snap.relative_to(work)))
+                for x in rng.choice(ANALYSES)]
+        cmd, what, ok_codes = [pfsph, "analyze"] + args, "analyze " + args[0], (0, 2)
+        desc += f"] command=[{' '.join(args)}"
+        names = (d.name, " --")  # (a refusal names the run or its file, or the option that would fix it)
+    else:
+        sets, desc = mutate_run_dir(d, rng)
+        cmd = [pfsph, "run", "--restart", d.name, "--threads", "1", "--quiet"] + sets + ["--set", "time.max_steps=25"]
+        what, ok_codes, names = "restart", (0, 2, 3), (d.name, "e2e-tiny.toml")
+    rc, err = run(cmd, work, a.time_limit, a.memory_mib)
+    problem = judge(what, rc, err, names, ok_codes)
+    counts["accepted" if rc == 0 else "refused"] += problem is None
+    if problem:
+        tail = " | ".join(l for l in err.strip().splitlines()[-3:])
+        print(f"fuzz: FINDING trial={t} mutation=[{desc}] {problem}: {tail[:400]}", flush=True)
+        if a.keep:
+            shutil.copytree(d, Path(a.keep) / d.name, dirs_exist_ok=True)
+    shutil.rmtree(d)
+    return 1 if problem else 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pfsph", required=True)
@@ -449,49 +483,11 @@ def main():
         if a.target == "particles":
             for fmt in PARTICLE_FORMATS:
                 particle_cases[fmt] = (particle_case(work, pfsph, fmt), (Path(work) / fmt).read_text())
-        base = restart_base(work, pfsph) if a.target == "restart" else None
-        if a.target == "analyze":
-            base = analyze_base(work, pfsph)
+        base = {"restart": restart_base, "analyze": analyze_base}.get(a.target, lambda w, p: None)(work, pfsph)
         for t in range(a.trials):
-            if a.target == "analyze":
-                d = Path(work) / f"analyze{t:05d}"
-                shutil.copytree(base, d)
-                desc = mutate_analyze_dir(d, rng)
-                snap = sorted((d / "snapshots").glob("*.vtu"))[-1]
-                cmd = [x.replace("{run}", d.name).replace("{snap}", str(snap.relative_to(work)))
-                       for x in rng.choice(ANALYSES)]
-                rc, err = run([pfsph, "analyze"] + cmd, work, a.time_limit, a.memory_mib)
-                # (a refusal names the run or its file, or the option that would fix it)
-                problem = judge("analyze " + cmd[0], rc, err, (d.name, " --"), (0, 2))
-                counts["accepted" if rc == 0 else "refused"] += problem is None
-                if problem:
-                    findings += 1
-                    tail = " | ".join(l for l in err.strip().splitlines()[-3:])
-                    print(f"fuzz: FINDING trial={t} mutation=[{desc}] command=[{' '.join(cmd)}] {problem}: "
-                          f"{tail[:400]}", flush=True)
-                    if a.keep:
-                        shutil.copytree(d, Path(a.keep) / d.name, dirs_exist_ok=True)
-                shutil.rmtree(d)
-                if (t + 1) % 50 == 0:
-                    print(f"fuzz: {t + 1}/{a.trials} trials, {findings} findings", file=sys.stderr, flush=True)
-                continue
-            if a.target == "restart":
-                d = Path(work) / f"restart{t:05d}"
-                shutil.copytree(base, d)
-                sets, desc = mutate_run_dir(d, rng)
-                rc, err = run([pfsph, "run", "--restart", d.name, "--threads", "1", "--quiet"] + sets
-                              + ["--set", "time.max_steps=25"], work, a.time_limit, a.memory_mib)
-                problem = judge("restart", rc, err, (d.name, "e2e-tiny.toml"), (0, 2, 3))
-                counts["accepted" if rc == 0 else "refused"] += problem is None
-                if problem:
-                    findings += 1
-                    tail = " | ".join(l for l in err.strip().splitlines()[-3:])
-                    print(f"fuzz: FINDING trial={t} mutation=[{desc}] {problem}: {tail[:400]}", flush=True)
-                    if a.keep:
-                        shutil.copytree(d, Path(a.keep) / d.name, dirs_exist_ok=True)
-                shutil.rmtree(d)
-                if (t + 1) % 50 == 0:
-                    print(f"fuzz: {t + 1}/{a.trials} trials, {findings} findings", file=sys.stderr, flush=True)
+            if a.target in ("analyze", "restart"):
+                findings += dir_trial(a, pfsph, work, base, t, rng, counts)
+                progress(t, a.trials, findings)
                 continue
             name = f"fuzz{t:05d}.toml"
             case = Path(work) / name
@@ -548,8 +544,7 @@ def main():
             case.unlink()
             if extra is not None:
                 extra.unlink()
-            if (t + 1) % 50 == 0:
-                print(f"fuzz: {t + 1}/{a.trials} trials, {findings} findings", file=sys.stderr, flush=True)
+            progress(t, a.trials, findings)
     print(f"fuzz: trials={a.trials} seed={a.seed} refused={counts['refused']} accepted={counts['accepted']} "
           f"slow_warned={counts['slow']} findings={findings}")
     return 1 if findings else 0
