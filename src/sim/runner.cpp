@@ -1408,6 +1408,17 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                      "visits each cell: a domain closer to the bodies runs faster and needs less memory\n",
                      case_path.c_str(), cells, n, 100.0 * filled);
     }
+    for (const BodySpec& b : cfg.bodies) {
+      if (b.shape != "fracture") continue;
+      // Walls of solid particles at rest hold no slip about 0.6 dx behind the gap's boundary
+      // (docs/validation.md section 19, study poiseuille-flow): between flat walls the mean
+      // velocity of saturated flow is 1 + 6 d/b + 6 (d/b)^2 times the parallel-plate law's.
+      const double b_ap = b.fracture.aperture, d = 0.6 * cfg.dx;
+      std::printf("fracture '%s': aperture %.4g m = %.3g dx; saturated flow between flat walls of solid "
+                  "particles at this resolution carries about %.3g times the parallel-plate flux (no slip "
+                  "0.6 dx inside each wall; docs/validation.md, poiseuille-flow)\n",
+                  b.name.c_str(), b_ap, b_ap / cfg.dx, 1.0 + 6.0 * d / b_ap + 6.0 * d * d / (b_ap * b_ap));
+    }
     if (ranks > 1) std::fputs(decomposition.c_str(), stdout);
     std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", total_steps);  // (a run ends within 1e-3 dt of time.end)
     if (cfg.snapshot_every > 0 && total_steps > 0) {
