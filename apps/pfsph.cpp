@@ -1643,19 +1643,21 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
 
 // "3600", "3600s", "90min", "23.5h" -> seconds; 0 (refused by the caller) when it is none.
 double parse_duration(const std::string& text) {
+  // (a decimal number: stod alone would take hexadecimal, inf and nan)
+  const std::size_t digits = text.find_first_not_of("0123456789.eE+-");
+  if (digits == 0) return 0;
   std::size_t used = 0;
   double v = 0;
   try {
-    v = std::stod(text, &used);
+    v = std::stod(text.substr(0, digits), &used);
   } catch (const std::exception&) {
     return 0;
   }
-  const std::string unit = text.substr(used);
-  if (!std::isfinite(v)) return 0;
-  if (unit.empty() || unit == "s") return v;
-  if (unit == "min") return 60 * v;
-  if (unit == "h") return 3600 * v;
-  return 0;
+  if (used != std::min(digits, text.size())) return 0;
+  const std::string unit = digits == std::string::npos ? "" : text.substr(digits);
+  const double scale = unit.empty() || unit == "s" ? 1 : unit == "min" ? 60 : unit == "h" ? 3600 : 0;
+  const double seconds = scale * v;
+  return std::isfinite(seconds) ? seconds : 0;
 }
 
 int main(int argc, char** argv) {

@@ -175,7 +175,7 @@ def mutate(text, rng):
         return text[:k], f"cut at byte {k} of {len(text)}"
     # bytes
     k = rng.randrange(len(text) + 1)
-    junk = rng.choice(["\x00", "\xff", "\ufffd", "[", "]", "=", '"', "\\", "[[", "\t", "\r", "é", "\x1b[2J"])
+    junk = rng.choice(["\x00", "\udcff", "\udcb0", "\ufffd", "[", "]", "=", '"', "\\", "[[", "\t", "\r", "é", "\x1b[2J"])
     return text[:k] + junk + text[k:], f"{junk!r} inserted at byte {k}"
 
 
@@ -211,7 +211,7 @@ def mutate_particle_file(text, rng):
         k = rng.randrange(len(text) + 1)
         return text[:k], f"cut at byte {k} of {len(text)}"
     k = rng.randrange(len(text) + 1)
-    junk = rng.choice(["\x00", "\xff", "\ufffd", ",", ",,", "\t", "\r", "\r\n", '"', "\ufeff", "-", "e"])
+    junk = rng.choice(["\x00", "\udcff", "\udcb0", "\ufffd", ",", ",,", "\t", "\r", "\r\n", '"', "\ufeff", "-", "e"])
     return text[:k] + junk + text[k:], f"{junk!r} inserted at byte {k}"
 
 
@@ -406,7 +406,7 @@ def run(cmd, cwd, time_limit, memory_mib):
 
 # A warning that says the case is slow (pfsph warns before it builds): a timeout after it is
 # the case's cost, which the user was told of, not a hang.
-SLOW_WARNINGS = ["times the 170 of h = 3.42 dx"]
+SLOW_WARNINGS = ["times as many as at h = 3.42 dx"]
 
 
 def judge(what, rc, err, case_name, ok_codes):

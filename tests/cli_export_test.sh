@@ -45,9 +45,9 @@ diff <(tail -n +2 all.data) <(tail -n +2 all2.data) > /dev/null || fail "all bod
 "$PFSPH" check import.toml --set time.max_steps=1 > check.log 2>&1 || fail "check of the importing case: $(cat check.log)"
 grep -q "20000 fluid, 120000 solid" check.log || fail "check counts: $(cat check.log)"
 # check names a fracture's aperture in dx and the flux its walls carry (docs/validation.md
-# section 19: no slip 0.6 dx inside each wall; 1 + 6 d/b + 6 (d/b)^2 at b = 10 dx)
+# section 19: no slip 0.65 dx inside each wall; 1 + 6 d/b + 6 (d/b)^2 at b = 10 dx)
 "$PFSPH" check "$FRAC" --threads 1 --set time.max_steps=1 > check-frac.log 2>&1 || fail "check of $FRAC: $(cat check-frac.log)"
-grep -q "^fracture 'fracture': aperture 0.002 m = 10 dx; .* carries about 1.38 times the parallel-plate flux" check-frac.log ||
+grep -q "^fracture 'fracture': aperture 0.002 m = 10 dx; .* carries about 1.42 times the parallel-plate flux" check-frac.log ||
   fail "check's fracture line: $(cat check-frac.log)"
 
 # An existing file: never the case file or a particle file the case reads (not even with

@@ -39,7 +39,7 @@ expect_rc 0 d "$PFSPH" run "$CASE" --out d "${COMMON[@]}" --set time.max_steps=2
 python3 -c "import json,sys; sys.exit(json.load(open('d/run.json'))['status'] != 'finished')" || fail "(c) not finished"
 
 # (d) bad durations
-for bad in 0 -5 abc 5x 1e400 nan; do
+for bad in 0 -5 abc 5x 1e400 nan 0x10 1e306h inf 5hh; do
   expect_rc 2 "bad-$bad" "$PFSPH" run "$CASE" --out "e-$bad" "${COMMON[@]}" --max-wall-time "$bad"
   grep -q -- "--max-wall-time: expected a positive duration" "bad-$bad.err" || fail "(d) $bad: $(cat bad-$bad.err)"
   [[ ! -e "e-$bad" ]] || fail "(d) $bad: the run started"

@@ -23,7 +23,8 @@ TEST(ParallelErrors, AnExceptionInARegionIsRethrownAfterIt) {
   EXPECT_THROW(errors.rethrow(), std::bad_alloc);
   int n = 0;
   for (const int d : done) n += d;
-  EXPECT_EQ(n, 990);  // the other pieces of work ran
+  EXPECT_LT(n, 1000);  // the work after a failure is skipped (the threads' buffers may be half grown)
+  EXPECT_GE(n, 7);     // (the work before the first failure ran)
 }
 
 TEST(ParallelErrors, NothingThrownNothingRethrown) {
@@ -35,10 +36,12 @@ TEST(ParallelErrors, NothingThrownNothingRethrown) {
   EXPECT_EQ(sum, 4950);
 }
 
-TEST(ParallelErrors, TheFirstOfOneThreadIsKept) {
+TEST(ParallelErrors, TheFirstIsKeptAndLaterWorkSkipped) {
   ParallelErrors errors;
+  bool ran = false;
   errors.run([] { throw std::runtime_error("first"); });
-  errors.run([] { throw std::logic_error("second"); });
+  errors.run([&] { ran = true; throw std::logic_error("second"); });
+  EXPECT_FALSE(ran);
   try {
     errors.rethrow();
     FAIL() << "nothing rethrown";

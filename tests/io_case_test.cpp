@@ -575,13 +575,15 @@ TEST(CaseFile, KernelRadiusMustReachTheNeighbours) {
   const CaseConfig fine = load_case(write_case("h_large", kCohesive), {"particles.dx=5e-6"});
   ASSERT_EQ(fine.warnings.size(), 1u);
   EXPECT_HAS(fine.warnings[0], "particles.h gives h = 34.2 dx: a particle has about 1.68e+05 neighbours");
-  EXPECT_HAS(fine.warnings[0], "986 times the 170");
+  EXPECT_HAS(fine.warnings[0], "1000 times as many as at h = 3.42 dx");
   EXPECT_HAS(fine.warnings[0], "did particles.dx change without particles.h?");
   // up to 6 dx without it; h_factor is named where it gave h
   EXPECT_TRUE(load_case(write_case("h_6", kCohesive), {"particles.h=3e-4"}).warnings.empty());
   const CaseConfig f7 = load_case(write_case("hf_7", replaced(kCohesive, "h = 1.71e-4", "h_factor = 7")));
   ASSERT_EQ(f7.warnings.size(), 1u);
   EXPECT_HAS(f7.warnings[0], "particles.h_factor gives h = 7 dx");
+  EXPECT_HAS(f7.warnings[0], "8.6 times as many");
+  EXPECT_EQ(f7.warnings[0].find("did particles.dx change"), std::string::npos);  // (h_factor follows dx)
 }
 
 TEST(CaseFile, TimeStepSafetyAtMostOne) {

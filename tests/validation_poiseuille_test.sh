@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The viscous term tested by physics in the fast suite: validation study `poiseuille-flow`
-# (flow from rest between parallel plates at 10, 20 and 40 layers, about 30 s on 2 cores)
+# (flow from rest between parallel plates at 10, 20 and 40 layers, about 40 s on 2 cores)
 # must PASS: the steady curvature within 3 % of F/nu, the no-slip planes 0-1 dx inside the
 # walls, the transient within 2 % of the analytic series, first-order convergence of the
 # mean velocity to the parallel-plate law (docs/validation.md, "poiseuille-flow").

@@ -18,7 +18,8 @@ struct Neighbours {
   std::vector<float> dx, dy, dz, r;  // r_ij components (i minus j) and |r_ij|, m
   void reserve(std::size_t m) {
     if (j.size() >= m) return;
-    j.resize(m); dx.resize(m); dy.resize(m); dz.resize(m); r.resize(m);
+    // (j last: its size says all five hold m, also after a bad_alloc in between)
+    dx.resize(m); dy.resize(m); dz.resize(m); r.resize(m); j.resize(m);
   }
 };
 

@@ -539,12 +539,14 @@ void read_particles(const Table& top, CaseConfig& c) {
     // A step costs about the number of neighbours: (h/dx)^3 rises fast (often dx changed
     // without h), and a run or check then seems to hang.
     const double q = c.h / c.dx, neighbours = 4.0 / 3.0 * kPi * q * q * q;
+    const double times = std::pow(q / 3.42, 3);  // (the sphere's volume against h = 3.42 dx's)
     c.warnings.push_back(fmt::format(
         "{}: particles.{} gives h = {:.3g} dx: a particle has about {:.3g} neighbours within h, "
-        "{:.3g} times the 170 of h = 3.42 dx (the dissertation's), and a step costs about that "
-        "many times as much (did particles.dx change without particles.h? h_factor = 3.42 "
-        "follows dx)",
-        c.file, has_factor ? "h_factor" : "h", q, neighbours, neighbours / 170.0));
+        "{} times as many as at h = 3.42 dx (the dissertation's 170), and a step costs about "
+        "that many times as much{}",
+        c.file, has_factor ? "h_factor" : "h", q, neighbours,
+        times >= 10 ? fmt::format("{:.0f}", times) : fmt::format("{:.2g}", times),
+        has_factor ? "" : " (did particles.dx change without particles.h? h_factor = 3.42 follows dx)"));
   }
   c.rho0 = t.number("rho0", 1000.0, Sign::positive, "reference density, kg/m^3");
 }

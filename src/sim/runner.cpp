@@ -353,7 +353,7 @@ class Run {
       if (done()) break;
       // --max-wall-time: stop before a step that would end past the limit (the last step's
       // wall time as its estimate).
-      const double elapsed = seconds_since(t0_);
+      const double elapsed = seconds_since(opt_.start);
       const bool wall_out = opt_.max_wall_seconds > 0 && elapsed + last_step_seconds > opt_.max_wall_seconds;
       // (a signal, or the limit, may reach the ranks at different steps: they stop at the same
       // one; the flag rides above the signal numbers)
@@ -364,8 +364,8 @@ class Run {
         const int sig = stop % kWallFlag;
         status = "interrupted";
         reason = sig ? fmt::format("signal {}", sig)
-                     : fmt::format("the wall-time limit of {:g} s (--max-wall-time): {:.0f} s had passed and a "
-                                   "step took {:.3g} s",
+                     : fmt::format("the wall-time limit of {:g} s (--max-wall-time): {:.4g} s had passed since "
+                                   "the start and a step took {:.3g} s",
                                    opt_.max_wall_seconds, elapsed, last_step_seconds);
         if (!sig && root_)
           std::fprintf(stderr, "pfsph: %s\n", reason.c_str());
@@ -1178,11 +1178,15 @@ int run_case(const RunOptions& opt) {
       }
     }
   } catch (const std::bad_alloc&) {
-    return error(fmt::format("out of memory while {} {}: the case needs more memory than this "
-                             "machine gives; `pfsph check` reports its particles and memory "
-                             "(a larger particles.dx or a smaller domain needs less)",
-                             restarted ? "restarting" : "building",
-                             restarted ? opt.restart_dir : opt.case_path).c_str());
+    const std::string msg = fmt::format("out of memory while {} {}: the case needs more memory than this "
+                                        "machine gives; `pfsph check` reports its particles and memory "
+                                        "(a larger particles.dx or a smaller domain needs less)",
+                                        restarted ? "restarting" : "building",
+                                        restarted ? opt.restart_dir : opt.case_path);
+    if (!comm.parallel()) return error(msg.c_str());
+    // (one rank may run out alone while the others wait for it in a collective: end them all)
+    std::fprintf(stderr, "pfsph: error on rank %d: %s\n", comm.rank(), msg.c_str());
+    comm.abort(2);
   } catch (const std::exception& e) {
     return error(e.what());
   }
@@ -1410,14 +1414,18 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     }
     for (const BodySpec& b : cfg.bodies) {
       if (b.shape != "fracture") continue;
-      // Walls of solid particles at rest hold no slip about 0.6 dx behind the gap's boundary
+      // Walls of solid particles at rest hold no slip about 0.65 dx behind the gap's boundary
       // (docs/validation.md section 19, study poiseuille-flow): between flat walls the mean
       // velocity of saturated flow is 1 + 6 d/b + 6 (d/b)^2 times the parallel-plate law's.
-      const double b_ap = b.fracture.aperture, d = 0.6 * cfg.dx;
-      std::printf("fracture '%s': aperture %.4g m = %.3g dx; saturated flow between flat walls of solid "
-                  "particles at this resolution carries about %.3g times the parallel-plate flux (no slip "
-                  "0.6 dx inside each wall; docs/validation.md, poiseuille-flow)\n",
-                  b.name.c_str(), b_ap, b_ap / cfg.dx, 1.0 + 6.0 * d / b_ap + 6.0 * d * d / (b_ap * b_ap));
+      // (measured at h = 3.42 dx only: at another h the factor is not printed)
+      const double b_ap = b.fracture.aperture, d = 0.65 * cfg.dx;
+      if (std::abs(cfg.h / cfg.dx - 3.42) < 0.05)
+        std::printf("fracture '%s': aperture %.4g m = %.3g dx; saturated flow between flat walls of solid "
+                    "particles at this resolution carries about %.3g times the parallel-plate flux (no slip "
+                    "0.65 dx inside each wall at h = 3.42 dx; docs/validation.md, poiseuille-flow)\n",
+                    b.name.c_str(), b_ap, b_ap / cfg.dx, 1.0 + 6.0 * d / b_ap + 6.0 * d * d / (b_ap * b_ap));
+      else
+        std::printf("fracture '%s': aperture %.4g m = %.3g dx\n", b.name.c_str(), b_ap, b_ap / cfg.dx);
     }
     if (ranks > 1) std::fputs(decomposition.c_str(), stdout);
     std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", total_steps);  // (a run ends within 1e-3 dt of time.end)

@@ -2,6 +2,7 @@
 // Runs a Simulation from a case file to the end: output directory, VTU snapshots with a
 // .pvd collection, series.csv, run.json, checkpoints, progress, signals, instability stops.
 #include <cstdint>
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -16,9 +17,12 @@ struct RunOptions {
   bool force = false;                    // reuse a non-empty output directory
   bool quiet = false;
   // --max-wall-time: > 0 stops the run, as a signal does (checkpoint, exit 4, continue with
-  // --restart), before a step that would end more than this many wall seconds after the
-  // start (a batch job's limit, with room left for the checkpoint).
+  // --restart), before a step that would end more than this many wall seconds after `start`
+  // (a batch job's limit, with room left for the checkpoint).
   double max_wall_seconds = 0;
+  // The process's start (RunOptions is made first thing in main): the build and a restart's
+  // reading count against the limit too.
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
 };
 
 // Exit codes: 0 finished, 2 bad input, 3 unstable (stopped with a diagnosis),
