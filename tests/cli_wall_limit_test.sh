@@ -38,6 +38,11 @@ $(tail -1 c/series.csv)"
 expect_rc 0 d "$PFSPH" run "$CASE" --out d "${COMMON[@]}" --set time.max_steps=20 --max-wall-time 1h
 python3 -c "import json,sys; sys.exit(json.load(open('d/run.json'))['status'] != 'finished')" || fail "(c) not finished"
 
+# (c') a limit its start alone uses up: exit 2 (a resubmitted job would never get further)
+expect_rc 2 short "$PFSPH" run "$CASE" --out short "${COMMON[@]}" --set time.max_steps=100 --max-wall-time 0.000001
+grep -q "was reached before this run's first step" short.err || fail "(c') message: $(cat short.err)"
+python3 -c "import json,sys; sys.exit(json.load(open('short/run.json'))['status'] != 'failed')" || fail "(c') run.json"
+
 # (d) bad durations
 for bad in 0 -5 abc 5x 1e400 nan 0x10 1e306h inf 5hh; do
   expect_rc 2 "bad-$bad" "$PFSPH" run "$CASE" --out "e-$bad" "${COMMON[@]}" --max-wall-time "$bad"

@@ -367,9 +367,18 @@ class Run {
                      : fmt::format("the wall-time limit of {:g} s (--max-wall-time): {:.4g} s had passed since "
                                    "the start and a step took {:.3g} s",
                                    opt_.max_wall_seconds, elapsed, last_step_seconds);
-        if (!sig && root_)
-          std::fprintf(stderr, "pfsph: %s\n", reason.c_str());
         code = 4;
+        if (!sig && sim_->step_count() == step0) {
+          // (its start alone took the time: a resubmitted job would never get further)
+          status = "failed";
+          reason = fmt::format("step {} (t = {:.6g} s): the wall-time limit of {:g} s (--max-wall-time) was "
+                               "reached before this run's first step ({:.4g} s had passed since the start): "
+                               "give a longer limit",
+                               step0 + 1, sim_->time(), opt_.max_wall_seconds, elapsed);
+          code = 2;
+        } else if (!sig && root_) {
+          std::fprintf(stderr, "pfsph: %s\n", reason.c_str());
+        }
         break;
       }
       const auto ts = Clock::now();
