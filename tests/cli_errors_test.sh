@@ -169,14 +169,15 @@ sed -i 's/^dx = 2.0e-4/dx = 2.5e-4/' edited-run/case.toml
 grep -q '^dx = 2.5e-4' edited-run/case.toml || bad restart-edited "test setup: the edit did not apply"
 expect_bad restart-edited "'particles.dx' differs from the case that wrote the checkpoint" -- "$PFSPH" run --restart edited-run --quiet
 
-# Memory running out inside a parallel pass (the range table's buffers, at a few address-space
-# limits around where this case's build meets it) is exit 2 with a message, not an abort:
-# an exception that leaves an OpenMP region would end the process (std::terminate). The fuzzer
-# found it (scripts/fuzz_cases.py --target sets --seed 11). (timeout: should a limit let the
-# build through, the check would time steps of this h = 34 dx case for hours.)
-for limit_kib in 1835008 2097152 2359296; do
+# Memory running out inside a parallel pass (the range table's buffers, at address-space
+# limits around where this 4-million-particle case's build meets it; the binary before the
+# fix aborted at each) is exit 2 with a message, not an abort: an exception that leaves an
+# OpenMP region would end the process (std::terminate). Found by scripts/fuzz_cases.py
+# --target sets --seed 11. (timeout: should a limit let the build through, the check times
+# a step of 4 million particles, a few seconds)
+for limit_kib in 1310720 1835008 2097152; do
   expect_bad "out-of-memory-$limit_kib" "out of memory while checking" -- \
-    bash -c "ulimit -v $limit_kib && exec timeout 120 \"\$0\" check \"\$1\" --threads 2 --set particles.dx=2e-5" "$PFSPH" "$CASE"
+    bash -c "ulimit -v $limit_kib && exec timeout 120 \"\$0\" check \"\$1\" --threads 2 --set particles.dx=2e-5 --set particles.h=6.84e-5" "$PFSPH" "$CASE"
 done
 
 # Text that is not UTF-8, in a --set and in a run's overrides.txt: named, not the TOML
