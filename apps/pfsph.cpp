@@ -90,13 +90,17 @@ CLI::Validator range_check(double lo, double hi, bool lo_open, const std::string
 const CLI::Validator kNonEmpty(
     [](std::string& s) -> std::string { return s.empty() ? "expected a non-empty value" : ""; }, "TEXT");
 
-// A whole number in [lo, hi]; `what` names the range in the message.
+// A whole number in [lo, hi]; `what` names the range in the message. Attach with
+// ->transform(): it hands the number on in decimal.
 CLI::Validator count_check(long lo, long hi, const std::string& what) {
   return CLI::Validator(
       [lo, hi, what](std::string& s) -> std::string {
         const std::optional<double> v = whole_number_text(s);
-        if (!v || *v != std::floor(*v) || *v < double(lo) || *v > double(hi))
+        if (!v || *v != std::floor(*v) || *v < double(lo) || *v > double(hi) ||
+            s.find_first_of("xX") != std::string::npos)
           return "expected a whole number " + what + ", got " + s;
+        // Handed on in decimal: CLI11 would read "010" as octal 8 and refuse "1e0".
+        s = std::to_string((long long)*v);
         return "";
       },
       fmt::format("{}..{}", lo, hi));
@@ -1688,7 +1692,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", ro.out_dir, "output directory (default out/<case name>)")->check(kNonEmpty);
   run->add_option("--restart", ro.restart_dir, "continue the run in this output directory")
       ->check(CLI::ExistingDirectory);
-  run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores)")->check(kThreads);
+  run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores)")->transform(kThreads);
   run->add_option("--set", ro.overrides, "override a case key: key=value (repeatable)");
   run->add_flag("--force", ro.force, "overwrite an earlier run in the output directory");
   run->add_flag("--quiet", ro.quiet, "no progress output");
@@ -1704,10 +1708,10 @@ int main(int argc, char** argv) {
   auto* check = app.add_subcommand("check", "validate a case file and estimate cost without running");
   check->add_option("case", check_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
   check->add_option("--set", check_over, "override a case key: key=value (repeatable)");
-  check->add_option("--threads", check_threads, "OpenMP threads for the timing")->check(kThreads);
+  check->add_option("--threads", check_threads, "OpenMP threads for the timing")->transform(kThreads);
   int check_ranks = 1;
   check->add_option("--ranks", check_ranks, "also show the slabs and memory per rank of a run on this many MPI ranks")
-      ->check(count_check(1, 65536, "from 1 to 65536"));
+      ->transform(count_check(1, 65536, "from 1 to 65536"));
 
   ExportOptions eo;
   auto* export_cmd = app.add_subcommand("export", "write the particles a case generates to a LAMMPS data, CSV or XYZ file");
@@ -1751,7 +1755,7 @@ int main(int argc, char** argv) {
   fr->add_option("--width-axis", fc.width, "axis across the fracture width (default x)");
   // (10 000 sections are narrower than a particle in any run's width; 1e8 took minutes)
   fr->add_option("--sections", fc.sections, "number of sections across the width (default 20)")
-      ->check(count_check(1, 10000, "from 1 to 10000"));
+      ->transform(count_check(1, 10000, "from 1 to 10000"));
   fr->add_option("--width-lo", fc.width_lo, "width range start, m (default: periodic domain, else particle extent)")
       ->check(kFinite);
   fr->add_option("--width-hi", fc.width_hi, "width range end, m")->check(kFinite);
@@ -1766,11 +1770,11 @@ int main(int argc, char** argv) {
   fr->add_option("--to", fc.t_to, "fit window end, s")->check(kFinite);
   const CLI::Validator kParticleCount = count_check(1, 1000000000, "from 1 to 1e9");
   fr->add_option("--min-cluster", fc.min_cluster, "ignore clusters with fewer particles for the front (default 1)")
-      ->check(kParticleCount);
+      ->transform(kParticleCount);
   fr->add_option("--link", fc.link, "cluster linking distance, m (default 1.5 dx)")->check(kNonNegative);
   fr->add_option("--dx", fc.dx, "particle spacing, m (default: the run's particles.dx)")->check(kPositive);
   fr->add_flag("--no-tips", fc.no_tips, "skip the cluster search for fingertips (large runs)");
-  fr->add_option("--tip-min", fc.tip_min, "fewest particles of a fingertip (default 8)")->check(kParticleCount);
+  fr->add_option("--tip-min", fc.tip_min, "fewest particles of a fingertip (default 8)")->transform(kParticleCount);
   fr->add_option("--phi", fc.phi_deg,
                  "fracture inclination from the vertical, deg (default: the run's fracture body, else flow axis vs gravity)")
       ->check(kFinite);

@@ -37,6 +37,16 @@ namespace {
 std::atomic<int> g_signal{0};
 extern "C" void on_signal(int s) { g_signal.store(s); }
 
+const char* signal_name(int s) {
+  switch (s) {
+    case SIGINT: return "SIGINT";
+    case SIGTERM: return "SIGTERM";
+    case SIGHUP: return "SIGHUP";
+    case SIGXCPU: return "SIGXCPU";
+    default: return "a signal";
+  }
+}
+
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -94,9 +104,14 @@ std::vector<SnapshotField> water_fields(const Simulation& sim, const Particles& 
 std::string human_seconds(double s) {
   if (!(s >= 0)) return "?";
   if (s > 1e9) return fmt::format("{:.3g} s (more than 30 years)", s);  // (time.end or dt off?)
-  if (s < 60) return fmt::format("{:.0f}s", s);
-  if (s < 3600) return fmt::format("{:.0f}m{:02.0f}s", std::floor(s / 60), std::fmod(s, 60));
-  return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::fmod(s / 60, 60));
+  // (rounded to whole seconds or minutes first, so that 119.7 s is 2m00s, not 1m60s)
+  if (s < 59.5) return fmt::format("{:.0f}s", s);
+  if (s < 3570) {
+    const long long r = std::llround(s);
+    return fmt::format("{}m{:02}s", r / 60, r % 60);
+  }
+  const long long m = std::llround(s / 60);
+  return fmt::format("{}h{:02}m", m / 60, m % 60);
 }
 
 nlohmann::json restart_fixed_part(const CaseConfig& cfg);
@@ -174,8 +189,9 @@ class Run {
     sim_ = std::move(sim);
     root_ = sim_->comm().root();
     // (from here a signal stops the run after a step: the first outputs are not cut short)
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    // (SIGHUP: the terminal or ssh session closed; SIGXCPU: a batch system's CPU-time
+    // limit. SIGPIPE is ignored from run_case on.)
+    for (int s : {SIGINT, SIGTERM, SIGHUP, SIGXCPU}) std::signal(s, on_signal);
     if (!root_) opt_.quiet = true;
     const auto& c = cfg_;
     std::string series_error;  // (series.csv could not be started: a new run stops below)
@@ -208,7 +224,10 @@ class Run {
       // series is the uninterrupted run's. (A finished run extended keeps its end's row, as
       // it keeps its end's snapshot.)
       const std::uint64_t s = sim_->step_count();
-      const bool on_grid = s == 0 || (c.series_every && s % c.series_every == 0);
+      // (the grid the rows were written on is the interval before this restart's --set
+      // values; a row on the new grid stays too)
+      const std::uint64_t before = series_every_before_;
+      const bool on_grid = s == 0 || (before && s % before == 0) || (c.series_every && s % c.series_every == 0);
       const bool drop = restarted && !on_grid && !from_finished_;
       try {
         series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
@@ -363,7 +382,7 @@ class Run {
       if (stop) {
         const int sig = stop % kWallFlag;
         status = "interrupted";
-        reason = sig ? fmt::format("signal {}", sig)
+        reason = sig ? fmt::format("signal {} ({})", sig, signal_name(sig))
                      : fmt::format("the wall-time limit of {:g} s (--max-wall-time): {:.4g} s had passed since "
                                    "the start and a step took {:.3g} s",
                                    opt_.max_wall_seconds, elapsed, last_step_seconds);
@@ -618,8 +637,11 @@ class Run {
     double eta = -1;
     if (cfg_.t_end > 0 && sim_->dt() > 0 && sps > 0)
       eta = (cfg_.t_end - sim_->time()) / sim_->dt() / sps;
-    if (cfg_.max_steps && sps > 0)
-      eta = std::max(eta, double(cfg_.max_steps - sim_->step_count()) / sps);
+    // (the run stops at whichever of time.end and time.max_steps comes first)
+    if (cfg_.max_steps && sps > 0) {
+      const double by_steps = double(cfg_.max_steps - sim_->step_count()) / sps;
+      eta = eta < 0 ? by_steps : std::min(eta, by_steps);
+    }
     const std::string line = fmt::format(
         "t = {:.4e} s  step {}  dt {:.3e} s  {:.1f} steps/s  {:.3g} particle-steps/s  ETA {}",
         sim_->time(), sim_->step_count(), sim_->dt(), sps, particle_steps_per_s(), human_seconds(eta));
@@ -959,6 +981,9 @@ void remove_earlier_run(const std::string& out) {
 }  // namespace
 
 int run_case(const RunOptions& opt) {
+  // A closed pipe on stderr (`pfsph run ... 2>&1 | head`, a `tee` that died) must not end
+  // the run: its messages are lost, the run and its files are not.
+  std::signal(SIGPIPE, SIG_IGN);
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   // Several ranks (mpirun): every rank reads the case (and the checkpoint), builds and runs;
   // the root alone writes. Bad input is found by every rank alike (exit 2 on each, the
@@ -1129,6 +1154,9 @@ int run_case(const RunOptions& opt) {
             out, out));
       comm.barrier();  // (every rank has looked before the root writes)
       const bool created_dir = !fs::exists(out);
+      // What DIR/case.toml and DIR/overrides.txt held before the run wrote its copies: a
+      // build that fails puts them back (the case run may be DIR/case.toml itself).
+      std::optional<std::string> case_before, overrides_before;
       // The root writes; a failure (a path that cannot be a directory) must reach every
       // rank, or the others would wait for it in the build's collectives.
       std::string write_error;
@@ -1147,6 +1175,8 @@ int run_case(const RunOptions& opt) {
                                         "the run would write its copy of the case over it; move it, choose "
                                         "another --out, or pass --force",
                                         out, opt.case_path));
+          if (fs::is_regular_file(out + "/case.toml")) case_before = read_file(out + "/case.toml");
+          if (fs::is_regular_file(out + "/overrides.txt")) overrides_before = read_file(out + "/overrides.txt");
           if (opt.force) remove_earlier_run(out);
           write_file_atomic(out + "/case.toml", case_text);
           std::string ov;
@@ -1165,14 +1195,23 @@ int run_case(const RunOptions& opt) {
         sim = std::make_unique<Simulation>(cfg, comm);
       } catch (...) {
         // Bad input the build finds (overlapping or empty bodies, particle files) leaves no
-        // output behind, like the errors load_case finds.
+        // output behind, like the errors load_case finds, and the directory's case.toml and
+        // overrides.txt as they were.
         if (comm.root()) {
           std::error_code ec;
           if (created_dir) {
             fs::remove_all(out, ec);
           } else {
-            fs::remove(out + "/case.toml", ec);
-            fs::remove(out + "/overrides.txt", ec);
+            auto put_back = [&](const std::string& path, const std::optional<std::string>& before) {
+              try {
+                if (before) write_file_atomic(path, *before);
+                else fs::remove(path, ec);
+              } catch (const std::exception& e) {
+                std::fprintf(stderr, "pfsph: warning: could not restore %s: %s\n", path.c_str(), e.what());
+              }
+            };
+            put_back(out + "/case.toml", case_before);
+            put_back(out + "/overrides.txt", overrides_before);
           }
         }
         throw;
