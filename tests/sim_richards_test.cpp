@@ -598,3 +598,20 @@ TEST(Richards, SlabWeightsCountTheRichardsStage) {
   EXPECT_NEAR(matrix_below, 0.8, 1e-12);  // (4 of its 5 layers)
   EXPECT_EQ(split(SlabDecomposition::balanced(p, d, 2, 0, c.h, 1)).second, 1.0);
 }
+
+// The drift is relative to the water in the system (Theta), not to what the pores could
+// hold: a dry matrix (Theta 0.005 of Theta_s 0.186) with a drift of 1e-12 m^3 in 1e-6 m^3 of
+// water reads 1e-6, where over the pores' capacity it would have read about 37 times less.
+TEST(WaterBalance, DriftIsRelativeToTheWaterInTheSystem) {
+  WaterBalance b;
+  b.initial = 1e-6;
+  b.matrix = 1e-6 + 1e-12;  // (all the water in the matrix, 1e-12 m^3 more than at the start)
+  b.water = 1e-6;
+  EXPECT_NEAR(b.drift(), 1e-6, 1e-12);
+  // a system that has drained: over the water injected, not over the little left
+  WaterBalance d;
+  d.injected = 2e-6;
+  d.removed = 2e-6 + 2e-15;
+  d.water = 1e-12;
+  EXPECT_NEAR(d.drift(), 1e-9, 1e-14);
+}

@@ -346,7 +346,8 @@ void RichardsCoupling::apply(Particles& p, double dt) {
   boundary_in_ -= v0_ * dt * held;
   // (Dynamic chunks: the porous particles, whose head update costs a Newton solve, sit
   // together at the front of the arrays, before the fluid.)
-#pragma omp parallel for schedule(dynamic, 512)
+  double max_fluid = max_fluid_theta_;
+#pragma omp parallel for schedule(dynamic, 512) reduction(max : max_fluid)
   for (long li = 0; li < long(n); ++li) {
     const std::size_t i = std::size_t(li);
     if (p.head_fixed[i] || rate_[i] == 0.0) continue;
@@ -355,8 +356,10 @@ void RichardsCoupling::apply(Particles& p, double dt) {
       p.psi[i] = materials_[p.material[i]]->psi_of_storage(p.theta[i], p.psi[i]);
     } else if (fluid_[i] > 0) {
       p.theta[i] += dt * rate_[i];
+      max_fluid = std::max(max_fluid, p.theta[i]);
     }
   }
+  max_fluid_theta_ = max_fluid;
 }
 
 std::size_t RichardsCoupling::memory_bytes() const {
@@ -374,15 +377,14 @@ WaterBalance RichardsCoupling::balance(const Particles& p) const {
   for (std::size_t i = 0; i < p.n_local; ++i) {
     if (p.kind[i] == Kind::fluid) {
       b.fluid += p.theta[i];
-      b.capacity += 1.0;
     } else if (is_porous(p, i)) {
       b.matrix += p.theta[i];
-      b.capacity += materials_[p.material[i]]->vg.theta_s;
+      b.water += materials_[p.material[i]]->vg.theta(p.psi[i]);
     }
   }
   b.fluid *= v0_;
   b.matrix *= v0_;
-  b.capacity *= v0_;
+  b.water = v0_ * b.water + b.fluid + v0_ * remainder_;
   b.boundary_in = boundary_in_;
   b.removed = removed_;
   b.remainder = v0_ * remainder_;

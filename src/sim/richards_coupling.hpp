@@ -34,12 +34,15 @@ struct WaterBalance {
   double removed = 0;      // water of fluid particles removed (outlets, escape), m^3
   double remainder = 0;    // pooled water of desaturated particles carried to the next step, m^3
   double initial = 0;      // fluid + matrix at the start, m^3
-  double capacity = 0;     // V0 (N_fluid + sum over porous of Theta_s), m^3
+  double water = 0;        // the water in the system now: V0 (sum Theta_f + sum Theta(psi)) + remainder, m^3
   // Relative drift of the balance (Eq. 6.17): (fluid + matrix + removed - injected -
-  // boundary_in - initial) over |initial|, or over the capacity when that is larger (the
-  // storage W of a dry matrix can be near zero or negative, see physics/richards.hpp).
+  // boundary_in - initial) over the water in the system (Theta, not the storage W, which
+  // can be near zero or negative in a dry matrix: physics/richards.hpp), or over |initial|
+  // or the water injected when either is larger (a system that has drained). Not over the
+  // water the pores could hold: a dry matrix's pores hold up to 200 times its water, which
+  // would make a drift look that much smaller.
   double drift() const {
-    const double scale = std::max(std::abs(initial), capacity);
+    const double scale = std::max({water, std::abs(initial), injected});
     return scale > 0 ? (fluid + matrix + remainder + removed - injected - boundary_in - initial) / scale
                      : 0.0;
   }
@@ -117,6 +120,10 @@ class RichardsCoupling {
   void reduce_dt_bound(const Communicator& comm) { dt_bound_ = comm.min(dt_bound_); }
   // Water in the system now (the balance's fluid and matrix parts are summed here; the
   // caller adds `injected`).
+  // The largest Theta_f an update has left on this rank's fluid particles: above 1 where
+  // the matrix's total head rose above the water's and gave it water (spec §4 defines no
+  // exfiltration; the particle's mass stays m0).
+  double max_fluid_theta() const { return max_fluid_theta_; }
   WaterBalance balance(const Particles& p) const;
   // Counts the water of local fluid particles about to be removed (sinks, escape).
   void note_removed(const Particles& p, const std::vector<std::uint32_t>& indices);
@@ -200,6 +207,7 @@ class RichardsCoupling {
   std::vector<double> pair_sum_;  // sum_j a_ij, 1/(m s), for the time step
   double dt_bound_ = 1e300;
   double initial_ = 0, boundary_in_ = 0, removed_ = 0, remainder_ = 0;  // remainder: Theta units
+  double max_fluid_theta_ = 0;  // the largest Theta_f any update left (this process's part of the run)
 };
 
 }  // namespace pfsph

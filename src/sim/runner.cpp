@@ -547,6 +547,15 @@ class Run {
     if (const std::uint64_t escaped = sim_->flows().escaped(); escaped > 0)
       end_warnings_.push_back(fmt::format("{} fluid particles left the domain through a closed side and were removed "
                                           "(domain.escape = \"remove\"; series.csv column escaped)", escaped));
+    // (spec §4 has no exfiltration: water a matrix at a higher total head gives the fluid
+    // is booked to the particles, whose mass stays m0)
+    if (const double th = sim_->max_fluid_theta(); th > 1.01)
+      end_warnings_.push_back(fmt::format(
+          "fluid particles took up water from the matrix beyond saturation (largest Theta_f {:.3g}): the "
+          "matrix's total head rose above the water's; the model (spec §4) has no exfiltration, so that water "
+          "is counted in water_fluid while the particles' mass stays m0 (docs/case-format.md, \"Porous "
+          "materials\")",
+          th));
     try {
       write_run_json(status, reason);
     } catch (const std::exception& e) {

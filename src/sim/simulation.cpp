@@ -1587,9 +1587,9 @@ WaterBalance Simulation::water_balance() const {
   // Every term but the injected water and the carried remainder (both alike on every rank)
   // adds over the ranks (the accumulators a restart restores live on the root).
   const std::vector<double> s = comm_.sum(std::vector<double>{
-      b.fluid, b.matrix, b.boundary_in, b.removed, b.initial, b.capacity});
+      b.fluid, b.matrix, b.boundary_in, b.removed, b.initial, b.water - b.remainder});
   b.fluid = s[0]; b.matrix = s[1]; b.boundary_in = s[2];
-  b.removed = s[3]; b.initial = s[4]; b.capacity = s[5];
+  b.removed = s[3]; b.initial = s[4]; b.water = s[5] + b.remainder;
   return b;
 }
 

@@ -138,6 +138,9 @@ class Simulation {
   // (checkpoint richards_state), and per-particle output (theta = Theta_f or the van
   // Genuchten Theta(psi), psi, saturation = Theta_f or Se, storage = the state W).
   WaterBalance water_balance() const;  // (collective: sums over the ranks)
+  // The largest Theta_f the Richards stage has left on a fluid particle in this process's
+  // part of the run, 0 if none took part (RichardsCoupling::max_fluid_theta; collective).
+  double max_fluid_theta() const { return comm_.max(richards_.max_fluid_theta()); }
   // (collective: on several ranks, the accumulators summed; a restart keeps them on the root)
   std::string richards_state() const { return richards_.state(comm_); }
   // physics.richards_every = "auto": the Richards stage runs at least every this many steps.
