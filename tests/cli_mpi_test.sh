@@ -24,7 +24,8 @@
 #  (f) the Richards stage: the tiny box with porous walls (water imbibing, desaturated
 #      particles refilled or removed) and section 4's Richards-only column on 2 ranks agree
 #      with one (psi and storage per particle, balance drift below 1e-11); a 2-rank restart
-#      of the column is bit-identical, one on 3 ranks has a 3-rank run's slabs;
+#      of the column is bit-identical (its whole series with the held head on rank 1), one
+#      on 3 ranks has a 3-rank run's slabs;
 #  (g) the commands other than `run` are refused on several ranks with exit code 2.
 #
 # Usage (ctest does this): bash tests/cli_mpi_test.sh <pfsph binary> <source dir>
@@ -300,6 +301,16 @@ expect_rc 0 colp "${MPIRUN[@]}" -np 2 "$PFSPH" run "$COLUMN" --out colp "${CW[@]
 expect_rc 0 colp-restart "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart colp --threads 1 --quiet --set time.max_steps=400
 cmp col2/checkpoint.bin colp/checkpoint.bin || fail "(f) the restarted 2-rank column's checkpoint differs"
 tail -n 1 col2/series.csv | cmp - <(tail -n 1 colp/series.csv) || fail "(f) the restarted 2-rank column's last series row differs"
+# The held head at the top, on rank 1: its boundary inflow accumulates there, and the
+# restart gives each rank its own accumulators back (before, rank 1 restarted at 0 and the
+# root held the total: water_boundary_in differed in its last digits), so the whole series
+# is byte-identical.
+TOP=(--set output.series_every=20 --set 'domain.lo=[0,0,0]' --set 'domain.hi=[0.5,0.5,2.1]'
+  --set 'body.held-bottom.lo=[0,0,2.0]' --set 'body.held-bottom.hi=[0.5,0.5,2.1]')
+expect_rc 0 top2 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$COLUMN" --out top2 "${CW[@]}" "${TOP[@]}" --set time.max_steps=400
+expect_rc 0 topp "${MPIRUN[@]}" -np 2 "$PFSPH" run "$COLUMN" --out topp "${CW[@]}" "${TOP[@]}" --set time.max_steps=300
+expect_rc 0 topp-restart "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart topp --threads 1 --quiet --set time.max_steps=400
+cmp top2/series.csv topp/series.csv || fail "(f) the restarted 2-rank column held at the top: series.csv differs"
 # The column with an impermeable block beside its upper half, its 2-rank checkpoint (step
 # 300) restarted on 3 ranks: the slabs come from the file's coordinates and each particle's
 # work (kind and material: a porous solid weighs the Richards stage, the block 0.02), the

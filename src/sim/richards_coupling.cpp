@@ -474,30 +474,54 @@ std::vector<std::uint32_t> RichardsCoupling::redistribute_all_ranks(Particles& p
 
 std::string RichardsCoupling::state(const Communicator& comm) const {
   std::string s;
-  const std::uint32_t version = 2;  // 2: + the pending sub-cycling time and the last bound
+  // 2: + the pending sub-cycling time and the last bound; 3: + each rank's own accumulators
+  // (a restart on as many ranks takes its own back, so the balance's sums over the ranks
+  // round as in the run that wrote them: bit-identical columns)
+  const std::uint32_t version = 3;
   s.append(reinterpret_cast<const char*>(&version), sizeof version);
-  const std::vector<double> acc = comm.sum(std::vector<double>{initial_, boundary_in_, removed_});
+  const std::vector<double> mine = {initial_, boundary_in_, removed_};
+  const std::vector<double> acc = comm.sum(mine);
   for (const double v : acc) s.append(reinterpret_cast<const char*>(&v), sizeof v);
   s.append(reinterpret_cast<const char*>(&remainder_), sizeof remainder_);
   s.append(reinterpret_cast<const char*>(&pending_dt_), sizeof pending_dt_);
   s.append(reinterpret_cast<const char*>(&dt_bound_), sizeof dt_bound_);
+  const std::vector<std::string> each =
+      comm.gather(std::string(reinterpret_cast<const char*>(mine.data()), mine.size() * sizeof(double)));
+  const std::uint32_t n = std::uint32_t(each.size());  // (0 on ranks other than the root: not written)
+  s.append(reinterpret_cast<const char*>(&n), sizeof n);
+  for (const std::string& e : each) s += e;
   return s;
 }
 
-void RichardsCoupling::restore_state(const std::string& bytes, bool accumulators) {
+void RichardsCoupling::restore_state(const std::string& bytes, const Communicator& comm) {
   if (bytes.empty()) return;  // a checkpoint from before the Richards part
   std::uint32_t version = 0;
   if (bytes.size() < sizeof version) throw std::runtime_error("checkpoint Richards state: unexpected size");
   std::memcpy(&version, bytes.data(), sizeof version);
-  if (version != 1 && version != 2) throw std::runtime_error("checkpoint Richards state: unknown layout");
+  if (version < 1 || version > 3) throw std::runtime_error("checkpoint Richards state: unknown layout");
   const std::size_t n_doubles = version == 1 ? 4 : 6;
-  if (bytes.size() != sizeof version + n_doubles * sizeof(double))
+  const std::size_t fixed = sizeof version + n_doubles * sizeof(double);
+  std::uint32_t n_ranks = 0;
+  if (version == 3) {
+    if (bytes.size() < fixed + sizeof n_ranks) throw std::runtime_error("checkpoint Richards state: unexpected size");
+    std::memcpy(&n_ranks, bytes.data() + fixed, sizeof n_ranks);
+  }
+  const std::size_t per_rank_at = fixed + (version == 3 ? sizeof n_ranks : 0);
+  if (bytes.size() != per_rank_at + std::size_t(n_ranks) * 3 * sizeof(double))
     throw std::runtime_error("checkpoint Richards state: unexpected size");
   std::memcpy(&initial_, bytes.data() + 4, sizeof(double));
   std::memcpy(&boundary_in_, bytes.data() + 12, sizeof(double));
   std::memcpy(&removed_, bytes.data() + 20, sizeof(double));
   std::memcpy(&remainder_, bytes.data() + 28, sizeof(double));
-  if (!accumulators) initial_ = boundary_in_ = removed_ = 0;
+  if (n_ranks == std::uint32_t(comm.size())) {
+    // (as many ranks as wrote it: each its own, so the sums round as they did)
+    const char* mine = bytes.data() + per_rank_at + std::size_t(comm.rank()) * 3 * sizeof(double);
+    std::memcpy(&initial_, mine, sizeof(double));
+    std::memcpy(&boundary_in_, mine + 8, sizeof(double));
+    std::memcpy(&removed_, mine + 16, sizeof(double));
+  } else if (!comm.root()) {
+    initial_ = boundary_in_ = removed_ = 0;  // (the totals live on the root)
+  }
   pending_dt_ = 0;
   if (version == 2) {
     // Between sub-cycled updates the time step reads the bound of the last update.

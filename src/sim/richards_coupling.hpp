@@ -142,12 +142,13 @@ class RichardsCoupling {
   std::string health(const Particles& p) const;
   // Accumulators a bit-identical restart needs (initial water, boundary_in, removed, remainder).
   // With a parallel `comm` the accumulators each rank keeps for its particles (initial
-  // water, boundary inflow, removed water) are the sums over the ranks (collective); the
-  // carried remainder is the same on every rank already.
+  // water, boundary inflow, removed water) are stored as the sums over the ranks and, on the
+  // root's copy, each rank's own (collective); the carried remainder is the same on every
+  // rank already.
   std::string state(const Communicator& comm = Communicator::serial()) const;
-  // `accumulators` false: those per-rank accumulators start at zero here (the other ranks of
-  // a parallel restart: the root holds the run's totals).
-  void restore_state(const std::string& bytes, bool accumulators = true);
+  // A restart on as many ranks as wrote the state takes each rank's own accumulators back;
+  // on another number of ranks the root takes the totals and the others start at zero.
+  void restore_state(const std::string& bytes, const Communicator& comm = Communicator::serial());
 
   // Van Genuchten water content Theta(psi) (<= Theta_s) and effective saturation for output.
   const RichardsMaterial* material(std::uint16_t index) const {

@@ -155,7 +155,7 @@ class Simulation {
   bool static_richards_pairs_in_use() const { return richards_.static_pairs_in_use(); }
   std::size_t static_richards_pair_count() const { return richards_.static_pair_count(); }
   void restore_richards_state(const std::string& bytes) {
-    richards_.restore_state(bytes, /*accumulators=*/comm_.root());
+    richards_.restore_state(bytes, comm_);
   }
   struct WaterFields { std::vector<float> theta, psi, saturation, storage; };
   WaterFields water_fields() const { return water_fields_of(p_); }
