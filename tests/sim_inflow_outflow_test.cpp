@@ -431,6 +431,14 @@ TEST(InflowOutflow, RestartWithAnotherQGoesOnFromTheRequestedVolume) {
   const auto again = test::restart_through_checkpoint(c2, cont, "pfsph_inflow_restart_q_test2");
   EXPECT_EQ(again->flows().requested_volume(t1), cont.flows().requested_volume(t1));
   EXPECT_EQ(again->flows().state(t1), cont.flows().state(t1));
+  // ... and stays so: the third leg forms the volume as the second did (from t0, not
+  // afresh from t1, which differed in the last bit some steps on)
+  for (int k = 0; k < 40; ++k) {
+    again->step();
+    cont.step();
+    ASSERT_EQ(again->flows().requested_volume(again->time()), cont.flows().requested_volume(cont.time())) << k;
+  }
+  EXPECT_EQ(again->flows().state(again->time()), cont.flows().state(cont.time()));
 }
 
 TEST(InflowOutflow, SameResultOnOneAndTwoThreads) {

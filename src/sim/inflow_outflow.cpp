@@ -506,8 +506,9 @@ std::vector<SinkReport> InflowOutflow::sink_reports() const {
 // Layout: u64 n_sources, per source (u64 n_injected, u64 shortfall_steps, u64 rng state,
 // and for a buffer: u64 sites per layer, i64 next_layer, u64 n_layers, per layer i64 k and
 // u64 first_id);
-// u64 n_sinks, per sink u64 n_removed; u64 escaped. (A buffer's sites are found again from
-// the solids.)
+// u64 n_sinks, per sink u64 n_removed; u64 escaped; per source the requested volume at t
+// (f64 bits); per source u64 continued, f64 since, f64 volume_then (how that volume is
+// formed after a Q changed at a restart). (A buffer's sites are found again from the solids.)
 std::string InflowOutflow::state(double t) const {
   std::vector<std::uint64_t> w{sources_.size()};
   for (const auto& s : sources_) {
@@ -519,13 +520,17 @@ std::string InflowOutflow::state(double t) const {
   w.push_back(sinks_.size());
   for (const auto& k : sinks_) w.push_back(k.n_removed);
   w.push_back(escaped_);
-  // (last, so that states without them still read) each source's requested volume at t
-  for (const auto& s : sources_) {
-    const double v = requested(s, t);
+  auto bits_of = [](double v) {
     std::uint64_t bits;
     std::memcpy(&bits, &v, sizeof bits);
-    w.push_back(bits);
-  }
+    return bits;
+  };
+  // (last, so that states without them still read) each source's requested volume at t
+  for (const auto& s : sources_) w.push_back(bits_of(requested(s, t)));
+  // (since session 30) and how it is formed: whether the schedule changed at an earlier
+  // restart, and since when, from what volume (a second restart goes on with the same sum;
+  // formed afresh from t it differed in the last bit)
+  for (const auto& s : sources_) w.insert(w.end(), {std::uint64_t(s.continued), bits_of(s.since), bits_of(s.volume_then)});
   return std::string(reinterpret_cast<const char*>(w.data()), w.size() * sizeof(w[0]));
 }
 
@@ -568,15 +573,35 @@ void InflowOutflow::restore(std::string_view bytes, double t) {
         nk, sinks_.size()));
   for (auto& s : sinks_) s.n_removed = get();
   escaped_ = get();
+  auto get_double = [&] {
+    const std::uint64_t bits = get();
+    double v;
+    std::memcpy(&v, &bits, sizeof v);
+    return v;
+  };
   if (k < w.size()) {  // (written since session 23) the requested volumes at the restart time
-    for (auto& s : sources_) {
-      const std::uint64_t bits = get();
-      double v;
-      std::memcpy(&v, &bits, sizeof v);
-      // The same Q up to t gives the same number to the bit: then nothing changes.
-      s.continued = v != pfsph::requested_volume(s.spec, t);
-      s.since = t;
-      s.volume_then = v;
+    std::vector<double> at_t(sources_.size());
+    for (double& v : at_t) v = get_double();
+    const bool formed = k < w.size();  // (since session 30) how each was formed
+    for (std::size_t i = 0; i < sources_.size(); ++i) {
+      Source& s = sources_[i];
+      if (formed) {
+        s.continued = get() != 0;
+        s.since = get_double();
+        s.volume_then = get_double();
+      }
+      // The schedule of this restart gives the checkpoint's volume at t to the bit, formed as
+      // the run formed it: it goes on so. Otherwise (Q changed before t, or an older
+      // checkpoint whose formation is unknown and differs) from that volume at t on.
+      const double again = formed && s.continued
+                               ? s.volume_then + (pfsph::requested_volume(s.spec, t) -
+                                                  pfsph::requested_volume(s.spec, s.since))
+                               : pfsph::requested_volume(s.spec, t);
+      if (!(formed && again == at_t[i])) {
+        s.continued = at_t[i] != pfsph::requested_volume(s.spec, t);
+        s.since = t;
+        s.volume_then = at_t[i];
+      }
     }
   }
   if (k != w.size()) throw std::runtime_error("checkpoint inflow/outflow state: trailing bytes");
