@@ -8,7 +8,9 @@
 # (d) a restart that changes output.series_every keeps the checkpoint step's row when it lies
 #     on the grid the rows were written on;
 # (e) whole-number options are read in decimal (--threads 03 is 3, 1e0 is 1; 010 is not 8);
-# (f) the progress ETA is that of the limit reached first (time.end or time.max_steps).
+# (f) the progress ETA is that of the limit reached first (time.end or time.max_steps);
+# (d') after a restart run.json's performance counts the restarted process's steps and
+#      rebuilds, from performance.first_step on.
 set -euo pipefail
 source "$(dirname "$0")/data/e2e-common.sh"
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -70,6 +72,11 @@ steps = [int(r["step"]) for r in csv.DictReader(open("grid/series.csv"))]
 assert 45 in steps, steps
 assert steps == sorted(set(steps)), steps
 assert [s for s in steps if s > 45] == [50, 60, 70, 80], steps
+# run.json's performance is the restarted process's part, from its first step on
+import json
+p = json.load(open("grid/run.json"))["performance"]
+assert p["first_step"] == 45 and p["steps"] == 35, p
+assert 0 < p["neighbour_rebuilds"] <= 35, p
 PY
 
 # (e) whole numbers in decimal

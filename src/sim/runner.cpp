@@ -187,6 +187,7 @@ class Run {
   // root alone writes files and prints.
   int execute(std::unique_ptr<Simulation> sim, bool restarted) {
     sim_ = std::move(sim);
+    rebuilds_at_start_ = sim_->rebuilds();  // (a restart's count goes on from the checkpoint's)
     root_ = sim_->comm().root();
     // (from here a signal stops the run after a step: the first outputs are not cut short)
     // (SIGHUP: the terminal or ssh session closed; SIGXCPU: a batch system's CPU-time
@@ -734,13 +735,15 @@ class Run {
     j["particles"] = {{"fluid", d.n_fluid}, {"solid", d.n_solid}, {"total", d.n_fluid + d.n_solid}};
     // (on several ranks the slowest rank's step seconds)
     const double rate = step_seconds > 0 ? particle_steps_ / step_seconds : 0.0;
-    j["performance"] = {{"particle_steps_per_s", rate},
+    // (this process's part of the run: after a restart the steps since it, from first_step)
+    j["performance"] = {{"first_step", sim_->step_count() - steps_timed_},
+                        {"particle_steps_per_s", rate},
                         {"particle_steps_per_s_per_thread", rate / (omp_get_max_threads() * comm.size())},
                         {"steps", steps_timed_},
                         {"particle_steps", particle_steps_},
                         {"step_seconds", step_seconds},
                         {"particles", sim_->total_particles()},
-                        {"neighbour_rebuilds", sim_->rebuilds()},
+                        {"neighbour_rebuilds", sim_->rebuilds() - rebuilds_at_start_},
                         // the skin (fraction of h) now and the largest so far: with run.skin =
                         // "auto" they follow the flow, else both are run.skin
                         {"skin", sim_->skin()},
@@ -801,6 +804,7 @@ class Run {
   bool from_finished_ = false;            // (restarted_from_finished)
   bool out_of_fluid_ = false;             // time.stop_when_no_fluid and none left: the run is done
   std::uint64_t series_every_before_ = 0;  // (series_every_before)
+  std::uint64_t rebuilds_at_start_ = 0;    // the run's neighbour rebuilds when this process took it up
   bool last_checkpoint_finished_ = false;  // the last checkpoint written was a finished run's end
   std::vector<std::string> end_warnings_;        // what the run found (inflow shortfall, escapes)
   Clock::time_point t0_ = Clock::now();
