@@ -743,3 +743,83 @@ TEST(InflowWithin, ABoxOutsideTheGapIsAnError) {
         << what;
   }
 }
+
+namespace {
+
+// The smallest distance between two of `pts` (minimum image across c's periodic sides), and
+// how many pairs are closer than `md`.
+std::pair<double, std::size_t> closest_pair(const CaseConfig& c, const std::vector<Vec3>& pts, double md) {
+  double best = 1e300;
+  std::size_t close = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      Vec3 d = pts[i] - pts[j];
+      for (int a = 0; a < 3; ++a)
+        if (c.periodic[a]) {
+          const double l = c.hi[a] - c.lo[a];
+          d[a] -= l * std::round(d[a] / l);
+        }
+      const double r = norm(d);
+      best = std::min(best, r);
+      close += r < md;
+    }
+  return {best, close};
+}
+
+std::vector<Vec3> fluid_after(const Particles& p, const InflowOutflow::Plan& plan) {
+  std::vector<Vec3> pts;
+  for (std::size_t i = 0; i < p.n_local; ++i)
+    if (p.kind[i] == Kind::fluid) pts.push_back({p.x[i], p.y[i], p.z[i]});
+  for (const auto& n : plan.inserted) pts.push_back(n.r);
+  return pts;
+}
+
+}  // namespace
+
+// Two pour sources whose boxes overlap (the second's lattice on the first's, and shifted by
+// 0.3 dx, across the periodic x and z sides): the second keeps min_distance from the sites
+// the first chose in the same plan, not only from the particles already there (it had put
+// 47 pairs within 0.005-0.9 dx of each other).
+TEST(InflowOutflow, OverlappingSourcesKeepTheMinimumDistance) {
+  for (const double shift : {0.0, 0.3 * kDx}) {
+    CaseConfig c = column_case();
+    c.outflows.clear();
+    InflowSpec a = source({0, 8e-4, 0}, {12 * kDx, 1.0e-3, 8 * kDx}, 2e-5);
+    a.name = "a";
+    a.downstream = {0, -1, 0};
+    InflowSpec b = source({shift, 8.5e-4, shift}, {12 * kDx, 1.05e-3, 8 * kDx}, 2e-5);
+    b.name = "b";
+    b.downstream = {0, -1, 0};
+    c.inflows = {a, b};
+    Particles p;
+    build_bodies(c, p);
+    InflowOutflow flows(c);
+    // Owed: 2e-5 m^3/s x 2e-6 s = 320 particles each (each box holds 384 sites, 3/4 of the
+    // second's within the first).
+    const auto plan = flows.plan(p, domain_of(c), 2e-6, 0.0, p.n_local);
+    const auto reports = flows.source_reports(2e-6);
+    EXPECT_EQ(reports[0].n_injected, 320u);
+    EXPECT_GT(reports[1].n_injected, 0u);
+    EXPECT_LT(reports[1].n_injected, 320u);  // the shared layers are the first's
+    const auto [closest, close] = closest_pair(c, fluid_after(p, plan), a.min_distance);
+    EXPECT_EQ(close, 0u) << "shift " << shift << ": closest pair " << closest / kDx << " dx";
+  }
+}
+
+// A pour source after a buffer whose box it overlaps keeps away from the layers the buffer
+// enters in the same plan.
+TEST(InflowOutflow, APourSourceKeepsAwayFromABuffersNewLayers) {
+  CaseConfig c = buffer_column_case();
+  c.outflows.clear();
+  InflowSpec pour = source({0.3 * kDx, kBufferLo - 2 * kDx, 0.3 * kDx}, {12 * kDx, kBufferHi, 8 * kDx}, 2e-5);
+  pour.name = "pour";
+  pour.downstream = {0, -1, 0};
+  c.inflows.push_back(pour);
+  c.bodies.clear();  // (only the new particles)
+  Particles p;
+  InflowOutflow flows(c);
+  const auto plan = flows.plan(p, domain_of(c), 2e-6, 0.0, 0);
+  ASSERT_GT(plan.inserted.size(), 4 * kBufferSites);  // the buffer's 4 layers and some poured
+  const auto [closest, close] = closest_pair(c, fluid_after(p, plan), pour.min_distance);
+  EXPECT_EQ(close, 0u) << "closest pair " << closest / kDx << " dx";
+}

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fmt/format.h>
 #include <numeric>
+#include <span>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -110,7 +111,8 @@ SiteOrder SiteOrder::of(const InflowSpec& f) {
 
 std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, const Domain& d,
                                     std::size_t wanted, SplitMix64& rng,
-                                    const std::function<bool(Vec3)>& allowed, const SiteOrder* site_order) {
+                                    const std::function<bool(Vec3)>& allowed, const SiteOrder* site_order,
+                                    std::span<const Vec3> planned) {
   std::vector<Vec3> chosen;
   const SiteLattice lattice(f);
   const std::size_t n_sites = lattice.size();
@@ -128,6 +130,23 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
     const Vec3 r{p.x[i], p.y[i], p.z[i]};
     if (hash.inside(r)) hash.add(r);
   }
+  // A point and, across periodic sides, its images (p has its ghosts; new points do not).
+  auto add_with_images = [&](Vec3 r) {
+    for (int sz = -1; sz <= 1; ++sz)
+      for (int sy = -1; sy <= 1; ++sy)
+        for (int sx = -1; sx <= 1; ++sx) {
+          const int s[3] = {sx, sy, sz};
+          Vec3 img = r;
+          bool ok = true;
+          for (int a = 0; a < 3; ++a) {
+            if (s[a] != 0 && !d.periodic[a]) ok = false;
+            img[a] += s[a] * d.length(a);
+          }
+          if (ok && hash.inside(img)) hash.add(img);
+        }
+  };
+  // Sites other sources took in this plan: not in p yet, but as close to keep away from.
+  for (const Vec3& r : planned) add_with_images(r);
   // Groups of sites tried one after the other: the layers across f.downstream, most
   // downstream first (one group when there is no direction); random order within a group:
   // a Fisher-Yates shuffle of each group as far as it is tried, the positions it moved held
@@ -157,19 +176,7 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
     }
     if (allowed && !allowed(r)) continue;
     if (hash.any_within(r, md2)) continue;
-    // The site and, across periodic sides, its images (the later sites must keep away).
-    for (int sz = -1; sz <= 1; ++sz)
-      for (int sy = -1; sy <= 1; ++sy)
-        for (int sx = -1; sx <= 1; ++sx) {
-          const int s[3] = {sx, sy, sz};
-          Vec3 img = r;
-          bool ok = true;
-          for (int a = 0; a < 3; ++a) {
-            if (s[a] != 0 && !d.periodic[a]) ok = false;
-            img[a] += s[a] * d.length(a);
-          }
-          if (ok && hash.inside(img)) hash.add(img);
-        }
+    add_with_images(r);  // (the later sites must keep away from it and its images)
     chosen.push_back(r);
   }
   return chosen;
@@ -407,6 +414,7 @@ void InflowOutflow::set_removal_counts(const std::vector<std::uint64_t>& c) {
 InflowOutflow::Plan InflowOutflow::plan(const Particles& near, const Particles& p, const Domain& d,
                                         double t, double margin, std::uint64_t next_id) {
   Plan plan;
+  std::vector<Vec3> planned;  // plan.inserted's positions so far
   for (auto& s : sources_) {
     if (s.buffer()) {
       plan_buffer(s, near, t, next_id, plan);
@@ -419,7 +427,11 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& near, const Particles& 
     wanted -= wanted % batch;  // whole drops only
     if (wanted == 0) continue;
     if (!s.site_order) s.site_order = std::make_shared<const SiteOrder>(SiteOrder::of(s.spec));
-    const auto sites = choose_free_sites(s.spec, near, d, wanted, s.rng, s.allowed(), s.site_order.get());
+    // The earlier sources' new particles are not in `near` yet: their boxes may overlap.
+    planned.resize(plan.inserted.size());
+    for (std::size_t k = 0; k < planned.size(); ++k) planned[k] = plan.inserted[k].r;
+    const auto sites =
+        choose_free_sites(s.spec, near, d, wanted, s.rng, s.allowed(), s.site_order.get(), planned);
     if (sites.size() < wanted) ++s.shortfall_steps;
     s.n_injected += sites.size();
     for (const Vec3& r : sites) plan.inserted.push_back({r, s.spec.velocity});

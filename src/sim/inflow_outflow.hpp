@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -91,11 +92,15 @@ struct SiteOrder {
   std::vector<std::int64_t> layer;   // per site index
   static SiteOrder of(const InflowSpec& f);
 };
-// (`order`: the source's SiteOrder::of(f); computed here when not given)
+// (`order`: the source's SiteOrder::of(f); computed here when not given. `planned`: points
+// not in p that the sites keep min_distance from as well, their periodic images included:
+// the particles earlier sources insert in the same plan(), so overlapping boxes do not put
+// particles on top of each other.)
 std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, const Domain& d,
                                     std::size_t wanted, SplitMix64& rng,
                                     const std::function<bool(Vec3)>& allowed = {},
-                                    const SiteOrder* order = nullptr);
+                                    const SiteOrder* order = nullptr,
+                                    std::span<const Vec3> planned = {});
 
 struct SourceReport {
   std::string name;
@@ -130,7 +135,8 @@ class InflowOutflow {
   };
   // The end-of-step changes at time t, counted as done (the caller applies them: removes,
   // then appends, giving the appended particles the ids next_id, next_id + 1, ... in order).
-  // Sites are chosen against all of p, the particles about to be removed included.
+  // Sites are chosen against all of p, the particles about to be removed included, and
+  // against the sites earlier sources (file order) chose in this call.
   // `margin` is how far outside a closed side a particle counts as escaped.
   Plan plan(const Particles& p, const Domain& d, double t, double margin, std::uint64_t next_id) {
     return plan(p, p, d, t, margin, next_id);
