@@ -180,10 +180,10 @@ rc=0
 grep -q "key 'body.water.velocity': a speed of 30 m/s is more than stop.max_mach = 10 times" fast.err ||
   { cat fast.err >&2; fail "(5b) the message does not name the key and the limit"; }
 
-step "(6) an error inside a step (an inlet buffer fed 1e30 m^3/s): exit 2, run.json says failed, in which step and why"
+step "(6) an error inside a step (an inlet buffer fed 1e-2 m^3/s, 4e4 m/s; 1e30 is refused by the case file): exit 2, run.json says failed, in which step and why"
 rc=0
 "$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" --out step-error --threads 1 --set inflow.top.mode=buffer \
-  --set inflow.top.Q=1e30 > step-error.out 2> step-error.err || rc=$?
+  --set inflow.top.Q=1e-2 > step-error.out 2> step-error.err || rc=$?
 [[ $rc -eq 2 ]] || { cat step-error.err >&2; fail "(6) exit $rc, expected 2"; }
 grep -q "run stopped in step 1 (from t = 0 s): inflow 'top': its inlet buffer would move" step-error.err ||
   { cat step-error.err >&2; fail "(6) stderr does not say in which step and why"; }
@@ -204,7 +204,7 @@ if command -v mpirun > /dev/null && "$PFSPH" --version | grep -q "with MPI"; the
   rc=0
   OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 120 \
     mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 1 -np 2 "$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" \
-    --out step-error-mpi --threads 1 --quiet --set inflow.top.mode=buffer --set inflow.top.Q=1e30 \
+    --out step-error-mpi --threads 1 --quiet --set inflow.top.mode=buffer --set inflow.top.Q=1e-2 \
     > step-error-mpi.out 2> step-error-mpi.err || rc=$?
   [[ $rc -eq 2 ]] || { cat step-error-mpi.err >&2; fail "(6b) exit $rc, expected 2"; }
   python3 - <<'PY' || fail "(6b) run.json"

@@ -248,4 +248,16 @@ TEST(InflowCase, RateBeyondAnyRunRefused) {
   e = error_of(path, {"inflow.top.Q=1e3"});
   EXPECT_HAS(e, "8e+13 particles");
   EXPECT_NO_THROW(load_case(path, {"inflow.top.Q=1.6"}));
+  // Without time.end, a step limit bounds the time: max_steps steps of at most the acoustic
+  // dt (0.25 (h/3)/c = 3.2e-6 s here), or of the fixed dt. (It ran, and cast 8.5e306 owed
+  // particles to an integer.)
+  const std::vector<std::string> steps = {"inflow.top.Q=1e300", "time.end=0", "time.max_steps=3"};
+  e = error_of(path, steps);
+  EXPECT_HAS(e, "key 'inflow.top.Q'");
+  EXPECT_HAS(e, "more than the 2^40");
+  EXPECT_HAS(e, "time.max_steps = 3 steps of at most dt = 3.17e-06 s");
+  std::vector<std::string> fixed = steps;
+  fixed.push_back("time.dt=1e-3");
+  EXPECT_HAS(error_of(path, fixed), "time.max_steps = 3 steps of at most dt = 0.001 s");
+  EXPECT_NO_THROW(load_case(path, {"inflow.top.Q=1e-6", "time.end=0", "time.max_steps=3"}));
 }

@@ -67,6 +67,8 @@ CaseConfig column_case() {
 
 using test::expect_same_particles;
 
+Domain domain_of(const CaseConfig& c);
+
 }  // namespace
 
 TEST(InflowOutflow, RequestedVolumeFollowsTheSchedule) {
@@ -307,6 +309,29 @@ TEST(InflowOutflow, ShortfallIsCarriedAndReported) {
   EXPECT_LE(r.n_injected, 2 * 192u);  // the first fill, little room after
   EXPECT_GE(r.n_injected, 192u * 9 / 10);
   EXPECT_GT(r.requested_volume - r.injected_volume, 1000 * kV0);
+}
+
+// An absurd Q that the case file's volume check lets through (a step limit without
+// time.end, before that check knew it): the owed count (8e306 particles, or infinitely many)
+// is capped at the box's sites before it becomes an integer, not cast (undefined
+// behaviour); the box fills and the step counts as a shortfall, as for any rate too large.
+TEST(InflowOutflow, AnAbsurdRateFillsTheBoxWithoutOverflow) {
+  for (const auto& [q, t] : {std::pair{1e300, 1e-6}, std::pair{1e308, 1e10}}) {
+    for (const int batch : {1, 5}) {
+      CaseConfig c = column_case();
+      c.inflows[0].schedule = {{0.0, q}};
+      c.inflows[0].batch = batch;
+      c.outflows.clear();
+      c.bodies.clear();
+      Particles p;
+      InflowOutflow flows(c);
+      const auto plan = flows.plan(p, domain_of(c), t, 0.0, 0);
+      const auto r = flows.source_reports(t)[0];
+      EXPECT_EQ(plan.inserted.size(), 192u) << q << " " << batch;  // the box's 12 x 2 x 8 sites
+      EXPECT_EQ(r.n_injected, 192u);
+      EXPECT_EQ(r.shortfall_steps, 1u);
+    }
+  }
 }
 
 TEST(InflowOutflow, EscapeRemoveOrStop) {

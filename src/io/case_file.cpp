@@ -1338,11 +1338,26 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
     t.fail(t.get("end") ? "end" : "start",
            t.get("end") ? fmt::format("expected end > start = {} s, got {} s", f.start, f.end)
                         : fmt::format("expected a start before the end of time (end not given), got {} s", f.start));
-  if (c.t_end > 0) {
-    // The volume requested by time.end (the integral of Q, as requested_volume in
+  // The time the run can reach: time.end, or without it (time.end = 0, a step limit) that
+  // many steps of the largest step it may take: the fixed dt's largest value, or the
+  // acoustic limit (physics/timestep.hpp) at the smallest c, which bounds an automatic dt.
+  double horizon = c.t_end, dt_max = 0;
+  if (!(c.t_end > 0) && c.max_steps > 0) {
+    if (c.dt_fixed) {
+      dt_max = *c.dt_fixed;
+      for (const auto& pt : c.dt_schedule) dt_max = std::max(dt_max, pt.second);
+    } else {
+      double c_min = c.c;
+      for (const auto& pt : c.c_schedule) c_min = std::min(c_min, pt.second);
+      dt_max = c.dt_safety * TimeStepLimits{c.h, c_min, 0.0, 1.0}.acoustic();
+    }
+    horizon = double(c.max_steps) * dt_max;
+  }
+  if (horizon > 0) {
+    // The volume requested by then (the integral of Q, as requested_volume in
     // sim/inflow_outflow.cpp has it), in particles of V0 = dx^3: a rate no run could hold
     // (a unit slip, 1.6 for 1.6e-6 m^3/s) is refused here, not found out hours into a run.
-    const double a = f.start, b = std::min(c.t_end, f.end);
+    const double a = f.start, b = std::min(horizon, f.end);
     double v = 0;
     if (b > a) {
       std::vector<double> cuts{a, b};
@@ -1357,9 +1372,14 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
     constexpr double kMaxInflowParticles = 1099511627776.0;  // 2^40
     if (!(particles <= kMaxInflowParticles))
       t.fail(has_q ? "Q" : "schedule",
-             fmt::format("requests {:.3g} m^3 by time.end = {} s, {:.3g} particles of V0 = particles.dx^3 = "
+             fmt::format("requests {:.3g} m^3 by {}, {:.3g} particles of V0 = particles.dx^3 = "
                          "{:.3g} m^3, more than the 2^40 (1.1e12) a run can hold: expected a rate in m^3/s",
-                         v, c.t_end, particles, v0));
+                         v,
+                         c.t_end > 0 ? fmt::format("time.end = {} s", c.t_end)
+                                     : fmt::format("t = {:.3g} s (time.max_steps = {} steps of at most "
+                                                   "dt = {:.3g} s; time.end = 0)",
+                                                   horizon, c.max_steps, dt_max),
+                         particles, v0));
   }
   f.velocity = t.vec3("velocity", Vec3{}, "initial velocity of inserted particles, m/s");
   if (const string m = too_fast(norm(f.velocity), c.max_mach, c.c); !m.empty()) t.fail("velocity", m);

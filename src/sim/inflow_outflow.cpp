@@ -422,17 +422,23 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& near, const Particles& 
     }
     const double owed = owed_volume(s, t);
     if (!(owed >= v0_ * (1.0 - 1e-9))) continue;  // (the tolerance of the floor below)
-    auto wanted = std::size_t(std::floor(owed / v0_ + 1e-9));
-    const auto batch = std::size_t(std::max(1, s.spec.batch));
-    wanted -= wanted % batch;  // whole drops only
-    if (wanted == 0) continue;
+    // Whole drops only, counted in double: an absurd Q (a step limit without time.end
+    // escapes the case file's volume check) owes more particles than a size_t holds.
+    const double due = std::floor(owed / v0_ + 1e-9);
+    const double due_whole =
+        std::isfinite(due) ? due - std::fmod(due, double(std::max(1, s.spec.batch))) : due;
+    // No call fills more than the box's sites (choose_free_sites draws the same either way),
+    // so the cap changes nothing but the cast; the shortfall compares with the full count.
+    const std::size_t n_sites = SiteLattice(s.spec).size();
+    const std::size_t wanted = due_whole < double(n_sites) ? std::size_t(due_whole) : n_sites;
+    if (!(due_whole >= 1)) continue;
     if (!s.site_order) s.site_order = std::make_shared<const SiteOrder>(SiteOrder::of(s.spec));
     // The earlier sources' new particles are not in `near` yet: their boxes may overlap.
     planned.resize(plan.inserted.size());
     for (std::size_t k = 0; k < planned.size(); ++k) planned[k] = plan.inserted[k].r;
     const auto sites =
         choose_free_sites(s.spec, near, d, wanted, s.rng, s.allowed(), s.site_order.get(), planned);
-    if (sites.size() < wanted) ++s.shortfall_steps;
+    if (double(sites.size()) < due_whole) ++s.shortfall_steps;
     s.n_injected += sites.size();
     for (const Vec3& r : sites) plan.inserted.push_back({r, s.spec.velocity});
   }
