@@ -142,6 +142,13 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
       {"psi = -2.0\n", "psi = -1.0e7\n", "psi = -1.0e7", "body.column.psi", "expected a pressure head from -1e+06 to 1e+06 m"},
       {"psi = -2.0\n", "psi = 1.0e300\n", "psi = 1.0e300", "body.column.psi", "expected a pressure head"},
       {"theta = 0.2", "theta = 1e-12", "theta = 1e-12", "body.bottom.theta", "below the -1e+06 m"},
+      // n close to 1, not theta close to theta_r, makes the head of theta = 0.2 (Se = 0.8)
+      // -infinity or below -1e6 m: the message names vg_n (it blamed theta_r = 0)
+      {"vg_n = 2.0", "vg_n = 1.0000001", "theta = 0.2", "body.bottom.theta",
+       "-infinity because vg_n = 1.0000001 of material \"sand\" is so close to 1"},
+      {"vg_n = 2.0", "vg_n = 1.001", "theta = 0.2", "body.bottom.theta",
+       "because vg_n = 1.001 of material \"sand\" is so close to 1"},
+      {"vg_n = 2.0", "vg_n = 1.001", "theta = 0.2", "body.bottom.theta", "expected a vg_n further from 1"},
   };
   for (const auto& b : bad) {
     const std::string text = replaced(kColumn, b.from, b.to);
@@ -149,6 +156,19 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
     EXPECT_HAS(msg, "bad.toml:");
     EXPECT_HAS(msg, "'" + b.key + "'");
     EXPECT_HAS(msg, b.says);
+    if (b.to.starts_with("vg_n")) {
+      EXPECT_EQ(msg.find("theta_r"), std::string::npos) << msg;
+      EXPECT_EQ(msg.find("larger theta"), std::string::npos) << msg;
+    }
+  }
+  // A held head's schedule with a point out of range names that point, not psi(0) (it said
+  // "got -0.5").
+  {
+    const std::string held = write_case("case_richards", "held", replaced(kColumn, "theta = 0.2", "psi = -0.5"));
+    const std::string msg = error_of(held, {"body.bottom.psi={schedule=[[0,-0.5],[0.001,-2e6]]}"});
+    EXPECT_HAS(msg, "key 'body.bottom.psi'");
+    EXPECT_HAS(msg, "got -2000000 m at t = 0.001 s (a point of its schedule)");
+    EXPECT_EQ(msg.find("got -0.5"), std::string::npos) << msg;
   }
   // A line number where the key is written.
   const std::string text = replaced(kColumn, "S_s = 7.5e-5", "S_s = -1.0");

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -698,15 +699,30 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
     {
       const double head =
           VanGenuchten::make(m.theta_s, m.theta_r, m.vg_alpha, m.vg_n).psi_of_theta(w.theta);
-      if (!std::isfinite(head))
+      // The head is -(Se^(-1/m) - 1)^(1/n) / alpha, m = 1 - 1/n: huge where ln(1/Se) is (theta
+      // near theta_r) or where 1/m is (n near 1); the larger factor is the one to name.
+      const double se = (w.theta - m.theta_r) / (m.theta_s - m.theta_r), vg_m = 1.0 - 1.0 / m.vg_n;
+      const bool n_cause = 1.0 / vg_m > -std::log(se);
+      const string n_why =
+          n_cause ? fmt::format("because vg_n = {} of material \"{}\" is so close to 1 (m = 1 - 1/n = {:.3g}, "
+                                "and Se^(-1/m) is huge even at Se = {:.3g})",
+                                m.vg_n, m.name, vg_m, se)
+                  : "";
+      if (!std::isfinite(head)) {
+        if (n_cause)
+          t.fail("theta", fmt::format("theta = {} gives a pressure head of -infinity {}: expected a vg_n "
+                                      "further from 1 (material.{}.vg_n)",
+                                      w.theta, n_why, m.name));
         t.fail("theta", fmt::format("theta = {} is so close to theta_r = {} that its pressure head "
                                     "is -infinity: expected a larger theta (or give psi)",
                                     w.theta, m.theta_r));
+      }
       if (head < RichardsMaterial::kPsiMin)
         t.fail("theta", fmt::format("theta = {} gives a pressure head of {:.4g} m, below the {:.0e} m "
-                                    "the engine resolves (heads below are clamped): expected a "
-                                    "larger theta",
-                                    w.theta, head, RichardsMaterial::kPsiMin));
+                                    "the engine resolves (heads below are clamped){}: expected a {}",
+                                    w.theta, head, RichardsMaterial::kPsiMin, n_cause ? ", " + n_why : "",
+                                    n_cause ? fmt::format("vg_n further from 1 (material.{}.vg_n)", m.name)
+                                            : string("larger theta")));
     }
   } else {
     if (!t.get("psi"))
@@ -715,12 +731,16 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
                         w.psi_schedule);
     // (heads beyond +-1e6 m: below -1e6 the engine clamps, above it is no water a matrix holds)
     const double psi_limit = -RichardsMaterial::kPsiMin;
-    bool outside = !(std::abs(w.psi) <= psi_limit);
-    for (const auto& [time, value] : w.psi_schedule) outside = outside || !(std::abs(value) <= psi_limit);
-    if (outside)
+    // The offending value: a schedule's first point outside (w.psi is its value at t = 0).
+    std::optional<std::pair<double, double>> bad;
+    for (const auto& pt : w.psi_schedule)
+      if (!bad && !(std::abs(pt.second) <= psi_limit)) bad = pt;
+    if (bad || (w.psi_schedule.empty() && !(std::abs(w.psi) <= psi_limit)))
       t.fail("psi", fmt::format("expected a pressure head from {:.0e} to {:.0e} m (heads below are "
                                 "clamped to the lower bound), got {}",
-                                -psi_limit, psi_limit, w.psi));
+                                -psi_limit, psi_limit,
+                                bad ? fmt::format("{} m at t = {} s (a point of its schedule)", bad->second, bad->first)
+                                    : fmt::format("{}", w.psi)));
     w.psi_gradient = t.vec3("psi_gradient", Vec3{}, "head gradient, m/m");
     w.psi_origin = t.vec3("psi_origin", Vec3{}, "point where the head is psi, m");
   }
