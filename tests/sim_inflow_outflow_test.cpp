@@ -848,3 +848,47 @@ TEST(InflowOutflow, APourSourceKeepsAwayFromABuffersNewLayers) {
   const auto [closest, close] = closest_pair(c, fluid_after(p, plan), pour.min_distance);
   EXPECT_EQ(close, 0u) << "closest pair " << closest / kDx << " dx";
 }
+
+// A buffer whose box lies inside a solid has no free site: the error names the case file
+// and the [[inflow]]'s line (it named the line only), like the case reader's errors.
+TEST(InletBuffer, NoFreeSiteNamesTheFileAndLine) {
+  const std::string text = R"([domain]
+lo = [0.0, 0.0, 0.0]
+hi = [1.0e-3, 1.0e-3, 1.0e-3]
+[particles]
+dx = 5.0e-5
+h = 1.71e-4
+[fluid]
+c = 4.5
+[time]
+end = 1e-3
+[[material]]
+name = "rock"
+[[body]]
+name = "wall"
+kind = "solid"
+material = "rock"
+lo = [0.0, 0.0, 0.0]
+hi = [1.0e-3, 5.0e-4, 1.0e-3]
+[[inflow]]
+name = "buried"
+mode = "buffer"
+lo = [2.0e-4, 1.0e-4, 2.0e-4]
+hi = [8.0e-4, 3.0e-4, 8.0e-4]
+Q = 1.0e-8
+)";
+  const CaseConfig c = load_case(case_test::write_case("sim_inflow_buffer", "buried", text));
+  Particles p;
+  build_bodies(c, p);
+  InflowOutflow flows(c);
+  try {
+    flows.plan(p, domain_of(c), 1e-4, 0.0, p.n_local);
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(fmt::format("{}:{}: [[inflow]] 'buried': the buffer has no free site", c.file,
+                                    case_test::line_of(text, "[[inflow]]"))),
+              std::string::npos)
+        << what;
+  }
+}

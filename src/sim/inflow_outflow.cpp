@@ -183,7 +183,7 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
 }
 
 InflowOutflow::InflowOutflow(const CaseConfig& cfg)
-    : remove_escaped_(cfg.escape == "remove"), v0_(cfg.dx * cfg.dx * cfg.dx) {
+    : remove_escaped_(cfg.escape == "remove"), v0_(cfg.dx * cfg.dx * cfg.dx), file_(cfg.file) {
   for (std::size_t k = 0; k < cfg.inflows.size(); ++k) {
     Source s;
     s.spec = cfg.inflows[k];
@@ -294,14 +294,14 @@ void InflowOutflow::find_buffer_sites(Source& s, const Particles& p) const {
     }
   if (s.sites.empty())
     throw std::runtime_error(fmt::format(
-        "[[inflow]] '{}' (line {}): the buffer has no free site across its box: every site lies "
-        "within min_distance = {} m of a solid particle{}",
-        f.name, f.source_line, md, s.gap ? " or leaves the gap of the fracture it is within" : ""));
+        "{}:{}: [[inflow]] '{}': the buffer has no free site across its box: every site lies "
+        "within min_distance = {} m of a solid particle{}: expected a box (lo, hi) across open space",
+        file_, f.source_line, f.name, md, s.gap ? " or leaves the gap of the fracture it is within" : ""));
   if (s.n_site != 0 && s.n_site != s.sites.size())
     throw std::runtime_error(fmt::format(
-        "[[inflow]] '{}' (line {}): the checkpoint's buffer has {} sites per layer, the case's "
+        "{}:{}: [[inflow]] '{}': the checkpoint's buffer has {} sites per layer, the case's "
         "solids leave {}: the walls or the box changed since the checkpoint",
-        f.name, f.source_line, s.n_site, s.sites.size()));
+        file_, f.source_line, f.name, s.n_site, s.sites.size()));
   s.n_site = s.sites.size();
   s.sites_found = true;
 }

@@ -231,6 +231,7 @@ class InflowOutflow {
   bool remove_escaped_ = false;
   std::uint64_t escaped_ = 0;
   double v0_ = 0;  // volume of one particle, m^3
+  std::string file_;  // the case file, for errors found during the run (a buffer's sites)
 };
 
 }  // namespace pfsph
