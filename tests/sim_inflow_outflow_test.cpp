@@ -67,6 +67,8 @@ CaseConfig column_case() {
 
 using test::expect_same_particles;
 
+Domain domain_of(const CaseConfig& c);
+
 }  // namespace
 
 TEST(InflowOutflow, RequestedVolumeFollowsTheSchedule) {
@@ -307,6 +309,29 @@ TEST(InflowOutflow, ShortfallIsCarriedAndReported) {
   EXPECT_LE(r.n_injected, 2 * 192u);  // the first fill, little room after
   EXPECT_GE(r.n_injected, 192u * 9 / 10);
   EXPECT_GT(r.requested_volume - r.injected_volume, 1000 * kV0);
+}
+
+// An absurd Q that the case file's volume check lets through (a step limit without
+// time.end, before that check knew it): the owed count (8e306 particles, or infinitely many)
+// is capped at the box's sites before it becomes an integer, not cast (undefined
+// behaviour); the box fills and the step counts as a shortfall, as for any rate too large.
+TEST(InflowOutflow, AnAbsurdRateFillsTheBoxWithoutOverflow) {
+  for (const auto& [q, t] : {std::pair{1e300, 1e-6}, std::pair{1e308, 1e10}}) {
+    for (const int batch : {1, 5}) {
+      CaseConfig c = column_case();
+      c.inflows[0].schedule = {{0.0, q}};
+      c.inflows[0].batch = batch;
+      c.outflows.clear();
+      c.bodies.clear();
+      Particles p;
+      InflowOutflow flows(c);
+      const auto plan = flows.plan(p, domain_of(c), t, 0.0, 0);
+      const auto r = flows.source_reports(t)[0];
+      EXPECT_EQ(plan.inserted.size(), 192u) << q << " " << batch;  // the box's 12 x 2 x 8 sites
+      EXPECT_EQ(r.n_injected, 192u);
+      EXPECT_EQ(r.shortfall_steps, 1u);
+    }
+  }
 }
 
 TEST(InflowOutflow, EscapeRemoveOrStop) {
@@ -748,6 +773,130 @@ TEST(InflowWithin, ABoxOutsideTheGapIsAnError) {
     EXPECT_NE(what.find(c.file + ":"), std::string::npos) << what;
     EXPECT_NE(what.find("key 'inflow."), std::string::npos) << what;
     EXPECT_NE(what.find("no site of the insertion box lies in the gap of fracture 'frac'"), std::string::npos)
+        << what;
+  }
+}
+
+namespace {
+
+// The smallest distance between two of `pts` (minimum image across c's periodic sides), and
+// how many pairs are closer than `md`.
+std::pair<double, std::size_t> closest_pair(const CaseConfig& c, const std::vector<Vec3>& pts, double md) {
+  double best = 1e300;
+  std::size_t close = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      Vec3 d = pts[i] - pts[j];
+      for (int a = 0; a < 3; ++a)
+        if (c.periodic[a]) {
+          const double l = c.hi[a] - c.lo[a];
+          d[a] -= l * std::round(d[a] / l);
+        }
+      const double r = norm(d);
+      best = std::min(best, r);
+      close += r < md;
+    }
+  return {best, close};
+}
+
+std::vector<Vec3> fluid_after(const Particles& p, const InflowOutflow::Plan& plan) {
+  std::vector<Vec3> pts;
+  for (std::size_t i = 0; i < p.n_local; ++i)
+    if (p.kind[i] == Kind::fluid) pts.push_back({p.x[i], p.y[i], p.z[i]});
+  for (const auto& n : plan.inserted) pts.push_back(n.r);
+  return pts;
+}
+
+}  // namespace
+
+// Two pour sources whose boxes overlap (the second's lattice on the first's, and shifted by
+// 0.3 dx, across the periodic x and z sides): the second keeps min_distance from the sites
+// the first chose in the same plan, not only from the particles already there (it had put
+// 47 pairs within 0.005-0.9 dx of each other).
+TEST(InflowOutflow, OverlappingSourcesKeepTheMinimumDistance) {
+  for (const double shift : {0.0, 0.3 * kDx}) {
+    CaseConfig c = column_case();
+    c.outflows.clear();
+    InflowSpec a = source({0, 8e-4, 0}, {12 * kDx, 1.0e-3, 8 * kDx}, 2e-5);
+    a.name = "a";
+    a.downstream = {0, -1, 0};
+    InflowSpec b = source({shift, 8.5e-4, shift}, {12 * kDx, 1.05e-3, 8 * kDx}, 2e-5);
+    b.name = "b";
+    b.downstream = {0, -1, 0};
+    c.inflows = {a, b};
+    Particles p;
+    build_bodies(c, p);
+    InflowOutflow flows(c);
+    // Owed: 2e-5 m^3/s x 2e-6 s = 320 particles each (each box holds 384 sites, 3/4 of the
+    // second's within the first).
+    const auto plan = flows.plan(p, domain_of(c), 2e-6, 0.0, p.n_local);
+    const auto reports = flows.source_reports(2e-6);
+    EXPECT_EQ(reports[0].n_injected, 320u);
+    EXPECT_GT(reports[1].n_injected, 0u);
+    EXPECT_LT(reports[1].n_injected, 320u);  // the shared layers are the first's
+    const auto [closest, close] = closest_pair(c, fluid_after(p, plan), a.min_distance);
+    EXPECT_EQ(close, 0u) << "shift " << shift << ": closest pair " << closest / kDx << " dx";
+  }
+}
+
+// A pour source after a buffer whose box it overlaps keeps away from the layers the buffer
+// enters in the same plan.
+TEST(InflowOutflow, APourSourceKeepsAwayFromABuffersNewLayers) {
+  CaseConfig c = buffer_column_case();
+  c.outflows.clear();
+  InflowSpec pour = source({0.3 * kDx, kBufferLo - 2 * kDx, 0.3 * kDx}, {12 * kDx, kBufferHi, 8 * kDx}, 2e-5);
+  pour.name = "pour";
+  pour.downstream = {0, -1, 0};
+  c.inflows.push_back(pour);
+  c.bodies.clear();  // (only the new particles)
+  Particles p;
+  InflowOutflow flows(c);
+  const auto plan = flows.plan(p, domain_of(c), 2e-6, 0.0, 0);
+  ASSERT_GT(plan.inserted.size(), 4 * kBufferSites);  // the buffer's 4 layers and some poured
+  const auto [closest, close] = closest_pair(c, fluid_after(p, plan), pour.min_distance);
+  EXPECT_EQ(close, 0u) << "closest pair " << closest / kDx << " dx";
+}
+
+// A buffer whose box lies inside a solid has no free site: the error names the case file
+// and the [[inflow]]'s line (it named the line only), like the case reader's errors.
+TEST(InletBuffer, NoFreeSiteNamesTheFileAndLine) {
+  const std::string text = R"([domain]
+lo = [0.0, 0.0, 0.0]
+hi = [1.0e-3, 1.0e-3, 1.0e-3]
+[particles]
+dx = 5.0e-5
+h = 1.71e-4
+[fluid]
+c = 4.5
+[time]
+end = 1e-3
+[[material]]
+name = "rock"
+[[body]]
+name = "wall"
+kind = "solid"
+material = "rock"
+lo = [0.0, 0.0, 0.0]
+hi = [1.0e-3, 5.0e-4, 1.0e-3]
+[[inflow]]
+name = "buried"
+mode = "buffer"
+lo = [2.0e-4, 1.0e-4, 2.0e-4]
+hi = [8.0e-4, 3.0e-4, 8.0e-4]
+Q = 1.0e-8
+)";
+  const CaseConfig c = load_case(case_test::write_case("sim_inflow_buffer", "buried", text));
+  Particles p;
+  build_bodies(c, p);
+  InflowOutflow flows(c);
+  try {
+    flows.plan(p, domain_of(c), 1e-4, 0.0, p.n_local);
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(fmt::format("{}:{}: [[inflow]] 'buried': the buffer has no free site", c.file,
+                                    case_test::line_of(text, "[[inflow]]"))),
+              std::string::npos)
         << what;
   }
 }
