@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fmt/format.h>
 #include <optional>
@@ -27,6 +28,7 @@
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/particle_files.hpp"
+#include "io/run_overrides.hpp"
 #include "io/series_csv.hpp"
 #include "io/vtk.hpp"
 #include "pfsph_version.hpp"
@@ -137,22 +139,41 @@ std::vector<std::pair<std::string, std::string>> snapshot_inputs(const std::stri
   return v;
 }
 
-// The case a snapshot belongs to: <run>/snapshots/snap_*.vtu -> <run>/case.toml + overrides.
-CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case_override) {
-  if (!case_override.empty()) return load_case(case_override);
-  {
-    const fs::path dir = run_dir_of_snapshot(snapshot);
-    if (!dir.empty()) {
-      std::vector<std::string> ov;
-      std::ifstream f(dir / "overrides.txt");
-      for (std::string line; std::getline(f, line);)
-        if (!line.empty()) ov.push_back(line);
-      return load_case((dir / "case.toml").string(), ov);
+// The cases of a run at the times of its snapshots: <run>/case.toml with the overrides in
+// force at each time (a restart's --set values apply after its time, io/run_overrides.hpp),
+// or --case at every time. Loaded once per restart segment.
+class RunCases {
+ public:
+  RunCases(const std::string& snapshot, const std::string& case_override) {
+    if (!case_override.empty()) {
+      case_path_ = case_override;
+      return;
     }
+    const fs::path dir = run_dir_of_snapshot(snapshot);
+    if (dir.empty())
+      throw std::runtime_error(fmt::format(
+          "{}: cannot find the run's case.toml next to the snapshot or one folder up; pass --case FILE", snapshot));
+    case_path_ = (dir / "case.toml").string();
+    segments_ = read_override_segments((dir / "overrides.txt").string(), /*required=*/false);
   }
-  throw std::runtime_error(fmt::format(
-      "{}: cannot find the run's case.toml next to the snapshot or one folder up; pass --case FILE",
-      snapshot));
+  const CaseConfig& at(double t) {
+    const std::vector<std::string>* lines = segments_.empty() ? &none_ : &overrides_at(segments_, t);
+    for (const auto& [key, cfg] : loaded_)
+      if (key == lines) return cfg;
+    loaded_.emplace_back(lines, load_case(case_path_, *lines));
+    return loaded_.back().second;
+  }
+
+ private:
+  std::string case_path_;
+  std::vector<OverrideSegment> segments_;  // (empty with --case)
+  std::vector<std::string> none_;
+  std::deque<std::pair<const std::vector<std::string>*, CaseConfig>> loaded_;  // (a deque: references stay)
+};
+
+// The case a snapshot at time t belongs to (RunCases).
+CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case_override, double t) {
+  return RunCases(snapshot, case_override).at(t);
 }
 
 // A snapshot the analyses can read: read_vtu's checks and a type per particle.
@@ -284,7 +305,7 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
                           bool surface_given, const std::string& json, const std::string& csv) {
   check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
   const Snapshot s = read_snapshot(snap_path);
-  const CaseConfig cfg = case_of_snapshot(snap_path, case_path);
+  const CaseConfig cfg = case_of_snapshot(snap_path, case_path, s.time);
   std::vector<Vec3> fluid;
   double top = -1e300;
   for (std::size_t i = 0; i < s.position.size(); ++i) {
@@ -382,7 +403,7 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
                              double core_radius, const std::string& json, const std::string& csv) {
   check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
   const Snapshot s = read_snapshot(snap_path);
-  CaseConfig cfg = case_of_snapshot(snap_path, case_path);
+  CaseConfig cfg = case_of_snapshot(snap_path, case_path, s.time);  // (the overrides in force at its time)
   evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
   for (std::size_t i = 0; i < s.material.size(); ++i)
     if (s.type[i] != 0 && s.material[i] >= cfg.materials.size())
@@ -609,6 +630,35 @@ double case_number_at(const RunSeries& r, const char* a, const char* b, double t
   return piecewise_linear(s, t);
 }
 
+// run.json's case is the one after the run's last restart. When a restart changed values
+// (restart markers in overrides.txt, io/run_overrides.hpp), the case in force at time t is
+// case.toml with the overrides of that time: a copy of r (without its snapshot list) holding
+// that case as case_to_json gives it, the layout of run.json's "case".
+RunSeries case_at(const RunSeries& r, double t) {
+  RunSeries v;
+  v.dir = r.dir;
+  v.pvd = r.pvd;
+  v.json_path = r.json_path;
+  v.cas = r.cas;
+  const fs::path dir = r.dir.empty() ? fs::path(".") : fs::path(r.dir);
+  const fs::path toml = dir / "case.toml";
+  if (!v.cas.is_object() || !fs::exists(toml)) return v;  // (no run.json: the defaults)
+  const std::vector<OverrideSegment> segments =
+      read_override_segments((dir / "overrides.txt").string(), /*required=*/false);
+  const std::vector<std::string>& lines = overrides_at(segments, t);
+  if (&lines == &segments.back().lines) return v;  // (the last segment's: run.json's case)
+  try {
+    v.cas = case_to_json(load_case(toml.string(), lines));
+    v.json_path = toml.string() + " (with the overrides of t = " + fmt::format("{:g}", t) + " s)";
+  } catch (const CaseError& e) {
+    std::fprintf(stderr,
+                 "pfsph: warning: %s; the values of run.json (those after the last restart) are used at "
+                 "t = %.6g s too\n",
+                 e.what(), t);
+  }
+  return v;
+}
+
 std::vector<Vec3> field_vec3(const Snapshot& s, const std::string& path, const char* name,
                              const std::vector<std::size_t>& idx) {
   std::vector<Vec3> out;
@@ -639,7 +689,9 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   std::vector<std::pair<std::string, std::string>> in = run.inputs();
   in.emplace_back("--case", c.case_path);
   check_outputs({{"--json", c.json}, {"--csv", c.csv}}, in);
-  const CaseConfig cfg = case_of_snapshot(run.snapshots[0].second, c.case_path);
+  // (the s_sf of each snapshot: the case at its time, after a restart's --set or before it)
+  RunCases cases(run.snapshots[0].second, c.case_path);
+  const CaseConfig cfg = cases.at(run.snapshots[0].first);
   ContactAngleOptions o;
   o.dx = cfg.dx;
   o.h = cfg.h;
@@ -702,7 +754,8 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
                           {"theta_mean_deg", a.theta_mean_deg}, {"epsilon_deg", a.epsilon_deg},
                           {"base_radius_x", a.base_radius_x}, {"base_radius_z", a.base_radius_z},
                           {"height", a.height}};
-    for (const SolidMaterial& m : cfg.materials) {
+    const CaseConfig& now = cases.at(s.time);
+    for (const SolidMaterial& m : now.materials) {  // (overrides cannot add or remove materials)
       const double v = m.s_sf_schedule.empty() ? m.s_sf : piecewise_linear(m.s_sf_schedule, s.time);
       std::printf(" %14.5g", v);
       line += "," + num(v);
@@ -817,13 +870,14 @@ int analyze_front(const FrontCli& c) {
   if (!(o.dx > 0) && !(c.link > 0) && c.min_cluster > 1)
     throw std::runtime_error(run.dir + ": no run.json with particles.dx: --min-cluster needs --dx or --link");
   o.link = c.no_tips && c.min_cluster <= 1 ? 0.0 : c.link > 0 ? c.link : 1.5 * o.dx;
-  // (A time-dependent mu: the value at the window's start, or the schedule's end.)
-  o.mu = std::isfinite(c.mu) ? c.mu
-                             : case_number_at(run, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
-                                              1.296e-3);
+  // (A time-dependent mu: the value at the window's start, or the schedule's end; so too the
+  // values a restart's --set changed.)
+  const double t_case = std::isfinite(c.t_from) ? c.t_from : INFINITY;
+  const RunSeries then = case_at(run, t_case);
+  o.mu = std::isfinite(c.mu) ? c.mu : case_number_at(then, "fluid", "mu", t_case, 1.296e-3);
   o.rho = std::isfinite(c.rho) ? c.rho : case_number(run, "particles", "rho0", 1000, /*positive=*/true);
   // (a time-dependent g, as mu above: the value at the window's start, or the schedule's end)
-  const Vec3 gvec = case_gravity_at(run, std::isfinite(c.t_from) ? c.t_from : INFINITY);
+  const Vec3 gvec = case_gravity_at(then, t_case);
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
 
   // The fracture's frame (docs/analysis.md, "Inclined fractures"): the run's fracture bodies,
@@ -1146,15 +1200,16 @@ int analyze_sliding_cli(const SlidingCli& c) {
   check_outputs({{"--csv", c.csv}, {"--json", c.json}}, run.inputs());
   SlidingOptions o;
   o.sigma = c.sigma;
-  // (A time-dependent mu, like g below: the value at the window's start, or the schedule's end.)
-  o.mu = std::isfinite(c.mu) ? c.mu
-                             : case_number_at(run, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
-                                              1.296e-3);
+  // (A time-dependent mu, like g below: the value at the window's start, or the schedule's end;
+  // so too the values a restart's --set changed.)
+  const double t_case = std::isfinite(c.t_from) ? c.t_from : INFINITY;
+  const RunSeries then = case_at(run, t_case);
+  o.mu = std::isfinite(c.mu) ? c.mu : case_number_at(then, "fluid", "mu", t_case, 1.296e-3);
   const double rho0 = case_number(run, "particles", "rho0", 1000, /*positive=*/true);
   o.rho = std::isfinite(c.rho) ? c.rho : rho0;
   // With a time-dependent g (e.g. tilted after start-up), the gravity in effect at the start
   // of the analysis window, or at the end of the schedule when no window is given.
-  const Vec3 gvec = case_gravity_at(run, std::isfinite(c.t_from) ? c.t_from : INFINITY);
+  const Vec3 gvec = case_gravity_at(then, t_case);
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
   const double dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", NAN, /*positive=*/true);
   if (!(dx > 0)) throw std::runtime_error(run.dir + ": no run.json with particles.dx; pass --dx");

@@ -108,8 +108,10 @@ rj = json.load(open(f"{d}/run.json"))
 assert rj["status"] == "finished", rj["status"]
 assert rj["step"] == n and rj["case"]["time"]["max_steps"] == n, (rj["step"], rj["case"]["time"])
 ov = open(f"{d}/overrides.txt").read().splitlines()
-# the restart's --set is recorded after the first run's, so that it wins on a later restart
-assert ov[-2:] == [f"time.max_steps={m}", f"time.max_steps={n}"], ov
+# the restart's --set is recorded after the first run's, so that it wins on a later restart,
+# below a marker of the restart's time and step (analyses of earlier snapshots use the values above)
+assert ov[-3] == f"time.max_steps={m}" and ov[-1] == f"time.max_steps={n}", ov
+assert ov[-2].startswith("# restart at t = ") and f" s, step {m}: " in ov[-2], ov
 PY
 compare_runs ref part $M || bad "(a) the restarted run's output differs from the uninterrupted run's (above)"
 

@@ -22,6 +22,7 @@
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/checkpoint.hpp"
+#include "io/run_overrides.hpp"
 #include "io/series_csv.hpp"
 #include "io/vtk.hpp"
 #include "pfsph_version.hpp"
@@ -302,6 +303,8 @@ class Run {
       if (root_) {
         std::string ov = read_file_or_empty(out_ + "/overrides.txt");
         if (!ov.empty() && ov.back() != '\n') ov += '\n';
+        // (the marker: analyses of the snapshots before it use the values above it)
+        ov += restart_marker_line(sim_->time(), sim_->step_count()) + "\n";
         for (const auto& o : opt_.overrides) ov += o + "\n";
         write_file_atomic(out_ + "/overrides.txt", ov);
       }
@@ -775,28 +778,12 @@ class Run {
   Clock::time_point t0_ = Clock::now();
 };
 
-// A run directory's overrides.txt: its --set values, one a line (a CR of an edited file
-// dropped). Every run writes it, empty without --set: missing or unreadable, the restart
-// would go on with the case's values instead of the run's, so it is an error.
+// A run directory's overrides.txt: its --set values in force now (io/run_overrides.hpp: the
+// last segment; comments and restart markers left out). Every run writes it, empty without
+// --set: missing or unreadable, the restart would go on with the case's values instead of the
+// run's, so it is an error.
 std::vector<std::string> read_overrides(const std::string& dir) {
-  const std::string path = dir + "/overrides.txt";
-  std::ifstream f(path);
-  if (!fs::is_regular_file(path) || !f)
-    throw CaseError(fmt::format("{}: missing or unreadable; it holds the run's --set values (every run "
-                                "writes it, empty when there were none): restore it, or create it empty if "
-                                "the run had no --set",
-                                path));
-  std::vector<std::string> out;
-  std::string line;
-  for (int number = 1; std::getline(f, line); ++number) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (const std::size_t at = invalid_utf8_at(line); at < line.size())
-      throw CaseError(fmt::format("{}:{}: not valid UTF-8 (byte 0x{:02x} at position {}): the file holds the "
-                                  "run's --set values, one key=value a line; it is damaged: restore it",
-                                  path, number, (unsigned)(unsigned char)line[at], at + 1));
-    if (!line.empty()) out.push_back(line);
-  }
-  return out;
+  return read_override_segments(dir + "/overrides.txt", /*required=*/true).back().lines;
 }
 
 // The resolved case values a restart cannot change: the checkpoint holds particles built from

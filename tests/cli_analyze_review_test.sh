@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# End to end: fixes from a review of `pfsph analyze`.
+#  - a restart's --set values apply after its time: overrides.txt gets a marker line, and
+#    contact-angle's s_sf, droplet-pressure's s_ff, sliding's mu and front's K_s of the
+#    snapshots before the restart use the values before it; a comment line is accepted;
+#
+# Usage (ctest does this): bash tests/cli_analyze_review_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-analyze-review "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+step() { echo "--- $*"; }
+PY=/usr/bin/python3
+RUN=(--threads 1 --quiet --set output.snapshot_every=1e-4)
+# expect_error LABEL TEXT COMMAND...: exit 2 and TEXT in its stderr
+expect_error() {
+  local label=$1 text=$2
+  shift 2
+  expect_rc 2 "$label" "$@"
+  grep -qF -- "$text" "$label.err" || fail "$label: expected '$text' in: $(cat "$label.err")"
+}
+num() { $PY -c "import json, sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"; }
+
+# ------------------------------------------------------------------------------------ (a)
+step "(a) a restart's --set values apply after the restart's time"
+expect_rc 0 run "$PFSPH" run "$CASE" --out r "${RUN[@]}" --set time.max_steps=20
+cp r/overrides.txt before.overrides
+expect_rc 0 restart "$PFSPH" run --restart r --threads 1 --quiet --set time.max_steps=40 \
+  --set material.wall.s_sf=3e-5 --set fluid.s_ff=4e-5 --set fluid.mu=2.592e-3
+# the marker: the checkpoint's time and step (the last snapshot before the restart)
+T=$($PY - <<'PY'
+import re, xml.etree.ElementTree as ET
+ov = open("r/overrides.txt").read().splitlines()
+assert sorted(ov[:2]) == ["output.snapshot_every=1e-4", "time.max_steps=20"], ov
+m = re.fullmatch(r"# restart at t = (\S+) s, step 20: the values below apply after this time", ov[2])
+assert m, ov[2]
+assert ov[3:] == ["time.max_steps=40", "material.wall.s_sf=3e-5", "fluid.s_ff=4e-5", "fluid.mu=2.592e-3"], ov
+t = float(m.group(1))
+times = [float(d.get("timestep")) for d in ET.parse("r/snapshots.pvd").getroot().iter("DataSet")]
+assert t in times and any(x < t for x in times) and any(x > t for x in times), (t, times)
+print(repr(t))
+PY
+) || fail "(a) r/overrides.txt: $(cat r/overrides.txt)"
+
+# contact-angle over the run: s_sf 1e-5 up to the restart (its own snapshot too), 3e-5 after
+expect_rc 0 ca "$PFSPH" analyze contact-angle r --surface-y 0 --csv ca.csv
+$PY - "$T" <<'PY' || fail "(a) contact-angle's s_sf: $(cat ca.csv)"
+import csv, sys
+T = float(sys.argv[1])
+rows = list(csv.DictReader(open("ca.csv")))
+before = [float(r["s_sf_wall"]) for r in rows if float(r["time"]) <= T]
+after = [float(r["s_sf_wall"]) for r in rows if float(r["time"]) > T]
+assert before and after, rows
+assert all(v == 1e-5 for v in before) and all(v == 3e-5 for v in after), (before, after)
+PY
+
+# droplet-pressure of a snapshot before the restart: as in a run directory holding only the
+# values before it (and not as with the values after it: the s_ff change shows)
+mkdir -p old/snapshots new/snapshots
+cp r/case.toml old/ && cp before.overrides old/overrides.txt
+cp r/case.toml new/ && grep -v '^#' r/overrides.txt > new/overrides.txt
+cp r/snapshots/snap_000002.vtu old/snapshots/ && cp r/snapshots/snap_000002.vtu new/snapshots/
+expect_rc 0 dp "$PFSPH" analyze droplet-pressure r/snapshots/snap_000002.vtu --json dp.json
+expect_rc 0 dp-old "$PFSPH" analyze droplet-pressure old/snapshots/snap_000002.vtu --json dp-old.json
+expect_rc 0 dp-new "$PFSPH" analyze droplet-pressure new/snapshots/snap_000002.vtu --json dp-new.json
+[[ $(num dp.json P_virial) == $(num dp-old.json P_virial) ]] ||
+  fail "(a) droplet-pressure before the restart: P_virial $(num dp.json P_virial), expected the old s_ff's $(num dp-old.json P_virial)"
+[[ $(num dp.json P_virial) != $(num dp-new.json P_virial) ]] || fail "(a) the s_ff change does not show in P_virial"
+
+# sliding's mu and front's K_s (from run.json's case: the values after the restart) at --from
+expect_rc 0 sl-before "$PFSPH" analyze sliding r --direction x --from 1e-4 --to 4e-4 --json sl-before.json
+expect_rc 0 sl-all "$PFSPH" analyze sliding r --direction x --json sl-all.json
+[[ $(num sl-before.json mu) == 0.001296 && $(num sl-all.json mu) == 0.002592 ]] ||
+  fail "(a) sliding's mu: $(num sl-before.json mu) from before the restart, $(num sl-all.json mu) without --from"
+expect_rc 0 fr-before "$PFSPH" analyze front r --no-tips --aperture 1e-3 --from 1e-4 --json fr-before.json
+expect_rc 0 fr-all "$PFSPH" analyze front r --no-tips --aperture 1e-3 --json fr-all.json
+$PY -c "
+import json, sys
+a, b = (json.load(open(f))['K_s'] for f in ('fr-before.json', 'fr-all.json'))
+sys.exit(0 if abs(a / b - 2) < 1e-12 else 1)" || fail "(a) front's K_s before the restart (mu halved): not twice the K_s after"
+
+# a comment in overrides.txt is not a --set value (a restart reads past it)
+echo "# a note of the user's" >> r/overrides.txt
+expect_rc 0 restart-comment "$PFSPH" run --restart r --threads 1 --quiet --set time.max_steps=42
+
+echo "cli-analyze-review: ok"
