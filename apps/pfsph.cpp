@@ -1259,7 +1259,13 @@ int analyze_sliding_cli(const SlidingCli& c) {
   for (const auto& [t, path] : run.snapshots) {
     const Snapshot s = read_snapshot(path);
     auto [idx, pos] = fluid_of(s);
-    if (pos.empty()) throw std::runtime_error(path + ": no fluid particles");
+    if (pos.empty()) {
+      // (a run that ended out of fluid, or whose droplet had not come in yet: as contact-angle's
+      // snapshots without a fit, left out with a note; the window needs two with fluid)
+      std::fprintf(stderr, "pfsph: note: %s (t = %.6g s): no fluid particles; left out%s\n", path.c_str(), s.time,
+                   s.time >= o.t_from && s.time <= o.t_to ? "" : " (outside the window)");
+      continue;
+    }
     if (periodic.any()) {
       if (!have_reference) reference = periodic_centre(pos, periodic);
       unwrap_near(pos, reference, periodic);

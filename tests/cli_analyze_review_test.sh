@@ -3,6 +3,7 @@
 #  - a restart's --set values apply after its time: overrides.txt gets a marker line, and
 #    contact-angle's s_sf, droplet-pressure's s_ff, sliding's mu and front's K_s of the
 #    snapshots before the restart use the values before it; a comment line is accepted;
+#  - sliding leaves out snapshots without fluid;
 #
 # Usage (ctest does this): bash tests/cli_analyze_review_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -84,5 +85,74 @@ sys.exit(0 if abs(a / b - 2) < 1e-12 else 1)" || fail "(a) front's K_s before th
 # a comment in overrides.txt is not a --set value (a restart reads past it)
 echo "# a note of the user's" >> r/overrides.txt
 expect_rc 0 restart-comment "$PFSPH" run --restart r --threads 1 --quiet --set time.max_steps=42
+
+# ------------------------------------------------------------------------------------ (c), (d)
+cat > make_runs.py <<'PY'
+import json, math, os, sys
+sys.path.insert(0, os.environ["PFSPH_TEST_DATA"])
+from vtu_writer import vtu
+
+def write_run(out, frames, case):
+    os.makedirs(os.path.join(out, "snapshots"), exist_ok=True)
+    lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+             "  <Collection>"]
+    for k, (t, pos, typ, vel) in enumerate(frames):
+        name = f"snapshots/snap_{k:06d}.vtu"
+        vtu(os.path.join(out, name), t, pos, typ, vel)
+        lines.append(f'    <DataSet timestep="{t!r}" group="" part="0" file="{name}"/>')
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    open(os.path.join(out, "snapshots.pvd"), "w").write("\n".join(lines))
+    json.dump({"status": "finished", "case": case}, open(os.path.join(out, "run.json"), "w"), indent=2)
+
+dx = 1e-3
+base = {"particles": {"dx": dx, "h": 3.4 * dx, "rho0": 1000.0}, "fluid": {"mu": 1.0e-3},
+        "gravity": {"g": [0, -9.81, 0]}}
+# sliding: a 5 x 4 x 5 block at 0.02 m/s along x, from t = 0.1 s on; before, the droplet was
+# not in yet (no fluid, the surface's particles only), and at 0.3 s a snapshot without fluid
+surface = [((i + 0.5) * dx, -0.5 * dx, (k + 0.5) * dx) for i in range(10) for k in range(5)]
+def slide_frame(t, fluid=True):
+    pos = list(surface); typ = [1] * len(pos); vel = [(0, 0, 0)] * len(pos)
+    if fluid:
+        for i in range(5):
+            for j in range(4):
+                for k in range(5):
+                    pos.append(((i + 0.5) * dx + 0.02 * t, (j + 0.5) * dx, (k + 0.5) * dx)); typ.append(0); vel.append((0.02, 0, 0))
+    return (t, pos, typ, vel)
+case = dict(base, domain={"lo": [0, -0.01, 0], "hi": [0.02, 0.01, 0.005], "periodic": [False, False, False]}, body=[])
+write_run("slide", [slide_frame(0.0, fluid=False)] + [slide_frame(t, fluid=(t != 0.3)) for t in (0.1, 0.2, 0.3, 0.4, 0.5)], case)
+
+# an inclined fracture (30 deg about x; v = y cos phi - z sin phi up its plane): a column of
+# water down the plane from the walls' top, and a detached slug further down
+phi = math.radians(30)
+e_v = (0.0, math.cos(phi), -math.sin(phi)); e_w = (0.0, math.sin(phi), math.cos(phi))
+def at(u, v, w): return (u, v * e_v[1] + w * e_w[1], v * e_v[2] + w * e_w[2])
+wall = [at((i + 0.5) * dx, (j + 0.5) * dx, w) for i in range(20) for j in range(100) for w in (-0.5e-3, 2.5e-3)]
+def inclined_frame(t):
+    pos = list(wall); typ = [1] * len(pos); vel = [(0, 0, 0)] * len(pos)
+    for m in range(int(round(0.1 * t / dx)) + 1):
+        for i in range(20):
+            pos.append(at((i + 0.5) * dx, 99.5e-3 - m * dx, 1e-3)); typ.append(0); vel.append((0, -0.1 * e_v[1], -0.1 * e_v[2]))
+    for m in range(10):  # the slug, 20 mm below the column's front, at 0.2 m/s
+        for i in (4, 5):
+            pos.append(at((i + 0.5) * dx, 99.5e-3 - 0.1 * t - 20e-3 - 0.1 * t - m * dx, 1e-3)); typ.append(0)
+            vel.append((0, -0.2 * e_v[1], -0.2 * e_v[2]))
+    return (t, pos, typ, vel)
+frac = {"name": "fracture", "kind": "solid", "shape": "fracture",
+        "fracture": {"origin": [0, 0, 0], "width": 0.02, "length": 0.1, "aperture": 2e-3, "inclination_deg": 30.0}}
+case = dict(base, domain={"lo": [0, -0.1, -0.1], "hi": [0.02, 0.1, 0.1], "periodic": [True, False, False]}, body=[frac])
+write_run("inclined", [inclined_frame(t) for t in (0.0, 0.05, 0.1, 0.15, 0.2)], case)
+PY
+$PY make_runs.py
+
+step "(c) sliding: snapshots without fluid are left out"
+expect_rc 0 sl-empty "$PFSPH" analyze sliding slide --direction x --from 0.1 --json sl-empty.json
+$PY -c "
+import json, sys
+j = json.load(open('sl-empty.json'))
+sys.exit(0 if abs(j['v'] - 0.02) < 1e-6 and j['n_window'] == 4 and len(j['series']) == 4 else 1)" ||
+  fail "(c) sliding over the snapshots with fluid: $(cat sl-empty.out)"
+grep -q "snap_000000.vtu (t = 0 s): no fluid particles; left out (outside the window)" sl-empty.err &&
+  grep -q "snap_000003.vtu (t = 0.3 s): no fluid particles; left out$" sl-empty.err ||
+  fail "(c) no note of the snapshots left out: $(cat sl-empty.err)"
 
 echo "cli-analyze-review: ok"
