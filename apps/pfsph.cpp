@@ -936,6 +936,14 @@ int analyze_front(const FrontCli& c) {
     const double gn = norm(gvec);
     o.cos_phi = gn > 0 ? std::abs(dot(gvec, frac->e_v())) / gn : std::cos(frac->inclination_deg * M_PI / 180);
     phi_from = fmt::format("fracture '{}' (inclination_deg = {:g})", frac->name, frac->inclination_deg);
+    // (|g . e_v| holds for either sense along the plane: the flow's own sense must be downhill)
+    if (gn > 0 && !(dot(gvec, e_flow) > 0))
+      throw std::runtime_error(fmt::format(
+          "{} {}: the flow direction ({:.4g}, {:.4g}, {:.4g}) points uphill or across under gravity ({}, {}, {}) "
+          "(g . e_flow = {:.4g}): expected a direction with a component along gravity, down fracture '{}' "
+          "(inclination_deg = {:g}); leave --flow-axis out to follow its plane downhill, or pass --phi",
+          c.flow_given ? "--flow-axis" : "the default flow axis (no --flow-axis)", flow_text, e_flow.x, e_flow.y,
+          e_flow.z, gvec.x, gvec.y, gvec.z, dot(gvec, e_flow), frac->name, frac->inclination_deg));
     if (!(o.cos_phi > 1e-12))
       throw std::runtime_error(fmt::format(
           "fracture '{}' (inclination_deg = {:g}) is horizontal under gravity ({}, {}, {}): K_s cos phi is 0; "

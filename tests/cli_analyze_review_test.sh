@@ -4,6 +4,7 @@
 #    contact-angle's s_sf, droplet-pressure's s_ff, sliding's mu and front's K_s of the
 #    snapshots before the restart use the values before it; a comment line is accepted;
 #  - sliding leaves out snapshots without fluid;
+#  - front: an uphill --flow-axis in an inclined fracture is refused;
 #
 # Usage (ctest does this): bash tests/cli_analyze_review_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -154,5 +155,10 @@ sys.exit(0 if abs(j['v'] - 0.02) < 1e-6 and j['n_window'] == 4 and len(j['series
 grep -q "snap_000000.vtu (t = 0 s): no fluid particles; left out (outside the window)" sl-empty.err &&
   grep -q "snap_000003.vtu (t = 0.3 s): no fluid particles; left out$" sl-empty.err ||
   fail "(c) no note of the snapshots left out: $(cat sl-empty.err)"
+
+step "(d) front: an uphill --flow-axis in an inclined fracture"
+expect_error uphill "--flow-axis +y: the flow direction (0, 1, 0) points uphill" \
+  "$PFSPH" analyze front inclined --flow-axis +y --sections 4
+grep -qF "gravity (0, -9.81, 0)" uphill.err || fail "(d) the uphill message does not give the gravity: $(cat uphill.err)"
 
 echo "cli-analyze-review: ok"
