@@ -399,12 +399,63 @@ int analyze_velocity_bands(const BandsCli& c) {
   return 0;
 }
 
+// With output.solids_every_snapshot = false a run writes its solids (which do not move) only
+// in its first snapshot, later ones keep just the porous solids: a later snapshot of a case
+// with solid bodies takes them from the run's first snapshot (RUN/snapshots.pvd), so that the
+// wall forces and the near-wall warning are not silently lost. Returns a warning when they
+// are missing and cannot be found there; empty otherwise.
+std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path, const CaseConfig& cfg) {
+  bool solid_bodies = false;
+  for (const BodySpec& b : cfg.bodies) solid_bodies = solid_bodies || b.kind == "solid";
+  std::size_t n_solid = 0;
+  for (std::uint8_t t : s.type) n_solid += t != 0;
+  if (!solid_bodies || (cfg.write_solids_every_snapshot && n_solid > 0)) return "";
+  const fs::path dir = run_dir_of_snapshot(snap_path);
+  std::string first;
+  if (!dir.empty() && fs::exists(dir / "snapshots.pvd")) {
+    const PvdCollection pvd = PvdCollection::load((dir / "snapshots.pvd").string());
+    if (!pvd.entries().empty()) first = (dir / pvd.entries().front().second).string();
+  }
+  std::error_code ec;
+  if (!first.empty() && !fs::equivalent(first, snap_path, ec)) {
+    const Snapshot f = read_snapshot(first);
+    std::size_t f_solid = 0;
+    for (std::uint8_t t : f.type) f_solid += t != 0;
+    if (f_solid > n_solid) {
+      // (this snapshot's fluid, the first one's solids: the porous ones are in both)
+      Snapshot m;
+      m.time = s.time;
+      m.step = s.step;
+      for (int from = 0; from < 2; ++from) {
+        const Snapshot& src = from == 0 ? s : f;
+        for (std::size_t i = 0; i < src.position.size(); ++i) {
+          if ((src.type[i] == 0) != (from == 0)) continue;
+          m.position.push_back(src.position[i]);
+          m.type.push_back(src.type[i]);
+          m.material.push_back(src.material.empty() ? 0 : src.material[i]);
+        }
+      }
+      s = std::move(m);
+      std::printf("solids: %zu from the run's first snapshot %s (output.solids_every_snapshot = false)\n", f_solid,
+                  first.c_str());
+      return "";
+    }
+  }
+  if (n_solid > 0) return "";
+  return fmt::format("{} holds no solid particles, but the case has solid bodies (output.solids_every_snapshot = "
+                     "false writes them only in a run's first snapshot{}): P_virial leaves out the wall forces "
+                     "and the droplet is not checked for touching a wall",
+                     snap_path, first.empty() ? ", and no RUN/snapshots.pvd names one" : ", which has none either");
+}
+
 int analyze_droplet_pressure(const std::string& snap_path, const std::string& case_path, double fraction,
                              double core_radius, const std::string& json, const std::string& csv) {
   check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
-  const Snapshot s = read_snapshot(snap_path);
+  Snapshot s = read_snapshot(snap_path);
   CaseConfig cfg = case_of_snapshot(snap_path, case_path, s.time);  // (the overrides in force at its time)
   evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
+  std::vector<std::string> warnings;
+  if (const std::string w = add_first_snapshot_solids(s, snap_path, cfg); !w.empty()) warnings.push_back(w);
   for (std::size_t i = 0; i < s.material.size(); ++i)
     if (s.type[i] != 0 && s.material[i] >= cfg.materials.size())
       throw std::runtime_error(fmt::format("{}: particle {} has material index {}, but the case has {} [[material]]",
@@ -444,13 +495,15 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
     }
     if (r2 < reach * reach) ++touching;
   }
+  if (touching > 0)
+    warnings.push_back(fmt::format("{} solid particles lie within {:.4g} m of the droplet's centre: Eq. 4.15 and "
+                                   "Young-Laplace are for a free droplet (no solid, no gravity; Chapter 4.3.1), so "
+                                   "P_virial and sigma here include the wall's forces",
+                                   touching, reach));
   std::string warning;
-  if (touching > 0) {
-    warning = fmt::format("{} solid particles lie within {:.4g} m of the droplet's centre: Eq. 4.15 and "
-                          "Young-Laplace are for a free droplet (no solid, no gravity; Chapter 4.3.1), so "
-                          "P_virial and sigma here include the wall's forces",
-                          touching, reach);
-    std::fprintf(stderr, "pfsph: warning: %s\n", warning.c_str());
+  for (const std::string& w : warnings) {
+    std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    warning += (warning.empty() ? "" : "; ") + w;
   }
   nlohmann::json j = {{"snapshot", snap_path}, {"time", s.time}, {"n_fluid", d.n_fluid}, {"n_left_out", d.n_left_out},
                       {"R_eq", d.R_eq}, {"R_volume", d.R_volume}, {"r_v", d.r_v}, {"n_core", d.n_core},

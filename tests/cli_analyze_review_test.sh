@@ -3,6 +3,8 @@
 #  - a restart's --set values apply after its time: overrides.txt gets a marker line, and
 #    contact-angle's s_sf, droplet-pressure's s_ff, sliding's mu and front's K_s of the
 #    snapshots before the restart use the values before it; a comment line is accepted;
+#  - droplet-pressure of a later snapshot of a run with output.solids_every_snapshot = false
+#    takes the solids from the run's first snapshot (or warns when there is none);
 #  - sliding leaves out snapshots without fluid;
 #  - front: an uphill --flow-axis in an inclined fracture is refused;
 #
@@ -86,6 +88,19 @@ sys.exit(0 if abs(a / b - 2) < 1e-12 else 1)" || fail "(a) front's K_s before th
 # a comment in overrides.txt is not a --set value (a restart reads past it)
 echo "# a note of the user's" >> r/overrides.txt
 expect_rc 0 restart-comment "$PFSPH" run --restart r --threads 1 --quiet --set time.max_steps=42
+
+# ------------------------------------------------------------------------------------ (b)
+step "(b) droplet-pressure with output.solids_every_snapshot = false"
+expect_rc 0 run2 "$PFSPH" run "$CASE" --out r2 "${RUN[@]}" --set time.max_steps=20 \
+  --set output.solids_every_snapshot=false
+expect_rc 0 dp-r2 "$PFSPH" analyze droplet-pressure r2/snapshots/snap_000002.vtu --json dp-r2.json
+[[ $(num dp-r2.json P_virial) == $(num dp.json P_virial) ]] ||
+  fail "(b) P_virial $(num dp-r2.json P_virial) without the walls, expected $(num dp.json P_virial) (walls from the first snapshot)"
+grep -q "warning: .* solid particles lie within" dp-r2.err || fail "(b) no near-wall warning: $(cat dp-r2.err)"
+cp r2/snapshots/snap_000002.vtu lone.vtu
+expect_rc 0 dp-lone "$PFSPH" analyze droplet-pressure lone.vtu --case r2/case.toml --json dp-lone.json
+grep -q "warning: lone.vtu holds no solid particles, but the case has solid bodies" dp-lone.err ||
+  fail "(b) a snapshot without its walls and no run to take them from: no warning: $(cat dp-lone.err)"
 
 # ------------------------------------------------------------------------------------ (c), (d)
 cat > make_runs.py <<'PY'
