@@ -923,6 +923,7 @@ int analyze_front(const FrontCli& c) {
   if (!(o.dx > 0) && !(c.link > 0) && c.min_cluster > 1)
     throw std::runtime_error(run.dir + ": no run.json with particles.dx: --min-cluster needs --dx or --link");
   o.link = c.no_tips && c.min_cluster <= 1 ? 0.0 : c.link > 0 ? c.link : 1.5 * o.dx;
+  o.want_tips = !c.no_tips;  // (a link for --min-cluster alone finds no tips)
   // (A time-dependent mu: the value at the window's start, or the schedule's end; so too the
   // values a restart's --set changed.)
   const double t_case = std::isfinite(c.t_from) ? c.t_from : INFINITY;
@@ -1144,7 +1145,7 @@ int analyze_front(const FrontCli& c) {
                   r.q_over_Ks_cos_phi,
                   r.q_over_Ks_cos_phi >= 1 ? ">= 1: stable, flat front expected" : "< 1: unstable front, fingering expected");
   }
-  if (o.link > 0)
+  if (o.want_tips && o.link > 0)
     std::printf("fingertips (detached clusters >= %zu particles, window): %zu observations; mean L_tip %.5g m, "
                 "mean v %.5g m/s, mean v_hat %s\n",
                 std::max(o.tip_min_particles, o.min_cluster), r.tips.size(), r.tip_mean_length,

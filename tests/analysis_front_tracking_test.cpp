@@ -225,6 +225,34 @@ TEST(FrontTracking, FingertipLengthAndVelocity) {
   EXPECT_NEAR(r.tip_mean_length, 0.55, 1e-9);
 }
 
+// want_tips = false (--no-tips): no fingertips also when a link is set for min_cluster, which
+// still filters the front (before, a link > 0 alone turned the tips on).
+TEST(FrontTracking, NoTipsWithMinCluster) {
+  FrontOptions o = options(2);
+  o.link = 0.075;
+  o.dx = 0.05;
+  o.min_cluster = 3;
+  o.want_tips = false;
+  FrontTracker tr(o);
+  for (int i = 0; i < 3; ++i) {
+    std::vector<Vec3> pts = columns({1.0, -1});
+    for (int j = 0; j <= 10; ++j) pts.push_back({1.4, kOrigin - (2.0 + 0.03 * i + 0.05 * j), 0});  // a slug
+    pts.push_back({0.5, kOrigin - 5.0, 0});  // spray, far ahead
+    tr.add(0.1 * i, pts);
+  }
+  const FrontResult r = tr.finish();
+  EXPECT_TRUE(r.tips.empty()) << r.tips.size() << " tips";
+  EXPECT_NEAR(r.samples[0].front[0], 1.0, 1e-9);  // the spray left out
+  o.want_tips = true;
+  FrontTracker with(o);
+  for (int i = 0; i < 3; ++i) {
+    std::vector<Vec3> pts = columns({1.0, -1});
+    for (int j = 0; j <= 10; ++j) pts.push_back({1.4, kOrigin - (2.0 + 0.03 * i + 0.05 * j), 0});
+    with.add(0.1 * i, pts);
+  }
+  EXPECT_EQ(with.finish().tips.size(), 3u);
+}
+
 // Periodic width (x in [0, 2), period 2): a detached slug two particles wide straddling the
 // face x = 0 / 2 is one fingertip, of width 0.1 + dx and centred on the face (within the
 // period), and min_cluster does not drop its halves from the front; a column joined to the

@@ -7,6 +7,7 @@
 #    takes the solids from the run's first snapshot (or warns when there is none);
 #  - sliding leaves out snapshots without fluid;
 #  - front: an uphill --flow-axis in an inclined fracture is refused;
+#  - front: --no-tips holds with --min-cluster;
 #
 # Usage (ctest does this): bash tests/cli_analyze_review_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -175,5 +176,12 @@ step "(d) front: an uphill --flow-axis in an inclined fracture"
 expect_error uphill "--flow-axis +y: the flow direction (0, 1, 0) points uphill" \
   "$PFSPH" analyze front inclined --flow-axis +y --sections 4
 grep -qF "gravity (0, -9.81, 0)" uphill.err || fail "(d) the uphill message does not give the gravity: $(cat uphill.err)"
+
+step "(d) front: --no-tips with --min-cluster"
+expect_rc 0 tips "$PFSPH" analyze front inclined --sections 4 --min-cluster 3 --json tips.json
+expect_rc 0 no-tips "$PFSPH" analyze front inclined --sections 4 --min-cluster 3 --no-tips --json no-tips.json
+[[ $(num tips.json n_tips) -gt 0 ]] || fail "(d) the slug is no fingertip without --no-tips: $(cat tips.out)"
+[[ $(num no-tips.json n_tips) -eq 0 ]] && ! grep -q "fingertips" no-tips.out ||
+  fail "(d) --no-tips --min-cluster 3 still found $(num no-tips.json n_tips) fingertips"
 
 echo "cli-analyze-review: ok"

@@ -137,7 +137,7 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
     throw std::invalid_argument("front tracking: velocity and position counts differ");
 
   const bool in_window = time >= o.t_from && time <= o.t_to;
-  const bool want_tips = in_window && o.link > 0;
+  const bool want_tips = in_window && o.want_tips && o.link > 0;
   Clusters cl;
   if (o.link > 0 && (o.min_cluster > 1 || want_tips)) cl = find_clusters(fluid, o.link, o.periodic);
 

@@ -83,6 +83,7 @@ struct FrontOptions {
   double t_from = -inf, t_to = inf;  // fit window, s
   std::size_t min_cluster = 1;    // front ignores clusters with fewer particles (needs link)
   double link = 0;                // cluster linking distance, m; 0: no clusters (no fingertips)
+  bool want_tips = true;          // fingertips (with link > 0); false: link serves min_cluster only
   // The run's inflow boxes (lo, hi): a cluster with a particle within `link` of one is joined to
   // its source, not a detached fingertip (a pour source fills its box from the bottom up).
   std::vector<std::pair<Vec3, Vec3>> sources;
