@@ -731,6 +731,13 @@ std::string num(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "na
 // "Contact-angle hysteresis"), so a study of advancing/receding angles or of spreading needs
 // theta(t) and the s_sf in force at each snapshot, not one snapshot.
 
+// --from after --to: an empty window, refused before the run is read.
+void check_window(double t_from, double t_to) {
+  if (t_from > t_to)
+    throw std::runtime_error(
+        fmt::format("--from {:g} is after --to {:g}: expected a window with --from <= --to", t_from, t_to));
+}
+
 struct ContactAngleSeriesCli {
   std::string run, case_path, json, csv;
   double surface_y = 0, t_from = -INFINITY, t_to = INFINITY;
@@ -738,6 +745,7 @@ struct ContactAngleSeriesCli {
 };
 
 int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
+  check_window(c.t_from, c.t_to);
   const RunSeries run = load_run_series(c.run);
   std::vector<std::pair<std::string, std::string>> in = run.inputs();
   in.emplace_back("--case", c.case_path);
@@ -900,6 +908,7 @@ std::vector<FractureFrame> case_fractures(const RunSeries& r) {
 }
 
 int analyze_front(const FrontCli& c) {
+  check_window(c.t_from, c.t_to);
   const RunSeries run = load_run_series(c.run);
   check_outputs({{"--csv", c.csv}, {"--json", c.json}, {"--fronts-csv", c.fronts_csv}, {"--tips-csv", c.tips_csv}},
                 run.inputs());
@@ -1258,6 +1267,7 @@ Vec3 parse_direction(const std::string& text) {
 }
 
 int analyze_sliding_cli(const SlidingCli& c) {
+  check_window(c.t_from, c.t_to);
   const RunSeries run = load_run_series(c.run);
   check_outputs({{"--csv", c.csv}, {"--json", c.json}}, run.inputs());
   SlidingOptions o;

@@ -6,6 +6,7 @@
 #  - droplet-pressure of a later snapshot of a run with output.solids_every_snapshot = false
 #    takes the solids from the run's first snapshot (or warns when there is none);
 #  - sliding leaves out snapshots without fluid;
+#  - --from after --to is refused up front (contact-angle over a run, front, sliding);
 #  - front: an uphill --flow-axis in an inclined fracture is refused;
 #  - front: --no-tips holds with --min-cluster;
 #
@@ -171,6 +172,11 @@ sys.exit(0 if abs(j['v'] - 0.02) < 1e-6 and j['n_window'] == 4 and len(j['series
 grep -q "snap_000000.vtu (t = 0 s): no fluid particles; left out (outside the window)" sl-empty.err &&
   grep -q "snap_000003.vtu (t = 0.3 s): no fluid particles; left out$" sl-empty.err ||
   fail "(c) no note of the snapshots left out: $(cat sl-empty.err)"
+
+step "(c) --from after --to"
+expect_error from-to-ca "--from 1 is after --to 0" "$PFSPH" analyze contact-angle r --from 1 --to 0
+expect_error from-to-front "--from 1 is after --to 0" "$PFSPH" analyze front inclined --from 1 --to 0
+expect_error from-to-sliding "--from 1 is after --to 0" "$PFSPH" analyze sliding slide --direction x --from 1 --to 0
 
 step "(d) front: an uphill --flow-axis in an inclined fracture"
 expect_error uphill "--flow-axis +y: the flow direction (0, 1, 0) points uphill" \
