@@ -1624,6 +1624,14 @@ struct InfiltrationCli {
 };
 
 int analyze_infiltration_cli(const InfiltrationCli& c) {
+  // (an inverted plan: the option's values named, not the library's "empty plan")
+  for (int a = 0; a < 2 && c.lat_lo.size() == 2 && c.lat_hi.size() == 2; ++a)
+    if (!(c.lat_hi[a] > c.lat_lo[a]))
+      throw std::runtime_error(fmt::format("--lateral-lo {:g} {:g} --lateral-hi {:g} {:g}: expected hi > lo on both "
+                                           "axes (on the {} axis of the plan hi {:g} <= lo {:g})",
+                                           c.lat_lo[0], c.lat_lo[1], c.lat_hi[0], c.lat_hi[1],
+                                           a == 0 ? "first" : "second", c.lat_hi[a],
+                                           c.lat_lo[a]));
   const RunSeries run = load_run_with_case(c.run);
   check_outputs({{"--csv", c.csv}, {"--series-csv", c.series_csv}, {"--json", c.json}}, run.inputs());
   InfiltrationOptions o;
@@ -1670,6 +1678,23 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
           o.lateral_lo[a] = c.lat_lo.size() == 2 ? c.lat_lo[a] : periodic ? dlo : lo[a] - 0.5 * o.dx;
           o.lateral_hi[a] = c.lat_hi.size() == 2 ? c.lat_hi[a] : periodic ? dhi : hi[a] + 0.5 * o.dx;
         }
+        // The depth's columns (one per dx x dx of the plan) are arrays: a plan of metres at a
+        // dx of 1e-4 m would be 1e10 of them (std::bad_alloc).
+        for (int a = 0; a < 2; ++a)  // (one of the two options given, the other the default)
+          if (!(o.lateral_hi[a] > o.lateral_lo[a]))
+            throw std::runtime_error(fmt::format(
+                "--lateral-lo/--lateral-hi: the plan's axis {} runs from {:g} to {:g} m: expected hi > lo",
+                "xyz"[lat[a]], o.lateral_lo[a], o.lateral_hi[a]));
+        double columns = 1;
+        for (int a = 0; a < 2; ++a)
+          columns *= std::max(1.0, std::ceil((o.lateral_hi[a] - o.lateral_lo[a]) / o.dx - 1e-9));
+        const double most = std::max(1e6, 4.0 * double(n_porous));
+        if (!(columns <= most))
+          throw std::runtime_error(fmt::format(
+              "{}the plan [{:g}, {:g}] x [{:g}, {:g}] m spans {:.4g} columns of dx = {:g} m, more than {:.4g} "
+              "(the larger of 1e6 and 4 x the {} porous particles): expected a plan about the matrix, in m",
+              c.lat_lo.size() == 2 ? "--lateral-lo/--lateral-hi: " : "", o.lateral_lo[0], o.lateral_hi[0],
+              o.lateral_lo[1], o.lateral_hi[1], columns, o.dx, most, n_porous));
       }
       if (n_porous == 0)
         throw std::runtime_error(path + ": no porous particles (written with an older pfsph that left solids "

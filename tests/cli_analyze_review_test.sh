@@ -9,6 +9,7 @@
 #  - --from after --to is refused up front (contact-angle over a run, front, sliding);
 #  - front: an uphill --flow-axis in an inclined fracture is refused;
 #  - front: --no-tips holds with --min-cluster;
+#  - infiltration: a plan of 1e8 columns or an inverted plan names --lateral-lo/--lateral-hi;
 #
 # Usage (ctest does this): bash tests/cli_analyze_review_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -189,5 +190,15 @@ expect_rc 0 no-tips "$PFSPH" analyze front inclined --sections 4 --min-cluster 3
 [[ $(num tips.json n_tips) -gt 0 ]] || fail "(d) the slug is no fingertip without --no-tips: $(cat tips.out)"
 [[ $(num no-tips.json n_tips) -eq 0 ]] && ! grep -q "fingertips" no-tips.out ||
   fail "(d) --no-tips --min-cluster 3 still found $(num no-tips.json n_tips) fingertips"
+
+# ------------------------------------------------------------------------------------ (e)
+step "(e) infiltration's plan options"
+COLUMN="$SRC/validation/cases/water-column-infiltration.toml"
+expect_rc 0 col "$PFSPH" run "$COLUMN" --out col --quiet --threads 1 --set time.max_steps=2 --set time.end=0
+expect_error plan-huge "--lateral-lo/--lateral-hi: the plan [-10, 10] x [-10, 10] m spans 1e+08 columns" \
+  "$PFSPH" analyze infiltration col --lateral-lo -10 -10 --lateral-hi 10 10
+grep -q "bad_alloc" plan-huge.err && fail "(e) std::bad_alloc: $(cat plan-huge.err)"
+expect_error plan-inverted "--lateral-lo 1 1 --lateral-hi 0 0: expected hi > lo" \
+  "$PFSPH" analyze infiltration col --lateral-lo 1 1 --lateral-hi 0 0
 
 echo "cli-analyze-review: ok"
