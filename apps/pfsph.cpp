@@ -1386,8 +1386,8 @@ int analyze_sliding_cli(const SlidingCli& c) {
                 p.v_particles, p.v_cross);
   std::printf("steady velocity v: %.6g m/s (centroid fit %.6g m/s); drift dv/dt %.4g m/s^2 (%.3g of v over the window)\n",
               r.v, r.v_centroid_fit, r.drift, r.drift_rel);
-  std::printf("V = N dx^3 (N = %zu): %.6g m^3; from the densities: %.6g m^3\n", r.n_particles, r.volume,
-              r.volume_measured);
+  std::printf("V = N dx^3 (N = %zu): %.6g m^3; from the core density, N m0/rho_core: %.6g m^3\n", r.n_particles,
+              r.volume, r.volume_measured);
   std::printf("Ca = mu v/sigma (Eq. 4.29): %.6g; Bo = rho g V^(2/3)/sigma (Eq. 4.30): %.6g; Bo sin(alpha): %.6g\n",
               r.Ca, r.Bo, r.Bo_sin_alpha);
   std::printf("(sigma %.6g N/m, mu %.6g Pa s, rho %.6g kg/m^3, g %.6g m/s^2)\n", o.sigma, o.mu, o.rho, o.g);

@@ -70,6 +70,24 @@ TEST(Sliding, RigidBlobAtKnownVelocity) {
   EXPECT_NEAR(r.Bo_sin_alpha, 0.5 * Bo, 1e-12 * Bo);
 }
 
+// The summation density falls short at a droplet's free surface: V from the interior's density
+// (particles within R_g/2 of the centroid), N m0/rho_core, not sum m0/rho_i, which the skin's
+// low densities raise.
+TEST(Sliding, MeasuredVolumeFromTheCoreDensity) {
+  const auto pos = blob({});
+  std::vector<double> rho;
+  Vec3 c;
+  for (const auto& p : pos) c = c + p;
+  c = (1.0 / double(pos.size())) * c;
+  for (const auto& p : pos) {
+    // (R_g = 5.2 dx for this block: the core within 2.6 dx; beyond 3 dx the deficient skin)
+    rho.push_back(norm(p - c) > 3 * kDx ? 700.0 : 1010.0);
+  }
+  const double m0 = 1000.0 * kDx * kDx * kDx;
+  const SlidingSample s = sliding_sample(0, pos, nullptr, &rho, m0);
+  EXPECT_NEAR(s.volume_measured, 480 * m0 / 1010.0, 1e-9 * s.volume_measured);
+}
+
 // Uniform acceleration a: v = a t, so the drift over the window is a; the window mean of v
 // over t in [2, 4] ms is 3 a ms. Without particle velocities the differenced centroid is used.
 TEST(Sliding, DriftAndWindowFromCentroidsOnly) {

@@ -6,6 +6,7 @@
 #  - droplet-pressure of a later snapshot of a run with output.solids_every_snapshot = false
 #    takes the solids from the run's first snapshot (or warns when there is none);
 #  - sliding leaves out snapshots without fluid;
+#  - sliding's Bo_measured volume is N m0/rho_core (the droplet's core density);
 #  - --from after --to is refused up front (contact-angle over a run, front, sliding);
 #  - front: an uphill --flow-axis in an inclined fracture is refused;
 #  - front: --no-tips holds with --min-cluster;
@@ -173,6 +174,17 @@ sys.exit(0 if abs(j['v'] - 0.02) < 1e-6 and j['n_window'] == 4 and len(j['series
 grep -q "snap_000000.vtu (t = 0 s): no fluid particles; left out (outside the window)" sl-empty.err &&
   grep -q "snap_000003.vtu (t = 0.3 s): no fluid particles; left out$" sl-empty.err ||
   fail "(c) no note of the snapshots left out: $(cat sl-empty.err)"
+
+step "(c) sliding's Bo_measured: V from the droplet's core density"
+# (the R = 0.5 mm droplet at rest: sum m0/rho_i over all particles was 16 % above N dx^3)
+expect_rc 0 flat "$PFSPH" run "$SRC/cases/droplet-flat.toml" --out flat --threads 1 --quiet --set time.max_steps=2 \
+  --set time.end=0 --set output.snapshot_every=1e-9
+expect_rc 0 sl-flat "$PFSPH" analyze sliding flat --direction x --json sl-flat.json
+$PY -c "
+import json, sys
+j = json.load(open('sl-flat.json'))
+sys.exit(0 if abs(j['volume_measured'] / j['volume'] - 1) < 0.01 else 1)" ||
+  fail "(c) volume_measured $(num sl-flat.json volume_measured) m^3, N dx^3 = $(num sl-flat.json volume) m^3"
 
 step "(c) --from after --to"
 expect_error from-to-ca "--from 1 is after --to 0" "$PFSPH" analyze contact-angle r --from 1 --to 0

@@ -31,9 +31,20 @@ SlidingSample sliding_sample(double time, const std::vector<Vec3>& positions,
     s.has_velocity = true;
   }
   if (density && particle_mass > 0) {
-    double V = 0;
-    for (double rho : *density) V += particle_mass / rho;
-    s.volume_measured = V;
+    // V = N m0 / rho_core, rho_core the mean density within R_g/2 of the centroid (as
+    // droplet-pressure's core): the summation density falls short near the free surface, so
+    // sum m0/rho_i over all particles overstates V (16 % for an R = 0.5 mm droplet at rest).
+    double r2sum = 0;
+    for (const auto& p : positions) r2sum += dot(p - s.centroid, p - s.centroid);
+    const double r_core = 0.5 * std::sqrt(5.0 / 3.0 * r2sum / double(s.n));  // R_g/2
+    double rho_sum = 0;
+    std::size_t n_core = 0;
+    for (std::size_t i = 0; i < positions.size(); ++i)
+      if (norm(positions[i] - s.centroid) <= r_core * (1 + 1e-12)) {
+        rho_sum += (*density)[i];
+        ++n_core;
+      }
+    if (n_core > 0 && rho_sum > 0) s.volume_measured = double(s.n) * particle_mass / (rho_sum / double(n_core));
   }
   return s;
 }

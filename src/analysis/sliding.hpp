@@ -12,7 +12,9 @@
 // drift_rel = drift (t1 - t0) / v, the relative change of v across the window (steady: ~0).
 // Ca = mu v / sigma (Eq. 4.29); Bo = rho g V^(2/3) / sigma (Eq. 4.30) with V the equilibrium
 // droplet volume N m0 / rho0 = N dx^3 (N fluid particles in the first window snapshot); Bo_measured
-// uses V = sum m0 / rho_i of that snapshot instead (when densities are given). Eq. 4.28 is
+// uses V = N m0 / rho_core of that snapshot instead (when densities are given), rho_core the
+// mean density of the particles within R_g/2 of the centroid (R_g = sqrt(5/3 <|r - c|^2>)):
+// the interior's, since the summation density is deficient at the free surface. Eq. 4.28 is
 // linear in Bo sin(alpha), alpha the inclination from the horizontal.
 #include <cstddef>
 #include <limits>
@@ -29,7 +31,7 @@ struct SlidingSample {
   Vec3 centroid;
   Vec3 mean_velocity;
   bool has_velocity = false;
-  double volume_measured = std::numeric_limits<double>::quiet_NaN();  // sum m0/rho_i, m^3
+  double volume_measured = std::numeric_limits<double>::quiet_NaN();  // N m0/rho_core, m^3
 };
 
 // velocity, density: per particle (same size as positions) or nullptr. particle_mass m0 (kg)
