@@ -1506,13 +1506,21 @@ RunSeries load_run_with_case(const std::string& dir) {
 }
 
 // `text` (an axis with a sign), or else the axis of gravity's largest component pointing along
-// gravity (down) or against it (up); an error without gravity.
+// gravity (down) or against it (up); an error without gravity. Gravity: at the last snapshot's
+// time (a gravity.g_schedule, e.g. g switched on after a start at g = 0: static g alone would
+// be 0), or, when it is 0 there, the first nonzero point of the schedule.
 AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, bool up) {
   if (!text.empty()) return axis_direction_option("--axis", text);
-  const Vec3 g = case_vec3(run, "gravity", "g", Vec3{0, -9.81, 0});
+  const double t_last = run.snapshots.back().first;
+  const RunSeries then = case_at(run, t_last);
+  Vec3 g = case_gravity_at(then, t_last);
+  if (const nlohmann::json pts = case_key(then, "gravity", "g_schedule"); !(norm(g) > 0) && pts.is_array())
+    for (std::size_t k = 0; k < pts.size() && !(norm(g) > 0); ++k)
+      if (pts[k].is_array() && !pts[k].empty() && pts[k][0].is_number())
+        g = case_gravity_at(then, pts[k][0].get<double>());
   int a = 0;
   for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
-  if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity: pass --axis");
+  if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity (gravity.g and its schedule are 0): pass --axis");
   const double down = g[a] < 0 ? -1.0 : 1.0;
   return {a, up ? -down : down};
 }

@@ -11,6 +11,7 @@
 #  - front: an uphill --flow-axis in an inclined fracture is refused;
 #  - front: --no-tips holds with --min-cluster;
 #  - infiltration: a plan of 1e8 columns or an inverted plan names --lateral-lo/--lateral-hi;
+#  - head-profile's and infiltration's default axis follow a gravity.g_schedule (static g = 0).
 #
 # Usage (ctest does this): bash tests/cli_analyze_review_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -212,5 +213,19 @@ expect_error plan-huge "--lateral-lo/--lateral-hi: the plan [-10, 10] x [-10, 10
 grep -q "bad_alloc" plan-huge.err && fail "(e) std::bad_alloc: $(cat plan-huge.err)"
 expect_error plan-inverted "--lateral-lo 1 1 --lateral-hi 0 0: expected hi > lo" \
   "$PFSPH" analyze infiltration col --lateral-lo 1 1 --lateral-hi 0 0
+
+step "(e) the default axis of head-profile and infiltration under a gravity schedule"
+# static g = 0, the schedule's g from t = 1 s on (after the last snapshot): its first nonzero point
+cp -r col colg
+$PY - <<'PY'
+import json
+j = json.load(open("colg/run.json"))
+j["case"]["gravity"] = {"g": [0, 0, 0], "g_schedule": [[0.5, [0, 0, 0]], [1.0, [0, -9.81, 0]]]}
+json.dump(j, open("colg/run.json", "w"))
+PY
+expect_rc 0 hp-sched "$PFSPH" analyze head-profile colg
+grep -q "elevation e along +y" hp-sched.out || fail "(e) head-profile's axis: $(cat hp-sched.out)"
+expect_rc 0 inf-sched "$PFSPH" analyze infiltration colg
+grep -q "depth axis: -y into the matrix" inf-sched.out || fail "(e) infiltration's axis: $(cat inf-sched.out)"
 
 echo "cli-analyze-review: ok"
