@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fmt/format.h>
 #include <optional>
@@ -27,6 +28,7 @@
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/particle_files.hpp"
+#include "io/run_overrides.hpp"
 #include "io/series_csv.hpp"
 #include "io/vtk.hpp"
 #include "pfsph_version.hpp"
@@ -141,22 +143,41 @@ std::vector<std::pair<std::string, std::string>> snapshot_inputs(const std::stri
   return v;
 }
 
-// The case a snapshot belongs to: <run>/snapshots/snap_*.vtu -> <run>/case.toml + overrides.
-CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case_override) {
-  if (!case_override.empty()) return load_case(case_override);
-  {
-    const fs::path dir = run_dir_of_snapshot(snapshot);
-    if (!dir.empty()) {
-      std::vector<std::string> ov;
-      std::ifstream f(dir / "overrides.txt");
-      for (std::string line; std::getline(f, line);)
-        if (!line.empty()) ov.push_back(line);
-      return load_case((dir / "case.toml").string(), ov);
+// The cases of a run at the times of its snapshots: <run>/case.toml with the overrides in
+// force at each time (a restart's --set values apply after its time, io/run_overrides.hpp),
+// or --case at every time. Loaded once per restart segment.
+class RunCases {
+ public:
+  RunCases(const std::string& snapshot, const std::string& case_override) {
+    if (!case_override.empty()) {
+      case_path_ = case_override;
+      return;
     }
+    const fs::path dir = run_dir_of_snapshot(snapshot);
+    if (dir.empty())
+      throw std::runtime_error(fmt::format(
+          "{}: cannot find the run's case.toml next to the snapshot or one folder up; pass --case FILE", snapshot));
+    case_path_ = (dir / "case.toml").string();
+    segments_ = read_override_segments((dir / "overrides.txt").string(), /*required=*/false);
   }
-  throw std::runtime_error(fmt::format(
-      "{}: cannot find the run's case.toml next to the snapshot or one folder up; pass --case FILE",
-      snapshot));
+  const CaseConfig& at(double t) {
+    const std::vector<std::string>* lines = segments_.empty() ? &none_ : &overrides_at(segments_, t);
+    for (const auto& [key, cfg] : loaded_)
+      if (key == lines) return cfg;
+    loaded_.emplace_back(lines, load_case(case_path_, *lines));
+    return loaded_.back().second;
+  }
+
+ private:
+  std::string case_path_;
+  std::vector<OverrideSegment> segments_;  // (empty with --case)
+  std::vector<std::string> none_;
+  std::deque<std::pair<const std::vector<std::string>*, CaseConfig>> loaded_;  // (a deque: references stay)
+};
+
+// The case a snapshot at time t belongs to (RunCases).
+CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case_override, double t) {
+  return RunCases(snapshot, case_override).at(t);
 }
 
 // A snapshot the analyses can read: read_vtu's checks and a type per particle.
@@ -288,7 +309,7 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
                           bool surface_given, const std::string& json, const std::string& csv) {
   check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
   const Snapshot s = read_snapshot(snap_path);
-  const CaseConfig cfg = case_of_snapshot(snap_path, case_path);
+  const CaseConfig cfg = case_of_snapshot(snap_path, case_path, s.time);
   std::vector<Vec3> fluid;
   double top = -1e300;
   for (std::size_t i = 0; i < s.position.size(); ++i) {
@@ -382,12 +403,63 @@ int analyze_velocity_bands(const BandsCli& c) {
   return 0;
 }
 
+// With output.solids_every_snapshot = false a run writes its solids (which do not move) only
+// in its first snapshot, later ones keep just the porous solids: a later snapshot of a case
+// with solid bodies takes them from the run's first snapshot (RUN/snapshots.pvd), so that the
+// wall forces and the near-wall warning are not silently lost. Returns a warning when they
+// are missing and cannot be found there; empty otherwise.
+std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path, const CaseConfig& cfg) {
+  bool solid_bodies = false;
+  for (const BodySpec& b : cfg.bodies) solid_bodies = solid_bodies || b.kind == "solid";
+  std::size_t n_solid = 0;
+  for (std::uint8_t t : s.type) n_solid += t != 0;
+  if (!solid_bodies || (cfg.write_solids_every_snapshot && n_solid > 0)) return "";
+  const fs::path dir = run_dir_of_snapshot(snap_path);
+  std::string first;
+  if (!dir.empty() && fs::exists(dir / "snapshots.pvd")) {
+    const PvdCollection pvd = PvdCollection::load((dir / "snapshots.pvd").string());
+    if (!pvd.entries().empty()) first = (dir / pvd.entries().front().second).string();
+  }
+  std::error_code ec;
+  if (!first.empty() && !fs::equivalent(first, snap_path, ec)) {
+    const Snapshot f = read_snapshot(first);
+    std::size_t f_solid = 0;
+    for (std::uint8_t t : f.type) f_solid += t != 0;
+    if (f_solid > n_solid) {
+      // (this snapshot's fluid, the first one's solids: the porous ones are in both)
+      Snapshot m;
+      m.time = s.time;
+      m.step = s.step;
+      for (int from = 0; from < 2; ++from) {
+        const Snapshot& src = from == 0 ? s : f;
+        for (std::size_t i = 0; i < src.position.size(); ++i) {
+          if ((src.type[i] == 0) != (from == 0)) continue;
+          m.position.push_back(src.position[i]);
+          m.type.push_back(src.type[i]);
+          m.material.push_back(src.material.empty() ? 0 : src.material[i]);
+        }
+      }
+      s = std::move(m);
+      std::printf("solids: %zu from the run's first snapshot %s (output.solids_every_snapshot = false)\n", f_solid,
+                  first.c_str());
+      return "";
+    }
+  }
+  if (n_solid > 0) return "";
+  return fmt::format("{} holds no solid particles, but the case has solid bodies (output.solids_every_snapshot = "
+                     "false writes them only in a run's first snapshot{}): P_virial leaves out the wall forces "
+                     "and the droplet is not checked for touching a wall",
+                     snap_path, first.empty() ? ", and no RUN/snapshots.pvd names one" : ", which has none either");
+}
+
 int analyze_droplet_pressure(const std::string& snap_path, const std::string& case_path, double fraction,
                              double core_radius, const std::string& json, const std::string& csv) {
   check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
-  const Snapshot s = read_snapshot(snap_path);
-  CaseConfig cfg = case_of_snapshot(snap_path, case_path);
+  Snapshot s = read_snapshot(snap_path);
+  CaseConfig cfg = case_of_snapshot(snap_path, case_path, s.time);  // (the overrides in force at its time)
   evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
+  std::vector<std::string> warnings;
+  if (const std::string w = add_first_snapshot_solids(s, snap_path, cfg); !w.empty()) warnings.push_back(w);
   for (std::size_t i = 0; i < s.material.size(); ++i)
     if (s.type[i] != 0 && s.material[i] >= cfg.materials.size())
       throw std::runtime_error(fmt::format("{}: particle {} has material index {}, but the case has {} [[material]]",
@@ -427,13 +499,15 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
     }
     if (r2 < reach * reach) ++touching;
   }
+  if (touching > 0)
+    warnings.push_back(fmt::format("{} solid particles lie within {:.4g} m of the droplet's centre: Eq. 4.15 and "
+                                   "Young-Laplace are for a free droplet (no solid, no gravity; Chapter 4.3.1), so "
+                                   "P_virial and sigma here include the wall's forces",
+                                   touching, reach));
   std::string warning;
-  if (touching > 0) {
-    warning = fmt::format("{} solid particles lie within {:.4g} m of the droplet's centre: Eq. 4.15 and "
-                          "Young-Laplace are for a free droplet (no solid, no gravity; Chapter 4.3.1), so "
-                          "P_virial and sigma here include the wall's forces",
-                          touching, reach);
-    std::fprintf(stderr, "pfsph: warning: %s\n", warning.c_str());
+  for (const std::string& w : warnings) {
+    std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    warning += (warning.empty() ? "" : "; ") + w;
   }
   nlohmann::json j = {{"snapshot", snap_path}, {"time", s.time}, {"n_fluid", d.n_fluid}, {"n_left_out", d.n_left_out},
                       {"R_eq", d.R_eq}, {"R_volume", d.R_volume}, {"r_v", d.r_v}, {"n_core", d.n_core},
@@ -613,6 +687,35 @@ double case_number_at(const RunSeries& r, const char* a, const char* b, double t
   return piecewise_linear(s, t);
 }
 
+// run.json's case is the one after the run's last restart. When a restart changed values
+// (restart markers in overrides.txt, io/run_overrides.hpp), the case in force at time t is
+// case.toml with the overrides of that time: a copy of r (without its snapshot list) holding
+// that case as case_to_json gives it, the layout of run.json's "case".
+RunSeries case_at(const RunSeries& r, double t) {
+  RunSeries v;
+  v.dir = r.dir;
+  v.pvd = r.pvd;
+  v.json_path = r.json_path;
+  v.cas = r.cas;
+  const fs::path dir = r.dir.empty() ? fs::path(".") : fs::path(r.dir);
+  const fs::path toml = dir / "case.toml";
+  if (!v.cas.is_object() || !fs::exists(toml)) return v;  // (no run.json: the defaults)
+  const std::vector<OverrideSegment> segments =
+      read_override_segments((dir / "overrides.txt").string(), /*required=*/false);
+  const std::vector<std::string>& lines = overrides_at(segments, t);
+  if (&lines == &segments.back().lines) return v;  // (the last segment's: run.json's case)
+  try {
+    v.cas = case_to_json(load_case(toml.string(), lines));
+    v.json_path = toml.string() + " (with the overrides of t = " + fmt::format("{:g}", t) + " s)";
+  } catch (const CaseError& e) {
+    std::fprintf(stderr,
+                 "pfsph: warning: %s; the values of run.json (those after the last restart) are used at "
+                 "t = %.6g s too\n",
+                 e.what(), t);
+  }
+  return v;
+}
+
 std::vector<Vec3> field_vec3(const Snapshot& s, const std::string& path, const char* name,
                              const std::vector<std::size_t>& idx) {
   std::vector<Vec3> out;
@@ -632,6 +735,13 @@ std::string num(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "na
 // "Contact-angle hysteresis"), so a study of advancing/receding angles or of spreading needs
 // theta(t) and the s_sf in force at each snapshot, not one snapshot.
 
+// --from after --to: an empty window, refused before the run is read.
+void check_window(double t_from, double t_to) {
+  if (t_from > t_to)
+    throw std::runtime_error(
+        fmt::format("--from {:g} is after --to {:g}: expected a window with --from <= --to", t_from, t_to));
+}
+
 struct ContactAngleSeriesCli {
   std::string run, case_path, json, csv;
   double surface_y = 0, t_from = -INFINITY, t_to = INFINITY;
@@ -639,11 +749,14 @@ struct ContactAngleSeriesCli {
 };
 
 int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
+  check_window(c.t_from, c.t_to);
   const RunSeries run = load_run_series(c.run);
   std::vector<std::pair<std::string, std::string>> in = run.inputs();
   in.emplace_back("--case", c.case_path);
   check_outputs({{"--json", c.json}, {"--csv", c.csv}}, in);
-  const CaseConfig cfg = case_of_snapshot(run.snapshots[0].second, c.case_path);
+  // (the s_sf of each snapshot: the case at its time, after a restart's --set or before it)
+  RunCases cases(run.snapshots[0].second, c.case_path);
+  const CaseConfig cfg = cases.at(run.snapshots[0].first);
   ContactAngleOptions o;
   o.dx = cfg.dx;
   o.h = cfg.h;
@@ -706,7 +819,8 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
                           {"theta_mean_deg", a.theta_mean_deg}, {"epsilon_deg", a.epsilon_deg},
                           {"base_radius_x", a.base_radius_x}, {"base_radius_z", a.base_radius_z},
                           {"height", a.height}};
-    for (const SolidMaterial& m : cfg.materials) {
+    const CaseConfig& now = cases.at(s.time);
+    for (const SolidMaterial& m : now.materials) {  // (overrides cannot add or remove materials)
       const double v = m.s_sf_schedule.empty() ? m.s_sf : piecewise_linear(m.s_sf_schedule, s.time);
       std::printf(" %14.5g", v);
       line += "," + num(v);
@@ -798,6 +912,7 @@ std::vector<FractureFrame> case_fractures(const RunSeries& r) {
 }
 
 int analyze_front(const FrontCli& c) {
+  check_window(c.t_from, c.t_to);
   const RunSeries run = load_run_series(c.run);
   check_outputs({{"--csv", c.csv}, {"--json", c.json}, {"--fronts-csv", c.fronts_csv}, {"--tips-csv", c.tips_csv}},
                 run.inputs());
@@ -821,13 +936,15 @@ int analyze_front(const FrontCli& c) {
   if (!(o.dx > 0) && !(c.link > 0) && c.min_cluster > 1)
     throw std::runtime_error(run.dir + ": no run.json with particles.dx: --min-cluster needs --dx or --link");
   o.link = c.no_tips && c.min_cluster <= 1 ? 0.0 : c.link > 0 ? c.link : 1.5 * o.dx;
-  // (A time-dependent mu: the value at the window's start, or the schedule's end.)
-  o.mu = std::isfinite(c.mu) ? c.mu
-                             : case_number_at(run, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
-                                              1.296e-3);
+  o.want_tips = !c.no_tips;  // (a link for --min-cluster alone finds no tips)
+  // (A time-dependent mu: the value at the window's start, or the schedule's end; so too the
+  // values a restart's --set changed.)
+  const double t_case = std::isfinite(c.t_from) ? c.t_from : INFINITY;
+  const RunSeries then = case_at(run, t_case);
+  o.mu = std::isfinite(c.mu) ? c.mu : case_number_at(then, "fluid", "mu", t_case, 1.296e-3);
   o.rho = std::isfinite(c.rho) ? c.rho : case_number(run, "particles", "rho0", 1000, /*positive=*/true);
   // (a time-dependent g, as mu above: the value at the window's start, or the schedule's end)
-  const Vec3 gvec = case_gravity_at(run, std::isfinite(c.t_from) ? c.t_from : INFINITY);
+  const Vec3 gvec = case_gravity_at(then, t_case);
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
 
   // The fracture's frame (docs/analysis.md, "Inclined fractures"): the run's fracture bodies,
@@ -886,6 +1003,14 @@ int analyze_front(const FrontCli& c) {
     const double gn = norm(gvec);
     o.cos_phi = gn > 0 ? std::abs(dot(gvec, frac->e_v())) / gn : std::cos(frac->inclination_deg * M_PI / 180);
     phi_from = fmt::format("fracture '{}' (inclination_deg = {:g})", frac->name, frac->inclination_deg);
+    // (|g . e_v| holds for either sense along the plane: the flow's own sense must be downhill)
+    if (gn > 0 && !(dot(gvec, e_flow) > 0))
+      throw std::runtime_error(fmt::format(
+          "{} {}: the flow direction ({:.4g}, {:.4g}, {:.4g}) points uphill or across under gravity ({}, {}, {}) "
+          "(g . e_flow = {:.4g}): expected a direction with a component along gravity, down fracture '{}' "
+          "(inclination_deg = {:g}); leave --flow-axis out to follow its plane downhill, or pass --phi",
+          c.flow_given ? "--flow-axis" : "the default flow axis (no --flow-axis)", flow_text, e_flow.x, e_flow.y,
+          e_flow.z, gvec.x, gvec.y, gvec.z, dot(gvec, e_flow), frac->name, frac->inclination_deg));
     if (!(o.cos_phi > 1e-12))
       throw std::runtime_error(fmt::format(
           "fracture '{}' (inclination_deg = {:g}) is horizontal under gravity ({}, {}, {}): K_s cos phi is 0; "
@@ -1033,7 +1158,7 @@ int analyze_front(const FrontCli& c) {
                   r.q_over_Ks_cos_phi,
                   r.q_over_Ks_cos_phi >= 1 ? ">= 1: stable, flat front expected" : "< 1: unstable front, fingering expected");
   }
-  if (o.link > 0)
+  if (o.want_tips && o.link > 0)
     std::printf("fingertips (detached clusters >= %zu particles, window): %zu observations; mean L_tip %.5g m, "
                 "mean v %.5g m/s, mean v_hat %s\n",
                 std::max(o.tip_min_particles, o.min_cluster), r.tips.size(), r.tip_mean_length,
@@ -1146,19 +1271,21 @@ Vec3 parse_direction(const std::string& text) {
 }
 
 int analyze_sliding_cli(const SlidingCli& c) {
+  check_window(c.t_from, c.t_to);
   const RunSeries run = load_run_series(c.run);
   check_outputs({{"--csv", c.csv}, {"--json", c.json}}, run.inputs());
   SlidingOptions o;
   o.sigma = c.sigma;
-  // (A time-dependent mu, like g below: the value at the window's start, or the schedule's end.)
-  o.mu = std::isfinite(c.mu) ? c.mu
-                             : case_number_at(run, "fluid", "mu", std::isfinite(c.t_from) ? c.t_from : INFINITY,
-                                              1.296e-3);
+  // (A time-dependent mu, like g below: the value at the window's start, or the schedule's end;
+  // so too the values a restart's --set changed.)
+  const double t_case = std::isfinite(c.t_from) ? c.t_from : INFINITY;
+  const RunSeries then = case_at(run, t_case);
+  o.mu = std::isfinite(c.mu) ? c.mu : case_number_at(then, "fluid", "mu", t_case, 1.296e-3);
   const double rho0 = case_number(run, "particles", "rho0", 1000, /*positive=*/true);
   o.rho = std::isfinite(c.rho) ? c.rho : rho0;
   // With a time-dependent g (e.g. tilted after start-up), the gravity in effect at the start
   // of the analysis window, or at the end of the schedule when no window is given.
-  const Vec3 gvec = case_gravity_at(run, std::isfinite(c.t_from) ? c.t_from : INFINITY);
+  const Vec3 gvec = case_gravity_at(then, t_case);
   o.g = std::isfinite(c.g) ? c.g : norm(gvec);
   const double dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", NAN, /*positive=*/true);
   if (!(dx > 0)) throw std::runtime_error(run.dir + ": no run.json with particles.dx; pass --dx");
@@ -1208,7 +1335,13 @@ int analyze_sliding_cli(const SlidingCli& c) {
   for (const auto& [t, path] : run.snapshots) {
     const Snapshot s = read_snapshot(path);
     auto [idx, pos] = fluid_of(s);
-    if (pos.empty()) throw std::runtime_error(path + ": no fluid particles");
+    if (pos.empty()) {
+      // (a run that ended out of fluid, or whose droplet had not come in yet: as contact-angle's
+      // snapshots without a fit, left out with a note; the window needs two with fluid)
+      std::fprintf(stderr, "pfsph: note: %s (t = %.6g s): no fluid particles; left out%s\n", path.c_str(), s.time,
+                   s.time >= o.t_from && s.time <= o.t_to ? "" : " (outside the window)");
+      continue;
+    }
     if (periodic.any()) {
       if (!have_reference) reference = periodic_centre(pos, periodic);
       unwrap_near(pos, reference, periodic);
@@ -1257,8 +1390,8 @@ int analyze_sliding_cli(const SlidingCli& c) {
                 p.v_particles, p.v_cross);
   std::printf("steady velocity v: %.6g m/s (centroid fit %.6g m/s); drift dv/dt %.4g m/s^2 (%.3g of v over the window)\n",
               r.v, r.v_centroid_fit, r.drift, r.drift_rel);
-  std::printf("V = N dx^3 (N = %zu): %.6g m^3; from the densities: %.6g m^3\n", r.n_particles, r.volume,
-              r.volume_measured);
+  std::printf("V = N dx^3 (N = %zu): %.6g m^3; from the core density, N m0/rho_core: %.6g m^3\n", r.n_particles,
+              r.volume, r.volume_measured);
   std::printf("Ca = mu v/sigma (Eq. 4.29): %.6g; Bo = rho g V^(2/3)/sigma (Eq. 4.30): %.6g; Bo sin(alpha): %.6g\n",
               r.Ca, r.Bo, r.Bo_sin_alpha);
   std::printf("(sigma %.6g N/m, mu %.6g Pa s, rho %.6g kg/m^3, g %.6g m/s^2)\n", o.sigma, o.mu, o.rho, o.g);
@@ -1377,13 +1510,21 @@ RunSeries load_run_with_case(const std::string& dir) {
 }
 
 // `text` (an axis with a sign), or else the axis of gravity's largest component pointing along
-// gravity (down) or against it (up); an error without gravity.
+// gravity (down) or against it (up); an error without gravity. Gravity: at the last snapshot's
+// time (a gravity.g_schedule, e.g. g switched on after a start at g = 0: static g alone would
+// be 0), or, when it is 0 there, the first nonzero point of the schedule.
 AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, bool up) {
   if (!text.empty()) return axis_direction_option("--axis", text);
-  const Vec3 g = case_vec3(run, "gravity", "g", Vec3{0, -9.81, 0});
+  const double t_last = run.snapshots.back().first;
+  const RunSeries then = case_at(run, t_last);
+  Vec3 g = case_gravity_at(then, t_last);
+  if (const nlohmann::json pts = case_key(then, "gravity", "g_schedule"); !(norm(g) > 0) && pts.is_array())
+    for (std::size_t k = 0; k < pts.size() && !(norm(g) > 0); ++k)
+      if (pts[k].is_array() && !pts[k].empty() && pts[k][0].is_number())
+        g = case_gravity_at(then, pts[k][0].get<double>());
   int a = 0;
   for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
-  if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity: pass --axis");
+  if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity (gravity.g and its schedule are 0): pass --axis");
   const double down = g[a] < 0 ? -1.0 : 1.0;
   return {a, up ? -down : down};
 }
@@ -1495,6 +1636,14 @@ struct InfiltrationCli {
 };
 
 int analyze_infiltration_cli(const InfiltrationCli& c) {
+  // (an inverted plan: the option's values named, not the library's "empty plan")
+  for (int a = 0; a < 2 && c.lat_lo.size() == 2 && c.lat_hi.size() == 2; ++a)
+    if (!(c.lat_hi[a] > c.lat_lo[a]))
+      throw std::runtime_error(fmt::format("--lateral-lo {:g} {:g} --lateral-hi {:g} {:g}: expected hi > lo on both "
+                                           "axes (on the {} axis of the plan hi {:g} <= lo {:g})",
+                                           c.lat_lo[0], c.lat_lo[1], c.lat_hi[0], c.lat_hi[1],
+                                           a == 0 ? "first" : "second", c.lat_hi[a],
+                                           c.lat_lo[a]));
   const RunSeries run = load_run_with_case(c.run);
   check_outputs({{"--csv", c.csv}, {"--series-csv", c.series_csv}, {"--json", c.json}}, run.inputs());
   InfiltrationOptions o;
@@ -1541,6 +1690,23 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
           o.lateral_lo[a] = c.lat_lo.size() == 2 ? c.lat_lo[a] : periodic ? dlo : lo[a] - 0.5 * o.dx;
           o.lateral_hi[a] = c.lat_hi.size() == 2 ? c.lat_hi[a] : periodic ? dhi : hi[a] + 0.5 * o.dx;
         }
+        // The depth's columns (one per dx x dx of the plan) are arrays: a plan of metres at a
+        // dx of 1e-4 m would be 1e10 of them (std::bad_alloc).
+        for (int a = 0; a < 2; ++a)  // (one of the two options given, the other the default)
+          if (!(o.lateral_hi[a] > o.lateral_lo[a]))
+            throw std::runtime_error(fmt::format(
+                "--lateral-lo/--lateral-hi: the plan's axis {} runs from {:g} to {:g} m: expected hi > lo",
+                "xyz"[lat[a]], o.lateral_lo[a], o.lateral_hi[a]));
+        double columns = 1;
+        for (int a = 0; a < 2; ++a)
+          columns *= std::max(1.0, std::ceil((o.lateral_hi[a] - o.lateral_lo[a]) / o.dx - 1e-9));
+        const double most = std::max(1e6, 4.0 * double(n_porous));
+        if (!(columns <= most))
+          throw std::runtime_error(fmt::format(
+              "{}the plan [{:g}, {:g}] x [{:g}, {:g}] m spans {:.4g} columns of dx = {:g} m, more than {:.4g} "
+              "(the larger of 1e6 and 4 x the {} porous particles): expected a plan about the matrix, in m",
+              c.lat_lo.size() == 2 ? "--lateral-lo/--lateral-hi: " : "", o.lateral_lo[0], o.lateral_hi[0],
+              o.lateral_lo[1], o.lateral_hi[1], columns, o.dx, most, n_porous));
       }
       if (n_porous == 0)
         throw std::runtime_error(path + ": no porous particles (written with an older pfsph that left solids "
