@@ -523,7 +523,7 @@ void RichardsCoupling::restore_state(const std::string& bytes, const Communicato
     initial_ = boundary_in_ = removed_ = 0;  // (the totals live on the root)
   }
   pending_dt_ = 0;
-  if (version == 2) {
+  if (version >= 2) {
     // Between sub-cycled updates the time step reads the bound of the last update.
     std::memcpy(&pending_dt_, bytes.data() + 36, sizeof(double));
     std::memcpy(&dt_bound_, bytes.data() + 44, sizeof(double));
