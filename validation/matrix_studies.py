@@ -102,7 +102,7 @@ def study_water_column(T):
         r = next(row for row in rows if row[0] == picked[t])
         rel = abs(r[3] - r[4]) / r[4]
         if t >= WC_CHECK_FROM:
-            worst = max(worst, rel)
+            worst = max(worst, rel) if math.isfinite(rel) else math.inf  # (max() would drop a NaN)
         fields += [(f"level_{t:g}s_mm", r[1] * 1e3), (f"level_ref_{t:g}s_mm", r[2] * 1e3),
                    (f"infiltration_err_{t:g}s", rel), (f"front_{t:g}s_mm", r[5] * 1e3),
                    (f"front_ref_{t:g}s_mm", r[6] * 1e3)]
@@ -192,6 +192,7 @@ FW_Q = [6.0e-7, 1.8e-6, 4.0e-6]          # m^3/s: the published 3e-6, 9e-6, 2e-5
 FW_Q_PUBLISHED = [3.0e-6, 9.0e-6, 2.0e-5]
 FW_TSTAR_PUBLISHED = [2.11, 1.38, 1.24]
 FW_DETA_PUBLISHED = [0.71, 0.25, 0.18]   # at t = 3 s
+FW_TSTAR_MIN = 0.95   # no t* below this: permeable walls cannot speed the arrival (0.05: an arrival time's noise)
 FW_APERTURE, FW_WIDTH = 2.0e-3, 1.0e-2
 
 
@@ -281,12 +282,14 @@ def study_fracture_walls(T):
     a2.set_xscale("log")
     _axes(a2, "Q per 1 cm of width (m^3/s)")
     _save(T, fig, study)
-    drift = max(r["drift"] for r in res.values())
+    drift = float(np.max([r["drift"] for r in res.values()]))  # (np.max keeps a NaN, max() drops it)
     finite = all(math.isfinite(v) for v in tstars + detas)
-    # Table 6.2's trends: t* above 1 at the lowest Q and smaller at the highest (a lower bound
-    # at the lowest Q is enough for both: the true t* is larger still; not at the highest),
-    # Delta eta positive and falling with Q.
-    ok = (finite and not bounds[-1] and tstars[0] > 1.0 and tstars[-1] < tstars[0]
+    # Table 6.2's trends: t* above 1 at the lowest Q and approaching 1 at the highest (a lower
+    # bound at the lowest Q is enough: the true t* is larger still; not at the highest), no
+    # t* below 1 beyond the noise of an arrival time (permeable walls cannot make the water
+    # arrive sooner), Delta eta positive and falling with Q.
+    ok = (finite and not bounds[-1] and tstars[0] > 1.0 and abs(tstars[-1] - 1.0) < abs(tstars[0] - 1.0)
+          and all(t > FW_TSTAR_MIN for t in tstars)
           and all(d > 0 for d in detas) and detas[0] > detas[1] > detas[2] and drift < 1e-9)
     fields += [("max_water_drift", drift), ("t_end_s", res[(FW_Q[0], "permeable")]["t_end"]),
                ("run_s", sum(r["wall"] for r in res.values()))]

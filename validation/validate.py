@@ -1116,7 +1116,7 @@ def column_against_reference(pf, study, sets, times_h, psi_b, title, water_table
     ax.grid(alpha=0.3)
     write_png(fig, study)
     series = list(csv.DictReader(open(os.path.join(rd, "series.csv"))))
-    drift = max(abs(float(r["water_drift"])) for r in series)
+    drift = float(np.max(np.abs([float(r["water_drift"]) for r in series])))  # (keeps a NaN: max() drops it)
     s_mean, se_mean = float(np.mean(s_all)), float(np.mean(se_all))
     ok = se_mean <= RC_SE_PUBLISHED and drift < 1e-9
     fields = [("SE_mean_m", se_mean), ("s_mean_m", s_mean), ("SE_published_m", RC_SE_PUBLISHED)] + fields
@@ -1467,6 +1467,11 @@ SL_BARS_ALPHAS = [30.0, 60.0, 90.0]
 SL_G_SCALES = [1, 10]
 SL_R2_MIN = 0.95             # linear fit of Ca against Bo sin(alpha), smooth surface
 SL_INTERCEPT_MAX = 0.2       # |intercept| / largest smooth Ca
+# The steady Ca is extrapolated (v_inf = A tau): only where a drag shows within the record.
+# A fit whose tau sits at the scan's end, or more than this many times the fitted record,
+# sees no drag: a droplet accelerating freely at g sin(alpha) would make Ca_inf proportional
+# to Bo sin(alpha) whatever the physics, a line that cannot fail.
+SL_TAU_MAX_RECORDS = 10.0
 SL_SURFACE_Y = 0.0           # slab / bar tops
 
 
@@ -1615,6 +1620,9 @@ def study_droplet_sliding(pf):
     slope, icpt, r2, icpt_rel = linear(xs[lin], ys[lin])
     slope_w, icpt_w, r2_w, icpt_rel_w = linear(xs[lin], ysw[lin])
     taus = col("smooth", "tau_s")
+    open_ends = col("smooth", "tau_at_scan_end")
+    record = t_end - SL_FIT_FROM
+    tau_over_record = float(np.max(taus)) / record
     # Bars (Fig. 4.21): the window velocity, parallel against perpendicular, per inclination.
     ratio = {}
     for gs in SL_G_SCALES:
@@ -1653,10 +1661,12 @@ def study_droplet_sliding(pf):
     write_png(fig, study)
 
     ok = (r2 >= SL_R2_MIN and icpt_rel <= SL_INTERCEPT_MAX and bool(np.all(ys > 0)) and all(faster)
-          and len(faster) >= 3 and int(lin.sum()) >= 3)
+          and len(faster) >= 3 and int(lin.sum()) >= 3
+          and not bool(np.any(open_ends)) and tau_over_record <= SL_TAU_MAX_RECORDS)
     fields = [("smooth_R2", r2), ("smooth_slope", slope), ("smooth_intercept", icpt), ("intercept_rel", icpt_rel),
               ("window_R2", r2_w), ("window_slope", slope_w), ("window_intercept_rel", icpt_rel_w),
               ("tau_ms_min", float(taus.min()) * 1e3), ("tau_ms_max", float(taus.max()) * 1e3),
+              ("tau_over_record_max", tau_over_record), ("fits_at_scan_end", int(np.sum(open_ends))),
               ("static_theta_deg", static_theta)]
     for r in rows:
         if r["surface"] == "smooth":
@@ -1665,7 +1675,7 @@ def study_droplet_sliding(pf):
         for a, p, q in ratio[gs]:
             tag = "" if gs == 1 else f"g{gs}_"
             fields += [(f"v_par_{tag}a{a:.0f}", p), (f"v_perp_{tag}a{a:.0f}", q)]
-    fields += [("R2_min", SL_R2_MIN), ("intercept_rel_max", SL_INTERCEPT_MAX), ("window_ms", SL_WINDOW * 1e3),
+    fields += [("R2_min", SL_R2_MIN), ("tau_over_record_limit", SL_TAU_MAX_RECORDS), ("intercept_rel_max", SL_INTERCEPT_MAX), ("window_ms", SL_WINDOW * 1e3),
                ("run_s", wall)]
     return ok, fields
 
@@ -1896,6 +1906,13 @@ def main():
         except ImportError as e:  # (a study's Python module missing: the other studies still run)
             ok, fields = False, [("error", '"' + f"a Python module is missing: {e.name or e} (Debian: "
                                   "scripts/install-deps.sh installs python3-numpy, -scipy, -matplotlib)" + '"')]
+        except KeyboardInterrupt:
+            raise
+        except Exception as e:  # (an analysis that found nothing to fit, a reference that did not
+            # converge, a damaged output: this study FAILs with the reason, the others still run)
+            import traceback
+            traceback.print_exc()
+            ok, fields = False, [("error", '"' + f"{type(e).__name__}: {e}".replace('"', "'") + '"')]
         dt = time.time() - t0
         failed |= not ok
         if args.set:
