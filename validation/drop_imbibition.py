@@ -70,8 +70,14 @@ def study(pf, h, read_vtu, snapshots, write_csv, log, out_dir, cases_dir, plt):
     nf = np.array([float(r["n_fluid"]) for r in series])
     wm = np.array([float(r["water_matrix"]) for r in series])
     drift = float(np.max(np.abs([float(r["water_drift"]) for r in series])))
+    # The free water left, as a fraction of the water that stayed: the fluid's and the carried
+    # remainder's over the initial water less what left the domain (escape = "remove" flings
+    # a few particles off; counted as absorbed, their water would shorten the time).
+    wr = np.array([float(r["water_removed"]) for r in series])
+    wc = np.array([float(r.get("water_carried") or 0.0) for r in series])
+    escaped = int(float(series[-1].get("escaped") or 0))
     w0 = wf[0]
-    frac = wf / w0
+    frac = (wf + wc) / (w0 - wr)
     hit = np.nonzero(frac <= ABSORBED_FRACTION)[0]
     absorption = float(t[hit[0]]) if len(hit) else None
     gone = np.nonzero(nf == 0)[0]
@@ -139,12 +145,17 @@ def study(pf, h, read_vtu, snapshots, write_csv, log, out_dir, cases_dir, plt):
         fields += [("absorption_time_s", "not_reached"), ("run_end_s", float(t[-1])),
                    ("fluid_fraction_left", float(frac[-1])), ("absorption_extrapolated_s", float(est))]
         ok_t = False
-    ok_d = bool(pinned) and abs(d_med - D_PUBLISHED) / D_PUBLISHED <= TOLERANCE
+    # pinned: the median near 3.9 mm and the diameter's range over the window within the
+    # tolerance too (a receding contact line has the right median on its way down)
+    d_range = (max(pinned) - min(pinned)) / D_PUBLISHED if pinned else float("nan")
+    ok_d = bool(pinned) and abs(d_med - D_PUBLISHED) / D_PUBLISHED <= TOLERANCE and d_range <= TOLERANCE
     fields += [("published_s", T_PUBLISHED), ("thesis_sim_s", T_SIM_PUBLISHED),
                ("last_particle_s", last_particle if last_particle is not None else "not_reached"),
                ("contact_diameter_mm", d_med * 1e3), ("published_diameter_mm", D_PUBLISHED * 1e3),
                ("contact_diameter_min_mm", 1e3 * min(pinned) if pinned else float("nan")),
                ("contact_diameter_max_mm", 1e3 * max(pinned) if pinned else float("nan")),
+               ("contact_diameter_range_rel", d_range), ("escaped_particles", escaped),
+               ("escaped_water_fraction", float(wr[-1] / w0)),
                ("max_water_drift", drift), ("fluid_particles", int(nf[0])),
                ("solid_particles", int(float(series[0]["n_solid"]))),
                ("steps", int(float(series[-1]["step"]))), ("run_s", wall)]

@@ -506,19 +506,39 @@ CA_WINDOW = 3.0e-3  # s: average the snapshots of the last 3 ms
 CA_TOL = 5.0
 
 
+class AngleSeries(list):
+    """(t, angle) pairs of the snapshots that gave an angle; t_last: the run's last snapshot
+    time; failed: the times of those that gave none."""
+    t_last = None
+    failed = ()
+
+
 def angle_series(pf, rd, surface_y=None):
-    out = []
+    out, failed, t_last = AngleSeries(), [], None
     for t, s in snapshots(rd):
+        t_last = t
         try:
             a = pf.contact_angle(s, surface_y)
         except RunError:
-            continue  # e.g. a droplet not yet touching: no outline near the surface
+            failed.append(t)  # e.g. a droplet not yet touching: no outline near the surface
+            continue
         out.append((t, a))
+    out.t_last, out.failed = t_last, tuple(failed)
     return out
 
 
 def window_stats(series, window):
+    if not series:
+        raise ValueError("no snapshot gave a contact angle")
     t_end = series[-1][0]
+    # The window is the run's last: a snapshot in it without an angle (the droplet broke up,
+    # left the surface) must not move the window back to earlier, good snapshots unnoticed.
+    t_last = getattr(series, "t_last", None)
+    if t_last is not None:
+        missing = [t for t in series.failed if t >= t_last - window - 2e-5]
+        if missing:
+            raise ValueError(f"{len(missing)} snapshot(s) of the last {window * 1e3:g} ms gave no contact angle "
+                             f"(t = {', '.join(f'{t:.4g}' for t in missing[:5])} s)")
     sel = [(t, a) for t, a in series if t >= t_end - window - 2e-5]  # snapshot times lag the nominal ones by < 1 step
     tx = np.array([a["theta_x_deg"] for _, a in sel])
     tz = np.array([a["theta_z_deg"] for _, a in sel])
