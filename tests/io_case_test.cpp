@@ -288,6 +288,43 @@ TEST(CaseFile, SelfAffineSurfaceWithinThePeriod) {
   EXPECT_HAS(msg, "axis x is periodic with period 0.001 m, and the self-affine surface spans");
 }
 
+// Bars, blocks and sinusoids spanning a periodic axis their pattern varies along must repeat
+// a whole number of times in the period, or the pattern breaks at the seam: refused at the
+// key that sets the repeat, with what would fit. Along an axis the pattern does not vary on,
+// or on a surface shorter than the period, the seam is harmless.
+TEST(CaseFile, PatternedSurfaceFitsItsPeriodicAxis) {
+  const std::string bars = "type = \"bars\"\nbase = 4.0e-4\nH = 1.0e-4\nl = 1.0e-4\n";
+  // 4 patterns of l + d = 2.5e-4 m in the 1 mm period of x
+  EXPECT_NO_THROW(load_case(write_case("bars_fit", surface_floor_case("[true, false, true]", bars + "d = 1.5e-4"))));
+  // 3.33 patterns: refused at surface.d
+  const std::string text = surface_floor_case("[true, false, true]", bars + "d = 2.0e-4");
+  std::string msg = error_of(write_case("bars_seam", text));
+  EXPECT_HAS(msg, fmt::format(":{}: key 'body.floor.surface.d'", line_of(text, "d = 2.0e-4")));
+  EXPECT_HAS(msg, "the bars surface repeats every l + d = 0.0003 m along x, which is periodic with period 0.001 m");
+  EXPECT_HAS(msg, "3.33333 patterns, so the pattern breaks at the seam");
+  EXPECT_HAS(msg, "l + d = 0.000333333 m (3 patterns, d = 0.000233333 m) or l + d = 0.00025 m (4 patterns, d = 0.00015 m)");
+  // the same bars along x vary along z only: a closed z has no seam; a periodic z has one
+  EXPECT_NO_THROW(load_case(write_case("bars_along_x", surface_floor_case("[true, false, false]",
+                                                                          bars + "d = 2.0e-4\nbars_along = \"x\""))));
+  EXPECT_HAS(error_of(write_case("bars_along_x_z", surface_floor_case("[false, false, true]",
+                                                                      bars + "d = 2.0e-4\nbars_along = \"x\""))),
+             "along z, which is periodic");
+  // a closed x, or a surface ending a dx or more before the seam
+  EXPECT_NO_THROW(load_case(write_case("bars_closed", surface_floor_case("[false, false, true]", bars + "d = 2.0e-4"))));
+  EXPECT_NO_THROW(load_case(write_case(
+      "bars_short", replaced(text, "hi = [1.0e-3, 2.5e-4, 1.0e-3]", "hi = [9.5e-4, 2.5e-4, 1.0e-3]"))));
+  // a sinusoid of 3 periods fits; of 2.5 it kinks (refused at surface.T); blocks on z too
+  const std::string sine = "type = \"sinusoidal\"\nbase = 4.0e-4\nA = 5.0e-5\n";
+  EXPECT_NO_THROW(load_case(write_case("sine_fit", surface_floor_case("[true, false, true]", sine + "T = 3.33333333333333e-4"))));
+  msg = error_of(write_case("sine_seam", surface_floor_case("[true, false, true]", sine + "T = 4.0e-4")));
+  EXPECT_HAS(msg, "key 'body.floor.surface.T'");
+  EXPECT_HAS(msg, "a kink in the sinusoid");
+  EXPECT_HAS(msg, "T = 0.0005 m (2 periods) or T = 0.000333333 m (3 periods)");
+  const std::string blocks = "type = \"blocks\"\nbase = 4.0e-4\nH = 1.0e-4\nl = 1.0e-4\nd = 2.0e-4";
+  EXPECT_HAS(error_of(write_case("blocks_z", surface_floor_case("[false, false, true]", blocks))),
+             "the blocks surface repeats every l + d = 0.0003 m along z");
+}
+
 TEST(CaseFile, DuplicateNameAndForeignKeys) {
   std::string text = replaced(kBase, "name = \"drop\"", "name = \"floor\"");
   std::string path = write_case("duplicate", text);

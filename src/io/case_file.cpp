@@ -1033,6 +1033,52 @@ void check_self_affine_extent(const Table& t, const BodySpec& b, const CaseConfi
                              nodes[0], nodes[1]));
 }
 
+// Bars, blocks and sinusoids on a periodic x or z. A surface spanning the axis meets itself
+// at the seam (and one longer than the period folds its sites onto the first period's: the
+// first claim wins): unless the period is a whole number of the pattern's, two bars merge
+// there or one is cut, or the sinusoid kinks: a silent defect under the droplet. Along an
+// axis the pattern does not vary on (flat surfaces, bars along it) the seam is harmless.
+// Self-affine surfaces: check_self_affine_extent.
+void check_surface_periodic_extent(const Table& t, const BodySpec& b, const CaseConfig& c) {
+  const SurfaceSpec& s = b.surface;
+  const double eps = 1e-6 * c.dx;
+  for (int a : {0, 2}) {
+    if (!c.periodic[a]) continue;
+    const char ax = "xyz"[a];
+    const double period = c.hi[a] - c.lo[a], extent = b.hi[a] - b.lo[a];
+    // (the axis along which the pattern varies: u is x, w is z)
+    const bool carries = s.type == "blocks" || s.type == "dual-sinusoidal" ||
+                         (s.type == "sinusoidal" && a == 0) ||
+                         (s.type == "bars" && a == (s.bars_along == "x" ? 2 : 0));
+    // (a surface a dx or more shorter than the period ends inside the domain: no seam)
+    if (!carries || extent <= period - c.dx) continue;
+    const bool rect = s.type == "bars" || s.type == "blocks";
+    const double pattern = rect ? s.l + s.d : s.T;
+    const double n = period / pattern;
+    if (std::round(n) >= 1 && std::abs(period - std::round(n) * pattern) <= eps) continue;
+    // (what would fit: the whole numbers of patterns either side of n, at least one)
+    const double fewer = std::max(1.0, std::floor(n)), more = std::max(1.0, std::ceil(n));
+    auto fit = [&](double k) {
+      const double p = period / k;
+      if (!rect) return fmt::format("T = {:.6g} m ({:g} periods)", p, k);
+      return p > s.l ? fmt::format("l + d = {:.6g} m ({:g} patterns, d = {:.6g} m)", p, k, p - s.l)
+                     : fmt::format("l + d = {:.6g} m ({:g} patterns)", p, k);
+    };
+    const string fits = fewer == more ? fit(fewer) : fit(fewer) + " or " + fit(more);
+    const string domains = fewer == more ? fmt::format("{:.6g} m", more * pattern)
+                                         : fmt::format("{:.6g} or {:.6g} m", fewer * pattern, more * pattern);
+    t.fail(rect ? "surface.d" : "surface.T",
+           fmt::format("the {0} surface repeats every {1} = {2:.6g} m along {3}, which is periodic with "
+                       "period {4} m ([domain] hi.{3} - lo.{3}) and which the surface spans: {5:.6g} "
+                       "patterns, so the pattern breaks at the seam ({6}); expected a period that "
+                       "is a whole number of {1}: e.g. {7}, a domain period of {8}, a closed {3} "
+                       "axis, or a surface at least a dx shorter than the period",
+                       s.type, rect ? "l + d" : "T", pattern, ax, period, n,
+                       rect ? "two bars or blocks merge there, or one is cut" : "a kink in the sinusoid",
+                       fits, domains));
+  }
+}
+
 // Reads a non-negative integer seed (a required key unless `def` is given).
 std::uint64_t read_seed(const Table& t, const char* key, std::optional<std::uint64_t> def) {
   const toml::node* n = t.get(key);
@@ -1256,6 +1302,7 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   }
   if (b.shape == "surface") read_surface(t, b.surface, c.dx);
   if (b.shape == "surface" && b.surface.type == "self-affine") check_self_affine_extent(t, b, c);
+  else if (b.shape == "surface") check_surface_periodic_extent(t, b, c);
   // An inclined surface across a whole periodic x meets itself at the seam a height
   // L tan(angle) apart: a cliff, and a wall thinner than h there.
   if (b.shape == "surface" && b.surface.inclination_deg != 0 && c.periodic[0] &&
