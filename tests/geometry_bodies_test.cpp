@@ -219,6 +219,27 @@ TEST(Bodies, CylinderCountMatchesVolumeOnEveryAxis) {
   }
 }
 
+// A cylinder one period long along a periodic axis holds every layer of that axis once,
+// wherever its ends lie: on site positions too (as for boxes above: the site at the upper
+// end and its image at the lower could both round out, a hole one layer wide at the seam).
+TEST(Bodies, ACylinderOnePeriodLongHoldsEveryLayerWhereverItsEndsLie) {
+  CaseConfig c = domain({0, 0, 0}, {1e-3, 1e-3, 40 * kDx});
+  c.periodic[2] = true;
+  std::size_t disc = 0;
+  for (int k = 0; k <= 40; ++k) {
+    const double center_z = -1.05e-3 + k * 0.25 * kDx;  // ends on, between and beside the sites
+    c.bodies = {cylinder("c", {5e-4, 5e-4, center_z}, 2e-4, 2, 40 * kDx)};
+    Particles p;
+    build_bodies(c, p);
+    std::map<long, std::size_t> layers;
+    for (const auto& [i, j, kk] : sites(c, p)) ++layers[kk];
+    EXPECT_EQ(layers.size(), 40u) << "center.z = " << center_z;
+    if (disc == 0) disc = layers.begin()->second;
+    for (const auto& [kk, n] : layers) EXPECT_EQ(n, disc) << "layer " << kk << ", center.z = " << center_z;
+    EXPECT_EQ(p.size(), 40 * disc) << "center.z = " << center_z;
+  }
+}
+
 TEST(Bodies, VelocityAndMaterial) {
   CaseConfig c = domain({0, 0, 0}, {1e-3, 1e-3, 1e-3});
   BodySpec w = box("w", {0, 0, 0}, {1e-3, 2e-4, 1e-3});

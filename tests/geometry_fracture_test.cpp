@@ -202,6 +202,28 @@ seed = 11)";
             inside + 1e-12);
 }
 
+// Walls one period long on a periodic y hold every layer of y once, wherever their ends lie:
+// on site positions too (the site at the far end and its image at the near one could both
+// round out: a hole one layer wide across both walls at the seam). 50 layers of y.
+TEST(Fracture, WallsOnePeriodLongHoldEveryLayerWhereverTheirEndsLie) {
+  using case_test::replaced;
+  const std::string base = replaced(replaced(fracture_case("roughness = \"flat\""), "periodic = [true, false, false]",
+                                             "periodic = [true, true, false]"),
+                                    "length = 6.0e-3", "length = 1.0e-2");
+  std::size_t row = 0;
+  for (int k = 0; k <= 40; ++k) {
+    const double oy = -3.05e-3 + k * 0.25 * kDx;  // ends on, between and beside the sites
+    CaseConfig c;
+    const Particles p = build(fmt::format("one-period-{}", k),
+                              replaced(base, "origin = [0.0, 0.0, 0.0]", fmt::format("origin = [0.0, {:.17g}, 0.0]", oy)), &c);
+    std::map<long, std::size_t> layers;
+    for (const auto& [i, j, kk] : sites(p, c)) ++layers[j];
+    EXPECT_EQ(layers.size(), 50u) << "origin.y = " << oy;
+    if (row == 0) row = layers.begin()->second;
+    for (const auto& [j, n] : layers) EXPECT_EQ(n, row) << "layer " << j << ", origin.y = " << oy;
+  }
+}
+
 TEST(Fracture, CaseFileChecks) {
   using case_test::replaced;
   const std::string ok = fracture_case("roughness = \"flat\"");

@@ -320,9 +320,12 @@ class Builder {
     // site that lies on a face is then in the body at lo and out at hi however its images
     // round, so a body one period long holds every site once (a site at hi whose image at lo
     // rounded below lo was in neither, and the body had a hole one layer wide at the seam).
+    // So are a cylinder's ends (along its axis only: across it the round surface is judged
+    // with its own tolerance, and spheres have no faces).
     Vec3 hair;
     if (b.shape == "box" || b.shape == "surface")
       for (int a = 0; a < 3; ++a) hair[a] = lat_.periodic[a] ? 1e-9 * cfg_.dx : 0.0;
+    if (b.shape == "cylinder" && lat_.periodic[b.axis]) hair[b.axis] = 1e-9 * cfg_.dx;
     for (auto k = k0; k <= k1; ++k)
       for (auto j = j0; j <= j1; ++j)
         for (auto i = i0; i <= i1; ++i) {
