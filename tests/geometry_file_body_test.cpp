@@ -353,4 +353,40 @@ Atoms
   ASSERT_EQ(p.n_local, 2u);
   EXPECT_EQ(p.kind[1], Kind::solid);
   EXPECT_EQ(p.material[1], 0);  // rock
+
+  // With Atom Type Labels the Masses comment's name still maps ("wall" below, labelled
+  // "solid"); and a label that names no role defers to it when the body has no types table.
+  write_file("labelled.data", R"(labelled types
+
+2 atoms
+2 atom types
+0 2e-3 xlo xhi
+0 2e-3 ylo yhi
+0 2e-3 zlo zhi
+
+Atom Type Labels
+
+1 water
+2 solid
+
+Masses
+
+1 8e-9 # fluid
+2 8e-9 # glass
+
+Atoms
+
+1 1 1e-4 1e-4 1e-4
+2 2 3e-4 1e-4 1e-4
+)");
+  const std::string labelled = "[[body]]\nname = \"imp\"\nshape = \"file\"\nfile = \"labelled.data\"\n";
+  for (const std::string types : {std::string("types = { water = \"fluid\", glass = \"rock\" }\n"), std::string()}) {
+    const CaseConfig cl = load_case(write_case("geometry_file_body", "labelled", std::string(kHead) + labelled + types));
+    Particles q;
+    build_bodies(cl, q);
+    ASSERT_EQ(q.n_local, 2u) << types;
+    EXPECT_EQ(q.kind[0], Kind::fluid) << types;
+    EXPECT_EQ(q.kind[1], Kind::solid) << types;
+    EXPECT_EQ(q.material[1], types.empty() ? 1 : 0) << types;  // the Masses name glass; the table's rock
+  }
 }

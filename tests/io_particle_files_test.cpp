@@ -56,6 +56,8 @@ Velocities
 
 7 0 0 0
 1 0.1 -0.2 0.3
+2 0.0 0.0 0.0
+3 0.0 0.0 0.0
 )";
 
 }  // namespace
@@ -89,6 +91,7 @@ TEST(LammpsData, HandWrittenFileKnownValues) {
   EXPECT_DOUBLE_EQ(d.vx[0], 0.1);
   EXPECT_DOUBLE_EQ(d.vz[0], 0.3);
   EXPECT_DOUBLE_EQ(d.vx[1], 0.0);
+  EXPECT_EQ(d.mass_names[1], "rock");
 }
 
 TEST(LammpsData, OtherAtomStylesAndTypeLabels) {
@@ -148,6 +151,17 @@ TEST(LammpsData, MalformedFilesNameTheLine) {
              "tilt.data:9: a triclinic box");
   EXPECT_HAS(error_reading(write_file("vel.data", with("1 0.1 -0.2 0.3", "9 0.1 -0.2 0.3"))),
              "vel.data:25: Velocities: atom id 9 is not in the Atoms section");
+  // Velocities: one line per atom, as LAMMPS reads them (an atom left out started at rest)
+  EXPECT_HAS(error_reading(write_file("veltwice.data", with("3 0.0 0.0 0.0", "1 0.0 0.0 0.0"))),
+             "veltwice.data:27: Velocities: atom id 1 appears twice (also line 25)");
+  EXPECT_HAS(error_reading(write_file("velshort.data", with("3 0.0 0.0 0.0\n", ""))),
+             "velshort.data:24: the Velocities section has 3 lines for the 4 atoms: atom id 3 (line 20) has "
+             "none; expected one line 'id vx vy vz' per atom");
+  // A general triclinic box (LAMMPS's avec/bvec/cvec header) is refused, not read as orthogonal.
+  EXPECT_HAS(error_reading(write_file("general.data", with("0.0 2.0e-3 zlo zhi", "0.0 2.0e-3 zlo zhi\n1 0 0 avec"))),
+             "general.data:9: a general triclinic box (header line '... avec') is not supported");
+  EXPECT_HAS(error_reading(write_file("origin.data", with("0.0 2.0e-3 zlo zhi", "0.0 2.0e-3 zlo zhi\n0 0 0 abc origin"))),
+             "origin.data:9: a general triclinic box (header line '... abc origin') is not supported");
   EXPECT_HAS(error_reading(write_file("missing.data", "x")), "missing.data:1");
   EXPECT_HAS(error_reading("/nonexistent/p.data"), "/nonexistent/p.data: cannot open the particle file");
   EXPECT_HAS(error_reading(write_file("p.txt", "1\n")), "p.txt: cannot tell the particle file format");

@@ -421,7 +421,8 @@ class Builder {
         const std::pair<std::string, std::string>* matched = nullptr;
         for (const auto& entry : fs.types) {
           const auto& [label, what] = entry;
-          if (label == d.labels[t] || (!d.names[t].empty() && label == d.names[t])) {
+          const bool by_mass_name = t < d.mass_names.size() && !d.mass_names[t].empty() && label == d.mass_names[t];
+          if (label == d.labels[t] || (!d.names[t].empty() && label == d.names[t]) || by_mass_name) {
             if (matched && matched->second != what)
               throw CaseError(fmt::format(
                   "{}:{}: body '{}': types maps the file's type {} twice, as '{}' by the key '{}' and as '{}' "
@@ -433,6 +434,8 @@ class Builder {
         }
       } else {
         role[t] = role_named(d.names[t].empty() ? d.labels[t] : d.names[t]);
+        // (an Atom Type Label that names no role: the Masses comment may)
+        if (!role[t] && t < d.mass_names.size() && !d.mass_names[t].empty()) role[t] = role_named(d.mass_names[t]);
       }
     }
 

@@ -208,6 +208,14 @@ ParticleFileData read_lammps(const string& path) {
       d.box_lo[a] = lo;
       d.box_hi[a] = hi;
       have_box[a] = true;
+    } else if ((tok.size() == 4 && (tok[3] == "avec" || tok[3] == "bvec" || tok[3] == "cvec")) ||
+               (tok.size() == 5 && tok[3] == "abc" && tok[4] == "origin")) {
+      // (LAMMPS's general triclinic box: positions in a rotated, skewed frame; read as an
+      // axis-aligned box they would land elsewhere, silently)
+      in.fail(fmt::format("a general triclinic box (header line '... {}') is not supported: the "
+                          "domain is an axis-aligned box; write the file with an orthogonal box "
+                          "(xlo xhi, ylo yhi, zlo zhi)",
+                          tok.size() == 4 ? string(tok[3]) : string("abc origin")));
     } else if (tok.size() == 6 && tok[3] == "xy" && tok[4] == "xz" && tok[5] == "yz") {
       double t[3];
       for (int k = 0; k < 3; ++k)
@@ -226,6 +234,7 @@ ParticleFileData read_lammps(const string& path) {
     in.fail("the header has no '<N> atom types' line (expected before the first section)");
   d.masses.assign(std::size_t(n_types), std::numeric_limits<double>::quiet_NaN());
   d.mass_line.assign(std::size_t(n_types), 0);
+  d.mass_names.assign(std::size_t(n_types), string());
   for (std::int64_t t = 1; t <= n_types; ++t) {
     d.labels.push_back(std::to_string(t));
     d.names.emplace_back();
@@ -383,6 +392,7 @@ ParticleFileData read_lammps(const string& path) {
           if (!comment.empty() && d.names[std::size_t(type - 1)].empty()) {
             string_view w = comment.substr(0, comment.find_first_of(" \t"));
             d.names[std::size_t(type - 1)] = string(w);
+            d.mass_names[std::size_t(type - 1)] = string(w);
           }
         } else {
           type_label[std::size_t(type - 1)] = string(tok[1]);
@@ -402,13 +412,28 @@ ParticleFileData read_lammps(const string& path) {
     d.vx.assign(d.size(), 0.0);
     d.vy.assign(d.size(), 0.0);
     d.vz.assign(d.size(), 0.0);
+    // (LAMMPS wants one line per atom: a second line for an id, or an atom without one, is
+    // an error there too; a missing one here would start at rest unnoticed)
+    std::vector<std::uint32_t> given(d.size(), 0);  // the Velocities line of each atom
     for (const Vel& v : vels) {
       auto it = index_of_id.find(v.id);
       if (it == index_of_id.end())
         in.fail_at(v.line, fmt::format("Velocities: atom id {} is not in the Atoms section", v.id));
+      if (given[it->second] != 0)
+        in.fail_at(v.line, fmt::format("Velocities: atom id {} appears twice (also line {})", v.id,
+                                       given[it->second]));
+      given[it->second] = v.line;
       d.vx[it->second] = v.v[0];
       d.vy[it->second] = v.v[1];
       d.vz[it->second] = v.v[2];
+    }
+    if (vels.size() != d.size()) {
+      std::size_t first = 0;
+      while (given[first] != 0) ++first;
+      in.fail_at(vels.front().line,
+                 fmt::format("the Velocities section has {} lines for the {} atoms: atom id {} (line {}) "
+                             "has none; expected one line 'id vx vy vz' per atom",
+                             vels.size(), d.size(), ids[first], d.line[first]));
     }
   }
   return d;

@@ -31,6 +31,9 @@ struct ParticleFileData {
   // A name per label: LAMMPS Atom Type Labels, or the first word of a Masses line's comment
   // (`pfsph export` writes "2 8e-09 # rock"); "" when there is none. CSV/XYZ: the label.
   std::vector<std::string> names;
+  // LAMMPS: the first word of each type's Masses comment ("" when none), kept apart from
+  // `names` since an Atom Type Label takes that place: a case's types table may use either.
+  std::vector<std::string> mass_names;
   std::vector<double> vx, vy, vz;     // empty unless the file has velocities
   // LAMMPS only
   bool has_box = false;
