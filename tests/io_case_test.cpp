@@ -325,6 +325,29 @@ TEST(CaseFile, PatternedSurfaceFitsItsPeriodicAxis) {
              "the blocks surface repeats every l + d = 0.0003 m along z");
 }
 
+// A surface's default depth is 5 dx, or h in whole layers when the kernel reaches deeper;
+// one given thinner than h is warned of (water on it would see too few solid particles).
+TEST(CaseFile, SurfaceThicknessCoversTheKernelSupport) {
+  const std::string text = surface_floor_case("[true, false, true]", "base = 4.0e-4");
+  EXPECT_DOUBLE_EQ(load_case(write_case("thick_default", text)).bodies.at(0).surface.thickness, 5 * 5e-5);
+  // h = 6.4 dx: 7 layers
+  const CaseConfig wide = load_case(write_case("thick_wide_h", replaced(text, "h = 1.71e-4", "h = 3.2e-4")));
+  EXPECT_NEAR(wide.bodies.at(0).surface.thickness, 7 * 5e-5, 1e-15);
+  auto thin_warnings = [](const CaseConfig& k) {
+    std::vector<std::string> w;
+    for (const auto& m : k.warnings)
+      if (m.find("thinner than the kernel support") != std::string::npos) w.push_back(m);
+    return w;
+  };
+  EXPECT_TRUE(thin_warnings(wide).empty());
+  const std::string thin = replaced(text, "base = 4.0e-4", "base = 4.0e-4\nthickness = 1.0e-4");
+  const auto w = thin_warnings(load_case(write_case("thick_thin", thin)));
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_HAS(w[0], fmt::format(":{}: key 'body.floor.surface.thickness': a surface 0.0001 m deep is "
+                                        "thinner than the kernel support h = 0.000171 m",
+                                        line_of(thin, "thickness = 1.0e-4")));
+}
+
 TEST(CaseFile, DuplicateNameAndForeignKeys) {
   std::string text = replaced(kBase, "name = \"drop\"", "name = \"floor\"");
   std::string path = write_case("duplicate", text);

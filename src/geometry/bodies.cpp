@@ -470,7 +470,7 @@ class Builder {
             where, cfg_.materials[r.material].name, b.name, cfg_.file, b.source_line));
       porous_made += porous;
       double pos[3] = {d.x[n] + fs.offset.x, d.y[n] + fs.offset.y, d.z[n] + fs.offset.z};
-      std::int64_t idx[3];
+      std::int64_t idx[3] = {0, 0, 0};
       double worst = 0;
       for (int a = 0; a < 3; ++a) {
         const double lo = cfg_.lo[a], len = cfg_.hi[a] - cfg_.lo[a];
@@ -498,7 +498,8 @@ class Builder {
         // (the cell it falls in; one in the partial cell at a closed hi has a cell of its own)
         idx[a] = std::min<std::int64_t>(
             owners_.cells(a) - 1, std::max<std::int64_t>(0, std::int64_t(std::floor((pos[a] - lo) / cfg_.dx))));
-        worst = std::max(worst, std::abs(pos[a] - lat_.site(idx[0], idx[1], idx[2])[a]));
+        // (the site's coordinate along a alone: the other indices are not set yet)
+        worst = std::max(worst, std::abs(pos[a] - (cfg_.lo[a] + (double(idx[a]) + 0.5) * cfg_.dx)));
       }
       if (worst > 0.25 * cfg_.dx && b.overlap != "keep") ++off_site;
       if (!claim(idx, bi, where)) continue;

@@ -130,6 +130,8 @@ class Table {
     return t_->at_path(k).node();
   }
 
+  // "file:line" of key k (of the table where k is absent): for warnings.
+  string where(string_view k) const { return locate(file_, get(k), line_); }
   [[noreturn]] void fail(string_view k, const string& msg) const {
     throw CaseError(fmt::format("{}: key '{}': {}", locate(file_, get(k), line_), key(k), msg));
   }
@@ -951,7 +953,8 @@ void reject_foreign_keys(Table& t, const char* selector, const string& chosen,
   }
 }
 
-void read_surface(const Table& body, SurfaceSpec& s, double dx) {
+void read_surface(const Table& body, SurfaceSpec& s, CaseConfig& c) {
+  const double dx = c.dx;
   Table t = body.sub("surface", {"type", "base", "thickness", "H", "l", "d", "A", "T",
                                  "inclination_deg", "bars_along", "zeta", "delta", "seed"});
   const std::vector<string> types = {"flat",       "bars",           "blocks",
@@ -997,7 +1000,16 @@ void read_surface(const Table& body, SurfaceSpec& s, double dx) {
     s.seed = static_cast<std::uint64_t>(*n->value<std::int64_t>());
     s.dx = dx;
   }
-  if (s.thickness == 0) s.thickness = 5 * dx;
+  // Default: 5 layers, or the kernel support h in whole layers if that is deeper, so that a
+  // fluid particle on the surface sees a full kernel of solid particles below it.
+  const double support = std::ceil(c.h / dx - 1e-9) * dx;
+  if (s.thickness == 0) s.thickness = std::max(5 * dx, support);
+  else if (s.thickness < c.h * (1 - 1e-9))
+    c.warnings.push_back(fmt::format(
+        "{}: key '{}': a surface {:.4g} m deep is thinner than the kernel support h = {:.4g} m: "
+        "water on it sees too few solid particles below (its density and the wall force fall "
+        "short) unless another solid body lies under it; the default ({:.4g} m) is at least h",
+        t.where("thickness"), t.key("thickness"), s.thickness, c.h, std::max(5 * dx, support)));
 }
 
 // A self-affine height field has one node per lattice spacing and is periodic over the
@@ -1300,7 +1312,7 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
                                  "lo = [{}, {}, {}]",
                                  b.hi.x, b.hi.y, b.hi.z, b.lo.x, b.lo.y, b.lo.z));
   }
-  if (b.shape == "surface") read_surface(t, b.surface, c.dx);
+  if (b.shape == "surface") read_surface(t, b.surface, c);
   if (b.shape == "surface" && b.surface.type == "self-affine") check_self_affine_extent(t, b, c);
   else if (b.shape == "surface") check_surface_periodic_extent(t, b, c);
   // An inclined surface across a whole periodic x meets itself at the seam a height
