@@ -69,18 +69,31 @@ SeriesWriter::SeriesWriter(std::string path, std::vector<std::string> columns,
       legacy_ = true;
       kept = line + "\n";
     }
+    std::string damaged;
     while (std::getline(in, line)) {
       if (in.eof()) break;  // last line without '\n': cut off by a kill mid-write
       const auto cells = split(line);
-      if (cells.size() != columns_.size()) continue;  // damaged line
       double step = 0;
-      const std::string& c = cells[step_col];
-      auto [ptr, ec] = std::from_chars(c.data(), c.data() + c.size(), step);
-      if (ec != std::errc() || ptr != c.data() + c.size()) continue;
+      bool row = cells.size() == columns_.size();
+      if (row) {
+        const std::string& c = cells[step_col];
+        auto [ptr, ec] = std::from_chars(c.data(), c.data() + c.size(), step);
+        row = ec == std::errc() && ptr == c.data() + c.size();
+      }
+      if (!row) {  // damaged (an edit, a disk error): set aside, not lost
+        damaged += line + "\n";
+        ++damaged_rows_;
+        continue;
+      }
       if (step <= static_cast<double>(restart_step)) {
         kept += line + "\n";
         last_kept_step_ = static_cast<long long>(step);
       }
+    }
+    if (damaged_rows_ > 0) {  // (before the rewrite: a failure here leaves the file as it was)
+      std::string before;
+      if (std::filesystem::exists(damaged_path())) before = read_file(damaged_path());
+      write_file_atomic(damaged_path(), before + damaged);
     }
   }
   write_file_atomic(path_, kept);
@@ -115,6 +128,10 @@ void SeriesWriter::row(const std::vector<double>& values) {
   }
 }
 
+void SeriesWriter::sync() {
+  if (::fsync(fileno(file_.get())) != 0)
+    throw std::runtime_error("SeriesWriter: cannot write '" + path_ + "' to the disk: " + std::strerror(errno));
+}
 
 int SeriesTable::column(const std::string& name) const {
   for (std::size_t k = 0; k < columns.size(); ++k)

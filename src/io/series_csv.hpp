@@ -29,6 +29,13 @@ class SeriesWriter {
   long long last_kept_step() const { return last_kept_step_; }
   const std::vector<std::string>& columns() const { return columns_; }
   bool legacy() const { return legacy_; }
+  // Append mode: the lines of the existing file that were no row (a wrong number of cells,
+  // no step): left out of the rewritten file and kept in `damaged_path()` (appended), where
+  // the caller says so. 0 when there were none.
+  std::size_t damaged_rows() const { return damaged_rows_; }
+  std::string damaged_path() const { return path_ + ".damaged"; }
+  // Flushes the rows to the disk (fsync): a checkpoint written after it has its rows there.
+  void sync();
 
  private:
   struct Closer {
@@ -39,6 +46,7 @@ class SeriesWriter {
   std::unique_ptr<std::FILE, Closer> file_;
   long long last_kept_step_ = -1;
   bool legacy_ = false;
+  std::size_t damaged_rows_ = 0;
 };
 
 // A series.csv read back (analysis tools): the header's column names and one row of numbers

@@ -318,6 +318,10 @@ PvdCollection PvdCollection::load(const std::string& pvd_path) {
         c.entries_.emplace_back(parse_num<double>(need(t, "timestep"), "timestep"), need(t, "file"));
     });
     if (!collection) throw std::runtime_error("not a VTKFile of type Collection");
+    // (a file cut short, or a line lost, may end before its closing tags: entries missing)
+    const std::size_t end = text.rfind("</Collection>");
+    if (end == std::string::npos || text.find("</VTKFile>", end) == std::string::npos)
+      throw std::runtime_error("it ends before </Collection></VTKFile>: cut short or damaged");
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot parse '" + pvd_path + "': " + e.what());
   }

@@ -21,6 +21,7 @@
 #include "core/cell_grid.hpp"
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
+#include "io/case_record.hpp"
 #include "io/checkpoint.hpp"
 #include "io/run_overrides.hpp"
 #include "io/series_csv.hpp"
@@ -125,6 +126,42 @@ std::string read_file_or_empty(const std::string& path) {
 // The key of a checkpoint's record (extra_json) that marks it as written at the end of a
 // finished run; not a case value, so left out of the restart's comparison with the case.
 constexpr const char* kFinishedKey = "checkpoint.written_at_the_end";
+// The key of the record's whole case (case_record, since session 31): a restart judges the
+// run's case files by it, not only by restart_fixed_part.
+constexpr const char* kCaseKey = "checkpoint.case";
+
+// Refuses a restart whose case files (DIR/case.toml with DIR/overrides.txt) no longer give the
+// case the checkpoint was written with (`recorded`, at simulated time t): an edit of the run's
+// case would re-label its history (run.json, and the analyses of its earlier snapshots, would
+// take the new value for the whole run), where a restart's --set is recorded from its time on.
+// The overrides in force at t: those up to the restart marker before t, or up to one at t (a
+// restart at t that wrote this checkpoint, e.g. stopped by an output that failed).
+void check_case_unedited(const std::string& dir, const nlohmann::json& recorded, double t) {
+  const std::vector<OverrideSegment> segments = read_override_segments(dir + "/overrides.txt", false);
+  std::optional<nlohmann::json> loaded;
+  for (const bool at_t : {false, true}) {
+    const std::vector<std::string>* lines = &segments.front().lines;
+    for (const auto& s : segments)
+      if (at_t ? s.t_after <= t : s.t_after < t) lines = &s.lines;
+    nlohmann::json now;
+    try {
+      now = case_record(load_case(dir + "/case.toml", *lines));
+    } catch (const CaseError&) {
+      continue;  // (no longer loads as it was: the restart's own load judges it)
+    }
+    if (first_difference(recorded, now).empty()) return;
+    if (!loaded) loaded = now;
+  }
+  if (!loaded) return;
+  const std::string key = first_difference(recorded, *loaded);
+  throw CaseError(fmt::format(
+      "{0}/case.toml (with {0}/overrides.txt): '{1}' is {2}, but the run that wrote the checkpoint "
+      "(t = {3:.6g} s) had {4}: the run's case was edited since, which would re-label its history "
+      "(run.json and the analyses of its earlier snapshots would take the new value for the whole "
+      "run); restore the file, and give the change to the restart instead, which overrides.txt "
+      "records from this time on: pfsph run --restart {0} --set {1}={2}",
+      dir, key, (*loaded)[key].dump(), t, recorded[key].dump()));
+}
 
 std::string previous_status(const std::string& dir) {
   try {
@@ -222,6 +259,7 @@ class Run {
       pvd_ = restarted && fs::exists(out_ + "/snapshots.pvd")
                  ? std::make_unique<PvdCollection>(PvdCollection::load(out_ + "/snapshots.pvd"))
                  : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
+      if (restarted) check_snapshot_list();
       // The row an interruption wrote off the series_every grid is dropped: the continued
       // series is the uninterrupted run's. (A finished run extended keeps its end's row, as
       // it keeps its end's snapshot.)
@@ -248,8 +286,17 @@ class Run {
       std::size_t n_snapshots = 0;
       if (root_) {
         pvd_->truncate_after(sim_->time());
-        pvd_->write();
+        try {  // (disk full, permissions: the run stops as at an output that fails, exit 5)
+          pvd_->write();
+        } catch (const std::exception& e) {
+          if (series_error.empty()) series_error = output_failure(e);
+        }
         kept_step = series_->last_kept_step();
+        if (series_->damaged_rows() > 0)
+          std::fprintf(stderr, "pfsph: warning: %s/series.csv had %zu damaged line%s (not rows of its columns): "
+                       "left out of it, kept in %s\n",
+                       out_.c_str(), series_->damaged_rows(), series_->damaged_rows() == 1 ? "" : "s",
+                       series_->damaged_path().c_str());
         // (rows lost before the restart: a cut or replaced file; the run goes on, and says so)
         // (only the restart step's own row missing: a run stopped there by an output that
         // failed, whose checkpoint holds that step; it is written below)
@@ -299,11 +346,6 @@ class Run {
       } else {
         snapshot_due = n_snapshots == 0;  // (the first snapshot, of step 0)
       }
-      if (root_) {
-        std::error_code ec;
-        fs::remove(out_ + "/interrupted_state.vtu", ec);  // (the state this run continues from)
-        fs::remove(out_ + "/unstable_state.vtu", ec);     // (a stop this run goes past, or meets again)
-      }
     } else {
       next_snapshot_ = c.snapshot_every;
     }
@@ -321,13 +363,25 @@ class Run {
     if (restarted && !opt_.overrides.empty()) {
       sim_->comm().barrier();  // (every rank has read overrides.txt)
       if (root_) {
-        std::string ov = read_file_or_empty(out_ + "/overrides.txt");
-        if (!ov.empty() && ov.back() != '\n') ov += '\n';
-        // (the marker: analyses of the snapshots before it use the values above it)
-        ov += restart_marker_line(sim_->time(), sim_->step_count()) + "\n";
-        for (const auto& o : opt_.overrides) ov += o + "\n";
-        write_file_atomic(out_ + "/overrides.txt", ov);
+        try {
+          std::string ov = read_file_or_empty(out_ + "/overrides.txt");
+          if (!ov.empty() && ov.back() != '\n') ov += '\n';
+          // (the marker: analyses of the snapshots before it use the values above it)
+          ov += restart_marker_line(sim_->time(), sim_->step_count()) + "\n";
+          for (const auto& o : opt_.overrides) ov += o + "\n";
+          write_file_atomic(out_ + "/overrides.txt", ov);
+        } catch (const std::exception& e) {
+          // (the run stops before its first step: its --set values never took effect)
+          if (start_error.empty())
+            start_error = output_failure(e) + " (overrides.txt: this restart's --set values are not recorded; "
+                                              "give them again when continuing)";
+        }
       }
+    }
+    if (restarted && root_ && start_error.empty()) {
+      std::error_code ec;
+      fs::remove(out_ + "/interrupted_state.vtu", ec);  // (the state this run continues from)
+      fs::remove(out_ + "/unstable_state.vtu", ec);     // (a stop this run goes past, or meets again)
     }
     if (from_fallback_ && root_) {
       // The damaged checkpoint.bin is set aside: the next checkpoint would otherwise rotate it
@@ -563,8 +617,23 @@ class Run {
     try {
       write_run_json(status, reason);
     } catch (const std::exception& e) {
-      if (code != 5) throw;
-      std::fprintf(stderr, "pfsph: run.json not updated either: %s\n", e.what());
+      // (disk full, permissions) An output that fails: the run's other files stand; a
+      // finished run says so with exit 5, as for any output, and a stop for another reason
+      // keeps its own code and diagnosis.
+      if (code == 5) {
+        std::fprintf(stderr, "pfsph: run.json not updated either: %s\n", e.what());
+      } else {
+        const std::string kept = last_checkpoint_step_ == ~0ull
+                                     ? std::string("no checkpoint was written")
+                                     : fmt::format("checkpoint.bin holds step {}", last_checkpoint_step_);
+        std::fprintf(stderr, "pfsph: error: run.json could not be written (it still says \"running\"): %s\n",
+                     e.what());
+        if (code == 0) {
+          code = 5;
+          std::fprintf(stderr, "pfsph: %s, the run's end; free space (or fix the permissions), then write "
+                       "run.json with: pfsph run --restart %s\n", kept.c_str(), out_.c_str());
+        }
+      }
     }
     if (root_)
       for (const auto& w : end_warnings_) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
@@ -603,6 +672,46 @@ class Run {
   double particle_steps_per_s() const {
     return step_seconds_ > 0 ? particle_steps_ / step_seconds_ : 0;
   }
+  // A restart numbers its snapshots on from the list's entries up to the checkpoint's time:
+  // the list must be the run's (snap_000000, snap_000001, ... in time order), and no snapshot
+  // it leaves out may be of a time the run has passed (a damaged or edited snapshots.pvd),
+  // or the continued run would write over it. Snapshots after the checkpoint's time are the
+  // ones the continued run writes again.
+  void check_snapshot_list() const {
+    const std::string pvd = out_ + "/snapshots.pvd";
+    const auto& e = pvd_->entries();
+    for (std::size_t k = 0; k < e.size(); ++k) {
+      const std::string expected = fmt::format("snapshots/snap_{:06d}.vtu", k);
+      if (e[k].second != expected || (k > 0 && !(e[k].first > e[k - 1].first)))
+        throw CaseError(fmt::format("{}: entry {} is '{}' at t = {} s, where the run's list has {} after "
+                                    "t = {} s: the list is damaged or edited, and the restart would number "
+                                    "its snapshots wrongly; restore snapshots.pvd (it lists the run's "
+                                    "snapshots/snap_NNNNNN.vtu files with their times, in order)",
+                                    pvd, k + 1, e[k].second, e[k].first, expected,
+                                    k > 0 ? e[k - 1].first : 0.0));
+    }
+    std::size_t kept = 0;
+    while (kept < e.size() && e[kept].first <= sim_->time()) ++kept;
+    const double slack = time_slack(std::max(sim_->time(), 1e-300));
+    std::error_code ec;
+    for (const auto& f : fs::directory_iterator(out_ + "/snapshots", ec)) {
+      const std::string name = f.path().filename().string();
+      unsigned k = 0;
+      if (name.size() != 15 || std::sscanf(name.c_str(), "snap_%6u.vtu", &k) != 1 || k < kept) continue;
+      double t = 0;
+      try {
+        t = read_vtu(f.path().string()).time;
+      } catch (const std::exception&) {
+        continue;  // (not a snapshot the run wrote whole: the continued run's replaces it)
+      }
+      if (t < sim_->time() - slack)
+        throw CaseError(fmt::format("{}: snapshots/{} holds t = {} s, before the checkpoint's t = {} s, but the "
+                                    "list does not have it (it has {} snapshot{} up to then): the list is "
+                                    "damaged or edited, and the restart would write over that snapshot; "
+                                    "restore snapshots.pvd, or move the file away",
+                                    pvd, name, t, sim_->time(), kept, kept == 1 ? "" : "s"));
+    }
+  }
   void write_series() {
     const std::vector<double> row = series_row(*sim_);  // (collective)
     if (root_) series_->row(row);
@@ -636,7 +745,11 @@ class Run {
     // (invalid UTF-8 in a path: U+FFFD, as in the restart's comparison below)
     nlohmann::json fixed = restart_fixed_part(cfg_);
     fixed[kFinishedKey] = finished;  // (not part of the case: taken out before the comparison)
+    fixed[kCaseKey] = case_record(cfg_);  // (the whole case: see check_case_unedited)
     m.extra_json = fixed.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    // (the rows up to this step on the disk before the checkpoint that continues after them:
+    // after a power loss the checkpoint is not newer than the rows)
+    if (root_ && series_) series_->sync();
     save_checkpoint(out_, sim_->particles(), m, sim_->comm());  // (collective, after engine_state's)
     // Several ranks: the restart from this checkpoint rebuilds at its first step; so does
     // this run (bit-identical continuations).
@@ -939,7 +1052,7 @@ void check_restart_overrides(const std::string& dir, const std::vector<std::stri
 constexpr const char* kRunFiles[] = {"run.json", "series.csv", "snapshots.pvd", "checkpoint.bin",
                                      "checkpoint.prev.bin", "unstable_state.vtu",
                                      "interrupted_state.vtu", "checkpoint.damaged.bin", "case.toml",
-                                     "overrides.txt"};
+                                     "overrides.txt", "series.csv.damaged"};
 
 // NAME.tmp.PID of one of the run's files (io/atomic_file.hpp): what a process killed while
 // writing leaves behind.
@@ -965,17 +1078,49 @@ void remove_stale_temp_files(const std::string& out) {
   }
 }
 
-void remove_earlier_run(const std::string& out) {
-  for (const char* f : kRunFiles) fs::remove(out + "/" + f);
+// --force: an earlier run's files are moved aside into DIR/.pfsph-replaced until the new
+// case is built, so that a case that does not build loses nothing (restore_earlier_run puts
+// them back); once it is built, drop_earlier_run deletes them. Only the run's own files move.
+constexpr const char* kReplaced = ".pfsph-replaced";
+
+void restore_earlier_run(const std::string& out);
+
+void set_aside_earlier_run(const std::string& out) {
+  const fs::path aside = fs::path(out) / kReplaced;
+  if (fs::exists(aside)) restore_earlier_run(out);  // (an earlier --force stopped while building)
+  fs::create_directories(aside / "snapshots");
   remove_stale_temp_files(out);
-  const fs::path snaps = out + "/snapshots";
+  for (const char* f : kRunFiles)
+    if (fs::exists(fs::path(out) / f)) fs::rename(fs::path(out) / f, aside / f);
+  const fs::path snaps = fs::path(out) / "snapshots";
   if (!fs::is_directory(snaps)) return;
-  std::vector<fs::path> old;  // collected first: removing while iterating is unspecified
+  std::vector<fs::path> old;  // collected first: renaming while iterating is unspecified
   for (const auto& e : fs::directory_iterator(snaps)) {
     const std::string name = e.path().filename().string();
     if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) old.push_back(e.path());
   }
-  for (const auto& f : old) fs::remove(f);
+  for (const auto& f : old) fs::rename(f, aside / "snapshots" / f.filename());
+}
+
+// Puts what set_aside_earlier_run moved back (over what the new run wrote in its place).
+void restore_earlier_run(const std::string& out) {
+  const fs::path aside = fs::path(out) / kReplaced;
+  for (const fs::path& dir : {aside, aside / "snapshots"}) {
+    if (!fs::is_directory(dir)) continue;
+    const fs::path to = dir == aside ? fs::path(out) : fs::path(out) / "snapshots";
+    fs::create_directories(to);
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.is_regular_file()) files.push_back(e.path());
+    for (const auto& f : files) fs::rename(f, to / f.filename());
+  }
+  fs::remove_all(aside);
+}
+
+// (what cannot be deleted stays aside, out of the new run's way)
+void drop_earlier_run(const std::string& out) {
+  std::error_code ec;
+  fs::remove_all(fs::path(out) / kReplaced, ec);
 }
 
 }  // namespace
@@ -1096,6 +1241,12 @@ int run_case(const RunOptions& opt) {
         }
         if (then.contains(kFinishedKey) && then[kFinishedKey].is_boolean()) finished_checkpoint = then[kFinishedKey].get<bool>();
         then.erase(kFinishedKey);
+        // (the whole case is judged after the fixed part: a fixed key's edit cannot be a --set)
+        std::optional<nlohmann::json> recorded_case;
+        if (then.contains(kCaseKey)) {
+          recorded_case = then[kCaseKey];
+          then.erase(kCaseKey);
+        }
         for (auto& [key, value] : then.items())  // (checkpoints before session 24 record it)
           if (key.starts_with("body.") && value.is_object()) {
             value.erase("resolved");
@@ -1125,6 +1276,7 @@ int run_case(const RunOptions& opt) {
               "comes from another run)",
               out, what, file->path()));
         }
+        if (recorded_case) check_case_unedited(out, *recorded_case, m.time);
       }
       try {
         sim = std::make_unique<Simulation>(cfg, *file, comm);
@@ -1157,6 +1309,7 @@ int run_case(const RunOptions& opt) {
       // What DIR/case.toml and DIR/overrides.txt held before the run wrote its copies: a
       // build that fails puts them back (the case run may be DIR/case.toml itself).
       std::optional<std::string> case_before, overrides_before;
+      bool set_aside = false;  // (--force: the earlier run's files moved aside, see set_aside_earlier_run)
       // The root writes; a failure (a path that cannot be a directory) must reach every
       // rank, or the others would wait for it in the build's collectives.
       std::string write_error;
@@ -1177,13 +1330,23 @@ int run_case(const RunOptions& opt) {
                                         out, opt.case_path));
           if (fs::is_regular_file(out + "/case.toml")) case_before = read_file(out + "/case.toml");
           if (fs::is_regular_file(out + "/overrides.txt")) overrides_before = read_file(out + "/overrides.txt");
-          if (opt.force) remove_earlier_run(out);
+          if (opt.force) {
+            set_aside_earlier_run(out);
+            set_aside = true;
+          }
           write_file_atomic(out + "/case.toml", case_text);
           std::string ov;
           for (const auto& o : opt.overrides) ov += o + "\n";
           write_file_atomic(out + "/overrides.txt", ov);
         } catch (const std::exception& e) {
           write_error = fmt::format("--out {}: {}", out, e.what());
+          if (set_aside) {
+            try {
+              restore_earlier_run(out);
+            } catch (const std::exception& r) {
+              write_error += fmt::format("; the earlier run's files are in {}/{}: {}", out, kReplaced, r.what());
+            }
+          }
         }
       }
       write_error = comm.broadcast(write_error);
@@ -1212,10 +1375,19 @@ int run_case(const RunOptions& opt) {
             };
             put_back(out + "/case.toml", case_before);
             put_back(out + "/overrides.txt", overrides_before);
+            if (set_aside) {
+              try {
+                restore_earlier_run(out);
+              } catch (const std::exception& e) {
+                std::fprintf(stderr, "pfsph: warning: the earlier run's files stay in %s/%s: %s\n", out.c_str(),
+                             kReplaced, e.what());
+              }
+            }
           }
         }
         throw;
       }
+      if (set_aside && comm.root()) drop_earlier_run(out);
       const Diagnostics d = sim->diagnostics();
       if (!opt.quiet && comm.root()) {
         std::string ranks;
