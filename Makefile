@@ -23,7 +23,7 @@ test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
 # Physics validation studies (long; see docs/validation.md). STUDY=<name> runs one, GROUP=
-# engine|fractures|matrix one capability's (engine: about an hour);
+# engine|fractures|matrix one capability's (engine: about 15 min);
 # SET="key=value ..." overrides case keys in every run and VALIDATE_OUT=DIR keeps such a
 # sensitivity study's results apart from validation/out; RANKS=N runs every case on N MPI
 # ranks (with THREADS=T threads each, default 1); JOBS=N runs a study's independent runs N

@@ -305,11 +305,16 @@ std::runtime_error contact_angle_failure(const std::string& where, const std::ex
       e.what(), surface_y, surface_given ? "from --surface-y" : "the top of all solid particles' cells"));
 }
 
+std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path, const CaseConfig& cfg);
+
 int analyze_contact_angle(const std::string& snap_path, const std::string& case_path, double surface_y,
                           bool surface_given, const std::string& json, const std::string& csv) {
   check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
-  const Snapshot s = read_snapshot(snap_path);
+  Snapshot s = read_snapshot(snap_path);
   const CaseConfig cfg = case_of_snapshot(snap_path, case_path, s.time);
+  // (output.solids_every_snapshot = false: the surface from the run's first snapshot, as
+  // the run mode takes it; the porous solids a later one keeps need not be the top)
+  if (!surface_given) add_first_snapshot_solids(s, snap_path, cfg);
   std::vector<Vec3> fluid;
   double top = -1e300;
   for (std::size_t i = 0; i < s.position.size(); ++i) {

@@ -3,8 +3,9 @@
 #  - a restart's --set values apply after its time: overrides.txt gets a marker line, and
 #    contact-angle's s_sf, droplet-pressure's s_ff, sliding's mu and front's K_s of the
 #    snapshots before the restart use the values before it; a comment line is accepted;
-#  - droplet-pressure of a later snapshot of a run with output.solids_every_snapshot = false
-#    takes the solids from the run's first snapshot (or warns when there is none);
+#  - droplet-pressure (and contact-angle's surface) of a later snapshot of a run with
+#    output.solids_every_snapshot = false takes the solids from the run's first snapshot (or
+#    warns when there is none);
 #  - sliding leaves out snapshots without fluid;
 #  - sliding's Bo_measured volume is N m0/rho_core (the droplet's core density);
 #  - --from after --to is refused up front (contact-angle over a run, front, sliding);
@@ -102,6 +103,14 @@ expect_rc 0 dp-r2 "$PFSPH" analyze droplet-pressure r2/snapshots/snap_000002.vtu
 [[ $(num dp-r2.json P_virial) == $(num dp.json P_virial) ]] ||
   fail "(b) P_virial $(num dp-r2.json P_virial) without the walls, expected $(num dp.json P_virial) (walls from the first snapshot)"
 grep -q "warning: .* solid particles lie within" dp-r2.err || fail "(b) no near-wall warning: $(cat dp-r2.err)"
+# contact-angle of that snapshot takes its surface from the first snapshot's solids too (the
+# top of the box's lid here, where no droplet sits: the same failure as with the walls in the
+# snapshot, where it had found no solid particles at all)
+expect_rc 2 ca-r "$PFSPH" analyze contact-angle r/snapshots/snap_000002.vtu
+expect_rc 2 ca-r2 "$PFSPH" analyze contact-angle r2/snapshots/snap_000002.vtu
+grep -q "surface y = 0.0028 m, the top of all solid particles' cells" ca-r.err || fail "(b) contact-angle r: $(cat ca-r.err)"
+grep -q "surface y = 0.0028 m, the top of all solid particles' cells" ca-r2.err ||
+  fail "(b) contact-angle without the walls in the snapshot: $(cat ca-r2.err)"
 cp r2/snapshots/snap_000002.vtu lone.vtu
 expect_rc 0 dp-lone "$PFSPH" analyze droplet-pressure lone.vtu --case r2/case.toml --json dp-lone.json
 grep -q "warning: lone.vtu holds no solid particles, but the case has solid bodies" dp-lone.err ||

@@ -908,7 +908,7 @@ void warn_fixed_dt(CaseConfig& c) {
 void read_run(const Table& top, CaseConfig& c) {
   Table t = top.sub("run", {"skin", "seed", "damping", "decomposition_axis"});
   if (const toml::node* n = t.get("skin"); n && n->is_string()) {
-    if (*n->value<string>() != "auto") t.expected("skin", "a number >= 0 (fraction of h) or \"auto\"");
+    if (*n->value<string>() != "auto") t.expected("skin", "a number from 0 to 1 (fraction of h) or \"auto\"");
     c.skin_auto = true;
     c.skin = 0.05;
   } else {
@@ -930,7 +930,7 @@ void read_output(const Table& top, CaseConfig& c) {
                     {"snapshot_every", "series_every", "checkpoint_every", "solids_every_snapshot"});
   c.snapshot_every = t.number("snapshot_every", 0.0, Sign::non_negative,
                               "snapshot interval, s; 0 = first and last only");
-  c.series_every = t.count("series_every", 50, "steps between time-series rows; 0 = none");
+  c.series_every = t.count("series_every", 50, "steps between time-series rows; 0 = the first and last rows only");
   c.checkpoint_every = t.count("checkpoint_every", 5000, "steps; 0 = only at the end");
   c.write_solids_every_snapshot = t.boolean("solids_every_snapshot", true);
 }
