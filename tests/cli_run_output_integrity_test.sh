@@ -10,7 +10,9 @@
 # (d) damaged series.csv lines are set aside in series.csv.damaged, with a warning, not
 #     dropped silently;
 # (e) a finished run whose run.json cannot be written at the end exits 5 (an output failed),
-#     not 2, and a restart then writes it.
+#     not 2, and a restart then writes it;
+# (f) a finished restart that ends before an earlier part of the run had got moves that part's
+#     later snapshots to snapshots/superseded/.
 set -euo pipefail
 source "$(dirname "$0")/data/e2e-common.sh"
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -85,5 +87,21 @@ grep -q "checkpoint.bin holds step 3000, the run's end; .*pfsph run --restart fe
 rm -r fe/run.json
 expect_rc 0 e2 "$PFSPH" run --restart fe --threads 1 --quiet
 grep -q '"status": *"finished"' fe/run.json || fail "(e) the restart did not write a finished run.json"
+
+# (f) a finished restart from an older checkpoint that ends before the earlier part had got:
+# that part's later snapshots go to snapshots/superseded/ (an extension then has none of a
+# passed time unlisted); --force sets them aside with the rest
+expect_rc 0 f1 "$PFSPH" run "$CASE" --out ff "${COMMON[@]}" --set time.max_steps=100 --set output.snapshot_every=1e-4
+n=$(grep -c '<DataSet' ff/snapshots.pvd)
+rm ff/checkpoint.bin  # (the restart falls back to checkpoint.prev.bin, step 80)
+expect_rc 0 f2 "$PFSPH" run --restart ff --threads 1 --quiet --set time.max_steps=90
+m=$(grep -c '<DataSet' ff/snapshots.pvd)
+[[ $m -lt $n ]] || fail "(f) expected fewer snapshots after the shorter restart: $m of $n"
+[[ $(ls ff/snapshots/superseded | wc -l) -eq $((n - m)) ]] || fail "(f) superseded: $(ls ff/snapshots/superseded)"
+[[ ! -e ff/snapshots/snap_$(printf %06d "$m").vtu ]] || fail "(f) an unlisted snapshot stayed in snapshots/"
+grep -q "$((n - m)) snapshot files of an earlier part of the run, after this run's end" f2.err || fail "(f) no warning: $(cat f2.err)"
+expect_rc 0 f3 "$PFSPH" run --restart ff --threads 1 --quiet --set time.max_steps=120 --set output.snapshot_every=5e-5
+expect_rc 0 f4 "$PFSPH" run "$CASE" --out ff --force "${COMMON[@]}" --set time.max_steps=20
+[[ ! -e ff/snapshots/superseded ]] || fail "(f) --force kept the earlier run's superseded snapshots"
 
 echo "cli_run_output_integrity_test: OK"

@@ -594,6 +594,23 @@ class Run {
         std::fprintf(stderr, "pfsph: %s; free space (or fix the permissions), then continue with: "
                      "pfsph run --restart %s\n", saved.c_str(), out_.c_str());
     }
+    // A finished restart that ended before an earlier part of the run had got (restarted from
+    // an older checkpoint, an earlier time.end) leaves that part's later snapshots behind: not
+    // in the list, but in the folder, where ParaView's file-series grouping and a later
+    // extension (which refuses unlisted snapshots of a passed time) would meet them. They go
+    // to snapshots/superseded/, kept.
+    if (code == 0 && root_) {
+      try {
+        const std::size_t moved = set_aside_superseded_snapshots();
+        if (moved > 0)
+          end_warnings_.push_back(fmt::format(
+              "{} snapshot file{} of an earlier part of the run, after this run's end and not in snapshots.pvd, "
+              "moved to {}/snapshots/superseded/",
+              moved, moved == 1 ? "" : "s", out_));
+      } catch (const std::exception& e) {
+        end_warnings_.push_back(fmt::format("snapshots of an earlier part of the run could not be set aside: {}", e.what()));
+      }
+    }
     // What the run found (warnings, not progress: printed with --quiet too, and in run.json).
     for (const auto& r : sim_->flows().source_reports(sim_->time()))
       if (r.shortfall_steps > 0)
@@ -711,6 +728,24 @@ class Run {
                                     "restore snapshots.pvd, or move the file away",
                                     pvd, name, t, sim_->time(), kept, kept == 1 ? "" : "s"));
     }
+  }
+  // Moves snapshots/snap_K.vtu with K at or above the list's count to snapshots/superseded/
+  // (replacing an older one there of that name); returns how many.
+  std::size_t set_aside_superseded_snapshots() const {
+    const fs::path dir = fs::path(out_) / "snapshots";
+    std::vector<fs::path> stale;
+    std::error_code ec;
+    for (const auto& f : fs::directory_iterator(dir, ec)) {
+      const std::string name = f.path().filename().string();
+      unsigned k = 0;
+      if (f.is_regular_file() && name.size() == 15 && std::sscanf(name.c_str(), "snap_%6u.vtu", &k) == 1 &&
+          k >= snapshot_index_)
+        stale.push_back(f.path());
+    }
+    if (stale.empty()) return 0;
+    fs::create_directories(dir / "superseded");
+    for (const auto& f : stale) fs::rename(f, dir / "superseded" / f.filename());
+    return stale.size();
   }
   void write_series() {
     const std::vector<double> row = series_row(*sim_);  // (collective)
@@ -1100,6 +1135,7 @@ void set_aside_earlier_run(const std::string& out) {
     if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) old.push_back(e.path());
   }
   for (const auto& f : old) fs::rename(f, aside / "snapshots" / f.filename());
+  if (fs::is_directory(snaps / "superseded")) fs::rename(snaps / "superseded", aside / "superseded");
 }
 
 // Puts what set_aside_earlier_run moved back (over what the new run wrote in its place).
@@ -1114,6 +1150,9 @@ void restore_earlier_run(const std::string& out) {
       if (e.is_regular_file()) files.push_back(e.path());
     for (const auto& f : files) fs::rename(f, to / f.filename());
   }
+  // (the superseded snapshots of the earlier run: a folder, where the new run made none)
+  if (fs::is_directory(aside / "superseded") && !fs::exists(fs::path(out) / "snapshots" / "superseded"))
+    fs::rename(aside / "superseded", fs::path(out) / "snapshots" / "superseded");
   fs::remove_all(aside);
 }
 
