@@ -185,13 +185,13 @@ rc=0
 "$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" --out step-error --threads 1 --set inflow.top.mode=buffer \
   --set inflow.top.Q=1e-2 > step-error.out 2> step-error.err || rc=$?
 [[ $rc -eq 2 ]] || { cat step-error.err >&2; fail "(6) exit $rc, expected 2"; }
-grep -q "run stopped in step 1 (from t = 0 s): inflow 'top': its inlet buffer would move" step-error.err ||
+grep -q "run stopped in step 1 (from t = 0 s): .*e2e-inflow.toml:[0-9]*: inflow 'top': at t = [0-9.e+-]* s its inlet buffer would move" step-error.err ||
   { cat step-error.err >&2; fail "(6) stderr does not say in which step and why"; }
 python3 - <<'PY' || fail "(6) run.json"
 import json
 j = json.load(open("step-error/run.json"))
 assert j["status"] == "failed", j["status"]
-assert j["reason"].startswith("step 1 (from t = 0 s): inflow 'top'"), j["reason"]
+assert j["reason"].startswith("step 1 (from t = 0 s): ") and "e2e-inflow.toml:" in j["reason"] and "inflow 'top'" in j["reason"], j["reason"]
 PY
 rc=0
 "$PFSPH" run --restart step-error > step-restart.out 2> step-restart.err || rc=$?

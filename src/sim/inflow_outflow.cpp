@@ -362,10 +362,10 @@ void InflowOutflow::plan_buffer(Source& s, const Particles& p, double t, std::ui
   const double layers_due = std::floor(off / sp + 1e-9) - double(s.next_layer) + 1.0;
   if (!(layers_due <= double(n_l) + 1.0))
     throw std::runtime_error(fmt::format(
-        "inflow '{}': its inlet buffer would move {:.3g} layers in one step, more than the {} the box "
-        "holds (a speed of {:.3g} m/s for Q = {:.6g} m^3/s through {} sites): expected a smaller "
-        "inflow.{}.Q, or a box wider across the flow",
-        f.name, layers_due, n_l, norm(v), inflow_rate(f, t), s.sites.size(), f.name));
+        "{}:{}: inflow '{}': at t = {:.6g} s its inlet buffer would move {:.3g} layers in one step, more "
+        "than the {} the box holds (a speed of {:.3g} m/s for Q = {:.6g} m^3/s through {} sites): "
+        "expected a smaller inflow.{}.Q, or a box wider across the flow",
+        file_, f.source_line, f.name, t, layers_due, n_l, norm(v), inflow_rate(f, t), s.sites.size(), f.name));
   const auto newest = std::int64_t(std::floor(off / sp + 1e-9));
   for (; s.next_layer <= newest; ++s.next_layer) {
     s.layers.push_back({s.next_layer, next_id + plan.inserted.size()});
