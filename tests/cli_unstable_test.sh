@@ -211,7 +211,7 @@ if command -v mpirun > /dev/null && "$PFSPH" --version | grep -q "with MPI"; the
 import json, re
 j = json.load(open("step-error-mpi/run.json"))
 assert j["status"] == "failed", j["status"]
-assert re.match(r"step 1 \(from t = 0 s\) on rank [01]: inflow 'top'", j["reason"]), j["reason"]
+assert re.match(r"step 1 \(from t = 0 s\) on rank [01]: .*e2e-inflow.toml:[0-9]+: inflow 'top'", j["reason"]), j["reason"]
 PY
 fi
 
