@@ -60,7 +60,8 @@ struct WallTreatment {
       // grad_i W(|r_i - r_j|) = dW/dr e_ij; the sum points towards the fluid partners.
       g[0] += f * nb.dx[k]; g[1] += f * nb.dy[k]; g[2] += f * nb.dz[k];
     }
-    // dW/dr < 0, so -sum f r_ij points from i towards the fluid: that is grad c.
+    // (each f < 0 and r_ij = r_i - r_j points away from partner j, so sum f r_ij points from i
+    // towards the fluid partners: that is grad c)
     const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
     for (int a = 0; a < 3; ++a) n[a] = len > 0 ? g[a] / len : 0.0;
   }
