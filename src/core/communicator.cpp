@@ -1,6 +1,7 @@
 #include "core/communicator.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -14,6 +15,9 @@ namespace pfsph {
 
 #ifdef PFSPH_HAVE_MPI
 namespace {
+// The largest count one MPI call takes (an int): 2^31 - 1 bytes.
+constexpr std::uint64_t kMaxCount = 2147483647;
+
 bool mpi_running() {
   int init = 0, fin = 0;
   MPI_Initialized(&init);
@@ -84,7 +88,7 @@ void Communicator::sendrecv(int dest, const std::string& out, int source, std::s
   if (s == MPI_PROC_NULL) n_in = 0;
   in.resize(n_in);
   // (messages above 2 GiB would need chunks; a slab's halo is far smaller)
-  if (n_out > std::uint64_t(1) << 31 || n_in > std::uint64_t(1) << 31)
+  if (n_out > kMaxCount || n_in > kMaxCount)
     throw std::runtime_error("halo message above 2 GiB: use more ranks");
   MPI_Sendrecv(out.data(), int(n_out), MPI_BYTE, d, 2 * tag + 1, in.data(), int(n_in), MPI_BYTE, s,
                2 * tag + 1, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
@@ -99,7 +103,7 @@ void Communicator::sendrecv_sized(int dest, const std::string& out, int source, 
   const int d = dest < 0 ? MPI_PROC_NULL : dest, s = source < 0 ? MPI_PROC_NULL : source;
   if (s == MPI_PROC_NULL) in_size = 0;
   in.resize(in_size);
-  if (out.size() > std::size_t(1) << 31 || in_size > std::size_t(1) << 31)
+  if (out.size() > kMaxCount || in_size > kMaxCount)
     throw std::runtime_error("halo message above 2 GiB: use more ranks");
   MPI_Status status;
   MPI_Sendrecv(out.data(), int(out.size()), MPI_BYTE, d, 2 * tag + 1, in.data(), int(in_size), MPI_BYTE, s,
@@ -122,7 +126,7 @@ std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& 
     sd[r] = int(total_out); sc[r] = int(n_out[r]); total_out += n_out[r];
     rd[r] = int(total_in); rc[r] = int(n_in[r]); total_in += n_in[r];
   }
-  if (total_out > std::uint64_t(1) << 31 || total_in > std::uint64_t(1) << 31)
+  if (total_out > kMaxCount || total_in > kMaxCount)
     throw std::runtime_error("redistribution above 2 GiB per rank: use more ranks");
   std::string send, recv(total_in, '\0');
   for (const auto& o : out) send += o;
@@ -169,7 +173,9 @@ std::string Communicator::broadcast(const std::string& bytes) const {
   std::uint64_t n = bytes.size();
   MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
   std::string s = root() ? bytes : std::string(n, '\0');
-  MPI_Bcast(s.data(), int(n), MPI_BYTE, 0, MPI_COMM_WORLD);
+  // (in pieces that an int counts: a broadcast may carry more than 2 GiB)
+  for (std::uint64_t at = 0; at < n; at += kMaxCount)
+    MPI_Bcast(s.data() + at, int(std::min<std::uint64_t>(kMaxCount, n - at)), MPI_BYTE, 0, MPI_COMM_WORLD);
   return s;
 }
 void Communicator::barrier() const {
