@@ -65,7 +65,7 @@ has big-g.err "it comes from the force limit 0.25 sqrt\(\(h/3\)/\|a\|\) of the N
 expect_rc 2 big-c "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 --set time.end=1 --set fluid.c=1e200
 has big-c.err "it comes from the acoustic limit 0.25 \(h/3\)/c of the Navier-Stokes step \(particles.h or h_factor, fluid.c; time.dt_safety\)"
 
-step "(8) schedules: the dt warning takes c and mu at their worst time; check counts a dt schedule's steps"
+step "(8) schedules: the dt warning takes c and mu at their worst time; check counts a dt schedule's steps, and an auto step's under a c schedule"
 expect_rc 0 dt-c-sched "$PFSPH" check "$CASE" --threads 1 --set time.dt=2e-5 --set time.max_steps=3 \
   --set "fluid.c={ schedule = [[0, 2.5], [1e-3, 10]] }"
 has dt-c-sched.err "warning: .*time.dt = 2e-05 s is 3.51 times the acoustic limit .*at t = 0.001 s of the schedules"
@@ -75,6 +75,13 @@ expect_rc 0 dt-sched-run "$PFSPH" run "$CASE" --out dt-sched --threads 1 --quiet
   --set time.end=1e-3 --set "time.dt={ schedule = [[0, 1e-7], [1e-4, 2e-5]] }"
 steps=$(python3 -c "import json; print(json.load(open('dt-sched/run.json'))['step'])")
 has dt-sched.out "^steps to the end: $steps$"
+# "auto" with a c schedule: the acoustic limit follows it (the count had taken t = 0's step)
+expect_rc 0 c-sched "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 --set time.end=4e-3 \
+  --set "fluid.c={ schedule = [[0, 2.5], [2e-3, 10.0]] }"
+expect_rc 0 c-sched-run "$PFSPH" run "$CASE" --out c-sched --threads 1 --quiet --set time.max_steps=0 \
+  --set time.end=4e-3 --set "fluid.c={ schedule = [[0, 2.5], [2e-3, 10.0]] }"
+steps=$(python3 -c "import json; print(json.load(open('c-sched/run.json'))['step'])")
+has c-sched.out "^steps to the end: $steps$"
 
 step "(9) --quiet drops the progress, not the warnings; run.json lists them"
 expect_rc 0 quiet-warn "$PFSPH" run "$CASE" --out quiet-warn --threads 1 --quiet --set time.dt=2.3e-5 --set time.max_steps=2

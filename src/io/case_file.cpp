@@ -664,7 +664,8 @@ void read_porous_material(const Table& t, SolidMaterial& m) {
                                 v.x, v.y, v.z));
   } else {
     const double v = t.scheduled("K_s", std::nullopt, Sign::positive,
-                                 "saturated conductivity, m/s; or [Kx, Ky, Kz]", m.K_s_schedule);
+                                 "saturated conductivity, m/s; or [Kx, Ky, Kz], which cannot vary in time: a "
+                                 "schedule's values are numbers", m.K_s_schedule);
     m.K_s[0] = m.K_s[1] = m.K_s[2] = v;
   }
   m.S_s = t.number("S_s", std::nullopt, Sign::positive,

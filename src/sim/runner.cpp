@@ -27,6 +27,7 @@
 #include "io/series_csv.hpp"
 #include "io/vtk.hpp"
 #include "pfsph_version.hpp"
+#include "physics/timestep.hpp"
 #include "sim/inflow_outflow.hpp"
 #include "sim/simulation.hpp"
 
@@ -1639,6 +1640,25 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       for (; k < 100000000 && cfg.t_end - t > 1e-3 * dt; ++k) {
         t += dt;
         dt = piecewise_linear(cfg.dt_schedule, t);
+      }
+      steps_to_end = std::max(1.0, double(k) + std::max(0.0, std::ceil((cfg.t_end - t) / dt - 1e-3)));
+    }
+    if (cfg.t_end > 0 && !cfg.dt_fixed && (!cfg.c_schedule.empty() || !cfg.mu_schedule.empty())) {
+      // "auto" with c or mu varying in time: the acoustic and viscous limits follow their
+      // schedules; the force limit stays the first step's where it set that step (rho0 for
+      // the smallest density), counted up to 1e8 steps as above.
+      auto c_at = [&](double t) { return cfg.c_schedule.empty() ? cfg.c : piecewise_linear(cfg.c_schedule, t); };
+      auto mu_at = [&](double t) { return cfg.mu_schedule.empty() ? cfg.mu : piecewise_linear(cfg.mu_schedule, t); };
+      auto limits = [&](double t) {
+        const TimeStepLimits l{cfg.h, c_at(t), mu_at(t), cfg.dt_safety};
+        return cfg.dt_safety * std::min(l.acoustic(), l.viscous(cfg.rho0));
+      };
+      const double force = dt_built < 0.999 * limits(0.0) ? dt_built : std::numeric_limits<double>::infinity();
+      double t = 0, dt = std::min(force, limits(0.0));
+      std::uint64_t k = 0;
+      for (; k < 100000000 && cfg.t_end - t > 1e-3 * dt; ++k) {
+        t += dt;
+        dt = std::min(force, limits(t));
       }
       steps_to_end = std::max(1.0, double(k) + std::max(0.0, std::ceil((cfg.t_end - t) / dt - 1e-3)));
     }
