@@ -83,6 +83,12 @@ expect_rc 0 c-sched-run "$PFSPH" run "$CASE" --out c-sched --threads 1 --quiet -
 steps=$(python3 -c "import json; print(json.load(open('c-sched/run.json'))['step'])")
 has c-sched.out "^steps to the end: $steps$"
 
+step "(8b) an auto step the viscous limit sets warns at time.dt_safety above 0.25"
+expect_rc 0 visc "$PFSPH" check "$CASE" --threads 1 --set fluid.mu=10
+has visc.err "warning: .*the viscous limit rho0 h\^2/\(9 mu\) = 5.198e-06 s is below the acoustic one \(2.28e-05 s\) at fluid.mu = 10 Pa s: .*time.dt_safety = 0.25 or less"
+expect_rc 0 visc-safe "$PFSPH" check "$CASE" --threads 1 --set fluid.mu=10 --set time.dt_safety=0.25
+! grep -q "viscous limit rho0" visc-safe.err || fail "(8b) warned at dt_safety 0.25: $(cat visc-safe.err)"
+
 step "(9) --quiet drops the progress, not the warnings; run.json lists them"
 expect_rc 0 quiet-warn "$PFSPH" run "$CASE" --out quiet-warn --threads 1 --quiet --set time.dt=2.3e-5 --set time.max_steps=2
 has quiet-warn.err "warning: .*time.dt = 2.3e-05 s is 1.01 times the acoustic limit"

@@ -866,6 +866,31 @@ void read_time(const Table& top, CaseConfig& c) {
                                     c.dt_safety));
 }
 
+// "auto" where the viscous limit is the smallest of the case's (a fluid far more viscous than
+// water): as printed (Eq. 3.20c, spec §3) rho h^2/(9 mu) = (h/3)^2/nu is 8 times Morris et
+// al.'s 0.125 (h/3)^2/nu, and at a time.dt_safety above 0.25 such a run gains spurious speeds
+// (a resting block at mu = 10 Pa s: 0.09 m/s after 300 steps at 1, 0.009 at 0.5, the
+// settling's 0.002 at 0.25; docs/case-format.md, [time]).
+void warn_viscous_auto(CaseConfig& c) {
+  if (c.dt_fixed || !c.navier_stokes || !(c.dt_safety > 0.25)) return;
+  std::vector<double> times{0.0};
+  for (const TimeSeries* s : {&c.c_schedule, &c.mu_schedule})
+    for (const auto& pt : *s) times.push_back(pt.first);
+  auto at = [](const TimeSeries& s, double fixed, double t) { return s.empty() ? fixed : piecewise_linear(s, t); };
+  for (const double t : times) {
+    const TimeStepLimits lim{c.h, at(c.c_schedule, c.c, t), at(c.mu_schedule, c.mu, t), 1.0};
+    if (!(lim.viscous(c.rho0) < lim.acoustic())) continue;
+    c.warnings.push_back(fmt::format(
+        "{}: the viscous limit rho0 h^2/(9 mu) = {:.4g} s is below the acoustic one ({:.4g} s) at fluid.mu = {:.4g} Pa s{}: "
+        "as printed (Eq. 3.20c) it is 8 times Morris et al.'s 0.125 (h/3)^2/nu, and at time.dt_safety = {:g} a run "
+        "limited by it gains spurious speeds; time.dt_safety = 0.25 or less keeps it stable (docs/case-format.md, [time])",
+        c.file, lim.viscous(c.rho0), lim.acoustic(), lim.mu,
+        c.c_schedule.empty() && c.mu_schedule.empty() ? "" : fmt::format(" (t = {:.4g} s of the schedules)", t),
+        c.dt_safety));
+    return;
+  }
+}
+
 // A fixed time step above the Navier-Stokes limits that the case alone sets (Chapter 3.2,
 // physics/timestep.hpp: the acoustic one and the viscous one at rho0; the force limit needs
 // the accelerations, which only a run has) goes unstable within a few steps.
@@ -1709,6 +1734,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   }
   read_time(top, c);
   warn_fixed_dt(c);
+  warn_viscous_auto(c);
   read_run(top, c);
   check_periodic_length(top, c);
   read_output(top, c);
