@@ -1627,6 +1627,19 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                                              sim.step_count(), sim.time(), h.reason));
     }
     const double per_step = step_seconds / steps;
+    // The steps above start from rest and seldom rebuild the neighbour structure; a fast flow
+    // rebuilds every few steps (and an empty grid's rebuild costs most): one step timed with a
+    // rebuild gives the bound.
+    double rebuild_step = 0;
+    if (cfg.navier_stokes && n > 0 && n <= 2'000'000) {
+      sim.rebuild_at_next_step();
+      const auto t1 = Clock::now();
+      sim.step();
+      rebuild_step = seconds_since(t1);
+      if (const Health h = sim.check_health(); !h.ok)
+        throw std::runtime_error(fmt::format("{}: a run would stop at step {} (t = {:.6g} s): {}", case_path,
+                                             sim.step_count(), sim.time(), h.reason));
+    }
     // (what the first steps build, as the Richards part's pair list, counts too)
     const double memory_now = std::max(memory_built, double(sim.memory_bytes()));
     // (a run takes at least one step: Runner::done; it stops at whichever limit comes first)
@@ -1734,6 +1747,10 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     std::printf("measured: %.3g s per step on %d thread%s (%.3g particle-steps/s); building took %.3g s\n",
                 per_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s", double(n) / per_step,
                 build_s);
+    if (rebuild_step > 1.2 * per_step && total_steps > 0)
+      std::printf("a step that rebuilds the neighbour structure: %.3g s (%.2g times); if every step did (fast flow, "
+                  "a sparse grid): %s to the end\n",
+                  rebuild_step, rebuild_step / per_step, human_seconds(total_steps * rebuild_step).c_str());
     if (!cfg.navier_stokes && !cfg.dt_fixed && total_steps > 0) {
       // The Richards-only step is the exchange's stability bound, which shrinks where the
       // matrix wets (k_r rises, C_m falls): a wetting column takes more steps than the
