@@ -12,7 +12,10 @@
 # (e) a finished run whose run.json cannot be written at the end exits 5 (an output failed),
 #     not 2, and a restart then writes it;
 # (f) a finished restart that ends before an earlier part of the run had got moves that part's
-#     later snapshots to snapshots/superseded/.
+#     later snapshots to snapshots/superseded/;
+# (g)-(j) from a review of (a)-(f): a case without a name restarts; an optional key added is an
+#     edit; an abandoned part's snapshots at another snapshot_every are set aside, not refused;
+#     snapshots/ on another file system; a set-aside left by an interrupted --force.
 set -euo pipefail
 source "$(dirname "$0")/data/e2e-common.sh"
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -103,5 +106,52 @@ grep -q "$((n - m)) snapshot files of an earlier part of the run, after this run
 expect_rc 0 f3 "$PFSPH" run --restart ff --threads 1 --quiet --set time.max_steps=120 --set output.snapshot_every=5e-5
 expect_rc 0 f4 "$PFSPH" run "$CASE" --out ff --force "${COMMON[@]}" --set time.max_steps=20
 [[ ! -e ff/snapshots/superseded ]] || fail "(f) --force kept the earlier run's superseded snapshots"
+
+# (g) from a review of the above: a case without [case] name restarts (its name is the file's
+# stem, case.toml's on a restart); an optional key added to case.toml is an edit too
+grep -v '^name = "e2e-tiny"' "$CASE" > noname.toml
+expect_rc 0 g1 "$PFSPH" run noname.toml --out fg "${COMMON[@]}" --set time.max_steps=40
+expect_rc 0 g2 "$PFSPH" run --restart fg --threads 1 --quiet --set time.max_steps=60
+sed -i 's/^mu = 1.296e-3/mu = { schedule = [[0.0, 1.296e-3], [1.0e-3, 5e-2]] }/' fg/case.toml
+expect_rc 2 g3 "$PFSPH" run --restart fg --threads 1 --quiet --set time.max_steps=80
+grep -q "'fluid.mu_schedule' is .*, but the run that wrote the checkpoint (t = .*) had not set" g3.err ||
+  fail "(g) an added schedule: $(cat g3.err)"
+
+# (h) an abandoned later part at another snapshot_every: its snapshots, of times the list
+# holds, are set aside, not refused. The middle part here finishes (and sets them aside at
+# its end, as in (f)); put back, they stand for those of a middle part that was killed.
+expect_rc 0 h1 "$PFSPH" run "$CASE" --out fh --threads 1 --quiet --set time.max_steps=400 \
+  --set output.snapshot_every=2e-4 --set output.checkpoint_every=200
+rm fh/checkpoint.bin  # (the restart falls back to step 200)
+expect_rc 0 h2 "$PFSPH" run --restart fh --threads 1 --quiet --set time.max_steps=420 --set output.snapshot_every=6e-4
+k=$(ls fh/snapshots/superseded | wc -l)
+[[ $k -gt 0 ]] || fail "(h) the finished middle part set nothing aside"
+mv fh/snapshots/superseded/* fh/snapshots/ && rmdir fh/snapshots/superseded
+expect_rc 0 h3 "$PFSPH" run --restart fh --threads 1 --quiet --set time.max_steps=440
+grep -q "$k snapshot files of an abandoned part of the run (not in snapshots.pvd, of times it lists) moved to" h3.err ||
+  fail "(h) $(cat h3.err)"
+
+# (i) snapshots/ on another file system (a link): --force sets them aside there, and puts
+# them back when the new case does not build
+mkdir -p /dev/shm/pfsph-it.$$ fi && ln -s /dev/shm/pfsph-it.$$ fi/snapshots
+expect_rc 0 i1 "$PFSPH" run "$CASE" --out fi "${COMMON[@]}" --set time.max_steps=60
+ls fi/snapshots/ > i.before
+expect_rc 2 i2 "$PFSPH" run "$CASE" --out fi --force "${COMMON[@]}" --set 'body.water.hi=[1e-9,1e-9,1e-9]'
+ls fi/snapshots/ | cmp -s - i.before || fail "(i) the failed --force lost snapshots: $(ls fi/snapshots)"
+[[ -f fi/run.json ]] || fail "(i) the failed --force lost run.json"
+expect_rc 0 i3 "$PFSPH" run "$CASE" --out fi --force "${COMMON[@]}" --set time.max_steps=20
+rm -rf /dev/shm/pfsph-it.$$
+
+# (j) an earlier run an interrupted --force left set aside (killed in its build) is put back
+# by the next run into the directory, which then finds it there
+expect_rc 0 j1 "$PFSPH" run "$CASE" --out fj "${COMMON[@]}" --set time.max_steps=60
+mkdir fj/.pfsph-replaced fj/snapshots/.pfsph-replaced
+mv fj/run.json fj/series.csv fj/checkpoint*.bin fj/snapshots.pvd fj/case.toml fj/overrides.txt fj/.pfsph-replaced/
+mv fj/snapshots/snap_*.vtu fj/snapshots/.pfsph-replaced/
+expect_rc 2 j2 "$PFSPH" run "$CASE" --out fj "${COMMON[@]}" --set time.max_steps=100
+grep -q "the run that an interrupted --force had set aside is put back" j2.err || fail "(j) $(cat j2.err)"
+grep -q "holds an earlier run (run.json)" j2.err || fail "(j) no refusal: $(cat j2.err)"
+expect_rc 0 j3 "$PFSPH" run --restart fj --threads 1 --quiet --set time.max_steps=80
+[[ ! -e fj/.pfsph-replaced && ! -e fj/snapshots/.pfsph-replaced ]] || fail "(j) the set-aside folders stayed"
 
 echo "cli_run_output_integrity_test: OK"

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -43,10 +44,35 @@ TEST(CaseRecord, KeysAreTheSetKeysAndTheFirstDifferenceIsNamed) {
   const nlohmann::json b = case_record(load_case(root, {"fluid.mu=2e-3", "body.droplet.radius=4e-4"}));
   EXPECT_EQ(first_difference(a, b), "body.droplet.radius");
   EXPECT_EQ(first_difference(a, case_record(load_case(root, {"fluid.mu=2e-3"}))), "fluid.mu");
-  // a key only one record holds (another engine version's) is no difference
+  EXPECT_FALSE(a.contains("case.name"));  // (the file's stem by default: case.toml's on a restart)
+  // a key only one record holds: an optional key given or taken away (strict, the same
+  // format), or a key of another engine version (not strict)
   nlohmann::json c = a;
   c["physics.a_later_option"] = true;
   c.erase("stop.max_mach");
-  EXPECT_EQ(first_difference(a, c), "");
-  EXPECT_EQ(first_difference(c, a), "");
+  EXPECT_EQ(first_difference(a, c), "physics.a_later_option");
+  EXPECT_EQ(first_difference(c, a), "physics.a_later_option");
+  EXPECT_EQ(first_difference(a, c, /*strict=*/false), "");
+  EXPECT_EQ(first_difference(c, a, /*strict=*/false), "");
+  const nlohmann::json sched = case_record(load_case(root, {"fluid.mu={ schedule = [[0, 1.296e-3], [1, 2e-3]] }"}));
+  EXPECT_EQ(first_difference(a, sched), "fluid.mu_schedule");
+}
+
+// The key sets case_record writes for some shipped cases, pinned: a change means a key the
+// engine writes or no longer writes, and kCaseRecordFormat must be bumped with it (a restart
+// compares the key sets of records of the same format strictly). Update the list below then.
+TEST(CaseRecord, KeySetsArePinnedToTheFormat) {
+  EXPECT_EQ(kCaseRecordFormat, 1);
+  // (FNV-1a of the keys, each followed by a space, in key order)
+  struct Pin { const char* file; std::size_t keys; std::uint64_t hash; };
+  for (const Pin& pin : {Pin{"droplet-flat", 57, 6186328310033411874ull}, Pin{"droplet-imbibition", 68, 6902716965926247725ull},
+                         Pin{"inflow-channel", 76, 5317938284627011178ull}, Pin{"fracture-rough-small", 67, 3155549247351986538ull}}) {
+    const nlohmann::json r = case_record(load_case(std::string(PFSPH_SOURCE_DIR) + "/cases/" + pin.file + ".toml"));
+    std::string keys;
+    for (auto it = r.begin(); it != r.end(); ++it) keys += it.key() + " ";
+    std::uint64_t hash = 14695981039346656037ull;
+    for (const unsigned char ch : keys) hash = (hash ^ ch) * 1099511628211ull;
+    EXPECT_EQ(r.size(), pin.keys) << pin.file << ": " << keys;
+    EXPECT_EQ(hash, pin.hash) << pin.file << ": " << keys;
+  }
 }

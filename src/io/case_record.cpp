@@ -34,19 +34,27 @@ nlohmann::json case_record(const CaseConfig& cfg) {
   flatten(case_to_json(cfg), "", flat);
   for (auto it = flat.begin(); it != flat.end();) {
     const std::string& k = it.key();
-    const bool aside = k == "case.file" || k == "case.description" || ends_with(k, ".source_line") ||
-                       ends_with(k, ".resolved");
+    // (the name defaults to the case file's stem, and a restart reads DIR/case.toml)
+    const bool aside = k == "case.file" || k == "case.description" || k == "case.name" ||
+                       ends_with(k, ".source_line") || ends_with(k, ".resolved");
     it = aside ? flat.erase(it) : std::next(it);
   }
   // (as a checkpoint stores it: doubles read back exactly, invalid UTF-8 replaced)
   return nlohmann::json::parse(flat.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 
-std::string first_difference(const nlohmann::json& a, const nlohmann::json& b) {
-  // (nlohmann's objects iterate in key order: the first found is the first in that order)
-  for (auto it = a.begin(); it != a.end(); ++it)
-    if (b.contains(it.key()) && b[it.key()] != it.value()) return it.key();
-  return "";
+std::string first_difference(const nlohmann::json& a, const nlohmann::json& b, bool strict) {
+  // (nlohmann's objects iterate in key order)
+  std::string first;
+  for (auto it = a.begin(); it != a.end() && first.empty(); ++it)
+    if (b.contains(it.key()) ? b[it.key()] != it.value() : strict) first = it.key();
+  if (strict)
+    for (auto it = b.begin(); it != b.end(); ++it)
+      if (!a.contains(it.key()) && (first.empty() || it.key() < first)) {
+        first = it.key();
+        break;  // (the first of b's own in key order)
+      }
+  return first;
 }
 
 }  // namespace pfsph

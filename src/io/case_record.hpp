@@ -14,9 +14,15 @@ namespace pfsph {
 
 nlohmann::json case_record(const CaseConfig& cfg);
 
-// The first key (in key order) that both records hold with different values; "" when there
-// is none. (A key only one holds is a key another engine version added or dropped: a run
-// continued by a newer engine is no edit.)
-std::string first_difference(const nlohmann::json& a, const nlohmann::json& b);
+// The record's format: which keys case_to_json writes (some only when set: a schedule,
+// pressure_floor, a porous material's keys). Bump it when the engine writes a key it did
+// not, or drops one; tests/io_case_record_test.cpp pins the key sets of some shipped cases.
+constexpr int kCaseRecordFormat = 1;
+
+// The first key (in key order) whose value differs between two records; "" when there is
+// none. With `strict` (records of the same format) a key only one holds is a difference too
+// (an optional key given or taken away); otherwise such a key is one another engine version
+// added or dropped, and a run continued by that engine is no edit.
+std::string first_difference(const nlohmann::json& a, const nlohmann::json& b, bool strict = true);
 
 }  // namespace pfsph

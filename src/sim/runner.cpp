@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <optional>
 #include <sstream>
 
@@ -130,6 +131,7 @@ constexpr const char* kFinishedKey = "checkpoint.written_at_the_end";
 // The key of the record's whole case (case_record, since session 31): a restart judges the
 // run's case files by it, not only by restart_fixed_part.
 constexpr const char* kCaseKey = "checkpoint.case";
+constexpr const char* kCaseFormatKey = "checkpoint.case_format";  // (kCaseRecordFormat)
 
 // Refuses a restart whose case files (DIR/case.toml with DIR/overrides.txt) no longer give the
 // case the checkpoint was written with (`recorded`, at simulated time t): an edit of the run's
@@ -137,7 +139,7 @@ constexpr const char* kCaseKey = "checkpoint.case";
 // take the new value for the whole run), where a restart's --set is recorded from its time on.
 // The overrides in force at t: those up to the restart marker before t, or up to one at t (a
 // restart at t that wrote this checkpoint, e.g. stopped by an output that failed).
-void check_case_unedited(const std::string& dir, const nlohmann::json& recorded, double t) {
+void check_case_unedited(const std::string& dir, const nlohmann::json& recorded, double t, bool strict) {
   const std::vector<OverrideSegment> segments = read_override_segments(dir + "/overrides.txt", false);
   std::optional<nlohmann::json> loaded;
   for (const bool at_t : {false, true}) {
@@ -150,18 +152,23 @@ void check_case_unedited(const std::string& dir, const nlohmann::json& recorded,
     } catch (const CaseError&) {
       continue;  // (no longer loads as it was: the restart's own load judges it)
     }
-    if (first_difference(recorded, now).empty()) return;
+    if (first_difference(recorded, now, strict).empty()) return;
     if (!loaded) loaded = now;
   }
   if (!loaded) return;
-  const std::string key = first_difference(recorded, *loaded);
+  const std::string key = first_difference(recorded, *loaded, strict);
+  auto shown = [&](const nlohmann::json& r) { return r.contains(key) ? r[key].dump() : std::string("not set"); };
   throw CaseError(fmt::format(
       "{0}/case.toml (with {0}/overrides.txt): '{1}' is {2}, but the run that wrote the checkpoint "
       "(t = {3:.6g} s) had {4}: the run's case was edited since, which would re-label its history "
       "(run.json and the analyses of its earlier snapshots would take the new value for the whole "
-      "run); restore the file, and give the change to the restart instead, which overrides.txt "
-      "records from this time on: pfsph run --restart {0} --set {1}={2}",
-      dir, key, (*loaded)[key].dump(), t, recorded[key].dump()));
+      "run); restore the file{5}",
+      dir, key, shown(*loaded), t, shown(recorded),
+      loaded->contains(key)
+          ? fmt::format(", and give the change to the restart instead, which overrides.txt records from this "
+                        "time on: pfsph run --restart {} --set {}={}",
+                        dir, key, shown(*loaded))
+          : std::string(" (a key taken away cannot be a restart's --set; a --set of another value can)")));
 }
 
 std::string previous_status(const std::string& dir) {
@@ -695,7 +702,7 @@ class Run {
   // it leaves out may be of a time the run has passed (a damaged or edited snapshots.pvd),
   // or the continued run would write over it. Snapshots after the checkpoint's time are the
   // ones the continued run writes again.
-  void check_snapshot_list() const {
+  void check_snapshot_list() {
     const std::string pvd = out_ + "/snapshots.pvd";
     const auto& e = pvd_->entries();
     for (std::size_t k = 0; k < e.size(); ++k) {
@@ -711,7 +718,9 @@ class Run {
     std::size_t kept = 0;
     while (kept < e.size() && e[kept].first <= sim_->time()) ++kept;
     const double slack = time_slack(std::max(sim_->time(), 1e-300));
+    const double last_kept = kept > 0 ? e[kept - 1].first : -std::numeric_limits<double>::infinity();
     std::error_code ec;
+    std::vector<fs::path> abandoned;
     for (const auto& f : fs::directory_iterator(out_ + "/snapshots", ec)) {
       const std::string name = f.path().filename().string();
       unsigned k = 0;
@@ -722,13 +731,26 @@ class Run {
       } catch (const std::exception&) {
         continue;  // (not a snapshot the run wrote whole: the continued run's replaces it)
       }
-      if (t < sim_->time() - slack)
+      // Between the list's last kept snapshot and the checkpoint: one the list should hold
+      // (a list cut or edited). At or before that snapshot: one of an abandoned later part
+      // of the run (a restart from an older checkpoint at another snapshot_every numbered
+      // its snapshots otherwise), set aside. After the checkpoint: the continued run writes
+      // it again.
+      if (t > last_kept + slack && t < sim_->time() - slack)
         throw CaseError(fmt::format("{}: snapshots/{} holds t = {} s, before the checkpoint's t = {} s, but the "
                                     "list does not have it (it has {} snapshot{} up to then): the list is "
                                     "damaged or edited, and the restart would write over that snapshot; "
                                     "restore snapshots.pvd, or move the file away",
                                     pvd, name, t, sim_->time(), kept, kept == 1 ? "" : "s"));
+      if (t <= last_kept + slack) abandoned.push_back(f.path());
     }
+    if (abandoned.empty()) return;
+    const fs::path to = fs::path(out_) / "snapshots" / "superseded";
+    fs::create_directories(to);
+    for (const auto& f : abandoned) fs::rename(f, to / f.filename());
+    std::fprintf(stderr, "pfsph: %zu snapshot file%s of an abandoned part of the run (not in snapshots.pvd, of "
+                 "times it lists) moved to %s\n",
+                 abandoned.size(), abandoned.size() == 1 ? "" : "s", to.c_str());
   }
   // Moves snapshots/snap_K.vtu with K at or above the list's count to snapshots/superseded/
   // (replacing an older one there of that name); returns how many.
@@ -782,6 +804,7 @@ class Run {
     nlohmann::json fixed = restart_fixed_part(cfg_);
     fixed[kFinishedKey] = finished;  // (not part of the case: taken out before the comparison)
     fixed[kCaseKey] = case_record(cfg_);  // (the whole case: see check_case_unedited)
+    fixed[kCaseFormatKey] = kCaseRecordFormat;
     m.extra_json = fixed.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     // (the rows up to this step on the disk before the checkpoint that continues after them:
     // after a power loss the checkpoint is not newer than the rows)
@@ -1114,53 +1137,83 @@ void remove_stale_temp_files(const std::string& out) {
   }
 }
 
-// --force: an earlier run's files are moved aside into DIR/.pfsph-replaced until the new
-// case is built, so that a case that does not build loses nothing (restore_earlier_run puts
-// them back); once it is built, drop_earlier_run deletes them. Only the run's own files move.
+// --force: an earlier run's files are moved aside until the new case is built, so that a
+// case that does not build loses nothing (restore_earlier_run puts them back); once it is
+// built, drop_earlier_run deletes them. Only the run's own files move: the top-level ones
+// into DIR/.pfsph-replaced, the snapshots into DIR/snapshots/.pfsph-replaced (the same file
+// system as each: snapshots/ may be a link to another disk).
 constexpr const char* kReplaced = ".pfsph-replaced";
+
+fs::path replaced_dir(const std::string& out) { return fs::path(out) / kReplaced; }
+fs::path replaced_snapshots_dir(const std::string& out) { return fs::path(out) / "snapshots" / kReplaced; }
 
 void restore_earlier_run(const std::string& out);
 
 void set_aside_earlier_run(const std::string& out) {
-  const fs::path aside = fs::path(out) / kReplaced;
-  if (fs::exists(aside)) restore_earlier_run(out);  // (an earlier --force stopped while building)
-  fs::create_directories(aside / "snapshots");
-  remove_stale_temp_files(out);
-  for (const char* f : kRunFiles)
-    if (fs::exists(fs::path(out) / f)) fs::rename(fs::path(out) / f, aside / f);
-  const fs::path snaps = fs::path(out) / "snapshots";
-  if (!fs::is_directory(snaps)) return;
-  std::vector<fs::path> old;  // collected first: renaming while iterating is unspecified
-  for (const auto& e : fs::directory_iterator(snaps)) {
-    const std::string name = e.path().filename().string();
-    if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) old.push_back(e.path());
+  const fs::path aside = replaced_dir(out), snaps = fs::path(out) / "snapshots", snaps_aside = replaced_snapshots_dir(out);
+  try {
+    fs::create_directories(aside);
+    remove_stale_temp_files(out);
+    for (const char* f : kRunFiles)
+      if (fs::exists(fs::path(out) / f)) fs::rename(fs::path(out) / f, aside / f);
+    if (!fs::is_directory(snaps)) return;
+    fs::create_directories(snaps_aside);
+    std::vector<fs::path> old;  // collected first: renaming while iterating is unspecified
+    for (const auto& e : fs::directory_iterator(snaps)) {
+      const std::string name = e.path().filename().string();
+      if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) old.push_back(e.path());
+    }
+    for (const auto& f : old) fs::rename(f, snaps_aside / f.filename());
+    if (fs::is_directory(snaps / "superseded")) fs::rename(snaps / "superseded", snaps_aside / "superseded");
+  } catch (...) {
+    // (a rename that fails part way: what moved goes back, and the error says why)
+    try {
+      restore_earlier_run(out);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(fmt::format("the earlier run's files could not be set aside, nor all put back "
+                                           "(some are in {} and {}): {}",
+                                           aside.string(), snaps_aside.string(), e.what()));
+    }
+    throw;
   }
-  for (const auto& f : old) fs::rename(f, aside / "snapshots" / f.filename());
-  if (fs::is_directory(snaps / "superseded")) fs::rename(snaps / "superseded", aside / "superseded");
 }
 
 // Puts what set_aside_earlier_run moved back (over what the new run wrote in its place).
 void restore_earlier_run(const std::string& out) {
-  const fs::path aside = fs::path(out) / kReplaced;
-  for (const fs::path& dir : {aside, aside / "snapshots"}) {
-    if (!fs::is_directory(dir)) continue;
-    const fs::path to = dir == aside ? fs::path(out) : fs::path(out) / "snapshots";
-    fs::create_directories(to);
+  const fs::path aside = replaced_dir(out), snaps = fs::path(out) / "snapshots", snaps_aside = replaced_snapshots_dir(out);
+  for (const auto& [from, to] : {std::pair{aside, fs::path(out)}, std::pair{snaps_aside, snaps}}) {
+    if (!fs::is_directory(from)) continue;
     std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(dir))
+    for (const auto& e : fs::directory_iterator(from))
       if (e.is_regular_file()) files.push_back(e.path());
     for (const auto& f : files) fs::rename(f, to / f.filename());
   }
   // (the superseded snapshots of the earlier run: a folder, where the new run made none)
-  if (fs::is_directory(aside / "superseded") && !fs::exists(fs::path(out) / "snapshots" / "superseded"))
-    fs::rename(aside / "superseded", fs::path(out) / "snapshots" / "superseded");
+  if (fs::is_directory(snaps_aside / "superseded") && !fs::exists(snaps / "superseded"))
+    fs::rename(snaps_aside / "superseded", snaps / "superseded");
+  fs::remove_all(snaps_aside);
   fs::remove_all(aside);
 }
 
 // (what cannot be deleted stays aside, out of the new run's way)
 void drop_earlier_run(const std::string& out) {
   std::error_code ec;
-  fs::remove_all(fs::path(out) / kReplaced, ec);
+  fs::remove_all(replaced_snapshots_dir(out), ec);
+  fs::remove_all(replaced_dir(out), ec);
+}
+
+// An earlier run set aside by a --force that never finished its build (killed, Ctrl-C: the
+// signal handlers come with the run loop): with no run.json beside it that run is the
+// directory's, and goes back (true); with a run.json the new run had started, and it goes.
+bool settle_interrupted_replacement(const std::string& out) {
+  if (!fs::exists(replaced_dir(out)) && !fs::exists(replaced_snapshots_dir(out))) return false;
+  if (fs::exists(fs::path(out) / "run.json")) {
+    drop_earlier_run(out);
+    return false;
+  }
+  restore_earlier_run(out);
+  std::fprintf(stderr, "pfsph: %s: the run that an interrupted --force had set aside is put back\n", out.c_str());
+  return true;
 }
 
 }  // namespace
@@ -1197,12 +1250,13 @@ int run_case(const RunOptions& opt) {
         throw CaseError(fmt::format("--restart {}: a restart continues in its own directory; --out and "
                                     "--force belong to a new run (pfsph run CASE.toml --out DIR [--force])",
                                     out));
-      if (!fs::exists(out + "/case.toml"))
-        throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
+      if (!fs::is_directory(out))
+        throw CaseError(fmt::format("{}: not a pfsph run directory (no such directory)", out));
       std::string lock_error;
       if (comm.root()) {
         try {
           lock = RunDirLock(out);
+          settle_interrupted_replacement(out);
           remove_stale_temp_files(out);
         } catch (const std::exception& e) {
           lock_error = e.what();
@@ -1210,6 +1264,8 @@ int run_case(const RunOptions& opt) {
       }
       lock_error = comm.broadcast(lock_error);
       if (!lock_error.empty()) throw CaseError(lock_error);
+      if (!fs::exists(out + "/case.toml"))
+        throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
       auto overrides = read_overrides(out);
       check_restart_overrides(out, overrides, opt.overrides);
       try {  // (the rows' interval before this restart's --set values; the new one if that no longer loads)
@@ -1287,6 +1343,9 @@ int run_case(const RunOptions& opt) {
           recorded_case = then[kCaseKey];
           then.erase(kCaseKey);
         }
+        // (a record of this engine's format: an optional key given or taken away is an edit)
+        const bool same_format = then.contains(kCaseFormatKey) && then[kCaseFormatKey] == kCaseRecordFormat;
+        then.erase(kCaseFormatKey);
         for (auto& [key, value] : then.items())  // (checkpoints before session 24 record it)
           if (key.starts_with("body.") && value.is_object()) {
             value.erase("resolved");
@@ -1316,7 +1375,7 @@ int run_case(const RunOptions& opt) {
               "comes from another run)",
               out, what, file->path()));
         }
-        if (recorded_case) check_case_unedited(out, *recorded_case, m.time);
+        if (recorded_case) check_case_unedited(out, *recorded_case, m.time, same_format);
       }
       try {
         sim = std::make_unique<Simulation>(cfg, *file, comm);
@@ -1370,9 +1429,14 @@ int run_case(const RunOptions& opt) {
                                         out, opt.case_path));
           if (fs::is_regular_file(out + "/case.toml")) case_before = read_file(out + "/case.toml");
           if (fs::is_regular_file(out + "/overrides.txt")) overrides_before = read_file(out + "/overrides.txt");
+          if (settle_interrupted_replacement(out) && !opt.force)
+            throw CaseError(fmt::format(
+                "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
+                "another --out, or pass --force to overwrite",
+                out, out));
           if (opt.force) {
+            set_aside = true;  // (before: a set-aside that fails part way has restored itself)
             set_aside_earlier_run(out);
-            set_aside = true;
           }
           write_file_atomic(out + "/case.toml", case_text);
           std::string ov;
@@ -1380,11 +1444,12 @@ int run_case(const RunOptions& opt) {
           write_file_atomic(out + "/overrides.txt", ov);
         } catch (const std::exception& e) {
           write_error = fmt::format("--out {}: {}", out, e.what());
-          if (set_aside) {
+          if (set_aside && (fs::exists(replaced_dir(out)) || fs::exists(replaced_snapshots_dir(out)))) {
             try {
               restore_earlier_run(out);
             } catch (const std::exception& r) {
-              write_error += fmt::format("; the earlier run's files are in {}/{}: {}", out, kReplaced, r.what());
+              write_error += fmt::format("; the earlier run's files are in {} and {}: {}", replaced_dir(out).string(),
+                                         replaced_snapshots_dir(out).string(), r.what());
             }
           }
         }
@@ -1419,8 +1484,8 @@ int run_case(const RunOptions& opt) {
               try {
                 restore_earlier_run(out);
               } catch (const std::exception& e) {
-                std::fprintf(stderr, "pfsph: warning: the earlier run's files stay in %s/%s: %s\n", out.c_str(),
-                             kReplaced, e.what());
+                std::fprintf(stderr, "pfsph: warning: the earlier run's files stay in %s and %s: %s\n",
+                             replaced_dir(out).c_str(), replaced_snapshots_dir(out).c_str(), e.what());
               }
             }
           }
