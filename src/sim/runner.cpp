@@ -171,6 +171,16 @@ void check_case_unedited(const std::string& dir, const nlohmann::json& recorded,
           : std::string(" (a key taken away cannot be a restart's --set; a --set of another value can)")));
 }
 
+// The number K of a run's snapshot file snapshots/snap_KKKKKK.vtu (Run::write_snapshot's
+// name), from the directory entry; none for another file.
+std::optional<unsigned> snapshot_number(const fs::directory_entry& f) {
+  const std::string name = f.path().filename().string();
+  unsigned k = 0;
+  if (!f.is_regular_file() || name.size() != 15 || std::sscanf(name.c_str(), "snap_%6u.vtu", &k) != 1)
+    return std::nullopt;
+  return k;
+}
+
 std::string previous_status(const std::string& dir) {
   try {
     const nlohmann::json j = nlohmann::json::parse(read_file(dir + "/run.json"));
@@ -722,9 +732,9 @@ class Run {
     std::error_code ec;
     std::vector<fs::path> abandoned;
     for (const auto& f : fs::directory_iterator(out_ + "/snapshots", ec)) {
+      const std::optional<unsigned> k = snapshot_number(f);
+      if (!k || *k < kept) continue;
       const std::string name = f.path().filename().string();
-      unsigned k = 0;
-      if (name.size() != 15 || std::sscanf(name.c_str(), "snap_%6u.vtu", &k) != 1 || k < kept) continue;
       double t = 0;
       try {
         t = read_vtu(f.path().string()).time;
@@ -759,11 +769,7 @@ class Run {
     std::vector<fs::path> stale;
     std::error_code ec;
     for (const auto& f : fs::directory_iterator(dir, ec)) {
-      const std::string name = f.path().filename().string();
-      unsigned k = 0;
-      if (f.is_regular_file() && name.size() == 15 && std::sscanf(name.c_str(), "snap_%6u.vtu", &k) == 1 &&
-          k >= snapshot_index_)
-        stale.push_back(f.path());
+      if (const std::optional<unsigned> k = snapshot_number(f); k && *k >= snapshot_index_) stale.push_back(f.path());
     }
     if (stale.empty()) return 0;
     fs::create_directories(dir / "superseded");
