@@ -113,6 +113,35 @@ TEST(TimeDependent, ScalarSchedulesParseAndEcho) {
   EXPECT_EQ(o.materials[0].s_sf, 1e-6);
 }
 
+// A schedule that lies wholly at or after time.end never acts (its first value holds): the
+// case is warned of it, naming the key; one point inside the run, or a one-point (constant)
+// schedule, is not. An inflow that starts at or after the end is warned of too.
+TEST(TimeDependent, SchedulesAfterTheEndAreWarnedOf) {
+  auto warnings_of = [](const std::string& name, const std::string& text) {
+    std::string all;
+    for (const auto& w : load_case(write_case(name, text)).warnings) all += w + "\n";
+    return all;
+  };
+  // kRamp's points are at 0.1-0.5 s, the run ends at 0.01 s (a slip of ms for s).
+  const std::string late = warnings_of("late", replaced(kBase, "s_sf = 1.0e-6", kRamp));
+  EXPECT_NE(late.find("material.rock.s_sf: every point of its schedule lies at or after time.end = 0.01 s "
+                      "(the first at t = 0.1 s), so it keeps its first value, 0,"),
+            std::string::npos)
+      << late;
+  const std::string inside = warnings_of(
+      "inside", replaced(kBase, "s_sf = 1.0e-6", "s_sf = { schedule = [[0.009, 0.0], [0.3, 2.0e-6]] }"));
+  EXPECT_EQ(inside.find("schedule lies"), std::string::npos) << inside;
+  const std::string one = warnings_of("one", replaced(kBase, "Q = 1.0e-8", "Q = { schedule = [[0.5, 1e-8]] }"));
+  EXPECT_EQ(one.find("schedule lies"), std::string::npos) << one;
+  const std::string q = warnings_of("q", replaced(kBase, "Q = 1.0e-8", "Q = { schedule = [[0.02, 0.0], [0.03, 1e-8]] }"));
+  EXPECT_NE(q.find("inflow.top.Q: every point of its schedule lies at or after time.end"), std::string::npos) << q;
+  const std::string start = warnings_of("start", replaced(kBase, "Q = 1.0e-8", "Q = 1.0e-8\nstart = 0.01"));
+  EXPECT_NE(start.find("[[inflow]] 'top': start = 0.01 s is at or after time.end = 0.01 s, so it inserts nothing"),
+            std::string::npos)
+      << start;
+  EXPECT_EQ(warnings_of("plain", kBase).find("time.end"), std::string::npos);
+}
+
 TEST(TimeDependent, GravitySchedule) {
   const std::string text = replaced(
       kBase, "g = [0.0, -9.81, 0.0]",

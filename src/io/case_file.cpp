@@ -1598,6 +1598,46 @@ void read_outflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   c.outflows.push_back(std::move(o));
 }
 
+// Calls fn(key, schedule, least) for every time-dependent value of c, in the order of
+// kTimeDependentKeys; `least` is the number of points from which it varies (an inflow's
+// constant Q is one point).
+template <class Fn>
+void for_each_schedule(const CaseConfig& c, Fn fn) {
+  fn("fluid.s_ff", c.s_ff_schedule, 1);
+  fn("fluid.c", c.c_schedule, 1);
+  fn("fluid.mu", c.mu_schedule, 1);
+  for (const auto& m : c.materials) {
+    fn("material." + m.name + ".s_sf", m.s_sf_schedule, 1);
+    fn("material." + m.name + ".K_s", m.K_s_schedule, 1);
+  }
+  fn("gravity.g", c.g_schedule[0], 1);
+  fn("physics.wall_omega", c.wall_omega_schedule, 1);
+  fn("time.dt", c.dt_schedule, 1);
+  for (const auto& f : c.inflows) fn("inflow." + f.name + ".Q", f.schedule, 2);
+  for (const auto& b : c.bodies) fn("body." + b.name + ".psi", b.water.psi_schedule, 1);
+}
+
+void warn_schedules_after_end(CaseConfig& c) {
+  // A schedule is held at its first value before its first point: one whose points all lie
+  // at or after time.end never changes during the run (times in ms, or counted from
+  // another origin, are the likely slip). Its first point alone is no schedule, so not said.
+  // (time.end = 0: the run ends at time.max_steps, at no time known here)
+  if (!(c.t_end > 0)) return;
+  for_each_schedule(c, [&](const string& key, const TimeSeries& s, std::size_t) {
+    if (s.size() >= 2 && s.front().first >= c.t_end)
+      c.warnings.push_back(fmt::format(
+          "{}: {}: every point of its schedule lies at or after time.end = {:g} s (the first at t = {:g} s), "
+          "so it keeps its first value, {:g}, for the whole run (schedule times are simulation times in s, "
+          "from t = 0)",
+          c.file, key, c.t_end, s.front().first, s.front().second));
+  });
+  for (const auto& f : c.inflows)
+    if (f.start >= c.t_end)
+      c.warnings.push_back(fmt::format("{}:{}: [[inflow]] '{}': start = {:g} s is at or after time.end = {:g} s, "
+                                       "so it inserts nothing",
+                                       c.file, f.source_line, f.name, f.start, c.t_end));
+}
+
 }  // namespace
 
 SurfaceFrame::SurfaceFrame(const BodySpec& b)
@@ -1793,6 +1833,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   for_each_entry(top, c.file, "outflow",
                  {"name", "shape", "lo", "hi", "axis", "position", "side"},
                  [&](Table t) { read_outflow(std::move(t), c, outflow_names); });
+  warn_schedules_after_end(c);
   if (!c.navier_stokes) {
     if (!c.inflows.empty() || !c.outflows.empty())
       throw CaseError(fmt::format("{}:{}: [[{}]] '{}': sources and sinks move fluid particles, which "
@@ -1807,21 +1848,9 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
 
 std::vector<string> time_dependent_keys(const CaseConfig& c) {
   std::vector<string> out;
-  auto add = [&](const string& key, std::size_t points, std::size_t least = 1) {
-    if (points >= least) out.push_back(fmt::format("{} ({} point{})", key, points, points == 1 ? "" : "s"));
-  };
-  add("fluid.s_ff", c.s_ff_schedule.size());
-  add("fluid.c", c.c_schedule.size());
-  add("fluid.mu", c.mu_schedule.size());
-  for (const auto& m : c.materials) {
-    add("material." + m.name + ".s_sf", m.s_sf_schedule.size());
-    add("material." + m.name + ".K_s", m.K_s_schedule.size());
-  }
-  add("gravity.g", c.g_schedule[0].size());
-  add("physics.wall_omega", c.wall_omega_schedule.size());
-  add("time.dt", c.dt_schedule.size());
-  for (const auto& f : c.inflows) add("inflow." + f.name + ".Q", f.schedule.size(), 2);  // (a constant Q is one point)
-  for (const auto& b : c.bodies) add("body." + b.name + ".psi", b.water.psi_schedule.size());
+  for_each_schedule(c, [&](const string& key, const TimeSeries& s, std::size_t least) {
+    if (s.size() >= least) out.push_back(fmt::format("{} ({} point{})", key, s.size(), s.size() == 1 ? "" : "s"));
+  });
   return out;
 }
 
