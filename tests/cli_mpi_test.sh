@@ -13,6 +13,8 @@
 #      and 3 ranks are bit-identical; a one-process checkpoint goes on on 2 ranks with the
 #      same counts;
 #  (c) two runs on 2 ranks are byte-identical (determinism);
+#  (c2) and with every message cut into pieces of 1000 bytes (the way above 2 GiB), the
+#      periodic flow on 2 ranks and the source and sink on 3;
 #  (d) a 2-rank run stopped at step 150 and restarted on 2 ranks to 200 is byte-identical
 #      to the uninterrupted one (checkpoints every 50 steps in both: a checkpoint makes the
 #      next step rebuild the neighbour structure, see docs/architecture.md);
@@ -192,6 +194,22 @@ cmp p2/series.csv p2b/series.csv || fail "(c) series.csv differs between two 2-r
 for f in p2/snapshots/*.vtu; do
   cmp "$f" "p2b/snapshots/$(basename "$f")" || fail "(c) $f differs between two 2-rank runs"
 done
+
+step "(c2) messages cut into pieces (as above 2 GiB) change nothing"
+# PFSPH_MPI_MESSAGE_BYTES=1000: every halo message, rebalance and broadcast larger than
+# 1000 bytes goes in pieces (core/communicator.cpp), the way one above 2^31 - 1 bytes must.
+expect_rc 0 p2c env PFSPH_MPI_MESSAGE_BYTES=1000 "${MPIRUN[@]}" -x PFSPH_MPI_MESSAGE_BYTES -np 2 "$PFSPH" run "$PERIODIC" --out p2c "${COMMON[@]}"
+cmp p2/series.csv p2c/series.csv || fail "(c2) series.csv differs with messages in pieces"
+for f in p2/snapshots/*.vtu; do
+  cmp "$f" "p2c/snapshots/$(basename "$f")" || fail "(c2) $f differs with messages in pieces"
+done
+# (the source and sink on 3 ranks: the slabs are cut again, its particles sent rank to rank)
+expect_rc 0 f3c env PFSPH_MPI_MESSAGE_BYTES=1000 "${MPIRUN[@]}" -x PFSPH_MPI_MESSAGE_BYTES -np 3 "$PFSPH" run "$INFLOW" --out f3c --threads 1 --quiet
+cmp f3/series.csv f3c/series.csv || fail "(c2) the 3-rank inflow run's series.csv differs with messages in pieces"
+cmp f3/checkpoint.bin f3c/checkpoint.bin || fail "(c2) the 3-rank inflow run's checkpoint differs with messages in pieces"
+expect_rc 0 p2w env PFSPH_MPI_MESSAGE_BYTES=0x10 "${MPIRUN[@]}" -x PFSPH_MPI_MESSAGE_BYTES -np 2 "$PFSPH" run "$PERIODIC" --out p2w "${COMMON[@]}" --set time.max_steps=5
+grep -q "PFSPH_MPI_MESSAGE_BYTES = '0x10' ignored: expected a whole number of bytes from 1 to 2147483647" p2w.err ||
+  fail "(c2) a bad PFSPH_MPI_MESSAGE_BYTES is not warned of"
 
 step "(d) a 2-rank restart is bit-identical"
 K=(--set output.checkpoint_every=50)

@@ -24,6 +24,43 @@ bool mpi_running() {
   MPI_Finalized(&fin);
   return init && !fin;
 }
+
+// PFSPH_MPI_MESSAGE_BYTES (a test's setting): messages are cut into pieces of at most this
+// many bytes instead of kMaxCount, so that a small case takes the paths a large one needs.
+std::uint64_t message_limit_from_environment(bool say) {
+  const char* v = std::getenv("PFSPH_MPI_MESSAGE_BYTES");
+  if (!v || !*v) return kMaxCount;
+  char* end = nullptr;
+  const unsigned long long n = std::strtoull(v, &end, 10);
+  if (*end || n == 0 || n > kMaxCount) {
+    if (say)
+      std::fprintf(stderr, "pfsph: warning: PFSPH_MPI_MESSAGE_BYTES = '%s' ignored: expected a whole number "
+                   "of bytes from 1 to %llu\n", v, (unsigned long long)kMaxCount);
+    return kMaxCount;
+  }
+  return n;
+}
+
+// Posts the receive of `n` bytes from `source` and the send of `n_out` bytes to `dest` in
+// pieces of at most `limit` bytes each (one tag: MPI keeps their order), appending the
+// requests. The piece counts match pairwise: a sender's n_out is its receiver's n. A
+// message up to `limit` long, empty ones included, is one piece: what one MPI_Sendrecv
+// sends and receives, so that a partner may send it that way.
+void post_pieces(const char* out, std::uint64_t n_out, int dest, char* in, std::uint64_t n, int source,
+                 int tag, std::uint64_t limit, std::vector<MPI_Request>& requests) {
+  for (std::uint64_t at = 0; at == 0 || at < n; at += limit) {
+    requests.emplace_back();
+    MPI_Irecv(in + at, int(std::min(limit, n - at)), MPI_BYTE, source, tag, MPI_COMM_WORLD, &requests.back());
+  }
+  for (std::uint64_t at = 0; at == 0 || at < n_out; at += limit) {
+    requests.emplace_back();
+    MPI_Isend(out + at, int(std::min(limit, n_out - at)), MPI_BYTE, dest, tag, MPI_COMM_WORLD, &requests.back());
+  }
+}
+void wait_all(std::vector<MPI_Request>& requests) {
+  MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+  requests.clear();
+}
 }  // namespace
 
 Communicator Communicator::world() {
@@ -32,6 +69,7 @@ Communicator Communicator::world() {
   c.mpi_ = true;
   MPI_Comm_rank(MPI_COMM_WORLD, &c.rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &c.size_);
+  c.message_limit_ = message_limit_from_environment(c.rank_ == 0);
   return c;
 }
 
@@ -87,11 +125,11 @@ void Communicator::sendrecv(int dest, const std::string& out, int source, std::s
                MPI_COMM_WORLD, MPI_STATUS_IGNORE);
   if (s == MPI_PROC_NULL) n_in = 0;
   in.resize(n_in);
-  // (messages above 2 GiB would need chunks; a slab's halo is far smaller)
-  if (n_out > kMaxCount || n_in > kMaxCount)
-    throw std::runtime_error("halo message above 2 GiB: use more ranks");
-  MPI_Sendrecv(out.data(), int(n_out), MPI_BYTE, d, 2 * tag + 1, in.data(), int(n_in), MPI_BYTE, s,
-               2 * tag + 1, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  // (in pieces that an int counts, when a message exceeds one)
+  std::vector<MPI_Request> requests;
+  post_pieces(out.data(), d == MPI_PROC_NULL ? 0 : n_out, d, in.data(), n_in, s, 2 * tag + 1, message_limit_,
+              requests);
+  wait_all(requests);
 }
 void Communicator::sendrecv_sized(int dest, const std::string& out, int source, std::string& in,
                                   std::size_t in_size, int tag) const {
@@ -103,15 +141,23 @@ void Communicator::sendrecv_sized(int dest, const std::string& out, int source, 
   const int d = dest < 0 ? MPI_PROC_NULL : dest, s = source < 0 ? MPI_PROC_NULL : source;
   if (s == MPI_PROC_NULL) in_size = 0;
   in.resize(in_size);
-  if (out.size() > kMaxCount || in_size > kMaxCount)
-    throw std::runtime_error("halo message above 2 GiB: use more ranks");
-  MPI_Status status;
-  MPI_Sendrecv(out.data(), int(out.size()), MPI_BYTE, d, 2 * tag + 1, in.data(), int(in_size), MPI_BYTE, s,
-               2 * tag + 1, MPI_COMM_WORLD, &status);
-  int got = 0;
-  MPI_Get_count(&status, MPI_BYTE, &got);
-  if (s != MPI_PROC_NULL && std::size_t(got) != in_size)
-    throw std::runtime_error("halo: a neighbour sent a message of the wrong length");
+  if (out.size() <= message_limit_ && in_size <= message_limit_) {
+    MPI_Status status;
+    MPI_Sendrecv(out.data(), int(out.size()), MPI_BYTE, d, 2 * tag + 1, in.data(), int(in_size), MPI_BYTE, s,
+                 2 * tag + 1, MPI_COMM_WORLD, &status);
+    int got = 0;
+    MPI_Get_count(&status, MPI_BYTE, &got);
+    if (s != MPI_PROC_NULL && std::size_t(got) != in_size)
+      throw std::runtime_error("halo: a neighbour sent a message of the wrong length");
+    return;
+  }
+  // (in pieces: both sides of a pair take this way, as the sender's length is the
+  // receiver's in_size; a neighbour's message of another length would show as a hang, not
+  // an error, but the counts are fixed by the same build on both sides)
+  std::vector<MPI_Request> requests;
+  post_pieces(out.data(), d == MPI_PROC_NULL ? 0 : out.size(), d, in.data(), in_size, s, 2 * tag + 1,
+              message_limit_, requests);
+  wait_all(requests);
 }
 
 std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& out) const {
@@ -120,20 +166,35 @@ std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& 
   std::vector<std::uint64_t> n_out(P), n_in(P);
   for (std::size_t r = 0; r < P; ++r) n_out[r] = out[r].size();
   MPI_Alltoall(n_out.data(), 1, MPI_UINT64_T, n_in.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
-  std::vector<int> sc(P), sd(P), rc(P), rd(P);
   std::uint64_t total_out = 0, total_in = 0;
-  for (std::size_t r = 0; r < P; ++r) {
-    sd[r] = int(total_out); sc[r] = int(n_out[r]); total_out += n_out[r];
-    rd[r] = int(total_in); rc[r] = int(n_in[r]); total_in += n_in[r];
-  }
-  if (total_out > kMaxCount || total_in > kMaxCount)
-    throw std::runtime_error("redistribution above 2 GiB per rank: use more ranks");
-  std::string send, recv(total_in, '\0');
-  for (const auto& o : out) send += o;
-  MPI_Alltoallv(send.data(), sc.data(), sd.data(), MPI_BYTE, recv.data(), rc.data(), rd.data(), MPI_BYTE,
-                MPI_COMM_WORLD);
+  for (std::size_t r = 0; r < P; ++r) total_out += n_out[r], total_in += n_in[r];
   std::vector<std::string> in(P);
-  for (std::size_t r = 0; r < P; ++r) in[r] = recv.substr(std::size_t(rd[r]), std::size_t(rc[r]));
+  // One MPI_Alltoallv while every rank's counts and displacements fit an int (a collective
+  // choice: all ranks take the same way); else rank to rank, in pieces.
+  if (!any(total_out > message_limit_ || total_in > message_limit_)) {
+    std::vector<int> sc(P), sd(P), rc(P), rd(P);
+    std::uint64_t at_out = 0, at_in = 0;
+    for (std::size_t r = 0; r < P; ++r) {
+      sd[r] = int(at_out); sc[r] = int(n_out[r]); at_out += n_out[r];
+      rd[r] = int(at_in); rc[r] = int(n_in[r]); at_in += n_in[r];
+    }
+    std::string send, recv(total_in, '\0');
+    send.reserve(total_out);
+    for (const auto& o : out) send += o;
+    MPI_Alltoallv(send.data(), sc.data(), sd.data(), MPI_BYTE, recv.data(), rc.data(), rd.data(), MPI_BYTE,
+                  MPI_COMM_WORLD);
+    for (std::size_t r = 0; r < P; ++r) in[r] = recv.substr(std::size_t(rd[r]), std::size_t(rc[r]));
+    return in;
+  }
+  std::vector<MPI_Request> requests;
+  for (std::size_t r = 0; r < P; ++r) {
+    in[r].resize(n_in[r]);
+    if (int(r) == rank_) in[r] = out[r];
+  }
+  for (std::size_t r = 0; r < P; ++r)
+    if (int(r) != rank_)
+      post_pieces(out[r].data(), n_out[r], int(r), in[r].data(), n_in[r], int(r), 5, message_limit_, requests);
+  wait_all(requests);
   return in;
 }
 
@@ -150,7 +211,7 @@ void Communicator::gather_each(std::string bytes,
   MPI_Gather(&n, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
   if (root()) take(0, std::move(bytes));  // (the root's own bytes are not sent)
   for (int r = 1; r < size_; ++r) {
-    constexpr std::uint64_t kChunk = std::uint64_t(1) << 30;
+    const std::uint64_t kChunk = std::min(std::uint64_t(1) << 30, message_limit_);
     if (rank_ == r)
       for (std::uint64_t off = 0; off < n; off += kChunk)
         MPI_Send(bytes.data() + off, int(std::min(kChunk, n - off)), MPI_BYTE, 0, 77, MPI_COMM_WORLD);
@@ -174,8 +235,8 @@ std::string Communicator::broadcast(const std::string& bytes) const {
   MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
   std::string s = root() ? bytes : std::string(n, '\0');
   // (in pieces that an int counts: a broadcast may carry more than 2 GiB)
-  for (std::uint64_t at = 0; at < n; at += kMaxCount)
-    MPI_Bcast(s.data() + at, int(std::min<std::uint64_t>(kMaxCount, n - at)), MPI_BYTE, 0, MPI_COMM_WORLD);
+  for (std::uint64_t at = 0; at < n; at += message_limit_)
+    MPI_Bcast(s.data() + at, int(std::min<std::uint64_t>(message_limit_, n - at)), MPI_BYTE, 0, MPI_COMM_WORLD);
   return s;
 }
 void Communicator::barrier() const {

@@ -41,6 +41,7 @@ class Communicator {
   void sendrecv_sized(int dest, const std::string& out, int source, std::string& in,
                       std::size_t in_size, int tag) const;
   // Every rank sends out[r] to rank r and receives in[r] from it (out.size() == size()).
+  // Any lengths: above 2 GiB a rank's messages go rank to rank, in pieces.
   std::vector<std::string> alltoall(const std::vector<std::string>& out) const;
   // The root receives every rank's bytes, in rank order (others get an empty vector).
   std::vector<std::string> gather(const std::string& bytes) const;
@@ -58,6 +59,9 @@ class Communicator {
   Communicator() = default;
   int rank_ = 0, size_ = 1;
   bool mpi_ = false;
+  // The largest piece one MPI call carries, bytes: 2^31 - 1 (an int's count), or the
+  // environment's PFSPH_MPI_MESSAGE_BYTES (tests: small cases through the large-message paths).
+  std::uint64_t message_limit_ = 2147483647;
 };
 
 // MPI's lifetime for a process: initialised only when the process was started by an MPI
