@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# End to end: a run with an [[inflow]] and an [[outflow]] (tests/data/e2e-inflow.toml).
+# End to end: a run with an [[inflow]] and an [[outflow]] (tests/data/e2e-inflow.toml);
+# (e) a pour box inside a wall is an error of check and run, naming the inflow.
 #  (a) series.csv: the inflow/outflow columns add up (n_fluid = n0 + n_injected - n_removed -
 #      escaped; injected volume = n_injected V0 and within one particle below the requested
 #      volume; removed volume grows), run.json reports each source and sink;
@@ -115,5 +116,49 @@ if "$PFSPH" analyze velocity-bands "$LAST" --plane 9.0e-4 --edges 0,4e-4,2e-4 > 
   fail "decreasing --edges were accepted"
 fi
 grep -q "increasing" bad.err || { cat bad.err >&2; fail "the error does not say what --edges needs"; }
+
+step "(e) a pour box inside a wall: check and run stop with the inflow named"
+cat > in-wall.toml <<'EOF2'
+[domain]
+lo = [0.0, 0.0, 0.0]
+hi = [6.0e-4, 1.2e-3, 4.0e-4]
+periodic = [true, false, true]
+
+[particles]
+dx = 5.0e-5
+h = 1.71e-4
+
+[fluid]
+c = 4.5
+s_ff = 3.5e-6
+
+[[material]]
+name = "rock"
+
+[time]
+max_steps = 20
+
+[[body]]
+name = "wall"
+kind = "solid"
+material = "rock"
+lo = [0.0, 0.0, 0.0]
+hi = [6.0e-4, 4.0e-4, 4.0e-4]
+
+[[inflow]]
+name = "top"
+lo = [0.0, 1.0e-4, 0.0]
+hi = [6.0e-4, 2.0e-4, 4.0e-4]
+Q = 2.4e-7
+EOF2
+WANT="in-wall.toml:27: \[\[inflow\]\] 'top': no site of its box (lo, hi) lies farther than min_distance = 4.5e-05 m from every solid particle, so it can insert nothing"
+expect_rc 2 in-wall-check "$PFSPH" check in-wall.toml --threads 1
+grep -q "$WANT" in-wall-check.err || { cat in-wall-check.err >&2; fail "(e) check does not name the walled-in inflow"; }
+expect_rc 2 in-wall-run "$PFSPH" run in-wall.toml --out in-wall --threads 1 --quiet
+grep -q "$WANT" in-wall-run.err || { cat in-wall-run.err >&2; fail "(e) run does not name the walled-in inflow"; }
+grep -q '"status": "failed"' in-wall/run.json || fail "(e) run.json does not say the run failed"
+# (the same box above the wall pours)
+expect_rc 0 above-wall "$PFSPH" run in-wall.toml --out above-wall --threads 1 --quiet \
+  --set 'inflow.top.lo=[0.0, 9.0e-4, 0.0]' --set 'inflow.top.hi=[6.0e-4, 1.0e-3, 4.0e-4]'
 
 echo "PASS: cli_inflow"

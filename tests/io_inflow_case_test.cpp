@@ -194,6 +194,34 @@ TEST(InflowCase, Errors) {
   EXPECT_HAS(msg, "--set inflow.top.Q=-1: key 'inflow.top.Q'");
 }
 
+// An outflow that holds a fluid body whole, or the whole domain, is refused (a side or sign
+// mistyped would empty the case at the first step); one that meets part of a body, or lies
+// outside the domain, is warned of.
+TEST(InflowCase, OutflowOverTheFluidOrOutsideTheDomain) {
+  std::string msg = error_of(write_case("holds_drop", replaced(kBase, "position = 1.0e-4", "position = 9.0e-4")));
+  EXPECT_HAS(msg, "key 'outflow.bottom.position': the outflow region holds all of fluid body 'drop' (line 15): "
+                  "its particles would be removed at the first step; expected a region at an outlet (check `side`)");
+  const std::string no_source =
+      replaced(kBase, "[[inflow]]\nname = \"top\"\nlo = [2.0e-4, 1.8e-3, 2.0e-4]\nhi = [8.0e-4, 1.9e-3, 8.0e-4]\nQ = 1.0e-8\n", "");
+  msg = error_of(write_case("holds_all", no_source), {"outflow.bottom.position=5e-3"});
+  EXPECT_HAS(msg, "key 'outflow.bottom.position': the outflow region holds the whole domain");
+  auto all_warnings = [](const CaseConfig& c) {
+    std::string w;
+    for (const auto& x : c.warnings) w += x + "\n";
+    return w;
+  };
+  std::string w = all_warnings(load_case(write_case("part", replaced(kBase, "position = 1.0e-4", "position = 6.0e-4"))));
+  EXPECT_HAS(w, "outflow 'bottom' covers part of fluid body 'drop' (line 15): the particles there are removed "
+                "at the first step");
+  w = all_warnings(load_case(write_case("outside", kBase), {"outflow.bottom.position=-5"}));
+  EXPECT_HAS(w, "--set outflow.bottom.position=-5: outflow 'bottom' lies outside the domain (lo, hi), so it "
+                "removes nothing");
+  // (within h of a closed side a particle still counts as in the domain: the sink may reach it)
+  EXPECT_EQ(all_warnings(load_case(write_case("margin", kBase), {"outflow.bottom.position=-1e-4"})).find("outside"),
+            std::string::npos);
+  EXPECT_EQ(all_warnings(load_case(write_case("base", kBase))).find("outflow"), std::string::npos);
+}
+
 // mode = "buffer": an inlet buffer along an axis, at least 2 layers thick; the keys of the
 // poured source are rejected, and so is a direction off the axes.
 TEST(InflowCase, BufferModeAndItsErrors) {

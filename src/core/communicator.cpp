@@ -198,10 +198,10 @@ std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& 
   return in;
 }
 
-void Communicator::gather_each(std::string bytes,
-                               const std::function<void(int, std::string&&)>& take) const {
+void Communicator::gather_each(std::string_view bytes,
+                               const std::function<void(int, std::string_view)>& take) const {
   if (!mpi_) {
-    take(0, std::move(bytes));
+    take(0, bytes);
     return;
   }
   // Rank by rank, in pieces below 1 GiB so that counts fit an int: the root holds one
@@ -209,7 +209,7 @@ void Communicator::gather_each(std::string bytes,
   std::uint64_t n = bytes.size();
   std::vector<std::uint64_t> sizes(static_cast<std::size_t>(size_), 0);
   MPI_Gather(&n, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
-  if (root()) take(0, std::move(bytes));  // (the root's own bytes are not sent)
+  if (root()) take(0, bytes);  // (the root's own bytes are not sent)
   for (int r = 1; r < size_; ++r) {
     const std::uint64_t kChunk = std::min(std::uint64_t(1) << 30, message_limit_);
     if (rank_ == r)
@@ -220,13 +220,56 @@ void Communicator::gather_each(std::string bytes,
       for (std::uint64_t off = 0; off < in.size(); off += kChunk)
         MPI_Recv(in.data() + off, int(std::min<std::uint64_t>(kChunk, in.size() - off)), MPI_BYTE, r, 77,
                  MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-      take(r, std::move(in));
+      take(r, in);
+    }
+  }
+}
+void Communicator::gather_pieces(std::uint64_t n_bytes, const std::function<void(std::string&)>& next,
+                                 const std::function<void(std::string_view)>& take) const {
+  std::string piece;
+  // This rank's pieces, each handed to `give` (a piece of none while bytes are owed: a
+  // caller's error, which would otherwise loop for ever).
+  auto make_all = [&](const std::function<void(std::string_view)>& give) {
+    for (std::uint64_t made = 0; made < n_bytes; made += piece.size()) {
+      next(piece);
+      if (piece.empty() || piece.size() > n_bytes - made)
+        throw std::logic_error("Communicator::gather_pieces: a piece of no bytes, or past the part's end");
+      give(piece);
+    }
+  };
+  if (!mpi_) {
+    make_all(take);
+    return;
+  }
+  std::uint64_t n = n_bytes;
+  std::vector<std::uint64_t> sizes(static_cast<std::size_t>(size_), 0);
+  MPI_Gather(&n, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  if (root()) make_all(take);
+  for (int r = 1; r < size_; ++r) {
+    // (each piece in messages an int counts; the root sizes each from its probe)
+    if (rank_ == r)
+      make_all([&](std::string_view b) {
+        for (std::uint64_t at = 0; at < b.size(); at += message_limit_)
+          MPI_Send(b.data() + at, int(std::min<std::uint64_t>(message_limit_, b.size() - at)), MPI_BYTE, 0, 78,
+                   MPI_COMM_WORLD);
+      });
+    if (root()) {
+      std::string in;
+      for (std::uint64_t got = 0; got < sizes[std::size_t(r)]; got += in.size()) {
+        MPI_Status status;
+        MPI_Probe(r, 78, MPI_COMM_WORLD, &status);
+        int count = 0;
+        MPI_Get_count(&status, MPI_BYTE, &count);
+        in.resize(std::size_t(count));
+        MPI_Recv(in.data(), count, MPI_BYTE, r, 78, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        take(in);
+      }
     }
   }
 }
 std::vector<std::string> Communicator::gather(const std::string& bytes) const {
   std::vector<std::string> out;
-  gather_each(bytes, [&out](int, std::string&& b) { out.push_back(std::move(b)); });
+  gather_each(bytes, [&out](int, std::string_view b) { out.emplace_back(b); });
   return out;
 }
 std::string Communicator::broadcast(const std::string& bytes) const {
@@ -281,9 +324,19 @@ void Communicator::sendrecv_sized(int dest, const std::string&, int source, std:
   if (dest >= 0 || source >= 0) throw std::logic_error("Communicator::sendrecv_sized without MPI");
 }
 std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& out) const { return out; }
-void Communicator::gather_each(std::string bytes,
-                               const std::function<void(int, std::string&&)>& take) const {
-  take(0, std::move(bytes));
+void Communicator::gather_each(std::string_view bytes,
+                               const std::function<void(int, std::string_view)>& take) const {
+  take(0, bytes);
+}
+void Communicator::gather_pieces(std::uint64_t n_bytes, const std::function<void(std::string&)>& next,
+                                 const std::function<void(std::string_view)>& take) const {
+  std::string piece;
+  for (std::uint64_t made = 0; made < n_bytes; made += piece.size()) {
+    next(piece);
+    if (piece.empty() || piece.size() > n_bytes - made)
+      throw std::logic_error("Communicator::gather_pieces: a piece of no bytes, or past the part's end");
+    take(piece);
+  }
 }
 std::vector<std::string> Communicator::gather(const std::string& bytes) const { return {bytes}; }
 std::string Communicator::broadcast(const std::string& bytes) const { return bytes; }

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace pfsph {
@@ -47,8 +48,14 @@ class Communicator {
   std::vector<std::string> gather(const std::string& bytes) const;
   // The same one rank at a time: the root calls take(rank, bytes) in rank order and holds
   // only that rank's bytes meanwhile (the others' calls return when their bytes are sent).
-  // (`bytes` by value: the root's own are handed on without a copy)
-  void gather_each(std::string bytes, const std::function<void(int, std::string&&)>& take) const;
+  // (views: a rank's array goes out without a copy, and the root's own is handed on as is)
+  void gather_each(std::string_view bytes, const std::function<void(int, std::string_view)>& take) const;
+  // The same in pieces that each rank makes one after another: next(piece) puts the next
+  // bytes of this rank's n_bytes in `piece` (at least one while any are left), and the root
+  // calls take(bytes) for every piece of every rank, rank by rank. No rank holds more than
+  // a piece of its part (a snapshot's arrays, made as they are written).
+  void gather_pieces(std::uint64_t n_bytes, const std::function<void(std::string&)>& next,
+                     const std::function<void(std::string_view)>& take) const;
   // Every rank receives the root's bytes.
   std::string broadcast(const std::string& bytes) const;
   void barrier() const;

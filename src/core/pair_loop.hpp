@@ -499,9 +499,11 @@ class RangeTable {
 template <class Position, class Include>
 void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, double radius,
                        Partners partners, Position&& position, Include&& include) {
-  // Each chunk's buffer below is sized for the last build's ranges per particle and a
-  // little more, so that it rarely grows (each growth copies it).
-  const std::size_t per_particle = offset_.size() > 1 ? offset_.back() / (offset_.size() - 1) + 2 : 32;
+  // Each chunk's buffer below is sized for the last build's ranges per particle that had
+  // any and a little more, so that it rarely grows (each growth copies it).
+  std::size_t rows = 0;
+  for (std::size_t k = 0; k + 1 < offset_.size(); ++k) rows += offset_[k + 1] > offset_[k] ? 1 : 0;
+  const std::size_t per_particle = rows > 0 ? offset_.back() / rows + 2 : 32;
   first_ = first;
   last_ = last;
   const long n = long(last) - long(first);
@@ -520,7 +522,12 @@ void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, d
     for (long c = 0; c < nchunks; ++c) {
       errors.run([&] {
         auto& buf = found[std::size_t(c)];
-        buf.reserve(2 * per_particle * std::size_t(kChunk));
+        // (for the particles it includes: all the chunks' buffers live at once, and a table
+        // of the solids near the fluid includes few of a wall's; sized for every particle,
+        // the first build of a 6-million-solid wall took 1.5 GB for them)
+        std::size_t included = 0;
+        for (long k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) included += include(std::size_t(k)) ? 1 : 0;
+        buf.reserve(2 * per_particle * included);
         for (long k = c * kChunk; k < std::min(n, (c + 1) * kChunk); ++k) {
           if (!include(std::size_t(k))) continue;  // (offset_ stays 0: no ranges)
           double x, y, z;

@@ -1595,6 +1595,47 @@ void read_outflow(Table t, CaseConfig& c, std::vector<string>& seen) {
                          "(line {}): its particles would be removed as they appear",
                          f.name, f.source_line));
   }
+  // A region that holds a fluid body whole empties it at the first step (a side or a sign
+  // mistyped): an error; one that meets part of it, or misses the domain, is said.
+  auto holds = [&](Vec3 lo, Vec3 hi) {  // the region holds all of [lo, hi]
+    if (r.shape == "box") {
+      for (int a = 0; a < 3; ++a)
+        if (!(lo[a] >= r.lo[a] && hi[a] <= r.hi[a])) return false;
+      return true;
+    }
+    return r.below ? hi[r.axis] <= r.position : lo[r.axis] >= r.position;
+  };
+  auto meets = [&](Vec3 lo, Vec3 hi) {  // the region and [lo, hi] share a volume
+    if (r.shape == "box") {
+      for (int a = 0; a < 3; ++a)
+        if (!(r.lo[a] < hi[a] && lo[a] < r.hi[a])) return false;
+      return true;
+    }
+    return r.below ? lo[r.axis] < r.position : hi[r.axis] > r.position;
+  };
+  const char* at = r.shape == "box" ? "lo" : "position";
+  if (holds(c.lo, c.hi))
+    t.fail(at, "the outflow region holds the whole domain: it would remove every fluid particle at once; "
+               "expected a region at an outlet (for a plane, check `side`)");
+  // (particles may stand up to half a cut outside a closed side before they count as lost)
+  const Vec3 margin{c.h, c.h, c.h};
+  if (!meets(c.lo - margin, c.hi + margin))
+    c.warnings.push_back(fmt::format("{}: outflow '{}' lies outside the domain (lo, hi), so it removes "
+                                     "nothing",
+                                     t.where(at), o.name));
+  for (const auto& b : c.bodies) {
+    if (b.kind != "fluid" || (b.shape != "box" && b.shape != "sphere")) continue;
+    const Vec3 rad{b.radius, b.radius, b.radius};
+    const Vec3 lo = b.shape == "box" ? b.lo : b.center - rad, hi = b.shape == "box" ? b.hi : b.center + rad;
+    if (holds(lo, hi))
+      t.fail(at, fmt::format("the outflow region holds all of fluid body '{}' (line {}): its particles would "
+                             "be removed at the first step; expected a region at an outlet{}",
+                             b.name, b.source_line, r.shape == "plane" ? " (check `side`)" : ""));
+    if (meets(lo, hi))
+      c.warnings.push_back(fmt::format("{}: outflow '{}' covers part of fluid body '{}' (line {}): the "
+                                       "particles there are removed at the first step",
+                                       t.where(at), o.name, b.name, b.source_line));
+  }
   c.outflows.push_back(std::move(o));
 }
 

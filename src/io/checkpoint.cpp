@@ -103,8 +103,8 @@ void save_checkpoint(const std::string& dir, const Particles& p, const Checkpoin
   }
   auto array = [&](const auto& v) {
     using T = std::decay_t<decltype(v[0])>;
-    comm.gather_each(std::string(reinterpret_cast<const char*>(v.data()), n * sizeof(T)),
-                     [&put](int, std::string&& b) { put(b); });
+    comm.gather_each(std::string_view(reinterpret_cast<const char*>(v.data()), n * sizeof(T)),
+                     [&put](int, std::string_view b) { put(b); });
   };
   for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &p.rho}) array(*v);
   array(p.kind);  // Kind is a uint8_t enum

@@ -165,11 +165,10 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
                                            f.name, f.values.size(), nl * std::size_t(f.components)));
   }
 
-  std::vector<std::size_t> sel;  // local indices written
-  sel.reserve(nl);
-  for (std::size_t i = 0; i < nl; ++i)
-    if (p.kind[i] == Kind::fluid || solids.keeps(p.material[i])) sel.push_back(i);
-  const std::size_t n_mine = sel.size();
+  // The local particles written: every fluid one, the solids `solids` keeps.
+  auto written = [&](std::size_t i) { return p.kind[i] == Kind::fluid || solids.keeps(p.material[i]); };
+  std::size_t n_mine = 0;
+  for (std::size_t i = 0; i < nl; ++i) n_mine += written(i) ? 1 : 0;
   const std::uint64_t n = comm.sum(std::uint64_t(n_mine));  // points in the file (all ranks)
 
   // The point arrays every rank contributes, in file order: PointData, then Points.
@@ -181,26 +180,36 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
   arrays.push_back({"Float64", "Points", 3, 8});
   const ArraySpec cells[] = {{"Int64", "connectivity", 1, 8}, {"Int64", "offsets", 1, 8}, {"UInt8", "types", 1, 1}};
 
-  // This rank's part of point array k.
-  auto part = [&](std::size_t k) -> std::string {
-    auto pick = [&](auto f) {
-      std::vector<decltype(f(std::size_t{0}))> v(n_mine);
-      for (std::size_t j = 0; j < n_mine; ++j) v[j] = f(sel[j]);
-      return std::string(bytes_of(v));
+  // This rank's part of point array k, made piece by piece (kPiecePoints points at a time,
+  // from particle `next` on): writing a snapshot holds one piece of an array, not the array
+  // (the positions' 24 bytes a particle: 400 MB for the 17 million of Chapter 5's fracture).
+  constexpr std::size_t kPiecePoints = std::size_t(1) << 16;
+  std::size_t next = 0;
+  auto piece = [&](std::size_t k, std::string& out) {
+    // values(i, c) gives component c of particle i, of type T; `comps` components a point.
+    auto fill = [&](auto values, int comps) {
+      using T = decltype(values(std::size_t{0}, 0));
+      const std::size_t c = std::size_t(comps);
+      out.resize(kPiecePoints * c * sizeof(T));
+      std::size_t j = 0;
+      for (; next < nl && j < kPiecePoints; ++next) {
+        if (!written(next)) continue;
+        for (std::size_t q = 0; q < c; ++q) {
+          const T v = values(next, int(q));
+          std::memcpy(out.data() + (j * c + q) * sizeof(T), &v, sizeof(T));
+        }
+        ++j;
+      }
+      out.resize(j * c * sizeof(T));
     };
+    auto pick = [&](auto f) { fill([&](std::size_t i, int) { return f(i); }, 1); };
     switch (k) {
       case 0: return pick([&](std::size_t i) { return static_cast<std::uint8_t>(p.kind[i]); });
       case 1: return pick([&](std::size_t i) { return p.id[i]; });
       case 2: return pick([&](std::size_t i) { return p.material[i]; });
-      case 3: {
-        std::vector<float> v(3 * n_mine);
-        for (std::size_t j = 0; j < n_mine; ++j) {
-          v[3 * j] = static_cast<float>(p.vx[sel[j]]);
-          v[3 * j + 1] = static_cast<float>(p.vy[sel[j]]);
-          v[3 * j + 2] = static_cast<float>(p.vz[sel[j]]);
-        }
-        return std::string(bytes_of(v));
-      }
+      case 3:
+        return fill([&](std::size_t i, int q) { return static_cast<float>(q == 0 ? p.vx[i] : q == 1 ? p.vy[i] : p.vz[i]); },
+                    3);
       case 4: return pick([&](std::size_t i) { return static_cast<float>(p.rho[i]); });
       case 5: return pick([&](std::size_t i) { return static_cast<float>(p.p[i]); });
       case 6: return pick([&](std::size_t i) { return p.proximity_ratio[i]; });
@@ -209,19 +218,9 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
     if (k < 7 + extra.size()) {
       const SnapshotField& f = extra[k - 7];
       const std::size_t c = static_cast<std::size_t>(f.components);
-      std::vector<float> v(n_mine * c);
-      for (std::size_t j = 0; j < n_mine; ++j)
-        std::copy_n(f.values.begin() + static_cast<std::ptrdiff_t>(sel[j] * c), c,
-                    v.begin() + static_cast<std::ptrdiff_t>(j * c));
-      return std::string(bytes_of(v));
+      return fill([&](std::size_t i, int q) { return f.values[i * c + std::size_t(q)]; }, f.components);
     }
-    std::vector<double> v(3 * n_mine);
-    for (std::size_t j = 0; j < n_mine; ++j) {
-      v[3 * j] = p.x[sel[j]];
-      v[3 * j + 1] = p.y[sel[j]];
-      v[3 * j + 2] = p.z[sel[j]];
-    }
-    return std::string(bytes_of(v));
+    fill([&](std::size_t i, int q) { return q == 0 ? p.x[i] : q == 1 ? p.y[i] : p.z[i]; }, 3);
   };
 
   std::optional<AtomicFileWriter> file;
@@ -261,7 +260,9 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
   }
   for (std::size_t k = 0; k < arrays.size(); ++k) {
     if (file) file->append(block_header(n * std::uint64_t(arrays[k].comps) * arrays[k].elem_bytes));
-    comm.gather_each(part(k), [&file](int, std::string&& b) { file->append(b); });
+    next = 0;
+    comm.gather_pieces(std::uint64_t(n_mine) * std::uint64_t(arrays[k].comps) * arrays[k].elem_bytes,
+                       [&](std::string& out) { piece(k, out); }, [&file](std::string_view b) { file->append(b); });
   }
   if (!file) return;
   // One VTK_VERTEX (type 1) per point: connectivity i, end offset i+1 (made here, in chunks).

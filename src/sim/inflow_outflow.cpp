@@ -182,6 +182,27 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
   return chosen;
 }
 
+namespace {
+// Does every site of a pour box (its lattice, without jitter) lie within min_distance of
+// a solid particle of p, or outside what `allowed` allows? Such a box can never insert: a
+// box placed inside a wall (fluid in it only makes it wait).
+bool box_blocked_by_solids(const InflowSpec& f, const Particles& p, const std::function<bool(Vec3)>& allowed) {
+  const double md = f.min_distance;
+  const Vec3 grow{md, md, md};
+  PointHash hash(f.lo - 1.01 * grow, f.hi + 1.01 * grow, md);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 r{p.x[i], p.y[i], p.z[i]};
+    if (p.kind[i] == Kind::solid && hash.inside(r)) hash.add(r);
+  }
+  const SiteLattice lattice(f);
+  for (std::size_t k = 0; k < lattice.size(); ++k) {
+    const Vec3 r = lattice.site(k);
+    if ((!allowed || allowed(r)) && !hash.any_within(r, md * md)) return false;
+  }
+  return true;
+}
+}  // namespace
+
 InflowOutflow::InflowOutflow(const CaseConfig& cfg)
     : remove_escaped_(cfg.escape == "remove"), v0_(cfg.dx * cfg.dx * cfg.dx), file_(cfg.file) {
   for (std::size_t k = 0; k < cfg.inflows.size(); ++k) {
@@ -438,7 +459,16 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& near, const Particles& 
     for (std::size_t k = 0; k < planned.size(); ++k) planned[k] = plan.inserted[k].r;
     const auto sites =
         choose_free_sites(s.spec, near, d, wanted, s.rng, s.allowed(), s.site_order.get(), planned);
-    if (double(sites.size()) < due_whole) ++s.shortfall_steps;
+    if (double(sites.size()) < due_whole) {
+      ++s.shortfall_steps;
+      if (sites.empty() && !s.box_checked && box_blocked_by_solids(s.spec, near, s.allowed()))
+        throw std::runtime_error(fmt::format(
+            "{}:{}: [[inflow]] '{}': no site of its box (lo, hi) lies farther than min_distance = {} m from "
+            "every solid particle{}, so it can insert nothing: expected a box across open space",
+            file_, s.spec.source_line, s.spec.name, s.spec.min_distance,
+            s.gap ? " inside the gap of the fracture it is within" : ""));
+      s.box_checked = true;
+    }
     s.n_injected += sites.size();
     for (const Vec3& r : sites) plan.inserted.push_back({r, s.spec.velocity});
   }

@@ -198,6 +198,7 @@ class InflowOutflow {
     std::function<bool(Vec3)> allowed() const;
     std::shared_ptr<const SiteOrder> site_order;  // mode = "pour": made at the first insertion
     std::uint64_t n_injected = 0, shortfall_steps = 0;
+    bool box_checked = false;  // pour: its box looked at for a site clear of the solids (at the first shortfall)
     // mode = "buffer": the layer's free sites (across the axis; found from the solids when
     // first needed), the layers in the box (oldest first), the index of the next layer.
     std::vector<Vec3> sites;
