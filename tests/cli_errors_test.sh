@@ -174,8 +174,10 @@ expect_bad restart-edited "'particles.dx' differs from the case that wrote the c
 # fix aborted at each) is exit 2 with a message, not an abort: an exception that leaves an
 # OpenMP region would end the process (std::terminate). Found by scripts/fuzz_cases.py
 # --target sets --seed 11. (timeout: should a limit let the build through, the check times
-# a step of 4 million particles, a few seconds)
-for limit_kib in 1310720 1835008 2097152; do
+# a step of 4 million particles, a few seconds.) The limits: where gdb's `catch throw` put
+# the bad_alloc inside RangeTable::build's parallel region (since its buffers are reserved
+# for the particles they hold, session 32; at 1.7 GiB the case fits).
+for limit_kib in 1250000 1310720 1450000; do
   expect_bad "out-of-memory-$limit_kib" "out of memory while checking" -- \
     bash -c "ulimit -v $limit_kib && exec timeout 120 \"\$0\" check \"\$1\" --threads 2 --set particles.dx=2e-5 --set particles.h=6.84e-5" "$PFSPH" "$CASE"
 done

@@ -250,6 +250,11 @@ TEST(CaseFile, KeysWithoutEffectAreWarnedOf) {
   ASSERT_EQ(c.warnings.size(), 2u);
   EXPECT_HAS(c.warnings[0], "physics.wall_velocity has no effect with physics.wall_treatment = false");
   EXPECT_HAS(c.warnings[1], "fluid.s_ff has no effect with physics.pairwise_force = false");
+  // The Richards stage's settings in a case without a porous material.
+  const CaseConfig r = load_case(path, {"physics.richards_every=4"});
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_HAS(r.warnings[0], "--set physics.richards_every=4: physics.richards_every has no effect without a "
+                            "porous [[material]] (no Richards stage runs)");
 }
 
 // kBase with the given periodic axes and its floor a surface with these [body.surface] keys

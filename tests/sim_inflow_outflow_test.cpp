@@ -818,10 +818,10 @@ TEST(InflowOutflow, OverlappingSourcesKeepTheMinimumDistance) {
     CaseConfig c = column_case();
     c.outflows.clear();
     InflowSpec a = source({0, 8e-4, 0}, {12 * kDx, 1.0e-3, 8 * kDx}, 2e-5);
-    a.name = "a";
+    a.name = std::string(1, 'a');  // (GCC 12 warns falsely, -Wrestrict, on = "a")
     a.downstream = {0, -1, 0};
     InflowSpec b = source({shift, 8.5e-4, shift}, {12 * kDx, 1.05e-3, 8 * kDx}, 2e-5);
-    b.name = "b";
+    b.name = std::string(1, 'b');
     b.downstream = {0, -1, 0};
     c.inflows = {a, b};
     Particles p;

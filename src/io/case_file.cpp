@@ -778,10 +778,12 @@ void read_materials(const Table& top, CaseConfig& c) {
 
 constexpr double kMaxWallOmega = 10;
 
+const std::vector<string> kPhysicsKeys = {"pairwise_force", "wall_treatment", "wall_omega", "wall_velocity",
+                                          "wall_penetration", "navier_stokes", "richards_dt_safety",
+                                          "richards_pair_conductivity", "richards_every"};
+
 void read_physics(const Table& top, CaseConfig& c) {
-  Table t = top.sub("physics", {"pairwise_force", "wall_treatment", "wall_omega", "wall_velocity",
-                                "wall_penetration", "navier_stokes",
-                                "richards_dt_safety", "richards_pair_conductivity", "richards_every"});
+  Table t = top.sub("physics", kPhysicsKeys);
   c.pairwise_force = t.boolean("pairwise_force", true);
   c.wall_treatment = t.boolean("wall_treatment", true);
   c.wall_omega = t.scheduled("wall_omega", 1.0, Sign::non_negative, "push-back distance factor",
@@ -1824,6 +1826,15 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
     c.max_compression =
         t.number("max_compression", 3.0, Sign::positive, "(rho - rho0)/rho0 compression limit");
     c.max_mach = t.number("max_mach", 10.0, Sign::positive, "largest fluid speed over the sound speed c");
+  }
+  // The Richards stage's settings without a porous material: nothing runs it.
+  if (std::none_of(c.materials.begin(), c.materials.end(), [](const SolidMaterial& m) { return m.porous; })) {
+    const Table t = top.sub("physics", kPhysicsKeys);
+    for (const char* k : {"richards_every", "richards_dt_safety", "richards_pair_conductivity"})
+      if (t.get(k))
+        c.warnings.push_back(fmt::format("{}: physics.{} has no effect without a porous [[material]] (no "
+                                         "Richards stage runs)",
+                                         t.where(k), k));
   }
   if (!c.pairwise_force) {
     std::string given = c.s_ff > 0 || !c.s_ff_schedule.empty() ? "fluid.s_ff" : "";
