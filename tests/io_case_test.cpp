@@ -250,6 +250,12 @@ TEST(CaseFile, KeysWithoutEffectAreWarnedOf) {
   ASSERT_EQ(c.warnings.size(), 2u);
   EXPECT_HAS(c.warnings[0], "physics.wall_velocity has no effect with physics.wall_treatment = false");
   EXPECT_HAS(c.warnings[1], "fluid.s_ff has no effect with physics.pairwise_force = false");
+  // An s_sf far beyond s_ff (an angle typed for a force).
+  const CaseConfig a = load_case(path, {"material.wall.s_sf=90"});
+  ASSERT_EQ(a.warnings.size(), 1u);
+  EXPECT_HAS(a.warnings[0], "material.wall.s_sf reaches 90 N, 2.57e+07 times fluid.s_ff (3.5e-06 N): far beyond "
+                            "complete wetting");
+  EXPECT_TRUE(load_case(path, {"material.wall.s_sf=1.2e-5"}).warnings.empty());
   // The Richards stage's settings in a case without a porous material.
   const CaseConfig r = load_case(path, {"physics.richards_every=4"});
   ASSERT_EQ(r.warnings.size(), 1u);

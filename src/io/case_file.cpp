@@ -1827,6 +1827,23 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
         t.number("max_compression", 3.0, Sign::positive, "(rho - rho0)/rho0 compression limit");
     c.max_mach = t.number("max_mach", 10.0, Sign::positive, "largest fluid speed over the sound speed c");
   }
+  // An adhesion far beyond the cohesion: the studies' s_sf/s_ff reach about 3.6 (the
+  // validation cases; 0.63 in Table 4.1), where the water wets completely already. Twenty
+  // times it is a slip (an angle or a sigma typed for a force), and such a run blows up.
+  if (c.pairwise_force && c.navier_stokes) {
+    double s_ff_max = c.s_ff;
+    for (const auto& pt : c.s_ff_schedule) s_ff_max = std::max(s_ff_max, pt.second);
+    for (const auto& m : c.materials) {
+      double s_sf_max = m.s_sf;
+      for (const auto& pt : m.s_sf_schedule) s_sf_max = std::max(s_sf_max, pt.second);
+      if (s_ff_max > 0 && s_sf_max > 20 * s_ff_max)
+        c.warnings.push_back(fmt::format(
+            "{}: material.{}.s_sf reaches {:g} N, {:.3g} times fluid.s_ff ({:g} N): far beyond complete "
+            "wetting (the studies use s_sf/s_ff up to about 3.6); a pairwise-force strength in N, not an angle "
+            "or a surface tension, was meant?",
+            c.file, m.name, s_sf_max, s_sf_max / s_ff_max, s_ff_max));
+    }
+  }
   // The Richards stage's settings without a porous material: nothing runs it.
   if (std::none_of(c.materials.begin(), c.materials.end(), [](const SolidMaterial& m) { return m.porous; })) {
     const Table t = top.sub("physics", kPhysicsKeys);

@@ -1690,7 +1690,8 @@ Health Simulation::check_health_here() const {
     if (v2 > v2_max)
       return {false, fmt::format("speed blow-up: particle id {} moves at {:.6g} m/s, more than stop.max_mach "
                                  "= {:.3g} times the sound speed c = {:.6g} m/s; {}, or check the viscosity, "
-                                 "the forces and any initial or inflow velocity",
+                                 "the pairwise-force strengths (fluid.s_ff, the materials' s_sf: N, not an "
+                                 "angle or a surface tension) and any initial or inflow velocity",
                                  p_.id[i], std::sqrt(v2), cfg_.max_mach, limits_.c, step_advice())};
   }
   return {};
