@@ -52,7 +52,11 @@ pfsph_layer(pfsph_geometry geometry pfsph_io)
 pfsph_layer(pfsph_analysis analysis pfsph_io)
 pfsph_layer(pfsph_sim sim pfsph_geometry pfsph_analysis)
 
-add_executable(pfsph apps/pfsph.cpp)
+# The CLI: apps/pfsph.cpp (main and the option wiring), apps/cli_checks.cpp, and one file
+# per analyze command in apps/analyze/ with the helpers they share.
+file(GLOB app_srcs CONFIGURE_DEPENDS apps/*.cpp apps/analyze/*.cpp)
+add_executable(pfsph ${app_srcs})
+target_include_directories(pfsph PRIVATE ${CMAKE_SOURCE_DIR}/apps)
 target_link_libraries(pfsph PRIVATE pfsph_sim CLI11::CLI11)
 set_target_properties(pfsph PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

@@ -1,0 +1,199 @@
+// pfsph analyze infiltration: matrix water, wetting front, water level, outflow and eta over a run (Ch. 6).
+#include "analyze/commands.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "analysis/infiltration.hpp"
+#include "analyze/outputs.hpp"
+#include "analyze/run_inputs.hpp"
+#include "io/atomic_file.hpp"
+#include "io/series_csv.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pfsph::cli {
+
+// ---- analyze infiltration: matrix water, wetting front, water level, outflow (Ch. 6) -------
+
+int analyze_infiltration_cli(const InfiltrationCli& c) {
+  // (an inverted plan: the option's values named, not the library's "empty plan")
+  for (int a = 0; a < 2 && c.lat_lo.size() == 2 && c.lat_hi.size() == 2; ++a)
+    if (!(c.lat_hi[a] > c.lat_lo[a]))
+      throw std::runtime_error(fmt::format("--lateral-lo {:g} {:g} --lateral-hi {:g} {:g}: expected hi > lo on both "
+                                           "axes (on the {} axis of the plan hi {:g} <= lo {:g})",
+                                           c.lat_lo[0], c.lat_lo[1], c.lat_hi[0], c.lat_hi[1],
+                                           a == 0 ? "first" : "second", c.lat_hi[a],
+                                           c.lat_lo[a]));
+  const RunSeries run = load_run_with_case(c.run);
+  check_outputs({{"--csv", c.csv}, {"--series-csv", c.series_csv}, {"--json", c.json}}, run.inputs());
+  InfiltrationOptions o;
+  o.dx = case_number(run, "particles", "dx", 0, /*positive=*/true);
+  o.v0 = o.dx * o.dx * o.dx;  // m0/rho0 (spec: m0 = rho0 dx^3)
+  o.wet_saturation = c.wet;
+  const double rho0 = case_number(run, "particles", "rho0", 1000, /*positive=*/true);
+  o.down = axis_or_gravity(c.axis, run, /*up=*/false);
+  int lat[2] = {o.down.axis == 0 ? 1 : 0, o.down.axis == 2 ? 1 : 2};
+
+  std::vector<InfiltrationSample> samples;
+  if (!c.no_snapshots) {
+    for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
+      const std::string& path = run.snapshots[k].second;
+      const Snapshot s = read_snapshot(path);
+      const std::vector<std::uint8_t> porous = porous_flags(s, run);
+      std::size_t n_porous = 0;
+      std::vector<std::size_t> idx;  // (fluid and porous particles: the arrays are read there)
+      for (std::size_t i = 0; i < porous.size(); ++i) {
+        n_porous += porous[i];
+        if (porous[i] || s.type[i] == 0) idx.push_back(i);
+      }
+      const SnapshotField *th = finite_field(s, path, "theta", 1, idx), *se = finite_field(s, path, "saturation", 1, idx);
+      if (!th || !se)
+        throw std::runtime_error(path + ": no 'theta' and 'saturation' arrays (a run without the Richards part?)");
+      if (k == 0) {
+        if (n_porous == 0) throw std::runtime_error(path + ": no porous particles (no porous [[material]] in the case)");
+        // Surface: the upper face of the matrix; plan: the periodic domain's extent across the
+        // depth axis, else the matrix's extent plus dx/2 on each side.
+        double top = INFINITY, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (std::size_t i = 0; i < porous.size(); ++i) {
+          if (!porous[i]) continue;
+          top = std::min(top, o.down.sign * s.position[i][o.down.axis]);
+          for (int a = 0; a < 2; ++a) {
+            lo[a] = std::min(lo[a], s.position[i][lat[a]]);
+            hi[a] = std::max(hi[a], s.position[i][lat[a]]);
+          }
+        }
+        o.surface = std::isfinite(c.surface) ? o.down.sign * c.surface : top - 0.5 * o.dx;
+        const std::array<bool, 3> per = case_periodic(run);
+        for (int a = 0; a < 2; ++a) {
+          const bool periodic = per[lat[a]];
+          const double dlo = periodic ? case_domain(run, "lo")[lat[a]] : 0, dhi = periodic ? case_domain(run, "hi")[lat[a]] : 0;
+          o.lateral_lo[a] = c.lat_lo.size() == 2 ? c.lat_lo[a] : periodic ? dlo : lo[a] - 0.5 * o.dx;
+          o.lateral_hi[a] = c.lat_hi.size() == 2 ? c.lat_hi[a] : periodic ? dhi : hi[a] + 0.5 * o.dx;
+        }
+        // The depth's columns (one per dx x dx of the plan) are arrays: a plan of metres at a
+        // dx of 1e-4 m would be 1e10 of them (std::bad_alloc).
+        for (int a = 0; a < 2; ++a)  // (one of the two options given, the other the default)
+          if (!(o.lateral_hi[a] > o.lateral_lo[a]))
+            throw std::runtime_error(fmt::format(
+                "--lateral-lo/--lateral-hi: the plan's axis {} runs from {:g} to {:g} m: expected hi > lo",
+                "xyz"[lat[a]], o.lateral_lo[a], o.lateral_hi[a]));
+        double columns = 1;
+        for (int a = 0; a < 2; ++a)
+          columns *= std::max(1.0, std::ceil((o.lateral_hi[a] - o.lateral_lo[a]) / o.dx - 1e-9));
+        const double most = std::max(1e6, 4.0 * double(n_porous));
+        if (!(columns <= most))
+          throw std::runtime_error(fmt::format(
+              "{}the plan [{:g}, {:g}] x [{:g}, {:g}] m spans {:.4g} columns of dx = {:g} m, more than {:.4g} "
+              "(the larger of 1e6 and 4 x the {} porous particles): expected a plan about the matrix, in m",
+              c.lat_lo.size() == 2 ? "--lateral-lo/--lateral-hi: " : "", o.lateral_lo[0], o.lateral_hi[0],
+              o.lateral_lo[1], o.lateral_hi[1], columns, o.dx, most, n_porous));
+      }
+      if (n_porous == 0)
+        throw std::runtime_error(path + ": no porous particles (written with an older pfsph that left solids "
+                                        "out of later snapshots? pass --no-snapshots)");
+      InfiltrationFrame f{s.time, &s.position, &s.type, &porous, &th->values, &se->values};
+      samples.push_back(measure_infiltration(f, o));
+    }
+  }
+
+  const SeriesTable t = read_series((fs::path(run.dir) / "series.csv").string());
+  auto column = [&t](const char* name) {  // (a nan in the series would end up in eta)
+    std::vector<double> v = t.values(name);
+    for (std::size_t k = 0; k < v.size(); ++k)
+      if (!std::isfinite(v[k]))
+        throw std::runtime_error(fmt::format("{}: column '{}', data row {}: {} is not a finite number", t.path, name,
+                                             k + 1, v[k]));
+    return v;
+  };
+  const OutflowResult out = outflow_series(column("time"), column("requested_volume"), column("injected_volume"),
+                                           column("removed_volume"), column("water_fluid"),
+                                           column("water_matrix"), column("water_drift"), c.Q);
+  if (out.samples.empty() && samples.empty())
+    throw std::runtime_error(t.path + ": no rows (and --no-snapshots): nothing to report");
+  const char ax = "xyz"[o.down.axis];
+  std::printf("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
+  if (!samples.empty()) {
+    const double area = (o.lateral_hi[0] - o.lateral_lo[0]) * (o.lateral_hi[1] - o.lateral_lo[1]);
+    std::printf("depth axis: %s%c into the matrix, surface at %c = %.6g m; plan area %.6g m^2; wetted: Se >= %.3g\n",
+                o.down.sign > 0 ? "+" : "-", ax, ax, o.down.sign * o.surface, area, o.wet_saturation);
+    std::printf("%11s %11s %11s %9s %9s %11s %11s %11s %11s\n", "time [s]", "fluid [m3]", "matrix [m3]", "Se_mean",
+                "wet", "depth [m]", "depth_mean", "level [m]", "level_max");
+    for (const auto& s : samples)
+      std::printf("%11.5g %11.5g %11.5g %9.4f %9.4f %11.5g %11.5g %11.5g %11.5g\n", s.time, s.water_fluid,
+                  s.water_matrix, s.saturation_mean, s.wet_fraction, s.depth_max, s.depth_mean, s.level, s.level_max);
+  }
+  const OutflowSample& last = out.samples.empty() ? OutflowSample{} : out.samples.back();
+  if (out.samples.empty())
+    std::printf("%s: no rows: outflow and eta unknown\n", t.path.c_str());
+  else if (std::isfinite(out.arrival))
+    std::printf("arrival at the outlet (first outflow): t = %.6g s (after %.6g s)\n", out.arrival, out.arrival_after);
+  else
+    std::printf("arrival at the outlet: no outflow up to t = %.6g s\n", last.time);
+  if (!out.samples.empty())
+    std::printf("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
+              last.time, last.requested, last.injected, last.outflow, rho0 * last.outflow, num(last.eta).c_str());
+  const double eta_t = std::isfinite(c.at) ? eta_at(out, c.at) : NAN;
+  if (std::isfinite(c.at)) std::printf("eta at t = %.6g s: %s\n", c.at, num(eta_t).c_str());
+  std::printf("water balance: max |drift| %.3g\n", out.max_abs_drift);
+
+  if (!c.csv.empty()) {
+    std::string text = "time,n_fluid,n_porous,n_wet,water_fluid,water_matrix,saturation_mean,saturation_max,"
+                       "wet_fraction,depth_max,depth_mean,level,level_max,water_above\n";
+    for (const auto& s : samples)
+      text += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", num(s.time), s.n_fluid, s.n_porous, s.n_wet,
+                          num(s.water_fluid), num(s.water_matrix), num(s.saturation_mean), num(s.saturation_max),
+                          num(s.wet_fraction), num(s.depth_max), num(s.depth_mean), num(s.level), num(s.level_max),
+                          num(s.water_above));
+    write_file_atomic(c.csv, text);
+  }
+  if (!c.series_csv.empty()) {
+    // water_carried: series.csv's carried remainder (nan for a run whose series.csv predates it)
+    const std::vector<double> carried =
+        t.column("water_carried") >= 0 ? column("water_carried") : std::vector<double>(out.samples.size(), NAN);
+    std::string text =
+        "time,requested_volume,injected_volume,outflow_volume,outflow_mass,eta,water_fluid,water_matrix,water_drift,"
+        "water_carried\n";
+    for (std::size_t k = 0; k < out.samples.size(); ++k) {
+      const auto& s = out.samples[k];
+      text += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(s.time), num(s.requested), num(s.injected),
+                          num(s.outflow), num(rho0 * s.outflow), num(s.eta), num(s.water_fluid),
+                          num(s.water_matrix), num(s.drift), num(carried[k]));
+    }
+    write_file_atomic(c.series_csv, text);
+  }
+  if (!c.json.empty()) {
+    auto jnum = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+    nlohmann::json j;
+    j["depth_axis"] = fmt::format("{}{}", o.down.sign > 0 ? "+" : "-", ax);
+    j["surface"] = samples.empty() ? nlohmann::json() : jnum(o.down.sign * o.surface);
+    j["wet_saturation"] = o.wet_saturation;
+    j["arrival"] = jnum(out.arrival);
+    j["arrival_after"] = jnum(out.arrival_after);
+    j["eta_final"] = jnum(last.eta);
+    j["eta_at"] = jnum(eta_t);
+    j["at"] = jnum(c.at);
+    j["outflow_volume"] = last.outflow;
+    j["outflow_mass"] = rho0 * last.outflow;
+    j["requested_volume"] = last.requested;
+    j["max_abs_drift"] = out.max_abs_drift;
+    j["snapshots"] = nlohmann::json::array();
+    for (const auto& s : samples)
+      j["snapshots"].push_back({{"time", s.time}, {"n_fluid", s.n_fluid}, {"n_porous", s.n_porous}, {"n_wet", s.n_wet},
+                                {"water_fluid", s.water_fluid}, {"water_matrix", s.water_matrix},
+                                {"saturation_mean", jnum(s.saturation_mean)}, {"saturation_max", jnum(s.saturation_max)},
+                                {"wet_fraction", jnum(s.wet_fraction)}, {"depth_max", s.depth_max},
+                                {"depth_mean", s.depth_mean}, {"level", s.level}, {"level_max", s.level_max},
+                                {"water_above", s.water_above}});
+    write_file_atomic(c.json, json_text(j));
+  }
+  return 0;
+}
+
+}  // namespace pfsph::cli

@@ -1,0 +1,75 @@
+// What the analyze commands write (outputs.hpp).
+#include "analyze/outputs.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+#include <stdexcept>
+
+#include "io/atomic_file.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pfsph::cli {
+
+// JSON output text: invalid UTF-8 in a string (a path of other bytes) becomes U+FFFD
+// instead of an exception.
+std::string json_text(const nlohmann::json& j) {
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
+// Refuses an output that is an input or another output (the last write would win). Paths
+// that exist and are not regular files (/dev/stdout, a FIFO) may repeat.
+void check_outputs(const std::vector<std::pair<std::string, std::string>>& outputs,
+                   const std::vector<std::pair<std::string, std::string>>& inputs) {
+  auto same = [](const std::string& a, const std::string& b) {
+    std::error_code ec;
+    if (b.empty() || (fs::exists(a, ec) && !fs::is_regular_file(a, ec))) return false;
+    const fs::path ca = fs::weakly_canonical(a, ec), cb = fs::weakly_canonical(b, ec);
+    return !ca.empty() && ca == cb;
+  };
+  for (std::size_t k = 0; k < outputs.size(); ++k) {
+    const auto& [opt, path] = outputs[k];
+    if (path.empty()) continue;
+    for (const auto& [what, in] : inputs)
+      if (same(path, in))
+        throw std::runtime_error(fmt::format("{} {}: the same file as the {} {}: it would be overwritten",
+                                             opt, path, what, in));
+    for (std::size_t m = 0; m < k; ++m)
+      if (!outputs[m].second.empty() && same(path, outputs[m].second))
+        throw std::runtime_error(fmt::format("{} {} and {} {} name the same file: give each output its own",
+                                             outputs[m].first, outputs[m].second, opt, path));
+  }
+}
+
+namespace {
+
+// A CSV field (RFC 4180): quoted, its quotes doubled, when it holds a comma, a quote or a line
+// break (a snapshot path "a,b/snap.vtu").
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char ch : v) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
+}  // namespace
+
+void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path) {
+  if (!json_path.empty()) write_file_atomic(json_path, json_text(j));
+  if (!csv_path.empty()) {
+    std::string head, row;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      if ((!it->is_number() && !it->is_string()) || it.key() == "warning") continue;  // (the warning: JSON only)
+      head += (head.empty() ? "" : ",") + it.key();
+      // (in two steps: "," + a temporary string trips GCC 12's -Wrestrict, a false positive)
+      row += row.empty() ? "" : ",";
+      row += it->is_string() ? csv_field(it->get<std::string>()) : fmt::format("{}", it->get<double>());
+    }
+    write_file_atomic(csv_path, head + "\n" + row + "\n");
+  }
+}
+
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
+
+}  // namespace pfsph::cli

@@ -1,0 +1,29 @@
+#pragma once
+// What the analyze commands write: JSON text, a one-row CSV of a result, numbers as text,
+// and the check that no output replaces an input or another output.
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace pfsph::cli {
+
+// JSON output text: invalid UTF-8 in a string (a path of other bytes) becomes U+FFFD
+// instead of an exception.
+std::string json_text(const nlohmann::json& j);
+
+// Refuses an output that is an input or another output (the last write would win). Paths
+// that exist and are not regular files (/dev/stdout, a FIFO) may repeat.
+// (outputs: option and path; inputs: what it is and path)
+void check_outputs(const std::vector<std::pair<std::string, std::string>>& outputs,
+                   const std::vector<std::pair<std::string, std::string>>& inputs);
+
+// j to json_path as JSON and to csv_path as a CSV of one row (its numbers and strings but
+// its warning); an empty path is not written.
+void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path);
+
+// v as the shortest text that reads back the same, "nan" when it is not finite.
+std::string num(double v);
+
+}  // namespace pfsph::cli

@@ -1,0 +1,91 @@
+// pfsph analyze roughness: the Hurst exponent of a surface in a particle file.
+#include "analyze/commands.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "analysis/roughness.hpp"
+#include "analyze/outputs.hpp"
+#include "io/atomic_file.hpp"
+#include "io/particle_files.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pfsph::cli {
+
+// ---- analyze roughness: the Hurst exponent of a surface in a particle file ------------------
+
+int analyze_roughness_cli(const RoughnessCli& c) {
+  const ParticleFileData d = read_particle_file(c.file, c.format, "give --format lammps, csv or xyz");
+  std::vector<double> x, y, z;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (!c.type.empty()) {
+      if (!d.has_types()) throw std::runtime_error(c.file + ": --type given, but the file has no types");
+      const std::uint32_t t = d.type[i];
+      if (d.labels[t] != c.type && d.names[t] != c.type) continue;
+    }
+    x.push_back(d.x[i]), y.push_back(d.y[i]), z.push_back(d.z[i]);
+  }
+  if (x.empty()) throw std::runtime_error(c.file + ": no particles" + (c.type.empty() ? "" : " of type " + c.type));
+  const int axis = c.normal == "x" ? 0 : c.normal == "y" ? 1 : 2;
+  double dx = c.dx;
+  if (!(dx > 0)) {  // the lattice spacing: the smallest gap between distinct coordinates
+    dx = INFINITY;
+    for (const auto* v : {&x, &y, &z}) {
+      std::vector<double> s(*v);
+      std::sort(s.begin(), s.end());
+      for (std::size_t i = 1; i < s.size(); ++i)
+        if (s[i] - s[i - 1] > 1e-12) dx = std::min(dx, s[i] - s[i - 1]);
+    }
+    if (!std::isfinite(dx)) throw std::runtime_error(c.file + ": cannot infer dx; give --dx");
+  }
+  check_outputs({{"--json", c.json}}, {{"particle file", c.file}});
+  HeightField f;
+  try {
+    f = height_field_from_points(x, y, z, axis, dx, c.face);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(c.file + ": " + e.what());
+  }
+  RoughnessOptions o;
+  o.periodic = !c.no_periodic;
+  const HurstFit spec = fit_hurst_spectrum(f.h, f.nx, f.nz, f.dx, o);
+  const int nmin = std::min(f.nx, f.nz);
+  const HurstFit hdc = hdc_hurst(f.h, f.nx, f.nz, f.dx, 2, std::max(3, nmin / 16));
+  double mean = 0, rms = 0, hmin = INFINITY, hmax = -INFINITY;
+  for (double v : f.h) mean += v, hmin = std::min(hmin, v), hmax = std::max(hmax, v);
+  mean /= f.h.size();
+  for (double v : f.h) rms += (v - mean) * (v - mean);
+  rms = std::sqrt(rms / f.h.size());
+  std::printf("surface: %s, %zu particles, %d x %d columns, dx = %.6g m, face %s along %s\n", c.file.c_str(),
+              x.size(), f.nx, f.nz, dx, c.face.c_str(), c.normal.c_str());
+  std::printf("heights: mean %.6g m, rms %.6g m, range %.6g .. %.6g m\n", mean, rms, hmin, hmax);
+  std::printf("zeta (power spectrum, %s, |q| %.4g..%.4g 1/m, %d bins): %.4f\n",
+              o.periodic ? "periodic" : "Hann window", spec.lo, spec.hi, spec.points, spec.zeta);
+  std::printf("zeta (height-difference correlation, r %.4g..%.4g m): %.4f\n", hdc.lo, hdc.hi, hdc.zeta);
+  // A Hurst exponent lies in (0, 1); outside it, or from a small sample, the fit says little
+  // (docs/analysis.md: 128 x 128 columns or more; the validation's walls are 200 x 200).
+  std::vector<std::string> warnings;
+  if (!(spec.zeta > 0 && spec.zeta < 1) || !(hdc.zeta > 0 && hdc.zeta < 1))
+    warnings.push_back("a Hurst exponent lies between 0 and 1: this fit is not one");
+  if (nmin < 64)
+    warnings.push_back(fmt::format("{} x {} columns give few scales to fit (the spectrum's fit {} bins); "
+                                   "use 128 x 128 or more", f.nx, f.nz, spec.points));
+  for (const auto& w : warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+  if (!c.json.empty()) {
+    const nlohmann::json j = {{"file", c.file}, {"n_particles", x.size()}, {"nx", f.nx}, {"nz", f.nz},
+                              {"dx", dx}, {"normal", c.normal}, {"face", c.face}, {"periodic", o.periodic},
+                              {"zeta", spec.zeta}, {"slope", spec.slope}, {"q_lo", spec.lo}, {"q_hi", spec.hi},
+                              {"bins", spec.points}, {"zeta_hdc", hdc.zeta}, {"hdc_r_lo", hdc.lo},
+                              {"hdc_r_hi", hdc.hi}, {"mean", mean}, {"rms", rms}, {"min", hmin}, {"max", hmax},
+                              {"warnings", warnings}};
+    write_file_atomic(c.json, json_text(j));
+  }
+  return 0;
+}
+
+}  // namespace pfsph::cli

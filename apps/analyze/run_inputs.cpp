@@ -1,0 +1,392 @@
+// What the analyze commands read (run_inputs.hpp).
+#include "analyze/run_inputs.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fmt/format.h>
+#include <fstream>
+#include <stdexcept>
+
+#include "cli_checks.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pfsph::cli {
+
+// The run directory a snapshot belongs to: the folder of <run>/snapshots/snap_*.vtu (or the
+// snapshot's own) that holds case.toml; empty when there is none.
+fs::path run_dir_of_snapshot(const std::string& snapshot) {
+  fs::path dir = fs::absolute(fs::path(snapshot)).parent_path();  // (a bare name: this folder)
+  for (int up = 0; up < 2; ++up, dir = dir.parent_path())
+    if (fs::exists(dir / "case.toml")) return dir;
+  return {};
+}
+
+// The files `pfsph run` writes or reads in a run directory (case.toml, overrides.txt, the
+// checkpoints, ...), for check_outputs: an analysis output must not replace one (a run whose
+// case.toml became a CSV can be neither analysed nor restarted).
+std::vector<std::pair<std::string, std::string>> run_files(const fs::path& dir) {
+  std::vector<std::pair<std::string, std::string>> v;
+  if (dir.empty()) return v;
+  for (const char* name : {"case.toml", "overrides.txt", "run.json", "series.csv", "snapshots.pvd", "checkpoint.bin",
+                           "checkpoint.prev.bin", "checkpoint.damaged.bin", "unstable_state.vtu",
+                           "interrupted_state.vtu", ".pfsph.lock"})
+    v.emplace_back("run's file", (dir / name).string());
+  return v;
+}
+
+// The inputs of a single-snapshot analysis: the snapshot, --case, and the files of the run
+// directory it lies in.
+std::vector<std::pair<std::string, std::string>> snapshot_inputs(const std::string& snapshot,
+                                                                 const std::string& case_path) {
+  auto v = run_files(run_dir_of_snapshot(snapshot));
+  v.emplace_back("snapshot", snapshot);
+  v.emplace_back("--case", case_path);
+  return v;
+}
+
+// The cases of a run at the times of its snapshots: <run>/case.toml with the overrides in
+// force at each time (a restart's --set values apply after its time, io/run_overrides.hpp),
+// or --case at every time. Loaded once per restart segment.
+RunCases::RunCases(const std::string& snapshot, const std::string& case_override) {
+  if (!case_override.empty()) {
+    case_path_ = case_override;
+    return;
+  }
+  const fs::path dir = run_dir_of_snapshot(snapshot);
+  if (dir.empty())
+    throw std::runtime_error(fmt::format(
+        "{}: cannot find the run's case.toml next to the snapshot or one folder up; pass --case FILE", snapshot));
+  case_path_ = (dir / "case.toml").string();
+  segments_ = read_override_segments((dir / "overrides.txt").string(), /*required=*/false);
+}
+const CaseConfig& RunCases::at(double t) {
+  const std::vector<std::string>* lines = segments_.empty() ? &none_ : &overrides_at(segments_, t);
+  for (const auto& [key, cfg] : loaded_)
+    if (key == lines) return cfg;
+  loaded_.emplace_back(lines, load_case(case_path_, *lines));
+  return loaded_.back().second;
+}
+
+// The case a snapshot at time t belongs to (RunCases).
+CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case_override, double t) {
+  return RunCases(snapshot, case_override).at(t);
+}
+
+// A snapshot the analyses can read: read_vtu's checks and a type per particle.
+Snapshot read_snapshot(const std::string& path) {
+  Snapshot s = read_vtu(path);
+  if (s.type.size() != s.position.size()) throw std::runtime_error(path + ": no per-particle 'type' array");
+  return s;
+}
+
+FluidOf fluid_of(const Snapshot& s) {
+  FluidOf f;
+  for (std::size_t i = 0; i < s.position.size(); ++i)
+    if (s.type[i] == 0) {
+      f.idx.push_back(i);
+      f.position.push_back(s.position[i]);
+    }
+  return f;
+}
+
+// The Float32 array `name` with `comps` components, checked finite at the particles `idx`
+// (the ones an analysis reads; a run's snapshots hold finite values there, its
+// unstable_state.vtu may not); null when the snapshot has no such array.
+const SnapshotField* finite_field(const Snapshot& s, const std::string& path, const char* name, int comps,
+                                  const std::vector<std::size_t>& idx) {
+  const auto it = s.fields.find(name);
+  if (it == s.fields.end() || it->second.components != comps) return nullptr;
+  for (std::size_t i : idx)
+    for (int c = 0; c < comps; ++c)
+      if (!std::isfinite(it->second.values[comps * i + c]))
+        throw std::runtime_error(fmt::format("{}: array '{}' holds {} at particle {}: the state of a run "
+                                             "that became unstable?",
+                                             path, name, it->second.values[comps * i + c], i));
+  return &it->second;
+}
+
+std::vector<Vec3> field_vec3(const Snapshot& s, const std::string& path, const char* name,
+                             const std::vector<std::size_t>& idx) {
+  std::vector<Vec3> out;
+  const SnapshotField* f = finite_field(s, path, name, 3, idx);
+  if (!f) return out;
+  for (std::size_t i : idx) {
+    const float* v = &f->values[3 * i];
+    out.push_back({v[0], v[1], v[2]});
+  }
+  return out;
+}
+
+// With output.solids_every_snapshot = false a run writes its solids (which do not move) only
+// in its first snapshot, later ones keep just the porous solids: a later snapshot of a case
+// with solid bodies takes them from the run's first snapshot (RUN/snapshots.pvd), so that the
+// wall forces and the near-wall warning are not silently lost. Returns a warning when they
+// are missing and cannot be found there; empty otherwise.
+std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path, const CaseConfig& cfg) {
+  bool solid_bodies = false;
+  for (const BodySpec& b : cfg.bodies) solid_bodies = solid_bodies || b.kind == "solid";
+  std::size_t n_solid = 0;
+  for (std::uint8_t t : s.type) n_solid += t != 0;
+  if (!solid_bodies || (cfg.write_solids_every_snapshot && n_solid > 0)) return "";
+  const fs::path dir = run_dir_of_snapshot(snap_path);
+  std::string first;
+  if (!dir.empty() && fs::exists(dir / "snapshots.pvd")) {
+    const PvdCollection pvd = PvdCollection::load((dir / "snapshots.pvd").string());
+    if (!pvd.entries().empty()) first = (dir / pvd.entries().front().second).string();
+  }
+  std::error_code ec;
+  if (!first.empty() && !fs::equivalent(first, snap_path, ec)) {
+    const Snapshot f = read_snapshot(first);
+    std::size_t f_solid = 0;
+    for (std::uint8_t t : f.type) f_solid += t != 0;
+    if (f_solid > n_solid) {
+      // (this snapshot's fluid, the first one's solids: the porous ones are in both)
+      Snapshot m;
+      m.time = s.time;
+      m.step = s.step;
+      for (int from = 0; from < 2; ++from) {
+        const Snapshot& src = from == 0 ? s : f;
+        for (std::size_t i = 0; i < src.position.size(); ++i) {
+          if ((src.type[i] == 0) != (from == 0)) continue;
+          m.position.push_back(src.position[i]);
+          m.type.push_back(src.type[i]);
+          m.material.push_back(src.material.empty() ? 0 : src.material[i]);
+        }
+      }
+      s = std::move(m);
+      std::printf("solids: %zu from the run's first snapshot %s (output.solids_every_snapshot = false)\n", f_solid,
+                  first.c_str());
+      return "";
+    }
+  }
+  if (n_solid > 0) return "";
+  return fmt::format("{} holds no solid particles, but the case has solid bodies (output.solids_every_snapshot = "
+                     "false writes them only in a run's first snapshot{}): P_virial leaves out the wall forces "
+                     "and the droplet is not checked for touching a wall",
+                     snap_path, first.empty() ? ", and no RUN/snapshots.pvd names one" : ", which has none either");
+}
+
+// ---- analyze front / sliding: the snapshot series of a run directory ----------------------
+
+// A run's snapshot list (RUN_DIR/snapshots.pvd, or a .pvd given directly) and its resolved case
+// from run.json ("case"), when present.
+// The files read, for check_outputs.
+std::vector<std::pair<std::string, std::string>> RunSeries::inputs() const {
+  std::vector<std::pair<std::string, std::string>> v = {
+      {"run's", pvd}, {"run's", json_path}, {"run's", (fs::path(dir) / "series.csv").string()}};
+  for (auto& f : run_files(fs::path(dir).empty() ? fs::path(".") : fs::path(dir))) v.push_back(std::move(f));
+  for (const auto& sn : snapshots) v.emplace_back("snapshot", sn.second);
+  return v;
+}
+
+RunSeries load_run_series(const std::string& run) {
+  RunSeries r;
+  fs::path pvd = run;
+  if (fs::is_directory(pvd)) pvd /= "snapshots.pvd";
+  if (!fs::exists(pvd))
+    throw std::runtime_error(fmt::format("{}: no snapshots.pvd (give a run directory or a .pvd file)", run));
+  r.dir = pvd.parent_path().string();
+  r.pvd = pvd.string();
+  const PvdCollection pvd_list = PvdCollection::load(pvd.string());
+  for (const auto& [t, file] : pvd_list.entries()) {
+    if (!std::isfinite(t))
+      throw std::runtime_error(fmt::format("{}: the timestep of {} is {}, not a finite time", pvd.string(), file, t));
+    r.snapshots.emplace_back(t, (pvd.parent_path() / file).string());
+  }
+  if (r.snapshots.empty()) throw std::runtime_error(pvd.string() + ": lists no snapshots");
+  const fs::path rj = pvd.parent_path() / "run.json";
+  r.json_path = rj.string();
+  if (fs::exists(rj)) {
+    std::ifstream f(rj);
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(f);
+    } catch (const std::exception& e) {
+      // (the parser's text without its "[json.exception.parse_error.101] " tag)
+      const std::string what = e.what(), tag_end = "] ";
+      const std::size_t k = what.find(tag_end);
+      throw std::runtime_error(fmt::format("{}: not JSON: {}", rj.string(),
+                                           k == std::string::npos ? what : what.substr(k + tag_end.size())));
+    }
+    if (!j.is_object()) throw std::runtime_error(rj.string() + ": expected a JSON object");
+    r.cas = j.value("case", nlohmann::json());
+    if (!r.cas.is_null() && !r.cas.is_object()) throw std::runtime_error(rj.string() + ": case: expected an object");
+  }
+  return r;
+}
+
+// A run directory whose run.json holds the resolved case (the matrix analyses need it).
+RunSeries load_run_with_case(const std::string& dir) {
+  RunSeries run = load_run_series(dir);
+  if (!run.cas.is_object())
+    throw std::runtime_error(run.dir + ": no run.json (the analysis needs the run's resolved case)");
+  return run;
+}
+
+// The run.json readers: a key that is absent gives the default; one of the wrong type is an
+// error naming run.json and the key (never a JSON library message).
+[[noreturn]] void bad_key(const RunSeries& r, const std::string& key, const char* expected) {
+  throw std::runtime_error(fmt::format("{}: case.{}: expected {}", r.json_path, key, expected));
+}
+
+// run.json's case.a.b, or null when run.json or the key is absent.
+nlohmann::json case_key(const RunSeries& r, const char* a, const char* b) {
+  if (!r.cas.is_object() || !r.cas.contains(a)) return nullptr;
+  const nlohmann::json& t = r.cas[a];
+  if (!t.is_object()) bad_key(r, a, "an object");
+  return t.contains(b) ? t[b] : nullptr;
+}
+
+// case.a.b as a number (> 0 with `positive`), or `fallback` when absent.
+double case_number(const RunSeries& r, const char* a, const char* b, double fallback, bool positive) {
+  const nlohmann::json v = case_key(r, a, b);
+  if (v.is_null()) return fallback;
+  if (!v.is_number() || (positive && !(v.get<double>() > 0)))
+    bad_key(r, fmt::format("{}.{}", a, b), positive ? "a number > 0" : "a number");
+  return v.get<double>();
+}
+
+Vec3 vec3_of(const nlohmann::json& v, bool& ok) {
+  ok = v.is_array() && v.size() == 3 && v[0].is_number() && v[1].is_number() && v[2].is_number();
+  return ok ? Vec3{v[0].get<double>(), v[1].get<double>(), v[2].get<double>()} : Vec3{};
+}
+
+Vec3 case_vec3(const RunSeries& r, const char* a, const char* b, Vec3 fallback) {
+  const nlohmann::json v = case_key(r, a, b);
+  if (v.is_null()) return fallback;
+  bool ok = false;
+  const Vec3 e = vec3_of(v, ok);
+  if (!ok) bad_key(r, fmt::format("{}.{}", a, b), "an array of three numbers");
+  return e;
+}
+
+// domain.periodic per axis (none when absent).
+std::array<bool, 3> case_periodic(const RunSeries& r) {
+  const nlohmann::json v = case_key(r, "domain", "periodic");
+  if (v.is_null()) return {false, false, false};
+  if (!(v.is_array() && v.size() == 3 && v[0].is_boolean() && v[1].is_boolean() && v[2].is_boolean()))
+    bad_key(r, "domain.periodic", "an array of three booleans");
+  return {v[0].get<bool>(), v[1].get<bool>(), v[2].get<bool>()};
+}
+
+// domain.lo or .hi, which a periodic axis needs.
+Vec3 case_domain(const RunSeries& r, const char* b) {
+  if (case_key(r, "domain", b).is_null()) bad_key(r, std::string("domain.") + b, "an array of three numbers (a periodic axis needs the domain)");
+  return case_vec3(r, "domain", b, {});
+}
+
+// Gravity of a run at time t: gravity.g, or with a gravity.g_schedule (time-dependent g,
+// docs/case-format.md) its piecewise-linear value at t (the end values outside the points).
+Vec3 case_gravity_at(const RunSeries& r, double t) {
+  const Vec3 g0 = case_vec3(r, "gravity", "g", Vec3{0, -9.81, 0});
+  const nlohmann::json pts = case_key(r, "gravity", "g_schedule");
+  if (pts.is_null()) return g0;
+  if (!pts.is_array()) bad_key(r, "gravity.g_schedule", "an array of [time, [gx, gy, gz]] points");
+  if (pts.empty()) return g0;
+  auto point = [&](std::size_t k, double& tk) {
+    bool ok = pts[k].is_array() && pts[k].size() == 2 && pts[k][0].is_number();
+    const Vec3 g = ok ? vec3_of(pts[k][1], ok) : Vec3{};
+    if (!ok) bad_key(r, "gravity.g_schedule", "an array of [time, [gx, gy, gz]] points");
+    tk = pts[k][0].get<double>();
+    return g;
+  };
+  double t0, t1;
+  Vec3 a = point(0, t0);
+  if (t <= t0) return a;
+  for (std::size_t k = 1; k < pts.size(); ++k) {
+    const Vec3 b = point(k, t1);
+    if (t <= t1) return a + ((t - t0) / (t1 - t0)) * (b - a);
+    a = b;
+    t0 = t1;
+  }
+  return a;
+}
+
+// A scalar of run.json's case at time t: its "<key>_schedule" when it has one (time-dependent
+// values, docs/case-format.md), else its value.
+double case_number_at(const RunSeries& r, const char* a, const char* b, double t, double fallback) {
+  const double v = case_number(r, a, b, fallback, /*positive=*/true);
+  const std::string key = std::string(b) + "_schedule";
+  const nlohmann::json pts = case_key(r, a, key.c_str());
+  if (pts.is_null()) return v;
+  const std::string name = fmt::format("{}.{}", a, key);
+  if (!pts.is_array()) bad_key(r, name, "an array of [time, value] points");
+  if (pts.empty()) return v;
+  TimeSeries s;
+  for (const auto& pt : pts) {
+    if (!(pt.is_array() && pt.size() == 2 && pt[0].is_number() && pt[1].is_number()))
+      bad_key(r, name, "an array of [time, value] points");
+    s.emplace_back(pt[0].get<double>(), pt[1].get<double>());
+  }
+  return piecewise_linear(s, t);
+}
+
+// run.json's case is the one after the run's last restart. When a restart changed values
+// (restart markers in overrides.txt, io/run_overrides.hpp), the case in force at time t is
+// case.toml with the overrides of that time: a copy of r (without its snapshot list) holding
+// that case as case_to_json gives it, the layout of run.json's "case".
+RunSeries case_at(const RunSeries& r, double t) {
+  RunSeries v;
+  v.dir = r.dir;
+  v.pvd = r.pvd;
+  v.json_path = r.json_path;
+  v.cas = r.cas;
+  const fs::path dir = r.dir.empty() ? fs::path(".") : fs::path(r.dir);
+  const fs::path toml = dir / "case.toml";
+  if (!v.cas.is_object() || !fs::exists(toml)) return v;  // (no run.json: the defaults)
+  const std::vector<OverrideSegment> segments =
+      read_override_segments((dir / "overrides.txt").string(), /*required=*/false);
+  const std::vector<std::string>& lines = overrides_at(segments, t);
+  if (&lines == &segments.back().lines) return v;  // (the last segment's: run.json's case)
+  try {
+    v.cas = case_to_json(load_case(toml.string(), lines));
+    v.json_path = toml.string() + " (with the overrides of t = " + fmt::format("{:g}", t) + " s)";
+  } catch (const CaseError& e) {
+    std::fprintf(stderr,
+                 "pfsph: warning: %s; the values of run.json (those after the last restart) are used at "
+                 "t = %.6g s too\n",
+                 e.what(), t);
+  }
+  return v;
+}
+
+// `text` (an axis with a sign), or else the axis of gravity's largest component pointing along
+// gravity (down) or against it (up); an error without gravity. Gravity: at the last snapshot's
+// time (a gravity.g_schedule, e.g. g switched on after a start at g = 0: static g alone would
+// be 0), or, when it is 0 there, the first nonzero point of the schedule.
+AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, bool up) {
+  if (!text.empty()) return axis_direction_option("--axis", text);
+  const double t_last = run.snapshots.back().first;
+  const RunSeries then = case_at(run, t_last);
+  Vec3 g = case_gravity_at(then, t_last);
+  if (const nlohmann::json pts = case_key(then, "gravity", "g_schedule"); !(norm(g) > 0) && pts.is_array())
+    for (std::size_t k = 0; k < pts.size() && !(norm(g) > 0); ++k)
+      if (pts[k].is_array() && !pts[k].empty() && pts[k][0].is_number())
+        g = case_gravity_at(then, pts[k][0].get<double>());
+  int a = 0;
+  for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
+  if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity (gravity.g and its schedule are 0): pass --axis");
+  const double down = g[a] < 0 ? -1.0 : 1.0;
+  return {a, up ? -down : down};
+}
+
+// Porous flags of a snapshot's particles from the run's materials (run.json: material[k].porous).
+std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run) {
+  std::vector<std::uint8_t> porous_material;
+  const nlohmann::json ms = run.cas.value("material", nlohmann::json::array());
+  if (!ms.is_array()) bad_key(run, "material", "an array of materials");
+  for (const auto& m : ms) {
+    const nlohmann::json p = m.is_object() ? m.value("porous", nlohmann::json(false)) : nlohmann::json();
+    if (!p.is_boolean()) bad_key(run, "material.porous", "true or false");
+    porous_material.push_back(p.get<bool>() ? 1 : 0);
+  }
+  std::vector<std::uint8_t> porous(s.position.size(), 0);
+  for (std::size_t i = 0; i < porous.size(); ++i) {
+    const std::uint16_t m = s.material.empty() ? 0 : s.material[i];
+    porous[i] = s.type[i] != 0 && m < porous_material.size() && porous_material[m];
+  }
+  return porous;
+}
+
+}  // namespace pfsph::cli

@@ -1,0 +1,210 @@
+// pfsph analyze sliding: velocity, Ca and Bo of a sliding droplet over a run's snapshots (Eq. 4.28-4.30).
+#include "analyze/commands.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+
+#include "analysis/clusters.hpp"
+#include "analysis/sliding.hpp"
+#include "analyze/outputs.hpp"
+#include "analyze/run_inputs.hpp"
+#include "cli_checks.hpp"
+#include "io/atomic_file.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pfsph::cli {
+
+namespace {
+
+// "x", "-y", ... or "a,b,c".
+Vec3 parse_direction(const std::string& text) {
+  if (text.find(',') == std::string::npos) {
+    const AxisDirection a = axis_direction_option("--direction", text);
+    Vec3 e;
+    e[a.axis] = a.sign;
+    return e;
+  }
+  Vec3 e;
+  std::size_t pos = 0;
+  double big = 0;
+  for (int d = 0; d < 3; ++d) {
+    const std::size_t end = text.find(',', pos);
+    if ((d < 2) == (end == std::string::npos))
+      throw std::invalid_argument("--direction '" + text + "': expected an axis (e.g. -y) or three numbers a,b,c");
+    const std::optional<double> v = whole_number_text(text.substr(pos, end - pos));
+    if (!v)
+      throw std::invalid_argument("--direction '" + text + "': component " + std::to_string(d + 1) +
+                                  " is not a finite number");
+    e[d] = *v;
+    big = std::max(big, std::abs(*v));
+    pos = end + 1;
+  }
+  if (!(big > 0)) throw std::invalid_argument("--direction '" + text + "': zero vector");
+  e = (1.0 / big) * e;  // (first to the largest component: |e| of 1e308s would overflow)
+  return (1.0 / norm(e)) * e;
+}
+
+}  // namespace
+
+int analyze_sliding_cli(const SlidingCli& c) {
+  check_window(c.t_from, c.t_to);
+  const RunSeries run = load_run_series(c.run);
+  check_outputs({{"--csv", c.csv}, {"--json", c.json}}, run.inputs());
+  SlidingOptions o;
+  o.sigma = c.sigma;
+  // (A time-dependent mu, like g below: the value at the window's start, or the schedule's end;
+  // so too the values a restart's --set changed.)
+  const double t_case = std::isfinite(c.t_from) ? c.t_from : INFINITY;
+  const RunSeries then = case_at(run, t_case);
+  o.mu = std::isfinite(c.mu) ? c.mu : case_number_at(then, "fluid", "mu", t_case, 1.296e-3);
+  const double rho0 = case_number(run, "particles", "rho0", 1000, /*positive=*/true);
+  o.rho = std::isfinite(c.rho) ? c.rho : rho0;
+  // With a time-dependent g (e.g. tilted after start-up), the gravity in effect at the start
+  // of the analysis window, or at the end of the schedule when no window is given.
+  const Vec3 gvec = case_gravity_at(then, t_case);
+  o.g = std::isfinite(c.g) ? c.g : norm(gvec);
+  const double dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", NAN, /*positive=*/true);
+  if (!(dx > 0)) throw std::runtime_error(run.dir + ": no run.json with particles.dx; pass --dx");
+  o.particle_volume = dx * dx * dx;  // m0 / rho0
+  o.t_from = c.t_from;
+  o.t_to = c.t_to;
+  if (!c.direction.empty()) {
+    o.direction = parse_direction(c.direction);
+  } else {
+    // The first surface body's normal (rotated by inclination_deg about z), else +y.
+    Vec3 normal{0, 1, 0};
+    const nlohmann::json bodies = run.cas.is_object() ? run.cas.value("body", nlohmann::json()) : nullptr;
+    if (!bodies.is_null() && !bodies.is_array()) bad_key(run, "body", "an array of bodies");
+    for (const auto& b : bodies.is_array() ? bodies : nlohmann::json::array()) {
+      if (!b.is_object() || !b.contains("shape") || b["shape"] != "surface" || !b.contains("surface")) continue;
+      const nlohmann::json inc = b["surface"].is_object() ? b["surface"].value("inclination_deg", nlohmann::json(0.0))
+                                                          : nlohmann::json();
+      if (!inc.is_number()) bad_key(run, "body.surface.inclination_deg", "a number");
+      const double a = inc.get<double>() * M_PI / 180;
+      normal = {std::sin(a), std::cos(a), 0};
+      break;
+    }
+    double alpha = 0;
+    if (!downhill_from_gravity(gvec, normal, o.direction, alpha))
+      throw std::runtime_error(
+          "cannot infer the downhill direction (gravity is zero or normal to the surface); pass --direction");
+  }
+  const double gn = norm(gvec);
+  o.alpha_deg = std::isfinite(c.alpha) ? c.alpha
+                : gn > 0 ? std::asin(std::clamp(dot(o.direction, gvec) / gn, -1.0, 1.0)) * 180 / M_PI
+                         : 0;
+
+  // On periodic axes the droplet is followed across the faces: each snapshot's fluid is
+  // unwrapped next to the last centroid (the first next to its circular mean).
+  PeriodicLengths periodic;
+  const std::array<bool, 3> per = case_periodic(run);
+  for (int a = 0; a < 3; ++a)
+    if (per[a]) {
+      const Vec3 lo = case_domain(run, "lo"), hi = case_domain(run, "hi");
+      if (!(hi[a] > lo[a])) bad_key(run, "domain.hi", "a corner above domain.lo on a periodic axis");
+      periodic.L[a] = hi[a] - lo[a];
+      periodic.lo[a] = lo[a];
+    }
+  bool have_reference = false;
+  Vec3 reference;
+  std::vector<SlidingSample> samples;
+  for (const auto& [t, path] : run.snapshots) {
+    const Snapshot s = read_snapshot(path);
+    auto [idx, pos] = fluid_of(s);
+    if (pos.empty()) {
+      // (a run that ended out of fluid, or whose droplet had not come in yet: as contact-angle's
+      // snapshots without a fit, left out with a note; the window needs two with fluid)
+      std::fprintf(stderr, "pfsph: note: %s (t = %.6g s): no fluid particles; left out%s\n", path.c_str(), s.time,
+                   s.time >= o.t_from && s.time <= o.t_to ? "" : " (outside the window)");
+      continue;
+    }
+    if (periodic.any()) {
+      if (!have_reference) reference = periodic_centre(pos, periodic);
+      unwrap_near(pos, reference, periodic);
+    }
+    if (c.largest) {
+      const Clusters cl = find_clusters(pos, 1.5 * dx);
+      const std::uint32_t best =
+          std::uint32_t(std::max_element(cl.size.begin(), cl.size.end()) - cl.size.begin());
+      std::vector<std::size_t> keep_idx;
+      std::vector<Vec3> keep;
+      for (std::size_t i = 0; i < pos.size(); ++i)
+        if (cl.label[i] == best) {
+          keep_idx.push_back(idx[i]);
+          keep.push_back(pos[i]);
+        }
+      idx.swap(keep_idx);
+      pos.swap(keep);
+    }
+    const std::vector<Vec3> vel = field_vec3(s, path, "velocity", idx);
+    std::vector<double> rho;
+    if (const SnapshotField* f = finite_field(s, path, "density", 1, idx))
+      for (std::size_t i : idx) rho.push_back(f->values[i]);
+    samples.push_back(sliding_sample(s.time, pos, vel.empty() ? nullptr : &vel, rho.empty() ? nullptr : &rho,
+                                     rho0 * o.particle_volume));
+    reference = samples.back().centroid;
+    have_reference = true;
+  }
+  SlidingResult r;
+  try {
+    r = analyze_sliding(samples, o);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(run.dir + ": " + e.what());
+  }
+  // (each input is a finite number; large ones can still overflow V, Ca or Bo)
+  if (!(std::isfinite(r.volume) && std::isfinite(r.Ca) && std::isfinite(r.Bo) && std::isfinite(r.Bo_sin_alpha)))
+    throw std::runtime_error(fmt::format("V = {}, Ca = {}, Bo = {}: not finite numbers; check --dx, --sigma, "
+                                         "--mu, --rho and --g", r.volume, r.Ca, r.Bo));
+
+  std::printf("run: %s (%zu snapshots; window %.6g .. %.6g s, %zu snapshots)\n", run.dir.c_str(),
+              r.series.size(), r.t0, r.t1, r.n_window);
+  std::printf("downhill direction (%.4f, %.4f, %.4f), alpha = %.3g deg from the horizontal\n",
+              o.direction.x, o.direction.y, o.direction.z, o.alpha_deg);
+  std::printf("%12s %8s %12s %12s %12s %12s\n", "time [s]", "n", "x [m]", "v_centroid", "v_particles", "v_cross");
+  for (const SlidingPoint& p : r.series)
+    std::printf("%12.6g %8zu %12.6g %12.5g %12.5g %12.5g\n", p.time, p.n, p.position, p.v_centroid,
+                p.v_particles, p.v_cross);
+  std::printf("steady velocity v: %.6g m/s (centroid fit %.6g m/s); drift dv/dt %.4g m/s^2 (%.3g of v over the window)\n",
+              r.v, r.v_centroid_fit, r.drift, r.drift_rel);
+  std::printf("V = N dx^3 (N = %zu): %.6g m^3; from the core density, N m0/rho_core: %.6g m^3\n", r.n_particles,
+              r.volume, r.volume_measured);
+  std::printf("Ca = mu v/sigma (Eq. 4.29): %.6g; Bo = rho g V^(2/3)/sigma (Eq. 4.30): %.6g; Bo sin(alpha): %.6g\n",
+              r.Ca, r.Bo, r.Bo_sin_alpha);
+  std::printf("(sigma %.6g N/m, mu %.6g Pa s, rho %.6g kg/m^3, g %.6g m/s^2)\n", o.sigma, o.mu, o.rho, o.g);
+
+  if (!c.csv.empty()) {
+    std::string t = "time,n,cx,cy,cz,position,v_centroid,v_particles,v_cross\n";
+    for (const SlidingPoint& p : r.series)
+      t += fmt::format("{},{},{},{},{},{},{},{},{}\n", num(p.time), p.n, num(p.centroid.x), num(p.centroid.y),
+                       num(p.centroid.z), num(p.position), num(p.v_centroid), num(p.v_particles), num(p.v_cross));
+    write_file_atomic(c.csv, t);
+  }
+  if (!c.json.empty()) {
+    using nlohmann::json;
+    auto jn = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+    json j = {{"run", run.dir}, {"direction", {o.direction.x, o.direction.y, o.direction.z}},
+              {"alpha_deg", o.alpha_deg}, {"sigma", o.sigma}, {"mu", o.mu}, {"rho", o.rho}, {"g", o.g},
+              {"t0", r.t0}, {"t1", r.t1}, {"n_window", r.n_window}, {"v", r.v},
+              {"v_centroid_fit", r.v_centroid_fit}, {"drift", r.drift}, {"drift_rel", r.drift_rel},
+              {"n_particles", r.n_particles}, {"volume", r.volume}, {"volume_measured", jn(r.volume_measured)},
+              {"Ca", r.Ca}, {"Bo", r.Bo}, {"Bo_measured", jn(r.Bo_measured)}, {"sin_alpha", r.sin_alpha},
+              {"Bo_sin_alpha", r.Bo_sin_alpha}};
+    j["series"] = json::array();
+    for (const SlidingPoint& p : r.series)
+      j["series"].push_back({{"time", p.time}, {"n", p.n}, {"centroid", {p.centroid.x, p.centroid.y, p.centroid.z}},
+                             {"position", p.position}, {"v_centroid", p.v_centroid},
+                             {"v_particles", jn(p.v_particles)}, {"v_cross", jn(p.v_cross)}});
+    write_file_atomic(c.json, json_text(j));
+  }
+  return 0;
+}
+
+}  // namespace pfsph::cli
