@@ -18,6 +18,7 @@
 #include "core/communicator.hpp"
 #include "geometry/export.hpp"
 #include "pfsph_version.hpp"
+#include "sim/check_case.hpp"
 #include "sim/runner.hpp"
 
 namespace fs = std::filesystem;

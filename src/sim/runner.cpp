@@ -1,9 +1,6 @@
 #include "sim/runner.hpp"
 
-#include <fcntl.h>
 #include <omp.h>
-#include <sys/file.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -19,7 +16,6 @@
 #include <optional>
 #include <sstream>
 
-#include "core/cell_grid.hpp"
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/case_record.hpp"
@@ -28,8 +24,9 @@
 #include "io/series_csv.hpp"
 #include "io/vtk.hpp"
 #include "pfsph_version.hpp"
-#include "physics/timestep.hpp"
 #include "sim/inflow_outflow.hpp"
+#include "sim/resource_use.hpp"
+#include "sim/run_directory.hpp"
 #include "sim/simulation.hpp"
 
 namespace fs = std::filesystem;
@@ -49,19 +46,6 @@ const char* signal_name(int s) {
     case SIGXCPU: return "SIGXCPU";
     default: return "a signal";
   }
-}
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-std::size_t peak_rss_bytes() {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
-  return 0;
 }
 
 const std::vector<std::string> kSeriesColumns = {
@@ -105,26 +89,12 @@ std::vector<SnapshotField> water_fields(const Simulation& sim, const Particles& 
           {"storage", 1, std::move(w.storage)}};
 }
 
-std::string human_seconds(double s) {
-  if (!(s >= 0)) return "?";
-  if (s > 1e9) return fmt::format("{:.3g} s (more than 30 years)", s);  // (time.end or dt off?)
-  // (rounded to whole seconds or minutes first, so that 119.7 s is 2m00s, not 1m60s)
-  if (s < 59.5) return fmt::format("{:.0f}s", s);
-  if (s < 3570) {
-    const long long r = std::llround(s);
-    return fmt::format("{}m{:02}s", r / 60, r % 60);
-  }
-  const long long m = std::llround(s / 60);
-  return fmt::format("{}h{:02}m", m / 60, m % 60);
-}
-
 nlohmann::json restart_fixed_part(const CaseConfig& cfg);
 
 std::string read_file_or_empty(const std::string& path) {
   return fs::exists(path) ? read_file(path) : std::string();
 }
 
-// run.json's status ("finished", "interrupted", ...) of the run in `dir`; "" if unreadable.
 // The key of a checkpoint's record (extra_json) that marks it as written at the end of a
 // finished run; not a case value, so left out of the restart's comparison with the case.
 constexpr const char* kFinishedKey = "checkpoint.written_at_the_end";
@@ -170,63 +140,6 @@ void check_case_unedited(const std::string& dir, const nlohmann::json& recorded,
                         dir, key, shown(*loaded))
           : std::string(" (a key taken away cannot be a restart's --set; a --set of another value can)")));
 }
-
-// The number K of a run's snapshot file snapshots/snap_KKKKKK.vtu (Run::write_snapshot's
-// name), from the directory entry; none for another file.
-std::optional<unsigned> snapshot_number(const fs::directory_entry& f) {
-  const std::string name = f.path().filename().string();
-  unsigned k = 0;
-  if (!f.is_regular_file() || name.size() != 15 || std::sscanf(name.c_str(), "snap_%6u.vtu", &k) != 1)
-    return std::nullopt;
-  return k;
-}
-
-std::string previous_status(const std::string& dir) {
-  try {
-    const nlohmann::json j = nlohmann::json::parse(read_file(dir + "/run.json"));
-    return j.is_object() && j.contains("status") && j["status"].is_string() ? j["status"].get<std::string>() : "";
-  } catch (const std::exception&) {
-    return "";
-  }
-}
-
-// An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
-// runs in it: a second run, restart or --force into a directory in use is refused instead of
-// mixing two runs' files. The kernel drops it when the process ends, however it ends.
-class RunDirLock {
- public:
-  RunDirLock() = default;
-  explicit RunDirLock(const std::string& dir) {
-    const std::string path = dir + "/.pfsph.lock";
-    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0) throw std::runtime_error(fmt::format("cannot create '{}': {}", path, std::strerror(errno)));
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      const int err = errno;
-      ::close(fd_);
-      fd_ = -1;
-      if (err == EWOULDBLOCK)
-        throw CaseError(fmt::format("{}: another pfsph process is running in this directory; wait for "
-                                    "it to end (or stop it), or choose another --out",
-                                    dir));
-      // (a file system without locks, e.g. some network mounts: the run goes on unguarded)
-      std::fprintf(stderr, "pfsph: warning: cannot lock '%s' (%s): nothing stops a second process "
-                   "from writing into %s\n", path.c_str(), std::strerror(err), dir.c_str());
-    }
-  }
-  RunDirLock(RunDirLock&& o) noexcept : fd_(std::exchange(o.fd_, -1)) {}
-  RunDirLock& operator=(RunDirLock&& o) noexcept {
-    std::swap(fd_, o.fd_);
-    return *this;
-  }
-  RunDirLock(const RunDirLock&) = delete;
-  RunDirLock& operator=(const RunDirLock&) = delete;
-  ~RunDirLock() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-
- private:
-  int fd_ = -1;
-};
 
 class Run {
  public:
@@ -991,14 +904,6 @@ class Run {
   Clock::time_point t0_ = Clock::now();
 };
 
-// A run directory's overrides.txt: its --set values in force now (io/run_overrides.hpp: the
-// last segment; comments and restart markers left out). Every run writes it, empty without
-// --set: missing or unreadable, the restart would go on with the case's values instead of the
-// run's, so it is an error.
-std::vector<std::string> read_overrides(const std::string& dir) {
-  return read_override_segments(dir + "/overrides.txt", /*required=*/true).back().lines;
-}
-
 // The resolved case values a restart cannot change: the checkpoint holds particles built from
 // them, so a changed body, domain or spacing would be ignored, or would reinterpret the
 // particles (dx sets their mass); the sources' random state continues from the checkpoint
@@ -1108,118 +1013,6 @@ void check_restart_overrides(const std::string& dir, const std::vector<std::stri
     for (const auto& o : added) named += (named.empty() ? "" : " --set ") + o;
     refuse(named, *together);
   }
-}
-
-// Deletes what an earlier run wrote into `out` (and only that): with --force a new run must
-// not leave the old one's later snapshots, its unstable_state.vtu or its checkpoints beside
-// its own, where a `--restart` or a checkpoint fallback would pick up the old run's state.
-// Files the user put there (e.g. analysis output) stay.
-constexpr const char* kRunFiles[] = {"run.json", "series.csv", "snapshots.pvd", "checkpoint.bin",
-                                     "checkpoint.prev.bin", "unstable_state.vtu",
-                                     "interrupted_state.vtu", "checkpoint.damaged.bin", "case.toml",
-                                     "overrides.txt", "series.csv.damaged"};
-
-// NAME.tmp.PID of one of the run's files (io/atomic_file.hpp): what a process killed while
-// writing leaves behind.
-bool is_run_temp_file(const std::string& name) {
-  const auto k = name.find(".tmp.");
-  if (k == std::string::npos || k + 5 == name.size()) return false;
-  if (!std::all_of(name.begin() + long(k) + 5, name.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
-    return false;
-  const std::string base = name.substr(0, k);
-  if (base.starts_with("snap_") && base.ends_with(".vtu")) return true;
-  return std::find(std::begin(kRunFiles), std::end(kRunFiles), base) != std::end(kRunFiles);
-}
-
-// Removes the temp files of killed writers in `out` and out/snapshots (the caller holds the
-// directory's lock, so no live writer owns them).
-void remove_stale_temp_files(const std::string& out) {
-  for (const fs::path& dir : {fs::path(out), fs::path(out) / "snapshots"}) {
-    if (!fs::is_directory(dir)) continue;
-    std::vector<fs::path> old;  // collected first: removing while iterating is unspecified
-    for (const auto& e : fs::directory_iterator(dir))
-      if (e.is_regular_file() && is_run_temp_file(e.path().filename().string())) old.push_back(e.path());
-    for (const auto& f : old) fs::remove(f);
-  }
-}
-
-// --force: an earlier run's files are moved aside until the new case is built, so that a
-// case that does not build loses nothing (restore_earlier_run puts them back); once it is
-// built, drop_earlier_run deletes them. Only the run's own files move: the top-level ones
-// into DIR/.pfsph-replaced, the snapshots into DIR/snapshots/.pfsph-replaced (the same file
-// system as each: snapshots/ may be a link to another disk).
-constexpr const char* kReplaced = ".pfsph-replaced";
-
-fs::path replaced_dir(const std::string& out) { return fs::path(out) / kReplaced; }
-fs::path replaced_snapshots_dir(const std::string& out) { return fs::path(out) / "snapshots" / kReplaced; }
-
-void restore_earlier_run(const std::string& out);
-
-void set_aside_earlier_run(const std::string& out) {
-  const fs::path aside = replaced_dir(out), snaps = fs::path(out) / "snapshots", snaps_aside = replaced_snapshots_dir(out);
-  try {
-    fs::create_directories(aside);
-    remove_stale_temp_files(out);
-    for (const char* f : kRunFiles)
-      if (fs::exists(fs::path(out) / f)) fs::rename(fs::path(out) / f, aside / f);
-    if (!fs::is_directory(snaps)) return;
-    fs::create_directories(snaps_aside);
-    std::vector<fs::path> old;  // collected first: renaming while iterating is unspecified
-    for (const auto& e : fs::directory_iterator(snaps)) {
-      const std::string name = e.path().filename().string();
-      if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) old.push_back(e.path());
-    }
-    for (const auto& f : old) fs::rename(f, snaps_aside / f.filename());
-    if (fs::is_directory(snaps / "superseded")) fs::rename(snaps / "superseded", snaps_aside / "superseded");
-  } catch (...) {
-    // (a rename that fails part way: what moved goes back, and the error says why)
-    try {
-      restore_earlier_run(out);
-    } catch (const std::exception& e) {
-      throw std::runtime_error(fmt::format("the earlier run's files could not be set aside, nor all put back "
-                                           "(some are in {} and {}): {}",
-                                           aside.string(), snaps_aside.string(), e.what()));
-    }
-    throw;
-  }
-}
-
-// Puts what set_aside_earlier_run moved back (over what the new run wrote in its place).
-void restore_earlier_run(const std::string& out) {
-  const fs::path aside = replaced_dir(out), snaps = fs::path(out) / "snapshots", snaps_aside = replaced_snapshots_dir(out);
-  for (const auto& [from, to] : {std::pair{aside, fs::path(out)}, std::pair{snaps_aside, snaps}}) {
-    if (!fs::is_directory(from)) continue;
-    std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(from))
-      if (e.is_regular_file()) files.push_back(e.path());
-    for (const auto& f : files) fs::rename(f, to / f.filename());
-  }
-  // (the superseded snapshots of the earlier run: a folder, where the new run made none)
-  if (fs::is_directory(snaps_aside / "superseded") && !fs::exists(snaps / "superseded"))
-    fs::rename(snaps_aside / "superseded", snaps / "superseded");
-  fs::remove_all(snaps_aside);
-  fs::remove_all(aside);
-}
-
-// (what cannot be deleted stays aside, out of the new run's way)
-void drop_earlier_run(const std::string& out) {
-  std::error_code ec;
-  fs::remove_all(replaced_snapshots_dir(out), ec);
-  fs::remove_all(replaced_dir(out), ec);
-}
-
-// An earlier run set aside by a --force that never finished its build (killed, Ctrl-C: the
-// signal handlers come with the run loop): with no run.json beside it that run is the
-// directory's, and goes back (true); with a run.json the new run had started, and it goes.
-bool settle_interrupted_replacement(const std::string& out) {
-  if (!fs::exists(replaced_dir(out)) && !fs::exists(replaced_snapshots_dir(out))) return false;
-  if (fs::exists(fs::path(out) / "run.json")) {
-    drop_earlier_run(out);
-    return false;
-  }
-  restore_earlier_run(out);
-  std::fprintf(stderr, "pfsph: %s: the run that an interrupted --force had set aside is put back\n", out.c_str());
-  return true;
 }
 
 }  // namespace
@@ -1531,366 +1324,6 @@ int run_case(const RunOptions& opt) {
     if (!comm.parallel()) return error(e.what());
     std::fprintf(stderr, "pfsph: error on rank %d: %s\n", comm.rank(), e.what());
     comm.abort(2);
-  }
-}
-
-namespace {
-
-// The water the inflows add by time t, in particles (their requested volume over V0; what
-// the outflows remove is not subtracted, so this bounds the fluid from above).
-// The sites of an inflow's box: the most it can place in one step (all of them free).
-double inflow_box_sites(const InflowSpec& f) {
-  return double(f.sites_along(0)) * double(f.sites_along(1)) * double(f.sites_along(2));
-}
-// The particles the inflows insert by time t at steps of dt: the requested volume Q t / V0,
-// but no more than each box's sites at every step since its start (a source with too few
-// free sites carries the rest: InflowOutflow::plan).
-double inflow_particles(const CaseConfig& cfg, double t, double dt) {
-  const double v0 = cfg.dx * cfg.dx * cfg.dx;
-  double n = 0;
-  for (const auto& f : cfg.inflows) {
-    const double steps = std::max(0.0, std::ceil((std::min(t, f.end) - f.start) / dt));
-    n += std::min(requested_volume(f, t) / v0, inflow_box_sites(f) * steps);
-  }
-  return n;
-}
-
-// Cost of the fluid on this machine with this case's parameters: a block of fluid periodic
-// on every axis (every particle with a full neighbourhood, as inside a stream), moving as a
-// whole fast enough that every step rebuilds the neighbour structure (as a run with a
-// source does: each insertion rebuilds), a few steps timed. Seconds per fluid
-// particle-step and bytes per fluid particle.
-struct FluidCost {
-  double seconds_per_particle_step = 0;
-  double bytes_per_particle = 0;
-  std::size_t particles = 0;
-};
-FluidCost measure_fluid_cost(const CaseConfig& cfg) {
-  CaseConfig probe = cfg;
-  const double side = 30 * cfg.dx;  // 27 000 particles, their periodic images a thin shell
-  for (int a = 0; a < 3; ++a) {
-    probe.lo[a] = 0.0;
-    probe.hi[a] = side;
-    probe.periodic[a] = true;
-  }
-  BodySpec block;
-  block.name = "fluid-cost-probe";
-  block.kind = "fluid";
-  block.shape = "box";
-  block.lo = {0, 0, 0};
-  block.hi = {side, side, side};
-  // skin h per step at the acoustic step: more than the half skin that triggers a rebuild
-  block.velocity = {cfg.skin * cfg.h / (0.25 * (cfg.h / 3.0) / cfg.c), 0, 0};
-  probe.bodies = {block};
-  probe.inflows.clear();
-  probe.outflows.clear();
-  probe.skin_auto = false;  // (it must rebuild every step, as the inflow's insertions make it)
-  Simulation sim(probe);
-  sim.step();  // (the first step builds what the others reuse)
-  const int steps = 3;
-  const auto t0 = Clock::now();
-  for (int k = 0; k < steps; ++k) sim.step();
-  FluidCost c;
-  c.particles = sim.particles().n_local;
-  c.seconds_per_particle_step = seconds_since(t0) / (steps * double(std::max<std::size_t>(c.particles, 1)));
-  c.bytes_per_particle = double(sim.memory_bytes()) / double(std::max<std::size_t>(c.particles, 1));
-  return c;
-}
-
-}  // namespace
-
-namespace {
-// `check --ranks N`: the slabs a run on N ranks would get (placed from the particles as
-// built, as Simulation does), each rank's particles and the ghosts its neighbours send it (those
-// within cut of its faces), and the memory that gives at this case's bytes per particle.
-// The lines `check --ranks N` prints, for the particles as built (call before any step).
-std::string decomposition_report(const Simulation& sim, int ranks) {
-  std::string out;
-  const CaseConfig& cfg = sim.config();
-  const Particles& p = sim.particles();
-  Domain d;
-  for (int a = 0; a < 3; ++a) { d.lo[a] = cfg.lo[a]; d.hi[a] = cfg.hi[a]; d.periodic[a] = cfg.periodic[a]; }
-  const double cut = cfg.h * (1.0 + cfg.skin);
-  WorkProfile work = Simulation::start_profile(cfg);  // (as a run on several ranks places them)
-  const int axis = Simulation::decomposition_axis(cfg);
-  const WorkWeights weights = Simulation::work_weights(cfg);
-  for (std::size_t i = 0; i < p.n_local; ++i)
-    work.add(d.wrap(axis, p.coordinate(axis)[i]), weights(p.kind[i], p.material[i]));
-  const SlabDecomposition s = SlabDecomposition::balanced(work, d, ranks, 0, cut * (1.0 + 1e-9), axis);
-  const double* c = p.coordinate(s.axis);
-  std::vector<std::size_t> fluid(std::size_t(ranks), 0), solid(std::size_t(ranks), 0),
-      halo(std::size_t(ranks), 0);
-  std::vector<double> share(std::size_t(ranks), 0.0);  // (each rank's work, WorkWeights)
-  double total_work = 0;
-  for (std::size_t i = 0; i < p.n_local; ++i) {
-    const double v = d.wrap(s.axis, c[i]);
-    const int o = s.owner(v);
-    (p.kind[i] == Kind::fluid ? fluid : solid)[std::size_t(o)] += 1;
-    const double w = weights(p.kind[i], p.material[i]);
-    share[std::size_t(o)] += w;
-    total_work += w;
-    SlabDecomposition t = s;  // (what this particle's rank sends across its faces)
-    t.rank = o;
-    if (t.lower() >= 0 && v < t.lo() + cut) ++halo[std::size_t(t.lower())];
-    if (t.upper() >= 0 && v >= t.hi() - cut) ++halo[std::size_t(t.upper())];
-  }
-  const double bytes = double(sim.memory_bytes()) / double(std::max<std::size_t>(p.n_local, 1));
-  std::string cuts, shares, works;
-  std::size_t largest = 0;
-  for (int r = 0; r < ranks; ++r) {
-    const std::size_t k = std::size_t(r);
-    if (r > 0) cuts += fmt::format("{}{:.6g}", r > 1 ? ", " : "", s.bounds[k]);
-    shares += fmt::format("{}{} + {} ({} ghosts)", r ? "; " : "", fluid[k], solid[k], halo[k]);
-    works += fmt::format("{}{:.3f}", r ? " / " : "", total_work > 0 ? share[k] / total_work : 0.0);
-    largest = std::max(largest, fluid[k] + solid[k] + halo[k]);
-  }
-  out += fmt::format("ranks: {} slabs along {}, cut at {} m\n", ranks, "xyz"[s.axis], cuts);
-  out += fmt::format("per rank (fluid + solid, and the ghosts from its neighbours): {}\n", shares);
-  std::string porous;  // (the porous weight, when the case has a porous material)
-  for (std::size_t m = 0; m < cfg.materials.size() && porous.empty(); ++m)
-    if (cfg.materials[m].porous) porous = fmt::format(", porous solid {:.3g}", weights(Kind::solid, std::uint16_t(m)));
-  out += fmt::format("work per rank (fluid 1, inert solid {:.2g}{} per particle): {} of the whole\n",
-                     double(WorkWeights::kSolidWeight), porous, works);
-  out += fmt::format("memory per rank: {:.3g} GiB for the largest share as built (the slabs are cut "
-                     "again when the water gathers on some ranks); each rank builds (or reads from a "
-                     "checkpoint) only its slab's particles, and snapshots and checkpoints are written "
-                     "part by part, so no rank holds the whole set\n",
-                     bytes * double(largest) / (1 << 30));
-  return out;
-}
-}  // namespace
-
-int check_case(const std::string& case_path, const std::vector<std::string>& overrides, int threads,
-               int ranks) {
-  if (threads > 0) omp_set_num_threads(threads);
-  try {
-    CaseConfig cfg = load_case(case_path, overrides);
-    for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
-    const auto t0 = Clock::now();
-    Simulation sim(cfg);
-    const double build_s = seconds_since(t0);
-    // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
-    const std::size_t n = sim.particles().n_local;
-    // (with a source, 2 at least: the rebuild an insertion forces comes at the next step)
-    int steps = n > 2'000'000 ? (cfg.inflows.empty() ? 1 : 2) : 3;
-    // A sub-cycled Richards stage (physics.richards_every = N, or "auto": at most
-    // kRichardsAutoMaxSteps) runs once a cycle: time a whole short cycle, so that its cost is
-    // in the estimate.
-    const std::uint64_t cycle = cfg.richards_every == CaseConfig::kRichardsEveryAuto
-                                    ? std::uint64_t(Simulation::kRichardsAutoMaxSteps)
-                                    : cfg.richards_every;
-    if (cfg.navier_stokes && cycle <= std::uint64_t(Simulation::kRichardsAutoMaxSteps))
-      steps = std::max(steps, int(cycle));
-    // The case as built, as `pfsph run` starts it (the timing steps below may insert
-    // particles: those count in the inflow lines further down).
-    const Diagnostics d = sim.diagnostics();
-    const double dt_built = sim.dt(), memory_built = double(sim.memory_bytes());
-    const std::string decomposition = ranks > 1 ? decomposition_report(sim, ranks) : std::string();
-    double step_seconds = 0;
-    for (int s = 0; s < steps; ++s) {
-      const auto t1 = Clock::now();
-      sim.step();
-      step_seconds += seconds_since(t1);
-      // The run's own test after every step (the time step among it): a case that fails it
-      // at once would stop there.
-      if (const Health h = sim.check_health(); !h.ok)
-        throw std::runtime_error(fmt::format("{}: a run would stop at step {} (t = {:.6g} s): {}", case_path,
-                                             sim.step_count(), sim.time(), h.reason));
-    }
-    const double per_step = step_seconds / steps;
-    // The steps above start from rest and seldom rebuild the neighbour structure; a fast flow
-    // rebuilds every few steps (and an empty grid's rebuild costs most): one step timed with a
-    // rebuild gives the bound.
-    double rebuild_step = 0;
-    if (cfg.navier_stokes && n > 0 && n <= 2'000'000) {
-      sim.rebuild_at_next_step();
-      const auto t1 = Clock::now();
-      sim.step();
-      rebuild_step = seconds_since(t1);
-      if (const Health h = sim.check_health(); !h.ok)
-        throw std::runtime_error(fmt::format("{}: a run would stop at step {} (t = {:.6g} s): {}", case_path,
-                                             sim.step_count(), sim.time(), h.reason));
-    }
-    // (what the first steps build, as the Richards part's pair list, counts too)
-    const double memory_now = std::max(memory_built, double(sim.memory_bytes()));
-    // (a run takes at least one step: Runner::done; it stops at whichever limit comes first)
-    double steps_to_end = cfg.t_end > 0 ? std::max(1.0, std::ceil(cfg.t_end / dt_built - 1e-3)) : 0;
-    if (cfg.t_end > 0 && cfg.dt_fixed && !cfg.dt_schedule.empty()) {
-      // A fixed step that varies in time: counted as the run takes them (each step the value
-      // at its start; the end reached within a thousandth of a step), up to 1e8 steps, the
-      // rest at the last step's value.
-      double t = 0, dt = piecewise_linear(cfg.dt_schedule, 0.0);
-      std::uint64_t k = 0;
-      for (; k < 100000000 && cfg.t_end - t > 1e-3 * dt; ++k) {
-        t += dt;
-        dt = piecewise_linear(cfg.dt_schedule, t);
-      }
-      steps_to_end = std::max(1.0, double(k) + std::max(0.0, std::ceil((cfg.t_end - t) / dt - 1e-3)));
-    }
-    if (cfg.t_end > 0 && !cfg.dt_fixed && (!cfg.c_schedule.empty() || !cfg.mu_schedule.empty())) {
-      // "auto" with c or mu varying in time: the acoustic and viscous limits follow their
-      // schedules; the force limit stays the first step's where it set that step (rho0 for
-      // the smallest density), counted up to 1e8 steps as above.
-      auto c_at = [&](double t) { return cfg.c_schedule.empty() ? cfg.c : piecewise_linear(cfg.c_schedule, t); };
-      auto mu_at = [&](double t) { return cfg.mu_schedule.empty() ? cfg.mu : piecewise_linear(cfg.mu_schedule, t); };
-      auto limits = [&](double t) {
-        const TimeStepLimits l{cfg.h, c_at(t), mu_at(t), cfg.dt_safety};
-        return cfg.dt_safety * std::min(l.acoustic(), l.viscous(cfg.rho0));
-      };
-      const double force = dt_built < 0.999 * limits(0.0) ? dt_built : std::numeric_limits<double>::infinity();
-      double t = 0, dt = std::min(force, limits(0.0));
-      std::uint64_t k = 0;
-      for (; k < 100000000 && cfg.t_end - t > 1e-3 * dt; ++k) {
-        t += dt;
-        dt = std::min(force, limits(t));
-      }
-      steps_to_end = std::max(1.0, double(k) + std::max(0.0, std::ceil((cfg.t_end - t) / dt - 1e-3)));
-    }
-    const double total_steps = cfg.max_steps ? (cfg.t_end > 0 ? std::min(double(cfg.max_steps), steps_to_end)
-                                                              : double(cfg.max_steps))
-                                             : steps_to_end;
-    std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
-    std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
-    std::printf("memory: %.0f bytes/particle, %.3g GiB in all (peak RSS so far %.3g GiB)\n",
-                memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30),
-                double(peak_rss_bytes()) / (1 << 30));
-    std::printf("time step: %.4e s (%s)\n", dt_built, cfg.dt_fixed ? "fixed" : "from the constraints");
-    {
-      // Empty space costs too: every rebuild visits every cell of the neighbour grid.
-      Domain dom;
-      for (int a = 0; a < 3; ++a) {
-        dom.lo[a] = cfg.lo[a];
-        dom.hi[a] = cfg.hi[a];
-      }
-      // Empty space, not small cells: a lattice filling the grid would have
-      // (cut/dx)^3 / (8 x 2 x 2) particles a cell, so the threshold of 50 cells a particle
-      // is taken relative to that where a small h makes the cells fine (h < 3.2 dx).
-      const double cut = cfg.h * (1.0 + cfg.skin);
-      const double cells = CellGrid::cells_for(dom, cut);
-      const double dense_cells_per_particle = 32.0 * std::pow(cfg.dx / cut, 3);
-      const double filled = double(n) * dense_cells_per_particle / cells;  // (the lattice's share of the grid)
-      if (cells > 1e6 && cells > 50.0 * std::max(1.0, dense_cells_per_particle) * double(std::max<std::size_t>(n, 1)))
-        std::fprintf(stderr, "pfsph: warning: %s: the neighbour grid has %.3g cells for %zu particles "
-                     "(the domain is mostly empty: the particles fill %.2g %% of it); every rebuild "
-                     "visits each cell: a domain closer to the bodies runs faster and needs less memory\n",
-                     case_path.c_str(), cells, n, 100.0 * filled);
-    }
-    for (const BodySpec& b : cfg.bodies) {
-      if (b.shape != "fracture") continue;
-      // Walls of solid particles at rest hold no slip about 0.65 dx behind the gap's boundary
-      // (docs/validation.md section 19, study poiseuille-flow): between flat walls the mean
-      // velocity of saturated flow is 1 + 6 d/b + 6 (d/b)^2 times the parallel-plate law's.
-      // (measured at h = 3.42 dx only: at another h the factor is not printed)
-      const double b_ap = b.fracture.aperture, d = 0.65 * cfg.dx;
-      if (std::abs(cfg.h / cfg.dx - 3.42) < 0.05)
-        std::printf("fracture '%s': aperture %.4g m = %.3g dx; saturated flow between flat walls of solid "
-                    "particles at this resolution carries about %.3g times the parallel-plate flux (no slip "
-                    "0.65 dx inside each wall at h = 3.42 dx; docs/validation.md, poiseuille-flow)\n",
-                    b.name.c_str(), b_ap, b_ap / cfg.dx, 1.0 + 6.0 * d / b_ap + 6.0 * d * d / (b_ap * b_ap));
-      else
-        std::printf("fracture '%s': aperture %.4g m = %.3g dx\n", b.name.c_str(), b_ap, b_ap / cfg.dx);
-    }
-    if (ranks > 1) std::fputs(decomposition.c_str(), stdout);
-    std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", total_steps);  // (a run ends within 1e-3 dt of time.end)
-    if (cfg.snapshot_every > 0 && total_steps > 0) {
-      // Output volume: a snapshot at each multiple of snapshot_every, at most one a step.
-      const double snapshots = 2.0 + total_steps * std::min(1.0, dt_built / cfg.snapshot_every);
-      if (cfg.snapshot_every < dt_built || snapshots > 10000) {
-        // (per particle: type 1, id 8, material 2, velocity 12, density, pressure and
-        // proximity ratio 12, the 4 water fields 16, Points 24, the cells 17 bytes: io/vtk.cpp)
-        constexpr double kSnapshotBytesPerParticle = 92;
-        const double written = double(d.n_fluid) + (cfg.write_solids_every_snapshot ? double(d.n_solid) : 0.0);
-        std::fprintf(stderr, "pfsph: warning: %s: output.snapshot_every = %g s %s: about %.3g snapshots "
-                     "of %.3g MB, %.3g GB in all\n",
-                     case_path.c_str(), cfg.snapshot_every,
-                     cfg.snapshot_every < dt_built
-                         ? fmt::format("is below the time step ({:.4g} s), so every step writes one", dt_built).c_str()
-                         : "writes more than 10000 snapshots",
-                     snapshots, written * kSnapshotBytesPerParticle / 1e6,
-                     snapshots * written * kSnapshotBytesPerParticle / 1e9);
-      }
-    }
-    if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
-      std::string list;
-      for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;
-      std::printf("time-dependent: %s\n", list.c_str());
-    }
-    std::printf("measured: %.3g s per step on %d thread%s (%.3g particle-steps/s); building took %.3g s\n",
-                per_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s", double(n) / per_step,
-                build_s);
-    if (rebuild_step > 1.2 * per_step && total_steps > 0)
-      std::printf("a step that rebuilds the neighbour structure: %.3g s (%.2g times); if every step did (fast flow, "
-                  "a sparse grid): %s to the end\n",
-                  rebuild_step, rebuild_step / per_step, human_seconds(total_steps * rebuild_step).c_str());
-    if (!cfg.navier_stokes && !cfg.dt_fixed && total_steps > 0) {
-      // The Richards-only step is the exchange's stability bound, which shrinks where the
-      // matrix wets (k_r rises, C_m falls): a wetting column takes more steps than the
-      // initial state's bound gives.
-      std::printf("estimated run time: %s or more (at the initial state's time step; a Richards-only "
-                  "step shrinks as the matrix wets)\n",
-                  human_seconds(total_steps * per_step).c_str());
-      return 0;
-    }
-    // (the estimate is to time.end or time.max_steps; the fluid may run out before)
-    const char* may_stop =
-        cfg.stop_when_no_fluid ? " (to the end; less if the fluid runs out first: time.stop_when_no_fluid)" : "";
-    if (cfg.inflows.empty() || !cfg.navier_stokes || total_steps <= 0) {
-      std::printf("estimated run time: %s%s\n", human_seconds(total_steps * per_step).c_str(), may_stop);
-      return 0;
-    }
-    // With inflows the fluid grows during the run and with it the cost of a step and the
-    // memory: the steps timed above carry the particles there are now; the water added by
-    // time t costs the fluid's measured price per particle-step on top, averaged over the
-    // run (and held in memory at the end).
-    const double t_run = cfg.max_steps ? double(cfg.max_steps) * sim.dt() : cfg.t_end;
-    // (from the case as built: the timing steps' insertions are among them)
-    const double dt_run = sim.dt();
-    bool capped = false;
-    for (const auto& f : cfg.inflows) {
-      // The largest rate of the source (its schedule is linear between its points).
-      double q_max = 0;
-      for (const auto& pt : f.schedule) q_max = std::max(q_max, pt.second);
-      const double per_step = q_max * dt_run / (cfg.dx * cfg.dx * cfg.dx), sites = inflow_box_sites(f);
-      if (per_step > sites) {
-        capped = true;
-        std::fprintf(stderr, "pfsph: warning: %s: inflow '%s' requests up to %.3g particles a step "
-                     "(inflow.%s.Q up to %.3g m^3/s at dt = %.4g s), more than the %.0f sites of its "
-                     "box, the most it can place in one step: it will insert less and fall behind "
-                     "(run.json: shortfall_steps, deficit_volume); is Q in m^3/s?\n",
-                     case_path.c_str(), f.name.c_str(), per_step, f.name.c_str(), q_max, dt_run, sites);
-      }
-    }
-    const double added_end = inflow_particles(cfg, t_run, dt_run);
-    constexpr int kSamples = 256;
-    double added_mean = 0;
-    for (int k = 0; k < kSamples; ++k)
-      added_mean += inflow_particles(cfg, (k + 0.5) / kSamples * t_run, dt_run) - inflow_particles(cfg, sim.time(), dt_run);
-    added_mean = std::max(0.0, added_mean / kSamples);
-    const FluidCost fc = measure_fluid_cost(cfg);
-    const double mem_end = memory_now + std::max(0.0, added_end) * fc.bytes_per_particle;
-    std::printf("inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0%s, "
-                "before outflows remove any): %.4g particles, %.3g GiB then\n",
-                std::max(0.0, added_end),
-                capped ? ", at most the box's sites every step: less than requested" : "",
-                double(n) + std::max(0.0, added_end), mem_end / (1 << 30));
-    std::printf("fluid cost: %.3g s per fluid particle-step on %d thread%s (%.3g bytes each), "
-                "measured on a periodic block of %zu fluid particles that rebuilds every step\n",
-                fc.seconds_per_particle_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s",
-                fc.bytes_per_particle, fc.particles);
-    std::printf("estimated run time: %s (%s for the particles there are now, %s for the %.3g "
-                "added on average)%s\n",
-                human_seconds(total_steps * (per_step + added_mean * fc.seconds_per_particle_step)).c_str(),
-                human_seconds(total_steps * per_step).c_str(),
-                human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean, may_stop);
-    return 0;
-  } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "pfsph: error: out of memory while checking %s: the case needs more memory "
-                 "than this machine gives (a larger particles.dx or a smaller domain needs less)\n",
-                 case_path.c_str());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
-    return 2;
   }
 }
 

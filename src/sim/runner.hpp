@@ -30,16 +30,4 @@ struct RunOptions {
 // not be written (one process: run.json "failed", a checkpoint of the step if possible).
 int run_case(const RunOptions& opt);
 
-struct CheckReport {
-  std::size_t n_fluid = 0, n_solid = 0;
-  double dt = 0;
-  double bytes_per_particle = 0, bytes_total = 0;
-  double steps_estimate = 0;
-  double seconds_per_step = 0;  // measured here
-  double run_seconds_estimate = 0;
-};
-// `ranks` > 1: also the slabs, particles and memory per rank of a run on that many MPI ranks.
-int check_case(const std::string& case_path, const std::vector<std::string>& overrides,
-               int threads, int ranks = 1);
-
 }  // namespace pfsph

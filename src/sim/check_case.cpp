@@ -1,0 +1,383 @@
+// `pfsph check` (check_case.hpp).
+#include "sim/check_case.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <fmt/format.h>
+#include <limits>
+#include <stdexcept>
+
+#include "core/cell_grid.hpp"
+#include "io/case_file.hpp"
+#include "physics/timestep.hpp"
+#include "sim/inflow_outflow.hpp"
+#include "sim/resource_use.hpp"
+#include "sim/simulation.hpp"
+
+namespace pfsph {
+
+namespace {
+
+// The water the inflows add by time t, in particles (their requested volume over V0; what
+// the outflows remove is not subtracted, so this bounds the fluid from above).
+// The sites of an inflow's box: the most it can place in one step (all of them free).
+double inflow_box_sites(const InflowSpec& f) {
+  return double(f.sites_along(0)) * double(f.sites_along(1)) * double(f.sites_along(2));
+}
+// The particles the inflows insert by time t at steps of dt: the requested volume Q t / V0,
+// but no more than each box's sites at every step since its start (a source with too few
+// free sites carries the rest: InflowOutflow::plan).
+double inflow_particles(const CaseConfig& cfg, double t, double dt) {
+  const double v0 = cfg.dx * cfg.dx * cfg.dx;
+  double n = 0;
+  for (const auto& f : cfg.inflows) {
+    const double steps = std::max(0.0, std::ceil((std::min(t, f.end) - f.start) / dt));
+    n += std::min(requested_volume(f, t) / v0, inflow_box_sites(f) * steps);
+  }
+  return n;
+}
+
+// Cost of the fluid on this machine with this case's parameters: a block of fluid periodic
+// on every axis (every particle with a full neighbourhood, as inside a stream), moving as a
+// whole fast enough that every step rebuilds the neighbour structure (as a run with a
+// source does: each insertion rebuilds), a few steps timed. Seconds per fluid
+// particle-step and bytes per fluid particle.
+struct FluidCost {
+  double seconds_per_particle_step = 0;
+  double bytes_per_particle = 0;
+  std::size_t particles = 0;
+};
+FluidCost measure_fluid_cost(const CaseConfig& cfg) {
+  CaseConfig probe = cfg;
+  const double side = 30 * cfg.dx;  // 27 000 particles, their periodic images a thin shell
+  for (int a = 0; a < 3; ++a) {
+    probe.lo[a] = 0.0;
+    probe.hi[a] = side;
+    probe.periodic[a] = true;
+  }
+  BodySpec block;
+  block.name = "fluid-cost-probe";
+  block.kind = "fluid";
+  block.shape = "box";
+  block.lo = {0, 0, 0};
+  block.hi = {side, side, side};
+  // skin h per step at the acoustic step: more than the half skin that triggers a rebuild
+  block.velocity = {cfg.skin * cfg.h / (0.25 * (cfg.h / 3.0) / cfg.c), 0, 0};
+  probe.bodies = {block};
+  probe.inflows.clear();
+  probe.outflows.clear();
+  probe.skin_auto = false;  // (it must rebuild every step, as the inflow's insertions make it)
+  Simulation sim(probe);
+  sim.step();  // (the first step builds what the others reuse)
+  const int steps = 3;
+  const auto t0 = Clock::now();
+  for (int k = 0; k < steps; ++k) sim.step();
+  FluidCost c;
+  c.particles = sim.particles().n_local;
+  c.seconds_per_particle_step = seconds_since(t0) / (steps * double(std::max<std::size_t>(c.particles, 1)));
+  c.bytes_per_particle = double(sim.memory_bytes()) / double(std::max<std::size_t>(c.particles, 1));
+  return c;
+}
+
+}  // namespace
+
+namespace {
+// `check --ranks N`: the slabs a run on N ranks would get (placed from the particles as
+// built, as Simulation does), each rank's particles and the ghosts its neighbours send it (those
+// within cut of its faces), and the memory that gives at this case's bytes per particle.
+// The lines `check --ranks N` prints, for the particles as built (call before any step).
+std::string decomposition_report(const Simulation& sim, int ranks) {
+  std::string out;
+  const CaseConfig& cfg = sim.config();
+  const Particles& p = sim.particles();
+  Domain d;
+  for (int a = 0; a < 3; ++a) { d.lo[a] = cfg.lo[a]; d.hi[a] = cfg.hi[a]; d.periodic[a] = cfg.periodic[a]; }
+  const double cut = cfg.h * (1.0 + cfg.skin);
+  WorkProfile work = Simulation::start_profile(cfg);  // (as a run on several ranks places them)
+  const int axis = Simulation::decomposition_axis(cfg);
+  const WorkWeights weights = Simulation::work_weights(cfg);
+  for (std::size_t i = 0; i < p.n_local; ++i)
+    work.add(d.wrap(axis, p.coordinate(axis)[i]), weights(p.kind[i], p.material[i]));
+  const SlabDecomposition s = SlabDecomposition::balanced(work, d, ranks, 0, cut * (1.0 + 1e-9), axis);
+  const double* c = p.coordinate(s.axis);
+  std::vector<std::size_t> fluid(std::size_t(ranks), 0), solid(std::size_t(ranks), 0),
+      halo(std::size_t(ranks), 0);
+  std::vector<double> share(std::size_t(ranks), 0.0);  // (each rank's work, WorkWeights)
+  double total_work = 0;
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    const double v = d.wrap(s.axis, c[i]);
+    const int o = s.owner(v);
+    (p.kind[i] == Kind::fluid ? fluid : solid)[std::size_t(o)] += 1;
+    const double w = weights(p.kind[i], p.material[i]);
+    share[std::size_t(o)] += w;
+    total_work += w;
+    SlabDecomposition t = s;  // (what this particle's rank sends across its faces)
+    t.rank = o;
+    if (t.lower() >= 0 && v < t.lo() + cut) ++halo[std::size_t(t.lower())];
+    if (t.upper() >= 0 && v >= t.hi() - cut) ++halo[std::size_t(t.upper())];
+  }
+  const double bytes = double(sim.memory_bytes()) / double(std::max<std::size_t>(p.n_local, 1));
+  std::string cuts, shares, works;
+  std::size_t largest = 0;
+  for (int r = 0; r < ranks; ++r) {
+    const std::size_t k = std::size_t(r);
+    if (r > 0) cuts += fmt::format("{}{:.6g}", r > 1 ? ", " : "", s.bounds[k]);
+    shares += fmt::format("{}{} + {} ({} ghosts)", r ? "; " : "", fluid[k], solid[k], halo[k]);
+    works += fmt::format("{}{:.3f}", r ? " / " : "", total_work > 0 ? share[k] / total_work : 0.0);
+    largest = std::max(largest, fluid[k] + solid[k] + halo[k]);
+  }
+  out += fmt::format("ranks: {} slabs along {}, cut at {} m\n", ranks, "xyz"[s.axis], cuts);
+  out += fmt::format("per rank (fluid + solid, and the ghosts from its neighbours): {}\n", shares);
+  std::string porous;  // (the porous weight, when the case has a porous material)
+  for (std::size_t m = 0; m < cfg.materials.size() && porous.empty(); ++m)
+    if (cfg.materials[m].porous) porous = fmt::format(", porous solid {:.3g}", weights(Kind::solid, std::uint16_t(m)));
+  out += fmt::format("work per rank (fluid 1, inert solid {:.2g}{} per particle): {} of the whole\n",
+                     double(WorkWeights::kSolidWeight), porous, works);
+  out += fmt::format("memory per rank: {:.3g} GiB for the largest share as built (the slabs are cut "
+                     "again when the water gathers on some ranks); each rank builds (or reads from a "
+                     "checkpoint) only its slab's particles, and snapshots and checkpoints are written "
+                     "part by part, so no rank holds the whole set\n",
+                     bytes * double(largest) / (1 << 30));
+  return out;
+}
+}  // namespace
+
+int check_case(const std::string& case_path, const std::vector<std::string>& overrides, int threads,
+               int ranks) {
+  if (threads > 0) omp_set_num_threads(threads);
+  try {
+    CaseConfig cfg = load_case(case_path, overrides);
+    for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    const auto t0 = Clock::now();
+    Simulation sim(cfg);
+    const double build_s = seconds_since(t0);
+    // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
+    const std::size_t n = sim.particles().n_local;
+    // (with a source, 2 at least: the rebuild an insertion forces comes at the next step)
+    int steps = n > 2'000'000 ? (cfg.inflows.empty() ? 1 : 2) : 3;
+    // A sub-cycled Richards stage (physics.richards_every = N, or "auto": at most
+    // kRichardsAutoMaxSteps) runs once a cycle: time a whole short cycle, so that its cost is
+    // in the estimate.
+    const std::uint64_t cycle = cfg.richards_every == CaseConfig::kRichardsEveryAuto
+                                    ? std::uint64_t(Simulation::kRichardsAutoMaxSteps)
+                                    : cfg.richards_every;
+    if (cfg.navier_stokes && cycle <= std::uint64_t(Simulation::kRichardsAutoMaxSteps))
+      steps = std::max(steps, int(cycle));
+    // The case as built, as `pfsph run` starts it (the timing steps below may insert
+    // particles: those count in the inflow lines further down).
+    const Diagnostics d = sim.diagnostics();
+    const double dt_built = sim.dt(), memory_built = double(sim.memory_bytes());
+    const std::string decomposition = ranks > 1 ? decomposition_report(sim, ranks) : std::string();
+    double step_seconds = 0;
+    for (int s = 0; s < steps; ++s) {
+      const auto t1 = Clock::now();
+      sim.step();
+      step_seconds += seconds_since(t1);
+      // The run's own test after every step (the time step among it): a case that fails it
+      // at once would stop there.
+      if (const Health h = sim.check_health(); !h.ok)
+        throw std::runtime_error(fmt::format("{}: a run would stop at step {} (t = {:.6g} s): {}", case_path,
+                                             sim.step_count(), sim.time(), h.reason));
+    }
+    const double per_step = step_seconds / steps;
+    // The steps above start from rest and seldom rebuild the neighbour structure; a fast flow
+    // rebuilds every few steps (and an empty grid's rebuild costs most): one step timed with a
+    // rebuild gives the bound.
+    double rebuild_step = 0;
+    if (cfg.navier_stokes && n > 0 && n <= 2'000'000) {
+      sim.rebuild_at_next_step();
+      const auto t1 = Clock::now();
+      sim.step();
+      rebuild_step = seconds_since(t1);
+      if (const Health h = sim.check_health(); !h.ok)
+        throw std::runtime_error(fmt::format("{}: a run would stop at step {} (t = {:.6g} s): {}", case_path,
+                                             sim.step_count(), sim.time(), h.reason));
+    }
+    // (what the first steps build, as the Richards part's pair list, counts too)
+    const double memory_now = std::max(memory_built, double(sim.memory_bytes()));
+    // (a run takes at least one step: Runner::done; it stops at whichever limit comes first)
+    double steps_to_end = cfg.t_end > 0 ? std::max(1.0, std::ceil(cfg.t_end / dt_built - 1e-3)) : 0;
+    if (cfg.t_end > 0 && cfg.dt_fixed && !cfg.dt_schedule.empty()) {
+      // A fixed step that varies in time: counted as the run takes them (each step the value
+      // at its start; the end reached within a thousandth of a step), up to 1e8 steps, the
+      // rest at the last step's value.
+      double t = 0, dt = piecewise_linear(cfg.dt_schedule, 0.0);
+      std::uint64_t k = 0;
+      for (; k < 100000000 && cfg.t_end - t > 1e-3 * dt; ++k) {
+        t += dt;
+        dt = piecewise_linear(cfg.dt_schedule, t);
+      }
+      steps_to_end = std::max(1.0, double(k) + std::max(0.0, std::ceil((cfg.t_end - t) / dt - 1e-3)));
+    }
+    if (cfg.t_end > 0 && !cfg.dt_fixed && (!cfg.c_schedule.empty() || !cfg.mu_schedule.empty())) {
+      // "auto" with c or mu varying in time: the acoustic and viscous limits follow their
+      // schedules; the force limit stays the first step's where it set that step (rho0 for
+      // the smallest density), counted up to 1e8 steps as above.
+      auto c_at = [&](double t) { return cfg.c_schedule.empty() ? cfg.c : piecewise_linear(cfg.c_schedule, t); };
+      auto mu_at = [&](double t) { return cfg.mu_schedule.empty() ? cfg.mu : piecewise_linear(cfg.mu_schedule, t); };
+      auto limits = [&](double t) {
+        const TimeStepLimits l{cfg.h, c_at(t), mu_at(t), cfg.dt_safety};
+        return cfg.dt_safety * std::min(l.acoustic(), l.viscous(cfg.rho0));
+      };
+      const double force = dt_built < 0.999 * limits(0.0) ? dt_built : std::numeric_limits<double>::infinity();
+      double t = 0, dt = std::min(force, limits(0.0));
+      std::uint64_t k = 0;
+      for (; k < 100000000 && cfg.t_end - t > 1e-3 * dt; ++k) {
+        t += dt;
+        dt = std::min(force, limits(t));
+      }
+      steps_to_end = std::max(1.0, double(k) + std::max(0.0, std::ceil((cfg.t_end - t) / dt - 1e-3)));
+    }
+    const double total_steps = cfg.max_steps ? (cfg.t_end > 0 ? std::min(double(cfg.max_steps), steps_to_end)
+                                                              : double(cfg.max_steps))
+                                             : steps_to_end;
+    std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
+    std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
+    std::printf("memory: %.0f bytes/particle, %.3g GiB in all (peak RSS so far %.3g GiB)\n",
+                memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30),
+                double(peak_rss_bytes()) / (1 << 30));
+    std::printf("time step: %.4e s (%s)\n", dt_built, cfg.dt_fixed ? "fixed" : "from the constraints");
+    {
+      // Empty space costs too: every rebuild visits every cell of the neighbour grid.
+      Domain dom;
+      for (int a = 0; a < 3; ++a) {
+        dom.lo[a] = cfg.lo[a];
+        dom.hi[a] = cfg.hi[a];
+      }
+      // Empty space, not small cells: a lattice filling the grid would have
+      // (cut/dx)^3 / (8 x 2 x 2) particles a cell, so the threshold of 50 cells a particle
+      // is taken relative to that where a small h makes the cells fine (h < 3.2 dx).
+      const double cut = cfg.h * (1.0 + cfg.skin);
+      const double cells = CellGrid::cells_for(dom, cut);
+      const double dense_cells_per_particle = 32.0 * std::pow(cfg.dx / cut, 3);
+      const double filled = double(n) * dense_cells_per_particle / cells;  // (the lattice's share of the grid)
+      if (cells > 1e6 && cells > 50.0 * std::max(1.0, dense_cells_per_particle) * double(std::max<std::size_t>(n, 1)))
+        std::fprintf(stderr, "pfsph: warning: %s: the neighbour grid has %.3g cells for %zu particles "
+                     "(the domain is mostly empty: the particles fill %.2g %% of it); every rebuild "
+                     "visits each cell: a domain closer to the bodies runs faster and needs less memory\n",
+                     case_path.c_str(), cells, n, 100.0 * filled);
+    }
+    for (const BodySpec& b : cfg.bodies) {
+      if (b.shape != "fracture") continue;
+      // Walls of solid particles at rest hold no slip about 0.65 dx behind the gap's boundary
+      // (docs/validation.md section 19, study poiseuille-flow): between flat walls the mean
+      // velocity of saturated flow is 1 + 6 d/b + 6 (d/b)^2 times the parallel-plate law's.
+      // (measured at h = 3.42 dx only: at another h the factor is not printed)
+      const double b_ap = b.fracture.aperture, d = 0.65 * cfg.dx;
+      if (std::abs(cfg.h / cfg.dx - 3.42) < 0.05)
+        std::printf("fracture '%s': aperture %.4g m = %.3g dx; saturated flow between flat walls of solid "
+                    "particles at this resolution carries about %.3g times the parallel-plate flux (no slip "
+                    "0.65 dx inside each wall at h = 3.42 dx; docs/validation.md, poiseuille-flow)\n",
+                    b.name.c_str(), b_ap, b_ap / cfg.dx, 1.0 + 6.0 * d / b_ap + 6.0 * d * d / (b_ap * b_ap));
+      else
+        std::printf("fracture '%s': aperture %.4g m = %.3g dx\n", b.name.c_str(), b_ap, b_ap / cfg.dx);
+    }
+    if (ranks > 1) std::fputs(decomposition.c_str(), stdout);
+    std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", total_steps);  // (a run ends within 1e-3 dt of time.end)
+    if (cfg.snapshot_every > 0 && total_steps > 0) {
+      // Output volume: a snapshot at each multiple of snapshot_every, at most one a step.
+      const double snapshots = 2.0 + total_steps * std::min(1.0, dt_built / cfg.snapshot_every);
+      if (cfg.snapshot_every < dt_built || snapshots > 10000) {
+        // (per particle: type 1, id 8, material 2, velocity 12, density, pressure and
+        // proximity ratio 12, the 4 water fields 16, Points 24, the cells 17 bytes: io/vtk.cpp)
+        constexpr double kSnapshotBytesPerParticle = 92;
+        const double written = double(d.n_fluid) + (cfg.write_solids_every_snapshot ? double(d.n_solid) : 0.0);
+        std::fprintf(stderr, "pfsph: warning: %s: output.snapshot_every = %g s %s: about %.3g snapshots "
+                     "of %.3g MB, %.3g GB in all\n",
+                     case_path.c_str(), cfg.snapshot_every,
+                     cfg.snapshot_every < dt_built
+                         ? fmt::format("is below the time step ({:.4g} s), so every step writes one", dt_built).c_str()
+                         : "writes more than 10000 snapshots",
+                     snapshots, written * kSnapshotBytesPerParticle / 1e6,
+                     snapshots * written * kSnapshotBytesPerParticle / 1e9);
+      }
+    }
+    if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
+      std::string list;
+      for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;
+      std::printf("time-dependent: %s\n", list.c_str());
+    }
+    std::printf("measured: %.3g s per step on %d thread%s (%.3g particle-steps/s); building took %.3g s\n",
+                per_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s", double(n) / per_step,
+                build_s);
+    if (rebuild_step > 1.2 * per_step && total_steps > 0)
+      std::printf("a step that rebuilds the neighbour structure: %.3g s (%.2g times); if every step did (fast flow, "
+                  "a sparse grid): %s to the end\n",
+                  rebuild_step, rebuild_step / per_step, human_seconds(total_steps * rebuild_step).c_str());
+    if (!cfg.navier_stokes && !cfg.dt_fixed && total_steps > 0) {
+      // The Richards-only step is the exchange's stability bound, which shrinks where the
+      // matrix wets (k_r rises, C_m falls): a wetting column takes more steps than the
+      // initial state's bound gives.
+      std::printf("estimated run time: %s or more (at the initial state's time step; a Richards-only "
+                  "step shrinks as the matrix wets)\n",
+                  human_seconds(total_steps * per_step).c_str());
+      return 0;
+    }
+    // (the estimate is to time.end or time.max_steps; the fluid may run out before)
+    const char* may_stop =
+        cfg.stop_when_no_fluid ? " (to the end; less if the fluid runs out first: time.stop_when_no_fluid)" : "";
+    if (cfg.inflows.empty() || !cfg.navier_stokes || total_steps <= 0) {
+      std::printf("estimated run time: %s%s\n", human_seconds(total_steps * per_step).c_str(), may_stop);
+      return 0;
+    }
+    // With inflows the fluid grows during the run and with it the cost of a step and the
+    // memory: the steps timed above carry the particles there are now; the water added by
+    // time t costs the fluid's measured price per particle-step on top, averaged over the
+    // run (and held in memory at the end).
+    const double t_run = cfg.max_steps ? double(cfg.max_steps) * sim.dt() : cfg.t_end;
+    // (from the case as built: the timing steps' insertions are among them)
+    const double dt_run = sim.dt();
+    bool capped = false;
+    for (const auto& f : cfg.inflows) {
+      // The largest rate of the source (its schedule is linear between its points).
+      double q_max = 0;
+      for (const auto& pt : f.schedule) q_max = std::max(q_max, pt.second);
+      const double per_step = q_max * dt_run / (cfg.dx * cfg.dx * cfg.dx), sites = inflow_box_sites(f);
+      if (per_step > sites) {
+        capped = true;
+        std::fprintf(stderr, "pfsph: warning: %s: inflow '%s' requests up to %.3g particles a step "
+                     "(inflow.%s.Q up to %.3g m^3/s at dt = %.4g s), more than the %.0f sites of its "
+                     "box, the most it can place in one step: it will insert less and fall behind "
+                     "(run.json: shortfall_steps, deficit_volume); is Q in m^3/s?\n",
+                     case_path.c_str(), f.name.c_str(), per_step, f.name.c_str(), q_max, dt_run, sites);
+      }
+    }
+    const double added_end = inflow_particles(cfg, t_run, dt_run);
+    constexpr int kSamples = 256;
+    double added_mean = 0;
+    for (int k = 0; k < kSamples; ++k)
+      added_mean += inflow_particles(cfg, (k + 0.5) / kSamples * t_run, dt_run) - inflow_particles(cfg, sim.time(), dt_run);
+    added_mean = std::max(0.0, added_mean / kSamples);
+    const FluidCost fc = measure_fluid_cost(cfg);
+    const double mem_end = memory_now + std::max(0.0, added_end) * fc.bytes_per_particle;
+    std::printf("inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0%s, "
+                "before outflows remove any): %.4g particles, %.3g GiB then\n",
+                std::max(0.0, added_end),
+                capped ? ", at most the box's sites every step: less than requested" : "",
+                double(n) + std::max(0.0, added_end), mem_end / (1 << 30));
+    std::printf("fluid cost: %.3g s per fluid particle-step on %d thread%s (%.3g bytes each), "
+                "measured on a periodic block of %zu fluid particles that rebuilds every step\n",
+                fc.seconds_per_particle_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s",
+                fc.bytes_per_particle, fc.particles);
+    std::printf("estimated run time: %s (%s for the particles there are now, %s for the %.3g "
+                "added on average)%s\n",
+                human_seconds(total_steps * (per_step + added_mean * fc.seconds_per_particle_step)).c_str(),
+                human_seconds(total_steps * per_step).c_str(),
+                human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean, may_stop);
+    return 0;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "pfsph: error: out of memory while checking %s: the case needs more memory "
+                 "than this machine gives (a larger particles.dx or a smaller domain needs less)\n",
+                 case_path.c_str());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
+    return 2;
+  }
+}
+
+}  // namespace pfsph

@@ -1,0 +1,187 @@
+// A run directory's own files (run_directory.hpp).
+#include "sim/run_directory.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fmt/format.h>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "io/atomic_file.hpp"
+#include "io/case_file.hpp"
+#include "io/run_overrides.hpp"
+
+namespace fs = std::filesystem;
+
+namespace pfsph {
+
+// The number K of a run's snapshot file snapshots/snap_KKKKKK.vtu (Run::write_snapshot's
+// name), from the directory entry; none for another file.
+std::optional<unsigned> snapshot_number(const fs::directory_entry& f) {
+  const std::string name = f.path().filename().string();
+  unsigned k = 0;
+  if (!f.is_regular_file() || name.size() != 15 || std::sscanf(name.c_str(), "snap_%6u.vtu", &k) != 1)
+    return std::nullopt;
+  return k;
+}
+
+// run.json's status ("finished", "interrupted", ...) of the run in `dir`; "" if unreadable.
+std::string previous_status(const std::string& dir) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(dir + "/run.json"));
+    return j.is_object() && j.contains("status") && j["status"].is_string() ? j["status"].get<std::string>() : "";
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
+// An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
+// runs in it: a second run, restart or --force into a directory in use is refused instead of
+// mixing two runs' files. The kernel drops it when the process ends, however it ends.
+RunDirLock::RunDirLock(const std::string& dir) {
+  const std::string path = dir + "/.pfsph.lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(fmt::format("cannot create '{}': {}", path, std::strerror(errno)));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    if (err == EWOULDBLOCK)
+      throw CaseError(fmt::format("{}: another pfsph process is running in this directory; wait for "
+                                  "it to end (or stop it), or choose another --out",
+                                  dir));
+    // (a file system without locks, e.g. some network mounts: the run goes on unguarded)
+    std::fprintf(stderr, "pfsph: warning: cannot lock '%s' (%s): nothing stops a second process "
+                 "from writing into %s\n", path.c_str(), std::strerror(err), dir.c_str());
+  }
+}
+RunDirLock::~RunDirLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+// A run directory's overrides.txt: its --set values in force now (io/run_overrides.hpp: the
+// last segment; comments and restart markers left out). Every run writes it, empty without
+// --set: missing or unreadable, the restart would go on with the case's values instead of the
+// run's, so it is an error.
+std::vector<std::string> read_overrides(const std::string& dir) {
+  return read_override_segments(dir + "/overrides.txt", /*required=*/true).back().lines;
+}
+
+// Deletes what an earlier run wrote into `out` (and only that): with --force a new run must
+// not leave the old one's later snapshots, its unstable_state.vtu or its checkpoints beside
+// its own, where a `--restart` or a checkpoint fallback would pick up the old run's state.
+// Files the user put there (e.g. analysis output) stay.
+constexpr const char* kRunFiles[] = {"run.json", "series.csv", "snapshots.pvd", "checkpoint.bin",
+                                     "checkpoint.prev.bin", "unstable_state.vtu",
+                                     "interrupted_state.vtu", "checkpoint.damaged.bin", "case.toml",
+                                     "overrides.txt", "series.csv.damaged"};
+
+// NAME.tmp.PID of one of the run's files (io/atomic_file.hpp): what a process killed while
+// writing leaves behind.
+bool is_run_temp_file(const std::string& name) {
+  const auto k = name.find(".tmp.");
+  if (k == std::string::npos || k + 5 == name.size()) return false;
+  if (!std::all_of(name.begin() + long(k) + 5, name.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
+    return false;
+  const std::string base = name.substr(0, k);
+  if (base.starts_with("snap_") && base.ends_with(".vtu")) return true;
+  return std::find(std::begin(kRunFiles), std::end(kRunFiles), base) != std::end(kRunFiles);
+}
+
+// Removes the temp files of killed writers in `out` and out/snapshots (the caller holds the
+// directory's lock, so no live writer owns them).
+void remove_stale_temp_files(const std::string& out) {
+  for (const fs::path& dir : {fs::path(out), fs::path(out) / "snapshots"}) {
+    if (!fs::is_directory(dir)) continue;
+    std::vector<fs::path> old;  // collected first: removing while iterating is unspecified
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.is_regular_file() && is_run_temp_file(e.path().filename().string())) old.push_back(e.path());
+    for (const auto& f : old) fs::remove(f);
+  }
+}
+
+// --force: an earlier run's files are moved aside until the new case is built, so that a
+// case that does not build loses nothing (restore_earlier_run puts them back); once it is
+// built, drop_earlier_run deletes them. Only the run's own files move: the top-level ones
+// into DIR/.pfsph-replaced, the snapshots into DIR/snapshots/.pfsph-replaced (the same file
+// system as each: snapshots/ may be a link to another disk).
+constexpr const char* kReplaced = ".pfsph-replaced";
+
+fs::path replaced_dir(const std::string& out) { return fs::path(out) / kReplaced; }
+fs::path replaced_snapshots_dir(const std::string& out) { return fs::path(out) / "snapshots" / kReplaced; }
+
+void set_aside_earlier_run(const std::string& out) {
+  const fs::path aside = replaced_dir(out), snaps = fs::path(out) / "snapshots", snaps_aside = replaced_snapshots_dir(out);
+  try {
+    fs::create_directories(aside);
+    remove_stale_temp_files(out);
+    for (const char* f : kRunFiles)
+      if (fs::exists(fs::path(out) / f)) fs::rename(fs::path(out) / f, aside / f);
+    if (!fs::is_directory(snaps)) return;
+    fs::create_directories(snaps_aside);
+    std::vector<fs::path> old;  // collected first: renaming while iterating is unspecified
+    for (const auto& e : fs::directory_iterator(snaps)) {
+      const std::string name = e.path().filename().string();
+      if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) old.push_back(e.path());
+    }
+    for (const auto& f : old) fs::rename(f, snaps_aside / f.filename());
+    if (fs::is_directory(snaps / "superseded")) fs::rename(snaps / "superseded", snaps_aside / "superseded");
+  } catch (...) {
+    // (a rename that fails part way: what moved goes back, and the error says why)
+    try {
+      restore_earlier_run(out);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(fmt::format("the earlier run's files could not be set aside, nor all put back "
+                                           "(some are in {} and {}): {}",
+                                           aside.string(), snaps_aside.string(), e.what()));
+    }
+    throw;
+  }
+}
+
+// Puts what set_aside_earlier_run moved back (over what the new run wrote in its place).
+void restore_earlier_run(const std::string& out) {
+  const fs::path aside = replaced_dir(out), snaps = fs::path(out) / "snapshots", snaps_aside = replaced_snapshots_dir(out);
+  for (const auto& [from, to] : {std::pair{aside, fs::path(out)}, std::pair{snaps_aside, snaps}}) {
+    if (!fs::is_directory(from)) continue;
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(from))
+      if (e.is_regular_file()) files.push_back(e.path());
+    for (const auto& f : files) fs::rename(f, to / f.filename());
+  }
+  // (the superseded snapshots of the earlier run: a folder, where the new run made none)
+  if (fs::is_directory(snaps_aside / "superseded") && !fs::exists(snaps / "superseded"))
+    fs::rename(snaps_aside / "superseded", snaps / "superseded");
+  fs::remove_all(snaps_aside);
+  fs::remove_all(aside);
+}
+
+// (what cannot be deleted stays aside, out of the new run's way)
+void drop_earlier_run(const std::string& out) {
+  std::error_code ec;
+  fs::remove_all(replaced_snapshots_dir(out), ec);
+  fs::remove_all(replaced_dir(out), ec);
+}
+
+// An earlier run set aside by a --force that never finished its build (killed, Ctrl-C: the
+// signal handlers come with the run loop): with no run.json beside it that run is the
+// directory's, and goes back (true); with a run.json the new run had started, and it goes.
+bool settle_interrupted_replacement(const std::string& out) {
+  if (!fs::exists(replaced_dir(out)) && !fs::exists(replaced_snapshots_dir(out))) return false;
+  if (fs::exists(fs::path(out) / "run.json")) {
+    drop_earlier_run(out);
+    return false;
+  }
+  restore_earlier_run(out);
+  std::fprintf(stderr, "pfsph: %s: the run that an interrupted --force had set aside is put back\n", out.c_str());
+  return true;
+}
+
+}  // namespace pfsph

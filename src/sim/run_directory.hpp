@@ -1,0 +1,73 @@
+#pragma once
+// A run directory's own files, as `pfsph run` and a restart handle them: the lock that keeps a
+// second process out, the numbers of its snapshot files, the status and overrides an earlier
+// run left, the temp files of killed writers, and an earlier run's files that --force sets
+// aside until the new case is built.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace pfsph {
+
+// The number K of a run's snapshot file snapshots/snap_KKKKKK.vtu (Run::write_snapshot's
+// name), from the directory entry; none for another file.
+std::optional<unsigned> snapshot_number(const std::filesystem::directory_entry& f);
+
+// run.json's status ("finished", "interrupted", ...) of the run in `dir`; "" if unreadable.
+std::string previous_status(const std::string& dir);
+
+// An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
+// runs in it: a second run, restart or --force into a directory in use is refused instead of
+// mixing two runs' files. The kernel drops it when the process ends, however it ends.
+class RunDirLock {
+ public:
+  RunDirLock() = default;
+  explicit RunDirLock(const std::string& dir);
+  RunDirLock(RunDirLock&& o) noexcept : fd_(std::exchange(o.fd_, -1)) {}
+  RunDirLock& operator=(RunDirLock&& o) noexcept {
+    std::swap(fd_, o.fd_);
+    return *this;
+  }
+  RunDirLock(const RunDirLock&) = delete;
+  RunDirLock& operator=(const RunDirLock&) = delete;
+  ~RunDirLock();
+
+ private:
+  int fd_ = -1;
+};
+
+// A run directory's overrides.txt: its --set values in force now (io/run_overrides.hpp: the
+// last segment; comments and restart markers left out). Every run writes it, empty without
+// --set: missing or unreadable, the restart would go on with the case's values instead of the
+// run's, so it is an error.
+std::vector<std::string> read_overrides(const std::string& dir);
+
+// NAME.tmp.PID of one of the run's files (io/atomic_file.hpp): what a process killed while
+// writing leaves behind.
+bool is_run_temp_file(const std::string& name);
+
+// Removes the temp files of killed writers in `out` and out/snapshots (the caller holds the
+// directory's lock, so no live writer owns them).
+void remove_stale_temp_files(const std::string& out);
+
+// --force: an earlier run's files are moved aside until the new case is built, so that a
+// case that does not build loses nothing (restore_earlier_run puts them back); once it is
+// built, drop_earlier_run deletes them. Only the run's own files move: the top-level ones
+// into DIR/.pfsph-replaced, the snapshots into DIR/snapshots/.pfsph-replaced (the same file
+// system as each: snapshots/ may be a link to another disk).
+std::filesystem::path replaced_dir(const std::string& out);
+std::filesystem::path replaced_snapshots_dir(const std::string& out);
+void set_aside_earlier_run(const std::string& out);
+// Puts what set_aside_earlier_run moved back (over what the new run wrote in its place).
+void restore_earlier_run(const std::string& out);
+// (what cannot be deleted stays aside, out of the new run's way)
+void drop_earlier_run(const std::string& out);
+
+// An earlier run set aside by a --force that never finished its build (killed, Ctrl-C: the
+// signal handlers come with the run loop): with no run.json beside it that run is the
+// directory's, and goes back (true); with a run.json the new run had started, and it goes.
+bool settle_interrupted_replacement(const std::string& out);
+
+}  // namespace pfsph
