@@ -158,6 +158,16 @@ material = "substrate"
 lo = [-1.5e-3, -1.5e-4, -1.5e-3]
 hi = [1.5e-3, 0.0, 1.5e-3]
 """)
+# --- the same with the droplet falling at first: a sphere 0.3 mm above the slab at t = 0
+# (180 degrees, no base: listed, but not in the window's mean), then the 120 and 60 degree caps.
+def falling_frame(t):
+    t0, pos, typ, v, rho = cap_frame(t, 180.0)
+    n = len(slab)
+    lifted = pos[:n] + [(x, y + 3e-4 + 2 * cR, z) for (x, y, z) in pos[n:]]
+    return (t0, lifted, typ, v, rho)
+write_run("landing", [falling_frame(0.0), cap_frame(1e-3, 120.0), cap_frame(2e-3, 60.0)], None)
+open("landing/case.toml", "w").write(open("sessile/case.toml").read().replace("hi = [1.6e-3, 1.7e-3, 1.6e-3]",
+                                                                                "hi = [1.6e-3, 3.0e-3, 1.6e-3]"))
 PY
 $PY make_runs.py
 
@@ -257,6 +267,16 @@ step "analyze contact-angle over a run: the angle's history and s_sf(t)"
 grep -q "theta_mean over 0..0.002 s" angles.txt || { cat angles.txt; fail "summary lacks the window line"; }
 "$PFSPH" analyze contact-angle sessile/snapshots.pvd --from 1e-3 --json angles.json > /dev/null
 $PY check.py sessile
+"$PFSPH" analyze contact-angle landing --json landing.json > landing.txt \
+  || { cat landing.txt; fail "analyze contact-angle (a landing droplet) exited with $?"; }
+$PY -c "
+import json, sys
+j = json.load(open('landing.json'))
+ok = j['n_fitted'] == 2 and j['n_not_touching'] == 1 and abs(j['theta_mean_deg'] - 90) < 3 and len(j['series']) == 3
+ok = ok and abs(j['t_from'] - 1e-3) < 1e-12 and j['series'][0]['base_radius_x'] == 0
+sys.exit(0 if ok else 1)" || { cat landing.txt; fail "a droplet before it touches the surface (180 deg) joined the window's mean"; }
+grep -q "2 snapshots fitted on the surface, 1 before the droplet touched it (180 deg, not in the mean)" landing.txt ||
+  { cat landing.txt; fail "the summary does not count the snapshot before the droplet touched the surface"; }
 "$PFSPH" analyze contact-angle sessile/snapshots/snap_000001.vtu --json one.json > /dev/null
 $PY -c "import json,sys; sys.exit(0 if abs(json.load(open('one.json'))['theta_mean_deg']-120)<3 else 1)" \
   || fail "a single snapshot of the run should still give 120 degrees"
@@ -269,6 +289,8 @@ expect_error() {  # expect_error <message part> <args...>
   grep -q -- "$msg" err.txt || { cat err.txt; fail "'$*': message lacks '$msg'"; }
 }
 expect_error "no snapshots.pvd" analyze front droplet/snapshots
+expect_error "sessile/snapshots/snap_000001.vtu: expected a run directory or its snapshots.pvd (this command reads the run's snapshots over time), got a .vtu file" \
+  analyze sliding sessile/snapshots/snap_000001.vtu
 expect_error "need a run directory" analyze contact-angle sessile/snapshots/snap_000001.vtu --from 1e-3
 expect_error "axis 'w'" analyze front fracture --flow-axis w
 expect_error "must differ from the flow axis" analyze front fracture --flow-axis -y --width-axis y

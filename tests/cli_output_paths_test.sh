@@ -105,6 +105,10 @@ chk() {  # chk LABEL NEEDLE -- COMMAND...
 chk flow-axis "--flow-axis q" -- "$PFSPH" analyze front tiny --flow-axis q --no-tips
 chk width-axis "--width-axis w" -- "$PFSPH" analyze front tiny --width-axis w --no-tips
 chk hp-axis "--axis up" -- "$PFSPH" analyze head-profile tiny --axis up
+# (a run without a porous material: said before any table is printed)
+chk hp-no-matrix "the run's case has no porous [[material]]: head-profile reads the matrix's psi" -- \
+  "$PFSPH" analyze head-profile tiny
+[[ ! -s ax.out ]] && ok hp-no-matrix-stdout || bad hp-no-matrix-stdout "printed before the error: $(cat ax.out)"
 chk vb-axis "--axis" -- "$PFSPH" analyze velocity-bands tiny/snapshots/snap_000000.vtu --plane 0 --edges 0,1e-3 --axis k
 
 if [[ $failures -ne 0 ]]; then

@@ -147,7 +147,7 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   std::string table = head + "\n";
   nlohmann::json rows = nlohmann::json::array();
   std::vector<double> wt, wtheta;  // the window's times and mean angles
-  std::size_t skipped = 0;
+  std::size_t skipped = 0, not_touching = 0;
   for (const auto& [t_listed, path] : run.snapshots) {
     if (t_listed < c.t_from || t_listed > c.t_to) continue;
     const Snapshot s = read_snapshot(path);
@@ -185,14 +185,25 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     std::printf("\n");
     table += line + "\n";
     rows.push_back(row);
+    // (a droplet not yet touching the surface: 180 deg on both planes, no base; listed, but
+    // not an angle it takes on the surface, so not in the window's summary)
+    if (!(a.base_radius_x > 0) && !(a.base_radius_z > 0)) {
+      ++not_touching;
+      continue;
+    }
     wt.push_back(s.time);
     wtheta.push_back(a.theta_mean_deg);
   }
   if (wt.empty())
-    throw std::runtime_error(fmt::format("{}: no snapshot in the window gave a contact angle (surface y = {:.6g} m, "
-                                         "{}; pass --surface-y Y for the surface the droplet sits on)",
-                                         c.run, o.surface_y,
-                                         c.surface_given ? "from --surface-y" : "the top of all solid particles' cells"));
+    throw std::runtime_error(fmt::format("{}: no snapshot in the window gave a contact angle{} (surface y = {:.6g} m, "
+                                         "{}; pass --surface-y Y for the surface the droplet sits on){}",
+                                         c.run,
+                                         not_touching > 0 ? fmt::format(" ({} with the droplet not touching the "
+                                                                        "surface, 180 deg)", not_touching)
+                                                          : std::string(),
+                                         o.surface_y,
+                                         c.surface_given ? "from --surface-y" : "the top of all solid particles' cells",
+                                         warning.empty() ? std::string() : "; " + warning));
   // Window summary: mean, standard deviation and the drift (least-squares slope times the span).
   const double n = double(wt.size());
   double mt = 0, ma = 0;
@@ -209,13 +220,15 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   const double sd = wt.size() > 1 ? std::sqrt(saa / (n - 1)) : 0.0;
   const double span = wt.back() - wt.front();
   const double drift = stt > 0 ? sta / stt * span : 0.0;
-  std::printf("surface y: %.6g m; %zu snapshots fitted, %zu without a fit\n", o.surface_y, wt.size(), skipped);
+  std::printf("surface y: %.6g m; %zu snapshots fitted on the surface, %zu before the droplet touched it "
+              "(180 deg, not in the mean), %zu without a fit\n",
+              o.surface_y, wt.size(), not_touching, skipped);
   std::printf("theta_mean over %.6g..%.6g s: %.2f deg (sd %.2f, drift %+.2f deg over the window)\n", wt.front(),
               wt.back(), ma, sd, drift);
   if (!c.csv.empty()) write_file_atomic(c.csv, table);
   if (!c.json.empty()) {
     nlohmann::json j = {{"run", run.dir},        {"surface_y", o.surface_y}, {"t_from", wt.front()},
-                              {"t_to", wt.back()},     {"n_fitted", wt.size()},   {"n_without_fit", skipped},
+                              {"t_to", wt.back()},     {"n_fitted", wt.size()},   {"n_not_touching", not_touching}, {"n_without_fit", skipped},
                               {"theta_mean_deg", ma},  {"theta_sd_deg", sd},      {"drift_deg", drift},
                               {"series", rows}};
     if (!warning.empty()) j["warning"] = warning;

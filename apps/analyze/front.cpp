@@ -229,6 +229,12 @@ int analyze_front(const FrontCli& c) {
   else if (solids) origin = o.flow.sign * up;
   else if (std::isfinite(fluid_up)) origin = o.flow.sign * fluid_up;
   else throw std::runtime_error(run.snapshots[0].second + ": no particles; pass --origin");
+  // (the defaults are a fracture's: its walls' upstream end; elsewhere, say what was taken)
+  if (fractures.empty() && !std::isfinite(c.origin))
+    std::fprintf(stderr,
+                 "pfsph: warning: the run has no fracture body: the inlet is taken at the upstream-most %s "
+                 "(%s = %.6g m); pass --origin (and --plane) for the inlet and outlet you mean\n",
+                 solids ? "solid particle" : "fluid particle", coord_name.c_str(), origin);
   if (!c.no_plane) plane = std::isfinite(c.plane) ? c.plane : (solids ? o.flow.sign * down : NAN);
   o.origin = origin + off;
   o.plane = plane + off;

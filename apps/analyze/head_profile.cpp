@@ -35,6 +35,13 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
       picked.push_back(best);
     }
   }
+  // (before the table's head: a run without a porous material has no matrix to profile)
+  bool any_porous = false;
+  if (const auto m = run.cas.find("material"); m != run.cas.end() && m->is_array())
+    for (const auto& e : *m) any_porous = any_porous || (e.is_object() && e.value("porous", false) == true);
+  if (!any_porous)
+    throw std::runtime_error(run.json_path + ": the run's case has no porous [[material]]: head-profile reads the "
+                                             "matrix's psi, theta and saturation");
   const char ax = "xyz"[o.up.axis];
   const std::string axis_name = fmt::format("{}{}", o.up.sign > 0 ? "+" : "-", ax);
   std::printf("run: %s (%zu of %zu snapshots); elevation e along %s, layers of dx = %.6g m\n", run.dir.c_str(),

@@ -186,6 +186,11 @@ RunSeries load_run_series(const std::string& run) {
   if (fs::is_directory(pvd)) pvd /= "snapshots.pvd";
   if (!fs::exists(pvd))
     throw std::runtime_error(fmt::format("{}: no snapshots.pvd (give a run directory or a .pvd file)", run));
+  // (a snapshot where the command reads a run's history: said so, not a .pvd parse error)
+  if (!fs::is_directory(run) && pvd.extension() != ".pvd")
+    throw std::runtime_error(fmt::format("{}: expected a run directory or its snapshots.pvd (this command reads "
+                                         "the run's snapshots over time), got a {} file",
+                                         run, pvd.extension().empty() ? "non-.pvd" : pvd.extension().string()));
   r.dir = pvd.parent_path().string();
   r.pvd = pvd.string();
   const PvdCollection pvd_list = PvdCollection::load(pvd.string());
