@@ -219,6 +219,21 @@ expect_rc 0 on-grid "$PFSPH" run "$CASE" --out on-grid "${COMMON[@]}" --set time
 [[ $(checkpoint_step on-grid/checkpoint.bin) == 100 && $(checkpoint_step on-grid/checkpoint.prev.bin) == 50 ]] ||
   bad "(d) checkpoints at an end on the checkpoint grid: $(checkpoint_step on-grid/checkpoint.bin), $(checkpoint_step on-grid/checkpoint.prev.bin); expected 100, 50"
 
+# A restart whose --set moves the end before the checkpoint (nothing would run, and the record
+# would end earlier than the run did) is refused and leaves the run as it was; the same end
+# again is a no-op, as before.
+cp on-grid/overrides.txt on-grid.overrides.before
+cp on-grid/run.json on-grid.run.json.before
+expect_rc 2 end-before "$PFSPH" run --restart on-grid --threads $THREADS --quiet --set time.max_steps=60
+grep -q "on-grid: --set time.max_steps=60: the checkpoint is at step 100, after this limit: nothing would run" end-before.err ||
+  bad "(d) an end before the checkpoint: $(cat end-before.err)"
+expect_rc 2 end-before-t "$PFSPH" run --restart on-grid --threads $THREADS --quiet --set time.end=1e-6
+grep -q "on-grid: --set time.end=1e-6: the checkpoint is at t = .* s, after this end: nothing would run" end-before-t.err ||
+  bad "(d) a time.end before the checkpoint: $(cat end-before-t.err)"
+cmp -s on-grid/overrides.txt on-grid.overrides.before && cmp -s on-grid/run.json on-grid.run.json.before ||
+  bad "(d) a refused restart changed overrides.txt or run.json"
+expect_rc 0 end-same "$PFSPH" run --restart on-grid --threads $THREADS --quiet --set time.max_steps=100
+
 if [[ $failures -ne 0 ]]; then
   echo "FAIL: cli_restart: $failures check(s) failed" >&2
   exit 1

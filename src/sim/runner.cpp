@@ -950,6 +950,33 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
   return f;
 }
 
+// A restart's --set of time.end or time.max_steps before the checkpoint's time or step: the
+// run is past it, so nothing would run, and overrides.txt and run.json would record an end
+// the run had already gone beyond. Refused, the run directory left as it was.
+// (Only an end moved earlier: the same end again, which the last step may have passed, or
+// one the run already had, changes nothing and stays a no-op.)
+void refuse_end_before_checkpoint(const std::string& dir, const std::vector<std::string>& given,
+                                  const CaseConfig& before, const CaseConfig& cfg, const CheckpointMeta& m) {
+  for (const std::string& o : given) {
+    const std::size_t eq = o.find('=');
+    std::string key = o.substr(0, eq);
+    key.erase(0, key.find_first_not_of(" \t"));
+    key.erase(key.find_last_not_of(" \t") + 1);
+    if (key == "time.end" && cfg.t_end > 0 && cfg.t_end < m.time * (1 - 1e-12) &&
+        (before.t_end <= 0 || cfg.t_end < before.t_end))
+      throw CaseError(fmt::format("{}: --set {}: the checkpoint is at t = {:.9g} s, after this end: nothing would "
+                                  "run, and the run's record would end earlier than the run did; expected a "
+                                  "time.end after {:.9g} s",
+                                  dir, o, m.time, m.time));
+    if (key == "time.max_steps" && cfg.max_steps > 0 && cfg.max_steps < m.step &&
+        (before.max_steps == 0 || cfg.max_steps < before.max_steps))
+      throw CaseError(fmt::format("{}: --set {}: the checkpoint is at step {}, after this limit: nothing would run, "
+                                  "and the run's record would end earlier than the run did; expected a "
+                                  "time.max_steps above {}",
+                                  dir, o, m.step, m.step));
+  }
+}
+
 // Refuses --set values on a restart that change restart_fixed_part, naming the first such
 // --set. The values are loaded together (time.end = 0 needs the time.max_steps beside it);
 // only when together they change the fixed part, or fail to load, is each tried alone on
@@ -1067,8 +1094,10 @@ int run_case(const RunOptions& opt) {
         throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
       auto overrides = read_overrides(out);
       check_restart_overrides(out, overrides, opt.overrides);
+      std::optional<CaseConfig> before;  // (the case before this restart's --set values, if it loads)
       try {  // (the rows' interval before this restart's --set values; the new one if that no longer loads)
-        series_every_before = load_case(out + "/case.toml", overrides).series_every;
+        before = load_case(out + "/case.toml", overrides);
+        series_every_before = before->series_every;
         series_every_known = true;
       } catch (const CaseError&) {
       }
@@ -1125,6 +1154,7 @@ int run_case(const RunOptions& opt) {
       if (!file) file.emplace(chosen.substr(1), /*verify=*/false);
       fell_back = comm.root() && fs::path(file->path()).filename() == "checkpoint.prev.bin";
       const CheckpointMeta& m = file->meta();
+      if (before) refuse_end_before_checkpoint(out, opt.overrides, *before, cfg, m);
       if (!m.extra_json.empty()) {  // (checkpoints before session 23 hold none)
         // The run's case.toml (with its earlier overrides) must still be what built the
         // checkpoint's particles.
