@@ -36,17 +36,21 @@ std::string inclined_surface_warning(const CaseConfig& cfg) {
   for (const BodySpec& b : cfg.bodies)
     if (b.kind == "solid" && b.shape == "surface" && b.surface.inclination_deg != 0)
       return fmt::format("body '{}' is inclined by {:g} deg: the fit measures the angle against a horizontal "
-                         "plane y = surface_y, not against the inclined surface",
+                         "plane y = surface_y, not against the inclined surface (a droplet on it rarely gives a "
+                         "fit; for a sliding droplet's angles keep the surface horizontal and tilt gravity, as "
+                         "validation/cases/droplet-sliding.toml does)",
                          b.name, b.surface.inclination_deg);
   return "";
 }
 
 // A failed fit's message with the surface height used and the option that sets it.
+// (On an inclined surface no --surface-y helps: the note on it is added.)
 std::runtime_error contact_angle_failure(const std::string& where, const std::exception& e, double surface_y,
-                                         bool surface_given) {
+                                         bool surface_given, const std::string& inclined) {
   return std::runtime_error(fmt::format(
-      "{}: {} (surface y = {:.6g} m, {}; pass --surface-y Y for the surface the droplet sits on)", where,
-      e.what(), surface_y, surface_given ? "from --surface-y" : "the top of all solid particles' cells"));
+      "{}: {} (surface y = {:.6g} m, {}; pass --surface-y Y for the surface the droplet sits on){}", where,
+      e.what(), surface_y, surface_given ? "from --surface-y" : "the top of all solid particles' cells",
+      inclined.empty() ? std::string() : "; " + inclined));
 }
 
 }  // namespace
@@ -76,7 +80,7 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
   try {
     a = measure_contact_angle(fluid, o);
   } catch (const std::exception& e) {
-    throw contact_angle_failure(snap_path, e, o.surface_y, surface_given);
+    throw contact_angle_failure(snap_path, e, o.surface_y, surface_given, inclined_surface_warning(cfg));
   }
   const std::string warning = inclined_surface_warning(cfg);
   if (!warning.empty()) std::fprintf(stderr, "pfsph: warning: %s\n", warning.c_str());
