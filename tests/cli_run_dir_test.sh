@@ -53,8 +53,10 @@ rc=0
 wait $BG_PID || rc=$?
 BG_PID=
 [[ $rc -eq 4 ]] || fail "(a) the running restart exited with $rc after SIGTERM, expected 4: $(cat a-long.err)"
-# lock released: the directory can be continued again
-expect_rc 0 again "$PFSPH" run --restart a "${COMMON[@]}" --set time.max_steps=40
+# lock released: the directory can be continued again (a few steps past where SIGTERM stopped
+# it: an end before its checkpoint is refused)
+STOPPED=$(python3 -c "import json; print(json.load(open('a/run.json'))['step'])")
+expect_rc 0 again "$PFSPH" run --restart a "${COMMON[@]}" --set time.max_steps=$((STOPPED + 5))
 
 # ---------------------------------------------------------------- (b) a failed restart changes nothing
 step "(b) a failed restart leaves the run as it was"
