@@ -14,6 +14,10 @@ e2e_setup cli-infiltration "$@"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 COLUMN="$SRC/validation/cases/water-column-infiltration.toml"
 
+# (check's estimate of a coupled case is of the dry start: it says so)
+"$PFSPH" check "$COLUMN" --threads 1 --set time.end=0.01 > col-check.out 2>&1 || fail "check of the column exited $?"
+grep -q "^estimated run time: .* or more (at the initial state: the Richards stage runs more often as the matrix wets" \
+  col-check.out || { cat col-check.out >&2; fail "check's estimate of a coupled case does not say it is the least"; }
 "$PFSPH" run "$COLUMN" --out col --quiet --threads 1 --set time.end=0.6 --set output.snapshot_every=0.2 \
     > run.log 2>&1 || fail "run exited $?: $(tail -3 run.log)"
 "$PFSPH" analyze infiltration col --wet 0.627 --json inf.json --csv inf.csv --series-csv out.csv > inf.log \

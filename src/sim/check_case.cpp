@@ -320,8 +320,17 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // (the estimate is to time.end or time.max_steps; the fluid may run out before)
     const char* may_stop =
         cfg.stop_when_no_fluid ? " (to the end; less if the fluid runs out first: time.stop_when_no_fluid)" : "";
+    // A coupled case's Richards stage runs more often as the matrix wets (its stable step
+    // shrinks as K rises): the initial dry state's cost is the least (a droplet on sandstone,
+    // 0.2 s: 9 s estimated, 30 s run, 27 of them in the Richards stage).
+    const bool porous = std::any_of(cfg.materials.begin(), cfg.materials.end(),
+                                    [](const SolidMaterial& m) { return m.porous; });
+    const char* wetting = porous && cfg.navier_stokes
+                              ? " or more (at the initial state: the Richards stage runs more often as the matrix "
+                                "wets; `run` prints the rate as it goes)"
+                              : "";
     if (cfg.inflows.empty() || !cfg.navier_stokes || total_steps <= 0) {
-      std::printf("estimated run time: %s%s\n", human_seconds(total_steps * per_step).c_str(), may_stop);
+      std::printf("estimated run time: %s%s%s\n", human_seconds(total_steps * per_step).c_str(), wetting, may_stop);
       return 0;
     }
     // With inflows the fluid grows during the run and with it the cost of a step and the
@@ -364,10 +373,11 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 fc.seconds_per_particle_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s",
                 fc.bytes_per_particle, fc.particles);
     std::printf("estimated run time: %s (%s for the particles there are now, %s for the %.3g "
-                "added on average)%s\n",
+                "added on average)%s%s\n",
                 human_seconds(total_steps * (per_step + added_mean * fc.seconds_per_particle_step)).c_str(),
                 human_seconds(total_steps * per_step).c_str(),
-                human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean, may_stop);
+                human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean, wetting,
+                may_stop);
     return 0;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "pfsph: error: out of memory while checking %s: the case needs more memory "
