@@ -321,8 +321,8 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     const char* may_stop =
         cfg.stop_when_no_fluid ? " (to the end; less if the fluid runs out first: time.stop_when_no_fluid)" : "";
     // A coupled case's Richards stage runs more often as the matrix wets (its stable step
-    // shrinks as K rises): the initial dry state's cost is the least (a droplet on sandstone,
-    // 0.2 s: 9 s estimated, 30 s run, 27 of them in the Richards stage).
+    // shrinks as K rises): the initial dry state's cost is the least (cases/droplet-imbibition
+    // to 0.3 s, 1 thread: 28 s estimated, 32.6 s run, 25.7 of them in the Richards stage).
     const bool porous = std::any_of(cfg.materials.begin(), cfg.materials.end(),
                                     [](const SolidMaterial& m) { return m.porous; });
     const char* wetting = porous && cfg.navier_stokes
