@@ -81,6 +81,19 @@ class PointHash {
   std::vector<int> head_, next_;
   std::vector<Vec3> pts_;
 };
+
+// The particles of p (its solids alone with solids_only) within min_distance of a pour
+// box's sites, hashed in cells of min_distance (the sites stay inside the box).
+PointHash points_near_box(const InflowSpec& f, const Particles& p, bool solids_only) {
+  const double md = f.min_distance;
+  const Vec3 grow{md, md, md};
+  PointHash hash(f.lo - 1.01 * grow, f.hi + 1.01 * grow, md);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 r{p.x[i], p.y[i], p.z[i]};
+    if ((!solids_only || p.kind[i] == Kind::solid) && hash.inside(r)) hash.add(r);
+  }
+  return hash;
+}
 }  // namespace
 
 SiteLattice::SiteLattice(const InflowSpec& f) : lo(f.lo), spacing(f.spacing) {
@@ -124,12 +137,7 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
   }
   // Every point within min_distance of a site (sites stay inside the box) is in the hash.
   const double md = f.min_distance, md2 = md * md;
-  const Vec3 grow{md, md, md};
-  PointHash hash(f.lo - 1.01 * grow, f.hi + 1.01 * grow, md);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const Vec3 r{p.x[i], p.y[i], p.z[i]};
-    if (hash.inside(r)) hash.add(r);
-  }
+  PointHash hash = points_near_box(f, p, /*solids_only=*/false);
   // A point and, across periodic sides, its images (p has its ghosts; new points do not).
   auto add_with_images = [&](Vec3 r) {
     for (int sz = -1; sz <= 1; ++sz)
@@ -188,12 +196,7 @@ namespace {
 // box placed inside a wall (fluid in it only makes it wait).
 bool box_blocked_by_solids(const InflowSpec& f, const Particles& p, const std::function<bool(Vec3)>& allowed) {
   const double md = f.min_distance;
-  const Vec3 grow{md, md, md};
-  PointHash hash(f.lo - 1.01 * grow, f.hi + 1.01 * grow, md);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const Vec3 r{p.x[i], p.y[i], p.z[i]};
-    if (p.kind[i] == Kind::solid && hash.inside(r)) hash.add(r);
-  }
+  const PointHash hash = points_near_box(f, p, /*solids_only=*/true);
   const SiteLattice lattice(f);
   for (std::size_t k = 0; k < lattice.size(); ++k) {
     const Vec3 r = lattice.site(k);
