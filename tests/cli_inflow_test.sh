@@ -97,6 +97,14 @@ PY
 grep -Eq "^particles: 0 fluid, [0-9]+ solid" check-empty.out ||
   { cat check-empty.out >&2; fail "(c) check counts particles its timing steps inserted"; }
 
+# A generous time.max_steps beside time.end: the run ends at time.end, and so does the estimate
+# of what the inflow adds (it had been sized by the step limit: 4e9 particles here).
+"$PFSPH" check "$SRC/cases/inflow-channel.toml" --threads 1 > cap-none.out 2>&1 || fail "check of inflow-channel failed"
+"$PFSPH" check "$SRC/cases/inflow-channel.toml" --threads 1 --set time.max_steps=1000000000 > cap-big.out 2>&1 ||
+  fail "check of inflow-channel with a large time.max_steps failed"
+[[ "$(grep '^inflow: adds up to' cap-none.out)" == "$(grep '^inflow: adds up to' cap-big.out)" ]] ||
+  { grep '^inflow:' cap-none.out cap-big.out >&2; fail "(c) a large time.max_steps changed the inflow estimate"; }
+
 step "(d) pfsph analyze velocity-bands below the source"
 LAST=$(ls ref/snapshots/*.vtu | tail -1)
 "$PFSPH" analyze velocity-bands "$LAST" --plane 9.0e-4 --edges 0,2e-4,4e-4 --json bands.json --csv bands.csv \

@@ -337,7 +337,12 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // memory: the steps timed above carry the particles there are now; the water added by
     // time t costs the fluid's measured price per particle-step on top, averaged over the
     // run (and held in memory at the end).
-    const double t_run = cfg.max_steps ? double(cfg.max_steps) * sim.dt() : cfg.t_end;
+    // (the run ends at the first of time.end and time.max_steps, as "steps to the end" says:
+    // a generous max_steps beside time.end had sized the inflow by the step limit alone)
+    const double t_run = !cfg.max_steps ? cfg.t_end
+                         : cfg.t_end > 0 && double(cfg.max_steps) >= steps_to_end
+                             ? cfg.t_end
+                             : double(cfg.max_steps) * sim.dt();
     // (from the case as built: the timing steps' insertions are among them)
     const double dt_run = sim.dt();
     bool capped = false;
