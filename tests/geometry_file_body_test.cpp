@@ -111,6 +111,10 @@ types = { 1 = "fluid", 2 = "rock" }
   // Unmapped type.
   EXPECT_HAS(build_error("unmapped", replaced(base, "types = { 1 = \"fluid\", 2 = \"rock\" }", "types = { 1 = \"fluid\" }")),
              "three.data:12: type '2' is not in the body's types table");
+  // A key that matches no type of the file (a misspelt name, a type the file lacks).
+  EXPECT_HAS(build_error("unused", replaced(base, "types = { 1 = \"fluid\", 2 = \"rock\" }",
+                                            "types = { 1 = \"fluid\", 2 = \"rock\", 7 = \"rock\" }")),
+             "body 'imported': types key '7' matches no type of ");
   // No types table: LAMMPS numbers are neither "fluid" nor material names.
   EXPECT_HAS(build_error("nomap", replaced(base, "types = { 1 = \"fluid\", 2 = \"rock\" }\n", "")),
              "three.data:11: type '1' is neither \"fluid\" nor a [[material]] name");

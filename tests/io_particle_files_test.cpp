@@ -184,6 +184,10 @@ y, X ,type,z,id
   EXPECT_FALSE(c.has_velocities());
   EXPECT_HAS(error_reading(write_file("h.csv", "a,b,c\n1,2,3\n")),
              "h.csv:1: expected a header naming the columns x, y, z");
+  // CR-only line ends: one line, its CRs shown as ? and named.
+  EXPECT_HAS(error_reading(write_file("cr.csv", "x,y,z\r1,2,3\r4,5,6\r")),
+             "cr.csv:1: expected a header naming the columns x, y, z (and optionally type, vx, vy, vz), got "
+             "'x,y,z?1,2,3?4,5,6' (carriage returns inside a line: a file with CR-only line ends?");
   EXPECT_HAS(error_reading(write_file("n.csv", "x,y,z\n1,2,3\n1,2\n")),
              "n.csv:3: expected 3 comma-separated values (as in the header), got 2");
   EXPECT_HAS(error_reading(write_file("v.csv", "x,y,z\n1,2,3\n1,2,e\n")),

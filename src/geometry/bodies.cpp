@@ -413,6 +413,7 @@ class Builder {
         if (cfg_.materials[m].name == what) return Role{Kind::solid, std::uint16_t(m)};
       return std::nullopt;
     };
+    std::vector<bool> key_used(fs.types.size(), false);  // (a key that matches no type: a slip)
     for (std::size_t t = 0; t < d.labels.size(); ++t) {
       if (fs.kind_given) {
         role[t] = body_role;
@@ -429,6 +430,7 @@ class Builder {
                   "by the key '{}' (its number and its name): keep one of them",
                   cfg_.file, b.source_line, b.name, d.labels[t], matched->second, matched->first, what, label));
             matched = &entry;
+            key_used[std::size_t(&entry - fs.types.data())] = true;
             role[t] = role_named(what);
           }
         }
@@ -439,6 +441,19 @@ class Builder {
       }
     }
 
+    for (std::size_t k = 0; k < fs.types.size(); ++k)
+      if (!fs.kind_given && !key_used[k]) {
+        std::string known;
+        for (std::size_t t = 0; t < d.labels.size(); ++t) {
+          known += (known.empty() ? "" : ", ") + d.labels[t];
+          const std::string& name = !d.names[t].empty() && d.names[t] != d.labels[t] ? d.names[t]
+                                    : t < d.mass_names.size() ? d.mass_names[t] : d.names[t];
+          if (!name.empty() && name != d.labels[t]) known += " (" + name + ")";
+        }
+        throw CaseError(fmt::format("{}:{}: body '{}': types key '{}' matches no type of {} (its types: {}): "
+                                    "expected a type number, label or Masses name of the file",
+                                    cfg_.file, b.source_line, b.name, fs.types[k].first, d.path, known));
+      }
     std::size_t added = 0, off_site = 0, porous_made = 0;
     for (std::size_t n = 0; n < d.size(); ++n) {
       const std::string where = fmt::format("{}:{}", d.path, d.line[n]);

@@ -109,8 +109,12 @@ class LineReader {
   std::uint32_t line_ = 0;
 };
 
+// (control characters, such as the CRs of a file with old Mac line ends, shown as ?: the
+// terminal would act on them)
 string token_text(string_view s) {
   string r(s.substr(0, 60));
+  for (char& ch : r)
+    if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
   return "'" + r + (s.size() > 60 ? "...'" : "'");
 }
 
@@ -512,8 +516,11 @@ ParticleFileData read_csv(const string& path) {
     }
     if (col[0] < 0 || col[1] < 0 || col[2] < 0)
       in.fail(fmt::format("expected a header naming the columns x, y, z (and optionally type, "
-                          "vx, vy, vz), got {}",
-                          token_text(t)));
+                          "vx, vy, vz), got {}{}",
+                          token_text(t),
+                          t.find('\r') != string::npos ? " (carriage returns inside a line: a file with CR-only "
+                                                          "line ends? save it with LF or CRLF line ends)"
+                                                        : ""));
     const int nv = (col[4] >= 0) + (col[5] >= 0) + (col[6] >= 0);
     if (nv != 0 && nv != 3) in.fail("the header names some of vx, vy, vz but not all three");
     break;
