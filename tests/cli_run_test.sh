@@ -191,7 +191,8 @@ set -e
 [[ $rc -eq 0 ]] || { cat check.out check.err >&2; fail "pfsph check exited with $rc"; }
 grep -Eq "^particles: $N_FLUID fluid, $N_SOLID solid, $N_TOTAL total\$" check.out ||
   { cat check.out >&2; fail "pfsph check: no line 'particles: $N_FLUID fluid, $N_SOLID solid, $N_TOTAL total'"; }
-grep -Eq '^memory: [0-9.]+ bytes/particle' check.out || { cat check.out >&2; fail "pfsph check: no memory line"; }
+grep -Eq '^memory: [0-9.]+ bytes/particle, [0-9.e+-]+ GiB in all, and [0-9]+ MB for the program itself \(peak RSS so far' check.out ||
+  { cat check.out >&2; fail "pfsph check: no memory line (the particles', the program's and the peak)"; }
 grep -Eq '^time step: [0-9.]+e[-+][0-9]+ s \(from the constraints\)' check.out ||
   { cat check.out >&2; fail "pfsph check: no 'time step: ... s (from the constraints)' line"; }
 grep -Eq "^steps to the end: $STEPS\$" check.out || { cat check.out >&2; fail "pfsph check: no 'steps to the end: $STEPS' (the --set was not applied?)"; }

@@ -149,6 +149,9 @@ std::string decomposition_report(const Simulation& sim, int ranks) {
 int check_case(const std::string& case_path, const std::vector<std::string>& overrides, int threads,
                int ranks) {
   if (threads > 0) omp_set_num_threads(threads);
+  // (what the process holds before the case is read: its code and libraries, which the
+  // memory figures below, of the particles and their structures, leave out)
+  const double program_bytes = double(peak_rss_bytes());
   try {
     CaseConfig cfg = load_case(case_path, overrides);
     for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
@@ -237,8 +240,9 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                                              : steps_to_end;
     std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
     std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
-    std::printf("memory: %.0f bytes/particle, %.3g GiB in all (peak RSS so far %.3g GiB)\n",
-                memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30),
+    std::printf("memory: %.0f bytes/particle, %.3g GiB in all, and %.0f MB for the program itself (peak RSS so "
+                "far %.3g GiB)\n",
+                memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30), program_bytes / 1e6,
                 double(peak_rss_bytes()) / (1 << 30));
     std::printf("time step: %.4e s (%s)\n", dt_built, cfg.dt_fixed ? "fixed" : "from the constraints");
     {
