@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -358,6 +359,46 @@ Atoms
   EXPECT_EQ(p.kind[1], Kind::solid);
   EXPECT_EQ(p.material[1], 0);  // rock
 
+  // Materials named by digits, as in a file pfsph exported ("# 2", "# 1" in Masses): a key
+  // that is a type's number means that type, not the type whose name it is.
+  write_file("digits.data", R"(digit names
+
+3 atoms
+3 atom types
+0 2e-3 xlo xhi
+0 2e-3 ylo yhi
+0 2e-3 zlo zhi
+
+Masses
+
+1 8e-9 # fluid
+2 8e-9 # 2
+3 8e-9 # 1
+
+Atoms
+
+1 1 1e-4 1e-4 1e-4
+2 2 3e-4 1e-4 1e-4
+3 3 5e-4 1e-4 1e-4
+)");
+  const std::string digits_head = replaced(replaced(kHead, "name = \"rock\"", "name = \"2\""), "name = \"glass\"",
+                                           "name = \"1\"");
+  const CaseConfig dc = load_case(write_case("geometry_file_body", "digits", digits_head +
+                                             "[[body]]\nname = \"imp\"\nshape = \"file\"\nfile = \"digits.data\"\n"
+                                             "types = { 1 = \"fluid\", 2 = \"2\", 3 = \"1\" }\n"));
+  Particles dp;
+  build_bodies(dc, dp);
+  ASSERT_EQ(dp.n_local, 3u);
+  for (std::size_t i = 0; i < 3; ++i) {  // (by position: the build may order them otherwise)
+    const int type = int(std::lround((dp.x[i] / 1e-4 - 1) / 2)) + 1;  // x = 1, 3, 5 (x 1e-4): types 1, 2, 3
+    const bool want_fluid = type == 1;
+    const int want_material = type == 2 ? 0 : 1;  // (materials "2", "1" in that order)
+    EXPECT_EQ(dp.kind[i], want_fluid ? Kind::fluid : Kind::solid) << "type " << type;
+    if (!want_fluid) {
+      EXPECT_EQ(dp.material[i], want_material) << "type " << type;
+    }
+  }
+
   // With Atom Type Labels the Masses comment's name still maps ("wall" below, labelled
   // "solid"); and a label that names no role defers to it when the body has no types table.
   write_file("labelled.data", R"(labelled types
@@ -384,7 +425,7 @@ Atoms
 2 2 3e-4 1e-4 1e-4
 )");
   const std::string labelled = "[[body]]\nname = \"imp\"\nshape = \"file\"\nfile = \"labelled.data\"\n";
-  for (const std::string types : {std::string("types = { water = \"fluid\", glass = \"rock\" }\n"), std::string()}) {
+  for (const std::string& types : {std::string("types = { water = \"fluid\", glass = \"rock\" }\n"), std::string()}) {
     const CaseConfig cl = load_case(write_case("geometry_file_body", "labelled", std::string(kHead) + labelled + types));
     Particles q;
     build_bodies(cl, q);

@@ -46,20 +46,39 @@ std::uint64_t message_limit_from_environment(bool say) {
 // requests. The piece counts match pairwise: a sender's n_out is its receiver's n. A
 // message up to `limit` long, empty ones included, is one piece: what one MPI_Sendrecv
 // sends and receives, so that a partner may send it that way.
+// (`expected`: each request's count if it is a receive, -1 for a send)
+struct Pieces {
+  std::vector<MPI_Request> requests;
+  std::vector<int> expected;
+};
 void post_pieces(const char* out, std::uint64_t n_out, int dest, char* in, std::uint64_t n, int source,
-                 int tag, std::uint64_t limit, std::vector<MPI_Request>& requests) {
+                 int tag, std::uint64_t limit, Pieces& pieces) {
   for (std::uint64_t at = 0; at == 0 || at < n; at += limit) {
-    requests.emplace_back();
-    MPI_Irecv(in + at, int(std::min(limit, n - at)), MPI_BYTE, source, tag, MPI_COMM_WORLD, &requests.back());
+    pieces.requests.emplace_back();
+    pieces.expected.push_back(source == MPI_PROC_NULL ? -1 : int(std::min(limit, n - at)));
+    MPI_Irecv(in + at, int(std::min(limit, n - at)), MPI_BYTE, source, tag, MPI_COMM_WORLD, &pieces.requests.back());
   }
   for (std::uint64_t at = 0; at == 0 || at < n_out; at += limit) {
-    requests.emplace_back();
-    MPI_Isend(out + at, int(std::min(limit, n_out - at)), MPI_BYTE, dest, tag, MPI_COMM_WORLD, &requests.back());
+    pieces.requests.emplace_back();
+    pieces.expected.push_back(-1);
+    MPI_Isend(out + at, int(std::min(limit, n_out - at)), MPI_BYTE, dest, tag, MPI_COMM_WORLD,
+              &pieces.requests.back());
   }
 }
-void wait_all(std::vector<MPI_Request>& requests) {
-  MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
-  requests.clear();
+// Waits for every piece; a piece received shorter than posted (a partner that sent another
+// length) is an error, as one MPI_Sendrecv's count check makes it.
+void wait_all(Pieces& pieces) {
+  std::vector<MPI_Status> status(pieces.requests.size());
+  MPI_Waitall(int(pieces.requests.size()), pieces.requests.data(), status.data());
+  for (std::size_t k = 0; k < status.size(); ++k) {
+    if (pieces.expected[k] < 0) continue;
+    int got = 0;
+    MPI_Get_count(&status[k], MPI_BYTE, &got);
+    if (got != pieces.expected[k])
+      throw std::runtime_error("MPI: a neighbour sent a message of the wrong length");
+  }
+  pieces.requests.clear();
+  pieces.expected.clear();
 }
 }  // namespace
 
@@ -126,10 +145,10 @@ void Communicator::sendrecv(int dest, const std::string& out, int source, std::s
   if (s == MPI_PROC_NULL) n_in = 0;
   in.resize(n_in);
   // (in pieces that an int counts, when a message exceeds one)
-  std::vector<MPI_Request> requests;
+  Pieces pieces;
   post_pieces(out.data(), d == MPI_PROC_NULL ? 0 : n_out, d, in.data(), n_in, s, 2 * tag + 1, message_limit_,
-              requests);
-  wait_all(requests);
+              pieces);
+  wait_all(pieces);
 }
 void Communicator::sendrecv_sized(int dest, const std::string& out, int source, std::string& in,
                                   std::size_t in_size, int tag) const {
@@ -151,13 +170,12 @@ void Communicator::sendrecv_sized(int dest, const std::string& out, int source, 
       throw std::runtime_error("halo: a neighbour sent a message of the wrong length");
     return;
   }
-  // (in pieces: both sides of a pair take this way, as the sender's length is the
-  // receiver's in_size; a neighbour's message of another length would show as a hang, not
-  // an error, but the counts are fixed by the same build on both sides)
-  std::vector<MPI_Request> requests;
+  // (in pieces: a piece up to the limit is what one MPI_Sendrecv sends, so the partner may
+  // take either way; a piece of another length is an error, as above)
+  Pieces pieces;
   post_pieces(out.data(), d == MPI_PROC_NULL ? 0 : out.size(), d, in.data(), in_size, s, 2 * tag + 1,
-              message_limit_, requests);
-  wait_all(requests);
+              message_limit_, pieces);
+  wait_all(pieces);
 }
 
 std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& out) const {
@@ -186,15 +204,15 @@ std::vector<std::string> Communicator::alltoall(const std::vector<std::string>& 
     for (std::size_t r = 0; r < P; ++r) in[r] = recv.substr(std::size_t(rd[r]), std::size_t(rc[r]));
     return in;
   }
-  std::vector<MPI_Request> requests;
+  Pieces pieces;
   for (std::size_t r = 0; r < P; ++r) {
     in[r].resize(n_in[r]);
     if (int(r) == rank_) in[r] = out[r];
   }
   for (std::size_t r = 0; r < P; ++r)
     if (int(r) != rank_)
-      post_pieces(out[r].data(), n_out[r], int(r), in[r].data(), n_in[r], int(r), 5, message_limit_, requests);
-  wait_all(requests);
+      post_pieces(out[r].data(), n_out[r], int(r), in[r].data(), n_in[r], int(r), 5, message_limit_, pieces);
+  wait_all(pieces);
   return in;
 }
 

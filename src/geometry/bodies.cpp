@@ -422,8 +422,11 @@ class Builder {
         const std::pair<std::string, std::string>* matched = nullptr;
         for (const auto& entry : fs.types) {
           const auto& [label, what] = entry;
+          // (a key that is some type's number means that type: a file pfsph exported with
+          // materials named "1" and "2" has names that are other types' numbers)
+          const bool a_number = std::find(d.labels.begin(), d.labels.end(), label) != d.labels.end();
           const bool by_mass_name = t < d.mass_names.size() && !d.mass_names[t].empty() && label == d.mass_names[t];
-          if (label == d.labels[t] || (!d.names[t].empty() && label == d.names[t]) || by_mass_name) {
+          if (label == d.labels[t] || (!a_number && ((!d.names[t].empty() && label == d.names[t]) || by_mass_name))) {
             if (matched && matched->second != what)
               throw CaseError(fmt::format(
                   "{}:{}: body '{}': types maps the file's type {} twice, as '{}' by the key '{}' and as '{}' "
