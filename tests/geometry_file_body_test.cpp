@@ -124,6 +124,21 @@ types = { 1 = "fluid", 2 = "rock" }
   EXPECT_HAS(build_error("far", replaced(replaced(base, "[domain]\n", "[domain]\nperiodic = [true, false, false]\n"),
                                          "types = {", "offset = [1e300, 0.0, 0.0]\ntypes = {")),
              "lies more than 1e6 periods outside the periodic domain along x");
+  // A file that cannot be opened says why.
+  EXPECT_HAS(build_error("missing", replaced(base, "file = \"three.data\"", "file = \"nothere.data\"")),
+             "nothere.data: cannot open the particle file: no such file");
+  std::filesystem::create_directories(kDir + "/adir.data");
+  EXPECT_HAS(build_error("adir", replaced(base, "file = \"three.data\"", "file = \"adir.data\"")),
+             "adir.data: cannot open the particle file: it is a directory, not a file");
+  // A file in mm for a case in m: outside the domain, with the file's span named (and on a
+  // periodic axis, where it would wrap onto itself, refused as such).
+  write_file("mm.csv", "x,y,z,type\n0.1,0.1,0.1,fluid\n1.9,0.3,0.1,fluid\n");
+  const std::string mm = replaced(replaced(base, "file = \"three.data\"", "file = \"mm.csv\""),
+                                  "types = { 1 = \"fluid\", 2 = \"rock\" }", "");
+  EXPECT_HAS(build_error("mm", mm), "the file's particles span 1.8 m along x, 900 times the domain's length: a file "
+                                    "in other units (the case is in m)?");
+  EXPECT_HAS(build_error("mm-periodic", replaced(mm, "[domain]\n", "[domain]\nperiodic = [true, false, false]\n")),
+             "the file's particles span 1.8 m along x, 900 times the periodic domain's length 0.002 m");
   // Outside the domain after the offset.
   EXPECT_HAS(build_error("outside", base + "offset = [1.6e-3, 0.0, 0.0]\n"),
              "three.data:13: particle at (0.0021, 0.0001, 0.0001) (after the offset) lies outside the domain along x");

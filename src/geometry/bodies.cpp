@@ -503,15 +503,37 @@ class Builder {
                 where, pos[0], pos[1], pos[2],
                 fs.offset.x != 0 || fs.offset.y != 0 || fs.offset.z != 0 ? " (after the offset)" : "",
                 "xyz"[a], lo, cfg_.hi[a], b.name, cfg_.file, b.source_line));
+          // (a file in other units wraps onto itself many times over: said as such)
+          if (n == 0) {
+            const std::vector<double>& c = a == 0 ? d.x : a == 1 ? d.y : d.z;
+            const auto [c_lo, c_hi] = std::minmax_element(c.begin(), c.end());
+            if (*c_hi - *c_lo > 30 * len)
+              throw CaseError(fmt::format(
+                  "{}: body '{}' ({}:{}): the file's particles span {:.6g} m along {}, {:.3g} times the periodic "
+                  "domain's length {:.6g} m: a file in other units (the case is in m)? expected particles "
+                  "within about one period",
+                  d.path, b.name, cfg_.file, b.source_line, *c_hi - *c_lo, "xyz"[a], (*c_hi - *c_lo) / len, len));
+          }
           pos[a] = lo + (pos[a] - lo) - len * std::floor((pos[a] - lo) / len);
           if (pos[a] >= lo + len) pos[a] = lo;
         } else if (!(pos[a] >= lo && pos[a] < cfg_.hi[a])) {
+          // (a file in other units, mm or um for m: its particles span far more, or far less,
+          // than the domain; said with the span)
+          const std::vector<double>& c = a == 0 ? d.x : a == 1 ? d.y : d.z;
+          const auto [c_lo, c_hi] = std::minmax_element(c.begin(), c.end());
+          const double span = *c_hi - *c_lo, ratio = span / len;
+          const std::string units =
+              d.size() > 1 && span > 0 && (ratio > 30 || ratio < 1.0 / 30)
+                  ? fmt::format("; the file's particles span {:.6g} m along {}, {:.3g} times the domain's length: "
+                                "a file in other units (the case is in m)?",
+                                span, "xyz"[a], ratio)
+                  : std::string();
           throw CaseError(fmt::format(
               "{}: particle at ({:.9g}, {:.9g}, {:.9g}){} lies outside the domain along {} "
-              "[{}, {}) (body '{}', {}:{})",
+              "[{}, {}) (body '{}', {}:{}){}",
               where, pos[0], pos[1], pos[2],
               fs.offset.x != 0 || fs.offset.y != 0 || fs.offset.z != 0 ? " (after the offset)" : "",
-              "xyz"[a], lo, cfg_.hi[a], b.name, cfg_.file, b.source_line));
+              "xyz"[a], lo, cfg_.hi[a], b.name, cfg_.file, b.source_line, units));
         }
         // (the cell it falls in; one in the partial cell at a closed hi has a cell of its own)
         idx[a] = std::min<std::int64_t>(

@@ -75,8 +75,15 @@ bool starts_numeric(string_view s) {
 class LineReader {
  public:
   explicit LineReader(const string& path) : path_(path), in_(path) {
-    if (!std::filesystem::is_regular_file(path) || !in_)
-      throw CaseError(fmt::format("{}: cannot open the particle file", path));
+    if (!std::filesystem::is_regular_file(path) || !in_) {
+      std::error_code ec;
+      const std::string why = !std::filesystem::exists(path, ec)       ? "no such file"
+                              : std::filesystem::is_directory(path, ec) ? "it is a directory, not a file"
+                              : !std::filesystem::is_regular_file(path, ec)
+                                  ? "not a regular file"
+                                  : "it cannot be read (permissions?)";
+      throw CaseError(fmt::format("{}: cannot open the particle file: {}", path, why));
+    }
   }
   bool next(string& s) {
     if (!std::getline(in_, s)) return false;
