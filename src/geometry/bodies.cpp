@@ -517,13 +517,13 @@ class Builder {
           pos[a] = lo + (pos[a] - lo) - len * std::floor((pos[a] - lo) / len);
           if (pos[a] >= lo + len) pos[a] = lo;
         } else if (!(pos[a] >= lo && pos[a] < cfg_.hi[a])) {
-          // (a file in other units, mm or um for m: its particles span far more, or far less,
-          // than the domain; said with the span)
+          // (a file in other units, mm or um for m: its particles span far more than the
+          // domain; said with the span)
           const std::vector<double>& c = a == 0 ? d.x : a == 1 ? d.y : d.z;
           const auto [c_lo, c_hi] = std::minmax_element(c.begin(), c.end());
           const double span = *c_hi - *c_lo, ratio = span / len;
           const std::string units =
-              d.size() > 1 && span > 0 && (ratio > 30 || ratio < 1.0 / 30)
+              d.size() > 1 && ratio > 30  // (not a small one: a thin wall's file spans a few dx)
                   ? fmt::format("; the file's particles span {:.6g} m along {}, {:.3g} times the domain's length: "
                                 "a file in other units (the case is in m)?",
                                 span, "xyz"[a], ratio)
