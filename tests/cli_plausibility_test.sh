@@ -69,19 +69,19 @@ step "(8) schedules: the dt warning takes c and mu at their worst time; check co
 expect_rc 0 dt-c-sched "$PFSPH" check "$CASE" --threads 1 --set time.dt=2e-5 --set time.max_steps=3 \
   --set "fluid.c={ schedule = [[0, 2.5], [1e-3, 10]] }"
 has dt-c-sched.err "warning: .*time.dt = 2e-05 s is 3.51 times the acoustic limit .*at t = 0.001 s of the schedules"
-expect_rc 0 dt-sched "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 --set time.end=1e-3 \
-  --set "time.dt={ schedule = [[0, 1e-7], [1e-4, 2e-5]] }"
-expect_rc 0 dt-sched-run "$PFSPH" run "$CASE" --out dt-sched --threads 1 --quiet --set time.max_steps=0 \
-  --set time.end=1e-3 --set "time.dt={ schedule = [[0, 1e-7], [1e-4, 2e-5]] }"
-steps=$(python3 -c "import json; print(json.load(open('dt-sched/run.json'))['step'])")
-has dt-sched.out "^steps to the end: $steps$"
+# steps_agree LABEL --set ...: check's "steps to the end" is the step count the run then takes.
+steps_agree() {
+  local label=$1
+  shift
+  expect_rc 0 "$label" "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 "$@"
+  expect_rc 0 "$label-run" "$PFSPH" run "$CASE" --out "$label" --threads 1 --quiet --set time.max_steps=0 "$@"
+  local steps
+  steps=$(python3 -c "import json; print(json.load(open('$label/run.json'))['step'])")
+  has "$label.out" "^steps to the end: $steps$"
+}
+steps_agree dt-sched --set time.end=1e-3 --set "time.dt={ schedule = [[0, 1e-7], [1e-4, 2e-5]] }"
 # "auto" with a c schedule: the acoustic limit follows it (the count had taken t = 0's step)
-expect_rc 0 c-sched "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=0 --set time.end=4e-3 \
-  --set "fluid.c={ schedule = [[0, 2.5], [2e-3, 10.0]] }"
-expect_rc 0 c-sched-run "$PFSPH" run "$CASE" --out c-sched --threads 1 --quiet --set time.max_steps=0 \
-  --set time.end=4e-3 --set "fluid.c={ schedule = [[0, 2.5], [2e-3, 10.0]] }"
-steps=$(python3 -c "import json; print(json.load(open('c-sched/run.json'))['step'])")
-has c-sched.out "^steps to the end: $steps$"
+steps_agree c-sched --set time.end=4e-3 --set "fluid.c={ schedule = [[0, 2.5], [2e-3, 10.0]] }"
 
 step "(8b) an auto step the viscous limit sets warns at time.dt_safety above 0.25"
 expect_rc 0 visc "$PFSPH" check "$CASE" --threads 1 --set fluid.mu=10
