@@ -142,6 +142,12 @@ types = { 1 = "fluid", 2 = "rock" }
   // Outside the domain after the offset.
   EXPECT_HAS(build_error("outside", base + "offset = [1.6e-3, 0.0, 0.0]\n"),
              "three.data:13: particle at (0.0021, 0.0001, 0.0001) (after the offset) lies outside the domain along x");
+  // Moved outside by its image flags (whole lengths of the header's box): the message names them.
+  write_file("imaged.data", replaced(replaced(kData, "Atoms\n", "Atoms # atomic\n"), "3 2 5e-4 1e-4 1e-4",
+                                     "3 2 5e-4 1e-4 1e-4 0 1 0"));
+  EXPECT_HAS(build_error("imaged", replaced(base, "file = \"three.data\"", "file = \"imaged.data\"")),
+             "imaged.data:13: particle at (0.0005, 0.0021, 0.0001) (unwrapped by the line's image flags 0 1 0, "
+             "whole lengths of the header's box 0.002 x 0.002 x 0.002 m) lies outside the domain along y");
   // Overlap with an earlier lattice body, and its skip.
   const std::string block = std::string(kHead) + R"(
 [[body]]

@@ -488,6 +488,17 @@ class Builder {
             where, cfg_.materials[r.material].name, b.name, cfg_.file, b.source_line));
       porous_made += porous;
       double pos[3] = {d.x[n] + fs.offset.x, d.y[n] + fs.offset.y, d.z[n] + fs.offset.z};
+      // (how the position came about, for the messages below: the offset, a LAMMPS line's
+      // image flags, which move it by whole boxes of the file's header)
+      auto moved_by = [&] {
+        std::string m = fs.offset.x != 0 || fs.offset.y != 0 || fs.offset.z != 0 ? " (after the offset)" : "";
+        if (const auto f = d.image_of(n))
+          m += fmt::format(" (unwrapped by the line's image flags {} {} {}, whole lengths of the header's box "
+                           "{:.6g} x {:.6g} x {:.6g} m)",
+                           (*f)[0], (*f)[1], (*f)[2], d.box_hi.x - d.box_lo.x, d.box_hi.y - d.box_lo.y,
+                           d.box_hi.z - d.box_lo.z);
+        return m;
+      };
       std::int64_t idx[3] = {0, 0, 0};
       double worst = 0;
       for (int a = 0; a < 3; ++a) {
@@ -500,8 +511,7 @@ class Builder {
                 "{}: particle at ({:.9g}, {:.9g}, {:.9g}){} lies more than 1e6 periods outside the "
                 "periodic domain along {} [{}, {}) (body '{}', {}:{}): expected a position near the "
                 "domain",
-                where, pos[0], pos[1], pos[2],
-                fs.offset.x != 0 || fs.offset.y != 0 || fs.offset.z != 0 ? " (after the offset)" : "",
+                where, pos[0], pos[1], pos[2], moved_by(),
                 "xyz"[a], lo, cfg_.hi[a], b.name, cfg_.file, b.source_line));
           // (a file in other units wraps onto itself many times over: said as such)
           if (n == 0) {
@@ -531,8 +541,7 @@ class Builder {
           throw CaseError(fmt::format(
               "{}: particle at ({:.9g}, {:.9g}, {:.9g}){} lies outside the domain along {} "
               "[{}, {}) (body '{}', {}:{}){}",
-              where, pos[0], pos[1], pos[2],
-              fs.offset.x != 0 || fs.offset.y != 0 || fs.offset.z != 0 ? " (after the offset)" : "",
+              where, pos[0], pos[1], pos[2], moved_by(),
               "xyz"[a], lo, cfg_.hi[a], b.name, cfg_.file, b.source_line, units));
         }
         // (the cell it falls in; one in the partial cell at a closed hi has a cell of its own)

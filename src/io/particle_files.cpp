@@ -350,6 +350,7 @@ ParticleFileData read_lammps(const string& path) {
             in.fail(fmt::format("Atoms: expected a number for {}, got {}{}", "xyz"[k],
                                 token_text(tok[std::size_t(style->x_col + k)]), guessed));
         if (tok.size() == nc + 3) {
+          std::array<std::int64_t, 3> flags{0, 0, 0};
           for (int k = 0; k < 3; ++k) {
             std::int64_t img;
             if (!parse_int(tok[nc + std::size_t(k)], img))
@@ -361,7 +362,12 @@ ParticleFileData read_lammps(const string& path) {
                                     "line",
                                     img, "xyz"[k], axis_kw[k][0], axis_kw[k][1]));
               r[k] += double(img) * (d.box_hi[k] - d.box_lo[k]);
+              flags[std::size_t(k)] = img;
             }
+          }
+          if (flags != std::array<std::int64_t, 3>{0, 0, 0}) {
+            d.imaged.push_back(std::uint32_t(ids.size()));
+            d.image_flags.push_back(flags);
           }
         }
         if (!index_of_id.try_emplace(id, std::uint32_t(ids.size())).second)

@@ -9,8 +9,11 @@
 //           others ignored), then one particle per line
 //   xyz     the particle count, a comment line, then one "label x y z" line per particle
 // Every problem is a CaseError "<file>:<line>: <what was expected, what was found>".
+#include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,6 +43,16 @@ struct ParticleFileData {
   Vec3 box_lo, box_hi;
   std::vector<double> masses;         // per type (NaN when the Masses section lacks it)
   std::vector<std::uint32_t> mass_line;
+  // The particles an image flag moved (ascending indices) and their flags: an error about
+  // such a position names the flags, which put it there.
+  std::vector<std::uint32_t> imaged;
+  std::vector<std::array<std::int64_t, 3>> image_flags;
+  // The flags particle n was unwrapped by; none when the file gave it none or all 0.
+  std::optional<std::array<std::int64_t, 3>> image_of(std::size_t n) const {
+    const auto it = std::lower_bound(imaged.begin(), imaged.end(), std::uint32_t(n));
+    if (it == imaged.end() || *it != n) return std::nullopt;
+    return image_flags[std::size_t(it - imaged.begin())];
+  }
 
   std::size_t size() const { return x.size(); }
   bool has_types() const { return !type.empty(); }
