@@ -89,6 +89,58 @@ has visc.err "warning: .*the viscous limit rho0 h\^2/\(9 mu\) = 5.198e-06 s is b
 expect_rc 0 visc-safe "$PFSPH" check "$CASE" --threads 1 --set fluid.mu=10 --set time.dt_safety=0.25
 ! grep -q "viscous limit rho0" visc-safe.err || fail "(8b) warned at dt_safety 0.25: $(cat visc-safe.err)"
 
+step "(8c) a Richards-only column wetted from a held head: check's two step counts bracket the run's"
+# (the step fell from 0.32 s to 0.024 s as the matrix above the held bottom saturated: 10 times
+# the initial state's steps; check printed only those)
+cat > column.toml <<'TOML'
+[domain]
+lo = [0.0, 0.0, -0.02]
+hi = [0.02, 0.02, 0.25]
+[particles]
+dx = 5.0e-3
+h_factor = 3.42
+[physics]
+navier_stokes = false
+[[material]]
+name = "sandstone"
+porous = true
+theta_s = 0.186
+theta_r = 0.01
+K_s = 6.39e-6
+S_s = 3.09e-6
+vg_alpha = 1.0
+vg_n = 2.0
+[gravity]
+g = [0.0, 0.0, -9.81]
+[time]
+end = 300.0
+[output]
+snapshot_every = 0
+[[body]]
+name = "held-bottom"
+kind = "solid"
+material = "sandstone"
+lo = [0.0, 0.0, -0.02]
+hi = [0.02, 0.02, 0.0]
+fixed_head = true
+psi = 0.0
+[[body]]
+name = "column"
+kind = "solid"
+material = "sandstone"
+lo = [0.0, 0.0, 0.0]
+hi = [0.02, 0.02, 0.25]
+psi = -1.0
+TOML
+expect_rc 0 col-check "$PFSPH" check column.toml --threads 1
+expect_rc 0 col-run "$PFSPH" run column.toml --out col --threads 1 --quiet
+first=$(sed -n 's/^steps to the end: \([0-9]*\)$/\1/p' col-check.out)
+wet=$(sed -n 's/^time step of the matrix saturated throughout: .* (\([0-9]*\) steps to the end)$/\1/p' col-check.out)
+ran=$(python3 -c "import json; print(json.load(open('col/run.json'))['step'])")
+[[ -n "$first" && -n "$wet" ]] || { cat col-check.out >&2; fail "(8c) check printed no saturated step count"; }
+(( first < ran && ran <= wet )) || fail "(8c) the run took $ran steps, outside check's $first to $wet"
+has col-check.out "^estimated run time: .* at the initial state's time step to .* saturated throughout"
+
 step "(9) --quiet drops the progress, not the warnings; run.json lists them"
 expect_rc 0 quiet-warn "$PFSPH" run "$CASE" --out quiet-warn --threads 1 --quiet --set time.dt=2.3e-5 --set time.max_steps=2
 has quiet-warn.err "warning: .*time.dt = 2.3e-05 s is 1.01 times the acoustic limit"

@@ -28,6 +28,27 @@ namespace {
 double inflow_box_sites(const InflowSpec& f) {
   return double(f.sites_along(0)) * double(f.sites_along(1)) * double(f.sites_along(2));
 }
+// The Richards-only time step with the matrix saturated throughout: every porous body not
+// held at psi = 0 with no gradient, each material at the largest K_s of its schedule. (Built
+// as a run builds it: the bound is the exchange's own, physics/richards.hpp.)
+double saturated_matrix_dt(CaseConfig cfg) {
+  for (BodySpec& b : cfg.bodies)
+    if (b.water.given && !b.water.fixed_head) {
+      b.water.theta_given = false;
+      b.water.psi = 0.0;
+      b.water.psi_gradient = Vec3{};
+    }
+  for (SolidMaterial& m : cfg.materials) {
+    if (m.K_s_schedule.empty()) continue;
+    double k = m.K_s[0];
+    for (const auto& [t, v] : m.K_s_schedule) k = std::max(k, v);
+    m.K_s[0] = m.K_s[1] = m.K_s[2] = k;
+    m.K_s_schedule.clear();
+  }
+  cfg.warnings.clear();
+  return Simulation(cfg).dt();
+}
+
 // The particles the inflows insert by time t at steps of dt: the requested volume Q t / V0,
 // but no more than each box's sites at every step since its start (a source with too few
 // free sites carries the rest: InflowOutflow::plan).
@@ -314,11 +335,23 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                   rebuild_step, rebuild_step / per_step, human_seconds(total_steps * rebuild_step).c_str());
     if (!cfg.navier_stokes && !cfg.dt_fixed && total_steps > 0) {
       // The Richards-only step is the exchange's stability bound, which shrinks where the
-      // matrix wets (k_r rises, C_m falls): a wetting column takes more steps than the
-      // initial state's bound gives.
-      std::printf("estimated run time: %s or more (at the initial state's time step; a Richards-only "
-                  "step shrinks as the matrix wets)\n",
-                  human_seconds(total_steps * per_step).c_str());
+      // matrix wets (k_r rises, C_m falls to rho g S_s): a column wetted from a held head
+      // took 12 to 25 times the initial state's steps (session 33's walkthrough). The bound
+      // of the matrix saturated throughout (psi = 0, K_s at its schedule's largest) is
+      // that of the wetted state, so both are printed.
+      const double dt_wet = saturated_matrix_dt(cfg);
+      if (dt_wet < 0.99 * dt_built) {
+        double wet_steps = cfg.t_end > 0 ? std::max(1.0, std::ceil(cfg.t_end / dt_wet - 1e-3)) : total_steps;
+        if (cfg.max_steps) wet_steps = std::min(wet_steps, double(cfg.max_steps));
+        std::printf("time step of the matrix saturated throughout: %.4e s (%.0f steps to the end)\n", dt_wet,
+                    wet_steps);
+        std::printf("estimated run time: %s at the initial state's time step to %s saturated throughout (a "
+                    "Richards-only step shrinks where the matrix wets)\n",
+                    human_seconds(total_steps * per_step).c_str(), human_seconds(wet_steps * per_step).c_str());
+      } else {
+        std::printf("estimated run time: %s (at the initial state's time step)\n",
+                    human_seconds(total_steps * per_step).c_str());
+      }
       return 0;
     }
     // (the estimate is to time.end or time.max_steps; the fluid may run out before)
