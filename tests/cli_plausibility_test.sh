@@ -140,6 +140,11 @@ ran=$(python3 -c "import json; print(json.load(open('col/run.json'))['step'])")
 [[ -n "$first" && -n "$wet" ]] || { cat col-check.out >&2; fail "(8c) check printed no saturated step count"; }
 (( first < ran && ran <= wet )) || fail "(8c) the run took $ran steps, outside check's $first to $wet"
 has col-check.out "^estimated run time: .* at the initial state's time step to .* saturated throughout"
+# A fixed step beyond 1000 of the saturated matrix's bounds (the most pieces a step is split into)
+expect_rc 0 col-dt "$PFSPH" check column.toml --threads 1 --set time.dt=100
+has col-dt.err "warning: .*time.dt = 100 s is 4.11e\+03 times the Richards exchange's step bound of the matrix saturated throughout \(0.02434 s.*at most 1000 pieces.*give time.dt = 24.3 s or less"
+expect_rc 0 col-dt-ok "$PFSPH" check column.toml --threads 1 --set time.dt=20
+! grep -q "Richards exchange's step bound" col-dt-ok.err || fail "(8c) warned at time.dt = 20 s: $(cat col-dt-ok.err)"
 
 step "(9) --quiet drops the progress, not the warnings; run.json lists them"
 expect_rc 0 quiet-warn "$PFSPH" run "$CASE" --out quiet-warn --threads 1 --quiet --set time.dt=2.3e-5 --set time.max_steps=2

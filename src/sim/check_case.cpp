@@ -28,10 +28,10 @@ namespace {
 double inflow_box_sites(const InflowSpec& f) {
   return double(f.sites_along(0)) * double(f.sites_along(1)) * double(f.sites_along(2));
 }
-// The Richards-only time step with the matrix saturated throughout: every porous body not
-// held at psi = 0 with no gradient, each material at the largest K_s of its schedule. (Built
-// as a run builds it: the bound is the exchange's own, physics/richards.hpp.)
-double saturated_matrix_dt(CaseConfig cfg) {
+// The Richards exchange's step bound with the matrix saturated throughout: every porous body
+// not held at psi = 0 with no gradient, each material at the largest K_s of its schedule.
+// (Built as a run builds it: the bound is the exchange's own, physics/richards.hpp.)
+double saturated_matrix_bound(CaseConfig cfg) {
   for (BodySpec& b : cfg.bodies)
     if (b.water.given && !b.water.fixed_head) {
       b.water.theta_given = false;
@@ -46,7 +46,7 @@ double saturated_matrix_dt(CaseConfig cfg) {
     m.K_s_schedule.clear();
   }
   cfg.warnings.clear();
-  return Simulation(cfg).dt();
+  return Simulation(cfg).richards_dt_bound();
 }
 
 // The particles the inflows insert by time t at steps of dt: the requested volume Q t / V0,
@@ -259,6 +259,8 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     const double total_steps = cfg.max_steps ? (cfg.t_end > 0 ? std::min(double(cfg.max_steps), steps_to_end)
                                                               : double(cfg.max_steps))
                                              : steps_to_end;
+    const bool porous_matrix = std::any_of(cfg.materials.begin(), cfg.materials.end(),
+                                           [](const SolidMaterial& m) { return m.porous; });
     std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
     std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
     std::printf("memory: %.0f bytes/particle, %.3g GiB in all, and %.0f MB for the program itself (peak RSS so "
@@ -266,6 +268,22 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30), program_bytes / 1e6,
                 double(peak_rss_bytes()) / (1 << 30));
     std::printf("time step: %.4e s (%s)\n", dt_built, cfg.dt_fixed ? "fixed" : "from the constraints");
+    if (cfg.dt_fixed && porous_matrix && sim.richards_dt_bound() < 1e299) {
+      // A fixed step beyond the Richards bound is split into at most kRichardsMaxPieces
+      // pieces (Simulation::apply_richards); beyond that many bounds each piece exceeds it,
+      // and past about 1.84 times it (h = 3.42 dx) the explicit update is unstable.
+      const double bound0 = sim.richards_dt_bound(), bound_wet = std::min(bound0, saturated_matrix_bound(cfg));
+      const double most = double(Simulation::kRichardsMaxPieces) * bound_wet, dt = *cfg.dt_fixed;
+      if (dt > most)
+        std::fprintf(stderr, "pfsph: warning: %s: time.dt = %g s is %.3g times the Richards exchange's step bound "
+                     "%s (%.4g s, physics.richards_dt_safety = %g of the monotone limit): a step is split into at "
+                     "most %d pieces, each then %.3g times the bound (the update goes unstable beyond about %.3g "
+                     "times it at h = 3.42 dx); give time.dt = %.3g s or less, or \"auto\"\n",
+                     case_path.c_str(), dt, dt / bound_wet,
+                     bound_wet < bound0 ? "of the matrix saturated throughout" : "at the initial state", bound_wet,
+                     cfg.richards_dt_safety, Simulation::kRichardsMaxPieces, dt / most, 1.84 / cfg.richards_dt_safety,
+                     most);
+    }
     {
       // Empty space costs too: every rebuild visits every cell of the neighbour grid.
       Domain dom;
@@ -339,7 +357,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       // took 12 to 25 times the initial state's steps (session 33's walkthrough). The bound
       // of the matrix saturated throughout (psi = 0, K_s at its schedule's largest) is
       // that of the wetted state, so both are printed.
-      const double dt_wet = saturated_matrix_dt(cfg);
+      const double dt_wet = saturated_matrix_bound(cfg);
       if (dt_wet < 0.99 * dt_built) {
         double wet_steps = cfg.t_end > 0 ? std::max(1.0, std::ceil(cfg.t_end / dt_wet - 1e-3)) : total_steps;
         if (cfg.max_steps) wet_steps = std::min(wet_steps, double(cfg.max_steps));
@@ -360,9 +378,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // A coupled case's Richards stage runs more often as the matrix wets (its stable step
     // shrinks as K rises): the initial dry state's cost is the least (cases/droplet-imbibition
     // to 0.3 s, 1 thread: 28 s estimated, 32.6 s run, 25.7 of them in the Richards stage).
-    const bool porous = std::any_of(cfg.materials.begin(), cfg.materials.end(),
-                                    [](const SolidMaterial& m) { return m.porous; });
-    const char* wetting = porous && cfg.navier_stokes
+    const char* wetting = porous_matrix && cfg.navier_stokes
                               ? " or more (at the initial state: the Richards stage runs more often as the matrix "
                                 "wets; `run` prints the rate as it goes)"
                               : "";
