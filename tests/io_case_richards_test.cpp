@@ -188,3 +188,31 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
   EXPECT_HAS(msg2, "[[inflow]] 'rain': sources and sinks move fluid particles");
   EXPECT_HAS(msg2, "Richards-only");
 }
+
+// Slips of sign, axis or mode that load but mean something else are warned of, naming the
+// body's line or the key (session 33's walkthrough: each was silent).
+TEST(CaseRichards, WarnsOfInitialHeadsAndRichardsOnlyKeys) {
+  auto warnings = [](const std::string& name, const std::string& text) {
+    std::string all;
+    for (const auto& w : load_case(write_case("case_richards", name, text)).warnings) all += w + "\n";
+    return all;
+  };
+  EXPECT_EQ(warnings("clean", kColumn), "");
+  // A uniform positive head where a suction was meant.
+  const std::string uniform = replaced(kColumn, "psi_gradient = [0.0, 0.0, -1.0]\n", "");
+  EXPECT_HAS(warnings("positive", replaced(uniform, "psi = -2.0", "psi = 3.8")),
+             "positive.toml:31: body 'column': psi = 3.8 m: its matrix starts saturated under a positive head (below a water "
+             "table); an unsaturated matrix has a suction, a negative psi: psi = -3.8 was meant?");
+  EXPECT_EQ(warnings("negative", uniform), "");
+  // A profile across gravity: z up in psi_gradient, gravity at its default -y.
+  EXPECT_HAS(warnings("across", replaced(kColumn, "[gravity]\ng = [0.0, 0.0, -9.81]\n", "")),
+             "body 'column': psi_gradient = [0, 0, -1] is not along gravity.g = [0, -9.81, 0]");
+  // Keys of the Navier-Stokes part in Richards-only mode.
+  const std::string w = warnings(
+      "ns-keys", replaced(replaced(kColumn, "navier_stokes = false", "navier_stokes = false\nrichards_every = 4"),
+                          "name = \"rock\"\n", "name = \"rock\"\ns_sf = 1e-6\n") +
+                     "[fluid]\ns_ff = 1e-5\n");
+  EXPECT_HAS(w, "physics.richards_every has no effect with physics.navier_stokes = false (Richards-only mode: the "
+                "Richards stage is every step)");
+  EXPECT_HAS(w, "fluid.s_ff, material.rock.s_sf have no effect with physics.navier_stokes = false");
+}

@@ -1660,6 +1660,35 @@ void for_each_schedule(const CaseConfig& c, Fn fn) {
   for (const auto& b : c.bodies) fn("body." + b.name + ".psi", b.water.psi_schedule, 1);
 }
 
+// Initial heads a slip of sign or axis gives: a free porous body started at a uniform positive
+// psi (saturated, under pressure; a suction is negative), and a psi_gradient across gravity
+// (the default gravity is -y; a column written with z up needs gravity.g along z).
+void warn_initial_heads(CaseConfig& c) {
+  const double g_norm = std::sqrt(c.g.x * c.g.x + c.g.y * c.g.y + c.g.z * c.g.z);
+  for (const BodySpec& b : c.bodies) {
+    const BodyWater& w = b.water;
+    if (!w.given || w.theta_given || w.fixed_head) continue;
+    const Vec3& d = w.psi_gradient;
+    const double d_norm = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    if (w.psi > 0 && d_norm == 0)
+      c.warnings.push_back(fmt::format(
+          "{}:{}: body '{}': psi = {:g} m: its matrix starts saturated under a positive head (below a water "
+          "table); an unsaturated matrix has a suction, a negative psi: psi = {:g} was meant?",
+          c.file, b.source_line, b.name, w.psi, -w.psi));
+    if (d_norm > 0 && g_norm > 0) {
+      const Vec3 cross{d.y * c.g.z - d.z * c.g.y, d.z * c.g.x - d.x * c.g.z, d.x * c.g.y - d.y * c.g.x};
+      const double sin_angle = std::sqrt(cross.x * cross.x + cross.y * cross.y + cross.z * cross.z) / (d_norm * g_norm);
+      if (sin_angle > 1e-6)
+        c.warnings.push_back(fmt::format(
+            "{}:{}: body '{}': psi_gradient = [{:g}, {:g}, {:g}] is not along gravity.g = [{:g}, {:g}, {:g}]{}: "
+            "the head varies across the vertical (a hydrostatic profile has psi_gradient = g/|g|, psi falling "
+            "by 1 m per m upward)",
+            c.file, b.source_line, b.name, d.x, d.y, d.z, c.g.x, c.g.y, c.g.z,
+            c.g_schedule[0].empty() ? "" : " (at t = 0)"));
+    }
+  }
+}
+
 void warn_schedules_after_end(CaseConfig& c) {
   // A schedule is held at its first value before its first point: one whose points all lie
   // at or after time.end never changes during the run (times in ms, or counted from
@@ -1853,7 +1882,24 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
                                          "Richards stage runs)",
                                          t.where(k), k));
   }
-  if (!c.pairwise_force) {
+  // Richards-only mode: no fluid, no pair forces, the Richards stage at every step.
+  if (!c.navier_stokes) {
+    const Table t = top.sub("physics", kPhysicsKeys);
+    for (const char* k : {"richards_every", "pairwise_force", "wall_treatment", "wall_omega", "wall_velocity"})
+      if (t.get(k))
+        c.warnings.push_back(fmt::format("{}: physics.{} has no effect with physics.navier_stokes = false "
+                                         "(Richards-only mode{})",
+                                         t.where(k), k,
+                                         string(k) == "richards_every" ? ": the Richards stage is every step" : ""));
+    std::string given = top.get("fluid.s_ff") ? "fluid.s_ff" : "";
+    for (const auto& m : c.materials)
+      if (m.s_sf > 0 || !m.s_sf_schedule.empty()) given += (given.empty() ? "material." : ", material.") + m.name + ".s_sf";
+    if (!given.empty())
+      c.warnings.push_back(fmt::format("{}: {} ha{} no effect with physics.navier_stokes = false (Richards-only "
+                                       "mode: no fluid particles)",
+                                       c.file, given, given.find(',') == string::npos ? "s" : "ve"));
+  }
+  if (!c.pairwise_force && c.navier_stokes) {
     std::string given = c.s_ff > 0 || !c.s_ff_schedule.empty() ? "fluid.s_ff" : "";
     for (const auto& m : c.materials)
       if (m.s_sf > 0 || !m.s_sf_schedule.empty()) given += (given.empty() ? "material." : ", material.") + m.name + ".s_sf";
@@ -1903,6 +1949,7 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
                  {"name", "shape", "lo", "hi", "axis", "position", "side"},
                  [&](Table t) { read_outflow(std::move(t), c, outflow_names); });
   warn_schedules_after_end(c);
+  warn_initial_heads(c);
   if (!c.navier_stokes) {
     if (!c.inflows.empty() || !c.outflows.empty())
       throw CaseError(fmt::format("{}:{}: [[{}]] '{}': sources and sinks move fluid particles, which "
