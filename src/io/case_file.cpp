@@ -1885,7 +1885,8 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   // Richards-only mode: no fluid, no pair forces, the Richards stage at every step.
   if (!c.navier_stokes) {
     const Table t = top.sub("physics", kPhysicsKeys);
-    for (const char* k : {"richards_every", "pairwise_force", "wall_treatment", "wall_omega", "wall_velocity"})
+    for (const char* k :
+         {"richards_every", "pairwise_force", "wall_treatment", "wall_omega", "wall_velocity", "wall_penetration"})
       if (t.get(k))
         c.warnings.push_back(fmt::format("{}: physics.{} has no effect with physics.navier_stokes = false "
                                          "(Richards-only mode{})",
