@@ -164,6 +164,8 @@ diff <(cd ref/snapshots && ls) <(cd intr/snapshots && ls) > /dev/null ||
 
 # ---------------------------------------------------------------- (c) restart a finished run
 step "(c) --restart of a finished run"
+cp ref/run.json ref.runjson0
+cp ref/overrides.txt ref.overrides0
 cp ref/checkpoint.bin ref.ckp
 cp ref/series.csv ref.series
 cp ref/snapshots.pvd ref.pvd
@@ -176,6 +178,14 @@ cmp -s ref.pvd ref/snapshots.pvd ||
 expect_rc 0 ref-again-loud "$PFSPH" run --restart ref --threads $THREADS
 grep -q "is already at its end" ref-again-loud.err ||
   bad "(c) restarting a finished run does not say that there is nothing to run: $(cat ref-again-loud.err)"
+! grep -q "finished: .* particle-steps/s" ref-again-loud.err ||
+  bad "(c) a restart that ran nothing printed a rate: $(cat ref-again-loud.err)"
+# (its --set values took no effect and are not recorded; run.json keeps the run's record: its
+# wall time and rates had been replaced by those of the restart's 0 steps)
+expect_rc 0 ref-again-set "$PFSPH" run --restart ref --threads $THREADS --quiet --set time.end=$(python3 -c "import json; print(json.load(open('ref/run.json'))['case']['time']['end'])") --set output.series_every=7
+cmp -s ref.overrides0 ref/overrides.txt ||
+  bad "(c) a restart at its end recorded its --set values: $(diff ref.overrides0 ref/overrides.txt | tr '\n' ' ')"
+cmp -s ref.runjson0 ref/run.json || bad "(c) a restart at its end rewrote run.json"
 
 # ---------------------------------------------------------------- (d) keys a restart cannot change
 # The checkpoint holds the particles: a --set of the spacing, a body, the domain's periodicity or

@@ -289,9 +289,22 @@ class Run {
     } catch (const std::exception& e) {
       start_error = output_failure(e);
     }
+    // (a restart of a run that stopped with no fluid left stops again before its first step)
+    if (restarted && sim_->step_count() > 0 && c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);
+    // A restart at its end runs nothing: its --set values are not recorded (they took no
+    // effect), and a finished run's run.json keeps the record of the run (its wall time and
+    // rates), unless an output was due or failed here. (broadcast: run.json's write is a
+    // collective)
+    const bool nothing_to_run = restarted && (out_of_fluid_ || done());
+    bool keep_record = false;
+    if (nothing_to_run) {
+      std::string st = root_ ? previous_status(out_) : std::string();
+      if (sim_->comm().parallel()) st = sim_->comm().broadcast(st);
+      keep_record = st == "finished" && !series_due && !snapshot_due && start_error.empty();
+    }
     // A restart's --set values join overrides.txt only now that the checkpoint, the case and
     // the outputs have been read: a restart that fails leaves the run as it was.
-    if (restarted && !opt_.overrides.empty()) {
+    if (restarted && !opt_.overrides.empty() && !nothing_to_run) {
       sim_->comm().barrier();  // (every rank has read overrides.txt)
       if (root_) {
         try {
@@ -322,7 +335,7 @@ class Run {
       if (!ec && !opt_.quiet)
         std::fprintf(stderr, "pfsph: the damaged checkpoint.bin is kept as checkpoint.damaged.bin\n");
     }
-    if (start_error.empty()) {
+    if (start_error.empty() && !keep_record) {
       try {
         write_run_json("running", "");
       } catch (const std::exception& e) {
@@ -342,8 +355,6 @@ class Run {
       reason = start_error;
       code = 5;
     }
-    // (a restart of a run that stopped with no fluid left stops again before its first step)
-    if (restarted && sim_->step_count() > 0 && c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);
     if (restarted && out_of_fluid_ && !opt_.quiet)
       std::fprintf(stderr,
                    "pfsph: %s has no fluid left (t = %.6g s, step %llu; time.stop_when_no_fluid = true): "
@@ -563,7 +574,7 @@ class Run {
           "materials\")",
           th));
     try {
-      write_run_json(status, reason);
+      if (!(keep_record && code == 0)) write_run_json(status, reason);
     } catch (const std::exception& e) {
       // (disk full, permissions) An output that fails: the run's other files stand; a
       // finished run says so with exit 5, as for any output, and a stop for another reason
@@ -585,7 +596,7 @@ class Run {
     }
     if (root_)
       for (const auto& w : end_warnings_) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
-    if (!opt_.quiet)
+    if (!opt_.quiet && !(nothing_to_run && code == 0))  // (a restart at its end said so above)
       std::fprintf(stderr, "pfsph: %s: %llu steps, t = %.6g s, %.3g particle-steps/s; output in %s\n",
                    status.c_str(), (unsigned long long)sim_->step_count(), sim_->time(),
                    particle_steps_per_s(), out_.c_str());
