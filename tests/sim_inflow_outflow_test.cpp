@@ -745,6 +745,23 @@ TEST(InflowWithin, PouredSitesStayInTheGap) {
   }
 }
 
+// Without within, such a box is warned of (check and run add it to the case's warnings),
+// naming the source and the fracture; with within, or beside flat-backed walls, it is not.
+TEST(InflowWithin, ABoxBesideFollowingWallsIsWarnedOf) {
+  const CaseConfig c = follow_fracture_case("warn_anywhere", "");
+  const auto w = sources_beside_walls(c);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("[[inflow]] 'top': "), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("sites of its box lie beside the walls of fracture 'frac' (backing = \"follow\""),
+            std::string::npos)
+      << w[0];
+  EXPECT_NE(w[0].find("give within = \"frac\""), std::string::npos) << w[0];
+  EXPECT_TRUE(sources_beside_walls(follow_fracture_case("warn_within", "within = \"frac\"")).empty());
+  CaseConfig flat = c;
+  flat.bodies[0].fracture.backing = "flat";
+  EXPECT_TRUE(sources_beside_walls(flat).empty());
+}
+
 TEST(InflowWithin, BufferSitesStayInTheGap) {
   const CaseConfig c = follow_fracture_case("buffer", "within = \"frac\"\nmode = \"buffer\"");
   Particles p;

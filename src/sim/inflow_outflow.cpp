@@ -190,6 +190,32 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
   return chosen;
 }
 
+std::vector<std::string> sources_beside_walls(const CaseConfig& cfg) {
+  std::vector<std::string> out;
+  for (const InflowSpec& f : cfg.inflows) {
+    if (!f.within.empty()) continue;
+    for (const BodySpec& b : cfg.bodies) {
+      if (b.shape != "fracture" || b.fracture.backing != "follow") continue;
+      const FractureShape shape(b.fracture, cfg.dx);
+      const SiteLattice lattice(f);
+      std::size_t beside = 0;
+      for (std::size_t k = 0; k < lattice.size(); ++k) {
+        const Vec3 r = lattice.site(k), l = shape.frame().to_local(r);
+        if (l.x >= 0 && l.x < b.fracture.width && l.y >= 0 && l.y < b.fracture.length && !shape.in_gap(r) &&
+            !shape.contains(r))
+          ++beside;
+      }
+      if (beside > 0)
+        out.push_back(fmt::format(
+            "{}:{}: [[inflow]] '{}': {} of the {} sites of its box lie beside the walls of fracture '{}' (backing = "
+            "\"follow\": the space there is empty, neither gap nor rock), where it would pour water too; give "
+            "within = \"{}\" to use only the sites in the gap",
+            cfg.file, f.source_line, f.name, beside, lattice.size(), b.name, b.name));
+    }
+  }
+  return out;
+}
+
 namespace {
 // Does every site of a pour box (its lattice, without jitter) lie within min_distance of
 // a solid particle of p, or outside what `allowed` allows? Such a box can never insert: a

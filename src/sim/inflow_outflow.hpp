@@ -102,6 +102,11 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
                                     const SiteOrder* order = nullptr,
                                     std::span<const Vec3> planned = {});
 
+// Warnings about sources without `within` whose box reaches the empty space beside a fracture
+// with backing = "follow" (inside the fracture's width and length, neither in its gap nor in
+// a wall): such a box fills that space too (docs/case-format.md, `within`).
+std::vector<std::string> sources_beside_walls(const CaseConfig& cfg);
+
 struct SourceReport {
   std::string name;
   double requested_volume = 0;  // m^3, integral of Q up to now
