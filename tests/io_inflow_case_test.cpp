@@ -185,6 +185,9 @@ TEST(InflowCase, Errors) {
   msg = error_of(write_case("overlap", replaced(kBase, "side = \"below\"", "side = \"above\"")));
   EXPECT_HAS(msg, "key 'outflow.bottom.position': the outflow region overlaps the insertion box "
                   "of [[inflow]] 'top'");
+  // (the key a --set gave is the one named: the side typed there, not the file's position)
+  msg = error_of(write_case("overlap_set", kBase), {"outflow.bottom.side=above"});
+  EXPECT_HAS(msg, "--set outflow.bottom.side=above: key 'outflow.bottom.side': the outflow region overlaps");
   // escape
   msg = error_of(write_case("escape", replaced(kBase, "hi = [1.0e-3, 2.0e-3, 1.0e-3]\n",
                                                "hi = [1.0e-3, 2.0e-3, 1.0e-3]\nescape = \"delete\"\n")));

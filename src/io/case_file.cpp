@@ -1584,6 +1584,15 @@ void read_outflow(Table t, CaseConfig& c, std::vector<string>& seen) {
     r.position = t.number("position", std::nullopt, Sign::any, "coordinate of the plane, m");
     r.below = t.text("side", std::nullopt, {"below", "above"}) == "below";
   }
+  // The key the messages below name: the region's key a --set gave (a side or axis typed on
+  // the command line is the likely cause), else position (a plane) or lo (a box).
+  const char* at = r.shape == "box" ? "lo" : "position";
+  for (const char* k : r.shape == "box" ? std::vector<const char*>{"lo", "hi"}
+                                        : std::vector<const char*>{"position", "side", "axis"})
+    if (const toml::node* n = t.get(k); n && n->source().path && n->source().path->starts_with(kOverrideTag)) {
+      at = k;
+      break;
+    }
   // A sink that swallows a source's particles as they appear is a mistake.
   for (const auto& f : c.inflows) {
     bool overlaps = true;
@@ -1592,7 +1601,7 @@ void read_outflow(Table t, CaseConfig& c, std::vector<string>& seen) {
       else if (a == r.axis) overlaps = r.below ? f.lo[a] < r.position : f.hi[a] > r.position;
     }
     if (overlaps)
-      t.fail(r.shape == "box" ? "lo" : "position",
+      t.fail(at,
              fmt::format("the outflow region overlaps the insertion box of [[inflow]] '{}' "
                          "(line {}): its particles would be removed as they appear",
                          f.name, f.source_line));
@@ -1615,7 +1624,6 @@ void read_outflow(Table t, CaseConfig& c, std::vector<string>& seen) {
     }
     return r.below ? lo[r.axis] < r.position : hi[r.axis] > r.position;
   };
-  const char* at = r.shape == "box" ? "lo" : "position";
   if (holds(c.lo, c.hi))
     t.fail(at, "the outflow region holds the whole domain: it would remove every fluid particle at once; "
                "expected a region at an outlet (for a plane, check `side`)");
