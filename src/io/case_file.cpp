@@ -33,9 +33,20 @@ string shown(const toml::node& n) {
     quoted += '"';
     return quoted;
   }
-  std::ostringstream os;
-  n.visit([&os](const auto& v) { os << v; });
-  string s = os.str();
+  // (numbers as the shortest decimal that reads back, as typed: toml++ writes 17 digits,
+  // -6.3899999999999998e-06 for -6.39e-6)
+  string s;
+  if (n.is_floating_point()) {
+    s = fmt::format("{}", *n.value<double>());
+  } else if (n.is_array()) {
+    s = "[";
+    for (const toml::node& e : *n.as_array()) s += (s.size() > 1 ? ", " : "") + shown(e);
+    s += "]";
+  } else {
+    std::ostringstream os;
+    n.visit([&os](const auto& v) { os << v; });
+    s = os.str();
+  }
   std::replace(s.begin(), s.end(), '\n', ' ');
   if (s.size() > 60) s = s.substr(0, 57) + "...";
   return s;
