@@ -141,6 +141,11 @@ TEST(CaseFile, UnknownTableAndBodyKey) {
   EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, "radiuss")));
   EXPECT_HAS(msg, "unknown key 'body.drop.radiuss'");
   EXPECT_HAS(msg, "did you mean 'body.drop.radius'");
+  // A key of a body's [body.fracture] or [body.surface] table given in the body's own table.
+  msg = error_of(write_case("nested_body_key", replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\naperture = 1e-3")));
+  EXPECT_HAS(msg, "unknown key 'body.drop.aperture' (did you mean 'body.drop.fracture.aperture'?)");
+  msg = error_of(write_case("nested_both", replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\nzeta = 0.75")));
+  EXPECT_HAS(msg, "(did you mean 'body.drop.fracture.zeta' or 'body.drop.surface.zeta'?)");
 }
 
 TEST(CaseFile, WrongType) {

@@ -124,6 +124,25 @@ string number_phrase(Sign s, string_view what) {
 // Reads one TOML table (possibly absent) under a dotted path. Each table declares its
 // valid keys up front; check_keys() rejects any other key before a value is read, so a
 // misspelt key is reported as such rather than as a missing required one.
+// The keys of the tables a [[body]] holds: a key given one level too high (body.frac.aperture
+// for body.frac.fracture.aperture) is named with its table.
+const std::vector<string> kSurfaceKeys = {"type", "base", "thickness", "H", "l", "d", "A", "T",
+                                          "inclination_deg", "bars_along", "zeta", "delta", "seed"};
+const std::vector<string> kFractureKeys = {"origin", "width", "length", "aperture", "thickness", "backing",
+                                           "inclination_deg", "walls", "roughness", "facing_roughness",
+                                           "zeta", "delta", "seed", "facing_seed"};
+
+// " (did you mean 'body.NAME.fracture.k'?)" for a key k of a body's own table that belongs
+// to one of the tables a body holds ("" when none has it, or k is no such key).
+string nested_suggestion(string_view path, string_view k) {
+  if (!path.starts_with("body.")) return "";
+  string found;
+  for (const auto& [table, keys] : {std::pair{"fracture", &kFractureKeys}, std::pair{"surface", &kSurfaceKeys}})
+    if (std::find(keys->begin(), keys->end(), k) != keys->end())
+      found += fmt::format("{}'{}.{}.{}'", found.empty() ? "" : " or ", path, table, k);
+  return found.empty() ? "" : " (did you mean " + found + "?)";
+}
+
 class Table {
  public:
   Table(const string& file, const toml::table* t, string path, int line,
@@ -299,9 +318,11 @@ class Table {
     for (auto&& [k, v] : *t_) {
       if (std::find(known_.begin(), known_.end(), k.str()) != known_.end()) continue;
       string prefix = path_.empty() ? "" : path_ + ".";
+      // (a key of a nested table exactly first: zeta is a surface's, not a typo of theta)
+      string hint = nested_suggestion(path_, k.str());
+      if (hint.empty()) hint = suggestion(k.str(), known_, prefix);
       throw CaseError(fmt::format("{}: unknown {} '{}{}'{}", locate(file_, &v, line_),
-                                  v.is_table() ? "table" : "key", prefix, k.str(),
-                                  suggestion(k.str(), known_, prefix)));
+                                  v.is_table() ? "table" : "key", prefix, k.str(), hint));
     }
   }
 
@@ -994,8 +1015,7 @@ void reject_foreign_keys(Table& t, const char* selector, const string& chosen,
 
 void read_surface(const Table& body, SurfaceSpec& s, CaseConfig& c) {
   const double dx = c.dx;
-  Table t = body.sub("surface", {"type", "base", "thickness", "H", "l", "d", "A", "T",
-                                 "inclination_deg", "bars_along", "zeta", "delta", "seed"});
+  Table t = body.sub("surface", kSurfaceKeys);
   const std::vector<string> types = {"flat",       "bars",           "blocks",
                                      "sinusoidal", "dual-sinusoidal", "self-affine"};
   s.type = t.text("type", "flat", types);
@@ -1141,9 +1161,7 @@ std::uint64_t read_seed(const Table& t, const char* key, std::optional<std::uint
 
 // [body.fracture]: see FractureSpec (case_config.hpp) and docs/case-format.md.
 void read_fracture(const Table& body, FractureSpec& f, const CaseConfig& c) {
-  Table t = body.sub("fracture", {"origin", "width", "length", "aperture", "thickness", "backing",
-                                  "inclination_deg", "walls", "roughness", "facing_roughness",
-                                  "zeta", "delta", "seed", "facing_seed"});
+  Table t = body.sub("fracture", kFractureKeys);
   f.origin = t.vec3("origin", std::nullopt, "lower corner of the aperture, m");
   f.width = t.number("width", std::nullopt, Sign::positive, "extent along x, across the flow, m");
   f.length = t.number("length", std::nullopt, Sign::positive, "extent along the flow, m");
