@@ -5,8 +5,10 @@
 
 Without columns: the kinetic energy, the largest |rho - rho0|/rho0, the fluid particle count,
 the injected and removed volumes when the run has any, and with a porous matrix the water
-balance's parts and drift. A column may be a prefix glob (`momentum_*`, `water_*`): each match goes in the same
-panel. The PNG goes to RUN_DIR/series.png (or -o FILE). `--list` prints the columns.
+balance's parts and drift. A column may be a prefix glob (`momentum_*`, `water_*`): its
+matches of one unit share a panel (`water_*`: the volumes in one, the dimensionless
+`water_drift` in another). The PNG goes to RUN_DIR/series.png (or -o FILE). `--list`
+prints the columns.
 Needs matplotlib (Debian: python3-matplotlib, which scripts/install-deps.sh installs).
 Exit code 2 on a missing file or an unknown column, naming it.
 """
@@ -77,7 +79,12 @@ def panels_of(requested, header, cols):
         missing = [c for c in names if c not in cols]
         if not names or missing:
             fail(f"no column '{r}' in series.csv; it has: {', '.join(header)}")
-        out.append(names)
+        # (a glob's matches share a panel by unit: water_drift, dimensionless, is not drawn
+        # on the m^3 axis of the balance's parts)
+        by_unit = {}
+        for c in names:
+            by_unit.setdefault(UNITS.get(c, ""), []).append(c)
+        out.extend(by_unit.values())
     return out
 
 

@@ -21,6 +21,9 @@ grep -q "3 panels of 13 rows -> .*r/series.png" default.out || fail "default pan
 expect_rc 0 named "${PLOT[@]}" r/series.csv 'momentum_*' max_speed -o named.png
 is_png named.png || fail "no PNG from named columns"
 grep -q "2 panels of 13 rows" named.out || fail "named panels: $(cat named.out)"
+# (a glob's matches by unit: the balance's volumes in one panel, the dimensionless drift in another)
+expect_rc 0 water "${PLOT[@]}" r 'water_*' -o water.png
+grep -q "2 panels of 13 rows" water.out || fail "water_* panels: $(cat water.out)"
 ls | grep -q "tmp" && fail "a temporary file was left: $(ls)"
 expect_rc 0 list "${PLOT[@]}" r --list
 grep -qx "kinetic_energy" list.out || fail "--list: $(cat list.out)"
