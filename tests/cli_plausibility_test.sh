@@ -140,6 +140,15 @@ ran=$(python3 -c "import json; print(json.load(open('col/run.json'))['step'])")
 [[ -n "$first" && -n "$wet" ]] || { cat col-check.out >&2; fail "(8c) check printed no saturated step count"; }
 (( first < ran && ran <= wet )) || fail "(8c) the run took $ran steps, outside check's $first to $wet"
 has col-check.out "^estimated run time: .* at the initial state's time step to .* saturated throughout"
+! grep -q "held-head" col-check.err || fail "(8c) warned of the held bottom that touches the column: $(cat col-check.err)"
+# A held bottom 5 cm below the column (a gap): it holds its head and feeds nothing; check and
+# run say so, and run.json lists it
+expect_rc 0 col-gap "$PFSPH" check column.toml --threads 1 --set 'body.column.lo=[0.0,0.0,0.05]'
+has col-gap.err "warning: column.toml: no held-head particle \(fixed_head: 'held-bottom' \(line [0-9]+\)\) has a free porous particle within h = 0.0171 m"
+expect_rc 0 col-gap-run "$PFSPH" run column.toml --out col-gap --threads 1 --quiet --set 'body.column.lo=[0.0,0.0,0.05]' --set time.max_steps=2
+has col-gap-run.err "no held-head particle"
+python3 -c "import json,sys; sys.exit(0 if any('no held-head particle' in w for w in json.load(open('col-gap/run.json'))['warnings']) else 1)" ||
+  fail "(8c) run.json does not list the held-head warning"
 # A fixed step beyond 1000 of the saturated matrix's bounds (the most pieces a step is split into)
 expect_rc 0 col-dt "$PFSPH" check column.toml --threads 1 --set time.dt=100
 has col-dt.err "warning: .*time.dt = 100 s is 4.11e\+03 times the Richards exchange's step bound of the matrix saturated throughout \(0.02434 s.*at most 1000 pieces.*give time.dt = 24.3 s or less"

@@ -179,6 +179,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     const auto t0 = Clock::now();
     Simulation sim(cfg);
+    if (const std::string w = sim.held_heads_warning(); !w.empty()) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     const double build_s = seconds_since(t0);
     // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
     const std::size_t n = sim.particles().n_local;

@@ -1334,6 +1334,11 @@ int run_case(const RunOptions& opt) {
         throw;
       }
       if (set_aside && comm.root()) drop_earlier_run(out);
+      // (what only the built particles show; run.json lists it with the case's warnings)
+      if (std::string w = sim->held_heads_warning(); !w.empty()) {
+        if (comm.root()) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+        cfg.warnings.push_back(std::move(w));
+      }
       const Diagnostics d = sim->diagnostics();
       if (!opt.quiet && comm.root()) {
         std::string ranks;

@@ -1,6 +1,7 @@
 #include "sim/simulation.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <limits>
 #include <chrono>
 #include <cstring>
@@ -1399,6 +1400,48 @@ void Simulation::apply_richards(double t) {
     update_water_ghosts();
     compute_richards_rates();
   }
+}
+
+bool Simulation::held_heads_touch_matrix() const {
+  const std::size_t n_solid = grid_.solid_end(), nl = p_.n_local;
+  bool held = false;
+  for (std::size_t i = 0; i < n_solid && !held; ++i) held = p_.head_fixed[i] != 0;
+  if (!comm_.max(std::uint64_t(held))) return true;
+  auto porous = [&](std::size_t j) {
+    return p_.kind[j] == Kind::solid && cfg_.materials[p_.material[j]].porous;
+  };
+  // (a ghost's hold is its source's; a remote ghost's is not known here: taken as free)
+  auto free_matrix = [&](std::size_t j) {
+    if (!porous(j)) return false;
+    const std::size_t s = j < nl ? j : p_.ghost_source[j - nl];
+    return s >= nl || p_.head_fixed[s] == 0;
+  };
+  const double h2 = cfg_.h * cfg_.h;
+  std::atomic<bool> touches{false};
+  for_each_particle(
+      p_, grid_, 0, n_solid, cfg_.h, Partners::solid_only,
+      [&](std::size_t i) { return p_.head_fixed[i] != 0 && !touches.load(std::memory_order_relaxed); },
+      [&](std::size_t i, const CandidateRanges& cr) {
+        for (int r = 0; r < cr.n; ++r)
+          for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
+            const double dx = p_.x[j] - p_.x[i], dy = p_.y[j] - p_.y[i], dz = p_.z[j] - p_.z[i];
+            if (dx * dx + dy * dy + dz * dz < h2 && free_matrix(j)) {
+              touches.store(true, std::memory_order_relaxed);
+              return;
+            }
+          }
+      });
+  return comm_.max(std::uint64_t(touches.load())) != 0;
+}
+
+std::string Simulation::held_heads_warning() const {
+  if (held_heads_touch_matrix()) return "";
+  std::string names;
+  for (const BodySpec& b : cfg_.bodies)
+    if (b.water.fixed_head) names += fmt::format("{}'{}' (line {})", names.empty() ? "" : ", ", b.name, b.source_line);
+  return fmt::format("{}: no held-head particle (fixed_head: {}) has a free porous particle within h = {:g} m: "
+                     "they hold their head and exchange no water (a gap between the held body and the matrix?)",
+                     cfg_.file, names, cfg_.h);
 }
 
 // Several ranks: the remote ghosts' water (storage and head) after the locals' changed.

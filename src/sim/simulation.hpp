@@ -132,6 +132,14 @@ class Simulation {
   // time.stop_when_no_fluid: no fluid particle on any rank, and no source that will add one
   // before `until` (s; 0: no end). (collective on several ranks)
   bool out_of_fluid(double until) const;
+  // Whether every held-head region has what to exchange with: false when there are held
+  // particles (fixed_head) and none of them has a free porous particle within h (a gap
+  // between the held body and the matrix: it would hold its head and move no water). Call on
+  // a freshly built simulation (every solid in the cells). Collective.
+  bool held_heads_touch_matrix() const;
+  // The warning for a case whose held heads touch no free matrix ("" when they do).
+  // Collective.
+  std::string held_heads_warning() const;
   std::uint64_t next_id() const { return next_id_; }  // id of the next inserted particle
   double particle_mass() const { return mass_; }
   // Richards part (spec §4): the water balance now, the accumulators a restart needs
