@@ -139,13 +139,15 @@ int main(int argc, char** argv) {
   fr->add_option("--width-lo", fc.width_lo, "width range start, m (default: periodic domain, else particle extent)")
       ->check(kFinite);
   fr->add_option("--width-hi", fc.width_hi, "width range end, m")->check(kFinite);
-  fr->add_option("--origin", fc.origin, "inlet coordinate along the flow axis, m (default: upstream end of the solid)")
+  fr->add_option("--origin", fc.origin, "inlet coordinate along the flow axis, m (default: upstream end of the solid, the top of the walls)")
       ->check(kFinite);
   fr->add_option("--plane", fc.plane, "arrival-plane coordinate along the flow axis, m (default: downstream end of the solid)")
       ->check(kFinite);
   fr->add_flag("--no-plane", fc.no_plane, "no arrival time");
-  fr->add_option("--aperture", fc.aperture, "fracture aperture b, m (for v*, K_s)")->check(kNonNegative);
-  fr->add_option("--Q", fc.Q, "injection rate, m^3/s (for q)")->check(kNonNegative);
+  fr->add_option("--aperture", fc.aperture, "fracture aperture b, m, for v*, K_s (default: the run's fracture's, if it has one)")
+      ->check(kPositive);
+  fr->add_option("--Q", fc.Q, "injection rate, m^3/s, for q (default: the run's one inflow's, if its Q is constant)")
+      ->check(kPositive);
   fr->add_option("--from", fc.t_from, "fit window start, s")->check(kFinite);
   fr->add_option("--to", fc.t_to, "fit window end, s")->check(kFinite);
   const CLI::Validator kParticleCount = count_check(1, 1000000000, "from 1 to 1e9");

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "analysis/clusters.hpp"
@@ -145,6 +146,24 @@ TEST(FrontTracking, ArrivalTimeInterpolation) {
   tf.add(0, columns({1}));
   tf.add(1, columns({2}));
   EXPECT_TRUE(std::isnan(tf.finish().arrival));
+}
+
+// A plane at the inlet up to rounding (0.1 + 0.2 against 0.3) lies 0 m from it, and is refused
+// with "0 m" in the message, not 5.55e-17 m (nor taken as downstream).
+TEST(FrontTracking, PlaneAtTheInletUpToRoundingIsAtIt) {
+  FrontOptions o = options(1);
+  o.dx = 0.05;
+  o.origin = 0.1 + 0.2;
+  o.plane = 0.3;
+  FrontTracker tr(o);
+  tr.add(0, {{0.5, 0.2, 0.0}});
+  tr.add(1, {{0.5, 0.1, 0.0}});
+  try {
+    tr.finish();
+    FAIL() << "a plane at the inlet was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("the arrival plane lies 0 m from the inlet"), std::string::npos) << e.what();
+  }
 }
 
 // Fracture numbers: the dissertation's smooth fracture (b = 2 mm, d = 10 cm, water):

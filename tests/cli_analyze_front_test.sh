@@ -8,7 +8,10 @@
 #    --phi overrides; differently inclined fracture bodies need --phi and --flow-axis;
 #  - the Eq. 5.22 verdict printed matches q/(K_s cos phi) on either side of 1;
 #  - a time-dependent g enters K_s at the window's start;
-#  - water in an inflow box is not a detached fingertip; a plane above the inlet is refused.
+#  - water in an inflow box is not a detached fingertip; a plane above the inlet is refused;
+#  - a vertical fracture: --width-axis / --flow-axis along the walls' normal refused, b and Q
+#    from run.json (or why not), the inlet's reference and the source's face printed, an
+#    --aperture far from the fracture's and an arrival plane inside a sink warned of.
 #
 # Usage (ctest does this): bash tests/cli_analyze_front_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -110,6 +113,30 @@ frames = [inclined_frame(t) for t in times]
 write_run("inclined", frames, case)
 flat = dict(frac, name="other", fracture=dict(frac["fracture"], inclination_deg=0.0))
 write_run("two", frames, dict(case, body=[frac, flat]))
+
+# --- vertical: a fracture at inclination 0, walls normal to z at z = -0.5 and 2.5 mm (the
+# periodic run's), y from 0 down to -100 mm; fed by one inflow within it (Q = 4e-6 m^3/s,
+# q = Q/(b d) = 0.1 m/s), drained below y = -100 mm; fluid columns in 4 sections as above.
+def vertical_frame(t):
+    pos = list(solid); typ = [1] * len(pos); vel = [(0, 0, 0)] * len(pos)
+    for k, sp in enumerate(speeds):
+        m = 0
+        while sp * t - m * dx >= -1e-12:
+            for i in range(5 * k, 5 * k + 5):
+                pos.append(((i + 0.5) * dx, -0.5e-3 - (sp * t - m * dx), 1e-3)); typ.append(0); vel.append((0, -sp, 0))
+            m += 1
+    return (t, pos, typ, vel)
+vfrac = {"name": "vfrac", "kind": "solid", "shape": "fracture",
+         "fracture": {"origin": [0, -0.1, 0], "width": 0.02, "length": 0.1, "aperture": 2e-3, "inclination_deg": 0.0}}
+vin = {"name": "feed", "lo": [0, -6e-3, -1e-3], "hi": [0.02, -2e-3, 3e-3], "schedule": [[0.0, 4e-6]], "within": "vfrac"}
+vout = {"name": "drain", "shape": "plane", "axis": "y", "position": -0.1, "side": "below"}
+vcase = dict(base, domain={"lo": [0, -0.1, -0.003], "hi": [0.02, 0.01, 0.003], "periodic": [True, False, False]},
+             body=[vfrac], inflow=[vin], outflow=[vout])
+vframes = [vertical_frame(t) for t in times]
+write_run("vertical", vframes, vcase)
+write_run("vsched", vframes, dict(vcase, inflow=[dict(vin, schedule=[[0.0, 0.0], [0.1, 4e-6]])]))
+write_run("vtwo", vframes, dict(vcase, inflow=[vin, dict(vin, name="feed2")]))
+write_run("vbox", vframes, dict(vcase, outflow=[{"name": "pit", "shape": "box", "lo": [-1, -0.1, -1], "hi": [1, -0.08, 1]}]))
 PY
 $PY make_runs.py
 
@@ -211,5 +238,71 @@ grep -q "'fracture' (30 deg), 'other' (0 deg) are inclined differently: pass --p
   || { cat two.err; fail "message lacks the bodies and the options"; }
 "$PFSPH" analyze front two --sections 4 --phi 30 --flow-axis -y --json two.json > /dev/null \
   || fail "--phi and --flow-axis should settle two differently inclined fractures"
+
+step "vertical fracture: neither axis may be the walls' normal (z, the aperture's axis)"
+set +e; "$PFSPH" analyze front vertical --width-axis z > wz.out 2> wz.err; rc=$?; set -e
+[[ $rc -eq 2 ]] || { cat wz.out wz.err; fail "--width-axis z across the aperture: exit $rc, expected 2"; }
+grep -q "error: --width-axis z: fracture 'vfrac' (inclination_deg = 0) has its walls normal to z" wz.err \
+  || { cat wz.err; fail "the message should name --width-axis, the fracture and its normal"; }
+set +e; "$PFSPH" analyze front vertical --flow-axis -z > fz.out 2> fz.err; rc=$?; set -e
+[[ $rc -eq 2 ]] && grep -q "error: --flow-axis -z: fracture 'vfrac' .* walls normal to z" fz.err \
+  || { cat fz.err; fail "--flow-axis -z across the aperture: exit $rc, expected 2 naming the option"; }
+set +e; "$PFSPH" analyze front vertical --width-axis y > wy.out 2> wy.err; rc=$?; set -e
+[[ $rc -eq 2 ]] && grep -q "error: --width-axis y is the flow axis (-y, the default without --flow-axis): the width axis must differ from the flow axis; pass a --width-axis across the fracture's width (x)" wy.err \
+  || { cat wy.err; fail "--width-axis y along the flow: exit $rc; the message should name the options and a fix"; }
+set +e; "$PFSPH" analyze front vertical --flow-axis -x --width-axis y > mx.out 2> mx.err; rc=$?; set -e
+[[ $rc -eq 2 ]] && grep -q "flow direction (-1, 0, 0)" mx.err || { cat mx.err; fail "expected (-1, 0, 0), no -0"; }
+
+step "vertical fracture: b from the fracture, Q from its one constant inflow; the inlet named"
+"$PFSPH" analyze front vertical --sections 4 --json v.json > v.txt 2> v.err || { cat v.txt v.err; fail "exit $?"; }
+[[ ! -s v.err ]] || { cat v.err; fail "unexpected warning"; }
+grep -q "fracture numbers: b = 0.002 m (from fracture 'vfrac' in run.json), Q = 4e-06 m^3/s (from inflow 'feed' in run.json)" v.txt \
+  || { cat v.txt; fail "the summary should say b and Q came from run.json"; }
+grep -q "from the inlet at y = -0.0005 m (the walls' upstream end, the upstream-most solid particle)" v.txt \
+  || { cat v.txt; fail "the summary should name the inlet's reference"; }
+grep -q "inlet: inflow 'feed' (within 'vfrac') feeds from y = -0.006 .. -0.002 m: its downstream face, y = -0.006 m, lies 0.0055 m downstream of the inlet; --origin -0.006 measures from it" v.txt \
+  || { cat v.txt; fail "the summary should give the inflow's downstream face"; }
+$PY - <<'PY' || { cat v.txt; exit 1; }
+import json, sys
+j = json.load(open("v.json"))
+def fail(m): print("FAIL: " + m, file=sys.stderr); sys.exit(1)
+if abs(j["q"] - 0.1) > 1e-12 or j["aperture"] != 2e-3 or j["Q"] != 4e-6: fail(f"q {j['q']}, b {j['aperture']}, Q {j['Q']}")
+if j["aperture_from"] != "fracture 'vfrac' in run.json" or j["Q_from"] != "inflow 'feed' in run.json": fail("*_from")
+if abs(j["inflow_face"] + 6e-3) > 1e-12 or not j["origin_from"].startswith("the walls' upstream end"): fail("inlet")
+if j["flow_direction"] != [0, -1, 0] or "warning" in j: fail(f"{j['flow_direction']} {j.get('warning')}")
+PY
+"$PFSPH" analyze front vertical --sections 4 --origin -6e-3 --json vo.json > vo.txt
+grep -q "from the inlet at y = -0.006 m (--origin)" vo.txt && ! grep -q "^inlet:" vo.txt \
+  || { cat vo.txt; fail "--origin: the summary should say so, with no inflow note"; }
+"$PFSPH" analyze front vsched --sections 4 > vs.txt 2> vs.err
+grep -q "no q: inflow 'feed' has a Q schedule (its rate changes in time): pass --Q" vs.txt || { cat vs.txt; fail "schedule: no --Q hint"; }
+"$PFSPH" analyze front vtwo --sections 4 > vt.txt 2> vt.err
+grep -q "no q: the run has 2 inflows: pass --Q" vt.txt || { cat vt.txt; fail "two inflows: no --Q hint"; }
+"$PFSPH" analyze front vertical --sections 4 --aperture 2 --Q 1e-6 --json va.json > va.txt 2> va.err
+grep -q "warning: --aperture 2 m differs by more than a factor of 2 from the aperture of the run's fracture ('vfrac' b = 0.002 m" va.err \
+  || { cat va.err; fail "--aperture 2 (for 2e-3): no warning"; }
+grep -q "b = 2 m (from --aperture), Q = 1e-06 m^3/s (from --Q)" va.txt || { cat va.txt; fail "given b and Q"; }
+$PY -c "import json, sys; sys.exit(0 if 'factor of 2' in json.load(open('va.json'))['warning'] else 1)" || fail "JSON warning"
+for bad in "--aperture 0" "--Q 0"; do
+  set +e; "$PFSPH" analyze front vertical $bad > bad.out 2> bad.err; rc=$?; set -e
+  [[ $rc -eq 2 ]] && grep -q -- "${bad% *}: expected a number > 0, got 0" bad.err || { cat bad.err; fail "$bad: exit $rc, expected 2"; }
+done
+"$PFSPH" analyze front periodic --sections 4 --Q 1e-6 > pq.txt 2> pq.err
+grep -q "warning: --Q 1e-06 without --aperture: q = Q/(b d) needs the aperture b, and the run has no fracture body" pq.err \
+  || { cat pq.err; fail "--Q without a b: no warning"; }
+
+step "an arrival plane inside a sink is never reached: warned of"
+"$PFSPH" analyze front vertical --sections 4 --plane -0.1 --json vp.json > vp.txt 2> vp.err
+grep -q "warning: --plane: the arrival plane y = -0.1 m lies in outflow 'drain' (the region y < -0.1 m, its boundary included)" vp.err \
+  || { cat vp.err; fail "a plane at the drain: no warning"; }
+$PY -c "import json, sys; sys.exit(0 if 'outflow' in json.load(open('vp.json'))['warning'] else 1)" || fail "JSON warning"
+"$PFSPH" analyze front vertical --sections 4 --plane -0.05 > vn.txt 2> vn.err
+[[ ! -s vn.err ]] || { cat vn.err; fail "a plane above the drain: unexpected warning"; }
+"$PFSPH" analyze front vbox --sections 4 --plane -0.085 > vb.txt 2> vb.err
+grep -q "lies in outflow 'pit' (the box" vb.err || { cat vb.err; fail "a plane in a box sink: no warning"; }
+
+step "a plane at the inlet up to rounding is at it"
+set +e; "$PFSPH" analyze front vertical --origin 0.30000000000000004 --plane 0.3 > r0.out 2> r0.err; rc=$?; set -e
+[[ $rc -eq 2 ]] && grep -q "the arrival plane lies 0 m from the inlet" r0.err || { cat r0.err; fail "exit $rc; expected 0 m"; }
 
 echo "PASS: analyze front on periodic and inclined fractures"

@@ -36,7 +36,8 @@ int analyze_velocity_bands(const BandsCli& c);
 struct FrontCli {
   std::string run, flow = "-y", width = "x", csv, json, fronts_csv, tips_csv;
   int sections = 20;
-  double origin = NAN, plane = NAN, width_lo = NAN, width_hi = NAN, aperture = 0, Q = 0;
+  double origin = NAN, plane = NAN, width_lo = NAN, width_hi = NAN;
+  double aperture = NAN, Q = NAN;  // NaN: not given (the run's fracture's b, its one inflow's Q)
   double t_from = -INFINITY, t_to = INFINITY, link = 0, phi_deg = NAN;
   double mu = NAN, rho = NAN, g = NAN, dx = NAN;
   std::size_t min_cluster = 1, tip_min = 8;

@@ -27,10 +27,16 @@ struct FractureFrame {
   std::string name;
   double inclination_deg = 0;
   Vec3 origin;
+  double aperture = NAN;  // b, m (NaN: not in run.json)
   // v, up the fracture plane (docs/case-format.md, [body.fracture]): v = e_v . (r - origin).
   Vec3 e_v() const {
     const double a = inclination_deg * M_PI / 180;
-    return {0, std::cos(a), -std::sin(a)};
+    return {0, std::cos(a), -std::sin(a) + 0.0};  // (+ 0.0: no -0 at 0 deg)
+  }
+  // w, the walls' normal (across the aperture): w = e_w . (r - origin).
+  Vec3 e_w() const {
+    const double a = inclination_deg * M_PI / 180;
+    return {0, std::sin(a), std::cos(a)};
   }
 };
 std::vector<FractureFrame> case_fractures(const RunSeries& r) {
@@ -50,7 +56,88 @@ std::vector<FractureFrame> case_fractures(const RunSeries& r) {
     bool ok = true;
     if (f.contains("origin")) fr.origin = vec3_of(f["origin"], ok);
     if (!ok) bad_key(r, "body.fracture.origin", "an array of three numbers");
+    if (f.contains("aperture")) {
+      if (!f["aperture"].is_number() || !(f["aperture"].get<double>() > 0))
+        bad_key(r, "body.fracture.aperture", "a number > 0");
+      fr.aperture = f["aperture"].get<double>();
+    }
     v.push_back(fr);
+  }
+  return v;
+}
+
+// The run's inflows (run.json case.inflow[]): their boxes, `within` and Q schedules.
+struct InflowBox {
+  std::string name, within;
+  Vec3 lo, hi;
+  std::vector<std::pair<double, double>> schedule;  // (t, Q); a constant Q is one point
+};
+std::vector<InflowBox> case_inflows(const RunSeries& r) {
+  std::vector<InflowBox> v;
+  const nlohmann::json inflows = r.cas.is_object() ? r.cas.value("inflow", nlohmann::json()) : nullptr;
+  for (const auto& in : inflows.is_array() ? inflows : nlohmann::json::array()) {
+    InflowBox b;
+    bool ok_lo = false, ok_hi = false;
+    b.lo = in.is_object() ? vec3_of(in.value("lo", nlohmann::json()), ok_lo) : Vec3{};
+    b.hi = in.is_object() ? vec3_of(in.value("hi", nlohmann::json()), ok_hi) : Vec3{};
+    if (!ok_lo || !ok_hi) bad_key(r, "inflow.lo/hi", "arrays of three numbers");
+    const nlohmann::json name = in.value("name", nlohmann::json("")), within = in.value("within", nlohmann::json(""));
+    b.name = name.is_string() ? name.get<std::string>() : "";
+    b.within = within.is_string() ? within.get<std::string>() : "";
+    const nlohmann::json sched = in.value("schedule", nlohmann::json::array());
+    if (!sched.is_array()) bad_key(r, "inflow.schedule", "an array of [time, Q] points");
+    for (const auto& pt : sched) {
+      if (!pt.is_array() || pt.size() != 2 || !pt[0].is_number() || !pt[1].is_number())
+        bad_key(r, "inflow.schedule", "an array of [time, Q] points");
+      b.schedule.emplace_back(pt[0].get<double>(), pt[1].get<double>());
+    }
+    v.push_back(b);
+  }
+  return v;
+}
+
+// The run's sinks (run.json case.outflow[]): a box, or the half-space beyond a plane.
+struct Sink {
+  std::string name, shape;
+  Vec3 lo, hi;           // box
+  int axis = 1;          // plane
+  double position = 0;
+  bool below = true;
+  // Whether r lies in the region or on its boundary (within tol).
+  bool holds(const Vec3& r, double tol) const {
+    if (shape == "plane") return below ? r[axis] <= position + tol : r[axis] >= position - tol;
+    for (int a = 0; a < 3; ++a)
+      if (!(r[a] >= lo[a] - tol && r[a] <= hi[a] + tol)) return false;
+    return true;
+  }
+};
+std::vector<Sink> case_sinks(const RunSeries& r) {
+  std::vector<Sink> v;
+  const nlohmann::json outflows = r.cas.is_object() ? r.cas.value("outflow", nlohmann::json()) : nullptr;
+  for (const auto& out : outflows.is_array() ? outflows : nlohmann::json::array()) {
+    if (!out.is_object()) bad_key(r, "outflow", "an array of objects");
+    Sink s;
+    const nlohmann::json name = out.value("name", nlohmann::json("")), shape = out.value("shape", nlohmann::json("box"));
+    s.name = name.is_string() ? name.get<std::string>() : "";
+    s.shape = shape.is_string() ? shape.get<std::string>() : "";
+    if (s.shape == "plane") {
+      const nlohmann::json axis = out.value("axis", nlohmann::json()), pos = out.value("position", nlohmann::json()),
+                           side = out.value("side", nlohmann::json());
+      if (!(axis == "x" || axis == "y" || axis == "z")) bad_key(r, "outflow.axis", "\"x\", \"y\" or \"z\"");
+      if (!pos.is_number()) bad_key(r, "outflow.position", "a number");
+      if (!(side == "below" || side == "above")) bad_key(r, "outflow.side", "\"below\" or \"above\"");
+      s.axis = axis.get<std::string>()[0] - 'x';
+      s.position = pos.get<double>();
+      s.below = side == "below";
+    } else if (s.shape == "box") {
+      bool ok_lo = false, ok_hi = false;
+      s.lo = vec3_of(out.value("lo", nlohmann::json()), ok_lo);
+      s.hi = vec3_of(out.value("hi", nlohmann::json()), ok_hi);
+      if (!ok_lo || !ok_hi) bad_key(r, "outflow.lo/hi", "arrays of three numbers");
+    } else {
+      bad_key(r, "outflow.shape", "\"box\" or \"plane\"");
+    }
+    v.push_back(s);
   }
   return v;
 }
@@ -70,8 +157,6 @@ int analyze_front(const FrontCli& c) {
   o.t_to = c.t_to;
   o.min_cluster = c.min_cluster;
   o.tip_min_particles = c.tip_min;
-  o.aperture = c.aperture;
-  o.Q = c.Q;
   o.dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", 0, /*positive=*/true);
   // (without run.json and --dx the spacing is unknown: the width range is not widened by
   // dx/2 and no linking distance follows, which the fingertips and --min-cluster need)
@@ -109,7 +194,47 @@ int analyze_front(const FrontCli& c) {
                                            "--flow-axis for the one to analyse",
                                            run.json_path, list));
     }
+  // The axes against the fracture's frame: a coordinate axis along the walls' normal runs
+  // across the aperture, not along the fracture (its sections would cut the gap into slices).
+  if (frac) {
+    const Vec3 n = frac->e_w();
+    const std::string b_text = std::isfinite(frac->aperture) ? fmt::format(", b = {:g} m,", frac->aperture) : "";
+    const std::string walls = fmt::format("fracture '{}' (inclination_deg = {:g}) has its walls normal to {}: its "
+                                          "aperture{} lies along {}",
+                                          frac->name, frac->inclination_deg, "xyz"[o.width_axis], b_text,
+                                          "xyz"[o.width_axis]);
+    if (std::abs(n[o.width_axis]) > 1 - 1e-9)
+      throw std::runtime_error(fmt::format(
+          "--width-axis {}: {}, so the sections would cut across the aperture instead of the fracture's width; "
+          "expected an axis in the fracture's plane: leave --width-axis out (x, the fracture's width)",
+          c.width, walls));
+    if (c.flow_given && std::abs(n[o.flow.axis]) > 1 - 1e-9) {
+      const std::string w2 = fmt::format("fracture '{}' (inclination_deg = {:g}) has its walls normal to {}: its "
+                                         "aperture{} lies along {}",
+                                         frac->name, frac->inclination_deg, "xyz"[o.flow.axis], b_text,
+                                         "xyz"[o.flow.axis]);
+      throw std::runtime_error(fmt::format(
+          "--flow-axis {}: {}, so the flow would run across the aperture, not along the fracture; expected a "
+          "direction in the fracture's plane: {}",
+          c.flow, w2,
+          frac->inclination_deg == 0 ? "--flow-axis -y (down its length), or leave --flow-axis out"
+                                     : "leave --flow-axis out to follow its plane downhill"));
+    }
+  }
   const bool along_plane = !c.flow_given && frac && frac->inclination_deg != 0;
+  if (!along_plane && o.flow.axis == o.width_axis)
+    throw std::runtime_error(fmt::format(
+        "--width-axis {} is the flow axis ({}): the width axis must differ from the flow axis; pass a --width-axis "
+        "across the fracture's width ({}), or another --flow-axis",
+        c.width,
+        c.flow_given ? "--flow-axis " + c.flow : std::string("-y, the default without --flow-axis"),
+        frac ? "x" : o.width_axis == 0 ? "y or z" : o.width_axis == 1 ? "x or z" : "x or y"));
+  if (along_plane && std::abs(frac->e_v()[o.width_axis]) > 1e-9)
+    throw std::runtime_error(fmt::format(
+        "--width-axis {}: the front runs down the plane of fracture '{}' (inclination_deg = {:g}, along "
+        "(0, {:.4g}, {:.4g})), which is not perpendicular to {}: leave --width-axis out (x, the fracture's "
+        "width), or pass --flow-axis",
+        c.width, frac->name, frac->inclination_deg, frac->e_v().y, frac->e_v().z, "xyz"[o.width_axis]));
   Vec3 zero;       // the flow coordinate is a . (r - zero), a the flow axis's unit vector
   Vec3 a_unit;
   std::string coord_name;  // "y", or "v" along an inclined fracture's plane
@@ -131,7 +256,8 @@ int analyze_front(const FrontCli& c) {
     a_unit[o.flow.axis] = 1;
     coord_name = std::string(1, "xyz"[o.flow.axis]);
   }
-  const Vec3 e_flow = o.flow.sign * a_unit;  // the direction of flow
+  // the direction of flow (+ 0.0: no -0 components, "(-1, 0, 0)" not "(-1, -0, -0)")
+  const Vec3 e_flow = o.flow.sign * a_unit + Vec3{0.0, 0.0, 0.0};
   const std::string flow_text =
       along_plane ? fmt::format("{}v (down the plane of fracture '{}')", o.flow.sign < 0 ? "-" : "+", frac->name)
                   : (c.flow_given ? c.flow : "-y");
@@ -173,18 +299,28 @@ int analyze_front(const FrontCli& c) {
         "the flow direction {} does not point downhill under gravity ({}, {}, {}); pass --phi",
         flow_text, gvec.x, gvec.y, gvec.z));
   const double phi_deg = std::acos(std::min(1.0, o.cos_phi)) * 180 / M_PI;
+  // Warnings: on stderr as they arise, and in the JSON's `warning` (joined by "; ").
+  std::vector<std::string> warnings;
+  auto warn = [&](const std::string& w) {
+    std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    warnings.push_back(w);
+  };
   // Positions along a coordinate axis of an inclined fracture: cos phi of those along its plane.
-  std::string warning;
   if (c.flow_given && frac && frac->inclination_deg != 0) {
     const double along = std::abs(dot(a_unit, frac->e_v()));
     if (along < 1 - 1e-9)
-      warning = fmt::format(
+      warn(fmt::format(
           "fracture '{}' is inclined (inclination_deg = {:g}) but the front is measured along --flow-axis {}: "
           "positions, velocities and tip lengths are their components along {} ({:.4g} of those along the "
           "fracture's plane); leave --flow-axis out to measure down the plane",
-          frac->name, frac->inclination_deg, c.flow, c.flow, along);
+          frac->name, frac->inclination_deg, c.flow, c.flow, along));
+    // (a width axis partly across the aperture: the sections are slanted slices of the gap)
+    if (const double across = std::abs(frac->e_w()[o.width_axis]); across > 1e-9)
+      warn(fmt::format("--width-axis {} is not in the plane of fracture '{}' (inclination_deg = {:g}): it runs "
+                       "{:.4g} across the aperture (the walls' normal), so the sections slice the gap obliquely; "
+                       "--width-axis x is the fracture's width",
+                       c.width, frac->name, frac->inclination_deg, across));
   }
-  if (!warning.empty()) std::fprintf(stderr, "pfsph: warning: %s\n", warning.c_str());
 
   // Periodic axes: clusters (min_cluster, fingertips) link across their faces.
   const std::array<bool, 3> per = case_periodic(run);
@@ -229,30 +365,120 @@ int analyze_front(const FrontCli& c) {
   else if (solids) origin = o.flow.sign * up;
   else if (std::isfinite(fluid_up)) origin = o.flow.sign * fluid_up;
   else throw std::runtime_error(run.snapshots[0].second + ": no particles; pass --origin");
+  origin += 0.0;  // (no -0)
+  const std::string origin_from = std::isfinite(c.origin) ? "--origin"
+                                  : solids ? "the walls' upstream end, the upstream-most solid particle"
+                                           : "the upstream-most fluid particle";
   // (the defaults are a fracture's: its walls' upstream end; elsewhere, say what was taken)
   if (fractures.empty() && !std::isfinite(c.origin))
-    std::fprintf(stderr,
-                 "pfsph: warning: the run has no fracture body: the inlet is taken at the upstream-most %s "
-                 "(%s = %.6g m); pass --origin (and --plane) for the inlet and outlet you mean\n",
-                 solids ? "solid particle" : "fluid particle", coord_name.c_str(), origin);
+    warn(fmt::format("the run has no fracture body: the inlet is taken at the upstream-most {} ({} = {:.6g} m); "
+                     "pass --origin (and --plane) for the inlet and outlet you mean",
+                     solids ? "solid particle" : "fluid particle", coord_name, origin + 0.0));
   if (!c.no_plane) plane = std::isfinite(c.plane) ? c.plane : (solids ? o.flow.sign * down : NAN);
+  plane += 0.0;
   o.origin = origin + off;
   o.plane = plane + off;
   // The run's inflow boxes: water joined to a source is not a detached fingertip.
-  const nlohmann::json inflows = run.cas.is_object() ? run.cas.value("inflow", nlohmann::json()) : nullptr;
-  for (const auto& in : inflows.is_array() ? inflows : nlohmann::json::array()) {
-    bool ok_lo = false, ok_hi = false;
-    const Vec3 lo = in.is_object() ? vec3_of(in.value("lo", nlohmann::json()), ok_lo) : Vec3{};
-    const Vec3 hi = in.is_object() ? vec3_of(in.value("hi", nlohmann::json()), ok_hi) : Vec3{};
-    if (!ok_lo || !ok_hi) bad_key(run, "inflow.lo/hi", "arrays of three numbers");
-    o.sources.push_back({lo, hi});
+  const std::vector<InflowBox> inflows = case_inflows(run);
+  for (const InflowBox& in : inflows) o.sources.push_back({in.lo, in.hi});
+  // Distance from the inlet along the flow of a point.
+  auto s_of = [&](const Vec3& r) { return o.flow.sign * (coord(r) - origin); };
+
+  // The inlet (docs/analysis.md, "Arrival"): by default the walls' upstream end, not the source.
+  // A source inside the fracture feeds water below that: say where, and how to measure from it.
+  std::string inlet_note;
+  double inflow_face = NAN;  // its downstream face, along the flow coordinate
+  if (!std::isfinite(c.origin) && solids)
+    for (const InflowBox& in : inflows) {
+      double smin = INFINITY, smax = -INFINITY;
+      for (int k = 0; k < 8; ++k) {
+        const Vec3 r{(k & 1 ? in.hi : in.lo).x, (k & 2 ? in.hi : in.lo).y, (k & 4 ? in.hi : in.lo).z};
+        smin = std::min(smin, s_of(r)), smax = std::max(smax, s_of(r));
+      }
+      bool within = false;
+      for (const FractureFrame& f : fractures) within = within || (!in.within.empty() && in.within == f.name);
+      const double walls_len = down - up;
+      if (!(smax > 1e-9 * o.dx) || !(within || smin < walls_len)) continue;
+      inflow_face = origin + o.flow.sign * smax + 0.0;
+      inlet_note = fmt::format(
+          "inflow '{}'{} feeds from {} = {:.6g} .. {:.6g} m: its downstream face, {} = {:.6g} m, lies {:.6g} m "
+          "downstream of the inlet; --origin {:.6g} measures from it",
+          in.name, within ? " (within '" + in.within + "')" : "", coord_name,
+          std::min(origin + o.flow.sign * smin, inflow_face) + 0.0,
+          std::max(origin + o.flow.sign * smin, inflow_face) + 0.0,
+          coord_name, inflow_face, smax, inflow_face);
+      break;
+    }
+
+  // The fracture numbers' inputs: b, given or the run's one fracture's; Q, given or the run's
+  // one inflow's constant rate.
+  std::string b_from, Q_from, q_note;
+  if (std::isfinite(c.aperture)) {
+    o.aperture = c.aperture;
+    b_from = "--aperture";
+    std::string list;
+    bool near = fractures.empty();
+    for (const FractureFrame& f : fractures) {
+      if (!std::isfinite(f.aperture)) {
+        near = true;
+        continue;
+      }
+      near = near || (c.aperture <= 2 * f.aperture && c.aperture >= 0.5 * f.aperture);
+      list += fmt::format("{}'{}' b = {:g} m", list.empty() ? "" : ", ", f.name, f.aperture);
+    }
+    if (!near)
+      warn(fmt::format("--aperture {:g} m differs by more than a factor of 2 from the aperture of the run's "
+                       "fracture ({}, run.json): --aperture is in m (leave it out to take the fracture's)",
+                       c.aperture, list));
+  } else if (fractures.size() == 1 && std::isfinite(fractures[0].aperture)) {
+    o.aperture = fractures[0].aperture;
+    b_from = fmt::format("fracture '{}' in run.json", fractures[0].name);
   }
+  if (std::isfinite(c.Q)) {
+    o.Q = c.Q;
+    Q_from = "--Q";
+    if (!(o.aperture > 0))
+      warn(fmt::format("--Q {:g} without --aperture: q = Q/(b d) needs the aperture b, and the run has {}: pass "
+                       "--aperture",
+                       c.Q,
+                       fractures.empty() ? std::string("no fracture body")
+                                         : fmt::format("{} fracture bodies", fractures.size())));
+  } else if (inflows.size() == 1) {
+    // (the rate in force at the window's start: a restart's --set may change it)
+    const std::vector<InflowBox> now = case_inflows(then);
+    const InflowBox& in = now.size() == 1 ? now[0] : inflows[0];
+    bool constant = true;
+    for (const auto& pt : in.schedule) constant = constant && pt.second == in.schedule[0].second;
+    if (in.schedule.empty()) {
+      // (no rate in run.json: nothing to take, nor to say)
+    } else if (constant && in.schedule[0].second > 0) {
+      o.Q = in.schedule[0].second;
+      Q_from = fmt::format("inflow '{}' in run.json", in.name);
+    } else if (constant) {
+      q_note = fmt::format("no q: inflow '{}' has Q = 0; pass --Q", in.name);
+    } else {
+      q_note = fmt::format("no q: inflow '{}' has a Q schedule (its rate changes in time): pass --Q, the rate "
+                           "over the fit window", in.name);
+    }
+  } else if (inflows.size() > 1) {
+    q_note = fmt::format("no q: the run has {} inflows: pass --Q, the rate into the fracture", inflows.size());
+  }
+
+  // (the third direction, across the width in the plane normal to the flow: the aperture's)
+  Vec3 e_width;
+  e_width[o.width_axis] = 1;
+  const Vec3 e_third = cross(a_unit, e_width);
+  double third_lo = INFINITY, third_hi = -INFINITY;  // the fluid's extent along it, all snapshots
 
   FrontTracker tr(o);
   for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
     const std::string& path = run.snapshots[k].second;
     const Snapshot s = k == 0 ? first : read_snapshot(path);
     auto [idx, fluid] = fluid_of(s);
+    for (const Vec3& r : fluid) {
+      const double t = dot(e_third, r);
+      third_lo = std::min(third_lo, t), third_hi = std::max(third_hi, t);
+    }
     const std::vector<Vec3> vel = field_vec3(s, path, "velocity", idx);
     try {
       tr.add(s.time, fluid, vel.empty() ? nullptr : &vel);
@@ -260,19 +486,45 @@ int analyze_front(const FrontCli& c) {
       throw std::runtime_error(path + ": " + e.what());
     }
   }
+  // An arrival plane inside a sink (run.json case.outflow[]) is never reached: the fluid is
+  // removed there before it could cross. Inside: the plane's rectangle over the width range
+  // and the fluid's extent across (its corners; the regions are convex) lies in the region.
+  if (std::isfinite(o.plane) && std::isfinite(third_lo))
+    for (const Sink& sk : case_sinks(run)) {
+      bool all = true;
+      for (int k = 0; k < 4 && all; ++k) {
+        const Vec3 r = o.plane * a_unit + (k & 1 ? o.width_hi : o.width_lo) * e_width +
+                       (k & 2 ? third_hi : third_lo) * e_third;
+        all = sk.holds(r, 1e-9 * o.dx);
+      }
+      if (!all) continue;
+      const std::string region =
+          sk.shape == "plane"
+              ? fmt::format("the region {} {} {:g} m", "xyz"[sk.axis], sk.below ? "<" : ">", sk.position)
+              : fmt::format("the box ({:g}, {:g}, {:g}) .. ({:g}, {:g}, {:g}) m", sk.lo.x, sk.lo.y, sk.lo.z, sk.hi.x,
+                            sk.hi.y, sk.hi.z);
+      warn(fmt::format("{} {} = {:.6g} m lies in outflow '{}' ({}, its boundary included), where fluid particles "
+                       "are removed before they could cross it: it is never reached; pass a --plane upstream of the "
+                       "sink, or --no-plane",
+                       std::isfinite(c.plane) ? "--plane: the arrival plane"
+                                              : "the arrival plane (default: the walls' downstream end)",
+                       coord_name, plane, sk.name, region));
+    }
+
   FrontResult r;
   try {
     r = tr.finish();
   } catch (const std::exception& e) {
     throw std::runtime_error(run.dir + ": " + e.what());
   }
-  // (--aperture and --Q are any numbers >= 0: their products must still be numbers)
+  // (--aperture and --Q are any numbers > 0: their products must still be numbers)
   if (o.aperture > 0 && !(std::isfinite(r.K_s) && std::isfinite(r.v_norm)))
-    throw std::runtime_error(fmt::format("--aperture {}: K_s = (b^2/12) rho g/mu = {} is not a finite number",
-                                         o.aperture, r.K_s));
+    throw std::runtime_error(fmt::format("b = {} (from {}): K_s = (b^2/12) rho g/mu = {} is not a finite number",
+                                         o.aperture, b_from, r.K_s));
   if (o.aperture > 0 && o.Q > 0 && !(std::isfinite(r.q) && std::isfinite(r.q_over_Ks_cos_phi)))
-    throw std::runtime_error(fmt::format("--Q {} with --aperture {}: q = Q/(b d) = {} is not a finite number",
-                                         o.Q, o.aperture, r.q));
+    throw std::runtime_error(fmt::format("Q = {} (from {}) with b = {} (from {}): q = Q/(b d) = {} is not a finite "
+                                         "number",
+                                         o.Q, Q_from, o.aperture, b_from, r.q));
 
   const char* ax = coord_name.c_str();
   const char wx = "xyz"[o.width_axis];
@@ -283,8 +535,9 @@ int analyze_front(const FrontCli& c) {
     std::printf("fracture '%s' inclined by %g deg: positions along its plane, v = %.6g (y - %.6g) %c %.6g (z - %.6g)\n",
                 frac->name.c_str(), frac->inclination_deg, a_unit.y, zero.y, a_unit.z < 0 ? '-' : '+',
                 std::abs(a_unit.z), zero.z);
-  std::printf("flow: %s from the inlet at %s = %.6g m; width: %c in [%.6g, %.6g] m (d = %.6g m), %d sections\n",
-              flow_text.c_str(), ax, origin, wx, o.width_lo, o.width_hi, r.width, o.sections);
+  std::printf("flow: %s from the inlet at %s = %.6g m (%s); width: %c in [%.6g, %.6g] m (d = %.6g m), %d sections\n",
+              flow_text.c_str(), ax, origin, origin_from.c_str(), wx, o.width_lo, o.width_hi, r.width, o.sections);
+  if (!inlet_note.empty()) std::printf("inlet: %s\n", inlet_note.c_str());
   std::printf("phi = %.6g deg (cos phi = %.6g), from %s\n", phi_deg, o.cos_phi, phi_from.c_str());
   std::printf("%4s %11s %11s %11s %11s %11s %5s %11s\n", "sec", "lo [m]", "hi [m]", "v_sec", "v_chord",
               "front [m]", "wet", "arrival [s]");
@@ -301,6 +554,12 @@ int analyze_front(const FrontCli& c) {
                   r.plane_distance, r.arrival, r.arrived_at_first ? " (already there in the first snapshot)" : "");
     else
       std::printf("arrival at %s = %.6g m (%.6g m from the inlet): not reached\n", ax, plane, r.plane_distance);
+  }
+  if (o.aperture > 0 || !q_note.empty()) {
+    std::string in = o.aperture > 0 ? fmt::format("b = {:g} m (from {})", o.aperture, b_from) : "no b (--aperture)";
+    if (o.Q > 0) in += fmt::format(", Q = {:g} m^3/s (from {})", o.Q, Q_from);
+    if (!q_note.empty()) in += "; " + q_note;
+    std::printf("fracture numbers: %s\n", in.c_str());
   }
   if (o.aperture > 0) {
     std::printf("v* = v_mean/b (Eq. 5.27): %.6g 1/s; K_s = (b^2/12) rho g/mu (Eq. 5.23): %.6g m/s\n",
@@ -358,13 +617,18 @@ int analyze_front(const FrontCli& c) {
               {"v_mean", r.v_mean}, {"s", r.s}, {"s_rel", jn(r.s_rel)}, {"v_chord_mean", r.v_chord_mean},
               {"s_chord", r.s_chord}, {"plane", jn(plane)}, {"plane_distance", jn(r.plane_distance)},
               {"arrival", jn(r.arrival)}, {"arrived_at_first", r.arrived_at_first},
-              {"aperture", o.aperture}, {"Q", o.Q}, {"q", jn(r.q)}, {"v_norm", jn(r.v_norm)},
+              {"aperture", o.aperture}, {"Q", o.Q}, {"aperture_from", b_from}, {"Q_from", Q_from},
+              {"origin_from", origin_from}, {"inflow_face", jn(inflow_face)}, {"q", jn(r.q)}, {"v_norm", jn(r.v_norm)},
               {"K_s", jn(r.K_s)}, {"q_over_Ks_cos_phi", jn(r.q_over_Ks_cos_phi)}, {"cos_phi", o.cos_phi},
               {"phi_deg", phi_deg}, {"phi_from", phi_from},
               {"min_cluster", o.min_cluster}, {"link", o.link}, {"n_tips", r.tips.size()},
               {"tip_mean_length", jn(r.tip_mean_length)}, {"tip_mean_velocity", jn(r.tip_mean_velocity)},
               {"tip_mean_v_hat", jn(r.tip_mean_v_hat)}};
-    if (!warning.empty()) j["warning"] = warning;
+    if (!warnings.empty()) {
+      std::string w;
+      for (const std::string& x : warnings) w += (w.empty() ? "" : "; ") + x;
+      j["warning"] = w;
+    }
     j["section"] = json::array();
     for (const SectionStats& st : r.sections)
       j["section"].push_back({{"lo", st.lo}, {"hi", st.hi}, {"v_sec", st.v_sec}, {"v_chord", st.v_chord},

@@ -90,7 +90,9 @@ FrontTracker::FrontTracker(const FrontOptions& opt) : opt_(opt) {
   if (dot(o.flow_vector, o.flow_vector) == 0) {
     if (o.flow.axis == o.width_axis)
       throw std::invalid_argument(fmt::format(
-          "front tracking: the width axis ({}) must differ from the flow axis", "xyz"[o.width_axis]));
+          "front tracking: the width axis ({}) must differ from the flow axis (pfsph analyze front: "
+          "--width-axis, --flow-axis)",
+          "xyz"[o.width_axis]));
     axis_[o.flow.axis] = 1;
   } else {
     const double len = norm(o.flow_vector);
@@ -279,7 +281,12 @@ FrontResult FrontTracker::finish() const {
   std::vector<double> t_all;
   for (const auto& s : samples_) t_all.push_back(s.time);
   const bool has_plane = std::isfinite(o.plane);
-  if (has_plane) r.plane_distance = o.flow.sign * (o.plane - o.origin);  // (both along the axis)
+  if (has_plane) {
+    r.plane_distance = o.flow.sign * (o.plane - o.origin);  // (both along the axis)
+    // (a plane at the inlet up to rounding, e.g. -1.7e-18 m, is at it: 0, and upstream)
+    const double tol = std::max(1e-9 * o.dx, 1e-12 * std::max(std::abs(o.plane), std::abs(o.origin)));
+    if (std::abs(r.plane_distance) <= tol) r.plane_distance = 0;
+  }
   if (has_plane && !(r.plane_distance > 0))
     throw std::runtime_error(fmt::format(
         "front tracking: the arrival plane lies {:.6g} m from the inlet along the flow, not downstream of it "
