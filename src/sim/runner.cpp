@@ -556,9 +556,10 @@ class Run {
     // What the run found (warnings, not progress: printed with --quiet too, and in run.json).
     for (const auto& r : sim_->flows().source_reports(sim_->time()))
       if (r.shortfall_steps > 0)
-        end_warnings_.push_back(fmt::format("inflow '{}' found too few free sites on {} steps: injected {:.6g} of "
+        end_warnings_.push_back(fmt::format("inflow '{}' found too few free sites on {} step{}: injected {:.6g} of "
                                             "{:.6g} m^3 requested (see run.json)",
-                                            r.name, r.shortfall_steps, r.injected_volume, r.requested_volume));
+                                            r.name, r.shortfall_steps, r.shortfall_steps == 1 ? "" : "s",
+                                            r.injected_volume, r.requested_volume));
     // (escape = "remove" keeps a run going past particles thrown out; how many is said,
     // since a run that became unstable can lose most of its water this way)
     if (const std::uint64_t escaped = sim_->flows().escaped(); escaped > 0)
