@@ -3,7 +3,7 @@
 # wall exported with `pfsph export` (validation/cases/hurst-surface.toml, 128 x 128 nodes):
 # both walls (mated, so the same field, b + dx apart as particle centres) come back within
 # 0.05 of zeta = 0.75; the JSON has
-# the lattice; bad input exits 2 with a message.
+# the lattice; the default --normal y on them names --normal z; bad input exits 2 with a message.
 #
 # Usage (ctest does this): bash tests/cli_roughness_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -28,6 +28,22 @@ assert abs(up["zeta"] - lo["zeta"]) < 1e-9, (up["zeta"], lo["zeta"])  # mated wa
 # particle centres bounding the aperture: b/dx free sites between them, so b + dx apart
 assert abs(up["mean"] - lo["mean"] - 2.2e-3) < 1e-9, (up["mean"], lo["mean"])
 PY
+
+# The walls' heights lie along z: the default --normal y leaves columns empty, and the message
+# names the normal that covers them.
+set +e
+"$PFSPH" analyze roughness walls.csv > normal.log 2>&1; rc=$?
+set -e
+[[ $rc == 2 ]] && grep -q "no particle in column .* the heights are taken along y (--normal, y by default), but with --normal z every column holds a particle" normal.log \
+  || fail "default --normal y on the walls: rc $rc: $(cat normal.log)"
+# A 32 x 32 corner of it: the warning asks for what docs/analysis.md's threshold says (64 x 64).
+python3 - <<'PY'
+lines = open("walls.csv").read().splitlines()
+keep = [l for l in lines[2:] if float(l.split(",")[0]) < 32 * 2e-4 + 1e-9 and float(l.split(",")[1]) < 32 * 2e-4 + 1e-9]
+open("corner.csv", "w").write("\n".join(lines[:2] + keep) + "\n")
+PY
+"$PFSPH" analyze roughness corner.csv --normal z --no-periodic > corner.log 2>&1 || fail "corner: exit $?: $(cat corner.log)"
+grep -q "warning: 32 x 32 columns give few scales to fit .*; use 64 x 64 or more" corner.log || fail "corner: $(cat corner.log)"
 
 # Bad input: exit 2 with a message.
 printf 'x,y,z\n0,0,0\n' > one.csv

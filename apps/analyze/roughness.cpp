@@ -49,7 +49,25 @@ int analyze_roughness_cli(const RoughnessCli& c) {
   try {
     f = height_field_from_points(x, y, z, axis, dx, c.face);
   } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(c.file + ": " + e.what());
+    // A column without particles is often the wrong normal: a fracture's walls exported with
+    // the default y, their heights along z. Say which other normal covers every column.
+    std::string hint;
+    if (std::string(e.what()).find("no particle in column") != std::string::npos) {
+      for (int a = 0; a < 3; ++a) {
+        if (a == axis) continue;
+        try {
+          height_field_from_points(x, y, z, a, dx, c.face);
+          hint += fmt::format("{}--normal {}", hint.empty() ? "" : " or ", "xyz"[a]);
+        } catch (const std::invalid_argument&) {
+        }
+      }
+      const std::string along = fmt::format("; the heights are taken along {} (--normal{})", c.normal,
+                                            c.normal == "y" ? ", y by default" : "");
+      hint = hint.empty() ? along + ": is the surface's normal another axis?"
+                          : along + ", but with " + hint + " every column holds a particle: the surface's normal may "
+                                                           "be that axis";
+    }
+    throw std::runtime_error(c.file + ": " + e.what() + hint);
   }
   RoughnessOptions o;
   o.periodic = !c.no_periodic;
@@ -68,13 +86,14 @@ int analyze_roughness_cli(const RoughnessCli& c) {
               o.periodic ? "periodic" : "Hann window", spec.lo, spec.hi, spec.points, spec.zeta);
   std::printf("zeta (height-difference correlation, r %.4g..%.4g m): %.4f\n", hdc.lo, hdc.hi, hdc.zeta);
   // A Hurst exponent lies in (0, 1); outside it, or from a small sample, the fit says little
-  // (docs/analysis.md: 128 x 128 columns or more; the validation's walls are 200 x 200).
+  // (docs/analysis.md: fewer than 64 columns on a side warns; validation/cases/hurst-surface.toml
+  // has 128 x 128).
   std::vector<std::string> warnings;
   if (!(spec.zeta > 0 && spec.zeta < 1) || !(hdc.zeta > 0 && hdc.zeta < 1))
     warnings.push_back("a Hurst exponent lies between 0 and 1: this fit is not one");
   if (nmin < 64)
     warnings.push_back(fmt::format("{} x {} columns give few scales to fit (the spectrum's fit {} bins); "
-                                   "use 128 x 128 or more", f.nx, f.nz, spec.points));
+                                   "use 64 x 64 or more (128 x 128 measured zeta = 0.75 within 0.05)", f.nx, f.nz, spec.points));
   for (const auto& w : warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
   if (!c.json.empty()) {
     const nlohmann::json j = {{"file", c.file}, {"n_particles", x.size()}, {"nx", f.nx}, {"nz", f.nz},
