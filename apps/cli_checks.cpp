@@ -2,6 +2,7 @@
 #include "cli_checks.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fmt/format.h>
 #include <stdexcept>
 
@@ -88,6 +89,25 @@ int axis_option(const char* option, const std::string& text) {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(fmt::format("{} {}: {}", option, text, e.what()));
   }
+}
+
+// A path argument that must exist (cli_checks.hpp).
+void require_path(const std::string& option, const std::string& path, PathKind kind, const std::string& expected) {
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(path, ec);
+  std::string problem;
+  if (!std::filesystem::exists(st))
+    problem = ec && ec != std::errc::no_such_file_or_directory ? "cannot be read: " + ec.message()
+              : kind == PathKind::directory                   ? "no such directory"
+              : kind == PathKind::file                        ? "no such file"
+                                                              : "no such file or directory";
+  else if (kind == PathKind::file && std::filesystem::is_directory(st))
+    problem = "is a directory";
+  else if (kind == PathKind::directory && !std::filesystem::is_directory(st))
+    problem = "not a directory";
+  if (problem.empty()) return;
+  throw std::runtime_error(
+      fmt::format("{}{}: {} (expected {})", option.empty() ? "" : option + " ", path, problem, expected));
 }
 
 // --from after --to: an empty window, refused before the run is read.

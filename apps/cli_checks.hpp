@@ -37,6 +37,13 @@ extern const CLI::Validator kThreads;
 AxisDirection axis_direction_option(const char* option, const std::string& text);
 int axis_option(const char* option, const std::string& text);
 
+// A path argument that must exist (a file, a directory or either): else an error naming it
+// (after `option`, for an option's value) and `expected`, e.g. "out/x: no such file or
+// directory (expected a run directory holding snapshots.pvd, ...)". (CLI11's own checks name
+// the positional by its internal name: "run: Path does not exist".)
+enum class PathKind { any, file, directory };
+void require_path(const std::string& option, const std::string& path, PathKind kind, const std::string& expected);
+
 // --from after --to: an empty window, refused before the run is read.
 void check_window(double t_from, double t_to);
 

@@ -68,10 +68,9 @@ int main(int argc, char** argv) {
 
   RunOptions ro;
   auto* run = app.add_subcommand("run", "run a case file (or continue one with --restart DIR)");
-  run->add_option("case", ro.case_path, "case file (TOML)")->check(CLI::ExistingFile);
+  run->add_option("case", ro.case_path, "case file (TOML)");
   run->add_option("--out", ro.out_dir, "output directory (default out/<case name>)")->check(kNonEmpty);
-  run->add_option("--restart", ro.restart_dir, "continue the run in this output directory")
-      ->check(CLI::ExistingDirectory);
+  run->add_option("--restart", ro.restart_dir, "continue the run in this output directory");
   run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores)")->transform(kThreads);
   run->add_option("--set", ro.overrides, "override a case key: key=value (repeatable)");
   run->add_flag("--force", ro.force, "overwrite an earlier run in the output directory");
@@ -86,7 +85,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> check_over;
   int check_threads = 0;
   auto* check = app.add_subcommand("check", "validate a case file and estimate cost without running");
-  check->add_option("case", check_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  check->add_option("case", check_path, "case file (TOML)")->required();
   check->add_option("--set", check_over, "override a case key: key=value (repeatable)");
   check->add_option("--threads", check_threads, "OpenMP threads for the timing")->transform(kThreads);
   int check_ranks = 1;
@@ -95,7 +94,7 @@ int main(int argc, char** argv) {
 
   ExportOptions eo;
   auto* export_cmd = app.add_subcommand("export", "write the particles a case generates to a LAMMPS data, CSV or XYZ file");
-  export_cmd->add_option("case", eo.case_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  export_cmd->add_option("case", eo.case_path, "case file (TOML)")->required();
   export_cmd->add_option("--out", eo.out, "output file")->required()->check(kNonEmpty);
   export_cmd->add_option("--format", eo.format, "lammps, csv or xyz (default: from the --out extension)")
       ->check(CLI::IsMember({"lammps", "csv", "xyz"}));
@@ -111,8 +110,7 @@ int main(int argc, char** argv) {
   ContactAngleSeriesCli cas;
   ca->add_option("snapshot", snap,
                  "VTU snapshot, or a run directory (or its snapshots.pvd) for the angle over the run")
-      ->required()
-      ->check(CLI::ExistingPath);
+      ->required();
   ca->add_option("--case", case_file, "case file (default: the run's case.toml)");
   auto* sy = ca->add_option("--surface-y", surface_y, "height of the solid surface, m (default: top of the solid)")->check(kFinite);
   ca->add_option("--from", cas.t_from, "over a run: first snapshot time, s")->check(kFinite);
@@ -120,7 +118,7 @@ int main(int argc, char** argv) {
   ca->add_option("--json", json_out, "write the result as JSON");
   ca->add_option("--csv", csv_out, "write the result (over a run: one row per snapshot) as CSV");
   auto* dp = analyze->add_subcommand("droplet-pressure", "virial pressure (Eq. 4.15) and radius of a droplet");
-  dp->add_option("snapshot", snap, "VTU snapshot")->required()->check(CLI::ExistingFile);
+  dp->add_option("snapshot", snap, "VTU snapshot")->required();
   dp->add_option("--case", case_file, "case file (default: the run's case.toml)");
   dp->add_option("--core-fraction", fraction, "virial sphere radius as a fraction of R_eq (default 0.5)")
       ->check(range_check(0, 1, true, "in (0, 1] (the virial sphere lies inside the droplet)"));
@@ -129,7 +127,7 @@ int main(int argc, char** argv) {
   dp->add_option("--csv", csv_out, "write the result as CSV");
   FrontCli fc;
   auto* fr = analyze->add_subcommand("front", "fluid-front tracking in a fracture over a run's snapshots (Eq. 5.24-5.27)");
-  fr->add_option("run", fc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
+  fr->add_option("run", fc.run, "run directory (or its snapshots.pvd)")->required();
   CLI::Option* fr_flow = fr->add_option(
       "--flow-axis", fc.flow, "flow direction: axis with sign (default: down an inclined fracture's plane, else -y)");
   fr->add_option("--width-axis", fc.width, "axis across the fracture width (default x)");
@@ -169,7 +167,7 @@ int main(int argc, char** argv) {
   fr->add_option("--tips-csv", fc.tips_csv, "write the fingertip observations as CSV");
   SlidingCli sc;
   auto* sl = analyze->add_subcommand("sliding", "velocity, Ca and Bo of a sliding droplet over a run's snapshots (Eq. 4.28-4.30)");
-  sl->add_option("run", sc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
+  sl->add_option("run", sc.run, "run directory (or its snapshots.pvd)")->required();
   sl->add_option("--direction", sc.direction, "downhill direction: axis (e.g. x, -y) or a,b,c (default: from gravity and the surface)");
   sl->add_option("--alpha", sc.alpha, "inclination from the horizontal, deg (default: from direction and gravity)")
       ->check(range_check(0, 90, false, "from 0 to 90 (deg from the horizontal)"));
@@ -186,7 +184,7 @@ int main(int argc, char** argv) {
 
   RoughnessCli rc;
   auto* ro_cmd = analyze->add_subcommand("roughness", "Hurst exponent of a surface in a particle file (spec §6)");
-  ro_cmd->add_option("file", rc.file, "particle file (pfsph export: .csv, .xyz, LAMMPS .data)")->required()->check(CLI::ExistingFile);
+  ro_cmd->add_option("file", rc.file, "particle file (pfsph export: .csv, .xyz, LAMMPS .data)")->required();
   ro_cmd->add_option("--format", rc.format, "lammps, csv, xyz or auto (default: by extension)")
       ->check(CLI::IsMember({"auto", "lammps", "csv", "xyz"}));
   ro_cmd->add_option("--normal", rc.normal, "axis of the heights (default y)")->check(CLI::IsMember({"x", "y", "z"}));
@@ -199,7 +197,7 @@ int main(int argc, char** argv) {
 
   BandsCli bc;
   auto* vb = analyze->add_subcommand("velocity-bands", "fluid velocity in bands of distance from a plane (e.g. below an inflow source)");
-  vb->add_option("snapshot", bc.snapshot, "VTU snapshot")->required()->check(CLI::ExistingFile);
+  vb->add_option("snapshot", bc.snapshot, "VTU snapshot")->required();
   vb->add_option("--axis", bc.axis, "normal of the plane (default y)")->check(CLI::IsMember({"x", "y", "z"}));
   vb->add_option("--plane", bc.plane, "coordinate of the plane on that axis, m")->required()->check(kFinite);
   vb->add_option("--side", bc.side, "the bands lie below (default) or above the plane")->check(CLI::IsMember({"below", "above"}));
@@ -210,7 +208,7 @@ int main(int argc, char** argv) {
 
   InfiltrationCli ic;
   auto* inf = analyze->add_subcommand("infiltration", "matrix water, wetting front, water level, outflow and eta over a run (Ch. 6, Eq. 6.29)");
-  inf->add_option("run", ic.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
+  inf->add_option("run", ic.run, "run directory (or its snapshots.pvd)")->required();
   inf->add_option("--axis", ic.axis, "depth axis into the matrix, with a sign (default: along gravity)");
   inf->add_option("--surface", ic.surface, "matrix surface coordinate on that axis, m (default: top face of the porous particles)")
       ->check(kFinite);
@@ -228,7 +226,7 @@ int main(int argc, char** argv) {
 
   HeadProfileCli hc;
   auto* hp = analyze->add_subcommand("head-profile", "pressure-head profile of the matrix by layer along the vertical, and the water table (Ch. 6.3.1, Fig. 6.3)");
-  hp->add_option("run", hc.run, "run directory (or its snapshots.pvd)")->required()->check(CLI::ExistingPath);
+  hp->add_option("run", hc.run, "run directory (or its snapshots.pvd)")->required();
   hp->add_option("--axis", hc.axis, "the up direction, with a sign (default: against gravity)");
   hp->add_option("--at", hc.at, "snapshot times, s (the nearest snapshot each; default: every snapshot)")->check(kFinite);
   hp->add_option("--csv", hc.csv, "write the layers of every snapshot as CSV");
@@ -248,11 +246,24 @@ int main(int argc, char** argv) {
                            "other commands without mpirun\n");
     return 2;
   }
+  // The path arguments, with messages naming the path and what was expected (not CLI11's
+  // "run: Path does not exist", which names the positional by its internal name).
+  const std::string kCaseFile = "a case file (TOML)";
+  const std::string kRunDir = "a run directory holding snapshots.pvd, or its snapshots.pvd";
+  const std::string kSnapshot = "a snapshot .vtu";
   try {
     if (*run) {
       if (ro.case_path.empty() == ro.restart_dir.empty()) {
         if (Communicator::world().root())
           std::fprintf(stderr, "pfsph run: give either a case file or --restart DIR\n");
+        return 2;
+      }
+      try {
+        if (!ro.case_path.empty()) require_path("", ro.case_path, PathKind::file, kCaseFile);
+        if (!ro.restart_dir.empty())
+          require_path("--restart", ro.restart_dir, PathKind::directory, "the output directory of an earlier run");
+      } catch (const std::exception& e) {
+        if (Communicator::world().root()) std::fprintf(stderr, "pfsph: error: %s\n", e.what());
         return 2;
       }
       if (!max_wall.empty()) {
@@ -267,6 +278,17 @@ int main(int argc, char** argv) {
       }
       return run_case(ro);
     }
+    if (*check) require_path("", check_path, PathKind::file, kCaseFile);
+    if (*export_cmd) require_path("", eo.case_path, PathKind::file, kCaseFile);
+    if (*ca) require_path("", snap, PathKind::any, kSnapshot + ", or " + kRunDir);
+    if (*dp) require_path("", snap, PathKind::file, kSnapshot);
+    if (*vb) require_path("", bc.snapshot, PathKind::file, kSnapshot);
+    if (*fr) require_path("", fc.run, PathKind::any, kRunDir);
+    if (*sl) require_path("", sc.run, PathKind::any, kRunDir);
+    if (*inf) require_path("", ic.run, PathKind::any, kRunDir);
+    if (*hp) require_path("", hc.run, PathKind::any, kRunDir);
+    if (*ro_cmd)
+      require_path("", rc.file, PathKind::file, "a particle file: .csv, .xyz or LAMMPS .data, as pfsph export writes");
     if (*check) return check_case(check_path, check_over, check_threads, check_ranks);
     if (*export_cmd) return export_case(eo);
     if (*ca) {

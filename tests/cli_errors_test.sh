@@ -150,9 +150,9 @@ expect_bad option-core-fraction "--core-fraction: expected a number in (0, 1]" -
 expect_bad option-sliding-dx "--dx: expected a number > 0, got -1e-4" -- "$PFSPH" analyze sliding . --dx -1e-4
 expect_bad option-aperture "--aperture: expected a number, got 'wide'" -- "$PFSPH" analyze front . --aperture wide
 
-expect_bad missing-file "no-such-case.toml" -- run no-such-case.toml --out out-missing-file
-expect_bad check-missing-file "no-such-case.toml" -- "$PFSPH" check no-such-case.toml
-expect_bad restart-missing-dir "no-such-run" -- "$PFSPH" run --restart no-such-run --quiet
+expect_bad missing-file "no-such-case.toml: no such file (expected a case file (TOML))" -- run no-such-case.toml --out out-missing-file
+expect_bad check-missing-file "no-such-case.toml: no such file (expected a case file (TOML))" -- "$PFSPH" check no-such-case.toml
+expect_bad restart-missing-dir "--restart no-such-run: no such directory (expected the output directory of an earlier run)" -- "$PFSPH" run --restart no-such-run --quiet
 mkdir not-a-run
 expect_bad restart-not-a-run "not-a-run" "case.toml" -- "$PFSPH" run --restart not-a-run --quiet
 # a run directory without a checkpoint (e.g. killed -9 before the first one)
