@@ -22,14 +22,14 @@ grep -q "^estimated run time: .* or more (at the initial state: the Richards sta
     > run.log 2>&1 || fail "run exited $?: $(tail -3 run.log)"
 "$PFSPH" analyze infiltration col --wet 0.627 --json inf.json --csv inf.csv --series-csv out.csv > inf.log \
     || fail "analyze exited $?: $(cat inf.log)"
-grep -q "depth axis: -y into the matrix, surface at y = " inf.log || fail "unexpected surface: $(cat inf.log)"
+grep -q "depth axis: -y into the matrix, surface at y = 0 m;" inf.log || fail "unexpected surface: $(cat inf.log)"
 grep -q "no outflow" inf.log || fail "unexpected outflow line: $(cat inf.log)"
 python3 - <<'PY' || fail "measured: $(cat inf.log)"
 import csv, json
 j = json.load(open("inf.json"))
 s = j["snapshots"]
 assert len(s) == 4, len(s)
-assert j["depth_axis"] == "-y" and abs(j["surface"]) < 1e-12, (j["depth_axis"], j["surface"])
+assert j["depth_axis"] == "-y" and j["surface"] == 0, (j["depth_axis"], j["surface"])  # (exactly: 1e-19 is 0)
 assert j["arrival"] is None and j["eta_final"] is None, (j["arrival"], j["eta_final"])
 assert abs(s[0]["level"] - 0.010) < 1e-12, s[0]["level"]          # 5 layers of 2 mm
 assert s[0]["depth_max"] == 0 and s[0]["n_porous"] == 1536, s[0]

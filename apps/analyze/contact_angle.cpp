@@ -73,7 +73,7 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
   o.dx = cfg.dx;
   o.h = cfg.h;
   if (surface_given) o.surface_y = surface_y;
-  else if (top > -1e300) o.surface_y = top + 0.5 * cfg.dx;  // top of the solid's lattice cells
+  else if (top > -1e300) o.surface_y = lattice_zero(top + 0.5 * cfg.dx, cfg.dx);  // top of the solid's lattice cells
   else throw std::runtime_error(snap_path + ": no solid particles; pass --surface-y");
   contact_angle_frame(cfg, o);
   ContactAngle a;
@@ -132,7 +132,7 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     for (std::size_t i = 0; i < s.position.size(); ++i)
       if (s.type[i] != 0) top = std::max(top, s.position[i].y);
     if (top > -1e300) {
-      o.surface_y = top + 0.5 * cfg.dx;  // top of the solid's lattice cells
+      o.surface_y = lattice_zero(top + 0.5 * cfg.dx, cfg.dx);  // top of the solid's lattice cells
       surface_known = true;
     }
   };

@@ -69,7 +69,8 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
             hi[a] = std::max(hi[a], s.position[i][lat[a]]);
           }
         }
-        o.surface = std::isfinite(c.surface) ? o.down.sign * c.surface : top - 0.5 * o.dx;
+        // (top - dx/2 of a lattice at 0 is 1e-19 or so, not 0: within 1e-9 dx of 0 it is 0)
+        o.surface = std::isfinite(c.surface) ? o.down.sign * c.surface : lattice_zero(top - 0.5 * o.dx, o.dx);
         const std::array<bool, 3> per = case_periodic(run);
         for (int a = 0; a < 2; ++a) {
           const bool periodic = per[lat[a]];
@@ -118,11 +119,12 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   if (out.samples.empty() && samples.empty())
     throw std::runtime_error(t.path + ": no rows (and --no-snapshots): nothing to report");
   const char ax = "xyz"[o.down.axis];
+  const double surface = o.down.sign * o.surface + 0.0;  // (the coordinate; + 0.0: 0, not -0)
   std::printf("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
   if (!samples.empty()) {
     const double area = (o.lateral_hi[0] - o.lateral_lo[0]) * (o.lateral_hi[1] - o.lateral_lo[1]);
     std::printf("depth axis: %s%c into the matrix, surface at %c = %.6g m; plan area %.6g m^2; wetted: Se >= %.3g\n",
-                o.down.sign > 0 ? "+" : "-", ax, ax, o.down.sign * o.surface, area, o.wet_saturation);
+                o.down.sign > 0 ? "+" : "-", ax, ax, surface, area, o.wet_saturation);
     std::printf("%11s %11s %11s %9s %9s %11s %11s %11s %11s\n", "time [s]", "fluid [m3]", "matrix [m3]", "Se_mean",
                 "wet", "depth [m]", "depth_mean", "level [m]", "level_max");
     for (const auto& s : samples)
@@ -172,7 +174,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     auto jnum = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
     nlohmann::json j;
     j["depth_axis"] = fmt::format("{}{}", o.down.sign > 0 ? "+" : "-", ax);
-    j["surface"] = samples.empty() ? nlohmann::json() : jnum(o.down.sign * o.surface);
+    j["surface"] = samples.empty() ? nlohmann::json() : jnum(surface);
     j["wet_saturation"] = o.wet_saturation;
     j["arrival"] = jnum(out.arrival);
     j["arrival_after"] = jnum(out.arrival_after);

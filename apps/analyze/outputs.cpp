@@ -70,6 +70,8 @@ void write_outputs(const nlohmann::json& j, const std::string& json_path, const 
   }
 }
 
+double lattice_zero(double v, double dx) { return std::abs(v) <= 1e-9 * std::abs(dx) ? 0.0 : v; }
+
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
 
 }  // namespace pfsph::cli

@@ -23,6 +23,10 @@ void check_outputs(const std::vector<std::pair<std::string, std::string>>& outpu
 // its warning); an empty path is not written.
 void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path);
 
+// A coordinate computed from lattice positions (a sum of offsets: 8.8e-20 where 0 is meant)
+// as 0 when it lies within 1e-9 dx of 0; else v.
+double lattice_zero(double v, double dx);
+
 // v as the shortest text that reads back the same, "nan" when it is not finite.
 std::string num(double v);
 
