@@ -4,7 +4,11 @@
 #      every analyze command, run, run --restart, check and export (not CLI11's "run: Path
 #      does not exist");
 #  (b) a surface at the lattice's 0 (a sum of offsets: 8.8e-20) is printed and written as 0
-#      by infiltration and contact-angle (the first 3 ms of a droplet on a sandstone block).
+#      by infiltration and contact-angle (the first 3 ms of a droplet on a sandstone block);
+#  on a Richards-only column over a held-head (fixed_head) bottom (864 particles, 20 s):
+#  (c) infiltration's and head-profile's --axis against (head-profile: along) or across the
+#      run's gravity: a warning naming --axis and g, on stderr and in the JSON's `warning`;
+#      none for the default or a right --axis.
 #
 # Usage (ctest does this): bash tests/cli_analyze_walkthrough_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -14,6 +18,7 @@ e2e_setup cli-analyze-walkthrough "$@"
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
 step() { echo "--- $*"; }
+PY=/usr/bin/python3
 # expect_error LABEL TEXT... -- COMMAND...: exit 2 and every TEXT in its stderr
 expect_error() {
   local label=$1 texts=() t
@@ -25,6 +30,9 @@ expect_error() {
     grep -qF -- "$t" "$label.err" || fail "$label: expected '$t' in: $(cat "$label.err")"
   done
 }
+# no_warning LABEL: nothing on LABEL's stderr
+no_warning() { [[ ! -s $1.err ]] || fail "$1: unexpected stderr: $(cat "$1.err")"; }
+jkey() { $PY -c "import json, sys; print(json.load(open(sys.argv[1])).get(sys.argv[2]))" "$1" "$2"; }
 
 step "(a) a missing path names itself and what was expected"
 RUNDIR="(expected a run directory holding snapshots.pvd, or its snapshots.pvd)"
@@ -111,5 +119,75 @@ grep -q "^surface y: 0 m$" ca-drop.out || fail "(b) contact-angle's surface: $(c
 grep -q '"surface_y": 0.0' ca-drop.json || fail "(b) ca-drop.json's surface_y: $(grep surface ca-drop.json)"
 expect_rc 0 ca-run "$PFSPH" analyze contact-angle drop
 grep -q "^surface y: 0 m;" ca-run.out || fail "(b) contact-angle over the run: $(cat ca-run.out)"
+
+cat > column.toml <<'EOF'
+[case]
+name = "held-column"
+[domain]
+lo = [0.0, 0.0, -0.02]
+hi = [0.02, 0.02, 0.25]
+[particles]
+dx = 5.0e-3
+h_factor = 3.42
+[physics]
+navier_stokes = false
+[[material]]
+name = "sandstone"
+porous = true
+theta_s = 0.186
+theta_r = 0.01
+K_s = 6.39e-6
+S_s = 3.09e-6
+vg_alpha = 1.0
+vg_n = 2.0
+[gravity]
+g = [0.0, 0.0, -9.81]
+[time]
+end = 20.0
+[output]
+snapshot_every = 5.0
+series_every = 10
+[[body]]
+name = "held-bottom"
+kind = "solid"
+material = "sandstone"
+lo = [0.0, 0.0, -0.02]
+hi = [0.02, 0.02, 0.0]
+fixed_head = true
+psi = 0.0
+[[body]]
+name = "column"
+kind = "solid"
+material = "sandstone"
+lo = [0.0, 0.0, 0.0]
+hi = [0.02, 0.02, 0.25]
+psi = -1.0
+EOF
+expect_rc 0 col "$PFSPH" run column.toml --out col --threads 1 --quiet
+
+step "(c) --axis against or across gravity"
+expect_rc 0 inf-default "$PFSPH" analyze infiltration col --json inf-default.json
+no_warning inf-default
+[[ $(jkey inf-default.json warning) == None ]] || fail "(c) a warning for the default axis"
+expect_rc 0 inf-right "$PFSPH" analyze infiltration col --axis -z
+no_warning inf-right
+expect_rc 0 inf-up "$PFSPH" analyze infiltration col --axis +z --json inf-up.json
+grep -qF "pfsph: warning: --axis +z: points against the run's gravity (0, 0, -9.81), expected the depth axis into the matrix, along gravity (-z, the default)" \
+  inf-up.err || fail "(c) infiltration --axis +z: $(cat inf-up.err)"
+[[ $(jkey inf-up.json warning) == "--axis +z: points against"* ]] || fail "(c) inf-up.json: no warning"
+expect_rc 0 inf-across "$PFSPH" analyze infiltration col --axis x
+grep -qF "pfsph: warning: --axis x: perpendicular to the run's gravity (0, 0, -9.81)" inf-across.err ||
+  fail "(c) infiltration --axis x: $(cat inf-across.err)"
+expect_rc 0 hp-default "$PFSPH" analyze head-profile col
+no_warning hp-default
+expect_rc 0 hp-right "$PFSPH" analyze head-profile col --axis +z
+no_warning hp-right
+expect_rc 0 hp-down "$PFSPH" analyze head-profile col --axis -z --json hp-down.json
+grep -qF "pfsph: warning: --axis -z: points along the run's gravity (0, 0, -9.81), expected the up direction, against gravity (+z, the default)" \
+  hp-down.err || fail "(c) head-profile --axis -z: $(cat hp-down.err)"
+[[ $(jkey hp-down.json warning) == "--axis -z: points along"* ]] || fail "(c) hp-down.json: no warning"
+expect_rc 0 hp-across "$PFSPH" analyze head-profile col --axis -y
+grep -qF "pfsph: warning: --axis -y: perpendicular to the run's gravity (0, 0, -9.81)" hp-across.err ||
+  fail "(c) head-profile --axis -y: $(cat hp-across.err)"
 
 echo "cli-analyze-walkthrough: ok"

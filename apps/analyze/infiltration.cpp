@@ -39,6 +39,17 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   o.wet_saturation = c.wet;
   const double rho0 = case_number(run, "particles", "rho0", 1000, /*positive=*/true);
   o.down = axis_or_gravity(c.axis, run, /*up=*/false);
+  std::vector<std::string> warnings;
+  if (std::string w = axis_gravity_warning(
+          c.axis, run, /*up=*/false, "the depth axis into the matrix, along gravity",
+          "the default surface is then the matrix's lower face, depths run upward and the water level counts the "
+          "water below the matrix",
+          "the default surface is then a side face of the matrix, depths run sideways and the water level counts "
+          "the water beside it");
+      !w.empty()) {
+    std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    warnings.push_back(std::move(w));
+  }
   int lat[2] = {o.down.axis == 0 ? 1 : 0, o.down.axis == 2 ? 1 : 2};
 
   std::vector<InfiltrationSample> samples;
@@ -185,6 +196,11 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     j["outflow_mass"] = rho0 * last.outflow;
     j["requested_volume"] = last.requested;
     j["max_abs_drift"] = out.max_abs_drift;
+    if (!warnings.empty()) {
+      std::string w;
+      for (const std::string& x : warnings) w += (w.empty() ? "" : "; ") + x;
+      j["warning"] = w;
+    }
     j["snapshots"] = nlohmann::json::array();
     for (const auto& s : samples)
       j["snapshots"].push_back({{"time", s.time}, {"n_fluid", s.n_fluid}, {"n_porous", s.n_porous}, {"n_wet", s.n_wet},

@@ -356,12 +356,10 @@ RunSeries case_at(const RunSeries& r, double t) {
   return v;
 }
 
-// `text` (an axis with a sign), or else the axis of gravity's largest component pointing along
-// gravity (down) or against it (up); an error without gravity. Gravity: at the last snapshot's
-// time (a gravity.g_schedule, e.g. g switched on after a start at g = 0: static g alone would
-// be 0), or, when it is 0 there, the first nonzero point of the schedule.
-AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, bool up) {
-  if (!text.empty()) return axis_direction_option("--axis", text);
+// The gravity a run's default axis follows: at the last snapshot's time (a gravity.g_schedule,
+// e.g. g switched on after a start at g = 0: static g alone would be 0), or, when it is 0
+// there, the first nonzero point of the schedule; 0 when the run has none.
+Vec3 run_gravity(const RunSeries& run) {
   const double t_last = run.snapshots.back().first;
   const RunSeries then = case_at(run, t_last);
   Vec3 g = case_gravity_at(then, t_last);
@@ -369,11 +367,42 @@ AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, boo
     for (std::size_t k = 0; k < pts.size() && !(norm(g) > 0); ++k)
       if (pts[k].is_array() && !pts[k].empty() && pts[k][0].is_number())
         g = case_gravity_at(then, pts[k][0].get<double>());
+  return g;
+}
+
+// `text` (an axis with a sign), or else the axis of gravity's largest component pointing along
+// gravity (down) or against it (up); an error without gravity (run_gravity).
+AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, bool up) {
+  if (!text.empty()) return axis_direction_option("--axis", text);
+  const Vec3 g = run_gravity(run);
   int a = 0;
   for (int k = 1; k < 3; ++k) if (std::abs(g[k]) > std::abs(g[a])) a = k;
   if (!(std::abs(g[a]) > 0)) throw std::runtime_error("the run has no gravity (gravity.g and its schedule are 0): pass --axis");
   const double down = g[a] < 0 ? -1.0 : 1.0;
   return {a, up ? -down : down};
+}
+
+// A given --axis that points the wrong way under the run's gravity (run_gravity): against it
+// for a down axis (up = false) or along it for an up axis, or across it. Empty: no such
+// thing, no --axis or no gravity. (A warning, not an error: a run may really be measured so.)
+std::string axis_gravity_warning(const std::string& text, const RunSeries& run, bool up, const char* meant,
+                                 const char* consequence_against, const char* consequence_across) {
+  if (text.empty()) return "";
+  const Vec3 g = run_gravity(run);
+  const double gn = norm(g);
+  if (!(gn > 0)) return "";
+  const AxisDirection a = axis_direction_option("--axis", text);
+  const double along = a.sign * g[a.axis] / gn;  // the axis's unit vector . g / |g|
+  const AxisDirection want = axis_or_gravity("", run, up);
+  const std::string want_text = fmt::format("{}{}", want.sign > 0 ? "+" : "-", "xyz"[want.axis]);
+  const std::string g_text = fmt::format("({:g}, {:g}, {:g})", g.x, g.y, g.z);
+  if (std::abs(along) <= 1e-12)
+    return fmt::format("--axis {}: perpendicular to the run's gravity {}, expected {} ({}, the default): {}", text,
+                       g_text, meant, want_text, consequence_across);
+  if (up ? along > 0 : along < 0)
+    return fmt::format("--axis {}: points {} the run's gravity {}, expected {} ({}, the default): {}", text,
+                       up ? "along" : "against", g_text, meant, want_text, consequence_against);
+  return "";
 }
 
 // Porous flags of a snapshot's particles from the run's materials (run.json: material[k].porous).

@@ -121,11 +121,22 @@ double case_number_at(const RunSeries& r, const char* a, const char* b, double t
 // snapshot list) holding case.toml with the overrides of that time.
 RunSeries case_at(const RunSeries& r, double t);
 
+// The gravity a run's default axis follows: at the last snapshot's time (a gravity.g_schedule,
+// e.g. g switched on after a start at g = 0: static g alone would be 0), or, when it is 0
+// there, the first nonzero point of the schedule; 0 when the run has none.
+Vec3 run_gravity(const RunSeries& run);
+
 // `text` (an axis with a sign), or else the axis of gravity's largest component pointing along
-// gravity (down) or against it (up); an error without gravity. Gravity: at the last snapshot's
-// time (a gravity.g_schedule, e.g. g switched on after a start at g = 0: static g alone would
-// be 0), or, when it is 0 there, the first nonzero point of the schedule.
+// gravity (down) or against it (up); an error without gravity (run_gravity).
 AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, bool up);
+
+// The warning for a given --axis `text` that points the wrong way under the run's gravity
+// (run_gravity): against gravity for a down axis (up = false), along it for an up axis (the
+// axis's unit vector . g > 0), or perpendicular to it; `meant` says what the axis should be,
+// the consequences what the results then are. Empty when there is no such thing, no --axis
+// or no gravity. (A warning, not an error: a run may really be measured so.)
+std::string axis_gravity_warning(const std::string& text, const RunSeries& run, bool up, const char* meant,
+                                 const char* consequence_against, const char* consequence_across);
 
 // Porous flags of a snapshot's particles from the run's materials (run.json: material[k].porous).
 std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run);
