@@ -217,7 +217,7 @@ int main(int argc, char** argv) {
   inf->add_option("--lateral-lo", ic.lat_lo, "plan extent start on the two other axes, m (default: periodic domain or matrix extent)")
       ->expected(2)->check(kFinite);
   inf->add_option("--lateral-hi", ic.lat_hi, "plan extent end, m")->expected(2)->check(kFinite);
-  inf->add_option("--at", ic.at, "also report eta at this time, s")->check(kFinite);
+  inf->add_option("--at", ic.at, "also report eta at this time, s (within series.csv's times)")->check(kFinite);
   inf->add_option("--Q", ic.Q, "injection rate, m^3/s: eta from Q t instead of the sources' requested volume")->check(kNonNegative);
   inf->add_flag("--no-snapshots", ic.no_snapshots, "series.csv only (outflow, eta, arrival)");
   inf->add_option("--csv", ic.csv, "write the per-snapshot table as CSV");
@@ -228,7 +228,7 @@ int main(int argc, char** argv) {
   auto* hp = analyze->add_subcommand("head-profile", "pressure-head profile of the matrix by layer along the vertical, and the water table (Ch. 6.3.1, Fig. 6.3)");
   hp->add_option("run", hc.run, "run directory (or its snapshots.pvd)")->required();
   hp->add_option("--axis", hc.axis, "the up direction, with a sign (default: against gravity)");
-  hp->add_option("--at", hc.at, "snapshot times, s (the nearest snapshot each; default: every snapshot)")->check(kFinite);
+  hp->add_option("--at", hc.at, "snapshot times, s (the nearest snapshot each, within the run's times; default: every snapshot)")->check(kFinite);
   hp->add_option("--csv", hc.csv, "write the layers of every snapshot as CSV");
   hp->add_option("--json", hc.json, "write everything as JSON");
 

@@ -8,7 +8,10 @@
 #  on a Richards-only column over a held-head (fixed_head) bottom (864 particles, 20 s):
 #  (c) infiltration's and head-profile's --axis against (head-profile: along) or across the
 #      run's gravity: a warning naming --axis and g, on stderr and in the JSON's `warning`;
-#      none for the default or a right --axis.
+#      none for the default or a right --axis;
+#  (d) --at outside the run's times by more than half an interval: exit 2 naming --at and the
+#      range (head-profile: the snapshots, infiltration: series.csv's rows); within it:
+#      accepted; two head-profile --at times picking one snapshot: listed once, a warning.
 #
 # Usage (ctest does this): bash tests/cli_analyze_walkthrough_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -189,5 +192,27 @@ grep -qF "pfsph: warning: --axis -z: points along the run's gravity (0, 0, -9.81
 expect_rc 0 hp-across "$PFSPH" analyze head-profile col --axis -y
 grep -qF "pfsph: warning: --axis -y: perpendicular to the run's gravity (0, 0, -9.81)" hp-across.err ||
   fail "(c) head-profile --axis -y: $(cat hp-across.err)"
+
+step "(d) --at and the run's time range"
+# snapshots at 0, 5, ..., 20 s: up to 2.5 s beyond either end picks the end one
+expect_error hp-late "--at 23: outside the run's time range: the snapshots of col/snapshots.pvd run from 0 to 20 s" -- \
+  "$PFSPH" analyze head-profile col --at 5 23
+expect_error hp-early "--at -3: outside the run's time range" "more than half an interval before the first" -- \
+  "$PFSPH" analyze head-profile col --at -3
+expect_rc 0 hp-edge "$PFSPH" analyze head-profile col --at -2 22 --json hp-edge.json
+no_warning hp-edge
+$PY -c "import json; t = [s['time'] for s in json.load(open('hp-edge.json'))['snapshots']]; assert t == [0, 20], t" ||
+  fail "(d) --at -2 22: $(cat hp-edge.out)"
+expect_rc 0 hp-twice "$PFSPH" analyze head-profile col --at 20 21 10 --json hp-twice.json
+grep -qF "pfsph: warning: --at 20 and --at 21 pick the same snapshot, col/snapshots/" hp-twice.err ||
+  fail "(d) no warning for a snapshot picked twice: $(cat hp-twice.err)"
+$PY -c "import json; t = [s['time'] for s in json.load(open('hp-twice.json'))['snapshots']]; assert t == [20, 10], t" ||
+  fail "(d) --at 20 21 10: $(cat hp-twice.out)"
+[[ $(grep -c "^ *20 " hp-twice.out) -eq 1 ]] || fail "(d) the snapshot at 20 s printed more than once: $(cat hp-twice.out)"
+# infiltration's --at interpolates eta between series.csv's rows (every 10 steps): one beyond them is refused
+expect_error inf-late "--at 25: outside the run's time range: the rows of col/series.csv run from 0 to 20" -- \
+  "$PFSPH" analyze infiltration col --at 25
+expect_rc 0 inf-at "$PFSPH" analyze infiltration col --at 10
+grep -q "^eta at t = 10 s: " inf-at.out || fail "(d) infiltration --at 10: $(cat inf-at.out)"
 
 echo "cli-analyze-walkthrough: ok"

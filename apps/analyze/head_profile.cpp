@@ -41,11 +41,24 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
   if (c.at.empty()) {
     for (std::size_t k = 0; k < run.snapshots.size(); ++k) picked.push_back(k);
   } else {
+    // Each --at time: the nearest snapshot, within the run's snapshot times (beyond half a
+    // snapshot interval outside them: an error); two times that pick the same snapshot give it once.
+    std::vector<double> times;
+    for (const auto& sn : run.snapshots) times.push_back(sn.first);
+    std::vector<double> picked_by;  // the --at time that picked each
     for (double t : c.at) {
+      clamp_to_times("--at", t, times, "the snapshots of " + run.pvd);
       std::size_t best = 0;
       for (std::size_t k = 1; k < run.snapshots.size(); ++k)
         if (std::abs(run.snapshots[k].first - t) < std::abs(run.snapshots[best].first - t)) best = k;
+      const auto same = std::find(picked.begin(), picked.end(), best);
+      if (same != picked.end()) {
+        warn(fmt::format("--at {:g} and --at {:g} pick the same snapshot, {} (t = {:g} s): it is listed once",
+                         picked_by[same - picked.begin()], t, run.snapshots[best].second, run.snapshots[best].first));
+        continue;
+      }
       picked.push_back(best);
+      picked_by.push_back(t);
     }
   }
   // (before the table's head: a run without a porous material has no matrix to profile)

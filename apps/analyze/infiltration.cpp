@@ -129,6 +129,17 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                                            column("water_matrix"), column("water_drift"), c.Q);
   if (out.samples.empty() && samples.empty())
     throw std::runtime_error(t.path + ": no rows (and --no-snapshots): nothing to report");
+  // --at: a time of the series' rows (interpolated between two), as head-profile's --at is
+  // one of the snapshots': beyond half a row interval outside them it is an error, within
+  // that the end row's eta.
+  double at = c.at;
+  if (std::isfinite(c.at)) {
+    if (out.samples.empty())
+      throw std::runtime_error(fmt::format("--at {:g}: {} has no rows: no eta to interpolate", c.at, t.path));
+    std::vector<double> times;
+    for (const OutflowSample& s : out.samples) times.push_back(s.time);
+    at = clamp_to_times("--at", c.at, times, "the rows of " + t.path);
+  }
   const char ax = "xyz"[o.down.axis];
   const double surface = o.down.sign * o.surface + 0.0;  // (the coordinate; + 0.0: 0, not -0)
   std::printf("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
@@ -152,7 +163,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   if (!out.samples.empty())
     std::printf("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
               last.time, last.requested, last.injected, last.outflow, rho0 * last.outflow, num(last.eta).c_str());
-  const double eta_t = std::isfinite(c.at) ? eta_at(out, c.at) : NAN;
+  const double eta_t = std::isfinite(c.at) ? eta_at(out, at) : NAN;
   if (std::isfinite(c.at)) std::printf("eta at t = %.6g s: %s\n", c.at, num(eta_t).c_str());
   std::printf("water balance: max |drift| %.3g\n", out.max_abs_drift);
 

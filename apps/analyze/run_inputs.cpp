@@ -1,6 +1,7 @@
 // What the analyze commands read (run_inputs.hpp).
 #include "analyze/run_inputs.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fmt/format.h>
@@ -403,6 +404,24 @@ std::string axis_gravity_warning(const std::string& text, const RunSeries& run, 
     return fmt::format("--axis {}: points {} the run's gravity {}, expected {} ({}, the default): {}", text,
                        up ? "along" : "against", g_text, meant, want_text, consequence_against);
   return "";
+}
+
+// A time option's value t against the times of a run (run_inputs.hpp).
+double clamp_to_times(const char* option, double t, std::vector<double> times, const std::string& what) {
+  if (times.empty()) throw std::runtime_error(fmt::format("{} {:g}: {}: none", option, t, what));
+  std::sort(times.begin(), times.end());
+  const std::size_t n = times.size();
+  const double lo = times.front(), hi = times.back();
+  const double tiny = 1e-9 * std::max({1.0, std::abs(lo), std::abs(hi)});
+  const double below = n > 1 ? 0.5 * (times[1] - times[0]) : 0, above = n > 1 ? 0.5 * (times[n - 1] - times[n - 2]) : 0;
+  if (t < lo - below - tiny || t > hi + above + tiny)
+    throw std::runtime_error(
+        n == 1 ? fmt::format("{} {:g}: outside the run's time range: {} lie at {:g} s alone: expected that time",
+                             option, t, what, lo)
+               : fmt::format("{} {:g}: outside the run's time range: {} run from {:g} to {:g} s, and {:g} s lies "
+                             "more than half an interval {} the {}: expected a time in that range",
+                             option, t, what, lo, hi, t, t < lo ? "before" : "after", t < lo ? "first" : "last"));
+  return std::clamp(t, lo, hi);
 }
 
 // Porous flags of a snapshot's particles from the run's materials (run.json: material[k].porous).

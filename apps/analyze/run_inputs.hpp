@@ -138,6 +138,12 @@ AxisDirection axis_or_gravity(const std::string& text, const RunSeries& run, boo
 std::string axis_gravity_warning(const std::string& text, const RunSeries& run, bool up, const char* meant,
                                  const char* consequence_against, const char* consequence_across);
 
+// A time option's value t (`--at`) against the times of a run (its snapshots', its series
+// rows; `what` names them): an error naming the option, `what` and their range when t lies
+// outside [first, last] by more than half the interval next to that end (with one time: by
+// more than 1e-9 of it); else t, moved onto [first, last].
+double clamp_to_times(const char* option, double t, std::vector<double> times, const std::string& what);
+
 // Porous flags of a snapshot's particles from the run's materials (run.json: material[k].porous).
 std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run);
 
