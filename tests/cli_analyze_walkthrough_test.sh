@@ -11,7 +11,9 @@
 #      none for the default or a right --axis;
 #  (d) --at outside the run's times by more than half an interval: exit 2 naming --at and the
 #      range (head-profile: the snapshots, infiltration: series.csv's rows); within it:
-#      accepted; two head-profile --at times picking one snapshot: listed once, a warning.
+#      accepted; two head-profile --at times picking one snapshot: listed once, a warning;
+#  (e) infiltration reports the water the held-head boundary supplied (series.csv's
+#      water_boundary_in) in its text, --series-csv and --json; a run without one does not.
 #
 # Usage (ctest does this): bash tests/cli_analyze_walkthrough_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -214,5 +216,25 @@ expect_error inf-late "--at 25: outside the run's time range: the rows of col/se
   "$PFSPH" analyze infiltration col --at 25
 expect_rc 0 inf-at "$PFSPH" analyze infiltration col --at 10
 grep -q "^eta at t = 10 s: " inf-at.out || fail "(d) infiltration --at 10: $(cat inf-at.out)"
+
+step "(e) the water the held-head boundary supplied"
+expect_rc 0 dry "$PFSPH" run column.toml --out dry --threads 1 --quiet --set body.held-bottom.fixed_head=false
+expect_rc 0 inf-held "$PFSPH" analyze infiltration col --series-csv held.csv --json held.json
+grep -q "^held-head (fixed_head) boundary: water in [0-9.e-]* m^3 up to t = 20 s (series.csv water_boundary_in" \
+  inf-held.out || fail "(e) no held-head line: $(cat inf-held.out)"
+$PY - <<'PY' || fail "(e) water_boundary_in not carried on"
+import csv, json
+run = list(csv.DictReader(open("col/series.csv")))
+out = list(csv.DictReader(open("held.csv")))
+assert len(out) == len(run) and "water_boundary_in" in out[0], list(out[0])
+assert all(float(a["water_boundary_in"]) == float(b["water_boundary_in"]) for a, b in zip(out, run))
+last = float(run[-1]["water_boundary_in"])
+assert last > 0, last                                  # the wet bottom fed the dry column
+assert json.load(open("held.json"))["water_boundary_in"] == last
+PY
+expect_rc 0 inf-dry "$PFSPH" analyze infiltration dry --series-csv dry.csv --json dry.json
+! grep -q "held-head" inf-dry.out || fail "(e) a held-head line without a held boundary: $(cat inf-dry.out)"
+! head -1 dry.csv | grep -q water_boundary_in || fail "(e) dry.csv has water_boundary_in"
+[[ $(jkey dry.json water_boundary_in) == None ]] || fail "(e) dry.json has water_boundary_in"
 
 echo "cli-analyze-walkthrough: ok"

@@ -140,6 +140,13 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     for (const OutflowSample& s : out.samples) times.push_back(s.time);
     at = clamp_to_times("--at", c.at, times, "the rows of " + t.path);
   }
+  // The water held-head (fixed_head) boundaries supplied: series.csv's water_boundary_in (m^3,
+  // cumulative; negative where they drained the matrix), when the run has such a boundary.
+  std::vector<double> boundary_in;
+  if (t.column("water_boundary_in") >= 0) {
+    boundary_in = column("water_boundary_in");
+    if (std::all_of(boundary_in.begin(), boundary_in.end(), [](double v) { return v == 0; })) boundary_in.clear();
+  }
   const char ax = "xyz"[o.down.axis];
   const double surface = o.down.sign * o.surface + 0.0;  // (the coordinate; + 0.0: 0, not -0)
   std::printf("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
@@ -163,6 +170,13 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   if (!out.samples.empty())
     std::printf("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
               last.time, last.requested, last.injected, last.outflow, rho0 * last.outflow, num(last.eta).c_str());
+  if (!boundary_in.empty()) {
+    const double most = *std::max_element(boundary_in.begin(), boundary_in.end());
+    const std::string peak = most > boundary_in.back() ? fmt::format(", most {:.6g} m^3 before", most) : "";
+    std::printf("held-head (fixed_head) boundary: water in %.6g m^3 up to t = %.6g s (series.csv water_boundary_in; "
+                "negative: it drained the matrix%s)\n",
+                boundary_in.back(), last.time, peak.c_str());
+  }
   const double eta_t = std::isfinite(c.at) ? eta_at(out, at) : NAN;
   if (std::isfinite(c.at)) std::printf("eta at t = %.6g s: %s\n", c.at, num(eta_t).c_str());
   std::printf("water balance: max |drift| %.3g\n", out.max_abs_drift);
@@ -183,12 +197,14 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
         t.column("water_carried") >= 0 ? column("water_carried") : std::vector<double>(out.samples.size(), NAN);
     std::string text =
         "time,requested_volume,injected_volume,outflow_volume,outflow_mass,eta,water_fluid,water_matrix,water_drift,"
-        "water_carried\n";
+        "water_carried";
+    text += boundary_in.empty() ? "\n" : ",water_boundary_in\n";
     for (std::size_t k = 0; k < out.samples.size(); ++k) {
       const auto& s = out.samples[k];
-      text += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(s.time), num(s.requested), num(s.injected),
+      text += fmt::format("{},{},{},{},{},{},{},{},{},{}", num(s.time), num(s.requested), num(s.injected),
                           num(s.outflow), num(rho0 * s.outflow), num(s.eta), num(s.water_fluid),
                           num(s.water_matrix), num(s.drift), num(carried[k]));
+      text += boundary_in.empty() ? "\n" : fmt::format(",{}\n", num(boundary_in[k]));
     }
     write_file_atomic(c.series_csv, text);
   }
@@ -207,6 +223,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     j["outflow_mass"] = rho0 * last.outflow;
     j["requested_volume"] = last.requested;
     j["max_abs_drift"] = out.max_abs_drift;
+    if (!boundary_in.empty()) j["water_boundary_in"] = boundary_in.back();
     if (!warnings.empty()) {
       std::string w;
       for (const std::string& x : warnings) w += (w.empty() ? "" : "; ") + x;
