@@ -231,10 +231,16 @@ assert all(float(a["water_boundary_in"]) == float(b["water_boundary_in"]) for a,
 last = float(run[-1]["water_boundary_in"])
 assert last > 0, last                                  # the wet bottom fed the dry column
 assert json.load(open("held.json"))["water_boundary_in"] == last
+# The held bottom (4 of the column's 54 layers) is not the matrix infiltrated: the snapshots mark
+# it (head_fixed) and the table leaves it out; without the hold the same particles count.
+held, dry = json.load(open("held.json"))["snapshots"][0], None
+assert held["n_porous"] == 4 * 4 * 50, held["n_porous"]
 PY
 expect_rc 0 inf-dry "$PFSPH" analyze infiltration dry --series-csv dry.csv --json dry.json
 ! grep -q "held-head" inf-dry.out || fail "(e) a held-head line without a held boundary: $(cat inf-dry.out)"
 ! head -1 dry.csv | grep -q water_boundary_in || fail "(e) dry.csv has water_boundary_in"
 [[ $(jkey dry.json water_boundary_in) == None ]] || fail "(e) dry.json has water_boundary_in"
+$PY -c "import json; n = json.load(open('dry.json'))['snapshots'][0]['n_porous']; assert n == 4 * 4 * 54, n" ||
+  fail "(e) without the hold every porous particle counts"
 
 echo "cli-analyze-walkthrough: ok"

@@ -57,7 +57,13 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
       const std::string& path = run.snapshots[k].second;
       const Snapshot s = read_snapshot(path);
-      const std::vector<std::uint8_t> porous = porous_flags(s, run);
+      std::vector<std::uint8_t> porous = porous_flags(s, run);
+      // A held-head (fixed_head) boundary is not the matrix infiltrated: its particles
+      // (the snapshot's head_fixed array, written since session 33) are left out of the
+      // saturation, the front and the surface. (Older snapshots lack it: there they count.)
+      if (const auto held = s.fields.find("head_fixed"); held != s.fields.end() && held->second.values.size() == porous.size())
+        for (std::size_t i = 0; i < porous.size(); ++i)
+          if (held->second.values[i] != 0) porous[i] = 0;
       std::size_t n_porous = 0;
       std::vector<std::size_t> idx;  // (fluid and porous particles: the arrays are read there)
       for (std::size_t i = 0; i < porous.size(); ++i) {

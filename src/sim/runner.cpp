@@ -83,10 +83,14 @@ std::vector<double> series_row(const Simulation& sim) {
 // Theta(psi) <= Theta_s), psi (m), saturation (Theta_f, or Se), storage (the state W).
 std::vector<SnapshotField> water_fields(const Simulation& sim, const Particles& particles) {
   Simulation::WaterFields w = sim.water_fields_of(particles);
-  return {{"theta", 1, std::move(w.theta)},
-          {"psi", 1, std::move(w.psi)},
-          {"saturation", 1, std::move(w.saturation)},
-          {"storage", 1, std::move(w.storage)}};
+  std::vector<SnapshotField> f = {{"theta", 1, std::move(w.theta)},
+                                  {"psi", 1, std::move(w.psi)},
+                                  {"saturation", 1, std::move(w.saturation)},
+                                  {"storage", 1, std::move(w.storage)}};
+  // (a case with a held-head body: which particles hold their head, 1, so that analyses
+  // can leave the boundary out)
+  if (!w.held.empty()) f.push_back({"head_fixed", 1, std::move(w.held)});
+  return f;
 }
 
 nlohmann::json restart_fixed_part(const CaseConfig& cfg);

@@ -1756,6 +1756,10 @@ Simulation::WaterFields Simulation::water_fields_of(const Particles& q) const {
     f.saturation[i] = float(m ? m->vg.Se(q.psi[i]) : q.theta[i]);
     f.storage[i] = float(q.theta[i]);
   }
+  if (std::any_of(cfg_.bodies.begin(), cfg_.bodies.end(), [](const BodySpec& b) { return b.water.fixed_head; })) {
+    f.held.resize(n);
+    for (std::size_t i = 0; i < n; ++i) f.held[i] = q.head_fixed[i] != 0 ? 1.0f : 0.0f;
+  }
   return f;
 }
 

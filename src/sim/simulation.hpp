@@ -165,7 +165,9 @@ class Simulation {
   void restore_richards_state(const std::string& bytes) {
     richards_.restore_state(bytes, comm_);
   }
-  struct WaterFields { std::vector<float> theta, psi, saturation, storage; };
+  // `held` (1 held, 0 free; Particles::head_fixed) only in a case with a held-head body: the
+  // analyses leave the boundary out of the matrix they measure.
+  struct WaterFields { std::vector<float> theta, psi, saturation, storage, held; };
   WaterFields water_fields() const { return water_fields_of(p_); }
   WaterFields water_fields_of(const Particles& particles) const;
   // Bytes held by this system (particles, neighbour structure, per-step arrays).
