@@ -277,6 +277,31 @@ std::string surface_floor_case(const std::string& periodic, const std::string& s
                   "hi = [1.0e-3, 2.5e-4, 1.0e-3]\nshape = \"surface\"\n[body.surface]\n" + surface_keys);
 }
 
+// Bars, blocks and sinusoids finer than the lattice, or bars not a whole number of dx, are
+// built as another surface (whole sites): warned of, naming the key (they had passed silently).
+TEST(CaseFile, PatternsTheLatticeCannotBuildAreWarnedOf) {
+  auto warnings = [](const std::string& name, const std::string& keys) {
+    std::string w;
+    for (const auto& x : load_case(write_case(name, surface_floor_case("[false, false, false]", keys))).warnings)
+      w += x + "\n";
+    return w;
+  };
+  const std::string bars = "type = \"bars\"\nbase = 4.0e-4\n";  // (dx = 5e-5 m)
+  // (kBase's own warning, fluid.s_ff at its default 0, aside)
+  EXPECT_EQ(warnings("bars_whole", bars + "H = 1.0e-4\nl = 1.0e-4\nd = 1.5e-4").find("surface."), std::string::npos);
+  EXPECT_HAS(warnings("bars_low", bars + "H = 2.0e-5\nl = 1.0e-4\nd = 1.5e-4"),
+             "key 'body.floor.surface.H': the bar/block height H = 2e-05 m is 0.4 dx, below particles.dx = 5e-05 m: "
+             "the lattice cannot resolve it");
+  EXPECT_HAS(warnings("bars_uneven", bars + "H = 1.0e-4\nl = 7.0e-5\nd = 1.5e-4"),
+             "key 'body.floor.surface.l': the bar/block width l = 7e-05 m is 1.4 dx, not a whole number of "
+             "particles.dx = 5e-05 m: the lattice builds it 1 or 2 sites wide");
+  const std::string sine = "type = \"sinusoidal\"\nbase = 4.0e-4\n";
+  EXPECT_EQ(warnings("sine_ok", sine + "A = 1.0e-4\nT = 2.5e-4").find("surface."), std::string::npos);
+  EXPECT_HAS(warnings("sine_fine", sine + "A = 1.0e-4\nT = 3.0e-5"), "key 'body.floor.surface.T': the period T = 3e-05 m "
+                                                                      "is 0.6 dx, below 2 particles.dx");
+  EXPECT_HAS(warnings("sine_flat", sine + "A = 2.0e-5\nT = 2.5e-4"), "key 'body.floor.surface.A': the magnitude A = 2e-05 m");
+}
+
 // An inclined surface across a whole periodic x would meet itself at the seam: refused at
 // its inclination_deg; shorter than the period it may tilt.
 TEST(CaseFile, InclinedSurfaceAcrossAPeriodicAxisIsRefused) {

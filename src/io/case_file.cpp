@@ -1047,6 +1047,39 @@ void read_surface(const Table& body, SurfaceSpec& s, CaseConfig& c) {
     s.A = t.number("A", std::nullopt, Sign::non_negative, "sinusoid magnitude (peak to peak), m");
     s.T = t.number("T", std::nullopt, Sign::positive, "sinusoid period, m");
   }
+  // The lattice builds the pattern in whole sites: a size below dx is not resolved (bars
+  // lower than a site vanish, narrower ones are a site wide or none), and one that is no
+  // whole number of dx is built as whole sites either side of it, irregularly (bars 3 or 5
+  // sites apart for a gap of 3.5 dx). Said, not refused: the case may mean it.
+  auto resolved = [&](const char* key, double v, const char* what) {
+    const double q = v / dx;
+    if (q < 1 - 1e-9)
+      c.warnings.push_back(fmt::format(
+          "{}: key '{}': {} {} = {:g} m is {:.3g} dx, below particles.dx = {:g} m: the lattice cannot resolve it "
+          "(the surface built is not the one described)",
+          t.where(key), t.key(key), what, key, v, q, dx));
+    else if (std::abs(q - std::round(q)) > 1e-6 * q)
+      c.warnings.push_back(fmt::format(
+          "{}: key '{}': {} {} = {:g} m is {:.4g} dx, not a whole number of particles.dx = {:g} m: the lattice "
+          "builds it {} or {} sites {}, unevenly along the surface",
+          t.where(key), t.key(key), what, key, v, q, dx, std::floor(q), std::ceil(q),
+          string(key) == "H" ? "high" : "wide"));
+  };
+  if (rect) {
+    resolved("H", s.H, "the bar/block height");
+    resolved("l", s.l, "the bar/block width");
+    resolved("d", s.d, "the gap");
+  }
+  if (sine && s.T < 2 * dx * (1 - 1e-9))
+    c.warnings.push_back(fmt::format(
+        "{}: key '{}': the period T = {:g} m is {:.3g} dx, below 2 particles.dx: the lattice samples the sinusoid "
+        "too coarsely to follow it (the surface built is another, aliased pattern)",
+        t.where("T"), t.key("T"), s.T, s.T / dx));
+  if (sine && s.A > 0 && s.A < dx * (1 - 1e-9))
+    c.warnings.push_back(fmt::format(
+        "{}: key '{}': the magnitude A = {:g} m (peak to peak) is {:.3g} dx, below particles.dx: at most one layer "
+        "of sites shows its relief",
+        t.where("A"), t.key("A"), s.A, s.A / dx));
   if (s.type == "self-affine") {
     const char* zeta_phrase = "a number with 0 < zeta < 1 (Hurst exponent)";
     s.zeta = t.number("zeta", std::nullopt, Sign::any, "Hurst exponent, 0 < zeta < 1");
