@@ -100,8 +100,8 @@ TEST(CaseFile, ShippedCasesParse) {
   EXPECT_EQ(b.bodies[1].overlap, "skip");
   EXPECT_DOUBLE_EQ(b.bodies[1].hi.x, b.hi.x);  // walls default to the whole domain
   CaseConfig y = load_case((dir / "young-laplace.toml").string());
-  EXPECT_DOUBLE_EQ(y.damping.until, 3e-3);
-  EXPECT_DOUBLE_EQ(y.damping.rate, 2000.0);
+  EXPECT_DOUBLE_EQ(y.damping.until, 1.5e-3);
+  EXPECT_DOUBLE_EQ(y.damping.rate, 1.0e4);
   EXPECT_DOUBLE_EQ(y.g.y, 0.0);
   CaseConfig r = load_case((dir / "rough-droplet-blocks.toml").string());
   EXPECT_EQ(r.bodies[0].surface.type, "blocks");
