@@ -302,6 +302,18 @@ TEST(CaseFile, PatternsTheLatticeCannotBuildAreWarnedOf) {
   EXPECT_HAS(warnings("sine_flat", sine + "A = 2.0e-5\nT = 2.5e-4"), "key 'body.floor.surface.A': the magnitude A = 2e-05 m");
 }
 
+// A fluid sphere within one kernel support is no droplet (8 particles at radius 6e-5 m): warned.
+TEST(CaseFile, AFluidSphereSmallerThanTheKernelIsWarnedOf) {
+  const std::string path = write_case("tiny_drop", kBase);
+  auto warned = [&](const std::string& r) {
+    for (const auto& w : load_case(path, {"body.drop.radius=" + r}).warnings)
+      if (w.find("a fluid sphere of radius") != std::string::npos) return w;
+    return std::string();
+  };
+  EXPECT_HAS(warned("6e-5"), "key 'body.drop.radius': a fluid sphere of radius 6e-05 m, less than the kernel support h");
+  EXPECT_EQ(warned("2e-4"), "");
+}
+
 // An inclined surface across a whole periodic x would meet itself at the seam: refused at
 // its inclination_deg; shorter than the period it may tilt.
 TEST(CaseFile, InclinedSurfaceAcrossAPeriodicAxisIsRefused) {
@@ -679,8 +691,10 @@ TEST(CaseFile, KernelRadiusMustReachTheNeighbours) {
   EXPECT_HAS(fine.warnings[0], "1000 times as many as at h = 3.42 dx");
   EXPECT_HAS(fine.warnings[0], "did particles.dx change without particles.h?");
   // up to 6 dx without it; h_factor is named where it gave h
-  EXPECT_TRUE(load_case(write_case("h_6", kCohesive), {"particles.h=3e-4"}).warnings.empty());
-  const CaseConfig f7 = load_case(write_case("hf_7", replaced(kCohesive, "h = 1.71e-4", "h_factor = 7")));
+  // (the drop, radius 2e-4 m, made larger than these h: a sphere within h is warned of too)
+  EXPECT_TRUE(load_case(write_case("h_6", kCohesive), {"particles.h=3e-4", "body.drop.radius=4e-4"}).warnings.empty());
+  const CaseConfig f7 = load_case(write_case("hf_7", replaced(kCohesive, "h = 1.71e-4", "h_factor = 7")),
+                                  {"body.drop.radius=4e-4"});
   ASSERT_EQ(f7.warnings.size(), 1u);
   EXPECT_HAS(f7.warnings[0], "particles.h_factor gives h = 7 dx");
   EXPECT_HAS(f7.warnings[0], "8.6 times as many");

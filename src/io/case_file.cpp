@@ -1380,6 +1380,15 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   if (b.shape == "sphere") {
     b.center = t.vec3("center", std::nullopt, "sphere centre, m");
     b.radius = t.number("radius", std::nullopt, Sign::positive, "sphere radius, m");
+    // (a droplet within one kernel support is a few dozen particles, all of them surface: no
+    // bulk density, no pressure jump to measure; radius 6e-5 m at dx 5e-5 m is 8 of them)
+    if (b.kind == "fluid" && b.radius < c.h && b.radius >= 0.5 * c.dx)
+      c.warnings.push_back(fmt::format(
+          "{}: key '{}': a fluid sphere of radius {:g} m, less than the kernel support h = {:g} m, is about {:.0f} "
+          "particles, all at its surface: too few for a droplet (its density, pressure and angles are not a "
+          "droplet's); a radius of several h was meant?",
+          t.where("radius"), t.key("radius"), b.radius, c.h,
+          std::max(1.0, 4.18879 * b.radius * b.radius * b.radius / (c.dx * c.dx * c.dx))));
   } else if (b.shape == "cylinder") {
     b.center = t.vec3("center", std::nullopt, "the middle of the cylinder's axis, m");
     b.radius = t.number("radius", std::nullopt, Sign::positive, "cylinder radius, m");
