@@ -8,7 +8,7 @@ the injected and removed volumes when the run has any, and with a porous matrix 
 balance's parts and drift. A column may be a prefix glob (`momentum_*`, `water_*`): its
 matches of one unit share a panel (`water_*`: the volumes in one, the dimensionless
 `water_drift` in another). The PNG goes to RUN_DIR/series.png (or -o FILE). `--list`
-prints the columns.
+prints the columns (a closed stdout, as in `--list | head`, ends it quietly, exit code 0).
 Needs matplotlib (Debian: python3-matplotlib, which scripts/install-deps.sh installs).
 Exit code 2 on a missing file or an unknown column, naming it.
 """
@@ -145,4 +145,11 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # (stdout closed by its reader, e.g. `--list | head`: nothing more to say; stdout goes to
+        # /dev/null so that the interpreter's own flush at exit does not report it again)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        sys.exit(0)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # End to end: scripts/plot_series.py on a run of the tiny case (its series.csv): the default
 # panels, named columns and a glob write a PNG (written whole: no temporary file left);
-# --list prints the columns; an unknown column, a missing file and a malformed series.csv
+# --list prints the columns (into a closed pipe: quietly); an unknown column, a missing file and a malformed series.csv
 # exit 2 naming what is wrong.
 #
 # Usage (ctest does this): bash tests/cli_plot_series_test.sh <pfsph binary> <source dir>
@@ -27,6 +27,11 @@ grep -q "2 panels of 13 rows" water.out || fail "water_* panels: $(cat water.out
 ls | grep -q "tmp" && fail "a temporary file was left: $(ls)"
 expect_rc 0 list "${PLOT[@]}" r --list
 grep -qx "kinetic_energy" list.out || fail "--list: $(cat list.out)"
+# stdout closed by its reader (`--list | head`): quiet, exit 0 (it ended in a BrokenPipeError
+# traceback; the sleep lets the reader exit first, so the write always meets a closed pipe)
+rc=0
+( sleep 0.5; exec "${PLOT[@]}" r --list ) 2> pipe.err | true || rc=$?
+[[ $rc -eq 0 && ! -s pipe.err ]] || fail "--list into a closed pipe: exit $rc, stderr: $(cat pipe.err)"
 expect_rc 2 unknown "${PLOT[@]}" r nope
 grep -q "no column 'nope' in series.csv; it has: time, step" unknown.err || fail "unknown column: $(cat unknown.err)"
 expect_rc 2 missing "${PLOT[@]}" nowhere/series.csv
