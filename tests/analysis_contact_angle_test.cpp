@@ -211,7 +211,7 @@ TEST(ContactAngle, TooFewSurfaceParticlesThrows) {
   } catch (const std::runtime_error& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("only"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("surface particles"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("outline particles in the xy-plane slice"), std::string::npos) << msg;
   }
   EXPECT_THROW(measure_contact_angle({}, options()), std::runtime_error);
 }
@@ -280,14 +280,50 @@ TEST(ContactAngle, PermutedLatticeCapSameAngle) {
   }
 }
 
-// The failed fit names the surface height it used.
-TEST(ContactAngle, FailedFitNamesSurfaceY) {
+// A failed fit says why in plain words: no function or option names, and not the surface height
+// (the caller names the surface it measured against, once).
+TEST(ContactAngle, FailedFitMessageIsPlain) {
   ContactAngleOptions o = options();
   o.surface_y = 1.0;  // far above the cap
   try {
     measure_contact_angle(spherical_cap(90), o);
     FAIL() << "expected std::runtime_error";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("surface_y = 1 m"), std::string::npos) << e.what();
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("only 0 outline particles"), std::string::npos) << msg;
+    EXPECT_EQ(msg.find("measure_contact_angle"), std::string::npos) << msg;
+    EXPECT_EQ(msg.find("surface_y"), std::string::npos) << msg;
   }
+  try {
+    measure_contact_angle({}, o);
+    FAIL() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "no fluid particles");
+  }
+}
+
+// The droplet's extent (for the messages and checks of a given surface): the largest cluster's
+// lowest and highest particle, its centroid and half extents; no fluid: n = 0.
+TEST(ContactAngle, DropletExtent) {
+  const auto cap = spherical_cap(90);
+  const ContactAngle a = measure_contact_angle(cap, options());
+  const ContactAngleDroplet d = contact_angle_droplet(cap, options());
+  double lo = 1e300, hi = -1e300, xmax = 0;
+  for (const Vec3& p : cap) {
+    lo = std::min(lo, p.y);
+    hi = std::max(hi, p.y);
+    xmax = std::max(xmax, std::abs(p.x));  // (the cap's centroid lies at x = 0)
+  }
+  EXPECT_EQ(d.n, cap.size());
+  EXPECT_DOUBLE_EQ(d.lowest, lo);
+  EXPECT_DOUBLE_EQ(d.top, hi);
+  EXPECT_DOUBLE_EQ(a.lowest, lo);
+  EXPECT_NEAR(d.centroid.x, 0, 1e-12);
+  EXPECT_NEAR(d.half_extent.x, xmax, 1e-12);
+  EXPECT_GT(d.half_extent.x, kR - 2 * kDx);
+  // (a stray particle far away is not the droplet)
+  auto more = cap;
+  more.push_back({0, 10 * kR, 0});
+  EXPECT_DOUBLE_EQ(contact_angle_droplet(more, options()).top, hi);
+  EXPECT_EQ(contact_angle_droplet({}, options()).n, 0u);
 }

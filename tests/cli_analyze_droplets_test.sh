@@ -153,8 +153,10 @@ A droplet-pressure cap.vtu --case per.toml --json sessile.json > sessile.log 2> 
 grep -q "warning: .* solid particles lie within .* of the droplet's centre" sessile.err && \
   /usr/bin/python3 -c "import json; assert 'free droplet' in json.load(open('sessile.json'))['warning']" \
   && ok dp-sessile-warning || bad dp-sessile-warning "$(cat sessile.err)"
+# (the R = 5 dx ball's virial sphere holds 60 particles: warned of as noisy, but not as touching a solid)
 A droplet-pressure ball.vtu --case per.toml --json free.json > free.log 2> free.err
-[[ ! -s free.err ]] && /usr/bin/python3 -c "import json; assert 'warning' not in json.load(open('free.json'))" \
+! grep -q "solid particles lie within" free.err && grep -q "holds 60 particles, fewer than 100" free.err &&
+  /usr/bin/python3 -c "import json; assert 'free droplet' not in json.load(open('free.json')).get('warning', '')" \
   && ok dp-free-no-warning || bad dp-free-no-warning "$(cat free.err)"
 
 # 6. outputs that are files of the run directory are refused, the files stay

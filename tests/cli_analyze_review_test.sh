@@ -108,8 +108,9 @@ grep -q "warning: .* solid particles lie within" dp-r2.err || fail "(b) no near-
 # snapshot, where it had found no solid particles at all)
 expect_rc 2 ca-r "$PFSPH" analyze contact-angle r/snapshots/snap_000002.vtu
 expect_rc 2 ca-r2 "$PFSPH" analyze contact-angle r2/snapshots/snap_000002.vtu
-grep -q "surface y = 0.0028 m, the top of all solid particles' cells" ca-r.err || fail "(b) contact-angle r: $(cat ca-r.err)"
-grep -q "surface y = 0.0028 m, the top of all solid particles' cells" ca-r2.err ||
+grep -q "the surface y = 0.0028 m (the top of all solid particles' cells) lies above the droplet" ca-r.err ||
+  fail "(b) contact-angle r: $(cat ca-r.err)"
+grep -q "the surface y = 0.0028 m (the top of all solid particles' cells) lies above the droplet" ca-r2.err ||
   fail "(b) contact-angle without the walls in the snapshot: $(cat ca-r2.err)"
 cp r2/snapshots/snap_000002.vtu lone.vtu
 expect_rc 0 dp-lone "$PFSPH" analyze droplet-pressure lone.vtu --case r2/case.toml --json dp-lone.json

@@ -43,14 +43,94 @@ std::string inclined_surface_warning(const CaseConfig& cfg) {
   return "";
 }
 
-// A failed fit's message with the surface height used and the option that sets it.
-// (On an inclined surface no --surface-y helps: the note on it is added.)
-std::runtime_error contact_angle_failure(const std::string& where, const std::exception& e, double surface_y,
-                                         bool surface_given, const std::string& inclined) {
-  return std::runtime_error(fmt::format(
-      "{}: {} (surface y = {:.6g} m, {}; pass --surface-y Y for the surface the droplet sits on){}", where,
-      e.what(), surface_y, surface_given ? "from --surface-y" : "the top of all solid particles' cells",
-      inclined.empty() ? std::string() : "; " + inclined));
+// Where the surface height came from, for the messages.
+const char* surface_source(bool given) { return given ? "from --surface-y" : "the top of all solid particles' cells"; }
+
+// The top of the solids' lattice cells under the droplet: the highest solid particle within its
+// horizontal extent (minimum image on the periodic axes) + dx/2; NaN when none lies under it
+// (a wall beside the droplet is not under it).
+double solid_top_under(const Snapshot& s, const ContactAngleDroplet& d, const ContactAngleOptions& o) {
+  double top = -INFINITY;
+  for (std::size_t i = 0; i < s.position.size(); ++i) {
+    if (s.type[i] == 0) continue;
+    bool under = true;
+    for (int a : {0, 2}) {
+      double dd = s.position[i][a] - d.centroid[a];
+      if (o.periodic.L[a] > 0) dd -= o.periodic.L[a] * std::round(dd / o.periodic.L[a]);
+      under = under && std::abs(dd) <= d.half_extent[a];
+    }
+    if (under) top = std::max(top, s.position[i].y);
+  }
+  return std::isfinite(top) ? lattice_zero(top + 0.5 * o.dx, o.dx) : NAN;
+}
+
+// Why a fit failed, in the user's terms: the plane lies above the droplet (its outline is fitted
+// to the particles at least dx above the plane: there are none), or the measurement's reason.
+struct FitFailure {
+  std::string reason;
+  bool plane_above = false;  // (the reason then names the surface and where it came from)
+};
+FitFailure fit_failure(const std::vector<Vec3>& fluid, const ContactAngleOptions& o, const std::exception& e,
+                       bool given) {
+  const ContactAngleDroplet d = contact_angle_droplet(fluid, o);
+  if (d.n == 0 || !(d.top < o.surface_y + o.dx)) return {e.what(), false};
+  const std::string plane = given ? fmt::format("--surface-y {:.6g} m", o.surface_y)
+                                  : fmt::format("the surface y = {:.6g} m (the top of all solid particles' cells)",
+                                                o.surface_y);
+  return {fmt::format("{} lies {} (its top at y = {:.6g} m, its lowest point at y = {:.6g} m): the outline is fitted "
+                      "to the droplet's particles at least dx ({:.4g} m) above the plane{}",
+                      plane, d.top <= o.surface_y ? "above the droplet" : "less than dx below the droplet's top",
+                      d.top, d.lowest, o.dx,
+                      given ? "" : "; a solid higher than the droplet (a wall beside it) sets it: pass --surface-y Y "
+                                   "for the surface the droplet sits on"),
+          true};
+}
+
+// Why a fit of 180 deg with no base (the circles fitted to the outline miss the plane) is no
+// contact angle: the droplet above the surface, or one just touching down.
+std::string not_touching_text(const ContactAngle& a, double surface_y) {
+  if (a.lowest > surface_y)
+    return fmt::format("its lowest point at y = {:.6g} m lies {:.4g} m above the surface y = {:.6g} m", a.lowest,
+                       a.lowest - surface_y, surface_y);
+  return fmt::format("its lowest point at y = {:.6g} m lies below the surface y = {:.6g} m, but the circles fitted "
+                     "to its outline miss the plane: a droplet just touching down",
+                     a.lowest, surface_y);
+}
+
+// A failed fit's message: why, the surface measured against (once), and --surface-y as advice
+// only where it was not given (on an inclined surface no --surface-y helps: the note on it is added).
+std::string failure_text(const FitFailure& f, double surface_y, bool given, const std::string& inclined) {
+  std::string m = f.reason;
+  if (!f.plane_above)
+    m += fmt::format(" (surface y = {:.6g} m, {}{})", surface_y, surface_source(given),
+                     given ? "" : "; pass --surface-y Y for the surface the droplet sits on");
+  return m + (inclined.empty() ? std::string() : "; " + inclined);
+}
+
+// The CSV row in the documented column order (write_outputs' CSV takes the JSON's keys, which
+// nlohmann::json sorts alphabetically); numbers and strings as write_outputs writes them.
+void write_csv_row(const std::string& path, const nlohmann::json& j, const std::vector<const char*>& columns) {
+  std::string head, row;
+  for (const char* c : columns) {
+    const nlohmann::json& v = j.at(c);
+    // (in steps: "," + a temporary string trips GCC 12's -Wrestrict, a false positive)
+    head += head.empty() ? "" : ",";
+    head += c;
+    row += row.empty() ? "" : ",";
+    if (v.is_string()) {
+      const std::string t = v.get<std::string>();
+      if (t.find_first_of(",\"\r\n") == std::string::npos) {
+        row += t;
+      } else {  // (RFC 4180: quoted, its quotes doubled)
+        row += '"';
+        for (char ch : t) row += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+        row += '"';
+      }
+    } else {
+      row += fmt::format("{}", v.get<double>());
+    }
+  }
+  write_file_atomic(path, head + "\n" + row + "\n");
 }
 
 }  // namespace
@@ -61,29 +141,71 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
   Snapshot s = read_snapshot(snap_path);
   const CaseConfig cfg = case_of_snapshot(snap_path, case_path, s.time);
   // (output.solids_every_snapshot = false: the surface from the run's first snapshot, as
-  // the run mode takes it; the porous solids a later one keeps need not be the top)
-  if (!surface_given) add_first_snapshot_solids(s, snap_path, cfg);
+  // the run mode takes it; the porous solids a later one keeps need not be the top. With
+  // --surface-y, for the check of the plane against the solids under the droplet.)
+  add_first_snapshot_solids(s, snap_path, cfg);
   std::vector<Vec3> fluid;
   double top = -1e300;
+  std::size_t n_solid = 0;
   for (std::size_t i = 0; i < s.position.size(); ++i) {
-    if (s.type[i] == 0) fluid.push_back(s.position[i]);
-    else top = std::max(top, s.position[i].y);
+    if (s.type[i] == 0) {
+      fluid.push_back(s.position[i]);
+    } else {
+      top = std::max(top, s.position[i].y);
+      ++n_solid;
+    }
   }
+  if (fluid.empty())
+    throw std::runtime_error(fmt::format("{}: no fluid particles ({} solid particles): no droplet to measure",
+                                         snap_path, n_solid));
   ContactAngleOptions o;
   o.dx = cfg.dx;
   o.h = cfg.h;
   if (surface_given) o.surface_y = surface_y;
   else if (top > -1e300) o.surface_y = lattice_zero(top + 0.5 * cfg.dx, cfg.dx);  // top of the solid's lattice cells
-  else throw std::runtime_error(snap_path + ": no solid particles; pass --surface-y");
+  else throw std::runtime_error(snap_path + ": no solid particles to take the surface from; pass --surface-y Y");
   contact_angle_frame(cfg, o);
+  const std::string inclined = inclined_surface_warning(cfg);
   ContactAngle a;
   try {
     a = measure_contact_angle(fluid, o);
   } catch (const std::exception& e) {
-    throw contact_angle_failure(snap_path, e, o.surface_y, surface_given, inclined_surface_warning(cfg));
+    throw std::runtime_error(snap_path + ": " +
+                             failure_text(fit_failure(fluid, o, e, surface_given), o.surface_y, surface_given, inclined));
   }
-  const std::string warning = inclined_surface_warning(cfg);
-  if (!warning.empty()) std::fprintf(stderr, "pfsph: warning: %s\n", warning.c_str());
+  std::vector<std::string> warnings;
+  if (!inclined.empty()) warnings.push_back(inclined);
+  // A given plane far (more than 3 h) from the solids under the droplet, or, without solids under
+  // it, far below its lowest point: not the surface the droplet sits on.
+  if (surface_given) {
+    const ContactAngleDroplet d = contact_angle_droplet(fluid, o);
+    const double under = solid_top_under(s, d, o), tol = 3 * cfg.h;
+    if (std::isfinite(under) && std::abs(o.surface_y - under) > tol)
+      warnings.push_back(fmt::format(
+          "--surface-y {:.6g} m lies {:.4g} m {} the top of the solids under the droplet (y = {:.6g} m; the "
+          "droplet's lowest point is at y = {:.6g} m), more than 3 h ({:.4g} m) from it: the angle is measured "
+          "against a plane the droplet does not sit on; leave --surface-y out for the solids' top, or give the "
+          "height of the surface under the droplet",
+          o.surface_y, std::abs(o.surface_y - under), o.surface_y < under ? "below" : "above", under, d.lowest,
+          tol));
+    else if (!std::isfinite(under) && o.surface_y < d.lowest - tol)
+      warnings.push_back(fmt::format(
+          "--surface-y {:.6g} m lies {:.4g} m below the droplet's lowest point (y = {:.6g} m), more than 3 h "
+          "({:.4g} m), and no solid lies under the droplet: the angle is measured against a plane the droplet "
+          "does not reach",
+          o.surface_y, d.lowest - o.surface_y, d.lowest, tol));
+  }
+  // (as over a run: a droplet not yet touching the plane gives 180 deg and no base)
+  if (!(a.base_radius_x > 0) && !(a.base_radius_z > 0))
+    warnings.push_back(
+        "the droplet does not touch the surface: theta 180 deg and no base (" + not_touching_text(a, o.surface_y) +
+        "); a droplet before landing has no contact angle: take a later snapshot (contact-angle RUN_DIR gives theta "
+        "over the run)");
+  std::string warning;
+  for (const std::string& w : warnings) {
+    std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    warning += (warning.empty() ? "" : "; ") + w;
+  }
   std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
   std::printf("surface y: %.6g m\n", o.surface_y);
   std::printf("theta_x: %.2f deg (xy-plane, %zu outline particles, R = %.4g m)\n", a.theta_x_deg,
@@ -99,7 +221,12 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
                       {"base_radius_z", a.base_radius_z}, {"height", a.height},
                       {"n_outline_x", a.n_surface_x}, {"n_outline_z", a.n_surface_z}};
   if (!warning.empty()) j["warning"] = warning;
-  write_outputs(j, json, csv);
+  write_outputs(j, json, "");
+  // (the order of docs/analysis.md, "One snapshot")
+  if (!csv.empty())
+    write_csv_row(csv, j,
+                  {"snapshot", "time", "surface_y", "theta_x_deg", "theta_z_deg", "theta_mean_deg", "epsilon_deg", "R_x",
+                   "R_z", "base_radius_x", "base_radius_z", "height", "n_outline_x", "n_outline_z"});
   return 0;
 }
 
@@ -114,6 +241,19 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   std::vector<std::pair<std::string, std::string>> in = run.inputs();
   in.emplace_back("--case", c.case_path);
   check_outputs({{"--json", c.json}, {"--csv", c.csv}}, in);
+  // The run's times, for the messages: a window that holds none of its snapshots is an error
+  // naming the window and them (not a failed fit).
+  const double t_first = run.snapshots.front().first, t_last = run.snapshots.back().first;
+  const std::string run_times = fmt::format("the run's {} snapshots span t = {:.6g} .. {:.6g} s",
+                                            run.snapshots.size(), t_first, t_last);
+  std::size_t in_window = 0;
+  for (const auto& ts : run.snapshots) in_window += ts.first >= c.t_from && ts.first <= c.t_to;
+  if (in_window == 0) {
+    std::string window;
+    if (std::isfinite(c.t_from)) window = fmt::format("--from {:.6g} s", c.t_from);
+    if (std::isfinite(c.t_to)) window += fmt::format("{}--to {:.6g} s", window.empty() ? "" : " ", c.t_to);
+    throw std::runtime_error(fmt::format("{}: the window ({}) holds no snapshot: {}", c.run, window, run_times));
+  }
   // (the s_sf of each snapshot: the case at its time, after a restart's --set or before it)
   RunCases cases(run.snapshots[0].second, c.case_path);
   const CaseConfig cfg = cases.at(run.snapshots[0].first);
@@ -151,22 +291,38 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   std::string table = head + "\n";
   nlohmann::json rows = nlohmann::json::array();
   std::vector<double> wt, wtheta;  // the window's times and mean angles
-  std::size_t skipped = 0, not_touching = 0;
+  std::size_t skipped = 0, not_touching = 0, no_fluid = 0;
+  double w_first = NAN, w_last = NAN;  // the window's snapshot times
+  FitFailure last_failure;              // (the last snapshot without a fit)
+  double last_failure_t = NAN;
+  ContactAngle last_above;              // (the last one with the droplet not touching)
+  double last_above_t = NAN;
   for (const auto& [t_listed, path] : run.snapshots) {
     if (t_listed < c.t_from || t_listed > c.t_to) continue;
     const Snapshot s = read_snapshot(path);
+    if (!std::isfinite(w_first)) w_first = s.time;
+    w_last = s.time;
     std::vector<Vec3> fluid;
     for (std::size_t i = 0; i < s.position.size(); ++i)
       if (s.type[i] == 0) fluid.push_back(s.position[i]);
+    if (fluid.empty()) {  // (a run out of fluid, or before its droplet came in: no fit, and no plane to blame)
+      ++skipped;
+      ++no_fluid;
+      std::printf("%10.6g (no fluid particles)\n", s.time);
+      continue;
+    }
     if (!surface_known) surface_of(s);
     if (!surface_known)
-      throw std::runtime_error(path + ": no solid particles in the run's first snapshots; pass --surface-y");
+      throw std::runtime_error(path + ": no solid particles in the run's first snapshots to take the surface from; "
+                               "pass --surface-y Y");
     ContactAngle a;
     try {
       a = measure_contact_angle(fluid, o);
-    } catch (const std::exception& e) {  // e.g. no outline yet: the droplet has not touched
+    } catch (const std::exception& e) {  // e.g. no outline above the plane
       ++skipped;
-      std::printf("%10.6g (no fit: %s)\n", s.time, e.what());
+      last_failure = fit_failure(fluid, o, e, c.surface_given);
+      last_failure_t = s.time;
+      std::printf("%10.6g (no fit: %s)\n", s.time, last_failure.reason.c_str());
       continue;
     }
     const double base = 0.5 * (a.base_radius_x + a.base_radius_z);
@@ -193,21 +349,38 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     // not an angle it takes on the surface, so not in the window's summary)
     if (!(a.base_radius_x > 0) && !(a.base_radius_z > 0)) {
       ++not_touching;
+      last_above = a;
+      last_above_t = s.time;
       continue;
     }
     wt.push_back(s.time);
     wtheta.push_back(a.theta_mean_deg);
   }
-  if (wt.empty())
-    throw std::runtime_error(fmt::format("{}: no snapshot in the window gave a contact angle{} (surface y = {:.6g} m, "
-                                         "{}; pass --surface-y Y for the surface the droplet sits on){}",
-                                         c.run,
-                                         not_touching > 0 ? fmt::format(" ({} with the droplet not touching the "
-                                                                        "surface, 180 deg)", not_touching)
-                                                          : std::string(),
-                                         o.surface_y,
-                                         c.surface_given ? "from --surface-y" : "the top of all solid particles' cells",
-                                         warning.empty() ? std::string() : "; " + warning));
+  if (wt.empty()) {
+    const std::string window_times =
+        in_window == 1 ? fmt::format("t = {:.6g} s", w_first) : fmt::format("t = {:.6g} .. {:.6g} s", w_first, w_last);
+    const std::string window = fmt::format("the window's {} snapshot{} ({})", in_window, in_window == 1 ? "" : "s",
+                                           window_times);
+    if (no_fluid == in_window)
+      throw std::runtime_error(fmt::format("{}: no fluid particles in {}: no droplet to measure", c.run, window));
+    const std::string without_fluid =
+        no_fluid > 0 ? fmt::format("; {} without fluid particles", no_fluid) : std::string();
+    if (skipped == no_fluid)  // (all the others: the droplet above the plane, before landing)
+      throw std::runtime_error(fmt::format(
+          "{}: the droplet does not touch the surface (y = {:.6g} m, {}) in {} (theta 180 deg, no base{}; the last, "
+          "at t = {:.6g} s: {}): {}{}",
+          c.run, o.surface_y, surface_source(c.surface_given), window, without_fluid, last_above_t,
+          not_touching_text(last_above, o.surface_y), run_times,
+          std::isfinite(c.t_to) && c.t_to < t_last ? "; a later --to takes the snapshots after landing"
+          : w_last >= t_last                        ? "; it had not landed by the run's end"
+                                                    : ""));
+    throw std::runtime_error(fmt::format(
+        "{}: no snapshot in {} gave a contact angle ({} without a fit{}{}); the last, at t = {:.6g} s: {}", c.run,
+        window, skipped - no_fluid, without_fluid,
+        not_touching > 0 ? fmt::format("; {} with the droplet not touching the surface, 180 deg", not_touching)
+                         : std::string(),
+        last_failure_t, failure_text(last_failure, o.surface_y, c.surface_given, warning)));
+  }
   // Window summary: mean, standard deviation and the drift (least-squares slope times the span).
   const double n = double(wt.size());
   double mt = 0, ma = 0;

@@ -129,11 +129,10 @@ PlaneResult measure_plane(const std::vector<Vec3>& pts, const std::vector<std::s
   }
   auto outline = slice_outline(q, u0, bin_origin, opt.dx);
   auto too_few = [&](std::size_t n) {
-    return std::runtime_error(
-        "measure_contact_angle: only " + std::to_string(n) + " surface particles in the " +
-        plane_name + " slice (need at least " + std::to_string(kMinOutline) + "; " +
-        std::to_string(q.size()) + " slice particles above surface_y + min_height, surface_y = " +
-        fmt::format("{:.6g}", opt.surface_y) + " m)");
+    return std::runtime_error(fmt::format(
+        "only {} outline particles in the {} slice through the droplet's centroid (at least {} needed; {} of the "
+        "slice's particles lie {:.4g} m or more above the surface)",
+        n, plane_name, kMinOutline, q.size(), min_h));
   };
   if (outline.size() < kMinOutline) throw too_few(outline.size());
 
@@ -141,8 +140,10 @@ PlaneResult measure_plane(const std::vector<Vec3>& pts, const std::vector<std::s
   try {
     fit = fit_circle(outline);
   } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(std::string("measure_contact_angle: ") + plane_name +
-                             " outline cannot be fitted: " + e.what());
+    std::string why = e.what();  // (fit_circle's, without its name)
+    if (why.rfind("fit_circle: ", 0) == 0) why.erase(0, 12);
+    throw std::runtime_error(std::string("the ") + plane_name + " outline cannot be fitted with a circle (" + why +
+                             ")");
   }
   // One pass of outlier rejection (e.g. an interior particle exposed by disorder).
   const double tol = std::max(3.0 * fit.rms, opt.dx);
@@ -256,8 +257,10 @@ CircleFit fit_circle(const std::vector<std::array<double, 2>>& pts) {
   return f;
 }
 
-ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
-                                   const ContactAngleOptions& opt) {
+namespace {
+
+// The checked options' up axis (0, 1, 2); std::invalid_argument for bad options.
+int checked_up_axis(const ContactAngleOptions& opt) {
   if (!(opt.dx > 0) || !std::isfinite(opt.dx))
     throw std::invalid_argument("measure_contact_angle: dx must be positive");
   if (!std::isfinite(opt.surface_y))
@@ -267,37 +270,71 @@ ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
   if (opt.slice_half_width < 0 || opt.min_height_above_surface < 0)
     throw std::invalid_argument(
         "measure_contact_angle: slice_half_width and min_height_above_surface must be >= 0");
-  int au;
-  if (opt.up_axis == "x")
-    au = 0;
-  else if (opt.up_axis == "y")
-    au = 1;
-  else if (opt.up_axis == "z")
-    au = 2;
-  else
-    throw std::invalid_argument(
-        "measure_contact_angle: up_axis must be \"x\", \"y\" or \"z\", got \"" + opt.up_axis +
-        "\"");
+  if (opt.up_axis == "x") return 0;
+  if (opt.up_axis == "y") return 1;
+  if (opt.up_axis == "z") return 2;
+  throw std::invalid_argument("measure_contact_angle: up_axis must be \"x\", \"y\" or \"z\", got \"" +
+                              opt.up_axis + "\"");
+}
+
+// The fluid unwrapped across the periodic horizontal faces (never along the up axis: surface_y
+// is fixed) and the droplet's indices in it (the largest cluster).
+struct Droplet {
+  std::vector<Vec3> pts;
+  std::vector<std::size_t> drop;
+};
+Droplet find_droplet(const std::vector<Vec3>& fluid, const ContactAngleOptions& opt, int au) {
+  for (const auto& p : fluid)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      throw std::invalid_argument("measure_contact_angle: non-finite fluid position");
+  Droplet d;
+  d.pts = fluid;
+  PeriodicLengths per = opt.periodic;
+  per.L[au] = 0;
+  if (per.any()) unwrap_at_widest_gap(d.pts, per, 1.5 * opt.dx);
+  d.drop = largest_cluster(d.pts, 1.5 * opt.dx);
+  return d;
+}
+
+}  // namespace
+
+ContactAngleDroplet contact_angle_droplet(const std::vector<Vec3>& fluid, const ContactAngleOptions& opt) {
+  const int au = checked_up_axis(opt);
+  ContactAngleDroplet out;
+  if (fluid.empty()) return out;
+  const Droplet d = find_droplet(fluid, opt, au);
+  out.n = d.drop.size();
+  out.lowest = std::numeric_limits<double>::infinity();
+  out.top = -out.lowest;
+  for (std::size_t i : d.drop) {
+    out.centroid = out.centroid + d.pts[i];
+    out.lowest = std::min(out.lowest, d.pts[i][au]);
+    out.top = std::max(out.top, d.pts[i][au]);
+  }
+  out.centroid = (1.0 / static_cast<double>(out.n)) * out.centroid;
+  for (std::size_t i : d.drop)
+    for (int a = 0; a < 3; ++a) out.half_extent[a] = std::max(out.half_extent[a], std::abs(d.pts[i][a] - out.centroid[a]));
+  return out;
+}
+
+ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
+                                   const ContactAngleOptions& opt) {
+  const int au = checked_up_axis(opt);
   // The two horizontal axes in the order x, y, z: the first plays "x", the second "z".
   const int h1 = au == 0 ? 1 : 0;
   const int h2 = au == 2 ? 1 : 2;
 
-  if (fluid.empty()) throw std::runtime_error("measure_contact_angle: no fluid particles");
-  for (const auto& p : fluid)
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-      throw std::invalid_argument("measure_contact_angle: non-finite fluid position");
-
-  // Unwrapped across the periodic horizontal faces (never along the up axis: surface_y is fixed).
-  std::vector<Vec3> pts = fluid;
-  PeriodicLengths per = opt.periodic;
-  per.L[au] = 0;
-  if (per.any()) unwrap_at_widest_gap(pts, per, 1.5 * opt.dx);
-  const auto drop = largest_cluster(pts, 1.5 * opt.dx);
+  if (fluid.empty()) throw std::runtime_error("no fluid particles");
+  const Droplet d = find_droplet(fluid, opt, au);
+  const std::vector<Vec3>& pts = d.pts;
+  const std::vector<std::size_t>& drop = d.drop;
   Vec3 c{};
   double top = -std::numeric_limits<double>::infinity();
+  double lowest = std::numeric_limits<double>::infinity();
   for (std::size_t i : drop) {
     c = c + pts[i];
     top = std::max(top, pts[i][au]);
+    lowest = std::min(lowest, pts[i][au]);
   }
   c = (1.0 / static_cast<double>(drop.size())) * c;
 
@@ -327,6 +364,7 @@ ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
   out.height = top - opt.surface_y + off;
   out.n_surface_x = px.n;
   out.n_surface_z = pz.n;
+  out.lowest = lowest;
   return out;
 }
 

@@ -81,10 +81,25 @@ struct ContactAngle {
   double base_radius_x = 0, base_radius_z = 0;
   double height = 0;  // apex: highest droplet particle above surface_y plus outline_offset, m
   std::size_t n_surface_x = 0, n_surface_z = 0;  // outline particles used in each fit
+  double lowest = 0;  // the droplet's lowest particle along up_axis (a coordinate, not above surface_y), m
 };
 
+// The droplet measure_contact_angle fits (the largest cluster of the fluid, unwrapped across the
+// periodic faces): its particle count, its lowest and highest particle along up_axis, its
+// centroid (unwrapped: inside the domain on a periodic axis) and the largest |p - centroid| on
+// each axis. For the messages of a failed fit (the plane above the droplet) and the checks of
+// a given surface height. No fluid: n = 0. Throws std::invalid_argument as measure_contact_angle.
+struct ContactAngleDroplet {
+  std::size_t n = 0;
+  double lowest = 0, top = 0;
+  Vec3 centroid, half_extent;
+};
+ContactAngleDroplet contact_angle_droplet(const std::vector<Vec3>& fluid, const ContactAngleOptions& opt);
+
 // Throws std::invalid_argument for bad options (dx <= 0, unknown up_axis, negative widths) and
-// std::runtime_error when the droplet is empty or a slice has too few outline particles.
+// std::runtime_error when the droplet is empty or a slice has too few outline particles (the
+// message in plain words, without this function's name or surface_y: the caller says which
+// surface it measured against).
 ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
                                    const ContactAngleOptions& opt);
 
