@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 using namespace pfsph;
@@ -143,6 +144,30 @@ TEST(Sliding, RejectsBadInput) {
   EXPECT_THROW(analyze_sliding(two, o), std::invalid_argument);
   std::vector<SlidingSample> back = {sliding_sample(1, pos), sliding_sample(0, pos)};
   EXPECT_THROW(analyze_sliding(back, options(10)), std::runtime_error);
+}
+
+// Too few snapshots in the window: the message gives the window's given ends only (an open end
+// is the run's: never "[-inf, inf]").
+TEST(Sliding, WindowMessageHasNoInfinities) {
+  const auto pos = blob({});
+  const std::vector<SlidingSample> one = {sliding_sample(0, pos)};
+  auto message = [&](double from, double to) {
+    SlidingOptions o = options(10);
+    o.t_from = from;
+    o.t_to = to;
+    try {
+      analyze_sliding(one, o);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message(-INFINITY, INFINITY), "sliding droplet: 1 snapshot with fluid; need at least two");
+  EXPECT_EQ(message(0.5, INFINITY), "sliding droplet: 0 snapshots with fluid in the time window from t = 0.5 s on; "
+                                    "need at least two");
+  EXPECT_EQ(message(-INFINITY, 2), "sliding droplet: 1 snapshot with fluid in the time window up to t = 2 s; "
+                                   "need at least two");
+  EXPECT_EQ(message(0, 2), "sliding droplet: 1 snapshot with fluid in the time window [0, 2] s; need at least two");
 }
 
 // A droplet that has crossed a periodic face: unwrapped next to the last centroid it is one

@@ -127,7 +127,7 @@ expect_bad min-cluster-all "min_cluster = 5" -- A front specks --no-tips --min-c
 # 9. --direction
 expect_bad dir-partial "--direction '1,0x,0'" -- A sliding slide --direction 1,0x,0
 expect_bad dir-nan "--direction 'nan,0,0'" -- A sliding slide --direction nan,0,0
-expect_ok dir-huge A sliding slide --direction 1e308,1e308,0
+expect_ok dir-huge A sliding slide --direction 1e308,-1e308,0  # (downhill: an uphill one is refused)
 # 10. series.csv without rows or with a nan
 expect_bad series-head "serieshead/series.csv" "no rows" -- A infiltration serieshead --no-snapshots
 expect_bad series-nan "seriesnan/series.csv" "column 'time'" -- A infiltration seriesnan --no-snapshots

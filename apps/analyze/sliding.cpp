@@ -70,37 +70,25 @@ int analyze_sliding_cli(const SlidingCli& c) {
   // With a time-dependent g (e.g. tilted after start-up), the gravity in effect at the start
   // of the analysis window, or at the end of the schedule when no window is given.
   const Vec3 gvec = case_gravity_at(then, t_case);
-  o.g = std::isfinite(c.g) ? c.g : norm(gvec);
+  const double gn = norm(gvec);
+  o.g = std::isfinite(c.g) ? c.g : gn;
   const double dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", NAN, /*positive=*/true);
   if (!(dx > 0)) throw std::runtime_error(run.dir + ": no run.json with particles.dx; pass --dx");
   o.particle_volume = dx * dx * dx;  // m0 / rho0
   o.t_from = c.t_from;
   o.t_to = c.t_to;
-  if (!c.direction.empty()) {
-    o.direction = parse_direction(c.direction);
-  } else {
-    // The first surface body's normal (rotated by inclination_deg about z), else +y.
-    Vec3 normal{0, 1, 0};
-    const nlohmann::json bodies = run.cas.is_object() ? run.cas.value("body", nlohmann::json()) : nullptr;
-    if (!bodies.is_null() && !bodies.is_array()) bad_key(run, "body", "an array of bodies");
-    for (const auto& b : bodies.is_array() ? bodies : nlohmann::json::array()) {
-      if (!b.is_object() || !b.contains("shape") || b["shape"] != "surface" || !b.contains("surface")) continue;
-      const nlohmann::json inc = b["surface"].is_object() ? b["surface"].value("inclination_deg", nlohmann::json(0.0))
-                                                          : nlohmann::json();
-      if (!inc.is_number()) bad_key(run, "body.surface.inclination_deg", "a number");
-      const double a = inc.get<double>() * M_PI / 180;
-      normal = {std::sin(a), std::cos(a), 0};
-      break;
-    }
-    double alpha = 0;
-    if (!downhill_from_gravity(gvec, normal, o.direction, alpha))
-      throw std::runtime_error(
-          "cannot infer the downhill direction (gravity is zero or normal to the surface); pass --direction");
-  }
-  const double gn = norm(gvec);
-  o.alpha_deg = std::isfinite(c.alpha) ? c.alpha
-                : gn > 0 ? std::asin(std::clamp(dot(o.direction, gvec) / gn, -1.0, 1.0)) * 180 / M_PI
-                         : 0;
+  // Where the gravity came from, for the messages: run.json's, at the window's start with a
+  // schedule (its end without --from), or the default without run.json.
+  const bool g_schedule = !case_key(then, "gravity", "g_schedule").is_null();
+  const std::string g_where =
+      then.cas.is_null()
+          ? fmt::format("(the default: {} has no run.json)", run.dir)
+          : fmt::format("in {}{}", then.json_path,
+                        !g_schedule              ? std::string()
+                        : std::isfinite(c.t_from) ? fmt::format(" at t = {:.6g} s (the window's start, on its "
+                                                                "gravity.g_schedule)", c.t_from)
+                                                  : std::string(" at the end of its gravity.g_schedule"));
+  const std::string g_text = fmt::format("gravity ({:.6g}, {:.6g}, {:.6g}) m/s^2 {}", gvec.x, gvec.y, gvec.z, g_where);
 
   // On periodic axes the droplet is followed across the faces: each snapshot's fluid is
   // unwrapped next to the last centroid (the first next to its circular mean).
@@ -153,16 +141,123 @@ int analyze_sliding_cli(const SlidingCli& c) {
     reference = samples.back().centroid;
     have_reference = true;
   }
+  const std::string run_times = fmt::format("the run's {} snapshots span t = {:.6g} .. {:.6g} s",
+                                            run.snapshots.size(), run.snapshots.front().first,
+                                            run.snapshots.back().first);
+  if (samples.empty())
+    throw std::runtime_error(fmt::format("{}: no fluid particles in any snapshot ({}): no droplet to follow",
+                                         run.dir, run_times));
+
+  // The surface: the first surface body's normal (rotated by inclination_deg about z), else +y.
+  Vec3 normal{0, 1, 0};
+  std::string surface_name;  // (empty: no surface body, the default +y)
+  double inclination = 0;
+  {
+    const nlohmann::json bodies = run.cas.is_object() ? run.cas.value("body", nlohmann::json()) : nullptr;
+    if (!bodies.is_null() && !bodies.is_array()) bad_key(run, "body", "an array of bodies");
+    for (const auto& b : bodies.is_array() ? bodies : nlohmann::json::array()) {
+      if (!b.is_object() || !b.contains("shape") || b["shape"] != "surface" || !b.contains("surface")) continue;
+      const nlohmann::json inc = b["surface"].is_object() ? b["surface"].value("inclination_deg", nlohmann::json(0.0))
+                                                          : nlohmann::json();
+      if (!inc.is_number()) bad_key(run, "body.surface.inclination_deg", "a number");
+      inclination = inc.get<double>();
+      const double a = inclination * M_PI / 180;
+      normal = {std::sin(a), std::cos(a), 0};
+      surface_name = b.contains("name") && b["name"].is_string() ? b["name"].get<std::string>() : "";
+      if (surface_name.empty()) surface_name = "(unnamed)";
+      break;
+    }
+  }
+  const std::string surface_text =
+      surface_name.empty() ? std::string("the default horizontal surface (no surface body in the run's case: normal +y)")
+                           : fmt::format("the surface of body '{}' (inclination_deg = {:g}, normal ({:.4g}, {:.4g}, "
+                                         "{:.4g}))",
+                                         surface_name, inclination, normal.x, normal.y, normal.z);
+  std::vector<std::string> warnings;
+  Vec3 downhill;
+  double alpha_down = 0;
+  const bool has_downhill = downhill_from_gravity(gvec, normal, downhill, alpha_down);
+  if (!c.direction.empty()) {
+    o.direction = parse_direction(c.direction);
+    const double eg = dot(o.direction, gvec);
+    const std::string e_text =
+        fmt::format("--direction {}: the direction ({:.4g}, {:.4g}, {:.4g})", c.direction, o.direction.x,
+                    o.direction.y, o.direction.z);
+    const std::string down_text =
+        has_downhill ? fmt::format("; downhill along {} is ({:.4g}, {:.4g}, {:.4g})", surface_name.empty()
+                                       ? std::string("the default horizontal surface") : "body '" + surface_name + "'",
+                                   downhill.x, downhill.y, downhill.z)
+                     : std::string();
+    // (as --alpha's range, 0 to 90 deg: an uphill direction, alpha < 0, is refused)
+    if (gn > 0 && eg < -1e-9 * gn)
+      throw std::runtime_error(fmt::format(
+          "{} points uphill under {} (e . g = {:.4g} m/s^2 < 0: alpha would be {:.3g} deg, and --alpha takes 0 to 90): "
+          "expected a direction with a component along gravity{}",
+          e_text, g_text, eg, std::asin(std::clamp(eg / gn, -1.0, 1.0)) * 180 / M_PI, down_text));
+    if (gn > 0 && std::abs(eg) <= 1e-9 * gn && !std::isfinite(c.alpha))
+      warnings.push_back(fmt::format("{} lies across {} (e . g = 0): alpha = 0 and Bo sin(alpha) = 0; pass --alpha, "
+                                     "or a direction with a component along gravity{}",
+                                     e_text, g_text, down_text));
+    // (a sliding droplet moves along its surface: a direction out of it, e.g. along the normal,
+    // measures something else and takes its alpha from that)
+    const double out = std::asin(std::min(1.0, std::abs(dot(o.direction, normal)))) * 180 / M_PI;
+    if (!surface_name.empty() && out > 1)
+      warnings.push_back(fmt::format("{} leaves {} at {:.3g} deg: a sliding droplet moves along its surface, so v "
+                                     "and alpha are not its slide's{}",
+                                     e_text, surface_text, out, down_text));
+  } else if (!has_downhill) {
+    if (!(gn > 0))
+      throw std::runtime_error(fmt::format("{}: cannot infer the downhill direction: gravity is zero {}; pass "
+                                           "--direction (and --g and --alpha for Bo and alpha)",
+                                           run.dir, g_where));
+    throw std::runtime_error(fmt::format(
+        "{}: cannot infer the downhill direction: {} is normal to {}, so it has no downhill part; pass --direction{}",
+        run.dir, g_text, surface_text, g_schedule ? ", or a --from after the schedule tilts gravity" : ""));
+  } else {
+    o.direction = downhill;
+  }
+  o.alpha_deg = std::isfinite(c.alpha) ? c.alpha
+                : gn > 0 ? std::asin(std::clamp(dot(o.direction, gvec) / gn, -1.0, 1.0)) * 180 / M_PI
+                         : 0;
+  // Without gravity Bo is 0 (and alpha, unless given): a droplet that slides, driven otherwise,
+  // or a run whose gravity was meant to be set.
+  if (!(o.g > 0))
+    warnings.push_back(fmt::format("g = 0 ({}): Bo = rho g V^(2/3)/sigma and Bo sin(alpha) are 0; pass --g (and "
+                                   "--alpha) for the gravity the slide stands for",
+                                   std::isfinite(c.g) ? std::string("--g 0") : "gravity is zero " + g_where));
+  else if (!(gn > 0) && !std::isfinite(c.alpha))
+    warnings.push_back(fmt::format("alpha = 0: gravity is zero {}, so --direction gives no inclination and Bo "
+                                   "sin(alpha) = 0; pass --alpha",
+                                   g_where));
+
   SlidingResult r;
   try {
     r = analyze_sliding(samples, o);
   } catch (const std::exception& e) {
-    throw std::runtime_error(run.dir + ": " + e.what());
+    throw std::runtime_error(fmt::format(
+        "{}: {} ({}{})", run.dir, e.what(), run_times,
+        samples.size() == run.snapshots.size()
+            ? std::string()
+            : fmt::format("; {} with fluid, t = {:.6g} .. {:.6g} s", samples.size(), samples.front().time,
+                          samples.back().time)));
   }
   // (each input is a finite number; large ones can still overflow V, Ca or Bo)
   if (!(std::isfinite(r.volume) && std::isfinite(r.Ca) && std::isfinite(r.Bo) && std::isfinite(r.Bo_sin_alpha)))
     throw std::runtime_error(fmt::format("V = {}, Ca = {}, Bo = {}: not finite numbers; check --dx, --sigma, "
                                          "--mu, --rho and --g", r.volume, r.Ca, r.Bo));
+  // A steady slide needs |drift_rel| << 1 (docs/analysis.md): a droplet still accelerating
+  // (or stopping) over the window gives a v that is no steady velocity.
+  if (std::abs(r.drift_rel) > 0.3)
+    warnings.push_back(fmt::format("the slide is not steady over the window t = {:.6g} .. {:.6g} s: v changes by "
+                                   "{:+.0f} % across it (drift_rel = {:.3g}; a steady velocity needs |drift_rel| "
+                                   "<< 1, here it is above 0.3): start the window later, e.g. --from {:.6g}, once "
+                                   "the droplet has reached its steady velocity",
+                                   r.t0, r.t1, 100 * r.drift_rel, r.drift_rel, 0.5 * (r.t0 + r.t1)));
+  std::string warning;
+  for (const std::string& w : warnings) {
+    std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    warning += (warning.empty() ? "" : "; ") + w;
+  }
 
   std::printf("run: %s (%zu snapshots; window %.6g .. %.6g s, %zu snapshots)\n", run.dir.c_str(),
               r.series.size(), r.t0, r.t1, r.n_window);
@@ -197,6 +292,7 @@ int analyze_sliding_cli(const SlidingCli& c) {
               {"n_particles", r.n_particles}, {"volume", r.volume}, {"volume_measured", jn(r.volume_measured)},
               {"Ca", r.Ca}, {"Bo", r.Bo}, {"Bo_measured", jn(r.Bo_measured)}, {"sin_alpha", r.sin_alpha},
               {"Bo_sin_alpha", r.Bo_sin_alpha}};
+    if (!warning.empty()) j["warning"] = warning;
     j["series"] = json::array();
     for (const SlidingPoint& p : r.series)
       j["series"].push_back({{"time", p.time}, {"n", p.n}, {"centroid", {p.centroid.x, p.centroid.y, p.centroid.z}},

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 #include "analysis/front_tracking.hpp"  // least_squares_slope
 
@@ -133,10 +134,16 @@ SlidingResult analyze_sliding(const std::vector<SlidingSample>& samples, const S
     tw.push_back(samples[k].time);
     xw.push_back(r.series[k].position);
   }
-  if (tw.size() < 2)
-    throw std::runtime_error(fmt::format(
-        "sliding droplet: {} snapshot(s) in the time window [{}, {}] s; need at least two",
-        tw.size(), o.t_from, o.t_to));
+  if (tw.size() < 2) {
+    // (an open end is the run's: no "[-inf, inf]")
+    const bool from = std::isfinite(o.t_from), to = std::isfinite(o.t_to);
+    const std::string window = from && to ? fmt::format(" in the time window [{}, {}] s", o.t_from, o.t_to)
+                               : from     ? fmt::format(" in the time window from t = {} s on", o.t_from)
+                               : to       ? fmt::format(" in the time window up to t = {} s", o.t_to)
+                                          : std::string();
+    throw std::runtime_error(fmt::format("sliding droplet: {} snapshot{} with fluid{}; need at least two",
+                                         tw.size(), tw.size() == 1 ? "" : "s", window));
+  }
   for (std::size_t k = 0; k < n; ++k)
     if (samples[k].time >= o.t_from && samples[k].time <= o.t_to)
       vw.push_back(all_velocity ? r.series[k].v_particles : r.series[k].v_centroid);
