@@ -107,31 +107,6 @@ std::string failure_text(const FitFailure& f, double surface_y, bool given, cons
   return m + (inclined.empty() ? std::string() : "; " + inclined);
 }
 
-// The CSV row in the documented column order (write_outputs' CSV takes the JSON's keys, which
-// nlohmann::json sorts alphabetically); numbers and strings as write_outputs writes them.
-void write_csv_row(const std::string& path, const nlohmann::json& j, const std::vector<const char*>& columns) {
-  std::string head, row;
-  for (const char* c : columns) {
-    const nlohmann::json& v = j.at(c);
-    // (in steps: "," + a temporary string trips GCC 12's -Wrestrict, a false positive)
-    head += head.empty() ? "" : ",";
-    head += c;
-    row += row.empty() ? "" : ",";
-    if (v.is_string()) {
-      const std::string t = v.get<std::string>();
-      if (t.find_first_of(",\"\r\n") == std::string::npos) {
-        row += t;
-      } else {  // (RFC 4180: quoted, its quotes doubled)
-        row += '"';
-        for (char ch : t) row += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-        row += '"';
-      }
-    } else {
-      row += fmt::format("{}", v.get<double>());
-    }
-  }
-  write_file_atomic(path, head + "\n" + row + "\n");
-}
 
 }  // namespace
 
@@ -221,12 +196,10 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
                       {"base_radius_z", a.base_radius_z}, {"height", a.height},
                       {"n_outline_x", a.n_surface_x}, {"n_outline_z", a.n_surface_z}};
   if (!warning.empty()) j["warning"] = warning;
-  write_outputs(j, json, "");
-  // (the order of docs/analysis.md, "One snapshot")
-  if (!csv.empty())
-    write_csv_row(csv, j,
-                  {"snapshot", "time", "surface_y", "theta_x_deg", "theta_z_deg", "theta_mean_deg", "epsilon_deg", "R_x",
-                   "R_z", "base_radius_x", "base_radius_z", "height", "n_outline_x", "n_outline_z"});
+  // (the CSV in the order of docs/analysis.md, "One snapshot")
+  write_outputs(j, json, csv,
+                {"snapshot", "time", "surface_y", "theta_x_deg", "theta_z_deg", "theta_mean_deg", "epsilon_deg", "R_x",
+                 "R_z", "base_radius_x", "base_radius_z", "height", "n_outline_x", "n_outline_z"});
   return 0;
 }
 

@@ -33,31 +33,6 @@ Particles particles_of(const Snapshot& s) {
   return p;
 }
 
-// The CSV row in the documented column order (write_outputs' CSV takes the JSON's keys, which
-// nlohmann::json sorts alphabetically); numbers and strings as write_outputs writes them.
-void write_csv_row(const std::string& path, const nlohmann::json& j, const std::vector<const char*>& columns) {
-  std::string head, row;
-  for (const char* c : columns) {
-    const nlohmann::json& v = j.at(c);
-    // (in steps: "," + a temporary string trips GCC 12's -Wrestrict, a false positive)
-    head += head.empty() ? "" : ",";
-    head += c;
-    row += row.empty() ? "" : ",";
-    if (v.is_string()) {
-      const std::string t = v.get<std::string>();
-      if (t.find_first_of(",\"\r\n") == std::string::npos) {
-        row += t;
-      } else {  // (RFC 4180: quoted, its quotes doubled)
-        row += '"';
-        for (char ch : t) row += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-        row += '"';
-      }
-    } else {
-      row += fmt::format("{}", v.get<double>());
-    }
-  }
-  write_file_atomic(path, head + "\n" + row + "\n");
-}
 
 // Fewer particles than this in the virial sphere: P_virial, a sum over them, is noisy.
 constexpr std::size_t kFewCore = 100;
@@ -136,12 +111,10 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
                       {"P_virial", d.P_virial}, {"P_eos_mean", d.P_eos_mean},
                       {"rho_mean_core", d.rho_mean_core}, {"sigma_estimate", d.sigma_estimate}};
   if (!warning.empty()) j["warning"] = warning;
-  write_outputs(j, json, "");
-  // (the order of docs/analysis.md, "One snapshot")
-  if (!csv.empty())
-    write_csv_row(csv, j,
-                  {"snapshot", "time", "n_fluid", "n_left_out", "R_eq", "R_volume", "r_v", "n_core", "P_virial",
-                   "P_eos_mean", "rho_mean_core", "sigma_estimate"});
+  // (the CSV in the order of docs/analysis.md, "One snapshot")
+  write_outputs(j, json, csv,
+                {"snapshot", "time", "n_fluid", "n_left_out", "R_eq", "R_volume", "r_v", "n_core", "P_virial",
+                 "P_eos_mean", "rho_mean_core", "sigma_estimate"});
   return 0;
 }
 

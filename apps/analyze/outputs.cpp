@@ -55,16 +55,21 @@ std::string csv_field(const std::string& v) {
 
 }  // namespace
 
-void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path) {
+void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path,
+                   const std::vector<std::string>& columns) {
   if (!json_path.empty()) write_file_atomic(json_path, json_text(j));
   if (!csv_path.empty()) {
+    std::vector<std::string> keys = columns;
+    if (keys.empty())
+      for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
     std::string head, row;
-    for (auto it = j.begin(); it != j.end(); ++it) {
-      if ((!it->is_number() && !it->is_string()) || it.key() == "warning") continue;  // (the warning: JSON only)
-      head += (head.empty() ? "" : ",") + it.key();
+    for (const std::string& k : keys) {
+      const nlohmann::json& v = j.at(k);
+      if ((!v.is_number() && !v.is_string()) || k == "warning") continue;  // (the warning: JSON only)
+      head += (head.empty() ? "" : ",") + k;
       // (in two steps: "," + a temporary string trips GCC 12's -Wrestrict, a false positive)
       row += row.empty() ? "" : ",";
-      row += it->is_string() ? csv_field(it->get<std::string>()) : fmt::format("{}", it->get<double>());
+      row += v.is_string() ? csv_field(v.get<std::string>()) : fmt::format("{}", v.get<double>());
     }
     write_file_atomic(csv_path, head + "\n" + row + "\n");
   }

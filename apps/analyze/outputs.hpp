@@ -20,8 +20,10 @@ void check_outputs(const std::vector<std::pair<std::string, std::string>>& outpu
                    const std::vector<std::pair<std::string, std::string>>& inputs);
 
 // j to json_path as JSON and to csv_path as a CSV of one row (its numbers and strings but
-// its warning); an empty path is not written.
-void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path);
+// its warning, in `columns`' order where given, else the keys' alphabetical order, which
+// nlohmann::json keeps); an empty path is not written.
+void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path,
+                   const std::vector<std::string>& columns = {});
 
 // A coordinate computed from lattice positions (a sum of offsets: 8.8e-20 where 0 is meant)
 // as 0 when it lies within 1e-9 dx of 0; else v.
