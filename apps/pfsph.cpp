@@ -118,13 +118,18 @@ int main(int argc, char** argv) {
   ca->add_option("--json", json_out, "write the result as JSON");
   ca->add_option("--csv", csv_out, "write the result (over a run: one row per snapshot) as CSV");
   auto* dp = analyze->add_subcommand("droplet-pressure", "virial pressure (Eq. 4.15) and radius of a droplet");
-  dp->add_option("snapshot", snap, "VTU snapshot")->required();
+  DropletPressureSeriesCli dps;
+  dp->add_option("snapshot", snap, "VTU snapshot, or a run directory (or its snapshots.pvd) for every snapshot "
+                                   "and the window's means")
+      ->required();
+  dp->add_option("--from", dps.t_from, "over a run: first snapshot time, s")->check(kFinite);
+  dp->add_option("--to", dps.t_to, "over a run: last snapshot time, s")->check(kFinite);
   dp->add_option("--case", case_file, "case file (default: the run's case.toml)");
   dp->add_option("--core-fraction", fraction, "virial sphere radius as a fraction of R_eq (default 0.5)")
       ->check(range_check(0, 1, true, "in (0, 1] (the virial sphere lies inside the droplet)"));
   dp->add_option("--core-radius", core_radius, "virial sphere radius, m (overrides --core-fraction)")->check(kPositive);
   dp->add_option("--json", json_out, "write the result as JSON");
-  dp->add_option("--csv", csv_out, "write the result as CSV");
+  dp->add_option("--csv", csv_out, "write the result (over a run: one row per snapshot) as CSV");
   FrontCli fc;
   auto* fr = analyze->add_subcommand("front", "fluid-front tracking in a fracture over a run's snapshots (Eq. 5.24-5.27)");
   fr->add_option("run", fc.run, "run directory (or its snapshots.pvd)")->required();
@@ -281,7 +286,7 @@ int main(int argc, char** argv) {
     if (*check) require_path("", check_path, PathKind::file, kCaseFile);
     if (*export_cmd) require_path("", eo.case_path, PathKind::file, kCaseFile);
     if (*ca) require_path("", snap, PathKind::any, kSnapshot + ", or " + kRunDir);
-    if (*dp) require_path("", snap, PathKind::file, kSnapshot);
+    if (*dp) require_path("", snap, PathKind::any, kSnapshot + ", or " + kRunDir);
     if (*vb) require_path("", bc.snapshot, PathKind::file, kSnapshot);
     if (*fr) require_path("", fc.run, PathKind::any, kRunDir);
     if (*sl) require_path("", sc.run, PathKind::any, kRunDir);
@@ -305,7 +310,20 @@ int main(int argc, char** argv) {
         throw std::runtime_error("analyze contact-angle: --from and --to need a run directory, not a snapshot");
       return analyze_contact_angle(snap, case_file, surface_y, sy->count() > 0, json_out, csv_out);
     }
-    if (*dp) return analyze_droplet_pressure(snap, case_file, fraction, core_radius, json_out, csv_out);
+    if (*dp) {
+      if (fs::is_directory(snap) || fs::path(snap).extension() == ".pvd") {
+        dps.run = snap;
+        dps.case_path = case_file;
+        dps.fraction = fraction;
+        dps.core_radius = core_radius;
+        dps.json = json_out;
+        dps.csv = csv_out;
+        return analyze_droplet_pressure_series(dps);
+      }
+      if (std::isfinite(dps.t_from) || std::isfinite(dps.t_to))
+        throw std::runtime_error("analyze droplet-pressure: --from and --to need a run directory, not a snapshot");
+      return analyze_droplet_pressure(snap, case_file, fraction, core_radius, json_out, csv_out);
+    }
   if (*fr) {
       fc.flow_given = fr_flow->count() > 0;
       return analyze_front(fc);

@@ -23,6 +23,13 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c);
 // analyze droplet-pressure (droplet_pressure.cpp).
 int analyze_droplet_pressure(const std::string& snap_path, const std::string& case_path, double fraction,
                              double core_radius, const std::string& json, const std::string& csv);
+// analyze droplet-pressure over a run: each snapshot's, and the window's means (droplet_pressure.cpp).
+struct DropletPressureSeriesCli {
+  std::string run, case_path, json, csv;
+  double fraction = 0.5, core_radius = 0;
+  double t_from = -INFINITY, t_to = INFINITY;
+};
+int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c);
 
 // analyze velocity-bands (velocity_bands.cpp).
 struct BandsCli {

@@ -14,6 +14,7 @@
 #include "analysis/droplet_pressure.hpp"
 #include "analyze/outputs.hpp"
 #include "analyze/run_inputs.hpp"
+#include "cli_checks.hpp"
 #include "io/atomic_file.hpp"
 
 namespace fs = std::filesystem;
@@ -39,14 +40,20 @@ constexpr std::size_t kFewCore = 100;
 
 }  // namespace
 
-int analyze_droplet_pressure(const std::string& snap_path, const std::string& case_path, double fraction,
-                             double core_radius, const std::string& json, const std::string& csv) {
-  check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
-  Snapshot s = read_snapshot(snap_path);
-  CaseConfig cfg = case_of_snapshot(snap_path, case_path, s.time);  // (the overrides in force at its time)
-  evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
+namespace {
+
+// One snapshot measured: the droplet, and what its numbers need said (solids near it, a
+// small virial sphere, solids missing from a later snapshot).
+struct Measured {
+  DropletPressure d;
   std::vector<std::string> warnings;
-  if (const std::string w = add_first_snapshot_solids(s, snap_path, cfg); !w.empty()) warnings.push_back(w);
+};
+
+Measured measure_snapshot(Snapshot s, const std::string& snap_path, CaseConfig cfg, double fraction,
+                          double core_radius) {
+  Measured m;
+  evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
+  if (const std::string w = add_first_snapshot_solids(s, snap_path, cfg); !w.empty()) m.warnings.push_back(w);
   for (std::size_t i = 0; i < s.material.size(); ++i)
     if (s.type[i] != 0 && s.material[i] >= cfg.materials.size())
       throw std::runtime_error(fmt::format("{}: particle {} has material index {}, but the case has {} [[material]]",
@@ -54,21 +61,12 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
   DropletPressureOptions o;
   o.core_fraction = fraction;
   o.core_radius = core_radius;
-  DropletPressure d;
   try {
-    d = measure_droplet_pressure(particles_of(s), cfg, o);
+    m.d = measure_droplet_pressure(particles_of(s), cfg, o);
   } catch (const std::exception& e) {
     throw std::runtime_error(snap_path + ": " + e.what());
   }
-  std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
-  std::printf("droplet: %zu fluid particles (the largest cluster; %zu other fluid particles left out), centre "
-              "(%.6g, %.6g, %.6g) m\n",
-              d.n_fluid, d.n_left_out, d.centre[0], d.centre[1], d.centre[2]);
-  std::printf("R_eq (from the radius of gyration): %.5g m; volume-equivalent radius: %.5g m\n", d.R_eq, d.R_volume);
-  std::printf("virial sphere r_v: %.5g m (%zu particles)\n", d.r_v, d.n_core);
-  std::printf("P_virial (Eq. 4.15): %.2f Pa; mean EOS pressure: %.1f Pa; mean density %.1f kg/m^3\n",
-              d.P_virial, d.P_eos_mean, d.rho_mean_core);
-  std::printf("sigma = R_eq P/2 (single droplet): %.4g N/m\n", d.sigma_estimate);
+  const DropletPressure& d = m.d;
   // Eq. 4.15 and Young-Laplace are for a free droplet (Chapter 4.3.1): one that touches a
   // solid carries the wall's forces in its virial.
   std::size_t touching = 0;
@@ -87,34 +85,167 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
     if (r2 < reach * reach) ++touching;
   }
   if (touching > 0)
-    warnings.push_back(fmt::format("{} solid particles lie within {:.4g} m of the droplet's centre: Eq. 4.15 and "
-                                   "Young-Laplace are for a free droplet (no solid, no gravity; Chapter 4.3.1), so "
-                                   "P_virial and sigma here include the wall's forces",
-                                   touching, reach));
+    m.warnings.push_back(fmt::format("{} solid particles lie within {:.4g} m of the droplet's centre: Eq. 4.15 and "
+                                     "Young-Laplace are for a free droplet (no solid, no gravity; Chapter 4.3.1), so "
+                                     "P_virial and sigma here include the wall's forces",
+                                     touching, reach));
   if (d.n_core < kFewCore)
-    warnings.push_back(fmt::format("the virial sphere (r_v = {:.4g} m, {}) holds {} particles, fewer than {}: "
-                                   "P_virial (Eq. 4.15), a sum over them, is noisy, and so is sigma; a larger "
-                                   "{} averages over more",
-                                   d.r_v,
-                                   core_radius > 0 ? fmt::format("--core-radius {:g}", core_radius)
-                                                   : fmt::format("{:g} R_eq", fraction),
-                                   d.n_core, kFewCore,
-                                   core_radius > 0 ? "--core-radius (at most R_eq)"
-                                                   : "--core-fraction (default 0.5, at most 1)"));
+    m.warnings.push_back(fmt::format("the virial sphere (r_v = {:.4g} m, {}) holds {} particles, fewer than {}: "
+                                     "P_virial (Eq. 4.15), a sum over them, is noisy, and so is sigma; a larger "
+                                     "{} averages over more",
+                                     d.r_v,
+                                     core_radius > 0 ? fmt::format("--core-radius {:g}", core_radius)
+                                                     : fmt::format("{:g} R_eq", fraction),
+                                     d.n_core, kFewCore,
+                                     core_radius > 0 ? "--core-radius (at most R_eq)"
+                                                     : "--core-fraction (default 0.5, at most 1)"));
+  return m;
+}
+
+nlohmann::json values_of(const DropletPressure& d) {
+  return {{"n_fluid", d.n_fluid}, {"n_left_out", d.n_left_out}, {"R_eq", d.R_eq},
+          {"R_volume", d.R_volume}, {"r_v", d.r_v}, {"n_core", d.n_core},
+          {"P_virial", d.P_virial}, {"P_eos_mean", d.P_eos_mean},
+          {"rho_mean_core", d.rho_mean_core}, {"sigma_estimate", d.sigma_estimate}};
+}
+
+}  // namespace
+
+int analyze_droplet_pressure(const std::string& snap_path, const std::string& case_path, double fraction,
+                             double core_radius, const std::string& json, const std::string& csv) {
+  check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
+  Snapshot s = read_snapshot(snap_path);
+  const double t = s.time;
+  const Measured m = measure_snapshot(std::move(s), snap_path, case_of_snapshot(snap_path, case_path, t), fraction,
+                                      core_radius);  // (the case with the overrides in force at its time)
+  const DropletPressure& d = m.d;
+  std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), t);
+  std::printf("droplet: %zu fluid particles (the largest cluster; %zu other fluid particles left out), centre "
+              "(%.6g, %.6g, %.6g) m\n",
+              d.n_fluid, d.n_left_out, d.centre[0], d.centre[1], d.centre[2]);
+  std::printf("R_eq (from the radius of gyration): %.5g m; volume-equivalent radius: %.5g m\n", d.R_eq, d.R_volume);
+  std::printf("virial sphere r_v: %.5g m (%zu particles)\n", d.r_v, d.n_core);
+  std::printf("P_virial (Eq. 4.15): %.2f Pa; mean EOS pressure: %.1f Pa; mean density %.1f kg/m^3\n",
+              d.P_virial, d.P_eos_mean, d.rho_mean_core);
+  std::printf("sigma = R_eq P/2 (single droplet): %.4g N/m\n", d.sigma_estimate);
   std::string warning;
-  for (const std::string& w : warnings) {
+  for (const std::string& w : m.warnings) {
     std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     warning += (warning.empty() ? "" : "; ") + w;
   }
-  nlohmann::json j = {{"snapshot", snap_path}, {"time", s.time}, {"n_fluid", d.n_fluid}, {"n_left_out", d.n_left_out},
-                      {"R_eq", d.R_eq}, {"R_volume", d.R_volume}, {"r_v", d.r_v}, {"n_core", d.n_core},
-                      {"P_virial", d.P_virial}, {"P_eos_mean", d.P_eos_mean},
-                      {"rho_mean_core", d.rho_mean_core}, {"sigma_estimate", d.sigma_estimate}};
+  nlohmann::json j = values_of(d);
+  j["snapshot"] = snap_path;
+  j["time"] = t;
   if (!warning.empty()) j["warning"] = warning;
   // (the CSV in the order of docs/analysis.md, "One snapshot")
   write_outputs(j, json, csv,
                 {"snapshot", "time", "n_fluid", "n_left_out", "R_eq", "R_volume", "r_v", "n_core", "P_virial",
                  "P_eos_mean", "rho_mean_core", "sigma_estimate"});
+  return 0;
+}
+
+// Over a run: the droplet of every snapshot in the window, and the window's mean P_virial,
+// its scatter and drift, and sigma from the means (Young-Laplace, Eq. 4.14). One snapshot of a
+// breathing droplet is one phase of its oscillation (docs/validation.md, section 1): the
+// young-laplace study averages 16.
+int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
+  check_window(c.t_from, c.t_to);
+  const RunSeries run = load_run_series(c.run);
+  std::vector<std::pair<std::string, std::string>> in = run.inputs();
+  in.emplace_back("--case", c.case_path);
+  check_outputs({{"--json", c.json}, {"--csv", c.csv}}, in);
+  std::vector<std::pair<double, std::string>> window;
+  for (const auto& ts : run.snapshots)
+    if (ts.first >= c.t_from && ts.first <= c.t_to) window.push_back(ts);
+  if (window.empty()) {
+    std::string w;
+    if (std::isfinite(c.t_from)) w = fmt::format("--from {:.6g} s", c.t_from);
+    if (std::isfinite(c.t_to)) w += fmt::format("{}--to {:.6g} s", w.empty() ? "" : " ", c.t_to);
+    throw std::runtime_error(fmt::format("{}: the window ({}) holds no snapshot: the run's {} snapshots span t = "
+                                         "{:.6g} .. {:.6g} s",
+                                         c.run, w, run.snapshots.size(), run.snapshots.front().first,
+                                         run.snapshots.back().first));
+  }
+  RunCases cases(run.snapshots[0].second, c.case_path);
+  std::printf("run: %s (%zu snapshots, %zu in the window)\n", run.dir.c_str(), run.snapshots.size(), window.size());
+  std::printf("%12s %8s %11s %11s %7s %12s %12s %12s\n", "t_s", "n_fluid", "R_eq_m", "r_v_m", "n_core",
+              "P_virial_Pa", "P_eos_Pa", "sigma_N_m");
+  std::string table = "time,n_fluid,n_left_out,R_eq,R_volume,r_v,n_core,P_virial,P_eos_mean,rho_mean_core,"
+                      "sigma_estimate\n";
+  nlohmann::json rows = nlohmann::json::array();
+  std::vector<double> ts, ps, rs, sigmas;
+  std::vector<std::pair<std::string, std::size_t>> warned;  // (each warning once, with how many snapshots gave it)
+  for (const auto& [t_listed, path] : window) {
+    Snapshot s = read_snapshot(path);
+    const double t = s.time;
+    const Measured m = measure_snapshot(std::move(s), path, cases.at(t), c.fraction, c.core_radius);
+    const DropletPressure& d = m.d;
+    std::printf("%12.6g %8zu %11.5g %11.5g %7zu %12.2f %12.1f %12.5g\n", t, d.n_fluid, d.R_eq, d.r_v, d.n_core,
+                d.P_virial, d.P_eos_mean, d.sigma_estimate);
+    table += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", num(t), d.n_fluid, d.n_left_out, num(d.R_eq),
+                         num(d.R_volume), num(d.r_v), d.n_core, num(d.P_virial), num(d.P_eos_mean),
+                         num(d.rho_mean_core), num(d.sigma_estimate));
+    nlohmann::json row = values_of(d);
+    row["time"] = t;
+    row["snapshot"] = path;
+    rows.push_back(row);
+    ts.push_back(t);
+    ps.push_back(d.P_virial);
+    rs.push_back(d.R_eq);
+    sigmas.push_back(d.sigma_estimate);
+    for (const std::string& w : m.warnings) {
+      // (the same warning with other numbers, snapshot by snapshot, counts as one: its first words)
+      const std::string kind = w.substr(0, std::min<std::size_t>(w.size(), 40));
+      auto it = std::find_if(warned.begin(), warned.end(), [&](const auto& e) { return e.first.starts_with(kind); });
+      if (it == warned.end()) warned.emplace_back(w, 1);
+      else ++it->second;
+    }
+  }
+  const std::size_t n = ps.size();
+  auto mean = [](const std::vector<double>& v) {
+    double a = 0;
+    for (double x : v) a += x;
+    return a / double(v.size());
+  };
+  const double p_mean = mean(ps), r_mean = mean(rs), t_mean = mean(ts);
+  double var = 0, sxx = 0, sxy = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    var += (ps[k] - p_mean) * (ps[k] - p_mean);
+    sxx += (ts[k] - t_mean) * (ts[k] - t_mean);
+    sxy += (ts[k] - t_mean) * (ps[k] - p_mean);
+  }
+  const double p_sd = n > 1 ? std::sqrt(var / double(n - 1)) : NAN, p_se = n > 1 ? p_sd / std::sqrt(double(n)) : NAN;
+  // (the least-squares slope times the window's span: how far P_virial moved over it)
+  const double drift = n > 1 && sxx > 0 ? sxy / sxx * (ts.back() - ts.front()) : NAN;
+  const double sigma = 0.5 * r_mean * p_mean, sigma_se = 0.5 * r_mean * p_se;
+  std::printf("window: t = %.6g .. %.6g s, %zu snapshots\n", ts.front(), ts.back(), n);
+  std::printf("P_virial: mean %.2f Pa, standard deviation %.3g Pa, standard error %.3g Pa, drift %.3g Pa over the "
+              "window\n",
+              p_mean, p_sd, p_se, drift);
+  std::printf("R_eq: mean %.5g m; sigma = R_eq P/2 (Eq. 4.14) from the means: %.5g N/m (standard error %.2g)\n",
+              r_mean, sigma, sigma_se);
+  std::string warning;
+  for (const auto& [w, count] : warned) {
+    const std::string said = count > 1 ? fmt::format("{} (and so at {} snapshots)", w, count) : w;
+    std::fprintf(stderr, "pfsph: warning: %s\n", said.c_str());
+    warning += (warning.empty() ? "" : "; ") + said;
+  }
+  if (n > 1 && std::abs(drift) > 2 * p_sd) {
+    const std::string w = fmt::format("P_virial drifts by {:.3g} Pa over the window, more than twice its scatter "
+                                      "({:.3g} Pa): the droplet is not at rest there; a later --from",
+                                      drift, p_sd);
+    std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    warning += (warning.empty() ? "" : "; ") + w;
+  }
+  if (!c.csv.empty()) write_file_atomic(c.csv, table);
+  if (!c.json.empty()) {
+    nlohmann::json j = {{"run", run.dir},          {"t_from", ts.front()},   {"t_to", ts.back()},
+                        {"n_snapshots", n},        {"P_virial_mean", p_mean}, {"P_virial_sd", p_sd},
+                        {"P_virial_se", p_se},     {"P_virial_drift", drift}, {"R_eq_mean", r_mean},
+                        {"sigma", sigma},          {"sigma_se", sigma_se},    {"series", rows}};
+    if (!warning.empty()) j["warning"] = warning;
+    write_outputs(j, c.json, "");
+  }
   return 0;
 }
 
