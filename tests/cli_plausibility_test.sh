@@ -155,6 +155,34 @@ has col-dt.err "warning: .*time.dt = 100 s is 4.11e\+03 times the Richards excha
 expect_rc 0 col-dt-ok "$PFSPH" check column.toml --threads 1 --set time.dt=20
 ! grep -q "Richards exchange's step bound" col-dt-ok.err || fail "(8c) warned at time.dt = 20 s: $(cat col-dt-ok.err)"
 
+step "(8d) no water: a Navier-Stokes case without a fluid body or a source is warned of by check and run, not export"
+cat > dry.toml <<'TOML'
+[domain]
+lo = [0.0, 0.0, 0.0]
+hi = [2.0e-3, 2.0e-3, 2.0e-3]
+[particles]
+dx = 2.0e-4
+h = 6.84e-4
+[fluid]
+c = 2.5
+s_ff = 1.0e-5
+[[material]]
+name = "wall"
+[time]
+max_steps = 1
+[[body]]
+name = "floor"
+kind = "solid"
+material = "wall"
+lo = [0.0, 0.0, 0.0]
+hi = [2.0e-3, 1.0e-3, 2.0e-3]
+TOML
+expect_rc 0 dry-check "$PFSPH" check dry.toml --threads 1
+has dry-check.err "warning: dry.toml: no fluid body and no \[\[inflow\]\]: the run has no water to move"
+expect_rc 0 dry-export "$PFSPH" export dry.toml --out dry.csv
+! grep -q "no fluid body" dry-export.err || fail "(8d) export warned of no water: $(cat dry-export.err)"
+! grep -q "no fluid body" col-check.err || fail "(8d) a Richards-only case warned of no water"
+
 step "(9) --quiet drops the progress, not the warnings; run.json lists them"
 expect_rc 0 quiet-warn "$PFSPH" run "$CASE" --out quiet-warn --threads 1 --quiet --set time.dt=2.3e-5 --set time.max_steps=2
 has quiet-warn.err "warning: .*time.dt = 2.3e-05 s is 1.01 times the acoustic limit"

@@ -2226,4 +2226,14 @@ nlohmann::json case_to_json(const CaseConfig& c) {
   return j;
 }
 
+std::string no_water_warning(const CaseConfig& c) {
+  // (a file body may hold fluid; Richards-only mode has none by design)
+  if (!c.navier_stokes || !c.inflows.empty() ||
+      std::any_of(c.bodies.begin(), c.bodies.end(), [](const BodySpec& b) { return b.kind == "fluid" || b.shape == "file"; }))
+    return "";
+  return fmt::format("{}: no fluid body and no [[inflow]]: the run has no water to move (only its solids); a body "
+                     "with kind = \"fluid\" (the default kind) was meant?",
+                     c.file);
+}
+
 }  // namespace pfsph

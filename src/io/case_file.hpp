@@ -84,4 +84,8 @@ double surface_highest(const SurfaceSpec& s);
 // a fracture its two walls' slab; for a file body everything (unknown before reading).
 Box3 body_bounds(const BodySpec& b);
 
+// For `run` and `check` (not `export`, whose walls alone are the point): a Navier-Stokes case
+// without a fluid body or a source has no water to move. "" otherwise.
+std::string no_water_warning(const CaseConfig& c);
+
 }  // namespace pfsph

@@ -176,6 +176,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
   try {
     CaseConfig cfg = load_case(case_path, overrides);
     for (std::string& w : sources_beside_walls(cfg)) cfg.warnings.push_back(std::move(w));
+    if (std::string w = no_water_warning(cfg); !w.empty()) cfg.warnings.push_back(std::move(w));
     for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     const auto t0 = Clock::now();
     Simulation sim(cfg);
