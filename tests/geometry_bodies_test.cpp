@@ -435,6 +435,15 @@ TEST(Bodies, OverlapIsAnErrorNamingBothBodies) {
             std::string::npos)
       << msg;
   EXPECT_NE(msg.find("overlap = \"skip\""), std::string::npos) << msg;
+  // A droplet placed into a wall: moving it is the likely fix, "skip" would cut it.
+  CaseConfig d = domain({0, 0, 0}, {1e-3, 1e-3, 1e-3});
+  d.bodies = {box("wall", {0, 0, 0}, {1e-3, 3e-4, 1e-3}, 20), sphere("drop", {5e-4, 4e-4, 5e-4}, 2e-4)};
+  d.bodies[0].kind = "solid";
+  const std::string drop = build_error(d);
+  EXPECT_NE(drop.find("body 'drop' overlaps body 'wall'"), std::string::npos) << drop;
+  EXPECT_NE(drop.find("move its center (or shrink its radius) clear of it, or set overlap = \"skip\""),
+            std::string::npos)
+      << drop;
 
   c.bodies[1].overlap = "skip";
   Particles p;

@@ -263,11 +263,14 @@ class Builder {
           "{:.6g}, {:.6g}) (spacing dx = {}): duplicate or too close; set overlap = \"skip\" "
           "to keep the first",
           where, b.name, cfg_.file, b.source_line, r.x, r.y, r.z, cfg_.dx));
+    // (a droplet placed into a wall: "skip" would cut it, which is seldom what was meant)
+    const bool shaped = b.kind == "fluid" && (b.shape == "sphere" || b.shape == "cylinder");
     throw CaseError(fmt::format(
         "{}{}:{}: body '{}' overlaps body '{}' (line {}) at lattice site ({:.6g}, {:.6g}, "
-        "{:.6g}); set overlap = \"skip\" in body '{}' to leave taken sites to '{}'",
+        "{:.6g}); {}set overlap = \"skip\" in body '{}' to leave taken sites to '{}'{}",
         where.empty() ? "" : where + ": ", cfg_.file, b.source_line, b.name, other.name,
-        other.source_line, r.x, r.y, r.z, b.name, other.name));
+        other.source_line, r.x, r.y, r.z, shaped ? "move its center (or shrink its radius) clear of it, or " : "",
+        b.name, other.name, shaped ? " (which cuts those sites out of the " + b.shape + ")" : ""));
   }
 
   static Kind kind_of(const BodySpec& b) { return b.kind == "solid" ? Kind::solid : Kind::fluid; }
