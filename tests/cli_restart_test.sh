@@ -152,6 +152,14 @@ if float(ents[-1].get("timestep")) != rj["time"]:  # (unless a scheduled snapsho
     import os
     assert os.path.isfile(f"{d}/interrupted_state.vtu"), "no interrupted_state.vtu"
 PY
+# A restart whose own --set puts it at its end (max_steps = the checkpoint's step) ends the run
+# there: its --set is recorded, so the next restart finds the case it was written with (it had
+# been left out as "no effect", and that restart was refused as an edited case)
+cp -r intr intr-end
+expect_rc 0 intr-end-set "$PFSPH" run --restart intr-end --threads $THREADS --quiet --set time.max_steps=$S
+grep -qx "time.max_steps=$S" intr-end/overrides.txt || bad "(b) the ending --set is not in overrides.txt: $(cat intr-end/overrides.txt)"
+expect_rc 0 intr-end-again "$PFSPH" run --restart intr-end --threads $THREADS --quiet
+rm -rf intr-end
 expect_rc 0 intr-restart "$PFSPH" run --restart intr --threads $THREADS --quiet
 cmp ref/checkpoint.bin intr/checkpoint.bin ||
   bad "(b) checkpoint.bin at step $N differs between the uninterrupted run and the one interrupted at step $S and restarted"

@@ -444,12 +444,24 @@ int analyze_front(const FrontCli& c) {
                        fractures.empty() ? std::string("no fracture body")
                                          : fmt::format("{} fracture bodies", fractures.size())));
   } else if (inflows.size() == 1) {
-    // (the rate in force at the window's start: a restart's --set may change it)
-    const std::vector<InflowBox> now = case_inflows(then);
-    const InflowBox& in = now.size() == 1 ? now[0] : inflows[0];
+    // (the rate in force over the window: a restart's --set may change it, so the case at the
+    // window's first and last snapshot, not run.json's, which is the last restart's)
+    double t_first = INFINITY, t_last = -INFINITY;
+    for (const auto& [t, path] : run.snapshots)
+      if (t >= c.t_from && t <= c.t_to) t_first = std::min(t_first, t), t_last = std::max(t_last, t);
+    const bool any = t_first <= t_last;
+    const std::vector<InflowBox> at_start = case_inflows(any ? case_at(run, t_first) : then);
+    const std::vector<InflowBox> at_end = case_inflows(any ? case_at(run, t_last) : then);
+    const InflowBox& in = at_start.size() == 1 ? at_start[0] : inflows[0];
     bool constant = true;
     for (const auto& pt : in.schedule) constant = constant && pt.second == in.schedule[0].second;
-    if (in.schedule.empty()) {
+    const bool changed = at_end.size() == 1 && at_end[0].schedule != in.schedule;
+    if (changed) {
+      q_note = fmt::format("no q: inflow '{}' changed its rate within the window (a restart's --set, from t = "
+                           "{:.6g} s to {:.6g} s): pass --Q, the rate over the fit window, or a window on one side "
+                           "of the change",
+                           in.name, t_first, t_last);
+    } else if (in.schedule.empty()) {
       // (no rate in run.json: nothing to take, nor to say)
     } else if (constant && in.schedule[0].second > 0) {
       o.Q = in.schedule[0].second;

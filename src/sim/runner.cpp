@@ -295,16 +295,18 @@ class Run {
     }
     // (a restart of a run that stopped with no fluid left stops again before its first step)
     if (restarted && sim_->step_count() > 0 && c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);
-    // A restart at its end runs nothing: its --set values are not recorded (they took no
-    // effect), and a finished run's run.json keeps the record of the run (its wall time and
-    // rates), unless an output was due or failed here. (broadcast: run.json's write is a
-    // collective)
-    const bool nothing_to_run = restarted && (out_of_fluid_ || done());
-    bool keep_record = false;
-    if (nothing_to_run) {
+    // A restart of a finished run (run.json "finished", its checkpoint the end's) that is at
+    // its end runs nothing: its --set values are not recorded (they took no effect), and
+    // run.json keeps the record of the run (its wall time and rates), unless an output was
+    // due or failed here. A restart that its own --set puts at its end (max_steps = the
+    // checkpoint's step after an interruption) is recorded as before: those values end it.
+    // (broadcast: run.json's write is a collective)
+    bool nothing_to_run = false, keep_record = false;
+    if (restarted && from_finished_ && (out_of_fluid_ || done())) {
       std::string st = root_ ? previous_status(out_) : std::string();
       if (sim_->comm().parallel()) st = sim_->comm().broadcast(st);
-      keep_record = st == "finished" && !series_due && !snapshot_due && start_error.empty();
+      nothing_to_run = st == "finished";
+      keep_record = nothing_to_run && !series_due && !snapshot_due && start_error.empty();
     }
     // A restart's --set values join overrides.txt only now that the checkpoint, the case and
     // the outputs have been read: a restart that fails leaves the run as it was.
