@@ -1435,7 +1435,7 @@ bool Simulation::held_heads_touch_matrix() const {
 }
 
 std::string Simulation::held_heads_warning() const {
-  if (held_heads_touch_matrix()) return "";
+  if (cfg_.navier_stokes || held_heads_touch_matrix()) return "";
   std::string names;
   for (const BodySpec& b : cfg_.bodies)
     if (b.water.fixed_head) names += fmt::format("{}'{}' (line {})", names.empty() ? "" : ", ", b.name, b.source_line);

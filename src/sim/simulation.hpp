@@ -132,12 +132,14 @@ class Simulation {
   // time.stop_when_no_fluid: no fluid particle on any rank, and no source that will add one
   // before `until` (s; 0: no end). (collective on several ranks)
   bool out_of_fluid(double until) const;
-  // Whether every held-head region has what to exchange with: false when there are held
-  // particles (fixed_head) and none of them has a free porous particle within h (a gap
-  // between the held body and the matrix: it would hold its head and move no water). Call on
-  // a freshly built simulation (every solid in the cells). Collective.
+  // Whether the held heads have matrix to exchange with: false when there are held particles
+  // (fixed_head) and none of them has a free porous particle within h (a gap between the held
+  // body and the matrix: it would hold its head and move no water). One held body that
+  // touches is enough: a second one with a gap is not found. Call on a freshly built
+  // simulation (every solid in the cells). Collective.
   bool held_heads_touch_matrix() const;
-  // The warning for a case whose held heads touch no free matrix ("" when they do).
+  // The warning for a Richards-only case whose held heads touch no free matrix ("" when they
+  // do, or with the Navier-Stokes part: fluid that reaches a held body exchanges with it).
   // Collective.
   std::string held_heads_warning() const;
   std::uint64_t next_id() const { return next_id_; }  // id of the next inserted particle
