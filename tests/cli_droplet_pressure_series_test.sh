@@ -44,6 +44,9 @@ r_mean = sum(float(r["R_eq"]) for r in rows) / len(rows)
 assert abs(j["sigma"] - 0.5 * r_mean * mean) <= 1e-9 * abs(j["sigma"]), j["sigma"]
 assert j["n_snapshots"] == 4 and len(j["series"]) == 4
 PY
+# (each kind of warning once, with how many snapshots gave it: the 56-particle virial sphere)
+[[ $(grep -c "warning: the virial sphere" series.err) == 1 ]] || fail "the small-sphere warning not once: $(cat series.err)"
+grep -q "(at the first of 4 snapshots that gave it)" series.err || fail "no count: $(cat series.err)"
 expect_rc 2 late "$PFSPH" analyze droplet-pressure yl --from 1
 grep -q "yl: the window (--from 1 s) holds no snapshot: the run's 7 snapshots span t = 0 .. 0.0006" late.err ||
   fail "a late window: $(cat late.err)"

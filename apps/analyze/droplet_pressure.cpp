@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "analysis/droplet_pressure.hpp"
@@ -44,16 +46,19 @@ namespace {
 
 // One snapshot measured: the droplet, and what its numbers need said (solids near it, a
 // small virial sphere, solids missing from a later snapshot).
+// (each warning with its kind, so that a series says each kind once: their numbers differ)
+enum class WarningKind { missing_solids, near_solids, small_core };
 struct Measured {
   DropletPressure d;
-  std::vector<std::string> warnings;
+  std::vector<std::pair<WarningKind, std::string>> warnings;
 };
 
 Measured measure_snapshot(Snapshot s, const std::string& snap_path, CaseConfig cfg, double fraction,
-                          double core_radius) {
+                          double core_radius, FirstSnapshotCache* first = nullptr) {
   Measured m;
   evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
-  if (const std::string w = add_first_snapshot_solids(s, snap_path, cfg); !w.empty()) m.warnings.push_back(w);
+  if (const std::string w = add_first_snapshot_solids(s, snap_path, cfg, first); !w.empty())
+    m.warnings.emplace_back(WarningKind::missing_solids, w);
   for (std::size_t i = 0; i < s.material.size(); ++i)
     if (s.type[i] != 0 && s.material[i] >= cfg.materials.size())
       throw std::runtime_error(fmt::format("{}: particle {} has material index {}, but the case has {} [[material]]",
@@ -85,12 +90,12 @@ Measured measure_snapshot(Snapshot s, const std::string& snap_path, CaseConfig c
     if (r2 < reach * reach) ++touching;
   }
   if (touching > 0)
-    m.warnings.push_back(fmt::format("{} solid particles lie within {:.4g} m of the droplet's centre: Eq. 4.15 and "
+    m.warnings.emplace_back(WarningKind::near_solids, fmt::format("{} solid particles lie within {:.4g} m of the droplet's centre: Eq. 4.15 and "
                                      "Young-Laplace are for a free droplet (no solid, no gravity; Chapter 4.3.1), so "
                                      "P_virial and sigma here include the wall's forces",
                                      touching, reach));
   if (d.n_core < kFewCore)
-    m.warnings.push_back(fmt::format("the virial sphere (r_v = {:.4g} m, {}) holds {} particles, fewer than {}: "
+    m.warnings.emplace_back(WarningKind::small_core, fmt::format("the virial sphere (r_v = {:.4g} m, {}) holds {} particles, fewer than {}: "
                                      "P_virial (Eq. 4.15), a sum over them, is noisy, and so is sigma; a larger "
                                      "{} averages over more",
                                      d.r_v,
@@ -129,7 +134,7 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
               d.P_virial, d.P_eos_mean, d.rho_mean_core);
   std::printf("sigma = R_eq P/2 (single droplet): %.4g N/m\n", d.sigma_estimate);
   std::string warning;
-  for (const std::string& w : m.warnings) {
+  for (const auto& [kind, w] : m.warnings) {
     std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     warning += (warning.empty() ? "" : "; ") + w;
   }
@@ -174,11 +179,13 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
                       "sigma_estimate\n";
   nlohmann::json rows = nlohmann::json::array();
   std::vector<double> ts, ps, rs, sigmas;
-  std::vector<std::pair<std::string, std::size_t>> warned;  // (each warning once, with how many snapshots gave it)
+  // (each kind of warning once: its first text, and how many snapshots gave it)
+  std::vector<std::tuple<WarningKind, std::string, std::size_t>> warned;
+  FirstSnapshotCache first;  // (the solids of the run's first snapshot, read once)
   for (const auto& [t_listed, path] : window) {
     Snapshot s = read_snapshot(path);
     const double t = s.time;
-    const Measured m = measure_snapshot(std::move(s), path, cases.at(t), c.fraction, c.core_radius);
+    const Measured m = measure_snapshot(std::move(s), path, cases.at(t), c.fraction, c.core_radius, &first);
     const DropletPressure& d = m.d;
     std::printf("%12.6g %8zu %11.5g %11.5g %7zu %12.2f %12.1f %12.5g\n", t, d.n_fluid, d.R_eq, d.r_v, d.n_core,
                 d.P_virial, d.P_eos_mean, d.sigma_estimate);
@@ -193,12 +200,10 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
     ps.push_back(d.P_virial);
     rs.push_back(d.R_eq);
     sigmas.push_back(d.sigma_estimate);
-    for (const std::string& w : m.warnings) {
-      // (the same warning with other numbers, snapshot by snapshot, counts as one: its first words)
-      const std::string kind = w.substr(0, std::min<std::size_t>(w.size(), 40));
-      auto it = std::find_if(warned.begin(), warned.end(), [&](const auto& e) { return e.first.starts_with(kind); });
-      if (it == warned.end()) warned.emplace_back(w, 1);
-      else ++it->second;
+    for (const auto& [kind, w] : m.warnings) {
+      auto it = std::find_if(warned.begin(), warned.end(), [&](const auto& e) { return std::get<0>(e) == kind; });
+      if (it == warned.end()) warned.emplace_back(kind, w, 1);
+      else ++std::get<2>(*it);
     }
   }
   const std::size_t n = ps.size();
@@ -225,8 +230,8 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
   std::printf("R_eq: mean %.5g m; sigma = R_eq P/2 (Eq. 4.14) from the means: %.5g N/m (standard error %.2g)\n",
               r_mean, sigma, sigma_se);
   std::string warning;
-  for (const auto& [w, count] : warned) {
-    const std::string said = count > 1 ? fmt::format("{} (and so at {} snapshots)", w, count) : w;
+  for (const auto& [kind, w, count] : warned) {
+    const std::string said = count > 1 ? fmt::format("{} (at the first of {} snapshots that gave it)", w, count) : w;
     std::fprintf(stderr, "pfsph: warning: %s\n", said.c_str());
     warning += (warning.empty() ? "" : "; ") + said;
   }

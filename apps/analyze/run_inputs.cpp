@@ -124,7 +124,8 @@ std::vector<Vec3> field_vec3(const Snapshot& s, const std::string& path, const c
 // with solid bodies takes them from the run's first snapshot (RUN/snapshots.pvd), so that the
 // wall forces and the near-wall warning are not silently lost. Returns a warning when they
 // are missing and cannot be found there; empty otherwise.
-std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path, const CaseConfig& cfg) {
+std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path, const CaseConfig& cfg,
+                                      FirstSnapshotCache* cache) {
   bool solid_bodies = false;
   for (const BodySpec& b : cfg.bodies) solid_bodies = solid_bodies || b.kind == "solid";
   std::size_t n_solid = 0;
@@ -138,7 +139,13 @@ std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path,
   }
   std::error_code ec;
   if (!first.empty() && !fs::equivalent(first, snap_path, ec)) {
-    const Snapshot f = read_snapshot(first);
+    std::optional<Snapshot> own;
+    if (cache && !(cache->first && cache->path == first)) {
+      cache->first = read_snapshot(first);
+      cache->path = first;
+    }
+    if (!cache) own = read_snapshot(first);
+    const Snapshot& f = cache ? *cache->first : *own;
     std::size_t f_solid = 0;
     for (std::uint8_t t : f.type) f_solid += t != 0;
     if (f_solid > n_solid) {
@@ -156,8 +163,10 @@ std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path,
         }
       }
       s = std::move(m);
-      std::printf("solids: %zu from the run's first snapshot %s (output.solids_every_snapshot = false)\n", f_solid,
-                  first.c_str());
+      if (!cache || !cache->said)
+        std::printf("solids: %zu from the run's first snapshot %s (output.solids_every_snapshot = false)\n", f_solid,
+                    first.c_str());
+      if (cache) cache->said = true;
       return "";
     }
   }

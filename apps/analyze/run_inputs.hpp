@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -78,7 +79,15 @@ std::vector<Vec3> field_vec3(const Snapshot& s, const std::string& path, const c
 // with solid bodies takes them from the run's first snapshot (RUN/snapshots.pvd), so that the
 // wall forces and the near-wall warning are not silently lost. Returns a warning when they
 // are missing and cannot be found there; empty otherwise.
-std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path, const CaseConfig& cfg);
+// With `cache` (a series of one run's snapshots) the first snapshot is read once and its
+// "solids: N from the run's first snapshot" line printed once.
+struct FirstSnapshotCache {
+  std::string path;
+  std::optional<Snapshot> first;
+  bool said = false;
+};
+std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path, const CaseConfig& cfg,
+                                      FirstSnapshotCache* cache = nullptr);
 
 // ---- the snapshot series of a run directory (analyze front, sliding, contact-angle over a run,
 // infiltration, head-profile) -----------------------------------------------------------------
