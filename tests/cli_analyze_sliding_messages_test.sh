@@ -71,6 +71,7 @@ write_run("g0", [slide(t) for t in times], scase([0.0, 0.0, 0.0]))
 write_run("flat", [slide(t) for t in times], scase([0.0, -9.81, 0.0]))
 write_run("tilted", [slide(t) for t in times], scase(tilted))
 write_run("accel", [slide(t, v=0.0, a=20.0) for t in times], scase(tilted))
+write_run("pinned", [slide(t, v=1e-3) for t in times], scase(tilted))  # 5e-6 m in 5 ms: a twentieth of dx
 write_run("nofluid", [(t, [(0.0, -5e-5, 0.0)], [1], [(0.0, 0.0, 0.0)]) for t in times], scase(tilted))
 PY
 $PY make.py
@@ -107,6 +108,10 @@ step "(3) an unsteady slide"
 expect_rc 0 accel A sliding accel --json accel.json
 has accel "pfsph: warning: the slide is not steady over the window t = 0 .. 0.005 s" "drift_rel = " "--from 0.0025"
 json_warning accel.json "the slide is not steady"
+# (a droplet that barely moves is pinned: "start later" would not help, and drift_rel is noise)
+expect_rc 0 pinned A sliding pinned --json pinned.json
+has pinned "pfsph: warning: the droplet moves 5e-06 m over the window t = 0 .. 0.005 s, less than half a particle spacing"
+json_warning pinned.json "it does not slide"
 
 step "(4) too few snapshots in the window"
 expect_error window "pfsph: error: tilted: sliding droplet: 0 snapshots with fluid in the time window from t = 1 s on; need at least two (the run's 6 snapshots span t = 0 .. 0.005 s)" -- \

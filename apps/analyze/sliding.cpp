@@ -247,7 +247,15 @@ int analyze_sliding_cli(const SlidingCli& c) {
                                          "--mu, --rho and --g", r.volume, r.Ca, r.Bo));
   // A steady slide needs |drift_rel| << 1 (docs/analysis.md): a droplet still accelerating
   // (or stopping) over the window gives a v that is no steady velocity.
-  if (std::abs(r.drift_rel) > 0.3)
+  // (a droplet that moves less than half a particle spacing over the window is pinned: its v
+  // is noise, and drift_rel, relative to it, says nothing)
+  const bool pinned = std::abs(r.v) * (r.t1 - r.t0) < 0.5 * dx;
+  if (pinned)
+    warnings.push_back(fmt::format("the droplet moves {:.3g} m over the window t = {:.6g} .. {:.6g} s, less than "
+                                   "half a particle spacing (dx = {:g} m): it does not slide (pinned, or too short a "
+                                   "window), so v, Ca and Bo sin(alpha) describe no slide",
+                                   std::abs(r.v) * (r.t1 - r.t0), r.t0, r.t1, dx));
+  else if (std::abs(r.drift_rel) > 0.3)
     warnings.push_back(fmt::format("the slide is not steady over the window t = {:.6g} .. {:.6g} s: v changes by "
                                    "{:+.0f} % across it (drift_rel = {:.3g}; a steady velocity needs |drift_rel| "
                                    "<< 1, here it is above 0.3): start the window later, e.g. --from {:.6g}, once "
