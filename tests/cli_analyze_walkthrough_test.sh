@@ -46,7 +46,7 @@ for cmd in front sliding infiltration head-profile; do
 done
 expect_error missing-ca "pfsph: error: no/such: no such file or directory (expected a snapshot .vtu, or a run directory" -- \
   "$PFSPH" analyze contact-angle no/such
-expect_error missing-dp "pfsph: error: no/such.vtu: no such file (expected a snapshot .vtu)" -- \
+expect_error missing-dp "pfsph: error: no/such.vtu: no such file or directory (expected a snapshot .vtu, or a run directory holding snapshots.pvd, or its snapshots.pvd)" -- \
   "$PFSPH" analyze droplet-pressure no/such.vtu
 mkdir adir && : > afile.toml
 expect_error dir-dp "pfsph: error: adir: is a directory (expected a snapshot .vtu)" -- "$PFSPH" analyze droplet-pressure adir

@@ -141,11 +141,14 @@ TEST(CaseFile, UnknownTableAndBodyKey) {
   EXPECT_HAS(msg, path + ":" + std::to_string(line_of(text, "radiuss")));
   EXPECT_HAS(msg, "unknown key 'body.drop.radiuss'");
   EXPECT_HAS(msg, "did you mean 'body.drop.radius'");
-  // A key of a body's [body.fracture] or [body.surface] table given in the body's own table.
-  msg = error_of(write_case("nested_body_key", replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\naperture = 1e-3")));
+  // A key of a body's [body.fracture] or [body.surface] table given in the body's own table
+  // (named for the body's shape; a sphere's `type` is no slip for [body.surface]'s).
+  msg = error_of(write_case("nested_body_key", replaced(replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\naperture = 1e-3"), "shape = \"sphere\"", "shape = \"fracture\"")));
   EXPECT_HAS(msg, "unknown key 'body.drop.aperture' (did you mean 'body.drop.fracture.aperture'?)");
-  msg = error_of(write_case("nested_both", replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\nzeta = 0.75")));
-  EXPECT_HAS(msg, "(did you mean 'body.drop.fracture.zeta' or 'body.drop.surface.zeta'?)");
+  msg = error_of(write_case("nested_surface", replaced(replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\nzeta = 0.75"), "shape = \"sphere\"", "shape = \"surface\"")));
+  EXPECT_HAS(msg, "(did you mean 'body.drop.surface.zeta'?)");
+  msg = error_of(write_case("nested_sphere", replaced(kBase, "radius = 2.0e-4", "radius = 2.0e-4\ntype = \"fluid\"")));
+  EXPECT_EQ(msg.find("surface.type"), std::string::npos) << msg;
 }
 
 TEST(CaseFile, WrongType) {

@@ -184,7 +184,8 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                 boundary_in.back(), last.time, peak.c_str());
   }
   const double eta_t = std::isfinite(c.at) ? eta_at(out, at) : NAN;
-  if (std::isfinite(c.at)) std::printf("eta at t = %.6g s: %s\n", c.at, num(eta_t).c_str());
+  if (std::isfinite(c.at))  // (at: --at, or the end row it lies within half an interval of)
+    std::printf("eta at t = %.6g s%s: %s\n", at, at != c.at ? fmt::format(" (--at {:.6g} s: the nearest end row)", c.at).c_str() : "", num(eta_t).c_str());
   std::printf("water balance: max |drift| %.3g\n", out.max_abs_drift);
 
   if (!c.csv.empty()) {

@@ -134,11 +134,12 @@ const std::vector<string> kFractureKeys = {"origin", "width", "length", "apertur
 
 // " (did you mean 'body.NAME.fracture.k'?)" for a key k of a body's own table that belongs
 // to one of the tables a body holds ("" when none has it, or k is no such key).
-string nested_suggestion(string_view path, string_view k) {
+// `shape`: the body's (a key of the other table is no likely slip: `type` on a sphere).
+string nested_suggestion(string_view path, string_view k, string_view shape) {
   if (!path.starts_with("body.")) return "";
   string found;
   for (const auto& [table, keys] : {std::pair{"fracture", &kFractureKeys}, std::pair{"surface", &kSurfaceKeys}})
-    if (std::find(keys->begin(), keys->end(), k) != keys->end())
+    if (shape == table && std::find(keys->begin(), keys->end(), k) != keys->end())
       found += fmt::format("{}'{}.{}.{}'", found.empty() ? "" : " or ", path, table, k);
   return found.empty() ? "" : " (did you mean " + found + "?)";
 }
@@ -319,7 +320,8 @@ class Table {
       if (std::find(known_.begin(), known_.end(), k.str()) != known_.end()) continue;
       string prefix = path_.empty() ? "" : path_ + ".";
       // (a key of a nested table exactly first: zeta is a surface's, not a typo of theta)
-      string hint = nested_suggestion(path_, k.str());
+      const toml::node* shape = t_->get("shape");
+      string hint = nested_suggestion(path_, k.str(), shape && shape->is_string() ? *shape->value<string>() : "");
       if (hint.empty()) hint = suggestion(k.str(), known_, prefix);
       throw CaseError(fmt::format("{}: unknown {} '{}{}'{}", locate(file_, &v, line_),
                                   v.is_table() ? "table" : "key", prefix, k.str(), hint));
@@ -2231,6 +2233,13 @@ std::string no_water_warning(const CaseConfig& c) {
   if (!c.navier_stokes || !c.inflows.empty() ||
       std::any_of(c.bodies.begin(), c.bodies.end(), [](const BodySpec& b) { return b.kind == "fluid" || b.shape == "file"; }))
     return "";
+  // (water in a porous matrix alone: the Richards part moves it, Richards-only mode is the way)
+  const bool matrix = std::any_of(c.materials.begin(), c.materials.end(), [](const SolidMaterial& m) { return m.porous; });
+  if (matrix)
+    return fmt::format("{}: no fluid body and no [[inflow]]: the only water is the porous matrix's, which "
+                       "physics.navier_stokes = false (Richards-only mode, its own much longer time step) runs "
+                       "without the Navier-Stokes part",
+                       c.file);
   return fmt::format("{}: no fluid body and no [[inflow]]: the run has no water to move (only its solids); a body "
                      "with kind = \"fluid\" (the default kind) was meant?",
                      c.file);
