@@ -49,7 +49,7 @@ expect_error missing-ca "pfsph: error: no/such: no such file or directory (expec
 expect_error missing-dp "pfsph: error: no/such.vtu: no such file or directory (expected a snapshot .vtu, or a run directory holding snapshots.pvd, or its snapshots.pvd)" -- \
   "$PFSPH" analyze droplet-pressure no/such.vtu
 mkdir adir && : > afile.toml
-expect_error dir-dp "pfsph: error: adir: is a directory (expected a snapshot .vtu)" -- "$PFSPH" analyze droplet-pressure adir
+expect_error dir-dp "pfsph: error: adir: no snapshots.pvd (give a run directory or a .pvd file)" -- "$PFSPH" analyze droplet-pressure adir
 expect_error missing-vb "pfsph: error: no/such.vtu: no such file (expected a snapshot .vtu)" -- \
   "$PFSPH" analyze velocity-bands no/such.vtu --plane 0 --edges 0,1e-3
 expect_error missing-ro "pfsph: error: no/such.csv: no such file (expected a particle file" -- \
