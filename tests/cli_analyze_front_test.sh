@@ -305,4 +305,18 @@ step "a plane at the inlet up to rounding is at it"
 set +e; "$PFSPH" analyze front vertical --origin 0.30000000000000004 --plane 0.3 > r0.out 2> r0.err; rc=$?; set -e
 [[ $rc -eq 2 ]] && grep -q "the arrival plane lies 0 m from the inlet" r0.err || { cat r0.err; fail "exit $rc; expected 0 m"; }
 
+step "a restart that changed Q: the rate in force over the window, or none when it changed inside it"
+# (run.json's case is the last restart's: its Q had been taken for the whole run)
+"$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" --out rq --quiet --threads 1 --set inflow.top.Q=2.4e-7 \
+  --set time.max_steps=60 || fail "the first part of the Q run: exit $?"
+"$PFSPH" run --restart rq --quiet --threads 1 --set inflow.top.Q=4.8e-7 --set time.max_steps=120 ||
+  fail "the restart of the Q run: exit $?"
+"$PFSPH" analyze front rq --aperture 6e-4 --sections 2 --to 1.5e-4 > rq1.txt 2> /dev/null || fail "front --to: exit $?"
+grep -q "Q = 2.4e-07 m^3/s (from inflow 'top' in run.json)" rq1.txt || { cat rq1.txt; fail "before the restart: Q 2.4e-7"; }
+"$PFSPH" analyze front rq --aperture 6e-4 --sections 2 --from 2e-4 > rq2.txt 2> /dev/null || fail "front --from: exit $?"
+grep -q "Q = 4.8e-07 m^3/s (from inflow 'top' in run.json)" rq2.txt || { cat rq2.txt; fail "after the restart: Q 4.8e-7"; }
+"$PFSPH" analyze front rq --aperture 6e-4 --sections 2 > rq3.txt 2> /dev/null || fail "front: exit $?"
+grep -q "no q: inflow 'top' changed its rate within the window (a restart's --set" rq3.txt ||
+  { cat rq3.txt; fail "across the restart: no q"; }
+
 echo "PASS: analyze front on periodic and inclined fractures"
