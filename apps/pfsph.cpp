@@ -223,7 +223,7 @@ int main(int argc, char** argv) {
       ->expected(2)->check(kFinite);
   inf->add_option("--lateral-hi", ic.lat_hi, "plan extent end, m")->expected(2)->check(kFinite);
   inf->add_option("--at", ic.at, "also report eta at this time, s (within series.csv's times)")->check(kFinite);
-  inf->add_option("--Q", ic.Q, "injection rate, m^3/s: eta from Q t instead of the sources' requested volume")->check(kNonNegative);
+  inf->add_option("--Q", ic.Q, "injection rate, m^3/s: eta from Q t instead of the sources' requested volume")->check(kPositive);
   inf->add_flag("--no-snapshots", ic.no_snapshots, "series.csv only (outflow, eta, arrival)");
   inf->add_option("--csv", ic.csv, "write the per-snapshot table as CSV");
   inf->add_option("--series-csv", ic.series_csv, "write outflow and eta per series row as CSV");

@@ -61,4 +61,21 @@ rc=$?
 set -e
 [[ $rc -eq 2 ]] || fail "expected exit 2 without a porous matrix, got $rc: $(cat err.log)"
 grep -q "porous" err.log || fail "unexpected message: $(cat err.log)"
+grep -q -- "--no-snapshots gives the outflow, eta and the arrival from series.csv alone" err.log ||
+  fail "no --no-snapshots hint: $(cat err.log)"
+
+# What eta counts, said: a source that fell short of its Q t, a --Q far from the sources' rate
+# (mL/s typed for m^3/s), eta < 0; --Q 0 is refused (it had been taken as "not given").
+"$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" --out pour --quiet --threads 1 --set inflow.top.Q=4.8e-7 \
+  > pour.log 2>&1 || fail "the inflow run exited $?"
+"$PFSPH" analyze infiltration pour --no-snapshots --json pour.json > pour.out 2> pour.err || fail "pour: exit $?"
+grep -q "warning: the sources placed .* of the .* m^3 asked for by t = .* eta counts the water never injected" pour.err ||
+  fail "no shortfall warning: $(cat pour.err; grep -i 'free sites' pour.log)"
+"$PFSPH" analyze infiltration pour --no-snapshots --Q 1.6 > q16.out 2> q16.err || fail "--Q 1.6: exit $?"
+grep -q "warning: --Q 1.6 m^3/s gives Q t = .* times the .* m^3 the sources were asked for" q16.err ||
+  fail "no --Q unit warning: $(cat q16.err)"
+"$PFSPH" analyze infiltration pour --no-snapshots --Q 1e-12 > qs.out 2> qs.err || fail "--Q 1e-12: exit $?"
+grep -q "warning: eta = .* < 0: more water left" qs.err || fail "no eta < 0 warning: $(cat qs.err)"
+set +e; "$PFSPH" analyze infiltration pour --no-snapshots --Q 0 > q0.out 2> q0.err; rc=$?; set -e
+[[ $rc -eq 2 ]] || fail "--Q 0: exit $rc, expected 2"
 echo "cli-infiltration: ok"

@@ -74,7 +74,10 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
       if (!th || !se)
         throw std::runtime_error(path + ": no 'theta' and 'saturation' arrays (a run without the Richards part?)");
       if (k == 0) {
-        if (n_porous == 0) throw std::runtime_error(path + ": no porous particles (no porous [[material]] in the case)");
+        if (n_porous == 0)
+          throw std::runtime_error(path + ": no porous particles (no body of a porous [[material]], or only held-head "
+                                          "ones): no matrix to measure; --no-snapshots gives the outflow, eta and the "
+                                          "arrival from series.csv alone");
         // Surface: the upper face of the matrix; plan: the periodic domain's extent across the
         // depth axis, else the matrix's extent plus dx/2 on each side.
         double top = INFINITY, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
@@ -176,6 +179,27 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   if (!out.samples.empty())
     std::printf("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
               last.time, last.requested, last.injected, last.outflow, rho0 * last.outflow, num(last.eta).c_str());
+  // What eta counts: the water asked for (Q t), retained unless it left. Water a source never
+  // placed (a box short of free sites), and a --Q far from the sources' own rate (m^3/s for
+  // mL/s), would count as retained, or make eta negative.
+  auto warn = [&](std::string w) {
+    std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    warnings.push_back(std::move(w));
+  };
+  if (!out.samples.empty()) {
+    const double asked = column("requested_volume").back();
+    if (asked > 0 && last.injected < 0.9 * asked)
+      warn(fmt::format("the sources placed {:.4g} of the {:.4g} m^3 asked for by t = {:.6g} s ({:.0f} %): eta counts "
+                       "the water never injected as retained (run.json's warnings say which source fell short)",
+                       last.injected, asked, last.time, 100 * last.injected / asked));
+    if (c.Q > 0 && asked > 0 && (last.requested > 2 * asked || last.requested < 0.5 * asked))
+      warn(fmt::format("--Q {:g} m^3/s gives Q t = {:.4g} m^3 at t = {:.6g} s, {:.3g} times the {:.4g} m^3 the sources "
+                       "were asked for (series.csv requested_volume): --Q is in m^3/s",
+                       c.Q, last.requested, last.time, last.requested / asked, asked));
+    if (last.eta < 0)
+      warn(fmt::format("eta = {:.4g} < 0: more water left ({:.4g} m^3) than was {} ({:.4g} m^3)", last.eta,
+                       last.outflow, c.Q > 0 ? "given by --Q t" : "requested", last.requested));
+  }
   if (!boundary_in.empty()) {
     const double most = *std::max_element(boundary_in.begin(), boundary_in.end());
     const std::string peak = most > boundary_in.back() ? fmt::format(", most {:.6g} m^3 before", most) : "";
