@@ -216,17 +216,11 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   check_outputs({{"--json", c.json}, {"--csv", c.csv}}, in);
   // The run's times, for the messages: a window that holds none of its snapshots is an error
   // naming the window and them (not a failed fit).
-  const double t_first = run.snapshots.front().first, t_last = run.snapshots.back().first;
-  const std::string run_times = fmt::format("the run's {} snapshots span t = {:.6g} .. {:.6g} s",
-                                            run.snapshots.size(), t_first, t_last);
+  const double t_last = run.snapshots.back().first;
+  const std::string run_times = run_times_text(run);
+  require_snapshots_in_window(run, c.run, c.t_from, c.t_to);
   std::size_t in_window = 0;
   for (const auto& ts : run.snapshots) in_window += ts.first >= c.t_from && ts.first <= c.t_to;
-  if (in_window == 0) {
-    std::string window;
-    if (std::isfinite(c.t_from)) window = fmt::format("--from {:.6g} s", c.t_from);
-    if (std::isfinite(c.t_to)) window += fmt::format("{}--to {:.6g} s", window.empty() ? "" : " ", c.t_to);
-    throw std::runtime_error(fmt::format("{}: the window ({}) holds no snapshot: {}", c.run, window, run_times));
-  }
   // (the s_sf of each snapshot: the case at its time, after a restart's --set or before it)
   RunCases cases(run.snapshots[0].second, c.case_path);
   const CaseConfig cfg = cases.at(run.snapshots[0].first);

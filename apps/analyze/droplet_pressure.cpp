@@ -162,15 +162,7 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
   std::vector<std::pair<double, std::string>> window;
   for (const auto& ts : run.snapshots)
     if (ts.first >= c.t_from && ts.first <= c.t_to) window.push_back(ts);
-  if (window.empty()) {
-    std::string w;
-    if (std::isfinite(c.t_from)) w = fmt::format("--from {:.6g} s", c.t_from);
-    if (std::isfinite(c.t_to)) w += fmt::format("{}--to {:.6g} s", w.empty() ? "" : " ", c.t_to);
-    throw std::runtime_error(fmt::format("{}: the window ({}) holds no snapshot: the run's {} snapshots span t = "
-                                         "{:.6g} .. {:.6g} s",
-                                         c.run, w, run.snapshots.size(), run.snapshots.front().first,
-                                         run.snapshots.back().first));
-  }
+  require_snapshots_in_window(run, c.run, c.t_from, c.t_to);
   RunCases cases(run.snapshots[0].second, c.case_path);
   std::printf("run: %s (%zu snapshots, %zu in the window)\n", run.dir.c_str(), run.snapshots.size(), window.size());
   std::printf("%12s %8s %11s %11s %7s %12s %12s %12s\n", "t_s", "n_fluid", "R_eq_m", "r_v_m", "n_core",

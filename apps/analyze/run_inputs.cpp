@@ -434,6 +434,20 @@ double clamp_to_times(const char* option, double t, std::vector<double> times, c
 }
 
 // Porous flags of a snapshot's particles from the run's materials (run.json: material[k].porous).
+std::string run_times_text(const RunSeries& r) {
+  return fmt::format("the run's {} snapshots span t = {:.6g} .. {:.6g} s", r.snapshots.size(),
+                     r.snapshots.front().first, r.snapshots.back().first);
+}
+
+void require_snapshots_in_window(const RunSeries& r, const std::string& run_arg, double t_from, double t_to) {
+  for (const auto& ts : r.snapshots)
+    if (ts.first >= t_from && ts.first <= t_to) return;
+  std::string window;
+  if (std::isfinite(t_from)) window = fmt::format("--from {:.6g} s", t_from);
+  if (std::isfinite(t_to)) window += fmt::format("{}--to {:.6g} s", window.empty() ? "" : " ", t_to);
+  throw std::runtime_error(fmt::format("{}: the window ({}) holds no snapshot: {}", run_arg, window, run_times_text(r)));
+}
+
 std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run) {
   std::vector<std::uint8_t> porous_material;
   const nlohmann::json ms = run.cas.value("material", nlohmann::json::array());

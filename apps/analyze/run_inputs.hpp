@@ -103,6 +103,11 @@ struct RunSeries {
 };
 
 RunSeries load_run_series(const std::string& run);
+// "the run's N snapshots span t = a .. b s", for messages.
+std::string run_times_text(const RunSeries& r);
+// Throws, naming `run_arg` (the argument as given), the window and the run's times, when no
+// snapshot of r lies in [t_from, t_to] (--from, --to).
+void require_snapshots_in_window(const RunSeries& r, const std::string& run_arg, double t_from, double t_to);
 // A run directory whose run.json holds the resolved case (the matrix analyses need it).
 RunSeries load_run_with_case(const std::string& dir);
 

@@ -1873,6 +1873,18 @@ Box3 body_bounds(const BodySpec& b) {
   return box;
 }
 
+// The pairwise-force strengths a case gives ("fluid.s_ff, material.rock.s_sf"; s_ff when
+// `s_ff_given`, each material's s_sf when non-zero or scheduled), for the warnings that they
+// have no effect.
+namespace {
+string pairwise_strengths_given(const CaseConfig& c, bool s_ff_given) {
+  string given = s_ff_given ? "fluid.s_ff" : "";
+  for (const auto& m : c.materials)
+    if (m.s_sf > 0 || !m.s_sf_schedule.empty()) given += (given.empty() ? "material." : ", material.") + m.name + ".s_sf";
+  return given;
+}
+}  // namespace
+
 CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
   toml::table root = parse_file(path);
   for (const auto& o : overrides) apply_override(root, path, o);
@@ -1973,19 +1985,13 @@ CaseConfig load_case(const string& path, const std::vector<string>& overrides) {
                                          "(Richards-only mode{})",
                                          t.where(k), k,
                                          string(k) == "richards_every" ? ": the Richards stage is every step" : ""));
-    std::string given = top.get("fluid.s_ff") ? "fluid.s_ff" : "";
-    for (const auto& m : c.materials)
-      if (m.s_sf > 0 || !m.s_sf_schedule.empty()) given += (given.empty() ? "material." : ", material.") + m.name + ".s_sf";
-    if (!given.empty())
+    if (const string given = pairwise_strengths_given(c, top.get("fluid.s_ff") != nullptr); !given.empty())
       c.warnings.push_back(fmt::format("{}: {} ha{} no effect with physics.navier_stokes = false (Richards-only "
                                        "mode: no fluid particles)",
                                        c.file, given, given.find(',') == string::npos ? "s" : "ve"));
   }
   if (!c.pairwise_force && c.navier_stokes) {
-    std::string given = c.s_ff > 0 || !c.s_ff_schedule.empty() ? "fluid.s_ff" : "";
-    for (const auto& m : c.materials)
-      if (m.s_sf > 0 || !m.s_sf_schedule.empty()) given += (given.empty() ? "material." : ", material.") + m.name + ".s_sf";
-    if (!given.empty())
+    if (const string given = pairwise_strengths_given(c, c.s_ff > 0 || !c.s_ff_schedule.empty()); !given.empty())
       c.warnings.push_back(fmt::format("{}: {} ha{} no effect with physics.pairwise_force = false", c.file,
                                        given, given.find(',') == string::npos ? "s" : "ve"));
   }

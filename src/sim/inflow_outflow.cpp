@@ -216,6 +216,11 @@ std::vector<std::string> sources_beside_walls(const CaseConfig& cfg) {
   return out;
 }
 
+void add_run_warnings(CaseConfig& cfg) {
+  for (std::string& w : sources_beside_walls(cfg)) cfg.warnings.push_back(std::move(w));
+  if (std::string w = no_water_warning(cfg); !w.empty()) cfg.warnings.push_back(std::move(w));
+}
+
 namespace {
 // Does every site of a pour box (its lattice, without jitter) lie within min_distance of
 // a solid particle of p, or outside what `allowed` allows? Such a box can never insert: a

@@ -106,6 +106,9 @@ std::vector<Vec3> choose_free_sites(const InflowSpec& f, const Particles& p, con
 // with backing = "follow" (inside the fracture's width and length, neither in its gap nor in
 // a wall): such a box fills that space too (docs/case-format.md, `within`).
 std::vector<std::string> sources_beside_walls(const CaseConfig& cfg);
+// The warnings `check` and a new `run` add to the case's own (not `export`'s): sources beside
+// follow-backed walls (above) and a case with no water to move (io no_water_warning).
+void add_run_warnings(CaseConfig& cfg);
 
 struct SourceReport {
   std::string name;

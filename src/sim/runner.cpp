@@ -1243,8 +1243,7 @@ int run_case(const RunOptions& opt) {
         for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
     } else {
       cfg = load_case(opt.case_path, opt.overrides);
-      for (std::string& w : sources_beside_walls(cfg)) cfg.warnings.push_back(std::move(w));
-      if (std::string w = no_water_warning(cfg); !w.empty()) cfg.warnings.push_back(std::move(w));
+      add_run_warnings(cfg);
       series_every_before = cfg.series_every;
       out = opt.out_dir.empty() ? "out/" + cfg.name : opt.out_dir;
       if (fs::exists(out + "/run.json") && !opt.force)
