@@ -298,6 +298,11 @@ TEST(CaseFile, PatternsTheLatticeCannotBuildAreWarnedOf) {
   EXPECT_HAS(warnings("bars_uneven", bars + "H = 1.0e-4\nl = 7.0e-5\nd = 1.5e-4"),
              "key 'body.floor.surface.l': the bar/block width l = 7e-05 m is 1.4 dx, not a whole number of "
              "particles.dx = 5e-05 m: the lattice builds it 1 or 2 sites wide");
+  EXPECT_HAS(warnings("bars_uneven", bars + "H = 1.0e-4\nl = 7.0e-5\nd = 1.5e-4"), "unevenly along the surface");
+  // (a whole period l + d = 4 dx: every bar alike, not "unevenly")
+  const std::string alike = warnings("bars_alike", bars + "H = 1.0e-4\nl = 7.5e-5\nd = 1.25e-4");
+  EXPECT_HAS(alike, "key 'body.floor.surface.l': the bar/block width l = 7.5e-05 m is 1.5 dx");
+  EXPECT_EQ(alike.find("unevenly"), std::string::npos) << alike;
   const std::string sine = "type = \"sinusoidal\"\nbase = 4.0e-4\n";
   EXPECT_EQ(warnings("sine_ok", sine + "A = 1.0e-4\nT = 2.5e-4").find("surface."), std::string::npos);
   EXPECT_HAS(warnings("sine_fine", sine + "A = 1.0e-4\nT = 3.0e-5"), "key 'body.floor.surface.T': the period T = 3e-05 m "

@@ -1060,12 +1060,18 @@ void read_surface(const Table& body, SurfaceSpec& s, CaseConfig& c) {
           "{}: key '{}': {} {} = {:g} m is {:.3g} dx, below particles.dx = {:g} m: the lattice cannot resolve it "
           "(the surface built is not the one described)",
           t.where(key), t.key(key), what, key, v, q, dx));
-    else if (std::abs(q - std::round(q)) > 1e-6 * q)
+    else if (std::abs(q - std::round(q)) > 1e-6 * q) {
+      // (along the surface: with a whole period l + d every bar gets the same sites, else
+      // they differ from bar to bar)
+      const double period = (s.l + s.d) / dx;
+      const bool even = string(key) == "H" || std::abs(period - std::round(period)) <= 1e-6 * period;
       c.warnings.push_back(fmt::format(
           "{}: key '{}': {} {} = {:g} m is {:.4g} dx, not a whole number of particles.dx = {:g} m: the lattice "
-          "builds it {} or {} sites {}, unevenly along the surface",
+          "builds it {} or {} sites {}{}",
           t.where(key), t.key(key), what, key, v, q, dx, std::floor(q), std::ceil(q),
-          string(key) == "H" ? "high" : "wide"));
+          string(key) == "H" ? "high" : "wide",
+          even ? "" : ", unevenly along the surface (l + d is no whole number of dx either)"));
+    }
   };
   if (rect) {
     resolved("H", s.H, "the bar/block height");
