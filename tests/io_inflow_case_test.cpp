@@ -269,6 +269,25 @@ TEST(InflowCase, WithinNamesAFractureBody) {
   EXPECT_HAS(num, "key 'inflow.top.within'");
 }
 
+// An outflow plane through a fracture (walls y = 0 .. 6 mm) removes the water inside it: warned
+// of; one beyond its end is not.
+TEST(InflowCase, OutflowPlaneThroughAFractureIsWarnedOf) {
+  auto warned = [](const std::string& name, double y) {
+    const std::string text = case_test::fracture_case("", 2e-3, 0, fmt::format(R"([[outflow]]
+name = "bottom"
+shape = "plane"
+axis = "y"
+position = {}
+side = "below"
+)", y));
+    for (const auto& w : load_case(write_case(name, text)).warnings)
+      if (w.find("cuts through fracture") != std::string::npos) return w;
+    return std::string();
+  };
+  EXPECT_HAS(warned("sink_inside", 3e-3), "outflow 'bottom': the plane y = 0.003 m cuts through fracture 'frac'");
+  EXPECT_EQ(warned("sink_below", -4e-4), "");
+}
+
 // A rate no run could hold (more than 2^40 particles by time.end, or infinitely many) is
 // refused at its Q; a large one that fits is left to check's capacity warning.
 TEST(InflowCase, RateBeyondAnyRunRefused) {

@@ -1725,6 +1725,20 @@ void read_outflow(Table t, CaseConfig& c, std::vector<string>& seen) {
                                        "particles there are removed at the first step",
                                        t.where(at), o.name, b.name, b.source_line));
   }
+  // A plane through a fracture (its extent along the plane's axis, walls included, more than a
+  // dx on both sides) takes the water out inside it, not at its outlet: the arrival and the
+  // outflow ratio would be those of a shorter fracture.
+  if (r.shape == "plane")
+    for (const auto& b : c.bodies) {
+      if (b.shape != "fracture") continue;
+      const Box3 box = body_bounds(b);
+      if (r.position > box.lo[r.axis] + c.dx && r.position < box.hi[r.axis] - c.dx)
+        c.warnings.push_back(fmt::format(
+            "{}: outflow '{}': the plane {} = {:g} m cuts through fracture '{}' (line {}), which spans {} = {:g} .. "
+            "{:g} m: the water leaves inside the fracture, not at its outlet (a plane beyond its end was meant?)",
+            t.where(at), o.name, "xyz"[r.axis], r.position, b.name, b.source_line, "xyz"[r.axis], box.lo[r.axis],
+            box.hi[r.axis]));
+    }
   c.outflows.push_back(std::move(o));
 }
 
