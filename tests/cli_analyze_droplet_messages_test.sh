@@ -21,26 +21,6 @@ e2e_setup cli-analyze-droplet-messages "$@"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 step() { echo "--- $*"; }
 PY=/usr/bin/python3
-# expect_error LABEL TEXT... -- COMMAND...: exit 2 and every TEXT in its stderr
-expect_error() {
-  local label=$1 texts=() t
-  shift
-  while [[ $1 != -- ]]; do texts+=("$1"); shift; done
-  shift
-  expect_rc 2 "$label" "$@"
-  for t in "${texts[@]}"; do
-    grep -qF -- "$t" "$label.err" || fail "$label: expected '$t' in: $(cat "$label.err")"
-  done
-}
-# has LABEL TEXT...: every TEXT in LABEL's stderr; lacks LABEL TEXT...: none of them
-has() { local l=$1 t; shift; for t in "$@"; do grep -qF -- "$t" "$l.err" || fail "$l: expected '$t' in: $(cat "$l.err")"; done; }
-lacks() { local l=$1 t; shift; for t in "$@"; do ! grep -qF -- "$t" "$l.err" || fail "$l: unexpected '$t' in: $(cat "$l.err")"; done; }
-no_warning() { [[ ! -s $1.err ]] || fail "$1: unexpected stderr: $(cat "$1.err")"; }
-# json_warning FILE TEXT: the JSON's warning holds TEXT
-json_warning() {
-  $PY -c "import json, sys; sys.exit(0 if sys.argv[2] in json.load(open(sys.argv[1])).get('warning', '') else 1)" "$1" "$2" ||
-    fail "$1: no '$2' in its warning: $($PY -c "import json, sys; print(json.load(open(sys.argv[1])).get('warning'))" "$1")"
-}
 A() { "$PFSPH" analyze "$@"; }
 
 # dx = 0.1 mm, h = 0.342 mm (3 h = 1.026 mm); a slab y in [-0.4, 0) mm in the snapshots (the
@@ -123,7 +103,7 @@ $PY make.py
 
 step "(1) contact-angle SNAPSHOT: --surface-y far from the surface; a droplet not landed"
 expect_rc 0 low A contact-angle cap.vtu --case case.toml --surface-y -1.0 --json low.json
-has low "pfsph: warning: --surface-y -1 m lies 1 m below the top of the solids under the droplet (y = 0 m; the droplet's lowest point is at y = 5e-05 m), more than 3 h (0.001026 m)" \
+err_has low "pfsph: warning: --surface-y -1 m lies 1 m below the top of the solids under the droplet (y = 0 m; the droplet's lowest point is at y = 5e-05 m), more than 3 h (0.001026 m)" \
   "the droplet does not touch the surface"
 json_warning low.json "--surface-y -1 m lies 1 m below"
 expect_rc 0 right A contact-angle cap.vtu --case case.toml --surface-y 0 --json right.json
@@ -133,22 +113,22 @@ no_warning near
 expect_rc 0 beside A contact-angle wall.vtu --case case.toml --surface-y 0   # (a wall beside it: not under it)
 no_warning beside
 expect_rc 0 nosolid A contact-angle nosolid.vtu --case case.toml --surface-y -1.0
-has nosolid "--surface-y -1 m lies 1.001 m below the droplet's lowest point (y = 0.00105 m), more than 3 h (0.001026 m), and no solid lies under the droplet"
+err_has nosolid "--surface-y -1 m lies 1.001 m below the droplet's lowest point (y = 0.00105 m), more than 3 h (0.001026 m), and no solid lies under the droplet"
 expect_rc 0 above A contact-angle above.vtu --case case.toml --json above.json
-has above "pfsph: warning: the droplet does not touch the surface: theta 180 deg and no base (its lowest point at y = 0.00105 m lies 0.00105 m above the surface y = 0 m)"
-lacks above "--surface-y"
+err_has above "pfsph: warning: the droplet does not touch the surface: theta 180 deg and no base (its lowest point at y = 0.00105 m lies 0.00105 m above the surface y = 0 m)"
+err_lacks above "--surface-y"
 json_warning above.json "the droplet does not touch the surface"
 
 step "(2) a plane above the droplet"
 expect_error high "pfsph: error: cap.vtu: --surface-y 1 m lies above the droplet (its top at y = 0.00075 m, its lowest point at y = 5e-05 m)" -- \
   A contact-angle cap.vtu --case case.toml --surface-y 1.0
-lacks high measure_contact_angle surface_y min_height "pass --surface-y" "surface y = 1 m"
+err_lacks high measure_contact_angle surface_y min_height "pass --surface-y" "surface y = 1 m"
 # (the default surface, raised by a wall higher than the droplet: then --surface-y is the advice)
 expect_error walltop "pfsph: error: wall.vtu: the surface y = 0.001 m (the top of all solid particles' cells) lies above the droplet (its top at y = 0.00075 m" \
   "pass --surface-y Y for the surface the droplet sits on" -- A contact-angle wall.vtu --case case.toml
 expect_error dry "pfsph: error: dry.vtu: no fluid particles (4096 solid particles): no droplet to measure" -- \
   A contact-angle dry.vtu --case case.toml
-lacks dry "--surface-y"
+err_lacks dry "--surface-y"
 
 step "(3) contact-angle RUN: a window without snapshots, before landing, no fluid"
 expect_error late "pfsph: error: landing: the window (--from 1 s) holds no snapshot: the run's 4 snapshots span t = 0 .. 0.003 s" -- \
@@ -160,7 +140,7 @@ expect_error dryrun "pfsph: error: dryrun: no fluid particles in the window's 2 
   A contact-angle dryrun
 expect_error highrun "landing: no snapshot in the window's 4 snapshots (t = 0 .. 0.003 s) gave a contact angle (4 without a fit); the last, at t = 0.003 s: --surface-y 1 m lies above the droplet" -- \
   A contact-angle landing --surface-y 1
-for l in late early dryrun highrun; do lacks $l "pass --surface-y" measure_contact_angle; done
+for l in late early dryrun highrun; do err_lacks $l "pass --surface-y" measure_contact_angle; done
 expect_rc 0 landed A contact-angle landing --json landed.json
 $PY -c "import json, sys; j = json.load(open('landed.json')); sys.exit(0 if j['n_fitted'] == 2 and j['n_not_touching'] == 2 else 1)" ||
   fail "(3) the landing run: $(cat landed.out)"
@@ -182,7 +162,7 @@ step "(5) droplet-pressure's small virial sphere"
 expect_rc 0 dp-big A droplet-pressure big.vtu --case case.toml
 no_warning dp-big
 expect_rc 0 dp-small A droplet-pressure big.vtu --case case.toml --core-fraction 0.25 --json dp-small.json
-has dp-small "pfsph: warning: the virial sphere (r_v = " "0.25 R_eq) holds " " particles, fewer than 100: P_virial (Eq. 4.15), a sum over them, is noisy"
+err_has dp-small "pfsph: warning: the virial sphere (r_v = " "0.25 R_eq) holds " " particles, fewer than 100: P_virial (Eq. 4.15), a sum over them, is noisy"
 json_warning dp-small.json "fewer than 100"
 
 echo "PASS: cli_analyze_droplet_messages"

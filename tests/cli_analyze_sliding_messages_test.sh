@@ -18,26 +18,6 @@ e2e_setup cli-analyze-sliding-messages "$@"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 step() { echo "--- $*"; }
 PY=/usr/bin/python3
-# expect_error LABEL TEXT... -- COMMAND...: exit 2 and every TEXT in its stderr
-expect_error() {
-  local label=$1 texts=() t
-  shift
-  while [[ $1 != -- ]]; do texts+=("$1"); shift; done
-  shift
-  expect_rc 2 "$label" "$@"
-  for t in "${texts[@]}"; do
-    grep -qF -- "$t" "$label.err" || fail "$label: expected '$t' in: $(cat "$label.err")"
-  done
-}
-# has LABEL TEXT...: every TEXT in LABEL's stderr; lacks LABEL TEXT...: none of them
-has() { local l=$1 t; shift; for t in "$@"; do grep -qF -- "$t" "$l.err" || fail "$l: expected '$t' in: $(cat "$l.err")"; done; }
-lacks() { local l=$1 t; shift; for t in "$@"; do ! grep -qF -- "$t" "$l.err" || fail "$l: unexpected '$t' in: $(cat "$l.err")"; done; }
-no_warning() { [[ ! -s $1.err ]] || fail "$1: unexpected stderr: $(cat "$1.err")"; }
-# json_warning FILE TEXT: the JSON's warning holds TEXT
-json_warning() {
-  $PY -c "import json, sys; sys.exit(0 if sys.argv[2] in json.load(open(sys.argv[1])).get('warning', '') else 1)" "$1" "$2" ||
-    fail "$1: no '$2' in its warning: $($PY -c "import json, sys; print(json.load(open(sys.argv[1])).get('warning'))" "$1")"
-}
 A() { "$PFSPH" analyze "$@"; }
 
 cat > make.py <<'PY'
@@ -82,40 +62,40 @@ expect_error normal "pfsph: error: flat: cannot infer the downhill direction: gr
   A sliding flat
 expect_error nofluid "pfsph: error: nofluid: no fluid particles in any snapshot (the run's 6 snapshots span t = 0 .. 0.005 s): no droplet to follow" -- \
   A sliding nofluid
-lacks g0 "zero or normal"
-lacks nofluid "downhill"
+err_lacks g0 "zero or normal"
+err_lacks nofluid "downhill"
 expect_rc 0 g0dir A sliding g0 --direction x --json g0dir.json
-has g0dir "pfsph: warning: g = 0 (gravity is zero in g0/run.json): Bo = rho g V^(2/3)/sigma and Bo sin(alpha) are 0"
+err_has g0dir "pfsph: warning: g = 0 (gravity is zero in g0/run.json): Bo = rho g V^(2/3)/sigma and Bo sin(alpha) are 0"
 json_warning g0dir.json "g = 0 (gravity is zero in g0/run.json)"
 expect_rc 0 g0g A sliding g0 --direction x --g 9.81
-has g0g "alpha = 0: gravity is zero in g0/run.json"
+err_has g0g "alpha = 0: gravity is zero in g0/run.json"
 
 step "(2) sliding --direction uphill or off the surface"
 expect_error uphill "pfsph: error: --direction -x: the direction (-1, 0, 0) points uphill under gravity (4.905, -8.49571, 0) m/s^2 in tilted/run.json" \
   "alpha would be -30 deg, and --alpha takes 0 to 90" "downhill along body 'floor' is (1, 0, 0)" -- A sliding tilted --direction -x
 expect_error up "points uphill" -- A sliding tilted --direction y
 expect_rc 0 into A sliding tilted --direction -y
-has into "--direction -y: the direction (0, -1, 0) leaves the surface of body 'floor' (inclination_deg = 0, normal (0, 1, 0)) at 90 deg"
+err_has into "--direction -y: the direction (0, -1, 0) leaves the surface of body 'floor' (inclination_deg = 0, normal (0, 1, 0)) at 90 deg"
 expect_rc 0 down A sliding tilted --direction x --json down.json
 no_warning down
 expect_rc 0 inferred A sliding tilted --json inferred.json
 no_warning inferred
 grep -q "alpha = 30 deg" inferred.out || fail "(5) inferred alpha: $(cat inferred.out)"
 expect_rc 0 across A sliding flat --direction x
-has across "--direction x: the direction (1, 0, 0) lies across gravity (0, -9.81, 0) m/s^2 in flat/run.json (e . g = 0): alpha = 0"
+err_has across "--direction x: the direction (1, 0, 0) lies across gravity (0, -9.81, 0) m/s^2 in flat/run.json (e . g = 0): alpha = 0"
 
 step "(3) an unsteady slide"
 expect_rc 0 accel A sliding accel --json accel.json
-has accel "pfsph: warning: the slide is not steady over the window t = 0 .. 0.005 s" "drift_rel = " "--from 0.0025"
+err_has accel "pfsph: warning: the slide is not steady over the window t = 0 .. 0.005 s" "drift_rel = " "--from 0.0025"
 json_warning accel.json "the slide is not steady"
 # (a droplet that barely moves is pinned: "start later" would not help, and drift_rel is noise)
 expect_rc 0 pinned A sliding pinned --json pinned.json
-has pinned "pfsph: warning: the droplet moves 5e-06 m over the window t = 0 .. 0.005 s, less than half a particle spacing"
+err_has pinned "pfsph: warning: the droplet moves 5e-06 m over the window t = 0 .. 0.005 s, less than half a particle spacing"
 json_warning pinned.json "it does not slide"
 
 step "(4) too few snapshots in the window"
 expect_error window "pfsph: error: tilted: sliding droplet: 0 snapshots with fluid in the time window from t = 1 s on; need at least two (the run's 6 snapshots span t = 0 .. 0.005 s)" -- \
   A sliding tilted --from 1
-lacks window inf
+err_lacks window inf
 
 echo "PASS: cli_analyze_sliding_messages"

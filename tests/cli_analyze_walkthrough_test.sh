@@ -24,19 +24,6 @@ e2e_setup cli-analyze-walkthrough "$@"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 step() { echo "--- $*"; }
 PY=/usr/bin/python3
-# expect_error LABEL TEXT... -- COMMAND...: exit 2 and every TEXT in its stderr
-expect_error() {
-  local label=$1 texts=() t
-  shift
-  while [[ $1 != -- ]]; do texts+=("$1"); shift; done
-  shift
-  expect_rc 2 "$label" "$@"
-  for t in "${texts[@]}"; do
-    grep -qF -- "$t" "$label.err" || fail "$label: expected '$t' in: $(cat "$label.err")"
-  done
-}
-# no_warning LABEL: nothing on LABEL's stderr
-no_warning() { [[ ! -s $1.err ]] || fail "$1: unexpected stderr: $(cat "$1.err")"; }
 jkey() { $PY -c "import json, sys; print(json.load(open(sys.argv[1])).get(sys.argv[2]))" "$1" "$2"; }
 
 step "(a) a missing path names itself and what was expected"

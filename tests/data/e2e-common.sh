@@ -33,3 +33,25 @@ expect_rc() {
   "$@" > "$label.out" 2> "$label.err" || rc=$?
   [[ $rc -eq $want ]] || { cat "$label.err" >&2; fail "$label: '$*' exited with $rc, expected $want"; }
 }
+# The analyze message tests' checks (fail: the sourcing script's):
+# expect_error LABEL TEXT... -- COMMAND...: exit 2 and every TEXT in its stderr
+expect_error() {
+  local label=$1 texts=() t
+  shift
+  while [[ $1 != -- ]]; do texts+=("$1"); shift; done
+  shift
+  expect_rc 2 "$label" "$@"
+  for t in "${texts[@]}"; do
+    grep -qF -- "$t" "$label.err" || fail "$label: expected '$t' in: $(cat "$label.err")"
+  done
+}
+# err_has LABEL TEXT...: every TEXT in LABEL's stderr; err_lacks LABEL TEXT...: none of them
+err_has() { local l=$1 t; shift; for t in "$@"; do grep -qF -- "$t" "$l.err" || fail "$l: expected '$t' in: $(cat "$l.err")"; done; }
+err_lacks() { local l=$1 t; shift; for t in "$@"; do ! grep -qF -- "$t" "$l.err" || fail "$l: unexpected '$t' in: $(cat "$l.err")"; done; }
+# no_warning LABEL: nothing on LABEL's stderr
+no_warning() { [[ ! -s $1.err ]] || fail "$1: unexpected stderr: $(cat "$1.err")"; }
+# json_warning FILE TEXT: the JSON's `warning` holds TEXT
+json_warning() {
+  /usr/bin/python3 -c "import json, sys; sys.exit(0 if sys.argv[2] in json.load(open(sys.argv[1])).get('warning', '') else 1)" "$1" "$2" ||
+    fail "$1: no '$2' in its warning: $(/usr/bin/python3 -c "import json, sys; print(json.load(open(sys.argv[1])).get('warning'))" "$1")"
+}
