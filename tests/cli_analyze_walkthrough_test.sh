@@ -112,49 +112,7 @@ grep -q '"surface_y": 0.0' ca-drop.json || fail "(b) ca-drop.json's surface_y: $
 expect_rc 0 ca-run "$PFSPH" analyze contact-angle drop
 grep -q "^surface y: 0 m;" ca-run.out || fail "(b) contact-angle over the run: $(cat ca-run.out)"
 
-cat > column.toml <<'EOF'
-[case]
-name = "held-column"
-[domain]
-lo = [0.0, 0.0, -0.02]
-hi = [0.02, 0.02, 0.25]
-[particles]
-dx = 5.0e-3
-h_factor = 3.42
-[physics]
-navier_stokes = false
-[[material]]
-name = "sandstone"
-porous = true
-theta_s = 0.186
-theta_r = 0.01
-K_s = 6.39e-6
-S_s = 3.09e-6
-vg_alpha = 1.0
-vg_n = 2.0
-[gravity]
-g = [0.0, 0.0, -9.81]
-[time]
-end = 20.0
-[output]
-snapshot_every = 5.0
-series_every = 10
-[[body]]
-name = "held-bottom"
-kind = "solid"
-material = "sandstone"
-lo = [0.0, 0.0, -0.02]
-hi = [0.02, 0.02, 0.0]
-fixed_head = true
-psi = 0.0
-[[body]]
-name = "column"
-kind = "solid"
-material = "sandstone"
-lo = [0.0, 0.0, 0.0]
-hi = [0.02, 0.02, 0.25]
-psi = -1.0
-EOF
+cp "$SRC/tests/data/e2e-column.toml" column.toml
 expect_rc 0 col "$PFSPH" run column.toml --out col --threads 1 --quiet
 
 step "(c) --axis against or across gravity"

@@ -92,46 +92,9 @@ expect_rc 0 visc-safe "$PFSPH" check "$CASE" --threads 1 --set fluid.mu=10 --set
 step "(8c) a Richards-only column wetted from a held head: check's two step counts bracket the run's"
 # (the step fell from 0.32 s to 0.024 s as the matrix above the held bottom saturated: 10 times
 # the initial state's steps; check printed only those)
-cat > column.toml <<'TOML'
-[domain]
-lo = [0.0, 0.0, -0.02]
-hi = [0.02, 0.02, 0.25]
-[particles]
-dx = 5.0e-3
-h_factor = 3.42
-[physics]
-navier_stokes = false
-[[material]]
-name = "sandstone"
-porous = true
-theta_s = 0.186
-theta_r = 0.01
-K_s = 6.39e-6
-S_s = 3.09e-6
-vg_alpha = 1.0
-vg_n = 2.0
-[gravity]
-g = [0.0, 0.0, -9.81]
-[time]
-end = 300.0
-[output]
-snapshot_every = 0
-[[body]]
-name = "held-bottom"
-kind = "solid"
-material = "sandstone"
-lo = [0.0, 0.0, -0.02]
-hi = [0.02, 0.02, 0.0]
-fixed_head = true
-psi = 0.0
-[[body]]
-name = "column"
-kind = "solid"
-material = "sandstone"
-lo = [0.0, 0.0, 0.0]
-hi = [0.02, 0.02, 0.25]
-psi = -1.0
-TOML
+# (the shared column, run 300 s without snapshots)
+sed -e 's/^end = 20.0$/end = 300.0/' -e 's/^snapshot_every = 5.0$/snapshot_every = 0/' "$SRC/tests/data/e2e-column.toml" > column.toml
+grep -q "^end = 300.0$" column.toml || fail "(8c) e2e-column.toml's end is no longer 20.0"
 expect_rc 0 col-check "$PFSPH" check column.toml --threads 1
 expect_rc 0 col-run "$PFSPH" run column.toml --out col --threads 1 --quiet
 first=$(sed -n 's/^steps to the end: \([0-9]*\)$/\1/p' col-check.out)
