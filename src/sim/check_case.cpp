@@ -275,10 +275,11 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       // pieces (Simulation::apply_richards); beyond that many bounds each piece exceeds it,
       // and past about 1.84 times it (h = 3.42 dx) the explicit update is unstable.
       // (the saturated matrix's bound needs a second build: in Richards-only mode, where the
-      // step is that bound's and such cases are small; a coupled case's fixed step is the
+      // step is that bound's and such cases are small, and only for a step beyond the initial
+      // bound (wetting lowers it 10 to 30 times, not 1000); a coupled case's fixed step is the
       // Navier-Stokes one, far below 1000 bounds, and may hold millions of solids)
       const double bound0 = sim.richards_dt_bound();
-      const double bound_wet = cfg.navier_stokes || *cfg.dt_fixed <= double(Simulation::kRichardsMaxPieces) * bound0 * 1e-3
+      const double bound_wet = cfg.navier_stokes || *cfg.dt_fixed <= bound0
                                    ? bound0
                                    : std::min(bound0, saturated_matrix_bound(cfg));
       const double most = double(Simulation::kRichardsMaxPieces) * bound_wet, dt = *cfg.dt_fixed;
