@@ -363,7 +363,8 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     if (!cfg.navier_stokes && !cfg.dt_fixed && total_steps > 0) {
       // The Richards-only step is the exchange's stability bound, which shrinks where the
       // matrix wets (k_r rises, C_m falls to rho g S_s): a column wetted from a held head
-      // took 12 to 25 times the initial state's steps (session 33's walkthrough). The bound
+      // took 10 times the initial state's steps (tests/data/e2e-column.toml to 300 s: 9535
+      // against 940; tests/cli_plausibility_test.sh (8c)). The bound
       // of the matrix saturated throughout (psi = 0, K_s at its schedule's largest) is
       // that of the wetted state, so both are printed.
       const double dt_wet = saturated_matrix_bound(cfg);
