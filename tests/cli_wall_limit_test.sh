@@ -10,16 +10,18 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 e2e_setup wall-limit "$@"
 COMMON=(--threads 1 --quiet --set output.snapshot_every=1e-3 --set output.series_every=10)
 
-# (a) stopped by the limit: 1.5 s, on a run that would take minutes
-expect_rc 4 a "$PFSPH" run "$CASE" --out a "${COMMON[@]}" --set time.max_steps=1000000 --max-wall-time 1.5s
-grep -q "the wall-time limit of 1.5 s (--max-wall-time)" a.err || fail "(a) message: $(cat a.err)"
+# (a) stopped by the limit: 4 s, on a run that would take minutes (1.5 s failed once in 1.6 s in a
+# fresh clone's make test beside the MPI test, output not kept; the likeliest cause a start of
+# 1.5 s under load, which the limit refuses as "before the first step", exit 2)
+expect_rc 4 a "$PFSPH" run "$CASE" --out a "${COMMON[@]}" --set time.max_steps=1000000 --max-wall-time 4s
+grep -q "the wall-time limit of 4 s (--max-wall-time)" a.err || fail "(a) message: $(cat a.err)"
 [[ -f a/checkpoint.bin && -f a/interrupted_state.vtu ]] || fail "(a) no checkpoint or interrupted_state.vtu"
 K=$(python3 - <<'PY'
 import json, sys
 j = json.load(open("a/run.json"))
 assert j["status"] == "interrupted", j["status"]
 assert "wall-time limit" in j["reason"], j["reason"]
-assert j["wall_seconds"] < 1.5 + 1.0, j["wall_seconds"]  # (the checkpoint and the last outputs)
+assert j["wall_seconds"] < 4 + 1.0, j["wall_seconds"]  # (the checkpoint and the last outputs)
 print(j["step"])
 PY
 ) || fail "(a) run.json"
