@@ -197,6 +197,15 @@ expect_rc 0 slow-c-again "$PFSPH" run --restart slow-c --threads 1 --set time.ma
 grep -qF "in force from earlier --set values (slow-c/overrides.txt): body.water.velocity=[1,0,0], run.damping={until=1.0, rate=1e5}, fluid.c=0.05" slow-c-again.err ||
   { cat slow-c-again.err >&2; fail "(5b) the restart does not list the --set values in force"; }
 
+step "(5c) a retry from the same checkpoint adds its --set values below the failed leg's marker, not a second marker"
+expect_rc 0 retry-base "$PFSPH" run "$CASE" --out retry --quiet --threads 1 --set time.max_steps=10 --set time.end=0
+expect_rc 3 retry-1 "$PFSPH" run --restart retry --quiet --threads 1 --set time.max_steps=30 --set fluid.mu=1e10
+expect_rc 3 retry-2 "$PFSPH" run --restart retry --quiet --threads 1 --set time.max_steps=30 --set fluid.mu=1e9
+[[ $(grep -c '^# restart at t = ' retry/overrides.txt) -eq 1 ]] ||
+  { cat retry/overrides.txt >&2; fail "(5c) overrides.txt holds more than one marker at the checkpoint's time"; }
+[[ $(tail -n 1 retry/overrides.txt) == "fluid.mu=1e9" ]] ||
+  { cat retry/overrides.txt >&2; fail "(5c) the retry's value is not the last line"; }
+
 step "(6) an error inside a step (an inlet buffer fed 1e-2 m^3/s, 4e4 m/s; 1e30 is refused by the case file): exit 2, run.json says failed, in which step and why"
 rc=0
 "$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" --out step-error --threads 1 --set inflow.top.mode=buffer \

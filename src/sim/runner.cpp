@@ -351,8 +351,12 @@ class Run {
         try {
           std::string ov = read_file_or_empty(out_ + "/overrides.txt");
           if (!ov.empty() && ov.back() != '\n') ov += '\n';
-          // (the marker: analyses of the snapshots before it use the values above it)
-          ov += restart_marker_line(sim_->time(), sim_->step_count()) + "\n";
+          // (the marker: analyses of the snapshots before it use the values above it; one
+          // already at this time, of an earlier restart from this checkpoint that stopped
+          // before its next one, serves as well: the values are cumulative, the later win)
+          const std::vector<OverrideSegment> segments = read_override_segments(out_ + "/overrides.txt", false);
+          if (segments.size() < 2 || segments.back().t_after != sim_->time())
+            ov += restart_marker_line(sim_->time(), sim_->step_count()) + "\n";
           for (const auto& o : opt_.overrides) ov += o + "\n";
           write_file_atomic(out_ + "/overrides.txt", ov);
         } catch (const std::exception& e) {
