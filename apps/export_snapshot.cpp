@@ -18,31 +18,6 @@ namespace pfsph::cli {
 
 bool is_snapshot_path(const std::string& path) { return fs::path(path).extension() == ".vtu"; }
 
-namespace {
-
-// Whether material m of cfg is an impermeable one (the solids a run with
-// output.solids_every_snapshot = false writes only in its first snapshot).
-bool impermeable(const CaseConfig& cfg, std::uint16_t m) { return m < cfg.materials.size() && !cfg.materials[m].porous; }
-
-// Whether a body of cfg may hold impermeable solids: a solid body of such a material, a file
-// body whose types map a label to one, or one that names its types in the file (by material
-// name) in a case that has one.
-bool may_hold_impermeable(const CaseConfig& cfg) {
-  bool any = false;
-  for (std::size_t m = 0; m < cfg.materials.size(); ++m) any = any || !cfg.materials[m].porous;
-  for (const BodySpec& b : cfg.bodies) {
-    if (b.kind == "solid" && impermeable(cfg, b.material_index)) return true;
-    if (b.shape != "file" || b.file.kind_given) continue;
-    if (b.file.types.empty() && any) return true;
-    for (const auto& [label, role] : b.file.types)
-      for (const SolidMaterial& m : cfg.materials)
-        if (m.name == role && !m.porous) return true;
-  }
-  return false;
-}
-
-}  // namespace
-
 int export_snapshot(const ExportOptions& o) {
   try {
     const std::string& snap = o.case_path;

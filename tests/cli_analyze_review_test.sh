@@ -5,7 +5,7 @@
 #    snapshots before the restart use the values before it; a comment line is accepted;
 #  - droplet-pressure (and contact-angle's surface) of a later snapshot of a run with
 #    output.solids_every_snapshot = false takes the solids from the run's first snapshot (or
-#    warns when there is none);
+#    warns when there is none), walls read from a file whose Masses comments name them too;
 #  - sliding leaves out snapshots without fluid;
 #  - sliding's Bo_measured volume is N m0/rho_core (the droplet's core density);
 #  - --from after --to is refused up front (contact-angle over a run, front, sliding);
@@ -116,6 +116,16 @@ cp r2/snapshots/snap_000002.vtu lone.vtu
 expect_rc 0 dp-lone "$PFSPH" analyze droplet-pressure lone.vtu --case r2/case.toml --json dp-lone.json
 grep -q "warning: lone.vtu holds no solid particles, but the case has solid bodies" dp-lone.err ||
   fail "(b) a snapshot without its walls and no run to take them from: no warning: $(cat dp-lone.err)"
+# (the walls read from a LAMMPS file whose Masses comments name the types, no `types` or
+# `kind`: solids all the same, which the first snapshot has; they had been missed)
+expect_rc 0 export-all "$PFSPH" export "$CASE" --out all.data
+sed -e '/^\[\[body\]\]/,$d' "$CASE" > from-file.toml
+printf '[[body]]\nname = "all"\nshape = "file"\nfile = "%s/all.data"\n' "$PWD" >> from-file.toml
+expect_rc 0 run3 "$PFSPH" run from-file.toml --out r3 "${RUN[@]}" --set time.max_steps=20 \
+  --set output.solids_every_snapshot=false
+expect_rc 0 dp-r3 "$PFSPH" analyze droplet-pressure r3/snapshots/snap_000002.vtu --json dp-r3.json
+[[ $(num dp-r3.json P_virial) == $(num dp.json P_virial) ]] ||
+  fail "(b) file walls: P_virial $(num dp-r3.json P_virial), expected $(num dp.json P_virial) (walls from the first snapshot)"
 
 # ------------------------------------------------------------------------------------ (c), (d)
 cat > make_runs.py <<'PY'

@@ -127,6 +127,22 @@ std::string first_snapshot_of(const std::string& snap_path) {
   return pvd.entries().empty() ? "" : (dir / pvd.entries().front().second).string();
 }
 
+bool impermeable(const CaseConfig& cfg, std::uint16_t m) { return m < cfg.materials.size() && !cfg.materials[m].porous; }
+
+bool may_hold_impermeable(const CaseConfig& cfg) {
+  bool any = false;
+  for (std::size_t m = 0; m < cfg.materials.size(); ++m) any = any || !cfg.materials[m].porous;
+  for (const BodySpec& b : cfg.bodies) {
+    if (b.kind == "solid" && impermeable(cfg, b.material_index)) return true;
+    if (b.shape != "file" || b.file.kind_given) continue;
+    if (b.file.types.empty() && any) return true;
+    for (const auto& [label, role] : b.file.types)
+      for (const SolidMaterial& m : cfg.materials)
+        if (m.name == role && !m.porous) return true;
+  }
+  return false;
+}
+
 // With output.solids_every_snapshot = false a run writes its solids (which do not move) only
 // in its first snapshot, later ones keep just the porous solids: a later snapshot of a case
 // with solid bodies takes them from the run's first snapshot (RUN/snapshots.pvd), so that the
@@ -134,17 +150,9 @@ std::string first_snapshot_of(const std::string& snap_path) {
 // are missing and cannot be found there; empty otherwise.
 std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path, const CaseConfig& cfg,
                                       FirstSnapshotCache* cache) {
-  // (a solid body, or a file body whose types map a label to a material: a wall read from a
-  // LAMMPS file)
-  bool solid_bodies = false;
-  for (const BodySpec& b : cfg.bodies) {
-    solid_bodies = solid_bodies || b.kind == "solid";
-    if (b.shape == "file")
-      for (const auto& [label, role] : b.file.types) solid_bodies = solid_bodies || role != "fluid";
-  }
   std::size_t n_solid = 0;
   for (std::uint8_t t : s.type) n_solid += t != 0;
-  if (!solid_bodies || (cfg.write_solids_every_snapshot && n_solid > 0)) return "";
+  if (!may_hold_impermeable(cfg) || (cfg.write_solids_every_snapshot && n_solid > 0)) return "";
   const std::string first = first_snapshot_of(snap_path);
   std::error_code ec;
   if (!first.empty() && !fs::equivalent(first, snap_path, ec)) {

@@ -78,6 +78,15 @@ std::vector<Vec3> field_vec3(const Snapshot& s, const std::string& path, const c
 // empty when there is no such run or list.
 std::string first_snapshot_of(const std::string& snap_path);
 
+// Whether material m of cfg is an impermeable one (the solids a run with
+// output.solids_every_snapshot = false writes only in its first snapshot).
+bool impermeable(const CaseConfig& cfg, std::uint16_t m);
+
+// Whether a body of cfg may hold impermeable solids: a solid body of such a material, a file
+// body whose types map a label to one, or one that names its types in the file (by material
+// name) in a case that has one.
+bool may_hold_impermeable(const CaseConfig& cfg);
+
 // With output.solids_every_snapshot = false a run writes its solids (which do not move) only
 // in its first snapshot, later ones keep just the porous solids: a later snapshot of a case
 // with solid bodies takes them from the run's first snapshot (RUN/snapshots.pvd), so that the
