@@ -69,6 +69,24 @@ TEST(AnalysisInfiltration, UniformFrontAndPond) {
   EXPECT_DOUBLE_EQ(s.water_fluid, 32.0);
 }
 
+TEST(AnalysisInfiltration, LevelCountsTheWaterOverThePlanOnly) {
+  // Water above the surface beside the plan (draped over an edge, poured next to the block)
+  // is not ponded on the area A: it is counted apart, and a taller column of it beside the
+  // plan does not raise level_max.
+  int depth[16];
+  for (int& d : depth) d = 1;
+  Block b = make_block(depth, 1);
+  for (int l = 0; l < 5; ++l) b.add({5.5, l + 0.5, 0.5}, true, false, 1.0f, 1.0f);     // beside, x > 4
+  for (int l = 0; l < 3; ++l) b.add({1.5, l + 0.5, -0.5}, true, false, 0.5f, 1.0f);    // beside, z < 0
+  const InfiltrationSample s = measure_infiltration(b.frame(0), options());
+  EXPECT_EQ(s.n_fluid, 16u + 8u);
+  EXPECT_DOUBLE_EQ(s.water_above, 16.0);
+  EXPECT_DOUBLE_EQ(s.water_above_outside, 5.0 + 1.5);
+  EXPECT_DOUBLE_EQ(s.level, 1.0);
+  EXPECT_DOUBLE_EQ(s.level_max, 1.0);
+  EXPECT_DOUBLE_EQ(s.water_fluid, 16.0 + 6.5);
+}
+
 TEST(AnalysisInfiltration, UnevenFrontMeanOverColumns) {
   int depth[16] = {};
   depth[5] = 6;   // one finger to the bottom

@@ -5,6 +5,8 @@
 #      does not exist");
 #  (b) a surface at the lattice's 0 (a sum of offsets: 8.8e-20) is printed and written as 0
 #      by infiltration and contact-angle (the first 3 ms of a droplet on a sandstone block);
+#      infiltration's level counts the water over the plan only, the rest warned of, and
+#      particles that escaped through a closed side are warned of (eta counts them retained);
 #  on a Richards-only column over a held-head (fixed_head) bottom (864 particles, 20 s):
 #  (c) infiltration's and head-profile's --axis against (head-profile: along) or across the
 #      run's gravity: a warning naming --axis and g, on stderr and in the JSON's `warning`;
@@ -105,6 +107,34 @@ expect_rc 0 drop "$PFSPH" run drop.toml --out drop --threads 1 --quiet
 expect_rc 0 inf-drop "$PFSPH" analyze infiltration drop --json inf-drop.json
 grep -q "surface at y = 0 m;" inf-drop.out || fail "(b) infiltration's surface: $(cat inf-drop.out)"
 grep -q '"surface": 0.0' inf-drop.json || fail "(b) inf-drop.json's surface: $(grep surface inf-drop.json)"
+# (a plan smaller than the droplet: the water beside it is not in the level, and is warned of)
+expect_rc 0 inf-plan "$PFSPH" analyze infiltration drop --lateral-lo -2e-4 -2e-4 --lateral-hi 2e-4 2e-4 --json inf-plan.json
+grep -q "warning: fluid above the surface lies beside the plan (at most .* m^3, at t = .* s, against .* m^3 over it): the level counts the water over the plan only" inf-plan.err ||
+  fail "(b) no warning of the water beside the plan: $(cat inf-plan.err)"
+python3 - <<'PY' || fail "(b) inf-plan.json: the level is not the water over the plan"
+import json
+j = json.load(open("inf-plan.json"))
+for s in j["snapshots"]:
+    assert s["water_above_outside"] > 0, s
+    assert abs(s["level"] - s["water_above"] / (4e-4 * 4e-4)) <= 1e-9 * s["level"], s
+    assert s["water_above"] + s["water_above_outside"] <= s["water_fluid"] * (1 + 1e-12), s
+full = json.load(open("inf-drop.json"))
+for a, b in zip(j["snapshots"], full["snapshots"]):
+    assert abs(a["water_above"] + a["water_above_outside"] - b["water_above"]) <= 1e-12 * b["water_above"], (a, b)
+    assert b["water_above_outside"] == 0, b
+PY
+# (particles removed through a closed side: eta counts them as retained, and says so)
+cp -r drop escaped
+python3 - <<'PY'
+import csv
+rows = list(csv.reader(open("escaped/series.csv")))
+k = rows[0].index("escaped")
+rows[-1][k] = "3"
+csv.writer(open("escaped/series.csv", "w", newline="")).writerows(rows)
+PY
+expect_rc 0 inf-escaped "$PFSPH" analyze infiltration escaped --no-snapshots
+grep -q "warning: 3 fluid particles (3e-12 m^3) left the domain through a closed side by t = .* s and were removed (domain.escape = \"remove\"; series.csv escaped): eta counts them as retained, not as outflow" inf-escaped.err ||
+  fail "(b) no warning of the escaped particles: $(cat inf-escaped.err)"
 LAST=$(ls drop/snapshots/*.vtu | tail -1)
 expect_rc 0 ca-drop "$PFSPH" analyze contact-angle "$LAST" --json ca-drop.json
 grep -q "^surface y: 0 m$" ca-drop.out || fail "(b) contact-angle's surface: $(cat ca-drop.out)"

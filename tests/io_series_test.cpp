@@ -110,6 +110,15 @@ TEST(IoSeries, ReadsBackWhatItWrote) {
   EXPECT_THROW(t.values("nope"), std::runtime_error);
 }
 
+TEST(IoSeries, ReadsLinesEndingInCrLf) {
+  // (a series.csv saved again by a spreadsheet or a Windows editor)
+  TempDir d;
+  write_file_atomic(d.csv(), "time,v\r\n0,1.5\r\n0.5,2\r\n");
+  const SeriesTable t = read_series(d.csv());
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"time", "v"}));
+  EXPECT_EQ(t.values("v"), (std::vector<double>{1.5, 2}));
+}
+
 TEST(IoSeries, ReadErrorsNameFileAndLine) {
   TempDir d;
   auto message = [&](const std::string& text) {

@@ -165,6 +165,17 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
       std::printf("%11.5g %11.5g %11.5g %9.4f %9.4f %11.5g %11.5g %11.5g %11.5g\n", s.time, s.water_fluid,
                   s.water_matrix, s.saturation_mean, s.wet_fraction, s.depth_max, s.depth_mean, s.level, s.level_max);
   }
+  // (the level is the water over the plan: water above the surface beside it, draped over the
+  // matrix's edges or poured next to it, is left out, and said so)
+  if (const auto most = std::max_element(samples.begin(), samples.end(),
+                                         [](const InfiltrationSample& a, const InfiltrationSample& b) {
+                                           return a.water_above_outside < b.water_above_outside;
+                                         });
+      most != samples.end() && most->water_above_outside > 0)
+    warnings.add(fmt::format("fluid above the surface lies beside the plan (at most {:.4g} m^3, at t = {:.6g} s, "
+                             "against {:.4g} m^3 over it): the level counts the water over the plan only "
+                             "(water_above_outside; --lateral-lo/--lateral-hi set the plan)",
+                             most->water_above_outside, most->time, most->water_above));
   const OutflowSample& last = out.samples.empty() ? OutflowSample{} : out.samples.back();
   if (out.samples.empty())
     std::printf("%s: no rows: outflow and eta unknown\n", t.path.c_str());
@@ -174,7 +185,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     std::printf("arrival at the outlet: no outflow up to t = %.6g s\n", last.time);
   if (!out.samples.empty())
     std::printf("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
-              last.time, last.requested, last.injected, last.outflow, rho0 * last.outflow, num(last.eta).c_str());
+              last.time, last.requested, last.injected, last.outflow, rho0 * last.outflow, num6(last.eta).c_str());
   // What eta counts: the water asked for (Q t), retained unless it left. Water a source never
   // placed (a box short of free sites), and a --Q far from the sources' own rate (m^3/s for
   // mL/s), would count as retained, or make eta negative.
@@ -191,27 +202,45 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     if (last.eta < 0)
       warnings.add(fmt::format("eta = {:.4g} < 0: more water left ({:.4g} m^3) than was {} ({:.4g} m^3)", last.eta,
                        last.outflow, c.Q > 0 ? "given by --Q t" : "requested", last.requested));
+    // Particles removed where they left the domain through a closed side (domain.escape =
+    // "remove") left through no sink: eta counts their water as retained.
+    if (t.column("escaped") >= 0) {
+      const double escaped = column("escaped").back();
+      if (escaped > 0)
+        warnings.add(fmt::format("{:.0f} fluid particles ({:.4g} m^3{}) left the domain through a closed side by t = "
+                                 "{:.6g} s and were removed (domain.escape = \"remove\"; series.csv escaped): eta "
+                                 "counts them as retained, not as outflow",
+                                 escaped, escaped * o.v0,
+                                 last.requested > 0 ? fmt::format(", {:.3g} % of the water asked for",
+                                                                  100 * escaped * o.v0 / last.requested)
+                                                    : std::string(),
+                                 last.time));
+    }
   }
   if (!boundary_in.empty()) {
-    const double most = *std::max_element(boundary_in.begin(), boundary_in.end());
-    const std::string peak = most > boundary_in.back() ? fmt::format(", most {:.6g} m^3 before", most) : "";
-    std::printf("held-head (fixed_head) boundary: water in %.6g m^3 up to t = %.6g s (series.csv water_boundary_in; "
-                "negative: it drained the matrix%s)\n",
+    const auto most = std::max_element(boundary_in.begin(), boundary_in.end());
+    const std::string peak =
+        *most > boundary_in.back()
+            ? fmt::format(", after a peak of {:.6g} m^3 at t = {:.6g} s", *most,
+                          out.samples[std::size_t(most - boundary_in.begin())].time)
+            : "";
+    std::printf("held-head (fixed_head) boundary: water in %.6g m^3 up to t = %.6g s%s (series.csv water_boundary_in; "
+                "negative: it drained the matrix)\n",
                 boundary_in.back(), last.time, peak.c_str());
   }
   const double eta_t = std::isfinite(c.at) ? eta_at(out, at) : NAN;
   if (std::isfinite(c.at))  // (at: --at, or the end row it lies within half an interval of)
-    std::printf("eta at t = %.6g s%s: %s\n", at, at != c.at ? fmt::format(" (--at {:.6g} s: the nearest end row)", c.at).c_str() : "", num(eta_t).c_str());
+    std::printf("eta at t = %.6g s%s: %s\n", at, at != c.at ? fmt::format(" (--at {:.6g} s: the nearest end row)", c.at).c_str() : "", num6(eta_t).c_str());
   std::printf("water balance: max |drift| %.3g\n", out.max_abs_drift);
 
   if (!c.csv.empty()) {
     std::string text = "time,n_fluid,n_porous,n_wet,water_fluid,water_matrix,saturation_mean,saturation_max,"
-                       "wet_fraction,depth_max,depth_mean,level,level_max,water_above\n";
+                       "wet_fraction,depth_max,depth_mean,level,level_max,water_above,water_above_outside\n";
     for (const auto& s : samples)
-      text += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", num(s.time), s.n_fluid, s.n_porous, s.n_wet,
-                          num(s.water_fluid), num(s.water_matrix), num(s.saturation_mean), num(s.saturation_max),
-                          num(s.wet_fraction), num(s.depth_max), num(s.depth_mean), num(s.level), num(s.level_max),
-                          num(s.water_above));
+      text += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", num(s.time), s.n_fluid, s.n_porous,
+                          s.n_wet, num(s.water_fluid), num(s.water_matrix), num(s.saturation_mean),
+                          num(s.saturation_max), num(s.wet_fraction), num(s.depth_max), num(s.depth_mean),
+                          num(s.level), num(s.level_max), num(s.water_above), num(s.water_above_outside));
     write_file_atomic(c.csv, text);
   }
   if (!c.series_csv.empty()) {
@@ -255,7 +284,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                                 {"saturation_mean", jnum(s.saturation_mean)}, {"saturation_max", jnum(s.saturation_max)},
                                 {"wet_fraction", jnum(s.wet_fraction)}, {"depth_max", s.depth_max},
                                 {"depth_mean", s.depth_mean}, {"level", s.level}, {"level_max", s.level_max},
-                                {"water_above", s.water_above}});
+                                {"water_above", s.water_above}, {"water_above_outside", s.water_above_outside}});
     write_file_atomic(c.json, json_text(j));
   }
   return 0;

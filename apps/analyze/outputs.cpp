@@ -97,5 +97,6 @@ void Warnings::into(nlohmann::json& j) const {
 double lattice_zero(double v, double dx) { return std::abs(v) <= 1e-9 * std::abs(dx) ? 0.0 : v; }
 
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
+std::string num6(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
 
 }  // namespace pfsph::cli

@@ -45,5 +45,7 @@ double lattice_zero(double v, double dx);
 
 // v as the shortest text that reads back the same, "nan" when it is not finite.
 std::string num(double v);
+// A value for the text output: 6 significant digits ("nan" when not finite).
+std::string num6(double v);
 
 }  // namespace pfsph::cli

@@ -58,8 +58,15 @@ InfiltrationSample measure_infiltration(const InfiltrationFrame& f, const Infilt
       ++s.n_fluid;
       s.water_fluid += th;
       if (depth < 0) {
-        s.water_above += th;
-        top = std::max(top, -depth);
+        // (over the plan only: water beside it, draped over the matrix's edges or poured
+        // next to it, is not ponded on the area A)
+        std::size_t c = 0;
+        if (column(r, c)) {
+          s.water_above += th;
+          top = std::max(top, -depth);
+        } else {
+          s.water_above_outside += th;
+        }
       }
       continue;
     }
@@ -82,6 +89,7 @@ InfiltrationSample measure_infiltration(const InfiltrationFrame& f, const Infilt
   s.water_fluid *= o.v0;
   s.water_matrix *= o.v0;
   s.water_above *= o.v0;
+  s.water_above_outside *= o.v0;
   s.saturation_mean = s.n_porous ? se_sum / double(s.n_porous) : NAN;
   s.saturation_max = s.n_porous ? se_max : NAN;
   s.wet_fraction = s.n_porous ? double(s.n_wet) / double(s.n_porous) : NAN;

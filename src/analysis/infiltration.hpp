@@ -10,8 +10,9 @@
 //     and as the mean over lateral columns of width dx (depth_mean; a column with no wetted
 //     particle counts 0), measured along a depth axis pointing into the matrix;
 //   - the water level above the surface: the water of the fluid particles above the surface
-//     over the plan area, V0 sum Theta_f / A (the ponded depth of Fig. 6.8), and the top of
-//     the highest such particle (its centre + dx/2) above the surface.
+//     and over the plan, V0 sum Theta_f / A (the ponded depth of Fig. 6.8), and the top of
+//     the highest such particle (its centre + dx/2) above the surface; the water above the
+//     surface beside the plan apart.
 // Per series.csv row:
 //   - the outflow volume (sinks, `removed_volume`) and mass (rho0 times it);
 //   - the outflow ratio eta = 1 - Q_out/Q (Eq. 6.29), Q_out the volume that left divided by
@@ -63,8 +64,9 @@ struct InfiltrationSample {
   double depth_max = 0;          // m below the surface; 0 when nothing is wetted
   double depth_mean = 0;         // m, mean over the lateral columns
   double level = 0;              // m, water above the surface over the plan area
-  double level_max = 0;          // m, top of the highest fluid particle above the surface; 0 if none
-  double water_above = 0;        // m^3, water of the fluid particles above the surface
+  double level_max = 0;          // m, top of the highest fluid particle above the surface over the plan; 0 if none
+  double water_above = 0;        // m^3, water of the fluid particles above the surface, over the plan
+  double water_above_outside = 0;  // m^3, that of those above the surface beside the plan (not in level)
 };
 
 // Throws std::invalid_argument naming the option when the options are incomplete.

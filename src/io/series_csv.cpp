@@ -160,7 +160,8 @@ SeriesTable read_series(const std::string& path) {
   while (pos < text.size()) {
     const std::size_t end = text.find('\n', pos);
     if (end == std::string::npos) break;  // a last line without '\n': a row being written
-    const std::string line = text.substr(pos, end - pos);
+    // (a CR before the '\n': the file saved by a spreadsheet or a Windows editor)
+    const std::string line = text.substr(pos, end - pos - (end > pos && text[end - 1] == '\r' ? 1 : 0));
     pos = end + 1;
     ++line_no;
     if (line_no == 1) {
