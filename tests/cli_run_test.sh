@@ -193,8 +193,8 @@ grep -Eq "^particles: $N_FLUID fluid, $N_SOLID solid, $N_TOTAL total\$" check.ou
   { cat check.out >&2; fail "pfsph check: no line 'particles: $N_FLUID fluid, $N_SOLID solid, $N_TOTAL total'"; }
 grep -Eq '^memory: [0-9.]+ bytes/particle, [0-9.e+-]+ GiB in all, and [0-9]+ MB for the program itself \(peak RSS so far' check.out ||
   { cat check.out >&2; fail "pfsph check: no memory line (the particles', the program's and the peak)"; }
-grep -Eq '^time step: [0-9.]+e[-+][0-9]+ s \(from the constraints\)' check.out ||
-  { cat check.out >&2; fail "pfsph check: no 'time step: ... s (from the constraints)' line"; }
+grep -Eq '^time step: [0-9.]+e[-+][0-9]+ s \(from the constraints: the acoustic limit 0.25 \(h/3\)/c of the Navier-Stokes step' check.out ||
+  { cat check.out >&2; fail "pfsph check: no 'time step: ... s (from the constraints: the acoustic limit ...)' line"; }
 grep -Eq "^steps to the end: $STEPS\$" check.out || { cat check.out >&2; fail "pfsph check: no 'steps to the end: $STEPS' (the --set was not applied?)"; }
 T='([0-9]\.[0-9]s|[0-9]+(s|m[0-9]{2}s|h[0-9]{2}m))'
 grep -Eq "^estimated run time: $T( to $T \(no step to every step rebuilding the neighbour structure\))?\$" check.out ||

@@ -111,6 +111,7 @@ TEST(CaseRichards, ErrorsNameFileLineKey) {
   struct Bad { std::string from, to, needle, key, says; };
   const std::vector<Bad> bad = {
       {"theta_s = 0.25", "theta_s = 1.5", "theta_s = 1.5", "material.sand.theta_s", "(0, 1]"},
+      {"theta_s = 0.25", "theta_s = 0.0", "theta_s = 0.0", "material.sand.theta_s", "expected a number in (0, 1]"},
       {"theta_r = 0.0", "theta_r = 0.3", "theta_r = 0.3", "material.sand.theta_r", "theta_r < theta_s"},
       {"S_s = 7.5e-5", "S_s = 0.0", "S_s = 0.0", "material.sand.S_s", "positive"},
       {"vg_n = 2.0", "vg_n = 1.0", "vg_n = 1.0", "material.sand.vg_n", "> 1"},
@@ -215,4 +216,11 @@ TEST(CaseRichards, WarnsOfInitialHeadsAndRichardsOnlyKeys) {
   EXPECT_HAS(w, "physics.richards_every has no effect with physics.navier_stokes = false (Richards-only mode: the "
                 "Richards stage is every step)");
   EXPECT_HAS(w, "fluid.s_ff, material.rock.s_sf have no effect with physics.navier_stokes = false");
+  // A K_s in m/day or cm/s for m/s (8.64 m/day is 1e-4 m/s), scalar, scheduled or diagonal.
+  const std::string ks = "a saturated conductivity of 8.64 m/s is more than any soil's or rock's";
+  EXPECT_HAS(warnings("ks", replaced(kColumn, "K_s = 1.0e-4", "K_s = 8.64")),
+             fmt::format("ks.toml:{}: key 'material.sand.K_s': {}", line_of(replaced(kColumn, "K_s = 1.0e-4", "K_s = 8.64"), "K_s = 8.64"), ks));
+  EXPECT_HAS(warnings("ks-schedule", replaced(kColumn, "K_s = 1.0e-4", "K_s = { schedule = [[0.0, 1e-4], [10.0, 8.64]] }")), ks);
+  EXPECT_HAS(warnings("ks-diagonal", replaced(kColumn, "K_s = 1.0e-4", "K_s = [8.64, 8.64, 8.64]")), ks);
+  EXPECT_EQ(warnings("ks-gravel", replaced(kColumn, "K_s = 1.0e-4", "K_s = 1.0")), "");
 }

@@ -706,9 +706,10 @@ string read_name(Table& t, const char* array, std::vector<string>& seen) {
 }
 
 // The Richards parameters of a porous [[material]] (spec §4, physics/richards.hpp).
-void read_porous_material(const Table& t, SolidMaterial& m) {
-  m.theta_s = t.number("theta_s", std::nullopt, Sign::positive, "saturated water content (porosity), 0..1");
-  if (m.theta_s > 1) t.expected("theta_s", "a number in (0, 1] (saturated water content, porosity)");
+void read_porous_material(const Table& t, SolidMaterial& m, std::vector<string>& warnings) {
+  // (one message for both ends of the range: 0 and 40 are the same mistake)
+  m.theta_s = t.number("theta_s", std::nullopt, Sign::any, "saturated water content (porosity), 0..1");
+  if (!(m.theta_s > 0 && m.theta_s <= 1)) t.expected("theta_s", "a number in (0, 1] (saturated water content, porosity)");
   m.theta_r = t.number("theta_r", 0.0, Sign::non_negative, "residual water content, 0 <= theta_r < theta_s");
   if (m.theta_r >= m.theta_s)
     t.fail("theta_r", fmt::format("expected theta_r < theta_s = {}, got {}", m.theta_s, m.theta_r));
@@ -730,6 +731,16 @@ void read_porous_material(const Table& t, SolidMaterial& m) {
                                  "schedule's values are numbers", m.K_s_schedule);
     m.K_s[0] = m.K_s[1] = m.K_s[2] = v;
   }
+  // A K_s no soil or rock has (clean gravel reaches about 1 m/s) is a unit slip, m/day or cm/s
+  // for m/s, more likely than a case: it also makes the Richards step tiny.
+  double k_most = std::max({m.K_s[0], m.K_s[1], m.K_s[2]});
+  for (const auto& pt : m.K_s_schedule) k_most = std::max(k_most, pt.second);
+  if (k_most > 1.0)
+    warnings.push_back(fmt::format(
+        "{}: key '{}': a saturated conductivity of {:g} m/s is more than any soil's or rock's (clean gravel "
+        "reaches about 1 m/s, sandstones 1e-10 to 1e-5 m/s), and its Richards step is short to match: K_s is "
+        "in m/s (from m/day divide by 86400, from cm/s by 100)",
+        t.where("K_s"), t.key("K_s"), k_most));
   m.S_s = t.number("S_s", std::nullopt, Sign::positive,
                    "specific storage, 1/Pa; must be positive: a saturated particle needs a capacity");
   m.vg_alpha = t.number("vg_alpha", std::nullopt, Sign::positive, "van Genuchten alpha, 1/m");
@@ -831,7 +842,7 @@ void read_materials(const Table& top, CaseConfig& c) {
       for (const auto& k : porous_keys)
         if (t.get(k)) t.fail(k, "only used with porous = true (this material is impermeable)");
     } else {
-      read_porous_material(t, m);
+      read_porous_material(t, m, c.warnings);
     }
     c.materials.push_back(m);
   });

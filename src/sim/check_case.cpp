@@ -198,6 +198,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // particles: those count in the inflow lines further down).
     const Diagnostics d = sim.diagnostics();
     const double dt_built = sim.dt(), memory_built = double(sim.memory_bytes());
+    const std::string dt_origin = cfg.dt_fixed ? std::string() : sim.time_step_origin();  // (of dt_built)
     const std::string decomposition = ranks > 1 ? decomposition_report(sim, ranks) : std::string();
     double step_seconds = 0;
     for (int s = 0; s < steps; ++s) {
@@ -270,7 +271,8 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 "far %.3g GiB)\n",
                 memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30), program_bytes / 1e6,
                 double(peak_rss_bytes()) / (1 << 30));
-    std::printf("time step: %.4e s (%s)\n", dt_built, cfg.dt_fixed ? "fixed" : "from the constraints");
+    std::printf("time step: %.4e s (%s)\n", dt_built,
+                cfg.dt_fixed ? "fixed" : ("from the constraints: " + dt_origin).c_str());
     if (cfg.dt_fixed && porous_matrix && sim.richards_dt_bound() < 1e299) {
       // A fixed step beyond the Richards bound is split into at most kRichardsMaxPieces
       // pieces (Simulation::apply_richards); beyond that many bounds each piece exceeds it,

@@ -1673,6 +1673,27 @@ std::string Simulation::navier_stokes_limit() const {
                      std::sqrt(amax));
 }
 
+std::string Simulation::time_step_origin() const {
+  if (cfg_.dt_fixed) return "time.dt (fixed)";
+  if (!cfg_.navier_stokes)
+    return "the Richards bound (the porous materials' K_s, vg_alpha, vg_n and the heads; "
+           "physics.richards_dt_safety)";
+  if (richards_.active()) {
+    // (as next_dt takes it: the room the Richards update leaves against the three limits)
+    const FluidExtremes e = fluid_extremes(/*local_only=*/true);
+    const double room = cfg_.richards_every == CaseConfig::kRichardsEveryAuto
+                            ? richards_.dt_bound() - richards_.pending()
+                            : richards_.dt_bound() / double(cfg_.richards_every);
+    if (room < limits_.dt(std::sqrt(e.a2_max), e.rho_min))
+      return cfg_.richards_every == CaseConfig::kRichardsEveryAuto
+                 ? "the Richards bound of the coupled run (the porous materials' K_s, vg_alpha, vg_n and the "
+                   "heads; physics.richards_dt_safety)"
+                 : "the Richards bound divided by physics.richards_every (the porous materials' K_s, vg_alpha, vg_n "
+                   "and the heads; physics.richards_dt_safety)";
+  }
+  return navier_stokes_limit();
+}
+
 std::string Simulation::time_step_problem() const {
   const double dt = dt_;
   // (a step merely short makes a long run, which check's estimate and the progress line

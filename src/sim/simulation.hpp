@@ -109,6 +109,9 @@ class Simulation {
   };
   FluidExtremes fluid_extremes(bool local_only = false) const;
   std::string navier_stokes_limit() const;  // (the limit that gave the step, and its keys)
+  // What gives the next step, with its keys (this rank's particles; `pfsph check`): time.dt, the
+  // Richards bound, or navier_stokes_limit().
+  std::string time_step_origin() const;
 
   const Particles& particles() const { return p_; }
   const CaseConfig& config() const { return cfg_; }
