@@ -521,6 +521,53 @@ TEST(InflowOutflow, RemovalWithoutRebuildKeepsEveryPartner) {
   EXPECT_GT(checked, 0);
 }
 
+// Water a sink takes off a floor in the step of a rebuild (here an insertion's) leaves the
+// floor's solids with no fluid within cut: the rebuild marks them inactive, and the density
+// pass skips them from then on. Their density must then be their solid neighbours' sum
+// alone, not what they had with the water (the Richards exchange reads a solid's 1/rho, the
+// snapshots show it): each solid's density equals a brute-force sum over the solids within
+// h (periodic images in x and z).
+TEST(InflowOutflow, SolidsTheFluidLeftHoldTheirStaticDensity) {
+  CaseConfig c = column_case();
+  c.materials = {{"wall", 0.0}};
+  c.g = {0, 0, 0};
+  BodySpec floor = test::box_body("floor", "solid", {0, 0, 0}, {12 * kDx, 2.0e-4, 8 * kDx});
+  c.bodies[0].velocity = {0, 0, 0};
+  c.bodies = {floor, c.bodies[0]};  // (the water on the floor, y from 2e-4 to 4e-4)
+  c.outflows[0].region.shape = "box";  // all the water: removed in the first step
+  c.outflows[0].region.lo = {0, 1.99e-4, 0};
+  c.outflows[0].region.hi = {12 * kDx, 4.01e-4, 8 * kDx};
+  c.inflows[0].velocity = {0, 0, 0};  // (far above: its particles never come near the floor)
+  Simulation sim(c);
+  const double h = c.h, m = sim.particle_mass();
+  const WendlandC2 W = WendlandC2::make(h);
+  const double Lx = c.hi.x - c.lo.x, Lz = c.hi.z - c.lo.z;
+  const std::uint64_t rebuilds0 = sim.rebuilds();
+  for (int s = 0; s < 3; ++s) sim.step();
+  ASSERT_GT(sim.flows().n_removed(), 0u);
+  ASSERT_GT(sim.rebuilds(), rebuilds0);
+  const Particles& p = sim.particles();
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < p.n_local; ++i) {
+    if (p.kind[i] != Kind::solid) continue;
+    double sum = 0;
+    bool fluid_near = false;
+    for (std::size_t j = 0; j < p.n_local; ++j) {
+      double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+      dx -= Lx * std::round(dx / Lx);
+      dz -= Lz * std::round(dz / Lz);
+      const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (r >= h) continue;
+      if (p.kind[j] == Kind::fluid) fluid_near = true;
+      else sum += W.W(float(r));
+    }
+    ASSERT_FALSE(fluid_near) << "solid " << i;
+    ASSERT_NEAR(p.rho[i], m * sum, 1e-5 * m * sum) << "solid " << i << " at y = " << p.y[i];
+    ++checked;
+  }
+  EXPECT_EQ(checked, std::size_t(12 * 8 * 4));
+}
+
 // ------------------------------------------------------------------ inlet buffer (mode = "buffer")
 namespace {
 

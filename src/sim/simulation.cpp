@@ -796,6 +796,7 @@ void Simulation::rebuild_neighbours() {
   // Solids are never added or removed during a run; a changed count (a new set-up) means
   // the static part must be summed (again).
   if (static_solid_sum_.size() != grid_.solid_end()) compute_static_solid_density();
+  settle_inactive_solids();
   displacement_since_build_ = 0;
   drifts_since_build_ = 0;
   rebuild_pending_ = false;
@@ -945,6 +946,23 @@ void Simulation::compute_static_solid_density() {
         sum_pairs(pos, i, cr, cfg_.h, term, s);
         static_solid_sum_[i] = s[0] + density_.W.W0();
       });
+}
+
+// A solid with no fluid within cut at this rebuild has none within h until the next (the
+// skin), so its density is its static part alone. The density pass skips it; one that fluid
+// has left since the last rebuild (drained by a sink or the matrix, removed as it escaped)
+// would keep the density it had with that fluid, which the Richards exchange reads (1/rho,
+// spec §4) and the snapshots show. (Its p/rho^2, read only by fluid partners, stays 0.)
+void Simulation::settle_inactive_solids() {
+  const std::size_t n_solid = grid_.solid_end();
+  for (std::size_t i = 0; i < n_solid; ++i) {
+    if (solid_active_[i]) continue;
+    const double rho = density_.mass * static_solid_sum_[i];
+    if (p_.rho[i] == rho) continue;
+    p_.rho[i] = rho;
+    p_.p[i] = eos_.pressure(rho);
+    inv_rho_[i] = float(1.0 / rho);
+  }
 }
 
 void Simulation::compute_density(bool all_solids) {

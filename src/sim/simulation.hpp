@@ -206,6 +206,7 @@ class Simulation {
   void build_active_solid_ranges();
   void remove_fluid(const std::vector<std::uint32_t>& gone);
   void compute_static_solid_density();
+  void settle_inactive_solids();  // (at a rebuild: the solids no fluid reaches, their static density)
   void compute_density(bool all_solids = false);
   void compute_accelerations();
   void apply_wall_treatment();
