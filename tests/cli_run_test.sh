@@ -230,7 +230,8 @@ assert len(parts) == 3 and all(parts), shares
 assert sum(int(p.group(1)) for p in parts) == int(sys.argv[1]), shares
 assert sum(int(p.group(2)) for p in parts) == int(sys.argv[2]), shares
 assert all(int(p.group(3)) > 0 for p in parts), shares
-assert re.search(r"^memory per rank: [0-9.e+-]+ GiB for the largest share", t, re.M), "no memory per rank"
+assert re.search(r"^memory per rank: [0-9.e+-]+ GiB for the largest share.*the program itself \(the memory line's MB\) and the 20-23 MB an MPI process costs", t, re.M), "no memory per rank"
+assert re.search(r"^run time on 3 ranks: the estimate below is one process's on [0-9]+ threads?", t, re.M), "no note that the estimate is one process's"
 w = re.search(r"^work per rank \(fluid 1, inert solid 0.02 per particle\): (.*) of the whole$", t, re.M)
 assert w, "no 'work per rank' line"
 shares = [float(x) for x in w.group(1).split(" / ")]

@@ -159,10 +159,17 @@ std::string decomposition_report(const Simulation& sim, int ranks) {
   out += fmt::format("work per rank (fluid 1, inert solid {:.2g}{} per particle): {} of the whole\n",
                      double(WorkWeights::kSolidWeight), porous, works);
   out += fmt::format("memory per rank: {:.3g} GiB for the largest share as built (the slabs are cut "
-                     "again when the water gathers on some ranks); each rank builds (or reads from a "
-                     "checkpoint) only its slab's particles, and snapshots and checkpoints are written "
-                     "part by part, so no rank holds the whole set\n",
+                     "again when the water gathers on some ranks), and in each process on top of it the "
+                     "program itself (the memory line's MB) and the 20-23 MB an MPI process costs by itself; "
+                     "each rank builds (or reads from a checkpoint) only its slab's particles, and snapshots "
+                     "and checkpoints are written part by part, so no rank holds the whole set\n",
                      bytes * double(largest) / (1 << 30));
+  // (the steps below are timed on this one process: the ranks' rate is measured, not modelled)
+  const int threads = omp_get_max_threads();
+  out += fmt::format("run time on {} ranks: the estimate below is one process's on {} thread{} (on a 2-core "
+                     "machine 2 ranks of 1 thread ran at 0.84-0.98 times the rate of one process on 2 threads: "
+                     "README, \"On several processes\")\n",
+                     ranks, threads, threads == 1 ? "" : "s");
   return out;
 }
 }  // namespace
