@@ -195,6 +195,11 @@ grep -Eq '^memory: [0-9.]+ bytes/particle, [0-9.e+-]+ GiB in all, and [0-9]+ MB 
   { cat check.out >&2; fail "pfsph check: no memory line (the particles', the program's and the peak)"; }
 grep -Eq '^time step: [0-9.]+e[-+][0-9]+ s \(from the constraints: the acoustic limit 0.25 \(h/3\)/c of the Navier-Stokes step' check.out ||
   { cat check.out >&2; fail "pfsph check: no 'time step: ... s (from the constraints: the acoustic limit ...)' line"; }
+grep -Fxq "gravity: g = [0, -9.81, 0] m/s^2" check.out || { cat check.out >&2; fail "pfsph check: no gravity line"; }
+sed -e '/^\[gravity\]/,/^g = /d' "$CASE" > no-gravity.toml
+"$PFSPH" check no-gravity.toml --threads 1 --set time.max_steps=2 > check-nog.out 2>&1 || true
+grep -Fxq "gravity: g = [0, -9.81, 0] m/s^2 (the default: the case gives no gravity.g)" check-nog.out ||
+  { cat check-nog.out >&2; fail "pfsph check: the default gravity is not said"; }
 grep -Eq "^steps to the end: $STEPS\$" check.out || { cat check.out >&2; fail "pfsph check: no 'steps to the end: $STEPS' (the --set was not applied?)"; }
 T='([0-9]\.[0-9]s|[0-9]+(s|m[0-9]{2}s|h[0-9]{2}m))'
 grep -Eq "^estimated run time: $T( to $T \(no step to every step rebuilding the neighbour structure\))?\$" check.out ||

@@ -284,6 +284,7 @@ struct CaseConfig {
 
   // [gravity]
   Vec3 g{0, -9.81, 0};       // with a schedule, its value now
+  bool g_given = false;      // gravity.g is in the case (check says when the default -y holds)
   TimeSeries g_schedule[3];  // g_x(t), g_y(t), g_z(t) on the same times; empty: constant
 
   // [time]

@@ -1983,6 +1983,7 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
   read_materials(top, c);
   {
     Table t = top.sub("gravity", {"g"});
+    c.g_given = t.get("g") != nullptr;
     if (const toml::node* n = t.get("g"); n && n->is_table()) {
       TimeSeries* series[3] = {&c.g_schedule[0], &c.g_schedule[1], &c.g_schedule[2]};
       t.read_points("g", Sign::any, "gx, gy, gz in m/s^2", series, 3);

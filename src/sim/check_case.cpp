@@ -278,6 +278,11 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                 "far %.3g GiB)\n",
                 memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30), program_bytes / 1e6,
                 double(peak_rss_bytes()) / (1 << 30));
+    // (a forgotten [gravity] leaves g along -y, across a column laid out along z)
+    std::printf("gravity: g = [%g, %g, %g] m/s^2%s\n", cfg.g.x, cfg.g.y, cfg.g.z,
+                !cfg.g_given ? " (the default: the case gives no gravity.g)"
+                : cfg.g_schedule[0].empty() ? ""
+                                            : " at t = 0 (gravity.g varies in time)");
     std::printf("time step: %.4e s (%s)\n", dt_built,
                 cfg.dt_fixed ? "fixed" : ("from the constraints: " + dt_origin).c_str());
     if (cfg.dt_fixed && porous_matrix && sim.richards_dt_bound() < 1e299) {
