@@ -133,6 +133,8 @@ expect_bad too-many-sites "'walls'" "lattice sites" "particles.dx" -- timeout 60
 # a domain far larger than its bodies: the neighbour grid's cells would not fit (refused before
 # the grid or the particles exist)
 expect_bad huge-domain "e2e-tiny.toml" "cells of the neighbour search" "a domain closer to the bodies" -- timeout 60 "$PFSPH" check "$CASE" --set 'domain.hi=[2.8e-3, 2.8e-3, 1.0e4]' --set 'body.walls.hi=[2.8e-3, 2.8e-3, 2.8e-3]'
+# (3.27e9 cells: more than the sorts' keys, a kind and a cell in 32 bits, can hold)
+expect_bad huge-grid "e2e-tiny.toml" "needs 3.27e+09 cells" "more than the 2.15e9 a grid can index" -- timeout 60 "$PFSPH" check "$CASE" --set 'domain.hi=[2.8e-3, 2.8e-3, 1500]' --set 'body.walls.hi=[2.8e-3, 2.8e-3, 2.8e-3]'
 # a time step that no run gets to its end with (c = 1e200 m/s: 1.7e201 steps), and one that
 # a porous material's Richards bound makes 0 at the first step: check refuses what run stops on
 expect_bad check-endless-dt "e2e-tiny.toml" "more than any run can take" "fluid.c" -- "$PFSPH" check "$CASE" --set fluid.c=1e200 --set time.end=1e-3 --set time.max_steps=0

@@ -114,6 +114,8 @@ void expect_restart_bit_identical(const CaseConfig& c, const char* dir) {
   for (int k = 0; k < 25; ++k) first.step();
   const auto next = test::restart_through_checkpoint(c, first, dir);
   Simulation& second = *next;
+  // (the largest Theta_f so far, which the end-of-run exfiltration warning reads)
+  EXPECT_EQ(first.max_fluid_theta(), second.max_fluid_theta());
   for (int k = 0; k < 35; ++k) second.step();
   ASSERT_EQ(whole.particles().n_local, second.particles().n_local);
   for (std::size_t i = 0; i < whole.particles().n_local; ++i) {
@@ -125,6 +127,7 @@ void expect_restart_bit_identical(const CaseConfig& c, const char* dir) {
   EXPECT_EQ(whole.time(), second.time());
   EXPECT_EQ(whole.water_balance().boundary_in, second.water_balance().boundary_in);
   EXPECT_EQ(whole.water_balance().drift(), second.water_balance().drift());
+  EXPECT_EQ(whole.max_fluid_theta(), second.max_fluid_theta());
 }
 }  // namespace
 

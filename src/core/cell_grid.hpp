@@ -54,8 +54,10 @@ struct CellGrid {
 
   std::size_t n_cells() const { return std::size_t(nc[0]) * nc[1] * nc[2]; }
   int coord(int a, double v) const {
-    int c = int(std::floor((v - origin[a]) / cell_size[a]));
-    return c < 0 ? 0 : (c >= nc[a] ? nc[a] - 1 : c);
+    // (clamped before the cast: a NaN or a coordinate beyond int's range, which a rebuild
+    // reports as a lost particle, has no int value)
+    const double c = std::floor((v - origin[a]) / cell_size[a]);
+    return !(c >= 0) ? 0 : (c >= double(nc[a]) ? nc[a] - 1 : int(c));
   }
   std::uint32_t index(int cx, int cy, int cz) const {
     return std::uint32_t((std::size_t(cz) * nc[1] + cy) * nc[0] + cx);

@@ -16,6 +16,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 #include <vector>
 #if defined(__AVX2__)
 #include <immintrin.h>
@@ -543,7 +545,17 @@ void RangeTable::build(const CellGrid& g, std::size_t first, std::size_t last, d
     }
   }
   errors.rethrow();
-  for (long k = 0; k < n; ++k) offset_[std::size_t(k) + 1] += offset_[std::size_t(k)];
+  // (the offsets are 32-bit, half the table's memory: about 2e8 particles of one process at
+  // 21 ranges each reach 2^32, which must stop the run, not wrap the offsets)
+  std::uint64_t running = 0;
+  for (long k = 0; k < n; ++k) {
+    running += offset_[std::size_t(k) + 1];
+    if (running > std::uint64_t(UINT32_MAX))
+      throw std::length_error(
+          "the neighbour table of this process would hold more than 2^32 cell ranges (" + std::to_string(n) +
+          " particles in it): run on more processes (mpirun -np N), each then holds a slab's share");
+    offset_[std::size_t(k) + 1] = std::uint32_t(running);
+  }
   // Grown by a little more than needed, not doubled (vector growth): the table is most of
   // the neighbour structure's memory.
   const std::size_t total = offset_.back();

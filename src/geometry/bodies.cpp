@@ -207,8 +207,9 @@ class Builder {
                                130.0 * bound / 2 / double(1 << 30), memory / double(1 << 30))));
   }
 
-  // The neighbour grid covers the whole domain, bodies or not: its cells (indexed by 32
-  // bits) must fit, and on one process their memory. (On several ranks each holds a slab's.)
+  // The neighbour grid covers the whole domain, bodies or not: its cells must fit the sorts'
+  // 32-bit keys, which hold a kind and a cell (kind x cells + cell: fewer than 2^31 cells),
+  // and on one process their memory. (On several ranks each holds a slab's.)
   void check_grid_size(double memory) const {
     Domain d;
     for (int a = 0; a < 3; ++a) {
@@ -217,14 +218,14 @@ class Builder {
     }
     const double cut = cfg_.h * (1.0 + cfg_.skin);
     const double cells = CellGrid::cells_for(d, cut), bytes = cells * CellGrid::kBytesPerCell;
-    const bool too_many = cells > 4294967295.0;
+    const bool too_many = cells > 2147483647.0;
     if (!too_many && !(!keep_ && memory > 0 && bytes > 0.5 * memory)) return;
     throw CaseError(fmt::format(
         "{}: [domain] of {:.3g} x {:.3g} x {:.3g} m needs {:.3g} cells of the neighbour search "
         "(cut/8 x cut/2 x cut/2, cut = h (1 + run.skin) = {:.3g} m) wherever bodies are or not, {}: "
         "expected a domain closer to the bodies (or a larger particles.h)",
         cfg_.file, d.length(0), d.length(1), d.length(2), cells, cut,
-        too_many ? std::string("more than the 4.29e9 a grid can index")
+        too_many ? std::string("more than the 2.15e9 a grid can index")
                  : fmt::format("about {:.3g} GiB, more than half of this machine's {:.3g} GiB",
                                bytes / double(1 << 30), memory / double(1 << 30))));
   }

@@ -478,8 +478,9 @@ std::string RichardsCoupling::state(const Communicator& comm) const {
   std::string s;
   // 2: + the pending sub-cycling time and the last bound; 3: + each rank's own accumulators
   // (a restart on as many ranks takes its own back, so the balance's sums over the ranks
-  // round as in the run that wrote them: bit-identical columns)
-  const std::uint32_t version = 3;
+  // round as in the run that wrote them: bit-identical columns); 4: + the largest Theta_f
+  // so far (the end-of-run exfiltration warning covers the whole run, restarts or not)
+  const std::uint32_t version = 4;
   s.append(reinterpret_cast<const char*>(&version), sizeof version);
   const std::vector<double> mine = {initial_, boundary_in_, removed_};
   const std::vector<double> acc = comm.sum(mine);
@@ -492,6 +493,8 @@ std::string RichardsCoupling::state(const Communicator& comm) const {
   const std::uint32_t n = std::uint32_t(each.size());  // (0 on ranks other than the root: not written)
   s.append(reinterpret_cast<const char*>(&n), sizeof n);
   for (const std::string& e : each) s += e;
+  const double max_fluid = comm.max(max_fluid_theta_);
+  s.append(reinterpret_cast<const char*>(&max_fluid), sizeof max_fluid);
   return s;
 }
 
@@ -500,17 +503,21 @@ void RichardsCoupling::restore_state(const std::string& bytes, const Communicato
   std::uint32_t version = 0;
   if (bytes.size() < sizeof version) throw std::runtime_error("checkpoint Richards state: unexpected size");
   std::memcpy(&version, bytes.data(), sizeof version);
-  if (version < 1 || version > 3) throw std::runtime_error("checkpoint Richards state: unknown layout");
+  if (version < 1 || version > 4) throw std::runtime_error("checkpoint Richards state: unknown layout");
   const std::size_t n_doubles = version == 1 ? 4 : 6;
   const std::size_t fixed = sizeof version + n_doubles * sizeof(double);
   std::uint32_t n_ranks = 0;
-  if (version == 3) {
+  if (version >= 3) {
     if (bytes.size() < fixed + sizeof n_ranks) throw std::runtime_error("checkpoint Richards state: unexpected size");
     std::memcpy(&n_ranks, bytes.data() + fixed, sizeof n_ranks);
   }
-  const std::size_t per_rank_at = fixed + (version == 3 ? sizeof n_ranks : 0);
-  if (bytes.size() != per_rank_at + std::size_t(n_ranks) * 3 * sizeof(double))
+  const std::size_t per_rank_at = fixed + (version >= 3 ? sizeof n_ranks : 0);
+  const std::size_t max_fluid_at = per_rank_at + std::size_t(n_ranks) * 3 * sizeof(double);
+  if (bytes.size() != max_fluid_at + (version >= 4 ? sizeof(double) : 0))
     throw std::runtime_error("checkpoint Richards state: unexpected size");
+  // (a checkpoint before version 4: the largest Theta_f from the restart on)
+  max_fluid_theta_ = 0;
+  if (version >= 4) std::memcpy(&max_fluid_theta_, bytes.data() + max_fluid_at, sizeof(double));
   std::memcpy(&initial_, bytes.data() + 4, sizeof(double));
   std::memcpy(&boundary_in_, bytes.data() + 12, sizeof(double));
   std::memcpy(&removed_, bytes.data() + 20, sizeof(double));
