@@ -193,6 +193,58 @@ class Run {
   // On several ranks every rank runs this loop in step (the simulation's collectives); the
   // root alone writes files and prints.
   int execute(std::unique_ptr<Simulation> sim, bool restarted) {
+    take_up(std::move(sim));
+    // The outputs due now: a new run's first; at a restart those due at its step and missing.
+    Start start;
+    start.series_due = start.snapshot_due = !restarted;
+    if (root_) start.error = open_outputs(restarted);  // (series.csv could not be started: a new run stops below)
+    if (restarted) resume_outputs(start);
+    else next_snapshot_ = cfg_.snapshot_every;
+    write_due_outputs(start);
+    if (restarted) judge_restart_at_end(start);
+    // A restart's --set values join overrides.txt only now that the checkpoint, the case and
+    // the outputs have been read: a restart that fails leaves the run as it was.
+    if (restarted && !opt_.overrides.empty() && !start.nothing_to_run) record_restart_overrides(start.error);
+    if (restarted && root_ && start.error.empty()) remove_continued_states();
+    if (from_fallback_ && root_) set_aside_damaged_checkpoint();
+    if (start.error.empty() && !start.keep_record) write_running_record(start.error);
+    // (on ranks: run.json is there before any rank can meet an error and mark it failed)
+    if (sim_->comm().parallel()) sim_->comm().barrier();
+    const bool tty = isatty(STDERR_FILENO) && !opt_.quiet;
+    const std::uint64_t step0 = sim_->step_count();
+    Outcome end;
+    if (!start.error.empty()) {
+      end.status = "failed";
+      end.reason = start.error;
+      end.code = 5;
+    }
+    if (restarted) say_nothing_to_run();
+    step_loop(tty, step0, end);
+    if (tty) std::fputs("\n", stderr);
+    write_end_outputs(step0, end);
+    report_stop(end);
+    gather_end_warnings(end.code);
+    write_end_record(start, end);
+    return end.code;
+  }
+
+ private:
+  // What execute's start found: the outputs due at the first step, an output that failed
+  // (exit 5, the loop does not run), and whether a restart of a finished run at its end has
+  // nothing to run (and keeps run.json's record of the run).
+  struct Start {
+    bool series_due = false, snapshot_due = false;
+    std::string error;
+    bool nothing_to_run = false, keep_record = false;
+  };
+  // How the run ended: run.json's status and reason, and the exit code.
+  struct Outcome {
+    std::string status = "finished", reason;
+    int code = 0;
+  };
+
+  // Takes the simulation over from run_case: every phase below works on sim_ and knows its rank.
+  void take_up(std::unique_ptr<Simulation> sim) {
     sim_ = std::move(sim);
     rebuilds_at_start_ = sim_->rebuilds();  // (a restart's count goes on from the checkpoint's)
     root_ = sim_->comm().root();
@@ -200,322 +252,367 @@ class Run {
     // first outputs are not cut short; the handlers are run_case's, SIGPIPE is ignored)
     g_starting.store(false);
     if (!root_) opt_.quiet = true;
+  }
+
+  // The root opens the outputs (snapshots/, snapshots.pvd, series.csv), a restart's after
+  // checking that they are the run's; returns why series.csv could not be started ("" if it
+  // could), which stops a new run as any output that fails does.
+  std::string open_outputs(bool restarted) {
     const auto& c = cfg_;
-    std::string series_error;  // (series.csv could not be started: a new run stops below)
-    // The outputs due now: a new run's first; at a restart those due at its step and missing.
-    bool series_due = !restarted, snapshot_due = !restarted;
+    std::error_code dir_error;
+    fs::create_directories(out_ + "/snapshots", dir_error);
+    if (dir_error)
+      throw std::runtime_error(fmt::format("cannot create the snapshot folder '{}/snapshots': {}", out_,
+                                           dir_error.message()));
+    // (the snapshot list read first: a damaged one stops the restart before series.csv is
+    // rewritten)
+    if (restarted && !fs::exists(out_ + "/snapshots.pvd")) {
+      // Numbered from 0 again, the continued run would write over the snapshots there.
+      std::size_t n_vtu = 0;
+      std::error_code ec;
+      for (const auto& e : fs::directory_iterator(out_ + "/snapshots", ec))
+        if (e.path().extension() == ".vtu") ++n_vtu;
+      if (n_vtu > 0)
+        throw CaseError(fmt::format("{}/snapshots.pvd is missing while snapshots/ holds {} snapshot{}: the "
+                                    "restart would number its snapshots from 0 again, over them; restore "
+                                    "snapshots.pvd, or move snapshots/ away",
+                                    out_, n_vtu, n_vtu == 1 ? "" : "s"));
+    }
+    pvd_ = restarted && fs::exists(out_ + "/snapshots.pvd")
+               ? std::make_unique<PvdCollection>(PvdCollection::load(out_ + "/snapshots.pvd"))
+               : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
+    if (restarted) check_snapshot_list();
+    // The row an interruption wrote off the series_every grid is dropped: the continued
+    // series is the uninterrupted run's. (A finished run extended keeps its end's row, as
+    // it keeps its end's snapshot.)
+    const std::uint64_t s = sim_->step_count();
+    // (the grid the rows were written on is the interval before this restart's --set
+    // values; a row on the new grid stays too)
+    const std::uint64_t before = series_every_before_;
+    const bool on_grid = s == 0 || (before && s % before == 0) || (c.series_every && s % c.series_every == 0);
+    const bool drop = restarted && !on_grid && !from_finished_;
+    try {
+      series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
+                                               drop ? s - 1 : s);
+    } catch (const std::exception& e) {
+      // (a restart that cannot rewrite it leaves the directory as it was: exit 2; a new
+      // run stops as at any output that fails, below)
+      if (restarted) throw;
+      return output_failure(e);
+    }
+    return {};
+  }
+
+  // A restart takes up the outputs where the checkpoint left them: the snapshot list cut at
+  // its time, warnings for damaged or missing rows, and (on every rank alike, so that the
+  // ranks' loops stay in step) what is already written and what is due at its step.
+  void resume_outputs(Start& start) {
+    const auto& c = cfg_;
+    // (what the root found in the output, on every rank: the ranks' loops stay in step)
+    long long kept_step = -1;
+    double last_snapshot_time = -1;
+    std::size_t n_snapshots = 0;
     if (root_) {
-      std::error_code dir_error;
-      fs::create_directories(out_ + "/snapshots", dir_error);
-      if (dir_error)
-        throw std::runtime_error(fmt::format("cannot create the snapshot folder '{}/snapshots': {}", out_,
-                                             dir_error.message()));
-      // (the snapshot list read first: a damaged one stops the restart before series.csv is
-      // rewritten)
-      if (restarted && !fs::exists(out_ + "/snapshots.pvd")) {
-        // Numbered from 0 again, the continued run would write over the snapshots there.
-        std::size_t n_vtu = 0;
-        std::error_code ec;
-        for (const auto& e : fs::directory_iterator(out_ + "/snapshots", ec))
-          if (e.path().extension() == ".vtu") ++n_vtu;
-        if (n_vtu > 0)
-          throw CaseError(fmt::format("{}/snapshots.pvd is missing while snapshots/ holds {} snapshot{}: the "
-                                      "restart would number its snapshots from 0 again, over them; restore "
-                                      "snapshots.pvd, or move snapshots/ away",
-                                      out_, n_vtu, n_vtu == 1 ? "" : "s"));
-      }
-      pvd_ = restarted && fs::exists(out_ + "/snapshots.pvd")
-                 ? std::make_unique<PvdCollection>(PvdCollection::load(out_ + "/snapshots.pvd"))
-                 : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
-      if (restarted) check_snapshot_list();
-      // The row an interruption wrote off the series_every grid is dropped: the continued
-      // series is the uninterrupted run's. (A finished run extended keeps its end's row, as
-      // it keeps its end's snapshot.)
-      const std::uint64_t s = sim_->step_count();
-      // (the grid the rows were written on is the interval before this restart's --set
-      // values; a row on the new grid stays too)
-      const std::uint64_t before = series_every_before_;
-      const bool on_grid = s == 0 || (before && s % before == 0) || (c.series_every && s % c.series_every == 0);
-      const bool drop = restarted && !on_grid && !from_finished_;
-      try {
-        series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
-                                                 drop ? s - 1 : s);
+      pvd_->truncate_after(sim_->time());
+      try {  // (disk full, permissions: the run stops as at an output that fails, exit 5)
+        pvd_->write();
       } catch (const std::exception& e) {
-        // (a restart that cannot rewrite it leaves the directory as it was: exit 2; a new
-        // run stops as at any output that fails, below)
-        if (restarted) throw;
-        series_error = output_failure(e);
+        if (start.error.empty()) start.error = output_failure(e);
       }
+      kept_step = series_->last_kept_step();
+      if (series_->damaged_rows() > 0)
+        std::fprintf(stderr, "pfsph: warning: %s/series.csv had %zu damaged line%s (not rows of its columns): "
+                     "left out of it, kept in %s\n",
+                     out_.c_str(), series_->damaged_rows(), series_->damaged_rows() == 1 ? "" : "s",
+                     series_->damaged_path().c_str());
+      // (rows lost before the restart: a cut or replaced file; the run goes on, and says so)
+      // (only the restart step's own row missing: a run stopped there by an output that
+      // failed, whose checkpoint holds that step; it is written below)
+      const long long step = (long long)sim_->step_count();
+      // (judged at the interval the rows were written at: a restart may change it)
+      const long long every = (long long)series_every_before_;
+      const long long expected = every ? step / every * every : -1;
+      const bool only_this_row = expected == step && kept_step >= step - every;
+      if (every && kept_step < expected && !only_this_row)
+        std::fprintf(stderr, "pfsph: warning: %s/series.csv %s, the checkpoint is at step %llu: its rows %s "
+                     "missing (the file was cut, replaced or removed) and stay missing\n",
+                     out_.c_str(),
+                     kept_step < 0 ? "holds no row" : fmt::format("ends at step {}", kept_step).c_str(),
+                     (unsigned long long)sim_->step_count(), kept_step < 0 ? "up to it are" : "in between are");
+      n_snapshots = pvd_->entries().size();
+      if (n_snapshots) last_snapshot_time = pvd_->entries().back().first;
     }
-    if (restarted) {
-      // (what the root found in the output, on every rank: the ranks' loops stay in step)
-      long long kept_step = -1;
-      double last_snapshot_time = -1;
-      std::size_t n_snapshots = 0;
-      if (root_) {
-        pvd_->truncate_after(sim_->time());
-        try {  // (disk full, permissions: the run stops as at an output that fails, exit 5)
-          pvd_->write();
-        } catch (const std::exception& e) {
-          if (series_error.empty()) series_error = output_failure(e);
-        }
-        kept_step = series_->last_kept_step();
-        if (series_->damaged_rows() > 0)
-          std::fprintf(stderr, "pfsph: warning: %s/series.csv had %zu damaged line%s (not rows of its columns): "
-                       "left out of it, kept in %s\n",
-                       out_.c_str(), series_->damaged_rows(), series_->damaged_rows() == 1 ? "" : "s",
-                       series_->damaged_path().c_str());
-        // (rows lost before the restart: a cut or replaced file; the run goes on, and says so)
-        // (only the restart step's own row missing: a run stopped there by an output that
-        // failed, whose checkpoint holds that step; it is written below)
-        const long long step = (long long)sim_->step_count();
-        // (judged at the interval the rows were written at: a restart may change it)
-        const long long every = (long long)series_every_before_;
-        const long long expected = every ? step / every * every : -1;
-        const bool only_this_row = expected == step && kept_step >= step - every;
-        if (every && kept_step < expected && !only_this_row)
-          std::fprintf(stderr, "pfsph: warning: %s/series.csv %s, the checkpoint is at step %llu: its rows %s "
-                       "missing (the file was cut, replaced or removed) and stay missing\n",
-                       out_.c_str(),
-                       kept_step < 0 ? "holds no row" : fmt::format("ends at step {}", kept_step).c_str(),
-                       (unsigned long long)sim_->step_count(), kept_step < 0 ? "up to it are" : "in between are");
-        n_snapshots = pvd_->entries().size();
-        if (n_snapshots) last_snapshot_time = pvd_->entries().back().first;
-      }
-      if (sim_->comm().parallel()) {
-        double v[3] = {double(kept_step), last_snapshot_time, double(n_snapshots)};
-        const std::string bytes = sim_->comm().broadcast(std::string(reinterpret_cast<const char*>(v), sizeof v));
-        std::memcpy(v, bytes.data(), sizeof v);
-        kept_step = (long long)v[0];
-        last_snapshot_time = v[1];
-        n_snapshots = std::size_t(v[2]);
-      }
-      // The snapshot time the uninterrupted run waits for (the loop below computes the same).
-      next_snapshot_ = next_snapshot_time();
-      snapshot_index_ = n_snapshots;
-      // Output already written at the restart step is not written again.
-      if (kept_step == (long long)sim_->step_count()) series_last_step_ = sim_->step_count();
-      if (n_snapshots > 0 && last_snapshot_time == sim_->time())
-        last_snapshot_step_ = sim_->step_count();
-      last_checkpoint_step_ = sim_->step_count();
-      last_checkpoint_finished_ = from_finished_;
-      // Output due at the restart step and missing: a run that stopped with exit 5 checkpointed
-      // the step whose snapshot or series row failed; written now, the series goes on as the
-      // uninterrupted run's. (A run stopped otherwise wrote them before its checkpoint.)
-      const std::uint64_t s = sim_->step_count();
-      // (series_every = 0: the first row, at step 0, is due too; a finished run's checkpoint:
-      // its end row and end snapshot, the end's outputs, which an output that failed there
-      // did not write)
-      series_due = ((c.series_every && s % c.series_every == 0) || s == 0 || from_finished_) &&
-                   kept_step < (long long)s;
-      if (from_finished_ && (n_snapshots == 0 || last_snapshot_time != sim_->time())) {
-        snapshot_due = true;
-      } else if (c.snapshot_every > 0) {
-        const double due = std::floor((sim_->time() + time_slack(c.snapshot_every)) / c.snapshot_every) * c.snapshot_every;
-        snapshot_due = n_snapshots == 0 || last_snapshot_time + time_slack(c.snapshot_every) < due;
-      } else {
-        snapshot_due = n_snapshots == 0;  // (the first snapshot, of step 0)
-      }
+    if (sim_->comm().parallel()) {
+      double v[3] = {double(kept_step), last_snapshot_time, double(n_snapshots)};
+      const std::string bytes = sim_->comm().broadcast(std::string(reinterpret_cast<const char*>(v), sizeof v));
+      std::memcpy(v, bytes.data(), sizeof v);
+      kept_step = (long long)v[0];
+      last_snapshot_time = v[1];
+      n_snapshots = std::size_t(v[2]);
+    }
+    // The snapshot time the uninterrupted run waits for (the loop below computes the same).
+    next_snapshot_ = next_snapshot_time();
+    snapshot_index_ = n_snapshots;
+    // Output already written at the restart step is not written again.
+    if (kept_step == (long long)sim_->step_count()) series_last_step_ = sim_->step_count();
+    if (n_snapshots > 0 && last_snapshot_time == sim_->time())
+      last_snapshot_step_ = sim_->step_count();
+    last_checkpoint_step_ = sim_->step_count();
+    last_checkpoint_finished_ = from_finished_;
+    // Output due at the restart step and missing: a run that stopped with exit 5 checkpointed
+    // the step whose snapshot or series row failed; written now, the series goes on as the
+    // uninterrupted run's. (A run stopped otherwise wrote them before its checkpoint.)
+    const std::uint64_t s = sim_->step_count();
+    // (series_every = 0: the first row, at step 0, is due too; a finished run's checkpoint:
+    // its end row and end snapshot, the end's outputs, which an output that failed there
+    // did not write)
+    start.series_due = ((c.series_every && s % c.series_every == 0) || s == 0 || from_finished_) &&
+                       kept_step < (long long)s;
+    if (from_finished_ && (n_snapshots == 0 || last_snapshot_time != sim_->time())) {
+      start.snapshot_due = true;
+    } else if (c.snapshot_every > 0) {
+      const double due = std::floor((sim_->time() + time_slack(c.snapshot_every)) / c.snapshot_every) * c.snapshot_every;
+      start.snapshot_due = n_snapshots == 0 || last_snapshot_time + time_slack(c.snapshot_every) < due;
     } else {
-      next_snapshot_ = c.snapshot_every;
+      start.snapshot_due = n_snapshots == 0;  // (the first snapshot, of step 0)
     }
+  }
+
+  // Writes the outputs due at the first step (unless one already failed).
+  void write_due_outputs(Start& start) {
     // (disk full, permissions) An output that fails here stops the run as one in the loop
     // does: exit 5, run.json "failed", a checkpoint of this step if it can be written.
-    std::string start_error = series_error;
     try {
-      if (start_error.empty() && series_due) write_series();
-      if (start_error.empty() && snapshot_due) write_snapshot();
+      if (start.error.empty() && start.series_due) write_series();
+      if (start.error.empty() && start.snapshot_due) write_snapshot();
     } catch (const std::exception& e) {
-      start_error = output_failure(e);
+      start.error = output_failure(e);
     }
+  }
+
+  // Whether a restart is already at its end (no fluid left, or time.end / time.max_steps
+  // reached), and for a finished run's restart there whether nothing is to run at all.
+  void judge_restart_at_end(Start& start) {
+    const auto& c = cfg_;
     // (a restart of a run that stopped with no fluid left stops again before its first step)
-    if (restarted && sim_->step_count() > 0 && c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);
+    if (sim_->step_count() > 0 && c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);
     // A restart of a finished run (run.json "finished", its checkpoint the end's) that is at
     // its end runs nothing: its --set values are not recorded (they took no effect), and
     // run.json keeps the record of the run (its wall time and rates), unless an output was
     // due or failed here. A restart that its own --set puts at its end (max_steps = the
     // checkpoint's step after an interruption) is recorded as before: those values end it.
     // (broadcast: run.json's write is a collective)
-    bool nothing_to_run = false, keep_record = false;
-    if (restarted && from_finished_ && (out_of_fluid_ || done())) {
+    if (from_finished_ && (out_of_fluid_ || done())) {
       std::string st = root_ ? previous_status(out_) : std::string();
       if (sim_->comm().parallel()) st = sim_->comm().broadcast(st);
-      nothing_to_run = st == "finished";
-      keep_record = nothing_to_run && !series_due && !snapshot_due && start_error.empty();
+      start.nothing_to_run = st == "finished";
+      start.keep_record = start.nothing_to_run && !start.series_due && !start.snapshot_due && start.error.empty();
     }
-    // A restart's --set values join overrides.txt only now that the checkpoint, the case and
-    // the outputs have been read: a restart that fails leaves the run as it was.
-    if (restarted && !opt_.overrides.empty() && !nothing_to_run) {
-      sim_->comm().barrier();  // (every rank has read overrides.txt)
-      if (root_) {
-        try {
-          std::string ov = read_file_or_empty(out_ + "/overrides.txt");
-          if (!ov.empty() && ov.back() != '\n') ov += '\n';
-          // (the marker: analyses of the snapshots before it use the values above it; one
-          // already at this time, of an earlier restart from this checkpoint that stopped
-          // before its next one, serves as well: the values are cumulative, the later win)
-          const std::vector<OverrideSegment> segments = read_override_segments(out_ + "/overrides.txt", false);
-          if (segments.size() < 2 || segments.back().t_after != sim_->time())
-            ov += restart_marker_line(sim_->time(), sim_->step_count()) + "\n";
-          for (const auto& o : opt_.overrides) ov += o + "\n";
-          write_file_atomic(out_ + "/overrides.txt", ov);
-        } catch (const std::exception& e) {
-          // (the run stops before its first step: its --set values never took effect)
-          if (start_error.empty())
-            start_error = output_failure(e) + " (overrides.txt: this restart's --set values are not recorded; "
-                                              "give them again when continuing)";
-        }
-      }
-    }
-    if (restarted && root_ && start_error.empty()) {
-      std::error_code ec;
-      fs::remove(out_ + "/interrupted_state.vtu", ec);  // (the state this run continues from)
-      fs::remove(out_ + "/unstable_state.vtu", ec);     // (a stop this run goes past, or meets again)
-    }
-    if (from_fallback_ && root_) {
-      // The damaged checkpoint.bin is set aside: the next checkpoint would otherwise rotate it
-      // into checkpoint.prev.bin, over the good one this run continues from.
-      std::error_code ec;
-      fs::rename(out_ + "/checkpoint.bin", out_ + "/checkpoint.damaged.bin", ec);
-      if (!ec && !opt_.quiet)
-        std::fprintf(stderr, "pfsph: the damaged checkpoint.bin is kept as checkpoint.damaged.bin\n");
-    }
-    if (start_error.empty() && !keep_record) {
+  }
+
+  // Appends a restart's --set values to overrides.txt below a restart marker at its time, so
+  // that analyses of the earlier snapshots keep the values above it; a write that fails stops
+  // the run before its first step (start_error).
+  void record_restart_overrides(std::string& start_error) {
+    sim_->comm().barrier();  // (every rank has read overrides.txt)
+    if (root_) {
       try {
-        write_run_json("running", "");
+        std::string ov = read_file_or_empty(out_ + "/overrides.txt");
+        if (!ov.empty() && ov.back() != '\n') ov += '\n';
+        // (the marker: analyses of the snapshots before it use the values above it; one
+        // already at this time, of an earlier restart from this checkpoint that stopped
+        // before its next one, serves as well: the values are cumulative, the later win)
+        const std::vector<OverrideSegment> segments = read_override_segments(out_ + "/overrides.txt", false);
+        if (segments.size() < 2 || segments.back().t_after != sim_->time())
+          ov += restart_marker_line(sim_->time(), sim_->step_count()) + "\n";
+        for (const auto& o : opt_.overrides) ov += o + "\n";
+        write_file_atomic(out_ + "/overrides.txt", ov);
       } catch (const std::exception& e) {
-        start_error = output_failure(e);  // (exit 5; run.json is tried again at the end)
+        // (the run stops before its first step: its --set values never took effect)
+        if (start_error.empty())
+          start_error = output_failure(e) + " (overrides.txt: this restart's --set values are not recorded; "
+                                            "give them again when continuing)";
       }
     }
-    // (on ranks: run.json is there before any rank can meet an error and mark it failed)
-    if (sim_->comm().parallel()) sim_->comm().barrier();
-    const bool tty = isatty(STDERR_FILENO) && !opt_.quiet;
-    const auto t_start = Clock::now();
-    auto last_print = Clock::now();
-    const std::uint64_t step0 = sim_->step_count();
-    std::string status = "finished", reason;
-    int code = 0;
-    if (!start_error.empty()) {
-      status = "failed";
-      reason = start_error;
-      code = 5;
+  }
+
+  // Removes the state files of an earlier stop (the root, at a restart that starts well):
+  // this run continues from that state, or meets the instability again.
+  void remove_continued_states() const {
+    std::error_code ec;
+    fs::remove(out_ + "/interrupted_state.vtu", ec);  // (the state this run continues from)
+    fs::remove(out_ + "/unstable_state.vtu", ec);     // (a stop this run goes past, or meets again)
+  }
+
+  // The root sets the damaged checkpoint.bin aside when the restart read checkpoint.prev.bin.
+  void set_aside_damaged_checkpoint() const {
+    // The damaged checkpoint.bin is set aside: the next checkpoint would otherwise rotate it
+    // into checkpoint.prev.bin, over the good one this run continues from.
+    std::error_code ec;
+    fs::rename(out_ + "/checkpoint.bin", out_ + "/checkpoint.damaged.bin", ec);
+    if (!ec && !opt_.quiet)
+      std::fprintf(stderr, "pfsph: the damaged checkpoint.bin is kept as checkpoint.damaged.bin\n");
+  }
+
+  // run.json "running" before the first step (a collective); a write that fails: exit 5.
+  void write_running_record(std::string& start_error) {
+    try {
+      write_run_json("running", "");
+    } catch (const std::exception& e) {
+      start_error = output_failure(e);  // (exit 5; run.json is tried again at the end)
     }
-    if (restarted && out_of_fluid_ && !opt_.quiet)
+  }
+
+  // A restart that is already at its end says so (and how to go further) before its loop.
+  void say_nothing_to_run() const {
+    const auto& c = cfg_;
+    if (out_of_fluid_ && !opt_.quiet)
       std::fprintf(stderr,
                    "pfsph: %s has no fluid left (t = %.6g s, step %llu; time.stop_when_no_fluid = true): "
                    "nothing to run; go further with --set time.stop_when_no_fluid=false\n",
                    out_.c_str(), sim_->time(), (unsigned long long)sim_->step_count());
-    else if (restarted && done() && !opt_.quiet)
+    else if (done() && !opt_.quiet)
       std::fprintf(stderr,
                    "pfsph: %s is already at its end (t = %.6g s, step %llu; time.end = %.6g s, "
                    "time.max_steps = %llu): nothing to run; go further with --set time.end=... "
                    "or --set time.max_steps=...\n",
                    out_.c_str(), sim_->time(), (unsigned long long)sim_->step_count(), c.t_end,
                    (unsigned long long)c.max_steps);
+  }
+
+  // The step loop: steps with their outputs and progress until the run is done, or a signal,
+  // --max-wall-time, a failed step, an instability or an output that fails stops it (`end`).
+  void step_loop(bool tty, std::uint64_t step0, Outcome& end) {
+    const auto t_start = Clock::now();
+    auto last_print = Clock::now();
     double last_step_seconds = 0;  // (wall seconds of the last step: --max-wall-time)
-    while (code == 0) {
+    while (end.code == 0) {
       if (done()) break;
-      // --max-wall-time: stop before a step that would end past the limit (the last step's
-      // wall time as its estimate).
-      const double elapsed = seconds_since(opt_.start);
-      const bool wall_out = opt_.max_wall_seconds > 0 && elapsed + last_step_seconds > opt_.max_wall_seconds;
-      // (a signal, or the limit, may reach the ranks at different steps: they stop at the same
-      // one; the flag rides above the signal numbers)
-      constexpr int kWallFlag = 1024;
-      int stop = g_signal.load() + (wall_out ? kWallFlag : 0);
-      if (sim_->comm().parallel()) stop = int(sim_->comm().max(double(stop)));
-      if (stop) {
-        const int sig = stop % kWallFlag;
-        status = "interrupted";
-        reason = sig ? fmt::format("signal {} ({})", sig, signal_name(sig))
-                     : fmt::format("the wall-time limit of {:g} s (--max-wall-time): {:.4g} s had passed since "
-                                   "the start and a step took {:.3g} s",
-                                   opt_.max_wall_seconds, elapsed, last_step_seconds);
-        code = 4;
-        if (!sig && sim_->step_count() == step0) {
-          // (its start alone took the time: a resubmitted job would never get further)
-          status = "failed";
-          reason = fmt::format("step {} (t = {:.6g} s): the wall-time limit of {:g} s (--max-wall-time) was "
-                               "reached before this run's first step ({:.4g} s had passed since the start): "
-                               "give a longer limit",
-                               step0 + 1, sim_->time(), opt_.max_wall_seconds, elapsed);
-          code = 2;
-        } else if (!sig && root_) {
-          std::fprintf(stderr, "pfsph: %s\n", reason.c_str());
-        }
-        break;
-      }
-      const auto ts = Clock::now();
-      particle_steps_ += double(sim_->total_particles());  // (sources and sinks change it)
-      const std::uint64_t step_before = sim_->step_count();
-      const double time_before = sim_->time();
-      try {
-        sim_->step();
-      } catch (const std::exception& e) {
-        // (a source that finds no room, memory run out) The step is half done: like an
-        // unstable one it joins no output; run.json says why. On several ranks one rank
-        // alone may meet it, and run_case ends them all.
-        if (sim_->comm().parallel()) {
-          // The other ranks may wait in a collective this one never reaches: run_case ends
-          // them all. The record says why first (run.json as written at the start, edited
-          // here without any collective; each failing rank writes the same).
-          mark_run_failed(fmt::format("step {} (from t = {:.6g} s) on rank {}: {}", step_before + 1, time_before,
-                                      sim_->comm().rank(), e.what()));
-          throw;
-        }
-        status = "failed";
-        reason = dynamic_cast<const std::bad_alloc*>(&e)
-                     ? std::string("out of memory (the particles or an inflow need more memory than this "
-                                   "machine gives; `pfsph check` estimates it)")
-                     : std::string(e.what());
-        reason = fmt::format("step {} (from t = {:.6g} s): {}", step_before + 1, time_before, reason);
-        code = 2;
-        break;
-      }
-      last_step_seconds = seconds_since(ts);
-      step_seconds_ += last_step_seconds;
-      ++steps_timed_;
-      const Health hl = sim_->check_health();
-      if (!hl.ok) {
-        status = "unstable";
-        reason = hl.reason;
-        code = 3;
-        break;
-      }
-      if (c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);  // (done() reads it)
-      const std::uint64_t s = sim_->step_count();
-      try {
-        if (c.series_every && s % c.series_every == 0) write_series();
-        if (c.snapshot_every > 0 && sim_->time() + time_slack(c.snapshot_every) >= next_snapshot_) {
-          write_snapshot();
-          next_snapshot_ = next_snapshot_time();
-        }
-        // (on the run's last step the checkpoint is the end's: an extension keeps its end row)
-        if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint(/*finished=*/done());
-      } catch (const std::exception& e) {
-        status = "failed";
-        reason = output_failure(e);
-        code = 5;
-        break;
-      }
+      if (stop_requested(step0, last_step_seconds, end)) break;
+      if (!take_step(last_step_seconds, end)) break;
+      if (!write_step_outputs(end)) break;
       const double since = seconds_since(last_print);
       if ((tty && since > 0.5) || (!opt_.quiet && !tty && since > 10.0)) {
         print_progress(tty, step0, t_start);
         last_print = Clock::now();
       }
     }
-    if (tty) std::fputs("\n", stderr);
-    if (code == 0 && out_of_fluid_) {
-      reason = "no fluid particle left (time.stop_when_no_fluid = true)";
+  }
+
+  // Whether a signal or --max-wall-time stops the run before its next step (on every rank at
+  // the same step); if so, `end` says why.
+  bool stop_requested(std::uint64_t step0, double last_step_seconds, Outcome& end) {
+    // --max-wall-time: stop before a step that would end past the limit (the last step's
+    // wall time as its estimate).
+    const double elapsed = seconds_since(opt_.start);
+    const bool wall_out = opt_.max_wall_seconds > 0 && elapsed + last_step_seconds > opt_.max_wall_seconds;
+    // (a signal, or the limit, may reach the ranks at different steps: they stop at the same
+    // one; the flag rides above the signal numbers)
+    constexpr int kWallFlag = 1024;
+    int stop = g_signal.load() + (wall_out ? kWallFlag : 0);
+    if (sim_->comm().parallel()) stop = int(sim_->comm().max(double(stop)));
+    if (!stop) return false;
+    const int sig = stop % kWallFlag;
+    end.status = "interrupted";
+    end.reason = sig ? fmt::format("signal {} ({})", sig, signal_name(sig))
+                     : fmt::format("the wall-time limit of {:g} s (--max-wall-time): {:.4g} s had passed since "
+                                   "the start and a step took {:.3g} s",
+                                   opt_.max_wall_seconds, elapsed, last_step_seconds);
+    end.code = 4;
+    if (!sig && sim_->step_count() == step0) {
+      // (its start alone took the time: a resubmitted job would never get further)
+      end.status = "failed";
+      end.reason = fmt::format("step {} (t = {:.6g} s): the wall-time limit of {:g} s (--max-wall-time) was "
+                               "reached before this run's first step ({:.4g} s had passed since the start): "
+                               "give a longer limit",
+                               step0 + 1, sim_->time(), opt_.max_wall_seconds, elapsed);
+      end.code = 2;
+    } else if (!sig && root_) {
+      std::fprintf(stderr, "pfsph: %s\n", end.reason.c_str());
+    }
+    return true;
+  }
+
+  // One step, timed (its wall seconds in `seconds`), and the health check after it; false
+  // when the step failed or left the state unstable (`end` says why).
+  bool take_step(double& seconds, Outcome& end) {
+    const auto ts = Clock::now();
+    particle_steps_ += double(sim_->total_particles());  // (sources and sinks change it)
+    const std::uint64_t step_before = sim_->step_count();
+    const double time_before = sim_->time();
+    try {
+      sim_->step();
+    } catch (const std::exception& e) {
+      // (a source that finds no room, memory run out) The step is half done: like an
+      // unstable one it joins no output; run.json says why. On several ranks one rank
+      // alone may meet it, and run_case ends them all.
+      if (sim_->comm().parallel()) {
+        // The other ranks may wait in a collective this one never reaches: run_case ends
+        // them all. The record says why first (run.json as written at the start, edited
+        // here without any collective; each failing rank writes the same).
+        mark_run_failed(fmt::format("step {} (from t = {:.6g} s) on rank {}: {}", step_before + 1, time_before,
+                                    sim_->comm().rank(), e.what()));
+        throw;
+      }
+      end.status = "failed";
+      end.reason = dynamic_cast<const std::bad_alloc*>(&e)
+                       ? std::string("out of memory (the particles or an inflow need more memory than this "
+                                     "machine gives; `pfsph check` estimates it)")
+                       : std::string(e.what());
+      end.reason = fmt::format("step {} (from t = {:.6g} s): {}", step_before + 1, time_before, end.reason);
+      end.code = 2;
+      return false;
+    }
+    seconds = seconds_since(ts);
+    step_seconds_ += seconds;
+    ++steps_timed_;
+    const Health hl = sim_->check_health();
+    if (!hl.ok) {
+      end.status = "unstable";
+      end.reason = hl.reason;
+      end.code = 3;
+      return false;
+    }
+    return true;
+  }
+
+  // The outputs due after a step (series row, snapshot, checkpoint); false when one could
+  // not be written (`end`: exit 5).
+  bool write_step_outputs(Outcome& end) {
+    const auto& c = cfg_;
+    if (c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);  // (done() reads it)
+    const std::uint64_t s = sim_->step_count();
+    try {
+      if (c.series_every && s % c.series_every == 0) write_series();
+      if (c.snapshot_every > 0 && sim_->time() + time_slack(c.snapshot_every) >= next_snapshot_) {
+        write_snapshot();
+        next_snapshot_ = next_snapshot_time();
+      }
+      // (on the run's last step the checkpoint is the end's: an extension keeps its end row)
+      if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint(/*finished=*/done());
+    } catch (const std::exception& e) {
+      end.status = "failed";
+      end.reason = output_failure(e);
+      end.code = 5;
+      return false;
+    }
+    return true;
+  }
+
+  // The outputs of the run's last step, for a run that finished or was interrupted: its series
+  // row, its snapshot (interrupted: interrupted_state.vtu instead) and its checkpoint.
+  void write_end_outputs(std::uint64_t step0, Outcome& end) {
+    if (end.code == 0 && out_of_fluid_) {
+      end.reason = "no fluid particle left (time.stop_when_no_fluid = true)";
       if (!opt_.quiet && sim_->step_count() > step0)  // (a restart that took no step said so above)
         std::fprintf(stderr, "pfsph: no fluid particle left at t = %.6g s, step %llu, and no source will add one: "
                      "the run ends (time.stop_when_no_fluid = true)\n",
                      sim_->time(), (unsigned long long)sim_->step_count());
     }
-    if (code == 0 || code == 4) {
+    if (end.code == 0 || end.code == 4) {
       try {
         if (series_last_step_ != sim_->step_count()) write_series();
-        if (code == 4) {
+        if (end.code == 4) {
           // The state at the interruption goes to a file of its own, not into the snapshot
           // series: a restarted run's snapshots are the uninterrupted run's, file for file.
           if (last_snapshot_step_ != sim_->step_count())
@@ -525,19 +622,25 @@ class Run {
           write_snapshot();
         }
         // (a finished run's checkpoint says so: an extension keeps its end row, see from_finished_)
-        if (last_checkpoint_step_ != sim_->step_count() || (code == 0 && !last_checkpoint_finished_))
-          write_checkpoint(/*finished=*/code == 0);
-        if (code == 4 && root_)
+        if (last_checkpoint_step_ != sim_->step_count() || (end.code == 0 && !last_checkpoint_finished_))
+          write_checkpoint(/*finished=*/end.code == 0);
+        if (end.code == 4 && root_)
           std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: pfsph run --restart %s\n",
                        sim_->time(), out_.c_str());
       } catch (const std::exception& e) {
         // (at the end as in the loop: exit 5, and a checkpoint if it can be written)
-        status = "failed";
-        reason = output_failure(e);
-        code = 5;
+        end.status = "failed";
+        end.reason = output_failure(e);
+        end.code = 5;
       }
     }
-    if (code == 3) {
+  }
+
+  // A run that stopped unstable (3), in a failed step (2) or at an output that failed (5):
+  // the last good output is kept (the state of an output failure checkpointed), and said.
+  void report_stop(const Outcome& end) {
+    const std::string& reason = end.reason;
+    if (end.code == 3) {
       // Keep the last good output: no checkpoint or snapshot of the broken state joins the
       // series; the broken state goes to a separate file for inspection.
       std::string state_file = "state at the failure: unstable_state.vtu";
@@ -552,13 +655,13 @@ class Run {
                      (unsigned long long)sim_->step_count(), reason.c_str());
         std::fprintf(stderr, "pfsph: last good output kept in %s (%s)\n", out_.c_str(), state_file.c_str());
       }
-    } else if (code == 2) {
+    } else if (end.code == 2) {
       const std::string kept = last_checkpoint_step_ == ~0ull
                                    ? std::string("no checkpoint was written before it")
                                    : fmt::format("checkpoint.bin holds step {}", last_checkpoint_step_);
       std::fprintf(stderr, "pfsph: run stopped in %s\n", reason.c_str());
       std::fprintf(stderr, "pfsph: last good output kept in %s (%s)\n", out_.c_str(), kept.c_str());
-    } else if (code == 5) {
+    } else if (end.code == 5) {
       // The state of this step is good: a checkpoint of it loses nothing, if it can be written.
       std::string saved;
       try {
@@ -581,6 +684,11 @@ class Run {
         std::fprintf(stderr, "pfsph: %s; free space (or fix the permissions), then continue with: "
                      "pfsph run --restart %s\n", saved.c_str(), out_.c_str());
     }
+  }
+
+  // What the run found, for the end's warnings (end_warnings_: printed and in run.json):
+  // superseded snapshots set aside (a finished run), inflow shortfalls, escapes, exfiltration.
+  void gather_end_warnings(int code) {
     // A finished restart that ended before an earlier part of the run had got (restarted from
     // an older checkpoint, an earlier time.end) leaves that part's later snapshots behind: not
     // in the list, but in the folder, where ParaView's file-series grouping and a later
@@ -627,8 +735,14 @@ class Run {
           "is counted in water_fluid while the particles' mass stays m0 (docs/case-format.md, \"Porous "
           "materials\")",
           th));
+  }
+
+  // The end's record: run.json with the status (a write that fails turns a finished run into
+  // exit 5), the end's warnings, and the summary line.
+  void write_end_record(const Start& start, Outcome& end) {
+    int& code = end.code;
     try {
-      if (!(keep_record && code == 0)) write_run_json(status, reason);
+      if (!(start.keep_record && code == 0)) write_run_json(end.status, end.reason);
     } catch (const std::exception& e) {
       // (disk full, permissions) An output that fails: the run's other files stand; a
       // finished run says so with exit 5, as for any output, and a stop for another reason
@@ -650,14 +764,11 @@ class Run {
     }
     if (root_)
       for (const auto& w : end_warnings_) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
-    if (!opt_.quiet && !(nothing_to_run && code == 0))  // (a restart at its end said so above)
+    if (!opt_.quiet && !(start.nothing_to_run && code == 0))  // (a restart at its end said so above)
       std::fprintf(stderr, "pfsph: %s: %llu steps, t = %.6g s, %.3g particle-steps/s; output in %s\n",
-                   status.c_str(), (unsigned long long)sim_->step_count(), sim_->time(),
+                   end.status.c_str(), (unsigned long long)sim_->step_count(), sim_->time(),
                    particle_steps_per_s(), out_.c_str());
-    return code;
   }
-
- private:
   bool done() const {
     if (out_of_fluid_) return true;
     if (cfg_.max_steps && sim_->step_count() >= cfg_.max_steps) return true;
