@@ -181,4 +181,96 @@ bool settle_interrupted_replacement(const std::string& out) {
   return true;
 }
 
+// The text of a run's file, "" when there is none.
+std::string read_file_or_empty(const std::string& path) {
+  return fs::exists(path) ? read_file(path) : std::string();
+}
+
+NewRunDirectory::NewRunDirectory(std::string out) : out_(std::move(out)), created_dir_(!fs::exists(out_)) {}
+
+std::string NewRunDirectory::prepare(const std::string& case_path, const std::vector<std::string>& overrides,
+                                     bool force, RunDirLock& lock) {
+  const std::string& out = out_;
+  std::string write_error;
+  try {
+    std::error_code made;
+    fs::create_directories(out, made);
+    if (made) {
+      // (the part of the path that is a file, or the reason, not the library's text)
+      fs::path p = fs::path(out);
+      std::error_code ec;
+      while (!p.empty() && !fs::exists(p, ec)) p = p.parent_path();
+      if (!p.empty() && !fs::is_directory(p, ec))
+        throw CaseError(fmt::format("{} is a file, not a directory: choose another --out",
+                                    p == fs::path(out) ? std::string("it") : p.string()));
+      throw CaseError(fmt::format("cannot create the output directory: {}", made.message()));
+    }
+    lock = RunDirLock(out);
+    // (read before --force clears the directory: the case may be DIR/case.toml itself)
+    const std::string case_text = read_file(case_path);
+    // A case.toml without a run.json beside it is not a run's copy: the user's own
+    // file, which the copy would replace.
+    // (overrides.txt beside it: a run's copy whose run stopped before its run.json)
+    if (!force && !fs::exists(out + "/run.json") && !fs::exists(out + "/overrides.txt") &&
+        fs::exists(out + "/case.toml") && read_file_or_empty(out + "/case.toml") != case_text)
+      throw CaseError(fmt::format("{}/case.toml is there, and is not {} (no run.json: not a run's copy): "
+                                  "the run would write its copy of the case over it; move it, choose "
+                                  "another --out, or pass --force",
+                                  out, case_path));
+    if (fs::is_regular_file(out + "/case.toml")) case_before_ = read_file(out + "/case.toml");
+    if (fs::is_regular_file(out + "/overrides.txt")) overrides_before_ = read_file(out + "/overrides.txt");
+    if (settle_interrupted_replacement(out) && !force)
+      throw CaseError(fmt::format(
+          "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
+          "another --out, or pass --force to overwrite",
+          out, out));
+    if (force) {
+      set_aside_ = true;  // (before: a set-aside that fails part way has restored itself)
+      set_aside_earlier_run(out);
+    }
+    write_file_atomic(out + "/case.toml", case_text);
+    std::string ov;
+    for (const auto& o : overrides) ov += o + "\n";
+    write_file_atomic(out + "/overrides.txt", ov);
+  } catch (const std::exception& e) {
+    write_error = fmt::format("--out {}: {}", out, e.what());
+    if (set_aside_ && (fs::exists(replaced_dir(out)) || fs::exists(replaced_snapshots_dir(out)))) {
+      try {
+        restore_earlier_run(out);
+      } catch (const std::exception& r) {
+        write_error += fmt::format("; the earlier run's files are in {} and {}: {}", replaced_dir(out).string(),
+                                   replaced_snapshots_dir(out).string(), r.what());
+      }
+    }
+  }
+  return write_error;
+}
+
+void NewRunDirectory::undo() const {
+  const std::string& out = out_;
+  std::error_code ec;
+  if (created_dir_) {
+    fs::remove_all(out, ec);
+  } else {
+    auto put_back = [&](const std::string& path, const std::optional<std::string>& before) {
+      try {
+        if (before) write_file_atomic(path, *before);
+        else fs::remove(path, ec);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "pfsph: warning: could not restore %s: %s\n", path.c_str(), e.what());
+      }
+    };
+    put_back(out + "/case.toml", case_before_);
+    put_back(out + "/overrides.txt", overrides_before_);
+    if (set_aside_) {
+      try {
+        restore_earlier_run(out);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "pfsph: warning: the earlier run's files stay in %s and %s: %s\n",
+                     replaced_dir(out).c_str(), replaced_snapshots_dir(out).c_str(), e.what());
+      }
+    }
+  }
+}
+
 }  // namespace pfsph

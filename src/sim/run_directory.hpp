@@ -1,8 +1,9 @@
 #pragma once
 // A run directory's own files, as `pfsph run` and a restart handle them: the lock that keeps a
 // second process out, the numbers of its snapshot files, the status and overrides an earlier
-// run left, the temp files of killed writers, and an earlier run's files that --force sets
-// aside until the new case is built.
+// run left, the temp files of killed writers, an earlier run's files that --force sets
+// aside until the new case is built, and a new run's directory as it is prepared before the
+// build and put back when the build does not end in a run.
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -69,5 +70,37 @@ void drop_earlier_run(const std::string& out);
 // Ctrl-C; after a first the run puts it back itself): with no run.json beside it that run is
 // the directory's, and goes back (true); with a run.json the new run had started, and it goes.
 bool settle_interrupted_replacement(const std::string& out);
+
+// The text of a run's file, "" when there is none.
+std::string read_file_or_empty(const std::string& path);
+
+// A new run's directory (pfsph run CASE.toml --out DIR [--force]) as the root prepares it
+// before the case is built, and puts it back when the build does not end in a run (bad input
+// the build finds, a signal during a --force run's build): what DIR/case.toml and
+// DIR/overrides.txt held before the run wrote its copies (the case run may be DIR/case.toml
+// itself), and whether --force set an earlier run aside (set_aside_earlier_run).
+class NewRunDirectory {
+ public:
+  // (on every rank, after each has looked at `out`: whether the run creates it)
+  explicit NewRunDirectory(std::string out);
+  // The root's part: creates and locks the directory (into `lock`), refuses a case.toml there
+  // that is not a run's copy, settles an interrupted --force, sets an earlier run aside under
+  // `force` and writes the run's case.toml and overrides.txt. Returns "" or the error
+  // ("--out DIR: ..."), the earlier run then put back.
+  std::string prepare(const std::string& case_path, const std::vector<std::string>& overrides, bool force,
+                      RunDirLock& lock);
+  // The root puts the directory back as it was: removed if the run created it, else its
+  // case.toml and overrides.txt as they were and the earlier run's files back (warnings for
+  // what cannot be).
+  void undo() const;
+  // Whether --force set an earlier run aside (the root's): drop_earlier_run once it is built.
+  bool set_aside() const { return set_aside_; }
+
+ private:
+  std::string out_;
+  bool created_dir_;
+  std::optional<std::string> case_before_, overrides_before_;
+  bool set_aside_ = false;  // (--force: the earlier run's files moved aside, see set_aside_earlier_run)
+};
 
 }  // namespace pfsph

@@ -129,10 +129,6 @@ std::vector<SnapshotField> water_fields(const Simulation& sim, const Particles& 
 
 nlohmann::json restart_fixed_part(const CaseConfig& cfg);
 
-std::string read_file_or_empty(const std::string& path) {
-  return fs::exists(path) ? read_file(path) : std::string();
-}
-
 // The key of a checkpoint's record (extra_json) that marks it as written at the end of a
 // finished run; not a case value, so left out of the restart's comparison with the case.
 constexpr const char* kFinishedKey = "checkpoint.written_at_the_end";
@@ -1257,6 +1253,336 @@ std::string overrides_in_force(const std::vector<std::string>& earlier, const st
   return text;
 }
 
+// What run_case's start hands the run (Run::execute): the built simulation, its directory (the
+// root holding its lock), its case, and for a restart what the checkpoint says of the run.
+// (the members in the order of the run_case locals they were, so they are destroyed in that
+// order: the lock first)
+struct RunStart {
+  std::unique_ptr<Simulation> sim;
+  std::string out;
+  CaseConfig cfg;
+  bool restarted = false;
+  RunDirLock lock;  // (held by the root until the run ends)
+  bool fell_back = false;  // (the root's restart read checkpoint.prev.bin)
+  // (whether the checkpoint was a finished run's end; checkpoints before session 26 do not
+  // say, and run.json's status stands in for it)
+  std::optional<bool> finished_checkpoint;
+  std::uint64_t series_every_before = 0;  // (a new run: its own, set below)
+};
+
+// A restart's directory: refused with --out or --force, or when it is not a run directory;
+// the root locks it, settles an interrupted --force and removes stale temp files (its error
+// reaches every rank).
+void lock_restart_dir(const RunOptions& opt, const Communicator& comm, RunStart& r) {
+  const std::string& out = r.out;
+  if (!opt.out_dir.empty() || opt.force)
+    throw CaseError(fmt::format("--restart {}: a restart continues in its own directory; --out and "
+                                "--force belong to a new run (pfsph run CASE.toml --out DIR [--force])",
+                                out));
+  if (!fs::is_directory(out))
+    throw CaseError(fmt::format("{}: not a pfsph run directory (no such directory)", out));
+  std::string lock_error;
+  if (comm.root()) {
+    try {
+      r.lock = RunDirLock(out);
+      settle_interrupted_replacement(out);
+      remove_stale_temp_files(out);
+    } catch (const std::exception& e) {
+      lock_error = e.what();
+    }
+  }
+  lock_error = comm.broadcast(lock_error);
+  if (!lock_error.empty()) throw CaseError(lock_error);
+  if (!fs::exists(out + "/case.toml"))
+    throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
+}
+
+// The restart's case: the run's case.toml with its overrides.txt (`earlier`) and this restart's
+// --set values (refused where they change what the checkpoint fixes); returns the case before
+// those values, if it still loads (r.series_every_before: its row interval).
+std::optional<CaseConfig> load_restart_case(const RunOptions& opt, std::vector<std::string> overrides,
+                                            RunStart& r) {
+  const std::string& out = r.out;
+  check_restart_overrides(out, overrides, opt.overrides);
+  bool series_every_known = false;
+  std::optional<CaseConfig> before;  // (the case before this restart's --set values, if it loads)
+  std::string earlier_error;         // (why it does not)
+  try {  // (the rows' interval before this restart's --set values; the new one if that no longer loads)
+    before = load_case(out + "/case.toml", overrides);
+    r.series_every_before = before->series_every;
+    series_every_known = true;
+  } catch (const CaseError& e) {
+    earlier_error = e.what();
+  }
+  const std::size_t earlier_count = overrides.size();
+  for (const auto& o : opt.overrides) overrides.push_back(o);
+  try {
+    r.cfg = load_case(out + "/case.toml", overrides, earlier_count);  // (warned of: this restart's --set only)
+  } catch (const CaseError& e) {
+    // (the same error as the run's recorded values alone give: theirs, not this restart's
+    // --set, as the message's "--set" would have it)
+    if (earlier_error != e.what()) throw;
+    throw CaseError(fmt::format("{}/overrides.txt (the run's --set values, with {}/case.toml) no longer loads: "
+                                "{}; the file was edited or damaged: restore it",
+                                out, out, e.what()));
+  }
+  if (!series_every_known) r.series_every_before = r.cfg.series_every;
+  return before;
+}
+
+// Why a restart has no checkpoint to continue from (neither checkpoint file is there), thrown
+// with what run.json says of the run and how to start it again.
+[[noreturn]] void refuse_missing_checkpoint(const std::string& out, const CaseConfig& cfg) {
+  const std::string st = previous_status(out);
+  long long reached = -1;  // (run.json's step, when readable)
+  std::string why;         // (and its reason)
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(out + "/run.json"));
+    if (j.contains("step") && j["step"].is_number()) reached = j["step"].get<long long>();
+    if (j.contains("reason") && j["reason"].is_string()) why = j["reason"].get<std::string>();
+  } catch (const std::exception&) {
+  }
+  const std::string again = fmt::format("start it again with pfsph run CASE.toml --out {} --force and "
+                                        "the --set values of {}/overrides.txt", out, out);
+  if (st == "failed" && why.find("an output could not be written") != std::string::npos)
+    // (an output that failed, the checkpoints too: a full disk)
+    throw CaseError(fmt::format(
+        "{}: no checkpoint to continue from: the run failed (run.json's reason) before one could be "
+        "written; {}",
+        out, again));
+  if (cfg.checkpoint_every > 0 && reached >= (long long)cfg.checkpoint_every)
+    throw CaseError(fmt::format(
+        "{}: no checkpoint to continue from: its checkpoint files (checkpoint.bin, "
+        "checkpoint.prev.bin) are missing, though the run{} reached step {} (output.checkpoint_every "
+        "= {}): they were deleted or moved; restore them, or {}",
+        out, st.empty() ? "" : " (" + st + ")", reached, cfg.checkpoint_every, again));
+  // (no run.json at all: the process ended during its start, killed or by a second signal)
+  if (!fs::exists(out + "/run.json"))
+    throw CaseError(fmt::format("{}: no checkpoint to continue from: the run ended during its start, "
+                                "before it wrote anything (no run.json: killed, or stopped by a second "
+                                "signal); {}",
+                                out, again));
+  throw CaseError(fmt::format(
+      "{}: no checkpoint to continue from: the run{} ended before its first one ({}); {} ({})", out,
+      st.empty() ? "" : " (" + st + ")",
+      cfg.checkpoint_every ? fmt::format("output.checkpoint_every = {} steps", cfg.checkpoint_every)
+                           : std::string("output.checkpoint_every = 0: only at the end"),
+      again,
+      cfg.checkpoint_every ? "a smaller output.checkpoint_every keeps more of a run that may stop early"
+                           : "output.checkpoint_every = N writes one every N steps"));
+}
+
+// The checkpoint a restart continues from: the root verifies it (or falls back to the
+// previous one) and names the file; every rank then opens that file (its error on every rank).
+std::optional<CheckpointFile> open_checkpoint(const std::string& out, const CaseConfig& cfg,
+                                              const Communicator& comm) {
+  // The root verifies the checkpoint (or falls back to the previous one) and names the
+  // file; every rank then reads its own share of it (Simulation(cfg, file, comm)).
+  std::optional<CheckpointFile> file;
+  std::string chosen;
+  if (comm.root()) {
+    try {
+      if (!fs::exists(out + "/checkpoint.bin") && !fs::exists(out + "/checkpoint.prev.bin"))
+        refuse_missing_checkpoint(out, cfg);
+      file.emplace(CheckpointFile::open(out));
+      chosen = "+" + file->path();
+    } catch (const std::exception& e) {
+      chosen = std::string("-") + e.what();
+    }
+  }
+  chosen = comm.broadcast(chosen);
+  if (chosen.empty() || chosen[0] != '+') throw std::runtime_error(chosen.empty() ? "checkpoint" : chosen.substr(1));
+  if (!file) file.emplace(chosen.substr(1), /*verify=*/false);
+  return file;
+}
+
+// Refuses a restart whose case (case.toml with overrides.txt and the --set values) no longer
+// gives the checkpoint's record of it (m.extra_json, not empty): the fixed part that built its
+// particles, then the whole case (check_case_unedited). Returns whether the record marks the
+// checkpoint as a finished run's end (none: it does not say).
+std::optional<bool> check_checkpoint_record(const std::string& out, const CaseConfig& cfg,
+                                            const CheckpointFile& file) {
+  const CheckpointMeta& m = file.meta();
+  std::optional<bool> finished_checkpoint;
+  // The run's case.toml (with its earlier overrides) must still be what built the
+  // checkpoint's particles.
+  nlohmann::json then;
+  try {
+    then = nlohmann::json::parse(m.extra_json);
+  } catch (const std::exception&) {
+    throw std::runtime_error(fmt::format("{}: the checkpoint's record of the case is unreadable", out));
+  }
+  if (then.contains(kFinishedKey) && then[kFinishedKey].is_boolean()) finished_checkpoint = then[kFinishedKey].get<bool>();
+  then.erase(kFinishedKey);
+  // (the whole case is judged after the fixed part: a fixed key's edit cannot be a --set)
+  std::optional<nlohmann::json> recorded_case;
+  if (then.contains(kCaseKey)) {
+    recorded_case = then[kCaseKey];
+    then.erase(kCaseKey);
+  }
+  // (a record of this engine's format: an optional key given or taken away is an edit)
+  const bool same_format = then.contains(kCaseFormatKey) && then[kCaseFormatKey] == kCaseRecordFormat;
+  then.erase(kCaseFormatKey);
+  for (auto& [key, value] : then.items())  // (checkpoints before session 24 record it)
+    if (key.starts_with("body.") && value.is_object()) {
+      value.erase("resolved");
+      value.erase("source_line");  // (recorded before session 25)
+    }
+  nlohmann::json now = nlohmann::json::parse(
+      restart_fixed_part(cfg)
+          .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  // (checkpoints before session 24 do not record the porous parameters)
+  for (auto it = now.begin(); it != now.end();) {
+    const std::string& k = it.key();
+    const bool porous_parameter =
+        k.starts_with("material.") && !k.ends_with(".porous") && std::count(k.begin(), k.end(), '.') == 2;
+    // (nor, before session 26, gravity with a porous material)
+    const bool recorded_later = porous_parameter || k == "gravity.g";
+    it = recorded_later && !then.contains(k) ? now.erase(it) : std::next(it);
+  }
+  if (now != then) {
+    std::string what;
+    for (auto it = then.begin(); it != then.end() && what.empty(); ++it)
+      if (!now.contains(it.key()) || now[it.key()] != it.value()) what = it.key();
+    for (auto it = now.begin(); it != now.end() && what.empty(); ++it)
+      if (!then.contains(it.key())) what = it.key();
+    throw CaseError(fmt::format(
+        "{}/case.toml: '{}' differs from the case that wrote the checkpoint, whose particles "
+        "were built with it; restore the file (or overrides.txt), or start a new run (or {} "
+        "comes from another run)",
+        out, what, file.path()));
+  }
+  if (recorded_case) check_case_unedited(out, *recorded_case, m.time, same_format);
+  return finished_checkpoint;
+}
+
+// The restart's simulation, read from the checkpoint (every rank its share); an error that is
+// not the case's names the file.
+std::unique_ptr<Simulation> restore_simulation(const CaseConfig& cfg, const CheckpointFile& file,
+                                               const Communicator& comm) {
+  try {
+    auto sim = std::make_unique<Simulation>(cfg, file, comm);
+    sim->restore_richards_state(file.meta().richards_state);
+    return sim;
+  } catch (const CaseError&) {
+    throw;
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (const std::exception& e) {
+    // (its checksum held, so a file of another build or edited: the message names it)
+    throw std::runtime_error(fmt::format("{}: {}", file.path(), e.what()));
+  }
+}
+
+// Prepares a restart (pfsph run --restart DIR): the directory locked, the case loaded, the
+// checkpoint chosen and checked against the case, the simulation read from it; says so.
+void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& r) {
+  r.out = opt.restart_dir;
+  r.restarted = true;
+  const std::string& out = r.out;
+  lock_restart_dir(opt, comm, r);
+  const std::vector<std::string> earlier_overrides = read_overrides(out);
+  const std::optional<CaseConfig> before = load_restart_case(opt, earlier_overrides, r);
+  const std::optional<CheckpointFile> file = open_checkpoint(out, r.cfg, comm);
+  r.fell_back = comm.root() && fs::path(file->path()).filename() == "checkpoint.prev.bin";
+  const CheckpointMeta& m = file->meta();
+  if (before) refuse_end_before_checkpoint(out, opt.overrides, *before, r.cfg, m);
+  if (!m.extra_json.empty())  // (checkpoints before session 23 hold none)
+    r.finished_checkpoint = check_checkpoint_record(out, r.cfg, *file);
+  r.sim = restore_simulation(r.cfg, *file, comm);
+  if (!opt.quiet && comm.root()) {
+    std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
+                 (unsigned long long)m.step);
+    // (what earlier legs set stays in force, a failed leg's too: said, each key's last value)
+    if (const std::string in_force = overrides_in_force(earlier_overrides, opt.overrides); !in_force.empty())
+      std::fprintf(stderr, "pfsph: in force from earlier --set values (%s/overrides.txt): %s\n", out.c_str(),
+                   in_force.c_str());
+  }
+  // (warnings are not progress: --quiet keeps them; run.json lists them too)
+  if (comm.root())
+    for (const auto& w : r.cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+}
+
+// A new run's case, loaded and checked, and its directory (--out, or out/<case name>), refused
+// when it holds an earlier run without --force.
+void load_new_case(const RunOptions& opt, const Communicator& comm, RunStart& r) {
+  r.cfg = load_case(opt.case_path, opt.overrides);
+  throw_initial_state_error(r.cfg);
+  add_run_warnings(r.cfg);
+  r.series_every_before = r.cfg.series_every;
+  r.out = opt.out_dir.empty() ? "out/" + r.cfg.name : opt.out_dir;
+  if (fs::exists(r.out + "/run.json") && !opt.force)
+    throw CaseError(fmt::format(
+        "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
+        "another --out, or pass --force to overwrite",
+        r.out, r.out));
+  comm.barrier();  // (every rank has looked before the root writes)
+}
+
+// The signal guard of a --force run's build: a signal while the case was built puts the
+// earlier run back (the directory as it was) and ends the process by that signal, as before
+// anything ran; returns 0 when none came (the same on every rank: a collective).
+int end_if_signalled_in_build(const Communicator& comm, const std::string& out, const NewRunDirectory& dir) {
+  int sig = g_signal.load();
+  if (comm.parallel()) sig = int(comm.max(double(sig)));  // (every rank alike)
+  if (!sig) return 0;
+  if (comm.root()) dir.undo();
+  if (comm.root())
+    std::fprintf(stderr, "pfsph: %s while the case was built: the earlier run in %s is put back as it "
+                 "was (--force replaced nothing)\n",
+                 signal_name(sig), out.c_str());
+  std::signal(sig, SIG_DFL);  // (ended by the signal, as before anything ran)
+  std::raise(sig);
+  return 128 + sig;
+}
+
+// Prepares a new run (pfsph run CASE.toml): the case loaded, the directory prepared by the
+// root (NewRunDirectory: created, locked, the case copied in, an earlier run set aside under
+// --force) and put back if the build fails or a --force run's build is signalled; then the
+// case built. Returns the exit code of a run so ended by a signal, none to go on.
+std::optional<int> prepare_new_run(const RunOptions& opt, const Communicator& comm, RunStart& r) {
+  load_new_case(opt, comm, r);
+  const std::string& out = r.out;
+  NewRunDirectory dir(out);
+  // The root writes; a failure (a path that cannot be a directory) must reach every
+  // rank, or the others would wait for it in the build's collectives.
+  std::string write_error;
+  if (comm.root()) write_error = dir.prepare(opt.case_path, opt.overrides, opt.force, r.lock);
+  write_error = comm.broadcast(write_error);
+  if (!write_error.empty()) throw std::runtime_error(write_error);
+  if (comm.root())  // (warnings are not progress: --quiet keeps them; run.json lists them too)
+    for (const auto& w : r.cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+  if (!opt.quiet && comm.root()) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
+  // Bad input the build finds (overlapping or empty bodies, particle files) leaves no
+  // output behind, like the errors load_case finds, and the directory's case.toml and
+  // overrides.txt as they were; so does a signal during the build of a --force run, which
+  // would otherwise replace the earlier run with one of 0 steps.
+  try {
+    r.sim = std::make_unique<Simulation>(r.cfg, comm);
+  } catch (...) {
+    if (comm.root()) dir.undo();
+    throw;
+  }
+  if (opt.force) {  // (set_aside is the root's; --force is every rank's, for the collective)
+    if (const int code = end_if_signalled_in_build(comm, out, dir)) return code;
+  }
+  if (dir.set_aside() && comm.root()) drop_earlier_run(out);
+  // (what only the built particles show; run.json lists it with the case's warnings)
+  if (std::string w = r.sim->held_heads_warning(); !w.empty()) {
+    if (comm.root()) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    r.cfg.warnings.push_back(std::move(w));
+  }
+  const Diagnostics d = r.sim->diagnostics();
+  if (!opt.quiet && comm.root()) {
+    std::string ranks;
+    if (comm.parallel())
+      ranks = fmt::format(" on each of {} ranks (slabs along {})", comm.size(), "xyz"[r.sim->slabs().axis]);
+    std::fprintf(stderr, "pfsph: %zu fluid + %zu solid particles, dt = %.3e s, %d threads%s, output in %s\n",
+                 d.n_fluid, d.n_solid, r.sim->dt(), omp_get_max_threads(), ranks.c_str(), out.c_str());
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 int run_case(const RunOptions& opt) {
@@ -1276,346 +1602,19 @@ int run_case(const RunOptions& opt) {
     if (comm.root()) std::fprintf(stderr, "pfsph: error: %s\n", what);
     return 2;
   };
-  std::unique_ptr<Simulation> sim;
-  std::string out;
-  CaseConfig cfg;
-  bool restarted = false;
-  RunDirLock lock;  // (held by the root until the run ends)
-  bool fell_back = false;  // (the root's restart read checkpoint.prev.bin)
-  // (whether the checkpoint was a finished run's end; checkpoints before session 26 do not
-  // say, and run.json's status stands in for it)
-  std::optional<bool> finished_checkpoint;
-  std::uint64_t series_every_before = 0;  // (a new run: its own, set below)
-  bool series_every_known = false;
+  RunStart r;
   try {
     if (!opt.restart_dir.empty()) {
-      out = opt.restart_dir;
-      restarted = true;
-      if (!opt.out_dir.empty() || opt.force)
-        throw CaseError(fmt::format("--restart {}: a restart continues in its own directory; --out and "
-                                    "--force belong to a new run (pfsph run CASE.toml --out DIR [--force])",
-                                    out));
-      if (!fs::is_directory(out))
-        throw CaseError(fmt::format("{}: not a pfsph run directory (no such directory)", out));
-      std::string lock_error;
-      if (comm.root()) {
-        try {
-          lock = RunDirLock(out);
-          settle_interrupted_replacement(out);
-          remove_stale_temp_files(out);
-        } catch (const std::exception& e) {
-          lock_error = e.what();
-        }
-      }
-      lock_error = comm.broadcast(lock_error);
-      if (!lock_error.empty()) throw CaseError(lock_error);
-      if (!fs::exists(out + "/case.toml"))
-        throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
-      auto overrides = read_overrides(out);
-      const std::vector<std::string> earlier_overrides = overrides;
-      check_restart_overrides(out, overrides, opt.overrides);
-      std::optional<CaseConfig> before;  // (the case before this restart's --set values, if it loads)
-      std::string earlier_error;         // (why it does not)
-      try {  // (the rows' interval before this restart's --set values; the new one if that no longer loads)
-        before = load_case(out + "/case.toml", overrides);
-        series_every_before = before->series_every;
-        series_every_known = true;
-      } catch (const CaseError& e) {
-        earlier_error = e.what();
-      }
-      const std::size_t earlier_count = overrides.size();
-      for (const auto& o : opt.overrides) overrides.push_back(o);
-      try {
-        cfg = load_case(out + "/case.toml", overrides, earlier_count);  // (warned of: this restart's --set only)
-      } catch (const CaseError& e) {
-        // (the same error as the run's recorded values alone give: theirs, not this restart's
-        // --set, as the message's "--set" would have it)
-        if (earlier_error != e.what()) throw;
-        throw CaseError(fmt::format("{}/overrides.txt (the run's --set values, with {}/case.toml) no longer loads: "
-                                    "{}; the file was edited or damaged: restore it",
-                                    out, out, e.what()));
-      }
-      if (!series_every_known) series_every_before = cfg.series_every;
-      // The root verifies the checkpoint (or falls back to the previous one) and names the
-      // file; every rank then reads its own share of it (Simulation(cfg, file, comm)).
-      std::optional<CheckpointFile> file;
-      std::string chosen;
-      if (comm.root()) {
-        try {
-          if (!fs::exists(out + "/checkpoint.bin") && !fs::exists(out + "/checkpoint.prev.bin")) {
-            const std::string st = previous_status(out);
-            long long reached = -1;  // (run.json's step, when readable)
-            std::string why;         // (and its reason)
-            try {
-              const nlohmann::json j = nlohmann::json::parse(read_file(out + "/run.json"));
-              if (j.contains("step") && j["step"].is_number()) reached = j["step"].get<long long>();
-              if (j.contains("reason") && j["reason"].is_string()) why = j["reason"].get<std::string>();
-            } catch (const std::exception&) {
-            }
-            const std::string again = fmt::format("start it again with pfsph run CASE.toml --out {} --force and "
-                                                  "the --set values of {}/overrides.txt", out, out);
-            if (st == "failed" && why.find("an output could not be written") != std::string::npos)
-              // (an output that failed, the checkpoints too: a full disk)
-              throw CaseError(fmt::format(
-                  "{}: no checkpoint to continue from: the run failed (run.json's reason) before one could be "
-                  "written; {}",
-                  out, again));
-            if (cfg.checkpoint_every > 0 && reached >= (long long)cfg.checkpoint_every)
-              throw CaseError(fmt::format(
-                  "{}: no checkpoint to continue from: its checkpoint files (checkpoint.bin, "
-                  "checkpoint.prev.bin) are missing, though the run{} reached step {} (output.checkpoint_every "
-                  "= {}): they were deleted or moved; restore them, or {}",
-                  out, st.empty() ? "" : " (" + st + ")", reached, cfg.checkpoint_every, again));
-            // (no run.json at all: the process ended during its start, killed or by a second signal)
-            if (!fs::exists(out + "/run.json"))
-              throw CaseError(fmt::format("{}: no checkpoint to continue from: the run ended during its start, "
-                                          "before it wrote anything (no run.json: killed, or stopped by a second "
-                                          "signal); {}",
-                                          out, again));
-            throw CaseError(fmt::format(
-                "{}: no checkpoint to continue from: the run{} ended before its first one ({}); {} ({})", out,
-                st.empty() ? "" : " (" + st + ")",
-                cfg.checkpoint_every ? fmt::format("output.checkpoint_every = {} steps", cfg.checkpoint_every)
-                                     : std::string("output.checkpoint_every = 0: only at the end"),
-                again,
-                cfg.checkpoint_every ? "a smaller output.checkpoint_every keeps more of a run that may stop early"
-                                     : "output.checkpoint_every = N writes one every N steps"));
-          }
-          file.emplace(CheckpointFile::open(out));
-          chosen = "+" + file->path();
-        } catch (const std::exception& e) {
-          chosen = std::string("-") + e.what();
-        }
-      }
-      chosen = comm.broadcast(chosen);
-      if (chosen.empty() || chosen[0] != '+') throw std::runtime_error(chosen.empty() ? "checkpoint" : chosen.substr(1));
-      if (!file) file.emplace(chosen.substr(1), /*verify=*/false);
-      fell_back = comm.root() && fs::path(file->path()).filename() == "checkpoint.prev.bin";
-      const CheckpointMeta& m = file->meta();
-      if (before) refuse_end_before_checkpoint(out, opt.overrides, *before, cfg, m);
-      if (!m.extra_json.empty()) {  // (checkpoints before session 23 hold none)
-        // The run's case.toml (with its earlier overrides) must still be what built the
-        // checkpoint's particles.
-        nlohmann::json then;
-        try {
-          then = nlohmann::json::parse(m.extra_json);
-        } catch (const std::exception&) {
-          throw std::runtime_error(fmt::format("{}: the checkpoint's record of the case is unreadable", out));
-        }
-        if (then.contains(kFinishedKey) && then[kFinishedKey].is_boolean()) finished_checkpoint = then[kFinishedKey].get<bool>();
-        then.erase(kFinishedKey);
-        // (the whole case is judged after the fixed part: a fixed key's edit cannot be a --set)
-        std::optional<nlohmann::json> recorded_case;
-        if (then.contains(kCaseKey)) {
-          recorded_case = then[kCaseKey];
-          then.erase(kCaseKey);
-        }
-        // (a record of this engine's format: an optional key given or taken away is an edit)
-        const bool same_format = then.contains(kCaseFormatKey) && then[kCaseFormatKey] == kCaseRecordFormat;
-        then.erase(kCaseFormatKey);
-        for (auto& [key, value] : then.items())  // (checkpoints before session 24 record it)
-          if (key.starts_with("body.") && value.is_object()) {
-            value.erase("resolved");
-            value.erase("source_line");  // (recorded before session 25)
-          }
-        nlohmann::json now = nlohmann::json::parse(
-            restart_fixed_part(cfg)
-                .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
-        // (checkpoints before session 24 do not record the porous parameters)
-        for (auto it = now.begin(); it != now.end();) {
-          const std::string& k = it.key();
-          const bool porous_parameter =
-              k.starts_with("material.") && !k.ends_with(".porous") && std::count(k.begin(), k.end(), '.') == 2;
-          // (nor, before session 26, gravity with a porous material)
-          const bool recorded_later = porous_parameter || k == "gravity.g";
-          it = recorded_later && !then.contains(k) ? now.erase(it) : std::next(it);
-        }
-        if (now != then) {
-          std::string what;
-          for (auto it = then.begin(); it != then.end() && what.empty(); ++it)
-            if (!now.contains(it.key()) || now[it.key()] != it.value()) what = it.key();
-          for (auto it = now.begin(); it != now.end() && what.empty(); ++it)
-            if (!then.contains(it.key())) what = it.key();
-          throw CaseError(fmt::format(
-              "{}/case.toml: '{}' differs from the case that wrote the checkpoint, whose particles "
-              "were built with it; restore the file (or overrides.txt), or start a new run (or {} "
-              "comes from another run)",
-              out, what, file->path()));
-        }
-        if (recorded_case) check_case_unedited(out, *recorded_case, m.time, same_format);
-      }
-      try {
-        sim = std::make_unique<Simulation>(cfg, *file, comm);
-        sim->restore_richards_state(m.richards_state);
-      } catch (const CaseError&) {
-        throw;
-      } catch (const std::bad_alloc&) {
-        throw;
-      } catch (const std::exception& e) {
-        // (its checksum held, so a file of another build or edited: the message names it)
-        throw std::runtime_error(fmt::format("{}: {}", file->path(), e.what()));
-      }
-      if (!opt.quiet && comm.root()) {
-        std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
-                     (unsigned long long)m.step);
-        // (what earlier legs set stays in force, a failed leg's too: said, each key's last value)
-        if (const std::string in_force = overrides_in_force(earlier_overrides, opt.overrides); !in_force.empty())
-          std::fprintf(stderr, "pfsph: in force from earlier --set values (%s/overrides.txt): %s\n", out.c_str(),
-                       in_force.c_str());
-      }
-      // (warnings are not progress: --quiet keeps them; run.json lists them too)
-      if (comm.root())
-        for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
-    } else {
-      cfg = load_case(opt.case_path, opt.overrides);
-      throw_initial_state_error(cfg);
-      add_run_warnings(cfg);
-      series_every_before = cfg.series_every;
-      out = opt.out_dir.empty() ? "out/" + cfg.name : opt.out_dir;
-      if (fs::exists(out + "/run.json") && !opt.force)
-        throw CaseError(fmt::format(
-            "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
-            "another --out, or pass --force to overwrite",
-            out, out));
-      comm.barrier();  // (every rank has looked before the root writes)
-      const bool created_dir = !fs::exists(out);
-      // What DIR/case.toml and DIR/overrides.txt held before the run wrote its copies: a
-      // build that fails puts them back (the case run may be DIR/case.toml itself).
-      std::optional<std::string> case_before, overrides_before;
-      bool set_aside = false;  // (--force: the earlier run's files moved aside, see set_aside_earlier_run)
-      // The root writes; a failure (a path that cannot be a directory) must reach every
-      // rank, or the others would wait for it in the build's collectives.
-      std::string write_error;
-      if (comm.root()) {
-        try {
-          std::error_code made;
-          fs::create_directories(out, made);
-          if (made) {
-            // (the part of the path that is a file, or the reason, not the library's text)
-            fs::path p = fs::path(out);
-            std::error_code ec;
-            while (!p.empty() && !fs::exists(p, ec)) p = p.parent_path();
-            if (!p.empty() && !fs::is_directory(p, ec))
-              throw CaseError(fmt::format("{} is a file, not a directory: choose another --out",
-                                          p == fs::path(out) ? std::string("it") : p.string()));
-            throw CaseError(fmt::format("cannot create the output directory: {}", made.message()));
-          }
-          lock = RunDirLock(out);
-          // (read before --force clears the directory: the case may be DIR/case.toml itself)
-          const std::string case_text = read_file(opt.case_path);
-          // A case.toml without a run.json beside it is not a run's copy: the user's own
-          // file, which the copy would replace.
-          // (overrides.txt beside it: a run's copy whose run stopped before its run.json)
-          if (!opt.force && !fs::exists(out + "/run.json") && !fs::exists(out + "/overrides.txt") &&
-              fs::exists(out + "/case.toml") && read_file_or_empty(out + "/case.toml") != case_text)
-            throw CaseError(fmt::format("{}/case.toml is there, and is not {} (no run.json: not a run's copy): "
-                                        "the run would write its copy of the case over it; move it, choose "
-                                        "another --out, or pass --force",
-                                        out, opt.case_path));
-          if (fs::is_regular_file(out + "/case.toml")) case_before = read_file(out + "/case.toml");
-          if (fs::is_regular_file(out + "/overrides.txt")) overrides_before = read_file(out + "/overrides.txt");
-          if (settle_interrupted_replacement(out) && !opt.force)
-            throw CaseError(fmt::format(
-                "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
-                "another --out, or pass --force to overwrite",
-                out, out));
-          if (opt.force) {
-            set_aside = true;  // (before: a set-aside that fails part way has restored itself)
-            set_aside_earlier_run(out);
-          }
-          write_file_atomic(out + "/case.toml", case_text);
-          std::string ov;
-          for (const auto& o : opt.overrides) ov += o + "\n";
-          write_file_atomic(out + "/overrides.txt", ov);
-        } catch (const std::exception& e) {
-          write_error = fmt::format("--out {}: {}", out, e.what());
-          if (set_aside && (fs::exists(replaced_dir(out)) || fs::exists(replaced_snapshots_dir(out)))) {
-            try {
-              restore_earlier_run(out);
-            } catch (const std::exception& r) {
-              write_error += fmt::format("; the earlier run's files are in {} and {}: {}", replaced_dir(out).string(),
-                                         replaced_snapshots_dir(out).string(), r.what());
-            }
-          }
-        }
-      }
-      write_error = comm.broadcast(write_error);
-      if (!write_error.empty()) throw std::runtime_error(write_error);
-      if (comm.root())  // (warnings are not progress: --quiet keeps them; run.json lists them too)
-        for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
-      if (!opt.quiet && comm.root()) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
-      // Bad input the build finds (overlapping or empty bodies, particle files) leaves no
-      // output behind, like the errors load_case finds, and the directory's case.toml and
-      // overrides.txt as they were; so does a signal during the build of a --force run, which
-      // would otherwise replace the earlier run with one of 0 steps.
-      auto undo_new_run = [&] {
-        if (comm.root()) {
-          std::error_code ec;
-          if (created_dir) {
-            fs::remove_all(out, ec);
-          } else {
-            auto put_back = [&](const std::string& path, const std::optional<std::string>& before) {
-              try {
-                if (before) write_file_atomic(path, *before);
-                else fs::remove(path, ec);
-              } catch (const std::exception& e) {
-                std::fprintf(stderr, "pfsph: warning: could not restore %s: %s\n", path.c_str(), e.what());
-              }
-            };
-            put_back(out + "/case.toml", case_before);
-            put_back(out + "/overrides.txt", overrides_before);
-            if (set_aside) {
-              try {
-                restore_earlier_run(out);
-              } catch (const std::exception& e) {
-                std::fprintf(stderr, "pfsph: warning: the earlier run's files stay in %s and %s: %s\n",
-                             replaced_dir(out).c_str(), replaced_snapshots_dir(out).c_str(), e.what());
-              }
-            }
-          }
-        }
-      };
-      try {
-        sim = std::make_unique<Simulation>(cfg, comm);
-      } catch (...) {
-        undo_new_run();
-        throw;
-      }
-      if (opt.force) {  // (set_aside is the root's; --force is every rank's, for the collective)
-        int sig = g_signal.load();
-        if (comm.parallel()) sig = int(comm.max(double(sig)));  // (every rank alike)
-        if (sig) {
-          undo_new_run();
-          if (comm.root())
-            std::fprintf(stderr, "pfsph: %s while the case was built: the earlier run in %s is put back as it "
-                         "was (--force replaced nothing)\n",
-                         signal_name(sig), out.c_str());
-          std::signal(sig, SIG_DFL);  // (ended by the signal, as before anything ran)
-          std::raise(sig);
-          return 128 + sig;
-        }
-      }
-      if (set_aside && comm.root()) drop_earlier_run(out);
-      // (what only the built particles show; run.json lists it with the case's warnings)
-      if (std::string w = sim->held_heads_warning(); !w.empty()) {
-        if (comm.root()) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
-        cfg.warnings.push_back(std::move(w));
-      }
-      const Diagnostics d = sim->diagnostics();
-      if (!opt.quiet && comm.root()) {
-        std::string ranks;
-        if (comm.parallel())
-          ranks = fmt::format(" on each of {} ranks (slabs along {})", comm.size(), "xyz"[sim->slabs().axis]);
-        std::fprintf(stderr, "pfsph: %zu fluid + %zu solid particles, dt = %.3e s, %d threads%s, output in %s\n",
-                     d.n_fluid, d.n_solid, sim->dt(), omp_get_max_threads(), ranks.c_str(), out.c_str());
-      }
+      prepare_restart(opt, comm, r);
+    } else if (const std::optional<int> code = prepare_new_run(opt, comm, r)) {
+      return *code;  // (a signal during a --force run's build: the earlier run is put back)
     }
   } catch (const std::bad_alloc&) {
     const std::string msg = fmt::format("out of memory while {} {}: the case needs more memory than this "
                                         "machine gives; `pfsph check` reports its particles and memory "
                                         "(a larger particles.dx or a smaller domain needs less)",
-                                        restarted ? "restarting" : "building",
-                                        restarted ? opt.restart_dir : opt.case_path);
+                                        r.restarted ? "restarting" : "building",
+                                        r.restarted ? opt.restart_dir : opt.case_path);
     if (!comm.parallel()) return error(msg.c_str());
     // (one rank may run out alone while the others wait for it in a collective: end them all)
     std::fprintf(stderr, "pfsph: error on rank %d: %s\n", comm.rank(), msg.c_str());
@@ -1624,11 +1623,12 @@ int run_case(const RunOptions& opt) {
     return error(e.what());
   }
   try {
-    Run run(opt, cfg, out);
-    if (fell_back) run.restarted_from_fallback();
-    if (restarted) run.restarted_from_finished(finished_checkpoint.value_or(previous_status(out) == "finished"));
-    run.series_every_before(series_every_before);
-    return run.execute(std::move(sim), restarted);
+    Run run(opt, r.cfg, r.out);
+    if (r.fell_back) run.restarted_from_fallback();
+    if (r.restarted)
+      run.restarted_from_finished(r.finished_checkpoint.value_or(previous_status(r.out) == "finished"));
+    run.series_every_before(r.series_every_before);
+    return run.execute(std::move(r.sim), r.restarted);
   } catch (const std::exception& e) {
     if (!comm.parallel()) return error(e.what());
     std::fprintf(stderr, "pfsph: error on rank %d: %s\n", comm.rank(), e.what());
