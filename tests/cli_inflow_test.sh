@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # End to end: a run with an [[inflow]] and an [[outflow]] (tests/data/e2e-inflow.toml);
-# (e) a pour box inside a wall is an error of check and run, naming the inflow.
+# (e) a pour box inside a wall is an error of check and run, naming the inflow, at the start
+#     (also when its Q starts at 0), before a run directory is made.
 #  (a) series.csv: the inflow/outflow columns add up (n_fluid = n0 + n_injected - n_removed -
 #      escaped; injected volume = n_injected V0 and within one particle below the requested
 #      volume; removed volume grows), run.json reports each source and sink;
@@ -166,7 +167,11 @@ expect_rc 2 in-wall-check "$PFSPH" check in-wall.toml --threads 1
 grep -q "$WANT" in-wall-check.err || { cat in-wall-check.err >&2; fail "(e) check does not name the walled-in inflow"; }
 expect_rc 2 in-wall-run "$PFSPH" run in-wall.toml --out in-wall --threads 1 --quiet
 grep -q "$WANT" in-wall-run.err || { cat in-wall-run.err >&2; fail "(e) run does not name the walled-in inflow"; }
-grep -q '"status": "failed"' in-wall/run.json || fail "(e) run.json does not say the run failed"
+# (refused at the start, as bad input is: the solids never move, so it could never insert)
+[[ ! -e in-wall ]] || fail "(e) the refused run left a directory: $(ls in-wall)"
+# (a source whose Q starts at 0: check's timed steps insert nothing, and it is refused all the same)
+expect_rc 2 in-wall-late "$PFSPH" check in-wall.toml --threads 1 --set 'inflow.top.Q={schedule=[[0.0, 0.0], [1.0, 2.4e-7]]}'
+grep -q "$WANT" in-wall-late.err || { cat in-wall-late.err >&2; fail "(e) check passes a walled-in inflow whose Q starts at 0"; }
 # (the same box above the wall pours)
 expect_rc 0 above-wall "$PFSPH" run in-wall.toml --out above-wall --threads 1 --quiet \
   --set 'inflow.top.lo=[0.0, 9.0e-4, 0.0]' --set 'inflow.top.hi=[6.0e-4, 1.0e-3, 4.0e-4]'

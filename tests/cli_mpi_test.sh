@@ -28,7 +28,8 @@
 #      with one (psi and storage per particle, balance drift below 1e-11); a 2-rank restart
 #      of the column is bit-identical (its whole series with the held head on rank 1), one
 #      on 3 ranks has a 3-rank run's slabs;
-#  (g) the commands other than `run` are refused on several ranks with exit code 2.
+#  (g) the commands other than `run` are refused on several ranks with exit code 2; an --out
+#      that cannot be made, a CLI error and the start's wall-time stop are said once.
 #
 # Usage (ctest does this): bash tests/cli_mpi_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -256,7 +257,8 @@ j = json.load(open("intr/run.json"))
 assert j["status"] == "interrupted", j["status"]
 assert j["step"] >= 50, j["step"]
 PY
-grep -q "continue with: pfsph run --restart intr" intr.err || fail "(e) no restart hint"
+grep -qF "continue with: mpirun -np 2 pfsph run --restart intr (or on another number of ranks)" intr.err ||
+  { cat intr.err >&2; fail "(e) no restart hint with mpirun"; }
 expect_rc 0 intr-restart "${MPIRUN[@]}" -np 3 "$PFSPH" run --restart intr --threads 1 --quiet --set time.max_steps=1200
 python3 -c "import json; j = json.load(open('intr/run.json')); assert j['status'] == 'finished' and j['step'] == 1200 and j['ranks'] == 3, j['status']" ||
   fail "(e) the 3-rank restart did not finish"
@@ -355,4 +357,8 @@ expect_rc 2 out-under-file timeout 60 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" 
 [[ $(grep -c "pfsph: error: --out not-a-dir/sub" out-under-file.err) -eq 1 ]] || { cat out-under-file.err >&2; fail "(g) --out under a file: not one message"; }
 expect_rc 2 cli-once timeout 60 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --bogus --threads 1 --quiet
 [[ $(grep -c "bogus" cli-once.err) -eq 1 ]] || { cat cli-once.err >&2; fail "(g) a CLI error printed more than once"; }
+# (a wall-time limit the start uses up: every rank stops, the message comes once)
+expect_rc 2 wall-once timeout 60 "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --out wall-once --threads 1 --max-wall-time 0.001
+[[ $(grep -c "run stopped in step 1" wall-once.err) -eq 1 && $(grep -c "last good output kept" wall-once.err) -eq 1 ]] ||
+  { cat wall-once.err >&2; fail "(g) the start's wall-time stop is not said once"; }
 echo "PASS"

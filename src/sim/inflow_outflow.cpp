@@ -237,6 +237,21 @@ bool box_blocked_by_solids(const InflowSpec& f, const Particles& p, const std::f
 }
 }  // namespace
 
+std::string InflowOutflow::blocked_box_message(const Source& s) const {
+  return fmt::format("{}:{}: [[inflow]] '{}': no site of its box (lo, hi) lies farther than min_distance = {} m from "
+                     "every solid particle{}, so it can insert nothing: expected a box across open space",
+                     file_, s.spec.source_line, s.spec.name, s.spec.min_distance,
+                     s.gap ? " inside the gap of the fracture it is within" : "");
+}
+
+void InflowOutflow::refuse_blocked_boxes(const Particles& near) {
+  for (Source& s : sources_) {
+    if (s.buffer()) continue;
+    if (box_blocked_by_solids(s.spec, near, s.allowed())) throw CaseError(blocked_box_message(s));
+    s.box_checked = true;  // (it stays open: the solids never move)
+  }
+}
+
 InflowOutflow::InflowOutflow(const CaseConfig& cfg)
     : remove_escaped_(cfg.escape == "remove"), v0_(cfg.dx * cfg.dx * cfg.dx), file_(cfg.file) {
   for (std::size_t k = 0; k < cfg.inflows.size(); ++k) {
@@ -496,11 +511,7 @@ InflowOutflow::Plan InflowOutflow::plan(const Particles& near, const Particles& 
     if (double(sites.size()) < due_whole) {
       ++s.shortfall_steps;
       if (sites.empty() && !s.box_checked && box_blocked_by_solids(s.spec, near, s.allowed()))
-        throw std::runtime_error(fmt::format(
-            "{}:{}: [[inflow]] '{}': no site of its box (lo, hi) lies farther than min_distance = {} m from "
-            "every solid particle{}, so it can insert nothing: expected a box across open space",
-            file_, s.spec.source_line, s.spec.name, s.spec.min_distance,
-            s.gap ? " inside the gap of the fracture it is within" : ""));
+        throw std::runtime_error(blocked_box_message(s));
       s.box_checked = true;
     }
     s.n_injected += sites.size();

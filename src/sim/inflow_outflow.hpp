@@ -160,6 +160,10 @@ class InflowOutflow {
   // Buffers whose sites are not known yet (a restart) find them among `near`'s solids now
   // (several ranks: before drive(), which would look at one rank's particles only).
   void find_missing_buffer_sites(const Particles& near);
+  // A new run's start: a pour source whose box holds no site clear of `near`'s solids (by its
+  // min_distance) can never insert, solids never move: CaseError naming it, before any step
+  // (it had stopped the run at its first insertion, after `pfsph check` passed).
+  void refuse_blocked_boxes(const Particles& near);
   // Several ranks: the counts of removals (per sink, then escaped), which each rank keeps
   // for its own particles, where the sources' counts are the same on every rank.
   std::vector<std::uint64_t> removal_counts() const;
@@ -236,6 +240,7 @@ class InflowOutflow {
   };
   // Requested minus injected volume of a source at time t, m^3.
   double owed_volume(const Source& s, double t) const;
+  std::string blocked_box_message(const Source& s) const;
   std::vector<Source> sources_;
   std::vector<Sink> sinks_;
   bool remove_escaped_ = false;

@@ -621,8 +621,8 @@ class Run {
         if (last_checkpoint_step_ != sim_->step_count() || (end.code == 0 && !last_checkpoint_finished_))
           write_checkpoint(/*finished=*/end.code == 0);
         if (end.code == 4 && root_)
-          std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: pfsph run --restart %s\n",
-                       sim_->time(), out_.c_str());
+          std::fprintf(stderr, "pfsph: interrupted at t = %.6g s; continue with: %s\n", sim_->time(),
+                       restart_command().c_str());
       } catch (const std::exception& e) {
         // (at the end as in the loop: exit 5, and a checkpoint if it can be written)
         end.status = "failed";
@@ -630,6 +630,14 @@ class Run {
         end.code = 5;
       }
     }
+  }
+
+  // The command that continues the run, as the user would type it (mpirun on several ranks,
+  // which may be another number of them).
+  std::string restart_command() const {
+    const int n = sim_->comm().size();
+    return n > 1 ? fmt::format("mpirun -np {} pfsph run --restart {} (or on another number of ranks)", n, out_)
+                 : fmt::format("pfsph run --restart {}", out_);
   }
 
   // A run that stopped unstable (3), in a failed step (2) or at an output that failed (5):
@@ -655,8 +663,12 @@ class Run {
       const std::string kept = last_checkpoint_step_ == ~0ull
                                    ? std::string("no checkpoint was written before it")
                                    : fmt::format("checkpoint.bin holds step {}", last_checkpoint_step_);
-      std::fprintf(stderr, "pfsph: run stopped in %s\n", reason.c_str());
-      std::fprintf(stderr, "pfsph: last good output kept in %s (%s)\n", out_.c_str(), kept.c_str());
+      // (on several ranks only a stop every rank makes comes here, the start's wall-time
+      // limit: a failed step ends the ranks from run_case)
+      if (root_) {
+        std::fprintf(stderr, "pfsph: run stopped in %s\n", reason.c_str());
+        std::fprintf(stderr, "pfsph: last good output kept in %s (%s)\n", out_.c_str(), kept.c_str());
+      }
     } else if (end.code == 5) {
       // The state of this step is good: a checkpoint of it loses nothing, if it can be written.
       std::string saved;
@@ -677,8 +689,8 @@ class Run {
                      "pfsph run CASE.toml --out %s --force (with the --set values of %s/overrides.txt)\n",
                      saved.c_str(), out_.c_str(), out_.c_str());
       else
-        std::fprintf(stderr, "pfsph: %s; free space (or fix the permissions), then continue with: "
-                     "pfsph run --restart %s\n", saved.c_str(), out_.c_str());
+        std::fprintf(stderr, "pfsph: %s; free space (or fix the permissions), then continue with: %s\n",
+                     saved.c_str(), restart_command().c_str());
     }
   }
 
@@ -1577,8 +1589,9 @@ std::optional<int> prepare_new_run(const RunOptions& opt, const Communicator& co
     std::string ranks;
     if (comm.parallel())
       ranks = fmt::format(" on each of {} ranks (slabs along {})", comm.size(), "xyz"[r.sim->slabs().axis]);
-    std::fprintf(stderr, "pfsph: %zu fluid + %zu solid particles, dt = %.3e s, %d threads%s, output in %s\n",
-                 d.n_fluid, d.n_solid, r.sim->dt(), omp_get_max_threads(), ranks.c_str(), out.c_str());
+    std::fprintf(stderr, "pfsph: %zu fluid + %zu solid particles, dt = %.3e s, %d thread%s%s, output in %s\n",
+                 d.n_fluid, d.n_solid, r.sim->dt(), omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s",
+                 ranks.c_str(), out.c_str());
   }
   return std::nullopt;
 }

@@ -52,6 +52,8 @@ Simulation::Simulation(const CaseConfig& cfg, Communicator comm)
   dt_ = next_dt();
   // (several ranks: inlet buffers find their sites among every rank's solids)
   if (comm_.parallel() && !cfg_.inflows.empty()) flows_.find_missing_buffer_sites(gather_near_sources());
+  // (a pour box inside a solid body: refused now, not at its first insertion)
+  if (!cfg_.inflows.empty()) flows_.refuse_blocked_boxes(comm_.parallel() ? gather_near_sources() : p_);
 }
 
 Simulation::Simulation(const CaseConfig& cfg, Particles restored, double time, double dt,
