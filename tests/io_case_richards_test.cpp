@@ -208,6 +208,10 @@ TEST(CaseRichards, WarnsOfInitialHeadsAndRichardsOnlyKeys) {
   // A profile across gravity: z up in psi_gradient, gravity at its default -y.
   EXPECT_HAS(warnings("across", replaced(kColumn, "[gravity]\ng = [0.0, 0.0, -9.81]\n", "")),
              "body 'column': psi_gradient = [0, 0, -1] is not along gravity.g = [0, -9.81, 0]");
+  // A gradient of 100 m per m where 1 (hydrostatic) was meant; 1.5 is not warned of.
+  EXPECT_HAS(warnings("steep", replaced(kColumn, "psi_gradient = [0.0, 0.0, -1.0]", "psi_gradient = [0.0, 0.0, -100.0]")),
+             "body 'column': psi_gradient = [0, 0, -100] changes psi by 100 m per m: a hydrostatic profile changes it by 1 m per m");
+  EXPECT_EQ(warnings("mild", replaced(kColumn, "psi_gradient = [0.0, 0.0, -1.0]", "psi_gradient = [0.0, 0.0, -1.5]")), "");
   // Keys of the Navier-Stokes part in Richards-only mode.
   const std::string w = warnings(
       "ns-keys", replaced(replaced(kColumn, "navier_stokes = false", "navier_stokes = false\nrichards_every = 4"),

@@ -1829,6 +1829,13 @@ void warn_initial_heads(CaseConfig& c) {
             c.file, b.source_line, b.name, d.x, d.y, d.z, c.g.x, c.g.y, c.g.z,
             c.g_schedule[0].empty() ? "" : " (at t = 0)"));
     }
+    // (a hydrostatic profile changes psi by 1 m per m; ten or a hundred, the head's change
+    // over the body given where its gradient was meant, builds heads of many metres)
+    if (d_norm > 2)
+      c.warnings.push_back(fmt::format(
+          "{}:{}: body '{}': psi_gradient = [{:g}, {:g}, {:g}] changes psi by {:.3g} m per m: a hydrostatic profile "
+          "changes it by 1 m per m (psi_gradient = g/|g|; psi_gradient is dimensionless, m of head per m)",
+          c.file, b.source_line, b.name, d.x, d.y, d.z, d_norm));
   }
 }
 
