@@ -188,6 +188,15 @@ TEST(TimeDependent, EngineScalarSchedules) {
   const CaseConfig o = load_case(write_case("plain-engine", kBase), {"fluid.mu={ schedule = [[0.0, 2e-3], [1.0, 1e-3]] }"});
   EXPECT_EQ(o.mu, 2e-3);
   EXPECT_EQ(o.mu_schedule.size(), 2u);
+  // K_s rising tenfold over 1 s is many steps; over 1e-7 s (less than one step) it is warned of.
+  for (const auto& w : c.warnings) EXPECT_EQ(w.find("K_s rises"), std::string::npos) << w;
+  const CaseConfig jump = load_case(write_case("ks-jump", text), {"material.rock.K_s={ schedule = [[0.0, 1e-6], [1e-7, 1e-3]] }"});
+  std::string all;
+  for (const auto& w : jump.warnings) all += w + "\n";
+  EXPECT_NE(all.find("material 'rock': K_s rises from 1e-06 to 0.001 m/s between t = 0 and 1e-07 s, more than "
+                     "twofold within one time step"),
+            std::string::npos)
+      << all;
   // A schedule's values obey the key's own rule: c > 0.
   EXPECT_NE(error_of(write_case("c-zero", replaced(kBase, "c = 4.5", "c = { schedule = [[0.0, 4.5], [1.0, 0.0]] }")))
                 .find("key 'fluid.c'"),

@@ -1839,6 +1839,29 @@ void warn_initial_heads(CaseConfig& c) {
   }
 }
 
+// A coupled step is chosen from the conductivities of the step before it: a K_s schedule
+// that more than doubles within one acoustic step (the longest a coupled step is) takes that
+// step past the Richards bound (docs/case-format.md, "Time-dependent values").
+void warn_k_s_jumps(CaseConfig& c) {
+  if (!c.navier_stokes || !(c.c > 0)) return;
+  const double step = c.dt_fixed ? *c.dt_fixed : c.dt_safety * 0.25 * (c.h / 3.0) / c.c;
+  for (const SolidMaterial& m : c.materials) {
+    const TimeSeries& s = m.K_s_schedule;
+    for (std::size_t k = 0; k + 1 < s.size(); ++k) {
+      const double k0 = s[k].second, k1 = s[k + 1].second, span = s[k + 1].first - s[k].first;
+      if (!(k1 > 2 * k0)) continue;
+      const double per_step = span > 0 ? (k1 - k0) / k0 * step / span : INFINITY;
+      if (per_step <= 1) continue;
+      c.warnings.push_back(fmt::format(
+          "{}: material '{}': K_s rises from {:g} to {:g} m/s between t = {:g} and {:g} s, more than twofold "
+          "within one time step (about {:.3g} s): a coupled step is chosen from the conductivities before it, so "
+          "that step goes past the Richards bound; let K_s rise over many steps",
+          c.file, m.name, k0, k1, s[k].first, s[k + 1].first, step));
+      break;
+    }
+  }
+}
+
 void warn_schedules_after_end(CaseConfig& c) {
   // A schedule is held at its first value before its first point: one whose points all lie
   // at or after time.end never changes during the run (times in ms, or counted from
@@ -2113,6 +2136,7 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
                  [&](Table t) { read_outflow(std::move(t), c, outflow_names); });
   warn_schedules_after_end(c);
   warn_initial_heads(c);
+  warn_k_s_jumps(c);
   if (!c.navier_stokes) {
     if (!c.inflows.empty() || !c.outflows.empty())
       throw CaseError(fmt::format("{}:{}: [[{}]] '{}': sources and sinks move fluid particles, which "
