@@ -85,6 +85,14 @@ TEST(AnalysisInfiltration, LevelCountsTheWaterOverThePlanOnly) {
   EXPECT_DOUBLE_EQ(s.level, 1.0);
   EXPECT_DOUBLE_EQ(s.level_max, 1.0);
   EXPECT_DOUBLE_EQ(s.water_fluid, 16.0 + 6.5);
+  // A plan no whole number of dx wide (x to 3.5): the water at x = 3.5-4 lies beside it,
+  // though its last column reaches to x = 4.
+  InfiltrationOptions o = options();
+  o.lateral_hi[0] = 3.5;
+  const InfiltrationSample t = measure_infiltration(b.frame(0), o);
+  EXPECT_DOUBLE_EQ(t.water_above, 12.0);
+  EXPECT_DOUBLE_EQ(t.water_above_outside, 4.0 + 5.0 + 1.5);
+  EXPECT_DOUBLE_EQ(t.level, 12.0 / (3.5 * 4.0));
 }
 
 TEST(AnalysisInfiltration, UnevenFrontMeanOverColumns) {

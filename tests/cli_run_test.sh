@@ -200,6 +200,13 @@ sed -e '/^\[gravity\]/,/^g = /d' "$CASE" > no-gravity.toml
 "$PFSPH" check no-gravity.toml --threads 1 --set time.max_steps=2 > check-nog.out 2>&1 || true
 grep -Fxq "gravity: g = [0, -9.81, 0] m/s^2 (the default: the case gives no gravity.g)" check-nog.out ||
   { cat check-nog.out >&2; fail "pfsph check: the default gravity is not said"; }
+# (a Richards-only step: its bound, or what cuts it shorter)
+"$PFSPH" check "$SRC/tests/data/e2e-column.toml" --threads 1 > check-col.out 2>&1 || true
+grep -q "^time step: .* s (from the constraints: the Richards bound (" check-col.out ||
+  { cat check-col.out >&2; fail "pfsph check: the column's step is not the Richards bound's"; }
+"$PFSPH" check "$SRC/tests/data/e2e-column.toml" --threads 1 --set output.snapshot_every=0.01 > check-col2.out 2>&1 || true
+grep -q "^time step: 1.0000e-02 s (from the constraints: the next snapshot time (output.snapshot_every))" check-col2.out ||
+  { cat check-col2.out >&2; fail "pfsph check: a step cut at the next snapshot is not said so"; }
 grep -Eq "^steps to the end: $STEPS\$" check.out || { cat check.out >&2; fail "pfsph check: no 'steps to the end: $STEPS' (the --set was not applied?)"; }
 T='([0-9]\.[0-9]s|[0-9]+(s|m[0-9]{2}s|h[0-9]{2}m))'
 grep -Eq "^estimated run time: $T( to $T \(no step to every step rebuilding the neighbour structure\))?\$" check.out ||

@@ -212,6 +212,10 @@ TEST(CaseRichards, WarnsOfInitialHeadsAndRichardsOnlyKeys) {
   EXPECT_HAS(warnings("steep", replaced(kColumn, "psi_gradient = [0.0, 0.0, -1.0]", "psi_gradient = [0.0, 0.0, -100.0]")),
              "body 'column': psi_gradient = [0, 0, -100] changes psi by 100 m per m: a hydrostatic profile changes it by 1 m per m");
   EXPECT_EQ(warnings("mild", replaced(kColumn, "psi_gradient = [0.0, 0.0, -1.0]", "psi_gradient = [0.0, 0.0, -1.5]")), "");
+  // (a held body's profile too, whose positive head alone is no slip)
+  const std::string held = replaced(kColumn, "psi_gradient = [0.0, 0.0, -1.0]\n", "psi_gradient = [0.0, 0.0, -100.0]\nfixed_head = true\n");
+  EXPECT_HAS(warnings("steep-held", held), "psi_gradient = [0, 0, -100] changes psi by 100 m per m");
+  EXPECT_EQ(warnings("held-positive", replaced(replaced(uniform, "psi = -2.0", "psi = 0.5"), "name = \"column\"", "name = \"column\"\nfixed_head = true")), "");
   // Keys of the Navier-Stokes part in Richards-only mode.
   const std::string w = warnings(
       "ns-keys", replaced(replaced(kColumn, "navier_stokes = false", "navier_stokes = false\nrichards_every = 4"),

@@ -39,6 +39,9 @@ InfiltrationSample measure_infiltration(const InfiltrationFrame& f, const Infilt
   std::vector<double> column_depth(nc0 * nc1, 0.0);
   std::vector<std::uint8_t> column_porous(nc0 * nc1, 0);
   auto column = [&](const Vec3& r, std::size_t& c) {
+    // (in the plan [lo, hi) itself: its last columns may reach past hi when it is no whole
+    // number of dx wide)
+    if (!(r[lat[0]] < o.lateral_hi[0] && r[lat[1]] < o.lateral_hi[1])) return false;
     const double u = (r[lat[0]] - o.lateral_lo[0]) / o.dx, v = (r[lat[1]] - o.lateral_lo[1]) / o.dx;
     if (!(u >= 0 && v >= 0)) return false;
     const std::size_t a = std::size_t(u), b = std::size_t(v);

@@ -1810,10 +1810,11 @@ void warn_initial_heads(CaseConfig& c) {
   const double g_norm = std::sqrt(c.g.x * c.g.x + c.g.y * c.g.y + c.g.z * c.g.z);
   for (const BodySpec& b : c.bodies) {
     const BodyWater& w = b.water;
-    if (!w.given || w.theta_given || w.fixed_head) continue;
+    if (!w.given || w.theta_given) continue;
     const Vec3& d = w.psi_gradient;
     const double d_norm = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-    if (w.psi > 0 && d_norm == 0)
+    // (a held head above 0 is a pond or a water table: meant; the profile's slips are not)
+    if (w.psi > 0 && d_norm == 0 && !w.fixed_head)
       c.warnings.push_back(fmt::format(
           "{}:{}: body '{}': psi = {:g} m: its matrix starts saturated under a positive head (below a water "
           "table); an unsaturated matrix has a suction, a negative psi: psi = {:g} was meant?",

@@ -1632,6 +1632,11 @@ int run_case(const RunOptions& opt) {
     // (one rank may run out alone while the others wait for it in a collective: end them all)
     std::fprintf(stderr, "pfsph: error on rank %d: %s\n", comm.rank(), msg.c_str());
     comm.abort(2);
+  } catch (const std::length_error& e) {
+    // (a size one rank's share alone exceeds, as the range table's 2^32: ended alike)
+    if (!comm.parallel()) return error(e.what());
+    std::fprintf(stderr, "pfsph: error on rank %d: %s\n", comm.rank(), e.what());
+    comm.abort(2);
   } catch (const std::exception& e) {
     return error(e.what());
   }

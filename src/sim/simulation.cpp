@@ -1136,24 +1136,40 @@ Simulation::FluidExtremes Simulation::fluid_extremes(bool local_only) const {
   return e;
 }
 
+// Richards-only: its own bound, the last step ending at time.end; `origin` (when given) says
+// which of these gave it.
+double Simulation::richards_only_dt(const char** origin) const {
+  const char* why = "the Richards bound (the porous materials' K_s, vg_alpha, vg_n and the heads; "
+                    "physics.richards_dt_safety)";
+  double dt = richards_.dt_bound();
+  if (cfg_.t_end > time_ && cfg_.t_end - time_ < dt) {
+    dt = cfg_.t_end - time_;
+    why = "time.end (the last step ends there)";
+  }
+  // (and at the next point of a K_s or held-head schedule: the step, often minutes long,
+  // would otherwise step over a change shorter than itself)
+  if (const double to_point = next_schedule_point(time_) - time_; to_point < dt) {
+    dt = to_point;
+    why = "the next point of a K_s or held-head schedule";
+  }
+  // (and at the next snapshot time, as the runner counts them, so that a snapshot holds
+  // the state at its time rather than a step of minutes later; not for snapshots closer
+  // than a millionth of the step, which the runner writes at every step anyway)
+  if (cfg_.snapshot_every > 0 && dt < 1e299) {
+    const double every = cfg_.snapshot_every;
+    const double next = (std::floor((time_ + 1e-12 * every) / every) + 1.0) * every;
+    if (next - time_ < dt && next - time_ >= 1e-6 * dt) {
+      dt = next - time_;
+      why = "the next snapshot time (output.snapshot_every)";
+    }
+  }
+  if (origin) *origin = dt < 1e299 ? why : "nothing: no exchange limits it (one step to time.end)";
+  return dt < 1e299 ? dt : std::max(cfg_.t_end, 1.0);  // nothing limits it: one step
+}
+
 double Simulation::next_dt() const {
   if (cfg_.dt_fixed) return *cfg_.dt_fixed;
-  if (!cfg_.navier_stokes) {  // Richards-only: its own bound, the last step ending at time.end
-    double dt = richards_.dt_bound();
-    if (cfg_.t_end > time_) dt = std::min(dt, cfg_.t_end - time_);
-    // (and at the next point of a K_s or held-head schedule: the step, often minutes long,
-    // would otherwise step over a change shorter than itself)
-    dt = std::min(dt, next_schedule_point(time_) - time_);
-    // (and at the next snapshot time, as the runner counts them, so that a snapshot holds
-    // the state at its time rather than a step of minutes later; not for snapshots closer
-    // than a millionth of the step, which the runner writes at every step anyway)
-    if (cfg_.snapshot_every > 0 && dt < 1e299) {
-      const double every = cfg_.snapshot_every;
-      const double next = (std::floor((time_ + 1e-12 * every) / every) + 1.0) * every;
-      if (next - time_ < dt && next - time_ >= 1e-6 * dt) dt = next - time_;
-    }
-    return dt < 1e299 ? dt : std::max(cfg_.t_end, 1.0);  // nothing limits it: one step
-  }
+  if (!cfg_.navier_stokes) return richards_only_dt(nullptr);
   const FluidExtremes e = fluid_extremes();
   const double amax = e.a2_max, rho_min = e.rho_min;
   // Sub-cycled Richards (richards_every = N): its update spans N steps, so each is at most
@@ -1695,9 +1711,11 @@ std::string Simulation::navier_stokes_limit() const {
 
 std::string Simulation::time_step_origin() const {
   if (cfg_.dt_fixed) return "time.dt (fixed)";
-  if (!cfg_.navier_stokes)
-    return "the Richards bound (the porous materials' K_s, vg_alpha, vg_n and the heads; "
-           "physics.richards_dt_safety)";
+  if (!cfg_.navier_stokes) {
+    const char* origin = nullptr;
+    richards_only_dt(&origin);
+    return origin;
+  }
   if (richards_.active()) {
     // (as next_dt takes it: the room the Richards update leaves against the three limits)
     const FluidExtremes e = fluid_extremes(/*local_only=*/true);

@@ -218,6 +218,7 @@ class Simulation {
   Particles gather_near_sources() const;
   void step_richards_only();
   double next_dt() const;
+  double richards_only_dt(const char** origin) const;  // (Richards-only: the step, and what gave it)
   double next_schedule_point(double t) const;  // (Richards-only steps land on them)
   double search_radius() const;
   double auto_skin() const;
