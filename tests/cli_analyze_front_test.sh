@@ -274,8 +274,10 @@ PY
 "$PFSPH" analyze front vertical --sections 4 --origin -6e-3 --json vo.json > vo.txt
 grep -q "from the inlet at y = -0.006 m (--origin)" vo.txt && ! grep -q "^inlet:" vo.txt \
   || { cat vo.txt; fail "--origin: the summary should say so, with no inflow note"; }
-"$PFSPH" analyze front vsched --sections 4 > vs.txt 2> vs.err
+"$PFSPH" analyze front vsched --sections 4 --json vs.json > vs.txt 2> vs.err
 grep -q "no q: inflow 'feed' has a Q schedule (its rate changes in time): pass --Q" vs.txt || { cat vs.txt; fail "schedule: no --Q hint"; }
+python3 -c "import json, sys; j = json.load(open('vs.json')); sys.exit(0 if j['Q'] is None and j['q'] is None else 1)" ||
+  fail "no Q: the JSON's Q is not null: $(grep '"Q"' vs.json)"
 "$PFSPH" analyze front vtwo --sections 4 > vt.txt 2> vt.err
 grep -q "no q: the run has 2 inflows: pass --Q" vt.txt || { cat vt.txt; fail "two inflows: no --Q hint"; }
 "$PFSPH" analyze front vertical --sections 4 --aperture 2 --Q 1e-6 --json va.json > va.txt 2> va.err

@@ -624,7 +624,8 @@ int analyze_front(const FrontCli& c) {
               {"v_mean", r.v_mean}, {"s", r.s}, {"s_rel", jn(r.s_rel)}, {"v_chord_mean", r.v_chord_mean},
               {"s_chord", r.s_chord}, {"plane", jn(plane)}, {"plane_distance", jn(r.plane_distance)},
               {"arrival", jn(r.arrival)}, {"arrived_at_first", r.arrived_at_first},
-              {"aperture", o.aperture}, {"Q", o.Q}, {"aperture_from", b_from}, {"Q_from", Q_from},
+              {"aperture", o.aperture}, {"Q", o.Q > 0 ? nlohmann::json(o.Q) : nlohmann::json()},  // (null: none given or found)
+              {"aperture_from", b_from}, {"Q_from", Q_from},
               {"origin_from", origin_from}, {"inflow_face", jn(inflow_face)}, {"q", jn(r.q)}, {"v_norm", jn(r.v_norm)},
               {"K_s", jn(r.K_s)}, {"q_over_Ks_cos_phi", jn(r.q_over_Ks_cos_phi)}, {"cos_phi", o.cos_phi},
               {"phi_deg", phi_deg}, {"phi_from", phi_from},
