@@ -95,8 +95,10 @@ if command -v script > /dev/null; then
   script -qec "'$PFSPH' run '$CASE' --out eta --threads 1 --set time.end=0.02 --set time.max_steps=100000000" /dev/null \
     > f.out 2>&1 || fail "(f) the run failed: $(tail -3 f.out)"
   grep -q 'ETA' f.out || fail "(f) no progress line with an ETA: $(tail -3 f.out)"
-  if tr '\r' '\n' < f.out | grep -qE 'ETA [0-9]+h'; then
-    fail "(f) an ETA in hours: $(tr '\r' '\n' < f.out | grep ETA | head -3)"
+  # (the last line, at a rate of many steps: the first may come after a step that a loaded
+  # machine stalled for seconds, whose rate gives any ETA)
+  if tr '\r' '\n' < f.out | grep ETA | tail -n 1 | grep -qE 'ETA [0-9]+h'; then
+    fail "(f) an ETA in hours: $(tr '\r' '\n' < f.out | grep ETA | tail -n 3)"
   fi
 else
   echo "(f) skipped: no 'script' command for a terminal"
