@@ -246,6 +246,20 @@ int main(int argc, char** argv) {
   hp->add_option("--csv", hc.csv, "write the layers of every snapshot as CSV");
   hp->add_option("--json", hc.json, "write everything as JSON");
 
+  WettingStateCli wc;
+  auto* ws = analyze->add_subcommand("wetting-state", "Cassie or Wenzel: the fill of the gaps under a droplet on a rough surface (Ch. 4.5-4.9)");
+  ws->add_option("snapshot", wc.input, "VTU snapshot, or a run directory (or its snapshots.pvd) for every snapshot")
+      ->required();
+  ws->add_option("--case", wc.case_path, "case file (default: the run's case.toml)");
+  ws->add_option("--surface-y", wc.surface_y, "height of the roughness tops, m (default: the case's surface body's)")
+      ->check(kFinite);
+  ws->add_option("--depth", wc.depth, "depth of the gaps below the tops, m (default: the case's surface body's)")
+      ->check(kPositive);
+  ws->add_option("--from", wc.t_from, "over a run: first snapshot time, s")->check(kFinite);
+  ws->add_option("--to", wc.t_to, "over a run: last snapshot time, s")->check(kFinite);
+  ws->add_option("--json", wc.json, "write the result as JSON");
+  ws->add_option("--csv", wc.csv, "write the result (over a run: one row per snapshot) as CSV");
+
   // A command word that is none of the commands: named, with the ones there are (CLI11 says
   // only "A subcommand is required", for `pfsph frobnicate` as for `pfsph`).
   {
@@ -347,6 +361,7 @@ int main(int argc, char** argv) {
     if (*ca) require_path("", snap, PathKind::any, kSnapshot + ", or " + kRunDir);
     if (*dp) require_path("", snap, PathKind::any, kSnapshot + ", or " + kRunDir);
     if (*vb) require_path("", bc.snapshot, PathKind::file, kSnapshot);
+    if (*ws) require_path("", wc.input, PathKind::any, kSnapshot + ", or " + kRunDir);
     if (*fr) require_path("", fc.run, PathKind::any, kRunDir);
     if (*sl) require_path("", sc.run, PathKind::any, kRunDir);
     if (*inf) require_path("", ic.run, PathKind::any, kRunDir);
@@ -392,6 +407,12 @@ int main(int argc, char** argv) {
     if (*inf) return analyze_infiltration_cli(ic);
     if (*hp) return analyze_head_profile_cli(hc);
     if (*vb) return analyze_velocity_bands(bc);
+    if (*ws) {
+      if (fs::is_directory(wc.input) || fs::path(wc.input).extension() == ".pvd") return analyze_wetting_state_series(wc);
+      if (std::isfinite(wc.t_from) || std::isfinite(wc.t_to))
+        throw std::runtime_error("analyze wetting-state: --from and --to need a run directory, not a snapshot");
+      return analyze_wetting_state(wc);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;

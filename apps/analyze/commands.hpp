@@ -85,4 +85,14 @@ struct InfiltrationCli {
 };
 int analyze_infiltration_cli(const InfiltrationCli& c);
 
+// analyze wetting-state: Cassie or Wenzel from the gaps' fill under a droplet on a rough
+// surface, of one snapshot or over a run (wetting_state.cpp).
+struct WettingStateCli {
+  std::string input, case_path, json, csv;   // input: a snapshot, or a run directory (or its .pvd)
+  double surface_y = NAN, depth = NAN;       // NaN: not given (the case's surface body's)
+  double t_from = -INFINITY, t_to = INFINITY;
+};
+int analyze_wetting_state(const WettingStateCli& c);
+int analyze_wetting_state_series(const WettingStateCli& c);
+
 }  // namespace pfsph::cli
