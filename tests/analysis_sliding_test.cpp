@@ -199,3 +199,142 @@ TEST(Sliding, PeriodicDropletIsFollowedAcrossTheFace) {
   const Vec3 c = periodic_centre({{0.97, 0, 0}, {0.01, 0, 0}}, p);
   EXPECT_NEAR(c.x, 0.99, 1e-12);
 }
+
+namespace {
+
+// Snapshots every 0.5 ms from t = 0 to t_end of the blob moving downhill (along +x) with the
+// velocity v(t) (its position the integral, by the trapezoid rule on a fine grid).
+template <class V>
+std::vector<SlidingSample> moving_blob(V v, double t_end, double every = 0.5e-3) {
+  std::vector<SlidingSample> samples;
+  double x = 0;
+  const int sub = 200;
+  for (int k = 0; every * k <= t_end + 1e-12; ++k) {
+    const double tk = every * k;
+    for (int i = 0; k > 0 && i < sub; ++i) {
+      const double a = tk - every + i * every / sub, b = a + every / sub;
+      x += 0.5 * (b - a) * (v(a) + v(b));
+    }
+    const auto pos = blob({x, 0, 0});
+    const std::vector<Vec3> vel(pos.size(), Vec3{v(tk), 0, 0});
+    samples.push_back(sliding_sample(tk, pos, &vel));
+  }
+  return samples;
+}
+
+SlidingOptions downhill_x(double g_along) {
+  SlidingOptions o;
+  o.direction = {1, 0, 0};
+  o.alpha_deg = 30;
+  o.particle_volume = kDx * kDx * kDx;
+  o.g_along = g_along;
+  return o;
+}
+
+}  // namespace
+
+// A droplet relaxing towards its terminal velocity with tau = 45 ms under g sin(alpha) = 4.905
+// m/s^2 (the walkthrough's droplet-sliding run at 30 deg: at 7-10 ms dv/dt ~ 0.85 g sin(alpha)).
+// Every window is "accelerating": the last 3 ms, its later half (where drift_rel falls to 0.15,
+// below the old bound of 0.3, and the old test said steady), the last 2 ms. The window gives tau.
+TEST(Sliding, AcceleratingDropletIsNotSteadyInAnyWindow) {
+  const double ga = 4.905, tau = 45e-3;
+  const auto v = [&](double t) { return ga * tau * (1 - std::exp(-t / tau)); };
+  const auto samples = moving_blob(v, 10e-3);
+  for (double from : {7e-3, 8.5e-3, 8e-3}) {
+    SlidingOptions o = downhill_x(ga);
+    o.t_from = from;
+    const SlidingResult r = analyze_sliding(samples, o);
+    EXPECT_EQ(r.state, SlidingState::accelerating) << "--from " << from;
+    EXPECT_NEAR(r.accel_rel, std::exp(-(0.5 * (from + 10e-3)) / tau), 0.02) << "--from " << from;
+    EXPECT_NEAR(r.tau, tau, 0.05 * tau) << "--from " << from;
+    if (from == 8.5e-3) {
+      EXPECT_LT(std::abs(r.drift_rel), 0.3);  // (what the old test judged alone)
+    }
+  }
+  // Near its terminal velocity (t ~ 3 tau on: |dv/dt| < 0.05 g sin(alpha)) it is steady.
+  SlidingOptions o = downhill_x(ga);
+  o.t_from = 140e-3;
+  const SlidingResult late = analyze_sliding(moving_blob(v, 150e-3), o);
+  EXPECT_EQ(late.state, SlidingState::steady);
+  EXPECT_NEAR(late.v, ga * tau, 0.05 * ga * tau);
+  // Without a drive along e (g_along = 0) the change across the window alone: the same window is
+  // not steady (v changes by 60 % across 5-10 ms), a constant velocity is.
+  o = downhill_x(0);
+  o.t_from = 5e-3;
+  EXPECT_EQ(analyze_sliding(samples, o).state, SlidingState::accelerating);
+  o.t_from = 0;
+  const SlidingResult c = analyze_sliding(moving_blob([](double) { return 0.02; }, 5e-3), o);
+  EXPECT_EQ(c.state, SlidingState::steady);
+  EXPECT_NEAR(c.v_end, 0.02, 1e-12);
+}
+
+// A droplet that slides, then slows and comes to rest (a fall onto the incline, landing, pinning):
+// its velocity rises and falls, so the drift over the window is small (-0.09 in the walkthrough),
+// yet at the window's end it is at rest: pinned, not sliding at the mean.
+TEST(Sliding, DropletThatComesToRestIsPinned) {
+  const auto v = [](double t) { return t < 8e-3 ? 0.03 * t / 8e-3 : std::max(0.0, 0.03 - 0.03 * (t - 8e-3) / 6e-3); };
+  SlidingOptions o = downhill_x(3.36);
+  const SlidingResult r = analyze_sliding(moving_blob(v, 20e-3), o);
+  EXPECT_EQ(r.state, SlidingState::pinned);
+  EXPECT_FALSE(r.moves_little);
+  EXPECT_NEAR(r.v_end, 0, 1e-12);
+  EXPECT_EQ(r.n_end, 11u);  // ceil(41 / 4)
+  EXPECT_GT(r.v, 0.005);
+  // Slowing down but not at rest (0.03 to 0.015 m/s): decelerating.
+  const auto w = [](double t) { return 0.03 - 1.5 * t; };
+  EXPECT_EQ(analyze_sliding(moving_blob(w, 10e-3), o).state, SlidingState::decelerating);
+  // Rising, then falling back to 0.02 (not at rest): the later half's slope shows it.
+  const auto u = [](double t) { return t < 5e-3 ? 0.02 + 2 * t : 0.03 - 2 * (t - 5e-3); };
+  const SlidingResult ru = analyze_sliding(moving_blob(u, 10e-3), o);
+  EXPECT_LT(std::abs(ru.drift), 0.1 * 3.36);
+  EXPECT_EQ(ru.state, SlidingState::decelerating);
+}
+
+// Snapshots with the droplet in the air (no fluid particle within contact_reach of a solid: a
+// fall before it lands) are left out of the window; gap NaN (no solids known) is no such check.
+TEST(Sliding, SnapshotsInTheAirAreLeftOutOfTheWindow) {
+  auto samples = moving_blob([](double t) { return t < 2e-3 ? 9.81 * t : 0.04; }, 5e-3);
+  for (auto& s : samples) s.gap = s.time < 2.25e-3 ? INFINITY : 0.5 * kDx;
+  SlidingOptions o = downhill_x(4.905);
+  o.contact_reach = 3.42 * kDx;
+  const SlidingResult r = analyze_sliding(samples, o);
+  EXPECT_EQ(r.airborne_times.size(), 5u);  // 0 .. 2 ms
+  EXPECT_EQ(r.n_window, 6u);               // 2.5 .. 5 ms
+  EXPECT_NEAR(r.t0, 2.5e-3, 1e-15);
+  EXPECT_NEAR(r.v, 0.04, 1e-12);
+  EXPECT_EQ(r.state, SlidingState::steady);
+  EXPECT_TRUE(r.series[0].airborne);
+  EXPECT_FALSE(r.series.back().airborne);
+  o.contact_reach = 0;  // (no check)
+  EXPECT_EQ(analyze_sliding(samples, o).n_window, 11u);
+  // A window in the air but for one snapshot: refused, saying so.
+  o.contact_reach = 3.42 * kDx;
+  o.t_to = 2.75e-3;
+  try {
+    analyze_sliding(samples, o);
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("it is in the air"), std::string::npos) << e.what();
+  }
+}
+
+// The distance of the fluid to the solids: the nearest pair within the reach, +inf beyond it;
+// on a periodic axis the minimum image.
+TEST(Sliding, SolidProximity) {
+  std::vector<Vec3> floor;
+  for (int i = 0; i < 20; ++i)
+    for (int k = 0; k < 20; ++k) floor.push_back({(i + 0.5) * kDx, -0.5 * kDx, (k + 0.5) * kDx});
+  const SolidProximity s(floor, 3.42 * kDx);
+  EXPECT_NEAR(s.nearest({{5.5 * kDx, 2.5 * kDx, 5.5 * kDx}, {5.5 * kDx, 1.5 * kDx, 7.5 * kDx}}), 2 * kDx, 1e-15);
+  EXPECT_EQ(s.nearest({{5.5 * kDx, 4.0 * kDx, 5.5 * kDx}}), INFINITY);  // 4.5 dx > 3.42 dx
+  EXPECT_EQ(s.nearest({}), INFINITY);
+  PeriodicLengths p;
+  p.L[0] = 20 * kDx;  // x periodic over [0, 20 dx): a point at x = -1 dx (an unwrapped droplet) is near x = 19.5 dx
+  const SolidProximity sp(std::vector<Vec3>{{19.5 * kDx, 0, 0}}, 3.42 * kDx, p);
+  EXPECT_NEAR(sp.nearest({{-1.0 * kDx, 0, 0}}), 0.5 * kDx, 1e-15);
+  EXPECT_NEAR(sp.nearest({{0.5 * kDx, 0, 0}}), 1.0 * kDx, 1e-15);
+  EXPECT_NEAR(SolidProximity(std::vector<Vec3>{{0.2 * kDx, 0, 0}}, 3.42 * kDx, p).nearest({{19.9 * kDx, 0, 0}}),
+              0.3 * kDx, 1e-15);
+  EXPECT_THROW(SolidProximity(floor, 0), std::invalid_argument);
+}

@@ -6,8 +6,12 @@
 #      g = 0: a warning that Bo = 0 (and alpha = 0 with --g but no gravity);
 #  (2) an uphill --direction (e . g < 0) is refused, naming --direction, gravity and the downhill
 #      direction; one off the surface (along its normal) or across gravity is warned about;
-#  (3) an accelerating slide (|drift_rel| > 0.3): a warning suggesting a later --from;
-#  (4) too few snapshots in the window: no "[-inf, inf]", the run's time range.
+#  (3) an accelerating slide: "not steady", judged by dv/dt against g sin(alpha) whatever the
+#      window (a later --from once gave "steady velocity"), advising a longer run, not a later
+#      --from; a droplet that slides, then comes to rest: pinned, not "steady velocity";
+#  (4) too few snapshots in the window: no "[-inf, inf]", the run's time range;
+#  (5) a falling droplet (no fluid particle within h of the floor's solids): its snapshots are
+#      left out of the window with a warning.
 #
 # Usage (ctest does this): bash tests/cli_analyze_sliding_messages_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -19,6 +23,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 step() { echo "--- $*"; }
 PY=/usr/bin/python3
 A() { "$PFSPH" analyze "$@"; }
+num() { $PY -c "import json, sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"; }
 
 cat > make.py <<'PY'
 import json, math, os, sys
@@ -53,6 +58,36 @@ write_run("tilted", [slide(t) for t in times], scase(tilted))
 write_run("accel", [slide(t, v=0.0, a=20.0) for t in times], scase(tilted))
 write_run("pinned", [slide(t, v=1e-3) for t in times], scase(tilted))  # 5e-6 m in 5 ms: a twentieth of dx
 write_run("nofluid", [(t, [(0.0, -5e-5, 0.0)], [1], [(0.0, 0.0, 0.0)]) for t in times], scase(tilted))
+# with the floor's solid particles (one layer at y = -dx/2 under the block's path: the block's
+# lowest layer 1 dx above them, within h = 3.4 dx)
+floor = [((i + 0.5) * 1e-4 - 1e-3, -5e-5, (k + 0.5) * 1e-4 - 2e-4) for i in range(60) for k in range(12)]
+def on_floor(frame, lift=0.0):
+    t, pos, typ, vel = frame
+    return (t, [(p[0], p[1] + lift, p[2]) for p in pos] + floor, typ + [1] * len(floor),
+            vel + [(0.0, 0.0, 0.0)] * len(floor))
+def moving(v, t_end, every):
+    """The block moving along +x at v(t) (x its integral), snapshots every `every` s."""
+    frames, x, k = [], 0.0, 0
+    while every * k <= t_end + 1e-12:
+        t = every * k
+        if k:
+            for i in range(200):
+                a = t - every + i * every / 200
+                x += 0.5 * every / 200 * (v(a) + v(a + every / 200))
+        frames.append((t, [(p[0] + x, p[1], p[2]) for p in block], [0] * len(block), [(v(t), 0.0, 0.0)] * len(block)))
+        k += 1
+    return frames
+# the walkthrough's droplet-sliding run at 30 deg: v = g sin(a) tau (1 - exp(-t/tau)), tau = 45 ms
+relax = lambda t: 4.905 * 45e-3 * (1 - math.exp(-t / 45e-3))
+write_run("relax", [on_floor(f) for f in moving(relax, 10e-3, 0.5e-3)], scase(tilted))
+# speeds up to 13 ms, then stops by 16 ms (a droplet that fell onto the incline, landed and
+# pinned): over 0-20 ms drift_rel is -0.18, which the old test (|drift_rel| > 0.3) called steady
+stop = lambda t: 0.03 * t / 13e-3 if t < 13e-3 else max(0.0, 0.03 - 0.03 * (t - 13e-3) / 3e-3)
+write_run("stop", [on_floor(f) for f in moving(stop, 20e-3, 1e-3)], scase(tilted))
+# falls (1 mm above the floor at 0-2 ms, beyond h), then slides at 0.02 m/s from 3 ms on
+fall = [on_floor(f, lift=1e-3 if f[0] < 2.5e-3 else 0.0)
+        for f in moving(lambda t: 4.905 * t if t < 2.5e-3 else 0.02, 9e-3, 1e-3)]
+write_run("fall", fall, scase(tilted))
 PY
 $PY make.py
 
@@ -86,8 +121,28 @@ err_has across "--direction x: the direction (1, 0, 0) lies across gravity (0, -
 
 step "(3) an unsteady slide"
 expect_rc 0 accel A sliding accel --json accel.json
-err_has accel "pfsph: warning: the slide is not steady over the window t = 0 .. 0.005 s" "drift_rel = " "--from 0.0025"
+err_has accel "pfsph: warning: the slide is not steady over the window t = 0 .. 0.005 s: the droplet is still accelerating" \
+  "dv/dt = 20 m/s^2 = 4.08 g sin(alpha)" "drift_rel = " "A later --from does not help; run longer" "no drag shows yet"
+err_lacks accel "--from 0.0025"
 json_warning accel.json "the slide is not steady"
+grep -q "^mean velocity over the window (not steady) v: " accel.out || fail "(3) accel: $(cat accel.out)"
+# dv/dt = 0.85 g sin(alpha) at 7-10 ms: not steady over the last 3 ms, nor over the later 1.5 ms that
+# the old test (drift_rel 0.15 there) called steady when it advised --from 0.0085
+for from in 7e-3 8.5e-3; do
+  expect_rc 0 relax$from A sliding relax --from $from --json relax$from.json
+  err_has relax$from "the droplet is still accelerating" "A later --from does not help; run longer" "tau ~ 45"
+  err_lacks relax$from "start the window later"
+  grep -q "^mean velocity over the window (not steady) v: " relax$from.out && ! grep -q "steady velocity" relax$from.out ||
+    fail "(3) relax --from $from: $(cat relax$from.out)"
+  $PY -c "import json, sys; j = json.load(open(sys.argv[1])); sys.exit(0 if j['state'] == 'accelerating' and not j['steady'] and 0.8 < j['accel_rel'] < 0.9 else 1)" relax$from.json ||
+    fail "(3) relax --from $from: state $(num relax$from.json state), accel_rel $(num relax$from.json accel_rel)"
+done
+# slides, then stops: pinned (its velocity at the window's end 0), not sliding at the mean
+expect_rc 0 stop A sliding stop --json stop.json
+err_has stop "pfsph: warning: the droplet has come to rest by the end of the window t = 0 .. 0.02 s" "reported as pinned"
+grep -q "^state: pinned" stop.out && ! grep -q "steady velocity" stop.out || fail "(3) stop: $(cat stop.out)"
+$PY -c "import json, sys; j = json.load(open('stop.json')); sys.exit(0 if j['state'] == 'pinned' and abs(j['drift_rel']) < 0.3 and abs(j['v_end']) < 0.2 * j['v'] else 1)" ||
+  fail "(3) stop: $(cat stop.json)"
 # (a droplet that barely moves is pinned: "start later" would not help, and drift_rel is noise)
 expect_rc 0 pinned A sliding pinned --json pinned.json
 err_has pinned "pfsph: warning: the droplet moves 5e-06 m over the window t = 0 .. 0.005 s, less than half a particle spacing"
@@ -97,5 +152,24 @@ step "(4) too few snapshots in the window"
 expect_error window "pfsph: error: tilted: sliding droplet: 0 snapshots with fluid in the time window from t = 1 s on; need at least two (the run's 6 snapshots span t = 0 .. 0.005 s)" -- \
   A sliding tilted --from 1
 err_lacks window inf
+
+step "(5) a falling droplet: its snapshots in the air are left out of the window"
+expect_rc 0 fall A sliding fall --json fall.json --csv fall.csv
+err_has fall "pfsph: warning: 3 snapshots in the window show the droplet in the air (no fluid particle within h = 0.00034 m of a solid" \
+  "at t = 0, 0.001, 0.002 s: left out of the window, which spans t = 0.003 .. 0.009 s"
+$PY -c "
+import csv, json, sys
+j = json.load(open('fall.json'))
+rows = list(csv.DictReader(open('fall.csv')))
+ok = abs(j['v'] - 0.02) < 1e-6 and j['n_window'] == 7 and j['n_airborne'] == 3 and j['state'] == 'steady'
+ok = ok and [r['airborne'] for r in rows] == ['1'] * 3 + ['0'] * 7 and 1e-4 - 1e-9 < float(rows[3]['gap']) < 1.5e-4 and rows[0]['gap'] == ''
+sys.exit(0 if ok else 1)" || fail "(5) fall: $(cat fall.out)"
+grep -q "^surface contact (a fluid particle within h = 0.00034 m of one of 720 solid particles): 7 of 10 snapshots, 3 in the air" fall.out ||
+  fail "(5) fall: $(cat fall.out)"
+# in the air but for one snapshot: refused
+expect_error air "sliding droplet: 1 of the 4 snapshots with fluid in the time window up to t = 0.003 s shows the droplet on the surface" \
+  "at t = 0 .. 0.002 s it is in the air" -- A sliding fall --to 3e-3
+# no solids in the snapshots: not checked, said on stdout
+grep -q "^surface contact: not checked (no solid particles in the snapshots)" down.out || fail "(5) down: $(cat down.out)"
 
 echo "PASS: cli_analyze_sliding_messages"

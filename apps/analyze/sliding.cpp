@@ -75,6 +75,10 @@ int analyze_sliding_cli(const SlidingCli& c) {
   const double dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", NAN, /*positive=*/true);
   if (!(dx > 0)) throw std::runtime_error(run.dir + ": no run.json with particles.dx; pass --dx");
   o.particle_volume = dx * dx * dx;  // m0 / rho0
+  // The droplet touches the surface when a fluid particle lies within the pairwise force's
+  // reach h of a solid particle (run.json's particles.h; the dissertation's 3.42 dx without it).
+  const double h_case = case_number(run, "particles", "h", NAN, /*positive=*/true);
+  const double reach = std::isfinite(h_case) ? h_case : 3.42 * dx;
   o.t_from = c.t_from;
   o.t_to = c.t_to;
   // Where the gravity came from, for the messages: run.json's, at the window's start with a
@@ -104,9 +108,21 @@ int analyze_sliding_cli(const SlidingCli& c) {
   bool have_reference = false;
   Vec3 reference;
   std::vector<SlidingSample> samples;
+  // The solids do not move: those of the first snapshot that has any (with
+  // output.solids_every_snapshot = false the later ones keep only the porous solids), or of a
+  // later one with more.
+  SolidProximity solids;
+  std::size_t n_solids = 0;
   for (const auto& [t, path] : run.snapshots) {
     const Snapshot s = read_snapshot(path);
     auto [idx, pos] = fluid_of(s);
+    if (s.position.size() - idx.size() > n_solids) {
+      std::vector<Vec3> sp;
+      for (std::size_t i = 0; i < s.position.size(); ++i)
+        if (s.type[i] != 0) sp.push_back(s.position[i]);
+      solids = SolidProximity(sp, reach, periodic);
+      n_solids = sp.size();
+    }
     if (pos.empty()) {
       // (a run that ended out of fluid, or whose droplet had not come in yet: as contact-angle's
       // snapshots without a fit, left out with a note; the window needs two with fluid)
@@ -138,6 +154,7 @@ int analyze_sliding_cli(const SlidingCli& c) {
       for (std::size_t i : idx) rho.push_back(f->values[i]);
     samples.push_back(sliding_sample(s.time, pos, vel.empty() ? nullptr : &vel, rho.empty() ? nullptr : &rho,
                                      rho0 * o.particle_volume));
+    if (!solids.empty()) samples.back().gap = solids.nearest(pos);
     reference = samples.back().centroid;
     have_reference = true;
   }
@@ -216,9 +233,10 @@ int analyze_sliding_cli(const SlidingCli& c) {
   } else {
     o.direction = downhill;
   }
-  o.alpha_deg = std::isfinite(c.alpha) ? c.alpha
-                : gn > 0 ? std::asin(std::clamp(dot(o.direction, gvec) / gn, -1.0, 1.0)) * 180 / M_PI
-                         : 0;
+  const double alpha_run = gn > 0 ? std::asin(std::clamp(dot(o.direction, gvec) / gn, -1.0, 1.0)) * 180 / M_PI : 0;
+  o.alpha_deg = std::isfinite(c.alpha) ? c.alpha : alpha_run;
+  // The drive of the slide, for the steadiness test: the run's gravity along e.
+  o.g_along = gn > 0 ? std::max(0.0, dot(o.direction, gvec)) : 0;
   // Without gravity Bo is 0 (and alpha, unless given): a droplet that slides, driven otherwise,
   // or a run whose gravity was meant to be set.
   if (!(o.g > 0))
@@ -230,6 +248,7 @@ int analyze_sliding_cli(const SlidingCli& c) {
                                    "sin(alpha) = 0; pass --alpha",
                                    g_where));
 
+  o.contact_reach = n_solids > 0 ? reach : 0;
   SlidingResult r;
   try {
     r = analyze_sliding(samples, o);
@@ -245,44 +264,106 @@ int analyze_sliding_cli(const SlidingCli& c) {
   if (!(std::isfinite(r.volume) && std::isfinite(r.Ca) && std::isfinite(r.Bo) && std::isfinite(r.Bo_sin_alpha)))
     throw std::runtime_error(fmt::format("V = {}, Ca = {}, Bo = {}: not finite numbers; check --dx, --sigma, "
                                          "--mu, --rho and --g", r.volume, r.Ca, r.Bo));
-  // A steady slide needs |drift_rel| << 1 (docs/analysis.md): a droplet still accelerating
-  // (or stopping) over the window gives a v that is no steady velocity.
-  // (a droplet that moves less than half a particle spacing over the window is pinned: its v
-  // is noise, and drift_rel, relative to it, says nothing)
-  const bool pinned = std::abs(r.v) * (r.t1 - r.t0) < 0.5 * dx;
-  if (pinned)
-    warnings.add(fmt::format("the droplet moves {:.3g} m over the window t = {:.6g} .. {:.6g} s, less than "
-                                   "half a particle spacing (dx = {:g} m): it does not slide (pinned, or too short a "
-                                   "window), so v, Ca and Bo sin(alpha) describe no slide",
-                                   std::abs(r.v) * (r.t1 - r.t0), r.t0, r.t1, dx));
-  else if (std::abs(r.drift_rel) > 0.3)
-    warnings.add(fmt::format("the slide is not steady over the window t = {:.6g} .. {:.6g} s: v changes by "
-                                   "{:+.0f} % across it (drift_rel = {:.3g}; a steady velocity needs |drift_rel| "
-                                   "<< 1, here it is above 0.3): start the window later, e.g. --from {:.6g}, once "
-                                   "the droplet has reached its steady velocity",
-                                   r.t0, r.t1, 100 * r.drift_rel, r.drift_rel, 0.5 * (r.t0 + r.t1)));
+  // The landing: snapshots in the window with the droplet in the air were left out of it.
+  if (!r.airborne_times.empty()) {
+    const std::size_t k = r.airborne_times.size();
+    std::string at;
+    for (std::size_t i = 0; i < k && i < 4; ++i) at += fmt::format("{}{:.6g}", i ? ", " : "", r.airborne_times[i]);
+    if (k > 4) at += fmt::format(", ... {:.6g}", r.airborne_times.back());
+    warnings.add(fmt::format("{} snapshot{} in the window show{} the droplet in the air (no fluid particle within "
+                             "h = {:.4g} m of a solid: falling before it lands, or off the surface), at t = {} s: left "
+                             "out of the window, which spans t = {:.6g} .. {:.6g} s with the droplet on the surface",
+                             k, k == 1 ? "" : "s", k == 1 ? "s" : "", reach, at, r.t0, r.t1));
+  }
+  // Steadiness (src/analysis/sliding.hpp): the acceleration against the drive g sin(alpha) (the
+  // run's gravity along e), and the change of v across the window; a droplet that moves less than
+  // half a particle spacing, or has come to rest by the window's end, is pinned.
+  const std::string window_text = fmt::format("the window t = {:.6g} .. {:.6g} s", r.t0, r.t1);
+  const std::string last_text =
+      r.n_end == 1 ? std::string("its last snapshot") : fmt::format("its last {} snapshots", r.n_end);
+  const std::string accel_text =
+      o.g_along > 0 ? fmt::format("dv/dt = {:.3g} m/s^2 = {:.2f} g sin(alpha) (g sin(alpha) = {:.4g} m/s^2, the run's "
+                                  "gravity along the downhill direction)",
+                                  r.accel, r.accel_rel, o.g_along)
+                    : fmt::format("dv/dt = {:.3g} m/s^2 (no gravity along the downhill direction)", r.accel);
+  const std::string criterion_text =
+      fmt::format("a steady slide needs {}a change of v across the window of at most 30 % at that rate (here {:.0f} "
+                  "%; drift_rel = {:.3g})",
+                  o.g_along > 0 ? fmt::format("|dv/dt| <= 0.1 g sin(alpha) = {:.3g} m/s^2 and ", 0.1 * o.g_along)
+                                : std::string(),
+                  100 * r.drift_rel_max, r.drift_rel);
+  if (r.state == SlidingState::pinned && r.moves_little)
+    warnings.add(fmt::format("the droplet moves {:.3g} m over {}, less than half a particle spacing (dx = {:g} m): it "
+                             "does not slide (pinned, or too short a window), so v, Ca and Bo sin(alpha) describe no "
+                             "slide",
+                             std::abs(r.v) * (r.t1 - r.t0), window_text, dx));
+  else if (r.state == SlidingState::pinned)
+    warnings.add(fmt::format("the droplet has come to rest by the end of {}: its velocity over {} is {:.3g} m/s, {:.0f} "
+                             "% of its mean {:.3g} m/s over the window: it moved (fell or slid), then pinned; reported "
+                             "as pinned, not as sliding at the mean, so v, Ca and Bo sin(alpha) describe no slide",
+                             window_text, last_text, r.v_end, 100 * std::abs(r.v_end / r.v), r.v));
+  else if (r.state == SlidingState::accelerating) {
+    // (a later --from only shortens the window: the droplet accelerates on through the run's end)
+    std::string longer = "run longer (a later time.end, or pfsph run --restart with --set time.end=...)";
+    if (std::isfinite(r.tau) && r.accel_rel > kSteadyAccelFraction) {
+      const double more = r.tau * std::log(r.accel_rel / kSteadyAccelFraction);
+      longer += fmt::format(": with a drag linear in v (dv/dt = g sin(alpha) - v/tau) the window gives tau ~ {:.3g} "
+                            "ms, so |dv/dt| falls to 0.1 g sin(alpha) about {:.3g} ms after the window's middle, at t "
+                            "~ {:.3g} s, and the terminal velocity would be ~ {:.3g} m/s",
+                            r.tau * 1e3, more * 1e3, 0.5 * (r.t0 + r.t1) + more, o.g_along * r.tau);
+    } else if (o.g_along > 0 && r.accel_rel >= 1) {
+      longer += ": no drag shows yet (it accelerates at g sin(alpha) or more)";
+    }
+    warnings.add(fmt::format("the slide is not steady over {}: the droplet is still accelerating, {}; {}: v is its "
+                             "mean velocity over the window, no steady velocity. A later --from does not help; {}",
+                             window_text, accel_text, criterion_text, longer));
+  } else if (r.state == SlidingState::decelerating) {
+    warnings.add(fmt::format("the slide is not steady over {}: the droplet is slowing down, {}; {}; its velocity over "
+                             "{} is {:.3g} m/s against the mean {:.3g} m/s: it may come to rest (pin); run longer to "
+                             "see whether it stops or slides on steadily",
+                             window_text, accel_text, criterion_text, last_text, r.v_end, r.v));
+  }
 
+  const bool steady = r.state == SlidingState::steady;
   std::printf("run: %s (%zu snapshots; window %.6g .. %.6g s, %zu snapshots)\n", run.dir.c_str(),
               r.series.size(), r.t0, r.t1, r.n_window);
   std::printf("downhill direction (%.4f, %.4f, %.4f), alpha = %.3g deg from the horizontal\n",
               o.direction.x, o.direction.y, o.direction.z, o.alpha_deg);
-  std::printf("%12s %8s %12s %12s %12s %12s\n", "time [s]", "n", "x [m]", "v_centroid", "v_particles", "v_cross");
+  if (o.contact_reach > 0) {
+    std::size_t air = 0;
+    for (const SlidingPoint& p : r.series) air += p.airborne;
+    std::printf("surface contact (a fluid particle within h = %.4g m of one of %zu solid particles): %zu of %zu "
+                "snapshots, %zu in the air\n",
+                reach, n_solids, r.series.size() - air, r.series.size(), air);
+  } else {
+    std::printf("surface contact: not checked (no solid particles in the snapshots)\n");
+  }
+  std::printf("%12s %8s %12s %12s %12s %12s %12s\n", "time [s]", "n", "x [m]", "v_centroid", "v_particles", "v_cross",
+              "gap [m]");
   for (const SlidingPoint& p : r.series)
-    std::printf("%12.6g %8zu %12.6g %12.5g %12.5g %12.5g\n", p.time, p.n, p.position, p.v_centroid,
-                p.v_particles, p.v_cross);
-  std::printf("steady velocity v: %.6g m/s (centroid fit %.6g m/s); drift dv/dt %.4g m/s^2 (%.3g of v over the window)\n",
-              r.v, r.v_centroid_fit, r.drift, r.drift_rel);
+    std::printf("%12.6g %8zu %12.6g %12.5g %12.5g %12.5g %12s\n", p.time, p.n, p.position, p.v_centroid,
+                p.v_particles, p.v_cross,
+                std::isnan(p.gap) ? "-" : p.airborne ? "in the air" : fmt::format("{:.4g}", p.gap).c_str());
+  std::printf("%s v: %.6g m/s (centroid fit %.6g m/s); drift dv/dt %.4g m/s^2 (%.3g of v over the window)\n",
+              steady ? "steady velocity" : "mean velocity over the window (not steady)", r.v, r.v_centroid_fit,
+              r.drift, r.drift_rel);
+  std::printf("state: %s; dv/dt over the window's later half %.4g m/s^2%s; velocity at the window's end %.6g m/s "
+              "(%s)\n",
+              to_string(r.state), r.drift_late,
+              o.g_along > 0 ? fmt::format(" (the larger of the two, {:.3g} g sin(alpha))", r.accel_rel).c_str() : "",
+              r.v_end, last_text.c_str());
   std::printf("V = N dx^3 (N = %zu): %.6g m^3; from the core density, N m0/rho_core: %.6g m^3\n", r.n_particles,
               r.volume, r.volume_measured);
-  std::printf("Ca = mu v/sigma (Eq. 4.29): %.6g; Bo = rho g V^(2/3)/sigma (Eq. 4.30): %.6g; Bo sin(alpha): %.6g\n",
-              r.Ca, r.Bo, r.Bo_sin_alpha);
+  std::printf("Ca = mu v/sigma (Eq. 4.29)%s: %.6g; Bo = rho g V^(2/3)/sigma (Eq. 4.30): %.6g; Bo sin(alpha): %.6g\n",
+              steady ? "" : ", of the mean velocity (not steady)", r.Ca, r.Bo, r.Bo_sin_alpha);
   std::printf("(sigma %.6g N/m, mu %.6g Pa s, rho %.6g kg/m^3, g %.6g m/s^2)\n", o.sigma, o.mu, o.rho, o.g);
 
   if (!c.csv.empty()) {
-    std::string t = "time,n,cx,cy,cz,position,v_centroid,v_particles,v_cross\n";
+    std::string t = "time,n,cx,cy,cz,position,v_centroid,v_particles,v_cross,gap,airborne\n";
     for (const SlidingPoint& p : r.series)
-      t += fmt::format("{},{},{},{},{},{},{},{},{}\n", num(p.time), p.n, num(p.centroid.x), num(p.centroid.y),
-                       num(p.centroid.z), num(p.position), num(p.v_centroid), num(p.v_particles), num(p.v_cross));
+      t += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", num(p.time), p.n, num(p.centroid.x), num(p.centroid.y),
+                       num(p.centroid.z), num(p.position), num(p.v_centroid), num(p.v_particles), num(p.v_cross),
+                       std::isfinite(p.gap) ? num(p.gap) : std::string(), std::isnan(p.gap) ? "" : p.airborne ? "1" : "0");
     write_file_atomic(c.csv, t);
   }
   if (!c.json.empty()) {
@@ -294,13 +375,18 @@ int analyze_sliding_cli(const SlidingCli& c) {
               {"v_centroid_fit", r.v_centroid_fit}, {"drift", r.drift}, {"drift_rel", r.drift_rel},
               {"n_particles", r.n_particles}, {"volume", r.volume}, {"volume_measured", jn(r.volume_measured)},
               {"Ca", r.Ca}, {"Bo", r.Bo}, {"Bo_measured", jn(r.Bo_measured)}, {"sin_alpha", r.sin_alpha},
-              {"Bo_sin_alpha", r.Bo_sin_alpha}};
+              {"Bo_sin_alpha", r.Bo_sin_alpha}, {"state", to_string(r.state)}, {"steady", steady},
+              {"v_end", r.v_end}, {"n_end", r.n_end}, {"drift_late", r.drift_late}, {"accel", r.accel},
+              {"g_along", o.g_along}, {"accel_rel", jn(r.accel_rel)}, {"drift_rel_max", jn(r.drift_rel_max)},
+              {"tau", jn(r.tau)}, {"contact_reach", o.contact_reach > 0 ? json(o.contact_reach) : json(nullptr)},
+              {"n_airborne", r.airborne_times.size()}};
     warnings.into(j);
     j["series"] = json::array();
     for (const SlidingPoint& p : r.series)
       j["series"].push_back({{"time", p.time}, {"n", p.n}, {"centroid", {p.centroid.x, p.centroid.y, p.centroid.z}},
                              {"position", p.position}, {"v_centroid", p.v_centroid},
-                             {"v_particles", jn(p.v_particles)}, {"v_cross", jn(p.v_cross)}});
+                             {"v_particles", jn(p.v_particles)}, {"v_cross", jn(p.v_cross)}, {"gap", jn(p.gap)},
+                             {"airborne", std::isnan(p.gap) ? json(nullptr) : json(p.airborne)}});
     write_file_atomic(c.json, json_text(j));
   }
   return 0;

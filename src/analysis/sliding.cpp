@@ -1,5 +1,6 @@
 #include "analysis/sliding.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
@@ -79,6 +80,88 @@ Vec3 periodic_centre(const std::vector<Vec3>& positions, const PeriodicLengths& 
   return c;
 }
 
+const char* to_string(SlidingState s) {
+  switch (s) {
+    case SlidingState::steady: return "steady";
+    case SlidingState::accelerating: return "accelerating";
+    case SlidingState::decelerating: return "decelerating";
+    case SlidingState::pinned: return "pinned";
+  }
+  return "?";
+}
+
+namespace {
+long cell_of(double x, double reach) { return long(std::floor(x / reach)); }
+}  // namespace
+
+std::size_t SolidProximity::bucket(long i, long j, long k) const {
+  const std::uint64_t h = std::uint64_t(i) * 73856093u ^ std::uint64_t(j) * 19349663u ^ std::uint64_t(k) * 83492791u;
+  return std::size_t(h % buckets_);
+}
+
+SolidProximity::SolidProximity(const std::vector<Vec3>& solids, double reach, const PeriodicLengths& p)
+    : reach_(reach), p_(p) {
+  if (!(reach > 0 && std::isfinite(reach)))
+    throw std::invalid_argument("solid proximity: the reach must be a finite number > 0");
+  pts_ = solids;
+  // On a periodic axis: into [lo, lo + L), and an image of each solid within reach of a face
+  // beyond the other face (per axis in turn, so the corners' images too).
+  for (int a = 0; a < 3; ++a) {
+    if (!(p.L[a] > 0)) continue;
+    const double L = p.L[a], lo = p.lo[a];
+    for (auto& r : pts_) r[a] -= L * std::floor((r[a] - lo) / L);
+    const std::size_t n = pts_.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec3 r = pts_[i];
+      if (r[a] - lo <= reach) {
+        r[a] += L;
+        pts_.push_back(r);
+      } else if (lo + L - r[a] <= reach) {
+        r[a] -= L;
+        pts_.push_back(r);
+      }
+    }
+  }
+  if (pts_.empty()) return;
+  buckets_ = 1;
+  while (buckets_ < 2 * pts_.size()) buckets_ *= 2;
+  start_.assign(buckets_ + 1, 0);
+  std::vector<std::size_t> key(pts_.size());
+  for (std::size_t i = 0; i < pts_.size(); ++i) {
+    key[i] = bucket(cell_of(pts_[i].x, reach), cell_of(pts_[i].y, reach), cell_of(pts_[i].z, reach));
+    ++start_[key[i] + 1];
+  }
+  for (std::size_t b = 0; b < buckets_; ++b) start_[b + 1] += start_[b];
+  index_.resize(pts_.size());
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (std::size_t i = 0; i < pts_.size(); ++i) index_[fill[key[i]]++] = std::uint32_t(i);
+}
+
+double SolidProximity::nearest(const std::vector<Vec3>& points) const {
+  double best2 = reach_ * reach_;
+  bool found = false;
+  for (Vec3 q : points) {
+    for (int a = 0; a < 3; ++a)
+      if (p_.L[a] > 0) q[a] -= p_.L[a] * std::floor((q[a] - p_.lo[a]) / p_.L[a]);
+    if (pts_.empty()) break;
+    const long ci = cell_of(q.x, reach_), cj = cell_of(q.y, reach_), ck = cell_of(q.z, reach_);
+    for (long i = ci - 1; i <= ci + 1; ++i)
+      for (long j = cj - 1; j <= cj + 1; ++j)
+        for (long k = ck - 1; k <= ck + 1; ++k) {
+          const std::size_t b = bucket(i, j, k);
+          for (std::uint32_t m = start_[b]; m < start_[b + 1]; ++m) {
+            const Vec3 d = pts_[index_[m]] - q;
+            const double d2 = dot(d, d);
+            if (d2 <= best2) {
+              best2 = d2;
+              found = true;
+            }
+          }
+        }
+  }
+  return found ? std::sqrt(best2) : std::numeric_limits<double>::infinity();
+}
+
 bool downhill_from_gravity(Vec3 g, Vec3 normal, Vec3& direction, double& alpha_deg) {
   const double gn = norm(g), nn = norm(normal);
   if (!(gn > 0 && nn > 0)) return false;
@@ -127,8 +210,19 @@ SlidingResult analyze_sliding(const std::vector<SlidingSample>& samples, const S
   std::vector<double> tw, xw, vw;
   const SlidingSample* first = nullptr;
   bool all_velocity = true;
+  std::vector<std::size_t> win;  // (the window's snapshots)
+  std::size_t n_range = 0;       // (snapshots in [t_from, t_to], in the air or not)
   for (std::size_t k = 0; k < n; ++k) {
+    // (NaN: not known, taken as on the surface; +inf: no solid within reach)
+    r.series[k].gap = samples[k].gap;
+    r.series[k].airborne = o.contact_reach > 0 && samples[k].gap > o.contact_reach;
     if (samples[k].time < o.t_from || samples[k].time > o.t_to) continue;
+    ++n_range;
+    if (r.series[k].airborne) {
+      r.airborne_times.push_back(samples[k].time);
+      continue;
+    }
+    win.push_back(k);
     if (!first) first = &samples[k];
     all_velocity = all_velocity && samples[k].has_velocity;
     tw.push_back(samples[k].time);
@@ -141,12 +235,17 @@ SlidingResult analyze_sliding(const std::vector<SlidingSample>& samples, const S
                                : from     ? fmt::format(" in the time window from t = {} s on", o.t_from)
                                : to       ? fmt::format(" in the time window up to t = {} s", o.t_to)
                                           : std::string();
+    if (!r.airborne_times.empty())
+      throw std::runtime_error(fmt::format(
+          "sliding droplet: {} of the {} snapshot{} with fluid{} show{} the droplet on the surface (a fluid particle "
+          "within {:.4g} m of a solid); need at least two: at t = {:.6g} .. {:.6g} s it is in the air (falling, "
+          "not landed yet); take a window after it lands, or run on",
+          tw.size(), n_range, n_range == 1 ? "" : "s", window, tw.size() == 1 ? "s" : "", o.contact_reach,
+          r.airborne_times.front(), r.airborne_times.back()));
     throw std::runtime_error(fmt::format("sliding droplet: {} snapshot{} with fluid{}; need at least two",
                                          tw.size(), tw.size() == 1 ? "" : "s", window));
   }
-  for (std::size_t k = 0; k < n; ++k)
-    if (samples[k].time >= o.t_from && samples[k].time <= o.t_to)
-      vw.push_back(all_velocity ? r.series[k].v_particles : r.series[k].v_centroid);
+  for (std::size_t k : win) vw.push_back(all_velocity ? r.series[k].v_particles : r.series[k].v_centroid);
   r.n_window = tw.size();
   r.t0 = tw.front();
   r.t1 = tw.back();
@@ -156,6 +255,36 @@ SlidingResult analyze_sliding(const std::vector<SlidingSample>& samples, const S
   r.v_centroid_fit = least_squares_slope(tw, xw);
   r.drift = least_squares_slope(tw, vw);
   r.drift_rel = r.v != 0 ? r.drift * (r.t1 - r.t0) / r.v : 0;
+
+  // The steadiness test (the top of sliding.hpp).
+  {
+    const double mid = 0.5 * (r.t0 + r.t1);
+    std::vector<double> tl, vl;
+    for (std::size_t i = 0; i < tw.size(); ++i)
+      if (tw[i] >= mid) {
+        tl.push_back(tw[i]);
+        vl.push_back(vw[i]);
+      }
+    r.drift_late = tl.size() >= 2 ? least_squares_slope(tl, vl) : r.drift;
+    r.accel = std::abs(r.drift_late) > std::abs(r.drift) ? r.drift_late : r.drift;
+    r.n_end = std::max<std::size_t>(1, (vw.size() + 3) / 4);
+    double ve = 0;
+    for (std::size_t i = vw.size() - r.n_end; i < vw.size(); ++i) ve += vw[i];
+    r.v_end = ve / double(r.n_end);
+    const double T = r.t1 - r.t0, dx = std::cbrt(o.particle_volume);
+    r.drift_rel_max = r.v != 0 ? std::abs(r.accel) * T / std::abs(r.v) : INFINITY;
+    if (o.g_along > 0) {
+      r.accel_rel = r.accel / o.g_along;
+      if (r.accel > 0 && r.accel < o.g_along) r.tau = r.v / (o.g_along - r.accel);
+    }
+    r.moves_little = std::abs(r.v) * T < 0.5 * dx;
+    if (r.moves_little || std::abs(r.v_end) <= kStoppedFraction * std::abs(r.v))
+      r.state = SlidingState::pinned;
+    else if (r.drift_rel_max <= kSteadyDriftRel && !(o.g_along > 0 && std::abs(r.accel) > kSteadyAccelFraction * o.g_along))
+      r.state = SlidingState::steady;
+    else
+      r.state = r.accel > 0 ? SlidingState::accelerating : SlidingState::decelerating;
+  }
 
   r.n_particles = first->n;
   r.volume = double(first->n) * o.particle_volume;
