@@ -11,7 +11,8 @@
 #      --from; a droplet that slides, then comes to rest: pinned, not "steady velocity";
 #  (4) too few snapshots in the window: no "[-inf, inf]", the run's time range;
 #  (5) a falling droplet (no fluid particle within h of the floor's solids): its snapshots are
-#      left out of the window with a warning.
+#      left out of the window with a warning;
+#  (6) unit slips: --sigma in mN/m, --mu in mPa s, --alpha off the run's gravity.
 #
 # Usage (ctest does this): bash tests/cli_analyze_sliding_messages_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -171,5 +172,21 @@ expect_error air "sliding droplet: 1 of the 4 snapshots with fluid in the time w
   "at t = 0 .. 0.002 s it is in the air" -- A sliding fall --to 3e-3
 # no solids in the snapshots: not checked, said on stdout
 grep -q "^surface contact: not checked (no solid particles in the snapshots)" down.out || fail "(5) down: $(cat down.out)"
+
+step "(6) unit slips: --sigma, --mu, --alpha"
+expect_rc 0 sigma A sliding tilted --sigma 73.14 --json sigma.json
+err_has sigma "pfsph: warning: --sigma 73.14 N/m lies outside 0.001 .. 1 N/m" "(73.14 mN/m would be 0.07314 N/m)"
+json_warning sigma.json "--sigma 73.14 N/m lies outside"
+expect_rc 0 mu A sliding tilted --mu 1.296
+err_has mu "pfsph: warning: --mu 1.296 Pa s is 1296 times the run's fluid.mu = 0.001 Pa s (tilted/run.json) (--mu is in Pa s: a value in mPa s?)"
+expect_rc 0 mu20 A sliding tilted --mu 20
+err_has mu20 "mu = 20 Pa s (--mu) lies outside 1e-5 .. 10 Pa s" "(20 mPa s would be 0.02 Pa s)"
+expect_rc 0 mu-run A sliding tilted --mu 1e-3
+no_warning mu-run
+expect_rc 0 alpha A sliding tilted --alpha 0.5 --json alpha.json
+err_has alpha "pfsph: warning: --alpha 0.5 deg disagrees with the run's gravity: gravity (4.905, -8.49571, 0) m/s^2 in tilted/run.json gives alpha = 30 deg" \
+  "(--alpha is in degrees: 0.5 rad would be 28.65 deg)" "use --alpha's 0.5 deg"
+expect_rc 0 alpha30 A sliding tilted --alpha 30.5
+no_warning alpha30
 
 echo "PASS: cli_analyze_sliding_messages"

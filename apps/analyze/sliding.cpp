@@ -237,6 +237,39 @@ int analyze_sliding_cli(const SlidingCli& c) {
   o.alpha_deg = std::isfinite(c.alpha) ? c.alpha : alpha_run;
   // The drive of the slide, for the steadiness test: the run's gravity along e.
   o.g_along = gn > 0 ? std::max(0.0, dot(o.direction, gvec)) : 0;
+  // Unit slips: sigma in mN/m, mu in mPa s, alpha in radians or from another run; each is used as
+  // given, with a warning.
+  if (!(o.sigma >= 1e-3 && o.sigma <= 1))
+    warnings.add(fmt::format("--sigma {:g} N/m lies outside 0.001 .. 1 N/m, the range of liquids' surface tensions "
+                             "(water 0.0728 N/m): sigma is in N/m{}; Ca and Bo are computed with it as given",
+                             o.sigma,
+                             o.sigma > 1 ? fmt::format(" ({:g} mN/m would be {:g} N/m)", o.sigma, o.sigma * 1e-3)
+                                         : std::string()));
+  if (!(o.mu >= 1e-5 && o.mu <= 10))
+    warnings.add(fmt::format("mu = {:g} Pa s ({}) lies outside 1e-5 .. 10 Pa s (water 1.0e-3 Pa s): mu is in Pa s{}; "
+                             "Ca is computed with it as given",
+                             o.mu, std::isfinite(c.mu) ? std::string("--mu") : "fluid.mu in " + then.json_path,
+                             o.mu > 10 ? fmt::format(" ({:g} mPa s would be {:g} Pa s)", o.mu, o.mu * 1e-3)
+                                       : std::string()));
+  // (a --mu other than the run's: Ca = mu v/sigma of another fluid than the one simulated)
+  if (const double mu_run = case_number_at(then, "fluid", "mu", t_case, NAN);
+      std::isfinite(c.mu) && std::isfinite(mu_run) && std::abs(c.mu / mu_run - 1) > 0.1) {
+    const double ratio = c.mu / mu_run;
+    warnings.add(fmt::format("--mu {:g} Pa s is {:.4g} times the run's fluid.mu = {:g} Pa s ({}){}: Ca = mu v/sigma "
+                             "uses --mu's",
+                             c.mu, ratio, mu_run, then.json_path,
+                             ratio > 300 && ratio < 3000 ? " (--mu is in Pa s: a value in mPa s?)" : ""));
+  }
+  if (std::isfinite(c.alpha) && gn > 0 && std::abs(c.alpha - alpha_run) > 1)
+    warnings.add(fmt::format("--alpha {:g} deg disagrees with the run's gravity: {} gives alpha = {:.4g} deg along the "
+                             "downhill direction ({:.4g}, {:.4g}, {:.4g}){}; sin(alpha) and Bo sin(alpha) use --alpha's "
+                             "{:g} deg",
+                             c.alpha, g_text, alpha_run, o.direction.x, o.direction.y, o.direction.z,
+                             c.alpha <= M_PI / 2 + 1e-9
+                                 ? fmt::format(" (--alpha is in degrees: {:g} rad would be {:.4g} deg)", c.alpha,
+                                               c.alpha * 180 / M_PI)
+                                 : std::string(),
+                             c.alpha));
   // Without gravity Bo is 0 (and alpha, unless given): a droplet that slides, driven otherwise,
   // or a run whose gravity was meant to be set.
   if (!(o.g > 0))
