@@ -247,6 +247,25 @@ TEST(CaseFile, FluidWithoutCohesionIsWarnedOf) {
   EXPECT_EQ(load_case(write_case("no_s_ff", kBase), {"physics.pairwise_force=false"}).warnings.size(), 0u);
 }
 
+// A gravity in mm/s^2 ([0, -9810, 0]): |g| above 1000 m/s^2 (about 100 g) is warned of, naming
+// gravity.g, also as a point of its schedule; a scaled gravity such as the droplet-sliding
+// study's 10 g (98.1 m/s^2) is not.
+TEST(CaseFile, GravityInMillimetresPerSecondSquaredIsWarnedOf) {
+  const std::string path = write_case("gravity_units", kCohesive);
+  EXPECT_TRUE(load_case(path).warnings.empty());
+  EXPECT_TRUE(load_case(path, {"gravity.g=[0.0, -98.1, 0.0]"}).warnings.empty());
+  const CaseConfig c = load_case(path, {"gravity.g=[0.0, -9810.0, 0.0]"});
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_HAS(c.warnings[0], "gravity.g: |g| = 9810 m/s^2 is above 1000 m/s^2");
+  EXPECT_HAS(c.warnings[0], "mm/s^2");
+  const CaseConfig s =
+      load_case(path, {"gravity.g={ schedule = [[0.0, [0.0, -9.81, 0.0]], [1e-3, [0.0, -9810.0, 0.0]]] }"});
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_HAS(s.warnings[0], "gravity.g: |g| = 9810 m/s^2 (the largest point of its schedule)");
+  EXPECT_TRUE(load_case(path, {"gravity.g={ schedule = [[0.0, [0.0, -9.81, 0.0]], [1e-3, [49.05, -84.96, 0.0]]] }"})
+                  .warnings.empty());
+}
+
 // Keys a switched-off term does not use are legal (a --set turns a term off for a trial) but
 // said: run and check print CaseConfig::warnings.
 TEST(CaseFile, KeysWithoutEffectAreWarnedOf) {

@@ -2035,6 +2035,21 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
                                   "of a saturated particle is rho0 |g| S_s (Eq. 6.1), which is 0 without it",
                                   m.name));
     }
+    // A gravity in mm/s^2 or cm/s^2 ([0, -9810, 0]): |g| above 1000 m/s^2, about 100 g, is warned
+    // of; a scaled gravity of a few g (the droplet-sliding study's 10 g = 98.1 m/s^2) is not.
+    double g_most = norm(c.g);
+    const bool scheduled = !c.g_schedule[0].empty();
+    for (std::size_t k = 0; scheduled && k < c.g_schedule[0].size() && k < c.g_schedule[1].size() &&
+                            k < c.g_schedule[2].size();
+         ++k)
+      g_most = std::max(g_most, norm(Vec3{c.g_schedule[0][k].second, c.g_schedule[1][k].second,
+                                          c.g_schedule[2][k].second}));
+    if (g_most > 1000)
+      c.warnings.push_back(fmt::format(
+          "{}: gravity.g: |g| = {:g} m/s^2{} is above 1000 m/s^2 (about 100 g; the Earth's is 9.81): gravity.g is in "
+          "m/s^2, so a value in mm/s^2 or cm/s^2 is the likely slip (a scaled gravity of a few g, e.g. the "
+          "droplet-sliding study's 10 g = 98.1 m/s^2, is fine)",
+          t.where("g"), g_most, scheduled ? " (the largest point of its schedule)" : ""));
   }
   read_time(top, c);
   warn_fixed_dt(c);
