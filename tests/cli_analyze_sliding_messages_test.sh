@@ -12,7 +12,8 @@
 #  (4) too few snapshots in the window: no "[-inf, inf]", the run's time range;
 #  (5) a falling droplet (no fluid particle within h of the floor's solids): its snapshots are
 #      left out of the window with a warning;
-#  (6) unit slips: --sigma in mN/m, --mu in mPa s, --alpha off the run's gravity.
+#  (6) unit slips: --sigma in mN/m, --mu in mPa s, --alpha off the run's gravity;
+#  (7) the Example of docs/case-format.md: its droplet starts on the incline (within h).
 #
 # Usage (ctest does this): bash tests/cli_analyze_sliding_messages_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -188,5 +189,16 @@ err_has alpha "pfsph: warning: --alpha 0.5 deg disagrees with the run's gravity:
   "(--alpha is in degrees: 0.5 rad would be 28.65 deg)" "use --alpha's 0.5 deg"
 expect_rc 0 alpha30 A sliding tilted --alpha 30.5
 no_warning alpha30
+
+step "(7) the Example of docs/case-format.md starts with the droplet on its incline"
+# (it was 0.56 mm above it and spent 11 of its 20 ms in the air: analyze sliding averaged the fall)
+awk '/^## Example/{f=1} f&&/^```toml/{g=1;next} g&&/^```/{exit} g' "$SRC/docs/case-format.md" > example.toml
+grep -q 'name = "incline-sine"' example.toml || fail "(7) no Example in docs/case-format.md: $(head -3 example.toml)"
+expect_rc 0 example-check "$PFSPH" check example.toml
+expect_rc 0 example-run "$PFSPH" run example.toml --out example --threads 1 --quiet --set time.max_steps=2 --set time.end=0 \
+  --set output.snapshot_every=1e-9
+expect_rc 0 example A sliding example
+grep -q "^surface contact (a fluid particle within h = 0.000171 m of one of [0-9]* solid particles): 3 of 3 snapshots, 0 in the air" example.out ||
+  fail "(7) the Example's droplet: $(cat example.out)"
 
 echo "PASS: cli_analyze_sliding_messages"
