@@ -327,3 +327,114 @@ TEST(ContactAngle, DropletExtent) {
   EXPECT_DOUBLE_EQ(contact_angle_droplet(more, options()).top, hi);
   EXPECT_EQ(contact_angle_droplet({}, options()).n, 0u);
 }
+
+namespace {
+
+// Lattice sites (spacing dx, at (i + 1/2) dx on every axis, y = (j + 1/2) dx above the surface
+// y = 0) inside a sphere of radius R centred at (cx, -R cos theta, cz): a cap of angle theta.
+std::vector<Vec3> cap_at(double cx, double cz, double R, double theta_deg, double dx) {
+  const double yc = -R * std::cos(theta_deg * kPi / 180.0);
+  std::vector<Vec3> pts;
+  const int n = static_cast<int>(R / dx) + 2;
+  const int ic = static_cast<int>(std::floor(cx / dx)), kc = static_cast<int>(std::floor(cz / dx));
+  for (int i = ic - n; i <= ic + n; ++i)
+    for (int j = 0; j <= 2 * n; ++j)
+      for (int k = kc - n; k <= kc + n; ++k) {
+        const Vec3 p{(i + 0.5) * dx, (j + 0.5) * dx, (k + 0.5) * dx};
+        const Vec3 r = p - Vec3{cx, yc, cz};
+        if (dot(r, r) < R * R) pts.push_back(p);
+      }
+  return pts;
+}
+
+// Points into the periodic box [lo, lo + L) on the axes with L > 0.
+void wrap_into(std::vector<Vec3>& pts, const PeriodicLengths& per) {
+  for (Vec3& p : pts)
+    for (int a = 0; a < 3; ++a)
+      if (per.L[a] > 0) p[a] -= per.L[a] * std::floor((p[a] - per.lo[a]) / per.L[a]);
+}
+
+}  // namespace
+
+// The review's case: x and z periodic, 4 mm in x; droplet A, a 90 deg cap of R = 1.05 mm centred
+// on the x face, and droplet B, a 60 deg cap of R = 1.3 mm elsewhere in z, together cover the
+// whole x period. The fluid as a whole leaves no gap along x, so unwrapping it moved nothing and
+// the non-periodic clusters cut A in two: B was measured (58 deg). A is the largest droplet
+// (minimum-image clusters) and is measured whole, as alone.
+TEST(ContactAngle, PeriodicDropletBesideFluidCoveringThePeriod) {
+  constexpr double dx = 1e-4;
+  PeriodicLengths per;
+  per.L[0] = 4e-3, per.lo[0] = -2e-3;
+  per.L[2] = 8e-3, per.lo[2] = -4e-3;
+  auto a = cap_at(2e-3, 0, 1.05e-3, 90, dx);  // (centred on the face x = +-2 mm)
+  auto b = cap_at(0, 2.6e-3, 1.3e-3, 60, dx);
+  wrap_into(a, per);
+  ASSERT_GT(a.size(), b.size());
+  auto both = a;
+  both.insert(both.end(), b.begin(), b.end());
+  ContactAngleOptions o;
+  o.dx = dx;
+  o.periodic = per;
+  const ContactAngle alone = measure_contact_angle(a, o);
+  const ContactAngle m = measure_contact_angle(both, o);
+  EXPECT_NEAR(alone.theta_mean_deg, 90, 3);
+  EXPECT_NEAR(m.theta_x_deg, alone.theta_x_deg, 1e-6);
+  EXPECT_NEAR(m.theta_z_deg, alone.theta_z_deg, 1e-6);
+  EXPECT_EQ(m.n_surface_x, alone.n_surface_x);
+  EXPECT_FALSE(m.fills_x || m.fills_z);
+  const ContactAngleDroplet d = contact_angle_droplet(both, o);
+  EXPECT_EQ(d.n, a.size());
+  EXPECT_NEAR(std::abs(d.centroid.x), 2e-3, 1e-9);  // (on the face, inside the domain)
+}
+
+// A 60 deg ridge along a periodic z fills the period: the zy-plane has no outline (it fitted
+// 6.25 deg, a radius larger than the domain, and a mean of 31.6 deg without a word). Its angle is
+// NaN, the mean is the xy-plane's alone, epsilon NaN; along x the same with the axes swapped; a
+// film filling both axes has no contact angle.
+TEST(ContactAngle, RidgeAlongPeriodicAxisHasNoAngleInThatPlane) {
+  constexpr double dx = 1e-4, R = 1e-3, L = 3.2e-3;
+  for (int along : {2, 0}) {
+    PeriodicLengths per;
+    per.L[0] = per.L[2] = L;
+    per.lo[0] = per.lo[2] = -0.5 * L;
+    std::vector<Vec3> ridge;
+    for (int i = 0; i < 32; ++i)
+      for (int j = 0; j < 10; ++j)
+        for (int k = 0; k < 32; ++k) {
+          const Vec3 p{-0.5 * L + (i + 0.5) * dx, (j + 0.5) * dx, -0.5 * L + (k + 0.5) * dx};
+          const double s = along == 2 ? p.x : p.z;  // across the ridge
+          if (s * s + (p.y + 0.5 * R) * (p.y + 0.5 * R) < R * R) ridge.push_back(p);  // 60 deg
+        }
+    ContactAngleOptions o;
+    o.dx = dx;
+    o.periodic = per;
+    const ContactAngle a = measure_contact_angle(ridge, o);
+    const double across = along == 2 ? a.theta_x_deg : a.theta_z_deg;
+    const double lost = along == 2 ? a.theta_z_deg : a.theta_x_deg;
+    EXPECT_EQ(a.fills_z, along == 2);
+    EXPECT_EQ(a.fills_x, along == 0);
+    EXPECT_NEAR(across, 60, 4) << along;  // (56.9: a coarse ridge, R = 10 dx)
+    EXPECT_TRUE(std::isnan(lost)) << lost;
+    EXPECT_EQ(a.theta_mean_deg, across);
+    EXPECT_TRUE(std::isnan(a.epsilon_deg));
+    EXPECT_TRUE(std::isnan(along == 2 ? a.base_radius_z : a.base_radius_x));
+    EXPECT_EQ(along == 2 ? a.n_surface_z : a.n_surface_x, 0u);
+    EXPECT_NEAR(along == 2 ? a.base_radius_x : a.base_radius_z, R * std::sin(kPi / 3), 2 * dx);
+  }
+  PeriodicLengths per;
+  per.L[0] = per.L[2] = L;
+  per.lo[0] = per.lo[2] = -0.5 * L;
+  std::vector<Vec3> film;
+  for (int i = 0; i < 32; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 32; ++k) film.push_back({-0.5 * L + (i + 0.5) * dx, (j + 0.5) * dx, -0.5 * L + (k + 0.5) * dx});
+  ContactAngleOptions o;
+  o.dx = dx;
+  o.periodic = per;
+  try {
+    measure_contact_angle(film, o);
+    FAIL() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("fills the periodic domain along both x and z"), std::string::npos) << e.what();
+  }
+}

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # End to end: the single-snapshot analyses on droplets where the answer is known, and their
 # outputs. contact-angle and droplet-pressure on a droplet straddling a periodic face give what
-# they give away from it; droplet-pressure measures the largest droplet and says how many fluid
+# they give away from it, and not on a closed domain; a ridge along a periodic axis has no angle
+# in the plane along it (null / nan, warned of); droplet-pressure measures the largest droplet and says how many fluid
 # particles it left out; the column bins do not depend on the particles' order; outputs that
 # are files of the run directory are refused; CSV fields with a comma are quoted; an inclined
 # surface is warned about; a failed fit names surface y and --surface-y.
@@ -98,6 +99,10 @@ snap("two.vtu", one + two, [])
 # a wall rising to y = 0.95 mm beside the cap: "the top of all solids" is its top
 wall = [(site(30), (j + 0.5) * dx, site(k)) for j in range(10) for k in range(n)]
 snap("wall.vtu", c, slab + wall)
+# a 60 deg ridge along the periodic z (R = 1 mm, its axis 0.5 mm below the surface): it fills the period
+ridge = [(site(i), (j + 0.5) * dx, site(k)) for i in range(n) for j in range(10) for k in range(n)
+         if site(i) ** 2 + ((j + 0.5) * dx + 0.5e-3) ** 2 < 1e-3 ** 2]
+snap("ridge.vtu", ridge)
 PY
 /usr/bin/python3 make.py
 
@@ -114,12 +119,33 @@ for k in theta_x_deg theta_z_deg base_radius_x; do
   same "ca-periodic-$k" "$(num cap.json $k)" "$(num wrapped.json $k)" 1e-6
 done
 same ca-90 "$(num cap.json theta_mean_deg)" 90 3
-# (a closed domain does not unwrap: the halves are two droplets)
-A contact-angle cap_wrapped.vtu --case closed.toml --json closed.json > closed.log 2>&1 || true
-if [[ -s closed.json ]] && /usr/bin/python3 -c "import sys; sys.exit(abs(float(sys.argv[1]) - float(sys.argv[2])) >= 1)" \
+# (a closed domain does not unwrap: the quarters are four droplets, and the one measured, a quarter
+# cap, fits another angle, ~161 deg. The command must succeed and write its JSON: a missing file
+# passed before.)
+rc=0
+A contact-angle cap_wrapped.vtu --case closed.toml --json closed.json > closed.log 2>&1 || rc=$?
+if [[ $rc -ne 0 || ! -s closed.json ]]; then
+  bad ca-closed "exit $rc, closed.json $( [[ -s closed.json ]] && echo written || echo missing): $(cat closed.log)"
+elif /usr/bin/python3 -c "import sys; sys.exit(0 if abs(float(sys.argv[1]) - float(sys.argv[2])) >= 1 else 1)" \
     "$(num closed.json theta_x_deg)" "$(num cap.json theta_x_deg)"; then
+  ok ca-closed
+else
   bad ca-closed "a closed domain gave the periodic answer"
 fi
+# 1b. a ridge along the periodic z fills the period: no angle in the zy-plane (null / nan, warned of),
+# theta_mean the xy-plane's alone
+A contact-angle ridge.vtu --case per.toml --json ridge.json --csv ridge.csv > ridge.log 2> ridge.err
+/usr/bin/python3 - <<'PY' && ok ca-ridge || bad ca-ridge "$(cat ridge.log ridge.err ridge.csv)"
+import csv, json
+j = json.load(open("ridge.json"))
+assert j["theta_z_deg"] is None and j["epsilon_deg"] is None and j["R_z"] is None, j
+assert abs(j["theta_x_deg"] - 60) < 4 and j["theta_mean_deg"] == j["theta_x_deg"], j
+assert "fills the periodic domain along z" in j["warning"], j
+row = dict(zip(*csv.reader(open("ridge.csv"))))
+assert row["theta_z_deg"] == "nan" and row["epsilon_deg"] == "nan" and float(row["theta_x_deg"]) == j["theta_x_deg"], row
+PY
+grep -q "theta_z: n/a (the droplet fills the periodic z" ridge.log && grep -q "warning: the droplet fills the periodic domain along z" ridge.err \
+  && ok ca-ridge-text || bad ca-ridge-text "$(cat ridge.log ridge.err)"
 # 2. the run-directory mode too
 mkdir -p run/snapshots && cp per.toml run/case.toml && cp cap_wrapped.vtu run/snapshots/snap_000000.vtu
 printf '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n<Collection>\n<DataSet timestep="0" group="" part="0" file="snapshots/snap_000000.vtu"/>\n</Collection>\n</VTKFile>\n' > run/snapshots.pvd

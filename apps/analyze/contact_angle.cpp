@@ -108,6 +108,28 @@ std::string failure_text(const FitFailure& f, double surface_y, bool given, cons
 }
 
 
+// A droplet that fills the period along a horizontal axis (a ridge or film across the periodic
+// domain): the plane along that axis is not fitted; empty otherwise.
+std::string fills_period_text(const ContactAngle& a) {
+  if (!a.fills_x && !a.fills_z) return "";
+  const char axis = a.fills_x ? 'x' : 'z';
+  return fmt::format("the droplet fills the periodic domain along {} (a ridge or film across it): it has no outline in "
+                     "the {}y-plane, so theta_{} is not measured (null in the JSON, nan in the CSV) and theta_mean is "
+                     "theta_{} alone, with no epsilon",
+                     axis, axis, axis, a.fills_x ? 'z' : 'x');
+}
+
+// A length for the text, "n/a" where the plane was not fitted.
+std::string num4(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "n/a"; }
+
+// One plane's line of the one-snapshot text.
+void print_plane(char axis, double theta, std::size_t n, double R, bool fills) {
+  if (fills)
+    std::printf("theta_%c: n/a (the droplet fills the periodic %c: no %cy-plane outline)\n", axis, axis, axis);
+  else
+    std::printf("theta_%c: %.2f deg (%cy-plane, %zu outline particles, R = %.4g m)\n", axis, theta, axis, n, R);
+}
+
 }  // namespace
 
 int analyze_contact_angle(const std::string& snap_path, const std::string& case_path, double surface_y,
@@ -150,6 +172,7 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
   }
   Warnings warnings;
   warnings.add(inclined);
+  warnings.add(fills_period_text(a));
   // A given plane far (more than 3 h) from the solids under the droplet, or, without solids under
   // it, far below its lowest point: not the surface the droplet sits on.
   if (surface_given) {
@@ -178,12 +201,15 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
         "over the run)");
   std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
   std::printf("surface y: %.6g m\n", o.surface_y);
-  std::printf("theta_x: %.2f deg (xy-plane, %zu outline particles, R = %.4g m)\n", a.theta_x_deg,
-              a.n_surface_x, a.fit_x.R);
-  std::printf("theta_z: %.2f deg (zy-plane, %zu outline particles, R = %.4g m)\n", a.theta_z_deg,
-              a.n_surface_z, a.fit_z.R);
-  std::printf("theta_mean: %.2f deg, epsilon: %.2f deg\n", a.theta_mean_deg, a.epsilon_deg);
-  std::printf("base radius: x %.4g m, z %.4g m; height %.4g m\n", a.base_radius_x, a.base_radius_z, a.height);
+  print_plane('x', a.theta_x_deg, a.n_surface_x, a.fit_x.R, a.fills_x);
+  print_plane('z', a.theta_z_deg, a.n_surface_z, a.fit_z.R, a.fills_z);
+  if (a.fills_x || a.fills_z)
+    std::printf("theta_mean: %.2f deg (theta_%c alone), epsilon: n/a\n", a.theta_mean_deg, a.fills_x ? 'z' : 'x');
+  else
+    std::printf("theta_mean: %.2f deg, epsilon: %.2f deg\n", a.theta_mean_deg, a.epsilon_deg);
+  std::printf("base radius: x %s m, z %s m; height %.4g m\n", num4(a.base_radius_x).c_str(),
+              num4(a.base_radius_z).c_str(), a.height);
+  // (a plane not fitted: its NaN numbers are null in the JSON, nan in the CSV)
   nlohmann::json j = {{"snapshot", snap_path}, {"time", s.time},  {"surface_y", o.surface_y},
                       {"theta_x_deg", a.theta_x_deg}, {"theta_z_deg", a.theta_z_deg},
                       {"theta_mean_deg", a.theta_mean_deg}, {"epsilon_deg", a.epsilon_deg},
@@ -255,6 +281,8 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   nlohmann::json rows = nlohmann::json::array();
   std::vector<double> wt, wtheta;  // the window's times and mean angles
   std::size_t skipped = 0, not_touching = 0, no_fluid = 0;
+  std::size_t fills_count = 0;  // (snapshots with the droplet filling the period along x or z)
+  std::string fills_first;      // (the first one's warning)
   double w_first = NAN, w_last = NAN;  // the window's snapshot times
   FitFailure last_failure;              // (the last snapshot without a fit)
   double last_failure_t = NAN;
@@ -290,7 +318,11 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
       std::printf("%10.6g (no fit: %s)\n", s.time, last_failure.reason.c_str());
       continue;
     }
-    const double base = 0.5 * (a.base_radius_x + a.base_radius_z);
+    // (a plane not fitted, the droplet filling the period along its axis: NaN there, the other plane's alone)
+    const double base = a.fills_x ? a.base_radius_z : a.fills_z ? a.base_radius_x : 0.5 * (a.base_radius_x + a.base_radius_z);
+    if (a.fills_x || a.fills_z) {
+      if (fills_count++ == 0) fills_first = fills_period_text(a);
+    }
     std::printf("%10.6g %9.2f %9.2f %10.2f %8.2f %11.5g %11.5g", s.time, a.theta_x_deg, a.theta_z_deg,
                 a.theta_mean_deg, a.epsilon_deg, base, a.height);
     std::string line = fmt::format("{},{},{},{},{},{},{},{}", num(s.time), num(a.theta_x_deg), num(a.theta_z_deg),
@@ -321,6 +353,9 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     wt.push_back(s.time);
     wtheta.push_back(a.theta_mean_deg);
   }
+  if (fills_count > 0)
+    warnings.add(fills_count > 1 ? fmt::format("{} (at the first of {} snapshots that gave it)", fills_first, fills_count)
+                                 : fills_first);
   if (wt.empty()) {
     const std::string window_times =
         in_window == 1 ? fmt::format("t = {:.6g} s", w_first) : fmt::format("t = {:.6g} .. {:.6g} s", w_first, w_last);

@@ -58,21 +58,6 @@ double circle_cost(const std::vector<std::array<double, 2>>& q, double a, double
 
 // ---- droplet cluster -------------------------------------------------------------------------
 
-// Indices of the largest cluster of points linked by distance <= link (analysis/clusters.hpp;
-// on a tie, the cluster that appears first).
-std::vector<std::size_t> largest_cluster(const std::vector<Vec3>& pts, double link) {
-  const Clusters c = find_clusters(pts, link);
-  std::uint32_t best = 0;
-  for (std::uint32_t k = 1; k < c.count(); ++k)
-    if (c.size[k] > c.size[best]) best = k;
-  std::vector<std::size_t> out;
-  if (c.count() == 0) return out;
-  out.reserve(c.size[best]);
-  for (std::size_t i = 0; i < pts.size(); ++i)
-    if (c.label[i] == best) out.push_back(i);
-  return out;
-}
-
 // ---- outline of one slice ----------------------------------------------------------------------
 
 // Outline particles of a 2-D blob given as (horizontal s, up u) points, all with u >= u0:
@@ -117,15 +102,17 @@ struct PlaneResult {
 };
 
 // One vertical plane: horizontal axis `ah`, slicing axis `as`, up axis `au`.
-PlaneResult measure_plane(const std::vector<Vec3>& pts, const std::vector<std::size_t>& drop,
-                          int ah, int as, int au, double cs, double bin_origin,
-                          const ContactAngleOptions& opt, double half_width, double min_h,
+// `slice_period`: the period along the slicing axis where the droplet fills it (a ridge along
+// it: the slice's distance is the minimum image), else 0.
+PlaneResult measure_plane(const std::vector<Vec3>& drop, int ah, int as, int au, double cs, double bin_origin,
+                          double slice_period, const ContactAngleOptions& opt, double half_width, double min_h,
                           double offset, const char* plane_name) {
   const double u0 = opt.surface_y + min_h;
   std::vector<std::array<double, 2>> q;
-  for (std::size_t i : drop) {
-    const Vec3& p = pts[i];
-    if (std::abs(p[as] - cs) <= half_width && p[au] >= u0) q.push_back({p[ah], p[au]});
+  for (const Vec3& p : drop) {
+    double d = p[as] - cs;
+    if (slice_period > 0) d -= slice_period * std::round(d / slice_period);
+    if (std::abs(d) <= half_width && p[au] >= u0) q.push_back({p[ah], p[au]});
   }
   auto outline = slice_outline(q, u0, bin_origin, opt.dx);
   auto too_few = [&](std::size_t n) {
@@ -277,22 +264,35 @@ int checked_up_axis(const ContactAngleOptions& opt) {
                               opt.up_axis + "\"");
 }
 
-// The fluid unwrapped across the periodic horizontal faces (never along the up axis: surface_y
-// is fixed) and the droplet's indices in it (the largest cluster).
+// The droplet: the largest cluster of the fluid, linked across the periodic horizontal faces
+// (minimum image; never along the up axis: surface_y is fixed), then its points alone unwrapped
+// (unwrap_at_widest_gap) so that it is contiguous with its mean inside the domain. Other fluid
+// (a second droplet, a film) cannot hide the droplet's gap. fills[a]: the droplet fills the
+// period along a (a ridge or film across the periodic domain): not moved there.
 struct Droplet {
   std::vector<Vec3> pts;
-  std::vector<std::size_t> drop;
+  std::array<bool, 3> fills = {false, false, false};
 };
 Droplet find_droplet(const std::vector<Vec3>& fluid, const ContactAngleOptions& opt, int au) {
   for (const auto& p : fluid)
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       throw std::invalid_argument("measure_contact_angle: non-finite fluid position");
   Droplet d;
-  d.pts = fluid;
+  if (fluid.empty()) return d;
   PeriodicLengths per = opt.periodic;
   per.L[au] = 0;
-  if (per.any()) unwrap_at_widest_gap(d.pts, per, 1.5 * opt.dx);
-  d.drop = largest_cluster(d.pts, 1.5 * opt.dx);
+  const double link = 1.5 * opt.dx;
+  const Clusters c = find_clusters(fluid, link, per);
+  std::uint32_t best = 0;  // (on a tie, the cluster that appears first)
+  for (std::uint32_t k = 1; k < c.count(); ++k)
+    if (c.size[k] > c.size[best]) best = k;
+  d.pts.reserve(c.size[best]);
+  for (std::size_t i = 0; i < fluid.size(); ++i)
+    if (c.label[i] == best) d.pts.push_back(fluid[i]);
+  if (per.any()) {
+    const std::array<bool, 3> moved = unwrap_at_widest_gap(d.pts, per, link);
+    for (int a = 0; a < 3; ++a) d.fills[a] = per.L[a] > 0 && !moved[a];
+  }
   return d;
 }
 
@@ -303,17 +303,17 @@ ContactAngleDroplet contact_angle_droplet(const std::vector<Vec3>& fluid, const 
   ContactAngleDroplet out;
   if (fluid.empty()) return out;
   const Droplet d = find_droplet(fluid, opt, au);
-  out.n = d.drop.size();
+  out.n = d.pts.size();
   out.lowest = std::numeric_limits<double>::infinity();
   out.top = -out.lowest;
-  for (std::size_t i : d.drop) {
-    out.centroid = out.centroid + d.pts[i];
-    out.lowest = std::min(out.lowest, d.pts[i][au]);
-    out.top = std::max(out.top, d.pts[i][au]);
+  for (const Vec3& p : d.pts) {
+    out.centroid = out.centroid + p;
+    out.lowest = std::min(out.lowest, p[au]);
+    out.top = std::max(out.top, p[au]);
   }
   out.centroid = (1.0 / static_cast<double>(out.n)) * out.centroid;
-  for (std::size_t i : d.drop)
-    for (int a = 0; a < 3; ++a) out.half_extent[a] = std::max(out.half_extent[a], std::abs(d.pts[i][a] - out.centroid[a]));
+  for (const Vec3& p : d.pts)
+    for (int a = 0; a < 3; ++a) out.half_extent[a] = std::max(out.half_extent[a], std::abs(p[a] - out.centroid[a]));
   return out;
 }
 
@@ -326,17 +326,22 @@ ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
 
   if (fluid.empty()) throw std::runtime_error("no fluid particles");
   const Droplet d = find_droplet(fluid, opt, au);
-  const std::vector<Vec3>& pts = d.pts;
-  const std::vector<std::size_t>& drop = d.drop;
+  const std::vector<Vec3>& drop = d.pts;
   Vec3 c{};
   double top = -std::numeric_limits<double>::infinity();
   double lowest = std::numeric_limits<double>::infinity();
-  for (std::size_t i : drop) {
-    c = c + pts[i];
-    top = std::max(top, pts[i][au]);
-    lowest = std::min(lowest, pts[i][au]);
+  for (const Vec3& p : drop) {
+    c = c + p;
+    top = std::max(top, p[au]);
+    lowest = std::min(lowest, p[au]);
   }
   c = (1.0 / static_cast<double>(drop.size())) * c;
+  // A droplet that fills the period along a horizontal axis (a ridge or film across the
+  // periodic domain) has no outline in the plane along that axis: that plane is not fitted.
+  if (d.fills[h1] && d.fills[h2])
+    throw std::runtime_error(fmt::format(
+        "the droplet fills the periodic domain along both {} and {} (a film): no outline to fit a circle to",
+        "xyz"[h1], "xyz"[h2]));
 
   const double hw = opt.slice_half_width > 0 ? opt.slice_half_width : opt.dx;
   const double mh = opt.min_height_above_surface > 0 ? opt.min_height_above_surface : opt.dx;
@@ -347,16 +352,25 @@ ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
   auto bin_origin = [&](int a) {
     return std::isfinite(opt.lattice_site[a]) ? opt.lattice_site[a] : c[a] + 0.25 * opt.dx;
   };
-  const PlaneResult px =
-      measure_plane(pts, drop, h1, h2, au, c[h2], bin_origin(h1), opt, hw, mh, off, name_x);
-  const PlaneResult pz =
-      measure_plane(pts, drop, h2, h1, au, c[h1], bin_origin(h2), opt, hw, mh, off, name_z);
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  PlaneResult none;  // (a plane not fitted)
+  none.fit.cx = none.fit.cy = none.fit.R = none.fit.rms = nan;
+  none.theta_deg = none.base_radius = nan;
+  const PlaneResult px = d.fills[h1] ? none
+                                     : measure_plane(drop, h1, h2, au, c[h2], bin_origin(h1),
+                                                     d.fills[h2] ? opt.periodic.L[h2] : 0.0, opt, hw, mh, off, name_x);
+  const PlaneResult pz = d.fills[h2] ? none
+                                     : measure_plane(drop, h2, h1, au, c[h1], bin_origin(h2),
+                                                     d.fills[h1] ? opt.periodic.L[h1] : 0.0, opt, hw, mh, off, name_z);
 
   ContactAngle out;
   out.theta_x_deg = px.theta_deg;
   out.theta_z_deg = pz.theta_deg;
-  out.theta_mean_deg = 0.5 * (px.theta_deg + pz.theta_deg);
+  // (one plane not fitted: the mean is the other's angle, and there is no epsilon)
+  out.theta_mean_deg = d.fills[h1] ? pz.theta_deg : d.fills[h2] ? px.theta_deg : 0.5 * (px.theta_deg + pz.theta_deg);
   out.epsilon_deg = std::abs(px.theta_deg - pz.theta_deg);
+  out.fills_x = d.fills[h1];
+  out.fills_z = d.fills[h2];
   out.fit_x = px.fit;
   out.fit_z = pz.fit;
   out.base_radius_x = px.base_radius;

@@ -2,7 +2,9 @@
 // Static contact angle of a sessile droplet (dissertation §4.3.2, Eq. 4.16 and 4.18; Fig. 4.2).
 //
 // Pure geometry on plain positions, no I/O. The droplet is the largest connected cluster of the
-// given fluid positions (linking distance 1.5 dx; across the periodic faces of `periodic`). Two vertical slices through its centroid, one
+// given fluid positions (linking distance 1.5 dx; across the periodic faces of `periodic`, by
+// the minimum image; then its points alone are unwrapped, so other fluid covering the period
+// does not split it). Two vertical slices through its centroid, one
 // per horizontal axis, are cut; in each slice the outline particles are fitted with a circle and
 //   theta = 90 deg + asin(l / R),
 // where l is the signed distance from the circle centre to the surface plane (positive when the
@@ -55,9 +57,11 @@ struct ContactAngleOptions {
   // liquid ends about dx/2 beyond the outline centres. < 0 => dx/2; 0 => the raw circle through
   // the particle centres (as in the dissertation). The circle centre is not changed.
   double outline_offset = -1;
-  // The periodic domain (its horizontal axes): the fluid is first unwrapped across the periodic
-  // faces (unwrap_at_widest_gap), so a droplet straddling a face is one cluster with its
-  // centroid inside it, as on a closed axis.
+  // The periodic domain (its horizontal axes): the fluid is clustered across the periodic faces
+  // (minimum image) and the droplet's points are unwrapped (unwrap_at_widest_gap), so a droplet
+  // straddling a face is one cluster with its centroid inside it, as on a closed axis, whatever
+  // other fluid lies elsewhere. A droplet that fills the period along a horizontal axis (a ridge
+  // or film across it) has no outline in the plane along that axis: that plane is not fitted.
   PeriodicLengths periodic;
   // A lattice site (the case's sites lie at domain.lo + (i + 1/2) dx): the outline's column
   // bins are the lattice cells, their edges half a cell from the sites, so which column a
@@ -71,10 +75,17 @@ struct ContactAngleOptions {
 // With up_axis = "y" the "x" quantities come from the xy-plane slice and the "z" quantities from
 // the zy-plane slice. For another up axis the two horizontal axes in the order x, y, z take the
 // roles of x and z (up "z": x then y; up "x": y then z).
+//
+// A droplet filling the period along the "x" axis (fills_x: a ridge along a periodic x) has no
+// angle in the "x" plane: theta_x_deg, epsilon_deg, fit_x's centre, radius and rms and
+// base_radius_x are NaN, n_surface_x is 0, and theta_mean_deg is theta_z_deg alone; the same
+// with x and z swapped.
+// Filling both: std::runtime_error (a film has no contact angle).
 struct ContactAngle {
-  double theta_x_deg = 0, theta_z_deg = 0;  // Eq. 4.16 in each plane
-  double theta_mean_deg = 0;                // arithmetic mean
-  double epsilon_deg = 0;                   // |theta_x - theta_z| (Eq. 4.18)
+  double theta_x_deg = 0, theta_z_deg = 0;  // Eq. 4.16 in each plane (NaN: not fitted)
+  double theta_mean_deg = 0;                // arithmetic mean of the fitted planes
+  double epsilon_deg = 0;                   // |theta_x - theta_z| (Eq. 4.18); NaN with one plane
+  bool fills_x = false, fills_z = false;    // the droplet fills the period along that axis
   CircleFit fit_x, fit_z;  // raw fits through the outline particle centres, in (horizontal, up)
                            // coordinates of each plane (R without outline_offset)
   // Base radius sqrt(Rs^2 - l^2) with Rs = R + outline_offset (0 if the circle misses the plane).
@@ -84,8 +95,8 @@ struct ContactAngle {
   double lowest = 0;  // the droplet's lowest particle along up_axis (a coordinate, not above surface_y), m
 };
 
-// The droplet measure_contact_angle fits (the largest cluster of the fluid, unwrapped across the
-// periodic faces): its particle count, its lowest and highest particle along up_axis, its
+// The droplet measure_contact_angle fits (the largest cluster of the fluid linked across the
+// periodic faces, its points unwrapped): its particle count, its lowest and highest particle along up_axis, its
 // centroid (unwrapped: inside the domain on a periodic axis) and the largest |p - centroid| on
 // each axis. For the messages of a failed fit (the plane above the droplet) and the checks of
 // a given surface height. No fluid: n = 0. Throws std::invalid_argument as measure_contact_angle.
