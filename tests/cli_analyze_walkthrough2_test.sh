@@ -97,7 +97,7 @@ assert j["n_without_fit"] == 1 and j["n_fitted"] >= 1, j  # snapshot 0: no fluid
 PY
 # (droplet-pressure over the run leaves out the snapshot without a droplet, as contact-angle does)
 expect_rc 0 dp "$PFSPH" analyze droplet-pressure r --json dp.json
-grep -q "left out: 1 snapshot with fewer than 10 fluid particles (no droplet yet)" dp.out || fail "(a) $(cat dp.out dp.err)"
+grep -q "left out: 1 snapshot without a droplet of at least 10 fluid particles" dp.out || fail "(a) $(cat dp.out dp.err)"
 $PY -c "import json; j = json.load(open('dp.json')); assert j['n_without_droplet'] == 1 and j['n_snapshots'] == 4, j" ||
   fail "(a) droplet-pressure over the run: $(cat dp.json)"
 expect_error dp-none "no snapshot of the 1 in the window holds a droplet" -- \

@@ -56,6 +56,8 @@ Measured measure_snapshot(Snapshot s, const std::string& snap_path, CaseConfig c
   o.core_radius = core_radius;
   try {
     m.d = measure_droplet_pressure(particles_of(s), cfg, o);
+  } catch (const NoDropletError& e) {  // (a series leaves such a snapshot out)
+    throw NoDropletError(snap_path + ": " + e.what());
   } catch (const std::exception& e) {
     throw std::runtime_error(snap_path + ": " + e.what());
   }
@@ -159,17 +161,24 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
   // (each kind of warning once: its first text, and how many snapshots gave it)
   std::vector<std::tuple<WarningKind, std::string, std::size_t>> warned;
   FirstSnapshotCache first;  // (the solids of the run's first snapshot, read once)
-  std::size_t no_droplet = 0;  // (snapshots with fewer than 10 fluid particles)
+  std::size_t no_droplet = 0;  // (snapshots without a droplet of at least 10 particles)
   for (const auto& [t_listed, path] : window) {
     Snapshot s = read_snapshot(path);
     const double t = s.time;
     // (a run fed by a source has no droplet yet in its first snapshots: left out, counted, as
-    // contact-angle leaves out those before the droplet lands)
+    // contact-angle leaves out those before the droplet lands; so is one whose fluid holds no
+    // cluster of 10 particles, spray or scattered drops)
     if (std::count(s.type.begin(), s.type.end(), 0) < 10) {
       ++no_droplet;
       continue;
     }
-    const Measured m = measure_snapshot(std::move(s), path, cases.at(t), c.fraction, c.core_radius, &first);
+    Measured m;
+    try {
+      m = measure_snapshot(std::move(s), path, cases.at(t), c.fraction, c.core_radius, &first);
+    } catch (const NoDropletError&) {
+      ++no_droplet;
+      continue;
+    }
     const DropletPressure& d = m.d;
     std::printf("%12.6g %8zu %11.5g %11.5g %7zu %12.2f %12.1f %12.5g\n", t, d.n_fluid, d.R_eq, d.r_v, d.n_core,
                 d.P_virial, d.P_eos_mean, d.sigma_estimate);
@@ -192,13 +201,14 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
   }
   const std::size_t n = ps.size();
   if (n == 0)
-    throw std::runtime_error(fmt::format("{}: no snapshot of the {} in the window holds a droplet: each has fewer "
-                                         "than 10 fluid particles ({}, or a run that has its water)",
+    throw std::runtime_error(fmt::format("{}: no snapshot of the {} in the window holds a droplet: none has a "
+                                         "cluster of at least 10 fluid particles ({}, or a run that has its water)",
                                          c.run, window.size(),
                                          std::isfinite(c.t_to) ? "a later --to" : "a later --from"));
   if (no_droplet > 0)
-    std::printf("left out: %zu snapshot%s with fewer than 10 fluid particles (no droplet yet)\n", no_droplet,
-                no_droplet == 1 ? "" : "s");
+    std::printf("left out: %zu snapshot%s without a droplet of at least 10 fluid particles (no droplet yet, or "
+                "scattered fluid)\n",
+                no_droplet, no_droplet == 1 ? "" : "s");
   auto mean = [](const std::vector<double>& v) {
     double a = 0;
     for (double x : v) a += x;
@@ -211,14 +221,18 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
     sxx += (ts[k] - t_mean) * (ts[k] - t_mean);
     sxy += (ts[k] - t_mean) * (ps[k] - p_mean);
   }
-  const double p_sd = n > 1 ? std::sqrt(var / double(n - 1)) : NAN, p_se = n > 1 ? p_sd / std::sqrt(double(n)) : NAN;
+  // The standard error over snapshots that the droplet's breathing correlates (period ~0.3 ms
+  // against snapshots every 0.04 ms in the young-laplace study): sd / sqrt(n_eff), n_eff from
+  // the lag-1 autocorrelation (effective_sample_size), not sd / sqrt(n).
+  const double n_eff = effective_sample_size(ps);
+  const double p_sd = n > 1 ? std::sqrt(var / double(n - 1)) : NAN, p_se = n > 1 ? p_sd / std::sqrt(n_eff) : NAN;
   // (the least-squares slope times the window's span: how far P_virial moved over it)
   const double drift = n > 1 && sxx > 0 ? sxy / sxx * (ts.back() - ts.front()) : NAN;
   const double sigma = 0.5 * r_mean * p_mean, sigma_se = 0.5 * r_mean * p_se;
   std::printf("window: t = %.6g .. %.6g s, %zu snapshots\n", ts.front(), ts.back(), n);
-  std::printf("P_virial: mean %.2f Pa, standard deviation %.3g Pa, standard error %.3g Pa, drift %.3g Pa over the "
-              "window\n",
-              p_mean, p_sd, p_se, drift);
+  std::printf("P_virial: mean %.2f Pa, standard deviation %.3g Pa, standard error %.3g Pa (over %.3g effective "
+              "samples of %zu, from the lag-1 autocorrelation), drift %.3g Pa over the window\n",
+              p_mean, p_sd, p_se, n_eff, n, drift);
   std::printf("R_eq: mean %.5g m; sigma = R_eq P/2 (Eq. 4.14) from the means: %.5g N/m (standard error %.2g)\n",
               r_mean, sigma, sigma_se);
   Warnings warnings;
@@ -232,7 +246,7 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
   if (!c.json.empty()) {
     nlohmann::json j = {{"run", run.dir},          {"t_from", ts.front()},   {"t_to", ts.back()},
                         {"n_snapshots", n},        {"n_without_droplet", no_droplet},        {"P_virial_mean", p_mean}, {"P_virial_sd", p_sd},
-                        {"P_virial_se", p_se},     {"P_virial_drift", drift}, {"R_eq_mean", r_mean},
+                        {"P_virial_se", p_se},     {"P_virial_n_eff", n_eff}, {"P_virial_drift", drift}, {"R_eq_mean", r_mean},
                         {"sigma", sigma},          {"sigma_se", sigma_se},    {"series", rows}};
     warnings.into(j);
     write_outputs(j, c.json, "");

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -46,8 +47,9 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
   Halo::copy_images(p, p.p);
 
   DropletPressure out;
-  // The droplet: the largest cluster of the fluid, on positions unwrapped across the periodic
-  // faces (so a droplet straddling a face is one body and its mean is its centre).
+  // The droplet: the largest cluster of the fluid, linked across the periodic faces (minimum
+  // image), then its positions alone unwrapped (so that a droplet straddling a face is one body
+  // and its mean is its centre, whatever other fluid covers the period elsewhere).
   std::vector<std::size_t> fluid_idx;
   std::vector<Vec3> fpos;
   for (std::size_t i = 0; i < n; ++i)
@@ -61,26 +63,29 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
     if (cfg.periodic[a]) per.L[a] = cfg.hi[a] - cfg.lo[a];
   }
   const double link = 1.5 * cfg.dx;
-  if (per.any()) unwrap_at_widest_gap(fpos, per, link);
   std::vector<char> in_drop(n, 0);
   if (!fpos.empty()) {
-    const Clusters cl = find_clusters(fpos, link);
+    const Clusters cl = find_clusters(fpos, link, per);
     std::uint32_t best = 0;
     for (std::uint32_t k = 1; k < cl.count(); ++k)
       if (cl.size[k] > cl.size[best]) best = k;
+    std::vector<Vec3> drop;
     for (std::size_t f = 0; f < fpos.size(); ++f)
       if (cl.label[f] == best) {
         in_drop[fluid_idx[f]] = 1;
-        for (int a = 0; a < 3; ++a) out.centre[a] += fpos[f][a];
-        ++out.n_fluid;
+        drop.push_back(fpos[f]);
       }
+    if (per.any()) unwrap_at_widest_gap(drop, per, link);
+    for (const Vec3& r : drop)
+      for (int a = 0; a < 3; ++a) out.centre[a] += r[a];
+    out.n_fluid = drop.size();
   }
   out.n_left_out = fpos.size() - out.n_fluid;
   if (out.n_fluid < 10)
-    throw std::runtime_error(out.n_left_out == 0
-                                 ? std::string("droplet-pressure: fewer than 10 fluid particles")
-                                 : fmt::format("droplet-pressure: the largest droplet has fewer than 10 particles "
-                                               "({} fluid particles in all)", fpos.size()));
+    throw NoDropletError(out.n_left_out == 0
+                             ? std::string("droplet-pressure: fewer than 10 fluid particles")
+                             : fmt::format("droplet-pressure: the largest droplet has fewer than 10 particles "
+                                           "({} fluid particles in all)", fpos.size()));
   for (double& c : out.centre) c /= double(out.n_fluid);
   // (the centre into the domain on the periodic axes)
   for (int a = 0; a < 3; ++a)
@@ -90,16 +95,28 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
     const double r = (a == 0 ? p.x[i] : a == 1 ? p.y[i] : p.z[i]) - out.centre[a];
     return per.L[a] > 0 ? r - per.L[a] * std::round(r / per.L[a]) : r;
   };
-  double r2sum = 0, rhosum = 0;
+  double r2sum = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!in_drop[i]) continue;
     const double dx = offset(i, 0), dy = offset(i, 1), dz = offset(i, 2);
     r2sum += dx * dx + dy * dy + dz * dz;
-    rhosum += p.rho[i];
   }
   out.R_gyration = std::sqrt(5.0 / 3.0 * r2sum / double(out.n_fluid));
-  const double rho_mean = rhosum / double(out.n_fluid);
-  out.R_volume = std::cbrt(3.0 * double(out.n_fluid) * m / (4.0 * kPi * rho_mean));
+  // R_volume from the core's density (within R_g/2 of the centre, as sliding_sample's volume):
+  // the summation density falls short in the skin, so the whole droplet's mean overstates the
+  // volume (R_volume ~1 % high).
+  double rho_core_sum = 0;
+  std::size_t n_rho_core = 0;
+  const double r_half2 = 0.25 * out.R_gyration * out.R_gyration * (1 + 1e-12);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!in_drop[i]) continue;
+    const double dx = offset(i, 0), dy = offset(i, 1), dz = offset(i, 2);
+    if (dx * dx + dy * dy + dz * dz > r_half2) continue;
+    rho_core_sum += p.rho[i];
+    ++n_rho_core;
+  }
+  if (n_rho_core == 0) throw std::runtime_error("droplet-pressure: no particle within R_g/2 of the droplet's centre");
+  out.R_volume = std::cbrt(3.0 * double(out.n_fluid) * m / (4.0 * kPi * (rho_core_sum / double(n_rho_core))));
   out.R_eq = out.R_gyration;
   out.r_v = opt.core_radius > 0 ? opt.core_radius : opt.core_fraction * out.R_eq;
   // (a sphere beyond the droplet averages the skin and the vapour in: no core pressure)
@@ -144,6 +161,21 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
   out.rho_mean_core = rho_core / double(ncore);
   out.sigma_estimate = 0.5 * out.R_eq * out.P_virial;
   return out;
+}
+
+double effective_sample_size(const std::vector<double>& x) {
+  const std::size_t n = x.size();
+  if (n < 3) return double(n);
+  double m = 0;
+  for (double v : x) m += v / double(n);
+  double c0 = 0, c1 = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    c0 += (x[k] - m) * (x[k] - m);
+    if (k + 1 < n) c1 += (x[k] - m) * (x[k + 1] - m);
+  }
+  if (!(c0 > 0)) return double(n);
+  const double r1 = c1 / c0;  // (in [-1, 1))
+  return std::clamp(double(n) * (1 - r1) / (1 + r1), 1.0, double(n));
 }
 
 }  // namespace pfsph
