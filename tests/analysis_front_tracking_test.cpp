@@ -439,3 +439,72 @@ TEST(Clusters, LinksAcrossPeriodicFaces) {
   p.L[1] = -1;
   EXPECT_THROW(find_clusters(pair, 0.05, p), std::invalid_argument);
 }
+
+// A section already at or past the plane in the first frame "arrives" at that frame's time:
+// flagged per section, as the whole fracture's arrival is. A dry section's fronts at the window
+// ends are NaN (as the per-frame fronts), not 0.
+TEST(FrontTracking, SectionArrivalAtFirstFrameFlaggedAndDryFrontsNaN) {
+  FrontOptions o = options(3);
+  o.plane = kOrigin - 2.0;  // 2 from the inlet
+  FrontTracker tr(o);
+  for (int i = 0; i <= 3; ++i) {
+    const double t = i;
+    tr.add(t, columns({2.5 + t, t, -1}));  // section 1 past the plane at t = 0; section 3 dry
+  }
+  const FrontResult r = tr.finish();
+  EXPECT_TRUE(r.sections[0].arrived_at_first);
+  EXPECT_DOUBLE_EQ(r.sections[0].arrival, 0.0);
+  EXPECT_FALSE(r.sections[1].arrived_at_first);
+  EXPECT_NEAR(r.sections[1].arrival, 2.0, 1e-12);
+  EXPECT_FALSE(r.sections[2].arrived_at_first);
+  EXPECT_TRUE(std::isnan(r.sections[2].arrival));
+  EXPECT_TRUE(r.arrived_at_first);
+  EXPECT_NEAR(r.sections[0].front_first, 2.5, 1e-12);
+  EXPECT_NEAR(r.sections[1].front_last, 3.0, 1e-12);
+  EXPECT_TRUE(std::isnan(r.sections[2].front_first));
+  EXPECT_TRUE(std::isnan(r.sections[2].front_last));
+  EXPECT_DOUBLE_EQ(r.sections[2].v_sec, 0.0);  // (the fit still takes a dry section's front at the inlet)
+}
+
+// A flow direction along a periodic axis: fluid leaving through the periodic face comes back in
+// upstream, and its distance from the inlet was taken from where it reappeared. A frame with
+// fluid at that face is refused, naming the axis and domain.periodic; clear of it, the positions
+// are the unwrapped ones and the result is the closed axis's.
+TEST(FrontTracking, FlowAlongPeriodicAxisRefusedAtTheFace) {
+  FrontOptions closed = options(2);
+  closed.dx = 0.05;
+  FrontOptions o = closed;
+  o.periodic.L[1] = 20;
+  o.periodic.lo[1] = -8;  // faces at y = -8 and 12: the inlet at y = 10
+  FrontTracker a(closed), b(o);
+  for (int i = 0; i <= 3; ++i) {
+    a.add(i, columns({2.0 * i, 1.0 * i}));
+    b.add(i, columns({2.0 * i, 1.0 * i}));  // (down to y = 4: clear of the face)
+  }
+  EXPECT_DOUBLE_EQ(b.finish().v_mean, a.finish().v_mean);
+
+  FrontTracker c(o);
+  c.add(0, columns({1, 1}));
+  try {
+    c.add(1, columns({17.98, 1}));  // y = -7.98: 0.02 from the face y = -8
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("the flow direction runs along y, which is periodic (case key domain.periodic)"), std::string::npos) << m;
+    EXPECT_NE(m.find("periodic face y = -8 m"), std::string::npos) << m;
+  }
+  // (an inclined flow direction with a component along the periodic axis too)
+  FrontOptions inc = o;
+  inc.flow_vector = {0, 1, 1};
+  FrontTracker d(inc);
+  EXPECT_THROW(d.add(0, {{0.5, 11.99, 0}}), std::invalid_argument);
+  // (across the periodic axis: no check)
+  FrontOptions across = options(2);
+  across.periodic.L[0] = 2;
+  FrontTracker e(across);
+  EXPECT_NO_THROW(e.add(0, {{0.0, kOrigin, 0}}));
+  // (nothing to tell the face by: refused at once)
+  FrontOptions bare = o;
+  bare.dx = 0;
+  EXPECT_THROW(FrontTracker{bare}, std::invalid_argument);
+}

@@ -137,6 +137,18 @@ write_run("vertical", vframes, vcase)
 write_run("vsched", vframes, dict(vcase, inflow=[dict(vin, schedule=[[0.0, 0.0], [0.1, 4e-6]])]))
 write_run("vtwo", vframes, dict(vcase, inflow=[vin, dict(vin, name="feed2")]))
 write_run("vbox", vframes, dict(vcase, outflow=[{"name": "pit", "shape": "box", "lo": [-1, -0.1, -1], "hi": [1, -0.08, 1]}]))
+# the flow axis periodic: clear of the periodic face y = -0.1 m in every snapshot (the lowest
+# fluid at y = -80.5 mm) the positions are the unwrapped ones; with the face at y = -0.081 m
+# the last snapshot's fluid is 0.5 mm from it (it would come back in at the top): refused
+yper = dict(vcase, domain=dict(vcase["domain"], periodic=[True, True, False]))
+write_run("yper", vframes, yper)
+write_run("yperface", vframes, dict(yper, domain=dict(yper["domain"], lo=[0, -0.081, -0.003])))
+# from t = 0.05 s on, section 4 (x >= 15 mm) dry: sections 1-3 at 5, 10, 15 mm in the first snapshot
+def first_frame(t):
+    t, pos, typ, vel = vertical_frame(t)
+    keep = [k for k in range(len(pos)) if typ[k] != 0 or pos[k][0] < 15e-3]
+    return (t, [pos[k] for k in keep], [typ[k] for k in keep], [vel[k] for k in keep])
+write_run("vfirst", [first_frame(t) for t in times[1:]], vcase)
 PY
 $PY make_runs.py
 
@@ -320,5 +332,37 @@ grep -q "Q = 4.8e-07 m^3/s (from inflow 'top' in run.json)" rq2.txt || { cat rq2
 "$PFSPH" analyze front rq --aperture 6e-4 --sections 2 > rq3.txt 2> /dev/null || fail "front: exit $?"
 grep -q "no q: inflow 'top' changed its rate within the window (a restart's --set" rq3.txt ||
   { cat rq3.txt; fail "across the restart: no q"; }
+
+step "a flow along a periodic axis: refused where fluid reaches its periodic face"
+"$PFSPH" analyze front vertical --sections 4 --json vy0.json > /dev/null 2>&1 || fail "front vertical: exit $?"
+"$PFSPH" analyze front yper --sections 4 --json vy.json > vy.txt 2> vy.err || { cat vy.err; fail "periodic y, clear of the face: exit $?"; }
+$PY -c "
+import json, sys
+a, b = json.load(open('vy0.json')), json.load(open('vy.json'))
+sys.exit(0 if a['v_mean'] == b['v_mean'] and [s['v_sec'] for s in a['section']] == [s['v_sec'] for s in b['section']] else 1)" \
+  || fail "periodic y clear of the face: not the closed run's fronts"
+set +e; "$PFSPH" analyze front yperface --sections 4 > yf.out 2> yf.err; rc=$?; set -e
+[[ $rc -eq 2 ]] && grep -q "snap_000004.vtu: front tracking: the flow direction runs along y, which is periodic (case key domain.periodic)" yf.err \
+  && grep -q "fluid lies within 0.0015 m of its periodic face y = -0.081 m" yf.err \
+  || { cat yf.err; fail "fluid at the periodic face of the flow axis: exit $rc, expected 2 naming y and domain.periodic"; }
+
+step "a section past the plane in the first snapshot is flagged; a dry section's fronts are nan/null"
+"$PFSPH" analyze front vfirst --sections 4 --plane -12.5e-3 --csv vf.csv --json vf.json > vf.txt 2> vf.err ||
+  { cat vf.err; fail "front vfirst: exit $?"; }
+$PY - <<'PY' || { cat vf.txt vf.csv; exit 1; }
+import csv, json, math, sys
+def fail(m): print("FAIL: " + m, file=sys.stderr); sys.exit(1)
+rows = list(csv.DictReader(open("vf.csv")))
+j = json.load(open("vf.json"))
+if [r["arrived_at_first"] for r in rows] != ["0", "0", "1", "0"]: fail(f"CSV arrived_at_first {[r['arrived_at_first'] for r in rows]}")
+if [s["arrived_at_first"] for s in j["section"]] != [False, False, True, False]: fail("JSON arrived_at_first")
+if abs(float(rows[2]["arrival"]) - 0.05) > 1e-12: fail(f"section 3 arrival {rows[2]['arrival']}: the first snapshot's time")
+if not (0.05 < float(rows[0]["arrival"]) < 0.2 and 0.05 < float(rows[1]["arrival"]) < 0.1): fail("interpolated arrivals")
+if rows[3]["front_first"] != "nan" or rows[3]["front_last"] != "nan": fail(f"dry section 4: {rows[3]}")
+if j["section"][3]["front_first"] is not None or j["section"][3]["front_last"] is not None: fail("dry section: JSON not null")
+if abs(float(rows[0]["front_first"]) - 5e-3) > 1e-9: fail(f"section 1 front_first {rows[0]['front_first']}")
+if not j["arrived_at_first"]: fail("whole fracture: arrived_at_first")
+PY
+grep -q "0.05 \*$" vf.txt && grep -q "already at or past the plane in the first snapshot" vf.txt || { cat vf.txt; fail "text: no flag"; }
 
 echo "PASS: analyze front on periodic and inclined fractures"

@@ -548,11 +548,15 @@ int analyze_front(const FrontCli& c) {
   std::printf("phi = %.6g deg (cos phi = %.6g), from %s\n", phi_deg, o.cos_phi, phi_from.c_str());
   std::printf("%4s %11s %11s %11s %11s %11s %5s %11s\n", "sec", "lo [m]", "hi [m]", "v_sec", "v_chord",
               "front [m]", "wet", "arrival [s]");
+  bool any_at_first = false;
   for (std::size_t k = 0; k < r.sections.size(); ++k) {
     const SectionStats& st = r.sections[k];
-    std::printf("%4zu %11.5g %11.5g %11.5g %11.5g %11.5g %5zu %11.5g\n", k + 1, st.lo, st.hi, st.v_sec,
-                st.v_chord, st.front_last, st.n_wet, st.arrival);
+    std::printf("%4zu %11.5g %11.5g %11.5g %11.5g %11.5g %5zu %11.5g%s\n", k + 1, st.lo, st.hi, st.v_sec,
+                st.v_chord, st.front_last, st.n_wet, st.arrival, st.arrived_at_first ? " *" : "");
+    any_at_first = any_at_first || st.arrived_at_first;
   }
+  if (any_at_first)
+    std::printf("(* already at or past the plane in the first snapshot: its arrival is that snapshot's time)\n");
   std::printf("v_mean (Eq. 5.25): %.6g m/s; s: %.6g m/s (s/v_mean %.4g); from window ends: %.6g m/s, s %.6g m/s\n",
               r.v_mean, r.s, r.s_rel, r.v_chord_mean, r.s_chord);
   if (std::isfinite(o.plane)) {
@@ -586,11 +590,12 @@ int analyze_front(const FrontCli& c) {
                                                 : "n/a (v/(K_s cos phi) needs --aperture)");
 
   if (!c.csv.empty()) {
-    std::string t = "section,lo,hi,v_sec,v_chord,front_first,front_last,n_wet,arrival\n";
+    std::string t = "section,lo,hi,v_sec,v_chord,front_first,front_last,n_wet,arrival,arrived_at_first\n";
     for (std::size_t k = 0; k < r.sections.size(); ++k) {
       const SectionStats& st = r.sections[k];
-      t += fmt::format("{},{},{},{},{},{},{},{},{}\n", k + 1, num(st.lo), num(st.hi), num(st.v_sec),
-                       num(st.v_chord), num(st.front_first), num(st.front_last), st.n_wet, num(st.arrival));
+      t += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", k + 1, num(st.lo), num(st.hi), num(st.v_sec),
+                       num(st.v_chord), num(st.front_first), num(st.front_last), st.n_wet, num(st.arrival),
+                       st.arrived_at_first ? 1 : 0);
     }
     write_file_atomic(c.csv, t);
   }
@@ -636,8 +641,9 @@ int analyze_front(const FrontCli& c) {
     j["section"] = json::array();
     for (const SectionStats& st : r.sections)
       j["section"].push_back({{"lo", st.lo}, {"hi", st.hi}, {"v_sec", st.v_sec}, {"v_chord", st.v_chord},
-                              {"front_first", st.front_first}, {"front_last", st.front_last},
-                              {"n_wet", st.n_wet}, {"arrival", jn(st.arrival)}});
+                              {"front_first", jn(st.front_first)}, {"front_last", jn(st.front_last)},
+                              {"n_wet", st.n_wet}, {"arrival", jn(st.arrival)},
+                              {"arrived_at_first", st.arrived_at_first}});
     j["series"] = json::array();
     for (const FrontSample& s : r.samples) {
       json z = json::array();

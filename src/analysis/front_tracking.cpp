@@ -122,6 +122,12 @@ FrontTracker::FrontTracker(const FrontOptions& opt) : opt_(opt) {
     throw std::invalid_argument("front tracking: link, dx, aperture and Q must be >= 0");
   if (!(o.cos_phi > 0 && o.cos_phi <= 1))
     throw std::invalid_argument("front tracking: cos(phi) must be in (0, 1]");
+  for (int a = 0; a < 3; ++a)
+    if (o.periodic.L[a] > 0 && axis_[a] != 0 && !(o.link > 0 || o.dx > 0))
+      throw std::invalid_argument(fmt::format(
+          "front tracking: the flow direction runs along {}, which is periodic (case key domain.periodic): dx or "
+          "link > 0 is needed to tell fluid at its periodic face",
+          "xyz"[a]));
   if (o.aperture > 0) {
     if (!(o.mu > 0 && o.rho > 0 && o.g > 0))
       throw std::invalid_argument("front tracking: mu, rho and g must be > 0");
@@ -137,6 +143,26 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
         samples_.back().time));
   if (velocity && velocity->size() != fluid.size())
     throw std::invalid_argument("front tracking: velocity and position counts differ");
+
+  // A flow direction with a component along a periodic axis: fluid that leaves through the
+  // periodic face comes back in at the other, upstream, so its distance from the inlet is not
+  // its position's. Only while the fluid stays clear of that face (no particle within one link,
+  // or dx, of it) are the positions the unwrapped ones; else refuse.
+  for (int a = 0; a < 3; ++a) {
+    const double L = o.periodic.L[a];
+    if (!(L > 0) || axis_[a] == 0) continue;
+    const double band = std::max(o.link, o.dx);
+    for (const Vec3& r : fluid) {
+      const double w = (r[a] - o.periodic.lo[a]) - L * std::floor((r[a] - o.periodic.lo[a]) / L);
+      if (w < band || w > L - band)
+        throw std::invalid_argument(fmt::format(
+            "front tracking: the flow direction runs along {0}, which is periodic (case key domain.periodic), and "
+            "at t = {1} s fluid lies within {2:.4g} m of its periodic face {0} = {3:.6g} m: fluid leaving through "
+            "it comes back in at the other side, so its distance from the inlet is not known; make {0} closed "
+            "(domain.periodic) or take a flow direction across the periodic axis",
+            "xyz"[a], time, band, o.periodic.lo[a]));
+    }
+  }
 
   const bool in_window = time >= o.t_from && time <= o.t_to;
   const bool want_tips = in_window && o.want_tips && o.link > 0;
@@ -308,12 +334,12 @@ FrontResult FrontTracker::finish() const {
     }
     st.v_sec = least_squares_slope(tw, z);
     st.v_chord = (z.back() - z.front()) / (tw.back() - tw.front());
-    st.front_first = z.front();
-    st.front_last = z.back();
+    st.front_first = win.front()->front[std::size_t(k)];  // (NaN where dry, as the series)
+    st.front_last = win.back()->front[std::size_t(k)];
     if (has_plane) {
       std::vector<double> z_all;
       for (const auto& s : samples_) z_all.push_back(s.front[std::size_t(k)]);
-      st.arrival = arrival_time(t_all, z_all, r.plane_distance);
+      st.arrival = arrival_time(t_all, z_all, r.plane_distance, &st.arrived_at_first);
     }
     v_sec.push_back(st.v_sec);
     v_chord.push_back(st.v_chord);

@@ -24,7 +24,13 @@
 //
 // Arrival at a plane (coordinate along the flow axis): the first time the front reaches it,
 // linearly interpolated between the last snapshot before and the first at or past it; per
-// section and for the whole fracture (largest front).
+// section and for the whole fracture (largest front). A front already at or past the plane in
+// the first frame arrives at that frame's time, flagged (arrived_at_first).
+//
+// Periodic axes along the flow: when the flow direction has a component along a periodic axis,
+// fluid leaving through the face comes back in upstream; add() refuses a frame (naming the axis
+// and domain.periodic) with fluid within max(link, dx) of that face, where its distance from
+// the inlet is unknown. Clear of the face, the positions are the unwrapped ones.
 //
 // Fracture numbers (given aperture b > 0; Q > 0 for q): width d = width_hi - width_lo,
 // specific discharge q = Q / (b d) (Eq. 5.26; the transcript's "h" is the aperture: Q = 5.06e-4
@@ -109,8 +115,10 @@ struct SectionStats {
   double v_sec = 0;               // least-squares slope of z(t) over the window, m/s
   double v_chord = 0;             // (z(t1) - z(t0)) / (t1 - t0), m/s
   double arrival = FrontOptions::nan;  // s; NaN: front never reached the plane
+  bool arrived_at_first = false;  // the section's front was already at/past the plane at frame 0
+                                  // (arrival is then that frame's time, not a crossing)
   std::size_t n_wet = 0;          // window snapshots in which the section holds fluid
-  double front_first = 0, front_last = 0;  // z at the window ends (0 if dry), m
+  double front_first = FrontOptions::nan, front_last = FrontOptions::nan;  // z at the window ends (NaN if dry), m
 };
 
 struct Fingertip {
@@ -151,10 +159,12 @@ class FrontTracker {
  public:
   // Throws std::invalid_argument for bad options (sections < 1, width_hi <= width_lo, origin
   // not finite, flow axis == width axis or a flow_vector not perpendicular to it, min_cluster >
-  // 1 without link, t_to < t_from, a period not a finite number >= 0).
+  // 1 without link, t_to < t_from, a period not a finite number >= 0, a flow along a periodic
+  // axis with neither link nor dx).
   explicit FrontTracker(const FrontOptions& opt);
   // velocity: per fluid particle (same size as fluid) or nullptr. Throws std::invalid_argument
-  // for a time not after the previous frame's or mismatched sizes.
+  // for a time not after the previous frame's, mismatched sizes, or fluid at the periodic face
+  // of an axis the flow runs along (see above).
   void add(double time, const std::vector<Vec3>& fluid, const std::vector<Vec3>* velocity = nullptr);
   // Throws std::runtime_error when fewer than two frames lie in the window or no frame held
   // any counted fluid.
