@@ -48,6 +48,8 @@ std::string previous_status(const std::string& dir) {
 // mixing two runs' files. The kernel drops it when the process ends, however it ends.
 RunDirLock::RunDirLock(const std::string& dir) {
   const std::string path = dir + "/" + kRunLockFile;
+  std::error_code ec;
+  created_ = !fs::exists(path, ec);
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw std::runtime_error(fmt::format("cannot create '{}': {}", path, std::strerror(errno)));
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
@@ -206,6 +208,7 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
       throw CaseError(fmt::format("cannot create the output directory: {}", made.message()));
     }
     lock = RunDirLock(out);
+    lock_created_ = lock.created();
     // (read before --force clears the directory: the case may be DIR/case.toml itself)
     const std::string case_text = read_file(case_path);
     // A case.toml without a run.json beside it is not a run's copy: the user's own
@@ -234,6 +237,8 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
     write_file_atomic(out + "/overrides.txt", ov);
   } catch (const std::exception& e) {
     write_error = fmt::format("--out {}: {}", out, e.what());
+    std::error_code ec;
+    if (lock_created_) fs::remove(fs::path(out) / kRunLockFile, ec);
     if (set_aside_ && (fs::exists(replaced_dir(out)) || fs::exists(replaced_snapshots_dir(out)))) {
       try {
         restore_earlier_run(out);
@@ -262,6 +267,7 @@ void NewRunDirectory::undo() const {
     };
     put_back(out + "/case.toml", case_before_);
     put_back(out + "/overrides.txt", overrides_before_);
+    if (lock_created_) fs::remove(fs::path(out) / kRunLockFile, ec);
     if (set_aside_) {
       try {
         restore_earlier_run(out);

@@ -26,17 +26,22 @@ class RunDirLock {
  public:
   RunDirLock() = default;
   explicit RunDirLock(const std::string& dir);
-  RunDirLock(RunDirLock&& o) noexcept : fd_(std::exchange(o.fd_, -1)) {}
+  RunDirLock(RunDirLock&& o) noexcept : fd_(std::exchange(o.fd_, -1)), created_(o.created_) {}
   RunDirLock& operator=(RunDirLock&& o) noexcept {
     std::swap(fd_, o.fd_);
+    std::swap(created_, o.created_);
     return *this;
   }
   RunDirLock(const RunDirLock&) = delete;
   RunDirLock& operator=(const RunDirLock&) = delete;
   ~RunDirLock();
+  // Whether this lock created DIR/.pfsph.lock (it was not there): a command refused after
+  // taking it removes the file, leaving the directory as it was.
+  bool created() const { return created_; }
 
  private:
   int fd_ = -1;
+  bool created_ = false;
 };
 
 // A run directory's overrides.txt: its --set values in force now (io/run_overrides.hpp: the
@@ -90,8 +95,8 @@ class NewRunDirectory {
   std::string prepare(const std::string& case_path, const std::vector<std::string>& overrides, bool force,
                       RunDirLock& lock);
   // The root puts the directory back as it was: removed if the run created it, else its
-  // case.toml and overrides.txt as they were and the earlier run's files back (warnings for
-  // what cannot be).
+  // case.toml and overrides.txt as they were, the earlier run's files back and the lock file
+  // removed if the run created it (warnings for what cannot be).
   void undo() const;
   // Whether --force set an earlier run aside (the root's): drop_earlier_run once it is built.
   bool set_aside() const { return set_aside_; }
@@ -101,6 +106,7 @@ class NewRunDirectory {
   bool created_dir_;
   std::optional<std::string> case_before_, overrides_before_;
   bool set_aside_ = false;  // (--force: the earlier run's files moved aside, see set_aside_earlier_run)
+  bool lock_created_ = false;  // (prepare's lock made DIR/.pfsph.lock)
 };
 
 }  // namespace pfsph

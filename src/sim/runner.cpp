@@ -21,6 +21,7 @@
 #include "io/case_file.hpp"
 #include "io/case_record.hpp"
 #include "io/checkpoint.hpp"
+#include "io/run_files.hpp"
 #include "io/run_overrides.hpp"
 #include "io/series_csv.hpp"
 #include "io/vtk.hpp"
@@ -252,14 +253,25 @@ class Run {
 
   // The root opens the outputs (snapshots/, snapshots.pvd, series.csv), a restart's after
   // checking that they are the run's; returns why series.csv could not be started ("" if it
-  // could), which stops a new run as any output that fails does.
+  // could), which stops a new run as any output that fails does. A restart refused here
+  // leaves the directory as it was (a snapshots/ made for it removed again).
   std::string open_outputs(bool restarted) {
-    const auto& c = cfg_;
     std::error_code dir_error;
-    fs::create_directories(out_ + "/snapshots", dir_error);
+    const bool made = fs::create_directories(out_ + "/snapshots", dir_error);
     if (dir_error)
       throw std::runtime_error(fmt::format("cannot create the snapshot folder '{}/snapshots': {}", out_,
                                            dir_error.message()));
+    try {
+      return open_files(restarted);
+    } catch (...) {
+      std::error_code ec;
+      if (made) fs::remove(out_ + "/snapshots", ec);
+      throw;
+    }
+  }
+  // (open_outputs' part once snapshots/ is there)
+  std::string open_files(bool restarted) {
+    const auto& c = cfg_;
     // (the snapshot list read first: a damaged one stops the restart before series.csv is
     // rewritten)
     if (restarted && !fs::exists(out_ + "/snapshots.pvd")) {
@@ -277,7 +289,7 @@ class Run {
     pvd_ = restarted && fs::exists(out_ + "/snapshots.pvd")
                ? std::make_unique<PvdCollection>(PvdCollection::load(out_ + "/snapshots.pvd"))
                : std::make_unique<PvdCollection>(out_ + "/snapshots.pvd");
-    if (restarted) check_snapshot_list();
+    const std::vector<fs::path> abandoned = restarted ? check_snapshot_list() : std::vector<fs::path>();
     // The row an interruption wrote off the series_every grid is dropped: the continued
     // series is the uninterrupted run's. (A finished run extended keeps its end's row, as
     // it keeps its end's snapshot.)
@@ -296,6 +308,7 @@ class Run {
       if (restarted) throw;
       return output_failure(e);
     }
+    set_aside_abandoned_snapshots(abandoned);  // (once nothing refuses the restart)
     return {};
   }
 
@@ -808,8 +821,9 @@ class Run {
   // the list must be the run's (snap_000000, snap_000001, ... in time order), and no snapshot
   // it leaves out may be of a time the run has passed (a damaged or edited snapshots.pvd),
   // or the continued run would write over it. Snapshots after the checkpoint's time are the
-  // ones the continued run writes again.
-  void check_snapshot_list() {
+  // ones the continued run writes again. Returns the snapshot files of an abandoned part of
+  // the run (set_aside_abandoned_snapshots).
+  std::vector<fs::path> check_snapshot_list() const {
     const std::string pvd = out_ + "/snapshots.pvd";
     const auto& e = pvd_->entries();
     for (std::size_t k = 0; k < e.size(); ++k) {
@@ -864,6 +878,10 @@ class Run {
                    pvd.c_str(), missing, missing == 1 ? "" : "s", missing == 1 ? " is" : "s are",
                    first_missing.c_str(), missing == 1 ? "it" : "they", missing == 1 ? "s" : "",
                    missing == 1 ? "it" : "them", missing == 1 ? "it" : "them", missing == 1 ? "it" : "them");
+    return abandoned;
+  }
+  // Moves the snapshot files of an abandoned part of the run to snapshots/superseded/.
+  void set_aside_abandoned_snapshots(const std::vector<fs::path>& abandoned) const {
     if (abandoned.empty()) return;
     const fs::path to = fs::path(out_) / "snapshots" / "superseded";
     fs::create_directories(to);
@@ -1618,7 +1636,14 @@ int run_case(const RunOptions& opt) {
   RunStart r;
   try {
     if (!opt.restart_dir.empty()) {
-      prepare_restart(opt, comm, r);
+      try {
+        prepare_restart(opt, comm, r);
+      } catch (...) {
+        // (a refused restart leaves the directory as it was: a lock file it made goes again)
+        std::error_code ec;
+        if (r.lock.created()) fs::remove(fs::path(r.out) / kRunLockFile, ec);
+        throw;
+      }
     } else if (const std::optional<int> code = prepare_new_run(opt, comm, r)) {
       return *code;  // (a signal during a --force run's build: the earlier run is put back)
     }
