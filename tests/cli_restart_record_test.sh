@@ -5,7 +5,13 @@
 #      unreadable) with snapshots/ gone made no snapshots/ and set no snapshot aside; a
 #      --restart of a folder that is no run, a restart refused by its --set in a run
 #      directory without its lock file, and a new run into a folder of one's own that does
-#      not build leave no .pfsph.lock.
+#      not build leave no .pfsph.lock;
+#  (b) overrides.txt says what each leg ran with, each value once: the same restart command
+#      given leg after leg (interrupted by --max-wall-time) records its --set values at the
+#      first leg only; a leg stopped before its first step and retried from the same
+#      checkpoint with another value has its line replaced, not followed; a retry back to the
+#      value in force leaves no marker; a --set of a table drops the lines of its keys below
+#      the same marker.
 #
 # Usage (ctest does this): bash tests/cli_restart_record_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -50,5 +56,51 @@ mkdir own && touch own/notes && tree own > own.tree
 expect_error own-refused "contains no free lattice site" -- \
   "$PFSPH" run "$CASE" --out own "${COMMON[@]}" --set 'body.water.hi=[1e-9,1e-9,1e-9]'
 unchanged own "(a) a new run that does not build"
+
+step "(b) overrides.txt across restart legs: each value once, as each leg ran"
+markers() { grep -c '^# restart at t = ' "$1/overrides.txt" || true; }
+values() { grep -v '^#' "$1/overrides.txt" | tr '\n' ' '; }
+# The same restart command leg after leg, each interrupted by its wall-time limit (exit 4):
+# the values go in once, at the first leg.
+cp -r base legs
+for leg in 1 2 3; do
+  expect_rc 4 "legs-$leg" "$PFSPH" run --restart legs "${COMMON[@]}" --max-wall-time 2 \
+    --set time.max_steps=100000 --set fluid.mu=2e-3
+done
+[[ $(markers legs) -eq 1 && $(values legs) == "time.max_steps=60 time.max_steps=100000 fluid.mu=2e-3 " ]] ||
+  fail "(b) the same command over three legs: $(cat legs/overrides.txt)"
+# A changed value is recorded at its leg, the unchanged one not again.
+expect_rc 4 legs-4 "$PFSPH" run --restart legs "${COMMON[@]}" --max-wall-time 2 \
+  --set time.max_steps=100000 --set fluid.mu=3e-3
+[[ $(markers legs) -eq 2 && $(tail -n 2 legs/overrides.txt | head -n 1) == "# restart at t = "* &&
+   $(tail -n 1 legs/overrides.txt) == "fluid.mu=3e-3" ]] ||
+  fail "(b) a leg that changed one value: $(cat legs/overrides.txt)"
+# Legs stopped before their first step (a limit already passed: exit 2, the checkpoint as it
+# was) and retried from the same checkpoint: the retry's value replaces the failed leg's.
+cp -r base retry
+expect_rc 2 retry-1 "$PFSPH" run --restart retry "${COMMON[@]}" --max-wall-time 0.001 --set fluid.mu=5e-3 --set time.max_steps=90
+expect_rc 2 retry-2 "$PFSPH" run --restart retry "${COMMON[@]}" --max-wall-time 0.001 --set fluid.mu=4e-3
+[[ $(markers retry) -eq 1 && $(values retry) == "time.max_steps=60 time.max_steps=90 fluid.mu=4e-3 " ]] ||
+  fail "(b) a retry from the same checkpoint: $(cat retry/overrides.txt)"
+expect_rc 2 retry-3 "$PFSPH" run --restart retry "${COMMON[@]}" --max-wall-time 0.001 --set fluid.mu=4e-3
+[[ $(markers retry) -eq 1 && $(values retry) == "time.max_steps=60 time.max_steps=90 fluid.mu=4e-3 " ]] ||
+  fail "(b) a retry with the same value: $(cat retry/overrides.txt)"
+# (back to the value in force before the failed legs: their line of it goes; with none of
+# theirs left, so does the marker)
+expect_rc 2 retry-4 "$PFSPH" run --restart retry "${COMMON[@]}" --max-wall-time 0.001 --set fluid.mu=1.296e-3
+[[ $(markers retry) -eq 1 && $(values retry) == "time.max_steps=60 time.max_steps=90 " ]] ||
+  fail "(b) a retry back to the value in force: $(cat retry/overrides.txt)"
+cp -r base back
+expect_rc 2 back-1 "$PFSPH" run --restart back "${COMMON[@]}" --max-wall-time 0.001 --set fluid.mu=5e-3 --set time.max_steps=90
+# (at its end at once, exit 0: the finished run's end again)
+expect_rc 0 back-2 "$PFSPH" run --restart back "${COMMON[@]}" --set fluid.mu=1.296e-3 --set time.max_steps=60
+cmp -s base/overrides.txt back/overrides.txt || fail "(b) a retry back to every value in force: $(cat back/overrides.txt)"
+# (a table replaces the lines of its keys below the marker; the one that ran takes them)
+expect_rc 2 retry-5 "$PFSPH" run --restart retry "${COMMON[@]}" --max-wall-time 0.001 --set output.series_every=5 \
+  --set time.max_steps=90
+expect_rc 0 retry-6 "$PFSPH" run --restart retry "${COMMON[@]}" --set 'output={series_every=20, checkpoint_every=50}'
+[[ $(markers retry) -eq 1 && $(values retry) == "time.max_steps=60 time.max_steps=90 output={series_every=20, checkpoint_every=50} " ]] ||
+  fail "(b) a table after its key: $(cat retry/overrides.txt)"
+grep -q '^[^,]*,90,' retry/series.csv || fail "(b) the retry did not run to step 90: $(tail -n 2 retry/series.csv)"
 
 echo "PASS: cli_restart_record"

@@ -19,6 +19,11 @@ std::string restart_marker_line(double time, std::uint64_t step) {
   return fmt::format("{}{:.17g} s, step {}: the values below apply after this time", kMarker, time, step);
 }
 
+bool is_restart_marker(const std::string& line) {
+  const std::size_t first = line.find_first_not_of(" \t");
+  return first != std::string::npos && line.compare(first, std::string::traits_type::length(kMarker), kMarker) == 0;
+}
+
 std::vector<OverrideSegment> read_override_segments(const std::string& path, bool required) {
   std::vector<OverrideSegment> segments(1);
   std::ifstream f(path);
@@ -48,7 +53,7 @@ std::vector<OverrideSegment> read_override_segments(const std::string& path, boo
       segments.back().lines.push_back(line);
       continue;
     }
-    if (line.compare(first, std::string::traits_type::length(kMarker), kMarker) != 0) continue;  // a comment
+    if (!is_restart_marker(line)) continue;  // a comment
     const char* num = line.c_str() + first + std::string::traits_type::length(kMarker);
     char* end = nullptr;
     errno = 0;

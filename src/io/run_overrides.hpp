@@ -29,5 +29,8 @@ const std::vector<std::string>& overrides_at(const std::vector<OverrideSegment>&
 
 // The marker a restart writes before its --set lines (time as %.17g: read back exactly).
 std::string restart_marker_line(double time, std::uint64_t step);
+// Whether a line of the file is a restart marker (any marker, read or not; leading blanks
+// allowed), as read_override_segments takes it.
+bool is_restart_marker(const std::string& line);
 
 }  // namespace pfsph

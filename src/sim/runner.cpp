@@ -176,6 +176,78 @@ void check_case_unedited(const std::string& dir, const nlohmann::json& recorded,
           : std::string(" (a key taken away cannot be a restart's --set; a --set of another value can)")));
 }
 
+// The key of an overrides line ("key = value": "key").
+std::string override_key(const std::string& line) {
+  std::string key = line.substr(0, line.find('='));
+  key.erase(0, key.find_first_not_of(" \t"));
+  key.erase(key.find_last_not_of(" \t") + 1);
+  return key;
+}
+// Whether a --set of `key` replaces an earlier one of `older`: the same key, or one below it
+// (`output={...}` replaces output.checkpoint_every too).
+bool override_replaces(const std::string& key, const std::string& older) {
+  return older == key || older.starts_with(key + ".");
+}
+
+// overrides.txt (`path`, of the case file `case_path`) once a restart at (time, step) has added
+// its --set values `added`, so that each leg's part says exactly what it ran with: below a
+// marker at this time, or below the last one when that is at this time (a retry from the same
+// checkpoint: the values below it are the failed leg's, and a value of the same key, or of a
+// table above it, replaces its line). A line that changes nothing in force (the same value
+// again, as a script that gives one restart command leg after leg has it) is left out; with no
+// value left below it, so is the marker.
+std::string overrides_after_restart(const std::string& path, const std::string& case_path, double time,
+                                    std::uint64_t step, const std::vector<std::string>& added) {
+  const std::vector<OverrideSegment> segments = read_override_segments(path, false);
+  const bool same_time = segments.size() >= 2 && segments.back().t_after == time;
+  // The file as lines: `head` up to the marker at this time, `below` after it.
+  std::vector<std::string> head, below;
+  {
+    std::istringstream in(read_file_or_empty(path));
+    for (std::string line; std::getline(in, line);) head.push_back(line);
+  }
+  if (same_time) {
+    std::size_t marker = head.size();
+    while (!is_restart_marker(head[--marker])) {}
+    below.assign(head.begin() + long(marker) + 1, head.end());
+    head.resize(marker);  // (the marker goes back above `below` if a value stays)
+  }
+  auto is_value = [](const std::string& l) {
+    const std::size_t first = l.find_first_not_of(" \t");
+    return first != std::string::npos && l[first] != '#';
+  };
+  for (const std::string& o : added) {
+    const std::string key = override_key(o);
+    std::erase_if(below, [&](const std::string& l) { return is_value(l) && override_replaces(key, override_key(l)); });
+    below.push_back(o);
+  }
+  // (what the case is with the lines of `below` on top of those in force before the marker;
+  // none when it does not load: every line is then kept)
+  const std::vector<std::string>& before = same_time ? segments[segments.size() - 2].lines : segments.back().lines;
+  auto case_with = [&](const std::vector<std::string>& lines) -> std::optional<nlohmann::json> {
+    std::vector<std::string> all = before;
+    for (const std::string& l : lines)
+      if (is_value(l)) all.push_back(l);
+    try {
+      return case_to_json(load_case(case_path, all));
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+  };
+  if (const std::optional<nlohmann::json> whole = case_with(below))
+    for (std::size_t i = below.size(); i-- > 0;) {
+      if (!is_value(below[i])) continue;
+      std::vector<std::string> without = below;
+      without.erase(without.begin() + long(i));
+      if (case_with(without) == whole) below = std::move(without);
+    }
+  if (std::any_of(below.begin(), below.end(), is_value)) head.push_back(restart_marker_line(time, step));
+  std::string text;
+  for (const auto& lines : {head, below})
+    for (const std::string& l : lines) text += l + "\n";
+  return text;
+}
+
 class Run {
  public:
   Run(const RunOptions& opt, CaseConfig cfg, std::string out) : opt_(opt), cfg_(std::move(cfg)), out_(std::move(out)) {}
@@ -419,23 +491,18 @@ class Run {
     }
   }
 
-  // Appends a restart's --set values to overrides.txt below a restart marker at its time, so
-  // that analyses of the earlier snapshots keep the values above it; a write that fails stops
-  // the run before its first step (start_error).
+  // Adds a restart's --set values to overrides.txt below a restart marker at its time
+  // (overrides_after_restart), so that analyses of the earlier snapshots keep the values above
+  // it; a write that fails stops the run before its first step (start_error).
   void record_restart_overrides(std::string& start_error) {
     sim_->comm().barrier();  // (every rank has read overrides.txt)
     if (root_) {
       try {
-        std::string ov = read_file_or_empty(out_ + "/overrides.txt");
-        if (!ov.empty() && ov.back() != '\n') ov += '\n';
-        // (the marker: analyses of the snapshots before it use the values above it; one
-        // already at this time, of an earlier restart from this checkpoint that stopped
-        // before its next one, serves as well: the values are cumulative, the later win)
-        const std::vector<OverrideSegment> segments = read_override_segments(out_ + "/overrides.txt", false);
-        if (segments.size() < 2 || segments.back().t_after != sim_->time())
-          ov += restart_marker_line(sim_->time(), sim_->step_count()) + "\n";
-        for (const auto& o : opt_.overrides) ov += o + "\n";
-        write_file_atomic(out_ + "/overrides.txt", ov);
+        // (the marker: analyses of the snapshots before it use the values above it)
+        const std::string path = out_ + "/overrides.txt";
+        const std::string ov =
+            overrides_after_restart(path, out_ + "/case.toml", sim_->time(), sim_->step_count(), opt_.overrides);
+        if (ov != read_file_or_empty(path)) write_file_atomic(path, ov);
       } catch (const std::exception& e) {
         // (the run stops before its first step: its --set values never took effect)
         if (start_error.empty())
@@ -1173,10 +1240,7 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
 void refuse_end_before_checkpoint(const std::string& dir, const std::vector<std::string>& given,
                                   const CaseConfig& before, const CaseConfig& cfg, const CheckpointMeta& m) {
   for (const std::string& o : given) {
-    const std::size_t eq = o.find('=');
-    std::string key = o.substr(0, eq);
-    key.erase(0, key.find_first_not_of(" \t"));
-    key.erase(key.find_last_not_of(" \t") + 1);
+    const std::string key = override_key(o);
     if (key == "time.end" && cfg.t_end > 0 && cfg.t_end < m.time * (1 - 1e-12) &&
         (before.t_end <= 0 || cfg.t_end < before.t_end))
       throw CaseError(fmt::format("{}: --set {}: the checkpoint is at t = {:.9g} s, after this end: nothing would "
@@ -1260,24 +1324,14 @@ void check_restart_overrides(const std::string& dir, const std::vector<std::stri
 // The earlier --set lines still in force as "k=v, k2=v2": each key once, with its last value,
 // in the order of those, but for the keys the restart's own --set values give anew.
 std::string overrides_in_force(const std::vector<std::string>& earlier, const std::vector<std::string>& now) {
-  auto key_of = [](const std::string& l) {
-    std::string key = l.substr(0, l.find('='));
-    key.erase(0, key.find_first_not_of(" \t"));
-    key.erase(key.find_last_not_of(" \t") + 1);
-    return key;
-  };
-  // (a key given anew replaces what it names and the keys below it: `output={...}` the earlier
-  // output.checkpoint_every too)
-  auto replaces = [](const std::string& key, const std::string& older) {
-    return older == key || older.starts_with(key + ".");
-  };
   std::vector<std::pair<std::string, std::string>> last;  // (key, line)
   for (const std::string& l : earlier) {
-    const std::string key = key_of(l);
-    std::erase_if(last, [&](const auto& e) { return replaces(key, e.first); });
+    const std::string key = override_key(l);
+    std::erase_if(last, [&](const auto& e) { return override_replaces(key, e.first); });
     last.emplace_back(key, l);
   }
-  for (const std::string& l : now) std::erase_if(last, [&](const auto& e) { return replaces(key_of(l), e.first); });
+  for (const std::string& l : now)
+    std::erase_if(last, [&](const auto& e) { return override_replaces(override_key(l), e.first); });
   std::string text;
   for (const auto& [key, line] : last) text += (text.empty() ? "" : ", ") + line;
   return text;
