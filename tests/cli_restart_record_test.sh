@@ -11,7 +11,9 @@
 #      first leg only; a leg stopped before its first step and retried from the same
 #      checkpoint with another value has its line replaced, not followed; a retry back to the
 #      value in force leaves no marker; a --set of a table drops the lines of its keys below
-#      the same marker.
+#      the same marker;
+#  (c) an earlier run an interrupted --force had set aside is refused with the same message
+#      as any earlier run (no "--out DIR: DIR:").
 #
 # Usage (ctest does this): bash tests/cli_restart_record_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -102,5 +104,16 @@ expect_rc 0 retry-6 "$PFSPH" run --restart retry "${COMMON[@]}" --set 'output={s
 [[ $(markers retry) -eq 1 && $(values retry) == "time.max_steps=60 time.max_steps=90 output={series_every=20, checkpoint_every=50} " ]] ||
   fail "(b) a table after its key: $(cat retry/overrides.txt)"
 grep -q '^[^,]*,90,' retry/series.csv || fail "(b) the retry did not run to step 90: $(tail -n 2 retry/series.csv)"
+
+step "(c) the refusal of an earlier run that an interrupted --force had set aside"
+expect_rc 0 fj1 "$PFSPH" run "$CASE" --out fj "${COMMON[@]}" --set time.max_steps=20
+expect_rc 2 fj-plain "$PFSPH" run "$CASE" --out fj "${COMMON[@]}"
+mkdir fj/.pfsph-replaced fj/snapshots/.pfsph-replaced
+mv fj/run.json fj/series.csv fj/checkpoint*.bin fj/snapshots.pvd fj/case.toml fj/overrides.txt fj/.pfsph-replaced/
+mv fj/snapshots/snap_*.vtu fj/snapshots/.pfsph-replaced/
+expect_rc 2 fj-put-back "$PFSPH" run "$CASE" --out fj "${COMMON[@]}"
+err_has fj-put-back "the run that an interrupted --force had set aside is put back"
+grep -F "pfsph: error:" fj-put-back.err | cmp -s - fj-plain.err ||
+  fail "(c) the refusals differ: '$(cat fj-plain.err)' and '$(grep -F 'pfsph: error:' fj-put-back.err)'"
 
 echo "PASS: cli_restart_record"

@@ -43,6 +43,13 @@ std::string previous_status(const std::string& dir) {
   }
 }
 
+// The refusal of a new run into `out` where an earlier run's run.json is (without --force).
+std::string earlier_run_refusal(const std::string& out) {
+  return fmt::format("{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
+                     "another --out, or pass --force to overwrite",
+                     out, out);
+}
+
 // An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
 // runs in it: a second run, restart or --force into a directory in use is refused instead of
 // mixing two runs' files. The kernel drops it when the process ends, however it ends.
@@ -222,11 +229,11 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
                                   out, case_path));
     if (fs::is_regular_file(out + "/case.toml")) case_before_ = read_file(out + "/case.toml");
     if (fs::is_regular_file(out + "/overrides.txt")) overrides_before_ = read_file(out + "/overrides.txt");
-    if (settle_interrupted_replacement(out) && !force)
-      throw CaseError(fmt::format(
-          "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
-          "another --out, or pass --force to overwrite",
-          out, out));
+    if (settle_interrupted_replacement(out) && !force) {
+      std::error_code ec;
+      if (lock_created_) fs::remove(fs::path(out) / kRunLockFile, ec);
+      return earlier_run_refusal(out);  // (the refusal load_new_case gives, without the "--out DIR: ")
+    }
     if (force) {
       set_aside_ = true;  // (before: a set-aside that fails part way has restored itself)
       set_aside_earlier_run(out);

@@ -19,6 +19,9 @@ std::optional<unsigned> snapshot_number(const std::filesystem::directory_entry& 
 // run.json's status ("finished", "interrupted", ...) of the run in `dir`; "" if unreadable.
 std::string previous_status(const std::string& dir);
 
+// The refusal of a new run into `out` where an earlier run's run.json is (without --force).
+std::string earlier_run_refusal(const std::string& out);
+
 // An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
 // runs in it: a second run, restart or --force into a directory in use is refused instead of
 // mixing two runs' files. The kernel drops it when the process ends, however it ends.
@@ -91,7 +94,8 @@ class NewRunDirectory {
   // The root's part: creates and locks the directory (into `lock`), refuses a case.toml there
   // that is not a run's copy, settles an interrupted --force, sets an earlier run aside under
   // `force` and writes the run's case.toml and overrides.txt. Returns "" or the error
-  // ("--out DIR: ..."), the earlier run then put back.
+  // ("--out DIR: ...", or earlier_run_refusal), the earlier run then put back and a lock file
+  // it created removed.
   std::string prepare(const std::string& case_path, const std::vector<std::string>& overrides, bool force,
                       RunDirLock& lock);
   // The root puts the directory back as it was: removed if the run created it, else its

@@ -1595,11 +1595,7 @@ void load_new_case(const RunOptions& opt, const Communicator& comm, RunStart& r)
   add_run_warnings(r.cfg);
   r.series_every_before = r.cfg.series_every;
   r.out = opt.out_dir.empty() ? "out/" + r.cfg.name : opt.out_dir;
-  if (fs::exists(r.out + "/run.json") && !opt.force)
-    throw CaseError(fmt::format(
-        "{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
-        "another --out, or pass --force to overwrite",
-        r.out, r.out));
+  if (fs::exists(r.out + "/run.json") && !opt.force) throw CaseError(earlier_run_refusal(r.out));
   comm.barrier();  // (every rank has looked before the root writes)
 }
 
