@@ -424,12 +424,17 @@ class Run {
       if (n_snapshots) last_snapshot_time = pvd_->entries().back().first;
     }
     if (sim_->comm().parallel()) {
-      double v[3] = {double(kept_step), last_snapshot_time, double(n_snapshots)};
-      const std::string bytes = sim_->comm().broadcast(std::string(reinterpret_cast<const char*>(v), sizeof v));
-      std::memcpy(v, bytes.data(), sizeof v);
-      kept_step = (long long)v[0];
-      last_snapshot_time = v[1];
-      n_snapshots = std::size_t(v[2]);
+      // (as integers: a step count above 2^53 stays exact)
+      struct {
+        std::int64_t kept_step;
+        std::uint64_t n_snapshots;
+        double last_snapshot_time;
+      } v{kept_step, n_snapshots, last_snapshot_time};
+      const std::string bytes = sim_->comm().broadcast(std::string(reinterpret_cast<const char*>(&v), sizeof v));
+      std::memcpy(&v, bytes.data(), sizeof v);
+      kept_step = v.kept_step;
+      n_snapshots = v.n_snapshots;
+      last_snapshot_time = v.last_snapshot_time;
     }
     // The snapshot time the uninterrupted run waits for (the loop below computes the same).
     next_snapshot_ = next_snapshot_time();
