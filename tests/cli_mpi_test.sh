@@ -17,7 +17,8 @@
 #      periodic flow on 2 ranks and the source and sink on 3;
 #  (d) a 2-rank run stopped at step 150 and restarted on 2 ranks to 200 is byte-identical
 #      to the uninterrupted one (checkpoints every 50 steps in both: a checkpoint makes the
-#      next step rebuild the neighbour structure, see docs/architecture.md);
+#      next step rebuild the neighbour structure, see docs/architecture.md); a 2-rank restart
+#      of the finished run at its end runs nothing and keeps its run.json;
 #  (d2) a damaged checkpoint restarted on 2 ranks: the root falls back to the previous one
 #      (one warning) and the run finishes; with both damaged every rank stops with exit 2;
 #  (e) SIGTERM under mpirun: every rank stops at the same step, a checkpoint is written,
@@ -227,6 +228,12 @@ assert set(a) <= set(b), (sorted(a), sorted(b))
 for t, f in a.items():
     assert filecmp.cmp("full/" + f, "part/" + b[t], shallow=False), (t, f)
 PY
+# (the restart above took series.csv's row at step 150 from the root, an integer on every rank)
+# A restart of the finished run at its end on 2 ranks runs nothing and keeps run.json: every
+# rank takes run.json's status from the root.
+cp full/run.json full.run.json
+expect_rc 0 full-again timeout 120 "${MPIRUN[@]}" -np 2 "$PFSPH" run --restart full --threads 1 --quiet
+cmp -s full.run.json full/run.json || fail "(d) a 2-rank restart at a finished run's end rewrote run.json"
 
 step "(d2) a damaged checkpoint on 2 ranks: the root falls back to the previous one, or all stop"
 # The root verifies the checkpoint and names the file every rank then reads its share of.

@@ -254,8 +254,12 @@ class Run {
   // The restart read checkpoint.prev.bin because checkpoint.bin failed its check.
   void restarted_from_fallback() { from_fallback_ = true; }
   // Whether the checkpoint restarted from was written at the end of a finished run (its
-  // off-grid end row belongs to the series), as the checkpoint records it.
-  void restarted_from_finished(bool finished) { from_finished_ = finished; }
+  // off-grid end row belongs to the series), as the checkpoint records it, and run.json's
+  // status before the restart (previous_status, the root's on every rank).
+  void restarted_from_finished(bool finished, std::string previous_status) {
+    from_finished_ = finished;
+    previous_status_ = std::move(previous_status);
+  }
   // output.series_every of the run before this restart's --set values (the rows' interval).
   void series_every_before(std::uint64_t every) { series_every_before_ = every; }
 
@@ -487,11 +491,9 @@ class Run {
     // run.json keeps the record of the run (its wall time and rates), unless an output was
     // due or failed here. A restart that its own --set puts at its end (max_steps = the
     // checkpoint's step after an interruption) is recorded as before: those values end it.
-    // (broadcast: run.json's write is a collective)
+    // (every rank alike: run.json's write is a collective)
     if (from_finished_ && (out_of_fluid_ || done())) {
-      std::string st = root_ ? previous_status(out_) : std::string();
-      if (sim_->comm().parallel()) st = sim_->comm().broadcast(st);
-      start.nothing_to_run = st == "finished";
+      start.nothing_to_run = previous_status_ == "finished";
       start.keep_record = start.nothing_to_run && !start.series_due && !start.snapshot_due && start.error.empty();
     }
   }
@@ -1183,6 +1185,7 @@ class Run {
   double particle_steps_ = 0;  // sum over the timed steps of the particles stepped
   bool from_fallback_ = false;
   bool from_finished_ = false;            // (restarted_from_finished)
+  std::string previous_status_;           // (restarted_from_finished)
   bool out_of_fluid_ = false;             // time.stop_when_no_fluid and none left: the run is done
   std::uint64_t series_every_before_ = 0;  // (series_every_before)
   std::uint64_t rebuilds_at_start_ = 0;    // the run's neighbour rebuilds when this process took it up
@@ -1356,6 +1359,7 @@ struct RunStart {
   // (whether the checkpoint was a finished run's end; checkpoints before session 26 do not
   // say, and run.json's status stands in for it)
   std::optional<bool> finished_checkpoint;
+  std::string previous_status;  // (a restart: run.json's status before it, read by the root)
   std::uint64_t series_every_before = 0;  // (a new run: its own, set below)
 };
 
@@ -1573,6 +1577,9 @@ void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& 
   const std::vector<std::string> earlier_overrides = read_overrides(out);
   const std::optional<CaseConfig> before = load_restart_case(opt, earlier_overrides, r);
   const std::optional<CheckpointFile> file = open_checkpoint(out, r.cfg, comm);
+  // (the root's reading on every rank: where the ranks' readings differed, their loops would not
+  // stay in step)
+  r.previous_status = comm.broadcast(comm.root() ? previous_status(out) : std::string());
   r.fell_back = comm.root() && fs::path(file->path()).filename() == "checkpoint.prev.bin";
   const CheckpointMeta& m = file->meta();
   if (before) refuse_end_before_checkpoint(out, opt.overrides, *before, r.cfg, m);
@@ -1724,7 +1731,7 @@ int run_case(const RunOptions& opt) {
     Run run(opt, r.cfg, r.out);
     if (r.fell_back) run.restarted_from_fallback();
     if (r.restarted)
-      run.restarted_from_finished(r.finished_checkpoint.value_or(previous_status(r.out) == "finished"));
+      run.restarted_from_finished(r.finished_checkpoint.value_or(r.previous_status == "finished"), r.previous_status);
     run.series_every_before(r.series_every_before);
     return run.execute(std::move(r.sim), r.restarted);
   } catch (const std::exception& e) {
