@@ -50,6 +50,38 @@ std::string earlier_run_refusal(const std::string& out) {
                      out, out);
 }
 
+// What a run writes that is in `out` now (set_aside_earlier_run's files).
+std::vector<std::string> run_files_present(const std::string& out) {
+  std::vector<std::string> found;
+  std::error_code ec;
+  // (a folder of one of those names is not written over: the run's write fails, exit 5)
+  for (const char* f : kRunDirectoryFiles)
+    if (fs::exists(fs::path(out) / f, ec) && !fs::is_directory(fs::path(out) / f, ec)) found.emplace_back(f);
+  const fs::path snaps = fs::path(out) / "snapshots";
+  if (!fs::is_directory(snaps, ec)) return found;
+  std::vector<std::string> snap_files;
+  for (const auto& e : fs::directory_iterator(snaps, ec)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && name.starts_with("snap_") && name.ends_with(".vtu")) snap_files.push_back("snapshots/" + name);
+  }
+  std::sort(snap_files.begin(), snap_files.end());
+  if (fs::is_directory(snaps / "superseded", ec)) snap_files.emplace_back("snapshots/superseded");
+  found.insert(found.end(), snap_files.begin(), snap_files.end());
+  return found;
+}
+
+// The refusal of a new run into `out` that has no run.json but holds files the run writes.
+std::string run_files_refusal(const std::string& out, const std::vector<std::string>& found) {
+  std::string names;
+  const std::size_t shown = std::min<std::size_t>(found.size(), 3);
+  for (std::size_t i = 0; i < shown; ++i) names += (i ? ", " : "") + found[i];
+  if (found.size() > shown) names += fmt::format(" and {} more", found.size() - shown);
+  return fmt::format("{} holds files the run would write over ({}), but no run.json: not a run pfsph can "
+                     "tell is its own, so they may be yours; move them, choose another --out, or pass "
+                     "--force to replace them",
+                     out, names);
+}
+
 // An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
 // runs in it: a second run, restart or --force into a directory in use is refused instead of
 // mixing two runs' files. The kernel drops it when the process ends, however it ends.
@@ -234,13 +266,30 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
       if (lock_created_) fs::remove(fs::path(out) / kRunLockFile, ec);
       return earlier_run_refusal(out);  // (the refusal load_new_case gives, without the "--out DIR: ")
     }
+    std::string ov;
+    for (const auto& o : overrides) ov += o + "\n";
+    if (!force) {
+      // Any other file the run writes, with no run.json beside it (load_new_case refused one
+      // with it): the run would write over it, so it may be the user's. A case.toml and an
+      // overrides.txt the same as the run's own copies lose nothing; the two together and
+      // nothing else of a run's are what a run killed in its start leaves (its copies, which
+      // a rerun replaces, as the case.toml check above has it).
+      std::vector<std::string> found;
+      for (auto& f : run_files_present(out)) {
+        if (f == "case.toml" && case_before_ == case_text) continue;
+        if (f == "overrides.txt" && overrides_before_ == ov) continue;
+        found.push_back(std::move(f));
+      }
+      const bool killed_start_copies =
+          case_before_ && overrides_before_ &&
+          std::all_of(found.begin(), found.end(), [](const std::string& f) { return f == "case.toml" || f == "overrides.txt"; });
+      if (!found.empty() && !killed_start_copies) throw CaseError(run_files_refusal(out, found));
+    }
     if (force) {
       set_aside_ = true;  // (before: a set-aside that fails part way has restored itself)
       set_aside_earlier_run(out);
     }
     write_file_atomic(out + "/case.toml", case_text);
-    std::string ov;
-    for (const auto& o : overrides) ov += o + "\n";
     write_file_atomic(out + "/overrides.txt", ov);
   } catch (const std::exception& e) {
     write_error = fmt::format("--out {}: {}", out, e.what());

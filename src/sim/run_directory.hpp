@@ -22,6 +22,17 @@ std::string previous_status(const std::string& dir);
 // The refusal of a new run into `out` where an earlier run's run.json is (without --force).
 std::string earlier_run_refusal(const std::string& out);
 
+// What a run writes that is in `out` now, by name ("series.csv", "snapshots/snap_000000.vtu",
+// "snapshots/superseded", ...): what set_aside_earlier_run would move (and --force then
+// delete) but for a folder of a file's name, which the run cannot write over (its write fails);
+// in the order of kRunDirectoryFiles, then the snapshots sorted. The lock and the temp files
+// of killed writers are not among them.
+std::vector<std::string> run_files_present(const std::string& out);
+
+// The refusal of a new run into `out` that has no run.json but holds `found` (run_files_present,
+// without --force): the run would write over them.
+std::string run_files_refusal(const std::string& out, const std::vector<std::string>& found);
+
 // An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
 // runs in it: a second run, restart or --force into a directory in use is refused instead of
 // mixing two runs' files. The kernel drops it when the process ends, however it ends.
@@ -92,7 +103,8 @@ class NewRunDirectory {
   // (on every rank, after each has looked at `out`: whether the run creates it)
   explicit NewRunDirectory(std::string out);
   // The root's part: creates and locks the directory (into `lock`), refuses a case.toml there
-  // that is not a run's copy, settles an interrupted --force, sets an earlier run aside under
+  // that is not a run's copy and (without `force`) any other file the run writes
+  // (run_files_present; a case.toml or overrides.txt the same as the run's is not refused), settles an interrupted --force, sets an earlier run aside under
   // `force` and writes the run's case.toml and overrides.txt. Returns "" or the error
   // ("--out DIR: ...", or earlier_run_refusal), the earlier run then put back and a lock file
   // it created removed.

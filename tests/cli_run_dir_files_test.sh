@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# End to end: a new run into a directory without run.json that holds files the run writes.
+#  (a) without --force it is refused (exit 2), naming the directory, the first of the files
+#      and the way out (--force, another --out), and every file stays as it was (one file
+#      alone, of each kind, is refused too); an empty existing directory is accepted;
+#  (b) with --force they are set aside and the run writes its own.
+#
+# Usage (ctest does this): bash tests/cli_run_dir_files_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-run-dir-files "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+step() { echo "--- $*"; }
+COMMON=(--threads 1 --quiet)
+FILES=(series.csv snapshots.pvd checkpoint.bin overrides.txt snapshots/snap_000000.vtu)
+
+# ---------------------------------------------------------------- (a) refused without --force
+step "(a) run files without run.json: refused"
+mkdir -p d/snapshots
+for f in "${FILES[@]}"; do echo "MY DATA" > "d/$f"; done
+expect_error a-refused "d holds files the run would write over" "series.csv" "no run.json" \
+  "pass --force" "another --out" -- "$PFSPH" run "$CASE" "${COMMON[@]}" --out d
+for f in "${FILES[@]}"; do
+  [[ $(cat "d/$f") == "MY DATA" ]] || fail "(a) d/$f was changed: $(head -c 80 "d/$f")"
+done
+[[ ! -e d/case.toml && ! -e d/run.json && ! -e d/.pfsph.lock ]] || fail "(a) the refused run wrote into d: $(ls -A d)"
+for f in series.csv snapshots.pvd checkpoint.bin checkpoint.prev.bin overrides.txt interrupted_state.vtu \
+  unstable_state.vtu snapshots/snap_000003.vtu; do
+  rm -rf one && mkdir -p one/snapshots && echo "MY DATA" > "one/$f"
+  expect_error "a-one-${f//\//_}" "one holds files the run would write over ($f)" -- \
+    "$PFSPH" run "$CASE" "${COMMON[@]}" --out one
+  [[ $(cat "one/$f") == "MY DATA" ]] || fail "(a) one/$f was changed"
+done
+# (a killed start's case.toml and overrides.txt are replaced, but not with another run file beside them)
+mkdir k && echo "# an earlier copy" > k/case.toml && : > k/overrides.txt && echo "MY DATA" > k/series.csv
+expect_error a-copies "k holds files the run would write over (case.toml, series.csv)" -- \
+  "$PFSPH" run "$CASE" "${COMMON[@]}" --out k
+[[ $(cat k/series.csv) == "MY DATA" ]] || fail "(a) k/series.csv was changed"
+mkdir empty
+expect_rc 0 a-empty "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out empty
+[[ -f empty/run.json ]] || fail "(a) the run into an empty directory wrote no run.json"
+
+# ---------------------------------------------------------------- (b) --force sets them aside
+step "(b) --force replaces them"
+expect_rc 0 b-force "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out d --force
+grep -q '"status": "finished"' d/run.json || fail "(b) no finished run.json"
+head -1 d/series.csv | grep -q '^time,step,' || fail "(b) series.csv is not the run's: $(head -1 d/series.csv)"
+grep -q 'MY DATA' d/snapshots.pvd d/snapshots/snap_000000.vtu d/checkpoint.bin && fail "(b) a file set aside is still there"
+[[ ! -e d/.pfsph-replaced ]] || fail "(b) the set-aside files stayed"
+
+echo "PASS"
