@@ -3,7 +3,11 @@
 #  (a) without --force it is refused (exit 2), naming the directory, the first of the files
 #      and the way out (--force, another --out), and every file stays as it was (one file
 #      alone, of each kind, is refused too); an empty existing directory is accepted;
-#  (b) with --force they are set aside and the run writes its own.
+#  (b) with --force they are set aside and the run writes its own;
+#  (c) a restart whose series.csv is empty (0 bytes) says so and what to do, not an
+#      internal header mismatch; deleted, the restart goes on;
+#  (d) a restart's refused time.max_steps quotes the --set in force (the last of a key);
+#  (e) a restart whose run.json is missing, empty or garbage warns that it rewrites it.
 #
 # Usage (ctest does this): bash tests/cli_run_dir_files_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -49,5 +53,37 @@ grep -q '"status": "finished"' d/run.json || fail "(b) no finished run.json"
 head -1 d/series.csv | grep -q '^time,step,' || fail "(b) series.csv is not the run's: $(head -1 d/series.csv)"
 grep -q 'MY DATA' d/snapshots.pvd d/snapshots/snap_000000.vtu d/checkpoint.bin && fail "(b) a file set aside is still there"
 [[ ! -e d/.pfsph-replaced ]] || fail "(b) the set-aside files stayed"
+
+# ---------------------------------------------------------------- (c) an empty series.csv
+step "(c) restart with an empty series.csv"
+expect_rc 0 c-run "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=60 --out c
+: > c/series.csv
+expect_error c-empty "c/series.csv is empty" "delete it" -- "$PFSPH" run --restart c "${COMMON[@]}" \
+  --set time.max_steps=80
+err_lacks c-empty "SeriesWriter" "differs"
+rm c/series.csv
+expect_rc 0 c-deleted "$PFSPH" run --restart c "${COMMON[@]}" --set time.max_steps=80
+grep -q '"status": "finished"' c/run.json || fail "(c) the restart without series.csv did not finish"
+
+# ---------------------------------------------------------------- (d) the --set in force is quoted
+step "(d) the refused max_steps quotes the value in force"
+expect_error d-last "--set time.max_steps=3:" "at step 80" -- "$PFSPH" run --restart c "${COMMON[@]}" \
+  --set time.max_steps=100 --set time.max_steps=3
+err_lacks d-last "time.max_steps=100"
+
+# ---------------------------------------------------------------- (e) run.json unreadable
+step "(e) restart with a missing, empty or garbage run.json warns"
+n=80
+for kind in missing empty garbage; do
+  case $kind in
+    missing) rm c/run.json; what="c/run.json is missing" ;;
+    empty) : > c/run.json; what="c/run.json is empty" ;;
+    garbage) echo "garbage{" > c/run.json; what="c/run.json could not be read" ;;
+  esac
+  n=$((n + 5))
+  expect_rc 0 "e-$kind" "$PFSPH" run --restart c "${COMMON[@]}" --set time.max_steps=$n
+  err_has "e-$kind" "warning: $what" "writes a new one"
+  grep -q '"status": "finished"' c/run.json || fail "(e) $kind: run.json not rewritten"
+done
 
 echo "PASS"

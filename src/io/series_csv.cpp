@@ -52,7 +52,13 @@ SeriesWriter::SeriesWriter(std::string path, std::vector<std::string> columns,
     if (step_it == columns_.end())
       throw std::runtime_error("SeriesWriter '" + path_ + "': append mode needs a 'step' column");
     const std::size_t step_col = static_cast<std::size_t>(step_it - columns_.begin());
-    std::stringstream in(read_file(path_));
+    const std::string text = read_file(path_);
+    // (emptied: a disk that filled, or a hand; not an internal mismatch of headers)
+    if (text.empty())
+      throw std::runtime_error(path_ + " is empty (0 bytes, not even its header): the rows of the run so far are "
+                               "gone; restore it from a copy, or delete it to go on with a series that begins "
+                               "at the checkpoint's step");
+    std::stringstream in(text);
     std::string line;
     std::getline(in, line);
     if (line != header) {

@@ -1247,8 +1247,12 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
 // one the run already had, changes nothing and stays a no-op.)
 void refuse_end_before_checkpoint(const std::string& dir, const std::vector<std::string>& given,
                                   const CaseConfig& before, const CaseConfig& cfg, const CheckpointMeta& m) {
-  for (const std::string& o : given) {
+  for (std::size_t i = 0; i < given.size(); ++i) {
+    const std::string& o = given[i];
     const std::string key = override_key(o);
+    // (a key given again, or its table: the last --set is the one in force, and the one to quote)
+    if (std::any_of(given.begin() + long(i) + 1, given.end(), [&](const std::string& g) { return override_replaces(override_key(g), key); }))
+      continue;
     if (key == "time.end" && cfg.t_end > 0 && cfg.t_end < m.time * (1 - 1e-12) &&
         (before.t_end <= 0 || cfg.t_end < before.t_end))
       throw CaseError(fmt::format("{}: --set {}: the checkpoint is at t = {:.9g} s, after this end: nothing would "
@@ -1567,6 +1571,35 @@ std::unique_ptr<Simulation> restore_simulation(const CaseConfig& cfg, const Chec
   }
 }
 
+// A restart's warning that run.json is missing or cannot be read (the run writes a new one in
+// its place, without the earlier legs' record); "" when it reads as a run's record.
+std::string unreadable_record_warning(const std::string& out) {
+  const std::string path = out + "/run.json";
+  std::string why;
+  if (!fs::exists(path)) {
+    why = "is missing";
+  } else {
+    try {
+      const std::string text = read_file(path);
+      if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+        why = "is empty";
+      } else {
+        const nlohmann::json j = nlohmann::json::parse(text);
+        if (!j.is_object() || !j.contains("status") || !j["status"].is_string())
+          why = "is not a run's record (no \"status\")";
+      }
+    } catch (const nlohmann::json::exception&) {
+      why = "could not be read (not JSON: damaged or edited)";
+    } catch (const std::exception& e) {
+      why = fmt::format("could not be read ({})", e.what());
+    }
+  }
+  if (why.empty()) return "";
+  return fmt::format("{} {}: this restart writes a new one in its place (the earlier record, as its status, "
+                     "wall time and warnings, is not kept; a copy of the file, if you have one, keeps it)",
+                     path, why);
+}
+
 // Prepares a restart (pfsph run --restart DIR): the directory locked, the case loaded, the
 // checkpoint chosen and checked against the case, the simulation read from it; says so.
 void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& r) {
@@ -1580,6 +1613,9 @@ void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& 
   // (the root's reading on every rank: where the ranks' readings differed, their loops would not
   // stay in step)
   r.previous_status = comm.broadcast(comm.root() ? previous_status(out) : std::string());
+  // (a run.json that is gone or cannot be read is rewritten by the run: said, not silently)
+  if (std::string w = comm.broadcast(comm.root() ? unreadable_record_warning(out) : std::string()); !w.empty())
+    r.cfg.warnings.push_back(std::move(w));
   r.fell_back = comm.root() && fs::path(file->path()).filename() == "checkpoint.prev.bin";
   const CheckpointMeta& m = file->meta();
   if (before) refuse_end_before_checkpoint(out, opt.overrides, *before, r.cfg, m);
