@@ -418,6 +418,8 @@ TEST(ContactAngle, RidgeAlongPeriodicAxisHasNoAngleInThatPlane) {
     EXPECT_EQ(a.theta_mean_deg, across);
     EXPECT_TRUE(std::isnan(a.epsilon_deg));
     EXPECT_TRUE(std::isnan(along == 2 ? a.base_radius_z : a.base_radius_x));
+    EXPECT_TRUE(std::isnan(along == 2 ? a.footprint_radius_z : a.footprint_radius_x));
+    EXPECT_GT(along == 2 ? a.footprint_radius_x : a.footprint_radius_z, 0);
     EXPECT_EQ(along == 2 ? a.n_surface_z : a.n_surface_x, 0u);
     EXPECT_NEAR(along == 2 ? a.base_radius_x : a.base_radius_z, R * std::sin(kPi / 3), 2 * dx);
   }
@@ -437,4 +439,77 @@ TEST(ContactAngle, RidgeAlongPeriodicAxisHasNoAngleInThatPlane) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("fills the periodic domain along both x and z"), std::string::npos) << e.what();
   }
+}
+
+// ---- the fit's reliability: the measured footprint beside the fitted base --------------------
+
+namespace {
+// Lattice sites (spacing dx, layers at (j + 1/2) dx above y = 0, x = z = 0 a site) inside the
+// sphere of radius R centred at (0, yc, 0), below y = top (a flat top: a pancake).
+std::vector<Vec3> lattice_ball(double R, double yc, double dx, double top = 1e9) {
+  std::vector<Vec3> pts;
+  const int n = static_cast<int>(R / dx) + 2;
+  for (int i = -n; i <= n; ++i)
+    for (int j = 0; j <= 2 * n + 2; ++j)
+      for (int k = -n; k <= n; ++k) {
+        const Vec3 p{i * dx, (j + 0.5) * dx, k * dx};
+        const Vec3 r = p - Vec3{0, yc, 0};
+        if (dot(r, r) < R * R && p.y < top) pts.push_back(p);
+      }
+  return pts;
+}
+}  // namespace
+
+TEST(ContactAngleReliability, WellResolvedCapsGiveNoWarning) {
+  for (double theta : {60.0, 90.0, 122.7, 150.0}) {
+    const ContactAngle a = measure_contact_angle(spherical_cap(theta), options());
+    // The footprint: the bottom layer's half extent plus dx/2, near the fitted base.
+    EXPECT_NEAR(a.footprint_radius_x, a.base_radius_x, 2 * kDx) << theta;
+    EXPECT_NEAR(a.footprint_radius_z, a.base_radius_z, 2 * kDx) << theta;
+    EXPECT_GT(a.n_footprint, 0u);
+    EXPECT_GE(a.layers, 5.0);
+    EXPECT_EQ(fit_reliability_warning(a, options()), "") << theta;
+  }
+  // The footprint of the bottom layer alone: a 90 deg cap's sites at x = i dx, i up to 15
+  // (x^2 + (dx/2)^2 < R^2, R = 16 dx), plus dx/2.
+  const ContactAngle h = measure_contact_angle(lattice_ball(kR, 0, kDx), options());
+  EXPECT_NEAR(h.footprint_radius_x, 15.5 * kDx, 1e-12);
+  EXPECT_NEAR(h.footprint_radius_z, 15.5 * kDx, 1e-12);
+}
+
+TEST(ContactAngleReliability, ThinCapWhereBaseAndFootprintDisagreeIsWarned) {
+  // A puddle 3 layers high and 10 dx in radius (dx = 0.1 mm): the circle through its flat top
+  // and steep edge meets the surface ~2.6 mm out, its footprint is 1 mm.
+  const double dx = 1e-4;
+  ContactAngleOptions o;
+  o.dx = dx;
+  const ContactAngle a = measure_contact_angle(lattice_ball(10.05 * dx, 0, dx, 3 * dx), o);
+  EXPECT_NEAR(a.footprint_radius_x, 10.5 * dx, 1e-12);
+  EXPECT_GT(a.base_radius_x, 2 * a.footprint_radius_x);
+  EXPECT_NEAR(a.layers, 3.0, 1e-9);
+  const std::string w = fit_reliability_warning(a, o);
+  for (const char* part : {"the circle fit is unreliable", "in the xy-plane the fitted circle's base radius",
+                           "and the fluid's footprint radius 0.00105 m differ by", "more than max(2 dx, 20 %)",
+                           "in the zy-plane", "the droplet is only 3 layers (dx) high (fewer than 5)",
+                           "use a finer dx or a larger droplet"})
+    EXPECT_NE(w.find(part), std::string::npos) << part << "\n" << w;
+  // A spherical cap 4 layers high (R = 20 dx, its centre 16.4 dx below the surface): warned of
+  // its height even where its base and footprint agree.
+  const ContactAngle c = measure_contact_angle(lattice_ball(20 * dx, -16.4 * dx, dx), o);
+  EXPECT_NEAR(c.layers, 4.0, 1e-9);
+  EXPECT_NE(fit_reliability_warning(c, o).find("only 4 layers"), std::string::npos) << fit_reliability_warning(c, o);
+}
+
+TEST(ContactAngleReliability, CoarseDropletFewOutlineParticlesIsWarned) {
+  // R = 3.5 dx: a handful of outline particles per plane.
+  const double dx = 1e-4;
+  ContactAngleOptions o;
+  o.dx = dx;
+  const ContactAngle a = measure_contact_angle(lattice_ball(3.5 * dx, 0, dx), o);
+  ASSERT_LT(a.n_surface_x, kReliableOutline);
+  const std::string w = fit_reliability_warning(a, o);
+  EXPECT_NE(w.find("the xy-plane fit has only " + std::to_string(a.n_surface_x) + " outline particles (fewer than 12)"),
+            std::string::npos)
+      << w;
+  EXPECT_NE(w.find("the zy-plane fit has only"), std::string::npos) << w;
 }

@@ -10,7 +10,13 @@
 #  (3) contact-angle RUN failures where the plane is not the problem: a window without
 #      snapshots (the run's time range), one before landing (none touches the surface), no fluid;
 #  (4) the single-snapshot CSVs' columns in the order docs/analysis.md lists;
-#  (5) droplet-pressure's virial sphere of fewer than 100 particles: a warning with the count.
+#  (5) droplet-pressure's virial sphere of fewer than 100 particles: a warning with the count;
+#  (6) contact-angle's unreliable fit: a puddle 3 layers high whose fitted base (2.6 mm) is far
+#      from its footprint (1 mm), and a droplet of R = 3 dx (6 outline particles), are warned
+#      of (plane, figures, "a finer dx"), the 8-layer cap is not; footprint_radius_x/_z beside
+#      base_radius_x/_z in the text and the JSON; over a run the summary counts them
+#      (n_unreliable); a droplet resting on the plane whose fitted circles miss it (180 deg) is
+#      "just touching down", not "does not touch the surface".
 #
 # Usage (ctest does this): bash tests/cli_analyze_droplet_messages_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -77,6 +83,10 @@ snap("wall.vtu", cap, slab + wall)
 snap("nosolid.vtu", above, [])
 snap("dry.vtu", [])
 snap("big.vtu", big, [])
+puddle = [p for p in ball(0.0, 1.0e-3) if p[1] < 3e-4]   # 3 layers, radius 10 dx: a flat top
+snap("puddle.vtu", puddle)
+snap("small.vtu", ball(0.0, 3e-4))                         # R = 3 dx: 6 outline particles
+snap("touch.vtu", ball(5.4e-4, 5e-4))                      # resting on the plane, circles above it
 
 def write_run(out, frames, case=None, toml=None):
     os.makedirs(os.path.join(out, "snapshots"), exist_ok=True)
@@ -96,6 +106,7 @@ def frame(t, fluid, solid=slab):
 toml = open("case.toml").read()
 # contact-angle over a run: above the slab at 0 and 1 ms, landed (the cap) at 2 and 3 ms
 write_run("landing", [frame(0.0, above), frame(1e-3, above), frame(2e-3, cap), frame(3e-3, cap)], toml=toml)
+write_run("thinrun", [frame(0.0, cap), frame(1e-3, puddle), frame(2e-3, puddle)], toml=toml)
 write_run("dryrun", [frame(0.0, []), frame(1e-3, [])], toml=toml)
 
 PY
@@ -164,5 +175,32 @@ no_warning dp-big
 expect_rc 0 dp-small A droplet-pressure big.vtu --case case.toml --core-fraction 0.25 --json dp-small.json
 err_has dp-small "pfsph: warning: the virial sphere (r_v = " "0.25 R_eq) holds " " particles, fewer than 100: P_virial (Eq. 4.15), a sum over them, is noisy"
 json_warning dp-small.json "fewer than 100"
+
+step "(6) contact-angle: an unreliable fit; the footprint; a droplet just touching down"
+expect_rc 0 puddle A contact-angle puddle.vtu --case case.toml --json puddle.json
+err_has puddle "pfsph: warning: the circle fit is unreliable: in the xy-plane the fitted circle's base radius 0.002" \
+  "m and the fluid's footprint radius 0.001 m differ by" "more than max(2 dx, 20 %) = 0.0002 m" "in the zy-plane" \
+  "the droplet is only 3 layers (dx) high (fewer than 5)" "use a finer dx or a larger droplet"
+json_warning puddle.json "the circle fit is unreliable"
+grep -qF "footprint radius: x 0.001 m, z 0.001 m" puddle.out || fail "(6) no footprint in the text: $(cat puddle.out)"
+$PY -c "import json, sys; j = json.load(open('puddle.json')); sys.exit(0 if abs(j['footprint_radius_x'] - 1e-3) < 1e-12 and j['base_radius_x'] > 2e-3 else 1)" ||
+  fail "(6) the puddle's footprint/base in the JSON: $(cat puddle.json)"
+expect_rc 0 small A contact-angle small.vtu --case case.toml
+err_has small "the xy-plane fit has only 6 outline particles (fewer than 12)" "the zy-plane fit has only 6"
+expect_rc 0 right2 A contact-angle cap.vtu --case case.toml --json right2.json
+no_warning right2
+$PY -c "import json, sys; j = json.load(open('right2.json')); sys.exit(0 if abs(j['footprint_radius_x'] - 8e-4) < 1e-12 and abs(j['base_radius_x'] - 8e-4) < 1e-4 else 1)" ||
+  fail "(6) the cap's footprint/base in the JSON: $(cat right2.json)"
+expect_rc 0 thinrun A contact-angle thinrun --json thinrun.json --csv thinrun.csv
+grep -qF "2 of the 3 fitted snapshots have an unreliable fit (kept in the mean)" thinrun.out || fail "(6) the run's summary: $(cat thinrun.out)"
+err_has thinrun "pfsph: warning: 2 of the 3 snapshots in the mean have an unreliable fit (kept in the mean; the last, at t = 0.002 s: the circle fit is unreliable"
+$PY -c "import json, sys; j = json.load(open('thinrun.json')); sys.exit(0 if j['n_unreliable'] == 2 and [r['unreliable'] for r in j['series']] == [False, True, True] else 1)" ||
+  fail "(6) the run's JSON: $(cat thinrun.json)"
+head -1 thinrun.csv | grep -qF "base_radius_x,base_radius_z,footprint_radius_x,footprint_radius_z,height" || fail "(6) the run's CSV: $(head -1 thinrun.csv)"
+expect_rc 0 touch A contact-angle touch.vtu --case case.toml --json touch.json
+err_has touch "pfsph: warning: the circles fitted to the droplet's outline do not reach the surface (theta 180 deg): a droplet just touching down" \
+  "it rests on the surface y = 0 m: 4 of its particles lie less than 1.5 dx above it"
+err_lacks touch "does not touch"
+json_warning touch.json "a droplet just touching down"
 
 echo "PASS: cli_analyze_droplet_messages"

@@ -87,14 +87,31 @@ FitFailure fit_failure(const std::vector<Vec3>& fluid, const ContactAngleOptions
 }
 
 // Why a fit of 180 deg with no base (the circles fitted to the outline miss the plane) is no
-// contact angle: the droplet above the surface, or one just touching down.
+// contact angle: the droplet above the surface, or one just touching down (fluid resting on the
+// plane: n_footprint particles less than 1.5 dx above it, or below it).
 std::string not_touching_text(const ContactAngle& a, double surface_y) {
-  if (a.lowest > surface_y)
+  if (a.n_footprint == 0)
     return fmt::format("its lowest point at y = {:.6g} m lies {:.4g} m above the surface y = {:.6g} m", a.lowest,
                        a.lowest - surface_y, surface_y);
-  return fmt::format("its lowest point at y = {:.6g} m lies below the surface y = {:.6g} m, but the circles fitted "
-                     "to its outline miss the plane: a droplet just touching down",
-                     a.lowest, surface_y);
+  return fmt::format("its lowest point at y = {:.6g} m lies {:.4g} m {} the surface y = {:.6g} m, {} of its particles "
+                     "less than 1.5 dx above it, but the circles fitted to its outline miss the plane: a droplet just "
+                     "touching down",
+                     a.lowest, std::abs(a.lowest - surface_y), a.lowest < surface_y ? "below" : "above", surface_y,
+                     a.n_footprint);
+}
+
+// The single snapshot's warning for a fit of 180 deg with no base: the droplet above the surface
+// (it does not touch it), or resting on it with the fitted circles missing the plane.
+std::string not_touching_warning(const ContactAngle& a, double surface_y) {
+  if (a.n_footprint == 0)
+    return "the droplet does not touch the surface: theta 180 deg and no base (" + not_touching_text(a, surface_y) +
+           "); a droplet before landing has no contact angle: take a later snapshot (contact-angle RUN_DIR gives "
+           "theta over the run)";
+  return fmt::format("the circles fitted to the droplet's outline do not reach the surface (theta 180 deg): a droplet "
+                     "just touching down, no base yet (it rests on the surface y = {:.6g} m: {} of its particles lie "
+                     "less than 1.5 dx above it, its lowest point at y = {:.6g} m); its angle is not yet a contact "
+                     "angle: take a later snapshot (contact-angle RUN_DIR gives theta over the run)",
+                     surface_y, a.n_footprint, a.lowest);
 }
 
 // A failed fit's message: why, the surface measured against (once), and --surface-y as advice
@@ -194,11 +211,8 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
           o.surface_y, d.lowest - o.surface_y, d.lowest, tol));
   }
   // (as over a run: a droplet not yet touching the plane gives 180 deg and no base)
-  if (!(a.base_radius_x > 0) && !(a.base_radius_z > 0))
-    warnings.add(
-        "the droplet does not touch the surface: theta 180 deg and no base (" + not_touching_text(a, o.surface_y) +
-        "); a droplet before landing has no contact angle: take a later snapshot (contact-angle RUN_DIR gives theta "
-        "over the run)");
+  if (!(a.base_radius_x > 0) && !(a.base_radius_z > 0)) warnings.add(not_touching_warning(a, o.surface_y));
+  else warnings.add(fit_reliability_warning(a, o));  // (a thin or coarse droplet: few outline particles, a base off)
   std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
   std::printf("surface y: %.6g m\n", o.surface_y);
   print_plane('x', a.theta_x_deg, a.n_surface_x, a.fit_x.R, a.fills_x);
@@ -207,20 +221,24 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
     std::printf("theta_mean: %.2f deg (theta_%c alone), epsilon: n/a\n", a.theta_mean_deg, a.fills_x ? 'z' : 'x');
   else
     std::printf("theta_mean: %.2f deg, epsilon: %.2f deg\n", a.theta_mean_deg, a.epsilon_deg);
-  std::printf("base radius: x %s m, z %s m; height %.4g m\n", num4(a.base_radius_x).c_str(),
-              num4(a.base_radius_z).c_str(), a.height);
+  std::printf("base radius: x %s m, z %s m (the fitted circles at the surface); footprint radius: x %s m, z %s m "
+              "(the fluid within 1.5 dx of it); height %.4g m\n",
+              num4(a.base_radius_x).c_str(), num4(a.base_radius_z).c_str(), num4(a.footprint_radius_x).c_str(),
+              num4(a.footprint_radius_z).c_str(), a.height);
   // (a plane not fitted: its NaN numbers are null in the JSON, nan in the CSV)
   nlohmann::json j = {{"snapshot", snap_path}, {"time", s.time},  {"surface_y", o.surface_y},
                       {"theta_x_deg", a.theta_x_deg}, {"theta_z_deg", a.theta_z_deg},
                       {"theta_mean_deg", a.theta_mean_deg}, {"epsilon_deg", a.epsilon_deg},
                       {"R_x", a.fit_x.R}, {"R_z", a.fit_z.R}, {"base_radius_x", a.base_radius_x},
-                      {"base_radius_z", a.base_radius_z}, {"height", a.height},
+                      {"base_radius_z", a.base_radius_z}, {"footprint_radius_x", a.footprint_radius_x},
+                      {"footprint_radius_z", a.footprint_radius_z}, {"height", a.height},
                       {"n_outline_x", a.n_surface_x}, {"n_outline_z", a.n_surface_z}};
   warnings.into(j);
   // (the CSV in the order of docs/analysis.md, "One snapshot")
   write_outputs(j, json, csv,
                 {"snapshot", "time", "surface_y", "theta_x_deg", "theta_z_deg", "theta_mean_deg", "epsilon_deg", "R_x",
-                 "R_z", "base_radius_x", "base_radius_z", "height", "n_outline_x", "n_outline_z"});
+                 "R_z", "base_radius_x", "base_radius_z", "footprint_radius_x", "footprint_radius_z", "height",
+                 "n_outline_x", "n_outline_z"});
   return 0;
 }
 
@@ -270,7 +288,8 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     surface_of(read_snapshot(path));
   }
 
-  std::string head = "time,theta_x_deg,theta_z_deg,theta_mean_deg,epsilon_deg,base_radius_x,base_radius_z,height";
+  std::string head = "time,theta_x_deg,theta_z_deg,theta_mean_deg,epsilon_deg,base_radius_x,base_radius_z,"
+                     "footprint_radius_x,footprint_radius_z,height";
   for (const SolidMaterial& m : cfg.materials) head += ",s_sf_" + m.name;
   std::printf("run: %s (%zu snapshots)\n", run.dir.c_str(), run.snapshots.size());
   std::printf("%10s %9s %9s %10s %8s %11s %11s", "t_s", "theta_x", "theta_z", "theta_mean", "epsilon", "base_r_m",
@@ -281,6 +300,9 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   nlohmann::json rows = nlohmann::json::array();
   std::vector<double> wt, wtheta;  // the window's times and mean angles
   std::size_t skipped = 0, not_touching = 0, no_fluid = 0;
+  std::size_t unreliable = 0;      // (fitted snapshots whose fit looks unreliable: kept in the mean, counted)
+  std::string unreliable_last;     // (the last one's warning)
+  double unreliable_last_t = NAN;
   std::size_t fills_count = 0;  // (snapshots with the droplet filling the period along x or z)
   std::string fills_first;      // (the first one's warning)
   double w_first = NAN, w_last = NAN;  // the window's snapshot times
@@ -325,13 +347,15 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     }
     std::printf("%10.6g %9.2f %9.2f %10.2f %8.2f %11.5g %11.5g", s.time, a.theta_x_deg, a.theta_z_deg,
                 a.theta_mean_deg, a.epsilon_deg, base, a.height);
-    std::string line = fmt::format("{},{},{},{},{},{},{},{}", num(s.time), num(a.theta_x_deg), num(a.theta_z_deg),
-                                   num(a.theta_mean_deg), num(a.epsilon_deg), num(a.base_radius_x),
-                                   num(a.base_radius_z), num(a.height));
+    std::string line = fmt::format("{},{},{},{},{},{},{},{},{},{}", num(s.time), num(a.theta_x_deg),
+                                   num(a.theta_z_deg), num(a.theta_mean_deg), num(a.epsilon_deg),
+                                   num(a.base_radius_x), num(a.base_radius_z), num(a.footprint_radius_x),
+                                   num(a.footprint_radius_z), num(a.height));
     nlohmann::json row = {{"time", s.time}, {"theta_x_deg", a.theta_x_deg}, {"theta_z_deg", a.theta_z_deg},
                           {"theta_mean_deg", a.theta_mean_deg}, {"epsilon_deg", a.epsilon_deg},
                           {"base_radius_x", a.base_radius_x}, {"base_radius_z", a.base_radius_z},
-                          {"height", a.height}};
+                          {"footprint_radius_x", a.footprint_radius_x},
+                          {"footprint_radius_z", a.footprint_radius_z}, {"height", a.height}};
     const CaseConfig& now = cases.at(s.time);
     for (const SolidMaterial& m : now.materials) {  // (overrides cannot add or remove materials)
       const double v = m.s_sf_schedule.empty() ? m.s_sf : piecewise_linear(m.s_sf_schedule, s.time);
@@ -349,6 +373,13 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
       last_above = a;
       last_above_t = s.time;
       continue;
+    }
+    const std::string doubt = fit_reliability_warning(a, o);
+    rows.back()["unreliable"] = !doubt.empty();
+    if (!doubt.empty()) {
+      ++unreliable;
+      unreliable_last = doubt;
+      unreliable_last_t = s.time;
     }
     wt.push_back(s.time);
     wtheta.push_back(a.theta_mean_deg);
@@ -402,10 +433,17 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
               o.surface_y, wt.size(), not_touching, skipped);
   std::printf("theta_mean over %.6g..%.6g s: %.2f deg (sd %.2f, drift %+.2f deg over the window)\n", wt.front(),
               wt.back(), ma, sd, drift);
+  if (unreliable > 0) {
+    std::printf("%zu of the %zu fitted snapshots have an unreliable fit (kept in the mean)\n", unreliable, wt.size());
+    warnings.add(fmt::format("{} of the {} snapshots in the mean have an unreliable fit (kept in the mean; the last, at "
+                             "t = {:.6g} s: {})",
+                             unreliable, wt.size(), unreliable_last_t, unreliable_last));
+  }
   if (!c.csv.empty()) write_file_atomic(c.csv, table);
   if (!c.json.empty()) {
     nlohmann::json j = {{"run", run.dir},        {"surface_y", o.surface_y}, {"t_from", wt.front()},
                               {"t_to", wt.back()},     {"n_fitted", wt.size()},   {"n_not_touching", not_touching}, {"n_without_fit", skipped},
+                              {"n_unreliable", unreliable},
                               {"theta_mean_deg", ma},  {"theta_sd_deg", sd},      {"drift_deg", drift},
                               {"series", rows}};
     warnings.into(j);

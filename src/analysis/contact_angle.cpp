@@ -379,7 +379,58 @@ ContactAngle measure_contact_angle(const std::vector<Vec3>& fluid,
   out.n_surface_x = px.n;
   out.n_surface_z = pz.n;
   out.lowest = lowest;
+  out.layers = (top - opt.surface_y) / opt.dx + 0.5;
+  // The footprint: the droplet's fluid in the band just above the surface.
+  {
+    const double band = opt.surface_y + kFootprintBand * opt.dx;
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    std::array<double, 3> lo = {inf, inf, inf}, hi = {-inf, -inf, -inf};
+    for (const Vec3& p : drop) {
+      if (!(p[au] < band)) continue;
+      ++out.n_footprint;
+      for (int a : {h1, h2}) {
+        lo[a] = std::min(lo[a], p[a]);
+        hi[a] = std::max(hi[a], p[a]);
+      }
+    }
+    auto fp = [&](int a, bool fills) {
+      if (fills) return nan;
+      return out.n_footprint > 0 ? 0.5 * (hi[a] - lo[a]) + off : 0.0;
+    };
+    out.footprint_radius_x = fp(h1, d.fills[h1]);
+    out.footprint_radius_z = fp(h2, d.fills[h2]);
+  }
   return out;
+}
+
+std::string fit_reliability_warning(const ContactAngle& a, const ContactAngleOptions& opt) {
+  const int au = checked_up_axis(opt);
+  const char* name_x = au == 0 ? "yx-plane" : (au == 1 ? "xy-plane" : "xz-plane");
+  const char* name_z = au == 0 ? "zx-plane" : (au == 1 ? "zy-plane" : "yz-plane");
+  std::vector<std::string> why;
+  auto plane = [&](const char* name, bool fills, double base, double foot, std::size_t n) {
+    if (fills) return;
+    if (base > 0 && foot > 0) {
+      const double tol = std::max(2.0 * opt.dx, 0.2 * foot);
+      if (std::abs(base - foot) > tol)
+        why.push_back(fmt::format("in the {} the fitted circle's base radius {:.4g} m and the fluid's footprint "
+                                  "radius {:.4g} m differ by {:.4g} m, more than max(2 dx, 20 %) = {:.4g} m",
+                                  name, base, foot, std::abs(base - foot), tol));
+    }
+    if (n < kReliableOutline)
+      why.push_back(fmt::format("the {} fit has only {} outline particles (fewer than {})", name, n, kReliableOutline));
+  };
+  plane(name_x, a.fills_x, a.base_radius_x, a.footprint_radius_x, a.n_surface_x);
+  plane(name_z, a.fills_z, a.base_radius_z, a.footprint_radius_z, a.n_surface_z);
+  if (a.layers < kReliableLayers - 0.5)
+    why.push_back(fmt::format("the droplet is only {:.3g} layers (dx) high (fewer than {:g})", a.layers,
+                              kReliableLayers));
+  if (why.empty()) return "";
+  std::string m = "the circle fit is unreliable: ";
+  for (std::size_t k = 0; k < why.size(); ++k) m += (k ? "; " : "") + why[k];
+  return m + fmt::format(": theta and the base radius may be far off (dx = {:.4g} m); use a finer dx or a larger "
+                         "droplet",
+                         opt.dx);
 }
 
 }  // namespace pfsph

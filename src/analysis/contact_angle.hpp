@@ -88,12 +88,36 @@ struct ContactAngle {
   bool fills_x = false, fills_z = false;    // the droplet fills the period along that axis
   CircleFit fit_x, fit_z;  // raw fits through the outline particle centres, in (horizontal, up)
                            // coordinates of each plane (R without outline_offset)
-  // Base radius sqrt(Rs^2 - l^2) with Rs = R + outline_offset (0 if the circle misses the plane).
+  // Base radius sqrt(Rs^2 - l^2) with Rs = R + outline_offset (0 if the circle misses the plane):
+  // the fitted circle's half chord at the surface plane, not a measured contact line. A poorly
+  // conditioned fit (a few outline particles of a droplet 3-4 layers high) can put it far from
+  // the fluid's real footprint (fit_reliability_warning).
   double base_radius_x = 0, base_radius_z = 0;
+  // The droplet's measured footprint: half the extent, along each plane's horizontal axis, of its
+  // particles less than kFootprintBand dx above surface_y (the whole droplet, not only the
+  // slice), plus outline_offset. 0 when none lies that low (n_footprint = 0); NaN for a plane
+  // not fitted (the droplet filling the period along its axis).
+  double footprint_radius_x = 0, footprint_radius_z = 0;
+  std::size_t n_footprint = 0;  // the droplet's particles less than kFootprintBand dx above surface_y
   double height = 0;  // apex: highest droplet particle above surface_y plus outline_offset, m
   std::size_t n_surface_x = 0, n_surface_z = 0;  // outline particles used in each fit
   double lowest = 0;  // the droplet's lowest particle along up_axis (a coordinate, not above surface_y), m
+  double layers = 0;  // (highest particle - surface_y) / dx + 1/2: the droplet's height in lattice layers
 };
+
+// The band above the surface whose fluid is the footprint (its bottom layer sits ~dx/2 above
+// the surface, the next ~1.5 dx: a hair less than 1.5 so that a lattice's second layer is out).
+inline constexpr double kFootprintBand = 1.5 - 1e-6;
+// Thresholds of fit_reliability_warning.
+inline constexpr std::size_t kReliableOutline = 12;  // outline particles per plane
+inline constexpr double kReliableLayers = 5;         // layers high (warned below 5 - 1/2)
+
+// Empty when the fit looks sound; else one sentence saying why its theta and base radius may be
+// far off, naming the plane and the figures: in a fitted plane with a base, the fitted base radius
+// and the footprint differ by more than max(2 dx, 20 % of the footprint); fewer than
+// kReliableOutline outline particles in a plane; the droplet fewer than ~kReliableLayers layers
+// high. It suggests a finer dx or a larger droplet. opt as given to measure_contact_angle.
+std::string fit_reliability_warning(const ContactAngle& a, const ContactAngleOptions& opt);
 
 // The droplet measure_contact_angle fits (the largest cluster of the fluid linked across the
 // periodic faces, its points unwrapped): its particle count, its lowest and highest particle along up_axis, its
