@@ -221,7 +221,26 @@ bool is_stream_path(const std::string& path) {
   return stream;
 }
 
+std::string unreadable_file_reason(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return std::strerror(errno);
+  const mode_t m = st.st_mode;
+  if (S_ISREG(m)) return {};
+  if (S_ISDIR(m)) return "it is a directory, not a file";
+  if (S_ISFIFO(m)) return "not a regular file (a FIFO: reading one waits for a writer)";
+  if (S_ISCHR(m)) return "not a regular file (a character device)";
+  if (S_ISBLK(m)) return "not a regular file (a block device)";
+  if (S_ISSOCK(m)) return "not a regular file (a socket)";
+  return "not a regular file";
+}
+
+void require_regular_file(const std::string& path, const std::string& what) {
+  if (const std::string why = unreadable_file_reason(path); !why.empty())
+    throw std::runtime_error(what + " '" + path + "': " + why);
+}
+
 std::string read_file(const std::string& path) {
+  require_regular_file(path);  // (before the open, which blocks on a FIFO)
   std::ifstream in(path, std::ios::binary);
   if (!in) fail("cannot open", path, errno);
   std::ostringstream ss;

@@ -53,7 +53,18 @@ class AtomicFileWriter {
 // (/dev/stdout, /proc/self/fd/1), which the writers above write in place.
 bool is_stream_path(const std::string& path);
 
-// Whole file contents; throws std::runtime_error naming the path on failure.
+// Why `path` (its symbolic links followed) cannot be read as a file: "" for a regular file;
+// else the reason, from stat() alone, without opening it: open() of a FIFO waits for a writer
+// (for ever, deaf to SIGTERM's stop flag), and a device such as /dev/zero never ends. E.g.
+// "not a regular file (a FIFO: reading one waits for a writer)", "it is a directory, not a
+// file", or the errno text ("No such file or directory", "Too many levels of symbolic links").
+std::string unreadable_file_reason(const std::string& path);
+// Throws std::runtime_error "<what> '<path>': <reason>" unless unreadable_file_reason is "".
+// Every reader of an input file calls it (or the reason) before its open().
+void require_regular_file(const std::string& path, const std::string& what = "cannot open");
+
+// Whole file contents; throws std::runtime_error naming the path on failure (also for a path
+// that is not a regular file: require_regular_file, checked before the file is opened).
 std::string read_file(const std::string& path);
 
 }  // namespace pfsph

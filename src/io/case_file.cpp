@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "io/atomic_file.hpp"
 #include "physics/richards.hpp"
 #include "physics/timestep.hpp"
 
@@ -506,8 +507,9 @@ string apply_override(toml::table& root, const string& file, const string& text)
 }
 
 toml::table parse_file(const string& path) {
-  if (!std::filesystem::is_regular_file(path))
-    throw CaseError(fmt::format("{}: cannot open the case file", path));
+  // (the type checked before toml++ opens it: the open of a FIFO waits for a writer)
+  if (const string why = unreadable_file_reason(path); !why.empty())
+    throw CaseError(fmt::format("{}: cannot open the case file: {}", path, why));
   try {
     return toml::parse_file(path);
   } catch (const toml::parse_error& e) {

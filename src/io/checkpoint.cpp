@@ -161,6 +161,7 @@ void pread_exact(int fd, const std::string& path, void* dst, std::size_t n, std:
 }  // namespace
 
 CheckpointFile::CheckpointFile(const std::string& path, bool verify) : path_(path) {
+  require_regular_file(path, "cannot read");  // (before the open, which blocks on a FIFO)
   Fd f;
   f.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (f.fd < 0) throw std::runtime_error("cannot read '" + path + "': " + std::strerror(errno));
@@ -259,6 +260,7 @@ std::pair<std::uint64_t, std::size_t> CheckpointFile::array_at(int a) const {
 
 void CheckpointFile::read_array(int a, void* dst, const std::vector<std::uint64_t>* which) const {
   Fd f;
+  require_regular_file(path_, "cannot read");  // (replaced since it was checked: not by a FIFO)
   f.fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
   if (f.fd < 0) throw std::runtime_error("cannot read '" + path_ + "': " + std::strerror(errno));
   const auto [off, size] = array_at(a);

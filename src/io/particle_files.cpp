@@ -74,16 +74,15 @@ bool starts_numeric(string_view s) {
 // Line-by-line reader that knows the file and line for messages.
 class LineReader {
  public:
-  explicit LineReader(const string& path) : path_(path), in_(path) {
-    if (!std::filesystem::is_regular_file(path) || !in_) {
-      std::error_code ec;
-      const std::string why = !std::filesystem::exists(path, ec)       ? "no such file"
-                              : std::filesystem::is_directory(path, ec) ? "it is a directory, not a file"
-                              : !std::filesystem::is_regular_file(path, ec)
-                                  ? "not a regular file"
-                                  : "it cannot be read (permissions?)";
-      throw CaseError(fmt::format("{}: cannot open the particle file: {}", path, why));
+  // (the file's type checked before it is opened: the open of a FIFO waits for a writer)
+  explicit LineReader(const string& path) : path_(path) {
+    string why = unreadable_file_reason(path);
+    if (why == std::strerror(ENOENT)) why = "no such file";
+    if (why.empty()) {
+      in_.open(path);
+      if (!in_) why = "it cannot be read (permissions?)";
     }
+    if (!why.empty()) throw CaseError(fmt::format("{}: cannot open the particle file: {}", path, why));
   }
   bool next(string& s) {
     if (!std::getline(in_, s)) return false;

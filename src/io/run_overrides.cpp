@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <fstream>
 
+#include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 
 namespace pfsph {
@@ -26,8 +27,11 @@ bool is_restart_marker(const std::string& line) {
 
 std::vector<OverrideSegment> read_override_segments(const std::string& path, bool required) {
   std::vector<OverrideSegment> segments(1);
-  std::ifstream f(path);
-  if (!std::filesystem::is_regular_file(path) || !f) {
+  // (the type checked before the open, which blocks on a FIFO)
+  const bool regular = unreadable_file_reason(path).empty();
+  std::ifstream f;
+  if (regular) f.open(path);
+  if (!regular || !f) {
     if (!required) return segments;
     throw CaseError(fmt::format("{}: missing or unreadable; it holds the run's --set values (every run "
                                 "writes it, empty when there were none): restore it, or create it empty if "

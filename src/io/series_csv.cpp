@@ -155,6 +155,9 @@ std::vector<double> SeriesTable::values(const std::string& name) const {
 }
 
 SeriesTable read_series(const std::string& path) {
+  // (before the open, which blocks on a FIFO; a directory is not an empty file)
+  if (const std::string why = unreadable_file_reason(path); !why.empty())
+    throw std::runtime_error(fmt::format("{}: cannot open ({})", path, why));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open ({})", path, std::strerror(errno)));
   std::stringstream buf;

@@ -1,0 +1,177 @@
+// Bad input that every check let through (the bad-input probe's findings, /tmp/h3-report.md):
+// a FIFO or device given as an input file (refused before the open, which blocked for ever on
+// a FIFO), snapshot type bytes other than 0/1, duplicate LAMMPS Atom Type Labels, a header
+// box of nan, a van Genuchten n so large that m = 1 - 1/n rounds to 1, an S_s, vg_alpha or
+// K_s whose storage, capacity or conductivity overflows, a box or sphere longer than a
+// periodic axis, and control bytes quoted in messages (a particle file's velocity beyond
+// stop.max_mach: geometry_file_body_test). Each error names the file (and line or key) and
+// what was expected.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <future>
+
+#include "case_test_util.hpp"
+#include "io/atomic_file.hpp"
+#include "io/case_file.hpp"
+#include "io/checkpoint.hpp"
+#include "io/particle_files.hpp"
+#include "io/run_overrides.hpp"
+#include "io/series_csv.hpp"
+#include "io/vtk.hpp"
+
+namespace fs = std::filesystem;
+using namespace pfsph;
+using case_test::error_of;
+using case_test::line_of;
+using case_test::replaced;
+using case_test::write_case;
+
+namespace {
+
+const fs::path kDir = fs::path(PFSPH_BINARY_DIR) / "test-tmp" / "io_bad_input";
+
+std::string write_file(const std::string& name, const std::string& text) {
+  fs::create_directories(kDir);
+  std::ofstream(kDir / name) << text;
+  return (kDir / name).string();
+}
+
+// A FIFO at kDir/name (made afresh).
+std::string make_fifo(const std::string& name) {
+  fs::create_directories(kDir);
+  const std::string p = (kDir / name).string();
+  fs::remove(p);
+  EXPECT_EQ(::mkfifo(p.c_str(), 0644), 0) << std::strerror(errno);
+  return p;
+}
+
+// The message `read` throws for the FIFO `fifo`: read in another thread, which a reader that
+// opens the FIFO blocks (for ever, without a writer): after 10 s a writer opens and closes it,
+// which ends the wait, and the test fails.
+std::string error_without_blocking(const std::string& fifo, const std::function<void()>& read) {
+  auto f = std::async(std::launch::async, [&]() -> std::string {
+    try {
+      read();
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "(no error)";
+  });
+  if (f.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+    ADD_FAILURE() << fifo << ": the reader blocked in open() (a FIFO waits for a writer)";
+    for (int k = 0; k < 100 && f.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready; ++k) {
+      const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);  // (unblocks the reader's open)
+      if (fd >= 0) ::close(fd);
+    }
+  }
+  return f.get();
+}
+
+const std::string kPorous = R"([case]
+name = "porous"
+[domain]
+lo = [-1.0e-3, -1.0e-3, -1.0e-3]
+hi = [1.0e-3, 1.6e-3, 1.0e-3]
+[particles]
+dx = 2.0e-4
+h = 6.84e-4
+[fluid]
+c = 2.5
+s_ff = 1.4e-5
+[[material]]
+name = "rock"
+s_sf = 2.0e-6
+porous = true
+theta_s = 0.186
+theta_r = 0.0
+K_s = 6.39e-6
+S_s = 3.09e-6
+vg_alpha = 1.0
+vg_n = 2.0
+[time]
+max_steps = 5
+[[body]]
+name = "stone"
+kind = "solid"
+material = "rock"
+lo = [-1.0e-3, -1.0e-3, -1.0e-3]
+hi = [1.0e-3, 0.0, 1.0e-3]
+psi = -3.8
+[[body]]
+name = "drop"
+kind = "fluid"
+shape = "sphere"
+center = [0.0, 6.0e-4, 0.0]
+radius = 4.0e-4
+)";
+
+// Periodic in x (6e-3 m) and z (1.6e-3 m).
+const std::string kPeriodic = R"([domain]
+lo = [0.0, -8.0e-4, 0.0]
+hi = [6.0e-3, 4.0e-3, 1.6e-3]
+periodic = [true, false, true]
+[particles]
+dx = 2.0e-4
+h = 6.84e-4
+[fluid]
+c = 2.5
+[time]
+max_steps = 3
+[[body]]
+name = "water"
+lo = [0.0, 0.0, 0.0]
+hi = [6.0e-3, 1.2e-3, 1.6e-3]
+)";
+
+}  // namespace
+
+// D3: each reader of an input file checks its type before opening it.
+TEST(BadInput, FifoAndDeviceInputsRefusedBeforeTheOpen) {
+  const std::string data = make_fifo("w.fifo.data");
+  const std::string msg = error_without_blocking(data, [&] { read_particle_file(data, "auto"); });
+  EXPECT_HAS(msg, data + ": cannot open the particle file: not a regular file (a FIFO");
+  EXPECT_HAS(error_without_blocking(data, [&] { read_particle_file("/dev/zero", "csv"); }),
+             "/dev/zero: cannot open the particle file: not a regular file (a character device)");
+
+  const std::string vtu = make_fifo("s.fifo.vtu");
+  EXPECT_HAS(error_without_blocking(vtu, [&] { read_vtu(vtu); }), "cannot open '" + vtu + "': not a regular file (a FIFO");
+  const std::string pvd = make_fifo("snapshots.pvd");
+  EXPECT_HAS(error_without_blocking(pvd, [&] { PvdCollection::load(pvd); }), pvd + "': not a regular file (a FIFO");
+  const std::string json = make_fifo("run.json");  // (run.json is read with read_file)
+  EXPECT_HAS(error_without_blocking(json, [&] { read_file(json); }), "cannot open '" + json + "': not a regular file");
+  const std::string series = make_fifo("series.csv");
+  EXPECT_HAS(error_without_blocking(series, [&] { read_series(series); }),
+             series + ": cannot open (not a regular file (a FIFO");
+  // (a directory is not "an empty file")
+  fs::create_directories(kDir / "series-dir.csv");
+  EXPECT_HAS(error_without_blocking(series, [&] { read_series((kDir / "series-dir.csv").string()); }),
+             "series-dir.csv: cannot open (it is a directory, not a file)");
+  const std::string overrides = make_fifo("overrides.txt");
+  EXPECT_HAS(error_without_blocking(overrides, [&] { read_override_segments(overrides, true); }),
+             overrides + ": missing or unreadable");
+  // A checkpoint directory whose checkpoint.bin is a FIFO (no checkpoint.prev.bin).
+  fs::create_directories(kDir / "ckpt");
+  const std::string ckpt = make_fifo("ckpt/checkpoint.bin");
+  const std::string ck = error_without_blocking(ckpt, [&] { CheckpointFile::open((kDir / "ckpt").string(), false); });
+  EXPECT_HAS(ck, "cannot read '" + ckpt + "': not a regular file (a FIFO");
+  // The case file: the reason said (it was "cannot open the case file" alone).
+  const std::string toml = make_fifo("case.fifo.toml");
+  EXPECT_HAS(error_without_blocking(toml, [&] { load_case(toml); }),
+             toml + ": cannot open the case file: not a regular file (a FIFO");
+  // A symbolic-link loop gives the system's reason, naming the file.
+  fs::remove(kDir / "loop1.data");
+  fs::remove(kDir / "loop2.data");
+  fs::create_symlink("loop2.data", kDir / "loop1.data");
+  fs::create_symlink("loop1.data", kDir / "loop2.data");
+  EXPECT_HAS(error_without_blocking(data, [&] { read_particle_file((kDir / "loop1.data").string(), "auto"); }),
+             "loop1.data: cannot open the particle file: Too many levels of symbolic links");
+}
