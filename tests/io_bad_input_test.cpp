@@ -175,3 +175,29 @@ TEST(BadInput, FifoAndDeviceInputsRefusedBeforeTheOpen) {
   EXPECT_HAS(error_without_blocking(data, [&] { read_particle_file((kDir / "loop1.data").string(), "auto"); }),
              "loop1.data: cannot open the particle file: Too many levels of symbolic links");
 }
+
+// D4: a snapshot's type byte is 0 (fluid) or 1 (solid); 7 made its fluid solid.
+TEST(BadInput, SnapshotTypeOtherThanFluidOrSolidRefused) {
+  Particles p;
+  p.add(Kind::fluid, 0.1, 0.2, 0.3, 0);
+  p.add(Kind::solid, 0.4, 0.5, 0.6, 0);
+  p.add(Kind::fluid, 0.7, 0.8, 0.9, 0);
+  fs::create_directories(kDir);
+  const std::string path = (kDir / "type7.vtu").string();
+  write_vtu(path, p, 0.0, 0);
+  ASSERT_EQ(read_vtu(path).type.size(), 3u);
+  // The type array is the first UInt8 point array: its bytes follow its 8-byte length 3.
+  std::string f = read_file(path);
+  const std::string three_bytes = std::string("\x03\0\0\0\0\0\0\0", 8) + std::string("\x00\x01\x00", 3);
+  const std::size_t at = f.find(three_bytes);
+  ASSERT_NE(at, std::string::npos);
+  f[at + 8 + 2] = 7;
+  write_file_atomic(path, f);
+  try {
+    read_vtu(path);
+    ADD_FAILURE() << "type 7 accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_HAS(std::string(e.what()), path);
+    EXPECT_HAS(std::string(e.what()), "array 'type' holds 7 at particle 2: expected 0 (fluid) or 1 (solid)");
+  }
+}

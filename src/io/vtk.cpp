@@ -420,6 +420,12 @@ Snapshot parse_vtu(const std::string& file) {
         const std::size_t count = n * static_cast<std::size_t>(comps);
         if (name == "type" && type == "UInt8") {
           copy(t, s.type, count);
+          // (any other byte would be read as a solid: a snapshot's fluid turned into walls)
+          for (std::size_t i = 0; i < s.type.size(); ++i)
+            if (s.type[i] > 1)
+              throw std::runtime_error(fmt::format("array 'type' holds {} at particle {}: expected 0 (fluid) or 1 "
+                                                   "(solid)",
+                                                   int(s.type[i]), comps == 1 ? i : i / std::size_t(comps)));
         } else if (name == "id" && (type == "UInt64" || type == "Int64")) {
           copy(t, s.id, count);
         } else if (name == "material" && type == "UInt16") {

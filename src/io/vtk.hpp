@@ -78,7 +78,8 @@ struct Snapshot {
 // Reads a file written by write_vtu; throws std::runtime_error naming the file otherwise.
 Snapshot read_vtu(const std::string& path);
 
-// The particles of a snapshot, in its order: kind from `type` (0 fluid, else solid), position,
+// The particles of a snapshot, in its order: kind from `type` (0 fluid, 1 solid: read_vtu
+// refuses any other value), position,
 // material (0 without the array), velocity from the 'velocity' array when it has one (the
 // Float32 values as doubles; else at rest) and id from the `id` array when it has one (else
 // the index). Density, pressure and the rest are left as Particles::add makes them. Needs a
