@@ -201,3 +201,54 @@ TEST(BadInput, SnapshotTypeOtherThanFluidOrSolidRefused) {
     EXPECT_HAS(std::string(e.what()), "array 'type' holds 7 at particle 2: expected 0 (fluid) or 1 (solid)");
   }
 }
+
+// D5: Atom Type Labels give each type one label and each label one type.
+TEST(BadInput, DuplicateAtomTypeLabelsRefused) {
+  const std::string head = R"(labels
+
+2 atoms
+2 atom types
+0 1e-3 xlo xhi
+0 1e-3 ylo yhi
+0 1e-3 zlo zhi
+
+Atom Type Labels
+
+)";
+  const std::string atoms = "\nAtoms # atomic\n\n1 1 1e-4 1e-4 1e-4\n2 2 3e-4 1e-4 1e-4\n";
+  auto error = [](const std::string& path) -> std::string {
+    try {
+      read_particle_file(path, "auto");
+    } catch (const CaseError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  EXPECT_HAS(error(write_file("dup-type.data", head + "1 fluid\n1 wall\n" + atoms)),
+             "dup-type.data:12: Atom Type Labels: type 1 is already labelled 'fluid' (line 11), got 'wall'");
+  EXPECT_HAS(error(write_file("dup-label.data", head + "1 wall\n2 wall\n" + atoms)),
+             "dup-label.data:12: Atom Type Labels: the label 'wall' is already type 1's (line 11)");
+  // (distinct labels still read)
+  const ParticleFileData d = read_particle_file(write_file("labels-ok.data", head + "1 fluid\n2 wall\n" + atoms), "auto");
+  EXPECT_EQ(d.names[0], "fluid");
+  EXPECT_EQ(d.names[1], "wall");
+}
+
+// D13: a LAMMPS header box of nan (or inf) is said to be one, not "expected a section name".
+TEST(BadInput, NonFiniteLammpsBoxBoundsNamed) {
+  auto error = [](const std::string& path) -> std::string {
+    try {
+      read_particle_file(path, "auto");
+    } catch (const CaseError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  const std::string rest = "0 1e-3 ylo yhi\n0 1e-3 zlo zhi\n\nAtoms # atomic\n\n1 1 1e-4 1e-4 1e-4\n";
+  const std::string nan = error(write_file("nanbox.data", "t\n\n1 atoms\n1 atom types\nnan nan xlo xhi\n" + rest));
+  EXPECT_HAS(nan, "nanbox.data:5: expected finite numbers in the header line, got 'nan nan xlo xhi' (the box's "
+                  "bounds lo < hi before xlo xhi)");
+  EXPECT_EQ(nan.find("section name"), std::string::npos) << nan;
+  EXPECT_HAS(error(write_file("infbox.data", "t\n\n1 atoms\n1 atom types\n0 inf xlo xhi\n" + rest)),
+             "infbox.data:5: expected two finite numbers lo < hi before xlo xhi, got '0' 'inf'");
+}

@@ -190,6 +190,20 @@ ParticleFileData read_lammps(const string& path, std::array<bool, 3> periodic) {
     if (hash != string_view::npos) body = body.substr(0, hash);
     body = trim(body);
     if (body.empty()) continue;
+    // (a header line whose numbers are "nan" or "inf", as a program that lost its box
+    // writes: said as such, not as an unknown section)
+    auto non_finite_word = [](string_view w) {
+      if (!w.empty() && (w.front() == '+' || w.front() == '-')) w.remove_prefix(1);
+      const string l = lower(w);
+      return l == "nan" || l == "inf" || l == "infinity";
+    };
+    if (!starts_numeric(body) && non_finite_word(body.substr(0, body.find_first_of(" \t")))) {
+      split_ws(body, tok);
+      in.fail(fmt::format("expected finite numbers in the header line, got {}{}", token_text(body),
+                          tok.size() == 4 && tok[2].size() == 3 && tok[2][1] == 'l' && tok[2][2] == 'o'
+                              ? fmt::format(" (the box's bounds lo < hi before {} {})", tok[2], tok[3])
+                              : string()));
+    }
     if (!starts_numeric(body)) {
       section = string(body);
       if (hash != string_view::npos) hint = string(trim(string_view(s).substr(hash + 1)));
@@ -213,8 +227,8 @@ ParticleFileData read_lammps(const string& path, std::array<bool, 3> periodic) {
       if (a < 0) in.fail("expected '<lo> <hi> xlo xhi' (or ylo yhi, zlo zhi)");
       double lo, hi;
       if (!parse_double(tok[0], lo) || !parse_double(tok[1], hi) || !(hi > lo))
-        in.fail(fmt::format("expected two numbers lo < hi before {} {}", axis_kw[a][0],
-                            axis_kw[a][1]));
+        in.fail(fmt::format("expected two finite numbers lo < hi before {} {}, got {} {}", axis_kw[a][0],
+                            axis_kw[a][1], token_text(tok[0]), token_text(tok[1])));
       d.box_lo[a] = lo;
       d.box_hi[a] = hi;
       have_box[a] = true;
@@ -250,6 +264,7 @@ ParticleFileData read_lammps(const string& path, std::array<bool, 3> periodic) {
     d.names.emplace_back();
   }
   std::vector<string> type_label(static_cast<std::size_t>(n_types));  // Atom Type Labels, if any
+  std::vector<std::uint32_t> label_line(static_cast<std::size_t>(n_types), 0);  // (where each was given)
   // A type column's value: a number 1..n_types, or (as LAMMPS takes it) a label defined in an
   // Atom Type Labels section before it. 0 when it is neither.
   auto type_of = [&](string_view v) -> std::int64_t {
@@ -417,7 +432,20 @@ ParticleFileData read_lammps(const string& path, std::array<bool, 3> periodic) {
             d.mass_names[std::size_t(type - 1)] = string(w);
           }
         } else {
-          type_label[std::size_t(type - 1)] = string(tok[1]);
+          // (LAMMPS gives a type one label, and a label one type: the later line would win
+          // silently here, the water of a file becoming wall)
+          const std::size_t k = std::size_t(type - 1);
+          if (!type_label[k].empty())
+            in.fail(fmt::format("Atom Type Labels: type {} is already labelled {} (line {}), got {}: expected "
+                                "one label per type",
+                                type, token_text(type_label[k]), label_line[k], token_text(tok[1])));
+          for (std::size_t o = 0; o < type_label.size(); ++o)
+            if (type_label[o] == tok[1])
+              in.fail(fmt::format("Atom Type Labels: the label {} is already type {}'s (line {}): expected a "
+                                  "different label for each type",
+                                  token_text(tok[1]), o + 1, label_line[o]));
+          type_label[k] = string(tok[1]);
+          label_line[k] = in.line();
         }
       }
       // Lines of skipped sections are ignored.
