@@ -252,3 +252,36 @@ TEST(BadInput, NonFiniteLammpsBoxBoundsNamed) {
   EXPECT_HAS(error(write_file("infbox.data", "t\n\n1 atoms\n1 atom types\n0 inf xlo xhi\n" + rest)),
              "infbox.data:5: expected two finite numbers lo < hi before xlo xhi, got '0' 'inf'");
 }
+
+// D2: vg_n above 100 (m = 1 - 1/n is 1 from about 1e16 on: a run lost half its droplet and
+// gave a negative water_carried, exit 0).
+TEST(BadInput, VanGenuchtenNBeyondSoilsRefused) {
+  const std::string ok = write_case("io_bad_input", "porous", kPorous);
+  EXPECT_NO_THROW(load_case(ok, {"material.rock.vg_n=100"}));
+  for (const char* n : {"1e17", "1e300", "101"}) {
+    const std::string msg = error_of(ok, {std::string("material.rock.vg_n=") + n});
+    EXPECT_HAS(msg, "key 'material.rock.vg_n'");
+    EXPECT_HAS(msg, "expected a van Genuchten n from 1 to 100");
+  }
+  const std::string text = replaced(kPorous, "vg_n = 2.0", "vg_n = 1e17");
+  EXPECT_HAS(error_of(write_case("io_bad_input", "vgn", text)),
+             fmt::format("vgn.toml:{}: key 'material.rock.vg_n'", line_of(text, "vg_n = 1e17")));
+}
+
+// D9: S_s, vg_alpha and K_s whose derived storage, capacity or pair conductivity overflow
+// (S_s = 1e308 wrote water_matrix = -inf at step 0).
+TEST(BadInput, PorousParametersWhoseStorageOrConductivityOverflowsRefused) {
+  const std::string ok = write_case("io_bad_input", "porous", kPorous);
+  EXPECT_NO_THROW(load_case(ok, {"material.rock.S_s=1e-3"}));
+  const std::string text = replaced(kPorous, "S_s = 3.09e-6", "S_s = 1e308");
+  const std::string msg = error_of(write_case("io_bad_input", "ss", text));
+  EXPECT_HAS(msg, fmt::format("ss.toml:{}: key 'material.rock.S_s'", line_of(text, "S_s = 1e308")));
+  EXPECT_HAS(msg, "Float32");
+  EXPECT_HAS(msg, "expected a specific storage per pascal");
+  EXPECT_HAS(error_of(ok, {"material.rock.S_s=1e30"}), "key 'material.rock.S_s'");
+  EXPECT_HAS(error_of(ok, {"material.rock.vg_alpha=1e300"}), "key 'material.rock.vg_alpha'");
+  const std::string k = error_of(ok, {"material.rock.K_s=1e300"});
+  EXPECT_HAS(k, "key 'material.rock.K_s'");
+  EXPECT_HAS(k, "pair conductivity");
+  EXPECT_HAS(error_of(ok, {"material.rock.K_s=[1e300, 1e300, 1e300]"}), "key 'material.rock.K_s'");
+}

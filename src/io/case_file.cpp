@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -708,7 +709,17 @@ string read_name(Table& t, const char* array, std::vector<string>& seen) {
 }
 
 // The Richards parameters of a porous [[material]] (spec §4, physics/richards.hpp).
-void read_porous_material(const Table& t, SolidMaterial& m, std::vector<string>& warnings) {
+// Where a porous material's keys are written ("file:line", "material.<name>.<key>"), for the
+// checks that need gravity (check_porous_ranges).
+struct PorousKeyPlaces {
+  std::pair<string, string> S_s, vg_alpha, K_s;
+};
+
+// The largest van Genuchten n taken (read_porous_material).
+constexpr double kMaxVgN = 100;
+
+void read_porous_material(const Table& t, SolidMaterial& m, std::vector<string>& warnings,
+                          PorousKeyPlaces& places) {
   // (one message for both ends of the range: 0 and 40 are the same mistake)
   m.theta_s = t.number("theta_s", std::nullopt, Sign::any, "saturated water content (porosity), 0..1");
   if (!(m.theta_s > 0 && m.theta_s <= 1)) t.expected("theta_s", "a number in (0, 1] (saturated water content, porosity)");
@@ -748,6 +759,62 @@ void read_porous_material(const Table& t, SolidMaterial& m, std::vector<string>&
   m.vg_alpha = t.number("vg_alpha", std::nullopt, Sign::positive, "van Genuchten alpha, 1/m");
   m.vg_n = t.number("vg_n", std::nullopt, Sign::positive, "van Genuchten n > 1");
   if (!(m.vg_n > 1)) t.expected("vg_n", "a number > 1 (van Genuchten n; m = 1 - 1/n)");
+  // Soils and rocks have n from about 1.05 to 10 (uniform sands and glass beads reach 15 to
+  // 20). A larger n makes the retention curve a step whose dry side has no capacity (at
+  // psi = -3.8 m, alpha = 1/m the Richards step is 6.5e-13 s at n = 20 and 0 s at n = 100,
+  // which the time-step check refuses), and from about 1e16 on m = 1 - 1/n rounds to 1, which
+  // every check passed and a run turned into nonsense (a negative water_carried).
+  if (m.vg_n > kMaxVgN)
+    t.fail("vg_n", fmt::format("expected a van Genuchten n from 1 to {:g} (soils and rocks have about 1.05 to 10, "
+                               "uniform sands up to about 20; beyond {:g} the retention curve is a step the "
+                               "Richards stage cannot follow), got {:g}",
+                               kMaxVgN, kMaxVgN, m.vg_n));
+  places.S_s = {t.where("S_s"), t.key("S_s")};
+  places.vg_alpha = {t.where("vg_alpha"), t.key("vg_alpha")};
+  places.K_s = {t.where("K_s"), t.key("K_s")};
+}
+
+// A porous material's derived storage, capacity and conductivity over the heads a case holds
+// (|psi| <= 1e6 m), which the snapshots carry as Float32 (theta, storage) and the Richards
+// exchange as Float32 conductivities: finite there, or the key that makes them overflow is
+// refused (S_s = 1e308 gave a storage of -inf, and series.csv's step 0 water_matrix = -inf).
+// Needs rho0 and gravity, read after the materials.
+void check_porous_ranges(const CaseConfig& c, const std::vector<PorousKeyPlaces>& places) {
+  constexpr double kFloatMax = double(std::numeric_limits<float>::max());
+  const double head = -RichardsMaterial::kPsiMin, rho_g = c.rho0 * norm(c.g);
+  auto fail = [](const std::pair<string, string>& at, const string& msg) {
+    throw CaseError(fmt::format("{}: key '{}': {}", at.first, at.second, msg));
+  };
+  for (std::size_t k = 0; k < c.materials.size() && k < places.size(); ++k) {
+    const SolidMaterial& m = c.materials[k];
+    if (!m.porous) continue;
+    // The elastic storage rho0 |g| S_s G(psi), |G(psi)| <= |psi|; a positive head's storage is
+    // Theta_s + rho0 |g| S_s psi.
+    const double rg = rho_g * m.S_s;
+    if (!(rg * head <= kFloatMax))
+      fail(places[k].S_s,
+           fmt::format("S_s = {:g} 1/Pa gives rho0 |g| S_s = {:g} 1/m, whose storage over the heads' range "
+                       "(|psi| up to {:g} m) reaches {:g}, beyond the {:.3g} that the snapshots' Float32 water "
+                       "arrays hold (series.csv's water_matrix would be infinite): expected a specific storage "
+                       "per pascal (rocks and soils about 1e-11 to 1e-6 1/Pa)",
+                       m.S_s, rg, head, rg * head, kFloatMax));
+    // C_m = alpha m/(1-m) (Theta_s - Theta_r) Se^(1/m) (1 - Se^(1/m))^m <= alpha (n - 1) (Theta_s - Theta_r)
+    const double cm = m.vg_alpha * (m.vg_n - 1.0) * (m.theta_s - m.theta_r);
+    if (!(cm + rg <= kFloatMax))
+      fail(places[k].vg_alpha,
+           fmt::format("vg_alpha = {:g} 1/m gives a water capacity dW/dpsi of up to {:g} 1/m (alpha (n - 1) "
+                       "(theta_s - theta_r) with vg_n = {:g}), beyond the {:.3g} a Float32 holds: expected an "
+                       "alpha of a soil or rock (about 0.01 to 100 1/m)",
+                       m.vg_alpha, cm, m.vg_n, kFloatMax));
+    // The pair conductivity K' = (5 K_a - sum K)/2 <= 2.5 max K, carried as Float32.
+    double k_most = std::max({m.K_s[0], m.K_s[1], m.K_s[2]});
+    for (const auto& pt : m.K_s_schedule) k_most = std::max(k_most, pt.second);
+    if (!(5.0 * k_most <= kFloatMax))
+      fail(places[k].K_s, fmt::format("K_s = {:g} m/s: the Richards exchange's pair conductivity (up to 2.5 K_s, "
+                                      "Float32) would be infinite: expected a conductivity in m/s (soils and "
+                                      "rocks below about 1 m/s)",
+                                      k_most));
+  }
 }
 
 // The keys of a body's initial water and constant head.
@@ -829,7 +896,7 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
                   "only its initial head)");
 }
 
-void read_materials(const Table& top, CaseConfig& c) {
+void read_materials(const Table& top, CaseConfig& c, std::vector<PorousKeyPlaces>& places) {
   std::vector<string> seen;
   const std::vector<string> porous_keys = {"theta_s", "theta_r", "K_s", "S_s", "vg_alpha", "vg_n"};
   std::vector<string> keys = {"name", "s_sf", "porous"};
@@ -840,12 +907,11 @@ void read_materials(const Table& top, CaseConfig& c) {
     m.s_sf = t.scheduled("s_sf", 0.0, Sign::non_negative, "solid-fluid pairwise-force strength, N",
                          m.s_sf_schedule);
     m.porous = t.boolean("porous", false);
-    if (!m.porous) {
+    if (!m.porous)
       for (const auto& k : porous_keys)
         if (t.get(k)) t.fail(k, "only used with porous = true (this material is impermeable)");
-    } else {
-      read_porous_material(t, m, c.warnings);
-    }
+    places.emplace_back();
+    if (m.porous) read_porous_material(t, m, c.warnings, places.back());
     c.materials.push_back(m);
   });
   if (c.materials.size() > 65535) top.fail("material", "at most 65535 materials");
@@ -2013,7 +2079,8 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
   check_periodic_lattice(top, c);
   read_physics(top, c);  // first: navier_stokes = false makes fluid.c optional
   read_fluid(top, c);
-  read_materials(top, c);
+  std::vector<PorousKeyPlaces> porous_places;
+  read_materials(top, c, porous_places);
   {
     Table t = top.sub("gravity", {"g"});
     c.g_given = t.get("g") != nullptr;
@@ -2053,6 +2120,7 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
           "droplet-sliding study's 10 g = 98.1 m/s^2, is fine)",
           t.where("g"), g_most, scheduled ? " (the largest point of its schedule)" : ""));
   }
+  check_porous_ranges(c, porous_places);
   read_time(top, c);
   warn_fixed_dt(c);
   warn_viscous_auto(c);
