@@ -285,3 +285,33 @@ TEST(BadInput, PorousParametersWhoseStorageOrConductivityOverflowsRefused) {
   EXPECT_HAS(k, "pair conductivity");
   EXPECT_HAS(error_of(ok, {"material.rock.K_s=[1e300, 1e300, 1e300]"}), "key 'material.rock.K_s'");
 }
+
+// D7: a box, sphere or cylinder longer than a periodic axis folds onto itself (a box twice
+// the period made as many particles as one of a period, a sphere wider than it a slab).
+TEST(BadInput, BodyLongerThanAPeriodRefused) {
+  const std::string path = write_case("io_bad_input", "periodic", kPeriodic);
+  EXPECT_NO_THROW(load_case(path));  // (exactly one period: fine)
+  const std::string box = error_of(path, {"body.water.hi=[1.2e-2, 1.2e-3, 1.6e-3]"});
+  EXPECT_HAS(box, fmt::format("periodic.toml:{}: body 'water': the box spans 0.012 m along x (from 0 to 0.012), "
+                              "more than the periodic length 0.006 m",
+                              line_of(kPeriodic, "[[body]]")));
+  EXPECT_HAS(box, "fold onto the others");
+  EXPECT_HAS(box, "expected at most the period, or a closed x axis");
+  const std::string body = "lo = [0.0, 0.0, 0.0]\nhi = [6.0e-3, 1.2e-3, 1.6e-3]\n";
+  const std::string sphere = error_of(write_case(
+      "io_bad_input", "sphere",
+      replaced(kPeriodic, body, "shape = \"sphere\"\ncenter = [3e-3, 2e-3, 8e-4]\nradius = 1.5e-3\n")));
+  EXPECT_HAS(sphere, "body 'water': the sphere spans 0.003 m along z");
+  EXPECT_HAS(sphere, "more than the periodic length 0.0016 m");
+  EXPECT_HAS(sphere, "a slab");
+  const std::string cyl = error_of(write_case(
+      "io_bad_input", "cylinder",
+      replaced(kPeriodic, body,
+               "shape = \"cylinder\"\ncenter = [3e-3, 2e-3, 8e-4]\nradius = 4e-4\naxis = \"x\"\nlength = 7e-3\n")));
+  EXPECT_HAS(cyl, "body 'water': the cylinder spans 0.007 m along x");
+  // (a sphere within the period, and a cylinder of the period's length, are fine)
+  EXPECT_NO_THROW(load_case(write_case(
+      "io_bad_input", "cylinder-ok",
+      replaced(kPeriodic, body,
+               "shape = \"cylinder\"\ncenter = [3e-3, 2e-3, 8e-4]\nradius = 4e-4\naxis = \"x\"\nlength = 6e-3\n"))));
+}

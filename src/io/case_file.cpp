@@ -1549,10 +1549,10 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   // A fracture's walls, or a surface's depth, longer than a periodic axis would fold onto
   // themselves (the first claim of a site wins): a fracture's gap filled, a surface's profile
   // lost. (Along a fracture's width, x, the period must be the width, checked above; boxes,
-  // spheres and cylinders longer than a period fill it, as their definition says.)
+  // spheres and cylinders below, after the closed axes.)
   for (int a = 0; a < 3; ++a) {
-    const bool folds = (b.shape == "fracture" && a != 0) || (b.shape == "surface" && a == 1);
     const double period = c.hi[a] - c.lo[a];
+    const bool folds = (b.shape == "fracture" && a != 0) || (b.shape == "surface" && a == 1);
     if (folds && c.periodic[a] && bb.hi[a] - bb.lo[a] > period + eps)
       throw CaseError(fmt::format(
           "{}:{}: body '{}': its {} extend {:.6g} m along {} (from {} to {}), more than the periodic "
@@ -1568,6 +1568,20 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
           "{}:{}: body '{}': extends from {} to {} along {}, outside the non-periodic domain "
           "[{}, {}]",
           c.file, b.source_line, b.name, bb.lo[a], bb.hi[a], "xyz"[a], c.lo[a], c.hi[a]));
+  }
+  // A box, sphere or cylinder longer than a periodic axis would be clipped to the period
+  // without a word: a box twice the period made as many particles as one of a period, a
+  // sphere wider than it a slab (its sites beyond one period fold onto the others).
+  for (int a = 0; a < 3; ++a) {
+    const double period = c.hi[a] - c.lo[a];
+    if ((b.shape == "box" || b.shape == "sphere" || b.shape == "cylinder") && c.periodic[a] &&
+        bb.hi[a] - bb.lo[a] > period + eps)
+      throw CaseError(fmt::format(
+          "{}:{}: body '{}': the {} spans {:.6g} m along {} (from {} to {}), more than the periodic length {} m: its "
+          "sites beyond one period would fold onto the others (the {} clipped to one period{}); expected at most "
+          "the period, or a closed {} axis",
+          c.file, b.source_line, b.name, b.shape, bb.hi[a] - bb.lo[a], "xyz"[a], bb.lo[a], bb.hi[a], period,
+          b.shape, b.shape == "box" ? "" : ", a slab", "xyz"[a]));
   }
   c.bodies.push_back(std::move(b));
 }
