@@ -315,3 +315,24 @@ TEST(BadInput, BodyLongerThanAPeriodRefused) {
       replaced(kPeriodic, body,
                "shape = \"cylinder\"\ncenter = [3e-3, 2e-3, 8e-4]\nradius = 4e-4\naxis = \"x\"\nlength = 6e-3\n"))));
 }
+
+// D10: control bytes and non-UTF-8 bytes of user text are shown as ?, not sent raw.
+TEST(BadInput, ControlBytesInMessagesShownAsQuestionMarks) {
+  EXPECT_EQ(shown_text(std::string("a\0b\x1b[31mRED\xff", 12)), "a?b?[31mRED?");
+  const std::string name = write_case("io_bad_input", "name-esc", "[case]\nname = \"a\\u001b[31mRED\"\n" + kPeriodic);
+  const std::string msg = error_of(name);
+  EXPECT_HAS(msg, "key 'case.name': expected a name without control characters");
+  EXPECT_HAS(msg, "got \"a?[31mRED\"");
+  EXPECT_EQ(msg.find('\x1b'), std::string::npos);
+  const std::string nul = error_of(write_case("io_bad_input", "name-nul", "[case]\nname = \"a\\u0000b\"\n" + kPeriodic));
+  EXPECT_HAS(nul, "got \"a?b\" (shown with each as ?)");
+  // A binary particle file's bytes are not echoed.
+  std::string binary = "x,y,z\n\x01\x02\xfe\xff,1,2\n";
+  const std::string bin = write_file("binary.csv", binary);
+  try {
+    read_particle_file(bin, "auto");
+    ADD_FAILURE();
+  } catch (const CaseError& e) {
+    EXPECT_HAS(std::string(e.what()), "binary.csv:2: column 'x': expected a number, got '?\?\?\?'");
+  }
+}

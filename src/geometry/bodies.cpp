@@ -469,10 +469,10 @@ class Builder {
       if (!fs.kind_given && !key_used[k]) {
         std::string known;
         for (std::size_t t = 0; t < d.labels.size(); ++t) {
-          known += (known.empty() ? "" : ", ") + d.labels[t];
+          known += (known.empty() ? "" : ", ") + shown_text(d.labels[t]);
           const std::string& name = !d.names[t].empty() && d.names[t] != d.labels[t] ? d.names[t]
                                     : t < d.mass_names.size() ? d.mass_names[t] : d.names[t];
-          if (!name.empty() && name != d.labels[t]) known += " (" + name + ")";
+          if (!name.empty() && name != d.labels[t]) known += " (" + shown_text(name) + ")";
         }
         throw CaseError(fmt::format("{}:{}: body '{}': types key '{}' matches no type of {} (its types: {}): "
                                     "expected a type number, label or Masses name of the file",
@@ -485,17 +485,18 @@ class Builder {
       if (d.has_types() && !fs.kind_given) {
         const std::uint32_t t = d.type[n];
         if (!role[t]) {
+          // (a label of a binary file, or with a NUL in it: shown_text's ?, not the bytes)
           const std::string shown =
               d.names[t].empty() || d.names[t] == d.labels[t]
-                  ? "'" + d.labels[t] + "'"
-                  : fmt::format("'{}' ({})", d.labels[t], d.names[t]);
+                  ? "'" + shown_text(d.labels[t]) + "'"
+                  : fmt::format("'{}' ({})", shown_text(d.labels[t]), shown_text(d.names[t]));
           throw CaseError(fmt::format(
               "{}: type {} is {}; map it in body '{}' ({}:{}), e.g. types = {{ {} = \"fluid\" }} "
               "(values: \"fluid\" or a [[material]] name), or give the body a kind",
               where, shown,
               fs.types.empty() ? "neither \"fluid\" nor a [[material]] name"
                                : "not in the body's types table",
-              b.name, cfg_.file, b.source_line, toml_key(d.labels[t])));
+              b.name, cfg_.file, b.source_line, shown_text(toml_key(d.labels[t]))));
         }
         r = *role[t];
       } else if (r.kind == Kind::solid && b.material.empty()) {

@@ -377,6 +377,14 @@ std::size_t invalid_utf8_at(std::string_view text) {
   return n;
 }
 
+string shown_text(std::string_view text) {
+  string r(text);
+  for (char& ch : r)
+    if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
+  for (std::size_t k = invalid_utf8_at(r); k < r.size(); k = invalid_utf8_at(r)) r[k] = '?';
+  return r;
+}
+
 namespace {
 
 string trim(string_view s) {
@@ -402,9 +410,7 @@ toml::table parse_value(const string& file, const string& value, const string& t
       } catch (const toml::parse_error&) {
       }
     }
-    std::string shown_src = src;  // (control characters shown, not printed)
-    for (char& ch : shown_src)
-      if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
+    const std::string shown_src = shown_text(src);  // (control characters shown, not printed)
     throw CaseError(fmt::format("{}: {}: the value is not a TOML value ({}){}", file, shown_src,
                                 e.description(),
                                 control ? " (it holds a control character, e.g. a CR of a file edited on "
@@ -430,12 +436,9 @@ string apply_override(toml::table& root, const string& file, const string& text)
   // (overrides.txt holds one --set a line: a value with a line break in it would come back as
   // several, and a TOML value's own line breaks are not needed on the command line)
   if (const std::size_t nl = text.find_first_of("\n\r"); nl != string::npos) {
-    string shown_text = text;
-    for (char& ch : shown_text)
-      if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
     throw CaseError(fmt::format("{}: {}{}: holds a line break (shown as ?): expected one key=value on one line "
                                 "per --set",
-                                file, kOverrideTag, shown_text));
+                                file, kOverrideTag, shown_text(text)));
   }
   auto eq = text.find('=');
   if (eq == string::npos) fail("expected key=value");
@@ -2081,10 +2084,13 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
     // The default output directory is out/<name>: a path in the name would put it elsewhere.
     const bool control = std::any_of(c.name.begin(), c.name.end(),
                                      [](char ch) { return (unsigned char)ch < 0x20; });
-    if (c.name.empty() || c.name == "." || c.name == ".." || control ||
-        c.name.find_first_of("/\\") != string::npos)
+    if (control)  // (shown as ?: a NUL cut the message short, an ESC drove the terminal)
+      t.fail("name", fmt::format("expected a name without control characters (tab, newline, NUL, ESC; the "
+                                 "default output directory is out/<name>), got \"{}\" (shown with each as ?)",
+                                 shown_text(c.name)));
+    if (c.name.empty() || c.name == "." || c.name == ".." || c.name.find_first_of("/\\") != string::npos)
       t.fail("name", fmt::format("expected a plain name without '/' or '\\' (the default output "
-                                 "directory is out/<name>), got \"{}\"", c.name));
+                                 "directory is out/<name>), got \"{}\"", shown_text(c.name)));
     c.description = t.text("description", "");
   }
   read_domain(top, c);

@@ -35,6 +35,12 @@ void throw_initial_state_error(const CaseConfig& cfg);
 // with it, so that the message names them rather than quoting the TOML parser.
 std::size_t invalid_utf8_at(std::string_view text);
 
+// `text` as a message may quote it: each control byte (below 0x20, and 0x7f: a NUL cut the
+// message short, an ESC drove the terminal) and each byte that is not UTF-8 (of a binary
+// file) becomes '?'. Every message that quotes user text (case.name, a particle file's token
+// or type label) passes it through this.
+std::string shown_text(std::string_view text);
+
 // The full resolved parameter set, keyed like the case file's tables.
 nlohmann::json case_to_json(const CaseConfig& cfg);
 

@@ -118,10 +118,10 @@ class LineReader {
 // (control characters, such as the CRs of a file with old Mac line ends, shown as ?: the
 // terminal would act on them)
 string token_text(string_view s) {
-  string r(s.substr(0, 60));
-  for (char& ch : r)
-    if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
-  return "'" + r + (s.size() > 60 ? "...'" : "'");
+  string r = "'";  // (appended: GCC 12 warns falsely, -Wrestrict, of "'" + string)
+  r += shown_text(s.substr(0, 60));
+  r += s.size() > 60 ? "...'" : "'";
+  return r;
 }
 
 // Index of `label` in d.labels, adding it when new.
