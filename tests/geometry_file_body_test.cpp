@@ -543,3 +543,33 @@ Atoms
     EXPECT_EQ(q.material[1], types.empty() ? 1 : 0) << types;  // the Masses name glass; the table's rock
   }
 }
+
+// D13: a particle file's velocities are held to stop.max_mach as a body's velocity is.
+TEST(FileBody, ParticleFileVelocityBeyondMaxMachRefused) {
+  write_file("fast.csv", "x,y,z,type,vx,vy,vz\n1e-4,1e-4,1e-4,fluid,0,0,0\n3e-4,1e-4,1e-4,fluid,1e300,0,0\n");
+  const std::string text = std::string(R"([domain]
+lo = [0.0, 0.0, 0.0]
+hi = [1.0e-3, 1.0e-3, 1.0e-3]
+[particles]
+dx = 2.0e-4
+h = 6.84e-4
+[fluid]
+c = 2.5
+[time]
+max_steps = 1
+[[body]]
+name = "w"
+shape = "file"
+file = "fast.csv"
+)");
+  std::ofstream(kDir + "/fast.toml") << text;
+  const CaseConfig c = load_case(kDir + "/fast.toml");
+  Particles p;
+  try {
+    build_bodies(c, p);
+    ADD_FAILURE() << "a velocity of 1e300 m/s built";
+  } catch (const CaseError& e) {
+    EXPECT_HAS(std::string(e.what()), "fast.csv:3: the file's velocity (1e+300, 0, 0) m/s (body 'w'");
+    EXPECT_HAS(std::string(e.what()), "more than stop.max_mach = 10 times the sound speed");
+  }
+}

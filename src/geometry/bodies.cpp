@@ -578,6 +578,11 @@ class Builder {
       if (r.kind == Kind::fluid) {
         if (fs.velocity_given) v = b.velocity;
         else if (d.has_velocities()) v = {d.vx[n], d.vy[n], d.vz[n]};
+        // (as a body's velocity key is checked when the case is read: the run would stop at
+        // its first step; a new state only, as bodies are built for no restart)
+        if (const std::string m = too_fast(norm(v), cfg_.max_mach, cfg_.c); !m.empty())
+          throw CaseError(fmt::format("{}: the file's velocity ({:.6g}, {:.6g}, {:.6g}) m/s (body '{}', {}:{}): {}",
+                                      where, v.x, v.y, v.z, b.name, cfg_.file, b.source_line, m));
       }
       ++added;
       if (!kept(r.kind, r.material, {pos[0], pos[1], pos[2]})) continue;

@@ -103,6 +103,8 @@ string join_quoted(const std::vector<string>& v) {
 
 enum class Sign { any, positive, non_negative };
 
+}  // namespace
+
 // An initial speed beyond stop.max_mach times the sound speed: the run would stop at its
 // first step (Simulation::check_health), so the case says so first.
 string too_fast(double speed, double max_mach, double c) {
@@ -112,6 +114,8 @@ string too_fast(double speed, double max_mach, double c) {
                      "needs it), or a larger fluid.c",
                      speed, max_mach, c);
 }
+
+namespace {
 
 // The keys that take a time-dependent value { schedule = [[t, value], ...] }.
 constexpr const char* kTimeDependentKeys =

@@ -30,6 +30,11 @@ CaseConfig load_case(const std::string& path, const std::vector<std::string>& ov
 // Throws cfg.initial_state_error (a CaseError), if there is one: for a new run, check and export.
 void throw_initial_state_error(const CaseConfig& cfg);
 
+// An initial speed beyond stop.max_mach times the sound speed c (the run would stop at its
+// first step): the message's text, "" when the speed is within it (a body's velocity, a
+// particle file's Velocities).
+std::string too_fast(double speed, double max_mach, double c);
+
 // The byte offset of the first byte of `text` that is not valid UTF-8 (a TOML text must be),
 // or text.size() when all of it is. `--set` values and a run's overrides.txt are checked
 // with it, so that the message names them rather than quoting the TOML parser.
