@@ -2,6 +2,9 @@
 #include "export_snapshot.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +18,96 @@
 namespace fs = std::filesystem;
 
 namespace pfsph::cli {
+
+namespace {
+
+// The snapshot's particles checked against another case given with --case, whose box,
+// spacing and materials the export writes (a snapshot of another run was written with atoms
+// outside the box it declared, its walls as that case's porous rock): the particles within
+// the box (dx/2 of it; fluid within the cut/2 a run lets it go past a closed side before it
+// stops), the spacing of the snapshot's lattice (the median distance to the nearest neighbour
+// of up to 2000 particles) within a factor 1.5 of the case's dx, and each solid's material
+// porous where the snapshot's water says it was (an impermeable solid carries theta = psi =
+// saturation = 0, which no porous one does).
+void check_against_case(const Snapshot& s, const std::string& snap, const CaseConfig& cfg, const std::string& named) {
+  const std::size_t n = s.position.size();
+  const double dx = cfg.dx;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double slack = s.type[i] == 0 ? std::max(0.5 * dx, 0.5 * cfg.h * (1.0 + cfg.skin)) : 0.5 * dx;
+    for (int a = 0; a < 3; ++a)
+      if (!(s.position[i][a] >= cfg.lo[a] - slack && s.position[i][a] <= cfg.hi[a] + slack))
+        throw CaseError(fmt::format(
+            "{}: the {} particle {} of {} at ({:.9g}, {:.9g}, {:.9g}) lies outside its domain along {} [{}, {}] (by "
+            "more than {:.3g} m): expected the snapshot's own case, or one whose box holds its particles (the file "
+            "written would hold atoms outside the box it declares)",
+            named, s.type[i] == 0 ? "fluid" : "solid", i, snap, s.position[i].x, s.position[i].y, s.position[i].z,
+            "xyz"[a], cfg.lo[a], cfg.hi[a], slack));
+  }
+  // The spacing: nearest neighbours found in the 27 cells of side 2 dx around each sample.
+  if (n >= 2) {
+    const double cell = 2.0 * dx;
+    using Key = std::array<std::int64_t, 3>;
+    auto key_of = [&](const Vec3& r) {
+      Key k;
+      for (int a = 0; a < 3; ++a) k[a] = std::int64_t(std::floor((r[a] - cfg.lo[a]) / cell));
+      return k;
+    };
+    std::vector<std::pair<Key, std::uint32_t>> cells(n);
+    for (std::size_t i = 0; i < n; ++i) cells[i] = {key_of(s.position[i]), std::uint32_t(i)};
+    std::sort(cells.begin(), cells.end());
+    const std::size_t stride = std::max<std::size_t>(1, n / 2000);
+    std::vector<double> nearest;
+    for (std::size_t i = 0; i < n; i += stride) {
+      const Key k = key_of(s.position[i]);
+      double best = std::numeric_limits<double>::infinity();
+      for (int ox = -1; ox <= 1; ++ox)
+        for (int oy = -1; oy <= 1; ++oy)
+          for (int oz = -1; oz <= 1; ++oz) {
+            const Key c{k[0] + ox, k[1] + oy, k[2] + oz};
+            auto it = std::lower_bound(cells.begin(), cells.end(), std::pair<Key, std::uint32_t>{c, 0});
+            for (; it != cells.end() && it->first == c; ++it) {
+              const double d = norm(s.position[it->second] - s.position[i]);
+              if (d > 0) best = std::min(best, d);  // (not itself, nor a particle at its very place)
+            }
+          }
+      nearest.push_back(best);
+    }
+    std::nth_element(nearest.begin(), nearest.begin() + nearest.size() / 2, nearest.end());
+    const double spacing = nearest[nearest.size() / 2];
+    if (!(spacing >= dx / 1.5 && spacing <= 1.5 * dx))
+      throw CaseError(fmt::format(
+          "{}: its particles.dx = {} m, but the particles of {} lie {} apart (the median distance to the nearest "
+          "neighbour of {} of them): expected the snapshot's own case, or one of its spacing (the file's masses "
+          "are rho0 dx^3)",
+          named, dx, snap,
+          std::isfinite(spacing) ? fmt::format("{:.4g} m", spacing) : fmt::format("more than {:.4g} m", cell),
+          nearest.size()));
+  }
+  // The materials: porous where the snapshot's water says so.
+  auto field = [&](const char* name) -> const float* {
+    const auto it = s.fields.find(name);
+    return it != s.fields.end() && it->second.components == 1 && it->second.values.size() == n
+               ? it->second.values.data()
+               : nullptr;
+  };
+  const float *theta = field("theta"), *psi = field("psi"), *sat = field("saturation");
+  if (!theta || !psi || !sat || s.material.size() != n) return;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (s.type[i] == 0 || s.material[i] >= cfg.materials.size()) continue;
+    const SolidMaterial& m = cfg.materials[s.material[i]];
+    const bool dry_wall = theta[i] == 0 && psi[i] == 0 && sat[i] == 0;
+    if (m.porous == !dry_wall) continue;
+    throw CaseError(fmt::format(
+        "{}: its material index {} is \"{}\", {}, but the snapshot's solid particle {} of that index {} (theta = "
+        "{:g}, psi = {:g} m, saturation = {:g}): expected the snapshot's own case, or one whose materials are its "
+        "run's, in the same order",
+        named, s.material[i], m.name, m.porous ? "porous" : "impermeable", i,
+        dry_wall ? "carries no water, as an impermeable solid of its run" : "carries water, as a porous solid of its run",
+        theta[i], psi[i], sat[i]));
+  }
+}
+
+}  // namespace
 
 bool is_snapshot_path(const std::string& path) { return fs::path(path).extension() == ".vtu"; }
 
@@ -88,6 +181,7 @@ int export_snapshot(const ExportOptions& o) {
     if (!finite_field(s, snap, "velocity", 3, all))
       std::fprintf(export_warning_stream(o), "pfsph: warning: %s: no 'velocity' array (3 components): the particles are written at rest\n",
                    snap.c_str());
+    if (!o.snapshot_case.empty()) check_against_case(s, snap, cfg, "--case " + o.snapshot_case);
     std::size_t porous = 0, fluid = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (s.type[i] == 0) {
@@ -97,8 +191,9 @@ int export_snapshot(const ExportOptions& o) {
       const std::uint16_t m = s.material.empty() ? 0 : s.material[i];
       if (m >= cfg.materials.size())
         throw CaseError(fmt::format("{}: particle {} is a solid of material index {}, but its case {} has {} "
-                                    "[[material]]: expected the snapshot's own case (give --case FILE)",
-                                    snap, i, m, its_case, cfg.materials.size()));
+                                    "[[material]]: expected the snapshot's own case{}",
+                                    snap, i, m, o.snapshot_case.empty() ? its_case : "--case " + o.snapshot_case,
+                                    cfg.materials.size(), o.snapshot_case.empty() ? " (give --case FILE)" : ""));
       porous += cfg.materials[m].porous;
     }
     // In the order of the ids (the build order of the run's bodies, then the particles added

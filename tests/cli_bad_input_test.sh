@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# End to end: bad input the probe of session 36 found accepted (/tmp/h3-report.md), refused
+# with messages naming the file and what was expected.
+# - A FIFO given as an input (a body's particle file, a snapshot, a .pvd entry, a restart's
+#   checkpoint.bin) is refused before it is opened: the open blocked for ever (and
+#   `run` ignored SIGTERM while it waited). Each command runs under `timeout`.
+# - A snapshot whose `type` holds 7 (not 0 fluid or 1 solid) is refused by export and analyze.
+# - `export SNAPSHOT --case OTHER.toml` checks the snapshot against the other case: a box that
+#   does not hold its particles, another dx, a material porous where the run's was
+#   impermeable are errors naming --case (the file held atoms outside its box, walls as rock).
+#
+# Usage (ctest does this): bash tests/cli_bad_input_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-bad-input "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+PY=/usr/bin/python3
+T="timeout -k 5 20"  # (a reader blocked on a FIFO: 124 or 137, not a hang)
+
+"$PFSPH" run "$CASE" --out run1 --quiet --threads 1 --set time.max_steps=2 --set output.snapshot_every=0 \
+  --set output.checkpoint_every=1 || fail "run1: exit $?"
+last=$(ls run1/snapshots/snap_*.vtu | tail -1)
+
+# --- FIFOs as inputs
+mkfifo w.fifo.data
+sed -e '/^\[\[body\]\]/,$d' "$CASE" > fifo-body.toml
+cat >> fifo-body.toml <<'TOML'
+[[body]]
+name = "water"
+shape = "file"
+file = "w.fifo.data"
+kind = "fluid"
+TOML
+expect_error check-fifo "fifo-body.toml:" "body 'water': w.fifo.data: cannot open the particle file: not a regular file (a FIFO" -- \
+  $T "$PFSPH" check fifo-body.toml --threads 1
+expect_error run-fifo "w.fifo.data: cannot open the particle file: not a regular file (a FIFO" -- \
+  $T "$PFSPH" run fifo-body.toml --threads 1 --quiet --out run-fifo
+mkfifo s.fifo.vtu
+expect_error analyze-fifo "cannot open 's.fifo.vtu': not a regular file (a FIFO" -- $T "$PFSPH" analyze contact-angle s.fifo.vtu
+expect_error export-fifo "cannot open 's.fifo.vtu': not a regular file (a FIFO" -- \
+  $T "$PFSPH" export s.fifo.vtu --out s.csv --case "$CASE"
+# A .pvd entry that is a FIFO (a copy of the run whose last snapshot is one).
+cp -r run1 run2
+rm "run2/snapshots/$(basename "$last")"
+mkfifo "run2/snapshots/$(basename "$last")"
+expect_error analyze-pvd-fifo "not a regular file (a FIFO" -- $T "$PFSPH" analyze droplet-pressure run2
+# A restart whose checkpoint.bin is a FIFO (and no checkpoint.prev.bin).
+cp -r run1 run3
+rm -f run3/checkpoint.bin run3/checkpoint.prev.bin
+mkfifo run3/checkpoint.bin
+expect_error restart-fifo "cannot read 'run3/checkpoint.bin': not a regular file (a FIFO" -- \
+  $T "$PFSPH" run --restart run3 --threads 1 --quiet --set time.max_steps=4
+
+# --- A snapshot type other than 0 or 1 (every fluid particle's type byte set to 7)
+"$PY" - "$last" type7.vtu <<'PY' || fail "type7.vtu: not written"
+import re, struct, sys
+b = bytearray(open(sys.argv[1], 'rb').read())
+head = b[:b.index(b'<AppendedData')].decode()
+n = int(re.search(r'NumberOfPoints="(\d+)"', head).group(1))
+off = int(re.search(r'<DataArray type="UInt8" Name="type"[^>]*offset="(\d+)"', head).group(1))
+data0 = b.index(b'_', b.index(b'<AppendedData')) + 1
+assert struct.unpack_from('<Q', b, data0 + off)[0] == n
+for i in range(n):
+    if b[data0 + off + 8 + i] == 0:
+        b[data0 + off + 8 + i] = 7
+open(sys.argv[2], 'wb').write(b)
+PY
+expect_error type7-export "read_vtu 'type7.vtu': array 'type' holds 7 at particle" "expected 0 (fluid) or 1 (solid)" -- \
+  "$PFSPH" export type7.vtu --out t7.csv --case "$CASE"
+[[ ! -e t7.csv ]] || fail "type7: t7.csv written"
+expect_error type7-analyze "array 'type' holds 7 at particle" -- "$PFSPH" analyze droplet-pressure type7.vtu --case "$CASE"
+
+# --- export SNAPSHOT --case OTHER: the other case checked against the snapshot
+expect_rc 0 own "$PFSPH" export "$last" --out own.csv --case "$CASE"  # (its own case: fine)
+sed -e 's/^hi = \[2.8e-3, 2.8e-3, 2.8e-3\] .*/hi = [2.0e-3, 2.8e-3, 2.8e-3]/' "$CASE" > small-box.toml
+expect_error small-box "--case small-box.toml: the solid particle" "lies outside its domain along x [-0.0008, 0.002]" \
+  "expected the snapshot's own case, or one whose box holds its particles" -- \
+  "$PFSPH" export "$last" --out small.data --case small-box.toml
+[[ ! -e small.data ]] || fail "small-box: small.data written"
+sed -e 's/^dx = 2.0e-4/dx = 1.0e-4/' -e 's/^h = 6.84e-4/h = 3.42e-4/' "$CASE" > fine.toml
+expect_error fine-dx "--case fine.toml: its particles.dx = 0.0001 m, but the particles of $last lie 0.0002 m apart" -- \
+  "$PFSPH" export "$last" --out fine.data --case fine.toml
+sed -e 's/^s_sf = 1.0e-5$/s_sf = 1.0e-5\nporous = true\ntheta_s = 0.2\nK_s = 1e-6\nS_s = 1e-6\nvg_alpha = 1.0\nvg_n = 2.0/' \
+  -e 's/^material = "wall"$/material = "wall"\npsi = -1.0/' "$CASE" > porous-wall.toml
+expect_error porous-wall "--case porous-wall.toml: its material index 0 is \"wall\", porous, but the snapshot's solid particle" \
+  "carries no water, as an impermeable solid of its run" -- "$PFSPH" export "$last" --out pw.data --case porous-wall.toml
+echo "cli_bad_input_test: PASS"
