@@ -46,6 +46,12 @@ cp -r run1 run2
 rm "run2/snapshots/$(basename "$last")"
 mkfifo "run2/snapshots/$(basename "$last")"
 expect_error analyze-pvd-fifo "not a regular file (a FIFO" -- $T "$PFSPH" analyze droplet-pressure run2
+# A run directory whose run.json is a FIFO: analyze reads it for the case (front, infiltration).
+cp -r run1 run4
+rm run4/run.json
+mkfifo run4/run.json
+expect_error analyze-runjson-fifo "run4/run.json': not a regular file (a FIFO" -- \
+  $T "$PFSPH" analyze infiltration run4 --no-snapshots
 # A restart whose checkpoint.bin is a FIFO (and no checkpoint.prev.bin).
 cp -r run1 run3
 rm -f run3/checkpoint.bin run3/checkpoint.prev.bin

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "io/atomic_file.hpp"
 #include "io/run_files.hpp"
 #include "cli_checks.hpp"
 
@@ -245,6 +246,7 @@ RunSeries load_run_series(const std::string& run) {
   const fs::path rj = pvd.parent_path() / "run.json";
   r.json_path = rj.string();
   if (fs::exists(rj)) {
+    require_regular_file(rj.string());  // (a FIFO would block the open below for ever)
     std::ifstream f(rj);
     nlohmann::json j;
     try {
