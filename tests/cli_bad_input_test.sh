@@ -52,11 +52,20 @@ rm run4/run.json
 mkfifo run4/run.json
 expect_error analyze-runjson-fifo "run4/run.json': not a regular file (a FIFO" -- \
   $T "$PFSPH" analyze infiltration run4 --no-snapshots
+# A restart whose run.json is a FIFO: refused before anything is opened (the restart writes it
+# in place, and the open for writing would wait for a reader for ever).
+cp -r run1 run5
+rm run5/run.json
+mkfifo run5/run.json
+before=$(cd run5 && find . -printf "%p %y %s %T@\n" | sort)
+expect_error restart-runjson-fifo "run5/run.json: not a regular file (a FIFO" "move it away" -- \
+  $T "$PFSPH" run --restart run5 --threads 1 --quiet --set time.max_steps=4
+[[ $(cd run5 && find . -printf "%p %y %s %T@\n" | sort) == "$before" ]] || fail "restart-runjson-fifo: run5 changed"
 # A restart whose checkpoint.bin is a FIFO (and no checkpoint.prev.bin).
 cp -r run1 run3
 rm -f run3/checkpoint.bin run3/checkpoint.prev.bin
 mkfifo run3/checkpoint.bin
-expect_error restart-fifo "cannot read 'run3/checkpoint.bin': not a regular file (a FIFO" -- \
+expect_error restart-fifo "run3/checkpoint.bin: not a regular file (a FIFO" -- \
   $T "$PFSPH" run --restart run3 --threads 1 --quiet --set time.max_steps=4
 
 # --- A snapshot type other than 0 or 1 (every fluid particle's type byte set to 7)

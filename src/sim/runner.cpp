@@ -1378,6 +1378,17 @@ void lock_restart_dir(const RunOptions& opt, const Communicator& comm, RunStart&
                                 out));
   if (!fs::is_directory(out))
     throw CaseError(fmt::format("{}: not a pfsph run directory (no such directory)", out));
+  // A restart writes the run's own files in place: one that is a FIFO or a device would block
+  // the open for ever or take the run's output (a directory by a file's name fails at its write).
+  for (const char* f : kRunDirectoryFiles) {
+    const std::string path = out + "/" + f;
+    std::error_code ec;
+    if (!fs::exists(path, ec) || fs::is_directory(path, ec)) continue;
+    if (const std::string why = unreadable_file_reason(path); !why.empty())
+      throw CaseError(fmt::format("{}: {}; the restart writes this file of the run: move it away, or restore the "
+                                  "run's own file",
+                                  path, why));
+  }
   std::string lock_error;
   if (comm.root()) {
     try {
