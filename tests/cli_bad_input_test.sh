@@ -4,7 +4,9 @@
 # - A FIFO given as an input (a body's particle file, a snapshot, a .pvd entry, a restart's
 #   checkpoint.bin) is refused before it is opened: the open blocked for ever (and
 #   `run` ignored SIGTERM while it waited). Each command runs under `timeout`.
-# - A snapshot whose `type` holds 7 (not 0 fluid or 1 solid) is refused by export and analyze.
+# - A snapshot whose `type` holds 7 (not 0 fluid or 1 solid) is refused by export and analyze,
+#   and so is a compressed one (its blocks were read as raw arrays); analyze refuses a .pvd that
+#   lists one snapshot twice (it was counted twice).
 # - `export SNAPSHOT --case OTHER.toml` checks the snapshot against the other case: a box that
 #   does not hold its particles, another dx, a material porous where the run's was
 #   impermeable are errors naming --case (the file held atoms outside its box, walls as rock).
@@ -101,4 +103,21 @@ sed -e 's/^s_sf = 1.0e-5$/s_sf = 1.0e-5\nporous = true\ntheta_s = 0.2\nK_s = 1e-
   -e 's/^material = "wall"$/material = "wall"\npsi = -1.0/' "$CASE" > porous-wall.toml
 expect_error porous-wall "--case porous-wall.toml: its material index 0 is \"wall\", porous, but the snapshot's solid particle" \
   "carries no water, as an impermeable solid of its run" -- "$PFSPH" export "$last" --out pw.data --case porous-wall.toml
+# --- A compressed VTU (a `compressor` attribute: its blocks are not raw arrays) is refused.
+sed -e 's/header_type="UInt64"/header_type="UInt64" compressor="vtkZLibDataCompressor"/' "$last" > zlib.vtu
+expect_error zlib-vtu "compressed (compressor=\"vtkZLibDataCompressor\")" "save it uncompressed" -- \
+  "$PFSPH" analyze droplet-pressure zlib.vtu --case "$CASE"
+
+# --- A .pvd that lists one snapshot twice (it would be counted twice) is refused by analyze.
+cp -r run1 run6
+"$PY" - run6/snapshots.pvd <<'PY' || fail "run6: pvd not edited"
+import sys
+p = sys.argv[1]
+lines = open(p).read().splitlines(keepends=True)
+k = max(i for i, l in enumerate(lines) if "<DataSet" in l)
+open(p, "w").write("".join(lines[:k + 1] + [lines[k].replace('timestep="', 'timestep="9')] + lines[k + 1:]))
+PY
+expect_error pvd-twice "run6/snapshots.pvd: lists snapshots/$(basename "$last") twice" "expected each snapshot once" -- \
+  "$PFSPH" analyze droplet-pressure run6
+
 echo "cli_bad_input_test: PASS"

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fmt/format.h>
 #include <fstream>
+#include <map>
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
@@ -237,9 +238,14 @@ RunSeries load_run_series(const std::string& run) {
   r.dir = pvd.parent_path().string();
   r.pvd = pvd.string();
   const PvdCollection pvd_list = PvdCollection::load(pvd.string());
+  std::map<std::string, double> listed;  // file -> its timestep (a file listed twice would count twice)
   for (const auto& [t, file] : pvd_list.entries()) {
     if (!std::isfinite(t))
       throw std::runtime_error(fmt::format("{}: the timestep of {} is {}, not a finite time", pvd.string(), file, t));
+    if (const auto [it, fresh] = listed.emplace(file, t); !fresh)
+      throw std::runtime_error(fmt::format("{}: lists {} twice (at t = {:.6g} s and t = {:.6g} s): expected each "
+                                           "snapshot once, as pfsph run writes the list",
+                                           pvd.string(), file, it->second, t));
     r.snapshots.emplace_back(t, (pvd.parent_path() / file).string());
   }
   if (r.snapshots.empty()) throw std::runtime_error(pvd.string() + ": lists no snapshots");

@@ -371,6 +371,10 @@ Snapshot parse_vtu(const std::string& file) {
       if (need(t, "type") != "UnstructuredGrid") throw std::runtime_error("VTKFile type is not UnstructuredGrid");
       if (need(t, "header_type") != "UInt64") throw std::runtime_error("header_type is not UInt64");
       if (need(t, "byte_order") != "LittleEndian") throw std::runtime_error("byte_order is not LittleEndian");
+      // (a compressed file's blocks are not the raw arrays pfsph writes: read as raw, nonsense)
+      if (const auto it = t.attrs.find("compressor"); it != t.attrs.end())
+        throw std::runtime_error("compressed (compressor=\"" + it->second +
+                                 "\"): pfsph reads the uncompressed snapshots it writes; save it uncompressed");
       grid = true;
     } else if (t.name == "AppendedData") {
       if (need(t, "encoding") != "raw") throw std::runtime_error("AppendedData encoding is not raw");
