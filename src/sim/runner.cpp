@@ -1027,12 +1027,15 @@ class Run {
   void print_progress(bool tty, std::uint64_t step0, Clock::time_point t_start) {
     const double wall = seconds_since(t_start);
     const double sps = double(sim_->step_count() - step0) / std::max(wall, 1e-9);
-    double eta = -1;
+    double eta = -1;  // (< 0: no limit known)
+    // (at the end a step may pass time.end: 0 s left, not "unknown", which took the steps limit's
+    // ETA, hours for a large time.max_steps)
     if (cfg_.t_end > 0 && sim_->dt() > 0 && sps > 0)
-      eta = (cfg_.t_end - sim_->time()) / sim_->dt() / sps;
+      eta = std::max(0.0, (cfg_.t_end - sim_->time()) / sim_->dt() / sps);
     // (the run stops at whichever of time.end and time.max_steps comes first)
     if (cfg_.max_steps && sps > 0) {
-      const double by_steps = double(cfg_.max_steps - sim_->step_count()) / sps;
+      const std::uint64_t step = sim_->step_count();
+      const double by_steps = step < cfg_.max_steps ? double(cfg_.max_steps - step) / sps : 0.0;
       eta = eta < 0 ? by_steps : std::min(eta, by_steps);
     }
     const std::string line = fmt::format(
