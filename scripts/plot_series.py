@@ -24,7 +24,8 @@ DEFAULT = [["kinetic_energy"], ["max_density_deviation"], ["n_fluid"],
 UNITS = {"time": "s", "dt": "s", "kinetic_energy": "J", "total_mass": "kg",
          "max_speed": "m/s", "injected_volume": "m^3", "requested_volume": "m^3",
          "removed_volume": "m^3", "water_fluid": "m^3", "water_matrix": "m^3",
-         "water_boundary_in": "m^3", "water_removed": "m^3", "water_carried": "m^3"}
+         "water_boundary_in": "m^3", "water_removed": "m^3", "water_carried": "m^3",
+         "buffered_volume": "m^3", "momentum_x": "kg m/s", "momentum_y": "kg m/s", "momentum_z": "kg m/s"}
 
 
 def fail(msg):
@@ -141,7 +142,7 @@ def main():
     tmp = out + ".tmp.png"  # (written whole, then renamed: an interrupted plot leaves no half file)
     fig.savefig(tmp, dpi=110)
     os.replace(tmp, out)
-    print(f"plot_series: {len(panels)} panels of {len(t)} rows -> {out}")
+    print(f"plot_series: {len(panels)} panel{'' if len(panels) == 1 else 's'} of {len(t)} rows -> {out}")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,9 @@ grep -q "2 panels of 13 rows" named.out || fail "named panels: $(cat named.out)"
 # (a glob's matches by unit: the balance's volumes in one panel, the dimensionless drift in another)
 expect_rc 0 water "${PLOT[@]}" r 'water_*' -o water.png
 grep -q "2 panels of 13 rows" water.out || fail "water_* panels: $(cat water.out)"
+# (the volumes, buffered_volume among them, share their m^3 panel)
+expect_rc 0 volumes "${PLOT[@]}" r '*ed_volume' -o volumes.png
+grep -q "1 panel of 13 rows" volumes.out || fail "*ed_volume panels: $(cat volumes.out)"
 ls | grep -q "tmp" && fail "a temporary file was left: $(ls)"
 expect_rc 0 list "${PLOT[@]}" r --list
 grep -qx "kinetic_energy" list.out || fail "--list: $(cat list.out)"
