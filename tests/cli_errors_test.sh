@@ -105,6 +105,12 @@ mutate syntax 's/^rho0 = 1000\.0/rho0 = = 1000.0/'
 L=$(line_of syntax.toml '^rho0 = = ')
 expect_bad syntax "syntax.toml:$L:" "TOML syntax error" -- run syntax.toml --out out-syntax
 expect_bad check-syntax "syntax.toml:$L:" "TOML syntax error" -- "$PFSPH" check syntax.toml
+# A particle file or a snapshot given where a case goes: the TOML error says what the file looks like
+printf '3\nwall\nA 0 0 0\nA 1 0 0\nA 0 1 0\n' > wall.xyz
+expect_bad xyz-as-case "wall.xyz:" "TOML syntax error" "named like a particle file" 'shape = "file"' -- \
+  "$PFSPH" export wall.xyz --out x.csv
+printf '<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid">\n' > snap.vtu
+expect_bad vtu-as-case "snap.vtu:" "named like a run's snapshot" -- "$PFSPH" check snap.vtu
 
 # --set: unknown key, bad value, bad body name, not key=value
 expect_bad set-unknown-key "$CASE: --set fluid.cc=3" "unknown key 'fluid.cc'" -- \

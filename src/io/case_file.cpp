@@ -1,6 +1,7 @@
 #include "io/case_file.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -514,6 +515,21 @@ string apply_override(toml::table& root, const string& file, const string& text)
                      key);
 }
 
+// A case path whose name says it is another kind of file (a particle file, a snapshot), for
+// the TOML error it gives: its own message ("expected '='") does not say what went wrong.
+string not_a_case_hint(const string& path) {
+  string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+  if (ext == ".vtu" || ext == ".pvd")
+    return fmt::format(" ({} is named like a run's snapshot: `pfsph export` and `pfsph analyze` read "
+                       "snapshots; a case file is TOML, docs/case-format.md)", path);
+  if (ext == ".data" || ext == ".lmp" || ext == ".lammps" || ext == ".dat" || ext == ".csv" || ext == ".xyz")
+    return fmt::format(" ({} is named like a particle file: a case file is TOML, docs/case-format.md, and "
+                       "reads a particle file through a body with shape = \"file\", \"Particle files\"; "
+                       "`pfsph export` of such a case writes its particles in another format)", path);
+  return "";
+}
+
 toml::table parse_file(const string& path) {
   // (the type checked before toml++ opens it: the open of a FIFO waits for a writer)
   if (const string why = unreadable_file_reason(path); !why.empty())
@@ -521,8 +537,8 @@ toml::table parse_file(const string& path) {
   try {
     return toml::parse_file(path);
   } catch (const toml::parse_error& e) {
-    throw CaseError(fmt::format("{}:{}:{}: TOML syntax error: {}", path, e.source().begin.line,
-                                e.source().begin.column, e.description()));
+    throw CaseError(fmt::format("{}:{}:{}: TOML syntax error: {}{}", path, e.source().begin.line,
+                                e.source().begin.column, e.description(), not_a_case_hint(path)));
   }
 }
 
