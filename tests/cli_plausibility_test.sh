@@ -178,4 +178,13 @@ expect_rc 0 unused-porous "$PFSPH" check unused-porous.toml --threads 1
 has unused-porous.out "^estimated run time: "
 ! grep -q "Richards stage" unused-porous.out || fail "(11) the Richards remark for a matrix no body has: $(cat unused-porous.out)"
 
+step "(12) a start speed far from incompressible (an inflow's velocity, a fluid body's): check warns with the Mach number"
+INFLOW="$SRC/tests/data/e2e-inflow.toml"
+expect_rc 0 fast-inflow "$PFSPH" check "$INFLOW" --threads 1 --set 'inflow.top.velocity=[0.0, -5.0, 0.0]'
+has fast-inflow.err "warning: .*key 'inflow.top.velocity': a speed of 5 m/s is 1.11 times the sound speed fluid.c = 4.5 m/s \(supersonic\).*Ma\^2 = 1.2 of rho0"
+expect_rc 0 slow-inflow "$PFSPH" check "$INFLOW" --threads 1
+! grep -q "times the sound speed" slow-inflow.err || fail "(12) the shipped inflow (0.22 c) was warned of: $(cat slow-inflow.err)"
+expect_rc 0 fast-body "$PFSPH" check "$CASE" --threads 1 --set 'body.water.velocity=[1.0, 0.0, 0.0]'
+has fast-body.err "warning: .*velocity': a speed of 1 m/s is 0.4 times the sound speed fluid.c = 2.5 m/s: "
+
 echo "PASS: cli_plausibility"

@@ -104,6 +104,19 @@ string join_quoted(const std::vector<string>& v) {
 
 enum class Sign { any, positive, non_negative };
 
+// A start speed at which the weakly compressible fluid is far from incompressible: its density
+// varies by about Ma^2 (9 % at Ma = 0.3; SPH takes c at least 10 times the largest speed for
+// 1 %), where stop.max_mach (default 10) only catches a blow-up.
+string compressible_speed(const string& where, const string& key, double speed, double c) {
+  if (!(speed > 0.3 * c)) return {};
+  return fmt::format("{}: key '{}': a speed of {:.6g} m/s is {:.3g} times the sound speed fluid.c = {:.6g} m/s{}: "
+                     "the weakly compressible fluid's density then varies by about Ma^2 = {:.2g} of rho0, where "
+                     "the model stands for a nearly incompressible liquid; a fluid.c of at least 10 times the "
+                     "speed ({:.3g} m/s) keeps it within 1 % (at a smaller time step)",
+                     where, key, speed, speed / c, c, speed >= c ? " (supersonic)" : "",
+                     speed * speed / (c * c), 10.0 * speed);
+}
+
 }  // namespace
 
 // An initial speed beyond stop.max_mach times the sound speed: the run would stop at its
@@ -1514,6 +1527,10 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
     b.velocity = t.vec3("velocity", Vec3{}, "initial velocity, m/s");
     if (const string m = too_fast(norm(b.velocity), c.max_mach, c.c); !m.empty() && c.initial_state_error.empty())
       c.initial_state_error = fmt::format("{}: key '{}': {}", t.where("velocity"), t.key("velocity"), m);
+    else if (b.kind == "fluid")
+      if (const string w = compressible_speed(t.where("velocity"), t.key("velocity"), norm(b.velocity), c.c);
+          !w.empty())
+        c.warnings.push_back(w);
   }
 
   if (b.shape == "sphere") {
@@ -1716,6 +1733,8 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   }
   f.velocity = t.vec3("velocity", Vec3{}, "initial velocity of inserted particles, m/s");
   if (const string m = too_fast(norm(f.velocity), c.max_mach, c.c); !m.empty()) t.fail("velocity", m);
+  if (const string w = compressible_speed(t.where("velocity"), t.key("velocity"), norm(f.velocity), c.c); !w.empty())
+    c.warnings.push_back(w);
   f.spacing = t.number("spacing", c.dx, Sign::positive, "insertion lattice spacing, m");
   f.min_distance = t.number("min_distance", 0.9 * c.dx, Sign::positive,
                             "smallest distance of an inserted particle to any other, m");
