@@ -187,4 +187,19 @@ expect_rc 0 slow-inflow "$PFSPH" check "$INFLOW" --threads 1
 expect_rc 0 fast-body "$PFSPH" check "$CASE" --threads 1 --set 'body.water.velocity=[1.0, 0.0, 0.0]'
 has fast-body.err "warning: .*velocity': a speed of 1 m/s is 0.4 times the sound speed fluid.c = 2.5 m/s: "
 
+step "(13) check's disk line: the snapshot and checkpoint sizes a run then writes"
+expect_rc 0 disk-check "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=4 --set output.checkpoint_every=2
+has disk-check.out "^disk: about 2 snapshots, .* MB for the first, .* MB each after it; checkpoints of about .* MB \(the last two kept\), about .* MB in all$"
+expect_rc 0 disk-run "$PFSPH" run "$CASE" --out disk-run --threads 1 --quiet --set time.max_steps=4 --set output.checkpoint_every=2
+python3 - disk-check.out disk-run <<'PY' || fail "(13) check's disk figures differ from the run's files"
+import os, re, sys
+line = next(l for l in open(sys.argv[1]) if l.startswith("disk:"))
+first, ckpt = (float(x) * 1e6 for x in re.search(r"([0-9.e+]+) MB for the first.*checkpoints of about ([0-9.e+]+) MB", line).groups())
+snap = os.path.getsize(os.path.join(sys.argv[2], "snapshots", "snap_000000.vtu"))
+cp = os.path.getsize(os.path.join(sys.argv[2], "checkpoint.bin"))
+print(f"check: first snapshot {first:.4g} B, checkpoint {ckpt:.4g} B; run: {snap} B, {cp} B")
+# (the snapshot's arrays exactly, its XML header as 4 KB; the checkpoint's metadata as 64 KB)
+sys.exit(0 if abs(first - snap) <= 0.005 * snap + 4096 and abs(ckpt - cp) <= 0.1 * cp + 65536 else 1)
+PY
+
 echo "PASS: cli_plausibility"

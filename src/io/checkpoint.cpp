@@ -350,4 +350,10 @@ CheckpointMeta load_checkpoint(const std::string& dir, Particles& p) {
   return f.meta();
 }
 
+static_assert(kVersion == 4, "checkpoint_file_bytes counts version 4's arrays");
+std::uint64_t checkpoint_file_bytes(std::uint64_t particles, std::uint64_t metadata_bytes) {
+  constexpr std::uint64_t per = kBytesPerParticle + 8 + 8 + 1 + 4;  // (version 4: + theta, psi, head_fixed, proximity)
+  return kHeaderBytes + 8 + particles * per + 8 * 4 + metadata_bytes;
+}
+
 }  // namespace pfsph

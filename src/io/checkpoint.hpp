@@ -47,6 +47,10 @@ struct CheckpointMeta {
 void save_checkpoint(const std::string& dir, const Particles& p, const CheckpointMeta& m,
                      const Communicator& comm = Communicator::serial());
 
+// The size of a checkpoint of `particles` particles (every rank's) whose metadata (time,
+// random-number state, the case record, the engine and Richards state) take metadata_bytes.
+std::uint64_t checkpoint_file_bytes(std::uint64_t particles, std::uint64_t metadata_bytes);
+
 // A checkpoint file opened for reading: its header checked, the payload's checksum verified
 // (streamed, the file is never held whole) and its metadata read. The particles are read on
 // demand, all of them or some: a rank of several reads only its own share.

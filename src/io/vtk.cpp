@@ -130,6 +130,19 @@ std::string block_header(std::uint64_t nbytes) {  // header_type="UInt64"
   return std::string(reinterpret_cast<const char*>(&nbytes), sizeof nbytes);
 }
 
+// The point arrays of a snapshot, in file order (PointData, then Points), with `extra`'s
+// fields (Float32) after the fixed ones; and the cells' arrays after them.
+std::vector<ArraySpec> point_arrays(const std::vector<SnapshotField>& extra) {
+  std::vector<ArraySpec> arrays = {{"UInt8", "type", 1, 1},       {"UInt64", "id", 1, 8},
+                                   {"UInt16", "material", 1, 2},  {"Float32", "velocity", 3, 4},
+                                   {"Float32", "density", 1, 4},  {"Float32", "pressure", 1, 4},
+                                   {"Float32", "proximity_ratio", 1, 4}};
+  for (const SnapshotField& f : extra) arrays.push_back({"Float32", f.name, f.components, 4});
+  arrays.push_back({"Float64", "Points", 3, 8});
+  return arrays;
+}
+const ArraySpec kCellArrays[] = {{"Int64", "connectivity", 1, 8}, {"Int64", "offsets", 1, 8}, {"UInt8", "types", 1, 1}};
+
 void check_size(std::size_t have, std::size_t need_n, const char* name) {
   if (have < need_n)
     throw std::runtime_error(fmt::format("write_vtu: Particles::{} has {} entries, need {}", name,
@@ -172,13 +185,8 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
   const std::uint64_t n = comm.sum(std::uint64_t(n_mine));  // points in the file (all ranks)
 
   // The point arrays every rank contributes, in file order: PointData, then Points.
-  std::vector<ArraySpec> arrays = {{"UInt8", "type", 1, 1},       {"UInt64", "id", 1, 8},
-                                   {"UInt16", "material", 1, 2},  {"Float32", "velocity", 3, 4},
-                                   {"Float32", "density", 1, 4},  {"Float32", "pressure", 1, 4},
-                                   {"Float32", "proximity_ratio", 1, 4}};
-  for (const SnapshotField& f : extra) arrays.push_back({"Float32", f.name, f.components, 4});
-  arrays.push_back({"Float64", "Points", 3, 8});
-  const ArraySpec cells[] = {{"Int64", "connectivity", 1, 8}, {"Int64", "offsets", 1, 8}, {"UInt8", "types", 1, 1}};
+  const std::vector<ArraySpec> arrays = point_arrays(extra);
+  const auto& cells = kCellArrays;
 
   // This rank's part of point array k, made piece by piece (kPiecePoints points at a time,
   // from particle `next` on): writing a snapshot holds one piece of an array, not the array
@@ -477,6 +485,14 @@ Particles particles_of(const Snapshot& s) {
     if (has_id) p.id[i] = s.id[i];
   }
   return p;
+}
+
+std::uint64_t snapshot_file_bytes(std::uint64_t points, const std::vector<SnapshotField>& extra) {
+  std::uint64_t per_point = 0, blocks = 2;  // (blocks: TIME and STEP, 8 bytes each)
+  for (const ArraySpec& a : point_arrays(extra)) per_point += std::uint64_t(a.comps) * a.elem_bytes, ++blocks;
+  for (const ArraySpec& a : kCellArrays) per_point += std::uint64_t(a.comps) * a.elem_bytes, ++blocks;
+  constexpr std::uint64_t kXmlBytes = 4096;  // (the header: about 2 KB with the water fields)
+  return kXmlBytes + blocks * 8 + 16 + points * per_point;
 }
 
 }  // namespace pfsph

@@ -44,6 +44,10 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
                const std::vector<SnapshotField>& extra = {}, const SolidSelection& solids = {},
                const Communicator& comm = Communicator::serial());
 
+// The size of a snapshot file write_vtu writes with `points` points and these extra fields
+// (their values unused): the arrays' bytes exactly, the XML header as an allowance of 4 KB.
+std::uint64_t snapshot_file_bytes(std::uint64_t points, const std::vector<SnapshotField>& extra);
+
 // A .pvd listing (timestep, file) pairs; `file` is relative to the .pvd's directory.
 class PvdCollection {
  public:

@@ -13,6 +13,8 @@
 
 #include "core/cell_grid.hpp"
 #include "io/case_file.hpp"
+#include "io/checkpoint.hpp"
+#include "io/vtk.hpp"
 #include "physics/timestep.hpp"
 #include "sim/inflow_outflow.hpp"
 #include "sim/resource_use.hpp"
@@ -351,7 +353,9 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       if (cfg.snapshot_every < dt_built || snapshots > 10000) {
         // (per particle: type 1, id 8, material 2, velocity 12, density, pressure and
         // proximity ratio 12, the 4 water fields 16, Points 24, the cells 17 bytes: io/vtk.cpp)
-        constexpr double kSnapshotBytesPerParticle = 92;
+        const std::vector<SnapshotField> water = {{"theta", 1, {}}, {"psi", 1, {}}, {"saturation", 1, {}}, {"storage", 1, {}}};
+        const double kSnapshotBytesPerParticle =
+            double(snapshot_file_bytes(1000000, water) - snapshot_file_bytes(0, water)) / 1e6;
         const double written = double(d.n_fluid) + (cfg.write_solids_every_snapshot ? double(d.n_solid) : 0.0);
         std::fprintf(stderr, "pfsph: warning: %s: output.snapshot_every = %g s %s: about %.3g snapshots "
                      "of %.3g MB, %.3g GB in all\n",
@@ -362,6 +366,51 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                      snapshots, written * kSnapshotBytesPerParticle / 1e6,
                      snapshots * written * kSnapshotBytesPerParticle / 1e9);
       }
+    }
+    {
+      // Disk: the snapshots (the first with every solid; later ones with every solid or, by
+      // default, the porous ones only) and the checkpoints (the last two kept), at the fluid
+      // there is now plus, with inflows, what they add before outflows remove any.
+      std::vector<SnapshotField> water = {{"theta", 1, {}}, {"psi", 1, {}}, {"saturation", 1, {}}, {"storage", 1, {}}};
+      if (std::any_of(cfg.bodies.begin(), cfg.bodies.end(), [](const BodySpec& b) { return b.water.fixed_head; }))
+        water.push_back({"head_fixed", 1, {}});
+      std::size_t porous_solids = 0;
+      const Particles& pt = sim.particles();
+      for (std::size_t i = 0; i < pt.n_local; ++i)
+        porous_solids += pt.kind[i] == Kind::solid && cfg.materials[pt.material[i]].porous ? 1 : 0;
+      porous_solids = std::size_t(sim.comm().sum(std::uint64_t(porous_solids)));
+      const double t_end_est = sim.time() + total_steps * dt_built;
+      double added_mean = 0, added_end = 0;
+      if (!cfg.inflows.empty() && cfg.navier_stokes && total_steps > 0) {
+        constexpr int kSamples = 64;
+        const double now = inflow_particles(cfg, sim.time(), dt_built);
+        for (int k = 0; k < kSamples; ++k)
+          added_mean += inflow_particles(cfg, sim.time() + (k + 0.5) / kSamples * (t_end_est - sim.time()), dt_built) - now;
+        added_mean = std::max(0.0, added_mean / kSamples);
+        added_end = std::max(0.0, inflow_particles(cfg, t_end_est, dt_built) - now);
+      }
+      const double later_solids = cfg.write_solids_every_snapshot ? double(d.n_solid) : double(porous_solids);
+      const double snapshots =
+          cfg.snapshot_every > 0 && total_steps > 0 ? 2.0 + total_steps * std::min(1.0, dt_built / cfg.snapshot_every) : 0.0;
+      const double first = double(snapshot_file_bytes(d.n_fluid + d.n_solid, water));
+      const double later = double(snapshot_file_bytes(std::uint64_t(double(d.n_fluid) + added_mean + later_solids), water));
+      const double snap_total = snapshots > 0 ? first + (snapshots - 1) * later : 0.0;
+      const double meta = double(sim.engine_state().size() + sim.richards_state().size()) + 65536.0;
+      const double ckpt = double(checkpoint_file_bytes(std::uint64_t(double(n) + added_end), std::uint64_t(meta)));
+      const bool two = cfg.checkpoint_every > 0 && total_steps >= double(cfg.checkpoint_every);
+      auto size = [](double b) {
+        return b >= 1e9 ? fmt::format("{:.3g} GB", b / 1e9) : fmt::format("{:.3g} MB", b / 1e6);
+      };
+      std::printf("disk: %s%s; checkpoints of about %s (%s), about %s in all%s\n",
+                  snapshots > 0 ? fmt::format("about {:.0f} snapshots, {} for the first{}", snapshots, size(first),
+                                              snapshots > 1.5 ? fmt::format(", {} each after it", size(later)) : "")
+                                        .c_str()
+                                : "no snapshots (output.snapshot_every = 0)",
+                  snapshots > 1.5 && !cfg.write_solids_every_snapshot && later_solids < double(d.n_solid)
+                      ? " (the solids in the first only, output.solids_every_snapshot = false)"
+                      : "",
+                  size(ckpt).c_str(), two ? "the last two kept" : "one, at the end", size(snap_total + (two ? 2 : 1) * ckpt).c_str(),
+                  cfg.inflows.empty() ? "" : " (with the inflows' water, before outflows remove any)");
     }
     if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
       std::string list;
