@@ -7,7 +7,10 @@
 #  (c) a restart whose series.csv is empty (0 bytes) says so and what to do, not an
 #      internal header mismatch; deleted, the restart goes on;
 #  (d) a restart's refused time.max_steps quotes the --set in force (the last of a key);
-#  (e) a restart whose run.json is missing, empty or garbage warns that it rewrites it.
+#  (e) a restart whose run.json is missing, empty or garbage warns that it rewrites it;
+#  (f) --force refuses (exit 2, naming it) a directory by the name of a run file and a
+#      snapshots that is a file, and loses nothing: they were set aside and deleted with the
+#      earlier run's files (even by a case that did not build).
 #
 # Usage (ctest does this): bash tests/cli_run_dir_files_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -85,5 +88,25 @@ for kind in missing empty garbage; do
   err_has "e-$kind" "warning: $what" "writes a new one"
   grep -q '"status": "finished"' c/run.json || fail "(e) $kind: run.json not rewritten"
 done
+
+# ---------------------------------------------------------------- (f) --force and a folder
+step "(f) --force refuses a folder by a run file's name"
+for f in series.csv run.json checkpoint.bin overrides.txt; do
+  rm -rf f && mkdir -p "f/$f" && echo "MY NOTES" > "f/$f/notes"
+  echo "MY DATA" > f/snapshots.pvd
+  for set in 'time.max_steps=5' 'body.walls.overlap="error"'; do  # (a case that runs, one that does not build)
+    expect_error "f-${f}" "--out f: $f is a directory" "--force replaces the run's own files" -- \
+      "$PFSPH" run "$CASE" "${COMMON[@]}" --set "$set" --out f --force
+    err_lacks "f-${f}" "f/$f"
+    [[ $(cat "f/$f/notes") == "MY NOTES" ]] || fail "(f) --force lost f/$f/notes ($set): $(ls -A f)"
+    [[ $(cat f/snapshots.pvd) == "MY DATA" && ! -e f/.pfsph.lock && ! -e f/.pfsph-replaced ]] ||
+      fail "(f) the refused --force changed f ($set): $(ls -A f)"
+  done
+done
+rm -rf f && mkdir f && echo "MY DATA" > f/snapshots && echo "MY DATA" > f/series.csv
+expect_error f-snapshots "--out f: snapshots is not a directory" -- \
+  "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out f --force
+[[ $(cat f/snapshots) == "MY DATA" && $(cat f/series.csv) == "MY DATA" && ! -e f/.pfsph.lock ]] ||
+  fail "(f) the refused --force changed f: $(ls -A f)"
 
 echo "PASS"

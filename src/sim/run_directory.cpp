@@ -160,8 +160,10 @@ void set_aside_earlier_run(const std::string& out) {
   try {
     fs::create_directories(aside);
     remove_stale_temp_files(out);
+    // (a folder of a file's name is not the run's: never moved, restore_earlier_run would
+    // not put it back; NewRunDirectory::prepare refuses it under --force)
     for (const char* f : kRunDirectoryFiles)
-      if (fs::exists(fs::path(out) / f)) fs::rename(fs::path(out) / f, aside / f);
+      if (fs::exists(fs::path(out) / f) && !fs::is_directory(fs::path(out) / f)) fs::rename(fs::path(out) / f, aside / f);
     if (!fs::is_directory(snaps)) return;
     fs::create_directories(snaps_aside);
     std::vector<fs::path> old;  // collected first: renaming while iterating is unspecified
@@ -220,6 +222,22 @@ bool settle_interrupted_replacement(const std::string& out) {
   restore_earlier_run(out);
   std::fprintf(stderr, "pfsph: %s: the run that an interrupted --force had set aside is put back\n", out.c_str());
   return true;
+}
+
+// Why --force cannot replace the run's files in `out` ("" when it can): a folder (or a link to
+// one) by the name of one of the run's files, or a snapshots that is not a folder.
+std::string force_refusal(const std::string& out) {
+  std::error_code ec;
+  for (const char* f : kRunDirectoryFiles)
+    if (fs::is_directory(fs::path(out) / f, ec))
+      return fmt::format("{} is a directory, where the run writes a file of that name: --force replaces the "
+                         "run's own files, not a directory; move it away, or choose another --out",
+                         f);
+  const fs::path snaps = fs::path(out) / "snapshots";
+  if (fs::exists(fs::symlink_status(snaps, ec)) && !fs::is_directory(snaps, ec))
+    return "snapshots is not a directory, where the run keeps its snapshot folder: --force replaces the run's "
+           "own files, not a file of that name; move it away, or choose another --out";
+  return {};
 }
 
 // The text of a run's file, "" when there is none.
@@ -286,6 +304,8 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
       if (!found.empty() && !killed_start_copies) throw CaseError(run_files_refusal(out, found));
     }
     if (force) {
+      // (before anything moves: such a folder would go with the earlier run's files)
+      if (const std::string why = force_refusal(out); !why.empty()) throw CaseError(why);
       set_aside_ = true;  // (before: a set-aside that fails part way has restored itself)
       set_aside_earlier_run(out);
     }

@@ -90,6 +90,11 @@ void drop_earlier_run(const std::string& out);
 // the directory's, and goes back (true); with a run.json the new run had started, and it goes.
 bool settle_interrupted_replacement(const std::string& out);
 
+// Why --force cannot replace the run's files in `out` ("" when it can): a directory by the name
+// of one of them (it would be set aside and deleted with them; restore_earlier_run puts back
+// only files), or a snapshots that is not a directory (the run could not write its snapshots).
+std::string force_refusal(const std::string& out);
+
 // The text of a run's file, "" when there is none.
 std::string read_file_or_empty(const std::string& path);
 
@@ -105,7 +110,7 @@ class NewRunDirectory {
   // The root's part: creates and locks the directory (into `lock`), refuses a case.toml there
   // that is not a run's copy and (without `force`) any other file the run writes
   // (run_files_present; a case.toml or overrides.txt the same as the run's is not refused), settles an interrupted --force, sets an earlier run aside under
-  // `force` and writes the run's case.toml and overrides.txt. Returns "" or the error
+  // `force` (refused by force_refusal: a directory by a run file's name) and writes the run's case.toml and overrides.txt. Returns "" or the error
   // ("--out DIR: ...", or earlier_run_refusal), the earlier run then put back and a lock file
   // it created removed.
   std::string prepare(const std::string& case_path, const std::vector<std::string>& overrides, bool force,
