@@ -104,7 +104,7 @@ expect_rc 0 k-run "$PFSPH" run "$CASE" --out k --threads 1 --quiet --set time.ma
 cmp -s "$CASE" k/case.toml || fail "(e) the earlier run's copy was not replaced"
 mkdir f && echo "# my notes" > f/case.toml
 expect_rc 2 f-run "$PFSPH" run "$CASE" --out f --threads 1 --quiet --set time.max_steps=5
-has f-run.err "f/case.toml is there, and is not .* the run would write its copy of the case over it"
+has f-run.err "^pfsph: error: --out f: case.toml is there, and is not .* the run would write its copy of the case over it"
 grep -q "my notes" f/case.toml || fail "(e) the user's f/case.toml was written over"
 
 step "(f) series.csv that cannot be started: exit 5 and run.json failed, as for a snapshot"

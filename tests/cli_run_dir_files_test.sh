@@ -27,7 +27,7 @@ FILES=(series.csv snapshots.pvd checkpoint.bin overrides.txt snapshots/snap_0000
 step "(a) run files without run.json: refused"
 mkdir -p d/snapshots
 for f in "${FILES[@]}"; do echo "MY DATA" > "d/$f"; done
-expect_error a-refused "d holds files the run would write over" "series.csv" "no run.json" \
+expect_error a-refused "--out d: holds files the run would write over" "series.csv" "no run.json" \
   "pass --force" "another --out" -- "$PFSPH" run "$CASE" "${COMMON[@]}" --out d
 for f in "${FILES[@]}"; do
   [[ $(cat "d/$f") == "MY DATA" ]] || fail "(a) d/$f was changed: $(head -c 80 "d/$f")"
@@ -36,13 +36,13 @@ done
 for f in series.csv snapshots.pvd checkpoint.bin checkpoint.prev.bin overrides.txt interrupted_state.vtu \
   unstable_state.vtu snapshots/snap_000003.vtu; do
   rm -rf one && mkdir -p one/snapshots && echo "MY DATA" > "one/$f"
-  expect_error "a-one-${f//\//_}" "one holds files the run would write over ($f)" -- \
+  expect_error "a-one-${f//\//_}" "--out one: holds files the run would write over ($f)" -- \
     "$PFSPH" run "$CASE" "${COMMON[@]}" --out one
   [[ $(cat "one/$f") == "MY DATA" ]] || fail "(a) one/$f was changed"
 done
 # (a killed start's case.toml and overrides.txt are replaced, but not with another run file beside them)
 mkdir k && echo "# an earlier copy" > k/case.toml && : > k/overrides.txt && echo "MY DATA" > k/series.csv
-expect_error a-copies "k holds files the run would write over (case.toml, series.csv)" -- \
+expect_error a-copies "--out k: holds files the run would write over (case.toml, series.csv)" -- \
   "$PFSPH" run "$CASE" "${COMMON[@]}" --out k
 [[ $(cat k/series.csv) == "MY DATA" ]] || fail "(a) k/series.csv was changed"
 mkdir empty

@@ -70,16 +70,17 @@ std::vector<std::string> run_files_present(const std::string& out) {
   return found;
 }
 
-// The refusal of a new run into `out` that has no run.json but holds files the run writes.
-std::string run_files_refusal(const std::string& out, const std::vector<std::string>& found) {
+// The refusal of a new run into a directory that has no run.json but holds files the run
+// writes (after prepare's "--out DIR: ", which names the directory).
+std::string run_files_refusal(const std::vector<std::string>& found) {
   std::string names;
   const std::size_t shown = std::min<std::size_t>(found.size(), 3);
   for (std::size_t i = 0; i < shown; ++i) names += (i ? ", " : "") + found[i];
   if (found.size() > shown) names += fmt::format(" and {} more", found.size() - shown);
-  return fmt::format("{} holds files the run would write over ({}), but no run.json: not a run pfsph can "
+  return fmt::format("holds files the run would write over ({}), but no run.json: not a run pfsph can "
                      "tell is its own, so they may be yours; move them, choose another --out, or pass "
                      "--force to replace them",
-                     out, names);
+                     names);
 }
 
 // An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
@@ -273,10 +274,11 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
     // (overrides.txt beside it: a run's copy whose run stopped before its run.json)
     if (!force && !fs::exists(out + "/run.json") && !fs::exists(out + "/overrides.txt") &&
         fs::exists(out + "/case.toml") && read_file_or_empty(out + "/case.toml") != case_text)
-      throw CaseError(fmt::format("{}/case.toml is there, and is not {} (no run.json: not a run's copy): "
+      // (after the "--out DIR: " below, which names the directory)
+      throw CaseError(fmt::format("case.toml is there, and is not {} (no run.json: not a run's copy): "
                                   "the run would write its copy of the case over it; move it, choose "
                                   "another --out, or pass --force",
-                                  out, case_path));
+                                  case_path));
     if (fs::is_regular_file(out + "/case.toml")) case_before_ = read_file(out + "/case.toml");
     if (fs::is_regular_file(out + "/overrides.txt")) overrides_before_ = read_file(out + "/overrides.txt");
     if (settle_interrupted_replacement(out) && !force) {
@@ -301,7 +303,7 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
       const bool killed_start_copies =
           case_before_ && overrides_before_ &&
           std::all_of(found.begin(), found.end(), [](const std::string& f) { return f == "case.toml" || f == "overrides.txt"; });
-      if (!found.empty() && !killed_start_copies) throw CaseError(run_files_refusal(out, found));
+      if (!found.empty() && !killed_start_copies) throw CaseError(run_files_refusal(found));
     }
     if (force) {
       // (before anything moves: such a folder would go with the earlier run's files)

@@ -29,9 +29,10 @@ std::string earlier_run_refusal(const std::string& out);
 // of killed writers are not among them.
 std::vector<std::string> run_files_present(const std::string& out);
 
-// The refusal of a new run into `out` that has no run.json but holds `found` (run_files_present,
-// without --force): the run would write over them.
-std::string run_files_refusal(const std::string& out, const std::vector<std::string>& found);
+// The refusal of a new run into a directory that has no run.json but holds `found`
+// (run_files_present, without --force): the run would write over them. Without the directory's
+// name: prepare's "--out DIR: " gives it.
+std::string run_files_refusal(const std::vector<std::string>& found);
 
 // An exclusive lock on a run directory (flock on DIR/.pfsph.lock), held while this process
 // runs in it: a second run, restart or --force into a directory in use is refused instead of
