@@ -3,8 +3,8 @@
 #  (a) a refused command leaves the directory exactly as it was (its tree and every file's
 #      bytes): a restart refused by its outputs (series.csv of other columns, snapshots.pvd
 #      unreadable) with snapshots/ gone made no snapshots/ and set no snapshot aside; a
-#      --restart of a folder that is no run, a restart refused by its --set in a run
-#      directory without its lock file, and a new run into a folder of one's own that does
+#      --restart of a folder that is no run, a restart refused by its --set or by its
+#      outputs (series.csv, snapshots.pvd) in a run directory without its lock file, and a new run into a folder of one's own that does
 #      not build leave no .pfsph.lock;
 #  (b) overrides.txt says what each leg ran with, each value once: the same restart command
 #      given leg after leg (interrupted by --max-wall-time) records its --set values at the
@@ -54,6 +54,17 @@ cp -r base nolock && rm nolock/.pfsph.lock && tree nolock > nolock.tree
 expect_error nolock-refused "'particles.dx' cannot change on a restart" -- \
   "$PFSPH" run --restart nolock "${COMMON[@]}" --set particles.dx=1e-4
 unchanged nolock "(a) a restart refused by its --set"
+# (refused by the outputs, in a directory that had lost its lock: the lock file it made goes)
+for kind in hdr pvd; do
+  cp -r "$kind" "$kind-nolock" && rm "$kind-nolock/.pfsph.lock" && tree "$kind-nolock" > "$kind-nolock.tree"
+  expect_error "$kind-nolock-refused" "$kind-nolock/s" -- "$PFSPH" run --restart "$kind-nolock" "${COMMON[@]}" \
+    --set time.max_steps=80
+  unchanged "$kind-nolock" "(a) a restart refused by its outputs without a lock file"
+done
+cp -r base nopvd && rm nopvd/.pfsph.lock nopvd/snapshots.pvd && tree nopvd > nopvd.tree
+expect_error nopvd-refused "nopvd/snapshots.pvd is missing while snapshots/ holds" -- \
+  "$PFSPH" run --restart nopvd "${COMMON[@]}" --set time.max_steps=80
+unchanged nopvd "(a) a restart refused by a missing snapshots.pvd without a lock file"
 mkdir own && touch own/notes && tree own > own.tree
 expect_error own-refused "contains no free lattice site" -- \
   "$PFSPH" run "$CASE" --out own "${COMMON[@]}" --set 'body.water.hi=[1e-9,1e-9,1e-9]'

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <limits>
 #include <optional>
@@ -262,6 +263,10 @@ class Run {
   }
   // output.series_every of the run before this restart's --set values (the rows' interval).
   void series_every_before(std::uint64_t every) { series_every_before_ = every; }
+  // What the root does when opening the outputs refuses the start (a restart's snapshot list
+  // or series.csv that are not the run's, a snapshots/ that cannot be made), before the
+  // error goes on: run_case puts the directory back (the lock file it made removed).
+  void on_start_refused(std::function<void()> undo) { on_start_refused_ = std::move(undo); }
 
   // On several ranks every rank runs this loop in step (the simulation's collectives); the
   // root alone writes files and prints.
@@ -270,7 +275,14 @@ class Run {
     // The outputs due now: a new run's first; at a restart those due at its step and missing.
     Start start;
     start.series_due = start.snapshot_due = !restarted;
-    if (root_) start.error = open_outputs(restarted);  // (series.csv could not be started: a new run stops below)
+    if (root_) {
+      try {
+        start.error = open_outputs(restarted);  // (series.csv could not be started: a new run stops below)
+      } catch (...) {
+        if (on_start_refused_) on_start_refused_();
+        throw;
+      }
+    }
     if (restarted) resume_outputs(start);
     else next_snapshot_ = cfg_.snapshot_every;
     write_due_outputs(start);
@@ -1187,6 +1199,7 @@ class Run {
   std::uint64_t steps_timed_ = 0;
   double particle_steps_ = 0;  // sum over the timed steps of the particles stepped
   bool from_fallback_ = false;
+  std::function<void()> on_start_refused_;  // (on_start_refused)
   bool from_finished_ = false;            // (restarted_from_finished)
   std::string previous_status_;           // (restarted_from_finished)
   bool out_of_fluid_ = false;             // time.stop_when_no_fluid and none left: the run is done
@@ -1783,6 +1796,11 @@ int run_case(const RunOptions& opt) {
     if (r.restarted)
       run.restarted_from_finished(r.finished_checkpoint.value_or(r.previous_status == "finished"), r.previous_status);
     run.series_every_before(r.series_every_before);
+    // (a start refused by its outputs leaves no .pfsph.lock it made, as a refusal before does)
+    run.on_start_refused([&r] {
+      std::error_code ec;
+      if (r.lock.created()) fs::remove(fs::path(r.out) / kRunLockFile, ec);
+    });
     return run.execute(std::move(r.sim), r.restarted);
   } catch (const std::exception& e) {
     if (!comm.parallel()) return error(e.what());
