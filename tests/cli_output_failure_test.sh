@@ -97,11 +97,19 @@ mkdir e && cp "$CASE" e/case.toml
 (cd e && expect_rc 0 ../e-run "$PFSPH" run case.toml --out . --force --threads 1 --quiet --set time.max_steps=5)
 cmp -s "$CASE" e/case.toml || fail "(e) --force changed or lost e/case.toml"
 [[ $(status e) == finished ]] || fail "(e) the run in the case's own directory did not finish"
-# a run that stopped before its run.json (killed while building) left its copy and overrides.txt:
-# its own, which a rerun of an edited case replaces
-mkdir k && echo "# the copy of an earlier case" > k/case.toml && : > k/overrides.txt
+# a run that stopped before its run.json (killed while building) left its copy and overrides.txt
+# and its lock file: its own, which a rerun of an edited case replaces
+mkdir k && echo "# the copy of an earlier case" > k/case.toml && : > k/overrides.txt && : > k/.pfsph.lock
 expect_rc 0 k-run "$PFSPH" run "$CASE" --out k --threads 1 --quiet --set time.max_steps=5
 cmp -s "$CASE" k/case.toml || fail "(e) the earlier run's copy was not replaced"
+# the same pair with no lock file beside it is no run's leftover pfsph can tell: it may be yours
+mkdir kk && echo "# my own case" > kk/case.toml && echo "fluid.c=3.0" > kk/overrides.txt
+expect_rc 2 kk-run "$PFSPH" run "$CASE" --out kk --threads 1 --quiet --set time.max_steps=5
+has kk-run.err "^pfsph: error: --out kk: case.toml is there, and is not .* pass --force"
+[[ $(cat kk/case.toml) == "# my own case" && $(cat kk/overrides.txt) == "fluid.c=3.0" && ! -e kk/.pfsph.lock ]] ||
+  fail "(e) the lone pair in kk was changed: $(ls -A kk)"
+expect_rc 0 kk-force "$PFSPH" run "$CASE" --out kk --threads 1 --quiet --set time.max_steps=5 --force
+cmp -s "$CASE" kk/case.toml || fail "(e) --force did not replace the pair in kk"
 mkdir f && echo "# my notes" > f/case.toml
 expect_rc 2 f-run "$PFSPH" run "$CASE" --out f --threads 1 --quiet --set time.max_steps=5
 has f-run.err "^pfsph: error: --out f: case.toml is there, and is not .* the run would write its copy of the case over it"

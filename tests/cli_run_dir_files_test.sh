@@ -2,7 +2,8 @@
 # End to end: a new run into a directory without run.json that holds files the run writes.
 #  (a) without --force it is refused (exit 2), naming the directory, the first of the files
 #      and the way out (--force, another --out), and every file stays as it was (one file
-#      alone, of each kind, is refused too); an empty existing directory is accepted;
+#      alone, of each kind, is refused too; so is a case.toml and overrides.txt pair without
+#      the lock file a run killed in its start leaves); an empty existing directory is accepted;
 #  (b) with --force they are set aside and the run writes its own;
 #  (c) a restart whose series.csv is empty (0 bytes) says so and what to do, not an
 #      internal header mismatch; deleted, the restart goes on;
@@ -40,11 +41,25 @@ for f in series.csv snapshots.pvd checkpoint.bin checkpoint.prev.bin overrides.t
     "$PFSPH" run "$CASE" "${COMMON[@]}" --out one
   [[ $(cat "one/$f") == "MY DATA" ]] || fail "(a) one/$f was changed"
 done
-# (a killed start's case.toml and overrides.txt are replaced, but not with another run file beside them)
+# (a killed start's case.toml and overrides.txt, beside its lock file, are replaced, but not
+# with another run file beside them)
 mkdir k && echo "# an earlier copy" > k/case.toml && : > k/overrides.txt && echo "MY DATA" > k/series.csv
+: > k/.pfsph.lock
 expect_error a-copies "--out k: holds files the run would write over (case.toml, series.csv)" -- \
   "$PFSPH" run "$CASE" "${COMMON[@]}" --out k
 [[ $(cat k/series.csv) == "MY DATA" ]] || fail "(a) k/series.csv was changed"
+# (a case.toml and an overrides.txt alone, with no lock file: not provably a run's, refused)
+mkdir p && echo "# my own case" > p/case.toml && echo "fluid.c=3.0" > p/overrides.txt
+expect_error a-pair "--out p: case.toml is there" "pass --force" -- "$PFSPH" run "$CASE" "${COMMON[@]}" --out p
+[[ $(cat p/case.toml) == "# my own case" && $(cat p/overrides.txt) == "fluid.c=3.0" && ! -e p/.pfsph.lock ]] ||
+  fail "(a) the lone pair in p was changed: $(ls -A p)"
+cp "$CASE" p/case.toml
+expect_error a-pair-case "--out p: holds files the run would write over (overrides.txt)" -- \
+  "$PFSPH" run "$CASE" "${COMMON[@]}" --out p
+[[ $(cat p/overrides.txt) == "fluid.c=3.0" ]] || fail "(a) p/overrides.txt was changed"
+# (the run's own copies, as a rerun the same way of a start killed before its lock file: accepted)
+echo "time.max_steps=5" > p/overrides.txt
+expect_rc 0 a-pair-same "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out p
 mkdir empty
 expect_rc 0 a-empty "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out empty
 [[ -f empty/run.json ]] || fail "(a) the run into an empty directory wrote no run.json"

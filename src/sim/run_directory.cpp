@@ -269,10 +269,16 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
     lock_created_ = lock.created();
     // (read before --force clears the directory: the case may be DIR/case.toml itself)
     const std::string case_text = read_file(case_path);
+    // A case.toml and an overrides.txt with no run.json are a run's own copies (those of a
+    // run killed in its start, which a rerun replaces) only beside the .pfsph.lock that run
+    // left: this process did not make it, and no refused or failed start leaves one it made.
+    // Without it the pair may be the user's own files.
+    const bool killed_start_pair = !lock_created_ && !fs::exists(out + "/run.json") &&
+                                   fs::is_regular_file(out + "/case.toml") &&
+                                   fs::is_regular_file(out + "/overrides.txt");
     // A case.toml without a run.json beside it is not a run's copy: the user's own
     // file, which the copy would replace.
-    // (overrides.txt beside it: a run's copy whose run stopped before its run.json)
-    if (!force && !fs::exists(out + "/run.json") && !fs::exists(out + "/overrides.txt") &&
+    if (!force && !fs::exists(out + "/run.json") && !killed_start_pair &&
         fs::exists(out + "/case.toml") && read_file_or_empty(out + "/case.toml") != case_text)
       // (after the "--out DIR: " below, which names the directory)
       throw CaseError(fmt::format("case.toml is there, and is not {} (no run.json: not a run's copy): "
@@ -292,8 +298,9 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
       // Any other file the run writes, with no run.json beside it (load_new_case refused one
       // with it): the run would write over it, so it may be the user's. A case.toml and an
       // overrides.txt the same as the run's own copies lose nothing; the two together and
-      // nothing else of a run's are what a run killed in its start leaves (its copies, which
-      // a rerun replaces, as the case.toml check above has it).
+      // nothing else of a run's, beside a lock this process did not make, are what a run
+      // killed in its start leaves (its copies, which a rerun replaces, as the case.toml
+      // check above has it).
       std::vector<std::string> found;
       for (auto& f : run_files_present(out)) {
         if (f == "case.toml" && case_before_ == case_text) continue;
@@ -301,7 +308,7 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
         found.push_back(std::move(f));
       }
       const bool killed_start_copies =
-          case_before_ && overrides_before_ &&
+          killed_start_pair &&
           std::all_of(found.begin(), found.end(), [](const std::string& f) { return f == "case.toml" || f == "overrides.txt"; });
       if (!found.empty() && !killed_start_copies) throw CaseError(run_files_refusal(found));
     }
