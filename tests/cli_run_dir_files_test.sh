@@ -11,7 +11,10 @@
 #  (e) a restart whose run.json is missing, empty or garbage warns that it rewrites it;
 #  (f) --force refuses (exit 2, naming it) a directory by the name of a run file and a
 #      snapshots that is a file, and loses nothing: they were set aside and deleted with the
-#      earlier run's files (even by a case that did not build).
+#      earlier run's files (even by a case that did not build);
+#  (g) a new run that does not build (or whose snapshots/ cannot be made) leaves no directory
+#      it made itself (nor the folders above it it made: --out a/b/c, the default out/NAME),
+#      and every directory that was there before stays, with what was in it.
 #
 # Usage (ctest does this): bash tests/cli_run_dir_files_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -123,5 +126,29 @@ expect_error f-snapshots "--out f: snapshots is not a directory" -- \
   "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out f --force
 [[ $(cat f/snapshots) == "MY DATA" && $(cat f/series.csv) == "MY DATA" && ! -e f/.pfsph.lock ]] ||
   fail "(f) the refused --force changed f: $(ls -A f)"
+
+# ---------------------------------------------------------------- (g) a new run's directories
+step "(g) a run that does not build leaves no directory it made"
+NOBUILD=(--set 'body.walls.overlap="error"')
+expect_rc 2 g-nested "$PFSPH" run "$CASE" "${COMMON[@]}" "${NOBUILD[@]}" --out ga/b/c
+[[ ! -e ga ]] || fail "(g) --out ga/b/c left: $(find ga)"
+expect_rc 2 g-slash "$PFSPH" run "$CASE" "${COMMON[@]}" "${NOBUILD[@]}" --out gs/b/
+[[ ! -e gs ]] || fail "(g) --out gs/b/ left: $(find gs)"
+mkdir -p gdef && (cd gdef && expect_rc 2 ../g-default "$PFSPH" run "$CASE" "${COMMON[@]}" "${NOBUILD[@]}")
+[[ -z $(ls -A gdef) ]] || fail "(g) the default out/e2e-tiny left: $(find gdef)"
+mkdir -p gp && echo "MY NOTES" > gp/notes
+expect_rc 2 g-parent "$PFSPH" run "$CASE" "${COMMON[@]}" "${NOBUILD[@]}" --out gp/x/y
+[[ $(ls -A gp) == notes && $(cat gp/notes) == "MY NOTES" ]] || fail "(g) gp was changed: $(find gp)"
+mkdir ge
+expect_rc 2 g-existing "$PFSPH" run "$CASE" "${COMMON[@]}" "${NOBUILD[@]}" --out ge
+[[ -d ge && -z $(ls -A ge) ]] || fail "(g) the existing empty ge was removed or changed: $(ls -A ge 2>&1)"
+# (a snapshots/ that cannot be made refuses the start: the directory is left as it was)
+mkdir gi && echo "MY DATA" > gi/snapshots
+expect_error g-snap "cannot create the snapshot folder 'gi/snapshots'" -- \
+  "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out gi
+[[ $(ls -A gi) == snapshots && $(cat gi/snapshots) == "MY DATA" ]] || fail "(g) the refused start left in gi: $(ls -A gi)"
+# (a run that builds keeps its directory)
+expect_rc 0 g-runs "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out gr/b
+[[ -f gr/b/run.json ]] || fail "(g) the run into gr/b wrote no run.json"
 
 echo "PASS"

@@ -246,7 +246,28 @@ std::string read_file_or_empty(const std::string& path) {
   return fs::exists(path) ? read_file(path) : std::string();
 }
 
-NewRunDirectory::NewRunDirectory(std::string out) : out_(std::move(out)), created_dir_(!fs::exists(out_)) {}
+NewRunDirectory::NewRunDirectory(std::string out) : out_(std::move(out)), created_dir_(!fs::exists(out_)) {
+  // (the folders create_directories will make: `out` and those above it that are missing)
+  fs::path p = fs::path(out_);
+  if (p.filename().empty()) p = p.parent_path();  // (a trailing '/')
+  std::error_code ec;
+  for (; created_dir_ && !p.empty() && !fs::exists(fs::symlink_status(p, ec)); p = p.parent_path()) {
+    made_.push_back(p);
+    if (p == p.parent_path()) break;
+  }
+}
+
+// A directory the run created (and those above it it made), with nothing of value in it: its
+// case.toml and overrides.txt copies, its lock file, an empty snapshots/. Each folder goes only
+// when empty: anything else in it stays, and so does the folder.
+void NewRunDirectory::remove_created() const {
+  if (!created_dir_) return;
+  std::error_code ec;
+  for (const char* f : {"case.toml", "overrides.txt", kRunLockFile}) fs::remove(fs::path(out_) / f, ec);
+  fs::remove(fs::path(out_) / "snapshots", ec);  // (only when empty)
+  for (const fs::path& d : made_)
+    if (!fs::remove(d, ec)) break;  // (not empty, or gone: the folders above it stay)
+}
 
 std::string NewRunDirectory::prepare(const std::string& case_path, const std::vector<std::string>& overrides,
                                      bool force, RunDirLock& lock) {
@@ -254,7 +275,11 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
   std::string write_error;
   try {
     std::error_code made;
-    fs::create_directories(out, made);
+    if (!fs::create_directories(out, made) && !made) {
+      // (made by another process since this one looked: not this run's to remove)
+      created_dir_ = false;
+      made_.clear();
+    }
     if (made) {
       // (the part of the path that is a file, or the reason, not the library's text)
       fs::path p = fs::path(out);
@@ -324,6 +349,7 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
     write_error = fmt::format("--out {}: {}", out, e.what());
     std::error_code ec;
     if (lock_created_) fs::remove(fs::path(out) / kRunLockFile, ec);
+    remove_created();  // (a directory this run made, with nothing of value in it)
     if (set_aside_ && (fs::exists(replaced_dir(out)) || fs::exists(replaced_snapshots_dir(out)))) {
       try {
         restore_earlier_run(out);
@@ -340,7 +366,7 @@ void NewRunDirectory::undo() const {
   const std::string& out = out_;
   std::error_code ec;
   if (created_dir_) {
-    fs::remove_all(out, ec);
+    remove_created();
   } else {
     auto put_back = [&](const std::string& path, const std::optional<std::string>& before) {
       try {

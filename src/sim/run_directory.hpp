@@ -116,7 +116,8 @@ class NewRunDirectory {
   // it created removed.
   std::string prepare(const std::string& case_path, const std::vector<std::string>& overrides, bool force,
                       RunDirLock& lock);
-  // The root puts the directory back as it was: removed if the run created it, else its
+  // The root puts the directory back as it was: removed if the run created it (with the folders
+  // above it that it made; each only when it holds nothing but the run's copies), else its
   // case.toml and overrides.txt as they were, the earlier run's files back and the lock file
   // removed if the run created it (warnings for what cannot be).
   void undo() const;
@@ -124,8 +125,12 @@ class NewRunDirectory {
   bool set_aside() const { return set_aside_; }
 
  private:
+  // (the run's copies, its lock file and an empty snapshots/ removed, then the folders it made)
+  void remove_created() const;
+
   std::string out_;
   bool created_dir_;
+  std::vector<std::filesystem::path> made_;  // (the folders it creates, `out` first, then those above)
   std::optional<std::string> case_before_, overrides_before_;
   bool set_aside_ = false;  // (--force: the earlier run's files moved aside, see set_aside_earlier_run)
   bool lock_created_ = false;  // (prepare's lock made DIR/.pfsph.lock)

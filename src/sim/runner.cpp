@@ -1381,6 +1381,7 @@ struct RunStart {
   std::optional<bool> finished_checkpoint;
   std::string previous_status;  // (a restart: run.json's status before it, read by the root)
   std::uint64_t series_every_before = 0;  // (a new run: its own, set below)
+  std::optional<NewRunDirectory> new_dir;  // (a new run's directory as prepared: undo() puts it back)
 };
 
 // A restart's directory: refused with --out or --force, or when it is not a run directory;
@@ -1698,7 +1699,7 @@ int end_if_signalled_in_build(const Communicator& comm, const std::string& out, 
 std::optional<int> prepare_new_run(const RunOptions& opt, const Communicator& comm, RunStart& r) {
   load_new_case(opt, comm, r);
   const std::string& out = r.out;
-  NewRunDirectory dir(out);
+  NewRunDirectory& dir = r.new_dir.emplace(out);
   // The root writes; a failure (a path that cannot be a directory) must reach every
   // rank, or the others would wait for it in the build's collectives.
   std::string write_error;
@@ -1796,10 +1797,12 @@ int run_case(const RunOptions& opt) {
     if (r.restarted)
       run.restarted_from_finished(r.finished_checkpoint.value_or(r.previous_status == "finished"), r.previous_status);
     run.series_every_before(r.series_every_before);
-    // (a start refused by its outputs leaves no .pfsph.lock it made, as a refusal before does)
+    // (a start refused by its outputs leaves no .pfsph.lock it made, as a refusal before does;
+    // a new run's directory is put back as before the run, removed if the run made it)
     run.on_start_refused([&r] {
       std::error_code ec;
-      if (r.lock.created()) fs::remove(fs::path(r.out) / kRunLockFile, ec);
+      if (r.new_dir) r.new_dir->undo();
+      else if (r.lock.created()) fs::remove(fs::path(r.out) / kRunLockFile, ec);
     });
     return run.execute(std::move(r.sim), r.restarted);
   } catch (const std::exception& e) {
