@@ -78,4 +78,22 @@ grep -q "warning: --Q 1.6 m^3/s gives Q t = .* times the .* m^3 the sources were
 grep -q "warning: eta = .* < 0: more water left" qs.err || fail "no eta < 0 warning: $(cat qs.err)"
 set +e; "$PFSPH" analyze infiltration pour --no-snapshots --Q 0 > q0.out 2> q0.err; rc=$?; set -e
 [[ $rc -eq 2 ]] || fail "--Q 0: exit $rc, expected 2"
+# series.csv's rows in order: a restarted run's (rewritten by the restart, then appended to)
+# is read; one with two rows swapped (an edit) is refused, naming the file, the line and the
+# two times (it had been computed on without a word).
+"$PFSPH" run --restart pour --quiet --threads 1 --set time.max_steps=160 > pour-restart.log 2>&1 ||
+  fail "the inflow run's restart exited $?: $(tail -3 pour-restart.log)"
+"$PFSPH" analyze infiltration pour --no-snapshots > pour2.out 2> pour2.err || fail "restarted pour: exit $?: $(cat pour2.err)"
+grep -q "(0 snapshots, 17 series rows)" pour2.out || fail "restarted pour's rows: $(head -1 pour2.out)"
+mkdir swapped
+cp pour/run.json pour/snapshots.pvd swapped/
+python3 - <<'PY'
+lines = open("pour/series.csv").read().splitlines(True)
+lines[3], lines[4] = lines[4], lines[3]  # (the data rows of steps 20 and 30)
+open("swapped/series.csv", "w").write("".join(lines))
+PY
+set +e; "$PFSPH" analyze infiltration swapped --no-snapshots > sw.out 2> sw.err; rc=$?; set -e
+[[ $rc -eq 2 ]] || fail "swapped series rows: exit $rc, expected 2: $(cat sw.err)"
+grep -q "swapped/series.csv:5: time .* s is before line 4's .* s: expected the rows in time order" sw.err ||
+  fail "swapped series rows: $(cat sw.err)"
 echo "cli-infiltration: ok"

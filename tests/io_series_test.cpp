@@ -135,3 +135,51 @@ TEST(IoSeries, ReadErrorsNameFileAndLine) {
   EXPECT_NE(message("").find("empty file"), std::string::npos);
   EXPECT_THROW(read_series(d.csv() + ".missing"), std::runtime_error);
 }
+
+TEST(IoSeries, ReadRefusesRowsOutOfOrder) {
+  // (a run writes its rows in order; a row whose time or step goes back is a damaged or edited
+  // file: it had been read, and computed on, without a word)
+  TempDir d;
+  auto message = [&](const std::string& text) {
+    write_file_atomic(d.csv(), text);
+    try {
+      read_series(d.csv());
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string back = message("step,time,v\n0,0,1\n10,0.5,2\n20,0.25,3\n30,0.75,4\n");
+  EXPECT_NE(back.find("series.csv:4: time 0.25 s is before line 3's 0.5 s: expected the rows in time order"),
+            std::string::npos)
+      << back;
+  EXPECT_NE(back.find("out of order"), std::string::npos) << back;
+  const std::string step_back = message("step,time,v\n0,0,1\n10,0.5,2\n5,0.6,3\n");
+  EXPECT_NE(step_back.find("series.csv:4: step 5 is before line 3's 10: expected the rows in step order"),
+            std::string::npos)
+      << step_back;
+  const std::string twice = message("step,time,v\n0,0,1\n10,0.5,2\n\n10,0.5,2\n");
+  EXPECT_NE(twice.find("series.csv:5: step 10 repeats line 3's 10"), std::string::npos) << twice;
+  // A time without a step column is checked alone; files with neither are not checked.
+  EXPECT_NE(message("time,v\n1,1\n0.5,2\n").find("series.csv:3: time 0.5 s is before line 2's 1 s"),
+            std::string::npos);
+  EXPECT_EQ(message("a,v\n1,1\n0.5,2\n"), "no error");
+  EXPECT_EQ(message("time,v\n0,1\n0,2\n"), "no error");  // (an equal time is no step back)
+  EXPECT_EQ(message("step,time,v\n0,nan,1\n10,0.5,2\n"), "no error");  // (nan: the reader of the column's)
+}
+
+TEST(IoSeries, RestartedSeriesReadsInOrder) {
+  // A restart from the checkpoint at step 20 of a run that had got to step 40: the rows after
+  // 20 are dropped, and the resumed run's rows follow in order.
+  TempDir d;
+  {
+    SeriesWriter w(d.csv(), {"time", "step", "v"});
+    for (int s = 0; s <= 40; s += 10) w.row({1e-3 * s, double(s), 1.0});
+  }
+  {
+    SeriesWriter w(d.csv(), {"time", "step", "v"}, true, 20);
+    for (int s = 30; s <= 60; s += 10) w.row({1e-3 * s, double(s), 2.0});
+  }
+  const SeriesTable t = read_series(d.csv());
+  EXPECT_EQ(t.values("step"), (std::vector<double>{0, 10, 20, 30, 40, 50, 60}));
+}

@@ -166,6 +166,11 @@ SeriesTable read_series(const std::string& path) {
   SeriesTable t;
   t.path = path;
   std::size_t pos = 0, line_no = 0;
+  // A run writes its rows in time and step order, and a restart rewrites the file so (the rows
+  // after its checkpoint dropped): a row whose time or step goes back, or a step written twice,
+  // is a damaged or edited file, whose rates and curves would come out wrong without a word.
+  int time_col = -1, step_col = -1;
+  std::size_t prev_line = 0;
   while (pos < text.size()) {
     const std::size_t end = text.find('\n', pos);
     if (end == std::string::npos) break;  // a last line without '\n': a row being written
@@ -177,6 +182,8 @@ SeriesTable read_series(const std::string& path) {
       t.columns = split(line);
       if (t.columns.empty() || t.columns[0].empty())
         throw std::runtime_error(fmt::format("{}:1: empty header (expected column names)", path));
+      time_col = t.column("time");
+      step_col = t.column("step");
       continue;
     }
     if (line.empty()) continue;
@@ -193,6 +200,22 @@ SeriesTable read_series(const std::string& path) {
         throw std::runtime_error(fmt::format("{}:{}: column '{}': '{}' is not a number", path, line_no,
                                              t.columns[k], c));
     }
+    if (!t.rows.empty()) {
+      const std::vector<double>& prev = t.rows.back();
+      for (const int k : {time_col, step_col}) {
+        if (k < 0) continue;
+        const double a = prev[std::size_t(k)], b = row[std::size_t(k)];
+        const bool step = k == step_col;
+        // (a nan is left to the column's reader, which refuses it where it reads it)
+        if (b < a || (step && b == a))
+          throw std::runtime_error(fmt::format(
+              "{}:{}: {} {}{} {} line {}'s {}{}: expected the rows in {} order, as a run writes them "
+              "(a restart rewrites the file so): the rows are out of order, the file damaged or edited",
+              path, line_no, t.columns[std::size_t(k)], b, step ? "" : " s", b == a ? "repeats" : "is before", prev_line,
+              a, step ? "" : " s", step ? "step" : "time"));
+      }
+    }
+    prev_line = line_no;
     t.rows.push_back(std::move(row));
   }
   if (t.columns.empty()) throw std::runtime_error(fmt::format("{}: empty file (expected a header line)", path));

@@ -62,7 +62,8 @@ struct SeriesTable {
 };
 
 // Reads a file written by SeriesWriter; throws std::runtime_error naming the file and line
-// (a missing file, an empty header, a row with the wrong number of cells or a non-number).
+// (a missing file, an empty header, a row with the wrong number of cells or a non-number, a
+// row whose `time` or `step` goes back or whose step repeats the row before: out of order).
 SeriesTable read_series(const std::string& path);
 
 }  // namespace pfsph
