@@ -291,11 +291,12 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   std::string head = "time,theta_x_deg,theta_z_deg,theta_mean_deg,epsilon_deg,base_radius_x,base_radius_z,"
                      "footprint_radius_x,footprint_radius_z,height";
   for (const SolidMaterial& m : cfg.materials) head += ",s_sf_" + m.name;
+  head += ",unreliable";  // (1: the fit is unreliable, as the single-snapshot warning says)
   std::printf("run: %s (%zu snapshots)\n", run.dir.c_str(), run.snapshots.size());
   std::printf("%10s %9s %9s %10s %8s %11s %11s", "t_s", "theta_x", "theta_z", "theta_mean", "epsilon", "base_r_m",
               "height_m");
   for (const SolidMaterial& m : cfg.materials) std::printf(" %14s", ("s_sf_" + m.name).c_str());
-  std::printf("\n");
+  std::printf(" fit\n");  // (ok, unreliable, or - for a droplet not touching the plane: not judged)
   std::string table = head + "\n";
   nlohmann::json rows = nlohmann::json::array();
   std::vector<double> wt, wtheta;  // the window's times and mean angles
@@ -356,6 +357,10 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
                           {"base_radius_x", a.base_radius_x}, {"base_radius_z", a.base_radius_z},
                           {"footprint_radius_x", a.footprint_radius_x},
                           {"footprint_radius_z", a.footprint_radius_z}, {"height", a.height}};
+    // (a droplet not yet touching the surface: 180 deg on both planes, no base; listed, but
+    // not an angle it takes on the surface, so neither judged nor in the window's summary)
+    const bool touching = a.base_radius_x > 0 || a.base_radius_z > 0;
+    const std::string doubt = touching ? fit_reliability_warning(a, o) : std::string();
     const CaseConfig& now = cases.at(s.time);
     for (const SolidMaterial& m : now.materials) {  // (overrides cannot add or remove materials)
       const double v = m.s_sf_schedule.empty() ? m.s_sf : piecewise_linear(m.s_sf_schedule, s.time);
@@ -363,19 +368,17 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
       line += "," + num(v);
       row["s_sf_" + m.name] = v;
     }
-    std::printf("\n");
+    std::printf(" %s\n", !touching ? "-" : doubt.empty() ? "ok" : "unreliable");
+    line += doubt.empty() ? ",0" : ",1";
+    row["unreliable"] = !doubt.empty();
     table += line + "\n";
     rows.push_back(row);
-    // (a droplet not yet touching the surface: 180 deg on both planes, no base; listed, but
-    // not an angle it takes on the surface, so not in the window's summary)
-    if (!(a.base_radius_x > 0) && !(a.base_radius_z > 0)) {
+    if (!touching) {
       ++not_touching;
       last_above = a;
       last_above_t = s.time;
       continue;
     }
-    const std::string doubt = fit_reliability_warning(a, o);
-    rows.back()["unreliable"] = !doubt.empty();
     if (!doubt.empty()) {
       ++unreliable;
       unreliable_last = doubt;
