@@ -329,6 +329,35 @@ TEST(CaseFile, PatternsTheLatticeCannotBuildAreWarnedOf) {
   EXPECT_HAS(warnings("sine_flat", sine + "A = 2.0e-5\nT = 2.5e-4"), "key 'body.floor.surface.A': the magnitude A = 2e-05 m");
 }
 
+// Bars or blocks wider, or gaps longer, than the surface's own extent (1 mm along x and z
+// here): no gap, or one bar and no pattern; warned of, naming the key and the lengths (they
+// had passed silently).
+TEST(CaseFile, BarsOrGapsBeyondTheSurfaceAreWarnedOf) {
+  auto warnings = [](const std::string& name, const std::string& keys) {
+    std::string w;
+    for (const auto& x : load_case(write_case(name, surface_floor_case("[false, false, false]", keys))).warnings)
+      w += x + "\n";
+    return w;
+  };
+  const std::string bars = "type = \"bars\"\nbase = 4.0e-4\nH = 1.0e-4\n";  // (bars along z: the pattern along x)
+  EXPECT_EQ(warnings("bars_fit", bars + "l = 1.0e-4\nd = 1.5e-4").find("extent"), std::string::npos);
+  EXPECT_HAS(warnings("bars_wide", bars + "l = 1.5e-3\nd = 1.5e-4"),
+             "key 'body.floor.surface.l': the bar width l = 0.0015 m is at least the surface's extent along x "
+             "(0.001 m, hi.x - lo.x): the surface has no gap along x (one bar top across it: a flat surface at base)");
+  EXPECT_HAS(warnings("bars_gap", bars + "l = 1.0e-4\nd = 1.0e-3"),
+             "key 'body.floor.surface.d': the gap d = 0.001 m is at least the surface's extent along x (0.001 m, "
+             "hi.x - lo.x): the surface holds one bar (l = 0.0001 m, at lo.x) and a gap of 0.0009 m to its edge, no "
+             "second bar");
+  // (bars along x vary along z; the surface's extent along z is 1 mm too)
+  EXPECT_HAS(warnings("bars_x", bars + "bars_along = \"x\"\nl = 2.0e-3\nd = 1.0e-4"),
+             "the bar width l = 0.002 m is at least the surface's extent along z (0.001 m, hi.z - lo.z)");
+  const std::string blocks = "type = \"blocks\"\nbase = 4.0e-4\nH = 1.0e-4\n";
+  const std::string wide = warnings("blocks_wide", blocks + "l = 1.0e-3\nd = 1.0e-4");
+  EXPECT_HAS(wide, "the block width l = 0.001 m is at least the surface's extent along x");
+  EXPECT_HAS(wide, "the block width l = 0.001 m is at least the surface's extent along z");
+  EXPECT_EQ(warnings("blocks_fit", blocks + "l = 1.0e-4\nd = 1.0e-4").find("extent"), std::string::npos);
+}
+
 // A fluid sphere within one kernel support is no droplet (8 particles at radius 6e-5 m): warned.
 TEST(CaseFile, AFluidSphereSmallerThanTheKernelIsWarnedOf) {
   const std::string path = write_case("tiny_drop", kBase);

@@ -1334,6 +1334,35 @@ void check_surface_periodic_extent(const Table& t, const BodySpec& b, const Case
   }
 }
 
+// Bars and blocks wider, or gaps longer, than the surface itself along an axis the pattern
+// varies on: the pattern starts with a bar at the surface's lower edge, so with l at least the
+// extent the surface is all bar top (flat, at `base`: no gap), and with d at least the extent
+// it holds one bar and a gap to its edge (no pattern repeats, no second bar). Said, not
+// refused: the case may mean it.
+void check_surface_pattern_extent(const Table& t, const BodySpec& b, CaseConfig& c) {
+  const SurfaceSpec& s = b.surface;
+  if (s.type != "bars" && s.type != "blocks") return;
+  for (int a : {0, 2}) {
+    // (bars along z vary along x, bars along x along z; blocks along both)
+    if (s.type == "bars" && a != (s.bars_along == "x" ? 2 : 0)) continue;
+    const char ax = "xyz"[a];
+    const double extent = b.hi[a] - b.lo[a];
+    const string what = s.type == "bars" ? "bar" : "block";
+    if (s.l >= extent * (1 - 1e-9))
+      c.warnings.push_back(fmt::format(
+          "{}: key '{}': the {} width l = {:g} m is at least the surface's extent along {} ({:g} m, hi.{} - lo.{}): "
+          "the surface has no gap along {} (one {} top across it{}); expected l + d within the extent",
+          t.where("surface.l"), t.key("surface.l"), what, s.l, ax, extent, ax, ax, ax, what,
+          s.type == "bars" ? ": a flat surface at base" : ""));
+    else if (s.d >= extent * (1 - 1e-9))
+      c.warnings.push_back(fmt::format(
+          "{}: key '{}': the gap d = {:g} m is at least the surface's extent along {} ({:g} m, hi.{} - lo.{}): the "
+          "surface holds one {} (l = {:g} m, at lo.{}) and a gap of {:g} m to its edge, no second {} (the pattern "
+          "does not repeat); expected l + d within the extent",
+          t.where("surface.d"), t.key("surface.d"), s.d, ax, extent, ax, ax, what, s.l, ax, extent - s.l, what));
+  }
+}
+
 // Reads a non-negative integer seed (a required key unless `def` is given).
 std::uint64_t read_seed(const Table& t, const char* key, std::optional<std::uint64_t> def) {
   const toml::node* n = t.get(key);
@@ -1572,6 +1601,7 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   if (b.shape == "surface") read_surface(t, b.surface, c);
   if (b.shape == "surface" && b.surface.type == "self-affine") check_self_affine_extent(t, b, c);
   else if (b.shape == "surface") check_surface_periodic_extent(t, b, c);
+  if (b.shape == "surface") check_surface_pattern_extent(t, b, c);
   // An inclined surface across a whole periodic x meets itself at the seam a height
   // L tan(angle) apart: a cliff, and a wall thinner than h there.
   if (b.shape == "surface" && b.surface.inclination_deg != 0 && c.periodic[0] &&
