@@ -120,4 +120,32 @@ PY
 expect_error pvd-twice "run6/snapshots.pvd: lists snapshots/$(basename "$last") twice" "expected each snapshot once" -- \
   "$PFSPH" analyze droplet-pressure run6
 
+# --- A .pvd timestep that differs from its snapshot's TIME (the list edited, or the snapshot
+# replaced by another) is refused by analyze, naming the .pvd, the file and both times.
+cp -r run1 run7
+"$PY" - run7/snapshots.pvd <<'PY' || fail "run7: pvd not edited"
+import re, sys
+p = sys.argv[1]
+lines = open(p).read().splitlines(keepends=True)
+k = max(i for i, l in enumerate(lines) if "<DataSet" in l)
+lines[k] = re.sub(r'timestep="[^"]*"', 'timestep="7"', lines[k])
+open(p, "w").write("".join(lines))
+PY
+for cmd in droplet-pressure contact-angle; do
+  expect_error pvd-time-$cmd "run7/snapshots.pvd: lists run7/snapshots/$(basename "$last") at t = 7 s (its timestep), but the snapshot's TIME is " \
+    "s: expected the same time (the .pvd edited, or the snapshot replaced by another)" -- "$PFSPH" analyze $cmd run7
+done
+
+# --- A snapshot of a run's list without TIME field data takes the .pvd's timestep (no warning).
+cp -r run1 run8
+for f in run8/snapshots/snap_*.vtu; do sed -i -e '/Name="TIME"/d' "$f"; done
+expect_rc 0 notime-run "$PFSPH" analyze droplet-pressure run8 --json notime-run.json
+err_lacks notime-run "TIME"
+"$PY" - <<'PY' || fail "notime-run: the .pvd's times not taken: $(cat notime-run.out)"
+import json, re
+pvd = [float(t) for t in re.findall(r'timestep="([^"]*)"', open("run8/snapshots.pvd").read())]
+got = [r["time"] for r in json.load(open("notime-run.json"))["series"]]
+assert got == pvd and got[-1] > 0, (got, pvd)
+PY
+
 echo "cli_bad_input_test: PASS"

@@ -283,9 +283,9 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
       surface_known = true;
     }
   };
-  for (const auto& [t_listed, path] : run.snapshots) {
-    if (surface_known || t_listed >= c.t_from) break;
-    surface_of(read_snapshot(path));
+  for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
+    if (surface_known || run.snapshots[k].first >= c.t_from) break;
+    surface_of(read_listed_snapshot(run, k));
   }
 
   std::string head = "time,theta_x_deg,theta_z_deg,theta_mean_deg,epsilon_deg,base_radius_x,base_radius_z,"
@@ -311,9 +311,10 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   double last_failure_t = NAN;
   ContactAngle last_above;              // (the last one with the droplet not touching)
   double last_above_t = NAN;
-  for (const auto& [t_listed, path] : run.snapshots) {
+  for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
+    const auto& [t_listed, path] = run.snapshots[k];
     if (t_listed < c.t_from || t_listed > c.t_to) continue;
-    const Snapshot s = read_snapshot(path);
+    const Snapshot s = read_listed_snapshot(run, k);
     if (!std::isfinite(w_first)) w_first = s.time;
     w_last = s.time;
     // (before the fluid check: an inflow-fed run's first snapshot holds the solids, the only

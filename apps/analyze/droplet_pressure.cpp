@@ -146,9 +146,9 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
   std::vector<std::pair<std::string, std::string>> in = run.inputs();
   in.emplace_back("--case", c.case_path);
   check_outputs({{"--json", c.json}, {"--csv", c.csv}}, in);
-  std::vector<std::pair<double, std::string>> window;
-  for (const auto& ts : run.snapshots)
-    if (ts.first >= c.t_from && ts.first <= c.t_to) window.push_back(ts);
+  std::vector<std::size_t> window;  // (indices into run.snapshots)
+  for (std::size_t k = 0; k < run.snapshots.size(); ++k)
+    if (run.snapshots[k].first >= c.t_from && run.snapshots[k].first <= c.t_to) window.push_back(k);
   require_snapshots_in_window(run, c.run, c.t_from, c.t_to);
   RunCases cases(run.snapshots[0].second, c.case_path);
   std::printf("run: %s (%zu snapshots, %zu in the window)\n", run.dir.c_str(), run.snapshots.size(), window.size());
@@ -162,8 +162,9 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
   std::vector<std::tuple<WarningKind, std::string, std::size_t>> warned;
   FirstSnapshotCache first;  // (the solids of the run's first snapshot, read once)
   std::size_t no_droplet = 0;  // (snapshots without a droplet of at least 10 particles)
-  for (const auto& [t_listed, path] : window) {
-    Snapshot s = read_snapshot(path);
+  for (const std::size_t k : window) {
+    const std::string& path = run.snapshots[k].second;
+    Snapshot s = read_listed_snapshot(run, k);
     const double t = s.time;
     // (a run fed by a source has no droplet yet in its first snapshots: left out, counted, as
     // contact-angle leaves out those before the droplet lands; so is one whose fluid holds no

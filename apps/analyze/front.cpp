@@ -331,7 +331,7 @@ int analyze_front(const FrontCli& c) {
   // along the flow axis: a . (r - zero); the tracker's are a . r, `off` more.
   const double off = dot(a_unit, zero);
   auto coord = [&](const Vec3& r) { return dot(a_unit, r) - off; };
-  const Snapshot first = read_snapshot(run.snapshots[0].second);
+  const Snapshot first = read_listed_snapshot(run, 0);
   double wlo = INFINITY, whi = -INFINITY, up = INFINITY, down = -INFINITY, fluid_up = INFINITY;
   for (std::size_t i = 0; i < first.position.size(); ++i) {
     const double w = first.position[i][o.width_axis];
@@ -480,7 +480,7 @@ int analyze_front(const FrontCli& c) {
   FrontTracker tr(o);
   for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
     const std::string& path = run.snapshots[k].second;
-    const Snapshot s = k == 0 ? first : read_snapshot(path);
+    const Snapshot s = k == 0 ? first : read_listed_snapshot(run, k);
     auto [idx, fluid] = fluid_of(s);
     for (const Vec3& r : fluid) {
       const double t = dot(e_third, r);

@@ -71,7 +71,7 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
   nlohmann::json snaps = nlohmann::json::array();
   for (std::size_t k : picked) {
     const std::string& path = run.snapshots[k].second;
-    const Snapshot s = read_snapshot(path);
+    const Snapshot s = read_listed_snapshot(run, k);
     const std::vector<std::uint8_t> porous = porous_flags(s, run);
     std::vector<std::size_t> idx;  // (the porous particles: the arrays are read there)
     for (std::size_t i = 0; i < porous.size(); ++i)

@@ -174,6 +174,7 @@ std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path,
       Snapshot m;
       m.time = s.time;
       m.step = s.step;
+      m.has_time = s.has_time;
       const bool ids = s.id.size() == s.position.size() && f.id.size() == f.position.size();
       for (const auto& [name, field] : s.fields) {
         const auto it = f.fields.find(name);
@@ -269,6 +270,27 @@ RunSeries load_run_series(const std::string& run) {
     if (!r.cas.is_null() && !r.cas.is_object()) throw std::runtime_error(rj.string() + ": case: expected an object");
   }
   return r;
+}
+
+// Snapshot k of the list, its TIME against the list's timestep (run_inputs.hpp). The other
+// inconsistencies of a .pvd (a timestep that is no finite time, a file listed twice) are
+// refused too: which of the two times is the snapshot's cannot be told, and the window
+// (--from/--to, the list's times) and the rates (the snapshots' own) would disagree.
+Snapshot read_listed_snapshot(const RunSeries& r, std::size_t k) {
+  const auto& [t_listed, path] = r.snapshots.at(k);
+  Snapshot s = read_snapshot(path);
+  if (!s.has_time) {
+    s.time = t_listed;  // (a file without TIME: the list's time)
+    return s;
+  }
+  // (within 1e-6 of it: a list saved again with fewer digits is still the run's)
+  const double tol = 1e-6 * std::max(std::abs(t_listed), std::abs(s.time)) + 1e-15;
+  if (!(std::abs(s.time - t_listed) <= tol))
+    throw std::runtime_error(fmt::format("{}: lists {} at t = {} s (its timestep), but the snapshot's TIME is {} s: "
+                                         "expected the same time (the .pvd edited, or the snapshot replaced by "
+                                         "another)",
+                                         r.pvd, path, t_listed, s.time));
+  return s;
 }
 
 // A run directory whose run.json holds the resolved case (the matrix analyses need it).

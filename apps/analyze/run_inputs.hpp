@@ -118,6 +118,10 @@ struct RunSeries {
 };
 
 RunSeries load_run_series(const std::string& run);
+// Snapshot k of r (read_snapshot), its TIME checked against the list's timestep: a snapshot
+// without TIME takes the list's; one whose TIME differs (a .pvd edited, or a snapshot
+// replaced by another one) is an error naming the .pvd, the file and both times.
+Snapshot read_listed_snapshot(const RunSeries& r, std::size_t k);
 // "the run's N snapshots span t = a .. b s", for messages.
 std::string run_times_text(const RunSeries& r);
 // Throws, naming `run_arg` (the argument as given), the window and the run's times, when no

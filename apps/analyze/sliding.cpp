@@ -113,8 +113,9 @@ int analyze_sliding_cli(const SlidingCli& c) {
   // later one with more.
   SolidProximity solids;
   std::size_t n_solids = 0;
-  for (const auto& [t, path] : run.snapshots) {
-    const Snapshot s = read_snapshot(path);
+  for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
+    const std::string& path = run.snapshots[k].second;
+    const Snapshot s = read_listed_snapshot(run, k);
     auto [idx, pos] = fluid_of(s);
     if (s.position.size() - idx.size() > n_solids) {
       std::vector<Vec3> sp;

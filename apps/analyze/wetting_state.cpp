@@ -231,10 +231,11 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
   Warnings warnings;
   std::size_t few = 0;
   std::string few_text;
-  for (const auto& [t_listed, path] : run.snapshots) {
+  for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
+    const auto& [t_listed, path] = run.snapshots[k];
     if (t_listed < c.t_from || t_listed > c.t_to) continue;
     ++in_window;
-    Snapshot s = read_snapshot(path);
+    Snapshot s = read_listed_snapshot(run, k);
     const Split p = split(s, path, cfg, &first);
     if (p.fluid.empty()) {
       ++no_fluid;

@@ -406,6 +406,7 @@ Snapshot parse_vtu(const std::string& file) {
         if (name == "TIME" && type == "Float64") {
           std::memcpy(&s.time, block(t, 8), 8);
           if (!std::isfinite(s.time)) throw std::runtime_error(fmt::format("TIME is {}, not a finite time", s.time));
+          s.has_time = true;
         }
         if (name == "STEP" && type == "UInt64") std::memcpy(&s.step, block(t, 8), 8);
       } else if (section == "Points") {

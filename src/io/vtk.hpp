@@ -69,8 +69,9 @@ class PvdCollection {
 };
 
 struct Snapshot {
-  double time = 0;
+  double time = 0;    // TIME field data (0 without it: has_time says which)
   std::uint64_t step = 0;
+  bool has_time = false;  // whether the file holds a TIME field
   std::vector<Vec3> position;
   std::vector<std::uint8_t> type;
   std::map<std::string, SnapshotField> fields;  // every Float32 point array, by name
