@@ -136,7 +136,17 @@ for cmd in droplet-pressure contact-angle; do
     "s: expected the same time (the .pvd edited, or the snapshot replaced by another)" -- "$PFSPH" analyze $cmd run7
 done
 
-# --- A snapshot of a run's list without TIME field data takes the .pvd's timestep (no warning).
+# --- A snapshot without TIME field data: read alone, its time is 0 s, with a warning naming it;
+# over a run it takes the .pvd's timestep (no warning). A snapshot without its `material` array:
+# its solids are material 0 in a case of one [[material]]; with two, droplet-pressure (their
+# s_sf) refuses it.
+sed -e '/Name="TIME"/d' "$last" > notime.vtu
+expect_rc 0 notime "$PFSPH" analyze droplet-pressure notime.vtu --case "$CASE" --json notime.json
+err_has notime "pfsph: warning: notime.vtu: no TIME field data (the snapshot's time, which pfsph run writes): its time is taken as 0 s"
+json_warning notime.json "no TIME field data"
+grep -qF "snapshot: notime.vtu (t = 0 s)" notime.out || fail "notime: $(cat notime.out)"
+expect_rc 0 notime-vb "$PFSPH" analyze velocity-bands notime.vtu --axis y --plane 3e-3 --edges 0,1e-2 --json notime-vb.json
+json_warning notime-vb.json "no TIME field data"
 cp -r run1 run8
 for f in run8/snapshots/snap_*.vtu; do sed -i -e '/Name="TIME"/d' "$f"; done
 expect_rc 0 notime-run "$PFSPH" analyze droplet-pressure run8 --json notime-run.json
@@ -147,5 +157,15 @@ pvd = [float(t) for t in re.findall(r'timestep="([^"]*)"', open("run8/snapshots.
 got = [r["time"] for r in json.load(open("notime-run.json"))["series"]]
 assert got == pvd and got[-1] > 0, (got, pvd)
 PY
+sed -e '/Name="material"/d' "$last" > nomat.vtu
+expect_rc 0 nomat "$PFSPH" analyze droplet-pressure nomat.vtu --case "$CASE"
+sed -e 's/^\[\[material\]\]$/[[material]]\nname = "other"\ns_sf = 2.0e-5\n\n[[material]]/' "$CASE" > two-mat.toml
+expect_rc 0 two-mat "$PFSPH" analyze droplet-pressure "$last" --case two-mat.toml
+expect_error nomat-two "nomat.vtu: no per-particle 'material' array, and the case has 2 [[material]]: expected one" \
+  "the s_sf of their wall forces" -- "$PFSPH" analyze droplet-pressure nomat.vtu --case two-mat.toml
+# (an integer array of two components had been read as two values per particle, misaligned)
+sed -e 's/Name="material" NumberOfComponents="1"/Name="material" NumberOfComponents="2"/' "$last" > mat2.vtu
+expect_error mat2 "mat2.vtu': array 'material' has 2 components: expected 1 (one value per particle)" -- \
+  "$PFSPH" analyze contact-angle mat2.vtu --case "$CASE"
 
 echo "cli_bad_input_test: PASS"

@@ -188,6 +188,7 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
                              failure_text(fit_failure(fluid, o, e, surface_given), o.surface_y, surface_given, inclined));
   }
   Warnings warnings;
+  warnings.add(missing_time_warning(s, snap_path));
   warnings.add(inclined);
   warnings.add(fills_period_text(a));
   // A given plane far (more than 3 h) from the solids under the droplet, or, without solids under

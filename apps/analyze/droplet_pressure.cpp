@@ -45,6 +45,8 @@ Measured measure_snapshot(Snapshot s, const std::string& snap_path, CaseConfig c
                           double core_radius, FirstSnapshotCache* first = nullptr) {
   Measured m;
   evaluate_schedules(cfg, s.time);  // (s_ff, c at the snapshot's time)
+  // (the solids' materials give their s_sf: without the array, material 0)
+  require_materials(s, snap_path, cfg.materials.size(), "the s_sf of their wall forces");
   if (const std::string w = add_first_snapshot_solids(s, snap_path, cfg, first); !w.empty())
     m.warnings.emplace_back(WarningKind::missing_solids, w);
   for (std::size_t i = 0; i < s.material.size(); ++i)
@@ -111,6 +113,8 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
   check_outputs({{"--json", json}, {"--csv", csv}}, snapshot_inputs(snap_path, case_path));
   Snapshot s = read_snapshot(snap_path);
   const double t = s.time;
+  Snapshot s_time;  // (whether it has its TIME, for the warning: s is moved)
+  s_time.has_time = s.has_time;
   const Measured m = measure_snapshot(std::move(s), snap_path, case_of_snapshot(snap_path, case_path, t), fraction,
                                       core_radius);  // (the case with the overrides in force at its time)
   const DropletPressure& d = m.d;
@@ -124,6 +128,7 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
               d.P_virial, d.P_eos_mean, d.rho_mean_core);
   std::printf("sigma = R_eq P/2 (single droplet): %.4g N/m\n", d.sigma_estimate);
   Warnings warnings;
+  warnings.add(missing_time_warning(s_time, snap_path));
   for (const auto& kind_text : m.warnings) warnings.add(kind_text.second);
   nlohmann::json j = values_of(d);
   j["snapshot"] = snap_path;

@@ -72,7 +72,7 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
   for (std::size_t k : picked) {
     const std::string& path = run.snapshots[k].second;
     const Snapshot s = read_listed_snapshot(run, k);
-    const std::vector<std::uint8_t> porous = porous_flags(s, run);
+    const std::vector<std::uint8_t> porous = porous_flags(s, run, path);
     std::vector<std::size_t> idx;  // (the porous particles: the arrays are read there)
     for (std::size_t i = 0; i < porous.size(); ++i)
       if (porous[i]) idx.push_back(i);

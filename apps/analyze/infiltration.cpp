@@ -53,7 +53,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     for (std::size_t k = 0; k < run.snapshots.size(); ++k) {
       const std::string& path = run.snapshots[k].second;
       const Snapshot s = read_listed_snapshot(run, k);
-      std::vector<std::uint8_t> porous = porous_flags(s, run);
+      std::vector<std::uint8_t> porous = porous_flags(s, run, path);
       // A held-head (fixed_head) boundary is not the matrix infiltrated: its particles
       // (the snapshot's head_fixed array, written since session 33) are left out of the
       // saturation, the front and the surface. (Older snapshots lack it: there they count.)

@@ -82,6 +82,23 @@ Snapshot read_snapshot(const std::string& path) {
   return s;
 }
 
+std::string missing_time_warning(const Snapshot& s, const std::string& path) {
+  if (s.has_time) return "";
+  return fmt::format("{}: no TIME field data (the snapshot's time, which pfsph run writes): its time is taken as "
+                     "0 s, and the case's scheduled values at t = 0",
+                     path);
+}
+
+void require_materials(const Snapshot& s, const std::string& path, std::size_t n_materials, const char* what) {
+  if (s.material.size() == s.position.size() || n_materials <= 1) return;
+  const std::size_t n_solid = s.type.size() - std::size_t(std::count(s.type.begin(), s.type.end(), 0));
+  if (n_solid == 0) return;
+  throw std::runtime_error(fmt::format("{}: no per-particle 'material' array, and the case has {} [[material]]: "
+                                       "expected one (UInt16, as pfsph run writes it) to tell its {} solid "
+                                       "particles' materials apart ({})",
+                                       path, n_materials, n_solid, what));
+}
+
 FluidOf fluid_of(const Snapshot& s) {
   FluidOf f;
   for (std::size_t i = 0; i < s.position.size(); ++i)
@@ -510,7 +527,7 @@ void require_snapshots_in_window(const RunSeries& r, const std::string& run_arg,
   throw std::runtime_error(fmt::format("{}: the window ({}) holds no snapshot: {}", run_arg, window, run_times_text(r)));
 }
 
-std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run) {
+std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run, const std::string& path) {
   std::vector<std::uint8_t> porous_material;
   const nlohmann::json ms = run.cas.value("material", nlohmann::json::array());
   if (!ms.is_array()) bad_key(run, "material", "an array of materials");
@@ -519,6 +536,7 @@ std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run) 
     if (!p.is_boolean()) bad_key(run, "material.porous", "true or false");
     porous_material.push_back(p.get<bool>() ? 1 : 0);
   }
+  require_materials(s, path, porous_material.size(), "which are porous");
   std::vector<std::uint8_t> porous(s.position.size(), 0);
   for (std::size_t i = 0; i < porous.size(); ++i) {
     const std::uint16_t m = s.material.empty() ? 0 : s.material[i];

@@ -58,6 +58,17 @@ CaseConfig case_of_snapshot(const std::string& snapshot, const std::string& case
 // A snapshot the analyses can read: read_vtu's checks and a type per particle.
 Snapshot read_snapshot(const std::string& path);
 
+// A snapshot read alone (not from a run's list): without TIME field data (a file pfsph run did
+// not write, or one edited) its time is taken as 0 s, and this says so, naming the file;
+// empty when it has its TIME.
+std::string missing_time_warning(const Snapshot& s, const std::string& path);
+
+// The per-particle `material` array where an analysis reads the solids' materials (`what`:
+// what for): a snapshot without one has its solids taken as material 0, right for a case of
+// one [[material]] (n_materials <= 1); with more, and solids in the snapshot, an error naming
+// the file and the count.
+void require_materials(const Snapshot& s, const std::string& path, std::size_t n_materials, const char* what);
+
 // The fluid particles of a snapshot (type 0): their indices in it and their positions.
 struct FluidOf {
   std::vector<std::size_t> idx;
@@ -178,6 +189,7 @@ std::string axis_gravity_warning(const std::string& text, const RunSeries& run, 
 double clamp_to_times(const char* option, double t, std::vector<double> times, const std::string& what);
 
 // Porous flags of a snapshot's particles from the run's materials (run.json: material[k].porous).
-std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run);
+// A snapshot without a `material` array: require_materials.
+std::vector<std::uint8_t> porous_flags(const Snapshot& s, const RunSeries& run, const std::string& path);
 
 }  // namespace pfsph::cli

@@ -20,6 +20,8 @@ namespace pfsph::cli {
 int analyze_velocity_bands(const BandsCli& c) {
   check_outputs({{"--json", c.json}, {"--csv", c.csv}}, snapshot_inputs(c.snapshot, ""));
   const Snapshot s = read_snapshot(c.snapshot);
+  Warnings warnings;
+  warnings.add(missing_time_warning(s, c.snapshot));  // (its time, reported, is 0 then)
   auto [idx, r] = fluid_of(s);
   const SnapshotField* vel = finite_field(s, c.snapshot, "velocity", 3, idx);
   if (!vel) throw std::runtime_error(c.snapshot + ": no 3-component 'velocity' array");
@@ -56,8 +58,9 @@ int analyze_velocity_bands(const BandsCli& c) {
                          b.speed_max);
   }
   if (!c.json.empty()) {
-    const nlohmann::json j = {{"snapshot", c.snapshot}, {"time", s.time}, {"axis", c.axis}, {"plane", c.plane},
-                              {"side", c.side}, {"n_fluid", r.size()}, {"speed_max", fastest}, {"bands", jb}};
+    nlohmann::json j = {{"snapshot", c.snapshot}, {"time", s.time}, {"axis", c.axis}, {"plane", c.plane},
+                        {"side", c.side}, {"n_fluid", r.size()}, {"speed_max", fastest}, {"bands", jb}};
+    warnings.into(j);
     write_file_atomic(c.json, json_text(j));
   }
   if (!c.csv.empty()) write_file_atomic(c.csv, table);

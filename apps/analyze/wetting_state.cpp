@@ -176,6 +176,7 @@ int analyze_wetting_state(const WettingStateCli& c) {
                                          e.what(), r.top, r.depth, r.source));
   }
   Warnings warnings;
+  warnings.add(missing_time_warning(s, snap_path));
   warnings.add(few_sites_warning(w));
   std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
   print_roughness(r);

@@ -431,6 +431,10 @@ Snapshot parse_vtu(const std::string& file) {
                               : 1;
         if (comps < 1) throw std::runtime_error("bad NumberOfComponents for " + name);
         const std::size_t count = n * static_cast<std::size_t>(comps);
+        // (the integer arrays hold one value per particle: another count would misalign them)
+        if ((name == "type" || name == "id" || name == "material") && comps != 1)
+          throw std::runtime_error(fmt::format("array '{}' has {} components: expected 1 (one value per particle)",
+                                               name, comps));
         if (name == "type" && type == "UInt8") {
           copy(t, s.type, count);
           // (any other byte would be read as a solid: a snapshot's fluid turned into walls)
