@@ -120,6 +120,19 @@ PY
 expect_error pvd-twice "run6/snapshots.pvd: lists snapshots/$(basename "$last") twice" "expected each snapshot once" -- \
   "$PFSPH" analyze droplet-pressure run6
 
+# --- A .pvd whose list goes back in time (two entries swapped) is refused by analyze.
+cp -r run1 run-order
+"$PY" - run-order/snapshots.pvd <<'PY' || fail "run-order: pvd not edited"
+import sys
+p = sys.argv[1]
+lines = open(p).read().splitlines(keepends=True)
+k = [i for i, l in enumerate(lines) if "<DataSet" in l]
+lines[k[0]], lines[k[1]] = lines[k[1]], lines[k[0]]
+open(p, "w").write("".join(lines))
+PY
+expect_error pvd-order "run-order/snapshots.pvd: lists snapshots/snap_000000.vtu at t = 0 s after snap_000001.vtu" \
+  "expected the snapshots in time order" -- "$PFSPH" analyze droplet-pressure run-order
+
 # --- A .pvd timestep that differs from its snapshot's TIME (the list edited, or the snapshot
 # replaced by another) is refused by analyze, naming the .pvd, the file and both times.
 cp -r run1 run7

@@ -264,6 +264,14 @@ RunSeries load_run_series(const std::string& run) {
       throw std::runtime_error(fmt::format("{}: lists {} twice (at t = {:.6g} s and t = {:.6g} s): expected each "
                                            "snapshot once, as pfsph run writes the list",
                                            pvd.string(), file, it->second, t));
+    // (a run writes its list in time order and a restart refuses one out of order; an edited
+    // or damaged list would give the windows and rates of other snapshots)
+    if (!r.snapshots.empty() && t < r.snapshots.back().first)
+      throw std::runtime_error(fmt::format("{}: lists {} at t = {:.6g} s after {} at t = {:.6g} s: expected the "
+                                           "snapshots in time order, as pfsph run writes the list (this one is "
+                                           "edited or damaged)",
+                                           pvd.string(), file, t, fs::path(r.snapshots.back().second).filename().string(),
+                                           r.snapshots.back().first));
     r.snapshots.emplace_back(t, (pvd.parent_path() / file).string());
   }
   if (r.snapshots.empty()) throw std::runtime_error(pvd.string() + ": lists no snapshots");
