@@ -202,4 +202,14 @@ print(f"check: first snapshot {first:.4g} B, checkpoint {ckpt:.4g} B; run: {snap
 sys.exit(0 if abs(first - snap) <= 0.005 * snap + 4096 and abs(ckpt - cp) <= 0.1 * cp + 65536 else 1)
 PY
 
+step "(14) a rough fracture: mated walls keep b everywhere; independent ones that cross are warned of, with the local aperture"
+ROUGH="$SRC/cases/fracture-rough-small.toml"
+expect_rc 0 mated "$PFSPH" check "$ROUGH" --threads 1 --set time.max_steps=2
+has mated.out "^fracture 'fracture': aperture 0.002 m = 10 dx everywhere \(mated rough walls\); .*measured for flat walls only\)$"
+expect_rc 0 crossing "$PFSPH" check "$ROUGH" --threads 1 --set time.max_steps=2 --set 'body.fracture.fracture.walls="independent"' \
+  --set body.fracture.fracture.aperture=6e-4
+has crossing.out "^fracture 'fracture': nominal aperture 0.0006 m = 3 dx between independent rough walls; the local aperture .* closed \(the walls touch or cross\) on [0-9.]+ %$"
+has crossing.err "warning: .*fracture 'fracture': the independent walls touch or cross on [0-9.]+ % of the fracture"
+! grep -q "touch or cross on" mated.err || fail "(14) mated walls warned of crossing: $(cat mated.err)"
+
 echo "PASS: cli_plausibility"

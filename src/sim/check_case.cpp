@@ -15,6 +15,7 @@
 #include "io/case_file.hpp"
 #include "io/checkpoint.hpp"
 #include "io/vtk.hpp"
+#include "geometry/fracture.hpp"
 #include "physics/timestep.hpp"
 #include "sim/inflow_outflow.hpp"
 #include "sim/resource_use.hpp"
@@ -337,13 +338,49 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       // velocity of saturated flow is 1 + 6 d/b + 6 (d/b)^2 times the parallel-plate law's.
       // (measured at h = 3.42 dx only: at another h the factor is not printed)
       const double b_ap = b.fracture.aperture, d = 0.65 * cfg.dx;
-      if (std::abs(cfg.h / cfg.dx - 3.42) < 0.05)
-        std::printf("fracture '%s': aperture %.4g m = %.3g dx; saturated flow between flat walls of solid "
+      const FractureSpec& fs = b.fracture;
+      const bool rough = fs.roughness != "flat" || (fs.walls == "independent" && fs.facing_roughness != "flat");
+      if (fs.walls == "independent" && rough) {
+        // The local aperture, wall 2's bottom less wall 1's top along w, on the height nodes:
+        // independent walls open and close, and where they come within a particle spacing no
+        // particle passes (mated ones keep b everywhere).
+        const FractureShape shape(fs, cfg.dx);
+        const int nu = std::max(1, int(std::lround(fs.width / cfg.dx)));
+        const int nv = std::max(1, int(std::lround(fs.length / cfg.dx)));
+        double sum = 0, least = std::numeric_limits<double>::infinity();
+        std::size_t closed = 0, tight = 0;
+        for (int k = 0; k < nv; ++k)
+          for (int i = 0; i < nu; ++i) {
+            const double u = (i + 0.5) * cfg.dx, v = (k + 0.5) * cfg.dx;
+            const double a = shape.wall2_bottom(u, v) - shape.wall1_top(u, v);
+            sum += a;
+            least = std::min(least, a);
+            closed += a <= 0 ? 1 : 0;
+            tight += a < cfg.dx ? 1 : 0;
+          }
+        const double nodes = double(nu) * double(nv);
+        std::printf("fracture '%s': nominal aperture %.4g m = %.3g dx between independent rough walls; the local "
+                    "aperture (wall 2's bottom less wall 1's top, on %.0f height nodes) has mean %.4g m and least "
+                    "%.4g m, under dx (no particle passes) on %.3g %% of the nodes, closed (the walls touch or "
+                    "cross) on %.3g %%\n",
+                    b.name.c_str(), b_ap, b_ap / cfg.dx, nodes, sum / nodes, least, 100.0 * tight / nodes,
+                    100.0 * closed / nodes);
+        if (closed > 0)
+          std::fprintf(stderr, "pfsph: warning: %s: fracture '%s': the independent walls touch or cross on %.3g %% of "
+                       "the fracture (local aperture down to %.4g m, aperture = %.4g m, delta = %.4g m): water passes "
+                       "only around those contacts; a larger aperture or a smaller delta keeps the gap open\n",
+                       case_path.c_str(), b.name.c_str(), 100.0 * closed / nodes, least, b_ap, fs.delta);
+      } else if (std::abs(cfg.h / cfg.dx - 3.42) < 0.05) {
+        std::printf("fracture '%s': aperture %.4g m = %.3g dx%s; saturated flow between flat walls of solid "
                     "particles at this resolution carries about %.3g times the parallel-plate flux (no slip "
-                    "0.65 dx inside each wall at h = 3.42 dx; docs/validation.md, poiseuille-flow)\n",
-                    b.name.c_str(), b_ap, b_ap / cfg.dx, 1.0 + 6.0 * d / b_ap + 6.0 * d * d / (b_ap * b_ap));
-      else
-        std::printf("fracture '%s': aperture %.4g m = %.3g dx\n", b.name.c_str(), b_ap, b_ap / cfg.dx);
+                    "0.65 dx inside each wall at h = 3.42 dx; docs/validation.md, poiseuille-flow%s)\n",
+                    b.name.c_str(), b_ap, b_ap / cfg.dx, rough ? " everywhere (mated rough walls)" : "",
+                    1.0 + 6.0 * d / b_ap + 6.0 * d * d / (b_ap * b_ap),
+                    rough ? "; measured for flat walls only" : "");
+      } else {
+        std::printf("fracture '%s': aperture %.4g m = %.3g dx%s\n", b.name.c_str(), b_ap, b_ap / cfg.dx,
+                    rough ? " everywhere (mated rough walls)" : "");
+      }
     }
     if (ranks > 1) std::fputs(decomposition.c_str(), stdout);
     std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", total_steps);  // (a run ends within 1e-3 dt of time.end)
