@@ -71,6 +71,17 @@ grep -q -- "--no-snapshots gives the outflow, eta and the arrival from series.cs
 "$PFSPH" analyze infiltration pour --no-snapshots --json pour.json > pour.out 2> pour.err || fail "pour: exit $?"
 grep -q "warning: the sources placed .* of the .* m^3 asked for by t = .* eta counts the water never injected" pour.err ||
   fail "no shortfall warning: $(cat pour.err; grep -i 'free sites' pour.log)"
+# (the share below 90 % printed below 90: 89.96 % is "89.96 %", not "(90 %)")
+cp -r pour pour896
+python3 - <<'PY'
+import csv
+rows = list(csv.reader(open("pour896/series.csv")))
+h = rows[0]; last = rows[-1]
+last[h.index("injected_volume")] = repr(0.8996 * float(last[h.index("requested_volume")]))
+csv.writer(open("pour896/series.csv", "w", newline=""), lineterminator="\n").writerows(rows)
+PY
+"$PFSPH" analyze infiltration pour896 --no-snapshots > p896.out 2> p896.err || fail "pour896: exit $?"
+grep -q "m^3 asked for by t = .* s (89.96 %, less than 90 %)" p896.err || fail "89.96 % not printed so: $(cat p896.err)"
 "$PFSPH" analyze infiltration pour --no-snapshots --Q 1.6 > q16.out 2> q16.err || fail "--Q 1.6: exit $?"
 grep -q "warning: --Q 1.6 m^3/s gives Q t = .* times the .* m^3 the sources were asked for" q16.err ||
   fail "no --Q unit warning: $(cat q16.err)"

@@ -192,9 +192,10 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   if (!out.samples.empty()) {
     const double asked = column("requested_volume").back();
     if (asked > 0 && last.injected < 0.9 * asked)
-      warnings.add(fmt::format("the sources placed {:.4g} of the {:.4g} m^3 asked for by t = {:.6g} s ({:.0f} %): eta counts "
-                       "the water never injected as retained (run.json's warnings say which source fell short)",
-                       last.injected, asked, last.time, 100 * last.injected / asked));
+      warnings.add(fmt::format("the sources placed {:.4g} of the {:.4g} m^3 asked for by t = {:.6g} s ({} %, less than 90 "
+                       "%): eta counts the water never injected as retained (run.json's warnings say which source fell "
+                       "short)",
+                       last.injected, asked, last.time, percent_text(100 * last.injected / asked, 90)));
     if (c.Q > 0 && asked > 0 && (last.requested > 2 * asked || last.requested < 0.5 * asked))
       warnings.add(fmt::format("--Q {:g} m^3/s gives Q t = {:.4g} m^3 at t = {:.6g} s, {:.3g} times the {:.4g} m^3 the sources "
                        "were asked for (series.csv requested_volume): --Q is in m^3/s",

@@ -99,4 +99,12 @@ double lattice_zero(double v, double dx) { return std::abs(v) <= 1e-9 * std::abs
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
 std::string num6(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
 
+std::string percent_text(double pct, double bound) {
+  std::string t = fmt::format("{:.3g}", pct);
+  for (int digits = 4; digits <= 12 && std::isfinite(pct) && pct != bound && (pct < bound) != (std::stod(t) < bound);
+       ++digits)
+    t = fmt::format("{:.{}g}", pct, digits);
+  return t;
+}
+
 }  // namespace pfsph::cli

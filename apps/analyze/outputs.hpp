@@ -47,5 +47,9 @@ double lattice_zero(double v, double dx);
 std::string num(double v);
 // A value for the text output: 6 significant digits ("nan" when not finite).
 std::string num6(double v);
+// A percentage for a message that compares it with a bound (the 90 % of a warning): 3
+// significant digits, more where those would round it onto or across the bound (89.96 %
+// is "89.96", not "90").
+std::string percent_text(double pct, double bound);
 
 }  // namespace pfsph::cli
