@@ -330,8 +330,12 @@ grep -q "Q = 2.4e-07 m^3/s (from inflow 'top' in run.json)" rq1.txt || { cat rq1
 "$PFSPH" analyze front rq --aperture 6e-4 --sections 2 --from 2e-4 > rq2.txt 2> /dev/null || fail "front --from: exit $?"
 grep -q "Q = 4.8e-07 m^3/s (from inflow 'top' in run.json)" rq2.txt || { cat rq2.txt; fail "after the restart: Q 4.8e-7"; }
 "$PFSPH" analyze front rq --aperture 6e-4 --sections 2 > rq3.txt 2> /dev/null || fail "front: exit $?"
-grep -q "no q: inflow 'top' changed its rate within the window (a restart's --set" rq3.txt ||
-  { cat rq3.txt; fail "across the restart: no q"; }
+# (when the rate changed: the restart's time, not the window's ends)
+t_re=$($PY -c "
+import re; print('%.6g' % float(re.search(r'# restart at t = (\S+) s', open('rq/overrides.txt').read()).group(1)))")
+grep -q "no q: inflow 'top' changed its rate at t = $t_re s (a restart's --set: Q 2.4e-07 -> 4.8e-07 m^3/s) within the window t = 0 .. " rq3.txt ||
+  { cat rq3.txt; fail "across the restart: no q, and the change's time ($t_re s) should be named"; }
+grep -q "a window on one side of the change (--to $t_re or --from " rq3.txt || { cat rq3.txt; fail "no --to/--from hint"; }
 
 step "a flow along a periodic axis: refused where fluid reaches its periodic face"
 "$PFSPH" analyze front vertical --sections 4 --json vy0.json > /dev/null 2>&1 || fail "front vertical: exit $?"

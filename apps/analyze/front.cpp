@@ -452,10 +452,38 @@ int analyze_front(const FrontCli& c) {
     for (const auto& pt : in.schedule) constant = constant && pt.second == in.schedule[0].second;
     const bool changed = at_end.size() == 1 && at_end[0].schedule != in.schedule;
     if (changed) {
-      q_note = fmt::format("no q: inflow '{}' changed its rate within the window (a restart's --set, from t = "
-                           "{:.6g} s to {:.6g} s): pass --Q, the rate over the fit window, or a window on one side "
-                           "of the change",
-                           in.name, t_first, t_last);
+      // When: the first restart inside the window (overrides.txt's markers) after which the
+      // inflow's schedule is no longer the one at the window's start.
+      double t_change = NAN;
+      const fs::path dir = run.dir.empty() ? fs::path(".") : fs::path(run.dir);
+      std::vector<std::pair<double, double>> after;
+      for (const OverrideSegment& seg : read_override_segments((dir / "overrides.txt").string(), false)) {
+        if (!(seg.t_after >= t_first && seg.t_after < t_last)) continue;
+        const std::vector<InflowBox> then_in = case_inflows(case_at(run, std::nextafter(seg.t_after, INFINITY)));
+        if (then_in.size() == 1 && then_in[0].schedule != in.schedule) {
+          t_change = seg.t_after;
+          after = then_in[0].schedule;
+          break;
+        }
+      }
+      std::string when, sides;
+      if (std::isfinite(t_change)) {
+        // (a snapshot at the restart's time was written before it: --from the next one)
+        double t_next = NAN;
+        for (const auto& ts : run.snapshots)
+          if (ts.first > t_change && !(ts.first >= t_next)) t_next = ts.first;
+        const std::string rates = in.schedule.size() == 1 && after.size() == 1
+                                      ? fmt::format(": Q {:g} -> {:g} m^3/s", in.schedule[0].second, after[0].second)
+                                      : "";
+        when = fmt::format(" at t = {:.6g} s (a restart's --set{})", t_change, rates);
+        sides = fmt::format(" (--to {:.6g}{})", t_change,
+                            std::isfinite(t_next) ? fmt::format(" or --from {:.6g}", t_next) : std::string());
+      } else {
+        when = " (a restart's --set)";
+      }
+      q_note = fmt::format("no q: inflow '{}' changed its rate{} within the window t = {:.6g} .. {:.6g} s: pass "
+                           "--Q, the rate over the fit window, or a window on one side of the change{}",
+                           in.name, when, t_first, t_last, sides);
     } else if (in.schedule.empty()) {
       // (no rate in run.json: nothing to take, nor to say)
     } else if (constant && in.schedule[0].second > 0) {
