@@ -315,6 +315,14 @@ $PY -c "import json, sys; sys.exit(0 if 'outflow' in json.load(open('vp.json'))[
 "$PFSPH" analyze front vbox --sections 4 --plane -0.085 > vb.txt 2> vb.err
 grep -q "lies in outflow 'pit' (the box" vb.err || { cat vb.err; fail "a plane in a box sink: no warning"; }
 
+step "a window past the run's end, or of one snapshot: the run's snapshot times named"
+set +e; "$PFSPH" analyze front vertical --from 0.07 --to 0.09 > late.out 2> late.err; rc=$?; set -e
+[[ $rc -eq 2 ]] && grep -qF "vertical: the window (--from 0.07 s --to 0.09 s) holds no snapshot: the run's 5 snapshots span t = 0 .. 0.2 s" late.err \
+  || { cat late.err; fail "an empty window: exit $rc, expected 2 naming the run's snapshot times"; }
+set +e; "$PFSPH" analyze front vertical --from 0.2 > one.out 2> one.err; rc=$?; set -e
+[[ $rc -eq 2 ]] && grep -qF "vertical: the window (--from 0.2 s) holds 1 snapshot (t = 0.2 s), and the section velocities are fits over two or more: the run's 5 snapshots span t = 0 .. 0.2 s" one.err \
+  || { cat one.err; fail "a window of one snapshot: exit $rc, expected 2 naming the run's snapshot times"; }
+
 step "a plane at the inlet up to rounding is at it"
 set +e; "$PFSPH" analyze front vertical --origin 0.30000000000000004 --plane 0.3 > r0.out 2> r0.err; rc=$?; set -e
 [[ $rc -eq 2 ]] && grep -q "the arrival plane lies 0 m from the inlet" r0.err || { cat r0.err; fail "exit $rc; expected 0 m"; }

@@ -295,7 +295,8 @@ expect_error "need a run directory" analyze contact-angle sessile/snapshots/snap
 expect_error "axis 'w'" analyze front fracture --flow-axis w
 expect_error "must differ from the flow axis" analyze front fracture --flow-axis -y --width-axis y
 expect_error "no fluid particle" analyze front dry
-expect_error "need at least two" analyze front fracture --from 0.3
+expect_error "the window (--from 0.3 s) holds no snapshot: the run's 5 snapshots span t = 0 .. 0.2 s" analyze front fracture --from 0.3
+expect_error "the window (--from 0.2 s) holds 1 snapshot (t = 0.2 s), and the section velocities are fits over two or more: the run's 5 snapshots span t = 0 .. 0.2 s" analyze front fracture --from 0.2
 expect_error "no fluid particles" analyze sliding dry --direction x
 expect_error "zero vector" analyze sliding droplet --direction 0,0,0
 

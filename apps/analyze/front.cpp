@@ -149,6 +149,23 @@ int analyze_front(const FrontCli& c) {
   const RunSeries run = load_run_series(c.run);
   check_outputs({{"--csv", c.csv}, {"--json", c.json}, {"--fronts-csv", c.fronts_csv}, {"--tips-csv", c.tips_csv}},
                 run.inputs());
+  // The window's snapshots (v_sec is a fit over them: two at least), said against the run's
+  // snapshot times before any snapshot is read.
+  require_snapshots_in_window(run, c.run, c.t_from, c.t_to);
+  {
+    std::vector<double> in_window;
+    for (const auto& ts : run.snapshots)
+      if (ts.first >= c.t_from && ts.first <= c.t_to) in_window.push_back(ts.first);
+    if (in_window.size() < 2) {
+      std::string window;
+      if (std::isfinite(c.t_from)) window = fmt::format("--from {:.6g} s", c.t_from);
+      if (std::isfinite(c.t_to)) window += fmt::format("{}--to {:.6g} s", window.empty() ? "" : " ", c.t_to);
+      throw std::runtime_error(fmt::format("{}: {} 1 snapshot (t = {:.6g} s), and the section velocities are fits "
+                                           "over two or more: {}",
+                                           c.run, window.empty() ? "the run holds" : "the window (" + window + ") holds",
+                                           in_window[0], run_times_text(run)));
+    }
+  }
   FrontOptions o;
   o.flow = axis_direction_option("--flow-axis", c.flow);
   o.width_axis = axis_option("--width-axis", c.width);
