@@ -323,6 +323,15 @@ set +e; "$PFSPH" analyze front vertical --from 0.2 > one.out 2> one.err; rc=$?; 
 [[ $rc -eq 2 ]] && grep -qF "vertical: the window (--from 0.2 s) holds 1 snapshot (t = 0.2 s), and the section velocities are fits over two or more: the run's 5 snapshots span t = 0 .. 0.2 s" one.err \
   || { cat one.err; fail "a window of one snapshot: exit $rc, expected 2 naming the run's snapshot times"; }
 
+step "a window of two snapshots: s/v_mean warned of"
+"$PFSPH" analyze front vertical --sections 4 --from 0.15 --json two.json > tw.txt 2> tw.err || { cat tw.err; fail "exit $?"; }
+grep -qF "warning: the fit window t = 0.15 .. 0.2 s holds only 2 snapshots: each section's v_sec is the chord between two fronts (no fit), and s/v_mean = " tw.err \
+  && grep -qF "widen the window (--from, --to) to 3 snapshots or more (the run's 5 snapshots span t = 0 .. 0.2 s)" tw.err \
+  || { cat tw.err; fail "a window of 2 snapshots: no warning"; }
+$PY -c "import json, sys; sys.exit(0 if 'only 2 snapshots' in json.load(open('two.json'))['warning'] else 1)" || fail "JSON warning"
+"$PFSPH" analyze front vertical --sections 4 --from 0.1 > th.txt 2> th.err
+[[ ! -s th.err ]] || { cat th.err; fail "a window of 3 snapshots: unexpected warning"; }
+
 step "a plane at the inlet up to rounding is at it"
 set +e; "$PFSPH" analyze front vertical --origin 0.30000000000000004 --plane 0.3 > r0.out 2> r0.err; rc=$?; set -e
 [[ $rc -eq 2 ]] && grep -q "the arrival plane lies 0 m from the inlet" r0.err || { cat r0.err; fail "exit $rc; expected 0 m"; }

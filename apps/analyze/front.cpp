@@ -569,6 +569,14 @@ int analyze_front(const FrontCli& c) {
   } catch (const std::exception& e) {
     throw std::runtime_error(run.dir + ": " + e.what());
   }
+  // Two snapshots: each v_sec is the chord between them, and s/v_mean no measure of a
+  // spread that single-snapshot noise could not give.
+  if (r.n_window < 3)
+    warnings.add(fmt::format("the fit window t = {:.6g} .. {:.6g} s holds only {} snapshots: each section's v_sec is "
+                             "the chord between two fronts (no fit), and s/v_mean = {:.4g} cannot tell a spread of the "
+                             "front from the noise of one snapshot; widen the window (--from, --to) to 3 snapshots or "
+                             "more ({})",
+                             r.t0, r.t1, r.n_window, r.s_rel, run_times_text(run)));
   // (--aperture and --Q are any numbers > 0: their products must still be numbers)
   if (o.aperture > 0 && !(std::isfinite(r.K_s) && std::isfinite(r.v_norm)))
     throw std::runtime_error(fmt::format("b = {} (from {}): K_s = (b^2/12) rho g/mu = {} is not a finite number",
