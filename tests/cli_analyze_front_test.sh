@@ -149,6 +149,16 @@ def first_frame(t):
     keep = [k for k in range(len(pos)) if typ[k] != 0 or pos[k][0] < 15e-3]
     return (t, [pos[k] for k in keep], [typ[k] for k in keep], [vel[k] for k in keep])
 write_run("vfirst", [first_frame(t) for t in times[1:]], vcase)
+# a flat front: all 4 sections at 0.25 m/s (s = 0), fed at q = 0.1 m/s (q/(K_s cos phi) = 0.03)
+def flat_frame(t):
+    pos = list(solid); typ = [1] * len(pos); vel = [(0, 0, 0)] * len(pos)
+    m = 0
+    while 0.25 * t - m * dx >= -1e-12:
+        for i in range(20):
+            pos.append(((i + 0.5) * dx, -0.5e-3 - (0.25 * t - m * dx), 1e-3)); typ.append(0); vel.append((0, -0.25, 0))
+        m += 1
+    return (t, pos, typ, vel)
+write_run("vflat", [flat_frame(t) for t in times], vcase)
 PY
 $PY make_runs.py
 
@@ -331,6 +341,22 @@ grep -qF "warning: the fit window t = 0.15 .. 0.2 s holds only 2 snapshots: each
 $PY -c "import json, sys; sys.exit(0 if 'only 2 snapshots' in json.load(open('two.json'))['warning'] else 1)" || fail "JSON warning"
 "$PFSPH" analyze front vertical --sections 4 --from 0.1 > th.txt 2> th.err
 [[ ! -s th.err ]] || { cat th.err; fail "a window of 3 snapshots: unexpected warning"; }
+
+step "the Eq. 5.22 verdict against the front measured: what the measurement shows where they disagree"
+"$PFSPH" analyze front vflat --sections 4 --json fl.json > fl.txt 2> fl.err || { cat fl.err; fail "vflat: exit $?"; }
+grep -qF "(< 1: unstable front, fingering expected, Eq. 5.22)" fl.txt \
+  && grep -qF "measured: the measured front is flat here (s/v_mean = 0, below the 0.05 of a flat front): Eq. 5.22 expects fingers" fl.txt \
+  && grep -qF "see docs/validation.md, sections 6 and 15 (short fractures)" fl.txt \
+  || { cat fl.txt; fail "a flat front under the unstable verdict: no note of what was measured"; }
+$PY -c "import json, sys; sys.exit(0 if 'flat here' in json.load(open('fl.json'))['measured_note'] else 1)" || fail "JSON measured_note"
+# (the spread vertical run, s/v_mean = 0.45: unstable expected and measured, no note; stable expected, a note)
+"$PFSPH" analyze front vertical --sections 4 --json ve.json > ve.txt
+! grep -q "^measured:" ve.txt || { cat ve.txt; fail "verdict and measurement agree: unexpected note"; }
+$PY -c "import json, sys; sys.exit(0 if json.load(open('ve.json'))['measured_note'] is None else 1)" || fail "JSON measured_note not null"
+"$PFSPH" analyze front vertical --sections 4 --Q 4e-4 > vst.txt
+grep -qF "(>= 1: stable, flat front expected, Eq. 5.22)" vst.txt \
+  && grep -qF "measured: the measured front is not flat here (s/v_mean = 0.4472, above the 0.1 of a spread, fingering front)" vst.txt \
+  || { cat vst.txt; fail "a spread front under the stable verdict: no note"; }
 
 step "a plane at the inlet up to rounding is at it"
 set +e; "$PFSPH" analyze front vertical --origin 0.30000000000000004 --plane 0.3 > r0.out 2> r0.err; rc=$?; set -e

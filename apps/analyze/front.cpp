@@ -586,6 +586,25 @@ int analyze_front(const FrontCli& c) {
                                          "number",
                                          o.Q, Q_from, o.aperture, b_from, r.q));
 
+  // The Eq. 5.22 verdict against the front measured: where they disagree, what the
+  // measurement shows (the bounds of docs/validation.md section 6's criterion: s/v_mean below
+  // 0.05 a flat front, above 0.1 a spread, fingering one).
+  std::string measured_note;
+  if (o.aperture > 0 && o.Q > 0 && std::isfinite(r.q_over_Ks_cos_phi) && std::isfinite(r.s_rel)) {
+    const double sr = std::abs(r.s_rel);
+    if (r.q_over_Ks_cos_phi < 1 && sr < 0.05)
+      measured_note = fmt::format(
+          "the measured front is flat here (s/v_mean = {:.4g}, below the 0.05 of a flat front): Eq. 5.22 expects "
+          "fingers at q/(K_s cos phi) < 1, but in a short fracture (or a short window) the water can fill the "
+          "aperture as a plug before any finger grows; see docs/validation.md, sections 6 and 15 (short fractures)",
+          r.s_rel);
+    else if (r.q_over_Ks_cos_phi >= 1 && sr > 0.1)
+      measured_note = fmt::format(
+          "the measured front is not flat here (s/v_mean = {:.4g}, above the 0.1 of a spread, fingering front): "
+          "Eq. 5.22 expects a flat front at q/(K_s cos phi) >= 1; see docs/validation.md, sections 6 and 15, for "
+          "where the measured fronts depart from it",
+          r.s_rel);
+  }
   const char* ax = coord_name.c_str();
   const char wx = "xyz"[o.width_axis];
   std::printf("run: %s (%zu snapshots, t = %.6g .. %.6g s; fit window %.6g .. %.6g s, %zu snapshots)\n",
@@ -632,6 +651,7 @@ int analyze_front(const FrontCli& c) {
       std::printf("q = Q/(b d) (Eq. 5.26): %.6g m/s; q/(K_s cos phi) = %.4g (%s, Eq. 5.22)\n", r.q,
                   r.q_over_Ks_cos_phi,
                   r.q_over_Ks_cos_phi >= 1 ? ">= 1: stable, flat front expected" : "< 1: unstable front, fingering expected");
+    if (!measured_note.empty()) std::printf("measured: %s\n", measured_note.c_str());
   }
   if (o.want_tips && o.link > 0)
     std::printf("fingertips (detached clusters >= %zu particles, window): %zu observations; mean L_tip %.5g m, "
@@ -686,6 +706,7 @@ int analyze_front(const FrontCli& c) {
               {"aperture_from", b_from}, {"Q_from", Q_from},
               {"origin_from", origin_from}, {"inflow_face", jn(inflow_face)}, {"q", jn(r.q)}, {"v_norm", jn(r.v_norm)},
               {"K_s", jn(r.K_s)}, {"q_over_Ks_cos_phi", jn(r.q_over_Ks_cos_phi)}, {"cos_phi", o.cos_phi},
+              {"measured_note", measured_note.empty() ? json() : json(measured_note)},
               {"phi_deg", phi_deg}, {"phi_from", phi_from},
               {"min_cluster", o.min_cluster}, {"link", o.link}, {"n_tips", r.tips.size()},
               {"tip_mean_length", jn(r.tip_mean_length)}, {"tip_mean_velocity", jn(r.tip_mean_velocity)},
