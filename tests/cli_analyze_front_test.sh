@@ -159,6 +159,9 @@ def flat_frame(t):
         m += 1
     return (t, pos, typ, vel)
 write_run("vflat", [flat_frame(t) for t in times], vcase)
+# the source over half the width (x < 10 mm) and one reaching beyond the fracture's (x < 30 mm)
+write_run("vhalf", vframes, dict(vcase, inflow=[dict(vin, hi=[0.01, -2e-3, 3e-3])]))
+write_run("vwide", vframes, dict(vcase, inflow=[dict(vin, lo=[-0.01, -6e-3, -1e-3], hi=[0.03, -2e-3, 3e-3])]))
 PY
 $PY make_runs.py
 
@@ -357,6 +360,27 @@ $PY -c "import json, sys; sys.exit(0 if json.load(open('ve.json'))['measured_not
 grep -qF "(>= 1: stable, flat front expected, Eq. 5.22)" vst.txt \
   && grep -qF "measured: the measured front is not flat here (s/v_mean = 0.4472, above the 0.1 of a spread, fingering front)" vst.txt \
   || { cat vst.txt; fail "a spread front under the stable verdict: no note"; }
+
+step "q = Q/(b d): d is the width the source feeds, not the width range analysed"
+"$PFSPH" analyze front vertical --sections 2 --width-lo 0 --width-hi 0.01 --json wh.json > wh.txt
+grep -qF "(d = 0.01 m)" wh.txt && grep -qF "q = Q/(b d) (Eq. 5.26; d = 0.02 m, the width inflow 'feed' feeds, x = 0 .. 0.02 m): 0.1 m/s;" wh.txt \
+  || { cat wh.txt; fail "half the width analysed, the whole width fed: q should be Q/(b 20 mm) = 0.1 m/s"; }
+"$PFSPH" analyze front vhalf --sections 4 --json hf.json > hf.txt
+grep -qF "q = Q/(b d) (Eq. 5.26; d = 0.01 m, the width inflow 'feed' feeds, x = 0 .. 0.01 m): 0.2 m/s;" hf.txt \
+  || { cat hf.txt; fail "a source over half the width: q should be Q/(b 10 mm) = 0.2 m/s"; }
+"$PFSPH" analyze front vwide --sections 4 > vw.txt
+grep -qF "q = Q/(b d) (Eq. 5.26; d = 0.02 m, the width inflow 'feed' feeds, x = 0 .. 0.02 m): 0.1 m/s;" vw.txt \
+  || { cat vw.txt; fail "a box beyond the fracture's width: d should be clipped to it"; }
+"$PFSPH" analyze front periodic --sections 4 --aperture 2e-3 --Q 4e-6 --width-lo 0 --width-hi 0.01 --json pr.json > pr.txt
+grep -qF "q = Q/(b d) (Eq. 5.26; d = 0.01 m, the width range): 0.2 m/s;" pr.txt || { cat pr.txt; fail "no inflow: d the width range"; }
+$PY - <<'PY' || exit 1
+import json, sys
+def fail(m): print("FAIL: " + m, file=sys.stderr); sys.exit(1)
+a, b, c = json.load(open("wh.json")), json.load(open("hf.json")), json.load(open("pr.json"))
+if abs(a["q"] - 0.1) > 1e-12 or a["d_q"] != 0.02 or a["width"] != 0.01 or not a["d_q_from"].startswith("the width inflow 'feed'"): fail(f"wh: {a['q']} {a['d_q']}")
+if abs(b["q"] - 0.2) > 1e-12 or b["d_q"] != 0.01: fail(f"hf: {b['q']} {b['d_q']}")
+if c["d_q_from"] != "the width range" or c["d_q"] != 0.01: fail(f"pr: {c['d_q_from']}")
+PY
 
 step "a plane at the inlet up to rounding is at it"
 set +e; "$PFSPH" analyze front vertical --origin 0.30000000000000004 --plane 0.3 > r0.out 2> r0.err; rc=$?; set -e

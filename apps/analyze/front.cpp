@@ -516,6 +516,23 @@ int analyze_front(const FrontCli& c) {
     q_note = fmt::format("no q: the run has {} inflows: pass --Q, the rate into the fracture", inflows.size());
   }
 
+  // d of q = Q/(b d) (Eq. 5.26): the width the source feeds, the run's one inflow box's
+  // extent across the width clipped to the fracture's (the default width range), not the
+  // range analysed: a --width-lo/--width-hi over half the width is fed the whole Q only
+  // over the half of it. Without one inflow box (none, or several with --Q): the width range.
+  double d_q = o.width_hi - o.width_lo;
+  std::string d_from = "the width range";
+  if (inflows.size() == 1) {
+    const InflowBox& in = inflows[0];
+    const double lo = std::max(std::min(in.lo[o.width_axis], in.hi[o.width_axis]), wlo);
+    const double hi = std::min(std::max(in.lo[o.width_axis], in.hi[o.width_axis]), whi);
+    if (hi > lo) {
+      d_q = hi - lo;
+      d_from = fmt::format("the width inflow '{}' feeds, {} = {:.6g} .. {:.6g} m", in.name, "xyz"[o.width_axis],
+                           lo + 0.0, hi + 0.0);
+    }
+  }
+
   // (the third direction, across the width in the plane normal to the flow: the aperture's)
   Vec3 e_width;
   e_width[o.width_axis] = 1;
@@ -577,6 +594,10 @@ int analyze_front(const FrontCli& c) {
                              "front from the noise of one snapshot; widen the window (--from, --to) to 3 snapshots or "
                              "more ({})",
                              r.t0, r.t1, r.n_window, r.s_rel, run_times_text(run)));
+  if (o.aperture > 0 && o.Q > 0) {
+    r.q = o.Q / (o.aperture * d_q);  // Eq. 5.26, d the width fed
+    r.q_over_Ks_cos_phi = r.q / (r.K_s * o.cos_phi);  // Eq. 5.22
+  }
   // (--aperture and --Q are any numbers > 0: their products must still be numbers)
   if (o.aperture > 0 && !(std::isfinite(r.K_s) && std::isfinite(r.v_norm)))
     throw std::runtime_error(fmt::format("b = {} (from {}): K_s = (b^2/12) rho g/mu = {} is not a finite number",
@@ -648,8 +669,8 @@ int analyze_front(const FrontCli& c) {
     std::printf("v* = v_mean/b (Eq. 5.27): %.6g 1/s; K_s = (b^2/12) rho g/mu (Eq. 5.23): %.6g m/s\n",
                 r.v_norm, r.K_s);
     if (o.Q > 0)
-      std::printf("q = Q/(b d) (Eq. 5.26): %.6g m/s; q/(K_s cos phi) = %.4g (%s, Eq. 5.22)\n", r.q,
-                  r.q_over_Ks_cos_phi,
+      std::printf("q = Q/(b d) (Eq. 5.26; d = %.6g m, %s): %.6g m/s; q/(K_s cos phi) = %.4g (%s, Eq. 5.22)\n",
+                  d_q, d_from.c_str(), r.q, r.q_over_Ks_cos_phi,
                   r.q_over_Ks_cos_phi >= 1 ? ">= 1: stable, flat front expected" : "< 1: unstable front, fingering expected");
     if (!measured_note.empty()) std::printf("measured: %s\n", measured_note.c_str());
   }
@@ -704,7 +725,7 @@ int analyze_front(const FrontCli& c) {
               {"arrival", jn(r.arrival)}, {"arrived_at_first", r.arrived_at_first},
               {"aperture", o.aperture}, {"Q", o.Q > 0 ? nlohmann::json(o.Q) : nlohmann::json()},  // (null: none given or found)
               {"aperture_from", b_from}, {"Q_from", Q_from},
-              {"origin_from", origin_from}, {"inflow_face", jn(inflow_face)}, {"q", jn(r.q)}, {"v_norm", jn(r.v_norm)},
+              {"origin_from", origin_from}, {"inflow_face", jn(inflow_face)}, {"q", jn(r.q)}, {"d_q", d_q}, {"d_q_from", d_from}, {"v_norm", jn(r.v_norm)},
               {"K_s", jn(r.K_s)}, {"q_over_Ks_cos_phi", jn(r.q_over_Ks_cos_phi)}, {"cos_phi", o.cos_phi},
               {"measured_note", measured_note.empty() ? json() : json(measured_note)},
               {"phi_deg", phi_deg}, {"phi_from", phi_from},
