@@ -161,6 +161,16 @@ def flat_frame(t):
 write_run("vflat", [flat_frame(t) for t in times], vcase)
 # the source over half the width (x < 10 mm) and one reaching beyond the fracture's (x < 30 mm)
 write_run("vhalf", vframes, dict(vcase, inflow=[dict(vin, hi=[0.01, -2e-3, 3e-3])]))
+# a source that delivered half its Q (series.csv: injected 2e-6 t of the requested 4e-6 t m^3,
+# rows every 30 ms, off the snapshots' times), and one that delivered 95 % of it
+def write_series(out, share):
+    rows = ["time,step,injected_volume,requested_volume"]
+    for k in range(8):
+        t = 0.03 * k
+        rows.append(f"{t!r},{k},{share * 4e-6 * t!r},{4e-6 * t!r}")
+    open(os.path.join(out, "series.csv"), "w").write("\n".join(rows) + "\n")
+write_run("vshort", vframes, vcase); write_series("vshort", 0.5)
+write_run("v95", vframes, vcase); write_series("v95", 0.95)
 write_run("vwide", vframes, dict(vcase, inflow=[dict(vin, lo=[-0.01, -6e-3, -1e-3], hi=[0.03, -2e-3, 3e-3])]))
 PY
 $PY make_runs.py
@@ -380,6 +390,31 @@ a, b, c = json.load(open("wh.json")), json.load(open("hf.json")), json.load(open
 if abs(a["q"] - 0.1) > 1e-12 or a["d_q"] != 0.02 or a["width"] != 0.01 or not a["d_q_from"].startswith("the width inflow 'feed'"): fail(f"wh: {a['q']} {a['d_q']}")
 if abs(b["q"] - 0.2) > 1e-12 or b["d_q"] != 0.01: fail(f"hf: {b['q']} {b['d_q']}")
 if c["d_q_from"] != "the width range" or c["d_q"] != 0.01: fail(f"pr: {c['d_q_from']}")
+PY
+
+step "q from what the source delivered over the window (series.csv), the requested Q beside it"
+"$PFSPH" analyze front vshort --sections 4 --from 0.05 --to 0.15 --json sh.json > sh.txt 2> sh.err || { cat sh.err; fail "vshort: exit $?"; }
+grep -qF "warning: inflow 'feed' delivered 2e-07 of the 4e-07 m^3 requested over the fit window t = 0.05 .. 0.15 s (50 %, less than 90 %; series.csv injected_volume, requested_volume): q = 0.05 m/s is the delivered rate's, 2e-06 m^3/s; the requested Q = 4e-06 m^3/s would give 0.1 m/s" sh.err \
+  || { cat sh.err; fail "a source 50 % short: no warning naming the shortfall"; }
+grep -qF "Q = 4e-06 m^3/s (from inflow 'feed' in run.json); delivered over the fit window 2e-06 m^3/s (50 % of the requested; series.csv)" sh.txt \
+  && grep -qF "0.05 m/s from the delivered rate (the requested Q: 0.1 m/s); q/(K_s cos phi) = 0.01529 (< 1" sh.txt \
+  || { cat sh.txt; fail "the summary should give the delivered rate and its q, the requested one beside"; }
+"$PFSPH" analyze front vshort --sections 4 --Q 4e-6 --json sq.json > sq.txt 2> sq.err || { cat sq.err; fail "vshort --Q: exit $?"; }
+grep -qF "warning: the sources delivered 4e-07 m^3 over the fit window t = 0 .. 0.2 s, 50 % (less than 90 %) of --Q 4e-06 m^3/s over it (series.csv injected_volume): q = 0.1 m/s is --Q's, the delivered rate 2e-06 m^3/s gives q = 0.05 m/s" sq.err \
+  && grep -qF "0.1 m/s from --Q (the delivered rate: 0.05 m/s);" sq.txt \
+  || { cat sq.err sq.txt; fail "--Q above what the run delivered: no warning, or no delivered q"; }
+"$PFSPH" analyze front v95 --sections 4 --json v95.json > v95.txt 2> v95.err
+[[ ! -s v95.err ]] || { cat v95.err; fail "95 % delivered: unexpected warning"; }
+$PY - <<'PY' || exit 1
+import json, sys
+def fail(m): print("FAIL: " + m, file=sys.stderr); sys.exit(1)
+a, b, c = json.load(open("sh.json")), json.load(open("sq.json")), json.load(open("v95.json"))
+if abs(a["q"] - 0.05) > 1e-12 or a["q_from"] != "delivered" or abs(a["q_nominal"] - 0.1) > 1e-12: fail(f"sh: {a['q']} {a['q_from']}")
+if abs(a["Q_delivered"] - 2e-6) > 1e-18 or abs(a["delivered_share"] - 0.5) > 1e-12 or a["Q"] != 4e-6: fail("sh: Q_delivered")
+if abs(b["q"] - 0.1) > 1e-12 or b["q_from"] != "Q" or abs(b["q_delivered"] - 0.05) > 1e-12: fail(f"sq: {b['q']} {b['q_from']}")
+if abs(c["q"] - 0.095) > 1e-12 or abs(c["delivered_share"] - 0.95) > 1e-12: fail(f"v95: {c['q']}")
+j = json.load(open("v.json"))  # (no series.csv: the requested Q, as before)
+if j["Q_delivered"] is not None or j["q_from"] != "Q": fail(f"v: {j['Q_delivered']} {j['q_from']}")
 PY
 
 step "a plane at the inlet up to rounding is at it"

@@ -15,6 +15,7 @@
 #include "analyze/run_inputs.hpp"
 #include "cli_checks.hpp"
 #include "io/atomic_file.hpp"
+#include "io/series_csv.hpp"
 
 namespace fs = std::filesystem;
 
@@ -598,6 +599,66 @@ int analyze_front(const FrontCli& c) {
     r.q = o.Q / (o.aperture * d_q);  // Eq. 5.26, d the width fed
     r.q_over_Ks_cos_phi = r.q / (r.K_s * o.cos_phi);  // Eq. 5.22
   }
+  // What the sources delivered over the fit window (series.csv's injected_volume and
+  // requested_volume, all inflows together, interpolated at the window's ends): a pour source
+  // in a narrow fracture may place much less than its Q. With Q from the run's inflow, q is
+  // the delivered rate's; with --Q it stays --Q's. Either way a share below 90 % (as
+  // `analyze infiltration` warns) is warned of, and the other q printed beside.
+  double Q_delivered = NAN, delivered_share = NAN, q_nominal = NAN, q_delivered = NAN;
+  double injected_window = NAN, requested_window = NAN;
+  bool q_from_delivered = false;
+  const fs::path series_path = fs::path(run.dir.empty() ? "." : run.dir) / "series.csv";
+  if (o.aperture > 0 && o.Q > 0 && r.t1 > r.t0 && fs::exists(series_path)) {
+    try {
+      const SeriesTable t = read_series(series_path.string());
+      if (t.column("time") >= 0 && t.column("injected_volume") >= 0 && t.column("requested_volume") >= 0 &&
+          !t.rows.empty()) {
+        const std::vector<double> tt = t.values("time"), inj = t.values("injected_volume"),
+                                  req = t.values("requested_volume");
+        auto at = [&](const std::vector<double>& v, double x) {
+          const std::size_t k = std::size_t(std::upper_bound(tt.begin(), tt.end(), x) - tt.begin());
+          if (k == 0) return v.front();
+          if (k >= tt.size()) return v.back();
+          const double f = (x - tt[k - 1]) / (tt[k] - tt[k - 1]);
+          return v[k - 1] + f * (v[k] - v[k - 1]);
+        };
+        const double tol = 1e-9 * std::max(std::abs(r.t0), std::abs(r.t1));
+        if (tt.front() <= r.t0 + tol && tt.back() >= r.t1 - tol) {
+          injected_window = at(inj, r.t1) - at(inj, r.t0);
+          requested_window = at(req, r.t1) - at(req, r.t0);
+          Q_delivered = injected_window / (r.t1 - r.t0);
+        }
+      }
+    } catch (const std::exception& e) {
+      warnings.add(fmt::format("{}: no delivered rate: {}", series_path.string(), e.what()));
+    }
+  }
+  if (std::isfinite(Q_delivered)) {
+    q_nominal = r.q;
+    q_delivered = Q_delivered / (o.aperture * d_q);
+    const bool given = Q_from == "--Q";
+    delivered_share = given ? Q_delivered / o.Q : requested_window > 0 ? injected_window / requested_window : NAN;
+    if (!given && requested_window > 0) {
+      q_from_delivered = true;
+      r.q = q_delivered;
+      r.q_over_Ks_cos_phi = r.q / (r.K_s * o.cos_phi);
+    }
+    if (delivered_share < 0.9)
+      warnings.add(
+          given ? fmt::format("the sources delivered {:.4g} m^3 over the fit window t = {:.6g} .. {:.6g} s, {} % (less "
+                              "than 90 %) of --Q {:g} m^3/s over it (series.csv injected_volume): q = {:.4g} m/s is "
+                              "--Q's, the delivered rate {:.4g} m^3/s gives q = {:.4g} m/s (run.json's warnings say "
+                              "which source fell short)",
+                              injected_window, r.t0, r.t1, percent_text(100 * delivered_share, 90), o.Q, r.q,
+                              Q_delivered, q_delivered)
+                : fmt::format("{} delivered {:.4g} of the {:.4g} m^3 requested over the fit window t = {:.6g} .. "
+                              "{:.6g} s ({} %, less than 90 %; series.csv injected_volume, requested_volume): q = "
+                              "{:.4g} m/s is the delivered rate's, {:.4g} m^3/s; the requested Q = {:g} m^3/s would "
+                              "give {:.4g} m/s (run.json's warnings say why the source fell short)",
+                              Q_from.substr(0, Q_from.size() - std::string(" in run.json").size()), injected_window,
+                              requested_window, r.t0, r.t1, percent_text(100 * delivered_share, 90), r.q,
+                              Q_delivered, o.Q, q_nominal));
+  }
   // (--aperture and --Q are any numbers > 0: their products must still be numbers)
   if (o.aperture > 0 && !(std::isfinite(r.K_s) && std::isfinite(r.v_norm)))
     throw std::runtime_error(fmt::format("b = {} (from {}): K_s = (b^2/12) rho g/mu = {} is not a finite number",
@@ -662,6 +723,10 @@ int analyze_front(const FrontCli& c) {
   if (o.aperture > 0 || !q_note.empty()) {
     std::string in = o.aperture > 0 ? fmt::format("b = {:g} m (from {})", o.aperture, b_from) : "no b (--aperture)";
     if (o.Q > 0) in += fmt::format(", Q = {:g} m^3/s (from {})", o.Q, Q_from);
+    if (std::isfinite(Q_delivered))
+      in += fmt::format("; delivered over the fit window {:.4g} m^3/s ({} % of {}; series.csv)", Q_delivered,
+                        std::isfinite(delivered_share) ? percent_text(100 * delivered_share, 90) : std::string("nan"),
+                        Q_from == "--Q" ? "--Q" : "the requested");
     if (!q_note.empty()) in += "; " + q_note;
     std::printf("fracture numbers: %s\n", in.c_str());
   }
@@ -669,8 +734,14 @@ int analyze_front(const FrontCli& c) {
     std::printf("v* = v_mean/b (Eq. 5.27): %.6g 1/s; K_s = (b^2/12) rho g/mu (Eq. 5.23): %.6g m/s\n",
                 r.v_norm, r.K_s);
     if (o.Q > 0)
-      std::printf("q = Q/(b d) (Eq. 5.26; d = %.6g m, %s): %.6g m/s; q/(K_s cos phi) = %.4g (%s, Eq. 5.22)\n",
-                  d_q, d_from.c_str(), r.q, r.q_over_Ks_cos_phi,
+      std::printf("q = Q/(b d) (Eq. 5.26; d = %.6g m, %s): %.6g m/s%s; q/(K_s cos phi) = %.4g (%s, Eq. 5.22)\n",
+                  d_q, d_from.c_str(), r.q,
+                  q_from_delivered        ? fmt::format(" from the delivered rate (the requested Q: {:.6g} m/s)",
+                                                        q_nominal).c_str()
+                  : std::isfinite(q_delivered) ? fmt::format(" from --Q (the delivered rate: {:.6g} m/s)",
+                                                             q_delivered).c_str()
+                                               : "",
+                  r.q_over_Ks_cos_phi,
                   r.q_over_Ks_cos_phi >= 1 ? ">= 1: stable, flat front expected" : "< 1: unstable front, fingering expected");
     if (!measured_note.empty()) std::printf("measured: %s\n", measured_note.c_str());
   }
@@ -725,7 +796,9 @@ int analyze_front(const FrontCli& c) {
               {"arrival", jn(r.arrival)}, {"arrived_at_first", r.arrived_at_first},
               {"aperture", o.aperture}, {"Q", o.Q > 0 ? nlohmann::json(o.Q) : nlohmann::json()},  // (null: none given or found)
               {"aperture_from", b_from}, {"Q_from", Q_from},
-              {"origin_from", origin_from}, {"inflow_face", jn(inflow_face)}, {"q", jn(r.q)}, {"d_q", d_q}, {"d_q_from", d_from}, {"v_norm", jn(r.v_norm)},
+              {"origin_from", origin_from}, {"inflow_face", jn(inflow_face)}, {"q", jn(r.q)}, {"q_from", r.q > 0 ? json(q_from_delivered ? "delivered" : "Q") : json()},
+              {"q_nominal", jn(std::isfinite(q_nominal) ? q_nominal : r.q)}, {"q_delivered", jn(q_delivered)},
+              {"Q_delivered", jn(Q_delivered)}, {"delivered_share", jn(delivered_share)}, {"d_q", d_q}, {"d_q_from", d_from}, {"v_norm", jn(r.v_norm)},
               {"K_s", jn(r.K_s)}, {"q_over_Ks_cos_phi", jn(r.q_over_Ks_cos_phi)}, {"cos_phi", o.cos_phi},
               {"measured_note", measured_note.empty() ? json() : json(measured_note)},
               {"phi_deg", phi_deg}, {"phi_from", phi_from},
