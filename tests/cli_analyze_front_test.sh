@@ -403,6 +403,10 @@ grep -qF "Q = 4e-06 m^3/s (from inflow 'feed' in run.json); delivered over the f
 grep -qF "warning: the sources delivered 4e-07 m^3 over the fit window t = 0 .. 0.2 s, 50 % (less than 90 %) of --Q 4e-06 m^3/s over it (series.csv injected_volume): q = 0.1 m/s is --Q's, the delivered rate 2e-06 m^3/s gives q = 0.05 m/s" sq.err \
   && grep -qF "0.1 m/s from --Q (the delivered rate: 0.05 m/s);" sq.txt \
   || { cat sq.err sq.txt; fail "--Q above what the run delivered: no warning, or no delivered q"; }
+# (--Q at the delivered rate: the sources still fell short of what they were asked for)
+"$PFSPH" analyze front vshort --sections 4 --Q 2e-6 > sq2.txt 2> sq2.err || { cat sq2.err; fail "vshort --Q 2e-6: exit $?"; }
+grep -qF "warning: the sources delivered 4e-07 of the 8e-07 m^3 they were requested over the fit window t = 0 .. 0.2 s (50 %, less than 90 %; series.csv injected_volume, requested_volume)" sq2.err \
+  && ! grep -qF "of --Q" sq2.err || { cat sq2.err; fail "--Q 2e-6: the sources' own shortfall should be warned of, not --Q's"; }
 "$PFSPH" analyze front v95 --sections 4 --json v95.json > v95.txt 2> v95.err
 [[ ! -s v95.err ]] || { cat v95.err; fail "95 % delivered: unexpected warning"; }
 $PY - <<'PY' || exit 1

@@ -643,6 +643,14 @@ int analyze_front(const FrontCli& c) {
       r.q = q_delivered;
       r.q_over_Ks_cos_phi = r.q / (r.K_s * o.cos_phi);
     }
+    // (--Q: the sources may also have fallen short of their own schedule, whatever --Q says)
+    if (given && requested_window > 0 && injected_window < 0.9 * requested_window)
+      warnings.add(fmt::format("the sources delivered {:.4g} of the {:.4g} m^3 they were requested over the fit window "
+                               "t = {:.6g} .. {:.6g} s ({} %, less than 90 %; series.csv injected_volume, "
+                               "requested_volume): a --Q taken from the case's Q is more than the fracture was fed "
+                               "(the delivered rate: {:.4g} m^3/s)",
+                               injected_window, requested_window, r.t0, r.t1,
+                               percent_text(100 * injected_window / requested_window, 90), Q_delivered));
     if (delivered_share < 0.9)
       warnings.add(
           given ? fmt::format("the sources delivered {:.4g} m^3 over the fit window t = {:.6g} .. {:.6g} s, {} % (less "
@@ -796,7 +804,7 @@ int analyze_front(const FrontCli& c) {
               {"arrival", jn(r.arrival)}, {"arrived_at_first", r.arrived_at_first},
               {"aperture", o.aperture}, {"Q", o.Q > 0 ? nlohmann::json(o.Q) : nlohmann::json()},  // (null: none given or found)
               {"aperture_from", b_from}, {"Q_from", Q_from},
-              {"origin_from", origin_from}, {"inflow_face", jn(inflow_face)}, {"q", jn(r.q)}, {"q_from", r.q > 0 ? json(q_from_delivered ? "delivered" : "Q") : json()},
+              {"origin_from", origin_from}, {"inflow_face", jn(inflow_face)}, {"q", jn(r.q)}, {"q_from", o.aperture > 0 && o.Q > 0 ? json(q_from_delivered ? "delivered" : "Q") : json()},
               {"q_nominal", jn(std::isfinite(q_nominal) ? q_nominal : r.q)}, {"q_delivered", jn(q_delivered)},
               {"Q_delivered", jn(Q_delivered)}, {"delivered_share", jn(delivered_share)}, {"d_q", d_q}, {"d_q_from", d_from}, {"v_norm", jn(r.v_norm)},
               {"K_s", jn(r.K_s)}, {"q_over_Ks_cos_phi", jn(r.q_over_Ks_cos_phi)}, {"cos_phi", o.cos_phi},
