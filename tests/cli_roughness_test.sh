@@ -30,6 +30,28 @@ assert abs(up["zeta"] - lo["zeta"]) < 1e-9, (up["zeta"], lo["zeta"])  # mated wa
 assert abs(up["mean"] - lo["mean"] - 2.2e-3) < 1e-9, (up["mean"], lo["mean"])
 PY
 
+# A snapshot's export holds its fluid too (type "fluid", off the lattice): without --type the
+# fluid is left out, saying so, and the walls measure as before.
+python3 - <<'PY' || fail "walls+fluid.csv not written"
+import random
+random.seed(3)
+lines = open("walls.csv").read().splitlines()
+header = next(i for i, l in enumerate(lines) if l.startswith("x,"))
+cols = lines[header].split(",")
+rows = [l.split(",") for l in lines[header + 1:]]
+x0 = min(float(r[0]) for r in rows); x1 = max(float(r[0]) for r in rows)
+for k in range(500):
+    r = ["0"] * len(cols)
+    r[0], r[1], r[2] = (repr(random.uniform(x0, x1)), repr(random.uniform(1e-3, 2e-3)), repr(random.uniform(1e-3, 1.2e-3)))
+    r[cols.index("type")] = "fluid"
+    lines.append(",".join(r))
+open("walls-fluid.csv", "w").write("\n".join(lines) + "\n")
+PY
+"$PFSPH" analyze roughness walls-fluid.csv --normal z --json mixed.json > mixed.log 2> mixed.err || fail "roughness of walls + fluid exited $?: $(cat mixed.err)"
+grep -q "left out its 500 fluid particles (type fluid)" mixed.err || fail "no note of the fluid left out: $(cat mixed.err)"
+python3 -c "import json; a, b = json.load(open('mixed.json')), json.load(open('lower.json')); assert a['zeta'] == b['zeta'] and a['dx'] == b['dx'], (a, b)" ||
+  fail "walls + fluid measure otherwise than the walls: $(cat mixed.log)"
+
 # The walls' heights lie along z: the default --normal y leaves columns empty, and the message
 # names the normal that covers them.
 set +e

@@ -23,13 +23,31 @@ namespace pfsph::cli {
 int analyze_roughness_cli(const RoughnessCli& c) {
   const ParticleFileData d = read_particle_file(c.file, c.format, "give --format lammps, csv or xyz");
   std::vector<double> x, y, z;
+  // Without --type, a snapshot's fluid (`pfsph export` names its type "fluid") is left out:
+  // its particles are off the lattice and no part of the surface.
+  auto is_fluid = [&](std::uint32_t t) { return d.labels[t] == "fluid" || d.names[t] == "fluid"; };
+  std::size_t fluid_left_out = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
     if (!c.type.empty()) {
       if (!d.has_types()) throw std::runtime_error(c.file + ": --type given, but the file has no types");
       const std::uint32_t t = d.type[i];
       if (d.labels[t] != c.type && d.names[t] != c.type) continue;
+    } else if (d.has_types() && is_fluid(d.type[i])) {
+      ++fluid_left_out;
+      continue;
     }
     x.push_back(d.x[i]), y.push_back(d.y[i]), z.push_back(d.z[i]);
+  }
+  if (fluid_left_out > 0)
+    std::fprintf(stderr, "pfsph: %s: left out its %zu fluid particles (type fluid): the surface is the solids' "
+                 "(--type picks one type)\n", c.file.c_str(), fluid_left_out);
+  // (the types the file holds, for a hint where the particles make no height field)
+  std::string types_hint;
+  if (c.type.empty() && d.has_types() && d.labels.size() > 1) {
+    std::string list;
+    for (std::size_t t = 0; t < d.labels.size(); ++t)
+      list += (list.empty() ? "" : ", ") + (d.names[t].empty() ? d.labels[t] : d.names[t]);
+    types_hint = fmt::format(" (the file holds the types {}: --type TYPE measures one of them alone)", list);
   }
   if (x.empty()) throw std::runtime_error(c.file + ": no particles" + (c.type.empty() ? "" : " of type " + c.type));
   const int axis = c.normal == "x" ? 0 : c.normal == "y" ? 1 : 2;
@@ -42,7 +60,7 @@ int analyze_roughness_cli(const RoughnessCli& c) {
       for (std::size_t i = 1; i < s.size(); ++i)
         if (s[i] - s[i - 1] > 1e-12) dx = std::min(dx, s[i] - s[i - 1]);
     }
-    if (!std::isfinite(dx)) throw std::runtime_error(c.file + ": cannot infer dx; give --dx");
+    if (!std::isfinite(dx)) throw std::runtime_error(c.file + ": cannot infer dx; give --dx" + types_hint);
   }
   check_outputs({{"--json", c.json}}, {{"particle file", c.file}});
   HeightField f;
@@ -67,7 +85,7 @@ int analyze_roughness_cli(const RoughnessCli& c) {
                           : along + ", but with " + hint + " every column holds a particle: the surface's normal may "
                                                            "be that axis";
     }
-    throw std::runtime_error(c.file + ": " + e.what() + hint);
+    throw std::runtime_error(c.file + ": " + e.what() + hint + types_hint);
   }
   RoughnessOptions o;
   o.periodic = !c.no_periodic;
