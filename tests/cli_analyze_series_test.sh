@@ -197,6 +197,11 @@ if what == "front":
     if len(fr) != 5 or list(fr[0].keys())[-1] != "z_4": fail("fronts.csv: expected 5 rows and columns up to z_4")
     near(float(fr[-1]["front_max"]), 0.08, 1e-9, "front_max at 0.2 s")
     if len(j["series"]) != 5: fail("json series length")
+    # sections holding 5 particles or more 12.5-37.5 mm below the inlet (the middle half of
+    # the 50 mm to the plane), each a 5-wide column down to its front v t
+    wet = [s["wet_fraction"] for s in j["series"]]
+    if wet != [0.0, 0.5, 0.75, 1.0, 1.0]: fail(f"wet_fraction per snapshot: {wet}")
+    if [float(r["wet_fraction"]) for r in fr] != wet: fail("fronts.csv's wet_fraction differs from the JSON's")
 elif what == "sliding":
     j = json.load(open("sliding.json"))
     near(j["alpha_deg"], 30.0, 1e-9, "alpha from the surface's inclination")
@@ -230,6 +235,8 @@ step "analyze front: known section speeds"
   || { cat front.txt; fail "analyze front exited with $?"; }
 grep -q "v_mean (Eq. 5.25): 0.25 m/s" front.txt || { cat front.txt; fail "summary lacks v_mean = 0.25"; }
 grep -q "arrival at y = -0.0505 m" front.txt || { cat front.txt; fail "summary lacks the arrival line"; }
+grep -q "wetted sections at t = 0.2 s: 1 of the 4 (5 or more fluid particles between 0.0125 and 0.0375 m from the inlet" front.txt ||
+  { cat front.txt; fail "summary lacks the wetted sections"; }
 [[ -f tips.csv ]] || fail "tips.csv missing"
 $PY check.py front
 
@@ -242,7 +249,7 @@ grep -q "q/(K_s cos phi) = 3.058 (>= 1: stable, flat front expected, Eq. 5.22)" 
 
 step "analyze front: the fit window and the pvd path"
 "$PFSPH" analyze front fracture/snapshots.pvd --sections 4 --from 0.1 --no-plane --json w.json > /dev/null
-$PY -c "import json,sys; j=json.load(open('w.json')); sys.exit(0 if j['n_window']==3 and abs(j['v_mean']-0.25)<1e-6 and j['arrival'] is None else 1)" \
+$PY -c "import json,sys; j=json.load(open('w.json')); sys.exit(0 if j['n_window']==3 and abs(j['v_mean']-0.25)<1e-6 and j['arrival'] is None and all(s['wet_fraction'] is None for s in j['series']) else 1)" \
   || fail "window [0.1, end] should hold 3 snapshots with v_mean 0.25 and no arrival"
 
 step "analyze sliding: rigid droplet on a 30-degree surface"

@@ -727,6 +727,15 @@ int analyze_front(const FrontCli& c) {
                   r.plane_distance, r.arrival, r.arrived_at_first ? " (already there in the first snapshot)" : "");
     else
       std::printf("arrival at %s = %.6g m (%.6g m from the inlet): not reached\n", ax, plane, r.plane_distance);
+    // (the last window snapshot's: the flow as established)
+    const FrontSample* last = nullptr;
+    for (const FrontSample& s : r.samples)
+      if (s.time >= r.t0 && s.time <= r.t1) last = &s;
+    if (last && std::isfinite(last->wet_fraction))
+      std::printf("wetted sections at t = %.6g s: %.3g of the %d (%zu or more fluid particles between %.3g and %.3g m "
+                  "from the inlet, the middle half of the way to the plane)\n",
+                  last->time, last->wet_fraction, o.sections, o.wet_min_particles, 0.25 * r.plane_distance,
+                  0.75 * r.plane_distance);
   }
   if (o.aperture > 0 || !q_note.empty()) {
     std::string in = o.aperture > 0 ? fmt::format("b = {:g} m (from {})", o.aperture, b_from) : "no b (--aperture)";
@@ -773,11 +782,11 @@ int analyze_front(const FrontCli& c) {
     write_file_atomic(c.csv, t);
   }
   if (!c.fronts_csv.empty()) {
-    std::string t = "time,front_max,n_fluid,n_counted";
+    std::string t = "time,front_max,n_fluid,n_counted,wet_fraction";
     for (int k = 1; k <= o.sections; ++k) t += fmt::format(",z_{}", k);
     t += "\n";
     for (const FrontSample& s : r.samples) {
-      t += fmt::format("{},{},{},{}", num(s.time), num(s.front_max), s.n_fluid, s.n_counted);
+      t += fmt::format("{},{},{},{},{}", num(s.time), num(s.front_max), s.n_fluid, s.n_counted, num(s.wet_fraction));
       for (double z : s.front) t += "," + num(z);
       t += "\n";
     }
@@ -824,7 +833,8 @@ int analyze_front(const FrontCli& c) {
     for (const FrontSample& s : r.samples) {
       json z = json::array();
       for (double v : s.front) z.push_back(jn(v));
-      j["series"].push_back({{"time", s.time}, {"front_max", jn(s.front_max)}, {"front", z}});
+      j["series"].push_back({{"time", s.time}, {"front_max", jn(s.front_max)}, {"front", z},
+                             {"wet_fraction", jn(s.wet_fraction)}});
     }
     j["tips"] = json::array();
     for (const Fingertip& f : r.tips)

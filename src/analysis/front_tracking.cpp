@@ -175,6 +175,8 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
   fs.front.assign(std::size_t(o.sections), nan);
   const double width = o.width_hi - o.width_lo;
   const int n = o.sections;
+  const double to_plane = std::isfinite(o.plane) ? o.flow.sign * (o.plane - o.origin) : nan;
+  std::vector<std::size_t> in_band(std::size_t(n), 0);  // (per section: particles in the middle half)
   for (std::size_t i = 0; i < fluid.size(); ++i) {
     const double w = fluid[i][o.width_axis];
     if (!(w >= o.width_lo && w <= o.width_hi)) continue;
@@ -186,7 +188,13 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
     const double s = o.flow.sign * (coordinate(fluid[i]) - o.origin);
     double& z = fs.front[std::size_t(k)];
     if (std::isnan(z) || s > z) z = s;
+    if (s >= 0.25 * to_plane && s <= 0.75 * to_plane) ++in_band[std::size_t(k)];
     ++fs.n_counted;
+  }
+  if (to_plane > 0) {
+    std::size_t wet = 0;
+    for (std::size_t m : in_band) wet += m >= o.wet_min_particles ? 1 : 0;
+    fs.wet_fraction = double(wet) / double(n);
   }
   for (double z : fs.front)
     if (!std::isnan(z) && (std::isnan(fs.front_max) || z > fs.front_max)) fs.front_max = z;

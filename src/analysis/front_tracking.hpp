@@ -95,6 +95,9 @@ struct FrontOptions {
   std::vector<std::pair<Vec3, Vec3>> sources;
   double dx = 0;                  // particle spacing, m (fingertip length offset)
   std::size_t tip_min_particles = 8;
+  // A section holds water (FrontSample::wet_fraction) with at least this many fluid particles
+  // between 25 % and 75 % of the way from the inlet to the plane.
+  std::size_t wet_min_particles = 5;
   // Fracture numbers (Eq. 5.22, 5.23, 5.26, 5.27); used where > 0.
   double aperture = 0;            // b, m
   double Q = 0;                   // injection rate, m^3/s
@@ -108,6 +111,10 @@ struct FrontSample {
   double front_max = FrontOptions::nan;  // largest z over all sections (NaN if all dry)
   std::size_t n_fluid = 0;        // fluid particles given
   std::size_t n_counted = 0;      // of which inside the width range and not filtered out
+  // Share of the sections holding water (wet_min_particles or more) in the middle half of the
+  // way to the plane, away from the inlet's film and the outlet's pool: Chapter 5.3.1's "about
+  // 50 % of the fracture is saturated" at the unstable flux. NaN without a plane.
+  double wet_fraction = FrontOptions::nan;
 };
 
 struct SectionStats {
