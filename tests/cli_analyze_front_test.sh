@@ -172,6 +172,15 @@ def write_series(out, share):
 write_run("vshort", vframes, vcase); write_series("vshort", 0.5)
 write_run("v95", vframes, vcase); write_series("v95", 0.95)
 write_run("vwide", vframes, dict(vcase, inflow=[dict(vin, lo=[-0.01, -6e-3, -1e-3], hi=[0.03, -2e-3, 3e-3])]))
+# a Q schedule (0 at t = 0 rising to 4e-6 m^3/s at 0.1 s, then constant) with its series: all of
+# it delivered; over 0 .. 0.2 s 6e-7 m^3, a mean of 3e-6 m^3/s
+write_run("vsched2", vframes, dict(vcase, inflow=[dict(vin, schedule=[[0.0, 0.0], [0.1, 4e-6]])]))
+rows = ["time,step,injected_volume,requested_volume"]
+for k in range(9):
+    t = 0.025 * k
+    v = 2e-5 * t * t if t < 0.1 else 2e-7 + 4e-6 * (t - 0.1)
+    rows.append(f"{t!r},{k},{v!r},{v!r}")
+open(os.path.join("vsched2", "series.csv"), "w").write("\n".join(rows) + "\n")
 PY
 $PY make_runs.py
 
@@ -310,9 +319,19 @@ PY
 grep -q "from the inlet at y = -0.006 m (--origin)" vo.txt && ! grep -q "^inlet:" vo.txt \
   || { cat vo.txt; fail "--origin: the summary should say so, with no inflow note"; }
 "$PFSPH" analyze front vsched --sections 4 --json vs.json > vs.txt 2> vs.err
-grep -q "no q: inflow 'feed' has a Q schedule (its rate changes in time): pass --Q" vs.txt || { cat vs.txt; fail "schedule: no --Q hint"; }
+grep -q "no q: inflow 'feed' has a Q schedule (its rate changes in time) and series.csv gives no requested volume over the window: pass --Q" vs.txt || { cat vs.txt; fail "schedule: no --Q hint"; }
 python3 -c "import json, sys; j = json.load(open('vs.json')); sys.exit(0 if j['Q'] is None and j['q'] is None else 1)" ||
   fail "no Q: the JSON's Q is not null: $(grep '"Q"' vs.json)"
+# (with series.csv: Q is the schedule's mean over the fit window, q that of the rate delivered)
+"$PFSPH" analyze front vsched2 --sections 4 --json vs2.json > vs2.txt 2> vs2.err || { cat vs2.err; fail "vsched2: exit $?"; }
+grep -qF "Q = 3e-06 m^3/s (from inflow 'feed' in run.json, its Q schedule's mean over the fit window)" vs2.txt &&
+  ! grep -q "no q" vs2.txt || { cat vs2.txt; fail "a Q schedule with its series: Q should be the mean over the window"; }
+python3 -c "
+import json, sys
+j = json.load(open('vs2.json'))
+sys.exit(0 if abs(j['Q'] - 3e-6) < 1e-15 and abs(j['q'] - 3e-6 / (2e-3 * 0.02)) < 1e-12 and abs(j['delivered_share'] - 1) < 1e-12 else 1)" ||
+  fail "vsched2: Q, q or delivered_share: $(grep -E '\"(Q|q|delivered_share)\"' vs2.json)"
+[[ ! -s vs2.err ]] || { cat vs2.err; fail "vsched2: unexpected warning"; }
 "$PFSPH" analyze front vtwo --sections 4 > vt.txt 2> vt.err
 grep -q "no q: the run has 2 inflows: pass --Q" vt.txt || { cat vt.txt; fail "two inflows: no --Q hint"; }
 "$PFSPH" analyze front vertical --sections 4 --aperture 2 --Q 1e-6 --json va.json > va.txt 2> va.err

@@ -426,6 +426,7 @@ int analyze_front(const FrontCli& c) {
   // The fracture numbers' inputs: b, given or the run's one fracture's; Q, given or the run's
   // one inflow's constant rate.
   std::string b_from, Q_from, q_note;
+  std::string schedule_inflow;  // the run's one inflow, whose Q varies in time (q from its mean over the window)
   if (std::isfinite(c.aperture)) {
     o.aperture = c.aperture;
     b_from = "--aperture";
@@ -510,8 +511,10 @@ int analyze_front(const FrontCli& c) {
     } else if (constant) {
       q_note = fmt::format("no q: inflow '{}' has Q = 0; pass --Q", in.name);
     } else {
-      q_note = fmt::format("no q: inflow '{}' has a Q schedule (its rate changes in time): pass --Q, the rate "
-                           "over the fit window", in.name);
+      // (replaced by the schedule's mean over the fit window where series.csv has it, below)
+      schedule_inflow = in.name;
+      q_note = fmt::format("no q: inflow '{}' has a Q schedule (its rate changes in time) and series.csv gives no "
+                           "requested volume over the window: pass --Q, the rate over the fit window", in.name);
     }
   } else if (inflows.size() > 1) {
     q_note = fmt::format("no q: the run has {} inflows: pass --Q, the rate into the fracture", inflows.size());
@@ -595,6 +598,45 @@ int analyze_front(const FrontCli& c) {
                              "front from the noise of one snapshot; widen the window (--from, --to) to 3 snapshots or "
                              "more ({})",
                              r.t0, r.t1, r.n_window, r.s_rel, run_times_text(run)));
+  // The injected and requested volumes over the fit window (series.csv's injected_volume and
+  // requested_volume, all inflows together, interpolated at the window's ends); false where
+  // the series lacks them or does not cover the window.
+  const fs::path series_path = fs::path(run.dir.empty() ? "." : run.dir) / "series.csv";
+  double injected_window = NAN, requested_window = NAN;
+  auto window_volumes = [&]() {
+    if (!(r.t1 > r.t0) || !fs::exists(series_path)) return false;
+    try {
+      const SeriesTable t = read_series(series_path.string());
+      if (t.column("time") < 0 || t.column("injected_volume") < 0 || t.column("requested_volume") < 0 ||
+          t.rows.empty())
+        return false;
+      const std::vector<double> tt = t.values("time"), inj = t.values("injected_volume"),
+                                req = t.values("requested_volume");
+      auto at = [&](const std::vector<double>& v, double x) {
+        const std::size_t k = std::size_t(std::upper_bound(tt.begin(), tt.end(), x) - tt.begin());
+        if (k == 0) return v.front();
+        if (k >= tt.size()) return v.back();
+        const double f = (x - tt[k - 1]) / (tt[k] - tt[k - 1]);
+        return v[k - 1] + f * (v[k] - v[k - 1]);
+      };
+      const double tol = 1e-9 * std::max(std::abs(r.t0), std::abs(r.t1));
+      if (!(tt.front() <= r.t0 + tol && tt.back() >= r.t1 - tol)) return false;
+      injected_window = at(inj, r.t1) - at(inj, r.t0);
+      requested_window = at(req, r.t1) - at(req, r.t0);
+      return true;
+    } catch (const std::exception& e) {
+      warnings.add(fmt::format("{}: no delivered rate: {}", series_path.string(), e.what()));
+      return false;
+    }
+  };
+  const bool have_volumes = o.aperture > 0 && (o.Q > 0 || !schedule_inflow.empty()) && window_volumes();
+  // A Q schedule: Q is its mean over the fit window (the requested volume over it), and q,
+  // below, the delivered rate's as for a constant Q.
+  if (!schedule_inflow.empty() && have_volumes && requested_window > 0) {
+    o.Q = requested_window / (r.t1 - r.t0);
+    Q_from = fmt::format("inflow '{}' in run.json, its Q schedule's mean over the fit window", schedule_inflow);
+    q_note.clear();
+  }
   if (o.aperture > 0 && o.Q > 0) {
     r.q = o.Q / (o.aperture * d_q);  // Eq. 5.26, d the width fed
     r.q_over_Ks_cos_phi = r.q / (r.K_s * o.cos_phi);  // Eq. 5.22
@@ -605,34 +647,8 @@ int analyze_front(const FrontCli& c) {
   // the delivered rate's; with --Q it stays --Q's. Either way a share below 90 % (as
   // `analyze infiltration` warns) is warned of, and the other q printed beside.
   double Q_delivered = NAN, delivered_share = NAN, q_nominal = NAN, q_delivered = NAN;
-  double injected_window = NAN, requested_window = NAN;
   bool q_from_delivered = false;
-  const fs::path series_path = fs::path(run.dir.empty() ? "." : run.dir) / "series.csv";
-  if (o.aperture > 0 && o.Q > 0 && r.t1 > r.t0 && fs::exists(series_path)) {
-    try {
-      const SeriesTable t = read_series(series_path.string());
-      if (t.column("time") >= 0 && t.column("injected_volume") >= 0 && t.column("requested_volume") >= 0 &&
-          !t.rows.empty()) {
-        const std::vector<double> tt = t.values("time"), inj = t.values("injected_volume"),
-                                  req = t.values("requested_volume");
-        auto at = [&](const std::vector<double>& v, double x) {
-          const std::size_t k = std::size_t(std::upper_bound(tt.begin(), tt.end(), x) - tt.begin());
-          if (k == 0) return v.front();
-          if (k >= tt.size()) return v.back();
-          const double f = (x - tt[k - 1]) / (tt[k] - tt[k - 1]);
-          return v[k - 1] + f * (v[k] - v[k - 1]);
-        };
-        const double tol = 1e-9 * std::max(std::abs(r.t0), std::abs(r.t1));
-        if (tt.front() <= r.t0 + tol && tt.back() >= r.t1 - tol) {
-          injected_window = at(inj, r.t1) - at(inj, r.t0);
-          requested_window = at(req, r.t1) - at(req, r.t0);
-          Q_delivered = injected_window / (r.t1 - r.t0);
-        }
-      }
-    } catch (const std::exception& e) {
-      warnings.add(fmt::format("{}: no delivered rate: {}", series_path.string(), e.what()));
-    }
-  }
+  if (have_volumes && o.Q > 0) Q_delivered = injected_window / (r.t1 - r.t0);
   if (std::isfinite(Q_delivered)) {
     q_nominal = r.q;
     q_delivered = Q_delivered / (o.aperture * d_q);
@@ -663,7 +679,7 @@ int analyze_front(const FrontCli& c) {
                               "{:.6g} s ({} %, less than 90 %; series.csv injected_volume, requested_volume): q = "
                               "{:.4g} m/s is the delivered rate's, {:.4g} m^3/s; the requested Q = {:g} m^3/s would "
                               "give {:.4g} m/s (run.json's warnings say why the source fell short)",
-                              Q_from.substr(0, Q_from.size() - std::string(" in run.json").size()), injected_window,
+                              Q_from.substr(0, Q_from.find(" in run.json")), injected_window,
                               requested_window, r.t0, r.t1, percent_text(100 * delivered_share, 90), r.q,
                               Q_delivered, o.Q, q_nominal));
   }
