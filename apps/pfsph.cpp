@@ -197,8 +197,8 @@ int main(int argc, char** argv) {
   sl->add_option("--json", sc.json, "write everything as JSON");
 
   RoughnessCli rc;
-  auto* ro_cmd = analyze->add_subcommand("roughness", "Hurst exponent of a surface in a particle file (spec §6)");
-  ro_cmd->add_option("file", rc.file, "particle file (pfsph export: .csv, .xyz, LAMMPS .data)")->required();
+  auto* ro_cmd = analyze->add_subcommand("roughness", "Hurst exponent of a surface in a particle file or a snapshot (spec §6)");
+  ro_cmd->add_option("file", rc.file, "particle file (pfsph export: .csv, .xyz, LAMMPS .data) or a run's snapshot (.vtu: its solids)")->required();
   ro_cmd->add_option("--format", rc.format, "lammps, csv, xyz or auto (default: by extension)")
       ->check(CLI::IsMember({"auto", "lammps", "csv", "xyz"}));
   ro_cmd->add_option("--normal", rc.normal, "axis of the heights (default y)")->check(CLI::IsMember({"x", "y", "z"}));

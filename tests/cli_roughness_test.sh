@@ -52,6 +52,16 @@ grep -q "left out its 500 fluid particles (type fluid)" mixed.err || fail "no no
 python3 -c "import json; a, b = json.load(open('mixed.json')), json.load(open('lower.json')); assert a['zeta'] == b['zeta'] and a['dx'] == b['dx'], (a, b)" ||
   fail "walls + fluid measure otherwise than the walls: $(cat mixed.log)"
 
+# A run's snapshot (.vtu): its solids are the surface, measured as the exported walls.
+"$PFSPH" run "$CASE" --out hs --threads 1 --quiet --set time.max_steps=1 2> hs.err || fail "run of the walls exited $?: $(cat hs.err)"
+"$PFSPH" analyze roughness hs/snapshots/snap_000000.vtu --normal z --json vtu.json > vtu.log 2> vtu.err || fail "roughness of a .vtu exited $?: $(cat vtu.err)"
+python3 -c "import json; a, b = json.load(open('vtu.json')), json.load(open('lower.json')); assert a['zeta'] == b['zeta'] and a['nx'] == b['nx'], (a, b)" ||
+  fail "the snapshot's walls measure otherwise than the exported ones: $(cat vtu.log)"
+set +e
+"$PFSPH" analyze roughness hs/snapshots/snap_000000.vtu --normal z --type rock > vtu-type.log 2> vtu-type.err; rc=$?
+set -e
+[[ $rc == 2 ]] && grep -q "of a snapshot the solid particles are taken" vtu-type.err || fail "--type on a .vtu: exit $rc, $(cat vtu-type.err)"
+
 # The walls' heights lie along z: the default --normal y leaves columns empty, and the message
 # names the normal that covers them.
 set +e

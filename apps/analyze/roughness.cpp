@@ -2,6 +2,7 @@
 #include "analyze/commands.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include "analyze/outputs.hpp"
 #include "io/atomic_file.hpp"
 #include "io/particle_files.hpp"
+#include "io/vtk.hpp"
 
 namespace fs = std::filesystem;
 
@@ -20,9 +22,27 @@ namespace pfsph::cli {
 
 // ---- analyze roughness: the Hurst exponent of a surface in a particle file ------------------
 
+static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, std::vector<double>& y,
+                               std::vector<double>& z, const std::string& types_hint);
+
 int analyze_roughness_cli(const RoughnessCli& c) {
-  const ParticleFileData d = read_particle_file(c.file, c.format, "give --format lammps, csv or xyz");
   std::vector<double> x, y, z;
+  std::string ext = fs::path(c.file).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+  if (ext == ".vtu" && (c.format.empty() || c.format == "auto")) {
+    // A run's snapshot: its solid particles (type 1) are the surface.
+    if (!c.type.empty())
+      throw std::runtime_error(c.file + ": --type picks a type of a particle file; of a snapshot the solid "
+                               "particles are taken (pfsph export --body, or its CSV, picks one body's)");
+    const Snapshot snap = read_vtu(c.file);
+    for (std::size_t i = 0; i < snap.position.size(); ++i)
+      if (snap.type[i] == 1) x.push_back(snap.position[i].x), y.push_back(snap.position[i].y), z.push_back(snap.position[i].z);
+    if (x.empty())
+      throw std::runtime_error(c.file + ": no solid particles in the snapshot (with output.solids_every_snapshot = "
+                               "false only a run's first snapshot, snap_000000.vtu, holds the inert solids)");
+    return roughness_of_points(c, x, y, z, "");
+  }
+  const ParticleFileData d = read_particle_file(c.file, c.format, "give --format lammps, csv or xyz");
   // Without --type, a snapshot's fluid (`pfsph export` names its type "fluid") is left out:
   // its particles are off the lattice and no part of the surface.
   auto is_fluid = [&](std::uint32_t t) { return d.labels[t] == "fluid" || d.names[t] == "fluid"; };
@@ -49,6 +69,12 @@ int analyze_roughness_cli(const RoughnessCli& c) {
       list += (list.empty() ? "" : ", ") + (d.names[t].empty() ? d.labels[t] : d.names[t]);
     types_hint = fmt::format(" (the file holds the types {}: --type TYPE measures one of them alone)", list);
   }
+  return roughness_of_points(c, x, y, z, types_hint);
+}
+
+// The height field of these points and its Hurst exponent (the command's output).
+static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, std::vector<double>& y,
+                               std::vector<double>& z, const std::string& types_hint) {
   if (x.empty()) throw std::runtime_error(c.file + ": no particles" + (c.type.empty() ? "" : " of type " + c.type));
   const int axis = c.normal == "x" ? 0 : c.normal == "y" ? 1 : 2;
   double dx = c.dx;
