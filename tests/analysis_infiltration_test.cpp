@@ -150,3 +150,21 @@ TEST(AnalysisInfiltration, OutflowRatioAndArrival) {
   // No outflow at all: no arrival.
   EXPECT_TRUE(std::isnan(outflow_series(t, req, inj, zero, zero, zero, drift).arrival));
 }
+
+TEST(AnalysisInfiltration, PeriodicPlanWrapsParticlesJustOutsideTheDomain) {
+  // A run holds a particle up to a skin's drift outside a periodic domain between neighbour
+  // rebuilds: on a periodic plan it is over the plan (its image), not beside it.
+  int depth[16];
+  for (int& d : depth) d = 1;
+  Block b = make_block(depth, 1);
+  b.add({4.05, 1.5, 0.5}, true, false, 1.0f, 1.0f);   // past x = 4 by 0.05
+  b.add({1.5, 1.5, -0.02}, true, false, 1.0f, 1.0f);  // below z = 0 by 0.02
+  const InfiltrationSample open = measure_infiltration(b.frame(0), options());
+  EXPECT_DOUBLE_EQ(open.water_above_outside, 2.0);  // (a closed plan: beside it)
+  InfiltrationOptions o = options();
+  o.lateral_period[0] = o.lateral_period[1] = 4.0;
+  const InfiltrationSample s = measure_infiltration(b.frame(0), o);
+  EXPECT_DOUBLE_EQ(s.water_above_outside, 0.0);
+  EXPECT_DOUBLE_EQ(s.water_above, 18.0);
+  EXPECT_DOUBLE_EQ(s.level_max, 2.0);
+}

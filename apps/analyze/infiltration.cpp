@@ -93,6 +93,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
           const double dlo = periodic ? case_domain(run, "lo")[lat[a]] : 0, dhi = periodic ? case_domain(run, "hi")[lat[a]] : 0;
           o.lateral_lo[a] = c.lat_lo.size() == 2 ? c.lat_lo[a] : periodic ? dlo : lo[a] - 0.5 * o.dx;
           o.lateral_hi[a] = c.lat_hi.size() == 2 ? c.lat_hi[a] : periodic ? dhi : hi[a] + 0.5 * o.dx;
+          if (periodic) o.lateral_period[a] = dhi - dlo, o.lateral_face[a] = dlo;
         }
         // The depth's columns (one per dx x dx of the plan) are arrays: a plan of metres at a
         // dx of 1e-4 m would be 1e10 of them (std::bad_alloc).

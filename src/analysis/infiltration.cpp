@@ -38,11 +38,16 @@ InfiltrationSample measure_infiltration(const InfiltrationFrame& f, const Infilt
   const std::size_t nc1 = std::max<std::size_t>(1, std::size_t(std::ceil((o.lateral_hi[1] - o.lateral_lo[1]) / o.dx - 1e-9)));
   std::vector<double> column_depth(nc0 * nc1, 0.0);
   std::vector<std::uint8_t> column_porous(nc0 * nc1, 0);
+  auto wrapped = [&](const Vec3& r, int k) {
+    const double x = r[lat[k]], L = o.lateral_period[k];
+    return L > 0 ? x - L * std::floor((x - o.lateral_face[k]) / L) : x;
+  };
   auto column = [&](const Vec3& r, std::size_t& c) {
     // (in the plan [lo, hi) itself: its last columns may reach past hi when it is no whole
     // number of dx wide)
-    if (!(r[lat[0]] < o.lateral_hi[0] && r[lat[1]] < o.lateral_hi[1])) return false;
-    const double u = (r[lat[0]] - o.lateral_lo[0]) / o.dx, v = (r[lat[1]] - o.lateral_lo[1]) / o.dx;
+    const double p0 = wrapped(r, 0), p1 = wrapped(r, 1);
+    if (!(p0 < o.lateral_hi[0] && p1 < o.lateral_hi[1])) return false;
+    const double u = (p0 - o.lateral_lo[0]) / o.dx, v = (p1 - o.lateral_lo[1]) / o.dx;
     if (!(u >= 0 && v >= 0)) return false;
     const std::size_t a = std::size_t(u), b = std::size_t(v);
     if (a >= nc0 || b >= nc1) return false;

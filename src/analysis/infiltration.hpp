@@ -41,6 +41,10 @@ struct InfiltrationOptions {
   // Plan extent across the depth axis (the two other axes in increasing order): columns and
   // the area A of the water level. Required.
   double lateral_lo[2] = {nan, nan}, lateral_hi[2] = {nan, nan};
+  // A periodic lateral axis: its period (> 0) and lower face. Particles are wrapped into
+  // [face, face + period) first: between neighbour rebuilds a run holds them up to a skin's
+  // drift outside the domain (README, the snapshots). 0: not periodic.
+  double lateral_period[2] = {0, 0}, lateral_face[2] = {0, 0};
 };
 
 // One snapshot's particles as the analysis needs them.
