@@ -185,5 +185,10 @@ expect_rc 0 caught-up "$PFSPH" run "$CASE" --out caught-up "${COMMON[@]}" \
 err_has caught-up "inflow 'top' found too few free sites on" \
   "steps: it caught up later: injected 5e-11 of 5e-11 m^3 requested by the end (see run.json)"
 err_lacks caught-up "% short"
+# (in batches of 64: the 36 particles' water left over is less than a batch, not yet due)
+expect_rc 0 caught-up-batch "$PFSPH" run "$CASE" --out caught-up-batch "${COMMON[@]}" --set inflow.top.batch=64 \
+  --set 'inflow.top.schedule=[[0.0, 0.0], [2.0e-5, 0.0], [2.5e-5, 1.0e-5], [3.0e-5, 0.0]]'
+err_has caught-up-batch "it caught up later: injected 4.55e-11 of 5e-11 m^3 requested by the end (the 4.5e-12 m^3 left is" \
+  "less than one batch of 8e-12 m^3, not yet due: a source places whole batches)"
 
 echo "PASS: cli_inflow"

@@ -821,8 +821,13 @@ class Run {
         const double deficit = r.requested_volume - r.injected_volume;
         const std::string how =
             deficit < r.batch_volume * (1.0 - 1e-9)
-                ? fmt::format("it caught up later: injected {:.6g} of {:.6g} m^3 requested by the end",
-                              r.injected_volume, r.requested_volume)
+                ? fmt::format("it caught up later: injected {:.6g} of {:.6g} m^3 requested by the end{}",
+                              r.injected_volume, r.requested_volume,
+                              deficit > 1e-9 * r.requested_volume
+                                  ? fmt::format(" (the {:.3g} m^3 left is less than one batch of {:.3g} m^3, not yet "
+                                                "due: a source places whole batches)",
+                                                deficit, r.batch_volume)
+                                  : std::string())
                 : fmt::format("injected {:.6g} of {:.6g} m^3 requested, {:.3g} % short", r.injected_volume,
                               r.requested_volume, 100.0 * deficit / r.requested_volume);
         end_warnings_.push_back(fmt::format("inflow '{}' found too few free sites on {} step{}: {} (see run.json)",
