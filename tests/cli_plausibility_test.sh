@@ -102,7 +102,7 @@ wet=$(sed -n 's/^time step of the matrix saturated throughout: .* (\([0-9]*\) st
 ran=$(python3 -c "import json; print(json.load(open('col/run.json'))['step'])")
 [[ -n "$first" && -n "$wet" ]] || { cat col-check.out >&2; fail "(8c) check printed no saturated step count"; }
 (( first < ran && ran <= wet )) || fail "(8c) the run took $ran steps, outside check's $first to $wet"
-has col-check.out "^estimated run time: .* at the initial state's time step to .* saturated throughout"
+has col-check.out "^estimated run time: .* at the initial state's time step to .* saturated throughout \(the Richards-only step follows the matrix's state: .* grows where it dries"
 ! grep -q "held-head" col-check.err || fail "(8c) warned of the held bottom that touches the column: $(cat col-check.err)"
 # A held bottom 5 cm below the column (a gap): it holds its head and feeds nothing; check and
 # run say so, and run.json lists it

@@ -70,7 +70,7 @@ step "(c) a restart may not add or remove a held head's schedule"
 expect_rc 0 plain "$PFSPH" run "$COLUMN" --out plain "${COMMON[@]}" --set time.max_steps=$M
 cp plain/run.json plain.runjson
 expect_rc 2 add "$PFSPH" run --restart plain --threads 2 --quiet --set "body.held-bottom.psi=$S1"
-grep -qF "'body.held-bottom' cannot change on a restart" add.err || fail "(c) adding a schedule: $(cat add.err)"
+grep -qF "'body.held-bottom' cannot change on a restart" add.err && grep -qF "which cannot be added to a constant psi nor taken away" add.err || fail "(c) adding a schedule: $(cat add.err)"
 cmp -s plain.runjson plain/run.json || fail "(c) the refused restart changed plain/run.json"
 expect_rc 2 remove "$PFSPH" run --restart part --threads 2 --quiet --set body.held-bottom.psi=-0.5
 grep -qF "'body.held-bottom' cannot change on a restart" remove.err || fail "(c) removing a schedule: $(cat remove.err)"

@@ -474,8 +474,9 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
         if (cfg.max_steps) wet_steps = std::min(wet_steps, double(cfg.max_steps));
         std::printf("time step of the matrix saturated throughout: %.4e s (%.0f steps to the end)\n", dt_wet,
                     wet_steps);
-        std::printf("estimated run time: %s at the initial state's time step to %s saturated throughout (a "
-                    "Richards-only step shrinks where the matrix wets)\n",
+        std::printf("estimated run time: %s at the initial state's time step to %s saturated throughout (the "
+                    "Richards-only step follows the matrix's state: it shrinks where the matrix wets, towards the "
+                    "saturated bound, and grows where it dries, so a run may also take fewer steps)\n",
                     human_seconds(total_steps * per_step).c_str(), human_seconds(wet_steps * per_step).c_str());
       } else {
         std::printf("estimated run time: %s (at the initial state's time step)\n",

@@ -1327,8 +1327,8 @@ void check_restart_overrides(const std::string& dir, const std::vector<std::stri
       }
     throw CaseError(fmt::format(
         "{}: --set {}: '{}' cannot change on a restart, whose checkpoint holds the particles built "
-        "with it (fixed there: particles.*, domain.lo/hi/periodic, the bodies but for a psi "
-        "schedule's points, run.seed, "
+        "with it (fixed there: particles.*, domain.lo/hi/periodic, the bodies but for the points of "
+        "a held body's psi schedule, which cannot be added to a constant psi nor taken away, run.seed, "
         "physics.navier_stokes, material porous and its theta_s, theta_r, S_s, vg_alpha, vg_n "
         "(and gravity.g with a porous material), "
         "inflow mode/within, the sources and sinks); "
