@@ -424,7 +424,7 @@ int analyze_front(const FrontCli& c) {
     }
 
   // The fracture numbers' inputs: b, given or the run's one fracture's; Q, given or the run's
-  // one inflow's constant rate.
+  // one inflow's constant rate (or its Q schedule's mean over the fit window, below).
   std::string b_from, Q_from, q_note;
   std::string schedule_inflow;  // the run's one inflow, whose Q varies in time (q from its mean over the window)
   if (std::isfinite(c.aperture)) {
