@@ -52,6 +52,15 @@ double saturated_matrix_bound(CaseConfig cfg) {
   return Simulation(cfg).richards_dt_bound();
 }
 
+// The water fields every snapshot carries (runner.cpp's water_fields: their names and sizes,
+// values left empty), for the size of a snapshot file.
+std::vector<SnapshotField> snapshot_water_fields(const CaseConfig& cfg) {
+  std::vector<SnapshotField> f = {{"theta", 1, {}}, {"psi", 1, {}}, {"saturation", 1, {}}, {"storage", 1, {}}};
+  if (std::any_of(cfg.bodies.begin(), cfg.bodies.end(), [](const BodySpec& b) { return b.water.fixed_head; }))
+    f.push_back({"head_fixed", 1, {}});
+  return f;
+}
+
 // The particles the inflows insert by time t at steps of dt: the requested volume Q t / V0,
 // but no more than each box's sites at every step since its start (a source with too few
 // free sites carries the rest: InflowOutflow::plan).
@@ -388,9 +397,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       // Output volume: a snapshot at each multiple of snapshot_every, at most one a step.
       const double snapshots = 2.0 + total_steps * std::min(1.0, dt_built / cfg.snapshot_every);
       if (cfg.snapshot_every < dt_built || snapshots > 10000) {
-        // (per particle: type 1, id 8, material 2, velocity 12, density, pressure and
-        // proximity ratio 12, the 4 water fields 16, Points 24, the cells 17 bytes: io/vtk.cpp)
-        const std::vector<SnapshotField> water = {{"theta", 1, {}}, {"psi", 1, {}}, {"saturation", 1, {}}, {"storage", 1, {}}};
+        const std::vector<SnapshotField> water = snapshot_water_fields(cfg);
         const double kSnapshotBytesPerParticle =
             double(snapshot_file_bytes(1000000, water) - snapshot_file_bytes(0, water)) / 1e6;
         const double written = double(d.n_fluid) + (cfg.write_solids_every_snapshot ? double(d.n_solid) : 0.0);
@@ -408,9 +415,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       // Disk: the snapshots (the first with every solid; later ones with every solid or, by
       // default, the porous ones only) and the checkpoints (the last two kept), at the fluid
       // there is now plus, with inflows, what they add before outflows remove any.
-      std::vector<SnapshotField> water = {{"theta", 1, {}}, {"psi", 1, {}}, {"saturation", 1, {}}, {"storage", 1, {}}};
-      if (std::any_of(cfg.bodies.begin(), cfg.bodies.end(), [](const BodySpec& b) { return b.water.fixed_head; }))
-        water.push_back({"head_fixed", 1, {}});
+      const std::vector<SnapshotField> water = snapshot_water_fields(cfg);
       std::size_t porous_solids = 0;
       const Particles& pt = sim.particles();
       for (std::size_t i = 0; i < pt.n_local; ++i)
