@@ -48,7 +48,8 @@ void set_initial_water(const CaseConfig& cfg, const BodySpec& b, Particles& p) {
     const Vec3 d = Vec3{p.x[i], p.y[i], p.z[i]} - w.psi_origin;
     p.psi[i] = w.psi + dot(w.psi_gradient, d);
   }
-  // 1: held at its initial head; 2 + g: held at the head of body group g's psi(t).
+  // 2 + g: held by body group g (at its initial head, or at its psi(t)); 1, held in no
+  // group, comes only from a checkpoint written before every held body had its group.
   p.head_fixed[i] = !w.fixed_head ? 0 : w.held_group < 0 ? 1 : std::uint8_t(2 + w.held_group);
 }
 

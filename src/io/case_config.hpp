@@ -63,7 +63,7 @@ struct BodyWater {
   double theta = 0.0;      // initial water content (Theta_r < theta <= Theta_s)
   double psi = 0.0;        // head at psi_origin, m: the initial one, or psi(t) of a schedule
   TimeSeries psi_schedule{};  // psi(t) of a fixed-head body; empty: constant
-  int held_group = -1;     // index among the bodies with a psi schedule (Particles::head_fixed)
+  int held_group = -1;     // fixed_head bodies: index among them, in file order (Particles::head_fixed)
   Vec3 psi_gradient;       // m/m
   Vec3 psi_origin;         // m
   bool fixed_head = false;

@@ -2280,12 +2280,14 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
                   "axis", "length", "velocity", "surface", "fracture", "file", "format", "types",
                   "offset", "theta", "psi", "psi_gradient", "psi_origin", "fixed_head"},
                  [&](Table t) { read_body(std::move(t), c, seen); });
+  // Every held body is a group of its own, in file order: its psi schedule, if any, and its
+  // share of water_boundary_in (series.csv's water_boundary_in.<body>) follow the group.
   int held_groups = 0;  // (Particles::head_fixed holds 2 + the group: a byte)
   for (auto& b : c.bodies)
-    if (!b.water.psi_schedule.empty()) {
+    if (b.water.fixed_head) {
       if (held_groups == 250)
-        throw CaseError(fmt::format("{}:{}: body '{}': at most 250 bodies may have a head that varies "
-                                    "in time", path, b.source_line, b.name));
+        throw CaseError(fmt::format("{}:{}: body '{}': at most 250 bodies may hold their head "
+                                    "(fixed_head = true)", path, b.source_line, b.name));
       b.water.held_group = held_groups++;
     }
   if (c.bodies.empty())

@@ -32,6 +32,9 @@ void RichardsCoupling::setup(const CaseConfig& cfg, double mass, const Particles
   safety_ = cfg.richards_dt_safety;
   up_ = gnorm > 0 ? Vec3{-cfg.g.x / gnorm, -cfg.g.y / gnorm, -cfg.g.z / gnorm} : Vec3{};
   h_ = cfg.h;
+  int groups = 0;
+  for (const BodySpec& b : cfg.bodies) groups = std::max(groups, b.water.held_group + 1);
+  boundary_in_by_group_.assign(std::size_t(groups), 0.0);
   active_ = false;
   for (std::size_t i = 0; i < p.n_local && !active_; ++i) active_ = is_porous(p, i);
 }
@@ -43,25 +46,34 @@ void RichardsCoupling::set_conductivities(const CaseConfig& cfg) {
 
 void RichardsCoupling::set_held_heads(const CaseConfig& cfg, Particles& p) {
   if (!active_) return;
-  std::vector<const BodyWater*> groups;
+  std::vector<const BodyWater*> groups;  // (by held_group; only those with a psi schedule move)
+  bool any_schedule = false;
   for (const BodySpec& b : cfg.bodies)
-    if (b.water.held_group >= 0) groups.push_back(&b.water);
-  if (groups.empty()) return;
+    if (b.water.held_group >= 0) {
+      groups.push_back(&b.water);
+      any_schedule |= !b.water.psi_schedule.empty();
+    }
+  if (!any_schedule) return;
   double given = 0;  // storage the held heads took on, Theta units
+  std::vector<double> given_by_group(groups.size(), 0.0);
   for (std::size_t i = 0; i < p.n_local; ++i) {
     const std::size_t g = p.head_fixed[i];
     if (g < 2 || g - 2 >= groups.size() || !is_porous(p, i)) continue;
     const BodyWater& w = *groups[g - 2];
+    if (w.psi_schedule.empty()) continue;  // (held at its initial head, which may be a theta's)
     // (The expression of geometry/bodies.cpp's initial head: at t = 0 the same bits.)
     const Vec3 d = Vec3{p.x[i], p.y[i], p.z[i]} - w.psi_origin;
     const double psi = w.psi + dot(w.psi_gradient, d);
     if (psi == p.psi[i]) continue;
     const double storage = materials_[p.material[i]]->storage(psi);
     given += storage - p.theta[i];
+    given_by_group[g - 2] += storage - p.theta[i];
     p.theta[i] = storage;
     p.psi[i] = psi;
   }
   boundary_in_ += v0_ * given;
+  for (std::size_t k = 0; k < given_by_group.size() && k < boundary_in_by_group_.size(); ++k)
+    boundary_in_by_group_[k] += v0_ * given_by_group[k];
 }
 
 void RichardsCoupling::initialise(Particles& p) {
@@ -79,6 +91,7 @@ void RichardsCoupling::initialise(Particles& p) {
   const WaterBalance b = balance(p);
   initial_ = b.fluid + b.matrix;
   boundary_in_ = 0;
+  std::fill(boundary_in_by_group_.begin(), boundary_in_by_group_.end(), 0.0);
 }
 
 void RichardsCoupling::drop_removed(const std::vector<std::uint8_t>& dead) {
@@ -343,9 +356,15 @@ void RichardsCoupling::apply(Particles& p, double dt) {
   const std::size_t n = p.n_local;
   // Held heads: the water they took in (rate > 0) leaves the system, what they gave enters.
   double held = 0;
+  held_rate_.assign(boundary_in_by_group_.size(), 0.0);
   for (std::size_t i = 0; i < n; ++i)
-    if (p.head_fixed[i] && porous_flag_[i] > 0) held += rate_[i];
+    if (p.head_fixed[i] && porous_flag_[i] > 0) {
+      held += rate_[i];
+      const std::size_t g = p.head_fixed[i];
+      if (g >= 2 && g - 2 < held_rate_.size()) held_rate_[g - 2] += rate_[i];
+    }
   boundary_in_ -= v0_ * dt * held;
+  for (std::size_t k = 0; k < held_rate_.size(); ++k) boundary_in_by_group_[k] -= v0_ * dt * held_rate_[k];
   // (Dynamic chunks: the porous particles, whose head update costs a Newton solve, sit
   // together at the front of the arrays, before the fluid.)
   double max_fluid = max_fluid_theta_;
@@ -388,6 +407,7 @@ WaterBalance RichardsCoupling::balance(const Particles& p) const {
   b.matrix *= v0_;
   b.water = v0_ * b.water + b.fluid + v0_ * remainder_;
   b.boundary_in = boundary_in_;
+  b.boundary_in_by_body = boundary_in_by_group_;
   b.removed = removed_;
   b.remainder = v0_ * remainder_;
   b.initial = initial_;
@@ -479,8 +499,10 @@ std::string RichardsCoupling::state(const Communicator& comm) const {
   // 2: + the pending sub-cycling time and the last bound; 3: + each rank's own accumulators
   // (a restart on as many ranks takes its own back, so the balance's sums over the ranks
   // round as in the run that wrote them: bit-identical columns); 4: + the largest Theta_f
-  // so far (the end-of-run exfiltration warning covers the whole run, restarts or not)
-  const std::uint32_t version = 4;
+  // so far (the end-of-run exfiltration warning covers the whole run, restarts or not);
+  // 5: + each held body's boundary_in (the number of groups, their sums over the ranks,
+  // then each rank's, in the order of version 3's)
+  const std::uint32_t version = 5;
   s.append(reinterpret_cast<const char*>(&version), sizeof version);
   const std::vector<double> mine = {initial_, boundary_in_, removed_};
   const std::vector<double> acc = comm.sum(mine);
@@ -495,6 +517,12 @@ std::string RichardsCoupling::state(const Communicator& comm) const {
   for (const std::string& e : each) s += e;
   const double max_fluid = comm.max(max_fluid_theta_);
   s.append(reinterpret_cast<const char*>(&max_fluid), sizeof max_fluid);
+  const std::uint32_t groups = std::uint32_t(boundary_in_by_group_.size());
+  s.append(reinterpret_cast<const char*>(&groups), sizeof groups);
+  for (const double v : comm.sum(boundary_in_by_group_)) s.append(reinterpret_cast<const char*>(&v), sizeof v);
+  for (const std::string& e : comm.gather(std::string(reinterpret_cast<const char*>(boundary_in_by_group_.data()),
+                                                      boundary_in_by_group_.size() * sizeof(double))))
+    s += e;
   return s;
 }
 
@@ -503,7 +531,7 @@ void RichardsCoupling::restore_state(const std::string& bytes, const Communicato
   std::uint32_t version = 0;
   if (bytes.size() < sizeof version) throw std::runtime_error("checkpoint Richards state: unexpected size");
   std::memcpy(&version, bytes.data(), sizeof version);
-  if (version < 1 || version > 4) throw std::runtime_error("checkpoint Richards state: unknown layout");
+  if (version < 1 || version > 5) throw std::runtime_error("checkpoint Richards state: unknown layout");
   const std::size_t n_doubles = version == 1 ? 4 : 6;
   const std::size_t fixed = sizeof version + n_doubles * sizeof(double);
   std::uint32_t n_ranks = 0;
@@ -513,8 +541,28 @@ void RichardsCoupling::restore_state(const std::string& bytes, const Communicato
   }
   const std::size_t per_rank_at = fixed + (version >= 3 ? sizeof n_ranks : 0);
   const std::size_t max_fluid_at = per_rank_at + std::size_t(n_ranks) * 3 * sizeof(double);
-  if (bytes.size() != max_fluid_at + (version >= 4 ? sizeof(double) : 0))
+  const std::size_t groups_at = max_fluid_at + (version >= 4 ? sizeof(double) : 0);
+  std::uint32_t groups = 0;
+  if (version >= 5) {
+    if (bytes.size() < groups_at + sizeof groups) throw std::runtime_error("checkpoint Richards state: unexpected size");
+    std::memcpy(&groups, bytes.data() + groups_at, sizeof groups);
+  }
+  const std::size_t group_sums_at = groups_at + (version >= 5 ? sizeof groups : 0);
+  const std::size_t group_ranks_at = group_sums_at + std::size_t(groups) * sizeof(double);
+  if (bytes.size() != group_ranks_at + (version >= 5 ? std::size_t(n_ranks) * groups * sizeof(double) : 0))
     throw std::runtime_error("checkpoint Richards state: unexpected size");
+  // Each held body's share: a checkpoint before version 5, or one of another case's groups
+  // (a restart compares the cases first), starts the shares at 0 (series.csv's per-body
+  // columns then count from the restart on; the total is the checkpoint's).
+  std::fill(boundary_in_by_group_.begin(), boundary_in_by_group_.end(), 0.0);
+  if (groups == boundary_in_by_group_.size() && groups > 0) {
+    if (n_ranks == std::uint32_t(comm.size()))
+      std::memcpy(boundary_in_by_group_.data(),
+                  bytes.data() + group_ranks_at + std::size_t(comm.rank()) * groups * sizeof(double),
+                  groups * sizeof(double));
+    else if (comm.root())
+      std::memcpy(boundary_in_by_group_.data(), bytes.data() + group_sums_at, groups * sizeof(double));
+  }
   // (a checkpoint before version 4: the largest Theta_f from the restart on)
   max_fluid_theta_ = 0;
   if (version >= 4) std::memcpy(&max_fluid_theta_, bytes.data() + max_fluid_at, sizeof(double));

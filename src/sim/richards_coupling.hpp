@@ -30,6 +30,8 @@ struct WaterBalance {
   double fluid = 0;        // V0 sum Theta_f over fluid particles, m^3
   double matrix = 0;       // V0 sum W over porous particles, m^3
   double boundary_in = 0;  // net water given by constant-head particles since the start, m^3
+  // boundary_in of each fixed_head body (by BodyWater::held_group, file order), m^3
+  std::vector<double> boundary_in_by_body;
   double injected = 0;     // water of inserted fluid particles (Theta_f = 1 each), m^3
   double removed = 0;      // water of fluid particles removed (outlets, escape), m^3
   double remainder = 0;    // pooled water of desaturated particles carried to the next step, m^3
@@ -205,9 +207,14 @@ class RichardsCoupling {
   std::vector<std::uint8_t> fluid_near_;  // locals: fluid within reach of porous
   // per local particle
   std::vector<double> rate_;      // dW/dt, 1/s
+  std::vector<double> held_rate_;  // (apply: the held particles' summed rate by group)
   std::vector<double> pair_sum_;  // sum_j a_ij, 1/(m s), for the time step
   double dt_bound_ = 1e300;
   double initial_ = 0, boundary_in_ = 0, removed_ = 0, remainder_ = 0;  // remainder: Theta units
+  // boundary_in_'s share of each held body (BodyWater::held_group), m^3; on several ranks
+  // each rank's part, as boundary_in_ (the sum over the groups rounds apart from the total
+  // only in the last bits: the total stays its own sum, as before the split).
+  std::vector<double> boundary_in_by_group_;
   double max_fluid_theta_ = 0;  // the largest Theta_f any update left (this process's part of the run)
 };
 

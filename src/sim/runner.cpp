@@ -100,6 +100,18 @@ const std::vector<std::string> kSeriesColumns = {
     // water_fluid, not in injected_volume.
     "buffered_volume"};
 
+// The columns of a case's series.csv: kSeriesColumns, then water_boundary_in.<body> for
+// each fixed_head body in file order (its share of water_boundary_in, m^3).
+std::vector<std::string> series_columns(const CaseConfig& cfg) {
+  std::vector<std::string> columns = kSeriesColumns;
+  std::vector<std::pair<int, std::string>> held;
+  for (const BodySpec& b : cfg.bodies)
+    if (b.water.held_group >= 0) held.emplace_back(b.water.held_group, "water_boundary_in." + b.name);
+  std::sort(held.begin(), held.end());
+  for (auto& h : held) columns.push_back(std::move(h.second));
+  return columns;
+}
+
 std::vector<double> series_row(const Simulation& sim) {
   const Diagnostics d = sim.diagnostics();
   const InflowOutflow& f = sim.flows();
@@ -107,12 +119,15 @@ std::vector<double> series_row(const Simulation& sim) {
   const WaterBalance w = sim.water_balance();
   double buffered = 0;
   for (const auto& r : f.source_reports(sim.time())) buffered += r.buffered_volume;
-  return {sim.time(), double(sim.step_count()), sim.dt(), double(d.n_fluid), double(d.n_solid),
-          d.kinetic_energy, d.max_density_deviation, d.total_mass, d.momentum[0], d.momentum[1],
-          d.momentum[2], d.max_speed, double(sim.wall_corrections()),
-          double(f.n_injected()), double(f.n_injected()) * v0, f.requested_volume(sim.time()),
-          double(f.n_removed()), double(f.n_removed()) * v0, double(f.escaped()),
-          w.fluid, w.matrix, w.boundary_in, w.removed, w.drift(), w.remainder, buffered};
+  std::vector<double> row = {
+      sim.time(), double(sim.step_count()), sim.dt(), double(d.n_fluid), double(d.n_solid),
+      d.kinetic_energy, d.max_density_deviation, d.total_mass, d.momentum[0], d.momentum[1],
+      d.momentum[2], d.max_speed, double(sim.wall_corrections()),
+      double(f.n_injected()), double(f.n_injected()) * v0, f.requested_volume(sim.time()),
+      double(f.n_removed()), double(f.n_removed()) * v0, double(f.escaped()),
+      w.fluid, w.matrix, w.boundary_in, w.removed, w.drift(), w.remainder, buffered};
+  row.insert(row.end(), w.boundary_in_by_body.begin(), w.boundary_in_by_body.end());
+  return row;
 }
 
 // Per-particle water fields of every snapshot (spec §4): theta (Theta_f, or the porous
@@ -388,7 +403,7 @@ class Run {
     const bool on_grid = s == 0 || (before && s % before == 0) || (c.series_every && s % c.series_every == 0);
     const bool drop = restarted && !on_grid && !from_finished_;
     try {
-      series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", kSeriesColumns, restarted,
+      series_ = std::make_unique<SeriesWriter>(out_ + "/series.csv", series_columns(c), restarted,
                                                drop ? s - 1 : s);
     } catch (const std::exception& e) {
       // (a restart that cannot rewrite it leaves the directory as it was: exit 2; a new

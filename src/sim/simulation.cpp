@@ -1669,6 +1669,7 @@ WaterBalance Simulation::water_balance() const {
       b.fluid, b.matrix, b.boundary_in, b.removed, b.initial, b.water - b.remainder});
   b.fluid = s[0]; b.matrix = s[1]; b.boundary_in = s[2];
   b.removed = s[3]; b.initial = s[4]; b.water = s[5] + b.remainder;
+  if (!b.boundary_in_by_body.empty()) b.boundary_in_by_body = comm_.sum(b.boundary_in_by_body);
   return b;
 }
 
