@@ -7,16 +7,18 @@ namespace pfsph {
 
 namespace {
 // A remote particle as the build receives it: position (shifted across a periodic face
-// already), kind, material, id.
+// already), kind, material, id, and whether a boundary holds its head (head_fixed: the
+// free-drainage boundaries and the held-head check tell boundary from matrix by it).
 struct RemoteRecord {
   double r[3];
   std::uint64_t id;
   std::uint16_t material;
   std::uint8_t kind;
+  std::uint8_t head_fixed;
 };
 template <class T> void put(std::string& b, const T& v) { b.append(reinterpret_cast<const char*>(&v), sizeof v); }
 template <class T> T get(const char*& q) { T v; std::memcpy(&v, q, sizeof v); q += sizeof v; return v; }
-constexpr std::size_t kRecordBytes = 3 * 8 + 8 + 2 + 1;
+constexpr std::size_t kRecordBytes = 3 * 8 + 8 + 2 + 1 + 1;
 }  // namespace
 
 void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomposition* slabs,
@@ -54,6 +56,7 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
         r[axis_] += out.send_shift;
         put(msg, r[0]); put(msg, r[1]); put(msg, r[2]);
         put(msg, p.id[i]); put(msg, p.material[i]); put(msg, std::uint8_t(p.kind[i]));
+        put(msg, p.head_fixed[i]);
       }
       // Mine go along dir; the neighbour on the other side sends me its own along dir.
       comm->sendrecv(out.rank, msg, link_[1 - dir].rank, in, 10 + dir);
@@ -65,6 +68,7 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
         rec.id = get<std::uint64_t>(q);
         rec.material = get<std::uint16_t>(q);
         rec.kind = get<std::uint8_t>(q);
+        rec.head_fixed = get<std::uint8_t>(q);
         remote.push_back(rec);
         remote_from.push_back({1 - dir, m});
       }
@@ -151,6 +155,7 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
       p.kind[g] = p.kind[e.src];
       p.material[g] = p.material[e.src];
       p.id[g] = p.id[e.src];
+      p.head_fixed[g] = p.head_fixed[e.src];
       continue;
     }
     const RemoteRecord& rec = remote[e.src];
@@ -158,6 +163,7 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
     p.kind[g] = Kind(rec.kind);
     p.material[g] = rec.material;
     p.id[g] = rec.id;
+    p.head_fixed[g] = rec.head_fixed;
     if (e.type == kRemote) { p.x[g] = rec.r[0]; p.y[g] = rec.r[1]; p.z[g] = rec.r[2]; }
   }
   for (std::size_t k = 0; k < remote.size(); ++k)
@@ -193,6 +199,7 @@ void Halo::restore(Particles& p, const std::vector<std::uint32_t>& sources,
     p.kind[n + k] = p.kind[sources[k]];
     p.material[n + k] = p.material[sources[k]];
     p.id[n + k] = p.id[sources[k]];
+    p.head_fixed[n + k] = p.head_fixed[sources[k]];
   }
   update_positions(p);
 }

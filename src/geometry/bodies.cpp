@@ -50,7 +50,7 @@ void set_initial_water(const CaseConfig& cfg, const BodySpec& b, Particles& p) {
   }
   // 2 + g: held by body group g (at its initial head, or at its psi(t)); 1, held in no
   // group, comes only from a checkpoint written before every held body had its group.
-  p.head_fixed[i] = !w.fixed_head ? 0 : w.held_group < 0 ? 1 : std::uint8_t(2 + w.held_group);
+  p.head_fixed[i] = !w.held() ? 0 : w.held_group < 0 ? 1 : std::uint8_t(2 + w.held_group);
 }
 
 // Shape test with the per-body set-up (surface frame, height fields) done once, not per site.

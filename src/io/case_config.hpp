@@ -63,10 +63,17 @@ struct BodyWater {
   double theta = 0.0;      // initial water content (Theta_r < theta <= Theta_s)
   double psi = 0.0;        // head at psi_origin, m: the initial one, or psi(t) of a schedule
   TimeSeries psi_schedule{};  // psi(t) of a fixed-head body; empty: constant
-  int held_group = -1;     // fixed_head bodies: index among them, in file order (Particles::head_fixed)
+  int held_group = -1;     // held() bodies: index among them, in file order (Particles::head_fixed)
   Vec3 psi_gradient;       // m/m
   Vec3 psi_origin;         // m
   bool fixed_head = false;
+  // A free-drainage boundary (unit gradient): the body's particles take, at every Richards
+  // stage, the kernel-weighted mean head of their porous neighbours, so the head does not
+  // change across the boundary and water leaves at K(psi) (sim/richards_coupling.cpp).
+  bool free_drainage = false;
+  // A boundary body: its particles are not updated by the exchange, and the water they
+  // give or take is counted in water_boundary_in (Particles::head_fixed).
+  bool held() const { return fixed_head || free_drainage; }
 };
 
 // A height-field surface: solid fills  y_local < S(x_local, z_local)  down to a thickness,

@@ -854,7 +854,8 @@ void check_porous_ranges(const CaseConfig& c, const std::vector<PorousKeyPlaces>
 }
 
 // The keys of a body's initial water and constant head.
-constexpr const char* kBodyWaterKeys[] = {"theta", "psi", "psi_gradient", "psi_origin", "fixed_head"};
+constexpr const char* kBodyWaterKeys[] = {"theta", "psi", "psi_gradient", "psi_origin", "fixed_head",
+                                          "free_drainage"};
 
 // Initial water and constant head of a solid body (keys theta, psi, psi_gradient,
 // psi_origin, fixed_head); only porous materials take them.
@@ -926,10 +927,18 @@ void read_body_water(const Table& t, const SolidMaterial& m, BodyWater& w) {
     w.psi_origin = t.vec3("psi_origin", Vec3{}, "point where the head is psi, m");
   }
   w.fixed_head = t.boolean("fixed_head", false);
+  w.free_drainage = t.boolean("free_drainage", false);
+  if (w.fixed_head && w.free_drainage)
+    t.fail_both("fixed_head", "free_drainage",
+                "a boundary body either holds its head (fixed_head) or lets water drain at the unit "
+                "gradient (free_drainage), not both");
   // A free body's psi is only its start; a held one may follow psi(t).
   if (!w.psi_schedule.empty() && !w.fixed_head)
-    t.fail("psi", "a head that varies in time needs fixed_head = true (the psi of a free body is "
-                  "only its initial head)");
+    t.fail("psi", w.free_drainage
+                      ? "a free-drainage body's head follows the matrix next to it: psi is only its "
+                        "initial head, not a schedule (a head that varies in time needs fixed_head = true)"
+                      : "a head that varies in time needs fixed_head = true (the psi of a free body is "
+                        "only its initial head)");
 }
 
 void read_materials(const Table& top, CaseConfig& c, std::vector<PorousKeyPlaces>& places) {
@@ -1968,7 +1977,7 @@ void warn_initial_heads(CaseConfig& c) {
     const Vec3& d = w.psi_gradient;
     const double d_norm = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
     // (a held head above 0 is a pond or a water table: meant; the profile's slips are not)
-    if (w.psi > 0 && d_norm == 0 && !w.fixed_head)
+    if (w.psi > 0 && d_norm == 0 && !w.held())
       c.warnings.push_back(fmt::format(
           "{}:{}: body '{}': psi = {:g} m: its matrix starts saturated under a positive head (below a water "
           "table); an unsaturated matrix has a suction, a negative psi: psi = {:g} was meant?",
@@ -2278,16 +2287,16 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
   for_each_entry(top, c.file, "body",
                  {"name", "kind", "shape", "material", "overlap", "lo", "hi", "center", "radius",
                   "axis", "length", "velocity", "surface", "fracture", "file", "format", "types",
-                  "offset", "theta", "psi", "psi_gradient", "psi_origin", "fixed_head"},
+                  "offset", "theta", "psi", "psi_gradient", "psi_origin", "fixed_head", "free_drainage"},
                  [&](Table t) { read_body(std::move(t), c, seen); });
   // Every held body is a group of its own, in file order: its psi schedule, if any, and its
   // share of water_boundary_in (series.csv's water_boundary_in.<body>) follow the group.
   int held_groups = 0;  // (Particles::head_fixed holds 2 + the group: a byte)
   for (auto& b : c.bodies)
-    if (b.water.fixed_head) {
+    if (b.water.held()) {
       if (held_groups == 250)
-        throw CaseError(fmt::format("{}:{}: body '{}': at most 250 bodies may hold their head "
-                                    "(fixed_head = true)", path, b.source_line, b.name));
+        throw CaseError(fmt::format("{}:{}: body '{}': at most 250 bodies may be boundaries "
+                                    "(fixed_head or free_drainage = true)", path, b.source_line, b.name));
       b.water.held_group = held_groups++;
     }
   if (c.bodies.empty())
@@ -2432,6 +2441,7 @@ nlohmann::json case_to_json(const CaseConfig& c) {
       else jb.update({{"psi", w.psi}, {"psi_gradient", v3(w.psi_gradient)}, {"psi_origin", v3(w.psi_origin)}});
       if (!w.psi_schedule.empty()) jb["psi_schedule"] = series_json(w.psi_schedule);
       jb["fixed_head"] = w.fixed_head;
+      if (w.free_drainage) jb["free_drainage"] = true;  // (only then: older records compare equal)
     };
     if (b.kind == "solid") {
       jb["material"] = b.material;

@@ -36,7 +36,7 @@ double inflow_box_sites(const InflowSpec& f) {
 // (Built as a run builds it: the bound is the exchange's own, physics/richards.hpp.)
 double saturated_matrix_bound(CaseConfig cfg) {
   for (BodySpec& b : cfg.bodies)
-    if (b.water.given && !b.water.fixed_head) {
+    if (b.water.given && !b.water.held()) {
       b.water.theta_given = false;
       b.water.psi = 0.0;
       b.water.psi_gradient = Vec3{};
@@ -56,7 +56,7 @@ double saturated_matrix_bound(CaseConfig cfg) {
 // values left empty), for the size of a snapshot file.
 std::vector<SnapshotField> snapshot_water_fields(const CaseConfig& cfg) {
   std::vector<SnapshotField> f = {{"theta", 1, {}}, {"psi", 1, {}}, {"saturation", 1, {}}, {"storage", 1, {}}};
-  if (std::any_of(cfg.bodies.begin(), cfg.bodies.end(), [](const BodySpec& b) { return b.water.fixed_head; }))
+  if (std::any_of(cfg.bodies.begin(), cfg.bodies.end(), [](const BodySpec& b) { return b.water.held(); }))
     f.push_back({"head_fixed", 1, {}});
   return f;
 }

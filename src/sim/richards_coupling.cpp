@@ -35,6 +35,12 @@ void RichardsCoupling::setup(const CaseConfig& cfg, double mass, const Particles
   int groups = 0;
   for (const BodySpec& b : cfg.bodies) groups = std::max(groups, b.water.held_group + 1);
   boundary_in_by_group_.assign(std::size_t(groups), 0.0);
+  drainage_group_.clear();
+  for (const BodySpec& b : cfg.bodies)
+    if (b.water.free_drainage && b.water.held_group >= 0) {
+      drainage_group_.resize(std::size_t(groups), 0);
+      drainage_group_[std::size_t(b.water.held_group)] = 1;
+    }
   active_ = false;
   for (std::size_t i = 0; i < p.n_local && !active_; ++i) active_ = is_porous(p, i);
 }
@@ -74,6 +80,52 @@ void RichardsCoupling::set_held_heads(const CaseConfig& cfg, Particles& p) {
   boundary_in_ += v0_ * given;
   for (std::size_t k = 0; k < given_by_group.size() && k < boundary_in_by_group_.size(); ++k)
     boundary_in_by_group_[k] += v0_ * given_by_group[k];
+}
+
+void RichardsCoupling::set_drainage_heads(Particles& p, const CellGrid& grid) {
+  if (!active_ || drainage_group_.empty()) return;
+  const std::size_t nl = p.n_local, n_solid = grid.solid_end();
+  auto drains = [&](std::size_t i) {
+    const std::size_t g = p.head_fixed[i];
+    return g >= 2 && g - 2 < drainage_group_.size() && drainage_group_[g - 2] && is_porous(p, i);
+  };
+  // (an image's head is its source's: images' own psi entries are not kept up to date on
+  // one process; a remote ghost is its own source, its psi from the halo)
+  auto source = [&](std::size_t j) { return j < nl ? j : std::size_t(p.ghost_source[j - nl]); };
+  const WendlandC2 W = exchange_.W;
+  const double h2 = h_ * h_;
+  drainage_psi_.assign(n_solid, 0.0);
+  for_each_particle(p, grid, 0, n_solid, h_, Partners::solid_only, drains,
+                    [&](std::size_t i, const CandidateRanges& cr) {
+                      // [0]: the free matrix's partners; [1]: every porous partner
+                      double sum_w[2] = {0, 0}, sum_wpsi[2] = {0, 0};
+                      for (int r = 0; r < cr.n; ++r)
+                        for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
+                          if (j == i || !is_porous(p, j)) continue;
+                          const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
+                          const double r2 = dx * dx + dy * dy + dz * dz;
+                          if (r2 >= h2) continue;
+                          const double w = W.W(float(std::sqrt(r2))), psi = p.psi[source(j)];
+                          for (int k = p.head_fixed[j] ? 1 : 0; k < 2; ++k) {
+                            sum_w[k] += w;
+                            sum_wpsi[k] += w * psi;
+                          }
+                        }
+                      const int k = sum_w[0] > 0 ? 0 : 1;
+                      drainage_psi_[i] = sum_w[k] > 0 ? sum_wpsi[k] / sum_w[k] : p.psi[i];
+                    });
+  double given = 0;  // storage the boundary took on, Theta units
+  std::vector<double> given_by_group(drainage_group_.size(), 0.0);
+  for (std::size_t i = 0; i < n_solid && i < nl; ++i) {
+    if (!drains(i) || drainage_psi_[i] == p.psi[i]) continue;
+    const double storage = materials_[p.material[i]]->storage(drainage_psi_[i]);
+    given += storage - p.theta[i];
+    given_by_group[p.head_fixed[i] - 2] += storage - p.theta[i];
+    p.theta[i] = storage;
+    p.psi[i] = drainage_psi_[i];
+  }
+  boundary_in_ += v0_ * given;
+  for (std::size_t k = 0; k < given_by_group.size(); ++k) boundary_in_by_group_[k] += v0_ * given_by_group[k];
 }
 
 void RichardsCoupling::initialise(Particles& p) {

@@ -65,6 +65,16 @@ class RichardsCoupling {
   // their storage following; the water that takes or gives is counted in boundary_in.
   // Idempotent, serial in index order (the same whatever the thread count).
   void set_held_heads(const CaseConfig& cfg, Particles& p);
+  // Free-drainage boundaries (BodyWater::free_drainage): each of their local particles takes
+  // the kernel-weighted mean head of the free porous particles within h, or, with none
+  // within h (deeper in the boundary), of every porous partner (boundary particles included,
+  // with the heads they had before this call: one Jacobi sweep, the same whatever the
+  // thread count); its storage follows, and the water that takes or gives is counted in
+  // boundary_in. The head then has no gradient across the boundary, so the flux into it is
+  // K(psi) times the unit gradient of the elevation. Call before compute_rates, then bring
+  // the remote ghosts' water up to date (several ranks).
+  void set_drainage_heads(Particles& p, const CellGrid& grid);
+  bool has_drainage() const { return !drainage_group_.empty(); }
   // True when the case has porous particles (otherwise every call below is a no-op).
   bool active() const { return active_; }
   // Several ranks: active on every rank when some rank has porous particles (the stage's
@@ -215,6 +225,8 @@ class RichardsCoupling {
   // each rank's part, as boundary_in_ (the sum over the groups rounds apart from the total
   // only in the last bits: the total stays its own sum, as before the split).
   std::vector<double> boundary_in_by_group_;
+  std::vector<std::uint8_t> drainage_group_;  // by held group: 1 free_drainage (empty: none)
+  std::vector<double> drainage_psi_;          // (set_drainage_heads: the new heads)
   double max_fluid_theta_ = 0;  // the largest Theta_f any update left (this process's part of the run)
 };
 

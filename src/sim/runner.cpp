@@ -101,7 +101,8 @@ const std::vector<std::string> kSeriesColumns = {
     "buffered_volume"};
 
 // The columns of a case's series.csv: kSeriesColumns, then water_boundary_in.<body> for
-// each fixed_head body in file order (its share of water_boundary_in, m^3).
+// each boundary body (fixed_head, free_drainage) in file order (its share of
+// water_boundary_in, m^3).
 std::vector<std::string> series_columns(const CaseConfig& cfg) {
   std::vector<std::string> columns = kSeriesColumns;
   std::vector<std::pair<int, std::string>> held;

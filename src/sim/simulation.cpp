@@ -1412,6 +1412,10 @@ void Simulation::apply_inflow_outflow_parallel() {
 
 // The Richards stage's rates, the time-step bound of all ranks.
 void Simulation::compute_richards_rates() {
+  if (richards_.has_drainage()) {
+    richards_.set_drainage_heads(p_, grid_);
+    update_water_ghosts();
+  }
   const RichardsCoupling::Tables tables{&fluid_ranges_, &active_solid_ranges_};
   richards_.compute_rates(p_, grid_, {xf_.data(), yf_.data(), zf_.data(), xf_.size()}, &tables);
   if (comm_.parallel()) richards_.reduce_dt_bound(comm_);
@@ -1439,19 +1443,15 @@ void Simulation::apply_richards(double t) {
 }
 
 bool Simulation::held_heads_touch_matrix() const {
-  const std::size_t n_solid = grid_.solid_end(), nl = p_.n_local;
+  const std::size_t n_solid = grid_.solid_end();
   bool held = false;
   for (std::size_t i = 0; i < n_solid && !held; ++i) held = p_.head_fixed[i] != 0;
   if (!comm_.max(std::uint64_t(held))) return true;
   auto porous = [&](std::size_t j) {
     return p_.kind[j] == Kind::solid && cfg_.materials[p_.material[j]].porous;
   };
-  // (a ghost's hold is its source's; a remote ghost's is not known here: taken as free)
-  auto free_matrix = [&](std::size_t j) {
-    if (!porous(j)) return false;
-    const std::size_t s = j < nl ? j : p_.ghost_source[j - nl];
-    return s >= nl || p_.head_fixed[s] == 0;
-  };
+  // (every ghost carries its source's hold: core/halo.cpp)
+  auto free_matrix = [&](std::size_t j) { return porous(j) && p_.head_fixed[j] == 0; };
   const double h2 = cfg_.h * cfg_.h;
   std::atomic<bool> touches{false};
   for_each_particle(
@@ -1474,8 +1474,8 @@ std::string Simulation::held_heads_warning() const {
   if (cfg_.navier_stokes || held_heads_touch_matrix()) return "";
   std::string names;
   for (const BodySpec& b : cfg_.bodies)
-    if (b.water.fixed_head) names += fmt::format("{}'{}' (line {})", names.empty() ? "" : ", ", b.name, b.source_line);
-  return fmt::format("{}: no held-head particle (fixed_head: {}) has a free porous particle within h = {:g} m: "
+    if (b.water.held()) names += fmt::format("{}'{}' (line {})", names.empty() ? "" : ", ", b.name, b.source_line);
+  return fmt::format("{}: no held-head particle (fixed_head or free_drainage: {}) has a free porous particle within h = {:g} m: "
                      "they hold their head and exchange no water (a gap between the held body and the matrix?)",
                      cfg_.file, names, cfg_.h);
 }
@@ -1816,7 +1816,7 @@ Simulation::WaterFields Simulation::water_fields_of(const Particles& q) const {
     f.saturation[i] = float(m ? m->vg.Se(q.psi[i]) : q.theta[i]);
     f.storage[i] = float(q.theta[i]);
   }
-  if (std::any_of(cfg_.bodies.begin(), cfg_.bodies.end(), [](const BodySpec& b) { return b.water.fixed_head; })) {
+  if (std::any_of(cfg_.bodies.begin(), cfg_.bodies.end(), [](const BodySpec& b) { return b.water.held(); })) {
     f.held.resize(n);
     for (std::size_t i = 0; i < n; ++i) f.held[i] = q.head_fixed[i] != 0 ? 1.0f : 0.0f;
   }
