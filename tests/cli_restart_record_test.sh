@@ -120,6 +120,7 @@ step "(c) the refusal of an earlier run that an interrupted --force had set asid
 expect_rc 0 fj1 "$PFSPH" run "$CASE" --out fj "${COMMON[@]}" --set time.max_steps=20
 expect_rc 2 fj-plain "$PFSPH" run "$CASE" --out fj "${COMMON[@]}"
 mkdir fj/.pfsph-replaced fj/snapshots/.pfsph-replaced
+: > fj/.pfsph-replaced/.pfsph-set-aside && : > fj/snapshots/.pfsph-replaced/.pfsph-set-aside  # (its marker: pfsph made them)
 mv fj/run.json fj/series.csv fj/checkpoint*.bin fj/snapshots.pvd fj/case.toml fj/overrides.txt fj/.pfsph-replaced/
 mv fj/snapshots/snap_*.vtu fj/snapshots/.pfsph-replaced/
 expect_rc 2 fj-put-back "$PFSPH" run "$CASE" --out fj "${COMMON[@]}"

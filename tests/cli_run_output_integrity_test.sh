@@ -147,6 +147,7 @@ rm -rf /dev/shm/pfsph-it.$$
 # by the next run into the directory, which then finds it there
 expect_rc 0 j1 "$PFSPH" run "$CASE" --out fj "${COMMON[@]}" --set time.max_steps=60
 mkdir fj/.pfsph-replaced fj/snapshots/.pfsph-replaced
+: > fj/.pfsph-replaced/.pfsph-set-aside && : > fj/snapshots/.pfsph-replaced/.pfsph-set-aside  # (its marker: pfsph made them)
 mv fj/run.json fj/series.csv fj/checkpoint*.bin fj/snapshots.pvd fj/case.toml fj/overrides.txt fj/.pfsph-replaced/
 mv fj/snapshots/snap_*.vtu fj/snapshots/.pfsph-replaced/
 expect_rc 2 j2 "$PFSPH" run "$CASE" --out fj "${COMMON[@]}" --set time.max_steps=100

@@ -13,6 +13,7 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <tuple>
 
 #include "io/run_files.hpp"
 #include "io/atomic_file.hpp"
@@ -147,9 +148,36 @@ void remove_stale_temp_files(const std::string& out) {
 // into DIR/.pfsph-replaced, the snapshots into DIR/snapshots/.pfsph-replaced (the same file
 // system as each: snapshots/ may be a link to another disk).
 constexpr const char* kReplaced = ".pfsph-replaced";
+// The file pfsph writes into each such folder as it makes it: a folder of that name without it
+// is the user's own (or any other program's), which pfsph never moves files into, restores
+// from or deletes (--force refuses it, force_refusal).
+constexpr const char* kSetAsideMarker = ".pfsph-set-aside";
 
 fs::path replaced_dir(const std::string& out) { return fs::path(out) / kReplaced; }
 fs::path replaced_snapshots_dir(const std::string& out) { return fs::path(out) / "snapshots" / kReplaced; }
+
+// Whether `dir` is a folder pfsph made to set an earlier run aside in (its marker inside; a
+// link is never one: pfsph makes a plain folder).
+bool is_own_set_aside(const fs::path& dir) {
+  std::error_code ec;
+  return fs::is_directory(fs::symlink_status(dir, ec)) && fs::is_regular_file(fs::symlink_status(dir / kSetAsideMarker, ec));
+}
+
+// Makes the set-aside folder `dir` with its marker; one of pfsph's own left by a drop that
+// could not delete it is taken as it is. Anything else of that name is an error (never used).
+void make_set_aside_folder(const fs::path& dir) {
+  if (is_own_set_aside(dir)) return;
+  if (!fs::create_directory(dir))
+    throw CaseError(fmt::format("{} is there and is not a folder pfsph set aside: it is not used", dir.string()));
+  try {
+    write_file_atomic((dir / kSetAsideMarker).string(),
+                      "pfsph: an earlier run's files, set aside by `pfsph run --force` until the new case is built\n");
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(dir, ec);  // (still empty: made just above)
+    throw;
+  }
+}
 
 // Sets aside what an earlier run wrote into `out` (and only that, kRunDirectoryFiles and its
 // snapshots): with --force a new run must not leave the old one's later snapshots, its
@@ -159,14 +187,14 @@ fs::path replaced_snapshots_dir(const std::string& out) { return fs::path(out) /
 void set_aside_earlier_run(const std::string& out) {
   const fs::path aside = replaced_dir(out), snaps = fs::path(out) / "snapshots", snaps_aside = replaced_snapshots_dir(out);
   try {
-    fs::create_directories(aside);
+    make_set_aside_folder(aside);
     remove_stale_temp_files(out);
     // (a folder of a file's name is not the run's: never moved, restore_earlier_run would
     // not put it back; NewRunDirectory::prepare refuses it under --force)
     for (const char* f : kRunDirectoryFiles)
       if (fs::exists(fs::path(out) / f) && !fs::is_directory(fs::path(out) / f)) fs::rename(fs::path(out) / f, aside / f);
     if (!fs::is_directory(snaps)) return;
-    fs::create_directories(snaps_aside);
+    make_set_aside_folder(snaps_aside);
     std::vector<fs::path> old;  // collected first: renaming while iterating is unspecified
     for (const auto& e : fs::directory_iterator(snaps)) {
       const std::string name = e.path().filename().string();
@@ -188,34 +216,37 @@ void set_aside_earlier_run(const std::string& out) {
 }
 
 // Puts what set_aside_earlier_run moved back (over what the new run wrote in its place).
+// Only pfsph's own set-aside folders (is_own_set_aside): a user's folder of that name stays.
 void restore_earlier_run(const std::string& out) {
   const fs::path aside = replaced_dir(out), snaps = fs::path(out) / "snapshots", snaps_aside = replaced_snapshots_dir(out);
-  for (const auto& [from, to] : {std::pair{aside, fs::path(out)}, std::pair{snaps_aside, snaps}}) {
-    if (!fs::is_directory(from)) continue;
+  const bool own_aside = is_own_set_aside(aside), own_snaps_aside = is_own_set_aside(snaps_aside);
+  for (const auto& [from, to, own] : {std::tuple{aside, fs::path(out), own_aside}, std::tuple{snaps_aside, snaps, own_snaps_aside}}) {
+    if (!own) continue;
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(from))
-      if (e.is_regular_file()) files.push_back(e.path());
+      if (e.is_regular_file() && e.path().filename() != kSetAsideMarker) files.push_back(e.path());
     for (const auto& f : files) fs::rename(f, to / f.filename());
   }
   // (the superseded snapshots of the earlier run: a folder, where the new run made none)
-  if (fs::is_directory(snaps_aside / "superseded") && !fs::exists(snaps / "superseded"))
+  if (own_snaps_aside && fs::is_directory(snaps_aside / "superseded") && !fs::exists(snaps / "superseded"))
     fs::rename(snaps_aside / "superseded", snaps / "superseded");
-  fs::remove_all(snaps_aside);
-  fs::remove_all(aside);
+  if (own_snaps_aside) fs::remove_all(snaps_aside);
+  if (own_aside) fs::remove_all(aside);
 }
 
-// (what cannot be deleted stays aside, out of the new run's way)
+// (what cannot be deleted stays aside, out of the new run's way; a user's folder of that
+// name is not pfsph's to delete)
 void drop_earlier_run(const std::string& out) {
   std::error_code ec;
-  fs::remove_all(replaced_snapshots_dir(out), ec);
-  fs::remove_all(replaced_dir(out), ec);
+  if (is_own_set_aside(replaced_snapshots_dir(out))) fs::remove_all(replaced_snapshots_dir(out), ec);
+  if (is_own_set_aside(replaced_dir(out))) fs::remove_all(replaced_dir(out), ec);
 }
 
 // An earlier run set aside by a --force that never finished its build (killed, or a second
 // Ctrl-C; after a first the run puts it back itself): with no run.json beside it that run is
 // the directory's, and goes back (true); with a run.json the new run had started, and it goes.
 bool settle_interrupted_replacement(const std::string& out) {
-  if (!fs::exists(replaced_dir(out)) && !fs::exists(replaced_snapshots_dir(out))) return false;
+  if (!is_own_set_aside(replaced_dir(out)) && !is_own_set_aside(replaced_snapshots_dir(out))) return false;
   if (fs::exists(fs::path(out) / "run.json")) {
     drop_earlier_run(out);
     return false;
@@ -226,7 +257,8 @@ bool settle_interrupted_replacement(const std::string& out) {
 }
 
 // Why --force cannot replace the run's files in `out` ("" when it can): a folder (or a link to
-// one) by the name of one of the run's files, or a snapshots that is not a folder.
+// one) by the name of one of the run's files, a snapshots that is not a folder, or a
+// .pfsph-replaced that pfsph did not make.
 std::string force_refusal(const std::string& out) {
   std::error_code ec;
   for (const char* f : kRunDirectoryFiles)
@@ -238,6 +270,15 @@ std::string force_refusal(const std::string& out) {
   if (fs::exists(fs::symlink_status(snaps, ec)) && !fs::is_directory(snaps, ec))
     return "snapshots is not a directory, where the run keeps its snapshot folder: --force replaces the run's "
            "own files, not a file of that name; move it away, or choose another --out";
+  // (the folders --force sets the earlier run aside in, then deletes: one of those names that
+  // pfsph did not make, without its marker, may hold the user's files)
+  for (const auto& [aside, name] : {std::pair{replaced_dir(out), std::string(kReplaced)},
+                                    std::pair{replaced_snapshots_dir(out), "snapshots/" + std::string(kReplaced)}})
+    if (fs::exists(fs::symlink_status(aside, ec)) && !is_own_set_aside(aside))
+      return fmt::format("{} is there, and pfsph did not make it (no {} in it): --force sets the earlier run's "
+                         "files aside in a folder of that name and then deletes it, so it may be yours; move it "
+                         "away or rename it, or choose another --out",
+                         name, kSetAsideMarker);
   return {};
 }
 
@@ -350,7 +391,7 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
     std::error_code ec;
     if (lock_created_) fs::remove(fs::path(out) / kRunLockFile, ec);
     remove_created();  // (a directory this run made, with nothing of value in it)
-    if (set_aside_ && (fs::exists(replaced_dir(out)) || fs::exists(replaced_snapshots_dir(out)))) {
+    if (set_aside_ && (is_own_set_aside(replaced_dir(out)) || is_own_set_aside(replaced_snapshots_dir(out)))) {
       try {
         restore_earlier_run(out);
       } catch (const std::exception& r) {

@@ -93,7 +93,8 @@ bool settle_interrupted_replacement(const std::string& out);
 
 // Why --force cannot replace the run's files in `out` ("" when it can): a directory by the name
 // of one of them (it would be set aside and deleted with them; restore_earlier_run puts back
-// only files), or a snapshots that is not a directory (the run could not write its snapshots).
+// only files), a snapshots that is not a directory (the run could not write its snapshots), or
+// a .pfsph-replaced pfsph did not make (without its marker: the user's, never used or deleted).
 std::string force_refusal(const std::string& out);
 
 // The text of a run's file, "" when there is none.
