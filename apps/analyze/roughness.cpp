@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -23,7 +24,22 @@ namespace pfsph::cli {
 // ---- analyze roughness: the Hurst exponent of a surface in a particle file ------------------
 
 static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, std::vector<double>& y,
-                               std::vector<double>& z, const std::string& types_hint);
+                               std::vector<double>& z, const std::string& types_hint, double header_dx = NAN);
+
+// The lattice spacing `pfsph export` records in its file's description ("pfsph export of ...,
+// dx = D": a LAMMPS title, a CSV's '#' line, an XYZ comment); NaN where there is none (another
+// program's file). The case's own dx: inferring it from the coordinates' gaps can take a
+// smaller gap (two bodies' lattices offset from each other) for the spacing.
+static double export_header_dx(const std::string& comment) {
+  if (!comment.starts_with("pfsph export of ") && !comment.starts_with("LAMMPS data file: pfsph export of "))
+    return NAN;
+  const auto k = comment.rfind(", dx = ");
+  if (k == std::string::npos) return NAN;
+  const char* from = comment.c_str() + k + 7;
+  char* end = nullptr;
+  const double dx = std::strtod(from, &end);
+  return end != from && std::isfinite(dx) && dx > 0 ? dx : NAN;
+}
 
 int analyze_roughness_cli(const RoughnessCli& c) {
   std::vector<double> x, y, z;
@@ -69,16 +85,21 @@ int analyze_roughness_cli(const RoughnessCli& c) {
       list += (list.empty() ? "" : ", ") + (d.names[t].empty() ? d.labels[t] : d.names[t]);
     types_hint = fmt::format(" (the file holds the types {}: --type TYPE measures one of them alone)", list);
   }
-  return roughness_of_points(c, x, y, z, types_hint);
+  return roughness_of_points(c, x, y, z, types_hint, export_header_dx(d.comment));
 }
 
 // The height field of these points and its Hurst exponent (the command's output).
 static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, std::vector<double>& y,
-                               std::vector<double>& z, const std::string& types_hint) {
+                               std::vector<double>& z, const std::string& types_hint, double header_dx) {
   if (x.empty()) throw std::runtime_error(c.file + ": no particles" + (c.type.empty() ? "" : " of type " + c.type));
   const int axis = c.normal == "x" ? 0 : c.normal == "y" ? 1 : 2;
   double dx = c.dx;
-  if (!(dx > 0)) {  // the lattice spacing: the smallest gap between distinct coordinates
+  std::string dx_from = "--dx";
+  if (!(dx > 0) && header_dx > 0) {
+    dx = header_dx;
+    dx_from = "the file's header (pfsph export)";
+  } else if (!(dx > 0)) {  // the lattice spacing: the smallest gap between distinct coordinates
+    dx_from = "inferred: the smallest coordinate gap";
     dx = INFINITY;
     for (const auto* v : {&x, &y, &z}) {
       std::vector<double> s(*v);
@@ -123,8 +144,8 @@ static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, st
   mean /= f.h.size();
   for (double v : f.h) rms += (v - mean) * (v - mean);
   rms = std::sqrt(rms / f.h.size());
-  std::printf("surface: %s, %zu particles, %d x %d columns, dx = %.6g m, face %s along %s\n", c.file.c_str(),
-              x.size(), f.nx, f.nz, dx, c.face.c_str(), c.normal.c_str());
+  std::printf("surface: %s, %zu particles, %d x %d columns, dx = %.6g m (%s), face %s along %s\n", c.file.c_str(),
+              x.size(), f.nx, f.nz, dx, dx_from.c_str(), c.face.c_str(), c.normal.c_str());
   std::printf("heights: mean %.6g m, rms %.6g m, range %.6g .. %.6g m\n", mean, rms, hmin, hmax);
   std::printf("zeta (power spectrum, %s, |q| %.4g..%.4g 1/m, %d bins): %.4f\n",
               o.periodic ? "periodic" : "Hann window", spec.lo, spec.hi, spec.points, spec.zeta);
@@ -150,7 +171,7 @@ static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, st
                              rms / f.dx));
   if (!c.json.empty()) {
     nlohmann::json j = {{"file", c.file}, {"n_particles", x.size()}, {"nx", f.nx}, {"nz", f.nz},
-                              {"dx", dx}, {"normal", c.normal}, {"face", c.face}, {"periodic", o.periodic},
+                              {"dx", dx}, {"dx_from", dx_from}, {"normal", c.normal}, {"face", c.face}, {"periodic", o.periodic},
                               {"zeta", spec.zeta}, {"slope", spec.slope}, {"q_lo", spec.lo}, {"q_hi", spec.hi},
                               {"bins", spec.points}, {"zeta_hdc", hdc.zeta}, {"hdc_r_lo", hdc.lo},
                               {"hdc_r_hi", hdc.hi}, {"mean", mean}, {"rms", rms}, {"min", hmin}, {"max", hmax},

@@ -175,6 +175,7 @@ ParticleFileData read_lammps(const string& path, std::array<bool, 3> periodic) {
   string s;
   std::vector<string_view> tok;
   if (!in.next(s)) in.fail("empty file: expected a LAMMPS data file (title line, header, sections)");
+  d.comment = string(trim(s));
 
   std::int64_t n_atoms = -1, n_types = -1;
   std::uint32_t atoms_line = 0, types_line = 0;
@@ -551,6 +552,7 @@ ParticleFileData read_csv(const string& path) {
   for (;;) {
     if (!in.next(s)) in.fail("empty file: expected a header line naming the columns x,y,z[,type]");
     string_view t = trim(s);
+    if (!t.empty() && t.front() == '#' && d.comment.empty()) d.comment = string(trim(t.substr(1)));
     if (t.empty() || t.front() == '#') continue;
     split_csv(t);
     n_cols = n_cells;
@@ -578,6 +580,7 @@ ParticleFileData read_csv(const string& path) {
   for (;;) {
     if (!in.next(s)) break;
     string_view t = trim(s);
+    if (!t.empty() && t.front() == '#' && d.comment.empty()) d.comment = string(trim(t.substr(1)));
     if (t.empty() || t.front() == '#') continue;
     split_csv(t);
     if (n_cells != n_cols)
@@ -623,6 +626,7 @@ ParticleFileData read_xyz(const string& path) {
     in.fail(fmt::format("expected the number of particles on the first line, got {}",
                         token_text(trim(s))));
   if (!in.next(s)) in.fail("the file ends after the count: expected a comment line");
+  d.comment = string(trim(s));
   std::unordered_map<string, std::uint32_t> index;
   d.x.reserve(in.reservable(n));
   while (std::int64_t(d.size()) < n) {

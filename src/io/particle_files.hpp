@@ -39,6 +39,10 @@ struct ParticleFileData {
   // `names` since an Atom Type Label takes that place: a case's types table may use either.
   std::vector<std::string> mass_names;
   std::vector<double> vx, vy, vz;     // empty unless the file has velocities
+  // The file's own description: LAMMPS its title line, CSV its first '#' line before the
+  // header (without the '#'), XYZ its comment line; "" when there is none. `pfsph export`
+  // writes "pfsph export of ..., dx = D" there (export_header_dx).
+  std::string comment;
   // LAMMPS only
   bool has_box = false;
   Vec3 box_lo, box_hi;
