@@ -1072,8 +1072,9 @@ class Run {
       eta = eta < 0 ? by_steps : std::min(eta, by_steps);
     }
     const std::string line = fmt::format(
-        "t = {:.4e} s  step {}  dt {:.3e} s  {:.1f} steps/s  {:.3g} particle-steps/s  ETA {}",
-        sim_->time(), sim_->step_count(), sim_->dt(), sps, particle_steps_per_s(), human_seconds(eta));
+        "t = {:.4e} s  step {}  fluid {}  dt {:.3e} s  {:.1f} steps/s  {:.3g} particle-steps/s  ETA {}",
+        sim_->time(), sim_->step_count(), sim_->total_fluid_particles(), sim_->dt(), sps, particle_steps_per_s(),
+        human_seconds(eta));
     if (tty)
       std::fprintf(stderr, "\r%s\033[K", line.c_str());
     else

@@ -38,7 +38,7 @@ Simulation::Simulation(const CaseConfig& cfg, Communicator comm)
     build_bodies(cfg_, p_);
   next_id_ = comm_.max(first_free_id(p_));
   if (!comm_.parallel()) slabs_ = SlabDecomposition::balanced(Particles{}, domain_of(cfg_), 1, 0, 0.0);
-  total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
+  count_totals();
   setup_physics();
   richards_.initialise(p_);
   rebuild_neighbours();
@@ -563,7 +563,7 @@ void Simulation::decompose(const std::string& engine_state) {
     others.push_back(std::uint32_t(i));
   }
   p_.remove_locals(others);
-  total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
+  count_totals();
 }
 
 // Restart from a checkpoint file: reads this rank's share only (on several ranks, the
@@ -584,7 +584,7 @@ void Simulation::read_share(const CheckpointFile& f) {
         return w;
       });
   f.read(p_, &mine);
-  total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
+  count_totals();
 }
 
 // At a rebuild on several ranks: when the ranks' work (the WorkWeights of their particles)
@@ -782,7 +782,7 @@ void Simulation::rebuild_neighbours() {
   sort_locals_by_cell(p_, grid_);
   halo_.build(p_, local_domain_, grid_, &slabs_, &comm_);
   if (comm_.parallel()) {
-    total_particles_ = std::size_t(comm_.sum(std::uint64_t(p_.n_local)));
+    count_totals();
     // The remote ghosts' state that the Richards stage reads before the next density pass
     // (a Richards-only run has none).
     if (richards_.active()) {
@@ -1617,6 +1617,13 @@ void Simulation::remove_fluid(const std::vector<std::uint32_t>& gone) {
   p_over_rho2_.assign(p_.size(), 0.0f);
   refresh_partner_constants();
   ++removals_without_rebuild_;
+}
+
+void Simulation::count_totals() {
+  // (doubles: counts are exact up to 2^53)
+  const std::vector<double> n = comm_.sum(std::vector<double>{double(p_.n_local), double(p_.count(Kind::fluid))});
+  total_particles_ = std::size_t(n[0]);
+  total_fluid_ = std::size_t(n[1]);
 }
 
 std::size_t Simulation::memory_bytes() const {

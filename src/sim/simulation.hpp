@@ -95,6 +95,13 @@ class Simulation {
   static WorkWeights work_weights(const CaseConfig& cfg);
   // Particles on all ranks (locals).
   std::size_t total_particles() const { return comm_.parallel() ? total_particles_ : p_.n_local; }
+  // Fluid particles on all ranks (the progress line's; inflows, sinks and a matrix absorbing
+  // water change it). One process: now. Several: as summed at the last neighbour rebuild
+  // (a change of the count rebuilds at the next step, so at most one step old), which needs
+  // no collective where only the root prints.
+  std::size_t total_fluid_particles() const {
+    return comm_.parallel() ? total_fluid_ : p_.count(Kind::fluid);
+  }
 
   void step();             // advance one time step (collective)
   Diagnostics diagnostics() const;   // (collective: sums over the ranks)
@@ -233,6 +240,9 @@ class Simulation {
   Domain local_domain_;       // this rank's part: the grid and the periodic images cover it
   double pair_origin_[3] = {0, 0, 0};  // origin of the float pair positions (the same on every rank)
   std::size_t total_particles_ = 0;    // locals on all ranks (several ranks)
+  std::size_t total_fluid_ = 0;        // fluid locals on all ranks (several ranks)
+  // Sums the locals and the fluid locals over the ranks (one collective) into the two above.
+  void count_totals();
   std::uint64_t rebalances_ = 0, last_rebalance_step_ = 0;
   Particles p_;
   CellGrid grid_;
