@@ -444,7 +444,7 @@ step "a plane at the inlet up to rounding is at it"
 set +e; "$PFSPH" analyze front vertical --origin 0.30000000000000004 --plane 0.3 > r0.out 2> r0.err; rc=$?; set -e
 [[ $rc -eq 2 ]] && grep -q "the arrival plane lies 0 m from the inlet" r0.err || { cat r0.err; fail "exit $rc; expected 0 m"; }
 
-step "a restart that changed Q: the rate in force over the window, or none when it changed inside it"
+step "a restart that changed Q: the rate in force over the window, or across the change the delivered rate's q"
 # (run.json's case is the last restart's: its Q had been taken for the whole run)
 "$PFSPH" run "$SRC/tests/data/e2e-inflow.toml" --out rq --quiet --threads 1 --set inflow.top.Q=2.4e-7 \
   --set time.max_steps=60 || fail "the first part of the Q run: exit $?"
@@ -454,13 +454,41 @@ step "a restart that changed Q: the rate in force over the window, or none when 
 grep -q "Q = 2.4e-07 m^3/s (from inflow 'top' in run.json)" rq1.txt || { cat rq1.txt; fail "before the restart: Q 2.4e-7"; }
 "$PFSPH" analyze front rq --aperture 6e-4 --sections 2 --from 2e-4 > rq2.txt 2> /dev/null || fail "front --from: exit $?"
 grep -q "Q = 4.8e-07 m^3/s (from inflow 'top' in run.json)" rq2.txt || { cat rq2.txt; fail "after the restart: Q 4.8e-7"; }
-"$PFSPH" analyze front rq --aperture 6e-4 --sections 2 > rq3.txt 2> /dev/null || fail "front: exit $?"
-# (when the rate changed: the restart's time, not the window's ends)
+"$PFSPH" analyze front rq --aperture 6e-4 --sections 2 --json rq3.json > rq3.txt 2> /dev/null || fail "front: exit $?"
+# (when the rate changed: the restart's time, not the window's ends; q is still given, from the
+# water delivered over the window, and Q is the requested volume's mean over it)
 t_re=$($PY -c "
 import re; print('%.6g' % float(re.search(r'# restart at t = (\S+) s', open('rq/overrides.txt').read()).group(1)))")
-grep -q "no q: inflow 'top' changed its rate at t = $t_re s (a restart's --set: Q 2.4e-07 -> 4.8e-07 m^3/s) within the window t = 0 .. " rq3.txt ||
-  { cat rq3.txt; fail "across the restart: no q, and the change's time ($t_re s) should be named"; }
-grep -q "a window on one side of the change (--to $t_re or --from " rq3.txt || { cat rq3.txt; fail "no --to/--from hint"; }
+grep -qF "(from inflow 'top' in run.json, its requested mean over the fit window: it changed its rate at t = $t_re s (a restart's --set: Q 2.4e-07 -> 4.8e-07 m^3/s) within the window)" rq3.txt ||
+  { cat rq3.txt; fail "across the restart: Q should say that the rate changed at $t_re s"; }
+grep -q "m/s from the delivered rate (the requested Q: " rq3.txt && ! grep -q "no q" rq3.txt ||
+  { cat rq3.txt; fail "across the restart: q should be the delivered rate's"; }
+$PY - <<'PY' || { cat rq3.txt; fail "across the restart: the JSON's Q and q"; }
+import csv, json, sys
+j = json.load(open("rq3.json"))
+rows = list(csv.DictReader(open("rq/series.csv")))
+tt = [float(r["time"]) for r in rows]
+def at(col, x):  # (linear between the rows, as the command takes them)
+    v = [float(r[col]) for r in rows]
+    for k in range(1, len(tt)):
+        if tt[k] >= x:
+            return v[k - 1] + (x - tt[k - 1]) / (tt[k] - tt[k - 1]) * (v[k] - v[k - 1])
+    return v[-1]
+t0, t1 = j["t0"], j["t1"]
+req = at("requested_volume", t1) - at("requested_volume", t0)
+inj = at("injected_volume", t1) - at("injected_volume", t0)
+assert abs(j["Q"] - req / (t1 - t0)) < 1e-9 * j["Q"], (j["Q"], req / (t1 - t0))
+assert 2.4e-7 < j["Q"] < 4.8e-7, j["Q"]
+assert j["q_from"] == "delivered" and abs(j["q"] - inj / (t1 - t0) / (6e-4 * j["d_q"])) < 1e-9 * j["q"], j
+PY
+# (without series.csv's volumes: no q, with the change's time and the windows on either side)
+mv rq/series.csv rq.series
+"$PFSPH" analyze front rq --aperture 6e-4 --sections 2 > rq4.txt 2> /dev/null || fail "front without series.csv: exit $?"
+mv rq.series rq/series.csv
+grep -q "no q: inflow 'top' changed its rate at t = $t_re s (a restart's --set: Q 2.4e-07 -> 4.8e-07 m^3/s) within the window t = 0 .. .* s and series.csv gives no requested volume" rq4.txt ||
+  { cat rq4.txt; fail "across the restart without series.csv: no q, and the change's time ($t_re s) should be named"; }
+grep -q "a window on one side of the change (--to $t_re or --from " rq4.txt || { cat rq4.txt; fail "no --to/--from hint"; }
+
 
 step "a flow along a periodic axis: refused where fluid reaches its periodic face"
 "$PFSPH" analyze front vertical --sections 4 --json vy0.json > /dev/null 2>&1 || fail "front vertical: exit $?"

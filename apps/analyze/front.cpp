@@ -427,6 +427,7 @@ int analyze_front(const FrontCli& c) {
   // one inflow's constant rate (or its Q schedule's mean over the fit window, below).
   std::string b_from, Q_from, q_note;
   std::string schedule_inflow;  // the run's one inflow, whose Q varies in time (q from its mean over the window)
+  std::string rate_change;      // how a restart's --set changed that inflow's Q within the window ("": none)
   if (std::isfinite(c.aperture)) {
     o.aperture = c.aperture;
     b_from = "--aperture";
@@ -500,8 +501,13 @@ int analyze_front(const FrontCli& c) {
       } else {
         when = " (a restart's --set)";
       }
-      q_note = fmt::format("no q: inflow '{}' changed its rate{} within the window t = {:.6g} .. {:.6g} s: pass "
-                           "--Q, the rate over the fit window, or a window on one side of the change{}",
+      // (as for a schedule: Q the requested volume's mean over the window, q the delivered
+      // rate's, below, where series.csv has them; else no q)
+      schedule_inflow = in.name;
+      rate_change = fmt::format("it changed its rate{} within the window", when);
+      q_note = fmt::format("no q: inflow '{}' changed its rate{} within the window t = {:.6g} .. {:.6g} s and "
+                           "series.csv gives no requested volume over the window: pass --Q, the rate over the fit "
+                           "window, or a window on one side of the change{}",
                            in.name, when, t_first, t_last, sides);
     } else if (in.schedule.empty()) {
       // (no rate in run.json: nothing to take, nor to say)
@@ -634,7 +640,10 @@ int analyze_front(const FrontCli& c) {
   // below, the delivered rate's as for a constant Q.
   if (!schedule_inflow.empty() && have_volumes && requested_window > 0) {
     o.Q = requested_window / (r.t1 - r.t0);
-    Q_from = fmt::format("inflow '{}' in run.json, its Q schedule's mean over the fit window", schedule_inflow);
+    Q_from = rate_change.empty()
+                 ? fmt::format("inflow '{}' in run.json, its Q schedule's mean over the fit window", schedule_inflow)
+                 : fmt::format("inflow '{}' in run.json, its requested mean over the fit window: {}", schedule_inflow,
+                               rate_change);
     q_note.clear();
   }
   if (o.aperture > 0 && o.Q > 0) {
