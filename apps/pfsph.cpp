@@ -161,6 +161,15 @@ int main(int argc, char** argv) {
       ->check(kPositive);
   fr->add_option("--from", fc.t_from, "fit window start, s")->check(kFinite);
   fr->add_option("--to", fc.t_to, "fit window end, s")->check(kFinite);
+  const CLI::Validator kFraction = range_check(0, 1, false, "from 0 to 1 (a fraction of the way to the arrival plane)");
+  fr->add_option("--from-front", fc.front_from,
+                 "fit window start by the front: the first snapshot whose front is this fraction of the way to the "
+                 "arrival plane (0 to 1, e.g. 0.1)")
+      ->check(kFraction);
+  fr->add_option("--to-front", fc.front_to,
+                 "fit window end by the front: the last snapshot before the front passes this fraction of the way "
+                 "to the arrival plane (0 to 1, e.g. 0.9)")
+      ->check(kFraction);
   const CLI::Validator kParticleCount = count_check(1, 1000000000, "from 1 to 1e9");
   fr->add_option("--min-cluster", fc.min_cluster, "ignore clusters with fewer particles for the front (default 1)")
       ->transform(kParticleCount);

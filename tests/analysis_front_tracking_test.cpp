@@ -123,6 +123,85 @@ TEST(FrontTracking, TimeWindowSelectsTheFit) {
   EXPECT_LT(all.finish().v_mean, 1.5);
 }
 
+// A fit window by the front's position (front_from, front_to of the way to the plane): the
+// front at rest at 0.05 of the way until t = 1, then at 2 m/s to the plane 4 m away and past it.
+// From 0.1 to 0.9 of the way: the moving frames from z = 0.7 m (t = 1.25, the first at 0.4 m or
+// more) to the last before one past 3.6 m (t = 2.5, z = 3.2 m), and their slope alone; the rest
+// and the frames past 0.9 are left out.
+TEST(FrontTracking, FrontWindowSelectsTheFit) {
+  auto front_at = [](double t) { return t <= 1 ? 0.2 : 0.2 + 2 * (t - 1); };
+  FrontOptions o = options(1);
+  o.plane = kOrigin - 4.0;
+  o.front_from = 0.1;
+  o.front_to = 0.9;
+  FrontTracker tr(o);
+  for (int i = 0; i <= 12; ++i) tr.add(0.25 * i, columns({front_at(0.25 * i)}));
+  const FrontResult r = tr.finish();
+  EXPECT_DOUBLE_EQ(r.t0, 1.25);
+  EXPECT_DOUBLE_EQ(r.t1, 2.5);
+  EXPECT_EQ(r.n_window, 6u);
+  EXPECT_NEAR(r.v_mean, 2.0, 1e-9);
+  EXPECT_NEAR(r.front_t0 / 4.0, 0.175, 1e-9);  // (z = 0.7: the first frame at 0.1 or more)
+  // (a time window narrows it further: both apply)
+  o.t_to = 2.0;
+  FrontTracker both(o);
+  for (int i = 0; i <= 12; ++i) both.add(0.25 * i, columns({front_at(0.25 * i)}));
+  EXPECT_DOUBLE_EQ(both.finish().t1, 2.0);
+  // Fewer than two frames between the fractions: refused, naming the front's share per frame.
+  o.t_to = FrontOptions::inf;
+  o.front_from = 0.99;
+  o.front_to = 1.0;
+  FrontTracker none(o);
+  for (int i = 0; i <= 12; ++i) none.add(0.25 * i, columns({front_at(0.25 * i)}));
+  try {
+    none.finish();
+    FAIL() << "expected a refusal";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("between 0.99 and 1 of the way to the plane"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("3 s: 1.05"), std::string::npos) << e.what();
+  }
+  // Bad options: outside [0, 1], an empty range, no plane.
+  FrontOptions bad = options(1);
+  bad.plane = kOrigin - 4.0;
+  bad.front_from = 1.5;
+  EXPECT_THROW(FrontTracker{bad}, std::invalid_argument);
+  bad.front_from = 0.5;
+  bad.front_to = 0.5;
+  EXPECT_THROW(FrontTracker{bad}, std::invalid_argument);
+  bad.front_to = 0.9;
+  bad.plane = FrontOptions::nan;
+  EXPECT_THROW(FrontTracker{bad}, std::invalid_argument);
+}
+
+// Fingertips with a window by the front: found in every frame, kept for the window's only. The
+// column in section 1 reaches 0.25, 0.375, ... 0.875 of the way to the plane (4 m) at t = 0,
+// 0.1, ... 0.5; a detached slug behind it (s = 0.3 .. 0.8 m in section 2) is a tip in each.
+TEST(FrontTracking, FrontWindowKeepsTheWindowsTips) {
+  FrontOptions o = options(2);
+  o.link = 0.075;
+  o.dx = 0.05;
+  o.plane = kOrigin - 4.0;
+  auto run = [](const FrontOptions& opt) {
+    FrontTracker tr(opt);
+    for (int i = 0; i < 6; ++i) {
+      std::vector<Vec3> pts = columns({1.0 + 0.5 * i, -1});
+      for (int j = 0; j <= 10; ++j)
+        for (int w = 0; w < 2; ++w) pts.push_back({1.4 + 0.05 * w, kOrigin - (0.3 + 0.05 * j), 0});
+      tr.add(0.1 * i, pts);
+    }
+    return tr.finish();
+  };
+  EXPECT_EQ(run(o).tips.size(), 6u);
+  o.front_from = 0.3;
+  o.front_to = 0.7;
+  const FrontResult r = run(o);
+  EXPECT_EQ(r.n_window, 3u);
+  EXPECT_NEAR(r.t0, 0.1, 1e-12);
+  EXPECT_NEAR(r.t1, 0.3, 1e-12);
+  ASSERT_EQ(r.tips.size(), 3u);
+  for (const Fingertip& t : r.tips) EXPECT_TRUE(t.time >= r.t0 && t.time <= r.t1) << t.time;
+}
+
 // Arrival at a plane, linearly interpolated between snapshots: z = t^2 at t = 0, 1, 2, 3 reaches
 // z = 2 at 1 + (2 - 1)/(4 - 1) = 4/3 s; z = t/2 never does; per section and overall.
 TEST(FrontTracking, ArrivalTimeInterpolation) {

@@ -489,6 +489,29 @@ grep -q "no q: inflow 'top' changed its rate at t = $t_re s (a restart's --set: 
   { cat rq4.txt; fail "across the restart without series.csv: no q, and the change's time ($t_re s) should be named"; }
 grep -q "a window on one side of the change (--to $t_re or --from " rq4.txt || { cat rq4.txt; fail "no --to/--from hint"; }
 
+step "a fit window by the front's position (--from-front, --to-front)"
+# (vertical: the front at 0, 0.202, 0.404, 0.606, 0.808 of the 0.099 m to the plane at t = 0 .. 0.2 s)
+"$PFSPH" analyze front vertical --sections 4 --from-front 0.1 --to-front 0.7 --json ff.json > ff.txt 2> ff.err ||
+  { cat ff.err; fail "--from-front 0.1 --to-front 0.7: exit $?"; }
+grep -qF "fit window 0.05 .. 0.15 s, 3 snapshots" ff.txt || { cat ff.txt; fail "the window by the front"; }
+grep -qF "fit window by the front: 0.1 to 0.7 of the way to the plane (0.099 m from the inlet); the front is 0.202 of the way at t = 0.05 s and 0.606 at t = 0.15 s" ff.txt ||
+  { cat ff.txt; fail "the window by the front's line"; }
+$PY -c "
+import json, sys; j = json.load(open('ff.json'))
+sys.exit(0 if (j['t0'], j['t1'], j['n_window'], j['from_front'], j['to_front']) == (0.05, 0.15, 3, 0.1, 0.7) and abs(j['v_mean'] - 0.25) < 1e-9 else j)" ||
+  fail "the JSON of the window by the front: $(cat ff.json | head -c 400)"
+# (with a time window both apply; alone, the other end is the plane's or the inlet's)
+"$PFSPH" analyze front vertical --sections 4 --from-front 0.1 --to 0.1 > ft.txt 2> /dev/null || fail "--from-front --to: exit $?"
+grep -qF "fit window 0.05 .. 0.1 s, 2 snapshots" ft.txt || { cat ft.txt; fail "--from-front with --to"; }
+"$PFSPH" analyze front vertical --sections 4 --to-front 0.5 > fto.txt 2> /dev/null || fail "--to-front: exit $?"
+grep -qF "fit window 0 .. 0.1 s, 3 snapshots" fto.txt || { cat fto.txt; fail "--to-front alone"; }
+expect_error ff-none "vertical: front tracking: 0 snapshot(s) have the front between 0.9 and 1 of the way to the plane" \
+  "(the front's share of the way per snapshot: 0 s: 0, 0.05 s: 0.202, 0.1 s: 0.404, 0.15 s: 0.606, 0.2 s: 0.808)" -- \
+  "$PFSPH" analyze front vertical --sections 4 --from-front 0.9
+expect_error ff-empty "--from-front 0.5 is not before --to-front 0.5" -- "$PFSPH" analyze front vertical --from-front 0.5 --to-front 0.5
+expect_error ff-range "--from-front: expected a number from 0 to 1" -- "$PFSPH" analyze front vertical --from-front 1.5
+expect_error ff-noplane "--no-plane leaves it out" -- "$PFSPH" analyze front vertical --to-front 0.3 --no-plane
+"$PFSPH" analyze front --help | grep -q -- "--from-front" || fail "--help does not list --from-front"
 
 step "a flow along a periodic axis: refused where fluid reaches its periodic face"
 "$PFSPH" analyze front vertical --sections 4 --json vy0.json > /dev/null 2>&1 || fail "front vertical: exit $?"

@@ -46,6 +46,7 @@ struct FrontCli {
   double origin = NAN, plane = NAN, width_lo = NAN, width_hi = NAN;
   double aperture = NAN, Q = NAN;  // NaN: not given (the run's fracture's b, its one inflow's Q)
   double t_from = -INFINITY, t_to = INFINITY, link = 0, phi_deg = NAN;
+  double front_from = NAN, front_to = NAN;  // fit window by the front: fractions of the way to the plane
   double mu = NAN, rho = NAN, g = NAN, dx = NAN;
   std::size_t min_cluster = 1, tip_min = 8;
   bool no_plane = false, no_tips = false, flow_given = false;

@@ -173,6 +173,17 @@ int analyze_front(const FrontCli& c) {
   o.sections = c.sections;
   o.t_from = c.t_from;
   o.t_to = c.t_to;
+  o.front_from = c.front_from;
+  o.front_to = c.front_to;
+  const bool by_front = std::isfinite(c.front_from) || std::isfinite(c.front_to);
+  if (std::isfinite(c.front_from) && std::isfinite(c.front_to) && !(c.front_from < c.front_to))
+    throw std::runtime_error(fmt::format("--from-front {:g} is not before --to-front {:g}: expected --from-front < "
+                                         "--to-front (fractions of the way to the arrival plane)",
+                                         c.front_from, c.front_to));
+  if (by_front && c.no_plane)
+    throw std::runtime_error("--from-front/--to-front choose the fit window by the front's share of the way to the "
+                             "arrival plane, and --no-plane leaves it out: drop --no-plane (the plane defaults to "
+                             "the walls' downstream end), or pass --plane");
   o.min_cluster = c.min_cluster;
   o.tip_min_particles = c.tip_min;
   o.dx = std::isfinite(c.dx) ? c.dx : case_number(run, "particles", "dx", 0, /*positive=*/true);
@@ -391,6 +402,11 @@ int analyze_front(const FrontCli& c) {
   plane += 0.0;
   o.origin = origin + off;
   o.plane = plane + off;
+  if (by_front && !std::isfinite(plane))
+    throw std::runtime_error(fmt::format("{}: --from-front/--to-front need the arrival plane, and the first snapshot "
+                                         "has no solid particles to take its default (the walls' downstream end) "
+                                         "from: pass --plane",
+                                         run.snapshots[0].second));
   // The run's inflow boxes: water joined to a source is not a detached fingertip.
   const std::vector<InflowBox> inflows = case_inflows(run);
   for (const InflowBox& in : inflows) o.sources.push_back({in.lo, in.hi});
@@ -448,82 +464,6 @@ int analyze_front(const FrontCli& c) {
   } else if (fractures.size() == 1 && std::isfinite(fractures[0].aperture)) {
     o.aperture = fractures[0].aperture;
     b_from = fmt::format("fracture '{}' in run.json", fractures[0].name);
-  }
-  if (std::isfinite(c.Q)) {
-    o.Q = c.Q;
-    Q_from = "--Q";
-    if (!(o.aperture > 0))
-      warnings.add(fmt::format("--Q {:g} without --aperture: q = Q/(b d) needs the aperture b, and the run has {}: pass "
-                       "--aperture",
-                       c.Q,
-                       fractures.empty() ? std::string("no fracture body")
-                                         : fmt::format("{} fracture bodies", fractures.size())));
-  } else if (inflows.size() == 1) {
-    // (the rate in force over the window: a restart's --set may change it, so the case at the
-    // window's first and last snapshot, not run.json's, which is the last restart's)
-    double t_first = INFINITY, t_last = -INFINITY;
-    for (const auto& [t, path] : run.snapshots)
-      if (t >= c.t_from && t <= c.t_to) t_first = std::min(t_first, t), t_last = std::max(t_last, t);
-    const bool any = t_first <= t_last;
-    const std::vector<InflowBox> at_start = case_inflows(any ? case_at(run, t_first) : then);
-    const std::vector<InflowBox> at_end = case_inflows(any ? case_at(run, t_last) : then);
-    const InflowBox& in = at_start.size() == 1 ? at_start[0] : inflows[0];
-    bool constant = true;
-    for (const auto& pt : in.schedule) constant = constant && pt.second == in.schedule[0].second;
-    const bool changed = at_end.size() == 1 && at_end[0].schedule != in.schedule;
-    if (changed) {
-      // When: the first restart inside the window (overrides.txt's markers) after which the
-      // inflow's schedule is no longer the one at the window's start.
-      double t_change = NAN;
-      const fs::path dir = run.dir.empty() ? fs::path(".") : fs::path(run.dir);
-      std::vector<std::pair<double, double>> after;
-      for (const OverrideSegment& seg : read_override_segments((dir / "overrides.txt").string(), false)) {
-        if (!(seg.t_after >= t_first && seg.t_after < t_last)) continue;
-        const std::vector<InflowBox> then_in = case_inflows(case_at(run, std::nextafter(seg.t_after, INFINITY)));
-        if (then_in.size() == 1 && then_in[0].schedule != in.schedule) {
-          t_change = seg.t_after;
-          after = then_in[0].schedule;
-          break;
-        }
-      }
-      std::string when, sides;
-      if (std::isfinite(t_change)) {
-        // (a snapshot at the restart's time was written before it: --from the next one)
-        double t_next = NAN;
-        for (const auto& ts : run.snapshots)
-          if (ts.first > t_change && !(ts.first >= t_next)) t_next = ts.first;
-        const std::string rates = in.schedule.size() == 1 && after.size() == 1
-                                      ? fmt::format(": Q {:g} -> {:g} m^3/s", in.schedule[0].second, after[0].second)
-                                      : "";
-        when = fmt::format(" at t = {:.6g} s (a restart's --set{})", t_change, rates);
-        sides = fmt::format(" (--to {:.6g}{})", t_change,
-                            std::isfinite(t_next) ? fmt::format(" or --from {:.6g}", t_next) : std::string());
-      } else {
-        when = " (a restart's --set)";
-      }
-      // (as for a schedule: Q the requested volume's mean over the window, q the delivered
-      // rate's, below, where series.csv has them; else no q)
-      schedule_inflow = in.name;
-      rate_change = fmt::format("it changed its rate{} within the window", when);
-      q_note = fmt::format("no q: inflow '{}' changed its rate{} within the window t = {:.6g} .. {:.6g} s and "
-                           "series.csv gives no requested volume over the window: pass --Q, the rate over the fit "
-                           "window, or a window on one side of the change{}",
-                           in.name, when, t_first, t_last, sides);
-    } else if (in.schedule.empty()) {
-      // (no rate in run.json: nothing to take, nor to say)
-    } else if (constant && in.schedule[0].second > 0) {
-      o.Q = in.schedule[0].second;
-      Q_from = fmt::format("inflow '{}' in run.json", in.name);
-    } else if (constant) {
-      q_note = fmt::format("no q: inflow '{}' has Q = 0; pass --Q", in.name);
-    } else {
-      // (replaced by the schedule's mean over the fit window where series.csv has it, below)
-      schedule_inflow = in.name;
-      q_note = fmt::format("no q: inflow '{}' has a Q schedule (its rate changes in time) and series.csv gives no "
-                           "requested volume over the window: pass --Q, the rate over the fit window", in.name);
-    }
-  } else if (inflows.size() > 1) {
-    q_note = fmt::format("no q: the run has {} inflows: pass --Q, the rate into the fracture", inflows.size());
   }
 
   // d of q = Q/(b d) (Eq. 5.26): the width the source feeds, the run's one inflow box's
@@ -604,6 +544,81 @@ int analyze_front(const FrontCli& c) {
                              "front from the noise of one snapshot; widen the window (--from, --to) to 3 snapshots or "
                              "more ({})",
                              r.t0, r.t1, r.n_window, r.s_rel, run_times_text(run)));
+  // Q, given or the run's one inflow's rate over the fit window (known only now: by the
+  // front's position it is found with the fronts).
+  if (std::isfinite(c.Q)) {
+    o.Q = c.Q;
+    Q_from = "--Q";
+    if (!(o.aperture > 0))
+      warnings.add(fmt::format("--Q {:g} without --aperture: q = Q/(b d) needs the aperture b, and the run has {}: pass "
+                       "--aperture",
+                       c.Q,
+                       fractures.empty() ? std::string("no fracture body")
+                                         : fmt::format("{} fracture bodies", fractures.size())));
+  } else if (inflows.size() == 1) {
+    // (the rate in force over the fit window: a restart's --set may change it, so the case at
+    // the window's first and last snapshot, not run.json's, which is the last restart's)
+    const double t_first = r.t0, t_last = r.t1;
+    const std::vector<InflowBox> at_start = case_inflows(case_at(run, t_first));
+    const std::vector<InflowBox> at_end = case_inflows(case_at(run, t_last));
+    const InflowBox& in = at_start.size() == 1 ? at_start[0] : inflows[0];
+    bool constant = true;
+    for (const auto& pt : in.schedule) constant = constant && pt.second == in.schedule[0].second;
+    const bool changed = at_end.size() == 1 && at_end[0].schedule != in.schedule;
+    if (changed) {
+      // When: the first restart inside the window (overrides.txt's markers) after which the
+      // inflow's schedule is no longer the one at the window's start.
+      double t_change = NAN;
+      const fs::path dir = run.dir.empty() ? fs::path(".") : fs::path(run.dir);
+      std::vector<std::pair<double, double>> after;
+      for (const OverrideSegment& seg : read_override_segments((dir / "overrides.txt").string(), false)) {
+        if (!(seg.t_after >= t_first && seg.t_after < t_last)) continue;
+        const std::vector<InflowBox> then_in = case_inflows(case_at(run, std::nextafter(seg.t_after, INFINITY)));
+        if (then_in.size() == 1 && then_in[0].schedule != in.schedule) {
+          t_change = seg.t_after;
+          after = then_in[0].schedule;
+          break;
+        }
+      }
+      std::string when, sides;
+      if (std::isfinite(t_change)) {
+        // (a snapshot at the restart's time was written before it: --from the next one)
+        double t_next = NAN;
+        for (const auto& ts : run.snapshots)
+          if (ts.first > t_change && !(ts.first >= t_next)) t_next = ts.first;
+        const std::string rates = in.schedule.size() == 1 && after.size() == 1
+                                      ? fmt::format(": Q {:g} -> {:g} m^3/s", in.schedule[0].second, after[0].second)
+                                      : "";
+        when = fmt::format(" at t = {:.6g} s (a restart's --set{})", t_change, rates);
+        sides = fmt::format(" (--to {:.6g}{})", t_change,
+                            std::isfinite(t_next) ? fmt::format(" or --from {:.6g}", t_next) : std::string());
+      } else {
+        when = " (a restart's --set)";
+      }
+      // (as for a schedule: Q the requested volume's mean over the window, q the delivered
+      // rate's, below, where series.csv has them; else no q)
+      schedule_inflow = in.name;
+      rate_change = fmt::format("it changed its rate{} within the window", when);
+      q_note = fmt::format("no q: inflow '{}' changed its rate{} within the window t = {:.6g} .. {:.6g} s and "
+                           "series.csv gives no requested volume over the window: pass --Q, the rate over the fit "
+                           "window, or a window on one side of the change{}",
+                           in.name, when, t_first, t_last, sides);
+    } else if (in.schedule.empty()) {
+      // (no rate in run.json: nothing to take, nor to say)
+    } else if (constant && in.schedule[0].second > 0) {
+      o.Q = in.schedule[0].second;
+      Q_from = fmt::format("inflow '{}' in run.json", in.name);
+    } else if (constant) {
+      q_note = fmt::format("no q: inflow '{}' has Q = 0; pass --Q", in.name);
+    } else {
+      // (replaced by the schedule's mean over the fit window where series.csv has it, below)
+      schedule_inflow = in.name;
+      q_note = fmt::format("no q: inflow '{}' has a Q schedule (its rate changes in time) and series.csv gives no "
+                           "requested volume over the window: pass --Q, the rate over the fit window", in.name);
+    }
+  } else if (inflows.size() > 1) {
+    q_note = fmt::format("no q: the run has {} inflows: pass --Q, the rate into the fracture", inflows.size());
+  }
   // The injected and requested volumes over the fit window (series.csv's injected_volume and
   // requested_volume, all inflows together, interpolated at the window's ends); false where
   // the series lacks them or does not cover the window.
@@ -725,6 +740,14 @@ int analyze_front(const FrontCli& c) {
   std::printf("run: %s (%zu snapshots, t = %.6g .. %.6g s; fit window %.6g .. %.6g s, %zu snapshots)\n",
               run.dir.c_str(), r.samples.size(), r.samples.front().time, r.samples.back().time, r.t0,
               r.t1, r.n_window);
+  // (by the front: the shares asked for, and those of the window's first and last snapshot)
+  auto share = [&](double z) { return (std::isnan(z) ? 0.0 : z) / r.plane_distance; };
+  if (by_front)
+    std::printf("fit window by the front: %s to %s of the way to the plane (%.6g m from the inlet); the front is "
+                "%.3g of the way at t = %.6g s and %.3g at t = %.6g s\n",
+                std::isfinite(c.front_from) ? fmt::format("{:g}", c.front_from).c_str() : "0",
+                std::isfinite(c.front_to) ? fmt::format("{:g}", c.front_to).c_str() : "1", r.plane_distance,
+                share(r.front_t0), r.t0, share(r.front_t1), r.t1);
   if (along_plane)
     std::printf("fracture '%s' inclined by %g deg: positions along its plane, v = %.6g (y - %.6g) %c %.6g (z - %.6g)\n",
                 frac->name.c_str(), frac->inclination_deg, a_unit.y, zero.y, a_unit.z < 0 ? '-' : '+',
@@ -833,6 +856,7 @@ int analyze_front(const FrontCli& c) {
               {"width_axis", c.width}, {"sections", o.sections},
               {"origin", origin}, {"width_lo", o.width_lo}, {"width_hi", o.width_hi}, {"width", r.width},
               {"t0", r.t0}, {"t1", r.t1}, {"n_snapshots", r.samples.size()}, {"n_window", r.n_window},
+              {"from_front", jn(c.front_from)}, {"to_front", jn(c.front_to)},
               {"v_mean", r.v_mean}, {"s", r.s}, {"s_rel", jn(r.s_rel)}, {"v_chord_mean", r.v_chord_mean},
               {"s_chord", r.s_chord}, {"plane", jn(plane)}, {"plane_distance", jn(r.plane_distance)},
               {"arrival", jn(r.arrival)}, {"arrived_at_first", r.arrived_at_first},

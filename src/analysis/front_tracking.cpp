@@ -116,6 +116,15 @@ FrontTracker::FrontTracker(const FrontOptions& opt) : opt_(opt) {
   if (o.t_to < o.t_from)
     throw std::invalid_argument(
         fmt::format("front tracking: time window [{}, {}] is empty", o.t_from, o.t_to));
+  for (const double f : {o.front_from, o.front_to})
+    if (!std::isnan(f) && !(f >= 0 && f <= 1))
+      throw std::invalid_argument(fmt::format(
+          "front tracking: a front fraction of the way to the plane must be from 0 to 1, got {}", f));
+  if (o.front_from >= o.front_to)
+    throw std::invalid_argument(fmt::format(
+        "front tracking: the front window [{}, {}] of the way to the plane is empty", o.front_from, o.front_to));
+  if ((!std::isnan(o.front_from) || !std::isnan(o.front_to)) && !std::isfinite(o.plane))
+    throw std::invalid_argument("front tracking: a fit window by the front needs the arrival plane");
   if (o.min_cluster > 1 && !(o.link > 0))
     throw std::invalid_argument("front tracking: min_cluster > 1 needs a linking distance > 0");
   if (o.link < 0 || o.dx < 0 || o.aperture < 0 || o.Q < 0)
@@ -164,6 +173,8 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
     }
   }
 
+  // (by the front, the window is known only at finish(): the tips of every frame in the time
+  // window are found, and finish() keeps the window's)
   const bool in_window = time >= o.t_from && time <= o.t_to;
   const bool want_tips = in_window && o.want_tips && o.link > 0;
   Clusters cl;
@@ -278,6 +289,36 @@ void FrontTracker::add(double time, const std::vector<Vec3>& fluid, const std::v
   }
 }
 
+// The frames of `win` (in time order) between the front's fractions front_from and front_to
+// of the way to the plane (`to_plane` m from the inlet): from the first whose front has reached
+// front_from of it to the last before the first one past front_to. Throws std::runtime_error,
+// naming the fronts, for fewer than two.
+std::vector<const FrontSample*> FrontTracker::front_window(const std::vector<const FrontSample*>& win,
+                                                           double to_plane) const {
+  const FrontOptions& o = opt_;
+  auto front_of = [](const FrontSample* s) { return std::isnan(s->front_max) ? 0.0 : s->front_max; };
+  std::size_t first = 0, end = win.size();
+  if (!std::isnan(o.front_from))
+    while (first < win.size() && front_of(win[first]) < o.front_from * to_plane) ++first;
+  if (!std::isnan(o.front_to))
+    for (std::size_t k = first; k < win.size(); ++k)
+      if (front_of(win[k]) > o.front_to * to_plane) {
+        end = k;
+        break;
+      }
+  if (end < first + 2) {
+    std::string fronts;
+    for (const FrontSample* s : win)
+      fronts += fmt::format("{}{:.4g} s: {:.3g}", fronts.empty() ? "" : ", ", s->time, front_of(s) / to_plane + 0.0);
+    throw std::runtime_error(fmt::format(
+        "front tracking: {} snapshot(s) have the front between {} and {} of the way to the plane ({:.6g} m from "
+        "the inlet) in the time window; need at least two (the front's share of the way per snapshot: {})",
+        end > first ? end - first : 0, std::isnan(o.front_from) ? 0.0 : o.front_from,
+        std::isnan(o.front_to) ? 1.0 : o.front_to, to_plane, fronts));
+  }
+  return {win.begin() + long(first), win.begin() + long(end)};
+}
+
 FrontResult FrontTracker::finish() const {
   const FrontOptions& o = opt_;
   FrontResult r;
@@ -297,21 +338,6 @@ FrontResult FrontTracker::finish() const {
     throw std::runtime_error(
         "front tracking: no fluid particle inside the width range in any snapshot");
 
-  std::vector<double> tw;
-  std::vector<const FrontSample*> win;
-  for (const auto& s : samples_)
-    if (s.time >= o.t_from && s.time <= o.t_to) {
-      tw.push_back(s.time);
-      win.push_back(&s);
-    }
-  if (win.size() < 2)
-    throw std::runtime_error(fmt::format(
-        "front tracking: {} snapshot(s) in the time window [{}, {}] s; need at least two",
-        win.size(), o.t_from, o.t_to));
-  r.n_window = win.size();
-  r.t0 = tw.front();
-  r.t1 = tw.back();
-
   std::vector<double> t_all;
   for (const auto& s : samples_) t_all.push_back(s.time);
   const bool has_plane = std::isfinite(o.plane);
@@ -327,6 +353,24 @@ FrontResult FrontTracker::finish() const {
         "(the flow runs towards {} coordinates): give a plane (--plane) downstream of the inlet (--origin), "
         "or --no-plane",
         r.plane_distance, o.flow.sign > 0 ? "larger" : "smaller"));
+
+  std::vector<double> tw;
+  std::vector<const FrontSample*> win;
+  for (const auto& s : samples_)
+    if (s.time >= o.t_from && s.time <= o.t_to) win.push_back(&s);
+  if (win.size() < 2)
+    throw std::runtime_error(fmt::format(
+        "front tracking: {} snapshot(s) in the time window [{}, {}] s; need at least two",
+        win.size(), o.t_from, o.t_to));
+  if (!std::isnan(o.front_from) || !std::isnan(o.front_to)) win = front_window(win, r.plane_distance);
+  for (const FrontSample* s : win) tw.push_back(s->time);
+  r.n_window = win.size();
+  r.t0 = tw.front();
+  r.t1 = tw.back();
+  r.front_t0 = win.front()->front_max;
+  r.front_t1 = win.back()->front_max;
+  // (tips of frames outside a window by the front were found too: keep the window's)
+  std::erase_if(r.tips, [&](const Fingertip& t) { return t.time < r.t0 || t.time > r.t1; });
 
   const double width = o.width_hi - o.width_lo;
   std::vector<double> v_sec, v_chord;

@@ -87,6 +87,12 @@ struct FrontOptions {
   double origin = nan;            // inlet coordinate along the flow axis, m (required)
   double plane = nan;             // arrival-plane coordinate along the flow axis, m; NaN: none
   double t_from = -inf, t_to = inf;  // fit window, s
+  // Fit window by the front's position (needs the plane): fractions of the way from the inlet
+  // to the plane, NaN for none. The window starts at the first frame (of those in
+  // [t_from, t_to]) whose front (front_max; a dry fracture's is 0) has reached front_from of
+  // the way, and ends at the last frame before the first one whose front is past front_to.
+  // Fingertips are then found in every frame of [t_from, t_to] and kept for the window's.
+  double front_from = nan, front_to = nan;
   std::size_t min_cluster = 1;    // front ignores clusters with fewer particles (needs link)
   double link = 0;                // cluster linking distance, m; 0: no clusters (no fingertips)
   bool want_tips = true;          // fingertips (with link > 0); false: link serves min_cluster only
@@ -145,6 +151,7 @@ struct FrontResult {
   std::vector<SectionStats> sections;
   std::size_t n_window = 0;           // frames in the fit window
   double t0 = 0, t1 = 0;              // first and last window time, s
+  double front_t0 = FrontOptions::nan, front_t1 = FrontOptions::nan;  // front_max at t0 and t1, m
   double v_mean = 0, s = 0, s_rel = 0;             // Eq. 5.25 and spread, from v_sec
   double v_chord_mean = 0, s_chord = 0;            // the same from v_chord
   double plane_distance = FrontOptions::nan;       // plane's s, m
@@ -167,20 +174,22 @@ class FrontTracker {
   // Throws std::invalid_argument for bad options (sections < 1, width_hi <= width_lo, origin
   // not finite, flow axis == width axis or a flow_vector not perpendicular to it, min_cluster >
   // 1 without link, t_to < t_from, a period not a finite number >= 0, a flow along a periodic
-  // axis with neither link nor dx).
+  // axis with neither link nor dx, front_from/front_to outside [0, 1], front_to <= front_from,
+  // or either without a plane).
   explicit FrontTracker(const FrontOptions& opt);
   // velocity: per fluid particle (same size as fluid) or nullptr. Throws std::invalid_argument
   // for a time not after the previous frame's, mismatched sizes, or fluid at the periodic face
   // of an axis the flow runs along (see above).
   void add(double time, const std::vector<Vec3>& fluid, const std::vector<Vec3>* velocity = nullptr);
-  // Throws std::runtime_error when fewer than two frames lie in the window or no frame held
-  // any counted fluid.
+  // Throws std::runtime_error when fewer than two frames lie in the window (by time, and by the
+  // front where front_from/front_to are given) or no frame held any counted fluid.
   FrontResult finish() const;
   const FrontOptions& options() const { return opt_; }
   // The flow coordinate a . r of a point (s = flow.sign (coordinate - origin)).
   double coordinate(const Vec3& r) const { return dot(axis_, r); }
 
  private:
+  std::vector<const FrontSample*> front_window(const std::vector<const FrontSample*>& win, double to_plane) const;
   FrontOptions opt_;
   std::vector<FrontSample> samples_;
   std::vector<Fingertip> tips_;
