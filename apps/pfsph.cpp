@@ -157,7 +157,8 @@ int main(int argc, char** argv) {
   fr->add_flag("--no-plane", fc.no_plane, "no arrival time");
   fr->add_option("--aperture", fc.aperture, "fracture aperture b, m, for v*, K_s (default: the run's fracture's, if it has one)")
       ->check(kPositive);
-  fr->add_option("--Q", fc.Q, "injection rate, m^3/s, for q (default: the run's one inflow's, if its Q is constant)")
+  fr->add_option("--Q", fc.Q, "injection rate, m^3/s, for q (default: the run's one inflow's: its constant Q, or the requested "
+                 "mean over the fit window of a Q schedule or of a Q a restart changed, from series.csv)")
       ->check(kPositive);
   fr->add_option("--from", fc.t_from, "fit window start, s")->check(kFinite);
   fr->add_option("--to", fc.t_to, "fit window end, s")->check(kFinite);
