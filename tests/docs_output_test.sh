@@ -92,7 +92,7 @@ check_against_doc tiny both || fail "(a) docs/output.md and the tiny run differ"
 step "(b) a held-head column: what it writes is documented"
 expect_rc 0 held "$PFSPH" run "$SRC/tests/data/e2e-column-two-held.toml" --out held --threads 1 --quiet \
   --set time.end=1 --set output.snapshot_every=0
-echo head_fixed > held.need
+printf "head_fixed\nwater_boundary_in.held-top\n" > held.need
 check_against_doc held written || fail "(b) docs/output.md lacks what the held-head run writes"
 
 echo "PASS"
