@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "analyze/commands.hpp"
+#include "analyze/outputs.hpp"
 #include "cli_checks.hpp"
 #include "export_snapshot.hpp"
 #include "core/communicator.hpp"
@@ -304,9 +305,12 @@ int main(int argc, char** argv) {
   }
   // Every analyze command's file options: an empty value is refused, naming the option (it
   // wrote nothing, or took the default: `--json ''` exited 0 without a file).
-  for (CLI::App* sub : analyze->get_subcommands([](CLI::App*) { return true; }))
-    for (const char* name : {"--case", "--json", "--csv", "--fronts-csv", "--tips-csv", "--series-csv"})
+  const std::vector<const char*> kAnalyzeOutputs = {"--json", "--csv", "--fronts-csv", "--tips-csv", "--series-csv"};
+  for (CLI::App* sub : analyze->get_subcommands([](CLI::App*) { return true; })) {
+    if (CLI::Option* opt = sub->get_option_no_throw("--case")) opt->check(kNonEmptyPath);
+    for (const char* name : kAnalyzeOutputs)
       if (CLI::Option* opt = sub->get_option_no_throw(name)) opt->check(kNonEmptyPath);
+  }
 
   try {
     app.parse(argc, argv);
@@ -378,6 +382,13 @@ int main(int argc, char** argv) {
     if (*hp) require_path("", hc.run, PathKind::any, kRunDir);
     if (*ro_cmd)
       require_path("", rc.file, PathKind::file, "a particle file: .csv, .xyz or LAMMPS .data, as pfsph export writes");
+    // An analyze output "-" is standard output: the text summary goes to stderr instead, so
+    // that stdout holds only that output (docs/analysis.md, "Outputs for scripts").
+    for (CLI::App* sub : analyze->get_subcommands([](CLI::App*) { return true; }))
+      if (sub->parsed())
+        for (const char* name : kAnalyzeOutputs)
+          if (CLI::Option* opt = sub->get_option_no_throw(name); opt && is_stdout_name(opt->as<std::string>()))
+            summary_to_stderr();
     if (*check) return check_case(check_path, check_over, check_threads, check_ranks);
     if (*export_cmd) return is_snapshot_path(eo.case_path) ? export_snapshot(eo) : export_case(eo);
     if (*ca) {

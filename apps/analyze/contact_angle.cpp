@@ -142,9 +142,9 @@ std::string num4(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) 
 // One plane's line of the one-snapshot text.
 void print_plane(char axis, double theta, std::size_t n, double R, bool fills) {
   if (fills)
-    std::printf("theta_%c: n/a (the droplet fills the periodic %c: no %cy-plane outline)\n", axis, axis, axis);
+    say("theta_%c: n/a (the droplet fills the periodic %c: no %cy-plane outline)\n", axis, axis, axis);
   else
-    std::printf("theta_%c: %.2f deg (%cy-plane, %zu outline particles, R = %.4g m)\n", axis, theta, axis, n, R);
+    say("theta_%c: %.2f deg (%cy-plane, %zu outline particles, R = %.4g m)\n", axis, theta, axis, n, R);
 }
 
 }  // namespace
@@ -214,15 +214,15 @@ int analyze_contact_angle(const std::string& snap_path, const std::string& case_
   // (as over a run: a droplet not yet touching the plane gives 180 deg and no base)
   if (!(a.base_radius_x > 0) && !(a.base_radius_z > 0)) warnings.add(not_touching_warning(a, o.surface_y));
   else warnings.add(fit_reliability_warning(a, o));  // (a thin or coarse droplet: few outline particles, a base off)
-  std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
-  std::printf("surface y: %.6g m\n", o.surface_y);
+  say("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
+  say("surface y: %.6g m\n", o.surface_y);
   print_plane('x', a.theta_x_deg, a.n_surface_x, a.fit_x.R, a.fills_x);
   print_plane('z', a.theta_z_deg, a.n_surface_z, a.fit_z.R, a.fills_z);
   if (a.fills_x || a.fills_z)
-    std::printf("theta_mean: %.2f deg (theta_%c alone), epsilon: n/a\n", a.theta_mean_deg, a.fills_x ? 'z' : 'x');
+    say("theta_mean: %.2f deg (theta_%c alone), epsilon: n/a\n", a.theta_mean_deg, a.fills_x ? 'z' : 'x');
   else
-    std::printf("theta_mean: %.2f deg, epsilon: %.2f deg\n", a.theta_mean_deg, a.epsilon_deg);
-  std::printf("base radius: x %s m, z %s m (the fitted circles at the surface); footprint radius: x %s m, z %s m "
+    say("theta_mean: %.2f deg, epsilon: %.2f deg\n", a.theta_mean_deg, a.epsilon_deg);
+  say("base radius: x %s m, z %s m (the fitted circles at the surface); footprint radius: x %s m, z %s m "
               "(the fluid within 1.5 dx of it); height %.4g m\n",
               num4(a.base_radius_x).c_str(), num4(a.base_radius_z).c_str(), num4(a.footprint_radius_x).c_str(),
               num4(a.footprint_radius_z).c_str(), a.height);
@@ -293,11 +293,11 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
                      "footprint_radius_x,footprint_radius_z,height";
   for (const SolidMaterial& m : cfg.materials) head += ",s_sf_" + m.name;
   head += ",unreliable";  // (1: the fit is unreliable, as the single-snapshot warning says)
-  std::printf("run: %s (%zu snapshots)\n", run.dir.c_str(), run.snapshots.size());
-  std::printf("%10s %9s %9s %10s %8s %11s %11s", "t_s", "theta_x", "theta_z", "theta_mean", "epsilon", "base_r_m",
+  say("run: %s (%zu snapshots)\n", run.dir.c_str(), run.snapshots.size());
+  say("%10s %9s %9s %10s %8s %11s %11s", "t_s", "theta_x", "theta_z", "theta_mean", "epsilon", "base_r_m",
               "height_m");
-  for (const SolidMaterial& m : cfg.materials) std::printf(" %14s", ("s_sf_" + m.name).c_str());
-  std::printf(" fit\n");  // (ok, unreliable, or - for a droplet not touching the plane: not judged)
+  for (const SolidMaterial& m : cfg.materials) say(" %14s", ("s_sf_" + m.name).c_str());
+  say(" fit\n");  // (ok, unreliable, or - for a droplet not touching the plane: not judged)
   std::string table = head + "\n";
   nlohmann::json rows = nlohmann::json::array();
   std::vector<double> wt, wtheta;  // the window's times and mean angles
@@ -327,7 +327,7 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     if (fluid.empty()) {  // (a run out of fluid, or before its droplet came in: no fit, and no plane to blame)
       ++skipped;
       ++no_fluid;
-      std::printf("%10.6g (no fluid particles)\n", s.time);
+      say("%10.6g (no fluid particles)\n", s.time);
       continue;
     }
     if (!surface_known)
@@ -340,7 +340,7 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
       ++skipped;
       last_failure = fit_failure(fluid, o, e, c.surface_given);
       last_failure_t = s.time;
-      std::printf("%10.6g (no fit: %s)\n", s.time, last_failure.reason.c_str());
+      say("%10.6g (no fit: %s)\n", s.time, last_failure.reason.c_str());
       continue;
     }
     // (a plane not fitted, the droplet filling the period along its axis: NaN there, the other plane's alone)
@@ -348,7 +348,7 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     if (a.fills_x || a.fills_z) {
       if (fills_count++ == 0) fills_first = fills_period_text(a);
     }
-    std::printf("%10.6g %9.2f %9.2f %10.2f %8.2f %11.5g %11.5g", s.time, a.theta_x_deg, a.theta_z_deg,
+    say("%10.6g %9.2f %9.2f %10.2f %8.2f %11.5g %11.5g", s.time, a.theta_x_deg, a.theta_z_deg,
                 a.theta_mean_deg, a.epsilon_deg, base, a.height);
     std::string line = fmt::format("{},{},{},{},{},{},{},{},{},{}", num(s.time), num(a.theta_x_deg),
                                    num(a.theta_z_deg), num(a.theta_mean_deg), num(a.epsilon_deg),
@@ -366,11 +366,11 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     const CaseConfig& now = cases.at(s.time);
     for (const SolidMaterial& m : now.materials) {  // (overrides cannot add or remove materials)
       const double v = m.s_sf_schedule.empty() ? m.s_sf : piecewise_linear(m.s_sf_schedule, s.time);
-      std::printf(" %14.5g", v);
+      say(" %14.5g", v);
       line += "," + num(v);
       row["s_sf_" + m.name] = v;
     }
-    std::printf(" %s\n", !touching ? "-" : doubt.empty() ? "ok" : "unreliable");
+    say(" %s\n", !touching ? "-" : doubt.empty() ? "ok" : "unreliable");
     line += doubt.empty() ? ",0" : ",1";
     row["unreliable"] = !doubt.empty();
     table += line + "\n";
@@ -433,18 +433,18 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
   const double sd = wt.size() > 1 ? std::sqrt(saa / (n - 1)) : 0.0;
   const double span = wt.back() - wt.front();
   const double drift = stt > 0 ? sta / stt * span : 0.0;
-  std::printf("surface y: %.6g m; %zu snapshots fitted on the surface, %zu before the droplet touched it "
+  say("surface y: %.6g m; %zu snapshots fitted on the surface, %zu before the droplet touched it "
               "(180 deg, not in the mean), %zu without a fit\n",
               o.surface_y, wt.size(), not_touching, skipped);
-  std::printf("theta_mean over %.6g..%.6g s: %.2f deg (sd %.2f, drift %+.2f deg over the window)\n", wt.front(),
+  say("theta_mean over %.6g..%.6g s: %.2f deg (sd %.2f, drift %+.2f deg over the window)\n", wt.front(),
               wt.back(), ma, sd, drift);
   if (unreliable > 0) {
-    std::printf("%zu of the %zu fitted snapshots have an unreliable fit (kept in the mean)\n", unreliable, wt.size());
+    say("%zu of the %zu fitted snapshots have an unreliable fit (kept in the mean)\n", unreliable, wt.size());
     warnings.add(fmt::format("{} of the {} snapshots in the mean have an unreliable fit (kept in the mean; the last, at "
                              "t = {:.6g} s: {})",
                              unreliable, wt.size(), unreliable_last_t, unreliable_last));
   }
-  if (!c.csv.empty()) write_file_atomic(c.csv, table);
+  if (!c.csv.empty()) write_output(c.csv, table);
   if (!c.json.empty()) {
     nlohmann::json j = {{"run", run.dir},        {"surface_y", o.surface_y}, {"t_from", wt.front()},
                               {"t_to", wt.back()},     {"n_fitted", wt.size()},   {"n_not_touching", not_touching}, {"n_without_fit", skipped},
@@ -452,7 +452,7 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
                               {"theta_mean_deg", ma},  {"theta_sd_deg", sd},      {"drift_deg", drift},
                               {"series", rows}};
     warnings.into(j);
-    write_file_atomic(c.json, json_text(j));
+    write_output(c.json, json_text(j));
   }
   return 0;
 }

@@ -118,15 +118,15 @@ int analyze_droplet_pressure(const std::string& snap_path, const std::string& ca
   const Measured m = measure_snapshot(std::move(s), snap_path, case_of_snapshot(snap_path, case_path, t), fraction,
                                       core_radius);  // (the case with the overrides in force at its time)
   const DropletPressure& d = m.d;
-  std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), t);
-  std::printf("droplet: %zu fluid particles (the largest cluster; %zu other fluid particles left out), centre "
+  say("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), t);
+  say("droplet: %zu fluid particles (the largest cluster; %zu other fluid particles left out), centre "
               "(%.6g, %.6g, %.6g) m\n",
               d.n_fluid, d.n_left_out, d.centre[0], d.centre[1], d.centre[2]);
-  std::printf("R_eq (from the radius of gyration): %.5g m; volume-equivalent radius: %.5g m\n", d.R_eq, d.R_volume);
-  std::printf("virial sphere r_v: %.5g m (%zu particles)\n", d.r_v, d.n_core);
-  std::printf("P_virial (Eq. 4.15): %.2f Pa; mean EOS pressure: %.1f Pa; mean density %.1f kg/m^3\n",
+  say("R_eq (from the radius of gyration): %.5g m; volume-equivalent radius: %.5g m\n", d.R_eq, d.R_volume);
+  say("virial sphere r_v: %.5g m (%zu particles)\n", d.r_v, d.n_core);
+  say("P_virial (Eq. 4.15): %.2f Pa; mean EOS pressure: %.1f Pa; mean density %.1f kg/m^3\n",
               d.P_virial, d.P_eos_mean, d.rho_mean_core);
-  std::printf("sigma = R_eq P/2 (single droplet): %.4g N/m\n", d.sigma_estimate);
+  say("sigma = R_eq P/2 (single droplet): %.4g N/m\n", d.sigma_estimate);
   Warnings warnings;
   warnings.add(missing_time_warning(s_time, snap_path));
   for (const auto& kind_text : m.warnings) warnings.add(kind_text.second);
@@ -156,8 +156,8 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
     if (run.snapshots[k].first >= c.t_from && run.snapshots[k].first <= c.t_to) window.push_back(k);
   require_snapshots_in_window(run, c.run, c.t_from, c.t_to);
   RunCases cases(run.snapshots[0].second, c.case_path);
-  std::printf("run: %s (%zu snapshots, %zu in the window)\n", run.dir.c_str(), run.snapshots.size(), window.size());
-  std::printf("%12s %8s %11s %11s %7s %12s %12s %12s\n", "t_s", "n_fluid", "R_eq_m", "r_v_m", "n_core",
+  say("run: %s (%zu snapshots, %zu in the window)\n", run.dir.c_str(), run.snapshots.size(), window.size());
+  say("%12s %8s %11s %11s %7s %12s %12s %12s\n", "t_s", "n_fluid", "R_eq_m", "r_v_m", "n_core",
               "P_virial_Pa", "P_eos_Pa", "sigma_N_m");
   std::string table = "time,n_fluid,n_left_out,R_eq,R_volume,r_v,n_core,P_virial,P_eos_mean,rho_mean_core,"
                       "sigma_estimate\n";
@@ -186,7 +186,7 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
       continue;
     }
     const DropletPressure& d = m.d;
-    std::printf("%12.6g %8zu %11.5g %11.5g %7zu %12.2f %12.1f %12.5g\n", t, d.n_fluid, d.R_eq, d.r_v, d.n_core,
+    say("%12.6g %8zu %11.5g %11.5g %7zu %12.2f %12.1f %12.5g\n", t, d.n_fluid, d.R_eq, d.r_v, d.n_core,
                 d.P_virial, d.P_eos_mean, d.sigma_estimate);
     table += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", num(t), d.n_fluid, d.n_left_out, num(d.R_eq),
                          num(d.R_volume), num(d.r_v), d.n_core, num(d.P_virial), num(d.P_eos_mean),
@@ -212,7 +212,7 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
                                          c.run, window.size(),
                                          std::isfinite(c.t_to) ? "a later --to" : "a later --from"));
   if (no_droplet > 0)
-    std::printf("left out: %zu snapshot%s without a droplet of at least 10 fluid particles (no droplet yet, or "
+    say("left out: %zu snapshot%s without a droplet of at least 10 fluid particles (no droplet yet, or "
                 "scattered fluid)\n",
                 no_droplet, no_droplet == 1 ? "" : "s");
   auto mean = [](const std::vector<double>& v) {
@@ -235,11 +235,11 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
   // (the least-squares slope times the window's span: how far P_virial moved over it)
   const double drift = n > 1 && sxx > 0 ? sxy / sxx * (ts.back() - ts.front()) : NAN;
   const double sigma = 0.5 * r_mean * p_mean, sigma_se = 0.5 * r_mean * p_se;
-  std::printf("window: t = %.6g .. %.6g s, %zu snapshots\n", ts.front(), ts.back(), n);
-  std::printf("P_virial: mean %.2f Pa, standard deviation %.3g Pa, standard error %.3g Pa (over %.3g effective "
+  say("window: t = %.6g .. %.6g s, %zu snapshots\n", ts.front(), ts.back(), n);
+  say("P_virial: mean %.2f Pa, standard deviation %.3g Pa, standard error %.3g Pa (over %.3g effective "
               "samples of %zu, from the lag-1 autocorrelation), drift %.3g Pa over the window\n",
               p_mean, p_sd, p_se, n_eff, n, drift);
-  std::printf("R_eq: mean %.5g m; sigma = R_eq P/2 (Eq. 4.14) from the means: %.5g N/m (standard error %.2g)\n",
+  say("R_eq: mean %.5g m; sigma = R_eq P/2 (Eq. 4.14) from the means: %.5g N/m (standard error %.2g)\n",
               r_mean, sigma, sigma_se);
   Warnings warnings;
   for (const auto& [kind, w, count] : warned)
@@ -248,7 +248,7 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
     warnings.add(fmt::format("P_virial drifts by {:.3g} Pa over the window, more than twice its scatter "
                              "({:.3g} Pa): the droplet is not at rest there; a later --from",
                              drift, p_sd));
-  if (!c.csv.empty()) write_file_atomic(c.csv, table);
+  if (!c.csv.empty()) write_output(c.csv, table);
   if (!c.json.empty()) {
     nlohmann::json j = {{"run", run.dir},          {"t_from", ts.front()},   {"t_to", ts.back()},
                         {"n_snapshots", n},        {"n_without_droplet", no_droplet},        {"P_virial_mean", p_mean}, {"P_virial_sd", p_sd},

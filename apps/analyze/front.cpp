@@ -737,7 +737,7 @@ int analyze_front(const FrontCli& c) {
   }
   const char* ax = coord_name.c_str();
   const char wx = "xyz"[o.width_axis];
-  std::printf("run: %s (%zu snapshots, t = %.6g .. %.6g s; fit window %.6g .. %.6g s, %zu snapshots)\n",
+  say("run: %s (%zu snapshots, t = %.6g .. %.6g s; fit window %.6g .. %.6g s, %zu snapshots)\n",
               run.dir.c_str(), r.samples.size(), r.samples.front().time, r.samples.back().time, r.t0,
               r.t1, r.n_window);
   // (by the front: the shares asked for, and those of the window's first and last snapshot)
@@ -749,38 +749,38 @@ int analyze_front(const FrontCli& c) {
                 std::isfinite(c.front_to) ? fmt::format("{:g}", c.front_to).c_str() : "1", r.plane_distance,
                 share(r.front_t0), r.t0, share(r.front_t1), r.t1);
   if (along_plane)
-    std::printf("fracture '%s' inclined by %g deg: positions along its plane, v = %.6g (y - %.6g) %c %.6g (z - %.6g)\n",
+    say("fracture '%s' inclined by %g deg: positions along its plane, v = %.6g (y - %.6g) %c %.6g (z - %.6g)\n",
                 frac->name.c_str(), frac->inclination_deg, a_unit.y, zero.y, a_unit.z < 0 ? '-' : '+',
                 std::abs(a_unit.z), zero.z);
-  std::printf("flow: %s from the inlet at %s = %.6g m (%s); width: %c in [%.6g, %.6g] m (d = %.6g m), %d sections\n",
+  say("flow: %s from the inlet at %s = %.6g m (%s); width: %c in [%.6g, %.6g] m (d = %.6g m), %d sections\n",
               flow_text.c_str(), ax, origin, origin_from.c_str(), wx, o.width_lo, o.width_hi, r.width, o.sections);
-  if (!inlet_note.empty()) std::printf("inlet: %s\n", inlet_note.c_str());
-  std::printf("phi = %.6g deg (cos phi = %.6g), from %s\n", phi_deg, o.cos_phi, phi_from.c_str());
-  std::printf("%4s %11s %11s %11s %11s %11s %5s %11s\n", "sec", "lo [m]", "hi [m]", "v_sec", "v_chord",
+  if (!inlet_note.empty()) say("inlet: %s\n", inlet_note.c_str());
+  say("phi = %.6g deg (cos phi = %.6g), from %s\n", phi_deg, o.cos_phi, phi_from.c_str());
+  say("%4s %11s %11s %11s %11s %11s %5s %11s\n", "sec", "lo [m]", "hi [m]", "v_sec", "v_chord",
               "front [m]", "wet", "arrival [s]");
   bool any_at_first = false;
   for (std::size_t k = 0; k < r.sections.size(); ++k) {
     const SectionStats& st = r.sections[k];
-    std::printf("%4zu %11.5g %11.5g %11.5g %11.5g %11.5g %5zu %11.5g%s\n", k + 1, st.lo, st.hi, st.v_sec,
+    say("%4zu %11.5g %11.5g %11.5g %11.5g %11.5g %5zu %11.5g%s\n", k + 1, st.lo, st.hi, st.v_sec,
                 st.v_chord, st.front_last, st.n_wet, st.arrival, st.arrived_at_first ? " *" : "");
     any_at_first = any_at_first || st.arrived_at_first;
   }
   if (any_at_first)
-    std::printf("(* already at or past the plane in the first snapshot: its arrival is that snapshot's time)\n");
-  std::printf("v_mean (Eq. 5.25): %.6g m/s; s: %.6g m/s (s/v_mean %.4g); from window ends: %.6g m/s, s %.6g m/s\n",
+    say("(* already at or past the plane in the first snapshot: its arrival is that snapshot's time)\n");
+  say("v_mean (Eq. 5.25): %.6g m/s; s: %.6g m/s (s/v_mean %.4g); from window ends: %.6g m/s, s %.6g m/s\n",
               r.v_mean, r.s, r.s_rel, r.v_chord_mean, r.s_chord);
   if (std::isfinite(o.plane)) {
     if (std::isfinite(r.arrival))
-      std::printf("arrival at %s = %.6g m (%.6g m from the inlet): t = %.6g s%s\n", ax, plane,
+      say("arrival at %s = %.6g m (%.6g m from the inlet): t = %.6g s%s\n", ax, plane,
                   r.plane_distance, r.arrival, r.arrived_at_first ? " (already there in the first snapshot)" : "");
     else
-      std::printf("arrival at %s = %.6g m (%.6g m from the inlet): not reached\n", ax, plane, r.plane_distance);
+      say("arrival at %s = %.6g m (%.6g m from the inlet): not reached\n", ax, plane, r.plane_distance);
     // (the last window snapshot's: the flow as established)
     const FrontSample* last = nullptr;
     for (const FrontSample& s : r.samples)
       if (s.time >= r.t0 && s.time <= r.t1) last = &s;
     if (last && std::isfinite(last->wet_fraction))
-      std::printf("wetted sections at t = %.6g s: %.3g of the %d (%zu or more fluid particles between %.3g and %.3g m "
+      say("wetted sections at t = %.6g s: %.3g of the %d (%zu or more fluid particles between %.3g and %.3g m "
                   "from the inlet, the middle half of the way to the plane)\n",
                   last->time, last->wet_fraction, o.sections, o.wet_min_particles, 0.25 * r.plane_distance,
                   0.75 * r.plane_distance);
@@ -793,13 +793,13 @@ int analyze_front(const FrontCli& c) {
                         std::isfinite(delivered_share) ? percent_text(100 * delivered_share, 90) : std::string("nan"),
                         Q_from == "--Q" ? "--Q" : "the requested");
     if (!q_note.empty()) in += "; " + q_note;
-    std::printf("fracture numbers: %s\n", in.c_str());
+    say("fracture numbers: %s\n", in.c_str());
   }
   if (o.aperture > 0) {
-    std::printf("v* = v_mean/b (Eq. 5.27): %.6g 1/s; K_s = (b^2/12) rho g/mu (Eq. 5.23): %.6g m/s\n",
+    say("v* = v_mean/b (Eq. 5.27): %.6g 1/s; K_s = (b^2/12) rho g/mu (Eq. 5.23): %.6g m/s\n",
                 r.v_norm, r.K_s);
     if (o.Q > 0)
-      std::printf("q = Q/(b d) (Eq. 5.26; d = %.6g m, %s): %.6g m/s%s; q/(K_s cos phi) = %.4g (%s, Eq. 5.22)\n",
+      say("q = Q/(b d) (Eq. 5.26; d = %.6g m, %s): %.6g m/s%s; q/(K_s cos phi) = %.4g (%s, Eq. 5.22)\n",
                   d_q, d_from.c_str(), r.q,
                   q_from_delivered        ? fmt::format(" from the delivered rate (the requested Q: {:.6g} m/s)",
                                                         q_nominal).c_str()
@@ -808,10 +808,10 @@ int analyze_front(const FrontCli& c) {
                                                : "",
                   r.q_over_Ks_cos_phi,
                   r.q_over_Ks_cos_phi >= 1 ? ">= 1: stable, flat front expected" : "< 1: unstable front, fingering expected");
-    if (!measured_note.empty()) std::printf("measured: %s\n", measured_note.c_str());
+    if (!measured_note.empty()) say("measured: %s\n", measured_note.c_str());
   }
   if (o.want_tips && o.link > 0)
-    std::printf("fingertips (detached clusters >= %zu particles, window): %zu observations; mean L_tip %.5g m, "
+    say("fingertips (detached clusters >= %zu particles, window): %zu observations; mean L_tip %.5g m, "
                 "mean v %.5g m/s, mean v_hat %s\n",
                 std::max(o.tip_min_particles, o.min_cluster), r.tips.size(), r.tip_mean_length,
                 r.tip_mean_velocity,
@@ -827,7 +827,7 @@ int analyze_front(const FrontCli& c) {
                        num(st.v_chord), num(st.front_first), num(st.front_last), st.n_wet, num(st.arrival),
                        st.arrived_at_first ? 1 : 0);
     }
-    write_file_atomic(c.csv, t);
+    write_output(c.csv, t);
   }
   if (!c.fronts_csv.empty()) {
     std::string t = "time,front_max,n_fluid,n_counted,wet_fraction";
@@ -838,7 +838,7 @@ int analyze_front(const FrontCli& c) {
       for (double z : s.front) t += "," + num(z);
       t += "\n";
     }
-    write_file_atomic(c.fronts_csv, t);
+    write_output(c.fronts_csv, t);
   }
   if (!c.tips_csv.empty()) {
     std::string t = "time,n,lead,trail,length,width,centre_width,velocity,v_hat,length_cos_phi\n";
@@ -846,7 +846,7 @@ int analyze_front(const FrontCli& c) {
       t += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(f.time), f.n, num(f.lead), num(f.trail),
                        num(f.length), num(f.width), num(f.centre_width), num(f.velocity), num(f.v_hat),
                        num(f.length_cos_phi));
-    write_file_atomic(c.tips_csv, t);
+    write_output(c.tips_csv, t);
   }
   if (!c.json.empty()) {
     using nlohmann::json;
@@ -891,7 +891,7 @@ int analyze_front(const FrontCli& c) {
                            {"length", f.length}, {"width", f.width}, {"velocity", jn(f.velocity)},
                            {"v_hat", jn(f.v_hat)}, {"length_cos_phi", f.length_cos_phi},
                            {"centre_width", jn(f.centre_width)}});
-    write_file_atomic(c.json, json_text(j));
+    write_output(c.json, json_text(j));
   }
   return 0;
 }

@@ -64,9 +64,9 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
                                              "matrix's psi, theta and saturation");
   const char ax = "xyz"[o.up.axis];
   const std::string axis_name = fmt::format("{}{}", o.up.sign > 0 ? "+" : "-", ax);
-  std::printf("run: %s (%zu of %zu snapshots); elevation e along %s, layers of dx = %.6g m\n", run.dir.c_str(),
+  say("run: %s (%zu of %zu snapshots); elevation e along %s, layers of dx = %.6g m\n", run.dir.c_str(),
               picked.size(), run.snapshots.size(), axis_name.c_str(), o.dx);
-  std::printf("%11s %7s %11s %11s %15s %11s\n", "time [s]", "layers", "e_low [m]", "e_high [m]", "psi range [m]", "water table");
+  say("%11s %7s %11s %11s %15s %11s\n", "time [s]", "layers", "e_low [m]", "e_high [m]", "psi range [m]", "water table");
   std::string csv = "time,elevation_m,n,psi_mean_m,psi_sd_m,theta_mean,saturation_mean,head_mean_m\n";
   nlohmann::json snaps = nlohmann::json::array();
   for (std::size_t k : picked) {
@@ -106,18 +106,18 @@ int analyze_head_profile_cli(const HeadProfileCli& c) {
     }
     const std::string table = std::isfinite(p.water_table) ? fmt::format("{:.6g}", p.water_table) : "none";
     const std::string range = fmt::format("{:.3g}..{:.3g}", pmin, pmax);
-    std::printf("%11.6g %7zu %11.6g %11.6g %15s %11s\n", s.time, p.layers.size(), p.layers.front().elevation,
+    say("%11.6g %7zu %11.6g %11.6g %15s %11s\n", s.time, p.layers.size(), p.layers.front().elevation,
                 p.layers.back().elevation, range.c_str(), table.c_str());
     snaps.push_back({{"time", s.time}, {"snapshot", path},
                      {"water_table", std::isfinite(p.water_table) ? nlohmann::json(p.water_table) : nlohmann::json()},
                      {"layers", layers}});
   }
-  std::printf("water table: the lowest e where the layer-mean psi crosses 0 going up (none: no such crossing)\n");
-  if (!c.csv.empty()) write_file_atomic(c.csv, csv);
+  say("water table: the lowest e where the layer-mean psi crosses 0 going up (none: no such crossing)\n");
+  if (!c.csv.empty()) write_output(c.csv, csv);
   if (!c.json.empty()) {
     nlohmann::json j = {{"run", run.dir}, {"up_axis", axis_name}, {"dx", o.dx}, {"snapshots", snaps}};
     warnings.into(j);
-    write_file_atomic(c.json, json_text(j));
+    write_output(c.json, json_text(j));
   }
   return 0;
 }

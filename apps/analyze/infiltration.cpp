@@ -155,15 +155,15 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   }
   const char ax = "xyz"[o.down.axis];
   const double surface = o.down.sign * o.surface + 0.0;  // (the coordinate; + 0.0: 0, not -0)
-  std::printf("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
+  say("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
   if (!samples.empty()) {
     const double area = (o.lateral_hi[0] - o.lateral_lo[0]) * (o.lateral_hi[1] - o.lateral_lo[1]);
-    std::printf("depth axis: %s%c into the matrix, surface at %c = %.6g m; plan area %.6g m^2; wetted: Se >= %.3g\n",
+    say("depth axis: %s%c into the matrix, surface at %c = %.6g m; plan area %.6g m^2; wetted: Se >= %.3g\n",
                 o.down.sign > 0 ? "+" : "-", ax, ax, surface, area, o.wet_saturation);
-    std::printf("%11s %11s %11s %9s %9s %11s %11s %11s %11s\n", "time [s]", "fluid [m3]", "matrix [m3]", "Se_mean",
+    say("%11s %11s %11s %9s %9s %11s %11s %11s %11s\n", "time [s]", "fluid [m3]", "matrix [m3]", "Se_mean",
                 "wet", "depth [m]", "depth_mean", "level [m]", "level_max");
     for (const auto& s : samples)
-      std::printf("%11.5g %11.5g %11.5g %9.4f %9.4f %11.5g %11.5g %11.5g %11.5g\n", s.time, s.water_fluid,
+      say("%11.5g %11.5g %11.5g %9.4f %9.4f %11.5g %11.5g %11.5g %11.5g\n", s.time, s.water_fluid,
                   s.water_matrix, s.saturation_mean, s.wet_fraction, s.depth_max, s.depth_mean, s.level, s.level_max);
   }
   // (the level is the water over the plan: water above the surface beside it, draped over the
@@ -179,13 +179,13 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                              most->water_above_outside, most->time, most->water_above));
   const OutflowSample& last = out.samples.empty() ? OutflowSample{} : out.samples.back();
   if (out.samples.empty())
-    std::printf("%s: no rows: outflow and eta unknown\n", t.path.c_str());
+    say("%s: no rows: outflow and eta unknown\n", t.path.c_str());
   else if (std::isfinite(out.arrival))
-    std::printf("arrival at the outlet (first outflow): t = %.6g s (after %.6g s)\n", out.arrival, out.arrival_after);
+    say("arrival at the outlet (first outflow): t = %.6g s (after %.6g s)\n", out.arrival, out.arrival_after);
   else
-    std::printf("arrival at the outlet: no outflow up to t = %.6g s\n", last.time);
+    say("arrival at the outlet: no outflow up to t = %.6g s\n", last.time);
   if (!out.samples.empty())
-    std::printf("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
+    say("at t = %.6g s: requested %.6g m^3, injected %.6g m^3, outflow %.6g m^3 (%.6g kg), eta (Eq. 6.29) %s\n",
               last.time, last.requested, last.injected, last.outflow, rho0 * last.outflow, num6(last.eta).c_str());
   // What eta counts: the water asked for (Q t), retained unless it left. Water a source never
   // placed (a box short of free sites), and a --Q far from the sources' own rate (m^3/s for
@@ -226,14 +226,14 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
             ? fmt::format(", after a peak of {:.6g} m^3 at t = {:.6g} s", *most,
                           out.samples[std::size_t(most - boundary_in.begin())].time)
             : "";
-    std::printf("held-head (fixed_head) boundary: water in %.6g m^3 up to t = %.6g s%s (series.csv water_boundary_in; "
+    say("held-head (fixed_head) boundary: water in %.6g m^3 up to t = %.6g s%s (series.csv water_boundary_in; "
                 "negative: it drained the matrix)\n",
                 boundary_in.back(), last.time, peak.c_str());
   }
   const double eta_t = std::isfinite(c.at) ? eta_at(out, at) : NAN;
   if (std::isfinite(c.at))  // (at: --at, or the end row it lies within half an interval of)
-    std::printf("eta at t = %.6g s%s: %s\n", at, at != c.at ? fmt::format(" (--at {:.6g} s: the nearest end row)", c.at).c_str() : "", num6(eta_t).c_str());
-  std::printf("water balance: max |drift| %.3g\n", out.max_abs_drift);
+    say("eta at t = %.6g s%s: %s\n", at, at != c.at ? fmt::format(" (--at {:.6g} s: the nearest end row)", c.at).c_str() : "", num6(eta_t).c_str());
+  say("water balance: max |drift| %.3g\n", out.max_abs_drift);
 
   if (!c.csv.empty()) {
     std::string text = "time,n_fluid,n_porous,n_wet,water_fluid,water_matrix,saturation_mean,saturation_max,"
@@ -243,7 +243,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                           s.n_wet, num(s.water_fluid), num(s.water_matrix), num(s.saturation_mean),
                           num(s.saturation_max), num(s.wet_fraction), num(s.depth_max), num(s.depth_mean),
                           num(s.level), num(s.level_max), num(s.water_above), num(s.water_above_outside));
-    write_file_atomic(c.csv, text);
+    write_output(c.csv, text);
   }
   if (!c.series_csv.empty()) {
     // water_carried: series.csv's carried remainder (nan for a run whose series.csv predates it)
@@ -260,7 +260,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                           num(s.water_matrix), num(s.drift), num(carried[k]));
       text += boundary_in.empty() ? "\n" : fmt::format(",{}\n", num(boundary_in[k]));
     }
-    write_file_atomic(c.series_csv, text);
+    write_output(c.series_csv, text);
   }
   if (!c.json.empty()) {
     auto jnum = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
@@ -287,7 +287,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                                 {"wet_fraction", jnum(s.wet_fraction)}, {"depth_max", s.depth_max},
                                 {"depth_mean", s.depth_mean}, {"level", s.level}, {"level_max", s.level_max},
                                 {"water_above", s.water_above}, {"water_above_outside", s.water_above_outside}});
-    write_file_atomic(c.json, json_text(j));
+    write_output(c.json, json_text(j));
   }
   return 0;
 }

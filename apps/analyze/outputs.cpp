@@ -2,6 +2,8 @@
 #include "analyze/outputs.hpp"
 
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <filesystem>
 #include <fmt/format.h>
 #include <stdexcept>
@@ -18,12 +20,33 @@ std::string json_text(const nlohmann::json& j) {
   return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
+bool is_stdout_name(const std::string& path) { return path == "-"; }
+
+namespace {
+FILE* summary_stream = stdout;
+}  // namespace
+
+void summary_to_stderr() { summary_stream = stderr; }
+
+void say(const char* format, ...) {
+  va_list args;
+  va_start(args, format);
+  std::vfprintf(summary_stream, format, args);
+  va_end(args);
+}
+
+void write_output(const std::string& path, std::string_view text) {
+  // (/dev/stdout is written through descriptor 1, stdio's buffer flushed first)
+  write_file_atomic(is_stdout_name(path) ? "/dev/stdout" : path, text);
+}
+
 // Refuses an output that is an input or another output (the last write would win). Paths
-// that exist and are not regular files (/dev/stdout, a FIFO) may repeat.
+// that exist and are not regular files (/dev/stdout, a FIFO) may repeat; "-" may not.
 void check_outputs(const std::vector<std::pair<std::string, std::string>>& outputs,
                    const std::vector<std::pair<std::string, std::string>>& inputs) {
   auto same = [](const std::string& a, const std::string& b) {
     std::error_code ec;
+    if (is_stdout_name(a) || is_stdout_name(b)) return false;  // (standard output: checked apart)
     if (b.empty() || (fs::exists(a, ec) && !fs::is_regular_file(a, ec))) return false;
     const fs::path ca = fs::weakly_canonical(a, ec), cb = fs::weakly_canonical(b, ec);
     return !ca.empty() && ca == cb;
@@ -32,11 +55,15 @@ void check_outputs(const std::vector<std::pair<std::string, std::string>>& outpu
     const auto& [opt, path] = outputs[k];
     if (path.empty()) continue;
     for (const auto& [what, in] : inputs)
-      if (same(path, in))
+      if (!is_stdout_name(path) && same(path, in))
         throw std::runtime_error(fmt::format("{} {}: the same file as the {} {}: it would be overwritten",
                                              opt, path, what, in));
     for (std::size_t m = 0; m < k; ++m)
-      if (!outputs[m].second.empty() && same(path, outputs[m].second))
+      if (is_stdout_name(path) && is_stdout_name(outputs[m].second))
+        throw std::runtime_error(fmt::format("{} - and {} -: both would write to standard output; give one of them - "
+                                             "and the other a file",
+                                             outputs[m].first, opt));
+      else if (!outputs[m].second.empty() && same(path, outputs[m].second))
         throw std::runtime_error(fmt::format("{} {} and {} {} name the same file: give each output its own",
                                              outputs[m].first, outputs[m].second, opt, path));
   }
@@ -57,7 +84,7 @@ std::string csv_field(const std::string& v) {
 
 void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path,
                    const std::vector<std::string>& columns) {
-  if (!json_path.empty()) write_file_atomic(json_path, json_text(j));
+  if (!json_path.empty()) write_output(json_path, json_text(j));
   if (!csv_path.empty()) {
     std::vector<std::string> keys = columns;
     if (keys.empty())
@@ -71,7 +98,7 @@ void write_outputs(const nlohmann::json& j, const std::string& json_path, const 
       row += row.empty() ? "" : ",";
       row += v.is_string() ? csv_field(v.get<std::string>()) : fmt::format("{}", v.get<double>());
     }
-    write_file_atomic(csv_path, head + "\n" + row + "\n");
+    write_output(csv_path, head + "\n" + row + "\n");
   }
 }
 

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -13,8 +14,21 @@ namespace pfsph::cli {
 // instead of an exception.
 std::string json_text(const nlohmann::json& j);
 
+// An output option's value "-": standard output (`--json - | python3 ...`).
+bool is_stdout_name(const std::string& path);
+
+// The text summary of an analyze command: printf to stdout, or to stderr once
+// summary_to_stderr() was called (an output is "-": stdout then holds only that output).
+void say(const char* format, ...) __attribute__((format(printf, 1, 2)));
+void summary_to_stderr();
+
+// text to path ("-": standard output, after the summary printed so far), atomically
+// (write_file_atomic); a failure throws std::runtime_error naming the path.
+void write_output(const std::string& path, std::string_view text);
+
 // Refuses an output that is an input or another output (the last write would win). Paths
-// that exist and are not regular files (/dev/stdout, a FIFO) may repeat.
+// that exist and are not regular files (/dev/stdout, a FIFO) may repeat; "-" (standard output)
+// may not: two outputs there could not be told apart.
 // (outputs: option and path; inputs: what it is and path)
 void check_outputs(const std::vector<std::pair<std::string, std::string>>& outputs,
                    const std::vector<std::pair<std::string, std::string>>& inputs);

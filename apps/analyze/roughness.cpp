@@ -144,12 +144,12 @@ static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, st
   mean /= f.h.size();
   for (double v : f.h) rms += (v - mean) * (v - mean);
   rms = std::sqrt(rms / f.h.size());
-  std::printf("surface: %s, %zu particles, %d x %d columns, dx = %.6g m (%s), face %s along %s\n", c.file.c_str(),
-              x.size(), f.nx, f.nz, dx, dx_from.c_str(), c.face.c_str(), c.normal.c_str());
-  std::printf("heights: mean %.6g m, rms %.6g m, range %.6g .. %.6g m\n", mean, rms, hmin, hmax);
-  std::printf("zeta (power spectrum, %s, |q| %.4g..%.4g 1/m, %d bins): %.4f\n",
+  say("surface: %s, %zu particles, %d x %d columns, dx = %.6g m (%s), face %s along %s\n", c.file.c_str(),
+      x.size(), f.nx, f.nz, dx, dx_from.c_str(), c.face.c_str(), c.normal.c_str());
+  say("heights: mean %.6g m, rms %.6g m, range %.6g .. %.6g m\n", mean, rms, hmin, hmax);
+  say("zeta (power spectrum, %s, |q| %.4g..%.4g 1/m, %d bins): %.4f\n",
               o.periodic ? "periodic" : "Hann window", spec.lo, spec.hi, spec.points, spec.zeta);
-  std::printf("zeta (height-difference correlation, r %.4g..%.4g m): %.4f\n", hdc.lo, hdc.hi, hdc.zeta);
+  say("zeta (height-difference correlation, r %.4g..%.4g m): %.4f\n", hdc.lo, hdc.hi, hdc.zeta);
   // A Hurst exponent lies in (0, 1); outside it, or from a small sample, the fit says little
   // (docs/analysis.md: fewer than 64 columns on a side warns; validation/cases/hurst-surface.toml
   // has 128 x 128).
@@ -177,7 +177,7 @@ static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, st
                               {"hdc_r_hi", hdc.hi}, {"mean", mean}, {"rms", rms}, {"min", hmin}, {"max", hmax},
                               {"warnings", warnings.list()}};
     warnings.into(j);  // (and `warning`, joined, as every analyze command writes it)
-    write_file_atomic(c.json, json_text(j));
+    write_output(c.json, json_text(j));
   }
   return 0;
 }

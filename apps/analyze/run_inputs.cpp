@@ -9,6 +9,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "analyze/outputs.hpp"
 #include "io/atomic_file.hpp"
 #include "io/run_files.hpp"
 #include "cli_checks.hpp"
@@ -216,7 +217,7 @@ std::string add_first_snapshot_solids(Snapshot& s, const std::string& snap_path,
       }
       s = std::move(m);
       if (!cache || !cache->said)
-        std::printf("solids: %zu from the run's first snapshot %s (output.solids_every_snapshot = false)\n", f_solid,
+        say("solids: %zu from the run's first snapshot %s (output.solids_every_snapshot = false)\n", f_solid,
                     first.c_str());
       if (cache) cache->said = true;
       return "";

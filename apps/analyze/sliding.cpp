@@ -359,38 +359,38 @@ int analyze_sliding_cli(const SlidingCli& c) {
   }
 
   const bool steady = r.state == SlidingState::steady;
-  std::printf("run: %s (%zu snapshots; window %.6g .. %.6g s, %zu snapshots)\n", run.dir.c_str(),
+  say("run: %s (%zu snapshots; window %.6g .. %.6g s, %zu snapshots)\n", run.dir.c_str(),
               r.series.size(), r.t0, r.t1, r.n_window);
-  std::printf("downhill direction (%.4f, %.4f, %.4f), alpha = %.3g deg from the horizontal\n",
+  say("downhill direction (%.4f, %.4f, %.4f), alpha = %.3g deg from the horizontal\n",
               o.direction.x, o.direction.y, o.direction.z, o.alpha_deg);
   if (o.contact_reach > 0) {
     std::size_t air = 0;
     for (const SlidingPoint& p : r.series) air += p.airborne;
-    std::printf("surface contact (a fluid particle within h = %.4g m of one of %zu solid particles): %zu of %zu "
+    say("surface contact (a fluid particle within h = %.4g m of one of %zu solid particles): %zu of %zu "
                 "snapshots, %zu in the air\n",
                 reach, n_solids, r.series.size() - air, r.series.size(), air);
   } else {
-    std::printf("surface contact: not checked (no solid particles in the snapshots)\n");
+    say("surface contact: not checked (no solid particles in the snapshots)\n");
   }
-  std::printf("%12s %8s %12s %12s %12s %12s %12s\n", "time [s]", "n", "x [m]", "v_centroid", "v_particles", "v_cross",
+  say("%12s %8s %12s %12s %12s %12s %12s\n", "time [s]", "n", "x [m]", "v_centroid", "v_particles", "v_cross",
               "gap [m]");
   for (const SlidingPoint& p : r.series)
-    std::printf("%12.6g %8zu %12.6g %12.5g %12.5g %12.5g %12s\n", p.time, p.n, p.position, p.v_centroid,
+    say("%12.6g %8zu %12.6g %12.5g %12.5g %12.5g %12s\n", p.time, p.n, p.position, p.v_centroid,
                 p.v_particles, p.v_cross,
                 std::isnan(p.gap) ? "-" : p.airborne ? "in the air" : fmt::format("{:.4g}", p.gap).c_str());
-  std::printf("%s v: %.6g m/s (centroid fit %.6g m/s); drift dv/dt %.4g m/s^2 (%.3g of v over the window)\n",
+  say("%s v: %.6g m/s (centroid fit %.6g m/s); drift dv/dt %.4g m/s^2 (%.3g of v over the window)\n",
               steady ? "steady velocity" : "mean velocity over the window (not steady)", r.v, r.v_centroid_fit,
               r.drift, r.drift_rel);
-  std::printf("state: %s; dv/dt over the window's later half %.4g m/s^2%s; velocity at the window's end %.6g m/s "
+  say("state: %s; dv/dt over the window's later half %.4g m/s^2%s; velocity at the window's end %.6g m/s "
               "(%s)\n",
               to_string(r.state), r.drift_late,
               o.g_along > 0 ? fmt::format(" (the larger of the two, {:.3g} g sin(alpha))", r.accel_rel).c_str() : "",
               r.v_end, last_text.c_str());
-  std::printf("V = N dx^3 (N = %zu): %.6g m^3; from the core density, N m0/rho_core: %.6g m^3\n", r.n_particles,
+  say("V = N dx^3 (N = %zu): %.6g m^3; from the core density, N m0/rho_core: %.6g m^3\n", r.n_particles,
               r.volume, r.volume_measured);
-  std::printf("Ca = mu v/sigma (Eq. 4.29)%s: %.6g; Bo = rho g V^(2/3)/sigma (Eq. 4.30): %.6g; Bo sin(alpha): %.6g\n",
+  say("Ca = mu v/sigma (Eq. 4.29)%s: %.6g; Bo = rho g V^(2/3)/sigma (Eq. 4.30): %.6g; Bo sin(alpha): %.6g\n",
               steady ? "" : ", of the mean velocity (not steady)", r.Ca, r.Bo, r.Bo_sin_alpha);
-  std::printf("(sigma %.6g N/m, mu %.6g Pa s, rho %.6g kg/m^3, g %.6g m/s^2)\n", o.sigma, o.mu, o.rho, o.g);
+  say("(sigma %.6g N/m, mu %.6g Pa s, rho %.6g kg/m^3, g %.6g m/s^2)\n", o.sigma, o.mu, o.rho, o.g);
 
   if (!c.csv.empty()) {
     std::string t = "time,n,cx,cy,cz,position,v_centroid,v_particles,v_cross,gap,airborne\n";
@@ -398,7 +398,7 @@ int analyze_sliding_cli(const SlidingCli& c) {
       t += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", num(p.time), p.n, num(p.centroid.x), num(p.centroid.y),
                        num(p.centroid.z), num(p.position), num(p.v_centroid), num(p.v_particles), num(p.v_cross),
                        std::isfinite(p.gap) ? num(p.gap) : std::string(), std::isnan(p.gap) ? "" : p.airborne ? "1" : "0");
-    write_file_atomic(c.csv, t);
+    write_output(c.csv, t);
   }
   if (!c.json.empty()) {
     using nlohmann::json;
@@ -421,7 +421,7 @@ int analyze_sliding_cli(const SlidingCli& c) {
                              {"position", p.position}, {"v_centroid", p.v_centroid},
                              {"v_particles", jn(p.v_particles)}, {"v_cross", jn(p.v_cross)}, {"gap", jn(p.gap)},
                              {"airborne", std::isnan(p.gap) ? json(nullptr) : json(p.airborne)}});
-    write_file_atomic(c.json, json_text(j));
+    write_output(c.json, json_text(j));
   }
   return 0;
 }

@@ -43,15 +43,15 @@ int analyze_velocity_bands(const BandsCli& c) {
   }
   double fastest = 0;
   for (const Vec3& u : v) fastest = std::max(fastest, norm(u));
-  std::printf("snapshot: %s (t = %.6g s), %zu fluid particles, fastest %.4g m/s\n", c.snapshot.c_str(), s.time,
+  say("snapshot: %s (t = %.6g s), %zu fluid particles, fastest %.4g m/s\n", c.snapshot.c_str(), s.time,
               r.size(), fastest);
-  std::printf("bands %s the plane %s = %.6g m; v_away: mean velocity away from the plane; v_across: mean speed along it\n",
+  say("bands %s the plane %s = %.6g m; v_away: mean velocity away from the plane; v_across: mean speed along it\n",
               c.side.c_str(), c.axis.c_str(), c.plane);
-  std::printf("%12s %12s %9s %12s %12s %12s\n", "near_m", "far_m", "n", "v_away", "v_across", "speed_max");
+  say("%12s %12s %9s %12s %12s %12s\n", "near_m", "far_m", "n", "v_away", "v_across", "speed_max");
   nlohmann::json jb = nlohmann::json::array();
   std::string table = "near_m,far_m,n,v_away,v_across,speed_max\n";
   for (const VelocityBand& b : bands) {
-    std::printf("%12.5g %12.5g %9zu %12.5g %12.5g %12.5g\n", b.near, b.far, b.n, b.v_away, b.v_across, b.speed_max);
+    say("%12.5g %12.5g %9zu %12.5g %12.5g %12.5g\n", b.near, b.far, b.n, b.v_away, b.v_across, b.speed_max);
     jb.push_back({{"near_m", b.near}, {"far_m", b.far}, {"n", b.n}, {"v_away", b.v_away},
                   {"v_across", b.v_across}, {"speed_max", b.speed_max}});
     table += fmt::format("{},{},{},{},{},{}\n", b.near, b.far, b.n, b.v_away, b.v_across,
@@ -61,9 +61,9 @@ int analyze_velocity_bands(const BandsCli& c) {
     nlohmann::json j = {{"snapshot", c.snapshot}, {"time", s.time}, {"axis", c.axis}, {"plane", c.plane},
                         {"side", c.side}, {"n_fluid", r.size()}, {"speed_max", fastest}, {"bands", jb}};
     warnings.into(j);
-    write_file_atomic(c.json, json_text(j));
+    write_output(c.json, json_text(j));
   }
-  if (!c.csv.empty()) write_file_atomic(c.csv, table);
+  if (!c.csv.empty()) write_output(c.csv, table);
   return 0;
 }
 

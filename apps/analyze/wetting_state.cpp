@@ -148,7 +148,7 @@ const std::vector<std::string> kColumns = {
     "n_below_top",    "state"};
 
 void print_roughness(const Roughness& r) {
-  std::printf("roughness: tops at y = %.6g m, gaps %.6g m deep (floors at y = %.6g m; %s)\n", r.top, r.depth,
+  say("roughness: tops at y = %.6g m, gaps %.6g m deep (floors at y = %.6g m; %s)\n", r.top, r.depth,
               r.top - r.depth, r.source.c_str());
 }
 
@@ -178,19 +178,19 @@ int analyze_wetting_state(const WettingStateCli& c) {
   Warnings warnings;
   warnings.add(missing_time_warning(s, snap_path));
   warnings.add(few_sites_warning(w));
-  std::printf("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
+  say("snapshot: %s (t = %.6g s)\n", snap_path.c_str(), s.time);
   print_roughness(r);
-  std::printf("droplet: %zu fluid particles (the largest cluster; %zu other fluid particles left out)\n", w.n_droplet,
+  say("droplet: %zu fluid particles (the largest cluster; %zu other fluid particles left out)\n", w.n_droplet,
               w.n_fluid - w.n_droplet);
-  std::printf("footprint: %zu columns, %zu over gaps (x %.6g .. %.6g m, z %.6g .. %.6g m; from its %zu particles "
+  say("footprint: %zu columns, %zu over gaps (x %.6g .. %.6g m, z %.6g .. %.6g m; from its %zu particles "
               "within dx of the tops)\n",
               w.n_columns, w.n_gap_columns, w.x_lo, w.x_hi, w.z_lo, w.z_hi, w.n_contact);
   for (const auto& [name, g] :
        std::initializer_list<std::pair<const char*, const GapHalf*>>{{"upper", &w.upper}, {"lower", &w.lower}})
-    std::printf("gaps, %s half (y %.6g .. %.6g m): %zu fluid particles / %zu sites, fill %.4g\n", name, g->y_lo,
+    say("gaps, %s half (y %.6g .. %.6g m): %zu fluid particles / %zu sites, fill %.4g\n", name, g->y_lo,
                 g->y_hi, g->n_fluid, g->n_sites, g->fill);
-  std::printf("fluid below the tops: %zu particles\n", w.n_below_top);
-  std::printf("state: %s (%s)\n", w.state.c_str(), rule_text(w).c_str());
+  say("fluid below the tops: %zu particles\n", w.n_below_top);
+  say("state: %s (%s)\n", w.state.c_str(), rule_text(w).c_str());
   nlohmann::json j = values_of(w);
   j["snapshot"] = snap_path;
   j["time"] = s.time;
@@ -217,9 +217,9 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
   const CaseConfig& cfg = cases.at(run.snapshots[0].first);  // (the geometry does not change on a restart)
   const Roughness r = roughness_of(cfg, c, c.input);
   const WettingStateOptions o = options_of(cfg, r);
-  std::printf("run: %s (%zu snapshots)\n", run.dir.c_str(), run.snapshots.size());
+  say("run: %s (%zu snapshots)\n", run.dir.c_str(), run.snapshots.size());
   print_roughness(r);
-  std::printf("%12s %9s %8s %11s %11s %10s  %s\n", "t_s", "n_droplet", "columns", "fill_upper", "fill_lower",
+  say("%12s %9s %8s %11s %11s %10s  %s\n", "t_s", "n_droplet", "columns", "fill_upper", "fill_lower",
               "below_top", "state");
   std::string table = "time";
   for (const std::string& k : kColumns) table += "," + k;
@@ -240,7 +240,7 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
     const Split p = split(s, path, cfg, &first);
     if (p.fluid.empty()) {
       ++no_fluid;
-      std::printf("%12.6g (no fluid particles)\n", s.time);
+      say("%12.6g (no fluid particles)\n", s.time);
       continue;
     }
     WettingState w;
@@ -251,10 +251,10 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
       ++no_state;
       last_reason = e.what();
       last_reason_t = s.time;
-      std::printf("%12.6g (no state: %s)\n", s.time, e.what());
+      say("%12.6g (no state: %s)\n", s.time, e.what());
       continue;
     }
-    std::printf("%12.6g %9zu %8zu %11.4g %11.4g %10zu  %s\n", s.time, w.n_droplet, w.n_columns, w.upper.fill,
+    say("%12.6g %9zu %8zu %11.4g %11.4g %10zu  %s\n", s.time, w.n_droplet, w.n_columns, w.upper.fill,
                 w.lower.fill, w.n_below_top, w.state.c_str());
     nlohmann::json row = values_of(w);
     row["time"] = s.time;
@@ -285,7 +285,7 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
   }
   if (few > 0) warnings.add(few > 1 ? fmt::format("{} (at the first of {} snapshots that gave it)", few_text, few) : few_text);
   const nlohmann::json& last = rows.back();
-  std::printf("state at t = %.6g s (the last snapshot measured): %s (fill_lower %.4g, fill_upper %.4g); %zu snapshots "
+  say("state at t = %.6g s (the last snapshot measured): %s (fill_lower %.4g, fill_upper %.4g); %zu snapshots "
               "measured, %zu without a state, %zu without fluid\n",
               last_t, last_state.c_str(), last["fill_lower"].get<double>(), last["fill_upper"].get<double>(),
               rows.size(), no_state, no_fluid);
@@ -293,8 +293,8 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
   for (const auto& ch : changes)
     became += fmt::format("{}{} from t = {:.6g} s", became.empty() ? "" : ", ", ch["state"].get<std::string>(),
                           ch["time"].get<double>());
-  std::printf("states: %s\n", became.c_str());
-  if (!c.csv.empty()) write_file_atomic(c.csv, table);
+  say("states: %s\n", became.c_str());
+  if (!c.csv.empty()) write_output(c.csv, table);
   if (!c.json.empty()) {
     nlohmann::json j = {{"run", run.dir},
                         {"surface_y", r.top},
@@ -311,7 +311,7 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
                         {"changes", changes},
                         {"series", rows}};
     warnings.into(j);
-    write_file_atomic(c.json, json_text(j));
+    write_output(c.json, json_text(j));
   }
   return 0;
 }

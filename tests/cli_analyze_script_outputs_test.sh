@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# End to end: what every `pfsph analyze` command gives a script (docs/analysis.md, "Outputs for
+# scripts"), on a short run of the tiny case (a water block in a box with flat walls):
+# - an output `-` (`--json -`, `--csv -`) goes to stdout, the text summary to stderr, so that
+#   stdout parses as JSON (CSV); two outputs `-` are refused; no file named `-` is made.
+#
+# Usage (ctest does this): bash tests/cli_analyze_script_outputs_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-analyze-script-outputs "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+PY=/usr/bin/python3
+A() { "$PFSPH" analyze "$@"; }
+
+expect_rc 0 run "$PFSPH" run "$CASE" --out tiny --threads 1 --quiet --set time.max_steps=20
+SNAP=tiny/snapshots/snap_000000.vtu
+[[ -f $SNAP ]] || fail "no first snapshot: $(ls tiny/snapshots)"
+
+# 1. --json - and --csv -: stdout holds only the output; the summary goes to stderr.
+is_json() { $PY -c "import json, sys; json.load(open(sys.argv[1]))" "$1"; }
+expect_rc 0 bands-json A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3,2e-3 --json -
+is_json bands-json.out || fail "velocity-bands --json -: stdout is not the JSON: $(cat bands-json.out)"
+err_has bands-json "snapshot: $SNAP"
+expect_rc 0 bands-csv A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3,2e-3 --csv -
+[[ $(head -1 bands-csv.out) == near* && $(wc -l < bands-csv.out) -eq 3 ]] || fail "velocity-bands --csv -: $(cat bands-csv.out)"
+expect_rc 0 slide-json A sliding tiny --direction x --json -
+is_json slide-json.out || fail "sliding --json -: $(cat slide-json.out)"
+err_has slide-json "run: tiny"
+# (a pipe, as a script reads it)
+"$PFSPH" analyze sliding tiny --direction x --csv - 2> pipe.err | $PY -c "import csv, sys; r = list(csv.DictReader(sys.stdin)); sys.exit(0 if r and 'time' in r[0] else 1)" ||
+  fail "sliding --csv - | python: $(cat pipe.err)"
+expect_rc 0 dp-json A droplet-pressure tiny --json -
+is_json dp-json.out || fail "droplet-pressure RUN --json -: $(cat dp-json.out)"
+# (without -, the summary stays on stdout)
+expect_rc 0 plain A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3 --json plain.json
+grep -q "^snapshot: " plain.out || fail "the summary left stdout without a -: $(cat plain.out)"
+[[ ! -e - ]] || fail "a file named - was made"
+expect_error two-dash "--json - and --csv -: both would write to standard output" -- \
+  A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3 --json - --csv -
+
+echo "cli-analyze-script-outputs: ok"
