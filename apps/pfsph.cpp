@@ -434,6 +434,9 @@ int main(int argc, char** argv) {
         throw std::runtime_error("analyze wetting-state: --from and --to need a run directory, not a snapshot");
       return analyze_wetting_state(wc);
     }
+  } catch (const OutputWriteError& e) {  // (an analyze output not written: exit 5, as pfsph run's)
+    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
+    return 5;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;

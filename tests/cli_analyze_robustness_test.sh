@@ -11,16 +11,17 @@ e2e_setup cli-analyze-robustness "$@"
 
 failures=0
 bad() { echo "FAIL [$1]: $2" >&2; failures=$((failures + 1)); }
-# expect_bad LABEL NEEDLE... -- COMMAND...: exit 2, every NEEDLE on stderr, no crash.
+# expect_bad LABEL NEEDLE... -- COMMAND...: exit 2 (WANT_RC=5 expect_bad ...: an output not
+# written), every NEEDLE on stderr, no crash.
 expect_bad() {
-  local label=$1 needles=() rc=0
+  local label=$1 needles=() rc=0 want=${WANT_RC:-2}
   shift
   while [[ $1 != -- ]]; do needles+=("$1"); shift; done
   shift
   "$@" > "$label.stdout" 2> "$label.stderr" || rc=$?
   local err before=$failures n
   err=$(cat "$label.stderr")
-  [[ $rc -eq 2 ]] || bad "$label" "exit code $rc, expected 2; stderr: $err"
+  [[ $rc -eq $want ]] || bad "$label" "exit code $rc, expected $want; stderr: $err"
   if grep -Eqi 'segmentation|terminate called|core dumped|aborted|what\(\)|json\.exception' "$label.stderr"; then
     bad "$label" "crashed: $err"
   fi
@@ -139,7 +140,7 @@ expect_bad core-radius "good.vtu" "R_eq" -- A droplet-pressure good.vtu --case "
 expect_bad material "mathuge.vtu" "material index 65535" -- A droplet-pressure mathuge.vtu --case "$CASE"
 expect_bad nofluid "nofluid.vtu" -- A contact-angle nofluid.vtu --case "$CASE"
 expect_bad zero-time "zero/snapshots/snap_000001.vtu" -- A front zero --no-tips
-expect_bad write-fail "/nonexistent/a.json" -- A front slide --no-tips --json /nonexistent/a.json
+WANT_RC=5 expect_bad write-fail "/nonexistent/a.json" -- A front slide --no-tips --json /nonexistent/a.json
 # 13. outputs that would overwrite an input or each other
 cp good.vtu victim.vtu
 expect_bad out-input "--csv victim.vtu" "snapshot" -- A velocity-bands victim.vtu --plane 1e-3 --edges 0,1e-3 --csv victim.vtu
@@ -160,7 +161,7 @@ wait
 grep -q '^section,' fifo.got || bad fifo "nothing came through the FIFO"
 # A private copy of /dev/full (root only): the write error is reported, the node stays.
 if [[ $(id -u) -eq 0 ]] && mknod full c 1 7 2> /dev/null; then
-  expect_bad devfull "cannot write" "full" "No space left" -- A front slide --no-tips --csv full
+  WANT_RC=5 expect_bad devfull "cannot write" "full" "No space left" -- A front slide --no-tips --csv full
   [[ -c full ]] || bad devfull "the device node was replaced"
 fi
 

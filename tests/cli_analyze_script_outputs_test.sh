@@ -2,7 +2,8 @@
 # End to end: what every `pfsph analyze` command gives a script (docs/analysis.md, "Outputs for
 # scripts"), on a short run of the tiny case (a water block in a box with flat walls):
 # - an output `-` (`--json -`, `--csv -`) goes to stdout, the text summary to stderr, so that
-#   stdout parses as JSON (CSV); two outputs `-` are refused; no file named `-` is made.
+#   stdout parses as JSON (CSV); two outputs `-` are refused; no file named `-` is made;
+# - an output that cannot be written (/dev/full, a missing directory) exits 5, not 2.
 #
 # Usage (ctest does this): bash tests/cli_analyze_script_outputs_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -39,5 +40,15 @@ grep -q "^snapshot: " plain.out || fail "the summary left stdout without a -: $(
 [[ ! -e - ]] || fail "a file named - was made"
 expect_error two-dash "--json - and --csv -: both would write to standard output" -- \
   A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3 --json - --csv -
+
+# 2. An output that cannot be written: exit 5, naming it; bad input stays 2.
+expect_rc 5 full A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3 --json /dev/full
+err_has full "/dev/full" "No space left"
+expect_rc 5 nodir A sliding tiny --direction x --csv nodir/s.csv
+err_has nodir "nodir/s.csv"
+rc=0
+A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3 --csv - > /dev/full 2> full-dash.err || rc=$?
+[[ $rc -eq 5 ]] && grep -qF "standard output" full-dash.err || fail "--csv - to a full stdout: exit $rc: $(cat full-dash.err)"
+expect_error bad-input "--plane" -- A velocity-bands "$SNAP" --plane nan --edges 0,1e-3 --json /dev/full
 
 echo "cli-analyze-script-outputs: ok"

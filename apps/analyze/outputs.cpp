@@ -36,8 +36,12 @@ void say(const char* format, ...) {
 }
 
 void write_output(const std::string& path, std::string_view text) {
-  // (/dev/stdout is written through descriptor 1, stdio's buffer flushed first)
-  write_file_atomic(is_stdout_name(path) ? "/dev/stdout" : path, text);
+  try {
+    // (/dev/stdout is written through descriptor 1, stdio's buffer flushed first)
+    write_file_atomic(is_stdout_name(path) ? "/dev/stdout" : path, text);
+  } catch (const std::runtime_error& e) {
+    throw OutputWriteError(is_stdout_name(path) ? std::string("- (standard output): ") + e.what() : e.what());
+  }
 }
 
 // Refuses an output that is an input or another output (the last write would win). Paths

@@ -3,6 +3,7 @@
 // and the check that no output replaces an input or another output.
 #include <nlohmann/json.hpp>
 
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -22,8 +23,14 @@ bool is_stdout_name(const std::string& path);
 void say(const char* format, ...) __attribute__((format(printf, 1, 2)));
 void summary_to_stderr();
 
+// An output that could not be written (disk full, permissions, no such directory): exit 5,
+// as `pfsph run`'s output failures, not 2 (bad input).
+struct OutputWriteError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 // text to path ("-": standard output, after the summary printed so far), atomically
-// (write_file_atomic); a failure throws std::runtime_error naming the path.
+// (write_file_atomic); a failure throws OutputWriteError naming the path.
 void write_output(const std::string& path, std::string_view text);
 
 // Refuses an output that is an input or another output (the last write would win). Paths
