@@ -3,7 +3,8 @@
 # scripts"), on a short run of the tiny case (a water block in a box with flat walls):
 # - an output `-` (`--json -`, `--csv -`) goes to stdout, the text summary to stderr, so that
 #   stdout parses as JSON (CSV); two outputs `-` are refused; no file named `-` is made;
-# - an output that cannot be written (/dev/full, a missing directory) exits 5, not 2.
+# - an output that cannot be written (/dev/full, a missing directory) exits 5, not 2;
+# - every JSON has `warnings`, a list, and `warning` is that list joined by "; ".
 #
 # Usage (ctest does this): bash tests/cli_analyze_script_outputs_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -50,5 +51,17 @@ rc=0
 A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3 --csv - > /dev/full 2> full-dash.err || rc=$?
 [[ $rc -eq 5 ]] && grep -qF "standard output" full-dash.err || fail "--csv - to a full stdout: exit $rc: $(cat full-dash.err)"
 expect_error bad-input "--plane" -- A velocity-bands "$SNAP" --plane nan --edges 0,1e-3 --json /dev/full
+
+# 3. `warnings` is a list in every JSON, `warning` the list joined.
+$PY - <<'PY' || fail "warnings and warning disagree"
+import json
+for f in ["bands-json.out", "slide-json.out", "dp-json.out", "plain.json"]:
+    j = json.load(open(f))
+    w = j["warnings"]
+    assert isinstance(w, list) and all(isinstance(x, str) for x in w), (f, w)
+    assert ("warning" in j) == bool(w) and j.get("warning", "") == "; ".join(w), (f, j.get("warning"), w)
+# (droplet-pressure of the block beside the walls warns: one entry per warning)
+assert json.load(open("dp-json.out"))["warnings"], "droplet-pressure gave no warning"
+PY
 
 echo "cli-analyze-script-outputs: ok"

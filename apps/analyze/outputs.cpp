@@ -122,6 +122,7 @@ std::string Warnings::joined() const {
 }
 
 void Warnings::into(nlohmann::json& j) const {
+  j["warnings"] = list_;
   if (!list_.empty()) j["warning"] = joined();
 }
 

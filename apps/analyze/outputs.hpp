@@ -47,14 +47,16 @@ void write_outputs(const nlohmann::json& j, const std::string& json_path, const 
                    const std::vector<std::string>& columns = {});
 
 // An analyze command's warnings: each printed on stderr as it is added ("pfsph: warning:
-// ..."), and joined by "; " into the JSON output's `warning`, which is absent without one.
+// ..."), and in the JSON output as the list `warnings` (empty without one: a message may
+// hold "; " itself) and, for older scripts, joined by "; " into `warning`, which is absent
+// without one.
 class Warnings {
  public:
   void add(std::string w);  // (an empty text is no warning)
   bool empty() const { return list_.empty(); }
   const std::vector<std::string>& list() const { return list_; }
   std::string joined() const;
-  void into(nlohmann::json& j) const;  // j["warning"] = joined(), if there is one
+  void into(nlohmann::json& j) const;  // j["warnings"] = list(); j["warning"] = joined(), if there is one
 
  private:
   std::vector<std::string> list_;

@@ -174,9 +174,8 @@ static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, st
                               {"dx", dx}, {"dx_from", dx_from}, {"normal", c.normal}, {"face", c.face}, {"periodic", o.periodic},
                               {"zeta", spec.zeta}, {"slope", spec.slope}, {"q_lo", spec.lo}, {"q_hi", spec.hi},
                               {"bins", spec.points}, {"zeta_hdc", hdc.zeta}, {"hdc_r_lo", hdc.lo},
-                              {"hdc_r_hi", hdc.hi}, {"mean", mean}, {"rms", rms}, {"min", hmin}, {"max", hmax},
-                              {"warnings", warnings.list()}};
-    warnings.into(j);  // (and `warning`, joined, as every analyze command writes it)
+                              {"hdc_r_hi", hdc.hi}, {"mean", mean}, {"rms", rms}, {"min", hmin}, {"max", hmax}};
+    warnings.into(j);  // (`warnings` and `warning`, as every analyze command writes them)
     write_output(c.json, json_text(j));
   }
   return 0;
