@@ -197,8 +197,8 @@ err_has thinrun "pfsph: warning: 2 of the 3 snapshots in the mean have an unreli
 $PY -c "import json, sys; j = json.load(open('thinrun.json')); sys.exit(0 if j['n_unreliable'] == 2 and [r['unreliable'] for r in j['series']] == [False, True, True] else 1)" ||
   fail "(6) the run's JSON: $(cat thinrun.json)"
 head -1 thinrun.csv | grep -qF "base_radius_x,base_radius_z,footprint_radius_x,footprint_radius_z,height" || fail "(6) the run's CSV: $(head -1 thinrun.csv)"
-# (each row says whether its fit is unreliable: the CSV's last column, the text table's fit column)
-$PY -c "import csv, sys; r = list(csv.DictReader(open('thinrun.csv'))); sys.exit(0 if list(csv.reader(open('thinrun.csv')))[0][-1] == 'unreliable' and [x['unreliable'] for x in r] == ['0', '1', '1'] else 1)" ||
+# (each row says whether its fit is unreliable: the CSV's column before touching, the text table's fit column)
+$PY -c "import csv, sys; r = list(csv.DictReader(open('thinrun.csv'))); sys.exit(0 if list(csv.reader(open('thinrun.csv')))[0][-2:] == ['unreliable', 'touching'] and [x['unreliable'] for x in r] == ['0', '1', '1'] else 1)" ||
   fail "(6) the run's CSV column unreliable: $(cat thinrun.csv)"
 grep -qE " fit$" thinrun.out || fail "(6) the run's table has no fit column: $(cat thinrun.out)"
 [[ $(grep -cE "^ +[0-9.e+-]+ .* ok$" thinrun.out) -eq 1 && $(grep -cE "^ +[0-9.e+-]+ .* unreliable$" thinrun.out) -eq 2 ]] ||

@@ -274,7 +274,7 @@ step "analyze contact-angle over a run: the angle's history and s_sf(t)"
 grep -q "theta_mean over 0..0.002 s" angles.txt || { cat angles.txt; fail "summary lacks the window line"; }
 "$PFSPH" analyze contact-angle sessile/snapshots.pvd --from 1e-3 --json angles.json > /dev/null
 $PY check.py sessile
-"$PFSPH" analyze contact-angle landing --json landing.json > landing.txt \
+"$PFSPH" analyze contact-angle landing --json landing.json --csv landing.csv > landing.txt \
   || { cat landing.txt; fail "analyze contact-angle (a landing droplet) exited with $?"; }
 $PY -c "
 import json, sys
@@ -282,6 +282,14 @@ j = json.load(open('landing.json'))
 ok = j['n_fitted'] == 2 and j['n_not_touching'] == 1 and abs(j['theta_mean_deg'] - 90) < 3 and len(j['series']) == 3
 ok = ok and abs(j['t_from'] - 1e-3) < 1e-12 and j['series'][0]['base_radius_x'] == 0
 sys.exit(0 if ok else 1)" || { cat landing.txt; fail "a droplet before it touches the surface (180 deg) joined the window's mean"; }
+# (each row says whether the droplet touches the surface: the 180-degree row before landing does not)
+$PY -c "
+import csv, json, sys
+j = json.load(open('landing.json'))
+rows = list(csv.DictReader(open('landing.csv')))
+ok = [r['touching'] for r in j['series']] == [False, True, True] and [r['unreliable'] for r in j['series']][0] is False
+ok = ok and [r['touching'] for r in rows] == ['0', '1', '1'] and list(csv.reader(open('landing.csv')))[0][-1] == 'touching'
+sys.exit(0 if ok else 1)" || { cat landing.csv; fail "the row before landing is not marked touching = 0/false"; }
 grep -q "2 snapshots fitted on the surface, 1 before the droplet touched it (180 deg, not in the mean)" landing.txt ||
   { cat landing.txt; fail "the summary does not count the snapshot before the droplet touched the surface"; }
 "$PFSPH" analyze contact-angle sessile/snapshots/snap_000001.vtu --json one.json > /dev/null

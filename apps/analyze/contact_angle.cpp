@@ -293,6 +293,7 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
                      "footprint_radius_x,footprint_radius_z,height";
   for (const SolidMaterial& m : cfg.materials) head += ",s_sf_" + m.name;
   head += ",unreliable";  // (1: the fit is unreliable, as the single-snapshot warning says)
+  head += ",touching";    // (0: the droplet does not touch the surface, 180 deg: not landed, not in the mean)
   say("run: %s (%zu snapshots)\n", run.dir.c_str(), run.snapshots.size());
   say("%10s %9s %9s %10s %8s %11s %11s", "t_s", "theta_x", "theta_z", "theta_mean", "epsilon", "base_r_m",
               "height_m");
@@ -372,7 +373,9 @@ int analyze_contact_angle_series(const ContactAngleSeriesCli& c) {
     }
     say(" %s\n", !touching ? "-" : doubt.empty() ? "ok" : "unreliable");
     line += doubt.empty() ? ",0" : ",1";
+    line += touching ? ",1" : ",0";
     row["unreliable"] = !doubt.empty();
+    row["touching"] = touching;
     table += line + "\n";
     rows.push_back(row);
     if (!touching) {
