@@ -4,7 +4,8 @@
 # - an output `-` (`--json -`, `--csv -`) goes to stdout, the text summary to stderr, so that
 #   stdout parses as JSON (CSV); two outputs `-` are refused; no file named `-` is made;
 # - an output that cannot be written (/dev/full, a missing directory) exits 5, not 2;
-# - every JSON has `warnings`, a list, and `warning` is that list joined by "; ".
+# - every JSON has `warnings`, a list, and `warning` is that list joined by "; ";
+# - droplet-pressure's empty virial sphere names the snapshot and the options to change.
 #
 # Usage (ctest does this): bash tests/cli_analyze_script_outputs_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -63,5 +64,17 @@ for f in ["bands-json.out", "slide-json.out", "dp-json.out", "plain.json"]:
 # (droplet-pressure of the block beside the walls warns: one entry per warning)
 assert json.load(open("dp-json.out"))["warnings"], "droplet-pressure gave no warning"
 PY
+
+# 4. droplet-pressure over a run with a virial sphere too small to hold a particle: the
+# snapshot, its time and the options to change; the table printed so far said to be cut short.
+expect_error core "pfsph: error: tiny/snapshots/snap_000000.vtu (t = 0 s): no particle inside the virial sphere: its radius r_v = " \
+  "(--core-fraction 0.01): no P_virial to measure; a larger --core-fraction (default 0.5, at most 1) or a --core-radius (m, at most R_eq)" \
+  "[the series stopped there: the table above holds 0 rows, of the window's 2 snapshots; no --csv or --json was written]" -- \
+  A droplet-pressure tiny --core-fraction 0.01 --csv core.csv
+[[ ! -e core.csv ]] || fail "a stopped series wrote its CSV"
+expect_error core-one "tiny/snapshots/snap_000000.vtu (t = 0 s): no particle inside the virial sphere" -- \
+  A droplet-pressure tiny/snapshots/snap_000000.vtu --core-radius 1e-5
+err_has core-one "(--core-radius 1e-05): no P_virial to measure; a larger --core-radius (at most R_eq)"
+err_lacks core-one "series stopped"
 
 echo "cli-analyze-script-outputs: ok"

@@ -60,6 +60,14 @@ Measured measure_snapshot(Snapshot s, const std::string& snap_path, CaseConfig c
     m.d = measure_droplet_pressure(particles_of(s), cfg, o);
   } catch (const NoDropletError& e) {  // (a series leaves such a snapshot out)
     throw NoDropletError(snap_path + ": " + e.what());
+  } catch (const EmptyVirialSphereError& e) {
+    throw std::runtime_error(fmt::format(
+        "{} (t = {:.6g} s): {} ({}): no P_virial to measure; {} takes in more particles (100 or more for a steady "
+        "P_virial)",
+        snap_path, s.time, e.what(),
+        core_radius > 0 ? fmt::format("--core-radius {:g}", core_radius) : fmt::format("--core-fraction {:g}", fraction),
+        core_radius > 0 ? "a larger --core-radius (at most R_eq)"
+                        : "a larger --core-fraction (default 0.5, at most 1) or a --core-radius (m, at most R_eq)"));
   } catch (const std::exception& e) {
     throw std::runtime_error(snap_path + ": " + e.what());
   }
@@ -104,6 +112,15 @@ nlohmann::json values_of(const DropletPressure& d) {
           {"R_volume", d.R_volume}, {"r_v", d.r_v}, {"n_core", d.n_core},
           {"P_virial", d.P_virial}, {"P_eos_mean", d.P_eos_mean},
           {"rho_mean_core", d.rho_mean_core}, {"sigma_estimate", d.sigma_estimate}};
+}
+
+// A series stopped by one snapshot's error: the error, then that the table printed above is
+// cut short there and that no output file was written.
+std::string stopped_series_text(const std::string& error, std::size_t rows, std::size_t in_window,
+                                const DropletPressureSeriesCli& c) {
+  const bool files = !c.csv.empty() || !c.json.empty();
+  return fmt::format("{} [the series stopped there: the table above holds {} rows, of the window's {} snapshots{}]", error,
+                     rows, in_window, files ? "; no --csv or --json was written" : "");
 }
 
 }  // namespace
@@ -167,6 +184,7 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
   std::vector<std::tuple<WarningKind, std::string, std::size_t>> warned;
   FirstSnapshotCache first;  // (the solids of the run's first snapshot, read once)
   std::size_t no_droplet = 0;  // (snapshots without a droplet of at least 10 particles)
+  std::size_t measured = 0;    // (rows printed)
   for (const std::size_t k : window) {
     const std::string& path = run.snapshots[k].second;
     Snapshot s = read_listed_snapshot(run, k);
@@ -184,6 +202,8 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
     } catch (const NoDropletError&) {
       ++no_droplet;
       continue;
+    } catch (const std::exception& e) {  // (the table printed so far is cut short: say so)
+      throw std::runtime_error(stopped_series_text(e.what(), measured, window.size(), c));
     }
     const DropletPressure& d = m.d;
     say("%12.6g %8zu %11.5g %11.5g %7zu %12.2f %12.1f %12.5g\n", t, d.n_fluid, d.R_eq, d.r_v, d.n_core,
@@ -197,6 +217,7 @@ int analyze_droplet_pressure_series(const DropletPressureSeriesCli& c) {
     rows.push_back(row);
     ts.push_back(t);
     ps.push_back(d.P_virial);
+    ++measured;
     rs.push_back(d.R_eq);
     sigmas.push_back(d.sigma_estimate);
     for (const auto& [kind, w] : m.warnings) {

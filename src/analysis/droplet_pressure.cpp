@@ -154,7 +154,11 @@ DropletPressure measure_droplet_pressure(const Particles& input, const CaseConfi
     }
   }
   out.n_core = ncore;
-  if (ncore == 0) throw std::runtime_error("droplet-pressure: no particle inside the virial sphere");
+  if (ncore == 0)
+    throw EmptyVirialSphereError(fmt::format(
+        "no particle inside the virial sphere: its radius r_v = {:.4g} m is {:.3g} dx, {:.3g} of the droplet's "
+        "R_eq = {:.4g} m",
+        out.r_v, out.r_v / cfg.dx, out.r_v / out.R_eq, out.R_eq));
   const double Vr = 4.0 / 3.0 * kPi * out.r_v * out.r_v * out.r_v;
   out.P_virial = virial / (2.0 * 3.0 * Vr);
   out.P_eos_mean = peos / double(ncore);

@@ -40,11 +40,18 @@ struct NoDropletError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// No particle of the droplet within the virial sphere r_v of its centre (a sphere smaller
+// than the particle spacing): the message gives r_v and R_eq; the caller names the options.
+struct EmptyVirialSphereError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 // The droplet is the largest connected cluster of the fluid (links of 1.5 dx, across the
 // periodic faces of the case's domain by the minimum image); its centre is the mean of its
 // particles on their unwrapped positions (the droplet's alone: other fluid does not move the
 // cut), and the distances from it are minimum-image ones. Throws NoDropletError when the
-// largest cluster has fewer than 10 particles.
+// largest cluster has fewer than 10 particles, EmptyVirialSphereError when no particle lies
+// within r_v.
 // `p` holds local particles only (e.g. read from a snapshot); densities are recomputed
 // from the positions.
 DropletPressure measure_droplet_pressure(const Particles& p, const CaseConfig& cfg,
