@@ -5,7 +5,8 @@
 #   stdout parses as JSON (CSV); two outputs `-` are refused; no file named `-` is made;
 # - an output that cannot be written (/dev/full, a missing directory) exits 5, not 2;
 # - every JSON has `warnings`, a list, and `warning` is that list joined by "; ";
-# - droplet-pressure's empty virial sphere names the snapshot and the options to change.
+# - droplet-pressure's empty virial sphere names the snapshot and the options to change;
+# - roughness of a snapshot of a run on a flat slab: a user error naming the file.
 #
 # Usage (ctest does this): bash tests/cli_analyze_script_outputs_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -76,5 +77,13 @@ expect_error core-one "tiny/snapshots/snap_000000.vtu (t = 0 s): no particle ins
   A droplet-pressure tiny/snapshots/snap_000000.vtu --core-radius 1e-5
 err_has core-one "(--core-radius 1e-05): no P_virial to measure; a larger --core-radius (at most R_eq)"
 err_lacks core-one "series stopped"
+
+# 5. roughness of a snapshot of a run on a flat slab (the tiny case's walls cut to a floor):
+# the file and what it measured, not the fit's internal name.
+expect_rc 0 slab "$PFSPH" run "$CASE" --out slab --threads 1 --quiet --set time.max_steps=2 \
+  --set 'body.walls.lo=[-8.0e-4, -8.0e-4, -8.0e-4]' --set 'body.walls.hi=[2.8e-3, 0.0, 2.8e-3]'
+expect_error flat "pfsph: error: slab/snapshots/snap_000000.vtu: the surface is flat: its 18 x 18 column heights (face first, along y) are all y = -0.0001 m (range 0 m): a flat wall has no roughness to fit a Hurst exponent to" \
+  "pfsph export --body BODY" -- A roughness slab/snapshots/snap_000000.vtu
+err_lacks flat "hdc_hurst" "roughness: the height field" "--type"
 
 echo "cli-analyze-script-outputs: ok"

@@ -100,4 +100,15 @@ set +e
 "$PFSPH" analyze roughness walls.csv --type water > bad2.log 2>&1; rc=$?
 set -e
 [[ $rc == 2 ]] && grep -q "no particles of type water" bad2.log || fail "unknown type: rc $rc: $(cat bad2.log)"
+# A flat wall (a run's flat plate): a user error naming the file and what it measured, not the
+# fit's internal name.
+python3 -c "
+print('x,y,z')
+for i in range(20):
+    for k in range(20): print(f'{i * 1e-4:.6g},0.001,{k * 1e-4:.6g}')" > flat.csv
+set +e
+"$PFSPH" analyze roughness flat.csv > flat.log 2> flat.err; rc=$?
+set -e
+[[ $rc == 2 ]] && grep -qF "pfsph: error: flat.csv: the surface is flat: its 20 x 20 column heights (face first, along y) are all y = 0.001 m (range 0 m): a flat wall has no roughness to fit a Hurst exponent to" flat.err &&
+  ! grep -q "hdc_hurst\|roughness:" flat.err || fail "a flat wall: rc $rc: $(cat flat.err)"
 echo "PASS cli_roughness"

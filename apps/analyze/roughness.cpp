@@ -88,6 +88,21 @@ int analyze_roughness_cli(const RoughnessCli& c) {
   return roughness_of_points(c, x, y, z, types_hint, export_header_dx(d.comment));
 }
 
+// The refusal of a flat height field (a snapshot of a run with flat walls): the file, what
+// was measured, and where a rough surface may be instead.
+static std::string flat_surface_text(const RoughnessCli& c, const HeightField& f, double height,
+                                     const std::string& types_hint) {
+  // (of a snapshot all its solids are taken: one body of them is an export's)
+  const bool snapshot = fs::path(c.file).extension() == ".vtu" && (c.format.empty() || c.format == "auto");
+  return fmt::format("{}: the surface is flat: its {} x {} column heights (face {}, along {}) are all {} = {:.6g} m "
+                     "(range 0 m): a flat wall has no roughness to fit a Hurst exponent to; measure a rough one "
+                     "(--face {}: the {}; {}){}",
+                     c.file, f.nx, f.nz, c.face, c.normal, c.normal, height, c.face == "first" ? "last" : "first",
+                     c.face == "first" ? "underside of the highest solid run" : "top of the lowest solid run",
+                     snapshot ? "pfsph export --body BODY: one body's particles as a file" : "--type TYPE: one type of particles",
+                     types_hint);
+}
+
 // The height field of these points and its Hurst exponent (the command's output).
 static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, std::vector<double>& y,
                                std::vector<double>& z, const std::string& types_hint, double header_dx) {
@@ -134,16 +149,24 @@ static int roughness_of_points(const RoughnessCli& c, std::vector<double>& x, st
     }
     throw std::runtime_error(c.file + ": " + e.what() + hint + types_hint);
   }
-  RoughnessOptions o;
-  o.periodic = !c.no_periodic;
-  const HurstFit spec = fit_hurst_spectrum(f.h, f.nx, f.nz, f.dx, o);
-  const int nmin = std::min(f.nx, f.nz);
-  const HurstFit hdc = hdc_hurst(f.h, f.nx, f.nz, f.dx, 2, std::max(3, nmin / 16));
   double mean = 0, rms = 0, hmin = INFINITY, hmax = -INFINITY;
   for (double v : f.h) mean += v, hmin = std::min(hmin, v), hmax = std::max(hmax, v);
   mean /= f.h.size();
   for (double v : f.h) rms += (v - mean) * (v - mean);
   rms = std::sqrt(rms / f.h.size());
+  if (!(hmax > hmin)) throw std::runtime_error(flat_surface_text(c, f, hmin, types_hint));
+  RoughnessOptions o;
+  o.periodic = !c.no_periodic;
+  const int nmin = std::min(f.nx, f.nz);
+  HurstFit spec, hdc;
+  try {
+    spec = fit_hurst_spectrum(f.h, f.nx, f.nz, f.dx, o);
+    hdc = hdc_hurst(f.h, f.nx, f.nz, f.dx, 2, std::max(3, nmin / 16));
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(fmt::format("{}: no Hurst exponent from its {} x {} columns (heights {:.6g} .. {:.6g} m "
+                                         "along {}): {}",
+                                         c.file, f.nx, f.nz, hmin, hmax, c.normal, e.what()));
+  }
   say("surface: %s, %zu particles, %d x %d columns, dx = %.6g m (%s), face %s along %s\n", c.file.c_str(),
       x.size(), f.nx, f.nz, dx, dx_from.c_str(), c.face.c_str(), c.normal.c_str());
   say("heights: mean %.6g m, rms %.6g m, range %.6g .. %.6g m\n", mean, rms, hmin, hmax);
