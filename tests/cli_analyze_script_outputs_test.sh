@@ -6,7 +6,8 @@
 # - an output that cannot be written (/dev/full, a missing directory) exits 5, not 2;
 # - every JSON has `warnings`, a list, and `warning` is that list joined by "; ";
 # - droplet-pressure's empty virial sphere names the snapshot and the options to change;
-# - roughness of a snapshot of a run on a flat slab: a user error naming the file.
+# - roughness of a snapshot of a run on a flat slab: a user error naming the file;
+# - the run-mode JSONs share `run`, `t_from`, `t_to`.
 #
 # Usage (ctest does this): bash tests/cli_analyze_script_outputs_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -85,5 +86,15 @@ expect_rc 0 slab "$PFSPH" run "$CASE" --out slab --threads 1 --quiet --set time.
 expect_error flat "pfsph: error: slab/snapshots/snap_000000.vtu: the surface is flat: its 18 x 18 column heights (face first, along y) are all y = -0.0001 m (range 0 m): a flat wall has no roughness to fit a Hurst exponent to" \
   "pfsph export --body BODY" -- A roughness slab/snapshots/snap_000000.vtu
 err_lacks flat "hdc_hurst" "roughness: the height field" "--type"
+
+# 6. The run-mode JSONs' common keys: `run`, and the window as `t_from`, `t_to` (sliding's t0, t1).
+$PY - <<'PY' || fail "run-mode JSON keys"
+import json
+for f in ["slide-json.out", "dp-json.out"]:
+    j = json.load(open(f))
+    assert j["run"] == "tiny" and j["t_from"] <= j["t_to"], (f, j.get("run"), j.get("t_from"), j.get("t_to"))
+s = json.load(open("slide-json.out"))
+assert (s["t_from"], s["t_to"]) == (s["t0"], s["t1"]), s
+PY
 
 echo "cli-analyze-script-outputs: ok"

@@ -30,6 +30,7 @@ j = json.load(open("inf.json"))
 s = j["snapshots"]
 assert len(s) == 4, len(s)
 assert j["depth_axis"] == "-y" and j["surface"] == 0, (j["depth_axis"], j["surface"])  # (exactly: 1e-19 is 0)
+assert j["run"] == "col" and isinstance(j["warnings"], list), (j.get("run"), j.get("warnings"))  # (as the other run-mode JSONs)
 assert j["arrival"] is None and j["eta_final"] is None, (j["arrival"], j["eta_final"])
 assert abs(s[0]["level"] - 0.010) < 1e-12, s[0]["level"]          # 5 layers of 2 mm
 assert s[0]["depth_max"] == 0 and s[0]["n_porous"] == 1536, s[0]

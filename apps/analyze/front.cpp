@@ -857,6 +857,7 @@ int analyze_front(const FrontCli& c) {
               {"origin", origin}, {"width_lo", o.width_lo}, {"width_hi", o.width_hi}, {"width", r.width},
               {"t0", r.t0}, {"t1", r.t1}, {"n_snapshots", r.samples.size()}, {"n_window", r.n_window},
               {"from_front", jn(c.front_from)}, {"to_front", jn(c.front_to)},
+              {"t_from", r.t0}, {"t_to", r.t1},  // (t0, t1 under the other run-mode JSONs' names)
               {"v_mean", r.v_mean}, {"s", r.s}, {"s_rel", jn(r.s_rel)}, {"v_chord_mean", r.v_chord_mean},
               {"s_chord", r.s_chord}, {"plane", jn(plane)}, {"plane_distance", jn(r.plane_distance)},
               {"arrival", jn(r.arrival)}, {"arrived_at_first", r.arrived_at_first},

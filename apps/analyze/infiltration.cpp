@@ -265,6 +265,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   if (!c.json.empty()) {
     auto jnum = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
     nlohmann::json j;
+    j["run"] = run.dir;  // (as every run-mode JSON has it)
     j["depth_axis"] = fmt::format("{}{}", o.down.sign > 0 ? "+" : "-", ax);
     j["surface"] = samples.empty() ? nlohmann::json() : jnum(surface);
     j["wet_saturation"] = o.wet_saturation;

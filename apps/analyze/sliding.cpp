@@ -406,6 +406,7 @@ int analyze_sliding_cli(const SlidingCli& c) {
     json j = {{"run", run.dir}, {"direction", {o.direction.x, o.direction.y, o.direction.z}},
               {"alpha_deg", o.alpha_deg}, {"sigma", o.sigma}, {"mu", o.mu}, {"rho", o.rho}, {"g", o.g},
               {"t0", r.t0}, {"t1", r.t1}, {"n_window", r.n_window}, {"v", r.v},
+              {"t_from", r.t0}, {"t_to", r.t1},  // (t0, t1 under the other run-mode JSONs' names)
               {"v_centroid_fit", r.v_centroid_fit}, {"drift", r.drift}, {"drift_rel", r.drift_rel},
               {"n_particles", r.n_particles}, {"volume", r.volume}, {"volume_measured", jn(r.volume_measured)},
               {"Ca", r.Ca}, {"Bo", r.Bo}, {"Bo_measured", jn(r.Bo_measured)}, {"sin_alpha", r.sin_alpha},
