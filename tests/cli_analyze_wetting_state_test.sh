@@ -162,7 +162,7 @@ grep -qF "(floors at y = -0.0004 m; --surface-y and --depth)" opts.out || fail "
 expect_rc 0 deep A wetting-state cassie.vtu --case case.toml --depth 6e-4 --json deep.json
 grep -qF "body 'surface', blocks; depth from --depth" deep.out || fail "--depth's source: $(cat deep.out)"
 
-# 5. A run directory: one row per snapshot with a state; the changes.
+# 5. A run directory: one row per snapshot (one without a state too: empty, with the reason); the changes.
 expect_rc 0 series A wetting-state run --csv s.csv --json s.json
 grep -q "^run: run (3 snapshots)" series.out || fail "series header: $(cat series.out)"
 grep -qF "(no state: the droplet (" series.out || fail "not landed: $(cat series.out)"
@@ -170,12 +170,16 @@ grep -qF "states: Cassie from t = 0.001 s, Wenzel from t = 0.002 s" series.out |
 $PY - <<'PY' || fail "series outputs"
 import csv, json
 rows = list(csv.DictReader(open("s.csv")))
-assert [r["state"] for r in rows] == ["Cassie", "Wenzel"], rows
-assert [float(r["time"]) for r in rows] == [1e-3, 2e-3]
+assert [r["state"] for r in rows] == ["", "Cassie", "Wenzel"], rows
+assert [float(r["time"]) for r in rows] == [0, 1e-3, 2e-3]
+assert rows[0]["reason"].startswith("the droplet (") and rows[0]["fill_lower"] == "" and rows[1]["reason"] == "", rows
 one = json.load(open("wenzel.json"))
-assert float(rows[1]["fill_lower"]) == one["fill_lower"] and int(rows[1]["n_sites_lower"]) == one["n_sites_lower"]
+assert float(rows[2]["fill_lower"]) == one["fill_lower"] and int(rows[2]["n_sites_lower"]) == one["n_sites_lower"]
 j = json.load(open("s.json"))
 assert j["state"] == "Wenzel" and j["n_measured"] == 2 and j["n_without_state"] == 1, j
+assert [r["state"] for r in j["series"]] == [None, "Cassie", "Wenzel"], j["series"]
+assert j["series"][0]["reason"].startswith("the droplet (") and j["series"][0]["fill_lower"] is None, j["series"][0]
+assert j["series"][1]["reason"] is None and j["t_from"] == 1e-3 and j["fill_lower"] == one["fill_lower"], j
 assert [c["state"] for c in j["changes"]] == ["Cassie", "Wenzel"], j["changes"]
 PY
 expect_rc 0 window A wetting-state run --to 1e-3 --json win.json

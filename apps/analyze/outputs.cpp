@@ -73,18 +73,12 @@ void check_outputs(const std::vector<std::pair<std::string, std::string>>& outpu
   }
 }
 
-namespace {
-
-// A CSV field (RFC 4180): quoted, its quotes doubled, when it holds a comma, a quote or a line
-// break (a snapshot path "a,b/snap.vtu").
 std::string csv_field(const std::string& v) {
   if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
   std::string q = "\"";
   for (char ch : v) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
   return q + "\"";
 }
-
-}  // namespace
 
 void write_outputs(const nlohmann::json& j, const std::string& json_path, const std::string& csv_path,
                    const std::vector<std::string>& columns) {

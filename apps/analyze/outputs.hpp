@@ -40,6 +40,10 @@ void write_output(const std::string& path, std::string_view text);
 void check_outputs(const std::vector<std::pair<std::string, std::string>>& outputs,
                    const std::vector<std::pair<std::string, std::string>>& inputs);
 
+// A CSV field (RFC 4180): quoted, its quotes doubled, when it holds a comma, a quote or a line
+// break (a snapshot path "a,b/snap.vtu", a reason's text).
+std::string csv_field(const std::string& v);
+
 // j to json_path as JSON and to csv_path as a CSV of one row (its numbers and strings but
 // its warning, in `columns`' order where given, else the keys' alphabetical order, which
 // nlohmann::json keeps); an empty path is not written.

@@ -147,6 +147,19 @@ const std::vector<std::string> kColumns = {
     "n_sites_upper",  "fill_upper",     "n_fluid_lower",  "n_sites_lower",       "fill_lower",
     "n_below_top",    "state"};
 
+// A snapshot of a run without a state (no fluid, a droplet before landing): its row all the
+// same, the state and the numbers empty (null in the JSON) and the reason given.
+void add_stateless_row(double time, const std::string& reason, std::string& table, nlohmann::json& rows) {
+  nlohmann::json row = {{"time", time}, {"reason", reason}};
+  std::string line = num(time);
+  for (const std::string& k : kColumns) {
+    row[k] = nullptr;
+    line += ",";
+  }
+  table += line + "," + csv_field(reason) + "\n";
+  rows.push_back(row);
+}
+
 void print_roughness(const Roughness& r) {
   say("roughness: tops at y = %.6g m, gaps %.6g m deep (floors at y = %.6g m; %s)\n", r.top, r.depth,
               r.top - r.depth, r.source.c_str());
@@ -223,10 +236,11 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
               "below_top", "state");
   std::string table = "time";
   for (const std::string& k : kColumns) table += "," + k;
-  table += "\n";
+  table += ",reason\n";  // (why a row has no state: empty where it has one)
   nlohmann::json rows = nlohmann::json::array(), changes = nlohmann::json::array();
   FirstSnapshotCache first;
-  std::size_t in_window = 0, no_fluid = 0, no_state = 0;
+  std::size_t in_window = 0, no_fluid = 0, no_state = 0, measured = 0;
+  double first_t = NAN, last_fill_lower = NAN, last_fill_upper = NAN;  // (of the snapshots with a state)
   std::string last_reason, last_state;
   double last_reason_t = NAN, last_t = NAN;
   Warnings warnings;
@@ -241,6 +255,7 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
     if (p.fluid.empty()) {
       ++no_fluid;
       say("%12.6g (no fluid particles)\n", s.time);
+      add_stateless_row(s.time, "no fluid particles", table, rows);
       continue;
     }
     WettingState w;
@@ -252,6 +267,7 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
       last_reason = e.what();
       last_reason_t = s.time;
       say("%12.6g (no state: %s)\n", s.time, e.what());
+      add_stateless_row(s.time, e.what(), table, rows);
       continue;
     }
     say("%12.6g %9zu %8zu %11.4g %11.4g %10zu  %s\n", s.time, w.n_droplet, w.n_columns, w.upper.fill,
@@ -263,8 +279,13 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
       line += "," + (row[k].is_string() ? row[k].get<std::string>()
                      : row[k].is_number_float() ? num(row[k].get<double>())
                                                 : row[k].dump());
-    table += line + "\n";
+    table += line + ",\n";
+    row["reason"] = nullptr;
     rows.push_back(row);
+    ++measured;
+    last_fill_lower = w.lower.fill;
+    last_fill_upper = w.upper.fill;
+    if (!std::isfinite(first_t)) first_t = s.time;
     if (w.state != last_state) changes.push_back({{"time", s.time}, {"state", w.state}});
     last_state = w.state;
     last_t = s.time;
@@ -273,7 +294,7 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
       ++few;
     }
   }
-  if (rows.empty()) {
+  if (measured == 0) {
     const std::string window = fmt::format("the window's {} snapshot{}", in_window, in_window == 1 ? "" : "s");
     if (no_fluid == in_window)
       throw std::runtime_error(fmt::format("{}: no fluid particles in {}: no droplet to measure", c.input, window));
@@ -284,11 +305,9 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
         last_reason_t, last_reason, r.top, r.depth, r.source));
   }
   if (few > 0) warnings.add(few > 1 ? fmt::format("{} (at the first of {} snapshots that gave it)", few_text, few) : few_text);
-  const nlohmann::json& last = rows.back();
   say("state at t = %.6g s (the last snapshot measured): %s (fill_lower %.4g, fill_upper %.4g); %zu snapshots "
               "measured, %zu without a state, %zu without fluid\n",
-              last_t, last_state.c_str(), last["fill_lower"].get<double>(), last["fill_upper"].get<double>(),
-              rows.size(), no_state, no_fluid);
+              last_t, last_state.c_str(), last_fill_lower, last_fill_upper, measured, no_state, no_fluid);
   std::string became;
   for (const auto& ch : changes)
     became += fmt::format("{}{} from t = {:.6g} s", became.empty() ? "" : ", ", ch["state"].get<std::string>(),
@@ -300,14 +319,14 @@ int analyze_wetting_state_series(const WettingStateCli& c) {
                         {"surface_y", r.top},
                         {"depth", r.depth},
                         {"roughness", r.source},
-                        {"t_from", rows.front()["time"]},
+                        {"t_from", first_t},
                         {"t_to", last_t},
-                        {"n_measured", rows.size()},
+                        {"n_measured", measured},
                         {"n_without_state", no_state},
                         {"n_without_fluid", no_fluid},
                         {"state", last_state},
-                        {"fill_lower", last["fill_lower"]},
-                        {"fill_upper", last["fill_upper"]},
+                        {"fill_lower", last_fill_lower},
+                        {"fill_upper", last_fill_upper},
                         {"changes", changes},
                         {"series", rows}};
     warnings.into(j);
