@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "core/vec3.hpp"
@@ -220,6 +221,26 @@ TEST(DropletPressure, NoDropletOfTenParticles) {
 }
 
 // n_eff = n (1 - r1)/(1 + r1) from the lag-1 autocorrelation, clamped to [1, n].
+// A virial sphere that holds no particle (r_v below the spacing, the centre between sites):
+// EmptyVirialSphereError, whose message the CLI completes with the snapshot and the options.
+TEST(DropletPressure, EmptyVirialSphere) {
+  constexpr double dx = 1e-4;
+  const CaseConfig cfg = small_case(dx, 3.42 * dx);
+  Particles p;
+  for (const Vec3& r : lattice_ball({0, 0, 0}, 4 * dx, dx))
+    if (r.x * r.x + r.y * r.y + r.z * r.z > 0.01 * dx * dx) p.add(Kind::fluid, r.x, r.y, r.z);  // (the centre left out)
+  DropletPressureOptions o;
+  o.core_radius = 0.3 * dx;
+  try {
+    measure_droplet_pressure(p, cfg, o);
+    FAIL() << "no EmptyVirialSphereError";
+  } catch (const EmptyVirialSphereError& e) {
+    EXPECT_NE(std::string(e.what()).find("no particle inside the virial sphere: its radius r_v = 3e-05 m is 0.3 dx"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(DropletPressure, EffectiveSampleSize) {
   // 0, 1, 2, 3: deviations -1.5 -0.5 0.5 1.5, c0 = 5, c1 = 0.75 - 0.25 + 0.75 = 1.25, r1 = 1/4
   EXPECT_NEAR(effective_sample_size({0, 1, 2, 3}), 4 * 0.75 / 1.25, 1e-12);
