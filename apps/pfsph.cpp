@@ -309,7 +309,8 @@ int main(int argc, char** argv) {
   for (CLI::App* sub : analyze->get_subcommands([](CLI::App*) { return true; })) {
     if (CLI::Option* opt = sub->get_option_no_throw("--case")) opt->check(kNonEmptyPath);
     for (const char* name : kAnalyzeOutputs)
-      if (CLI::Option* opt = sub->get_option_no_throw(name)) opt->check(kNonEmptyPath);
+      if (CLI::Option* opt = sub->get_option_no_throw(name))
+        opt->check(kNonEmptyPath)->description(opt->get_description() + " (-: stdout, the text summary then on stderr)");
   }
 
   try {

@@ -44,6 +44,12 @@ grep -q "^snapshot: " plain.out || fail "the summary left stdout without a -: $(
 [[ ! -e - ]] || fail "a file named - was made"
 expect_error two-dash "--json - and --csv -: both would write to standard output" -- \
   A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3 --json - --csv -
+# (every output option's help says so)
+for cmd in contact-angle droplet-pressure front sliding roughness velocity-bands infiltration head-profile wetting-state; do
+  n_out=$("$PFSPH" analyze $cmd --help | grep -cE -- "--(json|csv|fronts-csv|tips-csv|series-csv) ")
+  n_dash=$("$PFSPH" analyze $cmd --help | grep -cF -- "(-: stdout, the text summary then on stderr)")
+  [[ $n_out -ge 1 && $n_out -eq $n_dash ]] || fail "$cmd --help: $n_dash of its $n_out output options say - is stdout"
+done
 
 # 2. An output that cannot be written: exit 5, naming it; bad input stays 2.
 expect_rc 5 full A velocity-bands "$SNAP" --plane 1e-3 --edges 0,1e-3 --json /dev/full
