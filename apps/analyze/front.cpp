@@ -743,7 +743,7 @@ int analyze_front(const FrontCli& c) {
   // (by the front: the shares asked for, and those of the window's first and last snapshot)
   auto share = [&](double z) { return (std::isnan(z) ? 0.0 : z) / r.plane_distance; };
   if (by_front)
-    std::printf("fit window by the front: %s to %s of the way to the plane (%.6g m from the inlet); the front is "
+    say("fit window by the front: %s to %s of the way to the plane (%.6g m from the inlet); the front is "
                 "%.3g of the way at t = %.6g s and %.3g at t = %.6g s\n",
                 std::isfinite(c.front_from) ? fmt::format("{:g}", c.front_from).c_str() : "0",
                 std::isfinite(c.front_to) ? fmt::format("{:g}", c.front_to).c_str() : "1", r.plane_distance,
