@@ -8,7 +8,7 @@
 # (c) a restart refuses a case.toml edited since the checkpoint (it would re-label the run's
 #     history), and names the --set that makes the change; that --set is accepted;
 # (d) damaged series.csv lines are set aside in series.csv.damaged, with a warning, not
-#     dropped silently;
+#     dropped silently (and run.json's warnings list it);
 # (e) a finished run whose run.json cannot be written at the end exits 5 (an output failed),
 #     not 2, and a restart then writes it;
 # (f) a finished restart that ends before an earlier part of the run had got moves that part's
@@ -76,6 +76,9 @@ expect_rc 0 d2 "$PFSPH" run --restart fd --threads 1 --set time.max_steps=60
 grep -q "fd/series.csv had 1 damaged line (not rows of its columns): left out of it, kept in fd/series.csv.damaged" d2.err ||
   fail "(d) no warning: $(cat d2.err)"
 [[ "$(cat fd/series.csv.damaged)" == "$damaged" ]] || fail "(d) series.csv.damaged: $(cat fd/series.csv.damaged)"
+# (and run.json lists it, as every warning the run printed: it was missing there)
+python3 -c "import json, sys; sys.exit(0 if any('fd/series.csv had 1 damaged line' in w for w in json.load(open('fd/run.json'))['warnings']) else 1)" ||
+  fail "(d) the warning is not in run.json's warnings: $(grep -A3 warnings fd/run.json)"
 
 # (e) run.json replaced by a folder while the run goes on: its final write fails
 "$PFSPH" run "$CASE" --out fe --threads 1 --quiet --set time.max_steps=3000 --set output.checkpoint_every=0 \

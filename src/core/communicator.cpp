@@ -5,7 +5,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fmt/format.h>
 #include <stdexcept>
+
+#include "core/warning_log.hpp"
 
 #ifdef PFSPH_HAVE_MPI
 #include <mpi.h>
@@ -34,8 +37,8 @@ std::uint64_t message_limit_from_environment(bool say) {
   const unsigned long long n = std::strtoull(v, &end, 10);
   if (*end || n == 0 || n > kMaxCount) {
     if (say)
-      std::fprintf(stderr, "pfsph: warning: PFSPH_MPI_MESSAGE_BYTES = '%s' ignored: expected a whole number "
-                   "of bytes from 1 to %llu\n", v, (unsigned long long)kMaxCount);
+      warn(fmt::format("PFSPH_MPI_MESSAGE_BYTES = '{}' ignored: expected a whole number of bytes from 1 to {}", v,
+                       (unsigned long long)kMaxCount));
     return kMaxCount;
   }
   return n;

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "core/cell_grid.hpp"
+#include "core/warning_log.hpp"
 #include "geometry/fracture.hpp"
 #include "geometry/lattice.hpp"
 #include "geometry/surfaces.hpp"
@@ -391,33 +392,27 @@ class Builder {
     const bool warn = !keep_ || keep_->warn;
     for (std::size_t t = 0; t < d.masses.size() && warn; ++t)
       if (std::isfinite(d.masses[t]) && std::abs(d.masses[t] - m0) > 1e-3 * m0)
-        std::fprintf(stderr,
-                     "pfsph: warning: %s:%u: Masses: type %zu has mass %g, but the case's "
-                     "particle mass rho0 dx^3 is %g (another spacing or unit system?); pfsph "
-                     "gives every particle rho0 dx^3\n",
-                     d.path.c_str(), d.mass_line[t], t + 1, d.masses[t], m0);
+        pfsph::warn(fmt::format("{}:{}: Masses: type {} has mass {:g}, but the case's particle mass rho0 dx^3 is "
+                                "{:g} (another spacing or unit system?); pfsph gives every particle rho0 dx^3",
+                                d.path, d.mass_line[t], t + 1, d.masses[t], m0));
     if (d.has_box && warn)
       for (int a = 0; a < 3; ++a)
         if (cfg_.periodic[a] &&
             std::abs((d.box_hi[a] - d.box_lo[a]) - (cfg_.hi[a] - cfg_.lo[a])) > 1e-6 * cfg_.dx)
-          std::fprintf(stderr,
-                       "pfsph: warning: %s: the file's box is %g long along %c, the periodic "
-                       "domain %g: its particles may not continue across the boundary\n",
-                       d.path.c_str(), d.box_hi[a] - d.box_lo[a], "xyz"[a],
-                       cfg_.hi[a] - cfg_.lo[a]);
+          pfsph::warn(fmt::format("{}: the file's box is {:g} long along {}, the periodic domain {:g}: its "
+                                  "particles may not continue across the boundary",
+                                  d.path, d.box_hi[a] - d.box_lo[a], "xyz"[a], cfg_.hi[a] - cfg_.lo[a]));
 
     if (d.ignored_images > 0 && warn) {
       std::string axes;
       for (int a = 0; a < 3; ++a)
         if (d.ignored_image_axes[std::size_t(a)]) axes += std::string(axes.empty() ? "" : ", ") + "xyz"[a];
-      std::fprintf(stderr,
-                   "pfsph: warning: %s:%u: %zu atom%s non-zero image flags along %s (%s this line), which the case does not make periodic (key 'domain.periodic' of %s): those "
-                   "flags are ignored, as LAMMPS read_data resets them to 0, and the atoms stay where "
-                   "their Atoms lines put them (body '%s', %s:%d)\n",
-                   d.path.c_str(), d.ignored_image_line, d.ignored_images,
-                   d.ignored_images == 1 ? " has" : "s have", axes.c_str(),
-                   d.ignored_images == 1 ? "on" : "the first on", cfg_.file.c_str(),
-                   b.name.c_str(), cfg_.file.c_str(), b.source_line);
+      pfsph::warn(fmt::format(
+          "{}:{}: {} atom{} non-zero image flags along {} ({} this line), which the case does not make periodic "
+          "(key 'domain.periodic' of {}): those flags are ignored, as LAMMPS read_data resets them to 0, and the "
+          "atoms stay where their Atoms lines put them (body '{}', {}:{})",
+          d.path, d.ignored_image_line, d.ignored_images, d.ignored_images == 1 ? " has" : "s have", axes,
+          d.ignored_images == 1 ? "on" : "the first on", cfg_.file, b.name, cfg_.file, b.source_line));
     }
 
     if (!fs.types.empty() && !d.has_types())
@@ -596,11 +591,10 @@ class Builder {
                                   "material: expected no water keys (they are only for porous particles)",
                                   body_at, d.path));
     if (off_site > 0 && warn)
-      std::fprintf(stderr,
-                   "pfsph: warning: %s: %zu of %zu particles lie more than dx/4 from a lattice "
-                   "site (sites at domain.lo + (i + 1/2) dx); overlaps are judged by the lattice "
-                   "cell each particle falls in (shift them with the body's offset to align)\n",
-                   d.path.c_str(), off_site, d.size());
+      pfsph::warn(fmt::format("{}: {} of {} particles lie more than dx/4 from a lattice site (sites at domain.lo "
+                              "+ (i + 1/2) dx); overlaps are judged by the lattice cell each particle falls in "
+                              "(shift them with the body's offset to align)",
+                              d.path, off_site, d.size()));
     return added;
   }
 

@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "io/atomic_file.hpp"
+#include "core/warning_log.hpp"
 
 namespace pfsph {
 namespace {
@@ -240,7 +241,7 @@ CheckpointFile CheckpointFile::open(const std::string& dir, bool warn) {
   }
   if (!std::filesystem::exists(prev))
     throw std::runtime_error("cannot load checkpoint: " + main_error);
-  if (warn) std::cerr << "warning: " << main_error << "; falling back to '" << prev << "'\n";
+  if (warn) pfsph::warn(main_error + "; falling back to '" + prev + "'");
   try {
     return CheckpointFile(prev);
   } catch (const std::exception& e) {

@@ -16,6 +16,7 @@
 #include <tuple>
 
 #include "io/run_files.hpp"
+#include "core/warning_log.hpp"
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/run_overrides.hpp"
@@ -102,8 +103,8 @@ RunDirLock::RunDirLock(const std::string& dir) {
                                   "it to end (or stop it), or choose another --out",
                                   dir));
     // (a file system without locks, e.g. some network mounts: the run goes on unguarded)
-    std::fprintf(stderr, "pfsph: warning: cannot lock '%s' (%s): nothing stops a second process "
-                 "from writing into %s\n", path.c_str(), std::strerror(err), dir.c_str());
+    warn(fmt::format("cannot lock '{}' ({}): nothing stops a second process from writing into {}", path,
+                     std::strerror(err), dir));
   }
 }
 RunDirLock::~RunDirLock() {
@@ -414,7 +415,7 @@ void NewRunDirectory::undo() const {
         if (before) write_file_atomic(path, *before);
         else fs::remove(path, ec);
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "pfsph: warning: could not restore %s: %s\n", path.c_str(), e.what());
+        warn(fmt::format("could not restore {}: {}", path, e.what()));
       }
     };
     put_back(out + "/case.toml", case_before_);
@@ -424,8 +425,8 @@ void NewRunDirectory::undo() const {
       try {
         restore_earlier_run(out);
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "pfsph: warning: the earlier run's files stay in %s and %s: %s\n",
-                     replaced_dir(out).c_str(), replaced_snapshots_dir(out).c_str(), e.what());
+        warn(fmt::format("the earlier run's files stay in {} and {}: {}", replaced_dir(out).string(),
+                         replaced_snapshots_dir(out).string(), e.what()));
       }
     }
   }

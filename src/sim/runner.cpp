@@ -18,6 +18,7 @@
 #include <optional>
 #include <sstream>
 
+#include "core/warning_log.hpp"
 #include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/case_record.hpp"
@@ -434,10 +435,9 @@ class Run {
       }
       kept_step = series_->last_kept_step();
       if (series_->damaged_rows() > 0)
-        std::fprintf(stderr, "pfsph: warning: %s/series.csv had %zu damaged line%s (not rows of its columns): "
-                     "left out of it, kept in %s\n",
-                     out_.c_str(), series_->damaged_rows(), series_->damaged_rows() == 1 ? "" : "s",
-                     series_->damaged_path().c_str());
+        warn(fmt::format("{}/series.csv had {} damaged line{} (not rows of its columns): left out of it, kept in {}",
+                         out_, series_->damaged_rows(), series_->damaged_rows() == 1 ? "" : "s",
+                         series_->damaged_path()));
       // (rows lost before the restart: a cut or replaced file; the run goes on, and says so)
       // (only the restart step's own row missing: a run stopped there by an output that
       // failed, whose checkpoint holds that step; it is written below)
@@ -447,11 +447,10 @@ class Run {
       const long long expected = every ? step / every * every : -1;
       const bool only_this_row = expected == step && kept_step >= step - every;
       if (every && kept_step < expected && !only_this_row)
-        std::fprintf(stderr, "pfsph: warning: %s/series.csv %s, the checkpoint is at step %llu: its rows %s "
-                     "missing (the file was cut, replaced or removed) and stay missing\n",
-                     out_.c_str(),
-                     kept_step < 0 ? "holds no row" : fmt::format("ends at step {}", kept_step).c_str(),
-                     (unsigned long long)sim_->step_count(), kept_step < 0 ? "up to it are" : "in between are");
+        warn(fmt::format("{}/series.csv {}, the checkpoint is at step {}: its rows {} missing (the file was cut, "
+                         "replaced or removed) and stay missing",
+                         out_, kept_step < 0 ? "holds no row" : fmt::format("ends at step {}", kept_step),
+                         sim_->step_count(), kept_step < 0 ? "up to it are" : "in between are"));
       n_snapshots = pvd_->entries().size();
       if (n_snapshots) last_snapshot_time = pvd_->entries().back().first;
     }
@@ -891,7 +890,7 @@ class Run {
       }
     }
     if (root_)
-      for (const auto& w : end_warnings_) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+      for (const auto& w : end_warnings_) warn(w);
     if (!opt_.quiet && !(start.nothing_to_run && code == 0))  // (a restart at its end said so above)
       std::fprintf(stderr, "pfsph: %s: %llu steps, t = %.6g s, %.3g particle-steps/s; output in %s\n",
                    end.status.c_str(), (unsigned long long)sim_->step_count(), sim_->time(),
@@ -979,12 +978,12 @@ class Run {
     for (std::size_t k = 0; k < kept; ++k)
       if (!fs::exists(fs::path(out_) / e[k].second, ec) && missing++ == 0) first_missing = e[k].second;
     if (missing > 0)
-      std::fprintf(stderr, "pfsph: warning: %s lists %zu snapshot%s before the checkpoint whose file%s missing (the "
-                   "first: %s): %s stay%s missing, and pfsph analyze of the run stops at %s; restore %s, or "
-                   "analyze a --from after %s\n",
-                   pvd.c_str(), missing, missing == 1 ? "" : "s", missing == 1 ? " is" : "s are",
-                   first_missing.c_str(), missing == 1 ? "it" : "they", missing == 1 ? "s" : "",
-                   missing == 1 ? "it" : "them", missing == 1 ? "it" : "them", missing == 1 ? "it" : "them");
+      warn(fmt::format("{} lists {} snapshot{} before the checkpoint whose file{} missing (the first: {}): {} "
+                       "stay{} missing, and pfsph analyze of the run stops at {}; restore {}, or analyze a --from "
+                       "after {}",
+                       pvd, missing, missing == 1 ? "" : "s", missing == 1 ? " is" : "s are", first_missing,
+                       missing == 1 ? "it" : "they", missing == 1 ? "s" : "", missing == 1 ? "it" : "them",
+                       missing == 1 ? "it" : "them", missing == 1 ? "it" : "them"));
     return abandoned;
   }
   // Moves the snapshot files of an abandoned part of the run to snapshots/superseded/.
@@ -1104,6 +1103,12 @@ class Run {
       j["reason"] = why;
       j["step"] = sim_->step_count();  // (where it stopped: the same on every rank)
       j["time"] = sim_->time();
+      if (j.contains("warnings") && j["warnings"].is_array()) {  // (and those printed since the record)
+        std::vector<std::string> recorded;
+        for (const auto& w : j["warnings"])
+          if (w.is_string()) recorded.push_back(w.get<std::string>());
+        j["warnings"] = merged_warnings({recorded, warnings_said()});
+      }
       write_file_atomic(out_ + "/run.json", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
     } catch (...) {
     }
@@ -1139,9 +1144,8 @@ class Run {
     if (!reason.empty()) j["reason"] = reason;
     j["case"] = case_to_json(cfg_);
     // (the case's, as printed at the start, and at the end what the run found)
-    std::vector<std::string> warnings = cfg_.warnings;
-    warnings.insert(warnings.end(), end_warnings_.begin(), end_warnings_.end());
-    j["warnings"] = warnings;
+    // (and every other warning this process printed: a restart's on its outputs, the build's)
+    j["warnings"] = merged_warnings({cfg_.warnings, warnings_said(), end_warnings_});
     j["threads"] = omp_get_max_threads();  // (per rank)
     j["ranks"] = comm.size();
     if (comm.parallel()) {
@@ -1682,7 +1686,7 @@ void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& 
   }
   // (warnings are not progress: --quiet keeps them; run.json lists them too)
   if (comm.root())
-    for (const auto& w : r.cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    for (const auto& w : r.cfg.warnings) warn(w);
 }
 
 // A new run's case, loaded and checked, and its directory (--out, or out/<case name>), refused
@@ -1729,7 +1733,7 @@ std::optional<int> prepare_new_run(const RunOptions& opt, const Communicator& co
   write_error = comm.broadcast(write_error);
   if (!write_error.empty()) throw std::runtime_error(write_error);
   if (comm.root())  // (warnings are not progress: --quiet keeps them; run.json lists them too)
-    for (const auto& w : r.cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    for (const auto& w : r.cfg.warnings) warn(w);
   if (!opt.quiet && comm.root()) std::fprintf(stderr, "pfsph: building case %s\n", opt.case_path.c_str());
   // Bad input the build finds (overlapping or empty bodies, particle files) leaves no
   // output behind, like the errors load_case finds, and the directory's case.toml and
@@ -1747,7 +1751,7 @@ std::optional<int> prepare_new_run(const RunOptions& opt, const Communicator& co
   if (dir.set_aside() && comm.root()) drop_earlier_run(out);
   // (what only the built particles show; run.json lists it with the case's warnings)
   if (std::string w = r.sim->held_heads_warning(); !w.empty()) {
-    if (comm.root()) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    if (comm.root()) warn(w);
     r.cfg.warnings.push_back(std::move(w));
   }
   const Diagnostics d = r.sim->diagnostics();

@@ -12,6 +12,7 @@
 
 #include "core/neighbours.hpp"
 #include "core/pair_loop.hpp"
+#include "core/warning_log.hpp"
 #include "geometry/bodies.hpp"
 
 namespace pfsph {
@@ -517,9 +518,9 @@ std::vector<std::uint64_t> Simulation::choose_share(
         // (the same ranks: the checkpoint's slabs go on, so that the run continues bit for
         // bit; a run.decomposition_axis given now is said to wait for another rank count)
         if (cfg_.decomposition_axis >= 0 && cfg_.decomposition_axis != s.axis && comm_.root())
-          std::fprintf(stderr, "pfsph: warning: run.decomposition_axis = %c is not applied: a restart on "
-                       "the same %d ranks keeps its checkpoint's slabs along %c (another rank count "
-                       "cuts them anew)\n", "xyz"[cfg_.decomposition_axis], ranks, "xyz"[s.axis]);
+          warn(fmt::format("run.decomposition_axis = {} is not applied: a restart on the same {} ranks keeps its "
+                           "checkpoint's slabs along {} (another rank count cuts them anew)",
+                           "xyz"[cfg_.decomposition_axis], ranks, "xyz"[s.axis]));
         slabs_ = s;
         std::uint64_t first = 0;
         for (int r = 0; r < rank; ++r) first += shares[std::size_t(r)];
