@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <unistd.h>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
@@ -17,6 +19,7 @@
 #include <limits>
 #include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "core/warning_log.hpp"
 #include "io/atomic_file.hpp"
@@ -84,6 +87,29 @@ const char* signal_name(int s) {
     default: return "a signal";
   }
 }
+
+// A wall-clock time as UTC ISO 8601 with milliseconds ("2026-12-25T12:06:57.123Z").
+std::string utc_iso8601(std::chrono::system_clock::time_point t) {
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(t.time_since_epoch()).count();
+  const std::time_t seconds = std::time_t(ms / 1000);
+  std::tm tm{};
+  gmtime_r(&seconds, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &tm);
+  return fmt::format("{}.{:03d}Z", text, int(ms % 1000));
+}
+
+// This machine's name (run.json's host); "" if the system gives none.
+std::string host_name() {
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) != 0) return "";
+  return name;
+}
+
+// How often at most the run refreshes run.json's step, time and updated_at at a series row
+// between checkpoints (each checkpoint writes the whole record): a run with a long
+// output.checkpoint_every still shows it is alive, at the cost of one small file write.
+constexpr double kRecordRefreshSeconds = 30.0;
 
 const std::vector<std::string> kSeriesColumns = {
     "time", "step", "dt", "n_fluid", "n_solid", "kinetic_energy", "max_density_deviation",
@@ -268,7 +294,14 @@ std::string overrides_after_restart(const std::string& path, const std::string& 
 
 class Run {
  public:
-  Run(const RunOptions& opt, CaseConfig cfg, std::string out) : opt_(opt), cfg_(std::move(cfg)), out_(std::move(out)) {}
+  Run(const RunOptions& opt, CaseConfig cfg, std::string out)
+      : opt_(opt), cfg_(std::move(cfg)), out_(std::move(out)), started_at_(wall_clock_at(opt.start)) {}
+  // A restart: the wall seconds and the number of processes (legs) of the run before it, as
+  // its run.json gave them; this process's record adds its own (wall_seconds_total, legs).
+  void earlier_legs(double wall_seconds, std::uint64_t legs) {
+    earlier_wall_seconds_ = wall_seconds;
+    earlier_legs_ = legs;
+  }
   // The restart read checkpoint.prev.bin because checkpoint.bin failed its check.
   void restarted_from_fallback() { from_fallback_ = true; }
   // Whether the checkpoint restarted from was written at the end of a finished run (its
@@ -567,7 +600,7 @@ class Run {
   // run.json "running" before the first step (a collective); a write that fails: exit 5.
   void write_running_record(std::string& start_error) {
     try {
-      write_run_json("running", "");
+      write_run_json("running", "", std::nullopt);
     } catch (const std::exception& e) {
       start_error = output_failure(e);  // (exit 5; run.json is tried again at the end)
     }
@@ -647,7 +680,7 @@ class Run {
   // when the step failed or left the state unstable (`end` says why).
   bool take_step(double& seconds, Outcome& end) {
     const auto ts = Clock::now();
-    particle_steps_ += double(sim_->total_particles());  // (sources and sinks change it)
+    particle_steps_ += sim_->total_particles();  // (sources and sinks change it)
     const std::uint64_t step_before = sim_->step_count();
     const double time_before = sim_->time();
     try {
@@ -693,13 +726,22 @@ class Run {
     if (c.stop_when_no_fluid) out_of_fluid_ = sim_->out_of_fluid(c.t_end);  // (done() reads it)
     const std::uint64_t s = sim_->step_count();
     try {
-      if (c.series_every && s % c.series_every == 0) write_series();
+      if (c.series_every && s % c.series_every == 0) {
+        write_series();
+        refresh_running_record();
+      }
       if (c.snapshot_every > 0 && sim_->time() + time_slack(c.snapshot_every) >= next_snapshot_) {
         write_snapshot();
         next_snapshot_ = next_snapshot_time();
       }
       // (on the run's last step the checkpoint is the end's: an extension keeps its end row)
-      if (c.checkpoint_every && s % c.checkpoint_every == 0) write_checkpoint(/*finished=*/done());
+      if (c.checkpoint_every && s % c.checkpoint_every == 0) {
+        write_checkpoint(/*finished=*/done());
+        // run.json "running" at the checkpoint's step (a collective): a run killed later
+        // (SIGKILL, out of memory, a node lost) leaves a record of where it got to, and
+        // updated_at says when
+        write_run_json("running", "", std::nullopt);
+      }
     } catch (const std::exception& e) {
       end.status = "failed";
       end.reason = output_failure(e);
@@ -869,7 +911,7 @@ class Run {
   void write_end_record(const Start& start, Outcome& end) {
     int& code = end.code;
     try {
-      if (!(start.keep_record && code == 0)) write_run_json(end.status, end.reason);
+      if (!(start.keep_record && code == 0)) write_run_json(end.status, end.reason, code);
     } catch (const std::exception& e) {
       // (disk full, permissions) An output that fails: the run's other files stand; a
       // finished run says so with exit 5, as for any output, and a stop for another reason
@@ -921,7 +963,7 @@ class Run {
     return (std::floor((sim_->time() + time_slack(every)) / every) + 1.0) * every;
   }
   double particle_steps_per_s() const {
-    return step_seconds_ > 0 ? particle_steps_ / step_seconds_ : 0;
+    return step_seconds_ > 0 ? double(particle_steps_) / step_seconds_ : 0;
   }
   // A restart numbers its snapshots on from the list's entries up to the checkpoint's time:
   // the list must be the run's (snap_000000, snap_000001, ... in time order), and no snapshot
@@ -1103,6 +1145,7 @@ class Run {
       j["reason"] = why;
       j["step"] = sim_->step_count();  // (where it stopped: the same on every rank)
       j["time"] = sim_->time();
+      add_process_record(j, 2);  // (run_case ends every rank with exit 2)
       if (j.contains("warnings") && j["warnings"].is_array()) {  // (and those printed since the record)
         std::vector<std::string> recorded;
         for (const auto& w : j["warnings"])
@@ -1113,12 +1156,13 @@ class Run {
     } catch (...) {
     }
   }
-  void write_run_json(const std::string& status, const std::string& reason) {
+  // run.json (a collective; the root writes it): `exit_code` none while the run goes on.
+  void write_run_json(const std::string& status, const std::string& reason, std::optional<int> exit_code) {
     const Communicator& comm = sim_->comm();
     const Diagnostics d = sim_->diagnostics();  // (collective, like the sums below)
     const double memory = double(comm.sum(std::uint64_t(sim_->memory_bytes())));
     const std::uint64_t my_peak = peak_rss_bytes();
-    const double peak_rss = double(comm.sum(my_peak));
+    const std::uint64_t peak_rss = comm.sum(my_peak);
     std::vector<double> rank_peaks(std::size_t(comm.size()), 0.0);  // (each rank's, for the slabs' memory)
     rank_peaks[std::size_t(comm.rank())] = double(my_peak);
     rank_peaks = comm.sum(rank_peaks);
@@ -1155,10 +1199,10 @@ class Run {
     }
     j["time"] = sim_->time();
     j["step"] = sim_->step_count();
-    j["wall_seconds"] = seconds_since(t0_);
+    add_process_record(j, exit_code);
     j["particles"] = {{"fluid", d.n_fluid}, {"solid", d.n_solid}, {"total", d.n_fluid + d.n_solid}};
     // (on several ranks the slowest rank's step seconds)
-    const double rate = step_seconds > 0 ? particle_steps_ / step_seconds : 0.0;
+    const double rate = step_seconds > 0 ? double(particle_steps_) / step_seconds : 0.0;
     // (this process's part of the run: after a restart the steps since it, from first_step)
     j["performance"] = {{"first_step", sim_->step_count() - steps_timed_},
                         {"particle_steps_per_s", rate},
@@ -1206,9 +1250,54 @@ class Run {
     const double n = double(std::max<std::size_t>(1, sim_->total_particles()));
     j["memory"] = {{"bytes_per_particle", memory / n},
                    {"peak_rss_bytes", peak_rss},  // (all ranks together)
-                   {"peak_rss_bytes_per_particle", peak_rss / n}};
-    if (comm.parallel()) j["memory"]["peak_rss_bytes_per_rank"] = rank_peaks;
+                   {"peak_rss_bytes_per_particle", double(peak_rss) / n}};
+    if (comm.parallel()) {
+      std::vector<std::uint64_t> peaks;  // (bytes: whole numbers, summed as doubles exactly below 2^53)
+      for (const double b : rank_peaks) peaks.push_back(std::uint64_t(b));
+      j["memory"]["peak_rss_bytes_per_rank"] = peaks;
+    }
     write_file_atomic(out_ + "/run.json", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+    record_ = std::move(j);
+    record_written_ = Clock::now();
+  }
+
+  // Who writes the record, when, and for how long the process has run: run.json's pid,
+  // host, started_at and updated_at (UTC), wall_seconds (since the process started, the
+  // clock --max-wall-time counts), wall_seconds_total and legs (with the earlier processes'),
+  // and exit_code (null while the run goes on).
+  void add_process_record(nlohmann::json& j, std::optional<int> exit_code) const {
+    const double wall = seconds_since(opt_.start);
+    j["wall_seconds"] = wall;
+    j["wall_seconds_total"] = earlier_wall_seconds_ + wall;
+    j["legs"] = earlier_legs_ + 1;
+    j["exit_code"] = exit_code ? nlohmann::json(*exit_code) : nlohmann::json();
+    j["pid"] = std::int64_t(getpid());
+    j["host"] = host_name();
+    j["started_at"] = utc_iso8601(started_at_);
+    j["updated_at"] = utc_iso8601(std::chrono::system_clock::now());
+  }
+
+  // Between checkpoints, at most every kRecordRefreshSeconds: the root rewrites run.json's
+  // step, time, wall time and updated_at in the record "running" it last wrote (no
+  // collective). A write that fails here is left to the next checkpoint's and the end's,
+  // which stop the run over it.
+  void refresh_running_record() {
+    if (!root_ || record_.is_null() || seconds_since(record_written_) < kRecordRefreshSeconds) return;
+    record_["step"] = sim_->step_count();
+    record_["time"] = sim_->time();
+    add_process_record(record_, std::nullopt);
+    record_written_ = Clock::now();
+    try {
+      write_file_atomic(out_ + "/run.json",
+                        record_.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+    } catch (const std::exception&) {
+    }
+  }
+
+  // The wall-clock time of a steady-clock time point of this process (its start).
+  static std::chrono::system_clock::time_point wall_clock_at(Clock::time_point t) {
+    return std::chrono::system_clock::now() -
+           std::chrono::duration_cast<std::chrono::system_clock::duration>(Clock::now() - t);
   }
 
   RunOptions opt_;
@@ -1223,7 +1312,7 @@ class Run {
   std::uint64_t last_snapshot_step_ = ~0ull, series_last_step_ = ~0ull, last_checkpoint_step_ = ~0ull;
   double step_seconds_ = 0;
   std::uint64_t steps_timed_ = 0;
-  double particle_steps_ = 0;  // sum over the timed steps of the particles stepped
+  std::uint64_t particle_steps_ = 0;  // sum over the timed steps of the particles stepped
   bool from_fallback_ = false;
   std::function<void()> on_start_refused_;  // (on_start_refused)
   bool from_finished_ = false;            // (restarted_from_finished)
@@ -1233,7 +1322,11 @@ class Run {
   std::uint64_t rebuilds_at_start_ = 0;    // the run's neighbour rebuilds when this process took it up
   bool last_checkpoint_finished_ = false;  // the last checkpoint written was a finished run's end
   std::vector<std::string> end_warnings_;        // what the run found (inflow shortfall, escapes)
-  Clock::time_point t0_ = Clock::now();
+  std::chrono::system_clock::time_point started_at_;  // (the process's start, run.json's started_at)
+  double earlier_wall_seconds_ = 0;                   // (earlier_legs)
+  std::uint64_t earlier_legs_ = 0;                    // (earlier_legs)
+  nlohmann::json record_;                             // the root's run.json as last written
+  Clock::time_point record_written_ = Clock::now();
 };
 
 // The resolved case values a restart cannot change: the checkpoint holds particles built from
@@ -1406,6 +1499,8 @@ struct RunStart {
   // say, and run.json's status stands in for it)
   std::optional<bool> finished_checkpoint;
   std::string previous_status;  // (a restart: run.json's status before it, read by the root)
+  double earlier_wall_seconds = 0;  // (a restart: run.json's wall_seconds_total before it, the root's)
+  std::uint64_t earlier_legs = 0;   // (a restart: run.json's legs before it, the root's)
   std::uint64_t series_every_before = 0;  // (a new run: its own, set below)
   std::optional<NewRunDirectory> new_dir;  // (a new run's directory as prepared: undo() puts it back)
 };
@@ -1654,6 +1749,26 @@ std::string unreadable_record_warning(const std::string& out) {
                      path, why);
 }
 
+// The wall seconds and processes (legs) of the run in `out` before a restart, from its
+// run.json: wall_seconds_total and legs, or for a record written before they were its
+// wall_seconds and 1; none readable (the warning of unreadable_record_warning): 0 and 0.
+std::pair<double, std::uint64_t> earlier_legs_of(const std::string& out) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(out + "/run.json"));
+    if (!j.is_object()) return {0.0, 0};
+    const auto number = [&](const char* key) -> std::optional<double> {
+      if (j.contains(key) && j[key].is_number() && std::isfinite(j[key].get<double>()) && j[key].get<double>() >= 0)
+        return j[key].get<double>();
+      return std::nullopt;
+    };
+    const double wall = number("wall_seconds_total").value_or(number("wall_seconds").value_or(0.0));
+    const std::uint64_t legs = j.contains("legs") && j["legs"].is_number_unsigned() ? j["legs"].get<std::uint64_t>() : 1;
+    return {wall, legs};
+  } catch (const std::exception&) {
+    return {0.0, 0};
+  }
+}
+
 // Prepares a restart (pfsph run --restart DIR): the directory locked, the case loaded, the
 // checkpoint chosen and checked against the case, the simulation read from it; says so.
 void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& r) {
@@ -1667,6 +1782,7 @@ void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& 
   // (the root's reading on every rank: where the ranks' readings differed, their loops would not
   // stay in step)
   r.previous_status = comm.broadcast(comm.root() ? previous_status(out) : std::string());
+  if (comm.root()) std::tie(r.earlier_wall_seconds, r.earlier_legs) = earlier_legs_of(out);
   // (a run.json that is gone or cannot be read is rewritten by the run: said, not silently)
   if (std::string w = comm.broadcast(comm.root() ? unreadable_record_warning(out) : std::string()); !w.empty())
     r.cfg.warnings.push_back(std::move(w));
@@ -1823,6 +1939,7 @@ int run_case(const RunOptions& opt) {
     if (r.restarted)
       run.restarted_from_finished(r.finished_checkpoint.value_or(r.previous_status == "finished"), r.previous_status);
     run.series_every_before(r.series_every_before);
+    run.earlier_legs(r.earlier_wall_seconds, r.earlier_legs);
     // (a start refused by its outputs leaves no .pfsph.lock it made, as a refusal before does;
     // a new run's directory is put back as before the run, removed if the run made it)
     run.on_start_refused([&r] {
