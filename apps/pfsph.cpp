@@ -94,6 +94,10 @@ int main(int argc, char** argv) {
   int check_ranks = 1;
   check->add_option("--ranks", check_ranks, "also show the slabs and memory per rank of a run on this many MPI ranks")
       ->transform(count_check(1, 65536, "from 1 to 65536"));
+  std::string check_json;
+  check->add_option("--json", check_json, "also write the figures and warnings as JSON to this file "
+                                          "(- for stdout: the text then goes to stderr)")
+      ->check(kNonEmpty);
 
   ExportOptions eo;
   auto* export_cmd = app.add_subcommand("export", "write the particles a case generates, or a run's snapshot holds, "
@@ -390,7 +394,10 @@ int main(int argc, char** argv) {
         for (const char* name : kAnalyzeOutputs)
           if (CLI::Option* opt = sub->get_option_no_throw(name); opt && is_stdout_name(opt->as<std::string>()))
             summary_to_stderr();
-    if (*check) return check_case(check_path, check_over, check_threads, check_ranks);
+    if (*check) {
+      if (check_json != "-") cli::check_outputs({{"--json", check_json}}, {{"case file", check_path}});
+      return check_case(check_path, check_over, check_threads, check_ranks, check_json);
+    }
     if (*export_cmd) return is_snapshot_path(eo.case_path) ? export_snapshot(eo) : export_case(eo);
     if (*ca) {
       if (fs::is_directory(snap) || fs::path(snap).extension() == ".pvd") {

@@ -9,9 +9,12 @@
 #include <cstdio>
 #include <fmt/format.h>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "core/cell_grid.hpp"
+#include "core/warning_log.hpp"
+#include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/checkpoint.hpp"
 #include "io/vtk.hpp"
@@ -119,11 +122,17 @@ FluidCost measure_fluid_cost(const CaseConfig& cfg) {
 }  // namespace
 
 namespace {
+// A count or a size in bytes for check --json: a JSON integer (rounded, as the text's "%.0f"),
+// or the number itself where it is beyond 1e15 (the text's "%.3g").
+nlohmann::json whole(double v) {
+  return std::isfinite(v) && std::abs(v) < 1e15 ? nlohmann::json(std::int64_t(std::llround(v))) : nlohmann::json(v);
+}
 // `check --ranks N`: the slabs a run on N ranks would get (placed from the particles as
 // built, as Simulation does), each rank's particles and the ghosts its neighbours send it (those
 // within cut of its faces), and the memory that gives at this case's bytes per particle.
 // The lines `check --ranks N` prints, for the particles as built (call before any step).
-std::string decomposition_report(const Simulation& sim, int ranks) {
+// (`json`: the same figures, check --json's "ranks")
+std::string decomposition_report(const Simulation& sim, int ranks, nlohmann::json& json) {
   std::string out;
   const CaseConfig& cfg = sim.config();
   const Particles& p = sim.particles();
@@ -156,8 +165,16 @@ std::string decomposition_report(const Simulation& sim, int ranks) {
   const double bytes = double(sim.memory_bytes()) / double(std::max<std::size_t>(p.n_local, 1));
   std::string cuts, shares, works;
   std::size_t largest = 0;
+  json = {{"count", ranks}, {"axis", std::string(1, "xyz"[s.axis])}, {"cuts", nlohmann::json::array()},
+          {"per_rank", nlohmann::json::array()}};
   for (int r = 0; r < ranks; ++r) {
     const std::size_t k = std::size_t(r);
+    if (r > 0) json["cuts"].push_back(s.bounds[k]);
+    json["per_rank"].push_back({{"rank", r},
+                                {"fluid", fluid[k]},
+                                {"solid", solid[k]},
+                                {"ghosts", halo[k]},
+                                {"work_share", total_work > 0 ? share[k] / total_work : 0.0}});
     if (r > 0) cuts += fmt::format("{}{:.6g}", r > 1 ? ", " : "", s.bounds[k]);
     shares += fmt::format("{}{} + {} ({} ghosts)", r ? "; " : "", fluid[k], solid[k], halo[k]);
     works += fmt::format("{}{:.3f}", r ? " / " : "", total_work > 0 ? share[k] / total_work : 0.0);
@@ -176,6 +193,7 @@ std::string decomposition_report(const Simulation& sim, int ranks) {
                      "each rank builds (or reads from a checkpoint) only its slab's particles, and snapshots "
                      "and checkpoints are written part by part, so no rank holds the whole set\n",
                      bytes * double(largest) / (1 << 30));
+  json["memory_bytes_largest_rank"] = whole(bytes * double(largest));
   // (the steps below are timed on this one process: the ranks' rate is measured, not modelled)
   const int threads = omp_get_max_threads();
   out += fmt::format("run time on {} ranks: the estimate below is one process's on {} thread{} (on a 2-core "
@@ -186,8 +204,51 @@ std::string decomposition_report(const Simulation& sim, int ranks) {
 }
 }  // namespace
 
+namespace {
+// check --json's "time_step": the step as built, whether fixed, what sets it (the text's
+// words), and the limits (seconds, times time.dt_safety; null where none applies): the
+// acoustic 0.25 (h/3)/c and viscous rho0 h^2/(9 mu) limits of the Navier-Stokes step and
+// the Richards exchange's bound at the initial state.
+nlohmann::json time_step_report(const CaseConfig& cfg, double dt, const std::string& origin, bool porous_matrix,
+                                double richards_bound) {
+  const TimeStepLimits l{cfg.h, cfg.c, cfg.mu, cfg.dt_safety};
+  auto seconds = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  nlohmann::json limits = {{"acoustic", cfg.navier_stokes ? seconds(cfg.dt_safety * l.acoustic()) : nlohmann::json()},
+                           {"viscous", cfg.navier_stokes ? seconds(cfg.dt_safety * l.viscous(cfg.rho0)) : nlohmann::json()},
+                           {"richards", porous_matrix ? seconds(richards_bound) : nlohmann::json()}};
+  return {{"dt", dt}, {"fixed", cfg.dt_fixed.has_value()}, {"origin", cfg.dt_fixed ? "time.dt (fixed)" : origin},
+          {"limits", limits}};
+}
+// check --json's "run_time": the estimate's range in seconds (low = high where the text gives
+// one figure) and the text's qualification ("" for none).
+nlohmann::json run_time_report(double low, double high, std::string note) {
+  note.erase(0, note.find_first_not_of(' '));
+  return {{"low_seconds", low}, {"high_seconds", high}, {"note", note}};
+}
+
+// check --json's file: "-" is stdout (the text then went to stderr), else written atomically.
+void write_check_json(const std::string& path, const nlohmann::json& j) {
+  const std::string text = j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  if (path == "-") {
+    std::fputs(text.c_str(), stdout);
+    std::fflush(stdout);
+  } else {
+    write_file_atomic(path, text);
+  }
+}
+}  // namespace
+
 int check_case(const std::string& case_path, const std::vector<std::string>& overrides, int threads,
-               int ranks) {
+               int ranks, const std::string& json_path) {
+  // (with --json -, the JSON alone on stdout: the text goes to stderr)
+  FILE* const text = json_path == "-" ? stderr : stdout;
+  nlohmann::json report;
+  // The JSON, once every figure and warning is in (every successful end of the check).
+  auto finish = [&]() {
+    report["warnings"] = warnings_said();
+    if (!json_path.empty()) write_check_json(json_path, report);
+    return 0;
+  };
   if (threads > 0) omp_set_num_threads(threads);
   // (what the process holds before the case is read: its code and libraries, which the
   // memory figures below, of the particles and their structures, leave out)
@@ -196,10 +257,10 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     CaseConfig cfg = load_case(case_path, overrides);
     throw_initial_state_error(cfg);
     add_run_warnings(cfg);
-    for (const auto& w : cfg.warnings) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    for (const auto& w : cfg.warnings) warn(w);
     const auto t0 = Clock::now();
     Simulation sim(cfg);
-    if (const std::string w = sim.held_heads_warning(); !w.empty()) std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+    if (const std::string w = sim.held_heads_warning(); !w.empty()) warn(w);
     const double build_s = seconds_since(t0);
     // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
     const std::size_t n = sim.particles().n_local;
@@ -217,8 +278,9 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     // particles: those count in the inflow lines further down).
     const Diagnostics d = sim.diagnostics();
     const double dt_built = sim.dt(), memory_built = double(sim.memory_bytes());
+    const double richards_bound_built = sim.richards_dt_bound();  // (check --json's time_step.limits)
     const std::string dt_origin = cfg.dt_fixed ? std::string() : sim.time_step_origin();  // (of dt_built)
-    const std::string decomposition = ranks > 1 ? decomposition_report(sim, ranks) : std::string();
+    const std::string decomposition = ranks > 1 ? decomposition_report(sim, ranks, report["ranks"]) : std::string();
     double step_seconds = 0;
     for (int s = 0; s < steps; ++s) {
       const auto t1 = Clock::now();
@@ -284,18 +346,26 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                                              : steps_to_end;
     // (porous particles, not a porous material alone: a case may define one no body uses)
     const bool porous_matrix = sim.richards_active();
-    std::printf("case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
-    std::printf("particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
-    std::printf("memory: %.0f bytes/particle, %.3g GiB in all, and %.0f MB for the program itself (peak RSS so "
+    std::fprintf(text, "case: %s (%s)\n", case_path.c_str(), cfg.name.c_str());
+    report["case"] = case_path;
+    report["name"] = cfg.name;
+    report["particles"] = {{"fluid", d.n_fluid}, {"solid", d.n_solid}, {"total", d.n_fluid + d.n_solid}};
+    report["memory"] = {{"bytes_per_particle", memory_now / double(std::max<std::size_t>(n, 1))},
+                        {"bytes", whole(memory_now)},
+                        {"program_bytes", whole(program_bytes)},
+                        {"peak_rss_bytes", peak_rss_bytes()}};
+    report["time_step"] = time_step_report(cfg, dt_built, dt_origin, porous_matrix, richards_bound_built);
+    std::fprintf(text, "particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
+    std::fprintf(text, "memory: %.0f bytes/particle, %.3g GiB in all, and %.0f MB for the program itself (peak RSS so "
                 "far %.3g GiB)\n",
                 memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30), program_bytes / 1e6,
                 double(peak_rss_bytes()) / (1 << 30));
     // (a forgotten [gravity] leaves g along -y, across a column laid out along z)
-    std::printf("gravity: g = [%g, %g, %g] m/s^2%s\n", cfg.g.x, cfg.g.y, cfg.g.z,
+    std::fprintf(text, "gravity: g = [%g, %g, %g] m/s^2%s\n", cfg.g.x, cfg.g.y, cfg.g.z,
                 !cfg.g_given ? " (the default: the case gives no gravity.g)"
                 : cfg.g_schedule[0].empty() ? ""
                                             : " at t = 0 (gravity.g varies in time)");
-    std::printf("time step: %.4e s (%s)\n", dt_built,
+    std::fprintf(text, "time step: %.4e s (%s)\n", dt_built,
                 cfg.dt_fixed ? "fixed" : ("from the constraints: " + dt_origin).c_str());
     if (cfg.dt_fixed && porous_matrix && sim.richards_dt_bound() < 1e299) {
       // A fixed step beyond the Richards bound is split into at most kRichardsMaxPieces
@@ -311,14 +381,14 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                                    : std::min(bound0, saturated_matrix_bound(cfg));
       const double most = double(Simulation::kRichardsMaxPieces) * bound_wet, dt = *cfg.dt_fixed;
       if (dt > most)
-        std::fprintf(stderr, "pfsph: warning: %s: time.dt = %g s is %.3g times the Richards exchange's step bound "
-                     "%s (%.4g s, physics.richards_dt_safety = %g of the monotone limit): a step is split into at "
-                     "most %d pieces, each then %.3g times the bound (the update goes unstable beyond about %.3g "
-                     "times it at h = 3.42 dx); give time.dt = %.3g s or less, or \"auto\"\n",
-                     case_path.c_str(), dt, dt / bound_wet,
+        warn(fmt::format("{}: time.dt = {:g} s is {:.3g} times the Richards exchange's step bound "
+                     "{} ({:.4g} s, physics.richards_dt_safety = {:g} of the monotone limit): a step is split into at "
+                     "most {} pieces, each then {:.3g} times the bound (the update goes unstable beyond about {:.3g} "
+                     "times it at h = 3.42 dx); give time.dt = {:.3g} s or less, or \"auto\"",
+                     case_path, dt, dt / bound_wet,
                      bound_wet < bound0 ? "of the matrix saturated throughout" : "at the initial state", bound_wet,
                      cfg.richards_dt_safety, Simulation::kRichardsMaxPieces, dt / most, 1.84 / cfg.richards_dt_safety,
-                     most);
+                     most));
     }
     {
       // Empty space costs too: every rebuild visits every cell of the neighbour grid.
@@ -335,10 +405,10 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       const double dense_cells_per_particle = 32.0 * std::pow(cfg.dx / cut, 3);
       const double filled = double(n) * dense_cells_per_particle / cells;  // (the lattice's share of the grid)
       if (cells > 1e6 && cells > 50.0 * std::max(1.0, dense_cells_per_particle) * double(std::max<std::size_t>(n, 1)))
-        std::fprintf(stderr, "pfsph: warning: %s: the neighbour grid has %.3g cells for %zu particles "
-                     "(the domain is mostly empty: the particles fill %.2g %% of it); every rebuild "
-                     "visits each cell: a domain closer to the bodies runs faster and needs less memory\n",
-                     case_path.c_str(), cells, n, 100.0 * filled);
+        warn(fmt::format("{}: the neighbour grid has {:.3g} cells for {} particles "
+                     "(the domain is mostly empty: the particles fill {:.2g} % of it); every rebuild "
+                     "visits each cell: a domain closer to the bodies runs faster and needs less memory",
+                     case_path, cells, n, 100.0 * filled));
     }
     for (const BodySpec& b : cfg.bodies) {
       if (b.shape != "fracture") continue;
@@ -368,31 +438,32 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
             tight += a < cfg.dx ? 1 : 0;
           }
         const double nodes = double(nu) * double(nv);
-        std::printf("fracture '%s': nominal aperture %.4g m = %.3g dx between independent rough walls; the local "
+        std::fprintf(text, "fracture '%s': nominal aperture %.4g m = %.3g dx between independent rough walls; the local "
                     "aperture (wall 2's bottom less wall 1's top, on %.0f height nodes) has mean %.4g m and least "
                     "%.4g m, under dx (no particle passes) on %.3g %% of the nodes, closed (the walls touch or "
                     "cross) on %.3g %%\n",
                     b.name.c_str(), b_ap, b_ap / cfg.dx, nodes, sum / nodes, least, 100.0 * tight / nodes,
                     100.0 * closed / nodes);
         if (closed > 0)
-          std::fprintf(stderr, "pfsph: warning: %s: fracture '%s': the independent walls touch or cross on %.3g %% of "
-                       "the fracture (local aperture down to %.4g m, aperture = %.4g m, delta = %.4g m): water passes "
-                       "only around those contacts; a larger aperture or a smaller delta keeps the gap open\n",
-                       case_path.c_str(), b.name.c_str(), 100.0 * closed / nodes, least, b_ap, fs.delta);
+          warn(fmt::format("{}: fracture '{}': the independent walls touch or cross on {:.3g} % of "
+                       "the fracture (local aperture down to {:.4g} m, aperture = {:.4g} m, delta = {:.4g} m): water passes "
+                       "only around those contacts; a larger aperture or a smaller delta keeps the gap open",
+                       case_path, b.name, 100.0 * closed / nodes, least, b_ap, fs.delta));
       } else if (std::abs(cfg.h / cfg.dx - 3.42) < 0.05) {
-        std::printf("fracture '%s': aperture %.4g m = %.3g dx%s; saturated flow between flat walls of solid "
+        std::fprintf(text, "fracture '%s': aperture %.4g m = %.3g dx%s; saturated flow between flat walls of solid "
                     "particles at this resolution carries about %.3g times the parallel-plate flux (no slip "
                     "0.65 dx inside each wall at h = 3.42 dx; docs/validation.md, poiseuille-flow%s)\n",
                     b.name.c_str(), b_ap, b_ap / cfg.dx, rough ? " everywhere (mated rough walls)" : "",
                     1.0 + 6.0 * d / b_ap + 6.0 * d * d / (b_ap * b_ap),
                     rough ? "; measured for flat walls only" : "");
       } else {
-        std::printf("fracture '%s': aperture %.4g m = %.3g dx%s\n", b.name.c_str(), b_ap, b_ap / cfg.dx,
+        std::fprintf(text, "fracture '%s': aperture %.4g m = %.3g dx%s\n", b.name.c_str(), b_ap, b_ap / cfg.dx,
                     rough ? " everywhere (mated rough walls)" : "");
       }
     }
-    if (ranks > 1) std::fputs(decomposition.c_str(), stdout);
-    std::printf(total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", total_steps);  // (a run ends within 1e-3 dt of time.end)
+    if (ranks > 1) std::fputs(decomposition.c_str(), text);
+    std::fprintf(text, total_steps < 1e15 ? "steps to the end: %.0f\n" : "steps to the end: %.3g\n", total_steps);
+    report["steps_to_end"] = whole(total_steps);  // (a run ends within 1e-3 dt of time.end)
     if (cfg.snapshot_every > 0 && total_steps > 0) {
       // Output volume: a snapshot at each multiple of snapshot_every, at most one a step.
       const double snapshots = 2.0 + total_steps * std::min(1.0, dt_built / cfg.snapshot_every);
@@ -401,14 +472,14 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
         const double kSnapshotBytesPerParticle =
             double(snapshot_file_bytes(1000000, water) - snapshot_file_bytes(0, water)) / 1e6;
         const double written = double(d.n_fluid) + (cfg.write_solids_every_snapshot ? double(d.n_solid) : 0.0);
-        std::fprintf(stderr, "pfsph: warning: %s: output.snapshot_every = %g s %s: about %.3g snapshots "
-                     "of %.3g MB, %.3g GB in all\n",
-                     case_path.c_str(), cfg.snapshot_every,
+        warn(fmt::format("{}: output.snapshot_every = {:g} s {}: about {:.3g} snapshots "
+                     "of {:.3g} MB, {:.3g} GB in all",
+                     case_path, cfg.snapshot_every,
                      cfg.snapshot_every < dt_built
-                         ? fmt::format("is below the time step ({:.4g} s), so every step writes one", dt_built).c_str()
+                         ? fmt::format("is below the time step ({:.4g} s), so every step writes one", dt_built)
                          : "writes more than 10000 snapshots",
                      snapshots, written * kSnapshotBytesPerParticle / 1e6,
-                     snapshots * written * kSnapshotBytesPerParticle / 1e9);
+                     snapshots * written * kSnapshotBytesPerParticle / 1e9));
       }
     }
     {
@@ -443,7 +514,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       auto size = [](double b) {
         return b >= 1e9 ? fmt::format("{:.3g} GB", b / 1e9) : fmt::format("{:.3g} MB", b / 1e6);
       };
-      std::printf("disk: %s%s; checkpoints of about %s (%s), about %s in all%s\n",
+      std::fprintf(text, "disk: %s%s; checkpoints of about %s (%s), about %s in all%s\n",
                   snapshots > 0 ? fmt::format("about {:.0f} snapshots, {} for the first{}", snapshots, size(first),
                                               snapshots > 1.5 ? fmt::format(", {} each after it", size(later)) : "")
                                         .c_str()
@@ -453,17 +524,28 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                       : "",
                   size(ckpt).c_str(), two ? "the last two kept" : "one, at the end", size(snap_total + (two ? 2 : 1) * ckpt).c_str(),
                   cfg.inflows.empty() ? "" : " (with the inflows' water, before outflows remove any)");
+      report["disk"] = {{"snapshots", whole(snapshots)},
+                        {"first_snapshot_bytes", whole(snapshots > 0 ? first : 0.0)},
+                        {"snapshot_bytes", whole(snapshots > 1.5 ? later : 0.0)},
+                        {"checkpoint_bytes", whole(ckpt)},
+                        {"checkpoints_kept", two ? 2 : 1},
+                        {"total_bytes", whole(snap_total + (two ? 2 : 1) * ckpt)}};
     }
     if (const auto keys = time_dependent_keys(cfg); !keys.empty()) {
       std::string list;
       for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;
-      std::printf("time-dependent: %s\n", list.c_str());
+      std::fprintf(text, "time-dependent: %s\n", list.c_str());
     }
-    std::printf("measured: %.3g s per step on %d thread%s (%.3g particle-steps/s); building took %.3g s\n",
+    std::fprintf(text, "measured: %.3g s per step on %d thread%s (%.3g particle-steps/s); building took %.3g s\n",
                 per_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s", double(n) / per_step,
                 build_s);
+    report["measured"] = {{"seconds_per_step", per_step},
+                          {"threads", omp_get_max_threads()},
+                          {"particle_steps_per_s", double(n) / per_step},
+                          {"build_seconds", build_s},
+                          {"rebuild_step_seconds", rebuild_step > 0 ? nlohmann::json(rebuild_step) : nlohmann::json()}};
     if (rebuild_step > 1.2 * per_step && total_steps > 0)
-      std::printf("a step that rebuilds the neighbour structure: %.3g s (%.2g times); if every step did (fast flow, "
+      std::fprintf(text, "a step that rebuilds the neighbour structure: %.3g s (%.2g times); if every step did (fast flow, "
                   "a sparse grid): %s to the end\n",
                   rebuild_step, rebuild_step / per_step, human_seconds(total_steps * rebuild_step).c_str());
     if (!cfg.navier_stokes && !cfg.dt_fixed && total_steps > 0) {
@@ -477,17 +559,22 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       if (dt_wet < 0.99 * dt_built) {
         double wet_steps = cfg.t_end > 0 ? std::max(1.0, std::ceil(cfg.t_end / dt_wet - 1e-3)) : total_steps;
         if (cfg.max_steps) wet_steps = std::min(wet_steps, double(cfg.max_steps));
-        std::printf("time step of the matrix saturated throughout: %.4e s (%.0f steps to the end)\n", dt_wet,
+        std::fprintf(text, "time step of the matrix saturated throughout: %.4e s (%.0f steps to the end)\n", dt_wet,
                     wet_steps);
-        std::printf("estimated run time: %s at the initial state's time step to %s saturated throughout (the "
+        report["time_step"]["saturated_matrix_dt"] = dt_wet;
+        report["saturated_matrix_steps_to_end"] = whole(wet_steps);
+        report["run_time"] = run_time_report(total_steps * per_step, wet_steps * per_step,
+                                             "from the initial state's time step to the matrix saturated throughout");
+        std::fprintf(text, "estimated run time: %s at the initial state's time step to %s saturated throughout (the "
                     "Richards-only step follows the matrix's state: it shrinks where the matrix wets, towards the "
                     "saturated bound, and grows where it dries, so a run may also take fewer steps)\n",
                     human_seconds(total_steps * per_step).c_str(), human_seconds(wet_steps * per_step).c_str());
       } else {
-        std::printf("estimated run time: %s (at the initial state's time step)\n",
+        std::fprintf(text, "estimated run time: %s (at the initial state's time step)\n",
                     human_seconds(total_steps * per_step).c_str());
+        report["run_time"] = run_time_report(total_steps * per_step, total_steps * per_step, "at the initial state's time step");
       }
-      return 0;
+      return finish();
     }
     // (the estimate is to time.end or time.max_steps; the fluid may run out before)
     const char* may_stop =
@@ -508,9 +595,14 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                                    ? " to " + human_seconds(total_steps * rebuild_step) +
                                          " (no step to every step rebuilding the neighbour structure)"
                                    : std::string();
-      std::printf("estimated run time: %s%s%s%s\n", human_seconds(total_steps * per_step).c_str(), upto.c_str(),
+      std::fprintf(text, "estimated run time: %s%s%s%s\n", human_seconds(total_steps * per_step).c_str(), upto.c_str(),
                   wetting, may_stop);
-      return 0;
+      report["run_time"] = run_time_report(total_steps * per_step,
+                                           upto.empty() ? total_steps * per_step : total_steps * rebuild_step,
+                                           std::string(upto.empty() ? "" : "no step to every step rebuilding the "
+                                                                           "neighbour structure") +
+                                               wetting + may_stop);
+      return finish();
     }
     // With inflows the fluid grows during the run and with it the cost of a step and the
     // memory: the steps timed above carry the particles there are now; the water added by
@@ -532,11 +624,11 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
       const double per_step = q_max * dt_run / (cfg.dx * cfg.dx * cfg.dx), sites = inflow_box_sites(f);
       if (per_step > sites) {
         capped = true;
-        std::fprintf(stderr, "pfsph: warning: %s: inflow '%s' requests up to %.3g particles a step "
-                     "(inflow.%s.Q up to %.3g m^3/s at dt = %.4g s), more than the %.0f sites of its "
+        warn(fmt::format("{}: inflow '{}' requests up to {:.3g} particles a step "
+                     "(inflow.{}.Q up to {:.3g} m^3/s at dt = {:.4g} s), more than the {:.0f} sites of its "
                      "box, the most it can place in one step: it will insert less and fall behind "
-                     "(run.json: shortfall_steps, deficit_volume); is Q in m^3/s?\n",
-                     case_path.c_str(), f.name.c_str(), per_step, f.name.c_str(), q_max, dt_run, sites);
+                     "(run.json: shortfall_steps, deficit_volume); is Q in m^3/s?",
+                     case_path, f.name, per_step, f.name, q_max, dt_run, sites));
       }
     }
     const double added_end = inflow_particles(cfg, t_run, dt_run);
@@ -547,22 +639,31 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     added_mean = std::max(0.0, added_mean / kSamples);
     const FluidCost fc = measure_fluid_cost(cfg);
     const double mem_end = memory_now + std::max(0.0, added_end) * fc.bytes_per_particle;
-    std::printf("inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0%s, "
+    std::fprintf(text, "inflow: adds up to %.4g fluid particles by the end (the requested volume Q t / V0%s, "
                 "before outflows remove any): %.4g particles, %.3g GiB then\n",
                 std::max(0.0, added_end),
                 capped ? ", at most the box's sites every step: less than requested" : "",
                 double(n) + std::max(0.0, added_end), mem_end / (1 << 30));
-    std::printf("fluid cost: %.3g s per fluid particle-step on %d thread%s (%.3g bytes each), "
+    std::fprintf(text, "fluid cost: %.3g s per fluid particle-step on %d thread%s (%.3g bytes each), "
                 "measured on a periodic block of %zu fluid particles that rebuilds every step\n",
                 fc.seconds_per_particle_step, omp_get_max_threads(), omp_get_max_threads() == 1 ? "" : "s",
                 fc.bytes_per_particle, fc.particles);
-    std::printf("estimated run time: %s (%s for the particles there are now, %s for the %.3g "
+    std::fprintf(text, "estimated run time: %s (%s for the particles there are now, %s for the %.3g "
                 "added on average)%s%s\n",
                 human_seconds(total_steps * (per_step + added_mean * fc.seconds_per_particle_step)).c_str(),
                 human_seconds(total_steps * per_step).c_str(),
                 human_seconds(total_steps * added_mean * fc.seconds_per_particle_step).c_str(), added_mean, wetting,
                 may_stop);
-    return 0;
+    const double with_inflow = total_steps * (per_step + added_mean * fc.seconds_per_particle_step);
+    report["run_time"] = run_time_report(with_inflow, with_inflow, std::string(wetting) + may_stop);
+    report["inflow"] = {{"added_particles_by_end", std::max(0.0, added_end)},
+                        {"particles_at_end", double(n) + std::max(0.0, added_end)},
+                        {"memory_bytes_at_end", whole(mem_end)},
+                        {"added_particles_mean", added_mean},
+                        {"capped_by_sites", capped},
+                        {"fluid_seconds_per_particle_step", fc.seconds_per_particle_step},
+                        {"fluid_bytes_per_particle", fc.bytes_per_particle}};
+    return finish();
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "pfsph: error: out of memory while checking %s: the case needs more memory "
                  "than this machine gives (a larger particles.dx or a smaller domain needs less)\n",
