@@ -11,7 +11,9 @@
   in outflow ratio (Eq. 6.29);
 - disc-infiltration (6.3.2's slice): free water held on a 3.9 mm disc over the sandstone, the
   Richards part in 3-D against an independent axisymmetric solution
-  (validation/richards_axisym.py).
+  (validation/richards_axisym.py);
+- free-drainage-column (beyond the thesis): a wet sand column drains through a free-drainage
+  (unit-gradient) boundary, against validation/richards1d.py with the same boundary.
 
 Each `study_*` takes the validate.py context T (pf, log, write_csv, OUT, CASES, plt,
 RunError) and returns (ok, fields) like the studies in validate.py.
@@ -348,3 +350,81 @@ def study_disc_infiltration(T):
                 ("published_absorption_s", DI_PUBLISHED_ABSORPTION[0]),
                 ("thesis_sim_absorption_s", DI_PUBLISHED_ABSORPTION[1]),
                 ("max_water_drift", drift), ("steps", int(s["step"][-1])), ("run_s", wall)]
+
+
+# ----------------------------------------------------------------- free-drainage-column
+
+FD_TIMES = [600.0, 1800.0, 3600.0]  # s
+FD_L = 0.4                          # m, the column above the drain (z = 0 .. 0.4 m)
+FD_PSI0 = -0.2                      # m, the column's and the drain's initial head
+FD_DX = 5e-3                        # m
+FD_AREA = 0.02 * 0.02               # m^2, the column's section
+FD_PSI_TOL = 0.01                   # m, the largest layer-mean error allowed
+FD_LOSS_TOL = 0.02                  # relative error of the water the column lost
+
+
+def fd_material():
+    """The sand of validation/cases/free-drainage-column.toml."""
+    return richards1d.Material(theta_s=0.35, theta_r=0.05, alpha=3.0, n=2.0, K_s=1e-4, S_s=1e-6)
+
+
+def study_free_drainage_column(T):
+    study = "free-drainage-column"
+    case = os.path.join(T.CASES, f"{study}.toml")
+    rd, wall, _ = T.pf.run(study, "column", case, [])
+    drained = {}
+    z_ref, prof = richards1d.solve(fd_material(), FD_L, FD_PSI0, 0.0, FD_TIMES, cells=400, dt_max=2.0,
+                                   free_drainage=True, drained=drained)
+    snaps = {}
+    for line in open(os.path.join(rd, "snapshots.pvd")):
+        if "<DataSet" in line:
+            t = float(line.split('timestep="')[1].split('"')[0])
+            snaps[t] = os.path.join(rd, line.split('file="')[1].split('"')[0])
+    V0 = FD_DX ** 3
+
+    def column(t):
+        """Layer means of psi above the drain and the column's water per unit area (m)."""
+        d = T.read_vtu(snaps[t])
+        pos, psi, W = d["Points"], d["psi"], d["storage"].astype(float)
+        free = pos[:, 2] > 0
+        k = np.rint((pos[free, 2] - 0.5 * FD_DX) / FD_DX).astype(int)
+        layers = np.unique(k)
+        zl = (layers + 0.5) * FD_DX
+        pl = np.array([float(psi[free][k == l].mean()) for l in layers])
+        return zl, pl, float(W[free].sum()) * V0 / FD_AREA
+
+    t0 = min(snaps)
+    _, _, water0 = column(t0)
+    rows, psi_err, loss_err, fields = [], 0.0, 0.0, []
+    fig, (a1, a2) = T.plt.subplots(1, 2, figsize=(11, 4.2))
+    for t in FD_TIMES:
+        near = min(snaps, key=lambda s: abs(s - t))
+        if abs(near - t) > 1e-6 * t:
+            raise T.RunError(f"{study}: no snapshot at t = {t} s (nearest {near} s)")
+        zl, pl, water = column(near)
+        ref = np.interp(zl, z_ref, prof[t])
+        err = float(np.max(np.abs(pl - ref)))
+        lost, lost_ref = water0 - water, drained[t]
+        rel = lost / lost_ref - 1.0
+        psi_err, loss_err = max(psi_err, err), max(loss_err, abs(rel))
+        rows += [[t / 60, float(z), float(p), float(r)] for z, p, r in zip(zl, pl, ref)]
+        fields += [(f"t{t / 60:g}min_psi_err_m", err), (f"t{t / 60:g}min_lost_m", lost),
+                   (f"t{t / 60:g}min_lost_reference_m", lost_ref)]
+        T.log(study, f"t = {t:g} s: layer psi within {err:.2e} m of the reference; the column lost {lost:.5g} m "
+                     f"of water (reference {lost_ref:.5g} m, {100 * rel:+.2f} %)")
+        a1.plot(pl, zl, "o", ms=3, label=f"pfsph {t / 60:g} min")
+        a1.plot(prof[t], z_ref, "-", lw=1, color=a1.lines[-1].get_color())
+        a2.plot(t / 60, lost * 1e3, "o", color="C0")
+        a2.plot(t / 60, lost_ref * 1e3, "s", mfc="none", color="C1")
+    a2.plot([], [], "o", color="C0", label="pfsph: the column's loss")
+    a2.plot([], [], "s", mfc="none", color="C1", label="1-D reference: out through the boundary")
+    _axes(a1, "psi (m)", "z above the free-drainage boundary (m)", "psi(z): points pfsph, lines 1-D reference")
+    _axes(a2, "t (min)", "water drained (mm)", "water the column lost")
+    _save(T, fig, study)
+    T.write_csv(os.path.join(T.OUT, f"{study}.csv"), ["t_min", "z_m", "psi_m", "psi_reference_m"], rows)
+    s = _series(rd)
+    drift = float(np.max(np.abs(s["water_drift"])))
+    ok = psi_err <= FD_PSI_TOL and loss_err <= FD_LOSS_TOL and drift < 1e-9
+    return ok, [("psi_err_max_m", psi_err), ("psi_tolerance_m", FD_PSI_TOL), ("lost_err_max", loss_err),
+                ("lost_tolerance", FD_LOSS_TOL)] + fields + [("max_water_drift", drift),
+                                                             ("steps", int(s["step"][-1])), ("run_s", wall)]

@@ -95,13 +95,17 @@ def _thomas(a, b, c, d):
     return x
 
 
-def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on_top=False):
+def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on_top=False,
+          free_drainage=False, drained=None):
     """psi profiles at `times` (s): returns (z_centres, {t: psi array}). The step grows
     from 0.01 s to dt_max and lands exactly on every requested time. z runs from the held
     face into the medium: up (gravity along -z, the column of Chapter 6.3.1), or with
     held_on_top down from a held top face (infiltration from above, Chapter 6.3.3), where the
     elevation is -z and the gravity term changes sign. psi_b is a number or a function of
-    time (a water table that moves, e.g. `held_head(points)`), taken at each step's end."""
+    time (a water table that moves, e.g. `held_head(points)`), taken at each step's end.
+    free_drainage: the bottom face lets water out at the unit gradient (dpsi/dz = 0 there,
+    the flux K(psi) of the lowest cell) instead of holding psi_b (ignored); `drained`, a
+    dict, then gets {t: the water per unit area out through it since t = 0, m} at `times`."""
     g_sign = -1.0 if held_on_top else 1.0
     psi_b_at = boundary_function(psi_b)
     try:
@@ -112,25 +116,28 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
     z = (np.arange(cells) + 0.5) * dz
     psi = np.full(cells, float(psi0))
     out = {}
+    out_flux = 0.0  # free drainage: water out through the bottom face, m
     t, dt = 0.0, min(0.01, dt_max)
     targets = sorted(times)
     while targets:
         step = min(dt, targets[0] - t)
         pb = psi_b_at(t + step)  # (backward Euler: the boundary at the new time)
-        K_b = mat.K_s * float(mat.kr(np.array([pb]))[0])
+        K_b = mat.K_s * float(mat.kr(np.array([pb]))[0]) if not free_drainage else 0.0
         W_old = mat.W(psi)
         p = psi.copy()
         for it in range(200):
             K = mat.K_s * mat.kr(p)
             Kf = 0.5 * (K[1:] + K[:-1])           # interior faces i+1/2
-            Kb = 0.5 * (K[0] + K_b)                # bottom face, distance dz/2 to the held head
+            # bottom face, distance dz/2 to the held head; free drainage: no head difference
+            # across it, its flux the lowest cell's K (lagged one Picard iteration)
+            Kb = 0.5 * (K[0] + K_b) if not free_drainage else K[0]
             C = mat.capacity(p)
             # rows: C/dt psi_i - [Kf_up (psi_{i+1} - psi_i) - Kf_dn (psi_i - psi_{i-1})]/dz^2
             #       = C/dt p_i - (W(p) - W_old)/dt + (Kf_up - Kf_dn)/dz   (gravity)
             up = np.append(Kf, 0.0) / dz ** 2       # no flow at the top face
             dn = np.insert(Kf, 0, 0.0) / dz ** 2
             dn_b = np.zeros(cells)
-            dn_b[0] = Kb / (0.5 * dz) / dz
+            dn_b[0] = Kb / (0.5 * dz) / dz if not free_drainage else 0.0
             main = C / step + up + dn + dn_b
             sub = -dn
             sup = -up
@@ -152,8 +159,12 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
         else:
             raise RuntimeError(f"Picard did not converge at t = {t} s (dt = {step} s)")
         psi = p
+        if free_drainage:
+            out_flux += step * mat.K_s * float(mat.kr(p[:1])[0])  # (the converged iterate's Kb)
         t += step
         if abs(t - targets[0]) < 1e-9 * max(1.0, t):
+            if drained is not None:
+                drained[targets[0]] = out_flux
             out[targets.pop(0)] = psi.copy()
         dt = min(dt * 1.2, dt_max)
     return z, out
