@@ -1473,10 +1473,16 @@ bool Simulation::held_heads_touch_matrix() const {
 
 std::string Simulation::held_heads_warning() const {
   if (cfg_.navier_stokes || held_heads_touch_matrix()) return "";
+  // (the bodies by their key: "fixed_head: 'a' (line 3), free_drainage: 'b' (line 9)")
   std::string names;
-  for (const BodySpec& b : cfg_.bodies)
-    if (b.water.held()) names += fmt::format("{}'{}' (line {})", names.empty() ? "" : ", ", b.name, b.source_line);
-  return fmt::format("{}: no held-head particle (fixed_head or free_drainage: {}) has a free porous particle within h = {:g} m: "
+  for (const char* key : {"fixed_head", "free_drainage"}) {
+    std::string of_key;
+    for (const BodySpec& b : cfg_.bodies)
+      if (key == std::string("fixed_head") ? b.water.fixed_head : b.water.free_drainage)
+        of_key += fmt::format("{}'{}' (line {})", of_key.empty() ? "" : ", ", b.name, b.source_line);
+    if (!of_key.empty()) names += fmt::format("{}{}: {}", names.empty() ? "" : "; ", key, of_key);
+  }
+  return fmt::format("{}: no held-head particle ({}) has a free porous particle within h = {:g} m: "
                      "they hold their head and exchange no water (a gap between the held body and the matrix?)",
                      cfg_.file, names, cfg_.h);
 }
