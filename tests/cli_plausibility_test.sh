@@ -212,4 +212,12 @@ has crossing.out "^fracture 'fracture': nominal aperture 0.0006 m = 3 dx between
 has crossing.err "warning: .*fracture 'fracture': the independent walls touch or cross on [0-9.]+ % of the fracture"
 ! grep -q "touch or cross on" mated.err || fail "(14) mated walls warned of crossing: $(cat mated.err)"
 
+step "(15) an inlet buffer's layer speed, u = Q spacing/(n_site V0), far from incompressible is warned of"
+INFLOW="$SRC/tests/data/e2e-inflow.toml"
+expect_rc 0 buffer-fast "$PFSPH" check "$INFLOW" --threads 1 --set time.max_steps=2 --set inflow.top.mode=buffer \
+  --set 'inflow.top.schedule=[[0,0],[1e-5,1e-5]]'
+has buffer-fast.err "warning: .*key 'inflow.top.schedule': a speed of 41.6667 m/s is 9.26 times the sound speed .*the buffer's layers move at u = Q spacing/\(n_site V0\): 41.6667 m/s at its largest Q, 1e-05 m\^3/s, with all 96 sites across the box free"
+expect_rc 0 buffer-slow "$PFSPH" check "$INFLOW" --threads 1 --set time.max_steps=2 --set inflow.top.mode=buffer
+! grep -q "buffer's layers move" buffer-slow.err || fail "(15) a slow buffer warned of: $(cat buffer-slow.err)"
+
 echo "PASS: cli_plausibility"

@@ -1829,6 +1829,18 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
       t.fail("hi", fmt::format("a buffer needs at least 2 layers of spacing {} m along {} "
                                "(better: more than h = {} m), the box is {} m thick",
                                f.spacing, "xyz"[axis], c.h, f.hi[axis] - f.lo[axis]));
+    // Its layers move at u = Q spacing / (n_site V0) (sim/inflow_outflow.cpp), the speed its
+    // water enters with: at least that of every site across the box free, at the largest Q.
+    double q_max = 0;
+    for (const auto& pt : f.schedule) q_max = std::max(q_max, pt.second);
+    const double across = double(f.sites_along((axis + 1) % 3)) * double(f.sites_along((axis + 2) % 3));
+    const double u = q_max * f.spacing / (across * c.dx * c.dx * c.dx);
+    const char* q_key = has_q ? "Q" : "schedule";
+    if (const string w = compressible_speed(t.where(q_key), t.key(q_key), u, c.c); !w.empty())
+      c.warnings.push_back(fmt::format(
+          "{} (the buffer's layers move at u = Q spacing/(n_site V0): {:.6g} m/s at its largest Q, {:.6g} m^3/s, "
+          "with all {:.0f} sites across the box free; fewer free sites move them faster)",
+          w, u, q_max, across));
   }
   if (t.get("within")) {
     f.within = t.text("within", std::nullopt);
