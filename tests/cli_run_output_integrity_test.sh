@@ -159,4 +159,14 @@ grep -q "holds an earlier run (run.json)" j2.err || fail "(j) no refusal: $(cat 
 expect_rc 0 j3 "$PFSPH" run --restart fj --threads 1 --quiet --set time.max_steps=80
 [[ ! -e fj/.pfsph-replaced && ! -e fj/snapshots/.pfsph-replaced ]] || fail "(j) the set-aside folders stayed"
 
+# (k) an earlier run killed before its first checkpoint: the refusal of a new run into it
+# does not send the user to --restart, which would only find no checkpoint
+expect_rc 0 k1 "$PFSPH" run "$CASE" --out fk "${COMMON[@]}" --set time.max_steps=10
+rm fk/checkpoint*.bin
+expect_rc 2 k2 "$PFSPH" run "$CASE" --out fk "${COMMON[@]}" --set time.max_steps=10
+grep -q "holds an earlier run (run.json) that left no checkpoint to continue from" k2.err || fail "(k) $(cat k2.err)"
+! grep -q "continue it with" k2.err || fail "(k) sent to --restart: $(cat k2.err)"
+expect_rc 2 k3 "$PFSPH" run --restart fk --threads 1 --quiet
+grep -q "checkpoint" k3.err || fail "(k) the restart's refusal: $(cat k3.err)"
+
 echo "cli_run_output_integrity_test: OK"

@@ -47,6 +47,14 @@ std::string previous_status(const std::string& dir) {
 
 // The refusal of a new run into `out` where an earlier run's run.json is (without --force).
 std::string earlier_run_refusal(const std::string& out) {
+  // (a run killed before its first checkpoint has nothing to continue from: the restart
+  // would only say so)
+  std::error_code ec;
+  if (!fs::exists(fs::path(out) / "checkpoint.bin", ec) && !fs::exists(fs::path(out) / "checkpoint.prev.bin", ec))
+    return fmt::format("{}: holds an earlier run (run.json) that left no checkpoint to continue from (it ended "
+                       "before its first: `pfsph run --restart` cannot take it up); choose another --out, or pass "
+                       "--force to start it again there",
+                       out);
   return fmt::format("{}: holds an earlier run (run.json); continue it with `pfsph run --restart {}`, choose "
                      "another --out, or pass --force to overwrite",
                      out, out);
