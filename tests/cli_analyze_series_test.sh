@@ -202,6 +202,9 @@ if what == "front":
     wet = [s["wet_fraction"] for s in j["series"]]
     if wet != [0.0, 0.5, 0.75, 1.0, 1.0]: fail(f"wet_fraction per snapshot: {wet}")
     if [float(r["wet_fraction"]) for r in fr] != wet: fail("fronts.csv's wet_fraction differs from the JSON's")
+    for r, s in zip(fr, j["series"]):  # (the JSON's series holds the --fronts-csv counts too)
+        if [int(r["n_fluid"]), int(r["n_counted"])] != [s.get("n_fluid"), s.get("n_counted")]:
+            fail(f"json series counts {s.get('n_fluid')}, {s.get('n_counted')} against fronts.csv's {r['n_fluid']}, {r['n_counted']}")
 elif what == "sliding":
     j = json.load(open("sliding.json"))
     near(j["alpha_deg"], 30.0, 1e-9, "alpha from the surface's inclination")

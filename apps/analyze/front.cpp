@@ -883,8 +883,8 @@ int analyze_front(const FrontCli& c) {
     for (const FrontSample& s : r.samples) {
       json z = json::array();
       for (double v : s.front) z.push_back(jn(v));
-      j["series"].push_back({{"time", s.time}, {"front_max", jn(s.front_max)}, {"front", z},
-                             {"wet_fraction", jn(s.wet_fraction)}});
+      j["series"].push_back({{"time", s.time}, {"front_max", jn(s.front_max)}, {"n_fluid", s.n_fluid},
+                             {"n_counted", s.n_counted}, {"front", z}, {"wet_fraction", jn(s.wet_fraction)}});
     }
     j["tips"] = json::array();
     for (const Fingertip& f : r.tips)
