@@ -42,6 +42,17 @@ for r in rows:
 print(f"top {top:.6g} m^3, bottom {bottom:.6g} m^3 over {len(rows)} rows")
 PY
 
+step "(a2) analyze infiltration names each body's share"
+expect_rc 0 inf "$PFSPH" analyze infiltration ref --json inf.json
+grep -q "^  body 'held-top': [0-9.e-]* m^3 (series.csv water_boundary_in.held-top)$" inf.out || fail "(a2) $(cat inf.out)"
+grep -q "^  body 'held-bottom': -[0-9.e-]* m^3 (series.csv water_boundary_in.held-bottom)$" inf.out || fail "(a2) $(cat inf.out)"
+/usr/bin/python3 - inf.json ref/series.csv <<'PY' || fail "(a2) the JSON's shares"
+import csv, json, sys
+j = json.load(open(sys.argv[1]))["water_boundary_in_by_body"]
+last = list(csv.DictReader(open(sys.argv[2])))[-1]
+assert j == {b: float(last["water_boundary_in." + b]) for b in ("held-bottom", "held-top")}, j
+PY
+
 step "(b) restarted at step 40 against uninterrupted"
 expect_rc 0 part "$PFSPH" run "$TWO" --out part --threads 2 "${COMMON[@]}" --set time.max_steps=40
 expect_rc 0 part-restart "$PFSPH" run --restart part --threads 2 --quiet --set time.max_steps=0

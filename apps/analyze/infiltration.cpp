@@ -153,6 +153,12 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     boundary_in = column("water_boundary_in");
     if (std::all_of(boundary_in.begin(), boundary_in.end(), [](double v) { return v == 0; })) boundary_in.clear();
   }
+  // Each boundary body's share (series.csv's water_boundary_in.<body>, a run with them):
+  // (body, its last value), in the columns' order.
+  std::vector<std::pair<std::string, double>> boundary_by_body;
+  if (!boundary_in.empty())
+    for (const std::string& name : t.columns)
+      if (name.starts_with("water_boundary_in.")) boundary_by_body.emplace_back(name.substr(18), column(name.c_str()).back());
   const char ax = "xyz"[o.down.axis];
   const double surface = o.down.sign * o.surface + 0.0;  // (the coordinate; + 0.0: 0, not -0)
   say("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
@@ -229,6 +235,9 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     say("held-head (fixed_head) boundary: water in %.6g m^3 up to t = %.6g s%s (series.csv water_boundary_in; "
                 "negative: it drained the matrix)\n",
                 boundary_in.back(), last.time, peak.c_str());
+    if (boundary_by_body.size() > 1)
+      for (const auto& [body, v] : boundary_by_body)
+        say("  body '%s': %.6g m^3 (series.csv water_boundary_in.%s)\n", body.c_str(), v, body.c_str());
   }
   const double eta_t = std::isfinite(c.at) ? eta_at(out, at) : NAN;
   if (std::isfinite(c.at))  // (at: --at, or the end row it lies within half an interval of)
@@ -279,6 +288,10 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     j["requested_volume"] = last.requested;
     j["max_abs_drift"] = out.max_abs_drift;
     if (!boundary_in.empty()) j["water_boundary_in"] = boundary_in.back();
+    if (!boundary_by_body.empty()) {
+      j["water_boundary_in_by_body"] = nlohmann::json::object();
+      for (const auto& [body, v] : boundary_by_body) j["water_boundary_in_by_body"][body] = v;
+    }
     warnings.into(j);
     j["snapshots"] = nlohmann::json::array();
     for (const auto& s : samples)
