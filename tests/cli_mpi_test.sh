@@ -16,8 +16,8 @@
 #  (c2) and with every message cut into pieces of 1000 bytes (the way above 2 GiB), the
 #      periodic flow on 2 ranks and the source and sink on 3;
 #  (d) a 2-rank run stopped at step 150 and restarted on 2 ranks to 200 is byte-identical
-#      to the uninterrupted one (checkpoints every 50 steps in both: a checkpoint makes the
-#      next step rebuild the neighbour structure, see docs/architecture.md); a 2-rank restart
+#      to the uninterrupted one (checkpoints every 50 steps in both; one without any is
+#      the same run too: tests/cli_mpi_checkpoint_test.sh); a 2-rank restart
 #      of the finished run at its end runs nothing and keeps its run.json;
 #  (d2) a damaged checkpoint restarted on 2 ranks: the root falls back to the previous one
 #      (one warning) and the run finishes; with both damaged every rank stops with exit 2;

@@ -186,6 +186,19 @@ void Halo::build(Particles& p, const Domain& d, CellGrid& grid, const SlabDecomp
 
 void Halo::restore(Particles& p, const std::vector<std::uint32_t>& sources,
                    const std::vector<double> (&shifts)[3]) {
+  restore_images_only(p, sources, shifts);
+  const std::size_t n = p.n_local;
+  for (std::size_t k = 0; k < sources.size(); ++k) {
+    p.kind[n + k] = p.kind[sources[k]];
+    p.material[n + k] = p.material[sources[k]];
+    p.id[n + k] = p.id[sources[k]];
+    p.head_fixed[n + k] = p.head_fixed[sources[k]];
+  }
+  update_positions(p);
+}
+
+void Halo::restore_images_only(Particles& p, const std::vector<std::uint32_t>& sources,
+                               const std::vector<double> (&shifts)[3]) {
   p.drop_ghosts();
   remote_ = false;
   link_[0] = Link{};
@@ -195,12 +208,58 @@ void Halo::restore(Particles& p, const std::vector<std::uint32_t>& sources,
   p.n_local = n;
   p.ghost_source = sources;
   shift_x_ = shifts[0]; shift_y_ = shifts[1]; shift_z_ = shifts[2];
-  for (std::size_t k = 0; k < ng; ++k) {
-    p.kind[n + k] = p.kind[sources[k]];
-    p.material[n + k] = p.material[sources[k]];
-    p.id[n + k] = p.id[sources[k]];
-    p.head_fixed[n + k] = p.head_fixed[sources[k]];
+}
+
+std::string Halo::links_state() const {
+  std::string b;
+  put(b, std::int32_t(axis_));
+  for (const Link& l : link_) {
+    put(b, std::int32_t(l.rank));
+    put(b, l.send_shift);
+    for (const auto* v : {&l.send, &l.recv}) {
+      put(b, std::uint64_t(v->size()));
+      b.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(std::uint32_t));
+    }
   }
+  return b;
+}
+
+void Halo::restore_remote(Particles& p, const std::vector<std::uint32_t>& sources,
+                          const std::vector<double> (&shifts)[3], const std::string& links,
+                          const Communicator* comm) {
+  restore_images_only(p, sources, shifts);
+  const std::size_t n = p.n_local, ng = sources.size();
+  const char* q = links.data();
+  const char* end = links.data() + links.size();
+  auto need = [&](std::size_t bytes) {
+    if (std::size_t(end - q) < bytes) throw std::runtime_error("checkpoint engine state: the halo links end early");
+  };
+  need(4);
+  axis_ = get<std::int32_t>(q);
+  for (Link& l : link_) {
+    need(12);
+    l.rank = get<std::int32_t>(q);
+    l.send_shift = get<double>(q);
+    for (auto* v : {&l.send, &l.recv}) {
+      need(8);
+      const auto k = get<std::uint64_t>(q);
+      need(k * sizeof(std::uint32_t));
+      v->resize(k);
+      std::memcpy(v->data(), q, k * sizeof(std::uint32_t));
+      q += k * sizeof(std::uint32_t);
+    }
+    // (every index within the particles: a damaged file must not send the copies astray)
+    for (const std::uint32_t i : l.send)
+      if (i >= n) throw std::runtime_error("checkpoint engine state: a halo link sends a particle this rank lacks");
+    for (const std::uint32_t g : l.recv)
+      if (g < n || g >= n + ng || sources[g - n] != g)
+        throw std::runtime_error("checkpoint engine state: a halo link fills a slot that is not a remote ghost");
+  }
+  if (axis_ < 0 || axis_ > 2) throw std::runtime_error("checkpoint engine state: the halo's axis is not x, y or z");
+  remote_ = true;
+  comm_ = comm;
+  // The remote ghosts' constants, then every image's from its (local or remote) source.
+  update(p, p.kind, p.material, p.id, p.head_fixed);
   update_positions(p);
 }
 

@@ -32,6 +32,16 @@ class Halo {
   // One rank only.
   void restore(Particles& p, const std::vector<std::uint32_t>& sources,
                const std::vector<double> (&shifts)[3]);
+  // Several ranks: the links to the neighbour ranks as built (which locals go to each, where
+  // its particles land here), for a checkpoint; restore_remote() takes them back.
+  std::string links_state() const;
+  // Re-create the ghosts of a build on several ranks exactly (restart on as many ranks from
+  // a checkpoint that holds this rank's structure): sources, image offsets and links as
+  // sources()/shift()/links_state() gave them. The remote ghosts' kind, material, id and
+  // position come by message. Collective (every rank restores together).
+  void restore_remote(Particles& p, const std::vector<std::uint32_t>& sources,
+                      const std::vector<double> (&shifts)[3], const std::string& links,
+                      const Communicator* comm);
   const std::vector<double>& shift(int axis) const {
     return axis == 0 ? shift_x_ : (axis == 1 ? shift_y_ : shift_z_);
   }
@@ -82,6 +92,9 @@ class Halo {
   };
   struct Field { char* data; std::size_t bytes; };  // one per-particle array, its element size
   void fill_remote(const Particles& p, const Field* fields, std::size_t n_fields) const;
+  // The ghost slots, sources and offsets of restore()/restore_remote(), without links.
+  void restore_images_only(Particles& p, const std::vector<std::uint32_t>& sources,
+                           const std::vector<double> (&shifts)[3]);
 
   std::vector<double> shift_x_, shift_y_, shift_z_;  // image offset of each ghost, m
   std::vector<std::uint32_t> bin_start_, bin_slot_;   // counting-sort bins of build(), kept

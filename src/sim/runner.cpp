@@ -1091,10 +1091,10 @@ class Run {
     // (the rows up to this step on the disk before the checkpoint that continues after them:
     // after a power loss the checkpoint is not newer than the rows)
     if (root_ && series_) series_->sync();
+    // (a pure read of the state, on several ranks too: the engine state holds each rank's
+    // neighbour structure, so this run goes on as without the checkpoint, and a restart on
+    // as many ranks continues it bit for bit)
     save_checkpoint(out_, sim_->particles(), m, sim_->comm());  // (collective, after engine_state's)
-    // Several ranks: the restart from this checkpoint rebuilds at its first step; so does
-    // this run (bit-identical continuations).
-    if (sim_->comm().parallel()) sim_->rebuild_at_next_step();
     last_checkpoint_step_ = sim_->step_count();
     last_checkpoint_finished_ = finished;
   }

@@ -198,10 +198,14 @@ struct Bytes {
 std::string Simulation::engine_state() const {
   Bytes b;
   if (comm_.parallel()) {
-    // Layout 8 (several ranks): the skin, the slabs, each rank's count of particles (the
-    // checkpoint holds them in rank order), the counters; the restart rebuilds at its first
-    // step (rebuild_at_next_step()). (6: without the skin)
-    b.put(std::uint32_t(8));
+    // Layout 10 (several ranks): the skin, the slabs, each rank's count of particles (the
+    // checkpoint holds them in rank order), the counters, then each rank's neighbour
+    // structure as built (parallel_structure()): a restart on as many ranks takes it up and
+    // continues bit for bit, and writing the checkpoint changes nothing in this run. With a
+    // rebuild pending (particles inserted) no structure is kept: the next step rebuilds on
+    // either side. (8: without the structures, the restart rebuilt at its first step and so
+    // did the run that wrote it; 6: without the skin either)
+    b.put(std::uint32_t(10));
     b.put(skin_); b.put(largest_skin_); b.put(drifts_since_build_);
     b.put_str(slabs_.state());
     const std::vector<std::string> counts = comm_.gather(std::string(
@@ -219,6 +223,14 @@ std::string Simulation::engine_state() const {
     b.put_str(flows().state(time_));  // (the removal counts summed; a restart keeps them on the root)
     b.put(rebalances_);
     b.put(last_rebalance_step_);
+    // (every rank takes the same branch: the gather below is collective)
+    const bool pending = comm_.any(rebuild_pending_);
+    b.put(std::uint8_t(pending));
+    if (!pending) {
+      const std::vector<std::string> structures = comm_.gather(parallel_structure());
+      b.put(std::uint64_t(structures.size()));
+      for (const auto& one : structures) b.put_str(one);
+    }
     return b.buf;
   }
   // layout version (2: + next id, inflow/outflow state; 3: kind-major cells; 4: + the fluid
@@ -252,13 +264,93 @@ std::string Simulation::engine_state() const {
   return b.buf;
 }
 
+// This rank's neighbour structure as the last rebuild left it (several ranks): the cell
+// starts, the ghosts (sources, image offsets, the halo's links), the active solids, the
+// displacement bound and the fluid positions the range table was found from.
+std::string Simulation::parallel_structure() const {
+  Bytes b;
+  b.put_starts(grid_.fluid_start);
+  b.put_starts(grid_.solid_start);
+  b.put_starts(grid_.ghost_fluid_start);
+  b.put_starts(grid_.ghost_solid_start);
+  b.put_vec(p_.ghost_source);
+  for (int a = 0; a < 3; ++a) b.put_vec(halo_.shift(a));
+  b.put_str(halo_.links_state());
+  b.put_vec(solid_active_);
+  b.put(displacement_since_build_);
+  b.put_vec(built_positions_);
+  return b.buf;
+}
+
+// Takes up parallel_structure()'s bytes of this rank (a restart on as many ranks, from the
+// same slabs and locals in the same order). Collective: the ghosts' constants and positions
+// come from the neighbours.
+void Simulation::restore_parallel_structure(const std::string& bytes) {
+  Bytes b{bytes};
+  grid_.fluid_start = b.get_starts();
+  grid_.solid_start = b.get_starts();
+  grid_.ghost_fluid_start = b.get_starts();
+  grid_.ghost_solid_start = b.get_starts();
+  const auto sources = b.get_vec<std::uint32_t>();
+  std::vector<double> shifts[3];
+  for (auto& v : shifts) v = b.get_vec<double>();
+  const std::string links = b.get_str();
+  check_restored_structure(sources, shifts);
+  halo_.restore_remote(p_, sources, shifts, links, &comm_);
+  solid_active_ = b.get_vec<std::uint8_t>();
+  if (solid_active_.size() != p_.size())
+    throw std::runtime_error("checkpoint engine state is inconsistent (active-solid flags for another "
+                             "particle count): a damaged checkpoint, or one of another build");
+  displacement_since_build_ = b.get<double>();
+  built_positions_ = b.get_vec<double>();
+  if (built_positions_.size() != 3 * (grid_.fluid_end() - grid_.fluid_begin()))
+    throw std::runtime_error("checkpoint engine state: the positions of the last rebuild do not "
+                             "match the fluid particles");
+  // (as the rebuild does: the state the Richards stage reads before the next density pass)
+  if (richards_.active()) {
+    halo_.update(p_, p_.rho);
+    update_water_ghosts();
+  }
+  p_over_rho2_.assign(p_.size(), 0.0f);
+  refresh_partner_constants();
+  build_fluid_ranges(/*keep_positions=*/false);
+  build_active_solid_ranges();
+}
+
+// Every index a restored structure holds within the particles it indexes: a file written
+// by another build, or edited with its checksum made again, must not send the pair loops
+// out of the arrays.
+void Simulation::check_restored_structure(const std::vector<std::uint32_t>& sources,
+                                          const std::vector<double> (&shifts)[3]) const {
+  if (grid_.fluid_start.size() != grid_.n_cells() + 1 || grid_.fluid_start.back() != p_.n_local)
+    throw std::runtime_error("checkpoint engine state does not match the case's grid (was the "
+                             "domain, h or skin changed?)");
+  const std::size_t n = p_.n_local, ng = sources.size(), nc1 = grid_.n_cells() + 1;
+  bool ok = grid_.solid_start.size() == nc1 && shifts[0].size() == ng && shifts[1].size() == ng &&
+            shifts[2].size() == ng &&
+            (ng == 0 ? grid_.ghost_fluid_start.empty() && grid_.ghost_solid_start.empty()
+                     : grid_.ghost_fluid_start.size() == nc1 && grid_.ghost_solid_start.size() == nc1);
+  auto within = [&](const std::vector<std::uint32_t>& v, std::size_t lo, std::size_t hi) {
+    for (std::size_t c = 0; c < v.size(); ++c)
+      if (v[c] < lo || v[c] > hi || (c && v[c] < v[c - 1])) return false;
+    return true;
+  };
+  ok = ok && within(grid_.fluid_start, 0, n) && within(grid_.solid_start, 0, n) &&
+       within(grid_.ghost_fluid_start, n, n + ng) && within(grid_.ghost_solid_start, n, n + ng);
+  // (a remote ghost names itself; an image a local or a ghost before the images' own)
+  for (std::size_t k = 0; ok && k < ng; ++k) ok = sources[k] < n + ng;
+  if (!ok)
+    throw std::runtime_error("checkpoint engine state is inconsistent (cell starts or ghost sources "
+                             "outside the particles): a damaged checkpoint, or one of another build");
+}
+
 void Simulation::restore_engine_state(const std::string& bytes) {
   Bytes b{bytes};
   bool widened_skin = false;
   const auto layout = b.get<std::uint32_t>();
-  if (layout < 1 || layout > 9)
+  if (layout < 1 || layout > 10)
     throw std::runtime_error(fmt::format("checkpoint engine state: layout {} unknown to this build "
-                                         "(it reads 1 to 9)", layout));
+                                         "(it reads 1 to 10)", layout));
   if (layout >= 7) {
     // The skin of the last rebuild, and the cells of its cut (the grid starts below, or the
     // rebuild of several ranks, are those of that grid).
@@ -289,8 +381,8 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     }
     apply_skin();
   }
-  if (layout == 6 || layout == 8) {  // written on several ranks (decompose() used the slabs): rebuild at the first step
-    b.get_str();
+  if (layout == 6 || layout == 8 || layout == 10) {  // written on several ranks (decompose() used the slabs)
+    const SlabDecomposition written = SlabDecomposition::from_state(b.get_str(), comm_.rank());
     b.get_vec<std::uint64_t>();
     rebuilds_ = b.get<std::uint64_t>();
     const auto corrections = b.get<std::uint64_t>();  // (all ranks': kept once, on the root)
@@ -300,6 +392,24 @@ void Simulation::restore_engine_state(const std::string& bytes) {
     if (!comm_.root()) flows_.set_removal_counts(std::vector<std::uint64_t>(flows_.removal_counts().size(), 0));
     rebalances_ = b.get<std::uint64_t>();
     last_rebalance_step_ = b.get<std::uint64_t>();
+    // Layout 10 on as many ranks (choose_share kept the slabs and each rank's locals in
+    // their order) and the same skin: the structure as built, so that the run goes on bit
+    // for bit. Otherwise (another rank count, a wider run.skin, particles just inserted, an
+    // older layout) the first step rebuilds.
+    const bool structures = layout == 10 && b.get<std::uint8_t>() == 0;
+    if (structures && written.ranks == comm_.size() && !widened_skin) {
+      const auto count = b.get<std::uint64_t>();
+      if (count != std::uint64_t(comm_.size()))
+        throw std::runtime_error("checkpoint engine state: the ranks' structures do not match its ranks");
+      std::string mine;
+      for (std::uint64_t r = 0; r < count; ++r) {
+        std::string one = b.get_str();
+        if (r == std::uint64_t(comm_.rank())) mine = std::move(one);
+      }
+      restore_parallel_structure(mine);
+      rebuild_pending_ = false;
+      return;
+    }
     rebuild_pending_ = true;
     p_over_rho2_.assign(p_.size(), 0.0f);
     return;
@@ -503,12 +613,12 @@ std::vector<std::uint64_t> Simulation::choose_share(
   if (engine_state.size() >= 4) {
     Bytes b{engine_state};
     const auto layout = b.get<std::uint32_t>();
-    if (layout == 8) {  // (the skin first: restore_engine_state reads it)
+    if (layout == 8 || layout == 10) {  // (the skin first: restore_engine_state reads it)
       b.get<double>();
       b.get<double>();
       b.get<std::uint64_t>();
     }
-    if (layout == 6 || layout == 8) {
+    if (layout == 6 || layout == 8 || layout == 10) {
       SlabDecomposition s = SlabDecomposition::from_state(b.get_str(), rank);
       const auto shares = b.get_vec<std::uint64_t>();
       std::uint64_t total = 0;

@@ -72,12 +72,10 @@ class Simulation {
   // The derived state a bit-identical continuation needs besides the particle arrays: the
   // neighbour structure as built (cell ranges, ghosts, active solids, displacement bound).
   // On several ranks: the slabs, each rank's count of particles (the checkpoint holds them
-  // in rank order) and the counters
-  // (a restart rebuilds the neighbour structure at its first step, as the uninterrupted run
-  // does after rebuild_at_next_step()). Collective.
+  // in rank order), the counters and each rank's structure (a restart on as many ranks
+  // takes it up). A pure read of the state: the run goes on as without it. Collective.
   std::string engine_state() const;
-  // The next step rebuilds the neighbour structure (on several ranks, after a checkpoint:
-  // a restart from it rebuilds there too, so the two runs stay bit-identical).
+  // The next step rebuilds the neighbour structure (check_case times a rebuild's step).
   void rebuild_at_next_step() { rebuild_pending_ = true; }
   const Communicator& comm() const { return comm_; }
   const SlabDecomposition& slabs() const { return slabs_; }
@@ -208,6 +206,10 @@ class Simulation {
   void refresh_partner_constants();
   bool apply_time_dependent(double t);  // sim/time_dependent.cpp
   void restore_engine_state(const std::string& bytes);
+  std::string parallel_structure() const;
+  void restore_parallel_structure(const std::string& bytes);
+  void check_restored_structure(const std::vector<std::uint32_t>& sources,
+                                const std::vector<double> (&shifts)[3]) const;
   void mark_solids_near_fluid(bool activate);
   void build_fluid_ranges(bool keep_positions);
   void build_active_solid_ranges();
