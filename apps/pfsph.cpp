@@ -2,6 +2,7 @@
 // The CLI wiring: each command's options, then the call that runs it; the analyze commands
 // live in apps/analyze/ (one file each), the option checks in apps/cli_checks.*.
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 #ifdef __GLIBC__
 #include <malloc.h>
 #endif
@@ -22,6 +23,7 @@
 #include "pfsph_version.hpp"
 #include "sim/check_case.hpp"
 #include "sim/runner.hpp"
+#include "sim/start_gate.hpp"
 
 namespace fs = std::filesystem;
 using namespace pfsph;
@@ -44,6 +46,27 @@ double parse_duration(const std::string& text) {
   const double scale = unit.empty() || unit == "s" ? 1 : unit == "min" ? 60 : unit == "h" ? 3600 : 0;
   const double seconds = scale * v;
   return std::isfinite(seconds) ? seconds : 0;
+}
+
+// The first error of `pfsph run`'s arguments ("" for none), as the checks in main() find it:
+// what each rank checks alone under mpirun before the start gate.
+std::string run_argument_error(const RunOptions& ro, bool restart_given, const std::string& max_wall) {
+  if (ro.case_path.empty() == ro.restart_dir.empty())
+    return restart_given && ro.restart_dir.empty()
+               ? "--restart: an empty path (expected the output directory of an earlier run)"
+           : ro.case_path.empty() ? "pfsph run: give a case file (pfsph run CASE.toml) or --restart DIR"
+                                  : "pfsph run: give a case file or --restart DIR, not both";
+  try {
+    if (!ro.case_path.empty()) require_path("", ro.case_path, PathKind::file, "a case file (TOML)");
+    if (!ro.restart_dir.empty())
+      require_path("--restart", ro.restart_dir, PathKind::directory, "the output directory of an earlier run");
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  if (!max_wall.empty() && !(parse_duration(max_wall) > 0))
+    return fmt::format("--max-wall-time: expected a positive duration (seconds, or a number with s, min or h, "
+                       "e.g. 3600, 90min, 23.5h), got '{}'", max_wall);
+  return "";
 }
 
 int main(int argc, char** argv) {
@@ -321,9 +344,27 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version exit 0; any misuse (missing file, unknown option) is bad input: 2.
-    // Under mpirun every rank parses the same line: only the first prints.
-    if (!Communicator::world().root()) return e.get_exit_code() == 0 ? 0 : 2;
+    // Under mpirun every rank passes the start gate (one whose line alone is wrong must not
+    // leave the others waiting); when every rank parsed the same line only the first prints.
+    const Communicator comm = Communicator::world();
+    if (comm.parallel() &&
+        start_gate(comm, e.get_exit_code() == 0 ? std::string("--help or --version, not a run") : std::string(e.what())) ==
+            StartVerdict::refused)
+      return 2;
+    if (!comm.root()) return e.get_exit_code() == 0 ? 0 : 2;
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  // Under mpirun the command line's errors below pass the start gate first: a rank that
+  // meets one alone (its node cannot see the case file, mpirun gave it other arguments) ends
+  // every rank with exit 2 and the root names it; errors every rank meets are said as on one
+  // process, below.
+  if (const Communicator comm = Communicator::world(); comm.parallel()) {
+    std::string error;
+    if (!*run)
+      error = "only `pfsph run` runs on several processes";
+    else
+      error = run_argument_error(ro, bool(*run->get_option("--restart")), max_wall);
+    if (start_gate(comm, error) == StartVerdict::refused) return 2;
   }
   if (const Communicator comm = Communicator::world(); comm.parallel() && !*run) {
     if (comm.root())
@@ -338,33 +379,11 @@ int main(int argc, char** argv) {
   const std::string kSnapshot = "a snapshot .vtu";
   try {
     if (*run) {
-      if (ro.case_path.empty() == ro.restart_dir.empty()) {
-        if (Communicator::world().root())
-          std::fprintf(stderr, "pfsph: error: %s\n",
-                       *run->get_option("--restart") && ro.restart_dir.empty()
-                           ? "--restart: an empty path (expected the output directory of an earlier run)"
-                       : ro.case_path.empty() ? "pfsph run: give a case file (pfsph run CASE.toml) or --restart DIR"
-                                              : "pfsph run: give a case file or --restart DIR, not both");
+      if (const std::string e = run_argument_error(ro, bool(*run->get_option("--restart")), max_wall); !e.empty()) {
+        if (Communicator::world().root()) std::fprintf(stderr, "pfsph: error: %s\n", e.c_str());
         return 2;
       }
-      try {
-        if (!ro.case_path.empty()) require_path("", ro.case_path, PathKind::file, kCaseFile);
-        if (!ro.restart_dir.empty())
-          require_path("--restart", ro.restart_dir, PathKind::directory, "the output directory of an earlier run");
-      } catch (const std::exception& e) {
-        if (Communicator::world().root()) std::fprintf(stderr, "pfsph: error: %s\n", e.what());
-        return 2;
-      }
-      if (!max_wall.empty()) {
-        ro.max_wall_seconds = parse_duration(max_wall);
-        if (!(ro.max_wall_seconds > 0)) {
-          if (Communicator::world().root())
-            std::fprintf(stderr, "pfsph: error: --max-wall-time: expected a positive duration (seconds, or a "
-                                 "number with s, min or h, e.g. 3600, 90min, 23.5h), got '%s'\n",
-                         max_wall.c_str());
-          return 2;
-        }
-      }
+      if (!max_wall.empty()) ro.max_wall_seconds = parse_duration(max_wall);
       return run_case(ro);
     }
     if (*check) require_path("", check_path, PathKind::file, kCaseFile);

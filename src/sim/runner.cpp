@@ -35,6 +35,7 @@
 #include "sim/resource_use.hpp"
 #include "sim/run_directory.hpp"
 #include "sim/simulation.hpp"
+#include "sim/start_gate.hpp"
 
 namespace fs = std::filesystem;
 
@@ -1505,11 +1506,47 @@ struct RunStart {
   std::optional<NewRunDirectory> new_dir;  // (a new run's directory as prepared: undo() puts it back)
 };
 
-// A restart's directory: refused with --out or --force, or when it is not a run directory;
-// the root locks it, settles an interrupted --force and removes stale temp files (its error
-// reaches every rank).
-void lock_restart_dir(const RunOptions& opt, const Communicator& comm, RunStart& r) {
-  const std::string& out = r.out;
+// A start refused on several ranks whose reasons the root has printed (run_case: exit 2).
+struct StartRefused {};
+
+// The fingerprints every rank's start is compared by: the resolved case, and the arguments
+// that shape the run (not --threads or --quiet: nodes may differ in cores).
+std::string case_fingerprint(const CaseConfig& cfg) { return fingerprint(case_record(cfg).dump()); }
+std::string argument_fingerprint(const RunOptions& opt) {
+  return fingerprint(fmt::format("out={}\nrestart={}\nforce={}\nmax_wall={}", opt.out_dir, opt.restart_dir,
+                                 opt.force, opt.max_wall_seconds));
+}
+
+// Ends a start-up stage whose rank-local part threw `failed` (null: it did not). One process
+// rethrows it; several ranks pass the start gate together (sim/start_gate.hpp): an error of
+// every rank alike is rethrown (the root prints it as one process does), one of some ranks
+// only, or ranks that read another case, end every rank with exit 2, the root having said
+// which and why.
+void pass_start_gate(const Communicator& comm, const std::exception_ptr& failed, const std::string& case_fp = {},
+                     const std::string& argument_fp = {}) {
+  if (!comm.parallel()) {
+    if (failed) std::rethrow_exception(failed);
+    return;
+  }
+  std::string error;
+  if (failed) {
+    try {
+      std::rethrow_exception(failed);
+    } catch (const std::exception& e) {
+      error = e.what();
+    } catch (...) {
+      error = "an unknown error";
+    }
+  }
+  switch (start_gate(comm, error, case_fp, argument_fp)) {
+    case StartVerdict::go: return;
+    case StartVerdict::refused_alike: std::rethrow_exception(failed);
+    case StartVerdict::refused: throw StartRefused{};
+  }
+}
+
+// A restart's checks of its directory that each rank makes alone (before the root locks it).
+void check_restart_dir(const RunOptions& opt, const std::string& out) {
   if (!opt.out_dir.empty() || opt.force)
     throw CaseError(fmt::format("--restart {}: a restart continues in its own directory; --out and "
                                 "--force belong to a new run (pfsph run CASE.toml --out DIR [--force])",
@@ -1527,6 +1564,24 @@ void lock_restart_dir(const RunOptions& opt, const Communicator& comm, RunStart&
                                   "run's own file",
                                   path, why));
   }
+}
+
+// A restart's directory: refused with --out or --force, or when it is not a run directory;
+// the root locks it, settles an interrupted --force and removes stale temp files (its error
+// reaches every rank).
+void lock_restart_dir(const RunOptions& opt, const Communicator& comm, RunStart& r) {
+  const std::string& out = r.out;
+  {
+    std::exception_ptr failed;
+    try {
+      check_restart_dir(opt, out);
+    } catch (const std::bad_alloc&) {
+      throw;
+    } catch (...) {
+      failed = std::current_exception();
+    }
+    pass_start_gate(comm, failed);  // (before the root locks: no rank waits for one that stopped)
+  }
   std::string lock_error;
   if (comm.root()) {
     try {
@@ -1539,8 +1594,6 @@ void lock_restart_dir(const RunOptions& opt, const Communicator& comm, RunStart&
   }
   lock_error = comm.broadcast(lock_error);
   if (!lock_error.empty()) throw CaseError(lock_error);
-  if (!fs::exists(out + "/case.toml"))
-    throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
 }
 
 // The restart's case: the run's case.toml with its overrides.txt (`earlier`) and this restart's
@@ -1776,8 +1829,23 @@ void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& 
   r.restarted = true;
   const std::string& out = r.out;
   lock_restart_dir(opt, comm, r);
-  const std::vector<std::string> earlier_overrides = read_overrides(out);
-  const std::optional<CaseConfig> before = load_restart_case(opt, earlier_overrides, r);
+  // The case as each rank reads it (a gate: every rank read one, and the same one)
+  std::vector<std::string> earlier_overrides;
+  std::optional<CaseConfig> before;
+  {
+    std::exception_ptr failed;
+    try {
+      if (!fs::exists(out + "/case.toml"))
+        throw CaseError(fmt::format("{}: not a pfsph run directory (no case.toml)", out));
+      earlier_overrides = read_overrides(out);
+      before = load_restart_case(opt, earlier_overrides, r);
+    } catch (const std::bad_alloc&) {
+      throw;
+    } catch (...) {
+      failed = std::current_exception();
+    }
+    pass_start_gate(comm, failed, failed ? "" : case_fingerprint(r.cfg), argument_fingerprint(opt));
+  }
   const std::optional<CheckpointFile> file = open_checkpoint(out, r.cfg, comm);
   // (the root's reading on every rank: where the ranks' readings differed, their loops would not
   // stay in step)
@@ -1808,13 +1876,21 @@ void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& 
 // A new run's case, loaded and checked, and its directory (--out, or out/<case name>), refused
 // when it holds an earlier run without --force.
 void load_new_case(const RunOptions& opt, const Communicator& comm, RunStart& r) {
-  r.cfg = load_case(opt.case_path, opt.overrides);
-  throw_initial_state_error(r.cfg);
-  add_run_warnings(r.cfg);
-  r.series_every_before = r.cfg.series_every;
-  r.out = opt.out_dir.empty() ? "out/" + r.cfg.name : opt.out_dir;
-  if (fs::exists(r.out + "/run.json") && !opt.force) throw CaseError(earlier_run_refusal(r.out));
-  comm.barrier();  // (every rank has looked before the root writes)
+  std::exception_ptr failed;
+  try {
+    r.cfg = load_case(opt.case_path, opt.overrides);
+    throw_initial_state_error(r.cfg);
+    add_run_warnings(r.cfg);
+    r.series_every_before = r.cfg.series_every;
+    r.out = opt.out_dir.empty() ? "out/" + r.cfg.name : opt.out_dir;
+    if (fs::exists(r.out + "/run.json") && !opt.force) throw CaseError(earlier_run_refusal(r.out));
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (...) {
+    failed = std::current_exception();
+  }
+  // (a gate: every rank read the case, the same one, and has looked before the root writes)
+  pass_start_gate(comm, failed, failed ? "" : case_fingerprint(r.cfg), argument_fingerprint(opt));
 }
 
 // The signal guard of a --force run's build: a signal while the case was built puts the
@@ -1930,6 +2006,8 @@ int run_case(const RunOptions& opt) {
     if (!comm.parallel()) return error(e.what());
     std::fprintf(stderr, "pfsph: error on rank %d: %s\n", comm.rank(), e.what());
     comm.abort(2);
+  } catch (const StartRefused&) {
+    return 2;  // (the root said why)
   } catch (const std::exception& e) {
     return error(e.what());
   }
