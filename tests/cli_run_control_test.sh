@@ -2,8 +2,9 @@
 # End to end, run control (session 30's review findings, each failed before its fix):
 # (a) a build that fails leaves a directory's own case.toml (the case being run) in place,
 #     with and without --force;
-# (b) SIGHUP (a closed terminal or ssh session) stops a run like SIGTERM: a checkpoint,
-#     run.json "interrupted" naming the signal, exit 4;
+# (b) SIGHUP (a closed terminal or ssh session), SIGUSR1 and SIGUSR2 (a batch system's
+#     warning) stop a run like SIGTERM: a checkpoint, run.json "interrupted" naming the
+#     signal, exit 4;
 # (c) a closed pipe on stderr (`2>&1 | head`) does not end the run;
 # (d) a restart that changes output.series_every keeps the checkpoint step's row when it lies
 #     on the grid the rows were written on;
@@ -33,25 +34,28 @@ cp fin/case.toml fin.saved
 expect_rc 2 a4 "$PFSPH" run fin/case.toml --out fin --force "${COMMON[@]}" --quiet --set 'body.water.hi=[1e-9,1e-9,1e-9]'
 cmp -s fin/case.toml fin.saved || fail "(a) the failed --force build removed or changed fin/case.toml"
 
-# (b) SIGHUP
-"$PFSPH" run "$CASE" --out hup "${COMMON[@]}" --quiet --set time.max_steps=100000000 --set time.end=0 \
-  --set output.series_every=10 > hup.out 2> hup.err &
-PID=$!
-for _ in $(seq 1 200); do
-  [[ -f hup/series.csv && $(wc -l < hup/series.csv) -ge 5 ]] && break
-  sleep 0.05
-done
-kill -HUP $PID
-rc=0
-wait $PID || rc=$?
-[[ $rc -eq 4 ]] || fail "(b) SIGHUP: exit $rc, expected 4: $(cat hup.err)"
-[[ -f hup/checkpoint.bin ]] || fail "(b) SIGHUP: no checkpoint"
-python3 - <<'PY' || fail "(b) run.json"
-import json
-j = json.load(open("hup/run.json"))
+# (b) SIGHUP, and SIGUSR1 / SIGUSR2 (a batch system's warning before its limit: Slurm's
+# --signal=USR1@T; their default action ended the run with 138 and no checkpoint)
+for sig in HUP USR1 USR2; do
+  "$PFSPH" run "$CASE" --out $sig "${COMMON[@]}" --quiet --set time.max_steps=100000000 --set time.end=0 \
+    --set output.series_every=10 > $sig.out 2> $sig.err &
+  PID=$!
+  for _ in $(seq 1 200); do
+    [[ -f $sig/series.csv && $(wc -l < $sig/series.csv) -ge 5 ]] && break
+    sleep 0.05
+  done
+  kill -$sig $PID
+  rc=0
+  wait $PID || rc=$?
+  [[ $rc -eq 4 ]] || fail "(b) SIG$sig: exit $rc, expected 4: $(cat $sig.err)"
+  [[ -f $sig/checkpoint.bin ]] || fail "(b) SIG$sig: no checkpoint"
+  python3 - $sig <<'PY' || fail "(b) SIG$sig: run.json"
+import json, sys
+j = json.load(open(sys.argv[1] + "/run.json"))
 assert j["status"] == "interrupted", j["status"]
-assert "SIGHUP" in j["reason"], j["reason"]
+assert "SIG" + sys.argv[1] in j["reason"], j["reason"]
 PY
+done
 
 # (c) stderr into a pipe that closes after 10 bytes
 set +o pipefail

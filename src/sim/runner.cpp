@@ -65,9 +65,11 @@ extern "C" void on_signal(int s) {
     [[maybe_unused]] const ssize_t n = write(2, kSaid, sizeof kSaid - 1);  // (async-signal-safe, unlike stdio)
   }
 }
-constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGXCPU};
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGXCPU, SIGUSR1, SIGUSR2};
 void install_stop_signals() {
-  // (SIGHUP: the terminal or ssh session closed; SIGXCPU: a batch system's CPU-time limit)
+  // (SIGHUP: the terminal or ssh session closed; SIGXCPU: a batch system's CPU-time limit;
+  // SIGUSR1/SIGUSR2: a batch system's warning before the limit, as Slurm's --signal=USR1@T,
+  // whose default action would end the run without a checkpoint)
   for (int s : kStopSignals) std::signal(s, on_signal);
 }
 // A start that ends before the run loop (bad input: exit 2) gives the signals their default
@@ -85,6 +87,8 @@ const char* signal_name(int s) {
     case SIGTERM: return "SIGTERM";
     case SIGHUP: return "SIGHUP";
     case SIGXCPU: return "SIGXCPU";
+    case SIGUSR1: return "SIGUSR1";
+    case SIGUSR2: return "SIGUSR2";
     default: return "a signal";
   }
 }
