@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
   run->add_option("case", ro.case_path, "case file (TOML)");
   run->add_option("--out", ro.out_dir, "output directory (default out/<case name>)")->check(kNonEmpty);
   run->add_option("--restart", ro.restart_dir, "continue the run in this output directory");
-  run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores)")->transform(kThreads);
+  run->add_option("--threads", ro.threads, "OpenMP threads (default: all cores; under mpirun each rank's share of its node's)")->transform(kThreads);
   run->add_option("--set", ro.overrides, "override a case key: key=value (repeatable)");
   run->add_flag("--force", ro.force, "overwrite an earlier run in the output directory");
   run->add_flag("--quiet", ro.quiet, "no progress output");

@@ -6,7 +6,11 @@
 #  (b) a --set of an unknown key on rank 1 only;
 #  (c) a case that resolves to other values on rank 1 (its --set): refused, naming rank 1;
 #  (d) a restart directory missing on rank 1;
-#  (e) errors every rank meets are said once, as before (no rank named).
+#  (e) errors every rank meets are said once, as before (no rank named);
+#  (f) without --threads each rank takes its share of the node's hardware threads (2 ranks
+#      unbound: half of them; it took all of them on each rank, 10x slower), said and in
+#      run.json; more threads than the node has over its ranks are warned of; SIGUSR1 to
+#      mpirun stops every rank with a checkpoint, exit 4, and a hint that keeps the threads.
 #
 # Usage (ctest does this): bash tests/cli_mpi_start_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -51,4 +55,32 @@ step "(e) an error of every rank: said once, as on one process"
 expect_rc 2 all "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --out o --threads 1 --set fluid.nosuch=1
 once all "pfsph: error: $CASE: --set fluid.nosuch=1: unknown key 'fluid.nosuch'"
 err_lacks all "on rank"
+
+step "(f) threads per rank without --threads; SIGUSR1 under mpirun"
+cpus=$(nproc --all)
+share=$(( cpus / 2 > 0 ? cpus / 2 : 1 ))
+[[ $(nproc) -lt $cpus ]] && share=$(nproc)  # (this test bound to fewer cores: each rank takes them)
+expect_rc 0 share "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --out share --set time.max_steps=3
+err_has share "$share thread$([[ $share -eq 1 ]] || echo s) on each of 2 ranks"
+err_lacks share "warning"
+python3 -c "import json, sys; t = json.load(open('share/run.json'))['threads']; sys.exit(0 if t == $share else f'threads {t}')" ||
+  fail "(f) run.json's threads"
+many=$(( cpus + 1 ))
+expect_rc 0 many "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --out many --set time.max_steps=1 --threads $many
+once many "pfsph: warning: 2 ranks on a node x $many threads each = $(( 2 * many )) threads, but the node has $cpus hardware threads"
+# (mpirun itself, not under timeout: timeout would die of the signal)
+"${MPIRUN[@]:2}" -np 2 "$PFSPH" run "$CASE" --out usr1 --set time.max_steps=100000000 --set time.end=0 \
+  --set output.series_every=10 > usr1.out 2> usr1.err &
+pid=$!
+for _ in $(seq 1 600); do
+  [[ -f usr1/series.csv && $(wc -l < usr1/series.csv) -ge 4 ]] && break
+  sleep 0.1
+done
+kill -USR1 $pid
+rc=0
+wait $pid || rc=$?
+[[ $rc -eq 4 ]] || fail "(f) SIGUSR1 to mpirun: exit $rc, expected 4: $(cat usr1.err)"
+python3 -c "import json, sys; j = json.load(open('usr1/run.json')); sys.exit(0 if j['status'] == 'interrupted' and 'SIGUSR1' in j['reason'] else j['status'])" ||
+  fail "(f) SIGUSR1: run.json"
+once usr1 "continue with: mpirun -np 2 pfsph run --restart usr1 --threads $share (or on another number of ranks)"
 echo "PASS"

@@ -264,7 +264,7 @@ j = json.load(open("intr/run.json"))
 assert j["status"] == "interrupted", j["status"]
 assert j["step"] >= 50, j["step"]
 PY
-grep -qF "continue with: mpirun -np 2 pfsph run --restart intr (or on another number of ranks)" intr.err ||
+grep -qF "continue with: mpirun -np 2 pfsph run --restart intr --threads 1 (or on another number of ranks)" intr.err ||
   { cat intr.err >&2; fail "(e) no restart hint with mpirun"; }
 expect_rc 0 intr-restart "${MPIRUN[@]}" -np 3 "$PFSPH" run --restart intr --threads 1 --quiet --set time.max_steps=1200
 python3 -c "import json; j = json.load(open('intr/run.json')); assert j['status'] == 'finished' and j['step'] == 1200 and j['ranks'] == 3, j['status']" ||

@@ -95,6 +95,16 @@ Communicator Communicator::world() {
   return c;
 }
 
+int Communicator::ranks_on_node() const {
+  if (!mpi_) return 1;
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &node);
+  int n = 1;
+  MPI_Comm_size(node, &n);
+  MPI_Comm_free(&node);
+  return n;
+}
+
 double Communicator::max(double v) const {
   if (!mpi_) return v;
   double r;
@@ -329,6 +339,7 @@ bool MpiSession::available() { return true; }
 #else  // built without MPI: one process
 
 Communicator Communicator::world() { return Communicator(); }
+int Communicator::ranks_on_node() const { return 1; }
 double Communicator::max(double v) const { return v; }
 double Communicator::min(double v) const { return v; }
 std::uint64_t Communicator::max(std::uint64_t v) const { return v; }

@@ -24,6 +24,9 @@ class Communicator {
   int size() const { return size_; }
   bool root() const { return rank_ == 0; }
   bool parallel() const { return size_ > 1; }
+  // How many of the run's ranks share this rank's node (its shared-memory domain:
+  // MPI_Comm_split_type with MPI_COMM_TYPE_SHARED); 1 on one process. Collective.
+  int ranks_on_node() const;
 
   double max(double v) const;
   double min(double v) const;

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <sched.h>
 #include <unistd.h>
 #include <cstdio>
 #include <cstring>
@@ -797,7 +798,9 @@ class Run {
   // which may be another number of them).
   std::string restart_command() const {
     const int n = sim_->comm().size();
-    return n > 1 ? fmt::format("mpirun -np {} pfsph run --restart {} (or on another number of ranks)", n, out_)
+    // (with this run's threads per rank, which a restart would otherwise choose anew)
+    return n > 1 ? fmt::format("mpirun -np {} pfsph run --restart {} --threads {} (or on another number of ranks)",
+                               n, out_, omp_get_max_threads())
                  : fmt::format("pfsph run --restart {}", out_);
   }
 
@@ -1962,6 +1965,48 @@ std::optional<int> prepare_new_run(const RunOptions& opt, const Communicator& co
   return std::nullopt;
 }
 
+// The hardware threads this process may run on (its affinity mask) and the node's online ones.
+int allowed_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return std::max(1, omp_get_num_procs());
+  return std::max(1, CPU_COUNT(&set));
+}
+int online_cpus() { return std::max(1, int(sysconf(_SC_NPROCESSORS_ONLN))); }
+
+// The threads of each rank without --threads. One process: OpenMP's default (OMP_NUM_THREADS,
+// else every hardware thread it may run on). Under mpirun the ranks of a node share its
+// cores (each taking them all, they fought for them): without OMP_NUM_THREADS each takes its
+// share, the hardware threads its affinity mask allows divided by the ranks on the node when
+// the mask is the whole node (mpirun --bind-to none), the mask's own count when the launcher
+// bound the rank to some cores; at least 1. 0: OpenMP's default stands.
+int default_rank_threads(int ranks_on_node) {
+  if (ranks_on_node <= 1) return 0;
+  if (const char* v = std::getenv("OMP_NUM_THREADS"); v && *v) return 0;
+  const int allowed = allowed_cpus();
+  return allowed >= online_cpus() ? std::max(1, allowed / ranks_on_node) : allowed;
+}
+
+// Several ranks: the warning, by the root, that a node's ranks run more threads than it has
+// hardware threads (each thread then waits for a core: the run slows down many times).
+// Not for one thread per rank: more ranks than cores is mpirun's own choice (--oversubscribe).
+// Collective.
+void warn_oversubscribed(const Communicator& comm, int ranks_on_node) {
+  const int threads = omp_get_max_threads(), cpus = online_cpus();
+  std::string mine;
+  if (threads > 1 && ranks_on_node * threads > cpus)
+    mine = fmt::format("{} ranks on a node x {} thread{} each = {} threads, but the node has {} hardware "
+                       "threads: the ranks wait for each other's cores; give --threads {} (or fewer ranks "
+                       "per node)",
+                       ranks_on_node, threads, threads == 1 ? "" : "s", ranks_on_node * threads, cpus,
+                       std::max(1, cpus / ranks_on_node));
+  for (const std::string& w : comm.gather(mine))
+    if (!w.empty()) {
+      std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
+      break;  // (one node's numbers say it)
+    }
+}
+
 }  // namespace
 
 int run_case(const RunOptions& opt) {
@@ -1971,11 +2016,16 @@ int run_case(const RunOptions& opt) {
   g_starting.store(true);
   install_stop_signals();
   const StartSignals start_signals;
-  if (opt.threads > 0) omp_set_num_threads(opt.threads);
   // Several ranks (mpirun): every rank reads the case (and the checkpoint), builds and runs;
   // the root alone writes. Bad input is found by every rank alike (exit 2 on each, the
   // root's message printed); an error one rank meets alone during the run ends them all.
   const Communicator comm = Communicator::world();
+  const int ranks_on_node = comm.ranks_on_node();
+  if (opt.threads > 0)
+    omp_set_num_threads(opt.threads);
+  else if (const int share = default_rank_threads(ranks_on_node); share > 0)
+    omp_set_num_threads(share);
+  if (comm.parallel()) warn_oversubscribed(comm, ranks_on_node);
   g_root.store(comm.root());
   auto error = [&comm](const char* what) {
     if (comm.root()) std::fprintf(stderr, "pfsph: error: %s\n", what);
