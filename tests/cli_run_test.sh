@@ -255,6 +255,14 @@ rc=$?
 set -e
 [[ $rc -eq 2 ]] && grep -q "run on at most [0-9]* ranks" check-ranks.err ||
   { cat check-ranks.err >&2; fail "pfsph check --ranks 100: exit $rc, expected 2 with 'run on at most N ranks'"; }
+# One rank is "1 rank", and the axis that would take more is named (the column: 0.02 m
+# across x and y, 0.27 m along z).
+set +e
+"$PFSPH" check "$SRC/tests/data/e2e-column.toml" --ranks 2 --set 'run.decomposition_axis="x"' > /dev/null 2> check-axis.err
+rc=$?
+set -e
+[[ $rc -eq 2 ]] && grep -qF "run on at most 1 rank along x; another axis allows more (run.decomposition_axis: z allows 15 ranks)" check-axis.err ||
+  { cat check-axis.err >&2; fail "pfsph check --ranks 2 along x of the column: exit $rc, expected 2 naming z"; }
 
 # ---------------------------------------------------------------- pfsph run
 step "pfsph run ($STEPS steps)"

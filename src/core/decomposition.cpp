@@ -70,6 +70,21 @@ SlabDecomposition SlabDecomposition::balanced(const Particles& p, const Domain& 
   return balanced(work, d, ranks, rank, min_width, axis);
 }
 
+namespace {
+// The axes that would allow more ranks than `most` (the cut axis's), as the refusal's advice:
+// ", or set run.decomposition_axis = "z" (z allows 2 ranks)"; "" when none does.
+std::string other_axes_allowance(const Domain& d, int axis, int most, double min_width) {
+  std::string which;
+  for (int a = 0; a < 3; ++a) {
+    if (a == axis) continue;
+    const int n = int(d.length(a) / min_width);
+    if (n > most) which += fmt::format("{}{} allows {} ranks", which.empty() ? "" : ", ", "xyz"[a], n);
+  }
+  return which.empty() ? "" : fmt::format(" along {}; another axis allows more (run.decomposition_axis: {})",
+                                          "xyz"[axis], which);
+}
+}  // namespace
+
 SlabDecomposition SlabDecomposition::balanced(const WorkProfile& work, const Domain& d, int ranks,
                                               int rank, double min_width, int axis) {
   SlabDecomposition s;
@@ -84,12 +99,15 @@ SlabDecomposition SlabDecomposition::balanced(const WorkProfile& work, const Dom
   for (int r = 0; r <= ranks; ++r) s.bounds[std::size_t(r)] = lo + (hi - lo) * double(r) / double(ranks);
   s.bounds.back() = hi;
   if (ranks == 1) return s;
-  if (double(ranks) * min_width > hi - lo)
+  if (double(ranks) * min_width > hi - lo) {
+    const int most = std::max(1, int((hi - lo) / min_width));
     throw std::runtime_error(fmt::format(
         "{} ranks: the domain is {:.6g} m long along {} (the axis cut into slabs; run.decomposition_axis "
         "picks another), and each rank's slab must be at least the search radius h (1 + skin) = "
-        "{:.6g} m wide: run on at most {} ranks",
-        ranks, hi - lo, "xyz"[axis], min_width, int((hi - lo) / min_width)));
+        "{:.6g} m wide: run on at most {} rank{}{}",
+        ranks, hi - lo, "xyz"[axis], min_width, most, most == 1 ? "" : "s",
+        other_axes_allowance(d, axis, most, min_width)));
+  }
   // Each cut at the lowest coordinate of the bin whose work reaches the equal share (the
   // particle there and those above it go to the upper slab): with bins finer than the
   // lattice layers, the cuts of the sorted particles themselves.
