@@ -6,7 +6,9 @@
 #      next step rebuild the neighbour structure: the series differed from step 26 on);
 #  (b) a run stopped at step 150 and restarted on 2 ranks to 400 is byte-identical to the
 #      uninterrupted run without checkpoints (series.csv, every snapshot by its time);
-#  (c) so is one stopped by SIGTERM at whatever step the signal meets (a scheduler's stop).
+#  (c) so is one stopped by SIGTERM at whatever step the signal meets (a scheduler's stop);
+#  (d) a restart on another number of ranks says that it agrees only to round-off (float
+#      precision with the Richards stage), not bit for bit; one on as many says nothing.
 #
 # Usage (ctest does this): bash tests/cli_mpi_checkpoint_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -55,14 +57,21 @@ step "(c) stopped by SIGTERM and restarted on 2 ranks: the same run"
 "${MPIRUN[@]}" "$PFSPH" run "$PERIODIC" --out intr "${COMMON[@]}" --set time.max_steps=400 \
   --set output.checkpoint_every=0 > intr.out 2> intr.err &
 pid=$!
-for _ in $(seq 1 300); do  # until some steps have run
-  [[ -f intr/series.csv ]] && (( $(wc -l < intr/series.csv) > 20 )) && break
-  sleep 0.1
+for _ in $(seq 1 600); do  # until some steps have run
+  [[ -f intr/series.csv ]] && (( $(wc -l < intr/series.csv) > 5 )) && break
+  sleep 0.05
 done
-kill -TERM $pid
+# (to the ranks themselves, at once: mpirun passes a signal on late, after the 400 steps)
+kill -TERM $(pgrep -P $pid) || true
 wait $pid || true
 python3 -c "import json, sys; j = json.load(open('intr/run.json')); sys.exit(0 if j['status'] == 'interrupted' and j['step'] < 400 else j['status'])" ||
   { cat intr.err >&2; fail "(c) the interrupted run"; }
 expect_rc 0 intr-restart "${MPIRUN[@]}" "$PFSPH" run --restart intr --threads 1 --quiet --set time.max_steps=400
 cmp none/series.csv intr/series.csv || fail "(c) the run stopped by SIGTERM and restarted differs"
+
+step "(d) a restart on another number of ranks says what holds"
+expect_rc 0 on3 "${MPIRUN[@]:0:7}" -np 3 "$PFSPH" run --restart none --threads 1 --set time.max_steps=410
+err_has on3 "pfsph: note: the checkpoint was written on 2 ranks and this restart runs on 3 ranks: the run goes on correctly, but agrees with an uninterrupted run to round-off (with the Richards stage to float precision)"
+expect_rc 0 on2 "${MPIRUN[@]}" "$PFSPH" run --restart every25 --threads 1 --set time.max_steps=410
+err_lacks on2 "note:"
 echo "PASS"

@@ -1829,6 +1829,21 @@ std::pair<double, std::uint64_t> earlier_legs_of(const std::string& out) {
   }
 }
 
+// A restart on another number of ranks than wrote its checkpoint: what then holds ("" on as
+// many). Its first step cuts the slabs anew and rebuilds, and sums then come in another
+// order: the run goes on correctly, but matches neither rank count's uninterrupted run bit
+// for bit.
+std::string other_ranks_note(const std::string& engine_state, int ranks) {
+  const int written = Simulation::ranks_of_engine_state(engine_state);
+  if (written == 0 || written == ranks) return "";
+  auto count = [](int n) { return n == 1 ? std::string("one process") : fmt::format("{} ranks", n); };
+  return fmt::format("the checkpoint was written on {} and this restart runs on {}: the run goes on "
+                     "correctly, but agrees with an uninterrupted run to round-off (with the Richards stage "
+                     "to float precision) and drifts apart where the flow amplifies differences, not bit "
+                     "for bit as a restart on {} does",
+                     count(written), count(ranks), count(written));
+}
+
 // Prepares a restart (pfsph run --restart DIR): the directory locked, the case loaded, the
 // checkpoint chosen and checked against the case, the simulation read from it; says so.
 void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& r) {
@@ -1870,6 +1885,8 @@ void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& 
   if (!opt.quiet && comm.root()) {
     std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
                  (unsigned long long)m.step);
+    if (const std::string note = other_ranks_note(m.engine_state, comm.size()); !note.empty())
+      std::fprintf(stderr, "pfsph: note: %s\n", note.c_str());
     // (what earlier legs set stays in force, a failed leg's too: said, each key's last value)
     if (const std::string in_force = overrides_in_force(earlier_overrides, opt.overrides); !in_force.empty())
       std::fprintf(stderr, "pfsph: in force from earlier --set values (%s/overrides.txt): %s\n", out.c_str(),

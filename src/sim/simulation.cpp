@@ -653,6 +653,19 @@ std::vector<std::uint64_t> Simulation::choose_share(
   return mine;
 }
 
+int Simulation::ranks_of_engine_state(const std::string& engine_state) {
+  if (engine_state.size() < 4) return 0;
+  Bytes b{engine_state};
+  const auto layout = b.get<std::uint32_t>();
+  if (layout != 6 && layout != 8 && layout != 10) return 1;  // (written by one process)
+  if (layout != 6) {  // (the skin first)
+    b.get<double>();
+    b.get<double>();
+    b.get<std::uint64_t>();
+  }
+  return SlabDecomposition::from_state(b.get_str(), 0).ranks;
+}
+
 // Restart from restored particles (all of the checkpoint's): keeps this rank's share.
 void Simulation::decompose(const std::string& engine_state) {
   if (!comm_.parallel()) {  // (one slab: the whole domain)

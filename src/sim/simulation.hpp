@@ -89,6 +89,9 @@ class Simulation {
   static WorkProfile start_profile(const CaseConfig& cfg);
   // The axis the slabs of several ranks cut (run.decomposition_axis, else the longest).
   static int decomposition_axis(const CaseConfig& cfg);
+  // The number of ranks that wrote a checkpoint, from its engine state (1: one process; 0:
+  // not known, a checkpoint without an engine state).
+  static int ranks_of_engine_state(const std::string& engine_state);
   // What each particle of the case weighs in the slabs' balance (core/decomposition.hpp).
   static WorkWeights work_weights(const CaseConfig& cfg);
   // Particles on all ranks (locals).
