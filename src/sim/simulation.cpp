@@ -1327,7 +1327,7 @@ double Simulation::next_schedule_point(double t) const {
 // explicit update with the time step of the state the rates came from.
 void Simulation::step_richards_only() {
   const auto start = std::chrono::steady_clock::now();
-  if (rebuild_pending_) rebuild_neighbours();  // (several ranks, after a checkpoint)
+  if (rebuild_pending_) rebuild_neighbours();  // (a restart that rebuilds: another rank count, an older checkpoint)
   apply_time_dependent(time_);  // (K_s(t): the exchange is that of the step's start)
   if (xf_.size() != p_.size()) refresh_pair_positions();  // (after a restart)
   compute_richards_rates();
