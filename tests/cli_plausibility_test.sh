@@ -220,4 +220,10 @@ has buffer-fast.err "warning: .*key 'inflow.top.schedule': a speed of 41.6667 m/
 expect_rc 0 buffer-slow "$PFSPH" check "$INFLOW" --threads 1 --set time.max_steps=2 --set inflow.top.mode=buffer
 ! grep -q "buffer's layers move" buffer-slow.err || fail "(15) a slow buffer warned of: $(cat buffer-slow.err)"
 
+step "(16) check --ranks N: slabs that share the work unevenly are warned of"
+expect_rc 0 ranks-uneven "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=2 --ranks 5
+has ranks-uneven.err "warning: .*on 5 ranks the slabs along x share the work unevenly as built \(.* of the whole; 2 of the ranks get no fluid\): the busiest rank has [0-9.]+ times the mean"
+expect_rc 0 ranks-even "$PFSPH" check "$CASE" --threads 1 --set time.max_steps=2 --ranks 2
+! grep -q "unevenly" ranks-even.err || fail "(16) 2 even slabs warned of: $(cat ranks-even.err)"
+
 echo "PASS: cli_plausibility"

@@ -180,6 +180,25 @@ std::string decomposition_report(const Simulation& sim, int ranks, nlohmann::jso
     works += fmt::format("{}{:.3f}", r ? " / " : "", total_work > 0 ? share[k] / total_work : 0.0);
     largest = std::max(largest, fluid[k] + solid[k] + halo[k]);
   }
+  // Uneven slabs (each at least the search radius wide, so a short axis or water in few
+  // layers cannot be split evenly): the busiest rank sets the pace of all.
+  {
+    std::size_t no_fluid = 0, n_fluid = 0;
+    double most = 0;
+    for (int r = 0; r < ranks; ++r) {
+      n_fluid += fluid[std::size_t(r)];
+      most = std::max(most, total_work > 0 ? share[std::size_t(r)] / total_work : 0.0);
+    }
+    for (int r = 0; r < ranks && n_fluid > 0; ++r) no_fluid += fluid[std::size_t(r)] == 0;
+    const double ratio = most * ranks;  // (the busiest share over the mean)
+    if (ratio > 1.25 || no_fluid > 0)
+      warn(fmt::format("{}: on {} ranks the slabs along {} share the work unevenly as built ({} of the whole{}): "
+                       "the busiest rank has {:.2f} times the mean, and the run goes at its pace (the slabs are "
+                       "cut again as the water moves, but each stays at least the search radius {:.3g} m wide); "
+                       "fewer ranks or another run.decomposition_axis may use them better",
+                       cfg.file, ranks, "xyz"[s.axis], works,
+                       no_fluid ? fmt::format("; {} of the ranks get no fluid", no_fluid) : std::string(), ratio, cut));
+  }
   out += fmt::format("ranks: {} slabs along {}, cut at {} m\n", ranks, "xyz"[s.axis], cuts);
   out += fmt::format("per rank (fluid + solid, and the ghosts from its neighbours): {}\n", shares);
   std::string porous;  // (the porous weight, when the case has a porous material)
