@@ -10,7 +10,8 @@
 #  (b) a restart mid-way writes the uninterrupted run's series.csv byte for byte;
 #  (c) on 2 ranks (slabs along z) the same flux as one process, to 1e-5;
 #  (d) free_drainage with fixed_head, with a psi schedule, or on an impermeable material:
-#      exit 2 naming the key.
+#      exit 2 naming the key;
+#  (e) a drain thinner than h and one with a gap to the matrix: check and run warn.
 #
 # Usage (ctest does this): bash tests/cli_free_drainage_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -80,4 +81,14 @@ expect_error sched "body.drain" "psi" "free-drainage" -- \
   "$PFSPH" check "$DRAIN" --set 'body.drain.psi={ schedule = [[0, -3.0], [10, -1.0]] }'
 expect_error imperm "free_drainage" "impermeable" -- \
   "$PFSPH" check "$SRC/tests/data/e2e-tiny.toml" --set body.walls.free_drainage=true
+step "(e) a drain thinner than h, and one with a gap to the matrix, are warned of; the shipped one not"
+expect_rc 0 shipped "$PFSPH" check "$DRAIN" --threads 1
+! grep -q "free_drainage)" shipped.err || fail "(e) the 4-layer drain warned of: $(cat shipped.err)"
+expect_rc 0 thin "$PFSPH" check "$DRAIN" --threads 1 --set 'body.drain.lo=[0,0,-0.005]' --set 'domain.lo=[0,0,-0.005]'
+err_has thin "body 'drain' (line 33, free_drainage): every one of its 16 particles has free matrix within h = 0.0171 m, so it is thinner than h"
+expect_rc 0 gap "$PFSPH" check "$DRAIN" --threads 1 --set 'body.column.lo=[0,0,0.02]'
+err_has gap "body 'drain' (line 33, free_drainage): none of its 64 particles has a free porous particle within h = 0.0171 m: it drains nothing"
+expect_rc 0 gap-run "$PFSPH" run "$DRAIN" --out gap-run --threads 1 --quiet --set 'body.column.lo=[0,0,0.02]' --set time.max_steps=2
+/usr/bin/python3 -c "import json,sys; w=json.load(open('gap-run/run.json'))['warnings']; sys.exit(0 if any('drains nothing' in x for x in w) else 1)" ||
+  fail "(e) run.json lacks the gap warning"
 echo "PASS"

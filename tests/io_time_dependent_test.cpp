@@ -292,9 +292,11 @@ TEST(TimeDependent, HeldHeadSchedule) {
   CaseConfig later = c;
   evaluate_schedules(later, 1.5);
   EXPECT_DOUBLE_EQ(later.bodies[0].water.psi, -0.3);
-  // Without a schedule no group: the held particles keep their initial heads.
+  // Without a schedule still a group (each held body is one: its share of water_boundary_in),
+  // with no schedule: the held particles keep their initial heads.
   const CaseConfig plain = load_case(write_case("held-plain", replaced(held, "psi = { schedule = [[1.0, -0.5], [2.0, -0.1]] }", "psi = -0.5")));
-  EXPECT_EQ(plain.bodies[0].water.held_group, -1);
+  EXPECT_EQ(plain.bodies[0].water.held_group, 0);
+  EXPECT_TRUE(plain.bodies[0].water.psi_schedule.empty());
   const std::string free = replaced(text, "hi = [1.0e-3, 2.0e-4, 1.0e-3]",
                                     "hi = [1.0e-3, 2.0e-4, 1.0e-3]\npsi = { schedule = [[0.0, -0.5], [1.0, -0.1]] }");
   const std::string msg = error_of(write_case("free-head", free));

@@ -227,16 +227,17 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   }
   if (!boundary_in.empty()) {
     const auto most = std::max_element(boundary_in.begin(), boundary_in.end());
+    double scale = 0;  // (a peak above the end by round-off only, 1e-21 m^3 at t = 0, is none)
+    for (double v : boundary_in) scale = std::max(scale, std::abs(v));
     const std::string peak =
-        *most > boundary_in.back()
+        *most > boundary_in.back() + 1e-9 * scale
             ? fmt::format(", after a peak of {:.6g} m^3 at t = {:.6g} s", *most,
                           out.samples[std::size_t(most - boundary_in.begin())].time)
             : "";
-    say("held-head (fixed_head) boundary: water in %.6g m^3 up to t = %.6g s%s (series.csv water_boundary_in; "
-                "negative: it drained the matrix)\n",
-                boundary_in.back(), last.time, peak.c_str());
-    if (boundary_by_body.size() > 1)
-      for (const auto& [body, v] : boundary_by_body)
+    say("held-head (fixed_head) or free-drainage boundary: water in %.6g m^3 up to t = %.6g s%s (series.csv "
+        "water_boundary_in; negative: it drained the matrix)\n",
+        boundary_in.back(), last.time, peak.c_str());
+    for (const auto& [body, v] : boundary_by_body)
         say("  body '%s': %.6g m^3 (series.csv water_boundary_in.%s)\n", body.c_str(), v, body.c_str());
   }
   const double eta_t = std::isfinite(c.at) ? eta_at(out, at) : NAN;

@@ -280,6 +280,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     const auto t0 = Clock::now();
     Simulation sim(cfg);
     if (const std::string w = sim.held_heads_warning(); !w.empty()) warn(w);
+    for (const std::string& w : sim.drainage_warnings()) warn(w);
     const double build_s = seconds_since(t0);
     // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
     const std::size_t n = sim.particles().n_local;

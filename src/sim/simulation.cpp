@@ -1594,6 +1594,62 @@ bool Simulation::held_heads_touch_matrix() const {
   return comm_.max(std::uint64_t(touches.load())) != 0;
 }
 
+std::vector<std::string> Simulation::drainage_warnings() const {
+  std::vector<const BodySpec*> drains;  // (by held group)
+  for (const BodySpec& b : cfg_.bodies)
+    if (b.water.free_drainage && b.water.held_group >= 0) {
+      if (drains.size() <= std::size_t(b.water.held_group)) drains.resize(std::size_t(b.water.held_group) + 1, nullptr);
+      drains[std::size_t(b.water.held_group)] = &b;
+    }
+  if (drains.empty()) return {};
+  const std::size_t n_solid = grid_.solid_end(), groups = drains.size();
+  auto group_of = [&](std::size_t i) -> long {
+    const std::size_t g = p_.head_fixed[i];
+    return g >= 2 && g - 2 < groups && drains[g - 2] ? long(g - 2) : -1;
+  };
+  auto free_matrix = [&](std::size_t j) {
+    return p_.kind[j] == Kind::solid && cfg_.materials[p_.material[j]].porous && p_.head_fixed[j] == 0;
+  };
+  std::vector<std::uint8_t> touches(n_solid, 0);
+  const double h2 = cfg_.h * cfg_.h;
+  for_each_particle(p_, grid_, 0, n_solid, cfg_.h, Partners::solid_only,
+                    [&](std::size_t i) { return group_of(i) >= 0; },
+                    [&](std::size_t i, const CandidateRanges& cr) {
+                      for (int r = 0; r < cr.n; ++r)
+                        for (std::uint32_t j = cr.begin[r]; j < cr.end[r]; ++j) {
+                          const double dx = p_.x[j] - p_.x[i], dy = p_.y[j] - p_.y[i], dz = p_.z[j] - p_.z[i];
+                          if (dx * dx + dy * dy + dz * dz < h2 && free_matrix(j)) {
+                            touches[i] = 1;
+                            return;
+                          }
+                        }
+                    });
+  std::vector<double> count(2 * groups, 0.0);  // per group: particles, those with free matrix within h
+  for (std::size_t i = 0; i < n_solid && i < p_.n_local; ++i)
+    if (const long g = group_of(i); g >= 0) {
+      count[2 * std::size_t(g)] += 1;
+      count[2 * std::size_t(g) + 1] += touches[i];
+    }
+  if (comm_.parallel()) count = comm_.sum(count);
+  std::vector<std::string> out;
+  for (std::size_t g = 0; g < groups; ++g) {
+    if (!drains[g] || count[2 * g] == 0) continue;
+    const BodySpec& b = *drains[g];
+    const double n = count[2 * g], near = count[2 * g + 1];
+    if (near == 0)
+      out.push_back(fmt::format("{}: body '{}' (line {}, free_drainage): none of its {:.0f} particles has a free porous "
+                                "particle within h = {:g} m: it drains nothing (a gap between it and the matrix?)",
+                                cfg_.file, b.name, b.source_line, n, cfg_.h));
+    else if (near == n)
+      out.push_back(fmt::format("{}: body '{}' (line {}, free_drainage): every one of its {:.0f} particles has free "
+                                "matrix within h = {:g} m, so it is thinner than h: its heads then follow from too "
+                                "few layers and the flux into it is off the unit gradient's (docs/case-format.md, "
+                                "free_drainage); make it at least h thick",
+                                cfg_.file, b.name, b.source_line, n, cfg_.h));
+  }
+  return out;
+}
+
 std::string Simulation::held_heads_warning() const {
   if (cfg_.navier_stokes || held_heads_touch_matrix()) return "";
   // (the bodies by their key: "fixed_head: 'a' (line 3), free_drainage: 'b' (line 9)")

@@ -153,6 +153,11 @@ class Simulation {
   // do, or with the Navier-Stokes part: fluid that reaches a held body exchanges with it).
   // Collective.
   std::string held_heads_warning() const;
+  // Free-drainage bodies that cannot work as documented, from the built particles: none of
+  // a body's particles has free matrix within h (it drains nothing), or every one has (it
+  // is thinner than h, and its heads follow from too few layers). One text per such body.
+  // Collective.
+  std::vector<std::string> drainage_warnings() const;
   std::uint64_t next_id() const { return next_id_; }  // id of the next inserted particle
   double particle_mass() const { return mass_; }
   // Richards part (spec §4): the water balance now, the accumulators a restart needs
