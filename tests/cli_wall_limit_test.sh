@@ -15,7 +15,7 @@ COMMON=(--threads 1 --quiet --set output.snapshot_every=1e-3 --set output.series
 # 1.5 s under load, which the limit refuses as "before the first step", exit 2)
 expect_rc 4 a "$PFSPH" run "$CASE" --out a "${COMMON[@]}" --set time.max_steps=1000000 --max-wall-time 4s
 grep -q "the wall-time limit of 4 s (--max-wall-time)" a.err || fail "(a) message: $(cat a.err)"
-[[ -f a/checkpoint.bin && -f a/interrupted_state.vtu ]] || fail "(a) no checkpoint or interrupted_state.vtu"
+[[ -f a/checkpoint.bin ]] || fail "(a) no checkpoint"
 K=$(python3 - <<'PY'
 import json, sys
 j = json.load(open("a/run.json"))
@@ -26,6 +26,18 @@ print(j["step"])
 PY
 ) || fail "(a) run.json"
 [[ $K -gt 0 ]] || fail "(a) stopped before the first step"
+# The state at the stop: interrupted_state.vtu, unless a snapshot of the series was written at
+# that very step (then the snapshot is it: the stop fell on a snapshot step, about 1 in 100)
+if [[ ! -f a/interrupted_state.vtu ]]; then
+  /usr/bin/python3 - a "$K" "$PFSPH_TEST_DATA" <<'PY' || fail "(a) no interrupted_state.vtu, and no snapshot of step $K"
+import glob, sys
+sys.path.insert(0, sys.argv[3])
+from vtu_reader import read_vtu
+last = sorted(glob.glob(sys.argv[1] + "/snapshots/snap_*.vtu"))[-1]
+_, _, step, _ = read_vtu(last, sys.exit)
+sys.exit(0 if step == int(sys.argv[2]) else f"last snapshot {last} is of step {step}")
+PY
+fi
 
 # (b) continued without the limit to step K + 40: the last row is that of a run never stopped
 M=$((K + 40))
