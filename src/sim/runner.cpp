@@ -798,10 +798,11 @@ class Run {
   // which may be another number of them).
   std::string restart_command() const {
     const int n = sim_->comm().size();
-    // (with this run's threads per rank, which a restart would otherwise choose anew)
+    // (with this run's threads, per rank, which a restart would otherwise choose anew: the
+    // continuation is bit for bit the uninterrupted run's at the same thread count only)
     return n > 1 ? fmt::format("mpirun -np {} pfsph run --restart {} --threads {} (or on another number of ranks)",
                                n, out_, omp_get_max_threads())
-                 : fmt::format("pfsph run --restart {}", out_);
+                 : fmt::format("pfsph run --restart {} --threads {}", out_, omp_get_max_threads());
   }
 
   // A run that stopped unstable (3), in a failed step (2) or at an output that failed (5):
