@@ -295,7 +295,7 @@ void Simulation::restore_parallel_structure(const std::string& bytes) {
   std::vector<double> shifts[3];
   for (auto& v : shifts) v = b.get_vec<double>();
   const std::string links = b.get_str();
-  check_restored_structure(sources, shifts);
+  check_restored_structure(sources, shifts, /*images_only=*/false);
   halo_.restore_remote(p_, sources, shifts, links, &comm_);
   solid_active_ = b.get_vec<std::uint8_t>();
   if (solid_active_.size() != p_.size())
@@ -321,7 +321,7 @@ void Simulation::restore_parallel_structure(const std::string& bytes) {
 // by another build, or edited with its checksum made again, must not send the pair loops
 // out of the arrays.
 void Simulation::check_restored_structure(const std::vector<std::uint32_t>& sources,
-                                          const std::vector<double> (&shifts)[3]) const {
+                                          const std::vector<double> (&shifts)[3], bool images_only) const {
   if (grid_.fluid_start.size() != grid_.n_cells() + 1 || grid_.fluid_start.back() != p_.n_local)
     throw std::runtime_error("checkpoint engine state does not match the case's grid (was the "
                              "domain, h or skin changed?)");
@@ -337,8 +337,10 @@ void Simulation::check_restored_structure(const std::vector<std::uint32_t>& sour
   };
   ok = ok && within(grid_.fluid_start, 0, n) && within(grid_.solid_start, 0, n) &&
        within(grid_.ghost_fluid_start, n, n + ng) && within(grid_.ghost_solid_start, n, n + ng);
-  // (a remote ghost names itself; an image a local or a ghost before the images' own)
-  for (std::size_t k = 0; ok && k < ng; ++k) ok = sources[k] < n + ng;
+  // (images only, one process: every source a local; on several ranks a remote ghost names
+  // itself, an image a local or a ghost)
+  const std::size_t source_end = images_only ? n : n + ng;
+  for (std::size_t k = 0; ok && k < ng; ++k) ok = sources[k] < source_end;
   if (!ok)
     throw std::runtime_error("checkpoint engine state is inconsistent (cell starts or ghost sources "
                              "outside the particles): a damaged checkpoint, or one of another build");
@@ -496,30 +498,7 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   const auto sources = b.get_vec<std::uint32_t>();
   std::vector<double> shifts[3];
   for (auto& s : shifts) s = b.get_vec<double>();
-  if (grid_.fluid_start.size() != grid_.n_cells() + 1 || grid_.fluid_start.back() != p_.n_local)
-    throw std::runtime_error("checkpoint engine state does not match the case's grid (was the "
-                             "domain, h or skin changed?)");
-  {
-    // Every index the structure holds within the particles it indexes: a file written by
-    // another build, or edited with its checksum made again, must not send the pair loops
-    // out of the arrays.
-    const std::size_t n = p_.n_local, ng = sources.size(), nc1 = grid_.n_cells() + 1;
-    bool ok = grid_.solid_start.size() == nc1 && shifts[0].size() == ng && shifts[1].size() == ng &&
-              shifts[2].size() == ng &&
-              (ng == 0 ? grid_.ghost_fluid_start.empty() && grid_.ghost_solid_start.empty()
-                       : grid_.ghost_fluid_start.size() == nc1 && grid_.ghost_solid_start.size() == nc1);
-    auto within = [&](const std::vector<std::uint32_t>& v, std::size_t lo, std::size_t hi) {
-      for (std::size_t c = 0; c < v.size(); ++c)
-        if (v[c] < lo || v[c] > hi || (c && v[c] < v[c - 1])) return false;
-      return true;
-    };
-    ok = ok && within(grid_.fluid_start, 0, n) && within(grid_.solid_start, 0, n) &&
-         within(grid_.ghost_fluid_start, n, n + ng) && within(grid_.ghost_solid_start, n, n + ng);
-    for (std::size_t k = 0; ok && k < ng; ++k) ok = sources[k] < n;
-    if (!ok)
-      throw std::runtime_error("checkpoint engine state is inconsistent (cell starts or ghost sources "
-                               "outside the particles): a damaged checkpoint, or one of another build");
-  }
+  check_restored_structure(sources, shifts, /*images_only=*/true);
   halo_.restore(p_, sources, shifts);
   solid_active_ = b.get_vec<std::uint8_t>();
   if (solid_active_.size() != p_.size())  // (a flag per particle, locals and ghosts)

@@ -216,8 +216,10 @@ class Simulation {
   void restore_engine_state(const std::string& bytes);
   std::string parallel_structure() const;
   void restore_parallel_structure(const std::string& bytes);
+  // Every index a restored neighbour structure holds within the particles (throws naming
+  // a damaged checkpoint); images_only: one process's, whose ghosts' sources are locals.
   void check_restored_structure(const std::vector<std::uint32_t>& sources,
-                                const std::vector<double> (&shifts)[3]) const;
+                                const std::vector<double> (&shifts)[3], bool images_only) const;
   void mark_solids_near_fluid(bool activate);
   void build_fluid_ranges(bool keep_positions);
   void build_active_solid_ranges();
