@@ -152,6 +152,37 @@ Bonds
   EXPECT_EQ(d.names[d.type[1]], "fluid");
 }
 
+TEST(LammpsData, MesoIsTheSphColumnsUnderTheirOlderName) {
+  // The thesis's LAMMPS named the SPH atom style meso: 'id type rho e cv x y z', as sph. Its
+  // rho, e and cv (here 998, 3.5, 2) are not positions; with image flags x unwraps by 1e-3.
+  const std::string text = R"(LAMMPS data file via write_data, version 5 Jun 2019, timestep = 0
+
+2 atoms
+2 atom types
+0 1e-3 xlo xhi
+0 1e-3 ylo yhi
+0 1e-3 zlo zhi
+
+Atoms # meso
+
+1 2 998 3.5 2 1e-4 2e-4 3e-4 1 0 0
+2 1 998 3.5 2 5e-4 6e-4 7e-4 0 0 0
+)";
+  for (const char* style : {"meso", "sph"}) {
+    const ParticleFileData d =
+        read_particle_file(write_file(std::string(style) + ".data", case_test::replaced(text, "# meso", std::string("# ") + style)));
+    ASSERT_EQ(d.size(), 2u) << style;
+    EXPECT_DOUBLE_EQ(d.x[0], 1e-4 + 1e-3) << style;
+    EXPECT_DOUBLE_EQ(d.y[0], 2e-4) << style;
+    EXPECT_DOUBLE_EQ(d.z[1], 7e-4) << style;
+    EXPECT_EQ(d.labels[d.type[0]], "2") << style;
+  }
+  // Five columns are no meso line.
+  EXPECT_HAS(error_reading(write_file("meso_short.data", case_test::replaced(text, "1 2 998 3.5 2 1e-4 2e-4 3e-4 1 0 0",
+                                                                             "1 2 1e-4 2e-4 3e-4"))),
+             "meso_short.data:11: Atoms (meso): expected 8 columns, or 11 with image flags, got 5");
+}
+
 TEST(LammpsData, MalformedFilesNameTheLine) {
   auto with = [](const std::string& from, const std::string& to) {
     return case_test::replaced(kLammps, from, to);

@@ -384,6 +384,35 @@ class Builder {
     return added;
   }
 
+  // A file body's `kind` gives every particle one role, whatever its type: a LAMMPS file of
+  // walls and water (types 1 and 2) read with kind = "fluid" would let its walls flow away
+  // without a word. Said when the file's particles are of more than one type, with how
+  // many of each and the table that maps them (which, mapping them alike, is not warned of).
+  void warn_kind_over_types(const BodySpec& b, const ParticleFileData& d) const {
+    std::vector<std::size_t> count(d.labels.size(), 0);
+    for (const std::uint32_t t : d.type) ++count[t];
+    std::string counts, table;
+    std::size_t used = 0;
+    for (std::size_t t = 0; t < count.size(); ++t) {
+      if (count[t] == 0) continue;
+      ++used;
+      const std::string& name = !d.names[t].empty() && d.names[t] != d.labels[t] ? d.names[t]
+                                : t < d.mass_names.size() ? d.mass_names[t] : std::string();
+      counts += fmt::format("{}type {}{}: {}", counts.empty() ? "" : ", ", shown_text(d.labels[t]),
+                            name.empty() || name == d.labels[t] ? std::string() : " (" + shown_text(name) + ")",
+                            count[t]);
+      table += fmt::format("{}{} = \"{}\"", table.empty() ? "" : ", ", shown_text(toml_key(d.labels[t])),
+                           b.kind == "solid" ? b.material : std::string("fluid"));
+    }
+    if (used < 2) return;
+    pfsph::warn(fmt::format(
+        "{}: body '{}' ({}:{}) gives kind = \"{}\", so all {} particles of the file become {}, whatever their type "
+        "({}); to give each type its own role, replace kind by a types table of each type's role, \"fluid\" or a "
+        "[[material]] name (types = {{ {} }} keeps this import without the warning)",
+        d.path, b.name, cfg_.file, b.source_line, b.kind, d.size(),
+        b.kind == "solid" ? "'" + b.material + "' solid" : std::string("fluid"), counts, table));
+  }
+
   std::size_t add_file(std::uint32_t bi, const ParticleFileData& d) {
     const BodySpec& b = cfg_.bodies[bi];
     const ParticleFileSpec& fs = b.file;
@@ -474,6 +503,7 @@ class Builder {
                                     "expected a type number, label or Masses name of the file",
                                     cfg_.file, b.source_line, b.name, fs.types[k].first, d.path, known));
       }
+    if (fs.kind_given && d.has_types() && warn) warn_kind_over_types(b, d);
     std::size_t added = 0, off_site = 0, porous_made = 0;
     for (std::size_t n = 0; n < d.size(); ++n) {
       const std::string where = fmt::format("{}:{}", d.path, d.line[n]);

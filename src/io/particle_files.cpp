@@ -141,9 +141,12 @@ struct AtomStyle {
   const char* name;
   int type_col, x_col, ncols;  // 0-based columns; ncols without image flags
 };
+// (meso: the SPH package's style before LAMMPS renamed it sph (PR #1788), with the same
+// columns 'id type rho e cv x y z'; the thesis's LAMMPS (fix_meso, fix_meso_stationary) and
+// its write_data name it so)
 constexpr AtomStyle kStyles[] = {
     {"atomic", 1, 2, 5},    {"charge", 1, 3, 6},    {"bond", 2, 3, 6},  {"angle", 2, 3, 6},
-    {"molecular", 2, 3, 6}, {"full", 2, 4, 7},      {"sph", 1, 5, 8},
+    {"molecular", 2, 3, 6}, {"full", 2, 4, 7},      {"sph", 1, 5, 8},   {"meso", 1, 5, 8},
 };
 
 string style_list() {

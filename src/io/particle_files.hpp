@@ -3,8 +3,8 @@
 // case's generated particles (`pfsph export`). Three formats (docs/case-format.md, "Particle
 // files"):
 //   lammps  a LAMMPS data file (`read_data`): header counts and box, Masses, Atoms (styles
-//           atomic, charge, bond, angle, molecular, full, sph; optional image flags),
-//           Velocities, Atom Type Labels; other sections are skipped
+//           atomic, charge, bond, angle, molecular, full, sph, and meso, sph's former name;
+//           optional image flags), Velocities, Atom Type Labels; other sections are skipped
 //   csv     a header naming the columns x, y, z and optionally type, vx, vy, vz (any order,
 //           others ignored), then one particle per line
 //   xyz     the particle count, a comment line, then one "label x y z" line per particle
