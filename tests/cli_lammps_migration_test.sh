@@ -4,7 +4,7 @@
 #  (a) the guide's example case, taken from the doc as it stands, reads a LAMMPS data file
 #      as the thesis's LAMMPS wrote it (`Atoms # meso`, image flags, Masses of rho0 dx^3,
 #      the sc lattice starting at the box corner, CRLF line ends), checks without a warning
-#      and runs two steps;
+#      and runs two steps; without its offset the warning gives that offset;
 #  (b) `Atoms # meso` reads as `Atoms # sph` (the same columns): the same particles;
 #  (c) `kind` over a file of walls and water warns with the count of each type; a `types`
 #      table mapping them alike, or a file of one type, does not;
@@ -68,6 +68,26 @@ no_warning check
 expect_rc 0 run "$PFSPH" run from-lammps.toml --out run --threads 1 --quiet --set time.max_steps=2
 no_warning run
 [[ -f run/snapshots.pvd ]] || fail "the guide's case ran but wrote no snapshots.pvd"
+
+# Without the offset the atoms lie dx/2 off pfsph's sites: the warning gives the offset.
+sed '/^offset/d' from-lammps.toml > no-offset.toml
+expect_rc 0 no-offset "$PFSPH" check no-offset.toml --threads 1 --set time.max_steps=1
+err_has no-offset "6400 of 6400 particles lie more than dx/4 from a lattice site" \
+  "all 6400 of them sit the same distance off the sites, and offset = [0.0001, 0.0001, 0.0001] puts them on the sites"
+# (on the sites, or off them by no one shift: no offset is offered)
+/usr/bin/python3 - fracture-sph.data > jittered.data <<'PY'
+import sys
+for n, line in enumerate(open(sys.argv[1]).read().split("\n")):
+    w = line.split()
+    if len(w) == 11 and w[0].isdigit():
+        w[5] = repr(float(w[5]) + (1.0e-4 if int(w[0]) % 2 else 0.0))
+        line = " ".join(w)
+    print(line)
+PY
+sed 's/"fracture.data"/"jittered.data"/' no-offset.toml > jittered.toml
+expect_rc 0 jittered "$PFSPH" check jittered.toml --threads 1 --set time.max_steps=1
+err_has jittered "6400 of 6400 particles lie more than dx/4 from a lattice site"
+err_lacks jittered "puts them on the sites"
 
 # (b) meso and sph: one set of particles (the export names neither file's style).
 sed 's/"fracture.data"/"fracture-sph.data"/' from-lammps.toml > from-sph.toml

@@ -266,9 +266,9 @@ class Builder {
       throw CaseError(fmt::format(
           "{}: two particles of body '{}' ({}:{}) fall into the lattice cell of site ({:.6g}, "
           "{:.6g}, {:.6g}) (spacing dx = {}): duplicate or too close. A file on a lattice shifted from the "
-          "case's (one that starts at 0, not at dx/2) goes onto its sites with the body's offset; a file on "
+          "case's (one that starts at 0, not at dx/2) goes onto its sites with the body's offset{}; a file on "
           "no cubic lattice takes overlap = \"keep\"; overlap = \"skip\" keeps the first and drops the other",
-          where, b.name, cfg_.file, b.source_line, r.x, r.y, r.z, cfg_.dx));
+          where, b.name, cfg_.file, b.source_line, r.x, r.y, r.z, cfg_.dx, file_shift_hint_));
     // (a droplet placed into a wall: "skip" would cut it, which is seldom what was meant)
     const bool shaped = b.kind == "fluid" && (b.shape == "sphere" || b.shape == "cylinder");
     throw CaseError(fmt::format(
@@ -504,6 +504,7 @@ class Builder {
                                     cfg_.file, b.source_line, b.name, fs.types[k].first, d.path, known));
       }
     if (fs.kind_given && d.has_types() && warn) warn_kind_over_types(b, d);
+    file_shift_hint_ = uniform_shift_hint(d, fs.offset);
     std::size_t added = 0, off_site = 0, porous_made = 0;
     for (std::size_t n = 0; n < d.size(); ++n) {
       const std::string where = fmt::format("{}:{}", d.path, d.line[n]);
@@ -623,9 +624,42 @@ class Builder {
     if (off_site > 0 && warn)
       pfsph::warn(fmt::format("{}: {} of {} particles lie more than dx/4 from a lattice site (sites at domain.lo "
                               "+ (i + 1/2) dx); overlaps are judged by the lattice cell each particle falls in "
-                              "(shift them with the body's offset to align)",
-                              d.path, off_site, d.size()));
+                              "(shift them with the body's offset to align{})",
+                              d.path, off_site, d.size(), file_shift_hint_));
+    file_shift_hint_.clear();
     return added;
+  }
+
+  // A file whose particles all sit the same distance off the sites along each axis (LAMMPS's
+  // sc lattice starts at its box corner, pfsph's sites dx/2 in): the offset that puts them on
+  // the sites, as the end of a message (", e.g. offset = [...]"); "" when they are on the
+  // sites already, or not on one shifted lattice (within dx/100, the rounding of positions
+  // written with 6 digits).
+  std::string uniform_shift_hint(const ParticleFileData& d, const Vec3& offset) const {
+    if (d.size() == 0) return "";
+    const std::vector<double>* c[3] = {&d.x, &d.y, &d.z};
+    double shift[3];
+    bool off = false;
+    for (int a = 0; a < 3; ++a) {
+      // (the fraction of a cell past the cell's lower face: 0.5 on a site)
+      auto fraction = [&](std::size_t n) {
+        const double u = ((*c[a])[n] + offset[a] - cfg_.lo[a]) / cfg_.dx;
+        return u - std::floor(u);
+      };
+      const double f0 = fraction(0);
+      for (std::size_t n = 1; n < d.size(); ++n) {
+        const double gap = std::abs(fraction(n) - f0);
+        if (std::min(gap, 1.0 - gap) > 0.01) return "";
+      }
+      double s = 0.5 - f0;  // in (-0.5, 0.5]
+      if (std::abs(std::abs(s) - 0.5) < 0.01) s = 0.5;  // (a corner lattice: shift it up by dx/2)
+      if (std::abs(s) > 0.01) off = true;
+      shift[a] = offset[a] + s * cfg_.dx;
+    }
+    if (!off) return "";
+    return fmt::format(": all {} of them sit the same distance off the sites, and offset = [{:.6g}, {:.6g}, {:.6g}] "
+                       "puts them on the sites",
+                       d.size(), shift[0], shift[1], shift[2]);
   }
 
   // Capacity for n particles in the per-particle arrays the builder fills.
@@ -647,6 +681,7 @@ class Builder {
   std::uint64_t next_id_;  // the id of the next particle made
   Lattice lat_;
   SiteOwners owners_;
+  std::string file_shift_hint_;  // (uniform_shift_hint of the file body being added: the duplicate-cell message ends with it)
   std::vector<Shapes> shapes_;
 };
 }  // namespace
