@@ -29,6 +29,42 @@ namespace {
 // of up to 2000 particles) within a factor 1.5 of the case's dx, and each solid's material
 // porous where the snapshot's water says it was (an impermeable solid carries theta = psi =
 // saturation = 0, which no porous one does).
+// A run keeps fluid that has gone less than h (1 + run.skin) / 2 past a closed side; such
+// particles would be written outside the box the file declares (the domain), where LAMMPS
+// read_data (boundary f) assigns them to no processor and a file body refuses them. Said
+// before the file is written: how many, along which closed axes and how far.
+void warn_outside_domain(const ExportOptions& o, const std::string& format, const Snapshot& s, const CaseConfig& cfg) {
+  std::vector<bool> outside(s.position.size(), false);
+  std::string along;
+  for (int a = 0; a < 3; ++a) {
+    if (cfg.periodic[a]) continue;
+    std::size_t below = 0, above = 0;
+    double far_below = 0, far_above = 0;
+    for (std::size_t i = 0; i < s.position.size(); ++i) {
+      const double r = s.position[i][a];
+      if (r < cfg.lo[a]) ++below, far_below = std::max(far_below, cfg.lo[a] - r), outside[i] = true;
+      if (r >= cfg.hi[a]) ++above, far_above = std::max(far_above, r - cfg.hi[a]), outside[i] = true;
+    }
+    if (below > 0)
+      along += fmt::format("{}{} below {}lo {:g} (by up to {:.3g} m)", along.empty() ? "" : ", ", below, "xyz"[a],
+                           cfg.lo[a], far_below);
+    if (above > 0)
+      along += fmt::format("{}{} above {}hi {:g} (by up to {:.3g} m)", along.empty() ? "" : ", ", above, "xyz"[a],
+                           cfg.hi[a], far_above);
+  }
+  const auto count = std::size_t(std::count(outside.begin(), outside.end(), true));
+  if (count == 0) return;
+  std::fprintf(export_warning_stream(o),
+               "pfsph: warning: --out %s: %zu of the snapshot's particles lie outside the domain along its closed axes "
+               "(%s), where the run lets fluid go before it stops or removes it: %s; import the file into a case whose "
+               "domain holds them\n",
+               o.out.c_str(), count, along.c_str(),
+               format == "lammps"
+                   ? "the file gives the domain as its box, and LAMMPS read_data (boundary f) does not assign atoms "
+                     "outside the box (give it a larger box or boundary s), nor does a file body of this case take them"
+                   : "a file body of this case refuses them");
+}
+
 void check_against_case(const Snapshot& s, const std::string& snap, const CaseConfig& cfg, const std::string& named) {
   const std::size_t n = s.position.size();
   const double dx = cfg.dx;
@@ -209,6 +245,7 @@ int export_snapshot(const ExportOptions& o) {
                    "pfsph: warning: --out %s: the water of the %zu porous particles (theta, psi) is in no particle "
                    "file format: a body importing the file gives them psi or theta\n",
                    o.out.c_str(), porous);
+    warn_outside_domain(o, format, s, cfg);
     const std::string what = fmt::format("snapshot t = {:.6g} s, step {}: {} fluid, {} solid", s.time, s.step, fluid,
                                          n - fluid);
     write_export(o, format, p, 0, n, cfg, what,

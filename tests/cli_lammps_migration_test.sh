@@ -10,7 +10,8 @@
 #      table mapping them alike, or a file of one type, does not;
 #  (d) `pfsph export --atom-style sph` writes a LAMMPS data file of that style as read_data
 #      documents it (header counts, a Masses line per type, 8 columns per atom, types in
-#      range, unique ids, atoms inside the box), which reads back to the same particles.
+#      range, unique ids, atoms inside the box), which reads back to the same particles; a
+#      snapshot whose water has gone past a closed side warns that the box does not hold it.
 #
 # Usage (ctest does this): bash tests/cli_lammps_migration_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -160,5 +161,36 @@ sed 's/"fracture.data"/"out.data"/' from-lammps.toml | sed '/^offset/d' | sed '/
 expect_rc 0 back "$PFSPH" export back.toml --out back.data --atom-style sph
 no_warning back
 diff <(tail -n +2 out.data) <(tail -n +2 back.data) > /dev/null || fail "out.data: the round trip differs"
+
+# A snapshot whose water has gone past a closed side (less than the h (1 + skin) / 2 a run
+# allows): its export warns that the file's box (the domain) does not hold those atoms.
+cat > fall.toml <<'TOML'
+[domain]
+lo = [0.0, 0.0, 0.0]
+hi = [2.0e-3, 2.0e-3, 2.0e-3]
+[particles]
+dx = 2.0e-4
+h = 6.84e-4
+[fluid]
+c = 2.5
+s_ff = 1.0e-5
+[time]
+max_steps = 30
+[[body]]
+name = "water"
+lo = [0.0, 0.0, 0.0]
+hi = [2.0e-3, 1.0e-3, 2.0e-3]
+velocity = [0.0, -0.5, 0.0]
+TOML
+expect_rc 0 fall "$PFSPH" run fall.toml --out fall --threads 1 --quiet
+first=$(ls fall/snapshots/snap_*.vtu | head -1) last=$(ls fall/snapshots/snap_*.vtu | tail -1)
+expect_rc 0 fall-first "$PFSPH" export "$first" --out first.data
+no_warning fall-first
+expect_rc 0 fall-last "$PFSPH" export "$last" --out last.data
+err_has fall-last "--out last.data: " "of the snapshot's particles lie outside the domain along its closed axes (" \
+  "below ylo 0 (by up to " "LAMMPS read_data (boundary f) does not assign atoms outside the box"
+below=$(awk '/^Atoms/ { on = 1; next } /^Velocities/ { on = 0 } on && NF == 5 && $4 < 0 { n++ } END { print n + 0 }' last.data)
+(( below > 0 )) || fail "last.data: no atom below ylo, so the warning had nothing to say"
+grep -qF "$below below ylo 0" fall-last.err || fail "the warning does not count the $below atoms below ylo: $(cat fall-last.err)"
 
 echo "cli_lammps_migration_test: OK"
