@@ -117,6 +117,9 @@ no_warning one
 
 # (d) Export as atom style sph: the file read_data expects, and the same particles again.
 expect_rc 0 exp-data "$PFSPH" export from-lammps.toml --out out.data --atom-style sph
+# (the types are pfsph's, not the imported file's 1 rock, 2 water: the summary says so)
+grep -qxF "LAMMPS types: 1 fluid (1600), 2 rock (4800); a LAMMPS input groups the atoms by these numbers" exp-data.out ||
+  fail "export's summary: $(cat exp-data.out)"
 /usr/bin/python3 - out.data <<'PY' || fail "out.data is not a LAMMPS data file of atom style sph (above)"
 import sys
 lines = open(sys.argv[1]).read().split("\n")

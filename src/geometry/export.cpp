@@ -120,6 +120,17 @@ void write_export(const ExportOptions& o, const std::string& format, const Parti
   std::fprintf(summary, "wrote %zu particles (%s) to %s as %s%s in %.2f s\n", last - first, what.c_str(),
                o.out.c_str(), format.c_str(),
                o.atom_style.empty() ? "" : (" (atom style " + o.atom_style + ")").c_str(), s);
+  // (export numbers the types its own way, whatever an imported file's were: a LAMMPS input's
+  // `group ... type N` lines have to follow these)
+  if (format == "lammps") {
+    std::vector<std::size_t> count(1 + cfg.materials.size(), 0);
+    for (std::size_t i = first; i < last; ++i) ++count[p.kind[i] == Kind::fluid ? 0 : 1 + std::size_t(p.material[i])];
+    std::string types;
+    for (std::size_t t = 0; t < count.size(); ++t)
+      types += fmt::format("{}{} {} ({})", t == 0 ? "" : ", ", t + 1, t == 0 ? "fluid" : cfg.materials[t - 1].name,
+                           count[t]);
+    std::fprintf(summary, "LAMMPS types: %s; a LAMMPS input groups the atoms by these numbers\n", types.c_str());
+  }
 }
 
 int export_case(const ExportOptions& o) {
