@@ -183,6 +183,21 @@ Atoms # meso
              "meso_short.data:11: Atoms (meso): expected 8 columns, or 11 with image flags, got 5");
 }
 
+TEST(ParticleFiles, CompressedFilesAreNamedAsSuch) {
+  // A gzip file (LAMMPS read_data takes fracture.data.gz) by its extension, and by its first
+  // bytes under any name; an xz one by its bytes. Read as text they failed on the header.
+  const std::string gz = write_file("walls.data.gz", std::string("\x1f\x8b\x08\x00rest", 8));
+  EXPECT_HAS(error_reading(gz), "walls.data.gz: compressed with gzip: particle files are read as text; "
+                                "decompress it first (gzip -dk " + gz + ")");
+  EXPECT_HAS(error_reading(gz, "lammps"), "walls.data.gz: compressed with gzip");
+  EXPECT_HAS(error_reading(write_file("gz_inside.data", std::string("\x1f\x8b\x08\x00rest", 8))),
+             "gz_inside.data: compressed with gzip");
+  EXPECT_HAS(error_reading(write_file("xz_inside.csv", std::string("\xfd" "7zXZ\0", 6))),
+             "xz_inside.csv: compressed with xz: particle files are read as text; decompress it first (xz -dk ");
+  // (a file of fewer bytes than a magic number is text as before)
+  EXPECT_HAS(error_reading(write_file("short.xyz", "1")), "short.xyz:1: the file ends after the count");
+}
+
 TEST(LammpsData, MalformedFilesNameTheLine) {
   auto with = [](const std::string& from, const std::string& to) {
     return case_test::replaced(kLammps, from, to);

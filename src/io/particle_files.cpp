@@ -71,6 +71,14 @@ bool starts_numeric(string_view s) {
                         s[0] == '+' || s[0] == '.');
 }
 
+// A compressed particle file (LAMMPS read_data takes .gz, and write_data's files are often
+// kept compressed), said with the command that decompresses it.
+string compressed_file_message(const string& path, const char* tool) {
+  return fmt::format("{}: compressed with {}: particle files are read as text; decompress it first ({} -dk {}) and "
+                     "read the file that gives",
+                     path, tool, tool, path);
+}
+
 // Line-by-line reader that knows the file and line for messages.
 class LineReader {
  public:
@@ -79,10 +87,26 @@ class LineReader {
     string why = unreadable_file_reason(path);
     if (why == std::strerror(ENOENT)) why = "no such file";
     if (why.empty()) {
-      in_.open(path);
+      in_.open(path, std::ios::binary);
       if (!in_) why = "it cannot be read (permissions?)";
     }
     if (!why.empty()) throw CaseError(fmt::format("{}: cannot open the particle file: {}", path, why));
+    // (read as text, a compressed file fails on its first line with a message about the format)
+    char magic[6] = {};
+    in_.read(magic, sizeof magic);
+    const std::string_view head(magic, std::size_t(in_.gcount()));
+    in_.clear();
+    in_.seekg(0);
+    if (const char* tool = compressed_by(head))
+      throw CaseError(compressed_file_message(path, tool));
+  }
+  // The compressor whose magic bytes start a file ("gzip", ...), or nullptr.
+  static const char* compressed_by(std::string_view head) {
+    if (head.starts_with("\x1f\x8b")) return "gzip";
+    if (head.starts_with("BZh")) return "bzip2";
+    if (head.starts_with("\xfd" "7zXZ")) return "xz";
+    if (head.starts_with("\x28\xb5\x2f\xfd")) return "zstd";
+    return nullptr;
   }
   bool next(string& s) {
     if (!std::getline(in_, s)) return false;
@@ -696,6 +720,10 @@ string particle_format_of(const string& path, const string& how_to_give) {
   if (ext == ".data" || ext == ".lmp" || ext == ".lammps" || ext == ".dat") return "lammps";
   if (ext == ".csv") return "csv";
   if (ext == ".xyz") return "xyz";
+  if (ext == ".gz") throw CaseError(compressed_file_message(path, "gzip"));
+  if (ext == ".bz2") throw CaseError(compressed_file_message(path, "bzip2"));
+  if (ext == ".xz") throw CaseError(compressed_file_message(path, "xz"));
+  if (ext == ".zst") throw CaseError(compressed_file_message(path, "zstd"));
   throw CaseError(fmt::format("{}: cannot tell the particle file format from the name (.data, "
                               ".lmp, .lammps, .dat: lammps; .csv; .xyz): {}",
                               path, how_to_give));
