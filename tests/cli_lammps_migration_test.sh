@@ -3,8 +3,9 @@
 # from LAMMPS").
 #  (a) the guide's example case, taken from the doc as it stands, reads a LAMMPS data file
 #      as the thesis's LAMMPS wrote it (`Atoms # meso`, image flags, Masses of rho0 dx^3,
-#      the sc lattice starting at the box corner, CRLF line ends), checks without a warning
-#      and runs two steps; without its offset the warning gives that offset;
+#      the sc lattice starting at the box corner, CRLF line ends), checks without a warning,
+#      saying what each type became, and runs two steps; without its offset the warning
+#      gives that offset;
 #  (b) `Atoms # meso` reads as `Atoms # sph` (the same columns): the same particles;
 #  (c) `kind` over a file of walls and water warns with the count of each type; a `types`
 #      table mapping them alike, or a file of one type, does not;
@@ -65,7 +66,14 @@ PY
 
 expect_rc 0 check "$PFSPH" check from-lammps.toml --threads 1
 grep -q "^particles: 1600 fluid, 4800 solid, 6400 total" check.out || fail "the guide's case: $(cat check.out)"
+grep -qxF "body 'fracture' reads fracture.data: type 1: 4800 'rock', type 2: 1600 fluid" check.out ||
+  fail "check does not say what the file's types became: $(cat check.out)"
 no_warning check
+# (a types table with the roles swapped checks as well, but says what each type became)
+sed 's/^types = .*/types = { 1 = "fluid", 2 = "rock" }/' from-lammps.toml > swapped.toml
+expect_rc 0 swapped "$PFSPH" check swapped.toml --threads 1 --set time.max_steps=1
+grep -qxF "body 'fracture' reads fracture.data: type 1: 4800 fluid, type 2: 1600 'rock'" swapped.out ||
+  fail "swapped types: $(cat swapped.out)"
 expect_rc 0 run "$PFSPH" run from-lammps.toml --out run --threads 1 --quiet --set time.max_steps=2
 no_warning run
 [[ -f run/snapshots.pvd ]] || fail "the guide's case ran but wrote no snapshots.pvd"

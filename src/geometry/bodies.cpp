@@ -137,6 +137,9 @@ class Builder {
       throw CaseError(fmt::format("{}: at most 65534 bodies", cfg.file));
   }
 
+  // One line per file body added so far: what its file's types became (describe_file_bodies).
+  const std::vector<std::string>& file_notes() const { return file_notes_; }
+
   // Sets up every body's shape and reads the particle files, counts the sites (an upper
   // bound: overlaps are not yet known) and reserves the particle arrays once, so that
   // millions of particles are appended without reallocation.
@@ -505,6 +508,7 @@ class Builder {
       }
     if (fs.kind_given && d.has_types() && warn) warn_kind_over_types(b, d);
     file_shift_hint_ = uniform_shift_hint(d, fs.offset);
+    std::vector<std::size_t> made(std::max<std::size_t>(1, d.labels.size()), 0);  // (per type)
     std::size_t added = 0, off_site = 0, porous_made = 0;
     for (std::size_t n = 0; n < d.size(); ++n) {
       const std::string where = fmt::format("{}:{}", d.path, d.line[n]);
@@ -601,6 +605,7 @@ class Builder {
       }
       if (worst > 0.25 * cfg_.dx && b.overlap != "keep") ++off_site;
       if (!claim(idx, bi, where)) continue;
+      ++made[d.has_types() ? d.type[n] : 0];
       Vec3 v;
       if (r.kind == Kind::fluid) {
         if (fs.velocity_given) v = b.velocity;
@@ -627,6 +632,26 @@ class Builder {
                               "(shift them with the body's offset to align{})",
                               d.path, off_site, d.size(), file_shift_hint_));
     file_shift_hint_.clear();
+    // What each type became, for `pfsph check` (a types table with two roles swapped shows
+    // here, not in the fluid and solid totals alone)
+    auto role_text = [&](const Role& r) {
+      return r.kind == Kind::fluid ? std::string("fluid") : "'" + cfg_.materials.at(r.material).name + "'";
+    };
+    std::string what;
+    for (std::size_t t = 0; t < made.size(); ++t) {
+      if (made[t] == 0) continue;
+      const Role r = d.has_types() && !fs.kind_given && role[t] ? *role[t] : body_role;
+      std::string type;
+      if (d.has_types()) {
+        const std::string& name = !d.names[t].empty() && d.names[t] != d.labels[t] ? d.names[t]
+                                  : t < d.mass_names.size() ? d.mass_names[t] : std::string();
+        type = fmt::format("type {}{}: ", shown_text(d.labels[t]),
+                           name.empty() || name == d.labels[t] ? std::string() : " (" + shown_text(name) + ")");
+      }
+      what += fmt::format("{}{}{} {}", what.empty() ? "" : ", ", type, made[t], role_text(r));
+    }
+    file_notes_.push_back(fmt::format("body '{}' reads {}: {}{}", b.name, d.path, what,
+                                      fs.kind_given ? " (the body's kind)" : ""));
     return added;
   }
 
@@ -681,6 +706,7 @@ class Builder {
   std::uint64_t next_id_;  // the id of the next particle made
   Lattice lat_;
   SiteOwners owners_;
+  std::vector<std::string> file_notes_;  // (one line per file body built: what its types became)
   std::string file_shift_hint_;  // (uniform_shift_hint of the file body being added: the duplicate-cell message ends with it)
   std::vector<Shapes> shapes_;
 };
@@ -703,6 +729,18 @@ void build_bodies(const CaseConfig& cfg, Particles& p, std::vector<std::size_t>*
                                   "entirely covered by earlier bodies",
                                   cfg.file, b.source_line, b.name, cfg.dx));
   }
+}
+
+std::vector<std::string> describe_file_bodies(const CaseConfig& cfg) {
+  bool any = false;
+  for (const BodySpec& b : cfg.bodies) any = any || b.shape == "file";
+  if (!any) return {};
+  const BodyFilter none_kept{[](Kind, std::uint16_t, const Vec3&) { return false; }, 0, /*warn=*/false};
+  Particles none;
+  Builder builder(cfg, none, &none_kept);
+  builder.prepare();
+  for (std::uint32_t bi = 0; bi < cfg.bodies.size(); ++bi) builder.add_body(bi);
+  return builder.file_notes();
 }
 
 void visit_bodies(const CaseConfig& cfg,

@@ -5,6 +5,7 @@
 #include "io/case_config.hpp"
 
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace pfsph {
@@ -40,6 +41,12 @@ void build_bodies(const CaseConfig& cfg, Particles& p,
 // Calls visit(kind, material, position) for every particle build_bodies would make, in its order,
 // storing none (the slabs of several ranks are placed from this before each rank builds its
 // own): the memory of a build without the particles.
+// One line per file body (`shape = "file"`): how many particles of each of its file's types
+// it made and what they became, e.g. "body 'walls' reads walls.data: type 1: 4800 'rock',
+// type 2: 1600 fluid" (builds the bodies again, keeping none; no warnings). Empty without
+// file bodies.
+std::vector<std::string> describe_file_bodies(const CaseConfig& cfg);
+
 void visit_bodies(const CaseConfig& cfg,
                   const std::function<void(Kind, std::uint16_t material, const Vec3&)>& visit);
 

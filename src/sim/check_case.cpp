@@ -18,6 +18,7 @@
 #include "io/case_file.hpp"
 #include "io/checkpoint.hpp"
 #include "io/vtk.hpp"
+#include "geometry/bodies.hpp"
 #include "geometry/fracture.hpp"
 #include "physics/timestep.hpp"
 #include "sim/inflow_outflow.hpp"
@@ -376,6 +377,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                         {"peak_rss_bytes", peak_rss_bytes()}};
     report["time_step"] = time_step_report(cfg, dt_built, dt_origin, porous_matrix, richards_bound_built);
     std::fprintf(text, "particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
+    for (const std::string& line : describe_file_bodies(cfg)) std::fprintf(text, "%s\n", line.c_str());
     std::fprintf(text, "memory: %.0f bytes/particle, %.3g GiB in all, and %.0f MB for the program itself (peak RSS so "
                 "far %.3g GiB)\n",
                 memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30), program_bytes / 1e6,
