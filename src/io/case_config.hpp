@@ -232,6 +232,39 @@ struct OutflowSpec {
   int source_line = 0;
 };
 
+// [[matrix_source]]: water added to (rate > 0: rain, irrigation) or taken from (rate < 0:
+// evaporation, pumping) the porous matrix, spread evenly over the free porous particles whose
+// centres lie in the box (lo <= r <= hi; not those of a fixed_head or free_drainage body):
+// each of the N such particles of all ranks gets rate/N (sim/richards_coupling.cpp).
+// Extraction stops at a particle's storage at psi_min. Boxes of two sources do not overlap.
+struct MatrixSourceSpec {
+  std::string name;
+  Vec3 lo, hi;            // m
+  double rate = 0.0;      // m^3/s at t = 0 (the constant rate without a schedule)
+  TimeSeries rate_schedule{};  // rate(t), m^3/s; empty: constant
+  double psi_min = -1e6;  // m: extraction takes no particle below its storage at this head
+  int source_line = 0;
+  double rate_at(double t) const { return rate_schedule.empty() ? rate : piecewise_linear(rate_schedule, t); }
+  // The volume requested over [a, b], m^3: the exact integral of the piecewise-linear rate.
+  double volume(double a, double b) const {
+    if (!(b > a)) return 0.0;
+    if (rate_schedule.empty()) return rate * (b - a);
+    double v = 0, t0 = a;
+    for (const auto& pt : rate_schedule) {
+      if (pt.first <= t0) continue;
+      const double t1 = std::min(pt.first, b);
+      v += 0.5 * (rate_at(t0) + rate_at(t1)) * (t1 - t0);
+      t0 = t1;
+      if (t0 >= b) break;
+    }
+    if (t0 < b) v += 0.5 * (rate_at(t0) + rate_at(b)) * (b - t0);
+    return v;
+  }
+  bool contains(double x, double y, double z) const {
+    return x >= lo.x && x <= hi.x && y >= lo.y && y <= hi.y && z >= lo.z && z <= hi.z;
+  }
+};
+
 struct CaseConfig {
   std::string file;   // path of the case file
   std::string name = "case";
@@ -324,6 +357,7 @@ struct CaseConfig {
   std::vector<BodySpec> bodies;
   std::vector<InflowSpec> inflows;
   std::vector<OutflowSpec> outflows;
+  std::vector<MatrixSourceSpec> matrix_sources;
 };
 
 // Sets every scheduled value of `c` (docs/case-format.md, "Time-dependent values") to its

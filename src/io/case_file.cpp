@@ -134,7 +134,8 @@ namespace {
 // The keys that take a time-dependent value { schedule = [[t, value], ...] }.
 constexpr const char* kTimeDependentKeys =
     "fluid.s_ff, fluid.c, fluid.mu, material.<name>.s_sf, material.<name>.K_s (isotropic), "
-    "gravity.g, physics.wall_omega, time.dt, inflow.<name>.Q and body.<name>.psi (fixed_head bodies)";
+    "gravity.g, physics.wall_omega, time.dt, inflow.<name>.Q, matrix_source.<name>.rate and "
+    "body.<name>.psi (fixed_head bodies)";
 
 string number_phrase(Sign s, string_view what) {
   const char* base = s == Sign::positive       ? "a positive number"
@@ -475,7 +476,7 @@ string apply_override(toml::table& root, const string& file, const string& text)
   toml::table* t = &root;
   std::size_t i = 0;
   if (parts[0] == "body" || parts[0] == "material" || parts[0] == "inflow" ||
-      parts[0] == "outflow") {
+      parts[0] == "outflow" || parts[0] == "matrix_source") {
     // Array entries are addressed by their name: body.<name>.<key>.
     if (parts.size() < 3) fail(fmt::format("expected {}.<name>.<key>=value", parts[0]));
     std::vector<string> names;
@@ -1857,6 +1858,40 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   c.inflows.push_back(std::move(f));
 }
 
+// [[matrix_source]]: water given to (rate > 0) or taken from (rate < 0) the free porous
+// particles in a box (MatrixSourceSpec). Needs the Richards stage (a porous body); whether
+// the box holds any free porous particle the built case says (Simulation).
+void read_matrix_source(Table t, CaseConfig& c, std::vector<string>& seen) {
+  MatrixSourceSpec m;
+  m.source_line = t.line();
+  m.name = read_name(t, "matrix_source", seen);
+  m.lo = t.vec3("lo", std::nullopt, "lower corner of the box, m");
+  m.hi = t.vec3("hi", std::nullopt, "upper corner of the box, m");
+  for (int a = 0; a < 3; ++a)
+    if (!(m.hi[a] > m.lo[a]))
+      t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with "
+                               "lo = [{}, {}, {}]",
+                               m.hi.x, m.hi.y, m.hi.z, m.lo.x, m.lo.y, m.lo.z));
+  m.rate = t.scheduled("rate", std::nullopt, Sign::any,
+                       "volumetric rate, m^3/s: > 0 adds water to the matrix, < 0 takes it", m.rate_schedule);
+  m.psi_min = t.number("psi_min", MatrixSourceSpec{}.psi_min, Sign::any,
+                       "head below which extraction takes no more water from a particle, m");
+  if (m.psi_min >= 0 || m.psi_min < MatrixSourceSpec{}.psi_min)
+    t.fail("psi_min", fmt::format("expected a suction from {:g} m (the driest head the matrix represents) to "
+                                  "below 0, got {:g} m",
+                                  MatrixSourceSpec{}.psi_min, m.psi_min));
+  // (a particle in two boxes would take both rates and split its limit between them)
+  for (const auto& o : c.matrix_sources) {
+    bool overlaps = true;
+    for (int a = 0; a < 3; ++a) overlaps = overlaps && m.lo[a] <= o.hi[a] && o.lo[a] <= m.hi[a];
+    if (overlaps)
+      t.fail("lo", fmt::format("the box [{}, {}, {}]-[{}, {}, {}] meets that of [[matrix_source]] '{}' (line {}): "
+                               "expected boxes that do not touch (one particle, one source)",
+                               m.lo.x, m.lo.y, m.lo.z, m.hi.x, m.hi.y, m.hi.z, o.name, o.source_line));
+  }
+  c.matrix_sources.push_back(std::move(m));
+}
+
 void read_outflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   OutflowSpec o;
   o.source_line = t.line();
@@ -1975,6 +2010,7 @@ void for_each_schedule(const CaseConfig& c, Fn fn) {
   fn("physics.wall_omega", c.wall_omega_schedule, 1);
   fn("time.dt", c.dt_schedule, 1);
   for (const auto& f : c.inflows) fn("inflow." + f.name + ".Q", f.schedule, 2);
+  for (const auto& m : c.matrix_sources) fn("matrix_source." + m.name + ".rate", m.rate_schedule, 1);
   for (const auto& b : c.bodies) fn("body." + b.name + ".psi", b.water.psi_schedule, 1);
 }
 
@@ -2166,7 +2202,7 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
   c.file = path;
   const Table top(c.file, &root, "", 0,
                   {"case", "domain", "particles", "fluid", "material", "physics", "gravity",
-                   "time", "run", "output", "stop", "body", "inflow", "outflow"});
+                   "time", "run", "output", "stop", "body", "inflow", "outflow", "matrix_source"});
   top.check_keys();
   {
     Table t = top.sub("case", {"name", "description"});
@@ -2332,6 +2368,16 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
   for_each_entry(top, c.file, "outflow",
                  {"name", "shape", "lo", "hi", "axis", "position", "side"},
                  [&](Table t) { read_outflow(std::move(t), c, outflow_names); });
+  std::vector<string> matrix_source_names;
+  for_each_entry(top, c.file, "matrix_source", {"name", "lo", "hi", "rate", "psi_min"},
+                 [&](Table t) { read_matrix_source(std::move(t), c, matrix_source_names); });
+  // (the Richards stage runs when some body is porous)
+  // (a porous material no body uses: the built case finds no particle in the box, Simulation)
+  if (!c.matrix_sources.empty() &&
+      std::none_of(c.materials.begin(), c.materials.end(), [](const SolidMaterial& m) { return m.porous; }))
+    throw CaseError(fmt::format("{}:{}: [[matrix_source]] '{}': gives water to the porous matrix, but the case has "
+                                "no porous [[material]] (porous = true), so no Richards stage",
+                                path, c.matrix_sources[0].source_line, c.matrix_sources[0].name));
   warn_schedules_after_end(c);
   warn_initial_heads(c);
   warn_k_s_jumps(c);
@@ -2550,6 +2596,15 @@ nlohmann::json case_to_json(const CaseConfig& c) {
       jo["side"] = r.below ? "below" : "above";
     }
     j["outflow"].push_back(jo);
+  }
+  // (only in a case that has one: the records of older cases compare equal)
+  for (const auto& m : c.matrix_sources) {
+    json sched = json::array();
+    for (const auto& [t, q] : m.rate_schedule) sched.push_back(json::array({t, q}));
+    json jm = {{"name", m.name}, {"lo", v3(m.lo)}, {"hi", v3(m.hi)}, {"rate", m.rate},
+               {"psi_min", m.psi_min}, {"source_line", m.source_line}};
+    if (!sched.empty()) jm["rate_schedule"] = sched;
+    j["matrix_source"].push_back(jm);
   }
   return j;
 }

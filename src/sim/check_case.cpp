@@ -378,6 +378,17 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     report["time_step"] = time_step_report(cfg, dt_built, dt_origin, porous_matrix, richards_bound_built);
     std::fprintf(text, "particles: %zu fluid, %zu solid, %zu total\n", d.n_fluid, d.n_solid, d.n_fluid + d.n_solid);
     for (const std::string& line : describe_file_bodies(cfg)) std::fprintf(text, "%s\n", line.c_str());
+    // [[matrix_source]]: the free porous particles each shares its rate among (the run
+    // refuses a source with none)
+    for (std::size_t k = 0; k < cfg.matrix_sources.size(); ++k) {
+      const MatrixSourceSpec& m = cfg.matrix_sources[k];
+      const double count = sim.matrix_source_particles()[k];
+      std::fprintf(text, "matrix source '%s': %s %.6g m^3/s%s over %.0f free porous particles (%.4g m^3/s each)\n",
+                   m.name.c_str(), m.rate >= 0 ? "gives" : "takes", std::abs(m.rate),
+                   m.rate_schedule.empty() ? "" : " at t = 0 (its rate varies in time)", count, m.rate / count);
+      report["matrix_source"].push_back({{"name", m.name}, {"particles", std::uint64_t(count)}, {"rate", m.rate},
+                                         {"rate_varies", !m.rate_schedule.empty()}, {"psi_min", m.psi_min}});
+    }
     std::fprintf(text, "memory: %.0f bytes/particle, %.3g GiB in all, and %.0f MB for the program itself (peak RSS so "
                 "far %.3g GiB)\n",
                 memory_now / double(std::max<std::size_t>(n, 1)), memory_now / (1 << 30), program_bytes / 1e6,

@@ -41,8 +41,26 @@ void RichardsCoupling::setup(const CaseConfig& cfg, double mass, const Particles
       drainage_group_.resize(std::size_t(groups), 0);
       drainage_group_[std::size_t(b.water.held_group)] = 1;
     }
+  sources_ = cfg.matrix_sources;
+  const std::size_t ns = sources_.size(), nm = materials_.size();
+  source_count_.assign(ns, 0.0);
+  source_requested_.assign(ns, 0.0);
+  source_applied_.assign(ns, 0.0);
+  source_limited_.assign(ns, 0.0);
+  source_floor_.assign(ns * nm, std::nan(""));
+  for (std::size_t k = 0; k < ns; ++k)
+    for (std::size_t m = 0; m < nm; ++m)
+      if (materials_[m]) source_floor_[k * nm + m] = materials_[m]->storage(sources_[k].psi_min);
   active_ = false;
   for (std::size_t i = 0; i < p.n_local && !active_; ++i) active_ = is_porous(p, i);
+}
+
+void RichardsCoupling::count_sources(const Particles& p, const Communicator& comm) {
+  if (sources_.empty()) return;
+  std::vector<double> n(sources_.size(), 0.0);
+  for (std::size_t i = 0; i < p.n_local; ++i)
+    if (const int k = source_of(p, i); k >= 0) n[std::size_t(k)] += 1.0;
+  source_count_ = comm.sum(n);
 }
 
 void RichardsCoupling::set_conductivities(const CaseConfig& cfg) {
@@ -144,6 +162,7 @@ void RichardsCoupling::initialise(Particles& p) {
   initial_ = b.fluid + b.matrix;
   boundary_in_ = 0;
   std::fill(boundary_in_by_group_.begin(), boundary_in_by_group_.end(), 0.0);
+  for (auto* v : {&source_requested_, &source_applied_, &source_limited_}) std::fill(v->begin(), v->end(), 0.0);
 }
 
 void RichardsCoupling::drop_removed(const std::vector<std::uint8_t>& dead) {
@@ -403,9 +422,18 @@ void RichardsCoupling::compute_rates(const Particles& p, const CellGrid& grid,
   dt_bound_ = lim < 1e300 ? safety_ * lim : 1e300;
 }
 
-void RichardsCoupling::apply(Particles& p, double dt) {
+void RichardsCoupling::apply(Particles& p, double dt, double t0) {
   if (!active_) return;
   const std::size_t n = p.n_local;
+  // [[matrix_source]]: each source's water over [t0, t0 + dt], per particle in Theta units.
+  const std::size_t ns = sources_.size(), nm = materials_.size();
+  std::vector<double> share(ns, 0.0);
+  for (std::size_t k = 0; k < ns; ++k) {
+    const double v = sources_[k].volume(t0, t0 + dt);
+    source_requested_[k] += v;
+    if (source_count_[k] > 0) share[k] = v / (source_count_[k] * v0_);
+  }
+  if (ns > 0) source_given_.assign(n, 0.0);
   // Held heads: the water they took in (rate > 0) leaves the system, what they gave enters.
   double held = 0;
   held_rate_.assign(boundary_in_by_group_.size(), 0.0);
@@ -423,9 +451,17 @@ void RichardsCoupling::apply(Particles& p, double dt) {
 #pragma omp parallel for schedule(dynamic, 512) reduction(max : max_fluid)
   for (long li = 0; li < long(n); ++li) {
     const std::size_t i = std::size_t(li);
-    if (p.head_fixed[i] || rate_[i] == 0.0) continue;
+    const int k = ns > 0 ? source_of(p, i) : -1;
+    if (p.head_fixed[i] || (rate_[i] == 0.0 && k < 0)) continue;
     if (porous_flag_[i] > 0) {
       p.theta[i] += dt * rate_[i];
+      if (k >= 0) {
+        // (an extraction takes no particle below its floor, nor gives one already below it water)
+        double s = share[std::size_t(k)];
+        if (s < 0) s = std::max(s, std::min(0.0, source_floor_[std::size_t(k) * nm + p.material[i]] - p.theta[i]));
+        p.theta[i] += s;
+        source_given_[i] = s;
+      }
       p.psi[i] = materials_[p.material[i]]->psi_of_storage(p.theta[i], p.psi[i]);
     } else if (fluid_[i] > 0) {
       p.theta[i] += dt * rate_[i];
@@ -433,6 +469,16 @@ void RichardsCoupling::apply(Particles& p, double dt) {
     }
   }
   max_fluid_theta_ = max_fluid;
+  if (ns == 0) return;
+  // (serial, in index order: the same sums whatever the thread count)
+  std::vector<double> given(ns, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int k = source_of(p, i);
+    if (k < 0) continue;
+    given[std::size_t(k)] += source_given_[i];
+    if (source_given_[i] != share[std::size_t(k)]) source_limited_[std::size_t(k)] += 1.0;
+  }
+  for (std::size_t k = 0; k < ns; ++k) source_applied_[k] += v0_ * given[k];
 }
 
 std::size_t RichardsCoupling::memory_bytes() const {
@@ -460,6 +506,9 @@ WaterBalance RichardsCoupling::balance(const Particles& p) const {
   b.water = v0_ * b.water + b.fluid + v0_ * remainder_;
   b.boundary_in = boundary_in_;
   b.boundary_in_by_body = boundary_in_by_group_;
+  for (const double v : source_applied_) b.source_in += v;
+  b.source_in_by_source = source_applied_;
+  b.source_requested_by_source = source_requested_;
   b.removed = removed_;
   b.remainder = v0_ * remainder_;
   b.initial = initial_;
@@ -553,8 +602,10 @@ std::string RichardsCoupling::state(const Communicator& comm) const {
   // round as in the run that wrote them: bit-identical columns); 4: + the largest Theta_f
   // so far (the end-of-run exfiltration warning covers the whole run, restarts or not);
   // 5: + each held body's boundary_in (the number of groups, their sums over the ranks,
-  // then each rank's, in the order of version 3's)
-  const std::uint32_t version = 5;
+  // then each rank's, in the order of version 3's); 6: + the [[matrix_source]] terms' water
+  // (their number, what they requested, the sums over the ranks of what they gave and of the
+  // updates their floor limited, then each rank's given and limited)
+  const std::uint32_t version = 6;
   s.append(reinterpret_cast<const char*>(&version), sizeof version);
   const std::vector<double> mine = {initial_, boundary_in_, removed_};
   const std::vector<double> acc = comm.sum(mine);
@@ -575,6 +626,18 @@ std::string RichardsCoupling::state(const Communicator& comm) const {
   for (const std::string& e : comm.gather(std::string(reinterpret_cast<const char*>(boundary_in_by_group_.data()),
                                                       boundary_in_by_group_.size() * sizeof(double))))
     s += e;
+  auto put_all = [&](const std::vector<double>& v) {
+    s.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+  };
+  const std::uint32_t sources = std::uint32_t(sources_.size());
+  s.append(reinterpret_cast<const char*>(&sources), sizeof sources);
+  put_all(source_requested_);
+  put_all(comm.sum(source_applied_));
+  put_all(comm.sum(source_limited_));
+  std::vector<double> own = source_applied_;
+  own.insert(own.end(), source_limited_.begin(), source_limited_.end());
+  for (const std::string& e : comm.gather(std::string(reinterpret_cast<const char*>(own.data()), own.size() * sizeof(double))))
+    s += e;
   return s;
 }
 
@@ -583,7 +646,7 @@ void RichardsCoupling::restore_state(const std::string& bytes, const Communicato
   std::uint32_t version = 0;
   if (bytes.size() < sizeof version) throw std::runtime_error("checkpoint Richards state: unexpected size");
   std::memcpy(&version, bytes.data(), sizeof version);
-  if (version < 1 || version > 5) throw std::runtime_error("checkpoint Richards state: unknown layout");
+  if (version < 1 || version > 6) throw std::runtime_error("checkpoint Richards state: unknown layout");
   const std::size_t n_doubles = version == 1 ? 4 : 6;
   const std::size_t fixed = sizeof version + n_doubles * sizeof(double);
   std::uint32_t n_ranks = 0;
@@ -601,8 +664,31 @@ void RichardsCoupling::restore_state(const std::string& bytes, const Communicato
   }
   const std::size_t group_sums_at = groups_at + (version >= 5 ? sizeof groups : 0);
   const std::size_t group_ranks_at = group_sums_at + std::size_t(groups) * sizeof(double);
-  if (bytes.size() != group_ranks_at + (version >= 5 ? std::size_t(n_ranks) * groups * sizeof(double) : 0))
+  const std::size_t sources_at = group_ranks_at + (version >= 5 ? std::size_t(n_ranks) * groups * sizeof(double) : 0);
+  std::uint32_t sources = 0;
+  if (version >= 6) {
+    if (bytes.size() < sources_at + sizeof sources) throw std::runtime_error("checkpoint Richards state: unexpected size");
+    std::memcpy(&sources, bytes.data() + sources_at, sizeof sources);
+  }
+  const std::size_t source_sums_at = sources_at + (version >= 6 ? sizeof sources : 0);
+  const std::size_t source_ranks_at = source_sums_at + 3 * std::size_t(sources) * sizeof(double);
+  if (bytes.size() != source_ranks_at + 2 * std::size_t(n_ranks) * sources * sizeof(double))
     throw std::runtime_error("checkpoint Richards state: unexpected size");
+  // The [[matrix_source]] terms' water: a checkpoint before version 6 (which had none; a
+  // restart compares the cases' sources first) starts them at 0.
+  for (auto* v : {&source_requested_, &source_applied_, &source_limited_}) std::fill(v->begin(), v->end(), 0.0);
+  if (sources == sources_.size() && sources > 0) {
+    const std::size_t nb = std::size_t(sources) * sizeof(double);
+    std::memcpy(source_requested_.data(), bytes.data() + source_sums_at, nb);  // (the same on every rank)
+    if (n_ranks == std::uint32_t(comm.size())) {
+      const char* mine = bytes.data() + source_ranks_at + std::size_t(comm.rank()) * 2 * nb;
+      std::memcpy(source_applied_.data(), mine, nb);
+      std::memcpy(source_limited_.data(), mine + nb, nb);
+    } else if (comm.root()) {
+      std::memcpy(source_applied_.data(), bytes.data() + source_sums_at + nb, nb);
+      std::memcpy(source_limited_.data(), bytes.data() + source_sums_at + 2 * nb, nb);
+    }
+  }
   // Each held body's share: a checkpoint before version 5, or one of another case's groups
   // (a restart compares the cases first), starts the shares at 0 (series.csv's per-body
   // columns then count from the restart on; the total is the checkpoint's).

@@ -32,21 +32,26 @@ struct WaterBalance {
   double boundary_in = 0;  // net water given by constant-head particles since the start, m^3
   // boundary_in of each fixed_head body (by BodyWater::held_group, file order), m^3
   std::vector<double> boundary_in_by_body;
+  // Water the [[matrix_source]] terms gave the matrix (taken, < 0) since the start, m^3: in
+  // all, and by source (file order); what they requested (the integral of their rate).
+  double source_in = 0;
+  std::vector<double> source_in_by_source, source_requested_by_source;
   double injected = 0;     // water of inserted fluid particles (Theta_f = 1 each), m^3
   double removed = 0;      // water of fluid particles removed (outlets, escape), m^3
   double remainder = 0;    // pooled water of desaturated particles carried to the next step, m^3
   double initial = 0;      // fluid + matrix at the start, m^3
   double water = 0;        // the water in the system now: V0 (sum Theta_f + sum Theta(psi)) + remainder, m^3
   // Relative drift of the balance (Eq. 6.17): (fluid + matrix + removed - injected -
-  // boundary_in - initial) over the water in the system (Theta, not the storage W, which
+  // boundary_in - source_in - initial) over the water in the system (Theta, not the storage W, which
   // can be near zero or negative in a dry matrix: physics/richards.hpp), or over |initial|
   // or the water injected when either is larger (a system that has drained). Not over the
   // water the pores could hold: a dry matrix's pores hold up to 200 times its water, which
   // would make a drift look that much smaller.
   double drift() const {
     const double scale = std::max({water, std::abs(initial), injected});
-    return scale > 0 ? (fluid + matrix + remainder + removed - injected - boundary_in - initial) / scale
-                     : 0.0;
+    return scale > 0
+               ? (fluid + matrix + remainder + removed - injected - boundary_in - source_in - initial) / scale
+               : 0.0;
   }
 };
 
@@ -115,7 +120,24 @@ class RichardsCoupling {
   void compute_rates(const Particles& p, const CellGrid& grid, const PairPositions& pos,
                      const Tables* tables = nullptr);
   // W += dt dW/dt (held particles keep psi; what they take in or give is counted), psi(W).
-  void apply(Particles& p, double dt);
+  // The [[matrix_source]] terms add, over the simulated time [t0, t0 + dt], the integral of
+  // their rate shared evenly by their N particles (count_sources), an extraction limited per
+  // particle to its storage at the source's psi_min.
+  void apply(Particles& p, double dt, double t0);
+  // The source a local particle takes water from: -1, or the index of the [[matrix_source]]
+  // whose box holds its centre, a free (not held, not free-drainage) porous particle.
+  int source_of(const Particles& p, std::size_t i) const {
+    if (sources_.empty() || p.head_fixed[i] || !is_porous(p, i)) return -1;
+    for (std::size_t k = 0; k < sources_.size(); ++k)
+      if (sources_[k].contains(p.x[i], p.y[i], p.z[i])) return int(k);
+    return -1;
+  }
+  // N of every source: its particles on all ranks (solids do not move, nor change their
+  // hold; collective). Called once the particles are placed, at the start and at a restart.
+  void count_sources(const Particles& p, const Communicator& comm);
+  const std::vector<double>& source_counts() const { return source_count_; }
+  // Particle updates whose extraction the floor limited, by source (this rank's part).
+  const std::vector<double>& source_limited() const { return source_limited_; }
   // Sub-cycling (physics.richards_every = N): the time of the steps since the last update,
   // which the next update applies at once. Part of the checkpoint.
   void add_pending(double dt) { pending_dt_ += dt; }
@@ -226,6 +248,14 @@ class RichardsCoupling {
   // only in the last bits: the total stays its own sum, as before the split).
   std::vector<double> boundary_in_by_group_;
   std::vector<std::uint8_t> drainage_group_;  // by held group: 1 free_drainage (empty: none)
+  // [[matrix_source]] terms (cfg's, file order): N of each (all ranks), the water requested
+  // (the same on every rank) and given (this rank's part; < 0 taken), m^3, the particle
+  // updates the floor limited (this rank's), and the floor, each source's storage at its
+  // psi_min by material index (NaN: not porous).
+  std::vector<MatrixSourceSpec> sources_;
+  std::vector<double> source_count_, source_requested_, source_applied_, source_limited_;
+  std::vector<double> source_floor_;          // [source * materials + material]
+  std::vector<double> source_given_;          // (apply: each local particle's share, Theta units)
   std::vector<double> drainage_psi_;          // (set_drainage_heads: the new heads)
   double max_fluid_theta_ = 0;  // the largest Theta_f any update left (this process's part of the run)
 };

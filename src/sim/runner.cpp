@@ -143,6 +143,13 @@ std::vector<std::string> series_columns(const CaseConfig& cfg) {
     if (b.water.held_group >= 0) held.emplace_back(b.water.held_group, "water_boundary_in." + b.name);
   std::sort(held.begin(), held.end());
   for (auto& h : held) columns.push_back(std::move(h.second));
+  // [[matrix_source]] terms (only then): the water they gave the matrix (< 0: took) and
+  // requested since t = 0, m^3, then each one's given water, in file order.
+  if (!cfg.matrix_sources.empty()) {
+    columns.push_back("water_source_in");
+    columns.push_back("water_source_requested");
+    for (const auto& m : cfg.matrix_sources) columns.push_back("water_source_in." + m.name);
+  }
   return columns;
 }
 
@@ -161,6 +168,13 @@ std::vector<double> series_row(const Simulation& sim) {
       double(f.n_removed()), double(f.n_removed()) * v0, double(f.escaped()),
       w.fluid, w.matrix, w.boundary_in, w.removed, w.drift(), w.remainder, buffered};
   row.insert(row.end(), w.boundary_in_by_body.begin(), w.boundary_in_by_body.end());
+  if (!w.source_in_by_source.empty()) {
+    double requested = 0;
+    for (const double v : w.source_requested_by_source) requested += v;
+    row.push_back(w.source_in);
+    row.push_back(requested);
+    row.insert(row.end(), w.source_in_by_source.begin(), w.source_in_by_source.end());
+  }
   return row;
 }
 
@@ -904,6 +918,20 @@ class Run {
     if (const std::uint64_t escaped = sim_->flows().escaped(); escaped > 0)
       end_warnings_.push_back(fmt::format("{} fluid particles left the domain through a closed side and were removed "
                                           "(domain.escape = \"remove\"; series.csv column escaped)", escaped));
+    // (an extraction its floor limited: the run took less water than the case asked for)
+    if (!cfg_.matrix_sources.empty()) {
+      const WaterBalance w = sim_->water_balance();
+      const std::vector<double> limited = sim_->matrix_source_limited();
+      for (std::size_t k = 0; k < cfg_.matrix_sources.size(); ++k)
+        if (limited[k] > 0) {
+          const double req = w.source_requested_by_source[k], got = w.source_in_by_source[k];
+          end_warnings_.push_back(fmt::format(
+              "matrix_source '{}' took {:.6g} of the {:.6g} m^3 requested ({:.3g} % short): {:.0f} particle "
+              "update{} met the floor, the storage at psi_min = {:g} m (see run.json)",
+              cfg_.matrix_sources[k].name, -got, -req, req != 0 ? 100.0 * (req - got) / req : 0.0, limited[k],
+              limited[k] == 1 ? "" : "s", cfg_.matrix_sources[k].psi_min));
+        }
+    }
     // (spec §4 has no exfiltration: water a matrix at a higher total head gives the fluid
     // is booked to the particles, whose mass stays m0)
     if (const double th = sim_->max_fluid_theta(); th > 1.01)
@@ -1190,6 +1218,10 @@ class Run {
     }
     per_rank = comm.sum(per_rank);
     const InflowOutflow& flows = sim_->flows();
+    // (collectives: before the root goes on alone)
+    const WaterBalance water = cfg_.matrix_sources.empty() ? WaterBalance{} : sim_->water_balance();
+    const std::vector<double> source_limited = cfg_.matrix_sources.empty() ? std::vector<double>{}
+                                                                           : sim_->matrix_source_limited();
     if (!root_) return;
     nlohmann::json j;
     j["pfsph_version"] = PFSPH_VERSION;
@@ -1256,6 +1288,20 @@ class Run {
       j["outflow"].push_back(
           {{"name", r.name}, {"n_removed", r.n_removed}, {"removed_volume", r.removed_volume}});
     j["escaped"] = flows.escaped();
+    if (!cfg_.matrix_sources.empty()) {
+      // [[matrix_source]]: the particles each acts on, the water it requested (the integral
+      // of its rate) and gave (< 0: took), and the particle updates its floor limited.
+      j["matrix_source"] = nlohmann::json::array();
+      for (std::size_t k = 0; k < cfg_.matrix_sources.size(); ++k) {
+        const double requested = water.source_requested_by_source[k], applied = water.source_in_by_source[k];
+        j["matrix_source"].push_back({{"name", cfg_.matrix_sources[k].name},
+                                      {"particles", std::uint64_t(sim_->matrix_source_particles()[k])},
+                                      {"requested_volume", requested},
+                                      {"applied_volume", applied},
+                                      {"deficit_volume", requested - applied},
+                                      {"limited_updates", std::uint64_t(source_limited[k])}});
+      }
+    }
     const double n = double(std::max<std::size_t>(1, sim_->total_particles()));
     j["memory"] = {{"bytes_per_particle", memory / n},
                    {"peak_rss_bytes", peak_rss},  // (all ranks together)
@@ -1381,6 +1427,10 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
     f["inflow." + in["name"].get<std::string>() + ".within"] = in.value("within", nlohmann::json());
   }
   for (const auto& o : j["outflow"]) f["outflow." + o["name"].get<std::string>()] = true;
+  // (the checkpoint's Richards state holds each source's water: the sources stay; their
+  // rate and box may change)
+  if (j.contains("matrix_source"))
+    for (const auto& m : j["matrix_source"]) f["matrix_source." + m["name"].get<std::string>()] = true;
   return f;
 }
 

@@ -13,6 +13,7 @@
 #include "core/neighbours.hpp"
 #include "core/pair_loop.hpp"
 #include "core/warning_log.hpp"
+#include "io/case_file.hpp"
 #include "geometry/bodies.hpp"
 
 namespace pfsph {
@@ -800,6 +801,18 @@ void Simulation::setup_physics() {
     // particles.
     richards_.set_active(comm_.any(richards_.active()));
   }
+  // A source whose box holds no free porous particle can never act (solids do not move, nor
+  // change their hold): refused, at the start and at a restart.
+  richards_.count_sources(p_, comm_);
+  for (std::size_t k = 0; k < cfg_.matrix_sources.size(); ++k)
+    if (richards_.source_counts()[k] == 0) {
+      const MatrixSourceSpec& m = cfg_.matrix_sources[k];
+      throw CaseError(fmt::format(
+          "{}:{}: [[matrix_source]] '{}': its box [{}, {}, {}]-[{}, {}, {}] holds the centre of no free porous "
+          "particle (held fixed_head and free_drainage particles take no source), so it would never act: expected "
+          "a box around part of the porous matrix",
+          cfg_.file, m.source_line, m.name, m.lo.x, m.lo.y, m.lo.z, m.hi.x, m.hi.y, m.hi.z));
+    }
   physics_ready_ = true;
 }
 
@@ -1253,7 +1266,7 @@ double Simulation::richards_only_dt(const char** origin) const {
   // would otherwise step over a change shorter than itself)
   if (const double to_point = next_schedule_point(time_) - time_; to_point < dt) {
     dt = to_point;
-    why = "the next point of a K_s or held-head schedule";
+    why = "the next point of a K_s, held-head or matrix-source rate schedule";
   }
   // (and at the next snapshot time, as the runner counts them, so that a snapshot holds
   // the state at its time rather than a step of minutes later; not for snapshots closer
@@ -1299,6 +1312,7 @@ double Simulation::next_schedule_point(double t) const {
   };
   for (const auto& m : cfg_.materials) scan(m.K_s_schedule);
   for (const auto& b : cfg_.bodies) scan(b.water.psi_schedule);
+  for (const auto& m : cfg_.matrix_sources) scan(m.rate_schedule);
   return next;
 }
 
@@ -1311,7 +1325,7 @@ void Simulation::step_richards_only() {
   if (xf_.size() != p_.size()) refresh_pair_positions();  // (after a restart)
   compute_richards_rates();
   dt_ = next_dt();
-  apply_richards(dt_);
+  apply_richards(dt_, time_);
   update_water_ghosts();
   time_ += dt_;
   ++step_;
@@ -1406,7 +1420,9 @@ void Simulation::step() {
     }
     if (richards_update) {
       compute_richards_rates();
-      apply_richards(richards_.take_pending());
+      // (the update spans the steps since the last one, which end at this step's end)
+      const double span = richards_.take_pending();
+      apply_richards(span, time_ + dt - span);
       update_water_ghosts();
     }
     lap(stage_seconds_.richards);
@@ -1530,15 +1546,16 @@ void Simulation::compute_richards_rates() {
 // explicit update stays monotone and the fluid's water content does not go below zero
 // (undivided, such an update made water and hid it in the carried remainder). At most
 // kMaxPieces pieces. A t within the bound is one update, as before.
-void Simulation::apply_richards(double t) {
+void Simulation::apply_richards(double t, double start) {
   constexpr double kMaxPieces = kRichardsMaxPieces;
   for (double used = 0;;) {
     const double bound = richards_.dt_bound();
     const double n = t > bound ? std::min(std::ceil(t / bound), kMaxPieces - used) : 1.0;
     const double piece = n > 1 ? t / n : t;
-    richards_.apply(p_, piece);
+    richards_.apply(p_, piece, start);
     ++used;
     t -= piece;
+    start += piece;
     if (n <= 1 || !(t > 0)) return;
     update_water_ghosts();
     compute_richards_rates();
@@ -1842,6 +1859,12 @@ WaterBalance Simulation::water_balance() const {
   b.fluid = s[0]; b.matrix = s[1]; b.boundary_in = s[2];
   b.removed = s[3]; b.initial = s[4]; b.water = s[5] + b.remainder;
   if (!b.boundary_in_by_body.empty()) b.boundary_in_by_body = comm_.sum(b.boundary_in_by_body);
+  // (what the sources requested is the same on every rank; what they gave, each rank's part)
+  if (!b.source_in_by_source.empty()) {
+    b.source_in_by_source = comm_.sum(b.source_in_by_source);
+    b.source_in = 0;
+    for (const double v : b.source_in_by_source) b.source_in += v;
+  }
   return b;
 }
 

@@ -158,6 +158,10 @@ class Simulation {
   // is thinner than h, and its heads follow from too few layers). One text per such body.
   // Collective.
   std::vector<std::string> drainage_warnings() const;
+  // [[matrix_source]] terms (file order): the free porous particles each acts on (all ranks),
+  // and the particle updates whose extraction its floor (psi_min) limited (collective).
+  const std::vector<double>& matrix_source_particles() const { return richards_.source_counts(); }
+  std::vector<double> matrix_source_limited() const { return comm_.sum(richards_.source_limited()); }
   std::uint64_t next_id() const { return next_id_; }  // id of the next inserted particle
   double particle_mass() const { return mass_; }
   // Richards part (spec §4): the water balance now, the accumulators a restart needs
@@ -232,7 +236,7 @@ class Simulation {
   void apply_inflow_outflow();
   void apply_inflow_outflow_parallel();
   void compute_richards_rates();
-  void apply_richards(double t);  // (after compute_richards_rates)
+  void apply_richards(double t, double start);  // (after compute_richards_rates; start: the simulated time t begins at)
   void update_water_ghosts();
   Particles gather_near_sources() const;
   void step_richards_only();
