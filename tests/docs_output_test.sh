@@ -6,7 +6,9 @@
 #      for the DataArray names of its first snapshot against the snapshot table;
 #  (b) a column held at its head (tests/data/e2e-column-two-held.toml): every column and
 #      every array it writes is documented (a `name.<body>` row stands for name.ANY), and
-#      `head_fixed`, documented as "only" in such a case, is there.
+#      `head_fixed`, documented as "only" in such a case, is there;
+#  (c) a column under rain (tests/data/e2e-matrix-source.toml): the same, with the matrix
+#      source's columns.
 #
 # Usage (ctest does this): bash tests/docs_output_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -94,5 +96,11 @@ expect_rc 0 held "$PFSPH" run "$SRC/tests/data/e2e-column-two-held.toml" --out h
   --set time.end=1 --set output.snapshot_every=0
 printf "head_fixed\nwater_boundary_in.held-top\n" > held.need
 check_against_doc held written || fail "(b) docs/output.md lacks what the held-head run writes"
+
+step "(c) a column under rain: the matrix source's columns are documented"
+expect_rc 0 rain "$PFSPH" run "$SRC/tests/data/e2e-matrix-source.toml" --out rain --threads 1 --quiet \
+  --set time.end=10 --set output.snapshot_every=0
+printf "water_source_in\nwater_source_requested\nwater_source_in.rain\n" > rain.need
+check_against_doc rain written || fail "(c) docs/output.md lacks what the matrix-source run writes"
 
 echo "PASS"

@@ -1,0 +1,172 @@
+#!/usr/bin/env bash
+# End to end: a prescribed-flux water source/sink of the matrix ([[matrix_source]],
+# docs/case-format.md) on tests/data/e2e-matrix-source.toml: a 5 cm sand column at
+# psi = -0.6 m over a free-drainage slab, rain q = K(-0.4 m) on its top two layers.
+#  (a) the water given is rate t to round-off at every row (nothing limits a positive
+#      rate), the balance drift stays below 1e-9, and the column tends to the steady
+#      state with K(psi) = q (van Genuchten-Mualem, computed here): psi below the source
+#      and above the drain within 1 mm of -0.4 m at 4000 s, the drain taking the rain
+#      within 0.1 %; 1 and 2 threads give the same series.csv;
+#  (b) a rate schedule gives its exact integral;
+#  (c) evaporation (rate < 0) stops at psi_min: applied less than requested, reported in
+#      run.json and warned of, no source particle below psi_min;
+#  (d) a restart mid-way writes the uninterrupted run's series.csv byte for byte;
+#  (e) 2 ranks (slabs along z) agree with one process to 1e-9 of the water given;
+#  (f) check prints the count; bad input exits 2 naming file, key and expectation.
+#
+# Usage (ctest does this): bash tests/cli_matrix_source_test.sh <pfsph binary> <source dir>
+set -euo pipefail
+
+source "$(dirname "${BASH_SOURCE[0]}")/data/e2e-common.sh"
+e2e_setup cli-matrix-source "$@"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+step() { echo "--- $*"; }
+RAIN="$SRC/tests/data/e2e-matrix-source.toml"
+RATE=1.71933e-9
+
+step "(a) rate t, the balance, the steady state K(psi) = q"
+expect_rc 0 ref "$PFSPH" run "$RAIN" --out ref --threads 1 --quiet --set output.checkpoint_every=1000
+/usr/bin/python3 - ref "$PFSPH_TEST_DATA" "$RATE" <<'PY' || fail "(a) rain"
+import csv, glob, math, sys
+sys.path.insert(0, sys.argv[2])
+from vtu_reader import read_vtu
+def die(m): sys.exit(m)
+rate = float(sys.argv[3])
+rows = list(csv.DictReader(open(sys.argv[1] + "/series.csv")))
+for r in rows:
+    t, given, req = float(r["time"]), float(r["water_source_in"]), float(r["water_source_requested"])
+    assert abs(given - rate * t) <= 1e-13 * rate * max(t, 1.0), (t, given, rate * t)
+    assert abs(req - rate * t) <= 1e-13 * rate * max(t, 1.0), (t, req, rate * t)
+    assert r["water_source_in.rain"] == r["water_source_in"], r
+    assert abs(float(r["water_drift"])) < 1e-9, (t, r["water_drift"])
+# K(psi) of the sand (theta_s 0.35, theta_r 0.05, K_s 1e-4 m/s, alpha 3 1/m, n 2)
+n, a, Ks = 2.0, 3.0, 1e-4
+m = 1 - 1 / n
+def K(psi):
+    se = (1 + (a * abs(psi)) ** n) ** -m
+    return Ks * math.sqrt(se) * (1 - (1 - se ** (1 / m)) ** m) ** 2
+q = rate / (0.02 * 0.02)
+lo, hi = -1.0, -1e-6  # the head whose K is q (K rises with psi): bisection
+for _ in range(200):
+    mid = 0.5 * (lo + hi)
+    lo, hi = (mid, hi) if K(mid) < q else (lo, mid)
+psi_q = 0.5 * (lo + hi)
+last = sorted(glob.glob(sys.argv[1] + "/snapshots/snap_*.vtu"))[-1]
+npts, time, stepno, arr = read_vtu(last, die)
+pts = arr["Points"]
+h = 3.42 * 5e-3
+bulk = [arr["psi"][k] for k in range(npts) if h < pts[3 * k + 2] < 0.05 - h]
+dev = max(abs(p - psi_q) for p in bulk)
+r0, r1 = rows[-2], rows[-1]
+drain = -(float(r1["water_boundary_in.drain"]) - float(r0["water_boundary_in.drain"])) / (float(r1["time"]) - float(r0["time"]))
+print(f"K(psi) = q at psi = {psi_q:.6f} m; at t = {time:g} s the column's psi within {dev * 1e3:.3f} mm of it "
+      f"({min(bulk):.6f} to {max(bulk):.6f} m); the drain takes {drain / rate:.5f} of the rain")
+assert abs(psi_q + 0.4) < 1e-4, psi_q
+assert len(bulk) == 16 * 4 and dev < 1e-3, (len(bulk), dev)
+assert abs(drain / rate - 1) < 1e-3, drain / rate
+PY
+expect_rc 0 threads "$PFSPH" run "$RAIN" --out threads --threads 2 --quiet --set output.checkpoint_every=1000
+cmp ref/series.csv threads/series.csv || fail "(a) 2 threads give another series.csv than 1"
+
+step "(b) a rate schedule: its exact integral"
+expect_rc 0 sched "$PFSPH" run "$RAIN" --out sched --threads 1 --quiet --set time.end=600 \
+  --set 'matrix_source.rain.rate={ schedule = [[100.0, 0.0], [300.0, 2.0e-9], [500.0, -1.0e-9]] }'
+/usr/bin/python3 - sched <<'PY' || fail "(b) schedule"
+import csv, sys
+pts = [(100.0, 0.0), (300.0, 2.0e-9), (500.0, -1.0e-9)]
+def rate(t):
+    if t <= pts[0][0]: return pts[0][1]
+    if t >= pts[-1][0]: return pts[-1][1]
+    for (t0, v0), (t1, v1) in zip(pts, pts[1:]):
+        if t0 <= t <= t1: return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+def integral(t):  # trapezoids between the points (exact for a piecewise-linear rate)
+    cuts = [0.0] + [p for p, _ in pts if 0 < p < t] + [t]
+    return sum(0.5 * (rate(x) + rate(y)) * (y - x) for x, y in zip(cuts, cuts[1:]))
+rows = list(csv.DictReader(open(sys.argv[1] + "/series.csv")))
+assert float(rows[-1]["time"]) == 600.0
+for r in rows:
+    t = float(r["time"])
+    want = integral(t)
+    assert abs(float(r["water_source_requested"]) - want) <= 1e-12 * 3e-7, (t, r["water_source_requested"], want)
+    assert abs(float(r["water_source_in"]) - want) <= 1e-12 * 3e-7, (t, r["water_source_in"], want)
+    assert abs(float(r["water_drift"])) < 1e-9
+print(f"requested {float(rows[-1]['water_source_requested']):.9g} m^3 by 600 s, the integral {integral(600.0):.9g}")
+PY
+
+step "(c) evaporation stops at psi_min"
+expect_rc 0 evap "$PFSPH" run "$RAIN" --out evap --threads 1 --quiet --set time.end=400 \
+  --set matrix_source.rain.rate=-1e-8 --set matrix_source.rain.psi_min=-2.0
+err_has evap "matrix_source 'rain' took " " of the 4e-06 m^3 requested (" "met the floor, the storage at psi_min = -2 m"
+/usr/bin/python3 - evap "$PFSPH_TEST_DATA" <<'PY' || fail "(c) evaporation"
+import csv, glob, json, sys
+sys.path.insert(0, sys.argv[2])
+from vtu_reader import read_vtu
+def die(m): sys.exit(m)
+j = json.load(open(sys.argv[1] + "/run.json"))
+s = j["matrix_source"][0]
+print(f"evaporation: requested {s['requested_volume']:.6g}, taken {s['applied_volume']:.6g} m^3, "
+      f"{s['limited_updates']} limited updates, {s['particles']} particles")
+assert s["particles"] == 32 and s["limited_updates"] > 0
+assert abs(s["requested_volume"] + 4e-6) < 1e-18
+assert -4e-6 < s["applied_volume"] < -1e-7, s
+assert abs(s["deficit_volume"] - (s["requested_volume"] - s["applied_volume"])) < 1e-20
+assert any("matrix_source 'rain' took" in w for w in j["warnings"])
+rows = list(csv.DictReader(open(sys.argv[1] + "/series.csv")))
+assert all(abs(float(r["water_drift"])) < 1e-9 for r in rows)
+assert float(rows[-1]["water_source_in"]) == s["applied_volume"]
+last = sorted(glob.glob(sys.argv[1] + "/snapshots/snap_*.vtu"))[-1]
+npts, time, stepno, arr = read_vtu(last, die)
+pts = arr["Points"]
+top = [arr["psi"][k] for k in range(npts) if pts[3 * k + 2] > 0.04]
+assert len(top) == 32 and min(top) >= -2.0 - 1e-4, (len(top), min(top))
+print(f"the source layers' psi from {min(top):.5f} to {max(top):.5f} m")
+PY
+
+step "(d) restarted at step 1000 against uninterrupted"
+expect_rc 0 part "$PFSPH" run "$RAIN" --out part --threads 1 --quiet --set output.checkpoint_every=1000 --set time.max_steps=1000
+expect_rc 0 part-restart "$PFSPH" run --restart part --threads 1 --quiet --set time.max_steps=0
+cmp ref/series.csv part/series.csv || fail "(d) series.csv differs after the restart"
+
+step "(e) 2 ranks against one process"
+command -v mpirun >/dev/null || fail "mpirun not found (scripts/install-deps.sh installs openmpi-bin)"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+expect_rc 0 ranks mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 1 -np 2 \
+  "$PFSPH" run "$RAIN" --out ranks --threads 1 --quiet --set run.decomposition_axis=z
+/usr/bin/python3 - ref ranks <<'PY' || fail "(e) 2 ranks"
+import csv, json, sys
+a, b = (list(csv.DictReader(open(p + "/series.csv"))) for p in sys.argv[1:3])
+assert len(a) == len(b), (len(a), len(b))
+assert json.load(open(sys.argv[2] + "/run.json"))["matrix_source"][0]["particles"] == 32
+for n in ["water_source_in", "water_boundary_in.drain", "water_matrix"]:
+    scale = max(abs(float(r[n])) for r in a)
+    worst = max(abs(float(x[n]) - float(y[n])) for x, y in zip(a, b))
+    print(f"{n}: 2 ranks within {worst / scale:.2g} of its largest value")
+    assert worst <= 1e-9 * scale, (n, worst, scale)
+assert all(abs(float(r["water_drift"])) < 1e-9 for r in b)
+PY
+
+step "(f) check, and bad input"
+expect_rc 0 check "$PFSPH" check "$RAIN" --threads 1 --json check.json
+grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s over 32 free porous particles" check.out ||
+  fail "(f) check's line: $(grep -i 'matrix' check.out)"
+/usr/bin/python3 -c "import json,sys; s=json.load(open('check.json'))['matrix_source'][0]; sys.exit(0 if s['particles']==32 and s['name']=='rain' else 1)" ||
+  fail "(f) check.json's matrix_source"
+expect_error lohi "e2e-matrix-source.toml" "matrix_source.rain.hi" "expected hi > lo on every axis" -- \
+  "$PFSPH" check "$RAIN" --set 'matrix_source.rain.hi=[0.02, 0.02, 0.03]'
+expect_error text "matrix_source.rain.rate" "expected a number (volumetric rate, m^3/s" -- \
+  "$PFSPH" check "$RAIN" --set 'matrix_source.rain.rate="lots"'
+expect_error norate "matrix_source.rain.rate" "expected { schedule = [[t, value], ...] }" -- \
+  "$PFSPH" check "$RAIN" --set 'matrix_source.rain.rate={ schedule = [] }'
+expect_error order "matrix_source.rain.rate" "times must increase" -- \
+  "$PFSPH" check "$RAIN" --set 'matrix_source.rain.rate={ schedule = [[10.0, 1e-9], [5.0, 0.0]] }'
+expect_error psimin "matrix_source.rain.psi_min" "expected a suction from -1e+06 m" -- \
+  "$PFSPH" check "$RAIN" --set matrix_source.rain.psi_min=0.5
+expect_error held "[[matrix_source]] 'rain'" "holds the centre of no free porous particle" -- \
+  "$PFSPH" check "$RAIN" --set 'matrix_source.rain.lo=[0, 0, -0.02]' --set 'matrix_source.rain.hi=[0.02, 0.02, -0.01]'
+expect_error key "matrix_source" "flux" -- "$PFSPH" check "$RAIN" --set matrix_source.rain.flux=1
+{ cat "$RAIN"; printf '[[matrix_source]]\nname = "pump"\nlo = [0.0, 0.0, 0.0]\nhi = [0.02, 0.02, 0.041]\nrate = -1e-9\n'; } > two.toml
+expect_error overlap "two.toml" "matrix_source.pump.lo" "meets that of [[matrix_source]] 'rain'" -- "$PFSPH" check two.toml
+{ cat "$CASE"; printf '[[matrix_source]]\nname = "rain"\nlo = [0.0, 0.0, 0.0]\nhi = [0.001, 0.001, 0.001]\nrate = 1e-9\n'; } > tiny.toml
+expect_error nomatrix "tiny.toml" "[[matrix_source]] 'rain'" "no porous [[material]]" -- "$PFSPH" check tiny.toml
+echo "PASS"
