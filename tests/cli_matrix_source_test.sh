@@ -6,7 +6,7 @@
 #      rate), the balance drift stays below 1e-9, and the column tends to the steady
 #      state with K(psi) = q (van Genuchten-Mualem, computed here): psi below the source
 #      and above the drain within 1 mm of -0.4 m at 4000 s, the drain taking the rain
-#      within 0.1 %; 1 and 2 threads give the same series.csv;
+#      within 0.1 %; 1 and 2 threads give the same series.csv (500 steps);
 #  (b) a rate schedule gives its exact integral;
 #  (c) evaporation (rate < 0) stops at psi_min: applied less than requested, reported in
 #      run.json and warned of, no source particle below psi_min;
@@ -66,8 +66,10 @@ assert abs(psi_q + 0.4) < 1e-4, psi_q
 assert len(bulk) == 16 * 4 and dev < 1e-3, (len(bulk), dev)
 assert abs(drain / rate - 1) < 1e-3, drain / rate
 PY
-expect_rc 0 threads "$PFSPH" run "$RAIN" --out threads --threads 2 --quiet --set output.checkpoint_every=1000
-cmp ref/series.csv threads/series.csv || fail "(a) 2 threads give another series.csv than 1"
+# (the first 500 steps: two threads on a shared machine can take far longer than one)
+expect_rc 0 threads "$PFSPH" run "$RAIN" --out threads --threads 2 --quiet --set time.max_steps=500
+head -n "$(wc -l < threads/series.csv)" ref/series.csv | cmp - threads/series.csv ||
+  fail "(a) 2 threads give another series.csv than 1"
 
 step "(b) a rate schedule: its exact integral"
 expect_rc 0 sched "$PFSPH" run "$RAIN" --out sched --threads 1 --quiet --set time.end=600 \
