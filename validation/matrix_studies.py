@@ -14,6 +14,9 @@
   (validation/richards_axisym.py);
 - free-drainage-column (beyond the thesis): a wet sand column drains through a free-drainage
   (unit-gradient) boundary, against validation/richards1d.py with the same boundary.
+- rain-infiltration-column (beyond the thesis): rain, a [[matrix_source]] on the top layers,
+  falls on a sand column over a free-drainage boundary and stops; against
+  validation/richards1d.py with the same flux top (top_flux) and free-drainage bottom.
 
 Each `study_*` takes the validate.py context T (pf, log, write_csv, OUT, CASES, plt,
 RunError) and returns (ok, fields) like the studies in validate.py.
@@ -428,3 +431,92 @@ def study_free_drainage_column(T):
     return ok, [("psi_err_max_m", psi_err), ("psi_tolerance_m", FD_PSI_TOL), ("lost_err_max", loss_err),
                 ("lost_tolerance", FD_LOSS_TOL)] + fields + [("max_water_drift", drift),
                                                              ("steps", int(s["step"][-1])), ("run_s", wall)]
+
+
+# ------------------------------------------------------------- rain-infiltration-column
+
+RI_TIMES = [600.0, 1200.0, 1800.0, 2400.0, 3000.0, 3600.0]  # s: 3 under the rain, 3 after it
+RI_L = 0.4                          # m, the column above the drain (z = 0 .. 0.4 m)
+RI_PSI0 = -1.0                      # m, the column's and the drain's initial head
+RI_Q = 2e-5                         # m/s, the rain until 1800 s, then to 0 by 1860 s
+RI_SCHEDULE = [[1800.0, RI_Q], [1860.0, 0.0]]
+RI_DEPTH = 0.01                     # m, the top two layers the [[matrix_source]] feeds
+RI_DX = 5e-3                        # m
+RI_AREA = 0.02 * 0.02               # m^2, the column's section
+RI_PSI_TOL = 0.01                   # m, the largest layer-mean error allowed
+RI_GAIN_TOL = 0.02                  # relative error of the water the column gained
+
+
+def study_rain_infiltration_column(T):
+    study = "rain-infiltration-column"
+    case = os.path.join(T.CASES, f"{study}.toml")
+    rd, wall, _ = T.pf.run(study, "column", case, [])
+    mat = fd_material()  # (the same sand as free-drainage-column)
+    q = richards1d.held_head(RI_SCHEDULE)
+    # the rain as pfsph gives it (spread over the top 1 cm), and through the top face: the
+    # difference is what spreading it does
+    z_ref, prof = richards1d.solve(mat, RI_L, RI_PSI0, 0.0, RI_TIMES, cells=400, dt_max=2.0, free_drainage=True,
+                                   top_flux=q, flux_depth=RI_DEPTH, breaks=(1800.0, 1860.0))
+    _, prof_face = richards1d.solve(mat, RI_L, RI_PSI0, 0.0, RI_TIMES, cells=400, dt_max=2.0, free_drainage=True,
+                                    top_flux=q, breaks=(1800.0, 1860.0))
+    dz_ref = RI_L / len(z_ref)
+    W0_ref = float(mat.W(np.array([RI_PSI0]))[0]) * RI_L
+    snaps = {}
+    for line in open(os.path.join(rd, "snapshots.pvd")):
+        if "<DataSet" in line:
+            t = float(line.split('timestep="')[1].split('"')[0])
+            snaps[t] = os.path.join(rd, line.split('file="')[1].split('"')[0])
+    V0 = RI_DX ** 3
+
+    def column(t):
+        """Layer means of psi above the drain and the column's water per unit area (m)."""
+        d = T.read_vtu(snaps[t])
+        pos, psi, W = d["Points"], d["psi"], d["storage"].astype(float)
+        free = pos[:, 2] > 0
+        k = np.rint((pos[free, 2] - 0.5 * RI_DX) / RI_DX).astype(int)
+        layers = np.unique(k)
+        zl = (layers + 0.5) * RI_DX
+        pl = np.array([float(psi[free][k == l].mean()) for l in layers])
+        return zl, pl, float(W[free].sum()) * V0 / RI_AREA
+
+    _, _, water0 = column(min(snaps))
+    rows, psi_err, face_diff, gain_err, fields = [], 0.0, 0.0, 0.0, []
+    fig, (a1, a2) = T.plt.subplots(1, 2, figsize=(11, 4.2))
+    for t in RI_TIMES:
+        near = min(snaps, key=lambda s: abs(s - t))
+        if abs(near - t) > 1e-6 * t:
+            raise T.RunError(f"{study}: no snapshot at t = {t} s (nearest {near} s)")
+        zl, pl, water = column(near)
+        ref = np.interp(zl, z_ref, prof[t])
+        err = float(np.max(np.abs(pl - ref)))
+        face_diff = max(face_diff, float(np.max(np.abs(np.interp(zl, z_ref, prof_face[t]) - ref))))
+        gain, gain_ref = water - water0, float(np.sum(mat.W(prof[t]))) * dz_ref - W0_ref
+        rel = gain / gain_ref - 1.0
+        psi_err, gain_err = max(psi_err, err), max(gain_err, abs(rel))
+        rows += [[t / 60, float(z), float(p), float(r)] for z, p, r in zip(zl, pl, ref)]
+        fields += [(f"t{t / 60:g}min_psi_err_m", err), (f"t{t / 60:g}min_gain_m", gain),
+                   (f"t{t / 60:g}min_gain_reference_m", gain_ref)]
+        T.log(study, f"t = {t:g} s: layer psi within {err:.2e} m of the reference; the column gained {gain:.5g} m "
+                     f"of water (reference {gain_ref:.5g} m, {100 * rel:+.3f} %)")
+        a1.plot(pl, zl, "o", ms=3, label=f"pfsph {t / 60:g} min")
+        a1.plot(prof[t], z_ref, "-", lw=1, color=a1.lines[-1].get_color())
+        a2.plot(t / 60, gain * 1e3, "o", color="C0")
+        a2.plot(t / 60, gain_ref * 1e3, "s", mfc="none", color="C1")
+    a2.plot([], [], "o", color="C0", label="pfsph")
+    a2.plot([], [], "s", mfc="none", color="C1", label="1-D reference")
+    _axes(a1, "psi (m)", "z above the free-drainage boundary (m)", "psi(z): points pfsph, lines 1-D reference")
+    _axes(a2, "t (min)", "water gained (mm)", "the column's water: rain in, drainage out")
+    _save(T, fig, study)
+    T.write_csv(os.path.join(T.OUT, f"{study}.csv"), ["t_min", "z_m", "psi_m", "psi_reference_m"], rows)
+    s = _series(rd)
+    drift = float(np.max(np.abs(s["water_drift"])))
+    # the water the source gave: the integral of its rate, q A over 30 min and half a minute
+    given, want = float(s["water_source_in"][-1]), RI_Q * RI_AREA * (1800.0 + 30.0)
+    given_err = abs(given / want - 1.0)
+    T.log(study, f"the rain gave {given:.9g} m^3 (q A over 1830 s: {want:.9g}); spreading it over the top "
+                 f"{RI_DEPTH * 100:g} cm instead of the face changes the reference's psi by up to {face_diff:.2e} m")
+    ok = psi_err <= RI_PSI_TOL and gain_err <= RI_GAIN_TOL and drift < 1e-9 and given_err < 1e-9
+    return ok, [("psi_err_max_m", psi_err), ("psi_tolerance_m", RI_PSI_TOL), ("gain_err_max", gain_err),
+                ("gain_tolerance", RI_GAIN_TOL), ("given_m3", given), ("given_err", given_err),
+                ("face_vs_spread_psi_m", face_diff)] + fields + [("max_water_drift", drift),
+                                                                 ("steps", int(s["step"][-1])), ("run_s", wall)]

@@ -96,7 +96,7 @@ def _thomas(a, b, c, d):
 
 
 def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on_top=False,
-          free_drainage=False, drained=None):
+          free_drainage=False, drained=None, top_flux=None, flux_depth=0.0, breaks=()):
     """psi profiles at `times` (s): returns (z_centres, {t: psi array}). The step grows
     from 0.01 s to dt_max and lands exactly on every requested time. z runs from the held
     face into the medium: up (gravity along -z, the column of Chapter 6.3.1), or with
@@ -105,9 +105,16 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
     time (a water table that moves, e.g. `held_head(points)`), taken at each step's end.
     free_drainage: the bottom face lets water out at the unit gradient (dpsi/dz = 0 there,
     the flux K(psi) of the lowest cell) instead of holding psi_b (ignored); `drained`, a
-    dict, then gets {t: the water per unit area out through it since t = 0, m} at `times`."""
+    dict, then gets {t: the water per unit area out through it since t = 0, m} at `times`.
+    top_flux: a prescribed flux q(t) (m/s, a number or a function of t; > 0 into the
+    column: rain) through the top face z = L instead of no flow; with flux_depth > 0 it is
+    given as a source spread evenly over the cells within flux_depth of the top (pfsph's
+    [[matrix_source]] on the top layers) rather than through the face. Each step takes the
+    mean of q over it, 0.5 (q(t) + q(t + dt)), exact for a q linear over the step: pass
+    the times where q changes slope as `breaks`, which the steps then land on."""
     g_sign = -1.0 if held_on_top else 1.0
     psi_b_at = boundary_function(psi_b)
+    q_at = boundary_function(top_flux) if top_flux is not None else (lambda _t: 0.0)
     try:
         from scipy.linalg import solve_banded
     except ImportError:  # pragma: no cover
@@ -118,9 +125,19 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
     out = {}
     out_flux = 0.0  # free drainage: water out through the bottom face, m
     t, dt = 0.0, min(0.01, dt_max)
-    targets = sorted(times)
+    targets = sorted(set(times) | {b for b in breaks if 0 < b < max(times)})
+    outputs = set(times)
+    # the top source: over the top face (flux_depth 0), or the cells whose centres lie within
+    # flux_depth of the top, each its share by width
+    top_cells = np.zeros(cells)
+    if flux_depth > 0:
+        inside = z > L - flux_depth
+        top_cells[inside] = 1.0 / (np.count_nonzero(inside) * dz)
+    else:
+        top_cells[-1] = 1.0 / dz
     while targets:
         step = min(dt, targets[0] - t)
+        q_mean = 0.5 * (q_at(t) + q_at(t + step))  # m/s into the column over this step
         pb = psi_b_at(t + step)  # (backward Euler: the boundary at the new time)
         K_b = mat.K_s * float(mat.kr(np.array([pb]))[0]) if not free_drainage else 0.0
         W_old = mat.W(psi)
@@ -142,7 +159,7 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
             sub = -dn
             sup = -up
             grav = g_sign * (np.append(Kf, 0.0) - np.insert(Kf, 0, Kb)) / dz
-            rhs = C / step * p - (mat.W(p) - W_old) / step + grav
+            rhs = C / step * p - (mat.W(p) - W_old) / step + grav + q_mean * top_cells
             rhs[0] += dn_b[0] * pb
             if solve_banded is not None:
                 ab = np.zeros((3, cells))
@@ -163,9 +180,11 @@ def solve(mat, L, psi0, psi_b, times, cells=800, dt_max=10.0, tol=1e-10, held_on
             out_flux += step * mat.K_s * float(mat.kr(p[:1])[0])  # (the converged iterate's Kb)
         t += step
         if abs(t - targets[0]) < 1e-9 * max(1.0, t):
-            if drained is not None:
-                drained[targets[0]] = out_flux
-            out[targets.pop(0)] = psi.copy()
+            if targets[0] in outputs:
+                if drained is not None:
+                    drained[targets[0]] = out_flux
+                out[targets[0]] = psi.copy()
+            targets.pop(0)
         dt = min(dt * 1.2, dt_max)
     return z, out
 

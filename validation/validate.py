@@ -1567,6 +1567,11 @@ def study_free_drainage_column(pf):
     return matrix_studies.study_free_drainage_column(_matrix_context(pf))
 
 
+def study_rain_infiltration_column(pf):
+    import matrix_studies
+    return matrix_studies.study_rain_infiltration_column(_matrix_context(pf))
+
+
 def study_lammps_cross_check(pf):
     import types
     import lammps_cross_check  # validation/lammps_cross_check.py: pfsph and LAMMPS, the same model
@@ -1859,6 +1864,7 @@ STUDIES = {
     "fracture-permeable-walls": (study_fracture_permeable_walls, "Ch. 6.5 / Table 6.2 reduced: rough 1 x 3 cm fracture, impermeable vs permeable walls at 3 Q: t* > 1 at low Q and falling, Delta eta > 0 and falling with Q"),
     "disc-infiltration": (study_disc_infiltration, "Ch. 6.3.2's slice, Richards-only: psi = 0 held on a 3.9 mm disc over sandstone (dx = 0.2 mm): uptake within 10 % of an independent axisymmetric solution from 0.1 s on"),
     "free-drainage-column": (study_free_drainage_column, "a free-drainage (unit-gradient) boundary: a wet 40 cm sand column drains through it for an hour (dx = 5 mm): psi(z) at 10, 30, 60 min within 0.01 m and the water the column lost within 2 % of a fine-grid 1-D reference with the same boundary"),
+    "rain-infiltration-column": (study_rain_infiltration_column, "a prescribed-flux source ([[matrix_source]]): rain at q = K_s/5 for 30 min on a 40 cm sand column at psi = -1 m over a free-drainage boundary, then redistribution to 60 min (dx = 5 mm): psi(z) at 10-60 min within 0.01 m and the column's water gain within 2 % of a fine-grid 1-D reference with the same flux top and free-drainage bottom"),
     "lammps-cross-check": (study_lammps_cross_check, "spec §2-3 in two codes: Table 4.1's droplet (s_sf 0 and 1e-6 N, gamma 3; s_sf 0, gamma 7) in pfsph and in LAMMPS with its SPH pair styles patched to the Wendland kernel (built on first use, about 8 min; then about 50 min on 2 threads/ranks): the first 5 steps agree particle by particle, the contact angle within 3 deg of the mean of 4 pfsph runs (dt changed by up to 1e-4)"),
     "poiseuille-flow": (study_poiseuille_flow, "spec §3's viscous term (Morris et al. 1997's test): flow from rest between parallel plates 1 mm apart at 10, 20, 40 layers: the steady curvature within 3 % of F/nu, the no-slip planes 0-1 dx inside the walls, the transient within 2 % of the analytic series, the mean velocity converging to F b^2/(12 nu)"),
     "droplet-sliding": (study_droplet_sliding, "Ch. 4.10 / Eq. 4.28, Fig. 4.21: Ca vs Bo sin(alpha) on a smooth slab linear (R^2 >= 0.95, small intercept); bars parallel to the flow faster than perpendicular at 3 inclinations"),
@@ -1873,7 +1879,8 @@ GROUPS = {
     "engine": ["young-laplace", "contact-angles", "rough-droplets", "surface-tension-scaling", "poiseuille-flow"],
     "fractures": ["hurst-exponent", "fracture-front-stability", "fracture-flux-scan", "droplet-sliding"],
     "matrix": ["richards-column", "richards-water-table", "disc-infiltration", "water-column-infiltration",
-               "drop-imbibition", "sandstone-block-flow", "fracture-permeable-walls", "free-drainage-column"],
+               "drop-imbibition", "sandstone-block-flow", "fracture-permeable-walls", "free-drainage-column",
+               "rain-infiltration-column"],
 }
 assert all(n in STUDIES and n not in LONG_STUDIES for g in GROUPS.values() for n in g)
 assert sorted(n for g in GROUPS.values() for n in g) == sorted(set(STUDIES) - LONG_STUDIES)
