@@ -9,7 +9,8 @@
 #      within 0.1 %; 1 and 2 threads give the same series.csv (500 steps);
 #  (b) a rate schedule gives its exact integral;
 #  (c) evaporation (rate < 0) stops at psi_min: applied less than requested, reported in
-#      run.json and warned of, no source particle below psi_min;
+#      run.json and warned of, no source particle below psi_min; analyze infiltration
+#      reports it;
 #  (d) a restart mid-way writes the uninterrupted run's series.csv byte for byte;
 #  (e) 2 ranks (slabs along z) agree with one process to 1e-9 of the water given;
 #  (f) check prints the count; bad input exits 2 naming file, key and expectation.
@@ -124,6 +125,11 @@ top = [arr["psi"][k] for k in range(npts) if pts[3 * k + 2] > 0.04]
 assert len(top) == 32 and min(top) >= -2.0 - 1e-4, (len(top), min(top))
 print(f"the source layers' psi from {min(top):.5f} to {max(top):.5f} m")
 PY
+
+expect_rc 0 evap-inf "$PFSPH" analyze infiltration evap --json evap-inf.json
+grep -qF "matrix sources ([[matrix_source]]): gave -1.26" evap-inf.out || fail "(c) analyze infiltration: $(cat evap-inf.out)"
+/usr/bin/python3 -c "import json,sys; j=json.load(open('evap-inf.json')); sys.exit(0 if j['water_source_requested']==-4e-06 and j['water_source_in_by_source']['rain']==j['water_source_in'] else 1)" ||
+  fail "(c) analyze infiltration's JSON"
 
 step "(d) restarted at step 1000 against uninterrupted"
 expect_rc 0 part "$PFSPH" run "$RAIN" --out part --threads 1 --quiet --set output.checkpoint_every=1000 --set time.max_steps=1000

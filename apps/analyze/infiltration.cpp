@@ -159,6 +159,17 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   if (!boundary_in.empty())
     for (const std::string& name : t.columns)
       if (name.starts_with("water_boundary_in.")) boundary_by_body.emplace_back(name.substr(18), column(name.c_str()).back());
+  // The water the [[matrix_source]] terms gave the matrix (negative: took) and asked for,
+  // m^3, cumulative (series.csv's water_source_in, water_source_requested, a run with them),
+  // and each source's share: (name, its last value), in the columns' order.
+  std::vector<double> source_in, source_requested;
+  std::vector<std::pair<std::string, double>> source_by_name;
+  if (t.column("water_source_in") >= 0 && t.column("water_source_requested") >= 0) {
+    source_in = column("water_source_in");
+    source_requested = column("water_source_requested");
+    for (const std::string& name : t.columns)
+      if (name.starts_with("water_source_in.")) source_by_name.emplace_back(name.substr(16), column(name.c_str()).back());
+  }
   const char ax = "xyz"[o.down.axis];
   const double surface = o.down.sign * o.surface + 0.0;  // (the coordinate; + 0.0: 0, not -0)
   say("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
@@ -240,6 +251,13 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     for (const auto& [body, v] : boundary_by_body)
         say("  body '%s': %.6g m^3 (series.csv water_boundary_in.%s)\n", body.c_str(), v, body.c_str());
   }
+  if (!source_in.empty() && !out.samples.empty()) {
+    say("matrix sources ([[matrix_source]]): gave %.6g m^3 of the %.6g m^3 requested up to t = %.6g s (series.csv "
+        "water_source_in, water_source_requested; negative: taken from the matrix)\n",
+        source_in.back(), source_requested.back(), last.time);
+    for (const auto& [name, v] : source_by_name)
+      say("  source '%s': %.6g m^3 (series.csv water_source_in.%s)\n", name.c_str(), v, name.c_str());
+  }
   const double eta_t = std::isfinite(c.at) ? eta_at(out, at) : NAN;
   if (std::isfinite(c.at))  // (at: --at, or the end row it lies within half an interval of)
     say("eta at t = %.6g s%s: %s\n", at, at != c.at ? fmt::format(" (--at {:.6g} s: the nearest end row)", c.at).c_str() : "", num6(eta_t).c_str());
@@ -292,6 +310,12 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     if (!boundary_by_body.empty()) {
       j["water_boundary_in_by_body"] = nlohmann::json::object();
       for (const auto& [body, v] : boundary_by_body) j["water_boundary_in_by_body"][body] = v;
+    }
+    if (!source_in.empty()) {
+      j["water_source_in"] = source_in.back();
+      j["water_source_requested"] = source_requested.back();
+      j["water_source_in_by_source"] = nlohmann::json::object();
+      for (const auto& [name, v] : source_by_name) j["water_source_in_by_source"][name] = v;
     }
     warnings.into(j);
     j["snapshots"] = nlohmann::json::array();
