@@ -12,7 +12,8 @@
 #      run.json and warned of, no source particle below psi_min; analyze infiltration
 #      reports it;
 #  (d) a restart mid-way writes the uninterrupted run's series.csv byte for byte;
-#  (e) 2 ranks (slabs along z) agree with one process to 1e-9 of the water given;
+#  (e) 2 ranks (slabs along z) agree with one process to 1e-9 of the water given; a 2-rank
+#      checkpoint restarts on 2 ranks byte for byte and on one process with the water kept;
 #  (f) check prints the count; bad input exits 2 naming file, key and expectation.
 #
 # Usage (ctest does this): bash tests/cli_matrix_source_test.sh <pfsph binary> <source dir>
@@ -152,6 +153,26 @@ for n in ["water_source_in", "water_boundary_in.drain", "water_matrix"]:
     print(f"{n}: 2 ranks within {worst / scale:.2g} of its largest value")
     assert worst <= 1e-9 * scale, (n, worst, scale)
 assert all(abs(float(r["water_drift"])) < 1e-9 for r in b)
+PY
+# (a 2-rank checkpoint: restarted on 2 ranks it writes the 2-rank series.csv byte for byte;
+# on one process the root takes the sums, and the water given stays rate t)
+expect_rc 0 ranks-part mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 1 -np 2 \
+  "$PFSPH" run "$RAIN" --out ranks-part --threads 1 --quiet --set run.decomposition_axis=z \
+  --set output.checkpoint_every=1000 --set time.max_steps=1000
+cp -r ranks-part ranks-one
+expect_rc 0 ranks-restart mpirun --oversubscribe --bind-to none --mca mpi_yield_when_idle 1 -np 2 \
+  "$PFSPH" run --restart ranks-part --threads 1 --quiet --set time.max_steps=0
+cmp ranks/series.csv ranks-part/series.csv || fail "(e) the 2-rank restart's series.csv differs"
+expect_rc 0 ranks-one-restart "$PFSPH" run --restart ranks-one --threads 1 --quiet --set time.max_steps=0
+/usr/bin/python3 - ranks-one "$RATE" <<'PY' || fail "(e) a 2-rank checkpoint on one process"
+import csv, sys
+rate = float(sys.argv[2])
+rows = list(csv.DictReader(open(sys.argv[1] + "/series.csv")))
+assert float(rows[-1]["time"]) == 4000.0
+for r in rows:
+    t = float(r["time"])
+    assert abs(float(r["water_source_in"]) - rate * t) <= 1e-13 * rate * max(t, 1.0), (t, r["water_source_in"])
+    assert abs(float(r["water_drift"])) < 1e-9, (t, r["water_drift"])
 PY
 
 step "(f) check, and bad input"
