@@ -181,6 +181,10 @@ grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s over 32 free porous part
   fail "(f) check's line: $(grep -i 'matrix' check.out)"
 /usr/bin/python3 -c "import json,sys; s=json.load(open('check.json'))['matrix_source'][0]; sys.exit(0 if s['particles']==32 and s['name']=='rain' else 1)" ||
   fail "(f) check.json's matrix_source"
+# (with the Navier-Stokes part: check's fluid-cost probe, a fluid block, has no matrix for it)
+expect_rc 0 coupled "$PFSPH" check "$RAIN" --threads 1 --set physics.navier_stokes=true --set fluid.c=1.0
+grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s over 32 free porous particles" coupled.out ||
+  fail "(f) check of the coupled case: $(cat coupled.err)"
 expect_error lohi "e2e-matrix-source.toml" "matrix_source.rain.hi" "expected hi > lo on every axis" -- \
   "$PFSPH" check "$RAIN" --set 'matrix_source.rain.hi=[0.02, 0.02, 0.03]'
 expect_error text "matrix_source.rain.rate" "expected a number (volumetric rate, m^3/s" -- \

@@ -107,6 +107,7 @@ FluidCost measure_fluid_cost(const CaseConfig& cfg) {
   probe.bodies = {block};
   probe.inflows.clear();
   probe.outflows.clear();
+  probe.matrix_sources.clear();  // (the probe has no matrix for them)
   probe.skin_auto = false;  // (it must rebuild every step, as the inflow's insertions make it)
   Simulation sim(probe);
   sim.step();  // (the first step builds what the others reuse)

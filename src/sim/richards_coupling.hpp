@@ -6,7 +6,8 @@
 //
 // Conservation: every pair term is bit-antisymmetric, so the fluxes of a pair are equal and
 // opposite and sum_i V0 W_i changes only by what constant-head particles take in or give
-// out (counted in boundary_in) — to round-off. Determinism: the per-particle sums come from
+// out (counted in boundary_in) and what the [[matrix_source]] terms give or take (counted in
+// source_in) — to round-off. Determinism: the per-particle sums come from
 // the pair-loop driver (thread-count independent); every reduction here runs serially in
 // index order.
 #include <algorithm>
