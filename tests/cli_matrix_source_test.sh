@@ -185,6 +185,10 @@ grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s over 32 free porous part
 expect_rc 0 coupled "$PFSPH" check "$RAIN" --threads 1 --set physics.navier_stokes=true --set fluid.c=1.0
 grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s over 32 free porous particles" coupled.out ||
   fail "(f) check of the coupled case: $(cat coupled.err)"
+# (a rate meant as a flux in m/s: far above K_s over the 2 x 2 cm)
+expect_rc 0 flux "$PFSPH" check "$RAIN" --threads 1 --set matrix_source.rain.rate=4.3e-6
+err_has flux "[[matrix_source]] 'rain': its largest rate, 4.3e-06 m^3/s over the box's 0.0004 m^2 across gravity, is a flux of 0.01075 m/s, above the largest K_s"
+no_warning check
 expect_error lohi "e2e-matrix-source.toml" "matrix_source.rain.hi" "expected hi > lo on every axis" -- \
   "$PFSPH" check "$RAIN" --set 'matrix_source.rain.hi=[0.02, 0.02, 0.03]'
 expect_error text "matrix_source.rain.rate" "expected a number (volumetric rate, m^3/s" -- \

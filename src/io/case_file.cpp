@@ -2014,6 +2014,38 @@ void for_each_schedule(const CaseConfig& c, Fn fn) {
   for (const auto& b : c.bodies) fn("body." + b.name + ".psi", b.water.psi_schedule, 1);
 }
 
+// A matrix source whose largest positive rate, over the box's area across gravity (within
+// the domain), is a flux above every porous material's K_s: no matrix carries that away at
+// the unit gradient, so its particles saturate and their head rises above 0 (the model has
+// no ponding or runoff; a rate in m^3/s meant as a flux in m/s is the likely slip).
+void warn_rain_above_k_s(CaseConfig& c) {
+  const double g = std::sqrt(c.g.x * c.g.x + c.g.y * c.g.y + c.g.z * c.g.z);
+  int axis = -1;
+  for (int a = 0; a < 3; ++a)
+    if (g > 0 && std::abs(c.g[a]) == g) axis = a;
+  if (axis < 0) return;  // (no gravity, or not along an axis: no "across" to speak of)
+  double k_max = 0;
+  for (const auto& m : c.materials)
+    if (m.porous) {
+      k_max = std::max({k_max, m.K_s[0], m.K_s[1], m.K_s[2]});
+      for (const auto& pt : m.K_s_schedule) k_max = std::max(k_max, pt.second);
+    }
+  for (const auto& m : c.matrix_sources) {
+    double rate = m.rate;
+    for (const auto& pt : m.rate_schedule) rate = std::max(rate, pt.second);
+    double area = 1;
+    for (int a = 0; a < 3; ++a)
+      if (a != axis) area *= std::max(0.0, std::min(m.hi[a], c.hi[a]) - std::max(m.lo[a], c.lo[a]));
+    if (!(rate > 0) || !(area > 0) || !(rate / area > k_max)) continue;
+    c.warnings.push_back(fmt::format(
+        "{}:{}: [[matrix_source]] '{}': its largest rate, {:g} m^3/s over the box's {:g} m^2 across gravity, is a flux "
+        "of {:g} m/s, above the largest K_s of the porous materials ({:g} m/s): no matrix carries that away, so the "
+        "box's particles saturate and their head rises above 0 (the model has no ponding or runoff); rate is in "
+        "m^3/s, the flux times the area it falls on",
+        c.file, m.source_line, m.name, rate, area, rate / area, k_max));
+  }
+}
+
 // Initial heads a slip of sign or axis gives: a free porous body started at a uniform positive
 // psi (saturated, under pressure; a suction is negative), and a psi_gradient across gravity
 // (the default gravity is -y; a column written with z up needs gravity.g along z).
@@ -2381,6 +2413,7 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
   warn_schedules_after_end(c);
   warn_initial_heads(c);
   warn_k_s_jumps(c);
+  warn_rain_above_k_s(c);
   if (!c.navier_stokes) {
     if (!c.inflows.empty() || !c.outflows.empty())
       throw CaseError(fmt::format("{}:{}: [[{}]] '{}': sources and sinks move fluid particles, which "
