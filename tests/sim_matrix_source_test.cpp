@@ -2,7 +2,8 @@
 // sim/richards_coupling.cpp): the exact integral of a piecewise-linear rate, the count of the
 // free porous particles a box holds (held ones left out), the water given in a coupled run
 // every step and sub-cycled (rate times the time the updates covered, the balance kept), and
-// a Richards state of version 5 (before the sources) restoring with the sources at 0.
+// a Richards state of version 5 (before the sources) restoring with the sources at 0, and a
+// sub-cycled coupled run whose extraction meets its floor restarting bit-identically.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -154,4 +155,32 @@ TEST(MatrixSource, AVersion5StateRestoresWithTheSourcesAtZero) {
   EXPECT_EQ(b.initial, a.initial);
   old.step();
   EXPECT_GT(old.water_balance().source_in, 0.0);
+}
+
+TEST(MatrixSource, ASubCycledCoupledRunRestartsBitIdentically) {
+  // every third step, checkpointed mid-cycle (step 25 = 3 x 8 + 1): the source's water, the
+  // heads and the balance of 60 steps in one go, to the bit
+  CaseConfig c = rain_case(-1e-6);  // (an extraction the floor limits within the 0.085 s)
+  c.navier_stokes = true;
+  c.c = 1.0;
+  c.richards_every = 3;
+  c.matrix_sources[0].psi_min = -0.65;
+  Simulation whole(c);
+  for (int k = 0; k < 60; ++k) whole.step();
+  Simulation first(c);
+  for (int k = 0; k < 25; ++k) first.step();
+  auto second = test::restart_through_checkpoint(c, first, "pfsph_matrix_source_restart_test");
+  for (int k = 0; k < 35; ++k) second->step();
+  ASSERT_EQ(whole.particles().n_local, second->particles().n_local);
+  for (std::size_t i = 0; i < whole.particles().n_local; ++i) {
+    ASSERT_EQ(whole.particles().theta[i], second->particles().theta[i]) << i;
+    ASSERT_EQ(whole.particles().psi[i], second->particles().psi[i]) << i;
+  }
+  const WaterBalance a = whole.water_balance(), b = second->water_balance();
+  EXPECT_EQ(a.source_in, b.source_in);
+  EXPECT_EQ(a.source_requested_by_source, b.source_requested_by_source);
+  EXPECT_EQ(whole.matrix_source_limited(), second->matrix_source_limited());
+  EXPECT_GT(whole.matrix_source_limited().at(0), 0.0);
+  EXPECT_GT(a.source_in, a.source_requested_by_source.at(0));  // (less taken than asked: < 0 both)
+  EXPECT_LT(std::abs(a.drift()), 1e-12);
 }
