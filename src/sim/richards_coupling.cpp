@@ -484,7 +484,7 @@ void RichardsCoupling::apply(Particles& p, double dt, double t0) {
 std::size_t RichardsCoupling::memory_bytes() const {
   std::size_t b = static_.offset.capacity() * 4 + static_.partner.capacity() * 4 + static_.w.capacity() * 4 +
                   static_.shift.capacity() * 8 + static_.ghost_entries.capacity() * 4 +
-                  (head_.capacity() + rate_.capacity() + pair_sum_.capacity()) * 8 +
+                  (head_.capacity() + rate_.capacity() + pair_sum_.capacity() + source_given_.capacity()) * 8 +
                   fluid_near_.capacity() + porous_near_fluid_.capacity();
   for (const auto* v : {&inv_rho_, &kx_, &ky_, &kz_, &sx_, &sy_, &sz_, &fluid_, &part_, &porous_flag_})
     b += v->capacity() * 4;
