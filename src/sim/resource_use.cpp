@@ -24,6 +24,8 @@ std::string human_seconds(double s) {
   if (s > 1e9) return fmt::format("{:.3g} s (more than 30 years)", s);  // (time.end or dt off?)
   // (rounded to whole seconds or minutes first, so that 119.7 s is 2m00s, not 1m60s)
   // (under 10 s with a tenth: a tiny case's estimate of 0.3 s is not "0s")
+  // (and below a twentieth not "0.0s", which reads as nothing at all)
+  if (s < 0.05) return "under 0.1s";
   if (s < 9.95) return fmt::format("{:.1f}s", s);
   if (s < 59.5) return fmt::format("{:.0f}s", s);
   if (s < 3570) {
