@@ -75,6 +75,13 @@ for n in ["water_boundary_in.drain", "water_boundary_in.top"]:
         assert abs(float(x[n]) - float(y[n])) <= 1e-5 * scale, (x["step"], n, x[n], y[n])
 PY
 
+step "(c2) a drain that only drains reports no peak of its water at t = 0 (its maximum is its start, 0)"
+expect_rc 0 drains "$PFSPH" run "$DRAIN" --out drains --threads 1 --quiet --set body.top.fixed_head=false \
+  --set body.drain.psi=-0.5 --set time.max_steps=40
+expect_rc 0 drains-infiltration "$PFSPH" analyze infiltration drains
+grep -q "boundary: water in -" drains-infiltration.out || fail "(c2) the drain took no water: $(cat drains-infiltration.out)"
+! grep -q "after a peak" drains-infiltration.out || fail "(c2) a peak at the start reported: $(grep peak drains-infiltration.out)"
+
 step "(d) bad input"
 expect_error both "free_drainage" "fixed_head" -- "$PFSPH" check "$DRAIN" --set body.drain.fixed_head=true
 expect_error sched "body.drain" "psi" "free-drainage" -- \

@@ -238,10 +238,10 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   }
   if (!boundary_in.empty()) {
     const auto most = std::max_element(boundary_in.begin(), boundary_in.end());
-    double scale = 0;  // (a peak above the end by round-off only, 1e-21 m^3 at t = 0, is none)
-    for (double v : boundary_in) scale = std::max(scale, std::abs(v));
+    double scale = 0;  // (a peak above the end by round-off only, 1e-21 m^3 at t = 0, is none;
+    for (double v : boundary_in) scale = std::max(scale, std::abs(v));  // nor is a drain's start at 0)
     const std::string peak =
-        *most > boundary_in.back() + 1e-9 * scale
+        *most > boundary_in.back() + 1e-9 * scale && *most > 1e-9 * scale
             ? fmt::format(", after a peak of {:.6g} m^3 at t = {:.6g} s", *most,
                           out.samples[std::size_t(most - boundary_in.begin())].time)
             : "";
