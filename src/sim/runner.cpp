@@ -1564,43 +1564,12 @@ struct RunStart {
   std::optional<NewRunDirectory> new_dir;  // (a new run's directory as prepared: undo() puts it back)
 };
 
-// A start refused on several ranks whose reasons the root has printed (run_case: exit 2).
-struct StartRefused {};
-
 // The fingerprints every rank's start is compared by: the resolved case, and the arguments
 // that shape the run (not --threads or --quiet: nodes may differ in cores).
 std::string case_fingerprint(const CaseConfig& cfg) { return fingerprint(case_record(cfg).dump()); }
 std::string argument_fingerprint(const RunOptions& opt) {
   return fingerprint(fmt::format("out={}\nrestart={}\nforce={}\nmax_wall={}", opt.out_dir, opt.restart_dir,
                                  opt.force, opt.max_wall_seconds));
-}
-
-// Ends a start-up stage whose rank-local part threw `failed` (null: it did not). One process
-// rethrows it; several ranks pass the start gate together (sim/start_gate.hpp): an error of
-// every rank alike is rethrown (the root prints it as one process does), one of some ranks
-// only, or ranks that read another case, end every rank with exit 2, the root having said
-// which and why.
-void pass_start_gate(const Communicator& comm, const std::exception_ptr& failed, const std::string& case_fp = {},
-                     const std::string& argument_fp = {}) {
-  if (!comm.parallel()) {
-    if (failed) std::rethrow_exception(failed);
-    return;
-  }
-  std::string error;
-  if (failed) {
-    try {
-      std::rethrow_exception(failed);
-    } catch (const std::exception& e) {
-      error = e.what();
-    } catch (...) {
-      error = "an unknown error";
-    }
-  }
-  switch (start_gate(comm, error, case_fp, argument_fp)) {
-    case StartVerdict::go: return;
-    case StartVerdict::refused_alike: std::rethrow_exception(failed);
-    case StartVerdict::refused: throw StartRefused{};
-  }
 }
 
 // A restart's checks of its directory that each rank makes alone (before the root locks it).
@@ -1749,7 +1718,17 @@ std::optional<CheckpointFile> open_checkpoint(const std::string& out, const Case
   }
   chosen = comm.broadcast(chosen);
   if (chosen.empty() || chosen[0] != '+') throw std::runtime_error(chosen.empty() ? "checkpoint" : chosen.substr(1));
-  if (!file) file.emplace(chosen.substr(1), /*verify=*/false);
+  // (a gate: a rank whose node cannot see the file the root chose ends every rank, named, where
+  // it left the others waiting for it in the read's collectives)
+  std::exception_ptr failed;
+  try {
+    if (!file) file.emplace(chosen.substr(1), /*verify=*/false);
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (...) {
+    failed = std::current_exception();
+  }
+  pass_start_gate(comm, failed);
   return file;
 }
 

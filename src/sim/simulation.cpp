@@ -15,6 +15,7 @@
 #include "core/warning_log.hpp"
 #include "io/case_file.hpp"
 #include "geometry/bodies.hpp"
+#include "sim/start_gate.hpp"
 
 namespace pfsph {
 
@@ -560,6 +561,21 @@ WorkWeights Simulation::work_weights(const CaseConfig& cfg) {
 // spacing), then each rank builds and stores its own slab's particles only: the ids and
 // order of a whole build followed by the split, without any rank holding the whole set.
 void Simulation::build_share() {
+  // (a gate at the end: a rank that cannot read a body's particle file, or meets another error
+  // of the build alone, ends every rank, named, where the others waited for it in the next
+  // collective for ever; an error of every rank alike is thrown as on one process)
+  std::exception_ptr failed;
+  try {
+    build_own_share();
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (...) {
+    failed = std::current_exception();
+  }
+  pass_start_gate(comm_, failed);
+}
+
+void Simulation::build_own_share() {
   const Domain d = domain_of(cfg_);
   const int axis = decomposition_axis(cfg_);
   const double cut = cfg_.h * (1.0 + cfg_.skin);
@@ -678,16 +694,25 @@ void Simulation::read_share(const CheckpointFile& f) {
     slabs_ = SlabDecomposition::balanced(Particles{}, domain_of(cfg_), 1, 0, 0.0);
     return;
   }
-  const std::vector<std::uint64_t> mine = choose_share(
-      f.size(), f.meta().engine_state, [&f](int a) { return f.coordinate(a); },
-      [&f, this] {
-        const std::vector<Kind> k = f.kinds();
-        const std::vector<std::uint16_t> m = f.materials();
-        std::vector<float> w(k.size());
-        for (std::size_t i = 0; i < k.size(); ++i) w[i] = work_weights_(k[i], m[i]);
-        return w;
-      });
-  f.read(p_, &mine);
+  // (each rank reads the file alone: a gate before the next collective, as in build_share)
+  std::exception_ptr failed;
+  try {
+    const std::vector<std::uint64_t> mine = choose_share(
+        f.size(), f.meta().engine_state, [&f](int a) { return f.coordinate(a); },
+        [&f, this] {
+          const std::vector<Kind> k = f.kinds();
+          const std::vector<std::uint16_t> m = f.materials();
+          std::vector<float> w(k.size());
+          for (std::size_t i = 0; i < k.size(); ++i) w[i] = work_weights_(k[i], m[i]);
+          return w;
+        });
+    f.read(p_, &mine);
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (...) {
+    failed = std::current_exception();
+  }
+  pass_start_gate(comm_, failed);
   count_totals();
 }
 

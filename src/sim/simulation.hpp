@@ -204,7 +204,8 @@ class Simulation {
  private:
   Health check_health_here() const;  // this rank's particles only
   void setup_physics();
-  void build_share();
+  void build_share();      // (several ranks: build_own_share, then a start gate)
+  void build_own_share();  // this rank's particles of the case's bodies
   std::vector<std::uint64_t> choose_share(std::uint64_t n, const std::string& engine_state,
                                           const std::function<std::vector<double>(int)>& coordinate,
                                           const std::function<std::vector<float>()>& work);

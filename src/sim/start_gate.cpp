@@ -101,4 +101,27 @@ StartVerdict start_gate(const Communicator& comm, const std::string& error, cons
   return verdict == "g" ? StartVerdict::go : verdict == "a" ? StartVerdict::refused_alike : StartVerdict::refused;
 }
 
+void pass_start_gate(const Communicator& comm, const std::exception_ptr& failed, const std::string& case_fp,
+                     const std::string& argument_fp) {
+  if (!comm.parallel()) {
+    if (failed) std::rethrow_exception(failed);
+    return;
+  }
+  std::string error;
+  if (failed) {
+    try {
+      std::rethrow_exception(failed);
+    } catch (const std::exception& e) {
+      error = e.what();
+    } catch (...) {
+      error = "an unknown error";
+    }
+  }
+  switch (start_gate(comm, error, case_fp, argument_fp)) {
+    case StartVerdict::go: return;
+    case StartVerdict::refused_alike: std::rethrow_exception(failed);
+    case StartVerdict::refused: throw StartRefused{};
+  }
+}
+
 }  // namespace pfsph

@@ -6,6 +6,7 @@
 // run); the root gathers them, prints every rank's error once (naming the ranks where not
 // every rank met it) or the ranks whose case or arguments differ from its own, and every
 // rank learns the verdict. One process: a gate only reports its own error.
+#include <exception>
 #include <string>
 
 #include "core/communicator.hpp"
@@ -23,6 +24,20 @@ enum class StartVerdict {
 // the root's where no rank met an error (empty: not compared).
 StartVerdict start_gate(const Communicator& comm, const std::string& error,
                         const std::string& case_fingerprint = {}, const std::string& argument_fingerprint = {});
+
+// A start refused on several ranks whose reasons the root has printed (run_case: exit 2). Not
+// a std::exception: the handlers that add a file's name to an error let it pass.
+struct StartRefused {};
+
+// Ends a start-up stage whose rank-local part threw `failed` (null: it did not). One process
+// rethrows it; several ranks pass the start gate together: an error of every rank alike is
+// rethrown (the root prints it as one process does), one of some ranks only, or ranks that
+// read another case, end every rank with StartRefused, the root having said which and why.
+// Collective: every rank calls it at the same point, before any collective of its own that
+// the failing rank would skip (a rank that reads its own files, its share of a checkpoint,
+// the particle files of a build, must pass one before the next collective).
+void pass_start_gate(const Communicator& comm, const std::exception_ptr& failed, const std::string& case_fp = {},
+                     const std::string& argument_fp = {});
 
 // 64-bit FNV-1a of `text` in hexadecimal: a fingerprint short enough to gather.
 std::string fingerprint(const std::string& text);
