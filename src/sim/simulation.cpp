@@ -530,6 +530,31 @@ void Simulation::restore_engine_state(const std::string& bytes) {
   build_active_solid_ranges();
 }
 
+void Simulation::restore_richards_state(const std::string& bytes) {
+  richards_.restore_state(bytes, comm_);
+  // Before Richards state version 5 (the per-body split of water_boundary_in) a held body
+  // without a psi schedule marked its particles 1, and the k-th body with one 2 + k; every
+  // held body is now a group (2 + held_group, BodyWater). Read with today's numbering, a
+  // schedule followed a constant body's group, so the scheduled body's head stayed where
+  // the checkpoint left it. Renumbered here, locals and ghosts alike (the ghosts hold their
+  // sources' old numbers); an old 1 of several constant bodies stays 1 (held, in no body's
+  // share: the checkpoint does not say which body it was).
+  std::uint32_t version = 0;
+  if (bytes.size() >= sizeof version) std::memcpy(&version, bytes.data(), sizeof version);
+  if (version == 0 || version >= 5) return;
+  std::uint8_t renumber[256];
+  for (int v = 0; v < 256; ++v) renumber[v] = std::uint8_t(v);
+  int scheduled = 0;
+  std::vector<int> constant;  // (the held groups of the bodies without a schedule)
+  for (const BodySpec& b : cfg_.bodies) {
+    if (b.water.held_group < 0) continue;
+    if (b.water.psi_schedule.empty()) constant.push_back(b.water.held_group);
+    else if (2 + scheduled < 256) renumber[2 + scheduled++] = std::uint8_t(2 + b.water.held_group);
+  }
+  if (constant.size() == 1) renumber[1] = std::uint8_t(2 + constant.front());
+  for (std::uint8_t& h : p_.head_fixed) h = renumber[h];
+}
+
 int Simulation::decomposition_axis(const CaseConfig& cfg) {
   return cfg.decomposition_axis >= 0 ? cfg.decomposition_axis : SlabDecomposition::longest_axis(domain_of(cfg));
 }

@@ -186,9 +186,9 @@ class Simulation {
   void allow_static_richards_pairs(bool on) { richards_.allow_static_pairs(on); }
   bool static_richards_pairs_in_use() const { return richards_.static_pairs_in_use(); }
   std::size_t static_richards_pair_count() const { return richards_.static_pair_count(); }
-  void restore_richards_state(const std::string& bytes) {
-    richards_.restore_state(bytes, comm_);
-  }
+  // (and a checkpoint before Richards state version 5, whose held particles were numbered
+  // among the bodies with a psi schedule only, renumbered as held groups are now)
+  void restore_richards_state(const std::string& bytes);
   // `held` (1 held, 0 free; Particles::head_fixed) only in a case with a held-head body: the
   // analyses leave the boundary out of the matrix they measure.
   struct WaterFields { std::vector<float> theta, psi, saturation, storage, held; };
