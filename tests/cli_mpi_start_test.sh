@@ -8,7 +8,8 @@
 #  (d) a restart directory missing on rank 1;
 #  (e) errors every rank meets are said once, as before (no rank named);
 #  (f) without --threads each rank takes its share of the node's hardware threads (2 ranks
-#      unbound: half of them; it took all of them on each rank, 10x slower), said and in
+#      unbound: half of those their mask allows; it took all of them on each rank, 10x
+#      slower, and under a mask of fewer cores than the node's still all of the mask), said and in
 #      run.json; more threads than the node has over its ranks are warned of; SIGUSR1 to
 #      mpirun stops every rank with a checkpoint, exit 4, and a hint that keeps the threads.
 #
@@ -58,8 +59,8 @@ err_lacks all "on rank"
 
 step "(f) threads per rank without --threads; SIGUSR1 under mpirun"
 cpus=$(nproc --all)
-share=$(( cpus / 2 > 0 ? cpus / 2 : 1 ))
-[[ $(nproc) -lt $cpus ]] && share=$(nproc)  # (this test bound to fewer cores: each rank takes them)
+# (the 2 ranks share the test's mask, the whole node or fewer cores: half of them each)
+share=$(( $(nproc) / 2 > 0 ? $(nproc) / 2 : 1 ))
 expect_rc 0 share "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --out share --set time.max_steps=3
 err_has share "$share thread$([[ $share -eq 1 ]] || echo s) on each of 2 ranks"
 err_lacks share "warning"

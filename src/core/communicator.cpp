@@ -105,6 +105,18 @@ int Communicator::ranks_on_node() const {
   return n;
 }
 
+int Communicator::ranks_on_node_with(std::uint64_t key) const {
+  if (!mpi_) return 1;
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &node);
+  int n = 1;
+  MPI_Comm_size(node, &n);
+  std::vector<std::uint64_t> keys(std::size_t(n), 0);
+  MPI_Allgather(&key, 1, MPI_UINT64_T, keys.data(), 1, MPI_UINT64_T, node);
+  MPI_Comm_free(&node);
+  return int(std::count(keys.begin(), keys.end(), key));
+}
+
 double Communicator::max(double v) const {
   if (!mpi_) return v;
   double r;
@@ -340,6 +352,7 @@ bool MpiSession::available() { return true; }
 
 Communicator Communicator::world() { return Communicator(); }
 int Communicator::ranks_on_node() const { return 1; }
+int Communicator::ranks_on_node_with(std::uint64_t) const { return 1; }
 double Communicator::max(double v) const { return v; }
 double Communicator::min(double v) const { return v; }
 std::uint64_t Communicator::max(std::uint64_t v) const { return v; }

@@ -27,6 +27,9 @@ class Communicator {
   // How many of the run's ranks share this rank's node (its shared-memory domain:
   // MPI_Comm_split_type with MPI_COMM_TYPE_SHARED); 1 on one process. Collective.
   int ranks_on_node() const;
+  // How many of the ranks on this rank's node (itself included) give the same `key` (the
+  // threads' default: ranks that share an affinity mask share its cores). Collective.
+  int ranks_on_node_with(std::uint64_t key) const;
 
   double max(double v) const;
   double min(double v) const;

@@ -2025,17 +2025,24 @@ int allowed_cpus() {
 }
 int online_cpus() { return std::max(1, int(sysconf(_SC_NPROCESSORS_ONLN))); }
 
+// This process's affinity mask as a key (the ranks of a node that share one share its cores).
+std::uint64_t affinity_key() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return 0;
+  return std::hash<std::string>{}(std::string(reinterpret_cast<const char*>(&set), sizeof set));
+}
+
 // The threads of each rank without --threads. One process: OpenMP's default (OMP_NUM_THREADS,
 // else every hardware thread it may run on). Under mpirun the ranks of a node share its
 // cores (each taking them all, they fought for them): without OMP_NUM_THREADS each takes its
-// share, the hardware threads its affinity mask allows divided by the ranks on the node when
-// the mask is the whole node (mpirun --bind-to none), the mask's own count when the launcher
-// bound the rank to some cores; at least 1. 0: OpenMP's default stands.
-int default_rank_threads(int ranks_on_node) {
+// share, the hardware threads its affinity mask allows divided by the ranks on the node with
+// the same mask (mpirun --bind-to none, or a batch system's cpuset of the job's cores: every
+// rank of the node; each bound to cores of its own: 1); at least 1. 0: OpenMP's default stands.
+int default_rank_threads(int ranks_on_node, int ranks_sharing_mask) {
   if (ranks_on_node <= 1) return 0;
   if (const char* v = std::getenv("OMP_NUM_THREADS"); v && *v) return 0;
-  const int allowed = allowed_cpus();
-  return allowed >= online_cpus() ? std::max(1, allowed / ranks_on_node) : allowed;
+  return std::max(1, allowed_cpus() / std::max(1, ranks_sharing_mask));
 }
 
 // Several ranks: the warning, by the root, that a node's ranks run more threads than it has
@@ -2072,9 +2079,10 @@ int run_case(const RunOptions& opt) {
   // root's message printed); an error one rank meets alone during the run ends them all.
   const Communicator comm = Communicator::world();
   const int ranks_on_node = comm.ranks_on_node();
+  const int ranks_sharing_mask = comm.ranks_on_node_with(affinity_key());
   if (opt.threads > 0)
     omp_set_num_threads(opt.threads);
-  else if (const int share = default_rank_threads(ranks_on_node); share > 0)
+  else if (const int share = default_rank_threads(ranks_on_node, ranks_sharing_mask); share > 0)
     omp_set_num_threads(share);
   if (comm.parallel()) warn_oversubscribed(comm, ranks_on_node);
   g_root.store(comm.root());
