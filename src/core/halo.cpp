@@ -224,19 +224,17 @@ std::string Halo::links_state() const {
   return b;
 }
 
-void Halo::restore_remote(Particles& p, const std::vector<std::uint32_t>& sources,
-                          const std::vector<double> (&shifts)[3], const std::string& links,
-                          const Communicator* comm) {
-  restore_images_only(p, sources, shifts);
-  const std::size_t n = p.n_local, ng = sources.size();
+void Halo::read_links(const std::string& links, std::size_t n, const std::vector<std::uint32_t>& sources, int& axis,
+                      Link (&out)[2]) {
+  const std::size_t ng = sources.size();
   const char* q = links.data();
   const char* end = links.data() + links.size();
   auto need = [&](std::size_t bytes) {
     if (std::size_t(end - q) < bytes) throw std::runtime_error("checkpoint engine state: the halo links end early");
   };
   need(4);
-  axis_ = get<std::int32_t>(q);
-  for (Link& l : link_) {
+  axis = get<std::int32_t>(q);
+  for (Link& l : out) {
     need(12);
     l.rank = get<std::int32_t>(q);
     l.send_shift = get<double>(q);
@@ -255,7 +253,20 @@ void Halo::restore_remote(Particles& p, const std::vector<std::uint32_t>& source
       if (g < n || g >= n + ng || sources[g - n] != g)
         throw std::runtime_error("checkpoint engine state: a halo link fills a slot that is not a remote ghost");
   }
-  if (axis_ < 0 || axis_ > 2) throw std::runtime_error("checkpoint engine state: the halo's axis is not x, y or z");
+  if (axis < 0 || axis > 2) throw std::runtime_error("checkpoint engine state: the halo's axis is not x, y or z");
+}
+
+void Halo::check_links(const std::string& links, std::size_t n_local, const std::vector<std::uint32_t>& sources) {
+  int axis = 0;
+  Link links_read[2];
+  read_links(links, n_local, sources, axis, links_read);
+}
+
+void Halo::restore_remote(Particles& p, const std::vector<std::uint32_t>& sources,
+                          const std::vector<double> (&shifts)[3], const std::string& links,
+                          const Communicator* comm) {
+  restore_images_only(p, sources, shifts);
+  read_links(links, p.n_local, sources, axis_, link_);
   remote_ = true;
   comm_ = comm;
   // The remote ghosts' constants, then every image's from its (local or remote) source.

@@ -42,6 +42,9 @@ class Halo {
   void restore_remote(Particles& p, const std::vector<std::uint32_t>& sources,
                       const std::vector<double> (&shifts)[3], const std::string& links,
                       const Communicator* comm);
+  // Throws as restore_remote() would for `links` that do not fit n_local locals and these
+  // ghost sources (no message: a rank checks its part before the collective restore).
+  static void check_links(const std::string& links, std::size_t n_local, const std::vector<std::uint32_t>& sources);
   const std::vector<double>& shift(int axis) const {
     return axis == 0 ? shift_x_ : (axis == 1 ? shift_y_ : shift_z_);
   }
@@ -90,6 +93,9 @@ class Halo {
     double send_shift = 0;             // added along the split axis (crossing a periodic face)
     std::vector<std::uint32_t> recv;   // ghost indices receiving its particles, in its order
   };
+  // links_state()'s bytes into `out` and the axis, each index checked (throws naming the fault)
+  static void read_links(const std::string& links, std::size_t n, const std::vector<std::uint32_t>& sources,
+                         int& axis, Link (&out)[2]);
   struct Field { char* data; std::size_t bytes; };  // one per-particle array, its element size
   void fill_remote(const Particles& p, const Field* fields, std::size_t n_fields) const;
   // The ghost slots, sources and offsets of restore()/restore_remote(), without links.

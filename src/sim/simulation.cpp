@@ -288,26 +288,39 @@ std::string Simulation::parallel_structure() const {
 // same slabs and locals in the same order). Collective: the ghosts' constants and positions
 // come from the neighbours.
 void Simulation::restore_parallel_structure(const std::string& bytes) {
-  Bytes b{bytes};
-  grid_.fluid_start = b.get_starts();
-  grid_.solid_start = b.get_starts();
-  grid_.ghost_fluid_start = b.get_starts();
-  grid_.ghost_solid_start = b.get_starts();
-  const auto sources = b.get_vec<std::uint32_t>();
+  // Every part read and checked first, then a gate: a rank whose part is damaged alone ends
+  // every rank, named, where the others waited for it in the halo's messages for ever.
+  std::vector<std::uint32_t> sources;
   std::vector<double> shifts[3];
-  for (auto& v : shifts) v = b.get_vec<double>();
-  const std::string links = b.get_str();
-  check_restored_structure(sources, shifts, /*images_only=*/false);
+  std::string links;
+  std::exception_ptr failed;
+  try {
+    Bytes b{bytes};
+    grid_.fluid_start = b.get_starts();
+    grid_.solid_start = b.get_starts();
+    grid_.ghost_fluid_start = b.get_starts();
+    grid_.ghost_solid_start = b.get_starts();
+    sources = b.get_vec<std::uint32_t>();
+    for (auto& v : shifts) v = b.get_vec<double>();
+    links = b.get_str();
+    check_restored_structure(sources, shifts, /*images_only=*/false);
+    Halo::check_links(links, p_.n_local, sources);
+    solid_active_ = b.get_vec<std::uint8_t>();
+    if (solid_active_.size() != p_.n_local + sources.size())  // (a flag per particle, locals and ghosts)
+      throw std::runtime_error("checkpoint engine state is inconsistent (active-solid flags for another "
+                               "particle count): a damaged checkpoint, or one of another build");
+    displacement_since_build_ = b.get<double>();
+    built_positions_ = b.get_vec<double>();
+    if (built_positions_.size() != 3 * (grid_.fluid_end() - grid_.fluid_begin()))
+      throw std::runtime_error("checkpoint engine state: the positions of the last rebuild do not "
+                               "match the fluid particles");
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (...) {
+    failed = std::current_exception();
+  }
+  pass_start_gate(comm_, failed);
   halo_.restore_remote(p_, sources, shifts, links, &comm_);
-  solid_active_ = b.get_vec<std::uint8_t>();
-  if (solid_active_.size() != p_.size())
-    throw std::runtime_error("checkpoint engine state is inconsistent (active-solid flags for another "
-                             "particle count): a damaged checkpoint, or one of another build");
-  displacement_since_build_ = b.get<double>();
-  built_positions_ = b.get_vec<double>();
-  if (built_positions_.size() != 3 * (grid_.fluid_end() - grid_.fluid_begin()))
-    throw std::runtime_error("checkpoint engine state: the positions of the last rebuild do not "
-                             "match the fluid particles");
   // (as the rebuild does: the state the Richards stage reads before the next density pass)
   if (richards_.active()) {
     halo_.update(p_, p_.rho);
