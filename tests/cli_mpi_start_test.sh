@@ -10,7 +10,8 @@
 #  (f) without --threads each rank takes its share of the node's hardware threads (2 ranks
 #      unbound: half of those their mask allows; it took all of them on each rank, 10x
 #      slower, and under a mask of fewer cores than the node's still all of the mask), said and in
-#      run.json; more threads than the node has over its ranks are warned of; SIGUSR1 to
+#      run.json; more threads than the node has over its ranks are warned of (and listed in
+#      run.json's warnings, as every printed warning); SIGUSR1 to
 #      mpirun stops every rank with a checkpoint, exit 4, and a hint that keeps the threads.
 #
 # Usage (ctest does this): bash tests/cli_mpi_start_test.sh <pfsph binary> <source dir>
@@ -69,6 +70,8 @@ python3 -c "import json, sys; t = json.load(open('share/run.json'))['threads']; 
 many=$(( cpus + 1 ))
 expect_rc 0 many "${MPIRUN[@]}" -np 2 "$PFSPH" run "$CASE" --out many --set time.max_steps=1 --threads $many
 once many "pfsph: warning: 2 ranks on a node x $many threads each = $(( 2 * many )) threads, but the node has $cpus hardware threads"
+python3 -c "import json, sys; w = json.load(open('many/run.json'))['warnings']; sys.exit(0 if any('threads, but the node has' in x for x in w) else w)" ||
+  fail "(f) run.json lacks the warning of more threads than the node has"
 # (mpirun itself, not under timeout: timeout would die of the signal)
 "${MPIRUN[@]:2}" -np 2 "$PFSPH" run "$CASE" --out usr1 --set time.max_steps=100000000 --set time.end=0 \
   --set output.series_every=10 > usr1.out 2> usr1.err &

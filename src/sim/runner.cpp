@@ -2060,8 +2060,8 @@ void warn_oversubscribed(const Communicator& comm, int ranks_on_node) {
                        std::max(1, cpus / ranks_on_node));
   for (const std::string& w : comm.gather(mine))
     if (!w.empty()) {
-      std::fprintf(stderr, "pfsph: warning: %s\n", w.c_str());
-      break;  // (one node's numbers say it)
+      warn(w);  // (run.json lists it, as every printed warning)
+      break;    // (one node's numbers say it)
     }
 }
 
