@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "analyze/run_inputs.hpp"
+#include "io/atomic_file.hpp"
 #include "io/case_file.hpp"
 #include "io/vtk.hpp"
 
@@ -253,6 +254,9 @@ int export_snapshot(const ExportOptions& o) {
                              s.time, s.step, cfg.name, its_case, cfg.dx),
                  t0);
     return 0;
+  } catch (const OutputWriteError& e) {  // (--out not written: exit 5, as analyze's and run's outputs)
+    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
+    return 5;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;

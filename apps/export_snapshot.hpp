@@ -15,7 +15,7 @@ bool is_snapshot_path(const std::string& path);
 // output.solids_every_snapshot = false the solids of the run's first snapshot), in the order
 // of their ids, with their positions, velocities, kinds and materials; refuses --body and
 // --set, and a snapshot whose solids are missing and cannot be found. Returns the exit code
-// (0, or 2 with the message on stderr).
+// (0, 2 on bad input, 5 for an --out that could not be written; the message on stderr).
 int export_snapshot(const ExportOptions& o);
 
 }  // namespace pfsph::cli

@@ -126,8 +126,8 @@ rc=0; "$PFSPH" export A.toml --out sph.csv --atom-style sph 2> err.txt || rc=$?
 [[ ! -e mol.data && ! -e sph.csv ]] || fail "a refused --atom-style left a file"
 
 # The case file by other names and through descriptors (all were written into): a path through
-# /proc/self/cwd, stdout appended to it, /dev/fd/3 opened on it; and stdout closed is an error,
-# not a regular file made in place of /dev/stdout; a warning about an XYZ on stderr goes to stdout.
+# /proc/self/cwd, stdout appended to it, /dev/fd/3 opened on it; and stdout closed is an error
+# (exit 5: an output not written), not a regular file made in place of /dev/stdout; a warning about an XYZ on stderr goes to stdout.
 cp A.toml A.keep
 for how in proc append fd3; do
   rc=0
@@ -140,7 +140,7 @@ for how in proc append fd3; do
   cmp -s A.toml A.keep || fail "$how: the case file was written into"
 done
 rc=0; "$PFSPH" export A.toml --out /dev/stdout --format csv >&- 2> err.txt || rc=$?
-[[ $rc == 2 ]] && grep -q "no such open descriptor" err.txt || fail "stdout closed: exit $rc: $(cat err.txt)"
+[[ $rc == 5 ]] && grep -q "no such open descriptor" err.txt || fail "stdout closed: exit $rc (expected 5, an output not written): $(cat err.txt)"
 "$PFSPH" export A.toml --out /dev/stderr --format xyz 2> on-stderr.xyz > stdout.txt || fail "/dev/stderr: exit $?"
 [[ $(head -1 on-stderr.xyz) =~ ^[0-9]+$ ]] || fail "/dev/stderr: the XYZ does not start with its count: $(head -1 on-stderr.xyz)"
 grep -q "non-zero velocity" stdout.txt || fail "/dev/stderr: the velocity warning is not on stdout"

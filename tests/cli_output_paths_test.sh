@@ -2,7 +2,8 @@
 # End to end: where outputs go. export (like analyze) follows a symbolic link and writes a
 # FIFO or /dev/stdout in place; `--csv /dev/stdout | cat` (stdout a pipe) works; names of up
 # to 255 bytes can be written (the temp name is shortened) and export's errors name the
-# user's file; non-UTF-8 bytes in a path do not crash run or analyze --json; a newline in the
+# user's file, and one that cannot be written (no such folder, /dev/full) is exit 5, as for analyze
+# and check --json; non-UTF-8 bytes in a path do not crash run or analyze --json; a newline in the
 # case path does not break export's comment line; analyze's axis errors name the option.
 #
 # Usage (ctest does this): bash tests/cli_output_paths_test.sh <pfsph binary> <source dir>
@@ -65,10 +66,18 @@ E --out "$long255" > /dev/null && [[ -s $long255 ]] && ok export-long255 || bad 
 "$PFSPH" analyze sliding tiny --direction x --csv "$long255" > /dev/null && grep -q '^time,n,cx' "$long255" \
   && ok analyze-long255 || bad analyze-long255 "not written"
 ls | grep -q '\.tmp\.' && bad long-temp "a temp file was left: $(ls | grep '\.tmp\.')" || ok long-temp
+# (an output that cannot be written is exit 5, as analyze's and run's: not 2, bad input)
 rc=0
 E --out nodir/x.csv > /dev/null 2> nd.err || rc=$?
-[[ $rc -eq 2 ]] && grep -q "nodir/x.csv'" nd.err && ! grep -q '\.tmp\.' nd.err && ok export-error-names-file \
+[[ $rc -eq 5 ]] && grep -q "nodir/x.csv'" nd.err && ! grep -q '\.tmp\.' nd.err && ok export-error-names-file \
   || bad export-error-names-file "exit $rc: $(cat nd.err)"
+rc=0
+E --out /dev/full --format csv > /dev/null 2> full.err || rc=$?
+[[ $rc -eq 5 ]] && grep -q "^pfsph: error: .*/dev/full" full.err && ok export-full-exit5 \
+  || bad export-full-exit5 "exit $rc: $(cat full.err)"
+rc=0
+"$PFSPH" check "$CASE" --threads 1 --json nodir/c.json > /dev/null 2> cj.err || rc=$?
+[[ $rc -eq 5 ]] && grep -q "nodir/c.json" cj.err && ok check-json-exit5 || bad check-json-exit5 "exit $rc: $(cat cj.err)"
 
 # 4. non-UTF-8 bytes in paths: run.json and analyze --json are written (U+FFFD in their place)
 cp "$CASE" $'caf\xe9.toml'

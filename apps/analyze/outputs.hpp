@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "io/atomic_file.hpp"
+
 namespace pfsph::cli {
 
 // JSON output text: invalid UTF-8 in a string (a path of other bytes) becomes U+FFFD
@@ -23,11 +25,8 @@ bool is_stdout_name(const std::string& path);
 void say(const char* format, ...) __attribute__((format(printf, 1, 2)));
 void summary_to_stderr();
 
-// An output that could not be written (disk full, permissions, no such directory): exit 5,
-// as `pfsph run`'s output failures, not 2 (bad input).
-struct OutputWriteError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+// (an output that could not be written throws pfsph::OutputWriteError, io/atomic_file.hpp:
+// exit 5, as `pfsph run`'s output failures, not 2 for bad input)
 
 // text to path ("-": standard output, after the summary printed so far), atomically
 // (write_file_atomic); a failure throws OutputWriteError naming the path.

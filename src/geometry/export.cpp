@@ -115,7 +115,15 @@ void write_export(const ExportOptions& o, const std::string& format, const Parti
   }
   // (the summary goes to stderr when stdout is the output, e.g. --out /dev/stdout)
   std::FILE* summary = export_summary_stream(o);
-  write_particle_file(o.out, format, p, first, last, cfg, comment, o.atom_style.empty() ? "atomic" : o.atom_style);
+  // (a file that cannot be written is exit 5, as analyze's and run's outputs; the format and
+  // atom style, bad input, were checked before)
+  try {
+    write_particle_file(o.out, format, p, first, last, cfg, comment, o.atom_style.empty() ? "atomic" : o.atom_style);
+  } catch (const CaseError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw OutputWriteError(e.what());
+  }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::fprintf(summary, "wrote %zu particles (%s) to %s as %s%s in %.2f s\n", last - first, what.c_str(),
                o.out.c_str(), format.c_str(),
@@ -164,6 +172,9 @@ int export_case(const ExportOptions& o) {
     write_export(o, format, p, first, last, cfg, what,
                  fmt::format("pfsph export of case '{}' ({}), {}, dx = {}", cfg.name, o.case_path, what, cfg.dx), t0);
     return 0;
+  } catch (const OutputWriteError& e) {  // (--out not written: exit 5, as analyze's and run's outputs)
+    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
+    return 5;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;

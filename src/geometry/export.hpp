@@ -27,7 +27,8 @@ struct ExportOptions {
 
 // Loads the case, builds its bodies, writes the selected particles and prints a one-line
 // summary (on stdout, or on stderr when stdout is the output). An existing regular file is
-// replaced only with force, and never the case file or a particle file the case reads. Returns the exit code (0, or 2 on bad input with the message on stderr).
+// replaced only with force, and never the case file or a particle file the case reads. Returns the exit code (0, 2 on bad input, 5 for an --out
+// that could not be written; the message on stderr).
 int export_case(const ExportOptions& o);
 
 // The format o.out is written in (--format, else by the --out extension), checked against

@@ -3,10 +3,19 @@
 // complete new one, never a partial write.
 #include <cstdint>
 #include <initializer_list>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
 namespace pfsph {
+
+// An output that could not be written (disk full, permissions, no such directory, a closed
+// stdout): the commands that write files (analyze, export, check --json) exit 5 for it, as
+// `pfsph run`'s output failures, not 2 (bad input). The writers below throw a plain
+// std::runtime_error; a command turns it into this where it writes its output.
+struct OutputWriteError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 // Write `bytes` to path + ".tmp.<pid>" (a shorter name where that one would exceed NAME_MAX), fsync it, rename it over `path`, fsync the directory.
 // If `keep_previous_as` is non-empty and `path` exists, `path` is first renamed to it (the

@@ -254,7 +254,11 @@ void write_check_json(const std::string& path, const nlohmann::json& j) {
     std::fputs(text.c_str(), stdout);
     std::fflush(stdout);
   } else {
-    write_file_atomic(path, text);
+    try {
+      write_file_atomic(path, text);
+    } catch (const std::runtime_error& e) {
+      throw OutputWriteError(e.what());  // (exit 5, as analyze's outputs)
+    }
   }
 }
 }  // namespace
@@ -703,6 +707,9 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
                  "than this machine gives (a larger particles.dx or a smaller domain needs less)\n",
                  case_path.c_str());
     return 2;
+  } catch (const OutputWriteError& e) {  // (--json not written: exit 5)
+    std::fprintf(stderr, "pfsph: error: %s\n", e.what());
+    return 5;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pfsph: error: %s\n", e.what());
     return 2;
