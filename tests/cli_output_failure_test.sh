@@ -11,7 +11,9 @@
 #      the finished run's end row (run.json said "running" by then, and the row was dropped);
 #  (e) --force in a directory that holds the case file itself, as case.toml (it was deleted
 #      before being read); a case.toml there that is not a run's copy is not written over;
-#  (f) a series.csv that cannot be started: exit 5 too (it was exit 2, no run.json);
+#  (f) a series.csv that cannot be started (a link into a folder that is not there): exit 5
+#      too (it was exit 2, no run.json); a folder by that name, or a snapshots that is a
+#      file, is refused before the build instead (exit 2, no run.json);
 #  (g) on 2 ranks, run.json says failed and the step the run stopped at, also when the first
 #      snapshot fails (there was no run.json at all).
 #
@@ -116,20 +118,22 @@ has f-run.err "^pfsph: error: --out f: case.toml is there, and is not .* the run
 grep -q "my notes" f/case.toml || fail "(e) the user's f/case.toml was written over"
 
 step "(f) series.csv that cannot be started: exit 5 and run.json failed, as for a snapshot"
-mkdir -p g/series.csv
+# (a link to a folder that is not there: a folder by that name is refused before the build)
+mkdir g && ln -s nowhere/series.csv g/series.csv
 expect_rc 5 g-run "$PFSPH" run "$CASE" --out g "${COMMON[@]}"
 [[ $(status g) == failed ]] || fail "(f) run.json says $(status g), not failed"
 
-mkdir -p h/series.csv
+mkdir h && ln -s nowhere/series.csv h/series.csv
 expect_rc 5 h-run "$PFSPH" run "$CASE" --out h --threads 1 --quiet --set time.max_steps=30 --set output.series_every=0
-rmdir h/series.csv
+rm h/series.csv
 expect_rc 0 h-restart "$PFSPH" run --restart h --threads 1 --quiet
 [[ $(cut -d, -f2 h/series.csv | tail -n +2 | tr '\n' ' ') == "0 30 " ]] ||
   fail "(f) series_every = 0: the rows after the restart are steps $(cut -d, -f2 h/series.csv | tail -n +2 | tr '\n' ' '), not 0 and 30"
 
 mkdir i && touch i/snapshots
 expect_rc 2 i-run "$PFSPH" run "$CASE" --out i --threads 1 --quiet --set time.max_steps=5
-has i-run.err "cannot create the snapshot folder 'i/snapshots'"
+has i-run.err "^pfsph: error: --out i: snapshots is not a directory, where the run keeps its snapshot folder"
+[[ ! -e i/run.json ]] || fail "(f) a snapshots file refused the start, but run.json was written"
 
 # a restart that changes series_every: the rows are judged at the interval they were written at
 mkdir -p j/snapshots/snap_000003.vtu

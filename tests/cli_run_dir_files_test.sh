@@ -14,7 +14,9 @@
 #      earlier run's files (even by a case that did not build);
 #  (g) a new run that does not build (or whose snapshots/ cannot be made) leaves no directory
 #      it made itself (nor the folders above it it made: --out a/b/c, the default out/NAME),
-#      and every directory that was there before stays, with what was in it.
+#      and every directory that was there before stays, with what was in it; a snapshots
+#      that is a file (or a link to nothing) and a folder by a run file's name are refused
+#      without --force too, exit 2, before the case is built.
 #
 # Usage (ctest does this): bash tests/cli_run_dir_files_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -142,11 +144,27 @@ expect_rc 2 g-parent "$PFSPH" run "$CASE" "${COMMON[@]}" "${NOBUILD[@]}" --out g
 mkdir ge
 expect_rc 2 g-existing "$PFSPH" run "$CASE" "${COMMON[@]}" "${NOBUILD[@]}" --out ge
 [[ -d ge && -z $(ls -A ge) ]] || fail "(g) the existing empty ge was removed or changed: $(ls -A ge 2>&1)"
-# (a snapshots/ that cannot be made refuses the start: the directory is left as it was)
+# (a snapshots/ that cannot be made refuses the start before the build, as --force does: the
+# case that does not build is not built, and the directory is left as it was)
 mkdir gi && echo "MY DATA" > gi/snapshots
-expect_error g-snap "cannot create the snapshot folder 'gi/snapshots'" -- \
-  "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out gi
-[[ $(ls -A gi) == snapshots && $(cat gi/snapshots) == "MY DATA" ]] || fail "(g) the refused start left in gi: $(ls -A gi)"
+for set in 'time.max_steps=5' 'body.walls.overlap="error"'; do
+  expect_error g-snap "--out gi: snapshots is not a directory, where the run keeps its snapshot folder" \
+    "move it away, or choose another --out" -- "$PFSPH" run "$CASE" "${COMMON[@]}" --set "$set" --out gi
+  err_lacks g-snap "overlap"
+  [[ $(ls -A gi) == snapshots && $(cat gi/snapshots) == "MY DATA" ]] || fail "(g) the refused start left in gi: $(ls -A gi)"
+done
+# (so is a folder by the name of a file the run writes, without --force: before the build, not
+# as an output failure (exit 5) after it; and a snapshots link that leads nowhere)
+for f in series.csv checkpoint.bin run.json snapshots.pvd; do
+  rm -rf gf && mkdir -p "gf/$f" && echo "MY NOTES" > "gf/$f/notes"
+  expect_error "g-dir-$f" "--out gf: $f is a directory, where the run writes a file of that name" \
+    "the run does not write over a directory" -- "$PFSPH" run "$CASE" "${COMMON[@]}" "${NOBUILD[@]}" --out gf
+  err_lacks "g-dir-$f" "overlap"
+  [[ $(ls -A gf) == "$f" && $(cat "gf/$f/notes") == "MY NOTES" ]] || fail "(g) the refused start changed gf: $(find gf)"
+done
+mkdir gl && ln -s nowhere gl/snapshots
+expect_error g-link "--out gl: snapshots is not a directory" -- "$PFSPH" run "$CASE" "${COMMON[@]}" --out gl
+[[ -L gl/snapshots && $(ls -A gl) == snapshots ]] || fail "(g) the refused start changed gl: $(ls -A gl)"
 # (a run that builds keeps its directory)
 expect_rc 0 g-runs "$PFSPH" run "$CASE" "${COMMON[@]}" --set time.max_steps=5 --out gr/b
 [[ -f gr/b/run.json ]] || fail "(g) the run into gr/b wrote no run.json"

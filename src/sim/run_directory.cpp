@@ -64,7 +64,7 @@ std::string earlier_run_refusal(const std::string& out) {
 std::vector<std::string> run_files_present(const std::string& out) {
   std::vector<std::string> found;
   std::error_code ec;
-  // (a folder of one of those names is not written over: the run's write fails, exit 5)
+  // (a folder of one of those names is not the run's: layout_refusal refuses it)
   for (const char* f : kRunDirectoryFiles)
     if (fs::exists(fs::path(out) / f, ec) && !fs::is_directory(fs::path(out) / f, ec)) found.emplace_back(f);
   const fs::path snaps = fs::path(out) / "snapshots";
@@ -265,20 +265,31 @@ bool settle_interrupted_replacement(const std::string& out) {
   return true;
 }
 
-// Why --force cannot replace the run's files in `out` ("" when it can): a folder (or a link to
-// one) by the name of one of the run's files, a snapshots that is not a folder, or a
-// .pfsph-replaced that pfsph did not make.
-std::string force_refusal(const std::string& out) {
+// Why a run cannot write its files in `out` ("" when it can): a folder (or a link to one) by
+// the name of one of the run's files, or a snapshots that is not a folder. Said before the
+// case is built, with or without --force (which replaces the run's files, not these).
+std::string layout_refusal(const std::string& out, bool force) {
   std::error_code ec;
   for (const char* f : kRunDirectoryFiles)
     if (fs::is_directory(fs::path(out) / f, ec))
-      return fmt::format("{} is a directory, where the run writes a file of that name: --force replaces the "
-                         "run's own files, not a directory; move it away, or choose another --out",
-                         f);
+      return fmt::format("{} is a directory, where the run writes a file of that name: {}; move it away, or "
+                         "choose another --out",
+                         f, force ? "--force replaces the run's own files, not a directory"
+                                  : "the run does not write over a directory");
   const fs::path snaps = fs::path(out) / "snapshots";
   if (fs::exists(fs::symlink_status(snaps, ec)) && !fs::is_directory(snaps, ec))
-    return "snapshots is not a directory, where the run keeps its snapshot folder: --force replaces the run's "
-           "own files, not a file of that name; move it away, or choose another --out";
+    return fmt::format("snapshots is not a directory, where the run keeps its snapshot folder: {}; move it away, "
+                       "or choose another --out",
+                       force ? "--force replaces the run's own files, not a file of that name"
+                             : "the run does not write over a file, nor into a link that leads to none");
+  return {};
+}
+
+// Why --force cannot replace the run's files in `out` ("" when it can): layout_refusal's
+// folder or file, or a .pfsph-replaced that pfsph did not make.
+std::string force_refusal(const std::string& out) {
+  std::error_code ec;
+  if (std::string why = layout_refusal(out, true); !why.empty()) return why;
   // (the folders --force sets the earlier run aside in, then deletes: one of those names that
   // pfsph did not make, without its marker, may hold the user's files)
   for (const auto& [aside, name] : {std::pair{replaced_dir(out), std::string(kReplaced)},
@@ -369,6 +380,10 @@ std::string NewRunDirectory::prepare(const std::string& case_path, const std::ve
     }
     std::string ov;
     for (const auto& o : overrides) ov += o + "\n";
+    // (a folder by a run file's name, a snapshots that is a file: refused now, not after the
+    // build, when the write would fail)
+    if (!force)
+      if (const std::string why = layout_refusal(out, false); !why.empty()) throw CaseError(why);
     if (!force) {
       // Any other file the run writes, with no run.json beside it (load_new_case refused one
       // with it): the run would write over it, so it may be the user's. A case.toml and an

@@ -91,6 +91,12 @@ void drop_earlier_run(const std::string& out);
 // the directory's, and goes back (true); with a run.json the new run had started, and it goes.
 bool settle_interrupted_replacement(const std::string& out);
 
+// Why a run cannot write its files in `out` ("" when it can): a directory (or a link to one) by
+// the name of one of them (kRunDirectoryFiles), or a snapshots that is not a directory (a file,
+// a dangling link). The text says what --force does when `force`. prepare refuses it before
+// the case is built.
+std::string layout_refusal(const std::string& out, bool force);
+
 // Why --force cannot replace the run's files in `out` ("" when it can): a directory by the name
 // of one of them (it would be set aside and deleted with them; restore_earlier_run puts back
 // only files), a snapshots that is not a directory (the run could not write its snapshots), or
@@ -111,7 +117,8 @@ class NewRunDirectory {
   explicit NewRunDirectory(std::string out);
   // The root's part: creates and locks the directory (into `lock`), refuses a case.toml there
   // that is not a run's copy and (without `force`) any other file the run writes
-  // (run_files_present; a case.toml or overrides.txt the same as the run's is not refused), settles an interrupted --force, sets an earlier run aside under
+  // (run_files_present; a case.toml or overrides.txt the same as the run's is not refused) and
+  // a directory by a run file's name or a snapshots that is a file (layout_refusal), settles an interrupted --force, sets an earlier run aside under
   // `force` (refused by force_refusal: a directory by a run file's name) and writes the run's case.toml and overrides.txt. Returns "" or the error
   // ("--out DIR: ...", or earlier_run_refusal), the earlier run then put back and a lock file
   // it created removed.

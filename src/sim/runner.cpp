@@ -1937,7 +1937,9 @@ void load_new_case(const RunOptions& opt, const Communicator& comm, RunStart& r)
     add_run_warnings(r.cfg);
     r.series_every_before = r.cfg.series_every;
     r.out = opt.out_dir.empty() ? "out/" + r.cfg.name : opt.out_dir;
-    if (fs::exists(r.out + "/run.json") && !opt.force) throw CaseError(earlier_run_refusal(r.out));
+    // (a folder named run.json is no earlier run: NewRunDirectory::prepare refuses it, naming it)
+    if (fs::exists(r.out + "/run.json") && !fs::is_directory(r.out + "/run.json") && !opt.force)
+      throw CaseError(earlier_run_refusal(r.out));
   } catch (const std::bad_alloc&) {
     throw;
   } catch (...) {
