@@ -71,6 +71,39 @@ TEST(IoVtk, RoundTripAllFields) {
   EXPECT_EQ(s.fields.at("force").values, extra.values);
 }
 
+// The labels (where a snapshot came from) are FieldData String arrays after TIME and STEP,
+// VTK's binary form (the value's bytes and a NUL), read back by name; the arrays after them
+// read as before, and a file without labels has none.
+TEST(IoVtk, LabelsRoundTrip) {
+  TempDir d;
+  const std::vector<SnapshotLabel> labels = {{"PFSPH_VERSION", "9.8.7"}, {"CASE_NAME", "drop, wet <&>"},
+                                             {"EMPTY", ""}};
+  write_vtu(d / "a.vtu", sample(), 0.5, 3, {}, {}, Communicator::serial(), labels);
+  const Snapshot s = read_vtu(d / "a.vtu");
+  EXPECT_EQ(s.labels.size(), 3u);
+  EXPECT_EQ(s.labels.at("PFSPH_VERSION"), "9.8.7");
+  EXPECT_EQ(s.labels.at("CASE_NAME"), "drop, wet <&>");
+  EXPECT_EQ(s.labels.at("EMPTY"), "");
+  EXPECT_EQ(s.time, 0.5);
+  EXPECT_EQ(s.step, 3u);
+  write_vtu(d / "b.vtu", sample(), 0.5, 3);
+  const Snapshot plain = read_vtu(d / "b.vtu");
+  EXPECT_EQ(s.id, plain.id);
+  EXPECT_EQ(s.fields.at("density").values, plain.fields.at("density").values);
+  EXPECT_TRUE(plain.labels.empty());
+  const std::string text = read_file(d / "a.vtu");
+  EXPECT_NE(text.find("<DataArray type=\"String\" Name=\"PFSPH_VERSION\" NumberOfTuples=\"1\" format=\"appended\" "
+                      "offset=\"32\"/>"),
+            std::string::npos);
+  EXPECT_NE(text.find(std::string("\x06\0\0\0\0\0\0\0" "9.8.7\0", 14)), std::string::npos);
+  // (a name the XML or a reader could not take, TIME or STEP again, a NUL in the text)
+  for (const SnapshotLabel& bad : std::vector<SnapshotLabel>{
+           {"", "x"}, {"A B", "x"}, {"A\"", "x"}, {"TIME", "x"}, {"STEP", "x"}, {"A", std::string("a\0b", 3)}})
+    EXPECT_THROW(write_vtu(d / "c.vtu", sample(), 0, 0, {}, {}, Communicator::serial(), {bad}), std::runtime_error)
+        << bad.name;
+  EXPECT_FALSE(fs::exists(d / "c.vtu"));
+}
+
 TEST(IoVtk, OnlyLocalAndOptionallyNoSolids) {
   TempDir d;
   Particles p = sample();

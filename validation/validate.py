@@ -267,6 +267,9 @@ def read_vtu(path):
         a = dict(re.findall(r'(\w+)="([^"]*)"', m.group(1)))
         off = j + int(a["offset"])
         n = int(np.frombuffer(data[off:off + 8], "<u8")[0])
+        if a["type"] == "String":  # (a label, PFSPH_VERSION ...: its values, each NUL-ended)
+            out[a["Name"]] = [v.decode("utf-8", "replace") for v in data[off + 8:off + 8 + n].split(b"\0")[:-1]]
+            continue
         arr = np.frombuffer(data[off + 8:off + 8 + n], _VTK_TYPES[a["type"]])
         c = int(a.get("NumberOfComponents", 1))
         out[a["Name"]] = arr.reshape(-1, c) if c > 1 else arr

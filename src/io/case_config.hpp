@@ -268,6 +268,7 @@ struct MatrixSourceSpec {
 struct CaseConfig {
   std::string file;   // path of the case file
   std::string name = "case";
+  bool name_given = false;  // [case] name is in the file (else `name` is the file's stem)
   std::string description;
   // Keys given that have no effect with the switches chosen (a term turned off, e.g. by a
   // --set): legal, but said, once, by run and check.

@@ -2239,6 +2239,7 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
   {
     Table t = top.sub("case", {"name", "description"});
     c.name = t.text("name", std::filesystem::path(path).stem().string());
+    c.name_given = t.get("name") != nullptr;
     // The default output directory is out/<name>: a path in the name would put it elsewhere.
     const bool control = std::any_of(c.name.begin(), c.name.end(),
                                      [](char ch) { return (unsigned char)ch < 0x20; });

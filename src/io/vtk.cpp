@@ -153,8 +153,15 @@ void check_size(std::size_t have, std::size_t need_n, const char* name) {
 
 void write_vtu(const std::string& path, const Particles& p, double time, std::uint64_t step,
                const std::vector<SnapshotField>& extra, const SolidSelection& solids,
-               const Communicator& comm) {
+               const Communicator& comm, const std::vector<SnapshotLabel>& labels) {
   const std::size_t nl = p.n_local;
+  for (const SnapshotLabel& l : labels) {
+    const bool plain = !l.name.empty() && std::all_of(l.name.begin(), l.name.end(), [](char c) {
+      return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+    });
+    if (!plain || l.name == "TIME" || l.name == "STEP" || l.text.find('\0') != std::string::npos)
+      throw std::runtime_error("write_vtu: bad label '" + l.name + "'");
+  }
   check_size(p.x.size(), nl, "x");
   check_size(p.y.size(), nl, "y");
   check_size(p.z.size(), nl, "z");
@@ -248,6 +255,9 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
         "    <FieldData>\n";
     xml += data_array_xml({"Float64", "TIME", 1, 8}, next(8), "      ", true);
     xml += data_array_xml({"UInt64", "STEP", 1, 8}, next(8), "      ", true);
+    // (a VTK String array's binary form: each value's bytes and a NUL)
+    for (const SnapshotLabel& l : labels)
+      xml += data_array_xml({"String", l.name, 1, 1}, next(l.text.size() + 1), "      ", true);
     xml += "    </FieldData>\n";
     xml += fmt::format("    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n", n, n);
     xml += "      <PointData Scalars=\"density\" Vectors=\"velocity\">\n";
@@ -265,6 +275,11 @@ void write_vtu(const std::string& path, const Particles& p, double time, std::ui
     file->append(std::string_view(reinterpret_cast<const char*>(&time), 8));
     file->append(block_header(8));
     file->append(std::string_view(reinterpret_cast<const char*>(&step), 8));
+    for (const SnapshotLabel& l : labels) {
+      file->append(block_header(l.text.size() + 1));
+      file->append(l.text);
+      file->append(std::string_view("\0", 1));
+    }
   }
   for (std::size_t k = 0; k < arrays.size(); ++k) {
     if (file) file->append(block_header(n * std::uint64_t(arrays[k].comps) * arrays[k].elem_bytes));
@@ -351,17 +366,24 @@ Snapshot parse_vtu(const std::string& file) {
   const std::size_t data0 = us + 1;
   std::string_view header(file.data(), gt + 1);  // binary data must not reach the tag scanner
 
+  // The bytes of an appended block, as many as its count says.
+  auto raw_block = [&](const Tag& t) -> std::string_view {
+    if (need(t, "format") != "appended") throw std::runtime_error("array " + need(t, "Name") + " is not appended");
+    const std::uint64_t at = parse_num<std::uint64_t>(need(t, "offset"), "offset");
+    std::uint64_t len = 0;
+    if (at > file.size() || data0 + at + sizeof len > file.size())
+      throw std::runtime_error("file truncated (array " + need(t, "Name") + ")");
+    const std::size_t off = data0 + std::size_t(at);
+    std::memcpy(&len, file.data() + off, sizeof len);
+    if (len > file.size() - off - sizeof len) throw std::runtime_error("file truncated (array " + need(t, "Name") + ")");
+    return {file.data() + off + sizeof len, std::size_t(len)};
+  };
   // Returns the raw bytes of an appended block, checking the size we expect.
   auto block = [&](const Tag& t, std::size_t nbytes) -> const char* {
-    if (need(t, "format") != "appended") throw std::runtime_error("array " + need(t, "Name") + " is not appended");
-    const std::size_t off = data0 + parse_num<std::uint64_t>(need(t, "offset"), "offset");
-    std::uint64_t len = 0;
-    if (off + sizeof len > file.size()) throw std::runtime_error("file truncated (array " + need(t, "Name") + ")");
-    std::memcpy(&len, file.data() + off, sizeof len);
-    if (len != nbytes)
-      throw std::runtime_error(fmt::format("array {} holds {} bytes, expected {}", need(t, "Name"), len, nbytes));
-    if (off + sizeof len + len > file.size()) throw std::runtime_error("file truncated (array " + need(t, "Name") + ")");
-    return file.data() + off + sizeof len;
+    const std::string_view b = raw_block(t);
+    if (b.size() != nbytes)
+      throw std::runtime_error(fmt::format("array {} holds {} bytes, expected {}", need(t, "Name"), b.size(), nbytes));
+    return b.data();
   };
   auto copy = [&](const Tag& t, auto& vec, std::size_t count) {
     const char* src = block(t, count * sizeof(vec[0]));  // (checked before any allocation)
@@ -409,6 +431,10 @@ Snapshot parse_vtu(const std::string& file) {
           s.has_time = true;
         }
         if (name == "STEP" && type == "UInt64") std::memcpy(&s.step, block(t, 8), 8);
+        if (type == "String") {  // (its first value: the bytes up to the first NUL)
+          const std::string_view b = raw_block(t);
+          s.labels[name] = std::string(b.substr(0, b.find('\0')));
+        }
       } else if (section == "Points") {
         if (type != "Float64") throw std::runtime_error("Points are not Float64");
         std::vector<double> xyz;

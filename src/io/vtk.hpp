@@ -32,20 +32,30 @@ struct SolidSelection {
   }
 };
 
+// A text a snapshot carries in its FieldData, where it came from (the run writes
+// PFSPH_VERSION, CASE_NAME, CASE_FINGERPRINT): a VTK String array of one value, which ParaView
+// lists with the file's field data and draws nothing of. `name`: letters, digits and '_';
+// `text`: no NUL byte.
+struct SnapshotLabel {
+  std::string name, text;
+};
+
 // Writes the local particles [0, n_local) of `p`: the fluid and the solids `solids` selects.
 // Point arrays: type (UInt8, 0 fluid / 1 solid), id (UInt64), material (UInt16), velocity
 // (Float32 x3), density, pressure, proximity_ratio (Float32) and each `extra` field, whose
 // values are indexed by local particle (size n_local * components) and filtered like the
-// particles. FieldData: TIME (Float64), STEP (UInt64). Written atomically.
+// particles. FieldData: TIME (Float64), STEP (UInt64), then each of `labels` (String).
+// Written atomically.
 // With a parallel `comm` (collective): one file of every rank's particles in rank order,
 // the same as the gathered set would give; the root writes it as each rank's part of each
 // array arrives, so no rank holds the whole set.
 void write_vtu(const std::string& path, const Particles& p, double time, std::uint64_t step,
                const std::vector<SnapshotField>& extra = {}, const SolidSelection& solids = {},
-               const Communicator& comm = Communicator::serial());
+               const Communicator& comm = Communicator::serial(), const std::vector<SnapshotLabel>& labels = {});
 
 // The size of a snapshot file write_vtu writes with `points` points and these extra fields
-// (their values unused): the arrays' bytes exactly, the XML header as an allowance of 4 KB.
+// (their values unused): the arrays' bytes exactly, the XML header and the labels as an
+// allowance of 4 KB.
 std::uint64_t snapshot_file_bytes(std::uint64_t points, const std::vector<SnapshotField>& extra);
 
 // A .pvd listing (timestep, file) pairs; `file` is relative to the .pvd's directory.
@@ -78,6 +88,8 @@ struct Snapshot {
   // Integer arrays kept exact (a float field would round ids above 2^24).
   std::vector<std::uint64_t> id;
   std::vector<std::uint16_t> material;
+  // FieldData String arrays (write_vtu's labels), by name: each one's first value.
+  std::map<std::string, std::string> labels;
 };
 
 // Reads a file written by write_vtu; throws std::runtime_error naming the file otherwise.

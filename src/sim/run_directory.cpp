@@ -35,6 +35,20 @@ std::optional<unsigned> snapshot_number(const fs::directory_entry& f) {
   return k;
 }
 
+// The case's name as run.json in `dir` records it (its case.name); "" if unreadable.
+std::string recorded_case_name(const std::string& dir) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(dir + "/run.json"));
+    const nlohmann::json* n = nullptr;
+    if (j.is_object() && j.contains("case") && j["case"].is_object() && j["case"].contains("case") &&
+        j["case"]["case"].is_object() && j["case"]["case"].contains("name"))
+      n = &j["case"]["case"]["name"];
+    return n && n->is_string() ? n->get<std::string>() : "";
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
 // run.json's status ("finished", "interrupted", ...) of the run in `dir`; "" if unreadable.
 std::string previous_status(const std::string& dir) {
   try {

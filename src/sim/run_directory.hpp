@@ -18,6 +18,10 @@ std::optional<unsigned> snapshot_number(const std::filesystem::directory_entry& 
 
 // run.json's status ("finished", "interrupted", ...) of the run in `dir`; "" if unreadable.
 std::string previous_status(const std::string& dir);
+// The case's name as run.json in `dir` records it (case.case.name); "" if unreadable. A case
+// file without [case] name is named after its stem when a run starts, which the restart's
+// DIR/case.toml does not give: the restart takes the name from here.
+std::string recorded_case_name(const std::string& dir);
 
 // The refusal of a new run into `out` where an earlier run's run.json is (without --force).
 std::string earlier_run_refusal(const std::string& out);

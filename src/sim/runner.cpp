@@ -253,6 +253,21 @@ bool override_replaces(const std::string& key, const std::string& older) {
   return older == key || older.starts_with(key + ".");
 }
 
+// What each snapshot (and interrupted_state.vtu, unstable_state.vtu) says of where it came
+// from, in its FieldData (docs/output.md, "Snapshots"): the pfsph version, the case's name and
+// the fingerprint of the run's case.toml, the case file as given, byte for byte (FNV-1a 64, 16
+// hex digits; the --set values are in overrides.txt). Nothing of the directory: a run's
+// snapshots are the same files wherever it ran (its restarts', another directory's).
+std::vector<SnapshotLabel> snapshot_labels(const CaseConfig& cfg, const std::string& out) {
+  std::string name = cfg.name;
+  std::replace(name.begin(), name.end(), '\0', '?');  // (a TOML "\u0000": a label holds no NUL)
+  std::vector<SnapshotLabel> labels = {{"PFSPH_VERSION", PFSPH_VERSION}, {"CASE_NAME", name}};
+  std::error_code ec;
+  if (fs::is_regular_file(out + "/case.toml", ec))
+    labels.push_back({"CASE_FINGERPRINT", fingerprint(read_file(out + "/case.toml"))});
+  return labels;
+}
+
 // overrides.txt (`path`, of the case file `case_path`) once a restart at (time, step) has added
 // its --set values `added`, so that each leg's part says exactly what it ran with: below a
 // marker at this time, or below the last one when that is at this time (a retry from the same
@@ -407,6 +422,7 @@ class Run {
     // first outputs are not cut short; the handlers are run_case's, SIGPIPE is ignored)
     g_starting.store(false);
     if (!root_) opt_.quiet = true;
+    if (root_) labels_ = snapshot_labels(cfg_, out_);
   }
 
   // The root opens the outputs (snapshots/, snapshots.pvd, series.csv), a restart's after
@@ -789,7 +805,7 @@ class Run {
           // series: a restarted run's snapshots are the uninterrupted run's, file for file.
           if (last_snapshot_step_ != sim_->step_count())
             write_vtu(out_ + "/interrupted_state.vtu", sim_->particles(), sim_->time(), sim_->step_count(),
-                      water_fields(*sim_, sim_->particles()), {}, sim_->comm());  // (collective)
+                      water_fields(*sim_, sim_->particles()), {}, sim_->comm(), labels_);  // (collective)
         } else if (last_snapshot_step_ != sim_->step_count()) {
           write_snapshot();
         }
@@ -829,7 +845,7 @@ class Run {
       std::string state_file = "state at the failure: unstable_state.vtu";
       try {
         write_vtu(out_ + "/unstable_state.vtu", sim_->particles(), sim_->time(), sim_->step_count(),
-                  water_fields(*sim_, sim_->particles()), {}, sim_->comm());  // (collective)
+                  water_fields(*sim_, sim_->particles()), {}, sim_->comm(), labels_);  // (collective)
       } catch (const std::exception& e) {
         state_file = fmt::format("the state at the failure could not be written: {}", e.what());
       }
@@ -1105,7 +1121,7 @@ class Run {
     }
     ++snapshot_index_;
     write_vtu(out_ + "/" + name, sim_->particles(), sim_->time(), sim_->step_count(),
-              water_fields(*sim_, sim_->particles()), solids, sim_->comm());  // (collective)
+              water_fields(*sim_, sim_->particles()), solids, sim_->comm(), labels_);  // (collective)
     if (root_) pvd_->add(sim_->time(), name);
     last_snapshot_step_ = sim_->step_count();
   }
@@ -1357,6 +1373,7 @@ class Run {
 
   RunOptions opt_;
   bool root_ = true;  // the rank that writes (one rank: always)
+  std::vector<SnapshotLabel> labels_;  // the root's: what each snapshot says of its run (snapshot_labels)
   CaseConfig cfg_;
   std::string out_;
   std::unique_ptr<Simulation> sim_;
@@ -1902,6 +1919,12 @@ void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& 
   // (the root's reading on every rank: where the ranks' readings differed, their loops would not
   // stay in step)
   r.previous_status = comm.broadcast(comm.root() ? previous_status(out) : std::string());
+  // (a case file without [case] name was named after its file when the run started: the run's
+  // copy, case.toml, would make it "case"; run.json has the run's name, for the snapshots'
+  // CASE_NAME and run.json's own record)
+  if (!r.cfg.name_given)
+    if (std::string n = comm.broadcast(comm.root() ? recorded_case_name(out) : std::string()); !n.empty())
+      r.cfg.name = std::move(n);
   if (comm.root()) std::tie(r.earlier_wall_seconds, r.earlier_legs) = earlier_legs_of(out);
   // (a run.json that is gone or cannot be read is rewritten by the run: said, not silently)
   if (std::string w = comm.broadcast(comm.root() ? unreadable_record_warning(out) : std::string()); !w.empty())

@@ -76,10 +76,10 @@ std::string report(const std::vector<std::vector<std::string>>& entries, bool& a
 }  // namespace
 
 std::string fingerprint(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
+  std::uint64_t h = 0xcbf29ce484222325ull;  // (FNV-1a's offset basis; a digit short before session 39)
   for (const unsigned char c : text) {
     h ^= c;
-    h *= 1099511628211ull;
+    h *= 0x100000001b3ull;  // (FNV's 64-bit prime)
   }
   return fmt::format("{:016x}", h);
 }

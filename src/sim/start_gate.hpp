@@ -39,7 +39,8 @@ struct StartRefused {};
 void pass_start_gate(const Communicator& comm, const std::exception_ptr& failed, const std::string& case_fp = {},
                      const std::string& argument_fp = {});
 
-// 64-bit FNV-1a of `text` in hexadecimal: a fingerprint short enough to gather.
+// 64-bit FNV-1a of `text` as 16 hexadecimal digits: a fingerprint short enough to gather (and
+// the CASE_FINGERPRINT label of the snapshots, docs/output.md).
 std::string fingerprint(const std::string& text);
 
 }  // namespace pfsph

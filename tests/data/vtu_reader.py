@@ -1,7 +1,8 @@
 """Reader of pfsph's VTU snapshots (appended raw binary) for the end-to-end tests.
 
 read_vtu(path, fail) checks the layout block by block, calls fail(message) on any defect and
-returns (n_points, time, step, arrays)."""
+returns (n_points, time, step, arrays). A FieldData String array (the snapshot's labels:
+PFSPH_VERSION, CASE_NAME, CASE_FINGERPRINT) is a tuple of its values, each a str."""
 import re, struct
 
 SIZES = {"UInt8": 1, "UInt16": 2, "UInt64": 8, "Int64": 8, "Float32": 4, "Float64": 8}
@@ -32,6 +33,15 @@ def read_vtu(path, fail):
         if off + 8 > len(data): fail(f"{path}: array {name} starts past the end of the file")
         nbytes = struct.unpack_from("<Q", data, off)[0]
         count = cnt if kind == "NumberOfTuples" else n * cnt
+        if typ == "String":  # (VTK's binary form: each value's bytes, then a NUL)
+            if off + 8 + nbytes > len(data): fail(f"{path}: array {name} is cut off")
+            values = data[off + 8:off + 8 + nbytes].split(b"\0")
+            if nbytes == 0 or values[-1] != b"" or len(values) - 1 != count:
+                fail(f"{path}: String array {name} does not hold {count} NUL-ended values")
+            arrays[name] = tuple(v.decode("utf-8", "replace") for v in values[:-1])
+            expect_off = off + 8 + nbytes
+            continue
+        if typ not in SIZES: fail(f"{path}: array {name} has the unknown type {typ}")
         if nbytes != count * SIZES[typ]:
             fail(f"{path}: array {name} has {nbytes} bytes, expected {count} x {SIZES[typ]}")
         if off + 8 + nbytes > len(data): fail(f"{path}: array {name} is cut off")
