@@ -65,7 +65,7 @@ TEST(AnalysisInfiltration, UniformFrontAndPond) {
   EXPECT_DOUBLE_EQ(s.level_max, 2.0);
   EXPECT_DOUBLE_EQ(s.wet_fraction, 0.5);
   EXPECT_NEAR(s.saturation_mean, 0.55, 1e-7);
-  EXPECT_NEAR(s.water_matrix, 48 * 0.2 + 48 * 0.02, 1e-5);
+  EXPECT_NEAR(s.water_matrix_theta, 48 * 0.2 + 48 * 0.02, 1e-5);
   EXPECT_DOUBLE_EQ(s.water_fluid, 32.0);
 }
 

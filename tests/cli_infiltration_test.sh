@@ -36,11 +36,14 @@ assert abs(s[0]["level"] - 0.010) < 1e-12, s[0]["level"]          # 5 layers of 
 assert s[0]["depth_max"] == 0 and s[0]["n_porous"] == 1536, s[0]
 for a, b in zip(s, s[1:]):
     assert b["level"] < a["level"], (a["level"], b["level"])         # the pond drains...
-    assert b["water_matrix"] > a["water_matrix"]                      # ...into the matrix
+    assert b["water_matrix_theta"] > a["water_matrix_theta"]          # ...into the matrix
 assert s[-1]["depth_mean"] >= 0.002, s[-1]                            # the front is in
 assert j["max_abs_drift"] < 1e-12, j["max_abs_drift"]
 rows = list(csv.DictReader(open("inf.csv")))
 assert len(rows) == 4 and abs(float(rows[-1]["level"]) - s[-1]["level"]) < 1e-9 * s[-1]["level"]
+# (V0 sum Theta is water_matrix_theta: the name water_matrix is series.csv's V0 sum W alone)
+assert all("water_matrix" not in x for x in s) and "water_matrix" not in rows[0], (s[0], rows[0])
+assert float(rows[-1]["water_matrix_theta"]) == s[-1]["water_matrix_theta"] > 0, rows[-1]
 series = list(csv.DictReader(open("out.csv")))
 assert series and all(float(r["outflow_volume"]) == 0 for r in series)
 # The carried remainder (issue 4's balance terms): less than one particle's water (V0 = dx^3,

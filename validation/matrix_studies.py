@@ -164,10 +164,10 @@ def study_sandstone_block(T):
         if sel.sum() >= 3:
             rate = float(np.polyfit(t[sel], mass[sel], 1)[0])
     snaps = res["snapshots"]
-    rows = [[x["time"], x["water_matrix"], x["saturation_mean"], x["wet_fraction"], x["water_above"],
+    rows = [[x["time"], x["water_matrix_theta"], x["saturation_mean"], x["wet_fraction"], x["water_above"],
              float(np.interp(x["time"], t, mass))] for x in snaps]
     T.write_csv(os.path.join(T.OUT, f"{study}.csv"),
-                ["t_s", "water_matrix_m3", "saturation_mean", "wet_fraction", "water_above_m3", "outflow_mass_kg"], rows)
+                ["t_s", "water_matrix_theta_m3", "saturation_mean", "wet_fraction", "water_above_m3", "outflow_mass_kg"], rows)
     plt = T.plt
     arr = np.array(rows)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))

@@ -177,11 +177,11 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     const double area = (o.lateral_hi[0] - o.lateral_lo[0]) * (o.lateral_hi[1] - o.lateral_lo[1]);
     say("depth axis: %s%c into the matrix, surface at %c = %.6g m; plan area %.6g m^2; wetted: Se >= %.3g\n",
                 o.down.sign > 0 ? "+" : "-", ax, ax, surface, area, o.wet_saturation);
-    say("%11s %11s %11s %9s %9s %11s %11s %11s %11s\n", "time [s]", "fluid [m3]", "matrix [m3]", "Se_mean",
+    say("%11s %11s %17s %9s %9s %11s %11s %11s %11s\n", "time [s]", "fluid [m3]", "matrix_theta [m3]", "Se_mean",
                 "wet", "depth [m]", "depth_mean", "level [m]", "level_max");
     for (const auto& s : samples)
-      say("%11.5g %11.5g %11.5g %9.4f %9.4f %11.5g %11.5g %11.5g %11.5g\n", s.time, s.water_fluid,
-                  s.water_matrix, s.saturation_mean, s.wet_fraction, s.depth_max, s.depth_mean, s.level, s.level_max);
+      say("%11.5g %11.5g %17.5g %9.4f %9.4f %11.5g %11.5g %11.5g %11.5g\n", s.time, s.water_fluid,
+                  s.water_matrix_theta, s.saturation_mean, s.wet_fraction, s.depth_max, s.depth_mean, s.level, s.level_max);
   }
   // (the level is the water over the plan: water above the surface beside it, draped over the
   // matrix's edges or poured next to it, is left out, and said so)
@@ -264,11 +264,13 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   say("water balance: max |drift| %.3g\n", out.max_abs_drift);
 
   if (!c.csv.empty()) {
-    std::string text = "time,n_fluid,n_porous,n_wet,water_fluid,water_matrix,saturation_mean,saturation_max,"
+    // (water_matrix_theta: V0 sum Theta, named apart from series.csv's water_matrix, V0 sum W;
+    // it was called water_matrix here until session 39)
+    std::string text = "time,n_fluid,n_porous,n_wet,water_fluid,water_matrix_theta,saturation_mean,saturation_max,"
                        "wet_fraction,depth_max,depth_mean,level,level_max,water_above,water_above_outside\n";
     for (const auto& s : samples)
       text += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", num(s.time), s.n_fluid, s.n_porous,
-                          s.n_wet, num(s.water_fluid), num(s.water_matrix), num(s.saturation_mean),
+                          s.n_wet, num(s.water_fluid), num(s.water_matrix_theta), num(s.saturation_mean),
                           num(s.saturation_max), num(s.wet_fraction), num(s.depth_max), num(s.depth_mean),
                           num(s.level), num(s.level_max), num(s.water_above), num(s.water_above_outside));
     write_output(c.csv, text);
@@ -321,7 +323,7 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     j["snapshots"] = nlohmann::json::array();
     for (const auto& s : samples)
       j["snapshots"].push_back({{"time", s.time}, {"n_fluid", s.n_fluid}, {"n_porous", s.n_porous}, {"n_wet", s.n_wet},
-                                {"water_fluid", s.water_fluid}, {"water_matrix", s.water_matrix},
+                                {"water_fluid", s.water_fluid}, {"water_matrix_theta", s.water_matrix_theta},
                                 {"saturation_mean", jnum(s.saturation_mean)}, {"saturation_max", jnum(s.saturation_max)},
                                 {"wet_fraction", jnum(s.wet_fraction)}, {"depth_max", s.depth_max},
                                 {"depth_mean", s.depth_mean}, {"level", s.level}, {"level_max", s.level_max},

@@ -81,7 +81,7 @@ InfiltrationSample measure_infiltration(const InfiltrationFrame& f, const Infilt
     if (!(*f.porous)[i]) continue;
     ++s.n_porous;
     const double se = (*f.saturation)[i];
-    s.water_matrix += th;
+    s.water_matrix_theta += th;
     se_sum += se;
     se_max = std::max(se_max, se);
     std::size_t c = 0;
@@ -95,7 +95,7 @@ InfiltrationSample measure_infiltration(const InfiltrationFrame& f, const Infilt
     }
   }
   s.water_fluid *= o.v0;
-  s.water_matrix *= o.v0;
+  s.water_matrix_theta *= o.v0;
   s.water_above *= o.v0;
   s.water_above_outside *= o.v0;
   s.saturation_mean = s.n_porous ? se_sum / double(s.n_porous) : NAN;

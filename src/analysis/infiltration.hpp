@@ -3,7 +3,8 @@
 // snapshots and series.csv (`pfsph analyze infiltration`):
 //
 // Per snapshot (porous particles: solids of a porous material):
-//   - the matrix-saturation summary: water in the matrix V0 sum Theta, the mean and largest
+//   - the matrix-saturation summary: water in the matrix V0 sum Theta (water_matrix_theta:
+//     not series.csv's water_matrix, V0 sum W), the mean and largest
 //     effective saturation Se, the fraction of porous particles wetted (Se >= a threshold);
 //   - the infiltration depth of the wetting front: the depth below the matrix surface of the
 //     deepest wetted porous particle's lower face (its centre + dx/2), overall (depth_max)
@@ -61,7 +62,7 @@ struct InfiltrationSample {
   double time = 0;
   std::size_t n_fluid = 0, n_porous = 0, n_wet = 0;
   double water_fluid = 0;        // V0 sum Theta_f, m^3
-  double water_matrix = 0;       // V0 sum Theta over porous particles, m^3
+  double water_matrix_theta = 0;  // V0 sum Theta over porous particles, m^3 (series.csv's water_matrix is V0 sum W)
   double saturation_mean = 0;    // mean Se of the porous particles (NaN without any)
   double saturation_max = 0;
   double wet_fraction = 0;       // n_wet / n_porous
