@@ -3,7 +3,8 @@
 # (validation/cases/water-column-infiltration.toml: 10 mm of water ponded on sandstone,
 # 0.6 s): the surface found at the matrix top (y = 0), the initial level exactly the pond's
 # 10 mm, the level falling and the front advancing while the matrix takes up water, no
-# outflow and no eta without a source; a run without a porous matrix exits 2 with a message.
+# outflow and no eta without a source; a run without a porous matrix exits 2 with a message;
+# the JSON's series[] gives each series row's outflow and eta (null while nothing is requested).
 #
 # Usage (ctest does this): bash tests/cli_infiltration_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -75,6 +76,25 @@ grep -q -- "--no-snapshots gives the outflow, eta and the arrival from series.cs
 "$PFSPH" analyze infiltration pour --no-snapshots --json pour.json > pour.out 2> pour.err || fail "pour: exit $?"
 grep -q "warning: the sources placed .* of the .* m^3 asked for by t = .* eta counts the water never injected" pour.err ||
   fail "no shortfall warning: $(cat pour.err; grep -i 'free sites' pour.log)"
+# The JSON's series[]: each series.csv row's outflow and eta (Eq. 6.29: 1 - removed/requested),
+# null while nothing was requested (step 0), as eta_final is; the last row's eta is eta_final.
+# The column (no source) has rows, every eta null.
+python3 - <<'PY' || fail "the JSON's per-row outflow and eta"
+import csv, json
+for run, src in (("pour", True), ("col", False)):
+    j = json.load(open(f"{run}.json" if run == "pour" else "inf.json"))
+    rows = list(csv.DictReader(open(f"{run}/series.csv")))
+    got = j["series"]
+    assert len(got) == len(rows) > 1, (run, len(got), len(rows))
+    for g, r in zip(got, rows):
+        req, out = float(r["requested_volume"]), float(r["removed_volume"])
+        assert g["time"] == float(r["time"]) and g["outflow_volume"] == out and g["requested_volume"] == req, (run, g, r)
+        assert g["injected_volume"] == float(r["injected_volume"]) and abs(g["outflow_mass"] - 1000 * out) <= 1e-12 * out, g
+        assert (g["eta"] is None) if req == 0 else abs(g["eta"] - (1 - out / req)) < 1e-12, (run, g)
+    assert got[0]["eta"] is None and (got[-1]["eta"] == j["eta_final"]), (run, got[0], got[-1], j["eta_final"])
+    assert (got[-1]["eta"] is not None) == src, (run, got[-1])
+    if src: assert any(g["outflow_volume"] > 0 and g["eta"] < 1 for g in got), [g["outflow_volume"] for g in got]
+PY
 # (the share below 90 % printed below 90: 89.96 % is "89.96 %", not "(90 %)")
 cp -r pour pour896
 python3 - <<'PY'

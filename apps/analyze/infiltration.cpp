@@ -328,6 +328,12 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                                 {"wet_fraction", jnum(s.wet_fraction)}, {"depth_max", s.depth_max},
                                 {"depth_mean", s.depth_mean}, {"level", s.level}, {"level_max", s.level_max},
                                 {"water_above", s.water_above}, {"water_above_outside", s.water_above_outside}});
+    // Per series.csv row, as --series-csv has them: the outflow and eta (Eq. 6.29; null while
+    // nothing was requested, as eta_final), so that eta(t) needs no second output.
+    j["series"] = nlohmann::json::array();
+    for (const OutflowSample& s : out.samples)
+      j["series"].push_back({{"time", s.time}, {"requested_volume", s.requested}, {"injected_volume", s.injected},
+                             {"outflow_volume", s.outflow}, {"outflow_mass", rho0 * s.outflow}, {"eta", jnum(s.eta)}});
     write_output(c.json, json_text(j));
   }
   return 0;
