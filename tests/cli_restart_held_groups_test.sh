@@ -44,7 +44,7 @@ m = struct.unpack_from("<Q", b, q)[0]
 rs = q + 8
 assert rs + m == len(b)
 version, = struct.unpack_from("<I", b, rs)
-assert version == 5
+assert version >= 5, version  # (versions 5 on add to the end: version 4 is their prefix)
 ranks, = struct.unpack_from("<I", b, rs + 4 + 6 * 8)
 v4 = 4 + 6 * 8 + 4 + ranks * 3 * 8 + 8  # (version 4 ends with the largest Theta_f)
 struct.pack_into("<I", b, rs, 4)
