@@ -196,6 +196,14 @@ TEST(ParticleFiles, CompressedFilesAreNamedAsSuch) {
              "xz_inside.csv: compressed with xz: particle files are read as text; decompress it first (xz -dk ");
   // (a file of fewer bytes than a magic number is text as before)
   EXPECT_HAS(error_reading(write_file("short.xyz", "1")), "short.xyz:1: the file ends after the count");
+  // bzip2 by its whole header, "BZh", the block size 1-9 and a block's (or the end's) magic:
+  // a LAMMPS title line (free text) that begins with "BZh" is a data file like any other
+  EXPECT_HAS(error_reading(write_file("bz_inside.data", std::string("BZh91AY&SYrest"))),
+             "bz_inside.data: compressed with bzip2");
+  const ParticleFileData d = read_particle_file(
+      write_file("bzh_title.data", case_test::replaced(kLammps, "LAMMPS data file from", "BZh-scan data file from")),
+      "lammps");
+  EXPECT_EQ(d.size(), 4u);
 }
 
 TEST(LammpsData, MalformedFilesNameTheLine) {

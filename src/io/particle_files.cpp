@@ -92,7 +92,7 @@ class LineReader {
     }
     if (!why.empty()) throw CaseError(fmt::format("{}: cannot open the particle file: {}", path, why));
     // (read as text, a compressed file fails on its first line with a message about the format)
-    char magic[6] = {};
+    char magic[10] = {};
     in_.read(magic, sizeof magic);
     const std::string_view head(magic, std::size_t(in_.gcount()));
     in_.clear();
@@ -103,7 +103,11 @@ class LineReader {
   // The compressor whose magic bytes start a file ("gzip", ...), or nullptr.
   static const char* compressed_by(std::string_view head) {
     if (head.starts_with("\x1f\x8b")) return "gzip";
-    if (head.starts_with("BZh")) return "bzip2";
+    // (bzip2: "BZh", the block size '1'-'9', then a block's magic or the stream end's; "BZh"
+    // alone also begins a LAMMPS title line, which is free text)
+    if (head.size() >= 10 && head.starts_with("BZh") && head[3] >= '1' && head[3] <= '9' &&
+        (head.substr(4) == "1AY&SY" || head.substr(4) == "\x17\x72\x45\x38\x50\x90"))
+      return "bzip2";
     if (head.starts_with("\xfd" "7zXZ")) return "xz";
     if (head.starts_with("\x28\xb5\x2f\xfd")) return "zstd";
     return nullptr;
