@@ -167,8 +167,9 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
   if (t.column("water_source_in") >= 0 && t.column("water_source_requested") >= 0) {
     source_in = column("water_source_in");
     source_requested = column("water_source_requested");
-    for (const std::string& name : t.columns)
-      if (name.starts_with("water_source_in.")) source_by_name.emplace_back(name.substr(16), column(name.c_str()).back());
+    if (!source_in.empty())  // (a series of its header alone has no last value)
+      for (const std::string& name : t.columns)
+        if (name.starts_with("water_source_in.")) source_by_name.emplace_back(name.substr(16), column(name.c_str()).back());
   }
   const char ax = "xyz"[o.down.axis];
   const double surface = o.down.sign * o.surface + 0.0;  // (the coordinate; + 0.0: 0, not -0)
