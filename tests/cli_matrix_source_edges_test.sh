@@ -3,7 +3,10 @@
 # run of it):
 #  (a) analyze infiltration of a run whose series.csv holds its header alone (the rows cut
 #      off; its snapshots are there) reports the snapshots and no source water: it read each
-#      source column's last value of no rows (and crashed).
+#      source column's last value of no rows (and crashed);
+#  (b) a restart whose case.toml lists two sources in the other order is refused naming the
+#      source: each source's water in the checkpoint is by position, and would be booked to
+#      the other.
 #
 # Usage (ctest does this): bash tests/cli_matrix_source_edges_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -23,4 +26,28 @@ grep -qF "matrix sources" inf.out && fail "(a) a source line without rows: $(cat
 /usr/bin/python3 -c "import json,sys; j=json.load(open('inf.json')); sys.exit(0 if len(j['snapshots']) == 3 and 'water_source_in' not in j else 1)" ||
   fail "(a) analyze infiltration's JSON: $(cat inf.json)"
 
+step "(b) a restart with the sources in the other order"
+cp "$RAIN" two.toml
+cat >> two.toml <<'TOML'
+[[matrix_source]]
+name = "drip"
+lo = [0.0, 0.0, 0.0]
+hi = [0.02, 0.02, 0.01]
+rate = 4e-10
+TOML
+expect_rc 0 two "$PFSPH" run two.toml --out two --threads 1 --quiet --set time.max_steps=40 --set output.checkpoint_every=40
+/usr/bin/python3 - two/case.toml <<'PY'
+import sys
+text = open(sys.argv[1]).read()
+sep = "\n[[matrix_source]]\n"
+head, rain, drip = text.split(sep)
+open(sys.argv[1], "w").write(head + sep + drip.rstrip("\n") + "\n" + sep + rain)
+PY
+expect_rc 2 swapped "$PFSPH" run --restart two --threads 1 --quiet --set time.max_steps=80
+err_has swapped "'matrix_source.drip' differs from the case that wrote the checkpoint"
+# (without its series.csv, whose header had said so, the restart went on with the sources'
+# water swapped: drip's run.json had rain's requested volume)
+rm two/series.csv
+expect_rc 2 swapped-no-series "$PFSPH" run --restart two --threads 1 --quiet --set time.max_steps=80
+err_has swapped-no-series "'matrix_source.drip' differs from the case that wrote the checkpoint"
 echo "PASS"

@@ -1444,10 +1444,11 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
     f["inflow." + in["name"].get<std::string>() + ".within"] = in.value("within", nlohmann::json());
   }
   for (const auto& o : j["outflow"]) f["outflow." + o["name"].get<std::string>()] = true;
-  // (the checkpoint's Richards state holds each source's water: the sources stay; their
-  // rate and box may change)
+  // (the checkpoint's Richards state holds each source's water by its place in the file: the
+  // sources stay, in their order; their rate and box may change)
   if (j.contains("matrix_source"))
-    for (const auto& m : j["matrix_source"]) f["matrix_source." + m["name"].get<std::string>()] = true;
+    for (std::size_t k = 0; k < j["matrix_source"].size(); ++k)
+      f["matrix_source." + j["matrix_source"][k]["name"].get<std::string>()] = k;
   return f;
 }
 
@@ -1784,6 +1785,9 @@ std::optional<bool> check_checkpoint_record(const std::string& out, const CaseCo
   nlohmann::json now = nlohmann::json::parse(
       restart_fixed_part(cfg)
           .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  // (checkpoints before session 39 record a matrix source as true, not its place)
+  for (auto& [key, value] : then.items())
+    if (key.starts_with("matrix_source.") && value == true && now.contains(key)) value = now[key];
   // (checkpoints before session 24 do not record the porous parameters)
   for (auto it = now.begin(); it != now.end();) {
     const std::string& k = it.key();
