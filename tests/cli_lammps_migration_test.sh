@@ -97,6 +97,22 @@ sed 's/"fracture.data"/"jittered.data"/' no-offset.toml > jittered.toml
 expect_rc 0 jittered "$PFSPH" check jittered.toml --threads 1 --set time.max_steps=1
 err_has jittered "6400 of 6400 particles lie more than dx/4 from a lattice site"
 err_lacks jittered "puts them on the sites"
+# (a file in far coordinates, taken back by an offset of -1000 m: the offered offset has the
+# digits that move it by dx/2, -999.9999 m, where 6 digits said -1000, the offset as it was;
+# off the sites, two of its atoms fall into one cell)
+/usr/bin/python3 - fracture-sph.data > far.data <<'PY'
+import sys
+for line in open(sys.argv[1]).read().split("\n"):
+    w = line.split()
+    if len(w) == 11 and w[0].isdigit():
+        w[5:8] = [repr(float(v) + 1000.0) for v in w[5:8]]
+    elif len(w) == 4 and w[2].endswith("lo"):
+        w[0:2] = [repr(float(v) + 1000.0) for v in w[0:2]]
+    print(" ".join(w))
+PY
+sed -e 's/"fracture.data"/"far.data"/' -e 's/^\(file = .*\)$/\1\noffset = [-1000.0, -1000.0, -1000.0]/' no-offset.toml > far.toml
+expect_rc 2 far "$PFSPH" check far.toml --threads 1 --set time.max_steps=1
+err_has far "offset = [-999.9999, -999.9999, -999.9999] puts them on the sites"
 
 # (b) meso and sph: one set of particles (the export names neither file's style).
 sed 's/"fracture.data"/"fracture-sph.data"/' from-lammps.toml > from-sph.toml

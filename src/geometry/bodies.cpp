@@ -682,9 +682,13 @@ class Builder {
       shift[a] = offset[a] + s * cfg_.dx;
     }
     if (!off) return "";
-    return fmt::format(": all {} of them sit the same distance off the sites, and offset = [{:.6g}, {:.6g}, {:.6g}] "
+    // (6 digits, and as many more as an offset of many dx needs to show a shift of dx/2: an
+    // offset of -1000 m at dx = 0.2 mm is -999.9999 m)
+    const double largest = std::max({std::abs(shift[0]), std::abs(shift[1]), std::abs(shift[2])});
+    const int digits = 6 + int(std::ceil(std::log10(std::max(1.0, largest / cfg_.dx))));
+    return fmt::format(": all {} of them sit the same distance off the sites, and offset = [{:.{}g}, {:.{}g}, {:.{}g}] "
                        "puts them on the sites",
-                       d.size(), shift[0], shift[1], shift[2]);
+                       d.size(), shift[0], digits, shift[1], digits, shift[2], digits);
   }
 
   // Capacity for n particles in the per-particle arrays the builder fills.
