@@ -14,7 +14,10 @@
 #  (d) a restart mid-way writes the uninterrupted run's series.csv byte for byte;
 #  (e) 2 ranks (slabs along z) agree with one process to 1e-9 of the water given; a 2-rank
 #      checkpoint restarts on 2 ranks byte for byte and on one process with the water kept;
-#  (f) check prints the count; bad input exits 2 naming file, key and expectation.
+#  (f) check prints the count and the flux; bad input exits 2 naming file, key and
+#      expectation (a box outside the domain says so); psi_min on rain is warned of;
+#  (g) rain above the K_s of the box's material (a loam over the sand) is warned of, naming it;
+#  (h) analyze infiltration gives the water as mm over the plan and the storage change.
 #
 # Usage (ctest does this): bash tests/cli_matrix_source_test.sh <pfsph binary> <source dir>
 set -euo pipefail
@@ -177,17 +180,18 @@ PY
 
 step "(f) check, and bad input"
 expect_rc 0 check "$PFSPH" check "$RAIN" --threads 1 --json check.json
-grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s over 32 free porous particles" check.out ||
+# (the flux over the box's 2 x 2 cm, as a soil physicist quotes it: q = 4.298e-6 m/s, 15.47 mm/h)
+grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s (a flux of 4.298e-06 m/s, 15.47 mm/h, over the box's 0.0004 m^2 across gravity) over 32 free porous particles" check.out ||
   fail "(f) check's line: $(grep -i 'matrix' check.out)"
-/usr/bin/python3 -c "import json,sys; s=json.load(open('check.json'))['matrix_source'][0]; sys.exit(0 if s['particles']==32 and s['name']=='rain' else 1)" ||
-  fail "(f) check.json's matrix_source"
+/usr/bin/python3 -c "import json,sys; s=json.load(open('check.json'))['matrix_source'][0]; sys.exit(0 if s['particles']==32 and s['name']=='rain' and abs(s['area']-4e-4)<1e-18 and abs(s['flux']-1.71933e-9/4e-4)<1e-18 else 1)" ||
+  fail "(f) check.json's matrix_source: $(cat check.json)"
 # (with the Navier-Stokes part: check's fluid-cost probe, a fluid block, has no matrix for it)
 expect_rc 0 coupled "$PFSPH" check "$RAIN" --threads 1 --set physics.navier_stokes=true --set fluid.c=1.0
-grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s over 32 free porous particles" coupled.out ||
+grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s (a flux of 4.298e-06 m/s" coupled.out ||
   fail "(f) check of the coupled case: $(cat coupled.err)"
 # (a rate meant as a flux in m/s: far above K_s over the 2 x 2 cm)
 expect_rc 0 flux "$PFSPH" check "$RAIN" --threads 1 --set matrix_source.rain.rate=4.3e-6
-err_has flux "[[matrix_source]] 'rain': its largest rate, 4.3e-06 m^3/s over the box's 0.0004 m^2 across gravity, is a flux of 0.01075 m/s, above the largest K_s"
+err_has flux "[[matrix_source]] 'rain': its largest rate, 4.3e-06 m^3/s over the box's 0.0004 m^2 across gravity, is a flux of 0.01075 m/s (3.87e+04 mm/h), above the K_s of 'sand' (0.0001 m/s, 360 mm/h)"
 no_warning check
 expect_error lohi "e2e-matrix-source.toml" "matrix_source.rain.hi" "expected hi > lo on every axis" -- \
   "$PFSPH" check "$RAIN" --set 'matrix_source.rain.hi=[0.02, 0.02, 0.03]'
@@ -201,9 +205,59 @@ expect_error psimin "matrix_source.rain.psi_min" "expected a suction from -1e+06
   "$PFSPH" check "$RAIN" --set matrix_source.rain.psi_min=0.5
 expect_error held "[[matrix_source]] 'rain'" "holds the centre of no free porous particle" -- \
   "$PFSPH" check "$RAIN" --set 'matrix_source.rain.lo=[0, 0, -0.02]' --set 'matrix_source.rain.hi=[0.02, 0.02, -0.01]'
+err_lacks held "outside the domain"
+# (a box above the column, e.g. given in cm: the message says it misses the domain)
+expect_error outside "[[matrix_source]] 'rain'" "[0, 0, 4]-[2, 2, 5] (it lies outside the domain [0, 0, -0.02]-[0.02, 0.02, 0.05])" -- \
+  "$PFSPH" check "$RAIN" --set 'matrix_source.rain.lo=[0, 0, 4]' --set 'matrix_source.rain.hi=[2, 2, 5]'
+# (psi_min on a source that never takes water: no effect, said; not said for evaporation, (c))
+expect_rc 0 psimin-rain "$PFSPH" check "$RAIN" --threads 1 --set matrix_source.rain.psi_min=-2
+err_has psimin-rain "key 'matrix_source.rain.psi_min': psi_min limits an extraction only, but the rate is never negative"
+err_lacks evap "psi_min limits an extraction only"
 expect_error key "matrix_source" "flux" -- "$PFSPH" check "$RAIN" --set matrix_source.rain.flux=1
 { cat "$RAIN"; printf '[[matrix_source]]\nname = "pump"\nlo = [0.0, 0.0, 0.0]\nhi = [0.02, 0.02, 0.041]\nrate = -1e-9\n'; } > two.toml
 expect_error overlap "two.toml" "matrix_source.pump.lo" "meets that of [[matrix_source]] 'rain'" -- "$PFSPH" check two.toml
 { cat "$CASE"; printf '[[matrix_source]]\nname = "rain"\nlo = [0.0, 0.0, 0.0]\nhi = [0.001, 0.001, 0.001]\nrate = 1e-9\n'; } > tiny.toml
 expect_error nomatrix "tiny.toml" "[[matrix_source]] 'rain'" "no porous [[material]]" -- "$PFSPH" check tiny.toml
+
+step "(g) rain above the K_s of the box's material: a loam over the sand"
+# (20 mm of loam, K_s = 24.96 cm/day = 2.889e-6 m/s, Carsel and Parrish's, on the sand's
+# column: the rain, q = 4.298e-6 m/s, is below the sand's K_s but above the loam's, so the
+# loam saturates; the warning names it. Rain into the sand under it: no warning)
+{ cat "$RAIN"; printf '[[material]]\nname = "loam"\nporous = true\ntheta_s = 0.43\ntheta_r = 0.078\nK_s = 2.8889e-6\nS_s = 1.0e-6\nvg_alpha = 3.6\nvg_n = 1.56\n'
+  printf '[[body]]\nname = "loam"\nkind = "solid"\nmaterial = "loam"\nlo = [0.0, 0.0, 0.03]\nhi = [0.02, 0.02, 0.05]\npsi = -0.6\n'; } > layered.toml
+LAYERS=(--set 'body.column.hi=[0.02, 0.02, 0.03]')
+PONDS="[[matrix_source]] 'rain': its largest rate, 1.71933e-09 m^3/s over the box's 0.0004 m^2 across gravity, is a flux of 4.29833e-06 m/s (15.47 mm/h), above the K_s of 'loam' (2.8889e-06 m/s, 10.4 mm/h)"
+expect_rc 0 loam "$PFSPH" check layered.toml --threads 1 "${LAYERS[@]}"
+err_has loam "$PONDS" "the model has no ponding or runoff" "time step of the matrix saturated throughout"
+# (a box across the interface: the loam's particles take their share, and pass it on through it)
+expect_rc 0 straddle "$PFSPH" check layered.toml --threads 1 "${LAYERS[@]}" \
+  --set 'matrix_source.rain.lo=[0.0, 0.0, 0.02]' --set 'matrix_source.rain.hi=[0.02, 0.02, 0.04]'
+err_has straddle "above the K_s of 'loam'"
+grep -qF "over 64 free porous particles" straddle.out || fail "(g) the straddling box's count: $(grep -i matrix straddle.out)"
+expect_rc 0 sandbox "$PFSPH" check layered.toml --threads 1 "${LAYERS[@]}" \
+  --set 'matrix_source.rain.lo=[0.0, 0.0, 0.0]' --set 'matrix_source.rain.hi=[0.02, 0.02, 0.025]'
+no_warning sandbox
+expect_rc 0 loam-run "$PFSPH" run layered.toml --out loam-run --threads 1 --quiet "${LAYERS[@]}" --set time.max_steps=5
+err_has loam-run "$PONDS"
+/usr/bin/python3 -c "import json,sys; sys.exit(0 if any(\"above the K_s of 'loam'\" in w for w in json.load(open('loam-run/run.json'))['warnings']) else 1)" ||
+  fail "(g) run.json's warnings"
+
+step "(h) analyze infiltration: the water as mm over the plan, the storage change"
+expect_rc 0 ref-inf "$PFSPH" analyze infiltration ref --json ref-inf.json --series-csv ref-series.csv
+# (the rain, rate t = 6.87732e-6 m^3 by 4000 s, is 17.1933 mm over the 2 x 2 cm plan)
+grep -qF "matrix sources ([[matrix_source]]): gave 6.87732e-06 m^3 (17.1933 mm over the plan)" ref-inf.out ||
+  fail "(h) the source's line: $(cat ref-inf.out)"
+grep -qF "matrix storage change since t = 0 s: " ref-inf.out || fail "(h) the storage line: $(cat ref-inf.out)"
+/usr/bin/python3 - ref ref-inf.json ref-series.csv <<'PY' || fail "(h) analyze's balance"
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1] + "/series.csv")))
+j = json.load(open(sys.argv[2]))
+gain = float(rows[-1]["water_matrix"]) - float(rows[0]["water_matrix"])
+given = j["water_source_in"] + j["water_boundary_in"]
+print(f"storage change {j['water_matrix_change']:.9g} m^3, rain + drain {given:.9g} m^3, plan {j['plan_area']:g} m^2")
+assert j["water_matrix_change"] == gain and abs(j["plan_area"] - 4e-4) < 1e-18
+assert abs(gain - given) < 1e-9 * j["water_source_in"], (gain, given)
+out = list(csv.DictReader(open(sys.argv[3])))
+assert len(out) == len(rows) and all(a["water_source_in"] and float(a["water_source_in"]) == float(b["water_source_in"]) for a, b in zip(out, rows))
+PY
 echo "PASS"

@@ -171,6 +171,13 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
       for (const std::string& name : t.columns)
         if (name.starts_with("water_source_in.")) source_by_name.emplace_back(name.substr(16), column(name.c_str()).back());
   }
+  // The plan's area (from the snapshots), to give the boundary and source water as a depth
+  // over it, mm, as a vadose-zone model reports its cumulative fluxes; 0: not known.
+  const double plan_area =
+      samples.empty() ? 0.0 : (o.lateral_hi[0] - o.lateral_lo[0]) * (o.lateral_hi[1] - o.lateral_lo[1]);
+  auto depth_mm = [plan_area](double v) {
+    return plan_area > 0 ? fmt::format(" ({:.6g} mm over the plan)", 1e3 * v / plan_area) : std::string();
+  };
   const char ax = "xyz"[o.down.axis];
   const double surface = o.down.sign * o.surface + 0.0;  // (the coordinate; + 0.0: 0, not -0)
   say("run: %s (%zu snapshots, %zu series rows)\n", run.dir.c_str(), samples.size(), out.samples.size());
@@ -246,19 +253,32 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
             ? fmt::format(", after a peak of {:.6g} m^3 at t = {:.6g} s", *most,
                           out.samples[std::size_t(most - boundary_in.begin())].time)
             : "";
-    say("held-head (fixed_head) or free-drainage boundary: water in %.6g m^3 up to t = %.6g s%s (series.csv "
+    say("held-head (fixed_head) or free-drainage boundary: water in %.6g m^3%s up to t = %.6g s%s (series.csv "
         "water_boundary_in; negative: it drained the matrix)\n",
-        boundary_in.back(), last.time, peak.c_str());
+        boundary_in.back(), depth_mm(boundary_in.back()).c_str(), last.time, peak.c_str());
     for (const auto& [body, v] : boundary_by_body)
-        say("  body '%s': %.6g m^3 (series.csv water_boundary_in.%s)\n", body.c_str(), v, body.c_str());
+        say("  body '%s': %.6g m^3%s (series.csv water_boundary_in.%s)\n", body.c_str(), v, depth_mm(v).c_str(),
+            body.c_str());
   }
   if (!source_in.empty() && !out.samples.empty()) {
-    say("matrix sources ([[matrix_source]]): gave %.6g m^3 of the %.6g m^3 requested up to t = %.6g s (series.csv "
+    say("matrix sources ([[matrix_source]]): gave %.6g m^3%s of the %.6g m^3 requested up to t = %.6g s (series.csv "
         "water_source_in, water_source_requested; negative: taken from the matrix)\n",
-        source_in.back(), source_requested.back(), last.time);
+        source_in.back(), depth_mm(source_in.back()).c_str(), source_requested.back(), last.time);
     for (const auto& [name, v] : source_by_name)
-      say("  source '%s': %.6g m^3 (series.csv water_source_in.%s)\n", name.c_str(), v, name.c_str());
+      say("  source '%s': %.6g m^3%s (series.csv water_source_in.%s)\n", name.c_str(), v, depth_mm(v).c_str(),
+          name.c_str());
   }
+  // The matrix's storage change against what its boundaries and sources gave (a vadose-zone
+  // model's balance: top flux + bottom flux = storage change), for a run with either; the
+  // rest is the exchange with fluid particles (none in a Richards-only run) and round-off.
+  const double storage_change =
+      out.samples.empty() ? 0.0 : out.samples.back().water_matrix - out.samples.front().water_matrix;
+  const double given_matrix = (boundary_in.empty() ? 0.0 : boundary_in.back()) + (source_in.empty() ? 0.0 : source_in.back());
+  if ((!boundary_in.empty() || !source_in.empty()) && !out.samples.empty())
+    say("matrix storage change since t = %.6g s: %.6g m^3%s (series.csv water_matrix); sources and boundaries gave "
+        "%.6g m^3, the rest %.3g m^3 (the exchange with fluid particles, and round-off)\n",
+        out.samples.front().time, storage_change, depth_mm(storage_change).c_str(), given_matrix,
+        storage_change - given_matrix);
   const double eta_t = std::isfinite(c.at) ? eta_at(out, at) : NAN;
   if (std::isfinite(c.at))  // (at: --at, or the end row it lies within half an interval of)
     say("eta at t = %.6g s%s: %s\n", at, at != c.at ? fmt::format(" (--at {:.6g} s: the nearest end row)", c.at).c_str() : "", num6(eta_t).c_str());
@@ -283,13 +303,15 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
     std::string text =
         "time,requested_volume,injected_volume,outflow_volume,outflow_mass,eta,water_fluid,water_matrix,water_drift,"
         "water_carried";
-    text += boundary_in.empty() ? "\n" : ",water_boundary_in\n";
+    text += boundary_in.empty() ? "" : ",water_boundary_in";
+    text += source_in.empty() ? "\n" : ",water_source_in\n";
     for (std::size_t k = 0; k < out.samples.size(); ++k) {
       const auto& s = out.samples[k];
       text += fmt::format("{},{},{},{},{},{},{},{},{},{}", num(s.time), num(s.requested), num(s.injected),
                           num(s.outflow), num(rho0 * s.outflow), num(s.eta), num(s.water_fluid),
                           num(s.water_matrix), num(s.drift), num(carried[k]));
-      text += boundary_in.empty() ? "\n" : fmt::format(",{}\n", num(boundary_in[k]));
+      text += boundary_in.empty() ? "" : fmt::format(",{}", num(boundary_in[k]));
+      text += source_in.empty() ? "\n" : fmt::format(",{}\n", num(source_in[k]));
     }
     write_output(c.series_csv, text);
   }
@@ -314,6 +336,8 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
       j["water_boundary_in_by_body"] = nlohmann::json::object();
       for (const auto& [body, v] : boundary_by_body) j["water_boundary_in_by_body"][body] = v;
     }
+    j["plan_area"] = plan_area > 0 ? nlohmann::json(plan_area) : nlohmann::json();
+    if (!out.samples.empty() && (!boundary_in.empty() || !source_in.empty())) j["water_matrix_change"] = storage_change;
     if (!source_in.empty()) {
       j["water_source_in"] = source_in.back();
       j["water_source_requested"] = source_requested.back();

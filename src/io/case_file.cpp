@@ -1880,6 +1880,13 @@ void read_matrix_source(Table t, CaseConfig& c, std::vector<string>& seen) {
     t.fail("psi_min", fmt::format("expected a suction from {:g} m (the driest head the matrix represents) to "
                                   "below 0, got {:g} m",
                                   MatrixSourceSpec{}.psi_min, m.psi_min));
+  // (psi_min limits an extraction only: with a rate that never takes, a likely sign slip)
+  if (t.get("psi_min") && m.rate >= 0 &&
+      std::none_of(m.rate_schedule.begin(), m.rate_schedule.end(), [](const auto& pt) { return pt.second < 0; }))
+    c.warnings.push_back(fmt::format(
+        "{}: key '{}': psi_min limits an extraction only, but the rate is never negative (it never takes water), "
+        "so it has no effect: evaporation and pumping are a negative rate",
+        t.where("psi_min"), t.key("psi_min")));
   // (a particle in two boxes would take both rates and split its limit between them)
   for (const auto& o : c.matrix_sources) {
     bool overlaps = true;
@@ -2012,38 +2019,6 @@ void for_each_schedule(const CaseConfig& c, Fn fn) {
   for (const auto& f : c.inflows) fn("inflow." + f.name + ".Q", f.schedule, 2);
   for (const auto& m : c.matrix_sources) fn("matrix_source." + m.name + ".rate", m.rate_schedule, 1);
   for (const auto& b : c.bodies) fn("body." + b.name + ".psi", b.water.psi_schedule, 1);
-}
-
-// A matrix source whose largest positive rate, over the box's area across gravity (within
-// the domain), is a flux above every porous material's K_s: no matrix carries that away at
-// the unit gradient, so its particles saturate and their head rises above 0 (the model has
-// no ponding or runoff; a rate in m^3/s meant as a flux in m/s is the likely slip).
-void warn_rain_above_k_s(CaseConfig& c) {
-  const double g = std::sqrt(c.g.x * c.g.x + c.g.y * c.g.y + c.g.z * c.g.z);
-  int axis = -1;
-  for (int a = 0; a < 3; ++a)
-    if (g > 0 && std::abs(c.g[a]) == g) axis = a;
-  if (axis < 0) return;  // (no gravity, or not along an axis: no "across" to speak of)
-  double k_max = 0;
-  for (const auto& m : c.materials)
-    if (m.porous) {
-      k_max = std::max({k_max, m.K_s[0], m.K_s[1], m.K_s[2]});
-      for (const auto& pt : m.K_s_schedule) k_max = std::max(k_max, pt.second);
-    }
-  for (const auto& m : c.matrix_sources) {
-    double rate = m.rate;
-    for (const auto& pt : m.rate_schedule) rate = std::max(rate, pt.second);
-    double area = 1;
-    for (int a = 0; a < 3; ++a)
-      if (a != axis) area *= std::max(0.0, std::min(m.hi[a], c.hi[a]) - std::max(m.lo[a], c.lo[a]));
-    if (!(rate > 0) || !(area > 0) || !(rate / area > k_max)) continue;
-    c.warnings.push_back(fmt::format(
-        "{}:{}: [[matrix_source]] '{}': its largest rate, {:g} m^3/s over the box's {:g} m^2 across gravity, is a flux "
-        "of {:g} m/s, above the largest K_s of the porous materials ({:g} m/s): no matrix carries that away, so the "
-        "box's particles saturate and their head rises above 0 (the model has no ponding or runoff); rate is in "
-        "m^3/s, the flux times the area it falls on",
-        c.file, m.source_line, m.name, rate, area, rate / area, k_max));
-  }
 }
 
 // Initial heads a slip of sign or axis gives: a free porous body started at a uniform positive
@@ -2414,7 +2389,6 @@ CaseConfig read_case(toml::table& root, const string& path, std::vector<string> 
   warn_schedules_after_end(c);
   warn_initial_heads(c);
   warn_k_s_jumps(c);
-  warn_rain_above_k_s(c);
   if (!c.navier_stokes) {
     if (!c.inflows.empty() || !c.outflows.empty())
       throw CaseError(fmt::format("{}:{}: [[{}]] '{}': sources and sinks move fluid particles, which "

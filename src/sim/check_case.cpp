@@ -287,6 +287,7 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     Simulation sim(cfg);
     if (const std::string w = sim.held_heads_warning(); !w.empty()) warn(w);
     for (const std::string& w : sim.drainage_warnings()) warn(w);
+    for (const std::string& w : sim.matrix_source_warnings()) warn(w);
     const double build_s = seconds_since(t0);
     // Time a few real steps (fewer for big cases) for an honest estimate on this machine.
     const std::size_t n = sim.particles().n_local;
@@ -388,10 +389,17 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
     for (std::size_t k = 0; k < cfg.matrix_sources.size(); ++k) {
       const MatrixSourceSpec& m = cfg.matrix_sources[k];
       const double count = sim.matrix_source_particles()[k];
-      std::fprintf(text, "matrix source '%s': %s %.6g m^3/s%s over %.0f free porous particles (%.4g m^3/s each)\n",
-                   m.name.c_str(), m.rate >= 0 ? "gives" : "takes", std::abs(m.rate),
+      // (the flux density over the box's area across gravity: what a soil physicist quotes)
+      const double area = matrix_source_area(cfg, m);
+      const std::string flux =
+          area > 0 ? fmt::format(" (a flux of {:.4g} m/s, {:.4g} mm/h, over the box's {:.4g} m^2 across gravity)",
+                                 std::abs(m.rate) / area, std::abs(m.rate) / area * 3.6e6, area)
+                   : std::string();
+      std::fprintf(text, "matrix source '%s': %s %.6g m^3/s%s%s over %.0f free porous particles (%.4g m^3/s each)\n",
+                   m.name.c_str(), m.rate >= 0 ? "gives" : "takes", std::abs(m.rate), flux.c_str(),
                    m.rate_schedule.empty() ? "" : " at t = 0 (its rate varies in time)", count, m.rate / count);
       report["matrix_source"].push_back({{"name", m.name}, {"particles", std::uint64_t(count)}, {"rate", m.rate},
+                                         {"area", area}, {"flux", area > 0 ? nlohmann::json(m.rate / area) : nlohmann::json()},
                                          {"rate_varies", !m.rate_schedule.empty()}, {"psi_min", m.psi_min}});
     }
     std::fprintf(text, "memory: %.0f bytes/particle, %.3g GiB in all, and %.0f MB for the program itself (peak RSS so "

@@ -57,10 +57,16 @@ void RichardsCoupling::setup(const CaseConfig& cfg, double mass, const Particles
 
 void RichardsCoupling::count_sources(const Particles& p, const Communicator& comm) {
   if (sources_.empty()) return;
-  std::vector<double> n(sources_.size(), 0.0);
+  const std::size_t ns = sources_.size(), nm = materials_.size();
+  std::vector<double> n(ns + ns * nm, 0.0);  // (the counts, then the counts by material)
   for (std::size_t i = 0; i < p.n_local; ++i)
-    if (const int k = source_of(p, i); k >= 0) n[std::size_t(k)] += 1.0;
-  source_count_ = comm.sum(n);
+    if (const int k = source_of(p, i); k >= 0) {
+      n[std::size_t(k)] += 1.0;
+      if (p.material[i] < nm) n[ns + std::size_t(k) * nm + p.material[i]] += 1.0;
+    }
+  n = comm.sum(n);
+  source_count_.assign(n.begin(), n.begin() + long(ns));
+  source_material_count_.assign(n.begin() + long(ns), n.end());
 }
 
 void RichardsCoupling::set_conductivities(const CaseConfig& cfg) {

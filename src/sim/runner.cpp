@@ -2033,6 +2033,10 @@ std::optional<int> prepare_new_run(const RunOptions& opt, const Communicator& co
     if (comm.root()) warn(w);
     r.cfg.warnings.push_back(std::move(w));
   }
+  for (std::string& w : r.sim->matrix_source_warnings()) {
+    if (comm.root()) warn(w);
+    r.cfg.warnings.push_back(std::move(w));
+  }
   const Diagnostics d = r.sim->diagnostics();
   if (!opt.quiet && comm.root()) {
     std::string ranks;

@@ -870,11 +870,17 @@ void Simulation::setup_physics() {
   for (std::size_t k = 0; k < cfg_.matrix_sources.size(); ++k)
     if (richards_.source_counts()[k] == 0) {
       const MatrixSourceSpec& m = cfg_.matrix_sources[k];
+      bool meets_domain = true;  // (a box beside the domain: a slip of unit or axis)
+      for (int a = 0; a < 3; ++a) meets_domain = meets_domain && m.lo[a] <= cfg_.hi[a] && cfg_.lo[a] <= m.hi[a];
+      const std::string outside =
+          meets_domain ? std::string()
+                       : fmt::format(" (it lies outside the domain [{}, {}, {}]-[{}, {}, {}])", cfg_.lo.x, cfg_.lo.y,
+                                     cfg_.lo.z, cfg_.hi.x, cfg_.hi.y, cfg_.hi.z);
       throw CaseError(fmt::format(
-          "{}:{}: [[matrix_source]] '{}': its box [{}, {}, {}]-[{}, {}, {}] holds the centre of no free porous "
+          "{}:{}: [[matrix_source]] '{}': its box [{}, {}, {}]-[{}, {}, {}]{} holds the centre of no free porous "
           "particle (held fixed_head and free_drainage particles take no source), so it would never act: expected "
           "a box around part of the porous matrix",
-          cfg_.file, m.source_line, m.name, m.lo.x, m.lo.y, m.lo.z, m.hi.x, m.hi.y, m.hi.z));
+          cfg_.file, m.source_line, m.name, m.lo.x, m.lo.y, m.lo.z, m.hi.x, m.hi.y, m.hi.z, outside));
     }
   physics_ready_ = true;
 }
@@ -1651,6 +1657,59 @@ bool Simulation::held_heads_touch_matrix() const {
           }
       });
   return comm_.max(std::uint64_t(touches.load())) != 0;
+}
+
+// The axis gravity runs along (0, 1, 2), or -1 (no gravity, or gravity off the axes).
+static int gravity_axis(const CaseConfig& c) {
+  const double g = std::sqrt(c.g.x * c.g.x + c.g.y * c.g.y + c.g.z * c.g.z);
+  for (int a = 0; a < 3; ++a)
+    if (g > 0 && std::abs(c.g[a]) == g) return a;
+  return -1;
+}
+
+double matrix_source_area(const CaseConfig& c, const MatrixSourceSpec& m) {
+  const int axis = gravity_axis(c);
+  if (axis < 0) return 0.0;
+  double area = 1;
+  for (int a = 0; a < 3; ++a)
+    if (a != axis) area *= std::max(0.0, std::min(m.hi[a], c.hi[a]) - std::max(m.lo[a], c.lo[a]));
+  return area;
+}
+
+std::vector<std::string> Simulation::matrix_source_warnings() const {
+  std::vector<std::string> out;
+  const int axis = gravity_axis(cfg_);
+  const std::size_t nm = cfg_.materials.size();
+  const std::vector<double>& by_material = richards_.source_material_counts();
+  if (axis < 0 || by_material.size() != cfg_.matrix_sources.size() * nm) return out;
+  for (std::size_t k = 0; k < cfg_.matrix_sources.size(); ++k) {
+    const MatrixSourceSpec& m = cfg_.matrix_sources[k];
+    double rate = m.rate;
+    for (const auto& pt : m.rate_schedule) rate = std::max(rate, pt.second);
+    const double area = matrix_source_area(cfg_, m);
+    if (!(rate > 0) || !(area > 0)) continue;
+    const double q = rate / area;
+    // (the tightest material among the box's particles: the water given to its particles
+    // must pass through it)
+    const SolidMaterial* tight = nullptr;
+    double k_tight = 0;
+    for (std::size_t j = 0; j < nm; ++j) {
+      if (!(by_material[k * nm + j] > 0)) continue;
+      const SolidMaterial& mat = cfg_.materials[j];
+      double k_s = mat.K_s[axis];
+      for (const auto& pt : mat.K_s_schedule) k_s = std::max(k_s, pt.second);
+      if (!tight || k_s < k_tight) tight = &mat, k_tight = k_s;
+    }
+    if (!tight || !(q > k_tight)) continue;
+    out.push_back(fmt::format(
+        "{}:{}: [[matrix_source]] '{}': its largest rate, {:g} m^3/s over the box's {:g} m^2 across gravity, is a flux "
+        "of {:g} m/s ({:.4g} mm/h), above the K_s of '{}' ({:g} m/s, {:.4g} mm/h), a porous material of the box's "
+        "particles: it cannot carry that away, so they saturate and their head rises above 0 (the model has no "
+        "ponding or runoff: all the water enters), and the Richards step falls towards the saturated one (check's "
+        "'time step of the matrix saturated throughout'); rate is in m^3/s, the flux times the area it falls on",
+        cfg_.file, m.source_line, m.name, rate, area, q, q * 3.6e6, tight->name, k_tight, k_tight * 3.6e6));
+  }
+  return out;
 }
 
 std::vector<std::string> Simulation::drainage_warnings() const {

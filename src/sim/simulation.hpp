@@ -52,6 +52,11 @@ struct Health {
   std::string reason;
 };
 
+// A [[matrix_source]]'s box area across gravity, within the domain (m^2): what its rate falls
+// on, so that rate / area is the flux density (m/s) of its rain or evaporation. 0 without
+// gravity or with gravity off the axes (no "across" to speak of).
+double matrix_source_area(const CaseConfig& c, const MatrixSourceSpec& m);
+
 class Simulation {
  public:
   // Builds the bodies. With a parallel `comm` (several MPI ranks) every rank builds the
@@ -158,6 +163,12 @@ class Simulation {
   // is thinner than h, and its heads follow from too few layers). One text per such body.
   // Collective.
   std::vector<std::string> drainage_warnings() const;
+  // [[matrix_source]] terms whose largest rate, over the box's area across gravity, is a flux
+  // above the K_s of a porous material of the box's particles (its largest K_s in time, along
+  // gravity): that material cannot carry the water away at the unit gradient, so its
+  // particles saturate and their head rises above 0 (no ponding or runoff), and the Richards
+  // step falls towards the saturated one. One text per such source; not collective.
+  std::vector<std::string> matrix_source_warnings() const;
   // [[matrix_source]] terms (file order): the free porous particles each acts on (all ranks),
   // and the particle updates whose extraction its floor (psi_min) limited (collective).
   const std::vector<double>& matrix_source_particles() const { return richards_.source_counts(); }
