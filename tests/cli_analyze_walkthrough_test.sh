@@ -195,7 +195,7 @@ grep -q "^eta at t = 10 s: " inf-at.out || fail "(d) infiltration --at 10: $(cat
 step "(e) the water the held-head boundary supplied"
 expect_rc 0 dry "$PFSPH" run column.toml --out dry --threads 1 --quiet --set body.held-bottom.fixed_head=false
 expect_rc 0 inf-held "$PFSPH" analyze infiltration col --series-csv held.csv --json held.json
-grep -q "^held-head (fixed_head) or free-drainage boundary: water in [0-9.e-]* m^3 up to t = 20 s (series.csv water_boundary_in" \
+grep -q "^held-head (fixed_head) or free-drainage boundary: water in [0-9.e-]* m^3 ([0-9.e+-]* mm over the plan) up to t = 20 s (series.csv water_boundary_in" \
   inf-held.out || fail "(e) no held-head line: $(cat inf-held.out)"
 $PY - <<'PY' || fail "(e) water_boundary_in not carried on"
 import csv, json

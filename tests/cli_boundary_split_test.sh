@@ -44,8 +44,8 @@ PY
 
 step "(a2) analyze infiltration names each body's share"
 expect_rc 0 inf "$PFSPH" analyze infiltration ref --json inf.json
-grep -q "^  body 'held-top': [0-9.e-]* m^3 (series.csv water_boundary_in.held-top)$" inf.out || fail "(a2) $(cat inf.out)"
-grep -q "^  body 'held-bottom': -[0-9.e-]* m^3 (series.csv water_boundary_in.held-bottom)$" inf.out || fail "(a2) $(cat inf.out)"
+grep -q "^  body 'held-top': [0-9.e-]* m^3 ([0-9.e+-]* mm over the plan) (series.csv water_boundary_in.held-top)$" inf.out || fail "(a2) $(cat inf.out)"
+grep -q "^  body 'held-bottom': -[0-9.e-]* m^3 (-[0-9.e+-]* mm over the plan) (series.csv water_boundary_in.held-bottom)$" inf.out || fail "(a2) $(cat inf.out)"
 /usr/bin/python3 - inf.json ref/series.csv <<'PY' || fail "(a2) the JSON's shares"
 import csv, json, sys
 j = json.load(open(sys.argv[1]))["water_boundary_in_by_body"]
