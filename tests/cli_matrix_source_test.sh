@@ -241,6 +241,11 @@ expect_rc 0 loam-run "$PFSPH" run layered.toml --out loam-run --threads 1 --quie
 err_has loam-run "$PONDS"
 /usr/bin/python3 -c "import json,sys; sys.exit(0 if any(\"above the K_s of 'loam'\" in w for w in json.load(open('loam-run/run.json'))['warnings']) else 1)" ||
   fail "(g) run.json's warnings"
+# (a restart says it again; one that lowers the rate below the loam's K_s does not)
+expect_rc 0 loam-restart "$PFSPH" run --restart loam-run --threads 1 --quiet --set time.max_steps=8
+err_has loam-restart "$PONDS"
+expect_rc 0 loam-slower "$PFSPH" run --restart loam-run --threads 1 --quiet --set time.max_steps=10 --set matrix_source.rain.rate=1e-9
+err_lacks loam-slower "above the K_s of 'loam'"
 
 step "(h) analyze infiltration: the water as mm over the plan, the storage change"
 expect_rc 0 ref-inf "$PFSPH" analyze infiltration ref --json ref-inf.json --series-csv ref-series.csv

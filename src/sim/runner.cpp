@@ -1939,6 +1939,8 @@ void prepare_restart(const RunOptions& opt, const Communicator& comm, RunStart& 
   if (!m.extra_json.empty())  // (checkpoints before session 23 hold none)
     r.finished_checkpoint = check_checkpoint_record(out, r.cfg, *file);
   r.sim = restore_simulation(r.cfg, *file, comm);
+  // (a restart may change a source's rate or box: rain above its box's K_s is said again)
+  for (std::string& w : r.sim->matrix_source_warnings()) r.cfg.warnings.push_back(std::move(w));
   if (!opt.quiet && comm.root()) {
     std::fprintf(stderr, "pfsph: restarting %s at t = %.6g s, step %llu\n", out.c_str(), m.time,
                  (unsigned long long)m.step);
