@@ -185,6 +185,11 @@ grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s (a flux of 4.298e-06 m/s
   fail "(f) check's line: $(grep -i 'matrix' check.out)"
 /usr/bin/python3 -c "import json,sys; s=json.load(open('check.json'))['matrix_source'][0]; sys.exit(0 if s['particles']==32 and s['name']=='rain' and abs(s['area']-4e-4)<1e-18 and abs(s['flux']-1.71933e-9/4e-4)<1e-18 else 1)" ||
   fail "(f) check.json's matrix_source: $(cat check.json)"
+# (a schedule: its range as fluxes; 4e-10 m^3/s over 4e-4 m^2 is 3.6 mm/h)
+expect_rc 0 check-sched "$PFSPH" check "$RAIN" --threads 1 \
+  --set 'matrix_source.rain.rate={ schedule = [[0.0, 0.0], [600.0, 4.0e-10], [900.0, -2.0e-10]] }'
+grep -qF "matrix source 'rain': gives 0 m^3/s (a flux of 0 m/s, 0 mm/h, over the box's 0.0004 m^2 across gravity) at t = 0 (its rate varies in time, from -1.8 to 3.6 mm/h)" check-sched.out ||
+  fail "(f) check's line for a schedule: $(grep -i 'matrix' check-sched.out)"
 # (with the Navier-Stokes part: check's fluid-cost probe, a fluid block, has no matrix for it)
 expect_rc 0 coupled "$PFSPH" check "$RAIN" --threads 1 --set physics.navier_stokes=true --set fluid.c=1.0
 grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s (a flux of 4.298e-06 m/s" coupled.out ||

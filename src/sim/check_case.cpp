@@ -395,9 +395,18 @@ int check_case(const std::string& case_path, const std::vector<std::string>& ove
           area > 0 ? fmt::format(" (a flux of {:.4g} m/s, {:.4g} mm/h, over the box's {:.4g} m^2 across gravity)",
                                  std::abs(m.rate) / area, std::abs(m.rate) / area * 3.6e6, area)
                    : std::string();
+      // (a schedule: its range, as fluxes where the area is known; a storm may start at 0)
+      std::string varies;
+      if (!m.rate_schedule.empty()) {
+        double lo = m.rate, hi = m.rate;  // (piecewise linear: its extremes are at its points)
+        for (const auto& pt : m.rate_schedule) lo = std::min(lo, pt.second), hi = std::max(hi, pt.second);
+        varies = area > 0 ? fmt::format(" at t = 0 (its rate varies in time, from {:.4g} to {:.4g} mm/h)",
+                                        lo / area * 3.6e6, hi / area * 3.6e6)
+                          : fmt::format(" at t = 0 (its rate varies in time, from {:.4g} to {:.4g} m^3/s)", lo, hi);
+      }
       std::fprintf(text, "matrix source '%s': %s %.6g m^3/s%s%s over %.0f free porous particles (%.4g m^3/s each)\n",
-                   m.name.c_str(), m.rate >= 0 ? "gives" : "takes", std::abs(m.rate), flux.c_str(),
-                   m.rate_schedule.empty() ? "" : " at t = 0 (its rate varies in time)", count, m.rate / count);
+                   m.name.c_str(), m.rate >= 0 ? "gives" : "takes", std::abs(m.rate), flux.c_str(), varies.c_str(),
+                   count, m.rate / count);
       report["matrix_source"].push_back({{"name", m.name}, {"particles", std::uint64_t(count)}, {"rate", m.rate},
                                          {"area", area}, {"flux", area > 0 ? nlohmann::json(m.rate / area) : nlohmann::json()},
                                          {"rate_varies", !m.rate_schedule.empty()}, {"psi_min", m.psi_min}});
