@@ -258,6 +258,10 @@ expect_rc 0 ref-inf "$PFSPH" analyze infiltration ref --json ref-inf.json --seri
 grep -qF "matrix sources ([[matrix_source]]): gave 6.87732e-06 m^3 (17.1933 mm over the plan)" ref-inf.out ||
   fail "(h) the source's line: $(cat ref-inf.out)"
 grep -qF "matrix storage change since t = 0 s: " ref-inf.out || fail "(h) the storage line: $(cat ref-inf.out)"
+# (the sand starts at psi = -0.6 m, Se = 0.486: at --wet 0.45 it is "wetted" before any rain)
+err_lacks ref-inf "already wetted"
+expect_rc 0 ref-wet "$PFSPH" analyze infiltration ref --wet 0.45
+err_has ref-wet "at the first snapshot (t = 0 s) 160 of the 160 porous particles are already wetted (Se >= 0.45; the largest Se 0.4856)"
 /usr/bin/python3 - ref ref-inf.json ref-series.csv <<'PY' || fail "(h) analyze's balance"
 import csv, json, sys
 rows = list(csv.DictReader(open(sys.argv[1] + "/series.csv")))

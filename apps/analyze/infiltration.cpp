@@ -202,6 +202,13 @@ int analyze_infiltration_cli(const InfiltrationCli& c) {
                              "against {:.4g} m^3 over it): the level counts the water over the plan only "
                              "(water_above_outside; --lateral-lo/--lateral-hi set the plan)",
                              most->water_above_outside, most->time, most->water_above));
+  // (rain on a matrix wetted from the start: the depth at --wet is no front from the surface)
+  if (!source_in.empty() && samples.size() > 1 && samples.front().n_wet > 0)
+    warnings.add(fmt::format("at the first snapshot (t = {:.6g} s) {} of the {} porous particles are already wetted "
+                             "(Se >= {:.3g}; the largest Se {:.4g}), down to {:.4g} m: the depth is no wetting front "
+                             "from the matrix sources there; --wet above the initial Se tracks one",
+                             samples.front().time, samples.front().n_wet, samples.front().n_porous, o.wet_saturation,
+                             samples.front().saturation_max, samples.front().depth_max));
   const OutflowSample& last = out.samples.empty() ? OutflowSample{} : out.samples.back();
   if (out.samples.empty())
     say("%s: no rows: outflow and eta unknown\n", t.path.c_str());
