@@ -55,6 +55,19 @@ PY
 
 step "(b) restarted at step 40 against uninterrupted"
 expect_rc 0 part "$PFSPH" run "$TWO" --out part --threads 2 "${COMMON[@]}" --set time.max_steps=40
+# (the two held bodies listed the other way round in the run's case.toml: the checkpoint's
+# particles carry their groups by place, so the restart refuses it, naming the body)
+cp -r part swapped
+/usr/bin/python3 - swapped/case.toml <<'PY' || fail "(b) swapping the held bodies"
+import sys
+text = open(sys.argv[1]).read()
+blocks = text.split("[[body]]\n")
+names = [b.split("\n", 1)[0] for b in blocks[1:]]
+assert names == ['name = "held-bottom"', 'name = "column"', 'name = "held-top"'], names
+open(sys.argv[1], "w").write("[[body]]\n".join([blocks[0], blocks[3], blocks[2], blocks[1].rstrip("\n") + "\n"]))
+PY
+expect_error swapped "swapped/case.toml" "'held.held-" "differs from the case that wrote the checkpoint" -- \
+  "$PFSPH" run --restart swapped --threads 2 --quiet --set time.max_steps=0
 expect_rc 0 part-restart "$PFSPH" run --restart part --threads 2 --quiet --set time.max_steps=0
 cmp ref/series.csv part/series.csv || fail "(b) series.csv differs after the restart"
 

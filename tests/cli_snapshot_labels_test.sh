@@ -54,4 +54,24 @@ cp whole/snapshots/snap_000001.vtu away.vtu
 expect_rc 0 export "$PFSPH" export away.vtu --case my-drop.toml --out away.csv
 expect_rc 0 analyze "$PFSPH" analyze droplet-pressure away.vtu --case my-drop.toml --json away.json
 
+# (VTK's own reader, ParaView's, takes the labels as string arrays, where its Python module
+# is installed (Debian's python3-vtk9; not needed otherwise, and CI does without it))
+if /usr/bin/python3 -c "import vtk" 2> /dev/null; then
+  /usr/bin/python3 - away.vtu <<'PY' || fail "VTK's reader did not read the labels"
+import sys, vtk
+r = vtk.vtkXMLUnstructuredGridReader()
+r.SetFileName(sys.argv[1])
+r.Update()
+g = r.GetOutput()
+fd = g.GetFieldData()
+labels = {fd.GetAbstractArray(i).GetName(): fd.GetAbstractArray(i) for i in range(fd.GetNumberOfArrays())}
+assert g.GetNumberOfPoints() > 0 and g.GetPointData().GetArray("density") is not None
+for k in ("PFSPH_VERSION", "CASE_NAME", "CASE_FINGERPRINT"):
+    a = labels[k]
+    assert a.GetClassName() == "vtkStringArray" and a.GetNumberOfValues() == 1, (k, a.GetClassName())
+assert labels["CASE_NAME"].GetValue(0) == "my-drop", labels["CASE_NAME"].GetValue(0)
+print("VTK", vtk.vtkVersion.GetVTKVersion(), "reads", sorted(labels))
+PY
+fi
+
 echo "PASS"

@@ -1449,6 +1449,11 @@ nlohmann::json restart_fixed_part(const CaseConfig& cfg) {
   if (j.contains("matrix_source"))
     for (std::size_t k = 0; k < j["matrix_source"].size(); ++k)
       f["matrix_source." + j["matrix_source"][k]["name"].get<std::string>()] = k;
+  // (and each held body's water by its group, its place among the held bodies, which the
+  // checkpoint's particles carry: the bodies compare by name, so without it a case.toml
+  // listing two held bodies in the other order passed, each body's share booked to the other)
+  for (const BodySpec& b : cfg.bodies)
+    if (b.water.held_group >= 0) f["held." + b.name] = b.water.held_group;
   return f;
 }
 
@@ -1785,16 +1790,14 @@ std::optional<bool> check_checkpoint_record(const std::string& out, const CaseCo
   nlohmann::json now = nlohmann::json::parse(
       restart_fixed_part(cfg)
           .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
-  // (checkpoints before session 39 record a matrix source as true, not its place)
-  for (auto& [key, value] : then.items())
-    if (key.starts_with("matrix_source.") && value == true && now.contains(key)) value = now[key];
   // (checkpoints before session 24 do not record the porous parameters)
   for (auto it = now.begin(); it != now.end();) {
     const std::string& k = it.key();
     const bool porous_parameter =
         k.starts_with("material.") && !k.ends_with(".porous") && std::count(k.begin(), k.end(), '.') == 2;
     // (nor, before session 26, gravity with a porous material)
-    const bool recorded_later = porous_parameter || k == "gravity.g";
+    // (nor, before session 39, the held bodies' groups)
+    const bool recorded_later = porous_parameter || k == "gravity.g" || k.starts_with("held.");
     it = recorded_later && !then.contains(k) ? now.erase(it) : std::next(it);
   }
   if (now != then) {
