@@ -560,15 +560,20 @@ toml::table parse_file(const string& path) {
 
 const std::vector<string> kDomainKeys = {"lo", "hi", "periodic", "escape"};
 
+// A box's corners: hi > lo on every axis (but `free_axis`, unused by the shape), else the
+// error names the table's hi.
+void require_box(const Table& t, const Vec3& lo, const Vec3& hi, int free_axis = -1) {
+  for (int a = 0; a < 3; ++a)
+    if (!(hi[a] > lo[a]) && a != free_axis)
+      t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with lo = [{}, {}, {}]", hi.x,
+                               hi.y, hi.z, lo.x, lo.y, lo.z));
+}
+
 void read_domain(const Table& top, CaseConfig& c) {
   Table t = top.sub("domain", kDomainKeys);
   c.lo = t.vec3("lo", std::nullopt, "lower corner, m");
   c.hi = t.vec3("hi", std::nullopt, "upper corner, m");
-  for (int a = 0; a < 3; ++a)
-    if (!(c.hi[a] > c.lo[a]))
-      t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with lo = "
-                               "[{}, {}, {}]",
-                               c.hi.x, c.hi.y, c.hi.z, c.lo.x, c.lo.y, c.lo.z));
+  require_box(t, c.lo, c.hi);
   t.bool3("periodic", c.periodic);
   c.escape = t.text("escape", "stop", {"stop", "remove"});
 }
@@ -1602,11 +1607,7 @@ void read_body(Table t, CaseConfig& c, std::vector<string>& seen) {
   } else {
     b.lo = t.vec3("lo", c.lo, "lower corner, m; default: the domain's");
     b.hi = t.vec3("hi", c.hi, "upper corner, m; default: the domain's");
-    for (int a = 0; a < 3; ++a)
-      if (!(b.hi[a] > b.lo[a]) && !(a == 1 && b.shape == "surface"))  // surfaces: y unused
-        t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with "
-                                 "lo = [{}, {}, {}]",
-                                 b.hi.x, b.hi.y, b.hi.z, b.lo.x, b.lo.y, b.lo.z));
+    require_box(t, b.lo, b.hi, b.shape == "surface" ? 1 : -1);  // (surfaces: y unused)
   }
   if (b.shape == "surface") read_surface(t, b.surface, c);
   if (b.shape == "surface" && b.surface.type == "self-affine") check_self_affine_extent(t, b, c);
@@ -1698,11 +1699,7 @@ void read_inflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   f.name = read_name(t, "inflow", seen);
   f.lo = t.vec3("lo", std::nullopt, "lower corner of the insertion box, m");
   f.hi = t.vec3("hi", std::nullopt, "upper corner of the insertion box, m");
-  for (int a = 0; a < 3; ++a)
-    if (!(f.hi[a] > f.lo[a]))
-      t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with "
-                               "lo = [{}, {}, {}]",
-                               f.hi.x, f.hi.y, f.hi.z, f.lo.x, f.lo.y, f.lo.z));
+  require_box(t, f.lo, f.hi);
   const double eps = 1e-6 * c.dx;
   for (int a = 0; a < 3; ++a)
     if (f.lo[a] < c.lo[a] - eps || f.hi[a] > c.hi[a] + eps)
@@ -1867,11 +1864,7 @@ void read_matrix_source(Table t, CaseConfig& c, std::vector<string>& seen) {
   m.name = read_name(t, "matrix_source", seen);
   m.lo = t.vec3("lo", std::nullopt, "lower corner of the box, m");
   m.hi = t.vec3("hi", std::nullopt, "upper corner of the box, m");
-  for (int a = 0; a < 3; ++a)
-    if (!(m.hi[a] > m.lo[a]))
-      t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with "
-                               "lo = [{}, {}, {}]",
-                               m.hi.x, m.hi.y, m.hi.z, m.lo.x, m.lo.y, m.lo.z));
+  require_box(t, m.lo, m.hi);
   m.rate = t.scheduled("rate", std::nullopt, Sign::any,
                        "volumetric rate, m^3/s: > 0 adds water to the matrix, < 0 takes it", m.rate_schedule);
   m.psi_min = t.number("psi_min", MatrixSourceSpec{}.psi_min, Sign::any,
@@ -1911,11 +1904,7 @@ void read_outflow(Table t, CaseConfig& c, std::vector<string>& seen) {
   if (r.shape == "box") {
     r.lo = t.vec3("lo", std::nullopt, "lower corner of the removal box, m");
     r.hi = t.vec3("hi", std::nullopt, "upper corner of the removal box, m");
-    for (int a = 0; a < 3; ++a)
-      if (!(r.hi[a] > r.lo[a]))
-        t.fail("hi", fmt::format("expected hi > lo on every axis, got hi = [{}, {}, {}] with "
-                                 "lo = [{}, {}, {}]",
-                                 r.hi.x, r.hi.y, r.hi.z, r.lo.x, r.lo.y, r.lo.z));
+    require_box(t, r.lo, r.hi);
   } else {
     const string axis = t.text("axis", std::nullopt, {"x", "y", "z"});
     r.axis = axis[0] - 'x';
