@@ -198,6 +198,9 @@ grep -qF "matrix source 'rain': gives 1.71933e-09 m^3/s (a flux of 4.298e-06 m/s
 expect_rc 0 flux "$PFSPH" check "$RAIN" --threads 1 --set matrix_source.rain.rate=4.3e-6
 err_has flux "[[matrix_source]] 'rain': its largest rate, 4.3e-06 m^3/s over the box's 0.0004 m^2 across gravity, is a flux of 0.01075 m/s (3.87e+04 mm/h), above the K_s of 'sand' (0.0001 m/s, 360 mm/h)"
 no_warning check
+# (a box reaching into the free-drainage slab: its 32 particles there get none of the rate)
+expect_rc 0 over-drain "$PFSPH" check "$RAIN" --threads 1 --set 'matrix_source.rain.lo=[0,0,-0.01]'
+err_has over-drain "[[matrix_source]] 'rain': its box holds 32 held porous particles (a fixed_head or free_drainage body), which get none of its rate: its 160 free porous particles share all of it"
 expect_error lohi "e2e-matrix-source.toml" "matrix_source.rain.hi" "expected hi > lo on every axis" -- \
   "$PFSPH" check "$RAIN" --set 'matrix_source.rain.hi=[0.02, 0.02, 0.03]'
 expect_error text "matrix_source.rain.rate" "expected a number (volumetric rate, m^3/s" -- \

@@ -58,15 +58,23 @@ void RichardsCoupling::setup(const CaseConfig& cfg, double mass, const Particles
 void RichardsCoupling::count_sources(const Particles& p, const Communicator& comm) {
   if (sources_.empty()) return;
   const std::size_t ns = sources_.size(), nm = materials_.size();
-  std::vector<double> n(ns + ns * nm, 0.0);  // (the counts, then the counts by material)
+  // (the counts, the counts by material, then the held porous particles in each box)
+  std::vector<double> n(ns + ns * nm + ns, 0.0);
   for (std::size_t i = 0; i < p.n_local; ++i)
     if (const int k = source_of(p, i); k >= 0) {
       n[std::size_t(k)] += 1.0;
       if (p.material[i] < nm) n[ns + std::size_t(k) * nm + p.material[i]] += 1.0;
+    } else if (p.head_fixed[i] && is_porous(p, i)) {
+      for (std::size_t q = 0; q < ns; ++q)
+        if (sources_[q].contains(p.x[i], p.y[i], p.z[i])) {
+          n[ns + ns * nm + q] += 1.0;
+          break;
+        }
     }
   n = comm.sum(n);
   source_count_.assign(n.begin(), n.begin() + long(ns));
-  source_material_count_.assign(n.begin() + long(ns), n.end());
+  source_material_count_.assign(n.begin() + long(ns), n.begin() + long(ns + ns * nm));
+  source_held_count_.assign(n.begin() + long(ns + ns * nm), n.end());
 }
 
 void RichardsCoupling::set_conductivities(const CaseConfig& cfg) {

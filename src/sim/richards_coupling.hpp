@@ -139,6 +139,9 @@ class RichardsCoupling {
   const std::vector<double>& source_counts() const { return source_count_; }
   // The same by material: entry k * (materials) + m, source k's particles of material m.
   const std::vector<double>& source_material_counts() const { return source_material_count_; }
+  // The held (fixed_head, free_drainage) porous particles each box holds (all ranks): they
+  // get none of its rate, which its free particles share.
+  const std::vector<double>& source_held_counts() const { return source_held_count_; }
   // Particle updates whose extraction the floor limited, by source (this rank's part).
   const std::vector<double>& source_limited() const { return source_limited_; }
   // Sub-cycling (physics.richards_every = N): the time of the steps since the last update,
@@ -257,6 +260,7 @@ class RichardsCoupling {
   // psi_min by material index (NaN: not porous).
   std::vector<MatrixSourceSpec> sources_;
   std::vector<double> source_material_count_;
+  std::vector<double> source_held_count_;
   std::vector<double> source_count_, source_requested_, source_applied_, source_limited_;
   std::vector<double> source_floor_;          // [source * materials + material]
   std::vector<double> source_given_;          // (apply: each local particle's share, Theta units)

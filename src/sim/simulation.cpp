@@ -1681,6 +1681,16 @@ std::vector<std::string> Simulation::matrix_source_warnings() const {
   const int axis = gravity_axis(cfg_);
   const std::size_t nm = cfg_.materials.size();
   const std::vector<double>& by_material = richards_.source_material_counts();
+  const std::vector<double>& held = richards_.source_held_counts();
+  for (std::size_t k = 0; k < cfg_.matrix_sources.size() && k < held.size(); ++k)
+    if (held[k] > 0) {
+      const MatrixSourceSpec& m = cfg_.matrix_sources[k];
+      out.push_back(fmt::format(
+          "{}:{}: [[matrix_source]] '{}': its box holds {:.0f} held porous particles (a fixed_head or free_drainage "
+          "body), which get none of its rate: its {:.0f} free porous particles share all of it (to spread it over the "
+          "box's free matrix only, end the box where the held body begins)",
+          cfg_.file, m.source_line, m.name, held[k], richards_.source_counts()[k]));
+    }
   if (axis < 0 || by_material.size() != cfg_.matrix_sources.size() * nm) return out;
   for (std::size_t k = 0; k < cfg_.matrix_sources.size(); ++k) {
     const MatrixSourceSpec& m = cfg_.matrix_sources[k];
