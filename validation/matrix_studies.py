@@ -371,6 +371,29 @@ def fd_material():
     return richards1d.Material(theta_s=0.35, theta_r=0.05, alpha=3.0, n=2.0, K_s=1e-4, S_s=1e-6)
 
 
+def _pvd_snapshots(rd):
+    """A run's snapshots by simulated time (its snapshots.pvd)."""
+    snaps = {}
+    for line in open(os.path.join(rd, "snapshots.pvd")):
+        if "<DataSet" in line:
+            t = float(line.split('timestep="')[1].split('"')[0])
+            snaps[t] = os.path.join(rd, line.split('file="')[1].split('"')[0])
+    return snaps
+
+
+def _drained_column(T, path, dx, area):
+    """A column over a drain at z < 0 (free-drainage-column, rain-infiltration-column): its
+    layer heights and mean psi above the drain, and its water per unit area (m)."""
+    d = T.read_vtu(path)
+    pos, psi, W = d["Points"], d["psi"], d["storage"].astype(float)
+    free = pos[:, 2] > 0
+    k = np.rint((pos[free, 2] - 0.5 * dx) / dx).astype(int)
+    layers = np.unique(k)
+    zl = (layers + 0.5) * dx
+    pl = np.array([float(psi[free][k == l].mean()) for l in layers])
+    return zl, pl, float(W[free].sum()) * dx ** 3 / area
+
+
 def study_free_drainage_column(T):
     study = "free-drainage-column"
     case = os.path.join(T.CASES, f"{study}.toml")
@@ -378,23 +401,10 @@ def study_free_drainage_column(T):
     drained = {}
     z_ref, prof = richards1d.solve(fd_material(), FD_L, FD_PSI0, 0.0, FD_TIMES, cells=400, dt_max=2.0,
                                    free_drainage=True, drained=drained)
-    snaps = {}
-    for line in open(os.path.join(rd, "snapshots.pvd")):
-        if "<DataSet" in line:
-            t = float(line.split('timestep="')[1].split('"')[0])
-            snaps[t] = os.path.join(rd, line.split('file="')[1].split('"')[0])
-    V0 = FD_DX ** 3
+    snaps = _pvd_snapshots(rd)
 
     def column(t):
-        """Layer means of psi above the drain and the column's water per unit area (m)."""
-        d = T.read_vtu(snaps[t])
-        pos, psi, W = d["Points"], d["psi"], d["storage"].astype(float)
-        free = pos[:, 2] > 0
-        k = np.rint((pos[free, 2] - 0.5 * FD_DX) / FD_DX).astype(int)
-        layers = np.unique(k)
-        zl = (layers + 0.5) * FD_DX
-        pl = np.array([float(psi[free][k == l].mean()) for l in layers])
-        return zl, pl, float(W[free].sum()) * V0 / FD_AREA
+        return _drained_column(T, snaps[t], FD_DX, FD_AREA)
 
     t0 = min(snaps)
     _, _, water0 = column(t0)
@@ -461,23 +471,10 @@ def study_rain_infiltration_column(T):
                                     top_flux=q, breaks=(1800.0, 1860.0))
     dz_ref = RI_L / len(z_ref)
     W0_ref = float(mat.W(np.array([RI_PSI0]))[0]) * RI_L
-    snaps = {}
-    for line in open(os.path.join(rd, "snapshots.pvd")):
-        if "<DataSet" in line:
-            t = float(line.split('timestep="')[1].split('"')[0])
-            snaps[t] = os.path.join(rd, line.split('file="')[1].split('"')[0])
-    V0 = RI_DX ** 3
+    snaps = _pvd_snapshots(rd)
 
     def column(t):
-        """Layer means of psi above the drain and the column's water per unit area (m)."""
-        d = T.read_vtu(snaps[t])
-        pos, psi, W = d["Points"], d["psi"], d["storage"].astype(float)
-        free = pos[:, 2] > 0
-        k = np.rint((pos[free, 2] - 0.5 * RI_DX) / RI_DX).astype(int)
-        layers = np.unique(k)
-        zl = (layers + 0.5) * RI_DX
-        pl = np.array([float(psi[free][k == l].mean()) for l in layers])
-        return zl, pl, float(W[free].sum()) * V0 / RI_AREA
+        return _drained_column(T, snaps[t], RI_DX, RI_AREA)
 
     _, _, water0 = column(min(snaps))
     rows, psi_err, face_diff, gain_err, fields = [], 0.0, 0.0, 0.0, []
